@@ -1,0 +1,75 @@
+"""The ``valvewatch`` command line: parse, call the library, print.
+
+Every command lives in its own module with ``add_parser(subparsers)`` and
+``run(args) -> int``. Errors caused by the user (bad file, bad option) print
+one line on stderr and give exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+
+from .. import __version__
+from .._errors import ValvewatchError
+from . import _simulate
+from ._common import UsageError, VWArgumentParser
+
+__all__ = ["main"]
+
+_COMMANDS = [_simulate]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = VWArgumentParser(
+        prog="valvewatch",
+        description=(
+            "Find faults in pneumatic control-valve actuators from the valve input "
+            "(controller output or actuator pressure) and the stem position: a neural "
+            "predictor learns the healthy valve, runs beside the real one, and the energies "
+            "of input, output and residual over short windows say normal or faulty."
+        ),
+        epilog="Run 'valvewatch COMMAND --help' for the options of one command.",
+    )
+    parser.add_argument("--version", action="version", version=f"valvewatch {__version__}")
+    parser.add_argument(
+        "-q", "--quiet", action="store_true", help="print only results and errors, no progress"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=VWArgumentParser)
+    sub.required = True
+    for module in _COMMANDS:
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 ok, 1 finding, 2 bad input)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"valvewatch: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help and --version
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.WARNING if args.quiet else logging.INFO,
+        format="%(message)s",
+        stream=sys.stderr,
+    )
+    try:
+        return int(args.func(args))
+    except (ValvewatchError, UsageError) as exc:
+        print(f"valvewatch {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("valvewatch: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+def run() -> None:  # pragma: no cover - console entry point
+    sys.exit(main())

@@ -1,0 +1,173 @@
+"""The one record type for simulated and measured valve data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._errors import DataError
+
+__all__ = ["Dataset", "Mapping", "from_normalised", "to_normalised"]
+
+
+@dataclass(frozen=True)
+class Mapping:
+    """A linear map between engineering units and the model's normalised 0..1 range.
+
+    ``low`` maps to 0 and ``high`` to 1. ``low > high`` is allowed: it reverses
+    the signal (a fail-open valve reported as % closing, for example).
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.low) and np.isfinite(self.high) and self.low != self.high):
+            raise DataError(
+                f"a range must be two different finite numbers LO,HI. Got {self.low},{self.high}."
+            )
+
+    def normalise(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return (np.asarray(x, dtype=np.float64) - self.low) / (self.high - self.low)
+
+    def denormalise(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.low + np.asarray(z, dtype=np.float64) * (self.high - self.low)
+
+    def describe(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{self.low:g}..{self.high:g}{unit}"
+
+
+def to_normalised(x: NDArray[np.float64], m: Mapping) -> NDArray[np.float64]:
+    """Engineering units to 0..1 (alias of :meth:`Mapping.normalise`)."""
+    return m.normalise(x)
+
+
+def from_normalised(z: NDArray[np.float64], m: Mapping) -> NDArray[np.float64]:
+    """0..1 to engineering units (alias of :meth:`Mapping.denormalise`)."""
+    return m.denormalise(z)
+
+
+@dataclass(frozen=True, eq=False)
+class Dataset:
+    """Input and output of one valve record, sampled at a fixed ``dt``.
+
+    Parameters
+    ----------
+    u : ndarray of shape (n_samples,)
+        Valve input, normalised 0..1 over ``input_map``.
+    y : ndarray of shape (n_samples,) or None
+        Stem position, normalised 0..1 over ``output_map``; ``None`` for a
+        record that has only an input (for example to drive the simulator).
+    dt : float
+        Sample time, s.
+    input_name, output_name : str
+        Column names the signals came from (or will be written as).
+    input_map, output_map : Mapping
+        How engineering units map to the normalised signals.
+    time_s : ndarray of shape (n_samples,), optional
+        Time of each sample, s; by default ``k * dt``.
+    segments : tuple of (start, stop)
+        Contiguous stretches of the record (half-open sample ranges) that may be
+        processed as one; a gap in the source data ends a segment. By default
+        the whole record is one segment.
+    source : str, optional
+        File the record was read from, for messages.
+    """
+
+    u: NDArray[np.float64]
+    y: NDArray[np.float64] | None
+    dt: float
+    input_name: str = "pressure_kpa"
+    output_name: str = "position"
+    input_map: Mapping = field(default_factory=lambda: Mapping(20.0, 100.0, "kPa"))
+    output_map: Mapping = field(default_factory=lambda: Mapping(0.0, 1.0, "fraction"))
+    time_s: NDArray[np.float64] | None = None
+    segments: tuple[tuple[int, int], ...] = ()
+    source: str | None = None
+    extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        u = np.ascontiguousarray(self.u, dtype=np.float64)
+        if u.ndim != 1 or u.size == 0:
+            raise DataError(f"{self._where()}input must be a non-empty 1-D signal; got {u.shape}")
+        object.__setattr__(self, "u", u)
+        if self.y is not None:
+            y = np.ascontiguousarray(self.y, dtype=np.float64)
+            if y.shape != u.shape:
+                raise DataError(
+                    f"{self._where()}input and output lengths differ ({u.size} and {y.size})"
+                )
+            object.__setattr__(self, "y", y)
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise DataError(f"{self._where()}sample time dt must be positive; got {self.dt!r}")
+        if self.time_s is None:
+            object.__setattr__(self, "time_s", np.arange(u.size) * float(self.dt))
+        else:
+            t = np.ascontiguousarray(self.time_s, dtype=np.float64)
+            if t.shape != u.shape:
+                raise DataError(f"{self._where()}time and signal lengths differ")
+            object.__setattr__(self, "time_s", t)
+        if not self.segments:
+            object.__setattr__(self, "segments", ((0, u.size),))
+        for a, b in self.segments:
+            if not (0 <= a < b <= u.size):
+                raise DataError(f"{self._where()}segment ({a}, {b}) is outside the record")
+
+    def _where(self) -> str:
+        return f"{self.source}: " if self.source else ""
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.u.size)
+
+    @property
+    def has_output(self) -> bool:
+        return self.y is not None
+
+    @property
+    def input_eng(self) -> NDArray[np.float64]:
+        """Input in engineering units."""
+        return self.input_map.denormalise(self.u)
+
+    @property
+    def output_eng(self) -> NDArray[np.float64]:
+        """Output in engineering units."""
+        if self.y is None:
+            raise DataError(f"{self._where()}the record has no output signal")
+        return self.output_map.denormalise(self.y)
+
+    def require_output(self) -> NDArray[np.float64]:
+        """The normalised output, or a :class:`DataError` naming the missing column."""
+        if self.y is None:
+            raise DataError(f"{self._where()}no output column '{self.output_name}'")
+        return self.y
+
+    def slice(self, start: int, stop: int) -> Dataset:
+        """The samples ``start:stop`` as a new record (one segment)."""
+        if not (0 <= start < stop <= self.n_samples):
+            raise DataError(
+                f"{self._where()}cannot take samples {start}:{stop} of {self.n_samples}"
+            )
+        assert self.time_s is not None
+        return Dataset(
+            u=self.u[start:stop],
+            y=None if self.y is None else self.y[start:stop],
+            dt=self.dt,
+            input_name=self.input_name,
+            output_name=self.output_name,
+            input_map=self.input_map,
+            output_map=self.output_map,
+            time_s=self.time_s[start:stop],
+            source=self.source,
+            extra={k: v[start:stop] for k, v in self.extra.items()},
+        )
+
+    def iter_segments(self) -> list[Dataset]:
+        """Each contiguous segment as its own record."""
+        if self.segments == ((0, self.n_samples),):
+            return [self]
+        return [self.slice(a, b) for a, b in self.segments]

@@ -1,0 +1,298 @@
+"""Exact per-sample solution of the paper's Appendix A valve.
+
+With ``e = d - y`` the error between the demanded and the actual stem position
+and ``a = |e| - F`` the part of it that overcomes Coulomb friction, the stem
+moves as
+
+* ``dy/dt = sign(e) / Ts``            when ``a > Tc/Ts`` (velocity limited),
+* ``dy/dt = sign(e) * a / Tc``        when ``0 < a <= Tc/Ts`` (first order),
+* ``dy/dt = 0``                       when ``a <= 0`` (stuck).
+
+Under a zero-order-hold input the demand ``d`` is constant over a sample, so
+``a`` decreases monotonically: linearly at ``1/Ts`` in the first region, then
+exponentially with time constant ``Tc``; it never changes sign. Each sample is
+therefore solved in closed form, including the crossing from the
+velocity-limited into the first-order region inside one sample. Because the
+motion is monotonic within a sample, clipping the end position to the travel
+limits 0..1 equals clipping the whole trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import ParameterError
+from .._rng import RngLike, as_generator
+from ._params import FaultSpec, ValveParams
+
+__all__ = ["quantise", "simulate", "step"]
+
+
+@numba.njit(cache=True, inline="always")
+def _step(y: float, d: float, ts: float, tc: float, f: float, dt: float, decay: float) -> float:
+    e = d - y
+    s = 1.0 if e > 0.0 else -1.0
+    a = abs(e) - f
+    if a <= 0.0:
+        return y
+    thr = tc / ts
+    if a > thr:
+        t1 = (a - thr) * ts  # time to slow down to the first-order region
+        if t1 >= dt:
+            yn = y + s * dt / ts
+        else:
+            yn = y + s * (a - thr * math.exp(-(dt - t1) / tc))
+    else:
+        yn = y + s * a * (1.0 - decay)
+    if yn < 0.0:
+        return 0.0
+    if yn > 1.0:
+        return 1.0
+    return yn
+
+
+@numba.njit(cache=True, inline="always")
+def _fraction(k: int, start: int, ramp: int) -> float:
+    if k < start:
+        return 0.0
+    if ramp <= 0:
+        return 1.0
+    fr = (k - start + 1) / ramp
+    return 1.0 if fr > 1.0 else fr
+
+
+@numba.njit(cache=True)
+def _simulate_kernel(
+    u: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    tc: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    f1: NDArray[np.float64],
+    f_start: NDArray[np.int64],
+    f_ramp: NDArray[np.int64],
+    off: NDArray[np.float64],
+    off_start: NDArray[np.int64],
+    off_ramp: NDArray[np.int64],
+    dt: float,
+    out: NDArray[np.float64],
+) -> None:
+    nv, n = u.shape
+    for i in range(nv):
+        tsi = ts[i]
+        tci = tc[i]
+        decay = math.exp(-dt / tci)
+        y = y0[i]
+        df = f1[i] - f0[i]
+        fs, fr = f_start[i], f_ramp[i]
+        oi, os_, or_ = off[i], off_start[i], off_ramp[i]
+        plain = df == 0.0 and oi == 0.0
+        f = f0[i]
+        for k in range(n):
+            out[i, k] = y
+            if k == n - 1:
+                break
+            d = u[i, k]
+            if not plain:
+                f = f0[i] + df * _fraction(k, fs, fr)
+                d += oi * _fraction(k, os_, or_)
+            y = _step(y, d, tsi, tci, f, dt, decay)
+
+
+def step(
+    position: float, demand: float, params: ValveParams = ValveParams(), dt: float = 0.1
+) -> float:
+    """Advance the valve by one sample of length ``dt`` under a held demand.
+
+    Parameters
+    ----------
+    position : float
+        Stem position at the start of the sample, fraction of stroke 0..1.
+    demand : float
+        Demanded position (normalised input), held over the sample.
+    params : ValveParams
+        The valve.
+    dt : float
+        Sample time, s.
+
+    Returns
+    -------
+    float
+        Stem position at the end of the sample, clipped to 0..1.
+
+    Examples
+    --------
+    >>> round(step(0.5, 0.52), 6)  # error 0.02 is inside the 5 % friction band
+    0.5
+    """
+    _check_dt(dt)
+    p = params
+    return float(
+        _step(
+            float(position),
+            float(demand),
+            p.stroke_time_s,
+            p.time_constant_s,
+            p.friction,
+            float(dt),
+            math.exp(-dt / p.time_constant_s),
+        )
+    )
+
+
+def _check_dt(dt: float) -> None:
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise ParameterError(
+            f"The 'dt' parameter must be a positive number of seconds. Got {dt!r}."
+        )
+
+
+def _per_valve_params(params: ValveParams | Sequence[ValveParams], nv: int) -> list[ValveParams]:
+    if isinstance(params, ValveParams):
+        return [params] * nv
+    plist = list(params)
+    if len(plist) != nv or not all(isinstance(p, ValveParams) for p in plist):
+        raise ParameterError(
+            f"The 'params' argument must be one ValveParams or one per valve ({nv}). "
+            f"Got {len(plist)} items."
+        )
+    return plist
+
+
+def _per_valve_faults(
+    faults: Sequence[FaultSpec] | Sequence[Sequence[FaultSpec]], nv: int
+) -> list[tuple[FaultSpec, ...]]:
+    flist = list(faults)
+    if not flist or all(isinstance(f, FaultSpec) for f in flist):
+        return [tuple(flist)] * nv  # type: ignore[arg-type]
+    if len(flist) != nv:
+        raise ParameterError(
+            "The 'faults' argument must be a list of FaultSpec for every valve, or one list "
+            f"per valve ({nv}). Got {len(flist)} lists."
+        )
+    out = []
+    for item in flist:
+        group = tuple(item)  # type: ignore[arg-type]
+        if not all(isinstance(f, FaultSpec) for f in group):
+            raise ParameterError("Every fault must be a FaultSpec.")
+        out.append(group)
+    return out
+
+
+def quantise(y: NDArray[np.float64], bits: int) -> NDArray[np.float64]:
+    """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps)."""
+    if not (isinstance(bits, int) and 1 <= bits <= 32):
+        raise ParameterError(f"The 'adc_bits' parameter must be an integer 1..32. Got {bits!r}.")
+    levels = 2**bits - 1
+    return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+
+
+def simulate(
+    u: ArrayLike,
+    params: ValveParams | Sequence[ValveParams] = ValveParams(),
+    *,
+    dt: float = 0.1,
+    faults: Sequence[FaultSpec] | Sequence[Sequence[FaultSpec]] = (),
+    y0: float | ArrayLike | None = None,
+    noise_std: float = 0.0,
+    adc_bits: int | None = None,
+    rng: RngLike = None,
+) -> NDArray[np.float64]:
+    """Simulate the stem position of one valve or a batch of valves.
+
+    Parameters
+    ----------
+    u : array_like of shape (n_samples,) or (n_valves, n_samples)
+        Valve input normalised 0..1 over the input pressure range (the demanded
+        position); ``u[k]`` is held over ``[t_k, t_k+1)``.
+    params : ValveParams or sequence of ValveParams
+        One valve for all, or one per valve.
+    dt : float
+        Sample time, s.
+    faults : sequence of FaultSpec, or one sequence per valve
+        Faults to inject; at most one of each kind per valve.
+    y0 : float or array_like of shape (n_valves,), optional
+        Initial position; by default the first demand clipped to 0..1.
+    noise_std : float
+        Standard deviation of Gaussian measurement noise added to the returned
+        position (fraction of stroke). The valve itself moves noise-free.
+    adc_bits : int, optional
+        Quantise the measured position to this many bits.
+    rng : numpy.random.Generator, int or None
+        Source of the measurement noise.
+
+    Returns
+    -------
+    ndarray of the shape of ``u``
+        Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> y = simulate(np.full(50, 0.8), y0=0.2)
+    >>> bool(abs(y[-1] - 0.75) < 1e-3)  # settles F = 0.05 short of the demand
+    True
+    """
+    _check_dt(dt)
+    arr = np.asarray(u, dtype=np.float64)
+    if arr.ndim not in (1, 2) or arr.shape[-1] == 0:
+        raise ParameterError(
+            f"The 'u' argument must have shape (n_samples,) or (n_valves, n_samples) with at "
+            f"least one sample. Got shape {arr.shape}."
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError("The 'u' argument contains NaN or infinite values.")
+    if not (isinstance(noise_std, int | float) and math.isfinite(noise_std) and noise_std >= 0):
+        raise ParameterError(
+            f"The 'noise_std' parameter must be a non-negative number. Got {noise_std!r}."
+        )
+    single = arr.ndim == 1
+    u2 = np.ascontiguousarray(arr.reshape(1, -1) if single else arr)
+    nv = u2.shape[0]
+    plist = _per_valve_params(params, nv)
+    fl = _per_valve_faults(faults, nv)
+
+    ts = np.array([p.stroke_time_s for p in plist])
+    tc = np.array([p.time_constant_s for p in plist])
+    f0 = np.array([p.friction for p in plist])
+    span = np.array([p.input_span_kpa for p in plist])
+    f1 = f0.copy()
+    f_start = np.zeros(nv, np.int64)
+    f_ramp = np.zeros(nv, np.int64)
+    off = np.zeros(nv)
+    off_start = np.zeros(nv, np.int64)
+    off_ramp = np.zeros(nv, np.int64)
+    for i, group in enumerate(fl):
+        kinds = [f.kind for f in group]
+        if len(set(kinds)) != len(kinds):
+            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
+        for fault in group:
+            if fault.kind == "friction":
+                f1[i] = fault.value
+                f_start[i], f_ramp[i] = fault.start_sample, fault.ramp_samples
+            else:
+                off[i] = fault.value / span[i]
+                off_start[i], off_ramp[i] = fault.start_sample, fault.ramp_samples
+
+    if y0 is None:
+        y0a = np.clip(u2[:, 0], 0.0, 1.0)
+    else:
+        y0a = np.broadcast_to(np.asarray(y0, dtype=np.float64), (nv,)).copy()
+        if not np.all((y0a >= 0) & (y0a <= 1)):
+            raise ParameterError(f"The 'y0' parameter must lie in 0..1. Got {y0!r}.")
+
+    out = np.empty_like(u2)
+    _simulate_kernel(
+        u2, y0a, ts, tc, f0, f1, f_start, f_ramp, off, off_start, off_ramp, float(dt), out
+    )
+
+    if noise_std > 0:
+        out += as_generator(rng).normal(0.0, noise_std, size=out.shape)
+    if adc_bits is not None:
+        out = quantise(out, adc_bits)
+    return out[0] if single else out
