@@ -28,7 +28,7 @@ from ._common import (
 EXCITATIONS = ("band-limited", "filtered", "multilevel")
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "simulate",
         help="simulate the paper's pneumatic valve and write a data file",

@@ -129,8 +129,8 @@ def read_dataset(
     df = read_table(path)
     if len(df) == 0:
         raise DataError(f"{name}: the file has a header but no data rows")
-    in_map = Mapping(*map(float, input_range), unit=_unit_of(input_col))
-    out_map = Mapping(*map(float, output_range), unit=_unit_of(output_col or ""))
+    in_map = Mapping(float(input_range[0]), float(input_range[1]), _unit_of(input_col))
+    out_map = Mapping(float(output_range[0]), float(output_range[1]), _unit_of(output_col or ""))
     u_eng = _numeric_column(df, input_col, name)
     _check_range(u_eng, in_map, input_col, name, "--input-range")
     y = None

@@ -177,7 +177,7 @@ def _per_valve_faults(
         )
     out = []
     for item in flist:
-        group = tuple(item)  # type: ignore[arg-type]
+        group: tuple[FaultSpec, ...] = tuple(item)  # type: ignore[arg-type]
         if not all(isinstance(f, FaultSpec) for f in group):
             raise ParameterError("Every fault must be a FaultSpec.")
         out.append(group)
