@@ -104,7 +104,7 @@ def _write(tmp_path, text, name="in.csv"):
 BAD_FILES = {
     "missing column": ("time_s,other\n0,1\n0.1,2\n", "no column 'pressure_kpa'"),
     "non-numeric cell": ("time_s,pressure_kpa\n0,50\n0.1,abc\n", "not a number ('abc')"),
-    "NaN": ("time_s,pressure_kpa\n0,50\n0.1,\n0.2,60\n", "missing or NaN"),
+    "NaN": ("time_s,pressure_kpa\n0,\n0.1,NaN\n0.2,\n", "no values"),
     "time not increasing": ("time_s,pressure_kpa\n0,50\n0.2,50\n0.1,50\n", "not increasing"),
     "outside range": ("time_s,pressure_kpa\n0,50\n0.1,150\n", "outside 20..100"),
     "empty file": ("", "empty"),

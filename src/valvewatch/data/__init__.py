@@ -1,24 +1,46 @@
 """Valve records: the :class:`Dataset` type and its file readers and writers."""
 
+from ._columns import UNIT_RANGES
 from ._dataset import Dataset, Mapping, from_normalised, to_normalised
 from ._io import (
     DEFAULT_INPUT,
+    DEFAULT_INPUT_RANGE,
+    DEFAULT_MAX_GAP_SAMPLES,
     DEFAULT_OUTPUT,
+    DEFAULT_OUTPUT_RANGE,
     DEFAULT_TIME,
+    LAYOUTS,
     read_dataset,
+    read_raw_table,
     read_table,
     write_dataset,
     write_table,
 )
+from ._mat import CHANNELS as MAT_CHANNELS
+from ._missing import MISSING_TOKENS, STATUS_TEXTS
+from ._report import ReadReport
+from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
 
 __all__ = [
     "DEFAULT_INPUT",
+    "DEFAULT_INPUT_RANGE",
+    "DEFAULT_MAX_GAP_SAMPLES",
     "DEFAULT_OUTPUT",
+    "DEFAULT_OUTPUT_RANGE",
     "DEFAULT_TIME",
+    "DUPLICATE_POLICIES",
+    "LAYOUTS",
+    "MAT_CHANNELS",
+    "MISSING_TOKENS",
+    "RESAMPLE_POLICIES",
+    "STATUS_TEXTS",
+    "UNIT_RANGES",
     "Dataset",
     "Mapping",
+    "ReadReport",
     "from_normalised",
     "read_dataset",
+    "read_raw_table",
     "read_table",
     "to_normalised",
     "write_dataset",

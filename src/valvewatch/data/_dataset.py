@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import DataError
+from ._report import ReadReport
 
 __all__ = ["Dataset", "Mapping", "from_normalised", "to_normalised"]
 
@@ -76,6 +77,11 @@ class Dataset:
         the whole record is one segment.
     source : str, optional
         File the record was read from, for messages.
+    extra : dict of str to ndarray
+        Other columns of the file, aligned with the samples.
+    report : ReadReport, optional
+        What the reader found (missing values, gaps, resampling); set by
+        :func:`~valvewatch.data.read_dataset`.
     """
 
     u: NDArray[np.float64]
@@ -89,6 +95,7 @@ class Dataset:
     segments: tuple[tuple[int, int], ...] = ()
     source: str | None = None
     extra: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    report: ReadReport | None = None
 
     def __post_init__(self) -> None:
         u = np.ascontiguousarray(self.u, dtype=np.float64)
