@@ -1,0 +1,66 @@
+"""Fault detection: residual of a free-run predictor, window energies, decision rules.
+
+The paper's Fig. 2: a model of the healthy valve runs in parallel with the valve; the
+energies of the input, the output and the residual over windows (160 samples by
+default) feed a decision rule that calls each window normal or faulty.
+
+Decision rules
+--------------
+:class:`SigmoidClassifier`
+    The paper's classifier of sigmoid neurons on ``(E_u, E_y, E_r)``; needs labelled
+    healthy and faulty windows.
+:class:`CommonThreshold`
+    One threshold on one energy (the paper: "even a common-threshold classifier would
+    have sufficed").
+:class:`OneClassThreshold`
+    A threshold on the residual energy calibrated on healthy windows only to a chosen
+    false-alarm rate with an order-statistic (conformal) guarantee.
+"""
+
+from ._base import DecisionRule, as_features
+from ._classifier import SigmoidClassifier
+from ._detector import RESTARTS, DetectionResult, detect, rule_from_dict, windowed_energies
+from ._energies import (
+    DEFAULT_WINDOW,
+    FEATURES,
+    WindowEnergies,
+    record_energies,
+    window_bounds,
+    window_energies,
+)
+from ._predictor import Predictor, free_run, residual, start_samples
+from ._thresholds import (
+    STATISTICS,
+    CommonThreshold,
+    ConformalThreshold,
+    OneClassThreshold,
+    conformal_threshold,
+    min_calibration_windows,
+)
+
+__all__ = [
+    "DEFAULT_WINDOW",
+    "FEATURES",
+    "RESTARTS",
+    "STATISTICS",
+    "CommonThreshold",
+    "ConformalThreshold",
+    "DecisionRule",
+    "DetectionResult",
+    "OneClassThreshold",
+    "Predictor",
+    "SigmoidClassifier",
+    "WindowEnergies",
+    "as_features",
+    "conformal_threshold",
+    "detect",
+    "free_run",
+    "min_calibration_windows",
+    "record_energies",
+    "residual",
+    "rule_from_dict",
+    "start_samples",
+    "window_bounds",
+    "window_energies",
+    "windowed_energies",
+]

@@ -1,0 +1,115 @@
+"""Running a predictor in parallel with a valve record: free-run prediction and residual.
+
+The detector needs one thing from a model: ``predict(u, y_init=..., mode="free-run")``,
+a recurrent prediction driven by the input alone and started from measured outputs.
+:class:`Predictor` states that contract, so the detection layer works with the paper's
+neural predictor (:class:`valvewatch.model.NarxPredictor`) and with anything else that
+honours it (the exact simulator, in the tests, is a "perfect predictor").
+
+How the recurrence is started
+-----------------------------
+At the start of every record (or every contiguous segment of a record, or every window
+with ``restart="window"``) the predictor is given the first measured outputs ``y[0:n0]``,
+``n0 = start_samples(predictor)`` (the output order ``na`` of a NARX model, 1 for the
+paper's valve), and from there it runs on its own: it sees the measured input and its own
+past predictions, never the measured output. The residual of the first ``n0`` samples is
+therefore zero by construction; they still count as samples of their window.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import DataError, ParameterError
+
+__all__ = ["Predictor", "free_run", "residual", "start_samples"]
+
+
+@runtime_checkable
+class Predictor(Protocol):
+    """What detection needs from a model of the healthy valve."""
+
+    def predict(
+        self, u: NDArray[np.float64], y_init: NDArray[np.float64] | None = ..., mode: str = ...
+    ) -> NDArray[np.float64]:
+        """Free-run prediction of the output for input ``u`` (shape ``(n,)`` or ``(b, n)``)."""
+        ...
+
+
+def start_samples(predictor: Predictor) -> int:
+    """Number of measured outputs that start the recurrence (the output order ``na``, >= 1)."""
+    for name in ("n_init_", "na_", "na"):
+        v = getattr(predictor, name, None)
+        if isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 1:
+            return int(v)
+    return 1
+
+
+def _check_pair(u: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    ua = np.asarray(u, dtype=np.float64)
+    ya = np.asarray(y, dtype=np.float64)
+    if ua.ndim not in (1, 2) or ua.shape[-1] == 0:
+        raise ParameterError(
+            "The 'u' argument must have shape (n_samples,) or (n_records, n_samples). "
+            f"Got shape {ua.shape}."
+        )
+    if ya.shape != ua.shape:
+        raise ParameterError(
+            f"The 'y' argument must have the shape of 'u' {ua.shape}. Got shape {ya.shape}."
+        )
+    if not (np.all(np.isfinite(ua)) and np.all(np.isfinite(ya))):
+        raise DataError("the input or the output contains NaN or infinite values")
+    return ua, ya
+
+
+def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+    """Free-run prediction of ``y`` from ``u``, started from the first measured outputs.
+
+    Parameters
+    ----------
+    predictor : Predictor
+        Model of the healthy valve.
+    u : array_like of shape (n_samples,) or (n_records, n_samples)
+        Valve input, normalised 0..1.
+    y : array_like of the shape of ``u``
+        Measured stem position, fraction of stroke; only ``y[..., :n0]`` is used
+        (see :func:`start_samples`).
+
+    Returns
+    -------
+    ndarray of the shape of ``u``
+        Predicted stem position, fraction of stroke.
+    """
+    ua, ya = _check_pair(u, y)
+    n0 = start_samples(predictor)
+    if ua.shape[-1] <= n0:
+        raise DataError(
+            f"a record of {ua.shape[-1]} samples is too short for a predictor that starts "
+            f"from {n0} measured outputs"
+        )
+    y_init = np.ascontiguousarray(ya[..., :n0])
+    yhat = np.asarray(predictor.predict(ua, y_init=y_init, mode="free-run"), dtype=np.float64)
+    if yhat.shape != ua.shape:
+        raise ParameterError(
+            f"The predictor returned shape {yhat.shape} for an input of shape {ua.shape}."
+        )
+    return yhat
+
+
+def residual(
+    predictor: Predictor, u: ArrayLike, y: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Residual ``r = y - yhat`` of the free-run predictor, and the prediction ``yhat``.
+
+    See :func:`free_run` for the arguments; returns ``(r, yhat)``, both of the shape of ``u``.
+    The first ``start_samples(predictor)`` samples of each record have ``r == 0``.
+    """
+    ua, ya = _check_pair(u, y)
+    yhat = free_run(predictor, ua, ya)
+    r = ya - yhat
+    n0 = start_samples(predictor)
+    r[..., :n0] = 0.0
+    return r, yhat
