@@ -9,7 +9,22 @@ from pathlib import Path
 from typing import NoReturn
 
 from .._errors import DataError
-from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, Dataset, read_dataset
+from ..data import (
+    DEFAULT_INPUT,
+    DEFAULT_MAX_GAP_SAMPLES,
+    DEFAULT_OUTPUT,
+    DEFAULT_TIME,
+    DUPLICATE_POLICIES,
+    LAYOUTS,
+    MAT_CHANNELS,
+    RESAMPLE_POLICIES,
+    UNIT_RANGES,
+    Dataset,
+    read_dataset,
+)
+
+#: Units accepted by --input-unit and --output-unit.
+UNITS = tuple(UNIT_RANGES)
 
 
 class UsageError(Exception):
@@ -86,57 +101,185 @@ def value_range(text: str) -> tuple[float, float]:
     return lo, hi
 
 
+def delimiter_text(text: str) -> str:
+    """``tab``, ``\\t``, ``comma``, ``semicolon`` or a single character."""
+    named = {"tab": "\t", "\\t": "\t", "comma": ",", "semicolon": ";", "space": " ", "pipe": "|"}
+    d = named.get(text.lower(), text)
+    if len(d) != 1 or d in "\r\n\"'":
+        raise argparse.ArgumentTypeError(
+            f"expected one character, 'tab', 'comma' or 'semicolon', got {text!r}"
+        )
+    return d
+
+
+def text_list(text: str) -> tuple[str, ...]:
+    """Comma-separated texts: ``"Bad Value,Frozen"``."""
+    return tuple(t.strip() for t in text.split(",") if t.strip())
+
+
 def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None:
-    """The column-mapping options of every command that reads a record."""
-    g = p.add_argument_group("data file layout (CSV or Parquet with a header)")
+    """The options that say how to read a record, shared by every command that reads one.
+
+    Layout (columns, units, ranges), file format details (delimiter, MATLAB variable)
+    and time handling (gaps, resampling, duplicates). :func:`load_record` reads them.
+    A command that wants ``--dt`` defines it itself.
+    """
+    g = p.add_argument_group(
+        "data file layout (CSV/TSV, Parquet or MATLAB; columns by name or 0-based position)"
+    )
     g.add_argument(
         "--input-col",
         default=DEFAULT_INPUT,
         metavar="NAME",
-        help=f"column of the valve input (default: {DEFAULT_INPUT})",
+        help=f"column (or tag, in a long table) of the valve input (default: {DEFAULT_INPUT})",
     )
     if output:
         g.add_argument(
             "--output-col",
             default=DEFAULT_OUTPUT,
             metavar="NAME",
-            help=f"column of the stem position (default: {DEFAULT_OUTPUT})",
+            help=f"column (or tag) of the stem position (default: {DEFAULT_OUTPUT})",
         )
     g.add_argument(
         "--time-col",
         default=DEFAULT_TIME,
         metavar="NAME",
-        help=f"column of the time in seconds (default: {DEFAULT_TIME}); without it give --dt",
+        help=f"column of the time: seconds or ISO 8601 date-times (default: {DEFAULT_TIME}, "
+        "else a column named time, timestamp, t, ...); without one give --dt",
     )
     g.add_argument(
         "--input-range",
         type=value_range,
-        default=(20.0, 100.0),
+        default=None,
         metavar="LO,HI",
-        help="input values that mean 0 and 100 %% of stroke demanded (default: 20,100 kPa; "
-        "e.g. 4,20 for mA, 0,100 for %%; HI < LO reverses the signal)",
+        help="input values that mean 0 and 100 %% of stroke demanded (default: from the unit: "
+        "20,100 kPa, 4,20 mA, 0,100 %%, 3,15 psi; HI < LO reverses the signal)",
+    )
+    g.add_argument(
+        "--input-unit",
+        choices=UNITS,
+        default=None,
+        help="unit of the input when the header does not say it (e.g. 'CV [%%]' says %%; "
+        "default: kPa)",
     )
     if output:
         g.add_argument(
             "--output-range",
             type=value_range,
-            default=(0.0, 1.0),
+            default=None,
             metavar="LO,HI",
-            help="position values that mean closed and fully stroked (default: 0,1; 0,100 for %%)",
+            help="position values that mean closed and fully stroked (default: from the unit: "
+            "0,1 fraction, 0,100 %%; 100,0 for a valve reported as %% closing)",
         )
+        g.add_argument(
+            "--output-unit",
+            choices=UNITS,
+            default=None,
+            help="unit of the position when the header does not say it (default: fraction)",
+        )
+    f = p.add_argument_group("data file format")
+    f.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default="auto",
+        help="wide: a column per signal; long: rows of tag, time, value (default: auto)",
+    )
+    f.add_argument("--tag-col", default=None, metavar="NAME", help="long layout: tag column")
+    f.add_argument("--value-col", default=None, metavar="NAME", help="long layout: value column")
+    f.add_argument(
+        "--quality-col",
+        default=None,
+        metavar="NAME",
+        help="long layout: quality column; rows that are not Good are missing",
+    )
+    f.add_argument(
+        "--delimiter",
+        type=delimiter_text,
+        default=None,
+        metavar="C",
+        help="field delimiter of a text file (default: comma, semicolon or tab, detected)",
+    )
+    f.add_argument(
+        "--decimal",
+        choices=(".", ","),
+        default=None,
+        help="decimal mark of a text file (default: detected)",
+    )
+    f.add_argument(
+        "--mat-var", default=None, metavar="NAME", help="MATLAB file: the variable to read"
+    )
+    f.add_argument(
+        "--mat-channels",
+        choices=MAT_CHANNELS,
+        default="auto",
+        help="MATLAB file: channels are the rows or the columns of the matrix (default: auto, "
+        "the shorter side)",
+    )
+    t = p.add_argument_group("time stamps, gaps and missing values")
+    t.add_argument(
+        "--max-gap",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="longest step between valid samples that is bridged, s; longer gaps split the "
+        f"record into segments (default: {DEFAULT_MAX_GAP_SAMPLES:g} sample times)",
+    )
+    t.add_argument(
+        "--resample",
+        choices=RESAMPLE_POLICIES,
+        default="linear",
+        help="value between samples when the stamps are irregular: linear interpolation or "
+        "the previous sample (default: linear)",
+    )
+    t.add_argument(
+        "--duplicates",
+        choices=DUPLICATE_POLICIES,
+        default="last",
+        help="rows with a repeated time stamp: keep the last, the first, their mean, or "
+        "refuse (default: last)",
+    )
+    t.add_argument(
+        "--missing-values",
+        type=text_list,
+        default=(),
+        metavar="TEXT,...",
+        help="more cell texts that mean no value (empty cells, NaN and historian statuses "
+        "such as Bad, I/O Timeout, Shutdown are already)",
+    )
+    t.add_argument(
+        "--time-format",
+        default=None,
+        metavar="FMT",
+        help="strftime format of date-times that are not ISO 8601 (e.g. '%%d.%%m.%%Y %%H:%%M:%%S')",
+    )
 
 
 def load_record(args: argparse.Namespace, path: str, *, require_output: bool = True) -> Dataset:
-    """Read the record at ``path`` with the command's layout options."""
+    """Read the record at ``path`` with the command's layout options (see ``add_data_options``)."""
     return read_dataset(
         path,
         input_col=args.input_col,
         output_col=getattr(args, "output_col", None),
         time_col=args.time_col,
-        input_range=args.input_range,
-        output_range=getattr(args, "output_range", (0.0, 1.0)),
+        input_range=getattr(args, "input_range", None),
+        output_range=getattr(args, "output_range", None),
         dt=getattr(args, "dt", None),
         require_output=require_output,
+        input_unit=getattr(args, "input_unit", None),
+        output_unit=getattr(args, "output_unit", None),
+        layout=getattr(args, "layout", "auto"),
+        tag_col=getattr(args, "tag_col", None),
+        value_col=getattr(args, "value_col", None),
+        quality_col=getattr(args, "quality_col", None),
+        delimiter=getattr(args, "delimiter", None),
+        decimal=getattr(args, "decimal", None),
+        mat_var=getattr(args, "mat_var", None),
+        mat_channels=getattr(args, "mat_channels", "auto"),
+        max_gap=getattr(args, "max_gap", None),
+        resample=getattr(args, "resample", "linear"),
+        duplicates=getattr(args, "duplicates", "last"),
+        missing_values=getattr(args, "missing_values", ()),
+        time_format=getattr(args, "time_format", None),
     )
 
 

@@ -1,0 +1,161 @@
+"""``valvewatch inspect``: read a data file with the mapping options and say what valvewatch sees."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import textwrap
+from typing import Any
+
+import numpy as np
+
+from ..data import Dataset
+from ._common import add_data_options, load_record, positive_float
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "inspect",
+        help="read a data file and show what valvewatch sees (samples, dt, ranges, gaps)",
+        description=textwrap.dedent(
+            """\
+            Read a data file exactly as train, detect and simulate --input would, with
+            the same layout options, and print what came out: format and layout, the
+            columns used, the number of samples and the sample time, each signal's
+            range in engineering units and normalised, missing cells and historian
+            status texts, repeated time stamps, resampling, gaps and segments. Use it
+            to check a historian export before training."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch inspect plant.csv --input-col "CV [%%]" --output-col "X [%%]"
+              valvewatch inspect export.csv --layout long --input-col FIC101.OP \\
+                  --output-col FIC101.ZT --dt 1 --json
+              valvewatch inspect OneHourTestData_ExampleII.mat --input-col 5 \\
+                  --output-col 6 --time-col 0 --input-unit %% --output-unit %%"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("data", metavar="DATA", help="data file (.csv, .tsv, .txt, .parquet, .mat)")
+    p.add_argument(
+        "--dt",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="sample time, s (default: the median step of the time column); a different "
+        "value resamples the record",
+    )
+    p.add_argument(
+        "--no-output",
+        action="store_true",
+        help="the file has only an input column (as for simulate --input)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_data_options(p, output=True)
+    p.set_defaults(func=run)
+
+
+def _stats(x: np.ndarray) -> dict[str, float]:
+    return {
+        "min": float(np.min(x)),
+        "max": float(np.max(x)),
+        "mean": float(np.mean(x)),
+        "std": float(np.std(x)),
+    }
+
+
+def summary(ds: Dataset) -> dict[str, Any]:
+    """What ``inspect --json`` prints: the read report plus signal statistics."""
+    assert ds.report is not None and ds.time_s is not None
+    out = ds.report.to_dict()
+    lengths = [b - a for a, b in ds.segments]
+    out["duration_s"] = float(ds.time_s[-1] - ds.time_s[0]) if ds.n_samples > 1 else 0.0
+    out["segment_lengths"] = {"count": len(lengths), "min": min(lengths), "max": max(lengths)}
+    out["input"] = {
+        "column": ds.input_name,
+        "range": [ds.input_map.low, ds.input_map.high],
+        "unit": ds.input_map.unit,
+        "engineering": _stats(ds.input_eng),
+        "normalised": _stats(ds.u),
+    }
+    if ds.y is not None:
+        out["output"] = {
+            "column": ds.output_name,
+            "range": [ds.output_map.low, ds.output_map.high],
+            "unit": ds.output_map.unit,
+            "engineering": _stats(ds.output_eng),
+            "normalised": _stats(ds.y),
+        }
+    return out
+
+
+def _signal_line(role: str, s: dict[str, Any]) -> str:
+    unit = f" {s['unit']}" if s["unit"] and s["unit"] != "fraction" else ""
+    e, n = s["engineering"], s["normalised"]
+    lo, hi = s["range"]
+    return (
+        f"  {role:<6} '{s['column']}': {e['min']:.4g}..{e['max']:.4g}{unit} "
+        f"(mean {e['mean']:.4g}, std {e['std']:.3g}); range {lo:g}..{hi:g}{unit} "
+        f"-> {n['min']:.3f}..{n['max']:.3f} normalised"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    ds = load_record(args, args.data, require_output=not args.no_output)
+    s = summary(ds)
+    if args.json:
+        print(json.dumps(s, indent=None, sort_keys=False))
+        return 0
+    r = ds.report
+    assert r is not None
+    how = r.file_format
+    if r.delimiter:
+        how += f", {r.delimiter}-separated, decimal '{r.decimal}'"
+    if r.header_line:
+        how += f", header on line {r.header_line}"
+    if r.skipped_lines:
+        how += f", lines {', '.join(map(str, r.skipped_lines))} skipped"
+    lines = [f"{r.source}: {how}; {r.layout} layout"]
+    t = f"time {r.time_kind}"
+    if r.time_start:
+        t += f" from {r.time_start}"
+    lines.append(
+        f"  {r.rows} rows -> {r.samples} samples at dt {r.dt:g} s ({r.dt_source}), "
+        f"{s['duration_s']:g} s; {t}"
+    )
+    lines.append(_signal_line("input", s["input"]))
+    if "output" in s:
+        lines.append(_signal_line("output", s["output"]))
+    if r.n_missing:
+        per = ", ".join(f"{k} {v}" for k, v in sorted(r.status_counts.items(), key=lambda x: -x[1]))
+        lines.append(f"  missing cells: {r.n_missing} ({per})")
+    else:
+        lines.append("  missing cells: none")
+    if r.rows_without_time:
+        lines.append(f"  rows without a time stamp: {r.rows_without_time} (dropped)")
+    lines.append(
+        f"  repeated time stamps: {r.duplicates}"
+        + (f" (kept {r.duplicate_policy})" if r.duplicates else "")
+    )
+    if r.resampled:
+        lines.append(
+            f"  resampled to {r.dt:g} s ({r.resample_policy}; steps up to {r.max_gap_s:g} s "
+            f"bridged): {r.filled} samples filled"
+        )
+    else:
+        lines.append("  resampled: no (the file's rows are the samples)")
+    seg = s["segment_lengths"]
+    if r.gaps:
+        shown = ", ".join(f"{a:g}..{b:g} s" for a, b in r.gaps[:5])
+        more = f", ... ({len(r.gaps)} in all)" if len(r.gaps) > 5 else ""
+        lines.append(
+            f"  segments: {seg['count']} ({seg['min']}..{seg['max']} samples); "
+            f"gaps at {shown}{more}"
+        )
+    else:
+        lines.append(f"  segments: 1 ({seg['max']} samples); no gaps")
+    for note in r.notes:
+        lines.append(f"  note: {note}")
+    print("\n".join(lines))
+    return 0
