@@ -1,4 +1,4 @@
-"""``valvewatch inspect``: read a data file with the mapping options and say what valvewatch sees."""
+"""``valvewatch inspect``: read a data file with the layout options, show what is seen."""
 
 from __future__ import annotations
 
