@@ -1,0 +1,298 @@
+"""Model files: one JSON document, arrays inline as lists, no pickle.
+
+Layout (``format_version`` 1)::
+
+    {
+      "format": "valvewatch-narx",
+      "format_version": 1,
+      "package_version": "0.1.0",
+      "orders": {"na": 1, "nb": 1, "nk": 1, "n_du": 0, "max_lag": 1,
+                 "regressors": ["u[k-1]", "y[k-1]"]},
+      "scaling": {"x_offset": [..d..], "x_scale": [..d..], "y_low": ., "y_high": .},
+      "n_sigmoids": N,
+      "weights": {"bias": ., "linear": [..d..],
+                  "sigmoid_out": [..N..], "sigmoid_bias": [..N..],
+                  "sigmoid_in": [[..d..] x N]},
+      "analysis": {...} or null,
+      "cv_curve": [[N, train_nrmse, val_nrmse], ...],
+      "training": {...},
+      "detector": {...} or null,
+      "estimator": {... constructor parameters ...}
+    }
+
+Floats are written with ``repr`` precision, so a loaded model predicts bit
+for bit what the saved one did.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .._errors import ModelFileError, ParameterError
+from ..training._through_time import Scaling
+from ._analysis import AnalysisResult
+from ._estimator import NarxPredictor
+from ._network import Orders, n_params
+
+__all__ = ["FORMAT", "FORMAT_VERSION", "load_model", "save_model"]
+
+FORMAT = "valvewatch-narx"
+FORMAT_VERSION = 1
+
+_ESTIMATOR_KEYS = (
+    "sigmoid_grid",
+    "n_init",
+    "max_iter",
+    "sweep_iter",
+    "prefit_iter",
+    "alpha",
+    "cv_tol",
+    "val_fraction",
+    "clip_margin",
+    "analysis",
+)
+
+
+def _floats(a: np.ndarray) -> list[Any]:
+    out: list[Any] = np.asarray(a, dtype=np.float64).tolist()
+    return out
+
+
+def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
+    """The JSON document of a fitted model."""
+    model._require_fitted()
+    o, s, n = model.orders_, model.scaling_, model.n_sigmoids_
+    d = o.n_regressors
+    th = model.theta_
+    units = th[1 + d :].reshape(n, 2 + d) if n else np.zeros((0, 2 + d))
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "package_version": __version__,
+        "orders": {
+            "na": o.na,
+            "nb": o.nb,
+            "nk": o.nk,
+            "n_du": o.n_du,
+            "max_lag": o.max_lag,
+            "regressors": o.names(),
+        },
+        "scaling": {
+            "x_offset": _floats(s.x_offset),
+            "x_scale": _floats(s.x_scale),
+            "y_low": float(s.y_low),
+            "y_high": float(s.y_high),
+        },
+        "n_sigmoids": n,
+        "weights": {
+            "bias": float(th[0]),
+            "linear": _floats(th[1 : 1 + d]),
+            "sigmoid_out": _floats(units[:, 0]),
+            "sigmoid_bias": _floats(units[:, 1]),
+            "sigmoid_in": _floats(units[:, 2:]),
+        },
+        "analysis": None if model.analysis_ is None else model.analysis_.to_dict(),
+        "cv_curve": [[int(a), float(b), float(c)] for a, b, c in model.cv_curve_],
+        "training": model.training_,
+        "detector": model.detector_,
+        "estimator": {
+            k: (list(getattr(model, k)) if k == "sigmoid_grid" else getattr(model, k))
+            for k in _ESTIMATOR_KEYS
+        },
+    }
+
+
+def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
+    """Write a fitted model to ``path`` (JSON), atomically.
+
+    Raises
+    ------
+    ParameterError
+        If ``detector_`` or ``training_`` hold something JSON cannot store.
+    """
+    doc = model_to_dict(model)
+    try:
+        text = json.dumps(doc, indent=1, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(
+            f"The model cannot be saved: 'detector_' and 'training_' must be JSON-serialisable "
+            f"with finite numbers ({exc})."
+        ) from None
+    p = Path(path)
+    fd, tmp = tempfile.mkstemp(
+        prefix=".tmp-", suffix=p.suffix, dir=p.parent if str(p.parent) else "."
+    )
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.write("\n")
+        os.replace(tmp, p)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return p
+
+
+class _Reader:
+    def __init__(self, doc: dict[str, Any], name: str) -> None:
+        self.doc = doc
+        self.name = name
+
+    def fail(self, what: str) -> ModelFileError:
+        return ModelFileError(f"{self.name}: {what}")
+
+    def get(self, obj: dict[str, Any], key: str, where: str = "") -> Any:
+        if not isinstance(obj, dict) or key not in obj:
+            raise self.fail(f"missing field '{where}{key}'")
+        return obj[key]
+
+    def integer(self, obj: dict[str, Any], key: str, where: str = "") -> int:
+        v = self.get(obj, key, where)
+        if not (isinstance(v, int) and not isinstance(v, bool)):
+            raise self.fail(f"field '{where}{key}' must be an integer, got {v!r}")
+        return v
+
+    def number(self, obj: dict[str, Any], key: str, where: str = "") -> float:
+        v = self.get(obj, key, where)
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)):
+            raise self.fail(f"field '{where}{key}' must be a finite number, got {v!r}")
+        return float(v)
+
+    def array(
+        self, obj: dict[str, Any], key: str, shape: tuple[int, ...], where: str = ""
+    ) -> np.ndarray:
+        v = self.get(obj, key, where)
+        try:
+            a = np.array(v, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise self.fail(f"field '{where}{key}' must be a numeric array") from None
+        if a.shape != shape:
+            raise self.fail(
+                f"field '{where}{key}' has shape {a.shape}, expected {shape} for this model's "
+                "orders and number of sigmoids"
+            )
+        if not np.all(np.isfinite(a)):
+            raise self.fail(f"field '{where}{key}' contains non-finite values")
+        return a
+
+
+def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
+    """Rebuild a fitted model from its JSON document, checking everything."""
+    if not isinstance(doc, dict):
+        raise ModelFileError(f"{name}: not a valvewatch model file (the JSON is not an object)")
+    r = _Reader(doc, name)
+    if doc.get("format") != FORMAT:
+        raise r.fail(
+            f"not a valvewatch model file (format {doc.get('format')!r}, expected {FORMAT!r})"
+        )
+    ver = doc.get("format_version")
+    if ver != FORMAT_VERSION:
+        raise r.fail(
+            f"model format version {ver!r} is not supported by valvewatch {__version__} "
+            f"(it reads version {FORMAT_VERSION}); retrain the model or use a matching release"
+        )
+    od = r.get(doc, "orders")
+    try:
+        orders = Orders(
+            na=r.integer(od, "na", "orders."),
+            nb=r.integer(od, "nb", "orders."),
+            nk=r.integer(od, "nk", "orders."),
+            n_du=r.integer(od, "n_du", "orders."),
+        )
+    except ParameterError as exc:
+        raise r.fail(f"bad regressor orders: {exc}") from None
+    d = orders.n_regressors
+    n = r.integer(doc, "n_sigmoids")
+    if not 0 <= n <= 10000:
+        raise r.fail(f"field 'n_sigmoids' must be 0..10000, got {n}")
+    sd = r.get(doc, "scaling")
+    x_off = r.array(sd, "x_offset", (d,), "scaling.")
+    x_scale = r.array(sd, "x_scale", (d,), "scaling.")
+    if np.any(x_scale <= 0):
+        raise r.fail("field 'scaling.x_scale' must be positive")
+    y_low = r.number(sd, "y_low", "scaling.")
+    y_high = r.number(sd, "y_high", "scaling.")
+    if not y_low < y_high:
+        raise r.fail("field 'scaling.y_low' must be below 'scaling.y_high'")
+    wd = r.get(doc, "weights")
+    bias = r.number(wd, "bias", "weights.")
+    linear = r.array(wd, "linear", (d,), "weights.")
+    v = r.array(wd, "sigmoid_out", (n,), "weights.")
+    c = r.array(wd, "sigmoid_bias", (n,), "weights.")
+    a = r.array(wd, "sigmoid_in", (n, d), "weights.") if n else np.zeros((0, d))
+    units = np.column_stack([v, c, a]) if n else np.zeros((0, 2 + d))
+    theta = np.concatenate([[bias], linear, units.ravel()])
+    assert theta.size == n_params(d, n)
+
+    est = doc.get("estimator") or {}
+    kwargs = {k: est[k] for k in _ESTIMATOR_KEYS if isinstance(est, dict) and k in est}
+    if "sigmoid_grid" in kwargs:
+        kwargs["sigmoid_grid"] = tuple(kwargs["sigmoid_grid"])
+    m = NarxPredictor(na=orders.na, nb=orders.nb, n_sigmoids=n, nk=orders.nk, n_du=orders.n_du)
+    for k, val in kwargs.items():
+        setattr(m, k, val)
+    m.orders_ = orders
+    m.scaling_ = Scaling(
+        x_offset=np.ascontiguousarray(x_off),
+        x_scale=np.ascontiguousarray(x_scale),
+        y_low=y_low,
+        y_high=y_high,
+    )
+    m.n_sigmoids_ = n
+    m.theta_ = np.ascontiguousarray(theta)
+    an = doc.get("analysis")
+    try:
+        m.analysis_ = None if an is None else AnalysisResult.from_dict(an)
+    except (KeyError, TypeError, ValueError, AttributeError):
+        raise r.fail("field 'analysis' is malformed") from None
+    curve = r.get(doc, "cv_curve")
+    try:
+        m.cv_curve_ = [(int(p[0]), float(p[1]), float(p[2])) for p in curve]
+    except (TypeError, ValueError, IndexError, KeyError):
+        raise r.fail("field 'cv_curve' must be a list of [N, train_error, val_error]") from None
+    tr = doc.get("training") or {}
+    if not isinstance(tr, dict):
+        raise r.fail("field 'training' must be an object")
+    m.training_ = tr
+    det = doc.get("detector")
+    if det is not None and not isinstance(det, dict):
+        raise r.fail("field 'detector' must be an object or null")
+    m.detector_ = det
+    return m
+
+
+def load_model(path: str | os.PathLike[str]) -> NarxPredictor:
+    """Read a model file written by :meth:`NarxPredictor.save`.
+
+    Raises
+    ------
+    ModelFileError
+        If the file is missing, not JSON, of another format or format version,
+        or its arrays do not have the shapes its orders imply.
+    """
+    p = Path(path)
+    name = str(path)
+    if not p.exists():
+        raise ModelFileError(f"{name}: no such model file")
+    if p.is_dir():
+        raise ModelFileError(f"{name}: is a folder, not a model file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelFileError(f"{name}: cannot read the model file ({type(exc).__name__})") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ModelFileError(
+            f"{name}: not a valvewatch model file (invalid JSON at line {exc.lineno})"
+        ) from None
+    return model_from_dict(doc, name)

@@ -1,0 +1,129 @@
+"""Output-error residuals and their Jacobian through the recurrence (forward sensitivities)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._records import Records
+from ._recurrence import Orders, forward, n_params
+
+__all__ = ["OutputError", "Scaling"]
+
+
+@dataclass(frozen=True, eq=False)
+class Scaling:
+    """Standardisation of the regressors and the output clip range.
+
+    Attributes
+    ----------
+    x_offset, x_scale : ndarray of shape (d,)
+        ``xs = (x - x_offset) / x_scale``.
+    y_low, y_high : float
+        Output clip range (normalised units).
+    """
+
+    x_offset: NDArray[np.float64]
+    x_scale: NDArray[np.float64]
+    y_low: float
+    y_high: float
+
+
+class OutputError:
+    """Residuals ``yhat - y`` of the predictor over records, with ``d r / d theta``.
+
+    In free-run mode (the default) the predictions run through the recurrence
+    from each segment's measured initial state, and the Jacobian is the forward
+    sensitivity propagated through time; in one-step mode the lagged outputs
+    are the measured ones (series-parallel / equation-error training).
+
+    Parameters
+    ----------
+    records : Records
+        Training data.
+    orders : Orders
+        Regressor orders.
+    scaling : Scaling
+        Regressor standardisation and output clip.
+    n_sigmoids : int
+        Number of sigmoid units.
+    free_run : bool
+        Output error through the recurrence (True) or one-step error (False).
+    alpha : float
+        Weight decay on the sigmoid-unit parameters: the residual vector is
+        extended by ``sqrt(alpha * m) * theta_sigmoid`` so that the cost is
+        ``sum(e**2) + alpha * m * ||theta_sigmoid||**2`` (``m`` scored samples).
+    """
+
+    def __init__(
+        self,
+        records: Records,
+        orders: Orders,
+        scaling: Scaling,
+        n_sigmoids: int,
+        *,
+        free_run: bool = True,
+        alpha: float = 0.0,
+    ) -> None:
+        self.records = records
+        self.orders = orders
+        self.scaling = scaling
+        self.n_sigmoids = int(n_sigmoids)
+        self.free_run = bool(free_run)
+        self.alpha = float(alpha)
+        d = orders.n_regressors
+        self.n_params = n_params(d, self.n_sigmoids)
+        self.mask = records.scored(orders.max_lag)
+        self.m = int(self.mask.sum())
+        self._yhat = np.empty(records.n_samples)
+        self._sens = np.empty((records.n_samples, self.n_params))
+        self._first_sig = 1 + d
+
+    def predict(self, theta: NDArray[np.float64], with_jac: bool = False) -> NDArray[np.float64]:
+        """Predictions over all samples (the initial states are copies of ``y``)."""
+        o, s, rec = self.orders, self.scaling, self.records
+        forward(
+            theta,
+            rec.u,
+            rec.y,
+            rec.starts,
+            rec.stops,
+            o.na,
+            o.nb,
+            o.nk,
+            o.n_du,
+            s.x_offset,
+            s.x_scale,
+            s.y_low,
+            s.y_high,
+            self.n_sigmoids,
+            self.free_run,
+            with_jac,
+            self._yhat,
+            self._sens,
+        )
+        return self._yhat
+
+    def __call__(
+        self, theta: NDArray[np.float64], jac: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        theta = np.ascontiguousarray(theta, dtype=np.float64)
+        yhat = self.predict(theta, with_jac=jac)
+        r = yhat[self.mask] - self.records.y[self.mask]
+        J = self._sens[self.mask] if jac else np.empty((0, 0))
+        if self.alpha > 0 and self.n_sigmoids > 0:
+            w = np.sqrt(self.alpha * self.m)
+            r = np.concatenate([r, w * theta[self._first_sig :]])
+            if jac:
+                extra = np.zeros((self.n_params - self._first_sig, self.n_params))
+                extra[:, self._first_sig :] = w * np.eye(self.n_params - self._first_sig)
+                J = np.vstack([J, extra])
+        return r, J
+
+    def rms(self, theta: NDArray[np.float64]) -> float:
+        """Root-mean-square prediction error over the scored samples."""
+        yhat = self.predict(np.ascontiguousarray(theta, dtype=np.float64))
+        e = yhat[self.mask] - self.records.y[self.mask]
+        return float(np.sqrt(np.mean(e * e)))

@@ -1,0 +1,142 @@
+"""NarxPredictor: fit, predict, file round trip, known answers."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from valvewatch import ModelFileError, NotFittedError, ParameterError
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.model import NarxPredictor, load_model
+from valvewatch.valve import simulate
+
+
+def _valve(seed: int, n: int = 1500, noise: float = 0.002) -> tuple[np.ndarray, np.ndarray]:
+    g = np.random.default_rng(seed)
+    u = band_limited_uniform(n, rng=g)
+    return u, simulate(u, noise_std=noise, rng=g)
+
+
+@pytest.fixture(scope="module")
+def valve_model() -> NarxPredictor:
+    u, y = _valve(1)
+    uv, yv = _valve(2)
+    return NarxPredictor(sigmoid_grid=(0, 4, 8), n_init=2, rng=0).fit(u, y, uv, yv)
+
+
+def _nrmse(y: np.ndarray, yhat: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((y - yhat) ** 2)) / np.std(y))
+
+
+def test_valve_free_run_is_accurate_and_linear_dominates(valve_model: NarxPredictor) -> None:
+    ut, yt = _valve(3)
+    yhat = valve_model.predict(ut, y_init=yt[0])
+    assert _nrmse(yt, yhat) < 0.03
+    assert valve_model.analysis_ is not None
+    assert valve_model.analysis_.rows[0].family == "linear"
+    assert "linear" in valve_model.analysis_.dominant
+    assert valve_model.n_sigmoids_ in (0, 4, 8)
+    assert [p[0] for p in valve_model.cv_curve_] == [0, 4, 8]
+    # a nonlinear model beats the linear one on this valve
+    assert valve_model.cv_curve_[-1][2] < 0.5 * valve_model.cv_curve_[0][2]
+
+
+def test_batch_free_run_equals_row_by_row(valve_model: NarxPredictor) -> None:
+    ut, yt = _valve(4, n=640)
+    u = ut.reshape(4, 160)
+    y0 = yt.reshape(4, 160)[:, :1]
+    batch = valve_model.predict(u, y_init=y0)
+    rows = np.vstack([valve_model.predict(u[i], y_init=y0[i]) for i in range(4)])
+    np.testing.assert_array_equal(batch, rows)
+    assert batch.shape == (4, 160)
+    np.testing.assert_array_equal(batch[:, 0], y0[:, 0])
+
+
+def test_default_initial_state_is_first_input(valve_model: NarxPredictor) -> None:
+    u = np.full(50, 0.6)
+    yhat = valve_model.predict(u)
+    assert yhat[0] == 0.6
+    # held input at the start of the record: the model stays near rest
+    assert np.max(np.abs(yhat - 0.6)) < 0.05
+
+
+def test_one_step_uses_measured_output(valve_model: NarxPredictor) -> None:
+    ut, yt = _valve(5, n=400)
+    one = valve_model.predict(ut, yt, mode="one-step")
+    free = valve_model.predict(ut, yt)
+    assert one[0] == yt[0]
+    assert _nrmse(yt, one) < _nrmse(yt, free) + 1e-12
+    with pytest.raises(ParameterError, match="one-step"):
+        valve_model.predict(ut, mode="one-step")
+
+
+def test_save_load_gives_identical_predictions(valve_model: NarxPredictor, tmp_path) -> None:
+    valve_model.detector_ = {"threshold": 0.123, "window": 160}
+    path = tmp_path / "m.json"
+    valve_model.save(path)
+    m2 = load_model(path)
+    ut, _ = _valve(6, n=500)
+    np.testing.assert_array_equal(m2.predict(ut), valve_model.predict(ut))
+    assert m2.detector_ == {"threshold": 0.123, "window": 160}
+    assert m2.cv_curve_ == valve_model.cv_curve_
+    assert m2.analysis_ == valve_model.analysis_
+    assert m2.n_sigmoids_ == valve_model.n_sigmoids_
+    valve_model.detector_ = None
+
+
+def test_load_rejects_bad_files(valve_model: NarxPredictor, tmp_path) -> None:
+    path = tmp_path / "m.json"
+    valve_model.save(path)
+    doc = json.loads(path.read_text())
+    with pytest.raises(ModelFileError, match="no such"):
+        load_model(tmp_path / "missing.json")
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(ModelFileError, match="invalid JSON"):
+        load_model(tmp_path / "bad.json")
+    doc2 = dict(doc, format_version=99)
+    (tmp_path / "v.json").write_text(json.dumps(doc2))
+    with pytest.raises(ModelFileError, match="version 99"):
+        load_model(tmp_path / "v.json")
+    doc3 = json.loads(json.dumps(doc))
+    doc3["weights"]["linear"] = [1.0]
+    (tmp_path / "s.json").write_text(json.dumps(doc3))
+    with pytest.raises(ModelFileError, match=r"weights\.linear.*shape"):
+        load_model(tmp_path / "s.json")
+
+
+def test_linear_system_is_recovered() -> None:
+    g = np.random.default_rng(0)
+    u = band_limited_uniform(2000, rng=g)
+    y = np.empty_like(u)
+    y[0] = 0.5
+    for k in range(1, u.size):
+        y[k] = 0.8 * y[k - 1] + 0.2 * u[k - 1]
+    m = NarxPredictor(n_sigmoids=0, n_init=1, analysis=False, rng=0).fit(u, y)
+    s = m.scaling_
+    w = m.theta_[1:3] / s.x_scale
+    b = m.theta_[0] - np.sum(w * s.x_offset)
+    np.testing.assert_allclose(w, [0.2, 0.8], atol=1e-6)
+    assert abs(b) < 1e-6
+
+
+def test_free_run_stays_bounded(valve_model: NarxPredictor) -> None:
+    g = np.random.default_rng(9)
+    u = g.uniform(-0.5, 1.5, size=(20, 300))  # even outside the training range
+    yhat = valve_model.predict(u)
+    s = valve_model.scaling_
+    assert np.all(np.isfinite(yhat))
+    assert np.all((yhat >= s.y_low) & (yhat <= s.y_high))
+
+
+def test_unfitted_and_bad_parameters() -> None:
+    with pytest.raises(NotFittedError):
+        NarxPredictor().predict(np.zeros(10))
+    u, y = _valve(1, n=300)
+    with pytest.raises(ParameterError, match="n_sigmoids"):
+        NarxPredictor(n_sigmoids=-1).fit(u, y)
+    with pytest.raises(ParameterError, match="'na'"):
+        NarxPredictor(na=0).fit(u, y)
+    with pytest.raises(ParameterError, match="same shapes"):
+        NarxPredictor().fit(u, y[:-1])
