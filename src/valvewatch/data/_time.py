@@ -37,7 +37,7 @@ __all__ = ["Grid", "ParsedTime", "dedupe", "parse_time", "regularise", "runs"]
 
 DUPLICATE_POLICIES = ("last", "first", "mean", "error")
 RESAMPLE_POLICIES = ("linear", "previous")
-_TZ = re.compile(r"(Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
+_TZ = re.compile(r"(?:Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
 _REGULAR_TOL = 1e-3
 
 
