@@ -18,6 +18,7 @@ Decision rules
 """
 
 from ._base import DecisionRule, as_features
+from ._calibration import calibrate_one_class_rule, detector_config, rule_from_config
 from ._classifier import SigmoidClassifier
 from ._detector import RESTARTS, DetectionResult, detect, rule_from_dict, windowed_energies
 from ._energies import (
@@ -52,12 +53,15 @@ __all__ = [
     "SigmoidClassifier",
     "WindowEnergies",
     "as_features",
+    "calibrate_one_class_rule",
     "conformal_threshold",
     "detect",
+    "detector_config",
     "free_run",
     "min_calibration_windows",
     "record_energies",
     "residual",
+    "rule_from_config",
     "rule_from_dict",
     "start_samples",
     "window_bounds",

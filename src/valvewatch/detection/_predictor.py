@@ -18,7 +18,7 @@ therefore zero by construction; they still count as samples of their window.
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +33,11 @@ class Predictor(Protocol):
     """What detection needs from a model of the healthy valve."""
 
     def predict(
-        self, u: NDArray[np.float64], y_init: NDArray[np.float64] | None = ..., mode: str = ...
+        self,
+        u: NDArray[np.float64],
+        *,
+        y_init: NDArray[np.float64] | None = ...,
+        mode: Literal["free-run"] = ...,
     ) -> NDArray[np.float64]:
         """Free-run prediction of the output for input ``u`` (shape ``(n,)`` or ``(b, n)``)."""
         ...

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
+from scipy import special
 
 from .._errors import ModelFileError, ParameterError, check_param
 from ._base import DecisionRule, as_features, check_labels
@@ -79,7 +79,10 @@ class ConformalThreshold:
         self.confidence = confidence
         a, b = n + 1 - k, k
         self.expected_far = a / (n + 1)
-        self.far_interval = (float(stats.beta.ppf(0.025, a, b)), float(stats.beta.ppf(0.975, a, b)))
+        self.far_interval = (
+            float(special.betaincinv(a, b, 0.025)),
+            float(special.betaincinv(a, b, 0.975)),
+        )
 
 
 def _check_alpha(alpha: object) -> float:
@@ -143,7 +146,7 @@ def conformal_threshold(
         k = math.ceil((n + 1) * (1.0 - alpha))
     else:
         ks = np.arange(1, n + 1)
-        ok_k = stats.beta.cdf(alpha, n + 1 - ks, ks) >= confidence
+        ok_k = special.betainc(n + 1 - ks, ks, alpha) >= confidence
         k = int(ks[np.argmax(ok_k)])
     k = min(max(k, 1), n)
     return ConformalThreshold(s[k - 1], k, n, alpha, confidence)
@@ -192,6 +195,7 @@ class OneClassThreshold(DecisionRule):
         self.confidence = confidence
         self.calibration_: ConformalThreshold | None = None
         self.scale_: tuple[float, float] | None = None
+        self.calibration_step_: int | None = None
 
     def _check_params(self) -> None:
         _check_alpha(self.false_alarm_rate)

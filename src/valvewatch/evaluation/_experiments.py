@@ -22,7 +22,7 @@ import logging
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -115,7 +115,7 @@ class PaperSetup:
     train_samples: int = 3000
     validation_samples: int = 3000
     window: int = 160
-    n_sigmoids: int | str = "auto"
+    n_sigmoids: int | Literal["auto"] = "auto"
 
     def describe(self) -> dict[str, Any]:
         d = asdict(self)
@@ -423,6 +423,7 @@ class SmallFaultsResult:
     setup: PaperSetup
     predictor: dict[str, Any]
     elapsed_s: float
+    roc: dict[str, RocCurve] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -439,6 +440,7 @@ class SmallFaultsResult:
             "interval": "95 % Wilson",
             "setup": self.setup.describe(),
             "predictor": self.predictor,
+            "roc_auc_one_class": {k: v.auc for k, v in self.roc.items()},
             "elapsed_s": self.elapsed_s,
         }
 
@@ -488,13 +490,17 @@ def small_faults(
     }
     progress(f"false-alarm check on {healthy_windows} fresh healthy trials")
     fresh = simulate_trials(healthy_windows, 0, None, rng=streams[1], **kw)  # type: ignore[arg-type]
-    far = rate(oc.predict(trial_energies(predictor, fresh)))
+    healthy_scores = oc.score(trial_energies(predictor, fresh))
+    far = rate(healthy_scores > oc.threshold_)
     rows = []
+    rocs = {}
     for i, fault in enumerate(faults):
         label = fault_label(fault, setup.params)
         progress(f"{label}: {trials} faulty trials")
         ft = simulate_trials(0, trials, fault, rng=streams[2 + i], **kw)  # type: ignore[arg-type]
-        rows.append(SmallFaultRow(fault, label, rate(oc.predict(trial_energies(predictor, ft)))))
+        scores = oc.score(trial_energies(predictor, ft))
+        rows.append(SmallFaultRow(fault, label, rate(scores > oc.threshold_)))
+        rocs[label] = roc_curve(healthy_scores, scores)
     return SmallFaultsResult(
         rows=tuple(rows),
         false_alarm=far,
@@ -503,6 +509,7 @@ def small_faults(
         setup=setup,
         predictor=predictor_info or {},
         elapsed_s=time.perf_counter() - t0,
+        roc=rocs,
     )
 
 

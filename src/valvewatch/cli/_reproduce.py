@@ -1,0 +1,397 @@
+"""``valvewatch reproduce``: the paper's Table 1, Figs. 3 and 5, and the small-fault study."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from pathlib import Path
+from typing import Any
+
+from .. import report
+from .._errors import ParameterError
+from ..detection import STATISTICS, Predictor
+from ..evaluation import (
+    PaperSetup,
+    SmallFaultsResult,
+    Table1Result,
+    fig3_data,
+    fig5_data,
+    small_faults,
+    table1,
+    train_paper_predictor,
+)
+from ..model import load_model
+from ..report import dumps, write_json
+from ._common import (
+    VWArgumentParser,
+    check_output_path,
+    info,
+    nonneg_int,
+    positive_int,
+)
+
+_SETUP_TEXT = (
+    "the paper's valve (Ts 2 s, Tc 1 s, Coulomb friction 5 %, 20..100 kPa, dt 0.1 s, "
+    "position noise std 0.002)"
+)
+
+
+def _open_fraction(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}")
+    return v
+
+
+def _even(text: str) -> int:
+    v = positive_int(text)
+    if v < 2 or v % 2:
+        raise argparse.ArgumentTypeError(
+            f"expected an even number >= 2 (half normal, half faulty), got {text!r}"
+        )
+    return v
+
+
+def _common(p: argparse.ArgumentParser, *, out_help: str) -> None:
+    p.add_argument(
+        "--seed",
+        type=nonneg_int,
+        default=0,
+        metavar="N",
+        help="seed of the training data, the trials and every random choice (default: 0)",
+    )
+    p.add_argument(
+        "--model",
+        default=None,
+        metavar="MODEL",
+        help="use this trained model file instead of training the predictor on "
+        "simulated healthy data",
+    )
+    p.add_argument("--out", default=None, metavar="FILE", help=out_help)
+    p.add_argument("--force", action="store_true", help="replace FILE if it exists")
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's Table 1, Fig. 3 and Fig. 5, and the small-fault study",
+        description=textwrap.dedent(
+            f"""\
+            Reproduce the paper's results on {_SETUP_TEXT}. Unless --model is given,
+            the predictor is first trained on 3000 samples of healthy band-limited
+            random data (and validated on 3000 more), seeded by --seed."""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    what = p.add_subparsers(dest="experiment", metavar="EXPERIMENT", parser_class=VWArgumentParser)
+    what.required = True
+
+    t = what.add_parser(
+        "table1",
+        help="success rates of fault detection, as the paper's Table 1",
+        description=textwrap.dedent(
+            """\
+            The paper's Table 1 protocol: for each fault (friction 5 % -> 10 %, -5 kPa
+            and -8 kPa input pressure offsets) N scored trials, half on the normal and
+            half on the faulty valve, each a 160-sample band-limited random input. The
+            paper's classifier of sigmoid neurons on (E_u, E_y, E_r) and the common
+            threshold are trained per fault on separate labelled trials; the one-class
+            rule is calibrated on separate healthy trials only. Prints fault, trials,
+            success rate with its 95 % Wilson interval for each rule, and the paper's
+            numbers (100 %, 99 %, 100 %)."""
+        ),
+        epilog="example:\n  valvewatch reproduce table1 --trials 1000 --seed 1 --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _common(t, out_help="also write the JSON result to FILE")
+    t.add_argument(
+        "--trials",
+        type=_even,
+        default=100,
+        metavar="N",
+        help="scored trials per fault, half normal and half faulty (default: 100, the paper's)",
+    )
+    t.add_argument(
+        "--train-trials",
+        type=_even,
+        default=200,
+        metavar="N",
+        help="separate labelled trials per fault for the classifier (default: 200)",
+    )
+    t.add_argument(
+        "--calibration-windows",
+        type=positive_int,
+        default=5000,
+        metavar="N",
+        help="healthy trials the one-class rule is calibrated on (default: 5000)",
+    )
+    t.add_argument(
+        "--false-alarm-rate",
+        type=_open_fraction,
+        default=0.001,
+        metavar="A",
+        help="false-alarm rate of the one-class rule (default: 0.001; at 0.01 a balanced "
+        "success rate cannot exceed about 99.5 %%)",
+    )
+    t.add_argument(
+        "--statistic",
+        choices=STATISTICS,
+        default="residual",
+        help="statistic of the one-class rule (default: residual energy)",
+    )
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    t.set_defaults(func=run_table1)
+
+    s = what.add_parser(
+        "small-faults",
+        help="detection of faults smaller than the paper's by the one-class rule",
+        description=textwrap.dedent(
+            """\
+            Detection rates of friction 5 % -> 6 %, -1 kPa and -2 kPa input offsets by
+            the one-class rule (residual-energy threshold calibrated on healthy trials
+            only) at a chosen false-alarm rate (default 1 %), each on N faulty 160-sample
+            trials, and the false-alarm rate measured on fresh healthy trials, all with
+            95 % Wilson intervals."""
+        ),
+        epilog="example:\n  valvewatch reproduce small-faults --trials 2000 --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _common(s, out_help="also write the JSON result to FILE")
+    s.add_argument(
+        "--trials",
+        type=positive_int,
+        default=1000,
+        metavar="N",
+        help="faulty trials per fault (default: 1000)",
+    )
+    s.add_argument(
+        "--healthy-windows",
+        type=positive_int,
+        default=5000,
+        metavar="N",
+        help="fresh healthy trials for the false-alarm check (default: 5000)",
+    )
+    s.add_argument(
+        "--calibration-windows",
+        type=positive_int,
+        default=5000,
+        metavar="N",
+        help="healthy trials the rule is calibrated on (default: 5000)",
+    )
+    s.add_argument(
+        "--false-alarm-rate",
+        type=_open_fraction,
+        default=0.01,
+        metavar="A",
+        help="false-alarm rate the rule is calibrated to (default: 0.01)",
+    )
+    s.add_argument(
+        "--confidence",
+        type=_open_fraction,
+        default=None,
+        metavar="C",
+        help="hold the rate with this probability for the calibration set (e.g. "
+        "0.95) instead of on average",
+    )
+    s.add_argument(
+        "--statistic",
+        choices=STATISTICS,
+        default="residual",
+        help="statistic of the one-class rule (default: residual energy)",
+    )
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.set_defaults(func=run_small_faults)
+
+    f3 = what.add_parser(
+        "fig3",
+        help="PNG of the signal energies of random signals, normal vs friction 10 %",
+        description="The paper's Fig. 3: energies (E_u, E_y, E_r) of random 160-sample "
+        "signals of the normal valve and of the valve with friction increased from 5 % to "
+        "10 %, as a 3-D scatter and two projections.",
+    )
+    _common(f3, out_help="PNG file to write (default: fig3.png)")
+    f3.add_argument(
+        "--signals",
+        type=_even,
+        default=60,
+        metavar="N",
+        help="random signals, half normal, half faulty (default: 60)",
+    )
+    f3.set_defaults(func=run_fig3)
+
+    f5 = what.add_parser(
+        "fig5",
+        help="PNG of the prediction against the valve output on random validation data",
+        description="The paper's Fig. 5: free-run prediction of the trained network against "
+        "the valve output on a fresh band-limited random validation record.",
+    )
+    _common(f5, out_help="PNG file to write (default: fig5.png)")
+    f5.add_argument(
+        "--samples",
+        type=positive_int,
+        default=600,
+        metavar="N",
+        help="samples of the validation record (default: 600, 60 s)",
+    )
+    f5.set_defaults(func=run_fig5)
+
+
+def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
+    """The model of ``--model``, or the paper's predictor trained with ``--seed``."""
+    if args.model:
+        m = load_model(args.model)
+        tr = getattr(m, "training_", {}) or {}
+        return m, {
+            "model": args.model,
+            "n_sigmoids": getattr(m, "n_sigmoids_", None),
+            "validation_nrmse": tr.get("val_nrmse"),
+        }
+    return train_paper_predictor(PaperSetup(), seed=args.seed, progress=lambda t: info(args, t))
+
+
+def _out_json(args: argparse.Namespace, obj: dict[str, Any]) -> None:
+    if args.out:
+        p = check_output_path(args.out, force=args.force)
+        write_json(obj, p)
+        info(args, f"wrote {p}")
+
+
+def _pct(r: Any) -> str:
+    return f"{100 * r.value:5.1f} % ({100 * r.low:5.1f}-{100 * r.high:5.1f})"
+
+
+def format_table1(res: Table1Result) -> str:
+    """The reproduced Table 1 as text."""
+    far = res.one_class["false_alarm_rate"]
+    head = (
+        f"{'fault':<22}{'trials':>7}  {'sigmoid classifier':<24}{'common threshold':<24}"
+        f"{f'one-class ({100 * far:g} % FA)':<24}{'paper':>6}"
+    )
+    lines = [
+        f"Table 1: success rate of fault detection on {_SETUP_TEXT}; seed {res.seed}",
+        "",
+        head,
+        "-" * len(head),
+    ]
+    for r in res.rows:
+        paper = f"{100 * r.paper:.0f} %" if r.paper == r.paper else "-"
+        lines.append(
+            f"{r.label:<22}{r.trials:>7}  {_pct(r.classifier):<24}{_pct(r.threshold):<24}"
+            f"{_pct(r.one_class):<24}{paper:>6}"
+        )
+    p = res.predictor
+    nrmse = p.get("validation_nrmse")
+    lines += [
+        "",
+        "success rate = correct verdicts / trials (half normal, half faulty), 95 % Wilson "
+        "interval in brackets",
+        f"classifier and common threshold trained on {res.train_trials} separate trials per "
+        f"fault; one-class rule calibrated on {res.one_class['calibration_windows']} healthy "
+        f"trials only (threshold E_r > {res.one_class['threshold']:.4g})",
+        f"predictor: {p.get('n_sigmoids')} sigmoid units"
+        + (f", validation free-run NRMSE {nrmse:.4f}" if nrmse is not None else "")
+        + (f", trained in {p['train_time_s']:.1f} s" if "train_time_s" in p else "")
+        + (f" (seed {p['seed']})" if "seed" in p else ""),
+    ]
+    return "\n".join(lines)
+
+
+def format_small_faults(res: SmallFaultsResult) -> str:
+    """The small-fault table as text."""
+    oc = res.one_class
+    head = f"{'fault':<22}{'faulty trials':>14}  {'detection rate':<24}"
+    lines = [
+        f"Small faults, one-class rule at {100 * oc['false_alarm_rate']:g} % false alarms "
+        f"(statistic: {oc['statistic']}); {_SETUP_TEXT}; seed {res.seed}",
+        "",
+        head,
+        "-" * len(head),
+    ]
+    for r in res.rows:
+        lines.append(f"{r.label:<22}{r.detection.n:>14}  {_pct(r.detection):<24}")
+    fa = res.false_alarm
+    lo, hi = oc["false_alarm_rate_interval"]
+    lines += [
+        "",
+        f"false-alarm check: {fa.successes} of {fa.n} fresh healthy windows flagged = "
+        f"{_pct(fa)} (target {100 * oc['false_alarm_rate']:g} %)",
+        f"calibration: {oc['calibration_windows']} healthy trials, threshold rank "
+        f"{oc['rank']}, E_r > {oc['threshold']:.4g}; this threshold's false-alarm rate lies "
+        f"in {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability",
+    ]
+    return "\n".join(lines)
+
+
+def run_table1(args: argparse.Namespace) -> int:
+    model, pinfo = get_predictor(args)
+    res = table1(
+        model,
+        trials=args.trials,
+        train_trials=args.train_trials,
+        calibration_windows=args.calibration_windows,
+        false_alarm_rate=args.false_alarm_rate,
+        statistic=args.statistic,
+        seed=args.seed,
+        predictor_info=pinfo,
+        progress=lambda t: info(args, t),
+    )
+    d = res.to_dict()
+    _out_json(args, d)
+    print(dumps(d) if args.json else format_table1(res))
+    return 0
+
+
+def run_small_faults(args: argparse.Namespace) -> int:
+    model, pinfo = get_predictor(args)
+    res = small_faults(
+        model,
+        trials=args.trials,
+        calibration_windows=args.calibration_windows,
+        healthy_windows=args.healthy_windows,
+        false_alarm_rate=args.false_alarm_rate,
+        statistic=args.statistic,
+        confidence=args.confidence,
+        seed=args.seed,
+        predictor_info=pinfo,
+        progress=lambda t: info(args, t),
+    )
+    d = res.to_dict()
+    _out_json(args, d)
+    print(dumps(d) if args.json else format_small_faults(res))
+    return 0
+
+
+def _png(args: argparse.Namespace, default: str) -> Path:
+    path = args.out or default
+    if Path(path).suffix.lower() != ".png":
+        raise ParameterError(f"--out {path}: the figure file must end in .png")
+    return check_output_path(path, force=args.force)
+
+
+def run_fig3(args: argparse.Namespace) -> int:
+    out = _png(args, "fig3.png")
+    model, _ = get_predictor(args)
+    data = fig3_data(model, signals=args.signals, seed=args.seed)
+    report.plot_fig3(data, out)
+    rn, rf = data.normal.residual, data.faulty.residual
+    print(
+        f"wrote {out}: energies of {args.signals} random signals, normal vs {data.label}; "
+        f"residual energy normal {rn.min():.3g}..{rn.max():.3g}, "
+        f"faulty {rf.min():.3g}..{rf.max():.3g}"
+    )
+    return 0
+
+
+def run_fig5(args: argparse.Namespace) -> int:
+    out = _png(args, "fig5.png")
+    model, _ = get_predictor(args)
+    data = fig5_data(model, samples=args.samples, seed=args.seed)
+    report.plot_fig5(data, out)
+    print(
+        f"wrote {out}: {args.samples} validation samples, free-run NRMSE {data.nrmse:.4f}, "
+        f"fit {data.fit_percent:.1f} %"
+    )
+    return 0
