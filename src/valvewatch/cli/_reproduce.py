@@ -55,6 +55,17 @@ def _even(text: str) -> int:
     return v
 
 
+def _warmup(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--warmup",
+        type=nonneg_int,
+        default=50,
+        metavar="N",
+        help="samples of operation before each trial, not scored, so the stem starts where "
+        "operation left it (default: 50; 0 starts it exactly at its first demand)",
+    )
+
+
 def _common(p: argparse.ArgumentParser, *, out_help: str) -> None:
     p.add_argument(
         "--seed",
@@ -142,6 +153,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         default="residual",
         help="statistic of the one-class rule (default: residual energy)",
     )
+    _warmup(t)
     t.add_argument("--json", action="store_true", help="print one JSON object")
     t.set_defaults(func=run_table1)
 
@@ -202,6 +214,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         default="residual",
         help="statistic of the one-class rule (default: residual energy)",
     )
+    _warmup(s)
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=run_small_faults)
 
@@ -220,6 +233,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         metavar="N",
         help="random signals, half normal, half faulty (default: 60)",
     )
+    _warmup(f3)
     f3.set_defaults(func=run_fig3)
 
     f5 = what.add_parser(
@@ -329,6 +343,7 @@ def run_table1(args: argparse.Namespace) -> int:
     model, pinfo = get_predictor(args)
     res = table1(
         model,
+        setup=PaperSetup(warmup=args.warmup),
         trials=args.trials,
         train_trials=args.train_trials,
         calibration_windows=args.calibration_windows,
@@ -348,6 +363,7 @@ def run_small_faults(args: argparse.Namespace) -> int:
     model, pinfo = get_predictor(args)
     res = small_faults(
         model,
+        setup=PaperSetup(warmup=args.warmup),
         trials=args.trials,
         calibration_windows=args.calibration_windows,
         healthy_windows=args.healthy_windows,
@@ -374,7 +390,9 @@ def _png(args: argparse.Namespace, default: str) -> Path:
 def run_fig3(args: argparse.Namespace) -> int:
     out = _png(args, "fig3.png")
     model, _ = get_predictor(args)
-    data = fig3_data(model, signals=args.signals, seed=args.seed)
+    data = fig3_data(
+        model, setup=PaperSetup(warmup=args.warmup), signals=args.signals, seed=args.seed
+    )
     report.plot_fig3(data, out)
     rn, rf = data.normal.residual, data.faulty.residual
     print(

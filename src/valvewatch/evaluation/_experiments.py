@@ -105,6 +105,9 @@ class PaperSetup:
         Lengths of the healthy training and validation records (3000 each).
     window : int
         Samples per trial / energy window (160).
+    warmup : int
+        Samples of operation before each trial, dropped (see
+        :func:`valvewatch.evaluation.simulate_trials`); 0 starts the stem at its first demand.
     n_sigmoids : int or 'auto'
         Sigmoid units of the predictor ('auto': chosen by cross-validation).
     """
@@ -115,6 +118,7 @@ class PaperSetup:
     train_samples: int = 3000
     validation_samples: int = 3000
     window: int = 160
+    warmup: int = 50
     n_sigmoids: int | Literal["auto"] = "auto"
 
     def describe(self) -> dict[str, Any]:
@@ -270,6 +274,7 @@ def calibrate_one_class(
         n_samples=setup.window,
         dt=setup.dt,
         noise_std=setup.noise_std,
+        warmup=setup.warmup,
         rng=rng,
     )
     rule = OneClassThreshold(false_alarm_rate, statistic=statistic, confidence=confidence)
@@ -334,6 +339,7 @@ def table1(
         "n_samples": setup.window,
         "dt": setup.dt,
         "noise_std": setup.noise_std,
+        "warmup": setup.warmup,
     }
     progress(f"calibrating the one-class rule on {calibration_windows} healthy trials")
     oc = calibrate_one_class(
@@ -487,6 +493,7 @@ def small_faults(
         "n_samples": setup.window,
         "dt": setup.dt,
         "noise_std": setup.noise_std,
+        "warmup": setup.warmup,
     }
     progress(f"false-alarm check on {healthy_windows} fresh healthy trials")
     fresh = simulate_trials(healthy_windows, 0, None, rng=streams[1], **kw)  # type: ignore[arg-type]
@@ -547,6 +554,7 @@ def fig3_data(
         n_samples=setup.window,
         dt=setup.dt,
         noise_std=setup.noise_std,
+        warmup=setup.warmup,
         rng=seed,
     )
     e = trial_energies(predictor, ts)

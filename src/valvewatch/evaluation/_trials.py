@@ -5,6 +5,17 @@ uniform random input (levels uniform over the input range, held 5..30 samples), 
 on the healthy valve or on the valve with a fault present from the first sample, with
 Gaussian measurement noise on the position. The predictor is started from the measured
 position at the first sample and runs free over the record; the record is one window.
+
+The valve's state at the start of a trial
+-----------------------------------------
+The paper does not say where the stem is when a trial starts. The simulator, left alone,
+starts the stem exactly at its first demand, a state a valve in service is never in (it
+stops a friction band short of the demand, and never closes fully for demands >= 0), and
+that the predictor never saw in training. Each trial is therefore cut from continuous
+operation: the same random input runs for ``warmup`` samples (default 50, 5 s, longer
+than a full stroke) before the scored ``n_samples``, and only the scored part is kept.
+``warmup=0`` gives the bare variant; the difference matters for small faults (see
+docs/detection.md).
 """
 
 from __future__ import annotations
@@ -109,6 +120,7 @@ def simulate_trials(
     n_samples: int = 160,
     dt: float = 0.1,
     noise_std: float = DEFAULT_NOISE_STD,
+    warmup: int = 50,
     rng: RngLike = None,
 ) -> TrialSet:
     """Simulate ``n_normal`` healthy and ``n_faulty`` faulty trials (in that order).
@@ -127,6 +139,9 @@ def simulate_trials(
         Sample time, s.
     noise_std : float
         Standard deviation of the measurement noise on the position, fraction of stroke.
+    warmup : int
+        Samples of the same random input run before each trial and dropped, so the
+        trial starts from a state reached in operation (see module docs).
     rng : numpy.random.Generator, int or None
         Source of the inputs and the noise.
 
@@ -141,9 +156,11 @@ def simulate_trials(
         raise ParameterError("simulate_trials needs at least one trial.")
     if n_faulty and fault is None:
         raise ParameterError("The 'fault' parameter is needed when n_faulty > 0.")
+    if not (isinstance(warmup, int) and warmup >= 0):
+        raise ParameterError(f"The 'warmup' parameter must be an integer >= 0. Got {warmup!r}.")
     g = as_generator(rng)
     n = n_normal + n_faulty
-    u = random_inputs(n, n_samples, g)
+    u = random_inputs(n, n_samples + warmup, g)
     y = np.empty_like(u)
     if n_normal:
         y[:n_normal] = simulate(u[:n_normal], params, dt=dt, noise_std=noise_std, rng=g)
@@ -153,7 +170,9 @@ def simulate_trials(
             u[n_normal:], params, dt=dt, faults=[fault], noise_std=noise_std, rng=g
         )
     faulty = np.r_[np.zeros(n_normal, bool), np.ones(n_faulty, bool)]
-    return TrialSet(u, y, faulty, fault)
+    return TrialSet(
+        np.ascontiguousarray(u[:, warmup:]), np.ascontiguousarray(y[:, warmup:]), faulty, fault
+    )
 
 
 def trial_energies(predictor: Predictor, trials: TrialSet) -> WindowEnergies:
