@@ -15,6 +15,9 @@ Decision rules
 :class:`OneClassThreshold`
     A threshold on the residual energy calibrated on healthy windows only to a chosen
     false-alarm rate with an order-statistic (conformal) guarantee.
+
+:func:`detect` scores a whole record; :class:`StreamingDetector` does the same sample by
+sample.
 """
 
 from ._base import DecisionRule, as_features
@@ -30,6 +33,7 @@ from ._energies import (
     window_energies,
 )
 from ._predictor import Predictor, free_run, residual, start_samples
+from ._streaming import StreamingDetector, WindowVerdict
 from ._thresholds import (
     STATISTICS,
     CommonThreshold,
@@ -51,7 +55,9 @@ __all__ = [
     "OneClassThreshold",
     "Predictor",
     "SigmoidClassifier",
+    "StreamingDetector",
     "WindowEnergies",
+    "WindowVerdict",
     "as_features",
     "calibrate_one_class_rule",
     "conformal_threshold",

@@ -1,0 +1,166 @@
+"""Streaming detection: feed samples as they arrive, get a verdict per completed window.
+
+:class:`StreamingDetector` gives exactly what :func:`valvewatch.detection.detect` gives on
+the whole record (with ``restart="segment"``), but sample by sample or chunk by chunk,
+keeping only the samples of the windows still open. The predictor's recurrence is carried
+across chunks: each chunk is predicted from the last ``n0`` inputs and predictions of the
+previous one (``n0 = start_samples(predictor)``, the model's largest lag), which is the
+same computation as one free run over the whole segment. Call :meth:`reset` after a gap:
+the next sample starts a new segment (the predictor restarts from the measured output,
+and no window spans the gap).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import ParameterError
+from ._base import DecisionRule
+from ._energies import DEFAULT_WINDOW, record_energies, window_bounds
+from ._predictor import Predictor, start_samples
+
+__all__ = ["StreamingDetector", "WindowVerdict"]
+
+
+@dataclass(frozen=True)
+class WindowVerdict:
+    """The verdict on one completed window (sample indices count from the last reset)."""
+
+    start: int
+    end: int
+    energy_input: float
+    energy_output: float
+    energy_residual: float
+    score: float
+    faulty: bool
+
+
+class StreamingDetector:
+    """Online version of the detector of the paper's Fig. 2.
+
+    Parameters
+    ----------
+    predictor : Predictor
+        Model of the healthy valve.
+    rule : DecisionRule
+        A fitted decision rule.
+    window : int
+        Samples per window (default 160).
+    step : int, optional
+        Samples between window starts (default ``window``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from valvewatch.detection import CommonThreshold
+    >>> from valvewatch.evaluation import PhysicalPredictor
+    >>> from valvewatch.valve import simulate
+    >>> u = np.r_[np.full(100, 0.2), np.full(220, 0.7)]
+    >>> y = simulate(u)
+    >>> det = StreamingDetector(PhysicalPredictor(), CommonThreshold(1e-3))
+    >>> [v.faulty for k in range(0, 320, 7) for v in det.update(u[k:k + 7], y[k:k + 7])]
+    [False, False]
+    """
+
+    def __init__(
+        self,
+        predictor: Predictor,
+        rule: DecisionRule,
+        *,
+        window: int = DEFAULT_WINDOW,
+        step: int | None = None,
+    ) -> None:
+        window_bounds(0, window, step)  # validates
+        self.predictor = predictor
+        self.rule = rule
+        self.window = int(window)
+        self.step = int(window) if step is None else int(step)
+        self._lag = start_samples(predictor)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a new segment: the next sample restarts the predictor and the windows."""
+        self.n_seen = 0
+        self._next_start = 0
+        self._offset = 0  # index of the first buffered sample
+        self._u = np.zeros(0)
+        self._y = np.zeros(0)
+        self._r = np.zeros(0)
+        self._u_tail = np.zeros(0)
+        self._yhat_tail = np.zeros(0)
+
+    def _predict(self, u: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+        lag = self._lag
+        out = np.empty(u.size)
+        i = 0
+        if self._yhat_tail.size < lag:  # the first samples of a segment start the recurrence
+            k = min(lag - self._yhat_tail.size, u.size)
+            out[:k] = y[:k]
+            self._u_tail = np.r_[self._u_tail, u[:k]]
+            self._yhat_tail = np.r_[self._yhat_tail, y[:k]]
+            i = k
+        if i < u.size:
+            uu = np.r_[self._u_tail, u[i:]]
+            yhat = np.asarray(
+                self.predictor.predict(uu, y_init=self._yhat_tail.copy(), mode="free-run"),
+                dtype=np.float64,
+            )
+            out[i:] = yhat[lag:]
+            self._u_tail = uu[-lag:]
+            self._yhat_tail = yhat[-lag:]
+        return out
+
+    def update(self, u: ArrayLike, y: ArrayLike) -> list[WindowVerdict]:
+        """Add samples; return the verdicts of the windows completed by them (maybe none).
+
+        Parameters
+        ----------
+        u, y : array_like of shape (n,) (or scalars)
+            New samples of the normalised input and the measured position.
+        """
+        ua = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        ya = np.atleast_1d(np.asarray(y, dtype=np.float64))
+        if ua.ndim != 1 or ua.shape != ya.shape:
+            raise ParameterError(
+                f"The 'u' and 'y' arguments must be 1-D of one length. Got {ua.shape} and "
+                f"{ya.shape}."
+            )
+        if not (np.all(np.isfinite(ua)) and np.all(np.isfinite(ya))):
+            raise ParameterError(
+                "The samples contain NaN or infinite values; call reset() at a gap."
+            )
+        if ua.size == 0:
+            return []
+        yhat = self._predict(ua, ya)
+        r = ya - yhat
+        r[: max(0, self._lag - self.n_seen)] = 0.0  # the starting samples, as in residual()
+        self._u = np.r_[self._u, ua]
+        self._y = np.r_[self._y, ya]
+        self._r = np.r_[self._r, r]
+        self.n_seen += ua.size
+        out = []
+        while self._next_start + self.window <= self.n_seen:
+            a = self._next_start - self._offset
+            sl = slice(a, a + self.window)
+            e = record_energies(self._u[None, sl], self._y[None, sl], self._r[None, sl])
+            score = float(self.rule.score(e)[0])
+            out.append(
+                WindowVerdict(
+                    start=self._next_start,
+                    end=self._next_start + self.window,
+                    energy_input=float(e.input[0]),
+                    energy_output=float(e.output[0]),
+                    energy_residual=float(e.residual[0]),
+                    score=score,
+                    faulty=bool(score > self.rule.threshold_),
+                )
+            )
+            self._next_start += self.step
+        keep = max(0, self._next_start - self._offset)
+        if keep:
+            self._u, self._y, self._r = self._u[keep:], self._y[keep:], self._r[keep:]
+            self._offset += keep
+        return out
