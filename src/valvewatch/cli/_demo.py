@@ -17,10 +17,12 @@ from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..detection import calibrate_one_class_rule, detect, detector_config
 from ..evaluation import (
     DEFAULT_NOISE_STD,
+    TAG_DEMO,
     PaperSetup,
     fig3_data,
     fig5_data,
     small_faults,
+    streams,
     table1,
 )
 from ..excitation import band_limited_uniform
@@ -104,8 +106,7 @@ def run(args: argparse.Namespace) -> int:
     out = _out_dir(args)
     setup = PaperSetup()
     p, dt, noise = setup.params, setup.dt, DEFAULT_NOISE_STD
-    seeds = np.random.SeedSequence(args.seed).spawn(6)
-    g = [np.random.default_rng(s) for s in seeds]
+    g = streams(args.seed, 6, TAG_DEMO)
     say = lambda text: info(args, text)  # noqa: E731
     files: dict[str, str] = {}
 

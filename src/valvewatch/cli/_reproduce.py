@@ -182,16 +182,16 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     s.add_argument(
         "--healthy-windows",
         type=positive_int,
-        default=5000,
+        default=10000,
         metavar="N",
-        help="fresh healthy trials for the false-alarm check (default: 5000)",
+        help="fresh healthy trials for the false-alarm check (default: 10000)",
     )
     s.add_argument(
         "--calibration-windows",
         type=positive_int,
-        default=5000,
+        default=10000,
         metavar="N",
-        help="healthy trials the rule is calibrated on (default: 5000)",
+        help="healthy trials the rule is calibrated on (default: 10000)",
     )
     s.add_argument(
         "--false-alarm-rate",
@@ -203,10 +203,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     s.add_argument(
         "--confidence",
         type=_open_fraction,
-        default=None,
+        default=0.95,
         metavar="C",
-        help="hold the rate with this probability for the calibration set (e.g. "
-        "0.95) instead of on average",
+        help="the rate holds with this probability for the calibration set used (default: 0.95)",
+    )
+    s.add_argument(
+        "--marginal",
+        action="store_true",
+        help="calibrate the classic conformal way instead: the rate holds on average over "
+        "calibration sets (a lower threshold)",
     )
     s.add_argument(
         "--statistic",
@@ -316,16 +321,22 @@ def format_table1(res: Table1Result) -> str:
 def format_small_faults(res: SmallFaultsResult) -> str:
     """The small-fault table as text."""
     oc = res.one_class
-    head = f"{'fault':<22}{'faulty trials':>14}  {'detection rate':<24}"
+    head = f"{'fault':<22}{'faulty trials':>14}  {'detection rate':<21}"
+    how = (
+        f"at most {100 * oc['false_alarm_rate']:g} % false alarms with "
+        f"{100 * oc['confidence']:g} % confidence"
+        if oc.get("confidence")
+        else f"{100 * oc['false_alarm_rate']:g} % false alarms on average"
+    )
     lines = [
-        f"Small faults, one-class rule at {100 * oc['false_alarm_rate']:g} % false alarms "
-        f"(statistic: {oc['statistic']}); {_SETUP_TEXT}; seed {res.seed}",
+        f"Small faults, one-class rule calibrated to {how} (statistic: {oc['statistic']}); "
+        f"{_SETUP_TEXT}; seed {res.seed}",
         "",
         head,
         "-" * len(head),
     ]
     for r in res.rows:
-        lines.append(f"{r.label:<22}{r.detection.n:>14}  {_pct(r.detection):<24}")
+        lines.append(f"{r.label:<22}{r.detection.n:>14}  {_pct(r.detection)}")
     fa = res.false_alarm
     lo, hi = oc["false_alarm_rate_interval"]
     lines += [
@@ -369,7 +380,7 @@ def run_small_faults(args: argparse.Namespace) -> int:
         healthy_windows=args.healthy_windows,
         false_alarm_rate=args.false_alarm_rate,
         statistic=args.statistic,
-        confidence=args.confidence,
+        confidence=None if args.marginal else args.confidence,
         seed=args.seed,
         predictor_info=pinfo,
         progress=lambda t: info(args, t),

@@ -45,6 +45,7 @@ __all__ = [
     "PAPER_FAULTS",
     "PAPER_SUCCESS",
     "SMALL_FAULTS",
+    "TAG_DEMO",
     "Fig3Data",
     "Fig5Data",
     "PaperSetup",
@@ -57,6 +58,7 @@ __all__ = [
     "fig3_data",
     "fig5_data",
     "small_faults",
+    "streams",
     "table1",
     "train_paper_predictor",
 ]
@@ -127,8 +129,16 @@ class PaperSetup:
         return d
 
 
-def _streams(seed: int, n: int) -> list[np.random.Generator]:
-    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+# Each use of a seed draws from its own family of streams, so that, for one seed, the
+# predictor's training data, the trials of each experiment and the figures' signals are
+# independent of one another (never the same random numbers twice).
+TAG_TRAINING, TAG_TABLE1, TAG_SMALL_FAULTS, TAG_FIG3, TAG_FIG5, TAG_DEMO = range(1, 7)
+
+
+def streams(seed: int, n: int, tag: int) -> list[np.random.Generator]:
+    """``n`` independent generators for ``seed`` and purpose ``tag`` (see the TAG_ names)."""
+    root = np.random.SeedSequence(seed, spawn_key=(tag,))
+    return [np.random.default_rng(s) for s in root.spawn(n)]
 
 
 def _check_seed(seed: object) -> int:
@@ -152,7 +162,7 @@ def train_paper_predictor(
     from ..model import NarxPredictor  # the model layer is optional for the rest
 
     seed = _check_seed(seed)
-    g_train, g_val, g_fit = _streams(seed, 3)
+    g_train, g_val, g_fit = streams(seed, 3, TAG_TRAINING)
     p = setup.params
     u = band_limited_uniform(setup.train_samples, rng=g_train)
     y = simulate(u, p, dt=setup.dt, noise_std=setup.noise_std, rng=g_train)
@@ -333,7 +343,7 @@ def table1(
     trials = _check_trials(trials)
     train_trials = _check_trials(train_trials, "train_trials")
     t0 = time.perf_counter()
-    streams = _streams(seed, 1 + 2 * len(faults))
+    gens = streams(seed, 1 + 2 * len(faults), TAG_TABLE1)
     kw = {
         "params": setup.params,
         "n_samples": setup.window,
@@ -343,7 +353,7 @@ def table1(
     }
     progress(f"calibrating the one-class rule on {calibration_windows} healthy trials")
     oc = calibrate_one_class(
-        predictor, setup, calibration_windows, false_alarm_rate, streams[0], statistic=statistic
+        predictor, setup, calibration_windows, false_alarm_rate, gens[0], statistic=statistic
     )
     rows = []
     rocs: dict[str, RocCurve] = {}
@@ -351,12 +361,12 @@ def table1(
         label = fault_label(fault, setup.params)
         progress(f"{label}: {train_trials} training trials, {trials} scored trials")
         half = train_trials // 2
-        tr = simulate_trials(half, half, fault, rng=streams[1 + 2 * i], **kw)  # type: ignore[arg-type]
+        tr = simulate_trials(half, half, fault, rng=gens[1 + 2 * i], **kw)  # type: ignore[arg-type]
         e_tr = trial_energies(predictor, tr)
         clf = SigmoidClassifier(rng=seed).fit(e_tr, tr.faulty)
         thr = CommonThreshold().fit(e_tr, tr.faulty)
         half = trials // 2
-        sc = simulate_trials(half, half, fault, rng=streams[2 + 2 * i], **kw)  # type: ignore[arg-type]
+        sc = simulate_trials(half, half, fault, rng=gens[2 + 2 * i], **kw)  # type: ignore[arg-type]
         e_sc = trial_energies(predictor, sc)
         truth = sc.faulty
         oc_verdict = oc.predict(e_sc)
@@ -457,11 +467,11 @@ def small_faults(
     setup: PaperSetup = PaperSetup(),
     faults: Sequence[FaultSpec] = SMALL_FAULTS,
     trials: int = 1000,
-    calibration_windows: int = 5000,
-    healthy_windows: int = 5000,
+    calibration_windows: int = 10000,
+    healthy_windows: int = 10000,
     false_alarm_rate: float = 0.01,
     statistic: str = "residual",
-    confidence: float | None = None,
+    confidence: float | None = 0.95,
     seed: int = 0,
     predictor_info: dict[str, Any] | None = None,
     progress: Progress = _quiet,
@@ -469,12 +479,14 @@ def small_faults(
     """Detection rates of small faults by the one-class rule, and its false-alarm check.
 
     The rule is calibrated on ``calibration_windows`` healthy trials to
-    ``false_alarm_rate``; each fault is scored on ``trials`` faulty trials; the false-alarm
-    rate is measured on ``healthy_windows`` fresh healthy trials (>= 2000 recommended).
+    ``false_alarm_rate``, by default so that the rate holds with probability
+    ``confidence = 0.95`` for this calibration set (``None``: on average over calibration
+    sets); each fault is scored on ``trials`` faulty trials; the false-alarm rate is
+    measured on ``healthy_windows`` fresh healthy trials (>= 2000 recommended).
     """
     seed = _check_seed(seed)
     t0 = time.perf_counter()
-    streams = _streams(seed, 2 + len(faults))
+    gens = streams(seed, 2 + len(faults), TAG_SMALL_FAULTS)
     progress(
         f"calibrating the one-class rule on {calibration_windows} healthy trials "
         f"to {100 * false_alarm_rate:g} % false alarms"
@@ -484,7 +496,7 @@ def small_faults(
         setup,
         calibration_windows,
         false_alarm_rate,
-        streams[0],
+        gens[0],
         statistic=statistic,
         confidence=confidence,
     )
@@ -496,7 +508,7 @@ def small_faults(
         "warmup": setup.warmup,
     }
     progress(f"false-alarm check on {healthy_windows} fresh healthy trials")
-    fresh = simulate_trials(healthy_windows, 0, None, rng=streams[1], **kw)  # type: ignore[arg-type]
+    fresh = simulate_trials(healthy_windows, 0, None, rng=gens[1], **kw)  # type: ignore[arg-type]
     healthy_scores = oc.score(trial_energies(predictor, fresh))
     far = rate(healthy_scores > oc.threshold_)
     rows = []
@@ -504,7 +516,7 @@ def small_faults(
     for i, fault in enumerate(faults):
         label = fault_label(fault, setup.params)
         progress(f"{label}: {trials} faulty trials")
-        ft = simulate_trials(0, trials, fault, rng=streams[2 + i], **kw)  # type: ignore[arg-type]
+        ft = simulate_trials(0, trials, fault, rng=gens[2 + i], **kw)  # type: ignore[arg-type]
         scores = oc.score(trial_energies(predictor, ft))
         rows.append(SmallFaultRow(fault, label, rate(scores > oc.threshold_)))
         rocs[label] = roc_curve(healthy_scores, scores)
@@ -555,7 +567,7 @@ def fig3_data(
         dt=setup.dt,
         noise_std=setup.noise_std,
         warmup=setup.warmup,
-        rng=seed,
+        rng=streams(seed, 1, TAG_FIG3)[0],
     )
     e = trial_energies(predictor, ts)
     return Fig3Data(
@@ -586,7 +598,7 @@ def fig5_data(
 ) -> Fig5Data:
     """Free-run prediction of a fresh random validation record (the paper's Fig. 5)."""
     seed = _check_seed(seed)
-    g = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+    g = streams(seed, 1, TAG_FIG5)[0]
     u = band_limited_uniform(samples, rng=g)
     y = simulate(u, setup.params, dt=setup.dt, noise_std=setup.noise_std, rng=g)
     yhat = free_run(predictor, u, y)
