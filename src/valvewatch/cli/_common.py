@@ -32,7 +32,19 @@ class UsageError(Exception):
 
 
 class VWArgumentParser(argparse.ArgumentParser):
-    """argparse that reports a usage error in one line (and exit status 2) instead of exiting."""
+    """argparse that reports a usage error in one line (and exit status 2) instead of exiting.
+
+    Descriptions and epilogs may write a percent sign as ``%%`` whatever the
+    formatter: argparse only %-formats them when they mention ``%(prog)s``, so
+    the escape is undone here for the others, and ``%%`` means ``%`` everywhere.
+    """
+
+    def format_help(self) -> str:
+        for attr in ("description", "epilog"):
+            text = getattr(self, attr)
+            if text and "%%" in text and "%(prog)" not in text:
+                setattr(self, attr, text.replace("%%", "%"))
+        return super().format_help()
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: {message} (see '{self.prog} --help')")
