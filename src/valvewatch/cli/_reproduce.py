@@ -225,7 +225,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
     f3 = what.add_parser(
         "fig3",
-        help="PNG of the signal energies of random signals, normal vs friction 10 %",
+        help="PNG of the signal energies of random signals, normal vs friction 10 %%",
         description="The paper's Fig. 3: energies (E_u, E_y, E_r) of random 160-sample "
         "signals of the normal valve and of the valve with friction increased from 5 % to "
         "10 %, as a 3-D scatter and two projections.",
