@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
@@ -9,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
+from ._matcheck import safe_numeric_variables
 from ._table import RawTable
 
 __all__ = ["read_mat_table"]
@@ -50,13 +52,29 @@ def read_mat_table(
     import scipy.io
 
     try:
-        contents = scipy.io.loadmat(str(path), squeeze_me=False, struct_as_record=True)
+        buf = path.read_bytes()
+    except OSError as exc:
+        raise DataError(f"{name}: cannot be read ({exc.strerror or exc})") from None
+    all_names, numeric_names = safe_numeric_variables(buf, name)
+    if variable is not None and variable in all_names and variable not in numeric_names:
+        raise DataError(
+            f"{name}: variable '{variable}' is not a real numeric matrix (a struct, cell, text "
+            "or complex array); choose a numeric matrix with --mat-var"
+        )
+    if variable is not None and variable not in all_names:
+        shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
+        raise DataError(f"{name}: no variable '{variable}' in the MATLAB file (it has {shown})")
+    if not numeric_names:
+        shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
+        raise DataError(f"{name}: the MATLAB file holds no numeric matrix (variables: {shown})")
+    try:
+        contents = scipy.io.loadmat(io.BytesIO(buf), squeeze_me=False, variable_names=numeric_names)
     except NotImplementedError as exc:
         raise DataError(
             f"{name}: is a MATLAB v7.3 (HDF5) file, which cannot be read; save it with "
             "save(..., '-v7') or export CSV"
         ) from exc
-    except Exception as exc:
+    except Exception as exc:  # loadmat parses untrusted bytes and raises many types
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise DataError(f"{name}: cannot be read as a MATLAB file ({first[:160]})") from exc
     variables = {k: v for k, v in contents.items() if not k.startswith("__")}
