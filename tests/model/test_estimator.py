@@ -16,14 +16,16 @@ from valvewatch.valve import simulate
 def _valve(seed: int, n: int = 1500, noise: float = 0.002) -> tuple[np.ndarray, np.ndarray]:
     g = np.random.default_rng(seed)
     u = band_limited_uniform(n, rng=g)
-    return u, simulate(u, noise_std=noise, rng=g)
+    # start mid-stroke: a record that starts beyond the positions seen in training
+    # measures extrapolation, not the fit
+    return u, simulate(u, y0=0.5, noise_std=noise, rng=g)
 
 
 @pytest.fixture(scope="module")
 def valve_model() -> NarxPredictor:
     u, y = _valve(1)
     uv, yv = _valve(2)
-    return NarxPredictor(sigmoid_grid=(0, 4, 8), n_init=2, rng=0).fit(u, y, uv, yv)
+    return NarxPredictor(sigmoid_grid=(0, 4, 8), n_starts=2, rng=0).fit(u, y, uv, yv)
 
 
 def _nrmse(y: np.ndarray, yhat: np.ndarray) -> float:
@@ -65,9 +67,11 @@ def test_default_initial_state_is_first_input(valve_model: NarxPredictor) -> Non
 def test_one_step_uses_measured_output(valve_model: NarxPredictor) -> None:
     ut, yt = _valve(5, n=400)
     one = valve_model.predict(ut, yt, mode="one-step")
-    free = valve_model.predict(ut, yt)
     assert one[0] == yt[0]
-    assert _nrmse(yt, one) < _nrmse(yt, free) + 1e-12
+    # one step ahead = a two-sample free run started from the measured y[k-1]
+    windows = np.lib.stride_tricks.sliding_window_view(ut, 2)
+    two = valve_model.predict(windows, y_init=yt[:-1])
+    np.testing.assert_allclose(one[1:], two[:, 1], rtol=0, atol=1e-15)
     with pytest.raises(ParameterError, match="one-step"):
         valve_model.predict(ut, mode="one-step")
 
@@ -113,7 +117,7 @@ def test_linear_system_is_recovered() -> None:
     y[0] = 0.5
     for k in range(1, u.size):
         y[k] = 0.8 * y[k - 1] + 0.2 * u[k - 1]
-    m = NarxPredictor(n_sigmoids=0, n_init=1, analysis=False, rng=0).fit(u, y)
+    m = NarxPredictor(n_sigmoids=0, n_starts=1, analysis=False, rng=0).fit(u, y)
     s = m.scaling_
     w = m.theta_[1:3] / s.x_scale
     b = m.theta_[0] - np.sum(w * s.x_offset)

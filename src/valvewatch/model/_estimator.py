@@ -99,7 +99,7 @@ class NarxPredictor:
         Number of lagged input increments among the regressors (default 0).
     sigmoid_grid : sequence of int
         Sizes tried by the cross-validation sweep.
-    n_init : int
+    n_starts : int
         Initialisations of the final fit (the sweep's model counts as one).
     max_iter : int
         Levenberg-Marquardt steps of each final free-run fit.
@@ -119,6 +119,9 @@ class NarxPredictor:
     clip_margin : float
         The output is clipped to the training output range widened by this
         fraction of its span on each side.
+    init_along : float
+        Fraction of new sigmoid units started along the ARX increment direction
+        (the rest in random directions); see :mod:`valvewatch.model._synthesis`.
     analysis : bool
         Run the analysis step.
     rng : numpy.random.Generator, int or None
@@ -151,7 +154,7 @@ class NarxPredictor:
     >>> from valvewatch.valve import simulate
     >>> u = band_limited_uniform(1500, rng=1)
     >>> y = simulate(u)
-    >>> m = NarxPredictor(n_sigmoids=4, n_init=1, rng=0).fit(u, y)
+    >>> m = NarxPredictor(n_sigmoids=4, n_starts=1, rng=0).fit(u, y)
     >>> yhat = m.predict(u, y_init=y[0])
     >>> bool(np.sqrt(np.mean((y - yhat) ** 2)) / y.std() < 0.05)
     True
@@ -166,7 +169,7 @@ class NarxPredictor:
         nk: int = 1,
         n_du: int = 0,
         sigmoid_grid: Sequence[int] = (0, 2, 4, 6, 8, 10, 12),
-        n_init: int = 3,
+        n_starts: int = 3,
         max_iter: int = 100,
         sweep_iter: int = 40,
         prefit_iter: int = 30,
@@ -174,6 +177,7 @@ class NarxPredictor:
         cv_tol: float = 0.05,
         val_fraction: float = 0.25,
         clip_margin: float = 0.1,
+        init_along: float = 1.0,
         analysis: bool = True,
         rng: RngLike = 0,
     ) -> None:
@@ -183,7 +187,7 @@ class NarxPredictor:
         self.nk = nk
         self.n_du = n_du
         self.sigmoid_grid = sigmoid_grid
-        self.n_init = n_init
+        self.n_starts = n_starts
         self.max_iter = max_iter
         self.sweep_iter = sweep_iter
         self.prefit_iter = prefit_iter
@@ -191,6 +195,7 @@ class NarxPredictor:
         self.cv_tol = cv_tol
         self.val_fraction = val_fraction
         self.clip_margin = clip_margin
+        self.init_along = init_along
         self.analysis = analysis
         self.rng = rng
         self.detector_: dict[str, Any] | None = None
@@ -214,7 +219,7 @@ class NarxPredictor:
             "a non-empty sequence of integers 0..200",
             self.sigmoid_grid,
         )
-        for p in ("n_init", "max_iter", "sweep_iter"):
+        for p in ("n_starts", "max_iter", "sweep_iter"):
             v = getattr(self, p)
             check_param(name, p, _is_int(v) and v >= 1, "a positive integer", v)
         check_param(
@@ -233,6 +238,13 @@ class NarxPredictor:
                 "a number >= 0",
                 v,
             )
+        check_param(
+            name,
+            "init_along",
+            isinstance(self.init_along, int | float) and 0 <= self.init_along <= 1,
+            "a fraction in [0, 1]",
+            self.init_along,
+        )
         check_param(
             name,
             "val_fraction",
@@ -349,7 +361,11 @@ class NarxPredictor:
             theta = lin.copy()
             n_cur = 0
             for n_sig in grid:
-                theta = grow(theta, d, random_units(xs, dirv, n_sig - n_cur, g, out_scale=0.0))
+                theta = grow(
+                    theta,
+                    d,
+                    random_units(xs, dirv, n_sig - n_cur, g, along=self.init_along, out_scale=0.0),
+                )
                 n_cur = n_sig
                 res = levenberg_marquardt(objective(rec, n_sig), theta, max_iter=self.sweep_iter)
                 n_lm += 1
@@ -368,9 +384,11 @@ class NarxPredictor:
         starts: list[NDArray[np.float64]] = []
         if n_best in swept:
             starts.append(swept[n_best])
-        n_fresh = self.n_init - len(starts) if n_best > 0 else (0 if starts else 1)
+        n_fresh = self.n_starts - len(starts) if n_best > 0 else (0 if starts else 1)
         for _ in range(max(n_fresh, 0)):
-            starts.append(grow(lin.copy(), d, random_units(xs, dirv, n_best, g)))
+            starts.append(
+                grow(lin.copy(), d, random_units(xs, dirv, n_best, g, along=self.init_along))
+            )
         candidates = []
         t_lm_fits = []
         for i, th0 in enumerate(starts):
@@ -459,12 +477,17 @@ class NarxPredictor:
         n_sig: int,
         hold: int = 150,
     ) -> bool:
-        """Constant inputs across the training input range must give settled outputs.
+        """Free-run under held inputs across the training range: no oscillation, no runaway.
 
         A staircase of held levels (2nd..98th percentile of the training
-        input, up and down) is run in free-run; the model is stable when at
-        the end of every hold the output has settled (peak-to-peak over the
-        last 30 samples within 1 % of the output span) and is finite.
+        input, up, down and interleaved, ``hold`` samples each) is run in
+        free-run. The model is *stable* when every output is finite and, at
+        the end of every hold, (a) the output does not oscillate: over the
+        last 50 samples either its peak-to-peak is below 0.2 % of the output
+        span or its increments change sign at most twice (a slow monotone
+        approach to rest is allowed; the paper's valve itself creeps to rest
+        inside its friction band), and (b) it has not run into the output
+        clip, which lies outside everything seen in training.
         """
         lo, hi = np.quantile(rec.u, [0.02, 0.98])
         levels = np.linspace(lo, hi, 8)
@@ -474,25 +497,23 @@ class NarxPredictor:
         y0 = np.full((1, lag), float(np.clip(seq[0], scaling.y_low, scaling.y_high)))
         out = np.empty_like(u)
         free_run_batch(
-            theta,
-            u,
-            y0,
-            orders.na,
-            orders.nb,
-            orders.nk,
-            orders.n_du,
-            scaling.x_offset,
-            scaling.x_scale,
-            scaling.y_low,
-            scaling.y_high,
-            n_sig,
-            out,
-        )
+            theta, u, y0, orders.na, orders.nb, orders.nk, orders.n_du,
+            scaling.x_offset, scaling.x_scale, scaling.y_low, scaling.y_high, n_sig, out,
+        )  # fmt: skip
         if not np.all(np.isfinite(out)):
             return False
-        tails = out[0].reshape(-1, hold)[:, -30:]
+        span = scaling.y_high - scaling.y_low
+        tails = out[0].reshape(-1, hold)[:, -50:]
         ptp = tails.max(axis=1) - tails.min(axis=1)
-        return bool(np.all(ptp <= 0.01 * (scaling.y_high - scaling.y_low)))
+        steps = np.diff(tails, axis=1)
+        sig = np.where(np.abs(steps) > 1e-6 * span, np.sign(steps), 0.0)
+        changes = np.array([np.count_nonzero(np.diff(r[r != 0])) for r in sig])
+        oscillating = (ptp > 0.002 * span) & (changes > 2)
+        margin = 1e-9 * span
+        at_clip = (tails[:, -1] <= scaling.y_low + margin) | (
+            tails[:, -1] >= scaling.y_high - margin
+        )
+        return bool(not np.any(oscillating) and not np.any(at_clip))
 
     # ----------------------------------------------------------------- predict
     def _initial_state(
@@ -653,6 +674,20 @@ class NarxPredictor:
         return float(
             100.0 * (1.0 - float(np.linalg.norm(e)) / max(float(np.linalg.norm(c)), 1e-300))
         )
+
+    @property
+    def max_lag_(self) -> int:
+        """Samples of history (measured outputs) that start the free-run recurrence."""
+        self._require_fitted()
+        return self.orders_.max_lag
+
+    @property
+    def n_init_(self) -> int:
+        """Number of measured outputs ``y_init`` that start the recurrence (``max_lag_``).
+
+        The name used by :func:`valvewatch.detection.start_samples`.
+        """
+        return self.max_lag_
 
     # ------------------------------------------------------------------ files
     @property

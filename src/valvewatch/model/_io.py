@@ -49,7 +49,7 @@ FORMAT_VERSION = 1
 
 _ESTIMATOR_KEYS = (
     "sigmoid_grid",
-    "n_init",
+    "n_starts",
     "max_iter",
     "sweep_iter",
     "prefit_iter",
@@ -57,6 +57,7 @@ _ESTIMATOR_KEYS = (
     "cv_tol",
     "val_fraction",
     "clip_margin",
+    "init_along",
     "analysis",
 )
 

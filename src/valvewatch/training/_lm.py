@@ -6,6 +6,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -16,6 +17,29 @@ __all__ = ["LMResult", "levenberg_marquardt"]
 logger = logging.getLogger(__name__)
 
 ResidualFn = Callable[[NDArray[np.float64], bool], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+@numba.njit(cache=True, fastmath=True)
+def _normal_equations(
+    jac: NDArray[np.float64], r: NDArray[np.float64], h: NDArray[np.float64], g: NDArray[np.float64]
+) -> None:
+    """``h = J'J`` and ``g = J'r``, single-threaded (no BLAS threads fighting for cores)."""
+    m, n = jac.shape
+    h[:] = 0.0
+    g[:] = 0.0
+    for k in range(m):
+        row = jac[k]
+        rk = r[k]
+        for i in range(n):
+            a = row[i]
+            if a == 0.0:
+                continue
+            g[i] += a * rk
+            for j in range(i, n):
+                h[i, j] += a * row[j]
+    for i in range(n):
+        for j in range(i):
+            h[i, j] = h[j, i]
 
 
 @dataclass(frozen=True)
@@ -109,11 +133,17 @@ def levenberg_marquardt(
             r, jac = fun(x, True)
             n_jac += 1
             need_new = False
-        g = jac.T @ r
+        h = np.empty((x.size, x.size))
+        g = np.empty(x.size)
+        _normal_equations(
+            np.ascontiguousarray(jac, dtype=np.float64),
+            np.ascontiguousarray(r, dtype=np.float64),
+            h,
+            g,
+        )
         if float(np.max(np.abs(g), initial=0.0)) <= gtol * (1.0 + cost):
             status = "gtol"
             break
-        h = jac.T @ jac
         diag = np.diag(h).copy()
         diag = np.maximum(diag, 1e-12 * max(float(diag.max(initial=0.0)), 1e-300))
         while it < max_iter:

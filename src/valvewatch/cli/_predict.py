@@ -1,0 +1,97 @@
+"""``valvewatch predict``: run a trained model in free-run beside a record."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+
+import numpy as np
+import pandas as pd
+
+from .._errors import DataError
+from ..model import load_model
+from ._common import add_data_options, check_output_path, info, load_record
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "predict",
+        help="predict what the healthy valve would do for a record's input",
+        description=textwrap.dedent(
+            """\
+            Run the model in MODEL in free-run (parallel) mode on the input of DATA:
+            it sees the input and its own past predictions, never the measured
+            position. Each contiguous segment of DATA starts from its first measured
+            positions when DATA has the output column, else from the first input
+            (a valve at rest). Writes DATA's columns plus 'predicted', the predicted
+            position in the units of the output column. Without --input-range /
+            --output-range the ranges the model was trained with are used."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch predict valve.json test.csv --out test-pred.csv
+              valvewatch predict valve.json test.csv --out one-step.csv --mode one-step"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("model", metavar="MODEL", help="model file written by 'valvewatch train'")
+    p.add_argument("data", metavar="DATA", help="record to predict (CSV, Parquet or MATLAB)")
+    p.add_argument("--out", required=True, metavar="FILE", help="output file (.csv or .parquet)")
+    p.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    p.add_argument(
+        "--mode",
+        choices=("free-run", "one-step"),
+        default="free-run",
+        help="free-run (default) or one-step-ahead from the measured position",
+    )
+    add_data_options(p, output=True)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = check_output_path(args.out, force=args.force, inputs=(args.model, args.data))
+    model = load_model(args.model)
+    tr = model.training_
+    for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
+        m = tr.get(key)
+        if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
+            setattr(args, opt, (float(m["low"]), float(m["high"])))
+    ds = load_record(args, args.data, require_output=args.mode == "one-step")
+    lag = model.max_lag_
+    pred = np.full(ds.n_samples, np.nan)
+    skipped = 0
+    for a, b in ds.segments:
+        if b - a <= lag:
+            skipped += 1
+            continue
+        u = ds.u[a:b]
+        y = None if ds.y is None else ds.y[a:b]
+        pred[a:b] = model.predict(u, y, mode=args.mode)
+    if skipped == len(ds.segments):
+        raise DataError(
+            f"{args.data}: no segment is longer than the {lag} samples that start the model"
+        )
+    frame = pd.DataFrame(dict(ds.extra)) if ds.extra else pd.DataFrame({"time_s": ds.time_s})
+    if len(frame) != ds.n_samples:  # pragma: no cover - the reader aligns extra with samples
+        frame = pd.DataFrame({"time_s": ds.time_s, ds.input_name: ds.input_eng})
+    frame["predicted"] = ds.output_map.denormalise(pred)
+    from ..data import write_table
+
+    write_table(frame, out)
+    info(
+        args,
+        f"model {args.model}: N = {model.n_sigmoids_} sigmoids, max lag {lag}; "
+        f"{len(ds.segments) - skipped} segment(s) predicted ({args.mode})",
+    )
+    msg = f"wrote {out}: {ds.n_samples} samples, column 'predicted' ({ds.output_map.describe()})"
+    if ds.y is not None:
+        ok = ~np.isnan(pred)
+        e = ds.y[ok] - pred[ok]
+        c = ds.y[ok] - ds.y[ok].mean()
+        fit = 100.0 * (1.0 - float(np.linalg.norm(e)) / max(float(np.linalg.norm(c)), 1e-300))
+        msg += f"; {args.mode} fit {fit:.2f} % against '{ds.output_name}'"
+    print(msg)
+    return 0

@@ -1,0 +1,324 @@
+"""``valvewatch train``: learn the healthy valve from a record and write a model file."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._errors import ParameterError
+from ..data import Dataset
+from ..model import NarxPredictor
+from ._common import (
+    add_data_options,
+    check_output_path,
+    fraction,
+    info,
+    load_record,
+    nonneg_int,
+    positive_int,
+)
+
+__all__ = ["add_parser", "fit_from_args", "run", "split_record"]
+
+VAL_FRACTION = 0.25
+
+
+def sigmoids_arg(text: str) -> int | str:
+    if text == "auto":
+        return text
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a whole number >= 0 or 'auto', got {text!r}"
+        ) from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0 or 'auto', got {text!r}")
+    return v
+
+
+def grid_arg(text: str) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected N,N,... (whole numbers), got {text!r}"
+        ) from None
+    if not vals or any(v < 0 for v in vals):
+        raise argparse.ArgumentTypeError(f"expected N,N,... (whole numbers >= 0), got {text!r}")
+    return vals
+
+
+def open_fraction(text: str) -> float:
+    v = fraction(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}")
+    return v
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "train",
+        help="learn a healthy valve from a record and write a model file",
+        description=textwrap.dedent(
+            f"""\
+            Identify the paper's neural predictor of a healthy valve from DATA: the
+            analysis step ranks basis families (linear, polynomial, sinusoid,
+            Gaussian, wavelet, sigmoid) by their share of the output; the synthesis
+            network (one linear neuron plus N sigmoid units on lagged inputs and
+            lagged outputs) is trained by Levenberg-Marquardt on the free-run output
+            error, with N chosen by cross-validation. Without --validation the last
+            {100 * VAL_FRACTION:g} %% of DATA (--val-fraction) is held out for validation
+            and not trained on. Prints the analysis table, the cross-validation curve,
+            the chosen N and the validation fit; writes the model as JSON."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch simulate --out healthy.csv --seed 1 --noise-std 0.002
+              valvewatch train healthy.csv --out valve.json
+              valvewatch train plant.csv --out plant.json --input-col LC74_20CV_pct \\
+                  --output-col LC74_20X_pct --time-col t_s --input-range 0,100 \\
+                  --output-range 0,100 --na 2 --nb 2"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("data", metavar="DATA", help="healthy record (CSV, Parquet or MATLAB)")
+    p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.json)")
+    p.add_argument("--force", action="store_true", help="replace MODEL if it exists")
+    p.add_argument(
+        "--validation",
+        default=None,
+        metavar="FILE",
+        help="separate healthy record for validation (same layout options as DATA)",
+    )
+    p.add_argument(
+        "--val-fraction",
+        type=open_fraction,
+        default=VAL_FRACTION,
+        metavar="F",
+        help=f"without --validation: fraction at the end of DATA held out (default: "
+        f"{VAL_FRACTION:g})",
+    )
+    m = p.add_argument_group("model")
+    m.add_argument(
+        "--sigmoids",
+        type=sigmoids_arg,
+        default="auto",
+        metavar="N|auto",
+        help="number of sigmoid units, or auto: chosen by cross-validation (default: auto)",
+    )
+    m.add_argument(
+        "--sigmoid-grid",
+        type=grid_arg,
+        default=(0, 2, 4, 6, 8, 10, 12),
+        metavar="N,N,...",
+        help="sizes tried by the cross-validation (default: 0,2,4,6,8,10,12)",
+    )
+    m.add_argument(
+        "--na", type=positive_int, default=1, metavar="N", help="lagged outputs (default: 1)"
+    )
+    m.add_argument(
+        "--nb", type=positive_int, default=1, metavar="N", help="lagged inputs (default: 1)"
+    )
+    m.add_argument(
+        "--nk",
+        type=nonneg_int,
+        default=1,
+        metavar="N",
+        help="input delay, samples (default: 1: u[k-1] drives y[k])",
+    )
+    m.add_argument(
+        "--n-du",
+        type=nonneg_int,
+        default=0,
+        metavar="N",
+        help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors (default: 0)",
+    )
+    m.add_argument(
+        "--starts",
+        type=positive_int,
+        default=3,
+        metavar="N",
+        help="initialisations of the final fit; the best on validation is kept (default: 3)",
+    )
+    m.add_argument(
+        "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
+    )
+    d = p.add_argument_group("detection")
+    d.add_argument(
+        "--false-alarm-rate",
+        type=open_fraction,
+        default=0.01,
+        metavar="A",
+        help="false-alarm rate the detector is calibrated to on healthy windows, stored in "
+        "the model's training summary (default: 0.01)",
+    )
+    add_data_options(p, output=True)
+    p.set_defaults(func=run)
+
+
+def _sub(ds: Dataset, start: int, stop: int, min_len: int) -> Dataset | None:
+    """Samples ``start:stop`` of ``ds`` with its segments (those under ``min_len`` dropped)."""
+    segs = []
+    for a, b in ds.segments:
+        a2, b2 = max(a, start), min(b, stop)
+        if b2 - a2 >= min_len:
+            segs.append((a2 - start, b2 - start))
+    if not segs:
+        return None
+    assert ds.time_s is not None and ds.y is not None
+    return Dataset(
+        u=ds.u[start:stop],
+        y=ds.y[start:stop],
+        dt=ds.dt,
+        input_name=ds.input_name,
+        output_name=ds.output_name,
+        input_map=ds.input_map,
+        output_map=ds.output_map,
+        time_s=ds.time_s[start:stop],
+        segments=tuple(segs),
+        source=ds.source,
+        extra={k: v[start:stop] for k, v in ds.extra.items()},
+    )
+
+
+def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
+    """Training part and held-out validation part (the last ``val_fraction`` of the samples)."""
+    cut = ds.n_samples - round(val_fraction * ds.n_samples)
+    tr = _sub(ds, 0, cut, min_len)
+    va = _sub(ds, cut, ds.n_samples, min_len)
+    if tr is None or va is None:
+        raise ParameterError(
+            f"{ds.source or 'DATA'}: {ds.n_samples} samples are too few to hold out "
+            f"{100 * val_fraction:g} % for validation; give --validation FILE"
+        )
+    return tr, va
+
+
+def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    y = ds.require_output()
+    us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
+    ys = [y[a:b] for a, b in ds.segments if b - a >= min_len]
+    if not us:
+        raise ParameterError(
+            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
+            "model needs"
+        )
+    return us, ys
+
+
+def _map(m: Any) -> dict[str, Any]:
+    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
+
+
+def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dataset]:
+    """Read the data, hold out validation, fit the predictor; the model is not saved.
+
+    Returns
+    -------
+    (model, train, validation)
+        The fitted :class:`NarxPredictor`, the training record and the
+        validation record (held out from DATA or read from --validation), both
+        normalised datasets whose ``segments`` were used.
+    """
+    model = NarxPredictor(
+        na=args.na,
+        nb=args.nb,
+        n_sigmoids=args.sigmoids,
+        nk=args.nk,
+        n_du=args.n_du,
+        sigmoid_grid=args.sigmoid_grid,
+        n_starts=args.starts,
+        rng=args.seed,
+    )
+    min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
+    ds = load_record(args, args.data)
+    ds.require_output()
+    if args.validation is not None:
+        train, val = ds, load_record(args, args.validation)
+        val.require_output()
+        how = f"validation record {args.validation}"
+    else:
+        train, val = split_record(ds, args.val_fraction, min_len)
+        how = f"last {100 * args.val_fraction:g} % of {args.data} held out for validation"
+    info(
+        args,
+        f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
+        f"({val.n_samples} samples)",
+    )
+    us, ys = _pieces(train, min_len)
+    uv, yv = _pieces(val, min_len)
+    model.fit(us, ys, uv, yv)
+    model.training_.update(
+        {
+            "data": str(args.data),
+            "validation_data": None if args.validation is None else str(args.validation),
+            "input_column": train.input_name,
+            "output_column": train.output_name,
+            "input_map": _map(train.input_map),
+            "output_map": _map(train.output_map),
+            "dt": float(train.dt),
+            "false_alarm_rate": float(args.false_alarm_rate),
+        }
+    )
+    return model, train, val
+
+
+class _InfoHandler(logging.Handler):
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__(logging.INFO)
+        self.args = args
+
+    def emit(self, record: logging.LogRecord) -> None:
+        info(self.args, "  " + record.getMessage())
+
+
+def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
+    lines = [f"{'N':>4}{'train NRMSE':>14}{'val NRMSE':>12}"]
+    for n, a, b in curve:
+        mark = "  <- chosen" if n == chosen else ""
+        lines.append(f"{n:>4}{a:>14.5f}{b:>12.5f}{mark}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = check_output_path(args.out, force=args.force, inputs=(args.data, args.validation or ""))
+    if Path(args.out).suffix.lower() != ".json":
+        raise ParameterError(f"--out {args.out}: the model file must end in .json")
+    logger = logging.getLogger("valvewatch.model._estimator")
+    handler = _InfoHandler(args)
+    logger.addHandler(handler)
+    old = logger.level
+    logger.setLevel(logging.INFO)
+    old_prop = logger.propagate
+    logger.propagate = False
+    try:
+        model, _train, _val = fit_from_args(args)
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(old)
+        logger.propagate = old_prop
+    model.save(out)
+    tr = model.training_
+    if model.analysis_ is not None:
+        print("analysis (share of the output by basis family):")
+        print(model.analysis_.format())
+    print("cross-validation (free-run NRMSE = rms(y - yhat) / std(y)):")
+    print(format_curve(model.cv_curve_, model.n_sigmoids_))
+    print(
+        f"chosen N = {model.n_sigmoids_} sigmoid units "
+        f"({model.n_params_} parameters, orders na={model.orders_.na} nb={model.orders_.nb} "
+        f"nk={model.orders_.nk} n_du={model.orders_.n_du})"
+    )
+    print(
+        f"validation: free-run fit {tr['val_fit_pct']:.2f} % (NRMSE {tr['val_nrmse']:.5f}), "
+        f"training NRMSE {tr['train_nrmse']:.5f}; trained in {tr['seconds']['total']:.2f} s"
+    )
+    print(f"wrote {out}")
+    return 0

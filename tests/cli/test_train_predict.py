@@ -1,0 +1,149 @@
+"""`valvewatch train` and `valvewatch predict` through main([...])."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from valvewatch.cli import main
+from valvewatch.model import load_model
+
+DAMADICS = (
+    Path(__file__).resolve().parents[2]
+    / ".."
+    / "shared"
+    / "data"
+    / "damadics-lublin-onehour"
+    / "OneHourTestData_ExampleII.csv"
+)
+
+
+@pytest.fixture(scope="module")
+def records(tmp_path_factory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("records")
+    paths = {}
+    for name, seed in (("train", 1), ("test", 3)):
+        p = d / f"{name}.csv"
+        rc = main(
+            ["-q", "simulate", "--out", str(p), "--samples", "1200", "--seed", str(seed),
+             "--noise-std", "0.002"]
+        )  # fmt: skip
+        assert rc == 0
+        paths[name] = p
+    return paths
+
+
+@pytest.fixture(scope="module")
+def trained(records, tmp_path_factory) -> Path:
+    model = tmp_path_factory.mktemp("model") / "valve.json"
+    rc = main(
+        ["train", str(records["train"]), "--out", str(model), "--sigmoid-grid", "0,4,8",
+         "--starts", "2", "--seed", "0", "--false-alarm-rate", "0.02"]
+    )  # fmt: skip
+    assert rc == 0
+    return model
+
+
+def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
+    model = tmp_path / "m.json"
+    rc = main(
+        ["train", str(records["train"]), "--out", str(model), "--sigmoid-grid", "0,3",
+         "--starts", "1"]
+    )  # fmt: skip
+    assert rc == 0
+    cap = capsys.readouterr()
+    assert "linear" in cap.out and "dominant" in cap.out
+    assert "train NRMSE" in cap.out and "<- chosen" in cap.out
+    assert "chosen N =" in cap.out and "validation: free-run fit" in cap.out
+    assert "held out for validation" in cap.err  # progress on stderr
+    assert "N =  3" in cap.err
+    doc = json.loads(model.read_text())
+    assert doc["format_version"] == 1
+    assert [p[0] for p in doc["cv_curve"]] == [0, 3]
+    assert doc["training"]["false_alarm_rate"] == 0.01
+    assert doc["training"]["n_train"] == 900  # the last 25 % is held out
+
+
+def test_train_stores_options_and_model_predicts(trained, records, tmp_path, capsys) -> None:
+    m = load_model(trained)
+    assert m.training_["false_alarm_rate"] == 0.02
+    assert m.training_["output_map"] == {"low": 0.0, "high": 1.0, "unit": "fraction"}
+    out = tmp_path / "pred.csv"
+    assert main(["predict", str(trained), str(records["test"]), "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    src = pd.read_csv(records["test"])
+    assert list(df.columns) == [*src.columns, "predicted"]
+    y = src["position"].to_numpy()
+    u = (src["pressure_kpa"].to_numpy() - 20) / 80
+    np.testing.assert_allclose(df["predicted"], m.predict(u, y_init=y[0]), atol=1e-9)
+    nrmse = np.sqrt(np.mean((y - df["predicted"]) ** 2)) / y.std()
+    assert nrmse < 0.05
+    assert "free-run fit" in capsys.readouterr().out
+
+
+def test_predict_in_output_units(trained, records, tmp_path) -> None:
+    src = pd.read_csv(records["test"])
+    pct = src.assign(position=100 * src["position"])
+    p = tmp_path / "pct.csv"
+    pct.to_csv(p, index=False)
+    out = tmp_path / "pred.csv"
+    rc = main(["predict", str(trained), str(p), "--out", str(out), "--output-range", "0,100"])
+    assert rc == 0
+    df = pd.read_csv(out)
+    ref = pd.read_csv(records["test"])
+    m = load_model(trained)
+    u = (ref["pressure_kpa"].to_numpy() - 20) / 80
+    want = 100 * m.predict(u, y_init=ref["position"].to_numpy()[0])
+    np.testing.assert_allclose(df["predicted"], want, atol=1e-6)
+
+
+def test_validation_file_and_fixed_size(records, tmp_path) -> None:
+    model = tmp_path / "m.json"
+    rc = main(
+        ["-q", "train", str(records["train"]), "--out", str(model), "--validation",
+         str(records["test"]), "--sigmoids", "3", "--starts", "1", "--na", "1", "--nb", "2"]
+    )  # fmt: skip
+    assert rc == 0
+    m = load_model(model)
+    assert m.n_sigmoids_ == 3
+    assert m.orders_.nb == 2
+    assert m.training_["n_train"] == 1200
+    assert m.training_["validation_data"] == str(records["test"])
+
+
+def test_bad_inputs_give_one_line_and_exit_2(trained, records, tmp_path, capsys) -> None:
+    out = tmp_path / "p.csv"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "something-else"}')
+    cases = [
+        ["predict", str(bad), str(records["test"]), "--out", str(out)],
+        ["predict", str(tmp_path / "none.json"), str(records["test"]), "--out", str(out)],
+        ["predict", str(trained), str(tmp_path / "none.csv"), "--out", str(out)],
+        ["train", str(records["train"]), "--out", str(trained)],  # exists, no --force
+        ["train", str(records["train"]), "--out", str(tmp_path / "m.txt")],
+        ["train", str(records["train"]), "--out", str(tmp_path / "m.json"), "--sigmoids", "x"],
+        ["train", str(records["train"]), "--out", str(tmp_path / "m.json"), "--output-col", "zz"],
+    ]
+    for argv in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1, (argv, err)
+        assert "Traceback" not in err[0]
+
+
+@pytest.mark.skipif(not DAMADICS.exists(), reason="the DAMADICS one-hour record is not present")
+def test_train_on_damadics_beats_linear(tmp_path) -> None:
+    first = tmp_path / "first.csv"
+    pd.read_csv(DAMADICS).iloc[:1800].to_csv(first, index=False)
+    model = tmp_path / "d.json"
+    opts = ["--input-col", "LC74_20CV_pct", "--output-col", "LC74_20X_pct", "--time-col",
+            "t_s", "--input-range", "0,100", "--output-range", "0,100"]  # fmt: skip
+    rc = main(["-q", "train", str(first), "--out", str(model), "--sigmoid-grid", "0,4", *opts])
+    assert rc == 0
+    m = load_model(model)
+    assert m.cv_curve_[1][2] < m.cv_curve_[0][2]  # sigmoids beat the linear model
+    assert m.training_["stable"]
