@@ -14,12 +14,12 @@ from collections.abc import Sequence
 
 from .. import __version__
 from .._errors import ValvewatchError
-from . import _inspect, _predict, _simulate, _train
+from . import _demo, _detect, _inspect, _predict, _reproduce, _simulate, _train
 from ._common import UsageError, VWArgumentParser
 
 __all__ = ["main"]
 
-_COMMANDS = [_simulate, _inspect, _train, _predict]
+_COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo]
 
 
 def build_parser() -> argparse.ArgumentParser:

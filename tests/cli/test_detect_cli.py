@@ -1,0 +1,181 @@
+"""`valvewatch detect` through main([...]) with a trained model and simulated records."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from valvewatch.cli import main
+from valvewatch.detection import SigmoidClassifier, calibrate_one_class_rule, detector_config
+from valvewatch.evaluation import simulate_trials, trial_energies
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.model import NarxPredictor, load_model
+from valvewatch.valve import FaultSpec, simulate
+
+NOISE = 0.002
+
+
+def _record(path, u, y, dt=0.1, t=None):
+    t = np.arange(u.size) * dt if t is None else t
+    pd.DataFrame({"time_s": t, "pressure_kpa": 20 + 80 * u, "position": y}).to_csv(
+        path, index=False
+    )
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("detect")
+    g = np.random.default_rng(0)
+    u, uv, uc = (band_limited_uniform(n, rng=g) for n in (3000, 2000, 6000))
+    y, yv, yc = (simulate(x, noise_std=NOISE, rng=g) for x in (u, uv, uc))
+    model = NarxPredictor(n_sigmoids=6, n_starts=1, analysis=False, rng=0).fit(u, y, uv, yv)
+    bare = d / "bare.json"
+    model.save(bare)
+    rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01)
+    model.detector_ = detector_config(rule, window=160, dt=0.1)
+    path = d / "model.json"
+    model.save(path)
+    n, start = 1600, 800
+    ur = band_limited_uniform(n, rng=g)
+    healthy = _record(d / "healthy.csv", ur, simulate(ur, noise_std=NOISE, rng=g))
+    yf = simulate(
+        ur, faults=[FaultSpec("friction", 0.10, start_sample=start)], noise_std=NOISE, rng=g
+    )
+    faulty = _record(d / "faulty.csv", ur, yf)
+    return {"model": str(path), "bare": str(bare), "healthy": healthy, "faulty": faulty, "dir": d}
+
+
+def test_detect_prints_a_table_and_flags_the_faulty_half(files, capsys):
+    assert main(["detect", files["model"], files["faulty"]]) == 0
+    out = capsys.readouterr().out
+    assert "one-class" in out and "calibrated to 1 % false alarms" in out
+    lines = [ln for ln in out.splitlines() if ln.strip().endswith(("normal", "FAULTY"))]
+    assert len(lines) == 10
+    assert all(ln.endswith("normal") for ln in lines[:5])
+    assert all(ln.endswith("FAULTY") for ln in lines[5:])
+    assert "5 of 10 windows faulty" in out and "starts at 80.0 s" in out
+
+
+def test_detect_json_has_the_contract_keys(files, capsys):
+    assert main(["-q", "detect", files["model"], files["faulty"], "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d) == {"windows", "summary"}
+    assert len(d["windows"]) == 10
+    for w in d["windows"]:
+        assert set(w) == {
+            "start",
+            "end",
+            "energy_input",
+            "energy_output",
+            "energy_residual",
+            "score",
+            "faulty",
+        }
+        assert w["end"] - w["start"] == 160
+        assert w["score"] == pytest.approx(w["energy_residual"])
+    s = d["summary"]
+    assert s["windows"] == 10 and s["faulty"] == 5
+    assert s["rule"] == "one-class" and s["window"] == 160 and s["step"] == 160
+    assert s["first_faulty_start"] == 800 and s["first_faulty_time_s"] == pytest.approx(80.0)
+    assert s["threshold"] == pytest.approx(load_model(files["model"]).detector_["threshold"])
+
+
+def test_fail_on_fault_sets_the_exit_status(files, capsys):
+    assert main(["-q", "detect", files["model"], files["faulty"], "--fail-on-fault"]) == 1
+    assert main(["-q", "detect", files["model"], files["healthy"], "--fail-on-fault"]) == 0
+    out = capsys.readouterr().out
+    assert "0 of 10 windows faulty" in out
+
+
+def test_sliding_windows_and_restart_per_window(files, capsys):
+    args = ["-q", "detect", files["model"], files["healthy"], "--json", "--step", "40"]
+    assert main([*args, "--restart", "window"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["summary"]["windows"] == (1600 - 160) // 40 + 1
+    assert d["summary"]["restart"] == "window"
+    assert [w["start"] for w in d["windows"][:3]] == [0, 40, 80]
+
+
+def test_common_threshold_and_rule_file(files, capsys, tmp_path):
+    args = ["-q", "detect", files["model"], files["faulty"], "--json"]
+    assert main([*args, "--rule", "threshold", "--threshold", "1e9"]) == 0
+    assert json.loads(capsys.readouterr().out)["summary"]["faulty"] == 0
+    # the paper's classifier, trained with the API and saved as JSON
+    model = load_model(files["model"])
+    tr = simulate_trials(100, 100, FaultSpec("friction", 0.10), rng=4)
+    clf = SigmoidClassifier().fit(trial_energies(model, tr), tr.faulty)
+    rule_file = tmp_path / "clf.json"
+    rule_file.write_text(json.dumps(clf.to_dict()))
+    assert main([*args, "--rule-file", str(rule_file)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["summary"]["rule"] == "classifier"
+    assert [w["faulty"] for w in d["windows"]] == [False] * 5 + [True] * 5
+    assert all(0 <= w["score"] <= 1 for w in d["windows"])
+
+
+def test_segments_split_at_gaps(files, capsys, tmp_path):
+    g = np.random.default_rng(9)
+    u = band_limited_uniform(1000, rng=g)
+    y = simulate(u, noise_std=NOISE, rng=g)
+    t = np.arange(1000) * 0.1
+    t[500:] += 60.0  # a one-minute gap after sample 499
+    path = _record(tmp_path / "gap.csv", u, y, t=t)
+    assert main(["-q", "detect", files["model"], path, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["summary"]["segments"] == 2
+    starts = [w["start"] for w in d["windows"]]
+    assert starts == [0, 160, 320, 500, 660, 820]
+    assert all(not (w["start"] < 500 < w["end"]) for w in d["windows"])
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--rule", "threshold"], "--threshold E"),
+        (["--window", "100"], "calibrated on 160-sample windows"),
+        (["--threshold", "0.1"], "--rule threshold only"),
+        (["--rule-file", "missing.json"], "no such rule file"),
+    ],
+)
+def test_detect_usage_errors_are_one_line(files, capsys, extra, message):
+    assert main(["detect", files["model"], files["healthy"], *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert err.startswith("valvewatch detect: error:")
+
+
+def test_detect_without_a_calibrated_rule_or_with_bad_files(files, capsys, tmp_path):
+    assert main(["detect", files["bare"], files["healthy"]]) == 2
+    assert "no calibrated one-class rule" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "-q",
+                "detect",
+                files["bare"],
+                files["healthy"],
+                "--rule",
+                "threshold",
+                "--threshold",
+                "0.01",
+            ]
+        )
+        == 0
+    )
+    capsys.readouterr()
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["detect", str(bad), files["healthy"]]) == 2
+    assert main(["detect", files["model"], str(tmp_path / "none.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("error:") == 2
+
+
+def test_detect_help_documents_the_exit_status(capsys):
+    assert main(["detect", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--fail-on-fault" in out and "exit status" in out
