@@ -179,3 +179,56 @@ def test_detect_help_documents_the_exit_status(capsys):
     assert main(["detect", "--help"]) == 0
     out = capsys.readouterr().out
     assert "--fail-on-fault" in out and "exit status" in out
+
+
+def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
+    g = np.random.default_rng(5)
+    u = band_limited_uniform(4000, rng=g)
+    data = _record(tmp_path / "h.csv", u, simulate(u, noise_std=NOISE, rng=g))
+    uv = band_limited_uniform(34000, rng=g)
+    val = _record(tmp_path / "v.csv", uv, simulate(uv, noise_std=NOISE, rng=g))
+    model = tmp_path / "m.json"
+    args = [
+        "-q",
+        "train",
+        data,
+        "--validation",
+        val,
+        "--out",
+        str(model),
+        "--sigmoids",
+        "6",
+        "--starts",
+        "1",
+        "--false-alarm-rate",
+        "0.02",
+    ]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "detector: one-class rule" in out and "note:" not in out
+    det = load_model(str(model)).detector_
+    assert det["rule"] == "one-class" and det["false_alarm_rate"] == 0.02
+    assert det["window"] == 160 and det["calibration_samples"] == 34000
+    assert det["calibration_windows"] >= 2000
+    assert main(["-q", "detect", str(model), files["faulty"], "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["summary"]["threshold"] == pytest.approx(det["threshold"])
+    assert [w["faulty"] for w in d["windows"]][5:] == [True] * 5
+    # a short held-out part still gives a rule, with a warning about its reliability
+    assert (
+        main(
+            [
+                "-q",
+                "train",
+                data,
+                "--out",
+                str(tmp_path / "s.json"),
+                "--sigmoids",
+                "4",
+                "--starts",
+                "1",
+            ]
+        )
+        == 0
+    )
+    assert "note: the held-out data hold only 6 separate windows" in capsys.readouterr().out

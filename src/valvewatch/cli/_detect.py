@@ -297,9 +297,19 @@ def calibrate_for_train(args: argparse.Namespace, model: Any, validation: Any) -
         calibration_samples=int(validation.n_samples),
     )
     lo, hi = c.far_interval
-    return (
+    text = (
         f"detector: one-class rule, residual energy over {window}-sample windows above "
         f"{c.threshold:.4g}, calibrated to {100 * rate:g} % false alarms on {c.n} sliding "
-        f"windows of {validation.n_samples} held-out healthy samples (rate of this threshold "
-        f"{100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability)"
+        f"windows of {validation.n_samples} held-out healthy samples"
     )
+    independent = validation.n_samples // window
+    if independent < 2 / rate:
+        text += (
+            f"\n  note: the held-out data hold only {independent} separate windows, so the "
+            f"false-alarm rate on fresh data may be well above {100 * rate:g} %; give a "
+            f"longer healthy record with --validation (at least {int(2 / rate) * window} "
+            "samples)"
+        )
+    else:
+        text += f" (rate of this threshold {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability)"
+    return text

@@ -156,8 +156,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         type=open_fraction,
         default=0.01,
         metavar="A",
-        help="false-alarm rate the detector is calibrated to on healthy windows, stored in "
-        "the model's training summary (default: 0.01)",
+        help="false-alarm rate of the one-class detector, calibrated on the held-out "
+        "validation windows and stored in the model for 'detect' (default: 0.01)",
     )
     add_data_options(p, output=True)
     p.set_defaults(func=run)
@@ -304,6 +304,9 @@ def run(args: argparse.Namespace) -> int:
         logger.removeHandler(handler)
         logger.setLevel(old)
         logger.propagate = old_prop
+    from ._detect import calibrate_for_train  # the one-class rule that 'detect' uses
+
+    detector_text = calibrate_for_train(args, model, _val)
     model.save(out)
     tr = model.training_
     if model.analysis_ is not None:
@@ -320,5 +323,6 @@ def run(args: argparse.Namespace) -> int:
         f"validation: free-run fit {tr['val_fit_pct']:.2f} % (NRMSE {tr['val_nrmse']:.5f}), "
         f"training NRMSE {tr['train_nrmse']:.5f}; trained in {tr['seconds']['total']:.2f} s"
     )
+    print(detector_text)
     print(f"wrote {out}")
     return 0
