@@ -66,7 +66,7 @@ CASES = {
         "a.mat",
         lambda d: _mat_bytes(d, note=np.array(["hello"])),
         ["--mat-var", "note"],
-        "not a numeric matrix",
+        "not a real numeric matrix",
     ),
     "mat channel out of range": (
         "a.mat",

@@ -228,7 +228,8 @@ def _median_step(t: NDArray[np.float64], source: str) -> float:
     step = step[step > 0]
     if step.size == 0:
         raise DataError(f"{source}: one sample time gives no sample time; use --dt")
-    return float(np.median(step))
+    # 12 significant digits: float stamps such as k * 0.1 differ from dt by rounding only
+    return float(f"{float(np.median(step)):.12g}")
 
 
 def _signal(
@@ -430,7 +431,10 @@ def read_dataset(
     else:
         series = [(t[~np.isnan(v)], v[~np.isnan(v)]) for v in vals]
         grid = regularise(series, dt=dt_use, max_gap=gap, policy=resample, source=name)
-    extra = _extra(table, grid, t, row_ids, dt_use, gap, resample)
+    done = {c: v for c, v in zip(cols, grid.values, strict=True)}
+    if time_pos is not None:
+        done[time_pos] = grid.time
+    extra = _extra(table, grid, t, row_ids, dt_use, gap, resample, done)
     u_eng = grid.values[0]
     y_eng = grid.values[1] if len(grid.values) > 1 else None
     columns = {"input": table.names[in_pos]}
@@ -469,8 +473,12 @@ def _extra(
     dt: float,
     gap: float,
     policy: str,
+    done: dict[int, NDArray[np.float64]],
 ) -> dict[str, NDArray[np.float64]]:
-    """The file's columns aligned with the samples (numeric ones only when resampled)."""
+    """The file's columns aligned with the samples (numeric ones only when resampled).
+
+    ``done`` holds the columns already on the grid (the signals, the time).
+    """
     out: dict[str, NDArray[np.float64]] = {}
     frame = table.frame
     same_rows = row_ids.size == len(frame)
@@ -480,6 +488,9 @@ def _extra(
         s = frame[c]
         if not grid.resampled:
             out[n] = s.to_numpy() if same_rows else s.loc[pd.Index(row_ids)].to_numpy()
+            continue
+        if c in done:
+            out[n] = done[c]
             continue
         if not pd.api.types.is_numeric_dtype(s.dtype) or pd.api.types.is_bool_dtype(s.dtype):
             continue

@@ -39,6 +39,7 @@ DUPLICATE_POLICIES = ("last", "first", "mean", "error")
 RESAMPLE_POLICIES = ("linear", "previous")
 _TZ = re.compile(r"(?:Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
 _REGULAR_TOL = 1e-3
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 
 
 @dataclass(frozen=True)
@@ -104,15 +105,15 @@ def parse_time(
     nonempty = (txt.notna() & (txt != "")).to_numpy(dtype=bool)
     if not nonempty.any():
         raise DataError(f"{table.source}: time column {label} is empty")
-    if time_format is None:
+    first = str(txt[nonempty].iloc[0])
+    if time_format is None and _NUMBER.match(first.replace(",", ".")):
         num = txt.str.replace(",", ".", regex=False) if table.decimal == "," else txt
         nums = pd.to_numeric(num, errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
         if np.all(np.isfinite(nums[nonempty])):
             return ParsedTime(nums, "seconds", None)
-    first = str(txt[nonempty].iloc[0])
     has_tz = bool(_TZ.search(first)) and bool(re.match(r"^\d{4}-\d{2}-\d{2}", first))
     if has_tz:
-        zoned = txt.str.contains(_TZ.pattern, regex=True, flags=re.IGNORECASE).fillna(False)
+        zoned = txt.str.contains(r"(?:Z|z|[+-]\d{2}:?\d{2})$", regex=True).fillna(False)
         lacking = nonempty & ~zoned.to_numpy(dtype=bool)
         if lacking.any():
             k = int(np.flatnonzero(lacking)[0])
