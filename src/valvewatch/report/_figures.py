@@ -47,8 +47,8 @@ def plot_fig3(data: Fig3Data, path: str | os.PathLike[str]) -> Path:
     the two projections on the residual energy (log scale).
     """
     fig = Figure(figsize=(14, 5.4), layout="constrained")
-    fig.get_layout_engine().set(w_pad=0.12, h_pad=0.05)  # type: ignore[union-attr, call-arg]
-    gs = fig.add_gridspec(1, 3, width_ratios=[1.2, 1, 1])
+    fig.get_layout_engine().set(w_pad=0.3, h_pad=0.05)  # type: ignore[union-attr, call-arg]
+    gs = fig.add_gridspec(1, 3, width_ratios=[1.3, 1, 1])
     n, f = data.normal, data.faulty
     normal_lbl = f"normal valve ({len(n)} signals)"
     faulty_lbl = f"{data.label} ({len(f)} signals)"
@@ -71,7 +71,7 @@ def plot_fig3(data: Fig3Data, path: str | os.PathLike[str]) -> Path:
     ax3.set_ylabel("$E_y$ (output)")
     ax3.set_title("energies of each 160-sample signal")
     ax3.view_init(elev=18, azim=-60)
-    ax3.set_zlabel("$\\log_{10} E_r$ (residual)", labelpad=2)
+    ax3.set_zlabel("$\\log_{10} E_r$ (residual)", labelpad=10)
     for ax, attr, sym in (
         (fig.add_subplot(gs[1]), "input", "E_u"),
         (fig.add_subplot(gs[2]), "output", "E_y"),
@@ -98,12 +98,9 @@ def plot_fig3(data: Fig3Data, path: str | os.PathLike[str]) -> Path:
         f"vs {data.label} (seed {data.seed})",
         fontsize=12,
     )
-    fig.text(
-        0.5,
-        0.005,
+    fig.supxlabel(
         "Energies are sums of squares of the normalised signals over each 160-sample signal "
-        "(16 s at 0.1 s); the residual is measured minus free-run predicted position.",
-        ha="center",
+        "(16 s at 0.1 s); the residual is the measured minus the free-run predicted position.",
         fontsize=8.5,
         color="0.3",
     )
@@ -167,7 +164,7 @@ def plot_residual_trace(
     ax.plot(t, 100 * y, color="k", lw=1.0, label="measured position")
     ax.plot(t, 100 * result.prediction, color=PRED, lw=1.0, label="predicted (healthy model)")
     ax.set_ylabel("position (% of stroke)")
-    ax.legend(loc="upper right", fontsize=9, ncols=2)
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=9, ncols=2, frameon=False)
     axr.plot(t, 100 * result.residual, color="0.3", lw=0.8)
     axr.axhline(0, color="k", lw=0.5)
     axr.set_ylabel("residual\n(% of stroke)")
@@ -179,15 +176,20 @@ def plot_residual_trace(
         if bad:
             for axis in (ax, axr):
                 axis.axvspan(a, b, color=FAULTY, alpha=0.08, lw=0)
-    axe.axhline(result.threshold, color="k", ls="--", lw=1, label="threshold")
+    axe.axhline(
+        result.threshold, color="k", ls="--", lw=1, label=f"threshold {result.threshold:.3g}"
+    )
     rule = result.rule.get("rule", "")
     what = {
         "one-class": "residual energy $E_r$",
         "threshold": "residual energy $E_r$",
         "classifier": "P(faulty)",
     }.get(str(rule), "score")
-    if rule in ("one-class", "threshold") and np.all(score > 0):
+    if rule in ("one-class", "threshold") and score.size and np.all(score > 0):
         axe.set_yscale("log")
+        lo = min(float(score.min()), result.threshold)
+        hi = max(float(score.max()), result.threshold)
+        axe.set_ylim(lo / 2, hi * 6)  # room for the legend above the data
     axe.set_ylabel(f"{what}\nper window")
     axe.set_xlabel("time (s)")
     axe.plot([], [], color=NORMAL, lw=2.5, label="normal window")
