@@ -28,15 +28,29 @@ VARIANTS = ("plain", "semicolon-decimal-comma", "iso-time", "irregular-resampled
 CHILD = r"""
 import json, resource, sys, time, tracemalloc
 import valvewatch.data as d
+
+
+def high_water_kib():
+    # VmHWM is reset by exec; ru_maxrss is not (on Linux it keeps the parent's peak)
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 path, kwargs, trace = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3] == "1"
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = high_water_kib()
 if trace:
     tracemalloc.start()
 t0 = time.perf_counter()
 ds = d.read_dataset(path, **kwargs)
 wall = time.perf_counter() - t0
 peak_tm = tracemalloc.get_traced_memory()[1] if trace else None
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+peak = high_water_kib()
 print(json.dumps({"wall_s": wall, "rss_base_kib": base, "rss_peak_kib": peak,
                   "tracemalloc_peak_b": peak_tm, "samples": ds.n_samples,
                   "segments": len(ds.segments)}))

@@ -173,6 +173,7 @@ class NarxPredictor:
         max_iter: int = 100,
         sweep_iter: int = 40,
         prefit_iter: int = 30,
+        stall_tol: float = 0.0,
         alpha: float = 0.0,
         cv_tol: float = 0.05,
         val_fraction: float = 0.25,
@@ -191,6 +192,7 @@ class NarxPredictor:
         self.max_iter = max_iter
         self.sweep_iter = sweep_iter
         self.prefit_iter = prefit_iter
+        self.stall_tol = stall_tol
         self.alpha = alpha
         self.cv_tol = cv_tol
         self.val_fraction = val_fraction
@@ -367,7 +369,9 @@ class NarxPredictor:
                     random_units(xs, dirv, n_sig - n_cur, g, along=self.init_along, out_scale=0.0),
                 )
                 n_cur = n_sig
-                res = levenberg_marquardt(objective(rec, n_sig), theta, max_iter=self.sweep_iter)
+                res = levenberg_marquardt(
+                    objective(rec, n_sig), theta, max_iter=self.sweep_iter, stall_tol=self.stall_tol
+                )
                 n_lm += 1
                 theta = res.x
                 e_tr, e_va = errors(theta, n_sig)
@@ -399,7 +403,9 @@ class NarxPredictor:
                 th = levenberg_marquardt(
                     objective(rec, n_best, free=False), th, max_iter=self.prefit_iter
                 ).x
-            res = levenberg_marquardt(objective(rec, n_best), th, max_iter=self.max_iter)
+            res = levenberg_marquardt(
+                objective(rec, n_best), th, max_iter=self.max_iter, stall_tol=self.stall_tol
+            )
             n_lm += 1
             t_lm_fits.append(time.perf_counter() - t1)
             e_tr, e_va = errors(res.x, n_best)

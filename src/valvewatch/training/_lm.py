@@ -21,25 +21,30 @@ ResidualFn = Callable[[NDArray[np.float64], bool], tuple[NDArray[np.float64], ND
 
 @numba.njit(cache=True, fastmath=True)
 def _normal_equations(
-    jac: NDArray[np.float64], r: NDArray[np.float64], h: NDArray[np.float64], g: NDArray[np.float64]
+    jac_t: NDArray[np.float64],
+    r: NDArray[np.float64],
+    h: NDArray[np.float64],
+    g: NDArray[np.float64],
 ) -> None:
-    """``h = J'J`` and ``g = J'r``, single-threaded (no BLAS threads fighting for cores)."""
-    m, n = jac.shape
-    h[:] = 0.0
-    g[:] = 0.0
-    for k in range(m):
-        row = jac[k]
-        rk = r[k]
-        for i in range(n):
-            a = row[i]
-            if a == 0.0:
-                continue
-            g[i] += a * rk
-            for j in range(i, n):
-                h[i, j] += a * row[j]
+    """``h = J'J`` and ``g = J'r`` from ``jac_t = J'`` (n, m), single-threaded.
+
+    Written as contiguous dot products so that they vectorise; single-threaded so
+    that BLAS threads do not fight over the cores of a busy machine.
+    """
+    n, m = jac_t.shape
     for i in range(n):
-        for j in range(i):
-            h[i, j] = h[j, i]
+        a = jac_t[i]
+        s = 0.0
+        for k in range(m):
+            s += a[k] * r[k]
+        g[i] = s
+        for j in range(i, n):
+            b = jac_t[j]
+            s = 0.0
+            for k in range(m):
+                s += a[k] * b[k]
+            h[i, j] = s
+            h[j, i] = s
 
 
 @dataclass(frozen=True)
@@ -59,7 +64,7 @@ class LMResult:
     success : bool
         True when a convergence test was met (not the iteration limit).
     status : str
-        ``"ftol"``, ``"gtol"``, ``"xtol"``, ``"max_iter"`` or ``"mu_max"``.
+        ``"ftol"``, ``"gtol"``, ``"xtol"``, ``"stall"``, ``"max_iter"`` or ``"mu_max"``.
     message : str
         A sentence for people.
     """
@@ -85,6 +90,8 @@ def levenberg_marquardt(
     mu_up: float = 10.0,
     mu_down: float = 0.3,
     mu_max: float = 1e12,
+    stall_tol: float = 0.0,
+    stall_window: int = 10,
 ) -> LMResult:
     """Minimise ``0.5 * ||r(x)||**2`` by Levenberg-Marquardt.
 
@@ -112,6 +119,9 @@ def levenberg_marquardt(
         Stop when the step is smaller than ``xtol * (xtol + ||x||)``.
     mu0, mu_up, mu_down, mu_max : float
         Damping: start, growth on refusal, shrink on success, give-up level.
+    stall_tol, stall_window : float, int
+        Stop (status ``"stall"``) when the last ``stall_window`` steps together
+        lowered the cost by less than ``stall_tol`` relative (0 disables).
 
     Returns
     -------
@@ -128,6 +138,7 @@ def levenberg_marquardt(
     status = "max_iter"
     it = 0
     need_new = False
+    history = [cost]
     while it < max_iter:
         if need_new:
             r, jac = fun(x, True)
@@ -136,7 +147,7 @@ def levenberg_marquardt(
         h = np.empty((x.size, x.size))
         g = np.empty(x.size)
         _normal_equations(
-            np.ascontiguousarray(jac, dtype=np.float64),
+            np.ascontiguousarray(np.asarray(jac, dtype=np.float64).T),
             np.ascontiguousarray(r, dtype=np.float64),
             h,
             g,
@@ -178,12 +189,19 @@ def levenberg_marquardt(
             break
         if status in ("ftol", "xtol"):
             break
+        history.append(cost)
+        if stall_tol > 0 and len(history) > stall_window:
+            old_cost = history[-1 - stall_window]
+            if old_cost - cost < stall_tol * old_cost:
+                status = "stall"
+                break
     success = status != "max_iter"
     messages = {
         "ftol": "the cost stopped decreasing (relative change below ftol)",
         "gtol": "the gradient vanished",
         "xtol": "the step became negligible",
         "max_iter": "the iteration limit was reached",
+        "stall": "the cost decreased by less than stall_tol over the last stall_window steps",
         "mu_max": "no step lowers the cost any more (damping at its limit): a local minimum",
     }
     if status == "mu_max":

@@ -80,6 +80,9 @@ class OutputError:
         self._yhat = np.empty(records.n_samples)
         self._sens = np.empty((records.n_samples, self.n_params))
         self._first_sig = 1 + d
+        lag = orders.max_lag
+        # one segment: the scored samples are one slice (a view, no copy)
+        self._slice = slice(lag, records.n_samples) if records.starts.size == 1 else None
 
     def predict(self, theta: NDArray[np.float64], with_jac: bool = False) -> NDArray[np.float64]:
         """Predictions over all samples (the initial states are copies of ``y``)."""
@@ -111,8 +114,9 @@ class OutputError:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         theta = np.ascontiguousarray(theta, dtype=np.float64)
         yhat = self.predict(theta, with_jac=jac)
-        r = yhat[self.mask] - self.records.y[self.mask]
-        J = self._sens[self.mask] if jac else np.empty((0, 0))
+        sel = self._slice if self._slice is not None else self.mask
+        r = yhat[sel] - self.records.y[sel]
+        J = self._sens[sel] if jac else np.empty((0, 0))
         if self.alpha > 0 and self.n_sigmoids > 0:
             w = np.sqrt(self.alpha * self.m)
             r = np.concatenate([r, w * theta[self._first_sig :]])
