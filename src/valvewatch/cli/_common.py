@@ -259,6 +259,21 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
         "such as Bad, I/O Timeout, Shutdown are already)",
     )
     t.add_argument(
+        "--start",
+        type=nonneg_float,
+        default=None,
+        metavar="S",
+        help="use only the samples from S seconds after the first one (default: from the start)",
+    )
+    t.add_argument(
+        "--end",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="use only the samples before S seconds after the first one (default: to the end); "
+        "e.g. --end 1800 for the first half hour, --start 1800 for the rest",
+    )
+    t.add_argument(
         "--time-format",
         default=None,
         metavar="FMT",
@@ -268,7 +283,7 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
 
 def load_record(args: argparse.Namespace, path: str, *, require_output: bool = True) -> Dataset:
     """Read the record at ``path`` with the command's layout options (see ``add_data_options``)."""
-    return read_dataset(
+    ds = read_dataset(
         path,
         input_col=args.input_col,
         output_col=getattr(args, "output_col", None),
@@ -293,6 +308,12 @@ def load_record(args: argparse.Namespace, path: str, *, require_output: bool = T
         missing_values=getattr(args, "missing_values", ()),
         time_format=getattr(args, "time_format", None),
     )
+    start, end = getattr(args, "start", None), getattr(args, "end", None)
+    if start is None and end is None:
+        return ds
+    if start is not None and end is not None and end <= start:
+        raise DataError(f"--end {end:g} must be after --start {start:g}")
+    return ds.between(start, end)
 
 
 def check_output_path(path: str, *, force: bool, inputs: tuple[str, ...] = ()) -> Path:

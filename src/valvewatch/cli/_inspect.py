@@ -71,6 +71,7 @@ def summary(ds: Dataset) -> dict[str, Any]:
     out = ds.report.to_dict()
     lengths = [b - a for a, b in ds.segments]
     out["duration_s"] = float(ds.time_s[-1] - ds.time_s[0]) if ds.n_samples > 1 else 0.0
+    out["selected_samples"] = ds.n_samples
     out["segment_lengths"] = {"count": len(lengths), "min": min(lengths), "max": max(lengths)}
     out["input"] = {
         "column": ds.input_name,
@@ -124,6 +125,13 @@ def run(args: argparse.Namespace) -> int:
         f"  {r.rows} rows -> {r.samples} samples at dt {r.dt:g} s ({r.dt_source}), "
         f"{s['duration_s']:g} s; {t}"
     )
+    if args.start is not None or args.end is not None:
+        lo = f"{args.start:g} s" if args.start is not None else "the start"
+        hi = f"{args.end:g} s" if args.end is not None else "the end"
+        lines.append(
+            f"  selected: {ds.n_samples} of {r.samples} samples, from {lo} to {hi} "
+            f"after the first sample"
+        )
     lines.append(_signal_line("input", s["input"]))
     if "output" in s:
         lines.append(_signal_line("output", s["output"]))

@@ -178,3 +178,45 @@ class Dataset:
         if self.segments == ((0, self.n_samples),):
             return [self]
         return [self.slice(a, b) for a, b in self.segments]
+
+    def between(self, start_s: float | None = None, end_s: float | None = None) -> Dataset:
+        """The samples whose time lies in ``[start_s, end_s)``, in seconds from the first sample.
+
+        The segments are kept (clipped to the selection), so a gap inside the
+        selection still splits it. ``None`` leaves that side open.
+        """
+        assert self.time_s is not None
+        rel = self.time_s - self.time_s[0]
+        # a hair of tolerance so that "1800" selects the sample stamped 1800.0000000001
+        tol = 1e-9 * max(float(self.dt), 1.0)
+        lo = 0 if start_s is None else int(np.searchsorted(rel, start_s - tol, side="left"))
+        hi = self.n_samples if end_s is None else int(np.searchsorted(rel, end_s - tol, "left"))
+        if start_s is not None and end_s is not None and end_s <= start_s:
+            raise DataError(
+                f"{self._where()}the selection end ({end_s:g} s) is not after its start"
+            )
+        if hi <= lo:
+            span = f"{rel[-1]:g} s" if self.n_samples > 1 else "a single sample"
+            raise DataError(
+                f"{self._where()}no samples between {start_s or 0:g} s and "
+                f"{'the end' if end_s is None else f'{end_s:g} s'} (the record spans {span})"
+            )
+        segs = tuple(
+            (max(a, lo) - lo, min(b, hi) - lo) for a, b in self.segments if min(b, hi) > max(a, lo)
+        )
+        if not segs:
+            raise DataError(f"{self._where()}the selection holds no valid samples")
+        return Dataset(
+            u=self.u[lo:hi],
+            y=None if self.y is None else self.y[lo:hi],
+            dt=self.dt,
+            input_name=self.input_name,
+            output_name=self.output_name,
+            input_map=self.input_map,
+            output_map=self.output_map,
+            time_s=self.time_s[lo:hi],
+            segments=segs,
+            source=self.source,
+            extra={k: v[lo:hi] for k, v in self.extra.items()},
+            report=self.report,
+        )
