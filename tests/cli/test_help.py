@@ -39,3 +39,18 @@ def test_usage_errors_are_one_line(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "error" in err
+    assert "error: valvewatch" not in err  # the program is named once
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_quiet_before_or_after_the_command(where, tmp_path, capsys):
+    out = tmp_path / "sim.csv"
+    args = ["simulate", "--out", str(out), "--samples", "50"]
+    argv = ["-q", *args] if where == "before" else [*args, "-q"]
+    assert main(argv) == 0
+    assert out.is_file()
+    assert capsys.readouterr().err == ""
+    assert main(["simulate", "--out", str(out), "--samples", "50"]) == 2  # exists: refused
+    assert "already exists" in capsys.readouterr().err
+    assert main(["simulate", "--out", str(tmp_path / "b.csv"), "--samples", "50"]) == 0
+    assert capsys.readouterr().err != ""  # progress without -q

@@ -41,7 +41,25 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for module in _COMMANDS:
         module.add_parser(sub)
+    for command in sub.choices.values():
+        _accept_quiet(command)
     return parser
+
+
+def _accept_quiet(parser: argparse.ArgumentParser) -> None:
+    """Let ``-q`` also follow the command name (``valvewatch demo -q``), at every level."""
+    if not any("--quiet" in a.option_strings for a in parser._actions):
+        parser.add_argument(
+            "-q",
+            "--quiet",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="print only results and errors, no progress",
+        )
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                _accept_quiet(child)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -49,8 +67,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except UsageError as exc:
-        print(f"valvewatch: error: {exc}", file=sys.stderr)
+    except UsageError as exc:  # the message starts with the command, e.g. "valvewatch demo: error:"
+        print(exc, file=sys.stderr)
         return 2
     except SystemExit as exc:  # --help and --version
         return int(exc.code or 0)
