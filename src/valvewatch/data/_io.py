@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from .._atomic import publish
 from .._errors import DataError
 from ._columns import UNIT_RANGES, find_column, missing_column_message, normalise_unit, unit_of
 from ._dataset import Dataset, Mapping
@@ -777,7 +778,7 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike[str], *, overwrite: bo
             df.to_csv(tmp, index=False, float_format="%.10g")
         else:
             df.to_parquet(tmp, index=False)
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

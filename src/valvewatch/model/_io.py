@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from .._atomic import publish
 from .._errors import ModelFileError, ParameterError
 from ..training._through_time import Scaling
 from ._analysis import AnalysisResult
@@ -135,7 +136,7 @@ def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.write("\n")
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)

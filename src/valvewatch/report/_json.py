@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from .._atomic import publish
+
 __all__ = ["dumps", "to_jsonable", "write_json"]
 
 
@@ -45,7 +47,7 @@ def write_json(obj: Any, path: str | os.PathLike[str]) -> Path:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
-        os.replace(tmp, p)
+        publish(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
