@@ -71,7 +71,9 @@ def summary(ds: Dataset) -> dict[str, Any]:
     out = ds.report.to_dict()
     lengths = [b - a for a, b in ds.segments]
     out["duration_s"] = float(ds.time_s[-1] - ds.time_s[0]) if ds.n_samples > 1 else 0.0
+    # what the command uses (after --start/--end); "samples"/"segments" describe the file
     out["selected_samples"] = ds.n_samples
+    out["selected_segments"] = [list(seg) for seg in ds.segments]
     out["segment_lengths"] = {"count": len(lengths), "min": min(lengths), "max": max(lengths)}
     out["input"] = {
         "column": ds.input_name,
