@@ -147,3 +147,16 @@ def test_train_on_damadics_beats_linear(tmp_path) -> None:
     m = load_model(model)
     assert m.cv_curve_[1][2] < m.cv_curve_[0][2]  # sigmoids beat the linear model
     assert m.training_["stable"]
+
+
+def test_train_warns_when_no_start_is_stable(records, tmp_path, capsys, monkeypatch) -> None:
+    from valvewatch.model import NarxPredictor
+
+    monkeypatch.setattr(NarxPredictor, "_probe_stable", lambda self, *a, **k: False)
+    out = tmp_path / "m.json"
+    argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "2",
+            "--starts", "1"]  # fmt: skip
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "warning: no initialisation passed the stability check" in text
+    assert load_model(out).training_["stable"] is False

@@ -323,6 +323,12 @@ def run(args: argparse.Namespace) -> int:
         f"validation: free-run fit {tr['val_fit_pct']:.2f} % (NRMSE {tr['val_nrmse']:.5f}), "
         f"training NRMSE {tr['train_nrmse']:.5f}; trained in {tr['seconds']['total']:.2f} s"
     )
+    if not tr.get("stable", True):
+        print(
+            "warning: no initialisation passed the stability check (the free-run model may "
+            "diverge or oscillate on inputs unlike the training data); try more --starts, "
+            "other orders (--na, --nb, --nk) or a longer, more varied training record"
+        )
     print(detector_text)
     print(f"wrote {out}")
     return 0
