@@ -159,18 +159,24 @@ class Dataset:
             raise DataError(
                 f"{self._where()}cannot take samples {start}:{stop} of {self.n_samples}"
             )
+        return self._take(start, stop, ())
+
+    def _take(self, lo: int, hi: int, segments: tuple[tuple[int, int], ...]) -> Dataset:
+        """Samples ``lo:hi`` with ``segments`` (relative to ``lo``; empty: one segment)."""
         assert self.time_s is not None
         return Dataset(
-            u=self.u[start:stop],
-            y=None if self.y is None else self.y[start:stop],
+            u=self.u[lo:hi],
+            y=None if self.y is None else self.y[lo:hi],
             dt=self.dt,
             input_name=self.input_name,
             output_name=self.output_name,
             input_map=self.input_map,
             output_map=self.output_map,
-            time_s=self.time_s[start:stop],
+            time_s=self.time_s[lo:hi],
+            segments=segments,
             source=self.source,
-            extra={k: v[start:stop] for k, v in self.extra.items()},
+            extra={k: v[lo:hi] for k, v in self.extra.items()},
+            report=self.report if segments else None,
         )
 
     def iter_segments(self) -> list[Dataset]:
@@ -206,17 +212,4 @@ class Dataset:
         )
         if not segs:
             raise DataError(f"{self._where()}the selection holds no valid samples")
-        return Dataset(
-            u=self.u[lo:hi],
-            y=None if self.y is None else self.y[lo:hi],
-            dt=self.dt,
-            input_name=self.input_name,
-            output_name=self.output_name,
-            input_map=self.input_map,
-            output_map=self.output_map,
-            time_s=self.time_s[lo:hi],
-            segments=segs,
-            source=self.source,
-            extra={k: v[lo:hi] for k, v in self.extra.items()},
-            report=self.report,
-        )
+        return self._take(lo, hi, segs)

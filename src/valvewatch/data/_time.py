@@ -37,6 +37,8 @@ __all__ = ["Grid", "ParsedTime", "dedupe", "parse_time", "regularise", "runs"]
 
 DUPLICATE_POLICIES = ("last", "first", "mean", "error")
 RESAMPLE_POLICIES = ("linear", "previous")
+#: Most samples a resampled record may have (8 bytes each per signal, several arrays).
+MAX_GRID_SAMPLES = 50_000_000
 _TZ = re.compile(r"(?:Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
 _REGULAR_TOL = 1e-3
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -281,7 +283,14 @@ def regularise(
     t1 = min(float(t[-1]) for t, _ in series)
     if t1 < t0:
         raise DataError(f"{source}: the input and output signals do not overlap in time")
-    n = int(np.floor((t1 - t0) / dt + 1e-6)) + 1
+    span = (t1 - t0) / dt
+    if not span < MAX_GRID_SAMPLES:
+        raise DataError(
+            f"{source}: the time stamps span {t1 - t0:g} s, which at dt {dt:g} s would be "
+            f"{span:.3g} samples (the limit is {MAX_GRID_SAMPLES:.0e}); check the time column "
+            "and its unit, or give a larger --dt"
+        )
+    n = int(np.floor(span + 1e-6)) + 1
     grid: NDArray[np.float64] = t0 + np.arange(n, dtype=np.float64) * dt
     ok = np.ones(n, dtype=bool)
     all_exact = np.ones(n, dtype=bool)
