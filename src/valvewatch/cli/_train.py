@@ -165,27 +165,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def _sub(ds: Dataset, start: int, stop: int, min_len: int) -> Dataset | None:
     """Samples ``start:stop`` of ``ds`` with its segments (those under ``min_len`` dropped)."""
-    segs = []
-    for a, b in ds.segments:
-        a2, b2 = max(a, start), min(b, stop)
-        if b2 - a2 >= min_len:
-            segs.append((a2 - start, b2 - start))
-    if not segs:
-        return None
-    assert ds.time_s is not None and ds.y is not None
-    return Dataset(
-        u=ds.u[start:stop],
-        y=ds.y[start:stop],
-        dt=ds.dt,
-        input_name=ds.input_name,
-        output_name=ds.output_name,
-        input_map=ds.input_map,
-        output_map=ds.output_map,
-        time_s=ds.time_s[start:stop],
-        segments=tuple(segs),
-        source=ds.source,
-        extra={k: v[start:stop] for k, v in ds.extra.items()},
-    )
+    segs = ds.segments_in(start, stop, min_len)
+    return ds.take(start, stop, segs) if segs else None
 
 
 def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:

@@ -159,24 +159,38 @@ class Dataset:
             raise DataError(
                 f"{self._where()}cannot take samples {start}:{stop} of {self.n_samples}"
             )
-        return self._take(start, stop, ())
+        return self.take(start, stop, ((0, stop - start),))
 
-    def _take(self, lo: int, hi: int, segments: tuple[tuple[int, int], ...]) -> Dataset:
-        """Samples ``lo:hi`` with ``segments`` (relative to ``lo``; empty: one segment)."""
+    def segments_in(self, start: int, stop: int, min_len: int = 1) -> tuple[tuple[int, int], ...]:
+        """The segments clipped to the samples ``start:stop``, counted from ``start``;
+        pieces shorter than ``min_len`` samples are dropped."""
+        out = []
+        for a, b in self.segments:
+            a2, b2 = max(a, start), min(b, stop)
+            if b2 - a2 >= max(min_len, 1):
+                out.append((a2 - start, b2 - start))
+        return tuple(out)
+
+    def take(
+        self, start: int, stop: int, segments: tuple[tuple[int, int], ...] | None = None
+    ) -> Dataset:
+        """The samples ``start:stop`` with ``segments`` (counted from ``start``; by
+        default the record's segments clipped to the range)."""
         assert self.time_s is not None
+        segs = self.segments_in(start, stop) if segments is None else segments
         return Dataset(
-            u=self.u[lo:hi],
-            y=None if self.y is None else self.y[lo:hi],
+            u=self.u[start:stop],
+            y=None if self.y is None else self.y[start:stop],
             dt=self.dt,
             input_name=self.input_name,
             output_name=self.output_name,
             input_map=self.input_map,
             output_map=self.output_map,
-            time_s=self.time_s[lo:hi],
-            segments=segments,
+            time_s=self.time_s[start:stop],
+            segments=segs,
             source=self.source,
-            extra={k: v[lo:hi] for k, v in self.extra.items()},
-            report=self.report if segments else None,
+            extra={k: v[start:stop] for k, v in self.extra.items()},
+            report=self.report,
         )
 
     def iter_segments(self) -> list[Dataset]:
@@ -207,9 +221,7 @@ class Dataset:
                 f"{self._where()}no samples between {start_s or 0:g} s and "
                 f"{'the end' if end_s is None else f'{end_s:g} s'} (the record spans {span})"
             )
-        segs = tuple(
-            (max(a, lo) - lo, min(b, hi) - lo) for a, b in self.segments if min(b, hi) > max(a, lo)
-        )
+        segs = self.segments_in(lo, hi)
         if not segs:
             raise DataError(f"{self._where()}the selection holds no valid samples")
-        return self._take(lo, hi, segs)
+        return self.take(lo, hi, segs)
