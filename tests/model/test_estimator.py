@@ -144,3 +144,73 @@ def test_unfitted_and_bad_parameters() -> None:
         NarxPredictor(na=0).fit(u, y)
     with pytest.raises(ParameterError, match="same shapes"):
         NarxPredictor().fit(u, y[:-1])
+
+
+def _noisy_first_order(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    g = np.random.default_rng(seed)
+    u = band_limited_uniform(n, rng=g)
+    y = np.empty(n)
+    y[0] = 0.5
+    for k in range(1, n):
+        y[k] = 0.6 * y[k - 1] + 0.4 * (0.5 + 0.4 * np.tanh(4.0 * (u[k - 1] - 0.5)))
+    return u, y + 0.03 * g.normal(size=n)
+
+
+@pytest.fixture(scope="module")
+def ensemble_model() -> NarxPredictor:
+    # short, noisy records and more units than needed: the fits differ by start,
+    # and averaging some of them validates better than the best one alone
+    u, y = _noisy_first_order(1, 400)
+    uv, yv = _noisy_first_order(2, 400)
+    return NarxPredictor(n_sigmoids=8, n_starts=4, n_average=4, analysis=False, rng=1).fit(
+        u, y, uv, yv
+    )
+
+
+def _single(model: NarxPredictor, row: np.ndarray) -> NarxPredictor:
+    m = NarxPredictor(na=model.na, nb=model.nb, n_sigmoids=model.n_sigmoids_)
+    m.orders_, m.scaling_, m.n_sigmoids_ = model.orders_, model.scaling_, model.n_sigmoids_
+    m.theta_ = row.copy()
+    return m
+
+
+def test_ensemble_predicts_the_mean_of_its_members(ensemble_model: NarxPredictor) -> None:
+    m = ensemble_model
+    k = m.members_.shape[0]
+    assert k == m.training_["n_members"] > 1
+    np.testing.assert_array_equal(m.members_[0], m.theta_)
+    assert m.training_["val_nrmse"] < m.training_["best_single_val_nrmse"]
+    ut, yt = _valve(6, n=400, noise=0.01)
+    for mode in ("free-run", "one-step"):
+        each = [_single(m, row).predict(ut, yt, mode=mode) for row in m.members_]
+        np.testing.assert_allclose(m.predict(ut, yt, mode=mode), np.mean(each, axis=0))
+    assert m.n_params_ == k * m.members_.shape[1]
+
+
+def test_ensemble_file_round_trip(ensemble_model: NarxPredictor, tmp_path) -> None:
+    path = tmp_path / "e.json"
+    ensemble_model.save(path)
+    doc = json.loads(path.read_text())
+    assert doc["format_version"] == 2
+    assert len(doc["members"]) == ensemble_model.members_.shape[0] - 1
+    m2 = load_model(path)
+    ut, _ = _valve(7, n=400)
+    np.testing.assert_array_equal(m2.predict(ut), ensemble_model.predict(ut))
+    np.testing.assert_array_equal(m2.members_, ensemble_model.members_)
+    del doc["members"]
+    (tmp_path / "no_members.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelFileError, match="members"):
+        load_model(tmp_path / "no_members.json")
+
+
+def test_single_model_file_stays_version_1(valve_model: NarxPredictor, tmp_path) -> None:
+    doc = json.loads(valve_model.save(tmp_path / "m.json").read_text())
+    assert doc["format_version"] == 1
+    assert "members" not in doc
+    assert valve_model.members_.shape[0] == 1
+
+
+def test_n_average_must_be_positive() -> None:
+    u, y = _valve(1, n=300)
+    with pytest.raises(ParameterError, match="n_average"):
+        NarxPredictor(n_average=0).fit(u, y)

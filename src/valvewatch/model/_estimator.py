@@ -101,6 +101,14 @@ class NarxPredictor:
         Sizes tried by the cross-validation sweep.
     n_starts : int
         Initialisations of the final fit (the sweep's model counts as one).
+    n_average : int
+        Largest size of an ensemble of final fits (default 1: the single best
+        fit; at most ``n_starts`` members are possible). The best stable fit
+        is a member; the other stable fits, in order of validation error, join
+        while the average of the members' free-run predictions validates at
+        least as well with them as without. Each member runs its own
+        recurrence on its own past predictions; ``predict`` returns the mean
+        of the members' outputs.
     max_iter : int
         Levenberg-Marquardt steps of each final free-run fit.
     sweep_iter : int
@@ -136,7 +144,11 @@ class NarxPredictor:
     cv_curve_ : list of (int, float, float)
         ``(N, train_error, val_error)``, free-run NRMSE, for each size tried.
     theta_ : ndarray
-        Network parameters (layout in :mod:`valvewatch.model._network`).
+        Network parameters (layout in :mod:`valvewatch.model._network`) of the
+        best final fit.
+    members_ : ndarray of shape (n_members, n_params)
+        Parameters of every ensemble member, best first (``members_[0]`` is
+        ``theta_``; one row unless ``n_average > 1``).
     orders_ : Orders
         Regressor orders.
     scaling_ : Scaling
@@ -170,6 +182,7 @@ class NarxPredictor:
         n_du: int = 0,
         sigmoid_grid: Sequence[int] = (0, 2, 4, 6, 8, 10, 12),
         n_starts: int = 3,
+        n_average: int = 1,
         max_iter: int = 100,
         sweep_iter: int = 40,
         prefit_iter: int = 30,
@@ -189,6 +202,7 @@ class NarxPredictor:
         self.n_du = n_du
         self.sigmoid_grid = sigmoid_grid
         self.n_starts = n_starts
+        self.n_average = n_average
         self.max_iter = max_iter
         self.sweep_iter = sweep_iter
         self.prefit_iter = prefit_iter
@@ -221,7 +235,7 @@ class NarxPredictor:
             "a non-empty sequence of integers 0..200",
             self.sigmoid_grid,
         )
-        for p in ("n_starts", "max_iter", "sweep_iter"):
+        for p in ("n_starts", "n_average", "max_iter", "sweep_iter"):
             v = getattr(self, p)
             check_param(name, p, _is_int(v) and v >= 1, "a positive integer", v)
         check_param(
@@ -352,6 +366,12 @@ class NarxPredictor:
                 objective(recv, n_sig).rms(theta) / y_std_val,
             )
 
+        def mean_rms(r: Records, thetas: list[NDArray[np.float64]], n_sig: int) -> float:
+            obj = objective(r, n_sig)
+            yh = np.mean([obj.predict(np.ascontiguousarray(th)).copy() for th in thetas], axis=0)
+            e = yh[obj.mask] - r.y[obj.mask]
+            return float(np.sqrt(np.mean(e * e)))
+
         # ---- cross-validation sweep (growing the network, warm-started)
         t0 = time.perf_counter()
         auto = self.n_sigmoids == "auto"
@@ -422,6 +442,26 @@ class NarxPredictor:
             )
         candidates.sort(key=lambda c: (c[0], c[1]))
         unstable, e_va, e_tr, which, best_res = candidates[0]
+        e_va_single = e_va
+        members = [best_res.x]
+        if not unstable and self.n_average > 1:
+            # forward selection: in order of validation error, a stable fit joins
+            # the average when the average then validates at least as well
+            for c in candidates[1:]:
+                if len(members) >= self.n_average or c[0]:
+                    break
+                trial = mean_rms(recv, [*members, c[4].x], n_best) / y_std_val
+                if trial <= e_va:
+                    members.append(c[4].x)
+                    e_va = trial
+            if len(members) > 1:
+                e_tr = mean_rms(rec, members, n_best) / y_std_tr
+            logger.info(
+                "average of %d fits: validation NRMSE %.4f (best single %.4f)",
+                len(members),
+                e_va,
+                e_va_single,
+            )
         t_final = time.perf_counter() - t0
         if not auto:
             curve = [CVPoint(n_best, e_tr, e_va)]
@@ -430,6 +470,7 @@ class NarxPredictor:
         self.scaling_ = scaling
         self.n_sigmoids_ = int(n_best)
         self.theta_ = np.ascontiguousarray(best_res.x)
+        self.members_ = np.ascontiguousarray(np.vstack(members))
         self.analysis_: AnalysisResult | None = analysis
         self.cv_curve_ = [p.as_tuple() for p in curve]
         slopes = self._output_slopes(xs)
@@ -442,6 +483,8 @@ class NarxPredictor:
             "train_nrmse": float(e_tr),
             "val_nrmse": float(e_va),
             "val_fit_pct": float(100.0 * (1.0 - e_va)),
+            "n_members": len(members),
+            "best_single_val_nrmse": float(e_va_single),
             "stable": bool(not unstable),
             "max_abs_output_slope": float(np.max(np.sum(np.abs(slopes), axis=1))),
             "lm_status": best_res.status,
@@ -461,18 +504,28 @@ class NarxPredictor:
         return self
 
     def _output_slopes(self, xs: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Slopes of each member's output map on its lagged outputs; the largest magnitude."""
         o = self.orders_
+        best = np.zeros((xs.shape[0], o.na))
         out = np.empty((xs.shape[0], o.na))
-        output_slopes(
-            self.theta_,
-            np.ascontiguousarray(xs),
-            self.scaling_.x_scale,
-            o.nb + o.n_du,
-            o.na,
-            self.n_sigmoids_,
-            out,
-        )
-        return out
+        for th in self._members():
+            output_slopes(
+                th,
+                np.ascontiguousarray(xs),
+                self.scaling_.x_scale,
+                o.nb + o.n_du,
+                o.na,
+                self.n_sigmoids_,
+                out,
+            )
+            pick = np.sum(np.abs(out), axis=1) > np.sum(np.abs(best), axis=1)
+            best[pick] = out[pick]
+        return best
+
+    def _members(self) -> NDArray[np.float64]:
+        """Parameter rows of the ensemble members (the single fit for older objects)."""
+        m = getattr(self, "members_", None)
+        return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
 
     @staticmethod
     def _probe_stable(
@@ -627,45 +680,26 @@ class NarxPredictor:
             starts = np.arange(nb_, dtype=np.int64) * n
             stops = starts + n
             out = np.empty(uf.size)
-            forward(
-                self.theta_,
-                uf,
-                yf,
-                starts,
-                stops,
-                o.na,
-                o.nb,
-                o.nk,
-                o.n_du,
-                s.x_offset,
-                s.x_scale,
-                s.y_low,
-                s.y_high,
-                self.n_sigmoids_,
-                False,
-                False,
-                out,
-                np.empty((0, 0)),
-            )
-            res = out.reshape(u2.shape)
+            acc = np.zeros(uf.size)
+            for th in self._members():
+                forward(
+                    th, uf, yf, starts, stops, o.na, o.nb, o.nk, o.n_du,
+                    s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids_,
+                    False, False, out, np.empty((0, 0)),
+                )  # fmt: skip
+                acc += out
+            res = (acc / len(self._members())).reshape(u2.shape)
         else:
             y0 = self._initial_state(u2, y2, y_init)
-            res = np.empty_like(u2)
-            free_run_batch(
-                self.theta_,
-                u2,
-                y0,
-                o.na,
-                o.nb,
-                o.nk,
-                o.n_du,
-                s.x_offset,
-                s.x_scale,
-                s.y_low,
-                s.y_high,
-                self.n_sigmoids_,
-                res,
-            )
+            out2 = np.empty_like(u2)
+            res = np.zeros_like(u2)
+            for th in self._members():
+                free_run_batch(
+                    th, u2, y0, o.na, o.nb, o.nk, o.n_du,
+                    s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids_, out2,
+                )  # fmt: skip
+                res += out2
+            res /= len(self._members())
             if u2.shape[1] < y0.shape[1]:
                 res[:] = y0[:, : u2.shape[1]]
         return res[0] if single else res
@@ -698,8 +732,9 @@ class NarxPredictor:
     # ------------------------------------------------------------------ files
     @property
     def n_params_(self) -> int:
+        """Number of parameters, over all ensemble members."""
         self._require_fitted()
-        return n_params(self.orders_.n_regressors, self.n_sigmoids_)
+        return len(self._members()) * n_params(self.orders_.n_regressors, self.n_sigmoids_)
 
     def save(self, path: str | Path) -> Path:
         """Write the model to a JSON file (see :func:`valvewatch.model.save_model`)."""

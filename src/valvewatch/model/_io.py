@@ -13,12 +13,19 @@ Layout (``format_version`` 1)::
       "weights": {"bias": ., "linear": [..d..],
                   "sigmoid_out": [..N..], "sigmoid_bias": [..N..],
                   "sigmoid_in": [[..d..] x N]},
+      "members": [{..weights..}, ...],   (format_version 2 only)
       "analysis": {...} or null,
       "cv_curve": [[N, train_nrmse, val_nrmse], ...],
       "training": {...},
       "detector": {...} or null,
       "estimator": {... constructor parameters ...}
     }
+
+A single network is written as ``format_version`` 1. An ensemble
+(``NarxPredictor(n_average=...)``) is written as ``format_version`` 2: the
+best member in ``weights`` and the others, in the same layout, in
+``members``; a reader that knows only version 1 thus refuses it instead of
+silently predicting with one member.
 
 Floats are written with ``repr`` precision, so a loaded model predicts bit
 for bit what the saved one did.
@@ -46,11 +53,13 @@ from ._network import Orders, n_params
 __all__ = ["FORMAT", "FORMAT_VERSION", "load_model", "save_model"]
 
 FORMAT = "valvewatch-narx"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+_READS = (1, 2)
 
 _ESTIMATOR_KEYS = (
     "sigmoid_grid",
     "n_starts",
+    "n_average",
     "max_iter",
     "sweep_iter",
     "prefit_iter",
@@ -68,16 +77,27 @@ def _floats(a: np.ndarray) -> list[Any]:
     return out
 
 
+def _weights(th: np.ndarray, d: int, n: int) -> dict[str, Any]:
+    units = th[1 + d :].reshape(n, 2 + d) if n else np.zeros((0, 2 + d))
+    return {
+        "bias": float(th[0]),
+        "linear": _floats(th[1 : 1 + d]),
+        "sigmoid_out": _floats(units[:, 0]),
+        "sigmoid_bias": _floats(units[:, 1]),
+        "sigmoid_in": _floats(units[:, 2:]),
+    }
+
+
 def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
     """The JSON document of a fitted model."""
     model._require_fitted()
     o, s, n = model.orders_, model.scaling_, model.n_sigmoids_
     d = o.n_regressors
-    th = model.theta_
-    units = th[1 + d :].reshape(n, 2 + d) if n else np.zeros((0, 2 + d))
+    rows = model._members()
+    extra = {"members": [_weights(th, d, n) for th in rows[1:]]} if rows.shape[0] > 1 else {}
     return {
         "format": FORMAT,
-        "format_version": FORMAT_VERSION,
+        "format_version": 2 if extra else 1,
         "package_version": __version__,
         "orders": {
             "na": o.na,
@@ -94,13 +114,8 @@ def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
             "y_high": float(s.y_high),
         },
         "n_sigmoids": n,
-        "weights": {
-            "bias": float(th[0]),
-            "linear": _floats(th[1 : 1 + d]),
-            "sigmoid_out": _floats(units[:, 0]),
-            "sigmoid_bias": _floats(units[:, 1]),
-            "sigmoid_in": _floats(units[:, 2:]),
-        },
+        "weights": _weights(model.theta_, d, n),
+        **extra,
         "analysis": None if model.analysis_ is None else model.analysis_.to_dict(),
         "cv_curve": [[int(a), float(b), float(c)] for a, b, c in model.cv_curve_],
         "training": model.training_,
@@ -187,6 +202,18 @@ class _Reader:
         return a
 
 
+def _read_weights(r: _Reader, wd: Any, d: int, n: int, where: str) -> np.ndarray:
+    bias = r.number(wd, "bias", where)
+    linear = r.array(wd, "linear", (d,), where)
+    v = r.array(wd, "sigmoid_out", (n,), where)
+    c = r.array(wd, "sigmoid_bias", (n,), where)
+    a = r.array(wd, "sigmoid_in", (n, d), where) if n else np.zeros((0, d))
+    units = np.column_stack([v, c, a]) if n else np.zeros((0, 2 + d))
+    theta = np.concatenate([[bias], linear, units.ravel()])
+    assert theta.size == n_params(d, n)
+    return theta
+
+
 def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
     """Rebuild a fitted model from its JSON document, checking everything."""
     if not isinstance(doc, dict):
@@ -197,10 +224,11 @@ def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
             f"not a valvewatch model file (format {doc.get('format')!r}, expected {FORMAT!r})"
         )
     ver = doc.get("format_version")
-    if ver != FORMAT_VERSION:
+    if ver not in _READS or isinstance(ver, bool):
         raise r.fail(
             f"model format version {ver!r} is not supported by valvewatch {__version__} "
-            f"(it reads version {FORMAT_VERSION}); retrain the model or use a matching release"
+            f"(it reads versions {', '.join(map(str, _READS))}); retrain the model or use a "
+            "matching release"
         )
     od = r.get(doc, "orders")
     try:
@@ -225,15 +253,13 @@ def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
     y_high = r.number(sd, "y_high", "scaling.")
     if not y_low < y_high:
         raise r.fail("field 'scaling.y_low' must be below 'scaling.y_high'")
-    wd = r.get(doc, "weights")
-    bias = r.number(wd, "bias", "weights.")
-    linear = r.array(wd, "linear", (d,), "weights.")
-    v = r.array(wd, "sigmoid_out", (n,), "weights.")
-    c = r.array(wd, "sigmoid_bias", (n,), "weights.")
-    a = r.array(wd, "sigmoid_in", (n, d), "weights.") if n else np.zeros((0, d))
-    units = np.column_stack([v, c, a]) if n else np.zeros((0, 2 + d))
-    theta = np.concatenate([[bias], linear, units.ravel()])
-    assert theta.size == n_params(d, n)
+    theta = _read_weights(r, r.get(doc, "weights"), d, n, "weights.")
+    rows = [theta]
+    if ver == 2:
+        md = r.get(doc, "members")
+        if not isinstance(md, list) or not md:
+            raise r.fail("field 'members' must be a non-empty list of weight objects")
+        rows += [_read_weights(r, w, d, n, f"members[{i}].") for i, w in enumerate(md)]
 
     est = doc.get("estimator") or {}
     kwargs = {k: est[k] for k in _ESTIMATOR_KEYS if isinstance(est, dict) and k in est}
@@ -251,6 +277,7 @@ def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
     )
     m.n_sigmoids_ = n
     m.theta_ = np.ascontiguousarray(theta)
+    m.members_ = np.ascontiguousarray(np.vstack(rows))
     an = doc.get("analysis")
     try:
         m.analysis_ = None if an is None else AnalysisResult.from_dict(an)
