@@ -13,7 +13,12 @@ Usage: python benchmarks/bench_train.py [--repeats 5] [--damadics PATH] [--skip-
   (``cold``: compiles every kernel) and then with that cache filled (``warm``).
 * ``damadics``: trained on the first 30 min of the DAMADICS record, free-run fit % on
   the last 30 min, for every seed, next to a linear ARX(1,1) fitted by least squares
-  and run free the same way.
+  and run free the same way. Every choice (orders, N, ensemble size) is made on the
+  validation part that ``fit`` holds out of the first 30 min (its last quarter,
+  ``val_fit_pct``); the last 30 min are only scored. The last config is the best
+  found that way: orders (1, 4, 0) had the best validation fit among na 1..3,
+  nb 1..6, nk 0..1 (single fits, N by the CV rule); N = 16 the best among 4, 8, 12,
+  16 for an average of up to 16 fits (``n_average``).
 """
 
 from __future__ import annotations
@@ -159,23 +164,33 @@ def bench_damadics(path: Path, repeats: int) -> dict:
     half = u.size // 2
     arx = fit_pct(y[half:], arx11_free_run(u[:half], y[:half], u[half:], y[half:]), 1)
     res: dict = {"samples": int(u.size), "arx11_free_run_fit_pct": arx, "configs": []}
-    for orders in ({"na": 1, "nb": 1, "nk": 1}, {"na": 2, "nb": 3, "nk": 0}):
-        fits, times, ns, stable = [], [], [], []
+    configs: list[dict] = [
+        {"na": 1, "nb": 1, "nk": 1},
+        {"na": 2, "nb": 3, "nk": 0},
+        {"na": 1, "nb": 4, "nk": 0},
+        {"na": 1, "nb": 4, "nk": 0, "n_sigmoids": 16, "n_starts": 16, "n_average": 16},
+    ]
+    for kw in configs:
+        fits, vals, times, ns, members, stable = [], [], [], [], [], []
         for seed in range(repeats):
             t0 = time.perf_counter()
-            m = NarxPredictor(**orders, rng=seed).fit(u[:half], y[:half])
+            m = NarxPredictor(**kw, rng=seed).fit(u[:half], y[:half])
             times.append(time.perf_counter() - t0)
             yh = m.predict(u[half:], y[half:])
             fits.append(fit_pct(y[half:], yh, m.max_lag_))
+            vals.append(m.training_["val_fit_pct"])
             ns.append(m.n_sigmoids_)
+            members.append(m.training_["n_members"])
             stable.append(bool(m.training_["stable"]) and bool(np.all(np.isfinite(yh))))
         res["configs"].append(
             {
-                "orders": orders,
+                "params": kw,
+                "val_fit_pct_median": statistics.median(vals),
                 "test_fit_pct_median": statistics.median(fits),
                 "test_fit_pct_min": min(fits),
                 "test_fit_pct_all": fits,
                 "n_sigmoids_chosen": ns,
+                "n_members": members,
                 "all_stable": all(stable),
                 "fit_s_median": statistics.median(times),
             }
