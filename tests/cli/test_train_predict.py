@@ -160,3 +160,16 @@ def test_train_warns_when_no_start_is_stable(records, tmp_path, capsys, monkeypa
     text = capsys.readouterr().out
     assert "warning: no initialisation passed the stability check" in text
     assert load_model(out).training_["stable"] is False
+
+
+def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None:
+    out = tmp_path / "avg.json"
+    argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "2",
+            "--starts", "3", "--average", "3"]  # fmt: skip
+    assert main(argv) == 0
+    m = load_model(out)
+    assert m.n_average == 3
+    assert 1 <= m.training_["n_members"] <= 3
+    assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "b.json"),
+                 "--average", "0"]) == 2  # fmt: skip
+    assert "--average" in capsys.readouterr().err

@@ -214,3 +214,13 @@ def test_n_average_must_be_positive() -> None:
     u, y = _valve(1, n=300)
     with pytest.raises(ParameterError, match="n_average"):
         NarxPredictor(n_average=0).fit(u, y)
+
+
+def test_stall_tol_is_saved(tmp_path) -> None:
+    from valvewatch.model import load_model
+
+    u = np.linspace(0.2, 0.8, 300) + 0.1 * np.sin(np.arange(300) / 7)
+    y = np.convolve(u, [0.5, 0.5])[:300]
+    m = NarxPredictor(n_sigmoids=0, n_starts=1, analysis=False, stall_tol=1e-6).fit(u, y)
+    m.save(tmp_path / "m.json")
+    assert load_model(tmp_path / "m.json").stall_tol == 1e-6

@@ -148,6 +148,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="initialisations of the final fit; the best on validation is kept (default: 3)",
     )
     m.add_argument(
+        "--average",
+        type=positive_int,
+        default=1,
+        metavar="K",
+        help="average the free-run predictions of up to K of the final fits (at most "
+        "--starts); a fit joins only if the average then validates at least as well "
+        "(default: 1, the single best fit)",
+    )
+    m.add_argument(
         "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
     )
     d = p.add_argument_group("detection")
@@ -216,6 +225,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         n_du=args.n_du,
         sigmoid_grid=args.sigmoid_grid,
         n_starts=args.starts,
+        n_average=args.average,
         rng=args.seed,
     )
     min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
@@ -299,6 +309,11 @@ def run(args: argparse.Namespace) -> int:
         f"chosen N = {model.n_sigmoids_} sigmoid units "
         f"({model.n_params_} parameters, orders na={model.orders_.na} nb={model.orders_.nb} "
         f"nk={model.orders_.nk} n_du={model.orders_.n_du})"
+        + (
+            f"; the prediction is the average of {tr['n_members']} fits"
+            if tr.get("n_members", 1) > 1
+            else ""
+        )
     )
     print(
         f"validation: free-run fit {tr['val_fit_pct']:.2f} % (NRMSE {tr['val_nrmse']:.5f}), "

@@ -63,6 +63,7 @@ _ESTIMATOR_KEYS = (
     "max_iter",
     "sweep_iter",
     "prefit_iter",
+    "stall_tol",
     "alpha",
     "cv_tol",
     "val_fraction",
