@@ -217,8 +217,6 @@ def test_n_average_must_be_positive() -> None:
 
 
 def test_stall_tol_is_saved(tmp_path) -> None:
-    from valvewatch.model import load_model
-
     u = np.linspace(0.2, 0.8, 300) + 0.1 * np.sin(np.arange(300) / 7)
     y = np.convolve(u, [0.5, 0.5])[:300]
     m = NarxPredictor(n_sigmoids=0, n_starts=1, analysis=False, stall_tol=1e-6).fit(u, y)
