@@ -84,7 +84,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch train healthy.csv --out valve.json
               valvewatch train plant.csv --out plant.json --input-col LC74_20CV_pct \\
                   --output-col LC74_20X_pct --time-col t_s --input-range 0,100 \\
-                  --output-range 0,100 --na 2 --nb 2"""
+                  --output-range 0,100 --end 1800 --na 1 --nb 4 --nk 0"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
