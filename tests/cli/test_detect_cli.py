@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -232,3 +233,22 @@ def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
         == 0
     )
     assert "note: the held-out data hold only 6 separate windows" in capsys.readouterr().out
+
+
+def test_plot_writes_a_png_and_never_overwrites(files, capsys):
+    png = files["dir"] / "faulty.png"
+    argv = ["-q", "detect", files["model"], files["faulty"], "--start", "20", "--plot", str(png)]
+    assert main(argv) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    before = png.read_bytes()
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "already exists" in err and "--force" in err
+    assert png.read_bytes() == before
+    assert main([*argv, "--force"]) == 0
+    assert main(["-q", "detect", files["model"], files["faulty"], "--plot", "x.pdf"]) == 2
+    assert "give a name ending in .png" in capsys.readouterr().err
+    data = Path(files["faulty"]).read_bytes()
+    assert main(["-q", "detect", files["model"], files["faulty"], "--plot", files["faulty"]]) == 2
+    assert Path(files["faulty"]).read_bytes() == data  # the input is never a plot target

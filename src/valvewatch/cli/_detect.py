@@ -25,7 +25,14 @@ from ..detection import (
 )
 from ..model import load_model
 from ..report import dumps
-from ._common import add_data_options, info, load_record, positive_float, positive_int
+from ._common import (
+    add_data_options,
+    check_output_path,
+    info,
+    load_record,
+    positive_float,
+    positive_int,
+)
 
 RULES = ("one-class", "threshold")
 
@@ -57,7 +64,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch detect model.json plant.csv
               valvewatch detect model.json plant.csv --step 40 --json > verdicts.json
               valvewatch detect model.json plant.csv --rule threshold --threshold 0.02
-              valvewatch detect model.json plant.csv --fail-on-fault -q"""
+              valvewatch detect model.json plant.csv --fail-on-fault -q
+              valvewatch detect model.json plant.csv --plot plant-detect.png"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -118,6 +126,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         action="store_true",
         help="exit with status 1 when any window is faulty (default: 0 whenever scoring worked)",
     )
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="also draw the measured and predicted position, the residual and the window "
+        "scores against the threshold into this PNG",
+    )
+    p.add_argument("--force", action="store_true", help="replace the --plot file if it exists")
     add_data_options(p, output=True)
     p.set_defaults(func=run)
 
@@ -217,6 +233,11 @@ def _report(args: argparse.Namespace, rec: Any, res: DetectionResult, rule_text:
 
 
 def run(args: argparse.Namespace) -> int:
+    plot = None
+    if args.plot is not None:
+        if Path(args.plot).suffix.lower() != ".png":
+            raise DataError(f"{args.plot}: --plot writes a PNG; give a name ending in .png")
+        plot = check_output_path(args.plot, force=args.force, inputs=(args.model, args.data))
     model = load_model(args.model)
     rule, window, restart, rule_text = _choose_rule(args, model)
     rec = load_record(args, args.data)
@@ -259,6 +280,14 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(out))
     else:
         print(_report(args, rec, res, rule_text))
+    if plot is not None:
+        from ..report import plot_residual_trace  # matplotlib only when a figure is asked for
+
+        assert rec.time_s is not None
+        plot_residual_trace(
+            res, y, plot, dt=rec.dt, t0=float(rec.time_s[0]), title=Path(args.data).name
+        )
+        info(args, f"wrote {plot}")
     return 1 if args.fail_on_fault and bool(np.any(res.faulty)) else 0
 
 

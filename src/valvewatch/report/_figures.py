@@ -166,13 +166,17 @@ def plot_residual_trace(
     path: str | os.PathLike[str],
     *,
     dt: float = 0.1,
+    t0: float = 0.0,
     title: str = "",
     fault_start_s: float | None = None,
 ) -> Path:
-    """Measured and predicted position, residual, and the window statistic against its threshold."""
+    """Measured and predicted position, residual, and the window statistic against its threshold.
+
+    The time axis is ``t0 + k dt`` (s); ``fault_start_s`` is on the same axis.
+    """
     fig = Figure(figsize=(11, 7), layout="constrained")
     ax, axr, axe = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 1.3])
-    t = np.arange(y.size) * dt
+    t = t0 + np.arange(y.size) * dt
     ax.plot(t, 100 * y, color="k", lw=1.0, label="measured position")
     ax.plot(t, 100 * result.prediction, color=PRED, lw=1.0, label="predicted (healthy model)")
     ax.set_ylabel("position (% of stroke)")
@@ -181,7 +185,7 @@ def plot_residual_trace(
     axr.axhline(0, color="k", lw=0.5)
     axr.set_ylabel("residual\n(% of stroke)")
     e = result.energies
-    starts, ends = e.start * dt, e.end * dt
+    starts, ends = t0 + e.start * dt, t0 + e.end * dt
     score = result.score
     for a, b, s, bad in zip(starts, ends, score, result.faulty, strict=True):
         axe.plot([a, b], [s, s], color=FAULTY if bad else NORMAL, lw=2.5, solid_capstyle="butt")
