@@ -173,3 +173,15 @@ def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None
     assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "b.json"),
                  "--average", "0"]) == 2  # fmt: skip
     assert "--average" in capsys.readouterr().err
+
+
+def test_train_warns_about_a_short_record(records, tmp_path, capsys) -> None:
+    out = tmp_path / "short.json"
+    argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "0",
+            "--starts", "1", "--end", "60"]  # fmt: skip
+    assert main(argv) == 0
+    assert "warning: only 450 training samples" in capsys.readouterr().err
+    assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "long.json"),
+                 "--validation", str(records["test"]), "--sigmoids", "0",
+                 "--starts", "1"]) == 0  # fmt: skip
+    assert "warning: only" not in capsys.readouterr().err  # all 1200 samples train

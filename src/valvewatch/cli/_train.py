@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,10 @@ def sigmoids_arg(text: str) -> int | str:
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 0 or 'auto', got {text!r}")
     return v
+
+
+#: Fewer training samples than this get a warning (the paper trains on 3000).
+MIN_TRAIN_SAMPLES = 1000
 
 
 def grid_arg(text: str) -> tuple[int, ...]:
@@ -243,6 +248,13 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
         f"({val.n_samples} samples)",
     )
+    if train.n_samples < MIN_TRAIN_SAMPLES:
+        print(
+            f"warning: only {train.n_samples} training samples; a record that moves the valve "
+            f"across its range many times (at least {MIN_TRAIN_SAMPLES} samples) gives a "
+            "predictor worth trusting",
+            file=sys.stderr,
+        )
     us, ys = _pieces(train, min_len)
     uv, yv = _pieces(val, min_len)
     model.fit(us, ys, uv, yv)
