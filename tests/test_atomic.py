@@ -30,3 +30,18 @@ def test_outputs_get_default_permissions_and_no_temporary_files(tmp_path) -> Non
         p.name for p in (sim, model, pred, fig)
     )
     assert np.isfinite(np.loadtxt(sim, delimiter=",", skiprows=1)).all()
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path) -> None:
+    import pytest
+
+    from valvewatch._atomic import atomic_path
+
+    f = tmp_path / "out.csv"
+    f.write_text("old\n")
+    with pytest.raises(RuntimeError), atomic_path(f) as tmp:
+        with open(tmp, "w") as fh:
+            fh.write("half")
+        raise RuntimeError("disk full")
+    assert f.read_text() == "old\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]

@@ -1,8 +1,12 @@
-"""Publishing a finished temporary file under its final name."""
+"""Writing output files atomically: a temporary file in the same folder, then a rename."""
 
 from __future__ import annotations
 
 import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
 
 
 def _default_mode() -> int:
@@ -11,11 +15,22 @@ def _default_mode() -> int:
     return 0o666 & ~mask
 
 
-def publish(tmp: str | os.PathLike[str], dest: str | os.PathLike[str]) -> None:
-    """Give ``tmp`` the permissions of a newly created file and rename it to ``dest``.
+@contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path``.
 
-    Temporary files are created private (mode 0600); the published file gets the mode
-    that ``open`` would have given it under the current umask.
+    The temporary file is created private (mode 0600); the published file gets the
+    mode that ``open`` would have given it under the current umask. On any error the
+    temporary file is removed and ``path`` is left as it was.
     """
-    os.chmod(tmp, _default_mode())
-    os.replace(tmp, dest)
+    p = Path(path)
+    parent = p.parent if str(p.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
+    os.close(fd)
+    try:
+        yield tmp
+        os.chmod(tmp, _default_mode())
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

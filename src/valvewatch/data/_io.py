@@ -13,7 +13,6 @@ from __future__ import annotations
 import itertools
 import logging
 import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from .._atomic import publish
+from .._atomic import atomic_path
 from .._errors import DataError
 from ._columns import UNIT_RANGES, find_column, missing_column_message, normalise_unit, unit_of
 from ._dataset import Dataset, Mapping
@@ -771,17 +770,11 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike[str], *, overwrite: bo
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise DataError(f"{path}: the folder {parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
-    os.close(fd)
-    try:
+    with atomic_path(p) as tmp:
         if ext == ".csv":
             df.to_csv(tmp, index=False, float_format="%.10g")
         else:
             df.to_parquet(tmp, index=False)
-        publish(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def write_dataset(ds: Dataset, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:

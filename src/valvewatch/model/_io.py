@@ -36,14 +36,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .. import __version__
-from .._atomic import publish
+from .._atomic import atomic_path
 from .._errors import ModelFileError, ParameterError
 from ..training._through_time import Scaling
 from ._analysis import AnalysisResult
@@ -145,18 +144,9 @@ def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
             f"with finite numbers ({exc})."
         ) from None
     p = Path(path)
-    fd, tmp = tempfile.mkstemp(
-        prefix=".tmp-", suffix=p.suffix, dir=p.parent if str(p.parent) else "."
-    )
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.write("\n")
-        publish(tmp, p)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.write("\n")
     return p
 
 

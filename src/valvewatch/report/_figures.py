@@ -7,9 +7,7 @@ PNG. Positions are shown in % of stroke, pressures in kPa, time in s.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -18,7 +16,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from .._atomic import publish
+from .._atomic import atomic_path
 from ..detection import DetectionResult
 from ..evaluation import Fig3Data, Fig5Data, RocCurve
 
@@ -33,15 +31,8 @@ _DPI = 150
 def _save(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Write the PNG atomically: a temporary file in the same folder, then a rename."""
     p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, dpi=_DPI, format="png")
-        publish(tmp, p)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, dpi=_DPI, format="png")
     return p
 
 
