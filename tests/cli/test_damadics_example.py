@@ -12,37 +12,25 @@ import scipy.io
 
 from valvewatch.cli import main
 
-MAT = (
-    Path(__file__).resolve().parents[2]
-    / ".."
-    / "shared"
-    / "data"
-    / "damadics-lublin-onehour"
-    / "OneHourTestData_ExampleII.mat"
-)
 OPTS = ["--time-col", "0", "--input-col", "5", "--output-col", "6", "--input-range", "0,100",
         "--output-range", "0,100"]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def example(tmp_path_factory) -> dict[str, Path]:
-    if not MAT.is_file():
-        pytest.skip(
-            "the DAMADICS one-hour record is not redistributed; put "
-            "OneHourTestData_ExampleII.mat in ../shared/data/damadics-lublin-onehour"
-        )
+def example(damadics, tmp_path_factory) -> dict[str, Path]:
+    mat = damadics / "OneHourTestData_ExampleII.mat"
     d = tmp_path_factory.mktemp("damadics")
     model = d / "lublin.json"
-    argv = ["-q", "train", str(MAT), "--end", "1800", "--out", str(model), *OPTS,
+    argv = ["-q", "train", str(mat), "--end", "1800", "--out", str(model), *OPTS,
             "--na", "1", "--nb", "4", "--nk", "0"]  # fmt: skip
     assert main(argv) == 0
-    m = scipy.io.loadmat(MAT)["OneHourTestData_ExampleII"]
+    m = scipy.io.loadmat(mat)["OneHourTestData_ExampleII"]
     t, cv, x = m[0], m[5], m[6]
     bias = d / "lublin-bias.csv"
     pd.DataFrame({"t_s": t, "CV": cv, "X": np.where(t >= 2700, x + 2.0, x)}).to_csv(
         bias, index=False
     )
-    return {"model": model, "bias": bias, "dir": d}
+    return {"model": model, "bias": bias, "dir": d, "mat": mat}
 
 
 def _detect(capsys, *argv: str) -> dict:
@@ -54,7 +42,7 @@ def _detect(capsys, *argv: str) -> dict:
 def test_second_half_is_predicted_far_better_than_arx(example, capsys) -> None:
     pred = example["dir"] / "pred.csv"
     capsys.readouterr()
-    argv = ["-q", "predict", str(example["model"]), str(MAT), "--start", "1800", *OPTS,
+    argv = ["-q", "predict", str(example["model"]), str(example["mat"]), "--start", "1800", *OPTS,
             "--out", str(pred)]  # fmt: skip
     assert main(argv) == 0
     out = pd.read_csv(pred)
@@ -64,7 +52,7 @@ def test_second_half_is_predicted_far_better_than_arx(example, capsys) -> None:
 
 
 def test_healthy_half_hour_is_normal_and_an_injected_bias_is_found(example, capsys) -> None:
-    healthy = _detect(capsys, str(example["model"]), str(MAT), *OPTS)
+    healthy = _detect(capsys, str(example["model"]), str(example["mat"]), *OPTS)
     assert healthy["summary"]["windows"] == 11
     assert healthy["summary"]["faulty"] <= 1
     o2 = ["--time-col", "t_s", "--input-col", "CV", "--output-col", "X", "--input-range",

@@ -12,15 +12,6 @@ import pytest
 from valvewatch.cli import main
 from valvewatch.model import load_model
 
-DAMADICS = (
-    Path(__file__).resolve().parents[2]
-    / ".."
-    / "shared"
-    / "data"
-    / "damadics-lublin-onehour"
-    / "OneHourTestData_ExampleII.csv"
-)
-
 
 @pytest.fixture(scope="module")
 def records(tmp_path_factory) -> dict[str, Path]:
@@ -135,10 +126,9 @@ def test_bad_inputs_give_one_line_and_exit_2(trained, records, tmp_path, capsys)
         assert "Traceback" not in err[0]
 
 
-@pytest.mark.skipif(not DAMADICS.exists(), reason="the DAMADICS one-hour record is not present")
-def test_train_on_damadics_beats_linear(tmp_path) -> None:
+def test_train_on_damadics_beats_linear(damadics, tmp_path) -> None:
     first = tmp_path / "first.csv"
-    pd.read_csv(DAMADICS).iloc[:1800].to_csv(first, index=False)
+    pd.read_csv(damadics / "OneHourTestData_ExampleII.csv").iloc[:1800].to_csv(first, index=False)
     model = tmp_path / "d.json"
     opts = ["--input-col", "LC74_20CV_pct", "--output-col", "LC74_20X_pct", "--time-col",
             "t_s", "--input-range", "0,100", "--output-range", "0,100"]  # fmt: skip

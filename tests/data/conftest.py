@@ -1,32 +1,9 @@
-"""Helpers of the data-reader tests: real data folders and signals with known values."""
+"""Helpers of the data-reader tests: signals with known values."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
-DAMADICS = SHARED / "damadics-lublin-onehour"
-STICTION = SHARED / "stictiongpt-plant"
-
-
-@pytest.fixture
-def damadics() -> Path:
-    if not (DAMADICS / "OneHourTestData_ExampleII.mat").is_file():
-        pytest.skip(
-            "the DAMADICS one-hour record is not redistributed; put it in "
-            "../shared/data/damadics-lublin-onehour to run this test"
-        )
-    return DAMADICS
-
-
-@pytest.fixture
-def stiction() -> Path:
-    if not (STICTION / "stiction_data").is_dir():
-        pytest.skip("the StictionGPT plant exports are not in ../shared/data/stictiongpt-plant")
-    return STICTION
 
 
 @pytest.fixture
