@@ -14,14 +14,15 @@ from .._errors import DataError, ModelFileError, ParameterError
 from ..detection import (
     DEFAULT_WINDOW,
     RESTARTS,
-    CommonThreshold,
     DecisionRule,
     DetectionResult,
-    calibrate_one_class_rule,
+    calibrate_for_training,
     detect,
-    detector_config,
+    rule_class,
     rule_from_config,
     rule_from_dict,
+    rule_kinds,
+    sample_time_warning,
 )
 from ..model import load_model
 from ..report import dumps
@@ -33,8 +34,6 @@ from ._common import (
     positive_float,
     positive_int,
 )
-
-RULES = ("one-class", "threshold")
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -88,9 +87,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument(
         "--rule",
-        choices=RULES,
+        choices=rule_kinds(),
         default="one-class",
-        help="decision rule (default: one-class, the threshold stored in the model)",
+        help="decision rule: the one of this kind stored in the model, or for a rule made "
+        "from a threshold (threshold) the one given by --threshold (default: one-class, the "
+        "threshold stored in the model)",
     )
     p.add_argument(
         "--threshold",
@@ -162,30 +163,34 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     if args.rule_file:
         rule = _read_rule_file(args.rule_file)
         return rule, window, restart, f"{rule.kind} rule from {args.rule_file}"
-    if args.rule == "threshold":
-        if args.threshold is None:
-            raise ParameterError("--rule threshold needs --threshold E (a residual energy)")
-        rule = CommonThreshold(args.threshold)
-        return rule, window, restart, f"residual energy above {args.threshold:g}"
+    cls = rule_class(args.rule)
     if args.threshold is not None:
-        raise ParameterError("--threshold applies to --rule threshold only")
-    if not isinstance(stored, dict):
+        if not cls.from_threshold_alone:
+            takes = [k for k in rule_kinds() if rule_class(k).from_threshold_alone]
+            raise ParameterError(f"--threshold applies to --rule {' or '.join(takes)} only")
+        rule = cls.from_threshold(args.threshold)
+        return rule, window, restart, f"residual energy above {args.threshold:g}"
+    if not isinstance(stored, dict) or stored.get("rule") != args.rule:
+        if cls.from_threshold_alone:
+            raise ParameterError(f"--rule {args.rule} needs --threshold E (a residual energy)")
         raise ModelFileError(
-            f"{args.model}: the model has no calibrated one-class rule; re-run "
-            "'valvewatch train' (it calibrates one on held-out healthy data) or use "
-            "--rule threshold --threshold E"
+            f"{args.model}: the model has no calibrated {args.rule} rule; re-run "
+            "'valvewatch train' (it calibrates a one-class rule on held-out healthy data) or "
+            "use --rule threshold --threshold E"
         )
     try:
-        rule, cal_window, cal_restart = rule_from_config(stored)
+        rule, cal_window, restart = rule_from_config(
+            stored, window=args.window, restart=args.restart
+        )
     except ModelFileError as exc:
         raise ModelFileError(f"{args.model}: {exc}") from exc
-    if args.window is not None and args.window != cal_window:
+    except ParameterError as exc:  # another window than calibrated: say it with the options
+        cal = int(stored.get("window", DEFAULT_WINDOW))
         raise ParameterError(
-            f"--window {args.window}: the model's one-class threshold was calibrated on "
-            f"{cal_window}-sample windows and holds only for them; use --window {cal_window}, "
-            "or --rule threshold --threshold E for another window"
-        )
-    restart = args.restart or cal_restart
+            f"--window {args.window}: the model's {args.rule} threshold was calibrated on "
+            f"{cal}-sample windows and holds only for them; use --window {cal}, or --rule "
+            "threshold --threshold E for another window"
+        ) from exc
     far = stored.get("false_alarm_rate")
     n = stored.get("calibration_windows")
     text = (
@@ -242,14 +247,9 @@ def run(args: argparse.Namespace) -> int:
     rule, window, restart, rule_text = _choose_rule(args, model)
     rec = load_record(args, args.data)
     y = rec.require_output()
-    stored = getattr(model, "detector_", None) or {}
-    cal_dt = stored.get("dt") if isinstance(stored, dict) else None
-    if cal_dt and abs(float(cal_dt) - rec.dt) > 1e-6 * max(1.0, rec.dt):
-        info(
-            args,
-            f"warning: the model was calibrated at dt {float(cal_dt):g} s and the record is "
-            f"sampled at {rec.dt:g} s; predictions assume the model's sample time",
-        )
+    warning = sample_time_warning(getattr(model, "detector_", None) or {}, rec.dt)
+    if warning is not None:
+        info(args, f"warning: {warning}")
     info(args, f"detecting on {args.data} with {rule_text}")
     res = detect(
         model,
@@ -295,50 +295,39 @@ def calibrate_for_train(args: argparse.Namespace, model: Any, validation: Any) -
     """Calibrate the one-class rule of a freshly trained model on its held-out healthy record.
 
     Called by ``valvewatch train``: stores the rule in ``model.detector_`` (so that
-    ``detect`` uses it) and returns one line for the user. The held-out record is the
-    validation data of the training (used to choose the number of sigmoid units, never
-    to fit the weights). When it is too short for the asked false-alarm rate, the model
-    is saved without a rule and the line says why.
+    ``detect`` uses it) and returns the lines for the user
+    (:func:`valvewatch.detection.calibrate_for_training` does the work). When the record
+    is too short for the asked false-alarm rate, the model is saved without a rule and the
+    line says why.
     """
-    rate = float(getattr(args, "false_alarm_rate", 0.01))
-    window = int(getattr(args, "window", None) or DEFAULT_WINDOW)
-    y = validation.require_output()
-    try:
-        rule = calibrate_one_class_rule(
-            model,
-            validation.u,
-            y,
-            false_alarm_rate=rate,
-            window=window,
-            segments=validation.segments,
-        )
-    except ParameterError as exc:
-        model.detector_ = None
-        return f"detector: not calibrated: {exc}"
-    c = rule.calibration_
-    assert c is not None
-    model.detector_ = detector_config(
-        rule,
-        window=window,
-        restart="segment",
-        calibration_step=rule.calibration_step_,
+    cal = calibrate_for_training(
+        model,
+        validation.u,
+        validation.require_output(),
         dt=float(validation.dt),
-        calibration_samples=int(validation.n_samples),
+        segments=validation.segments,
+        false_alarm_rate=float(getattr(args, "false_alarm_rate", 0.01)),
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
     )
-    lo, hi = c.far_interval
+    model.detector_ = cal.config
+    if cal.rule is None:
+        return f"detector: not calibrated: {cal.reason}"
+    c = cal.rule.calibration_
+    assert c is not None
+    rate = 100 * cal.false_alarm_rate
     text = (
-        f"detector: one-class rule, residual energy over {window}-sample windows above "
-        f"{c.threshold:.4g}, calibrated to {100 * rate:g} % false alarms on {c.n} sliding "
-        f"windows of {validation.n_samples} held-out healthy samples"
+        f"detector: one-class rule, residual energy over {cal.window}-sample windows above "
+        f"{c.threshold:.4g}, calibrated to {rate:g} % false alarms on {c.n} sliding "
+        f"windows of {cal.samples} held-out healthy samples"
     )
-    independent = validation.n_samples // window
-    if independent < 2 / rate:
+    if cal.short_record:
         text += (
-            f"\n  note: the held-out data hold only {independent} separate windows, so the "
-            f"false-alarm rate on fresh data may be well above {100 * rate:g} %; give a "
-            f"longer healthy record with --validation (at least {int(2 / rate) * window} "
-            "samples)"
+            f"\n  note: the held-out data hold only {cal.independent_windows} separate "
+            f"windows, so the false-alarm rate on fresh data may be well above {rate:g} %; "
+            f"give a longer healthy record with --validation (at least "
+            f"{cal.recommended_samples} samples)"
         )
     else:
+        lo, hi = c.far_interval
         text += f" (rate of this threshold {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability)"
     return text

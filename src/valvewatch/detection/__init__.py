@@ -16,14 +16,34 @@ Decision rules
     A threshold on the residual energy calibrated on healthy windows only to a chosen
     false-alarm rate with an order-statistic (conformal) guarantee.
 
+Every rule registers itself by its ``kind`` (:func:`rule_kinds`, :func:`rule_class`,
+:func:`rule_from_dict`); a new rule is one new module of this package with one
+:class:`DecisionRule` subclass.
+
 :func:`detect` scores a whole record; :class:`StreamingDetector` does the same sample by
-sample.
+sample. Both take the score and the verdict of each window from the rule
+(``rule.score``, ``rule.predict``), and refuse a rule calibrated for another window
+length or another predictor (:func:`check_rule_fits`).
 """
 
-from ._base import DecisionRule, as_features
-from ._calibration import calibrate_one_class_rule, detector_config, rule_from_config
+from ._base import (
+    DecisionRule,
+    as_features,
+    check_rule_fits,
+    rule_class,
+    rule_from_dict,
+    rule_kinds,
+)
+from ._calibration import (
+    TrainingCalibration,
+    calibrate_for_training,
+    calibrate_one_class_rule,
+    detector_config,
+    rule_from_config,
+    sample_time_warning,
+)
 from ._classifier import SigmoidClassifier
-from ._detector import RESTARTS, DetectionResult, detect, rule_from_dict, windowed_energies
+from ._detector import RESTARTS, DetectionResult, detect, windowed_energies
 from ._energies import (
     DEFAULT_WINDOW,
     FEATURES,
@@ -32,7 +52,14 @@ from ._energies import (
     window_bounds,
     window_energies,
 )
-from ._predictor import Predictor, free_run, residual, start_samples
+from ._predictor import (
+    Predictor,
+    free_run,
+    predictor_signature,
+    residual,
+    same_predictor,
+    start_samples,
+)
 from ._streaming import StreamingDetector, WindowVerdict
 from ._thresholds import (
     STATISTICS,
@@ -56,19 +83,27 @@ __all__ = [
     "Predictor",
     "SigmoidClassifier",
     "StreamingDetector",
+    "TrainingCalibration",
     "WindowEnergies",
     "WindowVerdict",
     "as_features",
+    "calibrate_for_training",
     "calibrate_one_class_rule",
+    "check_rule_fits",
     "conformal_threshold",
     "detect",
     "detector_config",
     "free_run",
     "min_calibration_windows",
+    "predictor_signature",
     "record_energies",
     "residual",
+    "rule_class",
     "rule_from_config",
     "rule_from_dict",
+    "rule_kinds",
+    "same_predictor",
+    "sample_time_warning",
     "start_samples",
     "window_bounds",
     "window_energies",

@@ -15,25 +15,67 @@ The model file keeps the calibrated rule in its ``detector`` field as::
     {"rule": "one-class", "statistic": "residual", "threshold": ., "false_alarm_rate": .,
      "confidence": null, "calibration_windows": n, "rank": k, ...,
      "window": 160, "calibration_step": 10, "restart": "segment", "dt": 0.1,
-     "calibration_samples": m}
+     "calibration_samples": m, "predictor_signature": [...]}
+
+``predictor_signature`` (see :func:`~valvewatch.detection.predictor_signature`) lets
+:func:`~valvewatch.detection.detect` refuse the rule for another model; files written
+before it existed load without it and are not checked.
+
+:func:`calibrate_for_training` is what ``valvewatch train`` does after fitting: calibrate
+on the held-out validation record if it is long enough, and say how far the rate can be
+trusted. :func:`rule_from_config` reads the stored rule back and refuses another window.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._errors import ModelFileError, ParameterError
-from ._base import DecisionRule
-from ._detector import RESTARTS, rule_from_dict, windowed_energies
-from ._energies import DEFAULT_WINDOW
+from .._errors import ModelFileError, ParameterError, check_param
+from ._base import DecisionRule, rule_from_dict
+from ._detector import RESTARTS, windowed_energies
+from ._energies import DEFAULT_WINDOW, window_bounds
 from ._predictor import Predictor
-from ._thresholds import OneClassThreshold, min_calibration_windows
+from ._thresholds import (
+    STATISTICS,
+    OneClassThreshold,
+    _check_alpha,
+    _check_confidence,
+    min_calibration_windows,
+)
 
-__all__ = ["calibrate_one_class_rule", "detector_config", "rule_from_config"]
+__all__ = [
+    "TrainingCalibration",
+    "calibrate_for_training",
+    "calibrate_one_class_rule",
+    "detector_config",
+    "rule_from_config",
+    "sample_time_warning",
+]
+
+_OWNER = "calibrate_one_class_rule"
+
+
+def _check_calibration_args(
+    false_alarm_rate: object,
+    confidence: object,
+    window: object,
+    step: object,
+    statistic: object,
+    restart: object,
+    owner: str = _OWNER,
+) -> None:
+    """Every argument of a calibration checked before any work, each error naming it."""
+    _check_alpha(false_alarm_rate, owner)
+    _check_confidence(confidence, owner)
+    window_bounds(0, window, step)  # type: ignore[arg-type]
+    check_param(owner, "statistic", statistic in STATISTICS, f"one of {STATISTICS}", statistic)
+    check_param(owner, "restart", restart in RESTARTS, f"one of {RESTARTS}", restart)
 
 
 def calibrate_one_class_rule(
@@ -77,8 +119,16 @@ def calibrate_one_class_rule(
     Returns
     -------
     OneClassThreshold
-        Calibrated; its ``calibration_step_`` is the step used.
+        Calibrated; its ``calibration_step_`` is the step used, and it remembers the
+        window length and the predictor (``window_``, ``predictor_signature_``), so that
+        detection refuses it for others.
+
+    Raises
+    ------
+    ParameterError
+        For an argument out of range (naming it), or a record too short for the rate.
     """
+    _check_calibration_args(false_alarm_rate, confidence, window, step, statistic, restart)
     need = min_calibration_windows(false_alarm_rate, confidence)
     if step is None:
         segs = segments if segments is not None else [(0, np.asarray(u).shape[-1])]
@@ -100,7 +150,112 @@ def calibrate_one_class_rule(
     rule = OneClassThreshold(false_alarm_rate, statistic=statistic, confidence=confidence)
     rule.fit(energies)
     rule.calibration_step_ = step_
+    rule.remember_calibration(predictor, window)
     return rule
+
+
+@dataclass(frozen=True)
+class TrainingCalibration:
+    """The one-class rule calibrated after training, or why there is none.
+
+    Attributes
+    ----------
+    rule : OneClassThreshold or None
+        The calibrated rule; None when the held-out record was too short.
+    config : dict or None
+        Its :func:`detector_config` description, for the model's ``detector_`` field.
+    reason : str or None
+        Why no rule was calibrated.
+    false_alarm_rate : float
+        The rate asked for.
+    window : int
+        Samples per window.
+    samples : int
+        Samples of the held-out record.
+    """
+
+    rule: OneClassThreshold | None
+    config: dict[str, Any] | None
+    reason: str | None
+    false_alarm_rate: float
+    window: int
+    samples: int
+
+    @property
+    def independent_windows(self) -> int:
+        """Non-overlapping windows that the held-out record holds."""
+        return self.samples // self.window
+
+    @property
+    def recommended_samples(self) -> int:
+        """Held-out samples that give ``2 / false_alarm_rate`` separate windows."""
+        return int(2 / self.false_alarm_rate) * self.window
+
+    @property
+    def short_record(self) -> bool:
+        """True when the record holds fewer than ``2 / false_alarm_rate`` separate windows:
+        overlapping windows then stand in for independent ones and the rate on fresh data
+        may be well above the one asked for."""
+        return self.independent_windows < 2 / self.false_alarm_rate
+
+
+def calibrate_for_training(
+    predictor: Predictor,
+    u: ArrayLike,
+    y: ArrayLike,
+    *,
+    dt: float,
+    segments: Sequence[tuple[int, int]] | None = None,
+    false_alarm_rate: float = 0.01,
+    window: int = DEFAULT_WINDOW,
+) -> TrainingCalibration:
+    """Calibrate the one-class rule of a freshly trained predictor on held-out healthy data.
+
+    What ``valvewatch train`` does after fitting: the held-out record is the validation
+    data of the training (used to choose the number of sigmoid units, never to fit the
+    weights). When it is too short for the asked rate no rule is made and ``reason``
+    says why; every other problem is an error.
+
+    Parameters
+    ----------
+    predictor : Predictor
+        The trained model.
+    u, y : array_like of shape (n_samples,)
+        Held-out healthy record: normalised input and measured position.
+    dt : float
+        Sample time of the record, s (stored with the rule).
+    segments : sequence of (start, stop), optional
+        Contiguous pieces of the record.
+    false_alarm_rate : float
+        Wanted fraction of healthy windows called faulty (default 0.01).
+    window : int
+        Samples per window (default 160).
+
+    Returns
+    -------
+    TrainingCalibration
+    """
+    owner = "calibrate_for_training"
+    _check_calibration_args(false_alarm_rate, None, window, None, "residual", "segment", owner)
+    ok = isinstance(dt, int | float) and not isinstance(dt, bool) and math.isfinite(dt) and dt > 0
+    check_param(owner, "dt", ok, "a positive number of seconds", dt)
+    n = int(np.asarray(u).shape[-1])
+    rate, w = float(false_alarm_rate), int(window)
+    try:
+        rule = calibrate_one_class_rule(
+            predictor, u, y, false_alarm_rate=rate, window=w, segments=segments
+        )
+    except ParameterError as exc:
+        return TrainingCalibration(None, None, str(exc), rate, w, n)
+    config = detector_config(
+        rule,
+        window=w,
+        restart="segment",
+        calibration_step=rule.calibration_step_,
+        dt=float(dt),
+        calibration_samples=n,
+    )
+    return TrainingCalibration(rule, config, None, rate, w, n)
 
 
 def detector_config(
@@ -112,8 +267,22 @@ def detector_config(
     dt: float | None = None,
     calibration_samples: int | None = None,
 ) -> dict[str, Any]:
-    """The JSON-able description of a rule and how it was calibrated, for a model file."""
+    """The JSON-able description of a rule and how it was calibrated, for a model file.
+
+    Includes the predictor signature that the rule remembers, if any.
+
+    Raises
+    ------
+    ParameterError
+        If ``window`` is not the window the rule remembers being calibrated on.
+    """
+    if rule.window_ is not None and int(window) != rule.window_:
+        raise ParameterError(
+            f"The 'window' argument of detector_config is {window}, but the rule was "
+            f"calibrated on {rule.window_}-sample windows."
+        )
     d = rule.to_dict()
+    d.update(rule.calibration_context())
     d.update(
         {
             "window": int(window),
@@ -126,17 +295,61 @@ def detector_config(
     return d
 
 
-def rule_from_config(d: dict[str, Any]) -> tuple[DecisionRule, int, str]:
-    """Rule, window and restart mode from :func:`detector_config` output."""
+def rule_from_config(
+    d: dict[str, Any], *, window: int | None = None, restart: str | None = None
+) -> tuple[DecisionRule, int, str]:
+    """Rule, window and restart mode from :func:`detector_config` output.
+
+    Parameters
+    ----------
+    d : dict
+        The stored description.
+    window : int, optional
+        The window the caller wants; None (default) takes the calibrated one.
+    restart : {'segment', 'window'}, optional
+        The restart mode the caller wants; None (default) takes the calibrated one.
+
+    Raises
+    ------
+    ModelFileError
+        If the description is malformed.
+    ParameterError
+        If ``window`` differs from the calibrated window (naming 'window').
+    """
     rule = rule_from_dict(d)
     try:
-        window = int(d.get("window", DEFAULT_WINDOW))
-        restart = str(d.get("restart", "segment"))
+        window_ = int(d.get("window", DEFAULT_WINDOW))
+        restart_ = str(d.get("restart", "segment"))
     except (TypeError, ValueError) as exc:
         raise ModelFileError(f"the detector description has a bad window ({exc})") from exc
-    if window < 2 or restart not in RESTARTS:
+    if window_ < 2 or restart_ not in RESTARTS:
         raise ModelFileError(
-            f"the detector description has window {window} and restart {restart!r}; "
+            f"the detector description has window {window_} and restart {restart_!r}; "
             f"expected a window >= 2 and one of {RESTARTS}"
         )
-    return rule, window, restart
+    rule.window_ = window_
+    if window is not None and int(window) != window_:
+        raise ParameterError(
+            f"The 'window' argument is {window}, but the {rule.kind} rule was calibrated on "
+            f"{window_}-sample windows and holds only for them."
+        )
+    if restart is not None:
+        check_param(
+            "rule_from_config", "restart", restart in RESTARTS, f"one of {RESTARTS}", restart
+        )
+        restart_ = restart
+    return rule, window_, restart_
+
+
+def sample_time_warning(d: dict[str, Any], dt: float) -> str | None:
+    """A warning when a record's sample time differs from the one a stored rule was made at.
+
+    Returns None when they agree (to 1e-6) or the description has no sample time.
+    """
+    cal_dt = d.get("dt") if isinstance(d, dict) else None
+    if cal_dt and abs(float(cal_dt) - dt) > 1e-6 * max(1.0, dt):
+        return (
+            f"the model was calibrated at dt {float(cal_dt):g} s and the record is sampled "
+            f"at {dt:g} s; predictions assume the model's sample time"
+        )
+    return None

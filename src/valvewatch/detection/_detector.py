@@ -22,9 +22,8 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import ModelFileError, ParameterError
-from ._base import DecisionRule
-from ._classifier import SigmoidClassifier
+from .._errors import ParameterError
+from ._base import DecisionRule, check_rule_fits, rule_from_dict
 from ._energies import (
     DEFAULT_WINDOW,
     WindowEnergies,
@@ -33,25 +32,10 @@ from ._energies import (
     window_energies,
 )
 from ._predictor import Predictor, residual
-from ._thresholds import CommonThreshold, OneClassThreshold
 
 __all__ = ["RESTARTS", "DetectionResult", "detect", "rule_from_dict", "windowed_energies"]
 
 RESTARTS: tuple[str, ...] = ("segment", "window")
-
-_RULES: dict[str, type[DecisionRule]] = {
-    "classifier": SigmoidClassifier,
-    "threshold": CommonThreshold,
-    "one-class": OneClassThreshold,
-}
-
-
-def rule_from_dict(d: dict[str, Any]) -> DecisionRule:
-    """Rebuild a fitted decision rule from its ``to_dict()`` description."""
-    if not isinstance(d, dict) or d.get("rule") not in _RULES:
-        got = d.get("rule") if isinstance(d, dict) else type(d).__name__
-        raise ModelFileError(f"unknown decision rule {got!r}; expected one of {', '.join(_RULES)}")
-    return _RULES[d["rule"]].from_dict(d)  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +49,8 @@ class DetectionResult:
     score : ndarray of shape (n_windows,)
         The rule's score of each window.
     faulty : ndarray of bool, shape (n_windows,)
-        ``score > threshold``.
+        The rule's verdict on each window (``rule.predict``; by default
+        ``score > threshold``).
     threshold : float
         The rule's threshold on the score.
     rule : dict
@@ -246,8 +231,11 @@ def detect(
     y : array_like of shape (n_samples,)
         Measured stem position, fraction of stroke.
     rule : DecisionRule
-        A fitted rule: :class:`SigmoidClassifier`, :class:`CommonThreshold` or
-        :class:`OneClassThreshold`.
+        A fitted rule (:class:`SigmoidClassifier`, :class:`CommonThreshold`,
+        :class:`OneClassThreshold` or any other registered rule). Its ``score`` and
+        ``predict`` give each window's score and verdict. A rule calibrated on a record
+        (:func:`calibrate_one_class_rule`) remembers its window length and its predictor,
+        and is refused for another.
     window : int
         Samples per window (default 160).
     step : int, optional
@@ -262,17 +250,29 @@ def detect(
     Returns
     -------
     DetectionResult
+
+    Raises
+    ------
+    ParameterError
+        If ``rule`` was calibrated on windows of another length than ``window`` or for
+        another predictor.
     """
+    window_bounds(0, window, step)  # validates window and step
+    check_rule_fits(rule, predictor, window)
     energies, yhat = windowed_energies(
         predictor, u, y, window=window, step=step, segments=segments, restart=restart
     )
-    score = rule.score(energies) if len(energies) else np.zeros(0)
+    if len(energies):
+        score = np.asarray(rule.score(energies), dtype=np.float64)
+        faulty = np.asarray(rule.predict(energies), dtype=bool)
+    else:
+        score, faulty = np.zeros(0), np.zeros(0, dtype=bool)
     thr = float(rule.threshold_)
     ya = np.asarray(y, dtype=np.float64)
     return DetectionResult(
         energies=energies,
         score=score,
-        faulty=score > thr,
+        faulty=faulty,
         threshold=thr,
         rule=rule.to_dict(),
         prediction=yhat,

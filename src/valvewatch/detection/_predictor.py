@@ -25,7 +25,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import DataError, ParameterError
 
-__all__ = ["Predictor", "free_run", "residual", "start_samples"]
+__all__ = [
+    "Predictor",
+    "free_run",
+    "predictor_signature",
+    "residual",
+    "same_predictor",
+    "start_samples",
+]
 
 
 @runtime_checkable
@@ -117,3 +124,34 @@ def residual(
     n0 = start_samples(predictor)
     r[..., :n0] = 0.0
     return r, yhat
+
+
+#: The probe input of :func:`predictor_signature`: eight levels held 8 samples each.
+_PROBE = np.repeat([0.5, 0.2, 0.8, 0.35, 0.95, 0.05, 0.6, 0.4], 8)
+_PROBE_EVERY = 4
+
+
+def predictor_signature(predictor: Predictor) -> tuple[float, ...]:
+    """What identifies a predictor: its free-run response to a fixed probe input.
+
+    The probe is 64 samples of eight input levels (0.05..0.95, held 8 samples each),
+    started from the position 0.5; every 4th predicted position after the starting
+    samples is kept. A rule calibrated with one predictor stores this, so that it can
+    refuse another (:func:`same_predictor`). Two models that predict the same (to 1e-6
+    of stroke) on the probe count as the same; a model saved and loaded is the same.
+
+    Returns
+    -------
+    tuple of float
+        Predicted positions, fraction of stroke.
+    """
+    n0 = start_samples(predictor)
+    yhat = free_run(predictor, _PROBE, np.full(_PROBE.size, 0.5))
+    return tuple(float(v) for v in yhat[n0::_PROBE_EVERY])
+
+
+def same_predictor(predictor: Predictor, signature: tuple[float, ...]) -> bool:
+    """Whether ``predictor`` has the :func:`predictor_signature` ``signature`` (to 1e-6)."""
+    mine = np.asarray(predictor_signature(predictor))
+    theirs = np.asarray(signature, dtype=np.float64)
+    return mine.shape == theirs.shape and bool(np.allclose(mine, theirs, rtol=0.0, atol=1e-6))

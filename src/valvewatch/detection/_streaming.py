@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ._base import DecisionRule
+from ._base import DecisionRule, check_rule_fits
 from ._energies import DEFAULT_WINDOW, record_energies, window_bounds
 from ._predictor import Predictor, start_samples
 
@@ -46,7 +46,9 @@ class StreamingDetector:
     predictor : Predictor
         Model of the healthy valve.
     rule : DecisionRule
-        A fitted decision rule.
+        A fitted decision rule; its ``score`` and ``predict`` give each window's score
+        and verdict, as in :func:`~valvewatch.detection.detect`, and a rule calibrated
+        for another window length or predictor is refused.
     window : int
         Samples per window (default 160).
     step : int, optional
@@ -74,6 +76,7 @@ class StreamingDetector:
         step: int | None = None,
     ) -> None:
         window_bounds(0, window, step)  # validates
+        check_rule_fits(rule, predictor, window)
         self.predictor = predictor
         self.rule = rule
         self.window = int(window)
@@ -147,6 +150,7 @@ class StreamingDetector:
             sl = slice(a, a + self.window)
             e = record_energies(self._u[None, sl], self._y[None, sl], self._r[None, sl])
             score = float(self.rule.score(e)[0])
+            faulty = bool(self.rule.predict(e)[0])
             out.append(
                 WindowVerdict(
                     start=self._next_start,
@@ -155,7 +159,7 @@ class StreamingDetector:
                     energy_output=float(e.output[0]),
                     energy_residual=float(e.residual[0]),
                     score=score,
-                    faulty=bool(score > self.rule.threshold_),
+                    faulty=faulty,
                 )
             )
             self._next_start += self.step

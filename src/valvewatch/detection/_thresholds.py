@@ -85,14 +85,30 @@ class ConformalThreshold:
         )
 
 
-def _check_alpha(alpha: object) -> float:
-    ok = isinstance(alpha, int | float) and not isinstance(alpha, bool) and 0 < alpha < 1
-    check_param("OneClassThreshold", "false_alarm_rate", ok, "a fraction in (0, 1)", alpha)
+def _check_alpha(alpha: object, owner: str = "OneClassThreshold") -> float:
+    ok = isinstance(alpha, int | float | np.floating) and not isinstance(alpha, bool)
+    ok = ok and bool(0 < alpha < 1)  # type: ignore[operator]
+    check_param(owner, "false_alarm_rate", ok, "a fraction in (0, 1)", alpha)
     return float(alpha)  # type: ignore[arg-type]
 
 
+def _check_confidence(confidence: object, owner: str = "OneClassThreshold") -> None:
+    if confidence is not None:
+        ok = isinstance(confidence, int | float | np.floating)
+        ok = ok and not isinstance(confidence, bool) and bool(0 < confidence < 1)  # type: ignore[operator]
+        check_param(owner, "confidence", ok, "a fraction in (0, 1) or None", confidence)
+
+
 def min_calibration_windows(alpha: float, confidence: float | None = None) -> int:
-    """Fewest healthy calibration windows with which rate ``alpha`` can be guaranteed."""
+    """Fewest healthy calibration windows with which rate ``alpha`` can be guaranteed.
+
+    Examples
+    --------
+    >>> min_calibration_windows(0.01), min_calibration_windows(0.01, confidence=0.95)
+    (99, 299)
+    """
+    alpha = _check_alpha(alpha, "min_calibration_windows")
+    _check_confidence(confidence, "min_calibration_windows")
     if confidence is None:
         return math.ceil(1.0 / alpha) - 1
     # k = n (the largest score): FAR ~ Beta(1, n); need P(FAR <= alpha) = 1-(1-alpha)^n >= c
@@ -126,11 +142,7 @@ def conformal_threshold(
     (198, 198.0)
     """
     alpha = _check_alpha(false_alarm_rate)
-    if confidence is not None:
-        ok = isinstance(confidence, int | float) and 0 < confidence < 1
-        check_param(
-            "OneClassThreshold", "confidence", ok, "a fraction in (0, 1) or None", confidence
-        )
+    _check_confidence(confidence)
     s = np.sort(np.asarray(scores, dtype=np.float64).ravel())
     n = s.size
     if not np.all(np.isfinite(s)):
@@ -319,6 +331,7 @@ class CommonThreshold(DecisionRule):
     """
 
     kind = "threshold"
+    from_threshold_alone = True
 
     def __init__(self, threshold: float | None = None, *, feature: str = "residual") -> None:
         self.threshold = threshold
@@ -387,6 +400,13 @@ class CommonThreshold(DecisionRule):
         if np.any(~np.isfinite(s)):
             raise ParameterError(f"The '{self.feature}' energy is not available for these windows.")
         return s
+
+    @classmethod
+    def from_threshold(cls, threshold: float) -> CommonThreshold:
+        """The rule with this threshold on the residual energy."""
+        rule = cls(threshold)
+        rule._check_params()
+        return rule
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -8,20 +8,16 @@ from ._experiments import (
     Fig3Data,
     Fig5Data,
     PaperSetup,
-    SmallFaultRow,
-    SmallFaultsResult,
-    Table1Result,
-    Table1Row,
     calibrate_one_class,
     fault_label,
     fig3_data,
     fig5_data,
-    small_faults,
     streams,
-    table1,
     train_paper_predictor,
 )
 from ._metrics import Rate, RocCurve, rate, roc_curve, wilson_interval
+from ._small_faults import SmallFaultRow, SmallFaultsResult, small_faults
+from ._table1 import Table1Result, Table1Row, table1
 from ._trials import (
     DEFAULT_NOISE_STD,
     PhysicalPredictor,
