@@ -140,6 +140,8 @@ def test_segments_split_at_gaps(files, capsys, tmp_path):
         (["--window", "100"], "calibrated on 160-sample windows"),
         (["--threshold", "0.1"], "--rule threshold only"),
         (["--rule-file", "missing.json"], "no such rule file"),
+        (["--rule", "classifier"], "no calibrated classifier rule"),
+        (["--rule", "classifier", "--threshold", "0.1"], "--rule threshold only"),
     ],
 )
 def test_detect_usage_errors_are_one_line(files, capsys, extra, message):
@@ -252,3 +254,21 @@ def test_plot_writes_a_png_and_never_overwrites(files, capsys):
     data = Path(files["faulty"]).read_bytes()
     assert main(["-q", "detect", files["model"], files["faulty"], "--plot", files["faulty"]]) == 2
     assert Path(files["faulty"]).read_bytes() == data  # the input is never a plot target
+
+
+def test_a_rule_file_of_another_model_or_window_is_refused(files, capsys, tmp_path):
+    det = dict(load_model(files["model"]).detector_)
+    assert len(det["predictor_signature"]) == 16  # stored by detector_config
+    same = tmp_path / "same.json"
+    same.write_text(json.dumps(det))
+    assert main(["-q", "detect", files["bare"], files["faulty"], "--rule-file", str(same)]) == 0
+    capsys.readouterr()
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({**det, "predictor_signature": [0.5] * 16}))
+    assert main(["detect", files["model"], files["faulty"], "--rule-file", str(other)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"valvewatch detect: error: --rule-file {other}:")
+    assert "calibrated for another predictor" in err and "Traceback" not in err
+    argv = ["detect", files["model"], files["faulty"], "--rule-file", str(same), "--window", "80"]
+    assert main(argv) == 2
+    assert "calibrated on 160-sample windows" in capsys.readouterr().err

@@ -101,8 +101,10 @@ def test_conformal_threshold_rank_and_minimum_size():
     t = conformal_threshold(np.arange(1, 200), 0.01)
     assert (t.k, t.n, t.threshold) == (198, 199, 198.0)
     assert t.expected_far == pytest.approx(2 / 200)
-    lo, hi = t.far_interval
-    assert lo < 0.01 < hi
+    # the false-alarm rate of s_(k) is Beta(n + 1 - k, k) = Beta(2, 198): its 2.5 % and 97.5 %
+    # quantiles
+    assert t.far_interval == pytest.approx(stats.beta(2, 198).ppf([0.025, 0.975]), rel=1e-9)
+    assert t.far_interval == pytest.approx((0.0012195, 0.0276787), abs=1e-7)
     assert min_calibration_windows(0.01) == 99
     conformal_threshold(np.arange(99), 0.01)
     with pytest.raises(ParameterError, match="at least 99 healthy calibration windows"):

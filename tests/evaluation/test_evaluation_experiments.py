@@ -22,6 +22,7 @@ from valvewatch.evaluation import (
     simulate_trials,
     small_faults,
     table1,
+    wilson_interval,
 )
 from valvewatch.valve import FaultSpec, ValveParams
 
@@ -41,8 +42,8 @@ def test_table1_protocol_and_json_shape():
         assert row["trials"] == 200
         assert 0.97 <= row["success_rate"] <= 1.0
         assert 0.97 <= row["one_class_success_rate"] <= 1.0
-        lo, hi = row["success_rate_interval"]
-        assert lo <= row["success_rate"] <= hi
+        k = round(row["success_rate"] * 200)
+        assert row["success_rate_interval"] == pytest.approx(list(wilson_interval(k, 200)))
     assert [r["paper_success_rate"] for r in d["rows"]] == [1.0, 0.99, 1.0]
     assert d["one_class_rule"]["rule"] == "one-class"
     assert d["one_class_rule"]["calibration_windows"] == 2000
@@ -78,8 +79,9 @@ def test_small_faults_and_false_alarm_check():
     assert rates["-2 kPa input offset"] >= rates["-1 kPa input offset"]
     far = d["false_alarm_check"]
     assert far["healthy_windows"] == 2000
+    assert far["false_alarm_rate"] == far["false_alarms"] / 2000
     lo, hi = far["false_alarm_rate_interval"]
-    assert lo <= far["false_alarm_rate"] <= hi
+    assert [lo, hi] == pytest.approx(list(wilson_interval(far["false_alarms"], 2000)))
     assert lo <= 0.01  # consistent with the chosen rate
 
 

@@ -20,11 +20,33 @@ def test_wilson_interval_known_values():
     assert lo99 < 0.2366 and hi99 > 0.7634
 
 
+def test_wilson_interval_equals_newcombes_published_bounds():
+    # Newcombe (1998), "Two-sided confidence intervals for the single proportion",
+    # Stat. Med. 17:857, Table I, method 3 (score interval without continuity correction)
+    published = {
+        (81, 263): (0.2553, 0.3662),
+        (15, 148): (0.0624, 0.1605),
+        (0, 20): (0.0, 0.1611),
+        (1, 29): (0.0061, 0.1718),
+    }
+    for (k, n), bounds in published.items():
+        assert wilson_interval(k, n) == pytest.approx(bounds, abs=5e-5), (k, n)
+
+
 @given(n=st.integers(1, 5000), data=st.data())
-def test_wilson_interval_contains_the_estimate(n, data):
+def test_wilson_bounds_are_where_the_score_statistic_equals_z(n, data):
+    # the Wilson bounds are the proportions p at which |k/n - p| / sqrt(p (1 - p) / n)
+    # equals z = 1.959964 (the 97.5 % normal quantile); and the interval of n - k
+    # successes is the mirror image of that of k
     k = data.draw(st.integers(0, n))
     lo, hi = wilson_interval(k, n)
-    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    z = 1.959963984540054
+    for p in (lo, hi):
+        if 0 < p < 1:
+            assert abs(k / n - p) / np.sqrt(p * (1 - p) / n) == pytest.approx(z, rel=1e-7)
+    mlo, mhi = wilson_interval(n - k, n)
+    assert (lo, hi) == pytest.approx((1 - mhi, 1 - mlo), abs=1e-12)
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)
 
 
 def test_wilson_interval_covers_at_its_level():
@@ -45,8 +67,9 @@ def test_wilson_interval_errors():
 def test_rate():
     r = rate([True, False, True, True])
     assert (r.successes, r.n, r.value) == (3, 4, 0.75)
-    assert r.low < 0.75 < r.high
-    assert "75.0 %" in r.percent()
+    # Wilson 95 % for 3 of 4: (p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)
+    assert (r.low, r.high) == pytest.approx((0.30064, 0.95441), abs=1e-5)
+    assert r.percent() == "75.0 % (30.1-95.4)"
 
 
 def test_roc_curve_known_cases():

@@ -17,6 +17,7 @@ from ..detection import (
     DecisionRule,
     DetectionResult,
     calibrate_for_training,
+    check_rule_fits,
     detect,
     rule_class,
     rule_from_config,
@@ -162,6 +163,10 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     restart = args.restart or "segment"
     if args.rule_file:
         rule = _read_rule_file(args.rule_file)
+        try:
+            check_rule_fits(rule, model, window)
+        except ParameterError as exc:
+            raise ParameterError(f"--rule-file {args.rule_file}: {exc}") from exc
         return rule, window, restart, f"{rule.kind} rule from {args.rule_file}"
     cls = rule_class(args.rule)
     if args.threshold is not None:

@@ -112,11 +112,6 @@ class WindowEnergies:
     def __len__(self) -> int:
         return int(self.start.size)
 
-    @property
-    def length(self) -> NDArray[np.int64]:
-        """Samples in each window."""
-        return self.end - self.start
-
     def features(self) -> NDArray[np.float64]:
         """The paper's classifier input: columns ``E_u, E_y, E_r``, shape (n_windows, 3)."""
         return np.stack([self.input, self.output, self.residual], axis=1)
