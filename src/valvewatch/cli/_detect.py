@@ -99,8 +99,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         type=positive_float,
         default=None,
         metavar="E",
-        help="residual-energy threshold for --rule threshold (sum of squared residual over "
-        "a window, fraction of stroke squared)",
+        help="threshold on the score for a rule made from a threshold alone: for --rule "
+        "threshold, the residual energy (sum of squared residual over a window, fraction of "
+        "stroke squared)",
     )
     p.add_argument(
         "--rule-file",
@@ -174,10 +175,12 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
             takes = [k for k in rule_kinds() if rule_class(k).from_threshold_alone]
             raise ParameterError(f"--threshold applies to --rule {' or '.join(takes)} only")
         rule = cls.from_threshold(args.threshold)
-        return rule, window, restart, f"residual energy above {args.threshold:g}"
+        what = "residual energy" if args.rule == "threshold" else f"{args.rule} score"
+        return rule, window, restart, f"{what} above {args.threshold:g}"
     if not isinstance(stored, dict) or stored.get("rule") != args.rule:
         if cls.from_threshold_alone:
-            raise ParameterError(f"--rule {args.rule} needs --threshold E (a residual energy)")
+            what = "a residual energy" if args.rule == "threshold" else "a threshold on its score"
+            raise ParameterError(f"--rule {args.rule} needs --threshold E ({what})")
         raise ModelFileError(
             f"{args.model}: the model has no calibrated {args.rule} rule; re-run "
             "'valvewatch train' (it calibrates a one-class rule on held-out healthy data) or "
