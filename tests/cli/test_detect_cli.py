@@ -138,10 +138,10 @@ def test_segments_split_at_gaps(files, capsys, tmp_path):
     [
         (["--rule", "threshold"], "--threshold E"),
         (["--window", "100"], "calibrated on 160-sample windows"),
-        (["--threshold", "0.1"], "--rule threshold only"),
+        (["--threshold", "0.1"], "--threshold applies to --rule threshold"),
         (["--rule-file", "missing.json"], "no such rule file"),
         (["--rule", "classifier"], "no calibrated classifier rule"),
-        (["--rule", "classifier", "--threshold", "0.1"], "--rule threshold only"),
+        (["--rule", "classifier", "--threshold", "0.1"], "--threshold applies to --rule threshold"),
     ],
 )
 def test_detect_usage_errors_are_one_line(files, capsys, extra, message):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -141,7 +142,9 @@ def test_the_rule_table_gives_from_dict_and_the_cli_choices(capsys):
         again = rule_from_dict({"rule": "test-ratio", "threshold": 0.25})
         assert isinstance(again, Ratio) and again.threshold_ == 0.25
         assert main(["detect", "--help"]) == 0
-        assert "{one-class,threshold,classifier,test-ratio}" in capsys.readouterr().out
+        choices = re.search(r"--rule \{([^}]*)\}", capsys.readouterr().out)
+        assert choices is not None and set(choices[1].split(",")) == set(rule_kinds())
+        assert "test-ratio" in choices[1].split(",")
         with pytest.raises(TypeError, match="already taken"):
 
             class Clash(Ratio):
