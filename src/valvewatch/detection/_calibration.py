@@ -276,6 +276,7 @@ def detector_config(
     ParameterError
         If ``window`` is not the window the rule remembers being calibrated on.
     """
+    window_bounds(0, window)  # validates
     if rule.window_ is not None and int(window) != rule.window_:
         raise ParameterError(
             f"The 'window' argument of detector_config is {window}, but the rule was "
