@@ -8,9 +8,11 @@ one line on stderr and give exit status 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from .. import __version__
 from .._errors import ValvewatchError
@@ -77,16 +79,53 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(message)s",
         stream=sys.stderr,
     )
+    with _sigterm_as_interrupt():
+        try:
+            return int(args.func(args))
+        except (ValvewatchError, UsageError) as exc:
+            print(f"valvewatch {args.command}: error: {exc}", file=sys.stderr)
+            return 2
+        except Terminated:
+            print("valvewatch: terminated", file=sys.stderr)
+            return 128 + signal.SIGTERM
+        except KeyboardInterrupt:
+            print("valvewatch: interrupted", file=sys.stderr)
+            return 130
+        except BrokenPipeError:
+            return 0
+        except OSError as exc:  # an operating-system error no writer turned into one line
+            where = f"{exc.filename}: " if exc.filename else ""
+            print(
+                f"valvewatch {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr
+            )
+            return 2
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that it unwinds as for Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """While a command runs, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt).
+
+    Every writer already removes its temporary file on KeyboardInterrupt, so a
+    terminated command leaves the old outputs and no temporary behind, as Ctrl-C does.
+    Only the main thread can take signals; elsewhere nothing changes.
+    """
+
+    def handler(signum: int, frame: object) -> None:
+        raise Terminated()
+
     try:
-        return int(args.func(args))
-    except (ValvewatchError, UsageError) as exc:
-        print(f"valvewatch {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("valvewatch: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        return 0
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def run() -> None:  # pragma: no cover - console entry point

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import stat
 import sys
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
-from .._errors import DataError
+from .._errors import DataError, OutputError, output_error
 from ..data import (
     DEFAULT_INPUT,
     DEFAULT_MAX_GAP_SAMPLES,
@@ -22,6 +24,7 @@ from ..data import (
     Dataset,
     read_dataset,
 )
+from ..evaluation import SmallFaultsResult, Table1Result
 
 #: Units accepted by --input-unit and --output-unit.
 UNITS = tuple(UNIT_RANGES)
@@ -100,6 +103,24 @@ def fraction(text: str) -> float:
     v = finite_float(text)
     if not 0 <= v < 1:
         raise argparse.ArgumentTypeError(f"expected a fraction in [0, 1), got {text!r}")
+    return v
+
+
+def even_int(text: str) -> int:
+    """A trial count: even, >= 2 (half normal, half faulty)."""
+    v = positive_int(text)
+    if v < 2 or v % 2:
+        raise argparse.ArgumentTypeError(
+            f"expected an even number >= 2 (half normal, half faulty), got {text!r}"
+        )
+    return v
+
+
+def open_fraction(text: str) -> float:
+    """A fraction strictly between 0 and 1."""
+    v = fraction(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}")
     return v
 
 
@@ -317,22 +338,124 @@ def load_record(args: argparse.Namespace, path: str, *, require_output: bool = T
 
 
 def check_output_path(path: str, *, force: bool, inputs: tuple[str, ...] = ()) -> Path:
-    """Refuse to overwrite an existing file unless ``--force``, and never an input file."""
+    """Refuse to overwrite an existing file unless ``--force``, and never an input file.
+
+    A target that is not a regular file (a device node, a FIFO, a socket) is
+    refused even with ``--force``: publishing the output would replace it.
+    """
     p = Path(path)
-    for src in inputs:
-        if src and Path(src).exists() and p.exists() and p.resolve() == Path(src).resolve():
-            raise DataError(f"{path}: is also an input file; choose another output name")
-    if p.exists() and p.is_dir():
-        raise DataError(f"{path}: is a folder; give a file name")
-    if p.exists() and not force:
-        raise DataError(f"{path}: already exists; choose another name or pass --force")
+    try:
+        st: os.stat_result | None = os.stat(p)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:  # a name too long, a loop of links, ...
+        raise output_error(path, exc) from None
+    if st is not None:
+        for src in inputs:
+            if src and _same_file(src, p):
+                raise DataError(f"{path}: is also an input file; choose another output name")
+        if stat.S_ISDIR(st.st_mode):
+            raise DataError(f"{path}: is a folder; give a file name")
+        if not stat.S_ISREG(st.st_mode):
+            raise OutputError(
+                f"{path}: is not a regular file (a device, FIFO or socket); writing would "
+                "replace it: give the name of a file"
+            )
+        if not force:
+            raise DataError(f"{path}: already exists; choose another name or pass --force")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise DataError(f"{path}: the folder '{parent}' does not exist")
     return p
 
 
+def _same_file(a: str, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
 def info(args: argparse.Namespace, text: str) -> None:
     """Progress and context on stderr, unless --quiet."""
     if not getattr(args, "quiet", False):
         print(text, file=sys.stderr, flush=True)
+
+
+#: The paper's simulated valve, as the reproduced tables describe it.
+SETUP_TEXT = (
+    "the paper's valve (Ts 2 s, Tc 1 s, Coulomb friction 5 %, 20..100 kPa, dt 0.1 s, "
+    "position noise std 0.002)"
+)
+
+
+def _pct(r: Any) -> str:
+    return f"{100 * r.value:5.1f} % ({100 * r.low:5.1f}-{100 * r.high:5.1f})"
+
+
+def format_table1(res: Table1Result) -> str:
+    """The reproduced Table 1 as text."""
+    far = res.one_class["false_alarm_rate"]
+    head = (
+        f"{'fault':<22}{'trials':>7}  {'sigmoid classifier':<24}{'common threshold':<24}"
+        f"{f'one-class ({100 * far:g} % FA)':<24}{'paper':>6}"
+    )
+    lines = [
+        f"Table 1: success rate of fault detection on {SETUP_TEXT}; seed {res.seed}",
+        "",
+        head,
+        "-" * len(head),
+    ]
+    for r in res.rows:
+        paper = f"{100 * r.paper:.0f} %" if r.paper == r.paper else "-"
+        lines.append(
+            f"{r.label:<22}{r.trials:>7}  {_pct(r.classifier):<24}{_pct(r.threshold):<24}"
+            f"{_pct(r.one_class):<24}{paper:>6}"
+        )
+    p = res.predictor
+    nrmse = p.get("validation_nrmse")
+    lines += [
+        "",
+        "success rate = correct verdicts / trials (half normal, half faulty), 95 % Wilson "
+        "interval in brackets",
+        f"classifier and common threshold trained on {res.train_trials} separate trials per "
+        f"fault; one-class rule calibrated on {res.one_class['calibration_windows']} healthy "
+        f"trials only (threshold E_r > {res.one_class['threshold']:.4g})",
+        f"predictor: {p.get('n_sigmoids')} sigmoid units"
+        + (f", validation free-run NRMSE {nrmse:.4f}" if nrmse is not None else "")
+        + (f", trained in {p['train_time_s']:.1f} s" if "train_time_s" in p else "")
+        + (f" (seed {p['seed']})" if "seed" in p else ""),
+    ]
+    return "\n".join(lines)
+
+
+def format_small_faults(res: SmallFaultsResult) -> str:
+    """The small-fault table as text."""
+    oc = res.one_class
+    head = f"{'fault':<22}{'faulty trials':>14}  {'detection rate':<21}"
+    how = (
+        f"at most {100 * oc['false_alarm_rate']:g} % false alarms with "
+        f"{100 * oc['confidence']:g} % confidence"
+        if oc.get("confidence")
+        else f"{100 * oc['false_alarm_rate']:g} % false alarms on average"
+    )
+    lines = [
+        f"Small faults, one-class rule calibrated to {how} (statistic: {oc['statistic']}); "
+        f"{SETUP_TEXT}; seed {res.seed}",
+        "",
+        head,
+        "-" * len(head),
+    ]
+    for r in res.rows:
+        lines.append(f"{r.label:<22}{r.detection.n:>14}  {_pct(r.detection)}")
+    fa = res.false_alarm
+    lo, hi = oc["false_alarm_rate_interval"]
+    lines += [
+        "",
+        f"false-alarm check: {fa.successes} of {fa.n} fresh healthy windows flagged = "
+        f"{_pct(fa)} (target {100 * oc['false_alarm_rate']:g} %)",
+        f"calibration: {oc['calibration_windows']} healthy trials, threshold rank "
+        f"{oc['rank']}, E_r > {oc['threshold']:.4g}; this threshold's false-alarm rate lies "
+        f"in {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability",
+    ]
+    return "\n".join(lines)

@@ -12,8 +12,6 @@ from .._errors import ParameterError
 from ..detection import STATISTICS, Predictor
 from ..evaluation import (
     PaperSetup,
-    SmallFaultsResult,
-    Table1Result,
     fig3_data,
     fig5_data,
     small_faults,
@@ -23,36 +21,17 @@ from ..evaluation import (
 from ..model import load_model
 from ..report import dumps, write_json
 from ._common import (
+    SETUP_TEXT,
     VWArgumentParser,
     check_output_path,
+    even_int,
+    format_small_faults,
+    format_table1,
     info,
     nonneg_int,
+    open_fraction,
     positive_int,
 )
-
-_SETUP_TEXT = (
-    "the paper's valve (Ts 2 s, Tc 1 s, Coulomb friction 5 %, 20..100 kPa, dt 0.1 s, "
-    "position noise std 0.002)"
-)
-
-
-def _open_fraction(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}") from None
-    if not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}")
-    return v
-
-
-def _even(text: str) -> int:
-    v = positive_int(text)
-    if v < 2 or v % 2:
-        raise argparse.ArgumentTypeError(
-            f"expected an even number >= 2 (half normal, half faulty), got {text!r}"
-        )
-    return v
 
 
 def _warmup(p: argparse.ArgumentParser) -> None:
@@ -91,7 +70,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="reproduce the paper's Table 1, Fig. 3 and Fig. 5, and the small-fault study",
         description=textwrap.dedent(
             f"""\
-            Reproduce the paper's results on {_SETUP_TEXT}. Unless --model is given,
+            Reproduce the paper's results on {SETUP_TEXT}. Unless --model is given,
             the predictor is first trained on 3000 samples of healthy band-limited
             random data (and validated on 3000 more), seeded by --seed."""
         ),
@@ -120,14 +99,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     _common(t, out_help="also write the JSON result to FILE")
     t.add_argument(
         "--trials",
-        type=_even,
+        type=even_int,
         default=100,
         metavar="N",
         help="scored trials per fault, half normal and half faulty (default: 100, the paper's)",
     )
     t.add_argument(
         "--train-trials",
-        type=_even,
+        type=even_int,
         default=200,
         metavar="N",
         help="separate labelled trials per fault for the classifier (default: 200)",
@@ -141,7 +120,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     t.add_argument(
         "--false-alarm-rate",
-        type=_open_fraction,
+        type=open_fraction,
         default=0.001,
         metavar="A",
         help="false-alarm rate of the one-class rule (default: 0.001; at 0.01 a balanced "
@@ -195,14 +174,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     s.add_argument(
         "--false-alarm-rate",
-        type=_open_fraction,
+        type=open_fraction,
         default=0.01,
         metavar="A",
         help="false-alarm rate the rule is calibrated to (default: 0.01)",
     )
     s.add_argument(
         "--confidence",
-        type=_open_fraction,
+        type=open_fraction,
         default=0.95,
         metavar="C",
         help="the rate holds with this probability for the calibration set used (default: 0.95)",
@@ -233,7 +212,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     _common(f3, out_help="PNG file to write (default: fig3.png)")
     f3.add_argument(
         "--signals",
-        type=_even,
+        type=even_int,
         default=60,
         metavar="N",
         help="random signals, half normal, half faulty (default: 60)",
@@ -271,86 +250,21 @@ def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
     return train_paper_predictor(PaperSetup(), seed=args.seed, progress=lambda t: info(args, t))
 
 
-def _out_json(args: argparse.Namespace, obj: dict[str, Any]) -> None:
-    if args.out:
-        p = check_output_path(args.out, force=args.force)
-        write_json(obj, p)
-        info(args, f"wrote {p}")
+def _json_out(args: argparse.Namespace) -> Path | None:
+    """The --out file, checked before any work: never the --model file, --force to replace."""
+    if not args.out:
+        return None
+    return check_output_path(args.out, force=args.force, inputs=(args.model or "",))
 
 
-def _pct(r: Any) -> str:
-    return f"{100 * r.value:5.1f} % ({100 * r.low:5.1f}-{100 * r.high:5.1f})"
-
-
-def format_table1(res: Table1Result) -> str:
-    """The reproduced Table 1 as text."""
-    far = res.one_class["false_alarm_rate"]
-    head = (
-        f"{'fault':<22}{'trials':>7}  {'sigmoid classifier':<24}{'common threshold':<24}"
-        f"{f'one-class ({100 * far:g} % FA)':<24}{'paper':>6}"
-    )
-    lines = [
-        f"Table 1: success rate of fault detection on {_SETUP_TEXT}; seed {res.seed}",
-        "",
-        head,
-        "-" * len(head),
-    ]
-    for r in res.rows:
-        paper = f"{100 * r.paper:.0f} %" if r.paper == r.paper else "-"
-        lines.append(
-            f"{r.label:<22}{r.trials:>7}  {_pct(r.classifier):<24}{_pct(r.threshold):<24}"
-            f"{_pct(r.one_class):<24}{paper:>6}"
-        )
-    p = res.predictor
-    nrmse = p.get("validation_nrmse")
-    lines += [
-        "",
-        "success rate = correct verdicts / trials (half normal, half faulty), 95 % Wilson "
-        "interval in brackets",
-        f"classifier and common threshold trained on {res.train_trials} separate trials per "
-        f"fault; one-class rule calibrated on {res.one_class['calibration_windows']} healthy "
-        f"trials only (threshold E_r > {res.one_class['threshold']:.4g})",
-        f"predictor: {p.get('n_sigmoids')} sigmoid units"
-        + (f", validation free-run NRMSE {nrmse:.4f}" if nrmse is not None else "")
-        + (f", trained in {p['train_time_s']:.1f} s" if "train_time_s" in p else "")
-        + (f" (seed {p['seed']})" if "seed" in p else ""),
-    ]
-    return "\n".join(lines)
-
-
-def format_small_faults(res: SmallFaultsResult) -> str:
-    """The small-fault table as text."""
-    oc = res.one_class
-    head = f"{'fault':<22}{'faulty trials':>14}  {'detection rate':<21}"
-    how = (
-        f"at most {100 * oc['false_alarm_rate']:g} % false alarms with "
-        f"{100 * oc['confidence']:g} % confidence"
-        if oc.get("confidence")
-        else f"{100 * oc['false_alarm_rate']:g} % false alarms on average"
-    )
-    lines = [
-        f"Small faults, one-class rule calibrated to {how} (statistic: {oc['statistic']}); "
-        f"{_SETUP_TEXT}; seed {res.seed}",
-        "",
-        head,
-        "-" * len(head),
-    ]
-    for r in res.rows:
-        lines.append(f"{r.label:<22}{r.detection.n:>14}  {_pct(r.detection)}")
-    fa = res.false_alarm
-    lo, hi = oc["false_alarm_rate_interval"]
-    lines += [
-        "",
-        f"false-alarm check: {fa.successes} of {fa.n} fresh healthy windows flagged = "
-        f"{_pct(fa)} (target {100 * oc['false_alarm_rate']:g} %)",
-        f"calibration: {oc['calibration_windows']} healthy trials, threshold rank "
-        f"{oc['rank']}, E_r > {oc['threshold']:.4g}; this threshold's false-alarm rate lies "
-        f"in {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability",
-    ]
-    return "\n".join(lines)
+def _write_json(args: argparse.Namespace, out: Path | None, obj: dict[str, Any]) -> None:
+    if out is not None:
+        write_json(obj, out)
+        info(args, f"wrote {out}")
 
 
 def run_table1(args: argparse.Namespace) -> int:
+    out = _json_out(args)
     model, pinfo = get_predictor(args)
     res = table1(
         model,
@@ -365,12 +279,13 @@ def run_table1(args: argparse.Namespace) -> int:
         progress=lambda t: info(args, t),
     )
     d = res.to_dict()
-    _out_json(args, d)
+    _write_json(args, out, d)
     print(dumps(d) if args.json else format_table1(res))
     return 0
 
 
 def run_small_faults(args: argparse.Namespace) -> int:
+    out = _json_out(args)
     model, pinfo = get_predictor(args)
     res = small_faults(
         model,
@@ -386,7 +301,7 @@ def run_small_faults(args: argparse.Namespace) -> int:
         progress=lambda t: info(args, t),
     )
     d = res.to_dict()
-    _out_json(args, d)
+    _write_json(args, out, d)
     print(dumps(d) if args.json else format_small_faults(res))
     return 0
 
@@ -395,7 +310,7 @@ def _png(args: argparse.Namespace, default: str) -> Path:
     path = args.out or default
     if Path(path).suffix.lower() != ".png":
         raise ParameterError(f"--out {path}: the figure file must end in .png")
-    return check_output_path(path, force=args.force)
+    return check_output_path(path, force=args.force, inputs=(args.model or "",))
 
 
 def run_fig3(args: argparse.Namespace) -> int:

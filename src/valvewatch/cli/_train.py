@@ -17,10 +17,10 @@ from ..model import NarxPredictor
 from ._common import (
     add_data_options,
     check_output_path,
-    fraction,
     info,
     load_record,
     nonneg_int,
+    open_fraction,
     positive_int,
 )
 
@@ -57,13 +57,6 @@ def grid_arg(text: str) -> tuple[int, ...]:
     if not vals or any(v < 0 for v in vals):
         raise argparse.ArgumentTypeError(f"expected N,N,... (whole numbers >= 0), got {text!r}")
     return vals
-
-
-def open_fraction(text: str) -> float:
-    v = fraction(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1), got {text!r}")
-    return v
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

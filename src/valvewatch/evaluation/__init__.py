@@ -1,5 +1,6 @@
 """Evaluation: the paper's trial protocol, Table 1, small faults, rates with intervals."""
 
+from ._demo import DEMO_STEPS, DemoDetection, DemoResult, run_demo
 from ._experiments import (
     PAPER_FAULTS,
     PAPER_SUCCESS,
@@ -33,10 +34,13 @@ from ._trials import (
 
 __all__ = [
     "DEFAULT_NOISE_STD",
+    "DEMO_STEPS",
     "PAPER_FAULTS",
     "PAPER_SUCCESS",
     "SMALL_FAULTS",
     "TAG_DEMO",
+    "DemoDetection",
+    "DemoResult",
     "Fig3Data",
     "Fig5Data",
     "PaperSetup",
@@ -55,6 +59,7 @@ __all__ = [
     "random_inputs",
     "rate",
     "roc_curve",
+    "run_demo",
     "simulate_trials",
     "small_faults",
     "streams",
