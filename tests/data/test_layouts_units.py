@@ -147,7 +147,7 @@ def test_units_given_as_options_and_ranges_override(tmp_path):
 
 def test_values_outside_range_name_line_and_option(tmp_path):
     f = _wide(tmp_path, [0, 1, 2], [50.0, 50.0, 50.0], [0.2, 1.5, 0.3])
-    with pytest.raises(DataError, match=r"line 3: 1.5\); use --output-range"):
+    with pytest.raises(DataError, match=r"line 3: 1.5\); use output_range=\(LO, HI\)"):
         read_dataset(f)
 
 
@@ -156,7 +156,7 @@ def test_no_time_column_uses_dt(tmp_path):
     f.write_text("pressure_kpa,position\n50,0.5\n60,0.6\n")
     ds = read_dataset(f, dt=0.2)
     np.testing.assert_allclose(ds.time_s, [0, 0.2])
-    with pytest.raises(DataError, match="--dt"):
+    with pytest.raises(DataError, match="give the sample time with dt"):
         read_dataset(f)
 
 

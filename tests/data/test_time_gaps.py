@@ -165,5 +165,5 @@ def test_a_time_span_too_long_for_its_step_is_refused(tmp_path):
     # a stray stamp far in the future would make a grid of billions of samples
     f = tmp_path / "far.csv"
     f.write_text("time_s,pressure_kpa,position\n0,50,0.5\n1,55,0.5\n2.5,60,0.5\n1e10,60,0.5\n")
-    with pytest.raises(DataError, match=r"far.csv: the time stamps span 1e\+10 s.*larger --dt"):
+    with pytest.raises(DataError, match=r"far.csv: the time stamps span 1e\+10 s.*larger dt"):
         read_dataset(f)

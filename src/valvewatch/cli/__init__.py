@@ -17,7 +17,7 @@ from collections.abc import Iterator, Sequence
 from .. import __version__
 from .._errors import ValvewatchError
 from . import _demo, _detect, _inspect, _predict, _reproduce, _simulate, _train
-from ._common import UsageError, VWArgumentParser
+from ._common import UsageError, VWArgumentParser, flag_message
 
 __all__ = ["main"]
 
@@ -83,7 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return int(args.func(args))
         except (ValvewatchError, UsageError) as exc:
-            print(f"valvewatch {args.command}: error: {exc}", file=sys.stderr)
+            print(f"valvewatch {args.command}: error: {flag_message(exc)}", file=sys.stderr)
             return 2
         except Terminated:
             print("valvewatch: terminated", file=sys.stderr)

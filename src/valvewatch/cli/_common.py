@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import stat
 import sys
+from dataclasses import fields
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -22,12 +24,20 @@ from ..data import (
     RESAMPLE_POLICIES,
     UNIT_RANGES,
     Dataset,
+    ReadOptions,
     read_dataset,
 )
 from ..evaluation import SmallFaultsResult, Table1Result
 
 #: Units accepted by --input-unit and --output-unit.
 UNITS = tuple(UNIT_RANGES)
+#: The defaults of the data-layout options: those of the library, in one place.
+READ_DEFAULTS = ReadOptions()
+#: Help of --dt where a command says nothing else.
+DT_HELP = (
+    "sample time, s, when the file has no time column (default: the median step of the "
+    "time column); a different value resamples the record"
+)
 
 
 class UsageError(Exception):
@@ -150,12 +160,15 @@ def text_list(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
 
 
-def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None:
+def add_data_options(
+    p: argparse.ArgumentParser, *, output: bool = True, dt_help: str = DT_HELP
+) -> None:
     """The options that say how to read a record, shared by every command that reads one.
 
-    Layout (columns, units, ranges), file format details (delimiter, MATLAB variable)
-    and time handling (gaps, resampling, duplicates). :func:`load_record` reads them.
-    A command that wants ``--dt`` defines it itself.
+    Layout (columns, units, ranges), the sample time, file format details (delimiter,
+    MATLAB variable) and time handling (gaps, resampling, duplicates, the span kept).
+    Their destinations are the fields of :class:`~valvewatch.data.ReadOptions`, which
+    :func:`read_options` builds from them; their defaults are its defaults.
     """
     g = p.add_argument_group(
         "data file layout (CSV/TSV, Parquet or MATLAB; columns by name or 0-based position)"
@@ -180,6 +193,7 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
         help=f"column of the time: seconds or ISO 8601 date-times (default: {DEFAULT_TIME}, "
         "else a column named time, timestamp, t, ...); without one give --dt",
     )
+    g.add_argument("--dt", type=positive_float, default=None, metavar="S", help=dt_help)
     g.add_argument(
         "--input-range",
         type=value_range,
@@ -214,7 +228,7 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
     f.add_argument(
         "--layout",
         choices=LAYOUTS,
-        default="auto",
+        default=READ_DEFAULTS.layout,
         help="wide: a column per signal; long: rows of tag, time, value (default: auto)",
     )
     f.add_argument("--tag-col", default=None, metavar="NAME", help="long layout: tag column")
@@ -244,7 +258,7 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
     f.add_argument(
         "--mat-channels",
         choices=MAT_CHANNELS,
-        default="auto",
+        default=READ_DEFAULTS.mat_channels,
         help="MATLAB file: channels are the rows or the columns of the matrix (default: auto, "
         "the shorter side)",
     )
@@ -260,21 +274,21 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
     t.add_argument(
         "--resample",
         choices=RESAMPLE_POLICIES,
-        default="linear",
+        default=READ_DEFAULTS.resample,
         help="value between samples when the stamps are irregular: linear interpolation or "
         "the previous sample (default: linear)",
     )
     t.add_argument(
         "--duplicates",
         choices=DUPLICATE_POLICIES,
-        default="last",
+        default=READ_DEFAULTS.duplicates,
         help="rows with a repeated time stamp: keep the last, the first, their mean, or "
         "refuse (default: last)",
     )
     t.add_argument(
         "--missing-values",
         type=text_list,
-        default=(),
+        default=READ_DEFAULTS.missing_values,
         metavar="TEXT,...",
         help="more cell texts that mean no value (empty cells, NaN and historian statuses "
         "such as Bad, I/O Timeout, Shutdown are already)",
@@ -302,39 +316,59 @@ def add_data_options(p: argparse.ArgumentParser, *, output: bool = True) -> None
     )
 
 
+def read_options(args: argparse.Namespace) -> ReadOptions:
+    """The :class:`~valvewatch.data.ReadOptions` of the command's data options.
+
+    A command without ``--output-col`` (``simulate --input``) reads no output column.
+    """
+    given = {f.name: getattr(args, f.name) for f in fields(ReadOptions) if hasattr(args, f.name)}
+    given.setdefault("output_col", None)
+    return ReadOptions(**given)
+
+
 def load_record(args: argparse.Namespace, path: str, *, require_output: bool = True) -> Dataset:
-    """Read the record at ``path`` with the command's layout options (see ``add_data_options``)."""
-    ds = read_dataset(
-        path,
-        input_col=args.input_col,
-        output_col=getattr(args, "output_col", None),
-        time_col=args.time_col,
-        input_range=getattr(args, "input_range", None),
-        output_range=getattr(args, "output_range", None),
-        dt=getattr(args, "dt", None),
-        require_output=require_output,
-        input_unit=getattr(args, "input_unit", None),
-        output_unit=getattr(args, "output_unit", None),
-        layout=getattr(args, "layout", "auto"),
-        tag_col=getattr(args, "tag_col", None),
-        value_col=getattr(args, "value_col", None),
-        quality_col=getattr(args, "quality_col", None),
-        delimiter=getattr(args, "delimiter", None),
-        decimal=getattr(args, "decimal", None),
-        mat_var=getattr(args, "mat_var", None),
-        mat_channels=getattr(args, "mat_channels", "auto"),
-        max_gap=getattr(args, "max_gap", None),
-        resample=getattr(args, "resample", "linear"),
-        duplicates=getattr(args, "duplicates", "last"),
-        missing_values=getattr(args, "missing_values", ()),
-        time_format=getattr(args, "time_format", None),
-    )
-    start, end = getattr(args, "start", None), getattr(args, "end", None)
-    if start is None and end is None:
-        return ds
-    if start is not None and end is not None and end <= start:
-        raise DataError(f"--end {end:g} must be after --start {start:g}")
-    return ds.between(start, end)
+    """Read the record at ``path`` with the command's data options (see ``add_data_options``)."""
+    return read_dataset(path, read_options(args), require_output=require_output)
+
+
+#: Python parameters whose command-line option is not the name with dashes.
+FLAG_NAMES = {
+    "n_sigmoids": "--sigmoids",
+    "n_starts": "--starts",
+    "n_average": "--average",
+    "sigmoid_grid": "--sigmoid-grid",
+    "rng": "--seed",
+}
+#: Parameter names that cannot be mistaken for words: mapped wherever a message has them.
+_FIELDS = tuple(f.name for f in fields(ReadOptions))
+_DISTINCT = tuple(n for n in _FIELDS if "_" in n)
+
+
+def flag_of(name: str) -> str:
+    """The command-line option of the Python parameter ``name``."""
+    return FLAG_NAMES.get(name, "--" + name.replace("_", "-"))
+
+
+def flag_message(exc: BaseException) -> str:
+    """The library's message with each Python parameter it names said as its option.
+
+    The parameters are those the error lists in ``params``, the data-layout names
+    (``input_range``, ``time_col`` ...) wherever they stand unquoted, and any
+    data-layout name written as ``name=``: ``The 'dt'
+    parameter of ReadOptions`` becomes ``--dt``, ``input_range=(LO, HI)`` becomes
+    ``--input-range LO,HI``, ``dt=0.5`` becomes ``--dt 0.5``. Quoted text (a column
+    name) is left alone.
+    """
+    text = str(exc)
+    names = set(getattr(exc, "params", ())) | {n for n in _DISTINCT if n in text}
+    names |= {n for n in _FIELDS if f"{n}=" in text}
+    for name in sorted(names, key=len, reverse=True):
+        flag, n = flag_of(name), re.escape(name)
+        text = re.sub(rf"The '{n}' parameter of \w+", flag, text)
+        text = re.sub(rf"(?<![\w'-]){n}=\(LO, HI\)", f"{flag} LO,HI", text)
+        text = re.sub(rf"(?<![\w'-]){n}=(?=[^\s=])", f"{flag} ", text)
+        text = re.sub(rf"(?<![\w'-]){n}(?![\w'=-])", flag, text)
+    return text
 
 
 def check_output_path(path: str, *, force: bool, inputs: tuple[str, ...] = ()) -> Path:

@@ -113,13 +113,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="start the predictor from the measured position once per segment or at every "
         "window (default: as calibrated, else segment)",
     )
-    p.add_argument(
-        "--dt",
-        type=positive_float,
-        default=None,
-        metavar="S",
-        help="sample time, s, when the file has no time column",
-    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument(
         "--fail-on-fault",
@@ -134,7 +127,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "scores against the threshold into this PNG",
     )
     p.add_argument("--force", action="store_true", help="replace the --plot file if it exists")
-    add_data_options(p, output=True)
+    add_data_options(
+        p,
+        output=True,
+        dt_help="sample time, s, when the file has no time column",
+    )
     p.set_defaults(func=run)
 
 

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..data import Dataset
-from ._common import add_data_options, load_record, positive_float
+from ._common import add_data_options, load_record
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -39,20 +39,17 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument("data", metavar="DATA", help="data file (.csv, .tsv, .txt, .parquet, .mat)")
     p.add_argument(
-        "--dt",
-        type=positive_float,
-        default=None,
-        metavar="S",
-        help="sample time, s (default: the median step of the time column); a different "
-        "value resamples the record",
-    )
-    p.add_argument(
         "--no-output",
         action="store_true",
         help="the file has only an input column (as for simulate --input)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    add_data_options(p, output=True)
+    add_data_options(
+        p,
+        output=True,
+        dt_help="sample time, s (default: the median step of the time column); a different "
+        "value resamples the record",
+    )
     p.set_defaults(func=run)
 
 

@@ -63,13 +63,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="number of samples (default: 3000; ignored with --input)",
     )
     p.add_argument(
-        "--dt",
-        type=positive_float,
-        default=None,
-        metavar="S",
-        help="sample time in seconds (default: 0.1, or the input file's)",
-    )
-    p.add_argument(
         "--seed",
         type=nonneg_int,
         default=0,
@@ -170,7 +163,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         metavar="N",
         help="longest hold of a level, samples (default: 30)",
     )
-    add_data_options(p, output=False)
+    add_data_options(
+        p,
+        output=False,
+        dt_help="sample time in seconds (default: 0.1, or the input file's)",
+    )
     p.set_defaults(func=run)
 
 

@@ -18,6 +18,7 @@ from ._io import (
 )
 from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
+from ._options import ReadOptions, read_options
 from ._report import ReadReport
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
 
@@ -37,9 +38,11 @@ __all__ = [
     "UNIT_RANGES",
     "Dataset",
     "Mapping",
+    "ReadOptions",
     "ReadReport",
     "from_normalised",
     "read_dataset",
+    "read_options",
     "read_raw_table",
     "read_table",
     "to_normalised",

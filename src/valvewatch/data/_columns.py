@@ -105,7 +105,7 @@ def find_column(table: RawTable, spec: str | int, option: str) -> int | None:
                 raise DataError(
                     f"{table.source}: column '{names[hits[0]]}' appears {len(hits)} times in "
                     f"the header (positions {where}); rename one or choose it by position "
-                    f"with {option} N"
+                    f"with {option}=N"
                 )
             raise DataError(
                 f"{table.source}: {option} '{spec}' matches {len(hits)} columns "
@@ -123,10 +123,10 @@ def missing_column_message(table: RawTable, spec: str | int, option: str) -> str
     if len(table.names) == 1 and table.file_format == "csv":
         msg += (
             "; the header has a single field: is the file separated by something other "
-            "than comma, semicolon or tab? (use --delimiter)"
+            "than comma, semicolon or tab? (use delimiter=...)"
         )
     elif not table.has_header and table.file_format == "csv":
         msg += "; the first line looks like data, not a header: choose columns by position"
     elif table.file_format == "mat":
-        msg += "; choose MATLAB channels by position, e.g. --input-col 5"
+        msg += "; choose MATLAB channels by position, e.g. input_col=5"
     return msg

@@ -48,7 +48,7 @@ def read_mat_table(
         Not a MATLAB file, a v7.3 (HDF5) file, no such variable, no numeric matrix.
     """
     if channels not in CHANNELS:
-        raise DataError(f"--mat-channels: expected one of {', '.join(CHANNELS)}; got {channels!r}")
+        raise DataError(f"mat_channels: expected one of {', '.join(CHANNELS)}; got {channels!r}")
     import scipy.io
 
     try:
@@ -59,7 +59,7 @@ def read_mat_table(
     if variable is not None and variable in all_names and variable not in numeric_names:
         raise DataError(
             f"{name}: variable '{variable}' is not a real numeric matrix (a struct, cell, text "
-            "or complex array); choose a numeric matrix with --mat-var"
+            "or complex array); choose a numeric matrix with mat_var"
         )
     if variable is not None and variable not in all_names:
         shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
@@ -92,7 +92,7 @@ def read_mat_table(
             what = "a struct or cell array" if kind in "OV" else "not a numeric matrix"
             raise DataError(
                 f"{name}: variable '{variable}' is {what} (shape {getattr(v, 'shape', '?')}); "
-                "choose a numeric matrix with --mat-var"
+                "choose a numeric matrix with mat_var"
             )
         return _matrix_table(np.asarray(v), name, variable, channels)
     numeric = {k: np.asarray(v) for k, v in variables.items() if _numeric(v)}
@@ -102,7 +102,7 @@ def read_mat_table(
         return _matrix_table(v, name, k, channels)
     if len(matrices) > 1:
         raise DataError(
-            f"{name}: the MATLAB file holds several matrices ({listing}); choose one with --mat-var"
+            f"{name}: the MATLAB file holds several matrices ({listing}); choose one with mat_var"
         )
     vectors = {k: v.reshape(-1) for k, v in numeric.items() if v.size > 1}
     lengths = {v.size for v in vectors.values()}
@@ -111,7 +111,7 @@ def read_mat_table(
     if len(lengths) > 1:
         raise DataError(
             f"{name}: the MATLAB file's vectors have different lengths ({listing}); "
-            "choose a matrix with --mat-var"
+            "choose a matrix with mat_var"
         )
     frame = pd.DataFrame({i: v.astype(np.float64) for i, v in enumerate(vectors.values())})
     return RawTable(frame=frame, names=tuple(vectors), source=name, file_format="mat")

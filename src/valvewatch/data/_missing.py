@@ -153,7 +153,7 @@ def numeric_column(
                 raise DataError(
                     f"{table.source}: {table.where(row)}, column {table.label(col)}: "
                     f"not a number ({shown!r}); if it means no value, add it with "
-                    "--missing-values"
+                    "missing_values"
                 )
             if counts is not None:
                 for label, n in raw.map(_status_label).value_counts().items():

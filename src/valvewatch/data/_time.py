@@ -3,7 +3,7 @@
 Policy (documented in docs/real-data.md):
 
 - A time column holds seconds (any numbers) or date-times (ISO 8601 text, with or
-  without a time zone, or any format pandas can infer, or ``--time-format``).
+  without a time zone, or any format pandas can infer, or ``time_format``).
   Date-times with a zone are converted to UTC; ``time_s`` counts seconds from the
   first stamp.
 - Time must not go backwards (error naming the line). Repeated stamps are
@@ -146,7 +146,7 @@ def parse_time(
         raise DataError(
             f"{table.source}: {table.where(s.index[k])}, time column {label}: cannot read "
             f"{cell[:40]!r} as a time (seconds, or ISO 8601 such as 2024-06-27T21:55:00+02:00;"
-            " use --time-format)"
+            " use time_format)"
         )
     return _from_datetimes(parsed, "datetime-utc" if has_tz else "datetime")
 
@@ -184,7 +184,7 @@ def dedupe(
         k = int(np.flatnonzero(dup)[0]) + 1
         raise DataError(
             f"{table.source}: {table.where(rows[k])}, time column {time_label}: the time stamp "
-            "repeats the previous row (use --duplicates last|first|mean)"
+            "repeats the previous row (use duplicates='last', 'first' or 'mean')"
         )
     starts = np.flatnonzero(np.r_[True, ~dup])
     if policy == "first":
@@ -288,7 +288,8 @@ def regularise(
         raise DataError(
             f"{source}: the time stamps span {t1 - t0:g} s, which at dt {dt:g} s would be "
             f"{span:.3g} samples (the limit is {MAX_GRID_SAMPLES:.0e}); check the time column "
-            "and its unit, or give a larger --dt"
+            "and its unit, or give a larger dt",
+            params=("dt",),
         )
     n = int(np.floor(span + 1e-6)) + 1
     grid: NDArray[np.float64] = t0 + np.arange(n, dtype=np.float64) * dt
@@ -303,7 +304,7 @@ def regularise(
     keep = np.flatnonzero(ok)
     if keep.size == 0:
         raise DataError(
-            f"{source}: no sample time has every signal (gaps longer than --max-gap "
+            f"{source}: no sample time has every signal (gaps longer than max_gap "
             f"{max_gap:g} s everywhere)"
         )
     return Grid(
