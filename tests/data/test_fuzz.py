@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -121,3 +122,89 @@ def test_random_numeric_tables(tmp_path, t, p, x):
     if ds is not None:
         assert np.all(np.diff(ds.time_s) > 0)
         assert 0 <= ds.u.min() and ds.u.max() <= 1
+
+
+# Mutations of one valid file whose outcome is known. The signals are linear in time, so
+# a missing cell bridged by linear interpolation has exactly its old value: every
+# accepted mutation must give back the original record, every refused one a DataError.
+N_ROWS = 30
+_T = np.arange(N_ROWS) * 0.5
+_P = 30.0 + 2.0 * np.arange(N_ROWS)  # kPa, inside 20..100
+_X = 0.1 + 0.02 * np.arange(N_ROWS)  # fraction of stroke
+MUTATIONS = ("none", "missing", "status", "blank", "duplicate", "semicolon", "spaces",
+             "crlf", "out_of_range", "backwards", "text")  # fmt: skip
+ACCEPTED = {"none", "missing", "status", "blank", "duplicate", "semicolon", "spaces", "crlf"}
+
+
+def _rows(sep: str = ",", dec: str = ".") -> list[list[str]]:
+    def num(v: float) -> str:
+        return repr(float(v)).replace(".", dec)
+
+    return [[num(t), num(p), num(x)] for t, p, x in zip(_T, _P, _X, strict=True)]
+
+
+def _mutated(kind: str, k: int) -> str:
+    sep, eol = ",", "\n"
+    rows = _rows(";", ",") if kind == "semicolon" else _rows()
+    if kind == "semicolon":
+        sep = ";"
+    if kind == "missing":
+        rows[k][2] = ""
+    elif kind == "status":
+        rows[k][1] = "Bad"
+    elif kind == "spaces":
+        rows[k] = [f" {c} " for c in rows[k]]
+    elif kind == "out_of_range":
+        rows[k][2] = "1.5"
+    elif kind == "backwards":
+        rows[k], rows[k + 1] = rows[k + 1], rows[k]
+    elif kind == "text":
+        rows[k][1] = "fifty"
+    lines = [sep.join(r) for r in rows]
+    if kind == "duplicate":
+        lines.insert(k, lines[k])
+    elif kind == "blank":
+        lines.insert(k, "")
+    elif kind == "crlf":
+        eol = "\r\n"
+    return eol.join([sep.join(["time_s", "pressure_kpa", "position"]), *lines]) + eol
+
+
+@settings(
+    max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(kind=st.sampled_from(MUTATIONS), k=st.integers(1, N_ROWS - 3))
+def test_mutations_of_a_valid_file_are_read_right_or_refused(tmp_path, kind, k):
+    f = tmp_path / "m.csv"
+    f.write_text(_mutated(kind, k), encoding="utf-8")
+    ds = _read(f)
+    if kind not in ACCEPTED:
+        assert ds is None, kind
+        return
+    assert ds is not None, kind
+    assert ds.n_samples == N_ROWS and ds.segments == ((0, N_ROWS),)
+    np.testing.assert_allclose(ds.time_s, _T, atol=1e-12)
+    np.testing.assert_allclose(ds.u, (_P - 20.0) / 80.0, atol=1e-12)
+    np.testing.assert_allclose(ds.y, _X, atol=1e-12)
+    assert ds.report is not None
+    assert ds.report.n_missing == (1 if kind in ("missing", "status") else 0)
+    assert ds.report.duplicates == (1 if kind == "duplicate" else 0)
+
+
+def test_most_random_valid_tables_are_accepted(tmp_path):
+    # the random numeric tables above may all be refused; these are valid by construction
+    rng = np.random.default_rng(0)
+    accepted = 0
+    for i in range(40):
+        n = int(rng.integers(2, 50))
+        t = np.cumsum(rng.uniform(0.05, 1.0, n))
+        p = rng.uniform(20, 100, n)
+        x = rng.uniform(0, 1, n)
+        f = tmp_path / f"v{i}.csv"
+        pd.DataFrame({"time_s": t, "pressure_kpa": p, "position": x}).to_csv(f, index=False)
+        ds = _read(f)
+        if ds is not None:
+            accepted += 1
+            assert ds.time_s[0] == pytest.approx(t[0]) and ds.time_s[-1] <= t[-1] + 1e-9
+            assert 0 <= ds.u.min() and ds.u.max() <= 1 and 0 <= ds.y.min() and ds.y.max() <= 1
+    assert accepted == 40

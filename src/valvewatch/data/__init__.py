@@ -1,7 +1,7 @@
 """Valve records: the :class:`Dataset` type and its file readers and writers."""
 
 from ._columns import UNIT_RANGES
-from ._dataset import Dataset, Mapping, from_normalised, to_normalised
+from ._dataset import Dataset, Mapping
 from ._io import (
     DEFAULT_INPUT,
     DEFAULT_INPUT_RANGE,
@@ -40,12 +40,10 @@ __all__ = [
     "Mapping",
     "ReadOptions",
     "ReadReport",
-    "from_normalised",
     "read_dataset",
     "read_options",
     "read_raw_table",
     "read_table",
-    "to_normalised",
     "write_dataset",
     "write_table",
 ]

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from .._errors import DataError
 from ._report import ReadReport
 
-__all__ = ["Dataset", "Mapping", "from_normalised", "to_normalised"]
+__all__ = ["Dataset", "Mapping"]
 
 
 @dataclass(frozen=True)
@@ -40,16 +40,6 @@ class Mapping:
     def describe(self) -> str:
         unit = f" {self.unit}" if self.unit else ""
         return f"{self.low:g}..{self.high:g}{unit}"
-
-
-def to_normalised(x: NDArray[np.float64], m: Mapping) -> NDArray[np.float64]:
-    """Engineering units to 0..1 (alias of :meth:`Mapping.normalise`)."""
-    return m.normalise(x)
-
-
-def from_normalised(z: NDArray[np.float64], m: Mapping) -> NDArray[np.float64]:
-    """0..1 to engineering units (alias of :meth:`Mapping.denormalise`)."""
-    return m.denormalise(z)
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,10 +120,6 @@ class Dataset:
     @property
     def n_samples(self) -> int:
         return int(self.u.size)
-
-    @property
-    def has_output(self) -> bool:
-        return self.y is not None
 
     @property
     def input_eng(self) -> NDArray[np.float64]:

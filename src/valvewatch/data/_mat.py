@@ -49,7 +49,6 @@ def read_mat_table(
     """
     if channels not in CHANNELS:
         raise DataError(f"mat_channels: expected one of {', '.join(CHANNELS)}; got {channels!r}")
-    import scipy.io
 
     try:
         buf = path.read_bytes()
@@ -67,6 +66,15 @@ def read_mat_table(
     if not numeric_names:
         shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
         raise DataError(f"{name}: the MATLAB file holds no numeric matrix (variables: {shown})")
+    return _load(buf, name, numeric_names, variable, channels)
+
+
+def _load(
+    buf: bytes, name: str, numeric_names: list[str], variable: str | None, channels: str
+) -> RawTable:
+    """Load the numeric variables (parsed safely before) and choose the table."""
+    import scipy.io
+
     try:
         contents = scipy.io.loadmat(io.BytesIO(buf), squeeze_me=False, variable_names=numeric_names)
     except NotImplementedError as exc:
@@ -77,6 +85,11 @@ def read_mat_table(
     except Exception as exc:  # loadmat parses untrusted bytes and raises many types
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise DataError(f"{name}: cannot be read as a MATLAB file ({first[:160]})") from exc
+    return _choose(contents, name, variable, channels)
+
+
+def _choose(contents: dict[str, Any], name: str, variable: str | None, channels: str) -> RawTable:
+    """The named variable's matrix, else the only matrix, else vectors of one length."""
     variables = {k: v for k, v in contents.items() if not k.startswith("__")}
     if not variables:
         raise DataError(f"{name}: the MATLAB file holds no variables")
