@@ -64,6 +64,24 @@ def _commands(f: dict[str, Path], out: Path) -> dict[str, tuple[list[str], str]]
             ],
             ".json",
         ),
+        "small-faults": (
+            [
+                "reproduce",
+                "small-faults",
+                "--model",
+                m,
+                "--trials",
+                "2",
+                "--healthy-windows",
+                "10",
+                "--calibration-windows",
+                "100",
+                "--false-alarm-rate",
+                "0.05",
+            ],
+            ".json",
+        ),
+        "fig3": (["reproduce", "fig3", "--model", m, "--signals", "2"], ".png"),
         "fig5": (["reproduce", "fig5", "--model", m, "--samples", "100"], ".png"),
     }
 
@@ -97,7 +115,7 @@ def _check_refused(capsys, rc: int, out: Path, old: bytes) -> str:
     return line
 
 
-COMMANDS = ("simulate", "train", "predict", "detect", "table1", "fig5")
+COMMANDS = ("simulate", "train", "predict", "detect", "table1", "small-faults", "fig3", "fig5")
 FAILURES = (
     ("create", errno.EROFS, "read-only file system"),
     ("publish", errno.ENOSPC, "no space left"),
@@ -289,16 +307,19 @@ def test_an_interrupted_demo_leaves_no_folder_and_a_rerun_completes(
     assert [p.name for p in tmp_path.iterdir()] == ["demo"]
 
 
-def test_a_demo_that_cannot_write_keeps_the_old_folder(demo_result, tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize(("where", "code", "reason"), FAILURES)
+def test_a_demo_that_cannot_write_keeps_the_old_folder(
+    demo_result, tmp_path, monkeypatch, capsys, where, code, reason
+):
     monkeypatch.setattr(cli_demo, "run_demo", lambda **kw: demo_result)
     out = tmp_path / "demo"
     out.mkdir()
     (out / "summary.json").write_text("old\n")
-    _fail(monkeypatch, "publish", errno.ENOSPC)
+    _fail(monkeypatch, where, code)
     rc = main(["-q", "demo", "--out", str(out), "--trials", "2", "--force"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "Traceback" not in err and len(err.splitlines()) == 1, err
-    assert str(out) in err and "no space left" in err and ".tmp" not in err
+    assert str(out) in err and reason in err and ".tmp" not in err
     assert [p.name for p in out.iterdir()] == ["summary.json"]
     assert (out / "summary.json").read_text() == "old\n"
     assert [p.name for p in tmp_path.iterdir()] == ["demo"]
@@ -318,3 +339,9 @@ def test_demo_with_force_replaces_the_files_of_a_full_folder(
     assert '"seed": 0' in s
     assert np.isfinite(np.loadtxt(out / "record-offset.csv", delimiter=",", skiprows=1)).all()
     assert [p.name for p in tmp_path.iterdir()] == ["demo"]
+
+
+def test_main_restores_the_sigterm_handler(tmp_path):
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(["-q", "simulate", "--samples", "50", "--out", str(tmp_path / "s.csv")]) == 0
+    assert signal.getsignal(signal.SIGTERM) is before
