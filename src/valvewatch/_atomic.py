@@ -79,17 +79,16 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
     """
     p = Path(path)
     check_writable_target(p)
+    tmp: str | None = None
     try:
         fd, tmp = tempfile.mkstemp(prefix=_temp_name(p), suffix=".tmp", dir=_parent(p))
-    except OSError as exc:
-        raise output_error(p, exc) from None
-    try:
         os.close(fd)
         yield tmp
         os.chmod(tmp, _default_mode())
         os.replace(tmp, p)
     except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
         if isinstance(exc, OSError) and not isinstance(exc, OutputError):
             raise output_error(p, exc) from None
         raise

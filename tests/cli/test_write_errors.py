@@ -345,3 +345,13 @@ def test_main_restores_the_sigterm_handler(tmp_path):
     before = signal.getsignal(signal.SIGTERM)
     assert main(["-q", "simulate", "--samples", "50", "--out", str(tmp_path / "s.csv")]) == 0
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_demo_refuses_a_folder_name_too_long_or_a_fifo_before_any_work(tmp_path, capsys):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    for out in (tmp_path / ("d" * 300), fifo):
+        assert main(["-q", "demo", "--out", str(out), "--trials", "2", "--force"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and str(out) in err, err
+    assert [p.name for p in tmp_path.iterdir()] == ["pipe"]

@@ -11,12 +11,13 @@ import numpy as np
 import pandas as pd
 
 from .. import report
-from .._atomic import atomic_dir
+from .._atomic import atomic_dir, check_writable_target
 from .._errors import DataError
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..evaluation import DemoResult, run_demo
 from ..report import write_json
-from ._common import even_int, format_small_faults, format_table1, info, nonneg_int
+from ._common import even_int, info, nonneg_int
+from ._tables import format_small_faults, format_table1
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -65,6 +66,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def _check_out_dir(args: argparse.Namespace) -> Path:
     d = Path(args.out)
+    check_writable_target(d, folder=True)  # a name too long, a device node ...
     if d.exists() and not d.is_dir():
         raise DataError(f"--out {args.out}: is a file, not a folder")
     if d.is_dir() and any(d.iterdir()) and not args.force:

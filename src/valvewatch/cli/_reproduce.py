@@ -21,17 +21,15 @@ from ..evaluation import (
 from ..model import load_model
 from ..report import dumps, write_json
 from ._common import (
-    SETUP_TEXT,
     VWArgumentParser,
     check_output_path,
     even_int,
-    format_small_faults,
-    format_table1,
     info,
     nonneg_int,
     open_fraction,
     positive_int,
 )
+from ._tables import SETUP_TEXT, format_small_faults, format_table1
 
 
 def _warmup(p: argparse.ArgumentParser) -> None:
