@@ -1,7 +1,7 @@
 """Valve records: the :class:`Dataset` type and its file readers and writers."""
 
 from ._columns import UNIT_RANGES
-from ._dataset import Dataset, Mapping, from_normalised, to_normalised
+from ._dataset import Dataset, Mapping
 from ._io import (
     DEFAULT_INPUT,
     DEFAULT_INPUT_RANGE,
@@ -18,6 +18,7 @@ from ._io import (
 )
 from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
+from ._options import ReadOptions, read_options
 from ._report import ReadReport
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
 
@@ -37,12 +38,12 @@ __all__ = [
     "UNIT_RANGES",
     "Dataset",
     "Mapping",
+    "ReadOptions",
     "ReadReport",
-    "from_normalised",
     "read_dataset",
+    "read_options",
     "read_raw_table",
     "read_table",
-    "to_normalised",
     "write_dataset",
     "write_table",
 ]

@@ -48,8 +48,7 @@ def read_mat_table(
         Not a MATLAB file, a v7.3 (HDF5) file, no such variable, no numeric matrix.
     """
     if channels not in CHANNELS:
-        raise DataError(f"--mat-channels: expected one of {', '.join(CHANNELS)}; got {channels!r}")
-    import scipy.io
+        raise DataError(f"mat_channels: expected one of {', '.join(CHANNELS)}; got {channels!r}")
 
     try:
         buf = path.read_bytes()
@@ -59,7 +58,7 @@ def read_mat_table(
     if variable is not None and variable in all_names and variable not in numeric_names:
         raise DataError(
             f"{name}: variable '{variable}' is not a real numeric matrix (a struct, cell, text "
-            "or complex array); choose a numeric matrix with --mat-var"
+            "or complex array); choose a numeric matrix with mat_var"
         )
     if variable is not None and variable not in all_names:
         shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
@@ -67,6 +66,15 @@ def read_mat_table(
     if not numeric_names:
         shown = ", ".join(repr(v) for v in all_names[:12]) or "none"
         raise DataError(f"{name}: the MATLAB file holds no numeric matrix (variables: {shown})")
+    return _load(buf, name, numeric_names, variable, channels)
+
+
+def _load(
+    buf: bytes, name: str, numeric_names: list[str], variable: str | None, channels: str
+) -> RawTable:
+    """Load the numeric variables (parsed safely before) and choose the table."""
+    import scipy.io
+
     try:
         contents = scipy.io.loadmat(io.BytesIO(buf), squeeze_me=False, variable_names=numeric_names)
     except NotImplementedError as exc:
@@ -77,6 +85,11 @@ def read_mat_table(
     except Exception as exc:  # loadmat parses untrusted bytes and raises many types
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise DataError(f"{name}: cannot be read as a MATLAB file ({first[:160]})") from exc
+    return _choose(contents, name, variable, channels)
+
+
+def _choose(contents: dict[str, Any], name: str, variable: str | None, channels: str) -> RawTable:
+    """The named variable's matrix, else the only matrix, else vectors of one length."""
     variables = {k: v for k, v in contents.items() if not k.startswith("__")}
     if not variables:
         raise DataError(f"{name}: the MATLAB file holds no variables")
@@ -92,7 +105,7 @@ def read_mat_table(
             what = "a struct or cell array" if kind in "OV" else "not a numeric matrix"
             raise DataError(
                 f"{name}: variable '{variable}' is {what} (shape {getattr(v, 'shape', '?')}); "
-                "choose a numeric matrix with --mat-var"
+                "choose a numeric matrix with mat_var"
             )
         return _matrix_table(np.asarray(v), name, variable, channels)
     numeric = {k: np.asarray(v) for k, v in variables.items() if _numeric(v)}
@@ -102,7 +115,7 @@ def read_mat_table(
         return _matrix_table(v, name, k, channels)
     if len(matrices) > 1:
         raise DataError(
-            f"{name}: the MATLAB file holds several matrices ({listing}); choose one with --mat-var"
+            f"{name}: the MATLAB file holds several matrices ({listing}); choose one with mat_var"
         )
     vectors = {k: v.reshape(-1) for k, v in numeric.items() if v.size > 1}
     lengths = {v.size for v in vectors.values()}
@@ -111,7 +124,7 @@ def read_mat_table(
     if len(lengths) > 1:
         raise DataError(
             f"{name}: the MATLAB file's vectors have different lengths ({listing}); "
-            "choose a matrix with --mat-var"
+            "choose a matrix with mat_var"
         )
     frame = pd.DataFrame({i: v.astype(np.float64) for i, v in enumerate(vectors.values())})
     return RawTable(frame=frame, names=tuple(vectors), source=name, file_format="mat")
