@@ -29,19 +29,9 @@ from ..detection import (
 )
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, simulate
-from ._experiments import (
-    TAG_DEMO,
-    Fig3Data,
-    Fig5Data,
-    PaperSetup,
-    SmallFaultsResult,
-    Table1Result,
-    fig3_data,
-    fig5_data,
-    small_faults,
-    streams,
-    table1,
-)
+from ._experiments import TAG_DEMO, Fig3Data, Fig5Data, PaperSetup, fig3_data, fig5_data, streams
+from ._small_faults import SmallFaultsResult, small_faults
+from ._table1 import Table1Result, table1
 from ._trials import DEFAULT_NOISE_STD
 
 __all__ = ["DEMO_STEPS", "DemoDetection", "DemoResult", "run_demo"]
