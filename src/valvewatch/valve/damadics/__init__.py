@@ -1,0 +1,44 @@
+"""The DAMADICS benchmark actuator (DABLib v1.22) and its 19 faults.
+
+A second valve model beside the paper's: a physical model of an industrial actuator --
+positioner with E/P transducer and digital P controller, spring-and-diaphragm servomotor,
+equal-percentage control valve with choked flow and a bypass -- after the DAMADICS
+Actuator Benchmark Library, with the parameters of the three Lublin actuators and the
+benchmark's faults f1..f19.
+
+>>> import numpy as np
+>>> from valvewatch.valve.damadics import ActuatorFault, simulate_actuator
+>>> r = simulate_actuator(np.full(60, 0.5), 3.5e6, 2.6e6, 43.0, noise=False,
+...                       faults=[ActuatorFault("f16", 0.75, start_s=30.0)])
+>>> r.pz_pa[0], r.pz_pa[-1]
+(600000.0, 150000.0)
+"""
+
+from ._faults import (
+    BENCHMARK_STRENGTHS,
+    DAMADICS_FAULT_KINDS,
+    DAMADICS_FAULTS,
+    ActuatorFault,
+    FaultDefinition,
+    fault_signal,
+)
+from ._params import A1, A2, A3, ACTUATORS, ActuatorParams, get_actuator
+from ._simulate import NOISE_STD, ActuatorResponse, simulate_actuator
+
+__all__ = [
+    "A1",
+    "A2",
+    "A3",
+    "ACTUATORS",
+    "BENCHMARK_STRENGTHS",
+    "DAMADICS_FAULTS",
+    "DAMADICS_FAULT_KINDS",
+    "NOISE_STD",
+    "ActuatorFault",
+    "ActuatorParams",
+    "ActuatorResponse",
+    "FaultDefinition",
+    "fault_signal",
+    "get_actuator",
+    "simulate_actuator",
+]

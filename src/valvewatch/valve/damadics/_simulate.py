@@ -1,0 +1,397 @@
+"""Public simulation of the DAMADICS actuator: inputs, faults, noise and the response object."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..._errors import ParameterError
+from ..._rng import RngLike, as_generator
+from . import _model as mdl
+from ._faults import ActuatorFault, fault_signal
+from ._params import ActuatorParams, get_actuator
+
+__all__ = ["NOISE_STD", "ActuatorResponse", "simulate_actuator"]
+
+logger = logging.getLogger(__name__)
+
+#: Standard deviation of DABLib's band-limited white measurement noise (covariance
+#: 0.0025 * 2e-6 at a 0.0025 s sample time), in units of the normalised measurement.
+NOISE_STD = math.sqrt(0.0025 * 2 / 1e6 / 0.0025)
+#: Amplitude of the 50 Hz mains disturbance added to every measurement (normalised).
+HUM_AMPLITUDE = 0.0025
+
+_ActuatorArg = str | ActuatorParams
+_FaultsArg = Sequence[ActuatorFault] | Sequence[Sequence[ActuatorFault]]
+
+
+@dataclass(frozen=True)
+class ActuatorResponse:
+    """The DAMADICS actuator's response on its sample-time axis.
+
+    Arrays are ``(n_samples,)`` for one actuator and ``(n_actuators, n_samples)`` for a batch;
+    sample ``k`` is at ``time_s[k]``. Physical signals first, then the measured ones: each
+    normalised 0..1 over its transducer range and disturbed by DABLib's noise (when enabled),
+    as the ``Act`` / ``ExtAct`` blocks output them.
+
+    Attributes
+    ----------
+    time_s : ndarray of shape (n_samples,)
+        Sample times, s.
+    cv : ndarray
+        Controller output driving the actuator, fraction 0..1 (as given, undisturbed).
+    x : ndarray
+        Stem position, fraction of the stroke (0 open, 1 closed).
+    flow_t_per_h : ndarray
+        Flow through the valve and the bypass, t/h.
+    ps_pa : ndarray
+        Servomotor chamber pressure, Pa (gauge).
+    ep : ndarray
+        Positioner controller output driving the E/P transducer (DABLib's CVI), -1..1.
+    pz_pa : ndarray
+        Positioner supply pressure (after fault f16), Pa.
+    p1_pa, p2_pa : ndarray
+        Valve inlet and outlet pressures entering the model (after fault f17), Pa.
+    t1_degc : ndarray
+        Medium temperature entering the model (after fault f7), degC.
+    x_meas, flow_meas, p1_meas, p2_meas, t1_meas : ndarray
+        DABLib's X', F', P1', P2', T1': normalised 0..1 by the stroke, the flow, pressure and
+        temperature ranges of the actuator's transducers; X' carries sensor fault f13 and F'
+        fault f19.
+    ps_meas, pz_meas, ep_meas : ndarray
+        ExtAct's Ps' (with fault f14), Pz' (both over ``chamber_range_pa``) and CVI'
+        (``(ep + 1) / 2``).
+    dt : float
+        Sample time, s.
+    actuators : tuple of ActuatorParams
+        The actuator of each row.
+    faults : tuple of tuples of ActuatorFault
+        The faults of each row.
+    noise : bool
+        Whether the measured signals (and CV at the actuator's input) were disturbed.
+    """
+
+    time_s: NDArray[np.float64]
+    cv: NDArray[np.float64]
+    x: NDArray[np.float64]
+    flow_t_per_h: NDArray[np.float64]
+    ps_pa: NDArray[np.float64]
+    ep: NDArray[np.float64]
+    pz_pa: NDArray[np.float64]
+    p1_pa: NDArray[np.float64]
+    p2_pa: NDArray[np.float64]
+    t1_degc: NDArray[np.float64]
+    x_meas: NDArray[np.float64]
+    flow_meas: NDArray[np.float64]
+    p1_meas: NDArray[np.float64]
+    p2_meas: NDArray[np.float64]
+    t1_meas: NDArray[np.float64]
+    ps_meas: NDArray[np.float64]
+    pz_meas: NDArray[np.float64]
+    ep_meas: NDArray[np.float64]
+    dt: float
+    actuators: tuple[ActuatorParams, ...]
+    faults: tuple[tuple[ActuatorFault, ...], ...]
+    noise: bool
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.time_s.size)
+
+    def fault_strength(self, kind: str) -> NDArray[np.float64]:
+        """Strength ``fs(t)`` of fault ``kind`` on the time axis (zeros where absent)."""
+        rows = []
+        for group in self.faults:
+            s = np.zeros(self.time_s.size)
+            for fl in group:
+                if fl.kind == kind:
+                    s = fl.strength_at(self.time_s)
+            rows.append(s)
+        arr = np.array(rows)
+        return arr[0] if self.x.ndim == 1 else arr
+
+
+def _positive(name: str, v: object) -> float:
+    if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+        raise ParameterError(f"The '{name}' parameter must be a positive number of seconds. "
+                             f"Got {v!r} instead.")  # fmt: skip
+    return float(v)
+
+
+def _signal(name: str, v: ArrayLike, unit: str) -> NDArray[np.float64]:
+    try:
+        a = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"The '{name}' argument must be numbers in {unit}.") from None
+    if a.ndim > 2:
+        raise ParameterError(
+            f"The '{name}' argument must be a scalar, (n_samples,) or (n_actuators, n_samples). "
+            f"Got shape {a.shape}."
+        )
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"The '{name}' argument contains NaN or infinite values.")
+    return a
+
+
+def _per_row_faults(faults: _FaultsArg, nv: int) -> list[tuple[ActuatorFault, ...]]:
+    flist: list[object] = list(faults)
+    groups: list[tuple[object, ...]]
+    if not flist or all(isinstance(f, ActuatorFault) for f in flist):
+        groups = [tuple(flist)] * nv
+    else:
+        if len(flist) != nv:
+            raise ParameterError(
+                "The 'faults' argument must be a list of ActuatorFault for every actuator, or "
+                f"one list per actuator ({nv}). Got {len(flist)} lists."
+            )
+        groups = [tuple(g) if isinstance(g, Sequence) else (g,) for g in flist]
+    checked: list[tuple[ActuatorFault, ...]] = []
+    for i, g in enumerate(groups):
+        items = [f for f in g if isinstance(f, ActuatorFault)]
+        if len(items) != len(g):
+            raise ParameterError("Every fault must be an ActuatorFault.")
+        kinds = [f.kind for f in items]
+        if len(set(kinds)) != len(kinds):
+            raise ParameterError(f"Actuator {i} has more than one fault of the same kind: {kinds}.")
+        checked.append(tuple(items))
+    return checked
+
+
+_FaultArrays = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                     NDArray[np.float64]]  # fmt: skip
+
+
+def _fault_arrays(groups: list[tuple[ActuatorFault, ...]]) -> _FaultArrays:
+    nv = len(groups)
+    val = np.zeros((nv, 19))
+    start = np.zeros((nv, 19))
+    ramp = np.zeros((nv, 19))
+    stop = np.full((nv, 19), np.inf)
+    for i, g in enumerate(groups):
+        for fl in g:
+            j = fl.index - 1
+            val[i, j] = fl.effective_direction * fl.strength
+            start[i, j] = fl.start_s
+            ramp[i, j] = fl.effective_ramp_s
+            stop[i, j] = fl.stop_s
+    return val, start, ramp, stop
+
+
+def simulate_actuator(
+    cv: ArrayLike,
+    p1: ArrayLike,
+    p2: ArrayLike,
+    t1: ArrayLike,
+    *,
+    actuator: _ActuatorArg | Sequence[_ActuatorArg] = "A3",
+    faults: _FaultsArg = (),
+    dt: float = 1.0,
+    internal_dt: float = 0.0025,
+    noise: bool = True,
+    rng: RngLike = None,
+    interpolation: Literal["hold", "linear"] = "hold",
+    settle_s: float = 60.0,
+) -> ActuatorResponse:
+    """Simulate the DAMADICS actuator (DABLib ``Act``/``ExtAct``) for one or many valves.
+
+    Parameters
+    ----------
+    cv : array_like of shape (n_samples,) or (n_actuators, n_samples)
+        Controller output, fraction 0..1 (1 closes the fail-open valve).
+    p1, p2 : array_like, scalar or of the shape of ``cv``
+        Valve inlet and outlet pressures, Pa (absolute; DABLib's A3 works at about 3.5 and
+        2.6 MPa).
+    t1 : array_like, scalar or of the shape of ``cv``
+        Medium temperature, degC.
+    actuator : {'A1', 'A2', 'A3'} or ActuatorParams, or one per row
+        The actuator (by name or tag, e.g. ``'LC74_20'``).
+    faults : sequence of ActuatorFault, or one sequence per row
+        Faults to inject, at most one of each kind per actuator; times are on the output axis
+        (sample ``k`` at ``k * dt``).
+    dt : float
+        Output sample time, s; an integer multiple of ``internal_dt``.
+    internal_dt : float
+        Integration step, s (DABLib: ode4 at 0.0025 s).
+    noise : bool
+        Disturb CV at the actuator's input and every measured output with DABLib's noise
+        (white noise of standard deviation :data:`NOISE_STD` plus a 50 Hz hum of amplitude
+        0.0025). The physical outputs are never disturbed directly.
+    rng : numpy.random.Generator, int or None
+        Source of the noise.
+    interpolation : {'hold', 'linear'}
+        Inputs held over each sample (``u[k]`` over ``[t_k, t_k+1)``) or interpolated
+        linearly between samples, as Simulink's From File block does.
+    settle_s : float
+        Before ``t = 0`` the actuator runs this long on the first sample's inputs without
+        faults or noise, so that it starts at rest; 0 starts as DABLib does (valve open,
+        chamber vented).
+
+    Returns
+    -------
+    ActuatorResponse
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = simulate_actuator(np.full(30, 0.5), 3.5e6, 2.6e6, 43.0, noise=False)
+    >>> bool(abs(r.x[-1] - 0.5) < 0.01)
+    True
+    """
+    dt = _positive("dt", dt)
+    h = _positive("internal_dt", internal_dt)
+    sub = round(dt / h)
+    if sub < 1 or abs(sub * h - dt) > 1e-9 * dt:
+        raise ParameterError(
+            f"The 'dt' parameter ({dt:g} s) must be an integer multiple of internal_dt ({h:g} s)."
+        )
+    if interpolation not in ("hold", "linear"):
+        raise ParameterError(
+            f"The 'interpolation' parameter must be 'hold' or 'linear'. Got {interpolation!r}."
+        )
+    if not (isinstance(settle_s, int | float) and math.isfinite(settle_s) and settle_s >= 0):
+        raise ParameterError(
+            f"The 'settle_s' parameter must be a non-negative number of seconds. Got {settle_s!r}."
+        )
+    cva = _signal("cv", cv, "fraction 0..1")
+    if cva.ndim == 0 or cva.shape[-1] == 0:
+        raise ParameterError(
+            "The 'cv' argument must have shape (n_samples,) or (n_actuators, n_samples) with at "
+            f"least one sample. Got shape {cva.shape}."
+        )
+    single = cva.ndim == 1
+    cv2 = cva.reshape(1, -1) if single else cva
+    nv, n = cv2.shape
+    ins = []
+    for name, v, unit in (("p1", p1, "Pa"), ("p2", p2, "Pa"), ("t1", t1, "degC")):
+        a = _signal(name, v, unit)
+        try:
+            ins.append(np.ascontiguousarray(np.broadcast_to(a, (nv, n)), dtype=np.float64))
+        except ValueError:
+            raise ParameterError(
+                f"The '{name}' argument has shape {a.shape}; it must be a scalar or match "
+                f"'cv' ({cva.shape})."
+            ) from None
+    if isinstance(actuator, str | ActuatorParams):
+        acts = [get_actuator(actuator)] * nv
+    else:
+        acts = [get_actuator(a) for a in actuator]
+        if len(acts) != nv:
+            raise ParameterError(
+                f"The 'actuator' argument must be one actuator or one per row ({nv}). "
+                f"Got {len(acts)}."
+            )
+    groups = _per_row_faults(faults, nv)
+    gen = as_generator(rng)
+
+    prm = np.array([mdl.pack_params(a) for a in acts])
+    state = np.array([mdl.initial_state(a) for a in acts])
+    linear = interpolation == "linear"
+
+    def pad(a: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.concatenate([a, a[:, -1:]], axis=1)
+
+    cvp, p1p, p2p, t1p = pad(np.ascontiguousarray(cv2)), pad(ins[0]), pad(ins[1]), pad(ins[2])
+    nofault = _fault_arrays([()] * nv)
+    empty_noise = np.zeros((nv, 0))
+
+    n_settle = math.ceil(settle_s / dt) if settle_s > 0 else 0
+    if n_settle:
+        c0, q1, q2, q3 = (np.repeat(a[:, :1], n_settle + 1, axis=1) for a in (cvp, p1p, p2p, t1p))
+        scratch = np.empty((nv, mdl.N_OUT, n_settle))
+        z0, z1, z2, z3 = nofault
+        mdl.run(prm, c0, q1, q2, q3, False, empty_noise, z0, z1, z2, z3, -n_settle * dt, dt, sub,
+                state, scratch)  # fmt: skip
+
+    fa = _fault_arrays(groups)
+    out = np.empty((nv, mdl.N_OUT, n))
+    chunk = max(1, min(n, 2_000_000 // max(1, nv * sub))) if noise else n
+    for k0 in range(0, n, chunk):
+        k1 = min(n, k0 + chunk)
+        cvn = gen.normal(0.0, NOISE_STD, size=(nv, (k1 - k0) * sub)) if noise else empty_noise
+        seg = out[:, :, k0:k1]
+        buf = np.empty((nv, mdl.N_OUT, k1 - k0))
+        mdl.run(
+            prm,
+            np.ascontiguousarray(cvp[:, k0 : k1 + 1]),
+            np.ascontiguousarray(p1p[:, k0 : k1 + 1]),
+            np.ascontiguousarray(p2p[:, k0 : k1 + 1]),
+            np.ascontiguousarray(t1p[:, k0 : k1 + 1]),
+            linear,
+            cvn,
+            fa[0],
+            fa[1],
+            fa[2],
+            fa[3],
+            k0 * dt,
+            dt,
+            sub,
+            state,
+            buf,
+        )
+        seg[...] = buf
+
+    time = np.arange(n, dtype=np.float64) * dt
+    x = out[:, mdl.O_X]
+    flow = out[:, mdl.O_F]
+    ps = out[:, mdl.O_PS]
+    cvi = out[:, mdl.O_CVI]
+    pz = out[:, mdl.O_PZ]
+    p1f, p2f, t1f = out[:, mdl.O_P1], out[:, mdl.O_P2], out[:, mdl.O_T1]
+
+    def col(attr: str) -> NDArray[np.float64]:
+        return np.array([getattr(a, attr) for a in acts])[:, None]
+
+    def sensor(v: NDArray[np.float64], kind: str | None = None) -> NDArray[np.float64]:
+        m = np.clip(v, 0.0, 1.0)
+        if kind is not None:
+            for i, g in enumerate(groups):
+                for fl in g:
+                    if fl.kind == kind:
+                        m[i] = np.clip(m[i] * (1.0 - fault_signal(fl, time)), 0.0, 1.0)
+        return m
+
+    meas = {
+        "x_meas": sensor(out[:, mdl.O_XM]),
+        "flow_meas": sensor(flow / col("flow_range_t_per_h"), "f19"),
+        "p1_meas": sensor(p1f / col("pressure_range_pa")),
+        "p2_meas": sensor(p2f / col("pressure_range_pa")),
+        "t1_meas": sensor(t1f / col("temperature_range_degc")),
+        "ps_meas": sensor(ps / col("chamber_range_pa"), "f14"),
+        "pz_meas": sensor(pz / col("chamber_range_pa")),
+        "ep_meas": sensor(0.5 * (cvi + 1.0)),
+    }
+    if noise:
+        hum = HUM_AMPLITUDE * np.sin(2 * np.pi * 50.0 * time)
+        for key in meas:
+            meas[key] = np.clip(
+                meas[key] + hum + gen.normal(0.0, NOISE_STD, size=(nv, n)), 0.0, 1.0
+            )
+
+    def shape(a: NDArray[np.float64]) -> NDArray[np.float64]:
+        a = np.ascontiguousarray(a)
+        return a[0] if single else a
+
+    return ActuatorResponse(
+        time_s=time,
+        cv=shape(cv2.copy()),
+        x=shape(x),
+        flow_t_per_h=shape(flow),
+        ps_pa=shape(ps),
+        ep=shape(cvi),
+        pz_pa=shape(pz),
+        p1_pa=shape(p1f),
+        p2_pa=shape(p2f),
+        t1_degc=shape(t1f),
+        **{k: shape(v) for k, v in meas.items()},
+        dt=dt,
+        actuators=tuple(acts),
+        faults=tuple(groups),
+        noise=bool(noise),
+    )
