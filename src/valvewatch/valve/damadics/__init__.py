@@ -10,7 +10,7 @@ benchmark's faults f1..f19.
 >>> from valvewatch.valve.damadics import ActuatorFault, simulate_actuator
 >>> r = simulate_actuator(np.full(60, 0.5), 3.5e6, 2.6e6, 43.0, noise=False,
 ...                       faults=[ActuatorFault("f16", 0.75, start_s=30.0)])
->>> r.pz_pa[0], r.pz_pa[-1]
+>>> float(r.pz_pa[0]), float(r.pz_pa[-1])  # supply pressure, Pa, before and after
 (600000.0, 150000.0)
 """
 
