@@ -142,14 +142,19 @@ def _density(p1e: float, t1: float) -> float:
 
 
 @numba.njit(cache=True)
-def _valve(
-    xrel: float, p1: float, p2: float, t1: float, f2: float, f3: float, f6: float,
-    kv: float, kvexp: float, plug: float,
-) -> tuple[float, float]:  # fmt: skip
-    """Flow through the control valve (t/h) and the vena-contracta force (N)."""
+def _medium(p1: float, t1: float) -> tuple[float, float, float, float]:
+    """Vapour pressure, effective inlet pressure max(P1, pv), density and rc of the water."""
     pv = _vapour_pa(t1)
     p1e = p1 if p1 > pv else pv
-    rho = _density(p1e, t1)
+    return pv, p1e, _density(p1e, t1), _interp(p1e, _RC_X, _RC_Y)
+
+
+@numba.njit(cache=True)
+def _valve(
+    xrel: float, p2: float, pv: float, p1e: float, rho: float, rc: float, f2: float,
+    f3: float, f6: float, kv: float, kvexp: float, plug: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Flow through the control valve (t/h) and the vena-contracta force (N)."""
     xf = _clip(xrel + 0.2 * _clip(f2, 0.0, 1.0), 0.0, 1.0)
     xf = _clip(xf - 0.1 * _clip(f3, 0.0, 1.0), 0.0, 1.0)
     a = xf if xf < 0.975 else 0.975
@@ -161,7 +166,6 @@ def _valve(
     kvr = _clip(kvr * (1.0 + 0.1 * _clip(f3, 0.0, 1.0)), 0.0, 1.0)
     kvr = kvr + 0.1 * _clip(f6, 0.0, 1.0)
     km = _interp(100.0 * xf, _KM_X, _KM_Y)
-    rc = _interp(p1e, _RC_X, _RC_Y)
     dpa = km * (p1e - rc * pv)
     if dpa < 0.0:
         dpa = 0.0
@@ -278,10 +282,12 @@ def run(
         fs_ = fstart[i]
         fr_ = framp[i]
         fe_ = fstop[i]
-        anyf = False
+        active = np.empty(19, np.int64)
+        nact = 0
         for j in range(19):
             if fv[j] != 0.0:
-                anyf = True
+                active[nact] = j
+                nact += 1
         st = state[i]
         y1 = st[S_Y1]
         y2 = st[S_Y2]
@@ -301,6 +307,9 @@ def run(
         phase = int(st[S_PHASE])
         reset_prev = st[S_RESET] > 0.5
         f = np.zeros(19)
+        c_p1 = math.nan
+        c_t1 = math.nan
+        c_pv = c_p1e = c_rho = c_rc = 0.0
         for k in range(n):
             for js in range(sub):
                 t = t0 + (k * sub + js) * h
@@ -315,9 +324,9 @@ def run(
                     p1k = p1[i, k]
                     p2k = p2[i, k]
                     t1k = t1[i, k]
-                if anyf:
-                    for j in range(19):
-                        f[j] = _fault(t, fv, fs_, fr_, fe_, j)
+                for a in range(nact):
+                    j = active[a]
+                    f[j] = _fault(t, fv, fs_, fr_, fe_, j)
                 # --- external faults: f7 (temperature), f16 (supply), f17 (pressures)
                 t1f = _clip(t1k, 0.0, 200.0)
                 if f[6] > 0.0:
@@ -369,7 +378,12 @@ def run(
                 at_low = xprev <= 0.0
                 # --- valve flow and flow force
                 xrel = x / stroke
-                fvalve, fvc = _valve(xrel, p1f, p2f, t1f, f[1], f[2], f[5], kv, kvexp, plug)
+                if p1f != c_p1 or t1f != c_t1:  # water properties only change with P1, T1
+                    c_p1, c_t1 = p1f, t1f
+                    c_pv, c_p1e, c_rho, c_rc = _medium(p1f, t1f)
+                fvalve, fvc = _valve(
+                    xrel, p2f, c_pv, c_p1e, c_rho, c_rc, f[1], f[2], f[5], kv, kvexp, plug
+                )
                 flow = fvalve * (1.0 - 0.05 * _clip(f[4], 0.0, 1.0))
                 if f[17] > 0.0:
                     flow += _bypass(f[17], p1f, p2f, t1f, kvb)
