@@ -39,10 +39,12 @@ def test_a1_a2_servomotor_from_the_specification(act):
     assert hi + w == pytest.approx(100e3)
 
 
-def test_a1_kv_gives_the_design_flow():
+def test_a1_kv_gives_the_design_flow_and_a2_its_flow_range():
     # process specification Table 1: Kv 550, 50 kPa across the valve, 986 kg/m^3 -> ~392 m^3/h
     q = 100 * A1.kv * math.sqrt(0.05 / 986.0)
     assert q == pytest.approx(391.7, rel=0.01)
+    # A2 (Kv undocumented): its 0..80 t/h range is the open flow at the same design drop
+    assert 100 * A2.kv * math.sqrt(0.05 / 986.0) == pytest.approx(80.0, rel=0.01)
 
 
 def test_get_actuator_by_name_and_tag():

@@ -188,15 +188,16 @@ A1 = ActuatorParams(
 )
 
 #: Actuator 2, FC57_03, thick-juice outflow from the fifth evaporator stage: the same
-#: servomotor as A1, DN100 valve; its Kv is not documented and is taken as A1's scaled by
-#: the nominal area (550 (100/200)^2 = 137.5); ranges of the Lublin columns (P 0..1000 kPa,
-#: T 0..150 degC, F 0..100).
+#: servomotor as A1, DN100 valve. Its Kv is not documented; it is taken so that the
+#: specified flow range (0..80 t/h) is the fully open flow at A1's design drop (50 kPa,
+#: 986 kg/m^3), as A1's Kv 550 makes its own 400 t/h: 80 / (100 sqrt(0.05 / 986)) = 112.3.
+#: Ranges of the Lublin columns (P 0..1000 kPa, T 0..150 degC, F 0..100).
 A2 = ActuatorParams(
     name="A2",
     tag="FC57_03",
     **_servo(0.129, 20e3, 100e3, 0.0381),
     supply_pa=140e3,
-    kv=137.5,
+    kv=112.3,
     plug_diameter_m=0.100,
     pressure_range_pa=1.0e6,
     temperature_range_degc=150.0,
