@@ -3,7 +3,7 @@
 Usage: python benchmarks/bench_damadics_sim.py [--seconds 3600] [--valves 1 8] [--repeats 5]
 Drives actuator A3 with DABLib's DGen test signals (CV 0.5 + 0.25 sin(2 pi 0.01 t), P1, P2
 sines, T1 43 degC), integrated at 0.0025 s and sampled at 1 s, with and without noise and
-with one fault. Prints one JSON object.
+with one fault; each run includes the default 300 s of settling. Prints one JSON object.
 """
 
 from __future__ import annotations

@@ -197,7 +197,7 @@ def simulate_actuator(
     noise: bool = True,
     rng: RngLike = None,
     interpolation: Literal["hold", "linear"] = "hold",
-    settle_s: float = 60.0,
+    settle_s: float = 300.0,
 ) -> ActuatorResponse:
     """Simulate the DAMADICS actuator (DABLib ``Act``/``ExtAct``) for one or many valves.
 
@@ -222,7 +222,8 @@ def simulate_actuator(
     noise : bool
         Disturb CV at the actuator's input and every measured output with DABLib's noise
         (white noise of standard deviation :data:`NOISE_STD` plus a 50 Hz hum of amplitude
-        0.0025). The physical outputs are never disturbed directly.
+        0.0025; on CV drawn afresh at every internal step, DABLib's 0.0025 s). The physical
+        outputs are never disturbed directly.
     rng : numpy.random.Generator, int or None
         Source of the noise.
     interpolation : {'hold', 'linear'}
@@ -230,8 +231,8 @@ def simulate_actuator(
         linearly between samples, as Simulink's From File block does.
     settle_s : float
         Before ``t = 0`` the actuator runs this long on the first sample's inputs without
-        faults or noise, so that it starts at rest; 0 starts as DABLib does (valve open,
-        chamber vented).
+        faults or noise, so that it starts at rest (A1 and A2 need a few minutes to creep
+        through the E/P dead zone); 0 starts as DABLib does (valve open, chamber vented).
 
     Returns
     -------
