@@ -287,3 +287,23 @@ def test_bad_signal_shapes():
         simulate_actuator(np.full(5, 0.5), np.ones(4), P2, T1)
     with pytest.raises(ParameterError, match="'cv'"):
         simulate_actuator(np.array([0.5, np.nan]), P1, P2, T1)
+
+
+def test_linear_interpolation_equals_a_finely_held_ramp():
+    # From File style: the inputs ramp linearly between samples; the same ramp held at the
+    # internal step is the same input
+    cv = np.linspace(0.3, 0.7, 41)
+    lin = simulate_actuator(cv, P1, P2, T1, noise=False, interpolation="linear")
+    fine_cv = np.interp(np.arange(0, 40, 0.0025), np.arange(41.0), cv)
+    fine = simulate_actuator(np.r_[fine_cv, cv[-1]], P1, P2, T1, noise=False, dt=0.0025)
+    np.testing.assert_allclose(lin.x, fine.x[::400], atol=1e-12)
+    held = simulate_actuator(cv, P1, P2, T1, noise=False)
+    assert np.max(np.abs(held.x - lin.x)) > 1e-3  # holding is a different input
+
+
+def test_fault_strength_on_the_response():
+    f = ActuatorFault("f13", 0.5, 10.0, "incipient", ramp_s=20.0)
+    r = simulate_actuator(np.full((2, 40), 0.5), P1, P2, T1, noise=False, faults=[[f], []])
+    np.testing.assert_allclose(r.fault_strength("f13")[0, [10, 20, 30, 39]], [0, 0.25, 0.5, 0.5])
+    assert not r.fault_strength("f13")[1].any()
+    assert f.describe() == "f13 0.5 incipient over 20 s from 10 s"
