@@ -215,3 +215,15 @@ def test_incipient_fault_grows_with_its_ramp():
     np.testing.assert_allclose(added[70] / added[100], 0.25, rtol=1e-6)
     assert added[59] == 0.0
     np.testing.assert_allclose(f.fault_strength("f18")[[60, 80, 100, 119]], [0, 0.5, 1, 1])
+
+
+def test_dablib_example_i_stone_in_the_seat():
+    # DABLib Example I: CV 0.5, then 1 from 25 s; f2 at full strength from 15 s (a stone in
+    # the valve seat); P1 3.5 MPa, P2 2.6 MPa, 20 degC; the actuator starts open and vented.
+    # The flow drops at once and the valve can no longer close fully.
+    cv = np.r_[np.full(25, 0.5), np.ones(25)]
+    r = simulate_actuator(cv, P1, P2, 20.0, noise=False, settle_s=0.0,
+                          faults=[ActuatorFault("f2", 1.0, 15.0)])  # fmt: skip
+    assert r.flow_t_per_h[15] / r.flow_t_per_h[14] == pytest.approx(math.exp(-1.0) * 0.8, rel=0.01)
+    assert r.x[-1] == pytest.approx(0.8, abs=1e-9)  # Hb = 0.8 of the stroke
+    assert r.cv[-1] - r.x_meas[-1] == pytest.approx(0.2, abs=1e-9)  # the control error stays
