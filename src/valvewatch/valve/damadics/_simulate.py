@@ -290,6 +290,10 @@ def simulate_actuator(
             )
     groups = _per_row_faults(faults, nv)
     gen = as_generator(rng)
+    logger.debug(
+        "DAMADICS run: %d actuator(s), %d samples at %g s, %d internal steps each, %d fault(s)",
+        nv, n, dt, sub, sum(len(g) for g in groups),
+    )  # fmt: skip
 
     prm = np.array([mdl.pack_params(a) for a in acts])
     state = np.array([mdl.initial_state(a) for a in acts])
