@@ -85,9 +85,10 @@ def bench_valve(repeats: int) -> dict:
         ns.append(m.n_sigmoids_)
         lm_each += m.training_["seconds"]["lm_fits"]
     # one LM fit of linear + 10 sigmoids from a fixed start (after the one-step pre-fit)
+    from valvewatch.model import OutputError, Scaling
+    from valvewatch.model._records import as_records, regressor_matrix
     from valvewatch.model._synthesis import arx_init, grow, increment_direction, random_units
-    from valvewatch.training import OutputError, Scaling, levenberg_marquardt
-    from valvewatch.training._records import as_records, regressor_matrix
+    from valvewatch.training import levenberg_marquardt
 
     o = m.orders_
     rec = as_records(u, y, o)

@@ -61,8 +61,9 @@ def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
 
 def test_train_stores_options_and_model_predicts(trained, records, tmp_path, capsys) -> None:
     m = load_model(trained)
-    assert m.training_["false_alarm_rate"] == 0.02
-    assert m.training_["output_map"] == {"low": 0.0, "high": 1.0, "unit": "fraction"}
+    assert m.fit_result_ is not None
+    assert m.fit_result_.notes["false_alarm_rate"] == 0.02
+    assert m.fit_result_.notes["output_map"] == {"low": 0.0, "high": 1.0, "unit": "fraction"}
     out = tmp_path / "pred.csv"
     assert main(["predict", str(trained), str(records["test"]), "--out", str(out)]) == 0
     df = pd.read_csv(out)
@@ -102,8 +103,9 @@ def test_validation_file_and_fixed_size(records, tmp_path) -> None:
     m = load_model(model)
     assert m.n_sigmoids_ == 3
     assert m.orders_.nb == 2
-    assert m.training_["n_train"] == 1200
-    assert m.training_["validation_data"] == str(records["test"])
+    assert m.fit_result_ is not None
+    assert m.fit_result_.n_train == 1200
+    assert m.fit_result_.notes["validation_data"] == str(records["test"])
 
 
 def test_bad_inputs_give_one_line_and_exit_2(trained, records, tmp_path, capsys) -> None:
@@ -136,20 +138,19 @@ def test_train_on_damadics_beats_linear(damadics, tmp_path) -> None:
     assert rc == 0
     m = load_model(model)
     assert m.cv_curve_[1][2] < m.cv_curve_[0][2]  # sigmoids beat the linear model
-    assert m.training_["stable"]
+    assert m.fit_result_ is not None and m.fit_result_.stable
 
 
 def test_train_warns_when_no_start_is_stable(records, tmp_path, capsys, monkeypatch) -> None:
-    from valvewatch.model import NarxPredictor
-
-    monkeypatch.setattr(NarxPredictor, "_probe_stable", lambda self, *a, **k: False)
+    monkeypatch.setattr("valvewatch.model._fit.probe_stable", lambda *a, **k: False)
     out = tmp_path / "m.json"
     argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "2",
             "--starts", "1"]  # fmt: skip
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "warning: no initialisation passed the stability check" in text
-    assert load_model(out).training_["stable"] is False
+    fr = load_model(out).fit_result_
+    assert fr is not None and fr.stable is False
 
 
 def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None:
@@ -159,7 +160,8 @@ def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None
     assert main(argv) == 0
     m = load_model(out)
     assert m.n_average == 3
-    assert 1 <= m.training_["n_members"] <= 3
+    assert m.fit_result_ is not None
+    assert 1 <= m.fit_result_.n_members <= 3
     assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "b.json"),
                  "--average", "0"]) == 2  # fmt: skip
     assert "--average" in capsys.readouterr().err

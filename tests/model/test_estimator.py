@@ -177,9 +177,10 @@ def _single(model: NarxPredictor, row: np.ndarray) -> NarxPredictor:
 def test_ensemble_predicts_the_mean_of_its_members(ensemble_model: NarxPredictor) -> None:
     m = ensemble_model
     k = m.members_.shape[0]
-    assert k == m.training_["n_members"] > 1
+    assert m.fit_result_ is not None
+    assert k == m.fit_result_.n_members > 1
     np.testing.assert_array_equal(m.members_[0], m.theta_)
-    assert m.training_["val_nrmse"] < m.training_["best_single_val_nrmse"]
+    assert m.fit_result_.validation_nrmse < m.fit_result_.best_single_validation_nrmse
     ut, yt = _valve(6, n=400, noise=0.01)
     for mode in ("free-run", "one-step"):
         each = [_single(m, row).predict(ut, yt, mode=mode) for row in m.members_]

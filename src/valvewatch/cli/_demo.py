@@ -135,7 +135,8 @@ def run(args: argparse.Namespace) -> int:
         recs["train"][0], recs["train"][1], u_val=recs["validation"][0], y_val=recs["validation"][1]
     )
     train_s = time.perf_counter() - t0
-    nrmse = float(model.training_.get("val_nrmse", float("nan")))
+    assert model.fit_result_ is not None  # set by fit
+    nrmse = model.fit_result_.validation_nrmse  # over the predicted validation samples
     say(
         f"      {model.n_sigmoids_} sigmoid units, validation free-run NRMSE {nrmse:.4f}, "
         f"{train_s:.1f} s"

@@ -54,7 +54,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.model, args.data))
     model = load_model(args.model)
-    tr = model.training_
+    tr = {} if model.fit_result_ is None else model.fit_result_.notes
     for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
         m = tr.get(key)
         if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:

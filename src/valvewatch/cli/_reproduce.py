@@ -262,11 +262,11 @@ def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
     """The model of ``--model``, or the paper's predictor trained with ``--seed``."""
     if args.model:
         m = load_model(args.model)
-        tr = getattr(m, "training_", {}) or {}
+        fr = m.fit_result_
         return m, {
             "model": args.model,
             "n_sigmoids": getattr(m, "n_sigmoids_", None),
-            "validation_nrmse": tr.get("val_nrmse"),
+            "validation_nrmse": None if fr is None else fr.validation_nrmse,
         }
     return train_paper_predictor(PaperSetup(), seed=args.seed, progress=lambda t: info(args, t))
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import logging
 import sys
 import textwrap
 from pathlib import Path
@@ -232,6 +231,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         n_starts=args.starts,
         n_average=args.average,
         rng=args.seed,
+        progress=lambda line: info(args, "  " + line),
     )
     min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
     ds = load_record(args, args.data)
@@ -258,28 +258,18 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
     us, ys = _pieces(train, min_len)
     uv, yv = _pieces(val, min_len)
     model.fit(us, ys, uv, yv)
-    model.training_.update(
-        {
-            "data": str(args.data),
-            "validation_data": None if args.validation is None else str(args.validation),
-            "input_column": train.input_name,
-            "output_column": train.output_name,
-            "input_map": _map(train.input_map),
-            "output_map": _map(train.output_map),
-            "dt": float(train.dt),
-            "false_alarm_rate": float(args.false_alarm_rate),
-        }
+    assert model.fit_result_ is not None  # set by fit
+    model.fit_result_ = model.fit_result_.with_notes(
+        data=str(args.data),
+        validation_data=None if args.validation is None else str(args.validation),
+        input_column=train.input_name,
+        output_column=train.output_name,
+        input_map=_map(train.input_map),
+        output_map=_map(train.output_map),
+        dt=float(train.dt),
+        false_alarm_rate=float(args.false_alarm_rate),
     )
     return model, train, val
-
-
-class _InfoHandler(logging.Handler):
-    def __init__(self, args: argparse.Namespace) -> None:
-        super().__init__(logging.INFO)
-        self.args = args
-
-    def emit(self, record: logging.LogRecord) -> None:
-        info(self.args, "  " + record.getMessage())
 
 
 def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
@@ -294,24 +284,13 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.data, args.validation or ""))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
-    logger = logging.getLogger("valvewatch.model._estimator")
-    handler = _InfoHandler(args)
-    logger.addHandler(handler)
-    old = logger.level
-    logger.setLevel(logging.INFO)
-    old_prop = logger.propagate
-    logger.propagate = False
-    try:
-        model, _train, _val = fit_from_args(args)
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(old)
-        logger.propagate = old_prop
+    model, _train, _val = fit_from_args(args)
     from ._detect import calibrate_for_train  # the one-class rule that 'detect' uses
 
     detector_text = calibrate_for_train(args, model, _val)
     model.save(out)
-    tr = model.training_
+    tr = model.fit_result_
+    assert tr is not None  # set by fit
     if model.analysis_ is not None:
         print("analysis (share of the output by basis family):")
         print(model.analysis_.format())
@@ -321,17 +300,14 @@ def run(args: argparse.Namespace) -> int:
         f"chosen N = {model.n_sigmoids_} sigmoid units "
         f"({model.n_params_} parameters, orders na={model.orders_.na} nb={model.orders_.nb} "
         f"nk={model.orders_.nk} n_du={model.orders_.n_du})"
-        + (
-            f"; the prediction is the average of {tr['n_members']} fits"
-            if tr.get("n_members", 1) > 1
-            else ""
-        )
+        + (f"; the prediction is the average of {tr.n_members} fits" if tr.n_members > 1 else "")
     )
     print(
-        f"validation: free-run fit {tr['val_fit_pct']:.2f} % (NRMSE {tr['val_nrmse']:.5f}), "
-        f"training NRMSE {tr['train_nrmse']:.5f}; trained in {tr['seconds']['total']:.2f} s"
+        f"validation: free-run fit {tr.validation_fit_pct:.2f} % "
+        f"(NRMSE {tr.validation_nrmse:.5f}), training NRMSE {tr.train_nrmse:.5f}; "
+        f"trained in {tr.seconds.total:.2f} s"
     )
-    if not tr.get("stable", True):
+    if not tr.stable:
         print(
             "warning: no initialisation passed the stability check (the free-run model may "
             "diverge or oscillate on inputs unlike the training data); try more --starts, "

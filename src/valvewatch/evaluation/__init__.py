@@ -1,5 +1,10 @@
-"""Evaluation: the paper's trial protocol, Table 1, small faults, rates with intervals."""
+"""Evaluation: the paper's trial protocol, Table 1, small faults, rates with intervals.
 
+The prediction metrics (NRMSE, fit %) are defined once, in :mod:`valvewatch.metrics`,
+and re-exported here.
+"""
+
+from ..metrics import fit_percent, nrmse, predicted
 from ._experiments import (
     PAPER_FAULTS,
     PAPER_SUCCESS,
@@ -52,6 +57,9 @@ __all__ = [
     "fault_label",
     "fig3_data",
     "fig5_data",
+    "fit_percent",
+    "nrmse",
+    "predicted",
     "random_inputs",
     "rate",
     "roc_curve",

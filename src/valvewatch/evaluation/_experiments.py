@@ -35,8 +35,10 @@ from ..detection import (
     SigmoidClassifier,
     WindowEnergies,
     free_run,
+    start_samples,
 )
 from ..excitation import band_limited_uniform
+from ..metrics import fit_percent, nrmse, predicted
 from ..valve import FaultSpec, ValveParams, simulate
 from ._metrics import Rate, RocCurve, rate, roc_curve
 from ._trials import DEFAULT_NOISE_STD, PAPER_VALVE, simulate_trials, trial_energies
@@ -157,7 +159,8 @@ def train_paper_predictor(
     predictor : NarxPredictor
         The trained network.
     info : dict
-        Seed, data sizes, training time and the validation NRMSE (free run).
+        Seed, data sizes, training time and the validation NRMSE (free run, over
+        the predicted samples: without the initial state).
     """
     from ..model import NarxPredictor  # the model layer is optional for the rest
 
@@ -178,16 +181,17 @@ def train_paper_predictor(
     )
     elapsed = time.perf_counter() - t0
     yhat = free_run(model, uv, yv)
-    nrmse = float(np.sqrt(np.mean((yv - yhat) ** 2)) / np.std(yv))
+    lag = start_samples(model)  # the initial state is measured, not predicted
+    val_nrmse = nrmse(predicted(yv, lag), predicted(yhat, lag))
     info = {
         "seed": seed,
         "train_samples": setup.train_samples,
         "validation_samples": setup.validation_samples,
         "n_sigmoids": getattr(model, "n_sigmoids_", setup.n_sigmoids),
         "train_time_s": elapsed,
-        "validation_nrmse": nrmse,
+        "validation_nrmse": val_nrmse,
     }
-    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {nrmse:.4f}")
+    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {val_nrmse:.4f}")
     return model, info
 
 
@@ -577,7 +581,11 @@ def fig3_data(
 
 @dataclass(frozen=True, eq=False)
 class Fig5Data:
-    """A random validation record, the valve's output and the free-run prediction."""
+    """A random validation record, the valve's output and the free-run prediction.
+
+    ``nrmse`` and ``fit_percent`` (:mod:`valvewatch.metrics`) are over the
+    predicted samples: all but the first ``max_lag``, the initial state.
+    """
 
     time_s: NDArray[np.float64]
     u: NDArray[np.float64]
@@ -602,9 +610,15 @@ def fig5_data(
     u = band_limited_uniform(samples, rng=g)
     y = simulate(u, setup.params, dt=setup.dt, noise_std=setup.noise_std, rng=g)
     yhat = free_run(predictor, u, y)
-    err = y - yhat
-    nrmse = float(np.sqrt(np.mean(err**2)) / np.std(y))
-    fit = float(100 * (1 - np.linalg.norm(err) / np.linalg.norm(y - y.mean())))
+    lag = start_samples(predictor)  # scored over the predicted samples only
+    y_p, yhat_p = predicted(y, lag), predicted(yhat, lag)
     return Fig5Data(
-        np.arange(samples, dtype=np.float64) * setup.dt, u, y, yhat, nrmse, fit, seed, setup.params
+        np.arange(samples, dtype=np.float64) * setup.dt,
+        u,
+        y,
+        yhat,
+        nrmse(y_p, yhat_p),
+        fit_percent(y_p, yhat_p),
+        seed,
+        setup.params,
     )

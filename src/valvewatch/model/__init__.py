@@ -1,23 +1,40 @@
 """The paper's neural predictor: basis families, analysis, synthesis, the estimator, model files.
 
 >>> from valvewatch.model import NarxPredictor, load_model
+
+The package owns the network: its regressor orders and scaling and the
+compiled recurrence (``_network``), the records the recurrence runs over
+(``_records``), the output-error residuals and Jacobian through time that
+training minimises (``_output_error``), the basis families of the analysis
+step (``families``), the fit's steps (``_fit``) and its typed result
+(``_result``), and the model files (``_io``, ``_files``).
 """
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
 from ._estimator import NarxPredictor
-from ._families import FAMILIES
-from ._io import FORMAT, FORMAT_VERSION, load_model, save_model
-from ._network import Orders
+from ._files import load_model, model_from_dict, model_to_dict, save_model
+from ._io import FORMAT, FORMAT_VERSION
+from ._network import Orders, Scaling
+from ._output_error import OutputError
+from ._result import FitResult, FitTimes
+from .families import FAMILIES, BasisFamily
 
 __all__ = [
     "FAMILIES",
     "FORMAT",
     "FORMAT_VERSION",
     "AnalysisResult",
+    "BasisFamily",
     "FamilyShare",
+    "FitResult",
+    "FitTimes",
     "NarxPredictor",
     "Orders",
+    "OutputError",
+    "Scaling",
     "analyse",
     "load_model",
+    "model_from_dict",
+    "model_to_dict",
     "save_model",
 ]

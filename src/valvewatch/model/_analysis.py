@@ -1,7 +1,7 @@
 """The analysis step: which basis families carry the valve's mapping.
 
 A network whose hidden layer holds units of every family (see
-:mod:`valvewatch.model._families`) is fitted to the one-step mapping
+:mod:`valvewatch.model.families`) is fitted to the one-step mapping
 ``x[k] -> y[k]`` by forward orthogonal least squares: units enter one at a
 time, each time the unit that most reduces the remaining error, until the
 error stops falling or ``max_terms`` units are in. The **share** of a family
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._families import FAMILIES, family_blocks
+from .families import FAMILIES, family_blocks
 
 __all__ = ["AnalysisResult", "FamilyShare", "analyse"]
 

@@ -3,69 +3,42 @@
 from __future__ import annotations
 
 import logging
+import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import NotFittedError, ParameterError, check_param
+from .._errors import NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
-from ..training._cv import CVPoint, choose_n_sigmoids
-from ..training._lm import levenberg_marquardt
-from ..training._records import Records, as_records, regressor_matrix
-from ..training._through_time import OutputError, Scaling
-from ._analysis import AnalysisResult, analyse
-from ._network import Orders, forward, free_run_batch, n_params, output_slopes
-from ._synthesis import arx_init, grow, increment_direction, random_units
+from ..metrics import fit_percent, predicted
+from ..training import CVPoint
+from . import _fit
+from ._analysis import AnalysisResult
+from ._io import ModelState, write_model_file
+from ._network import Orders, forward, free_run_batch, n_params
+from ._params import Constraint, check_params, fraction, get_params, integer, number
+from ._result import FitResult, FitTimes
+from ._stability import max_output_slopes
 
 __all__ = ["NarxPredictor"]
 
 logger = logging.getLogger(__name__)
 
 Mode = Literal["free-run", "one-step"]
+Progress = Callable[[str], None]
 
 
 def _is_int(v: object) -> bool:
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
 
-def _split_holdout(
-    u: ArrayLike | Sequence[ArrayLike],
-    y: ArrayLike | Sequence[ArrayLike],
-    fraction: float,
-) -> tuple[
-    list[NDArray[np.float64]],
-    list[NDArray[np.float64]],
-    list[NDArray[np.float64]],
-    list[NDArray[np.float64]],
-]:
-    """Hold out the last ``fraction`` of the samples (the tail of the last records)."""
-    ua = u if isinstance(u, list | tuple) else list(np.atleast_2d(np.asarray(u, dtype=float)))
-    ya = y if isinstance(y, list | tuple) else list(np.atleast_2d(np.asarray(y, dtype=float)))
-    ua = [np.asarray(a, dtype=np.float64) for a in ua]
-    ya = [np.asarray(a, dtype=np.float64) for a in ya]
-    total = sum(a.size for a in ua)
-    want = round(fraction * total)
-    tu, ty = list(ua), list(ya)
-    vu: list[NDArray[np.float64]] = []
-    vy: list[NDArray[np.float64]] = []
-    while want > 0 and tu:
-        a, b = tu.pop(), ty.pop()
-        if a.size <= want or (a.size - want) < 0.1 * a.size:
-            vu.insert(0, a)
-            vy.insert(0, b)
-            want -= a.size
-        else:
-            cut = a.size - want
-            tu.append(a[:cut])
-            ty.append(b[:cut])
-            vu.insert(0, a[cut:])
-            vy.insert(0, b[cut:])
-            want = 0
-    return tu, ty, vu, vy
+def _grid_ok(v: Any) -> bool:
+    grid = list(v)
+    return bool(grid) and all(_is_int(g) and 0 <= g <= 200 for g in grid)
 
 
 class NarxPredictor:
@@ -130,10 +103,18 @@ class NarxPredictor:
     init_along : float
         Fraction of new sigmoid units started along the ARX increment direction
         (the rest in random directions); see :mod:`valvewatch.model._synthesis`.
+    stall_tol : float
+        Stop a Levenberg-Marquardt run when its last 10 steps together lowered
+        the cost by less than this fraction (0: never).
     analysis : bool
         Run the analysis step.
     rng : numpy.random.Generator, int or None
         Source of the random initialisations and of the analysis units.
+    progress : callable or None
+        Called with one human-readable line for each step of ``fit`` (the
+        analysis table, each size of the sweep, each final fit, the
+        ensemble), e.g. ``print``. Default: none (the lines are logged at
+        DEBUG level either way).
 
     Attributes
     ----------
@@ -153,8 +134,10 @@ class NarxPredictor:
         Regressor orders.
     scaling_ : Scaling
         Regressor standardisation and output clip range.
-    training_ : dict
-        Training summary (JSON-serialisable); saved in the model file.
+    fit_result_ : FitResult or None
+        What ``fit`` found and how (errors, sizes, times; see
+        :class:`valvewatch.model.FitResult`); saved in the model file as its
+        training summary. None for a loaded file without a complete summary.
     detector_ : dict or None
         Free slot for a detector calibrated on this model (JSON-serialisable);
         saved and loaded verbatim.
@@ -171,6 +154,33 @@ class NarxPredictor:
     >>> bool(np.sqrt(np.mean((y - yhat) ** 2)) / y.std() < 0.05)
     True
     """
+
+    #: The check of every constructor parameter, declared once (``check_params``).
+    _parameter_constraints: ClassVar[dict[str, Constraint]] = {
+        "na": integer(1, 50),
+        "nb": integer(1, 50),
+        "n_sigmoids": Constraint(
+            lambda v: v == "auto" or (_is_int(v) and 0 <= int(v) <= 200),
+            "'auto' or an integer 0..200",
+        ),
+        "nk": integer(0, 50),
+        "n_du": integer(0, 50),
+        "sigmoid_grid": Constraint(_grid_ok, "a non-empty sequence of integers 0..200"),
+        "n_starts": integer(1),
+        "n_average": integer(1),
+        "max_iter": integer(1),
+        "sweep_iter": integer(1),
+        "prefit_iter": integer(0),
+        "stall_tol": number(),
+        "alpha": number(),
+        "cv_tol": number(),
+        "val_fraction": fraction(open_low=True, open_high=True),
+        "clip_margin": number(),
+        "init_along": fraction(),
+        "analysis": Constraint(lambda v: isinstance(v, bool | np.bool_), "True or False"),
+        "rng": Constraint(lambda v: True, "a numpy Generator, an integer or None"),
+        "progress": Constraint(lambda v: v is None or callable(v), "None or a callable"),
+    }
 
     def __init__(
         self,
@@ -194,6 +204,7 @@ class NarxPredictor:
         init_along: float = 1.0,
         analysis: bool = True,
         rng: RngLike = 0,
+        progress: Progress | None = None,
     ) -> None:
         self.na = na
         self.nb = nb
@@ -214,60 +225,27 @@ class NarxPredictor:
         self.init_along = init_along
         self.analysis = analysis
         self.rng = rng
+        self.progress = progress
         self.detector_: dict[str, Any] | None = None
 
-    # ------------------------------------------------------------------ checks
+    # ------------------------------------------------------------- parameters
+    def get_params(self) -> dict[str, Any]:
+        """The constructor parameters and their values (read from the signature)."""
+        return get_params(self)
+
+    def set_params(self, **params: Any) -> NarxPredictor:
+        """Set constructor parameters by name; returns ``self``."""
+        names = self.get_params()
+        for k, v in params.items():
+            if k not in names:
+                raise ParameterError(
+                    f"NarxPredictor has no parameter {k!r}; its parameters are {', '.join(names)}."
+                )
+            setattr(self, k, v)
+        return self
+
     def _check_params(self) -> Orders:
-        name = "NarxPredictor"
-        ns = self.n_sigmoids
-        check_param(
-            name,
-            "n_sigmoids",
-            ns == "auto" or (_is_int(ns) and 0 <= int(ns) <= 200),
-            "'auto' or an integer 0..200",
-            ns,
-        )
-        grid = list(self.sigmoid_grid)
-        check_param(
-            name,
-            "sigmoid_grid",
-            bool(grid) and all(_is_int(g) and 0 <= g <= 200 for g in grid),
-            "a non-empty sequence of integers 0..200",
-            self.sigmoid_grid,
-        )
-        for p in ("n_starts", "n_average", "max_iter", "sweep_iter"):
-            v = getattr(self, p)
-            check_param(name, p, _is_int(v) and v >= 1, "a positive integer", v)
-        check_param(
-            name,
-            "prefit_iter",
-            _is_int(self.prefit_iter) and self.prefit_iter >= 0,
-            "an integer >= 0",
-            self.prefit_iter,
-        )
-        for p in ("alpha", "cv_tol", "clip_margin"):
-            v = getattr(self, p)
-            check_param(
-                name,
-                p,
-                isinstance(v, int | float) and np.isfinite(v) and v >= 0,
-                "a number >= 0",
-                v,
-            )
-        check_param(
-            name,
-            "init_along",
-            isinstance(self.init_along, int | float) and 0 <= self.init_along <= 1,
-            "a fraction in [0, 1]",
-            self.init_along,
-        )
-        check_param(
-            name,
-            "val_fraction",
-            isinstance(self.val_fraction, int | float) and 0 < self.val_fraction < 1,
-            "a fraction in (0, 1)",
-            self.val_fraction,
-        )
+        check_params("NarxPredictor", self.get_params(), self._parameter_constraints)
         return Orders(na=self.na, nb=self.nb, nk=self.nk, n_du=self.n_du)
 
     def _require_fitted(self) -> None:
@@ -275,6 +253,24 @@ class NarxPredictor:
             raise NotFittedError(
                 "This NarxPredictor is not fitted yet; call 'fit' or load a model file first."
             )
+
+    def _report(self, line: str) -> None:
+        logger.debug("%s", line)
+        if self.progress is not None:
+            self.progress(line)
+
+    def _settings(self) -> _fit.FitSettings:
+        return _fit.FitSettings(
+            n_starts=self.n_starts,
+            n_average=self.n_average,
+            max_iter=self.max_iter,
+            sweep_iter=self.sweep_iter,
+            prefit_iter=self.prefit_iter,
+            stall_tol=self.stall_tol,
+            alpha=self.alpha,
+            cv_tol=self.cv_tol,
+            init_along=self.init_along,
+        )
 
     # --------------------------------------------------------------------- fit
     def fit(
@@ -285,6 +281,11 @@ class NarxPredictor:
         y_val: ArrayLike | Sequence[ArrayLike] | None = None,
     ) -> NarxPredictor:
         """Identify the predictor from healthy input/output records.
+
+        The steps are those of :mod:`valvewatch.model._fit`: hold-out and
+        scaling, the analysis step, the cross-validation sweep (when
+        ``n_sigmoids="auto"``), the final fits from several starts, and the
+        ensemble. The outcome is in ``fit_result_``.
 
         Parameters
         ----------
@@ -304,275 +305,104 @@ class NarxPredictor:
         t_start = time.perf_counter()
         orders = self._check_params()
         g = as_generator(self.rng)
-        seed_note = self.rng if _is_int(self.rng) else None
-        if (u_val is None) != (y_val is None):
-            raise ParameterError("Give both 'u_val' and 'y_val', or neither.")
-        if u_val is None:
-            tu, ty, vu, vy = _split_holdout(u, y, float(self.val_fraction))
-            if not vu or not tu:
-                raise ParameterError("The data are too short to hold out a validation part.")
-            rec = as_records(tu, ty, orders)
-            recv = as_records(vu, vy, orders, names=("u (held-out part)", "y (held-out part)"))
-            val_source = f"last {100 * self.val_fraction:g} % of the samples"
-        else:
-            rec = as_records(u, y, orders)
-            recv = as_records(u_val, y_val, orders, names=("u_val", "y_val"))  # type: ignore[arg-type]
-            val_source = "given"
-
-        x_raw, t = regressor_matrix(rec, orders)
-        x_off = x_raw.mean(axis=0)
-        x_scale = x_raw.std(axis=0)
-        x_scale = np.where(x_scale > 1e-9, x_scale, 1.0)
-        ylo, yhi = float(rec.y.min()), float(rec.y.max())
-        span = max(yhi - ylo, 1e-6)
-        scaling = Scaling(
-            x_offset=np.ascontiguousarray(x_off),
-            x_scale=np.ascontiguousarray(x_scale),
-            y_low=ylo - self.clip_margin * span,
-            y_high=yhi + self.clip_margin * span,
-        )
-        xs = (x_raw - x_off) / x_scale
-        d = orders.n_regressors
-
+        settings = self._settings()
+        p = _fit.prepare(
+            u, y, u_val, y_val, orders,
+            val_fraction=float(self.val_fraction),
+            clip_margin=self.clip_margin,
+            alpha=self.alpha,
+        )  # fmt: skip
         t0 = time.perf_counter()
-        analysis = analyse(xs, t, g) if self.analysis else None
+        analysis = _fit.run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
         t_analysis = time.perf_counter() - t0
-        if analysis is not None:
-            logger.info(
-                "analysis: %s",
-                ", ".join(
-                    f"{r.family} {100 * r.share:.1f} %" for r in analysis.rows if r.share > 0
-                ),
-            )
-            extra = [f for f in analysis.dominant if f not in ("linear", "sigmoid")]
-            if extra:
-                logger.info(
-                    "analysis: %s also dominant; the synthesis network uses the linear neuron "
-                    "and sigmoid units, which approximate them",
-                    ", ".join(extra),
-                )
 
-        lin = arx_init(xs, t)
-        dirv = increment_direction(lin, orders, x_scale)
-        y_std_tr = float(np.std(rec.y[rec.scored(orders.max_lag)])) or 1.0
-        y_std_val = float(np.std(recv.y[recv.scored(orders.max_lag)])) or 1.0
-
-        def objective(r: Records, n_sig: int, free: bool = True) -> OutputError:
-            return OutputError(r, orders, scaling, n_sig, free_run=free, alpha=self.alpha)
-
-        def errors(theta: NDArray[np.float64], n_sig: int) -> tuple[float, float]:
-            return (
-                objective(rec, n_sig).rms(theta) / y_std_tr,
-                objective(recv, n_sig).rms(theta) / y_std_val,
-            )
-
-        def mean_rms(r: Records, thetas: list[NDArray[np.float64]], n_sig: int) -> float:
-            obj = objective(r, n_sig)
-            yh = np.mean([obj.predict(np.ascontiguousarray(th)).copy() for th in thetas], axis=0)
-            e = yh[obj.mask] - r.y[obj.mask]
-            return float(np.sqrt(np.mean(e * e)))
-
-        # ---- cross-validation sweep (growing the network, warm-started)
         t0 = time.perf_counter()
         auto = self.n_sigmoids == "auto"
-        grid = sorted(set(int(v) for v in self.sigmoid_grid)) if auto else [int(self.n_sigmoids)]
         curve: list[CVPoint] = []
         swept: dict[int, NDArray[np.float64]] = {}
-        n_lm = 0
         if auto:
-            theta = lin.copy()
-            n_cur = 0
-            for n_sig in grid:
-                theta = grow(
-                    theta,
-                    d,
-                    random_units(xs, dirv, n_sig - n_cur, g, along=self.init_along, out_scale=0.0),
-                )
-                n_cur = n_sig
-                res = levenberg_marquardt(
-                    objective(rec, n_sig), theta, max_iter=self.sweep_iter, stall_tol=self.stall_tol
-                )
-                n_lm += 1
-                theta = res.x
-                e_tr, e_va = errors(theta, n_sig)
-                curve.append(CVPoint(n_sig, e_tr, e_va))
-                swept[n_sig] = theta
-                logger.info("N = %2d: train NRMSE %.4f, validation NRMSE %.4f", n_sig, e_tr, e_va)
-            n_best = choose_n_sigmoids(curve, tol=self.cv_tol)
+            grid = sorted(set(int(v) for v in self.sigmoid_grid))
+            curve, swept = _fit.sweep(p, grid, g, settings, self._report)
+            n_best = _fit.choose_size(curve, self.cv_tol)
         else:
-            n_best = grid[0]
+            n_best = int(self.n_sigmoids)
         t_sweep = time.perf_counter() - t0
 
-        # ---- final fit: several initialisations, keep the best stable one on validation
         t0 = time.perf_counter()
-        starts: list[NDArray[np.float64]] = []
-        if n_best in swept:
-            starts.append(swept[n_best])
-        n_fresh = self.n_starts - len(starts) if n_best > 0 else (0 if starts else 1)
-        for _ in range(max(n_fresh, 0)):
-            starts.append(
-                grow(lin.copy(), d, random_units(xs, dirv, n_best, g, along=self.init_along))
-            )
-        candidates = []
-        t_lm_fits = []
-        for i, th0 in enumerate(starts):
-            t1 = time.perf_counter()
-            th = th0
-            fresh = not (i == 0 and n_best in swept)
-            if fresh and self.prefit_iter > 0 and n_best > 0:
-                th = levenberg_marquardt(
-                    objective(rec, n_best, free=False), th, max_iter=self.prefit_iter
-                ).x
-            res = levenberg_marquardt(
-                objective(rec, n_best), th, max_iter=self.max_iter, stall_tol=self.stall_tol
-            )
-            n_lm += 1
-            t_lm_fits.append(time.perf_counter() - t1)
-            e_tr, e_va = errors(res.x, n_best)
-            stable = self._probe_stable(res.x, orders, scaling, rec, n_best)
-            candidates.append((not stable, e_va, e_tr, i, res))
-            logger.info(
-                "final fit %d/%d (N = %d): train NRMSE %.4f, validation NRMSE %.4f%s",
-                i + 1,
-                len(starts),
-                n_best,
-                e_tr,
-                e_va,
-                "" if stable else " (unstable, discarded)",
-            )
-        candidates.sort(key=lambda c: (c[0], c[1]))
-        unstable, e_va, e_tr, which, best_res = candidates[0]
-        e_va_single = e_va
-        members = [best_res.x]
-        if not unstable and self.n_average > 1:
-            # forward selection: in order of validation error, a stable fit joins
-            # the average when the average then validates at least as well
-            for c in candidates[1:]:
-                if len(members) >= self.n_average or c[0]:
-                    break
-                trial = mean_rms(recv, [*members, c[4].x], n_best) / y_std_val
-                if trial <= e_va:
-                    members.append(c[4].x)
-                    e_va = trial
-            if len(members) > 1:
-                e_tr = mean_rms(rec, members, n_best) / y_std_tr
-            logger.info(
-                "average of %d fits: validation NRMSE %.4f (best single %.4f)",
-                len(members),
-                e_va,
-                e_va_single,
-            )
+        ranked = _fit.final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
+        members, e_tr, e_va = _fit.ensemble(p, ranked, n_best, self.n_average, self._report)
         t_final = time.perf_counter() - t0
         if not auto:
             curve = [CVPoint(n_best, e_tr, e_va)]
 
         self.orders_ = orders
-        self.scaling_ = scaling
+        self.scaling_ = p.scaling
         self.n_sigmoids_ = int(n_best)
-        self.theta_ = np.ascontiguousarray(best_res.x)
+        self.theta_ = np.ascontiguousarray(ranked[0].result.x)
         self.members_ = np.ascontiguousarray(np.vstack(members))
         self.analysis_: AnalysisResult | None = analysis
-        self.cv_curve_ = [p.as_tuple() for p in curve]
-        slopes = self._output_slopes(xs)
-        self.training_: dict[str, Any] = {
-            "n_train": int(rec.n_samples),
-            "n_val": int(recv.n_samples),
-            "train_segments": int(rec.starts.size),
-            "validation": val_source,
-            "seed": seed_note,
-            "train_nrmse": float(e_tr),
-            "val_nrmse": float(e_va),
-            "val_fit_pct": float(100.0 * (1.0 - e_va)),
-            "n_members": len(members),
-            "best_single_val_nrmse": float(e_va_single),
-            "stable": bool(not unstable),
-            "max_abs_output_slope": float(np.max(np.sum(np.abs(slopes), axis=1))),
-            "lm_status": best_res.status,
-            "lm_iterations": int(best_res.n_iter),
-            "chosen_start": int(which),
-            "n_starts": len(starts),
-            "n_lm_fits": n_lm,
-            "cv_tol": float(self.cv_tol),
-            "seconds": {
-                "analysis": t_analysis,
-                "sweep": t_sweep,
-                "final": t_final,
-                "lm_fits": t_lm_fits,
-                "total": time.perf_counter() - t_start,
-            },
-        }
+        self.cv_curve_ = [c.as_tuple() for c in curve]
+        times = FitTimes(
+            analysis=t_analysis,
+            sweep=t_sweep,
+            final=t_final,
+            lm_fits=tuple(c.seconds for c in sorted(ranked, key=lambda c: c.start)),
+            total=time.perf_counter() - t_start,
+        )
+        self.fit_result_: FitResult | None = self._summary(p, ranked, e_tr, e_va, curve, times)
         return self
 
-    def _output_slopes(self, xs: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Slopes of each member's output map on its lagged outputs; the largest magnitude."""
-        o = self.orders_
-        best = np.zeros((xs.shape[0], o.na))
-        out = np.empty((xs.shape[0], o.na))
-        for th in self._members():
-            output_slopes(
-                th,
-                np.ascontiguousarray(xs),
-                self.scaling_.x_scale,
-                o.nb + o.n_du,
-                o.na,
-                self.n_sigmoids_,
-                out,
-            )
-            pick = np.sum(np.abs(out), axis=1) > np.sum(np.abs(best), axis=1)
-            best[pick] = out[pick]
-        return best
+    def _summary(
+        self,
+        p: _fit.Problem,
+        ranked: Sequence[_fit.Candidate],
+        e_tr: float,
+        e_va: float,
+        curve: Sequence[CVPoint],
+        times: FitTimes,
+    ) -> FitResult:
+        """The :class:`FitResult` of a finished fit (the fitted attributes are set)."""
+        best = ranked[0]
+        slopes = max_output_slopes(self.members_, p.xs, p.orders, p.scaling, self.n_sigmoids_)
+        y_val, yhat_val = p.prediction(p.val, list(self.members_), self.n_sigmoids_)
+        return FitResult(
+            n_train=int(p.train.n_samples),
+            n_val=int(p.val.n_samples),
+            train_segments=int(p.train.starts.size),
+            validation=p.validation,
+            seed=int(self.rng) if _is_int(self.rng) else None,  # type: ignore[arg-type]
+            train_nrmse=float(e_tr),
+            validation_nrmse=float(e_va),
+            validation_fit_pct=fit_percent(y_val, yhat_val),
+            n_members=int(self.members_.shape[0]),
+            best_single_validation_nrmse=float(best.val_error),
+            stable=bool(best.stable),
+            max_abs_output_slope=float(np.max(np.sum(np.abs(slopes), axis=1))),
+            lm_status=best.result.status,
+            lm_iterations=int(best.result.n_iter),
+            chosen_start=int(best.start),
+            n_starts=len(ranked),
+            n_lm_fits=(len(curve) if self.n_sigmoids == "auto" else 0) + len(ranked),
+            cv_tol=float(self.cv_tol),
+            seconds=times,
+            cv_curve=tuple(curve),
+        )
+
+    @property
+    def training_(self) -> dict[str, Any]:
+        """The training summary as the model file stores it (``fit_result_.to_dict()``).
+
+        A read-only view kept for code written before :class:`FitResult`; use
+        ``fit_result_``.
+        """
+        self._require_fitted()
+        fr = getattr(self, "fit_result_", None)
+        return {} if fr is None else fr.to_dict()
 
     def _members(self) -> NDArray[np.float64]:
         """Parameter rows of the ensemble members (the single fit for older objects)."""
         m = getattr(self, "members_", None)
         return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
-
-    @staticmethod
-    def _probe_stable(
-        theta: NDArray[np.float64],
-        orders: Orders,
-        scaling: Scaling,
-        rec: Records,
-        n_sig: int,
-        hold: int = 150,
-    ) -> bool:
-        """Free-run under held inputs across the training range: no oscillation, no runaway.
-
-        A staircase of held levels (2nd..98th percentile of the training
-        input, up, down and interleaved, ``hold`` samples each) is run in
-        free-run. The model is *stable* when every output is finite and, at
-        the end of every hold, (a) the output does not oscillate: over the
-        last 50 samples either its peak-to-peak is below 0.2 % of the output
-        span or its increments change sign at most twice (a slow monotone
-        approach to rest is allowed; the paper's valve itself creeps to rest
-        inside its friction band), and (b) it has not run into the output
-        clip, which lies outside everything seen in training.
-        """
-        lo, hi = np.quantile(rec.u, [0.02, 0.98])
-        levels = np.linspace(lo, hi, 8)
-        seq = np.concatenate([levels, levels[::-1], levels[::2], levels[1::2][::-1]])
-        u = np.repeat(seq, hold)[None, :]
-        lag = orders.max_lag
-        y0 = np.full((1, lag), float(np.clip(seq[0], scaling.y_low, scaling.y_high)))
-        out = np.empty_like(u)
-        free_run_batch(
-            theta, u, y0, orders.na, orders.nb, orders.nk, orders.n_du,
-            scaling.x_offset, scaling.x_scale, scaling.y_low, scaling.y_high, n_sig, out,
-        )  # fmt: skip
-        if not np.all(np.isfinite(out)):
-            return False
-        span = scaling.y_high - scaling.y_low
-        tails = out[0].reshape(-1, hold)[:, -50:]
-        ptp = tails.max(axis=1) - tails.min(axis=1)
-        steps = np.diff(tails, axis=1)
-        sig = np.where(np.abs(steps) > 1e-6 * span, np.sign(steps), 0.0)
-        changes = np.array([np.count_nonzero(np.diff(r[r != 0])) for r in sig])
-        oscillating = (ptp > 0.002 * span) & (changes > 2)
-        margin = 1e-9 * span
-        at_clip = (tails[:, -1] <= scaling.y_low + margin) | (
-            tails[:, -1] >= scaling.y_high - margin
-        )
-        return bool(not np.any(oscillating) and not np.any(at_clip))
 
     # ----------------------------------------------------------------- predict
     def _initial_state(
@@ -709,11 +539,7 @@ class NarxPredictor:
         ya = np.asarray(y, dtype=np.float64)
         yhat = self.predict(u, ya, mode=mode)
         lag = self.orders_.max_lag
-        e = (ya - yhat)[..., lag:]
-        c = ya[..., lag:] - np.mean(ya[..., lag:], axis=-1, keepdims=True)
-        return float(
-            100.0 * (1.0 - float(np.linalg.norm(e)) / max(float(np.linalg.norm(c)), 1e-300))
-        )
+        return fit_percent(predicted(ya, lag), predicted(yhat, lag))
 
     @property
     def max_lag_(self) -> int:
@@ -736,11 +562,49 @@ class NarxPredictor:
         self._require_fitted()
         return len(self._members()) * n_params(self.orders_.n_regressors, self.n_sigmoids_)
 
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the model to a JSON file (see :func:`valvewatch.model.save_model`)."""
-        from ._io import save_model
+        return write_model_file(self.to_state(), path)
 
-        return save_model(self, path)
+    def to_state(self) -> ModelState:
+        """Everything a model file stores about this fitted model."""
+        self._require_fitted()
+        fr = getattr(self, "fit_result_", None)
+        return ModelState(
+            orders=self.orders_,
+            scaling=self.scaling_,
+            n_sigmoids=self.n_sigmoids_,
+            members=self._members(),
+            analysis=self.analysis_,
+            cv_curve=[(int(a), float(b), float(c)) for a, b, c in self.cv_curve_],
+            training={} if fr is None else fr.to_dict(),
+            detector=self.detector_,
+            estimator=self.get_params(),
+        )
+
+    @classmethod
+    def from_state(cls, state: ModelState) -> NarxPredictor:
+        """The fitted model a model file describes.
+
+        ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
+        fitted network; the other constructor parameters are the stored ones.
+        """
+        o = state.orders
+        m = cls(na=o.na, nb=o.nb, n_sigmoids=state.n_sigmoids, nk=o.nk, n_du=o.n_du)
+        fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
+        params = m.get_params()
+        m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
+        m.orders_ = o
+        m.scaling_ = state.scaling
+        m.n_sigmoids_ = state.n_sigmoids
+        m.theta_ = np.ascontiguousarray(state.members[0])
+        m.members_ = np.ascontiguousarray(state.members)
+        m.analysis_ = state.analysis
+        m.cv_curve_ = list(state.cv_curve)
+        curve = tuple(CVPoint(*p) for p in state.cv_curve)
+        m.fit_result_ = FitResult.from_dict(state.training, curve)
+        m.detector_ = state.detector
+        return m
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)

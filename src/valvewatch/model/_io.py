@@ -21,6 +21,14 @@ Layout (``format_version`` 1)::
       "estimator": {... constructor parameters ...}
     }
 
+``training`` is the fit's summary (:meth:`FitResult.to_dict`); files written
+before :class:`FitResult` name three of its fields ``val_nrmse``,
+``val_fit_pct`` and ``best_single_val_nrmse`` (now ``validation_nrmse``,
+``validation_fit_pct``, ``best_single_validation_nrmse``), and both spellings
+are read. ``estimator`` holds every constructor parameter whose value JSON
+can store (read from the constructor's signature; a ``progress`` callable or
+an ``rng`` Generator are left out).
+
 A single network is written as ``format_version`` 1. An ensemble
 (``NarxPredictor(n_average=...)``) is written as ``format_version`` 2: the
 best member in ``weights`` and the others, in the same layout, in
@@ -36,40 +44,66 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import __version__
 from .._atomic import atomic_path
 from .._errors import ModelFileError, ParameterError
-from ..training._through_time import Scaling
 from ._analysis import AnalysisResult
-from ._estimator import NarxPredictor
-from ._network import Orders, n_params
+from ._network import Orders, Scaling, n_params
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "load_model", "save_model"]
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "ModelState",
+    "document_from_state",
+    "read_model_file",
+    "state_from_document",
+    "write_model_file",
+]
 
 FORMAT = "valvewatch-narx"
 FORMAT_VERSION = 2
 _READS = (1, 2)
 
-_ESTIMATOR_KEYS = (
-    "sigmoid_grid",
-    "n_starts",
-    "n_average",
-    "max_iter",
-    "sweep_iter",
-    "prefit_iter",
-    "stall_tol",
-    "alpha",
-    "cv_tol",
-    "val_fraction",
-    "clip_margin",
-    "init_along",
-    "analysis",
-)
+
+@dataclass(frozen=True, eq=False)
+class ModelState:
+    """What a model file stores, as Python objects (the estimator converts to and from it).
+
+    Attributes
+    ----------
+    orders, scaling, n_sigmoids
+        The network's regressor orders, scaling and number of sigmoid units.
+    members : ndarray of shape (n_members, n_params)
+        Parameter rows, best first.
+    analysis : AnalysisResult or None
+        The analysis table.
+    cv_curve : list of (int, float, float)
+        ``(N, train_error, val_error)`` per size tried.
+    training : dict
+        The training summary (JSON-serialisable).
+    detector : dict or None
+        The calibrated detector's document.
+    estimator : mapping
+        Constructor parameters (values JSON cannot store are dropped on writing).
+    """
+
+    orders: Orders
+    scaling: Scaling
+    n_sigmoids: int
+    members: NDArray[np.float64]
+    analysis: AnalysisResult | None
+    cv_curve: list[tuple[int, float, float]]
+    training: dict[str, Any]
+    detector: dict[str, Any] | None
+    estimator: Mapping[str, Any]
 
 
 def _floats(a: np.ndarray) -> list[Any]:
@@ -88,12 +122,24 @@ def _weights(th: np.ndarray, d: int, n: int) -> dict[str, Any]:
     }
 
 
-def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
-    """The JSON document of a fitted model."""
-    model._require_fitted()
-    o, s, n = model.orders_, model.scaling_, model.n_sigmoids_
+def _storable(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters JSON can store: numbers, strings, booleans, None, sequences of integers."""
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        if v is None or isinstance(v, bool | str | float):
+            out[k] = v
+        elif isinstance(v, int | np.integer):
+            out[k] = int(v)
+        elif isinstance(v, list | tuple) and all(isinstance(x, int | np.integer) for x in v):
+            out[k] = [int(x) for x in v]
+    return out
+
+
+def document_from_state(state: ModelState) -> dict[str, Any]:
+    """The JSON document of a model (format version 1 for one network, 2 for an ensemble)."""
+    o, s, n = state.orders, state.scaling, state.n_sigmoids
     d = o.n_regressors
-    rows = model._members()
+    rows = np.atleast_2d(state.members)
     extra = {"members": [_weights(th, d, n) for th in rows[1:]]} if rows.shape[0] > 1 else {}
     return {
         "format": FORMAT,
@@ -114,34 +160,31 @@ def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
             "y_high": float(s.y_high),
         },
         "n_sigmoids": n,
-        "weights": _weights(model.theta_, d, n),
+        "weights": _weights(rows[0], d, n),
         **extra,
-        "analysis": None if model.analysis_ is None else model.analysis_.to_dict(),
-        "cv_curve": [[int(a), float(b), float(c)] for a, b, c in model.cv_curve_],
-        "training": model.training_,
-        "detector": model.detector_,
-        "estimator": {
-            k: (list(getattr(model, k)) if k == "sigmoid_grid" else getattr(model, k))
-            for k in _ESTIMATOR_KEYS
-        },
+        "analysis": None if state.analysis is None else state.analysis.to_dict(),
+        "cv_curve": [[int(a), float(b), float(c)] for a, b, c in state.cv_curve],
+        "training": state.training,
+        "detector": state.detector,
+        "estimator": _storable(state.estimator),
     }
 
 
-def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
-    """Write a fitted model to ``path`` (JSON), atomically.
+def write_model_file(state: ModelState, path: str | os.PathLike[str]) -> Path:
+    """Write a model's JSON document to ``path``, atomically.
 
     Raises
     ------
     ParameterError
-        If ``detector_`` or ``training_`` hold something JSON cannot store.
+        If the detector or the training summary hold something JSON cannot store.
     """
-    doc = model_to_dict(model)
+    doc = document_from_state(state)
     try:
         text = json.dumps(doc, indent=1, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise ParameterError(
-            f"The model cannot be saved: 'detector_' and 'training_' must be JSON-serialisable "
-            f"with finite numbers ({exc})."
+            f"The model cannot be saved: 'detector_' and 'fit_result_.notes' must be "
+            f"JSON-serialisable with finite numbers ({exc})."
         ) from None
     p = Path(path)
     with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:
@@ -205,8 +248,14 @@ def _read_weights(r: _Reader, wd: Any, d: int, n: int, where: str) -> np.ndarray
     return theta
 
 
-def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
-    """Rebuild a fitted model from its JSON document, checking everything."""
+def state_from_document(doc: Any, name: str = "model") -> ModelState:
+    """The model a JSON document describes, every field checked.
+
+    Raises
+    ------
+    ModelFileError
+        If a field is missing, malformed or inconsistent with the orders.
+    """
     if not isinstance(doc, dict):
         raise ModelFileError(f"{name}: not a valvewatch model file (the JSON is not an object)")
     r = _Reader(doc, name)
@@ -253,45 +302,47 @@ def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
         rows += [_read_weights(r, w, d, n, f"members[{i}].") for i, w in enumerate(md)]
 
     est = doc.get("estimator") or {}
-    kwargs = {k: est[k] for k in _ESTIMATOR_KEYS if isinstance(est, dict) and k in est}
-    if "sigmoid_grid" in kwargs:
-        kwargs["sigmoid_grid"] = tuple(kwargs["sigmoid_grid"])
-    m = NarxPredictor(na=orders.na, nb=orders.nb, n_sigmoids=n, nk=orders.nk, n_du=orders.n_du)
-    for k, val in kwargs.items():
-        setattr(m, k, val)
-    m.orders_ = orders
-    m.scaling_ = Scaling(
-        x_offset=np.ascontiguousarray(x_off),
-        x_scale=np.ascontiguousarray(x_scale),
-        y_low=y_low,
-        y_high=y_high,
-    )
-    m.n_sigmoids_ = n
-    m.theta_ = np.ascontiguousarray(theta)
-    m.members_ = np.ascontiguousarray(np.vstack(rows))
+    if not isinstance(est, dict):
+        raise r.fail("field 'estimator' must be an object")
+    if isinstance(est.get("sigmoid_grid"), list):
+        est = {**est, "sigmoid_grid": tuple(est["sigmoid_grid"])}
     an = doc.get("analysis")
     try:
-        m.analysis_ = None if an is None else AnalysisResult.from_dict(an)
+        analysis = None if an is None else AnalysisResult.from_dict(an)
     except (KeyError, TypeError, ValueError, AttributeError):
         raise r.fail("field 'analysis' is malformed") from None
     curve = r.get(doc, "cv_curve")
     try:
-        m.cv_curve_ = [(int(p[0]), float(p[1]), float(p[2])) for p in curve]
+        cv_curve = [(int(p[0]), float(p[1]), float(p[2])) for p in curve]
     except (TypeError, ValueError, IndexError, KeyError):
         raise r.fail("field 'cv_curve' must be a list of [N, train_error, val_error]") from None
     tr = doc.get("training") or {}
     if not isinstance(tr, dict):
         raise r.fail("field 'training' must be an object")
-    m.training_ = tr
     det = doc.get("detector")
     if det is not None and not isinstance(det, dict):
         raise r.fail("field 'detector' must be an object or null")
-    m.detector_ = det
-    return m
+    scaling = Scaling(
+        x_offset=np.ascontiguousarray(x_off),
+        x_scale=np.ascontiguousarray(x_scale),
+        y_low=y_low,
+        y_high=y_high,
+    )
+    return ModelState(
+        orders=orders,
+        scaling=scaling,
+        n_sigmoids=n,
+        members=np.ascontiguousarray(np.vstack(rows)),
+        analysis=analysis,
+        cv_curve=cv_curve,
+        training=tr,
+        detector=det,
+        estimator=est,
+    )
 
 
-def load_model(path: str | os.PathLike[str]) -> NarxPredictor:
-    """Read a model file written by :meth:`NarxPredictor.save`.
+def read_model_file(path: str | os.PathLike[str]) -> ModelState:
+    """Read and check a model file written by :meth:`NarxPredictor.save`.
 
     Raises
     ------
@@ -315,4 +366,4 @@ def load_model(path: str | os.PathLike[str]) -> NarxPredictor:
         raise ModelFileError(
             f"{name}: not a valvewatch model file (invalid JSON at line {exc.lineno})"
         ) from None
-    return model_from_dict(doc, name)
+    return state_from_document(doc, name)

@@ -1,10 +1,314 @@
-"""The synthesis network: one linear neuron plus ``N`` sigmoid units, run as a recurrence.
+"""The synthesis network: regressor orders, scaling, and its recurrence compiled with numba.
 
-The network, its parameter layout and its compiled recurrence (with the
-forward sensitivities used in training) live in
-:mod:`valvewatch.training._recurrence`; this module gives them their model-side names.
+The network maps the regressor vector ``x[k]`` (lagged inputs, lagged input
+increments and lagged outputs, see :class:`Orders`) to the next output::
+
+    xs     = (x - x_offset) / x_scale                      (standardised regressors)
+    f(x)   = b + w . xs + sum_j v_j * tanh(a_j . xs + c_j)  (one linear neuron + N sigmoids)
+    yhat_k = clip(f(x[k]), y_low, y_high)
+
+The clip to the output range seen in training (widened by a margin) is part of
+the model: it keeps every free-run trajectory bounded, as the valve's own
+travel stops do.
+
+Parameter vector layout (``n_params = 1 + d + N * (2 + d)``)::
+
+    theta = [b, w_0 .. w_{d-1},  v_0, c_0, a_00 .. a_0{d-1},  v_1, c_1, a_10 ..]
+
+The kernels work on records stored end to end in one array with segment
+bounds ``starts``/``stops``: each segment is a separate recurrence (a gap in
+the data restarts it). In each segment the first ``max_lag`` samples are the
+initial state and are copied from ``y``; from there on the free-run
+recurrence feeds back its own predictions, and the one-step mode uses the
+measured outputs.
+
+The forward sensitivities ``S[k, p] = d yhat_k / d theta_p`` are propagated
+through the recurrence (real-time recurrent learning)::
+
+    S[k] = df/dtheta + sum_i df/dy_{k-1-i} * S[k-1-i]   (zero where the clip is active)
 """
 
-from ..training._recurrence import Orders, forward, free_run_batch, n_params, output_slopes
+from __future__ import annotations
 
-__all__ = ["Orders", "forward", "free_run_batch", "n_params", "output_slopes"]
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .._errors import check_param
+
+__all__ = ["Orders", "Scaling", "forward", "free_run_batch", "n_params", "output_slopes"]
+
+
+@dataclass(frozen=True)
+class Orders:
+    """Regressor orders of the NARX predictor.
+
+    Parameters
+    ----------
+    na : int
+        Number of lagged outputs ``y[k-1] .. y[k-na]`` (at least 1: the model is recurrent).
+    nb : int
+        Number of lagged inputs ``u[k-nk] .. u[k-nk-nb+1]`` (at least 1).
+    nk : int
+        Input delay in samples (0 or more). With the simulator's timing
+        (``u[k]`` held over ``[t_k, t_k+1)``) the natural delay is 1.
+    n_du : int
+        Number of lagged input increments ``u[k-nk-j] - u[k-nk-j-1]``,
+        ``j = 0 .. n_du-1`` (0 or more).
+    """
+
+    na: int = 1
+    nb: int = 1
+    nk: int = 1
+    n_du: int = 0
+
+    def __post_init__(self) -> None:
+        for name, low in (("na", 1), ("nb", 1), ("nk", 0), ("n_du", 0)):
+            v = getattr(self, name)
+            is_int = isinstance(v, int | np.integer) and not isinstance(v, bool)
+            ok = bool(is_int and low <= v <= 50)
+            check_param("Orders", name, ok, f"an integer {low}..50", v)
+
+    @property
+    def n_regressors(self) -> int:
+        """Dimension ``d`` of the regressor vector."""
+        return self.nb + self.n_du + self.na
+
+    @property
+    def max_lag(self) -> int:
+        """Samples of history the recurrence needs before its first prediction."""
+        lag = max(self.na, self.nk + self.nb - 1)
+        if self.n_du:
+            lag = max(lag, self.nk + self.n_du)
+        return max(lag, 1)
+
+    def names(self) -> list[str]:
+        """Human-readable names of the regressors, in order."""
+        out = [f"u[k-{self.nk + j}]" if self.nk + j else "u[k]" for j in range(self.nb)]
+        out += [f"du[k-{self.nk + j}]" if self.nk + j else "du[k]" for j in range(self.n_du)]
+        out += [f"y[k-{i + 1}]" for i in range(self.na)]
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Scaling:
+    """Standardisation of the regressors and the output clip range.
+
+    Attributes
+    ----------
+    x_offset, x_scale : ndarray of shape (d,)
+        ``xs = (x - x_offset) / x_scale``.
+    y_low, y_high : float
+        Output clip range (normalised units).
+    """
+
+    x_offset: NDArray[np.float64]
+    x_scale: NDArray[np.float64]
+    y_low: float
+    y_high: float
+
+
+def n_params(d: int, n_sigmoids: int) -> int:
+    """Length of the parameter vector for ``d`` regressors and ``n_sigmoids`` units."""
+    return 1 + d + n_sigmoids * (2 + d)
+
+
+@numba.njit(cache=True, inline="always")
+def _tanh(z: float) -> float:
+    """``tanh`` as ``1 - 2 / (exp(2 z) + 1)``: about three times faster than libm's
+    ``tanh`` here, exact to a few units in the last place, and +-1 (never NaN) when
+    ``exp`` overflows."""
+    return 1.0 - 2.0 / (math.exp(2.0 * z) + 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _regressors(
+    u: NDArray[np.float64],
+    hist: NDArray[np.float64],
+    k: int,
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    xs: NDArray[np.float64],
+) -> None:
+    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags."""
+    m = 0
+    for j in range(nb):
+        xs[m] = (u[k - nk - j] - x_off[m]) / x_scale[m]
+        m += 1
+    for j in range(n_du):
+        xs[m] = (u[k - nk - j] - u[k - nk - j - 1] - x_off[m]) / x_scale[m]
+        m += 1
+    for i in range(na):
+        xs[m] = (hist[k - 1 - i] - x_off[m]) / x_scale[m]
+        m += 1
+
+
+@numba.njit(cache=True, inline="always")
+def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int) -> float:
+    f = theta[0]
+    for m in range(d):
+        f += theta[1 + m] * xs[m]
+    p = 1 + d
+    for _j in range(n_sig):
+        z = theta[p + 1]
+        for m in range(d):
+            z += theta[p + 2 + m] * xs[m]
+        f += theta[p] * _tanh(z)
+        p += 2 + d
+    return f
+
+
+@numba.njit(cache=True)
+def forward(
+    theta: NDArray[np.float64],
+    u: NDArray[np.float64],
+    y: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    stops: NDArray[np.int64],
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    y_low: float,
+    y_high: float,
+    n_sig: int,
+    free_run: bool,
+    with_jac: bool,
+    yhat: NDArray[np.float64],
+    sens: NDArray[np.float64],
+) -> None:
+    """Run the predictor over every segment; optionally the sensitivities ``sens``.
+
+    ``yhat`` (n,) and ``sens`` (n, n_params) are written in place. In free-run
+    mode the lagged outputs are the model's own predictions and the
+    sensitivities are propagated through the recurrence; in one-step mode the
+    lagged outputs are the measured ``y``.
+    """
+    d = nb + n_du + na
+    npar = theta.size
+    lag = max(na, nk + nb - 1)
+    if n_du > 0:
+        lag = max(lag, nk + n_du)
+    lag = max(lag, 1)
+    xs = np.empty(d)
+    dfdx = np.empty(d)
+    hist = yhat if free_run else y
+    for s in range(starts.size):
+        a0 = starts[s]
+        b0 = stops[s]
+        for k in range(a0, min(a0 + lag, b0)):
+            yhat[k] = y[k]
+            if with_jac:
+                for p in range(npar):
+                    sens[k, p] = 0.0
+        for k in range(a0 + lag, b0):
+            _regressors(u, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+            if not with_jac:
+                f = _net(theta, xs, d, n_sig)
+                yhat[k] = min(max(f, y_low), y_high)
+                continue
+            # value, d f / d theta (into sens[k]) and d f / d xs
+            f = theta[0]
+            sens[k, 0] = 1.0
+            for m in range(d):
+                f += theta[1 + m] * xs[m]
+                sens[k, 1 + m] = xs[m]
+                dfdx[m] = theta[1 + m]
+            p = 1 + d
+            for _j in range(n_sig):
+                z = theta[p + 1]
+                for m in range(d):
+                    z += theta[p + 2 + m] * xs[m]
+                t = _tanh(z)
+                v = theta[p]
+                f += v * t
+                g = v * (1.0 - t * t)
+                sens[k, p] = t
+                sens[k, p + 1] = g
+                for m in range(d):
+                    sens[k, p + 2 + m] = g * xs[m]
+                    dfdx[m] += g * theta[p + 2 + m]
+                p += 2 + d
+            if f <= y_low or f >= y_high:
+                yhat[k] = y_low if f <= y_low else y_high
+                for q in range(npar):
+                    sens[k, q] = 0.0
+                continue
+            yhat[k] = f
+            if free_run:
+                base = nb + n_du
+                for i in range(na):
+                    c = dfdx[base + i] / x_scale[base + i]
+                    if c != 0.0:
+                        for q in range(npar):
+                            sens[k, q] += c * sens[k - 1 - i, q]
+
+
+@numba.njit(cache=True, parallel=True)
+def free_run_batch(
+    theta: NDArray[np.float64],
+    u: NDArray[np.float64],
+    y_init: NDArray[np.float64],
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    y_low: float,
+    y_high: float,
+    n_sig: int,
+    out: NDArray[np.float64],
+) -> None:
+    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag)."""
+    nbatch, n = u.shape
+    d = nb + n_du + na
+    lag = y_init.shape[1]
+    for r in numba.prange(nbatch):
+        xs = np.empty(d)
+        ur = u[r]
+        hist = out[r]
+        for k in range(min(lag, n)):
+            hist[k] = y_init[r, k]
+        for k in range(lag, n):
+            _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+            f = _net(theta, xs, d, n_sig)
+            hist[k] = min(max(f, y_low), y_high)
+
+
+@numba.njit(cache=True)
+def output_slopes(
+    theta: NDArray[np.float64],
+    xs_rows: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    first_y: int,
+    na: int,
+    n_sig: int,
+    out: NDArray[np.float64],
+) -> None:
+    """``df/dy[k-1-i]`` (unstandardised) at each row of standardised regressors ``xs_rows``."""
+    n, d = xs_rows.shape
+    for r in range(n):
+        for i in range(na):
+            out[r, i] = theta[1 + first_y + i]
+        p = 1 + d
+        for _j in range(n_sig):
+            z = theta[p + 1]
+            for m in range(d):
+                z += theta[p + 2 + m] * xs_rows[r, m]
+            t = _tanh(z)
+            g = theta[p] * (1.0 - t * t)
+            for i in range(na):
+                out[r, i] += g * theta[p + 2 + first_y + i]
+            p += 2 + d
+        for i in range(na):
+            out[r, i] /= x_scale[first_y + i]

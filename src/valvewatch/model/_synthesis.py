@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._network import Orders, n_params
+from ._network import Orders
 
 __all__ = ["arx_init", "grow", "increment_direction", "random_units"]
 
@@ -77,10 +77,3 @@ def grow(theta: NDArray[np.float64], d: int, new_units: NDArray[np.float64]) -> 
     if new_units.size == 0:
         return theta.copy()
     return np.concatenate([theta, new_units.ravel()])
-
-
-def assemble(lin: NDArray[np.float64], units: NDArray[np.float64], d: int) -> NDArray[np.float64]:
-    """Parameter vector from linear part ``[b, w]`` and unit rows ``[v, c, a]``."""
-    theta = np.concatenate([lin, units.ravel()])
-    assert theta.size == n_params(d, units.shape[0])
-    return theta

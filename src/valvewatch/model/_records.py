@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ._recurrence import Orders
+from ._network import Orders
 
 __all__ = ["Records", "as_records", "regressor_matrix"]
 

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import Orders
-from valvewatch.training import OutputError, Scaling
-from valvewatch.training._records import as_records
-from valvewatch.training._recurrence import n_params
+from valvewatch.model import Orders, OutputError, Scaling
+from valvewatch.model._network import n_params
+from valvewatch.model._records import as_records
 
 
 def _problem(orders: Orders, n_sig: int, seed: int = 0, free: bool = True, alpha: float = 0.0):

@@ -1,34 +1,19 @@
-"""Output-error residuals and their Jacobian through the recurrence (forward sensitivities)."""
+"""Output-error residuals and their Jacobian through the recurrence (forward sensitivities).
+
+:class:`OutputError` is the residual/Jacobian callback ``fun(theta, jac) -> (r, J)``
+that :func:`valvewatch.training.levenberg_marquardt` minimises; the optimiser
+knows nothing of the network behind it.
+"""
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ._network import Orders, Scaling, forward, n_params
 from ._records import Records
-from ._recurrence import Orders, forward, n_params
 
-__all__ = ["OutputError", "Scaling"]
-
-
-@dataclass(frozen=True, eq=False)
-class Scaling:
-    """Standardisation of the regressors and the output clip range.
-
-    Attributes
-    ----------
-    x_offset, x_scale : ndarray of shape (d,)
-        ``xs = (x - x_offset) / x_scale``.
-    y_low, y_high : float
-        Output clip range (normalised units).
-    """
-
-    x_offset: NDArray[np.float64]
-    x_scale: NDArray[np.float64]
-    y_low: float
-    y_high: float
+__all__ = ["OutputError"]
 
 
 class OutputError:

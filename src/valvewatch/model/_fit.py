@@ -1,0 +1,324 @@
+"""The steps of :meth:`NarxPredictor.fit`, each a function of its own.
+
+1. :func:`prepare`: hold out validation data (or take the given records),
+   standardise the regressors and fix the output clip range;
+2. :func:`run_analysis`: rank the basis families (the analysis step);
+3. :func:`sweep`: grow the network through the sizes of the grid, warm
+   started, and record the cross-validation curve;
+4. :func:`final_fits`: fit the chosen size from several initialisations and
+   rank the fits, stable ones first, by validation error;
+5. :func:`ensemble`: average the best fits while the average validates at
+   least as well.
+
+Every error here is the free-run NRMSE of :func:`valvewatch.metrics.nrmse`
+over the predicted samples (each segment without its first ``max_lag``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import ParameterError
+from ..metrics import nrmse
+from ..training import CVPoint, LMResult, choose_n_sigmoids, levenberg_marquardt
+from ._analysis import AnalysisResult, analyse
+from ._network import Orders, Scaling
+from ._output_error import OutputError
+from ._records import Records, as_records, regressor_matrix
+from ._stability import probe_stable
+from ._synthesis import arx_init, grow, increment_direction, random_units
+
+__all__ = [
+    "Candidate",
+    "FitSettings",
+    "Problem",
+    "ensemble",
+    "final_fits",
+    "prepare",
+    "run_analysis",
+    "sweep",
+]
+
+Report = Callable[[str], None]
+Pieces = list[NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """The estimator parameters the steps use (see :class:`NarxPredictor`)."""
+
+    n_starts: int
+    n_average: int
+    max_iter: int
+    sweep_iter: int
+    prefit_iter: int
+    stall_tol: float
+    alpha: float
+    cv_tol: float
+    init_along: float
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What every step shares: the records, the orders, the scaling, the ARX start.
+
+    Attributes
+    ----------
+    train, val : Records
+        Training and validation records.
+    xs, t : ndarray
+        Standardised one-step regressors of the training records, and their targets.
+    lin : ndarray
+        Bias and linear weights of the least-squares ARX fit (the linear neuron's start).
+    direction : ndarray
+        The ARX increment direction new sigmoid units start along.
+    validation : str
+        Where the validation records came from.
+    """
+
+    orders: Orders
+    scaling: Scaling
+    train: Records
+    val: Records
+    xs: NDArray[np.float64]
+    t: NDArray[np.float64]
+    lin: NDArray[np.float64]
+    direction: NDArray[np.float64]
+    validation: str
+    alpha: float
+
+    def objective(self, rec: Records, n_sig: int, free: bool = True) -> OutputError:
+        """The residual callback of the network with ``n_sig`` units on ``rec``."""
+        return OutputError(rec, self.orders, self.scaling, n_sig, free_run=free, alpha=self.alpha)
+
+    def prediction(
+        self, rec: Records, thetas: Sequence[NDArray[np.float64]], n_sig: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Measured and mean free-run predicted output of ``thetas`` over the predicted samples."""
+        obj = self.objective(rec, n_sig)
+        yh = np.mean([obj.predict(np.ascontiguousarray(th)).copy() for th in thetas], axis=0)
+        return rec.y[obj.mask], yh[obj.mask]
+
+    def error(self, rec: Records, thetas: Sequence[NDArray[np.float64]], n_sig: int) -> float:
+        """Free-run NRMSE of the mean prediction of ``thetas`` on ``rec``."""
+        return nrmse(*self.prediction(rec, thetas, n_sig))
+
+    def errors(self, theta: NDArray[np.float64], n_sig: int) -> tuple[float, float]:
+        """Training and validation NRMSE of one network."""
+        return self.error(self.train, [theta], n_sig), self.error(self.val, [theta], n_sig)
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One final fit: its start, result, errors, stability and time (s, with its prefit)."""
+
+    start: int
+    result: LMResult
+    train_error: float
+    val_error: float
+    stable: bool
+    seconds: float
+
+
+def split_holdout(
+    u: ArrayLike | Sequence[ArrayLike], y: ArrayLike | Sequence[ArrayLike], fraction: float
+) -> tuple[Pieces, Pieces, Pieces, Pieces]:
+    """Hold out the last ``fraction`` of the samples (the tail of the last records)."""
+    ua = u if isinstance(u, list | tuple) else list(np.atleast_2d(np.asarray(u, dtype=float)))
+    ya = y if isinstance(y, list | tuple) else list(np.atleast_2d(np.asarray(y, dtype=float)))
+    tu = [np.asarray(a, dtype=np.float64) for a in ua]
+    ty = [np.asarray(a, dtype=np.float64) for a in ya]
+    want = round(fraction * sum(a.size for a in tu))
+    vu: Pieces = []
+    vy: Pieces = []
+    while want > 0 and tu:
+        a, b = tu.pop(), ty.pop()
+        if a.size <= want or (a.size - want) < 0.1 * a.size:
+            vu.insert(0, a)
+            vy.insert(0, b)
+            want -= a.size
+        else:
+            cut = a.size - want
+            tu.append(a[:cut])
+            ty.append(b[:cut])
+            vu.insert(0, a[cut:])
+            vy.insert(0, b[cut:])
+            want = 0
+    return tu, ty, vu, vy
+
+
+def prepare(
+    u: ArrayLike | Sequence[ArrayLike],
+    y: ArrayLike | Sequence[ArrayLike],
+    u_val: ArrayLike | Sequence[ArrayLike] | None,
+    y_val: ArrayLike | Sequence[ArrayLike] | None,
+    orders: Orders,
+    *,
+    val_fraction: float,
+    clip_margin: float,
+    alpha: float,
+) -> Problem:
+    """Step 1: the training and validation records, the scaling and the ARX start."""
+    if (u_val is None) != (y_val is None):
+        raise ParameterError("Give both 'u_val' and 'y_val', or neither.")
+    if u_val is None or y_val is None:
+        tu, ty, vu, vy = split_holdout(u, y, val_fraction)
+        if not vu or not tu:
+            raise ParameterError("The data are too short to hold out a validation part.")
+        rec = as_records(tu, ty, orders)
+        recv = as_records(vu, vy, orders, names=("u (held-out part)", "y (held-out part)"))
+        source = f"last {100 * val_fraction:g} % of the samples"
+    else:
+        rec = as_records(u, y, orders)
+        recv = as_records(u_val, y_val, orders, names=("u_val", "y_val"))
+        source = "given"
+    x_raw, t = regressor_matrix(rec, orders)
+    x_off = x_raw.mean(axis=0)
+    x_scale = x_raw.std(axis=0)
+    x_scale = np.where(x_scale > 1e-9, x_scale, 1.0)
+    ylo, yhi = float(rec.y.min()), float(rec.y.max())
+    span = max(yhi - ylo, 1e-6)
+    scaling = Scaling(
+        x_offset=np.ascontiguousarray(x_off),
+        x_scale=np.ascontiguousarray(x_scale),
+        y_low=ylo - clip_margin * span,
+        y_high=yhi + clip_margin * span,
+    )
+    xs = (x_raw - x_off) / x_scale
+    lin = arx_init(xs, t)
+    direction = increment_direction(lin, orders, x_scale)
+    return Problem(orders, scaling, rec, recv, xs, t, lin, direction, source, alpha)
+
+
+def run_analysis(
+    xs: NDArray[np.float64], t: NDArray[np.float64], rng: np.random.Generator, report: Report
+) -> AnalysisResult:
+    """Step 2: the analysis network's table of basis families."""
+    analysis = analyse(xs, t, rng)
+    shares = [f"{r.family} {100 * r.share:.1f} %" for r in analysis.rows if r.share > 0]
+    report("analysis: " + ", ".join(shares))
+    extra = [f for f in analysis.dominant if f not in ("linear", "sigmoid")]
+    if extra:
+        report(
+            f"analysis: {', '.join(extra)} also dominant; the synthesis network uses the "
+            "linear neuron and sigmoid units, which approximate them"
+        )
+    return analysis
+
+
+def sweep(
+    p: Problem,
+    grid: Sequence[int],
+    rng: np.random.Generator,
+    s: FitSettings,
+    report: Report,
+) -> tuple[list[CVPoint], dict[int, NDArray[np.float64]]]:
+    """Step 3: the cross-validation sweep, growing one network through ``grid`` (ascending).
+
+    Returns the curve and the fitted parameters of each size (warm starts for step 4).
+    """
+    curve: list[CVPoint] = []
+    swept: dict[int, NDArray[np.float64]] = {}
+    d = p.orders.n_regressors
+    theta = p.lin.copy()
+    n_cur = 0
+    for n_sig in grid:
+        new = random_units(p.xs, p.direction, n_sig - n_cur, rng, along=s.init_along, out_scale=0.0)
+        theta = grow(theta, d, new)
+        n_cur = n_sig
+        res = levenberg_marquardt(
+            p.objective(p.train, n_sig), theta, max_iter=s.sweep_iter, stall_tol=s.stall_tol
+        )
+        theta = res.x
+        e_tr, e_va = p.errors(theta, n_sig)
+        curve.append(CVPoint(n_sig, e_tr, e_va))
+        swept[n_sig] = theta
+        report(f"N = {n_sig:2d}: train NRMSE {e_tr:.4f}, validation NRMSE {e_va:.4f}")
+    return curve, swept
+
+
+def choose_size(curve: Sequence[CVPoint], tol: float) -> int:
+    """The size the cross-validation rule picks (:func:`valvewatch.training.choose_n_sigmoids`)."""
+    return choose_n_sigmoids(curve, tol=tol)
+
+
+def final_fits(
+    p: Problem,
+    n_sig: int,
+    warm: NDArray[np.float64] | None,
+    rng: np.random.Generator,
+    s: FitSettings,
+    report: Report,
+) -> list[Candidate]:
+    """Step 4: fit size ``n_sig`` from each start; stable fits first, then by validation error.
+
+    The starts are ``warm`` (the sweep's fit of this size, when there is one)
+    and fresh initialisations up to ``n_starts`` (one without sigmoid units,
+    where every start is the same ARX fit); a fresh start is first fitted on
+    the one-step error for ``prefit_iter`` steps.
+    """
+    d = p.orders.n_regressors
+    starts = [] if warm is None else [warm]
+    n_fresh = s.n_starts - len(starts) if n_sig > 0 else (0 if starts else 1)
+    for _ in range(max(n_fresh, 0)):
+        units = random_units(p.xs, p.direction, n_sig, rng, along=s.init_along)
+        starts.append(grow(p.lin.copy(), d, units))
+    out = []
+    for i, th in enumerate(starts):
+        t0 = time.perf_counter()
+        fresh = not (i == 0 and warm is not None)
+        if fresh and s.prefit_iter > 0 and n_sig > 0:
+            one_step = p.objective(p.train, n_sig, free=False)
+            th = levenberg_marquardt(one_step, th, max_iter=s.prefit_iter).x
+        res = levenberg_marquardt(
+            p.objective(p.train, n_sig), th, max_iter=s.max_iter, stall_tol=s.stall_tol
+        )
+        seconds = time.perf_counter() - t0
+        e_tr, e_va = p.errors(res.x, n_sig)
+        stable = probe_stable(res.x, p.orders, p.scaling, p.train, n_sig)
+        out.append(Candidate(i, res, e_tr, e_va, stable, seconds))
+        report(
+            f"final fit {i + 1}/{len(starts)} (N = {n_sig}): train NRMSE {e_tr:.4f}, "
+            f"validation NRMSE {e_va:.4f}" + ("" if stable else " (unstable, discarded)")
+        )
+    out.sort(key=lambda c: (not c.stable, c.val_error))
+    return out
+
+
+def ensemble(
+    p: Problem,
+    ranked: Sequence[Candidate],
+    n_sig: int,
+    n_average: int,
+    report: Report,
+) -> tuple[list[NDArray[np.float64]], float, float]:
+    """Step 5: the members of the average, and its training and validation NRMSE.
+
+    Forward selection: the best fit is a member; when it is stable, the other
+    stable fits, in order of validation error, join while the average then
+    validates at least as well (at most ``n_average`` members).
+    """
+    best = ranked[0]
+    members = [best.result.x]
+    e_tr, e_va = best.train_error, best.val_error
+    if not best.stable or n_average <= 1:
+        return members, e_tr, e_va
+    for c in ranked[1:]:
+        if len(members) >= n_average or not c.stable:
+            break
+        trial = p.error(p.val, [*members, c.result.x], n_sig)
+        if trial <= e_va:
+            members.append(c.result.x)
+            e_va = trial
+    if len(members) > 1:
+        e_tr = p.error(p.train, members, n_sig)
+    report(
+        f"average of {len(members)} fits: validation NRMSE {e_va:.4f} "
+        f"(best single {best.val_error:.4f})"
+    )
+    return members, e_tr, e_va

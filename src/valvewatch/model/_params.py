@@ -1,0 +1,113 @@
+"""Estimator parameters: read from the constructor signature, checked against one table.
+
+scikit-learn's idea: an estimator's parameters are its ``__init__`` keyword
+arguments (:func:`get_params` reads them from the signature, so no list of
+names is kept by hand), and each estimator declares its checks once, in a
+table of :class:`Constraint` objects that :func:`check_params` applies.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._errors import ParameterError
+
+__all__ = [
+    "Constraint",
+    "check_params",
+    "fraction",
+    "get_params",
+    "integer",
+    "number",
+    "param_names",
+]
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """A test on one parameter value and the words that say what it accepts."""
+
+    test: Callable[[Any], bool]
+    expected: str
+
+    def holds(self, value: Any) -> bool:
+        try:
+            return bool(self.test(value))
+        except (TypeError, ValueError):
+            return False
+
+
+def _is_int(v: object) -> bool:
+    return isinstance(v, int | np.integer) and not isinstance(v, bool)
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+def integer(low: int, high: int | None = None) -> Constraint:
+    """An integer ``low..high`` (no upper bound when ``high`` is None)."""
+    if high is None:
+        words = "a positive integer" if low == 1 else f"an integer >= {low}"
+        return Constraint(lambda v: _is_int(v) and v >= low, words)
+    return Constraint(lambda v: _is_int(v) and low <= v <= high, f"an integer {low}..{high}")
+
+
+def number(low: float = 0.0) -> Constraint:
+    """A finite number ``>= low``."""
+    return Constraint(
+        lambda v: _is_number(v) and math.isfinite(v) and v >= low, f"a number >= {low:g}"
+    )
+
+
+def fraction(*, open_low: bool = False, open_high: bool = False) -> Constraint:
+    """A fraction in ``[0, 1]``, with either end open on request."""
+    lo, hi = ("(" if open_low else "["), (")" if open_high else "]")
+
+    def ok(v: Any) -> bool:
+        if not _is_number(v):
+            return False
+        above = v > 0 if open_low else v >= 0
+        below = v < 1 if open_high else v <= 1
+        return bool(above and below)
+
+    return Constraint(ok, f"a fraction in {lo}0, 1{hi}")
+
+
+def param_names(cls: type) -> list[str]:
+    """Names of the keyword parameters of ``cls.__init__``, in signature order."""
+    sig = inspect.signature(cls.__init__)  # type: ignore[misc]
+    return [
+        p.name
+        for p in sig.parameters.values()
+        if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+    ]
+
+
+def get_params(est: object) -> dict[str, Any]:
+    """The estimator's parameters (constructor arguments) and their current values."""
+    return {name: getattr(est, name) for name in param_names(type(est))}
+
+
+def check_params(
+    owner: str, params: Mapping[str, Any], constraints: Mapping[str, Constraint]
+) -> None:
+    """Raise :class:`ParameterError` for the first parameter that breaks its constraint.
+
+    Every parameter in ``params`` must have an entry in ``constraints`` (so a
+    new parameter cannot go unchecked by accident).
+    """
+    for name, value in params.items():
+        if name not in constraints:
+            raise TypeError(f"{owner} declares no constraint for its parameter {name!r}")
+        c = constraints[name]
+        if not c.holds(value):
+            raise ParameterError(
+                f"The '{name}' parameter of {owner} must be {c.expected}. Got {value!r} instead."
+            )

@@ -1,0 +1,81 @@
+"""Checks of a fitted network: the held-input stability probe and the output-feedback slopes."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._network import Orders, Scaling, free_run_batch, output_slopes
+from ._records import Records
+
+__all__ = ["max_output_slopes", "probe_stable"]
+
+
+def probe_stable(
+    theta: NDArray[np.float64],
+    orders: Orders,
+    scaling: Scaling,
+    rec: Records,
+    n_sig: int,
+    hold: int = 150,
+) -> bool:
+    """Free-run under held inputs across the training range: no oscillation, no runaway.
+
+    A staircase of held levels (2nd..98th percentile of the training
+    input, up, down and interleaved, ``hold`` samples each) is run in
+    free-run. The model is *stable* when every output is finite and, at
+    the end of every hold, (a) the output does not oscillate: over the
+    last 50 samples either its peak-to-peak is below 0.2 % of the output
+    span or its increments change sign at most twice (a slow monotone
+    approach to rest is allowed; the paper's valve itself creeps to rest
+    inside its friction band), and (b) it has not run into the output
+    clip, which lies outside everything seen in training.
+    """
+    lo, hi = np.quantile(rec.u, [0.02, 0.98])
+    levels = np.linspace(lo, hi, 8)
+    seq = np.concatenate([levels, levels[::-1], levels[::2], levels[1::2][::-1]])
+    u = np.repeat(seq, hold)[None, :]
+    lag = orders.max_lag
+    y0 = np.full((1, lag), float(np.clip(seq[0], scaling.y_low, scaling.y_high)))
+    out = np.empty_like(u)
+    free_run_batch(
+        theta, u, y0, orders.na, orders.nb, orders.nk, orders.n_du,
+        scaling.x_offset, scaling.x_scale, scaling.y_low, scaling.y_high, n_sig, out,
+    )  # fmt: skip
+    if not np.all(np.isfinite(out)):
+        return False
+    span = scaling.y_high - scaling.y_low
+    tails = out[0].reshape(-1, hold)[:, -50:]
+    ptp = tails.max(axis=1) - tails.min(axis=1)
+    steps = np.diff(tails, axis=1)
+    sig = np.where(np.abs(steps) > 1e-6 * span, np.sign(steps), 0.0)
+    changes = np.array([np.count_nonzero(np.diff(r[r != 0])) for r in sig])
+    oscillating = (ptp > 0.002 * span) & (changes > 2)
+    margin = 1e-9 * span
+    at_clip = (tails[:, -1] <= scaling.y_low + margin) | (tails[:, -1] >= scaling.y_high - margin)
+    return bool(not np.any(oscillating) and not np.any(at_clip))
+
+
+def max_output_slopes(
+    members: NDArray[np.float64],
+    xs: NDArray[np.float64],
+    orders: Orders,
+    scaling: Scaling,
+    n_sig: int,
+) -> NDArray[np.float64]:
+    """Slopes ``d f / d y[k-1-i]`` at each row of ``xs`` (of the member largest in magnitude)."""
+    best = np.zeros((xs.shape[0], orders.na))
+    out = np.empty((xs.shape[0], orders.na))
+    for th in members:
+        output_slopes(
+            th,
+            np.ascontiguousarray(xs),
+            scaling.x_scale,
+            orders.nb + orders.n_du,
+            orders.na,
+            n_sig,
+            out,
+        )
+        pick = np.sum(np.abs(out), axis=1) > np.sum(np.abs(best), axis=1)
+        best[pick] = out[pick]
+    return best
