@@ -10,10 +10,11 @@ How the recurrence is started
 -----------------------------
 At the start of every record (or every contiguous segment of a record, or every window
 with ``restart="window"``) the predictor is given the first measured outputs ``y[0:n0]``,
-``n0 = start_samples(predictor)`` (the output order ``na`` of a NARX model, 1 for the
-paper's valve), and from there it runs on its own: it sees the measured input and its own
-past predictions, never the measured output. The residual of the first ``n0`` samples is
-therefore zero by construction; they still count as samples of their window.
+``n0 = start_samples(predictor)`` (a NARX model's largest lag ``max_lag``, its
+``n_init_``; 1 for the paper's valve), and from there it runs on its own: it sees the
+measured input and its own past predictions, never the measured output. The residual of
+the first ``n0`` samples is therefore zero by construction; they still count as samples
+of their window.
 """
 
 from __future__ import annotations
@@ -44,7 +45,10 @@ class Predictor(Protocol):
 
 
 def start_samples(predictor: Predictor) -> int:
-    """Number of measured outputs that start the recurrence (the output order ``na``, >= 1)."""
+    """Number of measured outputs that start the recurrence (the largest lag, >= 1).
+
+    The predictor's ``n_init_`` (a NARX model's ``max_lag``), else ``na_`` or ``na``.
+    """
     for name in ("n_init_", "na_", "na"):
         v = getattr(predictor, name, None)
         if isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 1:
