@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 from bench_train import DEFAULT_DAMADICS, valve_record
 
+from valvewatch import metrics
 from valvewatch.model import NarxPredictor
 
 SKIP = 3  # samples not scored: the largest lag of any compared model
@@ -61,13 +62,13 @@ Arr = np.ndarray
 
 
 def nrmse(y: Arr, yhat: Arr) -> float:
-    e = y[SKIP:] - yhat[SKIP:]
-    c = y[SKIP:] - y[SKIP:].mean()
-    return float(np.linalg.norm(e) / np.linalg.norm(c))
+    """NRMSE over the scored samples (all but the first ``SKIP``)."""
+    return metrics.nrmse(metrics.predicted(y, SKIP), metrics.predicted(yhat, SKIP))
 
 
 def fit_pct(y: Arr, yhat: Arr) -> float:
-    return 100.0 * (1.0 - nrmse(y, yhat))
+    """Fit % over the scored samples (all but the first ``SKIP``)."""
+    return metrics.fit_percent(metrics.predicted(y, SKIP), metrics.predicted(yhat, SKIP))
 
 
 def scores(y: Arr, yhat: Arr) -> dict[str, float]:

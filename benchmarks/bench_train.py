@@ -15,7 +15,7 @@ Usage: python benchmarks/bench_train.py [--repeats 5] [--damadics PATH] [--skip-
   the last 30 min, for every seed, next to a linear ARX(1,1) fitted by least squares
   and run free the same way. Every choice (orders, N, ensemble size) is made on the
   validation part that ``fit`` holds out of the first 30 min (its last quarter,
-  ``val_fit_pct``); the last 30 min are only scored. The last config is the best
+  ``validation_fit_pct``); the last 30 min are only scored. The last config is the best
   found that way: orders (1, 4, 0) had the best validation fit among na 1..3,
   nb 1..6, nk 0..1 (single fits, N by the CV rule); N = 16 the best among 4, 8, 12,
   16 for an average of up to 16 fits (``n_average``).
@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from valvewatch import metrics
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor
 from valvewatch.valve import simulate
@@ -54,13 +55,13 @@ def valve_record(seed: int, n: int = 3000) -> tuple[np.ndarray, np.ndarray]:
 
 
 def nrmse(y: np.ndarray, yhat: np.ndarray, lag: int) -> float:
-    return float(np.sqrt(np.mean((y[lag:] - yhat[lag:]) ** 2)) / np.std(y[lag:]))
+    """NRMSE over the predicted samples (without the ``lag`` samples of initial state)."""
+    return metrics.nrmse(metrics.predicted(y, lag), metrics.predicted(yhat, lag))
 
 
 def fit_pct(y: np.ndarray, yhat: np.ndarray, lag: int) -> float:
-    e = y[lag:] - yhat[lag:]
-    c = y[lag:] - y[lag:].mean()
-    return float(100 * (1 - np.linalg.norm(e) / np.linalg.norm(c)))
+    """Fit % over the predicted samples (without the ``lag`` samples of initial state)."""
+    return metrics.fit_percent(metrics.predicted(y, lag), metrics.predicted(yhat, lag))
 
 
 def arx11_free_run(u_tr, y_tr, u_te, y_te) -> np.ndarray:
@@ -83,7 +84,7 @@ def bench_valve(repeats: int) -> dict:
         times.append(time.perf_counter() - t0)
         errs.append(nrmse(yt, m.predict(ut, y_init=yt[0]), m.max_lag_))
         ns.append(m.n_sigmoids_)
-        lm_each += m.training_["seconds"]["lm_fits"]
+        lm_each += m.fit_result_.seconds.lm_fits
     # one LM fit of linear + 10 sigmoids from a fixed start (after the one-step pre-fit)
     from valvewatch.model import OutputError, Scaling
     from valvewatch.model._records import as_records, regressor_matrix
@@ -179,14 +180,14 @@ def bench_damadics(path: Path, repeats: int) -> dict:
             times.append(time.perf_counter() - t0)
             yh = m.predict(u[half:], y[half:])
             fits.append(fit_pct(y[half:], yh, m.max_lag_))
-            vals.append(m.training_["val_fit_pct"])
+            vals.append(m.fit_result_.validation_fit_pct)
             ns.append(m.n_sigmoids_)
-            members.append(m.training_["n_members"])
-            stable.append(bool(m.training_["stable"]) and bool(np.all(np.isfinite(yh))))
+            members.append(m.fit_result_.n_members)
+            stable.append(bool(m.fit_result_.stable) and bool(np.all(np.isfinite(yh))))
         res["configs"].append(
             {
                 "params": kw,
-                "val_fit_pct_median": statistics.median(vals),
+                "validation_fit_pct_median": statistics.median(vals),
                 "test_fit_pct_median": statistics.median(fits),
                 "test_fit_pct_min": min(fits),
                 "test_fit_pct_all": fits,

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from valvewatch.cli import main
+from valvewatch.metrics import nrmse
 from valvewatch.model import load_model
 
 
@@ -72,8 +73,7 @@ def test_train_stores_options_and_model_predicts(trained, records, tmp_path, cap
     y = src["position"].to_numpy()
     u = (src["pressure_kpa"].to_numpy() - 20) / 80
     np.testing.assert_allclose(df["predicted"], m.predict(u, y_init=y[0]), atol=1e-9)
-    nrmse = np.sqrt(np.mean((y - df["predicted"]) ** 2)) / y.std()
-    assert nrmse < 0.05
+    assert nrmse(y[1:], df["predicted"].to_numpy()[1:]) < 0.05  # the predicted samples
     assert "free-run fit" in capsys.readouterr().out
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from valvewatch import ModelFileError, NotFittedError, ParameterError
 from valvewatch.excitation import band_limited_uniform
+from valvewatch.metrics import nrmse, predicted
 from valvewatch.model import NarxPredictor, load_model
 from valvewatch.valve import simulate
 
@@ -29,7 +30,8 @@ def valve_model() -> NarxPredictor:
 
 
 def _nrmse(y: np.ndarray, yhat: np.ndarray) -> float:
-    return float(np.sqrt(np.mean((y - yhat) ** 2)) / np.std(y))
+    """Free-run NRMSE over the predicted samples (the first is the initial state)."""
+    return nrmse(predicted(y, 1), predicted(yhat, 1))
 
 
 def test_valve_free_run_is_accurate_and_linear_dominates(valve_model: NarxPredictor) -> None:

@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
     # 2. train and calibrate
     step(2, "training the neural predictor (analysis, cross-validated synthesis, LM)")
     t0 = time.perf_counter()
-    model = NarxPredictor(na=1, nb=1, n_sigmoids="auto", rng=args.seed).fit(
+    model = NarxPredictor(na=1, nb=1, n_sigmoids="auto", rng=args.seed, progress=say).fit(
         recs["train"][0], recs["train"][1], u_val=recs["validation"][0], y_val=recs["validation"][1]
     )
     train_s = time.perf_counter() - t0

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
+from ..metrics import fit_percent
 from ..model import load_model
 from ._common import add_data_options, check_output_path, info, load_record
 
@@ -88,10 +89,11 @@ def run(args: argparse.Namespace) -> int:
     )
     msg = f"wrote {out}: {ds.n_samples} samples, column 'predicted' ({ds.output_map.describe()})"
     if ds.y is not None:
-        ok = ~np.isnan(pred)
-        e = ds.y[ok] - pred[ok]
-        c = ds.y[ok] - ds.y[ok].mean()
-        fit = 100.0 * (1.0 - float(np.linalg.norm(e)) / max(float(np.linalg.norm(c)), 1e-300))
+        # over the predicted samples: not the initial state of each segment
+        ok = np.zeros(ds.n_samples, dtype=bool)
+        for a, b in ds.segments:
+            ok[a + lag : b] = b - a > lag
+        fit = fit_percent(ds.y[ok], pred[ok])
         msg += f"; {args.mode} fit {fit:.2f} % against '{ds.output_name}'"
     print(msg)
     return 0

@@ -176,22 +176,22 @@ def train_paper_predictor(
         f"(validation {setup.validation_samples}, seed {seed})"
     )
     t0 = time.perf_counter()
-    model = NarxPredictor(na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit).fit(
-        u, y, u_val=uv, y_val=yv
-    )
+    model = NarxPredictor(
+        na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit, progress=progress
+    ).fit(u, y, u_val=uv, y_val=yv)
     elapsed = time.perf_counter() - t0
     yhat = free_run(model, uv, yv)
     lag = start_samples(model)  # the initial state is measured, not predicted
-    val_nrmse = nrmse(predicted(yv, lag), predicted(yhat, lag))
+    validation_nrmse = nrmse(predicted(yv, lag), predicted(yhat, lag))
     info = {
         "seed": seed,
         "train_samples": setup.train_samples,
         "validation_samples": setup.validation_samples,
         "n_sigmoids": getattr(model, "n_sigmoids_", setup.n_sigmoids),
         "train_time_s": elapsed,
-        "validation_nrmse": val_nrmse,
+        "validation_nrmse": validation_nrmse,
     }
-    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {val_nrmse:.4f}")
+    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {validation_nrmse:.4f}")
     return model, info
 
 

@@ -15,7 +15,7 @@ Layout (``format_version`` 1)::
                   "sigmoid_in": [[..d..] x N]},
       "members": [{..weights..}, ...],   (format_version 2 only)
       "analysis": {...} or null,
-      "cv_curve": [[N, train_nrmse, val_nrmse], ...],
+      "cv_curve": [[N, train_nrmse, validation_nrmse], ...],
       "training": {...},
       "detector": {...} or null,
       "estimator": {... constructor parameters ...}
