@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Literal
@@ -16,11 +16,22 @@ from .._errors import NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
 from ..metrics import fit_percent, predicted
 from ..training import CVPoint
-from . import _fit
+from . import _fit, _prediction
 from ._analysis import AnalysisResult
 from ._io import ModelState, write_model_file
-from ._network import Orders, forward, free_run_batch, n_params
-from ._params import Constraint, check_params, fraction, get_params, integer, number
+from ._network import Orders, n_params
+from ._params import (
+    Constraint,
+    anything,
+    boolean,
+    check_params,
+    fraction,
+    get_params,
+    integer,
+    integer_sequence,
+    is_int,
+    number,
+)
 from ._result import FitResult, FitTimes
 from ._stability import max_output_slopes
 
@@ -30,15 +41,6 @@ logger = logging.getLogger(__name__)
 
 Mode = Literal["free-run", "one-step"]
 Progress = Callable[[str], None]
-
-
-def _is_int(v: object) -> bool:
-    return isinstance(v, int | np.integer) and not isinstance(v, bool)
-
-
-def _grid_ok(v: Any) -> bool:
-    grid = list(v)
-    return bool(grid) and all(_is_int(g) and 0 <= g <= 200 for g in grid)
 
 
 class NarxPredictor:
@@ -159,13 +161,10 @@ class NarxPredictor:
     _parameter_constraints: ClassVar[dict[str, Constraint]] = {
         "na": integer(1, 50),
         "nb": integer(1, 50),
-        "n_sigmoids": Constraint(
-            lambda v: v == "auto" or (_is_int(v) and 0 <= int(v) <= 200),
-            "'auto' or an integer 0..200",
-        ),
+        "n_sigmoids": integer(0, 200, or_word="auto"),
         "nk": integer(0, 50),
         "n_du": integer(0, 50),
-        "sigmoid_grid": Constraint(_grid_ok, "a non-empty sequence of integers 0..200"),
+        "sigmoid_grid": integer_sequence(0, 200),
         "n_starts": integer(1),
         "n_average": integer(1),
         "max_iter": integer(1),
@@ -177,8 +176,8 @@ class NarxPredictor:
         "val_fraction": fraction(open_low=True, open_high=True),
         "clip_margin": number(),
         "init_along": fraction(),
-        "analysis": Constraint(lambda v: isinstance(v, bool | np.bool_), "True or False"),
-        "rng": Constraint(lambda v: True, "a numpy Generator, an integer or None"),
+        "analysis": boolean(),
+        "rng": anything("a numpy Generator, an integer or None"),  # checked by as_generator
         "progress": Constraint(lambda v: v is None or callable(v), "None or a callable"),
     }
 
@@ -260,17 +259,8 @@ class NarxPredictor:
             self.progress(line)
 
     def _settings(self) -> _fit.FitSettings:
-        return _fit.FitSettings(
-            n_starts=self.n_starts,
-            n_average=self.n_average,
-            max_iter=self.max_iter,
-            sweep_iter=self.sweep_iter,
-            prefit_iter=self.prefit_iter,
-            stall_tol=self.stall_tol,
-            alpha=self.alpha,
-            cv_tol=self.cv_tol,
-            init_along=self.init_along,
-        )
+        names = [f.name for f in dataclasses.fields(_fit.FitSettings)]
+        return _fit.FitSettings(**{k: getattr(self, k) for k in names})
 
     # --------------------------------------------------------------------- fit
     def fit(
@@ -302,7 +292,7 @@ class NarxPredictor:
         NarxPredictor
             ``self``, fitted.
         """
-        t_start = time.perf_counter()
+        clock = _fit.Clock()
         orders = self._check_params()
         g = as_generator(self.rng)
         settings = self._settings()
@@ -312,27 +302,14 @@ class NarxPredictor:
             clip_margin=self.clip_margin,
             alpha=self.alpha,
         )  # fmt: skip
-        t0 = time.perf_counter()
-        analysis = _fit.run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
-        t_analysis = time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        auto = self.n_sigmoids == "auto"
-        curve: list[CVPoint] = []
-        swept: dict[int, NDArray[np.float64]] = {}
-        if auto:
-            grid = sorted(set(int(v) for v in self.sigmoid_grid))
-            curve, swept = _fit.sweep(p, grid, g, settings, self._report)
-            n_best = _fit.choose_size(curve, self.cv_tol)
-        else:
-            n_best = int(self.n_sigmoids)
-        t_sweep = time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        ranked = _fit.final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
-        members, e_tr, e_va = _fit.ensemble(p, ranked, n_best, self.n_average, self._report)
-        t_final = time.perf_counter() - t0
-        if not auto:
+        with clock("analysis"):
+            analysis = _fit.run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
+        with clock("sweep"):
+            curve, swept, n_best = self._choose_size(p, g, settings)
+        with clock("final"):
+            ranked = _fit.final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
+            members, e_tr, e_va = _fit.ensemble(p, ranked, n_best, self.n_average, self._report)
+        if not curve:  # no sweep: the curve is the one size fitted
             curve = [CVPoint(n_best, e_tr, e_va)]
 
         self.orders_ = orders
@@ -342,15 +319,19 @@ class NarxPredictor:
         self.members_ = np.ascontiguousarray(np.vstack(members))
         self.analysis_: AnalysisResult | None = analysis
         self.cv_curve_ = [c.as_tuple() for c in curve]
-        times = FitTimes(
-            analysis=t_analysis,
-            sweep=t_sweep,
-            final=t_final,
-            lm_fits=tuple(c.seconds for c in sorted(ranked, key=lambda c: c.start)),
-            total=time.perf_counter() - t_start,
-        )
+        times = clock.times(tuple(c.seconds for c in sorted(ranked, key=lambda c: c.start)))
         self.fit_result_: FitResult | None = self._summary(p, ranked, e_tr, e_va, curve, times)
         return self
+
+    def _choose_size(
+        self, p: _fit.Problem, g: np.random.Generator, settings: _fit.FitSettings
+    ) -> tuple[list[CVPoint], dict[int, NDArray[np.float64]], int]:
+        """The sweep and the size it picks, or the given size (no sweep: empty curve)."""
+        if self.n_sigmoids != "auto":
+            return [], {}, int(self.n_sigmoids)
+        grid = sorted(set(int(v) for v in self.sigmoid_grid))
+        curve, swept = _fit.sweep(p, grid, g, settings, self._report)
+        return curve, swept, _fit.choose_size(curve, self.cv_tol)
 
     def _summary(
         self,
@@ -370,7 +351,7 @@ class NarxPredictor:
             n_val=int(p.val.n_samples),
             train_segments=int(p.train.starts.size),
             validation=p.validation,
-            seed=int(self.rng) if _is_int(self.rng) else None,  # type: ignore[arg-type]
+            seed=int(self.rng) if is_int(self.rng) else None,  # type: ignore[arg-type]
             train_nrmse=float(e_tr),
             validation_nrmse=float(e_va),
             validation_fit_pct=fit_percent(y_val, yhat_val),
@@ -405,43 +386,6 @@ class NarxPredictor:
         return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
 
     # ----------------------------------------------------------------- predict
-    def _initial_state(
-        self,
-        u2: NDArray[np.float64],
-        y2: NDArray[np.float64] | None,
-        y_init: ArrayLike | None,
-    ) -> NDArray[np.float64]:
-        lag = self.orders_.max_lag
-        nb_, n = u2.shape
-        s = self.scaling_
-        if y_init is not None:
-            yi = np.asarray(y_init, dtype=np.float64)
-            if yi.ndim == 0:
-                out = np.full((nb_, lag), float(yi))
-            elif yi.shape == (lag,):
-                out = np.broadcast_to(yi, (nb_, lag)).copy()
-            elif yi.shape == (nb_, lag):
-                out = yi.copy()
-            elif lag == 1 and yi.shape == (nb_,):
-                out = yi.reshape(nb_, 1).copy()
-            else:
-                raise ParameterError(
-                    f"The 'y_init' argument must be a scalar, shape ({lag},) or "
-                    f"({nb_}, {lag}) for this model (max lag {lag}). Got shape {yi.shape}."
-                )
-            if not np.all(np.isfinite(out)):
-                raise ParameterError("The 'y_init' argument contains NaN or infinite values.")
-            return np.ascontiguousarray(out)
-        m = min(lag, n)
-        src = y2 if y2 is not None else u2
-        out = np.empty((nb_, lag))
-        out[:, :m] = src[:, :m]
-        if m < lag:
-            out[:, m:] = src[:, m - 1 : m]
-        if y2 is None:
-            out = np.clip(out, s.y_low, s.y_high)
-        return np.ascontiguousarray(out)
-
     def predict(
         self,
         u: ArrayLike,
@@ -482,56 +426,15 @@ class NarxPredictor:
             raise ParameterError(
                 f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
             )
-        ua = np.asarray(u, dtype=np.float64)
-        if ua.ndim not in (1, 2) or ua.shape[-1] == 0:
-            raise ParameterError(
-                f"The 'u' argument must have shape (n,) or (batch, n), n >= 1. Got {ua.shape}."
-            )
-        if not np.all(np.isfinite(ua)):
-            raise ParameterError("The 'u' argument contains NaN or infinite values.")
-        single = ua.ndim == 1
-        u2 = np.ascontiguousarray(np.atleast_2d(ua))
-        y2 = None
-        if y is not None:
-            ya = np.asarray(y, dtype=np.float64)
-            if ya.shape != ua.shape:
-                raise ParameterError(
-                    f"The 'y' argument must have the shape of 'u' {ua.shape}. Got {ya.shape}."
-                )
-            if not np.all(np.isfinite(ya)):
-                raise ParameterError("The 'y' argument contains NaN or infinite values.")
-            y2 = np.ascontiguousarray(np.atleast_2d(ya))
-        o, s = self.orders_, self.scaling_
+        u2, y2, single = _prediction.as_batch(u, y)
+        net = _prediction.Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
         if mode == "one-step":
             if y2 is None:
                 raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
-            nb_, n = u2.shape
-            uf, yf = u2.ravel(), y2.ravel()
-            starts = np.arange(nb_, dtype=np.int64) * n
-            stops = starts + n
-            out = np.empty(uf.size)
-            acc = np.zeros(uf.size)
-            for th in self._members():
-                forward(
-                    th, uf, yf, starts, stops, o.na, o.nb, o.nk, o.n_du,
-                    s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids_,
-                    False, False, out, np.empty((0, 0)),
-                )  # fmt: skip
-                acc += out
-            res = (acc / len(self._members())).reshape(u2.shape)
+            res = net.one_step(u2, y2)
         else:
-            y0 = self._initial_state(u2, y2, y_init)
-            out2 = np.empty_like(u2)
-            res = np.zeros_like(u2)
-            for th in self._members():
-                free_run_batch(
-                    th, u2, y0, o.na, o.nb, o.nk, o.n_du,
-                    s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids_, out2,
-                )  # fmt: skip
-                res += out2
-            res /= len(self._members())
-            if u2.shape[1] < y0.shape[1]:
-                res[:] = y0[:, : u2.shape[1]]
+            y0 = _prediction.initial_state(u2, y2, y_init, self.orders_.max_lag, self.scaling_)
+            res = net.free_run(u2, y0)
         return res[0] if single else res
 
     def score(self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run") -> float:
@@ -581,30 +484,6 @@ class NarxPredictor:
             detector=self.detector_,
             estimator=self.get_params(),
         )
-
-    @classmethod
-    def from_state(cls, state: ModelState) -> NarxPredictor:
-        """The fitted model a model file describes.
-
-        ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
-        fitted network; the other constructor parameters are the stored ones.
-        """
-        o = state.orders
-        m = cls(na=o.na, nb=o.nb, n_sigmoids=state.n_sigmoids, nk=o.nk, n_du=o.n_du)
-        fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
-        params = m.get_params()
-        m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
-        m.orders_ = o
-        m.scaling_ = state.scaling
-        m.n_sigmoids_ = state.n_sigmoids
-        m.theta_ = np.ascontiguousarray(state.members[0])
-        m.members_ = np.ascontiguousarray(state.members)
-        m.analysis_ = state.analysis
-        m.cv_curve_ = list(state.cv_curve)
-        curve = tuple(CVPoint(*p) for p in state.cv_curve)
-        m.fit_result_ = FitResult.from_dict(state.training, curve)
-        m.detector_ = state.detector
-        return m
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)

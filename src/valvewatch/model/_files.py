@@ -6,10 +6,38 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ._estimator import NarxPredictor
-from ._io import document_from_state, read_model_file, state_from_document
+import numpy as np
 
-__all__ = ["load_model", "model_from_dict", "model_to_dict", "save_model"]
+from ..training import CVPoint
+from ._estimator import NarxPredictor
+from ._io import ModelState, document_from_state, read_model_file, state_from_document
+from ._result import FitResult
+
+__all__ = ["load_model", "model_from_dict", "model_from_state", "model_to_dict", "save_model"]
+
+
+def model_from_state(state: ModelState) -> NarxPredictor:
+    """The fitted model a model file describes.
+
+    ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
+    fitted network; the other constructor parameters are the stored ones.
+    """
+    o = state.orders
+    m = NarxPredictor(na=o.na, nb=o.nb, n_sigmoids=state.n_sigmoids, nk=o.nk, n_du=o.n_du)
+    fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
+    params = m.get_params()
+    m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
+    m.orders_ = o
+    m.scaling_ = state.scaling
+    m.n_sigmoids_ = state.n_sigmoids
+    m.theta_ = np.ascontiguousarray(state.members[0])
+    m.members_ = np.ascontiguousarray(state.members)
+    m.analysis_ = state.analysis
+    m.cv_curve_ = list(state.cv_curve)
+    curve = tuple(CVPoint(*p) for p in state.cv_curve)
+    m.fit_result_ = FitResult.from_dict(state.training, curve)
+    m.detector_ = state.detector
+    return m
 
 
 def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
@@ -19,7 +47,7 @@ def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
 
 def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
     """Rebuild a fitted model from its JSON document, checking everything."""
-    return NarxPredictor.from_state(state_from_document(doc, name))
+    return model_from_state(state_from_document(doc, name))
 
 
 def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
@@ -42,4 +70,4 @@ def load_model(path: str | os.PathLike[str]) -> NarxPredictor:
         If the file is missing, not JSON, of another format or format version,
         or its arrays do not have the shapes its orders imply.
     """
-    return NarxPredictor.from_state(read_model_file(path))
+    return model_from_state(read_model_file(path))

@@ -17,7 +17,8 @@ over the predicted samples (each segment without its first ``max_lag``).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,11 +31,13 @@ from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
 from ._records import Records, as_records, regressor_matrix
+from ._result import FitTimes
 from ._stability import probe_stable
 from ._synthesis import arx_init, grow, increment_direction, random_units
 
 __all__ = [
     "Candidate",
+    "Clock",
     "FitSettings",
     "Problem",
     "ensemble",
@@ -123,6 +126,27 @@ class Candidate:
     val_error: float
     stable: bool
     seconds: float
+
+
+class Clock:
+    """Wall-clock time of named steps: ``with clock("sweep"): ...``."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] = time.perf_counter() - t0
+
+    def times(self, lm_fits: tuple[float, ...]) -> FitTimes:
+        s = self.seconds
+        total = time.perf_counter() - self.start
+        return FitTimes(s["analysis"], s["sweep"], s["final"], lm_fits, total)
 
 
 def split_holdout(

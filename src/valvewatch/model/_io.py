@@ -248,17 +248,8 @@ def _read_weights(r: _Reader, wd: Any, d: int, n: int, where: str) -> np.ndarray
     return theta
 
 
-def state_from_document(doc: Any, name: str = "model") -> ModelState:
-    """The model a JSON document describes, every field checked.
-
-    Raises
-    ------
-    ModelFileError
-        If a field is missing, malformed or inconsistent with the orders.
-    """
-    if not isinstance(doc, dict):
-        raise ModelFileError(f"{name}: not a valvewatch model file (the JSON is not an object)")
-    r = _Reader(doc, name)
+def _check_header(r: _Reader, doc: dict[str, Any]) -> int:
+    """The format version, after checking the format name."""
     if doc.get("format") != FORMAT:
         raise r.fail(
             f"not a valvewatch model file (format {doc.get('format')!r}, expected {FORMAT!r})"
@@ -270,9 +261,13 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
             f"(it reads versions {', '.join(map(str, _READS))}); retrain the model or use a "
             "matching release"
         )
+    return int(ver)
+
+
+def _read_orders(r: _Reader, doc: dict[str, Any]) -> Orders:
     od = r.get(doc, "orders")
     try:
-        orders = Orders(
+        return Orders(
             na=r.integer(od, "na", "orders."),
             nb=r.integer(od, "nb", "orders."),
             nk=r.integer(od, "nk", "orders."),
@@ -280,10 +275,9 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
         )
     except ParameterError as exc:
         raise r.fail(f"bad regressor orders: {exc}") from None
-    d = orders.n_regressors
-    n = r.integer(doc, "n_sigmoids")
-    if not 0 <= n <= 10000:
-        raise r.fail(f"field 'n_sigmoids' must be 0..10000, got {n}")
+
+
+def _read_scaling(r: _Reader, doc: dict[str, Any], d: int) -> Scaling:
     sd = r.get(doc, "scaling")
     x_off = r.array(sd, "x_offset", (d,), "scaling.")
     x_scale = r.array(sd, "x_scale", (d,), "scaling.")
@@ -293,19 +287,29 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
     y_high = r.number(sd, "y_high", "scaling.")
     if not y_low < y_high:
         raise r.fail("field 'scaling.y_low' must be below 'scaling.y_high'")
-    theta = _read_weights(r, r.get(doc, "weights"), d, n, "weights.")
-    rows = [theta]
+    return Scaling(
+        x_offset=np.ascontiguousarray(x_off),
+        x_scale=np.ascontiguousarray(x_scale),
+        y_low=y_low,
+        y_high=y_high,
+    )
+
+
+def _read_members(r: _Reader, doc: dict[str, Any], ver: int, d: int, n: int) -> NDArray[np.float64]:
+    """Parameter rows: ``weights`` first, then (version 2) every entry of ``members``."""
+    rows = [_read_weights(r, r.get(doc, "weights"), d, n, "weights.")]
     if ver == 2:
         md = r.get(doc, "members")
         if not isinstance(md, list) or not md:
             raise r.fail("field 'members' must be a non-empty list of weight objects")
         rows += [_read_weights(r, w, d, n, f"members[{i}].") for i, w in enumerate(md)]
+    return np.ascontiguousarray(np.vstack(rows))
 
-    est = doc.get("estimator") or {}
-    if not isinstance(est, dict):
-        raise r.fail("field 'estimator' must be an object")
-    if isinstance(est.get("sigmoid_grid"), list):
-        est = {**est, "sigmoid_grid": tuple(est["sigmoid_grid"])}
+
+def _read_record(
+    r: _Reader, doc: dict[str, Any]
+) -> tuple[AnalysisResult | None, list[tuple[int, float, float]], dict[str, Any]]:
+    """The analysis table, the cross-validation curve and the training summary."""
     an = doc.get("analysis")
     try:
         analysis = None if an is None else AnalysisResult.from_dict(an)
@@ -319,23 +323,43 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
     tr = doc.get("training") or {}
     if not isinstance(tr, dict):
         raise r.fail("field 'training' must be an object")
+    return analysis, cv_curve, tr
+
+
+def state_from_document(doc: Any, name: str = "model") -> ModelState:
+    """The model a JSON document describes, every field checked.
+
+    Raises
+    ------
+    ModelFileError
+        If a field is missing, malformed or inconsistent with the orders.
+    """
+    if not isinstance(doc, dict):
+        raise ModelFileError(f"{name}: not a valvewatch model file (the JSON is not an object)")
+    r = _Reader(doc, name)
+    ver = _check_header(r, doc)
+    orders = _read_orders(r, doc)
+    n = r.integer(doc, "n_sigmoids")
+    if not 0 <= n <= 10000:
+        raise r.fail(f"field 'n_sigmoids' must be 0..10000, got {n}")
+    scaling = _read_scaling(r, doc, orders.n_regressors)
+    members = _read_members(r, doc, ver, orders.n_regressors, n)
+    est = doc.get("estimator") or {}
+    est = est if isinstance(est, dict) else {}  # advisory: a malformed one is ignored
+    if isinstance(est.get("sigmoid_grid"), list):
+        est = {**est, "sigmoid_grid": tuple(est["sigmoid_grid"])}
+    analysis, cv_curve, training = _read_record(r, doc)
     det = doc.get("detector")
     if det is not None and not isinstance(det, dict):
         raise r.fail("field 'detector' must be an object or null")
-    scaling = Scaling(
-        x_offset=np.ascontiguousarray(x_off),
-        x_scale=np.ascontiguousarray(x_scale),
-        y_low=y_low,
-        y_high=y_high,
-    )
     return ModelState(
         orders=orders,
         scaling=scaling,
         n_sigmoids=n,
-        members=np.ascontiguousarray(np.vstack(rows)),
+        members=members,
         analysis=analysis,
         cv_curve=cv_curve,
-        training=tr,
+        training=training,
         detector=det,
         estimator=est,
     )

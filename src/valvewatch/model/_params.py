@@ -20,10 +20,14 @@ from .._errors import ParameterError
 
 __all__ = [
     "Constraint",
+    "anything",
+    "boolean",
     "check_params",
     "fraction",
     "get_params",
     "integer",
+    "integer_sequence",
+    "is_int",
     "number",
     "param_names",
 ]
@@ -43,7 +47,8 @@ class Constraint:
             return False
 
 
-def _is_int(v: object) -> bool:
+def is_int(v: object) -> bool:
+    """True for a Python or numpy integer (not a bool)."""
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
 
@@ -51,12 +56,39 @@ def _is_number(v: object) -> bool:
     return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
 
 
-def integer(low: int, high: int | None = None) -> Constraint:
-    """An integer ``low..high`` (no upper bound when ``high`` is None)."""
+def integer(low: int, high: int | None = None, *, or_word: str | None = None) -> Constraint:
+    """An integer ``low..high`` (``high`` None: no upper bound), or the string ``or_word``."""
     if high is None:
         words = "a positive integer" if low == 1 else f"an integer >= {low}"
-        return Constraint(lambda v: _is_int(v) and v >= low, words)
-    return Constraint(lambda v: _is_int(v) and low <= v <= high, f"an integer {low}..{high}")
+    else:
+        words = f"an integer {low}..{high}"
+
+    def ok(v: Any) -> bool:
+        if or_word is not None and isinstance(v, str):
+            return v == or_word
+        return is_int(v) and v >= low and (high is None or v <= high)
+
+    return Constraint(ok, words if or_word is None else f"{or_word!r} or {words}")
+
+
+def integer_sequence(low: int, high: int) -> Constraint:
+    """A non-empty sequence of integers ``low..high``."""
+
+    def ok(v: Any) -> bool:
+        items = list(v)
+        return bool(items) and all(is_int(x) and low <= x <= high for x in items)
+
+    return Constraint(ok, f"a non-empty sequence of integers {low}..{high}")
+
+
+def boolean() -> Constraint:
+    """True or False."""
+    return Constraint(lambda v: isinstance(v, bool | np.bool_), "True or False")
+
+
+def anything(expected: str) -> Constraint:
+    """No check here (the value is checked where it is used); ``expected`` documents it."""
+    return Constraint(lambda v: True, expected)
 
 
 def number(low: float = 0.0) -> Constraint:

@@ -1,0 +1,124 @@
+"""Prediction with a fitted network (or the mean of an ensemble's): inputs, initial state, runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._errors import ParameterError
+from ._network import Orders, Scaling, forward, free_run_batch
+
+__all__ = ["Network", "as_batch", "initial_state"]
+
+Batch = NDArray[np.float64]
+
+
+def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bool]:
+    """Check ``u`` (and ``y``) and give them as contiguous (batch, n) arrays.
+
+    Returns ``(u2, y2, single)``; ``single`` is true for a 1-D ``u``.
+    """
+    ua = np.asarray(u, dtype=np.float64)
+    if ua.ndim not in (1, 2) or ua.shape[-1] == 0:
+        raise ParameterError(
+            f"The 'u' argument must have shape (n,) or (batch, n), n >= 1. Got {ua.shape}."
+        )
+    if not np.all(np.isfinite(ua)):
+        raise ParameterError("The 'u' argument contains NaN or infinite values.")
+    u2 = np.ascontiguousarray(np.atleast_2d(ua))
+    if y is None:
+        return u2, None, ua.ndim == 1
+    ya = np.asarray(y, dtype=np.float64)
+    if ya.shape != ua.shape:
+        raise ParameterError(
+            f"The 'y' argument must have the shape of 'u' {ua.shape}. Got {ya.shape}."
+        )
+    if not np.all(np.isfinite(ya)):
+        raise ParameterError("The 'y' argument contains NaN or infinite values.")
+    return u2, np.ascontiguousarray(np.atleast_2d(ya)), ua.ndim == 1
+
+
+def initial_state(
+    u2: Batch, y2: Batch | None, y_init: ArrayLike | None, lag: int, scaling: Scaling
+) -> Batch:
+    """The ``lag`` outputs (batch, lag) that start each free-run recurrence.
+
+    ``y_init`` when given (scalar, (lag,), (batch, lag), or (batch,) when
+    ``lag == 1``); else the first ``lag`` samples of ``y2``, or of ``u2``
+    clipped to the output range (a valve at rest at its first demand).
+    """
+    nb_, n = u2.shape
+    if y_init is not None:
+        yi = np.asarray(y_init, dtype=np.float64)
+        if yi.ndim == 0:
+            out = np.full((nb_, lag), float(yi))
+        elif yi.shape == (lag,):
+            out = np.broadcast_to(yi, (nb_, lag)).copy()
+        elif yi.shape == (nb_, lag):
+            out = yi.copy()
+        elif lag == 1 and yi.shape == (nb_,):
+            out = yi.reshape(nb_, 1).copy()
+        else:
+            raise ParameterError(
+                f"The 'y_init' argument must be a scalar, shape ({lag},) or "
+                f"({nb_}, {lag}) for this model (max lag {lag}). Got shape {yi.shape}."
+            )
+        if not np.all(np.isfinite(out)):
+            raise ParameterError("The 'y_init' argument contains NaN or infinite values.")
+        return np.ascontiguousarray(out)
+    m = min(lag, n)
+    src = y2 if y2 is not None else u2
+    out = np.empty((nb_, lag))
+    out[:, :m] = src[:, :m]
+    if m < lag:
+        out[:, m:] = src[:, m - 1 : m]
+    if y2 is None:
+        out = np.clip(out, scaling.y_low, scaling.y_high)
+    return np.ascontiguousarray(out)
+
+
+@dataclass(frozen=True, eq=False)
+class Network:
+    """A fitted network: orders, scaling, units and the parameter rows of its members."""
+
+    orders: Orders
+    scaling: Scaling
+    n_sigmoids: int
+    members: NDArray[np.float64]
+
+    def one_step(self, u2: Batch, y2: Batch) -> Batch:
+        """Mean one-step-ahead prediction of the members (lagged outputs measured)."""
+        o, s = self.orders, self.scaling
+        nb_, n = u2.shape
+        uf, yf = u2.ravel(), y2.ravel()
+        starts = np.arange(nb_, dtype=np.int64) * n
+        stops = starts + n
+        out = np.empty(uf.size)
+        acc = np.zeros(uf.size)
+        for th in self.members:
+            forward(
+                th, uf, yf, starts, stops, o.na, o.nb, o.nk, o.n_du,
+                s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids,
+                False, False, out, np.empty((0, 0)),
+            )  # fmt: skip
+            acc += out
+        res: Batch = (acc / len(self.members)).reshape(u2.shape)
+        return res
+
+    def free_run(self, u2: Batch, y0: Batch) -> Batch:
+        """Mean free-run prediction of the members from the initial state ``y0`` (batch, lag)."""
+        o, s = self.orders, self.scaling
+        out2 = np.empty_like(u2)
+        res = np.zeros_like(u2)
+        for th in self.members:
+            free_run_batch(
+                th, u2, y0, o.na, o.nb, o.nk, o.n_du,
+                s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids, out2,
+            )  # fmt: skip
+            res += out2
+        res /= len(self.members)
+        if u2.shape[1] < y0.shape[1]:
+            res[:] = y0[:, : u2.shape[1]]
+        return res
