@@ -165,6 +165,61 @@ def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int
     return f
 
 
+@numba.njit(cache=True, inline="always")
+def _net_grad(
+    theta: NDArray[np.float64],
+    xs: NDArray[np.float64],
+    d: int,
+    n_sig: int,
+    sens: NDArray[np.float64],
+    k: int,
+    dfdx: NDArray[np.float64],
+) -> float:
+    """The network's value at ``xs``; ``d f / d theta`` into ``sens[k]``, ``d f / d xs`` into
+    ``dfdx``."""
+    f = theta[0]
+    sens[k, 0] = 1.0
+    for m in range(d):
+        f += theta[1 + m] * xs[m]
+        sens[k, 1 + m] = xs[m]
+        dfdx[m] = theta[1 + m]
+    p = 1 + d
+    for _j in range(n_sig):
+        z = theta[p + 1]
+        for m in range(d):
+            z += theta[p + 2 + m] * xs[m]
+        t = _tanh(z)
+        v = theta[p]
+        f += v * t
+        g = v * (1.0 - t * t)
+        sens[k, p] = t
+        sens[k, p + 1] = g
+        for m in range(d):
+            sens[k, p + 2 + m] = g * xs[m]
+            dfdx[m] += g * theta[p + 2 + m]
+        p += 2 + d
+    return f
+
+
+@numba.njit(cache=True, inline="always")
+def _through_time(
+    sens: NDArray[np.float64],
+    k: int,
+    dfdx: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    base: int,
+    na: int,
+) -> None:
+    """Add ``sum_i d f / d y[k-1-i] * sens[k-1-i]`` to ``sens[k]`` (the lagged outputs
+    are the regressors ``base .. base + na - 1``, standardised by ``x_scale``)."""
+    npar = sens.shape[1]
+    for i in range(na):
+        c = dfdx[base + i] / x_scale[base + i]
+        if c != 0.0:
+            for q in range(npar):
+                sens[k, q] += c * sens[k - 1 - i, q]
+
+
 @numba.njit(cache=True)
 def forward(
     theta: NDArray[np.float64],
@@ -216,28 +271,7 @@ def forward(
                 f = _net(theta, xs, d, n_sig)
                 yhat[k] = min(max(f, y_low), y_high)
                 continue
-            # value, d f / d theta (into sens[k]) and d f / d xs
-            f = theta[0]
-            sens[k, 0] = 1.0
-            for m in range(d):
-                f += theta[1 + m] * xs[m]
-                sens[k, 1 + m] = xs[m]
-                dfdx[m] = theta[1 + m]
-            p = 1 + d
-            for _j in range(n_sig):
-                z = theta[p + 1]
-                for m in range(d):
-                    z += theta[p + 2 + m] * xs[m]
-                t = _tanh(z)
-                v = theta[p]
-                f += v * t
-                g = v * (1.0 - t * t)
-                sens[k, p] = t
-                sens[k, p + 1] = g
-                for m in range(d):
-                    sens[k, p + 2 + m] = g * xs[m]
-                    dfdx[m] += g * theta[p + 2 + m]
-                p += 2 + d
+            f = _net_grad(theta, xs, d, n_sig, sens, k, dfdx)
             if f <= y_low or f >= y_high:
                 yhat[k] = y_low if f <= y_low else y_high
                 for q in range(npar):
@@ -245,12 +279,7 @@ def forward(
                 continue
             yhat[k] = f
             if free_run:
-                base = nb + n_du
-                for i in range(na):
-                    c = dfdx[base + i] / x_scale[base + i]
-                    if c != 0.0:
-                        for q in range(npar):
-                            sens[k, q] += c * sens[k - 1 - i, q]
+                _through_time(sens, k, dfdx, x_scale, nb + n_du, na)
 
 
 @numba.njit(cache=True, parallel=True)

@@ -47,6 +47,98 @@ def _normal_equations(
             h[j, i] = s
 
 
+_MESSAGES = {
+    "ftol": "the cost stopped decreasing (relative change below ftol)",
+    "gtol": "the gradient vanished",
+    "xtol": "the step became negligible",
+    "max_iter": "the iteration limit was reached",
+    "stall": "the cost decreased by less than stall_tol over the last stall_window steps",
+    "mu_max": "no step lowers the cost any more (damping at its limit): a local minimum",
+}
+
+
+def _normal_system(
+    jac: NDArray[np.float64], r: NDArray[np.float64], n: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``J'J`` and ``J'r`` for ``n`` parameters."""
+    h = np.empty((n, n))
+    g = np.empty(n)
+    _normal_equations(
+        np.ascontiguousarray(np.asarray(jac, dtype=np.float64).T),
+        np.ascontiguousarray(r, dtype=np.float64),
+        h,
+        g,
+    )
+    return h, g
+
+
+@dataclass(frozen=True)
+class _Damping:
+    """Growth of ``mu`` on a refused step, shrink on a taken one, give-up level; ``xtol``."""
+
+    mu_up: float
+    mu_down: float
+    mu_max: float
+    xtol: float
+
+
+@dataclass(frozen=True)
+class _Step:
+    """Outcome of :func:`_damped_steps`: the (possibly unchanged) point and damping."""
+
+    x: NDArray[np.float64]
+    cost: float
+    mu: float
+    it: int
+    accepted: bool
+    rel: float = 0.0
+    small: bool = False
+
+
+def _damped_steps(
+    fun: ResidualFn,
+    x: NDArray[np.float64],
+    cost: float,
+    h: NDArray[np.float64],
+    g: NDArray[np.float64],
+    mu: float,
+    it: int,
+    max_iter: int,
+    damping: _Damping,
+) -> _Step:
+    """Try ``(J'J + mu D) dx = -J'r`` with growing ``mu`` until a step lowers the cost.
+
+    Stops at the first step that lowers the cost (accepted; ``mu`` shrinks),
+    when ``mu`` passes ``mu_max``, or at the iteration limit. Every try counts
+    as an iteration.
+    """
+    diag = np.diag(h).copy()
+    diag = np.maximum(diag, 1e-12 * max(float(diag.max(initial=0.0)), 1e-300))
+    while it < max_iter:
+        it += 1
+        a = h + mu * np.diag(diag)
+        try:
+            step = -np.linalg.solve(a, g)
+        except np.linalg.LinAlgError:
+            mu *= damping.mu_up
+            if mu > damping.mu_max:
+                break
+            continue
+        x_new = x + step
+        r_new, _ = fun(x_new, False)
+        cost_new = 0.5 * float(r_new @ r_new)
+        if np.isfinite(cost_new) and cost_new < cost:
+            rel = (cost - cost_new) / max(cost, 1e-300)
+            xtol = damping.xtol
+            small = float(np.linalg.norm(step)) <= xtol * (xtol + float(np.linalg.norm(x)))
+            mu = max(mu * damping.mu_down, 1e-15)
+            return _Step(x_new, cost_new, mu, it, True, rel, small)
+        mu *= damping.mu_up
+        if mu > damping.mu_max:
+            break
+    return _Step(x, cost, mu, it, False)
+
+
 @dataclass(frozen=True)
 class LMResult:
     """Outcome of :func:`levenberg_marquardt`.
@@ -139,80 +231,45 @@ def levenberg_marquardt(
     it = 0
     need_new = False
     history = [cost]
+    damping = _Damping(mu_up=mu_up, mu_down=mu_down, mu_max=mu_max, xtol=xtol)
     while it < max_iter:
         if need_new:
             r, jac = fun(x, True)
             n_jac += 1
-            need_new = False
-        h = np.empty((x.size, x.size))
-        g = np.empty(x.size)
-        _normal_equations(
-            np.ascontiguousarray(np.asarray(jac, dtype=np.float64).T),
-            np.ascontiguousarray(r, dtype=np.float64),
-            h,
-            g,
-        )
+        h, g = _normal_system(jac, r, x.size)
         if float(np.max(np.abs(g), initial=0.0)) <= gtol * (1.0 + cost):
             status = "gtol"
             break
-        diag = np.diag(h).copy()
-        diag = np.maximum(diag, 1e-12 * max(float(diag.max(initial=0.0)), 1e-300))
-        while it < max_iter:
-            it += 1
-            a = h + mu * np.diag(diag)
-            try:
-                step = -np.linalg.solve(a, g)
-            except np.linalg.LinAlgError:
-                mu *= mu_up
-                if mu > mu_max:
-                    break
-                continue
-            x_new = x + step
-            r_new, _ = fun(x_new, False)
-            cost_new = 0.5 * float(r_new @ r_new)
-            if np.isfinite(cost_new) and cost_new < cost:
-                rel = (cost - cost_new) / max(cost, 1e-300)
-                small_step = float(np.linalg.norm(step)) <= xtol * (xtol + float(np.linalg.norm(x)))
-                x, cost = x_new, cost_new
-                mu = max(mu * mu_down, 1e-15)
-                need_new = True
-                if rel < ftol:
-                    status = "ftol"
-                elif small_step:
-                    status = "xtol"
-                break
-            mu *= mu_up
-            if mu > mu_max:
-                break
-        if mu > mu_max:
-            status = "mu_max"
+        step = _damped_steps(fun, x, cost, h, g, mu, it, max_iter, damping)
+        x, cost, mu, it, need_new = step.x, step.cost, step.mu, step.it, step.accepted
+        reason = _stop_reason(step, mu_max, ftol, history, stall_tol, stall_window)
+        if reason is not None:
+            status = reason
             break
-        if status in ("ftol", "xtol"):
-            break
-        history.append(cost)
-        if stall_tol > 0 and len(history) > stall_window:
-            old_cost = history[-1 - stall_window]
-            if old_cost - cost < stall_tol * old_cost:
-                status = "stall"
-                break
-    success = status != "max_iter"
-    messages = {
-        "ftol": "the cost stopped decreasing (relative change below ftol)",
-        "gtol": "the gradient vanished",
-        "xtol": "the step became negligible",
-        "max_iter": "the iteration limit was reached",
-        "stall": "the cost decreased by less than stall_tol over the last stall_window steps",
-        "mu_max": "no step lowers the cost any more (damping at its limit): a local minimum",
-    }
-    if status == "mu_max":
-        success = True
     logger.debug("LM: %s after %d steps, cost %.6g", status, it, cost)
-    return LMResult(
-        x=x,
-        cost=cost,
-        n_iter=it,
-        n_jac=n_jac,
-        success=success,
-        status=status,
-        message=messages[status],
-    )
+    # reaching mu_max is a local minimum: a success, like the tolerances
+    success = status != "max_iter"
+    return LMResult(x, cost, it, n_jac, success, status, _MESSAGES[status])
+
+
+def _stop_reason(
+    step: _Step,
+    mu_max: float,
+    ftol: float,
+    history: list[float],
+    stall_tol: float,
+    stall_window: int,
+) -> str | None:
+    """Status that ends the run after ``step``, or None; appends the cost to ``history``."""
+    if step.mu > mu_max:
+        return "mu_max"
+    if step.accepted and step.rel < ftol:
+        return "ftol"
+    if step.accepted and step.small:
+        return "xtol"
+    history.append(step.cost)
+    if stall_tol > 0 and len(history) > stall_window:
+        old_cost = history[-1 - stall_window]
+        if old_cost - step.cost < stall_tol * old_cost:
+            return "stall"
+    return None
