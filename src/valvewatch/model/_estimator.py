@@ -16,8 +16,19 @@ from .._errors import NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
 from ..metrics import fit_percent, predicted
 from ..training import CVPoint
-from . import _fit, _prediction
 from ._analysis import AnalysisResult
+from ._fit import (
+    Clock,
+    FitSettings,
+    Problem,
+    choose_size,
+    ensemble,
+    final_fits,
+    prepare,
+    run_analysis,
+    summarise,
+    sweep,
+)
 from ._io import ModelState, write_model_file
 from ._network import Orders, n_params
 from ._params import (
@@ -32,8 +43,8 @@ from ._params import (
     is_int,
     number,
 )
-from ._result import FitResult, FitTimes
-from ._stability import max_output_slopes
+from ._prediction import Network, as_batch, initial_state
+from ._result import FitResult
 
 __all__ = ["NarxPredictor"]
 
@@ -258,9 +269,9 @@ class NarxPredictor:
         if self.progress is not None:
             self.progress(line)
 
-    def _settings(self) -> _fit.FitSettings:
-        names = [f.name for f in dataclasses.fields(_fit.FitSettings)]
-        return _fit.FitSettings(**{k: getattr(self, k) for k in names})
+    def _settings(self) -> FitSettings:
+        names = [f.name for f in dataclasses.fields(FitSettings)]
+        return FitSettings(**{k: getattr(self, k) for k in names})
 
     # --------------------------------------------------------------------- fit
     def fit(
@@ -292,23 +303,23 @@ class NarxPredictor:
         NarxPredictor
             ``self``, fitted.
         """
-        clock = _fit.Clock()
+        clock = Clock()
         orders = self._check_params()
         g = as_generator(self.rng)
         settings = self._settings()
-        p = _fit.prepare(
+        p = prepare(
             u, y, u_val, y_val, orders,
             val_fraction=float(self.val_fraction),
             clip_margin=self.clip_margin,
             alpha=self.alpha,
         )  # fmt: skip
         with clock("analysis"):
-            analysis = _fit.run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
+            analysis = run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
         with clock("sweep"):
             curve, swept, n_best = self._choose_size(p, g, settings)
         with clock("final"):
-            ranked = _fit.final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
-            members, e_tr, e_va = _fit.ensemble(p, ranked, n_best, self.n_average, self._report)
+            ranked = final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
+            members, e_tr, e_va = ensemble(p, ranked, n_best, self.n_average, self._report)
         if not curve:  # no sweep: the curve is the one size fitted
             curve = [CVPoint(n_best, e_tr, e_va)]
 
@@ -320,54 +331,23 @@ class NarxPredictor:
         self.analysis_: AnalysisResult | None = analysis
         self.cv_curve_ = [c.as_tuple() for c in curve]
         times = clock.times(tuple(c.seconds for c in sorted(ranked, key=lambda c: c.start)))
-        self.fit_result_: FitResult | None = self._summary(p, ranked, e_tr, e_va, curve, times)
+        self.fit_result_: FitResult | None = summarise(
+            p, ranked, self.members_, self.n_sigmoids_, (e_tr, e_va), tuple(curve), times,
+            seed=int(self.rng) if is_int(self.rng) else None,  # type: ignore[arg-type]
+            swept=self.n_sigmoids == "auto",
+            cv_tol=float(self.cv_tol),
+        )  # fmt: skip
         return self
 
     def _choose_size(
-        self, p: _fit.Problem, g: np.random.Generator, settings: _fit.FitSettings
+        self, p: Problem, g: np.random.Generator, settings: FitSettings
     ) -> tuple[list[CVPoint], dict[int, NDArray[np.float64]], int]:
         """The sweep and the size it picks, or the given size (no sweep: empty curve)."""
         if self.n_sigmoids != "auto":
             return [], {}, int(self.n_sigmoids)
         grid = sorted(set(int(v) for v in self.sigmoid_grid))
-        curve, swept = _fit.sweep(p, grid, g, settings, self._report)
-        return curve, swept, _fit.choose_size(curve, self.cv_tol)
-
-    def _summary(
-        self,
-        p: _fit.Problem,
-        ranked: Sequence[_fit.Candidate],
-        e_tr: float,
-        e_va: float,
-        curve: Sequence[CVPoint],
-        times: FitTimes,
-    ) -> FitResult:
-        """The :class:`FitResult` of a finished fit (the fitted attributes are set)."""
-        best = ranked[0]
-        slopes = max_output_slopes(self.members_, p.xs, p.orders, p.scaling, self.n_sigmoids_)
-        y_val, yhat_val = p.prediction(p.val, list(self.members_), self.n_sigmoids_)
-        return FitResult(
-            n_train=int(p.train.n_samples),
-            n_val=int(p.val.n_samples),
-            train_segments=int(p.train.starts.size),
-            validation=p.validation,
-            seed=int(self.rng) if is_int(self.rng) else None,  # type: ignore[arg-type]
-            train_nrmse=float(e_tr),
-            validation_nrmse=float(e_va),
-            validation_fit_pct=fit_percent(y_val, yhat_val),
-            n_members=int(self.members_.shape[0]),
-            best_single_validation_nrmse=float(best.val_error),
-            stable=bool(best.stable),
-            max_abs_output_slope=float(np.max(np.sum(np.abs(slopes), axis=1))),
-            lm_status=best.result.status,
-            lm_iterations=int(best.result.n_iter),
-            chosen_start=int(best.start),
-            n_starts=len(ranked),
-            n_lm_fits=(len(curve) if self.n_sigmoids == "auto" else 0) + len(ranked),
-            cv_tol=float(self.cv_tol),
-            seconds=times,
-            cv_curve=tuple(curve),
-        )
+        curve, swept = sweep(p, grid, g, settings, self._report)
+        return curve, swept, choose_size(curve, self.cv_tol)
 
     @property
     def training_(self) -> dict[str, Any]:
@@ -426,14 +406,14 @@ class NarxPredictor:
             raise ParameterError(
                 f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
             )
-        u2, y2, single = _prediction.as_batch(u, y)
-        net = _prediction.Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
+        u2, y2, single = as_batch(u, y)
+        net = Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
         if mode == "one-step":
             if y2 is None:
                 raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
             res = net.one_step(u2, y2)
         else:
-            y0 = _prediction.initial_state(u2, y2, y_init, self.orders_.max_lag, self.scaling_)
+            y0 = initial_state(u2, y2, y_init, self.orders_.max_lag, self.scaling_)
             res = net.free_run(u2, y0)
         return res[0] if single else res
 

@@ -8,7 +8,8 @@
 4. :func:`final_fits`: fit the chosen size from several initialisations and
    rank the fits, stable ones first, by validation error;
 5. :func:`ensemble`: average the best fits while the average validates at
-   least as well.
+   least as well;
+6. :func:`summarise`: the :class:`FitResult`.
 
 Every error here is the free-run NRMSE of :func:`valvewatch.metrics.nrmse`
 over the predicted samples (each segment without its first ``max_lag``).
@@ -25,14 +26,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ..metrics import nrmse
+from ..metrics import fit_percent, nrmse
 from ..training import CVPoint, LMResult, choose_n_sigmoids, levenberg_marquardt
 from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
 from ._records import Records, as_records, regressor_matrix
-from ._result import FitTimes
-from ._stability import probe_stable
+from ._result import FitResult, FitTimes
+from ._stability import max_output_slopes, probe_stable
 from ._synthesis import arx_init, grow, increment_direction, random_units
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "final_fits",
     "prepare",
     "run_analysis",
+    "summarise",
     "sweep",
 ]
 
@@ -346,3 +348,45 @@ def ensemble(
         f"(best single {best.val_error:.4f})"
     )
     return members, e_tr, e_va
+
+
+def summarise(
+    p: Problem,
+    ranked: Sequence[Candidate],
+    members: NDArray[np.float64],
+    n_sig: int,
+    errors: tuple[float, float],
+    curve: tuple[CVPoint, ...],
+    times: FitTimes,
+    *,
+    seed: int | None,
+    swept: bool,
+    cv_tol: float,
+) -> FitResult:
+    """The :class:`FitResult` of a finished fit: ``members`` (best first) and their
+    ensemble's training and validation ``errors``."""
+    best = ranked[0]
+    slopes = max_output_slopes(members, p.xs, p.orders, p.scaling, n_sig)
+    y_val, yhat_val = p.prediction(p.val, list(members), n_sig)
+    return FitResult(
+        n_train=int(p.train.n_samples),
+        n_val=int(p.val.n_samples),
+        train_segments=int(p.train.starts.size),
+        validation=p.validation,
+        seed=seed,
+        train_nrmse=float(errors[0]),
+        validation_nrmse=float(errors[1]),
+        validation_fit_pct=fit_percent(y_val, yhat_val),
+        n_members=int(members.shape[0]),
+        best_single_validation_nrmse=float(best.val_error),
+        stable=bool(best.stable),
+        max_abs_output_slope=float(np.max(np.sum(np.abs(slopes), axis=1))),
+        lm_status=best.result.status,
+        lm_iterations=int(best.result.n_iter),
+        chosen_start=int(best.start),
+        n_starts=len(ranked),
+        n_lm_fits=(len(curve) if swept else 0) + len(ranked),
+        cv_tol=cv_tol,
+        seconds=times,
+        cv_curve=curve,
+    )
