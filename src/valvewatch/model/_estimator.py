@@ -15,13 +15,12 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
 from ..metrics import fit_percent, predicted
-from ..training import CVPoint
+from ..training import CVPoint, choose_n_sigmoids
 from ._analysis import AnalysisResult
 from ._fit import (
     Clock,
     FitSettings,
     Problem,
-    choose_size,
     ensemble,
     final_fits,
     prepare,
@@ -347,7 +346,7 @@ class NarxPredictor:
             return [], {}, int(self.n_sigmoids)
         grid = sorted(set(int(v) for v in self.sigmoid_grid))
         curve, swept = sweep(p, grid, g, settings, self._report)
-        return curve, swept, choose_size(curve, self.cv_tol)
+        return curve, swept, choose_n_sigmoids(curve, tol=self.cv_tol)
 
     @property
     def training_(self) -> dict[str, Any]:

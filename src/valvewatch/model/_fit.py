@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from ..metrics import fit_percent, nrmse
-from ..training import CVPoint, LMResult, choose_n_sigmoids, levenberg_marquardt
+from ..training import CVPoint, LMResult, levenberg_marquardt
 from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
@@ -266,11 +266,6 @@ def sweep(
         swept[n_sig] = theta
         report(f"N = {n_sig:2d}: train NRMSE {e_tr:.4f}, validation NRMSE {e_va:.4f}")
     return curve, swept
-
-
-def choose_size(curve: Sequence[CVPoint], tol: float) -> int:
-    """The size the cross-validation rule picks (:func:`valvewatch.training.choose_n_sigmoids`)."""
-    return choose_n_sigmoids(curve, tol=tol)
 
 
 def final_fits(
