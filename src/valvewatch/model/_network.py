@@ -166,58 +166,29 @@ def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int
 
 
 @numba.njit(cache=True, inline="always")
-def _net_grad(
-    theta: NDArray[np.float64],
-    xs: NDArray[np.float64],
-    d: int,
-    n_sig: int,
-    sens: NDArray[np.float64],
-    k: int,
-    dfdx: NDArray[np.float64],
-) -> float:
-    """The network's value at ``xs``; ``d f / d theta`` into ``sens[k]``, ``d f / d xs`` into
-    ``dfdx``."""
-    f = theta[0]
-    sens[k, 0] = 1.0
-    for m in range(d):
-        f += theta[1 + m] * xs[m]
-        sens[k, 1 + m] = xs[m]
-        dfdx[m] = theta[1 + m]
-    p = 1 + d
-    for _j in range(n_sig):
-        z = theta[p + 1]
-        for m in range(d):
-            z += theta[p + 2 + m] * xs[m]
-        t = _tanh(z)
-        v = theta[p]
-        f += v * t
-        g = v * (1.0 - t * t)
-        sens[k, p] = t
-        sens[k, p + 1] = g
-        for m in range(d):
-            sens[k, p + 2 + m] = g * xs[m]
-            dfdx[m] += g * theta[p + 2 + m]
-        p += 2 + d
-    return f
+def _max_lag(na: int, nb: int, nk: int, n_du: int) -> int:
+    """:attr:`Orders.max_lag` for the kernels."""
+    lag = max(na, nk + nb - 1)
+    if n_du > 0:
+        lag = max(lag, nk + n_du)
+    return max(lag, 1)
 
 
 @numba.njit(cache=True, inline="always")
-def _through_time(
+def _initial_state(
+    y: NDArray[np.float64],
+    yhat: NDArray[np.float64],
     sens: NDArray[np.float64],
-    k: int,
-    dfdx: NDArray[np.float64],
-    x_scale: NDArray[np.float64],
-    base: int,
-    na: int,
+    a: int,
+    b: int,
+    with_jac: bool,
 ) -> None:
-    """Add ``sum_i d f / d y[k-1-i] * sens[k-1-i]`` to ``sens[k]`` (the lagged outputs
-    are the regressors ``base .. base + na - 1``, standardised by ``x_scale``)."""
-    npar = sens.shape[1]
-    for i in range(na):
-        c = dfdx[base + i] / x_scale[base + i]
-        if c != 0.0:
-            for q in range(npar):
-                sens[k, q] += c * sens[k - 1 - i, q]
+    """Samples ``a:b`` start a segment: copies of ``y``, with zero sensitivities."""
+    for k in range(a, b):
+        yhat[k] = y[k]
+        if with_jac:
+            for p in range(sens.shape[1]):
+                sens[k, p] = 0.0
 
 
 @numba.njit(cache=True)
@@ -250,28 +221,42 @@ def forward(
     """
     d = nb + n_du + na
     npar = theta.size
-    lag = max(na, nk + nb - 1)
-    if n_du > 0:
-        lag = max(lag, nk + n_du)
-    lag = max(lag, 1)
+    lag = _max_lag(na, nb, nk, n_du)
     xs = np.empty(d)
     dfdx = np.empty(d)
     hist = yhat if free_run else y
     for s in range(starts.size):
         a0 = starts[s]
         b0 = stops[s]
-        for k in range(a0, min(a0 + lag, b0)):
-            yhat[k] = y[k]
-            if with_jac:
-                for p in range(npar):
-                    sens[k, p] = 0.0
+        _initial_state(y, yhat, sens, a0, min(a0 + lag, b0), with_jac)
         for k in range(a0 + lag, b0):
             _regressors(u, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
             if not with_jac:
                 f = _net(theta, xs, d, n_sig)
                 yhat[k] = min(max(f, y_low), y_high)
                 continue
-            f = _net_grad(theta, xs, d, n_sig, sens, k, dfdx)
+            # value, d f / d theta (into sens[k]) and d f / d xs
+            f = theta[0]
+            sens[k, 0] = 1.0
+            for m in range(d):
+                f += theta[1 + m] * xs[m]
+                sens[k, 1 + m] = xs[m]
+                dfdx[m] = theta[1 + m]
+            p = 1 + d
+            for _j in range(n_sig):
+                z = theta[p + 1]
+                for m in range(d):
+                    z += theta[p + 2 + m] * xs[m]
+                t = _tanh(z)
+                v = theta[p]
+                f += v * t
+                g = v * (1.0 - t * t)
+                sens[k, p] = t
+                sens[k, p + 1] = g
+                for m in range(d):
+                    sens[k, p + 2 + m] = g * xs[m]
+                    dfdx[m] += g * theta[p + 2 + m]
+                p += 2 + d
             if f <= y_low or f >= y_high:
                 yhat[k] = y_low if f <= y_low else y_high
                 for q in range(npar):
@@ -279,7 +264,12 @@ def forward(
                 continue
             yhat[k] = f
             if free_run:
-                _through_time(sens, k, dfdx, x_scale, nb + n_du, na)
+                base = nb + n_du
+                for i in range(na):
+                    c = dfdx[base + i] / x_scale[base + i]
+                    if c != 0.0:
+                        for q in range(npar):
+                            sens[k, q] += c * sens[k - 1 - i, q]
 
 
 @numba.njit(cache=True, parallel=True)
