@@ -11,6 +11,7 @@ import pytest
 import scipy.io
 
 from valvewatch.cli import main
+from valvewatch.metrics import fit_percent
 
 OPTS = ["--time-col", "0", "--input-col", "5", "--output-col", "6", "--input-range", "0,100",
         "--output-range", "0,100"]  # fmt: skip
@@ -47,7 +48,7 @@ def test_second_half_is_predicted_far_better_than_arx(example, capsys) -> None:
     assert main(argv) == 0
     out = pd.read_csv(pred)
     y, yhat = out["6"].to_numpy()[3:], out["predicted"].to_numpy()[3:]
-    fit = 100 * (1 - np.linalg.norm(y - yhat) / np.linalg.norm(y - y.mean()))
+    fit = fit_percent(y, yhat)
     assert fit > 70.0  # a linear ARX(1,1) run free reaches about 51 %
 
 

@@ -163,7 +163,8 @@ class NarxPredictor:
     >>> y = simulate(u)
     >>> m = NarxPredictor(n_sigmoids=4, n_starts=1, rng=0).fit(u, y)
     >>> yhat = m.predict(u, y_init=y[0])
-    >>> bool(np.sqrt(np.mean((y - yhat) ** 2)) / y.std() < 0.05)
+    >>> from valvewatch.metrics import nrmse
+    >>> bool(nrmse(y[1:], yhat[1:]) < 0.05)  # over the predicted samples
     True
     """
 

@@ -110,9 +110,3 @@ class OutputError:
                 extra[:, self._first_sig :] = w * np.eye(self.n_params - self._first_sig)
                 J = np.vstack([J, extra])
         return r, J
-
-    def rms(self, theta: NDArray[np.float64]) -> float:
-        """Root-mean-square prediction error over the scored samples."""
-        yhat = self.predict(np.ascontiguousarray(theta, dtype=np.float64))
-        e = yhat[self.mask] - self.records.y[self.mask]
-        return float(np.sqrt(np.mean(e * e)))
