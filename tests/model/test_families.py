@@ -123,3 +123,28 @@ def test_family_blocks_sizes_and_determinism() -> None:
     }
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
+
+
+class _Constant(BasisFamily):
+    """A family for the test: one unit, 1 everywhere."""
+
+    name = "constant"
+
+    def fit(self, xs: np.ndarray, rng: np.random.Generator) -> _Constant:
+        return self
+
+    def transform(self, xs: np.ndarray) -> np.ndarray:
+        return np.ones((xs.shape[0], 1))
+
+
+def test_a_new_family_is_one_class_and_one_table_entry(monkeypatch) -> None:
+    from valvewatch.model import analyse
+
+    monkeypatch.setitem(FAMILY_CLASSES, "constant", _Constant)
+    xs = np.random.default_rng(0).normal(size=(200, 2))
+    res = analyse(xs, xs[:, 0] + 0.1 * xs[:, 1], np.random.default_rng(1))
+    names = [r.family for r in res.rows]
+    assert sorted(names) == sorted([*FAMILIES, "constant"])
+    row = next(r for r in res.rows if r.family == "constant")
+    assert row.units == 1 and row.selected == 0  # a constant explains no centred variance
+    assert res.rows[0].family == "linear" and res.share("linear") > 0.99

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .families import FAMILIES, family_blocks
+from .families import family_blocks
 
 __all__ = ["AnalysisResult", "FamilyShare", "analyse"]
 
@@ -200,7 +200,7 @@ def analyse(
     AnalysisResult
     """
     blocks = family_blocks(xs, rng, units_per_family=units_per_family)
-    names = list(FAMILIES)
+    names = list(blocks)  # every family, in the order of FAMILY_CLASSES
     phi = np.column_stack([blocks[f] for f in names])
     owner = np.concatenate([[i] * blocks[f].shape[1] for i, f in enumerate(names)])
     chosen, errs = _forward_ols(phi, t, max_terms, min_err)
