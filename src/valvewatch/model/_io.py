@@ -37,6 +37,11 @@ silently predicting with one member.
 
 Floats are written with ``repr`` precision, so a loaded model predicts bit
 for bit what the saved one did.
+
+This module converts between the JSON document and a :class:`ModelState`
+and never imports the estimator: :meth:`NarxPredictor.to_state` and
+:func:`valvewatch.model._files.model_from_state` convert between the
+estimator and the state.
 """
 
 from __future__ import annotations
