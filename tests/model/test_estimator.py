@@ -9,6 +9,7 @@ import pytest
 
 from valvewatch import ModelFileError, NotFittedError, ParameterError
 from valvewatch.excitation import band_limited_uniform
+from valvewatch.metrics import nrmse, predicted
 from valvewatch.model import NarxPredictor, load_model
 from valvewatch.valve import simulate
 
@@ -29,7 +30,8 @@ def valve_model() -> NarxPredictor:
 
 
 def _nrmse(y: np.ndarray, yhat: np.ndarray) -> float:
-    return float(np.sqrt(np.mean((y - yhat) ** 2)) / np.std(y))
+    """Free-run NRMSE over the predicted samples (the first is the initial state)."""
+    return nrmse(predicted(y, 1), predicted(yhat, 1))
 
 
 def test_valve_free_run_is_accurate_and_linear_dominates(valve_model: NarxPredictor) -> None:
@@ -177,9 +179,10 @@ def _single(model: NarxPredictor, row: np.ndarray) -> NarxPredictor:
 def test_ensemble_predicts_the_mean_of_its_members(ensemble_model: NarxPredictor) -> None:
     m = ensemble_model
     k = m.members_.shape[0]
-    assert k == m.training_["n_members"] > 1
+    assert m.fit_result_ is not None
+    assert k == m.fit_result_.n_members > 1
     np.testing.assert_array_equal(m.members_[0], m.theta_)
-    assert m.training_["val_nrmse"] < m.training_["best_single_val_nrmse"]
+    assert m.fit_result_.validation_nrmse < m.fit_result_.best_single_validation_nrmse
     ut, yt = _valve(6, n=400, noise=0.01)
     for mode in ("free-run", "one-step"):
         each = [_single(m, row).predict(ut, yt, mode=mode) for row in m.members_]

@@ -155,7 +155,8 @@ class DemoResult:
     @property
     def validation_nrmse(self) -> float:
         """Free-run NRMSE of the predictor on the healthy validation record."""
-        return float(self.model.training_.get("val_nrmse", float("nan")))
+        result = self.model.fit_result_
+        return float("nan") if result is None else float(result.validation_nrmse)
 
     @property
     def predictor_info(self) -> dict[str, Any]:
@@ -190,7 +191,7 @@ class DemoResult:
 def _predictor_info(model: Any, train_s: float, seed: int) -> dict[str, Any]:
     return {
         "n_sigmoids": model.n_sigmoids_,
-        "validation_nrmse": float(model.training_.get("val_nrmse", float("nan"))),
+        "validation_nrmse": float(model.fit_result_.validation_nrmse),
         "train_time_s": train_s,
         "seed": seed,
     }
@@ -223,9 +224,12 @@ def _train_and_calibrate(
 
     t0 = time.perf_counter()
     (u, y), (uv, yv) = recs["train"], recs["validation"]
-    model = NarxPredictor(na=1, nb=1, n_sigmoids="auto", rng=seed).fit(u, y, u_val=uv, y_val=yv)
+    model = NarxPredictor(na=1, nb=1, n_sigmoids="auto", rng=seed, progress=say).fit(
+        u, y, u_val=uv, y_val=yv
+    )
     train_s = time.perf_counter() - t0
-    nrmse = float(model.training_.get("val_nrmse", float("nan")))
+    assert model.fit_result_ is not None  # set by fit
+    nrmse = float(model.fit_result_.validation_nrmse)  # over the predicted validation samples
     say(
         f"      {model.n_sigmoids_} sigmoid units, validation free-run NRMSE {nrmse:.4f}, "
         f"{train_s:.1f} s"

@@ -25,8 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import ParameterError
-from ..detection import OneClassThreshold, Predictor, WindowEnergies, free_run
+from ..detection import OneClassThreshold, Predictor, WindowEnergies, free_run, start_samples
 from ..excitation import band_limited_uniform
+from ..metrics import fit_percent, nrmse, predicted
 from ..valve import FaultSpec, ValveParams, simulate
 from ._trials import DEFAULT_NOISE_STD, PAPER_VALVE, simulate_trials, trial_energies
 
@@ -150,7 +151,8 @@ def train_paper_predictor(
     predictor : NarxPredictor
         The trained network.
     info : dict
-        Seed, data sizes, training time and the validation NRMSE (free run).
+        Seed, data sizes, training time and the validation NRMSE (free run, over
+        the predicted samples: without the initial state).
     """
     from ..model import NarxPredictor  # the model layer is optional for the rest
 
@@ -166,21 +168,22 @@ def train_paper_predictor(
         f"(validation {setup.validation_samples}, seed {seed})"
     )
     t0 = time.perf_counter()
-    model = NarxPredictor(na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit).fit(
-        u, y, u_val=uv, y_val=yv
-    )
+    model = NarxPredictor(
+        na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit, progress=progress
+    ).fit(u, y, u_val=uv, y_val=yv)
     elapsed = time.perf_counter() - t0
     yhat = free_run(model, uv, yv)
-    nrmse = float(np.sqrt(np.mean((yv - yhat) ** 2)) / np.std(yv))
+    lag = start_samples(model)  # the initial state is measured, not predicted
+    validation_nrmse = nrmse(predicted(yv, lag), predicted(yhat, lag))
     info = {
         "seed": seed,
         "train_samples": setup.train_samples,
         "validation_samples": setup.validation_samples,
         "n_sigmoids": getattr(model, "n_sigmoids_", setup.n_sigmoids),
         "train_time_s": elapsed,
-        "validation_nrmse": nrmse,
+        "validation_nrmse": validation_nrmse,
     }
-    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {nrmse:.4f}")
+    progress(f"  trained in {elapsed:.1f} s; validation free-run NRMSE {validation_nrmse:.4f}")
     return model, info
 
 
@@ -270,7 +273,11 @@ def fig3_data(
 
 @dataclass(frozen=True, eq=False)
 class Fig5Data:
-    """A random validation record, the valve's output and the free-run prediction."""
+    """A random validation record, the valve's output and the free-run prediction.
+
+    ``nrmse`` and ``fit_percent`` (:mod:`valvewatch.metrics`) are over the
+    predicted samples: all but the first ``max_lag``, the initial state.
+    """
 
     time_s: NDArray[np.float64]
     u: NDArray[np.float64]
@@ -295,9 +302,15 @@ def fig5_data(
     u = band_limited_uniform(samples, rng=g)
     y = simulate(u, setup.params, dt=setup.dt, noise_std=setup.noise_std, rng=g)
     yhat = free_run(predictor, u, y)
-    err = y - yhat
-    nrmse = float(np.sqrt(np.mean(err**2)) / np.std(y))
-    fit = float(100 * (1 - np.linalg.norm(err) / np.linalg.norm(y - y.mean())))
+    lag = start_samples(predictor)  # scored over the predicted samples only
+    y_p, yhat_p = predicted(y, lag), predicted(yhat, lag)
     return Fig5Data(
-        np.arange(samples, dtype=np.float64) * setup.dt, u, y, yhat, nrmse, fit, seed, setup.params
+        np.arange(samples, dtype=np.float64) * setup.dt,
+        u,
+        y,
+        yhat,
+        nrmse(y_p, yhat_p),
+        fit_percent(y_p, yhat_p),
+        seed,
+        setup.params,
     )
