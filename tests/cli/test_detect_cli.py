@@ -206,33 +206,29 @@ def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
     ]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "detector: one-class rule" in out and "note:" not in out
+    # 34000 held-out samples: 212 separate windows, enough for the order statistic
+    assert "detector: tolerance rule" in out and "order statistic of 212 held-out" in out
     det = load_model(str(model)).detector_
-    assert det["rule"] == "one-class" and det["false_alarm_rate"] == 0.02
+    assert det["rule"] == "tolerance" and det["false_alarm_rate"] == 0.02
+    assert det["method"] == "empirical" and det["threshold"] == det["empirical_threshold"]
     assert det["window"] == 160 and det["calibration_samples"] == 34000
-    assert det["calibration_windows"] >= 2000
+    assert det["calibration_windows"] == 212
     assert main(["-q", "detect", str(model), files["faulty"], "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["summary"]["threshold"] == pytest.approx(det["threshold"])
     assert [w["faulty"] for w in d["windows"]][5:] == [True] * 5
-    # a short held-out part still gives a rule, with a warning about its reliability
-    assert (
-        main(
-            [
-                "-q",
-                "train",
-                data,
-                "--out",
-                str(tmp_path / "s.json"),
-                "--sigmoids",
-                "4",
-                "--starts",
-                "1",
-            ]
-        )
-        == 0
-    )
+    # a short held-out part: the threshold comes from the model of the residual
+    short = ["-q", "train", data, "--sigmoids", "4", "--starts", "1", "--references", "2"]
+    assert main([*short, "--out", str(tmp_path / "s.json")]) == 0
+    out = capsys.readouterr().out
+    assert "a model of the residual of 1000 held-out samples" in out and "4 reference fits" in out
+    det = load_model(str(tmp_path / "s.json")).detector_
+    assert det["method"] == "model" and det["references"] == 4
+    assert det["threshold"] == pytest.approx(det["model_threshold"])
+    # the order statistic of sliding windows, on request, warns about its reliability
+    assert main([*short, "--calibration", "conformal", "--out", str(tmp_path / "c.json")]) == 0
     assert "note: the held-out data hold only 6 separate windows" in capsys.readouterr().out
+    assert load_model(str(tmp_path / "c.json")).detector_["rule"] == "one-class"
 
 
 def test_plot_writes_a_png_and_never_overwrites(files, capsys):

@@ -18,8 +18,10 @@ from ..detection import (
     DecisionRule,
     DetectionResult,
     calibrate_one_class_rule,
+    calibrate_tolerance_rule,
     detect,
     detector_config,
+    fit_references,
     rule_from_config,
     rule_from_dict,
 )
@@ -291,15 +293,90 @@ def run(args: argparse.Namespace) -> int:
     return 1 if args.fail_on_fault and bool(np.any(res.faulty)) else 0
 
 
-def calibrate_for_train(args: argparse.Namespace, model: Any, validation: Any) -> str:
+def calibrate_for_train(
+    args: argparse.Namespace, model: Any, validation: Any, train: Any = None
+) -> str:
     """Calibrate the one-class rule of a freshly trained model on its held-out healthy record.
 
     Called by ``valvewatch train``: stores the rule in ``model.detector_`` (so that
     ``detect`` uses it) and returns one line for the user. The held-out record is the
     validation data of the training (used to choose the number of sigmoid units, never
-    to fit the weights). When it is too short for the asked false-alarm rate, the model
-    is saved without a rule and the line says why.
+    to fit the weights). By default (``--calibration tolerance``) the rule is the
+    :class:`~valvewatch.detection.ToleranceThreshold`, whose rate holds from a short
+    record: it models the held-out residual and the model's error on unseen inputs,
+    estimated from ``--references`` refits on the training record ``train``.
+    ``--calibration conformal`` keeps the order statistic of sliding held-out windows.
+    When the held-out data are too short, the model is saved without a rule and the
+    line says why.
     """
+    if getattr(args, "calibration", "tolerance") == "tolerance":
+        return _calibrate_tolerance(args, model, validation, train)
+    return _calibrate_conformal(args, model, validation)
+
+
+def _calibrate_tolerance(args: argparse.Namespace, model: Any, validation: Any, train: Any) -> str:
+    rate = float(getattr(args, "false_alarm_rate", 0.01))
+    window = int(getattr(args, "window", None) or DEFAULT_WINDOW)
+    n_ref = int(getattr(args, "references", 4))
+    yv = validation.require_output()
+    vsegs = [(a, b) for a, b in validation.segments if b - a > 2]
+    refs: list[Any] = []
+    src = [validation.u[a:b] for a, b in vsegs]
+    if n_ref and train is not None:
+        yt = train.require_output()
+        tsegs = [(a, b) for a, b in train.segments if b - a > 2]
+        ut_l, yt_l = [train.u[a:b] for a, b in tsegs], [yt[a:b] for a, b in tsegs]
+        uv_l, yv_l = [validation.u[a:b] for a, b in vsegs], [yv[a:b] for a, b in vsegs]
+        info(args, f"fitting {2 * n_ref} reference networks for the detector's threshold")
+        refs = fit_references(
+            model,
+            ut_l,
+            yt_l,
+            uv_l,
+            yv_l,
+            n_references=n_ref,
+            n_folds=n_ref,
+            rng=int(getattr(args, "seed", 0)),
+        )
+        src = ut_l + uv_l
+    try:
+        rule = calibrate_tolerance_rule(
+            model,
+            validation.u,
+            yv,
+            false_alarm_rate=rate,
+            window=window,
+            segments=vsegs,
+            references=refs,
+            surrogate_from=src,
+            rng=int(getattr(args, "seed", 0)),
+        )
+    except ParameterError as exc:
+        model.detector_ = None
+        return f"detector: not calibrated: {exc}"
+    model.detector_ = detector_config(
+        rule,
+        window=window,
+        restart="segment",
+        dt=float(validation.dt),
+        calibration_samples=int(validation.n_samples),
+    )
+    d = rule.details_
+    how = (
+        f"the order statistic of {d['held_out_windows']} held-out windows"
+        if rule.method_ == "empirical"
+        else f"a model of the residual of {d['held_out_samples']} held-out samples "
+        f"(variance bound at {100 * rule.confidence:g} % confidence) and of the model error "
+        f"on new inputs from {d['references']} reference fits"
+    )
+    return (
+        f"detector: tolerance rule, residual energy over {window}-sample windows above "
+        f"{rule.threshold_:.4g}, for {100 * rate:g} % false alarms on fresh healthy data, "
+        f"from {how}"
+    )
+
+
+def _calibrate_conformal(args: argparse.Namespace, model: Any, validation: Any) -> str:
     rate = float(getattr(args, "false_alarm_rate", 0.01))
     window = int(getattr(args, "window", None) or DEFAULT_WINDOW)
     y = validation.require_output()

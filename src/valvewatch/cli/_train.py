@@ -173,6 +173,25 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="false-alarm rate of the one-class detector, calibrated on the held-out "
         "validation windows and stored in the model for 'detect' (default: 0.01)",
     )
+    d.add_argument(
+        "--calibration",
+        choices=("tolerance", "conformal"),
+        default="tolerance",
+        help="tolerance: threshold from a model of the held-out residual and of the model's "
+        "error on new inputs, whose rate holds from a short record; conformal: order "
+        "statistic of sliding held-out windows, which needs hours of healthy data "
+        "(default: tolerance)",
+    )
+    d.add_argument(
+        "--references",
+        type=nonneg_int,
+        default=4,
+        metavar="N",
+        help="with --calibration tolerance: N networks refitted from other random starts "
+        "and, for N >= 2, N on the training data less one of N blocks; their disagreement with the "
+        "model on new inputs estimates its error there (default: 4; 0: the residual "
+        "model alone)",
+    )
     add_data_options(p, output=True)
     p.set_defaults(func=run)
 
@@ -309,7 +328,7 @@ def run(args: argparse.Namespace) -> int:
         logger.propagate = old_prop
     from ._detect import calibrate_for_train  # the one-class rule that 'detect' uses
 
-    detector_text = calibrate_for_train(args, model, _val)
+    detector_text = calibrate_for_train(args, model, _val, _train)
     model.save(out)
     tr = model.training_
     if model.analysis_ is not None:

@@ -16,6 +16,11 @@ Decision rules
     A threshold on the residual energy calibrated on healthy windows only to a chosen
     false-alarm rate with an order-statistic (conformal) guarantee.
 
+:class:`ToleranceThreshold`
+    A residual-energy threshold from a model of the healthy residual and of the model's
+    error on unseen inputs, whose false-alarm rate holds from a short healthy record
+    (the default of ``valvewatch train``).
+
 :func:`detect` scores a whole record; :class:`StreamingDetector` does the same sample by
 sample.
 """
@@ -42,6 +47,14 @@ from ._thresholds import (
     conformal_threshold,
     min_calibration_windows,
 )
+from ._tolerance import (
+    ResidualProcess,
+    ToleranceThreshold,
+    calibrate_tolerance_rule,
+    fit_references,
+    quadratic_form_quantile,
+    surrogate_input,
+)
 
 __all__ = [
     "DEFAULT_WINDOW",
@@ -54,22 +67,28 @@ __all__ = [
     "DetectionResult",
     "OneClassThreshold",
     "Predictor",
+    "ResidualProcess",
     "SigmoidClassifier",
     "StreamingDetector",
+    "ToleranceThreshold",
     "WindowEnergies",
     "WindowVerdict",
     "as_features",
     "calibrate_one_class_rule",
+    "calibrate_tolerance_rule",
     "conformal_threshold",
     "detect",
     "detector_config",
+    "fit_references",
     "free_run",
     "min_calibration_windows",
+    "quadratic_form_quantile",
     "record_energies",
     "residual",
     "rule_from_config",
     "rule_from_dict",
     "start_samples",
+    "surrogate_input",
     "window_bounds",
     "window_energies",
     "windowed_energies",

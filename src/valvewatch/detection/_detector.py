@@ -34,6 +34,7 @@ from ._energies import (
 )
 from ._predictor import Predictor, residual
 from ._thresholds import CommonThreshold, OneClassThreshold
+from ._tolerance import ToleranceThreshold
 
 __all__ = ["RESTARTS", "DetectionResult", "detect", "rule_from_dict", "windowed_energies"]
 
@@ -43,6 +44,7 @@ _RULES: dict[str, type[DecisionRule]] = {
     "classifier": SigmoidClassifier,
     "threshold": CommonThreshold,
     "one-class": OneClassThreshold,
+    "tolerance": ToleranceThreshold,
 }
 
 

@@ -1,0 +1,541 @@
+"""A one-class threshold whose false-alarm rate holds from a short healthy record.
+
+Why the order statistic fails on short records
+----------------------------------------------
+:class:`OneClassThreshold` takes an order statistic of healthy calibration windows. A
+held-out record of a few thousand samples holds only a handful of separate 160-sample
+windows; the sliding windows it is calibrated on overlap and are nearly copies, so the
+"1 %" threshold is in effect the largest of about five windows. Worse, the free-run error
+of a recurrent predictor on new inputs is not seen in a short record at all: a network can
+fit the few hundred input levels of its training record to the noise floor and still err
+badly on input sequences it has not met. Both effects make the false-alarm rate on fresh
+healthy data many times the rate asked for (see ``docs/detection.md``).
+
+The tolerance threshold
+-----------------------
+:class:`ToleranceThreshold` models the healthy residual of a window as
+
+    r = d + e,
+
+* ``e``: a stationary Gaussian process with the mean, variance and autocorrelation of the
+  held-out (validation) residual (out of sample, so it contains the measurement noise
+  and the part of the model error that the data show). Its variance is replaced by an
+  upper confidence bound at ``confidence`` (default 95 %) from the effective number of
+  independent samples of a correlated record, ``n_eff = n / (1 + 2 sum_h rho(h)^2)``
+  (Bartlett): ``sigma2_ucb = s2 * n_eff / chi2.ppf(1 - confidence, n_eff)``.
+* ``d``: the error of the model on inputs it has not seen, estimated without new data
+  from *reference fits* of the same network structure (:func:`fit_references`): some
+  trained on the same record from other random starts, some on the record less one
+  block of it. On *surrogate inputs* (new input sequences with the statistics of the
+  recorded input: its levels and hold times re-drawn independently when the input is
+  piecewise constant, else an amplitude-adjusted phase-randomised surrogate) the
+  difference between a reference fit's free-run prediction and the model's is a sample
+  of how differently fits of these data behave on new inputs: a direct, data-driven
+  measure of the model error that a short record leaves. With no reference fits ``d``
+  is the mean residual alone.
+
+Given ``d`` for a window, ``E_r = |d + e|^2`` is a (non-central) quadratic form of a
+Gaussian vector with covariance ``Sigma = sigma2_ucb * R`` (``R`` the Toeplitz matrix of
+the autocorrelation); its mean is ``tr Sigma + |d|^2`` and its variance
+``2 tr Sigma^2 + 4 d' Sigma d``. Each window's distribution is approximated by the gamma
+distribution with these two moments (Satterthwaite-Welch; exact for white noise and
+``d = 0``: ``sigma^2 chi^2_n``). The threshold is the ``1 - alpha`` quantile of the
+mixture of these distributions over the surrogate windows of all reference fits: the
+model's error on new data is taken to be like one of theirs, not knowing which. (On a
+development set of 16 simulated training records, neither the median over references
+nor references of one kind alone kept every record's rate at most 2 %; the mixture
+over both kinds did; see ``docs/detection.md``.)
+
+When the held-out data hold enough separate windows (at least
+``min_calibration_windows(alpha, confidence)``, 299 at 1 % and 95 %), the empirical
+order statistic of the consecutive held-out windows at that confidence is used instead:
+it needs no model of the residual.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import optimize, stats
+
+from .._errors import ModelFileError, ParameterError, check_param
+from ._base import DecisionRule, as_features
+from ._energies import DEFAULT_WINDOW, WindowEnergies
+from ._predictor import Predictor, free_run, residual
+from ._thresholds import conformal_threshold, min_calibration_windows
+
+__all__ = [
+    "ResidualProcess",
+    "ToleranceThreshold",
+    "calibrate_tolerance_rule",
+    "fit_references",
+    "quadratic_form_quantile",
+    "surrogate_input",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Surrogate samples per reference fit (400 windows of 160 samples).
+SURROGATE_SAMPLES = 64000
+
+
+class ResidualProcess:
+    """Mean, variance and autocorrelation of a residual, with an upper bound on the variance.
+
+    Parameters
+    ----------
+    residuals : sequence of array_like
+        Residual of each contiguous segment (fraction of stroke).
+    lags : int
+        Autocorrelation lags 0..lags-1 are estimated (the window length).
+    confidence : float
+        Confidence of the upper bound on the variance.
+
+    Attributes
+    ----------
+    mean, variance : float
+        Sample mean and variance (pooled over the segments).
+    acf : ndarray of shape (lags,)
+        Autocorrelation (biased estimator, positive semi-definite), ``acf[0] = 1``.
+    n, n_eff : int, float
+        Samples, and effective independent samples ``n / (1 + 2 sum rho(h)^2)``.
+    variance_ucb : float
+        Upper confidence bound on the variance.
+    """
+
+    def __init__(self, residuals: Sequence[ArrayLike], lags: int, confidence: float = 0.95) -> None:
+        segs = [np.asarray(r, dtype=np.float64).ravel() for r in residuals]
+        segs = [s for s in segs if s.size >= 2]
+        n = sum(s.size for s in segs)
+        if n < 2 * lags:
+            raise ParameterError(
+                f"modelling the healthy residual over {lags}-sample windows needs at least "
+                f"{2 * lags} held-out samples; got {n}"
+            )
+        if not all(np.all(np.isfinite(s)) for s in segs):
+            raise ParameterError("The held-out residual contains NaN or infinite values.")
+        mean = float(sum(s.sum() for s in segs) / n)
+        var = float(sum(((s - mean) ** 2).sum() for s in segs) / n)
+        acov = np.zeros(lags)
+        for s in segs:
+            c = s - mean
+            m = min(lags, c.size)
+            acov[:m] += [float(c[: c.size - h] @ c[h:]) for h in range(m)]
+        acov /= n
+        acf = acov / acov[0] if acov[0] > 0 else np.r_[1.0, np.zeros(lags - 1)]
+        self.mean = mean
+        self.variance = var
+        self.acf = acf
+        self.n = n
+        self.n_eff = float(n / (1.0 + 2.0 * float(np.sum(acf[1:] ** 2))))
+        self.confidence = float(confidence)
+        self.variance_ucb = float(var * self.n_eff / stats.chi2.ppf(1.0 - confidence, self.n_eff))
+
+
+def quadratic_form_quantile(
+    prob: float,
+    covariance: ArrayLike,
+    means: ArrayLike | None = None,
+) -> float:
+    """Quantile of ``|d + e|^2``, ``e ~ N(0, covariance)``, ``d`` drawn from given windows.
+
+    Parameters
+    ----------
+    prob : float
+        Probability level, e.g. 0.99.
+    covariance : array_like of shape (n, n)
+        Covariance of the Gaussian part over one window.
+    means : array_like of shape (n_windows, n), optional
+        The deterministic part ``d`` of each window, equally likely (default: zero).
+
+    Returns
+    -------
+    float
+        ``t`` with ``mean_w P(|d_w + e|^2 <= t) = prob``, each window's distribution the
+        gamma distribution of its mean ``tr S + |d|^2`` and variance
+        ``2 tr S^2 + 4 d' S d`` (exact for ``S = s2 I``, ``d = 0``: ``s2 chi^2_n``).
+
+    Examples
+    --------
+    >>> from scipy import stats
+    >>> q = quadratic_form_quantile(0.99, 2.0 * np.eye(160))
+    >>> bool(np.isclose(q, 2.0 * stats.chi2.ppf(0.99, 160)))
+    True
+    """
+    s = np.asarray(covariance, dtype=np.float64)
+    n = s.shape[0]
+    d = np.zeros((1, n)) if means is None else np.asarray(means, dtype=np.float64)
+    tr1, tr2 = float(np.trace(s)), float(np.sum(s * s))
+    mean = tr1 + np.einsum("wi,wi->w", d, d)
+    var = 2.0 * tr2 + 4.0 * np.einsum("wi,ij,wj->w", d, s, d)
+    shape, scale = mean**2 / var, var / mean
+
+    def excess(t: float) -> float:
+        return float(np.mean(stats.gamma.cdf(t, shape, scale=scale))) - prob
+
+    lo = float(np.min(stats.gamma.ppf(prob, shape, scale=scale)))
+    hi = float(np.max(stats.gamma.ppf(prob, shape, scale=scale)))
+    if hi <= lo * (1 + 1e-12):
+        return hi
+    return float(optimize.brentq(excess, lo, hi, xtol=1e-12 * hi, rtol=1e-10))
+
+
+def _piecewise_constant(u: NDArray[np.float64]) -> bool:
+    return u.size > 1 and float(np.mean(np.diff(u) != 0)) < 0.5
+
+
+def surrogate_input(
+    inputs: Sequence[ArrayLike], n_samples: int, rng: np.random.Generator | int | None = None
+) -> NDArray[np.float64]:
+    """A new input sequence with the statistics of recorded inputs.
+
+    Parameters
+    ----------
+    inputs : sequence of array_like
+        Recorded input of each segment (normalised 0..1).
+    n_samples : int
+        Length of the surrogate.
+    rng : numpy.random.Generator, int or None
+        Random source.
+
+    Returns
+    -------
+    ndarray of shape (n_samples,)
+        Piecewise-constant inputs (most samples equal to the previous one): runs of the
+        recorded levels and hold times, each drawn independently from the record's
+        (level, hold) pairs. Otherwise: amplitude-adjusted phase-randomised surrogates
+        of each segment (same spectrum and same distribution of values), concatenated.
+    """
+    g = np.random.default_rng(rng)
+    segs = [np.asarray(x, dtype=np.float64).ravel() for x in inputs]
+    segs = [s for s in segs if s.size >= 2]
+    if not segs:
+        raise ParameterError("surrogate inputs need a recorded input of at least 2 samples")
+    allu = np.concatenate(segs)
+    if _piecewise_constant(allu):
+        levels, holds = [], []
+        for s in segs:
+            ch = np.flatnonzero(np.diff(s) != 0) + 1
+            st, en = np.r_[0, ch], np.r_[ch, s.size]
+            levels.append(s[st])
+            holds.append(en - st)
+        lv, hd = np.concatenate(levels), np.concatenate(holds)
+        k = int(2 * n_samples / hd.mean()) + 10
+        i = g.integers(0, lv.size, k)
+        j = g.integers(0, hd.size, k)
+        out = np.repeat(lv[i], hd[j])
+        while out.size < n_samples:  # pragma: no cover - k is ample
+            out = np.r_[out, out]
+        return np.ascontiguousarray(out[:n_samples])
+    parts: list[NDArray[np.float64]] = []
+    total = 0
+    while total < n_samples:
+        s = segs[int(g.integers(0, len(segs)))]
+        spec = np.fft.rfft(s - s.mean())
+        phases = np.exp(2j * np.pi * g.random(spec.size))
+        phases[0] = 1.0
+        x = np.fft.irfft(np.abs(spec) * phases, n=s.size)
+        sorted_vals = np.sort(s)
+        x = sorted_vals[np.argsort(np.argsort(x))]  # same values as the record
+        parts.append(x)
+        total += x.size
+    return np.ascontiguousarray(np.concatenate(parts)[:n_samples])
+
+
+def _drop_block(segs: Sequence[NDArray[np.float64]], lo: int, hi: int) -> list[NDArray[np.float64]]:
+    """The segments with the samples ``lo:hi`` of their concatenation removed."""
+    out, start = [], 0
+    for s in segs:
+        a, b = start, start + s.size
+        if lo > a:
+            out.append(s[: min(lo, b) - a])
+        if hi < b:
+            out.append(s[max(hi, a) - a :])
+        start = b
+    return [x for x in out if x.size > 0]
+
+
+def fit_references(
+    model: Any,
+    u_train: Sequence[ArrayLike],
+    y_train: Sequence[ArrayLike],
+    u_val: Sequence[ArrayLike] | None = None,
+    y_val: Sequence[ArrayLike] | None = None,
+    *,
+    n_references: int = 4,
+    n_folds: int = 4,
+    min_samples: int = 10,
+    rng: int = 0,
+) -> list[Any]:
+    """Refit ``model``'s structure from other random starts and on parts of its data.
+
+    The reference fits are built like ``model`` (every constructor parameter copied),
+    with its chosen number of sigmoid units, no analysis step and seeds
+    ``rng + 1000 + j``, and validated on the same validation segments:
+
+    * ``n_references`` on the same training segments (they differ from the model where
+      the data leave the network free);
+    * ``n_folds`` each on the training samples less one of ``n_folds`` contiguous
+      blocks (they also see where the model's fit rests on a few samples).
+
+    Returns
+    -------
+    list
+        ``n_references + n_folds`` fitted predictors.
+    """
+    cls = type(model)
+    names = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    params = {p: getattr(model, p) for p in names if hasattr(model, p)}
+    if "n_sigmoids" in params and hasattr(model, "n_sigmoids_"):
+        params["n_sigmoids"] = int(model.n_sigmoids_)
+    if "analysis" in params:
+        params["analysis"] = False
+    ut = [np.asarray(x, dtype=np.float64).ravel() for x in u_train]
+    yt = [np.asarray(x, dtype=np.float64).ravel() for x in y_train]
+    sets: list[tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]] = [
+        (ut, yt)
+    ] * n_references
+    total = sum(x.size for x in ut)
+    edges = np.linspace(0, total, n_folds + 1).astype(int) if n_folds > 1 else np.zeros(1, int)
+    for k in range(edges.size - 1):
+        us = _drop_block(ut, edges[k], edges[k + 1])
+        ys = _drop_block(yt, edges[k], edges[k + 1])
+        keep = [i for i, x in enumerate(us) if x.size >= min_samples]
+        if keep:
+            sets.append(([us[i] for i in keep], [ys[i] for i in keep]))
+    refs = []
+    for j, (us_, ys_) in enumerate(sets):
+        params["rng"] = int(rng) + 1000 + j
+        refs.append(cls(**params).fit(us_, ys_, u_val, y_val))
+    return refs
+
+
+def _check_fraction(owner: str, name: str, v: object) -> float:
+    ok = isinstance(v, int | float) and not isinstance(v, bool) and 0 < v < 1
+    check_param(owner, name, ok, "a fraction in (0, 1)", v)
+    return float(v)  # type: ignore[arg-type]
+
+
+class ToleranceThreshold(DecisionRule):
+    """Residual-energy threshold from a model of the healthy residual (see module docs).
+
+    Parameters
+    ----------
+    false_alarm_rate : float
+        Wanted fraction of healthy windows called faulty (default 0.01).
+    confidence : float
+        Confidence of the upper bound on the residual variance, and of the empirical
+        order statistic when enough held-out windows exist (default 0.95).
+
+    Attributes
+    ----------
+    threshold_ : float
+        Residual energy above which a window is faulty.
+    method_ : str
+        'model' (residual process and reference fits) or 'empirical' (order statistic).
+    details_ : dict
+        What the threshold was derived from (see :meth:`to_dict`).
+    """
+
+    kind = "tolerance"
+
+    def __init__(self, false_alarm_rate: float = 0.01, *, confidence: float = 0.95) -> None:
+        self.false_alarm_rate = false_alarm_rate
+        self.confidence = confidence
+        self.fitted_threshold_: float | None = None
+        self.method_: str | None = None
+        self.details_: dict[str, Any] = {}
+
+    def _check_params(self) -> None:
+        _check_fraction("ToleranceThreshold", "false_alarm_rate", self.false_alarm_rate)
+        _check_fraction("ToleranceThreshold", "confidence", self.confidence)
+
+    def fit_residuals(
+        self,
+        residuals: Sequence[ArrayLike],
+        *,
+        window: int = DEFAULT_WINDOW,
+        disagreements: Sequence[ArrayLike] | None = None,
+    ) -> ToleranceThreshold:
+        """Calibrate from held-out healthy residuals.
+
+        Parameters
+        ----------
+        residuals : sequence of array_like
+            Free-run residual (fraction of stroke) of each held-out healthy segment.
+        window : int
+            Samples per window, as detection will use.
+        disagreements : sequence of array_like, optional
+            For each reference fit, its free-run prediction minus the model's on a
+            surrogate input (fraction of stroke); the model-error part ``d``.
+
+        Returns
+        -------
+        ToleranceThreshold
+            ``self``, calibrated.
+        """
+        self._check_params()
+        alpha, conf = float(self.false_alarm_rate), float(self.confidence)
+        w = int(window)
+        check_param("ToleranceThreshold", "window", w >= 2, "an integer >= 2", window)
+        segs = [np.asarray(r, dtype=np.float64).ravel() for r in residuals]
+        proc = ResidualProcess(segs, w, conf)
+        sep = [s[: s.size // w * w].reshape(-1, w) for s in segs if s.size >= w]
+        energies = np.concatenate([(b**2).sum(axis=1) for b in sep]) if sep else np.zeros(0)
+        need = min_calibration_windows(alpha, conf)
+        details: dict[str, Any] = {
+            "held_out_samples": proc.n,
+            "held_out_windows": int(energies.size),
+            "residual_mean": proc.mean,
+            "residual_variance": proc.variance,
+            "residual_variance_ucb": proc.variance_ucb,
+            "effective_samples": proc.n_eff,
+            "references": 0 if disagreements is None else len(disagreements),
+        }
+        lag = np.arange(w)
+        cov = proc.variance_ucb * proc.acf[np.abs(lag[:, None] - lag[None, :])]
+        if disagreements:
+            blocks = []
+            for dis in disagreements:
+                d = np.asarray(dis, dtype=np.float64).ravel()
+                d = d[w : d.size // w * w]  # the first window is the start transient
+                if d.size < w:
+                    raise ParameterError(f"each disagreement record needs at least {2 * w} samples")
+                blocks.append(d.reshape(-1, w) + proc.mean)
+            per_ref = [quadratic_form_quantile(1.0 - alpha, cov, b) for b in blocks]
+            model_thr = quadratic_form_quantile(1.0 - alpha, cov, np.concatenate(blocks))
+            details["reference_thresholds"] = [float(q) for q in per_ref]
+        else:
+            model_thr = quadratic_form_quantile(1.0 - alpha, cov, np.full((1, w), proc.mean))
+        details["model_threshold"] = model_thr
+        if energies.size >= need:
+            emp = conformal_threshold(energies, alpha, conf)
+            details["empirical_threshold"] = emp.threshold
+            self.fitted_threshold_, self.method_ = emp.threshold, "empirical"
+        else:
+            self.fitted_threshold_, self.method_ = model_thr, "model"
+        self.details_ = details
+        return self
+
+    @property
+    def threshold_(self) -> float:
+        self._require_fitted("fitted_threshold_")
+        assert self.fitted_threshold_ is not None
+        return self.fitted_threshold_
+
+    def score(self, energies: WindowEnergies | ArrayLike) -> NDArray[np.float64]:
+        """The residual energy of each window."""
+        return np.asarray(as_features(energies).residual, dtype=np.float64)
+
+    def to_dict(self) -> dict[str, Any]:
+        self._require_fitted("fitted_threshold_")
+        return {
+            "rule": self.kind,
+            "statistic": "residual",
+            "method": self.method_,
+            "threshold": self.threshold_,
+            "false_alarm_rate": float(self.false_alarm_rate),
+            "confidence": float(self.confidence),
+            "calibration_windows": self.details_.get("held_out_windows"),
+            **{k: v for k, v in self.details_.items() if k != "held_out_windows"},
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ToleranceThreshold:
+        """Rebuild a calibrated rule from :meth:`to_dict`."""
+        try:
+            rule = cls(float(d["false_alarm_rate"]), confidence=float(d["confidence"]))
+            rule._check_params()
+            thr = float(d["threshold"])
+            method = str(d["method"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"the tolerance rule description is incomplete ({exc})") from exc
+        if not (math.isfinite(thr) and thr > 0) or method not in ("model", "empirical"):
+            raise ModelFileError(
+                f"the tolerance rule has threshold {thr!r} and method {method!r}; expected a "
+                "positive finite threshold and 'model' or 'empirical'"
+            )
+        rule.fitted_threshold_, rule.method_ = thr, method
+        keep = ("rule", "statistic", "method", "threshold", "false_alarm_rate", "confidence")
+        rule.details_ = {k: v for k, v in d.items() if k not in keep}
+        rule.details_["held_out_windows"] = d.get("calibration_windows")
+        return rule
+
+
+def _segments(u: ArrayLike, segments: Sequence[tuple[int, int]] | None) -> list[tuple[int, int]]:
+    n = np.asarray(u).shape[-1]
+    return [(0, n)] if segments is None else [(int(a), int(b)) for a, b in segments]
+
+
+def calibrate_tolerance_rule(
+    predictor: Predictor,
+    u: ArrayLike,
+    y: ArrayLike,
+    *,
+    false_alarm_rate: float = 0.01,
+    confidence: float = 0.95,
+    window: int = DEFAULT_WINDOW,
+    segments: Sequence[tuple[int, int]] | None = None,
+    references: Sequence[Predictor] = (),
+    surrogate_from: Sequence[ArrayLike] | None = None,
+    surrogate_samples: int = SURROGATE_SAMPLES,
+    rng: np.random.Generator | int | None = 0,
+) -> ToleranceThreshold:
+    """Calibrate :class:`ToleranceThreshold` on a held-out healthy record.
+
+    Parameters
+    ----------
+    predictor : Predictor
+        The trained model of the healthy valve.
+    u, y : array_like of shape (n_samples,)
+        Held-out healthy record (normalised input, measured position), not trained on.
+    false_alarm_rate, confidence : float
+        See :class:`ToleranceThreshold`.
+    window : int
+        Samples per window, as detection will use (default 160).
+    segments : sequence of (start, stop), optional
+        Contiguous pieces of the held-out record; the predictor runs free on each.
+    references : sequence of Predictor
+        Reference fits (see :func:`fit_references`); none: the residual process alone.
+    surrogate_from : sequence of array_like, optional
+        Recorded inputs the surrogate inputs imitate (default: the held-out input); pass
+        the training and held-out inputs together.
+    surrogate_samples : int
+        Surrogate samples per reference fit (default 64000, 400 windows).
+    rng : numpy.random.Generator, int or None
+        Random source of the surrogate inputs (default 0: one answer per record).
+
+    Returns
+    -------
+    ToleranceThreshold
+    """
+    ua = np.asarray(u, dtype=np.float64)
+    ya = np.asarray(y, dtype=np.float64)
+    segs = [(a, b) for a, b in _segments(ua, segments) if b - a > 2]
+    res = [residual(predictor, ua[a:b], ya[a:b])[0] for a, b in segs]
+    disagreements = None
+    if references:
+        src = surrogate_from if surrogate_from is not None else [ua[a:b] for a, b in segs]
+        g = np.random.default_rng(rng)
+        y0 = float(ya[segs[0][0]]) if segs else 0.5
+        disagreements = []
+        for ref in references:
+            us = surrogate_input(src, int(surrogate_samples), g)
+            yinit = np.full(us.size, y0)
+            disagreements.append(free_run(ref, us, yinit) - free_run(predictor, us, yinit))
+    rule = ToleranceThreshold(false_alarm_rate, confidence=confidence)
+    rule.fit_residuals(res, window=window, disagreements=disagreements)
+    logger.info(
+        "tolerance threshold %.4g (%s) from %d held-out samples and %d reference fits",
+        rule.threshold_,
+        rule.method_,
+        rule.details_["held_out_samples"],
+        len(references),
+    )
+    return rule
