@@ -36,15 +36,15 @@ The tolerance threshold
 
 Given ``d`` for a window, ``E_r = |d + e|^2`` is a (non-central) quadratic form of a
 Gaussian vector with covariance ``Sigma = sigma2_ucb * R`` (``R`` the Toeplitz matrix of
-the autocorrelation); its mean is ``tr Sigma + |d|^2`` and its variance
-``2 tr Sigma^2 + 4 d' Sigma d``. Each window's distribution is approximated by the gamma
-distribution with these two moments (Satterthwaite-Welch; exact for white noise and
-``d = 0``: ``sigma^2 chi^2_n``). The threshold is the ``1 - alpha`` quantile of the
-mixture of these distributions over the surrogate windows of all reference fits: the
-model's error on new data is taken to be like one of theirs, not knowing which. (On a
-development set of 16 simulated training records, neither the median over references
-nor references of one kind alone kept every record's rate at most 2 %; the mixture
-over both kinds did; see ``docs/detection.md``.)
+the autocorrelation); its mean is ``tr Sigma + |d|^2``, its variance
+``2 tr Sigma^2 + 4 d' Sigma d``. Each window's distribution is approximated by the
+distribution with these two moments and the third cumulant (a shifted gamma, Pearson
+type III; exact for white noise and ``d = 0``: ``sigma^2 chi^2_n``). The threshold is
+the ``1 - alpha`` quantile of the mixture of these distributions over the surrogate
+windows of all reference fits: the model's error on new data is taken to be like one of
+theirs, not knowing which. (On a development set of 16 simulated training records,
+neither the median over references nor references of one kind alone kept every
+record's rate at most 2 %; the mixture over both kinds did; see ``docs/detection.md``.)
 
 When the held-out data hold enough separate windows (at least
 ``min_calibration_windows(alpha, confidence)``, 299 at 1 % and 95 %), the empirical
@@ -150,16 +150,24 @@ def quadratic_form_quantile(
     prob : float
         Probability level, e.g. 0.99.
     covariance : array_like of shape (n, n)
-        Covariance of the Gaussian part over one window.
+        Covariance ``S`` of the Gaussian part over one window.
     means : array_like of shape (n_windows, n), optional
         The deterministic part ``d`` of each window, equally likely (default: zero).
 
     Returns
     -------
     float
-        ``t`` with ``mean_w P(|d_w + e|^2 <= t) = prob``, each window's distribution the
-        gamma distribution of its mean ``tr S + |d|^2`` and variance
-        ``2 tr S^2 + 4 d' S d`` (exact for ``S = s2 I``, ``d = 0``: ``s2 chi^2_n``).
+        ``t`` with ``mean_w P(|d_w + e|^2 <= t) = prob``.
+
+    Notes
+    -----
+    Each window's ``|d + e|^2`` has the cumulants ``k1 = tr S + |d|^2``,
+    ``k2 = 2 tr S^2 + 4 d'Sd`` and ``k3 = 8 tr S^3 + 24 d'S^2 d``; its distribution is
+    approximated by the shifted gamma distribution with these three cumulants (Pearson
+    type III): shape ``4 k2^3 / k3^2``, scale ``k3 / (2 k2)``, shift
+    ``k1 - 2 k2^2 / k3``. It is exact for ``S = s2 I`` and ``d = 0`` (``s2 chi^2_n``) and
+    within about 1 % of the 0.99 quantile for AR(1) residuals up to a lag-1 correlation
+    of 0.97 (the two-moment Satterthwaite approximation is 7 % low there).
 
     Examples
     --------
@@ -171,19 +179,25 @@ def quadratic_form_quantile(
     s = np.asarray(covariance, dtype=np.float64)
     n = s.shape[0]
     d = np.zeros((1, n)) if means is None else np.asarray(means, dtype=np.float64)
-    tr1, tr2 = float(np.trace(s)), float(np.sum(s * s))
-    mean = tr1 + np.einsum("wi,wi->w", d, d)
-    var = 2.0 * tr2 + 4.0 * np.einsum("wi,ij,wj->w", d, s, d)
-    shape, scale = mean**2 / var, var / mean
+    s2 = s @ s
+    tr1, tr2, tr3 = float(np.trace(s)), float(np.trace(s2)), float(np.sum(s2 * s))
+    sd = d @ s
+    k1 = tr1 + np.einsum("wi,wi->w", d, d)
+    k2 = 2.0 * tr2 + 4.0 * np.einsum("wi,wi->w", d, sd)
+    k3 = 8.0 * tr3 + 24.0 * np.einsum("wi,wi->w", sd, sd)
+    if not np.all(k2 > 0):
+        raise ParameterError("The covariance of the residual must not be zero.")
+    shape, scale = 4.0 * k2**3 / k3**2, k3 / (2.0 * k2)
+    shift = k1 - shape * scale
 
     def excess(t: float) -> float:
-        return float(np.mean(stats.gamma.cdf(t, shape, scale=scale))) - prob
+        return float(np.mean(stats.gamma.cdf(t - shift, shape, scale=scale))) - prob
 
-    lo = float(np.min(stats.gamma.ppf(prob, shape, scale=scale)))
-    hi = float(np.max(stats.gamma.ppf(prob, shape, scale=scale)))
-    if hi <= lo * (1 + 1e-12):
+    each = shift + stats.gamma.ppf(prob, shape, scale=scale)
+    lo, hi = float(np.min(each)), float(np.max(each))
+    if hi - lo <= 1e-12 * abs(hi):
         return hi
-    return float(optimize.brentq(excess, lo, hi, xtol=1e-12 * hi, rtol=1e-10))
+    return float(optimize.brentq(excess, lo, hi, xtol=1e-14 * abs(hi), rtol=1e-12))
 
 
 def _piecewise_constant(u: NDArray[np.float64]) -> bool:
