@@ -190,6 +190,20 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     restart = args.restart or cal_restart
     far = stored.get("false_alarm_rate")
     n = stored.get("calibration_windows")
+    if stored.get("rule") == "tolerance" and far is not None:
+        how = (
+            f"the order statistic of {n} held-out windows"
+            if stored.get("method") == "empirical"
+            else f"a model of {stored.get('held_out_samples')} held-out samples and "
+            f"{stored.get('references')} reference fits"
+        )
+        return (
+            rule,
+            cal_window,
+            restart,
+            f"tolerance: residual energy above {rule.threshold_:.4g}, for "
+            f"{100 * float(far):g} % false alarms on fresh healthy data, from {how}",
+        )
     text = (
         f"one-class: residual energy above {rule.threshold_:.4g}, calibrated to "
         f"{100 * float(far):g} % false alarms on {n} healthy windows"
