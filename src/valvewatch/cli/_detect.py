@@ -22,6 +22,7 @@ from ..detection import (
     detect,
     detector_config,
     fit_references,
+    min_calibration_windows,
     rule_from_config,
     rule_from_dict,
 )
@@ -336,6 +337,9 @@ def _calibrate_tolerance(args: argparse.Namespace, model: Any, validation: Any, 
     vsegs = [(a, b) for a, b in validation.segments if b - a > 2]
     refs: list[Any] = []
     src = [validation.u[a:b] for a, b in vsegs]
+    separate = sum((b - a) // window for a, b in vsegs)
+    if separate >= min_calibration_windows(rate, 0.95):
+        n_ref = 0  # the order statistic of the held-out windows is used; no model needed
     if n_ref and train is not None:
         yt = train.require_output()
         tsegs = [(a, b) for a, b in train.segments if b - a > 2]
