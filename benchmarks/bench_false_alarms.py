@@ -11,9 +11,13 @@ Prints one JSON object.
   (``simulate --samples 32000 --noise-std 0.002 --seed FRESH``: 200 windows of 160 samples).
   Each row: the threshold and how it was calibrated, the faulty windows and their fraction.
   With ``--faults`` each row also has the fraction of windows flagged on the same fresh
-  input with a fault present from the start (friction 5 -> 6 % and 5 -> 10 %, input offsets
-  -1, -2, -5 and -8 kPa): the detection power the threshold leaves. The faulty positions are
-  clipped to 0..1 (at a travel stop the noise would leave the range ``detect`` accepts).
+  input with a fault present from the start (friction 5 -> 5.5 %, 6 % and 10 %, input
+  offsets -0.5, -1, -2, -5 and -8 kPa): the detection power the threshold leaves. The
+  faulty positions are clipped to 0..1 (at a travel stop the noise would leave the range
+  that ``detect`` accepts).
+  ``oracle_detection_pct`` is the same with the threshold that flags exactly 1 % of the
+  fresh healthy record (its 99th percentile, known only in hindsight): the power that a
+  rule of exactly 1 % false alarms could have for that network.
 * ``damadics``: the DAMADICS hour (``--damadics``, the MATLAB file of the DABLib example),
   trained on the first 30 minutes with the default flags and with the worked example's orders
   (``--na 1 --nb 4 --nk 0``), detected on the last 30 minutes (11 healthy windows).
@@ -35,6 +39,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from valvewatch.cli import main
@@ -88,8 +93,10 @@ def clip_position(path: Path) -> None:
 
 
 def detect_summary(model: Path, data: Path, *opts: str) -> dict[str, Any]:
-    s = json.loads(run("detect", str(model), str(data), "--json", *opts))["summary"]
-    return {"windows": s["windows"], "faulty": s["faulty"]}
+    d = json.loads(run("detect", str(model), str(data), "--json", *opts))
+    s = d["summary"]
+    energies = [w["energy_residual"] for w in d["windows"]]
+    return {"windows": s["windows"], "faulty": s["faulty"], "energies": energies}
 
 
 def detector_of(model: Path) -> dict[str, Any]:
@@ -130,10 +137,17 @@ def readme_flow(
                 "train_s": round(train_s, 2),
             }
             if faults:
-                row["detection_pct"] = {}
+                # the oracle: the threshold that flags exactly 1 % of this fresh healthy
+                # record (known only in hindsight), for the power a 1 % rule could have
+                e_h = np.sort(res["energies"])
+                oracle = float(e_h[int(np.ceil(0.99 * e_h.size)) - 1])
+                row["oracle_threshold"] = oracle
+                row["detection_pct"], row["oracle_detection_pct"] = {}, {}
                 for name, path in faulty.items():
                     r = detect_summary(model, path)
                     row["detection_pct"][name] = round(100 * r["faulty"] / r["windows"], 2)
+                    e = np.asarray(r["energies"])
+                    row["oracle_detection_pct"][name] = round(100 * float(np.mean(e > oracle)), 2)
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
     pcts = [r["false_alarm_pct"] for r in rows]
@@ -153,6 +167,13 @@ def readme_flow(
         out["detection_pct_min"] = {
             name: min(r["detection_pct"][name] for r in rows) for name in FAULTS
         }
+        out["oracle_detection_pct_median"] = {
+            name: statistics.median(r["oracle_detection_pct"][name] for r in rows)
+            for name in FAULTS
+        }
+        out["oracle_detection_pct_min"] = {
+            name: min(r["oracle_detection_pct"][name] for r in rows) for name in FAULTS
+        }
     return out
 
 
@@ -166,6 +187,7 @@ def damadics(path: Path, train_opts: list[str]) -> dict[str, Any]:
             run("train", str(path), "--end", "1800", "--out", str(model), *DAMADICS_OPTS, *flags,
                 *train_opts)  # fmt: skip
             res = detect_summary(model, path, "--start", "1800", *DAMADICS_OPTS)
+            res.pop("energies")
             out[name] = {**detector_of(model), **res}
     return out
 
