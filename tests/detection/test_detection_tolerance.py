@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal, stats
 
 from valvewatch._errors import ModelFileError, ParameterError
@@ -238,3 +240,29 @@ def test_reference_fits_and_default_train_rule_on_the_paper_valve():
     faults = [FaultSpec("pressure_offset", -2.0)]
     yf = np.clip(simulate(uf, faults=faults, noise_std=0.002, rng=g), 0, 1)
     assert detect(model, uf, yf, rule).faulty.mean() > 0.95
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(
+    phi=st.floats(0.0, 0.9),
+    scale=st.floats(1e-3, 1e3),
+    mu=st.floats(-0.5, 0.5),
+    p=st.floats(0.5, 0.999),
+)
+def test_quantile_scales_with_the_residual_and_grows_with_the_level(phi, scale, mu, p):
+    cov = toeplitz_ar1(phi, 40)
+    d = np.full((2, 40), mu)
+    d[1] *= 2.0
+    q = quadratic_form_quantile(p, cov, d)
+    # residual c (d + e): energy c^2 |d + e|^2
+    assert quadratic_form_quantile(p, scale**2 * cov, scale * d) == pytest.approx(
+        scale**2 * q, rel=1e-6
+    )
+    assert quadratic_form_quantile(min(p + 0.0005, 0.9999), cov, d) >= q
+    assert q >= quadratic_form_quantile(p, cov, d[:1]) - 1e-12  # a larger mean, a larger tail
+
+
+def test_a_smaller_false_alarm_rate_gives_a_higher_threshold():
+    r = ar1(1500, 0.4, np.random.default_rng(11), sigma=0.003)
+    t = [ToleranceThreshold(a).fit_residuals([r]).threshold_ for a in (0.1, 0.05, 0.01, 0.001)]
+    assert t == sorted(t) and len(set(t)) == 4
