@@ -16,6 +16,7 @@ from valvewatch.detection import (
     OneClassThreshold,
     SigmoidClassifier,
     StreamingDetector,
+    ToleranceThreshold,
     _base,
     as_features,
     calibrate_for_training,
@@ -264,7 +265,7 @@ def test_min_calibration_windows_known_values_and_errors():
 
 def test_calibrate_for_training_with_a_long_and_a_short_record():
     u, y = _record(6, n=40000)
-    cal = calibrate_for_training(MODEL, u, y, dt=0.1, false_alarm_rate=0.01)
+    cal = calibrate_for_training(MODEL, u, y, dt=0.1, false_alarm_rate=0.01, method="conformal")
     assert cal.rule is not None and cal.reason is None
     assert cal.config["window"] == 160 and cal.config["dt"] == 0.1
     assert cal.config["calibration_samples"] == 40000 and cal.config["calibration_step"] == 10
@@ -272,13 +273,37 @@ def test_calibrate_for_training_with_a_long_and_a_short_record():
     # 40000 samples hold 250 separate windows; 2 / 0.01 = 200 are asked for
     assert cal.independent_windows == 250 and not cal.short_record
     assert cal.recommended_samples == 32000
-    short = calibrate_for_training(MODEL, u[:1000], y[:1000], dt=0.1, false_alarm_rate=0.01)
+    short = calibrate_for_training(
+        MODEL, u[:1000], y[:1000], dt=0.1, false_alarm_rate=0.01, method="conformal"
+    )
     assert short.rule is not None and short.independent_windows == 6 and short.short_record
     # 300 samples give 140 sliding windows at a step of 1; 0.5 % needs 199
-    none = calibrate_for_training(MODEL, u[:300], y[:300], dt=0.1, false_alarm_rate=0.005)
+    none = calibrate_for_training(
+        MODEL, u[:300], y[:300], dt=0.1, false_alarm_rate=0.005, method="conformal"
+    )
     assert none.rule is None and none.config is None
     assert "needs at least 199 healthy windows" in none.reason
     with pytest.raises(ParameterError, match="'false_alarm_rate'"):
         calibrate_for_training(MODEL, u, y, dt=0.1, false_alarm_rate=0)
     with pytest.raises(ParameterError, match="'dt'"):
         calibrate_for_training(MODEL, u, y, dt=0.0)
+    with pytest.raises(ParameterError, match="'method'"):
+        calibrate_for_training(MODEL, u, y, dt=0.1, method="bootstrap")
+    with pytest.raises(ParameterError, match="'references'"):
+        calibrate_for_training(MODEL, u, y, dt=0.1, references=-1)
+
+
+def test_calibrate_for_training_defaults_to_the_tolerance_rule():
+    u, y = _record(6, n=40000)
+    # 250 separate windows at 1 % and 95 % confidence: fewer than the 299 the order
+    # statistic needs, so the residual model sets the threshold (no training data given:
+    # no reference fits).
+    cal = calibrate_for_training(MODEL, u, y, dt=0.1, false_alarm_rate=0.01)
+    assert cal.method == "tolerance" and cal.references == 0
+    assert isinstance(cal.rule, ToleranceThreshold) and cal.rule.method_ == "model"
+    assert cal.config["rule"] == "tolerance" and cal.config["threshold"] == cal.rule.threshold_
+    assert cal.rule.window_ == 160 and cal.rule.predictor_signature_ is not None
+    # enough separate windows: the empirical order statistic, and no references fitted
+    u2, y2 = _record(7, n=160 * 320)
+    long = calibrate_for_training(MODEL, u2, y2, dt=0.1, train=([u], [y]), references=2)
+    assert long.references == 0 and long.rule.method_ == "empirical"

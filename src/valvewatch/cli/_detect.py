@@ -16,7 +16,6 @@ from ..detection import (
     RESTARTS,
     DecisionRule,
     DetectionResult,
-    calibrate_for_training,
     check_rule_fits,
     detect,
     rule_class,
@@ -89,10 +88,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument(
         "--rule",
         choices=rule_kinds(),
-        default="one-class",
+        default=None,
         help="decision rule: the one of this kind stored in the model, or for a rule made "
-        "from a threshold (threshold) the one given by --threshold (default: one-class, the "
-        "threshold stored in the model)",
+        "from a threshold (threshold) the one given by --threshold (default: the rule "
+        "stored in the model by 'train')",
     )
     p.add_argument(
         "--threshold",
@@ -166,21 +165,23 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
         except ParameterError as exc:
             raise ParameterError(f"--rule-file {args.rule_file}: {exc}") from exc
         return rule, window, restart, f"{rule.kind} rule from {args.rule_file}"
-    cls = rule_class(args.rule)
+    stored_kind = stored.get("rule") if isinstance(stored, dict) else None
+    kind = args.rule or stored_kind or "one-class"  # default: the rule stored in the model
+    cls = rule_class(kind) if kind in rule_kinds() else None
     if args.threshold is not None:
-        if not cls.from_threshold_alone:
+        if args.rule is None or cls is None or not cls.from_threshold_alone:
             takes = [k for k in rule_kinds() if rule_class(k).from_threshold_alone]
             raise ParameterError(f"--threshold applies to --rule {' or '.join(takes)} only")
         rule = cls.from_threshold(args.threshold)
-        what = "residual energy" if args.rule == "threshold" else f"{args.rule} score"
+        what = "residual energy" if kind == "threshold" else f"{kind} score"
         return rule, window, restart, f"{what} above {args.threshold:g}"
-    if not isinstance(stored, dict) or stored.get("rule") != args.rule:
-        if cls.from_threshold_alone:
-            what = "a residual energy" if args.rule == "threshold" else "a threshold on its score"
-            raise ParameterError(f"--rule {args.rule} needs --threshold E ({what})")
+    if not isinstance(stored, dict) or stored_kind != kind:
+        if cls is not None and cls.from_threshold_alone:
+            what = "a residual energy" if kind == "threshold" else "a threshold on its score"
+            raise ParameterError(f"--rule {kind} needs --threshold E ({what})")
         raise ModelFileError(
-            f"{args.model}: the model has no calibrated {args.rule} rule; re-run "
-            "'valvewatch train' (it calibrates a one-class rule on held-out healthy data) or "
+            f"{args.model}: the model has no calibrated {kind} rule; re-run "
+            "'valvewatch train' (it calibrates a rule on held-out healthy data) or "
             "use --rule threshold --threshold E"
         )
     try:
@@ -192,12 +193,26 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     except ParameterError as exc:  # another window than calibrated: say it with the options
         cal = int(stored.get("window", DEFAULT_WINDOW))
         raise ParameterError(
-            f"--window {args.window}: the model's {args.rule} threshold was calibrated on "
+            f"--window {args.window}: the model's {kind} threshold was calibrated on "
             f"{cal}-sample windows and holds only for them; use --window {cal}, or --rule "
             "threshold --threshold E for another window"
         ) from exc
     far = stored.get("false_alarm_rate")
     n = stored.get("calibration_windows")
+    if stored.get("rule") == "tolerance" and far is not None:
+        how = (
+            f"the order statistic of {n} held-out windows"
+            if stored.get("method") == "empirical"
+            else f"a model of {stored.get('held_out_samples')} held-out samples and "
+            f"{stored.get('references')} reference fits"
+        )
+        return (
+            rule,
+            cal_window,
+            restart,
+            f"tolerance: residual energy above {rule.threshold_:.4g}, for "
+            f"{100 * float(far):g} % false alarms on fresh healthy data, from {how}",
+        )
     text = (
         f"one-class: residual energy above {rule.threshold_:.4g}, calibrated to "
         f"{100 * float(far):g} % false alarms on {n} healthy windows"
@@ -294,45 +309,3 @@ def run(args: argparse.Namespace) -> int:
         )
         info(args, f"wrote {plot}")
     return 1 if args.fail_on_fault and bool(np.any(res.faulty)) else 0
-
-
-def calibrate_for_train(args: argparse.Namespace, model: Any, validation: Any) -> str:
-    """Calibrate the one-class rule of a freshly trained model on its held-out healthy record.
-
-    Called by ``valvewatch train``: stores the rule in ``model.detector_`` (so that
-    ``detect`` uses it) and returns the lines for the user
-    (:func:`valvewatch.detection.calibrate_for_training` does the work). When the record
-    is too short for the asked false-alarm rate, the model is saved without a rule and the
-    line says why.
-    """
-    cal = calibrate_for_training(
-        model,
-        validation.u,
-        validation.require_output(),
-        dt=float(validation.dt),
-        segments=validation.segments,
-        false_alarm_rate=float(getattr(args, "false_alarm_rate", 0.01)),
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-    )
-    model.detector_ = cal.config
-    if cal.rule is None:
-        return f"detector: not calibrated: {cal.reason}"
-    c = cal.rule.calibration_
-    assert c is not None
-    rate = 100 * cal.false_alarm_rate
-    text = (
-        f"detector: one-class rule, residual energy over {cal.window}-sample windows above "
-        f"{c.threshold:.4g}, calibrated to {rate:g} % false alarms on {c.n} sliding "
-        f"windows of {cal.samples} held-out healthy samples"
-    )
-    if cal.short_record:
-        text += (
-            f"\n  note: the held-out data hold only {cal.independent_windows} separate "
-            f"windows, so the false-alarm rate on fresh data may be well above {rate:g} %; "
-            f"give a longer healthy record with --validation (at least "
-            f"{cal.recommended_samples} samples)"
-        )
-    else:
-        lo, hi = c.far_interval
-        text += f" (rate of this threshold {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability)"
-    return text

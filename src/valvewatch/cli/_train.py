@@ -12,6 +12,7 @@ import numpy as np
 
 from .._errors import ParameterError
 from ..data import Dataset
+from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
 from ..model import NarxPredictor
 from ._common import (
     add_data_options,
@@ -165,6 +166,25 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="false-alarm rate of the one-class detector, calibrated on the held-out "
         "validation windows and stored in the model for 'detect' (default: 0.01)",
     )
+    d.add_argument(
+        "--calibration",
+        choices=("tolerance", "conformal"),
+        default="tolerance",
+        help="tolerance: threshold from a model of the held-out residual and of the model's "
+        "error on new inputs, whose rate holds from a short record; conformal: order "
+        "statistic of sliding held-out windows, which needs hours of healthy data "
+        "(default: tolerance)",
+    )
+    d.add_argument(
+        "--references",
+        type=nonneg_int,
+        default=4,
+        metavar="N",
+        help="with --calibration tolerance: N networks refitted from other random starts "
+        "and, for N >= 2, N on the training data less one of N blocks; their disagreement with the "
+        "model on new inputs estimates its error there (default: 4; 0: the residual "
+        "model alone)",
+    )
     add_data_options(p, output=True)
     p.set_defaults(func=run)
 
@@ -273,14 +293,73 @@ def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
     return "\n".join(lines)
 
 
+def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train: Any) -> str:
+    """Calibrate the detector that 'detect' uses; store it in the model; say what it is.
+
+    :func:`valvewatch.detection.calibrate_for_training` does the work. When the held-out
+    record is too short for the asked rate, the model is saved without a rule and the line
+    says why.
+    """
+    pieces = None
+    if train is not None:
+        yt = train.require_output()
+        keep = [(a, b) for a, b in train.segments if b - a > 2]
+        pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
+    cal = calibrate_for_training(
+        model,
+        validation.u,
+        validation.require_output(),
+        dt=float(validation.dt),
+        segments=validation.segments,
+        false_alarm_rate=float(args.false_alarm_rate),
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        method=args.calibration,
+        train=pieces,
+        references=int(args.references),
+        rng=int(args.seed),
+        progress=lambda line: info(args, line),
+    )
+    model.detector_ = cal.config
+    if cal.rule is None:
+        return f"detector: not calibrated: {cal.reason}"
+    rate = 100 * cal.false_alarm_rate
+    head = f"residual energy over {cal.window}-sample windows above {cal.rule.threshold_:.4g}"
+    if isinstance(cal.rule, ToleranceThreshold):
+        d = cal.rule.details_
+        how = (
+            f"the order statistic of {d['held_out_windows']} held-out windows"
+            if cal.rule.method_ == "empirical"
+            else f"a model of the residual of {d['held_out_samples']} held-out samples "
+            f"(variance bound at {100 * cal.rule.confidence:g} % confidence) and of the model "
+            f"error on new inputs from {cal.references} reference fits"
+        )
+        return (
+            f"detector: tolerance rule, {head}, for {rate:g} % false alarms on fresh "
+            f"healthy data, from {how}"
+        )
+    c = cal.rule.calibration_
+    assert c is not None
+    text = (
+        f"detector: one-class rule, {head}, calibrated to {rate:g} % false alarms on {c.n} "
+        f"sliding windows of {cal.samples} held-out healthy samples"
+    )
+    if cal.short_record:
+        return text + (
+            f"\n  note: the held-out data hold only {cal.independent_windows} separate "
+            f"windows, so the false-alarm rate on fresh data may be well above {rate:g} %; "
+            f"give a longer healthy record with --validation (at least "
+            f"{cal.recommended_samples} samples)"
+        )
+    lo, hi = c.far_interval
+    return text + f" (rate of this threshold {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability)"
+
+
 def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.data, args.validation or ""))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
-    model, _train, _val = fit_from_args(args)
-    from ._detect import calibrate_for_train  # the one-class rule that 'detect' uses
-
-    detector_text = calibrate_for_train(args, model, _val)
+    model, train, val = fit_from_args(args)
+    detector_text = _calibrate(args, model, val, train)
     model.save(out)
     tr = model.fit_result_
     assert tr is not None  # set by fit

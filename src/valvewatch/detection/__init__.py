@@ -16,6 +16,11 @@ Decision rules
     A threshold on the residual energy calibrated on healthy windows only to a chosen
     false-alarm rate with an order-statistic (conformal) guarantee.
 
+:class:`ToleranceThreshold`
+    A residual-energy threshold from a model of the healthy residual and of the model's
+    error on unseen inputs, whose false-alarm rate holds from a short healthy record
+    (the default of ``valvewatch train``).
+
 Every rule registers itself by its ``kind`` (:func:`rule_kinds`, :func:`rule_class`,
 :func:`rule_from_dict`); a new rule is one new module of this package with one
 :class:`DecisionRule` subclass.
@@ -35,6 +40,7 @@ from ._base import (
     rule_kinds,
 )
 from ._calibration import (
+    TRAINING_CALIBRATIONS,
     TrainingCalibration,
     calibrate_for_training,
     calibrate_one_class_rule,
@@ -60,6 +66,8 @@ from ._predictor import (
     same_predictor,
     start_samples,
 )
+from ._references import fit_references, surrogate_input
+from ._residual_process import ResidualProcess, quadratic_form_quantile
 from ._streaming import StreamingDetector, WindowVerdict
 from ._thresholds import (
     STATISTICS,
@@ -69,33 +77,40 @@ from ._thresholds import (
     conformal_threshold,
     min_calibration_windows,
 )
+from ._tolerance import ToleranceThreshold, calibrate_tolerance_rule
 
 __all__ = [
     "DEFAULT_WINDOW",
     "FEATURES",
     "RESTARTS",
     "STATISTICS",
+    "TRAINING_CALIBRATIONS",
     "CommonThreshold",
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
     "OneClassThreshold",
     "Predictor",
+    "ResidualProcess",
     "SigmoidClassifier",
     "StreamingDetector",
+    "ToleranceThreshold",
     "TrainingCalibration",
     "WindowEnergies",
     "WindowVerdict",
     "as_features",
     "calibrate_for_training",
     "calibrate_one_class_rule",
+    "calibrate_tolerance_rule",
     "check_rule_fits",
     "conformal_threshold",
     "detect",
     "detector_config",
+    "fit_references",
     "free_run",
     "min_calibration_windows",
     "predictor_signature",
+    "quadratic_form_quantile",
     "record_energies",
     "residual",
     "rule_class",
@@ -105,6 +120,7 @@ __all__ = [
     "same_predictor",
     "sample_time_warning",
     "start_samples",
+    "surrogate_input",
     "window_bounds",
     "window_energies",
     "windowed_energies",

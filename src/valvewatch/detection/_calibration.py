@@ -21,26 +21,29 @@ The model file keeps the calibrated rule in its ``detector`` field as::
 :func:`~valvewatch.detection.detect` refuse the rule for another model; files written
 before it existed load without it and are not checked.
 
-:func:`calibrate_for_training` is what ``valvewatch train`` does after fitting: calibrate
-on the held-out validation record if it is long enough, and say how far the rate can be
-trusted. :func:`rule_from_config` reads the stored rule back and refuses another window.
+:func:`calibrate_for_training` is what ``valvewatch train`` does after fitting: by default
+it calibrates the :class:`~valvewatch.detection.ToleranceThreshold` (whose rate holds from a
+short record, with reference fits on the training data), or on request the one-class rule
+on the held-out validation record, and says how far the rate can be trusted.
+:func:`rule_from_config` reads the stored rule back and refuses another window.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ModelFileError, ParameterError, check_param
 from ._base import DecisionRule, rule_from_dict
 from ._detector import RESTARTS, windowed_energies
 from ._energies import DEFAULT_WINDOW, window_bounds
 from ._predictor import Predictor
+from ._references import fit_references
 from ._thresholds import (
     STATISTICS,
     OneClassThreshold,
@@ -48,8 +51,10 @@ from ._thresholds import (
     _check_confidence,
     min_calibration_windows,
 )
+from ._tolerance import ToleranceThreshold, calibrate_tolerance_rule
 
 __all__ = [
+    "TRAINING_CALIBRATIONS",
     "TrainingCalibration",
     "calibrate_for_training",
     "calibrate_one_class_rule",
@@ -154,13 +159,18 @@ def calibrate_one_class_rule(
     return rule
 
 
+#: How ``calibrate_for_training`` calibrates: the tolerance rule (default) or the
+#: order statistic of sliding held-out windows.
+TRAINING_CALIBRATIONS: tuple[str, ...] = ("tolerance", "conformal")
+
+
 @dataclass(frozen=True)
 class TrainingCalibration:
-    """The one-class rule calibrated after training, or why there is none.
+    """The rule calibrated after training, or why there is none.
 
     Attributes
     ----------
-    rule : OneClassThreshold or None
+    rule : ToleranceThreshold, OneClassThreshold or None
         The calibrated rule; None when the held-out record was too short.
     config : dict or None
         Its :func:`detector_config` description, for the model's ``detector_`` field.
@@ -172,14 +182,20 @@ class TrainingCalibration:
         Samples per window.
     samples : int
         Samples of the held-out record.
+    method : str
+        ``'tolerance'`` or ``'conformal'`` (:data:`TRAINING_CALIBRATIONS`).
+    references : int
+        Reference networks fitted for the tolerance rule (0 when none were needed).
     """
 
-    rule: OneClassThreshold | None
+    rule: ToleranceThreshold | OneClassThreshold | None
     config: dict[str, Any] | None
     reason: str | None
     false_alarm_rate: float
     window: int
     samples: int
+    method: str = "conformal"
+    references: int = 0
 
     @property
     def independent_windows(self) -> int:
@@ -193,10 +209,59 @@ class TrainingCalibration:
 
     @property
     def short_record(self) -> bool:
-        """True when the record holds fewer than ``2 / false_alarm_rate`` separate windows:
-        overlapping windows then stand in for independent ones and the rate on fresh data
-        may be well above the one asked for."""
+        """True when the record holds fewer than ``2 / false_alarm_rate`` separate windows.
+
+        For the conformal rule, overlapping windows then stand in for independent ones and
+        the rate on fresh data may be well above the one asked for; the tolerance rule is
+        built for such records.
+        """
         return self.independent_windows < 2 / self.false_alarm_rate
+
+
+def _pieces(
+    u: NDArray[np.float64], y: NDArray[np.float64], segments: Sequence[tuple[int, int]]
+) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+    keep = [(a, b) for a, b in segments if b - a > 2]
+    return [u[a:b] for a, b in keep], [y[a:b] for a, b in keep]
+
+
+def _tolerance_for_training(
+    predictor: Predictor,
+    u: NDArray[np.float64],
+    y: NDArray[np.float64],
+    segments: Sequence[tuple[int, int]],
+    train: tuple[Sequence[ArrayLike], Sequence[ArrayLike]] | None,
+    rate: float,
+    window: int,
+    references: int,
+    rng: int,
+    progress: Callable[[str], None] | None,
+) -> tuple[ToleranceThreshold, int]:
+    """The tolerance rule, with reference fits on ``train`` when the record needs them."""
+    uv, yv = _pieces(u, y, segments)
+    separate = sum(x.size // window for x in uv)
+    n_ref = 0 if separate >= min_calibration_windows(rate, 0.95) else int(references)
+    refs: list[Any] = []
+    source: list[Any] = list(uv)
+    if n_ref and train is not None:
+        ut = [np.asarray(x, dtype=np.float64) for x in train[0]]
+        yt = [np.asarray(x, dtype=np.float64) for x in train[1]]
+        if progress is not None:
+            progress(f"fitting {2 * n_ref} reference networks for the detector's threshold")
+        refs = fit_references(predictor, ut, yt, uv, yv, n_references=n_ref, n_folds=n_ref, rng=rng)
+        source = ut + uv
+    rule = calibrate_tolerance_rule(
+        predictor,
+        u,
+        y,
+        false_alarm_rate=rate,
+        window=window,
+        segments=segments,
+        references=refs,
+        surrogate_from=source,
+        rng=rng,
+    )
+    return rule, len(refs)
 
 
 def calibrate_for_training(
@@ -208,8 +273,13 @@ def calibrate_for_training(
     segments: Sequence[tuple[int, int]] | None = None,
     false_alarm_rate: float = 0.01,
     window: int = DEFAULT_WINDOW,
+    method: str = "tolerance",
+    train: tuple[Sequence[ArrayLike], Sequence[ArrayLike]] | None = None,
+    references: int = 4,
+    rng: int = 0,
+    progress: Callable[[str], None] | None = None,
 ) -> TrainingCalibration:
-    """Calibrate the one-class rule of a freshly trained predictor on held-out healthy data.
+    """Calibrate the detector of a freshly trained predictor on held-out healthy data.
 
     What ``valvewatch train`` does after fitting: the held-out record is the validation
     data of the training (used to choose the number of sigmoid units, never to fit the
@@ -230,6 +300,21 @@ def calibrate_for_training(
         Wanted fraction of healthy windows called faulty (default 0.01).
     window : int
         Samples per window (default 160).
+    method : {'tolerance', 'conformal'}
+        ``'tolerance'`` (default): :class:`ToleranceThreshold`, whose rate holds from a
+        short record; ``'conformal'``: the order statistic of sliding held-out windows
+        (:func:`calibrate_one_class_rule`).
+    train : (list of inputs, list of positions), optional
+        The training segments; with ``method='tolerance'`` the reference networks are
+        refitted on them (without them the residual process alone sets the threshold).
+    references : int
+        With ``method='tolerance'``: networks refitted from other random starts, and as
+        many on the training data less one block (default 4, so 8 fits). None are fitted
+        when the held-out record holds enough separate windows for the order statistic.
+    rng : int
+        Seed of the reference fits and surrogate inputs.
+    progress : callable, optional
+        Receives one line before the reference fits.
 
     Returns
     -------
@@ -239,23 +324,39 @@ def calibrate_for_training(
     _check_calibration_args(false_alarm_rate, None, window, None, "residual", "segment", owner)
     ok = isinstance(dt, int | float) and not isinstance(dt, bool) and math.isfinite(dt) and dt > 0
     check_param(owner, "dt", ok, "a positive number of seconds", dt)
-    n = int(np.asarray(u).shape[-1])
+    check_param(
+        owner, "method", method in TRAINING_CALIBRATIONS, f"one of {TRAINING_CALIBRATIONS}", method
+    )
+    ok = isinstance(references, int) and not isinstance(references, bool) and references >= 0
+    check_param(owner, "references", ok, "a non-negative integer", references)
+    ua, ya = np.asarray(u, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    n = int(ua.shape[-1])
+    segs = [(0, n)] if segments is None else [(int(a), int(b)) for a, b in segments]
     rate, w = float(false_alarm_rate), int(window)
+    n_ref = 0
     try:
-        rule = calibrate_one_class_rule(
-            predictor, u, y, false_alarm_rate=rate, window=w, segments=segments
-        )
+        if method == "tolerance":
+            rule: ToleranceThreshold | OneClassThreshold
+            rule, n_ref = _tolerance_for_training(
+                predictor, ua, ya, segs, train, rate, w, references, int(rng), progress
+            )
+            step = None
+        else:
+            rule = calibrate_one_class_rule(
+                predictor, ua, ya, false_alarm_rate=rate, window=w, segments=segs
+            )
+            step = rule.calibration_step_
     except ParameterError as exc:
-        return TrainingCalibration(None, None, str(exc), rate, w, n)
+        return TrainingCalibration(None, None, str(exc), rate, w, n, method)
     config = detector_config(
         rule,
         window=w,
         restart="segment",
-        calibration_step=rule.calibration_step_,
+        calibration_step=step,
         dt=float(dt),
         calibration_samples=n,
     )
-    return TrainingCalibration(rule, config, None, rate, w, n)
+    return TrainingCalibration(rule, config, None, rate, w, n, method, n_ref)
 
 
 def detector_config(
