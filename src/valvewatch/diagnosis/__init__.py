@@ -1,0 +1,55 @@
+"""Diagnosis: which fault, and how big, from the paper's valve model.
+
+:func:`identify_valve` identifies the healthy valve's physical parameters (friction,
+stroke time, time constant, input offset) from a record; :func:`diagnose` fits every
+fault hypothesis of :data:`HYPOTHESES` to a faulty stretch, starting from those healthy
+parameters, and ranks them by an information criterion; :func:`diagnose_record` and
+:func:`diagnose_detection` do the same over the windows a detector flagged.
+:func:`diagnosis_trials` measures isolation and size estimation on simulated faults.
+"""
+
+from ._diagnose import (
+    Diagnosis,
+    Hypothesis,
+    diagnose,
+    diagnose_detection,
+    diagnose_record,
+    merge_windows,
+)
+from ._forward import Candidate, Segment, predict_segments
+from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
+from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._trials import (
+    DiagnosisTrials,
+    TrialCase,
+    TrialValve,
+    default_valves,
+    diagnosis_trials,
+    issue_cases,
+)
+
+__all__ = [
+    "HYPOTHESES",
+    "PHYSICAL_FIT_VERSION",
+    "Candidate",
+    "Diagnosis",
+    "DiagnosisTrials",
+    "Hypothesis",
+    "HypothesisKind",
+    "PhysicalFit",
+    "Segment",
+    "TrialCase",
+    "TrialValve",
+    "default_valves",
+    "diagnose",
+    "diagnose_detection",
+    "diagnose_record",
+    "diagnosis_trials",
+    "effective_samples",
+    "hypothesis_kind",
+    "hypothesis_kinds",
+    "identify_valve",
+    "issue_cases",
+    "merge_windows",
+    "predict_segments",
+]

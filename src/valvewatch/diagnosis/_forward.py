@@ -1,0 +1,136 @@
+"""The measured position predicted by the paper's valve with offsets, sensor bias and gain.
+
+Everything here is a thin layer over :func:`valvewatch.valve.simulate`: a hypothesis
+changes the :class:`~valvewatch.valve.ValveParams` (``dataclasses.replace``), shifts the
+input by an offset, and maps the true stem position to the measured one through a
+position transmitter with a bias and a gain::
+
+    y_measured = gain * simulate(u + offset, params, y0=y_true_start) + bias
+
+The model's only state is the stem position, so a segment taken from the middle of a
+record needs nothing but its start position. That is estimated, not taken from one noisy
+sample: a first simulation starts from ``clip((y[0] - bias) / gain, 0, 1)``; if the
+simulated stem stays at rest for the first ``k > 1`` samples (friction holds it), the
+start becomes the mean of the measured positions over those ``k`` samples (mapped through
+bias and gain), the least-squares estimate of a position at rest, and the segment is
+simulated again. With a large friction a stem can stay at rest for hundreds of samples,
+and one sample's noise would otherwise persist as an offset over all of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._errors import ParameterError
+from ..valve import ValveParams, simulate
+
+__all__ = ["Candidate", "Segment", "check_record", "predict_segments"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One fully specified valve and transmitter.
+
+    Attributes
+    ----------
+    params : ValveParams
+        Stroke time, time constant and friction of the valve.
+    offset : float
+        Input offset added to the normalised input, fraction of the input span.
+    bias : float
+        Position-sensor bias, fraction of stroke.
+    gain : float
+        Position-sensor gain (1: exact).
+    """
+
+    params: ValveParams
+    offset: float = 0.0
+    bias: float = 0.0
+    gain: float = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """A contiguous stretch of a record: normalised input and measured position."""
+
+    u: Array
+    y: Array
+
+    @property
+    def n(self) -> int:
+        return int(self.u.size)
+
+
+def check_record(u: object, y: object, dt: object, *, min_samples: int) -> tuple[Array, Array]:
+    """Validate a pair of signals and the sample time; return them as float arrays."""
+    if not (isinstance(dt, int | float) and not isinstance(dt, bool) and np.isfinite(dt)):
+        raise ParameterError(
+            f"The 'dt' parameter must be a positive number of seconds. Got {dt!r}."
+        )
+    if dt <= 0:
+        raise ParameterError(
+            f"The 'dt' parameter must be a positive number of seconds. Got {dt!r}."
+        )
+    ua = np.asarray(u, dtype=np.float64)
+    ya = np.asarray(y, dtype=np.float64)
+    if ua.ndim != 1 or ya.shape != ua.shape:
+        raise ParameterError(
+            f"The 'u' and 'y' arguments must be 1-D of one length. Got {ua.shape} and {ya.shape}."
+        )
+    if ua.size < min_samples:
+        raise ParameterError(
+            f"The 'u' and 'y' arguments must have at least {min_samples} samples. Got {ua.size}."
+        )
+    for name, a in (("u", ua), ("y", ya)):
+        if not np.all(np.isfinite(a)):
+            bad = int(np.argmax(~np.isfinite(a)))
+            raise ParameterError(
+                f"The '{name}' argument contains NaN or infinite values (first at sample {bad})."
+            )
+    return ua, ya
+
+
+def predict_segments(
+    segments: Sequence[Segment], candidates: Sequence[Candidate], dt: float
+) -> list[Array]:
+    """Measured position predicted by each candidate on every segment.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        The stretches of record to predict, each started from its first measured sample.
+    candidates : sequence of Candidate
+        Valves to simulate; all are simulated in one batched call per segment.
+    dt : float
+        Sample time, s.
+
+    Returns
+    -------
+    list of ndarray of shape (n_candidates, n_samples_of_segment)
+        One array per segment.
+    """
+    nc = len(candidates)
+    params = [c.params for c in candidates]
+    off = np.array([c.offset for c in candidates])[:, None]
+    bias = np.array([c.bias for c in candidates])
+    gain = np.array([c.gain for c in candidates])
+    out = []
+    for seg in segments:
+        y0 = np.clip((seg.y[0] - bias) / gain, 0.0, 1.0)
+        ub = np.broadcast_to(seg.u, (nc, seg.n)) + off
+        yt = simulate(ub, params, dt=dt, y0=y0)
+        moved = yt != yt[:, :1]
+        k = np.where(moved.any(axis=1), np.argmax(moved, axis=1), seg.n)
+        rest = k > 1
+        if np.any(rest):
+            mean = np.cumsum(seg.y)[k - 1] / k
+            y0 = np.where(rest, np.clip((mean - bias) / gain, 0.0, 1.0), y0)
+            yt = simulate(ub, params, dt=dt, y0=y0)
+        out.append(gain[:, None] * yt + bias[:, None])
+    return out

@@ -1,0 +1,366 @@
+"""Isolation and size estimation measured on simulated faults (the issue's trial list).
+
+:func:`diagnosis_trials` runs, for every valve and every trial, a fresh healthy record
+(identified with :func:`identify_valve`) and then one fresh faulty record per fault case,
+diagnosed with :func:`diagnose`. The faults are injected around
+:func:`valvewatch.valve.simulate` (changed :class:`~valvewatch.valve.ValveParams`, an
+input offset, a position-sensor bias or gain), the measurement noise is added last.
+Each faulty record runs ``warmup`` samples with the fault before the ``segment`` samples
+that are diagnosed, so the stem is already in its faulty operation (a flagged run after
+the onset).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .._errors import ParameterError
+from .._rng import RngLike, as_generator
+from ..excitation import band_limited_uniform
+from ..valve import ValveParams, simulate
+from ._diagnose import diagnose
+from ._identify import identify_valve
+
+__all__ = [
+    "DiagnosisTrials",
+    "TrialCase",
+    "TrialValve",
+    "default_valves",
+    "diagnosis_trials",
+    "issue_cases",
+]
+
+
+@dataclass(frozen=True)
+class TrialValve:
+    """A simulated valve of the trials: its parameters and measurement noise."""
+
+    name: str
+    params: ValveParams
+    noise_std: float
+
+
+@dataclass(frozen=True)
+class TrialCase:
+    """One fault at one size, as a change of the healthy valve.
+
+    Attributes
+    ----------
+    label : str
+        Row name in the tables (``'friction 5 -> 10 %'``).
+    kind : str
+        The hypothesis kind that is correct for it (``'healthy'`` for no fault).
+    size : float or None
+        True size in the hypothesis's unit (see :data:`HYPOTHESES`).
+    params : ValveParams
+        The faulty valve.
+    offset_kpa, bias, gain : float
+        Input offset (kPa), position-sensor bias (fraction of stroke) and gain.
+    issue : bool
+        True for the cases of the issue's list (the headline rates).
+    """
+
+    label: str
+    kind: str
+    size: float | None
+    params: ValveParams
+    offset_kpa: float = 0.0
+    bias: float = 0.0
+    gain: float = 1.0
+    issue: bool = True
+
+
+def default_valves() -> tuple[TrialValve, ...]:
+    """The paper's valve and four others (other Ts, Tc, F and noise)."""
+    return (
+        TrialValve("paper", ValveParams(), 0.002),
+        TrialValve("fast", ValveParams(1.0, 0.3, 0.02), 0.001),
+        TrialValve("slow-sticky", ValveParams(6.0, 1.5, 0.15), 0.003),
+        TrialValve("noisy", ValveParams(4.0, 2.0, 0.10), 0.005),
+        TrialValve("low-friction", ValveParams(3.0, 0.5, 0.01), 0.002),
+    )
+
+
+def issue_cases(valve: ValveParams) -> tuple[TrialCase, ...]:
+    """The issue's fault list scaled to ``valve``, plus the other hypotheses and no fault.
+
+    Friction doubles and rises by half (the paper's 5 -> 10 % and 5 -> 7.5 %), input
+    offsets of -8, -5, -2.5 and +5 kPa, the stroke time rises by half (2 -> 3 s), a
+    position-sensor bias of +2 % of stroke; beyond the issue's list (``issue=False``):
+    the time constant rises by half, a sensor gain of 0.95, and no fault.
+    """
+    f, ts, tc = valve.friction, valve.stroke_time_s, valve.time_constant_s
+    r = replace
+    cases = [
+        TrialCase(
+            f"friction {100 * f:g} -> {200 * f:g} %", "friction", 200 * f, r(valve, friction=2 * f)
+        ),
+        TrialCase(
+            f"friction {100 * f:g} -> {150 * f:g} %",
+            "friction",
+            150 * f,
+            r(valve, friction=1.5 * f),
+        ),
+    ]
+    for kpa in (-8.0, -5.0, -2.5, 5.0):
+        cases.append(TrialCase(f"offset {kpa:+g} kPa", "pressure_offset", kpa, valve, kpa))
+    cases += [
+        TrialCase(
+            f"stroke time {ts:g} -> {1.5 * ts:g} s",
+            "stroke_time",
+            1.5 * ts,
+            r(valve, stroke_time_s=1.5 * ts),
+        ),
+        TrialCase("sensor bias +2 %", "sensor_bias", 2.0, valve, bias=0.02),
+        TrialCase(
+            f"time constant {tc:g} -> {1.5 * tc:g} s",
+            "time_constant",
+            1.5 * tc,
+            r(valve, time_constant_s=1.5 * tc),
+            issue=False,
+        ),
+        TrialCase("sensor gain 0.95", "sensor_gain", 0.95, valve, gain=0.95, issue=False),
+        TrialCase("no fault", "healthy", None, valve, issue=False),
+    ]
+    return tuple(cases)
+
+
+def _record(
+    case: TrialCase, noise: float, n: int, warmup: int, dt: float, g: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    u = band_limited_uniform(n + warmup, rng=g)
+    off = case.offset_kpa / case.params.input_span_kpa
+    y = simulate(u + off, case.params, dt=dt)
+    y = case.gain * y + case.bias + g.normal(0.0, noise, size=y.size)
+    return u[warmup:], y[warmup:]
+
+
+@dataclass(frozen=True)
+class TrialRow:
+    """One diagnosed trial."""
+
+    valve: str
+    case: str
+    kind: str
+    issue: bool
+    trial: int
+    best: str
+    group: tuple[str, ...]
+    unknown: bool
+    size_true: float | None
+    size_estimate: float | None
+    interval: tuple[float, float] | None
+    residual_ratio: float
+    seconds: float
+
+
+def _quantiles(x: Sequence[float]) -> dict[str, float | None]:
+    if not x:
+        return {"median": None, "p90": None}
+    a = np.asarray(x, dtype=np.float64)
+    return {"median": float(np.median(a)), "p90": float(np.quantile(a, 0.9))}
+
+
+@dataclass(frozen=True, eq=False)
+class DiagnosisTrials:
+    """All trials of :func:`diagnosis_trials` and the tables computed from them.
+
+    Attributes
+    ----------
+    rows : tuple of TrialRow
+        One per diagnosed record.
+    valves : tuple of TrialValve
+    settings : dict
+        Trials, segment and training lengths, sample time, seed.
+    healthy_fits : tuple of dict
+        ``{"valve", "trial", "fit"}``: every healthy identification (``PhysicalFit.to_dict``).
+    """
+
+    rows: tuple[TrialRow, ...]
+    valves: tuple[TrialValve, ...]
+    settings: dict[str, Any]
+    healthy_fits: tuple[dict[str, Any], ...] = field(repr=False)
+
+    def _select(self, valve: str | None) -> list[TrialRow]:
+        return [r for r in self.rows if valve is None or r.valve == valve]
+
+    def confusion(self, valve: str | None = None) -> dict[str, dict[str, int]]:
+        """Counts ``{true case: {diagnosed kind or 'unknown': n}}``."""
+        out: dict[str, dict[str, int]] = {}
+        for r in self._select(valve):
+            key = "unknown" if r.unknown else r.best
+            out.setdefault(r.case, {})
+            out[r.case][key] = out[r.case].get(key, 0) + 1
+        return out
+
+    def table(self, valve: str | None = None) -> list[dict[str, Any]]:
+        """Per case: isolation rates and the size-estimation error of the true kind.
+
+        ``isolated``: the correct kind ranked first and not "unknown";
+        ``isolated_in_group``: the correct kind in the best's group of indistinguishable
+        hypotheses (see :attr:`Diagnosis.group`) and not "unknown"; ``error``: median and
+        90th percentile of ``|estimate - truth|`` in the fault's unit, from the correct
+        kind's hypothesis whatever its rank; ``covered``: fraction of its 95 % intervals
+        that hold the truth.
+        """
+        rows = self._select(valve)
+        out = []
+        for case in dict.fromkeys(r.case for r in rows):
+            rs = [r for r in rows if r.case == case]
+            ok = [r.best == r.kind and not r.unknown for r in rs]
+            okg = [r.kind in r.group and not r.unknown for r in rs]
+            err = [
+                abs(r.size_estimate - r.size_true)
+                for r in rs
+                if r.size_estimate is not None and r.size_true is not None
+            ]
+            cov = [
+                r.interval[0] <= r.size_true <= r.interval[1]
+                for r in rs
+                if r.interval is not None and r.size_true is not None
+            ]
+            out.append(
+                {
+                    "valve": valve if valve is not None else "all",
+                    "case": case,
+                    "kind": rs[0].kind,
+                    "issue": rs[0].issue,
+                    "trials": len(rs),
+                    "isolated": float(np.mean(ok)),
+                    "isolated_in_group": float(np.mean(okg)),
+                    "unknown": float(np.mean([r.unknown for r in rs])),
+                    "error": _quantiles(err),
+                    "covered": float(np.mean(cov)) if cov else None,
+                    "unit": _UNITS.get(rs[0].kind),
+                }
+            )
+        return out
+
+    def headline(self, valve: str | None = None) -> dict[str, Any]:
+        """Rates over the faulty trials of the issue's list."""
+        rs = [r for r in self._select(valve) if r.issue and r.kind != "healthy"]
+        return {
+            "faulty_trials": len(rs),
+            "isolated": float(np.mean([r.best == r.kind and not r.unknown for r in rs])),
+            "isolated_in_group": float(np.mean([r.kind in r.group and not r.unknown for r in rs])),
+            "seconds_median": float(np.median([r.seconds for r in rs])),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """Settings, valves, and per valve the headline, the table and the confusion."""
+        per_valve: dict[str, Any] = {}
+        for v in self.valves:
+            per_valve[v.name] = {
+                "valve": dict(asdict(v.params), noise_std=v.noise_std),
+                "headline": self.headline(v.name),
+                "table": self.table(v.name),
+                "confusion": self.confusion(v.name),
+            }
+        return {"settings": self.settings, "all": self.headline(), "valves": per_valve}
+
+
+_UNITS = {
+    "friction": "% of stroke",
+    "pressure_offset": "kPa",
+    "stroke_time": "s",
+    "time_constant": "s",
+    "sensor_bias": "% of stroke",
+    "sensor_gain": "ratio",
+}
+
+
+def diagnosis_trials(
+    valves: Sequence[TrialValve] | None = None,
+    *,
+    trials: int = 10,
+    segment: int = 800,
+    train: int = 3000,
+    warmup: int = 100,
+    dt: float = 0.1,
+    rng: RngLike = 0,
+) -> DiagnosisTrials:
+    """Diagnose fresh simulated records of every fault case of every valve.
+
+    Parameters
+    ----------
+    valves : sequence of TrialValve, optional
+        Valves to test (default :func:`default_valves`: the paper's and four others).
+    trials : int
+        Trials per valve; each identifies the valve on a fresh healthy record and then
+        diagnoses one fresh record of every case of :func:`issue_cases`.
+    segment : int
+        Samples diagnosed per faulty record (800: five 160-sample windows).
+    train : int
+        Samples of each healthy identification record.
+    warmup : int
+        Samples of faulty operation dropped before the diagnosed segment.
+    dt : float
+        Sample time, s.
+    rng : numpy.random.Generator, int or None
+        Source of every input and noise sequence (an integer seed is recorded).
+
+    Returns
+    -------
+    DiagnosisTrials
+    """
+    for name, value, low in (
+        ("trials", trials, 1),
+        ("segment", segment, 20),
+        ("train", train, 200),
+    ):
+        if not (isinstance(value, int) and not isinstance(value, bool) and value >= low):
+            raise ParameterError(
+                f"The '{name}' parameter must be an integer >= {low}. Got {value!r} instead."
+            )
+    if not (isinstance(warmup, int) and warmup >= 0):
+        raise ParameterError(f"The 'warmup' parameter must be an integer >= 0. Got {warmup!r}.")
+    vs = tuple(default_valves() if valves is None else valves)
+    g = as_generator(rng)
+    rows = []
+    fits = []
+    for v in vs:
+        cases = issue_cases(v.params)
+        for i in range(trials):
+            u = band_limited_uniform(train, rng=g)
+            y = simulate(u, v.params, dt=dt, noise_std=v.noise_std, rng=g)
+            healthy = identify_valve(
+                u, y, dt, input_range_kpa=(v.params.input_low_kpa, v.params.input_high_kpa), rng=g
+            )
+            fits.append({"valve": v.name, "trial": i, "fit": healthy.to_dict()})
+            for c in cases:
+                us, ys = _record(c, v.noise_std, segment, warmup, dt, g)
+                t0 = time.perf_counter()
+                d = diagnose(us, ys, dt, healthy)
+                sec = time.perf_counter() - t0
+                h = d.hypothesis(c.kind)
+                rows.append(
+                    TrialRow(
+                        valve=v.name,
+                        case=c.label,
+                        kind=c.kind,
+                        issue=c.issue,
+                        trial=i,
+                        best=d.best.fault,
+                        group=d.group,
+                        unknown=d.unknown,
+                        size_true=c.size,
+                        size_estimate=h.size,
+                        interval=h.interval,
+                        residual_ratio=d.residual_ratio,
+                        seconds=sec,
+                    )
+                )
+    settings = {
+        "trials": trials,
+        "segment": segment,
+        "train": train,
+        "warmup": warmup,
+        "dt": dt,
+        "seed": rng if isinstance(rng, int) else None,
+    }
+    return DiagnosisTrials(tuple(rows), vs, settings, tuple(fits))
