@@ -24,7 +24,7 @@ from .._rng import RngLike, as_generator
 from ..excitation import band_limited_uniform
 from ..valve import ValveParams, simulate
 from ._diagnose import diagnose
-from ._identify import identify_valve
+from ._identify import PhysicalFit, identify_valve
 
 __all__ = [
     "DiagnosisTrials",
@@ -251,12 +251,63 @@ class DiagnosisTrials:
             "seconds_median": float(np.median([r.seconds for r in rs])),
         }
 
+    def identification(self, valve: str) -> dict[str, Any]:
+        """Errors and 95 % interval coverage of the healthy identifications of one valve.
+
+        Friction error in % of stroke, stroke time and time constant errors in % of the
+        true value, offset error in kPa (the true offset is 0); median and 90th
+        percentile of the absolute error over the trials.
+        """
+        v = next((x for x in self.valves if x.name == valve), None)
+        if v is None:
+            raise ParameterError(
+                f"The 'valve' parameter must be one of {[x.name for x in self.valves]}. "
+                f"Got {valve!r} instead."
+            )
+        fits = [PhysicalFit.from_dict(f["fit"]) for f in self.healthy_fits if f["valve"] == valve]
+        p = v.params
+        specs = (
+            (
+                "friction",
+                "% of stroke",
+                p.friction,
+                lambda f: f.friction,
+                lambda f: f.friction_interval,
+                100.0,
+            ),
+            (
+                "stroke_time",
+                "% of value",
+                p.stroke_time_s,
+                lambda f: f.stroke_time_s,
+                lambda f: f.stroke_time_interval_s,
+                100.0 / p.stroke_time_s,
+            ),
+            (
+                "time_constant",
+                "% of value",
+                p.time_constant_s,
+                lambda f: f.time_constant_s,
+                lambda f: f.time_constant_interval_s,
+                100.0 / p.time_constant_s,
+            ),
+            ("offset", "kPa", 0.0, lambda f: f.offset_kpa, lambda f: f.offset_interval_kpa, 1.0),
+        )
+        out: dict[str, Any] = {"fits": len(fits)}
+        for name, unit, true, est, itv, scale in specs:
+            err = [abs(est(f) - true) * scale for f in fits]
+            cov = [itv(f)[0] <= true <= itv(f)[1] for f in fits]
+            out[name] = {"unit": unit, **_quantiles(err), "covered": float(np.mean(cov))}
+        out["seconds_median"] = self.settings.get("identify_seconds_median", {}).get(valve)
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         """Settings, valves, and per valve the headline, the table and the confusion."""
         per_valve: dict[str, Any] = {}
         for v in self.valves:
             per_valve[v.name] = {
                 "valve": dict(asdict(v.params), noise_std=v.noise_std),
+                "identification": self.identification(v.name),
                 "headline": self.headline(v.name),
                 "table": self.table(v.name),
                 "confusion": self.confusion(v.name),
@@ -323,14 +374,18 @@ def diagnosis_trials(
     g = as_generator(rng)
     rows = []
     fits = []
+    id_seconds: dict[str, float] = {}
     for v in vs:
+        secs = []
         cases = issue_cases(v.params)
         for i in range(trials):
             u = band_limited_uniform(train, rng=g)
             y = simulate(u, v.params, dt=dt, noise_std=v.noise_std, rng=g)
+            t0 = time.perf_counter()
             healthy = identify_valve(
                 u, y, dt, input_range_kpa=(v.params.input_low_kpa, v.params.input_high_kpa), rng=g
             )
+            secs.append(time.perf_counter() - t0)
             fits.append({"valve": v.name, "trial": i, "fit": healthy.to_dict()})
             for c in cases:
                 us, ys = _record(c, v.noise_std, segment, warmup, dt, g)
@@ -355,6 +410,7 @@ def diagnosis_trials(
                         seconds=sec,
                     )
                 )
+        id_seconds[v.name] = float(np.median(secs))
     settings = {
         "trials": trials,
         "segment": segment,
@@ -362,5 +418,6 @@ def diagnosis_trials(
         "warmup": warmup,
         "dt": dt,
         "seed": rng if isinstance(rng, int) else None,
+        "identify_seconds_median": id_seconds,
     }
     return DiagnosisTrials(tuple(rows), vs, settings, tuple(fits))

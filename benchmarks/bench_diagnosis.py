@@ -1,0 +1,90 @@
+"""Diagnosis of the paper's valve and four others: timing and the trial tables; one JSON object.
+
+Usage: python benchmarks/bench_diagnosis.py [--trials 20] [--seed 0] [--segment 800]
+                                            [--repeats 7]
+
+Timing (``timing``): the median over ``--repeats`` runs of
+
+* ``identify_s``: :func:`valvewatch.diagnosis.identify_valve` on a 3000-sample healthy
+  record of the paper's valve (noise 0.002);
+* ``diagnose_window_s``: :func:`valvewatch.diagnosis.diagnose` of one flagged
+  160-sample window (friction 5 -> 10 %);
+* ``diagnose_run_s``: the same for a run of five flagged windows (800 samples).
+
+Trials (``trials``): :func:`valvewatch.diagnosis.diagnosis_trials` with ``--trials``
+trials per valve of every case of :func:`valvewatch.diagnosis.issue_cases`, each on a
+fresh ``--segment``-sample record, the healthy valve identified on a fresh 3000-sample
+record per trial. ``trials_one_window`` repeats it on single 160-sample windows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from valvewatch.diagnosis import diagnose, diagnosis_trials, identify_valve
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.valve import ValveParams, simulate
+
+
+def _median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def timing(repeats: int, seed: int) -> dict[str, float]:
+    g = np.random.default_rng(seed)
+    u = band_limited_uniform(3000, rng=g)
+    y = simulate(u, dt=0.1, noise_std=0.002, rng=g)
+    healthy = identify_valve(u, y, 0.1, rng=g)  # also compiles and warms the simulator
+    uf = band_limited_uniform(900, rng=g)
+    yf = simulate(uf, replace(ValveParams(), friction=0.10), dt=0.1, noise_std=0.002, rng=g)
+    uf, yf = uf[100:], yf[100:]
+    diagnose(uf[:160], yf[:160], 0.1, healthy)
+    return {
+        "identify_s": _median_time(lambda: identify_valve(u, y, 0.1, rng=0), repeats),
+        "diagnose_window_s": _median_time(
+            lambda: diagnose(uf[:160], yf[:160], 0.1, healthy), repeats
+        ),
+        "diagnose_run_s": _median_time(lambda: diagnose(uf, yf, 0.1, healthy), repeats),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--segment", type=int, default=800)
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    out = {
+        "command": "python benchmarks/bench_diagnosis.py "
+        f"--trials {args.trials} --seed {args.seed} --segment {args.segment} "
+        f"--repeats {args.repeats}",
+        "machine": {"python": platform.python_version(), "cpus": os.cpu_count()},
+        "timing": timing(args.repeats, args.seed),
+        "trials": diagnosis_trials(
+            trials=args.trials, segment=args.segment, rng=args.seed
+        ).to_dict(),
+        "trials_one_window": diagnosis_trials(
+            trials=args.trials, segment=160, rng=args.seed + 1
+        ).to_dict(),
+    }
+    out["wall_s"] = time.perf_counter() - t0
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    main()
