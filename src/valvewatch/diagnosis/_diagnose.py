@@ -48,7 +48,7 @@ from scipy.optimize import least_squares
 from scipy.stats import f as f_dist
 
 from .._errors import ParameterError
-from ._forward import Segment, check_record, predict_segments
+from ._forward import Candidate, Segment, check_record, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind
 from ._identify import DIFF_STEP, Z95, PhysicalFit, check_input_range, effective_samples
 
@@ -97,6 +97,9 @@ class Hypothesis:
     prediction : ndarray of shape (n_samples,)
         The fitted model's measured position over the diagnosed samples (segments
         concatenated).
+    onset : int or None
+        Sample at which the fitted fault starts (in the record given; with
+        ``onset=False``, None: the fault acts throughout).
     """
 
     fault: str
@@ -110,6 +113,7 @@ class Hypothesis:
     value: float
     sentence: str
     prediction: Array = field(repr=False)
+    onset: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """``{"fault", "score", "probability", "size", "unit", "interval", "baseline"}``."""
@@ -121,6 +125,7 @@ class Hypothesis:
             "unit": self.unit,
             "interval": None if self.interval is None else list(self.interval),
             "baseline": self.baseline,
+            "onset": self.onset,
         }
 
 
@@ -234,24 +239,100 @@ class Diagnosis:
         return text
 
 
+def _predict_all(
+    segs: Sequence[Segment],
+    before: Candidate,
+    before_pred: Array,
+    cands: Sequence[Candidate],
+    onset: int,
+    dt: float,
+) -> list[Array]:
+    """Predictions per segment; the fault starts at ``onset`` of the first segment."""
+    if onset <= 0:
+        return predict_segments(segs, cands, dt)
+    first = predict_with_onset(segs[0], before, cands, onset, dt, before_prediction=before_pred)
+    return [first, *predict_segments(segs[1:], cands, dt)]
+
+
+def _onsets(seg: Segment, before_pred: Array, healthy: PhysicalFit) -> list[int]:
+    """Candidate onsets of a fault in a segment (see the module notes)."""
+    r2 = (seg.y - before_pred) ** 2
+    sig = healthy.residual_rms
+    a = np.sqrt(r2)
+    run = np.convolve(a, np.ones(5) / 5, mode="full")[4 : 4 + a.size]  # mean of a[k:k+5]
+    hit = np.flatnonzero((a > 4 * sig) & (run > 3 * sig))
+    out = {0}
+    if hit.size:
+        k = int(hit[0])
+        out |= {max(k - j, 0) for j in (0, 1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200)}
+    # variance change point of the healthy residual: small faults never cross 4 sigma
+    n = r2.size
+    if n >= 40:
+        c = np.cumsum(r2)
+        ks = np.arange(10, n - 10)
+        left = c[ks - 1] / ks
+        right = (c[-1] - c[ks - 1]) / (n - ks)
+        eps = 1e-3 * sig**2
+        cost = ks * np.log(left + eps) + (n - ks) * np.log(right + eps)
+        kc = int(ks[np.argmin(cost)])
+        if right[kc - 10] > left[kc - 10]:
+            out |= {max(kc - j, 0) for j in (0, 3, 8, 15, 30, 60)}
+    return sorted(out)
+
+
+def _parabola_min(rss: Array) -> float:
+    """Minimum of a parabola through the smallest value of an evenly spaced grid and its
+    neighbours: the RSS between grid points, so that onsets compare at their best sizes."""
+    i = int(np.argmin(rss))
+    if i == 0 or i == rss.size - 1:
+        return float(rss[i])
+    a, b, c = float(rss[i - 1]), float(rss[i]), float(rss[i + 1])
+    curv = a - 2 * b + c
+    if curv <= 0:
+        return b
+    return max(b - (c - a) ** 2 / (8 * curv), 0.0)
+
+
 def _fit_one(
     kind: HypothesisKind,
     healthy: PhysicalFit,
     segs: Sequence[Segment],
     y_all: Array,
     dt: float,
-) -> tuple[float, Array, float]:
-    """Fit one hypothesis; return ``(x, residual, se_x)``."""
+    onsets: Sequence[int],
+    before_pred: Array,
+) -> tuple[float, Array, float, int]:
+    """Fit one hypothesis; return ``(x, residual, se_x, onset)``."""
+    before = healthy.candidate()
     if kind.n_params == 0:
-        pred = np.concatenate(
-            [p[0] for p in predict_segments(segs, [kind.candidate(healthy, 0.0)], dt)]
-        )
-        return math.nan, pred - y_all, math.nan
+        pred = np.concatenate([p[0] for p in predict_segments(segs, [before], dt)])
+        return math.nan, pred - y_all, math.nan, 0
     lo, hi = kind.bounds(healthy)
     grid = np.clip(kind.grid(healthy), lo, hi)
-    preds = predict_segments(segs, [kind.candidate(healthy, float(x)) for x in grid], dt)
-    rss = sum(np.sum((p - s.y) ** 2, axis=1) for p, s in zip(preds, segs, strict=True))
-    i = int(np.argmin(rss))
+    cands = [kind.candidate(healthy, float(x)) for x in grid]
+
+    def grid_rss(k0: int, idx: slice) -> Array:
+        preds = _predict_all(segs, before, before_pred, cands[idx], k0, dt)
+        return np.asarray(
+            sum(np.sum((p - s.y) ** 2, axis=1) for p, s in zip(preds, segs, strict=True))
+        )
+
+    # the size fitted as if the fault acted throughout is close to the true size: it
+    # picks the onset among sizes near it, then all sizes are searched at that onset
+    rss0 = grid_rss(0, slice(None))
+    best = (float(rss0.min()), int(np.argmin(rss0)), 0)
+    if len(onsets) > 1:
+        j0, j1 = max(best[1] - 3, 0), min(best[1] + 4, grid.size)
+        best = (_parabola_min(grid_rss(0, slice(j0, j1))), best[1], 0)
+        for k0 in onsets[1:]:
+            rss = grid_rss(k0, slice(j0, j1))
+            m = _parabola_min(rss)
+            if m < best[0]:
+                best = (m, j0 + int(np.argmin(rss)), k0)
+        if best[2] > 0:
+            rss = grid_rss(best[2], slice(None))
+            best = (float(rss.min()), int(np.argmin(rss)), best[2])
+    _, i, onset = best
     a = float(grid[max(i - 1, 0)])
     b = float(grid[min(i + 1, grid.size - 1)])
     if a == b:
@@ -259,7 +340,8 @@ def _fit_one(
 
     def fun(x: Array) -> Array:
         c = kind.candidate(healthy, float(x[0]))
-        return np.concatenate([p[0] for p in predict_segments(segs, [c], dt)]) - y_all
+        preds = _predict_all(segs, before, before_pred, [c], onset, dt)
+        return np.concatenate([p[0] for p in preds]) - y_all
 
     x0 = min(max(float(grid[i]), a + 1e-12), b - 1e-12)
     res = least_squares(fun, np.array([x0]), bounds=([a], [b]), diff_step=DIFF_STEP, max_nfev=60)
@@ -268,7 +350,7 @@ def _fit_one(
     jtj = float(np.sum(np.asarray(res.jac, dtype=np.float64) ** 2))
     s2 = float(r @ r) / max(n - 1, 1)
     se = math.sqrt(s2 / jtj * n / effective_samples(r)) if jtj > 0 else math.inf
-    return float(res.x[0]), r, se
+    return float(res.x[0]), r, se, onset
 
 
 def _diagnose_segments(
@@ -278,19 +360,24 @@ def _diagnose_segments(
     healthy: PhysicalFit,
     alpha: float,
     min_ratio: float,
+    onset: bool,
+    offset: int,
 ) -> Diagnosis:
     y_all = np.concatenate([s.y for s in segs])
     n = int(y_all.size)
-    fits = [(k, *_fit_one(k, healthy, segs, y_all, dt)) for k in HYPOTHESES]
-    rss = np.array([float(r @ r) for _, _, r, _ in fits])
+    before_pred = predict_segments(segs[:1], [healthy.candidate()], dt)[0][0]
+    onsets = _onsets(segs[0], before_pred, healthy) if onset else [0]
+    fits = [(k, *_fit_one(k, healthy, segs, y_all, dt, onsets, before_pred)) for k in HYPOTHESES]
+    rss = np.array([float(r @ r) for _, _, r, _, _ in fits])
     rss = np.maximum(rss, 1e-300)
     ibest = int(np.argmin(rss))
     n_eff = effective_samples(fits[ibest][2])
-    bic = n_eff * np.log(rss / n) + np.array([k.n_params for k, *_ in fits]) * math.log(n_eff)
+    n_par = np.array([k.n_params + (onset and k.n_params > 0) for k, *_ in fits])
+    bic = n_eff * np.log(rss / n) + n_par * math.log(n_eff)
     w = np.exp(-(bic - bic.min()) / 2)
     prob = w / w.sum()
     hyps = []
-    for (k, x, r, se), score, p in zip(fits, bic, prob, strict=True):
+    for (k, x, r, se, k0), score, p in zip(fits, bic, prob, strict=True):
         if k.n_params == 0:
             size, interval = None, None
         else:
@@ -312,6 +399,7 @@ def _diagnose_segments(
                 value=x,
                 sentence=k.sentence(healthy, size if size is not None else math.nan),
                 prediction=r + y_all,
+                onset=(offset + k0) if onset and k.n_params > 0 else None,
             )
         )
     hyps.sort(key=lambda h: h.score)
@@ -367,6 +455,7 @@ def diagnose(
     input_range_kpa: tuple[float, float] | None = None,
     alpha: float = 1e-3,
     min_ratio: float = 1.25,
+    onset: bool = False,
 ) -> Diagnosis:
     """Fit every fault hypothesis to one faulty stretch and rank them.
 
@@ -387,6 +476,11 @@ def diagnose(
         Level of the "unknown fault" test (see the module notes).
     min_ratio : float
         Smallest residual energy ratio to the healthy level called "unknown fault".
+    onset : bool
+        False (default): every fault acts from the first sample. True: the stretch may
+        begin healthy; each fault's onset is fitted too (see the module notes), which
+        separates faults that are equivalent once present (an input offset and a
+        position-sensor bias) by what happens at the onset.
 
     Returns
     -------
@@ -402,7 +496,9 @@ def diagnose(
     ua, ya = check_record(u, y, dt, min_samples=MIN_SEGMENT)
     h = _check_healthy(healthy, input_range_kpa)
     a, m = _check_test(alpha, min_ratio)
-    return _diagnose_segments([Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m)
+    return _diagnose_segments(
+        [Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m, bool(onset), 0
+    )
 
 
 def merge_windows(
@@ -447,6 +543,7 @@ def diagnose_record(
     input_range_kpa: tuple[float, float] | None = None,
     alpha: float = 1e-3,
     min_ratio: float = 1.25,
+    context: int = 0,
 ) -> Diagnosis | None:
     """Diagnose the flagged windows of a whole record as one fault.
 
@@ -466,6 +563,11 @@ def diagnose_record(
         :class:`~valvewatch.detection.DetectionResult`).
     input_range_kpa, alpha, min_ratio
         As in :func:`diagnose`.
+    context : int
+        Samples before the first run added to it (clipped at the record's start). With
+        ``context > 0`` the fault's onset is fitted (``diagnose(..., onset=True)``) in
+        the first run, which then usually holds the onset: the window where a fault
+        begins is often flagged only once the fault has grown or the valve has moved.
 
     Returns
     -------
@@ -475,9 +577,15 @@ def diagnose_record(
     ua, ya = check_record(u, y, dt, min_samples=1)
     h = _check_healthy(healthy, input_range_kpa)
     a, m = _check_test(alpha, min_ratio)
+    if not (isinstance(context, int) and not isinstance(context, bool) and context >= 0):
+        raise ParameterError(
+            f"The 'context' parameter must be a non-negative integer. Got {context!r} instead."
+        )
     runs = merge_windows(windows, ua.size)
     if not runs:
         return None
+    if context:
+        runs = merge_windows([(max(runs[0][0] - context, 0), runs[0][1]), *runs[1:]], ua.size)
     short = [r for r in runs if r[1] - r[0] < MIN_SEGMENT]
     runs = tuple(r for r in runs if r[1] - r[0] >= MIN_SEGMENT)
     if short:
@@ -487,7 +595,7 @@ def diagnose_record(
             f"Every flagged run is shorter than {MIN_SEGMENT} samples; nothing to diagnose."
         )
     segs = [Segment(ua[s:e], ya[s:e]) for s, e in runs]
-    return _diagnose_segments(segs, runs, float(dt), h, a, m)
+    return _diagnose_segments(segs, runs, float(dt), h, a, m, context > 0, runs[0][0])
 
 
 def diagnose_detection(

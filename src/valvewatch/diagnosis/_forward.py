@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from .._errors import ParameterError
 from ..valve import ValveParams, simulate
 
-__all__ = ["Candidate", "Segment", "check_record", "predict_segments"]
+__all__ = ["Candidate", "Segment", "check_record", "predict_segments", "predict_with_onset"]
 
 Array = NDArray[np.float64]
 
@@ -133,4 +133,46 @@ def predict_segments(
             y0 = np.where(rest, np.clip((mean - bias) / gain, 0.0, 1.0), y0)
             yt = simulate(ub, params, dt=dt, y0=y0)
         out.append(gain[:, None] * yt + bias[:, None])
+    return out
+
+
+def predict_with_onset(
+    segment: Segment,
+    before: Candidate,
+    candidates: Sequence[Candidate],
+    onset: int,
+    dt: float,
+    *,
+    before_prediction: Array | None = None,
+) -> Array:
+    """Measured position when the valve is ``before`` until sample ``onset``, then a candidate.
+
+    The healthy valve ``before`` runs from the segment's start (estimated as in
+    :func:`predict_segments`) to sample ``onset``; each candidate continues from the true
+    stem position reached there. Its changed parameters act on the steps from sample
+    ``onset`` on, its sensor bias and gain on the measured samples from ``onset`` on.
+    ``before_prediction``, the prediction of ``before`` over the whole segment, may be
+    given to save simulating it again.
+
+    Returns
+    -------
+    ndarray of shape (n_candidates, n_samples)
+    """
+    if onset <= 0:
+        return predict_segments([segment], candidates, dt)[0]
+    k0 = min(int(onset), segment.n - 1)
+    if before_prediction is None:
+        before_prediction = predict_segments([segment], [before], dt)[0][0]
+    prefix = before_prediction[: k0 + 1]
+    y_true = float(np.clip((prefix[-1] - before.bias) / before.gain, 0.0, 1.0))
+    nc = len(candidates)
+    params = [c.params for c in candidates]
+    off = np.array([c.offset for c in candidates])[:, None]
+    bias = np.array([c.bias for c in candidates])[:, None]
+    gain = np.array([c.gain for c in candidates])[:, None]
+    ub = np.broadcast_to(segment.u[k0:], (nc, segment.n - k0)) + off
+    yt = simulate(ub, params, dt=dt, y0=np.full(nc, y_true))
+    out = np.empty((nc, segment.n))
+    out[:, :k0] = prefix[:k0]
+    out[:, k0:] = gain * yt + bias
     return out

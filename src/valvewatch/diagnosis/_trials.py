@@ -131,12 +131,29 @@ def issue_cases(valve: ValveParams) -> tuple[TrialCase, ...]:
 
 
 def _record(
-    case: TrialCase, noise: float, n: int, warmup: int, dt: float, g: np.random.Generator
+    case: TrialCase,
+    healthy: ValveParams,
+    noise: float,
+    n: int,
+    warmup: int,
+    dt: float,
+    g: np.random.Generator,
+    onset: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
+    """A record of ``warmup + n`` samples, faulty from sample ``warmup + onset`` on; the
+    last ``n`` samples are returned. Before the onset the valve is ``healthy``; after it,
+    the faulty valve continues from the position reached."""
     u = band_limited_uniform(n + warmup, rng=g)
+    k0 = warmup + onset
     off = case.offset_kpa / case.params.input_span_kpa
-    y = simulate(u + off, case.params, dt=dt)
-    y = case.gain * y + case.bias + g.normal(0.0, noise, size=y.size)
+    y = np.empty(u.size)
+    if k0 > 0:
+        y[: k0 + 1] = simulate(u[: k0 + 1], healthy, dt=dt)
+        y[k0:] = simulate(u[k0:] + off, case.params, dt=dt, y0=y[k0])
+    else:
+        y[:] = simulate(u + off, case.params, dt=dt)
+    y[k0:] = case.gain * y[k0:] + case.bias
+    y += g.normal(0.0, noise, size=y.size)
     return u[warmup:], y[warmup:]
 
 
@@ -157,6 +174,8 @@ class TrialRow:
     interval: tuple[float, float] | None
     residual_ratio: float
     seconds: float
+    onset_true: int | None = None
+    onset_estimate: int | None = None
 
 
 def _quantiles(x: Sequence[float]) -> dict[str, float | None]:
@@ -237,6 +256,13 @@ class DiagnosisTrials:
                     "error": _quantiles(err),
                     "covered": float(np.mean(cov)) if cov else None,
                     "unit": _UNITS.get(rs[0].kind),
+                    "onset_error": _quantiles(
+                        [
+                            abs(r.onset_estimate - r.onset_true)
+                            for r in rs
+                            if r.onset_estimate is not None and r.onset_true is not None
+                        ]
+                    ),
                 }
             )
         return out
@@ -333,6 +359,7 @@ def diagnosis_trials(
     train: int = 3000,
     warmup: int = 100,
     dt: float = 0.1,
+    onset: bool = False,
     rng: RngLike = 0,
 ) -> DiagnosisTrials:
     """Diagnose fresh simulated records of every fault case of every valve.
@@ -352,8 +379,14 @@ def diagnosis_trials(
         Samples of faulty operation dropped before the diagnosed segment.
     dt : float
         Sample time, s.
+    onset : bool
+        False: the fault acts throughout the warm-up and the diagnosed segment (the
+        paper's trials). True: the valve is healthy through the warm-up and the fault
+        begins at a random sample of the segment's first 160 (the flagged run starts
+        with the window in which the fault begins); diagnosed with
+        ``diagnose(..., onset=True)``.
     rng : numpy.random.Generator, int or None
-        Source of every input and noise sequence (an integer seed is recorded).
+        Source of every input, noise sequence and onset (an integer seed is recorded).
 
     Returns
     -------
@@ -388,9 +421,10 @@ def diagnosis_trials(
             secs.append(time.perf_counter() - t0)
             fits.append({"valve": v.name, "trial": i, "fit": healthy.to_dict()})
             for c in cases:
-                us, ys = _record(c, v.noise_std, segment, warmup, dt, g)
+                k0 = int(g.integers(0, min(160, segment // 2))) if onset else 0
+                us, ys = _record(c, v.params, v.noise_std, segment, warmup, dt, g, k0)
                 t0 = time.perf_counter()
-                d = diagnose(us, ys, dt, healthy)
+                d = diagnose(us, ys, dt, healthy, onset=onset)
                 sec = time.perf_counter() - t0
                 h = d.hypothesis(c.kind)
                 rows.append(
@@ -408,6 +442,8 @@ def diagnosis_trials(
                         interval=h.interval,
                         residual_ratio=d.residual_ratio,
                         seconds=sec,
+                        onset_true=k0 if onset and c.kind != "healthy" else None,
+                        onset_estimate=h.onset,
                     )
                 )
         id_seconds[v.name] = float(np.median(secs))
@@ -417,6 +453,7 @@ def diagnosis_trials(
         "train": train,
         "warmup": warmup,
         "dt": dt,
+        "onset": onset,
         "seed": rng if isinstance(rng, int) else None,
         "identify_seconds_median": id_seconds,
     }
