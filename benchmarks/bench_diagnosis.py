@@ -9,12 +9,16 @@ Timing (``timing``): the median over ``--repeats`` runs of
   record of the paper's valve (noise 0.002);
 * ``diagnose_window_s``: :func:`valvewatch.diagnosis.diagnose` of one flagged
   160-sample window (friction 5 -> 10 %);
-* ``diagnose_run_s``: the same for a run of five flagged windows (800 samples).
+* ``diagnose_run_s``: the same for a run of five flagged windows (800 samples);
+* ``diagnose_run_onset_s``: the run of five windows with the onset fitted
+  (``onset=True``).
 
 Trials (``trials``): :func:`valvewatch.diagnosis.diagnosis_trials` with ``--trials``
 trials per valve of every case of :func:`valvewatch.diagnosis.issue_cases`, each on a
 fresh ``--segment``-sample record, the healthy valve identified on a fresh 3000-sample
-record per trial. ``trials_one_window`` repeats it on single 160-sample windows.
+record per trial. ``trials_onset``: the same, but each fault begins at a random sample
+of the segment's first 160 and the onset is fitted (``onset=True``).
+``trials_one_window``: the fault throughout, single 160-sample windows.
 """
 
 from __future__ import annotations
@@ -58,6 +62,9 @@ def timing(repeats: int, seed: int) -> dict[str, float]:
             lambda: diagnose(uf[:160], yf[:160], 0.1, healthy), repeats
         ),
         "diagnose_run_s": _median_time(lambda: diagnose(uf, yf, 0.1, healthy), repeats),
+        "diagnose_run_onset_s": _median_time(
+            lambda: diagnose(uf, yf, 0.1, healthy, onset=True), repeats
+        ),
     }
 
 
@@ -77,6 +84,9 @@ def main() -> None:
         "timing": timing(args.repeats, args.seed),
         "trials": diagnosis_trials(
             trials=args.trials, segment=args.segment, rng=args.seed
+        ).to_dict(),
+        "trials_onset": diagnosis_trials(
+            trials=args.trials, segment=args.segment, onset=True, rng=args.seed + 2
         ).to_dict(),
         "trials_one_window": diagnosis_trials(
             trials=args.trials, segment=160, rng=args.seed + 1

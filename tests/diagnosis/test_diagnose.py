@@ -187,3 +187,46 @@ def test_bad_arguments_are_refused(healthy):
         diagnose(u, y, DT, healthy, min_ratio=0.5)
     with pytest.raises(ParameterError, match="'fault'"):
         diagnose(u, y, DT, healthy).hypothesis("spring")
+
+
+def with_onset(seed, k0, n=800, offset_kpa=0.0, bias=0.0, params=PAPER):
+    """Healthy until sample k0 of the returned stretch (after 100 samples of warm-up)."""
+    g = np.random.default_rng(seed)
+    u = np.clip(band_limited_uniform(n + 100, rng=g, low=0.2, high=0.8), 0, 1)
+    a = 100 + k0
+    y = np.empty(u.size)
+    y[: a + 1] = simulate(u[: a + 1], PAPER, dt=DT)
+    y[a:] = simulate(u[a:] + offset_kpa / 80, params, dt=DT, y0=y[a])
+    y[a:] += bias
+    return u[100:], y[100:] + g.normal(0, NOISE, y.size - 100)
+
+
+@pytest.mark.parametrize(("kind", "fault"), [("pressure_offset", -2.5), ("sensor_bias", 0.025)])
+def test_the_onset_separates_offset_from_sensor_bias(healthy, kind, fault):
+    """Away from the travel limits only the onset can tell an offset from a biased sensor."""
+    args = {"offset_kpa": fault} if kind == "pressure_offset" else {"bias": fault}
+    u, y = with_onset(21, 90, **args)
+    throughout = diagnose(u, y, DT, healthy)
+    assert {"pressure_offset", "sensor_bias"} <= set(throughout.group) or throughout.unknown
+    d = diagnose(u, y, DT, healthy, onset=True)
+    assert not d.unknown
+    assert d.best.fault == kind
+    assert d.group == (kind,)
+    if kind == "sensor_bias":
+        assert abs(d.best.onset - 90) <= 1  # the sensor jumps at once
+        assert abs(d.best.size - 2.5) < 0.2
+    else:
+        assert d.best.onset <= 92  # the stem moves at the first input change after it
+        assert abs(d.best.size + 2.5) < 0.3
+
+
+def test_record_context_finds_the_onset_before_the_flagged_window(healthy):
+    u, y = with_onset(22, 300, n=1000, params=replace(PAPER, friction=0.10))
+    d = diagnose_record(u, y, DT, healthy, [(320, 480), (480, 640)], context=160)
+    assert d.segments == ((160, 640),)
+    assert d.best.fault == "friction"
+    assert abs(d.best.size - 10.0) < 0.5
+    assert 250 <= d.best.onset <= 330  # in record samples
+    assert d.best.to_dict()["onset"] == d.best.onset
+    with pytest.raises(ParameterError, match="'context'"):
+        diagnose_record(u, y, DT, healthy, [(320, 480)], context=-1)

@@ -76,3 +76,18 @@ def test_bad_arguments():
     t = diagnosis_trials([v], trials=1, segment=100, train=400, rng=0)
     with pytest.raises(ParameterError, match="'valve'"):
         t.identification("paper")
+
+
+def test_trials_with_onsets_isolate_offset_and_bias_apart():
+    t = diagnosis_trials(default_valves()[:1], trials=2, segment=600, train=2000, onset=True, rng=4)
+    rows = {r["case"]: r for r in t.table("paper")}
+    assert t.settings["onset"] is True
+    for label in ("offset -2.5 kPa", "sensor bias +2 %"):
+        assert rows[label]["isolated"] == 1.0, rows[label]
+    assert rows["sensor bias +2 %"]["onset_error"]["p90"] <= 2
+    assert t.headline("paper")["isolated"] >= 15 / 16
+    assert all(r.onset_true is None for r in t.rows if r.kind == "healthy")
+
+
+def test_trials_without_onsets_report_no_onset(trials):
+    assert all(r.onset_estimate is None and r.onset_true is None for r in trials.rows)

@@ -24,6 +24,22 @@ RSS (autocorrelated residuals carry less information than ``n`` white samples; a
 probability is at least 1/20 of the best's are reported as indistinguishable from it on
 this record (:attr:`Diagnosis.group`).
 
+Onset
+-----
+Once present, an input offset ``o`` and a position-sensor bias ``b = o`` are the same
+model wherever the stem stays off its travel limits: the valve sees only ``d - y``.
+What tells them apart is the onset: a biased sensor jumps at once, while an offset moves
+the stem with its own dynamics, or not at all until the next input change. With
+``onset=True`` each fault hypothesis has a second parameter, the sample ``k0`` at which it
+begins (the healthy valve runs before it), chosen from candidates found on the healthy
+model's residual: the first sample where it exceeds 4 healthy rms with a 5-sample mean
+above 3, and the variance change point of the squared residual (the ``k`` minimising
+``k ln(mean r^2[:k]) + (n - k) ln(mean r^2[k:])``), each with samples back from it
+(a valve fault shows only at the first motion after its onset), and 0. The size fitted as
+if the fault acted throughout selects the onset (grid cells around it, the RSS between
+cells by a parabola); all sizes are then searched at that onset and refined. The onset
+counts as a parameter in the BIC.
+
 Unknown fault
 -------------
 The best hypothesis's residual energy per sample is compared with the healthy valve's
