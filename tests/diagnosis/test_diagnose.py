@@ -230,3 +230,22 @@ def test_record_context_finds_the_onset_before_the_flagged_window(healthy):
     assert d.best.to_dict()["onset"] == d.best.onset
     with pytest.raises(ParameterError, match="'context'"):
         diagnose_record(u, y, DT, healthy, [(320, 480)], context=-1)
+
+
+def test_runs_are_cut_at_gaps_and_context_stays_in_its_segment(healthy):
+    u, y = faulty(23, n=1200, params=replace(PAPER, friction=0.10))
+    segments = [(0, 500), (500, 1200)]  # a gap in time between samples 499 and 500
+    d = diagnose_record(u, y, DT, healthy, [(320, 640)], segments=segments)
+    assert d.segments == ((320, 500), (500, 640))
+    d = diagnose_record(u, y, DT, healthy, [(560, 720)], segments=segments, context=160)
+    assert d.segments == ((500, 720),)
+    assert diagnose_record(u, y, DT, healthy, [(100, 200)], segments=[(300, 600)]) is None
+    with pytest.raises(ParameterError, match="'segments'"):
+        diagnose_record(u, y, DT, healthy, [(0, 160)], segments=[(0, 500), (400, 900)])
+    result = SimpleNamespace(
+        energies=SimpleNamespace(start=np.array([320, 480]), end=np.array([480, 640])),
+        faulty=np.array([True, True]),
+        segments=((0, 500), (500, 1200)),
+    )
+    d = diagnose_detection(u, y, DT, healthy, result)
+    assert d.segments == ((320, 500), (500, 640))

@@ -16,7 +16,7 @@ from ._diagnose import (
     diagnose_record,
     merge_windows,
 )
-from ._forward import Candidate, Segment, predict_segments
+from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
 from ._trials import (
@@ -52,4 +52,5 @@ __all__ = [
     "issue_cases",
     "merge_windows",
     "predict_segments",
+    "predict_with_onset",
 ]

@@ -549,6 +549,25 @@ def merge_windows(
     return tuple((a, b) for a, b in runs)
 
 
+def _check_segments(
+    segments: Sequence[tuple[int, int]] | None, n: int
+) -> tuple[tuple[int, int], ...]:
+    if segments is None:
+        return ((0, n),)
+    out = []
+    last = 0
+    for seg in segments:
+        a, b = (int(v) for v in seg)
+        if not (last <= a < b <= n):
+            raise ParameterError(
+                f"The 'segments' must be increasing, non-overlapping ranges inside 0..{n}. "
+                f"Got ({a}, {b})."
+            )
+        out.append((a, b))
+        last = b
+    return tuple(out)
+
+
 def diagnose_record(
     u: ArrayLike,
     y: ArrayLike,
@@ -560,10 +579,12 @@ def diagnose_record(
     alpha: float = 1e-3,
     min_ratio: float = 1.25,
     context: int = 0,
+    segments: Sequence[tuple[int, int]] | None = None,
 ) -> Diagnosis | None:
     """Diagnose the flagged windows of a whole record as one fault.
 
-    Overlapping or touching windows are merged into runs; each run is simulated from its
+    Overlapping or touching windows are merged into runs, and runs are cut where a
+    contiguous segment of the record ends (a gap in time); each run is simulated from its
     own first measured sample and the residuals of all runs are pooled.
 
     Parameters
@@ -584,6 +605,10 @@ def diagnose_record(
         ``context > 0`` the fault's onset is fitted (``diagnose(..., onset=True)``) in
         the first run, which then usually holds the onset: the window where a fault
         begins is often flagged only once the fault has grown or the valve has moved.
+        The context never reaches back across the start of the run's segment.
+    segments : sequence of (start, stop), optional
+        Contiguous stretches of the record (default: all of it), as in
+        :func:`valvewatch.detection.detect`; no run is simulated across a gap.
 
     Returns
     -------
@@ -600,8 +625,21 @@ def diagnose_record(
     runs = merge_windows(windows, ua.size)
     if not runs:
         return None
+    segs_ = _check_segments(segments, ua.size)
+    cut = [(max(a, s0), min(b, s1)) for a, b in runs for s0, s1 in segs_ if a < s1 and s0 < b]
+    if not cut:
+        return None
     if context:
-        runs = merge_windows([(max(runs[0][0] - context, 0), runs[0][1]), *runs[1:]], ua.size)
+        s0 = next(s for s, e in segs_ if s <= cut[0][0] < e)
+        cut[0] = (max(cut[0][0] - context, s0), cut[0][1])
+        merged: list[tuple[int, int]] = []
+        for a, b in cut:  # the extended first run may now reach into the next ones
+            if merged and a < merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+            else:
+                merged.append((a, b))
+        cut = merged
+    runs = tuple(cut)
     short = [r for r in runs if r[1] - r[0] < MIN_SEGMENT]
     runs = tuple(r for r in runs if r[1] - r[0] >= MIN_SEGMENT)
     if short:
@@ -624,8 +662,9 @@ def diagnose_detection(
 ) -> Diagnosis | None:
     """Diagnose the windows that a :class:`~valvewatch.detection.DetectionResult` flags.
 
-    ``result.energies.start``/``end`` and ``result.faulty`` select the windows; the other
-    keyword arguments are those of :func:`diagnose_record`. Returns None when no window
+    ``result.energies.start``/``end`` and ``result.faulty`` select the windows and
+    ``result.segments`` the contiguous stretches; the other keyword arguments are those of
+    :func:`diagnose_record` (``context=result.window`` fits the onset). Returns None when no window
     is faulty.
     """
     try:
@@ -638,4 +677,5 @@ def diagnose_detection(
             f"Got {type(result).__name__}."
         ) from None
     windows = [(int(a), int(b)) for a, b, f in zip(start, end, faulty, strict=True) if f]
+    kwargs.setdefault("segments", getattr(result, "segments", None))
     return diagnose_record(u, y, dt, healthy, windows, **kwargs)

@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from .._errors import ParameterError
 from ._forward import Candidate
 from ._identify import PhysicalFit
 
@@ -202,8 +203,6 @@ def hypothesis_kinds() -> tuple[str, ...]:
 
 def hypothesis_kind(kind: str) -> HypothesisKind:
     """The table entry of one hypothesis kind."""
-    from .._errors import ParameterError
-
     if kind not in _BY_KIND:
         raise ParameterError(
             f"The 'kind' parameter must be one of {hypothesis_kinds()}. Got {kind!r} instead."
