@@ -64,10 +64,6 @@ class ValveParams:
         """Width of the input pressure range, kPa."""
         return self.input_high_kpa - self.input_low_kpa
 
-    def pressure_to_input(self, pressure_kpa: float) -> float:
-        """Map a pressure in kPa to the normalised input (0..1 over the range)."""
-        return (pressure_kpa - self.input_low_kpa) / self.input_span_kpa
-
 
 @dataclass(frozen=True)
 class FaultSpec:

@@ -234,9 +234,9 @@ def simulate(
     Examples
     --------
     >>> import numpy as np
-    >>> y = simulate(np.full(50, 0.8), y0=0.2)
-    >>> bool(abs(y[-1] - 0.75) < 1e-3)  # settles F = 0.05 short of the demand
-    True
+    >>> y = simulate(np.full(100, 0.8), y0=0.2)
+    >>> round(float(y[-1]), 4)  # settles F = 0.05 short of the demand
+    0.75
     """
     _check_dt(dt)
     arr = np.asarray(u, dtype=np.float64)
