@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numba
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from valvewatch import ParameterError
@@ -210,9 +211,23 @@ def test_without_friction_a_constant_input_settles_on_the_demand(ts, tc, d, y0):
 
 @settings(max_examples=300, deadline=None)
 @given(p=valve_params, dt=dts, y=positions, e=st.floats(-1.0, 1.0))
+# y + F rounds to 1.25, 2**-53 outside the band: the property, not the valve, was wrong here
+@example(p=ValveParams(0.2, 0.05, 0.25), dt=1.0, y=0.9999999999999999, e=1.0)
 def test_no_motion_inside_the_friction_band(p, dt, y, e):
-    d = y + e * p.friction  # |demand - position| <= F
+    d = y + e * p.friction
+    # the rounded sum can land just outside the band; bring it back in, in exact arithmetic
+    while abs(Fraction(d) - Fraction(y)) > Fraction(p.friction):
+        d = math.nextafter(d, y)
     assert step(y, d, p, dt) == y
+
+
+def test_a_demand_one_rounding_error_outside_the_band_moves_the_valve():
+    # the example hypothesis once found: 0.9999999999999999 + 0.25 rounds to 1.25, whose
+    # distance from the position is 0.25 + 2**-53 > F, so the stem moves (here onto the stop)
+    y, p = 1.0 - 2.0**-53, ValveParams(0.2, 0.05, 0.25)
+    assert Fraction(1.25) - Fraction(y) - Fraction(p.friction) == Fraction(1, 2**53)
+    assert step(y, y + 0.25, p, 1.0) == 1.0
+    assert step(y, math.nextafter(1.25, 0.0), p, 1.0) == y  # one ulp closer: inside, no motion
 
 
 @settings(max_examples=300, deadline=None)
