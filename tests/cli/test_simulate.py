@@ -178,3 +178,22 @@ def test_help_speaks_valve(capsys):
     text = capsys.readouterr().out
     for word in ("stroke", "friction", "kPa", "--pressure-offset-kpa", "--input"):
         assert word in text
+
+
+def test_simulate_fault_option_equals_the_api(tmp_path, capsys):
+    out = tmp_path / "f.csv"
+    args = ["simulate", "--out", str(out), "--samples", "400", "--seed", "2"]
+    assert main([*args, "--fault", "friction:0.1:100:50", "--fault", "offset:-3:200"]) == 0
+    assert "friction 5 % -> 10 % (ramp over 50 samples) from sample 100" in capsys.readouterr().err
+    df = pd.read_csv(out)
+    u = (df.pressure_kpa.to_numpy() - 20) / 80
+    faults = [FaultSpec("friction", 0.1, 100, 50), FaultSpec("pressure_offset", -3.0, 200)]
+    np.testing.assert_allclose(df.position, simulate(u, faults=faults), atol=1e-12)
+    assert not np.allclose(df.position, simulate(u), atol=1e-3)
+    dup = tmp_path / "d.csv"
+    assert (
+        main([*args[:1], "--out", str(dup), "--fault", "friction:0.1", "--fault-friction", "0.2"])
+        == 2
+    )
+    assert "more than one friction fault" in capsys.readouterr().err
+    assert not dup.exists()

@@ -174,7 +174,7 @@ def test_fault_spec_validation():
         FaultSpec("leak", 1.0)  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="start_sample"):
         FaultSpec("friction", 0.1, start_sample=-1)
-    assert FaultSpec("pressure_offset", -5.0).describe() == "-5 kPa offset"
+    assert FaultSpec("pressure_offset", -5.0).describe() == "-5 kPa input offset"
 
 
 # ---------------------------------------------------------------- properties

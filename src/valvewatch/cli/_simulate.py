@@ -11,7 +11,7 @@ import pandas as pd
 from .. import excitation
 from .._errors import ParameterError
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
-from ..valve import FaultSpec, ValveParams, simulate
+from ..valve import PAPER_MODEL, FaultSpec, ValveParams, fault_kinds, parse_fault, simulate
 from ._common import (
     add_data_options,
     check_output_path,
@@ -46,6 +46,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             examples:
               valvewatch simulate --out healthy.csv --samples 3000 --seed 1
               valvewatch simulate --out sticky.csv --friction 0.10 --seed 2
+              valvewatch simulate --out worn.csv --fault friction:0.10:1000:500
               valvewatch simulate --out drift.csv --pressure-offset-kpa -5 \\
                   --fault-start 1000 --fault-ramp 500
               valvewatch simulate --out replay.csv --input plant.csv \\
@@ -100,6 +101,19 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     f = p.add_argument_group("fault injection")
     f.add_argument(
+        "--fault",
+        action="append",
+        type=_fault_arg,
+        default=[],
+        metavar="KIND:SIZE[:START[:RAMP]]",
+        help="inject a fault, START and RAMP in samples (default 0: from the start, abrupt); "
+        "repeat for several. KIND: "
+        + "; ".join(
+            f"{'/'.join((k.name, *k.aliases))}: {k.summary}".replace("%", "%%")
+            for k in fault_kinds(PAPER_MODEL)
+        ),
+    )
+    f.add_argument(
         "--pressure-offset-kpa",
         type=finite_float,
         default=0.0,
@@ -118,14 +132,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         type=nonneg_int,
         default=0,
         metavar="N",
-        help="sample at which the fault starts (default: 0)",
+        help="sample at which --pressure-offset-kpa and --fault-friction start (default: 0)",
     )
     f.add_argument(
         "--fault-ramp",
         type=nonneg_int,
         default=0,
         metavar="N",
-        help="samples over which the fault grows to full size (default: 0, abrupt)",
+        help="samples over which they grow to full size (default: 0, abrupt)",
     )
     m = p.add_argument_group("measurement")
     m.add_argument(
@@ -174,6 +188,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def _fault_arg(text: str) -> FaultSpec:
+    try:
+        return parse_fault(text, model=PAPER_MODEL)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _input_signal(args: argparse.Namespace, rng: np.random.Generator) -> np.ndarray:
     if args.min_hold > args.max_hold:
         raise ParameterError(
@@ -203,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
         dt = 0.1 if args.dt is None else args.dt
         u = _input_signal(args, rng)
         source = f"{args.excitation} uniform noise, seed {args.seed}"
-    faults = []
+    faults = list(args.fault)
     if args.pressure_offset_kpa != 0.0:
         faults.append(
             FaultSpec(
@@ -212,6 +233,12 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.fault_friction is not None:
         faults.append(FaultSpec("friction", args.fault_friction, args.fault_start, args.fault_ramp))
+    kinds = [f.kind for f in faults]
+    for kind in dict.fromkeys(k for k in kinds if kinds.count(k) > 1):
+        raise ParameterError(
+            f"more than one {kind} fault: give each kind once (--fault, --pressure-offset-kpa "
+            "and --fault-friction add to the same list)"
+        )
     y = simulate(
         u, params, dt=dt, faults=faults, noise_std=args.noise_std, adc_bits=args.adc_bits, rng=rng
     )
@@ -221,7 +248,7 @@ def run(args: argparse.Namespace) -> int:
     )
     write_table(frame, out)
     moving = np.abs(np.diff(y)) > max(1e-9, 3 * args.noise_std)
-    fault_text = ", ".join(f.describe() for f in faults) or "none"
+    fault_text = ", ".join(f.describe(params) for f in faults) or "none"
     info(
         args,
         f"valve: Ts {params.stroke_time_s:g} s, Tc {params.time_constant_s:g} s, "

@@ -85,10 +85,8 @@ def _quiet(_: str) -> None:
 
 
 def fault_label(fault: FaultSpec, params: ValveParams = PAPER_VALVE) -> str:
-    """E.g. ``'friction 5 % -> 10 %'`` or ``'-5 kPa input offset'``."""
-    if fault.kind == "friction":
-        return f"friction {100 * params.friction:g} % -> {100 * fault.value:g} %"
-    return f"{fault.value:+g} kPa input offset"
+    """``fault.describe(params)``: e.g. ``'friction 5 % -> 10 %'``, ``'-5 kPa input offset'``."""
+    return fault.describe(params)
 
 
 @dataclass(frozen=True)

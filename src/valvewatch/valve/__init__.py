@@ -1,6 +1,39 @@
-"""The paper's first-principles pneumatic valve (Appendix A) and its faults."""
+"""The paper's first-principles pneumatic valve (Appendix A) and its faults.
 
-from ._params import FAULT_KINDS, FaultSpec, ValveParams
+The fault kinds of every actuator model are one table (:func:`fault_kinds`); see
+``valve/_faults.py`` for how to add one.
+"""
+
+from ._faults import (
+    FaultKind,
+    FaultSpec,
+    actuator_models,
+    fault_kind,
+    fault_kinds,
+    parse_fault,
+    register_actuator_model,
+    register_fault_kind,
+)
+from ._paper_faults import PAPER_MODEL
+from ._params import ValveParams
 from ._simulator import quantise, simulate, step
 
-__all__ = ["FAULT_KINDS", "FaultSpec", "ValveParams", "quantise", "simulate", "step"]
+#: Names of the paper's valve's fault kinds (all models: :func:`fault_kinds`).
+FAULT_KINDS: tuple[str, ...] = tuple(k.name for k in fault_kinds(PAPER_MODEL))
+
+__all__ = [
+    "FAULT_KINDS",
+    "PAPER_MODEL",
+    "FaultKind",
+    "FaultSpec",
+    "ValveParams",
+    "actuator_models",
+    "fault_kind",
+    "fault_kinds",
+    "parse_fault",
+    "quantise",
+    "register_actuator_model",
+    "register_fault_kind",
+    "simulate",
+    "step",
+]

@@ -1,17 +1,13 @@
-"""Parameters of the first-principles valve and the faults injected into it."""
+"""Parameters of the paper's first-principles valve."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 from .._errors import check_param
 
-__all__ = ["FAULT_KINDS", "FaultSpec", "ValveParams"]
-
-FaultKind = Literal["friction", "pressure_offset"]
-FAULT_KINDS: tuple[str, ...] = ("friction", "pressure_offset")
+__all__ = ["ValveParams"]
 
 
 def _finite(x: object) -> bool:
@@ -63,60 +59,3 @@ class ValveParams:
     def input_span_kpa(self) -> float:
         """Width of the input pressure range, kPa."""
         return self.input_high_kpa - self.input_low_kpa
-
-
-@dataclass(frozen=True)
-class FaultSpec:
-    """One injected actuator fault.
-
-    Parameters
-    ----------
-    kind : {'friction', 'pressure_offset'}
-        ``'friction'``: the Coulomb friction fraction changes to ``value``
-        (for example 0.05 -> 0.10). ``'pressure_offset'``: ``value`` kPa are
-        added to the actuator input pressure (the paper's -5 and -8 kPa), as an
-        I/P calibration error, a weakened spring or a partly blocked air line
-        would do.
-    value : float
-        New friction fraction, or the pressure offset in kPa.
-    start_sample : int
-        First sample at which the fault acts (0: from the start).
-    ramp_samples : int
-        0 for an abrupt fault; otherwise the fault grows linearly and reaches
-        its full size after this many samples (an incipient fault).
-    """
-
-    kind: FaultKind
-    value: float
-    start_sample: int = 0
-    ramp_samples: int = 0
-
-    def __post_init__(self) -> None:
-        o = "FaultSpec"
-        check_param(o, "kind", self.kind in FAULT_KINDS, f"one of {FAULT_KINDS}", self.kind)
-        check_param(o, "value", _finite(self.value), "a finite number", self.value)
-        if self.kind == "friction":
-            check_param(
-                o, "value", 0 <= self.value < 1, "a friction fraction in [0, 1)", self.value
-            )
-        for name in ("start_sample", "ramp_samples"):
-            v = getattr(self, name)
-            check_param(
-                o,
-                name,
-                isinstance(v, int) and not isinstance(v, bool) and v >= 0,
-                "a non-negative integer",
-                v,
-            )
-
-    def describe(self) -> str:
-        """A short human-readable label, e.g. ``'friction 10 %'`` or ``'-5 kPa offset'``."""
-        if self.kind == "friction":
-            text = f"friction {100 * self.value:g} %"
-        else:
-            text = f"{self.value:+g} kPa offset"
-        if self.ramp_samples:
-            text += f" (ramp over {self.ramp_samples} samples)"
-        if self.start_sample:
-            text += f" from sample {self.start_sample}"
-        return text

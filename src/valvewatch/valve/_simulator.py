@@ -28,9 +28,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from .._rng import RngLike, as_generator
-from ._params import FaultSpec, ValveParams
+from ._faults import FaultSpec, fault_kind
+from ._paper_faults import PAPER_CHANNELS, PAPER_MODEL
+from ._params import ValveParams
 
 __all__ = ["quantise", "simulate", "step"]
+
+_FRICTION = PAPER_CHANNELS.index("friction")
+_DEMAND = PAPER_CHANNELS.index("demand")
 
 
 @numba.njit(cache=True, inline="always")
@@ -73,24 +78,22 @@ def _simulate_kernel(
     ts: NDArray[np.float64],
     tc: NDArray[np.float64],
     f0: NDArray[np.float64],
-    f1: NDArray[np.float64],
-    f_start: NDArray[np.int64],
-    f_ramp: NDArray[np.int64],
-    off: NDArray[np.float64],
-    off_start: NDArray[np.int64],
-    off_ramp: NDArray[np.int64],
+    amount: NDArray[np.float64],
+    start: NDArray[np.int64],
+    ramp: NDArray[np.int64],
     dt: float,
     out: NDArray[np.float64],
 ) -> None:
+    """``amount``, ``start``, ``ramp``: shape (n_valves, n_channels), channels as in
+    ``PAPER_CHANNELS``; each channel's amount is scaled by its ramp fraction per sample."""
     nv, n = u.shape
     for i in range(nv):
         tsi = ts[i]
         tci = tc[i]
         decay = math.exp(-dt / tci)
         y = y0[i]
-        df = f1[i] - f0[i]
-        fs, fr = f_start[i], f_ramp[i]
-        oi, os_, or_ = off[i], off_start[i], off_ramp[i]
+        df, fs, fr = amount[i, _FRICTION], start[i, _FRICTION], ramp[i, _FRICTION]
+        oi, os_, or_ = amount[i, _DEMAND], start[i, _DEMAND], ramp[i, _DEMAND]
         plain = df == 0.0 and oi == 0.0
         f = f0[i]
         for k in range(n):
@@ -184,6 +187,31 @@ def _per_valve_faults(
     return out
 
 
+def _encode_faults(
+    faults: list[tuple[FaultSpec, ...]], params: list[ValveParams]
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Per valve and channel: the full-size amount, the first sample and the ramp length."""
+    shape = (len(faults), len(PAPER_CHANNELS))
+    amount, start, ramp = np.zeros(shape), np.zeros(shape, np.int64), np.zeros(shape, np.int64)
+    for i, group in enumerate(faults):
+        kinds = [f.kind for f in group]
+        if len(set(kinds)) != len(kinds):
+            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
+        used: dict[str, str] = {}
+        for fault in group:
+            entry = fault_kind(fault.kind, PAPER_MODEL)
+            if entry.channel in used:
+                raise ParameterError(
+                    f"Valve {i}: the faults {used[entry.channel]!r} and {fault.kind!r} both act "
+                    f"on the {entry.channel!r} channel; give at most one of them."
+                )
+            used[entry.channel] = fault.kind
+            c = PAPER_CHANNELS.index(entry.channel)
+            amount[i, c] = entry.amount(fault.value, params[i])
+            start[i, c], ramp[i, c] = fault.start_sample, fault.ramp_samples
+    return amount, start, ramp
+
+
 def quantise(y: NDArray[np.float64], bits: int) -> NDArray[np.float64]:
     """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps)."""
     if not (isinstance(bits, int) and 1 <= bits <= 32):
@@ -215,7 +243,8 @@ def simulate(
     dt : float
         Sample time, s.
     faults : sequence of FaultSpec, or one sequence per valve
-        Faults to inject; at most one of each kind per valve.
+        Faults to inject, kinds of the paper's valve (``fault_kinds('paper')``); at most
+        one of each kind, and one per simulation channel, per valve.
     y0 : float or array_like of shape (n_valves,), optional
         Initial position; by default the first demand clipped to 0..1.
     noise_std : float
@@ -260,25 +289,7 @@ def simulate(
     ts = np.array([p.stroke_time_s for p in plist])
     tc = np.array([p.time_constant_s for p in plist])
     f0 = np.array([p.friction for p in plist])
-    span = np.array([p.input_span_kpa for p in plist])
-    f1 = f0.copy()
-    f_start = np.zeros(nv, np.int64)
-    f_ramp = np.zeros(nv, np.int64)
-    off = np.zeros(nv)
-    off_start = np.zeros(nv, np.int64)
-    off_ramp = np.zeros(nv, np.int64)
-    for i, group in enumerate(fl):
-        kinds = [f.kind for f in group]
-        if len(set(kinds)) != len(kinds):
-            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
-        for fault in group:
-            if fault.kind == "friction":
-                f1[i] = fault.value
-                f_start[i], f_ramp[i] = fault.start_sample, fault.ramp_samples
-            else:
-                off[i] = fault.value / span[i]
-                off_start[i], off_ramp[i] = fault.start_sample, fault.ramp_samples
-
+    amount, start, ramp = _encode_faults(fl, plist)
     if y0 is None:
         y0a = np.clip(u2[:, 0], 0.0, 1.0)
     else:
@@ -287,9 +298,7 @@ def simulate(
             raise ParameterError(f"The 'y0' parameter must lie in 0..1. Got {y0!r}.")
 
     out = np.empty_like(u2)
-    _simulate_kernel(
-        u2, y0a, ts, tc, f0, f1, f_start, f_ramp, off, off_start, off_ramp, float(dt), out
-    )
+    _simulate_kernel(u2, y0a, ts, tc, f0, amount, start, ramp, float(dt), out)
 
     if noise_std > 0:
         out += as_generator(rng).normal(0.0, noise_std, size=out.shape)
