@@ -164,3 +164,39 @@ def test_cli_fault_choices_come_from_the_table(scratch_table, capsys, tmp_path):
     assert main(["simulate", "--out", str(out), "--samples", "50", "--fault", "bogus:1"]) == 2
     assert "unknown fault kind 'bogus'" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_sensor_bias_shifts_the_reading_not_the_stem():
+    u = band_limited_uniform(600, rng=4)
+    healthy = simulate(u)
+    k = np.arange(600)
+    abrupt = simulate(u, faults=[FaultSpec("sensor_bias", 0.02, start_sample=100)])
+    np.testing.assert_allclose(abrupt - healthy, np.where(k >= 100, 0.02, 0.0), rtol=0, atol=1e-15)
+    ramped = simulate(u, faults=[FaultSpec("sensor_bias", -0.03, 100, 200)])
+    schedule = -0.03 * np.clip((k - 100 + 1) / 200, 0, 1) * (k >= 100)
+    np.testing.assert_allclose(ramped - healthy, schedule, rtol=0, atol=1e-15)
+    # a reading beyond the travel stop is a measurement, not clipped; the ADC clips it
+    top = simulate(np.ones(20), y0=1.0, faults=[FaultSpec("sensor_bias", 0.01)])
+    np.testing.assert_allclose(top, 1.01)
+    assert np.all(simulate(np.ones(20), faults=[FaultSpec("sensor_bias", 0.01)], adc_bits=8) == 1)
+    # with another fault: the stem follows the other fault alone
+    both = [FaultSpec("friction", 0.1, 50), FaultSpec("sensor_bias", 0.02)]
+    np.testing.assert_allclose(
+        simulate(u, faults=both) - simulate(u, faults=both[:1]), 0.02, rtol=0, atol=1e-15
+    )
+    assert FaultSpec("sensor_bias", 0.02).describe() == "position sensor bias +2 % of stroke"
+    assert parse_fault("bias:-0.01:5") == FaultSpec("sensor_bias", -0.01, 5)
+    with pytest.raises(ParameterError, match="bias in"):
+        FaultSpec("sensor_bias", 1.0)
+
+
+def test_sensor_bias_from_the_command_line(tmp_path):
+    out = tmp_path / "b.csv"
+    args = ["simulate", "--out", str(out), "--samples", "300", "--seed", "5"]
+    assert main([*args, "--fault", "sensor_bias:0.02:100"]) == 0
+    import pandas as pd
+
+    df = pd.read_csv(out)
+    u = (df.pressure_kpa.to_numpy() - 20) / 80
+    expected = simulate(u, faults=[FaultSpec("sensor_bias", 0.02, 100)])
+    np.testing.assert_allclose(df.position, expected, atol=1e-12)

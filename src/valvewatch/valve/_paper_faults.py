@@ -4,7 +4,9 @@ Channels of the paper's simulator (:func:`valvewatch.valve.simulate`); a fault's
 scaled by its ramp fraction (0 before it starts, up to 1 at full size) at every sample:
 
 * ``'friction'``: added to the Coulomb friction fraction ``F``;
-* ``'demand'``: added to the normalised input, the demanded position (an input offset).
+* ``'demand'``: added to the normalised input, the demanded position (an input offset);
+* ``'position'``: added to the measured position, fraction of stroke (a sensor fault: the
+  stem moves as before, the transmitter reads it wrong; the reading is not clipped to 0..1).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from ._params import ValveParams
 __all__ = ["PAPER_CHANNELS", "PAPER_MODEL"]
 
 PAPER_MODEL = "paper"
-PAPER_CHANNELS: tuple[str, ...] = ("friction", "demand")
+PAPER_CHANNELS: tuple[str, ...] = ("friction", "demand", "position")
 
 register_actuator_model(PAPER_MODEL, PAPER_CHANNELS)
 
@@ -52,5 +54,20 @@ register_fault_kind(
         channel="demand",
         amount=lambda v, p: v / p.input_span_kpa,
         aliases=("offset",),
+    )
+)
+
+register_fault_kind(
+    FaultKind(
+        name="sensor_bias",
+        model=PAPER_MODEL,
+        summary="the position sensor reads SIZE, a fraction of stroke, too high (e.g. 0.02)",
+        unit="fraction of stroke",
+        expected="a bias in (-1, 1), fraction of stroke",
+        accepts=lambda v: -1 < v < 1,
+        label=lambda v, p: f"position sensor bias {100 * v:+g} % of stroke",
+        channel="position",
+        amount=lambda v, p: v,
+        aliases=("bias",),
     )
 )

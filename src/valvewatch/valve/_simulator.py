@@ -36,6 +36,7 @@ __all__ = ["quantise", "simulate", "step"]
 
 _FRICTION = PAPER_CHANNELS.index("friction")
 _DEMAND = PAPER_CHANNELS.index("demand")
+_POSITION = PAPER_CHANNELS.index("position")
 
 
 @numba.njit(cache=True, inline="always")
@@ -94,10 +95,11 @@ def _simulate_kernel(
         y = y0[i]
         df, fs, fr = amount[i, _FRICTION], start[i, _FRICTION], ramp[i, _FRICTION]
         oi, os_, or_ = amount[i, _DEMAND], start[i, _DEMAND], ramp[i, _DEMAND]
-        plain = df == 0.0 and oi == 0.0
+        bi, bs, br = amount[i, _POSITION], start[i, _POSITION], ramp[i, _POSITION]
+        plain = df == 0.0 and oi == 0.0 and bi == 0.0
         f = f0[i]
         for k in range(n):
-            out[i, k] = y
+            out[i, k] = y if plain else y + bi * _fraction(k, bs, br)
             if k == n - 1:
                 break
             d = u[i, k]
