@@ -197,3 +197,15 @@ def test_simulate_fault_option_equals_the_api(tmp_path, capsys):
     )
     assert "more than one friction fault" in capsys.readouterr().err
     assert not dup.exists()
+
+
+@pytest.mark.parametrize("offset", ["-2", "-8"])
+def test_simulate_with_an_offset_from_sample_0_starts_at_rest(tmp_path, offset):
+    out = tmp_path / "o.csv"
+    args = ["simulate", "--out", str(out), "--samples", "300", "--seed", "3"]
+    assert main([*args, "--pressure-offset-kpa", offset]) == 0
+    df = pd.read_csv(out)
+    u = (df.pressure_kpa.to_numpy() - 20) / 80
+    start = np.clip(u[0] + float(offset) / 80, 0, 1)
+    assert df.position[0] == pytest.approx(start, abs=1e-12)
+    assert df.position[1] == pytest.approx(start, abs=1e-12)

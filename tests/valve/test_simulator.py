@@ -103,6 +103,40 @@ def test_timing_convention_and_initial_position():
     assert simulate(np.array([1.5, 1.5]))[0] == 1.0  # clipped initial demand
 
 
+@pytest.mark.parametrize("offset_kpa", [-2.0, -5.0, 3.0])  # inside and outside the 4 kPa band
+def test_an_input_offset_from_sample_0_starts_the_valve_at_rest(offset_kpa):
+    # constant demand: the valve starts, and stays, where the offset input puts it
+    y = simulate(np.full(200, 0.5), faults=[FaultSpec("pressure_offset", offset_kpa)])
+    np.testing.assert_array_equal(y, 0.5 + offset_kpa / 80.0)
+    # any input: at rest over the first sample, as without a fault
+    u = band_limited_uniform(300, rng=8)
+    y = simulate(u, faults=[FaultSpec("pressure_offset", offset_kpa)])
+    assert y[0] == np.clip(u[0] + offset_kpa / 80.0, 0, 1) == y[1]
+
+
+def test_a_ramped_offset_from_sample_0_starts_at_its_first_fraction():
+    # a -8 kPa ramp over 10 samples acts with 1/10 of its size over the first sample
+    u = np.full(400, 0.5)
+    y = simulate(u, faults=[FaultSpec("pressure_offset", -8.0, ramp_samples=10)])
+    assert y[0] == 0.5 - 0.1 / 10 == y[1]
+    k = np.arange(400)
+    off_sched = -0.1 * np.clip((k + 1) / 10, 0, 1)
+    ref = _euler(u, 0.49, 2.0, 1.0, 0.05, 0.1, 2000, np.zeros(400), off_sched)
+    assert np.max(np.abs(y - ref)) < 1e-4
+    assert y[-1] == pytest.approx(0.5 - 0.1 + 0.05, abs=1e-4)  # moved a band short of 0.4
+    # an offset that starts later, a friction fault or a sensor bias leave y[0] = u[0]
+    for fault in (
+        FaultSpec("pressure_offset", -8.0, start_sample=1),
+        FaultSpec("friction", 0.2),
+        FaultSpec("sensor_bias", 0.02),
+    ):
+        y = simulate(u, faults=[fault])
+        assert y[0] - (0.02 if fault.kind == "sensor_bias" else 0.0) == pytest.approx(0.5)
+    # clipped at the travel limits, per valve in a batch
+    yb = simulate(np.full((2, 5), 0.98), faults=[[FaultSpec("pressure_offset", 5.0)], []], y0=None)
+    np.testing.assert_array_equal(yb[:, 0], [1.0, 0.98])
+
+
 def test_velocity_limited_stroke_time():
     # a full-range step moves at 1/Ts until it is within Tc/Ts + F of the demand
     y = simulate(np.ones(40), y0=0.0)

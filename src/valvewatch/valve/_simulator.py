@@ -214,6 +214,14 @@ def _encode_faults(
     return amount, start, ramp
 
 
+def _first_fraction(
+    start: NDArray[np.int64], ramp: NDArray[np.int64], channel: int
+) -> NDArray[np.float64]:
+    """The kernel's ramp fraction at sample 0 of one channel, per valve (``_fraction(0, ...)``)."""
+    s, r = start[:, channel], ramp[:, channel]
+    return np.where(s > 0, 0.0, np.where(r > 0, np.minimum(1.0, 1.0 / np.maximum(r, 1)), 1.0))
+
+
 def quantise(y: NDArray[np.float64], bits: int) -> NDArray[np.float64]:
     """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps)."""
     if not (isinstance(bits, int) and 1 <= bits <= 32):
@@ -248,7 +256,10 @@ def simulate(
         Faults to inject, kinds of the paper's valve (``fault_kinds('paper')``); at most
         one of each kind, and one per simulation channel, per valve.
     y0 : float or array_like of shape (n_valves,), optional
-        Initial position; by default the first demand clipped to 0..1.
+        Initial stem position. By default the valve starts at rest where its first
+        effective demand puts it: ``u[0]`` plus the part of any input offset acting at
+        sample 0 (all of an abrupt one, ``1 / ramp_samples`` of a ramped one), clipped to
+        0..1. A sensor fault shifts the reading, not this position.
     noise_std : float
         Standard deviation of Gaussian measurement noise added to the returned
         position (fraction of stroke). The valve itself moves noise-free.
@@ -293,7 +304,7 @@ def simulate(
     f0 = np.array([p.friction for p in plist])
     amount, start, ramp = _encode_faults(fl, plist)
     if y0 is None:
-        y0a = np.clip(u2[:, 0], 0.0, 1.0)
+        y0a = np.clip(u2[:, 0] + amount[:, _DEMAND] * _first_fraction(start, ramp, _DEMAND), 0, 1)
     else:
         y0a = np.broadcast_to(np.asarray(y0, dtype=np.float64), (nv,)).copy()
         if not np.all((y0a >= 0) & (y0a <= 1)):
