@@ -20,10 +20,13 @@ limits 0..1 equals clipping the whole trajectory.
 from __future__ import annotations
 
 import math
+import os
+import threading
 from collections.abc import Sequence
 
 import numba
 import numpy as np
+from numba.np.ufunc import parallel as _numba_parallel
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
@@ -73,6 +76,49 @@ def _fraction(k: int, start: int, ramp: int) -> float:
 
 
 @numba.njit(cache=True)
+def _simulate_valve(
+    i: int,
+    u: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    tc: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    amount: NDArray[np.float64],
+    start: NDArray[np.int64],
+    ramp: NDArray[np.int64],
+    dt: float,
+    out: NDArray[np.float64],
+) -> bool:
+    """Valve ``i`` of the batch into ``out[i]``; False if its input has a NaN or infinity.
+
+    ``amount``, ``start``, ``ramp``: shape (n_valves, n_channels), channels as in
+    ``PAPER_CHANNELS``; each channel's amount is scaled by its ramp fraction per sample.
+    """
+    n = u.shape[1]
+    tsi = ts[i]
+    tci = tc[i]
+    decay = math.exp(-dt / tci)
+    y = y0[i]
+    df, fs, fr = amount[i, _FRICTION], start[i, _FRICTION], ramp[i, _FRICTION]
+    oi, os_, or_ = amount[i, _DEMAND], start[i, _DEMAND], ramp[i, _DEMAND]
+    bi, bs, br = amount[i, _POSITION], start[i, _POSITION], ramp[i, _POSITION]
+    plain = df == 0.0 and oi == 0.0 and bi == 0.0
+    f = f0[i]
+    check = 0.0  # stays 0 while every input is finite (d - d is NaN for NaN and inf)
+    for k in range(n):
+        out[i, k] = y if plain else y + bi * _fraction(k, bs, br)
+        d = u[i, k]
+        check += d - d
+        if k == n - 1:
+            break
+        if not plain:
+            f = f0[i] + df * _fraction(k, fs, fr)
+            d += oi * _fraction(k, os_, or_)
+        y = _step(y, d, tsi, tci, f, dt, decay)
+    return check == 0.0
+
+
+@numba.njit(cache=True)
 def _simulate_kernel(
     u: NDArray[np.float64],
     y0: NDArray[np.float64],
@@ -84,29 +130,89 @@ def _simulate_kernel(
     ramp: NDArray[np.int64],
     dt: float,
     out: NDArray[np.float64],
+    finite: NDArray[np.bool_],
 ) -> None:
-    """``amount``, ``start``, ``ramp``: shape (n_valves, n_channels), channels as in
-    ``PAPER_CHANNELS``; each channel's amount is scaled by its ramp fraction per sample."""
+    """Every valve of the batch, one after the other (``finite[i]``: valve i's input is)."""
+    for i in range(u.shape[0]):
+        finite[i] = _simulate_valve(i, u, y0, ts, tc, f0, amount, start, ramp, dt, out)
+
+
+@numba.njit(cache=True, parallel=True)
+def _simulate_kernel_parallel(
+    u: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    tc: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    amount: NDArray[np.float64],
+    start: NDArray[np.int64],
+    ramp: NDArray[np.int64],
+    dt: float,
+    out: NDArray[np.float64],
+    finite: NDArray[np.bool_],
+) -> None:
+    """As :func:`_simulate_kernel`, the valves shared among numba's threads.
+
+    The valves are independent and each is computed by the same code, so the result is
+    bit-identical to the serial kernel's whatever the number of threads.
+    """
+    for i in numba.prange(u.shape[0]):
+        finite[i] = _simulate_valve(i, u, y0, ts, tc, f0, amount, start, ramp, dt, out)
+
+
+# The parallel kernel is used for batches of at least this many valve-samples (below it,
+# starting the threads costs more than they save), by one caller at a time (not every numba
+# threading layer accepts concurrent launches), and not in a process forked from one whose
+# numba threads were running (a forked copy of a GNU OpenMP thread pool can hang).
+_PARALLEL_MIN_SAMPLES = 200_000
+_PARALLEL_LOCK = threading.Lock()
+_forked_with_threads = False
+
+
+def _numba_threads_started() -> bool:
+    return bool(getattr(_numba_parallel, "_is_initialized", True))
+
+
+def _after_fork_in_child() -> None:
+    global _forked_with_threads
+    _forked_with_threads = _forked_with_threads or _numba_threads_started()
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
+def _run_kernel(
+    u: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    tc: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    channels: tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]],
+    dt: float,
+    out: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Run the serial or the parallel kernel; returns which valves had a finite input."""
     nv, n = u.shape
-    for i in range(nv):
-        tsi = ts[i]
-        tci = tc[i]
-        decay = math.exp(-dt / tci)
-        y = y0[i]
-        df, fs, fr = amount[i, _FRICTION], start[i, _FRICTION], ramp[i, _FRICTION]
-        oi, os_, or_ = amount[i, _DEMAND], start[i, _DEMAND], ramp[i, _DEMAND]
-        bi, bs, br = amount[i, _POSITION], start[i, _POSITION], ramp[i, _POSITION]
-        plain = df == 0.0 and oi == 0.0 and bi == 0.0
-        f = f0[i]
-        for k in range(n):
-            out[i, k] = y if plain else y + bi * _fraction(k, bs, br)
-            if k == n - 1:
-                break
-            d = u[i, k]
-            if not plain:
-                f = f0[i] + df * _fraction(k, fs, fr)
-                d += oi * _fraction(k, os_, or_)
-            y = _step(y, d, tsi, tci, f, dt, decay)
+    finite = np.empty(nv, np.bool_)
+    amount, start, ramp = channels
+    if (
+        nv > 1
+        and nv * n >= _PARALLEL_MIN_SAMPLES
+        and not _forked_with_threads
+        and numba.get_num_threads() > 1
+        and _PARALLEL_LOCK.acquire(blocking=False)
+    ):
+        # valves handed out in chunks, a few per thread, so that a thread slowed by other
+        # work on a shared machine takes fewer of them
+        old = numba.set_parallel_chunksize(max(1, nv // (8 * numba.get_num_threads())))
+        try:
+            _simulate_kernel_parallel(u, y0, ts, tc, f0, amount, start, ramp, dt, out, finite)
+        finally:
+            numba.set_parallel_chunksize(old)
+            _PARALLEL_LOCK.release()
+    else:
+        _simulate_kernel(u, y0, ts, tc, f0, amount, start, ramp, dt, out, finite)
+    return finite
 
 
 def step(
@@ -222,12 +328,69 @@ def _first_fraction(
     return np.where(s > 0, 0.0, np.where(r > 0, np.minimum(1.0, 1.0 / np.maximum(r, 1)), 1.0))
 
 
-def quantise(y: NDArray[np.float64], bits: int) -> NDArray[np.float64]:
-    """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps)."""
-    if not (isinstance(bits, int) and 1 <= bits <= 32):
+def _check_adc_bits(bits: int) -> int:
+    if not (isinstance(bits, int) and not isinstance(bits, bool) and 1 <= bits <= 32):
         raise ParameterError(f"The 'adc_bits' parameter must be an integer 1..32. Got {bits!r}.")
-    levels = 2**bits - 1
-    return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+    return 2**bits - 1
+
+
+def quantise(
+    y: NDArray[np.float64], bits: int, *, out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps).
+
+    Readings outside 0..1 are clipped to the ADC's range. With ``out`` (of the shape of
+    ``y``, float64; ``y`` itself allowed) the result is written there and returned.
+
+    Examples
+    --------
+    >>> quantise(np.array([-0.1, 0.5, 0.52, 1.2]), 2)  # levels 0, 1/3, 2/3, 1
+    array([0.        , 0.66666667, 0.66666667, 1.        ])
+    """
+    levels = _check_adc_bits(bits)
+    if out is None:
+        return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+    np.clip(y, 0.0, 1.0, out=out)
+    out *= levels
+    np.round(out, out=out)
+    out /= levels
+    return out
+
+
+_NOISE_CHUNK = 1 << 16  # samples of measurement noise drawn at a time
+
+
+def _add_noise(out: NDArray[np.float64], std: float, g: np.random.Generator) -> None:
+    """``out += g.normal(0, std, out.shape)``, drawn in chunks instead of one big array.
+
+    ``normal(0, s)`` is ``0 + s * standard_normal()`` draw for draw, so the values equal
+    the one-array expression bit for bit.
+    """
+    flat = out.reshape(-1)  # a view: out is C-contiguous
+    buf = np.empty(min(flat.size, _NOISE_CHUNK))
+    for lo in range(0, flat.size, buf.size):
+        chunk = buf[: min(buf.size, flat.size - lo)]
+        g.standard_normal(out=chunk)
+        chunk *= std
+        flat[lo : lo + chunk.size] += chunk
+
+
+def _check_out(out: object, shape: tuple[int, ...], u: NDArray[np.float64]) -> None:
+    if not isinstance(out, np.ndarray):
+        raise ParameterError(f"The 'out' argument must be a numpy array. Got {type(out).__name__}.")
+    problems = []
+    if out.shape != shape:
+        problems.append(f"shape {shape} (the shape of 'u'), not {out.shape}")
+    if out.dtype != np.float64:
+        problems.append(f"dtype float64, not {out.dtype}")
+    if not out.flags.c_contiguous:
+        problems.append("C-contiguous")
+    if not out.flags.writeable:
+        problems.append("writeable")
+    if problems:
+        raise ParameterError(f"The 'out' argument must be {', '.join(problems)}.")
+    if np.may_share_memory(out, u):
+        raise ParameterError("The 'out' argument must not share memory with 'u'.")
 
 
 def simulate(
@@ -240,8 +403,13 @@ def simulate(
     noise_std: float = 0.0,
     adc_bits: int | None = None,
     rng: RngLike = None,
+    out: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Simulate the stem position of one valve or a batch of valves.
+
+    A batch is shared among numba's threads (``numba.set_num_threads``, or the
+    ``NUMBA_NUM_THREADS`` environment variable) when it is large enough; the result is the
+    same, bit for bit, on any number of threads.
 
     Parameters
     ----------
@@ -267,11 +435,17 @@ def simulate(
         Quantise the measured position to this many bits.
     rng : numpy.random.Generator, int or None
         Source of the measurement noise.
+    out : ndarray of the shape of ``u``, optional
+        Write the result here (float64, C-contiguous, writeable, not overlapping ``u``)
+        instead of into a new array; for long batches this saves allocating and first
+        touching the output. Checked before any work; if the simulation then fails (a NaN
+        in ``u``) its content is unspecified.
 
     Returns
     -------
     ndarray of the shape of ``u``
-        Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``.
+        Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``. ``out`` when
+        given.
 
     Examples
     --------
@@ -287,12 +461,14 @@ def simulate(
             f"The 'u' argument must have shape (n_samples,) or (n_valves, n_samples) with at "
             f"least one sample. Got shape {arr.shape}."
         )
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError("The 'u' argument contains NaN or infinite values.")
     if not (isinstance(noise_std, int | float) and math.isfinite(noise_std) and noise_std >= 0):
         raise ParameterError(
             f"The 'noise_std' parameter must be a non-negative number. Got {noise_std!r}."
         )
+    if adc_bits is not None:
+        _check_adc_bits(adc_bits)
+    if out is not None:
+        _check_out(out, arr.shape, arr)
     single = arr.ndim == 1
     u2 = np.ascontiguousarray(arr.reshape(1, -1) if single else arr)
     nv = u2.shape[0]
@@ -310,11 +486,14 @@ def simulate(
         if not np.all((y0a >= 0) & (y0a <= 1)):
             raise ParameterError(f"The 'y0' parameter must lie in 0..1. Got {y0!r}.")
 
-    out = np.empty_like(u2)
-    _simulate_kernel(u2, y0a, ts, tc, f0, amount, start, ramp, float(dt), out)
-
+    y = np.empty_like(u2) if out is None else out.reshape(u2.shape)
+    finite = _run_kernel(u2, y0a, ts, tc, f0, (amount, start, ramp), float(dt), y)
+    if not finite.all():
+        raise ParameterError("The 'u' argument contains NaN or infinite values.")
     if noise_std > 0:
-        out += as_generator(rng).normal(0.0, noise_std, size=out.shape)
+        _add_noise(y, float(noise_std), as_generator(rng))
     if adc_bits is not None:
-        out = quantise(out, adc_bits)
-    return out[0] if single else out
+        quantise(y, adc_bits, out=y)
+    if out is not None:
+        return out
+    return y[0] if single else y
