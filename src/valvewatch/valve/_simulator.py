@@ -307,7 +307,10 @@ def _encode_faults(
             raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
         used: dict[str, str] = {}
         for fault in group:
-            entry = fault_kind(fault.kind, PAPER_MODEL)
+            try:
+                entry = fault_kind(fault.kind, PAPER_MODEL)
+            except ParameterError as exc:
+                raise ParameterError(f"The 'faults' argument of simulate(): {exc}.") from None
             if entry.channel in used:
                 raise ParameterError(
                     f"Valve {i}: the faults {used[entry.channel]!r} and {fault.kind!r} both act "
