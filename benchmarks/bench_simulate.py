@@ -25,8 +25,7 @@ import numba
 import numpy as np
 
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.valve import FaultSpec, ValveParams, simulate
-from valvewatch.valve import _simulator as sim
+from valvewatch.valve import FaultSpec, ValveParams, _kernel, simulate
 
 
 def _times(fn: Callable[[], object], repeats: int) -> list[float]:
@@ -67,7 +66,7 @@ def main() -> None:
     y0, finite = np.clip(u[:, 0], 0, 1), np.empty(nv, np.bool_)
 
     def kernel() -> None:
-        sim._simulate_kernel(u, y0, ts, tc, f0, z, zi, zi, 0.1, buf, finite)
+        _kernel._simulate_kernel(u, y0, ts, tc, f0, z, zi, zi, 0.1, buf, finite)
 
     cases: dict[str, Callable[[], object]] = {
         "healthy_new_array": lambda: simulate(u, params),

@@ -11,6 +11,7 @@ import pytest
 from valvewatch import ParameterError
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.valve import FaultSpec, ValveParams, simulate
+from valvewatch.valve import _kernel as kern
 from valvewatch.valve import _simulator as sim
 
 
@@ -37,14 +38,14 @@ def _batch(nv=16, n=3000, seed=0):
 def spy_parallel(monkeypatch):
     """Count launches of the parallel kernel, and use it for any batch of two or more."""
     calls = []
-    original = sim._simulate_kernel_parallel
+    original = kern._simulate_kernel_parallel
 
     def spy(*args):
         calls.append(args[0].shape)
         return original(*args)
 
-    monkeypatch.setattr(sim, "_simulate_kernel_parallel", spy)
-    monkeypatch.setattr(sim, "_PARALLEL_MIN_SAMPLES", 0)
+    monkeypatch.setattr(kern, "_simulate_kernel_parallel", spy)
+    monkeypatch.setattr(kern, "_PARALLEL_MIN_SAMPLES", 0)
     return calls
 
 
@@ -84,15 +85,15 @@ def test_the_kernels_agree_when_called_directly():
     )
     a, b = np.empty_like(u), np.empty_like(u)
     fa, fb = np.zeros(7, np.bool_), np.zeros(7, np.bool_)
-    sim._simulate_kernel(*args, a, fa)
-    sim._simulate_kernel_parallel(*args, b, fb)
+    kern._simulate_kernel(*args, a, fa)
+    kern._simulate_kernel_parallel(*args, b, fb)
     assert a.tobytes() == b.tobytes()
     assert fa.all() and fb.all()
 
 
 def test_small_batches_and_single_valves_stay_serial(monkeypatch):
     calls = []
-    monkeypatch.setattr(sim, "_simulate_kernel_parallel", lambda *a: calls.append(1))
+    monkeypatch.setattr(kern, "_simulate_kernel_parallel", lambda *a: calls.append(1))
     simulate(np.full(500_000, 0.5))
     simulate(np.full((3, 1000), 0.5))
     assert calls == []
