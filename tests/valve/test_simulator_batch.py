@@ -10,7 +10,7 @@ import pytest
 
 from valvewatch import ParameterError
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.valve import FaultSpec, ValveParams, simulate
+from valvewatch.valve import FaultSpec, ValveParams, quantise, simulate
 from valvewatch.valve import _kernel as kern
 from valvewatch.valve import _simulator as sim
 
@@ -143,6 +143,17 @@ def test_out_must_be_writeable_and_is_checked_before_work():
     np.testing.assert_array_equal(ro, 0.0)
     with pytest.raises(ParameterError, match="adc_bits"):
         simulate(u, adc_bits=0, out=np.zeros((2, 50)))
+
+
+def test_quantise_into_a_buffer():
+    y = np.linspace(-0.2, 1.2, 57)
+    buf = np.empty(57)
+    assert quantise(y, 6, out=buf) is buf
+    np.testing.assert_array_equal(buf, quantise(y, 6))
+    quantise(buf, 6, out=buf)  # in place is allowed
+    np.testing.assert_array_equal(buf, quantise(y, 6))
+    with pytest.raises(ParameterError, match="'out'"):
+        quantise(y, 6, out=np.empty(56))
 
 
 def test_chunked_noise_equals_one_draw_of_the_whole_array():

@@ -161,6 +161,11 @@ def quantise(
     levels = _check_adc_bits(bits)
     if out is None:
         return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+    if out.shape != np.shape(y) or out.dtype != np.float64:
+        raise ParameterError(
+            f"The 'out' argument must be a float64 array of shape {np.shape(y)}. "
+            f"Got {out.dtype} of shape {out.shape}."
+        )
     np.clip(y, 0.0, 1.0, out=out)
     out *= levels
     np.round(out, out=out)
