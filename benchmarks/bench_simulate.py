@@ -9,13 +9,17 @@ healthy valves returning a fresh array, the same writing into a caller's buffer
 reference. Prints one JSON object with the median, the best and every time of each. The
 speed-up of 2 threads over 1 is reported from the medians and from the best times: on a
 machine shared with other work the best time is the better estimate of what the cores can
-do, the median of what a user sees.
+do, the median of what a user sees. On Linux it also reports the CPU seconds each OS thread
+spent in the ``out=`` case: on a loaded machine the wall-clock speed-up is capped by the
+scheduler's share, while an even split of unchanged total CPU time shows that the threads
+divide the work.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import time
@@ -35,6 +39,20 @@ def _times(fn: Callable[[], object], repeats: int) -> list[float]:
         fn()
         out.append(time.perf_counter() - t0)
     return out
+
+
+def _thread_cpu_s() -> dict[str, float] | None:
+    """CPU seconds (user + system) of each OS thread of this process, Linux only."""
+    try:
+        tick = os.sysconf("SC_CLK_TCK")
+        out = {}
+        for t in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{t}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+            out[t] = (int(fields[11]) + int(fields[12])) / tick
+        return out
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def main() -> None:
@@ -78,7 +96,9 @@ def main() -> None:
         numba.set_num_threads(t)
         row: dict[str, object] = {}
         for label, fn in cases.items():
+            cpu0, proc0 = _thread_cpu_s(), time.process_time()
             times = _times(fn, a.repeats)
+            cpu1, proc1 = _thread_cpu_s(), time.process_time()
             med, best = statistics.median(times), min(times)
             row[label] = {
                 "median_s": med,
@@ -86,7 +106,13 @@ def main() -> None:
                 "times_s": times,
                 "valve_samples_per_s_median": u.size / med,
                 "valve_samples_per_s_best": u.size / best,
+                "process_cpu_s": proc1 - proc0,
             }
+            if label == "healthy_out" and cpu0 is not None and cpu1 is not None:
+                busy = {k: v - cpu0.get(k, 0.0) for k, v in cpu1.items()}
+                row[label]["cpu_s_per_os_thread"] = sorted(
+                    (round(v, 3) for v in busy.values() if v > 0), reverse=True
+                )
         if t == 1:
             times = _times(kernel, a.repeats)
             row["serial_kernel_only"] = {
