@@ -100,7 +100,7 @@ def main() -> None:
             times = _times(fn, a.repeats)
             cpu1, proc1 = _thread_cpu_s(), time.process_time()
             med, best = statistics.median(times), min(times)
-            row[label] = {
+            entry: dict[str, object] = {
                 "median_s": med,
                 "best_s": best,
                 "times_s": times,
@@ -110,9 +110,10 @@ def main() -> None:
             }
             if label == "healthy_out" and cpu0 is not None and cpu1 is not None:
                 busy = {k: v - cpu0.get(k, 0.0) for k, v in cpu1.items()}
-                row[label]["cpu_s_per_os_thread"] = sorted(
+                entry["cpu_s_per_os_thread"] = sorted(
                     (round(v, 3) for v in busy.values() if v > 0), reverse=True
                 )
+            row[label] = entry
         if t == 1:
             times = _times(kernel, a.repeats)
             row["serial_kernel_only"] = {
