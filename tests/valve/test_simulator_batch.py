@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import multiprocessing
+import threading
 
 import numba
 import numpy as np
@@ -196,3 +197,26 @@ def test_a_forked_child_of_a_parallel_parent_still_simulates(spy_parallel):
             p.kill()
     assert p.exitcode == 0
     assert got == expected
+
+
+def test_concurrent_callers_get_the_right_answers(monkeypatch):
+    # one caller takes the threads, the others run the serial kernel, without the GIL
+    monkeypatch.setattr(kern, "_PARALLEL_MIN_SAMPLES", 0)
+    u, params, faults = _batch(nv=6, n=20_000, seed=9)
+    expected = simulate(u, params, faults=faults).tobytes()
+    results, errors = [], []
+
+    def work():
+        try:
+            for _ in range(5):
+                results.append(simulate(u, params, faults=faults).tobytes())
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    assert not errors
+    assert len(results) == 20 and all(r == expected for r in results)

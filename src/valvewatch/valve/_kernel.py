@@ -70,7 +70,7 @@ def _fraction(k: int, start: int, ramp: int) -> float:
     return 1.0 if fr > 1.0 else fr
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _simulate_valve(
     i: int,
     u: NDArray[np.float64],
@@ -113,7 +113,7 @@ def _simulate_valve(
     return check == 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _simulate_kernel(
     u: NDArray[np.float64],
     y0: NDArray[np.float64],
@@ -132,7 +132,7 @@ def _simulate_kernel(
         finite[i] = _simulate_valve(i, u, y0, ts, tc, f0, amount, start, ramp, dt, out)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True, parallel=True)
 def _simulate_kernel_parallel(
     u: NDArray[np.float64],
     y0: NDArray[np.float64],
