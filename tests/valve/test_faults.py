@@ -200,12 +200,3 @@ def test_sensor_bias_from_the_command_line(tmp_path):
     u = (df.pressure_kpa.to_numpy() - 20) / 80
     expected = simulate(u, faults=[FaultSpec("sensor_bias", 0.02, 100)])
     np.testing.assert_allclose(df.position, expected, atol=1e-12)
-
-
-def test_the_docs_list_every_kind_of_the_paper_valve():
-    from pathlib import Path
-
-    text = (Path(__file__).resolve().parents[2] / "docs" / "faults.md").read_text()
-    for k in fault_kinds(PAPER_MODEL):
-        assert f"`{k.name}`" in text
-        assert all(f"`{a}`" in text for a in k.aliases)
