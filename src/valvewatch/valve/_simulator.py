@@ -1,20 +1,8 @@
-"""Exact per-sample solution of the paper's Appendix A valve.
+"""The paper's valve simulator: :func:`simulate` (one valve or a batch) and :func:`step`.
 
-With ``e = d - y`` the error between the demanded and the actual stem position
-and ``a = |e| - F`` the part of it that overcomes Coulomb friction, the stem
-moves as
-
-* ``dy/dt = sign(e) / Ts``            when ``a > Tc/Ts`` (velocity limited),
-* ``dy/dt = sign(e) * a / Tc``        when ``0 < a <= Tc/Ts`` (first order),
-* ``dy/dt = 0``                       when ``a <= 0`` (stuck).
-
-Under a zero-order-hold input the demand ``d`` is constant over a sample, so
-``a`` decreases monotonically: linearly at ``1/Ts`` in the first region, then
-exponentially with time constant ``Tc``; it never changes sign. Each sample is
-therefore solved in closed form, including the crossing from the
-velocity-limited into the first-order region inside one sample. Because the
-motion is monotonic within a sample, clipping the end position to the travel
-limits 0..1 equals clipping the whole trajectory.
+The per-sample closed-form solution and its numba kernels are in ``_kernel.py``; this
+module checks the arguments, encodes the faults from the fault table, and adds the
+measurement (noise, ADC).
 """
 
 from __future__ import annotations
@@ -22,86 +10,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from .._rng import RngLike, as_generator
-from ._params import FaultSpec, ValveParams
+from ._faults import FaultSpec, fault_kind
+from ._kernel import _DEMAND, _run_kernel, _step
+from ._paper_faults import PAPER_CHANNELS, PAPER_MODEL
+from ._params import ValveParams
 
 __all__ = ["quantise", "simulate", "step"]
-
-
-@numba.njit(cache=True, inline="always")
-def _step(y: float, d: float, ts: float, tc: float, f: float, dt: float, decay: float) -> float:
-    e = d - y
-    s = 1.0 if e > 0.0 else -1.0
-    a = abs(e) - f
-    if a <= 0.0:
-        return y
-    thr = tc / ts
-    if a > thr:
-        t1 = (a - thr) * ts  # time to slow down to the first-order region
-        if t1 >= dt:
-            yn = y + s * dt / ts
-        else:
-            yn = y + s * (a - thr * math.exp(-(dt - t1) / tc))
-    else:
-        yn = y + s * a * (1.0 - decay)
-    if yn < 0.0:
-        return 0.0
-    if yn > 1.0:
-        return 1.0
-    return yn
-
-
-@numba.njit(cache=True, inline="always")
-def _fraction(k: int, start: int, ramp: int) -> float:
-    if k < start:
-        return 0.0
-    if ramp <= 0:
-        return 1.0
-    fr = (k - start + 1) / ramp
-    return 1.0 if fr > 1.0 else fr
-
-
-@numba.njit(cache=True)
-def _simulate_kernel(
-    u: NDArray[np.float64],
-    y0: NDArray[np.float64],
-    ts: NDArray[np.float64],
-    tc: NDArray[np.float64],
-    f0: NDArray[np.float64],
-    f1: NDArray[np.float64],
-    f_start: NDArray[np.int64],
-    f_ramp: NDArray[np.int64],
-    off: NDArray[np.float64],
-    off_start: NDArray[np.int64],
-    off_ramp: NDArray[np.int64],
-    dt: float,
-    out: NDArray[np.float64],
-) -> None:
-    nv, n = u.shape
-    for i in range(nv):
-        tsi = ts[i]
-        tci = tc[i]
-        decay = math.exp(-dt / tci)
-        y = y0[i]
-        df = f1[i] - f0[i]
-        fs, fr = f_start[i], f_ramp[i]
-        oi, os_, or_ = off[i], off_start[i], off_ramp[i]
-        plain = df == 0.0 and oi == 0.0
-        f = f0[i]
-        for k in range(n):
-            out[i, k] = y
-            if k == n - 1:
-                break
-            d = u[i, k]
-            if not plain:
-                f = f0[i] + df * _fraction(k, fs, fr)
-                d += oi * _fraction(k, os_, or_)
-            y = _step(y, d, tsi, tci, f, dt, decay)
 
 
 def step(
@@ -184,12 +103,110 @@ def _per_valve_faults(
     return out
 
 
-def quantise(y: NDArray[np.float64], bits: int) -> NDArray[np.float64]:
-    """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps)."""
-    if not (isinstance(bits, int) and 1 <= bits <= 32):
+def _encode_faults(
+    faults: list[tuple[FaultSpec, ...]], params: list[ValveParams]
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """Per valve and channel: the full-size amount, the first sample and the ramp length."""
+    shape = (len(faults), len(PAPER_CHANNELS))
+    amount, start, ramp = np.zeros(shape), np.zeros(shape, np.int64), np.zeros(shape, np.int64)
+    for i, group in enumerate(faults):
+        kinds = [f.kind for f in group]
+        if len(set(kinds)) != len(kinds):
+            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
+        used: dict[str, str] = {}
+        for fault in group:
+            try:
+                entry = fault_kind(fault.kind, PAPER_MODEL)
+            except ParameterError as exc:
+                raise ParameterError(f"The 'faults' argument of simulate(): {exc}.") from None
+            if entry.channel in used:
+                raise ParameterError(
+                    f"Valve {i}: the faults {used[entry.channel]!r} and {fault.kind!r} both act "
+                    f"on the {entry.channel!r} channel; give at most one of them."
+                )
+            used[entry.channel] = fault.kind
+            c = PAPER_CHANNELS.index(entry.channel)
+            amount[i, c] = entry.amount(fault.value, params[i])
+            start[i, c], ramp[i, c] = fault.start_sample, fault.ramp_samples
+    return amount, start, ramp
+
+
+def _first_fraction(
+    start: NDArray[np.int64], ramp: NDArray[np.int64], channel: int
+) -> NDArray[np.float64]:
+    """The kernel's ramp fraction at sample 0 of one channel, per valve (``_fraction(0, ...)``)."""
+    s, r = start[:, channel], ramp[:, channel]
+    return np.where(s > 0, 0.0, np.where(r > 0, np.minimum(1.0, 1.0 / np.maximum(r, 1)), 1.0))
+
+
+def _check_adc_bits(bits: int) -> int:
+    if not (isinstance(bits, int) and not isinstance(bits, bool) and 1 <= bits <= 32):
         raise ParameterError(f"The 'adc_bits' parameter must be an integer 1..32. Got {bits!r}.")
-    levels = 2**bits - 1
-    return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+    return 2**bits - 1
+
+
+def quantise(
+    y: NDArray[np.float64], bits: int, *, out: NDArray[np.float64] | None = None
+) -> NDArray[np.float64]:
+    """Quantise positions in 0..1 to an ADC of ``bits`` bits (``2**bits - 1`` steps).
+
+    Readings outside 0..1 are clipped to the ADC's range. With ``out`` (of the shape of
+    ``y``, float64; ``y`` itself allowed) the result is written there and returned.
+
+    Examples
+    --------
+    >>> quantise(np.array([-0.1, 0.5, 0.52, 1.2]), 2)  # levels 0, 1/3, 2/3, 1
+    array([0.        , 0.66666667, 0.66666667, 1.        ])
+    """
+    levels = _check_adc_bits(bits)
+    if out is None:
+        return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
+    if out.shape != np.shape(y) or out.dtype != np.float64:
+        raise ParameterError(
+            f"The 'out' argument must be a float64 array of shape {np.shape(y)}. "
+            f"Got {out.dtype} of shape {out.shape}."
+        )
+    np.clip(y, 0.0, 1.0, out=out)
+    out *= levels
+    np.round(out, out=out)
+    out /= levels
+    return out
+
+
+_NOISE_CHUNK = 1 << 16  # samples of measurement noise drawn at a time
+
+
+def _add_noise(out: NDArray[np.float64], std: float, g: np.random.Generator) -> None:
+    """``out += g.normal(0, std, out.shape)``, drawn in chunks instead of one big array.
+
+    ``normal(0, s)`` is ``0 + s * standard_normal()`` draw for draw, so the values equal
+    the one-array expression bit for bit.
+    """
+    flat = out.reshape(-1)  # a view: out is C-contiguous
+    buf = np.empty(min(flat.size, _NOISE_CHUNK))
+    for lo in range(0, flat.size, buf.size):
+        chunk = buf[: min(buf.size, flat.size - lo)]
+        g.standard_normal(out=chunk)
+        chunk *= std
+        flat[lo : lo + chunk.size] += chunk
+
+
+def _check_out(out: object, shape: tuple[int, ...], u: NDArray[np.float64]) -> None:
+    if not isinstance(out, np.ndarray):
+        raise ParameterError(f"The 'out' argument must be a numpy array. Got {type(out).__name__}.")
+    problems = []
+    if out.shape != shape:
+        problems.append(f"shape {shape} (the shape of 'u'), not {out.shape}")
+    if out.dtype != np.float64:
+        problems.append(f"dtype float64, not {out.dtype}")
+    if not out.flags.c_contiguous:
+        problems.append("C-contiguous")
+    if not out.flags.writeable:
+        problems.append("writeable")
+    if problems:
+        raise ParameterError(f"The 'out' argument must be {', '.join(problems)}.")
+    if np.may_share_memory(out, u):
+        raise ParameterError("The 'out' argument must not share memory with 'u'.")
 
 
 def simulate(
@@ -202,8 +219,13 @@ def simulate(
     noise_std: float = 0.0,
     adc_bits: int | None = None,
     rng: RngLike = None,
+    out: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """Simulate the stem position of one valve or a batch of valves.
+
+    A batch is shared among numba's threads (``numba.set_num_threads``, or the
+    ``NUMBA_NUM_THREADS`` environment variable) when it is large enough; the result is the
+    same, bit for bit, on any number of threads.
 
     Parameters
     ----------
@@ -215,9 +237,13 @@ def simulate(
     dt : float
         Sample time, s.
     faults : sequence of FaultSpec, or one sequence per valve
-        Faults to inject; at most one of each kind per valve.
+        Faults to inject, kinds of the paper's valve (``fault_kinds('paper')``); at most
+        one of each kind, and one per simulation channel, per valve.
     y0 : float or array_like of shape (n_valves,), optional
-        Initial position; by default the first demand clipped to 0..1.
+        Initial stem position. By default the valve starts at rest where its first
+        effective demand puts it: ``u[0]`` plus the part of any input offset acting at
+        sample 0 (all of an abrupt one, ``1 / ramp_samples`` of a ramped one), clipped to
+        0..1. A sensor fault shifts the reading, not this position.
     noise_std : float
         Standard deviation of Gaussian measurement noise added to the returned
         position (fraction of stroke). The valve itself moves noise-free.
@@ -225,18 +251,24 @@ def simulate(
         Quantise the measured position to this many bits.
     rng : numpy.random.Generator, int or None
         Source of the measurement noise.
+    out : ndarray of the shape of ``u``, optional
+        Write the result here (float64, C-contiguous, writeable, not overlapping ``u``)
+        instead of into a new array; for long batches this saves allocating and first
+        touching the output. Checked before any work; if the simulation then fails (a NaN
+        in ``u``) its content is unspecified.
 
     Returns
     -------
     ndarray of the shape of ``u``
-        Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``.
+        Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``. ``out`` when
+        given.
 
     Examples
     --------
     >>> import numpy as np
-    >>> y = simulate(np.full(50, 0.8), y0=0.2)
-    >>> bool(abs(y[-1] - 0.75) < 1e-3)  # settles F = 0.05 short of the demand
-    True
+    >>> y = simulate(np.full(100, 0.8), y0=0.2)
+    >>> round(float(y[-1]), 4)  # settles F = 0.05 short of the demand
+    0.75
     """
     _check_dt(dt)
     arr = np.asarray(u, dtype=np.float64)
@@ -245,12 +277,14 @@ def simulate(
             f"The 'u' argument must have shape (n_samples,) or (n_valves, n_samples) with at "
             f"least one sample. Got shape {arr.shape}."
         )
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError("The 'u' argument contains NaN or infinite values.")
     if not (isinstance(noise_std, int | float) and math.isfinite(noise_std) and noise_std >= 0):
         raise ParameterError(
             f"The 'noise_std' parameter must be a non-negative number. Got {noise_std!r}."
         )
+    if adc_bits is not None:
+        _check_adc_bits(adc_bits)
+    if out is not None:
+        _check_out(out, arr.shape, arr)
     single = arr.ndim == 1
     u2 = np.ascontiguousarray(arr.reshape(1, -1) if single else arr)
     nv = u2.shape[0]
@@ -260,39 +294,22 @@ def simulate(
     ts = np.array([p.stroke_time_s for p in plist])
     tc = np.array([p.time_constant_s for p in plist])
     f0 = np.array([p.friction for p in plist])
-    span = np.array([p.input_span_kpa for p in plist])
-    f1 = f0.copy()
-    f_start = np.zeros(nv, np.int64)
-    f_ramp = np.zeros(nv, np.int64)
-    off = np.zeros(nv)
-    off_start = np.zeros(nv, np.int64)
-    off_ramp = np.zeros(nv, np.int64)
-    for i, group in enumerate(fl):
-        kinds = [f.kind for f in group]
-        if len(set(kinds)) != len(kinds):
-            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
-        for fault in group:
-            if fault.kind == "friction":
-                f1[i] = fault.value
-                f_start[i], f_ramp[i] = fault.start_sample, fault.ramp_samples
-            else:
-                off[i] = fault.value / span[i]
-                off_start[i], off_ramp[i] = fault.start_sample, fault.ramp_samples
-
+    amount, start, ramp = _encode_faults(fl, plist)
     if y0 is None:
-        y0a = np.clip(u2[:, 0], 0.0, 1.0)
+        y0a = np.clip(u2[:, 0] + amount[:, _DEMAND] * _first_fraction(start, ramp, _DEMAND), 0, 1)
     else:
         y0a = np.broadcast_to(np.asarray(y0, dtype=np.float64), (nv,)).copy()
         if not np.all((y0a >= 0) & (y0a <= 1)):
             raise ParameterError(f"The 'y0' parameter must lie in 0..1. Got {y0!r}.")
 
-    out = np.empty_like(u2)
-    _simulate_kernel(
-        u2, y0a, ts, tc, f0, f1, f_start, f_ramp, off, off_start, off_ramp, float(dt), out
-    )
-
+    y = np.empty_like(u2) if out is None else out.reshape(u2.shape)
+    finite = _run_kernel(u2, y0a, ts, tc, f0, (amount, start, ramp), float(dt), y)
+    if not finite.all():
+        raise ParameterError("The 'u' argument contains NaN or infinite values.")
     if noise_std > 0:
-        out += as_generator(rng).normal(0.0, noise_std, size=out.shape)
+        _add_noise(y, float(noise_std), as_generator(rng))
     if adc_bits is not None:
-        out = quantise(out, adc_bits)
-    return out[0] if single else out
+        quantise(y, adc_bits, out=y)
+    if out is not None:
+        return out
+    return y[0] if single else y
