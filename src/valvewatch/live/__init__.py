@@ -24,10 +24,24 @@ from ._alarms import (
     initial_status,
     step,
 )
+from ._status import (
+    NE107,
+    PRECEDENCE,
+    SIGNAL_PROBLEMS,
+    StatusResult,
+    TrainingEnvelope,
+    WindowEvidence,
+    device_status,
+    training_envelope,
+    window_evidence,
+)
 
 __all__ = [
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
+    "NE107",
+    "PRECEDENCE",
+    "SIGNAL_PROBLEMS",
     "Acknowledge",
     "AlarmConfig",
     "AlarmEvent",
@@ -36,11 +50,17 @@ __all__ = [
     "RemoveFromService",
     "ReturnToService",
     "Shelve",
+    "StatusResult",
     "Tick",
+    "TrainingEnvelope",
     "Transition",
     "Unshelve",
     "Window",
+    "WindowEvidence",
+    "device_status",
     "flood_count",
     "initial_status",
     "step",
+    "training_envelope",
+    "window_evidence",
 ]
