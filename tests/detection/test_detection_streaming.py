@@ -87,3 +87,38 @@ def test_stream_rejects_bad_samples(narx):
     with pytest.raises(ParameterError, match="reset"):
         det.update([np.nan], [0.5])
     assert det.update([], []) == []
+
+
+# --- resumable state -------------------------------------------------------------------
+
+
+@settings(max_examples=20, deadline=None)
+@given(cut=st.integers(0, 900), step=st.sampled_from([None, 50]))
+def test_state_round_trip_resumes_exactly(narx, cut, step):
+    import json
+
+    u, y = _record(2)
+    rule = CommonThreshold(0.01)
+    whole = StreamingDetector(narx, rule, step=step).update(u, y)
+    a = StreamingDetector(narx, rule, step=step)
+    first = a.update(u[:cut], y[:cut])
+    saved = json.loads(json.dumps(a.state()))
+    b = StreamingDetector.from_state(narx, rule, saved)
+    assert first + b.update(u[cut:], y[cut:]) == whole
+
+
+def test_from_state_refuses_malformed_or_mismatched(narx):
+    from valvewatch import DataError
+
+    rule = CommonThreshold(0.01)
+    det = StreamingDetector(narx, rule)
+    det.update(*_record(3, 300))
+    good = det.state()
+    with pytest.raises(DataError, match="version"):
+        StreamingDetector.from_state(narx, rule, {**good, "version": 99})
+    with pytest.raises(DataError, match="lags"):
+        StreamingDetector.from_state(narx, rule, {**good, "lag": 7})
+    with pytest.raises(DataError, match="buffer sizes"):
+        StreamingDetector.from_state(narx, rule, {**good, "u": good["u"][:-1]})
+    with pytest.raises(DataError, match="malformed"):
+        StreamingDetector.from_state(narx, rule, {k: v for k, v in good.items() if k != "r"})

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from ._base import DecisionRule
 from ._energies import DEFAULT_WINDOW, record_energies, window_bounds
 from ._predictor import Predictor, start_samples
@@ -164,3 +164,101 @@ class StreamingDetector:
             self._u, self._y, self._r = self._u[keep:], self._y[keep:], self._r[keep:]
             self._offset += keep
         return out
+
+    # --- resumable state (for the live monitor's store) ---------------------------------
+    # Kept apart from the detection logic above: state() captures every attribute that
+    # reset() initialises, and from_state() restores them, so a detector can be stopped,
+    # its state written as JSON, and resumed to give exactly the verdicts it would have
+    # given without the stop.
+
+    STATE_VERSION = 1
+
+    def state(self) -> dict[str, object]:
+        """The detector's resumable state as a JSON-able dict.
+
+        It holds the samples of the windows still open and the predictor's recurrence
+        (its last inputs and predictions), not the predictor or the rule: give those to
+        :meth:`from_state` again.
+
+        Examples
+        --------
+        >>> import json, numpy as np
+        >>> from valvewatch.detection import CommonThreshold
+        >>> from valvewatch.evaluation import PhysicalPredictor
+        >>> from valvewatch.valve import simulate
+        >>> u = np.r_[np.full(100, 0.2), np.full(220, 0.7)]; y = simulate(u)
+        >>> a = StreamingDetector(PhysicalPredictor(), CommonThreshold(1e-3))
+        >>> _ = a.update(u[:200], y[:200])
+        >>> s = json.loads(json.dumps(a.state()))
+        >>> b = StreamingDetector.from_state(PhysicalPredictor(), CommonThreshold(1e-3), s)
+        >>> a.update(u[200:], y[200:]) == b.update(u[200:], y[200:])
+        True
+        """
+        return {
+            "version": self.STATE_VERSION,
+            "window": self.window,
+            "step": self.step,
+            "lag": self._lag,
+            "n_seen": self.n_seen,
+            "next_start": self._next_start,
+            "offset": self._offset,
+            "u": self._u.tolist(),
+            "y": self._y.tolist(),
+            "r": self._r.tolist(),
+            "u_tail": self._u_tail.tolist(),
+            "yhat_tail": self._yhat_tail.tolist(),
+        }
+
+    @classmethod
+    def from_state(
+        cls, predictor: Predictor, rule: DecisionRule, state: dict[str, object]
+    ) -> StreamingDetector:
+        """A detector resumed from what :meth:`state` returned.
+
+        Raises
+        ------
+        DataError
+            If the state is malformed, of another version, or does not fit the
+            predictor (another model order).
+        """
+        try:
+            version = state["version"]
+            if version != cls.STATE_VERSION:
+                raise DataError(
+                    f"streaming detector state has version {version!r}; this valvewatch reads "
+                    f"version {cls.STATE_VERSION}"
+                )
+            det = cls(
+                predictor,
+                rule,
+                window=int(state["window"]),  # type: ignore[call-overload]
+                step=int(state["step"]),  # type: ignore[call-overload]
+            )
+            if int(state["lag"]) != det._lag:  # type: ignore[call-overload]
+                raise DataError(
+                    f"streaming detector state was made for a model with {state['lag']} output "
+                    f"lags; this model has {det._lag}"
+                )
+            det.n_seen = int(state["n_seen"])  # type: ignore[call-overload]
+            det._next_start = int(state["next_start"])  # type: ignore[call-overload]
+            det._offset = int(state["offset"])  # type: ignore[call-overload]
+            arrays = {}
+            for name in ("u", "y", "r", "u_tail", "yhat_tail"):
+                a = np.asarray(state[name], dtype=np.float64)
+                if a.ndim != 1 or not np.all(np.isfinite(a)):
+                    raise DataError(f"streaming detector state field {name!r} is malformed")
+                arrays[name] = a
+        except (KeyError, TypeError, ValueError) as exc:
+            if isinstance(exc, DataError):
+                raise
+            raise DataError(f"malformed streaming detector state: {exc}") from None
+        n_buf = det.n_seen - det._offset
+        if not (
+            arrays["u"].size == arrays["y"].size == arrays["r"].size == n_buf
+            and arrays["u_tail"].size == arrays["yhat_tail"].size <= det._lag
+            and 0 <= det._offset <= det._next_start + det.step
+        ):
+            raise DataError("streaming detector state is inconsistent (buffer sizes)")
+        det._u, det._y, det._r = arrays["u"], arrays["y"], arrays["r"]
+        det._u_tail, det._yhat_tail = arrays["u_tail"], arrays["yhat_tail"]
+        return det
