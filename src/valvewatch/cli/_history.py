@@ -1,0 +1,98 @@
+"""``valvewatch history``: the window verdicts kept in a monitor's store."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import textwrap
+import time
+
+import pandas as pd
+
+from .._errors import DataError
+from ..live import Store, check_valve_name
+from ..live._times import parse_time
+from ..report import dumps
+
+#: Fields of each window in ``--json`` and columns of ``--csv``, in order.
+FIELDS = (
+    "valve",
+    "seq",
+    "start_time",
+    "end_time",
+    "energy_input",
+    "energy_output",
+    "energy_residual",
+    "score",
+    "threshold",
+    "residual_rms_pct",
+    "faulty",
+    "status",
+    "status_code",
+)
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "history",
+        help="print the window verdicts kept in a monitor's store",
+        description=textwrap.dedent(
+            """\
+            Print the verdict on every window the monitor judged (of one valve or
+            all): wall-clock start and end (UTC), score and threshold, rms residual
+            in %% of stroke, faulty or not, and the NE 107 status, oldest first."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch history plant-store FV-101 --since 2h
+              valvewatch history plant-store --since 2026-12-15T06:00 --csv > day.csv
+              valvewatch history plant-store FV-101 --json"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("store", metavar="STORE", help="the monitor's store directory")
+    p.add_argument("valve", nargs="?", metavar="VALVE", help="one valve (default: all)")
+    p.add_argument(
+        "--since",
+        metavar="T",
+        help="from this time: ISO 8601 (UTC unless it has an offset) or a duration ago (2h)",
+    )
+    p.add_argument("--until", metavar="T", help="before this time (same forms as --since)")
+    fmt = p.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help='print {"windows": [...]}')
+    fmt.add_argument("--csv", action="store_true", help="print CSV with a header")
+    p.set_defaults(func=run)
+
+
+def _iso(s: pd.Series) -> list[str]:
+    return [t.isoformat(timespec="microseconds") for t in s]
+
+
+def run(args: argparse.Namespace) -> int:
+    now = time.time()
+    since = None if args.since is None else parse_time(args.since, now)
+    until = None if args.until is None else parse_time(args.until, now)
+    with Store(args.store) as store:
+        if args.valve is not None and check_valve_name(args.valve) not in store.valves():
+            known = ", ".join(store.valves()) or "none"
+            raise DataError(f"store {args.store} has no valve {args.valve!r} (valves: {known})")
+        df = store.history(args.valve, since=since, until=until)
+    df = df[list(FIELDS)].copy()
+    df["start_time"] = _iso(df["start_time"])
+    df["end_time"] = _iso(df["end_time"])
+    if args.json:
+        print(dumps({"windows": df.to_dict(orient="records")}))
+    elif args.csv:
+        df.to_csv(sys.stdout, index=False)
+    elif df.empty:
+        print("no windows")
+    else:
+        for r in df.to_dict(orient="records"):
+            flag = "FAULTY" if r["faulty"] else "ok"
+            print(
+                f"{r['valve']:<12} {str(r['end_time'])[:19]}  score {r['score']:9.4g} / "
+                f"{r['threshold']:<9.4g} rms {r['residual_rms_pct']:6.3f} %  {flag:<6} "
+                f"{r['status']}"
+            )
+    return 0
