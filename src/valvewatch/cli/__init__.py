@@ -14,13 +14,24 @@ from collections.abc import Sequence
 
 from .. import __version__
 from .._errors import ValvewatchError
-from . import _alarms, _demo, _detect, _history, _inspect, _predict, _reproduce, _simulate, _train
+from . import (
+    _alarms,
+    _demo,
+    _detect,
+    _history,
+    _inspect,
+    _predict,
+    _reproduce,
+    _simplant,
+    _simulate,
+    _train,
+)
 from ._common import UsageError, VWArgumentParser
 
 __all__ = ["main"]
 
 _COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_alarms, _history]
+_COMMANDS += [_alarms, _history, _simplant]
 
 
 def build_parser() -> argparse.ArgumentParser:

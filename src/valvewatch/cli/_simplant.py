@@ -1,0 +1,121 @@
+"""``valvewatch sim-plant``: an OPC UA server publishing simulated valves (needs asyncua)."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import textwrap
+
+from .._errors import ValvewatchError
+from ..live._plant import PlantFault, PlantSimulator
+from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "sim-plant",
+        help="serve simulated valves over OPC UA (a plant to point the monitor at)",
+        description=textwrap.dedent(
+            """\
+            Run an OPC UA server publishing N simulated valves (the paper's valve,
+            simulate's defaults) driven by band-limited uniform input, with faults
+            scheduled from the command line. Namespace urn:valvewatch:sim-plant;
+            per valve the variables Objects/Plant/<valve>/Input (actuator pressure,
+            kPa) and Objects/Plant/<valve>/Position (stem position, %% of stroke),
+            node ids ns=<idx>;s=Plant/<valve>/Input and .../Position. Sample k
+            carries the source time stamp start + k*dt whatever --speed. Runs
+            until Ctrl-C (or --duration simulated seconds).
+
+            fault kinds (--fault VALVE:KIND:SIZE:START_S[:RAMP_S]):
+              friction  the Coulomb friction becomes SIZE (fraction of stroke; the
+                        valve's own is 0.05), from START_S, growing over RAMP_S
+              offset    SIZE kPa added to the actuator pressure (e.g. -5)"""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 3
+              valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 20 \\
+                  --speed 10 --noise-std 0.002 --fault V002:friction:0.10:60:600 \\
+                  --fault V003:offset:-5:60"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--endpoint",
+        required=True,
+        metavar="URL",
+        help="where to listen: opc.tcp://HOST:PORT (port 0: any free port)",
+    )
+    p.add_argument("--valves", required=True, type=positive_int, metavar="N", help="valves V001..")
+    p.add_argument(
+        "--dt", type=positive_float, default=0.1, metavar="S", help="sample time (default: 0.1 s)"
+    )
+    p.add_argument(
+        "--speed",
+        type=positive_float,
+        default=1.0,
+        metavar="X",
+        help="simulated seconds per wall-clock second (default: 1)",
+    )
+    p.add_argument(
+        "--noise-std",
+        type=nonneg_float,
+        default=0.0,
+        metavar="SIGMA",
+        help="Gaussian noise on the measured position, fraction of stroke (default: 0)",
+    )
+    p.add_argument(
+        "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
+    )
+    p.add_argument(
+        "--fault",
+        action="append",
+        default=[],
+        metavar="VALVE:KIND:SIZE:START_S[:RAMP_S]",
+        help="schedule a fault (repeatable)",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after this many simulated seconds (default: run until interrupted)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    faults = [PlantFault.parse(f) for f in args.fault]
+    sim = PlantSimulator(
+        args.valves, dt=args.dt, noise_std=args.noise_std, faults=faults, rng=args.seed
+    )
+    try:
+        from ..live._simplant import SimPlantServer, serve
+    except ImportError as exc:
+        raise ValvewatchError(
+            f"sim-plant needs the asyncua package ({exc}); install valvewatch[live]"
+        ) from None
+    server = SimPlantServer(sim, args.endpoint, speed=args.speed)
+    # asyncua reports every connection at INFO and the plain-text policy at WARNING
+    logging.getLogger("asyncua").setLevel(logging.ERROR)
+
+    def ready(s: SimPlantServer) -> None:
+        info(
+            args,
+            f"sim-plant: {len(sim.names)} valves ({sim.names[0]}..{sim.names[-1]}) at "
+            f"{s.endpoint}, namespace urn:valvewatch:sim-plant (ns={s.ns}), dt {sim.dt:g} s, "
+            f"speed x{s.speed:g}; nodes ns={s.ns};s=Plant/<valve>/Input (kPa) and "
+            f".../Position (% of stroke)",
+        )
+        for f in faults:
+            info(
+                args,
+                f"  fault: {f.valve} {f.kind} {f.size:g} from {f.start_s:g} s"
+                + (f" over {f.ramp_s:g} s" if f.ramp_s else ""),
+            )
+
+    n = asyncio.run(serve(server, duration_s=args.duration, on_ready=ready))
+    info(args, f"sim-plant: published {n} samples per valve; stopped")
+    return 0
