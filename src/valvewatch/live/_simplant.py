@@ -150,7 +150,7 @@ class SimPlantServer:
         self._server = srv
         if self.start_time is None:
             self.start_time = time.time()
-        logger.info(
+        logger.debug(
             "sim-plant: %d valves at %s (namespace %s = ns %d), dt %g s, speed x%g",
             len(self.sim.names),
             self.endpoint,

@@ -1,0 +1,374 @@
+"""One monitored valve: samples in, window verdicts, alarm and NE 107 status out (no I/O).
+
+:class:`ValveMonitor` takes each signal's samples as they arrive (source time stamp,
+value, good or not), resamples them to the model's ``dt`` on one grid exactly as the
+file path does (:func:`valvewatch.data._time.resample_one`: an exact sample, else
+linear (or previous-value) bridging across steps of at most ``max_gap_s``, else a gap),
+splits the stream at gaps into segments (the detector restarts at each, as ``detect``
+with ``restart="segment"``), and runs the :class:`StreamingDetector`. Verdicts wait in
+the monitor until :meth:`ValveMonitor.commit` steps the valve's alarm (read from the
+store, so that an operator's acknowledgement or shelving is never overwritten),
+computes the NE 107 status, and writes windows, journal and resumable state in one
+store transaction.
+
+Samples with a Bad or Uncertain status are dropped (missing, as a bad-quality row of
+a file); a sample whose source time is not later than the signal's previous one (a
+clock step back, or a sample sent again after a reconnect) is dropped and counted.
+Source time stamps within 2 µs of the grid count as on it (OPC UA time stamps reach
+Python as whole microseconds).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..data._time import resample_one
+from ..detection import StreamingDetector, WindowVerdict
+from ._alarms import AlarmStatus, Transition, Window, initial_status, step
+from ._config import ValveConfig
+from ._status import NE107, WindowEvidence, device_status, window_evidence
+from ._store import Store, ValveState, WindowRecord, status_inputs_to_dict, to_datetime
+
+__all__ = ["PendingWindow", "ValveMonitor"]
+
+logger = logging.getLogger(__name__)
+
+_SNAP_S = 2e-6
+_STATE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class PendingWindow:
+    """A verdict waiting to be committed, with its wall-clock times and evidence."""
+
+    verdict: WindowVerdict
+    start_time: float
+    end_time: float
+    evidence: WindowEvidence
+
+
+@dataclass
+class _Signal:
+    t: list[float] = field(default_factory=list)
+    v: list[float] = field(default_factory=list)
+    last_t: float | None = None
+
+
+class ValveMonitor:
+    """The live detector of one valve.
+
+    Parameters
+    ----------
+    config : ValveConfig
+        The valve's configuration with its loaded model and rule.
+    state : ValveState, optional
+        What the store kept from an earlier run; the window numbers, the alarm and
+        (when the stream continues without a gap) the detector resume from it.
+    """
+
+    def __init__(self, config: ValveConfig, state: ValveState | None = None) -> None:
+        self.cfg = config
+        self.name = config.name
+        self.dt = float(config.dt)
+        self.det = StreamingDetector(config.predictor, config.rule, window=config.window)
+        self.alarm: AlarmStatus = initial_status() if state is None else state.alarm
+        self.seq = 0 if state is None else state.window_seq
+        self.last_time: float | None = None if state is None else state.last_sample_time
+        self.status = NE107.CHECK_FUNCTION if state is None else state.status
+        self.reasons: tuple[str, ...] = () if state is None else state.reasons
+        self._signals = {"input": _Signal(), "position": _Signal()}
+        self._anchor: float | None = None  # grid time of index 0
+        self._k = 0  # next grid index to resolve
+        self._seg_t0: float | None = None  # time of the current segment's sample 0
+        self._buf_u = np.zeros(0)
+        self._buf_y = np.zeros(0)
+        self._buf_start = 0  # segment index of _buf_u[0]
+        self._pending: list[PendingWindow] = []
+        self._notes: list[tuple[float, str, str]] = []
+        self._resume: dict[str, Any] | None = None
+        self._first_segment = True
+        self.n_bad = 0
+        self.n_backwards = 0
+        self.last_evidence: WindowEvidence | None = None
+        if state is not None and state.detector and state.detector.get("v") == _STATE_VERSION:
+            self._resume = state.detector
+        if self.last_time is not None:
+            for s in self._signals.values():
+                s.last_t = self.last_time
+
+    # --- samples in --------------------------------------------------------------------
+
+    def add(self, signal: str, t: float, value: float, good: bool = True) -> None:
+        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``."""
+        s = self._signals[signal]
+        if not good or not math.isfinite(value) or not math.isfinite(t):
+            self.n_bad += 1
+            return
+        if s.last_t is not None and t <= s.last_t:
+            self.n_backwards += 1
+            if s.last_t - t > self.dt and self.n_backwards == 1:
+                self._notes.append(
+                    (
+                        t,
+                        "clock_step",
+                        f"{signal} source time went back by {s.last_t - t:.3g} s; samples "
+                        "dropped until it passes the last one",
+                    )
+                )
+            return
+        s.t.append(float(t))
+        s.v.append(float(value))
+        s.last_t = float(t)
+
+    # --- resampling and detection --------------------------------------------------------
+
+    def _grid(self, k0: int, k1: int) -> NDArray[np.float64]:
+        assert self._anchor is not None
+        return self._anchor + np.arange(k0, k1, dtype=np.float64) * self.dt
+
+    def process(self) -> int:
+        """Resample what has arrived and run the detector; return the new windows."""
+        si, sp = self._signals["input"], self._signals["position"]
+        if not si.t or not sp.t:
+            return 0
+        if self._anchor is None:
+            self._anchor = max(si.t[0], sp.t[0])
+            self._k = 0
+        tmax = min(si.t[-1], sp.t[-1])
+        k1 = math.floor((tmax - self._anchor) / self.dt + 1e-6) + 1
+        if k1 <= self._k:
+            return 0
+        grid = self._grid(self._k, k1)
+        vals = []
+        for s in (si, sp):
+            t = np.asarray(s.t)
+            # snap stamps within 2 µs of the grid onto it
+            kk = np.rint((t - self._anchor) / self.dt)
+            on = self._anchor + kk * self.dt
+            t = np.where(np.abs(t - on) <= _SNAP_S, on, t)
+            g, _ = resample_one(
+                t,
+                np.asarray(s.v),
+                grid,
+                dt=self.dt,
+                max_gap=self.cfg.max_gap_s,
+                policy=self.cfg.resample,
+            )
+            vals.append(g)
+            # keep the last sample at or before the next grid point, and all after it
+            nxt = self._anchor + k1 * self.dt
+            keep = max(0, int(np.searchsorted(t, nxt + 1e-6 * self.dt, side="right")) - 1)
+            del s.t[:keep], s.v[:keep]
+        self._k = k1
+        ok = ~(np.isnan(vals[0]) | np.isnan(vals[1]))
+        lo_u, hi_u = self.cfg.input_range
+        lo_y, hi_y = self.cfg.position_range
+        u = (vals[0] - lo_u) / (hi_u - lo_u)
+        y = (vals[1] - lo_y) / (hi_y - lo_y)
+        n_new = 0
+        i = 0
+        n = grid.size
+        while i < n:
+            if not ok[i]:
+                j = i
+                while j < n and not ok[j]:
+                    j += 1
+                if self._seg_t0 is not None:
+                    self._notes.append(
+                        (
+                            float(grid[i]),
+                            "gap",
+                            f"no usable samples from {to_datetime(float(grid[i]))} "
+                            f"to {to_datetime(float(grid[j - 1]))}; detector restarted",
+                        )
+                    )
+                self._end_segment()
+                i = j
+                continue
+            j = i
+            while j < n and ok[j]:
+                j += 1
+            n_new += self._feed(float(grid[i]), u[i:j], y[i:j])
+            self.last_time = float(grid[j - 1])
+            i = j
+        return n_new
+
+    def _end_segment(self) -> None:
+        self.det.reset()
+        self._seg_t0 = None
+        self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+        self._resume = None
+
+    def _start_segment(self, t0: float) -> None:
+        r = self._resume
+        self._resume = None
+        first, self._first_segment = self._first_segment, False
+        if (
+            r is not None
+            and self.last_time is not None
+            and abs(t0 - self.last_time - self.dt) < (1e-3 * self.dt)
+        ):
+            # the stream continues where the last run stopped: resume the detector
+            try:
+                self.det = StreamingDetector.from_state(
+                    self.cfg.predictor, self.cfg.rule, r["detector"]
+                )
+                self._seg_t0 = float(r["segment_t0"])
+                self._buf_u = np.asarray(r["buf_u"], dtype=np.float64)
+                self._buf_y = np.asarray(r["buf_y"], dtype=np.float64)
+                self._buf_start = int(r["buf_start"])
+                return
+            except (KeyError, TypeError, ValueError) as exc:
+                logger.warning("%s: cannot resume the detector (%s); restarting", self.name, exc)
+        elif self.last_time is not None and first:
+            self._notes.append(
+                (
+                    t0,
+                    "gap",
+                    f"samples resume at {to_datetime(t0)} after the last one at "
+                    f"{to_datetime(self.last_time)}; detector restarted",
+                )
+            )
+        self.det.reset()
+        self._seg_t0 = t0
+        self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+
+    def _feed(self, t0: float, u: NDArray[np.float64], y: NDArray[np.float64]) -> int:
+        if self._seg_t0 is None:
+            self._start_segment(t0)
+        assert self._seg_t0 is not None
+        before = self.det.n_seen
+        self._buf_u = np.r_[self._buf_u, u]
+        self._buf_y = np.r_[self._buf_y, y]
+        verdicts = self.det.update(u, y)
+        w = self.cfg.window
+        for v in verdicts:
+            a = v.start - self._buf_start
+            ev = window_evidence(
+                self._buf_u[a : a + w], self._buf_y[a : a + w], self.dt, self.cfg.envelope
+            )
+            self._pending.append(
+                PendingWindow(
+                    verdict=v,
+                    start_time=self._seg_t0 + v.start * self.dt,
+                    end_time=self._seg_t0 + v.end * self.dt,
+                    evidence=ev,
+                )
+            )
+        # keep the last `window` samples (the next window may start in them)
+        keep_from = max(0, before + u.size - w)
+        drop = keep_from - self._buf_start
+        if drop > 0:
+            self._buf_u, self._buf_y = self._buf_u[drop:], self._buf_y[drop:]
+            self._buf_start = keep_from
+        return len(verdicts)
+
+    # --- commit --------------------------------------------------------------------------
+
+    def _detector_state(self) -> dict[str, Any] | None:
+        if self._seg_t0 is None:
+            return None
+        return {
+            "v": _STATE_VERSION,
+            "detector": self.det.state(),
+            "segment_t0": self._seg_t0,
+            "buf_u": self._buf_u.tolist(),
+            "buf_y": self._buf_y.tolist(),
+            "buf_start": self._buf_start,
+        }
+
+    def commit(
+        self, store: Store, *, signal_problem: str | None = None, now: float | None = None
+    ) -> tuple[list[WindowRecord], list[Transition]]:
+        """Step the alarm with the pending verdicts and write everything in one transaction.
+
+        Parameters
+        ----------
+        store : Store
+        signal_problem : {'bad', 'stale', 'missing'} or None
+            What the service knows is wrong with the signals now.
+        now : float, optional
+            Wall-clock time of the commit, Unix s (for the row's ``updated_at``).
+
+        Returns
+        -------
+        records, transitions
+            What was written.
+        """
+        records: list[WindowRecord] = []
+        trans: list[Transition] = []
+        with store.transaction(self.name) as tx:
+            alarm = tx.state.alarm  # the stored alarm: an operator may have changed it
+            seq = tx.state.window_seq
+            status, reasons = self.status, self.reasons
+            for pw in self._pending:
+                alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), self.cfg.alarm)
+                trans += tr
+                r = device_status(
+                    alarm_state=alarm.state,
+                    alarm_active=alarm.active,
+                    evidence=pw.evidence,
+                    envelope=self.cfg.envelope,
+                    signal_problem=None,
+                )
+                status, reasons = r.status, r.reasons
+                seq += 1
+                v = pw.verdict
+                records.append(
+                    WindowRecord(
+                        seq=seq,
+                        start_time=pw.start_time,
+                        end_time=pw.end_time,
+                        energy_input=v.energy_input,
+                        energy_output=v.energy_output,
+                        energy_residual=v.energy_residual,
+                        score=v.score,
+                        threshold=float(self.cfg.rule.threshold_),
+                        residual_rms_pct=100.0 * math.sqrt(v.energy_residual / self.cfg.window),
+                        faulty=v.faulty,
+                        status=r.status,
+                    )
+                )
+                self.last_evidence = pw.evidence
+            if signal_problem is not None or not self._pending:
+                r = device_status(
+                    alarm_state=alarm.state,
+                    alarm_active=alarm.active,
+                    evidence=self.last_evidence,
+                    envelope=self.cfg.envelope,
+                    signal_problem=signal_problem,
+                )
+                if self.last_evidence is not None or signal_problem is not None:
+                    status, reasons = r.status, r.reasons
+            tx.add_windows(records)
+            tx.add_transitions(trans)
+            for t, event, cause in self._notes:
+                tx.note(t, event, cause)
+            tx.state = replace(
+                tx.state,
+                last_sample_time=self.last_time,
+                detector=self._detector_state(),
+                alarm=alarm,
+                alarm_config=self.cfg.alarm,
+                status=status,
+                reasons=reasons,
+                status_inputs=status_inputs_to_dict(
+                    self.cfg.envelope, self.last_evidence, signal_problem
+                ),
+                updated_at=float(now if now is not None else 0.0),
+            )
+        self._pending.clear()
+        self._notes.clear()
+        self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
+        return records, trans
+
+    @property
+    def pending(self) -> list[PendingWindow]:
+        """Verdicts not yet committed."""
+        return list(self._pending)

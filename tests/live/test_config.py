@@ -1,0 +1,119 @@
+"""The monitor's TOML configuration: a good file loads, every problem is named in one line."""
+
+from __future__ import annotations
+
+import pytest
+
+from valvewatch.live._config import ConfigError, load_config
+
+GOOD = """
+[source]
+endpoint = "opc.tcp://127.0.0.1:4840"
+namespace = "urn:valvewatch:sim-plant"
+
+[store]
+path = "store"
+
+[alarm]
+on_count = 2
+on_window = 4
+
+[[valve]]
+name = "V001"
+model = "v.json"
+input = "Plant/V001/Input"
+position = "ns=2;s=Plant/V001/Position"
+input_range = [20.0, 100.0]
+position_range = [0.0, 100.0]
+
+[[valve]]
+name = "FV-101"
+model = "v.json"
+input = "Objects/2:Plant/2:V002/2:Input"
+position = "Plant/V002/Position"
+input_range = [20, 100]
+position_range = [0, 100]
+max_gap_s = 0.5
+alarm = { off_delay = 5 }
+"""
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "monitor.toml"
+    p.write_text(text)
+    return p
+
+
+def test_good_config(tmp_path, model_file):
+    cfg = load_config(_write(tmp_path, GOOD))
+    assert cfg.source.endpoint == "opc.tcp://127.0.0.1:4840"
+    assert cfg.store_path == (tmp_path / "store").resolve()
+    a, b = cfg.valves
+    assert (a.name, a.input, a.position) == (
+        "V001",
+        "Plant/V001/Input",
+        "ns=2;s=Plant/V001/Position",
+    )
+    assert b.input == "2:Plant/2:V002/2:Input"
+    assert a.dt == 0.1 and a.window == 160 and a.max_gap_s == pytest.approx(0.3)
+    assert b.max_gap_s == 0.5
+    assert a.alarm.on_window == 4 and a.alarm.off_delay == 3
+    assert b.alarm.on_window == 4 and b.alarm.off_delay == 5
+    assert a.rule.threshold_ == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            lambda s: s.replace('[source]\nendpoint = "opc.tcp://127.0.0.1:4840"', "[source]"),
+            "[source]: 'endpoint' is missing",
+        ),
+        (lambda s: s.replace("opc.tcp://127.0.0.1:4840", "http://x"), "opc.tcp://HOST:PORT"),
+        (lambda s: s.replace('path = "store"', "path = 3"), "[store]: 'path' must be"),
+        (lambda s: s.replace("on_window = 4", "on_window = 1"), "[alarm]"),
+        (
+            lambda s: s.replace('model = "v.json"', 'model = "nope.json"', 1),
+            "[[valve]] 1 (V001): 'model': ",
+        ),
+        (lambda s: s.replace("input_range = [20.0, 100.0]", ""), "'input_range' is missing"),
+        (
+            lambda s: s.replace("position_range = [0.0, 100.0]", "position_range = [1, 1]"),
+            "'position_range' must be two different numbers",
+        ),
+        (lambda s: s.replace('name = "FV-101"', 'name = "V001"'), "used twice"),
+        (lambda s: s.replace('name = "FV-101"', 'name = "bad name"'), "'name'"),
+        (
+            lambda s: s.replace('namespace = "urn:valvewatch:sim-plant"', ""),
+            "needs [source] namespace",
+        ),
+        (lambda s: s.replace("max_gap_s = 0.5", "max_gap_s = -1"), "'max_gap_s' must be positive"),
+        (lambda s: s + "\n[extra]\n", "unknown key 'extra'"),
+        (lambda s: s.replace("[[valve]]", "[[valv]]"), "no valve is configured"),
+        (lambda s: s.replace("[store]", "[store"), "not valid TOML"),
+    ],
+)
+def test_bad_config_is_one_line(tmp_path, model_file, edit, message):
+    with pytest.raises(ConfigError) as info:
+        load_config(_write(tmp_path, edit(GOOD)))
+    text = str(info.value)
+    assert message in text and "\n" not in text and text.startswith(str(tmp_path))
+
+
+def test_all_problems_reported_together(tmp_path, model_file):
+    bad = GOOD.replace('path = "store"', "").replace("input_range = [20.0, 100.0]", "")
+    with pytest.raises(ConfigError, match=r"2 problems: .*'path' is missing.*'input_range'"):
+        load_config(_write(tmp_path, bad))
+
+
+def test_missing_file_and_model_without_rule(tmp_path, small_model):
+    with pytest.raises(ConfigError, match="no such configuration file"):
+        load_config(tmp_path / "none.toml")
+    m = small_model[0]
+    saved, m.detector_ = m.detector_, None
+    try:
+        m.save(tmp_path / "v.json")
+    finally:
+        m.detector_ = saved
+    with pytest.raises(ConfigError, match="has no calibrated rule"):
+        load_config(_write(tmp_path, GOOD))
