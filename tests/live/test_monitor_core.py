@@ -175,3 +175,17 @@ def test_bad_and_backwards_samples_are_counted(small_model):
     mon.add("input", T0 + 0.2, math.nan)
     mon.add("position", T0, 0.5, good=False)
     assert mon.n_backwards == 1 and mon.n_bad == 2
+
+
+@pytest.mark.parametrize("t0", [1797357019.700227, 1797292800.0, 1797357179.600227, 12.3])
+def test_every_grid_point_is_resolved_at_unix_times(small_model, t0):
+    model, rule = small_model
+    mon = ValveMonitor(_cfg(model, rule))
+    n = 1600
+    for k in range(n):
+        t = t0 + k * 0.1
+        mon.add("input", t, 50.0 + 10 * math.sin(k / 7))
+        mon.add("position", t, 0.5)
+    mon.process()
+    assert mon.last_time == pytest.approx(t0 + (n - 1) * 0.1, abs=1e-6)
+    assert len(mon.pending) == n // 160

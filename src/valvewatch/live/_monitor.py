@@ -126,6 +126,10 @@ class ValveMonitor:
         s.v.append(float(value))
         s.last_t = float(t)
 
+    def note(self, t: float, event: str, cause: str) -> None:
+        """Journal something with the next commit (a lost connection, a restart)."""
+        self._notes.append((float(t), event, cause))
+
     # --- resampling and detection --------------------------------------------------------
 
     def _grid(self, k0: int, k1: int) -> NDArray[np.float64]:
@@ -141,7 +145,8 @@ class ValveMonitor:
             self._anchor = max(si.t[0], sp.t[0])
             self._k = 0
         tmax = min(si.t[-1], sp.t[-1])
-        k1 = math.floor((tmax - self._anchor) / self.dt + 1e-6) + 1
+        # the last grid point at or before tmax (within the snapping tolerance)
+        k1 = math.floor((tmax - self._anchor + _SNAP_S) / self.dt) + 1
         if k1 <= self._k:
             return 0
         grid = self._grid(self._k, k1)

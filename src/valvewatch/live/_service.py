@@ -1,0 +1,243 @@
+"""The monitor service: OPC UA in, one :class:`ValveMonitor` per valve, the store (needs asyncua).
+
+One asyncio loop runs three things:
+
+* the **source**: one OPC UA client and one subscription for all the valves' signals
+  (publishing interval from the smallest ``dt``, every sample reported with its source
+  time stamp and status); when the server goes away (a failed health read, any
+  client error) it reconnects with exponential backoff (``reconnect_min_s`` doubling up
+  to ``reconnect_max_s``) and journals the disconnection for every valve;
+* the **flush**: every ``flush_s`` each valve resamples what arrived, runs its
+  detector, and commits verdicts, alarm, NE 107 status and state in one transaction;
+  a valve whose signals have not advanced for ``stale_after_s`` is ``stale`` and,
+  while the source is disconnected, ``missing`` (NE 107 Failure);
+* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the store is
+  closed.
+
+Not built yet: the monitor's own OPC UA server (``[server]`` is accepted and ignored,
+with a warning) and OPC UA methods for acknowledge and shelve.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import signal
+import time
+from collections.abc import Callable
+from typing import Any
+
+from asyncua import Client, Node, ua
+
+from .._errors import ValvewatchError
+from ._config import MonitorConfig, ValveConfig
+from ._monitor import ValveMonitor
+from ._opcua import subscribe_every_sample
+from ._store import Store, WindowRecord
+
+__all__ = ["MonitorService"]
+
+logger = logging.getLogger(__name__)
+
+
+class _Handler:
+    def __init__(self, service: MonitorService) -> None:
+        self.service = service
+
+    def datachange_notification(self, node: Node, val: Any, data: Any) -> None:
+        self.service._on_sample(node, val, data.monitored_item.Value)
+
+    def status_change_notification(self, status: Any) -> None:  # pragma: no cover - rare
+        logger.warning("subscription status changed: %s", status)
+
+
+class MonitorService:
+    """Watch a plant's valves over OPC UA.
+
+    Parameters
+    ----------
+    config : MonitorConfig
+    on_windows : callable, optional
+        Called with ``(valve, records, transitions)`` after each commit that wrote
+        something (the CLI prints alarms with it).
+    """
+
+    def __init__(
+        self,
+        config: MonitorConfig,
+        *,
+        on_windows: Callable[[str, list[WindowRecord], list[Any]], None] | None = None,
+    ) -> None:
+        self.cfg = config
+        self.on_windows = on_windows
+        self.connected = False
+        self.connects = 0
+        self.store: Store | None = None
+        self.monitors: dict[str, ValveMonitor] = {}
+        self._by_node: dict[str, tuple[str, str]] = {}
+        self._last_arrival: dict[str, float] = {}
+        self._stop = asyncio.Event()
+        self._started = time.monotonic()
+
+    def stop(self) -> None:
+        """Ask the service to stop (safe from a signal handler)."""
+        self._stop.set()
+
+    # --- samples ---------------------------------------------------------------------
+
+    def _on_sample(self, node: Node, val: Any, dv: ua.DataValue) -> None:
+        key = self._by_node.get(node.nodeid.to_string())
+        if key is None:
+            return
+        valve, sig = key
+        ts = dv.SourceTimestamp or dv.ServerTimestamp
+        if ts is None:
+            return
+        good = dv.StatusCode is None or dv.StatusCode.is_good()
+        try:
+            value = float(val)
+        except (TypeError, ValueError):
+            value, good = math.nan, False
+        self.monitors[valve].add(sig, ts.timestamp(), value, good)
+        self._last_arrival[valve] = time.monotonic()
+
+    # --- the source ------------------------------------------------------------------
+
+    async def _resolve(self, client: Client, v: ValveConfig, text: str) -> Node:
+        if ("=" in text and ";" in text) or text[:2] in ("i=", "s=", "g=", "b="):
+            node = client.get_node(text)
+            await node.read_browse_name()  # fails if the node does not exist
+            return node
+        ns = None
+        if self.cfg.source.namespace is not None:
+            ns = await client.get_namespace_index(self.cfg.source.namespace)
+        path = [s if ":" in s else f"{ns}:{s}" for s in text.split("/")]
+        return await client.nodes.objects.get_child(path)
+
+    async def _source(self) -> None:
+        src = self.cfg.source
+        delay = src.reconnect_min_s
+        dt_min = min(v.dt for v in self.cfg.valves)
+        while not self._stop.is_set():
+            client = Client(src.endpoint, timeout=src.timeout_s)
+            try:
+                await client.connect()
+                try:
+                    nodes = []
+                    self._by_node.clear()
+                    for v in self.cfg.valves:
+                        for sig, text in (("input", v.input), ("position", v.position)):
+                            try:
+                                node = await self._resolve(client, v, text)
+                            except (ua.UaError, ValueError, KeyError) as exc:
+                                raise ValvewatchError(
+                                    f"valve {v.name}: cannot find its {sig} {text!r} on "
+                                    f"{src.endpoint} ({exc})"
+                                ) from None
+                            self._by_node[node.nodeid.to_string()] = (v.name, sig)
+                            nodes.append(node)
+                    sub = await client.create_subscription(max(10.0, 1000 * dt_min), _Handler(self))
+                    await subscribe_every_sample(
+                        sub, nodes, sampling_interval_ms=0.0, queue_size=10_000
+                    )
+                    self.connected = True
+                    self.connects += 1
+                    delay = src.reconnect_min_s
+                    logger.info("monitor: subscribed to %d signals on %s", len(nodes), src.endpoint)
+                    while not self._stop.is_set():
+                        await asyncio.wait_for(
+                            client.nodes.server_state.read_value(), timeout=src.timeout_s
+                        )
+                        with contextlib.suppress(asyncio.TimeoutError):
+                            await asyncio.wait_for(self._stop.wait(), timeout=1.0)
+                finally:
+                    with contextlib.suppress(Exception):
+                        await asyncio.wait_for(client.disconnect(), timeout=2.0)
+            except ValvewatchError:
+                raise
+            except asyncio.CancelledError:
+                raise
+            except Exception as exc:
+                if self.connected:
+                    self._journal_all("source_lost", f"lost {src.endpoint}: {exc!r}")
+                else:
+                    logger.warning("monitor: cannot reach %s (%r)", src.endpoint, exc)
+                self.connected = False
+                with contextlib.suppress(asyncio.TimeoutError):
+                    await asyncio.wait_for(self._stop.wait(), timeout=delay)
+                delay = min(2 * delay, src.reconnect_max_s)
+            else:
+                self.connected = False
+
+    def _journal_all(self, event: str, cause: str) -> None:
+        logger.warning("monitor: %s", cause)
+        for m in self.monitors.values():
+            m.note(time.time(), event, cause)
+
+    # --- flushing --------------------------------------------------------------------
+
+    def flush(self) -> None:
+        """Process and commit every valve now."""
+        assert self.store is not None
+        now_m = time.monotonic()
+        for v in self.cfg.valves:
+            m = self.monitors[v.name]
+            m.process()
+            problem = None
+            if self._stop.is_set():
+                pass  # stopping is not a signal failure: keep the last judged status
+            elif not self.connected:
+                problem = "missing"
+            elif now_m - self._last_arrival.get(v.name, self._started) > v.stale_after_s:
+                problem = "stale"
+            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time())
+            if (recs or trans) and self.on_windows is not None:
+                self.on_windows(v.name, recs, trans)
+
+    async def _flusher(self) -> None:
+        while not self._stop.is_set():
+            with contextlib.suppress(asyncio.TimeoutError):
+                await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
+            self.flush()
+
+    async def run(self, *, handle_signals: bool = True) -> None:
+        """Run until :meth:`stop` (or SIGINT / SIGTERM); flush and close the store at the end."""
+        if self.cfg.server_endpoint is not None:
+            logger.warning(
+                "monitor: [server] %s is not served yet (the monitor's own OPC UA server is "
+                "not built); status is in the store",
+                self.cfg.server_endpoint,
+            )
+        self.store = Store(self.cfg.store_path, create=True, monitor=True)
+        self._started = time.monotonic()
+        loop = asyncio.get_running_loop()
+        installed = []
+        try:
+            for v in self.cfg.valves:
+                self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+            if handle_signals:
+                for sig in (signal.SIGINT, signal.SIGTERM):
+                    with contextlib.suppress(NotImplementedError, RuntimeError):
+                        loop.add_signal_handler(sig, self.stop)
+                        installed.append(sig)
+            tasks: list[asyncio.Future[Any]] = [
+                asyncio.ensure_future(self._source()),
+                asyncio.ensure_future(self._flusher()),
+            ]
+            stopper: asyncio.Future[Any] = asyncio.ensure_future(self._stop.wait())
+            done, _ = await asyncio.wait([*tasks, stopper], return_when=asyncio.FIRST_COMPLETED)
+            self._stop.set()
+            for t in tasks:
+                if not t.done():
+                    with contextlib.suppress(asyncio.TimeoutError, asyncio.CancelledError):
+                        await asyncio.wait_for(t, timeout=5.0)
+            for t in done:
+                if t is not stopper and t.exception() is not None:
+                    raise t.exception()  # type: ignore[misc]
+            self.flush()
+        finally:
+            for sig in installed:
+                loop.remove_signal_handler(sig)
+            self.store.close()
