@@ -20,6 +20,7 @@ from . import (
     _detect,
     _history,
     _inspect,
+    _monitor,
     _predict,
     _reproduce,
     _simplant,
@@ -31,7 +32,7 @@ from ._common import UsageError, VWArgumentParser
 __all__ = ["main"]
 
 _COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_alarms, _history, _simplant]
+_COMMANDS += [_alarms, _history, _simplant, _monitor]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,86 @@
+"""``valvewatch monitor``: watch a plant's valves over OPC UA (needs asyncua)."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import textwrap
+from typing import Any
+
+from .._errors import ValvewatchError
+from ..live._config import load_config
+from ..live._store import to_datetime
+from ._common import info, positive_float
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "monitor",
+        help="watch valves over OPC UA: window verdicts, ISA-18.2 alarms, NE 107 status",
+        description=textwrap.dedent(
+            """\
+            Subscribe to every configured valve's input and position on the plant's
+            OPC UA server, resample to each model's dt, run the streaming detector,
+            keep an ISA-18.2 alarm and the NE 107 status per valve, and record every
+            window verdict and alarm change in the store ([store] path). Reconnects
+            with backoff when the server goes away; resumes from the store after a
+            restart. Prints each alarm change. Stops cleanly on Ctrl-C or SIGTERM.
+            The configuration is checked whole before anything starts; see
+            docs/monitoring.md for its keys."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch monitor plant.toml
+              valvewatch alarms plant-store        # in another terminal"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("config", metavar="CONFIG.toml", help="the monitor's configuration")
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after this many wall-clock seconds (default: run until interrupted)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config)
+    try:
+        from ..live._service import MonitorService
+    except ImportError as exc:
+        raise ValvewatchError(
+            f"monitor needs the asyncua package ({exc}); install valvewatch[live]"
+        ) from None
+    logging.getLogger("asyncua").setLevel(logging.ERROR)
+
+    def changed(valve: str, records: list[Any], transitions: list[Any]) -> None:
+        for t in transitions:
+            st = service.monitors[valve].status
+            print(
+                f"{to_datetime(t.time)}  {valve}  {t.from_state.value} -> {t.to_state.value}  "
+                f"({t.cause})  NE 107: {st.label}",
+                flush=True,
+            )
+
+    service = MonitorService(cfg, on_windows=changed)
+    info(
+        args,
+        f"monitor: {len(cfg.valves)} valves from {cfg.source.endpoint}, store {cfg.store_path}",
+    )
+
+    async def main() -> None:
+        task = asyncio.ensure_future(service.run())
+        if args.duration is not None:
+            done, _ = await asyncio.wait([task], timeout=args.duration)
+            if not done:
+                service.stop()
+        await task
+
+    asyncio.run(main())
+    info(args, "monitor: stopped")
+    return 0

@@ -1,0 +1,66 @@
+"""`valvewatch monitor` through main([...]): config errors before anything starts, no server."""
+
+from __future__ import annotations
+
+import json
+import socket
+
+import pytest
+
+pytest.importorskip("asyncua")
+
+from valvewatch.cli import main
+
+CONFIG = """
+[source]
+endpoint = "opc.tcp://127.0.0.1:{port}"
+namespace = "urn:valvewatch:sim-plant"
+reconnect_min_s = 0.2
+reconnect_max_s = 0.4
+timeout_s = 1.0
+
+[store]
+path = "store"
+flush_s = 0.3
+
+[[valve]]
+name = "V001"
+model = "v.json"
+input = "Plant/V001/Input"
+position = "Plant/V001/Position"
+input_range = [20.0, 100.0]
+position_range = [0.0, 100.0]
+stale_after_s = 1.0
+"""
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_config_error_is_one_line_and_nothing_starts(tmp_path, model_file, capsys):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(CONFIG.format(port=4840).replace('model = "v.json"', 'model = "none.json"'))
+    assert main(["monitor", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "[[valve]] 1 (V001): 'model'" in err
+    assert not (tmp_path / "store").exists()
+    assert main(["monitor", str(tmp_path / "missing.toml")]) == 2
+    assert "no such configuration file" in capsys.readouterr().err
+
+
+def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_file, capsys):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(CONFIG.format(port=_free_port()))  # nothing listens there
+    assert main(["monitor", str(cfg), "--duration", "2"]) == 0
+    capsys.readouterr()
+    assert main(["alarms", str(tmp_path / "store"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {"alarms": []}
+    from valvewatch.live import NE107, Store
+
+    with Store(tmp_path / "store") as s:
+        st = s.state("V001")
+        assert st.status is NE107.FAILURE and st.reasons == ("signals missing",)
+        assert st.window_seq == 0 and s.history().empty
