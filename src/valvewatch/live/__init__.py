@@ -24,6 +24,9 @@ from ._alarms import (
     initial_status,
     step,
 )
+from ._config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_config
+from ._monitor import PendingWindow, ValveMonitor
+from ._plant import PLANT_FAULT_KINDS, PlantBlock, PlantFault, PlantSimulator, valve_names
 from ._status import (
     NE107,
     PRECEDENCE,
@@ -48,23 +51,50 @@ from ._store import (
     to_datetime,
 )
 
+#: Names that need asyncua, imported on first use.
+_LAZY = {
+    "MonitorService": "._service",
+    "SimPlantServer": "._simplant",
+    "SIM_PLANT_NAMESPACE": "._simplant",
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
     "NE107",
+    "PLANT_FAULT_KINDS",
     "PRECEDENCE",
     "SCHEMA_VERSION",
     "SIGNAL_PROBLEMS",
+    "SIM_PLANT_NAMESPACE",
     "WINDOW_COLUMNS",
     "Acknowledge",
     "AlarmConfig",
     "AlarmEvent",
     "AlarmState",
     "AlarmStatus",
+    "ConfigError",
     "JournalEntry",
+    "MonitorConfig",
+    "MonitorService",
+    "PendingWindow",
+    "PlantBlock",
+    "PlantFault",
+    "PlantSimulator",
     "RemoveFromService",
     "ReturnToService",
     "Shelve",
+    "SimPlantServer",
+    "SourceConfig",
     "StatusResult",
     "Store",
     "StoreTransaction",
@@ -72,6 +102,8 @@ __all__ = [
     "TrainingEnvelope",
     "Transition",
     "Unshelve",
+    "ValveConfig",
+    "ValveMonitor",
     "ValveState",
     "Window",
     "WindowEvidence",
@@ -80,9 +112,11 @@ __all__ = [
     "device_status",
     "flood_count",
     "initial_status",
+    "load_config",
     "status_inputs_to_dict",
     "step",
     "to_datetime",
     "training_envelope",
+    "valve_names",
     "window_evidence",
 ]
