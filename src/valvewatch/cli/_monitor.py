@@ -56,7 +56,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValvewatchError(
             f"monitor needs the asyncua package ({exc}); install valvewatch[live]"
         ) from None
-    logging.getLogger("asyncua").setLevel(logging.ERROR)
+    # asyncua logs a lost connection as tracebacks of its own tasks; the monitor reports
+    # it in one line (and journals it), so only asyncua's critical messages are shown
+    logging.getLogger("asyncua").setLevel(logging.CRITICAL)
 
     def changed(valve: str, records: list[Any], transitions: list[Any]) -> None:
         for t in transitions:
