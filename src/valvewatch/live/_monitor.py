@@ -93,6 +93,8 @@ class ValveMonitor:
         self._notes: list[tuple[float, str, str]] = []
         self._resume: dict[str, Any] | None = None
         self._first_segment = True
+        self._last_problem: str | None = None
+        self._committed_once = False
         self.n_bad = 0
         self.n_backwards = 0
         self.last_evidence: WindowEvidence | None = None
@@ -289,7 +291,12 @@ class ValveMonitor:
         }
 
     def commit(
-        self, store: Store, *, signal_problem: str | None = None, now: float | None = None
+        self,
+        store: Store,
+        *,
+        signal_problem: str | None = None,
+        now: float | None = None,
+        force: bool = False,
     ) -> tuple[list[WindowRecord], list[Transition]]:
         """Step the alarm with the pending verdicts and write everything in one transaction.
 
@@ -300,6 +307,9 @@ class ValveMonitor:
             What the service knows is wrong with the signals now.
         now : float, optional
             Wall-clock time of the commit, Unix s (for the row's ``updated_at``).
+        force : bool
+            Write the state even when nothing changed (no verdict, no note, the same
+            signal problem as at the last commit); otherwise such a commit is skipped.
 
         Returns
         -------
@@ -308,6 +318,14 @@ class ValveMonitor:
         """
         records: list[WindowRecord] = []
         trans: list[Transition] = []
+        if (
+            not force
+            and not self._pending
+            and not self._notes
+            and signal_problem == self._last_problem
+            and self._committed_once
+        ):
+            return records, trans
         with store.transaction(self.name) as tx:
             alarm = tx.state.alarm  # the stored alarm: an operator may have changed it
             seq = tx.state.window_seq
@@ -370,6 +388,8 @@ class ValveMonitor:
             )
         self._pending.clear()
         self._notes.clear()
+        self._last_problem = signal_problem
+        self._committed_once = True
         self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
         return records, trans
 

@@ -121,7 +121,11 @@ class MonitorService:
         delay = src.reconnect_min_s
         dt_min = min(v.dt for v in self.cfg.valves)
         while not self._stop.is_set():
-            client = Client(src.endpoint, timeout=src.timeout_s)
+            # asyncua's own watchdog drops the connection when a health read takes longer
+            # than its interval; under load that is not a lost server, so give it time
+            client = Client(
+                src.endpoint, timeout=src.timeout_s, watchdog_intervall=max(5.0, src.timeout_s)
+            )
             try:
                 await client.connect()
                 try:
@@ -178,8 +182,8 @@ class MonitorService:
 
     # --- flushing --------------------------------------------------------------------
 
-    def flush(self) -> None:
-        """Process and commit every valve now."""
+    def flush(self, *, force: bool = False) -> None:
+        """Process and commit every valve now (unchanged valves only with ``force``)."""
         assert self.store is not None
         now_m = time.monotonic()
         for v in self.cfg.valves:
@@ -192,7 +196,7 @@ class MonitorService:
                 problem = "missing"
             elif now_m - self._last_arrival.get(v.name, self._started) > v.stale_after_s:
                 problem = "stale"
-            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time())
+            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
             if (recs or trans) and self.on_windows is not None:
                 self.on_windows(v.name, recs, trans)
 
@@ -236,7 +240,7 @@ class MonitorService:
             for t in done:
                 if t is not stopper and t.exception() is not None:
                     raise t.exception()  # type: ignore[misc]
-            self.flush()
+            self.flush(force=True)
         finally:
             for sig in installed:
                 loop.remove_signal_handler(sig)
