@@ -134,7 +134,7 @@ def test_cli_runs_for_a_duration(capsys):
     argv = ["sim-plant", "--endpoint", "opc.tcp://127.0.0.1:0", "--valves", "2", "--duration"]
     assert main([*argv, "3", "--speed", "30", "--dt", "0.1"]) == 0
     err = capsys.readouterr().err
-    assert "2 valves (V001..V002) at opc.tcp://127.0.0.1:" in err
+    assert "2 valves (V001..V002) at opc.tcp://127.0.0.1:" in err and "sample 0 at 20" in err
     assert "published 30 samples per valve" in err
 
 

@@ -9,6 +9,7 @@ import textwrap
 
 from .._errors import ValvewatchError
 from ..live._plant import PlantFault, PlantSimulator
+from ..live._store import to_datetime
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
 
 
@@ -107,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
             f"sim-plant: {len(sim.names)} valves ({sim.names[0]}..{sim.names[-1]}) at "
             f"{s.endpoint}, namespace urn:valvewatch:sim-plant (ns={s.ns}), dt {sim.dt:g} s, "
             f"speed x{s.speed:g}; nodes ns={s.ns};s=Plant/<valve>/Input (kPa) and "
-            f".../Position (% of stroke)",
+            f".../Position (% of stroke); sample 0 at {to_datetime(s.source_time(0))}",
         )
         for f in faults:
             info(
