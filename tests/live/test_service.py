@@ -165,3 +165,78 @@ def test_monitor_survives_a_plant_restart(tmp_path, model_file):
         h = s.history("V001")
         assert h["seq"].tolist() == list(range(1, len(h) + 1))
         assert len(h) >= 3
+
+
+def test_monitor_killed_with_sigkill_resumes_from_the_store(tmp_path, model_file):
+    import os
+    import signal
+    import sys
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "src"
+    code = "import sys; from valvewatch.cli import main; sys.exit(main(sys.argv[1:]))"
+
+    async def scenario():
+        faults = [PlantFault("V002", "offset", -8.0, 10.0)]
+        sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=5)
+        srv = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=10.0)
+        await srv.start()
+        valves = "".join(VALVE.format(name=n) for n in sim.names)
+        text = CONFIG.format(endpoint=srv.endpoint, valves=valves)
+        (tmp_path / "monitor.toml").write_text(text)
+        store = tmp_path / "store"
+
+        async def start_monitor():
+            p = await asyncio.create_subprocess_exec(
+                sys.executable, "-c", code, "monitor", str(tmp_path / "monitor.toml"),
+                stdout=asyncio.subprocess.DEVNULL,
+                stderr=asyncio.subprocess.PIPE,
+                env={**os.environ, "PYTHONPATH": str(src)},
+            )  # fmt: skip
+            while True:  # until it has subscribed
+                line = (await asyncio.wait_for(p.stderr.readline(), 60)).decode()
+                assert line, "the monitor ended before subscribing"
+                if "subscribed" in line:
+                    return p
+
+        procs = []
+        try:
+            procs.append(await start_monitor())
+            await srv.run(duration_s=80.0)  # 5 windows; the alarm raised on V002
+            await asyncio.sleep(2.0)  # a flush or two
+            procs[0].send_signal(signal.SIGKILL)
+            await procs[0].wait()
+            with Store(store) as s:
+                before = s.state("V002")
+                n_before = s.state("V001").window_seq
+            assert before.alarm.state is AlarmState.UNACKNOWLEDGED and n_before >= 3
+            await srv.run(duration_s=20.0)  # samples while the monitor is down: a gap
+            procs.append(await start_monitor())
+            await srv.run(duration_s=64.0)
+            await asyncio.sleep(2.0)
+            procs[1].send_signal(signal.SIGTERM)
+            assert await asyncio.wait_for(procs[1].wait(), 30) == 0
+        finally:
+            for p in procs:
+                if p.returncode is None:
+                    p.kill()
+                    await p.wait()
+            await srv.stop()
+        return before, n_before
+
+    before, n_before = asyncio.run(asyncio.wait_for(scenario(), 240))
+    with Store(tmp_path / "store") as s:
+        for v in ("V001", "V002"):
+            h = s.history(v)
+            # numbered once each, in order, never overlapping, more after the restart
+            assert h["seq"].tolist() == list(range(1, len(h) + 1))
+            assert len(h) > n_before
+            starts = h["start_time"].iloc[1:].reset_index(drop=True)
+            assert (starts >= h["end_time"].iloc[:-1].reset_index(drop=True)).all()
+            gaps = [e for e in s.journal(v) if e.event == "gap"]
+            assert len(gaps) == 1 and "detector restarted" in gaps[0].cause
+        after = s.state("V002")
+        assert after.alarm.state is AlarmState.UNACKNOWLEDGED
+        assert after.alarm.raised_at == before.alarm.raised_at  # the same alarm, intact
+        raised = [e for e in s.journal("V002") if e.to_state != e.from_state]
+        assert [e.to_state for e in raised] == ["unacknowledged"]  # raised once, not again
