@@ -280,3 +280,24 @@ def test_one_step_never_overshoots_the_demand(p, dt, y, d):
         assert y <= yn <= max(y, min(1.0, d - p.friction)) + 1e-12
     else:
         assert min(y, max(0.0, d + p.friction)) - 1e-12 <= yn <= y
+
+
+@pytest.mark.parametrize("cut", [1, 137, 400, 999])
+def test_blocks_with_first_sample_equal_the_whole_record(cut):
+    rng = np.random.default_rng(11)
+    u = band_limited_uniform(1500, rng=rng)
+    faults = [
+        FaultSpec("friction", 0.12, start_sample=300, ramp_samples=500),
+        FaultSpec("pressure_offset", -6.0, start_sample=200, ramp_samples=900),
+    ]
+    whole = simulate(u, faults=faults)
+    head = simulate(u[:cut], faults=faults)
+    tail = simulate(u[cut - 1 :], faults=faults, y0=head[-1], first_sample=cut - 1)
+    np.testing.assert_array_equal(np.concatenate([head, tail[1:]]), whole)
+
+
+def test_first_sample_must_be_a_non_negative_integer():
+    with pytest.raises(ParameterError, match="'first_sample'"):
+        simulate(np.full(10, 0.5), first_sample=-1)
+    with pytest.raises(ParameterError, match="'first_sample'"):
+        simulate(np.full(10, 0.5), first_sample=1.5)

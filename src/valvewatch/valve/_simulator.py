@@ -136,7 +136,8 @@ def _first_fraction(
 ) -> NDArray[np.float64]:
     """The kernel's ramp fraction at sample 0 of one channel, per valve (``_fraction(0, ...)``)."""
     s, r = start[:, channel], ramp[:, channel]
-    return np.where(s > 0, 0.0, np.where(r > 0, np.minimum(1.0, 1.0 / np.maximum(r, 1)), 1.0))
+    grown = np.minimum(1.0, (1 - s) / np.maximum(r, 1))  # a start before u[0] has grown more
+    return np.where(s > 0, 0.0, np.where(r > 0, grown, 1.0))
 
 
 def _check_adc_bits(bits: int) -> int:
@@ -220,6 +221,7 @@ def simulate(
     adc_bits: int | None = None,
     rng: RngLike = None,
     out: NDArray[np.float64] | None = None,
+    first_sample: int = 0,
 ) -> NDArray[np.float64]:
     """Simulate the stem position of one valve or a batch of valves.
 
@@ -263,6 +265,14 @@ def simulate(
         Measured stem position, fraction of stroke; ``y[k]`` is at ``t_k``. ``out`` when
         given.
 
+    Other Parameters
+    ----------------
+    first_sample : int
+        Index of ``u[0]`` in a longer record, on whose sample numbers the faults' start
+        and ramp are counted (default 0). With ``y0`` set to the last position of the
+        previous block, a record simulated block by block equals the whole record
+        simulated at once (noise aside).
+
     Examples
     --------
     >>> import numpy as np
@@ -285,6 +295,11 @@ def simulate(
         _check_adc_bits(adc_bits)
     if out is not None:
         _check_out(out, arr.shape, arr)
+    ok = isinstance(first_sample, int | np.integer) and not isinstance(first_sample, bool)
+    if not (ok and first_sample >= 0):
+        raise ParameterError(
+            f"The 'first_sample' parameter must be a non-negative integer. Got {first_sample!r}."
+        )
     single = arr.ndim == 1
     u2 = np.ascontiguousarray(arr.reshape(1, -1) if single else arr)
     nv = u2.shape[0]
@@ -295,6 +310,7 @@ def simulate(
     tc = np.array([p.time_constant_s for p in plist])
     f0 = np.array([p.friction for p in plist])
     amount, start, ramp = _encode_faults(fl, plist)
+    start -= int(first_sample)  # the kernel counts from u[0]; a fault may have begun before
     if y0 is None:
         y0a = np.clip(u2[:, 0] + amount[:, _DEMAND] * _first_fraction(start, ramp, _DEMAND), 0, 1)
     else:

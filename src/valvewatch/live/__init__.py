@@ -1,0 +1,122 @@
+"""Live monitoring: alarms (ISA-18.2), NE 107 status, the store, the simulated plant.
+
+The alarm state machine, the NE 107 status and the store need only the core
+dependencies; the OPC UA parts (the simulated plant, the monitor) import ``asyncua``
+(the ``valvewatch[live]`` extra) only when they are used.
+"""
+
+from ._alarms import (
+    FLOOD_LIMIT,
+    FLOOD_SPAN_S,
+    Acknowledge,
+    AlarmConfig,
+    AlarmEvent,
+    AlarmState,
+    AlarmStatus,
+    RemoveFromService,
+    ReturnToService,
+    Shelve,
+    Tick,
+    Transition,
+    Unshelve,
+    Window,
+    flood_count,
+    initial_status,
+    step,
+)
+from ._config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_config
+from ._monitor import PendingWindow, ValveMonitor
+from ._plant import PLANT_MODEL, PlantBlock, PlantFault, PlantSimulator, valve_names
+from ._status import (
+    NE107,
+    PRECEDENCE,
+    SIGNAL_PROBLEMS,
+    StatusResult,
+    TrainingEnvelope,
+    WindowEvidence,
+    device_status,
+    training_envelope,
+    window_evidence,
+)
+from ._store import (
+    SCHEMA_VERSION,
+    WINDOW_COLUMNS,
+    JournalEntry,
+    Store,
+    StoreTransaction,
+    ValveState,
+    WindowRecord,
+    check_valve_name,
+    status_inputs_to_dict,
+    to_datetime,
+)
+
+#: Names that need asyncua, imported on first use.
+_LAZY = {
+    "MonitorService": "._service",
+    "SimPlantServer": "._simplant",
+    "SIM_PLANT_NAMESPACE": "._simplant",
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = [
+    "FLOOD_LIMIT",
+    "FLOOD_SPAN_S",
+    "NE107",
+    "PLANT_MODEL",
+    "PRECEDENCE",
+    "SCHEMA_VERSION",
+    "SIGNAL_PROBLEMS",
+    "SIM_PLANT_NAMESPACE",
+    "WINDOW_COLUMNS",
+    "Acknowledge",
+    "AlarmConfig",
+    "AlarmEvent",
+    "AlarmState",
+    "AlarmStatus",
+    "ConfigError",
+    "JournalEntry",
+    "MonitorConfig",
+    "MonitorService",
+    "PendingWindow",
+    "PlantBlock",
+    "PlantFault",
+    "PlantSimulator",
+    "RemoveFromService",
+    "ReturnToService",
+    "Shelve",
+    "SimPlantServer",
+    "SourceConfig",
+    "StatusResult",
+    "Store",
+    "StoreTransaction",
+    "Tick",
+    "TrainingEnvelope",
+    "Transition",
+    "Unshelve",
+    "ValveConfig",
+    "ValveMonitor",
+    "ValveState",
+    "Window",
+    "WindowEvidence",
+    "WindowRecord",
+    "check_valve_name",
+    "device_status",
+    "flood_count",
+    "initial_status",
+    "load_config",
+    "status_inputs_to_dict",
+    "step",
+    "to_datetime",
+    "training_envelope",
+    "valve_names",
+    "window_evidence",
+]
