@@ -141,7 +141,7 @@ CASES = {
         "a.csv",
         GOOD,
         ["--input-range", "0,60"],
-        "outside 0..60 kPa (first at line 4: 70)",
+        "outside 0..60 kPa beyond its 5 % tolerance, -3..63 (first at line 4: 70)",
     ),
     "output in percent without a range": (
         "a.csv",

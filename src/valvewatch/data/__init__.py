@@ -1,5 +1,6 @@
 """Valve records: the :class:`Dataset` type and its file readers and writers."""
 
+from ._build import RANGE_TOLERANCE
 from ._columns import UNIT_RANGES
 from ._dataset import Dataset, Mapping
 from ._io import (
@@ -33,6 +34,7 @@ __all__ = [
     "LAYOUTS",
     "MAT_CHANNELS",
     "MISSING_TOKENS",
+    "RANGE_TOLERANCE",
     "RESAMPLE_POLICIES",
     "STATUS_TEXTS",
     "UNIT_RANGES",

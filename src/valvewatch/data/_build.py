@@ -25,6 +25,12 @@ logger = logging.getLogger("valvewatch.data._io")
 _TIME_NAMES = ("time", "timestamp", "datetime", "date_time", "date", "t", "t_s", "zeit", "ts")
 
 
+#: Measured values are accepted up to this fraction of the span beyond either end of their
+#: range (transmitters read -0.5 % at the seat and 100.7 % at the top, and noise at a
+#: travel stop does the same); values further out are an error. They are kept as measured.
+RANGE_TOLERANCE = 0.05
+
+
 def range_check(
     values: NDArray[np.float64],
     m: Mapping,
@@ -33,17 +39,22 @@ def range_check(
     rows: NDArray[np.int64],
     option: str,
 ) -> None:
-    """A :class:`DataError` for the first value outside the range ``m`` maps to 0..1."""
+    """A :class:`DataError` for the first value outside the range ``m`` maps to 0..1.
+
+    Values up to :data:`RANGE_TOLERANCE` of the span beyond either end are measurements
+    (noise at a travel stop, a transmitter that reads -0.5 %) and pass.
+    """
     lo, hi = min(m.low, m.high), max(m.low, m.high)
-    tol = 1e-9 * (hi - lo)
+    tol = RANGE_TOLERANCE * (hi - lo)
     with np.errstate(invalid="ignore"):
         out = np.flatnonzero((values < lo - tol) | (values > hi + tol))
     if out.size:
         k = int(out[0])
         raise DataError(
             f"{table.source}: column {table.label(col)} has {out.size} values outside "
-            f"{m.describe()} (first at {table.where(rows[k])}: {values[k]:g}); use {option}="
-            "(LO, HI) to declare its range",
+            f"{m.describe()} beyond its {100 * RANGE_TOLERANCE:g} % tolerance, "
+            f"{lo - tol:g}..{hi + tol:g} (first at {table.where(rows[k])}: {values[k]:g}); "
+            f"use {option}=(LO, HI) to declare its range",
             params=(option,),
         )
 
