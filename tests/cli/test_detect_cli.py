@@ -75,8 +75,14 @@ def test_detect_json_has_the_contract_keys(files, capsys):
             "energy_residual",
             "score",
             "faulty",
+            "start_time",
+            "end_time",
+            "residual_rms_pct",
         }
         assert w["end"] - w["start"] == 160
+        assert w["start_time"] == pytest.approx(0.1 * w["start"])
+        assert w["end_time"] == pytest.approx(0.1 * w["end"])
+        assert w["residual_rms_pct"] == pytest.approx(100 * np.sqrt(w["energy_residual"] / 160))
         assert w["score"] == pytest.approx(w["energy_residual"])
     s = d["summary"]
     assert s["windows"] == 10 and s["faulty"] == 5
@@ -128,9 +134,11 @@ def test_segments_split_at_gaps(files, capsys, tmp_path):
     assert main(["-q", "detect", files["model"], path, "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["summary"]["segments"] == 2
+    # indices count the whole record: the minute of the gap is 600 samples at 0.1 s
     starts = [w["start"] for w in d["windows"]]
-    assert starts == [0, 160, 320, 500, 660, 820]
-    assert all(not (w["start"] < 500 < w["end"]) for w in d["windows"])
+    assert starts == [0, 160, 320, 1100, 1260, 1420]
+    assert [w["start_time"] for w in d["windows"]] == pytest.approx([0, 16, 32, 110, 126, 142])
+    assert all(not (w["start"] < 1100 < w["end"]) for w in d["windows"])
 
 
 @pytest.mark.parametrize(

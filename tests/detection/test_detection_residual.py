@@ -79,6 +79,7 @@ def test_detect_flags_the_faulty_half_of_a_record():
         "energy_input",
         "energy_output",
         "energy_residual",
+        "residual_rms_pct",
         "score",
         "faulty",
     }

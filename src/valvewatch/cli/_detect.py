@@ -11,11 +11,15 @@ from typing import Any
 import numpy as np
 
 from .._errors import DataError, ModelFileError, ParameterError
+from .._limits import check_sample_count
+from ..data import Dataset, write_table
 from ..detection import (
     DEFAULT_WINDOW,
     RESTARTS,
     DecisionRule,
     DetectionResult,
+    NonFiniteEnergyError,
+    TimeAxis,
     calibrate_for_training,
     check_rule_fits,
     detect,
@@ -65,7 +69,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch detect model.json plant.csv --step 40 --json > verdicts.json
               valvewatch detect model.json plant.csv --rule threshold --threshold 0.02
               valvewatch detect model.json plant.csv --fail-on-fault -q
-              valvewatch detect model.json plant.csv --plot plant-detect.png"""
+              valvewatch detect model.json plant.csv --plot plant-detect.png
+              valvewatch detect model.json plant.csv --csv verdicts.parquet
+
+            every window has its start and end as sample indices counted in the
+            whole record (samples left out in a gap included), its wall-clock start
+            and end (ISO 8601 when the file has date-time stamps, else seconds) and
+            its rms residual in %% of stroke beside the energies."""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -129,7 +139,16 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="also draw the measured and predicted position, the residual and the window "
         "scores against the threshold into this PNG",
     )
-    p.add_argument("--force", action="store_true", help="replace the --plot file if it exists")
+    p.add_argument(
+        "--csv",
+        metavar="FILE",
+        default=None,
+        help="also write one row per window (indices, wall-clock start and end, energies, "
+        "rms residual %%, score, verdict) to FILE: CSV, or Parquet when FILE ends in .parquet",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="replace the --plot or --csv file if it exists"
+    )
     add_data_options(
         p,
         output=True,
@@ -207,34 +226,103 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     return rule, cal_window, restart, text
 
 
-def _report(args: argparse.Namespace, rec: Any, res: DetectionResult, rule_text: str) -> str:
-    t = rec.time_s
+def time_axis(rec: Dataset) -> TimeAxis:
+    """The record's time axis: date-times when the file had them, the whole record's start."""
+    assert rec.time_s is not None
+    r = rec.report
+    origin = r.time_start if r is not None and r.time_kind.startswith("datetime") else None
+    first = r.time_first_s if r is not None else None
+    return TimeAxis(rec.time_s, rec.dt, origin=origin, first_s=first)
+
+
+def rms_basis(rec: Dataset) -> str:
+    """What ``residual_rms_pct`` is a percentage of: the stroke, and the span it is read as."""
+    m = rec.output_map
+    if m.unit in ("fraction", "%"):
+        return "stroke"
+    return f"stroke, read as the output span {m.describe()}"
+
+
+def check_windows_fit(args: argparse.Namespace, rec: Dataset, window: int) -> None:
+    """A :class:`DataError` when no window fits in any segment of the record."""
+    longest = max(b - a for a, b in rec.segments)
+    if longest >= window:
+        return
+    segs = len(rec.segments)
+    where = (
+        f"{rec.n_samples} samples"
+        if segs == 1
+        else f"{rec.n_samples} samples in {segs} segments split by gaps, the longest "
+        f"{longest} samples"
+    )
+    raise DataError(
+        f"{args.data}: no window of {window} samples fits in the record ({where}); give a "
+        f"record with at least {window} contiguous samples"
+    )
+
+
+def non_finite_error(args: argparse.Namespace, count: int, start: int, end: int) -> ModelFileError:
+    return ModelFileError(
+        f"{args.model}: gives non-finite residual energies or scores on {args.data} "
+        f"({count} windows, the first at samples {start}..{end}); the model file is damaged "
+        "(its scaling or weights) or unfit for this record, and no verdict is given"
+    )
+
+
+def check_finite(args: argparse.Namespace, res: DetectionResult) -> None:
+    """A :class:`ModelFileError` naming the model when any window's score is not finite:
+    such a window would otherwise be judged by comparisons that NaN always fails."""
+    ok = np.isfinite(res.score)
+    if ok.all():
+        return
+    w = res.windows()[int(np.flatnonzero(~ok)[0])]
+    raise non_finite_error(args, int((~ok).sum()), w["start"], w["end"])
+
+
+def check_window_memory(args: argparse.Namespace, rec: Dataset, window: int, restart: str) -> None:
+    """Refuse, before any work, sliding windows restarted one by one whose copies of the
+    record would exceed :data:`valvewatch._limits.MAX_SAMPLES` samples."""
+    step = args.step or window
+    if restart != "window" or step >= window:
+        return
+    n = sum((b - a - window) // step + 1 for a, b in rec.segments if b - a >= window)
+    check_sample_count(n * window, "--restart window with --step", "samples of window copies")
+
+
+def _when(v: str | float) -> str:
+    return v if isinstance(v, str) else f"{v:.1f}"
+
+
+def _report(args: argparse.Namespace, rec: Dataset, res: DetectionResult, rule_text: str) -> str:
+    clock = res.time is not None and res.time.has_clock
+    wt = 25 if clock else 9
+    unit = "" if clock else " s"
     lines = [
         f"{args.data}: {rec.n_samples} samples at {rec.dt:g} s, {len(rec.segments)} segment"
         f"{'s' if len(rec.segments) != 1 else ''}; model {args.model}",
         f"rule: {rule_text}",
         f"windows of {res.window} samples, step {res.step}, predictor started at every "
-        f"{res.restart}",
+        f"{res.restart}; start/end: samples in the whole record; rms r: residual in % of "
+        f"{rms_basis(rec)}",
         "",
-        f"{'window':>6} {'start s':>9} {'end s':>9} {'E_u':>9} {'E_y':>9} {'E_r':>10} "
-        f"{'score':>10}  verdict",
+        f"{'window':>6} {'start':>8} {'end':>8} {'start' + unit:>{wt}} {'end' + unit:>{wt}} "
+        f"{'E_u':>9} {'E_y':>9} {'E_r':>10} {'rms r %':>8} {'score':>10}  verdict",
     ]
-    e = res.energies
-    for i in range(res.n_windows):
-        a, b = int(e.start[i]), int(e.end[i])
+    for i, w in enumerate(res.windows()):
         lines.append(
-            f"{i + 1:>6} {t[a]:>9.1f} {t[b - 1] + rec.dt:>9.1f} {e.input[i]:>9.3f} "
-            f"{e.output[i]:>9.3f} {e.residual[i]:>10.4g} {res.score[i]:>10.4g}  "
-            f"{'FAULTY' if res.faulty[i] else 'normal'}"
+            f"{i + 1:>6} {w['start']:>8} {w['end']:>8} {_when(w['start_time']):>{wt}} "
+            f"{_when(w['end_time']):>{wt}} {w['energy_input']:>9.3f} {w['energy_output']:>9.3f} "
+            f"{w['energy_residual']:>10.4g} {w['residual_rms_pct']:>8.3f} {w['score']:>10.4g}  "
+            f"{'FAULTY' if w['faulty'] else 'normal'}"
         )
     s = res.summary()
     n, k = s["windows"], s["faulty"]
-    if n == 0:
-        lines.append(f"no window of {res.window} samples fits in any segment of the record")
-    else:
-        first = f"; first faulty window starts at {t[s['first_faulty_start']]:.1f} s" if k else ""
-        lines.append("")
-        lines.append(f"summary: {k} of {n} windows faulty ({100 * k / n:.0f} %){first}")
+    first = ""
+    if k:
+        when = s["first_faulty_time"]
+        first = f"; first faulty window starts at {_when(when)}{'' if clock else ' s'}"
+    lines.append("")
+    lines.append(f"summary: {k} of {n} windows faulty ({100 * k / n:.0f} %){first}")
     if s["segments_too_short"]:
         lines.append(
             f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
@@ -242,49 +330,84 @@ def _report(args: argparse.Namespace, rec: Any, res: DetectionResult, rule_text:
     return "\n".join(lines)
 
 
+def write_windows(res: DetectionResult, path: Path) -> None:
+    """One row per window (the ``--json`` keys, plus its number) to CSV or Parquet."""
+    import pandas as pd  # only when a table is written
+
+    rows = res.windows()
+    cols = ["window", "start", "end", "start_time", "end_time", "energy_input",
+            "energy_output", "energy_residual", "residual_rms_pct", "score", "faulty"]  # fmt: skip
+    df = pd.DataFrame([{"window": i + 1, **w} for i, w in enumerate(rows)], columns=cols)
+    write_table(df, path, overwrite=True)
+
+
 def run(args: argparse.Namespace) -> int:
-    plot = None
+    plot = table = None
     if args.plot is not None:
         if Path(args.plot).suffix.lower() != ".png":
             raise DataError(f"{args.plot}: --plot writes a PNG; give a name ending in .png")
         plot = check_output_path(args.plot, force=args.force, inputs=(args.model, args.data))
+    if args.csv is not None:
+        if Path(args.csv).suffix.lower() not in (".csv", ".parquet"):
+            raise DataError(
+                f"{args.csv}: --csv writes a .csv file, or Parquet for a name ending in .parquet"
+            )
+        table = check_output_path(args.csv, force=args.force, inputs=(args.model, args.data))
+        if plot is not None and table == plot:
+            raise DataError(f"{args.csv}: --csv and --plot name the same file")
     model = load_model(args.model)
     rule, window, restart, rule_text = _choose_rule(args, model)
     rec = load_record(args, args.data)
     y = rec.require_output()
+    check_windows_fit(args, rec, window)
+    check_window_memory(args, rec, window, restart)
     warning = sample_time_warning(getattr(model, "detector_", None) or {}, rec.dt)
     if warning is not None:
         info(args, f"warning: {warning}")
     info(args, f"detecting on {args.data} with {rule_text}")
-    res = detect(
-        model,
-        rec.u,
-        y,
-        rule,
-        window=window,
-        step=args.step,
-        segments=rec.segments,
-        restart=restart,
-    )
+    axis = time_axis(rec)
+    try:
+        res = detect(
+            model,
+            rec.u,
+            y,
+            rule,
+            window=window,
+            step=args.step,
+            segments=rec.segments,
+            restart=restart,
+            time=axis,
+        )
+    except NonFiniteEnergyError as exc:
+        a, b = (int(axis.index(k)) for k in (exc.window[0], exc.window[1] - 1))
+        raise non_finite_error(args, exc.count, a, b + 1) from None
+    check_finite(args, res)
+    if table is not None:
+        write_windows(res, table)
     if args.json:
         out = res.to_dict()
-        assert rec.time_s is not None
+        first = out["summary"]["first_faulty_start"]
+        assert res.time is not None
         out["summary"].update(
             {
                 "model": args.model,
                 "data": args.data,
                 "dt": rec.dt,
                 "first_faulty_time_s": (
-                    float(rec.time_s[out["summary"]["first_faulty_start"]])
-                    if out["summary"]["first_faulty_start"] is not None
-                    else None
+                    None
+                    if first is None
+                    else float(res.time.time_s[res.energies.start[np.argmax(res.faulty)]])
                 ),
+                "time_kind": "datetime" if res.time.has_clock else "seconds",
+                "residual_rms_pct_of": rms_basis(rec),
                 "rule_description": res.rule,
             }
         )
         print(dumps(out))
     else:
         print(_report(args, rec, res, rule_text))
+    if table is not None:
+        info(args, f"wrote {table}")
     if plot is not None:
         from ..report import plot_residual_trace  # matplotlib only when a figure is asked for
 

@@ -236,6 +236,7 @@ def _report(table: RawTable, grid: Grid, f: Found, opts: ReadOptions) -> ReadRep
         header_line=table.header_line,
         skipped_lines=table.skipped_lines,
         notes=tuple(notes),
+        time_first_s=float(grid.time[0]) if grid.time.size else None,
     )
 
 

@@ -74,6 +74,10 @@ class ReadReport:
         descriptions).
     notes : tuple of str
         Anything else worth knowing.
+    time_first_s : float or None
+        Time of the record's first sample as read, s (on the axis of ``time_s``), before
+        any selection of a part of it (``start``/``end``): sample indices in the whole
+        record count grid steps from it.
     """
 
     source: str
@@ -103,6 +107,7 @@ class ReadReport:
     header_line: int | None = None
     skipped_lines: tuple[int, ...] = ()
     notes: tuple[str, ...] = ()
+    time_first_s: float | None = None
 
     @property
     def n_missing(self) -> int:
@@ -139,4 +144,5 @@ class ReadReport:
             "header_line": self.header_line,
             "skipped_lines": list(self.skipped_lines),
             "notes": list(self.notes),
+            "time_first_s": self.time_first_s,
         }

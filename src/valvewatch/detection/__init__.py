@@ -43,7 +43,13 @@ from ._calibration import (
     sample_time_warning,
 )
 from ._classifier import SigmoidClassifier
-from ._detector import RESTARTS, DetectionResult, detect, windowed_energies
+from ._detector import (
+    RESTARTS,
+    DetectionResult,
+    NonFiniteEnergyError,
+    detect,
+    windowed_energies,
+)
 from ._energies import (
     DEFAULT_WINDOW,
     FEATURES,
@@ -69,6 +75,7 @@ from ._thresholds import (
     conformal_threshold,
     min_calibration_windows,
 )
+from ._time_axis import TimeAxis
 
 __all__ = [
     "DEFAULT_WINDOW",
@@ -79,10 +86,12 @@ __all__ = [
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
+    "NonFiniteEnergyError",
     "OneClassThreshold",
     "Predictor",
     "SigmoidClassifier",
     "StreamingDetector",
+    "TimeAxis",
     "TrainingCalibration",
     "WindowEnergies",
     "WindowVerdict",

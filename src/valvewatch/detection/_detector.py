@@ -15,7 +15,7 @@ the residual, the energies of every window and the verdict of a decision rule.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -32,10 +32,35 @@ from ._energies import (
     window_energies,
 )
 from ._predictor import Predictor, residual
+from ._time_axis import TimeAxis
 
-__all__ = ["RESTARTS", "DetectionResult", "detect", "rule_from_dict", "windowed_energies"]
+__all__ = [
+    "RESTARTS",
+    "DetectionResult",
+    "NonFiniteEnergyError",
+    "detect",
+    "rule_from_dict",
+    "windowed_energies",
+]
 
 RESTARTS: tuple[str, ...] = ("segment", "window")
+
+
+class NonFiniteEnergyError(ParameterError):
+    """The predictor gave NaN or infinite energies: no window can be judged.
+
+    Attributes
+    ----------
+    window : (int, int)
+        Start and end (sample indices) of the first such window.
+    count : int
+        Windows affected.
+    """
+
+    def __init__(self, message: str, window: tuple[int, int], count: int) -> None:
+        super().__init__(message)
+        self.window = window
+        self.count = count
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,6 +91,11 @@ class DetectionResult:
         Where the predictor was started from measured outputs: 'segment' or 'window'.
     segments : tuple of (start, stop)
         The contiguous segments processed.
+    time : TimeAxis, optional
+        The record's time axis (:meth:`with_time`). With it, :meth:`windows` and
+        :meth:`summary` count sample indices in the whole record (the samples a gap left
+        out included) and give each window its wall-clock ``start_time`` and
+        ``end_time``; ``energies.start``/``end`` stay indices into the arrays above.
     """
 
     energies: WindowEnergies
@@ -79,22 +109,46 @@ class DetectionResult:
     step: int
     restart: str
     segments: tuple[tuple[int, int], ...]
+    time: TimeAxis | None = None
 
     @property
     def n_windows(self) -> int:
         return len(self.energies)
 
+    def with_time(self, time: TimeAxis) -> DetectionResult:
+        """The same result carrying the record's time axis (one time per sample)."""
+        if not isinstance(time, TimeAxis) or time.n_samples != self.prediction.size:
+            got = time.n_samples if isinstance(time, TimeAxis) else type(time).__name__
+            raise ParameterError(
+                f"The 'time' parameter must be a TimeAxis of {self.prediction.size} samples "
+                f"(one per sample of the record). Got {got}."
+            )
+        return replace(self, time=time)
+
+    @property
+    def residual_rms(self) -> NDArray[np.float64]:
+        """Rms residual of each window, in the unit of the normalised output (fraction of
+        stroke): ``sqrt(E_r / window length)``."""
+        e = self.energies
+        n = np.maximum(e.end - e.start, 1)
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(np.asarray(e.residual, dtype=np.float64) / n)
+
+    def _index(self, k: int) -> int:
+        return int(self.time.index(k)) if self.time is not None else int(k)
+
     def summary(self) -> dict[str, Any]:
         """Counts and settings as a JSON-able dict."""
         n = self.n_windows
         k = int(self.faulty.sum())
-        first = int(self.energies.start[np.argmax(self.faulty)]) if k else None
+        first_k = int(self.energies.start[np.argmax(self.faulty)]) if k else None
+        first = None if first_k is None else self._index(first_k)
         n_samples = int(self.prediction.size)
         scored = np.zeros(n_samples, dtype=bool)
         for a, b in zip(self.energies.start, self.energies.end, strict=True):
             scored[a:b] = True
         short = [list(s) for s in self.segments if s[1] - s[0] < self.window]
-        return {
+        out: dict[str, Any] = {
             "windows": n,
             "faulty": k,
             "faulty_fraction": k / n if n else None,
@@ -109,22 +163,41 @@ class DetectionResult:
             "segments": len(self.segments),
             "segments_too_short": short,
         }
+        if self.time is not None:
+            out["first_faulty_time"] = (
+                None if first_k is None else self.time.stamp(self.time.time_s[first_k])
+            )
+        return out
 
     def windows(self) -> list[dict[str, Any]]:
-        """One dict per window, with the keys of the ``detect --json`` contract."""
+        """One dict per window, with the keys of the ``detect --json`` contract.
+
+        ``start``/``end`` are sample indices (end exclusive) counted in the whole record
+        when the result has a time axis; ``start_time``/``end_time`` (only then) are ISO
+        8601 text when the record had date-times, else seconds; ``residual_rms_pct`` is
+        the rms residual in % of the output's range (of stroke for a position).
+        """
         e = self.energies
-        return [
-            {
-                "start": int(e.start[i]),
-                "end": int(e.end[i]),
-                "energy_input": float(e.input[i]),
-                "energy_output": float(e.output[i]),
-                "energy_residual": float(e.residual[i]),
-                "score": float(self.score[i]),
-                "faulty": bool(self.faulty[i]),
-            }
-            for i in range(len(e))
-        ]
+        rms = self.residual_rms
+        out = []
+        for i in range(len(e)):
+            a, b = int(e.start[i]), int(e.end[i])
+            start = self._index(a)
+            w: dict[str, Any] = {"start": start, "end": start + (b - a)}
+            if self.time is not None:
+                w["start_time"], w["end_time"] = self.time.window_times(a, b)
+            w.update(
+                {
+                    "energy_input": float(e.input[i]),
+                    "energy_output": float(e.output[i]),
+                    "energy_residual": float(e.residual[i]),
+                    "residual_rms_pct": float(100.0 * rms[i]),
+                    "score": float(self.score[i]),
+                    "faulty": bool(self.faulty[i]),
+                }
+            )
+            out.append(w)
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """``{"windows": [...], "summary": {...}}`` as in the ``detect --json`` contract."""
@@ -219,6 +292,7 @@ def detect(
     step: int | None = None,
     segments: Sequence[tuple[int, int]] | None = None,
     restart: str = "segment",
+    time: TimeAxis | None = None,
 ) -> DetectionResult:
     """Run the fault detector of the paper's Fig. 2 on one record.
 
@@ -246,6 +320,8 @@ def detect(
     restart : {'segment', 'window'}
         Start the predictor from the measured output once per segment (default) or at
         every window.
+    time : TimeAxis, optional
+        The record's time axis, carried by the result (see :meth:`DetectionResult.with_time`).
 
     Returns
     -------
@@ -256,12 +332,26 @@ def detect(
     ParameterError
         If ``rule`` was calibrated on windows of another length than ``window`` or for
         another predictor.
+    NonFiniteEnergyError
+        If the predictor gives NaN or infinite energies in any window (a damaged model):
+        such a window must not be judged normal.
     """
     window_bounds(0, window, step)  # validates window and step
     check_rule_fits(rule, predictor, window)
     energies, yhat = windowed_energies(
         predictor, u, y, window=window, step=step, segments=segments, restart=restart
     )
+    finite = np.isfinite(energies.input) & np.isfinite(energies.output)
+    finite &= np.isfinite(energies.residual)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite)[0])
+        a, b = int(energies.start[k]), int(energies.end[k])
+        raise NonFiniteEnergyError(
+            f"The predictor gives non-finite energies in {int((~finite).sum())} of "
+            f"{finite.size} windows (the first at samples {a}..{b}); no verdict is given",
+            (a, b),
+            int((~finite).sum()),
+        )
     if len(energies):
         score = np.asarray(rule.score(energies), dtype=np.float64)
         faulty = np.asarray(rule.predict(energies), dtype=bool)
@@ -269,7 +359,7 @@ def detect(
         score, faulty = np.zeros(0), np.zeros(0, dtype=bool)
     thr = float(rule.threshold_)
     ya = np.asarray(y, dtype=np.float64)
-    return DetectionResult(
+    result = DetectionResult(
         energies=energies,
         score=score,
         faulty=faulty,
@@ -282,3 +372,4 @@ def detect(
         restart=restart,
         segments=_check_segments(segments, ya.size),
     )
+    return result if time is None else result.with_time(time)

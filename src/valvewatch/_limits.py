@@ -1,0 +1,47 @@
+"""Limits that keep memory bounded by the data: requests beyond them are refused up front.
+
+A record, a simulation or an experiment is held in memory whole (several float64 arrays of
+its length), so a request for a billion samples would exhaust memory with a traceback
+rather than fail cleanly. Every command checks what it is asked to build against these
+limits before it allocates anything, and says which option asked for too much.
+
+MAX_SAMPLES
+    Samples of one record, read, resampled or simulated: 20 million (23 days at 0.1 s,
+    231 days at 1 s; about 160 MB per signal array). Longer records are split with
+    ``--start``/``--end``.
+MAX_TRIALS
+    Trials (or windows) of one experiment: 1 million.
+MAX_LINE_BYTES, MAX_FIELDS
+    A text file's first line may not be longer than 1 MiB nor hold more than 10 000
+    fields: a data file with more is not a record (a 100 MB file on one line, a
+    delimiter that is not one).
+"""
+
+from __future__ import annotations
+
+from ._errors import ParameterError
+
+__all__ = [
+    "MAX_FIELDS",
+    "MAX_LINE_BYTES",
+    "MAX_SAMPLES",
+    "MAX_TRIALS",
+    "check_sample_count",
+]
+
+MAX_SAMPLES = 20_000_000
+MAX_TRIALS = 1_000_000
+MAX_LINE_BYTES = 1 << 20
+MAX_FIELDS = 10_000
+
+
+def check_sample_count(n: float, option: str, what: str = "samples") -> None:
+    """A :class:`ParameterError` naming ``option`` when ``n`` exceeds :data:`MAX_SAMPLES`."""
+    limit = MAX_SAMPLES
+    if not n <= limit:
+        raise ParameterError(
+            f"{option}: {n:.4g} {what} is more than the {limit:,} samples a record may hold "
+            "in memory (valvewatch._limits.MAX_SAMPLES); ask for less, or split the record "
+            "with --start/--end",
+            params=(),
+        )
