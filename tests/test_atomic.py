@@ -17,7 +17,7 @@ def test_outputs_get_default_permissions_and_no_temporary_files(tmp_path) -> Non
         model = tmp_path / "model.json"
         pred = tmp_path / "pred.parquet"
         fig = tmp_path / "fig5.png"
-        assert main(["-q", "simulate", "--out", str(sim), "--samples", "600", "--seed", "1"]) == 0
+        assert main(["-q", "simulate", "--out", str(sim), "--samples", "1200", "--seed", "1"]) == 0
         argv = ["-q", "train", str(sim), "--out", str(model), "--sigmoids", "0", "--starts", "1"]
         assert main(argv) == 0
         assert main(["-q", "predict", str(model), str(sim), "--out", str(pred)]) == 0

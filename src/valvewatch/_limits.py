@@ -9,8 +9,9 @@ MAX_SAMPLES
     Samples of one record, read, resampled or simulated: 20 million (23 days at 0.1 s,
     231 days at 1 s; about 160 MB per signal array). Longer records are split with
     ``--start``/``--end``.
-MAX_TRIALS
-    Trials (or windows) of one experiment: 1 million.
+An experiment of ``n`` trials of ``m`` samples each holds ``n * m`` samples: the same
+limit applies to that product (with 160-sample trials after 50 warm-up samples, up to
+95 238 trials per option).
 MAX_LINE_BYTES, MAX_FIELDS
     A text file's first line may not be longer than 1 MiB nor hold more than 10 000
     fields: a data file with more is not a record (a 100 MB file on one line, a
@@ -25,12 +26,11 @@ __all__ = [
     "MAX_FIELDS",
     "MAX_LINE_BYTES",
     "MAX_SAMPLES",
-    "MAX_TRIALS",
     "check_sample_count",
+    "check_trials",
 ]
 
 MAX_SAMPLES = 20_000_000
-MAX_TRIALS = 1_000_000
 MAX_LINE_BYTES = 1 << 20
 MAX_FIELDS = 10_000
 
@@ -43,5 +43,17 @@ def check_sample_count(n: float, option: str, what: str = "samples") -> None:
             f"{option}: {n:.4g} {what} is more than the {limit:,} samples a record may hold "
             "in memory (valvewatch._limits.MAX_SAMPLES); ask for less, or split the record "
             "with --start/--end",
-            params=(),
+        )
+
+
+def check_trials(n_trials: int, samples_per_trial: int, option: str) -> None:
+    """A :class:`ParameterError` naming ``option`` when ``n_trials`` trials of
+    ``samples_per_trial`` samples exceed :data:`MAX_SAMPLES` samples."""
+    limit = MAX_SAMPLES
+    if n_trials * samples_per_trial > limit:
+        most = limit // max(samples_per_trial, 1)
+        raise ParameterError(
+            f"{option} {n_trials}: {n_trials:,} trials of {samples_per_trial} samples are more "
+            f"than the {limit:,} samples an experiment may hold in memory "
+            f"(valvewatch._limits.MAX_SAMPLES); at most {most:,} trials",
         )

@@ -168,9 +168,9 @@ def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None
 def test_train_warns_about_a_short_record(records, tmp_path, capsys) -> None:
     out = tmp_path / "short.json"
     argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "0",
-            "--starts", "1", "--end", "60"]  # fmt: skip
-    assert main(argv) == 0
-    assert "warning: only 450 training samples" in capsys.readouterr().err
+            "--starts", "1", "--end", "110"]  # fmt: skip
+    assert main(argv) == 0  # above the minimum (1032 samples), below the advised 1000 to train
+    assert "warning: only 825 training samples" in capsys.readouterr().err
     assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "long.json"),
                  "--validation", str(records["test"]), "--sigmoids", "0",
                  "--starts", "1"]) == 0  # fmt: skip

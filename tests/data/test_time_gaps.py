@@ -161,9 +161,25 @@ def test_resampling_a_line_is_exact_and_never_crosses_a_gap(tmp_path_factory, st
         np.testing.assert_allclose(np.diff(seg.time_s), 0.5)
 
 
-def test_a_time_span_too_long_for_its_step_is_refused(tmp_path):
-    # a stray stamp far in the future would make a grid of billions of samples
+def test_a_stray_stamp_far_away_adds_a_sample_not_a_grid(tmp_path):
+    # a stray stamp far in the future once made a grid of billions of samples: the grid
+    # now covers only the stretches without a long gap, so it grows with the samples
     f = tmp_path / "far.csv"
-    f.write_text("time_s,pressure_kpa,position\n0,50,0.5\n1,55,0.5\n2.5,60,0.5\n1e10,60,0.5\n")
-    with pytest.raises(DataError, match=r"far.csv: the time stamps span 1e\+10 s.*larger dt"):
-        read_dataset(f)
+    rows = "0,50,0.5\n1,55,0.5\n2,60,0.5\n3,60,0.5\n1e10,70,0.5\n"
+    f.write_text("time_s,pressure_kpa,position\n" + rows)
+    ds = read_dataset(f)
+    assert ds.n_samples == 5 and ds.segments == ((0, 4), (4, 5))
+    assert ds.time_s[-1] == 1e10 and ds.dt == 1.0
+    np.testing.assert_allclose(ds.u, (np.array([50, 55, 60, 60, 70]) - 20) / 80)
+
+
+def test_a_grid_beyond_the_sample_limit_is_refused_before_it_is_made(tmp_path, monkeypatch):
+    from valvewatch import _limits
+
+    f = tmp_path / "dense.csv"
+    f.write_text("time_s,pressure_kpa,position\n0,50,0.5\n1,55,0.5\n2.5,60,0.5\n4,60,0.5\n")
+    monkeypatch.setattr(_limits, "MAX_SAMPLES", 1000)
+    assert read_dataset(f, dt=0.01, max_gap=2.0).n_samples == 401  # resampled to 0.01 s
+    message = r"dense.csv: the time stamps span 4 s, which at dt 0.001 s would be 4e\+03 samples"
+    with pytest.raises(DataError, match=message + r" \(the limit is 1,000 samples"):
+        read_dataset(f, dt=0.001, max_gap=2.0)

@@ -13,6 +13,7 @@ import pandas as pd
 from .. import report
 from .._atomic import atomic_dir, check_writable_target
 from .._errors import DataError
+from .._limits import check_trials
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..evaluation import DemoResult, run_demo
 from ..report import write_json
@@ -120,6 +121,7 @@ def _write_files(res: DemoResult, d: Path, t_start: float) -> dict[str, str]:
 
 def run(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
+    check_trials(args.trials, 210, "--trials")  # 160-sample trials after 50 warm-up samples
     out = _check_out_dir(args)
     res = run_demo(seed=args.seed, trials=args.trials, progress=lambda text: info(args, text))
     print(res.detection_text() + "\n")

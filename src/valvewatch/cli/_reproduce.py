@@ -9,6 +9,7 @@ from typing import Any
 
 from .. import report
 from .._errors import ParameterError
+from .._limits import check_sample_count, check_trials
 from ..detection import STATISTICS, Predictor
 from ..evaluation import (
     PaperSetup,
@@ -261,7 +262,15 @@ def _write_json(args: argparse.Namespace, out: Path | None, obj: dict[str, Any])
         info(args, f"wrote {out}")
 
 
+def _check_counts(args: argparse.Namespace, *options: str) -> None:
+    """Refuse, before any work, trial counts whose trials would not fit in memory."""
+    per_trial = PaperSetup(warmup=getattr(args, "warmup", 50)).window + getattr(args, "warmup", 50)
+    for opt in options:
+        check_trials(getattr(args, opt), per_trial, "--" + opt.replace("_", "-"))
+
+
 def run_table1(args: argparse.Namespace) -> int:
+    _check_counts(args, "trials", "train_trials", "calibration_windows")
     out = _json_out(args)
     model, pinfo = get_predictor(args)
     res = table1(
@@ -283,6 +292,7 @@ def run_table1(args: argparse.Namespace) -> int:
 
 
 def run_small_faults(args: argparse.Namespace) -> int:
+    _check_counts(args, "trials", "calibration_windows", "healthy_windows")
     out = _json_out(args)
     model, pinfo = get_predictor(args)
     res = small_faults(
@@ -312,6 +322,7 @@ def _png(args: argparse.Namespace, default: str) -> Path:
 
 
 def run_fig3(args: argparse.Namespace) -> int:
+    _check_counts(args, "signals")
     out = _png(args, "fig3.png")
     model, _ = get_predictor(args)
     data = fig3_data(
@@ -328,6 +339,7 @@ def run_fig3(args: argparse.Namespace) -> int:
 
 
 def run_fig5(args: argparse.Namespace) -> int:
+    check_sample_count(args.samples, "--samples")
     out = _png(args, "fig5.png")
     model, _ = get_predictor(args)
     data = fig5_data(model, samples=args.samples, seed=args.seed)

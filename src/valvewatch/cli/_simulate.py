@@ -10,6 +10,7 @@ import pandas as pd
 
 from .. import excitation
 from .._errors import ParameterError
+from .._limits import check_sample_count
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..valve import FaultSpec, ValveParams, simulate
 from ._common import (
@@ -187,6 +188,8 @@ def _input_signal(args: argparse.Namespace, rng: np.random.Generator) -> np.ndar
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.input is None:
+        check_sample_count(args.samples, "--samples")
     out = check_output_path(args.out, force=args.force, inputs=(args.input or "",))
     params = ValveParams(
         stroke_time_s=args.stroke_time, time_constant_s=args.time_constant, friction=args.friction

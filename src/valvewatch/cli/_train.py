@@ -11,8 +11,10 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from ..data import Dataset
+from ..detection import DEFAULT_WINDOW
+from ..evaluation import check_fit, check_training_data, training_minimum
 from ..model import NarxPredictor
 from ._common import (
     add_data_options,
@@ -201,6 +203,33 @@ def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarra
     return us, ys
 
 
+def _eng(m: Any) -> Any:
+    unit = f" {m.unit}" if m.unit else ""
+    return lambda v: f"{float(m.denormalise(np.asarray(v))):g}{unit}"
+
+
+def _check_data(
+    args: argparse.Namespace, train: Dataset, val: Dataset, minimum: Any, min_len: int
+) -> None:
+    """Refuse too few samples and a constant input or output, before any fitting."""
+    check_training_data(
+        train.u,
+        train.require_output(),
+        [(a, b) for a, b in train.segments if b - a >= min_len],
+        val.u,
+        val.require_output(),
+        [(a, b) for a, b in val.segments if b - a >= min_len],
+        minimum,
+        source=str(args.data),
+        val_source=None if args.validation is None else str(args.validation),
+        val_fraction=args.val_fraction,
+        input_name=train.input_name,
+        output_name=train.output_name,
+        describe_input=_eng(train.input_map),
+        describe_output=_eng(train.output_map),
+    )
+
+
 def _map(m: Any) -> dict[str, Any]:
     return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
 
@@ -227,6 +256,15 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         rng=args.seed,
     )
     min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
+    minimum = training_minimum(
+        na=args.na,
+        nb=args.nb,
+        n_du=args.n_du,
+        n_sigmoids=args.sigmoids,
+        sigmoid_grid=args.sigmoid_grid,
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        false_alarm_rate=float(args.false_alarm_rate),
+    )
     ds = load_record(args, args.data)
     ds.require_output()
     if args.validation is not None:
@@ -234,8 +272,15 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         val.require_output()
         how = f"validation record {args.validation}"
     else:
+        if ds.n_samples < minimum.total(args.val_fraction):
+            raise DataError(
+                f"{args.data}: too few samples to train on: {ds.n_samples} samples; "
+                f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
+                "--validation FILE"
+            )
         train, val = split_record(ds, args.val_fraction, min_len)
         how = f"last {100 * args.val_fraction:g} % of {args.data} held out for validation"
+    _check_data(args, train, val, minimum, min_len)
     info(
         args,
         f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
@@ -303,6 +348,17 @@ def run(args: argparse.Namespace) -> int:
     from ._detect import calibrate_for_train  # the one-class rule that 'detect' uses
 
     detector_text = calibrate_for_train(args, model, _val)
+    fit = check_fit(
+        model,
+        _val.u,
+        _val.require_output(),
+        [(a, b) for a, b in _val.segments if b - a > 1],
+    )
+    model.training_["data_check"] = {
+        "val_free_run_fit_pct": fit.fit_pct,
+        "val_residual_ratio": fit.residual_ratio,
+        "warning": fit.warning,
+    }
     model.save(out)
     tr = model.training_
     if model.analysis_ is not None:
@@ -332,4 +388,6 @@ def run(args: argparse.Namespace) -> int:
         )
     print(detector_text)
     print(f"wrote {out}")
+    if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
+        print(f"WARNING: {args.data}: {fit.warning}", file=sys.stderr)
     return 0

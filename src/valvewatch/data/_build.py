@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _limits
 from .._errors import DataError
 from ._columns import UNIT_RANGES, find_column, missing_column_message, normalise_unit, unit_of
 from ._dataset import Dataset, Mapping
@@ -143,6 +144,12 @@ def on_grid(
 ) -> Grid:
     """The signals on a fixed grid: as they are when complete and regular, else resampled."""
     if complete and is_regular(t, dt):
+        if t.size > _limits.MAX_SAMPLES:
+            raise DataError(
+                f"{source}: {t.size:,} samples are more than the {_limits.MAX_SAMPLES:,} a "
+                "record may hold in memory; read a part of it with start/end",
+                params=("start", "end"),
+            )
         return Grid(t, [v for _, v in series], ((0, t.size),), False, 0, None, None)
     return regularise(
         series, dt=dt, max_gap=max_gap_s(opts, dt), policy=opts.resample, source=source

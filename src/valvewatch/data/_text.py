@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .. import _limits
 from .._errors import DataError
 from ._missing import is_missing_token
 from ._table import RawTable
@@ -252,9 +253,27 @@ def read_text_table(
     """
     with open(path, "rb") as fh:
         head = fh.read(SNIFF_BYTES + 1)
-    more = len(head) > SNIFF_BYTES
-    head = head[:SNIFF_BYTES]
+        more = len(head) > SNIFF_BYTES
+        head = head[:SNIFF_BYTES]
+        if more and b"\n" not in head and b"\r" not in head:
+            # the first line is longer than the sniffed bytes: find its end, within a limit
+            fh.seek(0)
+            head = fh.read(_limits.MAX_LINE_BYTES + 1)
+            ends = [i for i in (head.find(b"\n"), head.find(b"\r")) if i >= 0]
+            if not ends:
+                raise DataError(
+                    f"{name}: line 1 is longer than {_limits.MAX_LINE_BYTES:,} bytes, the most "
+                    "a line of a data file may hold (a table has one line per sample)"
+                )
+            more = len(head) > min(ends) + 1
     lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
+    if len(lay.names) > _limits.MAX_FIELDS:
+        line = (lay.header_line if lay.header_line is not None else lay.data_line) + 1
+        raise DataError(
+            f"{name}: line {line} has {len(lay.names):,} {delimiter_name(lay.delimiter)}-"
+            f"separated fields, more than the {_limits.MAX_FIELDS:,} a data file may have "
+            "(is the delimiter right? see --delimiter)"
+        )
     try:
         frame = pd.read_csv(
             path,

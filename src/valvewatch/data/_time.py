@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from .. import _limits
 from .._errors import DataError
 from ._table import RawTable
 
@@ -37,8 +38,6 @@ __all__ = ["Grid", "ParsedTime", "dedupe", "parse_time", "regularise", "runs"]
 
 DUPLICATE_POLICIES = ("last", "first", "mean", "error")
 RESAMPLE_POLICIES = ("linear", "previous")
-#: Most samples a resampled record may have (8 bytes each per signal, several arrays).
-MAX_GRID_SAMPLES = 50_000_000
 _TZ = re.compile(r"(?:Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
 _REGULAR_TOL = 1e-3
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -264,6 +263,43 @@ def resample_one(
     return out, exact
 
 
+def _grid_steps(
+    t: NDArray[np.float64], t0: float, t1: float, *, dt: float, max_gap: float, source: str
+) -> NDArray[np.int64]:
+    """Steps ``k`` of the grid ``t0 + k dt`` that can hold a value of the series stamped ``t``.
+
+    Only the stretches of ``t`` without a step longer than ``max_gap`` are covered (a grid
+    point in a longer gap has no value), so the grid grows with the samples, not with the
+    time they span: a sparse tail or a stray stamp far away adds a few points, not a grid
+    of billions. More than :data:`valvewatch._limits.MAX_SAMPLES` points are refused
+    before they are made.
+    """
+    eps = 1e-6 * dt
+    brk = np.flatnonzero(np.diff(t) > max_gap + eps)
+    a = np.maximum(t[np.r_[0, brk + 1]], t0)
+    b = np.minimum(t[np.r_[brk, t.size - 1]], t1)
+    lo = np.ceil((a - t0) / dt - 1e-6)
+    hi = np.floor((b - t0) / dt + 1e-6)
+    use = hi >= lo
+    lo, hi = lo[use], hi[use]
+    total = float(np.sum(hi - lo + 1))
+    limit = _limits.MAX_SAMPLES
+    if not total <= limit:
+        raise DataError(
+            f"{source}: the time stamps span {t1 - t0:g} s, which at dt {dt:g} s would be "
+            f"{total:.3g} samples (the limit is {limit:,} samples a record may hold in "
+            "memory); check the time column and its unit, give a larger dt, or read a part "
+            "with start/end",
+            params=("dt",),
+        )
+    counts = (hi - lo + 1).astype(np.int64)
+    if counts.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    # the concatenation of the ranges lo..hi, without a Python loop over stretches
+    offsets = np.repeat(lo.astype(np.int64) - np.r_[0, np.cumsum(counts)[:-1]], counts)
+    return np.arange(int(counts.sum()), dtype=np.int64) + offsets
+
+
 def regularise(
     series: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
     *,
@@ -283,16 +319,9 @@ def regularise(
     t1 = min(float(t[-1]) for t, _ in series)
     if t1 < t0:
         raise DataError(f"{source}: the input and output signals do not overlap in time")
-    span = (t1 - t0) / dt
-    if not span < MAX_GRID_SAMPLES:
-        raise DataError(
-            f"{source}: the time stamps span {t1 - t0:g} s, which at dt {dt:g} s would be "
-            f"{span:.3g} samples (the limit is {MAX_GRID_SAMPLES:.0e}); check the time column "
-            "and its unit, or give a larger dt",
-            params=("dt",),
-        )
-    n = int(np.floor(span + 1e-6)) + 1
-    grid: NDArray[np.float64] = t0 + np.arange(n, dtype=np.float64) * dt
+    k = _grid_steps(series[0][0], t0, t1, dt=dt, max_gap=max_gap, source=source)
+    n = int(k.size)
+    grid: NDArray[np.float64] = t0 + k.astype(np.float64) * dt
     ok = np.ones(n, dtype=bool)
     all_exact = np.ones(n, dtype=bool)
     values = []
@@ -310,7 +339,7 @@ def regularise(
     return Grid(
         time=grid[keep],
         values=[g[keep] for g in values],
-        segments=runs(keep),
+        segments=runs(k[keep]),
         resampled=True,
         filled=int(np.count_nonzero(ok & ~all_exact)),
         keep=keep,

@@ -19,6 +19,16 @@ from ._experiments import (
 from ._metrics import Rate, RocCurve, rate, roc_curve, wilson_interval
 from ._small_faults import SmallFaultRow, SmallFaultsResult, small_faults
 from ._table1 import Table1Result, Table1Row, table1
+from ._training_data import (
+    CONSTANT_SPAN,
+    MIN_FIT_PCT,
+    SAMPLES_PER_PARAMETER,
+    FitCheck,
+    TrainingMinimum,
+    check_fit,
+    check_training_data,
+    training_minimum,
+)
 from ._trials import (
     DEFAULT_NOISE_STD,
     PhysicalPredictor,
@@ -29,16 +39,20 @@ from ._trials import (
 )
 
 __all__ = [
+    "CONSTANT_SPAN",
     "DEFAULT_NOISE_STD",
     "DEMO_STEPS",
+    "MIN_FIT_PCT",
     "PAPER_FAULTS",
     "PAPER_SUCCESS",
+    "SAMPLES_PER_PARAMETER",
     "SMALL_FAULTS",
     "TAG_DEMO",
     "DemoDetection",
     "DemoResult",
     "Fig3Data",
     "Fig5Data",
+    "FitCheck",
     "PaperSetup",
     "PhysicalPredictor",
     "Rate",
@@ -47,8 +61,11 @@ __all__ = [
     "SmallFaultsResult",
     "Table1Result",
     "Table1Row",
+    "TrainingMinimum",
     "TrialSet",
     "calibrate_one_class",
+    "check_fit",
+    "check_training_data",
     "fault_label",
     "fig3_data",
     "fig5_data",
@@ -61,6 +78,7 @@ __all__ = [
     "streams",
     "table1",
     "train_paper_predictor",
+    "training_minimum",
     "trial_energies",
     "wilson_interval",
 ]
