@@ -7,7 +7,7 @@ limits before it allocates anything, and says which option asked for too much.
 
 MAX_SAMPLES
     Samples of one record, read, resampled or simulated: 20 million (23 days at 0.1 s,
-    231 days at 1 s; about 160 MB per signal array). Longer records are split with
+    231 days at 1 s; about 160 MB per signal array). A longer file is read in parts with
     ``--start``/``--end``.
 An experiment of ``n`` trials of ``m`` samples each holds ``n * m`` samples: the same
 limit applies to that product (with 160-sample trials after 50 warm-up samples, up to
@@ -41,8 +41,7 @@ def check_sample_count(n: float, option: str, what: str = "samples") -> None:
     if not n <= limit:
         raise ParameterError(
             f"{option}: {n:.4g} {what} is more than the {limit:,} samples a record may hold "
-            "in memory (valvewatch._limits.MAX_SAMPLES); ask for less, or split the record "
-            "with --start/--end",
+            "in memory (valvewatch._limits.MAX_SAMPLES); ask for fewer",
         )
 
 

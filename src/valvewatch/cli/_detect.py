@@ -302,10 +302,10 @@ def _report(args: argparse.Namespace, rec: Dataset, res: DetectionResult, rule_t
         f"{'s' if len(rec.segments) != 1 else ''}; model {args.model}",
         f"rule: {rule_text}",
         f"windows of {res.window} samples, step {res.step}, predictor started at every "
-        f"{res.restart}; start/end: samples in the whole record; rms r: residual in % of "
+        f"{res.restart}; k: sample index in the whole record; rms r: residual in % of "
         f"{rms_basis(rec)}",
         "",
-        f"{'window':>6} {'start':>8} {'end':>8} {'start' + unit:>{wt}} {'end' + unit:>{wt}} "
+        f"{'window':>6} {'start k':>8} {'end k':>8} {'start' + unit:>{wt}} {'end' + unit:>{wt}} "
         f"{'E_u':>9} {'E_y':>9} {'E_r':>10} {'rms r %':>8} {'score':>10}  verdict",
     ]
     for i, w in enumerate(res.windows()):

@@ -163,20 +163,28 @@ def plot_residual_trace(
 ) -> Path:
     """Measured and predicted position, residual, and the window statistic against its threshold.
 
-    The time axis is ``t0 + k dt`` (s); ``fault_start_s`` is on the same axis.
+    The time axis (s) is the result's :class:`~valvewatch.detection.TimeAxis` when it has
+    one (``detect`` gives it; the time then jumps over gaps), else ``t0 + k dt``;
+    ``fault_start_s`` is on the same axis.
     """
     fig = Figure(figsize=(11, 7), layout="constrained")
     ax, axr, axe = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 1.3])
-    t = t0 + np.arange(y.size) * dt
-    ax.plot(t, 100 * y, color="k", lw=1.0, label="measured position")
-    ax.plot(t, 100 * result.prediction, color=PRED, lw=1.0, label="predicted (healthy model)")
+    # the result's own time axis when it has one (it jumps over gaps), else t0 + k dt
+    t = result.time.time_s if result.time is not None else t0 + np.arange(y.size) * dt
+    dt = result.time.dt if result.time is not None else dt
+    # a NaN after the last sample before each gap, so that no line is drawn across it
+    cut = np.flatnonzero(np.diff(t) > 1.5 * dt) + 1
+    tp, yp, pp, rp = (np.insert(np.asarray(a, dtype=float), cut, np.nan)
+                      for a in (t, y, result.prediction, result.residual))  # fmt: skip
+    ax.plot(tp, 100 * yp, color="k", lw=1.0, label="measured position")
+    ax.plot(tp, 100 * pp, color=PRED, lw=1.0, label="predicted (healthy model)")
     ax.set_ylabel("position (% of stroke)")
     ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=9, ncols=2, frameon=False)
-    axr.plot(t, 100 * result.residual, color="0.3", lw=0.8)
+    axr.plot(tp, 100 * rp, color="0.3", lw=0.8)
     axr.axhline(0, color="k", lw=0.5)
     axr.set_ylabel("residual\n(% of stroke)")
     e = result.energies
-    starts, ends = t0 + e.start * dt, t0 + e.end * dt
+    starts, ends = t[e.start], t[e.end - 1] + dt
     score = result.score
     for a, b, s, bad in zip(starts, ends, score, result.faulty, strict=True):
         axe.plot([a, b], [s, s], color=FAULTY if bad else NORMAL, lw=2.5, solid_capstyle="butt")
