@@ -190,3 +190,19 @@ def test_a_model_file_with_a_vanishing_scale_gives_no_verdict(model, tmp_path, c
         assert all(np.isfinite(w["score"]) for w in json.loads(cap.out)["windows"])
     else:
         assert rc == 2 and str(bad) in cap.err and cap.out == ""
+
+
+def test_stamps_without_a_zone_come_back_without_one(model, tmp_path, capsys):
+    g = np.random.default_rng(8)
+    u = band_limited_uniform(480, rng=g)
+    y = simulate(u, noise_std=NOISE, rng=g)
+    base = pd.Timestamp("2024-06-27T21:55:00")
+    time = [(base + pd.Timedelta(seconds=0.1 * k)).isoformat() for k in range(480)]
+    f = tmp_path / "naive.csv"
+    pd.DataFrame({"time": time, "pressure_kpa": 20 + 80 * u, "position": y}).to_csv(f, index=False)
+    assert main(["-q", "detect", model, str(f), "--json"]) == 0
+    w = json.loads(capsys.readouterr().out)["windows"]
+    assert [x["start_time"] for x in w] == [
+        "2024-06-27T21:55:00", "2024-06-27T21:55:16", "2024-06-27T21:55:32",
+    ]  # fmt: skip
+    assert w[0]["end_time"] == "2024-06-27T21:55:16"

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from valvewatch._errors import DataError
-from valvewatch.data import Dataset, read_dataset
+from valvewatch.data import RANGE_TOLERANCE, Dataset, read_dataset
 
 SUFFIXES = (".csv", ".txt", ".tsv", ".mat", ".parquet")
 CELLS = st.one_of(
@@ -121,7 +121,10 @@ def test_random_numeric_tables(tmp_path, t, p, x):
     ds = _read(f)
     if ds is not None:
         assert np.all(np.diff(ds.time_s) > 0)
-        assert 0 <= ds.u.min() and ds.u.max() <= 1
+        # accepted values lie in the range widened by its tolerance (kept as measured)
+        tol = RANGE_TOLERANCE + 1e-12
+        for z in (ds.u, ds.y):
+            assert -tol <= z.min() and z.max() <= 1 + tol
 
 
 # Mutations of one valid file whose outcome is known. The signals are linear in time, so
