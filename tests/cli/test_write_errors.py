@@ -47,6 +47,10 @@ def _commands(f: dict[str, Path], out: Path) -> dict[str, tuple[list[str], str]]
         "train": (["train", d, "--sigmoids", "0", "--starts", "1"], ".json"),
         "predict": (["predict", m, d], ".parquet"),
         "detect": (["detect", m, d, "--rule", "threshold", "--threshold", "1", "--plot"], ".png"),
+        "detect-csv": (
+            ["detect", m, d, "--rule", "threshold", "--threshold", "1", "--csv"],
+            ".parquet",
+        ),
         "table1": (
             [
                 "reproduce",
@@ -87,7 +91,7 @@ def _commands(f: dict[str, Path], out: Path) -> dict[str, tuple[list[str], str]]
 
 
 def _argv(cmd: list[str], out: Path) -> list[str]:
-    if cmd[0] == "detect":  # --plot takes the file
+    if cmd[0] == "detect":  # --plot or --csv takes the file
         return ["-q", *cmd, str(out), "--force"]
     return ["-q", *cmd, "--out", str(out), "--force"]
 
@@ -115,7 +119,8 @@ def _check_refused(capsys, rc: int, out: Path, old: bytes) -> str:
     return line
 
 
-COMMANDS = ("simulate", "train", "predict", "detect", "table1", "small-faults", "fig3", "fig5")
+COMMANDS = ("simulate", "train", "predict", "detect", "detect-csv", "table1", "small-faults",
+            "fig3", "fig5")  # fmt: skip
 FAILURES = (
     ("create", errno.EROFS, "read-only file system"),
     ("publish", errno.ENOSPC, "no space left"),
