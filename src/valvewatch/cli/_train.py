@@ -10,9 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
+from ..evaluation import check_fit, check_training_data, training_minimum
 from ..model import NarxPredictor
 from ._common import (
     add_data_options,
@@ -220,6 +221,33 @@ def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarra
     return us, ys
 
 
+def _eng(m: Any) -> Any:
+    unit = f" {m.unit}" if m.unit else ""
+    return lambda v: f"{float(m.denormalise(np.asarray(v))):g}{unit}"
+
+
+def _check_data(
+    args: argparse.Namespace, train: Dataset, val: Dataset, minimum: Any, min_len: int
+) -> None:
+    """Refuse too few samples and a constant input or output, before any fitting."""
+    check_training_data(
+        train.u,
+        train.require_output(),
+        [(a, b) for a, b in train.segments if b - a >= min_len],
+        val.u,
+        val.require_output(),
+        [(a, b) for a, b in val.segments if b - a >= min_len],
+        minimum,
+        source=str(args.data),
+        val_source=None if args.validation is None else str(args.validation),
+        val_fraction=args.val_fraction,
+        input_name=train.input_name,
+        output_name=train.output_name,
+        describe_input=_eng(train.input_map),
+        describe_output=_eng(train.output_map),
+    )
+
+
 def _map(m: Any) -> dict[str, Any]:
     return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
 
@@ -247,6 +275,16 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         progress=lambda line: info(args, "  " + line),
     )
     min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
+    minimum = training_minimum(
+        na=args.na,
+        nb=args.nb,
+        n_du=args.n_du,
+        n_sigmoids=args.sigmoids,
+        sigmoid_grid=args.sigmoid_grid,
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        false_alarm_rate=float(args.false_alarm_rate),
+        calibration=args.calibration,
+    )
     ds = load_record(args, args.data)
     ds.require_output()
     if args.validation is not None:
@@ -254,8 +292,15 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         val.require_output()
         how = f"validation record {args.validation}"
     else:
+        if ds.n_samples < minimum.total(args.val_fraction):
+            raise DataError(
+                f"{args.data}: too few samples to train on: {ds.n_samples} samples; "
+                f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
+                "--validation FILE"
+            )
         train, val = split_record(ds, args.val_fraction, min_len)
         how = f"last {100 * args.val_fraction:g} % of {args.data} held out for validation"
+    _check_data(args, train, val, minimum, min_len)
     info(
         args,
         f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
@@ -360,6 +405,20 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
     model, train, val = fit_from_args(args)
     detector_text = _calibrate(args, model, val, train)
+    fit = check_fit(
+        model,
+        val.u,
+        val.require_output(),
+        [(a, b) for a, b in val.segments if b - a > 1],
+    )
+    assert model.fit_result_ is not None  # set by fit
+    model.fit_result_ = model.fit_result_.with_notes(
+        data_check={
+            "validation_free_run_fit_pct": fit.fit_pct,
+            "validation_residual_ratio": fit.residual_ratio,
+            "warning": fit.warning,
+        }
+    )
     model.save(out)
     tr = model.fit_result_
     assert tr is not None  # set by fit
@@ -387,4 +446,6 @@ def run(args: argparse.Namespace) -> int:
         )
     print(detector_text)
     print(f"wrote {out}")
+    if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
+        print(f"WARNING: {args.data}: {fit.warning}", file=sys.stderr)
     return 0

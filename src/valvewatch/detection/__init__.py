@@ -49,7 +49,13 @@ from ._calibration import (
     sample_time_warning,
 )
 from ._classifier import SigmoidClassifier
-from ._detector import RESTARTS, DetectionResult, detect, windowed_energies
+from ._detector import (
+    RESTARTS,
+    DetectionResult,
+    NonFiniteEnergyError,
+    detect,
+    windowed_energies,
+)
 from ._energies import (
     DEFAULT_WINDOW,
     FEATURES,
@@ -77,6 +83,7 @@ from ._thresholds import (
     conformal_threshold,
     min_calibration_windows,
 )
+from ._time_axis import TimeAxis
 from ._tolerance import ToleranceThreshold, calibrate_tolerance_rule
 
 __all__ = [
@@ -89,11 +96,13 @@ __all__ = [
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
+    "NonFiniteEnergyError",
     "OneClassThreshold",
     "Predictor",
     "ResidualProcess",
     "SigmoidClassifier",
     "StreamingDetector",
+    "TimeAxis",
     "ToleranceThreshold",
     "TrainingCalibration",
     "WindowEnergies",
