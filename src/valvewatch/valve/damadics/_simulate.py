@@ -141,6 +141,7 @@ def _signal(name: str, v: ArrayLike, unit: str) -> NDArray[np.float64]:
 
 
 def _per_row_faults(faults: _FaultsArg, nv: int) -> list[tuple[ActuatorFault, ...]]:
+    """The faults of each of the ``nv`` rows: one list for all rows, or one list per row."""
     flist: list[object] = list(faults)
     groups: list[tuple[object, ...]]
     if not flist or all(isinstance(f, ActuatorFault) for f in flist):
@@ -169,6 +170,11 @@ _FaultArrays = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float6
 
 
 def _fault_arrays(groups: list[tuple[ActuatorFault, ...]]) -> _FaultArrays:
+    """Encode each row's faults for the kernel: (n_actuators, 19) arrays of the fault elements.
+
+    The signed strength ``fd * fs`` (0 where a fault is absent), the start time (s), the
+    development time (s, 0 for an abrupt fault) and the stop time (s, ``inf`` for never).
+    """
     nv = len(groups)
     val = np.zeros((nv, 19))
     start = np.zeros((nv, 19))
@@ -182,6 +188,179 @@ def _fault_arrays(groups: list[tuple[ActuatorFault, ...]]) -> _FaultArrays:
             ramp[i, j] = fl.effective_ramp_s
             stop[i, j] = fl.stop_s
     return val, start, ramp, stop
+
+
+def _timing(
+    dt: float, internal_dt: float, interpolation: str, settle_s: float
+) -> tuple[float, int]:
+    """Check the timing arguments; the output sample time (s) and internal steps per sample."""
+    dt = _positive("dt", dt)
+    h = _positive("internal_dt", internal_dt)
+    sub = round(dt / h)
+    if sub < 1 or abs(sub * h - dt) > 1e-9 * dt:
+        raise ParameterError(
+            f"The 'dt' parameter ({dt:g} s) must be an integer multiple of internal_dt ({h:g} s)."
+        )
+    if interpolation not in ("hold", "linear"):
+        raise ParameterError(
+            f"The 'interpolation' parameter must be 'hold' or 'linear'. Got {interpolation!r}."
+        )
+    if not (isinstance(settle_s, int | float) and math.isfinite(settle_s) and settle_s >= 0):
+        raise ParameterError(
+            f"The 'settle_s' parameter must be a non-negative number of seconds. Got {settle_s!r}."
+        )
+    return dt, sub
+
+
+def _inputs(
+    cv: ArrayLike, p1: ArrayLike, p2: ArrayLike, t1: ArrayLike
+) -> tuple[NDArray[np.float64], list[NDArray[np.float64]], bool]:
+    """Check the input signals and broadcast them to (n_actuators, n_samples).
+
+    Returns CV, the list ``[p1, p2, t1]`` (C-contiguous) and whether ``cv`` was one actuator.
+    """
+    cva = _signal("cv", cv, "fraction 0..1")
+    if cva.ndim == 0 or cva.shape[-1] == 0:
+        raise ParameterError(
+            "The 'cv' argument must have shape (n_samples,) or (n_actuators, n_samples) with at "
+            f"least one sample. Got shape {cva.shape}."
+        )
+    single = cva.ndim == 1
+    cv2 = cva.reshape(1, -1) if single else cva
+    nv, n = cv2.shape
+    ins = []
+    for name, v, unit in (("p1", p1, "Pa"), ("p2", p2, "Pa"), ("t1", t1, "degC")):
+        a = _signal(name, v, unit)
+        try:
+            ins.append(np.ascontiguousarray(np.broadcast_to(a, (nv, n)), dtype=np.float64))
+        except ValueError:
+            raise ParameterError(
+                f"The '{name}' argument has shape {a.shape}; it must be a scalar or match "
+                f"'cv' ({cva.shape})."
+            ) from None
+    return cv2, ins, single
+
+
+def _actuators(actuator: _ActuatorArg | Sequence[_ActuatorArg], nv: int) -> list[ActuatorParams]:
+    """The actuator of each of the ``nv`` rows."""
+    if isinstance(actuator, str | ActuatorParams):
+        return [get_actuator(actuator)] * nv
+    acts = [get_actuator(a) for a in actuator]
+    if len(acts) != nv:
+        raise ParameterError(
+            f"The 'actuator' argument must be one actuator or one per row ({nv}). Got {len(acts)}."
+        )
+    return acts
+
+
+def _integrate(
+    acts: list[ActuatorParams], signals: list[NDArray[np.float64]],
+    groups: list[tuple[ActuatorFault, ...]], dt: float, sub: int, linear: bool,
+    noise: bool, gen: np.random.Generator, settle_s: float,
+) -> NDArray[np.float64]:  # fmt: skip
+    """Run the kernel: settle on the first inputs, then the record in chunks of CV noise.
+
+    ``signals`` are CV, P1, P2 and T1, each (n_actuators, n_samples); returns the kernel's
+    outputs, (n_actuators, N_OUT, n_samples).
+    """
+    nv, n = signals[0].shape
+    prm = np.array([mdl.pack_params(a) for a in acts])
+    state = np.array([mdl.initial_state(a) for a in acts])
+    # The kernel reads one sample past the last for linear interpolation.
+    cvp, p1p, p2p, t1p = (np.concatenate([a, a[:, -1:]], axis=1) for a in signals)
+    empty_noise = np.zeros((nv, 0))
+    n_settle = math.ceil(settle_s / dt) if settle_s > 0 else 0
+    if n_settle:
+        c, q1, q2, q3 = (np.repeat(a[:, :1], n_settle + 1, axis=1) for a in (cvp, p1p, p2p, t1p))
+        scratch = np.empty((nv, mdl.N_OUT, n_settle))
+        z0, z1, z2, z3 = _fault_arrays([()] * nv)
+        mdl.run(prm, c, q1, q2, q3, False, empty_noise, z0, z1, z2, z3, -n_settle * dt, dt, sub,
+                state, scratch)  # fmt: skip
+    fa = _fault_arrays(groups)
+    out = np.empty((nv, mdl.N_OUT, n))
+    chunk = max(1, min(n, 2_000_000 // max(1, nv * sub))) if noise else n
+    for k0 in range(0, n, chunk):
+        k1 = min(n, k0 + chunk)
+        cvn = gen.normal(0.0, NOISE_STD, size=(nv, (k1 - k0) * sub)) if noise else empty_noise
+        buf = np.empty((nv, mdl.N_OUT, k1 - k0))
+        c, q1, q2, q3 = (np.ascontiguousarray(a[:, k0 : k1 + 1]) for a in (cvp, p1p, p2p, t1p))
+        mdl.run(prm, c, q1, q2, q3, linear, cvn, fa[0], fa[1], fa[2], fa[3], k0 * dt, dt, sub,
+                state, buf)  # fmt: skip
+        out[:, :, k0:k1] = buf
+    return out
+
+
+def _measurements(
+    out: NDArray[np.float64], acts: list[ActuatorParams],
+    groups: list[tuple[ActuatorFault, ...]], time: NDArray[np.float64], noise: bool,
+    gen: np.random.Generator,
+) -> dict[str, NDArray[np.float64]]:  # fmt: skip
+    """The measured signals, normalised over their transducer ranges, with f14, f19 and noise."""
+    nv, n = out.shape[0], out.shape[2]
+
+    def col(attr: str) -> NDArray[np.float64]:
+        return np.array([getattr(a, attr) for a in acts])[:, None]
+
+    def sensor(v: NDArray[np.float64], kind: str | None = None) -> NDArray[np.float64]:
+        m = np.clip(v, 0.0, 1.0)
+        if kind is not None:
+            for i, g in enumerate(groups):
+                for fl in g:
+                    if fl.kind == kind:
+                        m[i] = np.clip(m[i] * (1.0 - fault_signal(fl, time)), 0.0, 1.0)
+        return m
+
+    chamber = col("chamber_range_pa")
+    meas = {
+        "x_meas": sensor(out[:, mdl.O_XM]),
+        "flow_meas": sensor(out[:, mdl.O_F] / col("flow_range_t_per_h"), "f19"),
+        "p1_meas": sensor(out[:, mdl.O_P1] / col("pressure_range_pa")),
+        "p2_meas": sensor(out[:, mdl.O_P2] / col("pressure_range_pa")),
+        "t1_meas": sensor(out[:, mdl.O_T1] / col("temperature_range_degc")),
+        "ps_meas": sensor(out[:, mdl.O_PS] / chamber, "f14"),
+        "pz_meas": sensor(out[:, mdl.O_PZ] / chamber),
+        "ep_meas": sensor(0.5 * (out[:, mdl.O_CVI] + 1.0)),
+    }
+    if noise:
+        hum = HUM_AMPLITUDE * np.sin(2 * np.pi * 50.0 * time)
+        for key in meas:
+            meas[key] = np.clip(
+                meas[key] + hum + gen.normal(0.0, NOISE_STD, size=(nv, n)), 0.0, 1.0
+            )
+    return meas
+
+
+def _response(
+    time: NDArray[np.float64], cv: NDArray[np.float64], out: NDArray[np.float64],
+    meas: dict[str, NDArray[np.float64]], single: bool, dt: float,
+    acts: list[ActuatorParams], groups: list[tuple[ActuatorFault, ...]], noise: bool,
+) -> ActuatorResponse:  # fmt: skip
+    """Assemble the response: the kernel's physical outputs and the measured signals.
+
+    Rows are (n_actuators, n_samples) arrays; with ``single`` each becomes (n_samples,).
+    """
+
+    def shape(a: NDArray[np.float64]) -> NDArray[np.float64]:
+        a = np.ascontiguousarray(a)
+        return a[0] if single else a
+
+    return ActuatorResponse(
+        time_s=time,
+        cv=shape(cv.copy()),
+        x=shape(out[:, mdl.O_X]),
+        flow_t_per_h=shape(out[:, mdl.O_F]),
+        ps_pa=shape(out[:, mdl.O_PS]),
+        ep=shape(out[:, mdl.O_CVI]),
+        pz_pa=shape(out[:, mdl.O_PZ]),
+        p1_pa=shape(out[:, mdl.O_P1]),
+        p2_pa=shape(out[:, mdl.O_P2]),
+        t1_degc=shape(out[:, mdl.O_T1]),
+        **{k: shape(v) for k, v in meas.items()},
+        dt=dt,
+        actuators=tuple(acts),
+        faults=tuple(groups),
+        noise=bool(noise),
+    )
 
 
 def simulate_actuator(
@@ -245,158 +424,18 @@ def simulate_actuator(
     >>> bool(abs(r.x[-1] - 0.5) < 0.01)
     True
     """
-    dt = _positive("dt", dt)
-    h = _positive("internal_dt", internal_dt)
-    sub = round(dt / h)
-    if sub < 1 or abs(sub * h - dt) > 1e-9 * dt:
-        raise ParameterError(
-            f"The 'dt' parameter ({dt:g} s) must be an integer multiple of internal_dt ({h:g} s)."
-        )
-    if interpolation not in ("hold", "linear"):
-        raise ParameterError(
-            f"The 'interpolation' parameter must be 'hold' or 'linear'. Got {interpolation!r}."
-        )
-    if not (isinstance(settle_s, int | float) and math.isfinite(settle_s) and settle_s >= 0):
-        raise ParameterError(
-            f"The 'settle_s' parameter must be a non-negative number of seconds. Got {settle_s!r}."
-        )
-    cva = _signal("cv", cv, "fraction 0..1")
-    if cva.ndim == 0 or cva.shape[-1] == 0:
-        raise ParameterError(
-            "The 'cv' argument must have shape (n_samples,) or (n_actuators, n_samples) with at "
-            f"least one sample. Got shape {cva.shape}."
-        )
-    single = cva.ndim == 1
-    cv2 = cva.reshape(1, -1) if single else cva
+    dt, sub = _timing(dt, internal_dt, interpolation, settle_s)
+    cv2, ins, single = _inputs(cv, p1, p2, t1)
     nv, n = cv2.shape
-    ins = []
-    for name, v, unit in (("p1", p1, "Pa"), ("p2", p2, "Pa"), ("t1", t1, "degC")):
-        a = _signal(name, v, unit)
-        try:
-            ins.append(np.ascontiguousarray(np.broadcast_to(a, (nv, n)), dtype=np.float64))
-        except ValueError:
-            raise ParameterError(
-                f"The '{name}' argument has shape {a.shape}; it must be a scalar or match "
-                f"'cv' ({cva.shape})."
-            ) from None
-    if isinstance(actuator, str | ActuatorParams):
-        acts = [get_actuator(actuator)] * nv
-    else:
-        acts = [get_actuator(a) for a in actuator]
-        if len(acts) != nv:
-            raise ParameterError(
-                f"The 'actuator' argument must be one actuator or one per row ({nv}). "
-                f"Got {len(acts)}."
-            )
+    acts = _actuators(actuator, nv)
     groups = _per_row_faults(faults, nv)
     gen = as_generator(rng)
     logger.debug(
         "DAMADICS run: %d actuator(s), %d samples at %g s, %d internal steps each, %d fault(s)",
         nv, n, dt, sub, sum(len(g) for g in groups),
     )  # fmt: skip
-
-    prm = np.array([mdl.pack_params(a) for a in acts])
-    state = np.array([mdl.initial_state(a) for a in acts])
-    linear = interpolation == "linear"
-
-    def pad(a: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.concatenate([a, a[:, -1:]], axis=1)
-
-    cvp, p1p, p2p, t1p = pad(np.ascontiguousarray(cv2)), pad(ins[0]), pad(ins[1]), pad(ins[2])
-    nofault = _fault_arrays([()] * nv)
-    empty_noise = np.zeros((nv, 0))
-
-    n_settle = math.ceil(settle_s / dt) if settle_s > 0 else 0
-    if n_settle:
-        c0, q1, q2, q3 = (np.repeat(a[:, :1], n_settle + 1, axis=1) for a in (cvp, p1p, p2p, t1p))
-        scratch = np.empty((nv, mdl.N_OUT, n_settle))
-        z0, z1, z2, z3 = nofault
-        mdl.run(prm, c0, q1, q2, q3, False, empty_noise, z0, z1, z2, z3, -n_settle * dt, dt, sub,
-                state, scratch)  # fmt: skip
-
-    fa = _fault_arrays(groups)
-    out = np.empty((nv, mdl.N_OUT, n))
-    chunk = max(1, min(n, 2_000_000 // max(1, nv * sub))) if noise else n
-    for k0 in range(0, n, chunk):
-        k1 = min(n, k0 + chunk)
-        cvn = gen.normal(0.0, NOISE_STD, size=(nv, (k1 - k0) * sub)) if noise else empty_noise
-        seg = out[:, :, k0:k1]
-        buf = np.empty((nv, mdl.N_OUT, k1 - k0))
-        mdl.run(
-            prm,
-            np.ascontiguousarray(cvp[:, k0 : k1 + 1]),
-            np.ascontiguousarray(p1p[:, k0 : k1 + 1]),
-            np.ascontiguousarray(p2p[:, k0 : k1 + 1]),
-            np.ascontiguousarray(t1p[:, k0 : k1 + 1]),
-            linear,
-            cvn,
-            fa[0],
-            fa[1],
-            fa[2],
-            fa[3],
-            k0 * dt,
-            dt,
-            sub,
-            state,
-            buf,
-        )
-        seg[...] = buf
-
+    out = _integrate(acts, [np.ascontiguousarray(cv2), *ins], groups, dt, sub,
+                     interpolation == "linear", noise, gen, settle_s)  # fmt: skip
     time = np.arange(n, dtype=np.float64) * dt
-    x = out[:, mdl.O_X]
-    flow = out[:, mdl.O_F]
-    ps = out[:, mdl.O_PS]
-    cvi = out[:, mdl.O_CVI]
-    pz = out[:, mdl.O_PZ]
-    p1f, p2f, t1f = out[:, mdl.O_P1], out[:, mdl.O_P2], out[:, mdl.O_T1]
-
-    def col(attr: str) -> NDArray[np.float64]:
-        return np.array([getattr(a, attr) for a in acts])[:, None]
-
-    def sensor(v: NDArray[np.float64], kind: str | None = None) -> NDArray[np.float64]:
-        m = np.clip(v, 0.0, 1.0)
-        if kind is not None:
-            for i, g in enumerate(groups):
-                for fl in g:
-                    if fl.kind == kind:
-                        m[i] = np.clip(m[i] * (1.0 - fault_signal(fl, time)), 0.0, 1.0)
-        return m
-
-    meas = {
-        "x_meas": sensor(out[:, mdl.O_XM]),
-        "flow_meas": sensor(flow / col("flow_range_t_per_h"), "f19"),
-        "p1_meas": sensor(p1f / col("pressure_range_pa")),
-        "p2_meas": sensor(p2f / col("pressure_range_pa")),
-        "t1_meas": sensor(t1f / col("temperature_range_degc")),
-        "ps_meas": sensor(ps / col("chamber_range_pa"), "f14"),
-        "pz_meas": sensor(pz / col("chamber_range_pa")),
-        "ep_meas": sensor(0.5 * (cvi + 1.0)),
-    }
-    if noise:
-        hum = HUM_AMPLITUDE * np.sin(2 * np.pi * 50.0 * time)
-        for key in meas:
-            meas[key] = np.clip(
-                meas[key] + hum + gen.normal(0.0, NOISE_STD, size=(nv, n)), 0.0, 1.0
-            )
-
-    def shape(a: NDArray[np.float64]) -> NDArray[np.float64]:
-        a = np.ascontiguousarray(a)
-        return a[0] if single else a
-
-    return ActuatorResponse(
-        time_s=time,
-        cv=shape(cv2.copy()),
-        x=shape(x),
-        flow_t_per_h=shape(flow),
-        ps_pa=shape(ps),
-        ep=shape(cvi),
-        pz_pa=shape(pz),
-        p1_pa=shape(p1f),
-        p2_pa=shape(p2f),
-        t1_degc=shape(t1f),
-        **{k: shape(v) for k, v in meas.items()},
-        dt=dt,
-        actuators=tuple(acts),
-        faults=tuple(groups),
-        noise=bool(noise),
-    )
+    meas = _measurements(out, acts, groups, time, noise, gen)
+    return _response(time, cv2, out, meas, single, dt, acts, groups, noise)
