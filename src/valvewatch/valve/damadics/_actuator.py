@@ -27,12 +27,13 @@ __all__ = [
     "cv_input",
     "ep_transducer",
     "external_faults",
-    "inputs_at",
+    "fault",
+    "lerp",
     "position_feedback",
     "rk4",
     "static_force",
     "stem_position",
-    "update_faults",
+    "velocity_reset",
 ]
 
 # E/P transducer characteristic (CVI -> CVP).
@@ -43,24 +44,10 @@ _EP_Y = np.array([-0.55, -0.55, -0.02, 0.02, 1.00, 1.00])
 # --- inputs and faults ---------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
-def inputs_at(
-    cv: NDArray[np.float64], p1: NDArray[np.float64], p2: NDArray[np.float64],
-    t1: NDArray[np.float64], k: int, js: int, sub: int, linear: bool,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """CV, P1, P2 and T1 at internal step ``js`` of output sample ``k``.
-
-    Held over the sample, or interpolated linearly towards sample ``k + 1`` (From File).
-    """
-    if linear:
-        w = js / sub
-        return (
-            cv[k] + w * (cv[k + 1] - cv[k]),
-            p1[k] + w * (p1[k + 1] - p1[k]),
-            p2[k] + w * (p2[k + 1] - p2[k]),
-            t1[k] + w * (t1[k + 1] - t1[k]),
-        )
-    return cv[k], p1[k], p2[k], t1[k]
+@numba.njit(cache=True, inline="always")
+def lerp(a0: float, a1: float, w: float) -> float:
+    """Linear interpolation from ``a0`` (``w = 0``) towards ``a1`` (``w = 1``)."""
+    return a0 + w * (a1 - a0)
 
 
 @numba.njit(cache=True)
@@ -76,7 +63,7 @@ def active_faults(fval: NDArray[np.float64]) -> tuple[NDArray[np.int64], int]:
 
 
 @numba.njit(cache=True, inline="always")
-def _fault(
+def fault(
     t: float, val: NDArray[np.float64], start: NDArray[np.float64],
     ramp: NDArray[np.float64], stop: NDArray[np.float64], j: int,
 ) -> float:  # fmt: skip
@@ -91,49 +78,40 @@ def _fault(
     return v if fr >= 1.0 else v * fr
 
 
-@numba.njit(cache=True)
-def update_faults(
-    f: NDArray[np.float64], t: float, active: NDArray[np.int64], nact: int,
-    val: NDArray[np.float64], start: NDArray[np.float64], ramp: NDArray[np.float64],
-    stop: NDArray[np.float64],
-) -> None:  # fmt: skip
-    """Set the active elements of the fault vector ``f`` to their values at time ``t`` (s)."""
-    for a in range(nact):
-        j = active[a]
-        f[j] = _fault(t, val, start, ramp, stop, j)
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def external_faults(
-    t1: float, p1: float, p2: float, pz: float, f: NDArray[np.float64]
+    t1: float, p1: float, p2: float, pz: float, f7: float, f16: float, f17: float
 ) -> tuple[float, float, float, float]:
     """T1 (degC), P1, P2 and the supply Pz (Pa) after faults f7, f17 and f16."""
     t1f = clip(t1, 0.0, 200.0)
-    if f[6] > 0.0:
-        t1f = clip(t1f + 200.0 + 100.0 * clip(f[6], 0.0, 1.0), 0.0, 300.0)
-    f17 = clip(f[16], -1.0, 1.0)
+    if f7 > 0.0:
+        t1f = clip(t1f + 200.0 + 100.0 * clip(f7, 0.0, 1.0), 0.0, 300.0)
+    f17 = clip(f17, -1.0, 1.0)
     if f17 > 0.0:
         p1f = clip(p1, 0.0, 4e6)
         p2f = clip(p2 * (1.0 - f17), 0.0, 4e6)
     else:
         p1f = clip(p1 * (1.0 + f17), 0.0, 4e6)
         p2f = clip(p2, 0.0, 4e6)
-    return t1f, p1f, p2f, pz * (1.0 - clip(f[15], 0.0, 1.0))
+    return t1f, p1f, p2f, pz * (1.0 - clip(f16, 0.0, 1.0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def cv_input(cv: float, noisy: bool, noise: float, t: float) -> float:
-    """CV through its transducer: 0..1, plus the white noise and the 50 Hz hum when noisy."""
+    """CV through its transducer: 0..1, plus the white noise and the 50 Hz hum when noisy.
+
+    Returned as the input of the set-point lags (which limit it to 1.024).
+    """
     cvin = clip(cv, 0.0, 1.0)
     if noisy:
         cvin = clip(cvin + noise + 0.0025 * math.sin(2 * math.pi * 50 * t), 0.0, 1.0)
-    return cvin
+    return cvin if cvin < 1.024 else 1.024
 
 
 # --- servomotor: travel bounds, friction dead band ------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _backlash(
     u: float, width: float, u_prev: float, rising: float, y_prev: float
 ) -> tuple[float, float]:
@@ -158,10 +136,10 @@ def _backlash(
     return y, rising
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stem_position(
-    xr: float, xprev: float, stroke: float, hyst: float, f: NDArray[np.float64],
-    xi: float, rising: float, y_prev: float,
+    xr: float, xprev: float, stroke: float, hyst: float, f1: float, f2: float, f3: float,
+    f4: float, f8: float, xi: float, rising: float, y_prev: float,
 ) -> tuple[float, bool, bool, float, float]:  # fmt: skip
     """Stem position behind the friction dead band and within the travel bounds.
 
@@ -173,7 +151,7 @@ def stem_position(
         Stem position of the previous step, m.
     stroke, hyst : float
         Stroke (m) and friction dead band (fraction of the stroke).
-    f : ndarray of shape (19,)
+    f1, f2, f3, f4, f8 : float
         Fault elements now (f1, f2, f3 move the upper bound; f4, f8 widen the dead band).
     xi, rising, y_prev : float
         The dead band's input, direction and output of the previous step.
@@ -187,13 +165,13 @@ def stem_position(
     rising, y : float
         The dead band's direction and output, for the next step (its input is ``xr``).
     """
-    hb = stroke * (1.0 - 0.2 * clip(f[1], -1.0, 1.0))
-    hb = clip(hb, 0.0, stroke) * (1.0 - clip(f[0], 0.0, 1.0))
-    hb = clip(hb, 0.0, stroke) * (1.0 + 0.1 * clip(f[2], -1.0, 1.0))
+    hb = stroke * (1.0 - 0.2 * clip(f2, -1.0, 1.0))
+    hb = clip(hb, 0.0, stroke) * (1.0 - clip(f1, 0.0, 1.0))
+    hb = clip(hb, 0.0, stroke) * (1.0 + 0.1 * clip(f3, -1.0, 1.0))
     if hb < 0.0:
         hb = 0.0
-    db = clip(stroke * (hyst + clip(f[3], -1.0, 1.0)), 0.0, stroke)
-    f8 = clip(f[7], 0.0, 1.0)
+    db = clip(stroke * (hyst + clip(f4, -1.0, 1.0)), 0.0, stroke)
+    f8 = clip(f8, 0.0, 1.0)
     if f8 > 0.0:
         db = clip(db * (1.0 + 0.5 * f8 * (1.0 - xprev / stroke)), 0.0, stroke)
     y, rising = _backlash(xr, db, xi, rising, y_prev)
@@ -206,25 +184,25 @@ def stem_position(
 # --- positioner: position sensor and feedback, P controller, E/P transducer ----------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def position_feedback(
-    x: float, stroke: float, f: NDArray[np.float64], xi: float, rising: float, y_prev: float
+    x: float, stroke: float, f13: float, f15: float, xi: float, rising: float, y_prev: float
 ) -> tuple[float, float, float, float, float]:
     """The position sensor X' (f13) and the positioner's potentiometer feedback PV (f15).
 
     Returns the measured position (fraction of the stroke, before noise), PV, and the
     feedback backlash's input, direction and output for the next step.
     """
-    xs = clip(x, -0.25 * stroke, 1.25 * stroke) * (1.0 + 1.25 * clip(f[12], -1.0, 1.0))
+    xs = clip(x, -0.25 * stroke, 1.25 * stroke) * (1.0 + 1.25 * clip(f13, -1.0, 1.0))
     xfb = clip(xs, -0.25 * stroke, 1.25 * stroke)
     xmeas = clip(xs, 0.0, stroke) / stroke
     sig = clip(xfb, -0.01, 0.05)
-    y, rising = _backlash(sig, stroke * clip(f[14], 0.0, 1.0), xi, rising, y_prev)
+    y, rising = _backlash(sig, stroke * clip(f15, 0.0, 1.0), xi, rising, y_prev)
     pv = 0.5 + math.asin((y - 0.5 * stroke) / stroke) * (180.0 / math.pi) / 60.0
     return xmeas, clip(pv, -2.0, 2.0), sig, rising, y
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def controller(
     phase: int, nper: int, cvi: float, kp: float, setpoint: float, pv: float
 ) -> tuple[float, int]:
@@ -240,7 +218,7 @@ def controller(
     return cvi, phase
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def ep_transducer(cvi: float, f12: float) -> float:
     """E/P transducer output CVP (-1..1, the air valve opening) for CVI, with fault f12."""
     cvp = interp(clip(cvi, -1.0, 1.0), _EP_X, _EP_Y)
@@ -250,10 +228,10 @@ def ep_transducer(cvi: float, f12: float) -> float:
 # --- pneumatic chamber ----------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def air_flow(
     cvp: float, pz: float, pzmin: float, ps_prev: float, cair: float, area: float,
-    f: NDArray[np.float64],
+    f9: float, f10: float,
 ) -> tuple[float, float]:  # fmt: skip
     """Air mass flow into the chamber (kg/s) and the effective diaphragm area (m^2).
 
@@ -269,8 +247,8 @@ def air_flow(
     mdot = cair * abs(cvp) * (sq if dpa >= 0.0 else -sq)
     if dpa == 0.0:
         mdot = 0.0
-    f9 = clip(f[8], 0.0, 1.0)
-    f10 = clip(f[9], 0.0, 1.0)
+    f9 = clip(f9, 0.0, 1.0)
+    f10 = clip(f10, 0.0, 1.0)
     if f9 > 0.0 or f10 > 0.0:
         mdot -= 0.1 * (f9 + f10) * math.sqrt(abs(ps_prev)) * 2e-6
     return mdot, area * (1.0 - f10)
@@ -279,7 +257,18 @@ def air_flow(
 # --- servomotor force balance and the Runge-Kutta step ---------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def velocity_reset(
+    vel: float, at_low: bool, at_high: bool, was_at_bound: bool
+) -> tuple[float, bool]:
+    """Rod velocity (m/s), zeroed when the stem reaches or leaves a travel bound, and the flag."""
+    at_bound = at_low or at_high
+    if at_bound != was_at_bound:
+        vel = 0.0
+    return vel, at_bound
+
+
+@numba.njit(cache=True, inline="always")
 def static_force(mass: float, fvc: float, kspr: float, x: float, x0: float, f11: float) -> float:
     """The forces on the rod that do not depend on the chamber pressure or velocity, N.
 
@@ -304,7 +293,7 @@ def _accel(
     return f / mass
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _derivatives(
     u: float, y1: float, y2: float, p: float, v: float, mi: float, tau: float, npoly: float,
     mdot: float, aef: float, vol: float, patm: float, fconst: float, visc: float,
@@ -323,7 +312,7 @@ def _derivatives(
     return ky1, ky2, kp, kv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def rk4(
     h: float, u: float, y1: float, y2: float, m: float, pabs: float, vel: float, xr: float,
     tau: float, npoly: float, mdot: float, aef: float, vol: float, patm: float,

@@ -51,12 +51,13 @@ from ._actuator import (
     cv_input,
     ep_transducer,
     external_faults,
-    inputs_at,
+    fault,
+    lerp,
     position_feedback,
     rk4,
     static_force,
     stem_position,
-    update_faults,
+    velocity_reset,
 )
 from ._params import ActuatorParams
 from ._valve_flow import medium, valve_and_bypass
@@ -114,7 +115,7 @@ def initial_state(p: ActuatorParams) -> NDArray[np.float64]:
     return s
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _record(
     o: NDArray[np.float64], k: int, xrel: float, flow: float, ps: float, cvi: float,
     pz: float, p1: float, p2: float, t1: float, xmeas: float,
@@ -146,9 +147,7 @@ def _simulate_valve(
     """
     h = dt / sub
     noisy = cv_noise.size > 0
-    nper = round(pr[P_PERIOD] / h)
-    if nper < 1:
-        nper = 1
+    nper = max(1, round(pr[P_PERIOD] / h))  # controller period, internal steps
     stroke, area, kspr, x0, mass = pr[P_STROKE], pr[P_AREA], pr[P_K], pr[P_X0], pr[P_MASS]
     visc, hyst, v0, npoly, cair = pr[P_VISC], pr[P_HYST], pr[P_V0], pr[P_NPOLY], pr[P_CAIR]
     pz0, pzmin, patm, tau, kp = pr[P_PZ], pr[P_PZMIN], pr[P_PATM], pr[P_TAU], pr[P_KP]
@@ -164,41 +163,46 @@ def _simulate_valve(
     for k in range(out.shape[1]):
         for js in range(sub):
             t = t0 + (k * sub + js) * h
-            cvk, p1k, p2k, t1k = inputs_at(cv, p1, p2, t1, k, js, sub, linear)
-            update_faults(f, t, active, nact, fval, fstart, framp, fstop)
-            t1f, p1f, p2f, pzf = external_faults(t1k, p1k, p2k, pz0, f)
+            if linear:
+                w = js / sub
+                cvk, p1k = lerp(cv[k], cv[k + 1], w), lerp(p1[k], p1[k + 1], w)
+                p2k, t1k = lerp(p2[k], p2[k + 1], w), lerp(t1[k], t1[k + 1], w)
+            else:
+                cvk, p1k, p2k, t1k = cv[k], p1[k], p2[k], t1[k]
+            for a in range(nact):
+                j = active[a]
+                f[j] = fault(t, fval, fstart, framp, fstop, j)
+            t1f, p1f, p2f, pzf = external_faults(t1k, p1k, p2k, pz0, f[6], f[15], f[16])
             cvin = cv_input(cvk, noisy, cv_noise[k * sub + js] if noisy else 0.0, t)
             # servomotor: friction dead band and travel bounds
-            x, at_low, at_high, d1, h1 = stem_position(xr, xprev, stroke, hyst, f, xi1, d1, h1)
+            x, at_low, at_high, d1, h1 = stem_position(
+                xr, xprev, stroke, hyst, f[0], f[1], f[2], f[3], f[7], xi1, d1, h1
+            )
             xi1 = xr
             # valve: flow and flow force; water properties only change with P1, T1
             xrel = x / stroke
             if p1f != c_p1 or t1f != c_t1:
                 c_p1, c_t1 = p1f, t1f
                 water = medium(p1f, t1f)
-            flow, fvc = valve_and_bypass(xrel, p1f, p2f, t1f, water, f, kv, kvexp, plug, kvb)
+            flow, fvc = valve_and_bypass(
+                xrel, p1f, p2f, t1f, water, f[1], f[2], f[4], f[5], f[17], kv, kvexp, plug, kvb
+            )
             # positioner: feedback, P controller held between updates, E/P transducer
-            xmeas, pv, xi2, d2, h2 = position_feedback(x, stroke, f, xi2, d2, h2)
+            xmeas, pv, xi2, d2, h2 = position_feedback(x, stroke, f[12], f[14], xi2, d2, h2)
             cvi, phase = controller(phase, nper, cvi, kp, y2, pv)
             cvp = ep_transducer(cvi, f[11])
             # chamber: air flow (leaks f9, f10)
-            mdot, aef = air_flow(cvp, pzf, pzmin, psprev, cair, area, f)
+            mdot, aef = air_flow(cvp, pzf, pzmin, psprev, cair, area, f[8], f[9])
             ps = pabs - patm
             if js == 0:
                 _record(out, k, xrel, flow, ps, cvi, pzf, p1f, p2f, t1f, xmeas)
-            # velocity reset when a travel bound is reached or left
-            rs = at_low or at_high
-            if rs != reset_prev:
-                vel = 0.0
-            reset_prev = rs
+            # servomotor: velocity reset at a travel bound, force balance
+            vel, reset_prev = velocity_reset(vel, at_low, at_high, reset_prev)
             fconst = static_force(mass, fvc, kspr, xprev, x0, f[10])
-            u = cvin if cvin < 1.024 else 1.024
-            y1, y2, m, pabs, vel, xr = rk4(h, u, y1, y2, m, pabs, vel, xr, tau, npoly, mdot,
+            y1, y2, m, pabs, vel, xr = rk4(h, cvin, y1, y2, m, pabs, vel, xr, tau, npoly, mdot,
                                            aef, v0 + aef * x, patm, fconst, visc, mass,
                                            at_low, at_high, stroke)  # fmt: skip
-            # one-step memories
-            xprev = x
-            psprev = ps
+            xprev, psprev = x, ps  # one-step memories
     st[S_Y1], st[S_Y2], st[S_M], st[S_PABS], st[S_V], st[S_XR] = y1, y2, m, pabs, vel, xr
     st[S_XPREV], st[S_PSPREV], st[S_CVI], st[S_PHASE] = xprev, psprev, cvi, phase
     st[S_H1], st[S_D1], st[S_XI1], st[S_H2], st[S_D2], st[S_XI2] = h1, d1, xi1, h2, d2, xi2

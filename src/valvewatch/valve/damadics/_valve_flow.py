@@ -16,7 +16,6 @@ import math
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
 
 from ._lookup import clip, interp
 
@@ -124,10 +123,11 @@ def _bypass(f18: float, p1: float, p2: float, t1: float, kvb: float) -> float:
     return fs * kvb * 100.0 * math.sqrt(abs(dpe * 1e-6 / 1000.0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def valve_and_bypass(
     xrel: float, p1: float, p2: float, t1: float, water: tuple[float, float, float, float],
-    f: NDArray[np.float64], kv: float, kvexp: float, plug: float, kvb: float,
+    f2: float, f3: float, f5: float, f6: float, f18: float, kv: float, kvexp: float,
+    plug: float, kvb: float,
 ) -> tuple[float, float]:  # fmt: skip
     """Total flow (t/h) and the vena-contracta force on the plug (N).
 
@@ -141,14 +141,14 @@ def valve_and_bypass(
         Medium temperature after fault f7, degC.
     water : tuple of float
         ``medium(p1, t1)``.
-    f : ndarray of shape (19,)
-        The fault elements now (f2, f3, f5, f6 and f18 are read).
+    f2, f3, f5, f6, f18 : float
+        The fault elements now.
     kv, kvexp, plug, kvb : float
         Flow coefficient, equal-percentage exponent, plug diameter (m), bypass coefficient.
     """
     pv, p1e, rho, rc = water
-    fvalve, fvc = _valve(xrel, p2, pv, p1e, rho, rc, f[1], f[2], f[5], kv, kvexp, plug)
-    flow = fvalve * (1.0 - 0.05 * clip(f[4], 0.0, 1.0))
-    if f[17] > 0.0:
-        flow += _bypass(f[17], p1, p2, t1, kvb)
+    fvalve, fvc = _valve(xrel, p2, pv, p1e, rho, rc, f2, f3, f6, kv, kvexp, plug)
+    flow = fvalve * (1.0 - 0.05 * clip(f5, 0.0, 1.0))
+    if f18 > 0.0:
+        flow += _bypass(f18, p1, p2, t1, kvb)
     return flow, fvc
