@@ -4,6 +4,10 @@
 n_du=1, 3 sigmoids, with an analysis table) and ``data/model_v2_ensemble.json``
 (format version 2: an ensemble of two members) were written by the code of
 format version 2 before the model package was restructured;
+``data/model_v1_with_notes.json`` (format version 1, one network of 2 sigmoids)
+was written by ``valvewatch train`` of the restructured package, before the data
+mapping had a section of its own: its training summary holds the columns and unit
+maps as free-form notes, and it has a calibrated one-class detector;
 ``data/predictions.json`` holds what those models predicted then on a fixed
 input (free-run on two rows from given initial states, and one-step).
 """
@@ -19,7 +23,11 @@ import pytest
 from valvewatch.model import NarxPredictor, load_model
 
 DATA = Path(__file__).parent / "data"
-FILES = {"single": "model_v1_single.json", "ensemble": "model_v2_ensemble.json"}
+FILES = {
+    "single": "model_v1_single.json",
+    "ensemble": "model_v2_ensemble.json",
+    "notes": "model_v1_with_notes.json",
+}
 
 
 @pytest.fixture(scope="module")
