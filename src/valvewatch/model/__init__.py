@@ -7,13 +7,15 @@ compiled recurrence (``_network``), the records the recurrence runs over
 (``_records``), the output-error residuals and Jacobian through time that
 training minimises (``_output_error``), the basis families of the analysis
 step (``families``), the fit's steps (``_fit``) and its typed result
-(``_result``), and the model files (``_io``, ``_files``).
+(``_result``), the data mapping a model remembers (``_mapping``), and the
+model files (``_io``, ``_files``).
 """
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
 from ._estimator import NarxPredictor
 from ._files import load_model, model_from_dict, model_to_dict, save_model
-from ._io import FORMAT, FORMAT_VERSION
+from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
+from ._mapping import MAPPED_OPTIONS, DataMapping, TrainingRecord
 from ._network import Orders, Scaling
 from ._output_error import OutputError
 from ._result import FitResult, FitTimes
@@ -23,8 +25,11 @@ __all__ = [
     "FAMILIES",
     "FORMAT",
     "FORMAT_VERSION",
+    "MAPPED_OPTIONS",
+    "MAX_MODEL_BYTES",
     "AnalysisResult",
     "BasisFamily",
+    "DataMapping",
     "FamilyShare",
     "FitResult",
     "FitTimes",
@@ -32,6 +37,7 @@ __all__ = [
     "Orders",
     "OutputError",
     "Scaling",
+    "TrainingRecord",
     "analyse",
     "load_model",
     "model_from_dict",

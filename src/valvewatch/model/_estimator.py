@@ -29,6 +29,7 @@ from ._fit import (
     sweep,
 )
 from ._io import ModelState, write_model_file
+from ._mapping import DataMapping
 from ._network import Orders, n_params
 from ._params import (
     Constraint,
@@ -51,6 +52,35 @@ logger = logging.getLogger(__name__)
 
 Mode = Literal["free-run", "one-step"]
 Progress = Callable[[str], None]
+
+#: In ``fit``, a 2-D array of shape (n, k) with k at most this and below n is read as k
+#: signal columns of one record (k = 1: the signal itself), not as n records of k samples.
+_MAX_COLUMNS = 16
+
+
+def _one_signal(a: Any, name: str, *, columns: bool) -> Any:
+    """``a`` with a single column (n, 1), n > 1, as the signal (n,).
+
+    With ``columns`` (``fit``), a tall and narrow array (n, k), 1 < k <= 16, k < n,
+    is k signal columns of one record, inputs the predictor does not take yet: refused.
+    Otherwise a 2-D array is a batch of records, one per row. Lists of records are
+    checked record by record.
+    """
+    if isinstance(a, list | tuple) and a and all(np.ndim(x) >= 1 for x in a):
+        return [_one_signal(x, name, columns=columns) for x in a]
+    arr = np.asarray(a)
+    if arr.ndim != 2 or arr.shape[0] <= 1:
+        return a
+    if arr.shape[1] == 1:
+        return arr[:, 0]
+    if columns and arr.shape[1] <= _MAX_COLUMNS and arr.shape[1] < arr.shape[0]:
+        raise ParameterError(
+            f"The '{name}' argument has shape {arr.shape}: {arr.shape[1]} signal columns of "
+            "one record. NarxPredictor takes one input and one output signal: give each "
+            "as shape (n_samples,) or (n_samples, 1); several records as rows "
+            "(n_records, n_samples) or a list of 1-D arrays."
+        )
+    return a
 
 
 class NarxPredictor:
@@ -153,6 +183,10 @@ class NarxPredictor:
     detector_ : dict or None
         Free slot for a detector calibrated on this model (JSON-serialisable);
         saved and loaded verbatim.
+    data_mapping_ : DataMapping or None
+        How the training record was read from its file (columns, units, ranges,
+        sample time, ...), set by a front end such as ``valvewatch train``; saved
+        in the model file's ``data`` section. None for a model fitted from arrays.
 
     Examples
     --------
@@ -237,6 +271,7 @@ class NarxPredictor:
         self.rng = rng
         self.progress = progress
         self.detector_: dict[str, Any] | None = None
+        self.data_mapping_: DataMapping | None = None
 
     # ------------------------------------------------------------- parameters
     def get_params(self) -> dict[str, Any]:
@@ -290,9 +325,11 @@ class NarxPredictor:
 
         Parameters
         ----------
-        u, y : array_like of shape (n,) or (n_records, n), or lists of 1-D arrays
+        u, y : array_like of shape (n,), (n, 1) or (n_records, n), or lists of 1-D arrays
             Normalised input and measured output (0..1). A list holds separate
-            segments (a gap splits a record): no recurrence runs across them.
+            segments (a gap splits a record): no recurrence runs across them. A
+            column (n, 1) is the signal (n,); several columns (n, k), 1 < k <= 16,
+            k < n, are refused (one input signal only, for now).
         u_val, y_val : same forms, optional
             Validation record(s) for the cross-validation and the choice among
             initialisations. Without them the last ``val_fraction`` of the
@@ -305,6 +342,11 @@ class NarxPredictor:
         """
         clock = Clock()
         orders = self._check_params()
+        u, y = _one_signal(u, "u", columns=True), _one_signal(y, "y", columns=True)
+        if u_val is not None:
+            u_val = _one_signal(u_val, "u_val", columns=True)
+        if y_val is not None:
+            y_val = _one_signal(y_val, "y_val", columns=True)
         g = as_generator(self.rng)
         settings = self._settings()
         p = prepare(
@@ -378,8 +420,9 @@ class NarxPredictor:
 
         Parameters
         ----------
-        u : array_like of shape (n,) or (batch, n)
-            Normalised input.
+        u : array_like of shape (n,), (n, 1) or (batch, n)
+            Normalised input. A column (n, 1), n > 1, is the input (n,) and gives
+            shape (n,) back; any other 2-D array is a batch, one record per row.
         y : array_like of the shape of ``u``, optional
             Measured output. Required for ``mode="one-step"``; in free-run mode
             only its first ``max_lag`` samples are used, as the initial state
@@ -406,6 +449,8 @@ class NarxPredictor:
             raise ParameterError(
                 f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
             )
+        u = _one_signal(u, "u", columns=False)
+        y = None if y is None else _one_signal(y, "y", columns=False)
         u2, y2, single = as_batch(u, y)
         net = Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
         if mode == "one-step":
@@ -449,6 +494,23 @@ class NarxPredictor:
         """Write the model to a JSON file (see :func:`valvewatch.model.save_model`)."""
         return write_model_file(self.to_state(), path)
 
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> NarxPredictor:
+        """Read a model file written by :meth:`save` (see :func:`valvewatch.model.load_model`).
+
+        Raises
+        ------
+        ModelFileError
+            If the file is missing, not a regular file, too large, not JSON, of another
+            format or format version, or any field is malformed.
+        """
+        from ._files import load_model  # the file reader builds estimators
+
+        model = load_model(path)
+        if not isinstance(model, cls):  # pragma: no cover - a subclass asked for its own
+            raise TypeError(f"{path}: holds a NarxPredictor, not a {cls.__name__}")
+        return model
+
     def to_state(self) -> ModelState:
         """Everything a model file stores about this fitted model."""
         self._require_fitted()
@@ -463,6 +525,7 @@ class NarxPredictor:
             training={} if fr is None else fr.to_dict(),
             detector=self.detector_,
             estimator=self.get_params(),
+            data=getattr(self, "data_mapping_", None),
         )
 
     def __repr__(self) -> str:

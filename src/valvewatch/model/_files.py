@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .._errors import ModelFileError, ParameterError
 from ..training import CVPoint
 from ._estimator import NarxPredictor
 from ._io import ModelState, document_from_state, read_model_file, state_from_document
@@ -16,7 +17,7 @@ from ._result import FitResult
 __all__ = ["load_model", "model_from_dict", "model_from_state", "model_to_dict", "save_model"]
 
 
-def model_from_state(state: ModelState) -> NarxPredictor:
+def model_from_state(state: ModelState, name: str = "model") -> NarxPredictor:
     """The fitted model a model file describes.
 
     ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
@@ -27,6 +28,11 @@ def model_from_state(state: ModelState) -> NarxPredictor:
     fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
     params = m.get_params()
     m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
+    try:
+        m._check_params()
+    except ParameterError as exc:
+        bad = [k for k in getattr(exc, "params", ()) if k in state.estimator] or ["?"]
+        raise ModelFileError(f"{name}: field 'estimator.{bad[0]}': {exc}") from None
     m.orders_ = o
     m.scaling_ = state.scaling
     m.n_sigmoids_ = state.n_sigmoids
@@ -37,6 +43,7 @@ def model_from_state(state: ModelState) -> NarxPredictor:
     curve = tuple(CVPoint(*p) for p in state.cv_curve)
     m.fit_result_ = FitResult.from_dict(state.training, curve)
     m.detector_ = state.detector
+    m.data_mapping_ = state.data
     return m
 
 
@@ -47,7 +54,7 @@ def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
 
 def model_from_dict(doc: Any, name: str = "model") -> NarxPredictor:
     """Rebuild a fitted model from its JSON document, checking everything."""
-    return model_from_state(state_from_document(doc, name))
+    return model_from_state(state_from_document(doc, name), name)
 
 
 def save_model(model: NarxPredictor, path: str | os.PathLike[str]) -> Path:
@@ -70,4 +77,4 @@ def load_model(path: str | os.PathLike[str]) -> NarxPredictor:
         If the file is missing, not JSON, of another format or format version,
         or its arrays do not have the shapes its orders imply.
     """
-    return model_from_state(read_model_file(path))
+    return model_from_state(read_model_file(path), str(path))

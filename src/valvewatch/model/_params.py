@@ -141,5 +141,6 @@ def check_params(
         c = constraints[name]
         if not c.holds(value):
             raise ParameterError(
-                f"The '{name}' parameter of {owner} must be {c.expected}. Got {value!r} instead."
+                f"The '{name}' parameter of {owner} must be {c.expected}. Got {value!r} instead.",
+                params=(name,),
             )
