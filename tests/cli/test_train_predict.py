@@ -54,7 +54,7 @@ def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
     assert "held out for validation" in cap.err  # progress on stderr
     assert "N =  3" in cap.err
     doc = json.loads(model.read_text())
-    assert doc["format_version"] == 1
+    assert doc["format_version"] == 3  # with its data mapping
     assert [p[0] for p in doc["cv_curve"]] == [0, 3]
     assert doc["training"]["false_alarm_rate"] == 0.01
     assert doc["training"]["n_train"] == 900  # the last 25 % is held out

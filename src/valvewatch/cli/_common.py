@@ -8,11 +8,13 @@ import os
 import re
 import stat
 import sys
+from collections.abc import Mapping
 from dataclasses import fields
+from datetime import datetime, timedelta
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
-from .._errors import DataError, OutputError, output_error
+from .._errors import DataError, ModelFileError, OutputError, ParameterError, output_error
 from ..data import (
     DEFAULT_INPUT,
     DEFAULT_MAX_GAP_SAMPLES,
@@ -27,6 +29,7 @@ from ..data import (
     ReadOptions,
     read_dataset,
 )
+from ..model import MAPPED_OPTIONS, DataMapping, TrainingRecord
 
 #: Units accepted by --input-unit and --output-unit.
 UNITS = tuple(UNIT_RANGES)
@@ -159,6 +162,26 @@ def text_list(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
 
 
+#: Namespace attribute holding the data-layout options given on the command line.
+GIVEN = "given_data_options"
+
+
+class GivenStore(argparse._StoreAction):
+    """``store``, and remember that the option was given (to override a model's mapping)."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: object,
+        option_string: str | None = None,
+    ) -> None:
+        setattr(namespace, self.dest, values)
+        given = set(getattr(namespace, GIVEN, ()))
+        given.add(self.dest)
+        setattr(namespace, GIVEN, given)
+
+
 def add_data_options(
     p: argparse.ArgumentParser, *, output: bool = True, dt_help: str = DT_HELP
 ) -> None:
@@ -174,6 +197,7 @@ def add_data_options(
     )
     g.add_argument(
         "--input-col",
+        action=GivenStore,
         default=DEFAULT_INPUT,
         metavar="NAME",
         help=f"column (or tag, in a long table) of the valve input (default: {DEFAULT_INPUT})",
@@ -181,20 +205,25 @@ def add_data_options(
     if output:
         g.add_argument(
             "--output-col",
+            action=GivenStore,
             default=DEFAULT_OUTPUT,
             metavar="NAME",
             help=f"column (or tag) of the stem position (default: {DEFAULT_OUTPUT})",
         )
     g.add_argument(
         "--time-col",
+        action=GivenStore,
         default=DEFAULT_TIME,
         metavar="NAME",
         help=f"column of the time: seconds or ISO 8601 date-times (default: {DEFAULT_TIME}, "
         "else a column named time, timestamp, t, ...); without one give --dt",
     )
-    g.add_argument("--dt", type=positive_float, default=None, metavar="S", help=dt_help)
+    g.add_argument(
+        "--dt", action=GivenStore, type=positive_float, default=None, metavar="S", help=dt_help
+    )
     g.add_argument(
         "--input-range",
+        action=GivenStore,
         type=value_range,
         default=None,
         metavar="LO,HI",
@@ -203,6 +232,7 @@ def add_data_options(
     )
     g.add_argument(
         "--input-unit",
+        action=GivenStore,
         choices=UNITS,
         default=None,
         help="unit of the input when the header does not say it (e.g. 'CV [%%]' says %%; "
@@ -211,6 +241,7 @@ def add_data_options(
     if output:
         g.add_argument(
             "--output-range",
+            action=GivenStore,
             type=value_range,
             default=None,
             metavar="LO,HI",
@@ -219,6 +250,7 @@ def add_data_options(
         )
         g.add_argument(
             "--output-unit",
+            action=GivenStore,
             choices=UNITS,
             default=None,
             help="unit of the position when the header does not say it (default: fraction)",
@@ -226,20 +258,31 @@ def add_data_options(
     f = p.add_argument_group("data file format")
     f.add_argument(
         "--layout",
+        action=GivenStore,
         choices=LAYOUTS,
         default=READ_DEFAULTS.layout,
         help="wide: a column per signal; long: rows of tag, time, value (default: auto)",
     )
-    f.add_argument("--tag-col", default=None, metavar="NAME", help="long layout: tag column")
-    f.add_argument("--value-col", default=None, metavar="NAME", help="long layout: value column")
+    f.add_argument(
+        "--tag-col", action=GivenStore, default=None, metavar="NAME", help="long layout: tag column"
+    )
+    f.add_argument(
+        "--value-col",
+        action=GivenStore,
+        default=None,
+        metavar="NAME",
+        help="long layout: value column",
+    )
     f.add_argument(
         "--quality-col",
+        action=GivenStore,
         default=None,
         metavar="NAME",
         help="long layout: quality column; rows that are not Good are missing",
     )
     f.add_argument(
         "--delimiter",
+        action=GivenStore,
         type=delimiter_text,
         default=None,
         metavar="C",
@@ -247,15 +290,21 @@ def add_data_options(
     )
     f.add_argument(
         "--decimal",
+        action=GivenStore,
         choices=(".", ","),
         default=None,
         help="decimal mark of a text file (default: detected)",
     )
     f.add_argument(
-        "--mat-var", default=None, metavar="NAME", help="MATLAB file: the variable to read"
+        "--mat-var",
+        action=GivenStore,
+        default=None,
+        metavar="NAME",
+        help="MATLAB file: the variable to read",
     )
     f.add_argument(
         "--mat-channels",
+        action=GivenStore,
         choices=MAT_CHANNELS,
         default=READ_DEFAULTS.mat_channels,
         help="MATLAB file: channels are the rows or the columns of the matrix (default: auto, "
@@ -264,6 +313,7 @@ def add_data_options(
     t = p.add_argument_group("time stamps, gaps and missing values")
     t.add_argument(
         "--max-gap",
+        action=GivenStore,
         type=positive_float,
         default=None,
         metavar="S",
@@ -272,6 +322,7 @@ def add_data_options(
     )
     t.add_argument(
         "--resample",
+        action=GivenStore,
         choices=RESAMPLE_POLICIES,
         default=READ_DEFAULTS.resample,
         help="value between samples when the stamps are irregular: linear interpolation or "
@@ -279,6 +330,7 @@ def add_data_options(
     )
     t.add_argument(
         "--duplicates",
+        action=GivenStore,
         choices=DUPLICATE_POLICIES,
         default=READ_DEFAULTS.duplicates,
         help="rows with a repeated time stamp: keep the last, the first, their mean, or "
@@ -286,6 +338,7 @@ def add_data_options(
     )
     t.add_argument(
         "--missing-values",
+        action=GivenStore,
         type=text_list,
         default=READ_DEFAULTS.missing_values,
         metavar="TEXT,...",
@@ -294,6 +347,7 @@ def add_data_options(
     )
     t.add_argument(
         "--start",
+        action=GivenStore,
         type=nonneg_float,
         default=None,
         metavar="S",
@@ -301,6 +355,7 @@ def add_data_options(
     )
     t.add_argument(
         "--end",
+        action=GivenStore,
         type=positive_float,
         default=None,
         metavar="S",
@@ -309,25 +364,142 @@ def add_data_options(
     )
     t.add_argument(
         "--time-format",
+        action=GivenStore,
         default=None,
         metavar="FMT",
         help="strftime format of date-times that are not ISO 8601 (e.g. '%%d.%%m.%%Y %%H:%%M:%%S')",
     )
 
 
-def read_options(args: argparse.Namespace) -> ReadOptions:
+def read_options(
+    args: argparse.Namespace, stored: Mapping[str, Any] | None = None, *, model: str = "MODEL"
+) -> ReadOptions:
     """The :class:`~valvewatch.data.ReadOptions` of the command's data options.
 
     A command without ``--output-col`` (``simulate --input``) reads no output column.
+    With ``stored`` (the read options of a model's data mapping) those are the
+    defaults and only the options given on the command line override them, field by
+    field; ``--start`` and ``--end`` always come from the command line. A unit given
+    without its range drops the stored range of that signal (the unit's range applies).
+
+    Raises
+    ------
+    ModelFileError
+        If the stored options, with the given ones, do not make a ReadOptions
+        (naming the model file ``model`` and the field).
     """
     given = {f.name: getattr(args, f.name) for f in fields(ReadOptions) if hasattr(args, f.name)}
     given.setdefault("output_col", None)
-    return ReadOptions(**given)
+    if stored is None:
+        return ReadOptions(**given)
+    explicit = set(getattr(args, GIVEN, ())) & set(given)
+    merged = {**stored, **{k: given[k] for k in explicit}}
+    for sig in ("input", "output"):
+        if f"{sig}_unit" in explicit and f"{sig}_range" not in explicit:
+            merged[f"{sig}_range"] = None
+    merged["start"], merged["end"] = given.get("start"), given.get("end")
+    try:
+        return ReadOptions(**merged)
+    except ParameterError as exc:
+        if set(exc.params) & explicit:
+            raise
+        name = exc.params[0] if exc.params else "?"
+        raise ModelFileError(f"{model}: field 'data.read_options.{name}': {exc}") from None
 
 
-def load_record(args: argparse.Namespace, path: str, *, require_output: bool = True) -> Dataset:
-    """Read the record at ``path`` with the command's data options (see ``add_data_options``)."""
-    return read_dataset(path, read_options(args), require_output=require_output)
+def _shown(v: Any) -> str:
+    if isinstance(v, tuple | list):
+        return ",".join(f"{x:g}" if isinstance(x, float) else str(x) for x in v)
+    return "(none)" if v is None else f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def mapped_options(args: argparse.Namespace, model: Any, model_path: str) -> ReadOptions:
+    """The ReadOptions for a record read with ``model``: its data mapping, flags overriding.
+
+    Says once on stderr which given options differ from the model's mapping. A
+    model without a mapping (an older file, or one fitted from arrays) gives the
+    command's options as they are.
+    """
+    mapping = getattr(model, "data_mapping_", None)
+    if mapping is None:
+        return read_options(args)
+    stored = dict(mapping.read_options)
+    opts = read_options(args, stored, model=model_path)
+    changed = [
+        f"{flag_of(k)} {_shown(getattr(opts, k))} (model: {_shown(stored[k])})"
+        for k in sorted(set(getattr(args, GIVEN, ())) & set(stored))
+        if _shown(getattr(opts, k)) != _shown(stored[k])
+    ]
+    if changed:
+        info(args, f"note: overriding the data mapping of {model_path}: " + "; ".join(changed))
+    return opts
+
+
+def mapping_of(
+    ds: Dataset,
+    opts: ReadOptions,
+    file: str,
+    validation: Dataset | None = None,
+    validation_file: str | None = None,
+) -> DataMapping:
+    """The data mapping to store in a model trained on ``ds`` read with ``opts``.
+
+    The ranges and the sample time are those in effect for ``ds`` (given, or found
+    from the units and the time stamps), so that a record read with the mapping is
+    normalised and sampled as the training record was.
+    """
+    stored: dict[str, Any] = {k: getattr(opts, k) for k in MAPPED_OPTIONS}
+    stored["input_range"] = (float(ds.input_map.low), float(ds.input_map.high))
+    stored["output_range"] = (float(ds.output_map.low), float(ds.output_map.high))
+    stored["dt"] = float(ds.dt)
+    return DataMapping(
+        read_options=stored,
+        input_name=str(ds.input_name),
+        output_name=str(ds.output_name),
+        input_unit=str(ds.input_map.unit),
+        output_unit=str(ds.output_map.unit),
+        train=_record(ds, file),
+        validation=None if validation is None else _record(validation, validation_file),
+    )
+
+
+def _record(ds: Dataset, file: str | None) -> TrainingRecord:
+    t = ds.time_s
+    start = 0.0 if t is None else float(t[0])
+    end = start + ds.n_samples * ds.dt if t is None else float(t[-1]) + float(ds.dt)
+    t0 = getattr(ds.report, "time_start", None) if ds.report is not None else None
+    start_time = end_time = None
+    if isinstance(t0, str):
+        try:
+            origin = datetime.fromisoformat(t0)
+            start_time = (origin + timedelta(seconds=start)).isoformat()
+            end_time = (origin + timedelta(seconds=end)).isoformat()
+        except ValueError:
+            pass
+    return TrainingRecord(
+        file=None if file is None else str(file),
+        samples=int(ds.n_samples),
+        start_s=start,
+        end_s=end,
+        start_time=start_time,
+        end_time=end_time,
+    )
+
+
+def load_record(
+    args: argparse.Namespace,
+    path: str,
+    *,
+    require_output: bool = True,
+    model: Any = None,
+    model_path: str = "MODEL",
+) -> Dataset:
+    """Read the record at ``path`` with the command's data options (see ``add_data_options``).
+
+    With ``model``, the model's data mapping gives the defaults (:func:`mapped_options`).
+    """
+    opts = read_options(args) if model is None else mapped_options(args, model, model_path)
+    return read_dataset(path, opts, require_output=require_output)
 
 
 #: Python parameters whose command-line option is not the name with dashes.

@@ -250,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
         plot = check_output_path(args.plot, force=args.force, inputs=(args.model, args.data))
     model = load_model(args.model)
     rule, window, restart, rule_text = _choose_rule(args, model)
-    rec = load_record(args, args.data)
+    rec = load_record(args, args.data, model=model, model_path=args.model)  # its data mapping
     y = rec.require_output()
     warning = sample_time_warning(getattr(model, "detector_", None) or {}, rec.dt)
     if warning is not None:

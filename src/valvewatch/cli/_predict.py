@@ -27,8 +27,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             position. Each contiguous segment of DATA starts from its first measured
             positions when DATA has the output column, else from the first input
             (a valve at rest). Writes DATA's columns plus 'predicted', the predicted
-            position in the units of the output column. Without --input-range /
-            --output-range the ranges the model was trained with are used."""
+            position in the units of the output column. DATA is read with the data
+            mapping stored in the model (columns, units, ranges, time column, sample
+            time, resampling: see 'valvewatch model-info MODEL'); each option given
+            here overrides its field of the mapping."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -55,12 +57,19 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.model, args.data))
     model = load_model(args.model)
-    tr = {} if model.fit_result_ is None else model.fit_result_.notes
-    for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
-        m = tr.get(key)
-        if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
-            setattr(args, opt, (float(m["low"]), float(m["high"])))
-    ds = load_record(args, args.data, require_output=args.mode == "one-step")
+    if getattr(model, "data_mapping_", None) is None:  # an older file: its ranges, if noted
+        tr = {} if model.fit_result_ is None else model.fit_result_.notes
+        for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
+            m = tr.get(key)
+            if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
+                setattr(args, opt, (float(m["low"]), float(m["high"])))
+    ds = load_record(
+        args,
+        args.data,
+        require_output=args.mode == "one-step",
+        model=model,
+        model_path=args.model,
+    )
     lag = model.max_lag_
     pred = np.full(ds.n_samples, np.nan)
     skipped = 0

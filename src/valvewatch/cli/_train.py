@@ -18,9 +18,11 @@ from ._common import (
     check_output_path,
     info,
     load_record,
+    mapping_of,
     nonneg_int,
     open_fraction,
     positive_int,
+    read_options,
 )
 
 __all__ = ["add_parser", "fit_from_args", "run", "split_record"]
@@ -261,6 +263,13 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         output_map=_map(train.output_map),
         dt=float(train.dt),
         false_alarm_rate=float(args.false_alarm_rate),
+    )
+    model.data_mapping_ = mapping_of(
+        train,
+        read_options(args),
+        str(args.data),
+        val,
+        str(args.validation) if args.validation is not None else f"{args.data} (held out)",
     )
     return model, train, val
 

@@ -187,6 +187,9 @@ class NarxPredictor:
         How the training record was read from its file (columns, units, ranges,
         sample time, ...), set by a front end such as ``valvewatch train``; saved
         in the model file's ``data`` section. None for a model fitted from arrays.
+    file_info_ : dict
+        For a loaded model, the file's ``format_version`` and the
+        ``package_version`` that wrote it; empty otherwise.
 
     Examples
     --------
@@ -272,6 +275,7 @@ class NarxPredictor:
         self.progress = progress
         self.detector_: dict[str, Any] | None = None
         self.data_mapping_: DataMapping | None = None
+        self.file_info_: dict[str, Any] = {}
 
     # ------------------------------------------------------------- parameters
     def get_params(self) -> dict[str, Any]:

@@ -44,6 +44,10 @@ def model_from_state(state: ModelState, name: str = "model") -> NarxPredictor:
     m.fit_result_ = FitResult.from_dict(state.training, curve)
     m.detector_ = state.detector
     m.data_mapping_ = state.data
+    m.file_info_ = {
+        "format_version": state.format_version,
+        "package_version": state.package_version,
+    }
     return m
 
 

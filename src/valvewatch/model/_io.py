@@ -133,6 +133,9 @@ class ModelState:
         Constructor parameters (values JSON cannot store are dropped on writing).
     data : DataMapping or None
         How the training record was read (None: fitted from arrays, or an older file).
+    package_version, format_version : str or None, int
+        The release that wrote the file and the file's format version (as read;
+        writing always records the running release and the version the content needs).
     """
 
     orders: Orders
@@ -145,6 +148,8 @@ class ModelState:
     detector: dict[str, Any] | None
     estimator: Mapping[str, Any]
     data: DataMapping | None = None
+    package_version: str | None = None
+    format_version: int = FORMAT_VERSION
 
 
 def _floats(a: np.ndarray) -> list[Any]:
@@ -655,6 +660,8 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
         detector=det,
         estimator=est,
         data=data,
+        package_version=doc.get("package_version"),
+        format_version=ver,
     )
 
 

@@ -1,0 +1,190 @@
+"""``valvewatch model-info``: what a model file holds, in the form of ``inspect``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import textwrap
+from typing import Any
+
+from .. import __version__
+from ..model import NarxPredictor, load_model
+
+__all__ = ["add_parser", "model_facts", "run"]
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "model-info",
+        help="show what a model file holds: data mapping, training record, network, detector",
+        description=textwrap.dedent(
+            """\
+            Read MODEL (checked field by field, as every command does) and print its
+            facts: the data mapping that 'detect' and 'predict' read new records with
+            (columns, units, ranges, time column, sample time, resampling), the records
+            it was trained and validated on, the regressor orders and the number of
+            sigmoid units, the training and validation errors, the calibrated detector
+            (rule, threshold, window, false-alarm rate) and the release that wrote it."""
+        ),
+        epilog=textwrap.dedent(
+            """\
+            examples:
+              valvewatch model-info valve.json
+              valvewatch model-info valve.json --json"""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("model", metavar="MODEL", help="model file written by 'valvewatch train'")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+_FIT_FIELDS = (
+    "n_train",
+    "n_val",
+    "train_segments",
+    "validation",
+    "seed",
+    "train_nrmse",
+    "validation_nrmse",
+    "validation_fit_pct",
+    "n_members",
+    "stable",
+    "lm_status",
+    "lm_iterations",
+    "n_starts",
+)
+_DETECTOR_FIELDS = (
+    "rule",
+    "statistic",
+    "threshold",
+    "window",
+    "restart",
+    "false_alarm_rate",
+    "false_alarm_rate_interval",
+    "calibration_windows",
+    "calibration_samples",
+    "dt",
+)
+
+
+def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
+    """The facts ``model-info`` prints, as one JSON-able object."""
+    o = model.orders_
+    fr = model.fit_result_
+    summary = {} if fr is None else fr.to_dict()
+    det = model.detector_ if isinstance(model.detector_, dict) else None
+    mapping = getattr(model, "data_mapping_", None)
+    file_info = getattr(model, "file_info_", {})
+    return {
+        "model": path,
+        "format_version": file_info.get("format_version"),
+        "package_version": file_info.get("package_version"),
+        "read_by": __version__,
+        "data_mapping": None if mapping is None else mapping.to_dict(),
+        "network": {
+            "na": o.na,
+            "nb": o.nb,
+            "nk": o.nk,
+            "n_du": o.n_du,
+            "max_lag": o.max_lag,
+            "regressors": o.names(),
+            "n_sigmoids": model.n_sigmoids_,
+            "members": int(model.members_.shape[0]),
+            "parameters": model.n_params_,
+        },
+        "fit": None if fr is None else {k: summary[k] for k in _FIT_FIELDS if k in summary},
+        "fit_seconds": None if fr is None else fr.seconds.total,
+        "detector": None if det is None else {k: det.get(k) for k in _DETECTOR_FIELDS if k in det},
+    }
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return ",".join(_fmt(x) for x in v)
+    return "(none)" if v is None else str(v)
+
+
+def _text(f: dict[str, Any]) -> str:
+    lines = [
+        f"{f['model']}: valvewatch model, format {f['format_version']}, written by "
+        f"valvewatch {f['package_version'] or '(unknown)'}"
+    ]
+    m = f["data_mapping"]
+    if m is None:
+        lines.append("data mapping: none stored (an older file, or a model fitted from arrays);")
+        lines.append("  records are read with the command's options and their defaults")
+    else:
+        ro = m["read_options"]
+        lo, hi = ro["input_range"]
+        lines.append("data mapping (used by detect and predict unless an option overrides it):")
+        lines.append(
+            f"  input   column {m['input_name']!r} (option {_fmt(ro['input_col'])}), "
+            f"{lo:g}..{hi:g} {m['input_unit']} = 0..1"
+        )
+        olo, ohi = ro["output_range"] or (0.0, 1.0)
+        lines.append(
+            f"  output  column {m['output_name']!r} (option {_fmt(ro['output_col'])}), "
+            f"{olo:g}..{ohi:g} {m['output_unit']} = 0..1 of stroke"
+        )
+        lines.append(f"  time    column {_fmt(ro['time_col'])}, sample time {ro['dt']:g} s")
+        others = {
+            k: v
+            for k, v in ro.items()
+            if k not in ("input_col", "output_col", "time_col", "input_range", "output_range")
+            and k != "dt"
+            and v not in (None, (), [])
+        }
+        lines.append("  reading " + ", ".join(f"{k} {_fmt(v)}" for k, v in others.items()))
+        for role in ("train", "validation"):
+            r = m[role]
+            if r is not None:
+                when = f", {r['start_time']} .. {r['end_time']}" if r["start_time"] else ""
+                lines.append(
+                    f"  {role:<11}{r['samples']} samples of {r['file']}, "
+                    f"{r['start_s']:g}..{r['end_s']:g} s{when}"
+                )
+    n = f["network"]
+    lines.append(
+        f"network: na={n['na']} nb={n['nb']} nk={n['nk']} n_du={n['n_du']} (max lag "
+        f"{n['max_lag']}; regressors {', '.join(n['regressors'])}), N = {n['n_sigmoids']} "
+        f"sigmoid units, {n['members']} member(s), {n['parameters']} parameters"
+    )
+    fit = f["fit"]
+    if fit is None:
+        lines.append("fit: no complete training summary in the file")
+    else:
+        lines.append(
+            f"fit: {fit.get('n_train')} training samples in {fit.get('train_segments')} "
+            f"segment(s), {fit.get('n_val')} validation samples ({fit.get('validation')}); "
+            f"seed {_fmt(fit.get('seed'))}"
+        )
+        lines.append(
+            f"  free-run NRMSE train {fit['train_nrmse']:.5f}, validation "
+            f"{fit['validation_nrmse']:.5f} (fit {fit['validation_fit_pct']:.2f} %); "
+            f"{'stable' if fit.get('stable') else 'did not pass the stability check'}; "
+            f"trained in {f['fit_seconds']:.2f} s"
+        )
+    d = f["detector"]
+    if d is None:
+        lines.append("detector: none calibrated")
+    else:
+        far = d.get("false_alarm_rate")
+        rate = "" if far is None else f", calibrated to {100 * far:g} % false alarms"
+        on = d.get("calibration_windows")
+        lines.append(
+            f"detector: {d.get('rule')} rule, {d.get('statistic') or 'score'} above "
+            f"{_fmt(d.get('threshold'))} over {_fmt(d.get('window'))}-sample windows{rate}"
+            + (f" on {on} healthy windows" if on else "")
+            + (f" at dt {d['dt']:g} s" if d.get("dt") else "")
+        )
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    model = load_model(args.model)
+    facts = model_facts(model, args.model)
+    print(json.dumps(facts, indent=1) if args.json else _text(facts))
+    return 0
