@@ -10,7 +10,9 @@ own) on the paper's valve (Ts 2 s, Tc 1 s, F 0.05, dt 0.1 s, measurement noise s
 validation). Reported per size: the whole ``fit`` time and the time of each of its
 steps (``FitResult.seconds``), the peak resident set size of the process (MiB,
 ``ru_maxrss``, which includes the interpreter, numpy and the compiled kernels), the
-samples the fit trained on, and the validation NRMSE. A size that does not finish
+samples the fit trained on (``n_train``) and, when the record was longer than
+``max_fit_samples``, the training samples given (``n_train_offered``), and the
+validation NRMSE (on the whole held-out quarter). A size that does not finish
 within ``--timeout`` s is reported as ``"timeout"``. ``per_sample_us`` is the fit
 time over the record length: flat means linear growth.
 """
@@ -58,7 +60,7 @@ def _one(n: int, seed: int) -> dict[str, object]:
             "final": round(fr.seconds.final, 3),
         },
         "n_train": fr.n_train,
-        "n_fit_samples": int(fr.notes.get("fit_samples", fr.n_train)),
+        "n_train_offered": getattr(fr, "n_train_offered", None),
         "n_sigmoids": m.n_sigmoids_,
         "validation_nrmse": round(fr.validation_nrmse, 5),
     }

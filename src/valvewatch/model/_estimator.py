@@ -56,6 +56,8 @@ Progress = Callable[[str], None]
 #: In ``fit``, a 2-D array of shape (n, k) with k at most this and below n is read as k
 #: signal columns of one record (k = 1: the signal itself), not as n records of k samples.
 _MAX_COLUMNS = 16
+#: Default of ``max_fit_samples``: training records up to this are fitted on whole.
+MAX_FIT_SAMPLES = 30_000
 
 
 def _one_signal(a: Any, name: str, *, columns: bool) -> Any:
@@ -139,6 +141,13 @@ class NarxPredictor:
     val_fraction : float
         Fraction of the samples held out for validation when ``fit`` gets no
         validation record (the end of the data).
+    max_fit_samples : int
+        Most training samples the weights are fitted on (default 30 000). A longer
+        training record is fitted on 10 evenly spaced blocks of
+        ``max_fit_samples // 10`` consecutive samples each, every block a segment of
+        its own, so that training time stops growing with the record; the
+        validation records are used whole. ``fit_result_.n_train`` is then the
+        samples fitted on and ``fit_result_.n_train_offered`` those given.
     clip_margin : float
         The output is clipped to the training output range widened by this
         fraction of its span on each side.
@@ -222,6 +231,7 @@ class NarxPredictor:
         "alpha": number(),
         "cv_tol": number(),
         "val_fraction": fraction(open_low=True, open_high=True),
+        "max_fit_samples": integer(1000),
         "clip_margin": number(),
         "init_along": fraction(),
         "analysis": boolean(),
@@ -247,6 +257,7 @@ class NarxPredictor:
         alpha: float = 0.0,
         cv_tol: float = 0.05,
         val_fraction: float = 0.25,
+        max_fit_samples: int = MAX_FIT_SAMPLES,
         clip_margin: float = 0.1,
         init_along: float = 1.0,
         analysis: bool = True,
@@ -268,6 +279,7 @@ class NarxPredictor:
         self.alpha = alpha
         self.cv_tol = cv_tol
         self.val_fraction = val_fraction
+        self.max_fit_samples = max_fit_samples
         self.clip_margin = clip_margin
         self.init_along = init_along
         self.analysis = analysis
@@ -358,7 +370,13 @@ class NarxPredictor:
             val_fraction=float(self.val_fraction),
             clip_margin=self.clip_margin,
             alpha=self.alpha,
+            max_fit_samples=int(self.max_fit_samples),
         )  # fmt: skip
+        if p.n_offered is not None:
+            self._report(
+                f"training record of {p.n_offered} samples: fitting on {p.train.n_samples} "
+                f"of them in {p.train.starts.size} evenly spaced blocks (max_fit_samples)"
+            )
         with clock("analysis"):
             analysis = run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
         with clock("sweep"):

@@ -84,6 +84,8 @@ class Problem:
         The ARX increment direction new sigmoid units start along.
     validation : str
         Where the validation records came from.
+    n_offered : int or None
+        Training samples given, when more than the fit took (see :func:`bounded_pieces`).
     """
 
     orders: Orders
@@ -96,6 +98,7 @@ class Problem:
     direction: NDArray[np.float64]
     validation: str
     alpha: float
+    n_offered: int | None = None
 
     def objective(self, rec: Records, n_sig: int, free: bool = True) -> OutputError:
         """The residual callback of the network with ``n_sig`` units on ``rec``."""
@@ -178,6 +181,47 @@ def split_holdout(
     return tu, ty, vu, vy
 
 
+#: Blocks the training samples are taken in when a record is longer than the fit takes.
+FIT_BLOCKS = 10
+
+
+def _as_pieces(a: ArrayLike | Sequence[ArrayLike]) -> Pieces:
+    rows = a if isinstance(a, list | tuple) else list(np.atleast_2d(np.asarray(a, dtype=float)))
+    return [np.asarray(x, dtype=np.float64) for x in rows]
+
+
+def bounded_pieces(
+    u: Pieces, y: Pieces, max_samples: int, min_len: int, n_blocks: int = FIT_BLOCKS
+) -> tuple[Pieces, Pieces]:
+    """At most ``max_samples`` training samples, as ``n_blocks`` evenly spaced whole blocks.
+
+    Records of at most ``max_samples`` samples are returned as they are (the same
+    arrays). A longer one gives ``n_blocks`` blocks of ``max_samples // n_blocks``
+    consecutive samples, spread evenly from its first sample to its last (so that
+    slow changes over the record are all seen); a block that spans two segments
+    is cut at the boundary, and pieces shorter than ``min_len`` are dropped. The
+    blocks are segments of their own: no recurrence runs across them. Training
+    cost then no longer grows with the record.
+    """
+    sizes = [a.size for a in u]
+    total = int(sum(sizes))
+    if total <= max_samples:
+        return u, y
+    block = max_samples // n_blocks
+    starts = np.round(np.linspace(0, total - block, n_blocks)).astype(np.int64)
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    out_u: Pieces = []
+    out_y: Pieces = []
+    for s in starts:
+        e = s + block
+        for j in range(len(u)):
+            a, b = max(int(s), int(offsets[j])), min(int(e), int(offsets[j + 1]))
+            if b - a >= min_len:
+                out_u.append(u[j][a - offsets[j] : b - offsets[j]])
+                out_y.append(y[j][a - offsets[j] : b - offsets[j]])
+    return out_u, out_y
+
+
 def prepare(
     u: ArrayLike | Sequence[ArrayLike],
     y: ArrayLike | Sequence[ArrayLike],
@@ -188,19 +232,35 @@ def prepare(
     val_fraction: float,
     clip_margin: float,
     alpha: float,
+    max_fit_samples: int | None = None,
 ) -> Problem:
-    """Step 1: the training and validation records, the scaling and the ARX start."""
+    """Step 1: the training and validation records, the scaling and the ARX start.
+
+    With ``max_fit_samples``, training records longer than that are fitted on
+    :func:`bounded_pieces` of them (the validation records are used whole).
+    """
     if (u_val is None) != (y_val is None):
         raise ParameterError("Give both 'u_val' and 'y_val', or neither.")
+    n_offered: int | None = None
     if u_val is None or y_val is None:
         tu, ty, vu, vy = split_holdout(u, y, val_fraction)
         if not vu or not tu:
             raise ParameterError("The data are too short to hold out a validation part.")
+        if max_fit_samples is not None:
+            n_offered = int(sum(a.size for a in tu))
+            tu, ty = bounded_pieces(tu, ty, max_fit_samples, orders.max_lag + 2)
         rec = as_records(tu, ty, orders)
         recv = as_records(vu, vy, orders, names=("u (held-out part)", "y (held-out part)"))
         source = f"last {100 * val_fraction:g} % of the samples"
     else:
-        rec = as_records(u, y, orders)
+        tr_u: ArrayLike | Sequence[ArrayLike] = u
+        tr_y: ArrayLike | Sequence[ArrayLike] = y
+        if max_fit_samples is not None:
+            pu, py = _as_pieces(u), _as_pieces(y)
+            n_offered = int(sum(a.size for a in pu))
+            if n_offered > max_fit_samples and len(pu) == len(py):
+                tr_u, tr_y = bounded_pieces(pu, py, max_fit_samples, orders.max_lag + 2)
+        rec = as_records(tr_u, tr_y, orders)
         recv = as_records(u_val, y_val, orders, names=("u_val", "y_val"))
         source = "given"
     x_raw, t = regressor_matrix(rec, orders)
@@ -218,7 +278,8 @@ def prepare(
     xs = (x_raw - x_off) / x_scale
     lin = arx_init(xs, t)
     direction = increment_direction(lin, orders, x_scale)
-    return Problem(orders, scaling, rec, recv, xs, t, lin, direction, source, alpha)
+    n_offered = None if n_offered is None or n_offered <= rec.n_samples else n_offered
+    return Problem(orders, scaling, rec, recv, xs, t, lin, direction, source, alpha, n_offered)
 
 
 def run_analysis(
@@ -365,6 +426,7 @@ def summarise(
     y_val, yhat_val = p.prediction(p.val, list(members), n_sig)
     return FitResult(
         n_train=int(p.train.n_samples),
+        n_train_offered=p.n_offered,
         n_val=int(p.val.n_samples),
         train_segments=int(p.train.starts.size),
         validation=p.validation,

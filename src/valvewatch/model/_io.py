@@ -489,6 +489,7 @@ def _read_curve(r: _Reader, curve: Any) -> list[tuple[int, float, float]]:
 #: Types of the training summary's fields (``FitResult``); other keys are notes.
 _TRAINING_FIELDS: dict[str, tuple[str, ...]] = {
     "n_train": ("count",),
+    "n_train_offered": ("count", "null"),
     "n_val": ("count",),
     "train_segments": ("count",),
     "validation": ("text",),

@@ -79,6 +79,10 @@ class FitResult:
         Time taken by each step.
     cv_curve : tuple of CVPoint
         The cross-validation curve (one point, the fitted size, without a sweep).
+    n_train_offered : int or None
+        Training samples given when the record was longer than the fit takes
+        (``max_fit_samples``): ``n_train`` of them, in evenly spaced blocks, were
+        fitted on. None when every training sample was.
     notes : mapping
         JSON-serialisable facts a caller adds about the fit (the data file,
         its columns and unit maps, ...), with :func:`dataclasses.replace`;
@@ -105,6 +109,7 @@ class FitResult:
     cv_tol: float
     seconds: FitTimes
     cv_curve: tuple[CVPoint, ...] = ()
+    n_train_offered: int | None = None
     notes: Mapping[str, Any] = field(default_factory=dict)
 
     def with_notes(self, **notes: Any) -> FitResult:
@@ -137,7 +142,8 @@ class FitResult:
         """
         d = {_OLD_NAMES.get(k, k): v for k, v in d.items()}
         names = {f.name for f in dataclasses.fields(cls)} - {"cv_curve", "notes"}
-        if not names <= d.keys():
+        optional = {"n_train_offered"}
+        if not names - optional <= d.keys():
             return None
         try:
             s = dict(d["seconds"])
@@ -150,6 +156,6 @@ class FitResult:
             )
         except (KeyError, TypeError, ValueError):
             return None
-        kwargs = {k: d[k] for k in names if k != "seconds"}
+        kwargs = {k: d[k] for k in names if k != "seconds" and k in d}
         notes = {k: v for k, v in d.items() if k not in names}
         return cls(**kwargs, seconds=times, cv_curve=tuple(cv_curve), notes=notes)
