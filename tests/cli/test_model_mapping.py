@@ -174,3 +174,32 @@ def test_a_bad_stored_option_names_the_field(
     bad.write_text(json.dumps(doc))
     assert main(["model-info", str(bad)]) == 2
     assert "data.read_options.dt" in capsys.readouterr().err
+
+
+def test_date_times_of_the_training_record_are_stored(tmp_path: Path) -> None:
+    g = np.random.default_rng(4)
+    n = 1600
+    u = band_limited_uniform(n, rng=g)
+    y = simulate(u, dt=1.0, noise_std=0.002, rng=g)
+    stamps = pd.date_range("2024-03-01T06:00:00+01:00", periods=n, freq="1s")
+    frame = pd.DataFrame(
+        {"time": stamps.strftime("%Y-%m-%dT%H:%M:%S%z"), "pressure_kpa": 20 + 80 * u, "position": y}
+    )
+    frame.to_csv(tmp_path / "dated.csv", index=False)
+    model = tmp_path / "dated.json"
+    rc = main(
+        ["train", str(tmp_path / "dated.csv"), "--out", str(model), "--sigmoids", "0",
+         "--starts", "1", "-q"]
+    )  # fmt: skip
+    assert rc == 0
+    m = load_model(model).data_mapping_
+    assert m is not None and m.train is not None and m.validation is not None
+    assert m.train.samples == 1200 and m.read_options["dt"] == 1.0
+    assert m.train.start_time == "2024-03-01T05:00:00+00:00"  # 06:00 +01:00, in UTC
+    assert m.train.end_time == "2024-03-01T05:20:00+00:00"
+    assert m.validation.start_time == "2024-03-01T05:20:00+00:00"
+
+
+def test_help_says_where_the_defaults_come_from(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["detect", "--help"]) == 0
+    assert "data mapping stored in the model" in capsys.readouterr().out

@@ -162,6 +162,13 @@ def text_list(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
 
 
+#: How the data options relate to a model's stored mapping (said in every command's help).
+MODEL_DEFAULTS_HELP = (
+    "Commands that read a record with a MODEL (detect, predict) take every one of these "
+    "options, except --start and --end, from the data mapping stored in the model by "
+    "'train' (see 'valvewatch model-info MODEL'); an option given here overrides its field. "
+    "The defaults below apply to train, inspect and simulate, and to a model without a mapping."
+)
 #: Namespace attribute holding the data-layout options given on the command line.
 GIVEN = "given_data_options"
 
@@ -193,7 +200,8 @@ def add_data_options(
     :func:`read_options` builds from them; their defaults are its defaults.
     """
     g = p.add_argument_group(
-        "data file layout (CSV/TSV, Parquet or MATLAB; columns by name or 0-based position)"
+        "data file layout (CSV/TSV, Parquet or MATLAB; columns by name or 0-based position)",
+        MODEL_DEFAULTS_HELP,
     )
     g.add_argument(
         "--input-col",
