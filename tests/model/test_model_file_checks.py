@@ -7,6 +7,7 @@ a model whose predictions are finite.
 
 from __future__ import annotations
 
+import argparse
 import copy
 import json
 import math
@@ -21,16 +22,24 @@ from hypothesis import strategies as st
 
 from valvewatch._errors import ModelFileError, ParameterError
 from valvewatch.cli import main
+from valvewatch.cli._common import read_options
 from valvewatch.detection import rule_from_config
 from valvewatch.model import MAX_MODEL_BYTES, NarxPredictor, load_model, model_from_dict
 
 DATA = Path(__file__).parent / "data"
 GOOD = DATA / "model_v1_with_notes.json"
+MAPPED = DATA / "model_v3_mapped.json"
 
 
 @pytest.fixture(scope="module")
 def good_doc() -> dict[str, Any]:
     doc: dict[str, Any] = json.loads(GOOD.read_text(encoding="utf-8"))
+    return doc
+
+
+@pytest.fixture(scope="module")
+def mapped_doc() -> dict[str, Any]:
+    doc: dict[str, Any] = json.loads(MAPPED.read_text(encoding="utf-8"))
     return doc
 
 
@@ -89,6 +98,30 @@ def test_a_bad_field_is_refused_by_name(
         load_model(p)
     msg = str(info.value)
     assert msg.startswith(f"{p}: ") and f"'{field}" in msg and "\n" not in msg
+
+
+MAPPED_CASES = [
+    (("data", "read_options", "input_range"), [5.0, 5.0], "data.read_options.input_range"),
+    (("data", "read_options", "input_range"), [0, float("nan")], "data.read_options.input_range"),
+    (("data", "read_options", "dt"), 0.0, "data.read_options.dt"),
+    (("data", "read_options", "input_col"), None, "data.read_options.input_col"),
+    (("data", "read_options", "missing_values"), "NA", "data.read_options.missing_values"),
+    (("data", "read_options", "extra"), 1, "data.read_options.extra"),
+    (("data", "train", "samples"), -1, "data.train.samples"),
+    (("data", "input_name"), 7, "data.input_name"),
+    (("data",), [], "data"),
+    (("members",), {}, "members"),
+]
+
+
+@pytest.mark.parametrize(("path", "value", "field"), MAPPED_CASES, ids=[c[2] for c in MAPPED_CASES])
+def test_a_bad_mapping_field_is_refused_by_name(
+    mapped_doc: dict[str, Any], tmp_path: Path, path: tuple[Any, ...], value: Any, field: str
+) -> None:
+    p = _write(tmp_path, _set(mapped_doc, path, value))
+    with pytest.raises(ModelFileError) as info:
+        load_model(p)
+    assert str(info.value).startswith(f"{p}: ") and f"'{field}" in str(info.value)
 
 
 def test_the_good_file_loads(good_doc: dict[str, Any], tmp_path: Path) -> None:
@@ -209,9 +242,12 @@ _VALUES = st.one_of(
 )
 
 
-@pytest.fixture(scope="module")
-def leaves(good_doc: dict[str, Any]) -> list[tuple[Any, ...]]:
-    return _leaves(good_doc)
+@pytest.fixture(scope="module", params=["notes", "mapped"])
+def damaged(
+    request: pytest.FixtureRequest, good_doc: dict[str, Any], mapped_doc: dict[str, Any]
+) -> tuple[dict[str, Any], list[tuple[Any, ...]]]:
+    doc = good_doc if request.param == "notes" else mapped_doc
+    return doc, _leaves(doc)
 
 
 @settings(
@@ -222,11 +258,12 @@ def leaves(good_doc: dict[str, Any]) -> list[tuple[Any, ...]]:
 )
 @given(data=st.data())
 def test_one_damaged_field_is_refused_or_harmless(
-    good_doc: dict[str, Any], leaves: list[tuple[Any, ...]], data: st.DataObject
+    damaged: tuple[dict[str, Any], list[tuple[Any, ...]]], data: st.DataObject
 ) -> None:
+    good, leaves = damaged
     path = data.draw(st.sampled_from(leaves))
     value = data.draw(_VALUES)
-    doc = _set(good_doc, path, value)
+    doc = _set(good, path, value)
     try:
         m = model_from_dict(json.loads(json.dumps(doc)), "m.json")
     except ModelFileError as exc:
@@ -236,6 +273,13 @@ def test_one_damaged_field_is_refused_or_harmless(
     u = 0.5 + 0.5 * np.sin(u * 40)
     assert np.all(np.isfinite(m.predict(u))), (path, value)
     assert np.all(np.isfinite(m.predict(u, u, mode="one-step"))), (path, value)
+    if m.data_mapping_ is not None:  # the options a command reads records with
+        try:
+            opts = read_options(argparse.Namespace(), dict(m.data_mapping_.read_options))
+        except ModelFileError as exc:
+            assert "data.read_options." in str(exc)
+        else:
+            assert opts.dt is not None and opts.dt > 0
     if isinstance(m.detector_, dict) and m.detector_.get("rule") == "one-class":
         try:
             rule, window, _ = rule_from_config(m.detector_)

@@ -8,6 +8,8 @@ format version 2 before the model package was restructured;
 was written by ``valvewatch train`` of the restructured package, before the data
 mapping had a section of its own: its training summary holds the columns and unit
 maps as free-form notes, and it has a calibrated one-class detector;
+``data/model_v3_mapped.json`` (format version 3) was written by ``valvewatch train``
+with the data mapping section (DAMADICS-like columns in %, ranges 0..100);
 ``data/predictions.json`` holds what those models predicted then on a fixed
 input (free-run on two rows from given initial states, and one-step).
 """
@@ -27,6 +29,7 @@ FILES = {
     "single": "model_v1_single.json",
     "ensemble": "model_v2_ensemble.json",
     "notes": "model_v1_with_notes.json",
+    "mapped": "model_v3_mapped.json",
 }
 
 
@@ -66,3 +69,16 @@ def test_resaved_old_file_predicts_the_same(tmp_path: Path) -> None:
         u = np.linspace(0.1, 0.9, 200)
         np.testing.assert_array_equal(again.predict(u), m.predict(u))
         np.testing.assert_array_equal(again.members_, m.members_)
+
+
+def test_the_mapped_file_keeps_its_mapping() -> None:
+    m = load_model(DATA / FILES["mapped"])
+    assert m.data_mapping_ is not None
+    ro = m.data_mapping_.read_options
+    assert (ro["input_col"], ro["output_col"], ro["time_col"]) == (
+        "LC74_20CV_pct",
+        "LC74_20X_pct",
+        "t_s",
+    )
+    assert ro["input_range"] == (0.0, 100.0) and ro["dt"] == 0.1
+    assert load_model(DATA / FILES["notes"]).data_mapping_ is None
