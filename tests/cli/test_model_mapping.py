@@ -203,3 +203,18 @@ def test_date_times_of_the_training_record_are_stored(tmp_path: Path) -> None:
 def test_help_says_where_the_defaults_come_from(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["detect", "--help"]) == 0
     assert "data mapping stored in the model" in capsys.readouterr().out
+
+
+def test_the_stored_options_are_read_options_without_the_time_span() -> None:
+    from dataclasses import fields
+
+    from valvewatch.data import ReadOptions
+    from valvewatch.model import MAPPED_OPTIONS
+
+    names = {f.name for f in fields(ReadOptions)}
+    assert set(MAPPED_OPTIONS) <= names - {"start", "end"}
+    missing = names - {"start", "end"} - set(MAPPED_OPTIONS)
+    assert not missing, (
+        f"ReadOptions fields {sorted(missing)} are not in the model's data mapping: add each "
+        "that describes the signals to valvewatch.model._mapping.MAPPED_OPTIONS"
+    )

@@ -401,7 +401,8 @@ def read_options(
     if stored is None:
         return ReadOptions(**given)
     explicit = set(getattr(args, GIVEN, ())) & set(given)
-    merged = {**stored, **{k: given[k] for k in explicit}}
+    # a field the mapping does not hold (one it never stored) keeps the command's value
+    merged = {**given, **stored, **{k: given[k] for k in explicit}}
     for sig in ("input", "output"):
         if f"{sig}_unit" in explicit and f"{sig}_range" not in explicit:
             merged[f"{sig}_range"] = None
