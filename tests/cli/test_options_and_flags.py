@@ -105,7 +105,7 @@ def test_options_and_keywords_give_the_same_record(tmp_path):
 
 def test_train_and_predict_accept_dt_for_a_file_without_time(tmp_path, capsys):
     sim = tmp_path / "sim.csv"
-    assert main(["-q", "simulate", "--out", str(sim), "--samples", "1200", "--seed", "4"]) == 0
+    assert main(["-q", "simulate", "--out", str(sim), "--samples", "1600", "--seed", "4"]) == 0
     bare = tmp_path / "bare.csv"
     pd.read_csv(sim).drop(columns="time_s").to_csv(bare, index=False)
     model = tmp_path / "m.json"
@@ -117,7 +117,7 @@ def test_train_and_predict_accept_dt_for_a_file_without_time(tmp_path, capsys):
     pred = tmp_path / "p.csv"
     assert main(["-q", "predict", str(model), str(bare), "--out", str(pred), "--dt", "0.1"]) == 0
     out = pd.read_csv(pred)
-    assert len(out) == 1200 and np.isfinite(out["predicted"].to_numpy()[5:]).all()
+    assert len(out) == 1600 and np.isfinite(out["predicted"].to_numpy()[5:]).all()
     # the time axis the --dt gives is the one of the file with time stamps
     with_time = read_dataset(sim)
     np.testing.assert_allclose(read_dataset(bare, dt=0.1).time_s, with_time.time_s)

@@ -21,7 +21,7 @@ def records(tmp_path_factory) -> dict[str, Path]:
     for name, seed in (("train", 1), ("test", 3)):
         p = d / f"{name}.csv"
         rc = main(
-            ["-q", "simulate", "--out", str(p), "--samples", "1200", "--seed", str(seed),
+            ["-q", "simulate", "--out", str(p), "--samples", "1600", "--seed", str(seed),
              "--noise-std", "0.002"]
         )  # fmt: skip
         assert rc == 0
@@ -54,10 +54,10 @@ def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
     assert "held out for validation" in cap.err  # progress on stderr
     assert "N =  3" in cap.err
     doc = json.loads(model.read_text())
-    assert doc["format_version"] == 1
+    assert doc["format_version"] == 3  # with its data mapping
     assert [p[0] for p in doc["cv_curve"]] == [0, 3]
     assert doc["training"]["false_alarm_rate"] == 0.01
-    assert doc["training"]["n_train"] == 900  # the last 25 % is held out
+    assert doc["training"]["n_train"] == 1200  # the last 25 % is held out
 
 
 def test_train_stores_options_and_model_predicts(trained, records, tmp_path, capsys) -> None:
@@ -104,7 +104,7 @@ def test_validation_file_and_fixed_size(records, tmp_path) -> None:
     assert m.n_sigmoids_ == 3
     assert m.orders_.nb == 2
     assert m.fit_result_ is not None
-    assert m.fit_result_.n_train == 1200
+    assert m.fit_result_.n_train == 1600
     assert m.fit_result_.notes["validation_data"] == str(records["test"])
 
 
@@ -170,10 +170,10 @@ def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None
 def test_train_warns_about_a_short_record(records, tmp_path, capsys) -> None:
     out = tmp_path / "short.json"
     argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "0",
-            "--starts", "1", "--end", "110"]  # fmt: skip
-    assert main(argv) == 0  # above the minimum (1032 samples), below the advised 1000 to train
-    assert "warning: only 825 training samples" in capsys.readouterr().err
+            "--starts", "1", "--end", "128"]  # fmt: skip
+    assert main(argv) == 0  # at the minimum (1280 samples), below the advised 1000 to train
+    assert "warning: only 960 training samples" in capsys.readouterr().err
     assert main(["-q", "train", str(records["train"]), "--out", str(tmp_path / "long.json"),
                  "--validation", str(records["test"]), "--sigmoids", "0",
                  "--starts", "1"]) == 0  # fmt: skip
-    assert "warning: only" not in capsys.readouterr().err  # all 1200 samples train
+    assert "warning: only" not in capsys.readouterr().err  # all 1600 samples train

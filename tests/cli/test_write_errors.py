@@ -28,7 +28,7 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 def files(tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("inputs")
     data, model = d / "data.csv", d / "model.json"
-    assert main(["-q", "simulate", "--out", str(data), "--samples", "1200", "--seed", "2"]) == 0
+    assert main(["-q", "simulate", "--out", str(data), "--samples", "1600", "--seed", "2"]) == 0
     argv = ["-q", "train", str(data), "--out", str(model), "--sigmoids", "0", "--starts", "1"]
     assert main(argv) == 0
     return {"data": data, "model": model}

@@ -22,6 +22,7 @@ from . import (
     _detect,
     _history,
     _inspect,
+    _model_info,
     _monitor,
     _predict,
     _reproduce,
@@ -33,7 +34,7 @@ from ._common import UsageError, VWArgumentParser, flag_message
 
 __all__ = ["main"]
 
-_COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo]
+_COMMANDS = [_simulate, _inspect, _model_info, _train, _predict, _detect, _reproduce, _demo]
 _COMMANDS += [_alarms, _history, _simplant, _monitor]
 
 

@@ -372,7 +372,7 @@ def run(args: argparse.Namespace) -> int:
             raise DataError(f"{args.csv}: --csv and --plot name the same file")
     model = load_model(args.model)
     rule, window, restart, rule_text = _choose_rule(args, model)
-    rec = load_record(args, args.data)
+    rec = load_record(args, args.data, model=model, model_path=args.model)  # its data mapping
     y = rec.require_output()
     check_windows_fit(args, rec, window)
     check_window_memory(args, rec, window, restart)
