@@ -52,6 +52,7 @@ from ._energies import (
     window_bounds,
     window_energies,
 )
+from ._flow_residual import FLOW_FEATURES, FlowRegression, GivenPrediction
 from ._predictor import (
     Predictor,
     free_run,
@@ -73,12 +74,15 @@ from ._thresholds import (
 __all__ = [
     "DEFAULT_WINDOW",
     "FEATURES",
+    "FLOW_FEATURES",
     "RESTARTS",
     "STATISTICS",
     "CommonThreshold",
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
+    "FlowRegression",
+    "GivenPrediction",
     "OneClassThreshold",
     "Predictor",
     "SigmoidClassifier",

@@ -11,10 +11,12 @@ from typing import TYPE_CHECKING, Any
 from ._json import dumps, to_jsonable, write_json
 
 if TYPE_CHECKING:
+    from ._damadics_figure import plot_damadics_scenario
     from ._figures import plot_fig3, plot_fig5, plot_residual_trace, plot_roc
 
 __all__ = [
     "dumps",
+    "plot_damadics_scenario",
     "plot_fig3",
     "plot_fig5",
     "plot_residual_trace",
@@ -31,4 +33,8 @@ def __getattr__(name: str) -> Any:
         from . import _figures
 
         return getattr(_figures, name)
+    if name == "plot_damadics_scenario":
+        from ._damadics_figure import plot_damadics_scenario
+
+        return plot_damadics_scenario
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

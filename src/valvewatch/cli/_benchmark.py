@@ -1,0 +1,166 @@
+"""``valvewatch benchmark damadics``: the DAMADICS Step I scenarios and their indices."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from typing import Any
+
+from .. import report
+from ..evaluation._damadics_benchmark import (
+    DEFAULT_FALSE_ALARM_RATE,
+    DEFAULT_HOLD_S,
+    DEFAULT_WINDOW_S,
+    DamadicsBenchmarkResult,
+    benchmark_damadics,
+    scenario_trace,
+)
+from ..evaluation._damadics_scenarios import STEP1_SCENARIOS, find_scenario
+from ..report import dumps
+from ._common import (
+    UsageError,
+    VWArgumentParser,
+    check_output_path,
+    info,
+    nonneg_int,
+    open_fraction,
+)
+
+_ACTUATORS = ("A1", "A2", "A3")
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "benchmark",
+        help="run valvewatch's detector on a fault-detection benchmark (DAMADICS)",
+        description="Run valvewatch's detector on a published fault-detection benchmark.",
+    )
+    what = p.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=VWArgumentParser)
+    what.required = True
+    d = what.add_parser(
+        "damadics",
+        help="the 44 DAMADICS Step I scenarios on the simulated actuator, with the "
+        "benchmark's indices",
+        description=textwrap.dedent(
+            f"""\
+            The DAMADICS actuator benchmark, Step I: the detector (stem position predicted
+            from CV by the neural predictor, flow from position and pressures by a static
+            regression, one-class rules on both residuals' energies over
+            {DEFAULT_WINDOW_S} s windows, false-alarm rate held overall) is trained on
+            healthy simulated data of the actuator, then each of the
+            {len(STEP1_SCENARIOS)} scenarios is simulated with DGen's test signals and
+            the indices of the Benchmark Definition's Appendix II are computed: detection
+            time t_dt (to the last rising edge of the decision, s), false and true
+            detection rates r_fd, r_td, detection sensitivity f_sd."""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    d.add_argument(
+        "--actuator",
+        type=str.upper,
+        choices=_ACTUATORS,
+        default="A3",
+        help="the Lublin actuator simulated (default: A3, DABLib's own)",
+    )
+    d.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    d.add_argument(
+        "--seed",
+        type=nonneg_int,
+        default=0,
+        metavar="N",
+        help="seed of the healthy data, the predictor and every scenario's noise (default: 0)",
+    )
+    d.add_argument(
+        "--false-alarm-rate",
+        type=open_fraction,
+        default=DEFAULT_FALSE_ALARM_RATE,
+        metavar="A",
+        help="fraction of healthy windows in which the decision may fire, both residuals "
+        f"together (default: {DEFAULT_FALSE_ALARM_RATE:g})",
+    )
+    d.add_argument(
+        "--hold",
+        type=nonneg_int,
+        default=DEFAULT_HOLD_S,
+        metavar="S",
+        help="off-delay: the decision stays faulty this many seconds after the last firing "
+        f"(default: {DEFAULT_HOLD_S}; 0: the rules' raw decision)",
+    )
+    d.add_argument(
+        "--plot-scenario",
+        default=None,
+        metavar="NAME",
+        help="instead of the table, draw one scenario (e.g. f16-abrupt-0.5, "
+        "f18-incipient-1): fault signal, residuals and decision; needs --out",
+    )
+    d.add_argument("--out", default=None, metavar="FILE.png", help="the figure's file")
+    d.add_argument("--force", action="store_true", help="replace FILE.png if it exists")
+    d.set_defaults(func=run_damadics)
+
+
+def _fmt(v: float | None, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def format_damadics(res: DamadicsBenchmarkResult) -> str:
+    """The 44-row table of indices, with a header and the counts."""
+    lines = [
+        f"DAMADICS Step I on actuator {res.actuator} (simulated), seed {res.seed}, "
+        f"false-alarm rate {res.false_alarm_rate:g} per {res.window} s window "
+        f"(both residuals), off-delay {res.hold} s",
+        f"{'fault':<6}{'mode':<10}{'strength':>9}{'t_dt s':>9}{'r_fd':>7}{'r_td':>7}"
+        f"{'f_sd':>7}  {'detected':<9}fired",
+    ]
+    for r in res.rows:
+        s, ix = r.scenario, r.indices
+        lines.append(
+            f"{s.fault:<6}{s.mode:<10}{s.strength:>9g}{_fmt(ix.t_dt, '.0f'):>9}"
+            f"{ix.r_fd:>7.3f}{ix.r_td:>7.3f}{_fmt(ix.f_sd, '.3f'):>7}  "
+            f"{'yes' if ix.detected else 'no':<9}{','.join(r.fired) or '-'}"
+        )
+    c = res.counts()
+    lines.append(
+        f"{c['detected']} of {c['scenarios']} detected; r_fd = 0 in {c['r_fd_zero']} of "
+        f"{c['scenarios']}; {res.seconds:.1f} s"
+    )
+    return "\n".join(lines)
+
+
+def run_damadics(args: argparse.Namespace) -> int:
+    if args.plot_scenario is not None:
+        find_scenario(args.plot_scenario)  # a bad name fails before any work
+        if args.out is None:
+            raise UsageError("--plot-scenario needs --out FILE.png")
+        out = check_output_path(args.out, force=args.force)
+        info(args, f"training the detector for {args.actuator} and running {args.plot_scenario}")
+        tr = scenario_trace(
+            args.plot_scenario,
+            actuator=args.actuator,
+            seed=args.seed,
+            false_alarm_rate=args.false_alarm_rate,
+            hold=args.hold,
+        )
+        report.plot_damadics_scenario(tr, out)
+        info(args, f"wrote {out}")
+        if args.json:
+            d: dict[str, Any] = {"scenario": tr.scenario.label, **tr.indices.to_dict()}
+            print(dumps(d))
+        return 0
+    if args.out is not None:
+        raise UsageError("--out is for the figure of --plot-scenario")
+
+    def progress(i: int, n: int, label: str) -> None:
+        if label == "training":
+            info(args, f"training the detector on healthy simulated {args.actuator} data")
+        elif i < n:
+            info(args, f"[{i + 1}/{n}] {label}")
+
+    res = benchmark_damadics(
+        args.actuator,
+        seed=args.seed,
+        false_alarm_rate=args.false_alarm_rate,
+        progress=progress,
+        hold=args.hold,
+    )
+    print(dumps(res.to_dict()) if args.json else format_damadics(res))
+    return 0

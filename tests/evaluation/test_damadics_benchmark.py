@@ -1,0 +1,111 @@
+"""The DAMADICS benchmark runner on a few scenarios whose outcome the physics fixes."""
+
+import numpy as np
+import pytest
+
+from valvewatch._errors import ParameterError
+from valvewatch.evaluation import (
+    STEP1_SCENARIOS,
+    benchmark_damadics,
+    find_scenario,
+    scenario_trace,
+    train_damadics_detector,
+)
+from valvewatch.evaluation._damadics_benchmark import dgen_record, off_delay
+
+LABELS = ("f1-abrupt-0.75", "f14-abrupt-0.75", "f18-abrupt-0.75")
+
+
+@pytest.fixture(scope="module")
+def result():
+    calls = []
+    res = benchmark_damadics(
+        "A3",
+        seed=0,
+        scenarios=[find_scenario(s) for s in LABELS],
+        progress=lambda i, n, label: calls.append((i, n, label)),
+    )
+    return res, calls
+
+
+def test_off_delay():
+    f = np.array([0, 1, 0, 0, 0, 0, 1, 0, 0], dtype=bool)
+    assert off_delay(f, 0).tolist() == f.tolist()
+    assert off_delay(f, 2).astype(int).tolist() == [0, 1, 1, 1, 0, 0, 1, 1, 1]
+    assert off_delay(f, 10).astype(int).tolist() == [0] + [1] * 8
+    g = np.random.default_rng(0).random(500) < 0.05
+    for h in (1, 7, 40):
+        out = off_delay(g, h)
+        assert np.all(out >= g)  # never lowers the decision
+        want = np.array([g[max(0, k - h) : k + 1].any() for k in range(g.size)])
+        np.testing.assert_array_equal(out, want)
+
+
+def test_json_shape_and_progress(result):
+    res, calls = result
+    d = res.to_dict()
+    assert d["actuator"] == "A3" and d["seed"] == 0
+    assert [r["fault"] for r in d["scenarios"]] == ["f1", "f14", "f18"]
+    for row in d["scenarios"]:
+        assert {"fault", "mode", "strength", "t_dt", "r_fd", "r_td", "f_sd", "detected"} <= set(row)
+        assert row["mode"] == "abrupt" and row["strength"] == 0.75
+    assert calls[0] == (0, 3, "training") and calls[-1] == (3, 3, "done")
+    assert [c[2] for c in calls[1:-1]] == list(LABELS)
+    assert d["detector"]["false_alarm_rate_each"] == pytest.approx(d["false_alarm_rate"] / 2)
+
+
+def test_what_the_physics_allows(result):
+    res, _ = result
+    rows = {r.scenario.label: r for r in res.rows}
+    # clogging at 0.75 stops the stem at 0.25 of its stroke: the position residual sees it
+    f1 = rows["f1-abrupt-0.75"]
+    assert f1.indices.detected and "x" in f1.fired
+    assert f1.indices.t_dt <= 30 and f1.indices.r_td >= 0.95
+    # an open bypass adds flow at the same position: only the flow residual sees it
+    f18 = rows["f18-abrupt-0.75"]
+    assert f18.indices.detected and f18.fired == ("flow",)
+    assert f18.indices.t_dt <= 30 and f18.indices.r_td >= 0.95
+    # the chamber-pressure sensor's fault changes only Ps', which DGen does not output
+    f14 = rows["f14-abrupt-0.75"]
+    assert not f14.indices.detected and f14.fired == ()
+    assert all(r.indices.r_fd == 0.0 for r in res.rows)
+
+
+def test_scenario_trace_repeats_the_benchmarks_row(result):
+    res, _ = result
+    tr = scenario_trace("f18-abrupt-0.75", seed=0)
+    row = next(r for r in res.rows if r.scenario.label == "f18-abrupt-0.75")
+    assert tr.indices == row.indices
+    assert tr.record.time_s[-1] == 1500.0 and tr.decision.shape == tr.record.time_s.shape
+    assert np.all(tr.decision[tr.fired["flow"]])
+
+
+def test_false_alarms_on_fresh_healthy_data():
+    det = train_damadics_detector("A3", rng=5, hold=0)
+    rec = dgen_record(3600, rng=np.random.default_rng(77))
+    _, score, fired, dd = det.decide(rec)
+    assert np.isnan(score["x"][: det.window - 1]).all() and not dd[: det.window - 1].any()
+    # nominal 1e-3 of the windows; overlapping windows fire in runs, so allow a margin
+    assert dd.mean() <= 0.01
+    assert set(fired) == {"x", "flow"}
+
+
+def test_healthy_residual_levels():
+    det = train_damadics_detector("A3", rng=1)
+    rms = det.summary["residual_rms"]
+    assert rms["flow"] < 0.02  # log flow: about 1 % of the flow
+    assert rms["x"] < 0.04  # the stem's answer to DGen's pressure swings, about 2.4 %
+
+
+def test_bad_arguments():
+    with pytest.raises(ParameterError, match="actuator"):
+        benchmark_damadics("A4")
+    with pytest.raises(ParameterError, match="false_alarm_rate"):
+        benchmark_damadics("A3", false_alarm_rate=0.7)
+    with pytest.raises(ParameterError, match="window"):
+        benchmark_damadics("A3", window=1)
+    with pytest.raises(ParameterError, match="seed"):
+        benchmark_damadics("A3", seed=-1)
+    with pytest.raises(ParameterError, match="scenarios"):
+        benchmark_damadics("A3", scenarios=[])
+    assert len(STEP1_SCENARIOS) == 44
