@@ -90,3 +90,20 @@ def test_given_prediction_calibrates_like_any_predictor():
     rule = calibrate_one_class_rule(GivenPrediction(), u, y, false_alarm_rate=0.01, window=20)
     # the 99 % quantile of a sum of 20 squared N(0, 0.01^2): chi2(20) 0.99 = 37.6
     assert rule.threshold_ == pytest.approx(37.6 * 1e-4, rel=0.15)
+
+
+def test_spread_recovers_a_known_noise_law():
+    g = np.random.default_rng(11)
+    n = 20000
+    x = g.uniform(0.3, 0.9, n)
+    p1, p2 = np.full(n, 0.875), np.full(n, 0.65)
+    f0 = np.exp(flow_features(x, p1, p2) @ TRUE)
+    # variance 0.002^2 + (0.03 F)^2: a constant and a relative part
+    f = f0 + g.normal(0, 1, n) * np.sqrt(0.002**2 + (0.03 * f0) ** 2)
+    keep = (f0 < 0.9) & (f0 > 0.05)
+    m = FlowRegression().fit(x[keep], p1[keep], p2[keep], f[keep])
+    a, b = m.spread_
+    assert np.sqrt(a) == pytest.approx(0.002, rel=0.2)
+    assert np.sqrt(b) == pytest.approx(0.03, rel=0.1)
+    np.testing.assert_allclose(m.spread([0.0, 0.5]), np.sqrt(a + b * np.array([0.0, 0.25])))
+    assert FlowRegression.from_dict(m.to_dict()).spread_ == m.spread_

@@ -93,8 +93,9 @@ def test_false_alarms_on_fresh_healthy_data():
 def test_healthy_residual_levels():
     det = train_damadics_detector("A3", rng=1)
     rms = det.summary["residual_rms"]
-    assert rms["flow"] < 0.02  # log flow: about 1 % of the flow
-    assert rms["x"] < 0.04  # the stem's answer to DGen's pressure swings, about 2.4 %
+    assert 0.7 < rms["flow"] < 1.3  # the flow residual in units of its healthy spread
+    assert rms["x"] < 0.03  # what the pressure term leaves of the stem's answer to DGen's swings
+    assert rms["x"] < 0.8 * rms["x_without_pressure_term"]
 
 
 def test_bad_arguments():
@@ -109,3 +110,11 @@ def test_bad_arguments():
     with pytest.raises(ParameterError, match="scenarios"):
         benchmark_damadics("A3", scenarios=[])
     assert len(STEP1_SCENARIOS) == 44
+
+
+def test_pressure_features_lag_by_one_sample():
+    from valvewatch.evaluation._damadics_benchmark import pressure_features
+
+    p1, p2 = np.array([1.0, 2.0, 3.0]), np.array([5.0, 6.0, 7.0])
+    f = pressure_features(p1, p2)
+    assert f.tolist() == [[1, 1, 5, 1, 5], [1, 2, 6, 1, 5], [1, 3, 7, 2, 6]]

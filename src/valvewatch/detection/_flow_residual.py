@@ -101,6 +101,8 @@ class FlowRegression:
         Samples fitted.
     rms_ : float
         Root-mean-square residual ``F' - F_hat`` on all the training samples (normalised).
+    spread_ : (float, float)
+        ``(a, b)`` of the healthy error's variance ``a + b F_hat^2`` (see :meth:`spread`).
 
     Examples
     --------
@@ -153,8 +155,15 @@ class FlowRegression:
         coef, *_ = np.linalg.lstsq(phi[ok], np.log(s["flow"][ok]), rcond=None)
         self.coef_ = np.ascontiguousarray(coef)
         self.n_fit_ = int(ok.sum())
-        e = s["flow"] - self.predict(s["x"], s["p1"], s["p2"])
+        fhat = self.predict(s["x"], s["p1"], s["p2"])
+        e = s["flow"] - fhat
         self.rms_ = float(np.sqrt(np.mean(e * e)))
+        # spread of the healthy error: var = a + b F_hat^2 (sensor noise + relative error)
+        basis = np.column_stack([np.ones(int(ok.sum())), fhat[ok] ** 2])
+        ab, *_ = np.linalg.lstsq(basis, e[ok] ** 2, rcond=None)
+        a = max(float(ab[0]), 1e-12)
+        b = max(float(ab[1]), 0.0)
+        self.spread_ = (a, b)
         logger.info("flow regression: %d samples fitted, rms residual %.5f", self.n_fit_, self.rms_)
         return self
 
@@ -164,6 +173,19 @@ class FlowRegression:
             raise NotFittedError("This FlowRegression is not fitted yet; call 'fit' first.")
         phi = flow_features(x, p1, p2)
         return np.clip(np.exp(np.clip(phi @ self.coef_, -50.0, 50.0)), 0.0, 1.0)
+
+    def spread(self, fhat: ArrayLike) -> NDArray[np.float64]:
+        """Standard deviation of the healthy error ``F' - F_hat`` at predictions ``fhat``.
+
+        ``sqrt(a + b F_hat^2)``, fitted on the training residuals: a constant part (the
+        transducer's noise) and a part proportional to the flow (the stem's noise moves an
+        equal-percentage flow by a fixed fraction of itself).
+        """
+        if not hasattr(self, "spread_"):
+            raise NotFittedError("This FlowRegression is not fitted yet; call 'fit' first.")
+        a, b = self.spread_
+        f = np.asarray(fhat, dtype=np.float64)
+        return np.sqrt(a + b * f * f)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able description (format, features, coefficients)."""
@@ -176,6 +198,7 @@ class FlowRegression:
             "fit_range": [float(v) for v in self._check()],
             "n_fit": self.n_fit_,
             "rms": self.rms_,
+            "spread": list(self.spread_),
         }
 
     @classmethod
@@ -200,6 +223,8 @@ class FlowRegression:
             m = cls((lo, hi))
             m.n_fit_ = int(d["n_fit"])
             m.rms_ = float(d["rms"])
+            a, b = (float(v) for v in d["spread"])
+            m.spread_ = (a, b)
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"the flow regression description is malformed ({exc})") from exc
         if coef.shape != (len(FLOW_FEATURES),) or not np.all(np.isfinite(coef)):

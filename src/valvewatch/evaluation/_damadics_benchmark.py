@@ -5,19 +5,32 @@
 1. **Healthy data.** DGen's test signals (:func:`dgen_inputs`) drive the simulated
    actuator without a fault, with DABLib's measurement noise: one hour to fit the models,
    and two more hours (fresh noise) to calibrate the decision.
-2. **Two residuals.** The stem position X' is predicted from CV alone by the paper's
-   recurrent predictor (:class:`~valvewatch.model.NarxPredictor`, free-run); the flow F'
-   from the measured X', P1', P2' by a static regression on the valve's flow equation
-   (:class:`~valvewatch.detection.FlowRegression`). Several faults change the flow and not
-   the position (leakages, the bypass, sedimentation, the flow sensor), and a fault of
-   the position sensor (f13) is hidden from the position residual by the positioner, which
-   holds the faulty reading at the set point.
+2. **Two residuals.** The stem position X' is predicted from CV by the paper's recurrent
+   predictor (:class:`~valvewatch.model.NarxPredictor`, free-run) plus a linear term in
+   the measured pressures (:func:`pressure_features`, fitted by least squares to the
+   predictor's free-run error on the training hour): DGen swings P1 by 175 kPa at 0.1 Hz,
+   the flow force on the plug swings with it and the stem answers by up to 5 % of its
+   stroke, which CV alone cannot predict (the term brings the healthy residual from about
+   0.024 to 0.018 rms of the stroke). The flow F' is predicted from the measured X', P1',
+   P2' by a static regression on the valve's flow law
+   (:class:`~valvewatch.detection.FlowRegression`), and its residual is divided by the
+   healthy error's spread at the predicted flow (sensor noise plus a part proportional to
+   the flow), so that one threshold serves the whole stroke. Several faults change the
+   flow and not the position (leakages, the bypass, sedimentation, the flow sensor), and a
+   fault of the position sensor (f13) is hidden from the position residual by the
+   positioner, which holds the faulty reading at the set point.
 3. **The decision.** Each residual's energy over a sliding window (``window`` samples
    ending at the current one) is thresholded by a one-class rule calibrated on the healthy
-   hours (:func:`~valvewatch.detection.calibrate_one_class_rule`); the detection decision
-   DD is high when either rule fires. The false-alarm rate is held overall by Bonferroni:
-   each of the two rules is calibrated to half of ``false_alarm_rate``, so the rate of
-   windows in which either fires is at most ``false_alarm_rate`` (the union bound).
+   hours (:func:`~valvewatch.detection.calibrate_one_class_rule`); the rules' decision is
+   high when either fires. The false-alarm rate is held overall by Bonferroni: each of the
+   two rules is calibrated to half of ``false_alarm_rate``, so the rate of windows in
+   which either fires is at most ``false_alarm_rate`` (the union bound). The detection
+   decision DD is that decision held for ``hold`` seconds after its last firing (an alarm
+   off-delay, ISA-18.2): a residual that the fault drives above the threshold only over
+   part of each CV cycle (the flow reading saturates at the top of its range when the
+   valve is open) would otherwise give a decision that falls and rises every cycle, and
+   Appendix II times the detection to the *last* rising edge. ``hold=0`` gives the rules'
+   raw decision.
 4. **The scenarios.** Each of the 44 Step I scenarios (:data:`STEP1_SCENARIOS`) is
    simulated from 0 to its horizon ``t_hor`` with DGen's inputs and its own noise, DD is
    computed on every sample, and the indices of Appendix II follow
@@ -30,12 +43,8 @@ the 1 s record that DGen's zero-order hold outputs.
 
 Predictor orders for 1 s data: A3 strokes in 3 to 20 s and its positioner follows CV
 within a few samples, so two lagged outputs and two lagged inputs (``na = nb = 2``, delay
-1) with four sigmoid units are enough; longer lags fitted no better on the healthy hours
-(measured: validation NRMSE 0.13 to 0.14 for all of ``na = nb`` in 1..3). What the model
-cannot predict from CV is the stem's answer to DGen's pressure swings (the flow force
-changes with P1 - P2 and the stem moves by up to 5 % of its stroke at P1's 10 s period),
-which sets the position residual's healthy level at about 0.024 rms, far above the sensor
-noise (0.0014).
+1) with four sigmoid units are enough; on the healthy hours, ``na = nb = 1`` and ``2``
+predicted equally well (87 % fit), ``3`` with sigmoids worse (83 %).
 """
 
 from __future__ import annotations
@@ -64,10 +73,12 @@ __all__ = [
     "RESIDUALS",
     "DamadicsBenchmarkResult",
     "DamadicsDetector",
+    "FaultEffect",
     "ScenarioResult",
     "ScenarioTrace",
     "benchmark_damadics",
     "dgen_record",
+    "fault_effect",
     "off_delay",
     "run_scenario",
     "scenario_trace",
@@ -170,6 +181,66 @@ def dgen_record(
     )
 
 
+@dataclass(frozen=True)
+class FaultEffect:
+    """How much a scenario's fault changes the signals the detector sees (no noise).
+
+    Differences between the faulty and the healthy actuator, both noise-free and driven
+    by DGen's inputs, over ``[t_from, t_hor]``: the measured stem position X' (fraction of
+    the stroke) and the measured flow F' (fraction of its transducer range), against
+    DABLib's sensor noise :data:`~valvewatch.valve.damadics.NOISE_STD` (0.0014).
+
+    Attributes
+    ----------
+    label : str
+    dx_max, dx_rms : float
+        Largest and rms change of X'.
+    dflow_max, dflow_rms : float
+        Largest and rms change of F'.
+    """
+
+    label: str
+    dx_max: float
+    dx_rms: float
+    dflow_max: float
+    dflow_rms: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields."""
+        return {
+            "scenario": self.label,
+            "dx_max": self.dx_max,
+            "dx_rms": self.dx_rms,
+            "dflow_max": self.dflow_max,
+            "dflow_rms": self.dflow_rms,
+        }
+
+
+def fault_effect(scenario: DamadicsScenario, *, actuator: str = "A3") -> FaultEffect:
+    """The change a scenario's fault makes to X' and F', without noise (see FaultEffect)."""
+    act = _check_actuator("fault_effect", actuator)
+    per = round(_SAMPLE_S / _SIM_DT)
+    t = np.arange(scenario.n_samples * per) * _SIM_DT
+    cv, p1, p2, t1 = dgen_inputs(t)
+    faults = [[], [scenario.actuator_fault()]]
+    r = simulate_actuator(
+        np.vstack([cv, cv]), p1, p2, t1, actuator=act, faults=faults, dt=_SIM_DT,
+        noise=False, interpolation="linear",
+    )  # fmt: skip
+    k = slice(None, None, per)
+    ts = t[k]
+    z = (ts >= scenario.zones.t_from) & (ts <= scenario.zones.t_hor)
+    dx = (r.x_meas[1, k] - r.x_meas[0, k])[z]
+    df = (r.flow_meas[1, k] - r.flow_meas[0, k])[z]
+    return FaultEffect(
+        scenario.label,
+        float(np.max(np.abs(dx))),
+        float(np.sqrt(np.mean(dx * dx))),
+        float(np.max(np.abs(df))),
+        float(np.sqrt(np.mean(df * df))),
+    )
+
+
 @dataclass(frozen=True, eq=False)
 class ScenarioTrace:
     """What the detector saw and decided in one scenario, sample by sample (1 s).
@@ -179,7 +250,8 @@ class ScenarioTrace:
     scenario : DamadicsScenario
     record : DgenRecord
     prediction : dict of str to ndarray
-        Predicted X' and log F' (:func:`log_flow`; keys of :data:`RESIDUALS`).
+        Predicted X', and predicted F' over the healthy error's spread (keys of
+        :data:`RESIDUALS`).
     score : dict of str to ndarray
         Each residual's window energy ending at each sample (NaN before the first window).
     threshold : dict of str to float
@@ -191,6 +263,8 @@ class ScenarioTrace:
     indices : DetectionIndices
     actuator : str
         The simulated actuator.
+    spread : ndarray
+        The flow error's healthy standard deviation at each sample (normalised flow).
     """
 
     scenario: DamadicsScenario
@@ -201,23 +275,26 @@ class ScenarioTrace:
     fired: dict[str, NDArray[np.bool_]]
     decision: NDArray[np.bool_]
     indices: DetectionIndices
-    actuator: str = "A3"
+    actuator: str
+    spread: NDArray[np.float64]
 
     def residual(self, name: str) -> NDArray[np.float64]:
-        """The residual ``name``: X' - X_hat ('x'), or log F' - log F_hat ('flow')."""
-        if name == "x":
-            return self.record.x - self.prediction["x"]
-        return log_flow(self.record.flow) - self.prediction["flow"]
+        """The residual ``name``: X' - X_hat ('x'), or (F' - F_hat) / spread ('flow')."""
+        meas = self.record.x if name == "x" else self.record.flow / self.spread
+        return meas - self.prediction[name]
 
 
 @dataclass(frozen=True, eq=False)
 class DamadicsDetector:
-    """The trained bank: X' from CV (NARX), F' from X', P1', P2' (static), two rules.
+    """The trained bank: X' from CV (NARX) and the pressures, F' from X', P1', P2', two rules.
 
     Attributes
     ----------
     actuator : str
     narx : NarxPredictor
+        X' from CV, free-run.
+    pressure_coef : ndarray of shape (5,)
+        The position prediction's pressure term, on :func:`pressure_features`.
     flow : FlowRegression
     rules : dict of str to OneClassThreshold
         One rule per residual, each at ``false_alarm_rate / 2``.
@@ -231,12 +308,20 @@ class DamadicsDetector:
 
     actuator: str
     narx: NarxPredictor
+    pressure_coef: NDArray[np.float64]
     flow: FlowRegression
     rules: dict[str, OneClassThreshold]
     window: int
     false_alarm_rate: float
     hold: int = 0
     summary: dict[str, Any] = field(default_factory=dict)
+
+    def predict_x(self, rec: DgenRecord) -> NDArray[np.float64]:
+        """Predicted X': the NARX free run from CV (started from the first measured X')
+        plus the linear pressure term."""
+        lag = self.narx.max_lag_
+        xhat = self.narx.predict(rec.cv, y_init=rec.x[:lag])
+        return xhat + pressure_features(rec.p1, rec.p2) @ self.pressure_coef
 
     def decide(
         self, rec: DgenRecord
@@ -249,9 +334,10 @@ class DamadicsDetector:
         """Predictions, window energies, per-rule decisions and DD on every sample."""
         n = rec.time_s.size
         fhat = self.flow.predict(rec.x, rec.p1, rec.p2)
+        sd = self.flow.spread(fhat)
         pairs: dict[str, tuple[Predictor, NDArray[np.float64], NDArray[np.float64]]] = {
-            "x": (self.narx, rec.cv, rec.x),
-            "flow": (GivenPrediction("log flow"), log_flow(fhat), log_flow(rec.flow)),
+            "x": (GivenPrediction("position"), self.predict_x(rec), rec.x),
+            "flow": (GivenPrediction("flow / spread"), fhat / sd, rec.flow / sd),
         }
         pred: dict[str, NDArray[np.float64]] = {}
         score: dict[str, NDArray[np.float64]] = {}
@@ -270,18 +356,15 @@ class DamadicsDetector:
         return pred, score, fired, dd
 
 
-#: Floor of the flow reading (fraction of its range) before the logarithm.
-FLOW_FLOOR = 0.02
+def pressure_features(p1: NDArray[np.float64], p2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(1, P1'[k], P2'[k], P1'[k-1], P2'[k-1])``, shape ``(n, 5)`` (``k - 1`` held at 0).
 
-
-def log_flow(flow: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``log(max(F', FLOW_FLOOR))``: the flow residual is taken on this scale.
-
-    The flow's healthy error is relative (the stem's noise moves the equal-percentage
-    flow by ``5 dX`` of itself), so ``log F' - log F_hat`` has one spread over the whole
-    stroke; both saturated at the top of the range give 0.
+    The regressors of the position residual's pressure term: the flow force on the plug
+    moves the stem with ``P1 - P2`` and the positioner corrects it within a sample or two.
     """
-    return np.log(np.maximum(np.asarray(flow, dtype=np.float64), FLOW_FLOOR))
+    a1 = np.concatenate(([p1[0]], p1[:-1]))
+    a2 = np.concatenate(([p2[0]], p2[:-1]))
+    return np.column_stack([np.ones_like(p1), p1, p2, a1, a2])
 
 
 def off_delay(fired: NDArray[np.bool_], hold: int) -> NDArray[np.bool_]:
@@ -373,21 +456,33 @@ def train_damadics_detector(
     narx = NarxPredictor(
         na=2, nb=2, n_sigmoids=4, n_starts=2, analysis=False, rng=np.random.default_rng(s_narx)
     ).fit(train.cv, train.x)
+    lag = narx.max_lag_
+    x_free = train.x - narx.predict(train.cv, y_init=train.x[:lag])
+    pcoef, *_ = np.linalg.lstsq(
+        pressure_features(train.p1, train.p2)[lag:], x_free[lag:], rcond=None
+    )
     flow = FlowRegression().fit(train.x, train.p1, train.p2, train.flow)
     each = rate / len(RESIDUALS)
+    fcal = flow.predict(cal.x, cal.p1, cal.p2)
+    sdcal = flow.spread(fcal)
+    det0 = DamadicsDetector(act, narx, np.ascontiguousarray(pcoef), flow, {}, w, rate, h)
+    xcal = det0.predict_x(cal)
     rules = {
-        "x": calibrate_one_class_rule(narx, cal.cv, cal.x, false_alarm_rate=each, window=w, step=1),
+        "x": calibrate_one_class_rule(
+            GivenPrediction("position"), xcal, cal.x, false_alarm_rate=each, window=w, step=1
+        ),
         "flow": calibrate_one_class_rule(
-            GivenPrediction("log flow"),
-            log_flow(flow.predict(cal.x, cal.p1, cal.p2)),
-            log_flow(cal.flow),
+            GivenPrediction("flow / spread"),
+            fcal / sdcal,
+            cal.flow / sdcal,
             false_alarm_rate=each,
             window=w,
             step=1,
         ),
     }
-    x_res = cal.x - narx.predict(cal.cv, y_init=cal.x[: narx.max_lag_])
-    f_res = log_flow(cal.flow) - log_flow(flow.predict(cal.x, cal.p1, cal.p2))
+    x_res = cal.x - xcal
+    x_narx = cal.x - narx.predict(cal.cv, y_init=cal.x[:lag])
+    f_res = (cal.flow - fcal) / sdcal
     summary: dict[str, Any] = {
         "training_s": _TRAIN_S,
         "calibration_s": _CALIBRATION_S,
@@ -400,7 +495,8 @@ def train_damadics_detector(
         },
         "flow_regression": flow.to_dict(),
         "residual_rms": {
-            "x": float(np.sqrt(np.mean(x_res[narx.max_lag_ :] ** 2))),
+            "x": float(np.sqrt(np.mean(x_res[lag:] ** 2))),
+            "x_without_pressure_term": float(np.sqrt(np.mean(x_narx[lag:] ** 2))),
             "flow": float(np.sqrt(np.mean(f_res**2))),
         },
         "thresholds": {k: float(r.threshold_) for k, r in rules.items()},
@@ -416,7 +512,10 @@ def train_damadics_detector(
         summary["thresholds"],
     )
     summary["hold_s"] = h
-    return DamadicsDetector(act, narx, flow, rules, w, rate, h, summary)
+    summary["pressure_coef"] = [float(c) for c in pcoef]
+    return DamadicsDetector(
+        act, narx, np.ascontiguousarray(pcoef), flow, rules, w, rate, h, summary
+    )
 
 
 def run_scenario(
@@ -447,7 +546,8 @@ def run_scenario(
     pred, score, fired, dd = detector.decide(rec)
     idx = detection_indices(dd, rec.time_s, scenario.zones, rec.strength)
     thr = {k: float(r.threshold_) for k, r in detector.rules.items()}
-    return ScenarioTrace(scenario, rec, pred, score, thr, fired, dd, idx, detector.actuator)
+    sd = detector.flow.spread(detector.flow.predict(rec.x, rec.p1, rec.p2))
+    return ScenarioTrace(scenario, rec, pred, score, thr, fired, dd, idx, detector.actuator, sd)
 
 
 @dataclass(frozen=True)

@@ -13,15 +13,15 @@ from ._figures import FAULTY, NORMAL, PRED, _save
 
 __all__ = ["plot_damadics_scenario"]
 
-_NAMES = {"x": "stem position X'", "flow": "flow F' (log)"}
+_NAMES = {"x": "stem position X'", "flow": "flow F'"}
 
 
 def plot_damadics_scenario(trace: ScenarioTrace, path: str | os.PathLike[str]) -> Path:
     """Draw one scenario and write it as a PNG (atomically).
 
     Four panels on one time axis (s): the fault strength ``fs(t)``; the position residual
-    ``X' - X_hat`` (fraction of stroke); the flow residual ``log F' - log F_hat``; each
-    rule's window energy over its threshold (log scale) with the detection decision DD
+    ``X' - X_hat`` (fraction of stroke); the flow residual ``(F' - F_hat) / spread`` (in
+    healthy standard deviations); each rule's window energy over its threshold (log scale) with the detection decision DD
     shaded. The benchmark's time zones ``t_on``, ``t_from``, ``t_hor`` are marked, and the
     title carries the indices.
     """
@@ -35,7 +35,9 @@ def plot_damadics_scenario(trace: ScenarioTrace, path: str | os.PathLike[str]) -
     for ax, name in zip(axes[1:3], RESIDUALS, strict=True):
         ax.plot(t, trace.residual(name), color=NORMAL, lw=0.6)
         ax.axhline(0.0, color="k", lw=0.5)
-        ax.set_ylabel("$X' - \\hat{X}$ (stroke)" if name == "x" else "$\\log F' - \\log \\hat{F}$")
+        ax.set_ylabel(
+            "$X' - \\hat{X}$ (stroke)" if name == "x" else "$(F' - \\hat{F})\\,/\\,\\sigma_F$"
+        )
     ax = axes[3]
     colours = {"x": NORMAL, "flow": PRED}
     for name in RESIDUALS:
