@@ -21,9 +21,9 @@ def plot_damadics_scenario(trace: ScenarioTrace, path: str | os.PathLike[str]) -
 
     Four panels on one time axis (s): the fault strength ``fs(t)``; the position residual
     ``X' - X_hat`` (fraction of stroke); the flow residual ``(F' - F_hat) / spread`` (in
-    healthy standard deviations); each rule's window energy over its threshold (log scale) with the detection decision DD
-    shaded. The benchmark's time zones ``t_on``, ``t_from``, ``t_hor`` are marked, and the
-    title carries the indices.
+    healthy standard deviations); each rule's window energy over its threshold (log scale)
+    with the detection decision DD shaded. The benchmark's time zones ``t_on``, ``t_from``,
+    ``t_hor`` are marked, and the title carries the indices.
     """
     rec, sc, ix = trace.record, trace.scenario, trace.indices
     t = rec.time_s
