@@ -118,3 +118,9 @@ def test_pressure_features_lag_by_one_sample():
     p1, p2 = np.array([1.0, 2.0, 3.0]), np.array([5.0, 6.0, 7.0])
     f = pressure_features(p1, p2)
     assert f.tolist() == [[1, 1, 5, 1, 5], [1, 2, 6, 1, 5], [1, 3, 7, 2, 6]]
+
+
+def test_actuators_outside_dgens_ranges_are_refused():
+    # DGen's 3.5 MPa inlet is A3's; A1's pressure transducers end at 1 MPa
+    with pytest.raises(ParameterError, match=r"A1 cannot run DABLib's Step I.*P1'"):
+        train_damadics_detector("A1")

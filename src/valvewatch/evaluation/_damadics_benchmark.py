@@ -415,6 +415,24 @@ def _check_actuator(owner: str, actuator: object) -> str:
     return str(actuator).upper()
 
 
+def _check_in_range(actuator: str, rec: DgenRecord) -> None:
+    """Refuse an actuator on which DGen's signals leave the transducers' ranges."""
+    top = {
+        "P1'": float(np.mean(rec.p1 >= 0.99)),
+        "P2'": float(np.mean(rec.p2 >= 0.99)),
+        "F'": float(np.mean(rec.flow >= 0.97)),
+    }
+    bad = {k: v for k, v in top.items() if v > 0.9}
+    if bad:
+        what = ", ".join(f"{k} in {100 * v:.0f} %" for k, v in bad.items())
+        raise ParameterError(
+            f"The 'actuator' {actuator} cannot run DABLib's Step I: DGen's test signals "
+            f"(P1 3.5 MPa, P2 2.6 MPa, made for A3) put the readings at the top of its "
+            f"transducers' ranges ({what} of the samples).",
+            params=("actuator",),
+        )
+
+
 def train_damadics_detector(
     actuator: str = "A3",
     *,
@@ -453,6 +471,7 @@ def train_damadics_detector(
     train = dgen_record(_TRAIN_S, actuator=act, rng=np.random.default_rng(s_train))
     cal = dgen_record(_CALIBRATION_S, actuator=act, rng=np.random.default_rng(s_cal))
     t_sim = time.perf_counter() - t0
+    _check_in_range(act, train)
     narx = NarxPredictor(
         na=2, nb=2, n_sigmoids=4, n_starts=2, analysis=False, rng=np.random.default_rng(s_narx)
     ).fit(train.cv, train.x)
