@@ -43,8 +43,9 @@ the 1 s record that DGen's zero-order hold outputs.
 
 Predictor orders for 1 s data: A3 strokes in 3 to 20 s and its positioner follows CV
 within a few samples, so two lagged outputs and two lagged inputs (``na = nb = 2``, delay
-1) with four sigmoid units are enough; on the healthy hours, ``na = nb = 1`` and ``2``
-predicted equally well (87 % fit), ``3`` with sigmoids worse (83 %).
+1) with four sigmoid units are enough: free-run fit on a healthy validation record, from CV
+alone, 87 % for orders 1/1 and 2/2 with four sigmoids, 83 % for 3/3 with four (a linear 3/3
+model reached 90 %; not explored further).
 """
 
 from __future__ import annotations
