@@ -44,8 +44,9 @@ the 1 s record that DGen's zero-order hold outputs.
 Predictor orders for 1 s data: A3 strokes in 3 to 20 s and its positioner follows CV
 within a few samples, so two lagged outputs and two lagged inputs (``na = nb = 2``, delay
 1) with four sigmoid units are enough: free-run fit on a healthy validation record, from CV
-alone, 87 % for orders 1/1 and 2/2 with four sigmoids, 83 % for 3/3 with four (a linear 3/3
-model reached 90 %; not explored further).
+alone, 87 % for orders 1/1 and 2/2 with four sigmoids, 83 % for 3/3 with four; a linear 3/3
+model reached 90 % on CV alone but left a larger residual once the pressure term was added
+(0.019 against 0.015 rms of the stroke).
 """
 
 from __future__ import annotations
@@ -91,7 +92,7 @@ logger = logging.getLogger(__name__)
 #: Fraction of healthy windows in which the combined decision may fire.
 DEFAULT_FALSE_ALARM_RATE = 1e-3
 #: Samples (s at 1 s) of the sliding energy window.
-DEFAULT_WINDOW_S = 30
+DEFAULT_WINDOW_S = 60
 #: Samples (s at 1 s) for which the decision stays high after the last firing (off-delay).
 DEFAULT_HOLD_S = 120
 #: The residuals of the bank: stem position and flow.
@@ -100,6 +101,8 @@ RESIDUALS: tuple[str, ...] = ("x", "flow")
 _SIM_DT = 0.25  # simulator output step, s
 _SAMPLE_S = 1.0  # the record's sample time, s (DGen's zero-order hold)
 _TRAIN_S = 3600
+#: The position predictor's orders and size (see the module docs).
+_NARX_ORDERS: dict[str, Any] = {"na": 2, "nb": 2, "n_sigmoids": 4}
 _CALIBRATION_S = 7200
 
 Progress = Callable[[int, int, str], None]
@@ -474,7 +477,7 @@ def train_damadics_detector(
     t_sim = time.perf_counter() - t0
     _check_in_range(act, train)
     narx = NarxPredictor(
-        na=2, nb=2, n_sigmoids=4, n_starts=2, analysis=False, rng=np.random.default_rng(s_narx)
+        **_NARX_ORDERS, n_starts=2, analysis=False, rng=np.random.default_rng(s_narx)
     ).fit(train.cv, train.x)
     lag = narx.max_lag_
     x_free = train.x - narx.predict(train.cv, y_init=train.x[:lag])
@@ -507,9 +510,9 @@ def train_damadics_detector(
         "training_s": _TRAIN_S,
         "calibration_s": _CALIBRATION_S,
         "narx": {
-            "na": 2,
-            "nb": 2,
-            "nk": 1,
+            "na": narx.orders_.na,
+            "nb": narx.orders_.nb,
+            "nk": narx.orders_.nk,
             "n_sigmoids": narx.n_sigmoids_,
             "val_nrmse": narx.training_["val_nrmse"],
         },
