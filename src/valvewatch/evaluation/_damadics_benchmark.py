@@ -27,9 +27,10 @@
    which either fires is at most ``false_alarm_rate`` (the union bound). The detection
    decision DD is that decision held for ``hold`` seconds after its last firing (an alarm
    off-delay, ISA-18.2): a residual that the fault drives above the threshold only over
-   part of each CV cycle (the flow reading saturates at the top of its range when the
-   valve is open) would otherwise give a decision that falls and rises every cycle, and
-   Appendix II times the detection to the *last* rising edge. ``hold=0`` gives the rules'
+   part of each CV cycle (a clogged stem only near the top of its travel; the flow reading
+   saturates at the top of its range when the valve is open) would otherwise give a
+   decision that falls and rises every cycle, and Appendix II times the detection to the
+   *last* rising edge. ``hold=0`` gives the rules'
    raw decision.
 4. **The scenarios.** Each of the 44 Step I scenarios (:data:`STEP1_SCENARIOS`) is
    simulated from 0 to its horizon ``t_hor`` with DGen's inputs and its own noise, DD is
