@@ -18,6 +18,7 @@ from .. import __version__
 from .._errors import ValvewatchError
 from . import (
     _alarms,
+    _benchmark,
     _demo,
     _detect,
     _history,
@@ -35,7 +36,7 @@ from ._common import UsageError, VWArgumentParser, flag_message
 __all__ = ["main"]
 
 _COMMANDS = [_simulate, _inspect, _model_info, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_alarms, _history, _simplant, _monitor]
+_COMMANDS += [_benchmark, _alarms, _history, _simplant, _monitor]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -64,6 +64,7 @@ from ._energies import (
     window_bounds,
     window_energies,
 )
+from ._flow_residual import FLOW_FEATURES, FlowRegression, GivenPrediction
 from ._predictor import (
     Predictor,
     free_run,
@@ -89,6 +90,7 @@ from ._tolerance import ToleranceThreshold, calibrate_tolerance_rule
 __all__ = [
     "DEFAULT_WINDOW",
     "FEATURES",
+    "FLOW_FEATURES",
     "RESTARTS",
     "STATISTICS",
     "TRAINING_CALIBRATIONS",
@@ -96,6 +98,8 @@ __all__ = [
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
+    "FlowRegression",
+    "GivenPrediction",
     "NonFiniteEnergyError",
     "OneClassThreshold",
     "Predictor",
