@@ -16,12 +16,12 @@ from collections.abc import Iterator, Sequence
 
 from .. import __version__
 from .._errors import ValvewatchError
-from . import _demo, _detect, _inspect, _predict, _reproduce, _simulate, _train
+from . import _demo, _detect, _fleet, _inspect, _predict, _reproduce, _simulate, _train
 from ._common import UsageError, VWArgumentParser, flag_message
 
 __all__ = ["main"]
 
-_COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo]
+_COMMANDS = [_simulate, _inspect, _train, _predict, _detect, _reproduce, _demo, _fleet]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,324 @@
+"""Run one job per valve over many valves: local worker processes, or a Dask cluster.
+
+Locally, a :class:`concurrent.futures.ProcessPoolExecutor` of ``workers`` processes
+(default: the machine's cores) takes the valves one after another, many per process;
+processes are forked from a clean server process (``forkserver``) that has the
+library imported already. With a scheduler address the same jobs go to a Dask
+distributed cluster (``pip install 'valvewatch[fleet]'``).
+
+Inside every worker the BLAS thread pools are limited to one thread
+(``threadpoolctl``): the linear algebra of one valve is small, and parallel valves
+that each spread over every core slow each other down by orders of magnitude.
+
+A job that raises is reported with its reason; it never stops the others. Only
+small results travel back; each worker holds one valve's data at a time, so memory
+is bounded by the largest valve, times the number of workers.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from typing import Any
+
+from .._errors import ParameterError, ValvewatchError
+
+__all__ = [
+    "INSTALL_HINT",
+    "FleetProgress",
+    "JobOutcome",
+    "default_workers",
+    "resolve_scheduler",
+    "run_jobs",
+]
+
+logger = logging.getLogger(__name__)
+
+INSTALL_HINT = "pip install 'valvewatch[fleet]'"
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+
+_BLAS_LIMITED = False
+_DIED = "its worker process died (out of memory, killed, or it could not start)"
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """What became of one valve's job.
+
+    ``state`` is ``"done"``, ``"skipped"`` (outputs complete and current) or
+    ``"failed"`` (``reason`` says why); ``result`` is the job's summary (for a skipped
+    job, the one its receipt kept); ``seconds`` is the job's own run time.
+    """
+
+    valve: str
+    state: str
+    reason: str | None = None
+    result: dict[str, Any] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class FleetProgress:
+    """Progress of a fleet run, given to the progress callback after every valve.
+
+    ``samples_per_s`` counts the samples of the valves run (not skipped) over the
+    wall-clock time; ``eta_s`` extrapolates the mean time per valve run so far.
+    """
+
+    done: int
+    total: int
+    failed: int
+    skipped: int
+    samples: int
+    elapsed_s: float
+    samples_per_s: float
+    eta_s: float | None
+    last: JobOutcome
+
+    def format(self) -> str:
+        eta = "?" if self.eta_s is None else f"{self.eta_s:.0f} s"
+        fail = f", {self.failed} failed" if self.failed else ""
+        skip = f", {self.skipped} current (skipped)" if self.skipped else ""
+        return (
+            f"[{self.done}/{self.total}] {self.last.valve}: {self.last.state}"
+            f"{': ' + self.last.reason if self.last.reason else ''}{fail}{skip}; "
+            f"{self.samples_per_s:,.0f} samples/s, ETA {eta}"
+        )
+
+
+def default_workers() -> int:
+    """The machine's cores (those this process may use)."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(os.cpu_count() or 1, 1)
+
+
+def resolve_scheduler(scheduler: str | None) -> str | None:
+    """The scheduler address: ``scheduler``, else ``$DASK_SCHEDULER_ADDRESS``, else None."""
+    if scheduler:
+        return scheduler
+    return os.environ.get(SCHEDULER_ENV) or None
+
+
+def limit_blas_threads() -> None:
+    """Limit the BLAS/OpenMP thread pools of this process to one thread (once)."""
+    global _BLAS_LIMITED
+    if _BLAS_LIMITED:
+        return
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+    _BLAS_LIMITED = True
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, ValvewatchError):
+        return text or type(exc).__name__
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def call_job(fn: Callable[[Any], dict[str, Any]], item: Any, valve: str) -> JobOutcome:
+    """Run ``fn(item)`` in a worker: one BLAS thread, errors turned into a failed outcome."""
+    limit_blas_threads()
+    t0 = time.perf_counter()
+    try:
+        result = fn(item)
+    except Exception as exc:  # a failing valve never stops the others
+        logger.debug("valve %s failed", valve, exc_info=True)
+        return JobOutcome(valve, "failed", _reason(exc), {}, time.perf_counter() - t0)
+    state = "skipped" if result.pop("_skipped", False) else "done"
+    return JobOutcome(valve, state, None, result, time.perf_counter() - t0)
+
+
+def _pool_context() -> Any:
+    methods = multiprocessing.get_all_start_methods()
+    if "forkserver" in methods:
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["valvewatch.fleet._jobs"])
+        return ctx
+    return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
+
+
+class _Tally:
+    def __init__(self, total: int, progress: Callable[[FleetProgress], None] | None) -> None:
+        self.total, self.progress = total, progress
+        self.t0 = time.perf_counter()
+        self.done = self.failed = self.skipped = self.samples = self.run = 0
+
+    def add(self, out: JobOutcome) -> None:
+        self.done += 1
+        self.failed += out.state == "failed"
+        self.skipped += out.state == "skipped"
+        if out.state != "skipped":
+            self.run += 1
+            self.samples += int(out.result.get("samples", 0) or 0)
+        if self.progress is None:
+            return
+        el = time.perf_counter() - self.t0
+        left = self.total - self.done
+        eta = el / self.done * left if self.done else None
+        self.progress(
+            FleetProgress(
+                self.done,
+                self.total,
+                self.failed,
+                self.skipped,
+                self.samples,
+                el,
+                self.samples / el if el > 0 else 0.0,
+                eta,
+                out,
+            )
+        )
+
+
+def run_jobs(
+    fn: Callable[[Any], dict[str, Any]],
+    items: Sequence[Any],
+    names: Sequence[str],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[FleetProgress], None] | None = None,
+    connect_timeout_s: float = 30.0,
+) -> list[JobOutcome]:
+    """Run ``fn`` on every item, in parallel; outcomes in the order of ``items``.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is sent to other processes) taking one item and
+        returning a dict of small, JSON-able results (``samples`` counts toward the
+        rate; ``_skipped=True`` marks a job that found its outputs current).
+    items : sequence
+        Picklable job descriptions.
+    names : sequence of str
+        The valve of each item, for the outcomes and the progress.
+    workers : int, optional
+        Local worker processes (default: the cores). Ignored with a scheduler.
+    scheduler : str, optional
+        Address of a Dask distributed scheduler (``tcp://host:8786``); the jobs then
+        run on its workers.
+    progress : callable, optional
+        Called with a :class:`FleetProgress` after each valve.
+    connect_timeout_s : float
+        How long to wait for the scheduler, s.
+
+    Raises
+    ------
+    ParameterError
+        ``workers`` below 1, a scheduler without Dask installed, or a scheduler that
+        cannot be reached.
+    """
+    if len(items) != len(names):
+        raise ParameterError("The 'names' must be as many as the 'items'.")
+    tally = _Tally(len(items), progress)
+    if not items:
+        return []
+    if scheduler:
+        outs = _run_dask(fn, items, names, scheduler, tally, connect_timeout_s)
+    else:
+        n = default_workers() if workers is None else int(workers)
+        if n < 1:
+            raise ParameterError(f"The 'workers' parameter must be >= 1. Got {workers!r} instead.")
+        outs = _run_local(fn, items, names, min(n, len(items)), tally)
+    return [outs[i] for i in range(len(items))]
+
+
+def _run_local(
+    fn: Callable[[Any], dict[str, Any]],
+    items: Sequence[Any],
+    names: Sequence[str],
+    workers: int,
+    tally: _Tally,
+) -> dict[int, JobOutcome]:
+    outs: dict[int, JobOutcome] = {}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
+        # at most two jobs per worker in flight: the queue never holds the whole fleet
+        pending: dict[Future[JobOutcome], int] = {}
+        it = iter(range(len(items)))
+
+        def feed() -> None:
+            for i in it:
+                try:
+                    pending[pool.submit(call_job, fn, items[i], names[i])] = i
+                except BrokenProcessPool:
+                    outs[i] = JobOutcome(names[i], "failed", _DIED)
+                    tally.add(outs[i])
+                    continue
+                if len(pending) >= 2 * workers:
+                    return
+
+        try:
+            feed()
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    i = pending.pop(fut)
+                    try:
+                        out = fut.result()
+                    except BrokenProcessPool:
+                        out = JobOutcome(names[i], "failed", _DIED)
+                    outs[i] = out
+                    tally.add(out)
+                feed()
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+    return outs
+
+
+def _run_dask(
+    fn: Callable[[Any], dict[str, Any]],
+    items: Sequence[Any],
+    names: Sequence[str],
+    address: str,
+    tally: _Tally,
+    timeout_s: float,
+) -> dict[int, JobOutcome]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise ParameterError(
+            f"--scheduler {address}: running on a Dask cluster needs Dask; {INSTALL_HINT}"
+        ) from None
+    try:
+        client = Client(address, timeout=timeout_s, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise ParameterError(
+            f"--scheduler {address}: cannot reach the Dask scheduler ({_reason(exc)})"
+        ) from None
+    outs: dict[int, JobOutcome] = {}
+    try:
+        futures = {
+            client.submit(
+                call_job,
+                fn,
+                items[i],
+                names[i],
+                pure=False,
+                key=f"valve-{i}-{names[i]}-{os.getpid()}-{time.monotonic_ns()}",
+            ): i
+            for i in range(len(items))
+        }
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                out = fut.result()
+            except Exception as exc:  # the worker died or the task was lost
+                out = JobOutcome(names[i], "failed", f"on the cluster: {_reason(exc)}")
+            outs[i] = out
+            tally.add(out)
+            fut.release()
+    finally:
+        client.close()
+    return outs

@@ -1,0 +1,386 @@
+"""``fleet train`` and ``fleet detect``: the per-valve jobs, their receipts, the summary.
+
+Resuming
+--------
+Each valve's job writes its outputs atomically and then, last, a small JSON
+*receipt* (``OUT/receipts/VALVE.json``, atomically too) that records the size and
+modification time of every input file (the data files; for ``detect`` also the
+model), a hash of the valve's manifest cells, and the size of every output. A re-run
+skips a valve whose receipt matches its inputs, options and outputs as they are now;
+any difference (a new data file, a changed cell, a retrained model, a missing or
+truncated output) runs it again. A receipt is removed before its valve runs, so a
+run that stops half-way never leaves a receipt for outputs it did not finish.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .. import __version__
+from .._atomic import atomic_path
+from .._errors import DataError
+from ._executor import FleetProgress, JobOutcome, run_jobs
+from ._manifest import Manifest, ValveRow
+
+__all__ = [
+    "SUMMARY_COLUMNS",
+    "FleetRun",
+    "fleet_detect",
+    "fleet_train",
+    "model_path",
+    "windows_path",
+]
+
+logger = logging.getLogger(__name__)
+
+RECEIPT_FORMAT = "valvewatch-fleet-receipt"
+RECEIPT_VERSION = 1
+
+#: Columns of ``summary.parquet``, in order.
+SUMMARY_COLUMNS = (
+    "valve",
+    "state",
+    "reason",
+    "samples",
+    "windows",
+    "faulty",
+    "faulty_fraction",
+    "first_fault_time_s",
+    "first_fault_time",
+    "alarm_time_s",
+    "alarm_time",
+    "score_trend_per_day",
+    "ratio_trend_per_day",
+    "max_ratio",
+    "threshold",
+    "false_alarm_rate",
+    "alarm_count",
+    "block",
+    "status",
+    "status_code",
+)
+
+
+def model_path(models: str | os.PathLike[str], valve: str) -> Path:
+    """The model file of ``valve`` in a models folder: ``MODELS/VALVE.json``."""
+    return Path(models) / f"{valve}.json"
+
+
+def windows_path(results: str | os.PathLike[str], valve: str) -> Path:
+    """The window table of ``valve``: ``RESULTS/windows/valve=VALVE/part-0.parquet``."""
+    return Path(results) / "windows" / f"valve={valve}" / "part-0.parquet"
+
+
+@dataclass(frozen=True)
+class _Job:
+    kind: str
+    row: ValveRow
+    out: str
+    models: str | None
+    options: str
+
+
+def _stat(path: str | os.PathLike[str]) -> dict[str, Any]:
+    st = os.stat(path)
+    return {"path": os.fspath(path), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def _inputs(job: _Job) -> list[str]:
+    files = list(job.row.files)
+    if job.kind == "detect":
+        assert job.models is not None
+        files.append(str(model_path(job.models, job.row.valve)))
+    return files
+
+
+def _outputs(job: _Job) -> list[Path]:
+    if job.kind == "train":
+        return [model_path(job.out, job.row.valve)]
+    return [windows_path(job.out, job.row.valve)]
+
+
+def _receipt(out: str, valve: str) -> Path:
+    return Path(out) / "receipts" / f"{valve}.json"
+
+
+def current_result(job: _Job) -> dict[str, Any] | None:
+    """The result kept by the valve's receipt when its outputs are complete and current."""
+    try:
+        doc = json.loads(_receipt(job.out, job.row.valve).read_text(encoding="utf-8"))
+        if doc.get("format") != RECEIPT_FORMAT or doc.get("version") != RECEIPT_VERSION:
+            return None
+        if doc.get("kind") != job.kind or doc.get("options") != job.options:
+            return None
+        if doc.get("inputs") != [_stat(f) for f in _inputs(job)]:
+            return None
+        for o in doc.get("outputs", []):
+            if os.stat(Path(job.out) / o["path"]).st_size != o["size"]:
+                return None
+        result = doc.get("result")
+        return result if isinstance(result, dict) else None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_receipt(job: _Job, inputs: list[dict[str, Any]], result: dict[str, Any]) -> None:
+    doc = {
+        "format": RECEIPT_FORMAT,
+        "version": RECEIPT_VERSION,
+        "package_version": __version__,
+        "kind": job.kind,
+        "valve": job.row.valve,
+        "options": job.options,
+        "inputs": inputs,
+        "outputs": [
+            {"path": str(p.relative_to(job.out)), "size": os.stat(p).st_size} for p in _outputs(job)
+        ],
+        "result": result,
+    }
+    path = _receipt(job.out, job.row.valve)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float) and value != value:  # NaN is not JSON
+        return None
+    return value
+
+
+def run_job(job: _Job) -> dict[str, Any]:
+    """One valve's job in a worker: outputs, then the receipt; returns the result."""
+    from ._work import detect_valve, train_valve
+
+    _receipt(job.out, job.row.valve).unlink(missing_ok=True)
+    inputs = [_stat(f) for f in _inputs(job)]  # as read: a file changed later runs again
+    target = _outputs(job)[0]
+    if job.kind == "train":
+        t = train_valve(job.row)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        t.model.save(target)
+        result = t.summary()
+    else:
+        from ..model import load_model
+
+        assert job.models is not None
+        shutil.rmtree(target.parent, ignore_errors=True)  # no stale windows if it fails
+        mp = model_path(job.models, job.row.valve)
+        if not mp.is_file():
+            raise DataError(f"{mp}: no model file for valve {job.row.valve} (train it first)")
+        model = load_model(mp)
+        d = detect_valve(job.row, model)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(target) as tmp:
+            d.windows.to_parquet(tmp, index=False)
+        result = d.summary
+    result = {k: _clean(v) for k, v in result.items()}
+    _write_receipt(job, inputs, result)
+    return result
+
+
+@dataclass(frozen=True)
+class FleetRun:
+    """The outcome of a fleet run: one :class:`JobOutcome` per valve, in manifest order."""
+
+    kind: str
+    outcomes: list[JobOutcome]
+    seconds: float
+
+    @property
+    def failed(self) -> list[JobOutcome]:
+        return [o for o in self.outcomes if o.state == "failed"]
+
+    @property
+    def samples(self) -> int:
+        return sum(int(o.result.get("samples") or 0) for o in self.outcomes if o.state == "done")
+
+
+def _run(
+    kind: str,
+    manifest: Manifest,
+    out: str | os.PathLike[str],
+    models: str | os.PathLike[str] | None,
+    *,
+    workers: int | None,
+    scheduler: str | None,
+    progress: Callable[[FleetProgress], None] | None,
+    force: bool,
+) -> FleetRun:
+    import time
+
+    t0 = time.perf_counter()
+    out_s = os.path.abspath(out)
+    Path(out_s).mkdir(parents=True, exist_ok=True)
+    jobs = [
+        _Job(
+            kind,
+            row,
+            out_s,
+            None if models is None else os.path.abspath(models),
+            row.options_hash(kind),
+        )
+        for row in manifest.valves
+    ]
+    outcomes: dict[int, JobOutcome] = {}
+    todo: list[int] = []
+    for i, job in enumerate(jobs):
+        kept = None if force else current_result(job)
+        if kept is not None:
+            outcomes[i] = JobOutcome(job.row.valve, "skipped", None, kept)
+        else:
+            todo.append(i)
+    total = len(jobs)
+    done_before = len(outcomes)
+    if progress is not None and done_before:
+        logger.info("%d of %d valves are current and skipped", done_before, total)
+
+    def relay(p: FleetProgress) -> None:
+        if progress is not None:
+            progress(
+                FleetProgress(
+                    p.done + done_before,
+                    total,
+                    p.failed,
+                    p.skipped + done_before,
+                    p.samples,
+                    p.elapsed_s,
+                    p.samples_per_s,
+                    p.eta_s,
+                    p.last,
+                )
+            )
+
+    ran = run_jobs(
+        run_job,
+        [jobs[i] for i in todo],
+        [jobs[i].row.valve for i in todo],
+        workers=workers,
+        scheduler=scheduler,
+        progress=relay,
+    )
+    for i, o in zip(todo, ran, strict=True):
+        outcomes[i] = o
+    return FleetRun(kind, [outcomes[i] for i in range(total)], time.perf_counter() - t0)
+
+
+def fleet_train(
+    manifest: Manifest,
+    out: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[FleetProgress], None] | None = None,
+    force: bool = False,
+) -> FleetRun:
+    """Train one model per valve of ``manifest`` into ``out/VALVE.json``.
+
+    Parameters
+    ----------
+    manifest : Manifest
+        From :func:`read_manifest`.
+    out : path-like
+        Models folder (made if missing); receipts go to ``out/receipts``.
+    workers : int, optional
+        Local worker processes (default: the cores).
+    scheduler : str, optional
+        Dask scheduler address; the valves then run on its cluster.
+    progress : callable, optional
+        Called with a :class:`FleetProgress` after each valve.
+    force : bool
+        Run every valve even when its outputs are current.
+    """
+    return _run(
+        "train",
+        manifest,
+        out,
+        None,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        force=force,
+    )
+
+
+def fleet_detect(
+    manifest: Manifest,
+    models: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[FleetProgress], None] | None = None,
+    force: bool = False,
+) -> FleetRun:
+    """Score every valve of ``manifest`` with its model; write windows and the summary.
+
+    Writes ``out/windows/valve=VALVE/part-0.parquet`` per valve (columns
+    :data:`~valvewatch.fleet.WINDOW_COLUMNS`) and ``out/summary.parquet`` (one row per
+    valve of the manifest, :data:`SUMMARY_COLUMNS`), both atomically. Arguments as
+    :func:`fleet_train`; ``models`` is the folder ``fleet train`` wrote.
+    """
+    run = _run(
+        "detect",
+        manifest,
+        out,
+        models,
+        workers=workers,
+        scheduler=scheduler,
+        progress=progress,
+        force=force,
+    )
+    frame = summary_frame(run)
+    with atomic_path(Path(out) / "summary.parquet") as tmp:
+        frame.to_parquet(tmp, index=False)
+    return run
+
+
+def _stamp(t: Any, dated: bool) -> Any:
+    if t is None or not dated:
+        return pd.NaT
+    return pd.Timestamp(round(float(t) * 1e6), unit="us", tz="UTC")
+
+
+def summary_frame(run: FleetRun) -> pd.DataFrame:
+    """One row per valve (:data:`SUMMARY_COLUMNS`) from a detect run."""
+    rows = []
+    for o in run.outcomes:
+        r = dict(o.result)
+        dated = bool(r.get("dated"))
+        row = {c: r.get(c) for c in SUMMARY_COLUMNS}
+        row.update(
+            valve=o.valve,
+            state="done" if o.state == "skipped" else o.state,
+            reason=o.reason,
+            first_fault_time=_stamp(r.get("first_fault_time_s"), dated),
+            alarm_time=_stamp(r.get("alarm_time_s"), dated),
+        )
+        rows.append(row)
+    frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    for c in ("first_fault_time", "alarm_time"):
+        frame[c] = pd.to_datetime(frame[c], utc=True).astype("datetime64[us, UTC]")
+    for c in ("samples", "windows", "faulty", "alarm_count", "block", "status_code"):
+        frame[c] = frame[c].astype("Int64")
+    for c in (
+        "faulty_fraction",
+        "first_fault_time_s",
+        "alarm_time_s",
+        "score_trend_per_day",
+        "ratio_trend_per_day",
+        "max_ratio",
+        "threshold",
+        "false_alarm_rate",
+    ):
+        frame[c] = frame[c].astype("float64")
+    for c in ("reason", "status"):
+        frame[c] = frame[c].astype("string")
+    return frame

@@ -1,0 +1,411 @@
+"""The fleet manifest: one CSV row per valve, checked whole before any work starts.
+
+Columns: ``valve`` (a name, also used for file names), ``path`` (a data file or a
+glob of files in time order, relative to the manifest) and, optionally, any
+data-layout or training option of ``valvewatch train`` under its flag name
+without the dashes (``input-col``, ``input-range``, ``false-alarm-rate`` ...),
+plus ``train-start`` / ``train-end`` (seconds after the record's first sample:
+the span ``fleet train`` learns from; ``fleet detect`` scores the whole record).
+An empty cell means the default.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import hashlib
+import json
+import math
+import os
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .._errors import DataError, ParameterError
+from ..data import LAYOUTS, UNIT_RANGES, ReadOptions
+
+__all__ = [
+    "MANIFEST_COLUMNS",
+    "READ_COLUMNS",
+    "TRAIN_COLUMNS",
+    "Manifest",
+    "ManifestError",
+    "ManifestProblem",
+    "TrainOptions",
+    "ValveRow",
+    "read_manifest",
+]
+
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+class ManifestError(DataError):
+    """A manifest with problems; :attr:`problems` lists every one of them.
+
+    ``str(error)`` is the one-line summary; each problem is a :class:`ManifestProblem`.
+    """
+
+    def __init__(self, summary: str, problems: list[ManifestProblem]) -> None:
+        super().__init__(summary)
+        self.problems = problems
+
+
+@dataclass(frozen=True)
+class ManifestProblem:
+    """One problem: the manifest's line (1 = header), the column, the cell and what is wrong."""
+
+    line: int
+    column: str
+    value: str
+    message: str
+
+    def format(self, manifest: str) -> str:
+        return f"{manifest}:{self.line}: column '{self.column}' = {self.value!r}: {self.message}"
+
+
+# --- cell converters: text -> value, ValueError with what was expected --------------------
+
+
+def _number(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError("expected a number") from None
+    if not math.isfinite(v):
+        raise ValueError("expected a finite number")
+    return v
+
+
+def _positive(text: str) -> float:
+    v = _number(text)
+    if v <= 0:
+        raise ValueError("expected a positive number")
+    return v
+
+
+def _nonneg(text: str) -> float:
+    v = _number(text)
+    if v < 0:
+        raise ValueError("expected a number >= 0")
+    return v
+
+
+def _int(text: str, low: int) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise ValueError(f"expected a whole number >= {low}") from None
+    if v < low:
+        raise ValueError(f"expected a whole number >= {low}")
+    return v
+
+
+def _open_fraction(text: str) -> float:
+    v = _number(text)
+    if not 0 < v < 1:
+        raise ValueError("expected a fraction in (0, 1)")
+    return v
+
+
+def _range(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise ValueError("expected LO,HI (two numbers)")
+    lo, hi = (_number(p.strip()) for p in parts)
+    if lo == hi:
+        raise ValueError("LO and HI must differ")
+    return lo, hi
+
+
+def _choice(*allowed: str) -> Callable[[str], str]:
+    def conv(text: str) -> str:
+        if text not in allowed:
+            raise ValueError("expected one of " + ", ".join(allowed))
+        return text
+
+    return conv
+
+
+def _text(text: str) -> str:
+    return text
+
+
+def _texts(text: str) -> tuple[str, ...]:
+    return tuple(t.strip() for t in text.split(",") if t.strip())
+
+
+def _sigmoids(text: str) -> int | str:
+    return "auto" if text == "auto" else _int(text, 0)
+
+
+def _grid(text: str) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(p) for p in text.split(","))
+    except ValueError:
+        raise ValueError("expected N,N,... (whole numbers >= 0)") from None
+    if not vals or min(vals) < 0:
+        raise ValueError("expected N,N,... (whole numbers >= 0)")
+    return vals
+
+
+_UNITS = tuple(UNIT_RANGES)
+
+#: Data-layout columns: manifest column -> (ReadOptions field, converter).
+READ_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
+    "input-col": ("input_col", _text),
+    "output-col": ("output_col", _text),
+    "time-col": ("time_col", _text),
+    "dt": ("dt", _positive),
+    "input-range": ("input_range", _range),
+    "output-range": ("output_range", _range),
+    "input-unit": ("input_unit", _choice(*_UNITS)),
+    "output-unit": ("output_unit", _choice(*_UNITS)),
+    "layout": ("layout", _choice(*LAYOUTS)),
+    "tag-col": ("tag_col", _text),
+    "value-col": ("value_col", _text),
+    "quality-col": ("quality_col", _text),
+    "delimiter": ("delimiter", _text),
+    "decimal": ("decimal", _choice(".", ",")),
+    "mat-var": ("mat_var", _text),
+    "mat-channels": ("mat_channels", _text),
+    "max-gap": ("max_gap", _positive),
+    "resample": ("resample", _text),
+    "duplicates": ("duplicates", _text),
+    "missing-values": ("missing_values", _texts),
+    "time-format": ("time_format", _text),
+    "start": ("start", _nonneg),
+    "end": ("end", _positive),
+}
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    """The training options of one valve: those of ``valvewatch train``, same defaults.
+
+    ``train_start`` / ``train_end`` (s after the record's first sample) bound the span
+    that training uses (validation is its last ``val_fraction``); ``None`` leaves a side
+    open.
+    """
+
+    sigmoids: int | str = "auto"
+    sigmoid_grid: tuple[int, ...] = (0, 2, 4, 6, 8, 10, 12)
+    na: int = 1
+    nb: int = 1
+    nk: int = 1
+    n_du: int = 0
+    starts: int = 3
+    average: int = 1
+    seed: int = 0
+    val_fraction: float = 0.25
+    false_alarm_rate: float = 0.01
+    calibration: str = "tolerance"
+    references: int = 4
+    train_start: float | None = None
+    train_end: float | None = None
+
+
+#: Training columns: manifest column -> (TrainOptions field, converter).
+TRAIN_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
+    "sigmoids": ("sigmoids", _sigmoids),
+    "sigmoid-grid": ("sigmoid_grid", _grid),
+    "na": ("na", lambda t: _int(t, 1)),
+    "nb": ("nb", lambda t: _int(t, 1)),
+    "nk": ("nk", lambda t: _int(t, 0)),
+    "n-du": ("n_du", lambda t: _int(t, 0)),
+    "starts": ("starts", lambda t: _int(t, 1)),
+    "average": ("average", lambda t: _int(t, 1)),
+    "seed": ("seed", lambda t: _int(t, 0)),
+    "val-fraction": ("val_fraction", _open_fraction),
+    "false-alarm-rate": ("false_alarm_rate", _open_fraction),
+    "calibration": ("calibration", _choice("tolerance", "conformal")),
+    "references": ("references", lambda t: _int(t, 0)),
+    "train-start": ("train_start", _nonneg),
+    "train-end": ("train_end", _positive),
+}
+
+#: Every column a manifest may have.
+MANIFEST_COLUMNS: tuple[str, ...] = ("valve", "path", *READ_COLUMNS, *TRAIN_COLUMNS)
+
+
+@dataclass(frozen=True)
+class ValveRow:
+    """One valve of a manifest, checked.
+
+    Parameters
+    ----------
+    valve : str
+        The valve's name (letters, digits, ``.``, ``_``, ``-``; it names its files).
+    files : tuple of str
+        Its data files, absolute, in time order (a glob's matches sorted by name).
+    read : ReadOptions
+        How to read them.
+    train : TrainOptions
+        How to train its model.
+    line : int
+        Its line in the manifest (1 = header).
+    cells : dict of str to str
+        The non-empty cells as written, for the option hash.
+    """
+
+    valve: str
+    files: tuple[str, ...]
+    read: ReadOptions
+    train: TrainOptions
+    line: int = 0
+    cells: Mapping[str, str] = field(default_factory=dict)
+
+    def options_hash(self, *keys: str) -> str:
+        """SHA-256 (hex, 16 digits) of the row's cells and ``keys``: changes when an option does."""
+        doc = json.dumps([sorted(self.cells.items()), list(self.files), list(keys)])
+        return hashlib.sha256(doc.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """A checked manifest: its path and its valves in file order."""
+
+    path: str
+    valves: tuple[ValveRow, ...]
+
+    def __len__(self) -> int:
+        return len(self.valves)
+
+
+def _files(base: Path, pattern: str) -> list[str]:
+    full = pattern if os.path.isabs(pattern) else str(base / pattern)
+    if glob.has_magic(full):
+        return sorted(p for p in glob.glob(full) if os.path.isfile(p))
+    return [full] if os.path.isfile(full) else []
+
+
+def read_manifest(path: str | os.PathLike[str]) -> Manifest:
+    """Read and check a fleet manifest; every problem of every row is reported at once.
+
+    Parameters
+    ----------
+    path : path-like
+        The manifest CSV (UTF-8, with a header).
+
+    Returns
+    -------
+    Manifest
+
+    Raises
+    ------
+    DataError
+        The manifest cannot be read, or has no ``valve`` / ``path`` column or no row.
+    ManifestError
+        Any cell is wrong: an unknown column, a duplicate or malformed valve name, a
+        path that matches no file, a value an option does not accept. ``problems`` has
+        them all, each with its line, column and value.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such manifest file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: cannot be read as a UTF-8 CSV manifest ({exc})") from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or not any(c.strip() for c in rows[0]):
+        raise DataError(f"{path}: the manifest is empty; it needs a header with valve,path")
+    header = [c.strip() for c in rows[0]]
+    problems: list[ManifestProblem] = []
+    for col in ("valve", "path"):
+        if col not in header:
+            raise DataError(f"{path}: the manifest has no '{col}' column (header: {header})")
+    for i, col in enumerate(header):
+        if col not in MANIFEST_COLUMNS:
+            problems.append(
+                ManifestProblem(
+                    1, col, col, "unknown column; known: " + ", ".join(MANIFEST_COLUMNS)
+                )
+            )
+        elif header.index(col) != i:
+            problems.append(ManifestProblem(1, col, col, "column given twice"))
+    base = p.parent
+    seen: dict[str, int] = {}
+    valves: list[ValveRow] = []
+    for line, raw in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in raw):
+            continue  # blank line
+        if len(raw) > len(header):
+            problems.append(
+                ManifestProblem(line, "", ",".join(raw[len(header) :]), "more cells than columns")
+            )
+        cells = {h: (raw[i].strip() if i < len(raw) else "") for i, h in enumerate(header)}
+        row = _check_row(line, cells, base, seen, problems)
+        if row is not None:
+            valves.append(row)
+    if not valves and not problems:
+        raise DataError(f"{path}: the manifest has no valve rows")
+    if problems:
+        lines = {q.line for q in problems}
+        raise ManifestError(
+            f"{path}: {len(problems)} problem{'s' if len(problems) != 1 else ''} in "
+            f"{len(lines)} line{'s' if len(lines) != 1 else ''} of the manifest; nothing was run",
+            problems,
+        )
+    return Manifest(str(p), tuple(valves))
+
+
+def _check_row(
+    line: int,
+    cells: dict[str, str],
+    base: Path,
+    seen: dict[str, int],
+    problems: list[ManifestProblem],
+) -> ValveRow | None:
+    n_before = len(problems)
+
+    def bad(col: str, msg: str) -> None:
+        problems.append(ManifestProblem(line, col, cells.get(col, ""), msg))
+
+    name = cells["valve"]
+    if not name:
+        bad("valve", "empty valve name")
+    elif not _NAME.match(name):
+        bad("valve", "a valve name has only letters, digits, '.', '_' and '-' (it names files)")
+    elif name in seen:
+        bad("valve", f"duplicate valve name (also on line {seen[name]})")
+    else:
+        seen[name] = line
+    files: list[str] = []
+    if not cells["path"]:
+        bad("path", "empty path")
+    else:
+        files = _files(base, cells["path"])
+        if not files:
+            what = "no file matches the glob" if glob.has_magic(cells["path"]) else "no such file"
+            bad("path", f"{what} (relative to the manifest's folder)")
+    read: dict[str, Any] = {}
+    train: dict[str, Any] = {}
+    for col, text in cells.items():
+        if not text or col in ("valve", "path"):
+            continue
+        table = READ_COLUMNS if col in READ_COLUMNS else TRAIN_COLUMNS
+        if col not in table:
+            continue  # an unknown column, reported with the header
+        dest, conv = table[col]
+        try:
+            (read if table is READ_COLUMNS else train)[dest] = conv(text)
+        except ValueError as exc:
+            bad(col, str(exc))
+    opts: ReadOptions | None = None
+    try:
+        opts = ReadOptions(**read)
+    except ParameterError as exc:
+        cols = [c for c, (d, _) in READ_COLUMNS.items() if d in exc.params] or ["start"]
+        for c in cols[:1]:
+            bad(c, str(exc))
+    tr = TrainOptions(**train)
+    if tr.train_start is not None and tr.train_end is not None and tr.train_end <= tr.train_start:
+        bad("train-end", f"must be after train-start ({tr.train_start:g})")
+    if tr.average > tr.starts:
+        bad("average", f"must not exceed starts ({tr.starts})")
+    if len(problems) > n_before or opts is None:
+        return None
+    kept = {k: v for k, v in cells.items() if v and k not in ("valve", "path")}
+    return ValveRow(name, tuple(os.path.abspath(f) for f in files), opts, tr, line, kept)

@@ -1,0 +1,89 @@
+"""The plant picture: valves x time heat map of each window's score over its threshold."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._atomic import atomic_path
+from .._errors import DataError
+
+__all__ = ["plant_order", "plot_plant"]
+
+
+def plant_order(summary: pd.DataFrame) -> pd.DataFrame:
+    """Valves sorted by how early (alarm time, none last) and then how much they degrade."""
+    s = summary[summary["state"] == "done"].copy()
+    s["_alarm"] = s["alarm_time_s"].fillna(np.inf)
+    s["_max"] = -s["max_ratio"].fillna(0.0)
+    return s.sort_values(["_alarm", "_max", "valve"]).drop(columns=["_alarm", "_max"])
+
+
+def plot_plant(
+    results: str | os.PathLike[str], out: str | os.PathLike[str], *, bins: int = 200
+) -> list[str]:
+    """Draw the heat map of ``fleet detect`` results into a PNG; return the valves in order.
+
+    Each row is a valve, each column a time bin (``bins`` over the plant's span); the
+    colour is the largest score / threshold of the valve's windows in the bin (log
+    scale, 1 = the threshold). Valves are in :func:`plant_order`; the title names the
+    worst (earliest alarm, then largest excess).
+    """
+    root = Path(results)
+    sp = root / "summary.parquet"
+    if not sp.is_file():
+        raise DataError(f"{results}: no summary.parquet; run 'valvewatch fleet detect' first")
+    order = plant_order(pd.read_parquet(sp))
+    if order.empty:
+        raise DataError(f"{results}: no valve was scored")
+    names = order["valve"].tolist()
+    frames = {
+        v: pd.read_parquet(
+            root / "windows" / f"valve={v}" / "part-0.parquet", columns=["start_time_s", "ratio"]
+        )
+        for v in names
+    }
+    t_lo = min(f["start_time_s"].min() for f in frames.values() if len(f))
+    t_hi = max(f["start_time_s"].max() for f in frames.values() if len(f))
+    edges = np.linspace(t_lo, t_hi + 1e-9, bins + 1)
+    grid = np.full((len(names), bins), np.nan)
+    for i, v in enumerate(names):
+        f = frames[v]
+        if not len(f):
+            continue
+        k = np.clip(np.searchsorted(edges, f["start_time_s"].to_numpy(), "right") - 1, 0, bins - 1)
+        r = np.maximum(f["ratio"].to_numpy(), 1e-3)
+        row = np.full(bins, -np.inf)
+        np.maximum.at(row, k, r)
+        grid[i] = np.where(np.isfinite(row), row, np.nan)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    days = (edges - t_lo) / 86400.0
+    fig, ax = plt.subplots(figsize=(10, max(2.5, 0.22 * len(names) + 1.5)))
+    mesh = ax.pcolormesh(
+        days,
+        np.arange(len(names) + 1),
+        grid,
+        cmap="RdYlGn_r",
+        norm=LogNorm(vmin=0.1, vmax=10.0),
+        shading="flat",
+    )
+    ax.set_yticks(np.arange(len(names)) + 0.5, names, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("time since the first window, days")
+    worst = order.iloc[0]
+    status = str(worst["status"])
+    ax.set_title(f"score / threshold per window (max per bin); worst: {worst['valve']} ({status})")
+    fig.colorbar(mesh, ax=ax, label="score / threshold (1 = threshold)")
+    fig.tight_layout()
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return names

@@ -1,0 +1,269 @@
+"""The work on one valve: train its model, or score its record with it.
+
+:func:`train_valve` repeats, for one manifest row, what ``valvewatch train`` does:
+read, hold out the last ``val_fraction`` for validation, fit the predictor,
+calibrate the detector on the held-out part. :func:`detect_valve` is
+``valvewatch detect`` with the rule stored in the model, giving a table of windows.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .._errors import DataError
+from ..data import Dataset
+from ..detection import calibrate_for_training, detect, rule_from_config, sample_time_warning
+from ..model import NarxPredictor
+from ._manifest import ValveRow
+from ._record import read_valve_record
+from ._status import valve_summary
+
+__all__ = ["WINDOW_COLUMNS", "ValveDetection", "ValveTraining", "detect_valve", "train_valve"]
+
+logger = logging.getLogger(__name__)
+
+#: Columns of a valve's window table, in order (the Parquet schema of ``fleet detect``).
+WINDOW_COLUMNS = (
+    "window",
+    "start",
+    "end",
+    "start_time_s",
+    "end_time_s",
+    "start_time",
+    "end_time",
+    "energy_input",
+    "energy_output",
+    "energy_residual",
+    "score",
+    "threshold",
+    "ratio",
+    "residual_rms_pct",
+    "faulty",
+)
+
+
+@dataclass
+class ValveTraining:
+    """A trained valve: its model (calibrated rule in ``detector_``) and the numbers."""
+
+    model: NarxPredictor
+    samples: int
+    train_samples: int
+    validation_samples: int
+    validation_fit_pct: float
+    threshold: float
+    stable: bool
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "samples": self.samples,
+            "train_samples": self.train_samples,
+            "validation_samples": self.validation_samples,
+            "validation_fit_pct": self.validation_fit_pct,
+            "threshold": self.threshold,
+            "n_sigmoids": int(self.model.n_sigmoids_),
+            "stable": self.stable,
+        }
+
+
+def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    y = ds.require_output()
+    keep = [(a, b) for a, b in ds.segments if b - a >= min_len]
+    if not keep:
+        raise DataError(
+            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
+            "model needs"
+        )
+    return [ds.u[a:b] for a, b in keep], [y[a:b] for a, b in keep]
+
+
+def _split(ds: Dataset, fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
+    cut = ds.n_samples - round(fraction * ds.n_samples)
+    tr, va = ds.segments_in(0, cut, min_len), ds.segments_in(cut, ds.n_samples, min_len)
+    if not tr or not va:
+        raise DataError(
+            f"{ds.source or 'record'}: {ds.n_samples} samples are too few to hold out "
+            f"{100 * fraction:g} % for validation"
+        )
+    return ds.take(0, cut, tr), ds.take(cut, ds.n_samples, va)
+
+
+def train_valve(row: ValveRow) -> ValveTraining:
+    """Train and calibrate the model of one valve, as ``valvewatch train`` would.
+
+    Parameters
+    ----------
+    row : ValveRow
+        The valve: its files, read options and training options (the span
+        ``train_start``..``train_end`` of its record; the last ``val_fraction`` of that
+        span is held out for validation and the detector's calibration).
+
+    Returns
+    -------
+    ValveTraining
+
+    Raises
+    ------
+    DataError
+        The files cannot be read, hold too few samples, or the held-out part is too
+        short to calibrate the detector at the asked false-alarm rate.
+    """
+    t = row.train
+    rec = read_valve_record(row)
+    ds = rec.data
+    if t.train_start is not None or t.train_end is not None:
+        ds = ds.between(t.train_start, t.train_end)
+    min_len = max(t.na, t.nk + t.nb - 1, t.nk + t.n_du if t.n_du else 0, 1) + 2
+    train, val = _split(ds, t.val_fraction, min_len)
+    model = NarxPredictor(
+        na=t.na,
+        nb=t.nb,
+        n_sigmoids=t.sigmoids,  # type: ignore[arg-type]  # 'auto' or a count, checked
+        nk=t.nk,
+        n_du=t.n_du,
+        sigmoid_grid=t.sigmoid_grid,
+        n_starts=t.starts,
+        n_average=t.average,
+        rng=t.seed,
+    )
+    us, ys = _pieces(train, min_len)
+    uv, yv = _pieces(val, min_len)
+    model.fit(us, ys, uv, yv)
+    fr = model.fit_result_
+    assert fr is not None
+    if not math.isfinite(fr.validation_fit_pct):
+        raise DataError(f"valve {row.valve}: training did not converge (validation fit is NaN)")
+    model.fit_result_ = fr.with_notes(
+        data=row.files[0] if len(row.files) == 1 else f"{len(row.files)} files",
+        validation_data=None,
+        input_column=train.input_name,
+        output_column=train.output_name,
+        input_map=_map(train.input_map),
+        output_map=_map(train.output_map),
+        dt=float(train.dt),
+        false_alarm_rate=float(t.false_alarm_rate),
+        valve=row.valve,
+    )
+    yt = train.require_output()
+    keep = [(a, b) for a, b in train.segments if b - a > 2]
+    cal = calibrate_for_training(
+        model,
+        val.u,
+        val.require_output(),
+        dt=float(val.dt),
+        segments=val.segments,
+        false_alarm_rate=float(t.false_alarm_rate),
+        method=t.calibration,
+        train=([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep]),
+        references=int(t.references),
+        rng=int(t.seed),
+    )
+    if cal.rule is None:
+        raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
+    model.detector_ = cal.config
+    return ValveTraining(
+        model=model,
+        samples=ds.n_samples,
+        train_samples=train.n_samples,
+        validation_samples=val.n_samples,
+        validation_fit_pct=float(fr.validation_fit_pct),
+        threshold=float(cal.rule.threshold_),
+        stable=bool(fr.stable),
+    )
+
+
+def _map(m: Any) -> dict[str, Any]:
+    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
+
+
+@dataclass
+class ValveDetection:
+    """A scored valve: one row per window (:data:`WINDOW_COLUMNS`) and its summary."""
+
+    windows: pd.DataFrame
+    summary: dict[str, Any]
+
+
+def _stamps(t: np.ndarray, dated: bool) -> pd.Series:
+    if not dated:
+        return pd.Series(pd.NaT, index=range(t.size), dtype="datetime64[us, UTC]")
+    return pd.Series(pd.to_datetime(np.round(t * 1e6).astype(np.int64), unit="us", utc=True))
+
+
+def detect_valve(row: ValveRow, model: NarxPredictor) -> ValveDetection:
+    """Score the whole record of one valve with its model and the rule stored in it.
+
+    Parameters
+    ----------
+    row : ValveRow
+        The valve (its files and read options; ``start``/``end`` apply).
+    model : NarxPredictor
+        Its trained model, with a calibrated rule (``detector_``).
+
+    Returns
+    -------
+    ValveDetection
+        Windows with their sample range, time (s, and UTC date-time when the files
+        have date-times), energies, score, threshold, ``ratio`` = score / threshold,
+        ``residual_rms_pct`` (rms of the residual over the window, % of stroke) and
+        verdict; the summary of :func:`valve_summary` plus ``samples`` and ``dt``.
+
+    Raises
+    ------
+    DataError
+        The model has no calibrated rule, or a file cannot be read.
+    """
+    stored = getattr(model, "detector_", None)
+    if not isinstance(stored, dict):
+        raise DataError(f"valve {row.valve}: the model has no calibrated rule; train it again")
+    rule, window, restart = rule_from_config(stored)
+    rec = read_valve_record(row)
+    ds = rec.data
+    warning = sample_time_warning(stored, ds.dt)
+    y = ds.require_output()
+    res = detect(model, ds.u, y, rule, window=window, segments=ds.segments, restart=restart)
+    e = res.energies
+    start, end = e.start.astype(np.int64), e.end.astype(np.int64)
+    r2 = np.where(np.isfinite(res.residual), res.residual, 0.0) ** 2
+    cum = np.concatenate([[0.0], np.cumsum(r2)])
+    rms_pct = 100 * np.sqrt((cum[end] - cum[start]) / np.maximum(end - start, 1))
+    t0 = rec.time_s[start] if start.size else np.zeros(0)
+    t1 = rec.time_s[end - 1] + ds.dt if start.size else np.zeros(0)
+    thr = float(res.threshold)
+    frame = pd.DataFrame(
+        {
+            "window": np.arange(start.size, dtype=np.int64),
+            "start": start,
+            "end": end,
+            "start_time_s": t0,
+            "end_time_s": t1,
+            "start_time": _stamps(t0, rec.dated),
+            "end_time": _stamps(t1, rec.dated),
+            "energy_input": e.input,
+            "energy_output": e.output,
+            "energy_residual": e.residual,
+            "score": res.score,
+            "threshold": np.full(start.size, thr),
+            "ratio": res.score / thr if thr > 0 else np.full(start.size, np.nan),
+            "residual_rms_pct": rms_pct,
+            "faulty": res.faulty.astype(bool),
+        },
+        columns=list(WINDOW_COLUMNS),
+    )
+    far = float(stored.get("false_alarm_rate") or row.train.false_alarm_rate)
+    summary = valve_summary(res.faulty, res.score, thr, t0, far)
+    summary.update(
+        samples=int(ds.n_samples),
+        dt=float(ds.dt),
+        dated=rec.dated,
+        record_start_s=float(rec.time_s[0]),
+        record_end_s=float(rec.time_s[-1] + ds.dt),
+        warning=warning,
+    )
+    return ValveDetection(frame, summary)
