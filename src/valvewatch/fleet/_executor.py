@@ -310,7 +310,7 @@ def _run_dask(
             ): i
             for i in range(len(items))
         }
-        for fut in as_completed(futures):
+        for fut in as_completed(list(futures), loop=client.loop):
             i = futures[fut]
             try:
                 out = fut.result()

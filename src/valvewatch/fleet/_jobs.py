@@ -87,19 +87,27 @@ class _Job:
     out: str
     models: str | None
     options: str
+    manifest: str
 
 
-def _stat(path: str | os.PathLike[str]) -> dict[str, Any]:
+def _stat(path: str, base: str) -> dict[str, Any]:
+    """Size and modification time of an input, named relative to ``base``.
+
+    Relative names keep a receipt valid when the whole tree (manifest, data, outputs)
+    is moved or copied with its times.
+    """
     st = os.stat(path)
-    return {"path": os.fspath(path), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    return {"path": os.path.relpath(path, base), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
 
 
-def _inputs(job: _Job) -> list[str]:
-    files = list(job.row.files)
+def _inputs(job: _Job) -> list[dict[str, Any]]:
+    base = os.path.dirname(job.manifest)
+    out = [_stat(f, base) for f in job.row.files]
     if job.kind == "detect":
         assert job.models is not None
-        files.append(str(model_path(job.models, job.row.valve)))
-    return files
+        out.append(_stat(str(model_path(job.models, job.row.valve)), job.models))
+        out[-1]["path"] = "model:" + out[-1]["path"]
+    return out
 
 
 def _outputs(job: _Job) -> list[Path]:
@@ -120,7 +128,7 @@ def current_result(job: _Job) -> dict[str, Any] | None:
             return None
         if doc.get("kind") != job.kind or doc.get("options") != job.options:
             return None
-        if doc.get("inputs") != [_stat(f) for f in _inputs(job)]:
+        if doc.get("inputs") != _inputs(job):
             return None
         for o in doc.get("outputs", []):
             if os.stat(Path(job.out) / o["path"]).st_size != o["size"]:
@@ -162,7 +170,7 @@ def run_job(job: _Job) -> dict[str, Any]:
     from ._work import detect_valve, train_valve
 
     _receipt(job.out, job.row.valve).unlink(missing_ok=True)
-    inputs = [_stat(f) for f in _inputs(job)]  # as read: a file changed later runs again
+    inputs = _inputs(job)  # before reading: a file changed meanwhile runs again next time
     target = _outputs(job)[0]
     if job.kind == "train":
         t = train_valve(job.row)
@@ -228,6 +236,7 @@ def _run(
             out_s,
             None if models is None else os.path.abspath(models),
             row.options_hash(kind),
+            os.path.abspath(manifest.path),
         )
         for row in manifest.valves
     ]

@@ -246,7 +246,8 @@ class ValveRow:
     line : int
         Its line in the manifest (1 = header).
     cells : dict of str to str
-        The non-empty cells as written, for the option hash.
+        The non-empty cells but the name, as written (the path as a pattern), for the
+        option hash.
     """
 
     valve: str
@@ -258,7 +259,7 @@ class ValveRow:
 
     def options_hash(self, *keys: str) -> str:
         """SHA-256 (hex, 16 digits) of the row's cells and ``keys``: changes when an option does."""
-        doc = json.dumps([sorted(self.cells.items()), list(self.files), list(keys)])
+        doc = json.dumps([sorted(self.cells.items()), list(keys)])
         return hashlib.sha256(doc.encode()).hexdigest()[:16]
 
 
@@ -407,5 +408,5 @@ def _check_row(
         bad("average", f"must not exceed starts ({tr.starts})")
     if len(problems) > n_before or opts is None:
         return None
-    kept = {k: v for k, v in cells.items() if v and k not in ("valve", "path")}
+    kept = {k: v for k, v in cells.items() if v and k != "valve"}
     return ValveRow(name, tuple(os.path.abspath(f) for f in files), opts, tr, line, kept)
