@@ -224,7 +224,12 @@ def test_persistence_rule_known_answers() -> None:
     faulty[[3, 40, 77]] = True  # scattered false alarms: Good
     s = valve_summary(faulty, faulty * 2.0, 1.0, t, 0.01)
     assert s["status"] == "Good" and s["first_fault_time_s"] == 3 * 160.0
-    faulty[60:66] = True  # a persistent run: flagged at its first window
+    faulty[60:66] = True  # 6 in a row: rare at 1 %, but under half a block
+    s = valve_summary(faulty, faulty * 2.0, 1.0, t, 0.01)
+    assert s["status"] == "Good" and s["alarm_count"] == 10
+    s = valve_summary(faulty, faulty * 2.0, 1.0, t, 0.01, min_fraction=0.0)
+    assert s["status"] == "Maintenance required" and s["alarm_time_s"] == 60 * 160.0
+    faulty[66:70] = True  # 10 in a row: flagged at the run's first window
     s = valve_summary(faulty, faulty * 2.0, 1.0, t, 0.01)
     assert s["status"] == "Maintenance required" and s["alarm_time_s"] == 60 * 160.0
     assert s["score_trend_per_day"] is not None

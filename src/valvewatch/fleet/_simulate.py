@@ -2,15 +2,17 @@
 
 Each valve draws its parameters uniformly from :data:`PARAMETER_RANGES` (stroke time
 ``Ts``, time constant ``Tc``, friction ``F``, measurement noise), is driven by the
-paper's band-limited uniform input (levels held 5..30 s ... in samples), and is
-written one Parquet file per valve per day (``data/VALVE/day-NNN.parquet``, columns
-``time`` (UTC date-time), ``pressure_kpa``, ``position``). A fraction of the valves
+paper's band-limited uniform input (levels held 5 to 30 s), and is written one
+Parquet file per valve per day (``data/VALVE/day-NNN.parquet``, columns ``time``
+(UTC date-time, written without a zone), ``pressure_kpa``, ``position``; the
+position is clipped to 0..1 as a transmitter saturates). A fraction of the valves
 (``fault_fraction``) develops, from a known onset, an incipient fault that grows
 linearly to full size over ``ramp``: a friction rise or an input-pressure offset
-(sizes in :data:`FAULT_RANGES`). Every valve is healthy during the first
-``healthy_s`` seconds (the commissioning span that ``fleet train`` learns from:
-``train-end`` in the manifest). ``truth.csv`` holds every valve's parameters and
-fault; ``manifest.csv`` is ready for ``fleet train`` and ``fleet detect``.
+(sizes in :data:`FAULT_RANGES`). Onsets are drawn uniformly between 10 % of the
+record after the healthy span and 70 % of the record. Every valve is healthy during
+the first ``healthy_s`` seconds (the commissioning span that ``fleet train`` learns
+from: ``train-end`` in the manifest). ``truth.csv`` holds every valve's parameters
+and fault; ``manifest.csv`` is ready for ``fleet train`` and ``fleet detect``.
 """
 
 from __future__ import annotations
@@ -41,7 +43,9 @@ PARAMETER_RANGES = {
 }
 #: Full sizes of the faults: friction rise (fraction of stroke), offset (kPa, either sign).
 FAULT_RANGES = {"friction": (0.06, 0.12), "pressure_offset": (4.0, 8.0)}
-START = pd.Timestamp("2026-01-01T00:00:00Z")
+#: First sample of every record. Written without a zone (UTC, as the fleet reads it):
+#: zone-less stamps read about five times faster than zoned ones.
+START = pd.Timestamp("2026-01-01T00:00:00")
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,7 @@ def simulate_fleet(
         Sample time, s (a historian's 1 s or 10 s).
     healthy_s : float, optional
         Healthy span at the start of every record, s (default: a quarter of the record,
-        at most 6 h); the manifest's ``train-end``.
+        at most 2 h); the manifest's ``train-end``.
     fault_fraction : float
         Share of the valves that develop a fault (at least one when ``n_valves >= 2``).
     ramp_fraction : float
@@ -102,7 +106,7 @@ def simulate_fleet(
     if n < 1000:
         raise ParameterError(f"days={days:g} at dt={dt:g} s gives {n} samples; at least 1000")
     total_s = n * dt
-    healthy = min(total_s / 4, 6 * 3600.0) if healthy_s is None else float(healthy_s)
+    healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
     if not 0 < healthy < total_s:
         raise ParameterError(f"The 'healthy_s' must be inside the record. Got {healthy!r}.")
     n_faulty = round(fault_fraction * n_valves)
@@ -174,7 +178,7 @@ def _write_truth(path: Path, truth: list[PlantValve]) -> None:
                 "size": v.size,
                 "unit": {"friction": "fraction", "pressure_offset": "kPa"}.get(v.fault or "", ""),
                 "onset_s": v.onset_s,
-                "onset_time": None if onset is None else onset.isoformat(),
+                "onset_time": None if onset is None else onset.isoformat() + "Z",
                 "ramp_s": v.ramp_s if v.fault else None,
                 "stroke_time_s": v.params.stroke_time_s,
                 "time_constant_s": v.params.time_constant_s,

@@ -9,9 +9,17 @@ at most Binomial(``B``, ``a``). A valve is *Maintenance required* (NE 107 code 4
 when some block holds at least ``c`` faulty windows, ``c`` the smallest count with
 ``P[Binomial(B, a) >= c] <= p / m``, where ``m`` is the number of blocks of the record
 and ``p`` (``flag_probability``, default 0.01) the chance that a healthy valve is
-flagged anywhere in its record (a Bonferroni bound over the blocks). Otherwise it is
-*Good* (code 0). The alarm time is the start of the first faulty window of the first
-such block: the onset as the detector sees it.
+flagged anywhere in its record (a Bonferroni bound over the blocks), and at least
+``min_fraction`` of the block (default 0.5: 10 of 20). Otherwise it is *Good* (code 0).
+
+The second condition keeps a healthy valve Good when its threshold's real rate on
+fresh data is several times the calibrated one: a model trained on a short record
+misses rare input patterns now and then, which gives isolated faulty windows (seen
+on the simulated plant at 2 to 7 % with a 1 % threshold), while an incipient fault,
+once it is large enough, makes nearly every window faulty. At a true rate of 5 %
+the chance of 10 faulty windows in 20 is about 1e-8 per block. The alarm time is the
+start of the first faulty window of the first such block: the onset as the detector
+sees it.
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ NE107 = {
 }
 DEFAULT_BLOCK = 20
 DEFAULT_FLAG_PROBABILITY = 0.01
+DEFAULT_MIN_FRACTION = 0.5
 SECONDS_PER_DAY = 86400.0
 
 
@@ -66,6 +75,7 @@ def valve_summary(
     *,
     block: int = DEFAULT_BLOCK,
     flag_probability: float = DEFAULT_FLAG_PROBABILITY,
+    min_fraction: float = DEFAULT_MIN_FRACTION,
 ) -> dict[str, Any]:
     """Windows, faulty fraction, first faulty window, alarm, trend and NE 107 status.
 
@@ -79,21 +89,23 @@ def valve_summary(
         Start time of each window, s.
     false_alarm_rate : float
         Rate the threshold was calibrated to (per window).
-    block, flag_probability
+    block, flag_probability, min_fraction
         See the module's NE 107 rule.
 
     Returns
     -------
     dict
         ``windows``, ``faulty``, ``faulty_fraction``, ``first_fault_time_s``,
-        ``alarm_time_s``, ``alarm_count`` (c), ``block``, ``score_trend_per_day``
-        (least-squares slope of the score, per day), ``ratio_trend_per_day`` (of
-        score / threshold), ``max_ratio``, ``status`` and ``status_code``.
+        ``alarm_time_s``, ``alarm_count`` (the count that flags a block), ``block``,
+        ``score_trend_per_day`` (least-squares slope of the score, per day),
+        ``ratio_trend_per_day`` (of score / threshold), ``max_ratio``, ``status`` and
+        ``status_code``.
     """
     n = int(faulty.size)
     b = min(block, n) if n else block
     n_blocks = max(n - b + 1, 1)
     c = alarm_count(b, false_alarm_rate, n_blocks, flag_probability) if n else 0
+    c = max(c, math.ceil(min_fraction * b))
     alarm = None
     if n and c <= b:
         counts = np.convolve(faulty.astype(np.int64), np.ones(b, dtype=np.int64), "valid")
