@@ -34,6 +34,9 @@ def main() -> None:
     p.add_argument("--full-train-valves", type=int, default=4)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--keep", default=None, help="folder to keep the plant in")
+    p.add_argument(
+        "--detect-only", action="store_true", help="reuse the plant and models in --keep"
+    )
     a = p.parse_args()
     root = Path(a.keep or tempfile.mkdtemp(prefix="bench-fleet-"))
     out: dict[str, object] = {
@@ -44,24 +47,30 @@ def main() -> None:
         "train_options": FAST,
         "train_span_s": a.train_s,
     }
+    if a.detect_only:
+        a.full_train_valves = 0
     t0 = time.perf_counter()
-    simulate_fleet(
-        a.valves,
-        root,
-        days=a.days,
-        dt=a.dt,
-        healthy_s=a.train_s,
-        manifest_options=FAST,
-        rng=a.seed,
-    )
+    if not a.detect_only:
+        simulate_fleet(
+            a.valves,
+            root,
+            days=a.days,
+            dt=a.dt,
+            healthy_s=a.train_s,
+            manifest_options=FAST,
+            rng=a.seed,
+        )
     out["simulate_s"] = round(time.perf_counter() - t0, 2)
     m = read_manifest(root / "manifest.csv")
     t0 = time.perf_counter()
-    tr = fleet_train(m, root / "models", workers=2, force=True)
+    tr = fleet_train(m, root / "models", workers=2, force=not a.detect_only)
     t_train = time.perf_counter() - t0
     out["train_2_workers_s"] = round(t_train, 2)
     out["train_valves_per_minute"] = round(60 * a.valves / t_train, 1)
     out["train_failed"] = len(tr.failed)
+    if a.detect_only:  # the models were current: nothing was trained
+        for k in ("simulate_s", "train_2_workers_s", "train_valves_per_minute"):
+            out.pop(k)
     if a.full_train_valves:
         k = a.full_train_valves
         full = root / "manifest-full.csv"

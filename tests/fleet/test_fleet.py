@@ -245,3 +245,56 @@ def test_report_draws_the_plant(plant: dict[str, Path], tmp_path: Path) -> None:
     order = plant_order(pd.read_parquet(plant["root"] / "results" / "summary.parquet"))
     faulty = set(truth.loc[truth["fault"] != "none", "valve"])
     assert set(order["valve"].iloc[: len(faulty)]) == faulty  # degrading valves first
+
+
+def test_cli_simulate_writes_files_truth_and_a_ready_manifest(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from valvewatch.fleet import PARAMETER_RANGES, read_valve_record
+
+    out = tmp_path / "plant"
+    args = ["fleet", "simulate", "--valves", "5", "--days", "1.5", "--dt", "10"]
+    assert main([*args, "--out", str(out), "--seed", "3"]) == 0
+    assert "5 valves" in capsys.readouterr().out
+    truth = pd.read_csv(out / "truth.csv")
+    assert list(truth["valve"]) == ["V001", "V002", "V003", "V004", "V005"]
+    assert 1 <= (truth["fault"] != "none").sum() <= 4
+    for name, (lo, hi) in PARAMETER_RANGES.items():
+        assert truth[name].between(lo, hi).all(), name
+    m = read_manifest(out / "manifest.csv")
+    row = m.valves[0]
+    assert [Path(f).name for f in row.files] == ["day-000.parquet", "day-001.parquet"]
+    rec = read_valve_record(row)
+    assert rec.dated and rec.data.dt == 10.0 and rec.data.n_samples == 12960
+    assert rec.time_s[0] == pd.Timestamp("2026-01-01T00:00:00Z").timestamp()
+    assert len(rec.data.segments) == 2  # one per file
+    f = truth[truth["fault"] != "none"].iloc[0]
+    assert f["onset_s"] >= row.train.train_end  # faults start after the healthy span
+    again = tmp_path / "again"
+    assert main([*args, "--out", str(again), "--seed", "3"]) == 0
+    pd.testing.assert_frame_equal(truth, pd.read_csv(again / "truth.csv"))
+
+
+def test_dask_worker_processes_give_the_local_windows(
+    plant: dict[str, Path], tmp_path: Path
+) -> None:
+    """Real worker processes (processes=True): detection matches the local pool's."""
+    distributed = pytest.importorskip("distributed")
+    m = read_manifest(plant["manifest"])
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        protocol="tcp://",
+        host="127.0.0.1",
+        scheduler_port=0,
+        worker_dashboard_address=None,
+    ) as cluster:
+        de = fleet_detect(
+            m, plant["root"] / "models", tmp_path / "results", scheduler=cluster.scheduler_address
+        )
+    assert all(o.state == "done" for o in de.outcomes)
+    for v in m.valves:
+        a, b = _windows(plant["root"] / "results", v.valve), _windows(tmp_path / "results", v.valve)
+        pd.testing.assert_frame_equal(a, b, check_exact=True)

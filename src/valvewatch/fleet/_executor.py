@@ -7,8 +7,9 @@ library imported already. With a scheduler address the same jobs go to a Dask
 distributed cluster (``pip install 'valvewatch[fleet]'``).
 
 Inside every worker the BLAS thread pools are limited to one thread
-(``threadpoolctl``): the linear algebra of one valve is small, and parallel valves
-that each spread over every core slow each other down by orders of magnitude.
+(``threadpoolctl``), and so are numba's and Arrow's: the linear algebra of one valve
+is small, and parallel valves that each spread over every core slow each other down
+by orders of magnitude.
 
 A job that raises is reported with its reason; it never stops the others. Only
 small results travel back; each worker holds one valve's data at a time, so memory
@@ -107,14 +108,31 @@ def resolve_scheduler(scheduler: str | None) -> str | None:
     return os.environ.get(SCHEDULER_ENV) or None
 
 
-def limit_blas_threads() -> None:
-    """Limit the BLAS/OpenMP thread pools of this process to one thread (once)."""
+def limit_threads() -> None:
+    """One thread for this process's BLAS/OpenMP pools, numba's and Arrow's (once).
+
+    Called in every worker before its first valve. A valve's work is one sequential
+    recurrence plus small linear algebra; thread pools that each span every core
+    make parallel valves fight over the cores, and the results do not depend on it.
+    """
     global _BLAS_LIMITED
     if _BLAS_LIMITED:
         return
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):  # pragma: no cover - numba is a dependency
+        pass
+    try:
+        import pyarrow
+
+        pyarrow.set_cpu_count(1)
+    except ImportError:  # pragma: no cover - pyarrow is a dependency
+        pass
     _BLAS_LIMITED = True
 
 
@@ -126,8 +144,8 @@ def _reason(exc: BaseException) -> str:
 
 
 def call_job(fn: Callable[[Any], dict[str, Any]], item: Any, valve: str) -> JobOutcome:
-    """Run ``fn(item)`` in a worker: one BLAS thread, errors turned into a failed outcome."""
-    limit_blas_threads()
+    """Run ``fn(item)`` in a worker: one thread per pool, errors turned into a failed outcome."""
+    limit_threads()
     t0 = time.perf_counter()
     try:
         result = fn(item)
