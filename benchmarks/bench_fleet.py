@@ -93,26 +93,48 @@ def main() -> None:
         run = fleet_detect(m, root / "models", res_dir, workers=w, force=True)
         dt_run = time.perf_counter() - t0
         busy = sum(o.seconds for o in run.outcomes)
+        cpu = sum(o.cpu_seconds for o in run.outcomes)
         out[f"detect_{w}_workers_job_s_per_valve"] = round(busy / a.valves, 4)
+        out[f"detect_{w}_workers_job_cpu_s_per_valve"] = round(cpu / a.valves, 4)
+        out[f"detect_{w}_workers_cpu_share"] = round(cpu / busy, 3)
         samples[w] = run.samples / dt_run
         out[f"detect_{w}_workers_s"] = round(dt_run, 2)
         out[f"detect_{w}_workers_samples_per_s"] = round(run.samples / dt_run)
         out["detect_samples"] = run.samples
         out["detect_failed"] = len(run.failed)
     out["detect_speedup_2_over_1"] = round(samples[2] / samples[1], 3)
-    # extrapolation: one worker's steady rate (samples over the time its jobs took, so
-    # without the one-off start of the worker processes), scaled linearly with workers
-    total = 10_000 * 365 * 86400 / a.dt
-    per_worker = out["detect_samples"] / (out["detect_1_workers_job_s_per_valve"] * a.valves)
-    out["detect_1_worker_steady_samples_per_s"] = round(per_worker)
-    overnight = 8 * 3600
-    out["backfill_10000_valves_1_year_samples"] = total
-    out["backfill_worker_hours"] = round(total / per_worker / 3600, 1)
-    out["backfill_workers_for_8_hours"] = int(-(-total // (per_worker * overnight)))
-    train_per_valve_s = 2 * t_train / a.valves  # 2 workers
-    out["train_10000_valves_worker_hours_fast_options"] = round(
-        10_000 * train_per_valve_s / 3600, 1
+    # the speed-up the two workers would have with a core each: the ratio of the work
+    # rates when each job gets its core (samples per CPU second, times the workers)
+    out["detect_speedup_2_over_1_per_cpu"] = round(
+        2
+        * out["detect_1_workers_job_cpu_s_per_valve"]
+        / out["detect_2_workers_job_cpu_s_per_valve"],
+        3,
     )
+    try:
+        out["load_average_1min"] = os.getloadavg()[0]
+    except OSError:  # pragma: no cover
+        pass
+    # extrapolation to 10 000 valves x 1 year, scaled linearly with workers (valves are
+    # independent): from one worker's wall-clock rate while its jobs ran (without the
+    # one-off start of the worker processes; on a shared machine, a lower bound), and
+    # from its rate per CPU second (a worker with a core of its own)
+    total = 10_000 * 365 * 86400 / a.dt
+    overnight = 8 * 3600
+    n1 = out["detect_samples"]
+    wall = n1 / (out["detect_1_workers_job_s_per_valve"] * a.valves)
+    cpu = n1 / (out["detect_1_workers_job_cpu_s_per_valve"] * a.valves)
+    out["detect_1_worker_steady_samples_per_s"] = round(wall)
+    out["detect_1_worker_samples_per_cpu_s"] = round(cpu)
+    out["backfill_10000_valves_1_year_samples"] = total
+    for name, rate in (("wall", wall), ("cpu", cpu)):
+        out[f"backfill_worker_hours_{name}"] = round(total / rate / 3600, 1)
+        out[f"backfill_workers_for_8_hours_{name}"] = int(-(-total // (rate * overnight)))
+    if not a.detect_only:
+        train_per_valve_s = 2 * t_train / a.valves  # 2 workers
+        out["train_10000_valves_worker_hours_fast_options"] = round(
+            10_000 * train_per_valve_s / 3600, 1
+        )
     print(json.dumps(out, indent=1))
     if not a.keep:
         shutil.rmtree(root, ignore_errors=True)

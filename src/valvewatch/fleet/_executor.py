@@ -54,7 +54,8 @@ class JobOutcome:
 
     ``state`` is ``"done"``, ``"skipped"`` (outputs complete and current) or
     ``"failed"`` (``reason`` says why); ``result`` is the job's summary (for a skipped
-    job, the one its receipt kept); ``seconds`` is the job's own run time.
+    job, the one its receipt kept); ``seconds`` is the job's own wall-clock time and
+    ``cpu_seconds`` the processor time of its worker process meanwhile.
     """
 
     valve: str
@@ -62,6 +63,7 @@ class JobOutcome:
     reason: str | None = None
     result: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -146,14 +148,18 @@ def _reason(exc: BaseException) -> str:
 def call_job(fn: Callable[[Any], dict[str, Any]], item: Any, valve: str) -> JobOutcome:
     """Run ``fn(item)`` in a worker: one thread per pool, errors turned into a failed outcome."""
     limit_threads()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         result = fn(item)
     except Exception as exc:  # a failing valve never stops the others
         logger.debug("valve %s failed", valve, exc_info=True)
-        return JobOutcome(valve, "failed", _reason(exc), {}, time.perf_counter() - t0)
+        return JobOutcome(
+            valve, "failed", _reason(exc), {}, time.perf_counter() - t0, time.process_time() - c0
+        )
     state = "skipped" if result.pop("_skipped", False) else "done"
-    return JobOutcome(valve, state, None, result, time.perf_counter() - t0)
+    return JobOutcome(
+        valve, state, None, result, time.perf_counter() - t0, time.process_time() - c0
+    )
 
 
 def _pool_context() -> Any:

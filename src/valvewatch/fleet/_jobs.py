@@ -170,22 +170,27 @@ def run_job(job: _Job) -> dict[str, Any]:
     from ._work import detect_valve, train_valve
 
     _receipt(job.out, job.row.valve).unlink(missing_ok=True)
-    inputs = _inputs(job)  # before reading: a file changed meanwhile runs again next time
     target = _outputs(job)[0]
+    if job.kind == "detect":
+        assert job.models is not None
+        shutil.rmtree(target.parent, ignore_errors=True)  # no stale windows if it fails
+        mp = model_path(job.models, job.row.valve)
+        if not mp.is_file():
+            raise DataError(f"{mp}: no model file for valve {job.row.valve} (train it first)")
+    inputs = _inputs(job)  # before reading: a file changed meanwhile runs again next time
     if job.kind == "train":
-        t = train_valve(job.row)
+        try:
+            t = train_valve(job.row)
+        except Exception:
+            target.unlink(missing_ok=True)  # a model of older data or options is not current
+            raise
         target.parent.mkdir(parents=True, exist_ok=True)
         t.model.save(target)
         result = t.summary()
     else:
         from ..model import load_model
 
-        assert job.models is not None
-        shutil.rmtree(target.parent, ignore_errors=True)  # no stale windows if it fails
-        mp = model_path(job.models, job.row.valve)
-        if not mp.is_file():
-            raise DataError(f"{mp}: no model file for valve {job.row.valve} (train it first)")
-        model = load_model(mp)
+        model = load_model(model_path(job.models or "", job.row.valve))
         d = detect_valve(job.row, model)
         target.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(target) as tmp:
