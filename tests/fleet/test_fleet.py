@@ -298,3 +298,41 @@ def test_dask_worker_processes_give_the_local_windows(
     for v in m.valves:
         a, b = _windows(plant["root"] / "results", v.valve), _windows(tmp_path / "results", v.valve)
         pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_a_failing_training_is_reported_and_its_stale_model_removed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    t = np.arange(40.0)
+    pd.DataFrame(
+        {"time_s": t, "pressure_kpa": 20 + 80 * (t % 7) / 7, "position": (t % 7) / 7}
+    ).to_csv(tmp_path / "short.csv", index=False)
+    (tmp_path / "m.csv").write_text("valve,path\nSHORT,short.csv\n")
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / "SHORT.json").write_text("{}")  # a model of older data
+    code = main(["fleet", "train", str(tmp_path / "m.csv"), "--out", str(models), "-q"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert "failed: SHORT:" in err and "0 of 1 valves ok" in out
+    assert not (models / "SHORT.json").exists()
+    assert not (models / "receipts" / "SHORT.json").exists()
+
+
+def test_scheduler_from_the_environment_and_the_install_hint_on_the_cli(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from valvewatch.fleet import resolve_scheduler
+
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+    assert resolve_scheduler(None) is None
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://127.0.0.1:8786")
+    assert resolve_scheduler(None) == "tcp://127.0.0.1:8786"
+    assert resolve_scheduler("tcp://10.0.0.5:8786") == "tcp://10.0.0.5:8786"
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed
+    (tmp_path / "a.csv").write_text("time_s,pressure_kpa,position\n0,50,0.5\n")
+    (tmp_path / "m.csv").write_text("valve,path\nA,a.csv\n")
+    code = main(["fleet", "train", str(tmp_path / "m.csv"), "--out", str(tmp_path / "o"), "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "pip install 'valvewatch[fleet]'" in err[0] and "127.0.0.1:8786" in err[0]
