@@ -27,10 +27,11 @@ def plot_plant(
 ) -> list[str]:
     """Draw the heat map of ``fleet detect`` results into a PNG; return the valves in order.
 
-    Each row is a valve, each column a time bin (``bins`` over the plant's span); the
-    colour is the largest score / threshold of the valve's windows in the bin (log
-    scale, 1 = the threshold). Valves are in :func:`plant_order`; the title names the
-    worst (earliest alarm, then largest excess).
+    Each row is a valve, each column a time bin (``bins`` over the plant's span, at
+    most as many as the longest valve has windows); the colour is the largest score /
+    threshold of the valve's windows in the bin (log scale, 1 = the threshold); a
+    black tick marks each valve's alarm. Valves are in :func:`plant_order`; the title
+    names the worst (earliest alarm, then largest excess).
     """
     root = Path(results)
     sp = root / "summary.parquet"
@@ -48,6 +49,8 @@ def plot_plant(
     }
     t_lo = min(f["start_time_s"].min() for f in frames.values() if len(f))
     t_hi = max(f["start_time_s"].max() for f in frames.values() if len(f))
+    # no more bins than the longest valve has windows: no empty stripes between them
+    bins = max(1, min(bins, max(len(f) for f in frames.values())))
     edges = np.linspace(t_lo, t_hi + 1e-9, bins + 1)
     grid = np.full((len(names), bins), np.nan)
     for i, v in enumerate(names):
@@ -76,11 +79,25 @@ def plot_plant(
         shading="flat",
     )
     ax.set_yticks(np.arange(len(names)) + 0.5, names, fontsize=7)
+    alarm = order["alarm_time_s"].to_numpy(dtype=float)
+    hit = np.isfinite(alarm)
+    if hit.any():
+        ax.plot(
+            (alarm[hit] - t_lo) / 86400.0,
+            np.flatnonzero(hit) + 0.5,
+            "k|",
+            markersize=9,
+            markeredgewidth=2,
+            label="alarm (NE 107: maintenance required)",
+        )
+        ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
     ax.invert_yaxis()
     ax.set_xlabel("time since the first window, days")
     worst = order.iloc[0]
     status = str(worst["status"])
-    ax.set_title(f"score / threshold per window (max per bin); worst: {worst['valve']} ({status})")
+    ax.set_title(
+        f"score / threshold per window (largest per bin); worst: {worst['valve']} ({status})"
+    )
     fig.colorbar(mesh, ax=ax, label="score / threshold (1 = threshold)")
     fig.tight_layout()
     with atomic_path(out) as tmp:
