@@ -21,6 +21,7 @@ from . import (
     _benchmark,
     _demo,
     _detect,
+    _fleet,
     _history,
     _inspect,
     _model_info,
@@ -36,7 +37,7 @@ from ._common import UsageError, VWArgumentParser, flag_message
 __all__ = ["main"]
 
 _COMMANDS = [_simulate, _inspect, _model_info, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_benchmark, _alarms, _history, _simplant, _monitor]
+_COMMANDS += [_benchmark, _fleet, _alarms, _history, _simplant, _monitor]
 
 
 def build_parser() -> argparse.ArgumentParser:
