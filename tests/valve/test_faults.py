@@ -94,7 +94,7 @@ def test_parse_fault():
     for text, match in [
         ("friction", "KIND:SIZE"),
         ("friction:0.1:1:2:3", "KIND:SIZE"),
-        ("leak:1", "unknown fault kind 'leak'; expected one of friction, pressure_offset"),
+        ("leak:1", "unknown fault kind 'leak'; expected one of f1, f2, "),
         ("friction:x", "numbers"),
         ("friction:1.2", "friction fraction"),
         ("friction:inf", "friction fraction"),
@@ -103,6 +103,8 @@ def test_parse_fault():
     ]:
         with pytest.raises(ParameterError, match=match):
             parse_fault(text)
+    with pytest.raises(ParameterError, match="expected one of friction, pressure_offset, sensor"):
+        parse_fault("leak:1", model=PAPER_MODEL)
 
 
 def test_a_kind_on_an_existing_channel_needs_no_simulator_change(scratch_table):
@@ -121,19 +123,19 @@ def test_a_kind_on_an_existing_channel_needs_no_simulator_change(scratch_table):
 
 
 def test_a_second_model_registers_its_own_kinds(scratch_table):
-    register_actuator_model("bench", ("f1", "f2"))
+    register_actuator_model("bench", ("b1", "b2"))
     register_fault_kind(
-        _kind(name="f1", model="bench", channel="f1", accepts=lambda v: 0 <= v <= 1)
+        _kind(name="b1", model="bench", channel="b1", accepts=lambda v: 0 <= v <= 1)
     )
-    assert [k.name for k in fault_kinds("bench")] == ["f1"]
-    assert "f1" not in [k.name for k in fault_kinds(PAPER_MODEL)]
+    assert [k.name for k in fault_kinds("bench")] == ["b1"]
+    assert "b1" not in [k.name for k in fault_kinds(PAPER_MODEL)]
     with pytest.raises(ParameterError, match="'value'"):
-        FaultSpec("f1", 1.5)
+        FaultSpec("b1", 1.5)
     with pytest.raises(ParameterError, match="belongs to the 'bench' actuator model"):
-        simulate(np.full(10, 0.5), faults=[FaultSpec("f1", 0.5)])
+        simulate(np.full(10, 0.5), faults=[FaultSpec("b1", 0.5)])
     with pytest.raises(ParameterError, match="belongs to the 'bench'"):
-        parse_fault("f1:0.5", model=PAPER_MODEL)
-    assert parse_fault("f1:0.5", model="bench") == FaultSpec("f1", 0.5)
+        parse_fault("b1:0.5", model=PAPER_MODEL)
+    assert parse_fault("b1:0.5", model="bench") == FaultSpec("b1", 0.5)
 
 
 def test_registration_is_checked(scratch_table):
@@ -200,3 +202,22 @@ def test_sensor_bias_from_the_command_line(tmp_path):
     u = (df.pressure_kpa.to_numpy() - 20) / 80
     expected = simulate(u, faults=[FaultSpec("sensor_bias", 0.02, 100)])
     np.testing.assert_allclose(df.position, expected, atol=1e-12)
+
+
+def test_the_damadics_faults_are_in_the_table_and_only_for_their_model():
+    from valvewatch.valve import DAMADICS_MODEL, actuator_fault, parse_fault
+
+    kinds = [k.name for k in fault_kinds(DAMADICS_MODEL)]
+    assert kinds == [f"f{i}" for i in range(1, 20)]
+    spec = parse_fault("f16:0.5:900:600", model=DAMADICS_MODEL)
+    assert (spec.kind, spec.value, spec.start_sample, spec.ramp_samples) == ("f16", 0.5, 900, 600)
+    assert "positioner supply pressure drop" in spec.describe()
+    with pytest.raises(ParameterError, match="strength in"):
+        FaultSpec("f1", 1.5)
+    with pytest.raises(ParameterError, match="belongs to the 'damadics' actuator model"):
+        simulate(np.full(10, 0.5), faults=[FaultSpec("f16", 0.5)])
+    fault = actuator_fault(spec, dt=1.0)
+    assert (fault.mode, fault.start_s, fault.ramp_s, fault.strength) == (
+        "incipient", 900.0, 600.0, 0.5,
+    )  # fmt: skip
+    assert actuator_fault(FaultSpec("f1", 0.25, 30), dt=0.5).start_s == 15.0

@@ -4,6 +4,7 @@ The fault kinds of every actuator model are one table (:func:`fault_kinds`); see
 ``valve/_faults.py`` for how to add one.
 """
 
+from ._damadics_faults import DAMADICS_MODEL, actuator_fault
 from ._faults import (
     FaultKind,
     FaultSpec,
@@ -22,11 +23,13 @@ from ._simulator import quantise, simulate, step
 FAULT_KINDS: tuple[str, ...] = tuple(k.name for k in fault_kinds(PAPER_MODEL))
 
 __all__ = [
+    "DAMADICS_MODEL",
     "FAULT_KINDS",
     "PAPER_MODEL",
     "FaultKind",
     "FaultSpec",
     "ValveParams",
+    "actuator_fault",
     "actuator_models",
     "fault_kind",
     "fault_kinds",
