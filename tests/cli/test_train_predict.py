@@ -72,8 +72,9 @@ def test_train_stores_options_and_model_predicts(trained, records, tmp_path, cap
     assert list(df.columns) == [*src.columns, "predicted"]
     y = src["position"].to_numpy()
     u = (src["pressure_kpa"].to_numpy() - 20) / 80
-    np.testing.assert_allclose(df["predicted"], m.predict(u, y_init=y[0]), atol=1e-9)
-    assert nrmse(y[1:], df["predicted"].to_numpy()[1:]) < 0.05  # the predicted samples
+    lag = m.max_lag_  # train chose the orders; the first lag samples start the recurrence
+    np.testing.assert_allclose(df["predicted"], m.predict(u, y_init=y[:lag]), atol=1e-9)
+    assert nrmse(y[lag:], df["predicted"].to_numpy()[lag:]) < 0.05  # the predicted samples
     assert "free-run fit" in capsys.readouterr().out
 
 
@@ -89,7 +90,7 @@ def test_predict_in_output_units(trained, records, tmp_path) -> None:
     ref = pd.read_csv(records["test"])
     m = load_model(trained)
     u = (ref["pressure_kpa"].to_numpy() - 20) / 80
-    want = 100 * m.predict(u, y_init=ref["position"].to_numpy()[0])
+    want = 100 * m.predict(u, y_init=ref["position"].to_numpy()[: m.max_lag_])
     np.testing.assert_allclose(df["predicted"], want, atol=1e-6)
 
 

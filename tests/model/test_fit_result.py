@@ -27,7 +27,14 @@ def fitted() -> tuple[NarxPredictor, list[str], tuple[np.ndarray, ...]]:
     uv = band_limited_uniform(300, rng=g)
     yv = simulate(uv, y0=0.5, noise_std=0.002, rng=g)
     lines: list[str] = []
-    m = NarxPredictor(sigmoid_grid=(0, 2), n_starts=2, max_iter=15, rng=4, progress=lines.append)
+    m = NarxPredictor(
+        sigmoid_grid=(0, 2),
+        n_starts=2,
+        max_iter=15,
+        selection="nrmse",
+        rng=4,
+        progress=lines.append,
+    )
     return m.fit(u, y, uv, yv), lines, (u, y, uv, yv)
 
 
@@ -111,8 +118,8 @@ def test_parameters_come_from_the_signature() -> None:
 @pytest.mark.parametrize(
     ("param", "value", "words"),
     [
-        ("na", 0, "an integer 1..50"),
-        ("nk", -1, "an integer 0..50"),
+        ("na", 0, "'auto' or an integer 1..50"),
+        ("nk", -1, "'auto' or an integer 0..50"),
         ("n_sigmoids", "many", "'auto' or an integer 0..200"),
         ("sigmoid_grid", (), "a non-empty sequence of integers 0..200"),
         ("n_starts", 0, "a positive integer"),

@@ -13,7 +13,8 @@ import numpy as np
 from .._errors import ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
-from ..model import NarxPredictor
+from ..model import ORDER_CANDIDATES, NarxPredictor
+from ..model._fit import SELECTIONS
 from ._common import (
     add_data_options,
     check_output_path,
@@ -27,6 +28,25 @@ from ._common import (
 __all__ = ["add_parser", "fit_from_args", "run", "split_record"]
 
 VAL_FRACTION = 0.25
+
+
+def order_arg(low: int) -> Any:
+    """An argparse type: a whole number >= ``low`` or 'auto'."""
+
+    def parse(text: str) -> int | str:
+        if text == "auto":
+            return text
+        try:
+            v = int(text)
+        except ValueError:
+            v = low - 1
+        if v < low:
+            raise argparse.ArgumentTypeError(
+                f"expected a whole number >= {low} or 'auto', got {text!r}"
+            )
+        return v
+
+    return parse
 
 
 def sigmoids_arg(text: str) -> int | str:
@@ -86,14 +106,22 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("data", metavar="DATA", help="healthy record (CSV, Parquet or MATLAB)")
+    p.add_argument(
+        "data",
+        metavar="DATA",
+        nargs="+",
+        help="healthy record(s) (CSV, Parquet or MATLAB); several files are recordings of "
+        "the same valve, each its own segment (no recurrence runs from one into the next)",
+    )
     p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.json)")
     p.add_argument("--force", action="store_true", help="replace MODEL if it exists")
     p.add_argument(
         "--validation",
         default=None,
         metavar="FILE",
-        help="separate healthy record for validation (same layout options as DATA)",
+        nargs="+",
+        help="separate healthy record(s) for validation (same layout options as DATA; "
+        "several files are separate segments)",
     )
     p.add_argument(
         "--val-fraction",
@@ -119,24 +147,45 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="sizes tried by the cross-validation (default: 0,2,4,6,8,10,12)",
     )
     m.add_argument(
-        "--na", type=positive_int, default=1, metavar="N", help="lagged outputs (default: 1)"
+        "--na",
+        type=order_arg(1),
+        default="auto",
+        metavar="N|auto",
+        help="lagged outputs (default: auto, see below)",
     )
     m.add_argument(
-        "--nb", type=positive_int, default=1, metavar="N", help="lagged inputs (default: 1)"
+        "--nb",
+        type=order_arg(1),
+        default="auto",
+        metavar="N|auto",
+        help="lagged inputs (default: auto)",
     )
     m.add_argument(
         "--nk",
-        type=nonneg_int,
-        default=1,
-        metavar="N",
-        help="input delay, samples (default: 1: u[k-1] drives y[k])",
+        type=order_arg(0),
+        default="auto",
+        metavar="N|auto",
+        help="input delay, samples (1: u[k-1] drives y[k]; default: auto)",
     )
     m.add_argument(
         "--n-du",
-        type=nonneg_int,
-        default=0,
-        metavar="N",
-        help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors (default: 0)",
+        type=order_arg(0),
+        default="auto",
+        metavar="N|auto",
+        help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors "
+        "(default: auto). Every order left auto is chosen from "
+        + ", ".join(f"{k} {'/'.join(map(str, v))}" for k, v in ORDER_CANDIDATES.items())
+        + " by the free-run validation NRMSE of a cheap fit of each combination "
+        "(4 sigmoid units, one start, 30 steps); the chosen orders are then fitted in full",
+    )
+    m.add_argument(
+        "--selection",
+        choices=SELECTIONS,
+        default="detection",
+        help="how the final fits are ranked: detection: by the 99th percentile of the "
+        "validation residual's window energies (what the one-class threshold is set from), "
+        "with 8 more starts at the largest size; nrmse: by validation NRMSE "
+        "(default: detection)",
     )
     m.add_argument(
         "--starts",
@@ -208,6 +257,42 @@ def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Datase
     return tr, va
 
 
+def join_records(records: list[Dataset]) -> Dataset:
+    """One dataset of several recordings of a valve: each file's segments, end to end.
+
+    Every segment of every file stays a segment of its own (the joined record
+    has a segment bound at each file boundary), so nothing is fitted across
+    files. All records must share the sample time.
+    """
+    if len(records) == 1:
+        return records[0]
+    first = records[0]
+    for r in records[1:]:
+        if not np.isclose(r.dt, first.dt, rtol=1e-9):
+            raise ParameterError(
+                f"{r.source}: sample time {r.dt:g} s differs from {first.dt:g} s of "
+                f"{first.source}; resample the records to one --dt"
+            )
+    segs: list[tuple[int, int]] = []
+    offset = 0
+    for r in records:
+        segs += [(a + offset, b + offset) for a, b in r.segments]
+        offset += r.n_samples
+    ys = [r.require_output() for r in records]
+    return Dataset(
+        u=np.concatenate([r.u for r in records]),
+        y=np.concatenate(ys),
+        dt=first.dt,
+        input_name=first.input_name,
+        output_name=first.output_name,
+        input_map=first.input_map,
+        output_map=first.output_map,
+        time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
+        segments=tuple(segs),
+        source=", ".join(str(r.source) for r in records),
+    )
+
+
 def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
     y = ds.require_output()
     us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
@@ -218,6 +303,11 @@ def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarra
             "model needs"
         )
     return us, ys
+
+
+def _with_output(ds: Dataset) -> Dataset:
+    ds.require_output()
+    return ds
 
 
 def _map(m: Any) -> dict[str, Any]:
@@ -243,23 +333,36 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         sigmoid_grid=args.sigmoid_grid,
         n_starts=args.starts,
         n_average=args.average,
+        selection=args.selection,
         rng=args.seed,
         progress=lambda line: info(args, "  " + line),
     )
-    min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
-    ds = load_record(args, args.data)
-    ds.require_output()
-    if args.validation is not None:
-        train, val = ds, load_record(args, args.validation)
-        val.require_output()
-        how = f"validation record {args.validation}"
+    na, nb, nk, n_du = (
+        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
+        for k in ("na", "nb", "nk", "n_du")
+    )
+    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
+    files = [args.data] if isinstance(args.data, str) else list(args.data)
+    vfiles = (
+        None
+        if args.validation is None
+        else [args.validation]
+        if isinstance(args.validation, str)
+        else list(args.validation)
+    )
+    names = ", ".join(files)
+    ds = join_records([_with_output(load_record(args, f)) for f in files])
+    if vfiles is not None:
+        train = ds
+        val = join_records([_with_output(load_record(args, f)) for f in vfiles])
+        how = f"validation record {', '.join(vfiles)}"
     else:
         train, val = split_record(ds, args.val_fraction, min_len)
-        how = f"last {100 * args.val_fraction:g} % of {args.data} held out for validation"
+        how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
     info(
         args,
-        f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
-        f"({val.n_samples} samples)",
+        f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
+        f"{len(train.segments)} segment(s)), {how} ({val.n_samples} samples)",
     )
     if train.n_samples < MIN_TRAIN_SAMPLES:
         print(
@@ -272,9 +375,12 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
     uv, yv = _pieces(val, min_len)
     model.fit(us, ys, uv, yv)
     assert model.fit_result_ is not None  # set by fit
+    o = model.orders_
+    # Later refits (the detector's reference networks) use the orders chosen here.
+    model.set_params(na=o.na, nb=o.nb, nk=o.nk, n_du=o.n_du)
     model.fit_result_ = model.fit_result_.with_notes(
-        data=str(args.data),
-        validation_data=None if args.validation is None else str(args.validation),
+        data=files[0] if len(files) == 1 else files,
+        validation_data=None if vfiles is None else vfiles[0] if len(vfiles) == 1 else vfiles,
         input_column=train.input_name,
         output_column=train.output_name,
         input_map=_map(train.input_map),
@@ -283,6 +389,22 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         false_alarm_rate=float(args.false_alarm_rate),
     )
     return model, train, val
+
+
+def format_orders(search: Any, chosen: Any) -> str:
+    """The order search as a table, best first (the five best and the chosen)."""
+    ranked = sorted(search, key=lambda t: t.validation_nrmse)
+    lines = [
+        f"order search ({len(search)} candidates, cheap fits; free-run validation NRMSE):",
+        f"{'na':>4}{'nb':>4}{'nk':>4}{'n_du':>6}{'val NRMSE':>12}",
+    ]
+    pick = (chosen.na, chosen.nb, chosen.nk, chosen.n_du)
+    for i, t in enumerate(ranked):
+        if i >= 5 and t.orders != pick:
+            continue
+        mark = "  <- chosen" if t.orders == pick else ""
+        lines.append(f"{t.na:>4}{t.nb:>4}{t.nk:>4}{t.n_du:>6}{t.validation_nrmse:>12.5f}{mark}")
+    return "\n".join(lines)
 
 
 def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
@@ -355,7 +477,8 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = check_output_path(args.out, force=args.force, inputs=(args.data, args.validation or ""))
+    inputs = [*args.data, *(args.validation or [])]
+    out = check_output_path(args.out, force=args.force, inputs=tuple(inputs))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
     model, train, val = fit_from_args(args)
@@ -367,6 +490,8 @@ def run(args: argparse.Namespace) -> int:
         print("analysis (share of the output by basis family):")
         print(model.analysis_.format())
     print("cross-validation (free-run NRMSE = rms(y - yhat) / std(y)):")
+    if tr.order_search:
+        print(format_orders(tr.order_search, model.orders_))
     print(format_curve(model.cv_curve_, model.n_sigmoids_))
     print(
         f"chosen N = {model.n_sigmoids_} sigmoid units "

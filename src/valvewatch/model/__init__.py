@@ -7,7 +7,7 @@ compiled recurrence (``_network``), the records the recurrence runs over
 (``_records``), the output-error residuals and Jacobian through time that
 training minimises (``_output_error``), the basis families of the analysis
 step (``families``), the fit's steps (``_fit``) and its typed result
-(``_result``), and the model files (``_io``, ``_files``).
+(``_result``), the order search (``_orders``), and the model files (``_io``, ``_files``).
 """
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
@@ -15,20 +15,23 @@ from ._estimator import NarxPredictor
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._io import FORMAT, FORMAT_VERSION
 from ._network import Orders, Scaling
+from ._orders import ORDER_CANDIDATES, select_orders
 from ._output_error import OutputError
-from ._result import FitResult, FitTimes
+from ._result import FitResult, FitTimes, OrderTrial
 from .families import FAMILIES, BasisFamily
 
 __all__ = [
     "FAMILIES",
     "FORMAT",
     "FORMAT_VERSION",
+    "ORDER_CANDIDATES",
     "AnalysisResult",
     "BasisFamily",
     "FamilyShare",
     "FitResult",
     "FitTimes",
     "NarxPredictor",
+    "OrderTrial",
     "Orders",
     "OutputError",
     "Scaling",
@@ -37,4 +40,5 @@ __all__ = [
     "model_from_dict",
     "model_to_dict",
     "save_model",
+    "select_orders",
 ]

@@ -18,11 +18,12 @@ from ..metrics import fit_percent, predicted
 from ..training import CVPoint, choose_n_sigmoids
 from ._analysis import AnalysisResult
 from ._fit import (
+    SELECTIONS,
     Clock,
     FitSettings,
     Problem,
+    candidate_pool,
     ensemble,
-    final_fits,
     prepare,
     run_analysis,
     summarise,
@@ -30,6 +31,7 @@ from ._fit import (
 )
 from ._io import ModelState, write_model_file
 from ._network import Orders, n_params
+from ._orders import select_orders
 from ._params import (
     Constraint,
     anything,
@@ -43,7 +45,7 @@ from ._params import (
     number,
 )
 from ._prediction import Network, as_batch, initial_state
-from ._result import FitResult
+from ._result import FitResult, OrderTrial
 
 __all__ = ["NarxPredictor"]
 
@@ -70,17 +72,21 @@ class NarxPredictor:
 
     Parameters
     ----------
-    na : int
-        Number of lagged outputs (>= 1).
-    nb : int
+    na : int or "auto"
+        Number of lagged outputs (>= 1). ``"auto"`` (for any of ``na``,
+        ``nb``, ``nk``, ``n_du``): chosen by :func:`valvewatch.model.select_orders`
+        from a cheap fit of each candidate on the training records, scored by
+        its free-run NRMSE on the validation records; the others stay fixed.
+        The search is in ``fit_result_.order_search``.
+    nb : int or "auto"
         Number of lagged inputs (>= 1).
     n_sigmoids : int or "auto"
         Number of sigmoid units, or ``"auto"`` to choose it from ``sigmoid_grid``
         by cross-validation (see :func:`valvewatch.training.choose_n_sigmoids`).
-    nk : int
+    nk : int or "auto"
         Input delay, samples (default 1: ``u[k-1]`` drives ``y[k]``, the
         simulator's timing).
-    n_du : int
+    n_du : int or "auto"
         Number of lagged input increments among the regressors (default 0).
     sigmoid_grid : sequence of int
         Sizes tried by the cross-validation sweep.
@@ -115,6 +121,23 @@ class NarxPredictor:
     init_along : float
         Fraction of new sigmoid units started along the ARX increment direction
         (the rest in random directions); see :mod:`valvewatch.model._synthesis`.
+    selection : {"nrmse", "detection"}
+        How the final fits are ranked (stable fits always first).
+        ``"nrmse"``: by validation NRMSE. ``"detection"``: by the
+        ``selection_quantile`` of the energies of the validation residual over
+        ``selection_window``-sample sliding windows, the statistic a one-class
+        threshold is set from, which sees a heavy tail of healthy residual
+        energy that the NRMSE averages away; ``selection_starts`` fresh starts
+        of the largest size of ``sigmoid_grid`` (of ``n_sigmoids`` when given)
+        join the candidates, and the best decides the size. The ensemble
+        (``n_average``) grows by the same criterion. See docs/model.md for the
+        evidence.
+    selection_starts : int
+        With ``selection="detection"``: the further fresh starts (0: none).
+    selection_window : int
+        With ``selection="detection"``: window length, samples (the detector's).
+    selection_quantile : float
+        With ``selection="detection"``: the quantile of the window energies.
     stall_tol : float
         Stop a Levenberg-Marquardt run when its last 10 steps together lowered
         the cost by less than this fraction (0: never).
@@ -170,17 +193,21 @@ class NarxPredictor:
 
     #: The check of every constructor parameter, declared once (``check_params``).
     _parameter_constraints: ClassVar[dict[str, Constraint]] = {
-        "na": integer(1, 50),
-        "nb": integer(1, 50),
+        "na": integer(1, 50, or_word="auto"),
+        "nb": integer(1, 50, or_word="auto"),
         "n_sigmoids": integer(0, 200, or_word="auto"),
-        "nk": integer(0, 50),
-        "n_du": integer(0, 50),
+        "nk": integer(0, 50, or_word="auto"),
+        "n_du": integer(0, 50, or_word="auto"),
         "sigmoid_grid": integer_sequence(0, 200),
         "n_starts": integer(1),
         "n_average": integer(1),
         "max_iter": integer(1),
         "sweep_iter": integer(1),
         "prefit_iter": integer(0),
+        "selection": Constraint(lambda v: v in SELECTIONS, " or ".join(map(repr, SELECTIONS))),
+        "selection_starts": integer(0),
+        "selection_window": integer(2),
+        "selection_quantile": fraction(open_low=True),
         "stall_tol": number(),
         "alpha": number(),
         "cv_tol": number(),
@@ -206,6 +233,10 @@ class NarxPredictor:
         max_iter: int = 100,
         sweep_iter: int = 40,
         prefit_iter: int = 30,
+        selection: Literal["nrmse", "detection"] = "detection",
+        selection_starts: int = 8,
+        selection_window: int = 160,
+        selection_quantile: float = 0.99,
         stall_tol: float = 0.0,
         alpha: float = 0.0,
         cv_tol: float = 0.05,
@@ -227,6 +258,10 @@ class NarxPredictor:
         self.max_iter = max_iter
         self.sweep_iter = sweep_iter
         self.prefit_iter = prefit_iter
+        self.selection = selection
+        self.selection_starts = selection_starts
+        self.selection_window = selection_window
+        self.selection_quantile = selection_quantile
         self.stall_tol = stall_tol
         self.alpha = alpha
         self.cv_tol = cv_tol
@@ -254,9 +289,13 @@ class NarxPredictor:
             setattr(self, k, v)
         return self
 
-    def _check_params(self) -> Orders:
+    def _check_params(self) -> Orders | None:
+        """Check every parameter; the orders, or None when one is ``"auto"``."""
         check_params("NarxPredictor", self.get_params(), self._parameter_constraints)
-        return Orders(na=self.na, nb=self.nb, nk=self.nk, n_du=self.n_du)
+        o = (self.na, self.nb, self.nk, self.n_du)
+        if any(v == "auto" for v in o):
+            return None
+        return Orders(na=int(o[0]), nb=int(o[1]), nk=int(o[2]), n_du=int(o[3]))
 
     def _require_fitted(self) -> None:
         if not hasattr(self, "theta_"):
@@ -307,6 +346,20 @@ class NarxPredictor:
         orders = self._check_params()
         g = as_generator(self.rng)
         settings = self._settings()
+        search: tuple[OrderTrial, ...] = ()
+        if orders is None:
+            with clock("orders"):
+                orders, search = select_orders(
+                    u, y, u_val, y_val,
+                    na=self.na, nb=self.nb, nk=self.nk, n_du=self.n_du,
+                    val_fraction=float(self.val_fraction),
+                    rng=g.spawn(1)[0],
+                    progress=self._report,
+                )  # fmt: skip
+            self._report(
+                f"orders chosen: na={orders.na} nb={orders.nb} nk={orders.nk} "
+                f"n_du={orders.n_du} (of {len(search)} candidates)"
+            )
         p = prepare(
             u, y, u_val, y_val, orders,
             val_fraction=float(self.val_fraction),
@@ -317,9 +370,15 @@ class NarxPredictor:
             analysis = run_analysis(p.xs, p.t, g, self._report) if self.analysis else None
         with clock("sweep"):
             curve, swept, n_best = self._choose_size(p, g, settings)
+        n_large = max(int(v) for v in self.sigmoid_grid) if self.n_sigmoids == "auto" else n_best
         with clock("final"):
-            ranked = final_fits(p, n_best, swept.get(n_best), g, settings, self._report)
-            members, e_tr, e_va = ensemble(p, ranked, n_best, self.n_average, self._report)
+            ranked = candidate_pool(
+                p, n_best, swept.get(n_best), n_large, g, settings, self._report
+            )
+            n_best = ranked[0].n_sigmoids
+            members, e_tr, e_va = ensemble(
+                p, ranked, n_best, self.n_average, self._report, settings
+            )
         if not curve:  # no sweep: the curve is the one size fitted
             curve = [CVPoint(n_best, e_tr, e_va)]
 
@@ -336,6 +395,8 @@ class NarxPredictor:
             seed=int(self.rng) if is_int(self.rng) else None,  # type: ignore[arg-type]
             swept=self.n_sigmoids == "auto",
             cv_tol=float(self.cv_tol),
+            settings=settings,
+            order_search=search,
         )  # fmt: skip
         return self
 
@@ -467,7 +528,8 @@ class NarxPredictor:
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)
-        return (
-            f"NarxPredictor(na={self.na}, nb={self.nb}, n_sigmoids={n!r}, nk={self.nk}, "
-            f"n_du={self.n_du})"
+        o = getattr(self, "orders_", None)
+        na, nb, nk, n_du = (
+            (self.na, self.nb, self.nk, self.n_du) if o is None else (o.na, o.nb, o.nk, o.n_du)
         )
+        return f"NarxPredictor(na={na!r}, nb={nb!r}, n_sigmoids={n!r}, nk={nk!r}, n_du={n_du!r})"

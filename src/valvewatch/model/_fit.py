@@ -6,9 +6,12 @@
 3. :func:`sweep`: grow the network through the sizes of the grid, warm
    started, and record the cross-validation curve;
 4. :func:`final_fits`: fit the chosen size from several initialisations and
-   rank the fits, stable ones first, by validation error;
-5. :func:`ensemble`: average the best fits while the average validates at
-   least as well;
+   rank the fits, stable ones first, by the selection criterion (validation
+   NRMSE, or with ``selection="detection"`` the high quantile of the
+   validation residual's window energies, see :func:`window_energy_quantile`;
+   then :func:`candidate_pool` adds fresh starts at the largest size);
+5. :func:`ensemble`: average the best fits while the average scores at
+   least as well by the same criterion;
 6. :func:`summarise`: the :class:`FitResult`.
 
 Every error here is the free-run NRMSE of :func:`valvewatch.metrics.nrmse`
@@ -20,7 +23,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,22 +35,28 @@ from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
 from ._records import Records, as_records, regressor_matrix
-from ._result import FitResult, FitTimes
+from ._result import FitResult, FitTimes, OrderTrial
 from ._stability import max_output_slopes, probe_stable
 from ._synthesis import arx_init, grow, increment_direction, random_units
 
 __all__ = [
+    "SELECTIONS",
     "Candidate",
     "Clock",
     "FitSettings",
     "Problem",
+    "candidate_pool",
     "ensemble",
     "final_fits",
     "prepare",
     "run_analysis",
     "summarise",
     "sweep",
+    "window_energy_quantile",
 ]
+
+#: The criteria by which the final fits are ranked (``NarxPredictor(selection=...)``).
+SELECTIONS = ("nrmse", "detection")
 
 Report = Callable[[str], None]
 Pieces = list[NDArray[np.float64]]
@@ -66,6 +75,10 @@ class FitSettings:
     alpha: float
     cv_tol: float
     init_along: float
+    selection: str = "nrmse"
+    selection_starts: int = 0
+    selection_window: int = 160
+    selection_quantile: float = 0.99
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,14 +126,68 @@ class Problem:
         """Free-run NRMSE of the mean prediction of ``thetas`` on ``rec``."""
         return nrmse(*self.prediction(rec, thetas, n_sig))
 
+    def energy_quantile(
+        self, rec: Records, thetas: Sequence[NDArray[np.float64]], n_sig: int, s: FitSettings
+    ) -> float:
+        """The ``s.selection_quantile`` of the residual's ``s.selection_window``-sample
+        window energies of the mean prediction of ``thetas`` on ``rec``."""
+        obj = self.objective(rec, n_sig)
+        yh = np.mean([obj.predict(np.ascontiguousarray(th)).copy() for th in thetas], axis=0)
+        r = np.where(obj.mask, rec.y - yh, 0.0)
+        return window_energy_quantile(
+            r, rec.starts, rec.stops, s.selection_window, s.selection_quantile
+        )
+
+    def score(self, thetas: Sequence[NDArray[np.float64]], n_sig: int, s: FitSettings) -> float:
+        """The selection criterion of ``thetas`` on the validation records (lower is better)."""
+        if s.selection == "detection":
+            q = self.energy_quantile(self.val, thetas, n_sig, s)
+            if np.isfinite(q):
+                return q
+        return self.error(self.val, thetas, n_sig)
+
     def errors(self, theta: NDArray[np.float64], n_sig: int) -> tuple[float, float]:
         """Training and validation NRMSE of one network."""
         return self.error(self.train, [theta], n_sig), self.error(self.val, [theta], n_sig)
 
 
+def window_energy_quantile(
+    r: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    stops: NDArray[np.int64],
+    window: int,
+    quantile: float,
+) -> float:
+    """Quantile of the energies ``sum r^2`` of every ``window``-sample sliding window.
+
+    Windows lie inside one segment ``r[starts[s]:stops[s]]``; NaN when no
+    segment holds a whole window.
+
+    Examples
+    --------
+    >>> r = np.array([0.0, 1.0, 0.0, 2.0])
+    >>> float(window_energy_quantile(r, np.array([0]), np.array([4]), 2, 1.0))
+    4.0
+    """
+    energies = []
+    for a, b in zip(starts, stops, strict=True):
+        if b - a < window:
+            continue
+        c = np.concatenate(([0.0], np.cumsum(r[a:b] ** 2)))
+        energies.append(c[window:] - c[:-window])
+    if not energies:
+        return float("nan")
+    return float(np.quantile(np.concatenate(energies), quantile))
+
+
 @dataclass(frozen=True, eq=False)
 class Candidate:
-    """One final fit: its start, result, errors, stability and time (s, with its prefit)."""
+    """One final fit: its start, result, errors, stability and time (s, with its prefit).
+
+    ``score`` is the selection criterion on the validation records (the
+    validation NRMSE, or the window-energy quantile with
+    ``selection="detection"``); ``n_sigmoids`` the fit's size.
+    """
 
     start: int
     result: LMResult
@@ -128,6 +195,8 @@ class Candidate:
     val_error: float
     stable: bool
     seconds: float
+    score: float = float("nan")
+    n_sigmoids: int = 0
 
 
 class Clock:
@@ -275,13 +344,16 @@ def final_fits(
     rng: np.random.Generator,
     s: FitSettings,
     report: Report,
+    *,
+    first: int = 0,
 ) -> list[Candidate]:
-    """Step 4: fit size ``n_sig`` from each start; stable fits first, then by validation error.
+    """Step 4: fit size ``n_sig`` from each start; stable fits first, then by the criterion.
 
     The starts are ``warm`` (the sweep's fit of this size, when there is one)
     and fresh initialisations up to ``n_starts`` (one without sigmoid units,
     where every start is the same ARX fit); a fresh start is first fitted on
-    the one-step error for ``prefit_iter`` steps.
+    the one-step error for ``prefit_iter`` steps. Starts are numbered from
+    ``first``.
     """
     d = p.orders.n_regressors
     starts = [] if warm is None else [warm]
@@ -302,13 +374,50 @@ def final_fits(
         seconds = time.perf_counter() - t0
         e_tr, e_va = p.errors(res.x, n_sig)
         stable = probe_stable(res.x, p.orders, p.scaling, p.train, n_sig)
-        out.append(Candidate(i, res, e_tr, e_va, stable, seconds))
+        score = p.score([res.x], n_sig, s)
+        out.append(Candidate(first + i, res, e_tr, e_va, stable, seconds, score, n_sig))
+        extra = f", validation q{100 * s.selection_quantile:g} energy {score:.3g}"
         report(
-            f"final fit {i + 1}/{len(starts)} (N = {n_sig}): train NRMSE {e_tr:.4f}, "
-            f"validation NRMSE {e_va:.4f}" + ("" if stable else " (unstable, discarded)")
+            f"final fit {first + i + 1} (N = {n_sig}): train NRMSE {e_tr:.4f}, "
+            f"validation NRMSE {e_va:.4f}"
+            + (extra if s.selection == "detection" else "")
+            + ("" if stable else " (unstable, discarded)")
         )
-    out.sort(key=lambda c: (not c.stable, c.val_error))
+    out.sort(key=rank_key)
     return out
+
+
+def rank_key(c: Candidate) -> tuple[bool, float, float]:
+    """Stable fits first, then by the selection criterion, then by validation NRMSE."""
+    score = c.score if np.isfinite(c.score) else c.val_error
+    return (not c.stable, score, c.val_error)
+
+
+def candidate_pool(
+    p: Problem,
+    n_sig: int,
+    warm: NDArray[np.float64] | None,
+    n_large: int,
+    rng: np.random.Generator,
+    s: FitSettings,
+    report: Report,
+) -> list[Candidate]:
+    """Step 4 with the pool of ``selection``: the final fits of ``n_sig``, ranked.
+
+    With ``selection="detection"`` and ``selection_starts > 0``, that many
+    fresh starts of size ``n_large`` (the largest size of the grid) join the
+    pool; the best fit decides the size, and only fits of its size follow it
+    (an ensemble averages networks of one size).
+    """
+    ranked = final_fits(p, n_sig, warm, rng, s, report)
+    if s.selection != "detection" or s.selection_starts <= 0 or n_large <= 0:
+        return ranked
+    more = final_fits(
+        p, n_large, None, rng, replace(s, n_starts=s.selection_starts), report, first=len(ranked)
+    )
+    pool = sorted([*ranked, *more], key=rank_key)
+    size = pool[0].n_sigmoids
+    return [c for c in pool if c.n_sigmoids == size] + [c for c in pool if c.n_sigmoids != size]
 
 
 def ensemble(
@@ -317,27 +426,35 @@ def ensemble(
     n_sig: int,
     n_average: int,
     report: Report,
+    settings: FitSettings | None = None,
 ) -> tuple[list[NDArray[np.float64]], float, float]:
     """Step 5: the members of the average, and its training and validation NRMSE.
 
     Forward selection: the best fit is a member; when it is stable, the other
-    stable fits, in order of validation error, join while the average then
-    validates at least as well (at most ``n_average`` members).
+    stable fits of its size, in rank order, join while the average then scores
+    at least as well by the selection criterion of ``settings`` (validation
+    NRMSE without them; at most ``n_average`` members).
     """
     best = ranked[0]
     members = [best.result.x]
     e_tr, e_va = best.train_error, best.val_error
     if not best.stable or n_average <= 1:
         return members, e_tr, e_va
+    score = best.val_error if settings is None else best.score
     for c in ranked[1:]:
-        if len(members) >= n_average or not c.stable:
+        if len(members) >= n_average or not c.stable or c.n_sigmoids != best.n_sigmoids:
             break
-        trial = p.error(p.val, [*members, c.result.x], n_sig)
-        if trial <= e_va:
+        trial_set = [*members, c.result.x]
+        if settings is None:
+            trial = p.error(p.val, trial_set, n_sig)
+        else:
+            trial = p.score(trial_set, n_sig, settings)
+        if trial <= score:
             members.append(c.result.x)
-            e_va = trial
+            score = trial
     if len(members) > 1:
         e_tr = p.error(p.train, members, n_sig)
+        e_va = p.error(p.val, members, n_sig)
     report(
         f"average of {len(members)} fits: validation NRMSE {e_va:.4f} "
         f"(best single {best.val_error:.4f})"
@@ -357,12 +474,19 @@ def summarise(
     seed: int | None,
     swept: bool,
     cv_tol: float,
+    settings: FitSettings | None = None,
+    order_search: tuple[OrderTrial, ...] = (),
 ) -> FitResult:
     """The :class:`FitResult` of a finished fit: ``members`` (best first) and their
     ensemble's training and validation ``errors``."""
     best = ranked[0]
     slopes = max_output_slopes(members, p.xs, p.orders, p.scaling, n_sig)
     y_val, yhat_val = p.prediction(p.val, list(members), n_sig)
+    selection = "nrmse" if settings is None else settings.selection
+    q = None
+    if settings is not None and selection == "detection":
+        qv = p.energy_quantile(p.val, list(members), n_sig, settings)
+        q = float(qv) if np.isfinite(qv) else None
     return FitResult(
         n_train=int(p.train.n_samples),
         n_val=int(p.val.n_samples),
@@ -384,4 +508,7 @@ def summarise(
         cv_tol=cv_tol,
         seconds=times,
         cv_curve=curve,
+        selection=selection,
+        validation_energy_quantile=q,
+        order_search=order_search,
     )

@@ -9,7 +9,24 @@ from typing import Any
 
 from ..training import CVPoint
 
-__all__ = ["FitResult", "FitTimes"]
+__all__ = ["FitResult", "FitTimes", "OrderTrial"]
+
+
+@dataclass(frozen=True)
+class OrderTrial:
+    """One candidate of the order search: its orders and its cheap fit's validation NRMSE."""
+
+    na: int
+    nb: int
+    nk: int
+    n_du: int
+    validation_nrmse: float
+    seconds: float
+
+    @property
+    def orders(self) -> tuple[int, int, int, int]:
+        """``(na, nb, nk, n_du)``."""
+        return (self.na, self.nb, self.nk, self.n_du)
 
 
 @dataclass(frozen=True)
@@ -79,6 +96,17 @@ class FitResult:
         Time taken by each step.
     cv_curve : tuple of CVPoint
         The cross-validation curve (one point, the fitted size, without a sweep).
+    selection : str
+        How the final fits were ranked: ``"nrmse"`` (validation NRMSE) or
+        ``"detection"`` (the high quantile of the validation residual's window
+        energies; see :class:`NarxPredictor`).
+    validation_energy_quantile : float or None
+        With ``selection="detection"``: that quantile for the model (the
+        ensemble's mean prediction); None otherwise or when no validation
+        segment holds a whole window.
+    order_search : tuple of OrderTrial
+        The candidates of the order search, in the order tried (empty when the
+        orders were given).
     notes : mapping
         JSON-serialisable facts a caller adds about the fit (the data file,
         its columns and unit maps, ...), with :func:`dataclasses.replace`;
@@ -105,6 +133,9 @@ class FitResult:
     cv_tol: float
     seconds: FitTimes
     cv_curve: tuple[CVPoint, ...] = ()
+    selection: str = "nrmse"
+    validation_energy_quantile: float | None = None
+    order_search: tuple[OrderTrial, ...] = ()
     notes: Mapping[str, Any] = field(default_factory=dict)
 
     def with_notes(self, **notes: Any) -> FitResult:
@@ -121,6 +152,8 @@ class FitResult:
             if f.name == "seconds":
                 v = dataclasses.asdict(v)
                 v["lm_fits"] = list(v["lm_fits"])
+            if f.name == "order_search":
+                v = [dataclasses.asdict(t) for t in v]
             out[f.name] = v
         out.update(self.notes)
         return out
@@ -137,7 +170,8 @@ class FitResult:
         """
         d = {_OLD_NAMES.get(k, k): v for k, v in d.items()}
         names = {f.name for f in dataclasses.fields(cls)} - {"cv_curve", "notes"}
-        if not names <= d.keys():
+        optional = {"selection", "validation_energy_quantile", "order_search"}
+        if not names - optional <= d.keys():
             return None
         try:
             s = dict(d["seconds"])
@@ -148,8 +182,20 @@ class FitResult:
                 lm_fits=tuple(float(t) for t in s["lm_fits"]),
                 total=float(s["total"]),
             )
+            search = tuple(
+                OrderTrial(
+                    int(t["na"]),
+                    int(t["nb"]),
+                    int(t["nk"]),
+                    int(t["n_du"]),
+                    float(t["validation_nrmse"]),
+                    float(t["seconds"]),
+                )
+                for t in d.get("order_search", ())
+            )
         except (KeyError, TypeError, ValueError):
             return None
-        kwargs = {k: d[k] for k in names if k != "seconds"}
+        kwargs = {k: d[k] for k in names if k in d and k not in ("seconds", "order_search")}
+        kwargs["order_search"] = search
         notes = {k: v for k, v in d.items() if k not in names}
         return cls(**kwargs, seconds=times, cv_curve=tuple(cv_curve), notes=notes)

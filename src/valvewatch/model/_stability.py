@@ -28,8 +28,14 @@ def probe_stable(
     last 50 samples either its peak-to-peak is below 0.2 % of the output
     span or its increments change sign at most twice (a slow monotone
     approach to rest is allowed; the paper's valve itself creeps to rest
-    inside its friction band), and (b) it has not run into the output
-    clip, which lies outside everything seen in training.
+    inside its friction band), and (b) at every level but the lowest and
+    the highest it has not run into the output clip, which lies outside
+    everything seen in training. At the two extreme levels the held input
+    can demand a position beyond the training outputs (a valve rests near
+    its demand, and a 3000-sample training record seldom holds the input at
+    its 2nd percentile long enough to get there): a network that saturates
+    at the clip there extrapolates, it does not run away, and a runaway
+    shows at the inner levels too.
     """
     lo, hi = np.quantile(rec.u, [0.02, 0.98])
     levels = np.linspace(lo, hi, 8)
@@ -53,7 +59,8 @@ def probe_stable(
     oscillating = (ptp > 0.002 * span) & (changes > 2)
     margin = 1e-9 * span
     at_clip = (tails[:, -1] <= scaling.y_low + margin) | (tails[:, -1] >= scaling.y_high - margin)
-    return bool(not np.any(oscillating) and not np.any(at_clip))
+    inner = (seq > levels[0]) & (seq < levels[-1])
+    return bool(not np.any(oscillating) and not np.any(at_clip & inner))
 
 
 def max_output_slopes(

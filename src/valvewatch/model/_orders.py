@@ -1,0 +1,135 @@
+"""The order search: ``na``, ``nb``, ``nk`` and ``n_du`` chosen by the free-run validation error.
+
+:func:`select_orders` fits, for every combination of the candidate orders, a
+cheap network (few sigmoid units, one start, few Levenberg-Marquardt steps)
+on the training records and scores its free-run NRMSE on the validation
+records; the combination with the lowest error is chosen (on a tie within
+``tol``, the one with fewer regressors). The caller then fits the chosen
+orders in full. :meth:`NarxPredictor.fit` runs it for every order given as
+``"auto"``, on its own training and validation records (never on test data).
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._errors import ParameterError
+from ._fit import FitSettings, final_fits, prepare
+from ._network import Orders
+from ._result import OrderTrial
+
+__all__ = ["ORDER_CANDIDATES", "OrderSearch", "select_orders"]
+
+#: The candidates of each order searched when it is ``"auto"`` (2 x 4 x 2 x 2 = 32).
+ORDER_CANDIDATES: Mapping[str, tuple[int, ...]] = {
+    "na": (1, 2),
+    "nb": (1, 2, 3, 4),
+    "nk": (0, 1),
+    "n_du": (0, 1),
+}
+
+OrderSearch = tuple[Orders, tuple[OrderTrial, ...]]
+
+
+def select_orders(
+    u: ArrayLike | Sequence[ArrayLike],
+    y: ArrayLike | Sequence[ArrayLike],
+    u_val: ArrayLike | Sequence[ArrayLike] | None = None,
+    y_val: ArrayLike | Sequence[ArrayLike] | None = None,
+    *,
+    na: int | str = "auto",
+    nb: int | str = "auto",
+    nk: int | str = "auto",
+    n_du: int | str = "auto",
+    candidates: Mapping[str, Sequence[int]] = ORDER_CANDIDATES,
+    n_sigmoids: int = 4,
+    max_iter: int = 30,
+    prefit_iter: int = 20,
+    val_fraction: float = 0.25,
+    tol: float = 0.005,
+    rng: np.random.Generator | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> OrderSearch:
+    """Choose the orders by the free-run validation NRMSE of a cheap fit of each candidate.
+
+    Parameters
+    ----------
+    u, y, u_val, y_val
+        As for :meth:`NarxPredictor.fit` (normalised 0..1; without ``u_val,
+        y_val`` the last ``val_fraction`` of the samples is held out).
+    na, nb, nk, n_du : int or "auto"
+        A fixed order, or ``"auto"`` to search ``candidates[name]``.
+    candidates : mapping
+        The values searched for each ``"auto"`` order.
+    n_sigmoids, max_iter, prefit_iter : int
+        The cheap fit of each candidate: sigmoid units, free-run and one-step
+        Levenberg-Marquardt steps, from one start.
+    tol : float
+        Candidates whose error is within this fraction of the best tie; the one
+        with the fewest regressors (then the smallest ``max_lag``, then the
+        first tried) wins.
+    rng : numpy.random.Generator or None
+        Initialisations; every candidate starts from its own generator spawned
+        from it, so a candidate's error does not depend on the others.
+    progress : callable or None
+        Receives one line per candidate.
+
+    Returns
+    -------
+    (Orders, tuple of OrderTrial)
+        The chosen orders and every candidate with its validation NRMSE and
+        time, in the order tried.
+    """
+    fixed = {"na": na, "nb": nb, "nk": nk, "n_du": n_du}
+    axes = []
+    for name, v in fixed.items():
+        if v == "auto":
+            vals = tuple(int(c) for c in candidates[name])
+            if not vals:
+                raise ParameterError(f"The order search has no candidates for {name!r}.")
+            axes.append(vals)
+        else:
+            axes.append((int(v),))
+    combos = list(itertools.product(*axes))
+    g = np.random.default_rng() if rng is None else rng
+    children = g.spawn(len(combos))
+    settings = FitSettings(
+        n_starts=1,
+        n_average=1,
+        max_iter=max_iter,
+        sweep_iter=max_iter,
+        prefit_iter=prefit_iter,
+        stall_tol=0.0,
+        alpha=0.0,
+        cv_tol=0.05,
+        init_along=1.0,
+    )
+    trials: list[OrderTrial] = []
+    for (a, b, k, d), child in zip(combos, children, strict=True):
+        orders = Orders(na=a, nb=b, nk=k, n_du=d)
+        t0 = time.perf_counter()
+        p = prepare(
+            u, y, u_val, y_val, orders, val_fraction=val_fraction, clip_margin=0.1, alpha=0.0
+        )
+        ranked = final_fits(p, n_sigmoids, None, child, settings, lambda _line: None)
+        err = ranked[0].val_error if np.isfinite(ranked[0].val_error) else float("inf")
+        trials.append(OrderTrial(a, b, k, d, float(err), time.perf_counter() - t0))
+        if progress is not None:
+            progress(
+                f"orders na={a} nb={b} nk={k} n_du={d}: validation NRMSE {err:.4f} "
+                f"(N = {n_sigmoids}, {max_iter} steps)"
+            )
+    best = min(t.validation_nrmse for t in trials)
+
+    def size(t: OrderTrial) -> tuple[int, int]:
+        o = Orders(na=t.na, nb=t.nb, nk=t.nk, n_du=t.n_du)
+        return (o.n_regressors, o.max_lag)
+
+    tied = [t for t in trials if t.validation_nrmse <= (1 + tol) * best]
+    pick = min(tied, key=size)
+    return Orders(na=pick.na, nb=pick.nb, nk=pick.nk, n_du=pick.n_du), tuple(trials)
