@@ -94,3 +94,26 @@ def test_files_of_different_sample_times_are_refused(files, tmp_path, capsys) ->
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sample time" in err[0]
+
+
+def test_orders_not_given_are_searched_and_printed(files, tmp_path, capsys) -> None:
+    model = tmp_path / "auto.json"
+    argv = ["train", str(files["a"]), "--out", str(model), "--sigmoids", "2", "--starts", "1",
+            "--nb", "1", "--n-du", "0", "--selection", "nrmse", "--references", "0"]  # fmt: skip
+    capsys.readouterr()
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "order search (4 candidates" in out and "<- chosen" in out
+    doc = json.loads(model.read_text())
+    search = doc["training"]["order_search"]
+    assert len(search) == 4 and {t["nb"] for t in search} == {1}
+    best = min(search, key=lambda t: t["validation_nrmse"])
+    assert (doc["orders"]["na"], doc["orders"]["nk"]) == (best["na"], best["nk"])
+    # the file's estimator parameters are the chosen orders (refits use them)
+    assert doc["estimator"]["na"] == best["na"] and doc["estimator"]["nk"] == best["nk"]
+
+
+def test_given_orders_are_not_searched(files, tmp_path, capsys) -> None:
+    capsys.readouterr()
+    _train(tmp_path, "fixed", str(files["a"]))
+    assert "order search" not in capsys.readouterr().out

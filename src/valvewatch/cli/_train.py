@@ -197,11 +197,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     m.add_argument(
         "--average",
         type=positive_int,
-        default=1,
+        default=8,
         metavar="K",
-        help="average the free-run predictions of up to K of the final fits (at most "
-        "--starts); a fit joins only if the average then validates at least as well "
-        "(default: 1, the single best fit)",
+        help="average the free-run predictions of up to K of the final fits of the chosen "
+        "size; a fit joins only if the average then scores at least as well by --selection "
+        "(default: 8; 1: the single best fit)",
     )
     m.add_argument(
         "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
@@ -489,9 +489,9 @@ def run(args: argparse.Namespace) -> int:
     if model.analysis_ is not None:
         print("analysis (share of the output by basis family):")
         print(model.analysis_.format())
-    print("cross-validation (free-run NRMSE = rms(y - yhat) / std(y)):")
     if tr.order_search:
         print(format_orders(tr.order_search, model.orders_))
+    print("cross-validation (free-run NRMSE = rms(y - yhat) / std(y)):")
     print(format_curve(model.cv_curve_, model.n_sigmoids_))
     print(
         f"chosen N = {model.n_sigmoids_} sigmoid units "
