@@ -23,7 +23,8 @@ def example(damadics, tmp_path_factory) -> dict[str, Path]:
     d = tmp_path_factory.mktemp("damadics")
     model = d / "lublin.json"
     argv = ["-q", "train", str(mat), "--end", "1800", "--out", str(model), *OPTS,
-            "--na", "1", "--nb", "4", "--nk", "0"]  # fmt: skip
+            "--na", "1", "--nb", "4", "--nk", "0", "--n-du", "0", "--selection", "nrmse",
+            "--average", "1"]  # fmt: skip
     assert main(argv) == 0
     m = scipy.io.loadmat(mat)["OneHourTestData_ExampleII"]
     t, cv, x = m[0], m[5], m[6]

@@ -13,8 +13,7 @@ import numpy as np
 from .._errors import ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
-from ..model import ORDER_CANDIDATES, NarxPredictor
-from ..model._fit import SELECTIONS
+from ..model import ORDER_CANDIDATES, SELECTIONS, NarxPredictor
 from ._common import (
     add_data_options,
     check_output_path,
@@ -427,7 +426,21 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
         yt = train.require_output()
         keep = [(a, b) for a, b in train.segments if b - a > 2]
         pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
-    cal = calibrate_for_training(
+    # The reference networks are refits from other random starts; each is one network
+    # ranked among --starts fits of its size (no extra starts, no average), as before the
+    # detection-minded pool, which would multiply their cost by about four.
+    kept = {k: model.get_params()[k] for k in ("selection_starts", "n_average")}
+    model.set_params(selection_starts=0, n_average=1)
+    try:
+        cal = _run_calibration(args, model, validation, pieces)
+    finally:
+        model.set_params(**kept)
+    model.detector_ = cal.config
+    return _describe(args, cal)
+
+
+def _run_calibration(args: argparse.Namespace, model: Any, validation: Dataset, pieces: Any) -> Any:
+    return calibrate_for_training(
         model,
         validation.u,
         validation.require_output(),
@@ -441,7 +454,9 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
         rng=int(args.seed),
         progress=lambda line: info(args, line),
     )
-    model.detector_ = cal.config
+
+
+def _describe(args: argparse.Namespace, cal: Any) -> str:
     if cal.rule is None:
         return f"detector: not calibrated: {cal.reason}"
     rate = 100 * cal.false_alarm_rate

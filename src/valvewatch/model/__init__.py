@@ -13,6 +13,7 @@ step (``families``), the fit's steps (``_fit``) and its typed result
 from ._analysis import AnalysisResult, FamilyShare, analyse
 from ._estimator import NarxPredictor
 from ._files import load_model, model_from_dict, model_to_dict, save_model
+from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION
 from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
@@ -25,6 +26,7 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "ORDER_CANDIDATES",
+    "SELECTIONS",
     "AnalysisResult",
     "BasisFamily",
     "FamilyShare",
