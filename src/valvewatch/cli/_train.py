@@ -89,10 +89,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             Gaussian, wavelet, sigmoid) by their share of the output; the synthesis
             network (one linear neuron plus N sigmoid units on lagged inputs and
             lagged outputs) is trained by Levenberg-Marquardt on the free-run output
-            error, with N chosen by cross-validation. Without --validation the last
+            error, with N chosen by cross-validation and the orders (--na, --nb, --nk,
+            --n-du) not given chosen by a search. DATA may be several files of the same
+            valve, each its own segment. Without --validation the last
             {100 * VAL_FRACTION:g} %% of DATA (--val-fraction) is held out for validation
-            and not trained on. Prints the analysis table, the cross-validation curve,
-            the chosen N and the validation fit; writes the model as JSON."""
+            and not trained on. Prints the analysis table, the order search, the
+            cross-validation curve, the chosen N and the validation fit; writes the model
+            as JSON."""
         ),
         epilog=textwrap.dedent(
             """\
