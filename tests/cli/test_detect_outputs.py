@@ -24,7 +24,9 @@ def model(tmp_path_factory):
     g = np.random.default_rng(0)
     u, uv, uc = (band_limited_uniform(n, rng=g) for n in (3000, 2000, 6000))
     y, yv, yc = (simulate(x, noise_std=NOISE, rng=g) for x in (u, uv, uc))
-    m = NarxPredictor(n_sigmoids=4, n_starts=1, analysis=False, rng=0).fit(u, y, uv, yv)
+    # the network of this test is fixed: its verdicts are the known answer
+    m = NarxPredictor(n_sigmoids=4, n_starts=1, analysis=False, selection="nrmse", rng=0)
+    m = m.fit(u, y, uv, yv)
     m.detector_ = detector_config(calibrate_one_class_rule(m, uc, yc), window=160, dt=0.1)
     path = d / "model.json"
     m.save(path)

@@ -57,9 +57,10 @@ def test_too_few_samples_is_exit_2_with_the_minimum(tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and not out.exists()
     assert f"{data}: too few samples to train on: 600 samples;" in err
-    assert "at least 510 samples (10 per parameter of the largest network tried, 51 " in err
+    # the orders are searched: the largest candidate (na 2, nb 4, n_du 1) sets the minimum
+    assert "at least 1160 samples (10 per parameter of the largest network tried, 116 " in err
     assert "320 contiguous samples (two windows of 160 samples to model the healthy" in err
-    assert "a record of at least 1280 samples (8.0 windows)" in err
+    assert "a record of at least 1547 samples (9.7 windows)" in err
 
 
 def test_the_minimum_is_exact(tmp_path, capsys):

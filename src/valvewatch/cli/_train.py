@@ -14,7 +14,7 @@ from .._errors import DataError, ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
 from ..evaluation import check_fit, check_training_data, training_minimum
-from ..model import NarxPredictor
+from ..model import ORDER_CANDIDATES, SELECTIONS, NarxPredictor
 from ._common import (
     add_data_options,
     check_output_path,
@@ -30,6 +30,25 @@ from ._common import (
 __all__ = ["add_parser", "fit_from_args", "run", "split_record"]
 
 VAL_FRACTION = 0.25
+
+
+def order_arg(low: int) -> Any:
+    """An argparse type: a whole number >= ``low`` or 'auto'."""
+
+    def parse(text: str) -> int | str:
+        if text == "auto":
+            return text
+        try:
+            v = int(text)
+        except ValueError:
+            v = low - 1
+        if v < low:
+            raise argparse.ArgumentTypeError(
+                f"expected a whole number >= {low} or 'auto', got {text!r}"
+            )
+        return v
+
+    return parse
 
 
 def sigmoids_arg(text: str) -> int | str:
@@ -73,10 +92,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             Gaussian, wavelet, sigmoid) by their share of the output; the synthesis
             network (one linear neuron plus N sigmoid units on lagged inputs and
             lagged outputs) is trained by Levenberg-Marquardt on the free-run output
-            error, with N chosen by cross-validation. Without --validation the last
+            error, with N chosen by cross-validation and the orders (--na, --nb, --nk,
+            --n-du) not given chosen by a search. DATA may be several files of the same
+            valve, each its own segment. Without --validation the last
             {100 * VAL_FRACTION:g} %% of DATA (--val-fraction) is held out for validation
-            and not trained on. Prints the analysis table, the cross-validation curve,
-            the chosen N and the validation fit; writes the model as JSON."""
+            and not trained on. Prints the analysis table, the order search, the
+            cross-validation curve, the chosen N and the validation fit; writes the model
+            as JSON."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -89,14 +111,22 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("data", metavar="DATA", help="healthy record (CSV, Parquet or MATLAB)")
+    p.add_argument(
+        "data",
+        metavar="DATA",
+        nargs="+",
+        help="healthy record(s) (CSV, Parquet or MATLAB); several files are recordings of "
+        "the same valve, each its own segment (no recurrence runs from one into the next)",
+    )
     p.add_argument("--out", required=True, metavar="MODEL", help="model file to write (.json)")
     p.add_argument("--force", action="store_true", help="replace MODEL if it exists")
     p.add_argument(
         "--validation",
         default=None,
         metavar="FILE",
-        help="separate healthy record for validation (same layout options as DATA)",
+        nargs="+",
+        help="separate healthy record(s) for validation (same layout options as DATA; "
+        "several files are separate segments)",
     )
     p.add_argument(
         "--val-fraction",
@@ -122,24 +152,45 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="sizes tried by the cross-validation (default: 0,2,4,6,8,10,12)",
     )
     m.add_argument(
-        "--na", type=positive_int, default=1, metavar="N", help="lagged outputs (default: 1)"
+        "--na",
+        type=order_arg(1),
+        default="auto",
+        metavar="N|auto",
+        help="lagged outputs (default: auto, see below)",
     )
     m.add_argument(
-        "--nb", type=positive_int, default=1, metavar="N", help="lagged inputs (default: 1)"
+        "--nb",
+        type=order_arg(1),
+        default="auto",
+        metavar="N|auto",
+        help="lagged inputs (default: auto)",
     )
     m.add_argument(
         "--nk",
-        type=nonneg_int,
-        default=1,
-        metavar="N",
-        help="input delay, samples (default: 1: u[k-1] drives y[k])",
+        type=order_arg(0),
+        default="auto",
+        metavar="N|auto",
+        help="input delay, samples (1: u[k-1] drives y[k]; default: auto)",
     )
     m.add_argument(
         "--n-du",
-        type=nonneg_int,
-        default=0,
-        metavar="N",
-        help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors (default: 0)",
+        type=order_arg(0),
+        default="auto",
+        metavar="N|auto",
+        help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors "
+        "(default: auto). Every order left auto is chosen from "
+        + ", ".join(f"{k} {'/'.join(map(str, v))}" for k, v in ORDER_CANDIDATES.items())
+        + " by the free-run validation NRMSE of a cheap fit of each combination "
+        "(4 sigmoid units, one start, 30 steps); the chosen orders are then fitted in full",
+    )
+    m.add_argument(
+        "--selection",
+        choices=SELECTIONS,
+        default="detection",
+        help="how the final fits are ranked: detection: by the 99th percentile of the "
+        "validation residual's window energies (what the one-class threshold is set from), "
+        "with 8 more starts at the largest size; nrmse: by validation NRMSE "
+        "(default: detection)",
     )
     m.add_argument(
         "--starts",
@@ -151,11 +202,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     m.add_argument(
         "--average",
         type=positive_int,
-        default=1,
+        default=8,
         metavar="K",
-        help="average the free-run predictions of up to K of the final fits (at most "
-        "--starts); a fit joins only if the average then validates at least as well "
-        "(default: 1, the single best fit)",
+        help="average the free-run predictions of up to K of the final fits of the chosen "
+        "size; a fit joins only if the average then scores at least as well by --selection "
+        "(default: 8; 1: the single best fit)",
     )
     m.add_argument(
         "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
@@ -211,6 +262,42 @@ def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Datase
     return tr, va
 
 
+def join_records(records: list[Dataset]) -> Dataset:
+    """One dataset of several recordings of a valve: each file's segments, end to end.
+
+    Every segment of every file stays a segment of its own (the joined record
+    has a segment bound at each file boundary), so nothing is fitted across
+    files. All records must share the sample time.
+    """
+    if len(records) == 1:
+        return records[0]
+    first = records[0]
+    for r in records[1:]:
+        if not np.isclose(r.dt, first.dt, rtol=1e-9):
+            raise ParameterError(
+                f"{r.source}: sample time {r.dt:g} s differs from {first.dt:g} s of "
+                f"{first.source}; resample the records to one --dt"
+            )
+    segs: list[tuple[int, int]] = []
+    offset = 0
+    for r in records:
+        segs += [(a + offset, b + offset) for a, b in r.segments]
+        offset += r.n_samples
+    ys = [r.require_output() for r in records]
+    return Dataset(
+        u=np.concatenate([r.u for r in records]),
+        y=np.concatenate(ys),
+        dt=first.dt,
+        input_name=first.input_name,
+        output_name=first.output_name,
+        input_map=first.input_map,
+        output_map=first.output_map,
+        time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
+        segments=tuple(segs),
+        source=", ".join(str(r.source) for r in records),
+    )
+
+
 def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
     y = ds.require_output()
     us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
@@ -228,6 +315,10 @@ def _eng(m: Any) -> Any:
     return lambda v: f"{float(m.denormalise(np.asarray(v))):g}{unit}"
 
 
+def _names(files: str | list[str]) -> list[str]:
+    return [files] if isinstance(files, str) else list(files)
+
+
 def _check_data(
     args: argparse.Namespace, train: Dataset, val: Dataset, minimum: Any, min_len: int
 ) -> None:
@@ -240,14 +331,19 @@ def _check_data(
         val.require_output(),
         [(a, b) for a, b in val.segments if b - a >= min_len],
         minimum,
-        source=str(args.data),
-        val_source=None if args.validation is None else str(args.validation),
+        source=", ".join(_names(args.data)),
+        val_source=None if args.validation is None else ", ".join(_names(args.validation)),
         val_fraction=args.val_fraction,
         input_name=train.input_name,
         output_name=train.output_name,
         describe_input=_eng(train.input_map),
         describe_output=_eng(train.output_map),
     )
+
+
+def _with_output(ds: Dataset) -> Dataset:
+    ds.require_output()
+    return ds
 
 
 def _map(m: Any) -> dict[str, Any]:
@@ -273,40 +369,47 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         sigmoid_grid=args.sigmoid_grid,
         n_starts=args.starts,
         n_average=args.average,
+        selection=args.selection,
         rng=args.seed,
         progress=lambda line: info(args, "  " + line),
     )
-    min_len = max(args.na, args.nk + args.nb - 1, args.nk + args.n_du if args.n_du else 0, 1) + 2
+    na, nb, nk, n_du = (
+        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
+        for k in ("na", "nb", "nk", "n_du")
+    )
+    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
     minimum = training_minimum(
-        na=args.na,
-        nb=args.nb,
-        n_du=args.n_du,
+        na=na,
+        nb=nb,
+        n_du=n_du,
         n_sigmoids=args.sigmoids,
         sigmoid_grid=args.sigmoid_grid,
         window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
         false_alarm_rate=float(args.false_alarm_rate),
         calibration=args.calibration,
     )
-    ds = load_record(args, args.data)
-    ds.require_output()
-    if args.validation is not None:
-        train, val = ds, load_record(args, args.validation)
-        val.require_output()
-        how = f"validation record {args.validation}"
+    files = _names(args.data)
+    vfiles = None if args.validation is None else _names(args.validation)
+    names = ", ".join(files)
+    ds = join_records([_with_output(load_record(args, f)) for f in files])
+    if vfiles is not None:
+        train = ds
+        val = join_records([_with_output(load_record(args, f)) for f in vfiles])
+        how = f"validation record {', '.join(vfiles)}"
     else:
         if ds.n_samples < minimum.total(args.val_fraction):
             raise DataError(
-                f"{args.data}: too few samples to train on: {ds.n_samples} samples; "
+                f"{names}: too few samples to train on: {ds.n_samples} samples; "
                 f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
                 "--validation FILE"
             )
         train, val = split_record(ds, args.val_fraction, min_len)
-        how = f"last {100 * args.val_fraction:g} % of {args.data} held out for validation"
+        how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
     _check_data(args, train, val, minimum, min_len)
     info(
         args,
-        f"training on {train.n_samples} samples of {args.data} ({train.dt:g} s), {how} "
-        f"({val.n_samples} samples)",
+        f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
+        f"{len(train.segments)} segment(s)), {how} ({val.n_samples} samples)",
     )
     if train.n_samples < MIN_TRAIN_SAMPLES:
         print(
@@ -319,9 +422,12 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
     uv, yv = _pieces(val, min_len)
     model.fit(us, ys, uv, yv)
     assert model.fit_result_ is not None  # set by fit
+    o = model.orders_
+    # Later refits (the detector's reference networks) use the orders chosen here.
+    model.set_params(na=o.na, nb=o.nb, nk=o.nk, n_du=o.n_du)
     model.fit_result_ = model.fit_result_.with_notes(
-        data=str(args.data),
-        validation_data=None if args.validation is None else str(args.validation),
+        data=files[0] if len(files) == 1 else files,
+        validation_data=None if vfiles is None else vfiles[0] if len(vfiles) == 1 else vfiles,
         input_column=train.input_name,
         output_column=train.output_name,
         input_map=_map(train.input_map),
@@ -337,6 +443,22 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         str(args.validation) if args.validation is not None else f"{args.data} (held out)",
     )
     return model, train, val
+
+
+def format_orders(search: Any, chosen: Any) -> str:
+    """The order search as a table, best first (the five best and the chosen)."""
+    ranked = sorted(search, key=lambda t: t.validation_nrmse)
+    lines = [
+        f"order search ({len(search)} candidates, cheap fits; free-run validation NRMSE):",
+        f"{'na':>4}{'nb':>4}{'nk':>4}{'n_du':>6}{'val NRMSE':>12}",
+    ]
+    pick = (chosen.na, chosen.nb, chosen.nk, chosen.n_du)
+    for i, t in enumerate(ranked):
+        if i >= 5 and t.orders != pick:
+            continue
+        mark = "  <- chosen" if t.orders == pick else ""
+        lines.append(f"{t.na:>4}{t.nb:>4}{t.nk:>4}{t.n_du:>6}{t.validation_nrmse:>12.5f}{mark}")
+    return "\n".join(lines)
 
 
 def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
@@ -359,7 +481,21 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
         yt = train.require_output()
         keep = [(a, b) for a, b in train.segments if b - a > 2]
         pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
-    cal = calibrate_for_training(
+    # The reference networks are refits from other random starts; each is one network
+    # ranked among --starts fits of its size (no extra starts, no average), as before the
+    # detection-minded pool, which would multiply their cost by about four.
+    kept = {k: model.get_params()[k] for k in ("selection_starts", "n_average")}
+    model.set_params(selection_starts=0, n_average=1)
+    try:
+        cal = _run_calibration(args, model, validation, pieces)
+    finally:
+        model.set_params(**kept)
+    model.detector_ = cal.config
+    return _describe(args, cal)
+
+
+def _run_calibration(args: argparse.Namespace, model: Any, validation: Dataset, pieces: Any) -> Any:
+    return calibrate_for_training(
         model,
         validation.u,
         validation.require_output(),
@@ -373,7 +509,9 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
         rng=int(args.seed),
         progress=lambda line: info(args, line),
     )
-    model.detector_ = cal.config
+
+
+def _describe(args: argparse.Namespace, cal: Any) -> str:
     if cal.rule is None:
         return f"detector: not calibrated: {cal.reason}"
     rate = 100 * cal.false_alarm_rate
@@ -409,7 +547,8 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
 
 
 def run(args: argparse.Namespace) -> int:
-    out = check_output_path(args.out, force=args.force, inputs=(args.data, args.validation or ""))
+    inputs = [*args.data, *(args.validation or [])]
+    out = check_output_path(args.out, force=args.force, inputs=tuple(inputs))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
     model, train, val = fit_from_args(args)
@@ -434,6 +573,8 @@ def run(args: argparse.Namespace) -> int:
     if model.analysis_ is not None:
         print("analysis (share of the output by basis family):")
         print(model.analysis_.format())
+    if tr.order_search:
+        print(format_orders(tr.order_search, model.orders_))
     print("cross-validation (free-run NRMSE = rms(y - yhat) / std(y)):")
     print(format_curve(model.cv_curve_, model.n_sigmoids_))
     print(
@@ -456,5 +597,5 @@ def run(args: argparse.Namespace) -> int:
     print(detector_text)
     print(f"wrote {out}")
     if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
-        print(f"WARNING: {args.data}: {fit.warning}", file=sys.stderr)
+        print(f"WARNING: {', '.join(_names(args.data))}: {fit.warning}", file=sys.stderr)
     return 0

@@ -7,18 +7,20 @@ compiled recurrence (``_network``), the records the recurrence runs over
 (``_records``), the output-error residuals and Jacobian through time that
 training minimises (``_output_error``), the basis families of the analysis
 step (``families``), the fit's steps (``_fit``) and its typed result
-(``_result``), the data mapping a model remembers (``_mapping``), and the
-model files (``_io``, ``_files``).
+(``_result``), the order search (``_orders``), the data mapping a model remembers
+(``_mapping``), and the model files (``_io``, ``_files``).
 """
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
 from ._estimator import NarxPredictor
 from ._files import load_model, model_from_dict, model_to_dict, save_model
+from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
 from ._mapping import MAPPED_OPTIONS, DataMapping, TrainingRecord
 from ._network import Orders, Scaling
+from ._orders import ORDER_CANDIDATES, select_orders
 from ._output_error import OutputError
-from ._result import FitResult, FitTimes
+from ._result import FitResult, FitTimes, OrderTrial
 from .families import FAMILIES, BasisFamily
 
 __all__ = [
@@ -27,6 +29,8 @@ __all__ = [
     "FORMAT_VERSION",
     "MAPPED_OPTIONS",
     "MAX_MODEL_BYTES",
+    "ORDER_CANDIDATES",
+    "SELECTIONS",
     "AnalysisResult",
     "BasisFamily",
     "DataMapping",
@@ -34,6 +38,7 @@ __all__ = [
     "FitResult",
     "FitTimes",
     "NarxPredictor",
+    "OrderTrial",
     "Orders",
     "OutputError",
     "Scaling",
@@ -43,4 +48,5 @@ __all__ = [
     "model_from_dict",
     "model_to_dict",
     "save_model",
+    "select_orders",
 ]
