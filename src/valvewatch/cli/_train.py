@@ -8,12 +8,10 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .._errors import DataError, ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
-from ..evaluation import check_fit, check_training_data, training_minimum
+from ..evaluation import check_fit, training_minimum
 from ..model import ORDER_CANDIDATES, SELECTIONS, NarxPredictor
 from ._common import (
     add_data_options,
@@ -25,6 +23,15 @@ from ._common import (
     open_fraction,
     positive_int,
     read_options,
+)
+from ._train_records import (
+    check_data,
+    join_records,
+    names_of,
+    pieces_of,
+    split_record,
+    unit_map,
+    with_output,
 )
 
 __all__ = ["add_parser", "fit_from_args", "run", "split_record"]
@@ -243,111 +250,61 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
-def _sub(ds: Dataset, start: int, stop: int, min_len: int) -> Dataset | None:
-    """Samples ``start:stop`` of ``ds`` with its segments (those under ``min_len`` dropped)."""
-    segs = ds.segments_in(start, stop, min_len)
-    return ds.take(start, stop, segs) if segs else None
+def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
+    """What training needs (for the largest orders searched) and the shortest usable piece."""
+    na, nb, nk, n_du = (
+        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
+        for k in ("na", "nb", "nk", "n_du")
+    )
+    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
+    minimum = training_minimum(
+        na=na,
+        nb=nb,
+        n_du=n_du,
+        n_sigmoids=args.sigmoids,
+        sigmoid_grid=args.sigmoid_grid,
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        false_alarm_rate=float(args.false_alarm_rate),
+        calibration=args.calibration,
+    )
+    return minimum, min_len
 
 
-def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
-    """Training part and held-out validation part (the last ``val_fraction`` of the samples)."""
-    cut = ds.n_samples - round(val_fraction * ds.n_samples)
-    tr = _sub(ds, 0, cut, min_len)
-    va = _sub(ds, cut, ds.n_samples, min_len)
-    if tr is None or va is None:
-        raise ParameterError(
-            f"{ds.source or 'DATA'}: {ds.n_samples} samples are too few to hold out "
-            f"{100 * val_fraction:g} % for validation; give --validation FILE"
-        )
-    return tr, va
-
-
-def join_records(records: list[Dataset]) -> Dataset:
-    """One dataset of several recordings of a valve: each file's segments, end to end.
-
-    Every segment of every file stays a segment of its own (the joined record
-    has a segment bound at each file boundary), so nothing is fitted across
-    files. All records must share the sample time.
-    """
-    if len(records) == 1:
-        return records[0]
-    first = records[0]
-    for r in records[1:]:
-        if not np.isclose(r.dt, first.dt, rtol=1e-9):
-            raise ParameterError(
-                f"{r.source}: sample time {r.dt:g} s differs from {first.dt:g} s of "
-                f"{first.source}; resample the records to one --dt"
+def _records(
+    args: argparse.Namespace, minimum: Any, min_len: int
+) -> tuple[Dataset, Dataset, list[str], list[str] | None]:
+    """The training and validation records (validation held out unless given)."""
+    files = names_of(args.data)
+    vfiles = None if args.validation is None else names_of(args.validation)
+    names = ", ".join(files)
+    ds = join_records([with_output(load_record(args, f)) for f in files])
+    if vfiles is not None:
+        train = ds
+        val = join_records([with_output(load_record(args, f)) for f in vfiles])
+        how = f"validation record {', '.join(vfiles)}"
+    else:
+        if ds.n_samples < minimum.total(args.val_fraction):
+            raise DataError(
+                f"{names}: too few samples to train on: {ds.n_samples} samples; "
+                f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
+                "--validation FILE"
             )
-    segs: list[tuple[int, int]] = []
-    offset = 0
-    for r in records:
-        segs += [(a + offset, b + offset) for a, b in r.segments]
-        offset += r.n_samples
-    ys = [r.require_output() for r in records]
-    return Dataset(
-        u=np.concatenate([r.u for r in records]),
-        y=np.concatenate(ys),
-        dt=first.dt,
-        input_name=first.input_name,
-        output_name=first.output_name,
-        input_map=first.input_map,
-        output_map=first.output_map,
-        time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
-        segments=tuple(segs),
-        source=", ".join(str(r.source) for r in records),
+        train, val = split_record(ds, args.val_fraction, min_len)
+        how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
+    check_data(args, train, val, minimum, min_len)
+    info(
+        args,
+        f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
+        f"{len(train.segments)} segment(s)), {how} ({val.n_samples} samples)",
     )
-
-
-def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    y = ds.require_output()
-    us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
-    ys = [y[a:b] for a, b in ds.segments if b - a >= min_len]
-    if not us:
-        raise ParameterError(
-            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
-            "model needs"
+    if train.n_samples < MIN_TRAIN_SAMPLES:
+        print(
+            f"warning: only {train.n_samples} training samples; a record that moves the valve "
+            f"across its range many times (at least {MIN_TRAIN_SAMPLES} samples) gives a "
+            "predictor worth trusting",
+            file=sys.stderr,
         )
-    return us, ys
-
-
-def _eng(m: Any) -> Any:
-    unit = f" {m.unit}" if m.unit else ""
-    return lambda v: f"{float(m.denormalise(np.asarray(v))):g}{unit}"
-
-
-def _names(files: str | list[str]) -> list[str]:
-    return [files] if isinstance(files, str) else list(files)
-
-
-def _check_data(
-    args: argparse.Namespace, train: Dataset, val: Dataset, minimum: Any, min_len: int
-) -> None:
-    """Refuse too few samples and a constant input or output, before any fitting."""
-    check_training_data(
-        train.u,
-        train.require_output(),
-        [(a, b) for a, b in train.segments if b - a >= min_len],
-        val.u,
-        val.require_output(),
-        [(a, b) for a, b in val.segments if b - a >= min_len],
-        minimum,
-        source=", ".join(_names(args.data)),
-        val_source=None if args.validation is None else ", ".join(_names(args.validation)),
-        val_fraction=args.val_fraction,
-        input_name=train.input_name,
-        output_name=train.output_name,
-        describe_input=_eng(train.input_map),
-        describe_output=_eng(train.output_map),
-    )
-
-
-def _with_output(ds: Dataset) -> Dataset:
-    ds.require_output()
-    return ds
-
-
-def _map(m: Any) -> dict[str, Any]:
-    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
+    return train, val, files, vfiles
 
 
 def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dataset]:
@@ -373,53 +330,10 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         rng=args.seed,
         progress=lambda line: info(args, "  " + line),
     )
-    na, nb, nk, n_du = (
-        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
-        for k in ("na", "nb", "nk", "n_du")
-    )
-    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
-    minimum = training_minimum(
-        na=na,
-        nb=nb,
-        n_du=n_du,
-        n_sigmoids=args.sigmoids,
-        sigmoid_grid=args.sigmoid_grid,
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-        false_alarm_rate=float(args.false_alarm_rate),
-        calibration=args.calibration,
-    )
-    files = _names(args.data)
-    vfiles = None if args.validation is None else _names(args.validation)
-    names = ", ".join(files)
-    ds = join_records([_with_output(load_record(args, f)) for f in files])
-    if vfiles is not None:
-        train = ds
-        val = join_records([_with_output(load_record(args, f)) for f in vfiles])
-        how = f"validation record {', '.join(vfiles)}"
-    else:
-        if ds.n_samples < minimum.total(args.val_fraction):
-            raise DataError(
-                f"{names}: too few samples to train on: {ds.n_samples} samples; "
-                f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
-                "--validation FILE"
-            )
-        train, val = split_record(ds, args.val_fraction, min_len)
-        how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
-    _check_data(args, train, val, minimum, min_len)
-    info(
-        args,
-        f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
-        f"{len(train.segments)} segment(s)), {how} ({val.n_samples} samples)",
-    )
-    if train.n_samples < MIN_TRAIN_SAMPLES:
-        print(
-            f"warning: only {train.n_samples} training samples; a record that moves the valve "
-            f"across its range many times (at least {MIN_TRAIN_SAMPLES} samples) gives a "
-            "predictor worth trusting",
-            file=sys.stderr,
-        )
-    us, ys = _pieces(train, min_len)
-    uv, yv = _pieces(val, min_len)
+    minimum, min_len = _minimum(args)
+    train, val, files, vfiles = _records(args, minimum, min_len)
+    us, ys = pieces_of(train, min_len)
+    uv, yv = pieces_of(val, min_len)
     model.fit(us, ys, uv, yv)
     assert model.fit_result_ is not None  # set by fit
     o = model.orders_
@@ -430,17 +344,18 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         validation_data=None if vfiles is None else vfiles[0] if len(vfiles) == 1 else vfiles,
         input_column=train.input_name,
         output_column=train.output_name,
-        input_map=_map(train.input_map),
-        output_map=_map(train.output_map),
+        input_map=unit_map(train.input_map),
+        output_map=unit_map(train.output_map),
         dt=float(train.dt),
         false_alarm_rate=float(args.false_alarm_rate),
     )
+    names = ", ".join(files)
     model.data_mapping_ = mapping_of(
         train,
         read_options(args),
-        str(args.data),
+        names,
         val,
-        str(args.validation) if args.validation is not None else f"{args.data} (held out)",
+        ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
     )
     return model, train, val
 
@@ -597,5 +512,5 @@ def run(args: argparse.Namespace) -> int:
     print(detector_text)
     print(f"wrote {out}")
     if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
-        print(f"WARNING: {', '.join(_names(args.data))}: {fit.warning}", file=sys.stderr)
+        print(f"WARNING: {', '.join(names_of(args.data))}: {fit.warning}", file=sys.stderr)
     return 0

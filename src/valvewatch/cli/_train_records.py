@@ -1,0 +1,132 @@
+"""Training records for ``valvewatch train``: joining files, holding out validation, checks.
+
+Shared by the ``train`` command's modules; it knows the command's options but fits nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from .._errors import ParameterError
+from ..data import Dataset
+from ..evaluation import check_training_data
+
+__all__ = [
+    "check_data",
+    "join_records",
+    "names_of",
+    "pieces_of",
+    "split_record",
+    "unit_map",
+    "with_output",
+]
+
+
+def _sub(ds: Dataset, start: int, stop: int, min_len: int) -> Dataset | None:
+    """Samples ``start:stop`` of ``ds`` with its segments (those under ``min_len`` dropped)."""
+    segs = ds.segments_in(start, stop, min_len)
+    return ds.take(start, stop, segs) if segs else None
+
+
+def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
+    """Training part and held-out validation part (the last ``val_fraction`` of the samples)."""
+    cut = ds.n_samples - round(val_fraction * ds.n_samples)
+    tr = _sub(ds, 0, cut, min_len)
+    va = _sub(ds, cut, ds.n_samples, min_len)
+    if tr is None or va is None:
+        raise ParameterError(
+            f"{ds.source or 'DATA'}: {ds.n_samples} samples are too few to hold out "
+            f"{100 * val_fraction:g} % for validation; give --validation FILE"
+        )
+    return tr, va
+
+
+def join_records(records: list[Dataset]) -> Dataset:
+    """One dataset of several recordings of a valve: each file's segments, end to end.
+
+    Every segment of every file stays a segment of its own (the joined record
+    has a segment bound at each file boundary), so nothing is fitted across
+    files. All records must share the sample time.
+    """
+    if len(records) == 1:
+        return records[0]
+    first = records[0]
+    for r in records[1:]:
+        if not np.isclose(r.dt, first.dt, rtol=1e-9):
+            raise ParameterError(
+                f"{r.source}: sample time {r.dt:g} s differs from {first.dt:g} s of "
+                f"{first.source}; resample the records to one --dt"
+            )
+    segs: list[tuple[int, int]] = []
+    offset = 0
+    for r in records:
+        segs += [(a + offset, b + offset) for a, b in r.segments]
+        offset += r.n_samples
+    ys = [r.require_output() for r in records]
+    return Dataset(
+        u=np.concatenate([r.u for r in records]),
+        y=np.concatenate(ys),
+        dt=first.dt,
+        input_name=first.input_name,
+        output_name=first.output_name,
+        input_map=first.input_map,
+        output_map=first.output_map,
+        time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
+        segments=tuple(segs),
+        source=", ".join(str(r.source) for r in records),
+    )
+
+
+def pieces_of(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    y = ds.require_output()
+    us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
+    ys = [y[a:b] for a, b in ds.segments if b - a >= min_len]
+    if not us:
+        raise ParameterError(
+            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
+            "model needs"
+        )
+    return us, ys
+
+
+def _eng(m: Any) -> Any:
+    unit = f" {m.unit}" if m.unit else ""
+    return lambda v: f"{float(m.denormalise(np.asarray(v))):g}{unit}"
+
+
+def names_of(files: str | list[str]) -> list[str]:
+    return [files] if isinstance(files, str) else list(files)
+
+
+def check_data(
+    args: argparse.Namespace, train: Dataset, val: Dataset, minimum: Any, min_len: int
+) -> None:
+    """Refuse too few samples and a constant input or output, before any fitting."""
+    check_training_data(
+        train.u,
+        train.require_output(),
+        [(a, b) for a, b in train.segments if b - a >= min_len],
+        val.u,
+        val.require_output(),
+        [(a, b) for a, b in val.segments if b - a >= min_len],
+        minimum,
+        source=", ".join(names_of(args.data)),
+        val_source=None if args.validation is None else ", ".join(names_of(args.validation)),
+        val_fraction=args.val_fraction,
+        input_name=train.input_name,
+        output_name=train.output_name,
+        describe_input=_eng(train.input_map),
+        describe_output=_eng(train.output_map),
+    )
+
+
+def with_output(ds: Dataset) -> Dataset:
+    ds.require_output()
+    return ds
+
+
+def unit_map(m: Any) -> dict[str, Any]:
+    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
