@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from valvewatch._errors import ParameterError
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor, load_model
-from valvewatch.model._fit import FIT_BLOCKS, bounded_pieces
+from valvewatch.model._pieces import FIT_BLOCKS, bounded_pieces
 from valvewatch.valve import simulate
 
 

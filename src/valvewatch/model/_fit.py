@@ -34,8 +34,10 @@ from ..training import CVPoint, LMResult, levenberg_marquardt
 from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
+from ._pieces import as_pieces, bounded_pieces, split_holdout
 from ._records import Records, as_records, regressor_matrix
 from ._result import FitResult, FitTimes, OrderTrial
+from ._selection import window_energy_quantile
 from ._stability import max_output_slopes, probe_stable
 from ._synthesis import arx_init, grow, increment_direction, random_units
 
@@ -59,7 +61,6 @@ __all__ = [
 SELECTIONS = ("nrmse", "detection")
 
 Report = Callable[[str], None]
-Pieces = list[NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
@@ -154,35 +155,6 @@ class Problem:
         return self.error(self.train, [theta], n_sig), self.error(self.val, [theta], n_sig)
 
 
-def window_energy_quantile(
-    r: NDArray[np.float64],
-    starts: NDArray[np.int64],
-    stops: NDArray[np.int64],
-    window: int,
-    quantile: float,
-) -> float:
-    """Quantile of the energies ``sum r^2`` of every ``window``-sample sliding window.
-
-    Windows lie inside one segment ``r[starts[s]:stops[s]]``; NaN when no
-    segment holds a whole window.
-
-    Examples
-    --------
-    >>> r = np.array([0.0, 1.0, 0.0, 2.0])
-    >>> float(window_energy_quantile(r, np.array([0]), np.array([4]), 2, 1.0))
-    4.0
-    """
-    energies = []
-    for a, b in zip(starts, stops, strict=True):
-        if b - a < window:
-            continue
-        c = np.concatenate(([0.0], np.cumsum(r[a:b] ** 2)))
-        energies.append(c[window:] - c[:-window])
-    if not energies:
-        return float("nan")
-    return float(np.quantile(np.concatenate(energies), quantile))
-
-
 @dataclass(frozen=True, eq=False)
 class Candidate:
     """One final fit: its start, result, errors, stability and time (s, with its prefit).
@@ -223,74 +195,6 @@ class Clock:
         return FitTimes(s["analysis"], s["sweep"], s["final"], lm_fits, total)
 
 
-def split_holdout(
-    u: ArrayLike | Sequence[ArrayLike], y: ArrayLike | Sequence[ArrayLike], fraction: float
-) -> tuple[Pieces, Pieces, Pieces, Pieces]:
-    """Hold out the last ``fraction`` of the samples (the tail of the last records)."""
-    ua = u if isinstance(u, list | tuple) else list(np.atleast_2d(np.asarray(u, dtype=float)))
-    ya = y if isinstance(y, list | tuple) else list(np.atleast_2d(np.asarray(y, dtype=float)))
-    tu = [np.asarray(a, dtype=np.float64) for a in ua]
-    ty = [np.asarray(a, dtype=np.float64) for a in ya]
-    want = round(fraction * sum(a.size for a in tu))
-    vu: Pieces = []
-    vy: Pieces = []
-    while want > 0 and tu:
-        a, b = tu.pop(), ty.pop()
-        if a.size <= want or (a.size - want) < 0.1 * a.size:
-            vu.insert(0, a)
-            vy.insert(0, b)
-            want -= a.size
-        else:
-            cut = a.size - want
-            tu.append(a[:cut])
-            ty.append(b[:cut])
-            vu.insert(0, a[cut:])
-            vy.insert(0, b[cut:])
-            want = 0
-    return tu, ty, vu, vy
-
-
-#: Blocks the training samples are taken in when a record is longer than the fit takes.
-FIT_BLOCKS = 10
-
-
-def _as_pieces(a: ArrayLike | Sequence[ArrayLike]) -> Pieces:
-    rows = a if isinstance(a, list | tuple) else list(np.atleast_2d(np.asarray(a, dtype=float)))
-    return [np.asarray(x, dtype=np.float64) for x in rows]
-
-
-def bounded_pieces(
-    u: Pieces, y: Pieces, max_samples: int, min_len: int, n_blocks: int = FIT_BLOCKS
-) -> tuple[Pieces, Pieces]:
-    """At most ``max_samples`` training samples, as ``n_blocks`` evenly spaced whole blocks.
-
-    Records of at most ``max_samples`` samples are returned as they are (the same
-    arrays). A longer one gives ``n_blocks`` blocks of ``max_samples // n_blocks``
-    consecutive samples, spread evenly from its first sample to its last (so that
-    slow changes over the record are all seen); a block that spans two segments
-    is cut at the boundary, and pieces shorter than ``min_len`` are dropped. The
-    blocks are segments of their own: no recurrence runs across them. Training
-    cost then no longer grows with the record.
-    """
-    sizes = [a.size for a in u]
-    total = int(sum(sizes))
-    if total <= max_samples:
-        return u, y
-    block = max_samples // n_blocks
-    starts = np.round(np.linspace(0, total - block, n_blocks)).astype(np.int64)
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    out_u: Pieces = []
-    out_y: Pieces = []
-    for s in starts:
-        e = s + block
-        for j in range(len(u)):
-            a, b = max(int(s), int(offsets[j])), min(int(e), int(offsets[j + 1]))
-            if b - a >= min_len:
-                out_u.append(u[j][a - offsets[j] : b - offsets[j]])
-                out_y.append(y[j][a - offsets[j] : b - offsets[j]])
-    return out_u, out_y
-
-
 def prepare(
     u: ArrayLike | Sequence[ArrayLike],
     y: ArrayLike | Sequence[ArrayLike],
@@ -325,7 +229,7 @@ def prepare(
         tr_u: ArrayLike | Sequence[ArrayLike] = u
         tr_y: ArrayLike | Sequence[ArrayLike] = y
         if max_fit_samples is not None:
-            pu, py = _as_pieces(u), _as_pieces(y)
+            pu, py = as_pieces(u), as_pieces(y)
             n_offered = int(sum(a.size for a in pu))
             if n_offered > max_fit_samples and len(pu) == len(py):
                 tr_u, tr_y = bounded_pieces(pu, py, max_fit_samples, orders.max_lag + 2)
