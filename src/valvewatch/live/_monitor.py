@@ -316,8 +316,6 @@ class ValveMonitor:
         records, transitions
             What was written.
         """
-        records: list[WindowRecord] = []
-        trans: list[Transition] = []
         if (
             not force
             and not self._pending
@@ -325,50 +323,15 @@ class ValveMonitor:
             and signal_problem == self._last_problem
             and self._committed_once
         ):
-            return records, trans
+            return [], []
         with store.transaction(self.name) as tx:
-            alarm = tx.state.alarm  # the stored alarm: an operator may have changed it
-            seq = tx.state.window_seq
-            status, reasons = self.status, self.reasons
-            for pw in self._pending:
-                alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), self.cfg.alarm)
-                trans += tr
-                r = device_status(
-                    alarm_state=alarm.state,
-                    alarm_active=alarm.active,
-                    evidence=pw.evidence,
-                    envelope=self.cfg.envelope,
-                    signal_problem=None,
-                )
-                status, reasons = r.status, r.reasons
-                seq += 1
-                v = pw.verdict
-                records.append(
-                    WindowRecord(
-                        seq=seq,
-                        start_time=pw.start_time,
-                        end_time=pw.end_time,
-                        energy_input=v.energy_input,
-                        energy_output=v.energy_output,
-                        energy_residual=v.energy_residual,
-                        score=v.score,
-                        threshold=float(self.cfg.rule.threshold_),
-                        residual_rms_pct=100.0 * math.sqrt(v.energy_residual / self.cfg.window),
-                        faulty=v.faulty,
-                        status=r.status,
-                    )
-                )
-                self.last_evidence = pw.evidence
+            seq = tx.state.window_seq + len(self._pending)
+            # the stored alarm: an operator may have changed it
+            alarm, records, trans, status, reasons = self._judge_pending(
+                tx.state.alarm, tx.state.window_seq
+            )
             if signal_problem is not None or not self._pending:
-                r = device_status(
-                    alarm_state=alarm.state,
-                    alarm_active=alarm.active,
-                    evidence=self.last_evidence,
-                    envelope=self.cfg.envelope,
-                    signal_problem=signal_problem,
-                )
-                if self.last_evidence is not None or signal_problem is not None:
-                    status, reasons = r.status, r.reasons
+                status, reasons = self._current_status(alarm, signal_problem, status, reasons)
             tx.add_windows(records)
             tx.add_transitions(trans)
             for t, event, cause in self._notes:
@@ -392,6 +355,74 @@ class ValveMonitor:
         self._committed_once = True
         self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
         return records, trans
+
+    def _judge_pending(
+        self, alarm: AlarmStatus, seq: int
+    ) -> tuple[AlarmStatus, list[WindowRecord], list[Transition], NE107, tuple[str, ...]]:
+        """Step ``alarm`` with each pending verdict, numbering the windows after ``seq``.
+
+        Returns the alarm after the last verdict, the window records, the transitions,
+        and the NE 107 status and reasons after the last verdict (the monitor's current
+        ones when nothing is pending).
+        """
+        records: list[WindowRecord] = []
+        trans: list[Transition] = []
+        status, reasons = self.status, self.reasons
+        for pw in self._pending:
+            alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), self.cfg.alarm)
+            trans += tr
+            r = device_status(
+                alarm_state=alarm.state,
+                alarm_active=alarm.active,
+                evidence=pw.evidence,
+                envelope=self.cfg.envelope,
+                signal_problem=None,
+            )
+            status, reasons = r.status, r.reasons
+            seq += 1
+            records.append(self._window_record(seq, pw, r.status))
+            self.last_evidence = pw.evidence
+        return alarm, records, trans, status, reasons
+
+    def _window_record(self, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
+        """The stored form of a pending verdict, as window number ``seq``."""
+        v = pw.verdict
+        return WindowRecord(
+            seq=seq,
+            start_time=pw.start_time,
+            end_time=pw.end_time,
+            energy_input=v.energy_input,
+            energy_output=v.energy_output,
+            energy_residual=v.energy_residual,
+            score=v.score,
+            threshold=float(self.cfg.rule.threshold_),
+            residual_rms_pct=100.0 * math.sqrt(v.energy_residual / self.cfg.window),
+            faulty=v.faulty,
+            status=status,
+        )
+
+    def _current_status(
+        self,
+        alarm: AlarmStatus,
+        signal_problem: str | None,
+        status: NE107,
+        reasons: tuple[str, ...],
+    ) -> tuple[NE107, tuple[str, ...]]:
+        """The status with the signals' problem now and the last window's evidence.
+
+        Without either (no window judged yet, signals fine) ``status`` and ``reasons``
+        are kept.
+        """
+        r = device_status(
+            alarm_state=alarm.state,
+            alarm_active=alarm.active,
+            evidence=self.last_evidence,
+            envelope=self.cfg.envelope,
+            signal_problem=signal_problem,
+        )
+        if self.last_evidence is not None or signal_problem is not None:
+            return r.status, r.reasons
+        return status, reasons
 
     @property
     def pending(self) -> list[PendingWindow]:
