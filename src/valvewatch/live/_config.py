@@ -260,155 +260,15 @@ def load_config(path: str | Path) -> MonitorConfig:
     """
     cpath = Path(path)
     p = _Problems(str(path))
-    try:
-        doc = tomllib.loads(cpath.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such configuration file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read the configuration ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    doc = _read_toml(cpath, path)
     base = cpath.parent
     _unknown(p, doc, {"source", "store", "server", "alarm", "valve"}, "top level")
-
-    src = doc.get("source")
-    source = None
-    if not isinstance(src, dict):
-        p.add("[source]", "the table is missing")
-    else:
-        _unknown(
-            p,
-            src,
-            {"endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s"},
-            "[source]",
-        )
-        ep = _text(p, src, "endpoint", "[source]", True)
-        if ep is not None and not ep.startswith("opc.tcp://"):
-            p.add("[source]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
-        ns = _text(p, src, "namespace", "[source]", False)
-        lo = _num(p, src, "reconnect_min_s", "[source]", 1.0, pos=True)
-        hi = _num(p, src, "reconnect_max_s", "[source]", 30.0, pos=True)
-        to = _num(p, src, "timeout_s", "[source]", 10.0, pos=True)
-        if ep is not None:
-            source = SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0)
-
-    st = doc.get("store")
-    store_path, flush = None, 5.0
-    if not isinstance(st, dict):
-        p.add("[store]", "the table is missing")
-    else:
-        _unknown(p, st, {"path", "flush_s"}, "[store]")
-        sp = _text(p, st, "path", "[store]", True)
-        if sp is not None:
-            store_path = (base / sp).resolve() if not Path(sp).is_absolute() else Path(sp)
-        flush = _num(p, st, "flush_s", "[store]", 5.0, pos=True) or 5.0
-
-    server_ep = None
-    sv = doc.get("server")
-    if sv is not None:
-        if not isinstance(sv, dict):
-            p.add("[server]", "must be a table")
-        else:
-            _unknown(p, sv, {"endpoint"}, "[server]")
-            server_ep = _text(p, sv, "endpoint", "[server]", True)
-
+    source = _source_table(p, doc.get("source"))
+    store_path, flush = _store_table(p, doc.get("store"), base)
+    server_ep = _server_table(p, doc.get("server"))
     alarm = _alarm_config(p, doc.get("alarm"), "[alarm]")
     has_ns = source is not None and source.namespace is not None
-
-    valves = []
-    vt = doc.get("valve")
-    if not isinstance(vt, list) or not vt:
-        p.add("[[valve]]", "no valve is configured")
-        vt = []
-    names: set[str] = set()
-    allowed = {
-        "name", "model", "input", "position", "input_range", "position_range", "dt",
-        "max_gap_s", "resample", "stale_after_s", "trained_input", "max_stop_s", "friction",
-        "alarm",
-    }  # fmt: skip
-    for i, t in enumerate(vt, start=1):
-        where = f"[[valve]] {i}"
-        if not isinstance(t, dict):
-            p.add(where, "must be a table")
-            continue
-        name = _text(p, t, "name", where, True)
-        if name is not None:
-            try:
-                check_valve_name(name)
-            except ParameterError as exc:
-                p.add(where, f"'name': {exc}")
-                name = None
-        if name is not None:
-            where = f"[[valve]] {i} ({name})"
-            if name in names:
-                p.add(where, f"the name {name!r} is used twice")
-            names.add(name)
-        _unknown(p, t, allowed, where)
-        mp = _text(p, t, "model", where, True)
-        inp = _signal(p, t, "input", where, has_ns)
-        pos = _signal(p, t, "position", where, has_ns)
-        irange = _pair(p, t, "input_range", where)
-        prange = _pair(p, t, "position_range", where)
-        resample = t.get("resample", "linear")
-        if resample not in RESAMPLE_POLICIES:
-            p.add(where, f"'resample' must be one of {RESAMPLE_POLICIES}, got {resample!r}")
-        loaded = None
-        if mp is not None:
-            mpath = base / mp if not Path(mp).is_absolute() else Path(mp)
-            loaded = _load_model(p, mpath, where)
-        dt = _num(p, t, "dt", where, -1.0, pos=True)
-        if loaded is not None and dt is not None and dt < 0:
-            dt = loaded[3]
-            if dt is None:
-                p.add(where, "'dt' is missing and the model does not record its sample time")
-        gap = _num(p, t, "max_gap_s", where, -1.0, pos=True)
-        stale = _num(p, t, "stale_after_s", where, -1.0, pos=True)
-        trained = t.get("trained_input", [0.0, 1.0])
-        env = None
-        try:
-            env = TrainingEnvelope(
-                input_low=float(trained[0]),
-                input_high=float(trained[1]),
-                max_stop_s=_num(p, t, "max_stop_s", where, math.inf, pos=False) or 0.0,
-                friction=_num(p, t, "friction", where, 0.05, pos=False) or 0.0,
-            )
-        except (ValvewatchError, TypeError, IndexError, ValueError) as exc:
-            p.add(where, f"'trained_input'/'max_stop_s'/'friction': {exc}")
-        al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
-        if (
-            name is None
-            or mp is None
-            or inp is None
-            or pos is None
-            or irange is None
-            or prange is None
-            or loaded is None
-            or dt is None
-            or dt < 0
-            or env is None
-            or resample not in RESAMPLE_POLICIES
-        ):
-            continue
-        model, rule, window, _ = loaded
-        valves.append(
-            ValveConfig(
-                name=name,
-                model_path=str(mp),
-                input=inp,
-                position=pos,
-                input_range=irange,
-                position_range=prange,
-                dt=dt,
-                window=window,
-                max_gap_s=gap if gap is not None and gap > 0 else 3.0 * dt,
-                resample=str(resample),
-                stale_after_s=stale if stale is not None and stale > 0 else max(10.0, 20 * dt),
-                envelope=env,
-                alarm=al,
-                predictor=model,
-                rule=rule,
-            )
-        )
+    valves = _valve_tables(p, doc.get("valve"), base, has_ns, alarm)
     p.raise_if_any()
     assert source is not None and store_path is not None
     return MonitorConfig(
@@ -419,3 +279,189 @@ def load_config(path: str | Path) -> MonitorConfig:
         server_endpoint=server_ep,
         valves=tuple(valves),
     )
+
+
+def _read_toml(cpath: Path, path: str | Path) -> dict[str, Any]:
+    """The parsed TOML document of the configuration file (``path`` names it in errors)."""
+    try:
+        return tomllib.loads(cpath.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such configuration file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read the configuration ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
+    """The ``[source]`` table, or None when it is missing or has no usable endpoint."""
+    if not isinstance(src, dict):
+        p.add("[source]", "the table is missing")
+        return None
+    _unknown(
+        p,
+        src,
+        {"endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s"},
+        "[source]",
+    )
+    ep = _text(p, src, "endpoint", "[source]", True)
+    if ep is not None and not ep.startswith("opc.tcp://"):
+        p.add("[source]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+    ns = _text(p, src, "namespace", "[source]", False)
+    lo = _num(p, src, "reconnect_min_s", "[source]", 1.0, pos=True)
+    hi = _num(p, src, "reconnect_max_s", "[source]", 30.0, pos=True)
+    to = _num(p, src, "timeout_s", "[source]", 10.0, pos=True)
+    if ep is None:
+        return None
+    return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0)
+
+
+def _store_table(p: _Problems, st: Any, base: Path) -> tuple[Path | None, float]:
+    """The ``[store]`` table: the store's path (relative to ``base``) and ``flush_s``."""
+    if not isinstance(st, dict):
+        p.add("[store]", "the table is missing")
+        return None, 5.0
+    _unknown(p, st, {"path", "flush_s"}, "[store]")
+    store_path = None
+    sp = _text(p, st, "path", "[store]", True)
+    if sp is not None:
+        store_path = (base / sp).resolve() if not Path(sp).is_absolute() else Path(sp)
+    flush = _num(p, st, "flush_s", "[store]", 5.0, pos=True) or 5.0
+    return store_path, flush
+
+
+def _server_table(p: _Problems, sv: Any) -> str | None:
+    """The optional ``[server]`` table's endpoint."""
+    if sv is None:
+        return None
+    if not isinstance(sv, dict):
+        p.add("[server]", "must be a table")
+        return None
+    _unknown(p, sv, {"endpoint"}, "[server]")
+    return _text(p, sv, "endpoint", "[server]", True)
+
+
+_VALVE_KEYS = {
+    "name", "model", "input", "position", "input_range", "position_range", "dt",
+    "max_gap_s", "resample", "stale_after_s", "trained_input", "max_stop_s", "friction",
+    "alarm",
+}  # fmt: skip
+
+
+def _valve_tables(
+    p: _Problems, vt: Any, base: Path, has_ns: bool, alarm: AlarmConfig
+) -> list[ValveConfig]:
+    """The ``[[valve]]`` tables that have no problem, with their models loaded."""
+    if not isinstance(vt, list) or not vt:
+        p.add("[[valve]]", "no valve is configured")
+        vt = []
+    names: set[str] = set()
+    valves = []
+    for i, t in enumerate(vt, start=1):
+        if not isinstance(t, dict):
+            p.add(f"[[valve]] {i}", "must be a table")
+            continue
+        v = _valve_table(p, t, i, names, base, has_ns, alarm)
+        if v is not None:
+            valves.append(v)
+    return valves
+
+
+def _valve_name(p: _Problems, t: dict[str, Any], i: int, names: set[str]) -> str | None:
+    """The ``i``-th valve's name, checked and not used before (added to ``names``)."""
+    where = f"[[valve]] {i}"
+    name = _text(p, t, "name", where, True)
+    if name is not None:
+        try:
+            check_valve_name(name)
+        except ParameterError as exc:
+            p.add(where, f"'name': {exc}")
+            name = None
+    if name is not None:
+        if name in names:
+            p.add(f"[[valve]] {i} ({name})", f"the name {name!r} is used twice")
+        names.add(name)
+    return name
+
+
+def _valve_table(
+    p: _Problems,
+    t: dict[str, Any],
+    i: int,
+    names: set[str],
+    base: Path,
+    has_ns: bool,
+    alarm: AlarmConfig,
+) -> ValveConfig | None:
+    """One ``[[valve]]`` table (the ``i``-th), or None if it has a problem."""
+    name = _valve_name(p, t, i, names)
+    where = f"[[valve]] {i}" if name is None else f"[[valve]] {i} ({name})"
+    _unknown(p, t, _VALVE_KEYS, where)
+    mp = _text(p, t, "model", where, True)
+    inp = _signal(p, t, "input", where, has_ns)
+    pos = _signal(p, t, "position", where, has_ns)
+    irange = _pair(p, t, "input_range", where)
+    prange = _pair(p, t, "position_range", where)
+    resample = t.get("resample", "linear")
+    if resample not in RESAMPLE_POLICIES:
+        p.add(where, f"'resample' must be one of {RESAMPLE_POLICIES}, got {resample!r}")
+    loaded = None
+    if mp is not None:
+        mpath = base / mp if not Path(mp).is_absolute() else Path(mp)
+        loaded = _load_model(p, mpath, where)
+    dt = _num(p, t, "dt", where, -1.0, pos=True)
+    if loaded is not None and dt is not None and dt < 0:
+        dt = loaded[3]
+        if dt is None:
+            p.add(where, "'dt' is missing and the model does not record its sample time")
+    gap = _num(p, t, "max_gap_s", where, -1.0, pos=True)
+    stale = _num(p, t, "stale_after_s", where, -1.0, pos=True)
+    env = _envelope(p, t, where)
+    al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
+    if (
+        name is None
+        or mp is None
+        or inp is None
+        or pos is None
+        or irange is None
+        or prange is None
+        or loaded is None
+        or dt is None
+        or dt < 0
+        or env is None
+        or resample not in RESAMPLE_POLICIES
+    ):
+        return None
+    model, rule, window, _ = loaded
+    return ValveConfig(
+        name=name,
+        model_path=str(mp),
+        input=inp,
+        position=pos,
+        input_range=irange,
+        position_range=prange,
+        dt=dt,
+        window=window,
+        max_gap_s=gap if gap is not None and gap > 0 else 3.0 * dt,
+        resample=str(resample),
+        stale_after_s=stale if stale is not None and stale > 0 else max(10.0, 20 * dt),
+        envelope=env,
+        alarm=al,
+        predictor=model,
+        rule=rule,
+    )
+
+
+def _envelope(p: _Problems, t: dict[str, Any], where: str) -> TrainingEnvelope | None:
+    """The valve's training envelope (``trained_input``, ``max_stop_s``, ``friction``)."""
+    trained = t.get("trained_input", [0.0, 1.0])
+    try:
+        return TrainingEnvelope(
+            input_low=float(trained[0]),
+            input_high=float(trained[1]),
+            max_stop_s=_num(p, t, "max_stop_s", where, math.inf, pos=False) or 0.0,
+            friction=_num(p, t, "friction", where, 0.05, pos=False) or 0.0,
+        )
+    except (ValvewatchError, TypeError, IndexError, ValueError) as exc:
+        p.add(where, f"'trained_input'/'max_stop_s'/'friction': {exc}")
+        return None
