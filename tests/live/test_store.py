@@ -180,6 +180,7 @@ _WRITER = textwrap.dedent(
     from dataclasses import replace
     sys.path.insert(0, {src!r})
     import valvewatch.live._store as S
+    import valvewatch.live._windows as W
     from test_store_helpers import rec
 
     path, point = sys.argv[1], sys.argv[3]
@@ -199,8 +200,8 @@ _WRITER = textwrap.dedent(
             return out
         return wrapped
 
-    S._write_table = maybe("write", S._write_table)
-    S._publish_part = maybe("publish", S._publish_part)
+    W._write_table = maybe("write", W._write_table)
+    W._publish_part = maybe("publish", W._publish_part)
     S.Store._write_state = maybe("state", S.Store._write_state)
     store = S.Store(path, create=True, monitor=True)
     while True:

@@ -1,0 +1,200 @@
+"""The store's window verdicts: Parquet parts, one valve and one UTC day each.
+
+``STORE/windows/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet``
+holds consecutive windows of one valve, named after its first and last window number.
+A part is written to a temporary file, synced, renamed into place and its folder
+synced (:func:`write_parts`); readers take only the windows the SQLite state commits
+(:func:`read_history`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import re
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ._status import NE107
+from ._store_records import WindowRecord
+
+__all__ = [
+    "WINDOWS",
+    "WINDOW_COLUMNS",
+    "list_parts",
+    "read_history",
+    "valves_on_disk",
+    "write_parts",
+]
+
+#: The folder of the window parts in a store directory.
+WINDOWS = "windows"
+_PART_RE = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
+
+#: Columns of the window tables, in order (``valve`` comes from the partition path).
+WINDOW_COLUMNS: tuple[str, ...] = (
+    "seq",
+    "start_time",
+    "end_time",
+    "energy_input",
+    "energy_output",
+    "energy_residual",
+    "score",
+    "threshold",
+    "residual_rms_pct",
+    "faulty",
+    "status",
+    "status_code",
+)
+
+_TS = pa.timestamp("us", tz="UTC")
+_PA_SCHEMA = pa.schema(
+    [
+        ("seq", pa.int64()),
+        ("start_time", _TS),
+        ("end_time", _TS),
+        ("energy_input", pa.float64()),
+        ("energy_output", pa.float64()),
+        ("energy_residual", pa.float64()),
+        ("score", pa.float64()),
+        ("threshold", pa.float64()),
+        ("residual_rms_pct", pa.float64()),
+        ("faulty", pa.bool_()),
+        ("status", pa.string()),
+        ("status_code", pa.int8()),
+    ]
+)
+
+
+def write_parts(root: Path, valve: str, records: list[WindowRecord]) -> list[Path]:
+    """Write ``records`` of ``valve`` under ``root`` (the windows folder), a part per day.
+
+    Returns the parts written, each synced and renamed into place.
+    """
+    by_day: dict[str, list[WindowRecord]] = {}
+    for r in records:
+        day = _dt.datetime.fromtimestamp(r.end_time, tz=_dt.UTC).date().isoformat()
+        by_day.setdefault(day, []).append(r)
+    out = []
+    for day, recs in by_day.items():
+        folder = root / f"valve={valve}" / f"date={day}"
+        folder.mkdir(parents=True, exist_ok=True)
+        name = f"part-{recs[0].seq:012d}-{recs[-1].seq:012d}.parquet"
+        tmp = folder / f".{name}.tmp"
+        _write_table(_records_table(recs), tmp)
+        _publish_part(tmp, folder / name)
+        out.append(folder / name)
+    return out
+
+
+def valves_on_disk(root: Path) -> list[str]:
+    """The valves that have a folder under ``root`` (the windows folder), sorted."""
+    if not root.is_dir():
+        return []
+    return sorted(p.name[6:] for p in root.glob("valve=*") if p.is_dir())
+
+
+def list_parts(root: Path, valve: str) -> list[tuple[Path, int, int]]:
+    """The parts of ``valve``: (path, first window number, last), by first number."""
+    out = []
+    for p in (root / f"valve={valve}").glob("date=*/part-*.parquet"):
+        m = _PART_RE.match(p.name)
+        if m:
+            out.append((p, int(m.group(1)), int(m.group(2))))
+    return sorted(out, key=lambda x: x[1])
+
+
+def read_history(
+    root: Path,
+    valves: Sequence[str],
+    committed_seq: Callable[[str], int],
+    since: float | None = None,
+    until: float | None = None,
+) -> pd.DataFrame:
+    """The committed window verdicts of ``valves`` whose end time is in ``[since, until)``.
+
+    ``committed_seq(valve)`` gives the number of the valve's last committed window;
+    windows above it, and repeated numbers, are dropped. See :meth:`Store.history`.
+    """
+    since_day = (
+        None if since is None else _dt.datetime.fromtimestamp(since, tz=_dt.UTC).date().isoformat()
+    )
+    frames = []
+    for v in valves:
+        committed = committed_seq(v)  # read before listing: a part renamed later is newer
+        tables = []
+        for p, first, _last in list_parts(root, v):
+            if first > committed:
+                continue
+            if since_day is not None and p.parent.name[5:] < since_day:
+                continue
+            tables.append(pq.read_table(p, schema=_PA_SCHEMA))
+        if not tables:
+            continue
+        df = pa.concat_tables(tables).to_pandas()
+        df = df[df["seq"] <= committed].drop_duplicates("seq").sort_values("seq")
+        df.insert(0, "valve", v)
+        frames.append(df)
+    if not frames:
+        return _empty_history()
+    out = pd.concat(frames, ignore_index=True)
+    if since is not None:
+        out = out[out["end_time"] >= pd.Timestamp(since, unit="s", tz="UTC")]
+    if until is not None:
+        out = out[out["end_time"] < pd.Timestamp(until, unit="s", tz="UTC")]
+    return out.sort_values(["valve", "seq"]).reset_index(drop=True)
+
+
+def _empty_history() -> pd.DataFrame:
+    df = _PA_SCHEMA.empty_table().to_pandas()
+    df.insert(0, "valve", pd.Series([], dtype=object))
+    return df
+
+
+def _times_us(t: Sequence[float]) -> pa.Array:
+    return pa.array(np.round(np.asarray(t, dtype=np.float64) * 1e6).astype(np.int64), type=_TS)
+
+
+def _records_table(recs: Sequence[WindowRecord]) -> pa.Table:
+    return pa.table(
+        {
+            "seq": pa.array([r.seq for r in recs], pa.int64()),
+            "start_time": _times_us([r.start_time for r in recs]),
+            "end_time": _times_us([r.end_time for r in recs]),
+            "energy_input": pa.array([r.energy_input for r in recs], pa.float64()),
+            "energy_output": pa.array([r.energy_output for r in recs], pa.float64()),
+            "energy_residual": pa.array([r.energy_residual for r in recs], pa.float64()),
+            "score": pa.array([r.score for r in recs], pa.float64()),
+            "threshold": pa.array([r.threshold for r in recs], pa.float64()),
+            "residual_rms_pct": pa.array([r.residual_rms_pct for r in recs], pa.float64()),
+            "faulty": pa.array([r.faulty for r in recs], pa.bool_()),
+            "status": pa.array([NE107(r.status).key for r in recs], pa.string()),
+            "status_code": pa.array([int(r.status) for r in recs], pa.int8()),
+        },
+        schema=_PA_SCHEMA,
+    )
+
+
+def _write_table(table: pa.Table, tmp: Path) -> None:
+    """Write a Parquet file and sync it to disk."""
+    pq.write_table(table, tmp)
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _publish_part(tmp: Path, final: Path) -> None:
+    """Rename the synced temporary part into place and sync its folder."""
+    os.replace(tmp, final)
+    fd = os.open(final.parent, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
