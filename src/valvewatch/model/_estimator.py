@@ -14,7 +14,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
-from ..metrics import fit_percent, predicted
 from ..training import CVPoint, choose_n_sigmoids
 from ._analysis import AnalysisResult
 from ._fit import (
@@ -28,7 +27,7 @@ from ._fit import (
     summarise,
     sweep,
 )
-from ._io import ModelState, write_model_file
+from ._io import ModelState, read_model_file, write_model_file
 from ._mapping import DataMapping
 from ._network import Orders, n_params
 from ._params import (
@@ -43,46 +42,18 @@ from ._params import (
     is_int,
     number,
 )
-from ._prediction import Network, as_batch, initial_state
 from ._result import FitResult
+from ._signals import Mode, _one_signal, predict_with, score_with
+from ._state import model_from_state, state_of
 
 __all__ = ["NarxPredictor"]
 
 logger = logging.getLogger(__name__)
 
-Mode = Literal["free-run", "one-step"]
 Progress = Callable[[str], None]
 
-#: In ``fit``, a 2-D array of shape (n, k) with k at most this and below n is read as k
-#: signal columns of one record (k = 1: the signal itself), not as n records of k samples.
-_MAX_COLUMNS = 16
 #: Default of ``max_fit_samples``: training records up to this are fitted on whole.
 MAX_FIT_SAMPLES = 30_000
-
-
-def _one_signal(a: Any, name: str, *, columns: bool) -> Any:
-    """``a`` with a single column (n, 1), n > 1, as the signal (n,).
-
-    With ``columns`` (``fit``), a tall and narrow array (n, k), 1 < k <= 16, k < n,
-    is k signal columns of one record, inputs the predictor does not take yet: refused.
-    Otherwise a 2-D array is a batch of records, one per row. Lists of records are
-    checked record by record.
-    """
-    if isinstance(a, list | tuple) and a and all(np.ndim(x) >= 1 for x in a):
-        return [_one_signal(x, name, columns=columns) for x in a]
-    arr = np.asarray(a)
-    if arr.ndim != 2 or arr.shape[0] <= 1:
-        return a
-    if arr.shape[1] == 1:
-        return arr[:, 0]
-    if columns and arr.shape[1] <= _MAX_COLUMNS and arr.shape[1] < arr.shape[0]:
-        raise ParameterError(
-            f"The '{name}' argument has shape {arr.shape}: {arr.shape[1]} signal columns of "
-            "one record. NarxPredictor takes one input and one output signal: give each "
-            "as shape (n_samples,) or (n_samples, 1); several records as rows "
-            "(n_records, n_samples) or a list of 1-D arrays."
-        )
-    return a
 
 
 class NarxPredictor:
@@ -466,30 +437,11 @@ class NarxPredictor:
             Predicted output (normalised). The first ``max_lag`` samples are
             the initial state.
         """
-        self._require_fitted()
-        if mode not in ("free-run", "one-step"):
-            raise ParameterError(
-                f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
-            )
-        u = _one_signal(u, "u", columns=False)
-        y = None if y is None else _one_signal(y, "y", columns=False)
-        u2, y2, single = as_batch(u, y)
-        net = Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
-        if mode == "one-step":
-            if y2 is None:
-                raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
-            res = net.one_step(u2, y2)
-        else:
-            y0 = initial_state(u2, y2, y_init, self.orders_.max_lag, self.scaling_)
-            res = net.free_run(u2, y0)
-        return res[0] if single else res
+        return predict_with(self, u, y, y_init=y_init, mode=mode)
 
     def score(self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run") -> float:
         """Fit %, ``100 (1 - ||y - yhat|| / ||y - mean(y)||)``, over the predicted samples."""
-        ya = np.asarray(y, dtype=np.float64)
-        yhat = self.predict(u, ya, mode=mode)
-        lag = self.orders_.max_lag
-        return fit_percent(predicted(ya, lag), predicted(yhat, lag))
+        return score_with(self, u, y, mode=mode)
 
     @property
     def max_lag_(self) -> int:
@@ -526,29 +478,14 @@ class NarxPredictor:
             If the file is missing, not a regular file, too large, not JSON, of another
             format or format version, or any field is malformed.
         """
-        from ._files import load_model  # the file reader builds estimators
-
-        model = load_model(path)
+        model = model_from_state(NarxPredictor, read_model_file(path), str(path))
         if not isinstance(model, cls):  # pragma: no cover - a subclass asked for its own
             raise TypeError(f"{path}: holds a NarxPredictor, not a {cls.__name__}")
         return model
 
     def to_state(self) -> ModelState:
         """Everything a model file stores about this fitted model."""
-        self._require_fitted()
-        fr = getattr(self, "fit_result_", None)
-        return ModelState(
-            orders=self.orders_,
-            scaling=self.scaling_,
-            n_sigmoids=self.n_sigmoids_,
-            members=self._members(),
-            analysis=self.analysis_,
-            cv_curve=[(int(a), float(b), float(c)) for a, b, c in self.cv_curve_],
-            training={} if fr is None else fr.to_dict(),
-            detector=self.detector_,
-            estimator=self.get_params(),
-            data=getattr(self, "data_mapping_", None),
-        )
+        return state_of(self)
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)

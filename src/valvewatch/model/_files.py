@@ -6,13 +6,9 @@ import os
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from .._errors import ModelFileError, ParameterError
-from ..training import CVPoint
+from . import _state
 from ._estimator import NarxPredictor
 from ._io import ModelState, document_from_state, read_model_file, state_from_document
-from ._result import FitResult
 
 __all__ = ["load_model", "model_from_dict", "model_from_state", "model_to_dict", "save_model"]
 
@@ -23,32 +19,7 @@ def model_from_state(state: ModelState, name: str = "model") -> NarxPredictor:
     ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
     fitted network; the other constructor parameters are the stored ones.
     """
-    o = state.orders
-    m = NarxPredictor(na=o.na, nb=o.nb, n_sigmoids=state.n_sigmoids, nk=o.nk, n_du=o.n_du)
-    fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
-    params = m.get_params()
-    m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
-    try:
-        m._check_params()
-    except ParameterError as exc:
-        bad = [k for k in getattr(exc, "params", ()) if k in state.estimator] or ["?"]
-        raise ModelFileError(f"{name}: field 'estimator.{bad[0]}': {exc}") from None
-    m.orders_ = o
-    m.scaling_ = state.scaling
-    m.n_sigmoids_ = state.n_sigmoids
-    m.theta_ = np.ascontiguousarray(state.members[0])
-    m.members_ = np.ascontiguousarray(state.members)
-    m.analysis_ = state.analysis
-    m.cv_curve_ = list(state.cv_curve)
-    curve = tuple(CVPoint(*p) for p in state.cv_curve)
-    m.fit_result_ = FitResult.from_dict(state.training, curve)
-    m.detector_ = state.detector
-    m.data_mapping_ = state.data
-    m.file_info_ = {
-        "format_version": state.format_version,
-        "package_version": state.package_version,
-    }
-    return m
+    return _state.model_from_state(NarxPredictor, state, name)
 
 
 def model_to_dict(model: NarxPredictor) -> dict[str, Any]:
