@@ -110,12 +110,9 @@ def _fmt(v: Any) -> str:
     return "(none)" if v is None else str(v)
 
 
-def _text(f: dict[str, Any]) -> str:
-    lines = [
-        f"{f['model']}: valvewatch model, format {f['format_version']}, written by "
-        f"valvewatch {f['package_version'] or '(unknown)'}"
-    ]
-    m = f["data_mapping"]
+def _mapping_lines(m: dict[str, Any] | None) -> list[str]:
+    """The data mapping: columns, ranges, reading options and the records."""
+    lines: list[str] = []
     if m is None:
         lines.append("data mapping: none stored (an older file, or a model fitted from arrays);")
         lines.append("  records are read with the command's options and their defaults")
@@ -149,12 +146,21 @@ def _text(f: dict[str, Any]) -> str:
                     f"  {role:<11}{r['samples']} samples of {r['file']}, "
                     f"{r['start_s']:g}..{r['end_s']:g} s{when}"
                 )
-    n = f["network"]
-    lines.append(
+    return lines
+
+
+def _network_lines(n: dict[str, Any]) -> list[str]:
+    """The network: orders, regressors, size."""
+    return [
         f"network: na={n['na']} nb={n['nb']} nk={n['nk']} n_du={n['n_du']} (max lag "
         f"{n['max_lag']}; regressors {', '.join(n['regressors'])}), N = {n['n_sigmoids']} "
         f"sigmoid units, {n['members']} member(s), {n['parameters']} parameters"
-    )
+    ]
+
+
+def _fit_lines(f: dict[str, Any]) -> list[str]:
+    """The training summary."""
+    lines: list[str] = []
     fit = f["fit"]
     if fit is None:
         lines.append("fit: no complete training summary in the file")
@@ -170,7 +176,12 @@ def _text(f: dict[str, Any]) -> str:
             f"{'stable' if fit.get('stable') else 'did not pass the stability check'}; "
             f"trained in {f['fit_seconds']:.2f} s"
         )
-    d = f["detector"]
+    return lines
+
+
+def _detector_lines(d: dict[str, Any] | None) -> list[str]:
+    """The calibrated detector, if any."""
+    lines: list[str] = []
     if d is None:
         lines.append("detector: none calibrated")
     else:
@@ -190,6 +201,18 @@ def _text(f: dict[str, Any]) -> str:
             + basis
             + (f" at dt {d['dt']:g} s" if d.get("dt") else "")
         )
+    return lines
+
+
+def _text(f: dict[str, Any]) -> str:
+    lines = [
+        f"{f['model']}: valvewatch model, format {f['format_version']}, written by "
+        f"valvewatch {f['package_version'] or '(unknown)'}"
+    ]
+    lines += _mapping_lines(f["data_mapping"])
+    lines += _network_lines(f["network"])
+    lines += _fit_lines(f)
+    lines += _detector_lines(f["detector"])
     return "\n".join(lines)
 
 
