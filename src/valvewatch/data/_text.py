@@ -241,16 +241,8 @@ def _processdata_layout(lines: list[str], name: str, enc: str) -> TextLayout:
     )
 
 
-def read_text_table(
-    path: Path, name: str, *, delimiter: str | None = None, decimal: str | None = None
-) -> RawTable:
-    """Read a delimited text file into a :class:`RawTable`.
-
-    Raises
-    ------
-    DataError
-        Binary or undecodable content, a row with too many fields, no data rows.
-    """
+def _read_head(path: Path, name: str) -> tuple[bytes, bool]:
+    """The bytes to sniff (at least the whole first line) and whether the file has more."""
     with open(path, "rb") as fh:
         head = fh.read(SNIFF_BYTES + 1)
         more = len(head) > SNIFF_BYTES
@@ -266,7 +258,11 @@ def read_text_table(
                     "a line of a data file may hold (a table has one line per sample)"
                 )
             more = len(head) > min(ends) + 1
-    lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
+    return head, more
+
+
+def _check_width(lay: TextLayout, name: str) -> None:
+    """Refuse a layout with more fields than a data file may have."""
     if len(lay.names) > _limits.MAX_FIELDS:
         line = (lay.header_line if lay.header_line is not None else lay.data_line) + 1
         raise DataError(
@@ -274,6 +270,10 @@ def read_text_table(
             f"separated fields, more than the {_limits.MAX_FIELDS:,} a data file may have "
             "(is the delimiter right? see --delimiter)"
         )
+
+
+def _parse_frame(path: Path, name: str, lay: TextLayout) -> pd.DataFrame:
+    """The file's data rows, parsed as ``lay`` says (no header; blank rows kept)."""
     try:
         frame = pd.read_csv(
             path,
@@ -294,7 +294,7 @@ def read_text_table(
             dtype=None,
         )
     except pd.errors.EmptyDataError:
-        frame = pd.DataFrame(columns=range(len(lay.names)))
+        return pd.DataFrame(columns=range(len(lay.names)))
     except UnicodeDecodeError as exc:
         raise DataError(
             f"{name}: is not {lay.encoding} text (undecodable byte at position {exc.start} "
@@ -305,6 +305,23 @@ def read_text_table(
     except (ValueError, OverflowError, MemoryError, OSError) as exc:
         first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
         raise DataError(f"{name}: cannot be read as a table ({first[:200]})") from exc
+    return frame
+
+
+def read_text_table(
+    path: Path, name: str, *, delimiter: str | None = None, decimal: str | None = None
+) -> RawTable:
+    """Read a delimited text file into a :class:`RawTable`.
+
+    Raises
+    ------
+    DataError
+        Binary or undecodable content, a row with too many fields, no data rows.
+    """
+    head, more = _read_head(path, name)
+    lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
+    _check_width(lay, name)
+    frame = _parse_frame(path, name, lay)
     frame.columns = pd.RangeIndex(frame.shape[1])
     names = list(lay.names)
     if len(names) < frame.shape[1]:
