@@ -30,14 +30,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from ..metrics import fit_percent, nrmse
-from ..training import CVPoint, LMResult, levenberg_marquardt
+from ..training import CVPoint, LMResult, choose_n_sigmoids, levenberg_marquardt
 from ._analysis import AnalysisResult, analyse
 from ._network import Orders, Scaling
 from ._output_error import OutputError
 from ._pieces import as_pieces, bounded_pieces, split_holdout
 from ._records import Records, as_records, regressor_matrix
 from ._result import FitResult, FitTimes, OrderTrial
-from ._selection import window_energy_quantile
+from ._selection import SELECTIONS, window_energy_quantile
 from ._stability import max_output_slopes, probe_stable
 from ._synthesis import arx_init, grow, increment_direction, random_units
 
@@ -48,6 +48,7 @@ __all__ = [
     "FitSettings",
     "Problem",
     "candidate_pool",
+    "choose_size",
     "ensemble",
     "final_fits",
     "prepare",
@@ -57,8 +58,6 @@ __all__ = [
     "window_energy_quantile",
 ]
 
-#: The criteria by which the final fits are ranked (``NarxPredictor(selection=...)``).
-SELECTIONS = ("nrmse", "detection")
 
 Report = Callable[[str], None]
 
@@ -300,6 +299,23 @@ def sweep(
         swept[n_sig] = theta
         report(f"N = {n_sig:2d}: train NRMSE {e_tr:.4f}, validation NRMSE {e_va:.4f}")
     return curve, swept
+
+
+def choose_size(
+    p: Problem,
+    g: np.random.Generator,
+    settings: FitSettings,
+    n_sigmoids: int | str,
+    grid: Sequence[int],
+    cv_tol: float,
+    report: Callable[[str], None],
+) -> tuple[list[CVPoint], dict[int, NDArray[np.float64]], int]:
+    """The sweep and the size it picks, or the given size (no sweep: an empty curve)."""
+    if n_sigmoids != "auto":
+        return [], {}, int(n_sigmoids)
+    sizes = sorted(set(int(v) for v in grid))
+    curve, swept = sweep(p, sizes, g, settings, report)
+    return curve, swept, choose_n_sigmoids(curve, tol=cv_tol)
 
 
 def final_fits(

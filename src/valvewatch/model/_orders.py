@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,7 +24,7 @@ from ._fit import FitSettings, final_fits, prepare
 from ._network import Orders
 from ._result import OrderTrial
 
-__all__ = ["ORDER_CANDIDATES", "OrderSearch", "select_orders"]
+__all__ = ["ORDER_CANDIDATES", "OrderSearch", "choose_orders", "select_orders"]
 
 #: The candidates of each order searched when it is ``"auto"`` (2 x 4 x 2 x 2 = 32).
 ORDER_CANDIDATES: Mapping[str, tuple[int, ...]] = {
@@ -133,3 +134,30 @@ def select_orders(
     tied = [t for t in trials if t.validation_nrmse <= (1 + tol) * best]
     pick = min(tied, key=size)
     return Orders(na=pick.na, nb=pick.nb, nk=pick.nk, n_du=pick.n_du), tuple(trials)
+
+
+def choose_orders(
+    est: Any,
+    u: Any,
+    y: Any,
+    u_val: Any,
+    y_val: Any,
+    rng: np.random.Generator,
+) -> tuple[Orders, tuple[OrderTrial, ...]]:
+    """The orders ``est`` (a :class:`NarxPredictor` with some orders ``"auto"``) fits with.
+
+    Runs :func:`select_orders` over the candidates its fixed orders leave, reports the
+    choice through the estimator's progress, and returns it with the search.
+    """
+    orders, search = select_orders(
+        u, y, u_val, y_val,
+        na=est.na, nb=est.nb, nk=est.nk, n_du=est.n_du,
+        val_fraction=float(est.val_fraction),
+        rng=rng,
+        progress=est._report,
+    )  # fmt: skip
+    est._report(
+        f"orders chosen: na={orders.na} nb={orders.nb} nk={orders.nk} "
+        f"n_du={orders.n_du} (of {len(search)} candidates)"
+    )
+    return orders, search

@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 
 from .._errors import ParameterError
+from ._selection import SELECTIONS
 
 __all__ = [
+    "NARX_CONSTRAINTS",
     "Constraint",
     "anything",
     "boolean",
@@ -144,3 +146,33 @@ def check_params(
                 f"The '{name}' parameter of {owner} must be {c.expected}. Got {value!r} instead.",
                 params=(name,),
             )
+
+
+#: The check of every parameter of :class:`~valvewatch.model.NarxPredictor`, declared once.
+NARX_CONSTRAINTS: dict[str, Constraint] = {
+    "na": integer(1, 50, or_word="auto"),
+    "nb": integer(1, 50, or_word="auto"),
+    "n_sigmoids": integer(0, 200, or_word="auto"),
+    "nk": integer(0, 50, or_word="auto"),
+    "n_du": integer(0, 50, or_word="auto"),
+    "sigmoid_grid": integer_sequence(0, 200),
+    "n_starts": integer(1),
+    "n_average": integer(1),
+    "max_iter": integer(1),
+    "sweep_iter": integer(1),
+    "prefit_iter": integer(0),
+    "selection": Constraint(lambda v: v in SELECTIONS, " or ".join(map(repr, SELECTIONS))),
+    "selection_starts": integer(0),
+    "selection_window": integer(2),
+    "selection_quantile": fraction(open_low=True),
+    "stall_tol": number(),
+    "alpha": number(),
+    "cv_tol": number(),
+    "val_fraction": fraction(open_low=True, open_high=True),
+    "max_fit_samples": integer(1000),
+    "clip_margin": number(),
+    "init_along": fraction(),
+    "analysis": boolean(),
+    "rng": anything("a numpy Generator, an integer or None"),  # checked by as_generator
+    "progress": Constraint(lambda v: v is None or callable(v), "None or a callable"),
+}

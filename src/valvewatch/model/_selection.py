@@ -10,7 +10,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["window_energy_quantile"]
+__all__ = ["SELECTIONS", "window_energy_quantile"]
+
+#: The criteria by which the final fits are ranked (``NarxPredictor(selection=...)``).
+SELECTIONS = ("nrmse", "detection")
 
 
 def window_energy_quantile(
