@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -230,6 +231,22 @@ def test_record_context_finds_the_onset_before_the_flagged_window(healthy):
     assert d.best.to_dict()["onset"] == d.best.onset
     with pytest.raises(ParameterError, match="'context'"):
         diagnose_record(u, y, DT, healthy, [(320, 480)], context=-1)
+
+
+def test_record_context_keeps_the_unknown_fault_test(healthy):
+    """With context, the run is diagnosed as diagnose(onset=True) would: same test level."""
+    u, y = with_onset(22, 300, n=1000, params=replace(PAPER, friction=0.10))
+    d = diagnose_record(u, y, DT, healthy, [(320, 480), (480, 640)], context=160)
+    direct = diagnose(u[160:640], y[160:640], DT, healthy, onset=True)
+    assert math.isfinite(d.ratio_bound) and d.ratio_bound >= 1.25
+    assert d.ratio_bound == direct.ratio_bound
+    assert [h.score for h in d.hypotheses] == [h.score for h in direct.hypotheses]
+    assert d.best.onset == direct.best.onset + 160
+    # a record no hypothesis explains is still called an unknown fault
+    g = np.random.default_rng(5)
+    junk = np.clip(0.5 + 0.3 * np.sin(np.arange(y.size) / 7) + g.normal(0, 0.05, y.size), 0, 1)
+    d = diagnose_record(u, junk, DT, healthy, [(320, 480)], context=160)
+    assert d.unknown
 
 
 def test_runs_are_cut_at_gaps_and_context_stays_in_its_segment(healthy):

@@ -633,11 +633,11 @@ def diagnose_record(
         s0 = next(s for s, e in segs_ if s <= cut[0][0] < e)
         cut[0] = (max(cut[0][0] - context, s0), cut[0][1])
         merged: list[tuple[int, int]] = []
-        for a, b in cut:  # the extended first run may now reach into the next ones
-            if merged and a < merged[-1][1]:
-                merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        for start, stop in cut:  # the extended first run may now reach into the next ones
+            if merged and start < merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], stop))
             else:
-                merged.append((a, b))
+                merged.append((start, stop))
         cut = merged
     runs = tuple(cut)
     short = [r for r in runs if r[1] - r[0] < MIN_SEGMENT]
