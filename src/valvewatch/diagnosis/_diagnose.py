@@ -48,6 +48,13 @@ hypothesis ``R`` is a ratio of two variance estimates, F-distributed with
 ``(n_eff, n_eff_healthy)`` degrees of freedom. The diagnosis is "unknown fault" when
 ``R`` exceeds both the F distribution's ``1 - alpha`` quantile (``alpha`` = 0.001) and
 ``min_ratio`` (1.25, which absorbs the small error of the healthy parameters).
+
+The code
+--------
+This module checks the arguments and chooses the samples diagnosed; one hypothesis is
+fitted in :mod:`~valvewatch.diagnosis._fitting`, all of them are ranked and tested in
+:mod:`~valvewatch.diagnosis._ranking`, and the result types (:class:`Hypothesis`,
+:class:`Diagnosis` and its text) are in :mod:`~valvewatch.diagnosis._result`.
 """
 
 from __future__ import annotations
@@ -55,18 +62,16 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
-from scipy.stats import f as f_dist
+from numpy.typing import ArrayLike
 
 from .._errors import ParameterError
-from ._forward import Candidate, Segment, check_record, predict_segments, predict_with_onset
-from ._hypotheses import HYPOTHESES, HypothesisKind
-from ._identify import DIFF_STEP, Z95, PhysicalFit, check_input_range, effective_samples
+from ._forward import Segment, check_record
+from ._identify import PhysicalFit, check_input_range
+from ._ranking import diagnose_segments
+from ._result import Diagnosis, Hypothesis
 
 __all__ = [
     "Diagnosis",
@@ -79,360 +84,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-Array = NDArray[np.float64]
 MIN_SEGMENT = 20
-GROUP_ODDS = 20.0
-
-
-@dataclass(frozen=True, eq=False)
-class Hypothesis:
-    """One fitted fault hypothesis.
-
-    Attributes
-    ----------
-    fault : str
-        Hypothesis kind (``'friction'``, ``'pressure_offset'``, ..., ``'healthy'``).
-    size : float or None
-        Estimated size in ``unit`` (None for the healthy model).
-    unit : str or None
-        Unit of ``size``.
-    interval : (float, float) or None
-        95 % interval of ``size``.
-    baseline : float or None
-        The healthy valve's value in ``unit`` (the friction before the fault, ...).
-    score : float
-        BIC (lower is better).
-    probability : float
-        BIC weight among the hypotheses of the diagnosis.
-    residual_rms : float
-        Root-mean-square residual of the fitted hypothesis, fraction of stroke.
-    value : float
-        The fitted parameter in its internal scale (NaN for the healthy model).
-    sentence : str
-        The hypothesis in words.
-    prediction : ndarray of shape (n_samples,)
-        The fitted model's measured position over the diagnosed samples (segments
-        concatenated).
-    onset : int or None
-        Sample at which the fitted fault starts (in the record given; with
-        ``onset=False``, None: the fault acts throughout).
-    """
-
-    fault: str
-    size: float | None
-    unit: str | None
-    interval: tuple[float, float] | None
-    baseline: float | None
-    score: float
-    probability: float
-    residual_rms: float
-    value: float
-    sentence: str
-    prediction: Array = field(repr=False)
-    onset: int | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        """``{"fault", "score", "probability", "size", "unit", "interval", "baseline"}``."""
-        return {
-            "fault": self.fault,
-            "score": self.score,
-            "probability": self.probability,
-            "size": self.size,
-            "unit": self.unit,
-            "interval": None if self.interval is None else list(self.interval),
-            "baseline": self.baseline,
-            "onset": self.onset,
-        }
-
-
-@dataclass(frozen=True, eq=False)
-class Diagnosis:
-    """Every hypothesis fitted to a faulty stretch, best first.
-
-    Attributes
-    ----------
-    hypotheses : tuple of Hypothesis
-        Ranked by BIC, best first.
-    healthy : PhysicalFit
-        The healthy valve the hypotheses start from.
-    unknown : bool
-        True when even the best hypothesis leaves a residual much larger than the
-        healthy level (see the module notes).
-    residual_ratio : float
-        ``(RSS_best / n) / rms_healthy^2``.
-    ratio_bound : float
-        The bound that ``residual_ratio`` is compared against.
-    n_samples : int
-        Samples diagnosed.
-    n_effective : float
-        Effective sample size used in the BIC.
-    segments : tuple of (start, stop)
-        Sample ranges diagnosed (in the record given to :func:`diagnose_record`; one
-        ``(0, n)`` for :func:`diagnose`).
-    """
-
-    hypotheses: tuple[Hypothesis, ...]
-    healthy: PhysicalFit
-    unknown: bool
-    residual_ratio: float
-    ratio_bound: float
-    n_samples: int
-    n_effective: float
-    segments: tuple[tuple[int, int], ...]
-
-    @property
-    def best(self) -> Hypothesis:
-        """The best-ranked hypothesis (even when the diagnosis is "unknown fault")."""
-        return self.hypotheses[0]
-
-    @property
-    def group(self) -> tuple[str, ...]:
-        """Kinds the record cannot tell from the best: probability >= 1/20 of the best's."""
-        p0 = self.best.probability
-        return tuple(h.fault for h in self.hypotheses if h.probability * GROUP_ODDS >= p0)
-
-    def hypothesis(self, fault: str) -> Hypothesis:
-        """The fitted hypothesis of one kind."""
-        for h in self.hypotheses:
-            if h.fault == fault:
-                return h
-        raise ParameterError(
-            f"The 'fault' parameter must be one of {[h.fault for h in self.hypotheses]}. "
-            f"Got {fault!r} instead."
-        )
-
-    def to_dict(self) -> list[dict[str, Any]]:
-        """The ranked list of the ``detect`` summary's ``diagnosis``.
-
-        When the diagnosis is "unknown fault", an entry ``{"fault": "unknown", ...}``
-        with the residual ratio and its bound comes first, then the hypotheses.
-        """
-        out = [h.to_dict() for h in self.hypotheses]
-        if self.unknown:
-            out.insert(
-                0,
-                {
-                    "fault": "unknown",
-                    "score": None,
-                    "probability": None,
-                    "size": self.residual_ratio,
-                    "unit": "residual energy / healthy",
-                    "interval": [self.ratio_bound, None],
-                    "baseline": 1.0,
-                },
-            )
-        return out
-
-    def summary(self) -> dict[str, Any]:
-        """Everything in a JSON-able dict: the ranked list and the test of "unknown"."""
-        return {
-            "diagnosis": self.to_dict(),
-            "unknown": self.unknown,
-            "group": list(self.group),
-            "residual_ratio": self.residual_ratio,
-            "ratio_bound": self.ratio_bound,
-            "samples": self.n_samples,
-            "effective_samples": self.n_effective,
-            "segments": [list(s) for s in self.segments],
-            "healthy": self.healthy.to_dict(),
-            "description": self.describe(),
-        }
-
-    def describe(self) -> str:
-        """The diagnosis in words, e.g. ``'friction rose from 4.9 % to about 9.7 % ...'``."""
-        b = self.best
-        if self.unknown:
-            return (
-                f"unknown fault: even the best hypothesis ({b.sentence}) leaves a residual "
-                f"{self.residual_ratio:.2g} times the healthy level (bound "
-                f"{self.ratio_bound:.2g})"
-            )
-        text = f"{b.sentence} (probability {b.probability:.2f})"
-        others = [self.hypothesis(k) for k in self.group if k != b.fault]
-        if others and b.fault != "healthy":
-            alt = "; ".join(h.sentence for h in others)
-            text += f"; the record cannot tell this from: {alt}"
-        return text
-
-
-def _predict_all(
-    segs: Sequence[Segment],
-    before: Candidate,
-    before_pred: Array,
-    cands: Sequence[Candidate],
-    onset: int,
-    dt: float,
-) -> list[Array]:
-    """Predictions per segment; the fault starts at ``onset`` of the first segment."""
-    if onset <= 0:
-        return predict_segments(segs, cands, dt)
-    first = predict_with_onset(segs[0], before, cands, onset, dt, before_prediction=before_pred)
-    return [first, *predict_segments(segs[1:], cands, dt)]
-
-
-def _onsets(seg: Segment, before_pred: Array, healthy: PhysicalFit) -> list[int]:
-    """Candidate onsets of a fault in a segment (see the module notes)."""
-    r2 = (seg.y - before_pred) ** 2
-    sig = healthy.residual_rms
-    a = np.sqrt(r2)
-    run = np.convolve(a, np.ones(5) / 5, mode="full")[4 : 4 + a.size]  # mean of a[k:k+5]
-    hit = np.flatnonzero((a > 4 * sig) & (run > 3 * sig))
-    out = {0}
-    if hit.size:
-        k = int(hit[0])
-        out |= {max(k - j, 0) for j in (0, 1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200)}
-    # variance change point of the healthy residual: small faults never cross 4 sigma
-    n = r2.size
-    if n >= 40:
-        c = np.cumsum(r2)
-        ks = np.arange(10, n - 10)
-        left = c[ks - 1] / ks
-        right = (c[-1] - c[ks - 1]) / (n - ks)
-        eps = 1e-3 * sig**2
-        cost = ks * np.log(left + eps) + (n - ks) * np.log(right + eps)
-        kc = int(ks[np.argmin(cost)])
-        if right[kc - 10] > left[kc - 10]:
-            out |= {max(kc - j, 0) for j in (0, 3, 8, 15, 30, 60)}
-    return sorted(out)
-
-
-def _parabola_min(rss: Array) -> float:
-    """Minimum of a parabola through the smallest value of an evenly spaced grid and its
-    neighbours: the RSS between grid points, so that onsets compare at their best sizes."""
-    i = int(np.argmin(rss))
-    if i == 0 or i == rss.size - 1:
-        return float(rss[i])
-    a, b, c = float(rss[i - 1]), float(rss[i]), float(rss[i + 1])
-    curv = a - 2 * b + c
-    if curv <= 0:
-        return b
-    return max(b - (c - a) ** 2 / (8 * curv), 0.0)
-
-
-def _fit_one(
-    kind: HypothesisKind,
-    healthy: PhysicalFit,
-    segs: Sequence[Segment],
-    y_all: Array,
-    dt: float,
-    onsets: Sequence[int],
-    before_pred: Array,
-) -> tuple[float, Array, float, int]:
-    """Fit one hypothesis; return ``(x, residual, se_x, onset)``."""
-    before = healthy.candidate()
-    if kind.n_params == 0:
-        pred = np.concatenate([p[0] for p in predict_segments(segs, [before], dt)])
-        return math.nan, pred - y_all, math.nan, 0
-    lo, hi = kind.bounds(healthy)
-    grid = np.clip(kind.grid(healthy), lo, hi)
-    cands = [kind.candidate(healthy, float(x)) for x in grid]
-
-    def grid_rss(k0: int, idx: slice) -> Array:
-        preds = _predict_all(segs, before, before_pred, cands[idx], k0, dt)
-        return np.asarray(
-            sum(np.sum((p - s.y) ** 2, axis=1) for p, s in zip(preds, segs, strict=True))
-        )
-
-    # the size fitted as if the fault acted throughout is close to the true size: it
-    # picks the onset among sizes near it, then all sizes are searched at that onset
-    rss0 = grid_rss(0, slice(None))
-    best = (float(rss0.min()), int(np.argmin(rss0)), 0)
-    if len(onsets) > 1:
-        j0, j1 = max(best[1] - 3, 0), min(best[1] + 4, grid.size)
-        best = (_parabola_min(grid_rss(0, slice(j0, j1))), best[1], 0)
-        for k0 in onsets[1:]:
-            rss = grid_rss(k0, slice(j0, j1))
-            m = _parabola_min(rss)
-            if m < best[0]:
-                best = (m, j0 + int(np.argmin(rss)), k0)
-        if best[2] > 0:
-            rss = grid_rss(best[2], slice(None))
-            best = (float(rss.min()), int(np.argmin(rss)), best[2])
-    _, i, onset = best
-    a = float(grid[max(i - 1, 0)])
-    b = float(grid[min(i + 1, grid.size - 1)])
-    if a == b:
-        a, b = lo, hi
-
-    def fun(x: Array) -> Array:
-        c = kind.candidate(healthy, float(x[0]))
-        preds = _predict_all(segs, before, before_pred, [c], onset, dt)
-        return np.concatenate([p[0] for p in preds]) - y_all
-
-    x0 = min(max(float(grid[i]), a + 1e-12), b - 1e-12)
-    res = least_squares(fun, np.array([x0]), bounds=([a], [b]), diff_step=DIFF_STEP, max_nfev=60)
-    r = np.asarray(res.fun, dtype=np.float64)
-    n = r.size
-    jtj = float(np.sum(np.asarray(res.jac, dtype=np.float64) ** 2))
-    s2 = float(r @ r) / max(n - 1, 1)
-    se = math.sqrt(s2 / jtj * n / effective_samples(r)) if jtj > 0 else math.inf
-    return float(res.x[0]), r, se, onset
-
-
-def _diagnose_segments(
-    segs: list[Segment],
-    bounds: tuple[tuple[int, int], ...],
-    dt: float,
-    healthy: PhysicalFit,
-    alpha: float,
-    min_ratio: float,
-    onset: bool,
-    offset: int,
-) -> Diagnosis:
-    y_all = np.concatenate([s.y for s in segs])
-    n = int(y_all.size)
-    before_pred = predict_segments(segs[:1], [healthy.candidate()], dt)[0][0]
-    onsets = _onsets(segs[0], before_pred, healthy) if onset else [0]
-    fits = [(k, *_fit_one(k, healthy, segs, y_all, dt, onsets, before_pred)) for k in HYPOTHESES]
-    rss = np.array([float(r @ r) for _, _, r, _, _ in fits])
-    rss = np.maximum(rss, 1e-300)
-    ibest = int(np.argmin(rss))
-    n_eff = effective_samples(fits[ibest][2])
-    n_par = np.array([k.n_params + (onset and k.n_params > 0) for k, *_ in fits])
-    bic = n_eff * np.log(rss / n) + n_par * math.log(n_eff)
-    w = np.exp(-(bic - bic.min()) / 2)
-    prob = w / w.sum()
-    hyps = []
-    for (k, x, r, se, k0), score, p in zip(fits, bic, prob, strict=True):
-        if k.n_params == 0:
-            size, interval = None, None
-        else:
-            lo, hi = k.bounds(healthy)
-            size = k.size(healthy, x)
-            xl = max(x - Z95 * se, lo) if math.isfinite(se) else lo
-            xh = min(x + Z95 * se, hi) if math.isfinite(se) else hi
-            interval = (k.size(healthy, xl), k.size(healthy, xh))
-        hyps.append(
-            Hypothesis(
-                fault=k.kind,
-                size=size,
-                unit=k.unit,
-                interval=interval,
-                baseline=k.baseline(healthy),
-                score=float(score),
-                probability=float(p),
-                residual_rms=math.sqrt(float(r @ r) / n),
-                value=x,
-                sentence=k.sentence(healthy, size if size is not None else math.nan),
-                prediction=r + y_all,
-                onset=(offset + k0) if onset and k.n_params > 0 else None,
-            )
-        )
-    hyps.sort(key=lambda h: h.score)
-    ratio = (hyps[0].residual_rms / healthy.residual_rms) ** 2
-    bound = max(float(f_dist.ppf(1 - alpha, n_eff, healthy.n_effective)), min_ratio)
-    diag = Diagnosis(
-        hypotheses=tuple(hyps),
-        healthy=healthy,
-        unknown=bool(ratio > bound),
-        residual_ratio=float(ratio),
-        ratio_bound=bound,
-        n_samples=n,
-        n_effective=float(n_eff),
-        segments=bounds,
-    )
-    log.info("diagnosis over %d samples: %s", n, diag.describe())
-    return diag
 
 
 def _check_healthy(healthy: object, input_range_kpa: object) -> PhysicalFit:
@@ -512,9 +164,7 @@ def diagnose(
     ua, ya = check_record(u, y, dt, min_samples=MIN_SEGMENT)
     h = _check_healthy(healthy, input_range_kpa)
     a, m = _check_test(alpha, min_ratio)
-    return _diagnose_segments(
-        [Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m, bool(onset), 0
-    )
+    return diagnose_segments([Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m, bool(onset), 0)
 
 
 def merge_windows(
@@ -566,6 +216,37 @@ def _check_segments(
         out.append((a, b))
         last = b
     return tuple(out)
+
+
+def _cut_at_segments(
+    runs: tuple[tuple[int, int], ...], segs: tuple[tuple[int, int], ...], context: int
+) -> list[tuple[int, int]]:
+    """The runs cut where a segment ends, the first extended by ``context`` samples back."""
+    cut = [(max(a, s0), min(b, s1)) for a, b in runs for s0, s1 in segs if a < s1 and s0 < b]
+    if not cut or not context:
+        return cut
+    s0 = next(s for s, e in segs if s <= cut[0][0] < e)
+    cut[0] = (max(cut[0][0] - context, s0), cut[0][1])
+    merged: list[tuple[int, int]] = []
+    for a, b in cut:  # the extended first run may now reach into the next ones
+        if merged and a < merged[-1][1]:
+            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
+        else:
+            merged.append((a, b))
+    return merged
+
+
+def _long_runs(runs: Sequence[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
+    """The runs of at least ``MIN_SEGMENT`` samples (an error when there are none)."""
+    short = [r for r in runs if r[1] - r[0] < MIN_SEGMENT]
+    long = tuple(r for r in runs if r[1] - r[0] >= MIN_SEGMENT)
+    if short:
+        log.info("skipped %d flagged runs shorter than %d samples", len(short), MIN_SEGMENT)
+    if not long:
+        raise ParameterError(
+            f"Every flagged run is shorter than {MIN_SEGMENT} samples; nothing to diagnose."
+        )
+    return long
 
 
 def diagnose_record(
@@ -625,31 +306,12 @@ def diagnose_record(
     runs = merge_windows(windows, ua.size)
     if not runs:
         return None
-    segs_ = _check_segments(segments, ua.size)
-    cut = [(max(a, s0), min(b, s1)) for a, b in runs for s0, s1 in segs_ if a < s1 and s0 < b]
+    cut = _cut_at_segments(runs, _check_segments(segments, ua.size), context)
     if not cut:
         return None
-    if context:
-        s0 = next(s for s, e in segs_ if s <= cut[0][0] < e)
-        cut[0] = (max(cut[0][0] - context, s0), cut[0][1])
-        merged: list[tuple[int, int]] = []
-        for start, stop in cut:  # the extended first run may now reach into the next ones
-            if merged and start < merged[-1][1]:
-                merged[-1] = (merged[-1][0], max(merged[-1][1], stop))
-            else:
-                merged.append((start, stop))
-        cut = merged
-    runs = tuple(cut)
-    short = [r for r in runs if r[1] - r[0] < MIN_SEGMENT]
-    runs = tuple(r for r in runs if r[1] - r[0] >= MIN_SEGMENT)
-    if short:
-        log.info("skipped %d flagged runs shorter than %d samples", len(short), MIN_SEGMENT)
-    if not runs:
-        raise ParameterError(
-            f"Every flagged run is shorter than {MIN_SEGMENT} samples; nothing to diagnose."
-        )
+    runs = _long_runs(cut)
     segs = [Segment(ua[s:e], ya[s:e]) for s, e in runs]
-    return _diagnose_segments(segs, runs, float(dt), h, a, m, context > 0, runs[0][0])
+    return diagnose_segments(segs, runs, float(dt), h, a, m, context > 0, runs[0][0])
 
 
 def diagnose_detection(
