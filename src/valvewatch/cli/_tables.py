@@ -1,4 +1,5 @@
-"""Result tables the commands print: the reproduced Table 1 and the small-fault study.
+"""Result tables the commands print: the reproduced Table 1 and the small-fault study, and
+the order search and cross-validation curve of ``train``.
 
 Shared by ``reproduce`` and ``demo``; like :mod:`._common`, a module that command
 modules import, never another command's module.
@@ -10,7 +11,13 @@ from typing import Any
 
 from ..evaluation import SmallFaultsResult, Table1Result
 
-__all__ = ["SETUP_TEXT", "format_small_faults", "format_table1"]
+__all__ = [
+    "SETUP_TEXT",
+    "format_curve",
+    "format_orders",
+    "format_small_faults",
+    "format_table1",
+]
 
 
 #: The paper's simulated valve, as the reproduced tables describe it.
@@ -89,4 +96,29 @@ def format_small_faults(res: SmallFaultsResult) -> str:
         f"{oc['rank']}, E_r > {oc['threshold']:.4g}; this threshold's false-alarm rate lies "
         f"in {100 * lo:.2f}-{100 * hi:.2f} % with 95 % probability",
     ]
+    return "\n".join(lines)
+
+
+def format_orders(search: Any, chosen: Any) -> str:
+    """The order search as a table, best first (the five best and the chosen)."""
+    ranked = sorted(search, key=lambda t: t.validation_nrmse)
+    lines = [
+        f"order search ({len(search)} candidates, cheap fits; free-run validation NRMSE):",
+        f"{'na':>4}{'nb':>4}{'nk':>4}{'n_du':>6}{'val NRMSE':>12}",
+    ]
+    pick = (chosen.na, chosen.nb, chosen.nk, chosen.n_du)
+    for i, t in enumerate(ranked):
+        if i >= 5 and t.orders != pick:
+            continue
+        mark = "  <- chosen" if t.orders == pick else ""
+        lines.append(f"{t.na:>4}{t.nb:>4}{t.nk:>4}{t.n_du:>6}{t.validation_nrmse:>12.5f}{mark}")
+    return "\n".join(lines)
+
+
+def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
+    """The cross-validation curve as a table, the chosen size marked."""
+    lines = [f"{'N':>4}{'train NRMSE':>14}{'val NRMSE':>12}"]
+    for n, a, b in curve:
+        mark = "  <- chosen" if n == chosen else ""
+        lines.append(f"{n:>4}{a:>14.5f}{b:>12.5f}{mark}")
     return "\n".join(lines)

@@ -24,6 +24,7 @@ from ._common import (
     positive_int,
     read_options,
 )
+from ._tables import format_curve, format_orders
 from ._train_records import (
     check_data,
     join_records,
@@ -358,30 +359,6 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
     )
     return model, train, val
-
-
-def format_orders(search: Any, chosen: Any) -> str:
-    """The order search as a table, best first (the five best and the chosen)."""
-    ranked = sorted(search, key=lambda t: t.validation_nrmse)
-    lines = [
-        f"order search ({len(search)} candidates, cheap fits; free-run validation NRMSE):",
-        f"{'na':>4}{'nb':>4}{'nk':>4}{'n_du':>6}{'val NRMSE':>12}",
-    ]
-    pick = (chosen.na, chosen.nb, chosen.nk, chosen.n_du)
-    for i, t in enumerate(ranked):
-        if i >= 5 and t.orders != pick:
-            continue
-        mark = "  <- chosen" if t.orders == pick else ""
-        lines.append(f"{t.na:>4}{t.nb:>4}{t.nk:>4}{t.n_du:>6}{t.validation_nrmse:>12.5f}{mark}")
-    return "\n".join(lines)
-
-
-def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
-    lines = [f"{'N':>4}{'train NRMSE':>14}{'val NRMSE':>12}"]
-    for n, a, b in curve:
-        mark = "  <- chosen" if n == chosen else ""
-        lines.append(f"{n:>4}{a:>14.5f}{b:>12.5f}{mark}")
-    return "\n".join(lines)
 
 
 def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train: Any) -> str:
