@@ -304,8 +304,11 @@ def run_demo(
     pinfo = _predictor_info(model, train_s, seed)
     step(4, f"Table 1: {trials} trials per fault")
     t1 = table1(model, trials=trials, seed=seed, predictor_info=pinfo)
-    step(5, f"small faults: {trials} faulty trials each, false-alarm check on 5000 windows")
-    sf = small_faults(model, trials=trials, seed=seed, predictor_info=pinfo)
+    windows = 10000  # fresh healthy windows of the false-alarm check
+    step(5, f"small faults: {trials} faulty trials each, false-alarm check on {windows} windows")
+    sf = small_faults(
+        model, trials=trials, seed=seed, healthy_windows=windows, predictor_info=pinfo
+    )
     step(6, "figures (Fig. 3, Fig. 5) and summary.json")
     return DemoResult(
         seed=seed,
