@@ -3,34 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import textwrap
 from typing import Any
 
+from ._common import positive_float, positive_int
+
 __all__ = ["add_parser", "run"]
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a positive whole number, got {text!r}"
-        ) from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
-    return v
-
-
-def _pos_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
 
 
 def _run_options(p: argparse.ArgumentParser) -> None:
@@ -44,7 +23,7 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--workers",
-        type=_positive,
+        type=positive_int,
         default=None,
         metavar="N",
         help="local worker processes (default: the cores)",
@@ -108,17 +87,17 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "--valves",
         "--fleet",
         dest="valves",
-        type=_positive,
+        type=positive_int,
         required=True,
         metavar="N",
         help="number of valves",
     )
     s.add_argument("--out", required=True, metavar="DIR", help="folder to write")
     s.add_argument(
-        "--days", type=_pos_float, default=1.0, metavar="D", help="days per valve (default: 1)"
+        "--days", type=positive_float, default=1.0, metavar="D", help="days per valve (default: 1)"
     )
     s.add_argument(
-        "--dt", type=_pos_float, default=1.0, metavar="S", help="sample time, s (default: 1)"
+        "--dt", type=positive_float, default=1.0, metavar="S", help="sample time, s (default: 1)"
     )
     s.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
     s.set_defaults(func=run)

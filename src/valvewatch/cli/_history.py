@@ -10,26 +10,12 @@ import time
 import pandas as pd
 
 from .._errors import DataError
-from ..live import Store, check_valve_name
+from ..live import WINDOW_COLUMNS, Store, check_valve_name
 from ..live._times import parse_time
 from ..report import dumps
 
 #: Fields of each window in ``--json`` and columns of ``--csv``, in order.
-FIELDS = (
-    "valve",
-    "seq",
-    "start_time",
-    "end_time",
-    "energy_input",
-    "energy_output",
-    "energy_residual",
-    "score",
-    "threshold",
-    "residual_rms_pct",
-    "faulty",
-    "status",
-    "status_code",
-)
+FIELDS = ("valve", *WINDOW_COLUMNS)
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
