@@ -31,7 +31,6 @@ from ._train_records import (
     names_of,
     pieces_of,
     split_record,
-    unit_map,
     with_output,
 )
 
@@ -345,8 +344,8 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         validation_data=None if vfiles is None else vfiles[0] if len(vfiles) == 1 else vfiles,
         input_column=train.input_name,
         output_column=train.output_name,
-        input_map=unit_map(train.input_map),
-        output_map=unit_map(train.output_map),
+        input_map=train.input_map.to_dict(),
+        output_map=train.output_map.to_dict(),
         dt=float(train.dt),
         false_alarm_rate=float(args.false_alarm_rate),
     )

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from ..data import Dataset
 from ..evaluation import check_training_data
 
@@ -20,28 +20,16 @@ __all__ = [
     "names_of",
     "pieces_of",
     "split_record",
-    "unit_map",
     "with_output",
 ]
 
 
-def _sub(ds: Dataset, start: int, stop: int, min_len: int) -> Dataset | None:
-    """Samples ``start:stop`` of ``ds`` with its segments (those under ``min_len`` dropped)."""
-    segs = ds.segments_in(start, stop, min_len)
-    return ds.take(start, stop, segs) if segs else None
-
-
 def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
     """Training part and held-out validation part (the last ``val_fraction`` of the samples)."""
-    cut = ds.n_samples - round(val_fraction * ds.n_samples)
-    tr = _sub(ds, 0, cut, min_len)
-    va = _sub(ds, cut, ds.n_samples, min_len)
-    if tr is None or va is None:
-        raise ParameterError(
-            f"{ds.source or 'DATA'}: {ds.n_samples} samples are too few to hold out "
-            f"{100 * val_fraction:g} % for validation; give --validation FILE"
-        )
-    return tr, va
+    try:
+        return ds.hold_out(val_fraction, min_len)
+    except DataError as exc:
+        raise ParameterError(f"{exc}; give --validation FILE") from None
 
 
 def join_records(records: list[Dataset]) -> Dataset:
@@ -81,15 +69,11 @@ def join_records(records: list[Dataset]) -> Dataset:
 
 
 def pieces_of(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    y = ds.require_output()
-    us = [ds.u[a:b] for a, b in ds.segments if b - a >= min_len]
-    ys = [y[a:b] for a, b in ds.segments if b - a >= min_len]
-    if not us:
-        raise ParameterError(
-            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
-            "model needs"
-        )
-    return us, ys
+    """The fit's pieces of ``ds`` (:meth:`Dataset.pieces`), refused as a usage error."""
+    try:
+        return ds.pieces(min_len)
+    except DataError as exc:
+        raise ParameterError(str(exc)) from None
 
 
 def _eng(m: Any) -> Any:
@@ -126,7 +110,3 @@ def check_data(
 def with_output(ds: Dataset) -> Dataset:
     ds.require_output()
     return ds
-
-
-def unit_map(m: Any) -> dict[str, Any]:
-    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}

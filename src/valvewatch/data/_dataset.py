@@ -41,6 +41,10 @@ class Mapping:
         unit = f" {self.unit}" if self.unit else ""
         return f"{self.low:g}..{self.high:g}{unit}"
 
+    def to_dict(self) -> dict[str, float | str]:
+        """``{"low", "high", "unit"}``, as a model's training notes keep it."""
+        return {"low": float(self.low), "high": float(self.high), "unit": str(self.unit)}
+
 
 @dataclass(frozen=True, eq=False)
 class Dataset:
@@ -178,6 +182,41 @@ class Dataset:
             extra={k: v[start:stop] for k, v in self.extra.items()},
             report=self.report,
         )
+
+    def hold_out(self, fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
+        """The training part and the held-out last ``fraction`` of the samples, each with
+        its segments (pieces under ``min_len`` samples dropped).
+
+        Raises
+        ------
+        DataError
+            If either part keeps no segment.
+        """
+        cut = self.n_samples - round(fraction * self.n_samples)
+        tr, va = self.segments_in(0, cut, min_len), self.segments_in(cut, self.n_samples, min_len)
+        if not tr or not va:
+            raise DataError(
+                f"{self.source or 'record'}: {self.n_samples} samples are too few to hold out "
+                f"{100 * fraction:g} % for validation"
+            )
+        return self.take(0, cut, tr), self.take(cut, self.n_samples, va)
+
+    def pieces(self, min_len: int) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+        """Input and output of every segment of at least ``min_len`` samples, for a fit.
+
+        Raises
+        ------
+        DataError
+            If the record has no output, or no segment is long enough.
+        """
+        y = self.require_output()
+        keep = [(a, b) for a, b in self.segments if b - a >= min_len]
+        if not keep:
+            raise DataError(
+                f"{self.source or 'record'}: no contiguous segment has the {min_len} samples "
+                "the model needs"
+            )
+        return [self.u[a:b] for a, b in keep], [y[a:b] for a, b in keep]
 
     def iter_segments(self) -> list[Dataset]:
         """Each contiguous segment as its own record."""

@@ -17,7 +17,6 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
-from ..data import Dataset
 from ..detection import calibrate_for_training, detect, rule_from_config, sample_time_warning
 from ..model import NarxPredictor
 from ._manifest import ValveRow
@@ -72,28 +71,6 @@ class ValveTraining:
         }
 
 
-def _pieces(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    y = ds.require_output()
-    keep = [(a, b) for a, b in ds.segments if b - a >= min_len]
-    if not keep:
-        raise DataError(
-            f"{ds.source or 'record'}: no contiguous segment has the {min_len} samples the "
-            "model needs"
-        )
-    return [ds.u[a:b] for a, b in keep], [y[a:b] for a, b in keep]
-
-
-def _split(ds: Dataset, fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
-    cut = ds.n_samples - round(fraction * ds.n_samples)
-    tr, va = ds.segments_in(0, cut, min_len), ds.segments_in(cut, ds.n_samples, min_len)
-    if not tr or not va:
-        raise DataError(
-            f"{ds.source or 'record'}: {ds.n_samples} samples are too few to hold out "
-            f"{100 * fraction:g} % for validation"
-        )
-    return ds.take(0, cut, tr), ds.take(cut, ds.n_samples, va)
-
-
 def train_valve(row: ValveRow) -> ValveTraining:
     """Train and calibrate the model of one valve, as ``valvewatch train`` would.
 
@@ -120,7 +97,7 @@ def train_valve(row: ValveRow) -> ValveTraining:
     if t.train_start is not None or t.train_end is not None:
         ds = ds.between(t.train_start, t.train_end)
     min_len = max(t.na, t.nk + t.nb - 1, t.nk + t.n_du if t.n_du else 0, 1) + 2
-    train, val = _split(ds, t.val_fraction, min_len)
+    train, val = ds.hold_out(t.val_fraction, min_len)
     model = NarxPredictor(
         na=t.na,
         nb=t.nb,
@@ -132,8 +109,8 @@ def train_valve(row: ValveRow) -> ValveTraining:
         n_average=t.average,
         rng=t.seed,
     )
-    us, ys = _pieces(train, min_len)
-    uv, yv = _pieces(val, min_len)
+    us, ys = train.pieces(min_len)
+    uv, yv = val.pieces(min_len)
     model.fit(us, ys, uv, yv)
     fr = model.fit_result_
     assert fr is not None
@@ -144,8 +121,8 @@ def train_valve(row: ValveRow) -> ValveTraining:
         validation_data=None,
         input_column=train.input_name,
         output_column=train.output_name,
-        input_map=_map(train.input_map),
-        output_map=_map(train.output_map),
+        input_map=train.input_map.to_dict(),
+        output_map=train.output_map.to_dict(),
         dt=float(train.dt),
         false_alarm_rate=float(t.false_alarm_rate),
         valve=row.valve,
@@ -176,10 +153,6 @@ def train_valve(row: ValveRow) -> ValveTraining:
         threshold=float(cal.rule.threshold_),
         stable=bool(fr.stable),
     )
-
-
-def _map(m: Any) -> dict[str, Any]:
-    return {"low": float(m.low), "high": float(m.high), "unit": str(m.unit)}
 
 
 @dataclass

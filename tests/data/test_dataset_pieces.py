@@ -1,0 +1,39 @@
+"""Holding out validation and cutting a record into the pieces a fit learns from."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from valvewatch import DataError
+from valvewatch.data import Dataset
+
+
+def _record(n: int, segments: tuple[tuple[int, int], ...]) -> Dataset:
+    u = np.linspace(0.0, 1.0, n)
+    return Dataset(
+        u=u, y=u[::-1].copy(), dt=0.1, time_s=np.arange(n) * 0.1, segments=segments, source="r"
+    )
+
+
+def test_hold_out_keeps_the_segments_of_each_part() -> None:
+    ds = _record(100, ((0, 40), (50, 100)))
+    train, val = ds.hold_out(0.25, 3)
+    assert (train.n_samples, val.n_samples) == (75, 25)
+    assert train.segments == ((0, 40), (50, 75)) and val.segments == ((0, 25),)
+    np.testing.assert_array_equal(val.u, ds.u[75:])
+
+
+def test_hold_out_refuses_a_part_without_a_segment() -> None:
+    ds = _record(100, ((0, 80), (98, 100)))  # the tail holds only a 2-sample piece
+    with pytest.raises(DataError, match="r: 100 samples are too few to hold out 10 %"):
+        ds.hold_out(0.1, 3)
+
+
+def test_pieces_drop_short_segments_and_refuse_when_none_is_left() -> None:
+    ds = _record(20, ((0, 2), (5, 20)))
+    us, ys = ds.pieces(3)
+    assert len(us) == 1 and us[0].size == 15
+    np.testing.assert_array_equal(ys[0], ds.y[5:20])
+    with pytest.raises(DataError, match="no contiguous segment has the 16 samples"):
+        ds.pieces(16)
