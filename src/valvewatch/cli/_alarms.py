@@ -7,27 +7,11 @@ import sys
 import textwrap
 import time
 
-from ..live import (
-    Acknowledge,
-    RemoveFromService,
-    ReturnToService,
-    Shelve,
-    Store,
-    Unshelve,
-    check_valve_name,
-)
+from ..live import Store, check_valve_name
+from ..live._actions import ACTIONS, apply_action
 from ..live._times import parse_duration
 from ..report import dumps
 from ._common import UsageError
-
-#: Actions on one valve's alarm: name -> what it does (for the help).
-ACTIONS = {
-    "ack": "acknowledge the alarm (a latched alarm that has cleared is reset)",
-    "shelve": "shelve the alarm for --for DURATION (it comes back by itself)",
-    "unshelve": "take the alarm off the shelf now",
-    "suppress": "take the alarm out of service",
-    "unsuppress": "return the alarm to service",
-}
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -117,41 +101,12 @@ def run(args: argparse.Namespace) -> int:
                     )
             return 0
         assert valve is not None
-        now = time.time()
-        by = args.by
-        if action == "ack":
-            event: Acknowledge | Shelve | Unshelve | RemoveFromService | ReturnToService
-            event = Acknowledge(now, by=by)
-        elif action == "shelve":
-            assert duration is not None
-            event = Shelve(now, duration, by=by)
-        elif action == "unshelve":
-            event = Unshelve(now, by=by)
-        elif action == "suppress":
-            event = RemoveFromService(now, by=by)
-        else:
-            event = ReturnToService(now, by=by)
-        trans = store.operator_event(valve, event)
-        st = store.state(valve)
-        assert st is not None
+        res = apply_action(store, valve, action, time.time(), duration_s=duration, by=args.by)
         if args.json:
-            print(
-                dumps(
-                    {
-                        "valve": valve,
-                        "action": action,
-                        "changed": bool(trans),
-                        "state": st.alarm.state.value,
-                        "transitions": [
-                            {"from": t.from_state.value, "to": t.to_state.value, "cause": t.cause}
-                            for t in trans
-                        ],
-                    }
-                )
-            )
-        elif trans:
-            for t in trans:
-                print(f"{valve}: {t.from_state.value} -> {t.to_state.value} ({t.cause})")
+            print(dumps(res.to_dict()))
+        elif res.changed:
+            for a, b, cause in res.transitions:
+                print(f"{valve}: {a} -> {b} ({cause})")
         else:
-            print(f"{valve}: alarm is {st.alarm.state.value}; nothing to {action}", file=sys.stderr)
+            print(f"{valve}: alarm is {res.state}; nothing to {action}", file=sys.stderr)
     return 0
