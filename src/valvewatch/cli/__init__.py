@@ -28,6 +28,7 @@ from . import (
     _monitor,
     _predict,
     _reproduce,
+    _serve,
     _simplant,
     _simulate,
     _train,
@@ -37,7 +38,7 @@ from ._common import UsageError, VWArgumentParser, flag_message
 __all__ = ["main"]
 
 _COMMANDS = [_simulate, _inspect, _model_info, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_benchmark, _fleet, _alarms, _history, _simplant, _monitor]
+_COMMANDS += [_benchmark, _fleet, _alarms, _history, _simplant, _monitor, _serve]
 
 
 def build_parser() -> argparse.ArgumentParser:

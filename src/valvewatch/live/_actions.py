@@ -25,7 +25,7 @@ ACTIONS = {
     "unsuppress": "return the alarm to service",
 }
 
-_EVENTS = {
+_EVENTS: dict[str, type[Acknowledge | Unshelve | RemoveFromService | ReturnToService]] = {
     "ack": Acknowledge,
     "unshelve": Unshelve,
     "suppress": RemoveFromService,

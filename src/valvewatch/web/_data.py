@@ -1,0 +1,253 @@
+"""What the dashboard shows, read from a monitor's store (no web framework here).
+
+:class:`StoreReader` opens the store afresh for each request (SQLite connections are
+not shared between the server's threads; WAL lets it read while the monitor writes)
+and keeps two caches keyed by each valve's committed window number, so a page reload
+reads only what the monitor committed since: the last window of every valve (the
+fleet view), and the whole window history of the few valves last looked at (the
+trends).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from .._errors import DataError, check_param
+from ..live import NE107, Store, check_valve_name, to_datetime
+from ..live._windows import WINDOWS, list_parts
+from ._decimate import minmax_decimate
+
+__all__ = ["MAX_POINTS", "SERIES", "StoreReader", "status_info"]
+
+#: Series of the trend endpoint: stored window column -> its name in the JSON.
+SERIES = ("score", "threshold", "residual_rms_pct")
+#: The most pixel columns a trend request may ask for.
+MAX_POINTS = 5000
+#: Journal rows shown on a valve page (newest).
+JOURNAL_ROWS = 200
+#: ISA-18.2 priority shown for an alarm, from its valve's NE 107 status (1 is highest).
+PRIORITY = {
+    NE107.FAILURE.key: "1 high",
+    NE107.MAINTENANCE_REQUIRED.key: "2 medium",
+    NE107.OFF_SPEC.key: "3 low",
+    NE107.CHECK_FUNCTION.key: "4 diagnostic",
+    NE107.NORMAL.key: "4 diagnostic",
+}
+_LAST_COLS = ["seq", "end_time", "score", "threshold", "residual_rms_pct", "faulty"]
+#: Valves whose whole history is kept in memory.
+_HISTORY_CACHE = 4
+
+
+def status_info(status: NE107) -> dict[str, Any]:
+    """The NE 107 status as the pages show it: key, code and label."""
+    return {"status": status.key, "status_code": int(status), "status_label": status.label}
+
+
+def _unix(ts: pd.Series) -> np.ndarray:
+    return ts.astype("int64").to_numpy() / 1e6
+
+
+def _num(x: float) -> float | None:
+    return None if not math.isfinite(x) else float(x)
+
+
+def _list(a: np.ndarray) -> list[float | None]:
+    return [None if not math.isfinite(v) else v for v in a.tolist()]
+
+
+class StoreReader:
+    """Reads a store for the dashboard; safe to share between threads.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The store directory (a :class:`DataError` if it is not a store).
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        with self.open():
+            pass
+        self._lock = threading.Lock()
+        self._last: dict[str, tuple[int, dict[str, Any] | None]] = {}
+        self._hist: OrderedDict[str, tuple[int, pd.DataFrame]] = OrderedDict()
+
+    def open(self) -> Store:
+        """A new connection to the store (close it, or use it in ``with``)."""
+        return Store(self.path)
+
+    # --- the fleet -------------------------------------------------------------------
+
+    def _last_window(self, valve: str, seq: int) -> dict[str, Any] | None:
+        with self._lock:
+            hit = self._last.get(valve)
+        if hit is not None and hit[0] == seq:
+            return hit[1]
+        parts = [p for p in list_parts(self.path / WINDOWS, valve) if p[1] <= seq]
+        row = None
+        if parts:
+            df = pq.read_table(parts[-1][0], columns=_LAST_COLS).to_pandas()
+            df = df[df["seq"] <= seq]
+            if not df.empty:
+                r = df.loc[df["seq"].idxmax()]
+                end = float(r["end_time"].value) / 1e9
+                row = {
+                    "seq": int(r["seq"]),
+                    "end_time": to_datetime(end),
+                    "end_unix": end,
+                    "score": _num(float(r["score"])),
+                    "threshold": _num(float(r["threshold"])),
+                    "residual_rms_pct": _num(float(r["residual_rms_pct"])),
+                    "faulty": bool(r["faulty"]),
+                }
+        with self._lock:
+            self._last[valve] = (seq, row)
+        return row
+
+    def fleet(self, now: float) -> list[dict[str, Any]]:
+        """One row per valve: NE 107 status, alarm, and the last window's verdict."""
+        out = []
+        with self.open() as store:
+            states = [store.state(v) for v in store.valves()]
+        for st in states:
+            assert st is not None
+            a = st.alarm
+            last = self._last_window(st.valve, st.window_seq)
+            out.append(
+                {
+                    "valve": st.valve,
+                    **status_info(st.status),
+                    "reasons": list(st.reasons),
+                    "alarm_state": a.state.value,
+                    "alarm_active": a.active,
+                    "shelved_until": to_datetime(a.shelved_until),
+                    "chattering": a.chattering(st.alarm_config),
+                    "windows": st.window_seq,
+                    "last_window": last,
+                    "age_s": None if last is None else max(0.0, now - last["end_unix"]),
+                    "updated_at": to_datetime(st.updated_at),
+                }
+            )
+        return out
+
+    # --- one valve -------------------------------------------------------------------
+
+    def valve(self, store: Store, name: str) -> dict[str, Any]:
+        """The valve's state and its newest journal rows (a :class:`DataError` if unknown)."""
+        st = store.state(check_valve_name(name))
+        if st is None:
+            known = len(store.valves())
+            raise DataError(f"the store has no valve {name!r} ({known} valves)")
+        journal = store.journal(name)[-JOURNAL_ROWS:]
+        return {
+            "valve": name,
+            **status_info(st.status),
+            "reasons": list(st.reasons),
+            "alarm": {**st.alarm.to_dict(), "state": st.alarm.state.value},
+            "alarm_config": {
+                k: getattr(st.alarm_config, k) for k in st.alarm_config.__dataclass_fields__
+            },
+            "windows": st.window_seq,
+            "last_sample_time": to_datetime(st.last_sample_time),
+            "journal": [j.to_dict() for j in reversed(journal)],
+        }
+
+    def _history(self, store: Store, valve: str, seq: int) -> pd.DataFrame:
+        with self._lock:
+            hit = self._hist.get(valve)
+        if hit is not None and hit[0] == seq:
+            return hit[1]
+        if hit is not None and hit[0] < seq and not hit[1].empty:
+            old = hit[1]
+            new = store.history(valve, since=float(old["t"].iloc[-1]))
+            new = self._frame(new[new["seq"] > int(old["seq"].iloc[-1])])
+            df = pd.concat([old, new], ignore_index=True)
+        else:
+            df = self._frame(store.history(valve))
+        with self._lock:
+            self._hist[valve] = (seq, df)
+            self._hist.move_to_end(valve)
+            while len(self._hist) > _HISTORY_CACHE:
+                self._hist.popitem(last=False)
+        return df
+
+    @staticmethod
+    def _frame(h: pd.DataFrame) -> pd.DataFrame:
+        df = pd.DataFrame({"seq": h["seq"].to_numpy(), "t": _unix(h["end_time"])})
+        for k in SERIES:
+            df[k] = h[k].to_numpy(dtype=np.float64)
+        df["faulty"] = h["faulty"].to_numpy(dtype=bool)
+        return df
+
+    def windows(
+        self,
+        name: str,
+        since: float | None,
+        until: float | None,
+        points: int,
+    ) -> dict[str, Any]:
+        """The valve's windows ending in ``[since, until)``, min/max-decimated to ``points``.
+
+        Without ``until`` the span ends after the newest window; without ``since`` it
+        starts a day before ``until``.
+        """
+        check_param("windows", "points", 1 <= points <= MAX_POINTS, f"1..{MAX_POINTS}", points)
+        with self.open() as store:
+            st = store.state(check_valve_name(name))
+            if st is None:
+                raise DataError(f"the store has no valve {name!r}")
+            df = self._history(store, name, st.window_seq)
+        t = df["t"].to_numpy()
+        first = float(t[0]) if t.size else None
+        last = float(t[-1]) if t.size else None
+        if until is None:
+            until = (last if last is not None else 0.0) + 1e-3
+        if since is None:
+            since = until - 86400.0
+        check_param(
+            "windows", "since", since < until, f"before until ({to_datetime(until)})", since
+        )
+        d = minmax_decimate(
+            t,
+            {**{k: df[k].to_numpy() for k in SERIES}, "faulty": df["faulty"]},
+            since,
+            until,
+            points,
+        )
+        out: dict[str, Any] = {
+            "valve": name,
+            "since": to_datetime(since),
+            "until": to_datetime(until),
+            "since_unix": since,
+            "until_unix": until,
+            "first_unix": first,
+            "last_unix": last,
+            "windows": int(d.count.sum()),
+            "points": int(d.t.size),
+            "decimated": bool(d.t.size < d.count.sum()),
+            "t": d.t.tolist(),
+            "count": d.count.tolist(),
+            "faulty": d.hi["faulty"].astype(bool).tolist(),
+        }
+        for k in SERIES:
+            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
+        return out
+
+    # --- alarms ----------------------------------------------------------------------
+
+    def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
+        """The ISA-18.2 alarm list (see :meth:`Store.alarms`), with NE 107 labels."""
+        with self.open() as store:
+            rows = store.alarms(include_normal=include_normal)
+        for r in rows:
+            r["status_label"] = NE107(r["status_code"]).label
+            r["priority"] = PRIORITY[r["status"]]
+        return rows

@@ -1,0 +1,49 @@
+"use strict";
+// The alarm list (ISA-18.2 states), worst first, with acknowledge / shelve / unshelve.
+(() => {
+  const { el, badge, getJSON, action, poll, message, SEVERITY } = VW;
+  const rows = document.getElementById("alarm-rows");
+  const showNormal = document.getElementById("show-normal");
+  const counts = document.getElementById("counts");
+  const readOnly = document.body.dataset.readOnly === "1";
+
+  async function act(valve, what) {
+    const extra = what === "shelve" ? { for: document.getElementById("shelve-for").value } : {};
+    try {
+      const r = await action(valve, what, extra);
+      message(valve + ": " + (r.changed ? r.transitions.map((t) => t.from + " \u2192 " + t.to).join(", ")
+        : "alarm is " + r.state + "; nothing to " + what));
+      await load();
+    } catch (e) { message(valve + ": " + e.message, true); }
+  }
+
+  function buttons(a) {
+    if (readOnly) return "";
+    const b = (what, text) => el("button", { type: "button", "data-action": what, "data-valve": a.valve,
+      onclick: () => act(a.valve, what) }, text);
+    if (a.state === "shelved") return el("span", {}, b("unshelve", "Unshelve"));
+    if (a.state === "suppressed") return el("span", {}, b("unsuppress", "Return to service"));
+    const ackable = ["unacknowledged", "rtn_unacknowledged", "latched"].includes(a.state);
+    return el("span", {}, ackable ? b("ack", "Acknowledge") : null, b("shelve", "Shelve"));
+  }
+
+  async function load() {
+    const d = await getJSON("/api/alarms" + (showNormal.checked ? "?all=1" : ""));
+    d.alarms.sort((x, y) => SEVERITY[x.status] - SEVERITY[y.status] || x.valve.localeCompare(y.valve));
+    rows.replaceChildren(...d.alarms.map((a) => el("tr", { "data-valve": a.valve, "data-state": a.state },
+      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + a.shelved_until.slice(0, 16) : "") +
+        (a.chattering ? " (chattering)" : "") }),
+      el("td", { text: (a.raised_at || a.last_change || "").slice(0, 19).replace("T", " ") }),
+      el("td", {}, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
+      el("td", { text: a.priority }),
+      el("td", {}, badge(a.status, a.status_label)),
+      el("td", { text: a.cause || "" }),
+      el("td", {}, buttons(a)))));
+    if (!d.alarms.length) rows.append(el("tr", {}, el("td", { colspan: 7, text: "no alarms" })));
+    counts.textContent = d.alarms.length + " alarms";
+    document.body.dataset.ready = "1";
+  }
+
+  showNormal.addEventListener("change", () => load().catch((e) => message(e.message, true)));
+  poll(load);
+})();

@@ -1,0 +1,192 @@
+"use strict";
+// A small canvas chart for min/max-decimated time series (written for valvewatch, MIT).
+// Each series has, per pixel column, the least and the greatest value: where they differ
+// the envelope is filled, so a one-window spike shows at any zoom. Drag to select a time
+// span (onZoom(t0, t1) is called); double-click calls onReset(). Times are Unix s, UTC.
+class VWChart {
+  constructor(box, opts) {
+    this.box = box;
+    this.canvas = box.querySelector("canvas");
+    this.readout = box.querySelector(".readout");
+    this.opts = opts || {};
+    this.data = null;
+    this.drag = null;
+    this.m = { l: 62, r: 12, t: 22, b: 26 };
+    const c = this.canvas;
+    c.addEventListener("mousedown", (e) => { this.drag = { x0: this.px(e), x1: this.px(e) }; });
+    c.addEventListener("mousemove", (e) => this.hover(e));
+    c.addEventListener("mouseleave", () => { if (this.readout) this.readout.textContent = ""; });
+    window.addEventListener("mouseup", () => this.endDrag());
+    c.addEventListener("dblclick", () => this.opts.onReset && this.opts.onReset());
+    new ResizeObserver(() => this.draw()).observe(box);
+  }
+
+  px(e) { const r = this.canvas.getBoundingClientRect(); return e.clientX - r.left; }
+
+  // data: {x0, x1, t: [...], series: [{label, color, dash, min: [...], max: [...]}], marks: [bool]}
+  setData(data) { this.data = data; this.draw(); }
+
+  xOf(t) { const d = this.data, w = this.w - this.m.l - this.m.r; return this.m.l + (t - d.x0) / (d.x1 - d.x0) * w; }
+  tOf(x) { const d = this.data, w = this.w - this.m.l - this.m.r; return d.x0 + (x - this.m.l) / w * (d.x1 - d.x0); }
+  yOf(v) { const h = this.h - this.m.t - this.m.b; return this.m.t + (1 - (v - this.y0) / (this.y1 - this.y0)) * h; }
+
+  yRange() {
+    let lo = Infinity, hi = -Infinity;
+    for (const s of this.data.series) {
+      for (const a of [s.min, s.max]) for (const v of a) if (v !== null) { if (v < lo) lo = v; if (v > hi) hi = v; }
+    }
+    if (!isFinite(lo)) { lo = 0; hi = 1; }
+    if (this.opts.zero && lo > 0) lo = 0;
+    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
+    const pad = (hi - lo) * 0.06;
+    this.y0 = this.opts.zero && lo === 0 ? 0 : lo - pad;
+    this.y1 = hi + pad;
+  }
+
+  static niceStep(span, n) {
+    const raw = span / n, p = Math.pow(10, Math.floor(Math.log10(raw)));
+    for (const k of [1, 2, 2.5, 5, 10]) if (k * p >= raw) return k * p;
+    return 10 * p;
+  }
+
+  static timeStep(span) {
+    const steps = [1, 5, 15, 30, 60, 300, 900, 1800, 3600, 7200, 21600, 43200, 86400, 172800, 604800, 2592000];
+    for (const s of steps) if (span / s <= 7) return s;
+    return 2592000 * Math.ceil(span / 2592000 / 7);
+  }
+
+  static timeLabel(t, step) {
+    const iso = new Date(t * 1000).toISOString();
+    if (step >= 86400) return iso.slice(5, 10);
+    if (step >= 60) return iso.slice(11, 16);
+    return iso.slice(11, 19);
+  }
+
+  axes(g) {
+    const { l, r, t, b } = this.m, W = this.w, H = this.h, d = this.data;
+    g.strokeStyle = "#e3e7ec"; g.fillStyle = "#5b6470"; g.lineWidth = 1;
+    g.font = "11px 'DejaVu Sans', sans-serif";
+    const ys = VWChart.niceStep(this.y1 - this.y0, 5);
+    g.textAlign = "right"; g.textBaseline = "middle";
+    for (let v = Math.ceil(this.y0 / ys) * ys; v <= this.y1; v += ys) {
+      const y = Math.round(this.yOf(v)) + 0.5;
+      g.beginPath(); g.moveTo(l, y); g.lineTo(W - r, y); g.stroke();
+      g.fillText(Number(v.toPrecision(4)).toString(), l - 5, y);
+    }
+    const ts = VWChart.timeStep(d.x1 - d.x0);
+    g.textAlign = "center"; g.textBaseline = "top";
+    for (let x = Math.ceil(d.x0 / ts) * ts; x < d.x1; x += ts) {
+      const px = Math.round(this.xOf(x)) + 0.5;
+      g.beginPath(); g.moveTo(px, t); g.lineTo(px, H - b); g.stroke();
+      g.fillText(VWChart.timeLabel(x, ts), px, H - b + 5);
+    }
+    g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, W - l - r - 1, H - t - b - 1);
+    g.textAlign = "left"; g.textBaseline = "middle";
+    let lx = l + 4;
+    for (const s of d.series) {
+      g.fillStyle = s.color; g.fillRect(lx, 8, 14, 3);
+      g.fillStyle = "#1b1f24"; g.fillText(s.label, lx + 18, 10);
+      lx += 26 + g.measureText(s.label).width;
+    }
+  }
+
+  gapLimit() {
+    const t = this.data.t;
+    if (t.length < 3) return Infinity;
+    const dt = [];
+    for (let i = 1; i < t.length; i++) dt.push(t[i] - t[i - 1]);
+    dt.sort((a, b) => a - b);
+    return Math.max(3 * dt[dt.length >> 1], (this.data.x1 - this.data.x0) / 400);
+  }
+
+  // Runs of consecutive columns with values and no time gap: [[i0, i1], ...].
+  runs(s, gap) {
+    const out = [], t = this.data.t;
+    let start = -1;
+    for (let i = 0; i <= t.length; i++) {
+      const ok = i < t.length && s.max[i] !== null && s.min[i] !== null;
+      const broken = start >= 0 && (!ok || t[i] - t[i - 1] > gap);
+      if (broken) { out.push([start, i - 1]); start = -1; }
+      if (ok && start < 0) start = i;
+    }
+    return out;
+  }
+
+  series(g, s, gap) {
+    const t = this.data.t;
+    g.strokeStyle = s.color; g.lineWidth = 1.5; g.setLineDash(s.dash ? [6, 4] : []);
+    for (const [i0, i1] of this.runs(s, gap)) {
+      let band = false;
+      for (let i = i0; i <= i1; i++) if (s.max[i] !== s.min[i]) { band = true; break; }
+      if (band) {
+        g.beginPath();
+        for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.max[i]));
+        for (let i = i1; i >= i0; i--) g.lineTo(this.xOf(t[i]), this.yOf(s.min[i]));
+        g.closePath(); g.globalAlpha = 0.35; g.fillStyle = s.color; g.fill(); g.globalAlpha = 1;
+      }
+      g.beginPath();
+      for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.max[i]));
+      if (i0 === i1) g.arc(this.xOf(t[i0]), this.yOf(s.max[i0]), 2, 0, 2 * Math.PI);
+      g.stroke();
+      if (band) {
+        g.beginPath();
+        for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.min[i]));
+        g.stroke();
+      }
+    }
+    g.setLineDash([]);
+  }
+
+  draw() {
+    const dpr = window.devicePixelRatio || 1, c = this.canvas;
+    this.w = c.clientWidth; this.h = c.clientHeight;
+    if (!this.w || !this.h) return;
+    c.width = Math.round(this.w * dpr); c.height = Math.round(this.h * dpr);
+    const g = c.getContext("2d");
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, this.w, this.h);
+    if (!this.data) return;
+    this.yRange();
+    this.axes(g);
+    const { l, r, t, b } = this.m;
+    g.save(); g.beginPath(); g.rect(l, t, this.w - l - r, this.h - t - b); g.clip();
+    const gap = this.gapLimit();
+    for (const s of this.data.series) this.series(g, s, gap);
+    if (this.data.marks) {
+      g.fillStyle = "#d0021b";
+      this.data.marks.forEach((m, i) => { if (m) g.fillRect(this.xOf(this.data.t[i]) - 1, this.h - b - 6, 2, 5); });
+    }
+    if (this.drag && Math.abs(this.drag.x1 - this.drag.x0) > 2) {
+      g.fillStyle = "rgba(21,101,192,0.15)";
+      g.fillRect(Math.min(this.drag.x0, this.drag.x1), t, Math.abs(this.drag.x1 - this.drag.x0), this.h - t - b);
+    }
+    g.restore();
+    this.box.dataset.drawn = String(this.data.t.length);
+  }
+
+  hover(e) {
+    if (!this.data) return;
+    const x = this.px(e);
+    if (this.drag) { this.drag.x1 = x; this.draw(); }
+    const t = this.data.t;
+    if (!t.length || !this.readout) return;
+    const at = this.tOf(x);
+    let lo = 0, hi = t.length - 1;
+    while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (t[mid] < at) lo = mid; else hi = mid; }
+    const i = Math.abs(t[lo] - at) < Math.abs(t[hi] - at) ? lo : hi;
+    const vals = this.data.series.map((s) => s.label + " " + (s.min[i] === s.max[i] ? VW.num(s.max[i], 4)
+      : VW.num(s.min[i], 3) + "\u2026" + VW.num(s.max[i], 3)));
+    this.readout.textContent = new Date(t[i] * 1000).toISOString().slice(0, 19).replace("T", " ") + " \u00b7 " + vals.join(" \u00b7 ");
+  }
+
+  endDrag() {
+    const d = this.drag;
+    this.drag = null;
+    if (!d || !this.data) return;
+    this.draw();
+    if (Math.abs(d.x1 - d.x0) > 5 && this.opts.onZoom) {
+      const a = this.tOf(Math.min(d.x0, d.x1)), b = this.tOf(Math.max(d.x0, d.x1));
+      this.opts.onZoom(Math.max(a, this.data.x0), Math.min(b, this.data.x1));
+    }
+  }
+}

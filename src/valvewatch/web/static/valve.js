@@ -1,0 +1,88 @@
+"use strict";
+// One valve's page: trends of window score (against its threshold) and residual rms over
+// a chosen span, decimated on the server to the chart's width; drag to zoom; the alarm's
+// state, history and actions, refreshed every poll-ms.
+(() => {
+  const { el, getJSON, action, poll, SYMBOLS } = VW;
+  const valve = document.body.dataset.valve;
+  const base = "/api/valves/" + encodeURIComponent(valve);
+  const SPANS = { "1h": 3600, "6h": 21600, "1d": 86400, "7d": 604800, "30d": 2592000, "1y": 31536000 };
+  const view = { span: "1d", since: null, until: null };
+  let last = null;
+  let first = null;
+  const label = document.getElementById("span-label");
+
+  const zoom = (t0, t1) => { view.span = null; view.since = t0; view.until = t1; load(); };
+  const reset = () => { if (!view.span) view.span = "1d"; load(); };
+  const score = new VWChart(document.getElementById("chart-score"), { onZoom: zoom, onReset: reset });
+  const rms = new VWChart(document.getElementById("chart-rms"), { onZoom: zoom, onReset: reset, zero: true });
+
+  const iso = (t) => new Date(t * 1000).toISOString();
+
+  function query() {
+    const points = Math.max(50, Math.min(5000, Math.round(score.canvas.clientWidth || 1000)));
+    const q = new URLSearchParams({ points: String(points) });
+    if (view.span === "all" && first !== null) q.set("since", iso(first));
+    else if (view.span && last !== null) q.set("since", iso(last - SPANS[view.span]));
+    else if (!view.span) { q.set("since", iso(view.since)); q.set("until", iso(view.until)); }
+    return q;
+  }
+
+  async function load() {
+    const d = await getJSON(base + "/windows?" + query().toString());
+    const hadLast = last;
+    first = d.first_unix; last = d.last_unix;
+    if (view.span && hadLast === null && last !== null && view.span !== "1d") return load();
+    for (const b of document.querySelectorAll("[data-span]")) b.classList.toggle("here", b.dataset.span === view.span);
+    const span = { x0: d.since_unix, x1: d.until_unix, t: d.t, marks: d.faulty };
+    score.setData({ ...span, series: [
+      { label: "score", color: "#1f5fbf", min: d.score.min, max: d.score.max },
+      { label: "threshold", color: "#1b1f24", dash: true, min: d.threshold.min, max: d.threshold.max },
+    ] });
+    rms.setData({ ...span, series: [
+      { label: "residual rms %", color: "#7b3fb5", min: d.residual_rms_pct.min, max: d.residual_rms_pct.max },
+    ] });
+    label.textContent = d.since.slice(0, 19).replace("T", " ") + " \u2013 " + d.until.slice(0, 19).replace("T", " ") +
+      " UTC \u00b7 " + d.windows + " windows" + (d.decimated ? " shown as " + d.points + " columns (min/max)" : "");
+    if (!document.body.dataset.ready) {
+      document.body.dataset.ready = "1";
+      performance.mark("vw-first-chart");
+    }
+  }
+
+  async function refreshState() {
+    const v = await getJSON(base);
+    const badge = document.getElementById("valve-status");
+    badge.className = "badge st-" + v.status;
+    badge.replaceChildren(el("span", { class: "sym", text: SYMBOLS[v.status] }), v.status_label);
+    document.getElementById("alarm-state").textContent = v.alarm.state;
+    document.querySelector(".reasons").textContent = v.reasons.join("; ");
+    const rows = v.journal.map((j) => el("tr", {}, ...["time", "event", "from_state", "to_state", "cause", "by"]
+      .map((k) => el("td", { text: j[k] === null ? "" : String(j[k]) }))));
+    if (!rows.length) rows.push(el("tr", {}, el("td", { colspan: 6, text: "no alarm history" })));
+    document.querySelector("table.journal tbody").replaceChildren(...rows);
+  }
+
+  for (const b of document.querySelectorAll("[data-span]")) {
+    b.addEventListener("click", () => { view.span = b.dataset.span; load().catch((e) => { label.textContent = e.message; }); });
+  }
+  const result = document.querySelector(".action-result");
+  for (const b of document.querySelectorAll("[data-action]")) {
+    b.addEventListener("click", async () => {
+      const act = b.dataset.action;
+      const extra = act === "shelve" ? { for: document.getElementById("shelve-for").value } : {};
+      try {
+        const r = await action(valve, act, extra);
+        result.textContent = r.changed ? r.transitions.map((t) => t.from + " \u2192 " + t.to).join(", ")
+          : "alarm is " + r.state + "; nothing to " + act;
+        await refreshState();
+      } catch (e) { result.textContent = e.message; }
+    });
+  }
+  let firstTick = true;
+  poll(async () => {
+    if (view.span || firstTick) await load();
+    if (!firstTick) await refreshState();
+    firstTick = false;
+  });
+})();
