@@ -197,7 +197,7 @@ class StoreReader:
         """The valve's windows ending in ``[since, until)``, min/max-decimated to ``points``.
 
         Without ``until`` the span ends after the newest window; without ``since`` it
-        starts a day before ``until``.
+        starts a day before ``until``, or just before the first window if that is later.
         """
         check_param("windows", "points", 1 <= points <= MAX_POINTS, f"1..{MAX_POINTS}", points)
         with self.open() as store:
@@ -210,8 +210,10 @@ class StoreReader:
         last = float(t[-1]) if t.size else None
         if until is None:
             until = (last if last is not None else 0.0) + 1e-3
-        if since is None:
+        if since is None:  # a day, or less when all the data fit in less
             since = until - 86400.0
+            if first is not None and first > since:
+                since = first - 0.02 * (until - first) - 1e-3
         check_param(
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )

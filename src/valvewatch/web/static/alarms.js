@@ -31,7 +31,7 @@
     const d = await getJSON("/api/alarms" + (showNormal.checked ? "?all=1" : ""));
     d.alarms.sort((x, y) => SEVERITY[x.status] - SEVERITY[y.status] || x.valve.localeCompare(y.valve));
     rows.replaceChildren(...d.alarms.map((a) => el("tr", { "data-valve": a.valve, "data-state": a.state },
-      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + a.shelved_until.slice(0, 16) : "") +
+      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + a.shelved_until.slice(0, 16).replace("T", " ") : "") +
         (a.chattering ? " (chattering)" : "") }),
       el("td", { text: (a.raised_at || a.last_change || "").slice(0, 19).replace("T", " ") }),
       el("td", {}, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),

@@ -78,7 +78,8 @@ class VWChart {
     for (let x = Math.ceil(d.x0 / ts) * ts; x < d.x1; x += ts) {
       const px = Math.round(this.xOf(x)) + 0.5;
       g.beginPath(); g.moveTo(px, t); g.lineTo(px, H - b); g.stroke();
-      g.fillText(VWChart.timeLabel(x, ts), px, H - b + 5);
+      const text = VWChart.timeLabel(x, ts), half = g.measureText(text).width / 2;
+      g.fillText(text, Math.min(Math.max(px, half + 2), W - half - 2), H - b + 5);
     }
     g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, W - l - r - 1, H - t - b - 1);
     g.textAlign = "left"; g.textBaseline = "middle";

@@ -7,13 +7,13 @@
   const valve = document.body.dataset.valve;
   const base = "/api/valves/" + encodeURIComponent(valve);
   const SPANS = { "1h": 3600, "6h": 21600, "1d": 86400, "7d": 604800, "30d": 2592000, "1y": 31536000 };
-  const view = { span: "1d", since: null, until: null };
+  const view = { span: "auto", since: null, until: null };
   let last = null;
   let first = null;
   const label = document.getElementById("span-label");
 
   const zoom = (t0, t1) => { view.span = null; view.since = t0; view.until = t1; load(); };
-  const reset = () => { if (!view.span) view.span = "1d"; load(); };
+  const reset = () => { if (!view.span) view.span = "auto"; load(); };
   const score = new VWChart(document.getElementById("chart-score"), { onZoom: zoom, onReset: reset });
   const rms = new VWChart(document.getElementById("chart-rms"), { onZoom: zoom, onReset: reset, zero: true });
 
@@ -22,7 +22,8 @@
   function query() {
     const points = Math.max(50, Math.min(5000, Math.round(score.canvas.clientWidth || 1000)));
     const q = new URLSearchParams({ points: String(points) });
-    if (view.span === "all" && first !== null) q.set("since", iso(first));
+    if (view.span === "auto") return q;  // the server's default: the last day, or all if less
+    if (view.span === "all" && first !== null) q.set("since", iso(first - 1));
     else if (view.span && last !== null) q.set("since", iso(last - SPANS[view.span]));
     else if (!view.span) { q.set("since", iso(view.since)); q.set("until", iso(view.until)); }
     return q;
@@ -32,7 +33,7 @@
     const d = await getJSON(base + "/windows?" + query().toString());
     const hadLast = last;
     first = d.first_unix; last = d.last_unix;
-    if (view.span && hadLast === null && last !== null && view.span !== "1d") return load();
+    if (view.span && view.span !== "auto" && hadLast === null && last !== null) return load();
     for (const b of document.querySelectorAll("[data-span]")) b.classList.toggle("here", b.dataset.span === view.span);
     const span = { x0: d.since_unix, x1: d.until_unix, t: d.t, marks: d.faulty };
     score.setData({ ...span, series: [

@@ -1,0 +1,235 @@
+"""The dashboard in a real browser: Chromium (the distribution's) driven by Playwright.
+
+A real ``valvewatch serve`` (uvicorn) runs on 127.0.0.1 for each test and is stopped
+after it. Screenshots go to the test's tmp_path, and also to the folder named by
+VALVEWATCH_SCREENSHOTS (docs/img for the documentation) when that is set.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from valvewatch.live import Store
+from valvewatch.live._actions import apply_action
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
+
+pytestmark = pytest.mark.skipif(
+    not Path(CHROMIUM).exists(), reason=f"no Chromium at {CHROMIUM} (apt-get install chromium)"
+)
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Server:
+    """``valvewatch serve STORE`` in a child process on a free loopback port."""
+
+    def __init__(self, store: Path, *extra: str) -> None:
+        self.port = _free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        cmd = [sys.executable, "-m", "valvewatch", "serve", str(store), "--port", str(self.port)]
+        self.proc = subprocess.Popen(
+            [*cmd, "--poll", "1", *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+        )
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                urllib.request.urlopen(self.url + "/api/alarms", timeout=2).read()
+                return
+            except OSError:
+                if self.proc.poll() is not None or time.monotonic() > deadline:
+                    self.stop()
+                    raise RuntimeError(f"the server did not start: {self.output()}") from None
+                time.sleep(0.2)
+
+    def output(self) -> str:
+        out = self.proc.stdout.read().decode() if self.proc.stdout else ""
+        return out[-2000:]
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS, headless=True)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def server(store):
+    s = Server(store)
+    yield s
+    s.stop()
+
+
+@pytest.fixture
+def page(browser):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 860})
+    pg = ctx.new_page()
+    pg.set_default_timeout(15000)
+    dialogs: list[str] = []
+    errors: list[str] = []
+    pg.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.dialogs = dialogs
+    pg.errors = errors
+    yield pg
+    ctx.close()
+    assert errors == [], f"script errors on the page: {errors}"
+
+
+def shot(page, tmp_path: Path, name: str) -> Path:
+    """Screenshot to tmp_path, and to $VALVEWATCH_SCREENSHOTS when set."""
+    path = tmp_path / f"{name}.png"
+    page.screenshot(path=str(path), full_page=True)
+    extra = os.environ.get("VALVEWATCH_SCREENSHOTS")
+    if extra:
+        Path(extra).mkdir(parents=True, exist_ok=True)
+        shutil.copy(path, Path(extra) / f"dashboard-{name}.png")
+    assert path.stat().st_size > 5000
+    return path
+
+
+def _head_colour(page, valve: str) -> str:
+    return page.eval_on_selector(
+        f'.tile[data-valve="{valve}"] .head', "e => getComputedStyle(e).backgroundColor"
+    )
+
+
+def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, page, tmp_path):
+    page.goto(server.url + "/")
+    page.wait_for_selector("body[data-ready='1']")
+    assert page.locator(".tile").count() == 12
+    v3 = page.locator('.tile[data-valve="V003"]')
+    assert v3.get_attribute("data-status") == "maintenance_required"
+    assert "Maintenance required" in v3.inner_text() and "\u2692" in v3.inner_text()
+    assert _head_colour(page, "V003") == "rgb(21, 101, 192)"  # blue
+    assert _head_colour(page, "V002") == "rgb(208, 2, 27)"  # failure red
+    assert _head_colour(page, "V004") == "rgb(245, 216, 0)"  # out of specification yellow
+    assert _head_colour(page, "V005") == "rgb(240, 140, 0)"  # function check orange
+    assert _head_colour(page, "V001") == "rgb(46, 158, 68)"  # good green
+    # worst first: failure, function check, out of spec, maintenance, then the good ones
+    order = page.eval_on_selector_all(".tile", "ts => ts.map(t => t.dataset.valve)")
+    assert order[:4] == ["V002", "V005", "V004", "V003"]
+    shot(page, tmp_path, "fleet")
+    page.fill("#filter", "V01")
+    page.wait_for_function("() => document.querySelectorAll('.tile').length === 3")
+    page.fill("#filter", "")
+    page.select_option("#status-filter", "maintenance_required")
+    page.wait_for_function("() => document.querySelectorAll('.tile').length === 1")
+
+
+def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
+    page.goto(server.url + "/valves/V003")
+    page.wait_for_selector("body[data-ready='1']")
+    drawn = int(page.get_attribute("#chart-score", "data-drawn"))
+    assert drawn == 60  # a day's span holds all 60 windows, each its own column
+    # the canvas has the score line drawn in its colour (#1f5fbf), not just axes
+    blue = page.eval_on_selector(
+        "#chart-score canvas",
+        """c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                  let n = 0; for (let i = 0; i < d.length; i += 4)
+                    if (d[i] < 80 && d[i+1] > 60 && d[i+1] < 130 && d[i+2] > 150) n++;
+                  return n; }""",
+    )
+    assert blue > 200
+    assert "60 windows" in page.inner_text("#span-label")
+    assert page.inner_text("#alarm-state") == "unacknowledged"
+    shot(page, tmp_path, "valve")
+    box = page.locator("#chart-score canvas").bounding_box()
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + box["width"] * 0.90, y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] * 0.99, y, steps=5)
+    page.mouse.up()
+    page.wait_for_function(
+        "() => document.querySelector('#chart-score').dataset.drawn !== '60'", timeout=10000
+    )
+    assert int(page.get_attribute("#chart-score", "data-drawn")) < 60
+
+
+def test_acknowledging_in_the_page_changes_the_store(server, store, page, tmp_path):
+    page.goto(server.url + "/alarms")
+    page.wait_for_selector("tr[data-valve='V003']")
+    shot(page, tmp_path, "alarms")
+    page.fill("#operator", "op-7")
+    page.dispatch_event("#operator", "change")
+    page.click("tr[data-valve='V003'] button[data-action='ack']")
+    page.wait_for_selector("tr[data-valve='V003'][data-state='acknowledged']")
+    with Store(store) as s:
+        st = s.state("V003")
+        assert st is not None and st.alarm.state.value == "acknowledged"
+        last = s.journal("V003")[-1]
+    assert (last.event, last.to_state, last.by) == ("acknowledge", "acknowledged", "op-7")
+    page.select_option("#shelve-for", "8h")
+    page.click("tr[data-valve='V003'] button[data-action='shelve']")
+    page.wait_for_selector("tr[data-valve='V003'][data-state='shelved']")
+    with Store(store) as s:
+        assert s.state("V003").alarm.state.value == "shelved"
+
+
+def test_a_bad_url_gives_a_clean_error_page(server, page, tmp_path):
+    r = page.goto(server.url + "/valves/%3Cscript%3Ealert(1)")
+    assert r is not None and r.status == 400
+    assert "400 Bad request" in page.inner_text("h1")
+    assert "'<script>alert(1)'" in page.inner_text(".error-message")
+    shot(page, tmp_path, "error")
+    # a name with a slash is no valve route at all: a 404 page that names the path
+    r = page.goto(server.url + "/valves/%3Cscript%3Ealert(1)%3C%2Fscript%3E")
+    assert r is not None and r.status == 404
+    assert "<script>alert(1)</script>" in page.inner_text(".error-message")
+    r = page.goto(server.url + "/valves/V999")
+    assert r is not None and r.status == 404
+    assert "no valve 'V999'" in page.inner_text(".error-message")
+    r = page.goto(server.url + "/no/such/page")
+    assert r is not None and r.status == 404 and "Traceback" not in page.content()
+    assert page.dialogs == []
+
+
+def test_stored_text_is_shown_as_text(store, page, tmp_path):
+    with Store(store) as s:
+        apply_action(s, "V003", "ack", 1_797_336_100.0, by="<img src=x onerror=alert(1)>")
+    srv = Server(store)
+    try:
+        page.goto(srv.url + "/valves/V003")
+        page.wait_for_selector("body[data-ready='1']")
+        assert "<img src=x onerror=alert(1)>" in page.inner_text("table.journal")
+        assert page.locator("table.journal img").count() == 0
+        page.goto(srv.url + "/alarms")
+        page.wait_for_selector("tr[data-valve='V003']")
+        assert page.locator("img").count() == 0
+    finally:
+        srv.stop()
+    assert page.dialogs == []
