@@ -8,8 +8,7 @@ pytest.importorskip("starlette", reason="the web extra is not installed")
 from starlette.testclient import TestClient
 
 from valvewatch.cli import main
-from valvewatch.live import Store
-from valvewatch.live._actions import apply_action
+from valvewatch.live import Store, apply_action
 from valvewatch.web import check_binding, create_app, is_loopback
 
 TOKEN = "s3cret-token"

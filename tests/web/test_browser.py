@@ -18,8 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from valvewatch.live import Store
-from valvewatch.live._actions import apply_action
+from valvewatch.live import Store, apply_action
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = [

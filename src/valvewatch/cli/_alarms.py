@@ -7,9 +7,7 @@ import sys
 import textwrap
 import time
 
-from ..live import Store, check_valve_name
-from ..live._actions import ACTIONS, apply_action
-from ..live._times import parse_duration
+from ..live import ACTIONS, Store, apply_action, check_valve_name, parse_duration
 from ..report import dumps
 from ._common import UsageError
 

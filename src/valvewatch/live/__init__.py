@@ -5,6 +5,7 @@ dependencies; the OPC UA parts (the simulated plant, the monitor) import ``async
 (the ``valvewatch[live]`` extra) only when they are used.
 """
 
+from ._actions import ACTIONS, ActionResult, apply_action
 from ._alarms import (
     FLOOD_LIMIT,
     FLOOD_SPAN_S,
@@ -50,6 +51,7 @@ from ._store import (
     status_inputs_to_dict,
     to_datetime,
 )
+from ._times import parse_duration, parse_time
 
 #: Names that need asyncua, imported on first use.
 _LAZY = {
@@ -68,6 +70,7 @@ def __getattr__(name: str) -> object:
 
 
 __all__ = [
+    "ACTIONS",
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
     "NE107",
@@ -78,6 +81,7 @@ __all__ = [
     "SIM_PLANT_NAMESPACE",
     "WINDOW_COLUMNS",
     "Acknowledge",
+    "ActionResult",
     "AlarmConfig",
     "AlarmEvent",
     "AlarmState",
@@ -108,11 +112,14 @@ __all__ = [
     "Window",
     "WindowEvidence",
     "WindowRecord",
+    "apply_action",
     "check_valve_name",
     "device_status",
     "flood_count",
     "initial_status",
     "load_config",
+    "parse_duration",
+    "parse_time",
     "status_inputs_to_dict",
     "step",
     "to_datetime",

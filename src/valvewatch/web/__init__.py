@@ -3,7 +3,7 @@
 ``valvewatch serve STORE`` runs it; :func:`create_app` gives the ASGI application to run
 under any ASGI server. Pages: the fleet (a tile per valve in its NE 107 colour and
 symbol), one valve (trends of score and residual, alarm history) and the ISA-18.2 alarm
-list with acknowledge and shelve, which go through :func:`valvewatch.live._actions.apply_action`
+list with acknowledge and shelve, which go through :func:`valvewatch.live.apply_action`
 like ``valvewatch alarms ack``. The chart code is shipped in the package's ``static``
 folder: nothing is fetched from elsewhere at run time.
 

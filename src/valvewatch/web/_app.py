@@ -38,9 +38,7 @@ from starlette.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .._errors import DataError, ParameterError, ValvewatchError
-from ..live import check_valve_name
-from ..live._actions import ACTIONS, apply_action
-from ..live._times import parse_duration, parse_time
+from ..live import ACTIONS, apply_action, check_valve_name, parse_duration, parse_time
 from ..report import dumps
 from ._data import MAX_POINTS, StoreReader
 from ._pages import alarms_page, error_page, fleet_page, valve_page

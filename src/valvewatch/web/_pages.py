@@ -11,8 +11,7 @@ from collections.abc import Iterable, Mapping
 from html import escape
 from typing import Any
 
-from ..live import NE107, PRECEDENCE
-from ..live._actions import ACTIONS
+from ..live import ACTIONS, NE107, PRECEDENCE
 
 __all__ = ["SYMBOLS", "alarms_page", "error_page", "fleet_page", "valve_page"]
 

@@ -29,8 +29,8 @@ from ..live import (
     device_status,
     status_inputs_to_dict,
     step,
+    valve_names,
 )
-from ..live._plant import valve_names
 
 __all__ = ["SAMPLE_ROLES", "build_sample_store"]
 
