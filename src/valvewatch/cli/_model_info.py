@@ -7,8 +7,7 @@ import json
 import textwrap
 from typing import Any
 
-from .. import __version__
-from ..model import NarxPredictor, load_model
+from ..model import load_model, model_facts
 
 __all__ = ["add_parser", "model_facts", "run"]
 
@@ -37,69 +36,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("model", metavar="MODEL", help="model file written by 'valvewatch train'")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
-
-
-_FIT_FIELDS = (
-    "n_train",
-    "n_val",
-    "train_segments",
-    "validation",
-    "seed",
-    "train_nrmse",
-    "validation_nrmse",
-    "validation_fit_pct",
-    "n_members",
-    "stable",
-    "lm_status",
-    "lm_iterations",
-    "n_starts",
-)
-_DETECTOR_FIELDS = (
-    "rule",
-    "statistic",
-    "threshold",
-    "window",
-    "restart",
-    "false_alarm_rate",
-    "false_alarm_rate_interval",
-    "calibration_windows",
-    "calibration_samples",
-    "dt",
-    "method",
-    "held_out_samples",
-    "references",
-)
-
-
-def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
-    """The facts ``model-info`` prints, as one JSON-able object."""
-    o = model.orders_
-    fr = model.fit_result_
-    summary = {} if fr is None else fr.to_dict()
-    det = model.detector_ if isinstance(model.detector_, dict) else None
-    mapping = getattr(model, "data_mapping_", None)
-    file_info = getattr(model, "file_info_", {})
-    return {
-        "model": path,
-        "format_version": file_info.get("format_version"),
-        "package_version": file_info.get("package_version"),
-        "read_by": __version__,
-        "data_mapping": None if mapping is None else mapping.to_dict(),
-        "network": {
-            "na": o.na,
-            "nb": o.nb,
-            "nk": o.nk,
-            "n_du": o.n_du,
-            "max_lag": o.max_lag,
-            "regressors": o.names(),
-            "n_sigmoids": model.n_sigmoids_,
-            "members": int(model.members_.shape[0]),
-            "parameters": model.n_params_,
-        },
-        "fit": None if fr is None else {k: summary[k] for k in _FIT_FIELDS if k in summary},
-        "fit_seconds": None if fr is None else fr.seconds.total,
-        "detector": None if det is None else {k: det.get(k) for k in _DETECTOR_FIELDS if k in det},
-    }
 
 
 def _fmt(v: Any) -> str:

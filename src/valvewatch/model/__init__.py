@@ -13,6 +13,7 @@ step (``families``), the fit's steps (``_fit``) and its typed result
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
 from ._estimator import NarxPredictor
+from ._facts import model_facts
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
@@ -45,6 +46,7 @@ __all__ = [
     "TrainingRecord",
     "analyse",
     "load_model",
+    "model_facts",
     "model_from_dict",
     "model_to_dict",
     "save_model",

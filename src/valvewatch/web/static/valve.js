@@ -20,7 +20,7 @@
   const iso = (t) => new Date(t * 1000).toISOString();
 
   function query() {
-    const points = Math.max(50, Math.min(5000, Math.round(score.canvas.clientWidth || 1000)));
+    const points = Math.max(50, Math.min(5000, Math.round((score.canvas.clientWidth || 1074) - 74)));
     const q = new URLSearchParams({ points: String(points) });
     if (view.span === "auto") return q;  // the server's default: the last day, or all if less
     if (view.span === "all" && first !== null) q.set("since", iso(first - 1));
