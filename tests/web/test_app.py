@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
@@ -174,3 +175,34 @@ def test_serve_cli_refuses_bad_setups(store, tmp_path, capsys):
     assert "not a valvewatch store" in capsys.readouterr().err
     assert main(["serve", str(store), "--port", "70000"]) == 2
     assert "--port" in capsys.readouterr().err
+
+
+def test_valve_page_shows_the_model_from_the_monitor_config(store, tmp_path):
+    from valvewatch.detection import CommonThreshold, detector_config
+    from valvewatch.excitation import band_limited_uniform
+    from valvewatch.model import NarxPredictor
+    from valvewatch.valve import simulate
+    from valvewatch.web import models_from_config
+
+    g = np.random.default_rng(0)
+    u = band_limited_uniform(1500, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
+    m.fit(u, simulate(u, noise_std=0.002, rng=g))
+    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
+    m.save(tmp_path / "v.json")
+    cfg = tmp_path / "monitor.toml"
+    cfg.write_text(
+        '[source]\nendpoint = "opc.tcp://127.0.0.1:4840"\nnamespace = "urn:x"\n'
+        '[store]\npath = "store"\n'
+        '[[valve]]\nname = "V003"\nmodel = "v.json"\ninput = "Plant/V003/Input"\n'
+        'position = "Plant/V003/Position"\ninput_range = [20.0, 100.0]\n'
+        "position_range = [0.0, 100.0]\n"
+    )
+    models = models_from_config(cfg)
+    assert models["V003"]["network"]["na"] == 2
+    c = TestClient(create_app(store, models=models), raise_server_exceptions=False)
+    page = c.get("/valves/V003").text
+    assert "<th>network.na</th><td>2</td>" in page and "<th>detector.threshold</th>" in page
+    assert c.get("/api/valves/V003").json()["model"]["network"]["n_sigmoids"] == 2
+    assert c.get("/api/valves/V001").json()["model"] is None
+    assert "--config" in c.get("/valves/V001").text

@@ -36,6 +36,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("store", metavar="STORE", help="the monitor's store directory")
+    p.add_argument(
+        "--config",
+        metavar="MONITOR.toml",
+        help="the monitor's configuration: each valve's page then shows its model",
+    )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8050, help="TCP port (default 8050)")
     p.add_argument("--token", metavar="T", help="token that alarm actions must carry")
@@ -70,5 +75,6 @@ def run(args: argparse.Namespace) -> int:
         token=token,
         read_only=args.read_only,
         poll_s=args.poll,
+        config=args.config,
     )
     return 0

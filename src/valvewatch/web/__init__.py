@@ -14,7 +14,7 @@ decimation import without it.
 from ._data import MAX_POINTS, SERIES, StoreReader, status_info
 from ._decimate import Decimated, minmax_decimate
 from ._sample import SAMPLE_ROLES, build_sample_store
-from ._server import check_binding, is_loopback, serve
+from ._server import check_binding, is_loopback, models_from_config, serve
 
 _LAZY = {"create_app": "._app"}
 
@@ -38,6 +38,7 @@ __all__ = [
     "create_app",
     "is_loopback",
     "minmax_decimate",
+    "models_from_config",
     "serve",
     "status_info",
 ]

@@ -268,6 +268,7 @@ def create_app(
     token: str | None = None,
     read_only: bool = False,
     poll_s: float = 5.0,
+    models: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> Starlette:
     """The dashboard over the store directory ``store``.
 
@@ -281,10 +282,12 @@ def create_app(
         Refuse every alarm action (403).
     poll_s : float
         How often the pages refresh their data, s.
+    models : mapping of str to dict, optional
+        Each valve's model facts, shown on its page (see :func:`models_from_config`).
     """
     if not poll_s > 0:
         raise ParameterError(f"poll_s must be positive, got {poll_s!r}")
-    reader = StoreReader(store)
+    reader = StoreReader(store, models)
     settings = {
         "store": Path(store).name or str(store),
         "token": token or None,

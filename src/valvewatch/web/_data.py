@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -70,10 +71,16 @@ class StoreReader:
     ----------
     path : str or path-like
         The store directory (a :class:`DataError` if it is not a store).
+    models : mapping of str to dict, optional
+        Each valve's model facts (:func:`valvewatch.model.model_facts`), shown on its
+        page.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(
+        self, path: str | Path, models: Mapping[str, Mapping[str, Any]] | None = None
+    ) -> None:
         self.path = Path(path)
+        self.models = dict(models or {})
         with self.open():
             pass
         self._lock = threading.Lock()
@@ -158,6 +165,7 @@ class StoreReader:
             "windows": st.window_seq,
             "last_sample_time": to_datetime(st.last_sample_time),
             "journal": [j.to_dict() for j in reversed(journal)],
+            "model": self.models.get(name),
         }
 
     def _history(self, store: Store, valve: str, seq: int) -> pd.DataFrame:

@@ -120,6 +120,29 @@ def _actions(read_only: bool) -> str:
     return f'<div class="actions">{buttons}{shelve}<span class="action-result"></span></div>'
 
 
+def _fact_rows(d: Mapping[str, Any], prefix: str = "") -> str:
+    out = []
+    for k, val in d.items():
+        if isinstance(val, Mapping):
+            out.append(_fact_rows(val, f"{prefix}{k}."))
+        elif isinstance(val, list) and val and all(isinstance(x, Mapping) for x in val):
+            for i, x in enumerate(val):
+                out.append(_fact_rows(x, f"{prefix}{k}[{i}]."))
+        else:
+            text = ", ".join(map(str, val)) if isinstance(val, list) else str(val)
+            out.append(f"<tr><th>{escape(prefix + k)}</th><td>{escape(text)}</td></tr>")
+    return "".join(out)
+
+
+def _model_section(model: Mapping[str, Any] | None) -> str:
+    if model is None:
+        return (
+            '<h2>Model</h2><p class="note">Serve with --config MONITOR.toml to show the'
+            " model of each valve (training records, orders, fit, detector).</p>"
+        )
+    return f'<h2>Model</h2><table class="facts model">{_fact_rows(model)}</table>'
+
+
 def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
     """One valve: status, trends of score and residual (zoomable), alarm history."""
     name = escape(v["valve"])
@@ -154,6 +177,7 @@ def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
         '<h2>Alarm history</h2><table class="journal"><thead><tr><th>time (UTC)</th>'
         "<th>event</th><th>from</th><th>to</th><th>cause</th><th>by</th></tr></thead>"
         f"<tbody>{_journal_rows(v['journal'])}</tbody></table>"
+        f"{_model_section(v.get('model'))}"
         f'<h2>Alarm configuration</h2><table class="facts">{facts}</table>'
     )
     data = {**_common(settings), "valve": v["valve"]}

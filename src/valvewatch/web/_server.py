@@ -5,10 +5,11 @@ from __future__ import annotations
 import ipaddress
 import logging
 from pathlib import Path
+from typing import Any
 
 from .._errors import ParameterError
 
-__all__ = ["check_binding", "is_loopback", "serve"]
+__all__ = ["check_binding", "is_loopback", "models_from_config", "serve"]
 
 logger = logging.getLogger(__name__)
 
@@ -43,6 +44,21 @@ def check_binding(host: str, port: int, token: str | None, read_only: bool) -> N
         raise ParameterError("--token must have at least 8 characters")
 
 
+def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
+    """Each valve's model facts from a monitor configuration (its models are loaded).
+
+    Raises
+    ------
+    ConfigError
+        If the configuration has a problem (all of them are named).
+    """
+    from ..live import load_config
+    from ..model import model_facts
+
+    cfg = load_config(config)
+    return {v.name: model_facts(v.predictor, v.model_path) for v in cfg.valves}
+
+
 def serve(
     store: str | Path,
     *,
@@ -51,14 +67,19 @@ def serve(
     token: str | None = None,
     read_only: bool = False,
     poll_s: float = 5.0,
+    config: str | Path | None = None,
 ) -> None:
-    """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``)."""
+    """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``).
+
+    ``config``, a monitor configuration, gives each valve's model for its page.
+    """
     import uvicorn
 
     from ._app import create_app
 
     check_binding(host, port, token, read_only)
-    app = create_app(store, token=token, read_only=read_only, poll_s=poll_s)
+    models = None if config is None else models_from_config(config)
+    app = create_app(store, token=token, read_only=read_only, poll_s=poll_s, models=models)
     logger.info(
         "dashboard of %s on http://%s:%d/%s", store, host, port, " (read-only)" if read_only else ""
     )
