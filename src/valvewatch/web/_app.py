@@ -19,11 +19,13 @@ elsewhere); nothing a request says reaches a page unescaped.
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import hmac
 import json
 import logging
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import AsyncIterator, Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -294,10 +296,26 @@ def create_app(
         "read_only": bool(read_only),
         "poll_s": float(poll_s),
     }
+
+    def warm() -> None:
+        try:
+            reader.fleet(time.time())
+        except (ValvewatchError, OSError) as exc:
+            logger.warning("dashboard: could not read the store ahead: %s", exc)
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: Starlette) -> AsyncIterator[None]:
+        # read every valve's last window while the server starts, so the first fleet
+        # page after a restart does not wait for it
+        warming = asyncio.get_running_loop().run_in_executor(None, warm)
+        yield
+        await warming
+
     handlers: dict[Any, Any] = {Exception: _on_error, HTTPException: _on_error}
     handlers[ValvewatchError] = _on_error
     return Starlette(
         routes=_routes(reader, settings),
         exception_handlers=handlers,
         middleware=[Middleware(_SecurityHeaders)],
+        lifespan=lifespan,
     )
