@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from valvewatch.web import build_sample_store
@@ -14,3 +15,39 @@ END = 1_797_336_000.0
 def store(tmp_path):
     """12 valves, 60 windows each; V003 has an unacknowledged alarm (Maintenance required)."""
     return build_sample_store(tmp_path / "store", valves=12, windows=60, end=END, rng=0)
+
+
+@pytest.fixture(scope="session")
+def model_file(tmp_path_factory):
+    """A small trained model with a calibrated rule, as a model file."""
+    from valvewatch.detection import CommonThreshold, detector_config
+    from valvewatch.excitation import band_limited_uniform
+    from valvewatch.model import NarxPredictor
+    from valvewatch.valve import simulate
+
+    g = np.random.default_rng(0)
+    u = band_limited_uniform(1500, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
+    m.fit(u, simulate(u, noise_std=0.002, rng=g))
+    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
+    path = tmp_path_factory.mktemp("model") / "v.json"
+    m.save(path)
+    return path
+
+
+def _monitor_config(model: str, endpoint: str, valve: str = "V003", extra: str = "") -> str:
+    """A monitor configuration of one valve (browse paths in the sim-plant's namespace)."""
+    return (
+        f'[source]\nendpoint = "{endpoint}"\nnamespace = "urn:valvewatch:sim-plant"\n'
+        "reconnect_min_s = 0.2\nreconnect_max_s = 0.4\ntimeout_s = 1.0\n"
+        '[store]\npath = "store"\nflush_s = 0.3\n'
+        f'[[valve]]\nname = "{valve}"\nmodel = "{model}"\ninput = "Plant/{valve}/Input"\n'
+        f'position = "Plant/{valve}/Position"\ninput_range = [20.0, 100.0]\n'
+        f"position_range = [0.0, 100.0]\nstale_after_s = 1.0\n{extra}"
+    )
+
+
+@pytest.fixture
+def monitor_config():
+    """``monitor_config(model, endpoint, valve="V003", extra="")``: a configuration's text."""
+    return _monitor_config

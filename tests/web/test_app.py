@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
@@ -177,27 +176,13 @@ def test_serve_cli_refuses_bad_setups(store, tmp_path, capsys):
     assert "--port" in capsys.readouterr().err
 
 
-def test_valve_page_shows_the_model_from_the_monitor_config(store, tmp_path):
-    from valvewatch.detection import CommonThreshold, detector_config
-    from valvewatch.excitation import band_limited_uniform
-    from valvewatch.model import NarxPredictor
-    from valvewatch.valve import simulate
+def test_valve_page_shows_the_model_from_the_monitor_config(
+    store, tmp_path, model_file, monitor_config
+):
     from valvewatch.web import models_from_config
 
-    g = np.random.default_rng(0)
-    u = band_limited_uniform(1500, rng=g)
-    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
-    m.fit(u, simulate(u, noise_std=0.002, rng=g))
-    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
-    m.save(tmp_path / "v.json")
     cfg = tmp_path / "monitor.toml"
-    cfg.write_text(
-        '[source]\nendpoint = "opc.tcp://127.0.0.1:4840"\nnamespace = "urn:x"\n'
-        '[store]\npath = "store"\n'
-        '[[valve]]\nname = "V003"\nmodel = "v.json"\ninput = "Plant/V003/Input"\n'
-        'position = "Plant/V003/Position"\ninput_range = [20.0, 100.0]\n'
-        "position_range = [0.0, 100.0]\n"
-    )
+    cfg.write_text(monitor_config(str(model_file), "opc.tcp://127.0.0.1:4840"))
     models = models_from_config(cfg)
     assert models["V003"]["network"]["na"] == 2
     c = TestClient(create_app(store, models=models), raise_server_exceptions=False)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import importlib.util
 import logging
 import textwrap
 from typing import Any
@@ -48,8 +49,23 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def _dashboard(args: argparse.Namespace) -> Any:
+    """The ``[web]`` table's settings (checked now), or None; needs valvewatch[web]."""
+    from ..web import web_settings
+
+    settings = web_settings(args.config)
+    missing = [m for m in ("starlette", "uvicorn") if importlib.util.find_spec(m) is None]
+    if settings is not None and missing:
+        raise ValvewatchError(
+            f"the configuration's [web] table needs {' and '.join(missing)}; "
+            "install them with pip install 'valvewatch[web]'"
+        )
+    return settings
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
+    web = _dashboard(args)
     try:
         from ..live._service import MonitorService
     except ImportError as exc:
@@ -77,11 +93,18 @@ def run(args: argparse.Namespace) -> int:
 
     async def main() -> None:
         task = asyncio.ensure_future(service.run())
+        if web is not None:
+            from ..web import run_dashboard
+
+            info(args, f"monitor: dashboard on http://{web.host}:{web.port}/")
+            dashboard = asyncio.ensure_future(run_dashboard(cfg.store_path, web, task))
         if args.duration is not None:
             done, _ = await asyncio.wait([task], timeout=args.duration)
             if not done:
                 service.stop()
         await task
+        if web is not None:
+            await dashboard
 
     asyncio.run(main())
     info(args, "monitor: stopped")

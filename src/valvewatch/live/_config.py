@@ -262,7 +262,8 @@ def load_config(path: str | Path) -> MonitorConfig:
     p = _Problems(str(path))
     doc = _read_toml(cpath, path)
     base = cpath.parent
-    _unknown(p, doc, {"source", "store", "server", "alarm", "valve"}, "top level")
+    # [web] (the dashboard the monitor command starts) is read by valvewatch.web
+    _unknown(p, doc, {"source", "store", "server", "alarm", "valve", "web"}, "top level")
     source = _source_table(p, doc.get("source"))
     store_path, flush = _store_table(p, doc.get("store"), base)
     server_ep = _server_table(p, doc.get("server"))

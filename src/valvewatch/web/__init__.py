@@ -13,6 +13,7 @@ decimation import without it.
 
 from ._data import MAX_POINTS, SERIES, StoreReader, status_info
 from ._decimate import Decimated, minmax_decimate
+from ._monitor_web import WebSettings, run_dashboard, web_settings
 from ._sample import SAMPLE_ROLES, build_sample_store
 from ._server import check_binding, is_loopback, models_from_config, serve
 
@@ -33,12 +34,15 @@ __all__ = [
     "SERIES",
     "Decimated",
     "StoreReader",
+    "WebSettings",
     "build_sample_store",
     "check_binding",
     "create_app",
     "is_loopback",
     "minmax_decimate",
     "models_from_config",
+    "run_dashboard",
     "serve",
     "status_info",
+    "web_settings",
 ]

@@ -1,0 +1,138 @@
+"""The dashboard started by ``valvewatch monitor`` when its configuration has a ``[web]`` table.
+
+::
+
+    [web]
+    host = "127.0.0.1"        # default; any other address needs token (or read_only)
+    port = 8050
+    token = "..."             # alarm actions must carry it (Authorization: Bearer ...)
+    read_only = false
+    poll_s = 5.0              # how often the pages refresh
+
+The table is read and checked (every problem named with its key) before the monitor
+starts; the dashboard then runs in the monitor's event loop and stops with it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import tomllib
+from collections.abc import Awaitable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._errors import ParameterError
+from ..live import ConfigError, Store
+from ._server import check_binding
+
+__all__ = ["WebSettings", "run_dashboard", "web_settings"]
+
+logger = logging.getLogger(__name__)
+
+_KEYS = {"host", "port", "token", "read_only", "poll_s"}
+
+
+@dataclass(frozen=True)
+class WebSettings:
+    """The ``[web]`` table of a monitor configuration (see the module's description)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8050
+    token: str | None = None
+    read_only: bool = False
+    poll_s: float = 5.0
+
+
+def _check(t: dict[str, Any], problems: list[str]) -> WebSettings:
+    d = WebSettings()
+    for k in sorted(set(t) - _KEYS):
+        problems.append(f"unknown key {k!r} (expected one of {', '.join(sorted(_KEYS))})")
+    host, port, token = t.get("host", d.host), t.get("port", d.port), t.get("token", d.token)
+    ro, poll = t.get("read_only", d.read_only), t.get("poll_s", d.poll_s)
+    if not isinstance(host, str) or not host:
+        problems.append(f"'host' must be an address such as 127.0.0.1, got {host!r}")
+    if not isinstance(port, int) or isinstance(port, bool):
+        problems.append(f"'port' must be an integer 0..65535, got {port!r}")
+    if token is not None and not isinstance(token, str):
+        problems.append(f"'token' must be a text, got {token!r}")
+    if not isinstance(ro, bool):
+        problems.append(f"'read_only' must be true or false, got {ro!r}")
+    ok_poll = isinstance(poll, int | float) and not isinstance(poll, bool)
+    if not (ok_poll and math.isfinite(poll) and poll > 0):
+        problems.append(f"'poll_s' must be a positive number of seconds, got {poll!r}")
+    return WebSettings(host, port, token, ro, float(poll) if ok_poll else d.poll_s)
+
+
+def web_settings(config: str | Path) -> WebSettings | None:
+    """The ``[web]`` table of the monitor configuration ``config``, or None without one.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, ``[web]`` and every key with a problem, in one line.
+    """
+    try:
+        doc = tomllib.loads(Path(config).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{config}: cannot read the configuration ({exc})") from None
+    t = doc.get("web")
+    if t is None:
+        return None
+    if not isinstance(t, dict):
+        raise ConfigError(f"{config}: [web]: must be a table")
+    problems: list[str] = []
+    s = _check(t, problems)
+    if not problems:
+        try:
+            check_binding(s.host, s.port, s.token, s.read_only)
+        except ParameterError as exc:
+            problems.append(str(exc).replace("--host", "'host'").replace("--token", "'token'"))
+    if problems:
+        raise ConfigError(f"{config}: [web]: " + "; ".join(problems))
+    return s
+
+
+async def run_dashboard(store: str | Path, settings: WebSettings, until: Awaitable[Any]) -> None:
+    """Serve the dashboard over ``store`` in this event loop until ``until`` is done.
+
+    A dashboard that cannot start (its port taken) is logged and the monitor goes on.
+    """
+    import uvicorn
+
+    from ._app import create_app
+
+    Store(store, create=True).close()  # the monitor creates it the same way
+    app = create_app(
+        store, token=settings.token, read_only=settings.read_only, poll_s=settings.poll_s
+    )
+    server = _quiet_server(
+        uvicorn.Config(app, host=settings.host, port=settings.port, log_level="warning")
+    )
+    task = asyncio.ensure_future(server.serve())
+    watched = asyncio.ensure_future(until)
+    await asyncio.wait([task, watched], return_when=asyncio.FIRST_COMPLETED)
+    server.should_exit = True
+    with contextlib.suppress(SystemExit, asyncio.CancelledError):
+        await task  # uvicorn exits (SystemExit) when it cannot bind
+    if not server.started:
+        logger.error(
+            "monitor: the dashboard could not start on %s:%d", settings.host, settings.port
+        )
+    else:
+        logger.info("monitor: dashboard on http://%s:%d/ stopped", settings.host, settings.port)
+
+
+def _quiet_server(config: Any) -> Any:
+    """uvicorn's server, leaving SIGINT and SIGTERM to the monitor."""
+    import uvicorn
+
+    class Quiet(uvicorn.Server):
+        @contextlib.contextmanager
+        def capture_signals(self) -> Iterator[None]:
+            yield
+
+    return Quiet(config)
