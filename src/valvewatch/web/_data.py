@@ -84,6 +84,9 @@ class StoreReader:
         with self.open():
             pass
         self._lock = threading.Lock()
+        # one fleet read at a time: a request during the start-up read waits for it and
+        # then finds the cache full, instead of reading every valve a second time
+        self._fleet_lock = threading.Lock()
         self._last: dict[str, tuple[int, dict[str, Any] | None]] = {}
         self._hist: OrderedDict[str, tuple[int, pd.DataFrame]] = OrderedDict()
 
@@ -121,6 +124,10 @@ class StoreReader:
 
     def fleet(self, now: float) -> list[dict[str, Any]]:
         """One row per valve: NE 107 status, alarm, and the last window's verdict."""
+        with self._fleet_lock:
+            return self._fleet(now)
+
+    def _fleet(self, now: float) -> list[dict[str, Any]]:
         out = []
         with self.open() as store:
             states = [store.state(v) for v in store.valves()]
