@@ -1,7 +1,7 @@
 """The dashboard's load times on a large store; one JSON object.
 
 Usage: python benchmarks/bench_dashboard.py [--valves 1000] [--year-windows 197100]
-       [--runs 5] [--store DIR]
+       [--runs 5] [--store DIR] [--screenshots DIR]
 
 The store (written through the store's own API by ``build_sample_store``) has
 ``--valves`` valves with 20 windows each, and V001 with a year of 160-sample windows
@@ -75,7 +75,7 @@ def _server_times(url: str, runs: int) -> dict[str, object]:
     return out
 
 
-def _browser_times(url: str, runs: int) -> dict[str, object]:
+def _browser_times(url: str, runs: int, shots: Path | None) -> dict[str, object]:
     from playwright.sync_api import sync_playwright
 
     fleet, valve, year = [], [], []
@@ -101,6 +101,13 @@ def _browser_times(url: str, runs: int) -> dict[str, object]:
                 "() => document.querySelector('#span-label').textContent.includes('columns')"
             )
             year.append(pg.evaluate("() => performance.now()") - t0)
+            if shots is not None:  # the year's chart, then the fleet
+                shots.mkdir(parents=True, exist_ok=True)
+                pg.screenshot(path=str(shots / "dashboard-valve-year.png"))
+                pg.goto(url + "/")
+                pg.wait_for_selector("body[data-ready='1']")
+                pg.screenshot(path=str(shots / "dashboard-fleet-1000.png"))
+                shots = None
             ctx.close()
         b.close()
     return {
@@ -117,6 +124,7 @@ def main() -> None:
     ap.add_argument("--year-windows", type=int, default=197_100)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--store", type=Path, help="reuse (or build) the store here")
+    ap.add_argument("--screenshots", type=Path, help="write the pages' screenshots here")
     a = ap.parse_args()
     tmp = tempfile.TemporaryDirectory()
     store = a.store or Path(tmp.name) / "store"
@@ -135,7 +143,9 @@ def main() -> None:
             "year_windows": a.year_windows,
             "store_build_s": build_s,
             "server": _server_times(url, a.runs),
-            "browser": _browser_times(url, a.runs) if Path(CHROMIUM).exists() else None,
+            "browser": _browser_times(url, a.runs, a.screenshots)
+            if Path(CHROMIUM).exists()
+            else None,
         }
     finally:
         proc.terminate()
