@@ -127,7 +127,7 @@ def _head_colour(page, valve: str) -> str:
     )
 
 
-def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, page, tmp_path):
+def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, store, page, tmp_path):
     page.goto(server.url + "/")
     page.wait_for_selector("body[data-ready='1']")
     assert page.locator(".tile").count() == 12
@@ -148,6 +148,15 @@ def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, page, tmp_path)
     page.fill("#filter", "")
     page.select_option("#status-filter", "maintenance_required")
     page.wait_for_function("() => document.querySelectorAll('.tile').length === 1")
+    # live: an acknowledgement from elsewhere (the command line's code) shows by itself
+    with Store(store) as s:
+        apply_action(s, "V003", "ack", time.time(), by="cli")
+    page.wait_for_function(
+        "() => document.querySelector('.tile[data-valve=\"V003\"]').innerText"
+        ".includes('acknowledged') && !document.querySelector('.tile[data-valve=\"V003\"]')"
+        ".innerText.includes('unacknowledged')",
+        timeout=10000,
+    )
 
 
 def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
