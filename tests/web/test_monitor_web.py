@@ -72,3 +72,21 @@ def test_monitor_serves_the_dashboard_while_it_runs(tmp_path, model_file, monito
     assert v["valve"] == "V003" and v["reasons"] == ["signals missing"]
     with pytest.raises(OSError):  # stopped with the monitor
         urllib.request.urlopen(f"http://127.0.0.1:{port}/api/valves", timeout=1)
+
+
+def test_a_dashboard_that_cannot_bind_leaves_the_monitor_running(
+    tmp_path, model_file, monitor_config, caplog
+):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        cfg = tmp_path / "m.toml"
+        source = f"opc.tcp://127.0.0.1:{_free_port()}"
+        cfg.write_text(monitor_config(str(model_file), source, extra=f"[web]\nport = {port}\n"))
+        assert main(["monitor", str(cfg), "--duration", "2"]) == 0
+    assert "dashboard could not start" in caplog.text
+    from valvewatch.live import Store
+
+    with Store(tmp_path / "store") as s:  # the monitor ran on
+        assert s.state("V003").reasons == ("signals missing",)

@@ -112,18 +112,24 @@ async def run_dashboard(store: str | Path, settings: WebSettings, until: Awaitab
     server = _quiet_server(
         uvicorn.Config(app, host=settings.host, port=settings.port, log_level="warning")
     )
-    task = asyncio.ensure_future(server.serve())
+    task = asyncio.ensure_future(_serve(server))
     watched = asyncio.ensure_future(until)
     await asyncio.wait([task, watched], return_when=asyncio.FIRST_COMPLETED)
     server.should_exit = True
-    with contextlib.suppress(SystemExit, asyncio.CancelledError):
-        await task  # uvicorn exits (SystemExit) when it cannot bind
+    await task
     if not server.started:
         logger.error(
             "monitor: the dashboard could not start on %s:%d", settings.host, settings.port
         )
     else:
         logger.info("monitor: dashboard on http://%s:%d/ stopped", settings.host, settings.port)
+
+
+async def _serve(server: Any) -> None:
+    # uvicorn ends with SystemExit when it cannot bind; caught here, inside the task, so
+    # that it does not stop the monitor's event loop
+    with contextlib.suppress(SystemExit):
+        await server.serve()
 
 
 def _quiet_server(config: Any) -> Any:
