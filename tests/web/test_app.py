@@ -191,3 +191,10 @@ def test_valve_page_shows_the_model_from_the_monitor_config(
     assert c.get("/api/valves/V003").json()["model"]["network"]["n_sigmoids"] == 2
     assert c.get("/api/valves/V001").json()["model"] is None
     assert "--config" in c.get("/valves/V001").text
+
+
+def test_serve_without_the_web_extra_says_how_to_install_it(store, monkeypatch, capsys):
+    monkeypatch.setitem(__import__("sys").modules, "starlette", None)  # import fails
+    assert main(["serve", str(store)]) == 2
+    err = capsys.readouterr().err
+    assert "pip install 'valvewatch[web]'" in err and "Traceback" not in err
