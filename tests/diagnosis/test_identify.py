@@ -169,3 +169,23 @@ def test_offset_units_follow_the_input_range():
     assert lo == pytest.approx(200 * fit.offset_interval[0])
     shifted = replace(fit, offset=0.01)
     assert shifted.offset_kpa == pytest.approx(2.0)
+
+
+def test_segments_are_simulated_apart():
+    """Two recordings joined end to end: with their segments the fit sees no jump."""
+    p = ValveParams(3.0, 0.8, 0.07)
+    u1, y1 = record(p, 0.002, seed=11, n=1500)
+    g = np.random.default_rng(12)
+    u2 = band_limited_uniform(1500, rng=g)
+    y2 = simulate(u2, p, dt=DT, y0=1.0 - y1[-1], noise_std=0.002, rng=g)
+    u, y = np.r_[u1, u2], np.r_[y1, y2]
+    fit = identify_valve(u, y, DT, segments=[(0, 1500), (1500, 3000)], rng=0)
+    assert fit.n_samples == 3000
+    assert abs(fit.friction - p.friction) < 0.005
+    assert fit.residual_rms < 1.2 * 0.002
+    short = identify_valve(u, y, DT, segments=[(0, 1500), (1500, 1510)], rng=0)
+    assert short.n_samples == 1500  # a stretch under 20 samples is left out
+    with pytest.raises(ParameterError, match="segments"):
+        identify_valve(u, y, DT, segments=[(0, 1600), (1500, 3000)])
+    with pytest.raises(ParameterError, match="at least 200"):
+        identify_valve(u, y, DT, segments=[(0, 100), (200, 250)])

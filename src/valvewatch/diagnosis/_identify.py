@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -65,6 +66,7 @@ PHYSICAL_FIT_VERSION = 1
 Z95 = 1.959963984540054
 DIFF_STEP = 1e-3
 MIN_SAMPLES = 200
+MIN_STRETCH = 20
 LOWER = np.array([0.0, math.log(0.02), math.log(0.005), -0.5])
 UPPER = np.array([0.5, math.log(200.0), math.log(100.0), 0.5])
 
@@ -340,6 +342,36 @@ def _settled_starts(u: Array, y: Array) -> tuple[float, float] | None:
     return (down - up) / 2, (down + up) / 2
 
 
+def _stretches(u: Array, y: Array, segments: object) -> list[Segment]:
+    """The record's contiguous stretches of at least ``MIN_STRETCH`` samples."""
+    if segments is None:
+        return [Segment(u, y)]
+    out: list[Segment] = []
+    last = 0
+    try:
+        bounds = [(int(a), int(b)) for a, b in segments]  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"The 'segments' parameter must be a sequence of (start, stop). Got {segments!r}."
+        ) from None
+    for a, b in bounds:
+        if not (last <= a < b <= u.size):
+            raise ParameterError(
+                "The 'segments' must be increasing, non-overlapping ranges inside "
+                f"0..{u.size}. Got ({a}, {b})."
+            )
+        last = b
+        if b - a >= MIN_STRETCH:
+            out.append(Segment(u[a:b], y[a:b]))
+    n = sum(s.n for s in out)
+    if n < MIN_SAMPLES:
+        raise ParameterError(
+            f"The record's stretches of at least {MIN_STRETCH} samples hold {n} samples; "
+            f"identifying the valve needs at least {MIN_SAMPLES}."
+        )
+    return out
+
+
 def _starts(u: Array, y: Array, dt: float) -> list[Array]:
     guess = _settled_starts(u, y)
     f0, o0 = guess if guess is not None else (0.05, 0.0)
@@ -361,6 +393,7 @@ def identify_valve(
     dt: float,
     *,
     input_range_kpa: tuple[float, float] = (20.0, 100.0),
+    segments: Sequence[tuple[int, int]] | None = None,
     rng: RngLike = None,
 ) -> PhysicalFit:
     """Identify the healthy valve's friction, stroke time, time constant and input offset.
@@ -375,6 +408,10 @@ def identify_valve(
         Sample time, s.
     input_range_kpa : (float, float)
         Pressures that the normalised input 0 and 1 stand for, kPa (reported offsets).
+    segments : sequence of (start, stop), optional
+        Contiguous stretches of the record (default: all of it), as
+        :attr:`valvewatch.data.Dataset.segments`: each is simulated from its own first
+        sample, none across a gap; stretches shorter than 20 samples are left out.
     rng : numpy.random.Generator, int or None
         Source of the jitter of one extra start (see the module notes).
 
@@ -385,8 +422,9 @@ def identify_valve(
     Raises
     ------
     ParameterError
-        If the signals are not 1-D of one length, have fewer than 200 samples, contain
-        NaN, or ``dt`` or ``input_range_kpa`` is invalid.
+        If the signals are not 1-D of one length, have fewer than 200 samples (in the
+        stretches used), contain NaN, or ``dt``, ``input_range_kpa`` or ``segments`` is
+        invalid.
 
     Examples
     --------
@@ -404,10 +442,16 @@ def identify_valve(
     g = as_generator(rng)
     dt = float(dt)
     base = ValveParams(input_low_kpa=lo, input_high_kpa=hi)
-    seg = [Segment(ua, ya)]
+    seg = _stretches(ua, ya, segments)
+    ua = np.concatenate([s.u for s in seg])
+    ya = np.concatenate([s.y for s in seg])
+
+    def predict(xs: Sequence[Array]) -> Array:
+        parts = predict_segments(seg, [_candidate(x, base) for x in xs], dt)
+        return np.concatenate(parts, axis=1)
 
     grid = _starts(ua, ya, dt)
-    pred = predict_segments(seg, [_candidate(x, base) for x in grid], dt)[0]
+    pred = predict(grid)
     rss = np.sum((pred - ya) ** 2, axis=1)
     order = np.argsort(rss)
     starts = [grid[i] for i in order[:3]]
@@ -415,7 +459,7 @@ def identify_valve(
     starts.append(np.clip(jitter, LOWER + 1e-9, UPPER - 1e-9))
 
     def fun(x: Array) -> Array:
-        return predict_segments(seg, [_candidate(x, base)], dt)[0][0] - ya
+        return predict([x])[0] - ya
 
     best = None
     for x0 in starts:

@@ -177,6 +177,12 @@ class NarxPredictor:
         How the training record was read from its file (columns, units, ranges,
         sample time, ...), set by a front end such as ``valvewatch train``; saved
         in the model file's ``data`` section. None for a model fitted from arrays.
+    physical_fit_ : dict or None
+        The healthy valve's physical parameters (friction, stroke time, time constant,
+        input offset, with intervals) identified on the training record, as the JSON
+        object of :meth:`valvewatch.diagnosis.PhysicalFit.to_dict`; set by
+        ``valvewatch train``, saved in the model file's ``physical`` section, and read
+        back with ``PhysicalFit.from_dict``. None when not identified.
     file_info_ : dict
         For a loaded model, the file's ``format_version`` and the
         ``package_version`` that wrote it; empty otherwise.
@@ -254,6 +260,7 @@ class NarxPredictor:
         self.progress = progress
         self.detector_: dict[str, Any] | None = None
         self.data_mapping_: DataMapping | None = None
+        self.physical_fit_: dict[str, Any] | None = None
         self.file_info_: dict[str, Any] = {}
 
     # ------------------------------------------------------------- parameters

@@ -21,7 +21,8 @@ Layout (``format_version`` 3)::
       "estimator": {... constructor parameters ...},
       "data": {"read_options": {...}, "input_name": ., "output_name": .,
                "input_unit": ., "output_unit": ., "train": {...}, "validation": {...}}
-               or null
+               or null,
+      "physical": {"kind": "physical_fit", "version": 1, "friction": ., ...}
     }
 
 ``members`` holds the ensemble members after the best one (``weights``); it is
@@ -32,6 +33,13 @@ version that holds the model: version 1 (a single network: no ``members``, no
 with a data mapping, as ``valvewatch train`` writes); a reader that knows no
 data mapping thus refuses a file that has one instead of reading the valve's
 records with its own defaults. Every version is read.
+
+``physical`` (optional, in any version) is the healthy valve's physical fit
+(friction, stroke time, time constant, input offset, their errors and 95 %
+intervals; the fields of ``PhysicalFit`` in :mod:`valvewatch.diagnosis`), written
+only when the model has one. It needs no new version: a reader that does not know
+it ignores it, and it changes no prediction and no verdict (only the diagnosis
+uses it).
 
 ``training`` is the fit's summary (:meth:`FitResult.to_dict`); files written
 before :class:`FitResult` name three of its fields ``val_nrmse``,
@@ -76,7 +84,14 @@ from .._errors import ModelFileError, ParameterError
 from ._fields import _check_header, _read_members, _read_orders, _read_scaling, _Reader
 from ._layout import FORMAT, FORMAT_VERSION, LIMITS, MAX_MODEL_BYTES, ModelState
 from ._mapping import DataMapping
-from ._sections import _read_analysis, _read_curve, _read_detector, _read_estimator, _read_training
+from ._sections import (
+    _read_analysis,
+    _read_curve,
+    _read_detector,
+    _read_estimator,
+    _read_physical,
+    _read_training,
+)
 
 __all__ = [
     "FORMAT",
@@ -164,6 +179,8 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
     }
     if state.data is not None:
         doc["data"] = state.data.to_dict()
+    if state.physical is not None:
+        doc["physical"] = state.physical
     return doc
 
 
@@ -216,6 +233,7 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
     if ver >= 3:
         dd = r.get(doc, "data")
         data = None if dd is None else DataMapping.from_dict(dd, name)
+    physical = _read_physical(r, doc.get("physical"))
     return ModelState(
         orders=orders,
         scaling=scaling,
@@ -227,6 +245,7 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
         detector=det,
         estimator=est,
         data=data,
+        physical=physical,
         package_version=doc.get("package_version"),
         format_version=ver,
     )

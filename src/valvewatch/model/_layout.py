@@ -59,6 +59,10 @@ class ModelState:
         Constructor parameters (values JSON cannot store are dropped on writing).
     data : DataMapping or None
         How the training record was read (None: fitted from arrays, or an older file).
+    physical : dict or None
+        The healthy valve's physical parameters identified on the training record
+        (``PhysicalFit.to_dict`` of :mod:`valvewatch.diagnosis`; None: not identified,
+        or an older file).
     package_version, format_version : str or None, int
         The release that wrote the file and the file's format version (as read;
         writing always records the running release and the version the content needs).
@@ -74,5 +78,6 @@ class ModelState:
     detector: dict[str, Any] | None
     estimator: Mapping[str, Any]
     data: DataMapping | None = None
+    physical: dict[str, Any] | None = None
     package_version: str | None = None
     format_version: int = FORMAT_VERSION

@@ -207,3 +207,61 @@ def _read_estimator(r: _Reader, est: Any) -> dict[str, Any]:
     if isinstance(est.get("sigmoid_grid"), list):
         est = {**est, "sigmoid_grid": tuple(est["sigmoid_grid"])}
     return est
+
+
+def _positive(v: Any) -> bool:
+    return _is_number(v) and 0 < v <= 1e9
+
+
+def _interval(v: Any) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(map(_is_number, v)) and v[0] <= v[1]
+
+
+#: Versions of the ``physical`` section read (``PHYSICAL_FIT_VERSION`` of the diagnosis).
+_PHYSICAL_VERSIONS = (1,)
+#: Fields of the ``physical`` section (``PhysicalFit``): check and what it wants.
+_PHYSICAL_FIELDS: dict[str, tuple[Any, str]] = {
+    "friction": (lambda v: _is_number(v) and 0 <= v <= 0.5, "a fraction of stroke 0..0.5"),
+    "stroke_time_s": (_positive, "a positive number of seconds"),
+    "time_constant_s": (_positive, "a positive number of seconds"),
+    "offset": (lambda v: _is_number(v) and abs(v) <= 1, "a fraction of the input span -1..1"),
+    "friction_se": (lambda v: _is_number(v) and v >= 0, "a finite number >= 0"),
+    "stroke_time_se_s": (lambda v: _is_number(v) and v >= 0, "a finite number >= 0"),
+    "time_constant_se_s": (lambda v: _is_number(v) and v >= 0, "a finite number >= 0"),
+    "offset_se": (lambda v: _is_number(v) and v >= 0, "a finite number >= 0"),
+    "friction_interval": (_interval, "two finite numbers [low, high], low <= high"),
+    "stroke_time_interval_s": (_interval, "two finite numbers [low, high], low <= high"),
+    "time_constant_interval_s": (_interval, "two finite numbers [low, high], low <= high"),
+    "offset_interval": (_interval, "two finite numbers [low, high], low <= high"),
+    "residual_rms": (_positive, "a positive fraction of stroke"),
+    "n_samples": (lambda v: _is_int(v) and 1 <= v <= 10**12, "an integer >= 1"),
+    "n_effective": (_positive, "a positive number"),
+    "dt": (lambda v: _is_number(v) and 1e-9 <= v <= 1e9, "a positive number of seconds"),
+    "input_low_kpa": (lambda v: _is_number(v) and abs(v) <= 1e6, "a pressure in kPa"),
+    "input_high_kpa": (lambda v: _is_number(v) and abs(v) <= 1e6, "a pressure in kPa"),
+}
+
+
+def _read_physical(r: _Reader, ph: Any) -> dict[str, Any] | None:
+    """The healthy valve's physical fit: every field present, known and in its range."""
+    if ph is None:
+        return None
+    r.obj(ph, "physical")
+    if ph.get("kind") != "physical_fit":
+        raise r.bad("physical.kind", "'physical_fit'", ph.get("kind"))
+    ver = ph.get("version")
+    if not (_is_int(ver) and ver in _PHYSICAL_VERSIONS):
+        raise r.bad(
+            "physical.version",
+            f"a version this release reads ({', '.join(map(str, _PHYSICAL_VERSIONS))})",
+            ver,
+        )
+    unknown = sorted(set(ph) - set(_PHYSICAL_FIELDS) - {"kind", "version"})
+    if unknown:
+        raise r.fail(f"unknown field 'physical.{unknown[0]}'")
+    for key, (ok, wants) in _PHYSICAL_FIELDS.items():
+        if not ok(r.get(ph, key, "physical")):
+            raise r.bad(f"physical.{key}", wants, ph[key])
+    if not ph["input_low_kpa"] < ph["input_high_kpa"]:
+        raise r.fail("field 'physical.input_low_kpa' must be below 'physical.input_high_kpa'")
+    return dict(ph)

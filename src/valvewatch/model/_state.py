@@ -34,6 +34,7 @@ def state_of(model: NarxPredictor) -> ModelState:
         detector=model.detector_,
         estimator=model.get_params(),
         data=getattr(model, "data_mapping_", None),
+        physical=getattr(model, "physical_fit_", None),
     )
 
 
@@ -66,6 +67,7 @@ def model_from_state(
     m.fit_result_ = FitResult.from_dict(state.training, curve)
     m.detector_ = state.detector
     m.data_mapping_ = state.data
+    m.physical_fit_ = state.physical
     m.file_info_ = {
         "format_version": state.format_version,
         "package_version": state.package_version,
