@@ -28,6 +28,7 @@ from ..detection import (
     rule_kinds,
     sample_time_warning,
 )
+from ..evaluation import DetectionDiagnosis, diagnose_detected
 from ..model import load_model
 from ..report import dumps
 from ._common import (
@@ -56,7 +57,16 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             'valvewatch train' calibrated on held-out healthy data to a chosen
             false-alarm rate and stored in the model file; threshold uses
             --threshold E on the residual energy; --rule-file uses any rule saved as
-            JSON from the Python API (e.g. the paper's sigmoid classifier)."""
+            JSON from the Python API (e.g. the paper's sigmoid classifier).
+
+            Diagnosis: when windows are faulty and the model stores the healthy
+            valve's physical fit (train adds it), every fault hypothesis (friction,
+            input offset, stroke time, time constant, sensor bias and gain) is fitted
+            to the faulty windows of the record together, as one fault, starting from
+            the healthy parameters, and ranked by BIC; the table's last line says the
+            top one in words (or "unknown fault", or the group the record cannot tell
+            apart), --json adds the ranked list as summary.diagnosis, and --plot draws
+            the fitted faulty model beside the measurement."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -308,7 +318,13 @@ def _when(v: str | float) -> str:
     return v if isinstance(v, str) else f"{v:.1f}"
 
 
-def _report(args: argparse.Namespace, rec: Dataset, res: DetectionResult, rule_text: str) -> str:
+def _report(
+    args: argparse.Namespace,
+    rec: Dataset,
+    res: DetectionResult,
+    rule_text: str,
+    diag: DetectionDiagnosis,
+) -> str:
     clock = res.time is not None and res.time.has_clock
     wt = 25 if clock else 9
     unit = "" if clock else " s"
@@ -342,6 +358,7 @@ def _report(args: argparse.Namespace, rec: Dataset, res: DetectionResult, rule_t
         lines.append(
             f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
         )
+    lines.append(f"diagnosis: {diag.note}")
     return "\n".join(lines)
 
 
@@ -354,6 +371,32 @@ def write_windows(res: DetectionResult, path: Path) -> None:
             "energy_output", "energy_residual", "residual_rms_pct", "score", "faulty"]  # fmt: skip
     df = pd.DataFrame([{"window": i + 1, **w} for i, w in enumerate(rows)], columns=cols)
     write_table(df, path, overwrite=True)
+
+
+def _json_output(
+    args: argparse.Namespace, rec: Dataset, res: DetectionResult, diag: DetectionDiagnosis
+) -> dict[str, Any]:
+    """What ``--json`` prints: the windows and the summary, with the diagnosis."""
+    out = res.to_dict()
+    first = out["summary"]["first_faulty_start"]
+    assert res.time is not None
+    out["summary"].update(
+        {
+            "model": args.model,
+            "data": args.data,
+            "dt": rec.dt,
+            "first_faulty_time_s": (
+                None
+                if first is None
+                else float(res.time.time_s[res.energies.start[np.argmax(res.faulty)]])
+            ),
+            "time_kind": "datetime" if res.time.has_clock else "seconds",
+            "residual_rms_pct_of": rms_basis(rec),
+            "rule_description": res.rule,
+            **diag.summary(),
+        }
+    )
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -397,30 +440,13 @@ def run(args: argparse.Namespace) -> int:
         a, b = (int(axis.index(k)) for k in (exc.window[0], exc.window[1] - 1))
         raise non_finite_error(args, exc.count, a, b + 1) from None
     check_finite(args, res)
+    diag = diagnose_detected(model, rec, res)
     if table is not None:
         write_windows(res, table)
     if args.json:
-        out = res.to_dict()
-        first = out["summary"]["first_faulty_start"]
-        assert res.time is not None
-        out["summary"].update(
-            {
-                "model": args.model,
-                "data": args.data,
-                "dt": rec.dt,
-                "first_faulty_time_s": (
-                    None
-                    if first is None
-                    else float(res.time.time_s[res.energies.start[np.argmax(res.faulty)]])
-                ),
-                "time_kind": "datetime" if res.time.has_clock else "seconds",
-                "residual_rms_pct_of": rms_basis(rec),
-                "rule_description": res.rule,
-            }
-        )
-        print(dumps(out))
+        print(dumps(_json_output(args, rec, res, diag)))
     else:
-        print(_report(args, rec, res, rule_text))
+        print(_report(args, rec, res, rule_text, diag))
     if table is not None:
         info(args, f"wrote {table}")
     if plot is not None:
@@ -428,7 +454,13 @@ def run(args: argparse.Namespace) -> int:
 
         assert rec.time_s is not None
         plot_residual_trace(
-            res, y, plot, dt=rec.dt, t0=float(rec.time_s[0]), title=Path(args.data).name
+            res,
+            y,
+            plot,
+            dt=rec.dt,
+            t0=float(rec.time_s[0]),
+            title=Path(args.data).name,
+            diagnosis=diag.diagnosis,
         )
         info(args, f"wrote {plot}")
     return 1 if args.fail_on_fault and bool(np.any(res.faulty)) else 0

@@ -8,6 +8,7 @@ import textwrap
 from typing import Any
 
 from .. import __version__
+from ..diagnosis import PhysicalFit
 from ..model import NarxPredictor, load_model
 
 __all__ = ["add_parser", "model_facts", "run"]
@@ -24,7 +25,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             (columns, units, ranges, time column, sample time, resampling), the records
             it was trained and validated on, the regressor orders and the number of
             sigmoid units, the training and validation errors, the calibrated detector
-            (rule, threshold, window, false-alarm rate) and the release that wrote it."""
+            (rule, threshold, window, false-alarm rate), the healthy valve's physical
+            parameters identified at training (friction, stroke time, time constant,
+            input offset, with 95 %% intervals) and the release that wrote it."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -99,6 +102,8 @@ def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
         "fit": None if fr is None else {k: summary[k] for k in _FIT_FIELDS if k in summary},
         "fit_seconds": None if fr is None else fr.seconds.total,
         "detector": None if det is None else {k: det.get(k) for k in _DETECTOR_FIELDS if k in det},
+        "physical": getattr(model, "physical_fit_", None),
+        "physical_note": None if fr is None else fr.notes.get("physical_fit"),
     }
 
 
@@ -204,6 +209,14 @@ def _detector_lines(d: dict[str, Any] | None) -> list[str]:
     return lines
 
 
+def _physical_lines(f: dict[str, Any]) -> list[str]:
+    """The healthy valve's physical fit, or why there is none."""
+    if f["physical"] is None:
+        why = f["physical_note"] or "not stored (a model trained before diagnosis existed)"
+        return [f"healthy valve (physical model): {why}"]
+    return [f"healthy valve (physical model): {PhysicalFit.from_dict(f['physical']).describe()}"]
+
+
 def _text(f: dict[str, Any]) -> str:
     lines = [
         f"{f['model']}: valvewatch model, format {f['format_version']}, written by "
@@ -213,6 +226,7 @@ def _text(f: dict[str, Any]) -> str:
     lines += _network_lines(f["network"])
     lines += _fit_lines(f)
     lines += _detector_lines(f["detector"])
+    lines += _physical_lines(f)
     return "\n".join(lines)
 
 

@@ -10,9 +10,9 @@ from typing import Any
 
 from .._errors import DataError, ParameterError
 from ..data import Dataset
-from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
-from ..evaluation import check_fit, training_minimum
-from ..model import ORDER_CANDIDATES, SELECTIONS, NarxPredictor
+from ..detection import DEFAULT_WINDOW, ToleranceThreshold
+from ..evaluation import TrainedValve, TrainingSettings, train_valve_model, training_minimum
+from ..model import ORDER_CANDIDATES, SELECTIONS
 from ._common import (
     add_data_options,
     check_output_path,
@@ -29,12 +29,11 @@ from ._train_records import (
     check_data,
     join_records,
     names_of,
-    pieces_of,
     split_record,
     with_output,
 )
 
-__all__ = ["add_parser", "fit_from_args", "run", "split_record"]
+__all__ = ["add_parser", "fit_from_args", "run", "settings_of", "split_record"]
 
 VAL_FRACTION = 0.25
 
@@ -250,13 +249,31 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def settings_of(args: argparse.Namespace) -> TrainingSettings:
+    """The training options of the command line."""
+    return TrainingSettings(
+        na=args.na,
+        nb=args.nb,
+        nk=args.nk,
+        n_du=args.n_du,
+        sigmoids=args.sigmoids,
+        sigmoid_grid=tuple(args.sigmoid_grid),
+        starts=args.starts,
+        average=args.average,
+        selection=args.selection,
+        seed=args.seed,
+        false_alarm_rate=float(args.false_alarm_rate),
+        calibration=args.calibration,
+        references=int(args.references),
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+    )
+
+
 def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
     """What training needs (for the largest orders searched) and the shortest usable piece."""
-    na, nb, nk, n_du = (
-        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
-        for k in ("na", "nb", "nk", "n_du")
-    )
-    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
+    settings = settings_of(args)
+    na, nb, _, n_du = settings.largest_orders()
+    min_len = settings.min_piece
     minimum = training_minimum(
         na=na,
         nb=nb,
@@ -307,99 +324,45 @@ def _records(
     return train, val, files, vfiles
 
 
-def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dataset]:
-    """Read the data, hold out validation, fit the predictor; the model is not saved.
+def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Dataset]:
+    """Read the data, hold out validation, train the valve's model; the model is not saved.
+
+    The training itself (fit, detector calibration, validation check, physical fit) is
+    :func:`valvewatch.evaluation.train_valve_model`, as for ``fleet train``.
 
     Returns
     -------
-    (model, train, validation)
-        The fitted :class:`NarxPredictor`, the training record and the
+    (trained, train, validation)
+        The :class:`~valvewatch.evaluation.TrainedValve`, the training record and the
         validation record (held out from DATA or read from --validation), both
         normalised datasets whose ``segments`` were used.
     """
-    model = NarxPredictor(
-        na=args.na,
-        nb=args.nb,
-        n_sigmoids=args.sigmoids,
-        nk=args.nk,
-        n_du=args.n_du,
-        sigmoid_grid=args.sigmoid_grid,
-        n_starts=args.starts,
-        n_average=args.average,
-        selection=args.selection,
-        rng=args.seed,
-        progress=lambda line: info(args, "  " + line),
-    )
     minimum, min_len = _minimum(args)
     train, val, files, vfiles = _records(args, minimum, min_len)
-    us, ys = pieces_of(train, min_len)
-    uv, yv = pieces_of(val, min_len)
-    model.fit(us, ys, uv, yv)
-    assert model.fit_result_ is not None  # set by fit
-    o = model.orders_
-    # Later refits (the detector's reference networks) use the orders chosen here.
-    model.set_params(na=o.na, nb=o.nb, nk=o.nk, n_du=o.n_du)
-    model.fit_result_ = model.fit_result_.with_notes(
-        data=files[0] if len(files) == 1 else files,
-        validation_data=None if vfiles is None else vfiles[0] if len(vfiles) == 1 else vfiles,
-        input_column=train.input_name,
-        output_column=train.output_name,
-        input_map=train.input_map.to_dict(),
-        output_map=train.output_map.to_dict(),
-        dt=float(train.dt),
-        false_alarm_rate=float(args.false_alarm_rate),
-    )
     names = ", ".join(files)
-    model.data_mapping_ = mapping_of(
+    trained = train_valve_model(
+        train,
+        val,
+        settings_of(args),
+        notes={
+            "data": files[0] if len(files) == 1 else files,
+            "validation_data": None
+            if vfiles is None
+            else vfiles[0]
+            if len(vfiles) == 1
+            else vfiles,
+        },
+        source=names,
+        progress=lambda line: info(args, line),
+    )
+    trained.model.data_mapping_ = mapping_of(
         train,
         read_options(args),
         names,
         val,
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
     )
-    return model, train, val
-
-
-def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train: Any) -> str:
-    """Calibrate the detector that 'detect' uses; store it in the model; say what it is.
-
-    :func:`valvewatch.detection.calibrate_for_training` does the work. When the held-out
-    record is too short for the asked rate, the model is saved without a rule and the line
-    says why.
-    """
-    pieces = None
-    if train is not None:
-        yt = train.require_output()
-        keep = [(a, b) for a, b in train.segments if b - a > 2]
-        pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
-    # The reference networks are refits from other random starts; each is one network
-    # ranked among --starts fits of its size (no extra starts, no average), as before the
-    # detection-minded pool, which would multiply their cost by about four.
-    kept = {k: model.get_params()[k] for k in ("selection_starts", "n_average")}
-    model.set_params(selection_starts=0, n_average=1)
-    try:
-        cal = _run_calibration(args, model, validation, pieces)
-    finally:
-        model.set_params(**kept)
-    model.detector_ = cal.config
-    return _describe(args, cal)
-
-
-def _run_calibration(args: argparse.Namespace, model: Any, validation: Dataset, pieces: Any) -> Any:
-    return calibrate_for_training(
-        model,
-        validation.u,
-        validation.require_output(),
-        dt=float(validation.dt),
-        segments=validation.segments,
-        false_alarm_rate=float(args.false_alarm_rate),
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-        method=args.calibration,
-        train=pieces,
-        references=int(args.references),
-        rng=int(args.seed),
-        progress=lambda line: info(args, line),
-    )
+    return trained, train, val
 
 
 def _describe(args: argparse.Namespace, cal: Any) -> str:
@@ -442,22 +405,9 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=tuple(inputs))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
-    model, train, val = fit_from_args(args)
-    detector_text = _calibrate(args, model, val, train)
-    fit = check_fit(
-        model,
-        val.u,
-        val.require_output(),
-        [(a, b) for a, b in val.segments if b - a > 1],
-    )
-    assert model.fit_result_ is not None  # set by fit
-    model.fit_result_ = model.fit_result_.with_notes(
-        data_check={
-            "validation_free_run_fit_pct": fit.fit_pct,
-            "validation_residual_ratio": fit.residual_ratio,
-            "warning": fit.warning,
-        }
-    )
+    trained, _, _ = fit_from_args(args)
+    model, fit = trained.model, trained.fit_check
+    detector_text = _describe(args, trained.calibration)
     model.save(out)
     tr = model.fit_result_
     assert tr is not None  # set by fit
@@ -486,6 +436,10 @@ def run(args: argparse.Namespace) -> int:
             "other orders (--na, --nb, --nk) or a longer, more varied training record"
         )
     print(detector_text)
+    if trained.physical is not None:
+        print(f"healthy valve (physical model): {trained.physical_note}")
+    else:
+        print(f"healthy valve (physical model): none stored: {trained.physical_note}")
     print(f"wrote {out}")
     if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
         print(f"WARNING: {', '.join(names_of(args.data))}: {fit.warning}", file=sys.stderr)

@@ -28,9 +28,18 @@ from numpy.typing import NDArray
 from .._errors import ParameterError
 from ..valve import ValveParams, simulate
 
-__all__ = ["Candidate", "Segment", "check_record", "predict_segments", "predict_with_onset"]
+__all__ = [
+    "Candidate",
+    "Segment",
+    "check_record",
+    "predict_segments",
+    "predict_with_onset",
+    "stretches_of",
+]
 
 Array = NDArray[np.float64]
+#: Stretches of a record shorter than this are left out of a fit.
+MIN_STRETCH = 20
 
 
 @dataclass(frozen=True)
@@ -94,6 +103,43 @@ def check_record(u: object, y: object, dt: object, *, min_samples: int) -> tuple
                 f"The '{name}' argument contains NaN or infinite values (first at sample {bad})."
             )
     return ua, ya
+
+
+def stretches_of(u: Array, y: Array, segments: object, *, min_samples: int) -> list[Segment]:
+    """The record's contiguous stretches of at least ``MIN_STRETCH`` samples.
+
+    Raises
+    ------
+    ParameterError
+        If ``segments`` is not increasing, non-overlapping ranges inside the record, or
+        the stretches kept hold fewer than ``min_samples`` samples.
+    """
+    if segments is None:
+        return [Segment(u, y)]
+    out: list[Segment] = []
+    last = 0
+    try:
+        bounds = [(int(a), int(b)) for a, b in segments]  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"The 'segments' parameter must be a sequence of (start, stop). Got {segments!r}."
+        ) from None
+    for a, b in bounds:
+        if not (last <= a < b <= u.size):
+            raise ParameterError(
+                "The 'segments' must be increasing, non-overlapping ranges inside "
+                f"0..{u.size}. Got ({a}, {b})."
+            )
+        last = b
+        if b - a >= MIN_STRETCH:
+            out.append(Segment(u[a:b], y[a:b]))
+    n = sum(s.n for s in out)
+    if n < min_samples:
+        raise ParameterError(
+            f"The record's stretches of at least {MIN_STRETCH} samples hold {n} samples; "
+            f"identifying the valve needs at least {min_samples}."
+        )
+    return out
 
 
 def predict_segments(

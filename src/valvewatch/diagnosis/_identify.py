@@ -50,7 +50,7 @@ from scipy.optimize import least_squares
 from .._errors import ModelFileError, ParameterError
 from .._rng import RngLike, as_generator
 from ..valve import ValveParams
-from ._forward import Candidate, Segment, check_record, predict_segments
+from ._forward import Candidate, check_record, predict_segments, stretches_of
 
 __all__ = [
     "PHYSICAL_FIT_VERSION",
@@ -66,7 +66,6 @@ PHYSICAL_FIT_VERSION = 1
 Z95 = 1.959963984540054
 DIFF_STEP = 1e-3
 MIN_SAMPLES = 200
-MIN_STRETCH = 20
 LOWER = np.array([0.0, math.log(0.02), math.log(0.005), -0.5])
 UPPER = np.array([0.5, math.log(200.0), math.log(100.0), 0.5])
 
@@ -342,36 +341,6 @@ def _settled_starts(u: Array, y: Array) -> tuple[float, float] | None:
     return (down - up) / 2, (down + up) / 2
 
 
-def _stretches(u: Array, y: Array, segments: object) -> list[Segment]:
-    """The record's contiguous stretches of at least ``MIN_STRETCH`` samples."""
-    if segments is None:
-        return [Segment(u, y)]
-    out: list[Segment] = []
-    last = 0
-    try:
-        bounds = [(int(a), int(b)) for a, b in segments]  # type: ignore[attr-defined]
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"The 'segments' parameter must be a sequence of (start, stop). Got {segments!r}."
-        ) from None
-    for a, b in bounds:
-        if not (last <= a < b <= u.size):
-            raise ParameterError(
-                "The 'segments' must be increasing, non-overlapping ranges inside "
-                f"0..{u.size}. Got ({a}, {b})."
-            )
-        last = b
-        if b - a >= MIN_STRETCH:
-            out.append(Segment(u[a:b], y[a:b]))
-    n = sum(s.n for s in out)
-    if n < MIN_SAMPLES:
-        raise ParameterError(
-            f"The record's stretches of at least {MIN_STRETCH} samples hold {n} samples; "
-            f"identifying the valve needs at least {MIN_SAMPLES}."
-        )
-    return out
-
-
 def _starts(u: Array, y: Array, dt: float) -> list[Array]:
     guess = _settled_starts(u, y)
     f0, o0 = guess if guess is not None else (0.05, 0.0)
@@ -385,6 +354,48 @@ def _starts(u: Array, y: Array, dt: float) -> list[Array]:
             for tc in np.geomspace(0.05, 20.0, 13):
                 grid.append(np.array([f, math.log(ts), math.log(tc), o0]))
     return [np.clip(g, LOWER + 1e-9, UPPER - 1e-9) for g in grid]
+
+
+def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> PhysicalFit:
+    """The estimates, standard errors and 95 % intervals at the optimum (module notes)."""
+    x = best.x
+    r = best.fun
+    p = x.size
+    n_eff = effective_samples(r)
+    s2 = float(r @ r) / max(n - p, 1)
+    jac = np.asarray(best.jac, dtype=np.float64)
+    cov = s2 * np.linalg.pinv(jac.T @ jac) * (n / n_eff)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    se = np.where(np.isfinite(se), se, 1e6)
+    f, lts, ltc, off = (float(v) for v in x)
+    ts, tc = math.exp(lts), math.exp(ltc)
+    fit = PhysicalFit(
+        friction=f,
+        stroke_time_s=ts,
+        time_constant_s=tc,
+        offset=off,
+        friction_se=float(se[0]),
+        stroke_time_se_s=ts * float(se[1]),
+        time_constant_se_s=tc * float(se[2]),
+        offset_se=float(se[3]),
+        friction_interval=(max(f - Z95 * se[0], 0.0), f + Z95 * se[0]),
+        stroke_time_interval_s=(
+            math.exp(max(lts - Z95 * se[1], -700.0)),
+            math.exp(min(lts + Z95 * se[1], 700.0)),
+        ),
+        time_constant_interval_s=(
+            math.exp(max(ltc - Z95 * se[2], -700.0)),
+            math.exp(min(ltc + Z95 * se[2], 700.0)),
+        ),
+        offset_interval=(off - Z95 * se[3], off + Z95 * se[3]),
+        residual_rms=max(math.sqrt(float(r @ r) / n), 1e-12),
+        n_samples=n,
+        n_effective=n_eff,
+        dt=dt,
+        input_low_kpa=lo,
+        input_high_kpa=hi,
+    )
+    return fit
 
 
 def identify_valve(
@@ -442,7 +453,7 @@ def identify_valve(
     g = as_generator(rng)
     dt = float(dt)
     base = ValveParams(input_low_kpa=lo, input_high_kpa=hi)
-    seg = _stretches(ua, ya, segments)
+    seg = stretches_of(ua, ya, segments, min_samples=MIN_SAMPLES)
     ua = np.concatenate([s.u for s in seg])
     ya = np.concatenate([s.y for s in seg])
 
@@ -474,43 +485,6 @@ def identify_valve(
         if best is None or res.cost < best.cost:
             best = res
     assert best is not None
-    x = best.x
-    r = best.fun
-    n = ya.size
-    p = x.size
-    n_eff = effective_samples(r)
-    s2 = float(r @ r) / max(n - p, 1)
-    jac = np.asarray(best.jac, dtype=np.float64)
-    cov = s2 * np.linalg.pinv(jac.T @ jac) * (n / n_eff)
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    se = np.where(np.isfinite(se), se, 1e6)
-    f, lts, ltc, off = (float(v) for v in x)
-    ts, tc = math.exp(lts), math.exp(ltc)
-    fit = PhysicalFit(
-        friction=f,
-        stroke_time_s=ts,
-        time_constant_s=tc,
-        offset=off,
-        friction_se=float(se[0]),
-        stroke_time_se_s=ts * float(se[1]),
-        time_constant_se_s=tc * float(se[2]),
-        offset_se=float(se[3]),
-        friction_interval=(max(f - Z95 * se[0], 0.0), f + Z95 * se[0]),
-        stroke_time_interval_s=(
-            math.exp(max(lts - Z95 * se[1], -700.0)),
-            math.exp(min(lts + Z95 * se[1], 700.0)),
-        ),
-        time_constant_interval_s=(
-            math.exp(max(ltc - Z95 * se[2], -700.0)),
-            math.exp(min(ltc + Z95 * se[2], 700.0)),
-        ),
-        offset_interval=(off - Z95 * se[3], off + Z95 * se[3]),
-        residual_rms=max(math.sqrt(float(r @ r) / n), 1e-12),
-        n_samples=n,
-        n_effective=n_eff,
-        dt=dt,
-        input_low_kpa=lo,
-        input_high_kpa=hi,
-    )
+    fit = _physical_fit(best, ya.size, dt, lo, hi)
     log.info("identified valve: %s", fit.describe())
     return fit

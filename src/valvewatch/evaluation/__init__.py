@@ -24,6 +24,7 @@ from ._damadics_indices import (
 )
 from ._damadics_scenarios import STEP1_SCENARIOS, DamadicsScenario, dgen_inputs, find_scenario
 from ._demo import DEMO_STEPS, DemoDetection, DemoResult, run_demo
+from ._detection_diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected
 from ._experiments import (
     PAPER_FAULTS,
     PAPER_SUCCESS,
@@ -42,6 +43,13 @@ from ._experiments import (
 from ._metrics import Rate, RocCurve, rate, roc_curve, wilson_interval
 from ._small_faults import SmallFaultRow, SmallFaultsResult, small_faults
 from ._table1 import Table1Result, Table1Row, table1
+from ._train_valve import (
+    MIN_PHYSICAL_FIT_PCT,
+    TrainedValve,
+    TrainingSettings,
+    physical_fit_of,
+    train_valve_model,
+)
 from ._training_data import (
     CONSTANT_SPAN,
     MIN_FIT_PCT,
@@ -65,7 +73,9 @@ __all__ = [
     "CONSTANT_SPAN",
     "DEFAULT_NOISE_STD",
     "DEMO_STEPS",
+    "MAX_WINDOWS",
     "MIN_FIT_PCT",
+    "MIN_PHYSICAL_FIT_PCT",
     "PAPER_FAULTS",
     "PAPER_SUCCESS",
     "SAMPLES_PER_PARAMETER",
@@ -77,6 +87,7 @@ __all__ = [
     "DamadicsScenario",
     "DemoDetection",
     "DemoResult",
+    "DetectionDiagnosis",
     "DetectionIndices",
     "Fig3Data",
     "Fig5Data",
@@ -93,7 +104,9 @@ __all__ = [
     "Table1Result",
     "Table1Row",
     "TimeZones",
+    "TrainedValve",
     "TrainingMinimum",
+    "TrainingSettings",
     "TrialSet",
     "benchmark_damadics",
     "calibrate_one_class",
@@ -101,6 +114,7 @@ __all__ = [
     "check_training_data",
     "detection_indices",
     "dgen_inputs",
+    "diagnose_detected",
     "fault_label",
     "fig3_data",
     "fig5_data",
@@ -108,6 +122,7 @@ __all__ = [
     "fit_percent",
     "isolation_indices",
     "nrmse",
+    "physical_fit_of",
     "predicted",
     "random_inputs",
     "rate",
@@ -120,6 +135,7 @@ __all__ = [
     "table1",
     "train_damadics_detector",
     "train_paper_predictor",
+    "train_valve_model",
     "training_minimum",
     "trial_energies",
     "wilson_interval",

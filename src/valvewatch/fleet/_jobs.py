@@ -67,6 +67,9 @@ SUMMARY_COLUMNS = (
     "block",
     "status",
     "status_code",
+    "diagnosis_fault",
+    "diagnosis_size",
+    "diagnosis_unit",
 )
 
 
@@ -395,6 +398,7 @@ def summary_frame(run: FleetRun) -> pd.DataFrame:
         "false_alarm_rate",
     ):
         frame[c] = frame[c].astype("float64")
-    for c in ("reason", "status"):
+    frame["diagnosis_size"] = frame["diagnosis_size"].astype("float64")
+    for c in ("reason", "status", "diagnosis_fault", "diagnosis_unit"):
         frame[c] = frame[c].astype("string")
     return frame

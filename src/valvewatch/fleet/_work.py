@@ -1,15 +1,15 @@
 """The work on one valve: train its model, or score its record with it.
 
-:func:`train_valve` repeats, for one manifest row, what ``valvewatch train`` does:
-read, hold out the last ``val_fraction`` for validation, fit the predictor,
-calibrate the detector on the held-out part. :func:`detect_valve` is
+:func:`train_valve` does, for one manifest row, what ``valvewatch train`` does:
+read, hold out the last ``val_fraction`` for validation, and train with
+:func:`valvewatch.evaluation.train_valve_model` (fit the predictor, calibrate the
+detector on the held-out part, check the fit, identify the physical valve). :func:`detect_valve` is
 ``valvewatch detect`` with the rule stored in the model, giving a table of windows.
 """
 
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,7 +17,9 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
-from ..detection import calibrate_for_training, detect, rule_from_config, sample_time_warning
+from ..detection import detect, rule_from_config, sample_time_warning
+from ..diagnosis import PhysicalFit
+from ..evaluation import TrainingSettings, diagnose_detected, train_valve_model
 from ..model import NarxPredictor
 from ._manifest import ValveRow
 from ._record import read_valve_record
@@ -58,8 +60,11 @@ class ValveTraining:
     validation_fit_pct: float
     threshold: float
     stable: bool
+    physical: PhysicalFit | None = None
+    physical_note: str = ""
 
     def summary(self) -> dict[str, Any]:
+        p = self.physical
         return {
             "samples": self.samples,
             "train_samples": self.train_samples,
@@ -68,6 +73,11 @@ class ValveTraining:
             "threshold": self.threshold,
             "n_sigmoids": int(self.model.n_sigmoids_),
             "stable": self.stable,
+            "friction_pct": None if p is None else 100 * p.friction,
+            "stroke_time_s": None if p is None else p.stroke_time_s,
+            "time_constant_s": None if p is None else p.time_constant_s,
+            "offset_kpa": None if p is None else p.offset_kpa,
+            "physical_note": self.physical_note,
         }
 
 
@@ -96,54 +106,37 @@ def train_valve(row: ValveRow) -> ValveTraining:
     ds = rec.data
     if t.train_start is not None or t.train_end is not None:
         ds = ds.between(t.train_start, t.train_end)
-    min_len = max(t.na, t.nk + t.nb - 1, t.nk + t.n_du if t.n_du else 0, 1) + 2
-    train, val = ds.hold_out(t.val_fraction, min_len)
-    model = NarxPredictor(
+    settings = TrainingSettings(
         na=t.na,
         nb=t.nb,
-        n_sigmoids=t.sigmoids,  # type: ignore[arg-type]  # 'auto' or a count, checked
         nk=t.nk,
         n_du=t.n_du,
-        sigmoid_grid=t.sigmoid_grid,
-        n_starts=t.starts,
-        n_average=t.average,
-        rng=t.seed,
+        sigmoids=t.sigmoids,
+        sigmoid_grid=tuple(t.sigmoid_grid),
+        starts=t.starts,
+        average=t.average,
+        seed=t.seed,
+        false_alarm_rate=float(t.false_alarm_rate),
+        calibration=t.calibration,
+        references=int(t.references),
     )
-    us, ys = train.pieces(min_len)
-    uv, yv = val.pieces(min_len)
-    model.fit(us, ys, uv, yv)
+    train, val = ds.hold_out(t.val_fraction, settings.min_piece)
+    trained = train_valve_model(
+        train,
+        val,
+        settings,
+        notes={
+            "data": row.files[0] if len(row.files) == 1 else f"{len(row.files)} files",
+            "validation_data": None,
+            "valve": row.valve,
+        },
+        source=f"valve {row.valve}",
+    )
+    model, cal = trained.model, trained.calibration
     fr = model.fit_result_
     assert fr is not None
-    if not math.isfinite(fr.validation_fit_pct):
-        raise DataError(f"valve {row.valve}: training did not converge (validation fit is NaN)")
-    model.fit_result_ = fr.with_notes(
-        data=row.files[0] if len(row.files) == 1 else f"{len(row.files)} files",
-        validation_data=None,
-        input_column=train.input_name,
-        output_column=train.output_name,
-        input_map=train.input_map.to_dict(),
-        output_map=train.output_map.to_dict(),
-        dt=float(train.dt),
-        false_alarm_rate=float(t.false_alarm_rate),
-        valve=row.valve,
-    )
-    yt = train.require_output()
-    keep = [(a, b) for a, b in train.segments if b - a > 2]
-    cal = calibrate_for_training(
-        model,
-        val.u,
-        val.require_output(),
-        dt=float(val.dt),
-        segments=val.segments,
-        false_alarm_rate=float(t.false_alarm_rate),
-        method=t.calibration,
-        train=([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep]),
-        references=int(t.references),
-        rng=int(t.seed),
-    )
     if cal.rule is None:
         raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
-    model.detector_ = cal.config
     return ValveTraining(
         model=model,
         samples=ds.n_samples,
@@ -152,6 +145,8 @@ def train_valve(row: ValveRow) -> ValveTraining:
         validation_fit_pct=float(fr.validation_fit_pct),
         threshold=float(cal.rule.threshold_),
         stable=bool(fr.stable),
+        physical=trained.physical,
+        physical_note=trained.physical_note,
     )
 
 
@@ -185,7 +180,11 @@ def detect_valve(row: ValveRow, model: NarxPredictor) -> ValveDetection:
         Windows with their sample range, time (s, and UTC date-time when the files
         have date-times), energies, score, threshold, ``ratio`` = score / threshold,
         ``residual_rms_pct`` (rms of the residual over the window, % of stroke) and
-        verdict; the summary of :func:`valve_summary` plus ``samples`` and ``dt``.
+        verdict; the summary of :func:`valve_summary` plus ``samples`` and ``dt``, and
+        the diagnosis of the faulty windows (:func:`valvewatch.evaluation.diagnose_detected`):
+        ``diagnosis_fault``, ``diagnosis_size``, ``diagnosis_unit`` of the top hypothesis
+        (None without one) and ``diagnosis_note``, the diagnosis in words or why there is
+        none.
 
     Raises
     ------
@@ -239,4 +238,7 @@ def detect_valve(row: ValveRow, model: NarxPredictor) -> ValveDetection:
         record_end_s=float(rec.time_s[-1] + ds.dt),
         warning=warning,
     )
+    diag = diagnose_detected(model, ds, res)
+    summary.update({f"diagnosis_{k}": v for k, v in diag.top.items()})
+    summary["diagnosis_note"] = diag.note
     return ValveDetection(frame, summary)

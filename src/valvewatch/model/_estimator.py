@@ -12,7 +12,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import NotFittedError, ParameterError
+from .._errors import NotFittedError
 from .._rng import RngLike, as_generator
 from ..training import CVPoint
 from ._analysis import AnalysisResult
@@ -30,7 +30,7 @@ from ._io import ModelState, read_model_file, write_model_file
 from ._mapping import DataMapping
 from ._network import Orders, n_params
 from ._orders import choose_orders
-from ._params import NARX_CONSTRAINTS, Constraint, check_params, get_params, is_int
+from ._params import NARX_CONSTRAINTS, Constraint, check_params, get_params, is_int, set_params
 from ._result import FitResult, OrderTrial
 from ._signals import Mode, _one_signal, predict_with, score_with
 from ._state import model_from_state, state_of
@@ -178,11 +178,8 @@ class NarxPredictor:
         sample time, ...), set by a front end such as ``valvewatch train``; saved
         in the model file's ``data`` section. None for a model fitted from arrays.
     physical_fit_ : dict or None
-        The healthy valve's physical parameters (friction, stroke time, time constant,
-        input offset, with intervals) identified on the training record, as the JSON
-        object of :meth:`valvewatch.diagnosis.PhysicalFit.to_dict`; set by
-        ``valvewatch train``, saved in the model file's ``physical`` section, and read
-        back with ``PhysicalFit.from_dict``. None when not identified.
+        The healthy valve's physical fit on the training record (the JSON object of
+        ``valvewatch.diagnosis.PhysicalFit``), in the file's ``physical`` section.
     file_info_ : dict
         For a loaded model, the file's ``format_version`` and the
         ``package_version`` that wrote it; empty otherwise.
@@ -270,13 +267,7 @@ class NarxPredictor:
 
     def set_params(self, **params: Any) -> NarxPredictor:
         """Set constructor parameters by name; returns ``self``."""
-        names = self.get_params()
-        for k, v in params.items():
-            if k not in names:
-                raise ParameterError(
-                    f"NarxPredictor has no parameter {k!r}; its parameters are {', '.join(names)}."
-                )
-            setattr(self, k, v)
+        set_params(self, params)
         return self
 
     def _check_params(self) -> Orders | None:

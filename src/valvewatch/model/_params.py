@@ -32,6 +32,7 @@ __all__ = [
     "is_int",
     "number",
     "param_names",
+    "set_params",
 ]
 
 
@@ -127,6 +128,18 @@ def param_names(cls: type) -> list[str]:
 def get_params(est: object) -> dict[str, Any]:
     """The estimator's parameters (constructor arguments) and their current values."""
     return {name: getattr(est, name) for name in param_names(type(est))}
+
+
+def set_params(est: object, params: Mapping[str, Any]) -> None:
+    """Set the estimator's parameters by name; refuse a name that is not one of them."""
+    names = get_params(est)
+    for k, v in params.items():
+        if k not in names:
+            raise ParameterError(
+                f"{type(est).__name__} has no parameter {k!r}; its parameters are "
+                f"{', '.join(names)}."
+            )
+        setattr(est, k, v)
 
 
 def check_params(

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from .._atomic import atomic_path
 from ..detection import DetectionResult
+from ..diagnosis import Diagnosis
 from ..evaluation import Fig3Data, Fig5Data, RocCurve
 
 __all__ = ["plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc"]
@@ -25,6 +26,7 @@ __all__ = ["plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc"]
 NORMAL = "#1f77b4"
 FAULTY = "#d62728"
 PRED = "#ff7f0e"
+FITTED = "#2ca02c"
 _DPI = 150
 
 
@@ -160,12 +162,15 @@ def plot_residual_trace(
     t0: float = 0.0,
     title: str = "",
     fault_start_s: float | None = None,
+    diagnosis: Diagnosis | None = None,
 ) -> Path:
     """Measured and predicted position, residual, and the window statistic against its threshold.
 
     The time axis (s) is the result's :class:`~valvewatch.detection.TimeAxis` when it has
     one (``detect`` gives it; the time then jumps over gaps), else ``t0 + k dt``;
-    ``fault_start_s`` is on the same axis.
+    ``fault_start_s`` is on the same axis. With a ``diagnosis`` of the same record, the
+    top hypothesis's fitted model (:attr:`Hypothesis.prediction`) is drawn beside the
+    measurement over the samples it was fitted to.
     """
     fig = Figure(figsize=(11, 7), layout="constrained")
     ax, axr, axe = fig.subplots(3, 1, sharex=True, height_ratios=[2, 1, 1.3])
@@ -178,6 +183,8 @@ def plot_residual_trace(
                       for a in (t, y, result.prediction, result.residual))  # fmt: skip
     ax.plot(tp, 100 * yp, color="k", lw=1.0, label="measured position")
     ax.plot(tp, 100 * pp, color=PRED, lw=1.0, label="predicted (healthy model)")
+    if diagnosis is not None:
+        _fitted(ax, diagnosis, np.asarray(t, dtype=np.float64))
     ax.set_ylabel("position (% of stroke)")
     ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=9, ncols=2, frameon=False)
     axr.plot(tp, 100 * rp, color="0.3", lw=0.8)
@@ -231,6 +238,18 @@ def plot_residual_trace(
         fontsize=11,
     )
     return _save(fig, path)
+
+
+def _fitted(ax: Axes, diagnosis: Diagnosis, t: NDArray[np.float64]) -> None:
+    """The top hypothesis's fitted faulty model over the samples it was fitted to."""
+    best = diagnosis.best
+    words = best.sentence if len(best.sentence) <= 60 else best.sentence[:57] + "..."
+    label = f"fitted: {words}" + (" (unknown fault)" if diagnosis.unknown else "")
+    at = 0
+    for a, b in diagnosis.segments:
+        ax.plot(t[a:b], 100 * best.prediction[at : at + b - a], color=FITTED, lw=1.2,
+                ls="--", label=label if at == 0 else None)  # fmt: skip
+        at += b - a
 
 
 def plot_roc(

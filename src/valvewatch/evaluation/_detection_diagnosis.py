@@ -1,0 +1,161 @@
+"""The diagnosis of a detection: which fault the flagged windows of a record show, and
+how big, from the healthy physical fit stored in the model.
+
+:func:`diagnose_detected` is what ``valvewatch detect`` and ``fleet detect`` add to
+their summaries. It diagnoses the *record*: all flagged windows together, as one fault
+(:func:`~valvewatch.diagnosis.diagnose_record`): a planner asks what is wrong with the
+valve, and pooling the runs gives the fit more samples than any one run. The first
+flagged run is extended back by one window and the fault's onset is fitted there
+(``context=window``), which tells an input offset from a sensor bias. At most
+:data:`MAX_WINDOWS` flagged windows (the first ones) are diagnosed, which bounds the
+time a long faulty record takes.
+
+When there is nothing to diagnose (no faulty window), or the model holds no healthy
+physical fit (a model trained before diagnosis existed, or a valve the physical model
+does not describe), or the record's input range differs from the one the fit was made
+with, the result has no diagnosis and says why in one line.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._errors import ModelFileError, ParameterError
+from ..data import Dataset
+from ..detection import DetectionResult
+from ..diagnosis import Diagnosis, PhysicalFit, diagnose_record
+
+__all__ = ["MAX_WINDOWS", "DetectionDiagnosis", "diagnose_detected"]
+
+#: Flagged windows diagnosed at most (the first ones of the record).
+MAX_WINDOWS = 25
+
+
+@dataclass(frozen=True, eq=False)
+class DetectionDiagnosis:
+    """The diagnosis of one detection, or why there is none.
+
+    Attributes
+    ----------
+    diagnosis : Diagnosis or None
+        The ranked hypotheses (None: no diagnosis, see ``note``).
+    note : str
+        One line: the diagnosis in words (:meth:`Diagnosis.describe`), or why there is
+        none.
+    windows : int
+        Flagged windows diagnosed.
+    """
+
+    diagnosis: Diagnosis | None
+    note: str
+    windows: int = 0
+
+    @property
+    def top(self) -> dict[str, Any]:
+        """``{"fault", "size", "unit"}`` of the top hypothesis (``'unknown'`` when it
+        explains the residual no better than unknown); all None without a diagnosis."""
+        d = self.diagnosis
+        if d is None:
+            return {"fault": None, "size": None, "unit": None}
+        if d.unknown:
+            return {"fault": "unknown", "size": None, "unit": None}
+        return {"fault": d.best.fault, "size": d.best.size, "unit": d.best.unit}
+
+    def summary(self) -> dict[str, Any]:
+        """The keys ``detect --json`` adds to its summary.
+
+        ``diagnosis``: the ranked list of :meth:`Diagnosis.to_dict` (each ``{"fault",
+        "score", "probability", "size", "unit", "interval", "baseline", "onset"}``,
+        best first; ``{"fault": "unknown", ...}`` first when no hypothesis explains the
+        residual), or None; ``diagnosis_note``: the one line; ``diagnosis_detail``: the
+        group of indistinguishable kinds, the test of "unknown", the samples diagnosed
+        and the healthy fit, or None.
+        """
+        d = self.diagnosis
+        if d is None:
+            return {"diagnosis": None, "diagnosis_note": self.note, "diagnosis_detail": None}
+        detail = {k: v for k, v in d.summary().items() if k not in ("diagnosis", "description")}
+        detail["windows"] = self.windows
+        return {"diagnosis": d.to_dict(), "diagnosis_note": self.note, "diagnosis_detail": detail}
+
+
+def _healthy(model: Any) -> tuple[PhysicalFit | None, str]:
+    stored = getattr(model, "physical_fit_", None)
+    if stored is None:
+        fr = getattr(model, "fit_result_", None)
+        why = None if fr is None else fr.notes.get("physical_fit")
+        return None, (
+            "diagnosis unavailable: the model stores no healthy physical fit ("
+            + (why or "trained before diagnosis existed; train it again to add one")
+            + ")"
+        )
+    try:
+        return PhysicalFit.from_dict(stored), ""
+    except ModelFileError as exc:
+        return None, f"diagnosis unavailable: {exc}"
+
+
+def _same_input(fit: PhysicalFit, rec: Dataset) -> str | None:
+    m = rec.input_map
+    if (
+        m.unit.strip().lower() != "kpa"
+        or not np.isclose(m.low, fit.input_low_kpa)
+        or not np.isclose(m.high, fit.input_high_kpa)
+    ):
+        return (
+            f"diagnosis unavailable: the record's input is {m.describe()}, the healthy "
+            f"physical fit's {fit.input_low_kpa:g}..{fit.input_high_kpa:g} kPa"
+        )
+    return None
+
+
+def diagnose_detected(model: Any, rec: Dataset, result: DetectionResult) -> DetectionDiagnosis:
+    """Diagnose the flagged windows of ``result`` on the record ``rec`` (see the module notes).
+
+    Parameters
+    ----------
+    model : NarxPredictor
+        The model that detected (its ``physical_fit_`` is the healthy valve).
+    rec : Dataset
+        The record detected on (normalised, with its output and segments).
+    result : DetectionResult
+        The detection.
+
+    Returns
+    -------
+    DetectionDiagnosis
+    """
+    faulty = np.asarray(result.faulty, dtype=bool)
+    if not faulty.any():
+        return DetectionDiagnosis(None, "no diagnosis: no window is faulty")
+    fit, why = _healthy(model)
+    if fit is None:
+        return DetectionDiagnosis(None, why)
+    other = _same_input(fit, rec)
+    if other is not None:
+        return DetectionDiagnosis(None, other)
+    idx = np.flatnonzero(faulty)[:MAX_WINDOWS]
+    e = result.energies
+    windows = [(int(e.start[i]), int(e.end[i])) for i in idx]
+    try:
+        d = diagnose_record(
+            rec.u,
+            rec.require_output(),
+            float(rec.dt),
+            fit,
+            windows,
+            context=int(result.window),
+            segments=rec.segments,
+        )
+    except ParameterError as exc:
+        return DetectionDiagnosis(None, f"no diagnosis: {exc}")
+    if d is None:  # pragma: no cover - there are flagged windows
+        return DetectionDiagnosis(None, "no diagnosis: no window is faulty")
+    more = int(faulty.sum()) - idx.size
+    note = d.describe() + (
+        f" (from the first {idx.size} faulty windows; {more} more not diagnosed)" if more else ""
+    )
+    return DetectionDiagnosis(d, note, int(idx.size))

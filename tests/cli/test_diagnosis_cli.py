@@ -1,0 +1,112 @@
+"""train stores the healthy physical fit; detect diagnoses the faulty windows with it;
+model-info shows it; old models say that the diagnosis is unavailable."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from valvewatch.cli import main
+from valvewatch.diagnosis import PhysicalFit
+
+DATA = Path(__file__).parents[1] / "model" / "data"
+FAST = ["--sigmoid-grid", "0,2", "--starts", "1", "--na", "1", "--nb", "1", "--nk", "1",
+        "--n-du", "0", "--average", "1", "--references", "2"]  # fmt: skip
+
+
+def _simulate(path: Path, seed: int, *extra: str, samples: int = 1600) -> Path:
+    argv = ["simulate", "--out", str(path), "--samples", str(samples), "--seed", str(seed),
+            "--noise-std", "0.002", *extra]  # fmt: skip
+    assert main(argv) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def valve(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("diag")
+    healthy = _simulate(d / "h.csv", 1, "--friction", "0.04", samples=3000)
+    model = d / "m.json"
+    assert main(["train", str(healthy), "--out", str(model), *FAST, "-q"]) == 0
+    return {
+        "dir": d,
+        "model": model,
+        "friction": _simulate(d / "f.csv", 2, "--friction", "0.08"),
+        "offset": _simulate(d / "o.csv", 3, "--friction", "0.04", "--pressure-offset-kpa", "-5"),
+        "healthy": _simulate(d / "n.csv", 4, "--friction", "0.04"),
+    }
+
+
+def _json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
+    assert main(["detect", *argv, "--json", "-q"]) == 0
+    out: dict = json.loads(capsys.readouterr().out)
+    return out
+
+
+def test_train_stores_and_prints_the_physical_fit(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    fit = PhysicalFit.from_dict(json.loads(valve["model"].read_text())["physical"])
+    assert abs(fit.friction - 0.04) < 0.003 and abs(fit.stroke_time_s - 2.0) < 0.1
+    assert main(["model-info", str(valve["model"])]) == 0
+    text = capsys.readouterr().out
+    assert f"healthy valve (physical model): friction {100 * fit.friction:.2f} % of stroke" in text
+    assert main(["model-info", str(valve["model"]), "--json"]) == 0
+    assert PhysicalFit.from_dict(json.loads(capsys.readouterr().out)["physical"]) == fit
+
+
+def test_detect_names_a_friction_rise_and_sizes_it(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = _json(capsys, str(valve["model"]), str(valve["friction"]))["summary"]
+    top = s["diagnosis"][0]
+    assert top["fault"] == "friction" and top["unit"] == "% of stroke"
+    assert abs(top["size"] - 8.0) < 0.3 and top["interval"][0] <= top["size"] <= top["interval"][1]
+    assert abs(top["baseline"] - 4.0) < 0.3
+    assert [h["probability"] for h in s["diagnosis"]] == sorted(
+        (h["probability"] for h in s["diagnosis"]), reverse=True
+    )
+    assert s["diagnosis_detail"]["unknown"] is False
+    assert main(["detect", str(valve["model"]), str(valve["friction"]), "-q"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("diagnosis: friction rose from 4.0 % to about 8.0 % of stroke")
+
+
+def test_an_offset_present_throughout_is_named_with_its_twin(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = _json(capsys, str(valve["model"]), str(valve["offset"]))["summary"]
+    group = s["diagnosis_detail"]["group"]
+    assert "pressure_offset" in group and "sensor_bias" in group  # the same model here
+    off = next(h for h in s["diagnosis"] if h["fault"] == "pressure_offset")
+    assert abs(off["size"] - -5.0) < 0.3 and off["unit"] == "kPa"
+    assert "the record cannot tell this from" in s["diagnosis_note"]
+
+
+def test_no_faulty_window_no_diagnosis(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [str(valve["model"]), str(valve["healthy"]), "--rule", "threshold", "--threshold", "1e9"]
+    s = _json(capsys, *argv)["summary"]
+    assert s["diagnosis"] is None and s["diagnosis_note"] == "no diagnosis: no window is faulty"
+
+
+def test_an_old_model_says_diagnosis_unavailable(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    old = DATA / "model_v1_with_notes.json"
+    argv = [str(old), str(valve["friction"]), "--rule", "threshold", "--threshold", "1e-12"]
+    s = _json(capsys, *argv)["summary"]
+    assert s["faulty"] == s["windows"] > 0
+    assert s["diagnosis"] is None
+    assert s["diagnosis_note"].startswith("diagnosis unavailable: the model stores no healthy")
+    assert main(["model-info", str(old)]) == 0
+    assert "healthy valve (physical model): not stored" in capsys.readouterr().out
+
+
+def test_plot_draws_the_fitted_faulty_model(valve: dict[str, Path]) -> None:
+    png = valve["dir"] / "f.png"
+    argv = ["detect", str(valve["model"]), str(valve["friction"]), "--plot", str(png), "-q"]
+    assert main(argv) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

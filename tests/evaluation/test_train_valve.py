@@ -1,0 +1,150 @@
+"""train_valve_model: the one training of `valvewatch train` and `fleet train`.
+
+Both front ends give the same model from the same record and options; the healthy
+valve's physical fit is stored when the valve model fits, and a one-line reason
+otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from valvewatch.cli import main
+from valvewatch.data import Dataset, Mapping, ReadOptions
+from valvewatch.diagnosis import PhysicalFit
+from valvewatch.evaluation import (
+    MIN_PHYSICAL_FIT_PCT,
+    TrainingSettings,
+    physical_fit_of,
+    train_valve_model,
+)
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.fleet import train_valve
+from valvewatch.fleet._manifest import TrainOptions, ValveRow
+from valvewatch.valve import ValveParams, simulate
+
+FAST = TrainingSettings(
+    na=1, nb=1, nk=1, n_du=0, sigmoids=2, starts=1, average=1, references=2, seed=0
+)
+TRUE = ValveParams(3.0, 0.6, 0.08)
+
+
+def _record(n: int = 2400, seed: int = 1, params: ValveParams = TRUE) -> Dataset:
+    u = band_limited_uniform(n, rng=seed)
+    y = simulate(u, params, dt=0.1, noise_std=0.002, rng=seed + 100)
+    return Dataset(u=u, y=y, dt=0.1, time_s=0.1 * np.arange(n))
+
+
+def test_stores_the_healthy_physical_fit() -> None:
+    ds = _record()
+    train, val = ds.hold_out(0.25, FAST.min_piece)
+    t = train_valve_model(train, val, FAST, notes={"valve": "V9"})
+    assert t.physical is not None
+    assert abs(t.physical.friction - TRUE.friction) < 0.005
+    assert abs(t.physical.stroke_time_s / TRUE.stroke_time_s - 1) < 0.1
+    assert abs(t.physical.offset_kpa) < 0.5
+    assert PhysicalFit.from_dict(t.model.physical_fit_) == t.physical
+    assert t.physical.n_samples == train.n_samples  # fitted on the training part only
+    assert "friction 8.0" in t.physical_note and "free-run fit" in t.physical_note
+    notes = t.model.fit_result_.notes
+    assert notes["valve"] == "V9" and notes["dt"] == 0.1
+    assert notes["data_check"]["validation_free_run_fit_pct"] == t.fit_check.fit_pct
+    assert "physical_fit" not in notes
+    assert t.calibration.rule is not None and t.model.detector_ == t.calibration.config
+
+
+def test_no_fit_for_a_record_the_valve_model_does_not_describe() -> None:
+    ds = _record()
+    g = np.random.default_rng(5)
+    unrelated = replace(ds, y=np.clip(0.5 + 0.1 * g.standard_normal(ds.n_samples), 0, 1))
+    fit, why = physical_fit_of(unrelated)
+    assert fit is None and f"{MIN_PHYSICAL_FIT_PCT:g} % needed" in why and "\n" not in why
+    percent = replace(ds, input_map=Mapping(0.0, 100.0, "%"))
+    fit, why = physical_fit_of(percent)
+    assert fit is None and "not a pressure range in kPa" in why
+    short = ds.take(0, 150, ((0, 150),))
+    fit, why = physical_fit_of(short)
+    assert fit is None and "at least 200" in why
+
+
+def test_a_model_without_a_fit_says_why_in_its_notes() -> None:
+    ds = replace(_record(), input_map=Mapping(0.0, 100.0, "%"))
+    train, val = ds.hold_out(0.25, FAST.min_piece)
+    t = train_valve_model(train, val, FAST)
+    assert t.physical is None and t.model.physical_fit_ is None
+    assert t.model.fit_result_.notes["physical_fit"].startswith("not stored: the input is")
+    off = train_valve_model(train, val, replace(FAST, physical=False))
+    assert off.physical is None and "switched off" in off.physical_note
+
+
+def test_cli_and_fleet_train_the_same_model(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    csv = tmp_path / "v.csv"
+    assert (
+        main(
+            [
+                "simulate",
+                "--out",
+                str(csv),
+                "--samples",
+                "2400",
+                "--seed",
+                "3",
+                "--noise-std",
+                "0.002",
+                "--friction",
+                "0.08",
+            ]
+        )
+        == 0
+    )
+    out = tmp_path / "cli.json"
+    assert (
+        main(
+            [
+                "train",
+                str(csv),
+                "--out",
+                str(out),
+                "--sigmoids",
+                "2",
+                "--na",
+                "1",
+                "--nb",
+                "1",
+                "--nk",
+                "1",
+                "--n-du",
+                "0",
+                "--starts",
+                "1",
+                "--average",
+                "1",
+                "--references",
+                "2",
+            ]
+        )
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "healthy valve (physical model): friction 8.0" in text
+    row = ValveRow(
+        valve="V1",
+        files=(str(csv),),
+        read=ReadOptions(),
+        train=TrainOptions(sigmoids=2, starts=1, average=1, references=2),
+    )
+    fleet = train_valve(row)
+    cli = json.loads(out.read_text())
+    doc = fleet.model.to_state()
+    assert np.array_equal(np.asarray(cli["weights"]["linear"]), doc.members[0][1:3])
+    assert cli["detector"] == json.loads(json.dumps(doc.detector))
+    assert cli["physical"] == json.loads(json.dumps(doc.physical))
+    assert fleet.summary()["friction_pct"] == pytest.approx(100 * cli["physical"]["friction"])
+    checks = ("data_check", "input_map", "output_map", "dt", "false_alarm_rate")
+    for k in checks:
+        assert cli["training"][k] == json.loads(json.dumps(doc.training[k])), k
