@@ -189,3 +189,18 @@ def test_segments_are_simulated_apart():
         identify_valve(u, y, DT, segments=[(0, 1600), (1500, 3000)])
     with pytest.raises(ParameterError, match="at least 200"):
         identify_valve(u, y, DT, segments=[(0, 100), (200, 250)])
+
+
+def test_a_stroke_time_the_record_cannot_show_gets_no_narrow_interval():
+    """With Tc / Ts > 1 the velocity limit is never reached: Ts is not determined."""
+    p = ValveParams(1.5, 1.8, 0.05)
+    u, y = record(p, 0.002, seed=21)
+    fit = identify_valve(u, y, DT, rng=0)
+    lo, hi = fit.stroke_time_interval_s
+    assert lo < 0.1 * p.stroke_time_s and hi > 10 * p.stroke_time_s
+    assert "not determined" in fit.describe()
+    assert abs(fit.friction - p.friction) < 0.005  # the rest is still identified
+    assert abs(fit.time_constant_s / p.time_constant_s - 1) < 0.1
+    assert fit.friction_interval[1] - fit.friction_interval[0] < 0.005
+    PhysicalFit.from_dict(json.loads(json.dumps(fit.to_dict())))  # still a valid fit
+    assert "not determined" not in identify_valve(*record(ValveParams(), 0.002, 3), DT).describe()

@@ -336,3 +336,27 @@ def test_scheduler_from_the_environment_and_the_install_hint_on_the_cli(
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "pip install 'valvewatch[fleet]'" in err[0] and "127.0.0.1:8786" in err[0]
+
+
+def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
+    plant: dict[str, Path],
+) -> None:
+    summ = pd.read_parquet(plant["root"] / "results" / "summary.parquet").set_index("valve")
+    assert str(summ["diagnosis_size"].dtype) == "float64"
+    kinds = {"friction", "pressure_offset", "stroke_time", "time_constant", "sensor_bias",
+             "sensor_gain", "healthy", "unknown"}  # fmt: skip
+    for valve, s in summ.iterrows():
+        if s["faulty"] == 0:
+            assert pd.isna(s["diagnosis_fault"]) and pd.isna(s["diagnosis_size"]), valve
+        else:
+            assert s["diagnosis_fault"] in kinds, (valve, s["diagnosis_fault"])
+    truth = pd.read_csv(plant["root"] / "truth.csv").set_index("valve")
+    for valve, t in truth.iterrows():
+        receipt = json.loads((plant["root"] / "models" / "receipts" / f"{valve}.json").read_text())
+        result = receipt["result"]
+        assert abs(result["friction_pct"] - 100 * t["friction"]) < 0.5, (valve, result)
+        fit = json.loads((plant["root"] / "models" / f"{valve}.json").read_text())["physical"]
+        assert fit["stroke_time_s"] == result["stroke_time_s"]
+        lo, hi = fit["stroke_time_interval_s"]  # wide where the stem never reaches its limit
+        close = abs(result["stroke_time_s"] / t["stroke_time_s"] - 1) < 0.1
+        assert close or lo <= t["stroke_time_s"] <= hi, valve

@@ -65,6 +65,8 @@ log = logging.getLogger(__name__)
 PHYSICAL_FIT_VERSION = 1
 Z95 = 1.959963984540054
 DIFF_STEP = 1e-3
+#: Standard error (in the fitted scale) of a parameter the record does not determine.
+UNIDENTIFIED_SE = 1e6
 MIN_SAMPLES = 200
 LOWER = np.array([0.0, math.log(0.02), math.log(0.005), -0.5])
 UPPER = np.array([0.5, math.log(200.0), math.log(100.0), 0.5])
@@ -261,8 +263,13 @@ class PhysicalFit:
         return (
             f"friction {100 * self.friction:.2f} % of stroke "
             f"({100 * fi[0]:.2f}..{100 * fi[1]:.2f}), "
-            f"stroke time {self.stroke_time_s:.3g} s ({si[0]:.3g}..{si[1]:.3g}), "
-            f"time constant {self.time_constant_s:.3g} s ({ci[0]:.3g}..{ci[1]:.3g}), "
+            f"stroke time {self.stroke_time_s:.3g} s "
+            + (
+                f"({si[0]:.3g}..{si[1]:.3g}), "
+                if si[1] <= 100 * si[0]
+                else "(not determined: the stem never reached its velocity limit), "
+            )
+            + f"time constant {self.time_constant_s:.3g} s ({ci[0]:.3g}..{ci[1]:.3g}), "
             f"input offset {self.offset_kpa:+.2f} kPa ({oi[0]:+.2f}..{oi[1]:+.2f}); "
             f"residual rms {100 * self.residual_rms:.3f} % of stroke over "
             f"{self.n_samples} samples"
@@ -356,6 +363,19 @@ def _starts(u: Array, y: Array, dt: float) -> list[Array]:
     return [np.clip(g, LOWER + 1e-9, UPPER - 1e-9) for g in grid]
 
 
+def _standard_errors(jac: Array, scale: float) -> Array:
+    """``sqrt(diag(scale (J^T J)^-1))``; ``UNIDENTIFIED_SE`` for a parameter the record
+    does not determine (one with weight on a null direction of ``J^T J``: the stroke
+    time of a stem that never reaches its velocity limit)."""
+    w, v = np.linalg.eigh(jac.T @ jac)
+    null = w <= max(float(w.max()), 0.0) * 1e-12
+    keep = ~null
+    inv = (v[:, keep] / w[keep]) @ v[:, keep].T
+    se = np.sqrt(np.maximum(np.diag(scale * inv), 0.0))
+    free = np.any(np.abs(v[:, null]) > 1e-3, axis=1) if null.any() else np.zeros(se.size, bool)
+    return np.where(np.isfinite(se) & ~free, se, UNIDENTIFIED_SE)
+
+
 def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> PhysicalFit:
     """The estimates, standard errors and 95 % intervals at the optimum (module notes)."""
     x = best.x
@@ -364,9 +384,7 @@ def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> Physica
     n_eff = effective_samples(r)
     s2 = float(r @ r) / max(n - p, 1)
     jac = np.asarray(best.jac, dtype=np.float64)
-    cov = s2 * np.linalg.pinv(jac.T @ jac) * (n / n_eff)
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    se = np.where(np.isfinite(se), se, 1e6)
+    se = _standard_errors(jac, s2 * n / n_eff)
     f, lts, ltc, off = (float(v) for v in x)
     ts, tc = math.exp(lts), math.exp(ltc)
     fit = PhysicalFit(
