@@ -11,6 +11,7 @@ from .. import report
 from .._errors import ParameterError
 from .._limits import check_sample_count, check_trials
 from ..detection import STATISTICS, Predictor
+from ..diagnosis import diagnosis_trials, kind_confusion, kind_table
 from ..evaluation import (
     PaperSetup,
     fig3_data,
@@ -30,7 +31,7 @@ from ._common import (
     open_fraction,
     positive_int,
 )
-from ._tables import SETUP_TEXT, format_small_faults, format_table1
+from ._tables import SETUP_TEXT, format_diagnosis_trials, format_small_faults, format_table1
 
 
 def _warmup(p: argparse.ArgumentParser) -> None:
@@ -66,7 +67,8 @@ def _common(p: argparse.ArgumentParser, *, out_help: str) -> None:
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "reproduce",
-        help="reproduce the paper's Table 1, Fig. 3 and Fig. 5, and the small-fault study",
+        help="reproduce the paper's Table 1, Fig. 3 and Fig. 5, the small-fault study and "
+        "the diagnosis trials",
         description=textwrap.dedent(
             f"""\
             Reproduce the paper's results on {SETUP_TEXT}. Unless --model is given,
@@ -235,6 +237,57 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     f5.set_defaults(func=run_fig5)
 
+    dg = what.add_parser(
+        "diagnosis",
+        help="isolation and size estimation of the diagnosis on simulated faults",
+        description=textwrap.dedent(
+            """\
+            Fault isolation and size estimation, measured on fresh simulated records of
+            the paper's valve and four others (other stroke times, time constants,
+            friction and noise). Per valve and trial the healthy valve is identified on
+            a fresh 3000-sample record, then one fresh record of every fault case is
+            diagnosed: friction raised to twice and to 1.5 times the valve's own (the
+            paper's 5 -> 10 %% and 5 -> 7.5 %%), input offsets of -8, -5, -2.5 and +5
+            kPa, the stroke time raised by half (2 -> 3 s), a sensor bias of +2 %% of
+            stroke, and beyond the issue's list the time constant raised by half, a
+            sensor gain of 0.95 and no fault. Prints the rates per valve, the isolation
+            rate and size error (median and 90th percentile, in the fault's unit) per
+            fault kind, and the confusion matrix. See docs/diagnosis.md."""
+        ),
+        epilog="example:\n  valvewatch reproduce diagnosis --trials 10 --seed 0 --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    dg.add_argument(
+        "--trials",
+        type=positive_int,
+        default=5,
+        metavar="N",
+        help="trials per valve, each of every fault case (default: 5; 20 take about 4 min)",
+    )
+    dg.add_argument(
+        "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
+    )
+    dg.add_argument(
+        "--segment",
+        type=positive_int,
+        default=800,
+        metavar="N",
+        help="samples diagnosed per faulty record (default: 800, five 160-sample windows)",
+    )
+    dg.add_argument(
+        "--protocol",
+        choices=("onset", "throughout"),
+        default="onset",
+        help="onset: the valve is healthy at first and the fault begins in the first window, "
+        "its onset fitted, as detect diagnoses a flagged run; throughout: the fault acts "
+        "from the first sample (an input offset and a sensor bias are then the same model) "
+        "(default: onset)",
+    )
+    dg.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
+    dg.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    dg.add_argument("--json", action="store_true", help="print one JSON object")
+    dg.set_defaults(func=run_diagnosis)
+
 
 def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
     """The model of ``--model``, or the paper's predictor trained with ``--seed``."""
@@ -348,4 +401,28 @@ def run_fig5(args: argparse.Namespace) -> int:
         f"wrote {out}: {args.samples} validation samples, free-run NRMSE {data.nrmse:.4f}, "
         f"fit {data.fit_percent:.1f} %"
     )
+    return 0
+
+
+def run_diagnosis(args: argparse.Namespace) -> int:
+    check_trials(args.trials * 11, 3000 + args.segment + 100, "--trials")
+    out = None if not args.out else check_output_path(args.out, force=args.force, inputs=())
+    if args.segment < 20:
+        raise ParameterError(f"--segment {args.segment}: at least 20 samples are diagnosed")
+    info(args, f"diagnosing {args.trials} trial(s) of 11 cases on each of 5 valves ...")
+    res = diagnosis_trials(
+        trials=args.trials,
+        segment=args.segment,
+        onset=args.protocol == "onset",
+        rng=args.seed,
+    )
+    d = {
+        **res.to_dict(),
+        "protocol": args.protocol,
+        "kinds": kind_table(res),
+        "kinds_issue": kind_table(res, issue_only=True),
+        "confusion": kind_confusion(res),
+    }
+    _write_json(args, out, d)
+    print(dumps(d) if args.json else format_diagnosis_trials(res, args.protocol))
     return 0

@@ -1,5 +1,5 @@
-"""Result tables the commands print: the reproduced Table 1 and the small-fault study, and
-the order search and cross-validation curve of ``train``.
+"""Result tables the commands print: the reproduced Table 1, the small-fault study and the
+diagnosis trials, and the order search and cross-validation curve of ``train``.
 
 Shared by ``reproduce`` and ``demo``; like :mod:`._common`, a module that command
 modules import, never another command's module.
@@ -9,11 +9,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..diagnosis import DiagnosisTrials, kind_confusion, kind_table
 from ..evaluation import SmallFaultsResult, Table1Result
 
 __all__ = [
     "SETUP_TEXT",
     "format_curve",
+    "format_diagnosis_trials",
     "format_orders",
     "format_small_faults",
     "format_table1",
@@ -121,4 +123,118 @@ def format_curve(curve: list[tuple[int, float, float]], chosen: int) -> str:
     for n, a, b in curve:
         mark = "  <- chosen" if n == chosen else ""
         lines.append(f"{n:>4}{a:>14.5f}{b:>12.5f}{mark}")
+    return "\n".join(lines)
+
+
+_PROTOCOLS = {
+    "onset": "the valve healthy at first, the fault beginning at a random sample of the "
+    "first 160 diagnosed, its onset fitted",
+    "throughout": "the fault acting from the first sample diagnosed",
+}
+
+
+def _worst_p90(rows: list[dict[str, Any]], kind: str) -> str:
+    p90 = [r["error"]["p90"] for r in rows if r["kind"] == kind and r["error"]["p90"] is not None]
+    return f"{max(p90):.3f}" if p90 else "-"
+
+
+def _valve_lines(res: DiagnosisTrials) -> list[str]:
+    head = (
+        f"{'valve':<14}{'Ts s':>6}{'Tc s':>6}{'F %':>6}{'noise %':>8}{'faulty trials':>15}"
+        f"{'correct first':>15}{'in group':>10}{'friction p90 %':>16}{'offset p90 kPa':>16}"
+        f"{'median s':>10}"
+    )
+    lines = [head, "-" * len(head)]
+    for v in res.valves:
+        h, rows, p = res.headline(v.name), res.table(v.name), v.params
+        lines.append(
+            f"{v.name:<14}{p.stroke_time_s:>6g}{p.time_constant_s:>6g}{100 * p.friction:>6g}"
+            f"{100 * v.noise_std:>8g}{h['faulty_trials']:>15}{h['isolated']:>15.3f}"
+            f"{h['isolated_in_group']:>10.3f}{_worst_p90(rows, 'friction'):>16}"
+            f"{_worst_p90(rows, 'pressure_offset'):>16}{h['seconds_median']:>10.3f}"
+        )
+    h = res.headline()
+    lines.append(
+        f"{'all':<40}{h['faulty_trials']:>15}{h['isolated']:>15.3f}"
+        f"{h['isolated_in_group']:>10.3f}{'':>32}{h['seconds_median']:>10.3f}"
+    )
+    return lines
+
+
+def _kind_lines(res: DiagnosisTrials) -> list[str]:
+    head = (
+        f"{'fault kind':<17}{'trials':>7}{'correct first':>15}{'in group':>10}{'unknown':>9}"
+        f"{'error median':>14}{'p90':>9}  {'unit':<13}{'95 % covered':>12}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in kind_table(res):
+        med = "-" if r["error_median"] is None else f"{r['error_median']:.4f}"
+        p90 = "-" if r["error_p90"] is None else f"{r['error_p90']:.4f}"
+        cov = "-" if r["covered"] is None else f"{r['covered']:.2f}"
+        lines.append(
+            f"{r['kind']:<17}{r['trials']:>7}{r['isolated']:>15.3f}"
+            f"{r['isolated_in_group']:>10.3f}{r['unknown']:>9.3f}{med:>14}{p90:>9}  "
+            f"{r['unit'] or '':<13}{cov:>12}"
+        )
+    return lines
+
+
+def _case_lines(res: DiagnosisTrials, valve: str) -> list[str]:
+    head = (
+        f"{'case':<26}{'trials':>7}{'correct first':>15}{'in group':>10}{'unknown':>9}"
+        f"{'error median':>14}{'p90':>9}  {'unit':<13}{'95 % covered':>12}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in res.table(valve):
+        e = r["error"]
+        med = "-" if e["median"] is None else f"{e['median']:.4f}"
+        p90 = "-" if e["p90"] is None else f"{e['p90']:.4f}"
+        cov = "-" if r["covered"] is None else f"{r['covered']:.2f}"
+        lines.append(
+            f"{r['case']:<26}{r['trials']:>7}{r['isolated']:>15.3f}"
+            f"{r['isolated_in_group']:>10.3f}{r['unknown']:>9.3f}{med:>14}{p90:>9}  "
+            f"{r['unit'] or '':<13}{cov:>12}"
+        )
+    return lines
+
+
+def _confusion_lines(res: DiagnosisTrials) -> list[str]:
+    c = kind_confusion(res)
+    short = {"pressure_offset": "offset", "stroke_time": "stroke_t", "time_constant": "time_c",
+             "sensor_bias": "bias", "sensor_gain": "gain"}  # fmt: skip
+    cols = [short.get(k, k) for k in c["columns"]]
+    lines = [f"{'true kind':<17}" + "".join(f"{k:>10}" for k in cols)]
+    for kind, counts in zip(c["rows"], c["counts"], strict=True):
+        cells = "".join(f"{n if n else '.':>10}" for n in counts)
+        lines.append(f"{kind:<17}{cells}")
+    return lines
+
+
+def format_diagnosis_trials(res: DiagnosisTrials, protocol: str) -> str:
+    """The diagnosis trials as text: per valve, per fault kind, and the confusion matrix."""
+    st = res.settings
+    lines = [
+        f"Diagnosis trials: {st['trials']} per valve of every fault case, seed {st['seed']}; "
+        f"{st['segment']} samples diagnosed at {st['dt']:g} s per faulty record, "
+        f"{_PROTOCOLS[protocol]}; the healthy valve identified on a fresh "
+        f"{st['train']}-sample record per trial",
+        "",
+        "per valve (the issue's eight faulty cases: friction x2 and x1.5, offsets -8, -5, "
+        "-2.5, +5 kPa, stroke time x1.5, sensor bias +2 %):",
+        *_valve_lines(res),
+        "",
+        f"{res.valves[0].name} valve, per case:",
+        *_case_lines(res, res.valves[0].name),
+        "",
+        "per fault kind, all valves and sizes (size error |estimate - truth| of the correct "
+        "kind's hypothesis, in its unit):",
+        *_kind_lines(res),
+        "",
+        "confusion (trials; rows: true kind, columns: top-ranked kind, or unknown):",
+        *_confusion_lines(res),
+        "",
+        "correct first: the correct kind ranked first and not 'unknown fault'; in group: the "
+        "correct kind among those the record cannot tell from the best (probability at least "
+        "1/20 of the best's)",
+    ]
     return "\n".join(lines)

@@ -19,6 +19,7 @@ from ._diagnose import (
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._trial_tables import kind_confusion, kind_table
 from ._trials import (
     DiagnosisTrials,
     TrialCase,
@@ -50,6 +51,8 @@ __all__ = [
     "hypothesis_kinds",
     "identify_valve",
     "issue_cases",
+    "kind_confusion",
+    "kind_table",
     "merge_windows",
     "predict_segments",
     "predict_with_onset",
