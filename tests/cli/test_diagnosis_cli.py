@@ -110,3 +110,29 @@ def test_plot_draws_the_fitted_faulty_model(valve: dict[str, Path]) -> None:
     argv = ["detect", str(valve["model"]), str(valve["friction"]), "--plot", str(png), "-q"]
     assert main(argv) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_reproduce_diagnosis_prints_the_tables_and_json(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out = tmp_path / "d.json"
+    argv = ["reproduce", "diagnosis", "--trials", "1", "--segment", "320", "--seed", "3", "-q"]
+    assert main([*argv, "--json", "--out", str(out)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d == json.loads(out.read_text())
+    assert d["protocol"] == "onset" and d["settings"]["seed"] == 3
+    assert set(d["valves"]) == {"paper", "fast", "slow-sticky", "noisy", "low-friction"}
+    c = d["confusion"]
+    assert sum(map(sum, c["counts"])) == 5 * 11  # every trial counted once
+    assert c["rows"][0] == "friction" and c["rows"][-1] == "healthy"
+    kinds = {r["kind"]: r for r in d["kinds"]}
+    assert kinds["friction"]["trials"] == 10 and kinds["pressure_offset"]["trials"] == 20
+    assert kinds["pressure_offset"]["unit"] == "kPa"
+    assert kinds["friction"]["error_p90"] < 1.0  # % of stroke: far inside the target
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    for part in ("per valve", "paper valve, per case:", "friction 5 -> 10 %", "confusion"):
+        assert part in text
+    assert main([*argv, "--protocol", "sometimes"]) == 2
+    assert "--protocol" in capsys.readouterr().err
+    assert main([*argv, "--out", str(out)]) == 2  # exists, no --force
