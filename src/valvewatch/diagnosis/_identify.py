@@ -51,6 +51,7 @@ from .._errors import ModelFileError, ParameterError
 from .._rng import RngLike, as_generator
 from ..valve import ValveParams
 from ._forward import Candidate, check_record, predict_segments, stretches_of
+from ._uncertainty import effective_samples, standard_errors
 
 __all__ = [
     "PHYSICAL_FIT_VERSION",
@@ -65,8 +66,6 @@ log = logging.getLogger(__name__)
 PHYSICAL_FIT_VERSION = 1
 Z95 = 1.959963984540054
 DIFF_STEP = 1e-3
-#: Standard error (in the fitted scale) of a parameter the record does not determine.
-UNIDENTIFIED_SE = 1e6
 MIN_SAMPLES = 200
 LOWER = np.array([0.0, math.log(0.02), math.log(0.005), -0.5])
 UPPER = np.array([0.5, math.log(200.0), math.log(100.0), 0.5])
@@ -89,17 +88,6 @@ def check_input_range(input_range_kpa: object) -> tuple[float, float]:
             f"Got {input_range_kpa!r} instead."
         )
     return lo, hi
-
-
-def effective_samples(r: Array) -> float:
-    """Effective sample size ``n (1 - rho) / (1 + rho)`` of a residual (AR(1), rho >= 0)."""
-    r = np.asarray(r, dtype=np.float64)
-    n = r.size
-    rc = r - r.mean()
-    den = float(rc @ rc)
-    rho = float(rc[1:] @ rc[:-1]) / den if den > 0 and n > 1 else 0.0
-    rho = min(max(rho, 0.0), 0.99)
-    return max(n * (1.0 - rho) / (1.0 + rho), 1.0)
 
 
 def _interval(v: object, name: str) -> tuple[float, float]:
@@ -363,19 +351,6 @@ def _starts(u: Array, y: Array, dt: float) -> list[Array]:
     return [np.clip(g, LOWER + 1e-9, UPPER - 1e-9) for g in grid]
 
 
-def _standard_errors(jac: Array, scale: float) -> Array:
-    """``sqrt(diag(scale (J^T J)^-1))``; ``UNIDENTIFIED_SE`` for a parameter the record
-    does not determine (one with weight on a null direction of ``J^T J``: the stroke
-    time of a stem that never reaches its velocity limit)."""
-    w, v = np.linalg.eigh(jac.T @ jac)
-    null = w <= max(float(w.max()), 0.0) * 1e-12
-    keep = ~null
-    inv = (v[:, keep] / w[keep]) @ v[:, keep].T
-    se = np.sqrt(np.maximum(np.diag(scale * inv), 0.0))
-    free = np.any(np.abs(v[:, null]) > 1e-3, axis=1) if null.any() else np.zeros(se.size, bool)
-    return np.where(np.isfinite(se) & ~free, se, UNIDENTIFIED_SE)
-
-
 def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> PhysicalFit:
     """The estimates, standard errors and 95 % intervals at the optimum (module notes)."""
     x = best.x
@@ -384,7 +359,7 @@ def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> Physica
     n_eff = effective_samples(r)
     s2 = float(r @ r) / max(n - p, 1)
     jac = np.asarray(best.jac, dtype=np.float64)
-    se = _standard_errors(jac, s2 * n / n_eff)
+    se = standard_errors(jac, s2 * n / n_eff)
     f, lts, ltc, off = (float(v) for v in x)
     ts, tc = math.exp(lts), math.exp(ltc)
     fit = PhysicalFit(
