@@ -7,6 +7,7 @@ import json
 import textwrap
 from typing import Any
 
+from ..diagnosis import PhysicalFit
 from ..model import load_model, model_facts
 
 __all__ = ["add_parser", "model_facts", "run"]
@@ -23,7 +24,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             (columns, units, ranges, time column, sample time, resampling), the records
             it was trained and validated on, the regressor orders and the number of
             sigmoid units, the training and validation errors, the calibrated detector
-            (rule, threshold, window, false-alarm rate) and the release that wrote it."""
+            (rule, threshold, window, false-alarm rate), the healthy valve's physical
+            parameters identified at training (friction, stroke time, time constant,
+            input offset, with 95 %% intervals) and the release that wrote it."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -140,6 +143,14 @@ def _detector_lines(d: dict[str, Any] | None) -> list[str]:
     return lines
 
 
+def _physical_lines(f: dict[str, Any]) -> list[str]:
+    """The healthy valve's physical fit, or why there is none."""
+    if f["physical"] is None:
+        why = f["physical_note"] or "not stored (a model trained before diagnosis existed)"
+        return [f"healthy valve (physical model): {why}"]
+    return [f"healthy valve (physical model): {PhysicalFit.from_dict(f['physical']).describe()}"]
+
+
 def _text(f: dict[str, Any]) -> str:
     lines = [
         f"{f['model']}: valvewatch model, format {f['format_version']}, written by "
@@ -149,6 +160,7 @@ def _text(f: dict[str, Any]) -> str:
     lines += _network_lines(f["network"])
     lines += _fit_lines(f)
     lines += _detector_lines(f["detector"])
+    lines += _physical_lines(f)
     return "\n".join(lines)
 
 

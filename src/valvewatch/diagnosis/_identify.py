@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -49,7 +50,8 @@ from scipy.optimize import least_squares
 from .._errors import ModelFileError, ParameterError
 from .._rng import RngLike, as_generator
 from ..valve import ValveParams
-from ._forward import Candidate, Segment, check_record, predict_segments
+from ._forward import Candidate, check_record, predict_segments, stretches_of
+from ._uncertainty import effective_samples, standard_errors
 
 __all__ = [
     "PHYSICAL_FIT_VERSION",
@@ -86,17 +88,6 @@ def check_input_range(input_range_kpa: object) -> tuple[float, float]:
             f"Got {input_range_kpa!r} instead."
         )
     return lo, hi
-
-
-def effective_samples(r: Array) -> float:
-    """Effective sample size ``n (1 - rho) / (1 + rho)`` of a residual (AR(1), rho >= 0)."""
-    r = np.asarray(r, dtype=np.float64)
-    n = r.size
-    rc = r - r.mean()
-    den = float(rc @ rc)
-    rho = float(rc[1:] @ rc[:-1]) / den if den > 0 and n > 1 else 0.0
-    rho = min(max(rho, 0.0), 0.99)
-    return max(n * (1.0 - rho) / (1.0 + rho), 1.0)
 
 
 def _interval(v: object, name: str) -> tuple[float, float]:
@@ -260,8 +251,13 @@ class PhysicalFit:
         return (
             f"friction {100 * self.friction:.2f} % of stroke "
             f"({100 * fi[0]:.2f}..{100 * fi[1]:.2f}), "
-            f"stroke time {self.stroke_time_s:.3g} s ({si[0]:.3g}..{si[1]:.3g}), "
-            f"time constant {self.time_constant_s:.3g} s ({ci[0]:.3g}..{ci[1]:.3g}), "
+            f"stroke time {self.stroke_time_s:.3g} s "
+            + (
+                f"({si[0]:.3g}..{si[1]:.3g}), "
+                if si[1] <= 100 * si[0]
+                else "(not determined: the stem never reached its velocity limit), "
+            )
+            + f"time constant {self.time_constant_s:.3g} s ({ci[0]:.3g}..{ci[1]:.3g}), "
             f"input offset {self.offset_kpa:+.2f} kPa ({oi[0]:+.2f}..{oi[1]:+.2f}); "
             f"residual rms {100 * self.residual_rms:.3f} % of stroke over "
             f"{self.n_samples} samples"
@@ -355,91 +351,15 @@ def _starts(u: Array, y: Array, dt: float) -> list[Array]:
     return [np.clip(g, LOWER + 1e-9, UPPER - 1e-9) for g in grid]
 
 
-def identify_valve(
-    u: ArrayLike,
-    y: ArrayLike,
-    dt: float,
-    *,
-    input_range_kpa: tuple[float, float] = (20.0, 100.0),
-    rng: RngLike = None,
-) -> PhysicalFit:
-    """Identify the healthy valve's friction, stroke time, time constant and input offset.
-
-    Parameters
-    ----------
-    u : array_like of shape (n_samples,)
-        Valve input, normalised 0..1 over the input range.
-    y : array_like of shape (n_samples,)
-        Measured stem position, fraction of stroke.
-    dt : float
-        Sample time, s.
-    input_range_kpa : (float, float)
-        Pressures that the normalised input 0 and 1 stand for, kPa (reported offsets).
-    rng : numpy.random.Generator, int or None
-        Source of the jitter of one extra start (see the module notes).
-
-    Returns
-    -------
-    PhysicalFit
-
-    Raises
-    ------
-    ParameterError
-        If the signals are not 1-D of one length, have fewer than 200 samples, contain
-        NaN, or ``dt`` or ``input_range_kpa`` is invalid.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from valvewatch.excitation import band_limited_uniform
-    >>> from valvewatch.valve import simulate
-    >>> u = band_limited_uniform(2000, rng=1)
-    >>> y = simulate(u, noise_std=0.002, rng=2)
-    >>> fit = identify_valve(u, y, 0.1, rng=0)
-    >>> round(100 * fit.friction, 1), round(fit.stroke_time_s, 1), round(fit.time_constant_s, 1)
-    (5.0, 2.0, 1.0)
-    """
-    ua, ya = check_record(u, y, dt, min_samples=MIN_SAMPLES)
-    lo, hi = check_input_range(input_range_kpa)
-    g = as_generator(rng)
-    dt = float(dt)
-    base = ValveParams(input_low_kpa=lo, input_high_kpa=hi)
-    seg = [Segment(ua, ya)]
-
-    grid = _starts(ua, ya, dt)
-    pred = predict_segments(seg, [_candidate(x, base) for x in grid], dt)[0]
-    rss = np.sum((pred - ya) ** 2, axis=1)
-    order = np.argsort(rss)
-    starts = [grid[i] for i in order[:3]]
-    jitter = starts[0] * np.array([1.0, 1.0, 1.0, 1.0]) + g.normal(0, [0.01, 0.2, 0.3, 0.01])
-    starts.append(np.clip(jitter, LOWER + 1e-9, UPPER - 1e-9))
-
-    def fun(x: Array) -> Array:
-        return predict_segments(seg, [_candidate(x, base)], dt)[0][0] - ya
-
-    best = None
-    for x0 in starts:
-        res = least_squares(
-            fun,
-            x0,
-            bounds=(LOWER, UPPER),
-            diff_step=DIFF_STEP,
-            x_scale=np.array([0.01, 0.1, 0.1, 0.01]),
-            max_nfev=300,
-        )
-        if best is None or res.cost < best.cost:
-            best = res
-    assert best is not None
+def _physical_fit(best: Any, n: int, dt: float, lo: float, hi: float) -> PhysicalFit:
+    """The estimates, standard errors and 95 % intervals at the optimum (module notes)."""
     x = best.x
     r = best.fun
-    n = ya.size
     p = x.size
     n_eff = effective_samples(r)
     s2 = float(r @ r) / max(n - p, 1)
     jac = np.asarray(best.jac, dtype=np.float64)
-    cov = s2 * np.linalg.pinv(jac.T @ jac) * (n / n_eff)
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    se = np.where(np.isfinite(se), se, 1e6)
+    se = standard_errors(jac, s2 * n / n_eff)
     f, lts, ltc, off = (float(v) for v in x)
     ts, tc = math.exp(lts), math.exp(ltc)
     fit = PhysicalFit(
@@ -468,5 +388,96 @@ def identify_valve(
         input_low_kpa=lo,
         input_high_kpa=hi,
     )
+    return fit
+
+
+def identify_valve(
+    u: ArrayLike,
+    y: ArrayLike,
+    dt: float,
+    *,
+    input_range_kpa: tuple[float, float] = (20.0, 100.0),
+    segments: Sequence[tuple[int, int]] | None = None,
+    rng: RngLike = None,
+) -> PhysicalFit:
+    """Identify the healthy valve's friction, stroke time, time constant and input offset.
+
+    Parameters
+    ----------
+    u : array_like of shape (n_samples,)
+        Valve input, normalised 0..1 over the input range.
+    y : array_like of shape (n_samples,)
+        Measured stem position, fraction of stroke.
+    dt : float
+        Sample time, s.
+    input_range_kpa : (float, float)
+        Pressures that the normalised input 0 and 1 stand for, kPa (reported offsets).
+    segments : sequence of (start, stop), optional
+        Contiguous stretches of the record (default: all of it), as
+        :attr:`valvewatch.data.Dataset.segments`: each is simulated from its own first
+        sample, none across a gap; stretches shorter than 20 samples are left out.
+    rng : numpy.random.Generator, int or None
+        Source of the jitter of one extra start (see the module notes).
+
+    Returns
+    -------
+    PhysicalFit
+
+    Raises
+    ------
+    ParameterError
+        If the signals are not 1-D of one length, have fewer than 200 samples (in the
+        stretches used), contain NaN, or ``dt``, ``input_range_kpa`` or ``segments`` is
+        invalid.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from valvewatch.excitation import band_limited_uniform
+    >>> from valvewatch.valve import simulate
+    >>> u = band_limited_uniform(2000, rng=1)
+    >>> y = simulate(u, noise_std=0.002, rng=2)
+    >>> fit = identify_valve(u, y, 0.1, rng=0)
+    >>> round(100 * fit.friction, 1), round(fit.stroke_time_s, 1), round(fit.time_constant_s, 1)
+    (5.0, 2.0, 1.0)
+    """
+    ua, ya = check_record(u, y, dt, min_samples=MIN_SAMPLES)
+    lo, hi = check_input_range(input_range_kpa)
+    g = as_generator(rng)
+    dt = float(dt)
+    base = ValveParams(input_low_kpa=lo, input_high_kpa=hi)
+    seg = stretches_of(ua, ya, segments, min_samples=MIN_SAMPLES)
+    ua = np.concatenate([s.u for s in seg])
+    ya = np.concatenate([s.y for s in seg])
+
+    def predict(xs: Sequence[Array]) -> Array:
+        parts = predict_segments(seg, [_candidate(x, base) for x in xs], dt)
+        return np.concatenate(parts, axis=1)
+
+    grid = _starts(ua, ya, dt)
+    pred = predict(grid)
+    rss = np.sum((pred - ya) ** 2, axis=1)
+    order = np.argsort(rss)
+    starts = [grid[i] for i in order[:3]]
+    jitter = starts[0] * np.array([1.0, 1.0, 1.0, 1.0]) + g.normal(0, [0.01, 0.2, 0.3, 0.01])
+    starts.append(np.clip(jitter, LOWER + 1e-9, UPPER - 1e-9))
+
+    def fun(x: Array) -> Array:
+        return predict([x])[0] - ya
+
+    best = None
+    for x0 in starts:
+        res = least_squares(
+            fun,
+            x0,
+            bounds=(LOWER, UPPER),
+            diff_step=DIFF_STEP,
+            x_scale=np.array([0.01, 0.1, 0.1, 0.01]),
+            max_nfev=300,
+        )
+        if best is None or res.cost < best.cost:
+            best = res
+    assert best is not None
+    fit = _physical_fit(best, ya.size, dt, lo, hi)
     log.info("identified valve: %s", fit.describe())
     return fit

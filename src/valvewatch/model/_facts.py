@@ -78,4 +78,6 @@ def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
         "fit": None if fr is None else {k: summary[k] for k in _FIT_FIELDS if k in summary},
         "fit_seconds": None if fr is None else fr.seconds.total,
         "detector": None if det is None else {k: det.get(k) for k in _DETECTOR_FIELDS if k in det},
+        "physical": getattr(model, "physical_fit_", None),
+        "physical_note": None if fr is None else fr.notes.get("physical_fit"),
     }
