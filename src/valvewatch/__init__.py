@@ -5,8 +5,6 @@ one; the energies of input, output and residual over short windows say whether
 the valve still behaves like a healthy one.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from ._errors import (
     DataError,
     ModelFileError,
@@ -15,10 +13,24 @@ from ._errors import (
     ValvewatchError,
 )
 
-try:
-    __version__ = version("valvewatch")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
+
+def __getattr__(name: str) -> str:
+    """``__version__``, read from the installed package's metadata when first asked for.
+
+    ``importlib.metadata`` takes longer to import than a short command takes to run,
+    so it is not imported with the package.
+    """
+    if name != "__version__":
+        raise AttributeError(f"module 'valvewatch' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        found = version("valvewatch")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        found = "0.0.0"
+    globals()["__version__"] = found
+    return found
+
 
 __all__ = [
     "DataError",

@@ -3,44 +3,152 @@
 Every command lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Errors caused by the user (bad file, bad option) print
 one line on stderr and give exit status 2, never a traceback.
+
+The commands are listed in :data:`COMMANDS`: a name, the module of this package
+that defines it, and the line ``valvewatch --help`` shows for it. A command's
+module is imported only when that command is run (or its ``--help`` asked for),
+so that a command pays only for the libraries it uses. To add a command:
+
+1. write ``cli/_mycommand.py`` with ``add_parser(sub)``, which calls
+   ``sub.add_parser("mycommand", help=SUMMARY, ...)`` and ``set_defaults(func=run)``,
+   and ``run(args) -> int``; import heavy libraries in ``run`` or in the library
+   functions it calls, not at the top of the module;
+2. add ``Command("mycommand", "_mycommand", SUMMARY)`` to :data:`COMMANDS`, with
+   the same ``SUMMARY`` (a test checks that they agree).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import logging
 import signal
 import sys
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-from .. import __version__
 from .._errors import ValvewatchError
-from . import (
-    _alarms,
-    _benchmark,
-    _demo,
-    _detect,
-    _fleet,
-    _history,
-    _inspect,
-    _model_info,
-    _monitor,
-    _predict,
-    _reproduce,
-    _simplant,
-    _simulate,
-    _train,
-)
-from ._common import UsageError, VWArgumentParser, flag_message
+from ._args import UsageError, VWArgumentParser
 
-__all__ = ["main"]
-
-_COMMANDS = [_simulate, _inspect, _model_info, _train, _predict, _detect, _reproduce, _demo]
-_COMMANDS += [_benchmark, _fleet, _alarms, _history, _simplant, _monitor]
+__all__ = ["COMMANDS", "Command", "build_parser", "main"]
 
 
-def build_parser() -> argparse.ArgumentParser:
+@dataclass(frozen=True)
+class Command:
+    """One command of the command line.
+
+    Parameters
+    ----------
+    name : str
+        What the user types: ``valvewatch NAME ...``.
+    module : str
+        The module of this package that defines it (``"_detect"``), with
+        ``add_parser(subparsers)`` and the command's ``run`` function.
+    summary : str
+        Its line in ``valvewatch --help``; the ``help`` its module gives it.
+    """
+
+    name: str
+    module: str
+    summary: str
+
+
+#: The commands, in the order ``valvewatch --help`` lists them.
+COMMANDS: tuple[Command, ...] = (
+    Command("simulate", "_simulate", "simulate the paper's pneumatic valve and write a data file"),
+    Command("inspect", "_inspect",
+            "read a data file and show what valvewatch sees (samples, dt, ranges, gaps)"),
+    Command("model-info", "_model_info",
+            "show what a model file holds: data mapping, training record, network, detector"),
+    Command("train", "_train", "learn a healthy valve from a record and write a model file"),
+    Command("predict", "_predict", "predict what the healthy valve would do for a record's input"),
+    Command("detect", "_detect",
+            "run a trained model beside a valve record and call each window normal or faulty"),
+    Command("reproduce", "_reproduce",
+            "reproduce the paper's Table 1, Fig. 3 and Fig. 5, and the small-fault study"),
+    Command("demo", "_demo", "the whole job on a simulated valve: train, detect, Table 1, figures"),
+    Command("benchmark", "_benchmark",
+            "run valvewatch's detector on a fault-detection benchmark (DAMADICS)"),
+    Command("fleet", "_fleet",
+            "train and check many valves at once from a manifest (local cores or Dask)"),
+    Command("alarms", "_alarms", "list a store's alarms, or acknowledge / shelve one"),
+    Command("history", "_history", "print the window verdicts kept in a monitor's store"),
+    Command("sim-plant", "_simplant",
+            "serve simulated valves over OPC UA (a plant to point the monitor at)"),
+    Command("monitor", "_monitor",
+            "watch valves over OPC UA: window verdicts, ISA-18.2 alarms, NE 107 status"),
+)  # fmt: skip
+
+
+if TYPE_CHECKING:
+    _SubParsers = argparse._SubParsersAction[argparse.ArgumentParser]
+else:
+    _SubParsers = argparse._SubParsersAction
+
+
+class _Commands(_SubParsers):
+    """The subcommands, each defined by its module when it is first needed.
+
+    :meth:`add_command` lists a command with its summary only; :meth:`load`
+    imports its module and lets it define the full parser, which happens when
+    argparse dispatches to that command (or for all of them in
+    ``build_parser(lazy=False)``).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._pending: dict[str, Command] = {}
+
+    def add_command(self, command: Command) -> None:
+        super().add_parser(command.name, help=command.summary)
+        self._pending[command.name] = command
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        if name not in self._pending:
+            return super().add_parser(name, **kwargs)
+        # A listed command's module defines its parser: it replaces the placeholder, and
+        # the listing keeps its place and the summary given in COMMANDS.
+        del self._name_parser_map[name]
+        kwargs.pop("help", None)
+        parser = super().add_parser(name, **kwargs)
+        del self._pending[name]
+        return parser
+
+    def load(self, name: str) -> argparse.ArgumentParser:
+        """The full parser of command ``name``, importing its module if not done yet."""
+        command = self._pending.get(name)
+        if command is not None:
+            module = importlib.import_module(f"{__name__}.{command.module}")
+            module.add_parser(self)
+            if name in self._pending:
+                raise RuntimeError(f"{command.module} does not define the command {name!r}")
+            _accept_quiet(self._name_parser_map[name])
+        return self._name_parser_map[name]
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if values and values[0] in self._pending:
+            self.load(values[0])
+        super().__call__(parser, namespace, values, option_string)
+
+
+def build_parser(*, lazy: bool = False) -> argparse.ArgumentParser:
+    """The parser of the command line.
+
+    Parameters
+    ----------
+    lazy : bool
+        If True, a command's module is imported (and its options defined) only when
+        the command is parsed; ``valvewatch --help`` then imports none of them. By
+        default every command is defined, for code that inspects the options.
+    """
     parser = VWArgumentParser(
         prog="valvewatch",
         description=(
@@ -51,17 +159,35 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog="Run 'valvewatch COMMAND --help' for the options of one command.",
     )
-    parser.add_argument("--version", action="version", version=f"valvewatch {__version__}")
+    parser.add_argument("--version", action=_Version, help="show program's version number and exit")
     parser.add_argument(
         "-q", "--quiet", action="store_true", help="print only results and errors, no progress"
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=VWArgumentParser)
+    parser.register("action", "commands", _Commands)
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=VWArgumentParser, action="commands"
+    )
     sub.required = True
-    for module in _COMMANDS:
-        module.add_parser(sub)
-    for command in sub.choices.values():
-        _accept_quiet(command)
+    assert isinstance(sub, _Commands)
+    for command in COMMANDS:
+        sub.add_command(command)
+    if not lazy:
+        for command in COMMANDS:
+            sub.load(command.name)
     return parser
+
+
+class _Version(argparse.Action):
+    """``--version``: the package's version, looked up only when asked for."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any, **kwargs: Any) -> None:
+        from .. import __version__
+
+        parser._print_message(f"valvewatch {__version__}\n", sys.stdout)
+        parser.exit()
 
 
 def _accept_quiet(parser: argparse.ArgumentParser) -> None:
@@ -82,7 +208,7 @@ def _accept_quiet(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 1 finding, 2 bad input)."""
-    parser = build_parser()
+    parser = build_parser(lazy=True)
     try:
         args = parser.parse_args(argv)
     except UsageError as exc:  # the message starts with the command, e.g. "valvewatch demo: error:"
@@ -99,6 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return int(args.func(args))
         except (ValvewatchError, UsageError) as exc:
+            from ._flags import flag_message
+
             print(f"valvewatch {args.command}: error: {flag_message(exc)}", file=sys.stderr)
             return 2
         except Terminated:

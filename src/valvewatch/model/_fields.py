@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import __version__
 from .._errors import ModelFileError, ParameterError
 from ._layout import _READS, FORMAT, LIMITS
 from ._network import Orders, Scaling, n_params
@@ -129,6 +128,8 @@ def _check_header(r: _Reader, doc: dict[str, Any]) -> int:
         )
     ver = doc.get("format_version")
     if ver not in _READS or isinstance(ver, bool) or not _is_int(ver):
+        from .. import __version__
+
         raise r.fail(
             f"model format version {_short(ver)} is not supported by valvewatch {__version__} "
             f"(it reads versions {', '.join(map(str, _READS))}); retrain the model or use a "

@@ -70,7 +70,6 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
 from .._atomic import atomic_path
 from .._errors import ModelFileError, ParameterError
 from ._fields import _check_header, _read_members, _read_orders, _read_scaling, _Reader
@@ -135,6 +134,8 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
         version, extra = 3, {"members": members}
     else:
         version, extra = (2, {"members": members}) if members else (1, {})
+    from .. import __version__
+
     doc = {
         "format": FORMAT,
         "format_version": version,
