@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import signal as _signal
-from scipy import special as _special
 
 from ._errors import ParameterError
 from ._rng import RngLike, as_generator
@@ -120,6 +118,9 @@ def filtered_uniform(
         )
     if not (isinstance(order, int) and 1 <= order <= 10):
         raise ParameterError(f"The 'order' parameter must be an integer 1..10. Got {order!r}.")
+    from scipy import signal as _signal
+    from scipy import special as _special
+
     g = as_generator(rng)
     warm = int(np.ceil(20 / cutoff))  # let the filter forget its zero initial state
     sos = _signal.butter(order, cutoff, output="sos")

@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import optimize, special
 
 from .._errors import ModelFileError, check_param
 from .._rng import RngLike, as_generator
@@ -130,12 +129,16 @@ class SigmoidClassifier(DecisionRule):
     def _forward(
         self, x: NDArray[np.float64], w: dict[str, NDArray[np.float64]]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        from scipy import special
+
         hid = special.expit(x @ w["W1"] + w["b1"]) if "W1" in w else x
         return hid @ w["w2"] + w["b2"], hid
 
     def _loss_grad(
         self, theta: NDArray[np.float64], x: NDArray[np.float64], t: NDArray[np.float64]
     ) -> tuple[float, NDArray[np.float64]]:
+        from scipy import special
+
         n, d = x.shape
         w = self._unpack(theta, d)
         z, hid = self._forward(x, w)
@@ -169,6 +172,8 @@ class SigmoidClassifier(DecisionRule):
         SigmoidClassifier
             ``self``, fitted.
         """
+        from scipy import optimize
+
         self._check_params()
         e = as_features(energies)
         lab = check_labels(labels, len(e), "SigmoidClassifier")
@@ -182,7 +187,7 @@ class SigmoidClassifier(DecisionRule):
         h = self.n_hidden
         size = d + 1 if h == 0 else d * h + 2 * h + 1
         g = as_generator(self.rng)
-        best: optimize.OptimizeResult | None = None
+        best: Any = None
         for _ in range(self.n_init):
             theta0 = g.normal(0.0, 1.0 / np.sqrt(d), size=size)
             res = optimize.minimize(
@@ -218,6 +223,8 @@ class SigmoidClassifier(DecisionRule):
         self._require_fitted("weights_")
         assert self.weights_ is not None and self.mean_ is not None and self.scale_ is not None
         x = (_log_features(as_features(energies)) - self.mean_) / self.scale_
+        from scipy import special
+
         z, _ = self._forward(x, self.weights_)
         return np.asarray(special.expit(z), dtype=np.float64)
 

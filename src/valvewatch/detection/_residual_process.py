@@ -11,7 +11,6 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import optimize, stats
 
 from .._errors import ParameterError
 
@@ -68,6 +67,8 @@ class ResidualProcess:
         self.n = n
         self.n_eff = float(n / (1.0 + 2.0 * float(np.sum(acf[1:] ** 2))))
         self.confidence = float(confidence)
+        from scipy import stats
+
         self.variance_ucb = float(var * self.n_eff / stats.chi2.ppf(1.0 - confidence, self.n_eff))
 
 
@@ -109,6 +110,8 @@ def quadratic_form_quantile(
     >>> bool(np.isclose(q, 2.0 * stats.chi2.ppf(0.99, 160)))
     True
     """
+    from scipy import optimize, stats
+
     s = np.asarray(covariance, dtype=np.float64)
     n = s.shape[0]
     d = np.zeros((1, n)) if means is None else np.asarray(means, dtype=np.float64)

@@ -33,7 +33,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import special
 
 from .._errors import ModelFileError, ParameterError, check_param
 from ._base import DecisionRule, as_features, check_labels
@@ -77,6 +76,8 @@ class ConformalThreshold:
         self.n = int(n)
         self.false_alarm_rate = float(false_alarm_rate)
         self.confidence = confidence
+        from scipy import special
+
         a, b = n + 1 - k, k
         self.expected_far = a / (n + 1)
         self.far_interval = (
@@ -157,6 +158,8 @@ def conformal_threshold(
     if confidence is None:
         k = math.ceil((n + 1) * (1.0 - alpha))
     else:
+        from scipy import special
+
         ks = np.arange(1, n + 1)
         ok_k = special.betainc(n + 1 - ks, ks, alpha) >= confidence
         k = int(ks[np.argmax(ok_k)])

@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import special
 
 from .._errors import ParameterError
 
@@ -46,6 +45,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
         )
     if not 0 < confidence < 1:
         raise ParameterError(f"The 'confidence' parameter must be in (0, 1). Got {confidence!r}.")
+    from scipy import special
+
     z = float(special.ndtri(0.5 + confidence / 2))
     p = successes / n
     denom = 1 + z * z / n

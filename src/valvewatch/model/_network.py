@@ -1,4 +1,4 @@
-"""The synthesis network: regressor orders, scaling, and its recurrence compiled with numba.
+"""The synthesis network: regressor orders, scaling, and the recurrence it runs.
 
 The network maps the regressor vector ``x[k]`` (lagged inputs, lagged input
 increments and lagged outputs, see :class:`Orders`) to the next output::
@@ -26,6 +26,9 @@ The forward sensitivities ``S[k, p] = d yhat_k / d theta_p`` are propagated
 through the recurrence (real-time recurrent learning)::
 
     S[k] = df/dtheta + sum_i df/dy_{k-1-i} * S[k-1-i]   (zero where the clip is active)
+
+The recurrence is compiled with numba in ``_kernels`` (imported when a network first
+runs, as numba takes long to load); ``_free_run`` runs short records without it.
 """
 
 from __future__ import annotations
@@ -33,13 +36,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import check_param
 
-__all__ = ["Orders", "Scaling", "forward", "free_run_batch", "n_params", "output_slopes"]
+__all__ = ["Orders", "Scaling", "free_run_python", "n_params"]
 
 
 @dataclass(frozen=True)
@@ -116,164 +118,7 @@ def n_params(d: int, n_sigmoids: int) -> int:
     return 1 + d + n_sigmoids * (2 + d)
 
 
-@numba.njit(cache=True, inline="always")
-def _tanh(z: float) -> float:
-    """``tanh`` as ``1 - 2 / (exp(2 z) + 1)``: about three times faster than libm's
-    ``tanh`` here, exact to a few units in the last place, and +-1 (never NaN) when
-    ``exp`` overflows."""
-    return 1.0 - 2.0 / (math.exp(2.0 * z) + 1.0)
-
-
-@numba.njit(cache=True, inline="always")
-def _regressors(
-    u: NDArray[np.float64],
-    hist: NDArray[np.float64],
-    k: int,
-    na: int,
-    nb: int,
-    nk: int,
-    n_du: int,
-    x_off: NDArray[np.float64],
-    x_scale: NDArray[np.float64],
-    xs: NDArray[np.float64],
-) -> None:
-    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags."""
-    m = 0
-    for j in range(nb):
-        xs[m] = (u[k - nk - j] - x_off[m]) / x_scale[m]
-        m += 1
-    for j in range(n_du):
-        xs[m] = (u[k - nk - j] - u[k - nk - j - 1] - x_off[m]) / x_scale[m]
-        m += 1
-    for i in range(na):
-        xs[m] = (hist[k - 1 - i] - x_off[m]) / x_scale[m]
-        m += 1
-
-
-@numba.njit(cache=True, inline="always")
-def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int) -> float:
-    f = theta[0]
-    for m in range(d):
-        f += theta[1 + m] * xs[m]
-    p = 1 + d
-    for _j in range(n_sig):
-        z = theta[p + 1]
-        for m in range(d):
-            z += theta[p + 2 + m] * xs[m]
-        f += theta[p] * _tanh(z)
-        p += 2 + d
-    return f
-
-
-@numba.njit(cache=True, inline="always")
-def _max_lag(na: int, nb: int, nk: int, n_du: int) -> int:
-    """:attr:`Orders.max_lag` for the kernels."""
-    lag = max(na, nk + nb - 1)
-    if n_du > 0:
-        lag = max(lag, nk + n_du)
-    return max(lag, 1)
-
-
-@numba.njit(cache=True, inline="always")
-def _initial_state(
-    y: NDArray[np.float64],
-    yhat: NDArray[np.float64],
-    sens: NDArray[np.float64],
-    a: int,
-    b: int,
-    with_jac: bool,
-) -> None:
-    """Samples ``a:b`` start a segment: copies of ``y``, with zero sensitivities."""
-    for k in range(a, b):
-        yhat[k] = y[k]
-        if with_jac:
-            for p in range(sens.shape[1]):
-                sens[k, p] = 0.0
-
-
-@numba.njit(cache=True)
-def forward(
-    theta: NDArray[np.float64],
-    u: NDArray[np.float64],
-    y: NDArray[np.float64],
-    starts: NDArray[np.int64],
-    stops: NDArray[np.int64],
-    na: int,
-    nb: int,
-    nk: int,
-    n_du: int,
-    x_off: NDArray[np.float64],
-    x_scale: NDArray[np.float64],
-    y_low: float,
-    y_high: float,
-    n_sig: int,
-    free_run: bool,
-    with_jac: bool,
-    yhat: NDArray[np.float64],
-    sens: NDArray[np.float64],
-) -> None:
-    """Run the predictor over every segment; optionally the sensitivities ``sens``.
-
-    ``yhat`` (n,) and ``sens`` (n, n_params) are written in place. In free-run
-    mode the lagged outputs are the model's own predictions and the
-    sensitivities are propagated through the recurrence; in one-step mode the
-    lagged outputs are the measured ``y``.
-    """
-    d = nb + n_du + na
-    npar = theta.size
-    lag = _max_lag(na, nb, nk, n_du)
-    xs = np.empty(d)
-    dfdx = np.empty(d)
-    hist = yhat if free_run else y
-    for s in range(starts.size):
-        a0 = starts[s]
-        b0 = stops[s]
-        _initial_state(y, yhat, sens, a0, min(a0 + lag, b0), with_jac)
-        for k in range(a0 + lag, b0):
-            _regressors(u, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
-            if not with_jac:
-                f = _net(theta, xs, d, n_sig)
-                yhat[k] = min(max(f, y_low), y_high)
-                continue
-            # value, d f / d theta (into sens[k]) and d f / d xs
-            f = theta[0]
-            sens[k, 0] = 1.0
-            for m in range(d):
-                f += theta[1 + m] * xs[m]
-                sens[k, 1 + m] = xs[m]
-                dfdx[m] = theta[1 + m]
-            p = 1 + d
-            for _j in range(n_sig):
-                z = theta[p + 1]
-                for m in range(d):
-                    z += theta[p + 2 + m] * xs[m]
-                t = _tanh(z)
-                v = theta[p]
-                f += v * t
-                g = v * (1.0 - t * t)
-                sens[k, p] = t
-                sens[k, p + 1] = g
-                for m in range(d):
-                    sens[k, p + 2 + m] = g * xs[m]
-                    dfdx[m] += g * theta[p + 2 + m]
-                p += 2 + d
-            if f <= y_low or f >= y_high:
-                yhat[k] = y_low if f <= y_low else y_high
-                for q in range(npar):
-                    sens[k, q] = 0.0
-                continue
-            yhat[k] = f
-            if free_run:
-                base = nb + n_du
-                for i in range(na):
-                    c = dfdx[base + i] / x_scale[base + i]
-                    if c != 0.0:
-                        for q in range(npar):
-                            sens[k, q] += c * sens[k - 1 - i, q]
-
-
-@numba.njit(cache=True, parallel=True)
-def free_run_batch(
+def free_run_python(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
     y_init: NDArray[np.float64],
@@ -288,46 +133,54 @@ def free_run_batch(
     n_sig: int,
     out: NDArray[np.float64],
 ) -> None:
-    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag)."""
+    """The free run of ``_kernels.free_run_batch`` in plain Python, bit for bit.
+
+    The same arguments, the same operations in the same order (``tanh`` as
+    ``1 - 2 / (exp(2 z) + 1)``, +-1 when ``exp`` overflows), so the same numbers; about
+    0.15 us per sample and parameter, which beats loading numba's compiled kernel for
+    short records.
+    """
     nbatch, n = u.shape
     d = nb + n_du + na
     lag = y_init.shape[1]
-    for r in numba.prange(nbatch):
-        xs = np.empty(d)
-        ur = u[r]
-        hist = out[r]
+    th = [float(v) for v in theta]
+    off = [float(v) for v in x_off]
+    sc = [float(v) for v in x_scale]
+    bias, lin = th[0], th[1 : 1 + d]
+    units = [
+        (th[p], th[p + 1], th[p + 2 : p + 2 + d])
+        for p in range(1 + d, 1 + d + n_sig * (2 + d), 2 + d)
+    ]
+    exp = math.exp
+    lo, hi = float(y_low), float(y_high)
+    xs = [0.0] * d
+    for r in range(nbatch):
+        ur = [float(v) for v in u[r]]
+        hist = [0.0] * n
         for k in range(min(lag, n)):
-            hist[k] = y_init[r, k]
+            hist[k] = float(y_init[r, k])
         for k in range(lag, n):
-            _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
-            f = _net(theta, xs, d, n_sig)
-            hist[k] = min(max(f, y_low), y_high)
-
-
-@numba.njit(cache=True)
-def output_slopes(
-    theta: NDArray[np.float64],
-    xs_rows: NDArray[np.float64],
-    x_scale: NDArray[np.float64],
-    first_y: int,
-    na: int,
-    n_sig: int,
-    out: NDArray[np.float64],
-) -> None:
-    """``df/dy[k-1-i]`` (unstandardised) at each row of standardised regressors ``xs_rows``."""
-    n, d = xs_rows.shape
-    for r in range(n):
-        for i in range(na):
-            out[r, i] = theta[1 + first_y + i]
-        p = 1 + d
-        for _j in range(n_sig):
-            z = theta[p + 1]
-            for m in range(d):
-                z += theta[p + 2 + m] * xs_rows[r, m]
-            t = _tanh(z)
-            g = theta[p] * (1.0 - t * t)
+            m = 0
+            for j in range(nb):
+                xs[m] = (ur[k - nk - j] - off[m]) / sc[m]
+                m += 1
+            for j in range(n_du):
+                xs[m] = (ur[k - nk - j] - ur[k - nk - j - 1] - off[m]) / sc[m]
+                m += 1
             for i in range(na):
-                out[r, i] += g * theta[p + 2 + first_y + i]
-            p += 2 + d
-        for i in range(na):
-            out[r, i] /= x_scale[first_y + i]
+                xs[m] = (hist[k - 1 - i] - off[m]) / sc[m]
+                m += 1
+            f = bias
+            for w, x in zip(lin, xs, strict=True):
+                f += w * x
+            for v, c, a in units:
+                z = c
+                for w, x in zip(a, xs, strict=True):
+                    z += w * x
+                try:
+                    e = exp(2.0 * z)
+                except OverflowError:
+                    e = math.inf
+                f += v * (1.0 - 2.0 / (e + 1.0))
+            hist[k] = min(max(f, lo), hi)
+        out[r] = hist

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._network import Orders, Scaling, forward, n_params
+from ._network import Orders, Scaling, n_params
 from ._records import Records
 
 __all__ = ["OutputError"]
@@ -71,6 +71,8 @@ class OutputError:
 
     def predict(self, theta: NDArray[np.float64], with_jac: bool = False) -> NDArray[np.float64]:
         """Predictions over all samples (the initial states are copies of ``y``)."""
+        from ._kernels import forward
+
         o, s, rec = self.orders, self.scaling, self.records
         forward(
             theta,

@@ -2,17 +2,29 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ._network import Orders, Scaling, forward, free_run_batch
+from ._network import Orders, Scaling, free_run_python, n_params
 
 __all__ = ["Network", "as_batch", "initial_state"]
 
 Batch = NDArray[np.float64]
+
+#: Free runs of at most this many sample-parameters (samples x parameters x members) run
+#: in Python while numba's compiled kernel is not loaded yet: loading it costs 0.3 to
+#: 0.6 s in a fresh process, the Python run about 0.15 us per sample-parameter.
+PYTHON_RUN_LIMIT = 1_500_000
+
+
+def _kernel_loaded() -> bool:
+    """Whether this process has loaded the compiled free-run kernel already."""
+    kernels = sys.modules.get(f"{__package__}._kernels")
+    return kernels is not None and bool(kernels.free_run_batch.signatures)
 
 
 def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bool]:
@@ -90,6 +102,8 @@ class Network:
 
     def one_step(self, u2: Batch, y2: Batch) -> Batch:
         """Mean one-step-ahead prediction of the members (lagged outputs measured)."""
+        from ._kernels import forward
+
         o, s = self.orders, self.scaling
         nb_, n = u2.shape
         uf, yf = u2.ravel(), y2.ravel()
@@ -112,8 +126,13 @@ class Network:
         o, s = self.orders, self.scaling
         out2 = np.empty_like(u2)
         res = np.zeros_like(u2)
+        work = u2.size * len(self.members) * n_params(o.n_regressors, self.n_sigmoids)
+        if work <= PYTHON_RUN_LIMIT and not _kernel_loaded():
+            run = free_run_python
+        else:
+            from ._kernels import free_run_batch as run
         for th in self.members:
-            free_run_batch(
+            run(
                 th, u2, y0, o.na, o.nb, o.nk, o.n_du,
                 s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids, out2,
             )  # fmt: skip

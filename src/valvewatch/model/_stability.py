@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._network import Orders, Scaling, free_run_batch, output_slopes
+from ._network import Orders, Scaling
 from ._records import Records
 
 __all__ = ["max_output_slopes", "probe_stable"]
@@ -37,6 +37,8 @@ def probe_stable(
     at the clip there extrapolates, it does not run away, and a runaway
     shows at the inner levels too.
     """
+    from ._kernels import free_run_batch
+
     lo, hi = np.quantile(rec.u, [0.02, 0.98])
     levels = np.linspace(lo, hi, 8)
     seq = np.concatenate([levels, levels[::-1], levels[::2], levels[1::2][::-1]])
@@ -71,6 +73,8 @@ def max_output_slopes(
     n_sig: int,
 ) -> NDArray[np.float64]:
     """Slopes ``d f / d y[k-1-i]`` at each row of ``xs`` (of the member largest in magnitude)."""
+    from ._kernels import output_slopes
+
     best = np.zeros((xs.shape[0], orders.na))
     out = np.empty((xs.shape[0], orders.na))
     for th in members:

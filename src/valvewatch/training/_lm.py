@@ -6,7 +6,6 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,34 +16,6 @@ __all__ = ["LMResult", "levenberg_marquardt"]
 logger = logging.getLogger(__name__)
 
 ResidualFn = Callable[[NDArray[np.float64], bool], tuple[NDArray[np.float64], NDArray[np.float64]]]
-
-
-@numba.njit(cache=True, fastmath=True)
-def _normal_equations(
-    jac_t: NDArray[np.float64],
-    r: NDArray[np.float64],
-    h: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> None:
-    """``h = J'J`` and ``g = J'r`` from ``jac_t = J'`` (n, m), single-threaded.
-
-    Written as contiguous dot products so that they vectorise; single-threaded so
-    that BLAS threads do not fight over the cores of a busy machine.
-    """
-    n, m = jac_t.shape
-    for i in range(n):
-        a = jac_t[i]
-        s = 0.0
-        for k in range(m):
-            s += a[k] * r[k]
-        g[i] = s
-        for j in range(i, n):
-            b = jac_t[j]
-            s = 0.0
-            for k in range(m):
-                s += a[k] * b[k]
-            h[i, j] = s
-            h[j, i] = s
 
 
 _MESSAGES = {
@@ -61,9 +32,11 @@ def _normal_system(
     jac: NDArray[np.float64], r: NDArray[np.float64], n: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``J'J`` and ``J'r`` for ``n`` parameters."""
+    from ._kernels import normal_equations
+
     h = np.empty((n, n))
     g = np.empty(n)
-    _normal_equations(
+    normal_equations(
         np.ascontiguousarray(np.asarray(jac, dtype=np.float64).T),
         np.ascontiguousarray(r, dtype=np.float64),
         h,

@@ -1,0 +1,81 @@
+"""The plain-Python free run gives the compiled kernel's numbers bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from valvewatch.model import NarxPredictor, _prediction
+from valvewatch.model._kernels import free_run_batch
+from valvewatch.model._network import Orders, free_run_python, n_params
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    na=st.integers(1, 3),
+    nb=st.integers(1, 3),
+    nk=st.integers(0, 2),
+    n_du=st.integers(0, 2),
+    n_sig=st.integers(0, 8),
+    weight_scale=st.sampled_from([0.3, 1.0, 400.0]),  # 400: exp overflows, tanh is +-1
+    seed=st.integers(0, 2**31),
+)
+def test_python_free_run_equals_the_kernel(na, nb, nk, n_du, n_sig, weight_scale, seed):
+    rng = np.random.default_rng(seed)
+    o = Orders(na=na, nb=nb, nk=nk, n_du=n_du)
+    d = o.n_regressors
+    theta = rng.normal(0.0, weight_scale, n_params(d, n_sig))
+    u = rng.uniform(0.0, 1.0, (2, 300))
+    y0 = rng.uniform(0.0, 1.0, (2, o.max_lag))
+    off, scale = rng.normal(0.0, 0.1, d), rng.uniform(0.5, 2.0, d)
+    args = (o.na, o.nb, o.nk, o.n_du, off, scale, -0.1, 1.1, n_sig)
+    compiled, plain = np.empty_like(u), np.empty_like(u)
+    free_run_batch(theta, u, y0, *args, compiled)
+    free_run_python(theta, u, y0, *args, plain)
+    assert np.array_equal(compiled, plain)
+    assert np.all((plain[:, o.max_lag :] >= -0.1) & (plain[:, o.max_lag :] <= 1.1))
+
+
+def test_a_fitted_model_predicts_the_same_on_both_paths(monkeypatch):
+    rng = np.random.default_rng(3)
+    u = rng.uniform(0.0, 1.0, 1500)
+    y = np.empty_like(u)
+    y[0] = 0.5
+    for k in range(1, u.size):
+        y[k] = 0.8 * y[k - 1] + 0.2 * np.tanh(2.0 * u[k - 1])
+    model = NarxPredictor(na=1, nb=1, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
+    monkeypatch.setattr(_prediction, "_kernel_loaded", lambda: False)
+    monkeypatch.setattr(_prediction, "PYTHON_RUN_LIMIT", 10**12)
+    plain = model.predict(u, y)
+    monkeypatch.setattr(_prediction, "PYTHON_RUN_LIMIT", -1)
+    compiled = model.predict(u, y)
+    assert np.array_equal(plain, compiled)
+    assert model.score(u, y) > 90.0
+
+
+@pytest.mark.parametrize("loaded", [False, True])
+def test_the_python_path_is_taken_for_short_runs_only_before_the_kernel_is_loaded(
+    loaded, monkeypatch
+):
+    calls: list[str] = []
+    monkeypatch.setattr(_prediction, "_kernel_loaded", lambda: loaded)
+    real = _prediction.free_run_python
+
+    def spy(*args):
+        calls.append("python")
+        real(*args)
+
+    monkeypatch.setattr(_prediction, "free_run_python", spy)
+    o = Orders(na=1, nb=1, nk=1)
+    net = _prediction.Network(
+        o,
+        _prediction.Scaling(np.zeros(2), np.ones(2), -0.1, 1.1),
+        1,
+        np.array([[0.0, 0.5, 0.4, 0.1, 0.0, 1.0, 1.0]]),
+    )
+    u = np.full((1, 50), 0.5)
+    out = net.free_run(u, np.array([[0.2]]))
+    assert calls == ([] if loaded else ["python"])
+    assert out[0, 0] == 0.2 and np.isfinite(out).all()
