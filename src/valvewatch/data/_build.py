@@ -219,7 +219,7 @@ def _report(table: RawTable, grid: Grid, f: Found, opts: ReadOptions) -> ReadRep
         source=table.source,
         file_format=table.file_format,
         layout=f.layout,
-        rows=len(table.frame),
+        rows=table.n_rows,
         samples=int(grid.time.size),
         dt=f.dt,
         dt_source=f.dt_source,

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .._atomic import atomic_path
@@ -40,6 +39,9 @@ from ._parquet import read_parquet_table
 from ._table import RawTable
 from ._text import read_text_table
 from ._wide import read_wide
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "DEFAULT_INPUT",
@@ -188,7 +190,7 @@ def read_dataset(
         mat_var=opts.mat_var,
         mat_channels=opts.mat_channels,
     )
-    if len(table.frame) == 0:
+    if table.n_rows == 0:
         what = "a header but no data rows" if table.file_format != "mat" else "no samples"
         raise DataError(f"{table.source}: the file has {what}")
     in_pos = find_column(table, opts.input_col, "input_col")
@@ -236,6 +238,8 @@ def write_table(df: pd.DataFrame, path: str | os.PathLike[str], *, overwrite: bo
 
 def write_dataset(ds: Dataset, path: str | os.PathLike[str], *, overwrite: bool = True) -> None:
     """Write a record with its time, input and output in engineering units."""
+    import pandas as pd
+
     assert ds.time_s is not None
     cols: dict[str, NDArray[np.float64]] = {DEFAULT_TIME: ds.time_s, ds.input_name: ds.input_eng}
     if ds.y is not None:

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .._errors import DataError
@@ -14,6 +15,9 @@ from ._dataset import Dataset, Mapping
 from ._options import ReadOptions
 from ._table import RawTable
 from ._time import ParsedTime, dedupe, parse_time
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _TAG_NAMES = ("tag", "tagname", "tag_name", "name", "point", "pointname", "signal", "item")
 _VALUE_NAMES = ("value", "val", "v", "wert")
@@ -58,6 +62,8 @@ def long_columns(
 
 
 def _find_tag(tags: pd.Series, spec: str | int, option: str, table: RawTable, tag_col: int) -> str:
+    import pandas as pd
+
     unique = list(pd.unique(tags.dropna()))
     want = str(spec).strip()
     for rule in (

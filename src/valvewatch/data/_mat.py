@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from .._errors import DataError
 from ._matcheck import safe_numeric_variables
 from ._table import RawTable
+
+if TYPE_CHECKING:
+    pass
 
 __all__ = ["read_mat_table"]
 
@@ -90,6 +92,8 @@ def _load(
 
 def _choose(contents: dict[str, Any], name: str, variable: str | None, channels: str) -> RawTable:
     """The named variable's matrix, else the only matrix, else vectors of one length."""
+    import pandas as pd
+
     variables = {k: v for k, v in contents.items() if not k.startswith("__")}
     if not variables:
         raise DataError(f"{name}: the MATLAB file holds no variables")
@@ -131,6 +135,8 @@ def _choose(contents: dict[str, Any], name: str, variable: str | None, channels:
 
 
 def _matrix_table(v: np.ndarray, name: str, var: str, channels: str) -> RawTable:
+    import pandas as pd
+
     if v.ndim == 1:
         v = v.reshape(-1, 1)
     rows = channels == "rows" or (channels == "auto" and v.shape[0] < v.shape[1])

@@ -9,13 +9,16 @@ is an error that names the line and the column.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .._errors import DataError
 from ._table import RawTable
+
+if TYPE_CHECKING:
+    pass
 
 __all__ = ["MISSING_TOKENS", "STATUS_TEXTS", "is_missing_token", "numeric_column"]
 
@@ -119,6 +122,11 @@ def numeric_column(
         Text that is neither a number nor a missing or status text, or a value that
         is not finite; the message names the line and the column.
     """
+    numeric = table.numeric_columns()
+    if numeric is not None:  # plain numbers: finite, none missing
+        return (numeric[col] if rows is None else numeric[col][rows]).astype(np.float64)
+    import pandas as pd
+
     s = table.frame[col]
     if rows is not None:
         s = s[rows]

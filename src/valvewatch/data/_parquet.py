@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from .._errors import DataError
 from ._table import RawTable
+
+if TYPE_CHECKING:
+    pass
 
 __all__ = ["read_parquet_table"]
 
 
 def read_parquet_table(path: Path, name: str) -> RawTable:
     """Read a Parquet file into a :class:`RawTable`; any failure becomes a :class:`DataError`."""
+    import pandas as pd
+
     try:
         df = pd.read_parquet(path)
     except Exception as exc:

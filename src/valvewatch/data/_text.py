@@ -2,7 +2,8 @@
 
 The layout (encoding, delimiter, decimal mark, header line, unit rows under the
 header) is sniffed from the first 64 KiB; the whole file is then read by pandas'
-C parser in one pass, so a plain CSV stays fast.
+C parser in one pass, so a plain CSV stays fast. A small table of plain numbers is
+read without pandas (``_plain_text``), into the same columns.
 """
 
 from __future__ import annotations
@@ -13,13 +14,16 @@ import re
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from .. import _limits
 from .._errors import DataError
 from ._missing import is_missing_token
-from ._table import RawTable
+from ._plain_text import plain_columns
+from ._table import NumericTable, RawTable
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["TextLayout", "read_text_table", "sniff_text"]
 
@@ -274,6 +278,8 @@ def _check_width(lay: TextLayout, name: str) -> None:
 
 def _parse_frame(path: Path, name: str, lay: TextLayout) -> pd.DataFrame:
     """The file's data rows, parsed as ``lay`` says (no header; blank rows kept)."""
+    import pandas as pd
+
     try:
         frame = pd.read_csv(
             path,
@@ -321,6 +327,21 @@ def read_text_table(
     head, more = _read_head(path, name)
     lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
     _check_width(lay, name)
+    plain = None
+    if lay.file_format == "csv":
+        plain = plain_columns(
+            path,
+            delimiter=lay.delimiter,
+            decimal=lay.decimal,
+            data_line=lay.data_line,
+            n_fields=len(lay.names),
+            encoding=lay.encoding,
+        )
+    if plain is not None:
+        fields = _table_fields(lay, name, list(lay.names), 0)
+        return NumericTable(None, columns=plain, **fields)  # type: ignore[arg-type]
+    import pandas as pd
+
     frame = _parse_frame(path, name, lay)
     frame.columns = pd.RangeIndex(frame.shape[1])
     names = list(lay.names)
@@ -333,19 +354,24 @@ def read_text_table(
         blank = int(empty.sum())
         if blank:
             frame = frame.loc[~empty]
-    return RawTable(
-        frame=frame,
-        names=tuple(names[: frame.shape[1]]) if frame.shape[1] else tuple(names),
-        source=name,
-        file_format=lay.file_format,
-        first_line=lay.data_line + 1,
-        has_header=lay.header_line is not None,
-        delimiter=lay.delimiter,
-        decimal=lay.decimal,
-        header_line=None if lay.header_line is None else lay.header_line + 1,
-        skipped_lines=tuple(i + 1 for i in lay.skipped),
-        blank_rows=blank,
-    )
+    names = names[: frame.shape[1]] if frame.shape[1] else names
+    return RawTable(frame, **_table_fields(lay, name, names, blank))
+
+
+def _table_fields(lay: TextLayout, name: str, names: list[str], blank: int) -> dict[str, Any]:
+    """The :class:`RawTable` fields but the cells."""
+    return {
+        "names": tuple(n if n else str(i) for i, n in enumerate(names)),
+        "source": name,
+        "file_format": lay.file_format,
+        "first_line": lay.data_line + 1,
+        "has_header": lay.header_line is not None,
+        "delimiter": lay.delimiter,
+        "decimal": lay.decimal,
+        "header_line": None if lay.header_line is None else lay.header_line + 1,
+        "skipped_lines": tuple(i + 1 for i in lay.skipped),
+        "blank_rows": blank,
+    }
 
 
 def _parser_message(exc: Exception, lay: TextLayout) -> str:

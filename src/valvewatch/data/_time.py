@@ -25,14 +25,17 @@ import itertools
 import re
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .. import _limits
 from .._errors import DataError
 from ._table import RawTable
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Grid", "ParsedTime", "dedupe", "parse_time", "regularise", "runs"]
 
@@ -87,6 +90,12 @@ def parse_time(
         A cell that is neither a number nor a date-time, or a mix of stamps with and
         without a time zone; the message names the line.
     """
+    numeric = table.numeric_columns()
+    if numeric is not None:  # plain numbers (finite): seconds
+        v = numeric[col] if rows is None else numeric[col][rows]
+        return ParsedTime(v.astype(np.float64), "seconds", None)
+    import pandas as pd
+
     s = table.frame[col]
     if rows is not None:
         s = s[rows]

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .._errors import DataError
@@ -14,6 +15,9 @@ from ._dataset import Dataset
 from ._options import ReadOptions
 from ._table import RawTable
 from ._time import Grid, dedupe, parse_time, resample_one
+
+if TYPE_CHECKING:
+    pass
 
 
 def _columns(
@@ -62,7 +66,7 @@ def _time_axis(
                 params=("time_col", "dt"),
             )
         found.dt, found.dt_source = float(opts.dt), "given"
-        return np.arange(len(table.frame), dtype=np.float64) * found.dt, vals, row_ids
+        return np.arange(table.n_rows, dtype=np.float64) * found.dt, vals, row_ids
     pt = parse_time(table, time_pos, time_format=opts.time_format)
     found.time_kind, found.time_start = pt.kind, pt.start
     t = pt.seconds
@@ -94,7 +98,7 @@ def read_wide(
                   list(table.notes))  # fmt: skip
     cols = [in_pos] + ([out_pos] if out_pos is not None else [])
     vals = []
-    row_ids = table.frame.index.to_numpy(dtype=np.int64)
+    row_ids = table.row_ids()
     for role, c in zip(("input", "output"), cols, strict=False):
         v, n_miss = read_signal(table, c, None, opts.missing_values, found.status, role)
         found.missing[table.names[c]] = n_miss
@@ -135,6 +139,15 @@ def _extra(
     ``done`` holds the columns already on the grid (the signals, the time).
     """
     out: dict[str, NDArray[np.float64]] = {}
+    numeric = table.numeric_columns()
+    if numeric is not None and not grid.resampled:
+        same = row_ids.size == table.n_rows
+        for c, n in enumerate(table.names):
+            if n not in out:
+                out[n] = numeric[c] if same else numeric[c][row_ids]
+        return out
+    import pandas as pd
+
     frame = table.frame
     same_rows = row_ids.size == len(frame)
     for c, n in enumerate(table.names):

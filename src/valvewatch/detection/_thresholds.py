@@ -69,21 +69,41 @@ class ConformalThreshold:
     """
 
     def __init__(
-        self, threshold: float, k: int, n: int, false_alarm_rate: float, confidence: float | None
+        self,
+        threshold: float,
+        k: int,
+        n: int,
+        false_alarm_rate: float,
+        confidence: float | None,
+        far_interval: tuple[float, float] | None = None,
     ) -> None:
         self.threshold = float(threshold)
         self.k = int(k)
         self.n = int(n)
         self.false_alarm_rate = float(false_alarm_rate)
         self.confidence = confidence
-        from scipy import special
+        self.expected_far = (n + 1 - k) / (n + 1)
+        self._far_interval = far_interval
 
-        a, b = n + 1 - k, k
-        self.expected_far = a / (n + 1)
-        self.far_interval = (
-            float(special.betaincinv(a, b, 0.025)),
-            float(special.betaincinv(a, b, 0.975)),
-        )
+    @property
+    def far_interval(self) -> tuple[float, float]:
+        """Central 95 % interval of the false-alarm rate (as given, else computed when
+        first asked for: it needs scipy, which a detection run need not import)."""
+        if self._far_interval is None:
+            from scipy import special
+
+            a, b = self.n + 1 - self.k, self.k
+            lo, hi = special.betaincinv(a, b, [0.025, 0.975])
+            self._far_interval = (float(lo), float(hi))
+        return self._far_interval
+
+
+def _interval(v: Any) -> tuple[float, float] | None:
+    """A stored false-alarm rate interval (None if absent: it is then computed)."""
+    if v is None:
+        return None
+    lo, hi = (float(x) for x in v)
+    return (lo, hi)
 
 
 def _check_alpha(alpha: object, owner: str = "OneClassThreshold") -> float:
@@ -307,6 +327,7 @@ class OneClassThreshold(DecisionRule):
                 int(d["calibration_windows"]),
                 rule.false_alarm_rate,
                 rule.confidence,
+                _interval(d.get("false_alarm_rate_interval")),
             )
             a, b = d.get("scale", (1.0, 0.0))
             rule.scale_ = (float(a), float(b))
