@@ -105,10 +105,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "report",
         help="draw the plant heat map from fleet detect results",
         description="Valves x time heat map of score / threshold, valves sorted by how "
-        "early and how much they degrade, the worst named.",
+        "early and how much they degrade, the worst named. With --out FILE.html, one "
+        "self-contained HTML page: the heat map and a table of the valves (windows, "
+        "faulty %%, first faulty window, alarm, score trend, NE 107 status), sortable by "
+        "any column.",
     )
     r.add_argument("results", metavar="RESULTS", help="folder written by 'fleet detect'")
-    r.add_argument("--out", required=True, metavar="FILE.png", help="PNG to write")
+    r.add_argument(
+        "--out",
+        required=True,
+        metavar="FILE",
+        help="file to write: an HTML report if it ends in .html or .htm, else a PNG",
+    )
     r.set_defaults(func=run)
 
 
@@ -181,9 +189,10 @@ def run(args: argparse.Namespace) -> int:
         )
         return 0
     if cmd == "report":
-        from ..fleet import plot_plant
+        from ..fleet import plot_plant, write_plant_html
 
-        names = plot_plant(args.results, args.out)
+        html = args.out.lower().endswith((".html", ".htm"))
+        names = (write_plant_html if html else plot_plant)(args.results, args.out)
         print(f"wrote {args.out}: {len(names)} valves; worst first: {', '.join(names[:5])}")
         return 0
     from ..fleet import fleet_detect, fleet_train, resolve_scheduler, summary_frame

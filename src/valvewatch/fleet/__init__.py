@@ -7,7 +7,8 @@ A manifest (:func:`read_manifest`) names every valve's data files and options;
 valve's record, in local worker processes or on a Dask cluster
 (:func:`run_jobs`), resumably. :func:`train_valve` and :func:`detect_valve` are the
 work on one valve; :func:`simulate_fleet` makes a test plant with known faults;
-:func:`plot_plant` draws the plant's heat map from the results.
+:func:`plot_plant` draws the plant's heat map from the results, and
+:func:`write_plant_html` writes it with a table of the valves as one HTML file.
 """
 
 from ._executor import (
@@ -18,6 +19,7 @@ from ._executor import (
     resolve_scheduler,
     run_jobs,
 )
+from ._html import plant_html, write_plant_html
 from ._jobs import (
     SUMMARY_COLUMNS,
     FleetRun,
@@ -37,7 +39,7 @@ from ._manifest import (
     read_manifest,
 )
 from ._record import ValveRecord, read_valve_record
-from ._report import plant_order, plot_plant
+from ._report import plant_order, plant_png, plot_plant, read_plant
 from ._simulate import FAULT_RANGES, PARAMETER_RANGES, PlantValve, simulate_fleet
 from ._status import NE107, alarm_count, valve_summary
 from ._work import WINDOW_COLUMNS, ValveDetection, ValveTraining, detect_valve, train_valve
@@ -68,9 +70,12 @@ __all__ = [
     "fleet_detect",
     "fleet_train",
     "model_path",
+    "plant_html",
     "plant_order",
+    "plant_png",
     "plot_plant",
     "read_manifest",
+    "read_plant",
     "read_valve_record",
     "resolve_scheduler",
     "run_jobs",
@@ -79,4 +84,5 @@ __all__ = [
     "train_valve",
     "valve_summary",
     "windows_path",
+    "write_plant_html",
 ]

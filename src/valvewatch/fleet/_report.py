@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import pandas as pd
 from .._atomic import atomic_path
 from .._errors import DataError
 
-__all__ = ["plant_order", "plot_plant"]
+__all__ = ["plant_order", "plant_png", "plot_plant", "read_plant"]
 
 
 def plant_order(summary: pd.DataFrame) -> pd.DataFrame:
@@ -22,31 +23,31 @@ def plant_order(summary: pd.DataFrame) -> pd.DataFrame:
     return s.sort_values(["_alarm", "_max", "valve"]).drop(columns=["_alarm", "_max"])
 
 
-def plot_plant(
-    results: str | os.PathLike[str], out: str | os.PathLike[str], *, bins: int = 200
-) -> list[str]:
-    """Draw the heat map of ``fleet detect`` results into a PNG; return the valves in order.
-
-    Each row is a valve, each column a time bin (``bins`` over the plant's span, at
-    most as many as the longest valve has windows); the colour is the largest score /
-    threshold of the valve's windows in the bin (log scale, 1 = the threshold); a
-    black tick marks each valve's alarm. Valves are in :func:`plant_order`; the title
-    names the worst (earliest alarm, then largest excess).
-    """
+def read_plant(
+    results: str | os.PathLike[str],
+) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, pd.DataFrame]]:
+    """The summary of ``fleet detect`` results, its scored valves in :func:`plant_order`,
+    and each scored valve's window start times and score / threshold ratios."""
     root = Path(results)
     sp = root / "summary.parquet"
     if not sp.is_file():
         raise DataError(f"{results}: no summary.parquet; run 'valvewatch fleet detect' first")
-    order = plant_order(pd.read_parquet(sp))
+    summary = pd.read_parquet(sp)
+    order = plant_order(summary)
     if order.empty:
         raise DataError(f"{results}: no valve was scored")
-    names = order["valve"].tolist()
     frames = {
         v: pd.read_parquet(
             root / "windows" / f"valve={v}" / "part-0.parquet", columns=["start_time_s", "ratio"]
         )
-        for v in names
+        for v in order["valve"]
     }
+    return summary, order, frames
+
+
+def plant_png(order: pd.DataFrame, frames: dict[str, pd.DataFrame], *, bins: int = 200) -> bytes:
+    """The heat map of the valves of ``order`` (see :func:`plot_plant`), as PNG bytes."""
+    names = order["valve"].tolist()
     t_lo = min(f["start_time_s"].min() for f in frames.values() if len(f))
     t_hi = max(f["start_time_s"].max() for f in frames.values() if len(f))
     # no more bins than the longest valve has windows: no empty stripes between them
@@ -100,7 +101,25 @@ def plot_plant(
     )
     fig.colorbar(mesh, ax=ax, label="score / threshold (1 = threshold)")
     fig.tight_layout()
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, format="png", dpi=110)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
-    return names
+    return buf.getvalue()
+
+
+def plot_plant(
+    results: str | os.PathLike[str], out: str | os.PathLike[str], *, bins: int = 200
+) -> list[str]:
+    """Draw the heat map of ``fleet detect`` results into a PNG; return the valves in order.
+
+    Each row is a valve, each column a time bin (``bins`` over the plant's span, at
+    most as many as the longest valve has windows); the colour is the largest score /
+    threshold of the valve's windows in the bin (log scale, 1 = the threshold); a
+    black tick marks each valve's alarm. Valves are in :func:`plant_order`; the title
+    names the worst (earliest alarm, then largest excess).
+    """
+    _, order, frames = read_plant(results)
+    png = plant_png(order, frames, bins=bins)
+    with atomic_path(out) as tmp:
+        Path(tmp).write_bytes(png)
+    return order["valve"].tolist()
