@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from .._errors import DataError
 from ._matcheck import safe_numeric_variables
 from ._table import RawTable
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["read_mat_table"]
 

@@ -9,16 +9,12 @@ is an error that names the line and the column.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import DataError
 from ._table import RawTable
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["MISSING_TOKENS", "STATUS_TEXTS", "is_missing_token", "numeric_column"]
 

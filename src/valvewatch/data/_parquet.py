@@ -3,13 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from .._errors import DataError
 from ._table import RawTable
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["read_parquet_table"]
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -15,9 +13,6 @@ from ._dataset import Dataset
 from ._options import ReadOptions
 from ._table import RawTable
 from ._time import Grid, dedupe, parse_time, resample_one
-
-if TYPE_CHECKING:
-    pass
 
 
 def _columns(
