@@ -47,6 +47,7 @@ def test_a_fitted_model_predicts_the_same_on_both_paths(monkeypatch):
         y[k] = 0.8 * y[k - 1] + 0.2 * np.tanh(2.0 * u[k - 1])
     model = NarxPredictor(na=1, nb=1, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
     monkeypatch.setattr(_prediction, "_kernel_loaded", lambda: False)
+    monkeypatch.setattr(_prediction, "_python_work", 0)
     monkeypatch.setattr(_prediction, "PYTHON_RUN_LIMIT", 10**12)
     plain = model.predict(u, y)
     monkeypatch.setattr(_prediction, "PYTHON_RUN_LIMIT", -1)
@@ -56,11 +57,12 @@ def test_a_fitted_model_predicts_the_same_on_both_paths(monkeypatch):
 
 
 @pytest.mark.parametrize("loaded", [False, True])
-def test_the_python_path_is_taken_for_short_runs_only_before_the_kernel_is_loaded(
+def test_python_runs_short_records_until_its_budget_is_spent_or_the_kernel_is_loaded(
     loaded, monkeypatch
 ):
     calls: list[str] = []
     monkeypatch.setattr(_prediction, "_kernel_loaded", lambda: loaded)
+    monkeypatch.setattr(_prediction, "_python_work", 0)
     real = _prediction.free_run_python
 
     def spy(*args):
@@ -75,7 +77,9 @@ def test_the_python_path_is_taken_for_short_runs_only_before_the_kernel_is_loade
         1,
         np.array([[0.0, 0.5, 0.4, 0.1, 0.0, 1.0, 1.0]]),
     )
-    u = np.full((1, 50), 0.5)
-    out = net.free_run(u, np.array([[0.2]]))
-    assert calls == ([] if loaded else ["python"])
-    assert out[0, 0] == 0.2 and np.isfinite(out).all()
+    u = np.full((1, 50), 0.5)  # 50 samples x 7 parameters = 350 sample-parameters a run
+    monkeypatch.setattr(_prediction, "PYTHON_RUN_LIMIT", 700)
+    outs = [net.free_run(u, np.array([[0.2]])) for _ in range(3)]
+    assert calls == ([] if loaded else ["python", "python"])  # the third run: the kernel
+    assert all(np.array_equal(outs[0], x) for x in outs)
+    assert outs[0][0, 0] == 0.2 and np.isfinite(outs[0]).all()

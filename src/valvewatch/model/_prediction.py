@@ -15,16 +15,27 @@ __all__ = ["Network", "as_batch", "initial_state"]
 
 Batch = NDArray[np.float64]
 
-#: Free runs of at most this many sample-parameters (samples x parameters x members) run
-#: in Python while numba's compiled kernel is not loaded yet: loading it costs 0.3 to
-#: 0.6 s in a fresh process, the Python run about 0.15 us per sample-parameter.
+#: Free runs of at most this many sample-parameters (samples x parameters x members), in
+#: all, run in Python while numba's compiled kernel is not loaded yet: loading it costs
+#: 0.3 to 0.6 s in a fresh process, the Python run about 0.15 us per sample-parameter.
+#: A process that runs more (many records, or long ones) loads the kernel, once.
 PYTHON_RUN_LIMIT = 1_500_000
+_python_work = 0  # sample-parameters run in Python so far in this process
 
 
 def _kernel_loaded() -> bool:
     """Whether this process has loaded the compiled free-run kernel already."""
     kernels = sys.modules.get(f"{__package__}._kernels")
     return kernels is not None and bool(kernels.free_run_batch.signatures)
+
+
+def _in_python(work: int) -> bool:
+    """Whether a free run of ``work`` sample-parameters is to run in Python (and count it)."""
+    global _python_work
+    if _python_work + work > PYTHON_RUN_LIMIT or _kernel_loaded():
+        return False
+    _python_work += work
+    return True
 
 
 def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bool]:
@@ -127,7 +138,7 @@ class Network:
         out2 = np.empty_like(u2)
         res = np.zeros_like(u2)
         work = u2.size * len(self.members) * n_params(o.n_regressors, self.n_sigmoids)
-        if work <= PYTHON_RUN_LIMIT and not _kernel_loaded():
+        if _in_python(work):
             run = free_run_python
         else:
             from ._kernels import free_run_batch as run
