@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from .._errors import DataError
 from ._matcheck import safe_numeric_variables
@@ -90,6 +89,8 @@ def _load(
 
 def _choose(contents: dict[str, Any], name: str, variable: str | None, channels: str) -> RawTable:
     """The named variable's matrix, else the only matrix, else vectors of one length."""
+    import pandas as pd
+
     variables = {k: v for k, v in contents.items() if not k.startswith("__")}
     if not variables:
         raise DataError(f"{name}: the MATLAB file holds no variables")
@@ -131,6 +132,8 @@ def _choose(contents: dict[str, Any], name: str, variable: str | None, channels:
 
 
 def _matrix_table(v: np.ndarray, name: str, var: str, channels: str) -> RawTable:
+    import pandas as pd
+
     if v.ndim == 1:
         v = v.reshape(-1, 1)
     rows = channels == "rows" or (channels == "auto" and v.shape[0] < v.shape[1])

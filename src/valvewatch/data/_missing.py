@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from .._errors import DataError
@@ -119,6 +118,11 @@ def numeric_column(
         Text that is neither a number nor a missing or status text, or a value that
         is not finite; the message names the line and the column.
     """
+    numeric = table.numeric_columns()
+    if numeric is not None:  # plain numbers: finite, none missing
+        return (numeric[col] if rows is None else numeric[col][rows]).astype(np.float64)
+    import pandas as pd
+
     s = table.frame[col]
     if rows is not None:
         s = s[rows]

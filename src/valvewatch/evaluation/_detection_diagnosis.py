@@ -19,14 +19,16 @@ with, the result has no diagnosis and says why in one line.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .._errors import ModelFileError, ParameterError
 from ..data import Dataset
 from ..detection import DetectionResult
-from ..diagnosis import Diagnosis, PhysicalFit, diagnose_record
+
+if TYPE_CHECKING:
+    from ..diagnosis import Diagnosis, PhysicalFit
 
 __all__ = ["MAX_WINDOWS", "DetectionDiagnosis", "diagnose_detected"]
 
@@ -93,6 +95,8 @@ def _healthy(model: Any) -> tuple[PhysicalFit | None, str]:
             + ")"
         )
     try:
+        from ..diagnosis import PhysicalFit
+
         return PhysicalFit.from_dict(stored), ""
     except ModelFileError as exc:
         return None, f"diagnosis unavailable: {exc}"
@@ -137,6 +141,8 @@ def diagnose_detected(model: Any, rec: Dataset, result: DetectionResult) -> Dete
     other = _same_input(fit, rec)
     if other is not None:
         return DetectionDiagnosis(None, other)
+    from ..diagnosis import diagnose_record  # scipy and numba: only for a faulty record
+
     idx = np.flatnonzero(faulty)[:MAX_WINDOWS]
     e = result.energies
     windows = [(int(e.start[i]), int(e.end[i])) for i in idx]
