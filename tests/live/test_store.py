@@ -249,6 +249,7 @@ def writer(tmp_path):
             env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{tmp_path}"},
         )
         acked = [int(line.split()[1]) for line in p.stdout.splitlines() if line.startswith("ack")]
+        sys.stderr.write(p.stderr)  # shown by pytest when the test fails
         return p.returncode, acked
 
     return run
