@@ -60,7 +60,14 @@ def _common(p: argparse.ArgumentParser, *, out_help: str) -> None:
         "simulated healthy data",
     )
     p.add_argument("--out", default=None, metavar="FILE", help=out_help)
-    p.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    p.add_argument(
+        "--save-model",
+        default=None,
+        metavar="MODEL",
+        help="also write the predictor trained for --seed to MODEL (the network that "
+        "'valvewatch demo --seed' trains; reuse it with --model)",
+    )
+    p.add_argument("--force", action="store_true", help="replace FILE (and MODEL) if it exists")
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -239,6 +246,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
     """The model of ``--model``, or the paper's predictor trained with ``--seed``."""
     if args.model:
+        if args.save_model:
+            raise ParameterError(
+                "--save-model: only a predictor trained here can be saved; with --model "
+                f"{args.model} it is already in a file"
+            )
         m = load_model(args.model)
         fr = m.fit_result_
         return m, {
@@ -246,7 +258,18 @@ def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
             "n_sigmoids": getattr(m, "n_sigmoids_", None),
             "validation_nrmse": None if fr is None else fr.validation_nrmse,
         }
-    return train_paper_predictor(PaperSetup(), seed=args.seed, progress=lambda t: info(args, t))
+    target = None
+    if args.save_model:
+        if args.out and Path(args.out).resolve() == Path(args.save_model).resolve():
+            raise ParameterError(f"--save-model {args.save_model}: is also --out; give two names")
+        target = check_output_path(args.save_model, force=args.force, inputs=(args.out or "",))
+    model, pinfo = train_paper_predictor(
+        PaperSetup(), seed=args.seed, progress=lambda t: info(args, t)
+    )
+    if target is not None:
+        model.save(target)  # type: ignore[attr-defined]
+        info(args, f"wrote {target}")
+    return model, pinfo
 
 
 def _json_out(args: argparse.Namespace) -> Path | None:

@@ -36,6 +36,7 @@ from ._experiments import (
     fault_label,
     fig3_data,
     fig5_data,
+    paper_training_records,
     streams,
     train_paper_predictor,
 )
@@ -108,6 +109,7 @@ __all__ = [
     "fit_percent",
     "isolation_indices",
     "nrmse",
+    "paper_training_records",
     "predicted",
     "random_inputs",
     "rate",

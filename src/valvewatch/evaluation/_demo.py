@@ -29,7 +29,17 @@ from ..detection import (
 )
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, simulate
-from ._experiments import TAG_DEMO, Fig3Data, Fig5Data, PaperSetup, fig3_data, fig5_data, streams
+from ._experiments import (
+    TAG_DEMO,
+    Fig3Data,
+    Fig5Data,
+    PaperSetup,
+    fig3_data,
+    fig5_data,
+    paper_training_records,
+    streams,
+    train_paper_predictor,
+)
 from ._small_faults import SmallFaultsResult, small_faults
 from ._table1 import Table1Result, table1
 from ._trials import DEFAULT_NOISE_STD
@@ -198,20 +208,13 @@ def _predictor_info(model: Any, train_s: float, seed: int) -> dict[str, Any]:
 
 
 def _healthy_records(
-    setup: PaperSetup, g: list[np.random.Generator]
+    setup: PaperSetup, seed: int, g: np.random.Generator
 ) -> dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]:
-    recs = {}
-    for name, n, gi in (
-        ("train", 3000, g[0]),
-        ("validation", 3000, g[1]),
-        ("calibration", 6000, g[2]),
-    ):
-        u = band_limited_uniform(n, rng=gi)
-        recs[name] = (
-            u,
-            simulate(u, setup.params, dt=setup.dt, noise_std=DEFAULT_NOISE_STD, rng=gi),
-        )
-    return recs
+    """The training and validation records of ``reproduce --seed``; calibration from ``g``."""
+    train, validation = paper_training_records(setup, seed)
+    u = band_limited_uniform(6000, rng=g)
+    cal = (u, simulate(u, setup.params, dt=setup.dt, noise_std=setup.noise_std, rng=g))
+    return {"train": train, "validation": validation, "calibration": cal}
 
 
 def _train_and_calibrate(
@@ -220,20 +223,10 @@ def _train_and_calibrate(
     seed: int,
     say: Callable[[str], None],
 ) -> tuple[Any, OneClassThreshold, float]:
-    from ..model import NarxPredictor  # the model layer is optional for the rest
-
-    t0 = time.perf_counter()
-    (u, y), (uv, yv) = recs["train"], recs["validation"]
-    model = NarxPredictor(na=1, nb=1, n_sigmoids="auto", rng=seed, progress=say).fit(
-        u, y, u_val=uv, y_val=yv
-    )
-    train_s = time.perf_counter() - t0
+    # the network of ``reproduce --seed``: one seed, one network
+    model, info = train_paper_predictor(setup, seed=seed, progress=say)
+    train_s = float(info["train_time_s"])
     assert model.fit_result_ is not None  # set by fit
-    nrmse = float(model.fit_result_.validation_nrmse)  # over the predicted validation samples
-    say(
-        f"      {model.n_sigmoids_} sigmoid units, validation free-run NRMSE {nrmse:.4f}, "
-        f"{train_s:.1f} s"
-    )
     uc, yc = recs["calibration"]
     rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01)
     model.detector_ = detector_config(
@@ -296,7 +289,7 @@ def run_demo(
     setup = PaperSetup()
     g = streams(seed, 6, TAG_DEMO)
     step(1, "simulating healthy training, validation and calibration records")
-    recs = _healthy_records(setup, g)
+    recs = _healthy_records(setup, seed, g[2])
     step(2, "training the neural predictor (analysis, cross-validated synthesis, LM)")
     model, rule, train_s = _train_and_calibrate(recs, setup, seed, say)
     step(3, "detecting on a healthy record and two records that develop a fault at 160 s")

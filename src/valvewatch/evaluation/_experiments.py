@@ -43,6 +43,7 @@ __all__ = [
     "fault_label",
     "fig3_data",
     "fig5_data",
+    "paper_training_records",
     "streams",
     "train_paper_predictor",
 ]
@@ -139,10 +140,38 @@ def _check_seed(seed: object) -> int:
     return int(seed)
 
 
+def paper_training_records(
+    setup: PaperSetup = PaperSetup(), seed: int = 0
+) -> tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...]:
+    """The healthy training and validation records :func:`train_paper_predictor` fits on.
+
+    Returns
+    -------
+    ((u, y), (u_val, y_val)) : tuple of two (ndarray, ndarray)
+        Normalised input and measured position (fraction of stroke) of the training
+        (``setup.train_samples``) and validation (``setup.validation_samples``) records,
+        drawn from the first two streams of ``seed``'s training family; the third stream
+        seeds the fit.
+    """
+    seed = _check_seed(seed)
+    out = []
+    for n, g in zip(
+        (setup.train_samples, setup.validation_samples),
+        streams(seed, 3, TAG_TRAINING)[:2],
+        strict=True,
+    ):
+        u = band_limited_uniform(n, rng=g)
+        out.append((u, simulate(u, setup.params, dt=setup.dt, noise_std=setup.noise_std, rng=g)))
+    return tuple(out)
+
+
 def train_paper_predictor(
     setup: PaperSetup = PaperSetup(), seed: int = 0, progress: Progress = _quiet
 ) -> tuple[Predictor, dict[str, Any]]:
     """Train the paper's predictor on healthy band-limited data of the paper's valve.
+
+    The one network of ``seed``: ``valvewatch reproduce`` and ``valvewatch demo`` both
+    train it with this function, on :func:`paper_training_records`.
 
     Returns
     -------
@@ -155,12 +184,8 @@ def train_paper_predictor(
     from ..model import NarxPredictor  # the model layer is optional for the rest
 
     seed = _check_seed(seed)
-    g_train, g_val, g_fit = streams(seed, 3, TAG_TRAINING)
-    p = setup.params
-    u = band_limited_uniform(setup.train_samples, rng=g_train)
-    y = simulate(u, p, dt=setup.dt, noise_std=setup.noise_std, rng=g_train)
-    uv = band_limited_uniform(setup.validation_samples, rng=g_val)
-    yv = simulate(uv, p, dt=setup.dt, noise_std=setup.noise_std, rng=g_val)
+    (u, y), (uv, yv) = paper_training_records(setup, seed)
+    g_fit = streams(seed, 3, TAG_TRAINING)[2]
     progress(
         f"training the predictor on {setup.train_samples} healthy samples "
         f"(validation {setup.validation_samples}, seed {seed})"
