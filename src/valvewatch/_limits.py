@@ -7,15 +7,20 @@ limits before it allocates anything, and says which option asked for too much.
 
 MAX_SAMPLES
     Samples of one record, read, resampled or simulated: 20 million (23 days at 0.1 s,
-    231 days at 1 s; about 160 MB per signal array). A longer file is read in parts with
-    ``--start``/``--end``.
+    231 days at 1 s; about 160 MB per signal array). A text table is parsed whole, so
+    before parsing its rows are estimated from its size and the line breaks of three
+    sampled blocks (head, middle, end; ``valvewatch.data._size``): a file of more than 1.1
+    times this many rows is refused up front (nearer the limit the exact count decides), and
+    a Parquet file's row count is read from its footer. Split a longer file.
 An experiment of ``n`` trials of ``m`` samples each holds ``n * m`` samples: the same
 limit applies to that product (with 160-sample trials after 50 warm-up samples, up to
 95 238 trials per option).
 MAX_LINE_BYTES, MAX_FIELDS
     A text file's first line may not be longer than 1 MiB nor hold more than 10 000
     fields: a data file with more is not a record (a 100 MB file on one line, a
-    delimiter that is not one).
+    delimiter that is not one). The same bound holds for any stretch without a line break
+    in the sampled blocks: a sparse or preallocated file whose tail is zero bytes is refused
+    before it is read.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from .._errors import DataError
+from ._size import check_parquet_size
 from ._table import RawTable
 
 __all__ = ["read_parquet_table"]
@@ -14,6 +15,7 @@ __all__ = ["read_parquet_table"]
 
 def read_parquet_table(path: Path, name: str) -> RawTable:
     """Read a Parquet file into a :class:`RawTable`; any failure becomes a :class:`DataError`."""
+    check_parquet_size(path, name)  # from the footer, before any column is read
     try:
         df = pd.read_parquet(path)
     except Exception as exc:

@@ -19,6 +19,7 @@ import pandas as pd
 from .. import _limits
 from .._errors import DataError
 from ._missing import is_missing_token
+from ._size import check_text_size
 from ._table import RawTable
 
 __all__ = ["TextLayout", "read_text_table", "sniff_text"]
@@ -321,6 +322,7 @@ def read_text_table(
     head, more = _read_head(path, name)
     lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
     _check_width(lay, name)
+    check_text_size(path, name, head, lay.data_line)  # before parsing: rows, padded tails
     frame = _parse_frame(path, name, lay)
     frame.columns = pd.RangeIndex(frame.shape[1])
     names = list(lay.names)
