@@ -9,7 +9,8 @@ Prints one JSON object.
   --samples 3000 --noise-std 0.002 --seed S``, ``train healthy.csv --out valve.json``
   (default flags), then ``detect valve.json fresh.csv --json`` on one fresh healthy record
   (``simulate --samples 32000 --noise-std 0.002 --seed FRESH``: 200 windows of 160 samples).
-  Each row: the threshold and how it was calibrated, the faulty windows and their fraction.
+  Each row: the threshold and how it was calibrated, the faulty windows and their fraction,
+  and the wall-clock and CPU time of the ``train`` command (``train_s``, ``train_cpu_s``).
   With ``--faults`` each row also has the fraction of windows flagged on the same fresh
   input with a fault present from the start (friction 5 -> 5.5 %, 6 % and 10 %, input
   offsets -0.5, -1, -2, -5 and -8 kPa): the detection power the threshold leaves. The
@@ -32,6 +33,7 @@ import argparse
 import contextlib
 import io
 import json
+import resource
 import statistics
 import sys
 import tempfile
@@ -72,6 +74,12 @@ def seeds_arg(text: str) -> list[int]:
         else:
             out.append(int(part))
     return out
+
+
+def cpu_s() -> float:
+    """User + system time of this process (all threads), s."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def run(*argv: str) -> str:
@@ -124,9 +132,9 @@ def readme_flow(
             healthy, model = d / f"healthy{s}.csv", d / f"valve{s}.json"
             run("simulate", "--out", str(healthy), "--samples", "3000", "--noise-std", "0.002",
                 "--seed", str(s))  # fmt: skip
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), cpu_s()
             run("train", str(healthy), "--out", str(model), *train_opts)
-            train_s = time.perf_counter() - t0
+            train_s, train_cpu_s = time.perf_counter() - t0, cpu_s() - c0
             res = detect_summary(model, fresh)
             row: dict[str, Any] = {
                 "seed": s,
@@ -135,6 +143,7 @@ def readme_flow(
                 "false_alarms": res["faulty"],
                 "false_alarm_pct": round(100 * res["faulty"] / res["windows"], 2),
                 "train_s": round(train_s, 2),
+                "train_cpu_s": round(train_cpu_s, 2),
             }
             if faults:
                 # the oracle: the threshold that flags exactly 1 % of this fresh healthy

@@ -266,3 +266,20 @@ def test_a_smaller_false_alarm_rate_gives_a_higher_threshold():
     r = ar1(1500, 0.4, np.random.default_rng(11), sigma=0.003)
     t = [ToleranceThreshold(a).fit_residuals([r]).threshold_ for a in (0.1, 0.05, 0.01, 0.001)]
     assert t == sorted(t) and len(set(t)) == 4
+
+
+def test_reference_fits_keep_the_chosen_orders_and_do_not_search_them_again():
+    g = np.random.default_rng(3)
+    u = band_limited_uniform(2400, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    kw = {"n_sigmoids": 2, "n_starts": 1, "analysis": False, "selection": "nrmse", "rng": 0}
+    model = NarxPredictor(na="auto", nb="auto", nk="auto", n_du=0, **kw)
+    model.fit(u[:1800], y[:1800], u[1800:], y[1800:])
+    assert model.fit_result_.order_search  # the model searched its orders
+    refs = fit_references(
+        model, [u[:1800]], [y[:1800]], [u[1800:]], [y[1800:]], n_references=1, n_folds=2
+    )
+    assert len(refs) == 3
+    for r in refs:
+        assert r.orders_ == model.orders_
+        assert not r.fit_result_.order_search  # fitted at the model's orders

@@ -110,8 +110,10 @@ def fit_references(
     """Refit ``model``'s structure from other random starts and on parts of its data.
 
     The reference fits are built like ``model`` (every constructor parameter copied),
-    with its chosen number of sigmoid units, no analysis step and seeds
-    ``rng + 1000 + j``, and validated on the same validation segments:
+    with its chosen orders and number of sigmoid units (a model fitted with ``"auto"``
+    orders or size is refitted at what it chose, never searched again: the references
+    are the same structure), no analysis step and seeds ``rng + 1000 + j``, and
+    validated on the same validation segments:
 
     * ``n_references`` on the same training segments (they differ from the model where
       the data leave the network free);
@@ -127,6 +129,10 @@ def fit_references(
     params = dict(model.get_params())
     if "n_sigmoids" in params and hasattr(model, "n_sigmoids_"):
         params["n_sigmoids"] = int(model.n_sigmoids_)
+    orders = getattr(model, "orders_", None)
+    for name in ("na", "nb", "nk", "n_du"):
+        if name in params and orders is not None and hasattr(orders, name):
+            params[name] = int(getattr(orders, name))
     if "analysis" in params:
         params["analysis"] = False
     ut = [np.asarray(x, dtype=np.float64).ravel() for x in u_train]
