@@ -110,7 +110,15 @@ def detect_summary(model: Path, data: Path, *opts: str) -> dict[str, Any]:
 def detector_of(model: Path) -> dict[str, Any]:
     d = json.loads(model.read_text()).get("detector") or {}
     keep = ("rule", "statistic", "method", "threshold", "false_alarm_rate", "confidence")
-    return {k: d.get(k) for k in keep if k in d}
+    out = {k: d.get(k) for k in keep if k in d}
+    # how the tolerance threshold was made: the held-out residual's variance and its bound,
+    # the effective samples, the threshold of each reference fit alone
+    parts = ("residual_variance", "residual_variance_ucb", "effective_samples",
+             "held_out_samples", "reference_thresholds")  # fmt: skip
+    details = {k: d[k] for k in parts if k in d}
+    if details:
+        out["details"] = details
+    return out
 
 
 def readme_flow(
