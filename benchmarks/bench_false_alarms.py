@@ -121,6 +121,35 @@ def detector_of(model: Path) -> dict[str, Any]:
     return out
 
 
+def alternatives(
+    row: dict[str, Any], healthy: np.ndarray, faulty: dict[str, np.ndarray]
+) -> dict[str, Any]:
+    """Other thresholds from the same reference fits, scored on the same fresh windows.
+
+    ``median_reference`` / ``second_reference`` / ``largest_reference``: the median, the
+    second largest and the largest of the thresholds of each reference fit alone (the
+    rule's threshold is the quantile of their mixture). Each with the false alarms on the
+    fresh healthy record and the detection of each fault: could a threshold made from
+    the same training data be lower and still hold the rate?
+    """
+    refs = sorted((row.get("details") or {}).get("reference_thresholds") or [])
+    if not refs:
+        return {}
+    cands = {
+        "median_reference": float(np.median(refs)),
+        "second_reference": refs[-2] if len(refs) > 1 else refs[-1],
+        "largest_reference": refs[-1],
+    }
+    return {
+        k: {
+            "threshold": t,
+            "false_alarm_pct": round(100 * float(np.mean(healthy > t)), 2),
+            "detection_pct": {n: round(100 * float(np.mean(e > t)), 2) for n, e in faulty.items()},
+        }
+        for k, t in cands.items()
+    }
+
+
 def readme_flow(
     seeds: list[int], fresh_seed: int, fresh_samples: int, faults: bool, train_opts: list[str]
 ) -> dict[str, Any]:
@@ -160,11 +189,13 @@ def readme_flow(
                 oracle = float(e_h[int(np.ceil(0.99 * e_h.size)) - 1])
                 row["oracle_threshold"] = oracle
                 row["detection_pct"], row["oracle_detection_pct"] = {}, {}
+                fault_e = {}
                 for name, path in faulty.items():
                     r = detect_summary(model, path)
                     row["detection_pct"][name] = round(100 * r["faulty"] / r["windows"], 2)
-                    e = np.asarray(r["energies"])
+                    e = fault_e[name] = np.asarray(r["energies"])
                     row["oracle_detection_pct"][name] = round(100 * float(np.mean(e > oracle)), 2)
+                row["alternatives"] = alternatives(row, e_h, fault_e)
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
     pcts = [r["false_alarm_pct"] for r in rows]
