@@ -56,3 +56,32 @@ def test_lm_never_increases_cost_and_refuses_nan_steps() -> None:
 def test_lm_checks_max_iter() -> None:
     with pytest.raises(ParameterError, match="max_iter"):
         levenberg_marquardt(lambda x, j: (x, np.eye(1)), np.zeros(1), max_iter=0)
+
+
+def test_the_solves_run_on_one_blas_thread_and_the_limit_is_lifted_after():
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+
+    def blas_threads() -> list[int]:
+        """Threads of the BLAS that numpy.linalg uses (the library numpy ships or links)."""
+        info = threadpoolctl.threadpool_info()
+        return [
+            lib["num_threads"]
+            for lib in info
+            if lib["user_api"] == "blas" and "numpy" in lib["filepath"]
+        ]
+
+    before = blas_threads()
+    if not before:
+        pytest.skip("numpy's BLAS is not visible to threadpoolctl")
+    seen: list[list[int]] = []
+    a = np.random.default_rng(0).standard_normal((200, 120))
+    b = a @ np.linspace(-1, 1, 120)
+
+    def fun(x, jac):
+        seen.append(blas_threads())
+        return a @ x - b, a
+
+    res = levenberg_marquardt(fun, np.zeros(120), max_iter=5)
+    assert np.allclose(res.x, np.linspace(-1, 1, 120), atol=1e-6)  # 120 unknowns: a real solve
+    assert seen and all(t == [1] * len(before) for t in seen)
+    assert blas_threads() == before

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numba
 import numpy as np
@@ -220,6 +222,50 @@ def levenberg_marquardt(
     LMResult
     """
     check_param("levenberg_marquardt", "max_iter", max_iter >= 1, "a positive integer", max_iter)
+    with _single_blas_thread():
+        return _levenberg_marquardt(
+            fun, x0, max_iter, ftol, gtol, xtol, mu0,
+            _Damping(mu_up=mu_up, mu_down=mu_down, mu_max=mu_max, xtol=xtol),
+            stall_tol, stall_window,
+        )  # fmt: skip
+
+
+def _single_blas_thread() -> contextlib.AbstractContextManager[object]:
+    """Limit BLAS/LAPACK to one thread for the solves of one fit.
+
+    The damped systems are small (tens to a few hundred parameters). From about 100
+    unknowns OpenBLAS solves them with several threads, which busy-wait for one another:
+    on a loaded machine a 103 x 103 solve took 75 ms instead of 2.7 ms single-threaded
+    (150 x 150: 730 ms against 4.9 ms), and a fit of a 103-parameter network 90 s of CPU
+    time. One thread also makes the result independent of the machine's core count.
+    """
+    global _CONTROLLER
+    try:
+        if _CONTROLLER is None:
+            from threadpoolctl import ThreadpoolController
+
+            _CONTROLLER = ThreadpoolController()
+        return _CONTROLLER.limit(limits=1, user_api="blas")
+    except Exception:  # threadpoolctl missing or unable to act: solve as before
+        logger.debug("cannot limit the BLAS threads; solving with the library's default")
+        return contextlib.nullcontext()
+
+
+_CONTROLLER: Any = None
+
+
+def _levenberg_marquardt(
+    fun: ResidualFn,
+    x0: NDArray[np.float64],
+    max_iter: int,
+    ftol: float,
+    gtol: float,
+    xtol: float,
+    mu0: float,
+    damping: _Damping,
+    stall_tol: float,
+    stall_window: int,
+) -> LMResult:
     x = np.array(x0, dtype=np.float64, copy=True)
     r, jac = fun(x, True)
     cost = 0.5 * float(r @ r)
@@ -231,7 +277,6 @@ def levenberg_marquardt(
     it = 0
     need_new = False
     history = [cost]
-    damping = _Damping(mu_up=mu_up, mu_down=mu_down, mu_max=mu_max, xtol=xtol)
     while it < max_iter:
         if need_new:
             r, jac = fun(x, True)
@@ -242,7 +287,7 @@ def levenberg_marquardt(
             break
         step = _damped_steps(fun, x, cost, h, g, mu, it, max_iter, damping)
         x, cost, mu, it, need_new = step.x, step.cost, step.mu, step.it, step.accepted
-        reason = _stop_reason(step, mu_max, ftol, history, stall_tol, stall_window)
+        reason = _stop_reason(step, damping.mu_max, ftol, history, stall_tol, stall_window)
         if reason is not None:
             status = reason
             break
