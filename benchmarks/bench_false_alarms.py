@@ -9,7 +9,8 @@ Prints one JSON object.
   --samples 3000 --noise-std 0.002 --seed S``, ``train healthy.csv --out valve.json``
   (default flags), then ``detect valve.json fresh.csv --json`` on one fresh healthy record
   (``simulate --samples 32000 --noise-std 0.002 --seed FRESH``: 200 windows of 160 samples).
-  Each row: the threshold and how it was calibrated, the faulty windows and their fraction.
+  Each row: the threshold and how it was calibrated, the faulty windows and their fraction,
+  and the wall-clock and CPU time of the ``train`` command (``train_s``, ``train_cpu_s``).
   With ``--faults`` each row also has the fraction of windows flagged on the same fresh
   input with a fault present from the start (friction 5 -> 5.5 %, 6 % and 10 %, input
   offsets -0.5, -1, -2, -5 and -8 kPa): the detection power the threshold leaves. The
@@ -32,6 +33,7 @@ import argparse
 import contextlib
 import io
 import json
+import resource
 import statistics
 import sys
 import tempfile
@@ -74,6 +76,12 @@ def seeds_arg(text: str) -> list[int]:
     return out
 
 
+def cpu_s() -> float:
+    """User + system time of this process (all threads), s."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
 def run(*argv: str) -> str:
     """``valvewatch -q ARGV``; its stdout (raises if the exit status is not 0)."""
     buf = io.StringIO()
@@ -102,7 +110,44 @@ def detect_summary(model: Path, data: Path, *opts: str) -> dict[str, Any]:
 def detector_of(model: Path) -> dict[str, Any]:
     d = json.loads(model.read_text()).get("detector") or {}
     keep = ("rule", "statistic", "method", "threshold", "false_alarm_rate", "confidence")
-    return {k: d.get(k) for k in keep if k in d}
+    out = {k: d.get(k) for k in keep if k in d}
+    # how the tolerance threshold was made: the held-out residual's variance and its bound,
+    # the effective samples, the threshold of each reference fit alone
+    parts = ("residual_variance", "residual_variance_ucb", "effective_samples",
+             "held_out_samples", "reference_thresholds")  # fmt: skip
+    details = {k: d[k] for k in parts if k in d}
+    if details:
+        out["details"] = details
+    return out
+
+
+def alternatives(
+    row: dict[str, Any], healthy: np.ndarray, faulty: dict[str, np.ndarray]
+) -> dict[str, Any]:
+    """Other thresholds from the same reference fits, scored on the same fresh windows.
+
+    ``median_reference`` / ``second_reference`` / ``largest_reference``: the median, the
+    second largest and the largest of the thresholds of each reference fit alone (the
+    rule's threshold is the quantile of their mixture). Each with the false alarms on the
+    fresh healthy record and the detection of each fault: could a threshold made from
+    the same training data be lower and still hold the rate?
+    """
+    refs = sorted((row.get("details") or {}).get("reference_thresholds") or [])
+    if not refs:
+        return {}
+    cands = {
+        "median_reference": float(np.median(refs)),
+        "second_reference": refs[-2] if len(refs) > 1 else refs[-1],
+        "largest_reference": refs[-1],
+    }
+    return {
+        k: {
+            "threshold": t,
+            "false_alarm_pct": round(100 * float(np.mean(healthy > t)), 2),
+            "detection_pct": {n: round(100 * float(np.mean(e > t)), 2) for n, e in faulty.items()},
+        }
+        for k, t in cands.items()
+    }
 
 
 def readme_flow(
@@ -124,9 +169,9 @@ def readme_flow(
             healthy, model = d / f"healthy{s}.csv", d / f"valve{s}.json"
             run("simulate", "--out", str(healthy), "--samples", "3000", "--noise-std", "0.002",
                 "--seed", str(s))  # fmt: skip
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), cpu_s()
             run("train", str(healthy), "--out", str(model), *train_opts)
-            train_s = time.perf_counter() - t0
+            train_s, train_cpu_s = time.perf_counter() - t0, cpu_s() - c0
             res = detect_summary(model, fresh)
             row: dict[str, Any] = {
                 "seed": s,
@@ -135,6 +180,7 @@ def readme_flow(
                 "false_alarms": res["faulty"],
                 "false_alarm_pct": round(100 * res["faulty"] / res["windows"], 2),
                 "train_s": round(train_s, 2),
+                "train_cpu_s": round(train_cpu_s, 2),
             }
             if faults:
                 # the oracle: the threshold that flags exactly 1 % of this fresh healthy
@@ -143,11 +189,13 @@ def readme_flow(
                 oracle = float(e_h[int(np.ceil(0.99 * e_h.size)) - 1])
                 row["oracle_threshold"] = oracle
                 row["detection_pct"], row["oracle_detection_pct"] = {}, {}
+                fault_e = {}
                 for name, path in faulty.items():
                     r = detect_summary(model, path)
                     row["detection_pct"][name] = round(100 * r["faulty"] / r["windows"], 2)
-                    e = np.asarray(r["energies"])
+                    e = fault_e[name] = np.asarray(r["energies"])
                     row["oracle_detection_pct"][name] = round(100 * float(np.mean(e > oracle)), 2)
+                row["alternatives"] = alternatives(row, e_h, fault_e)
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
     pcts = [r["false_alarm_pct"] for r in rows]

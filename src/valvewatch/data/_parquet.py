@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .._errors import DataError
+from ._size import check_parquet_size
 from ._table import RawTable
 
 __all__ = ["read_parquet_table"]
@@ -12,6 +13,7 @@ __all__ = ["read_parquet_table"]
 
 def read_parquet_table(path: Path, name: str) -> RawTable:
     """Read a Parquet file into a :class:`RawTable`; any failure becomes a :class:`DataError`."""
+    check_parquet_size(path, name)  # from the footer, before any column is read
     import pandas as pd
 
     try:

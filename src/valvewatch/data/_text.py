@@ -20,6 +20,7 @@ from .. import _limits
 from .._errors import DataError
 from ._missing import is_missing_token
 from ._plain_text import plain_columns
+from ._size import check_text_size
 from ._table import NumericTable, RawTable
 
 if TYPE_CHECKING:
@@ -327,6 +328,7 @@ def read_text_table(
     head, more = _read_head(path, name)
     lay = sniff_text(head, name, more=more, delimiter=delimiter, decimal=decimal)
     _check_width(lay, name)
+    check_text_size(path, name, head, lay.data_line)  # before parsing: rows, padded tails
     plain = None
     if lay.file_format == "csv":
         plain = plain_columns(

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
         fault_label,
         fig3_data,
         fig5_data,
+        paper_training_records,
         streams,
         train_paper_predictor,
     )
@@ -113,6 +114,7 @@ _WHERE = {
     "fault_label": "._experiments",
     "fig3_data": "._experiments",
     "fig5_data": "._experiments",
+    "paper_training_records": "._experiments",
     "streams": "._experiments",
     "train_paper_predictor": "._experiments",
     "Rate": "._metrics",
@@ -216,6 +218,7 @@ __all__ = [
     "fit_percent",
     "isolation_indices",
     "nrmse",
+    "paper_training_records",
     "physical_fit_of",
     "predicted",
     "random_inputs",
