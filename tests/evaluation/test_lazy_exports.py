@@ -23,8 +23,7 @@ def test_an_unknown_name_is_an_attribute_error():
 
 def test_importing_the_package_imports_none_of_its_heavy_modules():
     code = (
-        "import sys, valvewatch.evaluation\n"
-        "print('scipy' in sys.modules, 'numba' in sys.modules)"
+        "import sys, valvewatch.evaluation\nprint('scipy' in sys.modules, 'numba' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
