@@ -5,29 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
-import time
 
-from ..live import (
-    Acknowledge,
-    RemoveFromService,
-    ReturnToService,
-    Shelve,
-    Store,
-    Unshelve,
-    check_valve_name,
-)
+from ..live import OPERATOR_ACTIONS, Store, check_valve_name, operator_action
 from ..live._times import parse_duration
 from ..report import dumps
 from ._common import UsageError
 
 #: Actions on one valve's alarm: name -> what it does (for the help).
-ACTIONS = {
-    "ack": "acknowledge the alarm (a latched alarm that has cleared is reset)",
-    "shelve": "shelve the alarm for --for DURATION (it comes back by itself)",
-    "unshelve": "take the alarm off the shelf now",
-    "suppress": "take the alarm out of service",
-    "unsuppress": "return the alarm to service",
-}
+ACTIONS = OPERATOR_ACTIONS
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -117,21 +102,7 @@ def run(args: argparse.Namespace) -> int:
                     )
             return 0
         assert valve is not None
-        now = time.time()
-        by = args.by
-        if action == "ack":
-            event: Acknowledge | Shelve | Unshelve | RemoveFromService | ReturnToService
-            event = Acknowledge(now, by=by)
-        elif action == "shelve":
-            assert duration is not None
-            event = Shelve(now, duration, by=by)
-        elif action == "unshelve":
-            event = Unshelve(now, by=by)
-        elif action == "suppress":
-            event = RemoveFromService(now, by=by)
-        else:
-            event = ReturnToService(now, by=by)
-        trans = store.operator_event(valve, event)
+        trans = operator_action(store, valve, action, duration_s=duration, by=args.by)
         st = store.state(valve)
         assert st is not None
         if args.json:

@@ -5,6 +5,7 @@ dependencies; the OPC UA parts (the simulated plant, the monitor) import ``async
 (the ``valvewatch[live]`` extra) only when they are used.
 """
 
+from ._actions import OPERATOR_ACTIONS, operator_action
 from ._alarms import (
     FLOOD_LIMIT,
     FLOOD_SPAN_S,
@@ -54,6 +55,8 @@ from ._store import (
 #: Names that need asyncua, imported on first use.
 _LAZY = {
     "MonitorService": "._service",
+    "MonitorServer": "._server",
+    "MONITOR_NAMESPACE": "._server",
     "SimPlantServer": "._simplant",
     "SIM_PLANT_NAMESPACE": "._simplant",
 }
@@ -70,7 +73,9 @@ def __getattr__(name: str) -> object:
 __all__ = [
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
+    "MONITOR_NAMESPACE",
     "NE107",
+    "OPERATOR_ACTIONS",
     "PLANT_MODEL",
     "PRECEDENCE",
     "SCHEMA_VERSION",
@@ -85,6 +90,7 @@ __all__ = [
     "ConfigError",
     "JournalEntry",
     "MonitorConfig",
+    "MonitorServer",
     "MonitorService",
     "PendingWindow",
     "PlantBlock",
@@ -113,6 +119,7 @@ __all__ = [
     "flood_count",
     "initial_status",
     "load_config",
+    "operator_action",
     "status_inputs_to_dict",
     "step",
     "to_datetime",

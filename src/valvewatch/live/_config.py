@@ -338,7 +338,14 @@ def _server_table(p: _Problems, sv: Any) -> str | None:
         p.add("[server]", "must be a table")
         return None
     _unknown(p, sv, {"endpoint"}, "[server]")
-    return _text(p, sv, "endpoint", "[server]", True)
+    ep = _text(p, sv, "endpoint", "[server]", True)
+    if ep is not None:
+        rest = ep[len("opc.tcp://") :].split("/", 1)[0] if ep.startswith("opc.tcp://") else ""
+        host, sep, port = rest.rpartition(":")
+        if not (sep and host and port.isdigit() and int(port) <= 65535):
+            p.add("[server]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+            return None
+    return ep
 
 
 _VALVE_KEYS = {

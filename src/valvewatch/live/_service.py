@@ -11,11 +11,12 @@ One asyncio loop runs three things:
   detector, and commits verdicts, alarm, NE 107 status and state in one transaction;
   a valve whose signals have not advanced for ``stale_after_s`` is ``stale`` and,
   while the source is disconnected, ``missing`` (NE 107 Failure);
-* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the store is
-  closed.
-
-Not built yet: the monitor's own OPC UA server (``[server]`` is accepted and ignored,
-with a warning) and OPC UA methods for acknowledge and shelve.
+* the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
+  (:class:`MonitorServer`), whose variables are written after every flush that changed
+  a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
+  Unshelve go through :func:`operator_action`, as ``valvewatch alarms`` does;
+* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the server
+  and the store are closed.
 """
 
 from __future__ import annotations
@@ -32,9 +33,11 @@ from typing import Any
 from asyncua import Client, Node, ua
 
 from .._errors import ValvewatchError
+from ._actions import operator_action
 from ._config import MonitorConfig, ValveConfig
 from ._monitor import ValveMonitor
 from ._opcua import subscribe_every_sample
+from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
 
 __all__ = ["MonitorService"]
@@ -62,6 +65,9 @@ class MonitorService:
     on_windows : callable, optional
         Called with ``(valve, records, transitions)`` after each commit that wrote
         something (the CLI prints alarms with it).
+    on_published : callable, optional
+        Called with ``(valve, status, wall_time)`` after the monitor's OPC UA server
+        shows a new status of ``valve`` (``wall_time``: Unix s, after the write).
     """
 
     def __init__(
@@ -69,9 +75,14 @@ class MonitorService:
         config: MonitorConfig,
         *,
         on_windows: Callable[[str, list[WindowRecord], list[Any]], None] | None = None,
+        on_published: Callable[[str, PublishedStatus, float], None] | None = None,
     ) -> None:
         self.cfg = config
         self.on_windows = on_windows
+        self.on_published = on_published
+        self.server: MonitorServer | None = None
+        self._last_record: dict[str, WindowRecord] = {}
+        self._published: dict[str, PublishedStatus] = {}
         self.connected = False
         self.connects = 0
         self.store: Store | None = None
@@ -197,6 +208,8 @@ class MonitorService:
             elif now_m - self._last_arrival.get(v.name, self._started) > v.stale_after_s:
                 problem = "stale"
             recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
+            if recs:
+                self._last_record[v.name] = recs[-1]
             if (recs or trans) and self.on_windows is not None:
                 self.on_windows(v.name, recs, trans)
 
@@ -205,15 +218,57 @@ class MonitorService:
             with contextlib.suppress(asyncio.TimeoutError):
                 await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
             self.flush()
+            await self.publish()
+
+    # --- the monitor's own server --------------------------------------------------------
+
+    def published_status(self, valve: str) -> PublishedStatus:
+        """What the monitor's server shows for ``valve`` now."""
+        m = self.monitors[valve]
+        r = self._last_record.get(valve)
+        return PublishedStatus(
+            status=m.status,
+            reasons=m.reasons,
+            alarm_state=m.alarm.state.value,
+            score=None if r is None else r.score,
+            threshold=None if r is None else r.threshold,
+            residual_rms_pct=None if r is None else r.residual_rms_pct,
+            last_window_end=None if r is None else r.end_time,
+        )
+
+    async def publish(self, *, force: bool = False) -> int:
+        """Write every valve whose shown status changed to the server; return how many."""
+        if self.server is None:
+            return 0
+        n = 0
+        for v in self.cfg.valves:
+            st = self.published_status(v.name)
+            if not force and self._published.get(v.name) == st:
+                continue
+            await self.server.publish(v.name, st)
+            self._published[v.name] = st
+            n += 1
+            if self.on_published is not None:
+                self.on_published(v.name, st, time.time())
+        return n
+
+    async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
+        """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
+        assert self.store is not None
+        trans = operator_action(self.store, valve, action, duration_s=duration_s, by="OPC UA")
+        st = self.store.state(valve)
+        assert st is not None  # operator_action refuses a valve the store does not know
+        m = self.monitors[valve]
+        m.alarm, m.status, m.reasons = st.alarm, st.status, st.reasons
+        for t in trans:
+            logger.info("monitor: %s %s over OPC UA: %s", valve, action, t.cause)
+        if trans and self.on_windows is not None:
+            self.on_windows(valve, [], list(trans))
+        await self.publish()
+        return st.alarm.state.value
 
     async def run(self, *, handle_signals: bool = True) -> None:
         """Run until :meth:`stop` (or SIGINT / SIGTERM); flush and close the store at the end."""
-        if self.cfg.server_endpoint is not None:
-            logger.warning(
-                "monitor: [server] %s is not served yet (the monitor's own OPC UA server is "
-                "not built); status is in the store",
-                self.cfg.server_endpoint,
-            )
         self.store = Store(self.cfg.store_path, create=True, monitor=True)
         self._started = time.monotonic()
         loop = asyncio.get_running_loop()
@@ -221,6 +276,14 @@ class MonitorService:
         try:
             for v in self.cfg.valves:
                 self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+            if self.cfg.server_endpoint is not None:
+                self.server = MonitorServer(
+                    self.cfg.server_endpoint,
+                    [v.name for v in self.cfg.valves],
+                    on_action=self._operator_action,
+                )
+                await self.server.start()
+                await self.publish(force=True)
             if handle_signals:
                 for sig in (signal.SIGINT, signal.SIGTERM):
                     with contextlib.suppress(NotImplementedError, RuntimeError):
@@ -241,7 +304,11 @@ class MonitorService:
                 if t is not stopper and t.exception() is not None:
                     raise t.exception()  # type: ignore[misc]
             self.flush(force=True)
+            await self.publish()
         finally:
             for sig in installed:
                 loop.remove_signal_handler(sig)
+            if self.server is not None:
+                with contextlib.suppress(Exception):
+                    await asyncio.wait_for(self.server.stop(), timeout=5.0)
             self.store.close()

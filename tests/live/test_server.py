@@ -1,0 +1,150 @@
+"""The monitor's own OPC UA server over real asyncua on 127.0.0.1 (bounded in time)."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+pytest.importorskip("asyncua")
+
+from asyncua import Client, ua
+
+from valvewatch.live import AlarmState, Store
+from valvewatch.live._config import load_config
+from valvewatch.live._plant import PlantFault, PlantSimulator
+from valvewatch.live._server import MONITOR_NAMESPACE, status_node_id
+from valvewatch.live._service import MonitorService
+from valvewatch.live._simplant import SimPlantServer
+
+from .test_service import VALVE
+
+CONFIG = """
+[source]
+endpoint = "{endpoint}"
+namespace = "urn:valvewatch:sim-plant"
+
+[store]
+path = "store"
+flush_s = 0.2
+
+[server]
+endpoint = "opc.tcp://127.0.0.1:0"
+
+[alarm]
+on_count = 2
+on_window = 3
+{valves}
+"""
+
+
+async def _wait_for(predicate, what, timeout=60.0):
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout
+    while not await predicate():
+        assert loop.time() < end, f"timed out waiting for {what}"
+        await asyncio.sleep(0.05)
+
+
+async def _scenario(tmp_path):
+    faults = [PlantFault("V002", "offset", -8.0, 20.0)]
+    sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=7)
+    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0)
+    await plant.start()
+    valves = "".join(VALVE.format(name=n) for n in sim.names)
+    (tmp_path / "monitor.toml").write_text(CONFIG.format(endpoint=plant.endpoint, valves=valves))
+    published = []
+    service = MonitorService(
+        load_config(tmp_path / "monitor.toml"),
+        on_published=lambda v, st, t: published.append((v, int(st.status))),
+    )
+    task = asyncio.ensure_future(service.run(handle_signals=False))
+    feed = None
+    seen = {}
+    try:
+
+        async def ready():
+            return service.connected and service.server is not None and service.server.port > 0
+
+        await _wait_for(ready, "the monitor to subscribe and serve")
+        feed = asyncio.ensure_future(plant.run(duration_s=200.0))
+        async with Client(service.server.endpoint, timeout=10) as client:
+            ns = await client.get_namespace_index(MONITOR_NAMESPACE)
+            # browse path and node id name the same node
+            health = await client.nodes.objects.get_child(
+                [f"{ns}:valvewatch", f"{ns}:V002", f"{ns}:DeviceHealth"]
+            )
+            assert health.nodeid.to_string() == status_node_id(ns, "V002", "DeviceHealth")
+            assert await health.read_data_type_as_variant_type() == ua.VariantType.Int32
+            node = {
+                (v, n): client.get_node(status_node_id(ns, v, n))
+                for v in ("V001", "V002")
+                for n in ("DeviceHealth", "AlarmState", "Score", "Threshold", "LastWindowEnd")
+            }
+            seen["before"] = await node["V002", "DeviceHealth"].read_value()
+
+            async def maintenance():
+                return await node["V002", "DeviceHealth"].read_value() == 4
+
+            await _wait_for(maintenance, "V002's DeviceHealth to become 4", timeout=90.0)
+            seen["alarm"] = await node["V002", "AlarmState"].read_value()
+            seen["score"] = await node["V002", "Score"].read_value()
+            seen["threshold"] = await node["V002", "Threshold"].read_value()
+            seen["end"] = await node["V002", "LastWindowEnd"].read_value()
+            seen["v1"] = await node["V001", "DeviceHealth"].read_value()
+            seen["v1_alarm"] = await node["V001", "AlarmState"].read_value()
+            obj = client.get_node(f"ns={ns};s=valvewatch/V002")
+            with pytest.raises(ua.UaStatusCodeError) as bad:
+                await obj.call_method(f"{ns}:Shelve", ua.Variant(-1.0, ua.VariantType.Double))
+            seen["bad_shelve"] = bad.value.code
+            seen["ack"] = await obj.call_method(f"{ns}:Acknowledge")
+            with Store(service.cfg.store_path) as s:  # a second reader, as the CLI is
+                seen["stored"] = s.state("V002").alarm.state
+                seen["journal"] = [(e.to_state, e.by) for e in s.journal("V002")]
+            seen["alarm_after"] = await node["V002", "AlarmState"].read_value()
+            seen["shelve"] = await obj.call_method(
+                f"{ns}:Shelve", ua.Variant(600.0, ua.VariantType.Double)
+            )
+            seen["health_shelved"] = await node["V002", "DeviceHealth"].read_value()
+    finally:
+        if feed is not None:
+            feed.cancel()
+            with pytest.raises(asyncio.CancelledError):
+                await feed
+        service.stop()
+        await asyncio.wait_for(task, 20)
+        await plant.stop()
+    return service, seen, published
+
+
+def test_the_monitor_serves_device_health_and_takes_an_acknowledge(tmp_path, model_file):
+    service, seen, published = asyncio.run(asyncio.wait_for(_scenario(tmp_path), 150))
+    # no window judged yet: function check; then the confirmed fault: maintenance required
+    assert seen["before"] == 2
+    assert seen["alarm"] == "unacknowledged"
+    assert seen["score"] > seen["threshold"] > 0
+    assert seen["end"].year >= 2024
+    assert seen["v1"] == 0 and seen["v1_alarm"] == "normal"
+    assert seen["bad_shelve"] == ua.StatusCodes.BadInvalidArgument
+    # Acknowledge went through the store's journal, as `valvewatch alarms ack` does
+    assert seen["ack"] == "acknowledged"
+    assert seen["stored"] is AlarmState.ACKNOWLEDGED
+    assert (AlarmState.ACKNOWLEDGED.value, "OPC UA") in seen["journal"]
+    assert seen["alarm_after"] == "acknowledged"
+    assert seen["shelve"] == "shelved" and seen["health_shelved"] == 2
+    # the published health went 2 (nothing judged) -> 0 ... -> 4 on V002
+    v2 = [c for v, c in published if v == "V002"]
+    assert v2[0] == 2 and 4 in v2
+    with Store(service.cfg.store_path) as s:
+        assert s.state("V002").alarm.state is AlarmState.SHELVED
+        causes = [e.cause for e in s.journal("V002") if e.by == "OPC UA"]
+        assert causes == ["acknowledged", "shelved for 10 min"]
+
+
+def test_a_bad_server_endpoint_is_a_config_error(tmp_path, model_file):
+    from valvewatch.live import ConfigError
+
+    text = CONFIG.format(endpoint="opc.tcp://127.0.0.1:4840", valves=VALVE.format(name="V001"))
+    (tmp_path / "m.toml").write_text(text.replace("127.0.0.1:0", "localhost"))
+    with pytest.raises(ConfigError, match=r"\[server\].*opc.tcp://HOST:PORT"):
+        load_config(tmp_path / "m.toml")
