@@ -25,8 +25,9 @@
     position = "ns=2;s=Plant/V001/Position"
     input_range = [20.0, 100.0]               # input units that map to 0 and 1 (kPa)
     position_range = [0.0, 100.0]             # position units that map to 0 and 1 (%)
-    # optional: dt, max_gap_s, resample, stale_after_s, trained_input, max_stop_s,
-    # friction, and an [valve.alarm] table overriding [alarm]
+    # optional: dt, max_gap_s, resample, stale_after_s, frozen_after_s,
+    # input_frozen_after_s, trained_input, max_stop_s, friction, and an
+    # [valve.alarm] table overriding [alarm]
 
 Model files do not yet record the mapping of their training data, so each valve's
 ``input_range`` and ``position_range`` are required here.
@@ -86,11 +87,19 @@ class ValveConfig:
         stream into segments, as ``detect`` does for a file.
     resample : {'linear', 'previous'}
     stale_after_s : float
-        Wall-clock time without a new sample after which the signals are stale.
+        Wall-clock time without a sample with a new source time stamp after which the
+        signals are stale.
     envelope : TrainingEnvelope
     alarm : AlarmConfig
     predictor, rule : object
         The loaded model and its calibrated rule.
+    frozen_after_s : float
+        Source time over which a position that repeats exactly the same value is
+        frozen (stale), s; ``inf``: never (the default here; ``load_config``'s default
+        is the longer of 60 s and one window).
+    input_frozen_after_s : float
+        The same for the input (default ``inf``: a held controller output, as in
+        manual mode, is legitimate and gives Function check instead).
     """
 
     name: str
@@ -108,6 +117,8 @@ class ValveConfig:
     alarm: AlarmConfig
     predictor: Any = field(repr=False, compare=False)
     rule: Any = field(repr=False, compare=False)
+    frozen_after_s: float = math.inf
+    input_frozen_after_s: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -138,14 +149,23 @@ class _Problems:
 
 
 def _num(
-    p: _Problems, t: dict[str, Any], key: str, where: str, default: float | None, *, pos: bool
+    p: _Problems,
+    t: dict[str, Any],
+    key: str,
+    where: str,
+    default: float | None,
+    *,
+    pos: bool,
+    inf: bool = False,
 ) -> float | None:
+    """A number (``inf`` allowed only with ``inf``), or ``default`` when it is missing."""
     if key not in t:
         if default is None:
             p.add(where, f"'{key}' is missing")
         return default
     v = t[key]
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    finite = isinstance(v, int | float) and (math.isfinite(v) or (inf and v == math.inf))
+    if isinstance(v, bool) or not finite:
         p.add(where, f"'{key}' must be a number, got {v!r}")
         return default
     if pos and v <= 0:
@@ -350,8 +370,8 @@ def _server_table(p: _Problems, sv: Any) -> str | None:
 
 _VALVE_KEYS = {
     "name", "model", "input", "position", "input_range", "position_range", "dt",
-    "max_gap_s", "resample", "stale_after_s", "trained_input", "max_stop_s", "friction",
-    "alarm",
+    "max_gap_s", "resample", "stale_after_s", "frozen_after_s", "input_frozen_after_s",
+    "trained_input", "max_stop_s", "friction", "alarm",
 }  # fmt: skip
 
 
@@ -423,6 +443,8 @@ def _valve_table(
             p.add(where, "'dt' is missing and the model does not record its sample time")
     gap = _num(p, t, "max_gap_s", where, -1.0, pos=True)
     stale = _num(p, t, "stale_after_s", where, -1.0, pos=True)
+    frozen = _num(p, t, "frozen_after_s", where, -1.0, pos=True, inf=True)
+    frozen_in = _num(p, t, "input_frozen_after_s", where, math.inf, pos=True, inf=True)
     env = _envelope(p, t, where)
     al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
     if (
@@ -456,6 +478,10 @@ def _valve_table(
         alarm=al,
         predictor=model,
         rule=rule,
+        frozen_after_s=(
+            frozen if frozen is not None and frozen > 0 else max(60.0, window * float(dt))
+        ),
+        input_frozen_after_s=frozen_in if frozen_in is not None else math.inf,
     )
 
 

@@ -16,6 +16,15 @@ a file); a sample whose source time is not later than the signal's previous one 
 clock step back, or a sample sent again after a reconnect) is dropped and counted.
 Source time stamps within 2 µs of the grid count as on it (OPC UA time stamps reach
 Python as whole microseconds).
+
+A signal whose value repeats exactly, with advancing source time stamps, for longer than
+its limit (``frozen_after_s`` for the position, ``input_frozen_after_s`` for the input)
+is **frozen**: a transmitter or gateway that serves its last value. Its further
+repeated samples are dropped as missing (so no window is judged on them), the valve is
+stale (NE 107 Failure, :attr:`ValveMonitor.frozen`), and ``stale`` is journaled; the
+first sample with another value ends it (``fresh`` is journaled, and the stream resumes
+after a gap, the detector restarted). Windows judged before the limit was reached
+stand.
 """
 
 from __future__ import annotations
@@ -58,6 +67,11 @@ class _Signal:
     t: list[float] = field(default_factory=list)
     v: list[float] = field(default_factory=list)
     last_t: float | None = None
+    last_v: float = math.nan  # the last accepted value ...
+    since: float | None = None  # ... has been repeated since this source time
+    frozen_after_s: float = math.inf
+    frozen: bool = False
+    n_frozen: int = 0  # repeated samples dropped while frozen
 
 
 class ValveMonitor:
@@ -82,7 +96,10 @@ class ValveMonitor:
         self.last_time: float | None = None if state is None else state.last_sample_time
         self.status = NE107.CHECK_FUNCTION if state is None else state.status
         self.reasons: tuple[str, ...] = () if state is None else state.reasons
-        self._signals = {"input": _Signal(), "position": _Signal()}
+        self._signals = {
+            "input": _Signal(frozen_after_s=config.input_frozen_after_s),
+            "position": _Signal(frozen_after_s=config.frozen_after_s),
+        }
         self._anchor: float | None = None  # grid time of index 0
         self._k = 0  # next grid index to resolve
         self._seg_t0: float | None = None  # time of the current segment's sample 0
@@ -106,12 +123,19 @@ class ValveMonitor:
 
     # --- samples in --------------------------------------------------------------------
 
-    def add(self, signal: str, t: float, value: float, good: bool = True) -> None:
-        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``."""
+    def add(self, signal: str, t: float, value: float, good: bool = True) -> bool:
+        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``.
+
+        Returns
+        -------
+        bool
+            Whether the sample was new: good, with a source time after the signal's
+            last one (a frozen value's repeats are new, though dropped).
+        """
         s = self._signals[signal]
         if not good or not math.isfinite(value) or not math.isfinite(t):
             self.n_bad += 1
-            return
+            return False
         if s.last_t is not None and t <= s.last_t:
             self.n_backwards += 1
             if s.last_t - t > self.dt and self.n_backwards == 1:
@@ -123,10 +147,52 @@ class ValveMonitor:
                         "dropped until it passes the last one",
                     )
                 )
-            return
+            return False
+        if self._repeated(signal, s, float(t), float(value)):
+            return True
         s.t.append(float(t))
         s.v.append(float(value))
         s.last_t = float(t)
+        return True
+
+    def _repeated(self, signal: str, s: _Signal, t: float, value: float) -> bool:
+        """Track a repeated value; True when the sample is dropped because it is frozen."""
+        if value != s.last_v:
+            if s.frozen:
+                assert s.since is not None
+                self._notes.append(
+                    (
+                        t,
+                        "fresh",
+                        f"{signal} moves again after {t - s.since:.4g} s at "
+                        f"{s.last_v:.6g} ({s.n_frozen} repeated samples dropped)",
+                    )
+                )
+                s.frozen, s.n_frozen = False, 0
+            s.last_v, s.since = value, t
+            return False
+        if s.since is None:
+            s.since = t
+        if not s.frozen and t - s.since > s.frozen_after_s:
+            s.frozen = True
+            self._notes.append(
+                (
+                    t,
+                    "stale",
+                    f"{signal} frozen: the same value {value:.6g} since "
+                    f"{to_datetime(s.since)} (over {s.frozen_after_s:.4g} s); its repeats "
+                    "are dropped as missing",
+                )
+            )
+        if s.frozen:
+            s.n_frozen += 1
+            s.last_t = t
+        return s.frozen
+
+    @property
+    def frozen(self) -> tuple[str, ...]:
+        """The signals whose value is frozen now (see the module's description)."""
+        return tuple(name for name, s in self._signals.items() if s.frozen)
 
     def note(self, t: float, event: str, cause: str) -> None:
         """Journal something with the next commit (a lost connection, a restart)."""

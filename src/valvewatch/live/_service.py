@@ -9,8 +9,10 @@ One asyncio loop runs three things:
   to ``reconnect_max_s``) and journals the disconnection for every valve;
 * the **flush**: every ``flush_s`` each valve resamples what arrived, runs its
   detector, and commits verdicts, alarm, NE 107 status and state in one transaction;
-  a valve whose signals have not advanced for ``stale_after_s`` is ``stale`` and,
-  while the source is disconnected, ``missing`` (NE 107 Failure);
+  a valve is ``stale`` when no sample with a new source time stamp has arrived for
+  ``stale_after_s`` (wall clock) or a signal's value is frozen (the same value for
+  longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`), and
+  ``missing`` while the source is disconnected (NE 107 Failure either way);
 * the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
   (:class:`MonitorServer`), whose variables are written after every flush that changed
   a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
@@ -111,8 +113,10 @@ class MonitorService:
             value = float(val)
         except (TypeError, ValueError):
             value, good = math.nan, False
-        self.monitors[valve].add(sig, ts.timestamp(), value, good)
-        self._last_arrival[valve] = time.monotonic()
+        if self.monitors[valve].add(sig, ts.timestamp(), value, good):
+            # only a sample with a new source time stamp counts: a server that sends
+            # the same time stamp again and again is stale
+            self._last_arrival[valve] = time.monotonic()
 
     # --- the source ------------------------------------------------------------------
 
@@ -205,7 +209,9 @@ class MonitorService:
                 pass  # stopping is not a signal failure: keep the last judged status
             elif not self.connected:
                 problem = "missing"
-            elif now_m - self._last_arrival.get(v.name, self._started) > v.stale_after_s:
+            elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
+                v.stale_after_s
+            ):
                 problem = "stale"
             recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
             if recs:

@@ -25,7 +25,7 @@ import logging
 import math
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from asyncua import Server, ua
 
@@ -70,6 +70,11 @@ class SimPlantServer:
         Source time of sample 0, Unix s (default: the time :meth:`start` is called).
     block : int
         Samples generated per call of the simulator.
+    freeze : sequence of (valve, signal, start_s, duration_s), optional
+        Frozen transmitters: from ``start_s`` (simulated s) for ``duration_s`` the
+        valve's ``signal`` (``'Input'`` or ``'Position'``) keeps publishing the value it
+        had at ``start_s``, with advancing source time stamps (to test stale-value
+        detection).
 
     Examples
     --------
@@ -91,6 +96,7 @@ class SimPlantServer:
         speed: float = 1.0,
         start_time: float | None = None,
         block: int = 200,
+        freeze: Sequence[tuple[str, str, float, float]] = (),
     ) -> None:
         self.host, self.port = _parse_endpoint(endpoint)
         if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
@@ -103,6 +109,8 @@ class SimPlantServer:
         self.ns = -1
         self._server: Server | None = None
         self._nodes: list[tuple[ua.NodeId, ua.NodeId]] = []
+        self._freeze = _freeze_table(simulator, freeze)
+        self._held: dict[tuple[int, int], float] = {}
 
     @property
     def endpoint(self) -> str:
@@ -211,10 +219,12 @@ class SimPlantServer:
                 src = ua.DateTime.fromtimestamp(self.source_time(k), tz=_dt.UTC)
                 now = ua.DateTime.now(_dt.UTC)
                 for i, (n_in, n_pos) in enumerate(self._nodes):
-                    for node, value in (
-                        (n_in, blk.pressure_kpa[i, j]),
-                        (n_pos, blk.position_pct[i, j]),
+                    for sig, node, value in (
+                        (0, n_in, blk.pressure_kpa[i, j]),
+                        (1, n_pos, blk.position_pct[i, j]),
                     ):
+                        if self._freeze:
+                            value = self._frozen_value(i, sig, k, float(value))
                         await srv.write_attribute_value(
                             node,
                             ua.DataValue(
@@ -226,6 +236,36 @@ class SimPlantServer:
                 self.samples_published += 1
                 done += 1
         return done
+
+    def _frozen_value(self, i: int, sig: int, k: int, value: float) -> float:
+        """The value published for valve ``i``'s signal ``sig`` at sample ``k``."""
+        for k0, k1 in self._freeze.get((i, sig), ()):
+            if k0 <= k < k1:
+                return self._held.setdefault((i, sig), value)
+        self._held.pop((i, sig), None)
+        return value
+
+
+def _freeze_table(
+    sim: PlantSimulator, freeze: Sequence[tuple[str, str, float, float]]
+) -> dict[tuple[int, int], list[tuple[int, int]]]:
+    """(valve index, signal index) -> sample ranges [k0, k1) in which it is frozen."""
+    out: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for valve, sig, start_s, duration_s in freeze:
+        if valve not in sim.names or sig not in ("Input", "Position"):
+            raise ParameterError(
+                f"The 'freeze' parameter of SimPlantServer names valve {valve!r} and signal "
+                f"{sig!r}; expected one of {sim.names[:3]}... and 'Input' or 'Position'."
+            )
+        if not (start_s >= 0 and duration_s > 0):
+            raise ParameterError(
+                "The 'freeze' parameter of SimPlantServer needs start_s >= 0 and duration_s > 0."
+                f" Got {start_s!r} and {duration_s!r}."
+            )
+        k0 = round(start_s / sim.dt)
+        key = (sim.names.index(valve), 0 if sig == "Input" else 1)
+        out.setdefault(key, []).append((k0, k0 + round(duration_s / sim.dt)))
+    return out
 
 
 async def serve(
