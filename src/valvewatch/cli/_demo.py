@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -12,12 +15,12 @@ import pandas as pd
 
 from .. import report
 from .._atomic import atomic_dir, check_writable_target
-from .._errors import DataError
+from .._errors import DataError, ValvewatchError
 from .._limits import check_trials
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..evaluation import DemoResult, run_demo
 from ..report import write_json
-from ._common import even_int, info, nonneg_int
+from ._common import UsageError, even_int, info, nonneg_int, positive_float, positive_int
 from ._tables import format_small_faults, format_table1
 
 
@@ -34,22 +37,33 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             records that develop a fault half-way, reproduce Table 1 and the
             small-fault study, and write the records, the model, the figures (Fig. 3,
             Fig. 5, residual traces, ROC) and summary.json into DIR. Progress goes to
-            stderr; the tables to stdout."""
+            stderr; the tables to stdout.
+
+            With --live (needs valvewatch[live]): the live path instead, over OPC UA on
+            127.0.0.1. A small predictor is trained and calibrated, the simulated
+            plant serves --valves valves (V002 develops friction 5 % -> 10 % from
+            60 s), the monitor watches them --speed times faster than real time with
+            its own OPC UA server, every alarm change is printed as it happens with
+            the valve's NE 107 status, each valve's DeviceHealth is read back over
+            OPC UA, and everything stops (200 simulated seconds; under a minute).
+            Its model, configuration and store go to --out DIR if given, else to a
+            temporary folder that is removed."""
         ),
         epilog=textwrap.dedent(
             """\
             examples:
               valvewatch demo
               valvewatch demo --out results --seed 3 --trials 1000 --force
+              valvewatch demo --live
               valvewatch detect demo-output/model.json demo-output/record-friction.csv"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--out",
-        default="demo-output",
+        default=None,
         metavar="DIR",
-        help="folder for the results (default: demo-output)",
+        help="folder for the results (default: demo-output; with --live: a temporary one)",
     )
     p.add_argument(
         "--seed", type=nonneg_int, default=0, metavar="N", help="seed of everything (default: 0)"
@@ -62,10 +76,29 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="scored Table 1 trials per fault, and faulty trials per small fault (default: 1000)",
     )
     p.add_argument("--force", action="store_true", help="write into DIR even if it has files")
+    p.add_argument(
+        "--live", action="store_true", help="the live path over OPC UA instead (valvewatch[live])"
+    )
+    p.add_argument(
+        "--valves",
+        type=positive_int,
+        default=4,
+        metavar="N",
+        help="with --live: valves of the simulated plant, 2..50 (default: 4)",
+    )
+    p.add_argument(
+        "--speed",
+        type=positive_float,
+        default=20.0,
+        metavar="X",
+        help="with --live: simulated seconds per wall-clock second (default: 20)",
+    )
     p.set_defaults(func=run)
 
 
 def _check_out_dir(args: argparse.Namespace) -> Path:
+    if args.out is None:
+        args.out = "demo-output"
     d = Path(args.out)
     check_writable_target(d, folder=True)  # a name too long, a device node ...
     if d.exists() and not d.is_dir():
@@ -119,7 +152,48 @@ def _write_files(res: DemoResult, d: Path, t_start: float) -> dict[str, str]:
     return files
 
 
+def run_live(args: argparse.Namespace) -> int:
+    """``demo --live``: the live path, its files in --out or a temporary folder."""
+    try:
+        from ..live._live_demo import run_live_demo
+    except ImportError as exc:
+        raise ValvewatchError(
+            f"demo --live needs the asyncua package ({exc}); install it with "
+            "pip install 'valvewatch[live]'"
+        ) from None
+    # asyncua logs its connections' comings and goings; the demo prints its own report
+    logging.getLogger("asyncua").setLevel(logging.CRITICAL)
+    if not 2 <= args.valves <= 50:
+        raise UsageError(f"--valves must be in 2..50 with --live, got {args.valves}")
+    with contextlib.ExitStack() as stack:
+        if args.out is None:
+            folder = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="valvewatch-")))
+        else:
+            folder = _check_out_dir(args)
+            folder.mkdir(exist_ok=True)
+        res = run_live_demo(
+            folder, valves=args.valves, speed=args.speed, seed=args.seed,
+            say=lambda text: print(text, flush=True),
+        )  # fmt: skip
+        healthy = [v for v in res.health if v != "V002"]
+        false = sorted(set(res.raised) & set(healthy))
+        summary = (
+            f"V002 raised its alarm {res.raised['V002'] - 60.0:.1f} s after the friction began"
+            if "V002" in res.raised
+            else "V002 raised no alarm"
+        )
+        print(
+            f"{summary}; {len(healthy) - len(false)} of {len(healthy)} healthy valves raised "
+            f"none; {res.simulated_s:.0f} simulated s in {res.wall_s:.1f} s"
+        )
+        if args.out is not None:
+            print(f"next: valvewatch alarms {folder / 'store'}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.live:
+        return run_live(args)
     t_start = time.perf_counter()
     check_trials(args.trials, 210, "--trials")  # 160-sample trials after 50 warm-up samples
     out = _check_out_dir(args)
