@@ -39,7 +39,15 @@ from numpy.typing import NDArray
 
 from .._errors import check_param
 
-__all__ = ["Orders", "Scaling", "forward", "free_run_batch", "n_params", "output_slopes"]
+__all__ = [
+    "Orders",
+    "Scaling",
+    "forward",
+    "free_run_batch",
+    "free_run_serial",
+    "n_params",
+    "output_slopes",
+]
 
 
 @dataclass(frozen=True)
@@ -272,6 +280,35 @@ def forward(
                             sens[k, q] += c * sens[k - 1 - i, q]
 
 
+@numba.njit(cache=True)
+def _free_run_row(
+    theta: NDArray[np.float64],
+    ur: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    y_low: float,
+    y_high: float,
+    n_sig: int,
+    hist: NDArray[np.float64],
+) -> None:
+    """Free-run prediction of one record ``ur`` from the initial state ``y0`` into ``hist``."""
+    n = ur.size
+    d = nb + n_du + na
+    lag = y0.size
+    xs = np.empty(d)
+    for k in range(min(lag, n)):
+        hist[k] = y0[k]
+    for k in range(lag, n):
+        _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+        f = _net(theta, xs, d, n_sig)
+        hist[k] = min(max(f, y_low), y_high)
+
+
 @numba.njit(cache=True, parallel=True)
 def free_run_batch(
     theta: NDArray[np.float64],
@@ -289,19 +326,37 @@ def free_run_batch(
     out: NDArray[np.float64],
 ) -> None:
     """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag)."""
-    nbatch, n = u.shape
-    d = nb + n_du + na
-    lag = y_init.shape[1]
-    for r in numba.prange(nbatch):
-        xs = np.empty(d)
-        ur = u[r]
-        hist = out[r]
-        for k in range(min(lag, n)):
-            hist[k] = y_init[r, k]
-        for k in range(lag, n):
-            _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
-            f = _net(theta, xs, d, n_sig)
-            hist[k] = min(max(f, y_low), y_high)
+    for r in numba.prange(u.shape[0]):
+        _free_run_row(
+            theta, u[r], y_init[r], na, nb, nk, n_du, x_off, x_scale, y_low, y_high, n_sig, out[r]
+        )
+
+
+@numba.njit(cache=True)
+def free_run_serial(
+    theta: NDArray[np.float64],
+    u: NDArray[np.float64],
+    y_init: NDArray[np.float64],
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    y_low: float,
+    y_high: float,
+    n_sig: int,
+    out: NDArray[np.float64],
+) -> None:
+    """:func:`free_run_batch` in this thread, row by row (the same numbers).
+
+    For a batch of one (the streaming detector's few new samples) the parallel
+    version's thread start costs far more than the prediction.
+    """
+    for r in range(u.shape[0]):
+        _free_run_row(
+            theta, u[r], y_init[r], na, nb, nk, n_du, x_off, x_scale, y_low, y_high, n_sig, out[r]
+        )
 
 
 @numba.njit(cache=True)

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ._network import Orders, Scaling, forward, free_run_batch
+from ._network import Orders, Scaling, forward, free_run_batch, free_run_serial
 
 __all__ = ["Network", "as_batch", "initial_state"]
 
@@ -79,6 +79,10 @@ def initial_state(
     return np.ascontiguousarray(out)
 
 
+#: Batches of at most this many samples are predicted in the calling thread.
+_SERIAL_SAMPLES = 20_000
+
+
 @dataclass(frozen=True, eq=False)
 class Network:
     """A fitted network: orders, scaling, units and the parameter rows of its members."""
@@ -112,8 +116,10 @@ class Network:
         o, s = self.orders, self.scaling
         out2 = np.empty_like(u2)
         res = np.zeros_like(u2)
+        # a few short records (the streaming detector's): no thread start for each call
+        run = free_run_serial if u2.size <= _SERIAL_SAMPLES else free_run_batch
         for th in self.members:
-            free_run_batch(
+            run(
                 th, u2, y0, o.na, o.nb, o.nk, o.n_du,
                 s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids, out2,
             )  # fmt: skip

@@ -1,0 +1,36 @@
+"""The serial free-run kernel (used for small batches) gives the parallel kernel's numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.model import NarxPredictor
+from valvewatch.model._network import free_run_batch, free_run_serial
+from valvewatch.model._prediction import Network
+from valvewatch.valve import simulate
+
+
+def test_serial_and_parallel_free_run_are_identical():
+    g = np.random.default_rng(5)
+    u = band_limited_uniform(800, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=3, n_starts=1, analysis=False, rng=1).fit(u, y)
+    net = Network(m.orders_, m.scaling_, m.n_sigmoids_, m._members())
+    o, s = net.orders, net.scaling
+    u2 = np.stack([band_limited_uniform(300, rng=g) for _ in range(4)])
+    y0 = g.uniform(0.2, 0.8, size=(4, 2))
+    outs = []
+    for kernel in (free_run_batch, free_run_serial):
+        out = np.empty_like(u2)
+        kernel(
+            net.members[0], u2, y0, o.na, o.nb, o.nk, o.n_du,
+            s.x_offset, s.x_scale, s.y_low, s.y_high, net.n_sigmoids, out,
+        )  # fmt: skip
+        outs.append(out)
+    np.testing.assert_array_equal(outs[0], outs[1])
+    assert np.ptp(outs[0][:, 2:]) > 0.1  # a real prediction, not a constant
+    # and the estimator's streaming-sized call (serial) equals its batch call (parallel)
+    big = band_limited_uniform(30_000, rng=g)
+    whole = m.predict(big)
+    np.testing.assert_allclose(m.predict(big[:500]), whole[:500], rtol=0, atol=1e-12)
