@@ -84,6 +84,11 @@ class StreamingDetector:
         self._lag = start_samples(predictor)
         self.reset()
 
+    @property
+    def next_window_end(self) -> int:
+        """Samples of the segment seen when the next window completes (its end index)."""
+        return self._next_start + self.window
+
     def reset(self) -> None:
         """Start a new segment: the next sample restarts the predictor and the windows."""
         self.n_seen = 0

@@ -204,6 +204,22 @@ class ValveMonitor:
         assert self._anchor is not None
         return self._anchor + np.arange(k0, k1, dtype=np.float64) * self.dt
 
+    def due(self) -> bool:
+        """Whether :meth:`process` can complete a window now (else it may wait).
+
+        True when both signals have reached the last sample of the next window, or no
+        segment is open (after a gap, at the start). Calling :meth:`process` more
+        often gives the same verdicts, no sooner; it costs time per call, so the
+        service calls it when this says so (and every few seconds).
+        """
+        si, sp = self._signals["input"], self._signals["position"]
+        if not si.t or not sp.t:
+            return False
+        if self._seg_t0 is None:
+            return True
+        last = self._seg_t0 + (self.det.next_window_end - 1) * self.dt
+        return min(si.t[-1], sp.t[-1]) >= last - _SNAP_S
+
     def process(self) -> int:
         """Resample what has arrived and run the detector; return the new windows."""
         si, sp = self._signals["input"], self._signals["position"]

@@ -46,6 +46,9 @@ __all__ = ["MonitorService"]
 
 logger = logging.getLogger(__name__)
 
+#: Longest wall-clock time between two runs of a valve's detector, s.
+_PROCESS_EVERY_S = 5.0
+
 
 class _Handler:
     def __init__(self, service: MonitorService) -> None:
@@ -91,6 +94,7 @@ class MonitorService:
         self.monitors: dict[str, ValveMonitor] = {}
         self._by_node: dict[str, tuple[str, str]] = {}
         self._last_arrival: dict[str, float] = {}
+        self._processed: dict[str, float] = {}
         self._stop = asyncio.Event()
         self._started = time.monotonic()
 
@@ -203,7 +207,11 @@ class MonitorService:
         now_m = time.monotonic()
         for v in self.cfg.valves:
             m = self.monitors[v.name]
-            m.process()
+            # the detector costs time per call, not per sample: run it when a window
+            # can complete, and every few seconds to keep the stored state fresh
+            if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
+                m.process()
+                self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
                 pass  # stopping is not a signal failure: keep the last judged status
