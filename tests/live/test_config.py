@@ -117,3 +117,28 @@ def test_missing_file_and_model_without_rule(tmp_path, small_model):
         m.detector_ = saved
     with pytest.raises(ConfigError, match="has no calibrated rule"):
         load_config(_write(tmp_path, GOOD))
+
+
+def test_frozen_limits_and_publishing_interval(tmp_path, model_file):
+    import math
+
+    cfg = load_config(_write(tmp_path, GOOD))
+    a = cfg.valves[0]
+    # defaults: the longer of 60 s and one window for the position, off for the input
+    assert a.frozen_after_s == 60.0 and math.isinf(a.input_frozen_after_s)
+    assert cfg.source.publishing_interval_s is None
+    text = GOOD.replace(
+        'namespace = "urn:valvewatch:sim-plant"',
+        'namespace = "urn:valvewatch:sim-plant"\npublishing_interval_s = 0.5',
+    ).replace("max_gap_s = 0.5", "max_gap_s = 0.5\nfrozen_after_s = inf\ninput_frozen_after_s = 30")
+    cfg = load_config(_write(tmp_path, text))
+    assert cfg.source.publishing_interval_s == 0.5
+    b = cfg.valves[1]
+    assert math.isinf(b.frozen_after_s) and b.input_frozen_after_s == 30.0
+    bad = GOOD.replace("max_gap_s = 0.5", "frozen_after_s = -1\nstale_after_s = inf")
+    with pytest.raises(ConfigError) as e:
+        load_config(_write(tmp_path, bad))
+    msg = str(e.value)
+    assert "'frozen_after_s' must be positive" in msg
+    assert "'stale_after_s' must be a number" in msg  # inf only where it means "never"
+    assert "\n" not in msg

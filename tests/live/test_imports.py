@@ -36,5 +36,8 @@ def test_lazy_names():
 
     assert live.SIM_PLANT_NAMESPACE == "urn:valvewatch:sim-plant"
     assert live.MonitorService.__name__ == "MonitorService"
+    assert live.MONITOR_NAMESPACE == "urn:valvewatch:monitor"
+    assert live.MonitorServer.__name__ == "MonitorServer"
+    assert callable(live.run_live_demo)
     with pytest.raises(AttributeError):
         _ = live.NoSuchName

@@ -1,8 +1,9 @@
 """Live monitoring: alarms (ISA-18.2), NE 107 status, the store, the simulated plant.
 
-The alarm state machine, the NE 107 status and the store need only the core
-dependencies; the OPC UA parts (the simulated plant, the monitor) import ``asyncua``
-(the ``valvewatch[live]`` extra) only when they are used.
+The alarm state machine, the NE 107 status, the store and the operator's actions need
+only the core dependencies; the OPC UA parts (the simulated plant, the monitor and its
+server, the live demo) import ``asyncua`` (the ``valvewatch[live]`` extra) only when
+they are used.
 """
 
 from ._actions import OPERATOR_ACTIONS, operator_action
@@ -57,6 +58,7 @@ _LAZY = {
     "MonitorService": "._service",
     "MonitorServer": "._server",
     "MONITOR_NAMESPACE": "._server",
+    "run_live_demo": "._live_demo",
     "SimPlantServer": "._simplant",
     "SIM_PLANT_NAMESPACE": "._simplant",
 }
@@ -120,6 +122,7 @@ __all__ = [
     "initial_status",
     "load_config",
     "operator_action",
+    "run_live_demo",
     "status_inputs_to_dict",
     "step",
     "to_datetime",

@@ -8,6 +8,7 @@
     reconnect_min_s = 1.0                     # backoff after a lost connection ...
     reconnect_max_s = 30.0                    # ... doubling up to this
     timeout_s = 10.0
+    publishing_interval_s = 0.25              # default: the smallest dt, at most 0.25 s
 
     [store]
     path = "plant-store"                      # relative to this file's folder
@@ -66,6 +67,7 @@ class SourceConfig:
     reconnect_min_s: float = 1.0
     reconnect_max_s: float = 30.0
     timeout_s: float = 10.0
+    publishing_interval_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -321,7 +323,14 @@ def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
     _unknown(
         p,
         src,
-        {"endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s"},
+        {
+            "endpoint",
+            "namespace",
+            "reconnect_min_s",
+            "reconnect_max_s",
+            "timeout_s",
+            "publishing_interval_s",
+        },
         "[source]",
     )
     ep = _text(p, src, "endpoint", "[source]", True)
@@ -331,9 +340,10 @@ def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
     lo = _num(p, src, "reconnect_min_s", "[source]", 1.0, pos=True)
     hi = _num(p, src, "reconnect_max_s", "[source]", 30.0, pos=True)
     to = _num(p, src, "timeout_s", "[source]", 10.0, pos=True)
+    pub = _num(p, src, "publishing_interval_s", "[source]", -1.0, pos=True)
     if ep is None:
         return None
-    return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0)
+    return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0, pub if pub and pub > 0 else None)
 
 
 def _store_table(p: _Problems, st: Any, base: Path) -> tuple[Path | None, float]:

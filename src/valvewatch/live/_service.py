@@ -3,7 +3,8 @@
 One asyncio loop runs three things:
 
 * the **source**: one OPC UA client and one subscription for all the valves' signals
-  (publishing interval from the smallest ``dt``, every sample reported with its source
+  (publishing interval ``publishing_interval_s``, default the smallest ``dt`` but at
+  most 0.25 s, every sample reported with its source
   time stamp and status); when the server goes away (a failed health read, any
   client error) it reconnects with exponential backoff (``reconnect_min_s`` doubling up
   to ``reconnect_max_s``) and journals the disconnection for every valve;
@@ -161,7 +162,10 @@ class MonitorService:
                                 ) from None
                             self._by_node[node.nodeid.to_string()] = (v.name, sig)
                             nodes.append(node)
-                    sub = await client.create_subscription(max(10.0, 1000 * dt_min), _Handler(self))
+                    # the server holds samples up to one publishing interval: short enough
+                    # that a window's status follows its last sample within a second
+                    pub_s = src.publishing_interval_s or min(dt_min, 0.25)
+                    sub = await client.create_subscription(max(10.0, 1000 * pub_s), _Handler(self))
                     await subscribe_every_sample(
                         sub, nodes, sampling_interval_ms=0.0, queue_size=10_000
                     )

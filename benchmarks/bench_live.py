@@ -1,0 +1,264 @@
+"""Live path load: valves x samples/s through OPC UA on loopback, CPU, latency, memory.
+
+The simulated plant runs in its own process (``valvewatch sim-plant --speed 1``, real
+time); the monitor (``MonitorService`` with its own OPC UA server) runs in this one,
+instrumented. After the monitor has subscribed, the run is measured for ``--seconds``
+of wall clock and one JSON object is printed:
+
+* ``sustained_samples_per_s``: samples (valve x signal pairs) that reached the
+  detector per wall-clock second, against the plant's ``target_samples_per_s``;
+* ``monitor_cpu_share``: the monitor process's CPU time / wall time (1.0 = one core),
+  split into ``detection`` (resampling, the streaming detector, the window evidence:
+  ``ValveMonitor.process``), ``alarm_store`` (alarm, status, SQLite and Parquet:
+  ``ValveMonitor.commit``), ``publish`` (writing the monitor's OPC UA variables) and
+  ``ingestion`` (the rest: asyncua's client receiving and decoding notifications, the
+  sample callback, the event loop);
+* ``latency_s``: from the source time stamp of a window's last sample to the moment
+  the monitor's server shows that window's status (median, p99, max), and, to tell
+  transport from processing, ``arrival_lag_s``: source time stamp to arrival in the
+  monitor, sampled;
+* ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
+  service starts (models loaded) to the end, per valve.
+
+Every valve's windows start together (one subscription, one start), so each window
+end is a burst of ``valves`` windows at once: the latency reported is that burst's.
+
+    nice python benchmarks/bench_live.py --valves 100 --rate 10 --seconds 120
+    nice python benchmarks/bench_live.py --valves 1000 --rate 1 --seconds 200
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from valvewatch.detection import calibrate_one_class_rule, detector_config
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.live._config import load_config
+from valvewatch.live._monitor import ValveMonitor
+from valvewatch.live._server import MonitorServer
+from valvewatch.live._service import MonitorService
+from valvewatch.model import NarxPredictor
+from valvewatch.valve import simulate
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+CONFIG = """\
+[source]
+endpoint = "{endpoint}"
+timeout_s = 30.0
+
+[store]
+path = "store"
+flush_s = {flush}
+
+[server]
+endpoint = "opc.tcp://127.0.0.1:0"
+"""
+
+VALVE = """
+[[valve]]
+name = "{name}"
+model = "model.json"
+input = "ns=2;s=Plant/{name}/Input"
+position = "ns=2;s=Plant/{name}/Position"
+input_range = [20.0, 100.0]
+position_range = [0.0, 100.0]
+"""
+
+
+def _model(folder: Path, dt: float, seed: int) -> None:
+    g = np.random.default_rng(seed)
+    u = band_limited_uniform(3000, rng=g)
+    y = simulate(u, dt=dt, noise_std=0.002, rng=g)
+    m = NarxPredictor(na=1, nb=1, n_sigmoids=4, n_starts=1, analysis=False, rng=seed).fit(u, y)
+    uc = band_limited_uniform(6000, rng=g)
+    rule = calibrate_one_class_rule(m, uc, simulate(uc, dt=dt, noise_std=0.002, rng=g))
+    m.detector_ = detector_config(rule, window=160, dt=dt, calibration_step=rule.calibration_step_)
+    m.save(folder / "model.json")
+
+
+def _rss_kib() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1024
+
+
+def _cpu_s(pid: int) -> float:
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _instrument(acc: dict[str, float], lags: list[float]) -> None:
+    """Time the monitor's parts (CPU time of this process) by wrapping them."""
+
+    def timed(name, fn):
+        def wrapper(*a, **k):
+            t = time.process_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[name] += time.process_time() - t
+
+        return wrapper
+
+    ValveMonitor.process = timed("detection", ValveMonitor.process)
+    ValveMonitor.commit = timed("alarm_store", ValveMonitor.commit)
+    publish = MonitorServer.publish
+
+    async def timed_publish(self, valve, st):
+        t = time.process_time()
+        try:
+            return await publish(self, valve, st)
+        finally:
+            acc["publish"] += time.process_time() - t
+
+    MonitorServer.publish = timed_publish
+    on_sample = MonitorService._on_sample
+    count = [0]
+
+    def sample(self, node, val, dv):
+        count[0] += 1
+        if count[0] % 97 == 0 and dv.SourceTimestamp is not None:
+            lags.append(time.time() - dv.SourceTimestamp.timestamp())
+        acc["samples"] += 1
+        return on_sample(self, node, val, dv)
+
+    MonitorService._on_sample = sample
+
+
+def _stats(x: list[float]) -> dict[str, float | int | None]:
+    if not x:
+        return {"n": 0, "median": None, "p99": None, "max": None}
+    a = np.asarray(x)
+    return {
+        "n": int(a.size),
+        "median": round(float(np.median(a)), 4),
+        "p99": round(float(np.quantile(a, 0.99)), 4),
+        "max": round(float(a.max()), 4),
+    }
+
+
+async def _measure(cfg, seconds: float, dt: float, acc, lags) -> dict:
+    latencies: list[float] = []
+    last_end: dict[str, float] = {}
+
+    def published(valve, st, wall):
+        if st.last_window_end is not None and last_end.get(valve) != st.last_window_end:
+            last_end[valve] = st.last_window_end
+            latencies.append(wall - (st.last_window_end - dt))
+
+    rss0 = _rss_kib()
+    service = MonitorService(cfg, on_published=published)
+    task = asyncio.ensure_future(service.run(handle_signals=False))
+    t_wait = time.perf_counter()
+    while not service.connected:
+        if task.done():
+            task.result()
+        if time.perf_counter() - t_wait > 300:
+            raise SystemExit("the monitor did not subscribe within 300 s")
+        await asyncio.sleep(0.1)
+    subscribe_s = time.perf_counter() - t_wait
+    for k in ("detection", "alarm_store", "publish", "samples"):
+        acc[k] = 0.0
+    del lags[:]
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    await asyncio.sleep(seconds)
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    parts = {k: acc[k] for k in ("detection", "alarm_store", "publish")}
+    samples = acc["samples"]
+    rss1 = _rss_kib()
+    service.stop()
+    await asyncio.wait_for(task, 120)
+    windows = sum(m.seq for m in service.monitors.values())
+    return {
+        "subscribe_s": round(subscribe_s, 1),
+        "wall_s": round(wall, 1),
+        "windows": windows,
+        "samples_received": int(samples),
+        "cpu_s": round(cpu, 2),
+        "parts_cpu_s": {k: round(v, 2) for k, v in parts.items()},
+        "latencies": latencies,
+        "rss_growth_kib": rss1 - rss0,
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--valves", type=int, default=100)
+    p.add_argument("--rate", type=float, default=10.0, help="samples per second per valve")
+    p.add_argument("--seconds", type=float, default=120.0, help="measured wall-clock time")
+    p.add_argument("--flush", type=float, default=0.25, help="the monitor's flush_s")
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args()
+    dt = 1.0 / a.rate
+    acc: dict[str, float] = defaultdict(float)
+    lags: list[float] = []
+    _instrument(acc, lags)
+    with tempfile.TemporaryDirectory(prefix="bench-live-") as tmp:
+        folder = Path(tmp)
+        _model(folder, dt, a.seed)
+        env = {**os.environ, "PYTHONPATH": str(SRC)}
+        code = "import sys; from valvewatch.cli import main; sys.exit(main(sys.argv[1:]))"
+        plant = subprocess.Popen(
+            [sys.executable, "-c", code, "sim-plant", "--endpoint", "opc.tcp://127.0.0.1:0",
+             "--valves", str(a.valves), "--dt", str(dt), "--speed", "1", "--noise-std",
+             "0.002", "--seed", str(a.seed)],
+            stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, env=env, text=True,
+        )  # fmt: skip
+        try:
+            assert plant.stderr is not None
+            line = plant.stderr.readline()
+            found = re.search(r"at (opc\.tcp://[\d.]+:\d+)", line)
+            if not found:
+                raise SystemExit(f"sim-plant did not start: {line}")
+            text = CONFIG.format(endpoint=found.group(1), flush=a.flush)
+            text += "".join(VALVE.format(name=f"V{i:03d}") for i in range(1, a.valves + 1))
+            (folder / "monitor.toml").write_text(text)
+            cfg = load_config(folder / "monitor.toml")
+            plant_cpu0 = _cpu_s(plant.pid)
+            r = asyncio.run(_measure(cfg, a.seconds, dt, acc, lags))
+            plant_cpu = _cpu_s(plant.pid) - plant_cpu0
+        finally:
+            plant.terminate()
+            plant.wait(30)
+    wall, cpu = r["wall_s"], r["cpu_s"]
+    parts = r["parts_cpu_s"]
+    ingest = max(0.0, cpu - sum(parts.values()))
+    out = {
+        "valves": a.valves,
+        "rate_hz": a.rate,
+        "flush_s": a.flush,
+        "target_samples_per_s": a.valves * a.rate,
+        "sustained_samples_per_s": round(r["samples_received"] / 2 / wall, 1),
+        "windows_judged": r["windows"],
+        "measured_wall_s": wall,
+        "subscribe_s": r["subscribe_s"],
+        "monitor_cpu_share": round(cpu / wall, 3),
+        "cpu_share_by_part": {
+            **{k: round(v / wall, 3) for k, v in parts.items()},
+            "ingestion": round(ingest / wall, 3),
+        },
+        "latency_s": _stats(r["latencies"]),
+        "arrival_lag_s": _stats(lags),
+        "rss_per_valve_kib": round(r["rss_growth_kib"] / a.valves, 1),
+        "plant_cpu_share": round(plant_cpu / wall, 3),
+        "load_average_1min": round(os.getloadavg()[0], 1),
+        "cpus": os.cpu_count(),
+    }
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
