@@ -189,3 +189,38 @@ def test_every_grid_point_is_resolved_at_unix_times(small_model, t0):
     mon.process()
     assert mon.last_time == pytest.approx(t0 + (n - 1) * 0.1, abs=1e-6)
     assert len(mon.pending) == n // 160
+
+
+def test_preview_shows_what_the_commit_writes(tmp_path, small_model):
+    from valvewatch.live import Acknowledge
+
+    model, rule = small_model
+    t, p, y, _, _ = _stream()
+    store = Store(tmp_path / "s", create=True, monitor=True)
+    mon = ValveMonitor(_cfg(model, rule))
+    assert mon.preview() == (mon.alarm, mon.status, mon.reasons, None)  # nothing pending
+    for lo, hi in ((0, 2200), (2200, 2600)):
+        for i in range(lo, hi):
+            mon.add("input", t[i], p[i])
+            mon.add("position", t[i], y[i])
+        mon.process()
+        alarm, status, reasons, last = mon.preview()
+        if lo == 0:
+            assert store.state("V001") is None  # the preview wrote nothing
+        recs, _ = mon.commit(store)
+        st = store.state("V001")
+        assert (alarm, status, reasons) == (st.alarm, st.status, st.reasons)
+        assert last == recs[-1]
+    assert status.name == "MAINTENANCE_REQUIRED"  # the offset from sample 1700
+    # an acknowledgement through the store (another process) after the preview: the
+    # commit follows the store, and the monitor's copy catches up
+    for i in range(2600, t.size):
+        mon.add("input", t[i], p[i])
+        mon.add("position", t[i], y[i])
+    mon.process()
+    assert mon.preview()[0].state is AlarmState.UNACKNOWLEDGED
+    store.operator_event("V001", Acknowledge(t[2600], by="op"))
+    mon.commit(store)
+    assert mon.alarm.state is AlarmState.ACKNOWLEDGED
+    assert mon.preview()[0].state is AlarmState.ACKNOWLEDGED
+    store.close()

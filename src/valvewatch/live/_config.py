@@ -95,13 +95,10 @@ class ValveConfig:
     alarm : AlarmConfig
     predictor, rule : object
         The loaded model and its calibrated rule.
-    frozen_after_s : float
-        Source time over which a position that repeats exactly the same value is
-        frozen (stale), s; ``inf``: never (the default here; ``load_config``'s default
-        is the longer of 60 s and one window).
-    input_frozen_after_s : float
-        The same for the input (default ``inf``: a held controller output, as in
-        manual mode, is legitimate and gives Function check instead).
+    frozen_after_s, input_frozen_after_s : float
+        Source time, s, after which a position (input) that repeats exactly the same
+        value is frozen, hence stale; ``inf``: never (the defaults here; ``load_config``
+        makes the position's the longer of 60 s and one window).
     """
 
     name: str
@@ -320,22 +317,8 @@ def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
     if not isinstance(src, dict):
         p.add("[source]", "the table is missing")
         return None
-    _unknown(
-        p,
-        src,
-        {
-            "endpoint",
-            "namespace",
-            "reconnect_min_s",
-            "reconnect_max_s",
-            "timeout_s",
-            "publishing_interval_s",
-        },
-        "[source]",
-    )
-    ep = _text(p, src, "endpoint", "[source]", True)
-    if ep is not None and not ep.startswith("opc.tcp://"):
-        p.add("[source]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+    _unknown(p, src, _SOURCE_KEYS, "[source]")
+    ep = _endpoint(p, src, "[source]")
     ns = _text(p, src, "namespace", "[source]", False)
     lo = _num(p, src, "reconnect_min_s", "[source]", 1.0, pos=True)
     hi = _num(p, src, "reconnect_max_s", "[source]", 30.0, pos=True)
@@ -368,16 +351,25 @@ def _server_table(p: _Problems, sv: Any) -> str | None:
         p.add("[server]", "must be a table")
         return None
     _unknown(p, sv, {"endpoint"}, "[server]")
-    ep = _text(p, sv, "endpoint", "[server]", True)
-    if ep is not None:
-        rest = ep[len("opc.tcp://") :].split("/", 1)[0] if ep.startswith("opc.tcp://") else ""
-        host, sep, port = rest.rpartition(":")
-        if not (sep and host and port.isdigit() and int(port) <= 65535):
-            p.add("[server]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
-            return None
+    return _endpoint(p, sv, "[server]")
+
+
+def _endpoint(p: _Problems, t: dict[str, Any], where: str) -> str | None:
+    """The table's ``endpoint``: ``opc.tcp://HOST:PORT`` (a path after it is allowed)."""
+    ep = _text(p, t, "endpoint", where, True)
+    if ep is None:
+        return None
+    host, sep, port = ep.removeprefix("opc.tcp://").split("/", 1)[0].rpartition(":")
+    if not (ep.startswith("opc.tcp://") and sep and host and port.isdigit() and int(port) < 65536):
+        p.add(where, f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+        return None
     return ep
 
 
+_SOURCE_KEYS = {
+    "endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s",
+    "publishing_interval_s",
+}  # fmt: skip
 _VALVE_KEYS = {
     "name", "model", "input", "position", "input_range", "position_range", "dt",
     "max_gap_s", "resample", "stale_after_s", "frozen_after_s", "input_frozen_after_s",
@@ -453,7 +445,7 @@ def _valve_table(
             p.add(where, "'dt' is missing and the model does not record its sample time")
     gap = _num(p, t, "max_gap_s", where, -1.0, pos=True)
     stale = _num(p, t, "stale_after_s", where, -1.0, pos=True)
-    frozen = _num(p, t, "frozen_after_s", where, -1.0, pos=True, inf=True)
+    frozen = _num(p, t, "frozen_after_s", where, -1.0, pos=True, inf=True) or -1.0
     frozen_in = _num(p, t, "input_frozen_after_s", where, math.inf, pos=True, inf=True)
     env = _envelope(p, t, where)
     al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
@@ -488,10 +480,8 @@ def _valve_table(
         alarm=al,
         predictor=model,
         rule=rule,
-        frozen_after_s=(
-            frozen if frozen is not None and frozen > 0 else max(60.0, window * float(dt))
-        ),
-        input_frozen_after_s=frozen_in if frozen_in is not None else math.inf,
+        frozen_after_s=frozen if frozen > 0 else max(60.0, window * float(dt)),
+        input_frozen_after_s=frozen_in or math.inf,
     )
 
 

@@ -38,10 +38,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..data._time import resample_one
-from ..detection import StreamingDetector, WindowVerdict
-from ._alarms import AlarmStatus, Transition, Window, initial_status, step
+from ..detection import StreamingDetector
+from ._alarms import AlarmStatus, Transition, initial_status
 from ._config import ValveConfig
-from ._status import NE107, WindowEvidence, device_status, window_evidence
+from ._judging import Judgement, PendingWindow, judge
+from ._status import NE107, WindowEvidence, window_evidence
 from ._store import Store, ValveState, WindowRecord, status_inputs_to_dict, to_datetime
 
 __all__ = ["PendingWindow", "ValveMonitor"]
@@ -50,16 +51,6 @@ logger = logging.getLogger(__name__)
 
 _SNAP_S = 2e-6
 _STATE_VERSION = 1
-
-
-@dataclass(frozen=True)
-class PendingWindow:
-    """A verdict waiting to be committed, with its wall-clock times and evidence."""
-
-    verdict: WindowVerdict
-    start_time: float
-    end_time: float
-    evidence: WindowEvidence
 
 
 @dataclass
@@ -409,11 +400,9 @@ class ValveMonitor:
         with store.transaction(self.name) as tx:
             seq = tx.state.window_seq + len(self._pending)
             # the stored alarm: an operator may have changed it
-            alarm, records, trans, status, reasons = self._judge_pending(
-                tx.state.alarm, tx.state.window_seq
-            )
-            if signal_problem is not None or not self._pending:
-                status, reasons = self._current_status(alarm, signal_problem, status, reasons)
+            j = self._judge(tx.state.alarm, tx.state.window_seq, signal_problem)
+            alarm, records, trans = j.alarm, j.records, j.transitions
+            status, reasons, evidence = j.status, j.reasons, j.evidence
             tx.add_windows(records)
             tx.add_transitions(trans)
             for t, event, cause in self._notes:
@@ -426,85 +415,47 @@ class ValveMonitor:
                 alarm_config=self.cfg.alarm,
                 status=status,
                 reasons=reasons,
-                status_inputs=status_inputs_to_dict(
-                    self.cfg.envelope, self.last_evidence, signal_problem
-                ),
+                status_inputs=status_inputs_to_dict(self.cfg.envelope, evidence, signal_problem),
                 updated_at=float(now if now is not None else 0.0),
             )
         self._pending.clear()
         self._notes.clear()
         self._last_problem = signal_problem
         self._committed_once = True
+        self.last_evidence = evidence
         self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
         return records, trans
 
-    def _judge_pending(
-        self, alarm: AlarmStatus, seq: int
-    ) -> tuple[AlarmStatus, list[WindowRecord], list[Transition], NE107, tuple[str, ...]]:
-        """Step ``alarm`` with each pending verdict, numbering the windows after ``seq``.
+    def preview(
+        self, signal_problem: str | None = None
+    ) -> tuple[AlarmStatus, NE107, tuple[str, ...], WindowRecord | None]:
+        """What :meth:`commit` would make of the pending verdicts, without writing.
 
-        Returns the alarm after the last verdict, the window records, the transitions,
-        and the NE 107 status and reasons after the last verdict (the monitor's current
-        ones when nothing is pending).
+        Steps the monitor's own copy of the alarm (the last committed one, or one an
+        operator changed through the monitor), so the status can be shown before the
+        store has written it. Returns the alarm, the NE 107 status and reasons, and the
+        last pending window's record (None when nothing is pending).
         """
-        records: list[WindowRecord] = []
-        trans: list[Transition] = []
-        status, reasons = self.status, self.reasons
-        for pw in self._pending:
-            alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), self.cfg.alarm)
-            trans += tr
-            r = device_status(
-                alarm_state=alarm.state,
-                alarm_active=alarm.active,
-                evidence=pw.evidence,
-                envelope=self.cfg.envelope,
-                signal_problem=None,
-            )
-            status, reasons = r.status, r.reasons
-            seq += 1
-            records.append(self._window_record(seq, pw, r.status))
-            self.last_evidence = pw.evidence
-        return alarm, records, trans, status, reasons
+        j = self._judge(self.alarm, self.seq, signal_problem)
+        return j.alarm, j.status, j.reasons, (j.records[-1] if j.records else None)
 
-    def _window_record(self, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
-        """The stored form of a pending verdict, as window number ``seq``."""
-        v = pw.verdict
-        return WindowRecord(
+    def _judge(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
+        """The pending verdicts judged from ``alarm``, numbered after ``seq``."""
+        return judge(
+            self.cfg,
+            self._pending,
+            alarm=alarm,
             seq=seq,
-            start_time=pw.start_time,
-            end_time=pw.end_time,
-            energy_input=v.energy_input,
-            energy_output=v.energy_output,
-            energy_residual=v.energy_residual,
-            score=v.score,
-            threshold=float(self.cfg.rule.threshold_),
-            residual_rms_pct=100.0 * math.sqrt(v.energy_residual / self.cfg.window),
-            faulty=v.faulty,
-            status=status,
-        )
-
-    def _current_status(
-        self,
-        alarm: AlarmStatus,
-        signal_problem: str | None,
-        status: NE107,
-        reasons: tuple[str, ...],
-    ) -> tuple[NE107, tuple[str, ...]]:
-        """The status with the signals' problem now and the last window's evidence.
-
-        Without either (no window judged yet, signals fine) ``status`` and ``reasons``
-        are kept.
-        """
-        r = device_status(
-            alarm_state=alarm.state,
-            alarm_active=alarm.active,
+            status=self.status,
+            reasons=self.reasons,
             evidence=self.last_evidence,
-            envelope=self.cfg.envelope,
             signal_problem=signal_problem,
         )
-        if self.last_evidence is not None or signal_problem is not None:
-            return r.status, r.reasons
-        return status, reasons
+
+    @property
+    def has_notes(self) -> bool:
+        """Whether journal notes wait for the next commit."""
+        return bool(self._notes)
 
     @property
     def pending(self) -> list[PendingWindow]:

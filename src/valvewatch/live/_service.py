@@ -96,6 +96,8 @@ class MonitorService:
         self._by_node: dict[str, tuple[str, str]] = {}
         self._last_arrival: dict[str, float] = {}
         self._processed: dict[str, float] = {}
+        self._problem: dict[str, str | None] = {}
+        self._commit_from = 0
         self._stop = asyncio.Event()
         self._started = time.monotonic()
 
@@ -206,8 +208,12 @@ class MonitorService:
     # --- flushing --------------------------------------------------------------------
 
     def flush(self, *, force: bool = False) -> None:
-        """Process and commit every valve now (unchanged valves only with ``force``)."""
-        assert self.store is not None
+        """Process every valve, then commit (within the time budget, or all with ``force``)."""
+        self.process(force=force)
+        self.commit(force=force)
+
+    def process(self, *, force: bool = False) -> None:
+        """Run the detectors that have a window to judge; note each valve's signal problem."""
         now_m = time.monotonic()
         for v in self.cfg.valves:
             m = self.monitors[v.name]
@@ -225,29 +231,61 @@ class MonitorService:
                 v.stale_after_s
             ):
                 problem = "stale"
-            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
+            self._problem[v.name] = problem
+
+    def commit(self, *, force: bool = False) -> int:
+        """Commit valves in turn until half a flush interval is spent; return how many wrote.
+
+        Each valve's commit is one store transaction (synced to disk); when many
+        windows end together (every valve of a plant started at once) they are spread
+        over a few flushes, round robin, so that ingestion is never held up for long.
+        The status is shown before (:meth:`publish` previews what is pending), and a
+        valve left for the next flush commits all its windows then, together.
+        """
+        assert self.store is not None
+        names = [v.name for v in self.cfg.valves]
+        start = self._commit_from % len(names)
+        end = time.monotonic() + max(0.1, 0.5 * self.cfg.flush_s)
+        wrote = 0
+        for i in range(len(names)):
+            name = names[(start + i) % len(names)]
+            m = self.monitors[name]
+            if not force and time.monotonic() > end and (m.pending or m.has_notes):
+                self._commit_from = start + i  # the next flush starts here
+                break
+            recs, trans = m.commit(
+                self.store, signal_problem=self._problem.get(name), now=time.time(), force=force
+            )
             if recs:
-                self._last_record[v.name] = recs[-1]
-            if (recs or trans) and self.on_windows is not None:
-                self.on_windows(v.name, recs, trans)
+                self._last_record[name] = recs[-1]
+            if recs or trans:
+                wrote += 1
+                if self.on_windows is not None:
+                    self.on_windows(name, recs, trans)
+        return wrote
 
     async def _flusher(self) -> None:
         while not self._stop.is_set():
             with contextlib.suppress(asyncio.TimeoutError):
                 await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
-            self.flush()
-            await self.publish()
+            self.process()
+            await self.publish()  # the new windows' status, before the store has it
+            self.commit()
+            await self.publish()  # an operator's change from the command line
 
     # --- the monitor's own server --------------------------------------------------------
 
     def published_status(self, valve: str) -> PublishedStatus:
-        """What the monitor's server shows for ``valve`` now."""
+        """What the monitor's server shows for ``valve`` now (pending windows included)."""
         m = self.monitors[valve]
-        r = self._last_record.get(valve)
+        alarm, status, reasons, r = m.alarm, m.status, m.reasons, self._last_record.get(valve)
+        if m.pending:
+            alarm, status, reasons, last = m.preview(self._problem.get(valve))
+            r = last or r
         return PublishedStatus(
-            status=m.status,
-            reasons=m.reasons,
-            alarm_state=m.alarm.state.value,
+            status=status,
+            reasons=reasons,
+            alarm_state=alarm.state.value,
             score=None if r is None else r.score,
             threshold=None if r is None else r.threshold,
             residual_rms_pct=None if r is None else r.residual_rms_pct,

@@ -1,0 +1,123 @@
+"""Judging a valve's pending window verdicts: the alarm stepped, the NE 107 status (pure).
+
+:func:`judge` is what :class:`~valvewatch.live.ValveMonitor` does with the verdicts
+waiting to be committed, both when it commits them (from the alarm stored, which an
+operator may have changed) and when it shows them before the commit
+(:meth:`~valvewatch.live.ValveMonitor.preview`, from its own copy of the alarm).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..detection import WindowVerdict
+from ._alarms import AlarmStatus, Transition, Window, step
+from ._config import ValveConfig
+from ._status import NE107, WindowEvidence, device_status
+from ._store import WindowRecord
+
+__all__ = ["Judgement", "PendingWindow", "judge"]
+
+
+@dataclass(frozen=True)
+class PendingWindow:
+    """A verdict waiting to be committed, with its wall-clock times and evidence."""
+
+    verdict: WindowVerdict
+    start_time: float
+    end_time: float
+    evidence: WindowEvidence
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """The alarm, window records and transitions after the pending verdicts, and the status.
+
+    ``evidence`` is the last window's (the one before them when nothing is pending).
+    """
+
+    alarm: AlarmStatus
+    records: list[WindowRecord]
+    transitions: list[Transition]
+    status: NE107
+    reasons: tuple[str, ...]
+    evidence: WindowEvidence | None
+
+
+def judge(
+    cfg: ValveConfig,
+    pending: Sequence[PendingWindow],
+    *,
+    alarm: AlarmStatus,
+    seq: int,
+    status: NE107,
+    reasons: tuple[str, ...],
+    evidence: WindowEvidence | None,
+    signal_problem: str | None,
+) -> Judgement:
+    """Step ``alarm`` with each pending verdict, numbering the windows after ``seq``.
+
+    Parameters
+    ----------
+    cfg : ValveConfig
+    pending : sequence of PendingWindow
+    alarm : AlarmStatus
+        The alarm before the verdicts.
+    seq : int
+        The number of the last window already recorded.
+    status, reasons : NE107, tuple of str
+        The status before the verdicts (kept when nothing decides another one).
+    evidence : WindowEvidence or None
+        The last judged window's evidence before the verdicts.
+    signal_problem : {'bad', 'stale', 'missing'} or None
+        What is wrong with the signals now.
+    """
+    records: list[WindowRecord] = []
+    trans: list[Transition] = []
+    for pw in pending:
+        alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), cfg.alarm)
+        trans += tr
+        r = device_status(
+            alarm_state=alarm.state,
+            alarm_active=alarm.active,
+            evidence=pw.evidence,
+            envelope=cfg.envelope,
+            signal_problem=None,
+        )
+        status, reasons = r.status, r.reasons
+        seq += 1
+        records.append(_window_record(cfg, seq, pw, r.status))
+        evidence = pw.evidence
+    if signal_problem is not None or not pending:
+        # the status now: the signals' problem and the last window's evidence; without
+        # either (no window judged yet, signals fine) the status is kept
+        r = device_status(
+            alarm_state=alarm.state,
+            alarm_active=alarm.active,
+            evidence=evidence,
+            envelope=cfg.envelope,
+            signal_problem=signal_problem,
+        )
+        if evidence is not None or signal_problem is not None:
+            status, reasons = r.status, r.reasons
+    return Judgement(alarm, records, trans, status, reasons, evidence)
+
+
+def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
+    """The stored form of a pending verdict, as window number ``seq``."""
+    v = pw.verdict
+    return WindowRecord(
+        seq=seq,
+        start_time=pw.start_time,
+        end_time=pw.end_time,
+        energy_input=v.energy_input,
+        energy_output=v.energy_output,
+        energy_residual=v.energy_residual,
+        score=v.score,
+        threshold=float(cfg.rule.threshold_),
+        residual_rms_pct=100.0 * math.sqrt(v.energy_residual / cfg.window),
+        faulty=v.faulty,
+        status=status,
+    )
