@@ -15,10 +15,16 @@ of wall clock and one JSON object is printed:
   sample callback, the event loop);
 * ``latency_s``: from the source time stamp of a window's last sample to the moment
   the monitor's server shows that window's status (median, p99, max), and, to tell
-  transport from processing, ``arrival_lag_s``: source time stamp to arrival in the
-  monitor, sampled;
+  transport from processing, ``arrival_to_published_s`` (from the arrival of that
+  last sample in the monitor to the status shown) and ``arrival_lag_s`` (source time
+  stamp to arrival, every 97th sample: the plant's own delays and the publishing
+  interval);
+* ``longest_flush_steps``: the longest call of each step of a flush (run the
+  detectors, publish, commit) in wall-clock and CPU time: on an idle core the two
+  are close, on a loaded machine the difference is time spent waiting for a core;
 * ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
-  service starts (models loaded) to the end, per valve.
+  service starts (models loaded) to the end, per valve (it includes one-time costs:
+  compare two valve counts for the cost of one more valve).
 
 Every valve's windows start together (one subscription, one start), so each window
 end is a burst of ``valves`` windows at once: the latency reported is that burst's.
@@ -100,7 +106,9 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _instrument(acc: dict[str, float], lags: list[float]) -> None:
+def _instrument(
+    acc: dict[str, float], lags: list[float], arrivals: dict[tuple[str, float], float]
+) -> None:
     """Time the monitor's parts (CPU time of this process) by wrapping them."""
 
     def timed(name, fn):
@@ -130,12 +138,49 @@ def _instrument(acc: dict[str, float], lags: list[float]) -> None:
 
     def sample(self, node, val, dv):
         count[0] += 1
-        if count[0] % 97 == 0 and dv.SourceTimestamp is not None:
-            lags.append(time.time() - dv.SourceTimestamp.timestamp())
+        now = time.time()
+        if dv.SourceTimestamp is not None:
+            ts = dv.SourceTimestamp.timestamp()
+            if count[0] % 97 == 0:
+                lags.append(now - ts)
+            key = self._by_node.get(node.nodeid.to_string())
+            if key is not None:  # the later of the two signals' arrivals
+                arrivals[key[0], round(ts, 3)] = now
         acc["samples"] += 1
         return on_sample(self, node, val, dv)
 
     MonitorService._on_sample = sample
+    for name in ("process", "commit"):
+        _track(MonitorService, name, acc)
+    publish_all = MonitorService.publish
+
+    async def tracked_publish(self, *a, **k):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            return await publish_all(self, *a, **k)
+        finally:
+            _peak(acc, "publish_all", time.perf_counter() - w, time.process_time() - c)
+
+    MonitorService.publish = tracked_publish
+
+
+def _peak(acc: dict[str, float], name: str, wall: float, cpu: float) -> None:
+    """Keep the longest call of a flush step: its wall and CPU time."""
+    if wall > acc[f"max_wall_{name}"]:
+        acc[f"max_wall_{name}"], acc[f"max_cpu_{name}"] = wall, cpu
+
+
+def _track(cls, name: str, acc: dict[str, float]) -> None:
+    fn = getattr(cls, name)
+
+    def wrapper(*a, **k):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            return fn(*a, **k)
+        finally:
+            _peak(acc, name, time.perf_counter() - w, time.process_time() - c)
+
+    setattr(cls, name, wrapper)
 
 
 def _stats(x: list[float]) -> dict[str, float | int | None]:
@@ -150,14 +195,18 @@ def _stats(x: list[float]) -> dict[str, float | int | None]:
     }
 
 
-async def _measure(cfg, seconds: float, dt: float, acc, lags) -> dict:
+async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
     latencies: list[float] = []
+    processing: list[float] = []
     last_end: dict[str, float] = {}
 
     def published(valve, st, wall):
         if st.last_window_end is not None and last_end.get(valve) != st.last_window_end:
             last_end[valve] = st.last_window_end
             latencies.append(wall - (st.last_window_end - dt))
+            arrived = arrivals.get((valve, round(st.last_window_end - dt, 3)))
+            if arrived is not None:
+                processing.append(wall - arrived)
 
     rss0 = _rss_kib()
     service = MonitorService(cfg, on_published=published)
@@ -170,7 +219,7 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags) -> dict:
             raise SystemExit("the monitor did not subscribe within 300 s")
         await asyncio.sleep(0.1)
     subscribe_s = time.perf_counter() - t_wait
-    for k in ("detection", "alarm_store", "publish", "samples"):
+    for k in list(acc):
         acc[k] = 0.0
     del lags[:]
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -190,7 +239,12 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags) -> dict:
         "cpu_s": round(cpu, 2),
         "parts_cpu_s": {k: round(v, 2) for k, v in parts.items()},
         "latencies": latencies,
+        "processing": processing,
         "rss_growth_kib": rss1 - rss0,
+        "longest_flush_steps": {
+            k: {"wall_s": round(acc[f"max_wall_{k}"], 3), "cpu_s": round(acc[f"max_cpu_{k}"], 3)}
+            for k in ("process", "publish_all", "commit")
+        },
     }
 
 
@@ -205,7 +259,8 @@ def main() -> None:
     dt = 1.0 / a.rate
     acc: dict[str, float] = defaultdict(float)
     lags: list[float] = []
-    _instrument(acc, lags)
+    arrivals: dict[tuple[str, float], float] = {}
+    _instrument(acc, lags, arrivals)
     with tempfile.TemporaryDirectory(prefix="bench-live-") as tmp:
         folder = Path(tmp)
         _model(folder, dt, a.seed)
@@ -228,7 +283,7 @@ def main() -> None:
             (folder / "monitor.toml").write_text(text)
             cfg = load_config(folder / "monitor.toml")
             plant_cpu0 = _cpu_s(plant.pid)
-            r = asyncio.run(_measure(cfg, a.seconds, dt, acc, lags))
+            r = asyncio.run(_measure(cfg, a.seconds, dt, acc, lags, arrivals))
             plant_cpu = _cpu_s(plant.pid) - plant_cpu0
         finally:
             plant.terminate()
@@ -251,7 +306,10 @@ def main() -> None:
             "ingestion": round(ingest / wall, 3),
         },
         "latency_s": _stats(r["latencies"]),
+        "arrival_to_published_s": _stats(r["processing"]),
         "arrival_lag_s": _stats(lags),
+        "longest_flush_steps": r["longest_flush_steps"],
+        "rss_growth_kib": round(r["rss_growth_kib"]),
         "rss_per_valve_kib": round(r["rss_growth_kib"] / a.valves, 1),
         "plant_cpu_share": round(plant_cpu / wall, 3),
         "load_average_1min": round(os.getloadavg()[0], 1),

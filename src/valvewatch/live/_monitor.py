@@ -201,7 +201,7 @@ class ValveMonitor:
         True when both signals have reached the last sample of the next window, or no
         segment is open (after a gap, at the start). Calling :meth:`process` more
         often gives the same verdicts, no sooner; it costs time per call, so the
-        service calls it when this says so (and every few seconds).
+        service calls it when this says so (and every 30 s).
         """
         si, sp = self._signals["input"], self._signals["position"]
         if not si.t or not sp.t:

@@ -48,7 +48,7 @@ __all__ = ["MonitorService"]
 logger = logging.getLogger(__name__)
 
 #: Longest wall-clock time between two runs of a valve's detector, s.
-_PROCESS_EVERY_S = 5.0
+_PROCESS_EVERY_S = 30.0
 
 
 class _Handler:
@@ -218,7 +218,7 @@ class MonitorService:
         for v in self.cfg.valves:
             m = self.monitors[v.name]
             # the detector costs time per call, not per sample: run it when a window
-            # can complete, and every few seconds to keep the stored state fresh
+            # can complete, and every 30 s to trim the samples kept and note gaps
             if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
                 m.process()
                 self._processed[v.name] = now_m
