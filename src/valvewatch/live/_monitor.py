@@ -389,13 +389,7 @@ class ValveMonitor:
         records, transitions
             What was written.
         """
-        if (
-            not force
-            and not self._pending
-            and not self._notes
-            and signal_problem == self._last_problem
-            and self._committed_once
-        ):
+        if not force and not self.needs_commit(signal_problem):
             return [], []
         with store.transaction(self.name) as tx:
             seq = tx.state.window_seq + len(self._pending)
@@ -452,10 +446,14 @@ class ValveMonitor:
             signal_problem=signal_problem,
         )
 
-    @property
-    def has_notes(self) -> bool:
-        """Whether journal notes wait for the next commit."""
-        return bool(self._notes)
+    def needs_commit(self, signal_problem: str | None = None) -> bool:
+        """Whether :meth:`commit` would write: verdicts or notes wait, or the problem changed."""
+        return bool(
+            self._pending
+            or self._notes
+            or signal_problem != self._last_problem
+            or not self._committed_once
+        )
 
     @property
     def pending(self) -> list[PendingWindow]:

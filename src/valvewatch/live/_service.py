@@ -250,12 +250,11 @@ class MonitorService:
         for i in range(len(names)):
             name = names[(start + i) % len(names)]
             m = self.monitors[name]
-            if not force and time.monotonic() > end and (m.pending or m.has_notes):
+            problem = self._problem.get(name)
+            if not force and time.monotonic() > end and m.needs_commit(problem):
                 self._commit_from = start + i  # the next flush starts here
                 break
-            recs, trans = m.commit(
-                self.store, signal_problem=self._problem.get(name), now=time.time(), force=force
-            )
+            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
             if recs:
                 self._last_record[name] = recs[-1]
             if recs or trans:
