@@ -20,7 +20,8 @@ of wall clock and one JSON object is printed:
   stamp to arrival, every 97th sample: the plant's own delays and the publishing
   interval);
 * ``longest_flush_steps``: the longest call of each step of a flush (run the
-  detectors, publish, commit) in wall-clock and CPU time: on an idle core the two
+  detectors, publish, commit; and the longest single valve's commit) in wall-clock
+  and CPU time: on an idle core the two
   are close, on a loaded machine the difference is time spent waiting for a core;
 * ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
   service starts (models loaded) to the end, per valve (it includes one-time costs:
@@ -122,7 +123,16 @@ def _instrument(
         return wrapper
 
     ValveMonitor.process = timed("detection", ValveMonitor.process)
-    ValveMonitor.commit = timed("alarm_store", ValveMonitor.commit)
+    one_commit = timed("alarm_store", ValveMonitor.commit)
+
+    def commit(*a, **k):
+        w, c = time.perf_counter(), time.process_time()
+        try:
+            return one_commit(*a, **k)
+        finally:
+            _peak(acc, "valve_commit", time.perf_counter() - w, time.process_time() - c)
+
+    ValveMonitor.commit = commit
     publish = MonitorServer.publish
 
     async def timed_publish(self, valve, st):
@@ -243,7 +253,7 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
         "rss_growth_kib": rss1 - rss0,
         "longest_flush_steps": {
             k: {"wall_s": round(acc[f"max_wall_{k}"], 3), "cpu_s": round(acc[f"max_cpu_{k}"], 3)}
-            for k in ("process", "publish_all", "commit")
+            for k in ("process", "publish_all", "commit", "valve_commit")
         },
     }
 
