@@ -1,8 +1,9 @@
 """Live monitoring: alarms (ISA-18.2), NE 107 status, the store, the simulated plant.
 
-The alarm state machine, the NE 107 status and the store need only the core
-dependencies; the OPC UA parts (the simulated plant, the monitor) import ``asyncua``
-(the ``valvewatch[live]`` extra) only when they are used.
+The alarm state machine, the NE 107 status, the store and the operator's actions need
+only the core dependencies; the OPC UA parts (the simulated plant, the monitor and its
+server, the live demo) import ``asyncua`` (the ``valvewatch[live]`` extra) only when
+they are used.
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action
@@ -56,6 +57,9 @@ from ._times import parse_duration, parse_time
 #: Names that need asyncua, imported on first use.
 _LAZY = {
     "MonitorService": "._service",
+    "MonitorServer": "._server",
+    "MONITOR_NAMESPACE": "._server",
+    "run_live_demo": "._live_demo",
     "SimPlantServer": "._simplant",
     "SIM_PLANT_NAMESPACE": "._simplant",
 }
@@ -73,6 +77,7 @@ __all__ = [
     "ACTIONS",
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
+    "MONITOR_NAMESPACE",
     "NE107",
     "PLANT_MODEL",
     "PRECEDENCE",
@@ -89,6 +94,7 @@ __all__ = [
     "ConfigError",
     "JournalEntry",
     "MonitorConfig",
+    "MonitorServer",
     "MonitorService",
     "PendingWindow",
     "PlantBlock",
@@ -120,6 +126,7 @@ __all__ = [
     "load_config",
     "parse_duration",
     "parse_time",
+    "run_live_demo",
     "status_inputs_to_dict",
     "step",
     "to_datetime",

@@ -1,8 +1,8 @@
 """Operators' actions on a stored alarm, by name: the one path of ``alarms ack`` and the dashboard.
 
-``valvewatch alarms ack|shelve|...`` and the dashboard's buttons both call
-:func:`apply_action`, so an acknowledgement means the same thing, with the same checks and
-the same journal rows, wherever it is given.
+``valvewatch alarms ack|shelve|...``, the dashboard's buttons and the monitor's OPC UA
+methods all call :func:`apply_action`, so an acknowledgement means the same thing, with
+the same checks and the same journal rows, wherever it is given.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from .._errors import ParameterError
 from ._alarm_events import Acknowledge, RemoveFromService, ReturnToService, Shelve, Unshelve
+from ._alarm_states import Transition
 from ._store import Store
 from ._store_records import check_valve_name
 
@@ -42,14 +43,19 @@ class ActionResult:
     valve, action : str
     state : str
         The alarm's state afterwards (ISA-18.2 name).
-    transitions : tuple of (str, str, str)
-        The state changes it made: (from state, to state, cause); empty if none.
+    journaled : tuple of Transition
+        The state changes it made and journaled; empty if none.
     """
 
     valve: str
     action: str
     state: str
-    transitions: tuple[tuple[str, str, str], ...]
+    journaled: tuple[Transition, ...]
+
+    @property
+    def transitions(self) -> tuple[tuple[str, str, str], ...]:
+        """The state changes as (from state, to state, cause)."""
+        return tuple((t.from_state.value, t.to_state.value, t.cause) for t in self.journaled)
 
     @property
     def changed(self) -> bool:
@@ -114,9 +120,4 @@ def apply_action(
     trans = store.operator_event(valve, event)
     st = store.state(valve)
     assert st is not None
-    return ActionResult(
-        valve,
-        action,
-        st.alarm.state.value,
-        tuple((t.from_state.value, t.to_state.value, t.cause) for t in trans),
-    )
+    return ActionResult(valve, action, st.alarm.state.value, tuple(trans))

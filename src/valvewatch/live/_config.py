@@ -8,6 +8,7 @@
     reconnect_min_s = 1.0                     # backoff after a lost connection ...
     reconnect_max_s = 30.0                    # ... doubling up to this
     timeout_s = 10.0
+    publishing_interval_s = 0.25              # default: the smallest dt, at most 0.25 s
 
     [store]
     path = "plant-store"                      # relative to this file's folder
@@ -25,8 +26,9 @@
     position = "ns=2;s=Plant/V001/Position"
     input_range = [20.0, 100.0]               # input units that map to 0 and 1 (kPa)
     position_range = [0.0, 100.0]             # position units that map to 0 and 1 (%)
-    # optional: dt, max_gap_s, resample, stale_after_s, trained_input, max_stop_s,
-    # friction, and an [valve.alarm] table overriding [alarm]
+    # optional: dt, max_gap_s, resample, stale_after_s, frozen_after_s,
+    # input_frozen_after_s, trained_input, max_stop_s, friction, and an
+    # [valve.alarm] table overriding [alarm]
 
 Model files do not yet record the mapping of their training data, so each valve's
 ``input_range`` and ``position_range`` are required here.
@@ -65,6 +67,7 @@ class SourceConfig:
     reconnect_min_s: float = 1.0
     reconnect_max_s: float = 30.0
     timeout_s: float = 10.0
+    publishing_interval_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -86,11 +89,16 @@ class ValveConfig:
         stream into segments, as ``detect`` does for a file.
     resample : {'linear', 'previous'}
     stale_after_s : float
-        Wall-clock time without a new sample after which the signals are stale.
+        Wall-clock time without a sample with a new source time stamp after which the
+        signals are stale.
     envelope : TrainingEnvelope
     alarm : AlarmConfig
     predictor, rule : object
         The loaded model and its calibrated rule.
+    frozen_after_s, input_frozen_after_s : float
+        Source time, s, after which a position (input) that repeats exactly the same
+        value is frozen, hence stale; ``inf``: never (the defaults here; ``load_config``
+        makes the position's the longer of 60 s and one window).
     """
 
     name: str
@@ -108,6 +116,8 @@ class ValveConfig:
     alarm: AlarmConfig
     predictor: Any = field(repr=False, compare=False)
     rule: Any = field(repr=False, compare=False)
+    frozen_after_s: float = math.inf
+    input_frozen_after_s: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -138,14 +148,23 @@ class _Problems:
 
 
 def _num(
-    p: _Problems, t: dict[str, Any], key: str, where: str, default: float | None, *, pos: bool
+    p: _Problems,
+    t: dict[str, Any],
+    key: str,
+    where: str,
+    default: float | None,
+    *,
+    pos: bool,
+    inf: bool = False,
 ) -> float | None:
+    """A number (``inf`` allowed only with ``inf``), or ``default`` when it is missing."""
     if key not in t:
         if default is None:
             p.add(where, f"'{key}' is missing")
         return default
     v = t[key]
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+    finite = isinstance(v, int | float) and (math.isfinite(v) or (inf and v == math.inf))
+    if isinstance(v, bool) or not finite:
         p.add(where, f"'{key}' must be a number, got {v!r}")
         return default
     if pos and v <= 0:
@@ -262,7 +281,6 @@ def load_config(path: str | Path) -> MonitorConfig:
     p = _Problems(str(path))
     doc = _read_toml(cpath, path)
     base = cpath.parent
-    # [web] (the dashboard the monitor command starts) is read by valvewatch.web
     _unknown(p, doc, {"source", "store", "server", "alarm", "valve", "web"}, "top level")
     source = _source_table(p, doc.get("source"))
     store_path, flush = _store_table(p, doc.get("store"), base)
@@ -299,22 +317,16 @@ def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
     if not isinstance(src, dict):
         p.add("[source]", "the table is missing")
         return None
-    _unknown(
-        p,
-        src,
-        {"endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s"},
-        "[source]",
-    )
-    ep = _text(p, src, "endpoint", "[source]", True)
-    if ep is not None and not ep.startswith("opc.tcp://"):
-        p.add("[source]", f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+    _unknown(p, src, _SOURCE_KEYS, "[source]")
+    ep = _endpoint(p, src, "[source]")
     ns = _text(p, src, "namespace", "[source]", False)
     lo = _num(p, src, "reconnect_min_s", "[source]", 1.0, pos=True)
     hi = _num(p, src, "reconnect_max_s", "[source]", 30.0, pos=True)
     to = _num(p, src, "timeout_s", "[source]", 10.0, pos=True)
+    pub = _num(p, src, "publishing_interval_s", "[source]", -1.0, pos=True)
     if ep is None:
         return None
-    return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0)
+    return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0, pub if pub and pub > 0 else None)
 
 
 def _store_table(p: _Problems, st: Any, base: Path) -> tuple[Path | None, float]:
@@ -339,13 +351,29 @@ def _server_table(p: _Problems, sv: Any) -> str | None:
         p.add("[server]", "must be a table")
         return None
     _unknown(p, sv, {"endpoint"}, "[server]")
-    return _text(p, sv, "endpoint", "[server]", True)
+    return _endpoint(p, sv, "[server]")
 
 
+def _endpoint(p: _Problems, t: dict[str, Any], where: str) -> str | None:
+    """The table's ``endpoint``: ``opc.tcp://HOST:PORT`` (a path after it is allowed)."""
+    ep = _text(p, t, "endpoint", where, True)
+    if ep is None:
+        return None
+    host, sep, port = ep.removeprefix("opc.tcp://").split("/", 1)[0].rpartition(":")
+    if not (ep.startswith("opc.tcp://") and sep and host and port.isdigit() and int(port) < 65536):
+        p.add(where, f"'endpoint' must be opc.tcp://HOST:PORT, got {ep!r}")
+        return None
+    return ep
+
+
+_SOURCE_KEYS = {
+    "endpoint", "namespace", "reconnect_min_s", "reconnect_max_s", "timeout_s",
+    "publishing_interval_s",
+}  # fmt: skip
 _VALVE_KEYS = {
     "name", "model", "input", "position", "input_range", "position_range", "dt",
-    "max_gap_s", "resample", "stale_after_s", "trained_input", "max_stop_s", "friction",
-    "alarm",
+    "max_gap_s", "resample", "stale_after_s", "frozen_after_s", "input_frozen_after_s",
+    "trained_input", "max_stop_s", "friction", "alarm",
 }  # fmt: skip
 
 
@@ -417,6 +445,8 @@ def _valve_table(
             p.add(where, "'dt' is missing and the model does not record its sample time")
     gap = _num(p, t, "max_gap_s", where, -1.0, pos=True)
     stale = _num(p, t, "stale_after_s", where, -1.0, pos=True)
+    frozen = _num(p, t, "frozen_after_s", where, -1.0, pos=True, inf=True) or -1.0
+    frozen_in = _num(p, t, "input_frozen_after_s", where, math.inf, pos=True, inf=True)
     env = _envelope(p, t, where)
     al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
     if (
@@ -450,6 +480,8 @@ def _valve_table(
         alarm=al,
         predictor=model,
         rule=rule,
+        frozen_after_s=frozen if frozen > 0 else max(60.0, window * float(dt)),
+        input_frozen_after_s=frozen_in or math.inf,
     )
 
 

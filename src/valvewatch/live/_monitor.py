@@ -16,6 +16,15 @@ a file); a sample whose source time is not later than the signal's previous one 
 clock step back, or a sample sent again after a reconnect) is dropped and counted.
 Source time stamps within 2 µs of the grid count as on it (OPC UA time stamps reach
 Python as whole microseconds).
+
+A signal whose value repeats exactly, with advancing source time stamps, for longer than
+its limit (``frozen_after_s`` for the position, ``input_frozen_after_s`` for the input)
+is **frozen**: a transmitter or gateway that serves its last value. Its further
+repeated samples are dropped as missing (so no window is judged on them), the valve is
+stale (NE 107 Failure, :attr:`ValveMonitor.frozen`), and ``stale`` is journaled; the
+first sample with another value ends it (``fresh`` is journaled, and the stream resumes
+after a gap, the detector restarted). Windows judged before the limit was reached
+stand.
 """
 
 from __future__ import annotations
@@ -29,10 +38,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..data._time import resample_one
-from ..detection import StreamingDetector, WindowVerdict
-from ._alarms import AlarmStatus, Transition, Window, initial_status, step
+from ..detection import StreamingDetector
+from ._alarms import AlarmStatus, Transition, initial_status
 from ._config import ValveConfig
-from ._status import NE107, WindowEvidence, device_status, window_evidence
+from ._judging import Judgement, PendingWindow, judge
+from ._status import NE107, WindowEvidence, window_evidence
 from ._store import Store, ValveState, WindowRecord, status_inputs_to_dict, to_datetime
 
 __all__ = ["PendingWindow", "ValveMonitor"]
@@ -43,21 +53,16 @@ _SNAP_S = 2e-6
 _STATE_VERSION = 1
 
 
-@dataclass(frozen=True)
-class PendingWindow:
-    """A verdict waiting to be committed, with its wall-clock times and evidence."""
-
-    verdict: WindowVerdict
-    start_time: float
-    end_time: float
-    evidence: WindowEvidence
-
-
 @dataclass
 class _Signal:
     t: list[float] = field(default_factory=list)
     v: list[float] = field(default_factory=list)
     last_t: float | None = None
+    last_v: float = math.nan  # the last accepted value ...
+    since: float | None = None  # ... has been repeated since this source time
+    frozen_after_s: float = math.inf
+    frozen: bool = False
+    n_frozen: int = 0  # repeated samples dropped while frozen
 
 
 class ValveMonitor:
@@ -82,7 +87,10 @@ class ValveMonitor:
         self.last_time: float | None = None if state is None else state.last_sample_time
         self.status = NE107.CHECK_FUNCTION if state is None else state.status
         self.reasons: tuple[str, ...] = () if state is None else state.reasons
-        self._signals = {"input": _Signal(), "position": _Signal()}
+        self._signals = {
+            "input": _Signal(frozen_after_s=config.input_frozen_after_s),
+            "position": _Signal(frozen_after_s=config.frozen_after_s),
+        }
         self._anchor: float | None = None  # grid time of index 0
         self._k = 0  # next grid index to resolve
         self._seg_t0: float | None = None  # time of the current segment's sample 0
@@ -106,12 +114,19 @@ class ValveMonitor:
 
     # --- samples in --------------------------------------------------------------------
 
-    def add(self, signal: str, t: float, value: float, good: bool = True) -> None:
-        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``."""
+    def add(self, signal: str, t: float, value: float, good: bool = True) -> bool:
+        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``.
+
+        Returns
+        -------
+        bool
+            Whether the sample was new: good, with a source time after the signal's
+            last one (a frozen value's repeats are new, though dropped).
+        """
         s = self._signals[signal]
         if not good or not math.isfinite(value) or not math.isfinite(t):
             self.n_bad += 1
-            return
+            return False
         if s.last_t is not None and t <= s.last_t:
             self.n_backwards += 1
             if s.last_t - t > self.dt and self.n_backwards == 1:
@@ -123,10 +138,52 @@ class ValveMonitor:
                         "dropped until it passes the last one",
                     )
                 )
-            return
+            return False
+        if self._repeated(signal, s, float(t), float(value)):
+            return True
         s.t.append(float(t))
         s.v.append(float(value))
         s.last_t = float(t)
+        return True
+
+    def _repeated(self, signal: str, s: _Signal, t: float, value: float) -> bool:
+        """Track a repeated value; True when the sample is dropped because it is frozen."""
+        if value != s.last_v:
+            if s.frozen:
+                assert s.since is not None
+                self._notes.append(
+                    (
+                        t,
+                        "fresh",
+                        f"{signal} moves again after {t - s.since:.4g} s at "
+                        f"{s.last_v:.6g} ({s.n_frozen} repeated samples dropped)",
+                    )
+                )
+                s.frozen, s.n_frozen = False, 0
+            s.last_v, s.since = value, t
+            return False
+        if s.since is None:
+            s.since = t
+        if not s.frozen and t - s.since > s.frozen_after_s:
+            s.frozen = True
+            self._notes.append(
+                (
+                    t,
+                    "stale",
+                    f"{signal} frozen: the same value {value:.6g} since "
+                    f"{to_datetime(s.since)} (over {s.frozen_after_s:.4g} s); its repeats "
+                    "are dropped as missing",
+                )
+            )
+        if s.frozen:
+            s.n_frozen += 1
+            s.last_t = t
+        return s.frozen
+
+    @property
+    def frozen(self) -> tuple[str, ...]:
+        """The signals whose value is frozen now (see the module's description)."""
+        return tuple(name for name, s in self._signals.items() if s.frozen)
 
     def note(self, t: float, event: str, cause: str) -> None:
         """Journal something with the next commit (a lost connection, a restart)."""
@@ -137,6 +194,22 @@ class ValveMonitor:
     def _grid(self, k0: int, k1: int) -> NDArray[np.float64]:
         assert self._anchor is not None
         return self._anchor + np.arange(k0, k1, dtype=np.float64) * self.dt
+
+    def due(self) -> bool:
+        """Whether :meth:`process` can complete a window now (else it may wait).
+
+        True when both signals have reached the last sample of the next window, or no
+        segment is open (after a gap, at the start). Calling :meth:`process` more
+        often gives the same verdicts, no sooner; it costs time per call, so the
+        service calls it when this says so (and every 30 s).
+        """
+        si, sp = self._signals["input"], self._signals["position"]
+        if not si.t or not sp.t:
+            return False
+        if self._seg_t0 is None:
+            return True
+        last = self._seg_t0 + (self.det.next_window_end - 1) * self.dt
+        return min(si.t[-1], sp.t[-1]) >= last - _SNAP_S
 
     def process(self) -> int:
         """Resample what has arrived and run the detector; return the new windows."""
@@ -316,22 +389,14 @@ class ValveMonitor:
         records, transitions
             What was written.
         """
-        if (
-            not force
-            and not self._pending
-            and not self._notes
-            and signal_problem == self._last_problem
-            and self._committed_once
-        ):
+        if not force and not self.needs_commit(signal_problem):
             return [], []
         with store.transaction(self.name) as tx:
             seq = tx.state.window_seq + len(self._pending)
             # the stored alarm: an operator may have changed it
-            alarm, records, trans, status, reasons = self._judge_pending(
-                tx.state.alarm, tx.state.window_seq
-            )
-            if signal_problem is not None or not self._pending:
-                status, reasons = self._current_status(alarm, signal_problem, status, reasons)
+            j = self._judge(tx.state.alarm, tx.state.window_seq, signal_problem)
+            alarm, records, trans = j.alarm, j.records, j.transitions
+            status, reasons, evidence = j.status, j.reasons, j.evidence
             tx.add_windows(records)
             tx.add_transitions(trans)
             for t, event, cause in self._notes:
@@ -344,85 +409,51 @@ class ValveMonitor:
                 alarm_config=self.cfg.alarm,
                 status=status,
                 reasons=reasons,
-                status_inputs=status_inputs_to_dict(
-                    self.cfg.envelope, self.last_evidence, signal_problem
-                ),
+                status_inputs=status_inputs_to_dict(self.cfg.envelope, evidence, signal_problem),
                 updated_at=float(now if now is not None else 0.0),
             )
         self._pending.clear()
         self._notes.clear()
         self._last_problem = signal_problem
         self._committed_once = True
+        self.last_evidence = evidence
         self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
         return records, trans
 
-    def _judge_pending(
-        self, alarm: AlarmStatus, seq: int
-    ) -> tuple[AlarmStatus, list[WindowRecord], list[Transition], NE107, tuple[str, ...]]:
-        """Step ``alarm`` with each pending verdict, numbering the windows after ``seq``.
+    def preview(
+        self, signal_problem: str | None = None
+    ) -> tuple[AlarmStatus, NE107, tuple[str, ...], WindowRecord | None]:
+        """What :meth:`commit` would make of the pending verdicts, without writing.
 
-        Returns the alarm after the last verdict, the window records, the transitions,
-        and the NE 107 status and reasons after the last verdict (the monitor's current
-        ones when nothing is pending).
+        Steps the monitor's own copy of the alarm (the last committed one, or one an
+        operator changed through the monitor), so the status can be shown before the
+        store has written it. Returns the alarm, the NE 107 status and reasons, and the
+        last pending window's record (None when nothing is pending).
         """
-        records: list[WindowRecord] = []
-        trans: list[Transition] = []
-        status, reasons = self.status, self.reasons
-        for pw in self._pending:
-            alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), self.cfg.alarm)
-            trans += tr
-            r = device_status(
-                alarm_state=alarm.state,
-                alarm_active=alarm.active,
-                evidence=pw.evidence,
-                envelope=self.cfg.envelope,
-                signal_problem=None,
-            )
-            status, reasons = r.status, r.reasons
-            seq += 1
-            records.append(self._window_record(seq, pw, r.status))
-            self.last_evidence = pw.evidence
-        return alarm, records, trans, status, reasons
+        j = self._judge(self.alarm, self.seq, signal_problem)
+        return j.alarm, j.status, j.reasons, (j.records[-1] if j.records else None)
 
-    def _window_record(self, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
-        """The stored form of a pending verdict, as window number ``seq``."""
-        v = pw.verdict
-        return WindowRecord(
+    def _judge(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
+        """The pending verdicts judged from ``alarm``, numbered after ``seq``."""
+        return judge(
+            self.cfg,
+            self._pending,
+            alarm=alarm,
             seq=seq,
-            start_time=pw.start_time,
-            end_time=pw.end_time,
-            energy_input=v.energy_input,
-            energy_output=v.energy_output,
-            energy_residual=v.energy_residual,
-            score=v.score,
-            threshold=float(self.cfg.rule.threshold_),
-            residual_rms_pct=100.0 * math.sqrt(v.energy_residual / self.cfg.window),
-            faulty=v.faulty,
-            status=status,
-        )
-
-    def _current_status(
-        self,
-        alarm: AlarmStatus,
-        signal_problem: str | None,
-        status: NE107,
-        reasons: tuple[str, ...],
-    ) -> tuple[NE107, tuple[str, ...]]:
-        """The status with the signals' problem now and the last window's evidence.
-
-        Without either (no window judged yet, signals fine) ``status`` and ``reasons``
-        are kept.
-        """
-        r = device_status(
-            alarm_state=alarm.state,
-            alarm_active=alarm.active,
+            status=self.status,
+            reasons=self.reasons,
             evidence=self.last_evidence,
-            envelope=self.cfg.envelope,
             signal_problem=signal_problem,
         )
-        if self.last_evidence is not None or signal_problem is not None:
-            return r.status, r.reasons
-        return status, reasons
+
+    def needs_commit(self, signal_problem: str | None = None) -> bool:
+        """Whether :meth:`commit` would write: verdicts or notes wait, or the problem changed."""
+        return bool(
+            self._pending
+            or self._notes
+            or signal_problem != self._last_problem
+            or not self._committed_once
+        )
 
     @property
     def pending(self) -> list[PendingWindow]:

@@ -3,19 +3,23 @@
 One asyncio loop runs three things:
 
 * the **source**: one OPC UA client and one subscription for all the valves' signals
-  (publishing interval from the smallest ``dt``, every sample reported with its source
+  (publishing interval ``publishing_interval_s``, default the smallest ``dt`` but at
+  most 0.25 s, every sample reported with its source
   time stamp and status); when the server goes away (a failed health read, any
   client error) it reconnects with exponential backoff (``reconnect_min_s`` doubling up
   to ``reconnect_max_s``) and journals the disconnection for every valve;
 * the **flush**: every ``flush_s`` each valve resamples what arrived, runs its
   detector, and commits verdicts, alarm, NE 107 status and state in one transaction;
-  a valve whose signals have not advanced for ``stale_after_s`` is ``stale`` and,
-  while the source is disconnected, ``missing`` (NE 107 Failure);
-* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the store is
-  closed.
-
-Not built yet: the monitor's own OPC UA server (``[server]`` is accepted and ignored,
-with a warning) and OPC UA methods for acknowledge and shelve.
+  a valve is ``stale`` when no sample with a new source time stamp has arrived for
+  ``stale_after_s`` (wall clock) or a signal's value is frozen (the same value for
+  longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`), and
+  ``missing`` while the source is disconnected (NE 107 Failure either way);
+* the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
+  (:class:`MonitorServer`), whose variables are written after every flush that changed
+  a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
+  Unshelve go through :func:`apply_action`, as ``valvewatch alarms`` does;
+* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the server
+  and the store are closed.
 """
 
 from __future__ import annotations
@@ -32,14 +36,19 @@ from typing import Any
 from asyncua import Client, Node, ua
 
 from .._errors import ValvewatchError
+from ._actions import apply_action
 from ._config import MonitorConfig, ValveConfig
 from ._monitor import ValveMonitor
 from ._opcua import subscribe_every_sample
+from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
 
 __all__ = ["MonitorService"]
 
 logger = logging.getLogger(__name__)
+
+#: Longest wall-clock time between two runs of a valve's detector, s.
+_PROCESS_EVERY_S = 30.0
 
 
 class _Handler:
@@ -62,6 +71,9 @@ class MonitorService:
     on_windows : callable, optional
         Called with ``(valve, records, transitions)`` after each commit that wrote
         something (the CLI prints alarms with it).
+    on_published : callable, optional
+        Called with ``(valve, status, wall_time)`` after the monitor's OPC UA server
+        shows a new status of ``valve`` (``wall_time``: Unix s, after the write).
     """
 
     def __init__(
@@ -69,15 +81,23 @@ class MonitorService:
         config: MonitorConfig,
         *,
         on_windows: Callable[[str, list[WindowRecord], list[Any]], None] | None = None,
+        on_published: Callable[[str, PublishedStatus, float], None] | None = None,
     ) -> None:
         self.cfg = config
         self.on_windows = on_windows
+        self.on_published = on_published
+        self.server: MonitorServer | None = None
+        self._last_record: dict[str, WindowRecord] = {}
+        self._published: dict[str, PublishedStatus] = {}
         self.connected = False
         self.connects = 0
         self.store: Store | None = None
         self.monitors: dict[str, ValveMonitor] = {}
         self._by_node: dict[str, tuple[str, str]] = {}
         self._last_arrival: dict[str, float] = {}
+        self._processed: dict[str, float] = {}
+        self._problem: dict[str, str | None] = {}
+        self._commit_from = 0
         self._stop = asyncio.Event()
         self._started = time.monotonic()
 
@@ -100,8 +120,10 @@ class MonitorService:
             value = float(val)
         except (TypeError, ValueError):
             value, good = math.nan, False
-        self.monitors[valve].add(sig, ts.timestamp(), value, good)
-        self._last_arrival[valve] = time.monotonic()
+        if self.monitors[valve].add(sig, ts.timestamp(), value, good):
+            # only a sample with a new source time stamp counts: a server that sends
+            # the same time stamp again and again is stale
+            self._last_arrival[valve] = time.monotonic()
 
     # --- the source ------------------------------------------------------------------
 
@@ -142,7 +164,10 @@ class MonitorService:
                                 ) from None
                             self._by_node[node.nodeid.to_string()] = (v.name, sig)
                             nodes.append(node)
-                    sub = await client.create_subscription(max(10.0, 1000 * dt_min), _Handler(self))
+                    # the server holds samples up to one publishing interval: short enough
+                    # that a window's status follows its last sample within a second
+                    pub_s = src.publishing_interval_s or min(dt_min, 0.25)
+                    sub = await client.create_subscription(max(10.0, 1000 * pub_s), _Handler(self))
                     await subscribe_every_sample(
                         sub, nodes, sampling_interval_ms=0.0, queue_size=10_000
                     )
@@ -183,37 +208,125 @@ class MonitorService:
     # --- flushing --------------------------------------------------------------------
 
     def flush(self, *, force: bool = False) -> None:
-        """Process and commit every valve now (unchanged valves only with ``force``)."""
-        assert self.store is not None
+        """Process every valve, then commit (within the time budget, or all with ``force``)."""
+        self.process(force=force)
+        self.commit(force=force)
+
+    def process(self, *, force: bool = False) -> None:
+        """Run the detectors that have a window to judge; note each valve's signal problem."""
         now_m = time.monotonic()
         for v in self.cfg.valves:
             m = self.monitors[v.name]
-            m.process()
+            # the detector costs time per call, not per sample: run it when a window
+            # can complete, and every 30 s to trim the samples kept and note gaps
+            if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
+                m.process()
+                self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
                 pass  # stopping is not a signal failure: keep the last judged status
             elif not self.connected:
                 problem = "missing"
-            elif now_m - self._last_arrival.get(v.name, self._started) > v.stale_after_s:
+            elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
+                v.stale_after_s
+            ):
                 problem = "stale"
+            self._problem[v.name] = problem
+
+    def commit(self, *, force: bool = False) -> int:
+        """Commit valves in turn until half a flush interval is spent; return how many wrote.
+
+        Each valve's commit is one store transaction (synced to disk); when many
+        windows end together (every valve of a plant started at once) they are spread
+        over a few flushes, round robin, so that ingestion is never held up for long.
+        The status is shown before (:meth:`publish` previews what is pending), and a
+        valve left for the next flush commits all its windows then, together.
+        """
+        assert self.store is not None
+        names = [v.name for v in self.cfg.valves]
+        start = self._commit_from % len(names)
+        end = time.monotonic() + max(0.1, 0.5 * self.cfg.flush_s)
+        wrote = 0
+        for i in range(len(names)):
+            name = names[(start + i) % len(names)]
+            m = self.monitors[name]
+            problem = self._problem.get(name)
+            if not force and time.monotonic() > end and m.needs_commit(problem):
+                self._commit_from = start + i  # the next flush starts here
+                break
             recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
-            if (recs or trans) and self.on_windows is not None:
-                self.on_windows(v.name, recs, trans)
+            if recs:
+                self._last_record[name] = recs[-1]
+            if recs or trans:
+                wrote += 1
+                if self.on_windows is not None:
+                    self.on_windows(name, recs, trans)
+        return wrote
 
     async def _flusher(self) -> None:
         while not self._stop.is_set():
             with contextlib.suppress(asyncio.TimeoutError):
                 await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
-            self.flush()
+            self.process()
+            await self.publish()  # the new windows' status, before the store has it
+            self.commit()
+            await self.publish()  # an operator's change from the command line
+
+    # --- the monitor's own server --------------------------------------------------------
+
+    def published_status(self, valve: str) -> PublishedStatus:
+        """What the monitor's server shows for ``valve`` now (pending windows included)."""
+        m = self.monitors[valve]
+        alarm, status, reasons, r = m.alarm, m.status, m.reasons, self._last_record.get(valve)
+        if m.pending:
+            alarm, status, reasons, last = m.preview(self._problem.get(valve))
+            r = last or r
+        return PublishedStatus(
+            status=status,
+            reasons=reasons,
+            alarm_state=alarm.state.value,
+            score=None if r is None else r.score,
+            threshold=None if r is None else r.threshold,
+            residual_rms_pct=None if r is None else r.residual_rms_pct,
+            last_window_end=None if r is None else r.end_time,
+        )
+
+    async def publish(self, *, force: bool = False) -> int:
+        """Write every valve whose shown status changed to the server; return how many."""
+        if self.server is None:
+            return 0
+        n = 0
+        for v in self.cfg.valves:
+            st = self.published_status(v.name)
+            if not force and self._published.get(v.name) == st:
+                continue
+            await self.server.publish(v.name, st)
+            self._published[v.name] = st
+            n += 1
+            if self.on_published is not None:
+                self.on_published(v.name, st, time.time())
+        return n
+
+    async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
+        """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
+        assert self.store is not None
+        res = apply_action(
+            self.store, valve, action, time.time(), duration_s=duration_s, by="OPC UA"
+        )
+        trans = res.journaled
+        st = self.store.state(valve)
+        assert st is not None  # apply_action refuses a valve the store does not know
+        m = self.monitors[valve]
+        m.alarm, m.status, m.reasons = st.alarm, st.status, st.reasons
+        for t in trans:
+            logger.info("monitor: %s %s over OPC UA: %s", valve, action, t.cause)
+        if trans and self.on_windows is not None:
+            self.on_windows(valve, [], list(trans))
+        await self.publish()
+        return st.alarm.state.value
 
     async def run(self, *, handle_signals: bool = True) -> None:
         """Run until :meth:`stop` (or SIGINT / SIGTERM); flush and close the store at the end."""
-        if self.cfg.server_endpoint is not None:
-            logger.warning(
-                "monitor: [server] %s is not served yet (the monitor's own OPC UA server is "
-                "not built); status is in the store",
-                self.cfg.server_endpoint,
-            )
         self.store = Store(self.cfg.store_path, create=True, monitor=True)
         self._started = time.monotonic()
         loop = asyncio.get_running_loop()
@@ -221,6 +334,14 @@ class MonitorService:
         try:
             for v in self.cfg.valves:
                 self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+            if self.cfg.server_endpoint is not None:
+                self.server = MonitorServer(
+                    self.cfg.server_endpoint,
+                    [v.name for v in self.cfg.valves],
+                    on_action=self._operator_action,
+                )
+                await self.server.start()
+                await self.publish(force=True)
             if handle_signals:
                 for sig in (signal.SIGINT, signal.SIGTERM):
                     with contextlib.suppress(NotImplementedError, RuntimeError):
@@ -241,7 +362,11 @@ class MonitorService:
                 if t is not stopper and t.exception() is not None:
                     raise t.exception()  # type: ignore[misc]
             self.flush(force=True)
+            await self.publish()
         finally:
             for sig in installed:
                 loop.remove_signal_handler(sig)
+            if self.server is not None:
+                with contextlib.suppress(Exception):
+                    await asyncio.wait_for(self.server.stop(), timeout=5.0)
             self.store.close()

@@ -102,6 +102,10 @@ def initial_state(
     return np.ascontiguousarray(out)
 
 
+#: Batches of at most this many samples are predicted in the calling thread.
+_SERIAL_SAMPLES = 20_000
+
+
 @dataclass(frozen=True, eq=False)
 class Network:
     """A fitted network: orders, scaling, units and the parameter rows of its members."""
@@ -140,6 +144,9 @@ class Network:
         work = u2.size * len(self.members) * n_params(o.n_regressors, self.n_sigmoids)
         if _in_python(work):
             run = free_run_python
+        elif u2.size <= _SERIAL_SAMPLES:
+            # a few short records (the streaming detector's): no thread start for each call
+            from ._kernels import free_run_serial as run
         else:
             from ._kernels import free_run_batch as run
         for th in self.members:
