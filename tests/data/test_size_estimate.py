@@ -17,7 +17,7 @@ import pytest
 from valvewatch import _limits
 from valvewatch._errors import DataError
 from valvewatch.cli import main
-from valvewatch.data import _parquet, _size, _text, read_dataset
+from valvewatch.data import _size, _text, read_dataset
 
 
 def _record(path, n: int) -> None:
@@ -36,7 +36,8 @@ def no_parsing(monkeypatch):
         raise AssertionError("the file was parsed")
 
     monkeypatch.setattr(_text, "_parse_frame", parse)
-    monkeypatch.setattr(_parquet.pd, "read_parquet", parse)
+    monkeypatch.setattr(_text, "plain_columns", parse)
+    monkeypatch.setattr(pd, "read_parquet", parse)  # the Parquet reader imports pandas late
 
 
 @pytest.mark.parametrize("n", [200, 3000, 20000])
