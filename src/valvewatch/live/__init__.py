@@ -53,6 +53,8 @@ from ._store import (
     to_datetime,
 )
 from ._times import parse_duration, parse_time
+from ._windows import WINDOWS as WINDOWS_DIR
+from ._windows import list_parts as list_window_parts
 
 #: Names that need asyncua, imported on first use.
 _LAZY = {
@@ -84,6 +86,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "SIGNAL_PROBLEMS",
     "SIM_PLANT_NAMESPACE",
+    "WINDOWS_DIR",
     "WINDOW_COLUMNS",
     "Acknowledge",
     "ActionResult",
@@ -123,6 +126,7 @@ __all__ = [
     "device_status",
     "flood_count",
     "initial_status",
+    "list_window_parts",
     "load_config",
     "parse_duration",
     "parse_time",

@@ -22,8 +22,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
-from ..live import NE107, Store, check_valve_name, to_datetime
-from ..live._windows import WINDOWS, list_parts
+from ..live import NE107, WINDOWS_DIR, Store, check_valve_name, list_window_parts, to_datetime
 from ._decimate import minmax_decimate
 
 __all__ = ["MAX_POINTS", "SERIES", "StoreReader", "status_info"]
@@ -101,7 +100,7 @@ class StoreReader:
             hit = self._last.get(valve)
         if hit is not None and hit[0] == seq:
             return hit[1]
-        parts = [p for p in list_parts(self.path / WINDOWS, valve) if p[1] <= seq]
+        parts = [p for p in list_window_parts(self.path / WINDOWS_DIR, valve) if p[1] <= seq]
         row = None
         if parts:
             df = pq.read_table(parts[-1][0], columns=_LAST_COLS).to_pandas()
