@@ -15,9 +15,11 @@ import numpy as np
 from ._hypotheses import hypothesis_kind, hypothesis_kinds
 
 if TYPE_CHECKING:
-    from ._trials import DiagnosisTrials
+    from collections.abc import Sequence
 
-__all__ = ["kind_confusion", "kind_table"]
+    from ._trials import DiagnosisTrials, TrialRow
+
+__all__ = ["kind_confusion", "kind_table", "size_errors"]
 
 
 def _kinds(trials: DiagnosisTrials, issue_only: bool) -> list[str]:
@@ -43,6 +45,22 @@ def kind_confusion(trials: DiagnosisTrials, *, issue_only: bool = False) -> dict
     return {"rows": true, "columns": cols, "counts": counts}
 
 
+def size_errors(rows: Sequence[TrialRow]) -> tuple[list[float], list[bool]]:
+    """The size-estimation errors of ``rows`` (in the fault's unit) and, for each row with
+    an interval, whether it holds the true size."""
+    err = [
+        abs(r.size_estimate - r.size_true)
+        for r in rows
+        if r.size_estimate is not None and r.size_true is not None
+    ]
+    cov = [
+        r.interval[0] <= r.size_true <= r.interval[1]
+        for r in rows
+        if r.interval is not None and r.size_true is not None
+    ]
+    return err, cov
+
+
 def _q(x: list[float]) -> tuple[float | None, float | None]:
     if not x:
         return None, None
@@ -61,16 +79,7 @@ def kind_table(trials: DiagnosisTrials, *, issue_only: bool = False) -> list[dic
     out = []
     for kind in _kinds(trials, issue_only):
         rs = [r for r in trials.rows if r.kind == kind and (r.issue or not issue_only)]
-        err = [
-            abs(r.size_estimate - r.size_true)
-            for r in rs
-            if r.size_estimate is not None and r.size_true is not None
-        ]
-        cov = [
-            r.interval[0] <= r.size_true <= r.interval[1]
-            for r in rs
-            if r.interval is not None and r.size_true is not None
-        ]
+        err, cov = size_errors(rs)
         med, p90 = _q(err)
         in_group = [kind in r.group and not r.unknown for r in rs]
         out.append(

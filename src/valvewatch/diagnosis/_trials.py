@@ -25,6 +25,7 @@ from ..excitation import band_limited_uniform
 from ..valve import ValveParams, simulate
 from ._diagnose import diagnose
 from ._identify import PhysicalFit, identify_valve
+from ._trial_tables import size_errors
 
 __all__ = [
     "DiagnosisTrials",
@@ -233,16 +234,7 @@ class DiagnosisTrials:
             rs = [r for r in rows if r.case == case]
             ok = [r.best == r.kind and not r.unknown for r in rs]
             okg = [r.kind in r.group and not r.unknown for r in rs]
-            err = [
-                abs(r.size_estimate - r.size_true)
-                for r in rs
-                if r.size_estimate is not None and r.size_true is not None
-            ]
-            cov = [
-                r.interval[0] <= r.size_true <= r.interval[1]
-                for r in rs
-                if r.interval is not None and r.size_true is not None
-            ]
+            err, cov = size_errors(rs)
             out.append(
                 {
                     "valve": valve if valve is not None else "all",
