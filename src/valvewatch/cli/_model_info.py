@@ -7,7 +7,6 @@ import json
 import textwrap
 from typing import Any
 
-from ..diagnosis import PhysicalFit
 from ..model import load_model, model_facts
 
 __all__ = ["add_parser", "model_facts", "run"]
@@ -148,6 +147,8 @@ def _physical_lines(f: dict[str, Any]) -> list[str]:
     if f["physical"] is None:
         why = f["physical_note"] or "not stored (a model trained before diagnosis existed)"
         return [f"healthy valve (physical model): {why}"]
+    from ..diagnosis import PhysicalFit  # scipy and numba: only for a model that has a fit
+
     return [f"healthy valve (physical model): {PhysicalFit.from_dict(f['physical']).describe()}"]
 
 
