@@ -3,6 +3,7 @@
 from ._build import RANGE_TOLERANCE
 from ._columns import UNIT_RANGES
 from ._dataset import Dataset, Mapping
+from ._extra import ExtraSignals, extra_input_signals
 from ._io import (
     DEFAULT_INPUT,
     DEFAULT_INPUT_RANGE,
@@ -39,9 +40,11 @@ __all__ = [
     "STATUS_TEXTS",
     "UNIT_RANGES",
     "Dataset",
+    "ExtraSignals",
     "Mapping",
     "ReadOptions",
     "ReadReport",
+    "extra_input_signals",
     "read_dataset",
     "read_options",
     "read_raw_table",

@@ -67,6 +67,7 @@ from ._energies import (
 from ._flow_residual import FLOW_FEATURES, FlowRegression, GivenPrediction
 from ._predictor import (
     Predictor,
+    extra_inputs_of,
     free_run,
     predictor_signature,
     residual,
@@ -119,6 +120,7 @@ __all__ = [
     "conformal_threshold",
     "detect",
     "detector_config",
+    "extra_inputs_of",
     "fit_references",
     "free_run",
     "min_calibration_windows",

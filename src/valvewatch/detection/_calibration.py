@@ -95,6 +95,7 @@ def calibrate_one_class_rule(
     restart: str = "segment",
     statistic: str = "residual",
     confidence: float | None = None,
+    extra: ArrayLike | None = None,
 ) -> OneClassThreshold:
     """Calibrate :class:`OneClassThreshold` on a healthy record.
 
@@ -120,6 +121,8 @@ def calibrate_one_class_rule(
         The thresholded statistic.
     confidence : float, optional
         See :class:`OneClassThreshold`.
+    extra : array_like of shape (n_samples, n_extra), optional
+        The extra measured inputs of a multi-input predictor.
 
     Returns
     -------
@@ -142,7 +145,7 @@ def calibrate_one_class_rule(
     else:
         step_ = step
     energies, _ = windowed_energies(
-        predictor, u, y, window=window, step=step_, segments=segments, restart=restart
+        predictor, u, y, window=window, step=step_, segments=segments, restart=restart, extra=extra
     )
     if len(energies) < need:
         n = np.asarray(u).size
@@ -236,11 +239,18 @@ def _tolerance_for_training(
     references: int,
     rng: int,
     progress: Callable[[str], None] | None,
+    extra: NDArray[np.float64] | None = None,
 ) -> tuple[ToleranceThreshold, int]:
-    """The tolerance rule, with reference fits on ``train`` when the record needs them."""
+    """The tolerance rule, with reference fits on ``train`` when the record needs them.
+
+    A multi-input predictor (``extra`` given) gets no reference fits: surrogates of
+    its extra inputs are not made, and the residual process alone sets the threshold.
+    """
     uv, yv = _pieces(u, y, segments)
     separate = sum(x.size // window for x in uv)
     n_ref = 0 if separate >= min_calibration_windows(rate, 0.95) else int(references)
+    if extra is not None:
+        n_ref = 0
     refs: list[Any] = []
     source: list[Any] = list(uv)
     if n_ref and train is not None:
@@ -260,6 +270,7 @@ def _tolerance_for_training(
         references=refs,
         surrogate_from=source,
         rng=rng,
+        extra=extra,
     )
     return rule, len(refs)
 
@@ -278,6 +289,7 @@ def calibrate_for_training(
     references: int = 4,
     rng: int = 0,
     progress: Callable[[str], None] | None = None,
+    extra: ArrayLike | None = None,
 ) -> TrainingCalibration:
     """Calibrate the detector of a freshly trained predictor on held-out healthy data.
 
@@ -315,6 +327,9 @@ def calibrate_for_training(
         Seed of the reference fits and surrogate inputs.
     progress : callable, optional
         Receives one line before the reference fits.
+    extra : array_like of shape (n_samples, n_extra), optional
+        The held-out record's extra measured inputs, for a multi-input predictor
+        (which gets no reference fits).
 
     Returns
     -------
@@ -330,6 +345,7 @@ def calibrate_for_training(
     ok = isinstance(references, int) and not isinstance(references, bool) and references >= 0
     check_param(owner, "references", ok, "a non-negative integer", references)
     ua, ya = np.asarray(u, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    ea = None if extra is None else np.asarray(extra, dtype=np.float64)
     n = int(ua.shape[-1])
     segs = [(0, n)] if segments is None else [(int(a), int(b)) for a, b in segments]
     rate, w = float(false_alarm_rate), int(window)
@@ -338,12 +354,12 @@ def calibrate_for_training(
         if method == "tolerance":
             rule: ToleranceThreshold | OneClassThreshold
             rule, n_ref = _tolerance_for_training(
-                predictor, ua, ya, segs, train, rate, w, references, int(rng), progress
+                predictor, ua, ya, segs, train, rate, w, references, int(rng), progress, ea
             )
             step = None
         else:
             rule = calibrate_one_class_rule(
-                predictor, ua, ya, false_alarm_rate=rate, window=w, segments=segs
+                predictor, ua, ya, false_alarm_rate=rate, window=w, segments=segs, extra=ea
             )
             step = rule.calibration_step_
     except ParameterError as exc:

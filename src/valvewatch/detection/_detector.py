@@ -230,6 +230,7 @@ def windowed_energies(
     step: int | None = None,
     segments: Sequence[tuple[int, int]] | None = None,
     restart: str = "segment",
+    extra: ArrayLike | None = None,
 ) -> tuple[WindowEnergies, NDArray[np.float64]]:
     """Energies of every window of a record and the free-run prediction.
 
@@ -241,6 +242,11 @@ def windowed_energies(
     if ua.ndim != 1 or ya.shape != ua.shape:
         raise ParameterError(
             f"The 'u' and 'y' arguments must be 1-D of one length. Got {ua.shape} and {ya.shape}."
+        )
+    ea = None if extra is None else np.asarray(extra, dtype=np.float64)
+    if ea is not None and (ea.ndim != 2 or ea.shape[0] != ua.size):
+        raise ParameterError(
+            f"The 'extra' argument must have shape ({ua.size}, n_extra). Got {ea.shape}."
         )
     if restart not in RESTARTS:
         raise ParameterError(
@@ -255,8 +261,9 @@ def windowed_energies(
         if b - a < window:
             continue
         us, ys = ua[a:b], ya[a:b]
+        es = None if ea is None else ea[a:b]
         if restart == "segment":
-            r, yh = residual(predictor, us, ys)
+            r, yh = residual(predictor, us, ys, es)
             yhat[a:b] = yh
             parts.append(window_energies(us, ys, r, window, step_).shifted(a))
         else:
@@ -264,7 +271,8 @@ def windowed_energies(
             starts = bounds[:, 0]
             uw = sliding_window_view(us, window)[starts]
             yw = sliding_window_view(ys, window)[starts]
-            r, yh = residual(predictor, uw, yw)
+            ew = None if es is None else sliding_window_view(es, window, axis=0)[starts]
+            r, yh = residual(predictor, uw, yw, None if ew is None else ew.transpose(0, 2, 1))
             for j, s in enumerate(starts):
                 yhat[a + s : a + s + window] = yh[j]
             e = record_energies(uw, yw, r)
@@ -293,6 +301,7 @@ def detect(
     segments: Sequence[tuple[int, int]] | None = None,
     restart: str = "segment",
     time: TimeAxis | None = None,
+    extra: ArrayLike | None = None,
 ) -> DetectionResult:
     """Run the fault detector of the paper's Fig. 2 on one record.
 
@@ -322,6 +331,9 @@ def detect(
         every window.
     time : TimeAxis, optional
         The record's time axis, carried by the result (see :meth:`DetectionResult.with_time`).
+    extra : array_like of shape (n_samples, n_extra), optional
+        The extra measured inputs of a multi-input predictor (normalised as it was
+        trained), aligned with ``u``; required for such a predictor.
 
     Returns
     -------
@@ -339,7 +351,7 @@ def detect(
     window_bounds(0, window, step)  # validates window and step
     check_rule_fits(rule, predictor, window)
     energies, yhat = windowed_energies(
-        predictor, u, y, window=window, step=step, segments=segments, restart=restart
+        predictor, u, y, window=window, step=step, segments=segments, restart=restart, extra=extra
     )
     finite = np.isfinite(energies.input) & np.isfinite(energies.output)
     finite &= np.isfinite(energies.residual)

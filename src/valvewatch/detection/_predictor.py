@@ -2,6 +2,9 @@
 
 The detector needs one thing from a model: ``predict(u, y_init=..., mode="free-run")``,
 a recurrent prediction driven by the input alone and started from measured outputs.
+A multi-input model (one with ``n_extra_inputs_ > 0``) also takes its extra measured
+inputs, ``predict(u, y_init=..., mode="free-run", extra=v)``; the functions here pass
+``extra`` on only when they are given it, so a single-input predictor never sees it.
 :class:`Predictor` states that contract, so the detection layer works with the paper's
 neural predictor (:class:`valvewatch.model.NarxPredictor`) and with anything else that
 honours it (the exact simulator, in the tests, is a "perfect predictor").
@@ -28,6 +31,7 @@ from .._errors import DataError, ParameterError
 
 __all__ = [
     "Predictor",
+    "extra_inputs_of",
     "free_run",
     "predictor_signature",
     "residual",
@@ -63,6 +67,36 @@ def start_samples(predictor: Predictor) -> int:
     return 1
 
 
+def extra_inputs_of(predictor: Predictor) -> int:
+    """Number of extra measured inputs ``predictor`` takes (its ``n_extra_inputs_``, else 0)."""
+    v = getattr(predictor, "n_extra_inputs_", 0)
+    return int(v) if isinstance(v, int | np.integer) and not isinstance(v, bool) else 0
+
+
+def _check_extra(
+    predictor: Predictor, ua: NDArray[np.float64], extra: ArrayLike | None
+) -> NDArray[np.float64] | None:
+    """``extra`` checked against the predictor and the input: shape ``(*ua.shape, k)``."""
+    k = extra_inputs_of(predictor)
+    if extra is None:
+        if k:
+            raise ParameterError(
+                f"The predictor takes {k} extra measured input(s): give 'extra' of shape "
+                f"{(*ua.shape, k)}."
+            )
+        return None
+    ea = np.asarray(extra, dtype=np.float64)
+    if not k:
+        raise ParameterError("The 'extra' argument is given for a predictor without extra inputs.")
+    if ea.shape != (*ua.shape, k):
+        raise ParameterError(
+            f"The 'extra' argument must have shape {(*ua.shape, k)}. Got shape {ea.shape}."
+        )
+    if not np.all(np.isfinite(ea)):
+        raise DataError("the extra inputs contain NaN or infinite values")
+    return np.ascontiguousarray(ea)
+
+
 def _check_pair(u: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     ua = np.asarray(u, dtype=np.float64)
     ya = np.asarray(y, dtype=np.float64)
@@ -80,7 +114,9 @@ def _check_pair(u: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.float64], NDArra
     return ua, ya
 
 
-def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+def free_run(
+    predictor: Predictor, u: ArrayLike, y: ArrayLike, extra: ArrayLike | None = None
+) -> NDArray[np.float64]:
     """Free-run prediction of ``y`` from ``u``, started from the first measured outputs.
 
     Parameters
@@ -92,6 +128,8 @@ def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.flo
     y : array_like of the shape of ``u``
         Measured stem position, fraction of stroke; only ``y[..., :n0]`` is used
         (see :func:`start_samples`).
+    extra : array_like of shape ``u.shape + (k,)``, optional
+        The extra measured inputs of a multi-input predictor (required for one).
 
     Returns
     -------
@@ -99,6 +137,7 @@ def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.flo
         Predicted stem position, fraction of stroke.
     """
     ua, ya = _check_pair(u, y)
+    ea = _check_extra(predictor, ua, extra)
     n0 = start_samples(predictor)
     if ua.shape[-1] <= n0:
         raise DataError(
@@ -106,7 +145,11 @@ def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.flo
             f"from {n0} measured outputs"
         )
     y_init = np.ascontiguousarray(ya[..., :n0])
-    yhat = np.asarray(predictor.predict(ua, y_init=y_init, mode="free-run"), dtype=np.float64)
+    if ea is None:
+        out = predictor.predict(ua, y_init=y_init, mode="free-run")
+    else:
+        out = predictor.predict(ua, y_init=y_init, mode="free-run", extra=ea)  # type: ignore[call-arg]
+    yhat = np.asarray(out, dtype=np.float64)
     if yhat.shape != ua.shape:
         raise ParameterError(
             f"The predictor returned shape {yhat.shape} for an input of shape {ua.shape}."
@@ -115,7 +158,7 @@ def free_run(predictor: Predictor, u: ArrayLike, y: ArrayLike) -> NDArray[np.flo
 
 
 def residual(
-    predictor: Predictor, u: ArrayLike, y: ArrayLike
+    predictor: Predictor, u: ArrayLike, y: ArrayLike, extra: ArrayLike | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Residual ``r = y - yhat`` of the free-run predictor, and the prediction ``yhat``.
 
@@ -123,7 +166,7 @@ def residual(
     The first ``start_samples(predictor)`` samples of each record have ``r == 0``.
     """
     ua, ya = _check_pair(u, y)
-    yhat = free_run(predictor, ua, ya)
+    yhat = free_run(predictor, ua, ya, extra)
     r = ya - yhat
     n0 = start_samples(predictor)
     r[..., :n0] = 0.0
@@ -140,7 +183,8 @@ def predictor_signature(predictor: Predictor) -> tuple[float, ...]:
 
     The probe is 64 samples of eight input levels (0.05..0.95, held 8 samples each),
     started from the position 0.5; every 4th predicted position after the starting
-    samples is kept. A rule calibrated with one predictor stores this, so that it can
+    samples is kept. A multi-input predictor's extra inputs are held at 0.5 (mid-range).
+    A rule calibrated with one predictor stores this, so that it can
     refuse another (:func:`same_predictor`). Two models that predict the same (to 1e-6
     of stroke) on the probe count as the same; a model saved and loaded is the same.
 
@@ -150,7 +194,9 @@ def predictor_signature(predictor: Predictor) -> tuple[float, ...]:
         Predicted positions, fraction of stroke.
     """
     n0 = start_samples(predictor)
-    yhat = free_run(predictor, _PROBE, np.full(_PROBE.size, 0.5))
+    k = extra_inputs_of(predictor)
+    extra = np.full((_PROBE.size, k), 0.5) if k else None
+    yhat = free_run(predictor, _PROBE, np.full(_PROBE.size, 0.5), extra)
     return tuple(float(v) for v in yhat[n0::_PROBE_EVERY])
 
 

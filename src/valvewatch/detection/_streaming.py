@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import DataError, ParameterError
 from ._base import DecisionRule, check_rule_fits
 from ._energies import DEFAULT_WINDOW, record_energies, window_bounds
-from ._predictor import Predictor, start_samples
+from ._predictor import Predictor, extra_inputs_of, start_samples
 
 __all__ = ["StreamingDetector", "WindowVerdict"]
 
@@ -76,6 +76,11 @@ class StreamingDetector:
         step: int | None = None,
     ) -> None:
         window_bounds(0, window, step)  # validates
+        if extra_inputs_of(predictor):
+            raise ParameterError(
+                "The streaming detector takes single-input predictors; this one has "
+                f"{extra_inputs_of(predictor)} extra measured input(s) (use detect on records)."
+            )
         check_rule_fits(rule, predictor, window)
         self.predictor = predictor
         self.rule = rule

@@ -255,6 +255,7 @@ def calibrate_tolerance_rule(
     surrogate_from: Sequence[ArrayLike] | None = None,
     surrogate_samples: int = SURROGATE_SAMPLES,
     rng: np.random.Generator | int | None = 0,
+    extra: ArrayLike | None = None,
 ) -> ToleranceThreshold:
     """Calibrate :class:`ToleranceThreshold` on a held-out healthy record.
 
@@ -279,6 +280,8 @@ def calibrate_tolerance_rule(
         Surrogate samples per reference fit (default 64000, 400 windows).
     rng : numpy.random.Generator, int or None
         Random source of the surrogate inputs (default 0: one answer per record).
+    extra : array_like of shape (n_samples, n_extra), optional
+        The extra measured inputs of a multi-input predictor; it takes no references.
 
     Returns
     -------
@@ -286,9 +289,17 @@ def calibrate_tolerance_rule(
     """
     ua = np.asarray(u, dtype=np.float64)
     ya = np.asarray(y, dtype=np.float64)
+    ea = None if extra is None else np.asarray(extra, dtype=np.float64)
     segs = [(a, b) for a, b in _segments(ua, segments) if b - a > 2]
-    res = [residual(predictor, ua[a:b], ya[a:b])[0] for a, b in segs]
+    res = [
+        residual(predictor, ua[a:b], ya[a:b], None if ea is None else ea[a:b])[0] for a, b in segs
+    ]
     disagreements = None
+    if references and ea is not None:
+        raise ParameterError(
+            "The 'references' of calibrate_tolerance_rule are for a single-input predictor; "
+            "a predictor with extra inputs is calibrated from its residual process alone."
+        )
     if references:
         src = surrogate_from if surrogate_from is not None else [ua[a:b] for a, b in segs]
         g = np.random.default_rng(rng)

@@ -140,6 +140,7 @@ def training_minimum(
     window: int = DEFAULT_WINDOW,
     false_alarm_rate: float = 0.01,
     calibration: str = "tolerance",
+    extra_lags: int = 0,
 ) -> TrainingMinimum:
     """The fewest samples a training with these settings can fit, validate and calibrate.
 
@@ -157,6 +158,8 @@ def training_minimum(
         Rate the detector is calibrated to.
     calibration : {'tolerance', 'conformal'}
         How the detector is calibrated (default ``'tolerance'``, as ``train``).
+    extra_lags : int
+        Regressors of the extra measured inputs (their lags, summed; 0 for one input).
 
     Returns
     -------
@@ -171,7 +174,8 @@ def training_minimum(
     258
     """
     owner = "training_minimum"
-    for name, v, low in (("na", na, 1), ("nb", nb, 1), ("n_du", n_du, 0), ("window", window, 1)):
+    checks = (("na", na, 1), ("nb", nb, 1), ("n_du", n_du, 0), ("window", window, 1))
+    for name, v, low in (*checks, ("extra_lags", extra_lags, 0)):
         if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= low):
             raise ParameterError(
                 f"The '{name}' parameter of {owner} must be an integer >= {low}. Got {v!r}."
@@ -182,7 +186,7 @@ def training_minimum(
             f"Got {calibration!r}."
         )
     largest = max(int(g) for g in sigmoid_grid) if n_sigmoids == "auto" else int(n_sigmoids)
-    p = _n_params(int(na) + int(nb) + int(n_du), largest)
+    p = _n_params(int(na) + int(nb) + int(n_du) + int(extra_lags), largest)
     k = min_calibration_windows(false_alarm_rate)
     w = int(window)
     val = 2 * w if calibration == "tolerance" else w + k - 1
@@ -325,6 +329,7 @@ def check_fit(
     segments_val: Segments | None = None,
     *,
     min_fit_pct: float = MIN_FIT_PCT,
+    extra: ArrayLike | None = None,
 ) -> FitCheck:
     """Free-run fit of ``predictor`` on validation data, and a warning when it is poor.
 
@@ -338,6 +343,8 @@ def check_fit(
         Contiguous pieces (default: all of it); each is run free from its measured start.
     min_fit_pct : float
         Level below which the fit warns (default :data:`MIN_FIT_PCT`, 20 %).
+    extra : array_like of shape (n, n_extra), optional
+        The validation record's extra measured inputs, for a multi-input predictor.
 
     Returns
     -------
@@ -345,12 +352,13 @@ def check_fit(
     """
     uv, yv = np.asarray(u_val, dtype=np.float64), np.asarray(y_val, dtype=np.float64)
     segs = list(segments_val) if segments_val is not None else [(0, uv.size)]
+    ev = None if extra is None else np.asarray(extra, dtype=np.float64)
     rs, ys = [], []
     n0 = start_samples(predictor)
     for a, b in segs:
         if b - a <= n0:
             continue
-        r, _ = residual(predictor, uv[a:b], yv[a:b])
+        r, _ = residual(predictor, uv[a:b], yv[a:b], None if ev is None else ev[a:b])
         rs.append(r[n0:])
         ys.append(yv[a + n0 : b])
     if not rs:

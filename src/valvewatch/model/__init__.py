@@ -16,7 +16,7 @@ from ._estimator import NarxPredictor
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
-from ._mapping import MAPPED_OPTIONS, DataMapping, TrainingRecord
+from ._mapping import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
 from ._output_error import OutputError
@@ -34,6 +34,7 @@ __all__ = [
     "AnalysisResult",
     "BasisFamily",
     "DataMapping",
+    "ExtraInput",
     "FamilyShare",
     "FitResult",
     "FitTimes",

@@ -12,7 +12,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import NotFittedError, ParameterError
+from .._errors import NotFittedError
 from .._rng import RngLike, as_generator
 from ..training import CVPoint
 from ._analysis import AnalysisResult
@@ -29,10 +29,11 @@ from ._fit import (
 from ._io import ModelState, read_model_file, write_model_file
 from ._mapping import DataMapping
 from ._network import Orders, n_params
-from ._orders import choose_orders
-from ._params import NARX_CONSTRAINTS, Constraint, check_params, get_params, is_int
+from ._orders import choose_orders, with_extra
+from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
+from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
-from ._signals import Mode, _one_signal, predict_with, score_with
+from ._signals import Mode, fit_signals, predict_with, score_with
 from ._state import model_from_state, state_of
 
 __all__ = ["NarxPredictor"]
@@ -45,7 +46,7 @@ Progress = Callable[[str], None]
 MAX_FIT_SAMPLES = 30_000
 
 
-class NarxPredictor:
+class NarxPredictor(Parameters):
     """Recurrent NARX predictor of a valve: the paper's analysis and synthesis networks.
 
     The model predicts the stem position from lagged inputs and its own
@@ -78,6 +79,10 @@ class NarxPredictor:
         simulator's timing).
     n_du : int or "auto"
         Number of lagged input increments among the regressors (default 0).
+    extra_nb : int or "same"
+        Lags of each extra measured input (``fit(..., extra=...)``), each at the
+        input's delay ``nk`` (default 1: one regressor per extra input); ``"same"``:
+        the input's ``nb``, searched with it.
     sigmoid_grid : sequence of int
         Sizes tried by the cross-validation sweep.
     n_starts : int
@@ -206,6 +211,7 @@ class NarxPredictor:
         *,
         nk: int = 1,
         n_du: int = 0,
+        extra_nb: int | Literal["same"] = 1,
         sigmoid_grid: Sequence[int] = (0, 2, 4, 6, 8, 10, 12),
         n_starts: int = 3,
         n_average: int = 1,
@@ -232,6 +238,7 @@ class NarxPredictor:
         self.n_sigmoids = n_sigmoids
         self.nk = nk
         self.n_du = n_du
+        self.extra_nb = extra_nb
         self.sigmoid_grid = sigmoid_grid
         self.n_starts = n_starts
         self.n_average = n_average
@@ -256,22 +263,6 @@ class NarxPredictor:
         self.data_mapping_: DataMapping | None = None
         self.file_info_: dict[str, Any] = {}
 
-    # ------------------------------------------------------------- parameters
-    def get_params(self) -> dict[str, Any]:
-        """The constructor parameters and their values (read from the signature)."""
-        return get_params(self)
-
-    def set_params(self, **params: Any) -> NarxPredictor:
-        """Set constructor parameters by name; returns ``self``."""
-        names = self.get_params()
-        for k, v in params.items():
-            if k not in names:
-                raise ParameterError(
-                    f"NarxPredictor has no parameter {k!r}; its parameters are {', '.join(names)}."
-                )
-            setattr(self, k, v)
-        return self
-
     def _check_params(self) -> Orders | None:
         """Check every parameter; the orders, or None when one is ``"auto"``."""
         check_params("NarxPredictor", self.get_params(), self._parameter_constraints)
@@ -295,13 +286,15 @@ class NarxPredictor:
         names = [f.name for f in dataclasses.fields(FitSettings)]
         return FitSettings(**{k: getattr(self, k) for k in names})
 
-    # --------------------------------------------------------------------- fit
     def fit(
         self,
         u: ArrayLike | Sequence[ArrayLike],
         y: ArrayLike | Sequence[ArrayLike],
         u_val: ArrayLike | Sequence[ArrayLike] | None = None,
         y_val: ArrayLike | Sequence[ArrayLike] | None = None,
+        *,
+        extra: ArrayLike | Sequence[ArrayLike] | None = None,
+        extra_val: ArrayLike | Sequence[ArrayLike] | None = None,
     ) -> NarxPredictor:
         """Identify the predictor from healthy input/output records.
 
@@ -316,11 +309,15 @@ class NarxPredictor:
             Normalised input and measured output (0..1). A list holds separate
             segments (a gap splits a record): no recurrence runs across them. A
             column (n, 1) is the signal (n,); several columns (n, k), 1 < k <= 16,
-            k < n, are refused (one input signal only, for now).
+            k < n, are refused (give further inputs as ``extra``).
         u_val, y_val : same forms, optional
             Validation record(s) for the cross-validation and the choice among
             initialisations. Without them the last ``val_fraction`` of the
             samples is held out (and not trained on).
+        extra, extra_val : array_like of shape (n, k), (n_records, n, k) or lists, optional
+            ``k`` extra measured inputs (normalised, e.g. 0..1 of their range) aligned
+            with ``u`` and ``u_val``: a multi-input predictor, whose regressors add
+            ``extra_nb`` lags of each. ``predict`` then needs them too.
 
         Returns
         -------
@@ -329,11 +326,9 @@ class NarxPredictor:
         """
         clock = Clock()
         orders = self._check_params()
-        u, y = _one_signal(u, "u", columns=True), _one_signal(y, "y", columns=True)
-        if u_val is not None:
-            u_val = _one_signal(u_val, "u_val", columns=True)
-        if y_val is not None:
-            y_val = _one_signal(y_val, "y_val", columns=True)
+        u, y, u_val, y_val = fit_signals(u, y, u_val, y_val, extra, extra_val)
+        if orders is not None:
+            orders = with_extra(orders, n_extra_of(u), self.extra_nb)
         g = as_generator(self.rng)
         settings = self._settings()
         search: tuple[OrderTrial, ...] = ()
@@ -404,7 +399,6 @@ class NarxPredictor:
         m = getattr(self, "members_", None)
         return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
 
-    # ----------------------------------------------------------------- predict
     def predict(
         self,
         u: ArrayLike,
@@ -412,6 +406,7 @@ class NarxPredictor:
         *,
         y_init: ArrayLike | None = None,
         mode: Mode = "free-run",
+        extra: ArrayLike | None = None,
     ) -> NDArray[np.float64]:
         """Predict the output for input ``u``.
 
@@ -434,6 +429,8 @@ class NarxPredictor:
         mode : {"free-run", "one-step"}
             Free-run (parallel: the model feeds back its own predictions) or
             one-step-ahead (series-parallel: the lagged outputs are ``y``).
+        extra : array_like of shape (n, n_extra) or (batch, n, n_extra), optional
+            The extra measured inputs, for a model fitted with them (required then).
 
         Returns
         -------
@@ -441,11 +438,19 @@ class NarxPredictor:
             Predicted output (normalised). The first ``max_lag`` samples are
             the initial state.
         """
-        return predict_with(self, u, y, y_init=y_init, mode=mode)
+        return predict_with(self, u, y, y_init=y_init, mode=mode, extra=extra)
 
-    def score(self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run") -> float:
+    def score(
+        self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run", extra: ArrayLike | None = None
+    ) -> float:
         """Fit %, ``100 (1 - ||y - yhat|| / ||y - mean(y)||)``, over the predicted samples."""
-        return score_with(self, u, y, mode=mode)
+        return score_with(self, u, y, mode=mode, extra=extra)
+
+    @property
+    def n_extra_inputs_(self) -> int:
+        """Number of extra measured inputs the model takes (0: a single-input model)."""
+        self._require_fitted()
+        return self.orders_.n_extra
 
     @property
     def max_lag_(self) -> int:
@@ -453,15 +458,10 @@ class NarxPredictor:
         self._require_fitted()
         return self.orders_.max_lag
 
-    @property
-    def n_init_(self) -> int:
-        """Number of measured outputs ``y_init`` that start the recurrence (``max_lag_``).
+    #: The number of measured outputs that start the recurrence (``max_lag_``), by the
+    #: name :func:`valvewatch.detection.start_samples` reads.
+    n_init_ = max_lag_
 
-        The name used by :func:`valvewatch.detection.start_samples`.
-        """
-        return self.max_lag_
-
-    # ------------------------------------------------------------------ files
     @property
     def n_params_(self) -> int:
         """Number of parameters, over all ensemble members."""
@@ -493,8 +493,9 @@ class NarxPredictor:
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)
-        o = getattr(self, "orders_", None)
-        na, nb, nk, n_du = (
-            (self.na, self.nb, self.nk, self.n_du) if o is None else (o.na, o.nb, o.nk, o.n_du)
+        o: Any = getattr(self, "orders_", self)
+        tail = f", extra={o.extra!r}" if getattr(o, "extra", ()) else ""
+        return (
+            f"NarxPredictor(na={o.na!r}, nb={o.nb!r}, n_sigmoids={n!r}, nk={o.nk!r}, "
+            f"n_du={o.n_du!r}{tail})"
         )
-        return f"NarxPredictor(na={na!r}, nb={nb!r}, n_sigmoids={n!r}, nk={nk!r}, n_du={n_du!r})"

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from .. import __version__
 from .._errors import ModelFileError, ParameterError
 from ._layout import _READS, FORMAT, LIMITS
-from ._network import Orders, Scaling, n_params
+from ._network import MAX_EXTRA_INPUTS, Orders, Scaling, n_params
 
 
 def _path(where: str, key: str | int) -> str:
@@ -140,7 +140,22 @@ def _check_header(r: _Reader, doc: dict[str, Any]) -> int:
     return int(ver)
 
 
-def _read_orders(r: _Reader, doc: dict[str, Any]) -> Orders:
+def _read_extra(r: _Reader, od: dict[str, Any], ver: int) -> tuple[tuple[int, int], ...]:
+    """``orders.extra_inputs`` (version 4: a list of ``{"nb", "nk"}``; before: none)."""
+    if ver < 4:
+        return ()
+    ed = r.get(od, "extra_inputs", "orders")
+    if not isinstance(ed, list) or not 1 <= len(ed) <= MAX_EXTRA_INPUTS:
+        raise r.bad("orders.extra_inputs", f"a list of 1..{MAX_EXTRA_INPUTS} objects", ed)
+    out = []
+    for i, e in enumerate(ed):
+        where = f"orders.extra_inputs[{i}]"
+        r.obj(e, where)
+        out.append((r.integer(e, "nb", where, 1, 50), r.integer(e, "nk", where, 0, 50)))
+    return tuple(out)
+
+
+def _read_orders(r: _Reader, doc: dict[str, Any], ver: int = 1) -> Orders:
     od = r.obj(r.get(doc, "orders"), "orders")
     try:
         orders = Orders(
@@ -148,6 +163,7 @@ def _read_orders(r: _Reader, doc: dict[str, Any]) -> Orders:
             nb=r.integer(od, "nb", "orders", 1, 50),
             nk=r.integer(od, "nk", "orders", 0, 50),
             n_du=r.integer(od, "n_du", "orders", 0, 50),
+            extra=_read_extra(r, od, ver),
         )
     except ParameterError as exc:
         raise r.fail(f"bad regressor orders: {exc}") from None

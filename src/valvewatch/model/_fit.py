@@ -219,7 +219,7 @@ def prepare(
         if not vu or not tu:
             raise ParameterError("The data are too short to hold out a validation part.")
         if max_fit_samples is not None:
-            n_offered = int(sum(a.size for a in tu))
+            n_offered = int(sum(len(a) for a in tu))
             tu, ty = bounded_pieces(tu, ty, max_fit_samples, orders.max_lag + 2)
         rec = as_records(tu, ty, orders)
         recv = as_records(vu, vy, orders, names=("u (held-out part)", "y (held-out part)"))
@@ -229,7 +229,7 @@ def prepare(
         tr_y: ArrayLike | Sequence[ArrayLike] = y
         if max_fit_samples is not None:
             pu, py = as_pieces(u), as_pieces(y)
-            n_offered = int(sum(a.size for a in pu))
+            n_offered = int(sum(len(a) for a in pu))
             if n_offered > max_fit_samples and len(pu) == len(py):
                 tr_u, tr_y = bounded_pieces(pu, py, max_fit_samples, orders.max_lag + 2)
         rec = as_records(tr_u, tr_y, orders)

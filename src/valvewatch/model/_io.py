@@ -1,13 +1,14 @@
 """Model files: one JSON document, arrays inline as lists, no pickle.
 
-Layout (``format_version`` 3)::
+Layout (``format_version`` 4)::
 
     {
       "format": "valvewatch-narx",
       "format_version": 3,
       "package_version": "0.1.0",
       "orders": {"na": 1, "nb": 1, "nk": 1, "n_du": 0, "max_lag": 1,
-                 "regressors": ["u[k-1]", "y[k-1]"]},
+                 "regressors": ["u[k-1]", "y[k-1]"],
+                 "extra_inputs": [{"nb": 1, "nk": 1}, ...]},   (version 4 only)
       "scaling": {"x_offset": [..d..], "x_scale": [..d..], "y_low": ., "y_high": .},
       "n_sigmoids": N,
       "weights": {"bias": ., "linear": [..d..],
@@ -20,7 +21,9 @@ Layout (``format_version`` 3)::
       "detector": {...} or null,
       "estimator": {... constructor parameters ...},
       "data": {"read_options": {...}, "input_name": ., "output_name": .,
-               "input_unit": ., "output_unit": ., "train": {...}, "validation": {...}}
+               "input_unit": ., "output_unit": ., "train": {...}, "validation": {...},
+               "extra_inputs": [{"column": ., "name": ., "unit": ., "range": [LO, HI],
+                                 "range_given": .}, ...]   (version 4 only)}
                or null
     }
 
@@ -31,7 +34,10 @@ version that holds the model: version 1 (a single network: no ``members``, no
 ``data``), 2 (an ensemble: ``members`` not empty, no ``data``), or 3 (a model
 with a data mapping, as ``valvewatch train`` writes); a reader that knows no
 data mapping thus refuses a file that has one instead of reading the valve's
-records with its own defaults. Every version is read.
+records with its own defaults), or 4 (a multi-input model: ``orders.extra_inputs``
+gives each extra measured input's lags, and the data mapping, when there is one,
+its column and range; a reader that knows no extra inputs refuses the file).
+Every version is read.
 
 ``training`` is the fit's summary (:meth:`FitResult.to_dict`); files written
 before :class:`FitResult` name three of its fields ``val_nrmse``,
@@ -125,16 +131,20 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
 
     Version 1 for a single network, 2 for an ensemble, 3 when the model has a
     data mapping (a reader that knows no mapping then refuses the file rather
-    than read the valve's records with its own defaults).
+    than read the valve's records with its own defaults), 4 when it takes extra
+    measured inputs.
     """
     o, s, n = state.orders, state.scaling, state.n_sigmoids
     d = o.n_regressors
     rows = np.atleast_2d(state.members)
     members = [_weights(th, d, n) for th in rows[1:]]
-    if state.data is not None:
+    if o.extra:
+        version, extra = 4, {"members": members}
+    elif state.data is not None:
         version, extra = 3, {"members": members}
     else:
         version, extra = (2, {"members": members}) if members else (1, {})
+    extra_orders = {"extra_inputs": [{"nb": b, "nk": k} for b, k in o.extra]} if o.extra else {}
     doc = {
         "format": FORMAT,
         "format_version": version,
@@ -146,6 +156,7 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
             "n_du": o.n_du,
             "max_lag": o.max_lag,
             "regressors": o.names(),
+            **extra_orders,
         },
         "scaling": {
             "x_offset": _floats(s.x_offset),
@@ -162,8 +173,8 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
         "detector": state.detector,
         "estimator": _storable(state.estimator),
     }
-    if state.data is not None:
-        doc["data"] = state.data.to_dict()
+    if state.data is not None or version >= 3:
+        doc["data"] = None if state.data is None else state.data.to_dict()
     return doc
 
 
@@ -203,7 +214,7 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
         raise ModelFileError(f"{name}: not a valvewatch model file (the JSON is not an object)")
     r = _Reader(doc, name)
     ver = _check_header(r, doc)
-    orders = _read_orders(r, doc)
+    orders = _read_orders(r, doc, ver)
     n = r.integer(doc, "n_sigmoids", "", 0, int(LIMITS["n_sigmoids"]))
     scaling = _read_scaling(r, doc, orders.n_regressors)
     members = _read_members(r, doc, ver, orders.n_regressors, n)
@@ -216,6 +227,11 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
     if ver >= 3:
         dd = r.get(doc, "data")
         data = None if dd is None else DataMapping.from_dict(dd, name)
+    if data is not None and len(data.extra_inputs) != orders.n_extra:
+        raise r.fail(
+            f"field 'data.extra_inputs' names {len(data.extra_inputs)} extra inputs, the "
+            f"network takes {orders.n_extra}"
+        )
     return ModelState(
         orders=orders,
         scaling=scaling,

@@ -17,8 +17,8 @@ from ._network import Orders, Scaling
 __all__ = ["FORMAT", "FORMAT_VERSION", "LIMITS", "MAX_MODEL_BYTES", "ModelState"]
 
 FORMAT = "valvewatch-narx"
-FORMAT_VERSION = 3
-_READS = (1, 2, 3)
+FORMAT_VERSION = 4
+_READS = (1, 2, 3, 4)
 #: Largest model file read, bytes (64 MiB; a trained model is a few kB to a few MB).
 MAX_MODEL_BYTES = 64 * 2**20
 

@@ -23,7 +23,7 @@ from typing import Any
 
 from .._errors import ModelFileError, ParameterError
 
-__all__ = ["MAPPED_OPTIONS", "DataMapping", "TrainingRecord"]
+__all__ = ["MAPPED_OPTIONS", "DataMapping", "ExtraInput", "TrainingRecord"]
 
 
 def _column(v: Any) -> bool:
@@ -133,6 +133,51 @@ class TrainingRecord:
 
 
 @dataclass(frozen=True)
+class ExtraInput:
+    """An extra measured input of a multi-input model, as read from its file.
+
+    Attributes
+    ----------
+    column : str or int
+        The column asked for (``--extra-input-col``), by name or 0-based position.
+    name : str
+        The column found in the training file.
+    unit : str
+        Its unit, from the column name (``P74_00_P1_kPa``: ``kPa``), or empty.
+    range : (float, float)
+        Engineering values that map to 0 and 1 (the normalised signal the model takes).
+    range_given : bool
+        True when the range was given (``--extra-input-range``): values beyond it by more
+        than the reader's tolerance are then an error; False when it is the training
+        record's own minimum and maximum (a new record may go beyond it).
+    """
+
+    column: str | int
+    name: str
+    unit: str
+    range: tuple[float, float]
+    range_given: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "column": self.column,
+            "name": self.name,
+            "unit": self.unit,
+            "range": [float(self.range[0]), float(self.range[1])],
+            "range_given": bool(self.range_given),
+        }
+
+
+_EXTRA_FIELDS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "column": (_column, "a column name or a 0-based position"),
+    "name": (_text(1000), "a column name"),
+    "unit": (_text(20), "a unit name"),
+    "range": (_range, "two different finite numbers [LO, HI]"),
+    "range_given": (lambda v: isinstance(v, bool), "true or false"),
+}
+
+
+@dataclass(frozen=True)
 class DataMapping:
     """How the model's training record was read, to read the valve's next records the same way.
 
@@ -148,6 +193,9 @@ class DataMapping:
         The units in effect (``%``, ``kPa``, ``fraction`` ...).
     train, validation : TrainingRecord or None
         The records the model was trained and validated on.
+    extra_inputs : tuple of ExtraInput
+        The extra measured inputs of a multi-input model, in the model's order
+        (empty for a single-input model).
     """
 
     read_options: Mapping[str, Any]
@@ -157,6 +205,7 @@ class DataMapping:
     output_unit: str
     train: TrainingRecord | None = None
     validation: TrainingRecord | None = None
+    extra_inputs: tuple[ExtraInput, ...] = ()
 
     def __post_init__(self) -> None:
         try:
@@ -177,6 +226,11 @@ class DataMapping:
             "output_unit": self.output_unit,
             "train": None if self.train is None else self.train.to_dict(),
             "validation": None if self.validation is None else self.validation.to_dict(),
+            **(
+                {"extra_inputs": [e.to_dict() for e in self.extra_inputs]}
+                if self.extra_inputs
+                else {}
+            ),
         }
 
     @classmethod
@@ -196,6 +250,16 @@ class DataMapping:
         opts["missing_values"] = tuple(opts["missing_values"])
         opts["dt"] = float(opts["dt"])
         recs = [None if d[k] is None else TrainingRecord(**d[k]) for k in ("train", "validation")]
+        extra = tuple(
+            ExtraInput(
+                column=e["column"],
+                name=e["name"],
+                unit=e["unit"],
+                range=(float(e["range"][0]), float(e["range"][1])),
+                range_given=e["range_given"],
+            )
+            for e in d.get("extra_inputs", ())
+        )
         return cls(
             read_options=opts,
             input_name=d["input_name"],
@@ -204,6 +268,7 @@ class DataMapping:
             output_unit=d["output_unit"],
             train=recs[0],
             validation=recs[1],
+            extra_inputs=extra,
         )
 
 
@@ -254,8 +319,15 @@ def check_mapping(d: Any, name: str, where: str = "data") -> None:
         "train": (lambda v: v is None or isinstance(v, dict), "an object or null"),
         "validation": (lambda v: v is None or isinstance(v, dict), "an object or null"),
     }
+    if isinstance(d, dict) and "extra_inputs" in d:  # multi-input models only (version 4)
+        top["extra_inputs"] = (
+            lambda v: isinstance(v, list) and 1 <= len(v) <= 16,
+            "a list of 1..16 objects",
+        )
     _fields(d, top, name, where)
     _fields(d["read_options"], MAPPED_OPTIONS, name, f"{where}.read_options")
     for k in ("train", "validation"):
         if d[k] is not None:
             _fields(d[k], _RECORD_FIELDS, name, f"{where}.{k}")
+    for i, e in enumerate(d.get("extra_inputs", ())):
+        _fields(e, _EXTRA_FIELDS, name, f"{where}.extra_inputs[{i}]")

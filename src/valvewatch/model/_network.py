@@ -1,7 +1,8 @@
 """The synthesis network: regressor orders, scaling, and its recurrence compiled with numba.
 
 The network maps the regressor vector ``x[k]`` (lagged inputs, lagged input
-increments and lagged outputs, see :class:`Orders`) to the next output::
+increments, lagged outputs and the lags of any extra measured inputs, in that
+order, see :class:`Orders`) to the next output::
 
     xs     = (x - x_offset) / x_scale                      (standardised regressors)
     f(x)   = b + w . xs + sum_j v_j * tanh(a_j . xs + c_j)  (one linear neuron + N sigmoids)
@@ -20,7 +21,9 @@ bounds ``starts``/``stops``: each segment is a separate recurrence (a gap in
 the data restarts it). In each segment the first ``max_lag`` samples are the
 initial state and are copied from ``y``; from there on the free-run
 recurrence feeds back its own predictions, and the one-step mode uses the
-measured outputs.
+measured outputs. Extra measured inputs (``v``, shape (n, n_extra)) enter the
+regressors after the lagged outputs, so a network without them is laid out,
+and computes, exactly as before they existed.
 
 The forward sensitivities ``S[k, p] = d yhat_k / d theta_p`` are propagated
 through the recurrence (real-time recurrent learning)::
@@ -39,7 +42,16 @@ from numpy.typing import NDArray
 
 from .._errors import check_param
 
-__all__ = ["Orders", "Scaling", "forward", "free_run_batch", "n_params", "output_slopes"]
+__all__ = [
+    "Orders",
+    "Scaling",
+    "extra_lags",
+    "forward",
+    "free_run_batch",
+    "n_params",
+    "no_extra",
+    "output_slopes",
+]
 
 
 @dataclass(frozen=True)
@@ -58,24 +70,45 @@ class Orders:
     n_du : int
         Number of lagged input increments ``u[k-nk-j] - u[k-nk-j-1]``,
         ``j = 0 .. n_du-1`` (0 or more).
+    extra : tuple of (int, int)
+        One ``(nb, nk)`` pair per extra measured input ``v_i`` (a multi-input
+        predictor): its lags ``v_i[k-nk] .. v_i[k-nk-nb+1]`` follow the lagged
+        outputs among the regressors. Empty (the default): the single-input model.
     """
 
     na: int = 1
     nb: int = 1
     nk: int = 1
     n_du: int = 0
+    extra: tuple[tuple[int, int], ...] = ()
 
     def __post_init__(self) -> None:
         for name, low in (("na", 1), ("nb", 1), ("nk", 0), ("n_du", 0)):
             v = getattr(self, name)
-            is_int = isinstance(v, int | np.integer) and not isinstance(v, bool)
-            ok = bool(is_int and low <= v <= 50)
-            check_param("Orders", name, ok, f"an integer {low}..50", v)
+            check_param("Orders", name, _order_ok(v, low), f"an integer {low}..50", v)
+        ok = isinstance(self.extra, tuple) and len(self.extra) <= MAX_EXTRA_INPUTS
+        ok = ok and all(
+            isinstance(e, tuple) and len(e) == 2 and _order_ok(e[0], 1) and _order_ok(e[1], 0)
+            for e in self.extra
+        )
+        check_param(
+            "Orders",
+            "extra",
+            ok,
+            f"a tuple of at most {MAX_EXTRA_INPUTS} (nb 1..50, nk 0..50) pairs",
+            self.extra,
+        )
+        object.__setattr__(self, "extra", tuple((int(b), int(k)) for b, k in self.extra))
+
+    @property
+    def n_extra(self) -> int:
+        """Number of extra measured inputs."""
+        return len(self.extra)
 
     @property
     def n_regressors(self) -> int:
         """Dimension ``d`` of the regressor vector."""
-        return self.nb + self.n_du + self.na
+        return self.nb + self.n_du + self.na + sum(b for b, _ in self.extra)
 
     @property
     def max_lag(self) -> int:
@@ -83,14 +116,42 @@ class Orders:
         lag = max(self.na, self.nk + self.nb - 1)
         if self.n_du:
             lag = max(lag, self.nk + self.n_du)
+        for b, k in self.extra:
+            lag = max(lag, k + b - 1)
         return max(lag, 1)
 
     def names(self) -> list[str]:
-        """Human-readable names of the regressors, in order."""
-        out = [f"u[k-{self.nk + j}]" if self.nk + j else "u[k]" for j in range(self.nb)]
-        out += [f"du[k-{self.nk + j}]" if self.nk + j else "du[k]" for j in range(self.n_du)]
+        """Human-readable names of the regressors, in order (extra inputs ``u2``, ``u3`` ...)."""
+
+        def lags(sig: str, nk: int, n: int) -> list[str]:
+            return [f"{sig}[k-{nk + j}]" if nk + j else f"{sig}[k]" for j in range(n)]
+
+        out = lags("u", self.nk, self.nb) + lags("du", self.nk, self.n_du)
         out += [f"y[k-{i + 1}]" for i in range(self.na)]
+        for i, (b, k) in enumerate(self.extra):
+            out += lags(f"u{i + 2}", k, b)
         return out
+
+
+#: Most extra measured inputs a predictor takes.
+MAX_EXTRA_INPUTS = 16
+
+
+def _order_ok(v: object, low: int) -> bool:
+    is_int = isinstance(v, int | np.integer) and not isinstance(v, bool)
+    return bool(is_int and low <= v <= 50)  # type: ignore[operator]
+
+
+def extra_lags(orders: Orders) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The extra inputs' ``nb`` and ``nk`` as int64 arrays, for the kernels."""
+    nb = np.array([b for b, _ in orders.extra], dtype=np.int64)
+    nk = np.array([k for _, k in orders.extra], dtype=np.int64)
+    return nb, nk
+
+
+def no_extra(n: int, batch: int | None = None) -> NDArray[np.float64]:
+    """The extra-input array of a single-input record: shape (n, 0) or (batch, n, 0)."""
+    return np.empty((n, 0) if batch is None else (batch, n, 0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,17 +188,21 @@ def _tanh(z: float) -> float:
 @numba.njit(cache=True, inline="always")
 def _regressors(
     u: NDArray[np.float64],
+    v: NDArray[np.float64],
     hist: NDArray[np.float64],
     k: int,
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     xs: NDArray[np.float64],
 ) -> None:
-    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags."""
+    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags,
+    ``v`` (n, n_extra) the extra inputs with lags ``e_nb``, delays ``e_nk``."""
     m = 0
     for j in range(nb):
         xs[m] = (u[k - nk - j] - x_off[m]) / x_scale[m]
@@ -148,6 +213,10 @@ def _regressors(
     for i in range(na):
         xs[m] = (hist[k - 1 - i] - x_off[m]) / x_scale[m]
         m += 1
+    for e in range(e_nb.size):
+        for j in range(e_nb[e]):
+            xs[m] = (v[k - e_nk[e] - j, e] - x_off[m]) / x_scale[m]
+            m += 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -166,11 +235,15 @@ def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int
 
 
 @numba.njit(cache=True, inline="always")
-def _max_lag(na: int, nb: int, nk: int, n_du: int) -> int:
+def _max_lag(
+    na: int, nb: int, nk: int, n_du: int, e_nb: NDArray[np.int64], e_nk: NDArray[np.int64]
+) -> int:
     """:attr:`Orders.max_lag` for the kernels."""
     lag = max(na, nk + nb - 1)
     if n_du > 0:
         lag = max(lag, nk + n_du)
+    for e in range(e_nb.size):
+        lag = max(lag, e_nk[e] + e_nb[e] - 1)
     return max(lag, 1)
 
 
@@ -195,6 +268,7 @@ def _initial_state(
 def forward(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
+    ev: NDArray[np.float64],
     y: NDArray[np.float64],
     starts: NDArray[np.int64],
     stops: NDArray[np.int64],
@@ -202,6 +276,8 @@ def forward(
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -217,11 +293,12 @@ def forward(
     ``yhat`` (n,) and ``sens`` (n, n_params) are written in place. In free-run
     mode the lagged outputs are the model's own predictions and the
     sensitivities are propagated through the recurrence; in one-step mode the
-    lagged outputs are the measured ``y``.
+    lagged outputs are the measured ``y``. ``ev`` (n, n_extra) holds the extra
+    inputs (n_extra = ``e_nb.size``, 0 for a single-input model).
     """
-    d = nb + n_du + na
+    d = nb + n_du + na + int(e_nb.sum())
     npar = theta.size
-    lag = _max_lag(na, nb, nk, n_du)
+    lag = _max_lag(na, nb, nk, n_du, e_nb, e_nk)
     xs = np.empty(d)
     dfdx = np.empty(d)
     hist = yhat if free_run else y
@@ -230,7 +307,7 @@ def forward(
         b0 = stops[s]
         _initial_state(y, yhat, sens, a0, min(a0 + lag, b0), with_jac)
         for k in range(a0 + lag, b0):
-            _regressors(u, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+            _regressors(u, ev, hist, k, na, nb, nk, n_du, e_nb, e_nk, x_off, x_scale, xs)
             if not with_jac:
                 f = _net(theta, xs, d, n_sig)
                 yhat[k] = min(max(f, y_low), y_high)
@@ -276,11 +353,14 @@ def forward(
 def free_run_batch(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
+    v: NDArray[np.float64],
     y_init: NDArray[np.float64],
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -288,18 +368,20 @@ def free_run_batch(
     n_sig: int,
     out: NDArray[np.float64],
 ) -> None:
-    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag)."""
+    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag);
+    ``v`` (batch, n, n_extra) holds the extra inputs."""
     nbatch, n = u.shape
-    d = nb + n_du + na
+    d = nb + n_du + na + int(e_nb.sum())
     lag = y_init.shape[1]
     for r in numba.prange(nbatch):
         xs = np.empty(d)
         ur = u[r]
+        vr = v[r]
         hist = out[r]
         for k in range(min(lag, n)):
             hist[k] = y_init[r, k]
         for k in range(lag, n):
-            _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+            _regressors(ur, vr, hist, k, na, nb, nk, n_du, e_nb, e_nk, x_off, x_scale, xs)
             f = _net(theta, xs, d, n_sig)
             hist[k] = min(max(f, y_low), y_high)
 

@@ -22,9 +22,10 @@ from numpy.typing import ArrayLike
 from .._errors import ParameterError
 from ._fit import FitSettings, final_fits, prepare
 from ._network import Orders
+from ._records import n_extra_of
 from ._result import OrderTrial
 
-__all__ = ["ORDER_CANDIDATES", "OrderSearch", "choose_orders", "select_orders"]
+__all__ = ["ORDER_CANDIDATES", "OrderSearch", "choose_orders", "select_orders", "with_extra"]
 
 #: The candidates of each order searched when it is ``"auto"`` (2 x 4 x 2 x 2 = 32).
 ORDER_CANDIDATES: Mapping[str, tuple[int, ...]] = {
@@ -35,6 +36,17 @@ ORDER_CANDIDATES: Mapping[str, tuple[int, ...]] = {
 }
 
 OrderSearch = tuple[Orders, tuple[OrderTrial, ...]]
+
+
+def with_extra(orders: Orders, n_extra: int, extra_nb: int | str = 1) -> Orders:
+    """``orders`` with ``n_extra`` extra inputs, each at the input's delay.
+
+    Every extra input takes the input's delay ``nk`` and ``extra_nb`` lags
+    (``"same"``: the input's ``nb``), so the order search, which varies ``nk`` (and
+    ``nb``), varies the extra inputs' lags with them.
+    """
+    nb = orders.nb if extra_nb == "same" else int(extra_nb)
+    return Orders(orders.na, orders.nb, orders.nk, orders.n_du, ((nb, orders.nk),) * n_extra)
 
 
 def select_orders(
@@ -55,6 +67,7 @@ def select_orders(
     tol: float = 0.005,
     rng: np.random.Generator | None = None,
     progress: Callable[[str], None] | None = None,
+    extra_nb: int | str = 1,
 ) -> OrderSearch:
     """Choose the orders by the free-run validation NRMSE of a cheap fit of each candidate.
 
@@ -79,6 +92,9 @@ def select_orders(
         from it, so a candidate's error does not depend on the others.
     progress : callable or None
         Receives one line per candidate.
+    extra_nb : int or "same"
+        Lags of each extra input (see :func:`with_extra`), when ``u`` holds pieces
+        (n, 1 + n_extra): the input and its extra inputs.
 
     Returns
     -------
@@ -111,8 +127,9 @@ def select_orders(
         init_along=1.0,
     )
     trials: list[OrderTrial] = []
+    n_extra = n_extra_of(u)
     for (a, b, k, d), child in zip(combos, children, strict=True):
-        orders = Orders(na=a, nb=b, nk=k, n_du=d)
+        orders = with_extra(Orders(na=a, nb=b, nk=k, n_du=d), n_extra, extra_nb)
         t0 = time.perf_counter()
         p = prepare(
             u, y, u_val, y_val, orders, val_fraction=val_fraction, clip_margin=0.1, alpha=0.0
@@ -127,13 +144,16 @@ def select_orders(
             )
     best = min(t.validation_nrmse for t in trials)
 
+    def orders_of(t: OrderTrial) -> Orders:
+        return with_extra(Orders(na=t.na, nb=t.nb, nk=t.nk, n_du=t.n_du), n_extra, extra_nb)
+
     def size(t: OrderTrial) -> tuple[int, int]:
-        o = Orders(na=t.na, nb=t.nb, nk=t.nk, n_du=t.n_du)
+        o = orders_of(t)
         return (o.n_regressors, o.max_lag)
 
     tied = [t for t in trials if t.validation_nrmse <= (1 + tol) * best]
     pick = min(tied, key=size)
-    return Orders(na=pick.na, nb=pick.nb, nk=pick.nk, n_du=pick.n_du), tuple(trials)
+    return orders_of(pick), tuple(trials)
 
 
 def choose_orders(
@@ -155,9 +175,11 @@ def choose_orders(
         val_fraction=float(est.val_fraction),
         rng=rng,
         progress=est._report,
+        extra_nb=est.extra_nb,
     )  # fmt: skip
     est._report(
         f"orders chosen: na={orders.na} nb={orders.nb} nk={orders.nk} "
         f"n_du={orders.n_du} (of {len(search)} candidates)"
+        + "".join(f"; u{i + 2}: nb={b} nk={k}" for i, (b, k) in enumerate(orders.extra))
     )
     return orders, search

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._network import Orders, Scaling, forward, n_params
+from ._network import Orders, Scaling, extra_lags, forward, n_params
 from ._records import Records
 
 __all__ = ["OutputError"]
@@ -65,6 +65,7 @@ class OutputError:
         self._yhat = np.empty(records.n_samples)
         self._sens = np.empty((records.n_samples, self.n_params))
         self._first_sig = 1 + d
+        self._extra = extra_lags(orders)
         lag = orders.max_lag
         # one segment: the scored samples are one slice (a view, no copy)
         self._slice = slice(lag, records.n_samples) if records.starts.size == 1 else None
@@ -72,9 +73,11 @@ class OutputError:
     def predict(self, theta: NDArray[np.float64], with_jac: bool = False) -> NDArray[np.float64]:
         """Predictions over all samples (the initial states are copies of ``y``)."""
         o, s, rec = self.orders, self.scaling, self.records
+        e_nb, e_nk = self._extra
         forward(
             theta,
             rec.u,
+            rec.v,
             rec.y,
             rec.starts,
             rec.stops,
@@ -82,6 +85,8 @@ class OutputError:
             o.nb,
             o.nk,
             o.n_du,
+            e_nb,
+            e_nk,
             s.x_offset,
             s.x_scale,
             s.y_low,

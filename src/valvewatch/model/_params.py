@@ -22,6 +22,7 @@ from ._selection import SELECTIONS
 __all__ = [
     "NARX_CONSTRAINTS",
     "Constraint",
+    "Parameters",
     "anything",
     "boolean",
     "check_params",
@@ -129,6 +130,27 @@ def get_params(est: object) -> dict[str, Any]:
     return {name: getattr(est, name) for name in param_names(type(est))}
 
 
+class Parameters:
+    """``get_params`` and ``set_params`` of an estimator whose parameters are its
+    constructor's keyword arguments (the scikit-learn convention)."""
+
+    def get_params(self) -> dict[str, Any]:
+        """The constructor parameters and their values (read from the signature)."""
+        return get_params(self)
+
+    def set_params(self, **params: Any) -> Any:
+        """Set constructor parameters by name; returns ``self``."""
+        names = self.get_params()
+        for k, v in params.items():
+            if k not in names:
+                raise ParameterError(
+                    f"{type(self).__name__} has no parameter {k!r}; its parameters are "
+                    f"{', '.join(names)}."
+                )
+            setattr(self, k, v)
+        return self
+
+
 def check_params(
     owner: str, params: Mapping[str, Any], constraints: Mapping[str, Constraint]
 ) -> None:
@@ -155,6 +177,7 @@ NARX_CONSTRAINTS: dict[str, Constraint] = {
     "n_sigmoids": integer(0, 200, or_word="auto"),
     "nk": integer(0, 50, or_word="auto"),
     "n_du": integer(0, 50, or_word="auto"),
+    "extra_nb": integer(1, 50, or_word="same"),
     "sigmoid_grid": integer_sequence(0, 200),
     "n_starts": integer(1),
     "n_average": integer(1),

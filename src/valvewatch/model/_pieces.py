@@ -18,22 +18,26 @@ Pieces = list[NDArray[np.float64]]
 def split_holdout(
     u: ArrayLike | Sequence[ArrayLike], y: ArrayLike | Sequence[ArrayLike], fraction: float
 ) -> tuple[Pieces, Pieces, Pieces, Pieces]:
-    """Hold out the last ``fraction`` of the samples (the tail of the last records)."""
+    """Hold out the last ``fraction`` of the samples (the tail of the last records).
+
+    A piece of ``u`` may be 2-D (n, 1 + n_extra), the input with its extra inputs:
+    pieces are cut along their first axis and counted in samples.
+    """
     ua = u if isinstance(u, list | tuple) else list(np.atleast_2d(np.asarray(u, dtype=float)))
     ya = y if isinstance(y, list | tuple) else list(np.atleast_2d(np.asarray(y, dtype=float)))
     tu = [np.asarray(a, dtype=np.float64) for a in ua]
     ty = [np.asarray(a, dtype=np.float64) for a in ya]
-    want = round(fraction * sum(a.size for a in tu))
+    want = round(fraction * sum(len(a) for a in tu))
     vu: Pieces = []
     vy: Pieces = []
     while want > 0 and tu:
         a, b = tu.pop(), ty.pop()
-        if a.size <= want or (a.size - want) < 0.1 * a.size:
+        if len(a) <= want or (len(a) - want) < 0.1 * len(a):
             vu.insert(0, a)
             vy.insert(0, b)
-            want -= a.size
+            want -= len(a)
         else:
-            cut = a.size - want
+            cut = len(a) - want
             tu.append(a[:cut])
             ty.append(b[:cut])
             vu.insert(0, a[cut:])
@@ -64,7 +68,7 @@ def bounded_pieces(
     blocks are segments of their own: no recurrence runs across them. Training
     cost then no longer grows with the record.
     """
-    sizes = [a.size for a in u]
+    sizes = [len(a) for a in u]
     total = int(sum(sizes))
     if total <= max_samples:
         return u, y

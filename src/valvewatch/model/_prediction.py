@@ -8,9 +8,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
-from ._network import Orders, Scaling, forward, free_run_batch
+from ._network import Orders, Scaling, extra_lags, forward, free_run_batch, no_extra
 
-__all__ = ["Network", "as_batch", "initial_state"]
+__all__ = ["Network", "as_batch", "extra_batch", "initial_state"]
 
 Batch = NDArray[np.float64]
 
@@ -38,6 +38,40 @@ def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bo
     if not np.all(np.isfinite(ya)):
         raise ParameterError("The 'y' argument contains NaN or infinite values.")
     return u2, np.ascontiguousarray(np.atleast_2d(ya)), ua.ndim == 1
+
+
+def extra_batch(extra: ArrayLike | None, u2: Batch, single: bool, n_extra: int) -> Batch:
+    """The extra inputs as a contiguous (batch, n, n_extra) array, checked against ``u``.
+
+    ``extra`` has shape (n, n_extra) for a single record (``single``), (batch, n,
+    n_extra) for a batch; ``None`` for a model without extra inputs. A model with
+    extra inputs needs them, and one without refuses them.
+    """
+    nb_, n = u2.shape
+    if extra is None:
+        if n_extra:
+            raise ParameterError(
+                f"This model takes {n_extra} extra measured input(s): give them as "
+                f"'extra' of shape ({n}, {n_extra})."
+            )
+        return no_extra(n, nb_)
+    ea = np.asarray(extra, dtype=np.float64)
+    if not n_extra:
+        raise ParameterError(
+            "The 'extra' argument is for a model trained with extra measured inputs; "
+            "this model has none."
+        )
+    want = (n, n_extra) if single else (nb_, n, n_extra)
+    if single and ea.shape == (n,) and n_extra == 1:
+        ea = ea[:, None]
+    if ea.shape != want:
+        raise ParameterError(
+            f"The 'extra' argument must have shape {want} for this input and model "
+            f"({n_extra} extra input(s)). Got {ea.shape}."
+        )
+    if not np.all(np.isfinite(ea)):
+        raise ParameterError("The 'extra' argument contains NaN or infinite values.")
+    return np.ascontiguousarray(ea.reshape(nb_, n, n_extra))
 
 
 def initial_state(
@@ -88,18 +122,25 @@ class Network:
     n_sigmoids: int
     members: NDArray[np.float64]
 
-    def one_step(self, u2: Batch, y2: Batch) -> Batch:
-        """Mean one-step-ahead prediction of the members (lagged outputs measured)."""
+    def one_step(self, u2: Batch, y2: Batch, v3: Batch | None = None) -> Batch:
+        """Mean one-step-ahead prediction of the members (lagged outputs measured);
+        ``v3`` (batch, n, n_extra) holds the extra inputs."""
         o, s = self.orders, self.scaling
         nb_, n = u2.shape
         uf, yf = u2.ravel(), y2.ravel()
+        vf = (
+            no_extra(uf.size)
+            if v3 is None
+            else np.ascontiguousarray(v3.reshape(uf.size, v3.shape[-1]))
+        )
+        e_nb, e_nk = extra_lags(o)
         starts = np.arange(nb_, dtype=np.int64) * n
         stops = starts + n
         out = np.empty(uf.size)
         acc = np.zeros(uf.size)
         for th in self.members:
             forward(
-                th, uf, yf, starts, stops, o.na, o.nb, o.nk, o.n_du,
+                th, uf, vf, yf, starts, stops, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
                 s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids,
                 False, False, out, np.empty((0, 0)),
             )  # fmt: skip
@@ -107,14 +148,17 @@ class Network:
         res: Batch = (acc / len(self.members)).reshape(u2.shape)
         return res
 
-    def free_run(self, u2: Batch, y0: Batch) -> Batch:
-        """Mean free-run prediction of the members from the initial state ``y0`` (batch, lag)."""
+    def free_run(self, u2: Batch, y0: Batch, v3: Batch | None = None) -> Batch:
+        """Mean free-run prediction of the members from the initial state ``y0`` (batch, lag);
+        ``v3`` (batch, n, n_extra) holds the extra inputs."""
         o, s = self.orders, self.scaling
         out2 = np.empty_like(u2)
         res = np.zeros_like(u2)
+        v = no_extra(u2.shape[1], u2.shape[0]) if v3 is None else v3
+        e_nb, e_nk = extra_lags(o)
         for th in self.members:
             free_run_batch(
-                th, u2, y0, o.na, o.nb, o.nk, o.n_du,
+                th, u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
                 s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids, out2,
             )  # fmt: skip
             res += out2

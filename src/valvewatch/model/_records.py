@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import ParameterError
 from ._network import Orders
 
-__all__ = ["Records", "as_records", "regressor_matrix"]
+__all__ = ["Records", "as_records", "n_extra_of", "regressor_matrix"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -19,13 +19,19 @@ class Records:
     """One or more input/output records, concatenated.
 
     ``u[starts[s]:stops[s]]`` is segment ``s``; a recurrence never crosses a
-    segment bound.
+    segment bound. ``v`` (n, n_extra) holds the extra measured inputs, aligned
+    with ``u`` (n_extra = 0 for a single-input record).
     """
 
     u: NDArray[np.float64]
     y: NDArray[np.float64]
     starts: NDArray[np.int64]
     stops: NDArray[np.int64]
+    v: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 0)))
+
+    def __post_init__(self) -> None:
+        if self.v.shape[0] != self.u.size:
+            object.__setattr__(self, "v", np.empty((self.u.size, 0)))
 
     @property
     def n_samples(self) -> int:
@@ -39,7 +45,28 @@ class Records:
         return m
 
 
-def _pieces(x: ArrayLike | Sequence[ArrayLike], name: str) -> list[NDArray[np.float64]]:
+def n_extra_of(u: ArrayLike | Sequence[ArrayLike]) -> int:
+    """Extra inputs in the pieces of ``u``: ``k - 1`` for pieces of shape (n, 1 + k), else 0.
+
+    Inside a fit, a multi-input record is a list of pieces (n, 1 + k) whose first
+    column is the input ``u`` and the others the extra inputs.
+    """
+    if isinstance(u, list | tuple) and u and all(np.ndim(p) == 2 for p in u):
+        return int(np.shape(u[0])[1]) - 1
+    return 0
+
+
+def _pieces(
+    x: ArrayLike | Sequence[ArrayLike], name: str, columns: int = 0
+) -> list[NDArray[np.float64]]:
+    if columns:
+        arrs = [np.asarray(p, dtype=np.float64) for p in x]  # type: ignore[union-attr]
+        if not arrs or any(a.ndim != 2 or a.shape[1] != columns for a in arrs):
+            raise ParameterError(
+                f"The '{name}' argument must be a list of arrays of shape (n, {columns}) "
+                "(the input and its extra inputs, one array per segment)."
+            )
+        return arrs
     if isinstance(x, list | tuple):
         arrs = [np.asarray(p, dtype=np.float64) for p in x]
         if not arrs or any(a.ndim != 1 for a in arrs):
@@ -65,33 +92,40 @@ def as_records(
     *,
     names: tuple[str, str] = ("u", "y"),
 ) -> Records:
-    """Check and concatenate input/output records for the kernels."""
-    up = _pieces(u, names[0])
+    """Check and concatenate input/output records for the kernels.
+
+    For a model with extra inputs (``orders.n_extra > 0``) ``u`` is a list of
+    pieces (n, 1 + n_extra): the input, then the extra inputs.
+    """
+    k = orders.n_extra
+    up = _pieces(u, names[0], 1 + k if k else 0)
     yp = _pieces(y, names[1])
-    if len(up) != len(yp) or any(a.shape != b.shape for a, b in zip(up, yp, strict=False)):
+    if len(up) != len(yp) or any(a.shape[0] != b.size for a, b in zip(up, yp, strict=False)):
         raise ParameterError(
             f"The '{names[0]}' and '{names[1]}' arguments must have the same shapes. "
             f"Got {[a.shape for a in up]} and {[b.shape for b in yp]}."
         )
     lag = orders.max_lag
     for a, b in zip(up, yp, strict=True):
-        if a.size <= lag + 1:
+        if a.shape[0] <= lag + 1:
             raise ParameterError(
                 f"Every record must have more than {lag + 1} samples for orders {orders}. "
-                f"Got {a.size}."
+                f"Got {a.shape[0]}."
             )
         if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
             raise ParameterError(
                 f"The '{names[0]}' and '{names[1]}' arguments must not contain NaN or inf."
             )
-    sizes = np.array([a.size for a in up], dtype=np.int64)
+    sizes = np.array([a.shape[0] for a in up], dtype=np.int64)
     stops = np.cumsum(sizes)
     starts = stops - sizes
+    whole = np.concatenate(up)
     return Records(
-        u=np.ascontiguousarray(np.concatenate(up)),
+        u=np.ascontiguousarray(whole[:, 0] if k else whole),
         y=np.ascontiguousarray(np.concatenate(yp)),
         starts=starts.astype(np.int64),
         stops=stops.astype(np.int64),
+        v=np.ascontiguousarray(whole[:, 1:]) if k else np.empty((whole.shape[0], 0)),
     )
 
 
@@ -113,10 +147,13 @@ def regressor_matrix(
     for a, b in zip(rec.starts, rec.stops, strict=True):
         u = rec.u[a:b]
         y = rec.y[a:b]
+        v = rec.v[a:b]
         k = np.arange(lag, b - a)
         cols = [u[k - orders.nk - j] for j in range(orders.nb)]
         cols += [u[k - orders.nk - j] - u[k - orders.nk - j - 1] for j in range(orders.n_du)]
         cols += [y[k - 1 - i] for i in range(orders.na)]
+        for e, (e_nb, e_nk) in enumerate(orders.extra):
+            cols += [v[k - e_nk - j, e] for j in range(e_nb)]
         cols_all.append(np.column_stack(cols))
         targets.append(y[k])
     return np.vstack(cols_all), np.concatenate(targets)

@@ -10,12 +10,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from ..metrics import fit_percent, predicted
-from ._prediction import Network, as_batch, initial_state
+from ._prediction import Network, as_batch, extra_batch, initial_state
 
 if TYPE_CHECKING:
     from ._estimator import NarxPredictor
 
-__all__ = ["Mode", "predict_with", "score_with"]
+__all__ = ["Mode", "fit_signals", "join_extra", "predict_with", "score_with"]
 
 Mode = Literal["free-run", "one-step"]
 
@@ -49,6 +49,77 @@ def _one_signal(a: Any, name: str, *, columns: bool) -> Any:
     return a
 
 
+def join_extra(
+    u: Any, y: Any, extra: Any, names: tuple[str, str, str] = ("u", "y", "extra")
+) -> tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]]:
+    """A multi-input record as the fit takes it: pieces (n, 1 + k) of the input and its
+    ``k`` extra inputs, and the output's pieces.
+
+    ``u``, ``y`` as for ``fit`` (one record (n,), records (n_records, n) or a list of
+    segments); ``extra`` of shape (n, k) (or (n,) for k = 1), (n_records, n, k) or a list
+    of (n_s, k) arrays, one per segment, aligned with ``u``.
+    """
+    if isinstance(u, list | tuple):
+        ups = [np.asarray(a, dtype=np.float64) for a in u]
+        yps = [np.asarray(a, dtype=np.float64) for a in y]
+    else:
+        ua = np.asarray(u, dtype=np.float64)
+        ups = [ua] if ua.ndim == 1 else list(ua)
+        ya = np.asarray(y, dtype=np.float64)
+        yps = [ya] if ya.ndim == 1 else list(ya)
+    if isinstance(extra, list | tuple):
+        eps = [np.asarray(e, dtype=np.float64) for e in extra]
+    else:
+        ea = np.asarray(extra, dtype=np.float64)
+        eps = [ea] if ea.ndim <= 2 and len(ups) == 1 else list(ea)
+    eps = [e[:, None] if e.ndim == 1 else e for e in eps]
+    widths = {e.shape[1] if e.ndim == 2 else -1 for e in eps}
+    if len(eps) != len(ups) or len(widths) != 1 or -1 in widths or 0 in widths:
+        raise ParameterError(
+            f"The '{names[2]}' argument must hold, for each record of '{names[0]}', an array "
+            f"of shape (n_samples, n_extra), n_extra >= 1 the same for all. Got shapes "
+            f"{[e.shape for e in eps]} for records of {[a.shape for a in ups]}."
+        )
+    bad = [
+        i for i, (a, e) in enumerate(zip(ups, eps, strict=True)) if a.ndim != 1 or len(e) != a.size
+    ]
+    if bad:
+        i = bad[0]
+        raise ParameterError(
+            f"The '{names[2]}' argument must have as many samples as '{names[0]}' in every "
+            f"record. Got {eps[i].shape} for an input of shape {ups[i].shape}."
+        )
+    pieces = [np.ascontiguousarray(np.column_stack([a, e])) for a, e in zip(ups, eps, strict=True)]
+    return pieces, yps
+
+
+def fit_signals(
+    u: Any, y: Any, u_val: Any, y_val: Any, extra: Any, extra_val: Any
+) -> tuple[Any, Any, Any, Any]:
+    """The records of :meth:`NarxPredictor.fit` in the forms the fit's steps take.
+
+    Columns (n, 1) become signals; with ``extra``, the records become lists of pieces
+    (n, 1 + k) of the input and its extra inputs (:func:`join_extra`).
+    """
+    u, y = _one_signal(u, "u", columns=True), _one_signal(y, "y", columns=True)
+    if u_val is not None:
+        u_val = _one_signal(u_val, "u_val", columns=True)
+    if y_val is not None:
+        y_val = _one_signal(y_val, "y_val", columns=True)
+    if extra is not None:
+        u, y = join_extra(u, y, extra)
+        if u_val is not None or extra_val is not None:
+            if u_val is None or extra_val is None or y_val is None:
+                raise ParameterError(
+                    "Give 'u_val', 'y_val' and 'extra_val' together for a model with "
+                    "extra inputs, or none of them."
+                )
+            u_val, y_val = join_extra(u_val, y_val, extra_val, ("u_val", "y_val", "extra_val"))
+    elif extra_val is not None:
+        raise ParameterError("The 'extra_val' argument is given without 'extra'.")
+    return u, y, u_val, y_val
+
+
 def predict_with(
     model: NarxPredictor,
     u: ArrayLike,
@@ -56,6 +127,7 @@ def predict_with(
     *,
     y_init: ArrayLike | None = None,
     mode: Mode = "free-run",
+    extra: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The output ``model`` predicts for input ``u`` (see :meth:`NarxPredictor.predict`)."""
     model._require_fitted()
@@ -66,22 +138,28 @@ def predict_with(
     u = _one_signal(u, "u", columns=False)
     y = None if y is None else _one_signal(y, "y", columns=False)
     u2, y2, single = as_batch(u, y)
+    v3 = extra_batch(extra, u2, single, model.orders_.n_extra)
     net = Network(model.orders_, model.scaling_, model.n_sigmoids_, model._members())
     if mode == "one-step":
         if y2 is None:
             raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
-        res = net.one_step(u2, y2)
+        res = net.one_step(u2, y2, v3)
     else:
         y0 = initial_state(u2, y2, y_init, model.orders_.max_lag, model.scaling_)
-        res = net.free_run(u2, y0)
+        res = net.free_run(u2, y0, v3)
     return res[0] if single else res
 
 
 def score_with(
-    model: NarxPredictor, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run"
+    model: NarxPredictor,
+    u: ArrayLike,
+    y: ArrayLike,
+    *,
+    mode: Mode = "free-run",
+    extra: ArrayLike | None = None,
 ) -> float:
     """Fit % of ``model``'s prediction over the predicted samples (see ``score``)."""
     ya = np.asarray(y, dtype=np.float64)
-    yhat = model.predict(u, ya, mode=mode)
+    yhat = predict_with(model, u, ya, mode=mode, extra=extra)
     lag = model.orders_.max_lag
     return fit_percent(predicted(ya, lag), predicted(yhat, lag))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._network import Orders, Scaling, free_run_batch, output_slopes
+from ._network import Orders, Scaling, extra_lags, free_run_batch, output_slopes
 from ._records import Records
 
 __all__ = ["max_output_slopes", "probe_stable"]
@@ -35,7 +35,8 @@ def probe_stable(
     its demand, and a 3000-sample training record seldom holds the input at
     its 2nd percentile long enough to get there): a network that saturates
     at the clip there extrapolates, it does not run away, and a runaway
-    shows at the inner levels too.
+    shows at the inner levels too. Extra inputs are held at their training
+    medians throughout.
     """
     lo, hi = np.quantile(rec.u, [0.02, 0.98])
     levels = np.linspace(lo, hi, 8)
@@ -44,9 +45,11 @@ def probe_stable(
     lag = orders.max_lag
     y0 = np.full((1, lag), float(np.clip(seq[0], scaling.y_low, scaling.y_high)))
     out = np.empty_like(u)
+    v = np.broadcast_to(np.median(rec.v, axis=0), (1, u.shape[1], rec.v.shape[1]))
+    e_nb, e_nk = extra_lags(orders)
     free_run_batch(
-        theta, u, y0, orders.na, orders.nb, orders.nk, orders.n_du,
-        scaling.x_offset, scaling.x_scale, scaling.y_low, scaling.y_high, n_sig, out,
+        theta, u, np.ascontiguousarray(v), y0, orders.na, orders.nb, orders.nk, orders.n_du,
+        e_nb, e_nk, scaling.x_offset, scaling.x_scale, scaling.y_low, scaling.y_high, n_sig, out,
     )  # fmt: skip
     if not np.all(np.isfinite(out)):
         return False
