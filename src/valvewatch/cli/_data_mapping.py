@@ -9,7 +9,7 @@ from ..data import (
     Dataset,
     ReadOptions,
 )
-from ..model import MAPPED_OPTIONS, DataMapping, TrainingRecord
+from ..model import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 
 
 def mapping_of(
@@ -18,12 +18,14 @@ def mapping_of(
     file: str,
     validation: Dataset | None = None,
     validation_file: str | None = None,
+    extra: tuple[ExtraInput, ...] = (),
 ) -> DataMapping:
     """The data mapping to store in a model trained on ``ds`` read with ``opts``.
 
     The ranges and the sample time are those in effect for ``ds`` (given, or found
     from the units and the time stamps), so that a record read with the mapping is
-    normalised and sampled as the training record was.
+    normalised and sampled as the training record was. ``extra`` holds the extra
+    measured inputs of a multi-input model.
     """
     stored: dict[str, Any] = {k: getattr(opts, k) for k in MAPPED_OPTIONS}
     stored["input_range"] = (float(ds.input_map.low), float(ds.input_map.high))
@@ -37,6 +39,7 @@ def mapping_of(
         output_unit=str(ds.output_map.unit),
         train=_record(ds, file),
         validation=None if validation is None else _record(validation, validation_file),
+        extra_inputs=tuple(extra),
     )
 
 

@@ -38,6 +38,7 @@ from ._common import (
     positive_float,
     positive_int,
 )
+from ._extra_inputs import add_extra_input_options, extra_for_model
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -153,6 +154,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         output=True,
         dt_help="sample time, s, when the file has no time column",
     )
+    add_extra_input_options(p)
     p.set_defaults(func=run)
 
 
@@ -374,6 +376,7 @@ def run(args: argparse.Namespace) -> int:
     rule, window, restart, rule_text = _choose_rule(args, model)
     rec = load_record(args, args.data, model=model, model_path=args.model)  # its data mapping
     y = rec.require_output()
+    ev = extra_for_model(args, model, rec, args.model)
     check_windows_fit(args, rec, window)
     check_window_memory(args, rec, window, restart)
     warning = sample_time_warning(getattr(model, "detector_", None) or {}, rec.dt)
@@ -392,6 +395,7 @@ def run(args: argparse.Namespace) -> int:
             segments=rec.segments,
             restart=restart,
             time=axis,
+            extra=ev,
         )
     except NonFiniteEnergyError as exc:
         a, b = (int(axis.index(k)) for k in (exc.window[0], exc.window[1] - 1))

@@ -92,6 +92,7 @@ def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
             "n_du": o.n_du,
             "max_lag": o.max_lag,
             "regressors": o.names(),
+            "extra_inputs": [{"nb": b, "nk": k} for b, k in o.extra],
             "n_sigmoids": model.n_sigmoids_,
             "members": int(model.members_.shape[0]),
             "parameters": model.n_params_,
@@ -129,6 +130,13 @@ def _mapping_lines(m: dict[str, Any] | None) -> list[str]:
             f"  output  column {m['output_name']!r} (option {_fmt(ro['output_col'])}), "
             f"{olo:g}..{ohi:g} {m['output_unit']} = 0..1 of stroke"
         )
+        for i, e in enumerate(m.get("extra_inputs", ())):
+            lo_e, hi_e = e["range"]
+            how = "given" if e["range_given"] else "the training record's span"
+            lines.append(
+                f"  input {i + 2} column {e['name']!r} (option {_fmt(e['column'])}), "
+                f"{lo_e:g}..{hi_e:g} {e['unit']} = 0..1 ({how}); an extra measured input"
+            )
         lines.append(f"  time    column {_fmt(ro['time_col'])}, sample time {ro['dt']:g} s")
         others = {
             k: v
@@ -151,8 +159,11 @@ def _mapping_lines(m: dict[str, Any] | None) -> list[str]:
 
 def _network_lines(n: dict[str, Any]) -> list[str]:
     """The network: orders, regressors, size."""
+    extra = "".join(
+        f", u{i + 2} nb={e['nb']} nk={e['nk']}" for i, e in enumerate(n["extra_inputs"])
+    )
     return [
-        f"network: na={n['na']} nb={n['nb']} nk={n['nk']} n_du={n['n_du']} (max lag "
+        f"network: na={n['na']} nb={n['nb']} nk={n['nk']} n_du={n['n_du']}{extra} (max lag "
         f"{n['max_lag']}; regressors {', '.join(n['regressors'])}), N = {n['n_sigmoids']} "
         f"sigmoid units, {n['members']} member(s), {n['parameters']} parameters"
     ]

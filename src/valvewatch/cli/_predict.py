@@ -12,6 +12,7 @@ from .._errors import DataError
 from ..metrics import fit_percent
 from ..model import load_model
 from ._common import add_data_options, check_output_path, info, load_record
+from ._extra_inputs import add_extra_input_options, extra_for_model
 
 __all__ = ["add_parser", "run"]
 
@@ -29,8 +30,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             (a valve at rest). Writes DATA's columns plus 'predicted', the predicted
             position in the units of the output column. DATA is read with the data
             mapping stored in the model (columns, units, ranges, time column, sample
-            time, resampling: see 'valvewatch model-info MODEL'); each option given
-            here overrides its field of the mapping."""
+            time, resampling, extra measured inputs: see 'valvewatch model-info MODEL');
+            each option given here overrides its field of the mapping."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -51,6 +52,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="free-run (default) or one-step-ahead from the measured position",
     )
     add_data_options(p, output=True)
+    add_extra_input_options(p)
     p.set_defaults(func=run)
 
 
@@ -70,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         model=model,
         model_path=args.model,
     )
+    ev = extra_for_model(args, model, ds, args.model)
     lag = model.max_lag_
     pred = np.full(ds.n_samples, np.nan)
     skipped = 0
@@ -79,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
             continue
         u = ds.u[a:b]
         y = None if ds.y is None else ds.y[a:b]
-        pred[a:b] = model.predict(u, y, mode=args.mode)
+        pred[a:b] = model.predict(u, y, mode=args.mode, extra=None if ev is None else ev[a:b])
     if skipped == len(ds.segments):
         raise DataError(
             f"{args.data}: no segment is longer than the {lag} samples that start the model"

@@ -9,9 +9,9 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import DataError, ParameterError
-from ..data import Dataset
+from ..data import Dataset, ExtraSignals
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold, calibrate_for_training
-from ..evaluation import check_fit, training_minimum
+from ..evaluation import check_fit
 from ..model import ORDER_CANDIDATES, SELECTIONS, NarxPredictor
 from ._common import (
     add_data_options,
@@ -24,10 +24,12 @@ from ._common import (
     positive_int,
     read_options,
 )
+from ._extra_inputs import add_extra_input_options, extra_mapping, extra_pieces, training_extra
 from ._tables import format_curve, format_orders
 from ._train_records import (
     check_data,
     join_records,
+    minimum_of,
     names_of,
     pieces_of,
     split_record,
@@ -247,27 +249,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "model alone)",
     )
     add_data_options(p, output=True)
+    add_extra_input_options(p, train=True)
     p.set_defaults(func=run)
-
-
-def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
-    """What training needs (for the largest orders searched) and the shortest usable piece."""
-    na, nb, nk, n_du = (
-        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
-        for k in ("na", "nb", "nk", "n_du")
-    )
-    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
-    minimum = training_minimum(
-        na=na,
-        nb=nb,
-        n_du=n_du,
-        n_sigmoids=args.sigmoids,
-        sigmoid_grid=args.sigmoid_grid,
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-        false_alarm_rate=float(args.false_alarm_rate),
-        calibration=args.calibration,
-    )
-    return minimum, min_len
 
 
 def _records(
@@ -317,24 +300,29 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         validation record (held out from DATA or read from --validation), both
         normalised datasets whose ``segments`` were used.
     """
+    return fit_with_extra(args)[:3]
+
+
+def fit_with_extra(
+    args: argparse.Namespace,
+) -> tuple[NarxPredictor, Dataset, Dataset, tuple[ExtraSignals, ExtraSignals] | None]:
+    """:func:`fit_from_args`, and the extra inputs of the two records (None without)."""
     model = NarxPredictor(
-        na=args.na,
-        nb=args.nb,
-        n_sigmoids=args.sigmoids,
-        nk=args.nk,
-        n_du=args.n_du,
-        sigmoid_grid=args.sigmoid_grid,
-        n_starts=args.starts,
-        n_average=args.average,
-        selection=args.selection,
-        rng=args.seed,
+        na=args.na, nb=args.nb, n_sigmoids=args.sigmoids, nk=args.nk, n_du=args.n_du,
+        extra_nb=args.extra_input_lags, sigmoid_grid=args.sigmoid_grid, n_starts=args.starts,
+        n_average=args.average, selection=args.selection, rng=args.seed,
         progress=lambda line: info(args, "  " + line),
-    )
-    minimum, min_len = _minimum(args)
+    )  # fmt: skip
+    minimum, min_len = minimum_of(args)
     train, val, files, vfiles = _records(args, minimum, min_len)
     us, ys = pieces_of(train, min_len)
     uv, yv = pieces_of(val, min_len)
-    model.fit(us, ys, uv, yv)
+    ext = training_extra(args, train, val)
+    if ext is None:
+        model.fit(us, ys, uv, yv)
+    else:
+        et, ev = extra_pieces(train, ext[0], min_len), extra_pieces(val, ext[1], min_len)
+        model.fit(us, ys, uv, yv, extra=et, extra_val=ev)
     assert model.fit_result_ is not None  # set by fit
     o = model.orders_
     # Later refits (the detector's reference networks) use the orders chosen here.
@@ -356,11 +344,14 @@ def fit_from_args(args: argparse.Namespace) -> tuple[NarxPredictor, Dataset, Dat
         names,
         val,
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
+        extra=() if ext is None else extra_mapping(ext[0]),
     )
-    return model, train, val
+    return model, train, val, ext
 
 
-def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train: Any) -> str:
+def _calibrate(
+    args: argparse.Namespace, model: Any, validation: Dataset, train: Any, extra: Any = None
+) -> str:
     """Calibrate the detector that 'detect' uses; store it in the model; say what it is.
 
     :func:`valvewatch.detection.calibrate_for_training` does the work. When the held-out
@@ -378,14 +369,16 @@ def _calibrate(args: argparse.Namespace, model: Any, validation: Dataset, train:
     kept = {k: model.get_params()[k] for k in ("selection_starts", "n_average")}
     model.set_params(selection_starts=0, n_average=1)
     try:
-        cal = _run_calibration(args, model, validation, pieces)
+        cal = _run_calibration(args, model, validation, pieces, extra)
     finally:
         model.set_params(**kept)
     model.detector_ = cal.config
     return _describe(args, cal)
 
 
-def _run_calibration(args: argparse.Namespace, model: Any, validation: Dataset, pieces: Any) -> Any:
+def _run_calibration(
+    args: argparse.Namespace, model: Any, validation: Dataset, pieces: Any, extra: Any
+) -> Any:
     return calibrate_for_training(
         model,
         validation.u,
@@ -399,6 +392,7 @@ def _run_calibration(args: argparse.Namespace, model: Any, validation: Dataset, 
         references=int(args.references),
         rng=int(args.seed),
         progress=lambda line: info(args, line),
+        extra=extra,
     )
 
 
@@ -413,8 +407,12 @@ def _describe(args: argparse.Namespace, cal: Any) -> str:
             f"the order statistic of {d['held_out_windows']} held-out windows"
             if cal.rule.method_ == "empirical"
             else f"a model of the residual of {d['held_out_samples']} held-out samples "
-            f"(variance bound at {100 * cal.rule.confidence:g} % confidence) and of the model "
-            f"error on new inputs from {cal.references} reference fits"
+            f"(variance bound at {100 * cal.rule.confidence:g} % confidence) and "
+            + (
+                f"of the model error on new inputs from {cal.references} reference fits"
+                if cal.references
+                else "no reference fits (none are made for extra inputs)"
+            )
         )
         return (
             f"detector: tolerance rule, {head}, for {rate:g} % false alarms on fresh "
@@ -442,13 +440,11 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=tuple(inputs))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
-    model, train, val = fit_from_args(args)
-    detector_text = _calibrate(args, model, val, train)
+    model, train, val, ext = fit_with_extra(args)
+    ev = None if ext is None else ext[1].values
+    detector_text = _calibrate(args, model, val, None if ext else train, ev)
     fit = check_fit(
-        model,
-        val.u,
-        val.require_output(),
-        [(a, b) for a, b in val.segments if b - a > 1],
+        model, val.u, val.require_output(), [(a, b) for a, b in val.segments if b - a > 1], extra=ev
     )
     assert model.fit_result_ is not None  # set by fit
     model.fit_result_ = model.fit_result_.with_notes(
@@ -471,7 +467,12 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"chosen N = {model.n_sigmoids_} sigmoid units "
         f"({model.n_params_} parameters, orders na={model.orders_.na} nb={model.orders_.nb} "
-        f"nk={model.orders_.nk} n_du={model.orders_.n_du})"
+        f"nk={model.orders_.nk} n_du={model.orders_.n_du}"
+        + "".join(
+            f"; {n}: nb={b} nk={k}"
+            for n, (b, k) in zip(ext[0].names if ext else (), model.orders_.extra, strict=False)
+        )
+        + ")"
         + (f"; the prediction is the average of {tr.n_members} fits" if tr.n_members > 1 else "")
     )
     print(

@@ -12,16 +12,46 @@ import numpy as np
 
 from .._errors import DataError, ParameterError
 from ..data import Dataset
-from ..evaluation import check_training_data
+from ..detection import DEFAULT_WINDOW
+from ..evaluation import check_training_data, training_minimum
+from ..model import ORDER_CANDIDATES
 
 __all__ = [
     "check_data",
     "join_records",
+    "minimum_of",
     "names_of",
     "pieces_of",
     "split_record",
     "with_output",
 ]
+
+
+def minimum_of(args: argparse.Namespace) -> tuple[Any, int]:
+    """What training needs (for the largest orders searched) and the shortest usable piece.
+
+    Extra inputs (``--extra-input-col``) add their lags to the regressors.
+    """
+    na, nb, nk, n_du = (
+        max(ORDER_CANDIDATES[k]) if getattr(args, k) == "auto" else int(getattr(args, k))
+        for k in ("na", "nb", "nk", "n_du")
+    )
+    lags = getattr(args, "extra_input_lags", 1)
+    e_nb = nb if lags == "same" else int(lags)
+    n_extra = len(getattr(args, "extra_input_col", None) or ())
+    min_len = max(na, nk + nb - 1, nk + n_du if n_du else 0, nk + e_nb - 1 if n_extra else 0, 1)
+    minimum = training_minimum(
+        na=na,
+        nb=nb,
+        n_du=n_du,
+        n_sigmoids=args.sigmoids,
+        sigmoid_grid=args.sigmoid_grid,
+        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        false_alarm_rate=float(args.false_alarm_rate),
+        calibration=args.calibration,
+        extra_lags=n_extra * e_nb,
+    )
+    return minimum, min_len + 2
 
 
 def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
@@ -65,6 +95,11 @@ def join_records(records: list[Dataset]) -> Dataset:
         time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
         segments=tuple(segs),
         source=", ".join(str(r.source) for r in records),
+        extra={
+            k: np.concatenate([np.asarray(r.extra[k]) for r in records])
+            for k in first.extra
+            if all(k in r.extra for r in records)
+        },
     )
 
 

@@ -1,0 +1,190 @@
+"""Extra measured inputs on the command line: ``--extra-input-col``, ``--extra-input-range``.
+
+``train`` reads them from its records and stores them in the model's data mapping;
+``predict`` and ``detect`` read the same columns of a new record by default (an option
+given overrides the stored columns or ranges).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._errors import DataError, ParameterError
+from ..data import Dataset, ExtraSignals, extra_input_signals
+from ..model import ExtraInput
+from ._args import value_range
+from ._output import info
+
+__all__ = [
+    "add_extra_input_options",
+    "extra_for_model",
+    "extra_mapping",
+    "extra_pieces",
+    "training_extra",
+]
+
+OPTION = "extra_input_col"
+RANGE_OPTION = "extra_input_range"
+
+
+def _columns(text: str) -> list[str | int]:
+    cols = [c.strip() for c in text.split(",")]
+    if not cols or any(not c for c in cols):
+        raise argparse.ArgumentTypeError(f"expected column names separated by commas, got {text!r}")
+    return [int(c) if c.isdigit() else c for c in cols]
+
+
+def add_extra_input_options(p: argparse.ArgumentParser, *, train: bool = False) -> None:
+    """``--extra-input-col`` and ``--extra-input-range`` (and, for ``train``, their lags)."""
+    g = p.add_argument_group("extra measured inputs")
+    g.add_argument(
+        "--extra-input-col",
+        type=_columns,
+        default=None,
+        metavar="COL[,COL...]",
+        help=(
+            "further measured inputs of the model (supply pressure, pressures across the "
+            "valve), by name or 0-based position; a multi-input predictor. "
+            + (
+                "Each is mapped to 0..1 of its range in the training record unless "
+                "--extra-input-range gives it"
+                if train
+                else "Default: the columns the model was trained with"
+            )
+        ),
+    )
+    g.add_argument(
+        "--extra-input-range",
+        type=value_range,
+        action="append",
+        default=None,
+        metavar="LO,HI",
+        help=(
+            "engineering values mapped to 0 and 1 of an extra input; once per column of "
+            "--extra-input-col, in order; values beyond by more than 5 %% of the span are "
+            "an error" + ("" if train else " (default: the ranges stored in the model)")
+        ),
+    )
+    if train:
+        g.add_argument(
+            "--extra-input-lags",
+            default=1,
+            type=lambda t: t if t == "same" else int(t),
+            metavar="NB|same",
+            help=(
+                "lags of each extra input, at the input's delay nk (default 1; 'same': the "
+                "input's nb, searched with it)"
+            ),
+        )
+
+
+def training_extra(
+    args: argparse.Namespace, train: Dataset, val: Dataset
+) -> tuple[ExtraSignals, ExtraSignals] | None:
+    """The extra inputs of the training and validation records (None without the option).
+
+    The ranges are the given ones, else the training record's own minimum and maximum;
+    the validation record is mapped with the same ranges.
+    """
+    cols = getattr(args, OPTION, None)
+    if not cols:
+        if getattr(args, RANGE_OPTION, None):
+            raise ParameterError("--extra-input-range is given without --extra-input-col")
+        return None
+    ranges = getattr(args, RANGE_OPTION, None)
+    tr = extra_input_signals(train, cols, ranges, option=OPTION, range_option=RANGE_OPTION)
+    va = extra_input_signals(
+        val, cols, tr.ranges, given=tr.given, option=OPTION, range_option=RANGE_OPTION
+    )
+    _note_outside(args, va, str(val.source))
+    return tr, va
+
+
+def extra_pieces(ds: Dataset, sig: ExtraSignals, min_len: int) -> list[NDArray[np.float64]]:
+    """The extra inputs of every segment of ``ds`` a fit takes (as :meth:`Dataset.pieces`)."""
+    return [sig.values[a:b] for a, b in ds.segments if b - a >= min_len]
+
+
+def extra_mapping(sig: ExtraSignals) -> tuple[ExtraInput, ...]:
+    """The extra inputs as a model's data mapping stores them."""
+    return tuple(
+        ExtraInput(column=c, name=n, unit=u, range=r, range_given=g)
+        for c, n, u, r, g in zip(
+            sig.columns, sig.names, sig.units, sig.ranges, sig.given, strict=True
+        )
+    )
+
+
+def _note_outside(args: argparse.Namespace, sig: ExtraSignals, source: str) -> None:
+    far = [(n, k) for n, k in zip(sig.names, sig.outside, strict=True) if k]
+    if far:
+        info(
+            args,
+            f"note: {source}: "
+            + "; ".join(f"{k} samples of '{n}' lie beyond its training range" for n, k in far)
+            + " (the model extrapolates there)",
+        )
+
+
+def extra_for_model(
+    args: argparse.Namespace, model: Any, ds: Dataset, model_path: str
+) -> NDArray[np.float64] | None:
+    """The extra inputs of ``ds`` that ``model`` takes, normalised as in training.
+
+    The columns and ranges are the model's data mapping's unless ``--extra-input-col`` /
+    ``--extra-input-range`` give them. None for a single-input model.
+
+    Raises
+    ------
+    ParameterError
+        The model takes extra inputs and neither its mapping nor the option names them,
+        or the option names some for a model without, or another number of them.
+    """
+    k = int(getattr(model, "n_extra_inputs_", 0))
+    cols = getattr(args, OPTION, None)
+    ranges = getattr(args, RANGE_OPTION, None)
+    mapping = getattr(model, "data_mapping_", None)
+    stored = () if mapping is None else tuple(mapping.extra_inputs)
+    if not k:
+        if cols or ranges:
+            raise ParameterError(
+                f"--extra-input-col: {model_path} is a single-input model; it takes no extra inputs"
+            )
+        return None
+    if cols is None and not stored:
+        raise ParameterError(
+            f"--extra-input-col: {model_path} takes {k} extra measured input(s) and does not "
+            "name their columns; give --extra-input-col and --extra-input-range"
+        )
+    if cols is not None and len(cols) != k:
+        raise ParameterError(
+            f"--extra-input-col names {len(cols)} column(s); {model_path} takes {k} extra input(s)"
+        )
+    use_cols = cols if cols is not None else [e.column for e in stored]
+    if ranges is None and not stored:
+        raise ParameterError(
+            f"--extra-input-range: {model_path} stores no ranges for its extra inputs; give "
+            "one per column"
+        )
+    use_ranges = ranges if ranges is not None else [e.range for e in stored]
+    given = [True] * k if ranges is not None else [e.range_given for e in stored]
+    if cols is not None and stored:
+        info(
+            args,
+            f"note: overriding the extra inputs of {model_path}: --extra-input-col "
+            f"{','.join(map(str, cols))} (model: {','.join(str(e.column) for e in stored)})",
+        )
+    try:
+        sig = extra_input_signals(
+            ds, use_cols, use_ranges, given=given, option=OPTION, range_option=RANGE_OPTION
+        )
+    except DataError as exc:
+        if cols is None:  # the stored column is missing: say the model asked for it
+            raise DataError(f"{exc} (the extra input of {model_path})", params=exc.params) from None
+        raise
+    _note_outside(args, sig, str(ds.source))
+    return sig.values
