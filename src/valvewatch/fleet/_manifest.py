@@ -6,7 +6,8 @@ data-layout or training option of ``valvewatch train`` under its flag name
 without the dashes (``input-col``, ``input-range``, ``false-alarm-rate`` ...),
 plus ``train-start`` / ``train-end`` (seconds after the record's first sample:
 the span ``fleet train`` learns from; ``fleet detect`` scores the whole record).
-An empty cell means the default.
+``extra-input-col`` lists extra measured inputs (``"P1,P2"``, quoted in the CSV) and
+``extra-input-range`` their ranges, ``LO,HI;LO,HI``. An empty cell means the default.
 """
 
 from __future__ import annotations
@@ -136,6 +137,15 @@ def _texts(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
 
 
+def _ranges(text: str) -> tuple[tuple[float, float], ...]:
+    """``LO,HI;LO,HI;...``: one range per extra input column."""
+    return tuple(_range(p.strip()) for p in text.split(";"))
+
+
+def _lags(text: str) -> int | str:
+    return "same" if text == "same" else _int(text, 1)
+
+
 def _sigmoids(text: str) -> int | str:
     return "auto" if text == "auto" else _int(text, 0)
 
@@ -204,6 +214,9 @@ class TrainOptions:
     references: int = 4
     train_start: float | None = None
     train_end: float | None = None
+    extra_input_col: tuple[str, ...] = ()
+    extra_input_range: tuple[tuple[float, float], ...] | None = None
+    extra_input_lags: int | str = 1
 
 
 #: Training columns: manifest column -> (TrainOptions field, converter).
@@ -223,6 +236,9 @@ TRAIN_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "references": ("references", lambda t: _int(t, 0)),
     "train-start": ("train_start", _nonneg),
     "train-end": ("train_end", _positive),
+    "extra-input-col": ("extra_input_col", _texts),
+    "extra-input-range": ("extra_input_range", _ranges),
+    "extra-input-lags": ("extra_input_lags", _lags),
 }
 
 #: Every column a manifest may have.
@@ -406,6 +422,9 @@ def _check_row(
         bad("train-end", f"must be after train-start ({tr.train_start:g})")
     if tr.average > tr.starts:
         bad("average", f"must not exceed starts ({tr.starts})")
+    n_extra = len(tr.extra_input_col)
+    if tr.extra_input_range is not None and len(tr.extra_input_range) != n_extra:
+        bad("extra-input-range", f"expected one LO,HI per extra-input-col ({n_extra}), ';' between")
     if len(problems) > n_before or opts is None:
         return None
     kept = {k: v for k, v in cells.items() if v and k != "valve"}

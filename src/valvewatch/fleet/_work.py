@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
+from ..data import Dataset, extra_input_signals
 from ..detection import calibrate_for_training, detect, rule_from_config, sample_time_warning
-from ..model import NarxPredictor
+from ..model import ExtraInput, NarxPredictor
 from ._manifest import ValveRow
 from ._record import read_valve_record
 from ._status import valve_summary
@@ -96,7 +97,9 @@ def train_valve(row: ValveRow) -> ValveTraining:
     ds = rec.data
     if t.train_start is not None or t.train_end is not None:
         ds = ds.between(t.train_start, t.train_end)
-    min_len = max(t.na, t.nk + t.nb - 1, t.nk + t.n_du if t.n_du else 0, 1) + 2
+    e_nb = t.nb if t.extra_input_lags == "same" else int(t.extra_input_lags)
+    e_lag = t.nk + e_nb - 1 if t.extra_input_col else 0
+    min_len = max(t.na, t.nk + t.nb - 1, t.nk + t.n_du if t.n_du else 0, e_lag, 1) + 2
     train, val = ds.hold_out(t.val_fraction, min_len)
     model = NarxPredictor(
         na=t.na,
@@ -108,10 +111,25 @@ def train_valve(row: ValveRow) -> ValveTraining:
         n_starts=t.starts,
         n_average=t.average,
         rng=t.seed,
+        extra_nb=t.extra_input_lags,  # type: ignore[arg-type]  # 'same' or a count, checked
     )
     us, ys = train.pieces(min_len)
     uv, yv = val.pieces(min_len)
-    model.fit(us, ys, uv, yv)
+    ev = None
+    stored: list[dict[str, Any]] = []
+    if t.extra_input_col:
+        st = extra_input_signals(train, t.extra_input_col, t.extra_input_range)
+        sv = extra_input_signals(val, t.extra_input_col, st.ranges, given=st.given)
+        ev = sv.values
+        model.fit(us, ys, uv, yv, extra=_by_segment(train, st.values, min_len),
+                  extra_val=_by_segment(val, ev, min_len))  # fmt: skip
+        stored = [
+            ExtraInput(c, n, u, r, g).to_dict()
+            for c, n, u, r, g in zip(st.columns, st.names, st.units, st.ranges, st.given,
+                                     strict=True)
+        ]  # fmt: skip
+    else:
+        model.fit(us, ys, uv, yv)
     fr = model.fit_result_
     assert fr is not None
     if not math.isfinite(fr.validation_fit_pct):
@@ -126,9 +144,11 @@ def train_valve(row: ValveRow) -> ValveTraining:
         dt=float(train.dt),
         false_alarm_rate=float(t.false_alarm_rate),
         valve=row.valve,
+        **({"extra_inputs": stored} if stored else {}),
     )
     yt = train.require_output()
     keep = [(a, b) for a, b in train.segments if b - a > 2]
+    pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
     cal = calibrate_for_training(
         model,
         val.u,
@@ -137,9 +157,10 @@ def train_valve(row: ValveRow) -> ValveTraining:
         segments=val.segments,
         false_alarm_rate=float(t.false_alarm_rate),
         method=t.calibration,
-        train=([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep]),
+        train=None if ev is not None else pieces,
         references=int(t.references),
         rng=int(t.seed),
+        extra=ev,
     )
     if cal.rule is None:
         raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
@@ -153,6 +174,29 @@ def train_valve(row: ValveRow) -> ValveTraining:
         threshold=float(cal.rule.threshold_),
         stable=bool(fr.stable),
     )
+
+
+def _by_segment(ds: Dataset, values: np.ndarray, min_len: int) -> list[np.ndarray]:
+    """The rows of ``values`` of each segment of ``ds`` a fit takes (as ``Dataset.pieces``)."""
+    return [values[a:b] for a, b in ds.segments if b - a >= min_len]
+
+
+def _extra_of(row: ValveRow, model: NarxPredictor, ds: Dataset) -> np.ndarray | None:
+    """The extra inputs of ``ds`` that ``model`` takes, mapped as in its training."""
+    k = int(getattr(model, "n_extra_inputs_", 0))
+    if not k:
+        return None
+    notes = {} if model.fit_result_ is None else model.fit_result_.notes
+    stored = notes.get("extra_inputs") or []
+    cols = list(row.train.extra_input_col) or [e["column"] for e in stored]
+    if len(cols) != k or len(stored) != k:
+        raise DataError(
+            f"valve {row.valve}: the model takes {k} extra input(s) and does not record them "
+            "all; train it again with this manifest"
+        )
+    ranges = [tuple(e["range"]) for e in stored]
+    given = [bool(e["range_given"]) for e in stored]
+    return extra_input_signals(ds, cols, ranges, given=given).values
 
 
 @dataclass
@@ -200,7 +244,10 @@ def detect_valve(row: ValveRow, model: NarxPredictor) -> ValveDetection:
     ds = rec.data
     warning = sample_time_warning(stored, ds.dt)
     y = ds.require_output()
-    res = detect(model, ds.u, y, rule, window=window, segments=ds.segments, restart=restart)
+    ev = _extra_of(row, model, ds)
+    res = detect(
+        model, ds.u, y, rule, window=window, segments=ds.segments, restart=restart, extra=ev
+    )
     e = res.energies
     start, end = e.start.astype(np.int64), e.end.astype(np.int64)
     r2 = np.where(np.isfinite(res.residual), res.residual, 0.0) ** 2
