@@ -72,6 +72,35 @@ class ValveTraining:
         }
 
 
+def _fit(
+    model: NarxPredictor,
+    train: Dataset,
+    val: Dataset,
+    columns: tuple[str, ...],
+    ranges: tuple[tuple[float, float], ...] | None,
+    min_len: int,
+) -> tuple[np.ndarray | None, list[dict[str, Any]]]:
+    """Fit ``model`` on the records, with their extra inputs ``columns`` when there are any.
+
+    Returns the validation record's extra inputs (None without) and each extra input's
+    column, name, unit and range, for the training notes.
+    """
+    us, ys = train.pieces(min_len)
+    uv, yv = val.pieces(min_len)
+    if not columns:
+        model.fit(us, ys, uv, yv)
+        return None, []
+    st = extra_input_signals(train, columns, ranges)
+    sv = extra_input_signals(val, columns, st.ranges, given=st.given)
+    model.fit(us, ys, uv, yv, extra=_by_segment(train, st.values, min_len),
+              extra_val=_by_segment(val, sv.values, min_len))  # fmt: skip
+    stored = [
+        ExtraInput(c, n, u, r, g).to_dict()
+        for c, n, u, r, g in zip(st.columns, st.names, st.units, st.ranges, st.given, strict=True)
+    ]
+    return sv.values, stored
+
+
 def train_valve(row: ValveRow) -> ValveTraining:
     """Train and calibrate the model of one valve, as ``valvewatch train`` would.
 
@@ -113,23 +142,7 @@ def train_valve(row: ValveRow) -> ValveTraining:
         rng=t.seed,
         extra_nb=t.extra_input_lags,  # type: ignore[arg-type]  # 'same' or a count, checked
     )
-    us, ys = train.pieces(min_len)
-    uv, yv = val.pieces(min_len)
-    ev = None
-    stored: list[dict[str, Any]] = []
-    if t.extra_input_col:
-        st = extra_input_signals(train, t.extra_input_col, t.extra_input_range)
-        sv = extra_input_signals(val, t.extra_input_col, st.ranges, given=st.given)
-        ev = sv.values
-        model.fit(us, ys, uv, yv, extra=_by_segment(train, st.values, min_len),
-                  extra_val=_by_segment(val, ev, min_len))  # fmt: skip
-        stored = [
-            ExtraInput(c, n, u, r, g).to_dict()
-            for c, n, u, r, g in zip(st.columns, st.names, st.units, st.ranges, st.given,
-                                     strict=True)
-        ]  # fmt: skip
-    else:
-        model.fit(us, ys, uv, yv)
+    ev, stored = _fit(model, train, val, t.extra_input_col, t.extra_input_range, min_len)
     fr = model.fit_result_
     assert fr is not None
     if not math.isfinite(fr.validation_fit_pct):

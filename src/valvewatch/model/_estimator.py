@@ -449,8 +449,7 @@ class NarxPredictor(Parameters):
     @property
     def n_extra_inputs_(self) -> int:
         """Number of extra measured inputs the model takes (0: a single-input model)."""
-        self._require_fitted()
-        return self.orders_.n_extra
+        return self.max_lag_ and self.orders_.n_extra  # max_lag_ >= 1 checks it is fitted
 
     @property
     def max_lag_(self) -> int:
