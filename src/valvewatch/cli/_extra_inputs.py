@@ -38,6 +38,14 @@ def _columns(text: str) -> list[str | int]:
     return [int(c) if c.isdigit() else c for c in cols]
 
 
+def _lags(text: str) -> int | str:
+    if text == "same":
+        return text
+    if not text.isdigit() or not 1 <= int(text) <= 50:
+        raise argparse.ArgumentTypeError(f"expected 'same' or a whole number 1..50, got {text!r}")
+    return int(text)
+
+
 def add_extra_input_options(p: argparse.ArgumentParser, *, train: bool = False) -> None:
     """``--extra-input-col`` and ``--extra-input-range`` (and, for ``train``, their lags)."""
     g = p.add_argument_group("extra measured inputs")
@@ -73,7 +81,7 @@ def add_extra_input_options(p: argparse.ArgumentParser, *, train: bool = False) 
         g.add_argument(
             "--extra-input-lags",
             default=1,
-            type=lambda t: t if t == "same" else int(t),
+            type=_lags,
             metavar="NB|same",
             help=(
                 "lags of each extra input, at the input's delay nk (default 1; 'same': the "
