@@ -30,8 +30,12 @@ class Records:
     v: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 0)))
 
     def __post_init__(self) -> None:
-        if self.v.shape[0] != self.u.size:
+        if self.v.shape == (0, 0):  # the default: no extra inputs
             object.__setattr__(self, "v", np.empty((self.u.size, 0)))
+        elif self.v.ndim != 2 or self.v.shape[0] != self.u.size:
+            raise ParameterError(
+                f"Records: the extra inputs have shape {self.v.shape}, the input {self.u.shape}."
+            )
 
     @property
     def n_samples(self) -> int:
