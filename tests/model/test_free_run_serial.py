@@ -7,6 +7,7 @@ import numpy as np
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor
 from valvewatch.model._kernels import free_run_batch, free_run_serial
+from valvewatch.model._network import extra_lags, no_extra
 from valvewatch.model._prediction import Network
 from valvewatch.valve import simulate
 
@@ -24,12 +25,27 @@ def test_serial_and_parallel_free_run_are_identical():
     for kernel in (free_run_batch, free_run_serial):
         out = np.empty_like(u2)
         kernel(
-            net.members[0], u2, y0, o.na, o.nb, o.nk, o.n_du,
+            net.members[0], u2, no_extra(300, 4), y0, o.na, o.nb, o.nk, o.n_du, *extra_lags(o),
             s.x_offset, s.x_scale, s.y_low, s.y_high, net.n_sigmoids, out,
         )  # fmt: skip
         outs.append(out)
     np.testing.assert_array_equal(outs[0], outs[1])
     assert np.ptp(outs[0][:, 2:]) > 0.1  # a real prediction, not a constant
+    # with extra inputs (a multi-input model's layout) the two kernels agree too
+    e_nb, e_nk = np.array([2, 1]), np.array([1, 0])
+    d = o.n_regressors + 3
+    theta = g.normal(0.0, 0.5, 1 + d + 2 * (2 + d))
+    v = g.uniform(0.0, 1.0, (4, 300, 2))
+    runs = []
+    for kernel in (free_run_batch, free_run_serial):
+        out = np.empty_like(u2)
+        kernel(
+            theta, u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
+            np.zeros(d), np.ones(d), s.y_low, s.y_high, 2, out,
+        )  # fmt: skip
+        runs.append(out)
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.ptp(runs[0][:, 2:]) > 0.0  # a run, not the initial state repeated
     # and the estimator's streaming-sized call (serial) equals its batch call (parallel)
     big = band_limited_uniform(30_000, rng=g)
     whole = m.predict(big)

@@ -24,6 +24,7 @@ from ._common import (
     positive_int,
     read_options,
 )
+from ._extra_inputs import add_extra_input_options, extra_mapping
 from ._tables import format_curve, format_orders
 from ._train_records import (
     check_data,
@@ -246,11 +247,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "model alone)",
     )
     add_data_options(p, output=True)
+    add_extra_input_options(p, train=True)
     p.set_defaults(func=run)
 
 
 def settings_of(args: argparse.Namespace) -> TrainingSettings:
     """The training options of the command line."""
+    ranges = getattr(args, "extra_input_range", None)
+    if ranges and not getattr(args, "extra_input_col", None):
+        raise ParameterError("--extra-input-range is given without --extra-input-col")
     return TrainingSettings(
         na=args.na,
         nb=args.nb,
@@ -266,11 +271,17 @@ def settings_of(args: argparse.Namespace) -> TrainingSettings:
         calibration=args.calibration,
         references=int(args.references),
         window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
+        extra_input_col=tuple(getattr(args, "extra_input_col", None) or ()),
+        extra_input_range=None if ranges is None else tuple(tuple(r) for r in ranges),
+        extra_input_lags=getattr(args, "extra_input_lags", 1),
     )
 
 
 def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
-    """What training needs (for the largest orders searched) and the shortest usable piece."""
+    """What training needs (for the largest orders searched) and the shortest usable piece.
+
+    Extra inputs (``--extra-input-col``) add their lags to the regressors.
+    """
     settings = settings_of(args)
     na, nb, _, n_du = settings.largest_orders()
     min_len = settings.min_piece
@@ -283,6 +294,7 @@ def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
         window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
         false_alarm_rate=float(args.false_alarm_rate),
         calibration=args.calibration,
+        extra_lags=settings.extra_regressors,
     )
     return minimum, min_len
 
@@ -361,6 +373,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
         names,
         val,
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
+        extra=() if trained.extra is None else extra_mapping(trained.extra[0]),
     )
     return trained, train, val
 
@@ -376,8 +389,12 @@ def _describe(args: argparse.Namespace, cal: Any) -> str:
             f"the order statistic of {d['held_out_windows']} held-out windows"
             if cal.rule.method_ == "empirical"
             else f"a model of the residual of {d['held_out_samples']} held-out samples "
-            f"(variance bound at {100 * cal.rule.confidence:g} % confidence) and of the model "
-            f"error on new inputs from {cal.references} reference fits"
+            f"(variance bound at {100 * cal.rule.confidence:g} % confidence) and "
+            + (
+                f"of the model error on new inputs from {cal.references} reference fits"
+                if cal.references
+                else "no reference fits (none are made for extra inputs)"
+            )
         )
         return (
             f"detector: tolerance rule, {head}, for {rate:g} % false alarms on fresh "
@@ -421,7 +438,14 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"chosen N = {model.n_sigmoids_} sigmoid units "
         f"({model.n_params_} parameters, orders na={model.orders_.na} nb={model.orders_.nb} "
-        f"nk={model.orders_.nk} n_du={model.orders_.n_du})"
+        f"nk={model.orders_.nk} n_du={model.orders_.n_du}"
+        + "".join(
+            f"; {n}: nb={b} nk={k}"
+            for n, (b, k) in zip(
+                trained.extra[0].names if trained.extra else (), model.orders_.extra, strict=False
+            )
+        )
+        + ")"
         + (f"; the prediction is the average of {tr.n_members} fits" if tr.n_members > 1 else "")
     )
     print(

@@ -65,6 +65,11 @@ def join_records(records: list[Dataset]) -> Dataset:
         time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
         segments=tuple(segs),
         source=", ".join(str(r.source) for r in records),
+        extra={
+            k: np.concatenate([np.asarray(r.extra[k]) for r in records])
+            for k in first.extra
+            if all(k in r.extra for r in records)
+        },
     )
 
 

@@ -6,14 +6,16 @@ normalised :class:`~valvewatch.data.Dataset`) and
 
 1. fits the :class:`~valvewatch.model.NarxPredictor` on the training pieces, choosing
    its size (and the orders left ``'auto'``) on the validation pieces, and fixes the
-   chosen orders for later refits;
+   chosen orders for later refits; with extra measured inputs
+   (``TrainingSettings.extra_input_col``) it is a multi-input predictor, each extra input
+   mapped to 0..1 of its given range or of the training record's span;
 2. notes the columns, unit maps, sample time and false-alarm rate in the training
    summary (plus the caller's notes: the files, the valve);
 3. calibrates the detector that ``detect`` uses on the validation record
    (:func:`~valvewatch.detection.calibrate_for_training`); its reference networks are
    refits from other random starts, each one network ranked among ``starts`` fits of
    its size (no extra selection starts, no average: that pool would multiply their
-   cost by about four);
+   cost by about four); a multi-input model gets no reference fits;
 4. measures the free-run fit on the validation record (:func:`check_fit`) and notes it;
 5. identifies the healthy valve's physical parameters (friction, stroke time, time
    constant, input offset) on the training record with
@@ -33,9 +35,10 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._errors import DataError, ParameterError
-from ..data import Dataset
+from ..data import Dataset, ExtraSignals, extra_input_signals
 from ..detection import DEFAULT_WINDOW, TrainingCalibration, calibrate_for_training
 from ..diagnosis import PhysicalFit, identify_valve
 from ..model import ORDER_CANDIDATES, NarxPredictor
@@ -71,7 +74,11 @@ class TrainingSettings:
 
     ``na``, ``nb``, ``nk``, ``n_du`` and ``sigmoids`` are a number or ``'auto'`` (chosen
     by the fit, as in :class:`~valvewatch.model.NarxPredictor`); ``physical`` False
-    skips the physical identification.
+    skips the physical identification. ``extra_input_col`` names extra measured inputs
+    (columns of the records' :attr:`~valvewatch.data.Dataset.extra`, by name or 0-based
+    position; empty: the single-input model), ``extra_input_range`` their ranges (one
+    ``(lo, hi)`` per column; None: the training record's span) and ``extra_input_lags``
+    the lags of each (a count, or ``'same'``: the input's ``nb``).
     """
 
     na: int | str = "auto"
@@ -89,6 +96,9 @@ class TrainingSettings:
     references: int = 4
     window: int = DEFAULT_WINDOW
     physical: bool = True
+    extra_input_col: tuple[str | int, ...] = ()
+    extra_input_range: tuple[tuple[float, float], ...] | None = None
+    extra_input_lags: int | str = 1
 
     def largest_orders(self) -> tuple[int, int, int, int]:
         """``(na, nb, nk, n_du)``, each ``'auto'`` replaced by the largest searched."""
@@ -99,10 +109,22 @@ class TrainingSettings:
         return na, nb, nk, n_du
 
     @property
+    def extra_nb(self) -> int:
+        """Lags of each extra input (for the largest ``nb`` searched when ``'same'``)."""
+        lags = self.extra_input_lags
+        return self.largest_orders()[1] if lags == "same" else int(lags)
+
+    @property
+    def extra_regressors(self) -> int:
+        """Regressors of the extra inputs (their lags, summed; 0 for one input)."""
+        return len(self.extra_input_col) * self.extra_nb
+
+    @property
     def min_piece(self) -> int:
         """Shortest piece of record the fit can use (for the largest orders searched)."""
         na, nb, nk, n_du = self.largest_orders()
-        return max(na, nk + nb - 1, nk + n_du if n_du else 0, 1) + 2
+        e_lag = nk + self.extra_nb - 1 if self.extra_input_col else 0
+        return max(na, nk + nb - 1, nk + n_du if n_du else 0, e_lag, 1) + 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +144,9 @@ class TrainedValve:
         The healthy valve's physical fit, when stored.
     physical_note : str
         One line: the physical fit in words, or why none is stored.
+    extra : (ExtraSignals, ExtraSignals) or None
+        The extra measured inputs of the training and the validation record (None for
+        a single-input model).
     """
 
     model: NarxPredictor
@@ -129,6 +154,7 @@ class TrainedValve:
     fit_check: FitCheck
     physical: PhysicalFit | None
     physical_note: str
+    extra: tuple[ExtraSignals, ExtraSignals] | None = None
 
 
 def _fit_pct(fit: PhysicalFit, ds: Dataset) -> float:
@@ -196,12 +222,36 @@ def physical_fit_of(ds: Dataset, *, rng: int = 0) -> tuple[PhysicalFit | None, s
     return fit, f"{fit.describe()}; free-run fit {pct:.2f} %"
 
 
+def _extra_signals(
+    train: Dataset, val: Dataset, s: TrainingSettings, progress: Callable[[str], None] | None
+) -> tuple[ExtraSignals, ExtraSignals] | None:
+    """The extra inputs of both records (None without); validation mapped as training."""
+    if not s.extra_input_col:
+        if s.extra_input_range:
+            raise ParameterError("extra_input_range is given without extra_input_col")
+        return None
+    tr = extra_input_signals(train, s.extra_input_col, s.extra_input_range)
+    va = extra_input_signals(val, s.extra_input_col, tr.ranges, given=tr.given)
+    far = [(n, k) for n, k in zip(va.names, va.outside, strict=True) if k]
+    if far:
+        note = (
+            f"note: {val.source}: "
+            + "; ".join(f"{k} samples of '{n}' lie beyond its training range" for n, k in far)
+            + " (the model extrapolates there)"
+        )
+        log.info("%s", note)
+        if progress is not None:
+            progress(note)
+    return tr, va
+
+
 def _fit(
     train: Dataset,
     val: Dataset,
     s: TrainingSettings,
     progress: Callable[[str], None] | None,
     source: str,
+    extra: tuple[ExtraSignals, ExtraSignals] | None,
 ) -> NarxPredictor:
     model = NarxPredictor(
         na=s.na,  # type: ignore[arg-type]  # a count or 'auto', checked by the estimator
@@ -209,6 +259,7 @@ def _fit(
         n_sigmoids=s.sigmoids,  # type: ignore[arg-type]
         nk=s.nk,  # type: ignore[arg-type]
         n_du=s.n_du,  # type: ignore[arg-type]
+        extra_nb=s.extra_input_lags,  # type: ignore[arg-type]  # a count or 'same', checked
         sigmoid_grid=s.sigmoid_grid,
         n_starts=s.starts,
         n_average=s.average,
@@ -216,9 +267,17 @@ def _fit(
         rng=s.seed,
         progress=None if progress is None else (lambda line: progress("  " + line)),
     )
-    us, ys = train.pieces(s.min_piece)
-    uv, yv = val.pieces(s.min_piece)
-    model.fit(us, ys, uv, yv)
+    m = s.min_piece
+    us, ys = train.pieces(m)
+    uv, yv = val.pieces(m)
+    if extra is None:
+        model.fit(us, ys, uv, yv)
+    else:
+        et, ev = (
+            [sig.values[a:b] for a, b in ds.segments if b - a >= m]  # as Dataset.pieces
+            for ds, sig in ((train, extra[0]), (val, extra[1]))
+        )
+        model.fit(us, ys, uv, yv, extra=et, extra_val=ev)
     fr = model.fit_result_
     assert fr is not None  # set by fit
     if not math.isfinite(fr.validation_fit_pct):
@@ -235,9 +294,11 @@ def _calibrate(
     val: Dataset,
     s: TrainingSettings,
     progress: Callable[[str], None] | None,
+    extra: NDArray[np.float64] | None,
 ) -> TrainingCalibration:
     yt = train.require_output()
     keep = [(a, b) for a, b in train.segments if b - a > 2]
+    pieces = ([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep])
     kept = {k: model.get_params()[k] for k in ("selection_starts", "n_average")}
     model.set_params(selection_starts=0, n_average=1)
     try:
@@ -250,10 +311,11 @@ def _calibrate(
             false_alarm_rate=float(s.false_alarm_rate),
             window=int(s.window),
             method=s.calibration,
-            train=([train.u[a:b] for a, b in keep], [yt[a:b] for a, b in keep]),
+            train=None if extra is not None else pieces,  # no reference fits for extra inputs
             references=int(s.references),
             rng=int(s.seed),
             progress=progress,
+            extra=extra,
         )
     finally:
         model.set_params(**kept)
@@ -295,7 +357,9 @@ def train_valve_model(
     DataError
         If a record is too short for the fit's pieces, or training does not converge.
     """
-    model = _fit(train, validation, settings, progress, source)
+    extra = _extra_signals(train, validation, settings, progress)
+    model = _fit(train, validation, settings, progress, source, extra)
+    ev = None if extra is None else extra[1].values
     fr = model.fit_result_
     assert fr is not None
     model.fit_result_ = fr.with_notes(
@@ -307,12 +371,13 @@ def train_valve_model(
         dt=float(train.dt),
         false_alarm_rate=float(settings.false_alarm_rate),
     )
-    cal = _calibrate(model, train, validation, settings, progress)
+    cal = _calibrate(model, train, validation, settings, progress, ev)
     check = check_fit(
         model,
         validation.u,
         validation.require_output(),
         [(a, b) for a, b in validation.segments if b - a > 1],
+        extra=ev,
     )
     physical, note = (None, "not identified (switched off)")
     if settings.physical:
@@ -329,4 +394,4 @@ def train_valve_model(
         },
         **({} if physical is not None else {"physical_fit": f"not stored: {note}"}),
     )
-    return TrainedValve(model, cal, check, physical, note)
+    return TrainedValve(model, cal, check, physical, note, extra)

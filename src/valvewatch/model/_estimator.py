@@ -29,10 +29,11 @@ from ._fit import (
 from ._io import ModelState, read_model_file, write_model_file
 from ._mapping import DataMapping
 from ._network import Orders, n_params
-from ._orders import choose_orders
-from ._params import NARX_CONSTRAINTS, Constraint, check_params, get_params, is_int, set_params
+from ._orders import choose_orders, with_extra
+from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
+from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
-from ._signals import Mode, _one_signal, predict_with, score_with
+from ._signals import Mode, fit_signals, predict_with, score_with
 from ._state import model_from_state, state_of
 
 __all__ = ["NarxPredictor"]
@@ -45,7 +46,7 @@ Progress = Callable[[str], None]
 MAX_FIT_SAMPLES = 30_000
 
 
-class NarxPredictor:
+class NarxPredictor(Parameters):
     """Recurrent NARX predictor of a valve: the paper's analysis and synthesis networks.
 
     The model predicts the stem position from lagged inputs and its own
@@ -78,6 +79,10 @@ class NarxPredictor:
         simulator's timing).
     n_du : int or "auto"
         Number of lagged input increments among the regressors (default 0).
+    extra_nb : int or "same"
+        Lags of each extra measured input (``fit(..., extra=...)``), each at the
+        input's delay ``nk`` (default 1: one regressor per extra input); ``"same"``:
+        the input's ``nb``, searched with it.
     sigmoid_grid : sequence of int
         Sizes tried by the cross-validation sweep.
     n_starts : int
@@ -157,8 +162,7 @@ class NarxPredictor:
     cv_curve_ : list of (int, float, float)
         ``(N, train_error, val_error)``, free-run NRMSE, for each size tried.
     theta_ : ndarray
-        Network parameters (layout in :mod:`valvewatch.model._network`) of the
-        best final fit.
+        Network parameters (layout in :mod:`valvewatch.model._network`) of the best final fit.
     members_ : ndarray of shape (n_members, n_params)
         Parameters of every ensemble member, best first (``members_[0]`` is
         ``theta_``; one row unless ``n_average > 1``).
@@ -167,12 +171,10 @@ class NarxPredictor:
     scaling_ : Scaling
         Regressor standardisation and output clip range.
     fit_result_ : FitResult or None
-        What ``fit`` found and how (errors, sizes, times; see
-        :class:`valvewatch.model.FitResult`); saved in the model file as its
-        training summary. None for a loaded file without a complete summary.
+        What ``fit`` found and how (errors, sizes, times; see :class:`valvewatch.model.FitResult`);
+        saved in the model file as its training summary. None for a loaded file without a full one.
     detector_ : dict or None
-        Free slot for a detector calibrated on this model (JSON-serialisable);
-        saved and loaded verbatim.
+        Free slot for a detector calibrated on this model (JSON-serialisable), saved verbatim.
     data_mapping_ : DataMapping or None
         How the training record was read from its file (columns, units, ranges,
         sample time, ...), set by a front end such as ``valvewatch train``; saved
@@ -209,6 +211,7 @@ class NarxPredictor:
         *,
         nk: int = 1,
         n_du: int = 0,
+        extra_nb: int | Literal["same"] = 1,
         sigmoid_grid: Sequence[int] = (0, 2, 4, 6, 8, 10, 12),
         n_starts: int = 3,
         n_average: int = 1,
@@ -235,6 +238,7 @@ class NarxPredictor:
         self.n_sigmoids = n_sigmoids
         self.nk = nk
         self.n_du = n_du
+        self.extra_nb = extra_nb
         self.sigmoid_grid = sigmoid_grid
         self.n_starts = n_starts
         self.n_average = n_average
@@ -260,16 +264,6 @@ class NarxPredictor:
         self.physical_fit_: dict[str, Any] | None = None
         self.file_info_: dict[str, Any] = {}
 
-    # ------------------------------------------------------------- parameters
-    def get_params(self) -> dict[str, Any]:
-        """The constructor parameters and their values (read from the signature)."""
-        return get_params(self)
-
-    def set_params(self, **params: Any) -> NarxPredictor:
-        """Set constructor parameters by name; returns ``self``."""
-        set_params(self, params)
-        return self
-
     def _check_params(self) -> Orders | None:
         """Check every parameter; the orders, or None when one is ``"auto"``."""
         check_params("NarxPredictor", self.get_params(), self._parameter_constraints)
@@ -293,13 +287,15 @@ class NarxPredictor:
         names = [f.name for f in dataclasses.fields(FitSettings)]
         return FitSettings(**{k: getattr(self, k) for k in names})
 
-    # --------------------------------------------------------------------- fit
     def fit(
         self,
         u: ArrayLike | Sequence[ArrayLike],
         y: ArrayLike | Sequence[ArrayLike],
         u_val: ArrayLike | Sequence[ArrayLike] | None = None,
         y_val: ArrayLike | Sequence[ArrayLike] | None = None,
+        *,
+        extra: ArrayLike | Sequence[ArrayLike] | None = None,
+        extra_val: ArrayLike | Sequence[ArrayLike] | None = None,
     ) -> NarxPredictor:
         """Identify the predictor from healthy input/output records.
 
@@ -314,11 +310,15 @@ class NarxPredictor:
             Normalised input and measured output (0..1). A list holds separate
             segments (a gap splits a record): no recurrence runs across them. A
             column (n, 1) is the signal (n,); several columns (n, k), 1 < k <= 16,
-            k < n, are refused (one input signal only, for now).
+            k < n, are refused (give further inputs as ``extra``).
         u_val, y_val : same forms, optional
             Validation record(s) for the cross-validation and the choice among
             initialisations. Without them the last ``val_fraction`` of the
             samples is held out (and not trained on).
+        extra, extra_val : array_like of shape (n, k), (n_records, n, k) or lists, optional
+            ``k`` extra measured inputs (normalised, e.g. 0..1 of their range) aligned
+            with ``u`` and ``u_val``: a multi-input predictor, whose regressors add
+            ``extra_nb`` lags of each. ``predict`` then needs them too.
 
         Returns
         -------
@@ -327,11 +327,9 @@ class NarxPredictor:
         """
         clock = Clock()
         orders = self._check_params()
-        u, y = _one_signal(u, "u", columns=True), _one_signal(y, "y", columns=True)
-        if u_val is not None:
-            u_val = _one_signal(u_val, "u_val", columns=True)
-        if y_val is not None:
-            y_val = _one_signal(y_val, "y_val", columns=True)
+        u, y, u_val, y_val = fit_signals(u, y, u_val, y_val, extra, extra_val)
+        if orders is not None:
+            orders = with_extra(orders, n_extra_of(u), self.extra_nb)
         g = as_generator(self.rng)
         settings = self._settings()
         search: tuple[OrderTrial, ...] = ()
@@ -402,7 +400,6 @@ class NarxPredictor:
         m = getattr(self, "members_", None)
         return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
 
-    # ----------------------------------------------------------------- predict
     def predict(
         self,
         u: ArrayLike,
@@ -410,6 +407,7 @@ class NarxPredictor:
         *,
         y_init: ArrayLike | None = None,
         mode: Mode = "free-run",
+        extra: ArrayLike | None = None,
     ) -> NDArray[np.float64]:
         """Predict the output for input ``u``.
 
@@ -432,6 +430,8 @@ class NarxPredictor:
         mode : {"free-run", "one-step"}
             Free-run (parallel: the model feeds back its own predictions) or
             one-step-ahead (series-parallel: the lagged outputs are ``y``).
+        extra : array_like of shape (n, n_extra) or (batch, n, n_extra), optional
+            The extra measured inputs, for a model fitted with them (required then).
 
         Returns
         -------
@@ -439,11 +439,18 @@ class NarxPredictor:
             Predicted output (normalised). The first ``max_lag`` samples are
             the initial state.
         """
-        return predict_with(self, u, y, y_init=y_init, mode=mode)
+        return predict_with(self, u, y, y_init=y_init, mode=mode, extra=extra)
 
-    def score(self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run") -> float:
+    def score(
+        self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run", extra: ArrayLike | None = None
+    ) -> float:
         """Fit %, ``100 (1 - ||y - yhat|| / ||y - mean(y)||)``, over the predicted samples."""
-        return score_with(self, u, y, mode=mode)
+        return score_with(self, u, y, mode=mode, extra=extra)
+
+    @property
+    def n_extra_inputs_(self) -> int:
+        """Number of extra measured inputs the model takes (0: a single-input model)."""
+        return self.max_lag_ and self.orders_.n_extra  # max_lag_ >= 1 checks it is fitted
 
     @property
     def max_lag_(self) -> int:
@@ -451,15 +458,9 @@ class NarxPredictor:
         self._require_fitted()
         return self.orders_.max_lag
 
-    @property
-    def n_init_(self) -> int:
-        """Number of measured outputs ``y_init`` that start the recurrence (``max_lag_``).
+    #: ``max_lag_`` by the name :func:`valvewatch.detection.start_samples` reads.
+    n_init_ = max_lag_
 
-        The name used by :func:`valvewatch.detection.start_samples`.
-        """
-        return self.max_lag_
-
-    # ------------------------------------------------------------------ files
     @property
     def n_params_(self) -> int:
         """Number of parameters, over all ensemble members."""
@@ -491,8 +492,9 @@ class NarxPredictor:
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)
-        o = getattr(self, "orders_", None)
-        na, nb, nk, n_du = (
-            (self.na, self.nb, self.nk, self.n_du) if o is None else (o.na, o.nb, o.nk, o.n_du)
+        o: Any = getattr(self, "orders_", self)
+        tail = f", extra={o.extra!r}" if getattr(o, "extra", ()) else ""
+        return (
+            f"NarxPredictor(na={o.na!r}, nb={o.nb!r}, n_sigmoids={n!r}, nk={o.nk!r}, "
+            f"n_du={o.n_du!r}{tail})"
         )
-        return f"NarxPredictor(na={na!r}, nb={nb!r}, n_sigmoids={n!r}, nk={nk!r}, n_du={n_du!r})"

@@ -71,6 +71,7 @@ def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
             "n_du": o.n_du,
             "max_lag": o.max_lag,
             "regressors": o.names(),
+            "extra_inputs": [{"nb": b, "nk": k} for b, k in o.extra],
             "n_sigmoids": model.n_sigmoids_,
             "members": int(model.members_.shape[0]),
             "parameters": model.n_params_,

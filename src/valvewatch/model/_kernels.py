@@ -28,17 +28,21 @@ def _tanh(z: float) -> float:
 @numba.njit(cache=True, inline="always")
 def _regressors(
     u: NDArray[np.float64],
+    v: NDArray[np.float64],
     hist: NDArray[np.float64],
     k: int,
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     xs: NDArray[np.float64],
 ) -> None:
-    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags."""
+    """Standardised regressors at sample ``k``; ``hist`` holds the outputs used as lags,
+    ``v`` (n, n_extra) the extra inputs with lags ``e_nb``, delays ``e_nk``."""
     m = 0
     for j in range(nb):
         xs[m] = (u[k - nk - j] - x_off[m]) / x_scale[m]
@@ -49,6 +53,10 @@ def _regressors(
     for i in range(na):
         xs[m] = (hist[k - 1 - i] - x_off[m]) / x_scale[m]
         m += 1
+    for e in range(e_nb.size):
+        for j in range(e_nb[e]):
+            xs[m] = (v[k - e_nk[e] - j, e] - x_off[m]) / x_scale[m]
+            m += 1
 
 
 @numba.njit(cache=True, inline="always")
@@ -67,11 +75,15 @@ def _net(theta: NDArray[np.float64], xs: NDArray[np.float64], d: int, n_sig: int
 
 
 @numba.njit(cache=True, inline="always")
-def _max_lag(na: int, nb: int, nk: int, n_du: int) -> int:
+def _max_lag(
+    na: int, nb: int, nk: int, n_du: int, e_nb: NDArray[np.int64], e_nk: NDArray[np.int64]
+) -> int:
     """:attr:`Orders.max_lag` for the kernels."""
     lag = max(na, nk + nb - 1)
     if n_du > 0:
         lag = max(lag, nk + n_du)
+    for e in range(e_nb.size):
+        lag = max(lag, e_nk[e] + e_nb[e] - 1)
     return max(lag, 1)
 
 
@@ -96,6 +108,7 @@ def _initial_state(
 def forward(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
+    ev: NDArray[np.float64],
     y: NDArray[np.float64],
     starts: NDArray[np.int64],
     stops: NDArray[np.int64],
@@ -103,6 +116,8 @@ def forward(
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -118,11 +133,12 @@ def forward(
     ``yhat`` (n,) and ``sens`` (n, n_params) are written in place. In free-run
     mode the lagged outputs are the model's own predictions and the
     sensitivities are propagated through the recurrence; in one-step mode the
-    lagged outputs are the measured ``y``.
+    lagged outputs are the measured ``y``. ``ev`` (n, n_extra) holds the extra
+    inputs (n_extra = ``e_nb.size``, 0 for a single-input model).
     """
-    d = nb + n_du + na
+    d = nb + n_du + na + int(e_nb.sum())
     npar = theta.size
-    lag = _max_lag(na, nb, nk, n_du)
+    lag = _max_lag(na, nb, nk, n_du, e_nb, e_nk)
     xs = np.empty(d)
     dfdx = np.empty(d)
     hist = yhat if free_run else y
@@ -131,7 +147,7 @@ def forward(
         b0 = stops[s]
         _initial_state(y, yhat, sens, a0, min(a0 + lag, b0), with_jac)
         for k in range(a0 + lag, b0):
-            _regressors(u, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+            _regressors(u, ev, hist, k, na, nb, nk, n_du, e_nb, e_nk, x_off, x_scale, xs)
             if not with_jac:
                 f = _net(theta, xs, d, n_sig)
                 yhat[k] = min(max(f, y_low), y_high)
@@ -177,11 +193,14 @@ def forward(
 def _free_run_row(
     theta: NDArray[np.float64],
     ur: NDArray[np.float64],
+    vr: NDArray[np.float64],
     y0: NDArray[np.float64],
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -189,15 +208,16 @@ def _free_run_row(
     n_sig: int,
     hist: NDArray[np.float64],
 ) -> None:
-    """Free-run prediction of one record ``ur`` from the initial state ``y0`` into ``hist``."""
+    """Free-run prediction of one record ``ur`` (extra inputs ``vr``, (n, n_extra)) from
+    the initial state ``y0`` into ``hist``."""
     n = ur.size
-    d = nb + n_du + na
+    d = nb + n_du + na + int(e_nb.sum())
     lag = y0.size
     xs = np.empty(d)
     for k in range(min(lag, n)):
         hist[k] = y0[k]
     for k in range(lag, n):
-        _regressors(ur, hist, k, na, nb, nk, n_du, x_off, x_scale, xs)
+        _regressors(ur, vr, hist, k, na, nb, nk, n_du, e_nb, e_nk, x_off, x_scale, xs)
         f = _net(theta, xs, d, n_sig)
         hist[k] = min(max(f, y_low), y_high)
 
@@ -206,11 +226,14 @@ def _free_run_row(
 def free_run_batch(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
+    v: NDArray[np.float64],
     y_init: NDArray[np.float64],
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -218,22 +241,27 @@ def free_run_batch(
     n_sig: int,
     out: NDArray[np.float64],
 ) -> None:
-    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag)."""
+    """Free-run prediction of a batch of records ``u`` (batch, n) from ``y_init`` (batch, lag);
+    ``v`` (batch, n, n_extra) holds the extra inputs."""
     for r in numba.prange(u.shape[0]):
         _free_run_row(
-            theta, u[r], y_init[r], na, nb, nk, n_du, x_off, x_scale, y_low, y_high, n_sig, out[r]
-        )
+            theta, u[r], v[r], y_init[r], na, nb, nk, n_du, e_nb, e_nk,
+            x_off, x_scale, y_low, y_high, n_sig, out[r],
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)
 def free_run_serial(
     theta: NDArray[np.float64],
     u: NDArray[np.float64],
+    v: NDArray[np.float64],
     y_init: NDArray[np.float64],
     na: int,
     nb: int,
     nk: int,
     n_du: int,
+    e_nb: NDArray[np.int64],
+    e_nk: NDArray[np.int64],
     x_off: NDArray[np.float64],
     x_scale: NDArray[np.float64],
     y_low: float,
@@ -248,8 +276,9 @@ def free_run_serial(
     """
     for r in range(u.shape[0]):
         _free_run_row(
-            theta, u[r], y_init[r], na, nb, nk, n_du, x_off, x_scale, y_low, y_high, n_sig, out[r]
-        )
+            theta, u[r], v[r], y_init[r], na, nb, nk, n_du, e_nb, e_nk,
+            x_off, x_scale, y_low, y_high, n_sig, out[r],
+        )  # fmt: skip
 
 
 @numba.njit(cache=True)
