@@ -148,3 +148,33 @@ def test_cli_and_fleet_train_the_same_model(tmp_path: Path, capsys: pytest.Captu
     checks = ("data_check", "input_map", "output_map", "dt", "false_alarm_rate")
     for k in checks:
         assert cli["training"][k] == json.loads(json.dumps(doc.training[k])), k
+
+
+def test_extra_input_settings_set_the_piece_length_and_the_regressors() -> None:
+    assert (FAST.min_piece, FAST.extra_regressors) == (3, 0)
+    lagged = replace(FAST, nk=4, extra_input_col=("supply", "p2"), extra_input_lags=3)
+    assert lagged.min_piece == 4 + 3 - 1 + 2 and lagged.extra_regressors == 6
+    same = replace(FAST, nb="auto", extra_input_col=("supply",), extra_input_lags="same")
+    assert same.extra_nb == same.largest_orders()[1] > 1
+
+
+def test_trains_a_multi_input_model_from_the_extra_columns() -> None:
+    g = np.random.default_rng(7)
+    n = 2400
+    u, v = band_limited_uniform(n, rng=g), band_limited_uniform(n, rng=g)
+    x = np.empty(n)
+    x[0] = 0.5
+    for k in range(1, n):
+        z = 0.7 * (x[k - 1] - 0.5) + 0.6 * (u[k - 1] - 0.5) + 0.6 * (v[k - 1] - 0.5)
+        x[k] = 0.5 + 0.4 * np.tanh(2.5 * z)
+    y = x + 0.002 * g.standard_normal(n)
+    ds = Dataset(u=u, y=y, dt=1.0, time_s=np.arange(n) * 1.0, extra={"supply_kpa": 200 + 200 * v})
+    settings = replace(FAST, physical=False, extra_input_col=("supply_kpa",))
+    train, val = ds.hold_out(0.25, settings.min_piece)
+    multi = train_valve_model(train, val, settings)
+    single = train_valve_model(train, val, replace(settings, extra_input_col=()))
+    assert multi.model.orders_.extra == ((1, 1),) and single.model.orders_.extra == ()
+    assert multi.extra is not None and single.extra is None
+    assert multi.extra[0].names == ("supply_kpa",) and multi.extra[0].ranges[0][0] >= 200
+    assert multi.fit_check.fit_pct > 97.0 > 70.0 > single.fit_check.fit_pct
+    assert multi.calibration.rule is not None  # calibrated with the validation's extra input

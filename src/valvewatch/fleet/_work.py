@@ -17,10 +17,11 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError
+from ..data import Dataset, extra_input_signals
 from ..detection import detect, rule_from_config, sample_time_warning
 from ..diagnosis import PhysicalFit
 from ..evaluation import TrainingSettings, diagnose_detected, train_valve_model
-from ..model import NarxPredictor
+from ..model import ExtraInput, NarxPredictor
 from ._manifest import ValveRow
 from ._record import read_valve_record
 from ._status import valve_summary
@@ -119,6 +120,9 @@ def train_valve(row: ValveRow) -> ValveTraining:
         false_alarm_rate=float(t.false_alarm_rate),
         calibration=t.calibration,
         references=int(t.references),
+        extra_input_col=tuple(t.extra_input_col),
+        extra_input_range=t.extra_input_range,
+        extra_input_lags=t.extra_input_lags,
     )
     train, val = ds.hold_out(t.val_fraction, settings.min_piece)
     trained = train_valve_model(
@@ -135,6 +139,16 @@ def train_valve(row: ValveRow) -> ValveTraining:
     model, cal = trained.model, trained.calibration
     fr = model.fit_result_
     assert fr is not None
+    if trained.extra is not None:  # the columns and ranges that detect_valve reads with
+        st = trained.extra[0]
+        fr = model.fit_result_ = fr.with_notes(
+            extra_inputs=[
+                ExtraInput(c, n, u, r, g).to_dict()
+                for c, n, u, r, g in zip(
+                    st.columns, st.names, st.units, st.ranges, st.given, strict=True
+                )
+            ]
+        )
     if cal.rule is None:
         raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
     return ValveTraining(
@@ -148,6 +162,24 @@ def train_valve(row: ValveRow) -> ValveTraining:
         physical=trained.physical,
         physical_note=trained.physical_note,
     )
+
+
+def _extra_of(row: ValveRow, model: NarxPredictor, ds: Dataset) -> np.ndarray | None:
+    """The extra inputs of ``ds`` that ``model`` takes, mapped as in its training."""
+    k = int(getattr(model, "n_extra_inputs_", 0))
+    if not k:
+        return None
+    notes = {} if model.fit_result_ is None else model.fit_result_.notes
+    stored = notes.get("extra_inputs") or []
+    cols = list(row.train.extra_input_col) or [e["column"] for e in stored]
+    if len(cols) != k or len(stored) != k:
+        raise DataError(
+            f"valve {row.valve}: the model takes {k} extra input(s) and does not record them "
+            "all; train it again with this manifest"
+        )
+    ranges = [tuple(e["range"]) for e in stored]
+    given = [bool(e["range_given"]) for e in stored]
+    return extra_input_signals(ds, cols, ranges, given=given).values
 
 
 @dataclass
@@ -199,7 +231,10 @@ def detect_valve(row: ValveRow, model: NarxPredictor) -> ValveDetection:
     ds = rec.data
     warning = sample_time_warning(stored, ds.dt)
     y = ds.require_output()
-    res = detect(model, ds.u, y, rule, window=window, segments=ds.segments, restart=restart)
+    ev = _extra_of(row, model, ds)
+    res = detect(
+        model, ds.u, y, rule, window=window, segments=ds.segments, restart=restart, extra=ev
+    )
     e = res.energies
     start, end = e.start.astype(np.int64), e.end.astype(np.int64)
     r2 = np.where(np.isfinite(res.residual), res.residual, 0.0) ** 2

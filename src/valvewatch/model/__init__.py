@@ -17,7 +17,7 @@ from ._facts import model_facts
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
-from ._mapping import MAPPED_OPTIONS, DataMapping, TrainingRecord
+from ._mapping import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
 from ._output_error import OutputError
@@ -35,6 +35,7 @@ __all__ = [
     "AnalysisResult",
     "BasisFamily",
     "DataMapping",
+    "ExtraInput",
     "FamilyShare",
     "FitResult",
     "FitTimes",

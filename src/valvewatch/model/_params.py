@@ -22,6 +22,7 @@ from ._selection import SELECTIONS
 __all__ = [
     "NARX_CONSTRAINTS",
     "Constraint",
+    "Parameters",
     "anything",
     "boolean",
     "check_params",
@@ -142,6 +143,20 @@ def set_params(est: object, params: Mapping[str, Any]) -> None:
         setattr(est, k, v)
 
 
+class Parameters:
+    """``get_params`` and ``set_params`` of an estimator whose parameters are its
+    constructor's keyword arguments (the scikit-learn convention)."""
+
+    def get_params(self) -> dict[str, Any]:
+        """The constructor parameters and their values (read from the signature)."""
+        return get_params(self)
+
+    def set_params(self, **params: Any) -> Any:
+        """Set constructor parameters by name; returns ``self``."""
+        set_params(self, params)
+        return self
+
+
 def check_params(
     owner: str, params: Mapping[str, Any], constraints: Mapping[str, Constraint]
 ) -> None:
@@ -168,6 +183,7 @@ NARX_CONSTRAINTS: dict[str, Constraint] = {
     "n_sigmoids": integer(0, 200, or_word="auto"),
     "nk": integer(0, 50, or_word="auto"),
     "n_du": integer(0, 50, or_word="auto"),
+    "extra_nb": integer(1, 50, or_word="same"),
     "sigmoid_grid": integer_sequence(0, 200),
     "n_starts": integer(1),
     "n_average": integer(1),
