@@ -178,3 +178,19 @@ def test_trains_a_multi_input_model_from_the_extra_columns() -> None:
     assert multi.extra[0].names == ("supply_kpa",) and multi.extra[0].ranges[0][0] >= 200
     assert multi.fit_check.fit_pct > 97.0 > 70.0 > single.fit_check.fit_pct
     assert multi.calibration.rule is not None  # calibrated with the validation's extra input
+
+
+def test_settings_from_options_take_names_and_keep_defaults_for_none():
+    from types import SimpleNamespace
+
+    from valvewatch.evaluation import TrainingSettings
+
+    ns = SimpleNamespace(
+        na=2, nb=None, sigmoid_grid=[0, 4], references="3", extra_input_range=[[0, 1]], other=5
+    )
+    s = TrainingSettings.from_options(ns)
+    assert (s.na, s.nb, s.sigmoid_grid, s.references) == (2, "auto", (0, 4), 3)
+    assert s.extra_input_range == ((0, 1),)
+    assert s == TrainingSettings(
+        na=2, sigmoid_grid=(0, 4), references=3, extra_input_range=((0, 1),)
+    )

@@ -256,25 +256,7 @@ def settings_of(args: argparse.Namespace) -> TrainingSettings:
     ranges = getattr(args, "extra_input_range", None)
     if ranges and not getattr(args, "extra_input_col", None):
         raise ParameterError("--extra-input-range is given without --extra-input-col")
-    return TrainingSettings(
-        na=args.na,
-        nb=args.nb,
-        nk=args.nk,
-        n_du=args.n_du,
-        sigmoids=args.sigmoids,
-        sigmoid_grid=tuple(args.sigmoid_grid),
-        starts=args.starts,
-        average=args.average,
-        selection=args.selection,
-        seed=args.seed,
-        false_alarm_rate=float(args.false_alarm_rate),
-        calibration=args.calibration,
-        references=int(args.references),
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-        extra_input_col=tuple(getattr(args, "extra_input_col", None) or ()),
-        extra_input_range=None if ranges is None else tuple(tuple(r) for r in ranges),
-        extra_input_lags=getattr(args, "extra_input_lags", 1),
-    )
+    return TrainingSettings.from_options(args)
 
 
 def _minimum(args: argparse.Namespace) -> tuple[Any, int]:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Literal
 
 import numpy as np
@@ -99,6 +99,26 @@ class TrainingSettings:
     extra_input_col: tuple[str | int, ...] = ()
     extra_input_range: tuple[tuple[float, float], ...] | None = None
     extra_input_lags: int | str = 1
+
+    @classmethod
+    def from_options(cls, options: Any) -> TrainingSettings:
+        """The settings named by the attributes of ``options``: the command line's
+        arguments or a fleet manifest row's training options, which use the same names.
+        An attribute that is absent or None keeps its default."""
+        values = {
+            f.name: v for f in fields(cls) if (v := getattr(options, f.name, None)) is not None
+        }
+        for name in ("sigmoid_grid", "extra_input_col"):
+            if name in values:
+                values[name] = tuple(values[name])
+        if "extra_input_range" in values:
+            values["extra_input_range"] = tuple(tuple(r) for r in values["extra_input_range"])
+        if "false_alarm_rate" in values:
+            values["false_alarm_rate"] = float(values["false_alarm_rate"])
+        for name in ("references", "window"):
+            if name in values:
+                values[name] = int(values[name])
+        return cls(**values)
 
     def largest_orders(self) -> tuple[int, int, int, int]:
         """``(na, nb, nk, n_du)``, each ``'auto'`` replaced by the largest searched."""

@@ -107,23 +107,7 @@ def train_valve(row: ValveRow) -> ValveTraining:
     ds = rec.data
     if t.train_start is not None or t.train_end is not None:
         ds = ds.between(t.train_start, t.train_end)
-    settings = TrainingSettings(
-        na=t.na,
-        nb=t.nb,
-        nk=t.nk,
-        n_du=t.n_du,
-        sigmoids=t.sigmoids,
-        sigmoid_grid=tuple(t.sigmoid_grid),
-        starts=t.starts,
-        average=t.average,
-        seed=t.seed,
-        false_alarm_rate=float(t.false_alarm_rate),
-        calibration=t.calibration,
-        references=int(t.references),
-        extra_input_col=tuple(t.extra_input_col),
-        extra_input_range=t.extra_input_range,
-        extra_input_lags=t.extra_input_lags,
-    )
+    settings = TrainingSettings.from_options(t)
     train, val = ds.hold_out(t.val_fraction, settings.min_piece)
     trained = train_valve_model(
         train,
