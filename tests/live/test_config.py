@@ -142,3 +142,37 @@ def test_frozen_limits_and_publishing_interval(tmp_path, model_file):
     assert "'frozen_after_s' must be positive" in msg
     assert "'stale_after_s' must be a number" in msg  # inf only where it means "never"
     assert "\n" not in msg
+
+
+def _with_mapping(model_path, input_range, output_range, output_unit="%"):
+    """The model file at ``model_path`` with a data mapping recording these ranges."""
+    from valvewatch.model import DataMapping, load_model
+
+    opts = {
+        "input_col": "p", "output_col": "x", "time_col": "t", "input_range": input_range,
+        "output_range": output_range, "input_unit": "kPa", "output_unit": output_unit,
+        "dt": 0.1, "layout": "wide", "tag_col": None, "value_col": None, "quality_col": None,
+        "delimiter": None, "decimal": None, "mat_var": None, "mat_channels": "auto",
+        "max_gap": None, "resample": "linear", "duplicates": "error", "missing_values": [],
+        "time_format": None,
+    }  # fmt: skip
+    model = load_model(model_path)
+    model.data_mapping_ = DataMapping(opts, "p", "x", "kPa", output_unit)
+    model_path.unlink()
+    model.save(model_path)
+
+
+def test_ranges_left_out_come_from_the_model_file_and_given_ones_override(tmp_path, model_file):
+    _with_mapping(model_file, (30.0, 90.0), (-1.0, 101.0))
+    text = GOOD.replace("input_range = [20.0, 100.0]\n", "").replace(
+        "position_range = [0.0, 100.0]\n", ""
+    )
+    a, b = load_config(_write(tmp_path, text)).valves
+    assert (a.input_range, a.position_range) == ((30.0, 90.0), (-1.0, 101.0))
+    assert (b.input_range, b.position_range) == ((20.0, 100.0), (0.0, 100.0))
+
+
+def test_a_left_out_range_the_model_does_not_record_is_named(tmp_path, model_file):
+    text = GOOD.replace("position_range = [0.0, 100.0]\n", "")
+    with pytest.raises(ConfigError, match="'position_range' is missing and the model records none"):
+        load_config(_write(tmp_path, text))

@@ -30,8 +30,9 @@
     # input_frozen_after_s, trained_input, max_stop_s, friction, and an
     # [valve.alarm] table overriding [alarm]
 
-Model files do not yet record the mapping of their training data, so each valve's
-``input_range`` and ``position_range`` are required here.
+``input_range`` and ``position_range`` may be left out when the model file records the
+ranges its training data were read with (a model written by ``valvewatch train``); given,
+they override the model's.
 """
 
 from __future__ import annotations
@@ -43,9 +44,10 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from .._errors import ModelFileError, ParameterError, ValvewatchError
+from .._errors import ParameterError, ValvewatchError
 from ..data import RESAMPLE_POLICIES
 from ._alarms import AlarmConfig
+from ._config_model import load_valve_model, stored_range
 from ._status import TrainingEnvelope
 from ._store import check_valve_name
 
@@ -185,9 +187,18 @@ def _text(p: _Problems, t: dict[str, Any], key: str, where: str, required: bool)
     return v.strip()
 
 
-def _pair(p: _Problems, t: dict[str, Any], key: str, where: str) -> tuple[float, float] | None:
+def _pair(
+    p: _Problems,
+    t: dict[str, Any],
+    key: str,
+    where: str,
+    stored: tuple[float, float] | None = None,
+) -> tuple[float, float] | None:
+    """``t[key]`` as (LO, HI); absent, the range the model file records (``stored``)."""
     if key not in t:
-        p.add(where, f"'{key}' is missing (e.g. {key} = [20.0, 100.0])")
+        if stored is not None:
+            return stored
+        p.add(where, f"'{key}' is missing and the model records none (e.g. {key} = [20.0, 100.0])")
         return None
     v = t[key]
     if (
@@ -245,28 +256,6 @@ def _signal(p: _Problems, t: dict[str, Any], key: str, where: str, has_ns: bool)
         )
         return None
     return "/".join(parts)
-
-
-def _load_model(p: _Problems, path: Path, where: str) -> tuple[Any, Any, int, float | None] | None:
-    from ..detection import rule_from_config
-    from ..model import load_model
-
-    try:
-        model = load_model(path)
-    except ModelFileError as exc:
-        p.add(where, f"'model': {exc}")
-        return None
-    det = getattr(model, "detector_", None)
-    if not isinstance(det, dict):
-        p.add(where, f"'model': {path} has no calibrated rule (train it with valvewatch train)")
-        return None
-    try:
-        rule, window, _restart = rule_from_config(det)
-    except ValvewatchError as exc:
-        p.add(where, f"'model': {path}: {exc}")
-        return None
-    dt = det.get("dt")
-    return model, rule, window, None if dt is None else float(dt)
 
 
 def load_config(path: str | Path) -> MonitorConfig:
@@ -429,15 +418,16 @@ def _valve_table(
     mp = _text(p, t, "model", where, True)
     inp = _signal(p, t, "input", where, has_ns)
     pos = _signal(p, t, "position", where, has_ns)
-    irange = _pair(p, t, "input_range", where)
-    prange = _pair(p, t, "position_range", where)
     resample = t.get("resample", "linear")
     if resample not in RESAMPLE_POLICIES:
         p.add(where, f"'resample' must be one of {RESAMPLE_POLICIES}, got {resample!r}")
     loaded = None
     if mp is not None:
         mpath = base / mp if not Path(mp).is_absolute() else Path(mp)
-        loaded = _load_model(p, mpath, where)
+        loaded = load_valve_model(p, mpath, where)
+    model0 = None if loaded is None else loaded[0]
+    irange = _pair(p, t, "input_range", where, stored_range(model0, "input_range"))
+    prange = _pair(p, t, "position_range", where, stored_range(model0, "output_range"))
     dt = _num(p, t, "dt", where, -1.0, pos=True)
     if loaded is not None and dt is not None and dt < 0:
         dt = loaded[3]
