@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 
 from .._errors import DataError
 from ._table import RawTable
 
-__all__ = ["UNIT_RANGES", "base_name", "find_column", "normalise_unit", "unit_of"]
+__all__ = [
+    "UNIT_RANGES",
+    "base_name",
+    "find_column",
+    "matching_columns",
+    "normalise_unit",
+    "unit_of",
+]
 
 #: Default range (the values that mean 0 and 1) of each unit: the standard pneumatic
 #: signal 20..100 kPa (0.2..1.0 bar, 3..15 psi), the 4..20 mA current loop, percent and
@@ -63,6 +71,24 @@ def base_name(name: str) -> str:
     return (m.group(1) if m and m.group(1) else name).strip()
 
 
+def matching_columns(names: Sequence[str], spec: str) -> list[int]:
+    """Positions of the columns of ``names`` that the name ``spec`` matches, by the first
+    rule that matches any: exactly; ignoring case and blanks; without its bracketed unit;
+    as the last part of a historian tag. Empty when none matches."""
+    want = spec.strip()
+    rules = (
+        lambda n: n == spec,
+        lambda n: n.strip().lower() == want.lower(),
+        lambda n: base_name(n).lower() == base_name(want).lower(),
+        lambda n: re.split(r"[.:/]", n.strip())[-1].lower() == want.lower(),
+    )
+    for rule in rules:
+        hits = [i for i, n in enumerate(names) if rule(n)]
+        if hits:
+            return hits
+    return []
+
+
 def find_column(table: RawTable, spec: str | int, option: str) -> int | None:
     """Position of the column ``spec`` names, or None if there is no such column.
 
@@ -87,30 +113,22 @@ def find_column(table: RawTable, spec: str | int, option: str) -> int | None:
                 f"(positions 0..{len(names) - 1})"
             )
         return pos
-    want = spec.strip()
-    rules = (
-        lambda n: n == spec,
-        lambda n: n.strip().lower() == want.lower(),
-        lambda n: base_name(n).lower() == base_name(want).lower(),
-        lambda n: re.split(r"[.:/]", n.strip())[-1].lower() == want.lower(),
-    )
-    for rule in rules:
-        hits = [i for i, n in enumerate(names) if rule(n)]
-        if len(hits) == 1:
-            return hits[0]
-        if len(hits) > 1:
-            same = len({names[i] for i in hits}) == 1
-            where = ", ".join(str(i) for i in hits)
-            if same:
-                raise DataError(
-                    f"{table.source}: column '{names[hits[0]]}' appears {len(hits)} times in "
-                    f"the header (positions {where}); rename one or choose it by position "
-                    f"with {option}=N"
-                )
+    hits = matching_columns(names, spec)
+    if len(hits) == 1:
+        return hits[0]
+    if len(hits) > 1:
+        same = len({names[i] for i in hits}) == 1
+        where = ", ".join(str(i) for i in hits)
+        if same:
             raise DataError(
-                f"{table.source}: {option} '{spec}' matches {len(hits)} columns "
-                f"({', '.join(repr(names[i]) for i in hits[:6])}); give the full name"
+                f"{table.source}: column '{names[hits[0]]}' appears {len(hits)} times in "
+                f"the header (positions {where}); rename one or choose it by position "
+                f"with {option}=N"
             )
+        raise DataError(
+            f"{table.source}: {option} '{spec}' matches {len(hits)} columns "
+            f"({', '.join(repr(names[i]) for i in hits[:6])}); give the full name"
+        )
     return None
 
 

@@ -10,7 +10,6 @@ given one, or the record's own minimum and maximum (for training).
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -19,7 +18,7 @@ from numpy.typing import NDArray
 
 from .._errors import DataError
 from ._build import RANGE_TOLERANCE
-from ._columns import base_name, unit_of
+from ._columns import matching_columns, unit_of
 from ._dataset import Dataset
 
 __all__ = ["ExtraSignals", "extra_input_signals"]
@@ -74,23 +73,15 @@ def _find(ds: Dataset, spec: Column, option: str) -> str:
                 params=(option,),
             )
         return names[pos]
-    want = spec.strip()
-    rules = (
-        lambda n: n == spec,
-        lambda n: n.strip().lower() == want.lower(),
-        lambda n: base_name(n).lower() == base_name(want).lower(),
-        lambda n: re.split(r"[.:/]", n.strip())[-1].lower() == want.lower(),
-    )
-    for rule in rules:
-        hits = [n for n in names if rule(n)]
-        if len(hits) == 1:
-            return hits[0]
-        if len(hits) > 1:
-            raise DataError(
-                f"{src}: {option} '{spec}' matches {len(hits)} columns "
-                f"({', '.join(repr(n) for n in hits[:6])}); give the full name",
-                params=(option,),
-            )
+    hits = [names[i] for i in matching_columns(names, spec)]
+    if len(hits) == 1:
+        return hits[0]
+    if len(hits) > 1:
+        raise DataError(
+            f"{src}: {option} '{spec}' matches {len(hits)} columns "
+            f"({', '.join(repr(n) for n in hits[:6])}); give the full name",
+            params=(option,),
+        )
     have = ", ".join(repr(n) for n in names[:12]) + (" ..." if len(names) > 12 else "")
     raise DataError(
         f"{src}: no column '{spec}' for {option} (columns are {have})", params=(option,)
