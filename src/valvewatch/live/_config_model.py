@@ -41,10 +41,8 @@ def stored_range(model: Any, key: str) -> tuple[float, float] | None:
     """The ``input_range`` or ``output_range`` the model's training data were read with,
     from the data mapping in its file; None when the file records none."""
     mapping = getattr(model, "data_mapping_", None)
-    if mapping is None:
+    value = None if mapping is None else mapping.read_options.get(key)
+    if value is None:
         return None
-    value = mapping.read_options.get(key)
-    if value is None:  # a position read as a fraction of stroke is not mapped
-        return (0.0, 1.0) if key == "output_range" and mapping.output_unit == "fraction" else None
     lo, hi = value
     return float(lo), float(hi)
