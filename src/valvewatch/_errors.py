@@ -34,7 +34,16 @@ class ValvewatchError(Exception):
         One line that says what is wrong and, where it applies, how to fix it.
     params : tuple of str, optional
         The Python parameters the message names, as they are spelled in it.
+
+    Attributes
+    ----------
+    names_parameters : bool
+        Whether the names in the message are Python parameters, which a front end
+        may say as its own options. False for a message about the keys of a file the
+        user wrote (a configuration file), whose names must stay as they are spelled.
     """
+
+    names_parameters: bool = True
 
     def __init__(self, *args: object, params: tuple[str, ...] = ()) -> None:
         super().__init__(*args)

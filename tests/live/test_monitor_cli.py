@@ -51,6 +51,15 @@ def test_config_error_is_one_line_and_nothing_starts(tmp_path, model_file, capsy
     assert "no such configuration file" in capsys.readouterr().err
 
 
+def test_config_errors_keep_the_file_s_key_names(tmp_path, model_file, capsys):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text(CONFIG.format(port=4840).replace("input_range = [20.0, 100.0]\n", ""))
+    assert main(["monitor", str(cfg)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "(e.g. input_range = [20.0, 100.0])" in err  # the TOML key, not the option
+    assert "--input-range" not in err
+
+
 def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_file, capsys):
     cfg = tmp_path / "m.toml"
     cfg.write_text(CONFIG.format(port=_free_port()))  # nothing listens there

@@ -39,9 +39,12 @@ def flag_message(exc: BaseException) -> str:
     data-layout name written as ``name=``: ``The 'dt'
     parameter of ReadOptions`` becomes ``--dt``, ``input_range=(LO, HI)`` becomes
     ``--input-range LO,HI``, ``dt=0.5`` becomes ``--dt 0.5``. Quoted text (a column
-    name) is left alone.
+    name) is left alone, and so is a message whose names are not parameters
+    (:attr:`~valvewatch.ValvewatchError.names_parameters`, a configuration file's keys).
     """
     text = str(exc)
+    if not getattr(exc, "names_parameters", True):  # a configuration file's own keys
+        return text
     names = set(getattr(exc, "params", ())) | {n for n in _DISTINCT if n in text}
     names |= {n for n in _FIELDS if f"{n}=" in text}
     for name in sorted(names, key=len, reverse=True):

@@ -59,6 +59,8 @@ _NODE_ID = re.compile(r"^(ns=\d+;)?[isgb]=.+$")
 class ConfigError(ParameterError):
     """The monitor's configuration file has a problem (all problems in one line)."""
 
+    names_parameters = False  # its names are the file's keys (input_range), not options
+
 
 @dataclass(frozen=True)
 class SourceConfig:
