@@ -27,6 +27,7 @@ from ._trials import (
     default_valves,
     diagnosis_trials,
     issue_cases,
+    ramp_cases,
 )
 
 __all__ = [
@@ -56,4 +57,5 @@ __all__ = [
     "merge_windows",
     "predict_segments",
     "predict_with_onset",
+    "ramp_cases",
 ]

@@ -124,6 +124,7 @@ def diagnose(
     alpha: float = 1e-3,
     min_ratio: float = 1.25,
     onset: bool = False,
+    ramps: bool = True,
 ) -> Diagnosis:
     """Fit every fault hypothesis to one faulty stretch and rank them.
 
@@ -149,6 +150,9 @@ def diagnose(
         begin healthy; each fault's onset is fitted too (see the module notes), which
         separates faults that are equivalent once present (an input offset and a
         position-sensor bias) by what happens at the onset.
+    ramps : bool
+        True (default): each fault may also be a ramp, its size changing linearly in time
+        (see "Ramps" in the module notes); False: faults of constant size only.
 
     Returns
     -------
@@ -164,7 +168,9 @@ def diagnose(
     ua, ya = check_record(u, y, dt, min_samples=MIN_SEGMENT)
     h = _check_healthy(healthy, input_range_kpa)
     a, m = _check_test(alpha, min_ratio)
-    return diagnose_segments([Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m, bool(onset), 0)
+    return diagnose_segments(
+        [Segment(ua, ya)], ((0, ua.size),), float(dt), h, a, m, bool(onset), 0, bool(ramps)
+    )
 
 
 def merge_windows(
@@ -261,6 +267,7 @@ def diagnose_record(
     min_ratio: float = 1.25,
     context: int = 0,
     segments: Sequence[tuple[int, int]] | None = None,
+    ramps: bool = True,
 ) -> Diagnosis | None:
     """Diagnose the flagged windows of a whole record as one fault.
 
@@ -290,6 +297,8 @@ def diagnose_record(
     segments : sequence of (start, stop), optional
         Contiguous stretches of the record (default: all of it), as in
         :func:`valvewatch.detection.detect`; no run is simulated across a gap.
+    ramps : bool
+        As in :func:`diagnose`.
 
     Returns
     -------
@@ -311,7 +320,7 @@ def diagnose_record(
         return None
     runs = _long_runs(cut)
     segs = [Segment(ua[s:e], ya[s:e]) for s, e in runs]
-    return diagnose_segments(segs, runs, float(dt), h, a, m, context > 0, runs[0][0])
+    return diagnose_segments(segs, runs, float(dt), h, a, m, context > 0, runs[0][0], bool(ramps))
 
 
 def diagnose_detection(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +21,7 @@ from ._fitting import HypothesisFit, candidate_onsets, fit_hypothesis
 from ._forward import Segment, predict_segments
 from ._hypotheses import HYPOTHESES, HypothesisKind
 from ._identify import Z95, PhysicalFit, effective_samples
+from ._ramp import RampFit, fit_ramp, ramp_kinds, ramp_rate, ramp_sentence, rate_unit
 from ._result import Diagnosis, Hypothesis
 
 __all__ = ["bic_scores", "diagnose_segments"]
@@ -30,7 +32,10 @@ Array = NDArray[np.float64]
 
 
 def bic_scores(
-    fits: Sequence[tuple[HypothesisKind, HypothesisFit]], n: int, onset: bool
+    fits: Sequence[tuple[HypothesisKind, HypothesisFit]],
+    n: int,
+    onset: bool,
+    extra: Sequence[int] | None = None,
 ) -> tuple[Array, Array, float]:
     """BIC, BIC weights and the common effective sample size of fitted hypotheses.
 
@@ -41,6 +46,8 @@ def bic_scores(
         Samples diagnosed.
     onset : bool
         Whether each fault's onset was fitted (one more parameter per fault).
+    extra : sequence of int, optional
+        Parameters of each fit beyond its kind's (1 for a ramp's rate).
 
     Returns
     -------
@@ -53,6 +60,8 @@ def bic_scores(
     ibest = int(np.argmin(rss))
     n_eff = effective_samples(fits[ibest][1].residual)
     n_par = np.array([k.n_params + (onset and k.n_params > 0) for k, _ in fits])
+    if extra is not None:
+        n_par = n_par + np.asarray(extra)
     bic = n_eff * np.log(rss / n) + n_par * math.log(n_eff)
     w = np.exp(-(bic - bic.min()) / 2)
     return bic, w / w.sum(), n_eff
@@ -93,6 +102,75 @@ def _hypothesis(
     )
 
 
+def _ramp_hypothesis(
+    kind: HypothesisKind,
+    ramp: RampFit,
+    score: float,
+    probability: float,
+    healthy: PhysicalFit,
+    y_all: Array,
+    onset: int,
+    dt: float,
+) -> Hypothesis:
+    """The result of a ramp: its size now, its rate per hour, their 95 % intervals."""
+    h = _hypothesis(kind, ramp.as_fit(), score, probability, healthy, y_all, onset)
+    rate, rate_interval = ramp_rate(kind, healthy, ramp, dt)
+    assert h.size is not None
+    return replace(
+        h,
+        sentence=ramp_sentence(kind, h.size, rate),
+        mode="ramp",
+        rate=rate,
+        rate_interval=rate_interval,
+        rate_unit=rate_unit(kind),
+    )
+
+
+def _fit_ramps(
+    fits: Sequence[tuple[HypothesisKind, HypothesisFit]],
+    healthy: PhysicalFit,
+    segs: list[Segment],
+    bounds: tuple[tuple[int, int], ...],
+    y_all: Array,
+    dt: float,
+) -> dict[str, RampFit]:
+    """The ramp version of every fault hypothesis, from its constant fit."""
+    starts = [a - bounds[0][0] for a, _ in bounds]
+    return {
+        k.kind: fit_ramp(k, healthy, segs, starts, y_all, dt, f)
+        for k, f in fits
+        if k.kind in ramp_kinds()
+    }
+
+
+def _choose_modes(
+    fits: Sequence[tuple[HypothesisKind, HypothesisFit]],
+    ramps: dict[str, RampFit],
+    n: int,
+    onset: bool,
+) -> tuple[list[tuple[HypothesisKind, HypothesisFit, RampFit | None]], Array, Array, float]:
+    """Per kind the constant or the ramp version, whichever has the lower BIC (the ramp
+    counts one parameter more); the scores and BIC weights of the chosen ones."""
+    names = list(ramps)
+    by_kind = {k.kind: k for k, _ in fits}
+    every = [*fits, *((by_kind[m], ramps[m].as_fit()) for m in names)]
+    extra = [0] * len(fits) + [1] * len(names)
+    bic_all, _, n_eff = bic_scores(every, n, onset, extra)
+    chosen: list[tuple[HypothesisKind, HypothesisFit, RampFit | None]] = []
+    scores = []
+    for i, (k, f) in enumerate(fits):
+        j = len(fits) + names.index(k.kind) if k.kind in ramps else -1
+        if j >= 0 and bic_all[j] < bic_all[i]:
+            chosen.append((k, f, ramps[k.kind]))
+            scores.append(bic_all[j])
+        else:
+            chosen.append((k, f, None))
+            scores.append(bic_all[i])
+    bic = np.asarray(scores)
+    w = np.exp(-(bic - bic.min()) / 2)
+    return chosen, bic, w / w.sum(), n_eff
+
+
 def diagnose_segments(
     segs: list[Segment],
     bounds: tuple[tuple[int, int], ...],
@@ -102,6 +180,7 @@ def diagnose_segments(
     min_ratio: float,
     onset: bool,
     offset: int,
+    ramps: bool = True,
 ) -> Diagnosis:
     """Fit every hypothesis of :data:`HYPOTHESES` to the pooled segments and rank them.
 
@@ -120,6 +199,9 @@ def diagnose_segments(
         Whether to fit each fault's onset in the first segment.
     offset : int
         The first segment's start in the caller's record (added to the fitted onsets).
+    ramps : bool
+        Whether to fit the ramp version of each fault too and keep it where the BIC
+        prefers it.
 
     Returns
     -------
@@ -132,12 +214,15 @@ def diagnose_segments(
     fits = [
         (k, fit_hypothesis(k, healthy, segs, y_all, dt, onsets, before_pred)) for k in HYPOTHESES
     ]
-    bic, prob, n_eff = bic_scores(fits, n, onset)
+    ramp_fits = _fit_ramps(fits, healthy, segs, bounds, y_all, dt) if ramps else {}
+    chosen, bic, prob, n_eff = _choose_modes(fits, ramp_fits, n, onset)
     hyps = [
         _hypothesis(
             k, f, s, p, healthy, y_all, (offset + f.onset) if onset and k.n_params > 0 else None
         )
-        for (k, f), s, p in zip(fits, bic, prob, strict=True)
+        if rf is None
+        else _ramp_hypothesis(k, rf, s, p, healthy, y_all, offset, dt)
+        for (k, f, rf), s, p in zip(chosen, bic, prob, strict=True)
     ]
     hyps.sort(key=lambda h: h.score)
     ratio = (hyps[0].residual_rms / healthy.residual_rms) ** 2

@@ -54,7 +54,17 @@ class Hypothesis:
         concatenated).
     onset : int or None
         Sample at which the fitted fault starts (in the record given; with
-        ``onset=False``, None: the fault acts throughout).
+        ``onset=False``, None: the fault acts throughout). For a ramp: where it starts.
+    mode : str
+        ``'constant'`` (a fault of one size) or ``'ramp'`` (a size changing linearly in
+        time; ``size`` is then the size at the last diagnosed sample), whichever the BIC
+        prefers for this kind (see "Ramps" in :mod:`valvewatch.diagnosis._diagnose`).
+    rate : float or None
+        A ramp's rate of change, ``rate_unit`` (None for a constant fault).
+    rate_interval : (float, float) or None
+        95 % interval of ``rate``.
+    rate_unit : str or None
+        Unit of ``rate``: the size's unit per hour (``'% of stroke/h'``, ``'kPa/h'``).
     """
 
     fault: str
@@ -69,9 +79,14 @@ class Hypothesis:
     sentence: str
     prediction: Array = field(repr=False)
     onset: int | None = None
+    mode: str = "constant"
+    rate: float | None = None
+    rate_interval: tuple[float, float] | None = None
+    rate_unit: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"fault", "score", "probability", "size", "unit", "interval", "baseline"}``."""
+        """``{"fault", "score", "probability", "size", "unit", "interval", "baseline",
+        "onset", "mode", "rate", "rate_unit", "rate_interval"}``."""
         return {
             "fault": self.fault,
             "score": self.score,
@@ -81,6 +96,10 @@ class Hypothesis:
             "interval": None if self.interval is None else list(self.interval),
             "baseline": self.baseline,
             "onset": self.onset,
+            "mode": self.mode,
+            "rate": self.rate,
+            "rate_unit": self.rate_unit,
+            "rate_interval": None if self.rate_interval is None else list(self.rate_interval),
         }
 
 
@@ -159,6 +178,11 @@ class Diagnosis:
                     "unit": "residual energy / healthy",
                     "interval": [self.ratio_bound, None],
                     "baseline": 1.0,
+                    "onset": None,
+                    "mode": None,
+                    "rate": None,
+                    "rate_unit": None,
+                    "rate_interval": None,
                 },
             )
         return out

@@ -25,6 +25,7 @@ from ..excitation import band_limited_uniform
 from ..valve import ValveParams, simulate
 from ._diagnose import diagnose
 from ._identify import PhysicalFit, identify_valve
+from ._ramp_trials import ramp_case_specs, ramp_record
 from ._trial_tables import size_errors
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "default_valves",
     "diagnosis_trials",
     "issue_cases",
+    "ramp_cases",
 ]
 
 
@@ -64,6 +66,11 @@ class TrialCase:
         Input offset (kPa), position-sensor bias (fraction of stroke) and gain.
     issue : bool
         True for the cases of the issue's list (the headline rates).
+    ramp : bool
+        True for a fault that ramps over the record from the healthy valve to full size
+        (:func:`~valvewatch.diagnosis._ramp_trials.ramp_cases`).
+    rate : float or None
+        A ramp's true rate, the size's unit per hour.
     """
 
     label: str
@@ -74,6 +81,8 @@ class TrialCase:
     bias: float = 0.0
     gain: float = 1.0
     issue: bool = True
+    ramp: bool = False
+    rate: float | None = None
 
 
 def default_valves() -> tuple[TrialValve, ...]:
@@ -131,6 +140,11 @@ def issue_cases(valve: ValveParams) -> tuple[TrialCase, ...]:
     return tuple(cases)
 
 
+def ramp_cases(valve: ValveParams, samples: int, dt: float) -> tuple[TrialCase, ...]:
+    """The ramping faults of :func:`~valvewatch.diagnosis._ramp_trials.ramp_case_specs`."""
+    return tuple(TrialCase(**spec) for spec in ramp_case_specs(valve, samples, dt))
+
+
 def _record(
     case: TrialCase,
     healthy: ValveParams,
@@ -177,6 +191,9 @@ class TrialRow:
     seconds: float
     onset_true: int | None = None
     onset_estimate: int | None = None
+    mode: str = "constant"
+    rate_true: float | None = None
+    rate_estimate: float | None = None
 
 
 def _quantiles(x: Sequence[float]) -> dict[str, float | None]:
@@ -248,6 +265,14 @@ class DiagnosisTrials:
                     "error": _quantiles(err),
                     "covered": float(np.mean(cov)) if cov else None,
                     "unit": _UNITS.get(rs[0].kind),
+                    "ramp_chosen": float(np.mean([r.mode == "ramp" for r in rs])),
+                    "rate_error": _quantiles(
+                        [
+                            abs(r.rate_estimate - r.rate_true)
+                            for r in rs
+                            if r.rate_estimate is not None and r.rate_true is not None
+                        ]
+                    ),
                     "onset_error": _quantiles(
                         [
                             abs(r.onset_estimate - r.onset_true)
@@ -352,6 +377,7 @@ def diagnosis_trials(
     warmup: int = 100,
     dt: float = 0.1,
     onset: bool = False,
+    ramp: bool = False,
     rng: RngLike = 0,
 ) -> DiagnosisTrials:
     """Diagnose fresh simulated records of every fault case of every valve.
@@ -377,6 +403,10 @@ def diagnosis_trials(
         begins at a random sample of the segment's first 160 (the flagged run starts
         with the window in which the fault begins); diagnosed with
         ``diagnose(..., onset=True)``.
+    ramp : bool
+        True: the cases are ramping faults (:func:`ramp_cases`), each growing over the
+        whole record (warm-up and segment) from the healthy valve to its full size; the
+        size is scored at the last sample, the rate per hour too.
     rng : numpy.random.Generator, int or None
         Source of every input, noise sequence and onset (an integer seed is recorded).
 
@@ -402,7 +432,7 @@ def diagnosis_trials(
     id_seconds: dict[str, float] = {}
     for v in vs:
         secs = []
-        cases = issue_cases(v.params)
+        cases = ramp_cases(v.params, segment + warmup, dt) if ramp else issue_cases(v.params)
         for i in range(trials):
             u = band_limited_uniform(train, rng=g)
             y = simulate(u, v.params, dt=dt, noise_std=v.noise_std, rng=g)
@@ -413,8 +443,11 @@ def diagnosis_trials(
             secs.append(time.perf_counter() - t0)
             fits.append({"valve": v.name, "trial": i, "fit": healthy.to_dict()})
             for c in cases:
-                k0 = int(g.integers(0, min(160, segment // 2))) if onset else 0
-                us, ys = _record(c, v.params, v.noise_std, segment, warmup, dt, g, k0)
+                k0 = int(g.integers(0, min(160, segment // 2))) if onset and not ramp else 0
+                if ramp:
+                    us, ys = ramp_record(c, v.params, v.noise_std, segment, warmup, dt, g)
+                else:
+                    us, ys = _record(c, v.params, v.noise_std, segment, warmup, dt, g, k0)
                 t0 = time.perf_counter()
                 d = diagnose(us, ys, dt, healthy, onset=onset)
                 sec = time.perf_counter() - t0
@@ -434,8 +467,11 @@ def diagnosis_trials(
                         interval=h.interval,
                         residual_ratio=d.residual_ratio,
                         seconds=sec,
-                        onset_true=k0 if onset and c.kind != "healthy" else None,
-                        onset_estimate=h.onset,
+                        onset_true=k0 if onset and not ramp and c.kind != "healthy" else None,
+                        onset_estimate=None if ramp else h.onset,
+                        mode=h.mode,
+                        rate_true=c.rate,
+                        rate_estimate=h.rate if h.mode == "ramp" else (0.0 if ramp else None),
                     )
                 )
         id_seconds[v.name] = float(np.median(secs))
@@ -446,6 +482,7 @@ def diagnosis_trials(
         "warmup": warmup,
         "dt": dt,
         "onset": onset,
+        "ramp": ramp,
         "seed": rng if isinstance(rng, int) else None,
         "identify_seconds_median": id_seconds,
     }
