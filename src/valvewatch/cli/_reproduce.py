@@ -283,12 +283,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     dg.add_argument(
         "--protocol",
-        choices=("onset", "throughout"),
+        choices=("onset", "throughout", "ramp"),
         default="onset",
         help="onset: the valve is healthy at first and the fault begins in the first window, "
         "its onset fitted, as detect diagnoses a flagged run; throughout: the fault acts "
-        "from the first sample (an input offset and a sensor bias are then the same model) "
-        "(default: onset)",
+        "from the first sample (an input offset and a sensor bias are then the same model); "
+        "ramp: each fault grows linearly over the record (friction x2, offsets -5 and +5 kPa, "
+        "stroke time x1.5, sensor bias +2 %%), diagnosed as by onset (default: onset)",
     )
     dg.add_argument("--out", default=None, metavar="FILE", help="also write the JSON to FILE")
     dg.add_argument("--force", action="store_true", help="replace FILE if it exists")
@@ -428,15 +429,17 @@ def run_fig5(args: argparse.Namespace) -> int:
 
 
 def run_diagnosis(args: argparse.Namespace) -> int:
-    check_trials(args.trials * 11, 3000 + args.segment + 100, "--trials")
+    n_cases = 5 if args.protocol == "ramp" else 11
+    check_trials(args.trials * n_cases, 3000 + args.segment + 100, "--trials")
     out = None if not args.out else check_output_path(args.out, force=args.force, inputs=())
     if args.segment < 20:
         raise ParameterError(f"--segment {args.segment}: at least 20 samples are diagnosed")
-    info(args, f"diagnosing {args.trials} trial(s) of 11 cases on each of 5 valves ...")
+    info(args, f"diagnosing {args.trials} trial(s) of {n_cases} cases on each of 5 valves ...")
     res = diagnosis_trials(
         trials=args.trials,
         segment=args.segment,
-        onset=args.protocol == "onset",
+        onset=args.protocol in ("onset", "ramp"),
+        ramp=args.protocol == "ramp",
         rng=args.seed,
     )
     d = {

@@ -130,6 +130,9 @@ _PROTOCOLS = {
     "onset": "the valve healthy at first, the fault beginning at a random sample of the "
     "first 160 diagnosed, its onset fitted",
     "throughout": "the fault acting from the first sample diagnosed",
+    "ramp": "the fault ramping from the healthy valve at the record's first sample to full "
+    "size at its last (100 samples of warm-up, then the diagnosed ones), onsets fitted as "
+    "detect does; size scored at the last sample",
 }
 
 
@@ -182,7 +185,7 @@ def _kind_lines(res: DiagnosisTrials) -> list[str]:
 def _case_lines(res: DiagnosisTrials, valve: str) -> list[str]:
     head = (
         f"{'case':<26}{'trials':>7}{'correct first':>15}{'in group':>10}{'unknown':>9}"
-        f"{'error median':>14}{'p90':>9}  {'unit':<13}{'95 % covered':>12}"
+        f"{'error median':>14}{'p90':>9}  {'unit':<13}{'95 % covered':>12}{'ramp':>7}"
     )
     lines = [head, "-" * len(head)]
     for r in res.table(valve):
@@ -190,11 +193,32 @@ def _case_lines(res: DiagnosisTrials, valve: str) -> list[str]:
         med = "-" if e["median"] is None else f"{e['median']:.4f}"
         p90 = "-" if e["p90"] is None else f"{e['p90']:.4f}"
         cov = "-" if r["covered"] is None else f"{r['covered']:.2f}"
+        ramp = "-" if r["kind"] == "healthy" else f"{r['ramp_chosen']:.2f}"
         lines.append(
             f"{r['case']:<26}{r['trials']:>7}{r['isolated']:>15.3f}"
             f"{r['isolated_in_group']:>10.3f}{r['unknown']:>9.3f}{med:>14}{p90:>9}  "
-            f"{r['unit'] or '':<13}{cov:>12}"
+            f"{r['unit'] or '':<13}{cov:>12}{ramp:>7}"
         )
+    return lines
+
+
+def _ramp_lines(res: DiagnosisTrials) -> list[str]:
+    head = (
+        f"{'valve':<14}{'case':<28}{'trials':>7}{'correct first':>15}{'unknown':>9}"
+        f"{'ramp':>6}{'size error median':>19}{'p90':>8}  {'unit':<12}"
+        f"{'rate true':>10}{'rate error median':>19}{'p90':>8}  unit"
+    )
+    lines = [head, "-" * len(head)]
+    rates = {(r.valve, r.case): r.rate_true for r in res.rows}
+    for v in res.valves:
+        for r in res.table(v.name):
+            e, q = r["error"], r["rate_error"]
+            lines.append(
+                f"{v.name:<14}{r['case']:<28}{r['trials']:>7}{r['isolated']:>15.3f}"
+                f"{r['unknown']:>9.3f}{r['ramp_chosen']:>6.2f}{e['median']:>19.4f}"
+                f"{e['p90']:>8.4f}  {r['unit']:<12}{rates[(v.name, r['case'])]:>10.4g}"
+                f"{q['median']:>19.4g}{q['p90']:>8.4g}  {r['unit']}/h"
+            )
     return lines
 
 
@@ -213,6 +237,8 @@ def _confusion_lines(res: DiagnosisTrials) -> list[str]:
 def format_diagnosis_trials(res: DiagnosisTrials, protocol: str) -> str:
     """The diagnosis trials as text: per valve, per fault kind, and the confusion matrix."""
     st = res.settings
+    if protocol == "ramp":
+        return _format_ramp_trials(res)
     lines = [
         f"Diagnosis trials: {st['trials']} per valve of every fault case, seed {st['seed']}; "
         f"{st['segment']} samples diagnosed at {st['dt']:g} s per faulty record, "
@@ -235,6 +261,31 @@ def format_diagnosis_trials(res: DiagnosisTrials, protocol: str) -> str:
         "",
         "correct first: the correct kind ranked first and not 'unknown fault'; in group: the "
         "correct kind among those the record cannot tell from the best (probability at least "
-        "1/20 of the best's)",
+        "1/20 of the best's); ramp: share of trials in which the correct kind's hypothesis is "
+        "the ramp (a fault changing in time) rather than a constant fault",
+    ]
+    return "\n".join(lines)
+
+
+def _format_ramp_trials(res: DiagnosisTrials) -> str:
+    st = res.settings
+    lines = [
+        f"Ramping-fault trials: {st['trials']} per valve of every ramp case, seed {st['seed']}; "
+        f"{st['segment']} samples diagnosed at {st['dt']:g} s per faulty record, "
+        f"{_PROTOCOLS['ramp']}; the healthy valve identified on a fresh {st['train']}-sample "
+        "record per trial",
+        "",
+        "per valve (friction x2, offsets -5 and +5 kPa, stroke time x1.5, each ramped):",
+        *_valve_lines(res),
+        "",
+        "per case (size error |estimate - truth| at the last sample; rate error "
+        "|estimate - truth|, a constant fault's rate counted as 0):",
+        *_ramp_lines(res),
+        "",
+        "per fault kind, all valves:",
+        *_kind_lines(res),
+        "",
+        "correct first: the correct kind ranked first and not 'unknown fault'; ramp: share of "
+        "trials in which the correct kind's hypothesis is the ramp",
     ]
     return "\n".join(lines)

@@ -18,9 +18,11 @@ changing quantity made a function of time: an input offset is added to the input
 by sample, a sensor bias and gain are applied to the simulated position sample by sample,
 a friction ramp is the simulator's own ramped friction fault
 (:class:`~valvewatch.valve.FaultSpec` with ``ramp_samples``), and a stroke time or time
-constant is held constant over at most ``CHUNKS`` chunks of a segment (of at least
-``MIN_CHUNK`` samples, at the chunk's middle value), each chunk continuing from the
-position where the last ended.
+constant is held constant over ``CHUNKS`` (32) chunks of a segment (at the chunk's middle
+value; chunks of at least ``MIN_CHUNK``, 25, samples), each chunk continuing from the position
+where the last ended. Eight chunks of an 800-sample stretch were too coarse: a stroke time
+ramping 3 -> 4.5 s over 90 s left 1.2..2.5 times the healthy residual on a low-friction
+valve, 32 chunks 0.93..1.01 times.
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ __all__ = [
 Array = NDArray[np.float64]
 #: A ramping stroke time or time constant is held constant over at most this many chunks
 #: of a segment, each of at least ``MIN_CHUNK`` samples.
-CHUNKS = 8
-MIN_CHUNK = 20
+CHUNKS = 32
+MIN_CHUNK = 25
 _HOUR = 3600.0
 
 # size (in the kind's unit) -> the kind's internal parameter
@@ -163,9 +165,13 @@ def _start_position(kind: HypothesisKind, y: Array, x: Array) -> Array:
 
 
 def _predict_segment(kind: HypothesisKind, h: PhysicalFit, seg: Segment, x: Array,
-                     dt: float) -> Array:  # fmt: skip
+                     dt: float, start: float | None) -> Array:  # fmt: skip
     """Measured position of each candidate over a segment started from its own first sample
-    (at rest: the mean of the measured positions while the stem stays, as in ``_forward``)."""
+    (at rest: the mean of the measured positions while the stem stays, as in ``_forward``),
+    or from the true position ``start`` when it is given."""
+    if start is not None:
+        y0 = np.full(x.shape[0], start)
+        return _measured(kind, _run(kind, h, seg.u, x, y0, dt), x)
     y0 = _start_position(kind, seg.y, x)
     yt = _run(kind, h, seg.u, x, y0, dt)
     moved = yt != yt[:, :1]
@@ -192,19 +198,22 @@ def predict_ramp(
     xs: Array,
     xe: Array,
     dt: float,
+    y0: Sequence[float] | None = None,
 ) -> list[Array]:
     """Measured position of each ramp ``(xs[i], xe[i])`` on every segment.
 
     ``starts`` are the segments' first samples counted from the first segment's; the ramp
     runs from the first segment's first sample to the last sample of the last. Each
-    segment is simulated from its own first measured sample.
+    segment is simulated from its own first measured sample, or from the true stem
+    positions ``y0`` (one per segment) when they are given.
     """
     xs, xe = np.atleast_1d(xs), np.atleast_1d(xe)
     kb = int(starts[-1] + segs[-1].n - 1)
     out = []
-    for seg, s0 in zip(segs, starts, strict=True):
+    for i, (seg, s0) in enumerate(zip(segs, starts, strict=True)):
         k = s0 + np.arange(seg.n, dtype=np.float64)
-        out.append(_predict_segment(kind, h, seg, _sizes(kind, h, xs, xe, k, 0, kb), dt))
+        x = _sizes(kind, h, xs, xe, k, 0, kb)
+        out.append(_predict_segment(kind, h, seg, x, dt, None if y0 is None else y0[i]))
     return out
 
 
@@ -218,7 +227,8 @@ def _covariance(jac: Array, r: Array) -> Array:
     jtj = jac.T @ jac
     if not np.all(np.isfinite(jtj)) or np.linalg.cond(jtj) > 1e12:
         return np.diag([math.inf, math.inf])
-    return s2 * np.linalg.inv(jtj) * n / effective_samples(r)
+    cov: Array = np.asarray(np.linalg.inv(jtj), dtype=np.float64)
+    return cov * (s2 * n / effective_samples(r))
 
 
 def fit_ramp(
@@ -245,12 +255,19 @@ def fit_ramp(
     t = np.array([-1.0, 0.0, 1.0])
     xs = np.clip(x0 - np.repeat(t, t.size) * d, lo, hi)
     xe = np.clip(x0 + np.tile(t, t.size) * d, lo, hi)
-    rss = _rss(predict_ramp(kind, h, segs, starts, xs, xe, dt), segs)
+    # the valve kinds start each segment where the constant fit did (its estimate of a
+    # stem at rest), which saves simulating every candidate twice
+    y0 = None
+    if kind.kind not in ("sensor_bias", "sensor_gain"):
+        first = np.cumsum([0, *(sg.n for sg in segs[:-1])])
+        pred = constant.residual + y_all
+        y0 = [float(np.clip(pred[i], 0.0, 1.0)) for i in first]
+    rss = _rss(predict_ramp(kind, h, segs, starts, xs, xe, dt, y0), segs)
     i = int(np.argmin(rss))
     a, b = float(xs[i]), float(xe[i])
 
     def batch(xs: Array, xe: Array) -> Array:
-        p = predict_ramp(kind, h, segs, starts, xs, xe, dt)
+        p = predict_ramp(kind, h, segs, starts, xs, xe, dt, y0)
         return np.concatenate(p, axis=1) - y_all
 
     def fun(x: Array) -> Array:
@@ -265,7 +282,7 @@ def fit_ramp(
 
     eps = 1e-9 * max(hi - lo, 1.0)
     start = np.clip([a, b], lo + eps, hi - eps)
-    res = least_squares(fun, start, jac=jac, bounds=([lo, lo], [hi, hi]), max_nfev=40)
+    res = least_squares(fun, start, jac=jac, bounds=([lo, lo], [hi, hi]), max_nfev=30)
     r = np.asarray(res.fun, dtype=np.float64)
     cov = _covariance(np.asarray(res.jac, dtype=np.float64), r)
     n_ramp = int(starts[-1] + segs[-1].n - 1)
