@@ -164,30 +164,49 @@ def _start_position(kind: HypothesisKind, y: Array, x: Array) -> Array:
     return np.full(x.shape[0], float(np.clip(y[0], 0.0, 1.0)))
 
 
-def _predict_segment(kind: HypothesisKind, h: PhysicalFit, seg: Segment, x: Array,
-                     dt: float, start: float | None) -> Array:  # fmt: skip
-    """Measured position of each candidate over a segment started from its own first sample
-    (at rest: the mean of the measured positions while the stem stays, as in ``_forward``),
-    or from the true position ``start`` when it is given."""
-    if start is not None:
-        y0 = np.full(x.shape[0], start)
-        return _measured(kind, _run(kind, h, seg.u, x, y0, dt), x)
+def _rest_start(kind: HypothesisKind, h: PhysicalFit, seg: Segment, x: Array,
+                dt: float) -> tuple[Array, Array]:  # fmt: skip
+    """Each candidate's start on a segment (as in ``_forward``: the first measured sample,
+    or while the stem stays at rest the mean of the measured positions), and the true
+    position simulated from it."""
     y0 = _start_position(kind, seg.y, x)
     yt = _run(kind, h, seg.u, x, y0, dt)
     moved = yt != yt[:, :1]
     k = np.where(moved.any(axis=1), np.argmax(moved, axis=1), seg.n)
     rest = k > 1
-    if np.any(rest):
-        mean = np.cumsum(seg.y)[k - 1] / k
-        if kind.kind == "sensor_bias":
-            est = mean - np.cumsum(x, axis=1)[np.arange(x.shape[0]), k - 1] / k
-        elif kind.kind == "sensor_gain":
-            est = mean / x[:, 0]
-        else:
-            est = mean
-        y1 = np.where(rest, np.clip(est, 0.0, 1.0), y0)
-        yt = _run(kind, h, seg.u, x, y1, dt)
-    return _measured(kind, yt, x)
+    if not np.any(rest):
+        return y0, yt
+    mean = np.cumsum(seg.y)[k - 1] / k
+    if kind.kind == "sensor_bias":
+        est = mean - np.cumsum(x, axis=1)[np.arange(x.shape[0]), k - 1] / k
+    elif kind.kind == "sensor_gain":
+        est = mean / x[:, 0]
+    else:
+        est = mean
+    y1 = np.where(rest, np.clip(est, 0.0, 1.0), y0)
+    return y1, _run(kind, h, seg.u, x, y1, dt)
+
+
+def _predict_segment(kind: HypothesisKind, h: PhysicalFit, seg: Segment, x: Array,
+                     dt: float, start: float | None) -> Array:  # fmt: skip
+    """Measured position of each candidate over a segment started from its own first sample
+    (:func:`_rest_start`), or from the true position ``start`` when it is given."""
+    if start is not None:
+        y0 = np.full(x.shape[0], start)
+        return _measured(kind, _run(kind, h, seg.u, x, y0, dt), x)
+    return _measured(kind, _rest_start(kind, h, seg, x, dt)[1], x)
+
+
+def _starts_of(kind: HypothesisKind, h: PhysicalFit, segs: Sequence[Segment],
+               starts: Sequence[int], xs: float, xe: float, dt: float) -> list[float]:  # fmt: skip
+    """One ramp's start position on every segment (:func:`_rest_start`)."""
+    kb = int(starts[-1] + segs[-1].n - 1)
+    out = []
+    for seg, s0 in zip(segs, starts, strict=True):
+        k = s0 + np.arange(seg.n, dtype=np.float64)
+        x = _sizes(kind, h, np.array([xs]), np.array([xe]), k, 0, kb)
+        out.append(float(_rest_start(kind, h, seg, x, dt)[0][0]))
+    return out
 
 
 def predict_ramp(
@@ -255,16 +274,13 @@ def fit_ramp(
     t = np.array([-1.0, 0.0, 1.0])
     xs = np.clip(x0 - np.repeat(t, t.size) * d, lo, hi)
     xe = np.clip(x0 + np.tile(t, t.size) * d, lo, hi)
-    # the valve kinds start each segment where the constant fit did (its estimate of a
-    # stem at rest), which saves simulating every candidate twice
-    y0 = None
-    if kind.kind not in ("sensor_bias", "sensor_gain"):
-        first = np.cumsum([0, *(sg.n for sg in segs[:-1])])
-        pred = constant.residual + y_all
-        y0 = [float(np.clip(pred[i], 0.0, 1.0)) for i in first]
-    rss = _rss(predict_ramp(kind, h, segs, starts, xs, xe, dt, y0), segs)
+    rss = _rss(predict_ramp(kind, h, segs, starts, xs, xe, dt), segs)
     i = int(np.argmin(rss))
     a, b = float(xs[i]), float(xe[i])
+    # the least squares keeps each segment's start position fixed (estimated for the best
+    # starting point, then once more for the solution), which saves simulating every
+    # candidate twice
+    y0 = _starts_of(kind, h, segs, starts, a, b, dt)
 
     def batch(xs: Array, xe: Array) -> Array:
         p = predict_ramp(kind, h, segs, starts, xs, xe, dt, y0)
@@ -281,8 +297,14 @@ def fit_ramp(
         return np.stack([(r[1] - r[0]) / st[0], (r[2] - r[0]) / st[1]], axis=1)
 
     eps = 1e-9 * max(hi - lo, 1.0)
-    start = np.clip([a, b], lo + eps, hi - eps)
-    res = least_squares(fun, start, jac=jac, bounds=([lo, lo], [hi, hi]), max_nfev=30)
+    x = np.clip([a, b], lo + eps, hi - eps)
+    for _ in range(2):
+        res = least_squares(fun, x, jac=jac, bounds=([lo, lo], [hi, hi]), max_nfev=30)
+        x = np.clip(res.x, lo + eps, hi - eps)
+        y1 = _starts_of(kind, h, segs, starts, float(x[0]), float(x[1]), dt)
+        if np.allclose(y1, y0, rtol=0.0, atol=1e-9):
+            break
+        y0 = y1
     r = np.asarray(res.fun, dtype=np.float64)
     cov = _covariance(np.asarray(res.jac, dtype=np.float64), r)
     n_ramp = int(starts[-1] + segs[-1].n - 1)

@@ -23,7 +23,7 @@ from .._errors import ParameterError
 from .._rng import RngLike, as_generator
 from ..excitation import band_limited_uniform
 from ..valve import ValveParams, simulate
-from ._diagnose import diagnose
+from ._diagnose import Diagnosis, diagnose
 from ._identify import PhysicalFit, identify_valve
 from ._ramp_trials import ramp_case_specs, ramp_record
 from ._trial_tables import size_errors
@@ -194,6 +194,33 @@ class TrialRow:
     mode: str = "constant"
     rate_true: float | None = None
     rate_estimate: float | None = None
+
+
+def _row(
+    valve: str, c: TrialCase, trial: int, d: Diagnosis, sec: float, onset: int | None
+) -> TrialRow:
+    """One diagnosed trial; ``onset`` is the true onset where one was fitted."""
+    h = d.hypothesis(c.kind)
+    return TrialRow(
+        valve=valve,
+        case=c.label,
+        kind=c.kind,
+        issue=c.issue,
+        trial=trial,
+        best=d.best.fault,
+        group=d.group,
+        unknown=d.unknown,
+        size_true=c.size,
+        size_estimate=h.size,
+        interval=h.interval,
+        residual_ratio=d.residual_ratio,
+        seconds=sec,
+        onset_true=onset if c.kind != "healthy" else None,
+        onset_estimate=None if c.ramp else h.onset,
+        mode=h.mode,
+        rate_true=c.rate,
+        rate_estimate=h.rate if h.mode == "ramp" else (0.0 if c.ramp else None),
+    )
 
 
 def _quantiles(x: Sequence[float]) -> dict[str, float | None]:
@@ -451,29 +478,7 @@ def diagnosis_trials(
                 t0 = time.perf_counter()
                 d = diagnose(us, ys, dt, healthy, onset=onset)
                 sec = time.perf_counter() - t0
-                h = d.hypothesis(c.kind)
-                rows.append(
-                    TrialRow(
-                        valve=v.name,
-                        case=c.label,
-                        kind=c.kind,
-                        issue=c.issue,
-                        trial=i,
-                        best=d.best.fault,
-                        group=d.group,
-                        unknown=d.unknown,
-                        size_true=c.size,
-                        size_estimate=h.size,
-                        interval=h.interval,
-                        residual_ratio=d.residual_ratio,
-                        seconds=sec,
-                        onset_true=k0 if onset and not ramp and c.kind != "healthy" else None,
-                        onset_estimate=None if ramp else h.onset,
-                        mode=h.mode,
-                        rate_true=c.rate,
-                        rate_estimate=h.rate if h.mode == "ramp" else (0.0 if ramp else None),
-                    )
-                )
+                rows.append(_row(v.name, c, i, d, sec, k0 if onset and not ramp else None))
         id_seconds[v.name] = float(np.median(secs))
     settings = {
         "trials": trials,
