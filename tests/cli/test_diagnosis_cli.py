@@ -136,3 +136,36 @@ def test_reproduce_diagnosis_prints_the_tables_and_json(
     assert main([*argv, "--protocol", "sometimes"]) == 2
     assert "--protocol" in capsys.readouterr().err
     assert main([*argv, "--out", str(out)]) == 2  # exists, no --force
+
+
+def test_detect_names_a_ramping_fault_with_its_rate(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Friction ramping 4 -> 10 % over the whole record: 'rising, now about ...'."""
+    rec = _simulate(
+        valve["dir"] / "r.csv", 5, "--friction", "0.04", "--fault", "friction:0.10:0:1600"
+    )
+    capsys.readouterr()  # what simulate printed
+    s = _json(capsys, str(valve["model"]), str(rec))["summary"]
+    top = s["diagnosis"][0]
+    assert top["fault"] == "friction" and top["mode"] == "ramp"
+    assert top["rate_unit"] == "% of stroke/h" and top["rate"] > 0
+    assert top["size"] > 8.0  # the size now, near the record's end (10 % at its last sample)
+    assert s["diagnosis_detail"]["unknown"] is False
+    assert s["diagnosis_note"].startswith("friction rising, now about ")
+    assert main(["detect", str(valve["model"]), str(rec), "-q"]) == 0
+    assert "diagnosis: friction rising, now about" in capsys.readouterr().out
+
+
+def test_reproduce_diagnosis_ramp_protocol(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["reproduce", "diagnosis", "--protocol", "ramp", "--trials", "1", "--segment", "320"]
+    assert main([*argv, "--seed", "3", "-q", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["protocol"] == "ramp" and d["settings"]["ramp"] is True
+    assert sum(map(sum, d["confusion"]["counts"])) == 5 * 5
+    rows = d["valves"]["paper"]["table"]
+    assert rows[0]["case"] == "friction 5 -> 10 % ramp"
+    assert all(r["rate_error"]["median"] is not None for r in rows)
+    assert main([*argv, "--seed", "3", "-q"]) == 0
+    text = capsys.readouterr().out
+    assert "Ramping-fault trials" in text and "rate error median" in text
