@@ -339,11 +339,11 @@ _WORDS: dict[str, Callable[[float, float], str]] = {
         "converter calibration, spring or air line)"
     ),
     "stroke_time": lambda s, r: (
-        f"stroke time {'rising' if r >= 0 else 'falling'}, now about {s:.2g} s "
+        f"stroke time {'rising' if r >= 0 else 'falling'}, now about {s:.3g} s "
         f"({r:+.3g} s/h; air supply pressure or air line)"
     ),
     "time_constant": lambda s, r: (
-        f"time constant {'rising' if r >= 0 else 'falling'}, now about {s:.2g} s ({r:+.3g} s/h)"
+        f"time constant {'rising' if r >= 0 else 'falling'}, now about {s:.3g} s ({r:+.3g} s/h)"
     ),
     "sensor_bias": lambda s, r: (
         f"position sensor drifting, now reads about {abs(s):.1f} % of stroke "
