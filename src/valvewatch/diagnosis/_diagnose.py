@@ -16,7 +16,8 @@ interval in ``x``, mapped to the reported size.
 The ranking
 -----------
 BIC with an effective sample size: ``BIC = n_eff ln(RSS / n) + k ln(n_eff)``, where ``k``
-is 0 for the healthy model and 1 for a fault, and ``n_eff`` is one number for all
+is 0 for the healthy model and 1 for a fault (one more for a fitted onset, one more for a
+ramp), and ``n_eff`` is one number for all
 hypotheses: the effective sample size of the residual of the hypothesis with the smallest
 RSS (autocorrelated residuals carry less information than ``n`` white samples; a common
 ``n_eff`` keeps the scores comparable). Probabilities are the BIC weights
@@ -39,6 +40,15 @@ above 3, and the variance change point of the squared residual (the ``k`` minimi
 if the fault acted throughout selects the onset (grid cells around it, the RSS between
 cells by a parabola); all sizes are then searched at that onset and refined. The onset
 counts as a parameter in the BIC.
+
+Ramps
+-----
+With ``ramps=True`` (the default) every fault kind also has a ramp version whose size is
+linear in time from the first diagnosed sample to the last (two parameters, the size at
+either end; reported: the size now and the rate per hour), fitted from the constant fit
+(:mod:`~valvewatch.diagnosis._ramp`). Per kind the version with the lower BIC is kept,
+the ramp charged one parameter more than the constant version (also when onsets are
+fitted, where its start is not fitted); the kinds are ranked by the kept versions.
 
 Unknown fault
 -------------
