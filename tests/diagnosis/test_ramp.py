@@ -21,7 +21,7 @@ from valvewatch.diagnosis import (
     ramp_cases,
 )
 from valvewatch.diagnosis._forward import Segment
-from valvewatch.diagnosis._ramp import predict_ramp, ramp_kinds
+from valvewatch.diagnosis._ramp import RampFit, predict_ramp, ramp_kinds, ramp_rate
 from valvewatch.diagnosis._ramp_trials import ramp_record
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.valve import FaultSpec, ValveParams, simulate
@@ -179,3 +179,15 @@ def test_ramp_trials_report_mode_size_and_rate():
     assert fr["rate_error"]["p90"] < 0.1 * 5.0 / HOURS
     assert res.settings["ramp"] is True
     assert not math.isnan(res.headline("paper")["isolated"])
+
+
+def test_an_undetermined_ramp_has_no_rate_interval(healthy):
+    """A singular Jacobian gives an infinite covariance: no interval."""
+    k = hypothesis_kind("friction")
+    fit = RampFit(0.05, 0.10, np.zeros(10), np.diag([math.inf, math.inf]), 900)
+    rate, interval = ramp_rate(k, healthy, fit, DT)
+    assert rate == pytest.approx(5.0 / HOURS) and interval is None
+    fit = RampFit(0.05, 0.10, np.zeros(10), np.diag([1e-8, 1e-8]), 900)
+    rate, interval = ramp_rate(k, healthy, fit, DT)
+    half = 1.959963984540054 * math.sqrt(2e-8) * 100 / HOURS
+    assert interval == pytest.approx((rate - half, rate + half))

@@ -312,9 +312,10 @@ def fit_ramp(
 
 
 def ramp_rate(kind: HypothesisKind, h: PhysicalFit, fit: RampFit, dt: float) -> tuple[
-        float, tuple[float, float]]:  # fmt: skip
+        float, tuple[float, float] | None]:  # fmt: skip
     """The rate ``(s_b - s_a)`` per hour in the size's unit, and its 95 % interval (delta
-    method on the covariance of the two parameters)."""
+    method on the covariance of the two parameters; None when the record does not
+    determine the two ends)."""
     hours = max(fit.samples, 1) * dt / _HOUR
     sa, sb = kind.size(h, fit.start), kind.size(h, fit.end)
     rate = (sb - sa) / hours
@@ -324,8 +325,9 @@ def ramp_rate(kind: HypothesisKind, h: PhysicalFit, fit: RampFit, dt: float) -> 
         return (kind.size(h, x + step) - kind.size(h, x - step)) / (2 * step)
 
     g = np.array([-deriv(fit.start), deriv(fit.end)]) / hours
-    var = float(g @ fit.cov @ g) if np.all(np.isfinite(fit.cov)) else math.inf
-    half = Z95 * math.sqrt(max(var, 0.0))
+    if not np.all(np.isfinite(fit.cov)):
+        return rate, None
+    half = Z95 * math.sqrt(max(float(g @ fit.cov @ g), 0.0))
     return rate, (rate - half, rate + half)
 
 
