@@ -269,7 +269,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         type=positive_int,
         default=5,
         metavar="N",
-        help="trials per valve, each of every fault case (default: 5; 20 take about 4 min)",
+        help="trials per valve, each of every fault case (default: 5; 20 took 16 min on a busy "
+        "2-core machine)",
     )
     dg.add_argument(
         "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
