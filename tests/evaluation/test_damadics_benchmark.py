@@ -120,7 +120,38 @@ def test_pressure_features_lag_by_one_sample():
     assert f.tolist() == [[1, 1, 5, 1, 5], [1, 2, 6, 1, 5], [1, 3, 7, 2, 6]]
 
 
-def test_actuators_outside_dgens_ranges_are_refused():
-    # DGen's 3.5 MPa inlet is A3's; A1's pressure transducers end at 1 MPa
-    with pytest.raises(ParameterError, match=r"A1 cannot run DABLib's Step I.*P1'"):
-        train_damadics_detector("A1")
+@pytest.fixture(scope="module")
+def a1_result():
+    labels = ("f16-abrupt-0.75", "f19-abrupt-0.75")
+    return benchmark_damadics("A1", seed=0, scenarios=[find_scenario(s) for s in labels])
+
+
+def test_a1_runs_on_its_own_test_signals(a1_result):
+    # DGen's A3 pressures used to put A1's 1 MPa transducers at the top of their range, and
+    # A1 was refused; with its own operating point it trains and runs
+    d = a1_result.to_dict()
+    assert d["actuator"] == "A1" and d["seed"] == 0
+    assert [(r["fault"], r["mode"], r["strength"]) for r in d["scenarios"]] == [
+        ("f16", "abrupt", 0.75),
+        ("f19", "abrupt", 0.75),
+    ]
+    for row in d["scenarios"]:
+        assert row["t_fd"] == 0.0 and row["t_hor"] == 1500.0
+        assert 0.0 <= row["r_fd"] <= 1.0 and 0.0 <= row["r_td"] <= 1.0
+        assert isinstance(row["detected"], bool)
+        if row["detected"]:
+            assert 0.0 <= row["t_dt"] <= 600.0 and row["f_sd"] == pytest.approx(0.75)
+    rms = d["detector"]["residual_rms"]
+    assert 0.7 < rms["flow"] < 1.3  # the flow law fits A1's healthy flow to its noise
+    # the flow sensor's fault (F' read 1.75 times) is seen by the flow residual alone
+    f19 = next(r for r in a1_result.rows if r.scenario.fault == "f19")
+    assert f19.indices.detected and "flow" in f19.fired
+
+
+def test_a2_trains_on_its_own_test_signals():
+    det = train_damadics_detector("A2", rng=3)
+    assert det.actuator == "A2"
+    assert 0.7 < det.summary["residual_rms"]["flow"] < 1.3
+    rec = dgen_record(900, actuator="A2", rng=np.random.default_rng(4))
+    _, _, _, dd = det.decide(rec)
+    assert dd.mean() <= 0.05  # healthy: at most a short false firing held for 120 s

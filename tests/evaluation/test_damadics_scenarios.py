@@ -9,15 +9,17 @@ import numpy as np
 import pytest
 
 from valvewatch._errors import ParameterError
+from valvewatch.evaluation._damadics_record import dgen_record
 from valvewatch.evaluation._damadics_scenarios import (
     DGEN_CV,
     DGEN_P1_PA,
     DGEN_P2_PA,
+    DGEN_SIGNALS,
     STEP1_SCENARIOS,
     dgen_inputs,
     find_scenario,
 )
-from valvewatch.valve.damadics import DAMADICS_FAULTS
+from valvewatch.valve.damadics import ACTUATORS, DAMADICS_FAULTS
 
 _DEFAULT = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
 BENCH = Path(os.environ.get("VALVEWATCH_SHARED_DATA", str(_DEFAULT))) / "damadics-benchmark"
@@ -146,3 +148,50 @@ def test_find_scenario():
     assert find_scenario("f18-incipient").mode == "incipient"
     with pytest.raises(ParameterError, match=r"f16-abrupt-0\.5"):
         find_scenario("f3-abrupt-0.5")
+
+
+def test_a3_signals_are_dgens_own():
+    t = np.arange(0.0, 300.0, 0.25)
+    for a, b in zip(dgen_inputs(t, "A3"), dgen_inputs(t), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert DGEN_SIGNALS["A3"].p1_pa == DGEN_P1_PA
+
+
+@pytest.mark.parametrize("act", ["A1", "A2"])
+def test_a1_a2_signals_keep_dgens_shape_at_their_operating_point(act):
+    sig = DGEN_SIGNALS[act]
+    assert sig.cv == DGEN_CV  # the same CV cycle
+    # the drop across the valve is A1's design drop (process specification, Table 1)
+    assert sig.p1_pa.offset - sig.p2_pa.offset == pytest.approx(50e3)
+    # the swings keep their size relative to the drop, at DGen's frequencies
+    a3_drop = DGEN_P1_PA.offset - DGEN_P2_PA.offset
+    assert sig.p1_pa.amplitude / 50e3 == pytest.approx(DGEN_P1_PA.amplitude / a3_drop)
+    assert sig.p2_pa.amplitude / 50e3 == pytest.approx(DGEN_P2_PA.amplitude / a3_drop)
+    assert sig.p1_pa.frequency_hz == DGEN_P1_PA.frequency_hz
+    assert sig.p2_pa.frequency_hz == DGEN_P2_PA.frequency_hz
+
+
+@pytest.mark.parametrize("act", ["A1", "A2", "A3"])
+def test_test_signals_stay_inside_the_transducer_ranges(act):
+    p = ACTUATORS[act]
+    t = np.arange(0.0, 2000.0, 0.25)
+    cv, p1, p2, t1 = dgen_inputs(t, act)
+    assert 0.0 < cv.min() and cv.max() < 1.0
+    for x in (p1, p2):
+        assert 0.0 < x.min() and x.max() < 0.95 * p.pressure_range_pa
+    assert 0.0 < t1 < p.temperature_range_degc
+    assert np.all(p1 - p2 > 0.0)
+    # and so do the readings of the healthy actuator, and A1's and A2's flow (DGen's own
+    # signals open A3 far enough that its 40 t/h flow reading saturates in the open half)
+    rec = dgen_record(1500, actuator=act, rng=np.random.default_rng(0))
+    late = rec.time_s >= 300.0
+    for name in ("p1", "p2") if act == "A3" else ("p1", "p2", "flow"):
+        r = getattr(rec, name)[late]
+        assert 0.0 < r.min() and r.max() < 0.99, (act, name)
+    # the stem strokes over DGen's cycle
+    assert np.ptp(rec.x_true[late]) > 0.4
+
+
+def test_dgen_inputs_names_a_bad_actuator():
+    with pytest.raises(ParameterError, match="actuator"):
+        dgen_inputs([0.0], "A4")

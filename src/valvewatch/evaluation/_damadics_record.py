@@ -63,6 +63,8 @@ def dgen_record(
     n_samples : int
         Samples at 1 s (from t = 0).
     actuator : {'A1', 'A2', 'A3'}
+        The simulated actuator, driven by its own test signals
+        (:data:`~valvewatch.evaluation._damadics_scenarios.DGEN_SIGNALS`).
     fault : ActuatorFault, optional
     rng : numpy.random.Generator, int or None
         Source of the measurement noise.
@@ -71,15 +73,16 @@ def dgen_record(
     -------
     DgenRecord
     """
+    act = check_actuator("dgen_record", actuator)
     per = round(SAMPLE_S / SIM_DT)
     t = np.arange(n_samples * per) * SIM_DT
-    cv, p1, p2, t1 = dgen_inputs(t)
+    cv, p1, p2, t1 = dgen_inputs(t, act)
     r = simulate_actuator(
         cv,
         p1,
         p2,
         t1,
-        actuator=actuator,
+        actuator=act,
         faults=() if fault is None else (fault,),
         dt=SIM_DT,
         rng=rng,
@@ -141,7 +144,7 @@ def fault_effect(scenario: DamadicsScenario, *, actuator: str = "A3") -> FaultEf
     act = check_actuator("fault_effect", actuator)
     per = round(SAMPLE_S / SIM_DT)
     t = np.arange(scenario.n_samples * per) * SIM_DT
-    cv, p1, p2, t1 = dgen_inputs(t)
+    cv, p1, p2, t1 = dgen_inputs(t, act)
     faults = [[], [scenario.actuator_fault()]]
     r = simulate_actuator(
         np.vstack([cv, cv]), p1, p2, t1, actuator=act, faults=faults, dt=SIM_DT,

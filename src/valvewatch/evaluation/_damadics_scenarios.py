@@ -12,8 +12,11 @@ water temperature, and outputs the measurements every second:
 Its fault generator starts the fault at ``t_from`` = 900 s: abrupt, a step to 0.25, 0.5 or
 0.75 (small, medium, big: ``FMFS = 0.25 FType``); incipient, a ramp to 1 over ``FFDT``:
 86400 s for f2, f3, f5, f6, f9, f11, f18; 3600 s for f4, f17; 900 s for f13 (its mask code);
-the direction is -1 for f12, f14 and f19. The allowed (fault, mode) pairs are those of
-DABLib help Table 29: 34 abrupt and 10 incipient scenarios, 44 in all.
+the direction is -1 for f12, f14 and f19. DGen's pressures are A3's (3.5 and 2.6 MPa) and
+would saturate the 1 MPa transducers of A1 and A2; :data:`DGEN_SIGNALS` gives those two
+DGen's shape at their own operating point (our choice; the documents give none). The
+allowed (fault, mode) pairs are those of DABLib help Table 29: 34 abrupt and 10 incipient
+scenarios, 44 in all.
 
 Two documents differ on the development times: the Benchmark Definition's Table 1 lists
 900 / 3600 / 84000 s (and horizons 2400 / 5100 / 85500 s), DABLib help Table 28 lists
@@ -40,9 +43,11 @@ __all__ = [
     "DGEN_CV",
     "DGEN_P1_PA",
     "DGEN_P2_PA",
+    "DGEN_SIGNALS",
     "DGEN_T1_DEGC",
     "STEP1_SCENARIOS",
     "DamadicsScenario",
+    "DgenSignals",
     "SineSignal",
     "dgen_inputs",
     "find_scenario",
@@ -83,19 +88,96 @@ DGEN_P2_PA = SineSignal(26e3, 1.0 / np.pi, 2.6e6)
 DGEN_T1_DEGC = 43.0
 
 
+@dataclass(frozen=True)
+class DgenSignals:
+    """One actuator's DGen test signals: CV, P1, P2 (sines) and a constant T1.
+
+    Attributes
+    ----------
+    actuator : str
+        ``'A1'``, ``'A2'`` or ``'A3'``.
+    cv, p1_pa, p2_pa : SineSignal
+        Controller output (fraction 0..1) and the valve's inlet and outlet pressures (Pa).
+    t1_degc : float
+        Medium temperature, degC.
+    """
+
+    actuator: str
+    cv: SineSignal
+    p1_pa: SineSignal
+    p2_pa: SineSignal
+    t1_degc: float
+
+    def __call__(
+        self, t_s: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+        """``(cv, p1_pa, p2_pa, t1_degc)`` at times ``t_s`` (s)."""
+        t = np.asarray(t_s, dtype=np.float64)
+        return self.cv(t), self.p1_pa(t), self.p2_pa(t), self.t1_degc
+
+
+#: A1's and A2's pressure drop across the valve, Pa: the design drop of A1's valve (process
+#: specification, Table 1: 50 kPa, for which its Kv 550 is sized; A2's Kv is derived from
+#: the same drop, see ``valve.damadics.A2``).
+LUBLIN_DESIGN_DROP_PA = 50e3
+#: A1's and A2's outlet pressure, Pa: DGen's P2 at the same place in the 1 MPa range of
+#: their transducers as A3's 2.6 MPa in its 4 MPa range (65 %).
+LUBLIN_P2_PA = 0.65 * 1.0e6
+
+
+def _at_drop(actuator: str, drop_pa: float, p2_pa: float, t1_degc: float) -> DgenSignals:
+    """DGen's shape at another operating point: CV as DGen's; P1 = P2 + ``drop_pa``.
+
+    The pressure swings keep their size relative to the drop across the valve (on A3, P1's
+    175 kPa and P2's 26 kPa are 19.4 % and 2.9 % of its 0.9 MPa drop), so the flow and the
+    flow force on the plug swing by the same fractions as on A3; the frequencies are DGen's.
+    """
+    a3_drop = DGEN_P1_PA.offset - DGEN_P2_PA.offset
+    return DgenSignals(
+        actuator,
+        DGEN_CV,
+        SineSignal(DGEN_P1_PA.amplitude * drop_pa / a3_drop, DGEN_P1_PA.frequency_hz,
+                   p2_pa + drop_pa),
+        SineSignal(DGEN_P2_PA.amplitude * drop_pa / a3_drop, DGEN_P2_PA.frequency_hz, p2_pa),
+        t1_degc,
+    )  # fmt: skip
+
+
+#: The test signals of each actuator. A3's are DGen's own. A1's and A2's are our choice
+#: (the documents give none): DGen's CV cycle, and pressures at their operating points
+#: (:func:`_at_drop` with :data:`LUBLIN_DESIGN_DROP_PA` and :data:`LUBLIN_P2_PA`); T1 is the
+#: thin juice's 128.3 degC entering the first evaporator (A1; process specification's heat
+#: balance, Fig. 5) and 111.6 degC, the coolest juice temperature that balance gives (A2's
+#: fifth stage is not in it).
+DGEN_SIGNALS: dict[str, DgenSignals] = {
+    "A1": _at_drop("A1", LUBLIN_DESIGN_DROP_PA, LUBLIN_P2_PA, 128.3),
+    "A2": _at_drop("A2", LUBLIN_DESIGN_DROP_PA, LUBLIN_P2_PA, 111.6),
+    "A3": DgenSignals("A3", DGEN_CV, DGEN_P1_PA, DGEN_P2_PA, DGEN_T1_DEGC),
+}
+
+
 def dgen_inputs(
-    t_s: ArrayLike,
+    t_s: ArrayLike, actuator: str = "A3"
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
     """DGen's actuator inputs at times ``t_s`` (s): ``(cv, p1_pa, p2_pa, t1_degc)``.
+
+    ``actuator`` picks the operating point (:data:`DGEN_SIGNALS`; A3: DGen's own).
 
     Examples
     --------
     >>> cv, p1, p2, t1 = dgen_inputs([0.0, 25.0])
     >>> cv.tolist(), float(p1[0]), t1
     ([0.5, 0.75], 3500000.0, 43.0)
+    >>> float(dgen_inputs([0.0], "A1")[1][0])
+    700000.0
     """
-    t = np.asarray(t_s, dtype=np.float64)
-    return DGEN_CV(t), DGEN_P1_PA(t), DGEN_P2_PA(t), DGEN_T1_DEGC
+    key = actuator.upper() if isinstance(actuator, str) else actuator
+    if key not in DGEN_SIGNALS:
+        raise ParameterError(
+            f"The 'actuator' parameter must be one of {', '.join(DGEN_SIGNALS)}. "
+            f"Got {actuator!r} instead."
+        )
+    return DGEN_SIGNALS[key](t_s)
 
 
 _S, _M, _B = 0.25, 0.5, 0.75
