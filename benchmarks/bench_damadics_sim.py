@@ -3,7 +3,8 @@
 Usage: python benchmarks/bench_damadics_sim.py [--seconds 3600] [--valves 1 8] [--repeats 5]
 Drives actuator A3 with DABLib's DGen test signals (CV 0.5 + 0.25 sin(2 pi 0.01 t), P1, P2
 sines, T1 43 degC), integrated at 0.0025 s and sampled at 1 s, with and without noise and
-with one fault; each run includes the default 300 s of settling. Prints one JSON object.
+with one fault; each run includes the default 300 s of settling. Prints one JSON object with
+the median wall and CPU time of each case, and the load average before and after.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def main() -> None:
     ap.add_argument("--valves", type=int, nargs="+", default=[1, 8])
     ap.add_argument("--repeats", type=int, default=5)
     a = ap.parse_args()
+    load_before = os.getloadavg()
     cv, p1, p2 = dgen(a.seconds)
     simulate_actuator(cv[:10], p1[:10], p2[:10], 43.0, rng=0)  # compile / load the cache
     results = {}
@@ -49,17 +51,21 @@ def main() -> None:
             ("noise_fault_f16", {"noise": True, "rng": 0,
                                  "faults": [ActuatorFault("f16", 0.5, 900.0)]}),
         ):  # fmt: skip
-            times = []
+            times, cpus = [], []
             for _ in range(a.repeats):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 simulate_actuator(cvb, p1, p2, 43.0, **kw)  # type: ignore[arg-type]
                 times.append(time.perf_counter() - t0)
+                cpus.append(time.process_time() - c0)
             med = statistics.median(times)
+            cpu = statistics.median(cpus)
             results[f"{nv}_valves_{label}"] = {
                 "valves": nv,
                 "median_s": med,
                 "times_s": times,
+                "median_cpu_s": cpu,
                 "actuator_seconds_per_s": nv * a.seconds / med,
+                "actuator_seconds_per_cpu_s": nv * a.seconds / cpu,
                 "internal_steps_per_s": nv * a.seconds * 400 / med,
             }
     print(
@@ -73,6 +79,8 @@ def main() -> None:
                 "repeats": a.repeats,
                 "threads": numba.config.NUMBA_NUM_THREADS,
                 "results": results,
+                "load_average_before": load_before,
+                "load_average_after": os.getloadavg(),
                 "python": platform.python_version(),
                 "numpy": np.__version__,
                 "numba": numba.__version__,
