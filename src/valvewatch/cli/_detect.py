@@ -81,6 +81,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch detect model.json plant.csv --fail-on-fault -q
               valvewatch detect model.json plant.csv --plot plant-detect.png
               valvewatch detect model.json plant.csv --csv verdicts.parquet
+              valvewatch detect bank.json plant.csv --json   (a bank: train --residual)
 
             every window has its start and end as sample indices counted in the
             whole record (samples left out in a gap included), its wall-clock start
@@ -89,7 +90,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("model", metavar="MODEL", help="model file written by 'valvewatch train'")
+    p.add_argument(
+        "model",
+        metavar="MODEL",
+        help="model file written by 'valvewatch train', or a residual bank file (train "
+        "--residual): every residual is scored, each one's energy shown, and a window is "
+        "faulty when any fires",
+    )
     p.add_argument("data", metavar="DATA", help="record to check (.csv, .parquet, ...)")
     p.add_argument(
         "--window",
@@ -402,6 +409,12 @@ def _json_output(
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..evaluation import is_bank_file
+
+    if is_bank_file(args.model):  # a residual bank (train --residual)
+        from ._detect_bank import run_bank
+
+        return run_bank(args, (time_axis, check_finite, non_finite_error))
     plot = table = None
     if args.plot is not None:
         if Path(args.plot).suffix.lower() != ".png":

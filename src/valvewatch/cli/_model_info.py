@@ -35,7 +35,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("model", metavar="MODEL", help="model file written by 'valvewatch train'")
+    p.add_argument(
+        "model",
+        metavar="MODEL",
+        help="model file written by 'valvewatch train', or a residual bank file (train "
+        "--residual): the bank's rule and each member's facts",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -175,7 +180,48 @@ def _text(f: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _bank_facts(path: str) -> dict[str, Any]:
+    """A residual bank's facts: the bank's rule and each member's model facts."""
+    from ..evaluation import load_bank
+
+    bank = load_bank(path)
+    return {
+        "bank": {
+            "file": path,
+            "residuals": list(bank.names),
+            "false_alarm_rate": bank.false_alarm_rate,
+            "false_alarm_rate_each": bank.rate_each,
+            "combination": bank.combination,
+            "window": bank.window,
+        },
+        "members": [
+            {"name": m.name, "inputs": list(m.inputs), "facts": model_facts(m.model, path)}
+            for m in bank.members
+        ],
+    }
+
+
+def _bank_text(f: dict[str, Any]) -> str:
+    b = f["bank"]
+    lines = [
+        f"residual bank {b['file']}: {len(b['residuals'])} residuals "
+        f"({', '.join(b['residuals'])}); a window of {b['window']} samples is faulty when any "
+        f"fires; each rule at {100 * b['false_alarm_rate_each']:g} % false alarms, the bank "
+        f"at most {100 * b['false_alarm_rate']:g} % (Bonferroni)",
+    ]
+    for m in f["members"]:
+        lines += ["", f"residual {m['name']} from {', '.join(m['inputs'])}:"]
+        lines += ["  " + line if line else line for line in _text(m["facts"]).splitlines()]
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
+    from ..evaluation import is_bank_file
+
+    if is_bank_file(args.model):
+        bank = _bank_facts(args.model)
+        print(json.dumps(bank, indent=1) if args.json else _bank_text(bank))
+        return 0
     model = load_model(args.model)
     facts = model_facts(model, args.model)
     print(json.dumps(facts, indent=1) if args.json else _text(facts))

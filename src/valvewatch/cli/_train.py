@@ -26,6 +26,7 @@ from ._common import (
 )
 from ._extra_inputs import add_extra_input_options, extra_mapping
 from ._tables import format_curve, format_orders
+from ._train_bank import add_bank_options, run_bank
 from ._train_records import (
     check_data,
     join_records,
@@ -114,7 +115,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch train healthy.csv --out valve.json
               valvewatch train plant.csv --out plant.json --input-col LC74_20CV_pct \\
                   --output-col LC74_20X_pct --time-col t_s --input-range 0,100 \\
-                  --output-range 0,100 --end 1800 --na 1 --nb 4 --nk 0"""
+                  --output-range 0,100 --end 1800 --na 1 --nb 4 --nk 0
+              valvewatch train damadics.csv --out bank.json --time-col t_s \
+                  --residual X=CV --residual F=X,P1,P2   (a bank: one residual per output)"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -248,6 +251,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     add_data_options(p, output=True)
     add_extra_input_options(p, train=True)
+    add_bank_options(p)
     p.set_defaults(func=run)
 
 
@@ -404,6 +408,10 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=tuple(inputs))
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
+    if getattr(args, "residual", None):
+        return run_bank(args, out, fit_from_args)
+    if getattr(args, "column_range", None):
+        raise ParameterError("--column-range is given without --residual")
     trained, _, _ = fit_from_args(args)
     model, fit = trained.model, trained.fit_check
     detector_text = _describe(args, trained.calibration)

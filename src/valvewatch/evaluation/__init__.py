@@ -45,6 +45,14 @@ if TYPE_CHECKING:
         train_paper_predictor,
     )
     from ._metrics import Rate, RocCurve, rate, roc_curve, wilson_interval
+    from ._residual_bank import (
+        BANK_FORMAT,
+        BANK_FORMAT_VERSION,
+        BankMember,
+        ResidualBank,
+        is_bank_file,
+        load_bank,
+    )
     from ._small_faults import SmallFaultRow, SmallFaultsResult, small_faults
     from ._table1 import Table1Result, Table1Row, table1
     from ._train_valve import (
@@ -122,6 +130,12 @@ _WHERE = {
     "rate": "._metrics",
     "roc_curve": "._metrics",
     "wilson_interval": "._metrics",
+    "BANK_FORMAT": "._residual_bank",
+    "BANK_FORMAT_VERSION": "._residual_bank",
+    "BankMember": "._residual_bank",
+    "ResidualBank": "._residual_bank",
+    "is_bank_file": "._residual_bank",
+    "load_bank": "._residual_bank",
     "SmallFaultRow": "._small_faults",
     "SmallFaultsResult": "._small_faults",
     "small_faults": "._small_faults",
@@ -166,6 +180,8 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "BANK_FORMAT",
+    "BANK_FORMAT_VERSION",
     "CONSTANT_SPAN",
     "DEFAULT_NOISE_STD",
     "DEMO_STEPS",
@@ -178,6 +194,7 @@ __all__ = [
     "SMALL_FAULTS",
     "STEP1_SCENARIOS",
     "TAG_DEMO",
+    "BankMember",
     "DamadicsBenchmarkResult",
     "DamadicsDetector",
     "DamadicsScenario",
@@ -192,6 +209,7 @@ __all__ = [
     "PaperSetup",
     "PhysicalPredictor",
     "Rate",
+    "ResidualBank",
     "RocCurve",
     "ScenarioResult",
     "ScenarioTrace",
@@ -216,7 +234,9 @@ __all__ = [
     "fig5_data",
     "find_scenario",
     "fit_percent",
+    "is_bank_file",
     "isolation_indices",
+    "load_bank",
     "nrmse",
     "paper_training_records",
     "physical_fit_of",
