@@ -116,7 +116,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch train plant.csv --out plant.json --input-col LC74_20CV_pct \\
                   --output-col LC74_20X_pct --time-col t_s --input-range 0,100 \\
                   --output-range 0,100 --end 1800 --na 1 --nb 4 --nk 0
-              valvewatch train damadics.csv --out bank.json --time-col t_s \
+              valvewatch train damadics.csv --out bank.json --time-col t_s \\
                   --residual X=CV --residual F=X,P1,P2   (a bank: one residual per output)"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,

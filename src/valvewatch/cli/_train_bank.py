@@ -56,11 +56,11 @@ def add_bank_options(p: argparse.ArgumentParser) -> None:
     """``--residual`` and ``--column-range`` on the ``train`` parser."""
     g = p.add_argument_group(
         "residual bank (several measured outputs)",
-        "With --residual, train learns one predictor per measured output instead of the "
-        "position alone and writes a bank file for 'detect' and 'model-info'. Every other "
-        "model and detection option applies to each member; --false-alarm-rate is the "
-        "bank's overall rate, each member's rule is calibrated at its share (rate / number "
-        "of residuals), and a window is faulty when any residual fires.",
+        "With --residual, train learns one predictor per measured output instead of the\n"
+        "position alone and writes a bank file for 'detect' and 'model-info'. Every other\n"
+        "model and detection option applies to each member; --false-alarm-rate is the\n"
+        "bank's overall rate, each member's rule is calibrated at its share (rate / number\n"
+        "of residuals), and a window is faulty when any residual fires (Bonferroni).",
     )
     g.add_argument(
         "--residual",
