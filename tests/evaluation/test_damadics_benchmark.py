@@ -54,6 +54,20 @@ def test_json_shape_and_progress(result):
     assert d["detector"]["false_alarm_rate_each"] == pytest.approx(d["false_alarm_rate"] / 2)
 
 
+def test_healthy_control(result):
+    res, _ = result
+    hc = res.to_dict()["healthy_control"]
+    assert hc == res.healthy_control
+    assert hc["samples"] == 1501  # as long as the longest scenario run (0..1500 s)
+    assert set(hc["first_alarm_by_residual"]) == {"x", "flow"}
+    assert 0.0 <= hc["fraction_high"] < 0.05
+    assert hc["first_alarm_s"] is None or hc["first_alarm_s"] >= 300.0
+    fewer = benchmark_damadics(
+        "A3", seed=0, scenarios=[find_scenario(LABELS[0])], healthy_control=False
+    )
+    assert fewer.healthy_control is None and "healthy_control" not in fewer.to_dict()
+
+
 def test_what_the_physics_allows(result):
     res, _ = result
     rows = {r.scenario.label: r for r in res.rows}
@@ -85,7 +99,7 @@ def test_false_alarms_on_fresh_healthy_data():
     rec = dgen_record(3600, rng=np.random.default_rng(77))
     _, score, fired, dd = det.decide(rec)
     assert np.isnan(score["x"][: det.window - 1]).all() and not dd[: det.window - 1].any()
-    # nominal 1e-3 of the windows; overlapping windows fire in runs, so allow a margin
+    # nominal 2e-4 of the windows; overlapping windows fire in runs, so allow a margin
     assert dd.mean() <= 0.01
     assert set(fired) == {"x", "flow"}
 
@@ -94,8 +108,10 @@ def test_healthy_residual_levels():
     det = train_damadics_detector("A3", rng=1)
     rms = det.summary["residual_rms"]
     assert 0.7 < rms["flow"] < 1.3  # the flow residual in units of its healthy spread
-    assert rms["x"] < 0.03  # what the pressure term leaves of the stem's answer to DGen's swings
-    assert rms["x"] < 0.8 * rms["x_without_pressure_term"]
+    # the recurrent predictor from CV and the measured pressures follows the stem's answer
+    # to DGen's pressure swings (from CV alone and the linear term: about 0.016)
+    assert rms["x"] < 0.006
+    assert rms["x"] <= 1.02 * rms["x_without_pressure_term"]  # the linear term does no harm
 
 
 def test_bad_arguments():

@@ -118,6 +118,19 @@ def format_damadics(res: DamadicsBenchmarkResult) -> str:
             f"{ix.r_fd:>7.3f}{ix.r_td:>7.3f}{_fmt(ix.f_sd, '.3f'):>7}  "
             f"{'yes' if ix.detected else 'no':<9}{','.join(r.fired) or '-'}"
         )
+    hc = res.healthy_control
+    if hc is not None:
+        first = hc["first_alarm_s"]
+        lines.append(
+            f"healthy control ({hc['samples']} s, no fault): "
+            + (
+                "never fires"
+                if first is None
+                else f"first fires at {first:.0f} s, high {100 * hc['fraction_high']:.1f} % "
+                "of the time; a detection later than that is not told apart from the healthy "
+                "actuator"
+            )
+        )
     c = res.counts()
     lines.append(
         f"{c['detected']} of {c['scenarios']} detected; r_fd = 0 in {c['r_fd_zero']} of "

@@ -4,14 +4,17 @@
 
 1. **Healthy data.** DGen's test signals (:func:`dgen_inputs`) drive the simulated
    actuator without a fault, with DABLib's measurement noise: one hour to fit the models,
-   and two more hours (fresh noise) to calibrate the decision.
-2. **Two residuals.** The stem position X' is predicted from CV by the paper's recurrent
-   predictor (:class:`~valvewatch.model.NarxPredictor`, free-run) plus a linear term in
-   the measured pressures (:func:`pressure_features`, fitted by least squares to the
-   predictor's free-run error on the training hour): DGen swings P1 by 175 kPa at 0.1 Hz,
-   the flow force on the plug swings with it and the stem answers by up to 5 % of its
-   stroke, which CV alone cannot predict (the term brings the healthy residual from about
-   0.024 to 0.018 rms of the stroke). The flow F' is predicted from the measured X', P1',
+   and four more records of two hours each (fresh noise) to calibrate the decision.
+2. **Two residuals.** The stem position X' is predicted from CV and the measured
+   pressures P1', P2' by the paper's recurrent predictor
+   (:class:`~valvewatch.model.NarxPredictor`, free-run, the pressures as extra measured
+   inputs with two lags each), plus a linear term in the pressures
+   (:func:`pressure_features`, fitted by least squares to the predictor's free-run error
+   on the training hour): DGen swings P1 by 175 kPa at 0.1 Hz, the flow force on the plug
+   swings with it and the stem answers by up to 5 % of its stroke, which CV alone cannot
+   predict (from CV alone and the linear term the healthy residual is about 0.016 rms of
+   the stroke; with the pressures inside the recurrent predictor 0.0035, against the
+   sensor noise's 0.0014). The flow F' is predicted from the measured X', P1',
    P2' by a static regression on the valve's flow law
    (:class:`~valvewatch.detection.FlowRegression`), and its residual is divided by the
    healthy error's spread at the predicted flow (sensor noise plus a part proportional to
@@ -43,11 +46,11 @@ continuous sines; P2's period is only pi seconds); the detector sees every fourt
 the 1 s record that DGen's zero-order hold outputs.
 
 Predictor orders for 1 s data: A3 strokes in 3 to 20 s and its positioner follows CV
-within a few samples, so two lagged outputs and two lagged inputs (``na = nb = 2``, delay
-1) with four sigmoid units are enough: free-run fit on a healthy validation record, from CV
-alone, 87 % for orders 1/1 and 2/2 with four sigmoids, 83 % for 3/3 with four; a linear 3/3
-model reached 90 % on CV alone but left a larger residual once the pressure term was added
-(0.019 against 0.015 rms of the stroke).
+within a few samples, so two lagged outputs, two lagged inputs and two lags of each
+pressure, without delay (``na = nb = 2``, ``nk = 0``, DGen samples CV, X' and the
+pressures at the same instants and the flow force acts at once) with four sigmoid units:
+chosen by the healthy residual's rms on a fresh healthy hour (docs/damadics.md, "The
+detector").
 
 The code: DGen's records are simulated in :mod:`._damadics_record`, the detector (its two
 residuals, rules and decision) is in :mod:`._damadics_detector` and trained in
@@ -74,6 +77,7 @@ from ._damadics_detector import (
     off_delay,
     pressure_features,
 )
+from ._damadics_indices import TimeZones
 from ._damadics_record import DgenRecord, FaultEffect, dgen_record, fault_effect
 from ._damadics_results import DamadicsBenchmarkResult, ScenarioResult
 from ._damadics_run import ScenarioTrace, run_scenario
@@ -110,7 +114,8 @@ def _trained(
     """The detector and one noise stream per Step I scenario, both from ``seed``.
 
     A scenario's stream is fixed by its place in :data:`STEP1_SCENARIOS`, so a scenario
-    sees the same noise whichever others are run with it.
+    sees the same noise whichever others are run with it. (The healthy control's stream
+    is the seed's third child, :func:`_healthy_control`.)
     """
     s_det, s_scen = np.random.SeedSequence(seed).spawn(2)
     det = train_damadics_detector(
@@ -127,6 +132,26 @@ def _fired_in_zone(trace: ScenarioTrace) -> tuple[str, ...]:
     return tuple(name for name in RESIDUALS if bool(np.any(trace.fired[name][zone])))
 
 
+def _healthy_control(det: DamadicsDetector, seed: int, n_samples: int) -> dict[str, object]:
+    """The detector on a fault-free DGen record of ``n_samples`` (its own noise stream)."""
+    stream = np.random.SeedSequence(seed).spawn(3)[2]
+    rec = dgen_record(n_samples, actuator=det.actuator, rng=np.random.default_rng(stream))
+    _, _, fired, dd = det.decide(rec)
+    t = rec.time_s
+    zone = t >= TimeZones().t_on
+
+    def first(high: np.ndarray) -> float | None:
+        k = np.flatnonzero(high & zone)
+        return float(t[k[0]]) if k.size else None
+
+    return {
+        "samples": int(n_samples),
+        "first_alarm_s": first(dd),
+        "fraction_high": float(np.mean(dd[zone])),
+        "first_alarm_by_residual": {name: first(fired[name]) for name in RESIDUALS},
+    }
+
+
 def benchmark_damadics(
     actuator: str = "A3",
     seed: int = 0,
@@ -136,6 +161,7 @@ def benchmark_damadics(
     window: int = DEFAULT_WINDOW_S,
     hold: int = DEFAULT_HOLD_S,
     scenarios: Sequence[DamadicsScenario] | None = None,
+    healthy_control: bool = True,
 ) -> DamadicsBenchmarkResult:
     """Run valvewatch's detector on the DAMADICS Step I scenarios of one actuator.
 
@@ -158,6 +184,10 @@ def benchmark_damadics(
         firing of either rule (0: the rules' raw decision).
     scenarios : sequence of DamadicsScenario, optional
         A subset to run (default: all 44).
+    healthy_control : bool
+        Also run the detector on a fault-free record as long as the longest scenario
+        (its own noise stream) and report when it first fires there
+        (:attr:`DamadicsBenchmarkResult.healthy_control`).
 
     Returns
     -------
@@ -188,10 +218,13 @@ def benchmark_damadics(
         k = STEP1_SCENARIOS.index(sc) if sc in STEP1_SCENARIOS else i % len(streams)
         tr = run_scenario(det, sc, rng=np.random.default_rng(streams[k]))
         rows.append(ScenarioResult(sc, tr.indices, _fired_in_zone(tr), time.perf_counter() - t1))
+    control = None
+    if healthy_control:
+        control = _healthy_control(det, seed_, max(sc.n_samples for sc in todo))
     if progress is not None:
         progress(len(todo), len(todo), "done")
     return DamadicsBenchmarkResult(
-        act, seed_, rate, w, h, tuple(rows), det.summary, time.perf_counter() - t0
+        act, seed_, rate, w, h, tuple(rows), det.summary, time.perf_counter() - t0, control
     )
 
 

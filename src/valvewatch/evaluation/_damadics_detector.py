@@ -25,11 +25,12 @@ __all__ = [
     "RESIDUALS",
     "DamadicsDetector",
     "off_delay",
+    "position_inputs",
     "pressure_features",
 ]
 
 #: Fraction of healthy windows in which the combined decision may fire.
-DEFAULT_FALSE_ALARM_RATE = 1e-3
+DEFAULT_FALSE_ALARM_RATE = 2e-4
 #: Samples (s at 1 s) of the sliding energy window.
 DEFAULT_WINDOW_S = 60
 #: Samples (s at 1 s) for which the decision stays high after the last firing (off-delay).
@@ -73,10 +74,10 @@ class DamadicsDetector:
     summary: dict[str, Any] = field(default_factory=dict)
 
     def predict_x(self, rec: DgenRecord) -> NDArray[np.float64]:
-        """Predicted X': the NARX free run from CV (started from the first measured X')
-        plus the linear pressure term."""
+        """Predicted X': the NARX free run from CV and the measured pressures (started
+        from the first measured X') plus the linear pressure term."""
         lag = self.narx.max_lag_
-        xhat = self.narx.predict(rec.cv, y_init=rec.x[:lag])
+        xhat = self.narx.predict(rec.cv, y_init=rec.x[:lag], extra=position_inputs(rec))
         return xhat + pressure_features(rec.p1, rec.p2) @ self.pressure_coef
 
     def decide(
@@ -110,6 +111,11 @@ class DamadicsDetector:
             fired[name] = f
         dd = off_delay(np.logical_or.reduce([fired[k] for k in RESIDUALS]), self.hold)
         return pred, score, fired, dd
+
+
+def position_inputs(rec: DgenRecord) -> NDArray[np.float64]:
+    """The position predictor's extra measured inputs ``(P1', P2')``, shape ``(n, 2)``."""
+    return np.ascontiguousarray(np.column_stack([rec.p1, rec.p2]))
 
 
 def pressure_features(p1: NDArray[np.float64], p2: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -64,6 +64,11 @@ class DamadicsBenchmarkResult:
         The detector's summary (fits, thresholds, combination rule).
     seconds : float
         Wall time of the whole run, s.
+    healthy_control : dict, optional
+        The detector on a fault-free record as long as the longest scenario (``samples``,
+        ``first_alarm_s``: the first time DD is high after ``t_on``, or None;
+        ``fraction_high``; ``first_alarm_by_residual``): a detection later than its first
+        alarm is not told apart from the healthy actuator's own behaviour.
     """
 
     actuator: str
@@ -74,6 +79,7 @@ class DamadicsBenchmarkResult:
     rows: tuple[ScenarioResult, ...]
     detector: dict[str, Any]
     seconds: float
+    healthy_control: dict[str, Any] | None = None
 
     def counts(self) -> dict[str, int]:
         """Scenarios run, detected, and with ``r_fd == 0``."""
@@ -97,4 +103,5 @@ class DamadicsBenchmarkResult:
             "summary": self.counts(),
             "detector": self.detector,
             "seconds": self.seconds,
+            **({} if self.healthy_control is None else {"healthy_control": self.healthy_control}),
         }

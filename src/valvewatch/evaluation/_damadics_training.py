@@ -1,7 +1,8 @@
 """Training and calibration of the DAMADICS detector on healthy DGen data.
 
-One simulated hour fits the position predictor (NARX from CV, plus the pressure term
-fitted by least squares to its free-run error) and the flow regression; two more hours,
+One simulated hour fits the position predictor (NARX from CV and P1', P2', plus the
+pressure term fitted by least squares to its free-run error) and the flow regression;
+two more hours,
 with fresh noise, calibrate the two one-class rules, each at half the overall false-alarm
 rate (Bonferroni). See :mod:`valvewatch.evaluation._damadics_benchmark` for the method
 and the predictor's orders.
@@ -27,20 +28,24 @@ from ._damadics_detector import (
     DEFAULT_WINDOW_S,
     RESIDUALS,
     DamadicsDetector,
+    position_inputs,
     pressure_features,
 )
 from ._damadics_record import DgenRecord, dgen_record
 
-__all__ = ["CALIBRATION_S", "TRAIN_S", "train_damadics_detector"]
+__all__ = ["CALIBRATION_RECORDS", "CALIBRATION_S", "TRAIN_S", "train_damadics_detector"]
 
 logger = logging.getLogger(__name__)
 
 #: Samples (s at 1 s) of the healthy record the models are fitted to.
 TRAIN_S = 3600
-#: Samples (s at 1 s) of the healthy record the rules are calibrated on.
+#: Samples (s at 1 s) of each healthy record the rules are calibrated on.
 CALIBRATION_S = 7200
-#: The position predictor's orders and size (see the benchmark's module docs).
-_NARX_ORDERS: dict[str, Any] = {"na": 2, "nb": 2, "n_sigmoids": 4}
+#: Healthy records (each with its own noise) the rules are calibrated on.
+CALIBRATION_RECORDS = 4
+#: The position predictor's orders and size (see the benchmark's module docs): X' from CV
+#: and the measured pressures P1', P2' (extra inputs, two lags each, no delay).
+_NARX_ORDERS: dict[str, Any] = {"na": 2, "nb": 2, "nk": 0, "n_sigmoids": 4, "extra_nb": 2}
 
 
 def _check_in_range(actuator: str, rec: DgenRecord) -> None:
@@ -64,12 +69,12 @@ def _check_in_range(actuator: str, rec: DgenRecord) -> None:
 def _fit_position(
     train: DgenRecord, seed: np.random.SeedSequence
 ) -> tuple[NarxPredictor, NDArray[np.float64]]:
-    """The NARX predictor of X' from CV and the pressure term on its free-run error."""
+    """The NARX predictor of X' from CV, P1', P2' and the pressure term on its free-run error."""
     narx = NarxPredictor(
         **_NARX_ORDERS, n_starts=2, analysis=False, rng=np.random.default_rng(seed)
-    ).fit(train.cv, train.x)
+    ).fit(train.cv, train.x, extra=position_inputs(train))
     lag = narx.max_lag_
-    x_free = train.x - narx.predict(train.cv, y_init=train.x[:lag])
+    x_free = train.x - narx.predict(train.cv, y_init=train.x[:lag], extra=position_inputs(train))
     pcoef, *_ = np.linalg.lstsq(
         pressure_features(train.p1, train.p2)[lag:], x_free[lag:], rcond=None
     )
@@ -77,37 +82,55 @@ def _fit_position(
 
 
 def _calibrate(
-    det: DamadicsDetector, cal: DgenRecord, each: float
+    det: DamadicsDetector, cals: list[DgenRecord], each: float
 ) -> tuple[dict[str, OneClassThreshold], dict[str, float]]:
-    """The two rules, each at ``each``, and the healthy residuals' rms on ``cal``.
+    """The two rules, each at ``each``, and the healthy residuals' rms on ``cals``.
 
-    ``det`` is the detector without its rules (its predictors, window and hold).
+    ``det`` is the detector without its rules (its predictors, window and hold). Each
+    calibration record is its own segment: the position predictor runs free from the
+    start of each, and no window spans two.
     """
     w = det.window
-    fcal = det.flow.predict(cal.x, cal.p1, cal.p2)
-    sdcal = det.flow.spread(fcal)
-    xcal = det.predict_x(cal)
+    lag = det.narx.max_lag_
+    xs, xh, xn, fs, fh = [], [], [], [], []
+    for cal in cals:
+        fcal = det.flow.predict(cal.x, cal.p1, cal.p2)
+        sdcal = det.flow.spread(fcal)
+        xs.append(cal.x)
+        xh.append(det.predict_x(cal))
+        xn.append(det.narx.predict(cal.cv, y_init=cal.x[:lag], extra=position_inputs(cal)))
+        fs.append(cal.flow / sdcal)
+        fh.append(fcal / sdcal)
+    ends = np.cumsum([c.x.size for c in cals])
+    segments = [(int(e - c.x.size), int(e)) for e, c in zip(ends, cals, strict=True)]
+    x, xhat, xnarx, f, fhat = (np.concatenate(v) for v in (xs, xh, xn, fs, fh))
     rules = {
         "x": calibrate_one_class_rule(
-            GivenPrediction("position"), xcal, cal.x, false_alarm_rate=each, window=w, step=1
-        ),
-        "flow": calibrate_one_class_rule(
-            GivenPrediction("flow / spread"),
-            fcal / sdcal,
-            cal.flow / sdcal,
+            GivenPrediction("position"),
+            xhat,
+            x,
             false_alarm_rate=each,
             window=w,
             step=1,
+            segments=segments,
+        ),
+        "flow": calibrate_one_class_rule(
+            GivenPrediction("flow / spread"),
+            fhat,
+            f,
+            false_alarm_rate=each,
+            window=w,
+            step=1,
+            segments=segments,
         ),
     }
-    lag = det.narx.max_lag_
-    x_res = cal.x - xcal
-    x_narx = cal.x - det.narx.predict(cal.cv, y_init=cal.x[:lag])
-    f_res = (cal.flow - fcal) / sdcal
+    keep = np.ones(x.size, dtype=bool)
+    for a, _ in segments:
+        keep[a : a + lag] = False
     rms = {
-        "x": float(np.sqrt(np.mean(x_res[lag:] ** 2))),
-        "x_without_pressure_term": float(np.sqrt(np.mean(x_narx[lag:] ** 2))),
-        "flow": float(np.sqrt(np.mean(f_res**2))),
+        "x": float(np.sqrt(np.mean((x - xhat)[keep] ** 2))),
+        "x_without_pressure_term": float(np.sqrt(np.mean((x - xnarx)[keep] ** 2))),
+        "flow": float(np.sqrt(np.mean((f - fhat) ** 2))),
     }
     return rules, rms
 
@@ -125,11 +148,14 @@ def _summary(
     return {
         "training_s": TRAIN_S,
         "calibration_s": CALIBRATION_S,
+        "calibration_records": CALIBRATION_RECORDS,
         "narx": {
             "na": narx.orders_.na,
             "nb": narx.orders_.nb,
             "nk": narx.orders_.nk,
             "n_sigmoids": narx.n_sigmoids_,
+            "extra_inputs": ["P1'", "P2'"],
+            "extra_lags": [[int(b), int(k)] for b, k in narx.orders_.extra],
             "validation_nrmse": narx.fit_result_.validation_nrmse,
         },
         "flow_regression": flow.to_dict(),
@@ -177,14 +203,17 @@ def train_damadics_detector(
     s_train, s_cal, s_narx = ss.spawn(3)
     t0 = time.perf_counter()
     train = dgen_record(TRAIN_S, actuator=act, rng=np.random.default_rng(s_train))
-    cal = dgen_record(CALIBRATION_S, actuator=act, rng=np.random.default_rng(s_cal))
+    cals = [
+        dgen_record(CALIBRATION_S, actuator=act, rng=np.random.default_rng(s))
+        for s in s_cal.spawn(CALIBRATION_RECORDS)
+    ]
     t_sim = time.perf_counter() - t0
     _check_in_range(act, train)
     narx, pcoef = _fit_position(train, s_narx)
     flow = FlowRegression().fit(train.x, train.p1, train.p2, train.flow)
     each = rate / len(RESIDUALS)
     unruled = DamadicsDetector(act, narx, pcoef, flow, {}, w, rate, h)
-    rules, rms = _calibrate(unruled, cal, each)
+    rules, rms = _calibrate(unruled, cals, each)
     seconds = {"simulate": t_sim, "total": time.perf_counter() - t0}
     summary = _summary(narx, flow, rules, rms, each, seconds)
     logger.info(
