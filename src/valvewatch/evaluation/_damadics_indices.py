@@ -55,8 +55,10 @@ __all__ = [
     "IsolationIndices",
     "TimeZones",
     "detection_indices",
+    "diagnosis_accuracy",
     "high_time",
     "isolation_indices",
+    "isolation_signals",
     "last_leading_edge",
     "mismatch_isolation_rate",
 ]
@@ -389,3 +391,86 @@ def isolation_indices(
     d = detection_indices(pid, time_s, zones, strength)
     r_mi = None if cid is None else mismatch_isolation_rate(cid, time_s, zones)
     return IsolationIndices(d.t_dt, d.r_fd, d.r_td, r_mi, d.f_sd, zones)
+
+
+def isolation_signals(
+    decision: ArrayLike, primary: int, n_diagnoses: int | None = None
+) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.bool_]]:
+    """PID, CID and FFID of an isolation decision (Benchmark Definition, Appendix I).
+
+    The elementary diagnoses are numbered ``0 .. N-1``, 0 being DGN0 (the fault-free
+    state and the undetectable faults). The isolation decision ID at each sample is the
+    set of elementary diagnoses it points at; PID is high when the set holds the primary
+    diagnosis (the one holding the simulated fault), CID counts the others except DGN0
+    (0..N-2), and FFID is high when the set holds DGN0.
+
+    Parameters
+    ----------
+    decision : array_like of int, shape (n_samples,), or of bool, shape (n_samples, N)
+        One elementary diagnosis per sample, or the set (a row of flags) per sample.
+    primary : int
+        Index of the primary diagnosis (0 when the simulated fault is in DGN0).
+    n_diagnoses : int, optional
+        N, for an integer decision (default: one more than its largest value).
+
+    Returns
+    -------
+    pid : ndarray of bool
+    cid : ndarray of int
+    ffid : ndarray of bool
+
+    Examples
+    --------
+    >>> pid, cid, ffid = isolation_signals([0, 2, 1, 1], primary=1, n_diagnoses=3)
+    >>> pid.astype(int).tolist(), cid.tolist(), ffid.astype(int).tolist()
+    ([0, 0, 1, 1], [0, 1, 0, 0], [1, 0, 0, 0])
+    """
+    d = np.asarray(decision)
+    if d.ndim == 1:
+        if d.size == 0 or not np.issubdtype(d.dtype, np.integer) or np.any(d < 0):
+            raise ParameterError(
+                "An integer 'decision' must hold one elementary diagnosis (>= 0) per sample."
+            )
+        n = int(d.max()) + 1 if n_diagnoses is None else int(n_diagnoses)
+        if int(d.max()) >= n:
+            raise ParameterError(
+                f"The 'decision' points at diagnosis {int(d.max())}; there are {n}."
+            )
+        flags = np.zeros((d.size, n), dtype=bool)
+        flags[np.arange(d.size), d] = True
+    elif d.ndim == 2 and d.dtype == np.bool_:
+        flags = d
+        n = d.shape[1]
+    else:
+        raise ParameterError(
+            "The 'decision' argument must be 1-D of ints or 2-D of bools "
+            f"(n_samples, N). Got shape {d.shape}, dtype {d.dtype}."
+        )
+    check_param("isolation_signals", "primary", isinstance(primary, int | np.integer)
+                and 0 <= primary < n, f"an elementary diagnosis 0..{n - 1}", primary)  # fmt: skip
+    pid = flags[:, primary].copy()
+    others = flags[:, 1:].sum(axis=1, dtype=np.int64)
+    cid = others - (flags[:, primary].astype(np.int64) if primary != 0 else 0)
+    return pid, cid, flags[:, 0].copy()
+
+
+def diagnosis_accuracy(sizes: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """Theoretical diagnosis accuracies ``1 / L_i`` and their mean ``dacc_tm``.
+
+    Parameters
+    ----------
+    sizes : array_like of int
+        ``L_i``, the number of faults in each elementary diagnosis ``0 .. N-1``; for DGN0
+        the fault-free state OK counts as one.
+
+    Examples
+    --------
+    >>> acc, mean = diagnosis_accuracy([3, 1, 2, 1])
+    >>> [round(float(a), 3) for a in acc], round(mean, 3)
+    ([0.333, 1.0, 0.5, 1.0], 0.708)
+    """
+    s = np.asarray(sizes, dtype=np.float64)
+    if s.ndim != 1 or s.size == 0 or np.any(s < 1) or np.any(s != np.round(s)):
+        raise ParameterError("The 'sizes' argument must hold whole numbers >= 1.")
+    acc = 1.0 / s
+    return acc, float(acc.mean())
