@@ -6,6 +6,9 @@ fault hypothesis of :data:`HYPOTHESES` to a faulty stretch, starting from those 
 parameters, and ranks them by an information criterion; :func:`diagnose_record` and
 :func:`diagnose_detection` do the same over the windows a detector flagged.
 :func:`diagnosis_trials` measures isolation and size estimation on simulated faults.
+:func:`signature_features`, :class:`SignatureClassifier` and :func:`merge_groups` isolate
+faults by the shape of a residual bank where a physical model is not enough (the DAMADICS
+actuator's, see ``valvewatch benchmark damadics --isolation``).
 """
 
 from ._diagnose import (
@@ -19,6 +22,13 @@ from ._diagnose import (
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._signature import (
+    SignatureClassifier,
+    cross_validated_confusion,
+    feature_names,
+    merge_groups,
+    signature_features,
+)
 from ._trial_tables import kind_confusion, kind_table
 from ._trials import (
     DiagnosisTrials,
@@ -39,21 +49,26 @@ __all__ = [
     "HypothesisKind",
     "PhysicalFit",
     "Segment",
+    "SignatureClassifier",
     "TrialCase",
     "TrialValve",
+    "cross_validated_confusion",
     "default_valves",
     "diagnose",
     "diagnose_detection",
     "diagnose_record",
     "diagnosis_trials",
     "effective_samples",
+    "feature_names",
     "hypothesis_kind",
     "hypothesis_kinds",
     "identify_valve",
     "issue_cases",
     "kind_confusion",
     "kind_table",
+    "merge_groups",
     "merge_windows",
     "predict_segments",
     "predict_with_onset",
+    "signature_features",
 ]
