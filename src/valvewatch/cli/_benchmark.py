@@ -93,6 +93,19 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="instead of the table, draw one scenario (e.g. f16-abrupt-0.5, "
         "f18-incipient-1): fault signal, residuals and decision; needs --out",
     )
+    d.add_argument(
+        "--isolation",
+        action="store_true",
+        help="also isolate the faults: a signature classifier trained on simulated faults "
+        "of the actuator, the isolation indices t_it, r_fi, r_ti, r_mi, f_si per scenario "
+        "and the groups of faults the signals cannot tell apart (see docs/diagnosis.md)",
+    )
+    d.add_argument(
+        "--physical",
+        action="store_true",
+        help="with --isolation: also fit each member of a fault group with the simulator "
+        "and split the groups where that is measured to isolate (slower)",
+    )
     d.add_argument("--out", default=None, metavar="FILE.png", help="the figure's file")
     d.add_argument("--force", action="store_true", help="replace FILE.png if it exists")
     d.set_defaults(func=run_damadics)
@@ -127,6 +140,14 @@ def format_damadics(res: DamadicsBenchmarkResult) -> str:
 
 
 def run_damadics(args: argparse.Namespace) -> int:
+    if args.physical and not args.isolation:
+        raise UsageError("--physical is for --isolation")
+    if args.isolation:
+        if args.plot_scenario is not None or args.out is not None:
+            raise UsageError("--isolation prints a table; it takes no --plot-scenario or --out")
+        from ._damadics_isolation import run_isolation
+
+        return run_isolation(args)
     if args.plot_scenario is not None:
         find_scenario(args.plot_scenario)  # a bad name fails before any work
         if args.out is None:
