@@ -20,6 +20,9 @@ Detection indices, for the detection decision DD:
 The isolation indices ``t_it``, ``r_fi``, ``r_ti``, ``f_si`` are the same functions of the
 primary isolation decision PID; the mismatch isolation rate is ``r_mi = int_{t_on}^{t_hor}
 CID dt / (t_hor - t_on)`` for the complementary isolation decision CID (a count, 0..N-2).
+PID, CID and the fault-free isolation decision FFID follow from an isolation decision (a set
+of elementary diagnoses per sample, Appendix I) by :func:`isolation_signals`; the
+diagnosis accuracies ``1 / L`` by :func:`diagnosis_accuracy`.
 
 How a sampled signal is read
 ----------------------------
