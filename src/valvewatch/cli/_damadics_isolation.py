@@ -65,14 +65,14 @@ def _summary(res: DamadicsIsolationResult) -> list[str]:
             f"rate {e['isolation_rate']:.2f}  r_ti {e['r_ti']:.3f}"
         )
     names, c = res.confusion()
-    w = max(len(n) for n in names) + 2
+    w = max(len(f"DGN{i} {n}") for i, n in enumerate(names)) + 2
     lines.append(
         "confusion (scenarios; rows: the fault's diagnosis, columns: the decision at t_hor)"
     )
     lines.append(" " * w + "".join(f"{f'DGN{i}':>6}" for i in range(len(names))))
     for i, n in enumerate(names):
         cells = "".join(f"{(str(v) if v else '.'):>6}" for v in c[i])
-        lines.append(f"{f'DGN{i} ' + n:<{w}}"[:w] + cells)
+        lines.append(f"{f'DGN{i} ' + n:<{w}}" + cells)
     return lines
 
 
