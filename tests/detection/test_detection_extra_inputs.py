@@ -29,7 +29,9 @@ def model_and_record() -> tuple[NarxPredictor, np.ndarray, np.ndarray, np.ndarra
         x[k] = 0.5 + 0.4 * np.tanh(2.5 * (0.7 * (x[k - 1] - 0.5) + 0.6 * (u[k - 1] - 0.5)
                                          + 0.6 * (v[k - 1] - 0.5)))  # fmt: skip
     y = x + 0.002 * g.standard_normal(n)
-    m = NarxPredictor(na=1, nb=1, nk=1, n_sigmoids=4, n_starts=1, selection_starts=0, rng=0)
+    # three starts, as training does: one start from rng 0 stops in a local minimum (rms 0.06)
+    # with some numpy releases
+    m = NarxPredictor(na=1, nb=1, nk=1, n_sigmoids=4, n_starts=3, selection_starts=0, rng=0)
     m.fit(u[:1600], y[:1600], extra=v[:1600, None])
     return m, u[1600:], y[1600:], v[1600:, None]
 
