@@ -51,3 +51,32 @@ def _monitor_config(model: str, endpoint: str, valve: str = "V003", extra: str =
 def monitor_config():
     """``monitor_config(model, endpoint, valve="V003", extra="")``: a configuration's text."""
     return _monitor_config
+
+
+@pytest.fixture(scope="session")
+def fleet_results(tmp_path_factory):
+    """Fleet results made by the real commands: 3 simulated valves of 0.1 day, V003 faulty.
+
+    ``fleet simulate``, then ``fleet train`` (small networks, one worker) and ``fleet
+    detect``; returns the results directory.
+    """
+    import csv
+
+    from valvewatch.cli import main
+
+    root = tmp_path_factory.mktemp("fleet")
+    plant = root / "plant"
+    simulate = ["fleet", "simulate", "--valves", "3", "--days", "0.1", "--seed", "3"]
+    assert main([*simulate, "--out", str(plant)]) == 0
+    rows = list(csv.reader((plant / "manifest.csv").open()))
+    rows[0] += ["sigmoids", "starts", "references"]
+    for r in rows[1:]:
+        r += ["2", "1", "2"]
+    with (plant / "fast.csv").open("w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    manifest, models, results = plant / "fast.csv", plant / "models", plant / "results"
+    one = ["--workers", "1"]
+    assert main(["fleet", "train", str(manifest), "--out", str(models), *one]) == 0
+    detect = ["fleet", "detect", str(manifest), "--models", str(models), "--out", str(results)]
+    assert main([*detect, *one]) == 0
+    return results

@@ -275,6 +275,17 @@ class Store:
 
     # --- reading ---------------------------------------------------------------------
 
+    def data_version(self) -> int:
+        """A number that changes when another connection commits to the store.
+
+        SQLite's ``PRAGMA data_version`` of this connection: cheap enough to ask many
+        times a second, so a reader that keeps one connection open knows whether
+        anything (a window, an alarm action) was committed since it last looked. Its
+        value means nothing across connections, and this connection's own commits do
+        not change it.
+        """
+        return int(self._con.execute("PRAGMA data_version").fetchone()[0])
+
     def valves(self) -> list[str]:
         """The valves the store knows, sorted."""
         return [r[0] for r in self._con.execute("SELECT valve FROM valve ORDER BY valve")]

@@ -9,12 +9,17 @@ Routes::
     GET  /api/valves/{name}              one valve: state and alarm history
     GET  /api/valves/{name}/windows      ?since=T&until=T&points=N: min/max-decimated trend
     GET  /api/alarms                     ?all=1 also lists alarms in the normal state
+    GET  /api/events                     server-sent events: "change" when the data change
     POST /api/alarms/{name}/{action}     ack, shelve ({"for": "8h"}), unshelve, suppress,
                                          unsuppress; JSON body, optional "by"
     GET  /static/...                     the pages' scripts, styles and chart code
 
 Every bad parameter is a 4xx with a one-line message (JSON under ``/api/``, a page
 elsewhere); nothing a request says reaches a page unescaped.
+
+The data come from a monitor's store (:class:`StoreReader`) or from a fleet results
+directory (:class:`FleetResultsReader`, read-only, no alarms): both answer the same
+calls, so the routes do not ask which.
 """
 
 from __future__ import annotations
@@ -42,8 +47,14 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from .._errors import DataError, ParameterError, ValvewatchError
 from ..live import ACTIONS, apply_action, check_valve_name, parse_duration, parse_time
 from ..report import dumps
-from ._data import MAX_POINTS, StoreReader
-from ._pages import alarms_page, error_page, fleet_page, valve_page
+from ._data import MAX_POINTS
+from ._events import events_endpoint
+from ._fleet_pages import results_alarms_page, results_valve_page
+from ._fleet_source import NO_ALARMS, READ_ONLY, DataSource, open_source
+from ._pages import alarms_page as store_alarms_page
+from ._pages import error_page, fleet_page
+from ._pages import valve_page as store_valve_page
+from ._watch import EventHub
 
 __all__ = ["create_app"]
 
@@ -129,12 +140,21 @@ def _query(request: Request, allowed: tuple[str, ...]) -> dict[str, str]:
     return dict(q)
 
 
-def _valve(reader: StoreReader, name: str) -> str:
+Reader = DataSource  # a store or fleet results
+
+
+def _valve(reader: Reader, name: str) -> str:
     check_valve_name(name)
-    with reader.open() as store:
-        if store.state(name) is None:
-            raise NotFound(f"the store has no valve {name!r}")
+    if not reader.has_valve(name):
+        raise NotFound(f"{_WHAT[reader.kind]} no valve {name!r}")
     return name
+
+
+_WHAT = {"store": "the store has", "fleet": "the fleet results have"}
+_PAGES = {
+    "store": (store_valve_page, store_alarms_page),
+    "fleet": (results_valve_page, results_alarms_page),
+}
 
 
 def _int(text: str, name: str, lo: int, hi: int) -> int:
@@ -147,7 +167,10 @@ def _int(text: str, name: str, lo: int, hi: int) -> int:
     return v
 
 
-def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mount]:
+def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[Route | Mount]:
+    # the same routes over either source; fleet results have pages of their own
+    valve_page, alarms_page = _PAGES[reader.kind]
+
     def fleet(request: Request) -> Response:
         _query(request, ())
         return HTMLResponse(fleet_page(settings))
@@ -186,7 +209,8 @@ def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mo
         q = _query(request, ("all",))
         if q.get("all", "0") not in ("0", "1"):
             raise ParameterError(f"all must be 0 or 1, got {q['all']!r}")
-        return _json({"alarms": reader.alarms(include_normal=q.get("all") == "1")})
+        rows = reader.alarms(include_normal=q.get("all") == "1")
+        return _json({"alarms": rows, **({"note": NO_ALARMS} if reader.kind == "fleet" else {})})
 
     return [
         Route("/", fleet),
@@ -196,6 +220,7 @@ def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mo
         Route("/api/valves/{name}", api_valve),
         Route("/api/valves/{name}/windows", api_windows),
         Route("/api/alarms", api_alarms),
+        Route("/api/events", events_endpoint(hub, lambda r: _query(r, ()))),
         Route("/api/alarms/{name}/{action}", _action_endpoint(reader, settings), methods=["POST"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
@@ -203,6 +228,8 @@ def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mo
 
 def _check_request(request: Request, settings: Mapping[str, Any]) -> None:
     """Refuse an action that is off (read-only), cross-site, not JSON, or lacks the token."""
+    if settings.get("source") == "fleet":
+        raise HTTPException(403, READ_ONLY)
     if settings["read_only"]:
         raise HTTPException(403, "the dashboard is read-only: alarm actions are off")
     origin = request.headers.get("origin")
@@ -243,7 +270,7 @@ def _parse_body(raw: bytes, action: str) -> tuple[float | None, str]:
     return duration, by
 
 
-def _action_endpoint(reader: StoreReader, settings: Mapping[str, Any]) -> Callable[[Request], Any]:
+def _action_endpoint(reader: Reader, settings: Mapping[str, Any]) -> Callable[[Request], Any]:
     async def action(request: Request) -> Response:
         _query(request, ())
         _check_request(request, settings)
@@ -271,13 +298,18 @@ def create_app(
     read_only: bool = False,
     poll_s: float = 5.0,
     models: Mapping[str, Mapping[str, Any]] | None = None,
+    watch_s: float = 0.5,
+    heartbeat_s: float = 15.0,
+    max_streams: int = 32,
 ) -> Starlette:
-    """The dashboard over the store directory ``store``.
+    """The dashboard over the store directory ``store``, or over fleet results.
 
     Parameters
     ----------
     store : str or path-like
-        The monitor's store (a :class:`DataError` if it is not one).
+        The monitor's store, or a fleet results directory (``fleet detect --out``;
+        served read-only, without alarms). A :class:`DataError` if it is neither or
+        cannot be read.
     token : str, optional
         When set, alarm actions need ``Authorization: Bearer TOKEN``.
     read_only : bool
@@ -286,16 +318,24 @@ def create_app(
         How often the pages refresh their data, s.
     models : mapping of str to dict, optional
         Each valve's model facts, shown on its page (see :func:`models_from_config`).
+    watch_s, heartbeat_s, max_streams
+        Live updates (``/api/events``): how often the data's version is looked at (s),
+        the heartbeat without changes (s), and the most streams open at once.
     """
     if not poll_s > 0:
         raise ParameterError(f"poll_s must be positive, got {poll_s!r}")
-    reader = StoreReader(store, models)
+    reader = open_source(store, models)
+    fleet = reader.kind == "fleet"
     settings = {
         "store": Path(store).name or str(store),
         "token": token or None,
-        "read_only": bool(read_only),
+        "read_only": bool(read_only) or fleet,
         "poll_s": float(poll_s),
+        "source": reader.kind,
     }
+    hub = EventHub(
+        reader.version, watch_s=watch_s, heartbeat_s=heartbeat_s, max_clients=max_streams
+    )
 
     def warm() -> None:
         try:
@@ -309,13 +349,17 @@ def create_app(
         # page after a restart does not wait for it
         warming = asyncio.get_running_loop().run_in_executor(None, warm)
         yield
+        await hub.aclose()
         await warming
+        reader.close()
 
     handlers: dict[Any, Any] = {Exception: _on_error, HTTPException: _on_error}
     handlers[ValvewatchError] = _on_error
-    return Starlette(
-        routes=_routes(reader, settings),
+    app = Starlette(
+        routes=_routes(reader, settings, hub),
         exception_handlers=handlers,
         middleware=[Middleware(_SecurityHeaders)],
         lifespan=lifespan,
     )
+    app.state.events = hub
+    return app

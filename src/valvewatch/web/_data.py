@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 from .._errors import DataError, check_param
 from ..live import NE107, WINDOWS_DIR, Store, check_valve_name, list_window_parts, to_datetime
 from ._decimate import minmax_decimate
+from ._watch import StoreVersion
 
 __all__ = ["MAX_POINTS", "SERIES", "StoreReader", "status_info"]
 
@@ -66,6 +67,10 @@ def _list(a: np.ndarray) -> list[float | None]:
 class StoreReader:
     """Reads a store for the dashboard; safe to share between threads.
 
+    The fleet view is kept as long as the store's data version
+    (:class:`~valvewatch.web._watch.StoreVersion`) stays the same, so asking for an
+    unchanged fleet again costs one PRAGMA instead of reading every valve's state.
+
     Parameters
     ----------
     path : str or path-like
@@ -88,6 +93,20 @@ class StoreReader:
         self._fleet_lock = threading.Lock()
         self._last: dict[str, tuple[int, dict[str, Any] | None]] = {}
         self._hist: OrderedDict[str, tuple[int, pd.DataFrame]] = OrderedDict()
+        self.version = StoreVersion(self.path)
+        self._fleet_rows: tuple[int, list[dict[str, Any]]] | None = None
+
+    kind = "store"
+
+    def close(self) -> None:
+        """Close the version probe's connection."""
+        self.version.close()
+
+    def has_valve(self, name: str) -> bool:
+        """Whether the store knows valve ``name`` (checked as a valve name)."""
+        check_valve_name(name)
+        with self.open() as store:
+            return store.state(name) is not None
 
     def open(self) -> Store:
         """A new connection to the store (close it, or use it in ``with``)."""
@@ -124,9 +143,18 @@ class StoreReader:
     def fleet(self, now: float) -> list[dict[str, Any]]:
         """One row per valve: NE 107 status, alarm, and the last window's verdict."""
         with self._fleet_lock:
-            return self._fleet(now)
+            version = self.version()  # before reading: a commit meanwhile reads again
+            hit = self._fleet_rows
+            if hit is None or hit[0] != version:
+                hit = (version, self._fleet())
+                self._fleet_rows = hit
+        return [
+            {**r, "age_s": None if w is None else max(0.0, now - w["end_unix"])}
+            for r in hit[1]
+            for w in (r["last_window"],)
+        ]
 
-    def _fleet(self, now: float) -> list[dict[str, Any]]:
+    def _fleet(self) -> list[dict[str, Any]]:
         out = []
         with self.open() as store:
             states = [store.state(v) for v in store.valves()]
@@ -145,7 +173,6 @@ class StoreReader:
                     "chattering": a.chattering(st.alarm_config),
                     "windows": st.window_seq,
                     "last_window": last,
-                    "age_s": None if last is None else max(0.0, now - last["end_unix"]),
                     "updated_at": to_datetime(st.updated_at),
                 }
             )

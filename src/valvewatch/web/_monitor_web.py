@@ -115,6 +115,7 @@ async def run_dashboard(store: str | Path, settings: WebSettings, until: Awaitab
     task = asyncio.ensure_future(_serve(server))
     watched = asyncio.ensure_future(until)
     await asyncio.wait([task, watched], return_when=asyncio.FIRST_COMPLETED)
+    app.state.events.close()  # open live-update streams would hold up the stop
     server.should_exit = True
     await task
     if not server.started:

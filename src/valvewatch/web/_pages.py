@@ -58,6 +58,7 @@ def _common(settings: Mapping[str, Any]) -> dict[str, object]:
         "read-only": "1" if settings["read_only"] else "0",
         "token-required": "1" if settings["token"] else "0",
         "poll-ms": int(settings["poll_s"] * 1000),
+        "source": settings.get("source", "store"),
     }
 
 
@@ -73,8 +74,10 @@ def _legend() -> str:
 def fleet_page(settings: Mapping[str, Any]) -> str:
     """The fleet: a tile per valve, sortable and filterable, refreshed by polling."""
     options = "".join(f'<option value="{s.key}">{escape(s.label)}</option>' for s in PRECEDENCE)
+    what = "fleet results, read-only" if settings.get("source") == "fleet" else "store"
     body = (
-        f'<h1>Fleet <small id="store-name">{escape(settings["store"])}</small></h1>'
+        f'<h1>Fleet <small id="store-name">{escape(settings["store"])}</small>'
+        f'<small id="source">({what})</small></h1>'
         '<div class="toolbar">'
         '<label>Filter <input id="filter" type="search" placeholder="valve name"></label>'
         f'<label>Status <select id="status-filter"><option value="">all</option>{options}'

@@ -71,11 +71,15 @@ def serve(
 ) -> None:
     """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``).
 
+    ``store`` is a monitor's store or a fleet results directory. SIGINT or SIGTERM
+    ends the open live-update streams and stops the server.
+
     ``config``, a monitor configuration, gives each valve's model for its page.
     """
     import uvicorn
 
     from ._app import create_app
+    from ._events import closing_server
 
     check_binding(host, port, token, read_only)
     models = None if config is None else models_from_config(config)
@@ -83,4 +87,12 @@ def serve(
     logger.info(
         "dashboard of %s on http://%s:%d/%s", store, host, port, " (read-only)" if read_only else ""
     )
-    uvicorn.run(app, host=host, port=port, log_level="warning", server_header=False)
+    server_config = uvicorn.Config(
+        app,
+        host=host,
+        port=port,
+        log_level="warning",
+        server_header=False,
+        timeout_graceful_shutdown=5,
+    )
+    closing_server(server_config, app.state.events).run()

@@ -5,9 +5,9 @@ const VW = (() => {
   const body = document.body;
   const SYMBOLS = {
     failure: "\u2716", check_function: "\u25bc", off_spec: "?",
-    maintenance_required: "\u2692", normal: "\u2714",
+    maintenance_required: "\u2692", normal: "\u2714", none: "\u2013",
   };
-  const SEVERITY = { failure: 0, check_function: 1, off_spec: 2, maintenance_required: 3, normal: 4 };
+  const SEVERITY = { failure: 0, check_function: 1, off_spec: 2, maintenance_required: 3, normal: 4, none: 5 };
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -99,6 +99,29 @@ const VW = (() => {
     tick();
   }
 
+  // Run fn now and whenever the server says the data changed (server-sent events from
+  // /api/events; body.dataset.live says "sse" while the stream is open). Without the
+  // stream (refused when too many are open, or no EventSource) it polls every poll-ms.
+  // A slow refresh keeps the times since the last window current meanwhile.
+  function live(fn) {
+    if (!window.EventSource) { poll(fn); return; }
+    let busy = false, again = false, polling = false;
+    const run = async () => {
+      if (busy) { again = true; return; }
+      busy = true;
+      try { await fn(); } catch (e) { message(e.message, true); }
+      busy = false;
+      if (again) { again = false; run(); }
+    };
+    const es = new EventSource("/api/events");
+    es.addEventListener("hello", () => { body.dataset.live = "sse"; run(); });
+    es.addEventListener("change", run);
+    const fallBack = () => { if (!polling) { polling = true; body.dataset.live = "poll"; poll(fn); } };
+    es.addEventListener("bye", () => { es.close(); fallBack(); });  // the server stops
+    es.addEventListener("error", () => { if (es.readyState === EventSource.CLOSED) fallBack(); });
+    setInterval(() => { if (body.dataset.live === "sse" && !document.hidden) run(); }, 60000);
+  }
+
   document.addEventListener("DOMContentLoaded", session);
-  return { el, badge, getJSON, action, ago, num, poll, message, SYMBOLS, SEVERITY, body };
+  return { el, badge, getJSON, action, ago, num, poll, live, message, SYMBOLS, SEVERITY, body };
 })();

@@ -2,7 +2,8 @@
 // The fleet page: a tile per valve in its NE 107 colour, symbol and name; filter, sort,
 // and a refresh every poll-ms.
 (() => {
-  const { el, getJSON, ago, num, poll, message, SYMBOLS, SEVERITY } = VW;
+  const { el, getJSON, ago, num, live, message, SYMBOLS, SEVERITY } = VW;
+  const results = document.body.dataset.source === "fleet";  // fleet results, not a store
   const tiles = document.getElementById("tiles");
   const filter = document.getElementById("filter");
   const statusFilter = document.getElementById("status-filter");
@@ -25,6 +26,14 @@
     return el("div", {}, el("span", { text: label }), el("span", { class: cls, text: value }));
   }
 
+  function diagnosis(v) {
+    const d = v.diagnosis;
+    if (v.state === "failed") return "not scored";
+    if (!d) return v.faulty ? "none" : "\u2013";
+    const size = d.size === null ? "" : " " + num(d.size) + (d.unit ? " " + d.unit : "");
+    return d.fault.replace(/_/g, " ") + size;
+  }
+
   function tile(v) {
     const w = v.last_window;
     const over = w && w.score !== null && w.threshold !== null && w.score > w.threshold;
@@ -40,8 +49,9 @@
     }, head, el("div", { class: "body" },
       row("score / threshold", score, over ? "over" : null),
       row("residual rms", w && w.residual_rms_pct !== null ? num(w.residual_rms_pct) + " %" : "\u2013"),
-      row("last window", ago(v.age_s)),
-      row("alarm", alarm)));
+      results ? row("last window", w ? w.end_time.slice(0, 16).replace("T", " ") : "none")
+        : row("last window", ago(v.age_s)),
+      results ? row("diagnosis", diagnosis(v), v.diagnosis ? "over" : null) : row("alarm", alarm)));
   }
 
   function render() {
@@ -54,11 +64,11 @@
     for (const v of valves) by[v.status_label] = (by[v.status_label] || 0) + 1;
     const parts = Object.entries(by).map(([k, n]) => n + " " + k.toLowerCase());
     counts.textContent = shown.length + " of " + valves.length + " valves" + (parts.length ? " \u00b7 " + parts.join(", ") : "");
-    if (!valves.length) message("The store has no valves yet.");
+    if (!valves.length) message(results ? "The results have no valves." : "The store has no valves yet.");
   }
 
   for (const c of [filter, statusFilter, sort]) c.addEventListener("input", render);
-  poll(async () => {
+  live(async () => {
     const d = await getJSON("/api/valves");
     valves = d.valves;
     message("");

@@ -1,0 +1,385 @@
+"""What the dashboard shows of a fleet results directory (``valvewatch fleet detect --out``).
+
+The layout read here is the one docs/fleet.md gives::
+
+    RESULTS/summary.parquet                      one row per valve of the manifest
+    RESULTS/windows/valve=V/part-0.parquet       one row per window of the valve
+    RESULTS/receipts/V.json                      the run's receipt (diagnosis_note)
+
+:class:`FleetResultsReader` answers the same questions as :class:`StoreReader` (the
+fleet, one valve, its windows, the alarms), so the application serves either without
+asking which it has. A results directory is a batch result, not a live monitor: it has
+no alarms and no actions; its NE 107 status is the persistence rule's
+(:mod:`valvewatch.fleet`), and a valve whose processing failed has none. Files are read
+again only when their size, time or inode changed (``fleet detect`` replaces them
+atomically).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import threading
+from collections.abc import Hashable, Iterator, Mapping
+from contextlib import AbstractContextManager
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from .._errors import DataError, check_param
+from ..live import NE107, check_valve_name, to_datetime
+from ._data import SERIES, StoreReader, status_info
+from ._decimate import minmax_decimate
+
+__all__ = [
+    "NO_ALARMS",
+    "SUMMARY",
+    "DataSource",
+    "FleetResultsReader",
+    "is_fleet_results",
+    "open_source",
+]
+
+SUMMARY = "summary.parquet"
+#: What the alarm list says over a results directory.
+NO_ALARMS = (
+    "A fleet results directory has no alarms: it is a batch result of 'valvewatch fleet "
+    "detect', not a live monitor. Each valve's NE 107 status comes from the persistence "
+    "rule over its windows; serve a monitor's store for the ISA-18.2 alarm list."
+)
+#: Why actions are refused over a results directory.
+READ_ONLY = "a fleet results directory is read-only (a batch result): it has no alarm to act on"
+_NEEDED = ("valve", "state", "windows", "status", "status_code", "threshold")
+_DIAGNOSIS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit")
+_WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
+#: Status shown for a valve whose processing failed (no NE 107 status).
+NOT_SCORED = {"status": "none", "status_code": None, "status_label": "Not scored"}
+
+
+class DataSource(Protocol):
+    """What the application asks of its data: :class:`StoreReader` or fleet results."""
+
+    kind: str  # "store" or "fleet"
+
+    def open(self) -> AbstractContextManager[Any]: ...  # what valve() reads from
+    def close(self) -> None: ...
+    def version(self) -> Hashable: ...  # changes when the data change
+    def has_valve(self, name: str) -> bool: ...
+    def fleet(self, now: float) -> list[dict[str, Any]]: ...
+    def valve(self, store: Any, name: str) -> dict[str, Any]: ...
+    def windows(
+        self, name: str, since: float | None, until: float | None, points: int
+    ) -> dict[str, Any]: ...
+    def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
+
+
+def window_file(results: str | Path, valve: str) -> Path:
+    """The window table of ``valve`` (as :func:`valvewatch.fleet.windows_path`)."""
+    return Path(results) / "windows" / f"valve={valve}" / "part-0.parquet"
+
+
+def is_fleet_results(path: str | Path) -> bool:
+    """Whether ``path`` is a folder with a fleet ``summary.parquet``."""
+    return (Path(path) / SUMMARY).is_file()
+
+
+def _stamp(p: Path) -> tuple[int, int, int] | None:
+    try:
+        s = p.stat()
+    except OSError:
+        return None
+    return (s.st_mtime_ns, s.st_size, s.st_ino)
+
+
+def _value(x: Any) -> Any:
+    """A summary cell as JSON: None for a missing value, plain Python numbers."""
+    if x is None or x is pd.NA or x is pd.NaT:
+        return None
+    if isinstance(x, pd.Timestamp):
+        return x.isoformat()
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _num(x: Any) -> float | None:
+    v = _value(x)
+    return None if v is None else float(v)
+
+
+class FleetResultsReader:
+    """Reads ``fleet detect`` results for the dashboard; safe to share between threads.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The results directory (a :class:`DataError` if it is not one or is damaged).
+    """
+
+    kind = "fleet"
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._lock = threading.Lock()
+        self._summary: tuple[object, pd.DataFrame] | None = None
+        self._windows: dict[str, tuple[object, pd.DataFrame]] = {}
+        self._rows: tuple[object, list[dict[str, Any]]] | None = None
+        self.summary()
+
+    # --- the data source interface -----------------------------------------------------
+
+    @contextlib.contextmanager
+    def open(self) -> Iterator[FleetResultsReader]:
+        """For the application's ``with reader.open() as store``: the reader itself."""
+        yield self
+
+    def close(self) -> None:
+        """Nothing to close (files are read whole and closed)."""
+
+    def version(self) -> object:
+        """Changes whenever ``summary.parquet`` is replaced (a new ``fleet detect``)."""
+        return _stamp(self.path / SUMMARY)
+
+    def has_valve(self, name: str) -> bool:
+        """Whether the summary has a row for valve ``name`` (checked as a valve name)."""
+        check_valve_name(name)
+        return name in set(self.summary()["valve"])
+
+    # --- reading -------------------------------------------------------------------------
+
+    def summary(self) -> pd.DataFrame:
+        """The summary table, checked (a :class:`DataError` naming the file if damaged)."""
+        p = self.path / SUMMARY
+        stamp = _stamp(p)
+        with self._lock:
+            if self._summary is not None and self._summary[0] == stamp:
+                return self._summary[1]
+        try:
+            df = pq.read_table(p).to_pandas()
+        except (OSError, ValueError) as exc:
+            raise DataError(f"{p}: not a readable fleet summary ({exc})") from None
+        missing = [c for c in _NEEDED if c not in df.columns]
+        if missing:
+            raise DataError(f"{p}: not a fleet summary: no column {missing[0]!r}")
+        bad = [str(v) for v in df["valve"] if not isinstance(v, str) or not _valid_name(v)]
+        if bad:
+            raise DataError(f"{p}: column 'valve' has a bad valve name {bad[0]!r}")
+        if df["valve"].duplicated().any():
+            dup = df.loc[df["valve"].duplicated(), "valve"].iloc[0]
+            raise DataError(f"{p}: column 'valve' lists {dup!r} twice")
+        df = df.sort_values("valve", kind="stable").reset_index(drop=True)
+        with self._lock:
+            self._summary = (stamp, df)
+        return df
+
+    def _window_table(self, valve: str) -> pd.DataFrame:
+        p = window_file(self.path, valve)
+        stamp = _stamp(p)
+        with self._lock:
+            hit = self._windows.get(valve)
+        if hit is not None and hit[0] == stamp:
+            return hit[1]
+        if stamp is None:
+            df = pd.DataFrame({c: np.zeros(0) for c in _WINDOW_COLS})
+        else:
+            try:
+                df = pq.read_table(p, columns=_WINDOW_COLS).to_pandas()
+            except (OSError, ValueError, KeyError) as exc:
+                raise DataError(f"{p}: not a readable window table ({exc})") from None
+            df = df.sort_values("end_time_s", kind="stable").reset_index(drop=True)
+        with self._lock:
+            self._windows[valve] = (stamp, df)
+        return df
+
+    def _status(self, r: pd.Series) -> dict[str, Any]:
+        code = _value(r["status_code"])
+        if r["state"] != "done" or code is None:
+            return dict(NOT_SCORED)
+        return status_info(NE107(int(code)))
+
+    def _diagnosis(self, r: pd.Series) -> dict[str, Any] | None:
+        if not all(c in r.index for c in _DIAGNOSIS):
+            return None
+        d = {c.removeprefix("diagnosis_"): _value(r[c]) for c in _DIAGNOSIS}
+        return d if d["fault"] is not None else None
+
+    def _row(self, r: pd.Series) -> dict[str, Any]:
+        valve = str(r["valve"])
+        w = self._window_table(valve) if r["state"] == "done" else None
+        last = None
+        if w is not None and len(w):
+            x = w.iloc[-1]
+            end = float(x["end_time_s"])
+            last = {
+                "seq": len(w),
+                "end_time": to_datetime(end),
+                "end_unix": end,
+                **{k: _num(x[k]) for k in SERIES},
+                "faulty": bool(x["faulty"]),
+            }
+        status = self._status(r)
+        reason = _value(r.get("reason"))
+        reasons = [str(reason)] if reason else []
+        if status["status"] == "maintenance_required":
+            reasons.append(f"{int(r['faulty'])} of {int(r['windows'])} windows faulty")
+        return {
+            "valve": valve,
+            **status,
+            "reasons": reasons,
+            "alarm_state": None,
+            "alarm_active": False,
+            "shelved_until": None,
+            "chattering": False,
+            "windows": _value(r["windows"]) or 0,
+            "last_window": last,
+            "updated_at": None,
+            "state": str(r["state"]),
+            "faulty": _value(r.get("faulty")),
+            "max_ratio": _num(r.get("max_ratio")),
+            "alarm_time": _value(r.get("alarm_time")),
+            "diagnosis": self._diagnosis(r),
+        }
+
+    def fleet(self, now: float) -> list[dict[str, Any]]:
+        """One row per valve, shaped as :meth:`StoreReader.fleet`'s, and its diagnosis."""
+        stamp = self.version()
+        with self._lock:
+            hit = self._rows
+        if hit is not None and hit[0] == stamp:
+            rows = hit[1]
+        else:
+            rows = [self._row(r) for _, r in self.summary().iterrows()]
+            with self._lock:
+                self._rows = (stamp, rows)
+        return [_aged(r, now) for r in rows]
+
+    def valve(self, _store: object, name: str) -> dict[str, Any]:
+        """One valve's summary row, diagnosis and receipt note (``_store`` is unused)."""
+        s = self.summary()
+        hit = s[s["valve"] == check_valve_name(name)]
+        if hit.empty:
+            raise DataError(f"the results have no valve {name!r} ({len(s)} valves)")
+        r = hit.iloc[0]
+        row = self._row(r)
+        summary = {c: _value(r[c]) for c in s.columns}
+        return {
+            **row,
+            "source": "fleet",
+            "summary": summary,
+            "diagnosis_note": self._receipt_note(row["valve"]),
+            "model": None,
+        }
+
+    def _receipt_note(self, valve: str) -> str | None:
+        p = self.path / "receipts" / f"{valve}.json"
+        try:
+            result = json.loads(p.read_text()).get("result") or {}
+        except (OSError, ValueError, AttributeError):
+            return None
+        note = result.get("diagnosis_note") if isinstance(result, dict) else None
+        return note if isinstance(note, str) else None
+
+    def windows(
+        self, name: str, since: float | None, until: float | None, points: int
+    ) -> dict[str, Any]:
+        """The valve's windows ending in ``[since, until)``, as :meth:`StoreReader.windows`.
+
+        Without ``since`` the span starts before the first window: a batch result is
+        shown whole.
+        """
+        if not self.has_valve(name):
+            raise DataError(f"the results have no valve {name!r}")
+        df = self._window_table(name)
+        t = df["end_time_s"].to_numpy(dtype=np.float64)
+        first = float(t[0]) if t.size else None
+        last = float(t[-1]) if t.size else None
+        if until is None:
+            until = (last if last is not None else 0.0) + 1e-3
+        if since is None:
+            since = until - 86400.0 if first is None else first - 0.02 * (until - first) - 1e-3
+        check_param(
+            "windows", "since", since < until, f"before until ({to_datetime(until)})", since
+        )
+        cols = {k: df[k].to_numpy(dtype=np.float64) for k in SERIES}
+        d = minmax_decimate(
+            t, {**cols, "faulty": df["faulty"].to_numpy(dtype=bool)}, since, until, points
+        )
+        out: dict[str, Any] = {
+            "valve": name,
+            "since": to_datetime(since),
+            "until": to_datetime(until),
+            "since_unix": since,
+            "until_unix": until,
+            "first_unix": first,
+            "last_unix": last,
+            "windows": int(d.count.sum()),
+            "points": int(d.t.size),
+            "decimated": bool(d.t.size < d.count.sum()),
+            "t": d.t.tolist(),
+            "count": d.count.tolist(),
+            "faulty": d.hi["faulty"].astype(bool).tolist(),
+        }
+        for k in SERIES:
+            out[k] = {"min": _finite(d.lo[k]), "max": _finite(d.hi[k])}
+        return out
+
+    def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
+        """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
+        return []
+
+
+def _finite(a: np.ndarray) -> list[float | None]:
+    return [None if not math.isfinite(v) else v for v in a.tolist()]
+
+
+def _valid_name(name: str) -> bool:
+    try:
+        check_valve_name(name)
+    except Exception:
+        return False
+    return True
+
+
+def _aged(row: dict[str, Any], now: float) -> dict[str, Any]:
+    last = row["last_window"]
+    return {**row, "age_s": None if last is None else max(0.0, now - last["end_unix"])}
+
+
+def open_source(
+    path: str | Path, models: Mapping[str, Mapping[str, Any]] | None = None
+) -> DataSource:
+    """The reader of ``path``: fleet results if it has a summary, else a monitor's store.
+
+    Raises
+    ------
+    DataError
+        One line, if ``path`` is neither, or is one but cannot be read.
+    """
+    if is_fleet_results(path):
+        return FleetResultsReader(path)
+    try:
+        return StoreReader(path, models)
+    except DataError as exc:
+        raise _neither(path, exc) from None
+
+
+def _neither(path: str | Path, store_error: Exception) -> DataError:
+    """The one-line error for a folder that is neither a store nor fleet results."""
+    p = Path(path)
+    if not p.exists():
+        return DataError(f"{path} is not a valvewatch store or fleet results (it does not exist)")
+    if not p.is_dir():
+        return DataError(f"{path} is not a valvewatch store or fleet results (it is a file)")
+    if os.access(p, os.R_OK) and not any(p.glob("journal.sqlite*")):
+        return DataError(
+            f"{path} is neither a valvewatch store (no journal.sqlite) nor a fleet results "
+            f"directory (no {SUMMARY}, written by 'valvewatch fleet detect')"
+        )
+    return DataError(str(store_error))
