@@ -148,7 +148,9 @@ def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, store, page, tm
     page.fill("#filter", "")
     page.select_option("#status-filter", "maintenance_required")
     page.wait_for_function("() => document.querySelectorAll('.tile').length === 1")
-    # live: an acknowledgement from elsewhere (the command line's code) shows by itself
+    # live: an acknowledgement from elsewhere (the command line's code) shows by itself,
+    # pushed by the server (the page polls only when the event stream is refused)
+    page.wait_for_function("() => document.body.dataset.live === 'sse'")
     with Store(store) as s:
         apply_action(s, "V003", "ack", time.time(), by="cli")
     page.wait_for_function(
@@ -157,6 +159,7 @@ def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, store, page, tm
         ".innerText.includes('unacknowledged')",
         timeout=10000,
     )
+    assert page.get_attribute("body", "data-live") == "sse"
 
 
 def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
@@ -241,3 +244,51 @@ def test_stored_text_is_shown_as_text(store, page, tmp_path):
     finally:
         srv.stop()
     assert page.dialogs == []
+
+
+def test_fleet_results_directory_in_the_browser(fleet_results, page, tmp_path):
+    """``serve RESULTS`` of real ``fleet`` commands: tiles, a valve's chart, no alarms."""
+    import pandas as pd
+
+    results = Path(shutil.copytree(fleet_results, tmp_path / "results"))
+    summary = pd.read_parquet(results / "summary.parquet")
+    srv = Server(results)
+    try:
+        page.goto(srv.url + "/")
+        page.wait_for_selector("body[data-ready='1']")
+        assert page.locator(".tile").count() == 3
+        assert page.get_attribute('.tile[data-valve="V003"]', "data-status") == (
+            "maintenance_required"
+        )
+        assert _head_colour(page, "V003") == "rgb(21, 101, 192)"  # blue
+        assert _head_colour(page, "V001") == "rgb(46, 158, 68)"  # good green
+        v3 = page.inner_text('.tile[data-valve="V003"]')
+        fault = summary.set_index("valve").loc["V003", "diagnosis_fault"]
+        assert "diagnosis" in v3 and fault.replace("_", " ") in v3 and "alarm" not in v3
+        assert "2026-01-01 02:24" in v3  # the last window's end, not a time since
+        assert "fleet results, read-only" in page.inner_text("h1")
+        assert page.get_attribute("body", "data-read-only") == "1"
+        shot(page, tmp_path, "results-fleet")
+        # a new detect run (the summary replaced) is pushed to the open page
+        page.wait_for_function("() => document.body.dataset.live === 'sse'")
+        summary.loc[summary["valve"] == "V002", ["status", "status_code"]] = ["Failure", 1]
+        summary.to_parquet(results / ".summary.tmp")
+        os.replace(results / ".summary.tmp", results / "summary.parquet")
+        page.wait_for_function(
+            "() => document.querySelector('.tile[data-valve=\"V002\"]').dataset.status"
+            " === 'failure'",
+            timeout=10000,
+        )
+        page.goto(srv.url + "/valves/V003")
+        page.wait_for_selector("body[data-ready='1']")
+        windows = int(summary.set_index("valve").loc["V003", "windows"])
+        assert int(page.get_attribute("#chart-score", "data-drawn")) == windows
+        assert f"{windows} windows" in page.inner_text("#span-label")
+        assert fault.replace("_", " ") in page.inner_text("#diagnosis")
+        assert page.locator("button[data-action]").count() == 0
+        shot(page, tmp_path, "results-valve")
+        page.goto(srv.url + "/alarms")
+        assert "has no alarms" in page.inner_text("#no-alarms")
+        shot(page, tmp_path, "results-alarms")
+    finally:
+        srv.stop()

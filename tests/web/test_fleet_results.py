@@ -94,6 +94,15 @@ def test_a_new_detect_run_is_read_again(results):
     os.replace(results / ".new.parquet", results / "summary.parquet")  # as detect writes it
     after = {v["valve"]: v for v in reader.fleet(0.0)}
     assert after["V002"]["status"] == "maintenance_required"
+    # a valve whose processing failed has no NE 107 status: shown as not scored, with why
+    s.loc[s["valve"] == "V001", ["state", "reason", "status", "status_code"]] = [
+        "failed", "cannot read day-000.parquet", None, None,
+    ]  # fmt: skip
+    s.to_parquet(results / ".new.parquet")
+    os.replace(results / ".new.parquet", results / "summary.parquet")
+    v1 = {v["valve"]: v for v in reader.fleet(0.0)}["V001"]
+    assert (v1["status"], v1["status_label"], v1["last_window"]) == ("none", "Not scored", None)
+    assert v1["reasons"] == ["cannot read day-000.parquet"]
 
 
 def _serve_error(path, capsys):

@@ -37,9 +37,11 @@ FACTS = (
 _DASH = "\u2013"
 
 
-def _text(x: object) -> str:
+def _text(x: object, key: str = "") -> str:
     if x is None:
         return _DASH
+    if key == "faulty_fraction" and isinstance(x, float):
+        return f"{100 * x:.1f} %"
     if isinstance(x, float):
         return f"{x:.4g}"
     return str(x).replace("T", " ").removesuffix("+00:00")
@@ -52,7 +54,8 @@ def _diagnosis(v: Mapping[str, Any]) -> str:
         text = "none: no faulty window" if not v.get("faulty") else "none"
     else:
         size = "" if d["size"] is None else f" {d['size']:.3g} {d['unit'] or ''}".rstrip()
-        text = f"{str(d['fault']).replace('_', ' ')}{size}"
+        fault = str(d["fault"])
+        text = "unknown fault" if fault == "unknown" else f"{fault.replace('_', ' ')}{size}"
     extra = f'<p class="note">{escape(note)}</p>' if note else ""
     return f'<h2>Diagnosis</h2><p id="diagnosis"><strong>{escape(text)}</strong></p>{extra}'
 
@@ -62,9 +65,9 @@ def results_valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str
     name = escape(v["valve"])
     s = v["summary"]
     facts = "".join(
-        f"<tr><th>{escape(label)}</th><td>{escape(_text(s.get(k)))}</td></tr>"
+        f"<tr><th>{escape(label)}</th><td>{escape(_text(s.get(k), k))}</td></tr>"
         for k, label in FACTS
-        if k in s
+        if k in s and (k != "reason" or s[k] is not None)
     )
     spans = "".join(
         f'<button type="button" data-span="{x}">{x}</button>' for x in ("1h", "6h", "1d", "all")

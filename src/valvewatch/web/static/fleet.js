@@ -31,7 +31,7 @@
     if (v.state === "failed") return "not scored";
     if (!d) return v.faulty ? "none" : "\u2013";
     const size = d.size === null ? "" : " " + num(d.size) + (d.unit ? " " + d.unit : "");
-    return d.fault.replace(/_/g, " ") + size;
+    return d.fault === "unknown" ? "unknown fault" : d.fault.replace(/_/g, " ") + size;
   }
 
   function tile(v) {
@@ -51,6 +51,7 @@
       row("residual rms", w && w.residual_rms_pct !== null ? num(w.residual_rms_pct) + " %" : "\u2013"),
       results ? row("last window", w ? w.end_time.slice(0, 16).replace("T", " ") : "none")
         : row("last window", ago(v.age_s)),
+      results ? row("faulty windows", v.faulty === null ? "\u2013" : v.faulty + " of " + v.windows) : null,
       results ? row("diagnosis", diagnosis(v), v.diagnosis ? "over" : null) : row("alarm", alarm)));
   }
 
