@@ -172,3 +172,20 @@ def test_an_unchanged_store_reads_no_state_again(store):
     after = {r["valve"]: r for r in reader.fleet(time.time())}
     assert len(calls) == 2 and after["V003"]["alarm_state"] == "acknowledged"
     reader.close()
+
+
+def test_the_fleet_body_is_the_fleet_as_json_with_fresh_ages(store, fleet_results):
+    import json
+
+    from valvewatch.report import dumps
+    from valvewatch.web._fleet_json import FleetJson
+    from valvewatch.web._fleet_source import open_source
+
+    for path in (store, fleet_results):
+        reader = open_source(path)
+        body = FleetJson(reader)
+        for now in (1_797_336_100.0, 1_797_336_160.5):  # the second reuses the first's JSON
+            got = json.loads(body.body(now))
+            assert got == json.loads(dumps({"now": now, "valves": reader.fleet(now)}))
+        assert got["valves"][0]["age_s"] is not None
+        reader.close()

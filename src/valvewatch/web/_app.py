@@ -49,6 +49,7 @@ from ..live import ACTIONS, apply_action, check_valve_name, parse_duration, pars
 from ..report import dumps
 from ._data import MAX_POINTS
 from ._events import events_endpoint
+from ._fleet_json import FleetJson
 from ._fleet_pages import results_alarms_page, results_valve_page
 from ._fleet_source import NO_ALARMS, READ_ONLY, DataSource, open_source
 from ._pages import alarms_page as store_alarms_page
@@ -170,6 +171,7 @@ def _int(text: str, name: str, lo: int, hi: int) -> int:
 def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[Route | Mount]:
     # the same routes over either source; fleet results have pages of their own
     valve_page, alarms_page = _PAGES[reader.kind]
+    body = FleetJson(reader)  # /api/valves, serialized once per change
 
     def fleet(request: Request) -> Response:
         _query(request, ())
@@ -187,8 +189,7 @@ def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[
 
     def api_valves(request: Request) -> Response:
         _query(request, ())
-        now = time.time()
-        return _json({"now": now, "valves": reader.fleet(now)})
+        return Response(body.body(time.time()), media_type="application/json")
 
     def api_valve(request: Request) -> Response:
         _query(request, ())

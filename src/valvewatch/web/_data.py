@@ -142,17 +142,21 @@ class StoreReader:
 
     def fleet(self, now: float) -> list[dict[str, Any]]:
         """One row per valve: NE 107 status, alarm, and the last window's verdict."""
+        return [
+            {**r, "age_s": None if w is None else max(0.0, now - w["end_unix"])}
+            for r in self.fleet_rows()
+            for w in (r["last_window"],)
+        ]
+
+    def fleet_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`fleet` without ``age_s``: the same list while nothing changed."""
         with self._fleet_lock:
             version = self.version()  # before reading: a commit meanwhile reads again
             hit = self._fleet_rows
             if hit is None or hit[0] != version:
                 hit = (version, self._fleet())
                 self._fleet_rows = hit
-        return [
-            {**r, "age_s": None if w is None else max(0.0, now - w["end_unix"])}
-            for r in hit[1]
-            for w in (r["last_window"],)
-        ]
+        return hit[1]
 
     def _fleet(self) -> list[dict[str, Any]]:
         out = []

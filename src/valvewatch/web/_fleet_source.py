@@ -71,6 +71,7 @@ class DataSource(Protocol):
     def version(self) -> Hashable: ...  # changes when the data change
     def has_valve(self, name: str) -> bool: ...
     def fleet(self, now: float) -> list[dict[str, Any]]: ...
+    def fleet_rows(self) -> list[dict[str, Any]]: ...  # without age_s; same list if unchanged
     def valve(self, store: Any, name: str) -> dict[str, Any]: ...
     def windows(
         self, name: str, since: float | None, until: float | None, points: int
@@ -130,6 +131,7 @@ class FleetResultsReader:
         self._lock = threading.Lock()
         self._summary: tuple[object, pd.DataFrame] | None = None
         self._windows: dict[str, tuple[object, pd.DataFrame]] = {}
+        self._last: dict[str, tuple[object, dict[str, Any] | None]] = {}
         self._rows: tuple[object, list[dict[str, Any]]] | None = None
         self.summary()
 
@@ -198,32 +200,49 @@ class FleetResultsReader:
             self._windows[valve] = (stamp, df)
         return df
 
-    def _status(self, r: pd.Series) -> dict[str, Any]:
+    def _status(self, r: Mapping[Any, Any]) -> dict[str, Any]:
         code = _value(r["status_code"])
         if r["state"] != "done" or code is None:
             return dict(NOT_SCORED)
         return status_info(NE107(int(code)))
 
-    def _diagnosis(self, r: pd.Series) -> dict[str, Any] | None:
-        if not all(c in r.index for c in _DIAGNOSIS):
+    def _diagnosis(self, r: Mapping[Any, Any]) -> dict[str, Any] | None:
+        if not all(c in r for c in _DIAGNOSIS):
             return None
         d = {c.removeprefix("diagnosis_"): _value(r[c]) for c in _DIAGNOSIS}
         return d if d["fault"] is not None else None
 
-    def _row(self, r: pd.Series) -> dict[str, Any]:
-        valve = str(r["valve"])
-        w = self._window_table(valve) if r["state"] == "done" else None
+    def _last_window(self, valve: str) -> dict[str, Any] | None:
+        """The valve's last window (``fleet detect`` writes them in order), read alone."""
+        p = window_file(self.path, valve)
+        stamp = _stamp(p)
+        with self._lock:
+            hit = self._last.get(valve)
+        if hit is not None and hit[0] == stamp:
+            return hit[1]
         last = None
-        if w is not None and len(w):
-            x = w.iloc[-1]
-            end = float(x["end_time_s"])
-            last = {
-                "seq": len(w),
-                "end_time": to_datetime(end),
-                "end_unix": end,
-                **{k: _num(x[k]) for k in SERIES},
-                "faulty": bool(x["faulty"]),
-            }
+        if stamp is not None:
+            try:
+                t = pq.read_table(p, columns=_WINDOW_COLS)
+            except (OSError, ValueError, KeyError) as exc:
+                raise DataError(f"{p}: not a readable window table ({exc})") from None
+            if t.num_rows:
+                x = t.slice(t.num_rows - 1).to_pylist()[0]
+                end = float(x["end_time_s"])
+                last = {
+                    "seq": t.num_rows,
+                    "end_time": to_datetime(end),
+                    "end_unix": end,
+                    **{k: _num(x[k]) for k in SERIES},
+                    "faulty": bool(x["faulty"]),
+                }
+        with self._lock:
+            self._last[valve] = (stamp, last)
+        return last
+
+    def _row(self, r: Mapping[Any, Any]) -> dict[str, Any]:
+        valve = str(r["valve"])
+        last = self._last_window(valve) if r["state"] == "done" else None
         status = self._status(r)
         reason = _value(r.get("reason"))
         reasons = [str(reason)] if reason else []
@@ -249,16 +268,19 @@ class FleetResultsReader:
 
     def fleet(self, now: float) -> list[dict[str, Any]]:
         """One row per valve, shaped as :meth:`StoreReader.fleet`'s, and its diagnosis."""
+        return [_aged(r, now) for r in self.fleet_rows()]
+
+    def fleet_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`fleet` without ``age_s``: the same list while nothing changed."""
         stamp = self.version()
         with self._lock:
             hit = self._rows
         if hit is not None and hit[0] == stamp:
-            rows = hit[1]
-        else:
-            rows = [self._row(r) for _, r in self.summary().iterrows()]
-            with self._lock:
-                self._rows = (stamp, rows)
-        return [_aged(r, now) for r in rows]
+            return hit[1]
+        rows = [self._row(r) for r in self.summary().to_dict("records")]
+        with self._lock:
+            self._rows = (stamp, rows)
+        return rows
 
     def valve(self, _store: object, name: str) -> dict[str, Any]:
         """One valve's summary row, diagnosis and receipt note (``_store`` is unused)."""
@@ -266,7 +288,7 @@ class FleetResultsReader:
         hit = s[s["valve"] == check_valve_name(name)]
         if hit.empty:
             raise DataError(f"the results have no valve {name!r} ({len(s)} valves)")
-        r = hit.iloc[0]
+        r = hit.to_dict("records")[0]
         row = self._row(r)
         summary = {c: _value(r[c]) for c in s.columns}
         return {

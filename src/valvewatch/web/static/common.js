@@ -100,26 +100,35 @@ const VW = (() => {
   }
 
   // Run fn now and whenever the server says the data changed (server-sent events from
-  // /api/events; body.dataset.live says "sse" while the stream is open). Without the
-  // stream (refused when too many are open, or no EventSource) it polls every poll-ms.
-  // A slow refresh keeps the times since the last window current meanwhile.
+  // /api/events; body.dataset.live says "sse" while the stream is open), but not more
+  // often than every poll-ms: a lone change shows at once, a monitor committing all the
+  // time costs no more than polling did. Without the stream (refused when too many are
+  // open, or no EventSource) it polls every poll-ms. A slow refresh keeps the times
+  // since the last window current meanwhile.
   function live(fn) {
     if (!window.EventSource) { poll(fn); return; }
-    let busy = false, again = false, polling = false;
+    const ms = Number(body.dataset.pollMs) || 5000;
+    let busy = false, again = false, polling = false, lastRun = 0, timer = null;
     const run = async () => {
       if (busy) { again = true; return; }
       busy = true;
+      lastRun = Date.now();
       try { await fn(); } catch (e) { message(e.message, true); }
       busy = false;
-      if (again) { again = false; run(); }
+      if (again) { again = false; kick(); }
+    };
+    const kick = () => {
+      const wait = lastRun + ms - Date.now();
+      if (wait <= 0) run();
+      else if (!timer) timer = setTimeout(() => { timer = null; run(); }, wait);
     };
     const es = new EventSource("/api/events");
-    es.addEventListener("hello", () => { body.dataset.live = "sse"; run(); });
-    es.addEventListener("change", run);
+    es.addEventListener("hello", () => { body.dataset.live = "sse"; kick(); });
+    es.addEventListener("change", kick);
     const fallBack = () => { if (!polling) { polling = true; body.dataset.live = "poll"; poll(fn); } };
     es.addEventListener("bye", () => { es.close(); fallBack(); });  // the server stops
     es.addEventListener("error", () => { if (es.readyState === EventSource.CLOSED) fallBack(); });
-    setInterval(() => { if (body.dataset.live === "sse" && !document.hidden) run(); }, 60000);
+    setInterval(() => { if (body.dataset.live === "sse" && !document.hidden) kick(); }, 60000);
   }
 
   document.addEventListener("DOMContentLoaded", session);
