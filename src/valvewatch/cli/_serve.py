@@ -19,7 +19,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             valve's NE 107 status, a valve's trends of window score and residual,
             and the ISA-18.2 alarm list with acknowledge and shelve (the same
             code as 'valvewatch alarms ack/shelve'). It reads the store while a
-            monitor writes it, and refreshes the pages every few seconds.
+            monitor writes it, and pushes each change to the open pages
+            (server-sent events).
+
+            STORE may also be a fleet results directory ('valvewatch fleet detect
+            --out'): its valves, verdicts and diagnoses, read-only, without alarms.
 
             Safe by default: it binds to 127.0.0.1; bound to any other address it
             needs --token (asked for by every acknowledge and shelve) or
@@ -31,11 +35,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             examples:
               valvewatch serve plant-store
               valvewatch serve plant-store --port 8080 --read-only
-              valvewatch serve plant-store --host 0.0.0.0 --token "$(cat token.txt)\""""
+              valvewatch serve plant-store --host 0.0.0.0 --token "$(cat token.txt)"
+              valvewatch serve plant/results"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("store", metavar="STORE", help="the monitor's store directory")
+    p.add_argument("store", metavar="STORE", help="the monitor's store directory, or fleet results")
     p.add_argument(
         "--config",
         metavar="MONITOR.toml",
@@ -48,7 +53,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "--read-only", action="store_true", help="show only: refuse acknowledge and shelve"
     )
     p.add_argument(
-        "--poll", type=float, default=5.0, metavar="S", help="page refresh interval, s (default 5)"
+        "--poll",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="the most often a page redraws, and its refresh interval without live updates,"
+        " s (default 5)",
     )
     p.set_defaults(func=run)
 

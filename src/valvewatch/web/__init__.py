@@ -1,5 +1,9 @@
 """The web dashboard over a monitor's store (the ``valvewatch[web]`` extra: Starlette, uvicorn).
 
+It also serves a fleet results directory (``fleet detect --out``), read-only and without
+alarms, and pushes changes of either to the open pages as server-sent events
+(``/api/events``).
+
 ``valvewatch serve STORE`` runs it; :func:`create_app` gives the ASGI application to run
 under any ASGI server. Pages: the fleet (a tile per valve in its NE 107 colour and
 symbol), one valve (trends of score and residual, alarm history) and the ISA-18.2 alarm

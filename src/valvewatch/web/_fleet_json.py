@@ -45,8 +45,9 @@ class FleetJson:
                 ]  # fmt: skip
                 self._rows = rows
             parts = self._parts
-        valves = ", ".join(
-            f'{head}, "age_s": {"null" if end is None else json.dumps(max(0.0, now - end))}}}'
+        # repr of a finite float is its JSON text, and much quicker than json.dumps
+        valves = ", ".join([
+            f'{head}, "age_s": {"null" if end is None else repr(max(0.0, now - end))}}}'
             for head, end in parts
-        )
+        ])  # fmt: skip
         return f'{{"now": {json.dumps(now)}, "valves": [{valves}]}}'.encode()
