@@ -11,6 +11,7 @@ import pytest
 pytest.importorskip("starlette", reason="the web extra is not installed")
 from starlette.testclient import TestClient
 
+from valvewatch._errors import DataError
 from valvewatch.cli import main
 from valvewatch.web import create_app
 from valvewatch.web._fleet_source import FleetResultsReader, window_file
@@ -141,3 +142,18 @@ def test_the_layout_read_is_the_one_fleet_writes(results):
     for v in ("V001", "V003"):
         assert window_file(results, v) == windows_path(results, v)
         assert window_file(results, v).is_file()
+
+
+def test_a_window_table_without_residual_rms_shows_none(results):
+    p = window_file(results, "V002")
+    w = pd.read_parquet(p).drop(columns=["residual_rms_pct"])
+    w.to_parquet(p)
+    reader = FleetResultsReader(results)
+    v2 = {v["valve"]: v for v in reader.fleet(0.0)}["V002"]
+    assert v2["last_window"]["residual_rms_pct"] is None
+    assert v2["last_window"]["score"] == float(w["score"].iloc[-1])
+    d = reader.windows("V002", None, None, 1000)
+    assert d["residual_rms_pct"]["max"] == [None] * len(w)
+    pd.read_parquet(p).drop(columns=["score"]).to_parquet(p)
+    with pytest.raises(DataError, match="no column 'score'"):
+        FleetResultsReader(results).fleet(0.0)

@@ -29,6 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
@@ -57,6 +58,8 @@ READ_ONLY = "a fleet results directory is read-only (a batch result): it has no 
 _NEEDED = ("valve", "state", "windows", "status", "status_code", "threshold")
 _DIAGNOSIS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit")
 _WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
+#: Window columns shown when present (older or other results may lack them).
+_OPTIONAL = ("residual_rms_pct",)
 #: Status shown for a valve whose processing failed (no NE 107 status).
 NOT_SCORED = {"status": "none", "status_code": None, "status_label": "Not scored"}
 
@@ -192,7 +195,7 @@ class FleetResultsReader:
             df = pd.DataFrame({c: np.zeros(0) for c in _WINDOW_COLS})
         else:
             try:
-                df = pq.read_table(p, columns=_WINDOW_COLS).to_pandas()
+                df = _read_windows(p).to_pandas()
             except (OSError, ValueError, KeyError) as exc:
                 raise DataError(f"{p}: not a readable window table ({exc})") from None
             df = df.sort_values("end_time_s", kind="stable").reset_index(drop=True)
@@ -223,7 +226,7 @@ class FleetResultsReader:
         last = None
         if stamp is not None:
             try:
-                t = pq.read_table(p, columns=_WINDOW_COLS)
+                t = _read_windows(p)
             except (OSError, ValueError, KeyError) as exc:
                 raise DataError(f"{p}: not a readable window table ({exc})") from None
             if t.num_rows:
@@ -355,6 +358,20 @@ class FleetResultsReader:
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
         return []
+
+
+def _read_windows(p: Path) -> pa.Table:
+    """A window table's columns the dashboard shows; a missing residual rms is all null."""
+    f = pq.ParquetFile(p)
+    names = set(f.schema_arrow.names)
+    missing = [c for c in _WINDOW_COLS if c not in names and c not in _OPTIONAL]
+    if missing:
+        raise KeyError(f"no column {missing[0]!r}")
+    t = f.read(columns=[c for c in _WINDOW_COLS if c in names])
+    for c in _OPTIONAL:
+        if c not in names:
+            t = t.append_column(c, pa.nulls(t.num_rows, pa.float64()))
+    return t.select(_WINDOW_COLS)
 
 
 def _finite(a: np.ndarray) -> list[float | None]:
