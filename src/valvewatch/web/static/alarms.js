@@ -1,7 +1,7 @@
 "use strict";
 // The alarm list (ISA-18.2 states), worst first, with acknowledge / shelve / unshelve.
 (() => {
-  const { el, badge, getJSON, action, poll, message, SEVERITY } = VW;
+  const { el, badge, getJSON, action, live, message, SEVERITY } = VW;
   const rows = document.getElementById("alarm-rows");
   const showNormal = document.getElementById("show-normal");
   const counts = document.getElementById("counts");
@@ -45,5 +45,5 @@
   }
 
   showNormal.addEventListener("change", () => load().catch((e) => message(e.message, true)));
-  poll(load);
+  live(load);  // redrawn when the store changes (server-sent events), else polled
 })();
