@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -40,10 +40,11 @@ from numpy.typing import NDArray
 from ..data._time import resample_one
 from ..detection import StreamingDetector
 from ._alarms import AlarmStatus, Transition, initial_status
+from ._commit import CommitJob, CommitResult
 from ._config import ValveConfig
 from ._judging import Judgement, PendingWindow, judge
 from ._status import NE107, WindowEvidence, window_evidence
-from ._store import Store, ValveState, WindowRecord, status_inputs_to_dict, to_datetime
+from ._store import Store, ValveState, WindowRecord, to_datetime
 
 __all__ = ["PendingWindow", "ValveMonitor"]
 
@@ -103,6 +104,7 @@ class ValveMonitor:
         self._first_segment = True
         self._last_problem: str | None = None
         self._committed_once = False
+        self.in_flight = 0  # commits handed over and not yet written
         self.n_bad = 0
         self.n_backwards = 0
         self.last_evidence: WindowEvidence | None = None
@@ -389,36 +391,58 @@ class ValveMonitor:
         records, transitions
             What was written.
         """
-        if not force and not self.needs_commit(signal_problem):
+        prepared = self.prepare_commit(signal_problem=signal_problem, now=now, force=force)
+        if prepared is None:
             return [], []
-        with store.transaction(self.name) as tx:
-            seq = tx.state.window_seq + len(self._pending)
-            # the stored alarm: an operator may have changed it
-            j = self._judge(tx.state.alarm, tx.state.window_seq, signal_problem)
-            alarm, records, trans = j.alarm, j.records, j.transitions
-            status, reasons, evidence = j.status, j.reasons, j.evidence
-            tx.add_windows(records)
-            tx.add_transitions(trans)
-            for t, event, cause in self._notes:
-                tx.note(t, event, cause)
-            tx.state = replace(
-                tx.state,
-                last_sample_time=self.last_time,
-                detector=self._detector_state(),
-                alarm=alarm,
-                alarm_config=self.cfg.alarm,
-                status=status,
-                reasons=reasons,
-                status_inputs=status_inputs_to_dict(self.cfg.envelope, evidence, signal_problem),
-                updated_at=float(now if now is not None else 0.0),
-            )
+        result = prepared[0].run(store)
+        self.committed(result)
+        return result.records, result.transitions
+
+    def prepare_commit(
+        self,
+        *,
+        signal_problem: str | None = None,
+        now: float | None = None,
+        force: bool = False,
+    ) -> tuple[CommitJob, WindowRecord | None] | None:
+        """Hand what waits to be written over to a :class:`CommitJob` (None: nothing to).
+
+        The monitor takes the job's outcome as judged from its own copy of the alarm
+        (:meth:`preview`) until :meth:`committed` gives it the stored one, so it can
+        go on with new samples while the job is written (on the store writer's
+        thread). Returns the job and the last pending window's record (or None).
+        """
+        if not force and not self.needs_commit(signal_problem):
+            return None
+        job = CommitJob(
+            cfg=self.cfg,
+            pending=tuple(self._pending),
+            notes=tuple(self._notes),
+            last_time=self.last_time,
+            detector=self._detector_state(),
+            status=self.status,
+            reasons=self.reasons,
+            evidence=self.last_evidence,
+            signal_problem=signal_problem,
+            now=float(now if now is not None else 0.0),
+        )
+        j = self._judge(self.alarm, self.seq, signal_problem)
         self._pending.clear()
         self._notes.clear()
         self._last_problem = signal_problem
         self._committed_once = True
-        self.last_evidence = evidence
-        self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
-        return records, trans
+        self.last_evidence = j.evidence
+        self.alarm, self.status, self.reasons = j.alarm, j.status, j.reasons
+        self.seq += len(job.pending)
+        self.in_flight += 1
+        return job, (j.records[-1] if j.records else None)
+
+    def committed(self, result: CommitResult) -> None:
+        """Take a written job's outcome (the alarm as stored) once no later job is pending."""
+        self.in_flight -= 1
+        if self.in_flight == 0:
+            self.alarm, self.seq, self.status = result.alarm, result.seq, result.status
+            self.reasons, self.last_evidence = result.reasons, result.evidence
 
     def preview(
         self, signal_problem: str | None = None

@@ -18,13 +18,21 @@ One asyncio loop runs three things:
   (:class:`MonitorServer`), whose variables are written after every flush that changed
   a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
   Unshelve go through :func:`apply_action`, as ``valvewatch alarms`` does;
-* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, then the server
-  and the store are closed.
+* the **store writer** (:class:`StoreWriter`), a thread with its own connection to
+  the store, which writes the commits the flush hands it, in order, so that the loop
+  never waits for the disk; when its bounded queue is full, valves keep their windows
+  for a later flush (logged, never dropped); when a commit fails (a full disk, a
+  read-only store) the service stops with :class:`StoreWriteError`, one line, and the
+  store stays at its last committed transaction;
+* a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, every queued
+  commit written, then the server and the store are closed.
 """
 
 from __future__ import annotations
 
 import asyncio
+import collections
+import concurrent.futures
 import contextlib
 import logging
 import math
@@ -37,11 +45,13 @@ from asyncua import Client, Node, ua
 
 from .._errors import ValvewatchError
 from ._actions import apply_action
+from ._commit import CommitResult
 from ._config import MonitorConfig, ValveConfig
 from ._monitor import ValveMonitor
 from ._opcua import subscribe_every_sample
 from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
+from ._writer import StoreWriter
 
 __all__ = ["MonitorService"]
 
@@ -74,6 +84,9 @@ class MonitorService:
     on_published : callable, optional
         Called with ``(valve, status, wall_time)`` after the monitor's OPC UA server
         shows a new status of ``valve`` (``wall_time``: Unix s, after the write).
+    max_queued : int, optional
+        Commits the store writer holds at most before the monitor keeps windows back
+        (default: four per valve, at least 256).
     """
 
     def __init__(
@@ -82,6 +95,7 @@ class MonitorService:
         *,
         on_windows: Callable[[str, list[WindowRecord], list[Any]], None] | None = None,
         on_published: Callable[[str, PublishedStatus, float], None] | None = None,
+        max_queued: int | None = None,
     ) -> None:
         self.cfg = config
         self.on_windows = on_windows
@@ -98,6 +112,12 @@ class MonitorService:
         self._processed: dict[str, float] = {}
         self._problem: dict[str, str | None] = {}
         self._commit_from = 0
+        self.max_queued = max_queued
+        self.writer: StoreWriter | None = None
+        self._writing: collections.deque[tuple[str, concurrent.futures.Future[Any]]] = (
+            collections.deque()
+        )
+        self._behind_since: float | None = None
         self._stop = asyncio.Event()
         self._started = time.monotonic()
 
@@ -234,34 +254,82 @@ class MonitorService:
             self._problem[v.name] = problem
 
     def commit(self, *, force: bool = False) -> int:
-        """Commit valves in turn until half a flush interval is spent; return how many wrote.
+        """Hand valves' commits to the store writer, in turn; return how many were handed.
 
-        Each valve's commit is one store transaction (synced to disk); when many
-        windows end together (every valve of a plant started at once) they are spread
-        over a few flushes, round robin, so that ingestion is never held up for long.
-        The status is shown before (:meth:`publish` previews what is pending), and a
-        valve left for the next flush commits all its windows then, together.
+        Each valve's commit is one store transaction (synced to disk), written on the
+        writer's thread (:class:`StoreWriter`) so that the event loop never waits for
+        the disk; the monitor shows the outcome at once (judged from its own copy of
+        the alarm) and takes the stored one when the writer has written it. When the
+        writer's queue is full (the disk is slower than the windows come) the valves
+        left keep their windows for a later flush, round robin, and that is logged:
+        nothing is dropped. With ``force`` (at the end) every valve is handed over,
+        waiting for room. Without a running writer the commits are written here.
         """
         assert self.store is not None
+        self._take_results()
         names = [v.name for v in self.cfg.valves]
         start = self._commit_from % len(names)
         end = time.monotonic() + max(0.1, 0.5 * self.cfg.flush_s)
         wrote = 0
+        w = self.writer
         for i in range(len(names)):
             name = names[(start + i) % len(names)]
             m = self.monitors[name]
             problem = self._problem.get(name)
-            if not force and time.monotonic() > end and m.needs_commit(problem):
-                self._commit_from = start + i  # the next flush starts here
-                break
-            recs, trans = m.commit(self.store, signal_problem=problem, now=time.time(), force=force)
-            if recs:
-                self._last_record[name] = recs[-1]
-            if recs or trans:
-                wrote += 1
-                if self.on_windows is not None:
-                    self.on_windows(name, recs, trans)
+            if not force and m.needs_commit(problem):
+                if time.monotonic() > end or (w is not None and w.full()):
+                    self._commit_from = start + i  # the next flush starts here
+                    if w is not None and w.full():
+                        self._writer_behind()
+                    break
+            prepared = m.prepare_commit(signal_problem=problem, now=time.time(), force=force)
+            if prepared is None:
+                continue
+            job, last = prepared
+            if last is not None:
+                self._last_record[name] = last
+            wrote += 1
+            if w is None:
+                self._committed(job.run(self.store))
+                continue
+            fut = w.submit(job.run, what=f"valve {name}", block=True)
+            assert fut is not None  # a blocking submit always queues
+            self._writing.append((name, fut))
+        else:
+            if self._behind_since is not None and (w is None or w.queued == 0):
+                logger.info(
+                    "monitor: the store writer caught up after %.1f s",
+                    time.monotonic() - self._behind_since,
+                )
+                self._behind_since = None
         return wrote
+
+    def _writer_behind(self) -> None:
+        """Log (once per episode) that commits wait because the writer's queue is full."""
+        if self._behind_since is None:
+            self._behind_since = time.monotonic()
+            assert self.writer is not None
+            logger.warning(
+                "monitor: the store writer is behind (%d commits queued); windows wait in "
+                "memory until it catches up",
+                self.writer.queued,
+            )
+
+    def _take_results(self) -> None:
+        """Take the commits the writer has written, in order; raise its error if it failed."""
+        while self._writing and self._writing[0][1].done():
+            _name, fut = self._writing.popleft()
+            exc = fut.exception()
+            if exc is not None:
+                raise exc
+            self._committed(fut.result())
+        if self.writer is not None and self.writer.error is not None:
+            raise self.writer.error
+
+    def _committed(self, result: CommitResult) -> None:
+        self.monitors[result.valve].committed(result)
+        if self.on_windows is not None and (result.records or result.transitions):
+            self.on_windows(result.valve, result.records, result.transitions)
 
     async def _flusher(self) -> None:
         while not self._stop.is_set():
@@ -310,11 +378,25 @@ class MonitorService:
     async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
         """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
         assert self.store is not None
-        res = apply_action(
-            self.store, valve, action, time.time(), duration_s=duration_s, by="OPC UA"
-        )
+        now = time.time()
+
+        def act(store: Store) -> tuple[Any, Any] | ValvewatchError:
+            try:
+                res = apply_action(store, valve, action, now, duration_s=duration_s, by="OPC UA")
+            except ValvewatchError as exc:  # the caller's mistake, not the store's
+                return exc
+            return res, store.state(valve)
+
+        if self.writer is None:
+            out = act(self.store)
+        else:  # behind the commits already handed over, so it sees them written
+            fut = self.writer.submit(act, what=f"{action} of {valve}", block=True)
+            assert fut is not None
+            out = await asyncio.wrap_future(fut)
+        if isinstance(out, ValvewatchError):
+            raise out
+        res, st = out
         trans = res.journaled
-        st = self.store.state(valve)
         assert st is not None  # apply_action refuses a valve the store does not know
         m = self.monitors[valve]
         m.alarm, m.status, m.reasons = st.alarm, st.status, st.reasons
@@ -334,6 +416,8 @@ class MonitorService:
         try:
             for v in self.cfg.valves:
                 self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+            n = self.max_queued or max(256, 4 * len(self.cfg.valves))
+            self.writer = StoreWriter(self.cfg.store_path, max_queued=n).start()
             if self.cfg.server_endpoint is not None:
                 self.server = MonitorServer(
                     self.cfg.server_endpoint,
@@ -361,7 +445,9 @@ class MonitorService:
             for t in done:
                 if t is not stopper and t.exception() is not None:
                     raise t.exception()  # type: ignore[misc]
-            self.flush(force=True)
+            self.flush(force=True)  # everything to the writer ...
+            await self._close_writer()  # ... and written
+            self._take_results()
             await self.publish()
         finally:
             for sig in installed:
@@ -369,4 +455,10 @@ class MonitorService:
             if self.server is not None:
                 with contextlib.suppress(Exception):
                     await asyncio.wait_for(self.server.stop(), timeout=5.0)
+            await self._close_writer()
             self.store.close()
+
+    async def _close_writer(self) -> None:
+        """Let the writer write what is queued, then stop it (off the loop)."""
+        if self.writer is not None:
+            await asyncio.to_thread(self.writer.close)

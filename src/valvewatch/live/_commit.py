@@ -1,0 +1,93 @@
+"""One valve's commit, prepared by its :class:`ValveMonitor` and run in a store transaction.
+
+:meth:`ValveMonitor.prepare_commit` takes what waits to be written (the verdicts, the
+journal notes, the detector's resumable state after them) into a :class:`CommitJob`,
+which holds no reference to the monitor: the job can run on the store writer's thread
+(:class:`~valvewatch.live._writer.StoreWriter`) while the monitor goes on with new
+samples. :meth:`CommitJob.run` judges the verdicts from the alarm *stored* (an
+operator may have acknowledged or shelved it from the command line) and writes
+windows, journal rows and the valve's state in one :meth:`Store.transaction`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+from ._alarms import AlarmStatus, Transition
+from ._config import ValveConfig
+from ._judging import PendingWindow, judge
+from ._status import NE107, WindowEvidence
+from ._store import Store, WindowRecord, status_inputs_to_dict
+
+__all__ = ["CommitJob", "CommitResult"]
+
+
+@dataclass(frozen=True)
+class CommitResult:
+    """What a commit wrote, and the valve's alarm and status after it."""
+
+    valve: str
+    records: list[WindowRecord]
+    transitions: list[Transition]
+    alarm: AlarmStatus
+    seq: int
+    status: NE107
+    reasons: tuple[str, ...]
+    evidence: WindowEvidence | None
+
+
+@dataclass(frozen=True)
+class CommitJob:
+    """A valve's pending verdicts and notes with the state to store after them."""
+
+    cfg: ValveConfig
+    pending: tuple[PendingWindow, ...]
+    notes: tuple[tuple[float, str, str], ...]
+    last_time: float | None
+    detector: dict[str, Any] | None
+    status: NE107
+    reasons: tuple[str, ...]
+    evidence: WindowEvidence | None
+    signal_problem: str | None
+    now: float
+
+    @property
+    def valve(self) -> str:
+        return self.cfg.name
+
+    def run(self, store: Store) -> CommitResult:
+        """Judge the verdicts from the stored alarm and write everything in one transaction."""
+        with store.transaction(self.valve) as tx:
+            seq = tx.state.window_seq + len(self.pending)
+            # the stored alarm: an operator may have changed it
+            j = judge(
+                self.cfg,
+                self.pending,
+                alarm=tx.state.alarm,
+                seq=tx.state.window_seq,
+                status=self.status,
+                reasons=self.reasons,
+                evidence=self.evidence,
+                signal_problem=self.signal_problem,
+            )
+            tx.add_windows(j.records)
+            tx.add_transitions(j.transitions)
+            for t, event, cause in self.notes:
+                tx.note(t, event, cause)
+            tx.state = replace(
+                tx.state,
+                last_sample_time=self.last_time,
+                detector=self.detector,
+                alarm=j.alarm,
+                alarm_config=self.cfg.alarm,
+                status=j.status,
+                reasons=j.reasons,
+                status_inputs=status_inputs_to_dict(
+                    self.cfg.envelope, j.evidence, self.signal_problem
+                ),
+                updated_at=float(self.now),
+            )
+        return CommitResult(
+            self.valve, j.records, j.transitions, j.alarm, seq, j.status, j.reasons, j.evidence
+        )
