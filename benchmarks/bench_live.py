@@ -9,10 +9,12 @@ of wall clock and one JSON object is printed:
   detector per wall-clock second, against the plant's ``target_samples_per_s``;
 * ``monitor_cpu_share``: the monitor process's CPU time / wall time (1.0 = one core),
   split into ``detection`` (resampling, the streaming detector, the window evidence:
-  ``ValveMonitor.process``), ``alarm_store`` (alarm, status, SQLite and Parquet:
-  ``ValveMonitor.commit``), ``publish`` (writing the monitor's OPC UA variables) and
+  ``ValveMonitor.process``), ``alarm_store`` (handing verdicts over to the store
+  writer, with the alarm and status judged for display: ``ValveMonitor.prepare_commit``),
+  ``store_writer`` (the writer thread's transactions, SQLite and Parquet:
+  ``CommitJob.run``), ``publish`` (writing the monitor's OPC UA variables) and
   ``ingestion`` (the rest: asyncua's client receiving and decoding notifications, the
-  sample callback, the event loop);
+  sample callback, the event loop); each part is the CPU time of the thread it runs on;
 * ``latency_s``: from the source time stamp of a window's last sample to the moment
   the monitor's server shows that window's status (median, p99, max), and, to tell
   transport from processing, ``arrival_to_published_s`` (from the arrival of that
@@ -20,7 +22,8 @@ of wall clock and one JSON object is printed:
   stamp to arrival, every 97th sample: the plant's own delays and the publishing
   interval);
 * ``longest_flush_steps``: the longest call of each step of a flush (run the
-  detectors, publish, commit; and the longest single valve's commit) in wall-clock
+  detectors, publish, hand commits over; and the longest single valve's transaction on
+  the writer's thread) in wall-clock
   and CPU time: on an idle core the two
   are close, on a loaded machine the difference is time spent waiting for a core;
 * ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
@@ -52,6 +55,7 @@ import numpy as np
 
 from valvewatch.detection import calibrate_one_class_rule, detector_config
 from valvewatch.excitation import band_limited_uniform
+from valvewatch.live._commit import CommitJob
 from valvewatch.live._config import load_config
 from valvewatch.live._monitor import ValveMonitor
 from valvewatch.live._server import MonitorServer
@@ -114,33 +118,34 @@ def _instrument(
 
     def timed(name, fn):
         def wrapper(*a, **k):
-            t = time.process_time()
+            t = time.thread_time()
             try:
                 return fn(*a, **k)
             finally:
-                acc[name] += time.process_time() - t
+                acc[name] += time.thread_time() - t
 
         return wrapper
 
     ValveMonitor.process = timed("detection", ValveMonitor.process)
-    one_commit = timed("alarm_store", ValveMonitor.commit)
+    ValveMonitor.prepare_commit = timed("alarm_store", ValveMonitor.prepare_commit)
+    one_commit = timed("store_writer", CommitJob.run)
 
-    def commit(*a, **k):
-        w, c = time.perf_counter(), time.process_time()
+    def commit(*a, **k):  # on the writer's thread
+        w, c = time.perf_counter(), time.thread_time()
         try:
             return one_commit(*a, **k)
         finally:
-            _peak(acc, "valve_commit", time.perf_counter() - w, time.process_time() - c)
+            _peak(acc, "valve_commit", time.perf_counter() - w, time.thread_time() - c)
 
-    ValveMonitor.commit = commit
+    CommitJob.run = commit
     publish = MonitorServer.publish
 
     async def timed_publish(self, valve, st):
-        t = time.process_time()
+        t = time.thread_time()
         try:
             return await publish(self, valve, st)
         finally:
-            acc["publish"] += time.process_time() - t
+            acc["publish"] += time.thread_time() - t
 
     MonitorServer.publish = timed_publish
     on_sample = MonitorService._on_sample
@@ -165,11 +170,11 @@ def _instrument(
     publish_all = MonitorService.publish
 
     async def tracked_publish(self, *a, **k):
-        w, c = time.perf_counter(), time.process_time()
+        w, c = time.perf_counter(), time.thread_time()
         try:
             return await publish_all(self, *a, **k)
         finally:
-            _peak(acc, "publish_all", time.perf_counter() - w, time.process_time() - c)
+            _peak(acc, "publish_all", time.perf_counter() - w, time.thread_time() - c)
 
     MonitorService.publish = tracked_publish
 
@@ -184,11 +189,11 @@ def _track(cls, name: str, acc: dict[str, float]) -> None:
     fn = getattr(cls, name)
 
     def wrapper(*a, **k):
-        w, c = time.perf_counter(), time.process_time()
+        w, c = time.perf_counter(), time.thread_time()
         try:
             return fn(*a, **k)
         finally:
-            _peak(acc, name, time.perf_counter() - w, time.process_time() - c)
+            _peak(acc, name, time.perf_counter() - w, time.thread_time() - c)
 
     setattr(cls, name, wrapper)
 
@@ -235,7 +240,7 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
     cpu0, wall0 = time.process_time(), time.perf_counter()
     await asyncio.sleep(seconds)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    parts = {k: acc[k] for k in ("detection", "alarm_store", "publish")}
+    parts = {k: acc[k] for k in ("detection", "alarm_store", "store_writer", "publish")}
     samples = acc["samples"]
     rss1 = _rss_kib()
     service.stop()
@@ -297,7 +302,11 @@ def main() -> None:
             plant_cpu = _cpu_s(plant.pid) - plant_cpu0
         finally:
             plant.terminate()
-            plant.wait(30)
+            try:
+                plant.wait(30)
+            except subprocess.TimeoutExpired:
+                plant.kill()
+                plant.wait(30)
     wall, cpu = r["wall_s"], r["cpu_s"]
     parts = r["parts_cpu_s"]
     ingest = max(0.0, cpu - sum(parts.values()))
