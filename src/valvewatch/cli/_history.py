@@ -9,7 +9,7 @@ import time
 
 import pandas as pd
 
-from .._errors import DataError
+from .._errors import DataError, ParameterError
 from ..live import WINDOW_COLUMNS, Store, check_valve_name
 from ..live._times import parse_time
 from ..report import dumps
@@ -33,7 +33,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             examples:
               valvewatch history plant-store FV-101 --since 2h
               valvewatch history plant-store --since 2026-12-15T06:00 --csv > day.csv
-              valvewatch history plant-store FV-101 --json"""
+              valvewatch history plant-store FV-101 --json
+              valvewatch history plant-store --compact
+
+            --compact merges each finished day's window files of a valve into one
+            (the monitor does it itself at start and at every UTC day rollover);
+            safe while the monitor runs and others read the store."""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -48,7 +53,41 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--json", action="store_true", help='print {"windows": [...]}')
     fmt.add_argument("--csv", action="store_true", help="print CSV with a header")
+    fmt.add_argument(
+        "--compact",
+        action="store_true",
+        help="merge the window files of each finished valve-day into one, then exit",
+    )
+    p.add_argument(
+        "--before",
+        metavar="DAY",
+        help="with --compact: the days before this UTC day, YYYY-MM-DD (default: today)",
+    )
     p.set_defaults(func=run)
+
+
+def _compact(args: argparse.Namespace) -> int:
+    import datetime as _dt
+
+    if args.before is not None:
+        try:
+            _dt.date.fromisoformat(args.before)
+        except ValueError:
+            raise ParameterError(
+                f"--before must be a day as YYYY-MM-DD, got {args.before!r}"
+            ) from None
+    with Store(args.store) as store:
+        valves = None if args.valve is None else [args.valve]
+        if args.valve is not None and check_valve_name(args.valve) not in store.valves():
+            known = ", ".join(store.valves()) or "none"
+            raise DataError(f"store {args.store} has no valve {args.valve!r} (valves: {known})")
+        done = store.compact(valves, before=args.before, wait=True)
+    assert done is not None  # waited for the lock
+    if not done:
+        print("nothing to compact")
+    for c in done:
+        print(f"{c.valve} {c.day}: {c.parts} files into one ({c.windows} windows)")
+    return 0
 
 
 def _iso(s: pd.Series) -> list[str]:
@@ -56,6 +95,10 @@ def _iso(s: pd.Series) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.compact:
+        return _compact(args)
+    if args.before is not None:
+        raise ParameterError("--before goes with --compact")
     now = time.time()
     since = None if args.since is None else parse_time(args.since, now)
     until = None if args.until is None else parse_time(args.until, now)

@@ -23,7 +23,9 @@ One asyncio loop runs three things:
   never waits for the disk; when its bounded queue is full, valves keep their windows
   for a later flush (logged, never dropped); when a commit fails (a full disk, a
   read-only store) the service stops with :class:`StoreWriteError`, one line, and the
-  store stays at its last committed transaction;
+  store stays at its last committed transaction; when the writer is idle it compacts
+  each finished valve-day's window parts into one file (at start and at every UTC
+  day rollover, :class:`DayCompactor`);
 * a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, every queued
   commit written, then the server and the store are closed.
 """
@@ -51,7 +53,7 @@ from ._monitor import ValveMonitor
 from ._opcua import subscribe_every_sample
 from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
-from ._writer import StoreWriter
+from ._writer import DayCompactor, StoreWriter
 
 __all__ = ["MonitorService"]
 
@@ -114,6 +116,7 @@ class MonitorService:
         self._commit_from = 0
         self.max_queued = max_queued
         self.writer: StoreWriter | None = None
+        self.compactor: DayCompactor | None = None
         self._writing: collections.deque[tuple[str, concurrent.futures.Future[Any]]] = (
             collections.deque()
         )
@@ -339,6 +342,8 @@ class MonitorService:
             await self.publish()  # the new windows' status, before the store has it
             self.commit()
             await self.publish()  # an operator's change from the command line
+            if self.compactor is not None:
+                self.compactor.step(time.time())
 
     # --- the monitor's own server --------------------------------------------------------
 
@@ -418,6 +423,7 @@ class MonitorService:
                 self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
             n = self.max_queued or max(256, 4 * len(self.cfg.valves))
             self.writer = StoreWriter(self.cfg.store_path, max_queued=n).start()
+            self.compactor = DayCompactor(self.writer, [v.name for v in self.cfg.valves])
             if self.cfg.server_endpoint is not None:
                 self.server = MonitorServer(
                     self.cfg.server_endpoint,

@@ -35,6 +35,7 @@ import fcntl
 import logging
 import os
 import sqlite3
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -44,6 +45,7 @@ import pandas as pd
 
 from .._errors import DataError, ParameterError
 from ._alarms import AlarmEvent, Transition, step
+from ._compact import Compaction, compact_day, compaction_lock, finished_days, today_utc
 from ._journal_db import (
     SCHEMA_VERSION,
     committed_seq,
@@ -66,6 +68,7 @@ from ._store_records import (
 from ._windows import (
     WINDOW_COLUMNS,
     WINDOWS,
+    contained_parts,
     list_parts,
     read_history,
     valves_on_disk,
@@ -205,9 +208,53 @@ class Store:
             for tmp in root.rglob(".part-*"):
                 tmp.unlink()
                 removed.append(tmp)
+            for valve in committed:  # an interrupted compaction's leftovers
+                for part in contained_parts(root, valve):
+                    part.unlink()
+                    removed.append(part)
         for p in removed:
             logger.warning("store %s: removed uncommitted %s", self.path, p.name)
         return removed
+
+    def compact(
+        self,
+        valves: Sequence[str] | None = None,
+        *,
+        before: str | None = None,
+        wait: bool = False,
+        now: float | None = None,
+    ) -> list[Compaction] | None:
+        """Merge the window parts of each finished valve-day into one file.
+
+        Parameters
+        ----------
+        valves : sequence of str, optional
+            The valves (default: every valve with windows).
+        before : str, optional
+            Compact the days before this UTC day, ``YYYY-MM-DD`` (default: today's,
+            the day the monitor still writes to).
+        wait : bool
+            Wait for a compaction running on the store to end (default: return None).
+        now : float, optional
+            The time that decides today, Unix s (default: now).
+
+        Returns
+        -------
+        list of Compaction, or None if another compaction holds the store.
+        Safe while a monitor writes and readers read (see :mod:`._compact`).
+        """
+        root = self.path / WINDOWS
+        day = before or today_utc(time.time() if now is None else now)
+        names = None if valves is None else [check_valve_name(v) for v in valves]
+        with compaction_lock(self.path, wait=wait) as held:
+            if not held:
+                return None
+            done = []
+            for valve, d in finished_days(root, names, day):
+                c = compact_day(root, valve, d, committed_seq(self._con, valve))
+                if c is not None:
+                    done.append(c)
+            return done
 
     # --- writing ---------------------------------------------------------------------
 

@@ -26,7 +26,9 @@ from ._store_records import WindowRecord
 __all__ = [
     "WINDOWS",
     "WINDOW_COLUMNS",
+    "contained_parts",
     "list_parts",
+    "raw_parts",
     "read_history",
     "valves_on_disk",
     "write_parts",
@@ -100,13 +102,42 @@ def valves_on_disk(root: Path) -> list[str]:
 
 
 def list_parts(root: Path, valve: str) -> list[tuple[Path, int, int]]:
-    """The parts of ``valve``: (path, first window number, last), by first number."""
+    """The parts of ``valve``: (path, first window number, last), by first number.
+
+    A part whose numbers another part holds too (left by an interrupted compaction,
+    see :mod:`valvewatch.live._compact`) is not listed.
+    """
     out = []
-    for p in (root / f"valve={valve}").glob("date=*/part-*.parquet"):
+    for folder in (root / f"valve={valve}").glob("date=*"):
+        out += raw_parts(folder)
+    return _uncontained(sorted(out, key=lambda x: (x[1], -x[2])))
+
+
+def raw_parts(folder: Path) -> list[tuple[Path, int, int]]:
+    """Every part in one valve-day ``folder``: (path, first, last), by first then longest."""
+    out = []
+    for p in folder.glob("part-*.parquet"):
         m = _PART_RE.match(p.name)
         if m:
             out.append((p, int(m.group(1)), int(m.group(2))))
-    return sorted(out, key=lambda x: x[1])
+    return sorted(out, key=lambda x: (x[1], -x[2]))
+
+
+def _uncontained(parts: list[tuple[Path, int, int]]) -> list[tuple[Path, int, int]]:
+    out: list[tuple[Path, int, int]] = []
+    top = -1
+    for p in parts:
+        if p[2] > top:
+            out.append(p)
+            top = p[2]
+    return out
+
+
+def contained_parts(root: Path, valve: str) -> list[Path]:
+    """The parts of ``valve`` that :func:`list_parts` leaves out (a merged part holds them)."""
+    listed = {p for p, _, _ in list_parts(root, valve)}
+    return [p for f in (root / f"valve={valve}").glob("date=*") for p, _, _ in raw_parts(f)
+            if p not in listed]  # fmt: skip
 
 
 def read_history(
@@ -127,13 +158,7 @@ def read_history(
     frames = []
     for v in valves:
         committed = committed_seq(v)  # read before listing: a part renamed later is newer
-        tables = []
-        for p, first, _last in list_parts(root, v):
-            if first > committed:
-                continue
-            if since_day is not None and p.parent.name[5:] < since_day:
-                continue
-            tables.append(pq.read_table(p, schema=_PA_SCHEMA))
+        tables = _read_parts(root, v, committed, since_day)
         if not tables:
             continue
         df = pa.concat_tables(tables).to_pandas()
@@ -148,6 +173,25 @@ def read_history(
     if until is not None:
         out = out[out["end_time"] < pd.Timestamp(until, unit="s", tz="UTC")]
     return out.sort_values(["valve", "seq"]).reset_index(drop=True)
+
+
+def _read_parts(root: Path, valve: str, committed: int, since_day: str | None) -> list[pa.Table]:
+    """The committed parts of ``valve`` (from ``since_day``), read.
+
+    A part deleted between listing and reading was merged by a compaction, whose
+    merged part was in place before the deletion: the parts are listed again.
+    """
+    for attempt in range(5):
+        try:
+            return [
+                pq.read_table(p, schema=_PA_SCHEMA)
+                for p, first, _last in list_parts(root, valve)
+                if first <= committed and (since_day is None or p.parent.name[5:] >= since_day)
+            ]
+        except FileNotFoundError:
+            if attempt == 4:
+                raise
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def _empty_history() -> pd.DataFrame:

@@ -31,9 +31,11 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import ValvewatchError
+from ._compact import Compaction, finished_days, today_utc
 from ._store import Store
+from ._windows import WINDOWS
 
-__all__ = ["StoreWriteError", "StoreWriter"]
+__all__ = ["DayCompactor", "StoreWriteError", "StoreWriter"]
 
 logger = logging.getLogger(__name__)
 
@@ -150,3 +152,51 @@ class StoreWriter:
             return
         self.written += 1
         fut.set_result(result)
+
+
+class DayCompactor:
+    """Compacts the monitor's finished valve-days on the writer's thread, when it is idle.
+
+    :meth:`step` (called at every flush) lists, at the first call and at each UTC day
+    rollover, the valves with a finished day of more than one part, and hands one
+    valve's compaction at a time to the writer when its queue is empty, so commits
+    never wait long behind it. A compaction that fails is logged and left for the next
+    rollover (the store is unchanged by it, see :mod:`._compact`).
+    """
+
+    def __init__(self, writer: StoreWriter, valves: list[str]) -> None:
+        self.writer = writer
+        self.valves = valves
+        self.compacted: list[Compaction] = []
+        self._today: str | None = None
+        self._todo: list[str] = []
+        self._running: concurrent.futures.Future[Any] | None = None
+
+    def step(self, now: float) -> None:
+        if self._running is not None:
+            if not self._running.done():
+                return
+            if self._running.exception() is None:
+                self.compacted += self._running.result() or []
+            self._running = None
+        today = today_utc(now)
+        if today != self._today:
+            self._today = today
+            found = finished_days(self.writer.path / WINDOWS, self.valves, today)
+            self._todo = sorted({v for v, _ in found})
+        if self._todo and self.writer.queued == 0:
+            valve = self._todo.pop(0)
+            self._running = self.writer.submit(
+                lambda store: _compact_valve(store, valve, today), what=f"compaction of {valve}"
+            )
+
+
+def _compact_valve(store: Store, valve: str, before: str) -> list[Compaction]:
+    try:
+        done = store.compact([valve], before=before)
+    except Exception as exc:  # the store is as before: try again at the next rollover
+        logger.warning("monitor: cannot compact the windows of %s: %s", valve, exc)
+        return []
+    for c in done or []:
+        logger.info("monitor: compacted %s %s: %d parts into one", c.valve, c.day, c.parts)
+    return done or []
