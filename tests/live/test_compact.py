@@ -157,7 +157,9 @@ Store(Path({str(path)!r})).compact(before={TODAY!r})
 def test_readers_during_compaction_read_every_window_once(tmp_path):
     path = tmp_path / "s"
     _build(path, valves=("V001",), n=300, per_commit=(1, 2))
-    want = _reads(path)[0]
+    from valvewatch.web._data import StoreReader
+
+    want, _, fleet, _ = _reads(path)
     bad: list[object] = []
     stop = threading.Event()
 
@@ -168,6 +170,8 @@ def test_readers_during_compaction_read_every_window_once(tmp_path):
                     h = s.history()
                     if not h.equals(want):
                         bad.append(len(h))
+                    if StoreReader(path).fleet(DAY0 + 4 * 86400) != fleet:
+                        bad.append("fleet")
                 except Exception as exc:  # any failure is the finding
                     bad.append(exc)
 
@@ -211,7 +215,8 @@ def test_history_compact_on_the_command_line(tmp_path, capsys):
     from valvewatch.cli import main
 
     path = tmp_path / "s"
-    _build(path, valves=("V001",), n=100)
+    _build(path, valves=("V001",), n=100, per_commit=(2,))
+    assert _files(path, "V001")["2026-12-14"] == 6
     assert main(["history", str(path), "V001", "--compact", "--before", "2026-12-15"]) == 0
     out = capsys.readouterr().out
     assert out.strip() == "V001 2026-12-14: 6 files into one (11 windows)"

@@ -100,10 +100,9 @@ class StoreReader:
             hit = self._last.get(valve)
         if hit is not None and hit[0] == seq:
             return hit[1]
-        parts = [p for p in list_window_parts(self.path / WINDOWS_DIR, valve) if p[1] <= seq]
         row = None
-        if parts:
-            df = pq.read_table(parts[-1][0], columns=_LAST_COLS).to_pandas()
+        df = self._last_part(valve, seq)
+        if df is not None:
             df = df[df["seq"] <= seq]
             if not df.empty:
                 r = df.loc[df["seq"].idxmax()]
@@ -120,6 +119,19 @@ class StoreReader:
         with self._lock:
             self._last[valve] = (seq, row)
         return row
+
+    def _last_part(self, valve: str, seq: int) -> pd.DataFrame | None:
+        """The valve's last committed part, or None (listed again if a compaction took it)."""
+        for attempt in range(5):
+            parts = [p for p in list_window_parts(self.path / WINDOWS_DIR, valve) if p[1] <= seq]
+            if not parts:
+                return None
+            try:
+                return pq.read_table(parts[-1][0], columns=_LAST_COLS).to_pandas()
+            except FileNotFoundError:
+                if attempt == 4:
+                    raise
+        return None  # pragma: no cover
 
     def fleet(self, now: float) -> list[dict[str, Any]]:
         """One row per valve: NE 107 status, alarm, and the last window's verdict."""
