@@ -147,7 +147,7 @@ class StoreWriter:
                 f"store {self.path} cannot be written ({what or 'commit'}: {msg}); nothing "
                 "after its last commit is recorded, and a restart resumes from there"
             )
-            logger.error("%s", self.error)
+            logger.debug("%s", self.error)  # the service raises it: reported once
             fut.set_exception(self.error)
             return
         self.written += 1
