@@ -101,7 +101,7 @@ class StoreReader:
         if hit is not None and hit[0] == seq:
             return hit[1]
         row = None
-        df = self._last_part(valve, seq)
+        df: Any = self._last_part(valve, seq)
         if df is not None:
             df = df[df["seq"] <= seq]
             if not df.empty:
