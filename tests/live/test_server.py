@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 
 import pytest
 
@@ -108,8 +109,8 @@ async def _scenario(tmp_path):
             seen["health_shelved"] = await node["V002", "DeviceHealth"].read_value()
     finally:
         if feed is not None:
-            feed.cancel()
-            with pytest.raises(asyncio.CancelledError):
+            feed.cancel()  # on a loaded machine the 200 s may have been fed already
+            with contextlib.suppress(asyncio.CancelledError):
                 await feed
         service.stop()
         await asyncio.wait_for(task, 20)

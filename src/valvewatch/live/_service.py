@@ -401,6 +401,7 @@ class MonitorService:
         if isinstance(out, ValvewatchError):
             raise out
         res, st = out
+        self._take_results()  # the commits queued before it, so they do not undo it here
         trans = res.journaled
         assert st is not None  # apply_action refuses a valve the store does not know
         m = self.monitors[valve]
