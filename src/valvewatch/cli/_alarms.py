@@ -25,10 +25,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             """\
             Without an action: print every alarm in the monitor's store that is not
             in the normal state (ISA-18.2 states: unacknowledged, acknowledged,
-            rtn_unacknowledged, latched, shelved, suppressed), with its NE 107
-            status. With an action: change one valve's alarm; the change is
-            journaled with its time and by whom (--by), and a running monitor
-            picks it up with its next window.
+            rtn_unacknowledged, latched, shelved, suppressed), with its ISA-18.2
+            priority (high, medium, low: the monitor config's), its NE 107 status,
+            and the diagnosis journaled when it was raised. With an action: change
+            one valve's alarm; the change is journaled with its time and by whom
+            (--by), and a running monitor picks it up with its next window.
 
             actions:
             """
@@ -95,8 +96,11 @@ def run(args: argparse.Namespace) -> int:
                     chat = " chattering" if r["chattering"] else ""
                     print(
                         f"{r['valve']:<12} {r['state']:<19}{extra} since {since}  "
-                        f"NE 107: {r['status']}{chat}  ({r['cause'] or ''})"
+                        f"priority {r['priority']}  NE 107: {r['status']}{chat}  "
+                        f"({r['cause'] or ''})"
                     )
+                    if r["diagnosis"]:
+                        print(f"{'':<12} diagnosis: {r['diagnosis']}")
             return 0
         assert valve is not None
         res = apply_action(store, valve, action, time.time(), duration_s=duration, by=args.by)

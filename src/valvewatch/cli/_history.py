@@ -6,6 +6,8 @@ import argparse
 import sys
 import textwrap
 import time
+from collections.abc import Hashable, Mapping
+from typing import Any
 
 import pandas as pd
 
@@ -26,7 +28,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             """\
             Print the verdict on every window the monitor judged (of one valve or
             all): wall-clock start and end (UTC), score and threshold, rms residual
-            in %% of stroke, faulty or not, and the NE 107 status, oldest first."""
+            in %% of stroke, faulty or not, and the NE 107 status, oldest first; a
+            faulty window also its diagnosis (diagnosis_fault, diagnosis_size,
+            diagnosis_unit, and the diagnosis in words)."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -55,6 +59,16 @@ def _iso(s: pd.Series) -> list[str]:
     return [t.isoformat(timespec="microseconds") for t in s]
 
 
+def _diagnosis(r: Mapping[Hashable, Any]) -> str:
+    """A faulty window's top hypothesis, short (``  friction 9.7 % of stroke``)."""
+    fault, size, unit = r["diagnosis_fault"], r["diagnosis_size"], r["diagnosis_unit"]
+    if not isinstance(fault, str):
+        return "  (not diagnosed)"
+    if isinstance(size, float) and size == size:
+        return f"  {fault} {size:.3g} {unit or ''}".rstrip()
+    return f"  {fault}"
+
+
 def run(args: argparse.Namespace) -> int:
     now = time.time()
     since = None if args.since is None else parse_time(args.since, now)
@@ -76,9 +90,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         for r in df.to_dict(orient="records"):
             flag = "FAULTY" if r["faulty"] else "ok"
+            diag = _diagnosis(r) if r["faulty"] else ""
             print(
                 f"{r['valve']:<12} {str(r['end_time'])[:19]}  score {r['score']:9.4g} / "
                 f"{r['threshold']:<9.4g} rms {r['residual_rms_pct']:6.3f} %  {flag:<6} "
-                f"{r['status']}"
+                f"{r['status']}{diag}"
             )
     return 0

@@ -104,6 +104,9 @@ class StreamingDetector:
         self._r = np.zeros(0)
         self._u_tail = np.zeros(0)
         self._yhat_tail = np.zeros(0)
+        #: The predicted position of the samples given to the last :meth:`update` (its
+        #: first samples of a segment, which start the recurrence, are the measured ones).
+        self.last_prediction: NDArray[np.float64] = np.zeros(0)
 
     def _predict(self, u: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
         lag = self._lag
@@ -148,6 +151,7 @@ class StreamingDetector:
         if ua.size == 0:
             return []
         yhat = self._predict(ua, ya)
+        self.last_prediction = yhat
         r = ya - yhat
         r[: max(0, self._lag - self.n_seen)] = 0.0  # the starting samples, as in residual()
         self._u = np.r_[self._u, ua]

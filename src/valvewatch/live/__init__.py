@@ -7,6 +7,7 @@ they are used.
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action
+from ._alarm_states import PRIORITIES
 from ._alarms import (
     FLOOD_LIMIT,
     FLOOD_SPAN_S,
@@ -27,6 +28,7 @@ from ._alarms import (
     step,
 )
 from ._config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_config
+from ._diagnosis import WindowDiagnosis
 from ._monitor import PendingWindow, ValveMonitor
 from ._plant import PLANT_MODEL, PlantBlock, PlantFault, PlantSimulator, valve_names
 from ._status import (
@@ -46,6 +48,8 @@ from ._store import (
     JournalEntry,
     Store,
     StoreTransaction,
+    Trace,
+    TraceRecord,
     ValveState,
     WindowRecord,
     check_valve_name,
@@ -53,6 +57,7 @@ from ._store import (
     to_datetime,
 )
 from ._times import parse_duration, parse_time
+from ._traces import TRACES as TRACES_DIR
 from ._windows import WINDOWS as WINDOWS_DIR
 from ._windows import list_parts as list_window_parts
 
@@ -83,9 +88,11 @@ __all__ = [
     "NE107",
     "PLANT_MODEL",
     "PRECEDENCE",
+    "PRIORITIES",
     "SCHEMA_VERSION",
     "SIGNAL_PROBLEMS",
     "SIM_PLANT_NAMESPACE",
+    "TRACES_DIR",
     "WINDOWS_DIR",
     "WINDOW_COLUMNS",
     "Acknowledge",
@@ -112,6 +119,8 @@ __all__ = [
     "Store",
     "StoreTransaction",
     "Tick",
+    "Trace",
+    "TraceRecord",
     "TrainingEnvelope",
     "Transition",
     "Unshelve",
@@ -119,6 +128,7 @@ __all__ = [
     "ValveMonitor",
     "ValveState",
     "Window",
+    "WindowDiagnosis",
     "WindowEvidence",
     "WindowRecord",
     "apply_action",

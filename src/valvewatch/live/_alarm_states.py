@@ -14,6 +14,7 @@ from .._errors import check_param
 
 __all__ = [
     "HIDDEN",
+    "PRIORITIES",
     "AlarmConfig",
     "AlarmState",
     "AlarmStatus",
@@ -62,6 +63,12 @@ class AlarmConfig:
         The span over which activations are counted, s (default 600).
     max_shelve_s : float
         Longest allowed shelving, s (default 7 days).
+    priority : {'high', 'medium', 'low'}
+        The alarm's ISA-18.2 priority (default ``'low'``: a developing actuator fault
+        leaves hours to days to respond, and is a maintenance task, which alarm
+        rationalisation ranks low; see docs/monitoring.md). It is journaled with every
+        state change and shown in the alarm list; it does not change how the alarm
+        behaves.
     """
 
     on_count: int = 2
@@ -71,9 +78,13 @@ class AlarmConfig:
     chatter_count: int = 3
     chatter_span_s: float = 600.0
     max_shelve_s: float = 7 * 86400.0
+    priority: str = "low"
 
     def __post_init__(self) -> None:
         o = "AlarmConfig"
+        check_param(
+            o, "priority", self.priority in PRIORITIES, "'high', 'medium' or 'low'", self.priority
+        )
         for name in ("on_count", "on_window", "off_delay", "chatter_count"):
             v = getattr(self, name)
             check_param(o, name, _posint(v), "a positive integer", v)
@@ -88,6 +99,10 @@ class AlarmConfig:
             v = getattr(self, name)
             check_param(o, name, positive_number(v), "a positive number of seconds", v)
         check_param(o, "latching", isinstance(self.latching, bool), "True or False", self.latching)
+
+
+#: The ISA-18.2 priorities an alarm may have, highest first.
+PRIORITIES = ("high", "medium", "low")
 
 
 def _posint(v: object) -> bool:
@@ -216,6 +231,14 @@ class Transition:
         ``shelve_expired``, ``remove_from_service``, ``return_to_service``.
     by : str
         Who (for operator actions).
+    priority : str
+        The alarm's ISA-18.2 priority (:attr:`AlarmConfig.priority`).
+    diagnosis : str
+        On the transition that raises the alarm (to ``unacknowledged``), the diagnosis
+        of the window that raised it in words, when the monitor made one; else empty.
+    ranked : str
+        With ``diagnosis``, its ranked hypotheses as JSON text (a list of ``{"fault",
+        "score", "probability", "size", "unit", "interval", ...}``); else empty.
     """
 
     time: float
@@ -224,3 +247,6 @@ class Transition:
     cause: str
     event: str
     by: str = ""
+    priority: str = "low"
+    diagnosis: str = ""
+    ranked: str = ""

@@ -248,7 +248,7 @@ def step(
                 out,
                 by,
             )
-    return s, tuple(out)
+    return s, tuple(replace(x, priority=cfg.priority) for x in out)
 
 
 def _fmt_duration(d: float) -> str:

@@ -18,6 +18,7 @@
     on_count = 2
     on_window = 3
     off_delay = 3
+    priority = "low"                          # ISA-18.2 priority: high, medium or low
 
     [[valve]]
     name = "V001"
@@ -27,8 +28,8 @@
     input_range = [20.0, 100.0]               # input units that map to 0 and 1 (kPa)
     position_range = [0.0, 100.0]             # position units that map to 0 and 1 (%)
     # optional: dt, max_gap_s, resample, stale_after_s, frozen_after_s,
-    # input_frozen_after_s, trained_input, max_stop_s, friction, and an
-    # [valve.alarm] table overriding [alarm]
+    # input_frozen_after_s, trained_input, max_stop_s, friction, priority
+    # (the valve's alarm priority), and an [valve.alarm] table overriding [alarm]
 
 ``input_range`` and ``position_range`` may be left out when the model file records the
 ranges its training data were read with (a model written by ``valvewatch train``); given,
@@ -364,7 +365,7 @@ _SOURCE_KEYS = {
 _VALVE_KEYS = {
     "name", "model", "input", "position", "input_range", "position_range", "dt",
     "max_gap_s", "resample", "stale_after_s", "frozen_after_s", "input_frozen_after_s",
-    "trained_input", "max_stop_s", "friction", "alarm",
+    "trained_input", "max_stop_s", "friction", "alarm", "priority",
 }  # fmt: skip
 
 
@@ -441,6 +442,8 @@ def _valve_table(
     frozen_in = _num(p, t, "input_frozen_after_s", where, math.inf, pos=True, inf=True)
     env = _envelope(p, t, where)
     al = _alarm_config(p, t.get("alarm"), f"{where} alarm", alarm)
+    if "priority" in t:  # the valve's own priority, a shorthand of [valve.alarm] priority
+        al = _alarm_config(p, {"priority": t["priority"]}, where, al)
     if (
         name is None
         or mp is None

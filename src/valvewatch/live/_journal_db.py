@@ -4,6 +4,12 @@
 version), ``valve`` (one row per valve, :class:`ValveState`) and ``journal`` (one row
 per alarm state change or noted event, :class:`JournalEntry`). The functions here take
 an open connection; transactions are the caller's (:meth:`Store.transaction`).
+
+The journal's columns ``priority``, ``diagnosis`` and ``ranked`` (the alarm's ISA-18.2
+priority, and on a raise the diagnosis in words and its ranked hypotheses as JSON) came
+after the first stores were written: :func:`open_database` adds them to an older store
+it can write (``ALTER TABLE ... ADD COLUMN``, NULL in the old rows), and a store it
+cannot write reads with them NULL. The schema version stays 1: the change only adds.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ __all__ = [
     "committed_seq",
     "insert_journal",
     "last_change",
+    "last_raise",
     "open_database",
     "read_state",
     "select_journal",
@@ -57,7 +64,10 @@ CREATE TABLE IF NOT EXISTS journal (
     from_state TEXT NOT NULL,
     to_state TEXT NOT NULL,
     cause TEXT NOT NULL,
-    by TEXT NOT NULL
+    by TEXT NOT NULL,
+    priority TEXT,
+    diagnosis TEXT,
+    ranked TEXT
 );
 CREATE INDEX IF NOT EXISTS journal_valve_time ON journal (valve, time);
 """
@@ -89,6 +99,8 @@ def open_database(path: Path, create: bool) -> sqlite3.Connection:
                 (str(SCHEMA_VERSION),),
             )
         row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        if row is not None and row[0] == str(SCHEMA_VERSION):
+            _add_journal_columns(con)
     except sqlite3.Error as exc:
         raise DataError(f"{path} is not a valvewatch store ({exc})") from None
     if row is None or row[0] != str(SCHEMA_VERSION):
@@ -97,6 +109,25 @@ def open_database(path: Path, create: bool) -> sqlite3.Connection:
             f"store {path} has schema version {got}; this valvewatch reads version {SCHEMA_VERSION}"
         )
     return con
+
+
+#: Journal columns added after schema version 1 was first written (NULL in old rows).
+JOURNAL_EXTRA = ("priority", "diagnosis", "ranked")
+
+
+def _journal_columns(con: sqlite3.Connection) -> set[str]:
+    return {r[1] for r in con.execute("PRAGMA table_info(journal)")}
+
+
+def _add_journal_columns(con: sqlite3.Connection) -> None:
+    """Add the :data:`JOURNAL_EXTRA` columns an older store lacks (when it can be written)."""
+    have = _journal_columns(con)
+    for c in JOURNAL_EXTRA:
+        if c not in have:
+            try:
+                con.execute(f"ALTER TABLE journal ADD COLUMN {c} TEXT")
+            except sqlite3.OperationalError:  # read-only: read them as NULL
+                return
 
 
 def write_state(con: sqlite3.Connection, s: ValveState) -> None:
@@ -152,14 +183,13 @@ def committed_seq(con: sqlite3.Connection, valve: str) -> int:
     return 0 if row is None else int(row[0])
 
 
-def insert_journal(
-    con: sqlite3.Connection, valve: str, rows: Iterable[tuple[float, str, str, str, str, str]]
-) -> None:
-    """Add journal rows of ``valve``: (time, event, from state, to state, cause, by)."""
+def insert_journal(con: sqlite3.Connection, valve: str, rows: Iterable[tuple[object, ...]]) -> None:
+    """Add journal rows of ``valve``: (time, event, from state, to state, cause, by), and
+    optionally (priority, diagnosis, ranked) after them (NULL when left out)."""
     con.executemany(
-        "INSERT INTO journal (valve, time, event, from_state, to_state, cause, by) "
-        "VALUES (?, ?, ?, ?, ?, ?, ?)",
-        [(valve, *row) for row in rows],
+        "INSERT INTO journal (valve, time, event, from_state, to_state, cause, by, "
+        "priority, diagnosis, ranked) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        [(valve, *row, *(None,) * (9 - len(row))) for row in rows],
     )
 
 
@@ -167,7 +197,9 @@ def select_journal(
     con: sqlite3.Connection, valve: str | None = None, since: float | None = None
 ) -> list[JournalEntry]:
     """Journal rows, oldest first, optionally of one (checked) valve and from a time."""
-    q = "SELECT id, valve, time, event, from_state, to_state, cause, by FROM journal"
+    have = _journal_columns(con)
+    extra = ", ".join(c if c in have else "NULL" for c in JOURNAL_EXTRA)
+    q = f"SELECT id, valve, time, event, from_state, to_state, cause, by, {extra} FROM journal"
     cond: list[str] = []
     args: list[object] = []
     if valve is not None:
@@ -180,6 +212,20 @@ def select_journal(
         q += " WHERE " + " AND ".join(cond)
     q += " ORDER BY time, id"
     return [JournalEntry(*r) for r in con.execute(q, args)]
+
+
+def last_raise(con: sqlite3.Connection, valve: str) -> tuple[float, str, str] | None:
+    """Time, diagnosis (words) and ranked hypotheses (JSON) of the valve's last raise
+    that carries a diagnosis, or None (none, or an older store)."""
+    if "diagnosis" not in _journal_columns(con):
+        return None
+    row = con.execute(
+        "SELECT time, diagnosis, ranked FROM journal WHERE valve = ? AND "
+        "to_state = 'unacknowledged' AND diagnosis IS NOT NULL AND diagnosis != '' "
+        "ORDER BY time DESC, id DESC LIMIT 1",
+        (valve,),
+    ).fetchone()
+    return None if row is None else (row[0], row[1], row[2] or "")
 
 
 def last_change(con: sqlite3.Connection, valve: str) -> tuple[float, str] | None:

@@ -10,25 +10,72 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
 
 from ..detection import WindowVerdict
-from ._alarms import AlarmStatus, Transition, Window, step
+from ._alarms import AlarmState, AlarmStatus, Transition, Window, step
 from ._config import ValveConfig
-from ._status import NE107, WindowEvidence, device_status
-from ._store import WindowRecord
+from ._diagnosis import DiagnosisJob, WindowDiagnosis
+from ._status import NE107, WindowEvidence, device_status, window_evidence
+from ._store import TraceRecord, WindowRecord
 
-__all__ = ["Judgement", "PendingWindow", "judge"]
+__all__ = ["Judgement", "PendingWindow", "judge", "pending_window"]
 
 
 @dataclass(frozen=True)
 class PendingWindow:
-    """A verdict waiting to be committed, with its wall-clock times and evidence."""
+    """A verdict waiting to be committed, with its wall-clock times and evidence.
+
+    ``trace`` holds its samples (stored beside the verdict), ``job`` a faulty window's
+    samples to diagnose, and ``diagnosis`` the result once made (None: not yet).
+    """
 
     verdict: WindowVerdict
     start_time: float
     end_time: float
     evidence: WindowEvidence
+    trace: TraceRecord | None = None
+    job: DiagnosisJob | None = None
+    diagnosis: WindowDiagnosis | None = None
+
+
+def pending_window(
+    cfg: ValveConfig,
+    v: WindowVerdict,
+    bufs: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    a: int,
+    seg_t0: float,
+) -> PendingWindow:
+    """The verdict ``v`` whose samples start at index ``a`` of the buffers (normalised
+    input, measured and predicted position of the segment that starts at ``seg_t0``),
+    with its evidence, its trace in engineering units, and, when faulty, its samples and
+    the window before them (as far as the buffers reach) to diagnose."""
+    bu, by, bp = bufs
+    w, dt = cfg.window, cfg.dt
+    start, end = seg_t0 + v.start * dt, seg_t0 + v.end * dt
+    ev = window_evidence(bu[a : a + w], by[a : a + w], dt, cfg.envelope)
+    (lo_u, hi_u), (lo_y, hi_y) = cfg.input_range, cfg.position_range
+
+    def eng(x: NDArray[np.float64], lo: float, hi: float) -> NDArray[np.float32]:
+        return (x[a : a + w] * (hi - lo) + lo).astype(np.float32)
+
+    trace = TraceRecord(
+        seq=0,  # numbered when committed
+        start_time=start,
+        end_time=end,
+        dt=float(dt),
+        input=eng(bu, lo_u, hi_u),
+        position=eng(by, lo_y, hi_y),
+        predicted=eng(bp, lo_y, hi_y),
+    )
+    job = None
+    if v.faulty:
+        c = min(a, w)
+        job = DiagnosisJob(bu[a - c : a + w].copy(), by[a - c : a + w].copy(), c, w, float(dt))
+    return PendingWindow(v, start, end, ev, trace=trace, job=job)
 
 
 @dataclass(frozen=True)
@@ -78,6 +125,14 @@ def judge(
     trans: list[Transition] = []
     for pw in pending:
         alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), cfg.alarm)
+        d = pw.diagnosis
+        if d is not None and d.diagnosed:  # the raise carries the window's diagnosis
+            tr = tuple(
+                replace(t, diagnosis=d.text, ranked=d.ranked)
+                if t.to_state is AlarmState.UNACKNOWLEDGED
+                else t
+                for t in tr
+            )
         trans += tr
         r = device_status(
             alarm_state=alarm.state,
@@ -108,6 +163,9 @@ def judge(
 def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
     """The stored form of a pending verdict, as window number ``seq``."""
     v = pw.verdict
+    d = pw.diagnosis
+    if d is None and v.faulty:
+        d = WindowDiagnosis(None, None, None, "not diagnosed (no samples, or no time left)")
     return WindowRecord(
         seq=seq,
         start_time=pw.start_time,
@@ -120,4 +178,8 @@ def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107)
         residual_rms_pct=100.0 * math.sqrt(v.energy_residual / cfg.window),
         faulty=v.faulty,
         status=status,
+        diagnosis_fault=None if d is None else d.fault,
+        diagnosis_size=None if d is None else d.size,
+        diagnosis_unit=None if d is None else d.unit,
+        diagnosis=None if d is None else d.text,
     )

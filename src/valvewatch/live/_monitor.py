@@ -41,8 +41,9 @@ from ..data._time import resample_one
 from ..detection import StreamingDetector
 from ._alarms import AlarmStatus, Transition, initial_status
 from ._config import ValveConfig
-from ._judging import Judgement, PendingWindow, judge
-from ._status import NE107, WindowEvidence, window_evidence
+from ._diagnosis import WindowDiagnosis, run_job
+from ._judging import Judgement, PendingWindow, judge, pending_window
+from ._status import NE107, WindowEvidence
 from ._store import Store, ValveState, WindowRecord, status_inputs_to_dict, to_datetime
 
 __all__ = ["PendingWindow", "ValveMonitor"]
@@ -96,7 +97,11 @@ class ValveMonitor:
         self._seg_t0: float | None = None  # time of the current segment's sample 0
         self._buf_u = np.zeros(0)
         self._buf_y = np.zeros(0)
+        self._buf_p = np.zeros(0)  # the predicted position
         self._buf_start = 0  # segment index of _buf_u[0]
+        self._fit_cache: dict[str, Any] = {}
+        #: The diagnosis of the last committed faulty window, in words ("" before one).
+        self.diagnosis_text = ""
         self._pending: list[PendingWindow] = []
         self._notes: list[tuple[float, str, str]] = []
         self._resume: dict[str, Any] | None = None
@@ -283,6 +288,7 @@ class ValveMonitor:
         self.det.reset()
         self._seg_t0 = None
         self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+        self._buf_p = np.zeros(0)
         self._resume = None
 
     def _start_segment(self, t0: float) -> None:
@@ -302,6 +308,8 @@ class ValveMonitor:
                 self._seg_t0 = float(r["segment_t0"])
                 self._buf_u = np.asarray(r["buf_u"], dtype=np.float64)
                 self._buf_y = np.asarray(r["buf_y"], dtype=np.float64)
+                # a state written before traces were kept has no predictions
+                self._buf_p = np.asarray(r.get("buf_p", [math.nan] * self._buf_y.size), float)
                 self._buf_start = int(r["buf_start"])
                 return
             except (KeyError, TypeError, ValueError) as exc:
@@ -318,6 +326,7 @@ class ValveMonitor:
         self.det.reset()
         self._seg_t0 = t0
         self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+        self._buf_p = np.zeros(0)
 
     def _feed(self, t0: float, u: NDArray[np.float64], y: NDArray[np.float64]) -> int:
         if self._seg_t0 is None:
@@ -327,27 +336,45 @@ class ValveMonitor:
         self._buf_u = np.r_[self._buf_u, u]
         self._buf_y = np.r_[self._buf_y, y]
         verdicts = self.det.update(u, y)
+        self._buf_p = np.r_[self._buf_p, self.det.last_prediction]
         w = self.cfg.window
+        bufs = (self._buf_u, self._buf_y, self._buf_p)
         for v in verdicts:
             a = v.start - self._buf_start
-            ev = window_evidence(
-                self._buf_u[a : a + w], self._buf_y[a : a + w], self.dt, self.cfg.envelope
-            )
-            self._pending.append(
-                PendingWindow(
-                    verdict=v,
-                    start_time=self._seg_t0 + v.start * self.dt,
-                    end_time=self._seg_t0 + v.end * self.dt,
-                    evidence=ev,
-                )
-            )
-        # keep the last `window` samples (the next window may start in them)
-        keep_from = max(0, before + u.size - w)
+            self._pending.append(pending_window(self.cfg, v, bufs, a, self._seg_t0))
+        # keep the last two windows' samples (the next window may start in them, and a
+        # faulty one is diagnosed with the window before it)
+        keep_from = max(0, before + u.size - 2 * w)
         drop = keep_from - self._buf_start
         if drop > 0:
             self._buf_u, self._buf_y = self._buf_u[drop:], self._buf_y[drop:]
+            self._buf_p = self._buf_p[drop:]
             self._buf_start = keep_from
         return len(verdicts)
+
+    # --- diagnosis -----------------------------------------------------------------------
+
+    def undiagnosed(self) -> list[PendingWindow]:
+        """Pending faulty windows not yet diagnosed (their :attr:`PendingWindow.job`)."""
+        return [pw for pw in self._pending if pw.job is not None and pw.diagnosis is None]
+
+    def diagnose(self, pw: PendingWindow) -> WindowDiagnosis:
+        """Diagnose one pending window's job (thread-safe; never raises)."""
+        assert pw.job is not None
+        return run_job(self.cfg.predictor, self._fit_cache, pw.job, self.cfg.input_range)
+
+    def set_diagnosis(self, pw: PendingWindow, d: WindowDiagnosis) -> None:
+        """Attach ``d`` to the pending window ``pw`` (ignored if it was committed since)."""
+        for i, p in enumerate(self._pending):
+            if p is pw:
+                self._pending[i] = replace(p, diagnosis=d)
+
+    def diagnose_pending(self) -> int:
+        """Diagnose every undiagnosed pending window here and now; return how many."""
+        todo = self.undiagnosed()
+        for pw in todo:
+            self.set_diagnosis(pw, self.diagnose(pw))
+        return len(todo)
 
     # --- commit --------------------------------------------------------------------------
 
@@ -360,6 +387,7 @@ class ValveMonitor:
             "segment_t0": self._seg_t0,
             "buf_u": self._buf_u.tolist(),
             "buf_y": self._buf_y.tolist(),
+            "buf_p": self._buf_p.tolist(),
             "buf_start": self._buf_start,
         }
 
@@ -398,6 +426,13 @@ class ValveMonitor:
             alarm, records, trans = j.alarm, j.records, j.transitions
             status, reasons, evidence = j.status, j.reasons, j.evidence
             tx.add_windows(records)
+            tx.add_traces(
+                [
+                    replace(pw.trace, seq=r.seq)
+                    for pw, r in zip(self._pending, records, strict=True)
+                    if pw.trace is not None
+                ]
+            )
             tx.add_transitions(trans)
             for t, event, cause in self._notes:
                 tx.note(t, event, cause)
@@ -418,6 +453,9 @@ class ValveMonitor:
         self._committed_once = True
         self.last_evidence = evidence
         self.alarm, self.seq, self.status, self.reasons = alarm, seq, status, reasons
+        for r in records:
+            if r.faulty and r.diagnosis:
+                self.diagnosis_text = r.diagnosis
         return records, trans
 
     def preview(

@@ -14,6 +14,8 @@ Address space (namespace ``urn:valvewatch:monitor``)::
           ResidualRmsPct          Double: rms residual of the last window, % of stroke
           AlarmState              String: the ISA-18.2 state (normal, unacknowledged, ...)
           LastWindowEnd           DateTime: end of the last judged window (source time)
+          Diagnosis               String: the diagnosis of the last faulty window while the
+                                  alarm is not normal (the top hypothesis in words), or ""
           Acknowledge()           method -> AlarmState
           Shelve(DurationS)       method, Double seconds -> AlarmState
           Unshelve()              method -> AlarmState
@@ -60,6 +62,7 @@ _VARIABLES: tuple[tuple[str, ua.VariantType, str], ...] = (
     ("ResidualRmsPct", ua.VariantType.Double, "rms residual of the last window, % of stroke"),
     ("AlarmState", ua.VariantType.String, "ISA-18.2 alarm state"),
     ("LastWindowEnd", ua.VariantType.DateTime, "end of the last judged window"),
+    ("Diagnosis", ua.VariantType.String, "diagnosis of the last faulty window, in words"),
 )
 
 
@@ -74,7 +77,8 @@ class PublishedStatus:
 
     ``score``, ``threshold``, ``residual_rms_pct`` and ``last_window_end`` (Unix s) are
     None before the first window; their variables then have the status
-    ``UncertainInitialValue``.
+    ``UncertainInitialValue``. ``diagnosis`` is the diagnosis of the last faulty window
+    in words while the alarm is not normal, else empty.
     """
 
     status: NE107
@@ -84,6 +88,7 @@ class PublishedStatus:
     threshold: float | None = None
     residual_rms_pct: float | None = None
     last_window_end: float | None = None
+    diagnosis: str = ""
 
 
 class MonitorServer:
@@ -215,6 +220,7 @@ class MonitorServer:
             ("ResidualRmsPct", st.residual_rms_pct),
             ("AlarmState", st.alarm_state),
             ("LastWindowEnd", end),
+            ("Diagnosis", st.diagnosis),
         )
         for (name, value), (_, vt, _text) in zip(values, _VARIABLES, strict=True):
             if value is None:

@@ -14,6 +14,11 @@ One asyncio loop runs three things:
   ``stale_after_s`` (wall clock) or a signal's value is frozen (the same value for
   longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`), and
   ``missing`` while the source is disconnected (NE 107 Failure either way);
+* the **diagnosis**: between processing and committing, each flush diagnoses the
+  windows just judged faulty (:mod:`valvewatch.live._diagnosis`) in one worker thread,
+  at most :data:`MAX_DIAGNOSES` per flush (valves whose alarm is not yet active first)
+  and for at most ``max(2, flush_s)`` s; a window left over, or whose diagnosis fails,
+  is committed with the reason instead, and monitoring goes on;
 * the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
   (:class:`MonitorServer`), whose variables are written after every flush that changed
   a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
@@ -25,6 +30,7 @@ One asyncio loop runs three things:
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import contextlib
 import logging
 import math
@@ -49,6 +55,8 @@ logger = logging.getLogger(__name__)
 
 #: Longest wall-clock time between two runs of a valve's detector, s.
 _PROCESS_EVERY_S = 30.0
+#: Faulty windows diagnosed per flush at most (one takes ~0.05 s of the worker thread).
+MAX_DIAGNOSES = 20
 
 
 class _Handler:
@@ -100,6 +108,7 @@ class MonitorService:
         self._commit_from = 0
         self._stop = asyncio.Event()
         self._started = time.monotonic()
+        self._diag_pool: concurrent.futures.ThreadPoolExecutor | None = None
 
     def stop(self) -> None:
         """Ask the service to stop (safe from a signal handler)."""
@@ -208,9 +217,43 @@ class MonitorService:
     # --- flushing --------------------------------------------------------------------
 
     def flush(self, *, force: bool = False) -> None:
-        """Process every valve, then commit (within the time budget, or all with ``force``)."""
+        """Process every valve, diagnose its faulty windows here, then commit (within the
+        time budget, or all with ``force``)."""
         self.process(force=force)
+        for m in self.monitors.values():
+            m.diagnose_pending()
         self.commit(force=force)
+
+    async def diagnose(self) -> int:
+        """Diagnose the pending faulty windows in the worker thread (see the module notes).
+
+        Returns how many were diagnosed; those left over (beyond :data:`MAX_DIAGNOSES`,
+        or not done in time) are marked as not diagnosed, with the reason.
+        """
+        from ._diagnosis import not_diagnosed
+
+        todo = [(m, pw) for m in self.monitors.values() for pw in m.undiagnosed()]
+        if not todo:
+            return 0
+        todo.sort(key=lambda x: x[0].alarm.active)  # a raise first
+        if self._diag_pool is None:
+            self._diag_pool = concurrent.futures.ThreadPoolExecutor(1, "valvewatch-diagnosis")
+        loop = asyncio.get_running_loop()
+        take = todo[:MAX_DIAGNOSES]
+        futs = [loop.run_in_executor(self._diag_pool, m.diagnose, pw) for m, pw in take]
+        done, _ = await asyncio.wait(futs, timeout=max(2.0, self.cfg.flush_s))
+        n = 0
+        for (m, pw), f in zip(take, futs, strict=True):
+            if f in done and f.exception() is None:
+                m.set_diagnosis(pw, f.result())
+                n += 1
+            else:
+                f.cancel()
+                m.set_diagnosis(pw, not_diagnosed("not diagnosed: the diagnosis took too long"))
+        for m, pw in todo[MAX_DIAGNOSES:]:
+            why = f"not diagnosed: more than {MAX_DIAGNOSES} faulty windows in one flush"
+            m.set_diagnosis(pw, not_diagnosed(why))
+        return n
 
     def process(self, *, force: bool = False) -> None:
         """Run the detectors that have a window to judge; note each valve's signal problem."""
@@ -269,6 +312,7 @@ class MonitorService:
                 await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
             self.process()
             await self.publish()  # the new windows' status, before the store has it
+            await self.diagnose()
             self.commit()
             await self.publish()  # an operator's change from the command line
 
@@ -289,6 +333,7 @@ class MonitorService:
             threshold=None if r is None else r.threshold,
             residual_rms_pct=None if r is None else r.residual_rms_pct,
             last_window_end=None if r is None else r.end_time,
+            diagnosis="" if alarm.state.value == "normal" else m.diagnosis_text,
         )
 
     async def publish(self, *, force: bool = False) -> int:
@@ -369,4 +414,6 @@ class MonitorService:
             if self.server is not None:
                 with contextlib.suppress(Exception):
                     await asyncio.wait_for(self.server.stop(), timeout=5.0)
+            if self._diag_pool is not None:
+                self._diag_pool.shutdown(wait=True, cancel_futures=True)
             self.store.close()

@@ -5,6 +5,7 @@ Layout of a store directory (schema version 1)::
     STORE/
       journal.sqlite            SQLite, WAL mode: tables meta, valve, journal
       windows/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet
+      traces/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet
       ...
 
 ``valve`` has one row per valve: the sequence number of its last committed window,
@@ -14,7 +15,10 @@ computed from. ``journal`` has one row per alarm state change (and per noted eve
 as a gap in the samples): valve, time, event, from and to state, cause, by whom.
 
 Each Parquet part holds consecutive windows of one valve and one UTC day, numbered by
-the valve's window sequence (1, 2, ...), named after its first and last number.
+the valve's window sequence (1, 2, ...), named after its first and last number. The
+``traces`` parts hold the same windows' samples (measured input and position, predicted
+position; :mod:`valvewatch.live._traces`), written in the same transaction by the same
+rules; a store written before traces existed has none, and reads as having none.
 
 Crash safety. Everything about one valve changes in one :meth:`Store.transaction`:
 ``BEGIN IMMEDIATE``; the caller adds windows, journal rows and the new state; at the
@@ -49,6 +53,7 @@ from ._journal_db import (
     committed_seq,
     insert_journal,
     last_change,
+    last_raise,
     open_database,
     read_state,
     select_journal,
@@ -63,6 +68,7 @@ from ._store_records import (
     status_inputs_to_dict,
     to_datetime,
 )
+from ._traces import TRACES, Trace, TraceRecord, read_trace, write_trace_parts
 from ._windows import (
     WINDOW_COLUMNS,
     WINDOWS,
@@ -78,6 +84,8 @@ __all__ = [
     "JournalEntry",
     "Store",
     "StoreTransaction",
+    "Trace",
+    "TraceRecord",
     "ValveState",
     "WindowRecord",
     "check_valve_name",
@@ -106,7 +114,8 @@ class StoreTransaction:
         self.begin_state = state
         self.is_new = is_new
         self._windows: list[WindowRecord] = []
-        self._journal: list[tuple[float, str, str, str, str, str]] = []
+        self._traces: list[TraceRecord] = []
+        self._journal: list[tuple[object, ...]] = []
 
     def add_windows(self, records: Sequence[WindowRecord]) -> None:
         """Add window verdicts; their numbers must continue the valve's sequence."""
@@ -120,12 +129,16 @@ class StoreTransaction:
             self._windows.append(r)
             nxt += 1
 
+    def add_traces(self, traces: Sequence[TraceRecord]) -> None:
+        """Add the samples of windows added in this transaction (by their numbers)."""
+        self._traces.extend(traces)
+
     def add_transitions(self, transitions: Sequence[Transition]) -> None:
-        """Journal alarm state changes."""
+        """Journal alarm state changes (with their priority and any diagnosis)."""
         for t in transitions:
-            self._journal.append(
-                (t.time, t.event, t.from_state.value, t.to_state.value, t.cause, t.by)
-            )
+            f, to = t.from_state.value, t.to_state.value
+            extra = (t.priority, t.diagnosis or None, t.ranked or None)
+            self._journal.append((t.time, t.event, f, to, t.cause, t.by, *extra))
 
     def note(self, time: float, event: str, cause: str, by: str = "") -> None:
         """Journal something that is not a state change (a gap, a restart)."""
@@ -194,17 +207,17 @@ class Store:
         by a running monitor would look uncommitted.
         """
         removed = []
-        root = self.path / WINDOWS
-        committed = {v: committed_seq(self._con, v) for v in valves_on_disk(root)}
-        for valve, seq in committed.items():
-            for part, first, _last in list_parts(root, valve):
-                if first > seq:
-                    part.unlink()
-                    removed.append(part)
-        if root.is_dir():
-            for tmp in root.rglob(".part-*"):
-                tmp.unlink()
-                removed.append(tmp)
+        for root in (self.path / WINDOWS, self.path / TRACES):
+            committed = {v: committed_seq(self._con, v) for v in valves_on_disk(root)}
+            for valve, seq in committed.items():
+                for part, first, _last in list_parts(root, valve):
+                    if first > seq:
+                        part.unlink()
+                        removed.append(part)
+            if root.is_dir():
+                for tmp in root.rglob(".part-*"):
+                    tmp.unlink()
+                    removed.append(tmp)
         for p in removed:
             logger.warning("store %s: removed uncommitted %s", self.path, p.name)
         return removed
@@ -236,8 +249,7 @@ class Store:
                 raise DataError(f"store {self.path} has no valve {valve!r} (valves: {known})")
             tx = StoreTransaction(self, st or ValveState(valve), st is None)
             yield tx
-            if tx._windows:
-                written = write_parts(self.path / WINDOWS, valve, tx._windows)
+            written = self._write_parts(valve, tx)
             new = replace(tx.state, window_seq=tx.next_seq - 1)
             self._write_state(new)
             insert_journal(con, valve, tx._journal)
@@ -248,6 +260,20 @@ class Store:
             for p in written:
                 p.unlink(missing_ok=True)
             raise
+
+    def _write_parts(self, valve: str, tx: StoreTransaction) -> list[Path]:
+        """Write a transaction's window verdicts and traces (the one writer of both)."""
+        written: list[Path] = []
+        try:
+            if tx._windows:
+                written += write_parts(self.path / WINDOWS, valve, tx._windows)
+            if tx._traces:
+                written += write_trace_parts(self.path / TRACES, valve, tx._traces)
+        except BaseException:
+            for p in written:
+                p.unlink(missing_ok=True)
+            raise
+        return written
 
     def _write_state(self, s: ValveState) -> None:
         write_state(self._con, s)
@@ -297,7 +323,9 @@ class Store:
         ``active``, ``acknowledged``, ``shelved_until``, ``chattering``,
         ``activations`` (within the chatter span), ``status`` (NE 107 key),
         ``status_code``, ``reasons``, ``last_change`` and ``cause`` (the last journal
-        row).
+        row), ``priority`` (ISA-18.2: high, medium or low), and ``diagnosis`` (the
+        diagnosis in words journaled when the alarm was last raised, or None) with
+        ``ranked`` (its hypotheses: fault, score, probability, size, unit, interval).
         """
         out = []
         for valve in self.valves():
@@ -307,6 +335,7 @@ class Store:
             if a.state.value == "normal" and not include_normal:
                 continue
             last = last_change(self._con, valve)
+            diag = last_raise(self._con, valve) if a.raised_at is not None else None
             out.append(
                 {
                     "valve": valve,
@@ -322,6 +351,9 @@ class Store:
                     "reasons": list(st.reasons),
                     "last_change": None if last is None else to_datetime(last[0]),
                     "cause": None if last is None else last[1],
+                    "priority": st.alarm_config.priority,
+                    "diagnosis": None if diag is None else diag[1],
+                    "ranked": None if diag is None else JournalEntry.parse_ranked(diag[2]),
                 }
             )
         return out
@@ -350,3 +382,12 @@ class Store:
         return read_history(
             self.path / WINDOWS, valves, lambda v: committed_seq(self._con, v), since, until
         )
+
+    def trace(self, valve: str, since: float | None = None, until: float | None = None) -> Trace:
+        """The committed samples of one valve whose time is in ``[since, until)``, Unix s.
+
+        Measured input and position and predicted position at the model's ``dt`` (see
+        :mod:`valvewatch.live._traces`); none for a store written before traces existed.
+        """
+        v = check_valve_name(valve)
+        return read_trace(self.path / TRACES, v, committed_seq(self._con, v), since, until)

@@ -7,6 +7,7 @@ times, and the JSON form of the NE 107 status inputs.
 from __future__ import annotations
 
 import datetime as _dt
+import json
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -67,6 +68,11 @@ class WindowRecord:
         The verdict.
     status : NE107
         The valve's NE 107 status after this window.
+    diagnosis_fault, diagnosis_size, diagnosis_unit : str, float, str or None
+        The top hypothesis of a faulty window's diagnosis (``'unknown'`` when none
+        explains it; None: no diagnosis).
+    diagnosis : str or None
+        A faulty window's diagnosis in words, or why it has none.
     """
 
     seq: int
@@ -80,6 +86,10 @@ class WindowRecord:
     residual_rms_pct: float
     faulty: bool
     status: NE107
+    diagnosis_fault: str | None = None
+    diagnosis_size: float | None = None
+    diagnosis_unit: str | None = None
+    diagnosis: str | None = None
 
 
 @dataclass(frozen=True)
@@ -132,11 +142,26 @@ class JournalEntry:
     to_state: str
     cause: str
     by: str
+    priority: str | None = None
+    diagnosis: str | None = None
+    ranked: str | None = None
 
     def to_dict(self) -> dict[str, object]:
+        """The row as JSON: ``ranked`` parsed (the list of hypotheses, or None)."""
         d = asdict(self)
         d["time"] = to_datetime(self.time)
+        d["ranked"] = self.parse_ranked(self.ranked)
         return d
+
+    @staticmethod
+    def parse_ranked(text: str | None) -> Any:
+        """The ranked hypotheses stored as JSON text (None when empty or unreadable)."""
+        if not text:
+            return None
+        try:
+            return json.loads(text)
+        except ValueError:
+            return None
 
 
 def status_inputs_to_dict(

@@ -14,6 +14,7 @@ import os
 import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,6 +30,7 @@ __all__ = [
     "list_parts",
     "read_history",
     "valves_on_disk",
+    "write_day_parts",
     "write_parts",
 ]
 
@@ -50,6 +52,10 @@ WINDOW_COLUMNS: tuple[str, ...] = (
     "faulty",
     "status",
     "status_code",
+    "diagnosis_fault",
+    "diagnosis_size",
+    "diagnosis_unit",
+    "diagnosis",
 )
 
 _TS = pa.timestamp("us", tz="UTC")
@@ -67,6 +73,11 @@ _PA_SCHEMA = pa.schema(
         ("faulty", pa.bool_()),
         ("status", pa.string()),
         ("status_code", pa.int8()),
+        # added later: null in the parts of older stores (read with this schema)
+        ("diagnosis_fault", pa.string()),
+        ("diagnosis_size", pa.float64()),
+        ("diagnosis_unit", pa.string()),
+        ("diagnosis", pa.string()),
     ]
 )
 
@@ -76,8 +87,22 @@ def write_parts(root: Path, valve: str, records: list[WindowRecord]) -> list[Pat
 
     Returns the parts written, each synced and renamed into place.
     """
-    by_day: dict[str, list[WindowRecord]] = {}
-    for r in records:
+    return write_day_parts(root, valve, records, _records_table)
+
+
+def write_day_parts(
+    root: Path,
+    valve: str,
+    rows: Sequence[Any],
+    table: Callable[[Sequence[Any]], pa.Table],
+) -> list[Path]:
+    """Write ``rows`` (each with ``seq`` and ``end_time``) as day parts of ``valve``.
+
+    The layout of the windows (and of the traces): ``root/valve=V/date=D/part-F-L.parquet``
+    named after the first and last window number, each synced and renamed into place.
+    """
+    by_day: dict[str, list[Any]] = {}
+    for r in rows:
         day = _dt.datetime.fromtimestamp(r.end_time, tz=_dt.UTC).date().isoformat()
         by_day.setdefault(day, []).append(r)
     out = []
@@ -86,7 +111,7 @@ def write_parts(root: Path, valve: str, records: list[WindowRecord]) -> list[Pat
         folder.mkdir(parents=True, exist_ok=True)
         name = f"part-{recs[0].seq:012d}-{recs[-1].seq:012d}.parquet"
         tmp = folder / f".{name}.tmp"
-        _write_table(_records_table(recs), tmp)
+        _write_table(table(recs), tmp)
         _publish_part(tmp, folder / name)
         out.append(folder / name)
     return out
@@ -175,6 +200,10 @@ def _records_table(recs: Sequence[WindowRecord]) -> pa.Table:
             "faulty": pa.array([r.faulty for r in recs], pa.bool_()),
             "status": pa.array([NE107(r.status).key for r in recs], pa.string()),
             "status_code": pa.array([int(r.status) for r in recs], pa.int8()),
+            "diagnosis_fault": pa.array([r.diagnosis_fault for r in recs], pa.string()),
+            "diagnosis_size": pa.array([r.diagnosis_size for r in recs], pa.float64()),
+            "diagnosis_unit": pa.array([r.diagnosis_unit for r in recs], pa.string()),
+            "diagnosis": pa.array([r.diagnosis for r in recs], pa.string()),
         },
         schema=_PA_SCHEMA,
     )
