@@ -51,3 +51,55 @@ def _monitor_config(model: str, endpoint: str, valve: str = "V003", extra: str =
 def monitor_config():
     """``monitor_config(model, endpoint, valve="V003", extra="")``: a configuration's text."""
     return _monitor_config
+
+
+@pytest.fixture(scope="session")
+def diagnosed_store(tmp_path_factory):
+    """A store the monitor's own code wrote from a simulated plant: V001 healthy, V002
+    with friction 5 -> 10 % of stroke from 40 s (alarm raised, priority high, diagnosed),
+    and each window's samples (the position trace); 12 windows of 16 s each."""
+    from valvewatch.detection import CommonThreshold, detector_config
+    from valvewatch.diagnosis import identify_valve
+    from valvewatch.excitation import band_limited_uniform
+    from valvewatch.live import Store, ValveMonitor, load_config
+    from valvewatch.live._plant import PlantFault, PlantSimulator
+    from valvewatch.model import NarxPredictor
+    from valvewatch.valve import simulate
+
+    root = tmp_path_factory.mktemp("diagnosed")
+    g = np.random.default_rng(0)
+    u = band_limited_uniform(1500, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
+    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
+    m.physical_fit_ = identify_valve(u, y, 0.1, rng=0).to_dict()
+    m.save(root / "v.json")
+    text = (
+        '[source]\nendpoint = "opc.tcp://127.0.0.1:4840"\n'
+        'namespace = "urn:valvewatch:sim-plant"\n[store]\npath = "store"\n'
+    )
+    for name, extra in (("V001", ""), ("V002", 'priority = "high"\n')):
+        text += (
+            f'[[valve]]\nname = "{name}"\nmodel = "v.json"\ninput = "Plant/{name}/Input"\n'
+            f'position = "Plant/{name}/Position"\ninput_range = [20.0, 100.0]\n'
+            f"position_range = [0.0, 100.0]\n{extra}"
+        )
+    (root / "monitor.toml").write_text(text)
+    cfg = load_config(root / "monitor.toml")
+    sim = PlantSimulator(
+        2, dt=0.1, noise_std=0.002, faults=[PlantFault("V002", "friction", 0.10, 40.0)], rng=11
+    )
+    mons = [ValveMonitor(v) for v in cfg.valves]
+    t0 = END - 200.0
+    with Store(cfg.store_path, create=True, monitor=True) as store:
+        for blk in range(10):
+            b = sim.next_block(200)
+            for i, mon in enumerate(mons):
+                for j in range(200):
+                    t = t0 + (200 * blk + j) * 0.1
+                    mon.add("input", t, float(b.pressure_kpa[i, j]))
+                    mon.add("position", t, float(b.position_pct[i, j]))
+                mon.process()
+                mon.diagnose_pending()
+                mon.commit(store, now=t)
+    return cfg.store_path

@@ -98,7 +98,9 @@ def test_pages_render(client):
 
 def test_alarms_list_and_actions_go_to_the_store(client, store):
     (a3, a5) = client.get("/api/alarms").json()["alarms"]
-    assert (a3["valve"], a3["state"], a3["priority"]) == ("V003", "unacknowledged", "2 medium")
+    # the priority is the alarm's own (the sample store's valves keep the default, low)
+    assert (a3["valve"], a3["state"], a3["priority"]) == ("V003", "unacknowledged", "low")
+    assert a3["priority_rank"] == 3
     assert a5["valve"] == "V005" and a5["state"] == "shelved"
     assert len(client.get("/api/alarms?all=1").json()["alarms"]) == 12
     r = client.post("/api/alarms/V003/ack", json={"by": "op1"})

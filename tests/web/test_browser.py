@@ -175,6 +175,9 @@ def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
     assert blue > 200
     assert "60 windows" in page.inner_text("#span-label")
     assert page.inner_text("#alarm-state") == "unacknowledged"
+    # this store's windows were written without samples: the position chart says so
+    page.wait_for_function("() => document.querySelector('#trace-note').textContent !== ''")
+    assert page.inner_text("#trace-note").startswith("no trace stored")
     shot(page, tmp_path, "valve")
     box = page.locator("#chart-score canvas").bounding_box()
     y = box["y"] + box["height"] / 2
@@ -241,3 +244,60 @@ def test_stored_text_is_shown_as_text(store, page, tmp_path):
     finally:
         srv.stop()
     assert page.dialogs == []
+
+
+def _ink(page, selector: str, rgb: tuple[int, int, int]) -> int:
+    """Pixels of the canvas under ``selector`` within 40 of the colour ``rgb``."""
+    return page.eval_on_selector(
+        selector + " canvas",
+        """(c, rgb) => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                  let n = 0; for (let i = 0; i < d.length; i += 4)
+                    if (Math.abs(d[i] - rgb[0]) + Math.abs(d[i+1] - rgb[1]) +
+                        Math.abs(d[i+2] - rgb[2]) < 40 && d[i+3] > 200) n++;
+                  return n; }""",
+        list(rgb),
+    )
+
+
+def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, page, tmp_path):
+    srv = Server(diagnosed_store)
+    try:
+        page.goto(srv.url + "/valves/V002")
+        page.wait_for_selector("body[data-ready='1']")
+        # the samples over the score chart's span (it opens just before the first window's
+        # end, so the first window's first samples are left of it)
+        page.wait_for_function(
+            "() => Number(document.querySelector('#chart-position').dataset.samples) > 1700"
+        )
+        full = int(page.get_attribute("#chart-position", "data-samples"))
+        assert full <= 1920  # 12 windows of 160 samples are stored
+        # min/max columns: the lines are drawn
+        assert int(page.get_attribute("#chart-position", "data-drawn")) > 100
+        assert _ink(page, "#chart-position", (0xE0, 0x7B, 0x00)) > 200  # predicted, orange
+        assert _ink(page, "#chart-position", (0x1B, 0x1F, 0x24)) > 200  # measured
+        assert _ink(page, "#chart-residual", (0x7B, 0x3F, 0xB5)) > 200  # residual, purple
+        fault = page.inner_text("#last-fault")
+        assert "friction rose from 5.0 % to about" in fault
+        assert page.inner_text("#alarm-priority") == "high"
+        assert "friction rose from 5.0 %" in page.inner_text("table.journal")
+        shot(page, tmp_path, "valve-diagnosis")
+        # a zoom on the score chart zooms the position chart with it
+        box = page.locator("#chart-score canvas").bounding_box()
+        y = box["y"] + box["height"] / 2
+        page.mouse.move(box["x"] + box["width"] * 0.55, y)
+        page.mouse.down()
+        page.mouse.move(box["x"] + box["width"] * 0.75, y, steps=5)
+        page.mouse.up()
+        page.wait_for_function(
+            f"() => Number(document.querySelector('#chart-position').dataset.samples) < {full}",
+            timeout=10000,
+        )
+        n = int(page.get_attribute("#chart-position", "data-samples"))
+        assert 0 < n < full
+        page.goto(srv.url + "/alarms")
+        page.wait_for_selector("tr[data-valve='V002']")
+        row = page.inner_text("tr[data-valve='V002']")
+        assert "high" in row and "diagnosis: friction rose from 5.0 %" in row
+        shot(page, tmp_path, "alarms-diagnosis")
+    finally:
+        srv.stop()

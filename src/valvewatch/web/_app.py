@@ -8,6 +8,8 @@ Routes::
     GET  /api/valves                     every valve: NE 107 status, alarm, last window
     GET  /api/valves/{name}              one valve: state and alarm history
     GET  /api/valves/{name}/windows      ?since=T&until=T&points=N: min/max-decimated trend
+    GET  /api/valves/{name}/trace        ?since=T&until=T&points=N: measured and predicted
+                                         position, input and residual, min/max-decimated
     GET  /api/alarms                     ?all=1 also lists alarms in the normal state
     POST /api/alarms/{name}/{action}     ack, shelve ({"for": "8h"}), unshelve, suppress,
                                          unsuppress; JSON body, optional "by"
@@ -182,6 +184,15 @@ def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mo
         points = _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
         return _json(reader.windows(name, since, until, points))
 
+    def api_trace(request: Request) -> Response:
+        q = _query(request, ("since", "until", "points"))
+        name = _valve(reader, request.path_params["name"])
+        now = time.time()
+        since = parse_time(q["since"], now) if "since" in q else None
+        until = parse_time(q["until"], now) if "until" in q else None
+        points = _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
+        return _json(reader.trace(name, since, until, points))
+
     def api_alarms(request: Request) -> Response:
         q = _query(request, ("all",))
         if q.get("all", "0") not in ("0", "1"):
@@ -195,6 +206,7 @@ def _routes(reader: StoreReader, settings: Mapping[str, Any]) -> list[Route | Mo
         Route("/api/valves", api_valves),
         Route("/api/valves/{name}", api_valve),
         Route("/api/valves/{name}/windows", api_windows),
+        Route("/api/valves/{name}/trace", api_trace),
         Route("/api/alarms", api_alarms),
         Route("/api/alarms/{name}/{action}", _action_endpoint(reader, settings), methods=["POST"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),

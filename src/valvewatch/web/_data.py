@@ -22,10 +22,19 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
-from ..live import NE107, WINDOWS_DIR, Store, check_valve_name, list_window_parts, to_datetime
+from ..live import (
+    NE107,
+    PRIORITIES,
+    TRACES_DIR,
+    WINDOWS_DIR,
+    Store,
+    check_valve_name,
+    list_window_parts,
+    to_datetime,
+)
 from ._decimate import minmax_decimate
 
-__all__ = ["MAX_POINTS", "SERIES", "StoreReader", "status_info"]
+__all__ = ["MAX_POINTS", "MAX_TRACE_SPAN_S", "SERIES", "TRACE_SERIES", "StoreReader", "status_info"]
 
 #: Series of the trend endpoint: stored window column -> its name in the JSON.
 SERIES = ("score", "threshold", "residual_rms_pct")
@@ -33,14 +42,13 @@ SERIES = ("score", "threshold", "residual_rms_pct")
 MAX_POINTS = 5000
 #: Journal rows shown on a valve page (newest).
 JOURNAL_ROWS = 200
-#: ISA-18.2 priority shown for an alarm, from its valve's NE 107 status (1 is highest).
-PRIORITY = {
-    NE107.FAILURE.key: "1 high",
-    NE107.MAINTENANCE_REQUIRED.key: "2 medium",
-    NE107.OFF_SPEC.key: "3 low",
-    NE107.CHECK_FUNCTION.key: "4 diagnostic",
-    NE107.NORMAL.key: "4 diagnostic",
-}
+#: Series of the trace endpoint (engineering units; residual = position - predicted).
+TRACE_SERIES = ("input", "position", "predicted", "residual")
+#: The longest span of samples a trace request may ask for, s (zoom in for longer spans).
+MAX_TRACE_SPAN_S = 2 * 86400.0
+#: The trace's span when a request names none, s (ending at the last committed sample).
+TRACE_DEFAULT_S = 3600.0
+_DIAG_COLS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit", "diagnosis")
 _LAST_COLS = ["seq", "end_time", "score", "threshold", "residual_rms_pct", "faulty"]
 #: Valves whose whole history is kept in memory.
 _HISTORY_CACHE = 4
@@ -57,6 +65,10 @@ def _unix(ts: pd.Series) -> np.ndarray:
 
 def _num(x: float) -> float | None:
     return None if not math.isfinite(x) else float(x)
+
+
+def _text(x: object) -> str | None:
+    return x if isinstance(x, str) else None
 
 
 def _list(a: np.ndarray) -> list[float | None]:
@@ -172,6 +184,8 @@ class StoreReader:
             "last_sample_time": to_datetime(st.last_sample_time),
             "journal": [j.to_dict() for j in reversed(journal)],
             "model": self.models.get(name),
+            "priority": st.alarm_config.priority,
+            "last_fault": self.last_fault(store, name, st.window_seq),
         }
 
     def _history(self, store: Store, valve: str, seq: int) -> pd.DataFrame:
@@ -199,6 +213,8 @@ class StoreReader:
         for k in SERIES:
             df[k] = h[k].to_numpy(dtype=np.float64)
         df["faulty"] = h["faulty"].to_numpy(dtype=bool)
+        for k in _DIAG_COLS:  # None in the windows of a store written before diagnosis
+            df[k] = h[k].to_numpy(dtype=object)
         return df
 
     def windows(
@@ -265,5 +281,90 @@ class StoreReader:
             rows = store.alarms(include_normal=include_normal)
         for r in rows:
             r["status_label"] = NE107(r["status_code"]).label
-            r["priority"] = PRIORITY[r["status"]]
+            r["priority_rank"] = PRIORITIES.index(r["priority"]) + 1  # 1 is the highest
         return rows
+
+    # --- the position trace ----------------------------------------------------------
+
+    def trace(
+        self,
+        name: str,
+        since: float | None,
+        until: float | None,
+        points: int,
+    ) -> dict[str, Any]:
+        """The valve's samples in ``[since, until)``, min/max-decimated to ``points``.
+
+        Measured input and position, predicted position and the residual, in the
+        valve's engineering units. Without ``until`` the span ends after the last
+        committed sample; without ``since`` it starts :data:`TRACE_DEFAULT_S` before.
+        A span longer than :data:`MAX_TRACE_SPAN_S` gives no samples and a note (zoom
+        in); a store without traces (written before they were kept) says so.
+        """
+        check_param("trace", "points", 1 <= points <= MAX_POINTS, f"1..{MAX_POINTS}", points)
+        with self.open() as store:
+            st = store.state(check_valve_name(name))
+            if st is None:
+                raise DataError(f"the store has no valve {name!r}")
+            if until is None:
+                until = (st.last_sample_time or 0.0) + 1e-3
+            if since is None:
+                since = until - TRACE_DEFAULT_S
+            check_param(
+                "trace", "since", since < until, f"before until ({to_datetime(until)})", since
+            )
+            stored = bool(list_window_parts(self.path / TRACES_DIR, name))
+            too_long = until - since > MAX_TRACE_SPAN_S
+            tr = None if too_long or not stored else store.trace(name, since, until)
+        out: dict[str, Any] = {
+            "valve": name,
+            "since": to_datetime(since),
+            "until": to_datetime(until),
+            "since_unix": since,
+            "until_unix": until,
+            "stored": stored,
+            "note": None,
+        }
+        if not stored:
+            out["note"] = "no trace stored (windows judged before traces were kept)"
+        elif too_long:
+            out["note"] = (
+                f"the span is longer than {MAX_TRACE_SPAN_S / 86400:g} d: zoom in to see "
+                "the measured and predicted position"
+            )
+        t = np.zeros(0) if tr is None else tr.t
+        vals = {k: np.zeros(0) for k in TRACE_SERIES}
+        if tr is not None:
+            vals = {k: getattr(tr, k).astype(np.float64) for k in TRACE_SERIES}
+            if tr.size == 0:
+                out["note"] = "no samples stored in this span"
+        d = minmax_decimate(t, vals, since, until, points)
+        out |= {
+            "samples": int(d.count.sum()),
+            "points": int(d.t.size),
+            "decimated": bool(d.t.size < d.count.sum()),
+            "t": d.t.tolist(),
+            "count": d.count.tolist(),
+        }
+        for k in TRACE_SERIES:
+            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
+        return out
+
+    def last_fault(self, store: Store, name: str, seq: int) -> dict[str, Any] | None:
+        """The valve's newest faulty window with its diagnosis (None: none is faulty)."""
+        df = self._history(store, name, seq)
+        bad = df[df["faulty"]]
+        if bad.empty:
+            return None
+        r = bad.iloc[-1]
+        size = r["diagnosis_size"]
+        return {
+            "seq": int(r["seq"]),
+            "end_time": to_datetime(float(r["t"])),
+            "score": _num(float(r["score"])),
+            "threshold": _num(float(r["threshold"])),
+            "fault": _text(r["diagnosis_fault"]),
+            "size": None if not isinstance(size, float) or not math.isfinite(size) else size,
+            "unit": _text(r["diagnosis_unit"]),
+            "diagnosis": _text(r["diagnosis"]),
+        }

@@ -90,15 +90,16 @@ def fleet_page(settings: Mapping[str, Any]) -> str:
     return _layout("Fleet", body, page="fleet", data=_common(settings), scripts=["fleet.js"])
 
 
+#: Columns of the alarm history table (journal keys).
+JOURNAL_COLUMNS = ("time", "event", "from_state", "to_state", "cause", "by", "diagnosis")
+
+
 def _journal_rows(journal: list[dict[str, Any]]) -> str:
     if not journal:
-        return '<tr><td colspan="6">no alarm history</td></tr>'
+        return f'<tr><td colspan="{len(JOURNAL_COLUMNS)}">no alarm history</td></tr>'
     return "".join(
         "<tr>"
-        + "".join(
-            f"<td>{escape(str(j[k] or ''))}</td>"
-            for k in ("time", "event", "from_state", "to_state", "cause", "by")
-        )
+        + "".join(f"<td>{escape(str(j.get(k) or ''))}</td>" for k in JOURNAL_COLUMNS)
         + "</tr>"
         for j in journal
     )
@@ -143,6 +144,15 @@ def _model_section(model: Mapping[str, Any] | None) -> str:
     return f'<h2>Model</h2><table class="facts model">{_fact_rows(model)}</table>'
 
 
+def last_fault_text(f: Mapping[str, Any] | None) -> str:
+    """The newest faulty window and its diagnosis in words (plain text, to be escaped)."""
+    if f is None:
+        return "No faulty window in the store."
+    end = str(f["end_time"] or "")[:19].replace("T", " ")
+    diag = f["diagnosis"] or "not diagnosed (a window judged before diagnosis existed)"
+    return f"Latest faulty window (ending {end} UTC): {diag}"
+
+
 def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
     """One valve: status, trends of score and residual (zoomable), alarm history."""
     name = escape(v["valve"])
@@ -161,8 +171,10 @@ def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
         f'<span class="sym">{SYMBOLS[v["status"]]}</span>{escape(v["status_label"])}</span></h1>'
         f'<p class="reasons">{escape(reasons)}</p>'
         f'<p>Alarm: <strong id="alarm-state">{escape(v["alarm"]["state"])}</strong> · '
+        f'priority <strong id="alarm-priority">{escape(str(v.get("priority", "")))}</strong> · '
         f"{int(v['windows'])} windows judged · last sample "
         f"{escape(str(v['last_sample_time'] or 'none'))}</p>"
+        f'<p id="last-fault" class="diagnosis">{escape(last_fault_text(v.get("last_fault")))}</p>'
         f"{_actions(settings['read_only'])}"
         f'<div class="toolbar spans">Span {spans}<span id="span-label"></span></div>'
         '<p class="note">Drag across a chart to zoom in; double-click to go back to the span.'
@@ -172,10 +184,16 @@ def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
         '<canvas></canvas><div class="readout"></div></div>'
         '<h2>Residual rms, % of stroke</h2><div class="chart" id="chart-rms">'
         '<canvas></canvas><div class="readout"></div></div>'
-        '<p class="note">The store keeps each window\'s verdict (score, threshold, residual'
-        " rms), not the samples: measured and predicted position are not shown here.</p>"
+        "<h2>Measured and predicted position (the position's units)</h2>"
+        '<div class="chart" id="chart-position">'
+        '<canvas></canvas><div class="readout"></div></div>'
+        "<h2>Residual: measured minus predicted position (the position's units)</h2>"
+        '<div class="chart"'
+        ' id="chart-residual"><canvas></canvas><div class="readout"></div></div>'
+        '<p class="note" id="trace-note"></p>'
         '<h2>Alarm history</h2><table class="journal"><thead><tr><th>time (UTC)</th>'
-        "<th>event</th><th>from</th><th>to</th><th>cause</th><th>by</th></tr></thead>"
+        "<th>event</th><th>from</th><th>to</th><th>cause</th><th>by</th><th>diagnosis</th>"
+        "</tr></thead>"
         f"<tbody>{_journal_rows(v['journal'])}</tbody></table>"
         f"{_model_section(v.get('model'))}"
         f'<h2>Alarm configuration</h2><table class="facts">{facts}</table>'

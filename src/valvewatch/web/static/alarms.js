@@ -29,15 +29,17 @@
 
   async function load() {
     const d = await getJSON("/api/alarms" + (showNormal.checked ? "?all=1" : ""));
-    d.alarms.sort((x, y) => SEVERITY[x.status] - SEVERITY[y.status] || x.valve.localeCompare(y.valve));
+    // ISA-18.2: the highest priority first, then the worst NE 107 status, then the name
+    d.alarms.sort((x, y) => x.priority_rank - y.priority_rank || SEVERITY[x.status] - SEVERITY[y.status] ||
+      x.valve.localeCompare(y.valve));
     rows.replaceChildren(...d.alarms.map((a) => el("tr", { "data-valve": a.valve, "data-state": a.state },
       el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + a.shelved_until.slice(0, 16).replace("T", " ") : "") +
         (a.chattering ? " (chattering)" : "") }),
       el("td", { text: (a.raised_at || a.last_change || "").slice(0, 19).replace("T", " ") }),
       el("td", {}, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
-      el("td", { text: a.priority }),
+      el("td", { class: "priority pr-" + a.priority, text: a.priority }),
       el("td", {}, badge(a.status, a.status_label)),
-      el("td", { text: a.cause || "" }),
+      el("td", {}, a.cause || "", a.diagnosis ? el("div", { class: "diagnosis", text: "diagnosis: " + a.diagnosis }) : null),
       el("td", {}, buttons(a)))));
     if (!d.alarms.length) rows.append(el("tr", {}, el("td", { colspan: 7, text: "no alarms" })));
     counts.textContent = d.alarms.length + " alarms";

@@ -23,7 +23,8 @@ class VWChart {
 
   px(e) { const r = this.canvas.getBoundingClientRect(); return e.clientX - r.left; }
 
-  // data: {x0, x1, t: [...], series: [{label, color, dash, min: [...], max: [...]}], marks: [bool]}
+  // data: {x0, x1, t: [...], series: [{label, color, dash, min: [...], max: [...]}], marks: [bool],
+  //        message: text shown in the plot when t is empty}
   setData(data) { this.data = data; this.draw(); }
 
   xOf(t) { const d = this.data, w = this.w - this.m.l - this.m.r; return this.m.l + (t - d.x0) / (d.x1 - d.x0) * w; }
@@ -153,6 +154,11 @@ class VWChart {
     g.save(); g.beginPath(); g.rect(l, t, this.w - l - r, this.h - t - b); g.clip();
     const gap = this.gapLimit();
     for (const s of this.data.series) this.series(g, s, gap);
+    if (!this.data.t.length && this.data.message) {  // nothing to draw: say why, in the plot
+      g.fillStyle = "#5b6470"; g.font = "13px 'DejaVu Sans', sans-serif";
+      g.textAlign = "center"; g.textBaseline = "middle";
+      g.fillText(this.data.message, (l + this.w - r) / 2, (t + this.h - b) / 2);
+    }
     if (this.data.marks) {
       g.fillStyle = "#d0021b";
       this.data.marks.forEach((m, i) => { if (m) g.fillRect(this.xOf(this.data.t[i]) - 1, this.h - b - 6, 2, 5); });

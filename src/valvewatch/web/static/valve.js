@@ -1,7 +1,8 @@
 "use strict";
 // One valve's page: trends of window score (against its threshold) and residual rms over
-// a chosen span, decimated on the server to the chart's width; drag to zoom; the alarm's
-// state, history and actions, refreshed every poll-ms.
+// a chosen span, and the measured and predicted position and their residual over the same
+// span (zoom synced), each decimated on the server to the chart's width; drag to zoom;
+// the alarm's state, priority, diagnosis, history and actions, refreshed every poll-ms.
 (() => {
   const { el, getJSON, action, poll, SYMBOLS } = VW;
   const valve = document.body.dataset.valve;
@@ -16,6 +17,10 @@
   const reset = () => { if (!view.span) view.span = "auto"; load(); };
   const score = new VWChart(document.getElementById("chart-score"), { onZoom: zoom, onReset: reset });
   const rms = new VWChart(document.getElementById("chart-rms"), { onZoom: zoom, onReset: reset, zero: true });
+  const position = new VWChart(document.getElementById("chart-position"), { onZoom: zoom, onReset: reset });
+  const residual = new VWChart(document.getElementById("chart-residual"), { onZoom: zoom, onReset: reset });
+  const traceNote = document.getElementById("trace-note");
+  const JOURNAL = ["time", "event", "from_state", "to_state", "cause", "by", "diagnosis"];
 
   const iso = (t) => new Date(t * 1000).toISOString();
 
@@ -45,10 +50,29 @@
     ] });
     label.textContent = d.since.slice(0, 19).replace("T", " ") + " \u2013 " + d.until.slice(0, 19).replace("T", " ") +
       " UTC \u00b7 " + d.windows + " windows" + (d.decimated ? " shown as " + d.points + " columns (min/max)" : "");
+    await loadTrace(d.since_unix, d.until_unix);
     if (!document.body.dataset.ready) {
       document.body.dataset.ready = "1";
       performance.mark("vw-first-chart");
     }
+  }
+
+  // The samples over the score chart's span (so a zoom shows both at once).
+  async function loadTrace(since, until) {
+    const points = Math.max(50, Math.min(5000, Math.round((position.canvas.clientWidth || 1074) - 74)));
+    const q = new URLSearchParams({ since: iso(since), until: iso(until), points: String(points) });
+    const d = await getJSON(base + "/trace?" + q.toString());
+    const span = { x0: d.since_unix, x1: d.until_unix, t: d.t, message: d.note || "no samples in this span" };
+    position.setData({ ...span, series: [
+      { label: "measured", color: "#1b1f24", min: d.position.min, max: d.position.max },
+      { label: "predicted", color: "#e07b00", dash: true, min: d.predicted.min, max: d.predicted.max },
+    ] });
+    residual.setData({ ...span, series: [
+      { label: "residual", color: "#7b3fb5", min: d.residual.min, max: d.residual.max },
+    ] });
+    traceNote.textContent = d.note ? d.note : d.samples + " samples" +
+      (d.decimated ? " shown as " + d.points + " columns (min/max)" : "");
+    document.getElementById("chart-position").dataset.samples = String(d.samples);
   }
 
   async function refreshState() {
@@ -57,10 +81,15 @@
     badge.className = "badge st-" + v.status;
     badge.replaceChildren(el("span", { class: "sym", text: SYMBOLS[v.status] }), v.status_label);
     document.getElementById("alarm-state").textContent = v.alarm.state;
+    document.getElementById("alarm-priority").textContent = v.priority;
     document.querySelector(".reasons").textContent = v.reasons.join("; ");
-    const rows = v.journal.map((j) => el("tr", {}, ...["time", "event", "from_state", "to_state", "cause", "by"]
-      .map((k) => el("td", { text: j[k] === null ? "" : String(j[k]) }))));
-    if (!rows.length) rows.push(el("tr", {}, el("td", { colspan: 6, text: "no alarm history" })));
+    const f = v.last_fault;
+    document.getElementById("last-fault").textContent = !f ? "No faulty window in the store."
+      : "Latest faulty window (ending " + f.end_time.slice(0, 19).replace("T", " ") + " UTC): " +
+        (f.diagnosis || "not diagnosed (a window judged before diagnosis existed)");
+    const rows = v.journal.map((j) => el("tr", {}, ...JOURNAL
+      .map((k) => el("td", { text: j[k] === null || j[k] === undefined ? "" : String(j[k]) }))));
+    if (!rows.length) rows.push(el("tr", {}, el("td", { colspan: JOURNAL.length, text: "no alarm history" })));
     document.querySelector("table.journal tbody").replaceChildren(...rows);
   }
 
