@@ -147,7 +147,8 @@ def read_trace(
         d = p.parent.name[5:]
         if first > committed_seq or (lo_day and d < lo_day) or (hi_day and d > hi_day):
             continue
-        tables.append(pq.read_table(p, schema=_SCHEMA))
+        # every trace part is written with _SCHEMA: the plain reader (no dataset layer)
+        tables.append(pq.ParquetFile(p).read().select(_SCHEMA.names).cast(_SCHEMA))
     if not tables:
         return _empty()
     tab = pa.concat_tables(tables)

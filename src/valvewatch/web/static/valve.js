@@ -34,8 +34,13 @@
     return q;
   }
 
+  // a load started later (a zoom during a poll's load) wins: an older answer is dropped
+  let loads = 0;
+
   async function load() {
+    const mine = ++loads;
     const d = await getJSON(base + "/windows?" + query().toString());
+    if (mine !== loads) return;
     const hadLast = last;
     first = d.first_unix; last = d.last_unix;
     if (view.span && view.span !== "auto" && hadLast === null && last !== null) return load();
@@ -50,7 +55,7 @@
     ] });
     label.textContent = d.since.slice(0, 19).replace("T", " ") + " \u2013 " + d.until.slice(0, 19).replace("T", " ") +
       " UTC \u00b7 " + d.windows + " windows" + (d.decimated ? " shown as " + d.points + " columns (min/max)" : "");
-    await loadTrace(d.since_unix, d.until_unix);
+    await loadTrace(d.since_unix, d.until_unix, mine);
     if (!document.body.dataset.ready) {
       document.body.dataset.ready = "1";
       performance.mark("vw-first-chart");
@@ -58,10 +63,11 @@
   }
 
   // The samples over the score chart's span (so a zoom shows both at once).
-  async function loadTrace(since, until) {
+  async function loadTrace(since, until, mine) {
     const points = Math.max(50, Math.min(5000, Math.round((position.canvas.clientWidth || 1074) - 74)));
     const q = new URLSearchParams({ since: iso(since), until: iso(until), points: String(points) });
     const d = await getJSON(base + "/trace?" + q.toString());
+    if (mine !== loads) return;
     const span = { x0: d.since_unix, x1: d.until_unix, t: d.t, message: d.note || "no samples in this span" };
     position.setData({ ...span, series: [
       { label: "measured", color: "#1b1f24", min: d.position.min, max: d.position.max },
