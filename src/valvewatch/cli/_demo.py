@@ -163,6 +163,9 @@ def run_live(args: argparse.Namespace) -> int:
         ) from None
     # asyncua logs its connections' comings and goings; the demo prints its own report
     logging.getLogger("asyncua").setLevel(logging.CRITICAL)
+    # each diagnosed window's fit is logged by the diagnosis package; the alarm's raise
+    # prints its diagnosis, and the store keeps every window's
+    logging.getLogger("valvewatch.diagnosis").setLevel(logging.WARNING)
     if not 2 <= args.valves <= 50:
         raise UsageError(f"--valves must be in 2..50 with --live, got {args.valves}")
     with contextlib.ExitStack() as stack:

@@ -75,15 +75,20 @@ def run(args: argparse.Namespace) -> int:
     # asyncua logs a lost connection as tracebacks of its own tasks; the monitor reports
     # it in one line (and journals it), so only asyncua's critical messages are shown
     logging.getLogger("asyncua").setLevel(logging.CRITICAL)
+    # each diagnosed window's fit is logged by the diagnosis package; the alarm's raise
+    # prints its diagnosis, and the store keeps every window's
+    logging.getLogger("valvewatch.diagnosis").setLevel(logging.WARNING)
 
     def changed(valve: str, records: list[Any], transitions: list[Any]) -> None:
         for t in transitions:
             st = service.monitors[valve].status
             print(
                 f"{to_datetime(t.time)}  {valve}  {t.from_state.value} -> {t.to_state.value}  "
-                f"({t.cause})  NE 107: {st.label}",
+                f"({t.cause})  priority {t.priority}  NE 107: {st.label}",
                 flush=True,
             )
+            if t.diagnosis:
+                print(f"{'':<32}  {valve}  diagnosis: {t.diagnosis}", flush=True)
 
     service = MonitorService(cfg, on_windows=changed)
     info(

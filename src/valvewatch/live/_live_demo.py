@@ -103,7 +103,9 @@ class LiveDemoResult:
 
 
 def _train(seed: int) -> Any:
-    """A small predictor of the paper's valve with a calibrated one-class rule."""
+    """A small predictor of the paper's valve with a calibrated one-class rule, and the
+    healthy valve's physical fit (as ``train`` stores it), so that alarms are diagnosed."""
+    from ..diagnosis import identify_valve
     from ..model import NarxPredictor
 
     g = [np.random.default_rng([seed, i]) for i in range(2)]
@@ -118,6 +120,7 @@ def _train(seed: int) -> Any:
         rule, window=WINDOW, calibration_step=rule.calibration_step_, dt=DT,
         calibration_samples=uc.size,
     )  # fmt: skip
+    model.physical_fit_ = identify_valve(u, y, DT, rng=seed).to_dict()
     return model
 
 
@@ -224,6 +227,8 @@ async def _run(
                     f"  t = {at:6.1f} s  {valve}  alarm {t.from_state.value} -> "
                     f"{t.to_state.value} ({t.cause}); NE 107: {st.label} ({int(st)})"
                 )
+                if t.diagnosis:
+                    out(f"{'':<14}  {valve}  diagnosis: {t.diagnosis}")
 
         service = MonitorService(cfg, on_windows=changed)
         task = asyncio.ensure_future(service.run(handle_signals=False))

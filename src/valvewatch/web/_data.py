@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
+from numpy.typing import ArrayLike
 
 from .._errors import DataError, check_param
 from ..live import (
@@ -333,7 +334,7 @@ class StoreReader:
                 "the measured and predicted position"
             )
         t = np.zeros(0) if tr is None else tr.t
-        vals = {k: np.zeros(0) for k in TRACE_SERIES}
+        vals: dict[str, ArrayLike] = {k: np.zeros(0) for k in TRACE_SERIES}
         if tr is not None:
             vals = {k: getattr(tr, k).astype(np.float64) for k in TRACE_SERIES}
             if tr.size == 0:
