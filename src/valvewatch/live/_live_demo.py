@@ -219,16 +219,14 @@ async def _run(
         def changed(valve: str, _recs: list[WindowRecord], trans: list[Transition]) -> None:
             assert plant.start_time is not None
             for t in trans:
-                st = service.monitors[valve].status
-                at = t.time - plant.start_time
+                st, at = service.monitors[valve].status, t.time - plant.start_time
                 if t.to_state.value == "unacknowledged" and valve not in raised:
                     raised[valve] = at
                 out(
                     f"  t = {at:6.1f} s  {valve}  alarm {t.from_state.value} -> "
                     f"{t.to_state.value} ({t.cause}); NE 107: {st.label} ({int(st)})"
+                    + (f"\n{'':<14}  {valve}  diagnosis: {t.diagnosis}" if t.diagnosis else "")
                 )
-                if t.diagnosis:
-                    out(f"{'':<14}  {valve}  diagnosis: {t.diagnosis}")
 
         service = MonitorService(cfg, on_windows=changed)
         task = asyncio.ensure_future(service.run(handle_signals=False))
