@@ -72,6 +72,13 @@ class CommitJob:
                 signal_problem=self.signal_problem,
             )
             tx.add_windows(j.records)
+            tx.add_traces(
+                [
+                    replace(pw.trace, seq=r.seq)
+                    for pw, r in zip(self.pending, j.records, strict=True)
+                    if pw.trace is not None
+                ]
+            )
             tx.add_transitions(j.transitions)
             for t, event, cause in self.notes:
                 tx.note(t, event, cause)

@@ -38,7 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._errors import DataError
-from ._windows import _PA_SCHEMA, _publish_part, _write_table, raw_parts, valves_on_disk
+from ._windows import WINDOW_SCHEMA, _publish_part, _write_table, raw_parts, valves_on_disk
 
 __all__ = ["Compaction", "compact_day", "compaction_lock", "finished_days", "today_utc"]
 
@@ -93,6 +93,7 @@ def compact_day(
     day: str,
     committed: int,
     *,
+    schema: pa.Schema = WINDOW_SCHEMA,
     _step: Callable[[str], None] | None = None,
 ) -> Compaction | None:
     """Merge the committed parts of ``valve`` on ``day`` into one (see the module).
@@ -100,11 +101,13 @@ def compact_day(
     Parameters
     ----------
     root : Path
-        The store's windows folder.
+        The store's windows folder (or its traces folder, with their ``schema``).
     valve, day : str
         The valve and the UTC day (``YYYY-MM-DD``).
     committed : int
         The valve's last committed window number (parts starting above it are left).
+    schema : pyarrow.Schema
+        The parts' schema (default: the windows').
 
     Returns
     -------
@@ -118,7 +121,7 @@ def compact_day(
     if len(parts) <= 1:
         return None
     try:
-        table = pa.concat_tables([pq.read_table(p, schema=_PA_SCHEMA) for p, _, _ in parts])
+        table = pa.concat_tables([pq.read_table(p, schema=schema) for p, _, _ in parts])
     except (OSError, pa.ArrowException) as exc:
         raise DataError(f"cannot compact {folder}: {exc}") from None
     seq = table.column("seq").to_numpy()

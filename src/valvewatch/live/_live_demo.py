@@ -103,7 +103,9 @@ class LiveDemoResult:
 
 
 def _train(seed: int) -> Any:
-    """A small predictor of the paper's valve with a calibrated one-class rule."""
+    """A small predictor of the paper's valve with a calibrated one-class rule, and the
+    healthy valve's physical fit (as ``train`` stores it), so that alarms are diagnosed."""
+    from ..diagnosis import identify_valve
     from ..model import NarxPredictor
 
     g = [np.random.default_rng([seed, i]) for i in range(2)]
@@ -118,6 +120,7 @@ def _train(seed: int) -> Any:
         rule, window=WINDOW, calibration_step=rule.calibration_step_, dt=DT,
         calibration_samples=uc.size,
     )  # fmt: skip
+    model.physical_fit_ = identify_valve(u, y, DT, rng=seed).to_dict()
     return model
 
 
@@ -216,13 +219,13 @@ async def _run(
         def changed(valve: str, _recs: list[WindowRecord], trans: list[Transition]) -> None:
             assert plant.start_time is not None
             for t in trans:
-                st = service.monitors[valve].status
-                at = t.time - plant.start_time
+                st, at = service.monitors[valve].status, t.time - plant.start_time
                 if t.to_state.value == "unacknowledged" and valve not in raised:
                     raised[valve] = at
                 out(
                     f"  t = {at:6.1f} s  {valve}  alarm {t.from_state.value} -> "
                     f"{t.to_state.value} ({t.cause}); NE 107: {st.label} ({int(st)})"
+                    + (f"\n{'':<14}  {valve}  diagnosis: {t.diagnosis}" if t.diagnosis else "")
                 )
 
         service = MonitorService(cfg, on_windows=changed)

@@ -79,6 +79,9 @@ class DataSource(Protocol):
     def windows(
         self, name: str, since: float | None, until: float | None, points: int
     ) -> dict[str, Any]: ...
+    def trace(
+        self, name: str, since: float | None, until: float | None, points: int
+    ) -> dict[str, Any]: ...
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
 
 
@@ -354,6 +357,15 @@ class FleetResultsReader:
         for k in SERIES:
             out[k] = {"min": _finite(d.lo[k]), "max": _finite(d.hi[k])}
         return out
+
+    def trace(
+        self, name: str, since: float | None, until: float | None, points: int
+    ) -> dict[str, Any]:
+        """Refused: a results directory keeps window verdicts, not the samples."""
+        raise DataError(
+            f"fleet results keep no position trace of {name!r}: "
+            "the trace is stored by a monitor (serve its store)"
+        )
 
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
