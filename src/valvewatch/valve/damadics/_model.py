@@ -11,7 +11,16 @@ Structure and constants follow the Simulink library block by block:
 * **Pneumatic chamber.** The E/P output ``CVP`` in -1..1 opens the chamber to the supply
   (``CVP > 0``; no air when the supply is below 120 kPa) or to the atmosphere (``CVP <= 0``):
   ``dm/dt = c_air |CVP| sgn(dp) sqrt(|dp|) - m_leak``, and the chamber pressure follows the
-  polytropic law ``dp/dt = n p (dm/dt / m - Ae v / V)``, ``V = V0 + Ae X``.
+  polytropic law ``dp/dt = n p (dm/dt / m - Ae v / V)``, ``V = V0 + Ae x_r``, with ``v`` and
+  ``x_r`` the velocity and position of the rod's force balance (before the friction dead band).
+  One deliberate departure from DABLib's wiring: its ``CVP/Ps converter`` takes ``V`` from
+  the stem position X (after the dead band) but ``dV/dt`` from the rod velocity, which
+  disagrees with its own law (the model description's continuity and polytropic equations,
+  ``p V = m R T`` for ``n = 1``) whenever the rod crosses the dead band with X held. Each
+  reversal at a different X then shifts ``p V / m`` a little, the air mass drifts away from
+  ``p V / (R T)`` (by 10 % in 30 000 s of DGen's signals) and with it the pneumatic loop's
+  gain and the mean stem position. ``V`` from the rod keeps the law consistent; it moves
+  ``V`` by at most ``Ae`` times half the dead band (0.1 % of the chamber).
 * **Servomotor.** ``M a = M g + Ae Ps - Fvc - k (X + x0) - c v``; the rod position passes a
   backlash (the friction dead band, 1 % of the stroke) and the travel bounds 0..Hb; the force
   is cut at a bound it pushes against and the velocity is reset when a bound is reached or
@@ -199,8 +208,9 @@ def _simulate_valve(
             # servomotor: velocity reset at a travel bound, force balance
             vel, reset_prev = velocity_reset(vel, at_low, at_high, reset_prev)
             fconst = static_force(mass, fvc, kspr, xprev, x0, f[10])
+            # chamber volume from the rod, whose velocity the pressure law uses (module doc)
             y1, y2, m, pabs, vel, xr = rk4(h, cvin, y1, y2, m, pabs, vel, xr, tau, npoly, mdot,
-                                           aef, v0 + aef * x, patm, fconst, visc, mass,
+                                           aef, v0 + aef * xr, patm, fconst, visc, mass,
                                            at_low, at_high, stroke)  # fmt: skip
             xprev, psprev = x, ps  # one-step memories
     st[S_Y1], st[S_Y2], st[S_M], st[S_PABS], st[S_V], st[S_XR] = y1, y2, m, pabs, vel, xr
