@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -44,6 +44,7 @@ from ._commit import CommitJob, CommitResult
 from ._config import ValveConfig
 from ._diagnosis import WindowDiagnosis, run_job
 from ._judging import Judgement, PendingWindow, judge, pending_window
+from ._signal_track import SignalTrack
 from ._status import NE107, WindowEvidence
 from ._store import Store, ValveState, WindowRecord, to_datetime
 
@@ -53,18 +54,6 @@ logger = logging.getLogger(__name__)
 
 _SNAP_S = 2e-6
 _STATE_VERSION = 1
-
-
-@dataclass
-class _Signal:
-    t: list[float] = field(default_factory=list)
-    v: list[float] = field(default_factory=list)
-    last_t: float | None = None
-    last_v: float = math.nan  # the last accepted value ...
-    since: float | None = None  # ... has been repeated since this source time
-    frozen_after_s: float = math.inf
-    frozen: bool = False
-    n_frozen: int = 0  # repeated samples dropped while frozen
 
 
 class ValveMonitor:
@@ -90,8 +79,8 @@ class ValveMonitor:
         self.status = NE107.CHECK_FUNCTION if state is None else state.status
         self.reasons: tuple[str, ...] = () if state is None else state.reasons
         self._signals = {
-            "input": _Signal(frozen_after_s=config.input_frozen_after_s),
-            "position": _Signal(frozen_after_s=config.frozen_after_s),
+            "input": SignalTrack(frozen_after_s=config.input_frozen_after_s),
+            "position": SignalTrack(frozen_after_s=config.frozen_after_s),
         }
         self._anchor: float | None = None  # grid time of index 0
         self._k = 0  # next grid index to resolve
@@ -146,46 +135,12 @@ class ValveMonitor:
                     )
                 )
             return False
-        if self._repeated(signal, s, float(t), float(value)):
+        if s.repeated(signal, float(t), float(value), self._notes):
             return True
         s.t.append(float(t))
         s.v.append(float(value))
         s.last_t = float(t)
         return True
-
-    def _repeated(self, signal: str, s: _Signal, t: float, value: float) -> bool:
-        """Track a repeated value; True when the sample is dropped because it is frozen."""
-        if value != s.last_v:
-            if s.frozen:
-                assert s.since is not None
-                self._notes.append(
-                    (
-                        t,
-                        "fresh",
-                        f"{signal} moves again after {t - s.since:.4g} s at "
-                        f"{s.last_v:.6g} ({s.n_frozen} repeated samples dropped)",
-                    )
-                )
-                s.frozen, s.n_frozen = False, 0
-            s.last_v, s.since = value, t
-            return False
-        if s.since is None:
-            s.since = t
-        if not s.frozen and t - s.since > s.frozen_after_s:
-            s.frozen = True
-            self._notes.append(
-                (
-                    t,
-                    "stale",
-                    f"{signal} frozen: the same value {value:.6g} since "
-                    f"{to_datetime(s.since)} (over {s.frozen_after_s:.4g} s); its repeats "
-                    "are dropped as missing",
-                )
-            )
-        if s.frozen:
-            s.n_frozen += 1
-            s.last_t = t
-        return s.frozen
 
     @property
     def frozen(self) -> tuple[str, ...]:

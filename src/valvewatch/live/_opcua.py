@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+import logging
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from asyncua import Node, ua
 from asyncua.common.subscription import Subscription
 
-__all__ = ["subscribe_every_sample"]
+__all__ = ["SampleHandler", "subscribe_every_sample"]
+
+logger = logging.getLogger(__name__)
 
 # client handles of our own monitored items: far from asyncua's own counter
 _handles = itertools.count(1_000_000)
@@ -44,3 +48,16 @@ async def subscribe_every_sample(
         mir.RequestedParameters = params
         reqs.append(mir)
     return await sub.create_monitored_items(reqs)
+
+
+class SampleHandler:
+    """A subscription's handler: each data change to ``on_sample(node, value, data_value)``."""
+
+    def __init__(self, on_sample: Callable[[Node, Any, ua.DataValue], None]) -> None:
+        self.on_sample = on_sample
+
+    def datachange_notification(self, node: Node, val: Any, data: Any) -> None:
+        self.on_sample(node, val, data.monitored_item.Value)
+
+    def status_change_notification(self, status: Any) -> None:  # pragma: no cover - rare
+        logger.warning("subscription status changed: %s", status)

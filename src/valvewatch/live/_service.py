@@ -54,8 +54,9 @@ from .._errors import ValvewatchError
 from ._actions import apply_action
 from ._commit import CommitResult
 from ._config import MonitorConfig, ValveConfig
+from ._diagnose_step import diagnose_pending
 from ._monitor import ValveMonitor
-from ._opcua import subscribe_every_sample
+from ._opcua import SampleHandler, subscribe_every_sample
 from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
 from ._writer import DayCompactor, StoreWriter
@@ -68,17 +69,6 @@ logger = logging.getLogger(__name__)
 _PROCESS_EVERY_S = 30.0
 #: Faulty windows diagnosed per flush at most (one takes ~0.05 s of the worker thread).
 MAX_DIAGNOSES = 20
-
-
-class _Handler:
-    def __init__(self, service: MonitorService) -> None:
-        self.service = service
-
-    def datachange_notification(self, node: Node, val: Any, data: Any) -> None:
-        self.service._on_sample(node, val, data.monitored_item.Value)
-
-    def status_change_notification(self, status: Any) -> None:  # pragma: no cover - rare
-        logger.warning("subscription status changed: %s", status)
 
 
 class MonitorService:
@@ -198,7 +188,9 @@ class MonitorService:
                     # the server holds samples up to one publishing interval: short enough
                     # that a window's status follows its last sample within a second
                     pub_s = src.publishing_interval_s or min(dt_min, 0.25)
-                    sub = await client.create_subscription(max(10.0, 1000 * pub_s), _Handler(self))
+                    sub = await client.create_subscription(
+                        max(10.0, 1000 * pub_s), SampleHandler(self._on_sample)
+                    )
                     await subscribe_every_sample(
                         sub, nodes, sampling_interval_ms=0.0, queue_size=10_000
                     )
@@ -252,30 +244,14 @@ class MonitorService:
         Returns how many were diagnosed; those left over (beyond :data:`MAX_DIAGNOSES`,
         or not done in time) are marked as not diagnosed, with the reason.
         """
-        from ._diagnosis import not_diagnosed
-
-        todo = [(m, pw) for m in self.monitors.values() for pw in m.undiagnosed()]
-        if not todo:
-            return 0
-        todo.sort(key=lambda x: x[0].alarm.active)  # a raise first
         if self._diag_pool is None:
             self._diag_pool = concurrent.futures.ThreadPoolExecutor(1, "valvewatch-diagnosis")
-        loop = asyncio.get_running_loop()
-        take = todo[:MAX_DIAGNOSES]
-        futs = [loop.run_in_executor(self._diag_pool, m.diagnose, pw) for m, pw in take]
-        done, _ = await asyncio.wait(futs, timeout=max(2.0, self.cfg.flush_s))
-        n = 0
-        for (m, pw), f in zip(take, futs, strict=True):
-            if f in done and f.exception() is None:
-                m.set_diagnosis(pw, f.result())
-                n += 1
-            else:
-                f.cancel()
-                m.set_diagnosis(pw, not_diagnosed("not diagnosed: the diagnosis took too long"))
-        for m, pw in todo[MAX_DIAGNOSES:]:
-            why = f"not diagnosed: more than {MAX_DIAGNOSES} faulty windows in one flush"
-            m.set_diagnosis(pw, not_diagnosed(why))
-        return n
+        return await diagnose_pending(
+            list(self.monitors.values()),
+            self._diag_pool,
+            limit=MAX_DIAGNOSES,
+            timeout_s=max(2.0, self.cfg.flush_s),
+        )
 
     def process(self, *, force: bool = False) -> None:
         """Run the detectors that have a window to judge; note each valve's signal problem."""
