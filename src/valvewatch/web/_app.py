@@ -199,23 +199,20 @@ def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[
         with reader.open() as store:
             return _json(reader.valve(store, name))
 
-    def api_windows(request: Request) -> Response:
+    def _span(request: Request) -> tuple[str, float | None, float | None, int]:
+        """A valve span request's checked ``name, since, until, points``."""
         q = _query(request, ("since", "until", "points"))
         name = _valve(reader, request.path_params["name"])
         now = time.time()
         since = parse_time(q["since"], now) if "since" in q else None
         until = parse_time(q["until"], now) if "until" in q else None
-        points = _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
-        return _json(reader.windows(name, since, until, points))
+        return name, since, until, _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
+
+    def api_windows(request: Request) -> Response:
+        return _json(reader.windows(*_span(request)))
 
     def api_trace(request: Request) -> Response:
-        q = _query(request, ("since", "until", "points"))
-        name = _valve(reader, request.path_params["name"])
-        now = time.time()
-        since = parse_time(q["since"], now) if "since" in q else None
-        until = parse_time(q["until"], now) if "until" in q else None
-        points = _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
-        return _json(reader.trace(name, since, until, points))
+        return _json(reader.trace(*_span(request)))
 
     def api_alarms(request: Request) -> Response:
         q = _query(request, ("all",))

@@ -77,6 +77,40 @@ def _list(a: np.ndarray) -> list[float | None]:
     return [None if not math.isfinite(v) else v for v in a.tolist()]
 
 
+def windows_body(
+    name: str,
+    t: np.ndarray,
+    series: dict[str, np.ndarray],
+    faulty: np.ndarray,
+    since: float,
+    until: float,
+    points: int,
+) -> dict[str, Any]:
+    """The ``/api/valves/{name}/windows`` answer: windows ending at ``t`` (sorted, s), their
+    :data:`SERIES` and verdicts in ``[since, until)``, min/max-decimated to ``points``."""
+    first = float(t[0]) if t.size else None
+    last = float(t[-1]) if t.size else None
+    d = minmax_decimate(t, {**series, "faulty": faulty}, since, until, points)
+    out: dict[str, Any] = {
+        "valve": name,
+        "since": to_datetime(since),
+        "until": to_datetime(until),
+        "since_unix": since,
+        "until_unix": until,
+        "first_unix": first,
+        "last_unix": last,
+        "windows": int(d.count.sum()),
+        "points": int(d.t.size),
+        "decimated": bool(d.t.size < d.count.sum()),
+        "t": d.t.tolist(),
+        "count": d.count.tolist(),
+        "faulty": d.hi["faulty"].astype(bool).tolist(),
+    }
+    for k in SERIES:
+        out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
+    return out
+
+
 class StoreReader:
     """Reads a store for the dashboard; safe to share between threads.
 
@@ -291,31 +325,9 @@ class StoreReader:
         check_param(
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
-        d = minmax_decimate(
-            t,
-            {**{k: df[k].to_numpy() for k in SERIES}, "faulty": df["faulty"]},
-            since,
-            until,
-            points,
-        )
-        out: dict[str, Any] = {
-            "valve": name,
-            "since": to_datetime(since),
-            "until": to_datetime(until),
-            "since_unix": since,
-            "until_unix": until,
-            "first_unix": first,
-            "last_unix": last,
-            "windows": int(d.count.sum()),
-            "points": int(d.t.size),
-            "decimated": bool(d.t.size < d.count.sum()),
-            "t": d.t.tolist(),
-            "count": d.count.tolist(),
-            "faulty": d.hi["faulty"].astype(bool).tolist(),
-        }
-        for k in SERIES:
-            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
-        return out
+        series = {k: df[k].to_numpy(dtype=np.float64) for k in SERIES}
+        faulty = df["faulty"].to_numpy(dtype=bool)
+        return windows_body(name, t, series, faulty, since, until, points)
 
     # --- alarms ----------------------------------------------------------------------
 

@@ -34,8 +34,7 @@ import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
 from ..live import NE107, check_valve_name, to_datetime
-from ._data import SERIES, StoreReader, status_info
-from ._decimate import minmax_decimate
+from ._data import SERIES, StoreReader, status_info, windows_body
 
 __all__ = [
     "NO_ALARMS",
@@ -336,27 +335,8 @@ class FleetResultsReader:
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
         cols = {k: df[k].to_numpy(dtype=np.float64) for k in SERIES}
-        d = minmax_decimate(
-            t, {**cols, "faulty": df["faulty"].to_numpy(dtype=bool)}, since, until, points
-        )
-        out: dict[str, Any] = {
-            "valve": name,
-            "since": to_datetime(since),
-            "until": to_datetime(until),
-            "since_unix": since,
-            "until_unix": until,
-            "first_unix": first,
-            "last_unix": last,
-            "windows": int(d.count.sum()),
-            "points": int(d.t.size),
-            "decimated": bool(d.t.size < d.count.sum()),
-            "t": d.t.tolist(),
-            "count": d.count.tolist(),
-            "faulty": d.hi["faulty"].astype(bool).tolist(),
-        }
-        for k in SERIES:
-            out[k] = {"min": _finite(d.lo[k]), "max": _finite(d.hi[k])}
-        return out
+        faulty = df["faulty"].to_numpy(dtype=bool)
+        return windows_body(name, t, cols, faulty, since, until, points)
 
     def trace(
         self, name: str, since: float | None, until: float | None, points: int
