@@ -18,10 +18,7 @@ from ..detection import (
     RESTARTS,
     DecisionRule,
     DetectionResult,
-    NonFiniteEnergyError,
-    TimeAxis,
     check_rule_fits,
-    detect,
     rule_class,
     rule_from_config,
     rule_from_dict,
@@ -39,6 +36,7 @@ from ._common import (
     positive_float,
     positive_int,
 )
+from ._detect_run import detect_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
 
 
@@ -260,15 +258,6 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
     return rule, cal_window, restart, text
 
 
-def time_axis(rec: Dataset) -> TimeAxis:
-    """The record's time axis: date-times when the file had them, the whole record's start."""
-    assert rec.time_s is not None
-    r = rec.report
-    origin = r.time_start if r is not None and r.time_kind.startswith("datetime") else None
-    first = r.time_first_s if r is not None else None
-    return TimeAxis(rec.time_s, rec.dt, origin=origin, first_s=first)
-
-
 def rms_basis(rec: Dataset) -> str:
     """What ``residual_rms_pct`` is a percentage of: the stroke, and the span it is read as."""
     m = rec.output_map
@@ -293,24 +282,6 @@ def check_windows_fit(args: argparse.Namespace, rec: Dataset, window: int) -> No
         f"{args.data}: no window of {window} samples fits in the record ({where}); give a "
         f"record with at least {window} contiguous samples"
     )
-
-
-def non_finite_error(args: argparse.Namespace, count: int, start: int, end: int) -> ModelFileError:
-    return ModelFileError(
-        f"{args.model}: gives non-finite residual energies or scores on {args.data} "
-        f"({count} windows, the first at samples {start}..{end}); the model file is damaged "
-        "(its scaling or weights) or unfit for this record, and no verdict is given"
-    )
-
-
-def check_finite(args: argparse.Namespace, res: DetectionResult) -> None:
-    """A :class:`ModelFileError` naming the model when any window's score is not finite:
-    such a window would otherwise be judged by comparisons that NaN always fails."""
-    ok = np.isfinite(res.score)
-    if ok.all():
-        return
-    w = res.windows()[int(np.flatnonzero(~ok)[0])]
-    raise non_finite_error(args, int((~ok).sum()), w["start"], w["end"])
 
 
 def check_window_memory(args: argparse.Namespace, rec: Dataset, window: int, restart: str) -> None:
@@ -414,7 +385,7 @@ def run(args: argparse.Namespace) -> int:
     if is_bank_file(args.model):  # a residual bank (train --residual)
         from ._detect_bank import run_bank
 
-        return run_bank(args, (time_axis, check_finite, non_finite_error))
+        return run_bank(args)
     plot = table = None
     if args.plot is not None:
         if Path(args.plot).suffix.lower() != ".png":
@@ -439,24 +410,7 @@ def run(args: argparse.Namespace) -> int:
     if warning is not None:
         info(args, f"warning: {warning}")
     info(args, f"detecting on {args.data} with {rule_text}")
-    axis = time_axis(rec)
-    try:
-        res = detect(
-            model,
-            rec.u,
-            y,
-            rule,
-            window=window,
-            step=args.step,
-            segments=rec.segments,
-            restart=restart,
-            time=axis,
-            extra=ev,
-        )
-    except NonFiniteEnergyError as exc:
-        a, b = (int(axis.index(k)) for k in (exc.window[0], exc.window[1] - 1))
-        raise non_finite_error(args, exc.count, a, b + 1) from None
-    check_finite(args, res)
+    res = detect_record(args, model, rec, y, rule, window, restart, ev)
     diag = diagnose_detected(model, rec, res)
     if table is not None:
         write_windows(res, table)

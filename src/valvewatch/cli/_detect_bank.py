@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 
 from .._errors import DataError, ParameterError
-from ..detection import DetectionResult, NonFiniteEnergyError, detect, rule_from_config
+from ..detection import DetectionResult, rule_from_config
 from ..report import dumps
 from ._common import load_record
+from ._detect_run import detect_record
 from ._extra_inputs import extra_for_model
 from ._output import info
 
@@ -43,8 +44,7 @@ def _check_options(args: argparse.Namespace, window: int) -> None:
         )
 
 
-def _member_result(args: argparse.Namespace, member: Any, helpers: Any) -> DetectionResult:
-    time_axis, check_finite, non_finite_error = helpers
+def _member_result(args: argparse.Namespace, member: Any) -> DetectionResult:
     where = f"{args.model} (residual {member.name})"
     rec = load_record(args, args.data, model=member.model, model_path=where)
     y = rec.require_output()
@@ -56,33 +56,12 @@ def _member_result(args: argparse.Namespace, member: Any, helpers: Any) -> Detec
             f"{args.data}: no window of {window} samples fits in the record for the "
             f"residual {member.name} (longest contiguous stretch {longest} samples)"
         )
-    axis = time_axis(rec)
-    try:
-        res = detect(
-            member.model,
-            rec.u,
-            y,
-            rule,
-            window=window,
-            step=args.step,
-            segments=rec.segments,
-            restart=restart,
-            time=axis,
-            extra=ev,
-        )
-    except NonFiniteEnergyError as exc:
-        a, b = (int(axis.index(k)) for k in (exc.window[0], exc.window[1] - 1))
-        raise non_finite_error(args, exc.count, a, b + 1) from None
-    check_finite(args, res)
-    return res
+    return detect_record(args, member.model, rec, y, rule, window, restart, ev)
 
 
-def bank_results(args: argparse.Namespace, bank: Any, helpers: Any) -> dict[str, DetectionResult]:
-    """Each member's detection on DATA; their windows must be the same.
-
-    ``helpers`` are ``detect``'s ``(time_axis, check_finite, non_finite_error)``.
-    """
-    results = {m.name: _member_result(args, m, helpers) for m in bank.members}
+def bank_results(args: argparse.Namespace, bank: Any) -> dict[str, DetectionResult]:
+    """Each member's detection on DATA; their windows must be the same."""
+    results = {m.name: _member_result(args, m) for m in bank.members}
     first = next(iter(results.values()))
     for name, res in results.items():
         if not (
@@ -194,14 +173,14 @@ def _table(args: argparse.Namespace, bank: Any, rows: list[Any], s: dict[str, An
     return "\n".join(lines)
 
 
-def run_bank(args: argparse.Namespace, helpers: Any) -> int:
-    """``detect`` with a bank file as MODEL; ``helpers`` as for :func:`bank_results`."""
+def run_bank(args: argparse.Namespace) -> int:
+    """``detect`` with a bank file as MODEL."""
     from ..evaluation import load_bank
 
     bank = load_bank(args.model)
     _check_options(args, bank.window)
     info(args, f"detecting on {args.data} with the residuals {', '.join(bank.names)}")
-    results = bank_results(args, bank, helpers)
+    results = bank_results(args, bank)
     rows = _windows(results)
     s = _summary(args, bank, results, rows)
     if args.json:
