@@ -115,11 +115,11 @@ class StreamingDetector:
         if self._yhat_tail.size < lag:  # the first samples of a segment start the recurrence
             k = min(lag - self._yhat_tail.size, u.size)
             out[:k] = y[:k]
-            self._u_tail = np.r_[self._u_tail, u[:k]]
-            self._yhat_tail = np.r_[self._yhat_tail, y[:k]]
+            self._u_tail = np.concatenate((self._u_tail, u[:k]))
+            self._yhat_tail = np.concatenate((self._yhat_tail, y[:k]))
             i = k
         if i < u.size:
-            uu = np.r_[self._u_tail, u[i:]]
+            uu = np.concatenate((self._u_tail, u[i:]))
             yhat = np.asarray(
                 self.predictor.predict(uu, y_init=self._yhat_tail.copy(), mode="free-run"),
                 dtype=np.float64,
@@ -154,9 +154,9 @@ class StreamingDetector:
         self.last_prediction = yhat
         r = ya - yhat
         r[: max(0, self._lag - self.n_seen)] = 0.0  # the starting samples, as in residual()
-        self._u = np.r_[self._u, ua]
-        self._y = np.r_[self._y, ya]
-        self._r = np.r_[self._r, r]
+        self._u = np.concatenate((self._u, ua))
+        self._y = np.concatenate((self._y, ya))
+        self._r = np.concatenate((self._r, r))
         self.n_seen += ua.size
         out = []
         while self._next_start + self.window <= self.n_seen:

@@ -290,10 +290,10 @@ class ValveMonitor:
             self._start_segment(t0)
         assert self._seg_t0 is not None
         before = self.det.n_seen
-        self._buf_u = np.r_[self._buf_u, u]
-        self._buf_y = np.r_[self._buf_y, y]
+        self._buf_u = np.concatenate((self._buf_u, u))
+        self._buf_y = np.concatenate((self._buf_y, y))
         verdicts = self.det.update(u, y)
-        self._buf_p = np.r_[self._buf_p, self.det.last_prediction]
+        self._buf_p = np.concatenate((self._buf_p, self.det.last_prediction))
         w = self.cfg.window
         bufs = (self._buf_u, self._buf_y, self._buf_p)
         for v in verdicts:

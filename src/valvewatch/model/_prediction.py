@@ -23,10 +23,16 @@ PYTHON_RUN_LIMIT = 1_500_000
 _python_work = 0  # sample-parameters run in Python so far in this process
 
 
+_loaded = False  # the compiled kernel, once loaded, stays loaded
+
+
 def _kernel_loaded() -> bool:
     """Whether this process has loaded the compiled free-run kernel already."""
-    kernels = sys.modules.get(f"{__package__}._kernels")
-    return kernels is not None and bool(kernels.free_run_batch.signatures)
+    global _loaded
+    if not _loaded:
+        kernels = sys.modules.get(f"{__package__}._kernels")
+        _loaded = kernels is not None and bool(kernels.free_run_batch.signatures)
+    return _loaded
 
 
 def _in_python(work: int) -> bool:
