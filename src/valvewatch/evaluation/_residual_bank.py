@@ -42,7 +42,13 @@ from typing import Any
 
 from .._atomic import atomic_path
 from .._errors import ModelFileError, ParameterError
-from ..model import MAX_MODEL_BYTES, NarxPredictor, model_from_dict, model_to_dict
+from ..model import (
+    MAX_MODEL_BYTES,
+    NarxPredictor,
+    model_from_dict,
+    model_to_dict,
+    read_file_text,
+)
 
 __all__ = [
     "BANK_FORMAT",
@@ -229,28 +235,6 @@ def bank_from_dict(doc: Any, name: str = "bank") -> ResidualBank:
     return ResidualBank(tuple(members), rate, window, comb, notes)
 
 
-def _read_text(path: str | os.PathLike[str], name: str) -> str:
-    limit = MAX_BANK_MEMBERS * MAX_MODEL_BYTES
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise ModelFileError(f"{name}: no such bank file") from None
-    except OSError as exc:
-        raise ModelFileError(f"{name}: cannot read the bank file ({exc.strerror})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ModelFileError(f"{name}: is not a regular file; give a bank file")
-    if st.st_size > limit:
-        raise ModelFileError(f"{name}: is larger than a bank file may be ({limit // 2**20} MiB)")
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(limit + 1)
-        return raw.decode("utf-8")
-    except OSError as exc:
-        raise ModelFileError(f"{name}: cannot read the bank file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise ModelFileError(f"{name}: not a valvewatch bank file (not UTF-8 text)") from None
-
-
 def load_bank(path: str | os.PathLike[str]) -> ResidualBank:
     """Read and check a bank file written by :meth:`ResidualBank.save`.
 
@@ -261,7 +245,7 @@ def load_bank(path: str | os.PathLike[str]) -> ResidualBank:
         tampered or inconsistent file.
     """
     name = str(path)
-    text = _read_text(path, name)
+    text = read_file_text(path, name, kind="bank file", limit=MAX_BANK_MEMBERS * MAX_MODEL_BYTES)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

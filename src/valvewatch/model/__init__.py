@@ -16,7 +16,7 @@ from ._estimator import NarxPredictor
 from ._facts import model_facts
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._fit import SELECTIONS
-from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES
+from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES, read_file_text
 from ._mapping import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
@@ -50,6 +50,7 @@ __all__ = [
     "model_facts",
     "model_from_dict",
     "model_to_dict",
+    "read_file_text",
     "save_model",
     "select_orders",
 ]

@@ -105,6 +105,7 @@ __all__ = [
     "MAX_MODEL_BYTES",
     "ModelState",
     "document_from_state",
+    "read_file_text",
     "read_model_file",
     "state_from_document",
     "write_model_file",
@@ -268,24 +269,33 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
     )
 
 
-def _read_text(path: str | os.PathLike[str], name: str) -> str:
-    """The file's text: a regular file of at most :data:`MAX_MODEL_BYTES`, read no further."""
+def read_file_text(
+    path: str | os.PathLike[str],
+    name: str,
+    *,
+    kind: str = "model file",
+    limit: int = MAX_MODEL_BYTES,
+) -> str:
+    """A valvewatch file's text: a regular file of at most ``limit`` bytes, read no further.
+
+    Every problem is a :class:`ModelFileError` naming ``name`` and the ``kind`` of file
+    expected (a model file, a bank file).
+    """
     try:
         st = os.stat(path)
     except FileNotFoundError:
-        raise ModelFileError(f"{name}: no such model file") from None
+        raise ModelFileError(f"{name}: no such {kind}") from None
     except OSError as exc:
-        raise ModelFileError(f"{name}: cannot read the model file ({exc.strerror})") from None
+        raise ModelFileError(f"{name}: cannot read the {kind} ({exc.strerror})") from None
     if stat.S_ISDIR(st.st_mode):
-        raise ModelFileError(f"{name}: is a folder, not a model file")
+        raise ModelFileError(f"{name}: is a folder, not a {kind}")
     if not stat.S_ISREG(st.st_mode):
         raise ModelFileError(
-            f"{name}: is not a regular file (a device, FIFO or socket); give a model file"
+            f"{name}: is not a regular file (a device, FIFO or socket); give a {kind}"
         )
-    limit = MAX_MODEL_BYTES
     too_big = (
-        f"{name}: is larger than the {limit // 2**20} MiB a model file may have; "
-        "not a valvewatch model file"
+        f"{name}: is larger than the {limit // 2**20} MiB a {kind} may have; "
+        f"not a valvewatch {kind}"
     )
     if st.st_size > limit:
         raise ModelFileError(too_big)
@@ -293,13 +303,13 @@ def _read_text(path: str | os.PathLike[str], name: str) -> str:
         with open(path, "rb") as fh:
             raw = fh.read(limit + 1)
     except OSError as exc:
-        raise ModelFileError(f"{name}: cannot read the model file ({exc.strerror})") from None
+        raise ModelFileError(f"{name}: cannot read the {kind} ({exc.strerror})") from None
     if len(raw) > limit:  # grew since the check
         raise ModelFileError(too_big)
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise ModelFileError(f"{name}: not a valvewatch model file (not UTF-8 text)") from None
+        raise ModelFileError(f"{name}: not a valvewatch {kind} (not UTF-8 text)") from None
 
 
 def read_model_file(path: str | os.PathLike[str]) -> ModelState:
@@ -313,7 +323,7 @@ def read_model_file(path: str | os.PathLike[str]) -> ModelState:
         or any field is malformed (the message names the file and the field).
     """
     name = str(path)
-    text = _read_text(path, name)
+    text = read_file_text(path, name)
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
