@@ -33,14 +33,13 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from ._windows import list_parts, write_day_parts
+from ._windows import _TS, _times_us, list_parts, write_day_parts
 
 __all__ = ["TRACES", "TRACE_SCHEMA", "Trace", "TraceRecord", "read_trace", "write_trace_parts"]
 
 #: The folder of the trace parts in a store directory.
 TRACES = "traces"
 
-_TS = pa.timestamp("us", tz="UTC")
 _F32 = pa.list_(pa.float32())
 TRACE_SCHEMA = pa.schema(
     [
@@ -98,16 +97,12 @@ def _list(arrays: Sequence[NDArray[np.float32]]) -> pa.Array:
     return pa.ListArray.from_arrays(pa.array(offsets), pa.array(flat, pa.float32()))
 
 
-def _us(t: Sequence[float]) -> pa.Array:
-    return pa.array(np.round(np.asarray(t, dtype=np.float64) * 1e6).astype(np.int64), type=_TS)
-
-
 def _table(recs: Sequence[Any]) -> pa.Table:
     return pa.table(
         {
             "seq": pa.array([r.seq for r in recs], pa.int64()),
-            "start_time": _us([r.start_time for r in recs]),
-            "end_time": _us([r.end_time for r in recs]),
+            "start_time": _times_us([r.start_time for r in recs]),
+            "end_time": _times_us([r.end_time for r in recs]),
             "dt": pa.array([r.dt for r in recs], pa.float64()),
             "input": _list([r.input for r in recs]),
             "position": _list([r.position for r in recs]),
