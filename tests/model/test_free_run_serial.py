@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from valvewatch import ParameterError
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor
 from valvewatch.model._kernels import free_run_batch, free_run_serial
@@ -50,3 +52,27 @@ def test_serial_and_parallel_free_run_are_identical():
     big = band_limited_uniform(30_000, rng=g)
     whole = m.predict(big)
     np.testing.assert_allclose(m.predict(big[:500]), whole[:500], rtol=0, atol=1e-12)
+
+
+def test_free_runner_gives_predicts_numbers_and_refuses_extra_inputs():
+    g = np.random.default_rng(11)
+    u = band_limited_uniform(800, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=3, n_starts=2, analysis=False, rng=3).fit(u, y)
+    run = m.free_runner()
+    for n in (1, 2, 3, 40, 300):
+        uu = band_limited_uniform(n, rng=g) if n > 2 else g.uniform(0, 1, n)
+        y0 = g.uniform(0.2, 0.8, 2)
+        want = m.predict(uu, y_init=y0, mode="free-run")
+        got = run(uu, y0)
+        np.testing.assert_array_equal(got, want)
+        assert got.shape == (n,)
+    # the initial state given is not changed by the run
+    y0 = np.array([0.3, 0.4])
+    run(band_limited_uniform(50, rng=g), y0)
+    assert y0.tolist() == [0.3, 0.4]
+    v = g.uniform(0, 1, (800, 1))
+    mx = NarxPredictor(na=1, nb=1, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
+    mx.fit(u, y, extra=v)
+    with pytest.raises(ParameterError, match="single-input"):
+        mx.free_runner()

@@ -33,7 +33,7 @@ from ._orders import choose_orders, with_extra
 from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
 from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
-from ._signals import Mode, fit_signals, predict_with, score_with
+from ._signals import FreeRunner, Mode, fit_signals, free_runner_with, predict_with, score_with
 from ._state import model_from_state, state_of
 
 __all__ = ["NarxPredictor"]
@@ -386,11 +386,7 @@ class NarxPredictor(Parameters):
 
     @property
     def training_(self) -> dict[str, Any]:
-        """The training summary as the model file stores it (``fit_result_.to_dict()``).
-
-        A read-only view kept for code written before :class:`FitResult`; use
-        ``fit_result_``.
-        """
+        """The training summary as the model file stores it (read-only; see ``fit_result_``)."""
         self._require_fitted()
         fr = getattr(self, "fit_result_", None)
         return {} if fr is None else fr.to_dict()
@@ -440,6 +436,10 @@ class NarxPredictor(Parameters):
             the initial state.
         """
         return predict_with(self, u, y, y_init=y_init, mode=mode, extra=extra)
+
+    def free_runner(self) -> FreeRunner:
+        """A fast ``run(u, y_init)`` for many short free runs of checked 1-D inputs."""
+        return free_runner_with(self)
 
     def score(
         self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run", extra: ArrayLike | None = None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -155,6 +156,10 @@ class Network:
     n_sigmoids: int
     members: NDArray[np.float64]
 
+    @cached_property
+    def _extra_lags(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        return extra_lags(self.orders)
+
     def one_step(self, u2: Batch, y2: Batch, v3: Batch | None = None) -> Batch:
         """Mean one-step-ahead prediction of the members (lagged outputs measured);
         ``v3`` (batch, n, n_extra) holds the extra inputs."""
@@ -168,7 +173,7 @@ class Network:
             if v3 is None
             else np.ascontiguousarray(v3.reshape(uf.size, v3.shape[-1]))
         )
-        e_nb, e_nk = extra_lags(o)
+        e_nb, e_nk = self._extra_lags
         starts = np.arange(nb_, dtype=np.int64) * n
         stops = starts + n
         out = np.empty(uf.size)
@@ -190,7 +195,7 @@ class Network:
         out2 = np.empty_like(u2)
         res = np.zeros_like(u2)
         v = no_extra(u2.shape[1], u2.shape[0]) if v3 is None else v3
-        e_nb, e_nk = extra_lags(o)
+        e_nb, e_nk = self._extra_lags
         work = u2.size * len(self.members) * n_params(o.n_regressors, self.n_sigmoids)
         if _in_python(work):
             run = free_run_python

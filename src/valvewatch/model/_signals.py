@@ -3,6 +3,7 @@ input checks of :meth:`NarxPredictor.fit` and ``predict``, and of ``predict`` an
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -15,9 +16,19 @@ from ._prediction import Network, as_batch, extra_batch, initial_state
 if TYPE_CHECKING:
     from ._estimator import NarxPredictor
 
-__all__ = ["Mode", "fit_signals", "join_extra", "predict_with", "score_with"]
+__all__ = [
+    "FreeRunner",
+    "Mode",
+    "fit_signals",
+    "free_runner_with",
+    "join_extra",
+    "predict_with",
+    "score_with",
+]
 
 Mode = Literal["free-run", "one-step"]
+#: ``run(u, y_init) -> yhat``, what :func:`free_runner_with` gives.
+FreeRunner = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
 #: In ``fit``, a 2-D array of shape (n, k) with k at most this and below n is read as k
 #: signal columns of one record (k = 1: the signal itself), not as n records of k samples.
@@ -148,6 +159,26 @@ def predict_with(
         y0 = initial_state(u2, y2, y_init, model.orders_.max_lag, model.scaling_)
         res = net.free_run(u2, y0, v3)
     return res[0] if single else res
+
+
+def free_runner_with(model: NarxPredictor) -> FreeRunner:
+    """``run(u, y_init)``: the free run ``model.predict(u, y_init=y_init)`` of a 1-D float64
+    ``u`` that the caller has checked (finite, not empty), from ``y_init`` of shape
+    ``(max_lag,)``, with the same numbers; the checks and set-up are done once, here, for
+    callers that make many short runs (the streaming detector, a few samples at a time)."""
+    model._require_fitted()
+    if model.orders_.n_extra:
+        raise ParameterError("free_runner is for single-input models; this one has extra inputs.")
+    net = Network(model.orders_, model.scaling_, model.n_sigmoids_, model._members())
+    lag = model.orders_.max_lag
+
+    def run(u: NDArray[np.float64], y_init: NDArray[np.float64]) -> NDArray[np.float64]:
+        u2 = np.ascontiguousarray(u, dtype=np.float64).reshape(1, -1)
+        y0 = np.array(y_init, dtype=np.float64).reshape(1, lag)
+        out: NDArray[np.float64] = net.free_run(u2, y0)[0]
+        return out
+
+    return run
 
 
 def score_with(
