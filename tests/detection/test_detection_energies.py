@@ -10,6 +10,7 @@ from hypothesis.extra.numpy import arrays
 
 from valvewatch import ParameterError
 from valvewatch.detection import record_energies, window_bounds, window_energies
+from valvewatch.detection._energies import one_window_energies
 
 
 def test_window_bounds_consecutive_and_sliding():
@@ -67,6 +68,24 @@ def test_record_energies_equal_one_window_per_record():
         assert batch.output_centred[i] == pytest.approx(one.output_centred[0])
         assert batch.residual[i] == pytest.approx(one.residual[0])
     assert batch.take(np.array([True, False, True, False])).input.size == 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 400),
+    scale=st.sampled_from([1e-4, 1.0, 1e3]),
+    offset=st.sampled_from([0.0, 0.5, -7.0]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_one_window_energies_are_record_energies_to_the_bit(n, scale, offset, seed):
+    # the streaming detector's lean path must give the batch path's numbers exactly,
+    # or a live verdict could differ from the file's on a window at the threshold
+    u, y, r = offset + scale * np.random.default_rng(seed).standard_normal((3, n))
+    one = one_window_energies(u, y, r)
+    ref = record_energies(u[None], y[None], r[None])
+    for f in ("start", "end", "input", "output", "residual", "input_centred", "output_centred"):
+        np.testing.assert_array_equal(getattr(one, f), getattr(ref, f), err_msg=f)
+    assert one.start.dtype == ref.start.dtype and one.input.shape == (1,)
 
 
 def test_window_energies_refuse_mismatched_signals():

@@ -211,6 +211,21 @@ def window_energies(
     return WindowEnergies(bounds[:, 0].copy(), bounds[:, 1].copy(), eu, ey, er, euc, eyc)
 
 
+def one_window_energies(
+    u: NDArray[np.float64], y: NDArray[np.float64], r: NDArray[np.float64]
+) -> WindowEnergies:
+    """:func:`record_energies` of one record of 1-D float64 arrays of one length, unchecked
+    (the same numbers: the same row-wise sums; for the streaming detector's windows)."""
+    n = u.size
+    x = np.empty((3, n))
+    x[0], x[1], x[2] = u, y, r
+    sq = np.einsum("ij,ij->i", x, x)
+    d = x[:2] - np.add.reduce(x[:2], axis=1, keepdims=True) / n  # the mean, as mean() has it
+    cen = np.einsum("ij,ij->i", d, d)
+    i = np.array([0, n], dtype=np.int64)
+    return WindowEnergies(i[:1], i[1:], sq[0:1], sq[1:2], sq[2:3], cen[0:1], cen[1:2])
+
+
 def record_energies(u: ArrayLike, y: ArrayLike, r: ArrayLike) -> WindowEnergies:
     """Energies of a batch of records, each record one window (the paper's trials).
 

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import DataError, ParameterError
 from ._base import DecisionRule, check_rule_fits
-from ._energies import DEFAULT_WINDOW, record_energies, window_bounds
+from ._energies import DEFAULT_WINDOW, one_window_energies, window_bounds
 from ._predictor import Predictor, extra_inputs_of, start_samples
 
 __all__ = ["StreamingDetector", "WindowVerdict"]
@@ -87,6 +87,12 @@ class StreamingDetector:
         self.window = int(window)
         self.step = int(window) if step is None else int(step)
         self._lag = start_samples(predictor)
+        # a predictor may offer a runner for many short free runs (NarxPredictor does):
+        # the same numbers as predict(), without its checks and set-up at every chunk
+        runner = getattr(predictor, "free_runner", None)
+        self._run = runner() if callable(runner) else None
+        # the rule's own verdict when it defines one, else score > threshold (the same)
+        self._own_verdict = type(rule).predict is not DecisionRule.predict
         self.reset()
 
     @property
@@ -120,10 +126,13 @@ class StreamingDetector:
             i = k
         if i < u.size:
             uu = np.concatenate((self._u_tail, u[i:]))
-            yhat = np.asarray(
-                self.predictor.predict(uu, y_init=self._yhat_tail.copy(), mode="free-run"),
-                dtype=np.float64,
-            )
+            if self._run is not None:
+                yhat = self._run(uu, self._yhat_tail)
+            else:
+                yhat = np.asarray(
+                    self.predictor.predict(uu, y_init=self._yhat_tail.copy(), mode="free-run"),
+                    dtype=np.float64,
+                )
             out[i:] = yhat[lag:]
             self._u_tail = uu[-lag:]
             self._yhat_tail = yhat[-lag:]
@@ -162,9 +171,12 @@ class StreamingDetector:
         while self._next_start + self.window <= self.n_seen:
             a = self._next_start - self._offset
             sl = slice(a, a + self.window)
-            e = record_energies(self._u[None, sl], self._y[None, sl], self._r[None, sl])
+            e = one_window_energies(self._u[sl], self._y[sl], self._r[sl])
             score = float(self.rule.score(e)[0])
-            faulty = bool(self.rule.predict(e)[0])
+            if self._own_verdict:
+                faulty = bool(self.rule.predict(e)[0])
+            else:
+                faulty = score > self.rule.threshold_
             out.append(
                 WindowVerdict(
                     start=self._next_start,
@@ -191,12 +203,13 @@ class StreamingDetector:
 
     STATE_VERSION = 1
 
-    def state(self) -> dict[str, object]:
+    def state(self, *, lists: bool = True) -> dict[str, object]:
         """The detector's resumable state as a JSON-able dict.
 
         It holds the samples of the windows still open and the predictor's recurrence
         (its last inputs and predictions), not the predictor or the rule: give those to
-        :meth:`from_state` again.
+        :meth:`from_state` again. With ``lists=False`` the samples are copies as 1-D
+        arrays (to be made lists later, away from a time-critical loop).
 
         Examples
         --------
@@ -212,6 +225,10 @@ class StreamingDetector:
         >>> a.update(u[200:], y[200:]) == b.update(u[200:], y[200:])
         True
         """
+
+        def conv(a: NDArray[np.float64]) -> object:
+            return a.tolist() if lists else a.copy()
+
         return {
             "version": self.STATE_VERSION,
             "window": self.window,
@@ -220,11 +237,11 @@ class StreamingDetector:
             "n_seen": self.n_seen,
             "next_start": self._next_start,
             "offset": self._offset,
-            "u": self._u.tolist(),
-            "y": self._y.tolist(),
-            "r": self._r.tolist(),
-            "u_tail": self._u_tail.tolist(),
-            "yhat_tail": self._yhat_tail.tolist(),
+            "u": conv(self._u),
+            "y": conv(self._y),
+            "r": conv(self._r),
+            "u_tail": conv(self._u_tail),
+            "yhat_tail": conv(self._yhat_tail),
         }
 
     @classmethod
