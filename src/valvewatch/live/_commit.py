@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from ._alarms import AlarmStatus, Transition
 from ._config import ValveConfig
 from ._judging import PendingWindow, judge
@@ -39,7 +41,11 @@ class CommitResult:
 
 @dataclass(frozen=True)
 class CommitJob:
-    """A valve's pending verdicts and notes with the state to store after them."""
+    """A valve's pending verdicts and notes with the state to store after them.
+
+    ``detector`` is the monitor's resumable state; its samples may be arrays, which
+    :meth:`run` makes lists (on the writer's thread, not the monitor's loop).
+    """
 
     cfg: ValveConfig
     pending: tuple[PendingWindow, ...]
@@ -85,7 +91,7 @@ class CommitJob:
             tx.state = replace(
                 tx.state,
                 last_sample_time=self.last_time,
-                detector=self.detector,
+                detector=_lists(self.detector),
                 alarm=j.alarm,
                 alarm_config=self.cfg.alarm,
                 status=j.status,
@@ -98,3 +104,12 @@ class CommitJob:
         return CommitResult(
             self.valve, j.records, j.transitions, j.alarm, seq, j.status, j.reasons, j.evidence
         )
+
+
+def _lists(x: Any) -> Any:
+    """``x`` with every array in it (at any depth of dicts) made a list: JSON-able."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, dict):
+        return {k: _lists(v) for k, v in x.items()}
+    return x

@@ -37,14 +37,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..data._time import resample_one
 from ..detection import StreamingDetector
 from ._alarms import AlarmStatus, Transition, initial_status
 from ._commit import CommitJob, CommitResult
 from ._config import ValveConfig
 from ._diagnosis import WindowDiagnosis, run_job
 from ._judging import Judgement, PendingWindow, judge, pending_window
-from ._signal_track import SignalTrack
+from ._signal_track import SNAP_S, SignalTrack
 from ._status import NE107, WindowEvidence
 from ._store import Store, ValveState, WindowRecord, to_datetime
 
@@ -52,7 +51,6 @@ __all__ = ["PendingWindow", "ValveMonitor"]
 
 logger = logging.getLogger(__name__)
 
-_SNAP_S = 2e-6
 _STATE_VERSION = 1
 
 
@@ -102,6 +100,7 @@ class ValveMonitor:
         self.n_bad = 0
         self.n_backwards = 0
         self.last_evidence: WindowEvidence | None = None
+        self._judged: tuple[tuple[Any, ...], tuple[int, str | None], Judgement] | None = None
         if state is not None and state.detector and state.detector.get("v") == _STATE_VERSION:
             self._resume = state.detector
         if self.last_time is not None:
@@ -153,10 +152,6 @@ class ValveMonitor:
 
     # --- resampling and detection --------------------------------------------------------
 
-    def _grid(self, k0: int, k1: int) -> NDArray[np.float64]:
-        assert self._anchor is not None
-        return self._anchor + np.arange(k0, k1, dtype=np.float64) * self.dt
-
     def due(self) -> bool:
         """Whether :meth:`process` can complete a window now (else it may wait).
 
@@ -171,7 +166,7 @@ class ValveMonitor:
         if self._seg_t0 is None:
             return True
         last = self._seg_t0 + (self.det.next_window_end - 1) * self.dt
-        return min(si.t[-1], sp.t[-1]) >= last - _SNAP_S
+        return min(si.t[-1], sp.t[-1]) >= last - SNAP_S
 
     def process(self) -> int:
         """Resample what has arrived and run the detector; return the new windows."""
@@ -183,30 +178,21 @@ class ValveMonitor:
             self._k = 0
         tmax = min(si.t[-1], sp.t[-1])
         # the last grid point at or before tmax (within the snapping tolerance)
-        k1 = math.floor((tmax - self._anchor + _SNAP_S) / self.dt) + 1
+        k1 = math.floor((tmax - self._anchor + SNAP_S) / self.dt) + 1
         if k1 <= self._k:
             return 0
-        grid = self._grid(self._k, k1)
-        vals = []
-        for s in (si, sp):
-            t = np.asarray(s.t)
-            # snap stamps within 2 µs of the grid onto it
-            kk = np.rint((t - self._anchor) / self.dt)
-            on = self._anchor + kk * self.dt
-            t = np.where(np.abs(t - on) <= _SNAP_S, on, t)
-            g, _ = resample_one(
-                t,
-                np.asarray(s.v),
-                grid,
-                dt=self.dt,
+        vals = [
+            s.take(
+                self._anchor,
+                self.dt,
+                self._k,
+                k1,
                 max_gap=self.cfg.max_gap_s,
                 policy=self.cfg.resample,
             )
-            vals.append(g)
-            # keep the last sample at or before the next grid point, and all after it
-            nxt = self._anchor + k1 * self.dt
-            keep = max(0, int(np.searchsorted(t, nxt + 1e-6 * self.dt, side="right")) - 1)
-            del s.t[:keep], s.v[:keep]
+            for s in (si, sp)
+        ]
+        k0 = self._k
         self._k = k1
         ok = ~(np.isnan(vals[0]) | np.isnan(vals[1]))
         lo_u, hi_u = self.cfg.input_range
@@ -215,7 +201,12 @@ class ValveMonitor:
         y = (vals[1] - lo_y) / (hi_y - lo_y)
         n_new = 0
         i = 0
-        n = grid.size
+        n = k1 - k0
+        anchor, dt = self._anchor, self.dt
+
+        def at(i: int) -> float:  # the time of grid point k0 + i, as the grid has it
+            return anchor + float(k0 + i) * dt
+
         while i < n:
             if not ok[i]:
                 j = i
@@ -224,10 +215,10 @@ class ValveMonitor:
                 if self._seg_t0 is not None:
                     self._notes.append(
                         (
-                            float(grid[i]),
+                            at(i),
                             "gap",
-                            f"no usable samples from {to_datetime(float(grid[i]))} "
-                            f"to {to_datetime(float(grid[j - 1]))}; detector restarted",
+                            f"no usable samples from {to_datetime(at(i))} "
+                            f"to {to_datetime(at(j - 1))}; detector restarted",
                         )
                     )
                 self._end_segment()
@@ -236,8 +227,8 @@ class ValveMonitor:
             j = i
             while j < n and ok[j]:
                 j += 1
-            n_new += self._feed(float(grid[i]), u[i:j], y[i:j])
-            self.last_time = float(grid[j - 1])
+            n_new += self._feed(at(i), u[i:j], y[i:j])
+            self.last_time = at(j - 1)
             i = j
         return n_new
 
@@ -336,15 +327,16 @@ class ValveMonitor:
     # --- commit --------------------------------------------------------------------------
 
     def _detector_state(self) -> dict[str, Any] | None:
+        """The resumable state, its samples as array copies (the commit makes them lists)."""
         if self._seg_t0 is None:
             return None
         return {
             "v": _STATE_VERSION,
-            "detector": self.det.state(),
+            "detector": self.det.state(lists=False),
             "segment_t0": self._seg_t0,
-            "buf_u": self._buf_u.tolist(),
-            "buf_y": self._buf_y.tolist(),
-            "buf_p": self._buf_p.tolist(),
+            "buf_u": self._buf_u.copy(),
+            "buf_y": self._buf_y.copy(),
+            "buf_p": self._buf_p.copy(),
             "buf_start": self._buf_start,
         }
 
@@ -444,7 +436,25 @@ class ValveMonitor:
         return j.alarm, j.status, j.reasons, (j.records[-1] if j.records else None)
 
     def _judge(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
-        """The pending verdicts judged from ``alarm``, numbered after ``seq``."""
+        """The pending verdicts judged from ``alarm``, numbered after ``seq``.
+
+        The last judgement is kept and given again while its inputs are the same objects
+        (a commit right after the status was shown judges nothing twice).
+        """
+        key = (alarm, self.status, self.reasons, self.last_evidence, *self._pending)
+        c = self._judged
+        if (
+            c is not None
+            and c[1] == (seq, signal_problem)
+            and len(c[0]) == len(key)
+            and all(a is b for a, b in zip(c[0], key, strict=True))
+        ):
+            return c[2]
+        j = self._judge_now(alarm, seq, signal_problem)
+        self._judged = (key, (seq, signal_problem), j)
+        return j
+
+    def _judge_now(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
         return judge(
             self.cfg,
             self._pending,

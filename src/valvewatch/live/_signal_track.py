@@ -1,5 +1,10 @@
 """One monitored signal: its samples waiting to be resampled, and the frozen-value watch.
 
+:meth:`SignalTrack.take` resamples the waiting samples onto the monitor's grid exactly as
+the file path does (:func:`valvewatch.data._time.resample_one`); samples that are all on
+the grid, one per grid point (a historian's or a plant's regular stream), are taken as
+they are, which gives the same values without the general resampling's cost.
+
 A signal whose value repeats exactly, with advancing source time stamps, for longer than
 its ``frozen_after_s`` is frozen (see :mod:`._monitor`); :meth:`SignalTrack.repeated`
 tracks that and journals ``stale`` and ``fresh`` through the monitor's notes.
@@ -10,9 +15,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+from numpy.typing import NDArray
+
+from ..data._time import resample_one
 from ._store import to_datetime
 
-__all__ = ["SignalTrack"]
+__all__ = ["SNAP_S", "SignalTrack"]
+
+#: Source time stamps within this of a grid point count as on it (OPC UA time stamps
+#: reach Python as whole microseconds), s.
+SNAP_S = 2e-6
 
 
 @dataclass
@@ -63,3 +76,29 @@ class SignalTrack:
             self.n_frozen += 1
             self.last_t = t
         return self.frozen
+
+    def take(
+        self, anchor: float, dt: float, k0: int, k1: int, *, max_gap: float, policy: str
+    ) -> NDArray[np.float64]:
+        """The signal's values at grid points ``anchor + k dt``, ``k0 <= k < k1`` (NaN where
+        it has none), keeping only the samples the next call can need: the last one at or
+        before grid point ``k1`` and all after it."""
+        t = np.asarray(self.t)
+        # snap stamps within SNAP_S of the grid onto it
+        kk = np.rint((t - anchor) / dt)
+        on = anchor + kk * dt
+        near = np.abs(t - on) <= SNAP_S
+        n = k1 - k0
+        if near.all() and kk[-1] - kk[0] == kk.size - 1 and kk[0] <= k0 and kk[-1] >= k1 - 1:
+            # one sample on every grid point from kk[0] on: they are the values
+            i0 = int(k0 - kk[0])
+            g = np.array(self.v[i0 : i0 + n], dtype=np.float64)
+            keep = int(min(k1 - kk[0], kk.size - 1))
+        else:
+            t = np.where(near, on, t)
+            grid = anchor + np.arange(k0, k1, dtype=np.float64) * dt
+            g, _ = resample_one(t, np.asarray(self.v), grid, dt=dt, max_gap=max_gap, policy=policy)
+            nxt = anchor + k1 * dt
+            keep = max(0, int(np.searchsorted(t, nxt + 1e-6 * dt, side="right")) - 1)
+        del self.t[:keep], self.v[:keep]
+        return g
