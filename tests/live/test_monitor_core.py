@@ -224,3 +224,37 @@ def test_preview_shows_what_the_commit_writes(tmp_path, small_model):
     assert mon.alarm.state is AlarmState.ACKNOWLEDGED
     assert mon.preview()[0].state is AlarmState.ACKNOWLEDGED
     store.close()
+
+
+def test_a_diagnosis_attached_after_the_status_was_shown_is_committed(tmp_path, small_model):
+    # the commit reuses the judgement made to show the status only while nothing it was
+    # made from has changed: a diagnosis attached in between must reach the store
+    from valvewatch.live._diagnosis import WindowDiagnosis
+
+    model, rule = small_model
+    t, p, y, _, _ = _stream()
+    mon = ValveMonitor(_cfg(model, rule))
+    for i in range(t.size):
+        mon.add("input", t[i], p[i])
+        mon.add("position", t[i], y[i])
+    mon.process()
+    faulty = [pw for pw in mon.pending if pw.verdict.faulty]
+    assert faulty
+    _, _, _, shown = mon.preview()
+    assert shown is not None and shown.diagnosis_fault is None
+    again = mon.preview()[3]
+    assert again is shown  # nothing changed: the same judgement
+    d = WindowDiagnosis("pressure_offset", -8.0, "kPa", "an input offset of about -8 kPa")
+    for pw in faulty:
+        mon.set_diagnosis(pw, d)
+    job, _ = mon.prepare_commit(now=1.0)
+    # what the monitor shows from now on (its own judgement) carries the diagnosis ...
+    assert mon.diagnosis_text == "an input offset of about -8 kPa"
+    # ... and so does the store (judged again from the stored alarm)
+    store = Store(tmp_path / "s", create=True, monitor=True)
+    res = job.run(store)
+    mon.committed(res)
+    assert [r.diagnosis_fault for r in res.records if r.faulty] == ["pressure_offset"] * len(
+        faulty
+    )
+    store.close()
