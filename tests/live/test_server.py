@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 
 import pytest
 
@@ -149,3 +150,55 @@ def test_a_bad_server_endpoint_is_a_config_error(tmp_path, model_file):
     (tmp_path / "m.toml").write_text(text.replace("127.0.0.1:0", "localhost"))
     with pytest.raises(ConfigError, match=r"\[server\].*opc.tcp://HOST:PORT"):
         load_config(tmp_path / "m.toml")
+
+
+def test_a_publish_writes_only_the_variables_that_changed():
+    from valvewatch.live._server import MonitorServer, PublishedStatus
+    from valvewatch.live._status import NE107
+
+    async def no_action(valve, action, duration):  # pragma: no cover - not called
+        raise AssertionError
+
+    async def run():
+        server = MonitorServer("opc.tcp://127.0.0.1:0", ["V001"], on_action=no_action)
+        await server.start()
+        try:
+            first = PublishedStatus(
+                status=NE107.NORMAL,
+                reasons=("good",),
+                alarm_state="normal",
+                score=0.5,
+                threshold=1.0,
+                residual_rms_pct=0.2,
+                last_window_end=1_797_292_816.0,
+                diagnosis="",
+            )
+            await server.publish("V001", first)
+            async with Client(server.endpoint, timeout=10) as client:
+                ns = await client.get_namespace_index(MONITOR_NAMESPACE)
+
+                async def read():
+                    out = {}
+                    for name in ("DeviceHealth", "Score", "Threshold", "LastWindowEnd"):
+                        node = client.get_node(status_node_id(ns, "V001", name))
+                        dv = await node.read_data_value()
+                        out[name] = (dv.Value.Value, dv.SourceTimestamp)
+                    return out
+
+                before = await read()
+                await asyncio.sleep(0.01)  # a later clock for what is written next
+                second = dataclasses.replace(first, score=0.7, last_window_end=1_797_292_832.0)
+                await server.publish("V001", second)
+                after = await read()
+                assert after["Score"][0] == 0.7 and after["Score"][1] > before["Score"][1]
+                assert after["LastWindowEnd"][1] == after["Score"][1]  # one time stamp
+                # unchanged: neither written again nor re-stamped
+                assert after["DeviceHealth"] == before["DeviceHealth"]
+                assert after["Threshold"] == before["Threshold"]
+                await server.publish("V001", second, force=True)
+                forced = await read()
+                assert forced["Threshold"][1] > after["Threshold"][1]
+        finally:
+            await asyncio.wait_for(server.stop(), 10)
+
+    asyncio.run(asyncio.wait_for(run(), 60))

@@ -114,6 +114,7 @@ class MonitorServer:
         self.updates = 0
         self._server: Server | None = None
         self._nodes: dict[str, dict[str, ua.NodeId]] = {}
+        self._shown: dict[str, dict[str, Any]] = {}  # per valve, each variable's value written
 
     @property
     def endpoint(self) -> str:
@@ -202,12 +203,14 @@ class MonitorServer:
             srv, self._server = self._server, None
             await srv.stop()
 
-    async def publish(self, valve: str, st: PublishedStatus) -> None:
-        """Show ``st`` as ``valve``'s variables (all written with one time stamp)."""
+    async def publish(self, valve: str, st: PublishedStatus, *, force: bool = False) -> None:
+        """Show ``st`` as ``valve``'s variables: those whose value changed (all with
+        ``force``), written with one time stamp, the monitor's clock now."""
         srv = self._server
         if srv is None:
             return
         nodes = self._nodes[valve]
+        shown = self._shown.setdefault(valve, {})
         now = ua.DateTime.now(_dt.UTC)
         end = None
         if st.last_window_end is not None:
@@ -223,11 +226,14 @@ class MonitorServer:
             ("Diagnosis", st.diagnosis),
         )
         for (name, value), (_, vt, _text) in zip(values, _VARIABLES, strict=True):
+            if not force and name in shown and shown[name] == value:
+                continue
             if value is None:
                 dv = _initial(name, vt)
             else:
                 dv = ua.DataValue(ua.Variant(value, vt), SourceTimestamp=now, ServerTimestamp=now)
             await srv.write_attribute_value(nodes[name], dv)
+            shown[name] = value
         self.updates += 1
 
 
