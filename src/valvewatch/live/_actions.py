@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .._errors import ParameterError
+from .._errors import ParameterError, ValvewatchError
 from ._alarm_events import Acknowledge, RemoveFromService, ReturnToService, Shelve, Unshelve
 from ._alarm_states import Transition
-from ._store import Store
+from ._store import Store, ValveState
 from ._store_records import check_valve_name
 
-__all__ = ["ACTIONS", "ActionResult", "apply_action"]
+__all__ = ["ACTIONS", "ActionResult", "apply_action", "apply_and_read"]
 
 #: Actions on one valve's alarm: name -> what it does (for help texts and pages).
 ACTIONS = {
@@ -121,3 +121,16 @@ def apply_action(
     st = store.state(valve)
     assert st is not None
     return ActionResult(valve, action, st.alarm.state.value, tuple(trans))
+
+
+def apply_and_read(
+    store: Store, *, valve: str, action: str, now: float, duration_s: float | None
+) -> tuple[ActionResult, ValveState | None] | ValvewatchError:
+    """:func:`apply_action` over OPC UA, and the valve's state after it; the caller's
+    mistake (a :class:`ValvewatchError`) is returned, not raised, so that the store
+    writer's thread, which runs it, takes only the store's own failures as failures."""
+    try:
+        res = apply_action(store, valve, action, now, duration_s=duration_s, by="OPC UA")
+    except ValvewatchError as exc:
+        return exc
+    return res, store.state(valve)

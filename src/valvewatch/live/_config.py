@@ -8,7 +8,7 @@
     reconnect_min_s = 1.0                     # backoff after a lost connection ...
     reconnect_max_s = 30.0                    # ... doubling up to this
     timeout_s = 10.0
-    publishing_interval_s = 0.25              # default: the smallest dt, at most 0.25 s
+    publishing_interval_s = 0.1               # default: the smallest dt, at most 0.1 s
 
     [store]
     path = "plant-store"                      # relative to this file's folder

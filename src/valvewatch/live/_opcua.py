@@ -5,12 +5,17 @@ from __future__ import annotations
 import itertools
 import logging
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from asyncua import Node, ua
+from asyncua import Client, Node, ua
 from asyncua.common.subscription import Subscription
 
-__all__ = ["SampleHandler", "subscribe_every_sample"]
+from .._errors import ValvewatchError
+
+if TYPE_CHECKING:
+    from ._config import SourceConfig, ValveConfig
+
+__all__ = ["SampleHandler", "resolve_node", "resolve_signals", "subscribe_every_sample"]
 
 logger = logging.getLogger(__name__)
 
@@ -48,6 +53,45 @@ async def subscribe_every_sample(
         mir.RequestedParameters = params
         reqs.append(mir)
     return await sub.create_monitored_items(reqs)
+
+
+async def resolve_node(client: Client, text: str, namespace: str | None) -> Node:
+    """The node ``text`` names: a node id (``ns=2;s=...``, ``i=85``), or a browse path under
+    Objects whose segments without a namespace index take ``namespace``'s.
+
+    Raises ``ua.UaError`` (or ``ValueError``, ``KeyError``) when there is no such node.
+    """
+    if ("=" in text and ";" in text) or text[:2] in ("i=", "s=", "g=", "b="):
+        node = client.get_node(text)
+        await node.read_browse_name()  # fails if the node does not exist
+        return node
+    ns = None
+    if namespace is not None:
+        ns = await client.get_namespace_index(namespace)
+    path = [s if ":" in s else f"{ns}:{s}" for s in text.split("/")]
+    return await client.nodes.objects.get_child(path)
+
+
+async def resolve_signals(
+    client: Client,
+    valves: Sequence[ValveConfig],
+    source: SourceConfig,
+    by_node: dict[str, tuple[str, str]],
+) -> list[Node]:
+    """Every valve's input and position node, in order; ``by_node`` gets each node id's
+    ``(valve, signal)``. A signal not found is a :class:`ValvewatchError` naming it."""
+    nodes = []
+    for v in valves:
+        for sig, text in (("input", v.input), ("position", v.position)):
+            try:
+                node = await resolve_node(client, text, source.namespace)
+            except (ua.UaError, ValueError, KeyError) as exc:
+                raise ValvewatchError(
+                    f"valve {v.name}: cannot find its {sig} {text!r} on {source.endpoint} ({exc})"
+                ) from None
+            by_node[node.nodeid.to_string()] = (v.name, sig)
+            nodes.append(node)
+    return nodes
 
 
 class SampleHandler:

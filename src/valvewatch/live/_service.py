@@ -1,36 +1,36 @@
 """The monitor service: OPC UA in, one :class:`ValveMonitor` per valve, the store (needs asyncua).
 
-One asyncio loop runs three things:
+One asyncio loop runs:
 
 * the **source**: one OPC UA client and one subscription for all the valves' signals
-  (publishing interval ``publishing_interval_s``, default the smallest ``dt`` but at
-  most 0.25 s, every sample reported with its source
-  time stamp and status); when the server goes away (a failed health read, any
-  client error) it reconnects with exponential backoff (``reconnect_min_s`` doubling up
-  to ``reconnect_max_s``) and journals the disconnection for every valve;
-* the **flush**: every ``flush_s`` each valve resamples what arrived, runs its
-  detector, and commits verdicts, alarm, NE 107 status and state in one transaction;
-  a valve is ``stale`` when no sample with a new source time stamp has arrived for
-  ``stale_after_s`` (wall clock) or a signal's value is frozen (the same value for
-  longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`), and
-  ``missing`` while the source is disconnected (NE 107 Failure either way);
+  (publishing interval ``publishing_interval_s``, default the smallest ``dt``, at most
+  0.1 s; every sample with its source time stamp and status); when the server goes away
+  (a failed health read, any client error) it reconnects with exponential backoff
+  (``reconnect_min_s`` doubling up to ``reconnect_max_s``) and journals it for every valve;
+* the **flush**: as soon as a valve's window can complete (else every ``flush_s``) the
+  valves due resample what arrived and run their detectors, and the new windows' status
+  is shown; verdicts, alarm, NE 107 status and state are committed, a transaction per
+  valve, once a flush judges no more windows (at most ``flush_s`` later: a burst of
+  windows ending together is judged before the writer competes with it for the
+  interpreter); a valve is ``stale`` when no sample with a new source time stamp has
+  arrived for ``stale_after_s`` (wall clock) or a signal's value is frozen (the same
+  value for longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`),
+  and ``missing`` while the source is disconnected (NE 107 Failure either way);
 * the **diagnosis**: between processing and committing, each flush diagnoses the
   windows just judged faulty (:mod:`valvewatch.live._diagnosis`) in one worker thread,
   at most :data:`MAX_DIAGNOSES` per flush (valves whose alarm is not yet active first)
   and for at most ``max(2, flush_s)`` s; a window left over, or whose diagnosis fails,
   is committed with the reason instead, and monitoring goes on;
 * the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
-  (:class:`MonitorServer`), whose variables are written after every flush that changed
-  a valve's window, alarm or status, and whose methods Acknowledge, Shelve and
-  Unshelve go through :func:`apply_action`, as ``valvewatch alarms`` does;
-* the **store writer** (:class:`StoreWriter`), a thread with its own connection to
-  the store, which writes the commits the flush hands it, in order, so that the loop
-  never waits for the disk; when its bounded queue is full, valves keep their windows
-  for a later flush (logged, never dropped); when a commit fails (a full disk, a
-  read-only store) the service stops with :class:`StoreWriteError`, one line, and the
-  store stays at its last committed transaction; when the writer is idle it compacts
-  each finished valve-day's window parts into one file (at start and at every UTC
-  day rollover, :class:`DayCompactor`);
+  (:class:`MonitorServer`), whose variables change with a valve's window, alarm or
+  status, and whose methods go through :func:`apply_and_read` as ``valvewatch alarms``;
+* the **store writer** (:class:`StoreWriter`), a thread with its own store connection
+  that writes the commits handed to it, in order, so the loop never waits for the disk;
+  with its bounded queue full, valves keep their windows for a later flush (logged,
+  never dropped); a failed commit (a full disk, a read-only store) stops the service
+  with :class:`StoreWriteError`, one line, the store at its last transaction; when
+  idle it compacts each finished valve-day's window parts into one file (at start and
+  at every UTC day rollover, :class:`DayCompactor`);
 * a clean stop on SIGINT / SIGTERM (or a stop event): a last flush, every queued
   commit written, then the server and the store are closed.
 """
@@ -41,6 +41,7 @@ import asyncio
 import collections
 import concurrent.futures
 import contextlib
+import functools
 import logging
 import math
 import signal
@@ -51,12 +52,12 @@ from typing import Any
 from asyncua import Client, Node, ua
 
 from .._errors import ValvewatchError
-from ._actions import apply_action
+from ._actions import apply_and_read
 from ._commit import CommitResult
-from ._config import MonitorConfig, ValveConfig
+from ._config import MonitorConfig
 from ._diagnose_step import diagnose_pending
 from ._monitor import ValveMonitor
-from ._opcua import SampleHandler, subscribe_every_sample
+from ._opcua import SampleHandler, resolve_signals, subscribe_every_sample
 from ._server import MonitorServer, PublishedStatus
 from ._store import Store, WindowRecord
 from ._writer import DayCompactor, StoreWriter
@@ -119,12 +120,14 @@ class MonitorService:
         )
         self._behind_since: float | None = None
         self._stop = asyncio.Event()
+        self._wake = asyncio.Event()  # set when a valve's window can complete
         self._started = time.monotonic()
         self._diag_pool: concurrent.futures.ThreadPoolExecutor | None = None
 
     def stop(self) -> None:
         """Ask the service to stop (safe from a signal handler)."""
         self._stop.set()
+        self._wake.set()
 
     # --- samples ---------------------------------------------------------------------
 
@@ -141,23 +144,15 @@ class MonitorService:
             value = float(val)
         except (TypeError, ValueError):
             value, good = math.nan, False
-        if self.monitors[valve].add(sig, ts.timestamp(), value, good):
+        m = self.monitors[valve]
+        if m.add(sig, ts.timestamp(), value, good):
             # only a sample with a new source time stamp counts: a server that sends
             # the same time stamp again and again is stale
             self._last_arrival[valve] = time.monotonic()
+            if not self._wake.is_set() and m.due():
+                self._wake.set()  # a window is complete: judge it now, not at the next flush
 
     # --- the source ------------------------------------------------------------------
-
-    async def _resolve(self, client: Client, v: ValveConfig, text: str) -> Node:
-        if ("=" in text and ";" in text) or text[:2] in ("i=", "s=", "g=", "b="):
-            node = client.get_node(text)
-            await node.read_browse_name()  # fails if the node does not exist
-            return node
-        ns = None
-        if self.cfg.source.namespace is not None:
-            ns = await client.get_namespace_index(self.cfg.source.namespace)
-        path = [s if ":" in s else f"{ns}:{s}" for s in text.split("/")]
-        return await client.nodes.objects.get_child(path)
 
     async def _source(self) -> None:
         src = self.cfg.source
@@ -172,22 +167,11 @@ class MonitorService:
             try:
                 await client.connect()
                 try:
-                    nodes = []
                     self._by_node.clear()
-                    for v in self.cfg.valves:
-                        for sig, text in (("input", v.input), ("position", v.position)):
-                            try:
-                                node = await self._resolve(client, v, text)
-                            except (ua.UaError, ValueError, KeyError) as exc:
-                                raise ValvewatchError(
-                                    f"valve {v.name}: cannot find its {sig} {text!r} on "
-                                    f"{src.endpoint} ({exc})"
-                                ) from None
-                            self._by_node[node.nodeid.to_string()] = (v.name, sig)
-                            nodes.append(node)
+                    nodes = await resolve_signals(client, self.cfg.valves, src, self._by_node)
                     # the server holds samples up to one publishing interval: short enough
                     # that a window's status follows its last sample within a second
-                    pub_s = src.publishing_interval_s or min(dt_min, 0.25)
+                    pub_s = src.publishing_interval_s or min(dt_min, 0.1)
                     sub = await client.create_subscription(
                         max(10.0, 1000 * pub_s), SampleHandler(self._on_sample)
                     )
@@ -253,15 +237,19 @@ class MonitorService:
             timeout_s=max(2.0, self.cfg.flush_s),
         )
 
-    def process(self, *, force: bool = False) -> None:
-        """Run the detectors that have a window to judge; note each valve's signal problem."""
+    def process(self, *, force: bool = False) -> int:
+        """Run the detectors that have a window to judge; note each valve's signal problem.
+
+        Returns the number of windows judged.
+        """
         now_m = time.monotonic()
+        judged = 0
         for v in self.cfg.valves:
             m = self.monitors[v.name]
             # the detector costs time per call, not per sample: run it when a window
             # can complete, and every 30 s to trim the samples kept and note gaps
             if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
-                m.process()
+                judged += m.process()
                 self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
@@ -273,18 +261,16 @@ class MonitorService:
             ):
                 problem = "stale"
             self._problem[v.name] = problem
+        return judged
 
     def commit(self, *, force: bool = False) -> int:
         """Hand valves' commits to the store writer, in turn; return how many were handed.
 
-        Each valve's commit is one store transaction (synced to disk), written on the
-        writer's thread (:class:`StoreWriter`) so that the event loop never waits for
-        the disk; the monitor shows the outcome at once (judged from its own copy of
-        the alarm) and takes the stored one when the writer has written it. When the
-        writer's queue is full (the disk is slower than the windows come) the valves
-        left keep their windows for a later flush, round robin, and that is logged:
-        nothing is dropped. With ``force`` (at the end) every valve is handed over,
-        waiting for room. Without a running writer the commits are written here.
+        Each is one store transaction (synced), written on the writer's thread; the
+        monitor takes the stored alarm when it is written. With the writer's queue full
+        the valves left keep their windows for a later flush, round robin (logged, never
+        dropped). With ``force`` (at the end) every valve is handed over, waiting for
+        room. Without a running writer the commits are written here.
         """
         assert self.store is not None
         self._take_results()
@@ -303,19 +289,7 @@ class MonitorService:
                     if w is not None and w.full():
                         self._writer_behind()
                     break
-            prepared = m.prepare_commit(signal_problem=problem, now=time.time(), force=force)
-            if prepared is None:
-                continue
-            job, last = prepared
-            if last is not None:
-                self._last_record[name] = last
-            wrote += 1
-            if w is None:
-                self._committed(job.run(self.store))
-                continue
-            fut = w.submit(job.run, what=f"valve {name}", block=True)
-            assert fut is not None  # a blocking submit always queues
-            self._writing.append((name, fut))
+            wrote += self._hand_over(name, force=force)
         else:
             if self._behind_since is not None and (w is None or w.queued == 0):
                 logger.info(
@@ -324,6 +298,26 @@ class MonitorService:
                 )
                 self._behind_since = None
         return wrote
+
+    def _hand_over(self, name: str, *, force: bool = False) -> bool:
+        """Hand ``name``'s commit to the writer (write it without one); False: none due."""
+        assert self.store is not None
+        m = self.monitors[name]
+        prepared = m.prepare_commit(
+            signal_problem=self._problem.get(name), now=time.time(), force=force
+        )
+        if prepared is None:
+            return False
+        job, last = prepared
+        if last is not None:
+            self._last_record[name] = last
+        if self.writer is None:
+            self._committed(job.run(self.store))
+            return True
+        fut = self.writer.submit(job.run, what=f"valve {name}", block=True)
+        assert fut is not None  # a blocking submit always queues
+        self._writing.append((name, fut))
+        return True
 
     def _writer_behind(self) -> None:
         """Log (once per episode) that commits wait because the writer's queue is full."""
@@ -353,11 +347,22 @@ class MonitorService:
             self.on_windows(result.valve, result.records, result.transitions)
 
     async def _flusher(self) -> None:
+        held: float | None = None  # since when commits wait for a burst of windows to end
         while not self._stop.is_set():
             with contextlib.suppress(asyncio.TimeoutError):
-                await asyncio.wait_for(self._stop.wait(), timeout=self.cfg.flush_s)
-            self.process()
+                await asyncio.wait_for(self._wake.wait(), timeout=self.cfg.flush_s)
+            self._wake.clear()
+            judged = self.process()
             await self.publish()  # the new windows' status, before the store has it
+            now = time.monotonic()
+            if judged and not self._stop.is_set():
+                held = now if held is None else held
+                if now - held < self.cfg.flush_s:
+                    # more windows of the same burst may be on their way: the writer's
+                    # transactions would slow their detectors down, so commit when the
+                    # detectors are idle (at most flush_s later)
+                    continue
+            held = None
             await self.diagnose()
             self.commit()
             await self.publish()  # an operator's change from the command line
@@ -393,7 +398,7 @@ class MonitorService:
             st = self.published_status(v.name)
             if not force and self._published.get(v.name) == st:
                 continue
-            await self.server.publish(v.name, st)
+            await self.server.publish(v.name, st, force=force)
             self._published[v.name] = st
             n += 1
             if self.on_published is not None:
@@ -403,15 +408,14 @@ class MonitorService:
     async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
         """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
         assert self.store is not None
-        now = time.time()
-
-        def act(store: Store) -> tuple[Any, Any] | ValvewatchError:
-            try:
-                res = apply_action(store, valve, action, now, duration_s=duration_s, by="OPC UA")
-            except ValvewatchError as exc:  # the caller's mistake, not the store's
-                return exc
-            return res, store.state(valve)
-
+        # the windows shown but not yet committed first (diagnosed), so the action sees them
+        m = self.monitors[valve]
+        if m.undiagnosed():
+            await self.diagnose()
+        self._hand_over(valve)
+        act = functools.partial(
+            apply_and_read, valve=valve, action=action, now=time.time(), duration_s=duration_s
+        )
         if self.writer is None:
             out = act(self.store)
         else:  # behind the commits already handed over, so it sees them written
@@ -424,7 +428,6 @@ class MonitorService:
         self._take_results()  # the commits queued before it, so they do not undo it here
         trans = res.journaled
         assert st is not None  # apply_action refuses a valve the store does not know
-        m = self.monitors[valve]
         m.alarm, m.status, m.reasons = st.alarm, st.status, st.reasons
         for t in trans:
             logger.info("monitor: %s %s over OPC UA: %s", valve, action, t.cause)
