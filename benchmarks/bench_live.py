@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import json
 import os
 import re
@@ -112,7 +113,7 @@ def _cpu_s(pid: int) -> float:
 
 
 def _instrument(
-    acc: dict[str, float], lags: list[float], arrivals: dict[tuple[str, float], float]
+    acc: dict[str, float], lags: list[float], arrivals: dict[str, dict[float, float]]
 ) -> None:
     """Time the monitor's parts (CPU time of this process) by wrapping them."""
 
@@ -140,10 +141,10 @@ def _instrument(
     CommitJob.run = commit
     publish = MonitorServer.publish
 
-    async def timed_publish(self, valve, st):
+    async def timed_publish(self, valve, st, **kw):
         t = time.thread_time()
         try:
-            return await publish(self, valve, st)
+            return await publish(self, valve, st, **kw)
         finally:
             acc["publish"] += time.thread_time() - t
 
@@ -160,7 +161,12 @@ def _instrument(
                 lags.append(now - ts)
             key = self._by_node.get(node.nodeid.to_string())
             if key is not None:  # the later of the two signals' arrivals
-                arrivals[key[0], round(ts, 3)] = now
+                # the last samples' arrivals of each valve: a dict of floats only, which
+                # the garbage collector does not walk (the benchmark must not load it)
+                seen = arrivals.setdefault(key[0], {})
+                seen[round(ts, 3)] = now
+                if len(seen) > 200:
+                    del seen[next(iter(seen))]
         acc["samples"] += 1
         return on_sample(self, node, val, dv)
 
@@ -177,6 +183,23 @@ def _instrument(
             _peak(acc, "publish_all", time.perf_counter() - w, time.thread_time() - c)
 
     MonitorService.publish = tracked_publish
+
+
+def _watch_gc(acc: dict[str, float]) -> None:
+    """Count the cyclic garbage collector's passes by generation, with their time."""
+    started: list[float] = []
+
+    def cb(phase, info):
+        if phase == "start":
+            started[:] = [time.perf_counter()]
+        elif started:
+            g = info["generation"]
+            d = time.perf_counter() - started[0]
+            acc[f"gc{g}_n"] += 1
+            acc[f"gc{g}_s"] += d
+            acc[f"gc{g}_max_s"] = max(acc[f"gc{g}_max_s"], d)
+
+    gc.callbacks.append(cb)
 
 
 def _peak(acc: dict[str, float], name: str, wall: float, cpu: float) -> None:
@@ -219,7 +242,7 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
         if st.last_window_end is not None and last_end.get(valve) != st.last_window_end:
             last_end[valve] = st.last_window_end
             latencies.append(wall - (st.last_window_end - dt))
-            arrived = arrivals.get((valve, round(st.last_window_end - dt, 3)))
+            arrived = arrivals.get(valve, {}).get(round(st.last_window_end - dt, 3))
             if arrived is not None:
                 processing.append(wall - arrived)
 
@@ -260,6 +283,14 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
             k: {"wall_s": round(acc[f"max_wall_{k}"], 3), "cpu_s": round(acc[f"max_cpu_{k}"], 3)}
             for k in ("process", "publish_all", "commit", "valve_commit")
         },
+        "gc_passes": {
+            f"generation_{g}": {
+                "n": int(acc[f"gc{g}_n"]),
+                "total_s": round(acc[f"gc{g}_s"], 3),
+                "max_s": round(acc[f"gc{g}_max_s"], 3),
+            }
+            for g in range(3)
+        },
     }
 
 
@@ -274,8 +305,9 @@ def main() -> None:
     dt = 1.0 / a.rate
     acc: dict[str, float] = defaultdict(float)
     lags: list[float] = []
-    arrivals: dict[tuple[str, float], float] = {}
+    arrivals: dict[str, dict[float, float]] = {}
     _instrument(acc, lags, arrivals)
+    _watch_gc(acc)
     with tempfile.TemporaryDirectory(prefix="bench-live-") as tmp:
         folder = Path(tmp)
         _model(folder, dt, a.seed)
@@ -328,6 +360,7 @@ def main() -> None:
         "arrival_to_published_s": _stats(r["processing"]),
         "arrival_lag_s": _stats(lags),
         "longest_flush_steps": r["longest_flush_steps"],
+        "gc_passes": r["gc_passes"],
         "rss_growth_kib": round(r["rss_growth_kib"]),
         "rss_per_valve_kib": round(r["rss_growth_kib"] / a.valves, 1),
         "plant_cpu_share": round(plant_cpu / wall, 3),

@@ -59,15 +59,20 @@ def test_free_runner_gives_predicts_numbers_and_refuses_extra_inputs():
     u = band_limited_uniform(800, rng=g)
     y = simulate(u, noise_std=0.002, rng=g)
     m = NarxPredictor(na=2, nb=2, n_sigmoids=3, n_starts=2, analysis=False, rng=3).fit(u, y)
-    run = m.free_runner()
-    for n in (1, 2, 3, 40, 300):
-        uu = band_limited_uniform(n, rng=g) if n > 2 else g.uniform(0, 1, n)
-        y0 = g.uniform(0.2, 0.8, 2)
-        want = m.predict(uu, y_init=y0, mode="free-run")
-        got = run(uu, y0)
-        np.testing.assert_array_equal(got, want)
-        assert got.shape == (n,)
+    m.predict(np.zeros((8, 30_000)))  # the compiled kernel loaded (the runner's fast path)
+    two = NarxPredictor(na=2, nb=2, n_sigmoids=3, n_starts=1, analysis=False, rng=3).fit(u, y)
+    two.members_ = np.vstack([two.theta_, 0.9 * two.theta_])  # an ensemble's mean
+    for model in (m, two):
+        run = model.free_runner()
+        for n in (1, 2, 3, 40, 300, 25_000):
+            uu = band_limited_uniform(n, rng=g) if n > 2 else g.uniform(0, 1, n)
+            y0 = g.uniform(0.2, 0.8, 2)
+            want = model.predict(uu, y_init=y0, mode="free-run")
+            got = run(uu, y0)
+            np.testing.assert_array_equal(got, want)
+            assert got.shape == (n,)
     # the initial state given is not changed by the run
+    run = m.free_runner()
     y0 = np.array([0.3, 0.4])
     run(band_limited_uniform(50, rng=g), y0)
     assert y0.tolist() == [0.3, 0.4]

@@ -19,7 +19,7 @@ from ..detection import WindowVerdict
 from ._alarms import AlarmState, AlarmStatus, Transition, Window, step
 from ._config import ValveConfig
 from ._diagnosis import DiagnosisJob, WindowDiagnosis
-from ._status import NE107, WindowEvidence, device_status, window_evidence
+from ._status import NE107, WindowEvidence, device_status, evidence_of
 from ._store import TraceRecord, WindowRecord
 
 __all__ = ["Judgement", "PendingWindow", "judge", "pending_window"]
@@ -56,7 +56,7 @@ def pending_window(
     bu, by, bp = bufs
     w, dt = cfg.window, cfg.dt
     start, end = seg_t0 + v.start * dt, seg_t0 + v.end * dt
-    ev = window_evidence(bu[a : a + w], by[a : a + w], dt, cfg.envelope)
+    ev = evidence_of(bu[a : a + w], by[a : a + w], float(dt), cfg.envelope)
     (lo_u, hi_u), (lo_y, hi_y) = cfg.input_range, cfg.position_range
 
     def eng(x: NDArray[np.float64], lo: float, hi: float) -> NDArray[np.float32]:

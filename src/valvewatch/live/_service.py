@@ -52,6 +52,7 @@ from typing import Any
 from asyncua import Client, Node, ua
 
 from .._errors import ValvewatchError
+from . import _heap
 from ._actions import apply_and_read
 from ._commit import CommitResult
 from ._config import MonitorConfig
@@ -180,6 +181,7 @@ class MonitorService:
                     )
                     self.connected = True
                     self.connects += 1
+                    _heap.settle()  # the long-lived objects out of the collector's passes
                     delay = src.reconnect_min_s
                     logger.info("monitor: subscribed to %d signals on %s", len(nodes), src.endpoint)
                     while not self._stop.is_set():
@@ -489,6 +491,7 @@ class MonitorService:
                 self._diag_pool.shutdown(wait=True, cancel_futures=True)
             await self._close_writer()
             self.store.close()
+            _heap.release()
 
     async def _close_writer(self) -> None:
         """Let the writer write what is queued, then stop it (off the loop)."""

@@ -47,6 +47,7 @@ __all__ = [
     "TrainingEnvelope",
     "WindowEvidence",
     "device_status",
+    "evidence_of",
     "training_envelope",
     "window_evidence",
 ]
@@ -252,13 +253,21 @@ def window_evidence(
     """
     ua, ya = _as_pair(u, y)
     check_param("window_evidence", "dt", _finite(dt) and dt > 0, "a positive number", dt)
+    return evidence_of(ua, ya, float(dt), envelope)
+
+
+def evidence_of(
+    ua: NDArray[np.float64], ya: NDArray[np.float64], dt: float, envelope: TrainingEnvelope
+) -> WindowEvidence:
+    """:func:`window_evidence` of 1-D float64 arrays of one length and a positive ``dt``,
+    unchecked (the live monitor's windows, made by it)."""
     lo = envelope.input_low - envelope.input_tolerance
     hi = envelope.input_high + envelope.input_tolerance
     return WindowEvidence(
         input_min=float(ua.min()),
         input_max=float(ua.max()),
         outside_range=int(np.count_nonzero((ua < lo) | (ua > hi))),
-        stop_s=_longest_stop_run(ya, envelope.stop_tolerance) * float(dt),
+        stop_s=_longest_stop_run(ya, envelope.stop_tolerance) * dt,
     )
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -12,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import ParameterError
 from ._network import Orders, Scaling, extra_lags, free_run_python, n_params, no_extra
 
-__all__ = ["Network", "as_batch", "extra_batch", "initial_state"]
+__all__ = ["Network", "as_batch", "extra_batch", "initial_state", "record_runner"]
 
 Batch = NDArray[np.float64]
 
@@ -214,3 +215,40 @@ class Network:
         if u2.shape[1] < y0.shape[1]:
             res[:] = y0[:, : u2.shape[1]]
         return res
+
+
+def record_runner(net: Network) -> Callable[[Batch, Batch], Batch]:
+    """``run(u2, y0)``: ``net.free_run(u2, y0)`` of one record (shape (1, n)) without extra
+    inputs, the compiled kernel's other arguments prepared once: the same numbers, for the
+    streaming detector's many short runs. Until the kernel is loaded, and for a record
+    that ``free_run`` would run otherwise, it is ``free_run`` itself."""
+    o, s = net.orders, net.scaling
+    e_nb, e_nk = net._extra_lags
+    members = list(net.members)
+    lag = o.max_lag
+
+    def run(u2: Batch, y0: Batch) -> Batch:
+        n = u2.shape[1]
+        if not _kernel_loaded() or n < lag or n > _SERIAL_SAMPLES:
+            return net.free_run(u2, y0)
+        from ._kernels import free_run_serial
+
+        v = no_extra(n, 1)
+        out = np.empty_like(u2)
+        if len(members) == 1:  # the mean of one member is the member (0 + x, x / 1)
+            free_run_serial(
+                members[0], u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
+                s.x_offset, s.x_scale, s.y_low, s.y_high, net.n_sigmoids, out,
+            )  # fmt: skip
+            return out
+        res = np.zeros_like(u2)
+        for th in members:
+            free_run_serial(
+                th, u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
+                s.x_offset, s.x_scale, s.y_low, s.y_high, net.n_sigmoids, out,
+            )  # fmt: skip
+            res += out
+        res /= len(members)
+        return res
+
+    return run

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from ..metrics import fit_percent, predicted
-from ._prediction import Network, as_batch, extra_batch, initial_state
+from ._prediction import Network, as_batch, extra_batch, initial_state, record_runner
 
 if TYPE_CHECKING:
     from ._estimator import NarxPredictor
@@ -171,11 +171,12 @@ def free_runner_with(model: NarxPredictor) -> FreeRunner:
         raise ParameterError("free_runner is for single-input models; this one has extra inputs.")
     net = Network(model.orders_, model.scaling_, model.n_sigmoids_, model._members())
     lag = model.orders_.max_lag
+    record = record_runner(net)
 
     def run(u: NDArray[np.float64], y_init: NDArray[np.float64]) -> NDArray[np.float64]:
         u2 = np.ascontiguousarray(u, dtype=np.float64).reshape(1, -1)
         y0 = np.array(y_init, dtype=np.float64).reshape(1, lag)
-        out: NDArray[np.float64] = net.free_run(u2, y0)[0]
+        out: NDArray[np.float64] = record(u2, y0)[0]
         return out
 
     return run
