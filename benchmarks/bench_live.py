@@ -26,6 +26,8 @@ of wall clock and one JSON object is printed:
   the writer's thread) in wall-clock
   and CPU time: on an idle core the two
   are close, on a loaded machine the difference is time spent waiting for a core;
+* ``gc_passes``: the cyclic garbage collector's passes during the run, by generation
+  (count, total and longest time: a pass stops every thread of the monitor);
 * ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
   service starts (models loaded) to the end, per valve (it includes one-time costs:
   compare two valve counts for the cost of one more valve).

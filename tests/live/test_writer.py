@@ -145,7 +145,7 @@ def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
         return real(*a, **k)
 
     monkeypatch.setattr(_store, "write_parts", slow)
-    caplog.set_level(logging.INFO, logger="valvewatch.live._service")
+    caplog.set_level(logging.INFO, logger="valvewatch.live._writer")
     service, error = _scenario(tmp_path, 96.0, max_queued=1)
     assert error is None
     assert any("store writer is behind" in r.getMessage() for r in caplog.records)

@@ -80,6 +80,8 @@ class ValveMonitor:
             "input": SignalTrack(frozen_after_s=config.input_frozen_after_s),
             "position": SignalTrack(frozen_after_s=config.frozen_after_s),
         }
+        self._tracks = (self._signals["input"], self._signals["position"])
+        self._due_at: float | None = None  # see due(); None: no segment open
         self._anchor: float | None = None  # grid time of index 0
         self._k = 0  # next grid index to resolve
         self._seg_t0: float | None = None  # time of the current segment's sample 0
@@ -144,6 +146,8 @@ class ValveMonitor:
     @property
     def frozen(self) -> tuple[str, ...]:
         """The signals whose value is frozen now (see the module's description)."""
+        if not (self._tracks[0].frozen or self._tracks[1].frozen):
+            return ()
         return tuple(name for name, s in self._signals.items() if s.frozen)
 
     def note(self, t: float, event: str, cause: str) -> None:
@@ -160,13 +164,11 @@ class ValveMonitor:
         often gives the same verdicts, no sooner; it costs time per call, so the
         service calls it when this says so (and every 30 s).
         """
-        si, sp = self._signals["input"], self._signals["position"]
+        si, sp = self._tracks
         if not si.t or not sp.t:
             return False
-        if self._seg_t0 is None:
-            return True
-        last = self._seg_t0 + (self.det.next_window_end - 1) * self.dt
-        return min(si.t[-1], sp.t[-1]) >= last - SNAP_S
+        at = self._due_at
+        return at is None or min(si.t[-1], sp.t[-1]) >= at
 
     def process(self) -> int:
         """Resample what has arrived and run the detector; return the new windows."""
@@ -230,6 +232,12 @@ class ValveMonitor:
             n_new += self._feed(at(i), u[i:j], y[i:j])
             self.last_time = at(j - 1)
             i = j
+        # the source time by which both signals must have arrived for the next window
+        self._due_at = (
+            None
+            if self._seg_t0 is None
+            else self._seg_t0 + (self.det.next_window_end - 1) * self.dt - SNAP_S
+        )
         return n_new
 
     def _end_segment(self) -> None:

@@ -119,7 +119,7 @@ class MonitorService:
         self._writing: collections.deque[tuple[str, concurrent.futures.Future[Any]]] = (
             collections.deque()
         )
-        self._behind_since: float | None = None
+        self._dirty: set[str] = set()  # valves whose shown status may have changed
         self._stop = asyncio.Event()
         self._wake = asyncio.Event()  # set when a valve's window can complete
         self._started = time.monotonic()
@@ -251,7 +251,9 @@ class MonitorService:
             # the detector costs time per call, not per sample: run it when a window
             # can complete, and every 30 s to trim the samples kept and note gaps
             if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
-                judged += m.process()
+                if n := m.process():
+                    judged += n
+                    self._dirty.add(v.name)
                 self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
@@ -262,7 +264,9 @@ class MonitorService:
                 v.stale_after_s
             ):
                 problem = "stale"
-            self._problem[v.name] = problem
+            if self._problem.get(v.name, "") != problem:
+                self._problem[v.name] = problem
+                self._dirty.add(v.name)
         return judged
 
     def commit(self, *, force: bool = False) -> int:
@@ -289,16 +293,12 @@ class MonitorService:
                 if time.monotonic() > end or (w is not None and w.full()):
                     self._commit_from = start + i  # the next flush starts here
                     if w is not None and w.full():
-                        self._writer_behind()
+                        w.note_full()
                     break
             wrote += self._hand_over(name, force=force)
         else:
-            if self._behind_since is not None and (w is None or w.queued == 0):
-                logger.info(
-                    "monitor: the store writer caught up after %.1f s",
-                    time.monotonic() - self._behind_since,
-                )
-                self._behind_since = None
+            if w is not None:
+                w.note_caught_up()
         return wrote
 
     def _hand_over(self, name: str, *, force: bool = False) -> bool:
@@ -311,6 +311,7 @@ class MonitorService:
         if prepared is None:
             return False
         job, last = prepared
+        self._dirty.add(name)
         if last is not None:
             self._last_record[name] = last
         if self.writer is None:
@@ -320,17 +321,6 @@ class MonitorService:
         assert fut is not None  # a blocking submit always queues
         self._writing.append((name, fut))
         return True
-
-    def _writer_behind(self) -> None:
-        """Log (once per episode) that commits wait because the writer's queue is full."""
-        if self._behind_since is None:
-            self._behind_since = time.monotonic()
-            assert self.writer is not None
-            logger.warning(
-                "monitor: the store writer is behind (%d commits queued); windows wait in "
-                "memory until it catches up",
-                self.writer.queued,
-            )
 
     def _take_results(self) -> None:
         """Take the commits the writer has written, in order; raise its error if it failed."""
@@ -345,6 +335,7 @@ class MonitorService:
 
     def _committed(self, result: CommitResult) -> None:
         self.monitors[result.valve].committed(result)
+        self._dirty.add(result.valve)
         if self.on_windows is not None and (result.records or result.transitions):
             self.on_windows(result.valve, result.records, result.transitions)
 
@@ -397,6 +388,9 @@ class MonitorService:
             return 0
         n = 0
         for v in self.cfg.valves:
+            if not force and v.name not in self._dirty:
+                continue  # nothing it is shown from has changed
+            self._dirty.discard(v.name)
             st = self.published_status(v.name)
             if not force and self._published.get(v.name) == st:
                 continue
@@ -431,6 +425,7 @@ class MonitorService:
         trans = res.journaled
         assert st is not None  # apply_action refuses a valve the store does not know
         m.alarm, m.status, m.reasons = st.alarm, st.status, st.reasons
+        self._dirty.add(valve)
         for t in trans:
             logger.info("monitor: %s %s over OPC UA: %s", valve, action, t.cause)
         if trans and self.on_windows is not None:

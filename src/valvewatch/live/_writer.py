@@ -26,6 +26,7 @@ import logging
 import os
 import queue
 import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -69,6 +70,7 @@ class StoreWriter:
         self._opened = threading.Event()
         self._open_error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="store-writer", daemon=True)
+        self._behind_since: float | None = None
 
     def start(self) -> StoreWriter:
         """Open the store's connection on the writer's thread and start taking jobs."""
@@ -86,6 +88,25 @@ class StoreWriter:
     def full(self) -> bool:
         """Whether :meth:`submit` without ``block`` would refuse a job now."""
         return self._q.full()
+
+    def note_full(self) -> None:
+        """Log, once per episode, that commits wait in memory because the queue is full."""
+        if self._behind_since is None:
+            self._behind_since = time.monotonic()
+            logger.warning(
+                "monitor: the store writer is behind (%d commits queued); windows wait in "
+                "memory until it catches up",
+                self.queued,
+            )
+
+    def note_caught_up(self) -> None:
+        """Log the end of such an episode, once nothing is queued."""
+        if self._behind_since is not None and self.queued == 0:
+            logger.info(
+                "monitor: the store writer caught up after %.1f s",
+                time.monotonic() - self._behind_since,
+            )
+            self._behind_since = None
 
     def submit(
         self, fn: Callable[[Store], Any], *, what: str = "", block: bool = False
