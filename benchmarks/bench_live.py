@@ -26,6 +26,9 @@ of wall clock and one JSON object is printed:
   the writer's thread) in wall-clock
   and CPU time: on an idle core the two
   are close, on a loaded machine the difference is time spent waiting for a core;
+* ``first_burst_steps``: the flush steps after the first window end (``process``: the
+  detectors, ``n`` windows judged; ``publish``: ``n`` valves shown), their start relative
+  to the source time of the windows' last sample and their wall-clock time;
 * ``gc_passes``: the cyclic garbage collector's passes during the run, by generation
   (count, total and longest time: a pass stops every thread of the monitor);
 * ``rss_per_valve_kib``: growth of the monitor's resident memory from before the
@@ -178,11 +181,15 @@ def _instrument(
     publish_all = MonitorService.publish
 
     async def tracked_publish(self, *a, **k):
-        w, c = time.perf_counter(), time.thread_time()
+        w, c, t = time.perf_counter(), time.thread_time(), time.time()
+        n = 0
         try:
-            return await publish_all(self, *a, **k)
+            n = await publish_all(self, *a, **k)
+            return n
         finally:
             _peak(acc, "publish_all", time.perf_counter() - w, time.thread_time() - c)
+            if n:
+                TIMELINE.append(("publish", t, time.perf_counter() - w, n))
 
     MonitorService.publish = tracked_publish
 
@@ -210,15 +217,24 @@ def _peak(acc: dict[str, float], name: str, wall: float, cpu: float) -> None:
         acc[f"max_wall_{name}"], acc[f"max_cpu_{name}"] = wall, cpu
 
 
+#: (step, wall-clock start, wall duration, windows or valves) of each flush step that
+#: judged windows or showed valves: the timeline of a burst.
+TIMELINE: list[tuple[str, float, float, int]] = []
+
+
 def _track(cls, name: str, acc: dict[str, float]) -> None:
     fn = getattr(cls, name)
 
     def wrapper(*a, **k):
-        w, c = time.perf_counter(), time.thread_time()
+        w, c, t = time.perf_counter(), time.thread_time(), time.time()
+        n = None
         try:
-            return fn(*a, **k)
+            n = fn(*a, **k)
+            return n
         finally:
             _peak(acc, name, time.perf_counter() - w, time.thread_time() - c)
+            if name == "process" and n:
+                TIMELINE.append((name, t, time.perf_counter() - w, n))
 
     setattr(cls, name, wrapper)
 
@@ -240,9 +256,12 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
     processing: list[float] = []
     last_end: dict[str, float] = {}
 
+    latencies_end: list[float] = []  # source time of the windows' last samples
+
     def published(valve, st, wall):
         if st.last_window_end is not None and last_end.get(valve) != st.last_window_end:
             last_end[valve] = st.last_window_end
+            latencies_end.append(st.last_window_end - dt)
             latencies.append(wall - (st.last_window_end - dt))
             arrived = arrivals.get(valve, {}).get(round(st.last_window_end - dt, 3))
             if arrived is not None:
@@ -268,6 +287,15 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
     parts = {k: acc[k] for k in ("detection", "alarm_store", "store_writer", "publish")}
     samples = acc["samples"]
     rss1 = _rss_kib()
+    ends = sorted(latencies_end)
+    burst = []
+    if ends:  # the first burst: its windows' last source time, and the steps after it
+        t_src = ends[0]
+        burst = [
+            {"step": a, "start_s": round(t - t_src, 3), "wall_s": round(d, 3), "n": n}
+            for a, t, d, n in TIMELINE
+            if t_src - 1.0 <= t <= t_src + 5.0
+        ][:40]
     service.stop()
     await asyncio.wait_for(task, 120)
     windows = sum(m.seq for m in service.monitors.values())
@@ -285,6 +313,7 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
             k: {"wall_s": round(acc[f"max_wall_{k}"], 3), "cpu_s": round(acc[f"max_cpu_{k}"], 3)}
             for k in ("process", "publish_all", "commit", "valve_commit")
         },
+        "first_burst": burst,
         "gc_passes": {
             f"generation_{g}": {
                 "n": int(acc[f"gc{g}_n"]),
@@ -363,6 +392,7 @@ def main() -> None:
         "arrival_lag_s": _stats(lags),
         "longest_flush_steps": r["longest_flush_steps"],
         "gc_passes": r["gc_passes"],
+        "first_burst_steps": r["first_burst"],
         "rss_growth_kib": round(r["rss_growth_kib"]),
         "rss_per_valve_kib": round(r["rss_growth_kib"] / a.valves, 1),
         "plant_cpu_share": round(plant_cpu / wall, 3),

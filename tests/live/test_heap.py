@@ -15,6 +15,7 @@ class _Cycle:
 
 def test_settle_freezes_what_is_alive_and_collects_garbage_first():
     gc.unfreeze()
+    before = gc.get_threshold()
     try:
         c = _Cycle()
         gone = weakref.ref(c)
@@ -26,8 +27,11 @@ def test_settle_freezes_what_is_alive_and_collects_garbage_first():
         frozen = gc.get_freeze_count()
         _heap.settle()  # again (a reconnection): unfrozen, collected, frozen again
         assert abs(gc.get_freeze_count() - frozen) < frozen
+        assert gc.get_threshold()[0] >= _heap.YOUNG_THRESHOLD
         _heap.release()
         assert gc.get_freeze_count() == 0
+        assert gc.get_threshold() == before
         assert len(keep) == 10
     finally:
-        gc.unfreeze()
+        _heap.release()
+        gc.set_threshold(*before)

@@ -36,6 +36,9 @@ __all__ = ["SIM_PLANT_NAMESPACE", "SimPlantServer", "node_id_text", "serve"]
 
 logger = logging.getLogger(__name__)
 
+#: Valves written between two chances for the server to publish (within one sample).
+_YIELD_EVERY = 50
+
 #: The namespace URI of the simulated plant's nodes.
 SIM_PLANT_NAMESPACE = "urn:valvewatch:sim-plant"
 
@@ -219,6 +222,10 @@ class SimPlantServer:
                 src = ua.DateTime.fromtimestamp(self.source_time(k), tz=_dt.UTC)
                 now = ua.DateTime.now(_dt.UTC)
                 for i, (n_in, n_pos) in enumerate(self._nodes):
+                    if i and i % _YIELD_EVERY == 0:
+                        # let the server publish what is written so far, as a plant's
+                        # server does at its publishing interval while it samples on
+                        await asyncio.sleep(0)
                     for sig, node, value in (
                         (0, n_in, blk.pressure_kpa[i, j]),
                         (1, n_pos, blk.position_pct[i, j]),
