@@ -254,7 +254,5 @@ def test_a_diagnosis_attached_after_the_status_was_shown_is_committed(tmp_path, 
     store = Store(tmp_path / "s", create=True, monitor=True)
     res = job.run(store)
     mon.committed(res)
-    assert [r.diagnosis_fault for r in res.records if r.faulty] == ["pressure_offset"] * len(
-        faulty
-    )
+    assert [r.diagnosis_fault for r in res.records if r.faulty] == ["pressure_offset"] * len(faulty)
     store.close()
