@@ -172,7 +172,7 @@ class ValveMonitor:
 
     def process(self) -> int:
         """Resample what has arrived and run the detector; return the new windows."""
-        si, sp = self._signals["input"], self._signals["position"]
+        si, sp = self._tracks
         if not si.t or not sp.t:
             return 0
         if self._anchor is None:
@@ -458,12 +458,7 @@ class ValveMonitor:
             and all(a is b for a, b in zip(c[0], key, strict=True))
         ):
             return c[2]
-        j = self._judge_now(alarm, seq, signal_problem)
-        self._judged = (key, (seq, signal_problem), j)
-        return j
-
-    def _judge_now(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
-        return judge(
+        j = judge(
             self.cfg,
             self._pending,
             alarm=alarm,
@@ -473,6 +468,8 @@ class ValveMonitor:
             evidence=self.last_evidence,
             signal_problem=signal_problem,
         )
+        self._judged = (key, (seq, signal_problem), j)
+        return j
 
     def needs_commit(self, signal_problem: str | None = None) -> bool:
         """Whether :meth:`commit` would write: verdicts or notes wait, or the problem changed."""

@@ -235,12 +235,6 @@ def record_runner(net: Network) -> Callable[[Batch, Batch], Batch]:
 
         v = no_extra(n, 1)
         out = np.empty_like(u2)
-        if len(members) == 1:  # the mean of one member is the member (0 + x, x / 1)
-            free_run_serial(
-                members[0], u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
-                s.x_offset, s.x_scale, s.y_low, s.y_high, net.n_sigmoids, out,
-            )  # fmt: skip
-            return out
         res = np.zeros_like(u2)
         for th in members:
             free_run_serial(
