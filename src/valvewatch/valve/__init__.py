@@ -1,4 +1,5 @@
-"""The paper's first-principles pneumatic valve (Appendix A) and its faults.
+"""The paper's first-principles pneumatic valve (Appendix A) and its faults, and the
+data-driven stiction models (Choudhury's and He's, OP % to position %).
 
 The fault kinds of every actuator model are one table (:func:`fault_kinds`); see
 ``valve/_faults.py`` for how to add one.
@@ -18,6 +19,16 @@ from ._faults import (
 from ._paper_faults import PAPER_MODEL
 from ._params import ValveParams
 from ._simulator import quantise, simulate, step
+from ._stiction import (
+    STICTION_MODELS,
+    ChoudhuryState,
+    HeState,
+    choudhury_state,
+    choudhury_step,
+    he_state,
+    he_step,
+    stiction_response,
+)
 
 #: Names of the paper's valve's fault kinds (all models: :func:`fault_kinds`).
 FAULT_KINDS: tuple[str, ...] = tuple(k.name for k in fault_kinds(PAPER_MODEL))
@@ -26,17 +37,25 @@ __all__ = [
     "DAMADICS_MODEL",
     "FAULT_KINDS",
     "PAPER_MODEL",
+    "STICTION_MODELS",
+    "ChoudhuryState",
     "FaultKind",
     "FaultSpec",
+    "HeState",
     "ValveParams",
     "actuator_fault",
     "actuator_models",
+    "choudhury_state",
+    "choudhury_step",
     "fault_kind",
     "fault_kinds",
+    "he_state",
+    "he_step",
     "parse_fault",
     "quantise",
     "register_actuator_model",
     "register_fault_kind",
     "simulate",
     "step",
+    "stiction_response",
 ]
