@@ -1,4 +1,5 @@
-"""Valve records: the :class:`Dataset` type and its file readers and writers."""
+"""Valve records: the :class:`Dataset` type and its file readers and writers; control-loop
+records (:class:`LoopRecord`, :func:`read_loop`)."""
 
 from ._build import RANGE_TOLERANCE
 from ._columns import UNIT_RANGES
@@ -18,6 +19,8 @@ from ._io import (
     write_dataset,
     write_table,
 )
+from ._loop import AUTO_MODES, INTEGRATING_LOOP_TYPES, LOOP_TYPES, LoopRecord, loop_type_of_tag
+from ._loop_read import read_loop
 from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
 from ._options import ReadOptions, read_options
@@ -25,6 +28,7 @@ from ._report import ReadReport
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
 
 __all__ = [
+    "AUTO_MODES",
     "DEFAULT_INPUT",
     "DEFAULT_INPUT_RANGE",
     "DEFAULT_MAX_GAP_SAMPLES",
@@ -32,7 +36,9 @@ __all__ = [
     "DEFAULT_OUTPUT_RANGE",
     "DEFAULT_TIME",
     "DUPLICATE_POLICIES",
+    "INTEGRATING_LOOP_TYPES",
     "LAYOUTS",
+    "LOOP_TYPES",
     "MAT_CHANNELS",
     "MISSING_TOKENS",
     "RANGE_TOLERANCE",
@@ -41,11 +47,14 @@ __all__ = [
     "UNIT_RANGES",
     "Dataset",
     "ExtraSignals",
+    "LoopRecord",
     "Mapping",
     "ReadOptions",
     "ReadReport",
     "extra_input_signals",
+    "loop_type_of_tag",
     "read_dataset",
+    "read_loop",
     "read_options",
     "read_raw_table",
     "read_table",

@@ -12,6 +12,7 @@ column and the option (by its Python name).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -59,6 +60,9 @@ __all__ = [
 ]
 
 TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".tab", ".dat")
+#: Per file format, the options for a file read with the default columns (registered by
+#: the format's module: ``_loop`` for the PROCESSDATA loop export).
+FORMAT_DEFAULTS: dict[str, Callable[[RawTable, ReadOptions], ReadOptions]] = {}
 PARQUET_SUFFIXES = (".parquet", ".pq")
 MAT_SUFFIXES = (".mat",)
 
@@ -193,6 +197,8 @@ def read_dataset(
     if table.n_rows == 0:
         what = "a header but no data rows" if table.file_format != "mat" else "no samples"
         raise DataError(f"{table.source}: the file has {what}")
+    if table.file_format in FORMAT_DEFAULTS:  # a loop export names its own columns (_loop)
+        opts = FORMAT_DEFAULTS[table.file_format](table, opts)
     in_pos = find_column(table, opts.input_col, "input_col")
     ds = None
     if opts.layout == "long" or (opts.layout == "auto" and in_pos is None and table.has_header):
