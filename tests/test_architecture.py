@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "valvewatch"
 
 # The numerical core never imports the IO, plotting, evaluation or command-line layers.
 CORE = {"excitation", "valve", "model", "training", "detection", "metrics"}
-OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web"}
+OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web", "loops"}
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 # Argument-parser tables are long lists of options, not logic. A function's length is

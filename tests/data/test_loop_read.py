@@ -200,5 +200,5 @@ def test_a_file_beyond_the_sample_limit_is_refused(tmp_path, loop_frame, monkeyp
     monkeypatch.setattr(_limits, "MAX_SAMPLES", 20)
     f = tmp_path / "big.csv"
     loop_frame.to_csv(f, index=False)
-    with pytest.raises(DataError, match="limit|more than"):
+    with pytest.raises(DataError, match=r"limit|more than"):
         read_loop(f)

@@ -1,0 +1,169 @@
+"""A Hammerstein stiction-model fit: a sticking valve followed by a linear process.
+
+After Srinivasan, Rengaswamy and Miller, "Control loop performance assessment. 2.
+Hammerstein model approach for stiction diagnosis", Ind. Eng. Chem. Res. 44 (2005)
+6719-6728, and Jelali, "Estimation of valve stiction in control loops using separable
+least-squares and global search algorithms", Journal of Process Control 18 (2008)
+632-642: the OP drives Choudhury's two-parameter valve (size ``S``, slip jump ``J``), whose
+position drives a linear process, here a gain with a first-order lag and a dead time
+(self-regulating) or an integrator (level loops, with a constant flow imbalance). For
+each ``(S, J)``, the valve's starting point inside its band, the lag and the dead time on
+a grid, the gain and offset are the least-squares fit (separable least squares), so the
+search is global over the grid. ``S = 0`` is the best linear model.
+
+The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
+interval of ``S`` whose best fit is not worse than the best by more than a likelihood
+ratio of ``chi2_0.95(1)`` (with the residuals' effective number of samples). It detects
+it by the likelihood ratio of the stiction model against the linear one: above
+``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve explains
+the PV better than any linear valve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._hammerstein_kernel import _lag, _position, hammerstein_grid
+from ._prepare import LoopSignals
+from ._result import CANNOT_TELL, NO_STICTION, STICTION, MethodResult
+
+__all__ = ["HAMMERSTEIN_REFERENCE", "HammersteinFit", "fit_hammerstein", "hammerstein_test"]
+
+HAMMERSTEIN_REFERENCE = (
+    "Srinivasan, Rengaswamy, Miller, Ind. Eng. Chem. Res. 44 (2005) 6719-6728; "
+    "Jelali, Journal of Process Control 18 (2008) 632-642"
+)
+_CHI2_99_3 = 11.344866730144373
+_CHI2_95_1 = 3.841458820694124
+_JUMPS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+_OFFSETS = np.array([0.0, -0.9, -0.5, 0.5, 0.9])
+_TAUS_S = np.array([0.0, 20.0, 60.0, 150.0, 400.0, 1000.0])
+_N_SIZES = 30
+
+
+@dataclass(frozen=True, eq=False)
+class HammersteinFit:
+    """The best stiction model and the best linear model of a loop's OP-to-PV path.
+
+    Attributes
+    ----------
+    size_pct, slip_jump_pct : float
+        S and J, % of the valve's span (the OP's units when it is not in %).
+    interval_pct : (float, float)
+        The sizes S whose fit is within the likelihood-ratio bound of the best.
+    likelihood_ratio : float
+        ``n_eff ln(SSE_linear / SSE_stiction)``.
+    explained : float
+        The fraction of the PV's variance the stiction model explains beyond the linear.
+    linear_r2, stiction_r2 : float
+        The fraction of the PV's variance each model explains.
+    effective_samples : float
+        Samples of independent residuals (from the linear model's lag-1 correlation).
+    time_constant_s, delay_s, gain : float
+        The linear process of the stiction model.
+    sizes_pct, profile : ndarray
+        The grid of S and the least residual sum of squares at each.
+    position_pct, pv_fit : ndarray
+        The stiction model's valve position and PV over the stretch.
+    """
+
+    size_pct: float
+    slip_jump_pct: float
+    interval_pct: tuple[float, float]
+    likelihood_ratio: float
+    explained: float
+    linear_r2: float
+    stiction_r2: float
+    effective_samples: float
+    time_constant_s: float
+    delay_s: float
+    gain: float
+    sizes_pct: NDArray[np.float64]
+    profile: NDArray[np.float64]
+    position_pct: NDArray[np.float64]
+    pv_fit: NDArray[np.float64]
+
+
+def _size_grid(op: NDArray[np.float64], noise: float) -> NDArray[np.float64]:
+    span = float(np.ptp(op))
+    lo = max(0.01 * span, 0.5 * noise, 1e-6)
+    if span <= lo:
+        return np.zeros(1)
+    return np.r_[0.0, np.geomspace(lo, span, _N_SIZES)]
+
+
+def _effective_samples(pv: NDArray[np.float64], x: NDArray[np.float64], integ: bool) -> float:
+    """``n (1 - rho) / (1 + rho)`` from the lag-1 correlation of the linear fit's residual."""
+    n = pv.size
+    if integ:
+        cols = [np.cumsum(x - x.mean()), np.arange(n) / n, np.ones(n)]
+    else:
+        cols = [x, np.ones(n)]
+    a = np.column_stack(cols)
+    r = pv - a @ np.linalg.lstsq(a, pv, rcond=None)[0]
+    den = float(r @ r)
+    rho = float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.99)
+    return float(np.clip(n * (1 - rho) / (1 + rho), 10.0, n))
+
+
+def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
+    """The Hammerstein fit of a stretch; None when the OP or the PV does not move."""
+    op, pv = s.op, s.pv
+    sst = float(np.sum((pv - pv.mean()) ** 2))
+    sizes = _size_grid(op, s.op_noise)
+    if sst <= 0 or sizes.size < 2:
+        return None
+    poles = np.where(_TAUS_S > 0, np.exp(-s.dt / np.maximum(_TAUS_S, 1e-9)), 0.0)
+    delays = np.arange(0, int(min(10, max(1, round(60.0 / s.dt)))) + 1, dtype=np.int64)
+    best, arg = hammerstein_grid(op, pv, sizes, _JUMPS, _OFFSETS, poles, delays, s.integrating)
+    k = int(np.argmin(best))
+    j, off, pole, d, g = arg[k]
+    x_lin = np.empty(op.size)
+    _lag(op, arg[0, 2], int(arg[0, 3]), x_lin)
+    n_eff = _effective_samples(pv, x_lin, s.integrating)
+    floor = max(best[k], 1e-12 * sst)
+    lr = n_eff * float(np.log(max(best[0], floor) / floor))
+    inside = sizes[n_eff * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1]
+    size = float(sizes[k])
+    position = _position(op, size, float(j), float(op[0] + off * 0.5 * (size + j)))
+    x = np.empty(op.size)
+    _lag(position, float(pole), int(d), x)
+    return HammersteinFit(
+        size_pct=size, slip_jump_pct=float(j),
+        interval_pct=(float(inside.min()), float(inside.max())),
+        likelihood_ratio=lr, explained=float((best[0] - best[k]) / sst),
+        linear_r2=float(1 - best[0] / sst), stiction_r2=float(1 - best[k] / sst),
+        effective_samples=n_eff,
+        time_constant_s=float(-s.dt / np.log(pole)) if 0 < pole < 1 else 0.0,
+        delay_s=float(d) * s.dt, gain=float(g), sizes_pct=sizes, profile=best,
+        position_pct=position, pv_fit=_fitted(pv, x, s.integrating),
+    )  # fmt: skip
+
+
+def _fitted(pv: NDArray[np.float64], x: NDArray[np.float64], integ: bool) -> NDArray[np.float64]:
+    n = pv.size
+    cols = [np.cumsum(x - x.mean()), np.arange(n) / n, np.ones(n)] if integ else [x, np.ones(n)]
+    a = np.column_stack(cols)
+    return np.asarray(a @ np.linalg.lstsq(a, pv, rcond=None)[0], dtype=np.float64)
+
+
+def hammerstein_test(s: LoopSignals, fit: HammersteinFit | None = None) -> MethodResult:
+    """The likelihood-ratio test of the Hammerstein stiction model against a linear valve."""
+    fit = fit_hammerstein(s) if fit is None else fit
+    if fit is None:
+        return MethodResult("hammerstein", CANNOT_TELL, None, HAMMERSTEIN_REFERENCE,
+                            "the OP or the PV does not move")  # fmt: skip
+    found = fit.likelihood_ratio > _CHI2_99_3 and fit.size_pct > 0
+    return MethodResult(
+        "hammerstein", STICTION if found else NO_STICTION, fit.likelihood_ratio,
+        HAMMERSTEIN_REFERENCE,
+        f"a sticking valve (S {fit.size_pct:.3g}, J {fit.slip_jump_pct:.3g}) explains "
+        f"{100 * fit.explained:.1f} % more of the PV than a linear one",
+        {"size": fit.size_pct, "slip_jump": fit.slip_jump_pct, "explained": fit.explained,
+         "linear_r2": fit.linear_r2, "effective_samples": fit.effective_samples,
+         "threshold": _CHI2_99_3},
+    )  # fmt: skip
