@@ -2,6 +2,11 @@
 
 The fault kinds of every actuator model are one table (:func:`fault_kinds`); see
 ``valve/_faults.py`` for how to add one.
+
+:func:`step_compiled` and :func:`fault_fraction_compiled` are the numba-compiled per-sample
+pieces of :func:`simulate` (one sample of the valve under a held demand; a fault's ramp
+fraction at a sample), for compiled code that puts the valve inside a loop
+(``valvewatch.closedloop``) and must give :func:`simulate`'s numbers to the bit.
 """
 
 from ._damadics_faults import DAMADICS_MODEL, actuator_fault
@@ -15,6 +20,8 @@ from ._faults import (
     register_actuator_model,
     register_fault_kind,
 )
+from ._kernel import _fraction as fault_fraction_compiled
+from ._kernel import _step as step_compiled
 from ._paper_faults import PAPER_MODEL
 from ._params import ValveParams
 from ._simulator import quantise, simulate, step
@@ -31,6 +38,7 @@ __all__ = [
     "ValveParams",
     "actuator_fault",
     "actuator_models",
+    "fault_fraction_compiled",
     "fault_kind",
     "fault_kinds",
     "parse_fault",
@@ -39,4 +47,5 @@ __all__ = [
     "register_fault_kind",
     "simulate",
     "step",
+    "step_compiled",
 ]

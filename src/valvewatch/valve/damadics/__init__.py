@@ -12,6 +12,11 @@ benchmark's faults f1..f19.
 ...                       faults=[ActuatorFault("f16", 0.75, start_s=30.0)])
 >>> float(r.pz_pa[0]), float(r.pz_pa[-1])  # supply pressure, Pa, before and after
 (600000.0, 150000.0)
+
+:func:`advance_compiled` (with :func:`pack_params`, :func:`initial_state` and the layout
+constants ``N_OUT``, ``O_X``, ``O_XM``, ``S_XPREV``) is the numba-compiled kernel that
+advances one actuator over output samples, for compiled code that puts the actuator inside a
+loop (``valvewatch.closedloop``).
 """
 
 from ._faults import (
@@ -22,6 +27,8 @@ from ._faults import (
     FaultDefinition,
     fault_signal,
 )
+from ._model import N_OUT, O_X, O_XM, S_XPREV, initial_state, pack_params
+from ._model import _simulate_valve as advance_compiled
 from ._params import A1, A2, A3, ACTUATORS, ActuatorParams, get_actuator
 from ._simulate import NOISE_STD, ActuatorResponse, simulate_actuator
 
@@ -34,11 +41,18 @@ __all__ = [
     "DAMADICS_FAULTS",
     "DAMADICS_FAULT_KINDS",
     "NOISE_STD",
+    "N_OUT",
+    "O_X",
+    "O_XM",
+    "S_XPREV",
     "ActuatorFault",
     "ActuatorParams",
     "ActuatorResponse",
     "FaultDefinition",
+    "advance_compiled",
     "fault_signal",
     "get_actuator",
+    "initial_state",
+    "pack_params",
     "simulate_actuator",
 ]
