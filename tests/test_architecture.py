@@ -15,7 +15,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "valvewatch"
 
 # The numerical core never imports the IO, plotting, evaluation or command-line layers.
-CORE = {"excitation", "valve", "model", "training", "detection", "metrics"}
+CORE = {"excitation", "valve", "closedloop", "model", "training", "detection", "metrics"}
 OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web"}
 MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
@@ -141,7 +141,7 @@ def test_the_numerical_core_imports_no_outer_layer() -> None:
     assert bad == []
 
 
-@pytest.mark.parametrize("package", ["model", "detection", "training", "valve"])
+@pytest.mark.parametrize("package", ["model", "detection", "training", "valve", "closedloop"])
 def test_no_package_imports_a_private_module_of_another(package: str) -> None:
     bad = [
         (a, b)
