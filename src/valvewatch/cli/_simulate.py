@@ -25,6 +25,7 @@ from ._common import (
     positive_float,
     positive_int,
 )
+from ._loop_simulate import add_loop_options, run_loop
 
 EXCITATIONS = ("band-limited", "filtered", "multilevel")
 
@@ -183,6 +184,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         output=False,
         dt_help="sample time in seconds (default: 0.1, or the input file's)",
     )
+    add_loop_options(p)
     p.set_defaults(func=run)
 
 
@@ -208,22 +210,7 @@ def _input_signal(args: argparse.Namespace, rng: np.random.Generator) -> np.ndar
     return excitation.multilevel(n, min_hold=args.min_hold, max_hold=args.max_hold, rng=rng)
 
 
-def run(args: argparse.Namespace) -> int:
-    if args.input is None:
-        check_sample_count(args.samples, "--samples")
-    out = check_output_path(args.out, force=args.force, inputs=(args.input or "",))
-    params = ValveParams(
-        stroke_time_s=args.stroke_time, time_constant_s=args.time_constant, friction=args.friction
-    )
-    rng = np.random.default_rng(args.seed)
-    if args.input is not None:
-        rec = load_record(args, args.input, require_output=False)
-        u, dt = rec.u, rec.dt
-        source = f"input column '{rec.input_name}' of {args.input}"
-    else:
-        dt = 0.1 if args.dt is None else args.dt
-        u = _input_signal(args, rng)
-        source = f"{args.excitation} uniform noise, seed {args.seed}"
+def _faults(args: argparse.Namespace) -> list[FaultSpec]:
     faults = list(args.fault)
     if args.pressure_offset_kpa != 0.0:
         faults.append(
@@ -239,6 +226,28 @@ def run(args: argparse.Namespace) -> int:
             f"more than one {kind} fault: give each kind once (--fault, --pressure-offset-kpa "
             "and --fault-friction add to the same list)"
         )
+    return faults
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.loop:
+        return run_loop(args, _faults(args))
+    if args.input is None:
+        check_sample_count(args.samples, "--samples")
+    out = check_output_path(args.out, force=args.force, inputs=(args.input or "",))
+    params = ValveParams(
+        stroke_time_s=args.stroke_time, time_constant_s=args.time_constant, friction=args.friction
+    )
+    rng = np.random.default_rng(args.seed)
+    if args.input is not None:
+        rec = load_record(args, args.input, require_output=False)
+        u, dt = rec.u, rec.dt
+        source = f"input column '{rec.input_name}' of {args.input}"
+    else:
+        dt = 0.1 if args.dt is None else args.dt
+        u = _input_signal(args, rng)
+        source = f"{args.excitation} uniform noise, seed {args.seed}"
+    faults = _faults(args)
     y = simulate(
         u, params, dt=dt, faults=faults, noise_std=args.noise_std, adc_bits=args.adc_bits, rng=rng
     )
