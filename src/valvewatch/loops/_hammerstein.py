@@ -5,18 +5,21 @@ Hammerstein model approach for stiction diagnosis", Ind. Eng. Chem. Res. 44 (200
 6719-6728, and Jelali, "Estimation of valve stiction in control loops using separable
 least-squares and global search algorithms", Journal of Process Control 18 (2008)
 632-642: the OP drives Choudhury's two-parameter valve (size ``S``, slip jump ``J``), whose
-position drives a linear process, here a gain with a first-order lag and a dead time
-(self-regulating) or an integrator (level loops, with a constant flow imbalance). For
-each ``(S, J)``, the valve's starting point inside its band, the lag and the dead time on
-a grid, the gain and offset are the least-squares fit (separable least squares), so the
-search is global over the grid. ``S = 0`` is the best linear model.
+position drives a linear process: a gain with a first-order lag and a dead time for a
+self-regulating loop; for a level, the same from the valve to the level's rate of change
+(the PV's first difference), since the level integrates the flow. For each ``(S, J)``, the
+valve's starting point inside its band, the lag and the dead time on a grid, the gain and
+offset are the least-squares fit (separable least squares), so the search is global over
+the grid; the best size is then refined between its neighbours. ``S = 0`` is the best
+linear model.
 
 The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
-ratio of ``chi2_0.95(1)`` (with the residuals' effective number of samples). It detects
-it by the likelihood ratio of the stiction model against the linear one: above
-``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve explains
-the PV better than any linear valve.
+ratio of ``chi2_0.95(1)`` (with the residuals' effective number of samples). Alone, it
+detects stiction by the likelihood ratio of the stiction model against the linear one:
+above ``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve
+explains the PV better than any linear valve. The combined verdict reads its effect size
+instead (see ``_verdict``).
 """
 
 from __future__ import annotations
@@ -40,8 +43,11 @@ _CHI2_99_3 = 11.344866730144373
 _CHI2_95_1 = 3.841458820694124
 _JUMPS = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
 _OFFSETS = np.array([0.0, -0.9, -0.5, 0.5, 0.9])
-_TAUS_S = np.array([0.0, 20.0, 60.0, 150.0, 400.0, 1000.0])
+#: Lag time constants, in samples.
+_TAUS = np.array([0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0])
 _N_SIZES = 30
+_N_REFINE = 13
+_MAX_DELAY_S, _MAX_DELAY = 60.0, 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,17 +63,19 @@ class HammersteinFit:
     likelihood_ratio : float
         ``n_eff ln(SSE_linear / SSE_stiction)``.
     explained : float
-        The fraction of the PV's variance the stiction model explains beyond the linear.
+        The share of the fitted signal's variance (the PV; its first difference for a
+        level) the stiction model explains beyond the linear one.
     linear_r2, stiction_r2 : float
-        The fraction of the PV's variance each model explains.
+        The share of that variance each model explains.
     effective_samples : float
         Samples of independent residuals (from the linear model's lag-1 correlation).
     time_constant_s, delay_s, gain : float
         The linear process of the stiction model.
     sizes_pct, profile : ndarray
-        The grid of S and the least residual sum of squares at each.
-    position_pct, pv_fit : ndarray
-        The stiction model's valve position and PV over the stretch.
+        The sizes S tried and the least residual sum of squares at each.
+    position_pct, target, target_fit : ndarray
+        The stiction model's valve position, the signal fitted (PV, or its first
+        difference) and the model's fit of it.
     """
 
     size_pct: float
@@ -84,7 +92,8 @@ class HammersteinFit:
     sizes_pct: NDArray[np.float64]
     profile: NDArray[np.float64]
     position_pct: NDArray[np.float64]
-    pv_fit: NDArray[np.float64]
+    target: NDArray[np.float64]
+    target_fit: NDArray[np.float64]
 
 
 def _size_grid(op: NDArray[np.float64], noise: float) -> NDArray[np.float64]:
@@ -95,36 +104,73 @@ def _size_grid(op: NDArray[np.float64], noise: float) -> NDArray[np.float64]:
     return np.r_[0.0, np.geomspace(lo, span, _N_SIZES)]
 
 
-def _effective_samples(pv: NDArray[np.float64], x: NDArray[np.float64], integ: bool) -> float:
-    """``n (1 - rho) / (1 + rho)`` from the lag-1 correlation of the linear fit's residual."""
-    n = pv.size
-    if integ:
-        cols = [np.cumsum(x - x.mean()), np.arange(n) / n, np.ones(n)]
-    else:
-        cols = [x, np.ones(n)]
-    a = np.column_stack(cols)
-    r = pv - a @ np.linalg.lstsq(a, pv, rcond=None)[0]
+def _line(target: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The least-squares line of ``target`` on ``x`` (a constant when ``x`` is one)."""
+    a = np.column_stack([x, np.ones(x.size)])
+    return np.asarray(a @ np.linalg.lstsq(a, target, rcond=None)[0], dtype=np.float64)
+
+
+def _effective_samples(target: NDArray[np.float64], fit: NDArray[np.float64]) -> float:
+    """``n (1 - rho) / (1 + rho)`` from the lag-1 correlation of a fit's residual."""
+    r = target - fit
     den = float(r @ r)
     rho = float(r[1:] @ r[:-1]) / den if den > 0 else 0.0
     rho = min(max(rho, 0.0), 0.99)
-    return float(np.clip(n * (1 - rho) / (1 + rho), 10.0, n))
+    return float(np.clip(target.size * (1 - rho) / (1 + rho), 10.0, target.size))
+
+
+def _refine(
+    op: NDArray[np.float64],
+    target: NDArray[np.float64],
+    sizes: NDArray[np.float64],
+    k: int,
+    arg: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The sizes between the best grid size's neighbours, with its lag and dead time."""
+    lo, hi = sizes[max(k - 1, 1)], sizes[min(k + 1, sizes.size - 1)]
+    fine = np.linspace(lo, hi, _N_REFINE)
+    pole = np.array([arg[k, 2]])
+    delay = np.array([int(arg[k, 3])], dtype=np.int64)
+    best, farg = hammerstein_grid(op, target, fine, _JUMPS, _OFFSETS, pole, delay)
+    return fine, best, farg
 
 
 def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
     """The Hammerstein fit of a stretch; None when the OP or the PV does not move."""
-    op, pv = s.op, s.pv
-    sst = float(np.sum((pv - pv.mean()) ** 2))
+    op = s.op[:-1] if s.integrating else s.op
+    target = np.diff(s.pv) if s.integrating else s.pv
+    sst = float(np.sum((target - target.mean()) ** 2))
     sizes = _size_grid(op, s.op_noise)
     if sst <= 0 or sizes.size < 2:
         return None
-    poles = np.where(_TAUS_S > 0, np.exp(-s.dt / np.maximum(_TAUS_S, 1e-9)), 0.0)
-    delays = np.arange(0, int(min(10, max(1, round(60.0 / s.dt)))) + 1, dtype=np.int64)
-    best, arg = hammerstein_grid(op, pv, sizes, _JUMPS, _OFFSETS, poles, delays, s.integrating)
+    poles = np.where(_TAUS > 0, np.exp(-1.0 / np.maximum(_TAUS, 1e-9)), 0.0)
+    max_d = int(min(_MAX_DELAY, max(1, round(_MAX_DELAY_S / s.dt))))
+    delays = np.arange(0, max_d + 1, dtype=np.int64)
+    best, arg = hammerstein_grid(op, target, sizes, _JUMPS, _OFFSETS, poles, delays)
     k = int(np.argmin(best))
+    if k > 0:
+        fine, fbest, farg = _refine(op, target, sizes, k, arg)
+        sizes, best, arg = np.r_[sizes, fine], np.r_[best, fbest], np.r_[arg, farg]
+        order = np.argsort(sizes, kind="stable")
+        sizes, best, arg = sizes[order], best[order], arg[order]
+        k = int(np.argmin(best))
+    return _result(s, op, target, sst, sizes, best, arg, k)
+
+
+def _result(
+    s: LoopSignals,
+    op: NDArray[np.float64],
+    target: NDArray[np.float64],
+    sst: float,
+    sizes: NDArray[np.float64],
+    best: NDArray[np.float64],
+    arg: NDArray[np.float64],
+    k: int,
+) -> HammersteinFit:
     j, off, pole, d, g = arg[k]
     x_lin = np.empty(op.size)
     _lag(op, arg[0, 2], int(arg[0, 3]), x_lin)
-    n_eff = _effective_samples(pv, x_lin, s.integrating)
+    n_eff = _effective_samples(target, _line(target, x_lin))
     floor = max(best[k], 1e-12 * sst)
     lr = n_eff * float(np.log(max(best[0], floor) / floor))
     inside = sizes[n_eff * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1]
@@ -140,15 +186,8 @@ def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
         effective_samples=n_eff,
         time_constant_s=float(-s.dt / np.log(pole)) if 0 < pole < 1 else 0.0,
         delay_s=float(d) * s.dt, gain=float(g), sizes_pct=sizes, profile=best,
-        position_pct=position, pv_fit=_fitted(pv, x, s.integrating),
+        position_pct=position, target=target, target_fit=_line(target, x),
     )  # fmt: skip
-
-
-def _fitted(pv: NDArray[np.float64], x: NDArray[np.float64], integ: bool) -> NDArray[np.float64]:
-    n = pv.size
-    cols = [np.cumsum(x - x.mean()), np.arange(n) / n, np.ones(n)] if integ else [x, np.ones(n)]
-    a = np.column_stack(cols)
-    return np.asarray(a @ np.linalg.lstsq(a, pv, rcond=None)[0], dtype=np.float64)
 
 
 def hammerstein_test(s: LoopSignals, fit: HammersteinFit | None = None) -> MethodResult:
@@ -158,12 +197,13 @@ def hammerstein_test(s: LoopSignals, fit: HammersteinFit | None = None) -> Metho
         return MethodResult("hammerstein", CANNOT_TELL, None, HAMMERSTEIN_REFERENCE,
                             "the OP or the PV does not move")  # fmt: skip
     found = fit.likelihood_ratio > _CHI2_99_3 and fit.size_pct > 0
+    what = "the level's rate of change" if s.integrating else "the PV"
     return MethodResult(
         "hammerstein", STICTION if found else NO_STICTION, fit.likelihood_ratio,
         HAMMERSTEIN_REFERENCE,
         f"a sticking valve (S {fit.size_pct:.3g}, J {fit.slip_jump_pct:.3g}) explains "
-        f"{100 * fit.explained:.1f} % more of the PV than a linear one",
+        f"{100 * fit.explained:.1f} % more of {what} than a linear one",
         {"size": fit.size_pct, "slip_jump": fit.slip_jump_pct, "explained": fit.explained,
-         "linear_r2": fit.linear_r2, "effective_samples": fit.effective_samples,
-         "threshold": _CHI2_99_3},
+         "linear_r2": fit.linear_r2, "stiction_r2": fit.stiction_r2,
+         "effective_samples": fit.effective_samples, "threshold": _CHI2_99_3},
     )  # fmt: skip

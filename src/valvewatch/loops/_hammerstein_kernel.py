@@ -56,46 +56,6 @@ def _sse_static(
 
 
 @numba.njit(cache=True, nogil=True)
-def _sse_integrating(
-    y: NDArray[np.float64], d: int, pv: NDArray[np.float64], fixed: NDArray[np.float64]
-) -> tuple[float, float]:
-    """Residual of ``pv ~ g cumsum(x - mean x) + a k/n + c`` with ``x[k] = y[k - d]``, and ``g``.
-
-    ``fixed`` holds the sums that do not depend on ``x``: ``sum (k/n)^2, sum k/n, n,
-    sum (k/n) pv, sum pv, sum pv^2``."""
-    n = pv.size
-    mean = 0.0
-    for k in range(n):
-        mean += y[k - d] if k >= d else y[0]
-    mean /= n
-    c = scc = sck = sc = scp = 0.0
-    for k in range(n):
-        c += (y[k - d] if k >= d else y[0]) - mean
-        t = k / n
-        scc += c * c
-        sck += c * t
-        sc += c
-        scp += c * pv[k]
-    skk, sk, sn, skp, sp, spp = fixed[0], fixed[1], fixed[2], fixed[3], fixed[4], fixed[5]
-    # normal equations [[scc, sck, sc], [sck, skk, sk], [sc, sk, sn]] w = [scp, skp, sp]
-    m00, m01, m02, m11, m12, m22 = scc, sck, sc, skk, sk, sn
-    c00 = m11 * m22 - m12 * m12
-    c01 = m02 * m12 - m01 * m22
-    c02 = m01 * m12 - m02 * m11
-    det = m00 * c00 + m01 * c01 + m02 * c02
-    if abs(det) <= 1e-10 * abs(m00 * c00) or scc <= 0.0:
-        vpp = spp - sp * sp / n
-        return max(vpp, 0.0), 0.0
-    c11 = m00 * m22 - m02 * m02
-    c12 = m01 * m02 - m00 * m12
-    c22 = m00 * m11 - m01 * m01
-    w0 = (c00 * scp + c01 * skp + c02 * sp) / det
-    w1 = (c01 * scp + c11 * skp + c12 * sp) / det
-    w2 = (c02 * scp + c12 * skp + c22 * sp) / det
-    return max(spp - (w0 * scp + w1 * skp + w2 * sp), 0.0), w0
-
-
-@numba.njit(cache=True, nogil=True)
 def hammerstein_grid(
     op: NDArray[np.float64],
     pv: NDArray[np.float64],
@@ -104,9 +64,10 @@ def hammerstein_grid(
     offsets: NDArray[np.float64],
     poles: NDArray[np.float64],
     delays: NDArray[np.int64],
-    integ: bool,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """For every size: the least residual and its (J, offset, pole, delay, gain)."""
+    """For every size: the least residual of ``pv ~ g x + c`` over the grid, and its
+    (J, offset, pole, delay, gain); ``x`` is the valve's position through the lag and
+    the dead time."""
     n = op.size
     ns = sizes.size
     best = np.full(ns, np.inf)
@@ -114,8 +75,6 @@ def hammerstein_grid(
     y = np.empty(n)
     sp = pv.sum()
     spp = (pv * pv).sum()
-    t = np.arange(n) / n
-    fixed = np.array([(t * t).sum(), t.sum(), float(n), (t * pv).sum(), sp, spp])
     for i in range(ns):
         s = sizes[i]
         for jf in jump_fractions:
@@ -127,10 +86,7 @@ def hammerstein_grid(
                 for a in poles:
                     _lag(mv, a, 0, y)
                     for d in delays:
-                        if integ:
-                            e, g = _sse_integrating(y, d, pv, fixed)
-                        else:
-                            e, g = _sse_static(y, d, pv, sp, spp)
+                        e, g = _sse_static(y, d, pv, sp, spp)
                         if e < best[i]:
                             best[i] = e
                             arg[i, 0], arg[i, 1], arg[i, 2] = j, off, a

@@ -14,7 +14,8 @@ for an odd function (the phase over 90 degrees). ``phi >= 2/3`` is stiction,
 For an integrating process (a level) the PV of a sticking valve is triangular (the
 stuck valve holds the flow, so the level ramps) and the test of Horch, "Condition
 monitoring of control loops", PhD thesis, KTH Stockholm (2000), looks at the
-distribution of the PV's second difference (low-pass filtered): a triangle's second
+distribution of the PV's second difference (low-pass filtered at ten times the
+oscillation's frequency, keeping the corners and losing the noise): a triangle's second
 difference is zero but at its corners (a peaked, Gaussian-like distribution), a sine's
 is a sine (two humps, a "camel"). The statistic is the separation ``a / sigma`` of the
 best fitting symmetric pair of Gaussians ``N(+-a, s)`` (with ``a^2 + s^2 = sigma^2``):
@@ -71,7 +72,7 @@ def camel_separation(x: NDArray[np.float64]) -> float:
     best, best_ll = 0.0, -np.inf
     for a in np.linspace(0.0, 0.995, 200):
         s2 = 1.0 - a * a
-        ll = float(np.sum(np.logaddexp(-((z - a) ** 2), -((z + a) ** 2)) / (2 * s2)))
+        ll = float(np.sum(np.logaddexp(-((z - a) ** 2) / (2 * s2), -((z + a) ** 2) / (2 * s2))))
         ll -= 0.5 * z.size * np.log(s2)
         if ll > best_ll:
             best, best_ll = float(a), ll
@@ -93,8 +94,8 @@ def _self_regulating(s: LoopSignals) -> MethodResult:
 
 def _integrating(s: LoopSignals) -> MethodResult:
     period = s.oscillation.period_s
-    cutoff = 4.0 * s.dt / period if period else 0.1
-    d2 = np.diff(lowpass(detrend(s.pv), min(cutoff, 0.2)), 2)
+    cutoff = 10.0 * s.dt / period if period else 0.1
+    d2 = np.diff(lowpass(detrend(s.pv), min(cutoff, 0.25)), 2)
     sep = camel_separation(d2)
     if not np.isfinite(sep):
         return MethodResult("horch", CANNOT_TELL, None, _THESIS, "the PV does not move")

@@ -2,23 +2,21 @@
 
 The evidence is summed as log-odds:
 
-* the Hammerstein fit (self-regulating loops): the margin ``m`` by which a sticking valve
-  passes both effect-size thresholds, ``m = min(log2(explained / T_E), (R2 - T_R2) / 0.1)``
-  with ``explained`` the share of the PV's variance it explains beyond the best linear
-  valve and ``R2`` the share it explains in all, adds ``2 m`` (at most 4 either way). A
-  valve whose stiction shows in the record explains the PV's slips and flat stretches
-  that no linear valve can; ``T_R2`` keeps out records where the OP hardly drives the PV
-  at all (a PV that wanders of its own). For level loops the fit is not used for the
-  verdict: an integrator fitted to a level with unmeasured inflows is helped by almost
-  any extra freedom;
+* the Hammerstein fit: the margin ``m`` by which a sticking valve passes both effect-size
+  thresholds, ``m = min(log2(explained / T_E), (R2 - T_R2) / 0.1)`` with ``explained`` the
+  share of the fitted signal's variance (the PV; a level's rate of change) it explains
+  beyond the best linear valve and ``R2`` the share it explains in all, adds ``2 m`` (at
+  most 4 either way). A valve whose stiction shows in the record explains the PV's slips
+  and flat stretches that no linear valve can; ``T_R2`` keeps out records where the OP
+  hardly drives the PV at all (a PV that wanders of its own);
 * the published tests for oscillating loops (Horch's, He's curve fit, Choudhury's
   bicoherence), each ``+w`` for stiction, ``-w`` for none, 0 when it cannot tell, with
   ``w`` 1, 0.5 and 0.25, and only when the loop oscillates regularly, as they assume.
 
 The probability is the logistic function of the sum; stiction when it is above 0.5.
 The record cannot tell when its longest stretch in automatic is too short, when the PV
-does not move, when the loop neither oscillates nor moves (the OP no more than its
-noise), or when no evidence was found either way (a level loop that does not oscillate).
+does not move, or when the loop neither oscillates nor moves (the OP no more than its
+noise).
 """
 
 from __future__ import annotations
@@ -113,10 +111,9 @@ def combine(
     """The combined verdict of a record that passed :func:`gate`."""
     parts = []
     total = 0.0
-    if not s.integrating:
-        h = _hammerstein_log_odds(fit, thresholds)
-        total += h
-        parts.append(f"sticking-valve fit {h:+.1f}")
+    h = _hammerstein_log_odds(fit, thresholds)
+    total += h
+    parts.append(f"sticking-valve fit {h:+.1f}")
     if s.oscillation.present:
         for name, w in METHOD_WEIGHTS.items():
             m = methods.get(name)
@@ -126,8 +123,7 @@ def combine(
             total += v
             parts.append(f"{name} {v:+.2f}")
     p = 1.0 / (1.0 + math.exp(-total))
-    if not parts or (s.integrating and total == 0.0):
-        why = "a level loop that does not oscillate regularly" if s.integrating else "no evidence"
-        return Verdict(CANNOT_TELL, 0.5, 0.0, f"{why}: no method finds evidence either way")
+    if total == 0.0:
+        return Verdict(CANNOT_TELL, 0.5, 0.0, "the evidence is balanced: " + ", ".join(parts))
     verdict = STICTION if total > 0.0 else NO_STICTION
     return Verdict(verdict, p, total, "log-odds " + ", ".join(parts) + f" = {total:+.2f}")
