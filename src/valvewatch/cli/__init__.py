@@ -82,6 +82,8 @@ COMMANDS: tuple[Command, ...] = (
             "watch valves over OPC UA: window verdicts, ISA-18.2 alarms, NE 107 status"),
     Command("serve", "_serve",
             "serve the web dashboard (fleet, valve trends, alarms) over a store"),
+    Command("loop-check", "_loop_check",
+            "check control loops from OP and PV: oscillation, valve stiction and its size, travel"),
     Command("user", "_user",
             "hash a user's password for a configuration, or make a new access token"),
 )  # fmt: skip

@@ -16,6 +16,7 @@ from ._hammerstein import HammersteinFit, fit_hammerstein, hammerstein_test
 from ._health import ValveHealth, count_reversals, valve_health
 from ._horch import horch_phase, horch_test
 from ._oscillation import Oscillation, oscillation, psci, shared_oscillations
+from ._plot import plot_loop_check
 from ._prepare import MIN_SAMPLES, LoopSignals, loop_signals
 from ._result import CANNOT_TELL, NO_STICTION, STICTION, VERDICTS, MethodResult
 from ._tuning import balanced_accuracy, leave_one_loop_out, tune_thresholds, verdicts_with
@@ -50,6 +51,7 @@ __all__ = [
     "loop_signals",
     "nonlinearity_indices",
     "oscillation",
+    "plot_loop_check",
     "psci",
     "shared_oscillations",
     "tune_thresholds",

@@ -15,7 +15,8 @@ linear model.
 
 The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
-ratio of ``chi2_0.95(1)`` (with the residuals' effective number of samples). Alone, it
+ratio of ``chi2_0.95(1)`` (with the stiction model's residuals' effective number of
+samples), widened to the next size tried on either side (the search's resolution). Alone, it
 detects stiction by the likelihood ratio of the stiction model against the linear one:
 above ``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve
 explains the PV better than any linear valve. The combined verdict reads its effect size
@@ -59,7 +60,8 @@ class HammersteinFit:
     size_pct, slip_jump_pct : float
         S and J, % of the valve's span (the OP's units when it is not in %).
     interval_pct : (float, float)
-        The sizes S whose fit is within the likelihood-ratio bound of the best.
+        The sizes S whose fit is within the likelihood-ratio bound of the best, and the
+        next size tried on either side.
     likelihood_ratio : float
         ``n_eff ln(SSE_linear / SSE_stiction)``.
     explained : float
@@ -171,22 +173,26 @@ def _result(
     x_lin = np.empty(op.size)
     _lag(op, arg[0, 2], int(arg[0, 3]), x_lin)
     n_eff = _effective_samples(target, _line(target, x_lin))
-    floor = max(best[k], 1e-12 * sst)
-    lr = n_eff * float(np.log(max(best[0], floor) / floor))
-    inside = sizes[n_eff * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1]
     size = float(sizes[k])
     position = _position(op, size, float(j), float(op[0] + off * 0.5 * (size + j)))
     x = np.empty(op.size)
     _lag(position, float(pole), int(d), x)
+    fitted = _line(target, x)
+    floor = max(best[k], 1e-12 * sst)
+    lr = n_eff * float(np.log(max(best[0], floor) / floor))
+    # the interval: the stiction model's own residuals say how many samples are independent
+    n_int = _effective_samples(target, fitted)
+    ok = np.flatnonzero(n_int * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1)
+    lo_i, hi_i = max(int(ok.min()) - 1, 0), min(int(ok.max()) + 1, sizes.size - 1)
     return HammersteinFit(
         size_pct=size, slip_jump_pct=float(j),
-        interval_pct=(float(inside.min()), float(inside.max())),
+        interval_pct=(float(sizes[lo_i]), float(sizes[hi_i])),
         likelihood_ratio=lr, explained=float((best[0] - best[k]) / sst),
         linear_r2=float(1 - best[0] / sst), stiction_r2=float(1 - best[k] / sst),
         effective_samples=n_eff,
         time_constant_s=float(-s.dt / np.log(pole)) if 0 < pole < 1 else 0.0,
         delay_s=float(d) * s.dt, gain=float(g), sizes_pct=sizes, profile=best,
-        position_pct=position, target=target, target_fit=_line(target, x),
+        position_pct=position, target=target, target_fit=fitted,
     )  # fmt: skip
 
 
