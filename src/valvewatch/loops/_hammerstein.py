@@ -10,8 +10,9 @@ self-regulating loop; for a level, the same from the valve to the level's rate o
 (the PV's first difference), since the level integrates the flow. For each ``(S, J)``, the
 valve's starting point inside its band, the lag and the dead time on a grid, the gain and
 offset are the least-squares fit (separable least squares), so the search is global over
-the grid; the best size is then refined between its neighbours. ``S = 0`` is the best
-linear model.
+the grid; around the two best sizes (local minima of the profile) the sizes between their
+neighbours are searched again with a finer grid of J, then finer still in size and
+starting point. ``S = 0`` is the best linear model.
 
 The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
@@ -47,7 +48,11 @@ _OFFSETS = np.array([0.0, -0.9, -0.5, 0.5, 0.9])
 #: Lag time constants, in samples.
 _TAUS = np.array([0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0])
 _N_SIZES = 30
-_N_REFINE = 13
+_N_MID, _N_REFINE = 9, 17
+_CANDIDATES = 2
+#: The refinement's finer grids of J (fractions of S) and of the starting point.
+_FINE_JUMPS = np.linspace(0.0, 1.0, 11)
+_FINE_OFFSETS = np.linspace(-0.95, 0.95, 9)
 _MAX_DELAY_S, _MAX_DELAY = 60.0, 10
 
 
@@ -126,15 +131,32 @@ def _refine(
     target: NDArray[np.float64],
     sizes: NDArray[np.float64],
     k: int,
-    arg: NDArray[np.float64],
+    poles: NDArray[np.float64],
+    delays: NDArray[np.int64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The sizes between the best grid size's neighbours, with its lag and dead time."""
+    """Around the grid size ``k``: the sizes between its neighbours with a finer grid of J,
+    every lag and dead time; then a finer grid of sizes and starting points at the best
+    J, lag and dead time."""
     lo, hi = sizes[max(k - 1, 1)], sizes[min(k + 1, sizes.size - 1)]
-    fine = np.linspace(lo, hi, _N_REFINE)
-    pole = np.array([arg[k, 2]])
-    delay = np.array([int(arg[k, 3])], dtype=np.int64)
-    best, farg = hammerstein_grid(op, target, fine, _JUMPS, _OFFSETS, pole, delay)
-    return fine, best, farg
+    mid = np.linspace(lo, hi, _N_MID)
+    best, arg = hammerstein_grid(op, target, mid, _FINE_JUMPS, _OFFSETS, poles, delays)
+    i = int(np.argmin(best))
+    jf = np.array([arg[i, 0] / mid[i] if mid[i] > 0 else 0.0])
+    a, b = mid[max(i - 1, 0)], mid[min(i + 1, mid.size - 1)]
+    fine = np.linspace(a, b, _N_REFINE)
+    fbest, farg = hammerstein_grid(op, target, fine, jf, _FINE_OFFSETS, arg[i : i + 1, 2].copy(),
+                                   arg[i : i + 1, 3].astype(np.int64))  # fmt: skip
+    return np.r_[mid, fine], np.r_[best, fbest], np.r_[arg, farg]
+
+
+def _candidates(best: NDArray[np.float64]) -> list[int]:
+    """The best grid sizes that are local minima of the profile (at most :data:`_CANDIDATES`)."""
+    inner = [
+        i
+        for i in range(1, best.size)
+        if best[i] <= best[i - 1] and (i + 1 == best.size or best[i] <= best[i + 1])
+    ]
+    return sorted(inner, key=lambda i: best[i])[:_CANDIDATES]
 
 
 def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
@@ -149,14 +171,13 @@ def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
     max_d = int(min(_MAX_DELAY, max(1, round(_MAX_DELAY_S / s.dt))))
     delays = np.arange(0, max_d + 1, dtype=np.int64)
     best, arg = hammerstein_grid(op, target, sizes, _JUMPS, _OFFSETS, poles, delays)
-    k = int(np.argmin(best))
-    if k > 0:
-        fine, fbest, farg = _refine(op, target, sizes, k, arg)
+    grid = (sizes, best, arg)
+    for k in _candidates(grid[1]):
+        fine, fbest, farg = _refine(op, target, grid[0], k, poles, delays)
         sizes, best, arg = np.r_[sizes, fine], np.r_[best, fbest], np.r_[arg, farg]
-        order = np.argsort(sizes, kind="stable")
-        sizes, best, arg = sizes[order], best[order], arg[order]
-        k = int(np.argmin(best))
-    return _result(s, op, target, sst, sizes, best, arg, k)
+    order = np.argsort(sizes, kind="stable")
+    sizes, best, arg = sizes[order], best[order], arg[order]
+    return _result(s, op, target, sst, sizes, best, arg, int(np.argmin(best)))
 
 
 def _result(

@@ -18,8 +18,9 @@ distribution of the PV's second difference (low-pass filtered at ten times the
 oscillation's frequency, keeping the corners and losing the noise): a triangle's second
 difference is zero but at its corners (a peaked, Gaussian-like distribution), a sine's
 is a sine (two humps, a "camel"). The statistic is the separation ``a / sigma`` of the
-best fitting symmetric pair of Gaussians ``N(+-a, s)`` (with ``a^2 + s^2 = sigma^2``):
-below 0.5 is one hump (stiction), above 0.8 a camel (no stiction).
+best fitting symmetric pair of Gaussians ``N(+-a, s)`` (with ``a^2 + s^2 = sigma^2``; 0
+unless the pair fits significantly better than one Gaussian): below 0.5 is one hump
+(stiction), above 0.8 a camel (no stiction).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ HORCH_REFERENCE = "Horch, Control Engineering Practice 7 (1999) 1221-1231"
 _THESIS = "Horch, PhD thesis, KTH Stockholm (2000)"
 ODD, EVEN = 2.0 / 3.0, 1.0 / 3.0
 ONE_HUMP, CAMEL = 0.5, 0.8
+_CHI2_95_1 = 3.841458820694124
 
 
 def horch_phase(op: NDArray[np.float64], pv: NDArray[np.float64]) -> tuple[float, float, float]:
@@ -63,20 +65,22 @@ def horch_phase(op: NDArray[np.float64], pv: NDArray[np.float64]) -> tuple[float
 
 
 def camel_separation(x: NDArray[np.float64]) -> float:
-    """``a / sigma`` of the symmetric two-Gaussian fit ``0.5 N(-a, s) + 0.5 N(a, s)`` (ML)."""
+    """``a / sigma`` of the symmetric two-Gaussian fit ``0.5 N(-a, s) + 0.5 N(a, s)`` (ML);
+    0 when the pair is not significantly better than one Gaussian (a likelihood ratio
+    below ``chi2_0.95(1)``)."""
     x = x - np.mean(x)
     sd = float(np.std(x))
     if sd <= 0:
         return float("nan")
     z = x / sd
-    best, best_ll = 0.0, -np.inf
-    for a in np.linspace(0.0, 0.995, 200):
-        s2 = 1.0 - a * a
-        ll = float(np.sum(np.logaddexp(-((z - a) ** 2) / (2 * s2), -((z + a) ** 2) / (2 * s2))))
-        ll -= 0.5 * z.size * np.log(s2)
-        if ll > best_ll:
-            best, best_ll = float(a), ll
-    return best
+    a = np.linspace(0.0, 0.995, 200)
+    s2 = 1.0 - a * a
+    # log-likelihood of each separation, without the constant
+    e = -((z[None, :] - a[:, None]) ** 2) / (2 * s2[:, None])
+    f = -((z[None, :] + a[:, None]) ** 2) / (2 * s2[:, None])
+    ll = np.sum(np.logaddexp(e, f), axis=1) - 0.5 * z.size * np.log(s2)
+    k = int(np.argmax(ll))
+    return float(a[k]) if 2.0 * (ll[k] - ll[0]) > _CHI2_95_1 else 0.0
 
 
 def _self_regulating(s: LoopSignals) -> MethodResult:
