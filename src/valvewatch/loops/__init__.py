@@ -19,6 +19,7 @@ from ._oscillation import Oscillation, oscillation, psci, shared_oscillations
 from ._plot import plot_loop_check
 from ._prepare import MIN_SAMPLES, LoopSignals, loop_signals
 from ._result import CANNOT_TELL, NO_STICTION, STICTION, VERDICTS, MethodResult
+from ._simulated import SimulatedCase, simulated_case, simulated_cases, stiction_actuator
 from ._tuning import balanced_accuracy, leave_one_loop_out, tune_thresholds, verdicts_with
 from ._verdict import METHOD_WEIGHTS, Thresholds, Verdict
 
@@ -34,6 +35,7 @@ __all__ = [
     "LoopSignals",
     "MethodResult",
     "Oscillation",
+    "SimulatedCase",
     "Thresholds",
     "ValveHealth",
     "Verdict",
@@ -54,6 +56,9 @@ __all__ = [
     "plot_loop_check",
     "psci",
     "shared_oscillations",
+    "simulated_case",
+    "simulated_cases",
+    "stiction_actuator",
     "tune_thresholds",
     "valve_health",
     "verdicts_with",

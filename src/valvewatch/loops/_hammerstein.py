@@ -12,7 +12,9 @@ valve's starting point inside its band, the lag and the dead time on a grid, the
 offset are the least-squares fit (separable least squares), so the search is global over
 the grid; around the two best sizes (local minima of the profile) the sizes between their
 neighbours are searched again with a finer grid of J, then finer still in size and
-starting point. ``S = 0`` is the best linear model.
+starting point. ``S = 0`` is the best linear model. The gain must have the sign the
+controller's action gives the process (:func:`process_sign`): closed-loop records also
+carry the feedback path, the OP answering the PV, whose gain has the other sign.
 
 The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
@@ -35,7 +37,13 @@ from ._hammerstein_kernel import _lag, _position, hammerstein_grid
 from ._prepare import LoopSignals
 from ._result import CANNOT_TELL, NO_STICTION, STICTION, MethodResult
 
-__all__ = ["HAMMERSTEIN_REFERENCE", "HammersteinFit", "fit_hammerstein", "hammerstein_test"]
+__all__ = [
+    "HAMMERSTEIN_REFERENCE",
+    "HammersteinFit",
+    "fit_hammerstein",
+    "hammerstein_test",
+    "process_sign",
+]
 
 HAMMERSTEIN_REFERENCE = (
     "Srinivasan, Rengaswamy, Miller, Ind. Eng. Chem. Res. 44 (2005) 6719-6728; "
@@ -53,7 +61,8 @@ _CANDIDATES = 2
 #: The refinement's finer grids of J (fractions of S) and of the starting point.
 _FINE_JUMPS = np.linspace(0.0, 1.0, 11)
 _FINE_OFFSETS = np.linspace(-0.95, 0.95, 9)
-_MAX_DELAY_S, _MAX_DELAY = 60.0, 10
+#: Dead times tried: up to 60 s, and at least 6 and at most 10 samples.
+_MAX_DELAY_S, _MIN_DELAY, _MAX_DELAY = 60.0, 6, 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,19 +142,20 @@ def _refine(
     k: int,
     poles: NDArray[np.float64],
     delays: NDArray[np.int64],
+    sign: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Around the grid size ``k``: the sizes between its neighbours with a finer grid of J,
     every lag and dead time; then a finer grid of sizes and starting points at the best
     J, lag and dead time."""
     lo, hi = sizes[max(k - 1, 1)], sizes[min(k + 1, sizes.size - 1)]
     mid = np.linspace(lo, hi, _N_MID)
-    best, arg = hammerstein_grid(op, target, mid, _FINE_JUMPS, _OFFSETS, poles, delays)
+    best, arg = hammerstein_grid(op, target, mid, _FINE_JUMPS, _OFFSETS, poles, delays, sign)
     i = int(np.argmin(best))
     jf = np.array([arg[i, 0] / mid[i] if mid[i] > 0 else 0.0])
     a, b = mid[max(i - 1, 0)], mid[min(i + 1, mid.size - 1)]
     fine = np.linspace(a, b, _N_REFINE)
     fbest, farg = hammerstein_grid(op, target, fine, jf, _FINE_OFFSETS, arg[i : i + 1, 2].copy(),
-                                   arg[i : i + 1, 3].astype(np.int64))  # fmt: skip
+                                   arg[i : i + 1, 3].astype(np.int64), sign)  # fmt: skip
     return np.r_[mid, fine], np.r_[best, fbest], np.r_[arg, farg]
 
 
@@ -159,6 +169,23 @@ def _candidates(best: NDArray[np.float64]) -> list[int]:
     return sorted(inner, key=lambda i: best[i])[:_CANDIDATES]
 
 
+def process_sign(s: LoopSignals) -> float:
+    """The sign of the process's gain from the controller's action: +1 when the OP moves
+    with the control error ``SP - PV`` (its proportional kicks: the correlation of their
+    first differences), -1 against it, 0 when that is not clear.
+
+    In a stable feedback loop the controller's gain has the sign of the process's; a fit
+    of the other sign has found the feedback path (the OP answering the PV), not the
+    valve driving the process."""
+    e = s.error if s.oscillation.signal == "error" else -s.pv
+    de, dop = np.diff(e), np.diff(s.op)
+    den = float(np.sqrt((de @ de) * (dop @ dop)))
+    if den <= 0:
+        return 0.0
+    r = float(de @ dop) / den
+    return float(np.sign(r)) if abs(r) > 3.0 / np.sqrt(de.size) else 0.0
+
+
 def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
     """The Hammerstein fit of a stretch; None when the OP or the PV does not move."""
     op = s.op[:-1] if s.integrating else s.op
@@ -168,12 +195,13 @@ def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
     if sst <= 0 or sizes.size < 2:
         return None
     poles = np.where(_TAUS > 0, np.exp(-1.0 / np.maximum(_TAUS, 1e-9)), 0.0)
-    max_d = int(min(_MAX_DELAY, max(1, round(_MAX_DELAY_S / s.dt))))
+    max_d = int(min(_MAX_DELAY, max(_MIN_DELAY, round(_MAX_DELAY_S / s.dt))))
     delays = np.arange(0, max_d + 1, dtype=np.int64)
-    best, arg = hammerstein_grid(op, target, sizes, _JUMPS, _OFFSETS, poles, delays)
+    sign = process_sign(s)
+    best, arg = hammerstein_grid(op, target, sizes, _JUMPS, _OFFSETS, poles, delays, sign)
     grid = (sizes, best, arg)
     for k in _candidates(grid[1]):
-        fine, fbest, farg = _refine(op, target, grid[0], k, poles, delays)
+        fine, fbest, farg = _refine(op, target, grid[0], k, poles, delays, sign)
         sizes, best, arg = np.r_[sizes, fine], np.r_[best, fbest], np.r_[arg, farg]
     order = np.argsort(sizes, kind="stable")
     sizes, best, arg = sizes[order], best[order], arg[order]

@@ -64,10 +64,12 @@ def hammerstein_grid(
     offsets: NDArray[np.float64],
     poles: NDArray[np.float64],
     delays: NDArray[np.int64],
+    sign: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """For every size: the least residual of ``pv ~ g x + c`` over the grid, and its
     (J, offset, pole, delay, gain); ``x`` is the valve's position through the lag and
-    the dead time."""
+    the dead time. A gain of the sign opposite to ``sign`` (when not 0) is not allowed:
+    the process's gain has the sign the controller's action says."""
     n = op.size
     ns = sizes.size
     best = np.full(ns, np.inf)
@@ -87,6 +89,8 @@ def hammerstein_grid(
                     _lag(mv, a, 0, y)
                     for d in delays:
                         e, g = _sse_static(y, d, pv, sp, spp)
+                        if g * sign < 0.0:  # against the loop's action: no such process
+                            e, g = spp - sp * sp / n, 0.0
                         if e < best[i]:
                             best[i] = e
                             arg[i, 0], arg[i, 1], arg[i, 2] = j, off, a

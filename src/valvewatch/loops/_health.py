@@ -3,7 +3,7 @@
 * travel: the accumulated movement, % of span (a percent of span up and down again is
   two percent of travel): of the measured position when the record has one, else of
   the OP (the travel the controller asked for; a sticking valve travels less);
-* reversals: changes of direction larger than a hysteresis band (three times the
+* reversals: changes of direction larger than a hysteresis band (six times the
   signal's noise and at least 0.1 % of span, so that noise is not counted);
 * time at the limits: samples at or beyond 0.5 % of either end of the span;
 * time in manual: samples the controller was not in automatic.
@@ -96,7 +96,7 @@ def valve_health(record: LoopRecord) -> ValveHealth:
     which = "position" if record.position is not None else "op"
     segs = _data_segments(record)
     travel = sum(float(np.sum(np.abs(np.diff(x[a:b])))) for a, b in segs)
-    band = max(3.0 * noise_std(x), MIN_HYSTERESIS_PCT)
+    band = max(6.0 * noise_std(x), MIN_HYSTERESIS_PCT)
     rev = sum(int(count_reversals(np.ascontiguousarray(x[a:b]), band)) for a, b in segs)
     if record.op_in_span or record.position is not None:
         at = int(np.count_nonzero((x <= LIMIT_BAND_PCT) | (x >= 100.0 - LIMIT_BAND_PCT)))

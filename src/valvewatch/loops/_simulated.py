@@ -44,9 +44,9 @@ __all__ = [
 #: record's length (s) for each: about 1500 samples, the loop's dynamics resolved.
 SIMULATED_LOOP_TYPES: dict[str, tuple[float, float]] = {
     "flow": (1.0, 1500.0),
-    "pressure": (2.0, 3000.0),
+    "pressure": (1.0, 1500.0),
     "level": (10.0, 15000.0),
-    "temperature": (20.0, 30000.0),
+    "temperature": (10.0, 15000.0),
 }
 CASE_KINDS = ("stiction", "aggressive", "outside")
 _STEP = {"flow": 0.1, "pressure": 0.2, "level": 1.0, "temperature": 2.0}

@@ -1,9 +1,10 @@
 """Choosing the combined verdict's thresholds on labelled records (and scoring the choice).
 
-:func:`tune_thresholds` searches a grid of ``(T_E, T_R2)`` for the balanced accuracy of
-the combined verdict over labelled checks ("cannot tell" counts as not stiction); of the
-pairs that reach the best, it takes the median of each (the middle of the plateau, away
-from its edges). :func:`leave_one_loop_out` scores that procedure honestly: each loop's
+:func:`tune_thresholds` computes the balanced accuracy of the combined verdict over
+labelled checks ("cannot tell" counts as not stiction) on a grid of ``(T_E, T_R2)`` and
+takes the median of each coordinate over the points within half a record's weight of
+the best (the middle of the best region, away from its edges and from a lone spike that
+one record makes). :func:`leave_one_loop_out` scores that procedure honestly: each loop's
 records are judged with the thresholds tuned on the other loops only.
 """
 
@@ -12,12 +13,19 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._check import LoopCheck
 from ._result import STICTION
 from ._verdict import Thresholds, combine
 
-__all__ = ["balanced_accuracy", "leave_one_loop_out", "tune_thresholds", "verdicts_with"]
+__all__ = [
+    "accuracy_landscape",
+    "balanced_accuracy",
+    "leave_one_loop_out",
+    "tune_thresholds",
+    "verdicts_with",
+]
 
 EXPLAINED_GRID = np.round(np.arange(0.01, 0.305, 0.01), 3)
 R2_GRID = np.round(np.arange(0.025, 0.81, 0.025), 3)
@@ -42,19 +50,24 @@ def verdicts_with(checks: Sequence[LoopCheck], t: Thresholds) -> list[str]:
     return out
 
 
+def accuracy_landscape(checks: Sequence[LoopCheck], labels: Sequence[bool]) -> NDArray[np.float64]:
+    """The balanced accuracy at every ``(T_E, T_R2)`` of the two grids."""
+    out = np.zeros((EXPLAINED_GRID.size, R2_GRID.size))
+    for a, te in enumerate(EXPLAINED_GRID):
+        for b, tr in enumerate(R2_GRID):
+            called = [v == STICTION for v in verdicts_with(checks, Thresholds(te, tr))]
+            out[a, b] = balanced_accuracy(called, labels)
+    return out
+
+
 def tune_thresholds(checks: Sequence[LoopCheck], labels: Sequence[bool]) -> Thresholds:
     """The thresholds that best separate the labelled checks (see the module's notes)."""
-    best, plateau = -1.0, []
-    for te in EXPLAINED_GRID:
-        for tr in R2_GRID:
-            called = [v == STICTION for v in verdicts_with(checks, Thresholds(te, tr))]
-            score = balanced_accuracy(called, labels)
-            if score > best + 1e-12:
-                best, plateau = score, [(te, tr)]
-            elif abs(score - best) <= 1e-12:
-                plateau.append((te, tr))
-    te = float(np.median([p[0] for p in plateau]))
-    tr = float(np.median([p[1] for p in plateau]))
+    y = np.asarray(labels, bool)
+    land = accuracy_landscape(checks, labels)
+    # half of what one record weighs in the balanced accuracy
+    tol = 0.5 * min(0.5 / max(int(y.sum()), 1), 0.5 / max(int((~y).sum()), 1))
+    a, b = np.nonzero(land >= land.max() - tol)
+    te, tr = float(np.median(EXPLAINED_GRID[a])), float(np.median(R2_GRID[b]))
     return Thresholds(round(te, 4), round(tr, 4))
 
 

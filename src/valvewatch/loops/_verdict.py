@@ -6,12 +6,15 @@ The evidence is summed as log-odds:
   thresholds, ``m = min(log2(explained / T_E), (R2 - T_R2) / 0.1)`` with ``explained`` the
   share of the fitted signal's variance (the PV; a level's rate of change) it explains
   beyond the best linear valve and ``R2`` the share it explains in all, adds ``2 m`` (at
-  most 4 either way). A valve whose stiction shows in the record explains the PV's slips
-  and flat stretches that no linear valve can; ``T_R2`` keeps out records where the OP
-  hardly drives the PV at all (a PV that wanders of its own);
+  most 4 either way, and at most 2 for stiction in a loop that oscillates regularly). A
+  valve whose stiction shows in the record explains the PV's slips and flat stretches
+  that no linear valve can; ``T_R2`` keeps out records where the OP hardly drives the PV
+  at all (a PV that wanders of its own). In an oscillating loop a deadband also delays
+  the oscillation as a lag would, so there the fit's vote is capped and the shape tests
+  made for oscillating loops weigh more;
 * the published tests for oscillating loops (Horch's, He's curve fit, Choudhury's
   bicoherence), each ``+w`` for stiction, ``-w`` for none, 0 when it cannot tell, with
-  ``w`` 1, 0.5 and 0.25, and only when the loop oscillates regularly, as they assume.
+  ``w`` 1.5, 1 and 0.25, and only when the loop oscillates regularly, as they assume.
 
 The probability is the logistic function of the sum; stiction when it is above 0.5.
 The record cannot tell when its longest stretch in automatic is too short, when the PV
@@ -35,8 +38,10 @@ from ._result import CANNOT_TELL, NO_STICTION, STICTION, MethodResult
 __all__ = ["METHOD_WEIGHTS", "Thresholds", "Verdict", "combine", "gate"]
 
 #: Log-odds weight of each published test's verdict, for a regularly oscillating loop.
-METHOD_WEIGHTS: dict[str, float] = {"horch": 1.0, "he_curve_fit": 0.5, "bicoherence": 0.25}
+METHOD_WEIGHTS: dict[str, float] = {"horch": 1.5, "he_curve_fit": 1.0, "bicoherence": 0.25}
 _CAP = 4.0
+#: The sticking-valve fit's vote for stiction in a regularly oscillating loop, at most.
+_CAP_OSCILLATING = 2.0
 
 
 @dataclass(frozen=True)
@@ -56,8 +61,8 @@ class Thresholds:
     each loop out of its own tuning).
     """
 
-    explained: float = 0.07
-    stiction_r2: float = 0.275
+    explained: float = 0.085
+    stiction_r2: float = 0.3625
 
     def __post_init__(self) -> None:
         for name in ("explained", "stiction_r2"):
@@ -86,7 +91,7 @@ def gate(s: LoopSignals | None, n_auto: int) -> str | None:
     pv_sd = float(np.std(s.pv))
     if not pv_sd > 1e-9 * float(np.mean(np.abs(s.pv))) or pv_sd == 0.0:
         return "the PV does not move (a constant or dead measurement): nothing to judge"
-    still = float(np.ptp(s.op)) <= 5.0 * s.op_noise or float(np.ptp(s.op)) == 0.0
+    still = float(np.ptp(s.op)) <= 10.0 * s.op_noise or float(np.ptp(s.op)) == 0.0
     if still and not s.oscillation.present:
         return (
             "no oscillation, and the OP moves no more than its noise: no movement that "
@@ -95,11 +100,11 @@ def gate(s: LoopSignals | None, n_auto: int) -> str | None:
     return None
 
 
-def _hammerstein_log_odds(fit: HammersteinFit | None, t: Thresholds) -> float:
+def _hammerstein_log_odds(fit: HammersteinFit | None, t: Thresholds, oscillating: bool) -> float:
     if fit is None or fit.size_pct <= 0.0 or fit.explained <= 0.0:
         return -_CAP
     m = min(math.log2(fit.explained / t.explained), (fit.stiction_r2 - t.stiction_r2) / 0.1)
-    return float(np.clip(2.0 * m, -_CAP, _CAP))
+    return float(np.clip(2.0 * m, -_CAP, _CAP_OSCILLATING if oscillating else _CAP))
 
 
 def combine(
@@ -111,7 +116,7 @@ def combine(
     """The combined verdict of a record that passed :func:`gate`."""
     parts = []
     total = 0.0
-    h = _hammerstein_log_odds(fit, thresholds)
+    h = _hammerstein_log_odds(fit, thresholds, s.oscillation.present)
     total += h
     parts.append(f"sticking-valve fit {h:+.1f}")
     if s.oscillation.present:
