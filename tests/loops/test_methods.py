@@ -20,6 +20,7 @@ from valvewatch.loops import (
     nonlinearity_indices,
 )
 from valvewatch.loops._curve_fit import sine_triangle_errors
+from valvewatch.loops._hammerstein import process_sign
 from valvewatch.loops._horch import camel_separation
 from valvewatch.valve import stiction_response
 
@@ -94,6 +95,11 @@ def test_bicoherence_sees_quadratic_phase_coupling():
     assert short.verdict == CANNOT_TELL
 
 
+def _fit_open_loop(op, pv, loop_type="flow"):
+    """An open loop has no controller to read the gain's sign from: it is given."""
+    return fit_hammerstein(_signals(op, pv, loop_type), gain_sign=1.0)
+
+
 def _sticky_open_loop(s, j, seed=0, n=1500, gain=2.0, noise=0.05):
     """A slowly wandering OP through a sticking valve into a static process (known S, J).
 
@@ -108,7 +114,7 @@ def _sticky_open_loop(s, j, seed=0, n=1500, gain=2.0, noise=0.05):
 @pytest.mark.parametrize(("s", "j"), [(2.0, 1.0), (4.0, 0.0), (3.0, 3.0), (6.0, 2.0)])
 def test_the_hammerstein_fit_recovers_the_stiction_it_was_made_with(s, j):
     op, pv = _sticky_open_loop(s, j)
-    fit = fit_hammerstein(_signals(op, pv))
+    fit = _fit_open_loop(op, pv)
     assert fit.size_pct == pytest.approx(s, abs=0.2)
     assert fit.slip_jump_pct == pytest.approx(j, abs=0.35 * s + 0.1)
     assert fit.interval_pct[0] <= fit.size_pct <= fit.interval_pct[1]
@@ -116,9 +122,26 @@ def test_the_hammerstein_fit_recovers_the_stiction_it_was_made_with(s, j):
     assert hammerstein_test(_signals(op, pv), fit).verdict == STICTION
 
 
+def test_the_gain_sign_is_read_from_the_controllers_action():
+    """In closed loop the OP kicks with the error (proportional action): the sign of the
+    process gain; an open loop's PV follows the OP instead, the opposite correlation."""
+    g = np.random.default_rng(5)
+    n = 2000
+    pv, op, integral = np.zeros(n), np.zeros(n), 0.0
+    for k in range(1, n):  # a PI loop on a first-order process with a positive gain
+        pv[k] = 0.8 * pv[k - 1] + 0.2 * 1.5 * op[k - 1] + 0.3 * g.normal()
+        e = 0.0 - pv[k]
+        integral += 0.1 * e
+        op[k] = 0.8 * e + integral
+    closed = _signals(50 + op, 50 + pv)
+    assert process_sign(closed) == 1.0
+    o2 = np.cumsum(g.normal(size=n))
+    assert process_sign(_signals(50 + o2, 50 + 2 * o2 + 0.1 * g.normal(size=n))) == -1.0
+
+
 def test_the_hammerstein_fit_of_a_linear_valve_finds_no_stiction_to_speak_of():
     op, pv = _sticky_open_loop(0.0, 0.0)
-    fit = fit_hammerstein(_signals(op, pv))
+    fit = _fit_open_loop(op, pv)
     assert fit.linear_r2 > 0.99
     assert fit.explained < 0.002 and fit.size_pct < 0.3
 
@@ -127,7 +150,7 @@ def test_a_level_is_fitted_on_its_rate_of_change():
     op, _ = _sticky_open_loop(3.0, 1.0, seed=4)
     flow = stiction_response(op, 3.0, 1.0)
     level = 40 + np.cumsum(0.05 * (flow - flow.mean()))
-    fit = fit_hammerstein(_signals(op, level, "level"))
+    fit = _fit_open_loop(op, level, "level")
     assert fit.size_pct == pytest.approx(3.0, abs=0.25)
     assert fit.target.size == op.size - 1
 

@@ -186,8 +186,12 @@ def process_sign(s: LoopSignals) -> float:
     return float(np.sign(r)) if abs(r) > 3.0 / np.sqrt(de.size) else 0.0
 
 
-def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
-    """The Hammerstein fit of a stretch; None when the OP or the PV does not move."""
+def fit_hammerstein(s: LoopSignals, *, gain_sign: float | None = None) -> HammersteinFit | None:
+    """The Hammerstein fit of a stretch; None when the OP or the PV does not move.
+
+    ``gain_sign`` is the sign the process's gain must have (+1, -1, or 0 for either); by
+    default :func:`process_sign` reads it from the controller's action, which holds for a
+    record in closed loop (an open-loop test, a bump test, needs it given)."""
     op = s.op[:-1] if s.integrating else s.op
     target = np.diff(s.pv) if s.integrating else s.pv
     sst = float(np.sum((target - target.mean()) ** 2))
@@ -197,7 +201,7 @@ def fit_hammerstein(s: LoopSignals) -> HammersteinFit | None:
     poles = np.where(_TAUS > 0, np.exp(-1.0 / np.maximum(_TAUS, 1e-9)), 0.0)
     max_d = int(min(_MAX_DELAY, max(_MIN_DELAY, round(_MAX_DELAY_S / s.dt))))
     delays = np.arange(0, max_d + 1, dtype=np.int64)
-    sign = process_sign(s)
+    sign = process_sign(s) if gain_sign is None else float(np.sign(gain_sign))
     best, arg = hammerstein_grid(op, target, sizes, _JUMPS, _OFFSETS, poles, delays, sign)
     grid = (sizes, best, arg)
     for k in _candidates(grid[1]):
