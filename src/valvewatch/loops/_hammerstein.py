@@ -19,7 +19,8 @@ carry the feedback path, the OP answering the PV, whose gain has the other sign.
 The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with the
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
 ratio of ``chi2_0.95(1)`` (with the stiction model's residuals' effective number of
-samples), widened to the next size tried on either side (the search's resolution). Alone, it
+samples), widened to the next size of the coarse grid on either side (the search's
+resolution between its local refinements). Alone, it
 detects stiction by the likelihood ratio of the stiction model against the linear one:
 above ``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve
 explains the PV better than any linear valve. The combined verdict reads its effect size
@@ -74,8 +75,8 @@ class HammersteinFit:
     size_pct, slip_jump_pct : float
         S and J, % of the valve's span (the OP's units when it is not in %).
     interval_pct : (float, float)
-        The sizes S whose fit is within the likelihood-ratio bound of the best, and the
-        next size tried on either side.
+        The sizes S whose fit is within the likelihood-ratio bound of the best, widened to
+        the next size of the coarse grid on either side.
     likelihood_ratio : float
         ``n_eff ln(SSE_linear / SSE_stiction)``.
     explained : float
@@ -209,7 +210,7 @@ def fit_hammerstein(s: LoopSignals, *, gain_sign: float | None = None) -> Hammer
         sizes, best, arg = np.r_[sizes, fine], np.r_[best, fbest], np.r_[arg, farg]
     order = np.argsort(sizes, kind="stable")
     sizes, best, arg = sizes[order], best[order], arg[order]
-    return _result(s, op, target, sst, sizes, best, arg, int(np.argmin(best)))
+    return _result(s, op, target, sst, sizes, best, arg, int(np.argmin(best)), grid[0])
 
 
 def _result(
@@ -221,6 +222,7 @@ def _result(
     best: NDArray[np.float64],
     arg: NDArray[np.float64],
     k: int,
+    coarse: NDArray[np.float64],
 ) -> HammersteinFit:
     j, off, pole, d, g = arg[k]
     x_lin = np.empty(op.size)
@@ -235,11 +237,15 @@ def _result(
     lr = n_eff * float(np.log(max(best[0], floor) / floor))
     # the interval: the stiction model's own residuals say how many samples are independent
     n_int = _effective_samples(target, fitted)
-    ok = np.flatnonzero(n_int * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1)
-    lo_i, hi_i = max(int(ok.min()) - 1, 0), min(int(ok.max()) + 1, sizes.size - 1)
+    ok = sizes[n_int * np.log(np.maximum(best, floor) / floor) <= _CHI2_95_1]
+    # widened to the coarse grid's next sizes either side: the resolution the search has
+    # between local refinements (the profile is jagged at a finer scale)
+    below, above = coarse[coarse < ok.min()], coarse[coarse > ok.max()]
+    interval = (float(below.max()) if below.size else float(ok.min()),
+                float(above.min()) if above.size else float(ok.max()))  # fmt: skip
     return HammersteinFit(
         size_pct=size, slip_jump_pct=float(j),
-        interval_pct=(float(sizes[lo_i]), float(sizes[hi_i])),
+        interval_pct=interval,
         likelihood_ratio=lr, explained=float((best[0] - best[k]) / sst),
         linear_r2=float(1 - best[0] / sst), stiction_r2=float(1 - best[k] / sst),
         effective_samples=n_eff,
