@@ -28,7 +28,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 
 from valvewatch.cli import main as cli
-from valvewatch.evaluation._damadics_record import dgen_record
+from valvewatch.evaluation.damadics._record import dgen_record
 
 
 def _write(path: Path, n: int, seed: int) -> Path:

@@ -61,11 +61,11 @@ import numpy as np
 
 from valvewatch.detection import calibrate_one_class_rule, detector_config
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.live._commit import CommitJob
-from valvewatch.live._config import load_config
-from valvewatch.live._monitor import ValveMonitor
-from valvewatch.live._server import MonitorServer
-from valvewatch.live._service import MonitorService
+from valvewatch.live.config._config import load_config
+from valvewatch.live.monitor._commit import CommitJob
+from valvewatch.live.monitor._monitor import ValveMonitor
+from valvewatch.live.opcua._server import MonitorServer
+from valvewatch.live.opcua._service import MonitorService
 from valvewatch.model import NarxPredictor
 from valvewatch.valve import simulate
 

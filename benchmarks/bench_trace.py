@@ -39,7 +39,7 @@ def main() -> None:
 
     from valvewatch.excitation import band_limited_uniform
     from valvewatch.live import NE107, Store, TraceRecord, WindowRecord
-    from valvewatch.live._traces import TRACES, write_trace_parts
+    from valvewatch.live.store._traces import TRACES, write_trace_parts
     from valvewatch.valve import simulate
     from valvewatch.web._data import StoreReader
 

@@ -20,8 +20,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np
 
-from valvewatch.evaluation._damadics_detector import pressure_features
-from valvewatch.evaluation._damadics_record import DgenRecord, dgen_record
+from valvewatch.evaluation.damadics._detector import pressure_features
+from valvewatch.evaluation.damadics._record import DgenRecord, dgen_record
 from valvewatch.model import NarxPredictor
 
 #: name: (constructor arguments, pressures as extra inputs, linear pressure term)

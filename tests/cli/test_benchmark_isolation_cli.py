@@ -6,7 +6,7 @@ import pytest
 
 from valvewatch.cli import _damadics_isolation, main
 from valvewatch.evaluation import find_scenario, isolate_damadics
-from valvewatch.evaluation._damadics_signatures import training_scenarios
+from valvewatch.evaluation.damadics._signatures import training_scenarios
 
 SUBSET = [find_scenario("f18-abrupt-0.5"), find_scenario("f14-abrupt-0.25")]
 TRAINING = [s for s in training_scenarios() if s.fault in ("f1", "f18") and s.strength >= 0.8]

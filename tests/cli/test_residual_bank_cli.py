@@ -12,7 +12,7 @@ import pytest
 
 from valvewatch.cli import main
 from valvewatch.evaluation import load_bank
-from valvewatch.evaluation._damadics_record import dgen_record
+from valvewatch.evaluation.damadics._record import dgen_record
 from valvewatch.valve.damadics import ActuatorFault
 
 FAST = ["--time-col", "t_s", "--na", "2", "--nb", "2", "--nk", "1", "--n-du", "0",

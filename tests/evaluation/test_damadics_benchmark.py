@@ -11,7 +11,7 @@ from valvewatch.evaluation import (
     scenario_trace,
     train_damadics_detector,
 )
-from valvewatch.evaluation._damadics_benchmark import dgen_record, off_delay
+from valvewatch.evaluation.damadics._benchmark import dgen_record, off_delay
 
 LABELS = ("f1-abrupt-0.75", "f14-abrupt-0.75", "f18-abrupt-0.75")
 
@@ -129,7 +129,7 @@ def test_bad_arguments():
 
 
 def test_pressure_features_lag_by_one_sample():
-    from valvewatch.evaluation._damadics_benchmark import pressure_features
+    from valvewatch.evaluation.damadics._benchmark import pressure_features
 
     p1, p2 = np.array([1.0, 2.0, 3.0]), np.array([5.0, 6.0, 7.0])
     f = pressure_features(p1, p2)

@@ -5,9 +5,9 @@ import pytest
 
 from valvewatch._errors import ParameterError
 from valvewatch.evaluation import find_scenario, isolate_damadics, scenario_trace
-from valvewatch.evaluation._damadics_isolation import isolation_decision
-from valvewatch.evaluation._damadics_physical import first_stretch, healthy_sigma, rank_physical
-from valvewatch.evaluation._damadics_signatures import training_scenarios
+from valvewatch.evaluation.damadics._isolation import isolation_decision
+from valvewatch.evaluation.damadics._physical import first_stretch, healthy_sigma, rank_physical
+from valvewatch.evaluation.damadics._signatures import training_scenarios
 
 KINDS = ("f1", "f18", "f19")
 TRAINING = [

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from valvewatch._errors import ParameterError
-from valvewatch.evaluation._damadics_indices import (
+from valvewatch.evaluation.damadics._indices import (
     TimeZones,
     diagnosis_accuracy,
     isolation_indices,

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from valvewatch._errors import ParameterError
-from valvewatch.evaluation._damadics_record import dgen_record
-from valvewatch.evaluation._damadics_scenarios import (
+from valvewatch.evaluation.damadics._record import dgen_record
+from valvewatch.evaluation.damadics._scenarios import (
     DGEN_CV,
     DGEN_P1_PA,
     DGEN_P2_PA,

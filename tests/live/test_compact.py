@@ -14,8 +14,8 @@ import pandas as pd
 import pytest
 
 from valvewatch.live import NE107, Store, WindowRecord
-from valvewatch.live._compact import compact_day
-from valvewatch.live._windows import WINDOWS, list_parts, raw_parts
+from valvewatch.live.store._compact import compact_day
+from valvewatch.live.store._windows import WINDOWS, list_parts, raw_parts
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 DAY0 = dt.datetime(2026, 12, 14, 22, 0, tzinfo=dt.UTC).timestamp()  # 2 h before midnight
@@ -102,7 +102,7 @@ def test_only_committed_parts_are_merged(tmp_path):
     with Store(path) as s:
         committed = s.state("V001").window_seq
     # a part written but not committed (the monitor was killed before its commit)
-    from valvewatch.live._windows import write_parts
+    from valvewatch.live.store._windows import write_parts
 
     extra = write_parts(root, "V001", [
         WindowRecord(committed + 1, DAY0 + 1, DAY0 + 2, 1, 1, 1, 9.0, 0.05, 1, True, NE107.NORMAL)
@@ -124,13 +124,13 @@ def test_a_kill_during_compaction_loses_and_doubles_nothing(tmp_path, step):
 import os, signal
 from pathlib import Path
 from valvewatch.live import Store
-from valvewatch.live import _compact
+from valvewatch.live.store import _compact
 real = _compact.compact_day
 def kill(s):
     if s == {step!r}:
         os.kill(os.getpid(), signal.SIGKILL)
 _compact.compact_day = lambda *a, **k: real(*a, _step=kill, **k)
-import valvewatch.live._store as st
+import valvewatch.live.store._store as st
 st.compact_day = _compact.compact_day
 Store(Path({str(path)!r})).compact(before={TODAY!r})
 """
@@ -190,7 +190,7 @@ def test_readers_during_compaction_read_every_window_once(tmp_path):
 def test_the_monitor_compacts_finished_days_on_its_writer_thread(tmp_path):
     import time
 
-    from valvewatch.live._writer import DayCompactor, StoreWriter
+    from valvewatch.live.store._writer import DayCompactor, StoreWriter
 
     path = tmp_path / "s"
     _build(path, n=300)

@@ -12,10 +12,10 @@ pytest.importorskip("asyncua")
 from asyncua import ua
 
 from valvewatch.live import NE107, Store
-from valvewatch.live._config import load_config
 from valvewatch.live._plant import PlantSimulator
-from valvewatch.live._service import MonitorService
-from valvewatch.live._simplant import SimPlantServer
+from valvewatch.live.config._config import load_config
+from valvewatch.live.opcua._service import MonitorService
+from valvewatch.live.opcua._simplant import SimPlantServer
 
 from .test_service import CONFIG, VALVE
 

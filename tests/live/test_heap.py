@@ -5,7 +5,7 @@ from __future__ import annotations
 import gc
 import weakref
 
-from valvewatch.live import _heap
+from valvewatch.live.opcua import _heap
 
 
 class _Cycle:

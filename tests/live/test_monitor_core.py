@@ -11,8 +11,8 @@ import pytest
 from valvewatch.data import read_dataset
 from valvewatch.detection import detect
 from valvewatch.live import AlarmConfig, AlarmState, Store, TrainingEnvelope
-from valvewatch.live._config import ValveConfig
-from valvewatch.live._monitor import ValveMonitor
+from valvewatch.live.config._config import ValveConfig
+from valvewatch.live.monitor._monitor import ValveMonitor
 from valvewatch.valve import FaultSpec, simulate
 
 T0 = 1_797_292_800.0
@@ -229,7 +229,7 @@ def test_preview_shows_what_the_commit_writes(tmp_path, small_model):
 def test_a_diagnosis_attached_after_the_status_was_shown_is_committed(tmp_path, small_model):
     # the commit reuses the judgement made to show the status only while nothing it was
     # made from has changed: a diagnosis attached in between must reach the store
-    from valvewatch.live._diagnosis import WindowDiagnosis
+    from valvewatch.live.monitor._diagnosis import WindowDiagnosis
 
     model, rule = small_model
     t, p, y, _, _ = _stream()

@@ -15,8 +15,8 @@ from valvewatch.cli import main
 from valvewatch.diagnosis import identify_valve
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.live import ConfigError, Store, ValveMonitor
-from valvewatch.live._config import load_config
 from valvewatch.live._plant import PlantFault, PlantSimulator
+from valvewatch.live.config._config import load_config
 from valvewatch.valve import simulate
 
 CONFIG = """
@@ -290,9 +290,9 @@ def test_monitor_publishes_the_diagnosis_over_opc_ua(tmp_path, physical_model):
     pytest.importorskip("asyncua")
     from asyncua import Client
 
-    from valvewatch.live._server import MONITOR_NAMESPACE, status_node_id
-    from valvewatch.live._service import MonitorService
-    from valvewatch.live._simplant import SimPlantServer
+    from valvewatch.live.opcua._server import MONITOR_NAMESPACE, status_node_id
+    from valvewatch.live.opcua._service import MonitorService
+    from valvewatch.live.opcua._simplant import SimPlantServer
 
     physical_model.save(tmp_path / "p.json")
 

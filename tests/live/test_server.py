@@ -13,11 +13,11 @@ pytest.importorskip("asyncua")
 from asyncua import Client, ua
 
 from valvewatch.live import AlarmState, Store
-from valvewatch.live._config import load_config
 from valvewatch.live._plant import PlantFault, PlantSimulator
-from valvewatch.live._server import MONITOR_NAMESPACE, status_node_id
-from valvewatch.live._service import MonitorService
-from valvewatch.live._simplant import SimPlantServer
+from valvewatch.live.config._config import load_config
+from valvewatch.live.opcua._server import MONITOR_NAMESPACE, status_node_id
+from valvewatch.live.opcua._service import MonitorService
+from valvewatch.live.opcua._simplant import SimPlantServer
 
 from .test_service import VALVE
 
@@ -153,8 +153,8 @@ def test_a_bad_server_endpoint_is_a_config_error(tmp_path, model_file):
 
 
 def test_a_publish_writes_only_the_variables_that_changed():
-    from valvewatch.live._server import MonitorServer, PublishedStatus
     from valvewatch.live._status import NE107
+    from valvewatch.live.opcua._server import MonitorServer, PublishedStatus
 
     async def no_action(valve, action, duration):  # pragma: no cover - not called
         raise AssertionError

@@ -9,10 +9,10 @@ import pytest
 pytest.importorskip("asyncua")
 
 from valvewatch.live import AlarmState, Store
-from valvewatch.live._config import load_config
 from valvewatch.live._plant import PlantFault, PlantSimulator
-from valvewatch.live._service import MonitorService
-from valvewatch.live._simplant import SimPlantServer
+from valvewatch.live.config._config import load_config
+from valvewatch.live.opcua._service import MonitorService
+from valvewatch.live.opcua._simplant import SimPlantServer
 
 CONFIG = """
 [source]

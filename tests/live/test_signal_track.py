@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from valvewatch.data._time import resample_one
-from valvewatch.live._signal_track import SNAP_S, SignalTrack
+from valvewatch.live.monitor._signal_track import SNAP_S, SignalTrack
 
 ANCHOR = 1_797_292_800.0
 

@@ -12,9 +12,9 @@ pytest.importorskip("asyncua")
 
 from asyncua import Client, ua
 
-from valvewatch.live._opcua import subscribe_every_sample
 from valvewatch.live._plant import PlantFault, PlantSimulator
-from valvewatch.live._simplant import SIM_PLANT_NAMESPACE, SimPlantServer
+from valvewatch.live.opcua._client import subscribe_every_sample
+from valvewatch.live.opcua._simplant import SIM_PLANT_NAMESPACE, SimPlantServer
 
 T0 = 1_797_292_800.0
 

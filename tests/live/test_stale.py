@@ -38,7 +38,7 @@ def _feed(mon, store, t, p, y, k0, k1, chunk=50):
 
 
 def test_a_frozen_position_is_stale_until_it_moves_again(tmp_path, small_model):
-    from valvewatch.live._monitor import ValveMonitor
+    from valvewatch.live.monitor._monitor import ValveMonitor
 
     model, rule = small_model
     t, p, y = _record(4000)
@@ -79,7 +79,7 @@ def test_a_frozen_position_is_stale_until_it_moves_again(tmp_path, small_model):
 
 
 def test_a_held_input_is_not_stale_by_default_and_a_moving_value_never(tmp_path, small_model):
-    from valvewatch.live._monitor import ValveMonitor
+    from valvewatch.live.monitor._monitor import ValveMonitor
 
     model, rule = small_model
     t, p, y = _record(2000)
@@ -99,7 +99,7 @@ def test_a_held_input_is_not_stale_by_default_and_a_moving_value_never(tmp_path,
 
 
 def test_a_repeated_source_time_stamp_is_not_a_new_sample(small_model):
-    from valvewatch.live._monitor import ValveMonitor
+    from valvewatch.live.monitor._monitor import ValveMonitor
 
     model, rule = small_model
     mon = ValveMonitor(_cfg(model, rule))
@@ -113,10 +113,10 @@ def test_a_repeated_source_time_stamp_is_not_a_new_sample(small_model):
 
 def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file):
     pytest.importorskip("asyncua")
-    from valvewatch.live._config import load_config
     from valvewatch.live._plant import PlantSimulator
-    from valvewatch.live._service import MonitorService
-    from valvewatch.live._simplant import SimPlantServer
+    from valvewatch.live.config._config import load_config
+    from valvewatch.live.opcua._service import MonitorService
+    from valvewatch.live.opcua._simplant import SimPlantServer
 
     from .test_service import CONFIG, VALVE
 

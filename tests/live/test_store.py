@@ -18,7 +18,7 @@ import pytest
 from valvewatch import DataError, ParameterError
 from valvewatch.live import NE107, AlarmState, Shelve, Window, step
 from valvewatch.live._status import TrainingEnvelope, WindowEvidence
-from valvewatch.live._store import Store, WindowRecord, status_inputs_to_dict
+from valvewatch.live.store._store import Store, WindowRecord, status_inputs_to_dict
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 T0 = 1_797_292_800.0  # 2026-12-15T00:00:00Z
@@ -179,8 +179,8 @@ _WRITER = textwrap.dedent(
     import os, signal, sys
     from dataclasses import replace
     sys.path.insert(0, {src!r})
-    import valvewatch.live._store as S
-    import valvewatch.live._windows as W
+    import valvewatch.live.store._store as S
+    import valvewatch.live.store._windows as W
     from test_store_helpers import rec
 
     path, point = sys.argv[1], sys.argv[3]
@@ -229,7 +229,7 @@ def writer(tmp_path):
     helpers = tmp_path / "test_store_helpers.py"
     # windows 16 s apart starting 40 s before midnight: batches can span two days
     helpers.write_text(
-        "from valvewatch.live._store import WindowRecord\n"
+        "from valvewatch.live.store._store import WindowRecord\n"
         "from valvewatch.live import NE107\n"
         f"T0 = {T0 - 40.0!r}\n"
         "def rec(seq):\n"

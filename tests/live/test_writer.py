@@ -10,7 +10,7 @@ import time
 import pytest
 
 from valvewatch.live import Store
-from valvewatch.live._writer import StoreWriteError, StoreWriter
+from valvewatch.live.store._writer import StoreWriteError, StoreWriter
 
 
 def test_jobs_run_in_order_on_their_own_thread(tmp_path):
@@ -82,10 +82,10 @@ def test_a_missing_store_is_reported_when_the_writer_starts(tmp_path):
 
 
 def _scenario(tmp_path, sim_seconds, **service_kw):
-    from valvewatch.live._config import load_config
     from valvewatch.live._plant import PlantSimulator
-    from valvewatch.live._service import MonitorService
-    from valvewatch.live._simplant import SimPlantServer
+    from valvewatch.live.config._config import load_config
+    from valvewatch.live.opcua._service import MonitorService
+    from valvewatch.live.opcua._simplant import SimPlantServer
 
     from .test_service import CONFIG, VALVE
 
@@ -136,7 +136,7 @@ pytest.importorskip("asyncua")
 def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
     tmp_path, model_file, monkeypatch, caplog
 ):
-    from valvewatch.live import _store
+    from valvewatch.live.store import _store
 
     real = _store.write_parts
 
@@ -145,7 +145,7 @@ def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
         return real(*a, **k)
 
     monkeypatch.setattr(_store, "write_parts", slow)
-    caplog.set_level(logging.INFO, logger="valvewatch.live._writer")
+    caplog.set_level(logging.INFO, logger="valvewatch.live.store._writer")
     service, error = _scenario(tmp_path, 96.0, max_queued=1)
     assert error is None
     assert any("store writer is behind" in r.getMessage() for r in caplog.records)
@@ -160,7 +160,7 @@ def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
 def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
     tmp_path, model_file, monkeypatch
 ):
-    from valvewatch.live import _store
+    from valvewatch.live.store import _store
 
     real = _store.write_parts
     calls = [0]

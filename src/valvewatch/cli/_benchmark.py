@@ -7,15 +7,16 @@ import textwrap
 from typing import Any
 
 from .. import report
-from ..evaluation._damadics_benchmark import (
+from ..evaluation.damadics import (
     DEFAULT_FALSE_ALARM_RATE,
     DEFAULT_HOLD_S,
     DEFAULT_WINDOW_S,
+    STEP1_SCENARIOS,
     DamadicsBenchmarkResult,
     benchmark_damadics,
+    find_scenario,
     scenario_trace,
 )
-from ..evaluation._damadics_scenarios import STEP1_SCENARIOS, find_scenario
 from ..report import dumps
 from ._common import (
     UsageError,

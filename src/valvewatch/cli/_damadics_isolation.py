@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..evaluation._damadics_isolation import (
+from ..evaluation.damadics import (
     DamadicsIsolationResult,
     IsolationRow,
     isolate_damadics,

@@ -155,7 +155,7 @@ def _write_files(res: DemoResult, d: Path, t_start: float) -> dict[str, str]:
 def run_live(args: argparse.Namespace) -> int:
     """``demo --live``: the live path, its files in --out or a temporary folder."""
     try:
-        from ..live._live_demo import run_live_demo
+        from ..live import run_live_demo
     except ImportError as exc:
         raise ValvewatchError(
             f"demo --live needs the asyncua package ({exc}); install it with "

@@ -12,8 +12,7 @@ from typing import Any
 import pandas as pd
 
 from .._errors import DataError, ParameterError
-from ..live import WINDOW_COLUMNS, Store, check_valve_name
-from ..live._times import parse_time
+from ..live import WINDOW_COLUMNS, Store, check_valve_name, parse_time
 from ..report import dumps
 
 #: Fields of each window in ``--json`` and columns of ``--csv``, in order.

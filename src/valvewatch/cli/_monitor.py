@@ -10,8 +10,8 @@ import textwrap
 from typing import Any
 
 from .._errors import ValvewatchError
-from ..live._config import load_config
-from ..live._store import to_datetime
+from ..live.config import load_config
+from ..live.store import to_datetime
 from ._common import info, positive_float
 
 
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     web = _dashboard(args)
     try:
-        from ..live._service import MonitorService
+        from ..live.opcua import MonitorService
     except ImportError as exc:
         raise ValvewatchError(
             f"monitor needs the asyncua package ({exc}); install valvewatch[live]"

@@ -8,8 +8,8 @@ import logging
 import textwrap
 
 from .._errors import ValvewatchError
-from ..live._plant import PlantFault, PlantSimulator
-from ..live._store import to_datetime
+from ..live import PlantFault, PlantSimulator
+from ..live.store import to_datetime
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
 
 
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         args.valves, dt=args.dt, noise_std=args.noise_std, faults=faults, rng=args.seed
     )
     try:
-        from ..live._simplant import SimPlantServer, serve
+        from ..live.opcua import SimPlantServer, serve
     except ImportError as exc:
         raise ValvewatchError(
             f"sim-plant needs the asyncua package ({exc}); install valvewatch[live]"

@@ -9,26 +9,6 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ..metrics import fit_percent, nrmse, predicted
-    from ._damadics_benchmark import (
-        DamadicsBenchmarkResult,
-        DamadicsDetector,
-        ScenarioResult,
-        ScenarioTrace,
-        benchmark_damadics,
-        scenario_trace,
-        train_damadics_detector,
-    )
-    from ._damadics_indices import (
-        DetectionIndices,
-        IsolationIndices,
-        TimeZones,
-        detection_indices,
-        diagnosis_accuracy,
-        isolation_indices,
-        isolation_signals,
-    )
-    from ._damadics_isolation import DamadicsIsolationResult, IsolationRow, isolate_damadics
-    from ._damadics_scenarios import STEP1_SCENARIOS, DamadicsScenario, dgen_inputs, find_scenario
     from ._demo import DEMO_STEPS, DemoDetection, DemoResult, run_demo
     from ._detection_diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected
     from ._experiments import (
@@ -83,6 +63,29 @@ if TYPE_CHECKING:
         simulate_trials,
         trial_energies,
     )
+    from .damadics import (
+        STEP1_SCENARIOS,
+        DamadicsBenchmarkResult,
+        DamadicsDetector,
+        DamadicsIsolationResult,
+        DamadicsScenario,
+        DetectionIndices,
+        IsolationIndices,
+        IsolationRow,
+        ScenarioResult,
+        ScenarioTrace,
+        TimeZones,
+        benchmark_damadics,
+        detection_indices,
+        dgen_inputs,
+        diagnosis_accuracy,
+        find_scenario,
+        isolate_damadics,
+        isolation_indices,
+        isolation_signals,
+        scenario_trace,
+        train_damadics_detector,
+    )
 
 #: Where each public name lives: a name's module is imported when the name is first
 #: used, so ``from valvewatch.evaluation import diagnose_detected`` does not import
@@ -91,27 +94,27 @@ _WHERE = {
     "fit_percent": "..metrics",
     "nrmse": "..metrics",
     "predicted": "..metrics",
-    "DamadicsBenchmarkResult": "._damadics_benchmark",
-    "DamadicsDetector": "._damadics_benchmark",
-    "ScenarioResult": "._damadics_benchmark",
-    "ScenarioTrace": "._damadics_benchmark",
-    "benchmark_damadics": "._damadics_benchmark",
-    "scenario_trace": "._damadics_benchmark",
-    "train_damadics_detector": "._damadics_benchmark",
-    "DetectionIndices": "._damadics_indices",
-    "IsolationIndices": "._damadics_indices",
-    "TimeZones": "._damadics_indices",
-    "detection_indices": "._damadics_indices",
-    "isolation_indices": "._damadics_indices",
-    "diagnosis_accuracy": "._damadics_indices",
-    "isolation_signals": "._damadics_indices",
-    "DamadicsIsolationResult": "._damadics_isolation",
-    "IsolationRow": "._damadics_isolation",
-    "isolate_damadics": "._damadics_isolation",
-    "STEP1_SCENARIOS": "._damadics_scenarios",
-    "DamadicsScenario": "._damadics_scenarios",
-    "dgen_inputs": "._damadics_scenarios",
-    "find_scenario": "._damadics_scenarios",
+    "DamadicsBenchmarkResult": ".damadics",
+    "DamadicsDetector": ".damadics",
+    "ScenarioResult": ".damadics",
+    "ScenarioTrace": ".damadics",
+    "benchmark_damadics": ".damadics",
+    "scenario_trace": ".damadics",
+    "train_damadics_detector": ".damadics",
+    "DetectionIndices": ".damadics",
+    "IsolationIndices": ".damadics",
+    "TimeZones": ".damadics",
+    "detection_indices": ".damadics",
+    "isolation_indices": ".damadics",
+    "diagnosis_accuracy": ".damadics",
+    "isolation_signals": ".damadics",
+    "DamadicsIsolationResult": ".damadics",
+    "IsolationRow": ".damadics",
+    "isolate_damadics": ".damadics",
+    "STEP1_SCENARIOS": ".damadics",
+    "DamadicsScenario": ".damadics",
+    "dgen_inputs": ".damadics",
+    "find_scenario": ".damadics",
     "DEMO_STEPS": "._demo",
     "DemoDetection": "._demo",
     "DemoResult": "._demo",

@@ -1,16 +1,36 @@
 """Live monitoring: alarms (ISA-18.2), NE 107 status, the store, the simulated plant.
 
+One folder per concept: ``alarms/`` (the ISA-18.2 alarm), ``store/`` (SQLite journal and
+Parquet windows), ``config/`` (the monitor's TOML file), ``monitor/`` (one valve's
+monitor, without I/O), ``opcua/`` (the monitor service, its server and the sim-plant
+server); beside them ``_status`` (NE 107 status of a valve), ``_plant`` (the simulated
+plant's valves), ``_times`` (durations and points in time) and ``_live_demo``.
+
 The alarm state machine, the NE 107 status, the store and the operator's actions need
 only the core dependencies; the OPC UA parts (the simulated plant, the monitor and its
 server, the live demo) import ``asyncua`` (the ``valvewatch[live]`` extra) only when
 they are used.
 """
 
-from ._actions import ACTIONS, ActionResult, apply_action
-from ._alarm_states import PRIORITIES
-from ._alarms import (
+from typing import TYPE_CHECKING, Any
+
+from ._plant import PLANT_MODEL, PlantBlock, PlantFault, PlantSimulator, valve_names
+from ._status import (
+    NE107,
+    PRECEDENCE,
+    SIGNAL_PROBLEMS,
+    StatusResult,
+    TrainingEnvelope,
+    WindowEvidence,
+    device_status,
+    training_envelope,
+    window_evidence,
+)
+from ._times import parse_duration, parse_time
+from .alarms import (
     FLOOD_LIMIT,
     FLOOD_SPAN_S,
+    PRIORITIES,
     Acknowledge,
     AlarmConfig,
     AlarmEvent,
@@ -27,24 +47,13 @@ from ._alarms import (
     initial_status,
     step,
 )
-from ._config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_config
-from ._diagnosis import WindowDiagnosis
-from ._monitor import PendingWindow, ValveMonitor
-from ._plant import PLANT_MODEL, PlantBlock, PlantFault, PlantSimulator, valve_names
-from ._status import (
-    NE107,
-    PRECEDENCE,
-    SIGNAL_PROBLEMS,
-    StatusResult,
-    TrainingEnvelope,
-    WindowEvidence,
-    device_status,
-    training_envelope,
-    window_evidence,
-)
-from ._store import (
+from .config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_config
+from .monitor import PendingWindow, ValveMonitor, WindowDiagnosis
+from .store import (
+    ACTIONS,
     SCHEMA_VERSION,
     WINDOW_COLUMNS,
+    ActionResult,
     JournalEntry,
     Store,
     StoreTransaction,
@@ -52,27 +61,37 @@ from ._store import (
     TraceRecord,
     ValveState,
     WindowRecord,
+    apply_action,
     check_valve_name,
     status_inputs_to_dict,
     to_datetime,
 )
-from ._times import parse_duration, parse_time
-from ._traces import TRACES as TRACES_DIR
-from ._windows import WINDOWS as WINDOWS_DIR
-from ._windows import list_parts as list_window_parts
+from .store import TRACES as TRACES_DIR
+from .store import WINDOWS as WINDOWS_DIR
+from .store import list_parts as list_window_parts
+
+if TYPE_CHECKING:
+    from ._live_demo import run_live_demo
+    from .opcua import (
+        MONITOR_NAMESPACE,
+        SIM_PLANT_NAMESPACE,
+        MonitorServer,
+        MonitorService,
+        SimPlantServer,
+    )
 
 #: Names that need asyncua, imported on first use.
 _LAZY = {
-    "MonitorService": "._service",
-    "MonitorServer": "._server",
-    "MONITOR_NAMESPACE": "._server",
+    "MonitorService": ".opcua",
+    "MonitorServer": ".opcua",
+    "MONITOR_NAMESPACE": ".opcua",
     "run_live_demo": "._live_demo",
-    "SimPlantServer": "._simplant",
-    "SIM_PLANT_NAMESPACE": "._simplant",
+    "SimPlantServer": ".opcua",
+    "SIM_PLANT_NAMESPACE": ".opcua",
 }
 
 
-def __getattr__(name: str) -> object:
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
         import importlib
 

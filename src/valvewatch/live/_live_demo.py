@@ -27,14 +27,12 @@ from .._errors import ParameterError, ValvewatchError
 from ..detection import calibrate_one_class_rule, detector_config
 from ..excitation import band_limited_uniform
 from ..valve import simulate
-from ._alarms import Transition
-from ._config import load_config
 from ._plant import PlantFault, PlantSimulator
-from ._server import MONITOR_NAMESPACE, status_node_id
-from ._service import MonitorService
-from ._simplant import SimPlantServer
 from ._status import NE107
-from ._store import Store, WindowRecord
+from .alarms import Transition
+from .config import load_config
+from .opcua import MONITOR_NAMESPACE, MonitorService, SimPlantServer, status_node_id
+from .store import Store, WindowRecord
 
 __all__ = ["LiveDemoResult", "run_live_demo"]
 

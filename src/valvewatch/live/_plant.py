@@ -10,7 +10,7 @@ one :func:`simulate` call over the whole input with the same faults (tested). On
 excitation restarts its hold at a block boundary (a new level is drawn there), which
 keeps it band-limited and uniform.
 
-Nothing here needs OPC UA: the server (:mod:`valvewatch.live._simplant`) publishes what
+Nothing here needs OPC UA: the server (:mod:`valvewatch.live.opcua._simplant`) publishes what
 this produces.
 """
 
@@ -27,7 +27,7 @@ from .. import excitation
 from .._errors import ParameterError, check_param
 from .._rng import RngLike, as_generator
 from ..valve import FaultSpec, ValveParams, fault_kind, simulate
-from ._store import check_valve_name
+from .store import check_valve_name
 
 __all__ = ["PLANT_MODEL", "PlantBlock", "PlantFault", "PlantSimulator", "valve_names"]
 

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError, check_param
-from ._alarms import AlarmState
+from .alarms import AlarmState
 
 __all__ = [
     "NE107",

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..evaluation._damadics_benchmark import RESIDUALS, ScenarioTrace
+from ..evaluation.damadics import RESIDUALS, ScenarioTrace
 from ._figures import FAULTY, NORMAL, PRED, _save
 
 __all__ = ["plot_damadics_scenario"]

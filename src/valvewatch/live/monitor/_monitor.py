@@ -1,0 +1,486 @@
+"""One monitored valve: samples in, window verdicts, alarm and NE 107 status out (no I/O).
+
+:class:`ValveMonitor` takes each signal's samples as they arrive (source time stamp,
+value, good or not), resamples them to the model's ``dt`` on one grid exactly as the
+file path does (:func:`valvewatch.data._time.resample_one`: an exact sample, else
+linear (or previous-value) bridging across steps of at most ``max_gap_s``, else a gap),
+splits the stream at gaps into segments (the detector restarts at each, as ``detect``
+with ``restart="segment"``), and runs the :class:`StreamingDetector`. Verdicts wait in
+the monitor until :meth:`ValveMonitor.commit` steps the valve's alarm (read from the
+store, so that an operator's acknowledgement or shelving is never overwritten),
+computes the NE 107 status, and writes windows, journal and resumable state in one
+store transaction.
+
+Samples with a Bad or Uncertain status are dropped (missing, as a bad-quality row of
+a file); a sample whose source time is not later than the signal's previous one (a
+clock step back, or a sample sent again after a reconnect) is dropped and counted.
+Source time stamps within 2 µs of the grid count as on it (OPC UA time stamps reach
+Python as whole microseconds).
+
+A signal whose value repeats exactly, with advancing source time stamps, for longer than
+its limit (``frozen_after_s`` for the position, ``input_frozen_after_s`` for the input)
+is **frozen**: a transmitter or gateway that serves its last value. Its further
+repeated samples are dropped as missing (so no window is judged on them), the valve is
+stale (NE 107 Failure, :attr:`ValveMonitor.frozen`), and ``stale`` is journaled; the
+first sample with another value ends it (``fresh`` is journaled, and the stream resumes
+after a gap, the detector restarted). Windows judged before the limit was reached
+stand.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...detection import StreamingDetector
+from .._status import NE107, WindowEvidence
+from ..alarms import AlarmStatus, Transition, initial_status
+from ..config import ValveConfig
+from ..store import Store, ValveState, WindowRecord, to_datetime
+from ._commit import CommitJob, CommitResult
+from ._diagnosis import WindowDiagnosis, run_job
+from ._judging import Judgement, PendingWindow, judge, pending_window
+from ._signal_track import SNAP_S, SignalTrack
+
+__all__ = ["PendingWindow", "ValveMonitor"]
+
+logger = logging.getLogger(__name__)
+
+_STATE_VERSION = 1
+
+
+class ValveMonitor:
+    """The live detector of one valve.
+
+    Parameters
+    ----------
+    config : ValveConfig
+        The valve's configuration with its loaded model and rule.
+    state : ValveState, optional
+        What the store kept from an earlier run; the window numbers, the alarm and
+        (when the stream continues without a gap) the detector resume from it.
+    """
+
+    def __init__(self, config: ValveConfig, state: ValveState | None = None) -> None:
+        self.cfg = config
+        self.name = config.name
+        self.dt = float(config.dt)
+        self.det = StreamingDetector(config.predictor, config.rule, window=config.window)
+        self.alarm: AlarmStatus = initial_status() if state is None else state.alarm
+        self.seq = 0 if state is None else state.window_seq
+        self.last_time: float | None = None if state is None else state.last_sample_time
+        self.status = NE107.CHECK_FUNCTION if state is None else state.status
+        self.reasons: tuple[str, ...] = () if state is None else state.reasons
+        self._signals = {
+            "input": SignalTrack(frozen_after_s=config.input_frozen_after_s),
+            "position": SignalTrack(frozen_after_s=config.frozen_after_s),
+        }
+        self._tracks = (self._signals["input"], self._signals["position"])
+        self._due_at: float | None = None  # see due(); None: no segment open
+        self._anchor: float | None = None  # grid time of index 0
+        self._k = 0  # next grid index to resolve
+        self._seg_t0: float | None = None  # time of the current segment's sample 0
+        self._buf_u = np.zeros(0)
+        self._buf_y = np.zeros(0)
+        self._buf_p = np.zeros(0)  # the predicted position
+        self._buf_start = 0  # segment index of _buf_u[0]
+        self._fit_cache: dict[str, Any] = {}
+        #: The diagnosis of the last committed faulty window, in words ("" before one).
+        self.diagnosis_text = ""
+        self._pending: list[PendingWindow] = []
+        self._notes: list[tuple[float, str, str]] = []
+        self._resume: dict[str, Any] | None = None
+        self._first_segment = True
+        self._last_problem: str | None = None
+        self._committed_once = False
+        self.in_flight = 0  # commits handed over and not yet written
+        self.n_bad = 0
+        self.n_backwards = 0
+        self.last_evidence: WindowEvidence | None = None
+        self._judged: tuple[tuple[Any, ...], tuple[int, str | None], Judgement] | None = None
+        if state is not None and state.detector and state.detector.get("v") == _STATE_VERSION:
+            self._resume = state.detector
+        if self.last_time is not None:
+            for s in self._signals.values():
+                s.last_t = self.last_time
+
+    # --- samples in --------------------------------------------------------------------
+
+    def add(self, signal: str, t: float, value: float, good: bool = True) -> bool:
+        """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``.
+
+        Returns
+        -------
+        bool
+            Whether the sample was new: good, with a source time after the signal's
+            last one (a frozen value's repeats are new, though dropped).
+        """
+        s = self._signals[signal]
+        if not good or not math.isfinite(value) or not math.isfinite(t):
+            self.n_bad += 1
+            return False
+        if s.last_t is not None and t <= s.last_t:
+            self.n_backwards += 1
+            if s.last_t - t > self.dt and self.n_backwards == 1:
+                self._notes.append(
+                    (
+                        t,
+                        "clock_step",
+                        f"{signal} source time went back by {s.last_t - t:.3g} s; samples "
+                        "dropped until it passes the last one",
+                    )
+                )
+            return False
+        if s.repeated(signal, float(t), float(value), self._notes):
+            return True
+        s.t.append(float(t))
+        s.v.append(float(value))
+        s.last_t = float(t)
+        return True
+
+    @property
+    def frozen(self) -> tuple[str, ...]:
+        """The signals whose value is frozen now (see the module's description)."""
+        if not (self._tracks[0].frozen or self._tracks[1].frozen):
+            return ()
+        return tuple(name for name, s in self._signals.items() if s.frozen)
+
+    def note(self, t: float, event: str, cause: str) -> None:
+        """Journal something with the next commit (a lost connection, a restart)."""
+        self._notes.append((float(t), event, cause))
+
+    # --- resampling and detection --------------------------------------------------------
+
+    def due(self) -> bool:
+        """Whether :meth:`process` can complete a window now (else it may wait).
+
+        True when both signals have reached the last sample of the next window, or no
+        segment is open (after a gap, at the start). Calling :meth:`process` more
+        often gives the same verdicts, no sooner; it costs time per call, so the
+        service calls it when this says so (and every 30 s).
+        """
+        si, sp = self._tracks
+        if not si.t or not sp.t:
+            return False
+        at = self._due_at
+        return at is None or min(si.t[-1], sp.t[-1]) >= at
+
+    def process(self) -> int:
+        """Resample what has arrived and run the detector; return the new windows."""
+        si, sp = self._tracks
+        if not si.t or not sp.t:
+            return 0
+        if self._anchor is None:
+            self._anchor = max(si.t[0], sp.t[0])
+            self._k = 0
+        tmax = min(si.t[-1], sp.t[-1])
+        # the last grid point at or before tmax (within the snapping tolerance)
+        k1 = math.floor((tmax - self._anchor + SNAP_S) / self.dt) + 1
+        if k1 <= self._k:
+            return 0
+        vals = [
+            s.take(
+                self._anchor,
+                self.dt,
+                self._k,
+                k1,
+                max_gap=self.cfg.max_gap_s,
+                policy=self.cfg.resample,
+            )
+            for s in (si, sp)
+        ]
+        k0 = self._k
+        self._k = k1
+        ok = ~(np.isnan(vals[0]) | np.isnan(vals[1]))
+        lo_u, hi_u = self.cfg.input_range
+        lo_y, hi_y = self.cfg.position_range
+        u = (vals[0] - lo_u) / (hi_u - lo_u)
+        y = (vals[1] - lo_y) / (hi_y - lo_y)
+        n_new = 0
+        i = 0
+        n = k1 - k0
+        anchor, dt = self._anchor, self.dt
+
+        def at(i: int) -> float:  # the time of grid point k0 + i, as the grid has it
+            return anchor + float(k0 + i) * dt
+
+        while i < n:
+            if not ok[i]:
+                j = i
+                while j < n and not ok[j]:
+                    j += 1
+                if self._seg_t0 is not None:
+                    self._notes.append(
+                        (
+                            at(i),
+                            "gap",
+                            f"no usable samples from {to_datetime(at(i))} "
+                            f"to {to_datetime(at(j - 1))}; detector restarted",
+                        )
+                    )
+                self._end_segment()
+                i = j
+                continue
+            j = i
+            while j < n and ok[j]:
+                j += 1
+            n_new += self._feed(at(i), u[i:j], y[i:j])
+            self.last_time = at(j - 1)
+            i = j
+        # the source time by which both signals must have arrived for the next window
+        self._due_at = (
+            None
+            if self._seg_t0 is None
+            else self._seg_t0 + (self.det.next_window_end - 1) * self.dt - SNAP_S
+        )
+        return n_new
+
+    def _end_segment(self) -> None:
+        self.det.reset()
+        self._seg_t0 = None
+        self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+        self._buf_p = np.zeros(0)
+        self._resume = None
+
+    def _start_segment(self, t0: float) -> None:
+        r = self._resume
+        self._resume = None
+        first, self._first_segment = self._first_segment, False
+        if (
+            r is not None
+            and self.last_time is not None
+            and abs(t0 - self.last_time - self.dt) < (1e-3 * self.dt)
+        ):
+            # the stream continues where the last run stopped: resume the detector
+            try:
+                self.det = StreamingDetector.from_state(
+                    self.cfg.predictor, self.cfg.rule, r["detector"]
+                )
+                self._seg_t0 = float(r["segment_t0"])
+                self._buf_u = np.asarray(r["buf_u"], dtype=np.float64)
+                self._buf_y = np.asarray(r["buf_y"], dtype=np.float64)
+                # a state written before traces were kept has no predictions
+                self._buf_p = np.asarray(r.get("buf_p", [math.nan] * self._buf_y.size), float)
+                self._buf_start = int(r["buf_start"])
+                return
+            except (KeyError, TypeError, ValueError) as exc:
+                logger.warning("%s: cannot resume the detector (%s); restarting", self.name, exc)
+        elif self.last_time is not None and first:
+            self._notes.append(
+                (
+                    t0,
+                    "gap",
+                    f"samples resume at {to_datetime(t0)} after the last one at "
+                    f"{to_datetime(self.last_time)}; detector restarted",
+                )
+            )
+        self.det.reset()
+        self._seg_t0 = t0
+        self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
+        self._buf_p = np.zeros(0)
+
+    def _feed(self, t0: float, u: NDArray[np.float64], y: NDArray[np.float64]) -> int:
+        if self._seg_t0 is None:
+            self._start_segment(t0)
+        assert self._seg_t0 is not None
+        before = self.det.n_seen
+        self._buf_u = np.concatenate((self._buf_u, u))
+        self._buf_y = np.concatenate((self._buf_y, y))
+        verdicts = self.det.update(u, y)
+        self._buf_p = np.concatenate((self._buf_p, self.det.last_prediction))
+        w = self.cfg.window
+        bufs = (self._buf_u, self._buf_y, self._buf_p)
+        for v in verdicts:
+            a = v.start - self._buf_start
+            self._pending.append(pending_window(self.cfg, v, bufs, a, self._seg_t0))
+        # keep the last two windows' samples (the next window may start in them, and a
+        # faulty one is diagnosed with the window before it)
+        keep_from = max(0, before + u.size - 2 * w)
+        drop = keep_from - self._buf_start
+        if drop > 0:
+            self._buf_u, self._buf_y = self._buf_u[drop:], self._buf_y[drop:]
+            self._buf_p = self._buf_p[drop:]
+            self._buf_start = keep_from
+        return len(verdicts)
+
+    # --- diagnosis -----------------------------------------------------------------------
+
+    def undiagnosed(self) -> list[PendingWindow]:
+        """Pending faulty windows not yet diagnosed (their :attr:`PendingWindow.job`)."""
+        return [pw for pw in self._pending if pw.job is not None and pw.diagnosis is None]
+
+    def diagnose(self, pw: PendingWindow) -> WindowDiagnosis:
+        """Diagnose one pending window's job (thread-safe; never raises)."""
+        assert pw.job is not None
+        return run_job(self.cfg.predictor, self._fit_cache, pw.job, self.cfg.input_range)
+
+    def set_diagnosis(self, pw: PendingWindow, d: WindowDiagnosis) -> None:
+        """Attach ``d`` to the pending window ``pw`` (ignored if it was committed since)."""
+        for i, p in enumerate(self._pending):
+            if p is pw:
+                self._pending[i] = replace(p, diagnosis=d)
+
+    def diagnose_pending(self) -> int:
+        """Diagnose every undiagnosed pending window here and now; return how many."""
+        todo = self.undiagnosed()
+        for pw in todo:
+            self.set_diagnosis(pw, self.diagnose(pw))
+        return len(todo)
+
+    # --- commit --------------------------------------------------------------------------
+
+    def _detector_state(self) -> dict[str, Any] | None:
+        """The resumable state, its samples as array copies (the commit makes them lists)."""
+        if self._seg_t0 is None:
+            return None
+        return {
+            "v": _STATE_VERSION,
+            "detector": self.det.state(lists=False),
+            "segment_t0": self._seg_t0,
+            "buf_u": self._buf_u.copy(),
+            "buf_y": self._buf_y.copy(),
+            "buf_p": self._buf_p.copy(),
+            "buf_start": self._buf_start,
+        }
+
+    def commit(
+        self,
+        store: Store,
+        *,
+        signal_problem: str | None = None,
+        now: float | None = None,
+        force: bool = False,
+    ) -> tuple[list[WindowRecord], list[Transition]]:
+        """Step the alarm with the pending verdicts and write everything in one transaction.
+
+        Parameters
+        ----------
+        store : Store
+        signal_problem : {'bad', 'stale', 'missing'} or None
+            What the service knows is wrong with the signals now.
+        now : float, optional
+            Wall-clock time of the commit, Unix s (for the row's ``updated_at``).
+        force : bool
+            Write the state even when nothing changed (no verdict, no note, the same
+            signal problem as at the last commit); otherwise such a commit is skipped.
+
+        Returns
+        -------
+        records, transitions
+            What was written.
+        """
+        prepared = self.prepare_commit(signal_problem=signal_problem, now=now, force=force)
+        if prepared is None:
+            return [], []
+        result = prepared[0].run(store)
+        self.committed(result)
+        return result.records, result.transitions
+
+    def prepare_commit(
+        self,
+        *,
+        signal_problem: str | None = None,
+        now: float | None = None,
+        force: bool = False,
+    ) -> tuple[CommitJob, WindowRecord | None] | None:
+        """Hand what waits to be written over to a :class:`CommitJob` (None: nothing to).
+
+        The monitor takes the job's outcome as judged from its own copy of the alarm
+        (:meth:`preview`) until :meth:`committed` gives it the stored one, so it can
+        go on with new samples while the job is written (on the store writer's
+        thread). Returns the job and the last pending window's record (or None).
+        """
+        if not force and not self.needs_commit(signal_problem):
+            return None
+        job = CommitJob(
+            cfg=self.cfg,
+            pending=tuple(self._pending),
+            notes=tuple(self._notes),
+            last_time=self.last_time,
+            detector=self._detector_state(),
+            status=self.status,
+            reasons=self.reasons,
+            evidence=self.last_evidence,
+            signal_problem=signal_problem,
+            now=float(now if now is not None else 0.0),
+        )
+        j = self._judge(self.alarm, self.seq, signal_problem)
+        self._pending.clear()
+        self._notes.clear()
+        self._last_problem = signal_problem
+        self._committed_once = True
+        self.last_evidence = j.evidence
+        self.alarm, self.status, self.reasons = j.alarm, j.status, j.reasons
+        self.seq += len(job.pending)
+        self.in_flight += 1
+        for r in j.records:
+            if r.faulty and r.diagnosis:
+                self.diagnosis_text = r.diagnosis
+        return job, (j.records[-1] if j.records else None)
+
+    def committed(self, result: CommitResult) -> None:
+        """Take a written job's outcome (the alarm as stored) once no later job is pending."""
+        self.in_flight -= 1
+        if self.in_flight == 0:
+            self.alarm, self.seq, self.status = result.alarm, result.seq, result.status
+            self.reasons, self.last_evidence = result.reasons, result.evidence
+
+    def preview(
+        self, signal_problem: str | None = None
+    ) -> tuple[AlarmStatus, NE107, tuple[str, ...], WindowRecord | None]:
+        """What :meth:`commit` would make of the pending verdicts, without writing.
+
+        Steps the monitor's own copy of the alarm (the last committed one, or one an
+        operator changed through the monitor), so the status can be shown before the
+        store has written it. Returns the alarm, the NE 107 status and reasons, and the
+        last pending window's record (None when nothing is pending).
+        """
+        j = self._judge(self.alarm, self.seq, signal_problem)
+        return j.alarm, j.status, j.reasons, (j.records[-1] if j.records else None)
+
+    def _judge(self, alarm: AlarmStatus, seq: int, signal_problem: str | None) -> Judgement:
+        """The pending verdicts judged from ``alarm``, numbered after ``seq``.
+
+        The last judgement is kept and given again while its inputs are the same objects
+        (a commit right after the status was shown judges nothing twice).
+        """
+        key = (alarm, self.status, self.reasons, self.last_evidence, *self._pending)
+        c = self._judged
+        if (
+            c is not None
+            and c[1] == (seq, signal_problem)
+            and len(c[0]) == len(key)
+            and all(a is b for a, b in zip(c[0], key, strict=True))
+        ):
+            return c[2]
+        j = judge(
+            self.cfg,
+            self._pending,
+            alarm=alarm,
+            seq=seq,
+            status=self.status,
+            reasons=self.reasons,
+            evidence=self.last_evidence,
+            signal_problem=signal_problem,
+        )
+        self._judged = (key, (seq, signal_problem), j)
+        return j
+
+    def needs_commit(self, signal_problem: str | None = None) -> bool:
+        """Whether :meth:`commit` would write: verdicts or notes wait, or the problem changed."""
+        return bool(
+            self._pending
+            or self._notes
+            or signal_problem != self._last_problem
+            or not self._committed_once
+        )
+
+    @property
+    def pending(self) -> list[PendingWindow]:
+        """Verdicts not yet committed."""
+        return list(self._pending)

@@ -1,0 +1,53 @@
+"""The monitor's store: the alarm journal and resumable state in SQLite, window verdicts
+and position traces in Parquet.
+
+``_store`` is the :class:`Store` and its transactions; ``_records`` the values it keeps;
+``_journal`` the SQLite schema and rows; ``_windows`` and ``_traces`` the Parquet parts,
+one valve and one UTC day each; ``_compact`` the compaction of a finished day's parts;
+``_writer`` the commits on a thread of their own; ``_actions`` the operators' actions on
+a stored alarm (``alarms ack`` and the dashboard).
+"""
+
+from ._actions import ACTIONS, ActionResult, apply_action, apply_and_read
+from ._store import (
+    SCHEMA_VERSION,
+    WINDOW_COLUMNS,
+    JournalEntry,
+    Store,
+    StoreTransaction,
+    Trace,
+    TraceRecord,
+    ValveState,
+    WindowRecord,
+    check_valve_name,
+    status_inputs_to_dict,
+    to_datetime,
+)
+from ._traces import TRACES
+from ._windows import WINDOWS, list_parts
+from ._writer import DayCompactor, StoreWriteError, StoreWriter
+
+__all__ = [
+    "ACTIONS",
+    "SCHEMA_VERSION",
+    "TRACES",
+    "WINDOWS",
+    "WINDOW_COLUMNS",
+    "ActionResult",
+    "DayCompactor",
+    "JournalEntry",
+    "Store",
+    "StoreTransaction",
+    "StoreWriteError",
+    "StoreWriter",
+    "Trace",
+    "TraceRecord",
+    "ValveState",
+    "WindowRecord",
+    "apply_action",
+    "apply_and_read",
+    "check_valve_name",
+    "list_parts",
+    "status_inputs_to_dict",
+    "to_datetime",
+]

@@ -1,0 +1,454 @@
+"""The monitor's store: an alarm journal and resumable state in SQLite, window verdicts in Parquet.
+
+Layout of a store directory (schema version 1)::
+
+    STORE/
+      journal.sqlite            SQLite, WAL mode: tables meta, valve, journal
+      windows/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet
+      traces/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet
+      ...
+
+``valve`` has one row per valve: the sequence number of its last committed window,
+the time of its last sample, the streaming detector's resumable state (JSON), the
+alarm's status and configuration (JSON), and the NE 107 status with the inputs it was
+computed from. ``journal`` has one row per alarm state change (and per noted event such
+as a gap in the samples): valve, time, event, from and to state, cause, by whom.
+
+Each Parquet part holds consecutive windows of one valve and one UTC day, numbered by
+the valve's window sequence (1, 2, ...), named after its first and last number. The
+``traces`` parts hold the same windows' samples (measured input and position, predicted
+position; :mod:`valvewatch.live.store._traces`), written in the same transaction by the same
+rules; a store written before traces existed has none, and reads as having none.
+
+Crash safety. Everything about one valve changes in one :meth:`Store.transaction`:
+``BEGIN IMMEDIATE``; the caller adds windows, journal rows and the new state; at the
+end the Parquet parts are written (to a temporary file, synced, renamed) and then the
+valve row (with the new last window number) and the journal rows are committed
+together. A kill at any point leaves either the old committed state or the new one:
+a part renamed but not committed has numbers above the committed one, so readers
+ignore it and :meth:`Store.recover` (run by the monitor when it starts) deletes it;
+the monitor then produces those windows again under the same numbers. Readers also
+drop repeated numbers, so no window is ever read twice, and every window whose
+transaction committed (the only ones acknowledged as written) is read.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import logging
+import os
+import sqlite3
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..._errors import DataError, ParameterError
+from ..alarms import AlarmEvent, Transition, step
+from ._compact import Compaction, compact_day, compaction_lock, finished_days, today_utc
+from ._journal import (
+    SCHEMA_VERSION,
+    committed_seq,
+    insert_journal,
+    last_change,
+    last_raise,
+    open_database,
+    read_state,
+    select_journal,
+    write_state,
+)
+from ._records import (
+    JournalEntry,
+    ValveState,
+    WindowRecord,
+    check_valve_name,
+    status_from_inputs,
+    status_inputs_to_dict,
+    to_datetime,
+)
+from ._traces import TRACE_SCHEMA, TRACES, Trace, TraceRecord, read_trace, write_trace_parts
+from ._windows import (
+    WINDOW_COLUMNS,
+    WINDOW_SCHEMA,
+    WINDOWS,
+    contained_parts,
+    list_parts,
+    read_history,
+    valves_on_disk,
+    write_parts,
+)
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "WINDOW_COLUMNS",
+    "JournalEntry",
+    "Store",
+    "StoreTransaction",
+    "Trace",
+    "TraceRecord",
+    "ValveState",
+    "WindowRecord",
+    "check_valve_name",
+    "status_inputs_to_dict",
+    "to_datetime",
+]
+
+logger = logging.getLogger(__name__)
+
+_LOCK = ".monitor.lock"
+
+
+class StoreTransaction:
+    """The changes to one valve, committed together (see :meth:`Store.transaction`).
+
+    Attributes
+    ----------
+    state : ValveState
+        The valve's committed state when the transaction began; assign the new state
+        to it (with :func:`dataclasses.replace`).
+    """
+
+    def __init__(self, store: Store, state: ValveState, is_new: bool) -> None:
+        self._store = store
+        self.state = state
+        self.begin_state = state
+        self.is_new = is_new
+        self._windows: list[WindowRecord] = []
+        self._traces: list[TraceRecord] = []
+        self._journal: list[tuple[object, ...]] = []
+
+    def add_windows(self, records: Sequence[WindowRecord]) -> None:
+        """Add window verdicts; their numbers must continue the valve's sequence."""
+        nxt = self.begin_state.window_seq + len(self._windows) + 1
+        for r in records:
+            if r.seq != nxt:
+                raise ParameterError(
+                    f"Window numbers of valve {self.state.valve!r} must be consecutive: "
+                    f"expected {nxt}, got {r.seq}."
+                )
+            self._windows.append(r)
+            nxt += 1
+
+    def add_traces(self, traces: Sequence[TraceRecord]) -> None:
+        """Add the samples of windows added in this transaction (by their numbers)."""
+        self._traces.extend(traces)
+
+    def add_transitions(self, transitions: Sequence[Transition]) -> None:
+        """Journal alarm state changes (with their priority and any diagnosis)."""
+        for t in transitions:
+            f, to = t.from_state.value, t.to_state.value
+            extra = (t.priority, t.diagnosis or None, t.ranked or None)
+            self._journal.append((t.time, t.event, f, to, t.cause, t.by, *extra))
+
+    def note(self, time: float, event: str, cause: str, by: str = "") -> None:
+        """Journal something that is not a state change (a gap, a restart)."""
+        s = self.state.alarm.state.value
+        self._journal.append((float(time), event, s, s, cause, by))
+
+    @property
+    def next_seq(self) -> int:
+        """The number the next added window must have."""
+        return self.begin_state.window_seq + len(self._windows) + 1
+
+
+class Store:
+    """A store directory (see the module's description).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The store directory.
+    create : bool
+        Create it (and its tables) if it does not exist; otherwise a missing or
+        foreign directory is a :class:`DataError`.
+    monitor : bool
+        Open as the one monitor that writes windows: takes a lock on the store
+        (a second monitor is refused) and :meth:`recover` is run.
+    """
+
+    def __init__(
+        self, path: str | os.PathLike[str], *, create: bool = False, monitor: bool = False
+    ) -> None:
+        self.path = Path(path)
+        self._lock_fd: int | None = None
+        self._con = open_database(self.path, create)
+        if monitor:
+            self._take_lock()
+            self.recover()
+
+    # --- life cycle ------------------------------------------------------------------
+
+    def _take_lock(self) -> None:
+        fd = os.open(self.path / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise DataError(f"store {self.path} is in use by another monitor") from None
+        self._lock_fd = fd
+
+    def close(self) -> None:
+        """Close the database and release the monitor's lock."""
+        self._con.close()
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def recover(self) -> list[Path]:
+        """Delete window parts that were never committed (after a crash); return them.
+
+        Only the monitor (the one window writer) may call this: a part being written
+        by a running monitor would look uncommitted.
+        """
+        removed = []
+        for root in (self.path / WINDOWS, self.path / TRACES):
+            committed = {v: committed_seq(self._con, v) for v in valves_on_disk(root)}
+            for valve, seq in committed.items():
+                for part, first, _last in list_parts(root, valve):
+                    if first > seq:
+                        part.unlink()
+                        removed.append(part)
+            if root.is_dir():
+                for tmp in root.rglob(".part-*"):
+                    tmp.unlink()
+                    removed.append(tmp)
+                for valve in committed:  # an interrupted compaction's leftovers
+                    for part in contained_parts(root, valve):
+                        part.unlink()
+                        removed.append(part)
+        for p in removed:
+            logger.warning("store %s: removed uncommitted %s", self.path, p.name)
+        return removed
+
+    def compact(
+        self,
+        valves: Sequence[str] | None = None,
+        *,
+        before: str | None = None,
+        wait: bool = False,
+        now: float | None = None,
+    ) -> list[Compaction] | None:
+        """Merge the window (and trace) parts of each finished valve-day into one file.
+
+        Parameters
+        ----------
+        valves : sequence of str, optional
+            The valves (default: every valve with windows).
+        before : str, optional
+            Compact the days before this UTC day, ``YYYY-MM-DD`` (default: today's,
+            the day the monitor still writes to).
+        wait : bool
+            Wait for a compaction running on the store to end (default: return None).
+        now : float, optional
+            The time that decides today, Unix s (default: now).
+
+        Returns
+        -------
+        list of Compaction, or None if another compaction holds the store.
+        Safe while a monitor writes and readers read (see :mod:`._compact`).
+        """
+        day = before or today_utc(time.time() if now is None else now)
+        names = None if valves is None else [check_valve_name(v) for v in valves]
+        with compaction_lock(self.path, wait=wait) as held:
+            if not held:
+                return None
+            done = []
+            for folder, schema in ((WINDOWS, WINDOW_SCHEMA), (TRACES, TRACE_SCHEMA)):
+                root = self.path / folder
+                for valve, d in finished_days(root, names, day):
+                    seq = committed_seq(self._con, valve)
+                    c = compact_day(root, valve, d, seq, schema=schema)
+                    if c is not None:
+                        done.append(c)
+            return done
+
+    # --- writing ---------------------------------------------------------------------
+
+    @contextlib.contextmanager
+    def transaction(self, valve: str, *, must_exist: bool = False) -> Iterator[StoreTransaction]:
+        """Change one valve atomically: windows, journal rows and state together.
+
+        Parameters
+        ----------
+        valve : str
+            The valve (created on commit if new, unless ``must_exist``).
+        must_exist : bool
+            Raise :class:`DataError` for a valve the store does not know.
+        """
+        check_valve_name(valve)
+        con = self._con
+        try:
+            con.execute("BEGIN IMMEDIATE")
+        except sqlite3.OperationalError as exc:
+            raise DataError(f"store {self.path} cannot be written now: {exc}") from None
+        written: list[Path] = []
+        try:
+            st = self._read_state(valve)
+            if st is None and must_exist:
+                known = ", ".join(self.valves()) or "none"
+                raise DataError(f"store {self.path} has no valve {valve!r} (valves: {known})")
+            tx = StoreTransaction(self, st or ValveState(valve), st is None)
+            yield tx
+            written = self._write_parts(valve, tx)
+            new = replace(tx.state, window_seq=tx.next_seq - 1)
+            self._write_state(new)
+            insert_journal(con, valve, tx._journal)
+            con.execute("COMMIT")
+        except BaseException:
+            with contextlib.suppress(sqlite3.Error):
+                con.execute("ROLLBACK")
+            for p in written:
+                p.unlink(missing_ok=True)
+            raise
+
+    def _write_parts(self, valve: str, tx: StoreTransaction) -> list[Path]:
+        """Write a transaction's window verdicts and traces (the one writer of both)."""
+        written: list[Path] = []
+        try:
+            if tx._windows:
+                written += write_parts(self.path / WINDOWS, valve, tx._windows)
+            if tx._traces:
+                written += write_trace_parts(self.path / TRACES, valve, tx._traces)
+        except BaseException:
+            for p in written:
+                p.unlink(missing_ok=True)
+            raise
+        return written
+
+    def _write_state(self, s: ValveState) -> None:
+        write_state(self._con, s)
+
+    def operator_event(self, valve: str, event: AlarmEvent) -> tuple[Transition, ...]:
+        """Apply an operator's action (acknowledge, shelve, ...) to a stored alarm.
+
+        The alarm is stepped with the valve's stored configuration, the transitions are
+        journaled and the NE 107 status is updated, in one transaction.
+
+        Raises
+        ------
+        DataError
+            If the store has no such valve.
+        """
+        with self.transaction(valve, must_exist=True) as tx:
+            st = tx.state
+            alarm, trans = step(st.alarm, event, st.alarm_config)
+            status, reasons = status_from_inputs(st, alarm)
+            tx.add_transitions(trans)
+            tx.state = replace(
+                st, alarm=alarm, status=status, reasons=reasons, updated_at=float(event.time)
+            )
+        return trans
+
+    # --- reading ---------------------------------------------------------------------
+
+    def data_version(self) -> int:
+        """A number that changes when another connection commits to the store.
+
+        SQLite's ``PRAGMA data_version`` of this connection: cheap enough to ask many
+        times a second, so a reader that keeps one connection open knows whether
+        anything (a window, an alarm action) was committed since it last looked. Its
+        value means nothing across connections, and this connection's own commits do
+        not change it.
+        """
+        return int(self._con.execute("PRAGMA data_version").fetchone()[0])
+
+    def valves(self) -> list[str]:
+        """The valves the store knows, sorted."""
+        return [r[0] for r in self._con.execute("SELECT valve FROM valve ORDER BY valve")]
+
+    def state(self, valve: str) -> ValveState | None:
+        """The committed state of one valve, or None if the store does not know it."""
+        return self._read_state(check_valve_name(valve))
+
+    def _read_state(self, valve: str) -> ValveState | None:
+        return read_state(self._con, valve, self.path)
+
+    def journal(self, valve: str | None = None, since: float | None = None) -> list[JournalEntry]:
+        """Journal rows, oldest first, optionally of one valve and from a time (Unix s)."""
+        return select_journal(self._con, None if valve is None else check_valve_name(valve), since)
+
+    def alarms(self, *, include_normal: bool = False) -> list[dict[str, Any]]:
+        """The valves' alarms (by default only those not in the normal state).
+
+        Each is a dict: ``valve``, ``state``, ``raised_at`` (ISO 8601 or None),
+        ``active``, ``acknowledged``, ``shelved_until``, ``chattering``,
+        ``activations`` (within the chatter span), ``status`` (NE 107 key),
+        ``status_code``, ``reasons``, ``last_change`` and ``cause`` (the last journal
+        row), ``priority`` (ISA-18.2: high, medium or low), and ``diagnosis`` (the
+        diagnosis in words journaled when the alarm was last raised, or None) with
+        ``ranked`` (its hypotheses: fault, score, probability, size, unit, interval).
+        """
+        out = []
+        for valve in self.valves():
+            st = self._read_state(valve)
+            assert st is not None
+            a = st.alarm
+            if a.state.value == "normal" and not include_normal:
+                continue
+            last = last_change(self._con, valve)
+            diag = last_raise(self._con, valve) if a.raised_at is not None else None
+            out.append(
+                {
+                    "valve": valve,
+                    "state": a.state.value,
+                    "raised_at": to_datetime(a.raised_at),
+                    "active": a.active,
+                    "acknowledged": a.acknowledged,
+                    "shelved_until": to_datetime(a.shelved_until),
+                    "chattering": a.chattering(st.alarm_config),
+                    "activations": len(a.activations),
+                    "status": st.status.key,
+                    "status_code": int(st.status),
+                    "reasons": list(st.reasons),
+                    "last_change": None if last is None else to_datetime(last[0]),
+                    "cause": None if last is None else last[1],
+                    "priority": st.alarm_config.priority,
+                    "diagnosis": None if diag is None else diag[1],
+                    "ranked": None if diag is None else JournalEntry.parse_ranked(diag[2]),
+                }
+            )
+        return out
+
+    def history(
+        self,
+        valve: str | None = None,
+        since: float | None = None,
+        until: float | None = None,
+    ) -> pd.DataFrame:
+        """Committed window verdicts, by valve and end time.
+
+        Parameters
+        ----------
+        valve : str, optional
+            One valve (default: all).
+        since, until : float, optional
+            Keep windows whose end time is in ``[since, until)``, Unix s.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``valve`` then :data:`WINDOW_COLUMNS`; times are UTC date-times.
+        """
+        valves = [check_valve_name(valve)] if valve is not None else self.valves()
+        return read_history(
+            self.path / WINDOWS, valves, lambda v: committed_seq(self._con, v), since, until
+        )
+
+    def trace(self, valve: str, since: float | None = None, until: float | None = None) -> Trace:
+        """The committed samples of one valve whose time is in ``[since, until)``, Unix s.
+
+        Measured input and position and predicted position at the model's ``dt`` (see
+        :mod:`valvewatch.live.store._traces`); none for a store written before traces existed.
+        """
+        v = check_valve_name(valve)
+        return read_trace(self.path / TRACES, v, committed_seq(self._con, v), since, until)

@@ -1,0 +1,274 @@
+"""The store's window verdicts: Parquet parts, one valve and one UTC day each.
+
+``STORE/windows/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet``
+holds consecutive windows of one valve, named after its first and last window number.
+A part is written to a temporary file, synced, renamed into place and its folder
+synced (:func:`write_parts`); readers take only the windows the SQLite state commits
+(:func:`read_history`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import re
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .._status import NE107
+from ._records import WindowRecord
+
+__all__ = [
+    "WINDOWS",
+    "WINDOW_COLUMNS",
+    "WINDOW_SCHEMA",
+    "contained_parts",
+    "list_parts",
+    "raw_parts",
+    "read_history",
+    "valves_on_disk",
+    "write_day_parts",
+    "write_parts",
+]
+
+#: The folder of the window parts in a store directory.
+WINDOWS = "windows"
+_PART_RE = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
+
+#: Columns of the window tables, in order (``valve`` comes from the partition path).
+WINDOW_COLUMNS: tuple[str, ...] = (
+    "seq",
+    "start_time",
+    "end_time",
+    "energy_input",
+    "energy_output",
+    "energy_residual",
+    "score",
+    "threshold",
+    "residual_rms_pct",
+    "faulty",
+    "status",
+    "status_code",
+    "diagnosis_fault",
+    "diagnosis_size",
+    "diagnosis_unit",
+    "diagnosis",
+)
+
+_TS = pa.timestamp("us", tz="UTC")
+WINDOW_SCHEMA = pa.schema(
+    [
+        ("seq", pa.int64()),
+        ("start_time", _TS),
+        ("end_time", _TS),
+        ("energy_input", pa.float64()),
+        ("energy_output", pa.float64()),
+        ("energy_residual", pa.float64()),
+        ("score", pa.float64()),
+        ("threshold", pa.float64()),
+        ("residual_rms_pct", pa.float64()),
+        ("faulty", pa.bool_()),
+        ("status", pa.string()),
+        ("status_code", pa.int8()),
+        # added later: null in the parts of older stores (read with this schema)
+        ("diagnosis_fault", pa.string()),
+        ("diagnosis_size", pa.float64()),
+        ("diagnosis_unit", pa.string()),
+        ("diagnosis", pa.string()),
+    ]
+)
+
+
+def write_parts(root: Path, valve: str, records: list[WindowRecord]) -> list[Path]:
+    """Write ``records`` of ``valve`` under ``root`` (the windows folder), a part per day.
+
+    Returns the parts written, each synced and renamed into place.
+    """
+    return write_day_parts(root, valve, records, _records_table)
+
+
+def write_day_parts(
+    root: Path,
+    valve: str,
+    rows: Sequence[Any],
+    table: Callable[[Sequence[Any]], pa.Table],
+) -> list[Path]:
+    """Write ``rows`` (each with ``seq`` and ``end_time``) as day parts of ``valve``.
+
+    The layout of the windows (and of the traces): ``root/valve=V/date=D/part-F-L.parquet``
+    named after the first and last window number, each synced and renamed into place.
+    """
+    by_day: dict[str, list[Any]] = {}
+    for r in rows:
+        day = _dt.datetime.fromtimestamp(r.end_time, tz=_dt.UTC).date().isoformat()
+        by_day.setdefault(day, []).append(r)
+    out = []
+    for day, recs in by_day.items():
+        folder = root / f"valve={valve}" / f"date={day}"
+        folder.mkdir(parents=True, exist_ok=True)
+        name = f"part-{recs[0].seq:012d}-{recs[-1].seq:012d}.parquet"
+        tmp = folder / f".{name}.tmp"
+        _write_table(table(recs), tmp)
+        _publish_part(tmp, folder / name)
+        out.append(folder / name)
+    return out
+
+
+def valves_on_disk(root: Path) -> list[str]:
+    """The valves that have a folder under ``root`` (the windows folder), sorted."""
+    if not root.is_dir():
+        return []
+    return sorted(p.name[6:] for p in root.glob("valve=*") if p.is_dir())
+
+
+def list_parts(root: Path, valve: str) -> list[tuple[Path, int, int]]:
+    """The parts of ``valve``: (path, first window number, last), by first number.
+
+    A part whose numbers another part holds too (left by an interrupted compaction,
+    see :mod:`valvewatch.live.store._compact`) is not listed.
+    """
+    out = []
+    for folder in (root / f"valve={valve}").glob("date=*"):
+        out += raw_parts(folder)
+    return _uncontained(sorted(out, key=lambda x: (x[1], -x[2])))
+
+
+def raw_parts(folder: Path) -> list[tuple[Path, int, int]]:
+    """Every part in one valve-day ``folder``: (path, first, last), by first then longest."""
+    out = []
+    for p in folder.glob("part-*.parquet"):
+        m = _PART_RE.match(p.name)
+        if m:
+            out.append((p, int(m.group(1)), int(m.group(2))))
+    return sorted(out, key=lambda x: (x[1], -x[2]))
+
+
+def _uncontained(parts: list[tuple[Path, int, int]]) -> list[tuple[Path, int, int]]:
+    out: list[tuple[Path, int, int]] = []
+    top = -1
+    for p in parts:
+        if p[2] > top:
+            out.append(p)
+            top = p[2]
+    return out
+
+
+def contained_parts(root: Path, valve: str) -> list[Path]:
+    """The parts of ``valve`` that :func:`list_parts` leaves out (a merged part holds them)."""
+    listed = {p for p, _, _ in list_parts(root, valve)}
+    return [p for f in (root / f"valve={valve}").glob("date=*") for p, _, _ in raw_parts(f)
+            if p not in listed]  # fmt: skip
+
+
+def read_history(
+    root: Path,
+    valves: Sequence[str],
+    committed_seq: Callable[[str], int],
+    since: float | None = None,
+    until: float | None = None,
+) -> pd.DataFrame:
+    """The committed window verdicts of ``valves`` whose end time is in ``[since, until)``.
+
+    ``committed_seq(valve)`` gives the number of the valve's last committed window;
+    windows above it, and repeated numbers, are dropped. See :meth:`Store.history`.
+    """
+    since_day = (
+        None if since is None else _dt.datetime.fromtimestamp(since, tz=_dt.UTC).date().isoformat()
+    )
+    frames = []
+    for v in valves:
+        committed = committed_seq(v)  # read before listing: a part renamed later is newer
+        tables = _read_parts(root, v, committed, since_day)
+        if not tables:
+            continue
+        df = pa.concat_tables(tables).to_pandas()
+        df = df[df["seq"] <= committed].drop_duplicates("seq").sort_values("seq")
+        df.insert(0, "valve", v)
+        frames.append(df)
+    if not frames:
+        return _empty_history()
+    out = pd.concat(frames, ignore_index=True)
+    if since is not None:
+        out = out[out["end_time"] >= pd.Timestamp(since, unit="s", tz="UTC")]
+    if until is not None:
+        out = out[out["end_time"] < pd.Timestamp(until, unit="s", tz="UTC")]
+    return out.sort_values(["valve", "seq"]).reset_index(drop=True)
+
+
+def _read_parts(root: Path, valve: str, committed: int, since_day: str | None) -> list[pa.Table]:
+    """The committed parts of ``valve`` (from ``since_day``), read.
+
+    A part deleted between listing and reading was merged by a compaction, whose
+    merged part was in place before the deletion: the parts are listed again.
+    """
+    for attempt in range(5):
+        try:
+            return [
+                pq.read_table(p, schema=WINDOW_SCHEMA)
+                for p, first, _last in list_parts(root, valve)
+                if first <= committed and (since_day is None or p.parent.name[5:] >= since_day)
+            ]
+        except FileNotFoundError:
+            if attempt == 4:
+                raise
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _empty_history() -> pd.DataFrame:
+    df = WINDOW_SCHEMA.empty_table().to_pandas()
+    df.insert(0, "valve", pd.Series([], dtype=object))
+    return df
+
+
+def _times_us(t: Sequence[float]) -> pa.Array:
+    return pa.array(np.round(np.asarray(t, dtype=np.float64) * 1e6).astype(np.int64), type=_TS)
+
+
+def _records_table(recs: Sequence[WindowRecord]) -> pa.Table:
+    return pa.table(
+        {
+            "seq": pa.array([r.seq for r in recs], pa.int64()),
+            "start_time": _times_us([r.start_time for r in recs]),
+            "end_time": _times_us([r.end_time for r in recs]),
+            "energy_input": pa.array([r.energy_input for r in recs], pa.float64()),
+            "energy_output": pa.array([r.energy_output for r in recs], pa.float64()),
+            "energy_residual": pa.array([r.energy_residual for r in recs], pa.float64()),
+            "score": pa.array([r.score for r in recs], pa.float64()),
+            "threshold": pa.array([r.threshold for r in recs], pa.float64()),
+            "residual_rms_pct": pa.array([r.residual_rms_pct for r in recs], pa.float64()),
+            "faulty": pa.array([r.faulty for r in recs], pa.bool_()),
+            "status": pa.array([NE107(r.status).key for r in recs], pa.string()),
+            "status_code": pa.array([int(r.status) for r in recs], pa.int8()),
+            "diagnosis_fault": pa.array([r.diagnosis_fault for r in recs], pa.string()),
+            "diagnosis_size": pa.array([r.diagnosis_size for r in recs], pa.float64()),
+            "diagnosis_unit": pa.array([r.diagnosis_unit for r in recs], pa.string()),
+            "diagnosis": pa.array([r.diagnosis for r in recs], pa.string()),
+        },
+        schema=WINDOW_SCHEMA,
+    )
+
+
+def _write_table(table: pa.Table, tmp: Path) -> None:
+    """Write a Parquet file and sync it to disk."""
+    pq.write_table(table, tmp)
+    fd = os.open(tmp, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _publish_part(tmp: Path, final: Path) -> None:
+    """Rename the synced temporary part into place and sync its folder."""
+    os.replace(tmp, final)
+    fd = os.open(final.parent, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
