@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from valvewatch.live.config._config import ConfigError, load_config
+from valvewatch.live.config import ConfigError, load_config
 
 GOOD = """
 [source]

@@ -10,7 +10,6 @@ from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor
 from valvewatch.model._kernels import free_run_batch, free_run_serial
 from valvewatch.model._network import extra_lags, no_extra
-from valvewatch.model._prediction import Network
 from valvewatch.valve import simulate
 
 
@@ -19,7 +18,7 @@ def test_serial_and_parallel_free_run_are_identical():
     u = band_limited_uniform(800, rng=g)
     y = simulate(u, noise_std=0.002, rng=g)
     m = NarxPredictor(na=2, nb=2, n_sigmoids=3, n_starts=1, analysis=False, rng=1).fit(u, y)
-    net = Network(m.orders_, m.scaling_, m.n_sigmoids_, m._members())
+    net = m.network_
     o, s = net.orders, net.scaling
     u2 = np.stack([band_limited_uniform(300, rng=g) for _ in range(4)])
     y0 = g.uniform(0.2, 0.8, size=(4, 2))

@@ -30,9 +30,9 @@ from ._signature import (
     signature_features,
 )
 from ._trial_tables import kind_confusion, kind_table
+from ._trial_values import TrialCase
 from ._trials import (
     DiagnosisTrials,
-    TrialCase,
     TrialValve,
     default_valves,
     diagnosis_trials,

@@ -13,15 +13,13 @@ ramp is added to the simulated position.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, ValveParams, simulate, step
-
-if TYPE_CHECKING:
-    from ._trials import TrialCase
+from ._trial_values import TrialCase
 
 __all__ = ["ramp_case_specs", "ramp_record"]
 

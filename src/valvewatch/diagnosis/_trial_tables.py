@@ -8,18 +8,15 @@ valve and size, which is what the confusion matrix and the isolation rate per fa
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from ._hypotheses import hypothesis_kind, hypothesis_kinds
+from ._trial_values import size_errors
+from ._trials import DiagnosisTrials
 
-if TYPE_CHECKING:
-    from collections.abc import Sequence
-
-    from ._trials import DiagnosisTrials, TrialRow
-
-__all__ = ["kind_confusion", "kind_table", "size_errors"]
+__all__ = ["kind_confusion", "kind_table"]
 
 
 def _kinds(trials: DiagnosisTrials, issue_only: bool) -> list[str]:
@@ -43,22 +40,6 @@ def kind_confusion(trials: DiagnosisTrials, *, issue_only: bool = False) -> dict
     for r in rows:
         counts[true.index(r.kind)][cols.index("unknown" if r.unknown else r.best)] += 1
     return {"rows": true, "columns": cols, "counts": counts}
-
-
-def size_errors(rows: Sequence[TrialRow]) -> tuple[list[float], list[bool]]:
-    """The size-estimation errors of ``rows`` (in the fault's unit) and, for each row with
-    an interval, whether it holds the true size."""
-    err = [
-        abs(r.size_estimate - r.size_true)
-        for r in rows
-        if r.size_estimate is not None and r.size_true is not None
-    ]
-    cov = [
-        r.interval[0] <= r.size_true <= r.interval[1]
-        for r in rows
-        if r.interval is not None and r.size_true is not None
-    ]
-    return err, cov
 
 
 def _q(x: list[float]) -> tuple[float | None, float | None]:

@@ -26,7 +26,7 @@ from ..valve import ValveParams, simulate
 from ._diagnose import Diagnosis, diagnose
 from ._identify import PhysicalFit, identify_valve
 from ._ramp_trials import ramp_case_specs, ramp_record
-from ._trial_tables import size_errors
+from ._trial_values import TrialCase, TrialRow, size_errors
 
 __all__ = [
     "DiagnosisTrials",
@@ -46,43 +46,6 @@ class TrialValve:
     name: str
     params: ValveParams
     noise_std: float
-
-
-@dataclass(frozen=True)
-class TrialCase:
-    """One fault at one size, as a change of the healthy valve.
-
-    Attributes
-    ----------
-    label : str
-        Row name in the tables (``'friction 5 -> 10 %'``).
-    kind : str
-        The hypothesis kind that is correct for it (``'healthy'`` for no fault).
-    size : float or None
-        True size in the hypothesis's unit (see :data:`HYPOTHESES`).
-    params : ValveParams
-        The faulty valve.
-    offset_kpa, bias, gain : float
-        Input offset (kPa), position-sensor bias (fraction of stroke) and gain.
-    issue : bool
-        True for the cases of the issue's list (the headline rates).
-    ramp : bool
-        True for a fault that ramps over the record from the healthy valve to full size
-        (:func:`~valvewatch.diagnosis._ramp_trials.ramp_cases`).
-    rate : float or None
-        A ramp's true rate, the size's unit per hour.
-    """
-
-    label: str
-    kind: str
-    size: float | None
-    params: ValveParams
-    offset_kpa: float = 0.0
-    bias: float = 0.0
-    gain: float = 1.0
-    issue: bool = True
-    ramp: bool = False
-    rate: float | None = None
 
 
 def default_valves() -> tuple[TrialValve, ...]:
@@ -170,30 +133,6 @@ def _record(
     y[k0:] = case.gain * y[k0:] + case.bias
     y += g.normal(0.0, noise, size=y.size)
     return u[warmup:], y[warmup:]
-
-
-@dataclass(frozen=True)
-class TrialRow:
-    """One diagnosed trial."""
-
-    valve: str
-    case: str
-    kind: str
-    issue: bool
-    trial: int
-    best: str
-    group: tuple[str, ...]
-    unknown: bool
-    size_true: float | None
-    size_estimate: float | None
-    interval: tuple[float, float] | None
-    residual_ratio: float
-    seconds: float
-    onset_true: int | None = None
-    onset_estimate: int | None = None
-    mode: str = "constant"
-    rate_true: float | None = None
-    rate_estimate: float | None = None
 
 
 def _row(

@@ -12,7 +12,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import NotFittedError
+from .._errors import ModelFileError, NotFittedError, ParameterError
 from .._rng import RngLike, as_generator
 from ..training import CVPoint
 from ._analysis import AnalysisResult
@@ -31,10 +31,10 @@ from ._mapping import DataMapping
 from ._network import Orders, n_params
 from ._orders import choose_orders, with_extra
 from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
+from ._prediction import Network
 from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
 from ._signals import FreeRunner, Mode, fit_signals, free_runner_with, predict_with, score_with
-from ._state import model_from_state, state_of
 
 __all__ = ["NarxPredictor"]
 
@@ -335,7 +335,9 @@ class NarxPredictor(Parameters):
         search: tuple[OrderTrial, ...] = ()
         if orders is None:
             with clock("orders"):
-                orders, search = choose_orders(self, u, y, u_val, y_val, g.spawn(1)[0])
+                orders, search = choose_orders(
+                    self, u, y, u_val, y_val, g.spawn(1)[0], self._report
+                )
         p = prepare(
             u, y, u_val, y_val, orders,
             val_fraction=float(self.val_fraction),
@@ -396,6 +398,12 @@ class NarxPredictor(Parameters):
         m = getattr(self, "members_", None)
         return np.atleast_2d(self.theta_) if m is None or m.shape[0] < 2 else m
 
+    @property
+    def network_(self) -> Network:
+        """The fitted network: orders, scaling, units and the parameter rows of its members."""
+        self._require_fitted()
+        return Network(self.orders_, self.scaling_, self.n_sigmoids_, self._members())
+
     def predict(
         self,
         u: ArrayLike,
@@ -435,17 +443,17 @@ class NarxPredictor(Parameters):
             Predicted output (normalised). The first ``max_lag`` samples are
             the initial state.
         """
-        return predict_with(self, u, y, y_init=y_init, mode=mode, extra=extra)
+        return predict_with(self.network_, u, y, y_init=y_init, mode=mode, extra=extra)
 
     def free_runner(self) -> FreeRunner:
         """A fast ``run(u, y_init)`` for many short free runs of checked 1-D inputs."""
-        return free_runner_with(self)
+        return free_runner_with(self.network_)
 
     def score(
         self, u: ArrayLike, y: ArrayLike, *, mode: Mode = "free-run", extra: ArrayLike | None = None
     ) -> float:
         """Fit %, ``100 (1 - ||y - yhat|| / ||y - mean(y)||)``, over the predicted samples."""
-        return score_with(self, u, y, mode=mode, extra=extra)
+        return score_with(self.network_, u, y, mode=mode, extra=extra)
 
     @property
     def n_extra_inputs_(self) -> int:
@@ -481,14 +489,63 @@ class NarxPredictor(Parameters):
             If the file is missing, not a regular file, too large, not JSON, of another
             format or format version, or any field is malformed.
         """
-        model = model_from_state(NarxPredictor, read_model_file(path), str(path))
+        model = NarxPredictor.from_state(read_model_file(path), str(path))
         if not isinstance(model, cls):  # pragma: no cover - a subclass asked for its own
             raise TypeError(f"{path}: holds a NarxPredictor, not a {cls.__name__}")
         return model
 
     def to_state(self) -> ModelState:
         """Everything a model file stores about this fitted model."""
-        return state_of(self)
+        self._require_fitted()
+        fr = getattr(self, "fit_result_", None)
+        return ModelState(
+            orders=self.orders_,
+            scaling=self.scaling_,
+            n_sigmoids=self.n_sigmoids_,
+            members=self._members(),
+            analysis=self.analysis_,
+            cv_curve=[(int(a), float(b), float(c)) for a, b, c in self.cv_curve_],
+            training={} if fr is None else fr.to_dict(),
+            detector=self.detector_,
+            estimator=self.get_params(),
+            data=getattr(self, "data_mapping_", None),
+            physical=getattr(self, "physical_fit_", None),
+        )
+
+    @classmethod
+    def from_state(cls, state: ModelState, name: str = "model") -> NarxPredictor:
+        """The fitted model a model file describes, an instance of ``cls``.
+
+        ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
+        fitted network; the other constructor parameters are the stored ones.
+        """
+        o = state.orders
+        m = cls(na=o.na, nb=o.nb, n_sigmoids=state.n_sigmoids, nk=o.nk, n_du=o.n_du)
+        fixed = {"na", "nb", "nk", "n_du", "n_sigmoids"}
+        params = m.get_params()
+        m.set_params(**{k: v for k, v in state.estimator.items() if k in params and k not in fixed})
+        try:
+            m._check_params()
+        except ParameterError as exc:
+            bad = [k for k in getattr(exc, "params", ()) if k in state.estimator] or ["?"]
+            raise ModelFileError(f"{name}: field 'estimator.{bad[0]}': {exc}") from None
+        m.orders_ = o
+        m.scaling_ = state.scaling
+        m.n_sigmoids_ = state.n_sigmoids
+        m.theta_ = np.ascontiguousarray(state.members[0])
+        m.members_ = np.ascontiguousarray(state.members)
+        m.analysis_ = state.analysis
+        m.cv_curve_ = list(state.cv_curve)
+        curve = tuple(CVPoint(*p) for p in state.cv_curve)
+        m.fit_result_ = FitResult.from_dict(state.training, curve)
+        m.detector_ = state.detector
+        m.data_mapping_ = state.data
+        m.physical_fit_ = state.physical
+        m.file_info_ = {
+            "format_version": state.format_version,
+            "package_version": state.package_version,
+        }
+        return m
 
     def __repr__(self) -> str:
         n = getattr(self, "n_sigmoids_", self.n_sigmoids)

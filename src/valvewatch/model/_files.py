@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-from . import _state
 from ._estimator import NarxPredictor
 from ._io import ModelState, document_from_state, read_model_file, state_from_document
 
@@ -19,7 +18,7 @@ def model_from_state(state: ModelState, name: str = "model") -> NarxPredictor:
     ``na``, ``nb``, ``nk``, ``n_du`` and ``n_sigmoids`` are those of the
     fitted network; the other constructor parameters are the stored ones.
     """
-    return _state.model_from_state(NarxPredictor, state, name)
+    return NarxPredictor.from_state(state, name)
 
 
 def model_to_dict(model: NarxPredictor) -> dict[str, Any]:

@@ -163,21 +163,23 @@ def choose_orders(
     u_val: Any,
     y_val: Any,
     rng: np.random.Generator,
+    report: Callable[[str], None],
 ) -> tuple[Orders, tuple[OrderTrial, ...]]:
     """The orders ``est`` (a :class:`NarxPredictor` with some orders ``"auto"``) fits with.
 
     Runs :func:`select_orders` over the candidates its fixed orders leave, reports the
-    choice through the estimator's progress, and returns it with the search.
+    search and the choice through ``report`` (the estimator's progress), and returns the
+    choice with the search.
     """
     orders, search = select_orders(
         u, y, u_val, y_val,
         na=est.na, nb=est.nb, nk=est.nk, n_du=est.n_du,
         val_fraction=float(est.val_fraction),
         rng=rng,
-        progress=est._report,
+        progress=report,
         extra_nb=est.extra_nb,
     )  # fmt: skip
-    est._report(
+    report(
         f"orders chosen: na={orders.na} nb={orders.nb} nk={orders.nk} "
         f"n_du={orders.n_du} (of {len(search)} candidates)"
         + "".join(f"; u{i + 2}: nb={b} nk={k}" for i, (b, k) in enumerate(orders.extra))

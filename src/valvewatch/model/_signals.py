@@ -1,10 +1,13 @@
 """The fitted predictor's signal shapes and prediction: the bodies behind the
-input checks of :meth:`NarxPredictor.fit` and ``predict``, and of ``predict`` and ``score``."""
+input checks of :meth:`NarxPredictor.fit` and ``predict``, and of ``predict`` and ``score``.
+
+The prediction functions take the fitted network (:attr:`NarxPredictor.network_`), not the
+estimator."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -12,9 +15,6 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import ParameterError
 from ..metrics import fit_percent, predicted
 from ._prediction import Network, as_batch, extra_batch, initial_state, record_runner
-
-if TYPE_CHECKING:
-    from ._estimator import NarxPredictor
 
 __all__ = [
     "FreeRunner",
@@ -132,7 +132,7 @@ def fit_signals(
 
 
 def predict_with(
-    model: NarxPredictor,
+    net: Network,
     u: ArrayLike,
     y: ArrayLike | None = None,
     *,
@@ -140,8 +140,7 @@ def predict_with(
     mode: Mode = "free-run",
     extra: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """The output ``model`` predicts for input ``u`` (see :meth:`NarxPredictor.predict`)."""
-    model._require_fitted()
+    """The output ``net`` predicts for input ``u`` (see :meth:`NarxPredictor.predict`)."""
     if mode not in ("free-run", "one-step"):
         raise ParameterError(
             f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
@@ -149,28 +148,25 @@ def predict_with(
     u = _one_signal(u, "u", columns=False)
     y = None if y is None else _one_signal(y, "y", columns=False)
     u2, y2, single = as_batch(u, y)
-    v3 = extra_batch(extra, u2, single, model.orders_.n_extra)
-    net = Network(model.orders_, model.scaling_, model.n_sigmoids_, model._members())
+    v3 = extra_batch(extra, u2, single, net.orders.n_extra)
     if mode == "one-step":
         if y2 is None:
             raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
         res = net.one_step(u2, y2, v3)
     else:
-        y0 = initial_state(u2, y2, y_init, model.orders_.max_lag, model.scaling_)
+        y0 = initial_state(u2, y2, y_init, net.orders.max_lag, net.scaling)
         res = net.free_run(u2, y0, v3)
     return res[0] if single else res
 
 
-def free_runner_with(model: NarxPredictor) -> FreeRunner:
+def free_runner_with(net: Network) -> FreeRunner:
     """``run(u, y_init)``: the free run ``model.predict(u, y_init=y_init)`` of a 1-D float64
     ``u`` that the caller has checked (finite, not empty), from ``y_init`` of shape
     ``(max_lag,)``, with the same numbers; the checks and set-up are done once, here, for
     callers that make many short runs (the streaming detector, a few samples at a time)."""
-    model._require_fitted()
-    if model.orders_.n_extra:
+    if net.orders.n_extra:
         raise ParameterError("free_runner is for single-input models; this one has extra inputs.")
-    net = Network(model.orders_, model.scaling_, model.n_sigmoids_, model._members())
-    lag = model.orders_.max_lag
+    lag = net.orders.max_lag
     record = record_runner(net)
 
     def run(u: NDArray[np.float64], y_init: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -183,15 +179,15 @@ def free_runner_with(model: NarxPredictor) -> FreeRunner:
 
 
 def score_with(
-    model: NarxPredictor,
+    net: Network,
     u: ArrayLike,
     y: ArrayLike,
     *,
     mode: Mode = "free-run",
     extra: ArrayLike | None = None,
 ) -> float:
-    """Fit % of ``model``'s prediction over the predicted samples (see ``score``)."""
+    """Fit % of ``net``'s prediction over the predicted samples (see ``score``)."""
     ya = np.asarray(y, dtype=np.float64)
-    yhat = predict_with(model, u, ya, mode=mode, extra=extra)
-    lag = model.orders_.max_lag
+    yhat = predict_with(net, u, ya, mode=mode, extra=extra)
+    lag = net.orders.max_lag
     return fit_percent(predicted(ya, lag), predicted(yhat, lag))

@@ -51,16 +51,11 @@ from .._status import TrainingEnvelope
 from ..alarms import AlarmConfig
 from ..store import check_valve_name
 from ._model import load_valve_model, stored_range
+from ._problems import ConfigError, Problems
 
-__all__ = ["ConfigError", "MonitorConfig", "SourceConfig", "ValveConfig", "load_config"]
+__all__ = ["MonitorConfig", "SourceConfig", "ValveConfig", "load_config"]
 
 _NODE_ID = re.compile(r"^(ns=\d+;)?[isgb]=.+$")
-
-
-class ConfigError(ParameterError):
-    """The monitor's configuration file has a problem (all problems in one line)."""
-
-    names_parameters = False  # its names are the file's keys (input_range), not options
 
 
 @dataclass(frozen=True)
@@ -137,23 +132,8 @@ class MonitorConfig:
     valves: tuple[ValveConfig, ...]
 
 
-class _Problems:
-    def __init__(self, path: str) -> None:
-        self.path = path
-        self.items: list[str] = []
-
-    def add(self, where: str, text: str) -> None:
-        self.items.append(f"{where}: {text}")
-
-    def raise_if_any(self) -> None:
-        if self.items:
-            n = len(self.items)
-            head = f"{self.path}: " + ("" if n == 1 else f"{n} problems: ")
-            raise ConfigError(head + "; ".join(self.items))
-
-
 def _num(
-    p: _Problems,
+    p: Problems,
     t: dict[str, Any],
     key: str,
     where: str,
@@ -178,7 +158,7 @@ def _num(
     return float(v)
 
 
-def _text(p: _Problems, t: dict[str, Any], key: str, where: str, required: bool) -> str | None:
+def _text(p: Problems, t: dict[str, Any], key: str, where: str, required: bool) -> str | None:
     if key not in t:
         if required:
             p.add(where, f"'{key}' is missing")
@@ -191,7 +171,7 @@ def _text(p: _Problems, t: dict[str, Any], key: str, where: str, required: bool)
 
 
 def _pair(
-    p: _Problems,
+    p: Problems,
     t: dict[str, Any],
     key: str,
     where: str,
@@ -216,13 +196,13 @@ def _pair(
     return float(v[0]), float(v[1])
 
 
-def _unknown(p: _Problems, t: dict[str, Any], allowed: set[str], where: str) -> None:
+def _unknown(p: Problems, t: dict[str, Any], allowed: set[str], where: str) -> None:
     for k in t:
         if k not in allowed:
             p.add(where, f"unknown key '{k}' (expected one of {', '.join(sorted(allowed))})")
 
 
-def _alarm_config(p: _Problems, t: Any, where: str, base: AlarmConfig | None = None) -> AlarmConfig:
+def _alarm_config(p: Problems, t: Any, where: str, base: AlarmConfig | None = None) -> AlarmConfig:
     base = base or AlarmConfig()
     if t is None:
         return base
@@ -239,7 +219,7 @@ def _alarm_config(p: _Problems, t: Any, where: str, base: AlarmConfig | None = N
         return base
 
 
-def _signal(p: _Problems, t: dict[str, Any], key: str, where: str, has_ns: bool) -> str | None:
+def _signal(p: Problems, t: dict[str, Any], key: str, where: str, has_ns: bool) -> str | None:
     v = _text(p, t, key, where, True)
     if v is None:
         return None
@@ -270,7 +250,7 @@ def load_config(path: str | Path) -> MonitorConfig:
         With every problem found, each naming its table and key, in one line.
     """
     cpath = Path(path)
-    p = _Problems(str(path))
+    p = Problems(str(path))
     doc = _read_toml(cpath, path)
     base = cpath.parent
     _unknown(p, doc, {"source", "store", "server", "alarm", "valve", "web"}, "top level")
@@ -304,7 +284,7 @@ def _read_toml(cpath: Path, path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
 
 
-def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
+def _source_table(p: Problems, src: Any) -> SourceConfig | None:
     """The ``[source]`` table, or None when it is missing or has no usable endpoint."""
     if not isinstance(src, dict):
         p.add("[source]", "the table is missing")
@@ -321,7 +301,7 @@ def _source_table(p: _Problems, src: Any) -> SourceConfig | None:
     return SourceConfig(ep, ns, lo or 1.0, hi or 30.0, to or 10.0, pub if pub and pub > 0 else None)
 
 
-def _store_table(p: _Problems, st: Any, base: Path) -> tuple[Path | None, float]:
+def _store_table(p: Problems, st: Any, base: Path) -> tuple[Path | None, float]:
     """The ``[store]`` table: the store's path (relative to ``base``) and ``flush_s``."""
     if not isinstance(st, dict):
         p.add("[store]", "the table is missing")
@@ -335,7 +315,7 @@ def _store_table(p: _Problems, st: Any, base: Path) -> tuple[Path | None, float]
     return store_path, flush
 
 
-def _server_table(p: _Problems, sv: Any) -> str | None:
+def _server_table(p: Problems, sv: Any) -> str | None:
     """The optional ``[server]`` table's endpoint."""
     if sv is None:
         return None
@@ -346,7 +326,7 @@ def _server_table(p: _Problems, sv: Any) -> str | None:
     return _endpoint(p, sv, "[server]")
 
 
-def _endpoint(p: _Problems, t: dict[str, Any], where: str) -> str | None:
+def _endpoint(p: Problems, t: dict[str, Any], where: str) -> str | None:
     """The table's ``endpoint``: ``opc.tcp://HOST:PORT`` (a path after it is allowed)."""
     ep = _text(p, t, "endpoint", where, True)
     if ep is None:
@@ -370,7 +350,7 @@ _VALVE_KEYS = {
 
 
 def _valve_tables(
-    p: _Problems, vt: Any, base: Path, has_ns: bool, alarm: AlarmConfig
+    p: Problems, vt: Any, base: Path, has_ns: bool, alarm: AlarmConfig
 ) -> list[ValveConfig]:
     """The ``[[valve]]`` tables that have no problem, with their models loaded."""
     if not isinstance(vt, list) or not vt:
@@ -388,7 +368,7 @@ def _valve_tables(
     return valves
 
 
-def _valve_name(p: _Problems, t: dict[str, Any], i: int, names: set[str]) -> str | None:
+def _valve_name(p: Problems, t: dict[str, Any], i: int, names: set[str]) -> str | None:
     """The ``i``-th valve's name, checked and not used before (added to ``names``)."""
     where = f"[[valve]] {i}"
     name = _text(p, t, "name", where, True)
@@ -406,7 +386,7 @@ def _valve_name(p: _Problems, t: dict[str, Any], i: int, names: set[str]) -> str
 
 
 def _valve_table(
-    p: _Problems,
+    p: Problems,
     t: dict[str, Any],
     i: int,
     names: set[str],
@@ -480,7 +460,7 @@ def _valve_table(
     )
 
 
-def _envelope(p: _Problems, t: dict[str, Any], where: str) -> TrainingEnvelope | None:
+def _envelope(p: Problems, t: dict[str, Any], where: str) -> TrainingEnvelope | None:
     """The valve's training envelope (``trained_input``, ``max_stop_s``, ``friction``)."""
     trained = t.get("trained_input", [0.0, 1.0])
     try:

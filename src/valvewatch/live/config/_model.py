@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..._errors import ModelFileError, ValvewatchError
-
-if TYPE_CHECKING:
-    from ._config import _Problems
+from ._problems import Problems
 
 __all__ = ["load_valve_model", "stored_range"]
 
 
 def load_valve_model(
-    p: _Problems, path: Path, where: str
+    p: Problems, path: Path, where: str
 ) -> tuple[Any, Any, int, float | None] | None:
     from ...detection import rule_from_config
     from ...model import load_model
