@@ -72,7 +72,7 @@ def _valve(name: str, alarm: float | None, ratio: float, status: str) -> dict:
         "valve": name, "state": "done", "windows": 500, "faulty": 40,
         "faulty_fraction": 0.08, "first_fault_time_s": alarm, "alarm_time_s": alarm,
         "ratio_trend_per_day": 0.25, "max_ratio": ratio, "status": status,
-        "status_code": NE107[status],
+        "status_code": int(NE107.from_label(status)),
     }  # fmt: skip
 
 
@@ -105,12 +105,12 @@ def test_every_text_is_escaped_and_the_page_is_self_contained():
 
 
 def test_each_ne107_status_has_its_colour_and_its_name():
-    assert set(NE107_COLOURS) == set(NE107)
-    rows = [_valve(f"V{i}", 10.0 * i, 2.0, s) for i, s in enumerate(NE107)]
+    assert set(NE107_COLOURS) == {s.label for s in NE107}
+    rows = [_valve(f"V{i}", 10.0 * i, 2.0, s.label) for i, s in enumerate(NE107)]
     page = plant_html(_summary(rows), PNG)
     for status, (back, _) in NE107_COLOURS.items():
         assert f"background:{back}" in page
-        assert f"{status} ({NE107[status]})" in "".join(_parse(page).text)
+        assert f"{status} ({int(NE107.from_label(status))})" in "".join(_parse(page).text)
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,9 @@ from starlette.testclient import TestClient
 
 from valvewatch._errors import DataError
 from valvewatch.cli import main
+from valvewatch.fleet import windows_path
 from valvewatch.web import create_app
-from valvewatch.web._fleet_source import FleetResultsReader, window_file
+from valvewatch.web._fleet_source import FleetResultsReader
 
 
 @pytest.fixture
@@ -137,15 +138,12 @@ def test_damaged_results_are_one_line_exit_2(results, capsys):
 
 
 def test_the_layout_read_is_the_one_fleet_writes(results):
-    from valvewatch.fleet import windows_path
-
     for v in ("V001", "V003"):
-        assert window_file(results, v) == windows_path(results, v)
-        assert window_file(results, v).is_file()
+        assert windows_path(results, v).is_file()
 
 
 def test_a_window_table_without_residual_rms_shows_none(results):
-    p = window_file(results, "V002")
+    p = windows_path(results, "V002")
     w = pd.read_parquet(p).drop(columns=["residual_rms_pct"])
     w.to_parquet(p)
     reader = FleetResultsReader(results)

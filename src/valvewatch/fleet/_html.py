@@ -18,17 +18,18 @@ from typing import Any
 import pandas as pd
 
 from .._atomic import atomic_path
+from ..ne107 import NE107
 from ._report import plant_order, plant_png, read_plant
 
 __all__ = ["NE107_COLOURS", "plant_html", "write_plant_html"]
 
-#: The NE 107 symbols' colours: (background, text).
+#: The NE 107 symbols' colours by status label: (background, text).
 NE107_COLOURS = {
-    "Good": ("#2e7d32", "#ffffff"),
-    "Failure": ("#c62828", "#ffffff"),
-    "Function check": ("#ef6c00", "#000000"),
-    "Out of specification": ("#fdd835", "#000000"),
-    "Maintenance required": ("#1565c0", "#ffffff"),
+    NE107.NORMAL.label: ("#2e7d32", "#ffffff"),
+    NE107.FAILURE.label: ("#c62828", "#ffffff"),
+    NE107.CHECK_FUNCTION.label: ("#ef6c00", "#000000"),
+    NE107.OFF_SPEC.label: ("#fdd835", "#000000"),
+    NE107.MAINTENANCE_REQUIRED.label: ("#1565c0", "#ffffff"),
 }
 
 _STYLE = """
@@ -165,7 +166,7 @@ def plant_html(summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch pl
         f"{html.escape(name)}</th>"
         for name, left in _COLUMNS
     )
-    n_alarm = int((order["status"] != "Good").sum())
+    n_alarm = int((order["status"] != NE107.NORMAL.label).sum())
     worst = html.escape(str(order["valve"].iloc[0])) if len(order) else "-"
     image = base64.b64encode(png).decode("ascii")
     t = html.escape(title)

@@ -29,6 +29,7 @@ from .. import __version__
 from .._atomic import atomic_path
 from .._errors import DataError
 from ._executor import FleetProgress, JobOutcome, run_jobs
+from ._layout import model_path, receipt_path, summary_path, windows_path
 from ._manifest import Manifest, ValveRow
 
 __all__ = [
@@ -36,8 +37,6 @@ __all__ = [
     "FleetRun",
     "fleet_detect",
     "fleet_train",
-    "model_path",
-    "windows_path",
 ]
 
 logger = logging.getLogger(__name__)
@@ -71,16 +70,6 @@ SUMMARY_COLUMNS = (
     "diagnosis_size",
     "diagnosis_unit",
 )
-
-
-def model_path(models: str | os.PathLike[str], valve: str) -> Path:
-    """The model file of ``valve`` in a models folder: ``MODELS/VALVE.json``."""
-    return Path(models) / f"{valve}.json"
-
-
-def windows_path(results: str | os.PathLike[str], valve: str) -> Path:
-    """The window table of ``valve``: ``RESULTS/windows/valve=VALVE/part-0.parquet``."""
-    return Path(results) / "windows" / f"valve={valve}" / "part-0.parquet"
 
 
 @dataclass(frozen=True)
@@ -119,14 +108,10 @@ def _outputs(job: _Job) -> list[Path]:
     return [windows_path(job.out, job.row.valve)]
 
 
-def _receipt(out: str, valve: str) -> Path:
-    return Path(out) / "receipts" / f"{valve}.json"
-
-
 def current_result(job: _Job) -> dict[str, Any] | None:
     """The result kept by the valve's receipt when its outputs are complete and current."""
     try:
-        doc = json.loads(_receipt(job.out, job.row.valve).read_text(encoding="utf-8"))
+        doc = json.loads(receipt_path(job.out, job.row.valve).read_text(encoding="utf-8"))
         if doc.get("format") != RECEIPT_FORMAT or doc.get("version") != RECEIPT_VERSION:
             return None
         if doc.get("kind") != job.kind or doc.get("options") != job.options:
@@ -156,7 +141,7 @@ def _write_receipt(job: _Job, inputs: list[dict[str, Any]], result: dict[str, An
         ],
         "result": result,
     }
-    path = _receipt(job.out, job.row.valve)
+    path = receipt_path(job.out, job.row.valve)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:
         Path(tmp).write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
@@ -172,7 +157,7 @@ def run_job(job: _Job) -> dict[str, Any]:
     """One valve's job in a worker: outputs, then the receipt; returns the result."""
     from ._work import detect_valve, train_valve
 
-    _receipt(job.out, job.row.valve).unlink(missing_ok=True)
+    receipt_path(job.out, job.row.valve).unlink(missing_ok=True)
     target = _outputs(job)[0]
     if job.kind == "detect":
         assert job.models is not None
@@ -356,7 +341,7 @@ def fleet_detect(
         force=force,
     )
     frame = summary_frame(run)
-    with atomic_path(Path(out) / "summary.parquet") as tmp:
+    with atomic_path(summary_path(out)) as tmp:
         frame.to_parquet(tmp, index=False)
     return run
 

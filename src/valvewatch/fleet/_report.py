@@ -11,6 +11,7 @@ import pandas as pd
 
 from .._atomic import atomic_path
 from .._errors import DataError
+from ._layout import SUMMARY_FILE, summary_path, windows_path
 
 __all__ = ["plant_order", "plant_png", "plot_plant", "read_plant"]
 
@@ -28,18 +29,15 @@ def read_plant(
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict[str, pd.DataFrame]]:
     """The summary of ``fleet detect`` results, its scored valves in :func:`plant_order`,
     and each scored valve's window start times and score / threshold ratios."""
-    root = Path(results)
-    sp = root / "summary.parquet"
+    sp = summary_path(results)
     if not sp.is_file():
-        raise DataError(f"{results}: no summary.parquet; run 'valvewatch fleet detect' first")
+        raise DataError(f"{results}: no {SUMMARY_FILE}; run 'valvewatch fleet detect' first")
     summary = pd.read_parquet(sp)
     order = plant_order(summary)
     if order.empty:
         raise DataError(f"{results}: no valve was scored")
     frames = {
-        v: pd.read_parquet(
-            root / "windows" / f"valve={v}" / "part-0.parquet", columns=["start_time_s", "ratio"]
-        )
+        v: pd.read_parquet(windows_path(results, v), columns=["start_time_s", "ratio"])
         for v in order["valve"]
     }
     return summary, order, frames

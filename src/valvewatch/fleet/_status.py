@@ -30,16 +30,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["NE107", "alarm_count", "valve_summary"]
+from ..ne107 import NE107
 
-#: NE 107 status names and their OPC UA DI DeviceHealth codes.
-NE107 = {
-    "Good": 0,
-    "Failure": 1,
-    "Function check": 2,
-    "Out of specification": 3,
-    "Maintenance required": 4,
-}
+__all__ = ["alarm_count", "valve_summary"]
+
 DEFAULT_BLOCK = 20
 DEFAULT_FLAG_PROBABILITY = 0.01
 DEFAULT_MIN_FRACTION = 0.5
@@ -119,7 +113,7 @@ def valve_summary(
         days = (start_time_s - start_time_s[0]) / SECONDS_PER_DAY
         trend = float(np.polyfit(days, score, 1)[0])
         ratio_trend = trend / threshold if threshold > 0 else None
-    status = "Maintenance required" if alarm is not None else "Good"
+    status = NE107.MAINTENANCE_REQUIRED if alarm is not None else NE107.NORMAL
     return {
         "windows": n,
         "faulty": k,
@@ -133,6 +127,6 @@ def valve_summary(
         "score_trend_per_day": trend,
         "ratio_trend_per_day": ratio_trend,
         "max_ratio": float(np.max(score) / threshold) if n and threshold > 0 else None,
-        "status": status,
-        "status_code": NE107[status],
+        "status": status.label,
+        "status_code": int(status),
     }

@@ -14,9 +14,9 @@ they are used.
 
 from typing import TYPE_CHECKING, Any
 
+from ..ne107 import NE107
 from ._plant import PLANT_MODEL, PlantBlock, PlantFault, PlantSimulator, valve_names
 from ._status import (
-    NE107,
     PRECEDENCE,
     SIGNAL_PROBLEMS,
     StatusResult,

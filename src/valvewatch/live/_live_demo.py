@@ -26,9 +26,9 @@ import numpy as np
 from .._errors import ParameterError, ValvewatchError
 from ..detection import calibrate_one_class_rule, detector_config
 from ..excitation import band_limited_uniform
+from ..ne107 import NE107
 from ..valve import simulate
 from ._plant import PlantFault, PlantSimulator
-from ._status import NE107
 from .alarms import Transition
 from .config import load_config
 from .opcua import MONITOR_NAMESPACE, MonitorService, SimPlantServer, status_node_id

@@ -1,4 +1,4 @@
-"""NAMUR NE 107 status of a monitored valve, as the OPC UA DI ``DeviceHealthEnumeration``.
+"""NAMUR NE 107 status of a monitored valve (the :class:`~valvewatch.ne107.NE107` type).
 
 The status says, in the language the control system already shows, whether the
 detector's verdict can be trusted and what it says:
@@ -29,7 +29,6 @@ Everything here is a pure function of its arguments.
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass
 
@@ -37,10 +36,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError, check_param
+from ..ne107 import NE107
 from .alarms import AlarmState
 
 __all__ = [
-    "NE107",
     "PRECEDENCE",
     "SIGNAL_PROBLEMS",
     "StatusResult",
@@ -55,34 +54,6 @@ __all__ = [
 #: Kinds of signal problem that make the status Failure.
 SIGNAL_PROBLEMS: tuple[str, ...] = ("bad", "stale", "missing")
 
-
-class NE107(enum.IntEnum):
-    """NE 107 status with the codes of OPC UA DI ``DeviceHealthEnumeration``."""
-
-    NORMAL = 0
-    FAILURE = 1
-    CHECK_FUNCTION = 2
-    OFF_SPEC = 3
-    MAINTENANCE_REQUIRED = 4
-
-    @property
-    def label(self) -> str:
-        """NE 107's name for the status ("Good", "Failure", ...)."""
-        return _LABELS[self]
-
-    @property
-    def key(self) -> str:
-        """A lower-case name for files and JSON (``"maintenance_required"``)."""
-        return self.name.lower()
-
-
-_LABELS = {
-    NE107.NORMAL: "Good",
-    NE107.FAILURE: "Failure",
-    NE107.CHECK_FUNCTION: "Function check",
-    NE107.OFF_SPEC: "Out of specification",
-    NE107.MAINTENANCE_REQUIRED: "Maintenance required",
-}
 
 #: Highest first: the order in which :func:`device_status` picks the status.
 PRECEDENCE: tuple[NE107, ...] = (

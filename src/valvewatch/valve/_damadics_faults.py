@@ -1,7 +1,7 @@
-"""The DAMADICS actuator's 19 faults in the fault table.
+"""The DAMADICS actuator's faults in the fault table.
 
 The DAMADICS benchmark actuator (:mod:`valvewatch.valve.damadics`) is an actuator model of
-its own: its fault inputs are the 19 elements ``f1`` .. ``f19`` of DABLib's fault vector,
+its own: its fault inputs are the elements ``f1`` .. ``f19`` of DABLib's fault vector,
 and the size of each fault is its strength, 0..1 (the benchmark's small, medium and big
 abrupt faults are 0.25, 0.5 and 0.75). Registering them here makes the kinds known to
 :func:`~valvewatch.valve.fault_kinds`, :func:`~valvewatch.valve.parse_fault` and

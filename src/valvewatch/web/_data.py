@@ -24,7 +24,6 @@ from numpy.typing import ArrayLike
 
 from .._errors import DataError, check_param
 from ..live import (
-    NE107,
     PRIORITIES,
     TRACES_DIR,
     WINDOWS_DIR,
@@ -33,10 +32,19 @@ from ..live import (
     list_window_parts,
     to_datetime,
 )
+from ..ne107 import NE107
 from ._decimate import minmax_decimate
 from ._watch import StoreVersion
 
-__all__ = ["MAX_POINTS", "MAX_TRACE_SPAN_S", "SERIES", "TRACE_SERIES", "StoreReader", "status_info"]
+__all__ = [
+    "MAX_POINTS",
+    "MAX_TRACE_SPAN_S",
+    "NO_STATUS",
+    "SERIES",
+    "TRACE_SERIES",
+    "StoreReader",
+    "status_info",
+]
 
 #: Series of the trend endpoint: stored window column -> its name in the JSON.
 SERIES = ("score", "threshold", "residual_rms_pct")
@@ -54,6 +62,11 @@ _DIAG_COLS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit", "diagnosis"
 _LAST_COLS = ["seq", "end_time", "score", "threshold", "residual_rms_pct", "faulty"]
 #: Valves whose whole history is kept in memory.
 _HISTORY_CACHE = 4
+
+
+#: The status key of a valve without an NE 107 status (fleet results whose processing
+#: failed).
+NO_STATUS = "none"
 
 
 def status_info(status: NE107) -> dict[str, Any]:

@@ -11,7 +11,7 @@ from html import escape
 from typing import Any
 
 from ._fleet_source import NO_ALARMS
-from ._pages import SYMBOLS, _common, _layout
+from ._pages import DASH, SYMBOLS, _common, _layout
 
 __all__ = ["results_alarms_page", "results_valve_page"]
 
@@ -34,12 +34,14 @@ FACTS = (
 )
 
 
-_DASH = "\u2013"
+#: The spans a results valve page offers (of :data:`~._pages.SPANS`): a batch record
+#: is hours or days long.
+RESULTS_SPANS = ("1h", "6h", "1d")
 
 
 def _text(x: object, key: str = "") -> str:
     if x is None:
-        return _DASH
+        return DASH
     if key == "faulty_fraction" and isinstance(x, float):
         return f"{100 * x:.1f} %"
     if isinstance(x, float):
@@ -70,12 +72,12 @@ def results_valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str
         if k in s and (k != "reason" or s[k] is not None)
     )
     spans = "".join(
-        f'<button type="button" data-span="{x}">{x}</button>' for x in ("1h", "6h", "1d", "all")
+        f'<button type="button" data-span="{x}">{x}</button>' for x in (*RESULTS_SPANS, "all")
     )
     body = (
         f'<h1>Valve <span id="valve-name">{name}</span> '
         f'<span id="valve-status" class="badge st-{escape(v["status"])}">'
-        f'<span class="sym">{SYMBOLS.get(v["status"], _DASH)}</span>'
+        f'<span class="sym">{SYMBOLS.get(v["status"], DASH)}</span>'
         f"{escape(v['status_label'])}</span></h1>"
         f'<p class="reasons">{escape("; ".join(v["reasons"]))}</p>'
         f'<p class="note">From fleet results <strong>{escape(settings["store"])}</strong>: a'

@@ -1,10 +1,9 @@
 """What the dashboard shows of a fleet results directory (``valvewatch fleet detect --out``).
 
-The layout read here is the one docs/fleet.md gives::
-
-    RESULTS/summary.parquet                      one row per valve of the manifest
-    RESULTS/windows/valve=V/part-0.parquet       one row per window of the valve
-    RESULTS/receipts/V.json                      the run's receipt (diagnosis_note)
+The layout read here is the fleet's own (:func:`valvewatch.fleet.summary_path`,
+:func:`~valvewatch.fleet.windows_path`, :func:`~valvewatch.fleet.receipt_path`; see
+docs/fleet.md): the summary, one window table per valve, and each valve's receipt
+(for its ``diagnosis_note``).
 
 :class:`FleetResultsReader` answers the same questions as :class:`StoreReader` (the
 fleet, one valve, its windows, the alarms), so the application serves either without
@@ -33,19 +32,18 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
-from ..live import NE107, check_valve_name, to_datetime
-from ._data import SERIES, StoreReader, status_info, windows_body
+from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
+from ..live import check_valve_name, to_datetime
+from ..ne107 import NE107
+from ._data import NO_STATUS, SERIES, StoreReader, status_info, windows_body
 
 __all__ = [
     "NO_ALARMS",
-    "SUMMARY",
     "DataSource",
     "FleetResultsReader",
-    "is_fleet_results",
     "open_source",
 ]
 
-SUMMARY = "summary.parquet"
 #: What the alarm list says over a results directory.
 NO_ALARMS = (
     "A fleet results directory has no alarms: it is a batch result of 'valvewatch fleet "
@@ -60,7 +58,7 @@ _WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
 #: Window columns shown when present (older or other results may lack them).
 _OPTIONAL = ("residual_rms_pct",)
 #: Status shown for a valve whose processing failed (no NE 107 status).
-NOT_SCORED = {"status": "none", "status_code": None, "status_label": "Not scored"}
+NOT_SCORED = {"status": NO_STATUS, "status_code": None, "status_label": "Not scored"}
 
 
 class DataSource(Protocol):
@@ -82,16 +80,6 @@ class DataSource(Protocol):
         self, name: str, since: float | None, until: float | None, points: int
     ) -> dict[str, Any]: ...
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
-
-
-def window_file(results: str | Path, valve: str) -> Path:
-    """The window table of ``valve`` (as :func:`valvewatch.fleet.windows_path`)."""
-    return Path(results) / "windows" / f"valve={valve}" / "part-0.parquet"
-
-
-def is_fleet_results(path: str | Path) -> bool:
-    """Whether ``path`` is a folder with a fleet ``summary.parquet``."""
-    return (Path(path) / SUMMARY).is_file()
 
 
 def _stamp(p: Path) -> tuple[int, int, int] | None:
@@ -152,7 +140,7 @@ class FleetResultsReader:
 
     def version(self) -> object:
         """Changes whenever ``summary.parquet`` is replaced (a new ``fleet detect``)."""
-        return _stamp(self.path / SUMMARY)
+        return _stamp(summary_path(self.path))
 
     def has_valve(self, name: str) -> bool:
         """Whether the summary has a row for valve ``name`` (checked as a valve name)."""
@@ -163,7 +151,7 @@ class FleetResultsReader:
 
     def summary(self) -> pd.DataFrame:
         """The summary table, checked (a :class:`DataError` naming the file if damaged)."""
-        p = self.path / SUMMARY
+        p = summary_path(self.path)
         stamp = _stamp(p)
         with self._lock:
             if self._summary is not None and self._summary[0] == stamp:
@@ -187,7 +175,7 @@ class FleetResultsReader:
         return df
 
     def _window_table(self, valve: str) -> pd.DataFrame:
-        p = window_file(self.path, valve)
+        p = windows_path(self.path, valve)
         stamp = _stamp(p)
         with self._lock:
             hit = self._windows.get(valve)
@@ -219,7 +207,7 @@ class FleetResultsReader:
 
     def _last_window(self, valve: str) -> dict[str, Any] | None:
         """The valve's last window (``fleet detect`` writes them in order), read alone."""
-        p = window_file(self.path, valve)
+        p = windows_path(self.path, valve)
         stamp = _stamp(p)
         with self._lock:
             hit = self._last.get(valve)
@@ -305,7 +293,7 @@ class FleetResultsReader:
         }
 
     def _receipt_note(self, valve: str) -> str | None:
-        p = self.path / "receipts" / f"{valve}.json"
+        p = receipt_path(self.path, valve)
         try:
             result = json.loads(p.read_text()).get("result") or {}
         except (OSError, ValueError, AttributeError):
@@ -411,6 +399,6 @@ def _neither(path: str | Path, store_error: Exception) -> DataError:
     if os.access(p, os.R_OK) and not any(p.glob("journal.sqlite*")):
         return DataError(
             f"{path} is neither a valvewatch store (no journal.sqlite) nor a fleet results "
-            f"directory (no {SUMMARY}, written by 'valvewatch fleet detect')"
+            f"directory (no {SUMMARY_FILE}, written by 'valvewatch fleet detect')"
         )
     return DataError(str(store_error))

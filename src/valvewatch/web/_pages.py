@@ -2,18 +2,33 @@
 
 The pages carry no inline script or style (the server's Content-Security-Policy forbids
 both): data reach the scripts in ``data-`` attributes and from the JSON endpoints, and
-the scripts put text into the page with ``textContent`` only.
+the scripts put text into the page with ``textContent`` only. The constants the pages
+and their scripts share (status symbols and order, trend spans, the most points a trend
+asks for, the alarm history's columns) are defined here once and reach the scripts as
+the page's ``data-constants`` JSON (:func:`page_constants`).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterable, Mapping
 from html import escape
 from typing import Any
 
-from ..live import ACTIONS, NE107, PRECEDENCE
+from ..live import ACTIONS, PRECEDENCE
+from ..ne107 import NE107
+from ._data import MAX_POINTS, NO_STATUS
 
-__all__ = ["SYMBOLS", "alarms_page", "error_page", "fleet_page", "valve_page"]
+__all__ = [
+    "JOURNAL_COLUMNS",
+    "SPANS",
+    "SYMBOLS",
+    "alarms_page",
+    "error_page",
+    "fleet_page",
+    "page_constants",
+    "valve_page",
+]
 
 #: NE 107 status key -> the symbol shown beside its colour and label.
 SYMBOLS = {
@@ -23,6 +38,34 @@ SYMBOLS = {
     NE107.MAINTENANCE_REQUIRED.key: "\u2692",  # hammer and pick
     NE107.NORMAL.key: "\u2714",  # heavy check mark
 }
+#: Shown for a missing value, and as the symbol of :data:`NO_STATUS`.
+DASH = "\u2013"
+#: The trend spans a valve page offers, label -> seconds (and "all": the whole record).
+SPANS = {"1h": 3600, "6h": 21600, "1d": 86400, "7d": 604800, "30d": 2592000, "1y": 31536000}
+#: Columns of the alarm history table (journal keys).
+JOURNAL_COLUMNS = ("time", "event", "from_state", "to_state", "cause", "by", "diagnosis")
+
+
+def page_constants() -> dict[str, Any]:
+    """What the scripts need of the constants above, as the pages hand it to them.
+
+    ``symbols`` and ``severity`` (0: the worst, :data:`~valvewatch.live.PRECEDENCE`'s
+    order) by status key, ``spans`` in s, ``max_points`` (the most a trend request may
+    ask for) and ``journal`` (the alarm history's columns).
+    """
+    return {
+        "symbols": {**SYMBOLS, NO_STATUS: DASH},
+        "severity": {
+            **{s.key: i for i, s in enumerate(PRECEDENCE)},
+            NO_STATUS: len(PRECEDENCE),
+        },
+        "spans": SPANS,
+        "max_points": MAX_POINTS,
+        "journal": list(JOURNAL_COLUMNS),
+    }
+
+
+_CONSTANTS = json.dumps(page_constants(), separators=(",", ":"))
 
 
 def _attrs(data: Mapping[str, object]) -> str:
@@ -45,7 +88,7 @@ def _layout(
         f"<title>{escape(title)} · valvewatch</title>"
         '<link rel="stylesheet" href="/static/dashboard.css">'
         f"{tags}</head>"
-        f'<body data-page="{page}"{_attrs(data)}>'
+        f'<body data-page="{page}"{_attrs({**data, "constants": _CONSTANTS})}>'
         f'<header><span class="brand">valvewatch</span><nav>{nav}</nav>'
         '<span id="session"></span></header>'
         f"<main>{body}</main></body></html>\n"
@@ -91,10 +134,6 @@ def fleet_page(settings: Mapping[str, Any]) -> str:
         '<div id="tiles" class="tiles" aria-live="polite"></div>'
     )
     return _layout("Fleet", body, page="fleet", data=_common(settings), scripts=["fleet.js"])
-
-
-#: Columns of the alarm history table (journal keys).
-JOURNAL_COLUMNS = ("time", "event", "from_state", "to_state", "cause", "by", "diagnosis")
 
 
 def _journal_rows(journal: list[dict[str, Any]]) -> str:
@@ -160,10 +199,7 @@ def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
     """One valve: status, trends of score and residual (zoomable), alarm history."""
     name = escape(v["valve"])
     reasons = "; ".join(v["reasons"])
-    spans = "".join(
-        f'<button type="button" data-span="{s}">{s}</button>'
-        for s in ("1h", "6h", "1d", "7d", "30d", "1y", "all")
-    )
+    spans = "".join(f'<button type="button" data-span="{s}">{s}</button>' for s in (*SPANS, "all"))
     cfg = v["alarm_config"]
     facts = "".join(
         f"<tr><th>{escape(k)}</th><td>{escape(str(cfg[k]))}</td></tr>" for k in sorted(cfg)

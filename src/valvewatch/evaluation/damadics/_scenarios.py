@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..._errors import ParameterError, check_param
-from ...valve.damadics import DAMADICS_FAULTS, ActuatorFault
+from ...valve.damadics import DAMADICS_FAULTS, FAULT_KIND_EXPECTED, ActuatorFault
 from ._indices import T_FROM_S, TimeZones
 
 __all__ = [
@@ -180,33 +180,6 @@ def dgen_inputs(
     return DGEN_SIGNALS[key](t_s)
 
 
-_S, _M, _B = 0.25, 0.5, 0.75
-_DAY, _HOUR, _QUARTER = 86400.0, 3600.0, 900.0
-
-#: DABLib help Table 29 with DGen's development times: fault -> (abrupt strengths, ramp s).
-_TABLE_29: dict[str, tuple[tuple[float, ...], float | None]] = {
-    "f1": ((_S, _M, _B), None),
-    "f2": ((_B,), _DAY),
-    "f3": ((), _DAY),
-    "f4": ((), _HOUR),
-    "f5": ((), _DAY),
-    "f6": ((), _DAY),
-    "f7": ((_S, _M, _B), None),
-    "f8": ((_S, _M, _B), None),
-    "f9": ((), _DAY),
-    "f10": ((_S, _M, _B), None),
-    "f11": ((_B,), _DAY),
-    "f12": ((_S, _M, _B), None),
-    "f13": ((_S, _M, _B), _QUARTER),
-    "f14": ((_S, _M, _B), None),
-    "f15": ((_B,), None),
-    "f16": ((_S, _M, _B), None),
-    "f17": ((_B,), _HOUR),
-    "f18": ((_S, _M, _B), _DAY),
-    "f19": ((_S, _M, _B), None),
-}
-
-
 @dataclass(frozen=True)
 class DamadicsScenario:
     """One Step I scenario: a fault, its mode and strength, its development time.
@@ -230,7 +203,7 @@ class DamadicsScenario:
 
     def __post_init__(self) -> None:
         o = "DamadicsScenario"
-        check_param(o, "fault", self.fault in DAMADICS_FAULTS, "one of 'f1'..'f19'", self.fault)
+        check_param(o, "fault", self.fault in DAMADICS_FAULTS, FAULT_KIND_EXPECTED, self.fault)
         check_param(
             o, "mode", self.mode in ("abrupt", "incipient"), "'abrupt' or 'incipient'", self.mode
         )
@@ -262,11 +235,13 @@ class DamadicsScenario:
 
 
 def _scenarios() -> tuple[DamadicsScenario, ...]:
+    """DABLib help Table 29, from the fault table's benchmark columns (abrupt strengths
+    and DGen's development time of each fault's incipient scenario)."""
     out: list[DamadicsScenario] = []
-    for kind, (strengths, ramp) in _TABLE_29.items():
-        out.extend(DamadicsScenario(kind, "abrupt", s, 0.0) for s in strengths)
-        if ramp is not None:
-            out.append(DamadicsScenario(kind, "incipient", 1.0, ramp))
+    for kind, d in DAMADICS_FAULTS.items():
+        out.extend(DamadicsScenario(kind, "abrupt", s, 0.0) for s in d.benchmark_abrupt)
+        if d.benchmark_ramp_s is not None:
+            out.append(DamadicsScenario(kind, "incipient", 1.0, d.benchmark_ramp_s))
     return tuple(out)
 
 

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .._status import NE107, WindowEvidence
+from ...ne107 import NE107
+from .._status import WindowEvidence
 from ..alarms import AlarmStatus, Transition
 from ..config import ValveConfig
 from ..store import Store, WindowRecord, status_inputs_to_dict

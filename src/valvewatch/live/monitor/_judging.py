@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...detection import WindowVerdict
-from .._status import NE107, WindowEvidence, device_status, evidence_of
+from ...ne107 import NE107
+from .._status import WindowEvidence, device_status, evidence_of
 from ..alarms import AlarmState, AlarmStatus, Transition, Window, step
 from ..config import ValveConfig
 from ..store import TraceRecord, WindowRecord

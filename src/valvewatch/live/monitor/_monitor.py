@@ -38,7 +38,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...detection import StreamingDetector
-from .._status import NE107, WindowEvidence
+from ...ne107 import NE107
+from .._status import WindowEvidence
 from ..alarms import AlarmStatus, Transition, initial_status
 from ..config import ValveConfig
 from ..store import Store, ValveState, WindowRecord, to_datetime

@@ -41,7 +41,7 @@ from typing import Any
 from asyncua import Server, ua
 
 from ..._errors import ValvewatchError
-from .._status import NE107
+from ...ne107 import NE107
 from ._simplant import parse_endpoint
 
 __all__ = ["MONITOR_NAMESPACE", "MonitorServer", "PublishedStatus", "status_node_id"]

@@ -21,7 +21,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from ..._errors import DataError
-from .._status import NE107
+from ...ne107 import NE107
 from ..alarms import AlarmConfig, AlarmStatus
 from ._records import JournalEntry, ValveState
 

@@ -14,7 +14,8 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ..._errors import ParameterError
-from .._status import NE107, TrainingEnvelope, WindowEvidence, device_status
+from ...ne107 import NE107
+from .._status import TrainingEnvelope, WindowEvidence, device_status
 from ..alarms import AlarmConfig, AlarmStatus, initial_status
 
 __all__ = [

@@ -21,7 +21,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .._status import NE107
+from ...ne107 import NE107
 from ._records import WindowRecord
 
 __all__ = [

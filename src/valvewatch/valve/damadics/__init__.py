@@ -1,4 +1,4 @@
-"""The DAMADICS benchmark actuator (DABLib v1.22) and its 19 faults.
+"""The DAMADICS benchmark actuator (DABLib v1.22) and its faults.
 
 A second valve model beside the paper's: a physical model of an industrial actuator --
 positioner with E/P transducer and digital P controller, spring-and-diaphragm servomotor,
@@ -18,6 +18,7 @@ from ._faults import (
     BENCHMARK_STRENGTHS,
     DAMADICS_FAULT_KINDS,
     DAMADICS_FAULTS,
+    FAULT_KIND_EXPECTED,
     ActuatorFault,
     FaultDefinition,
     fault_signal,
@@ -33,6 +34,7 @@ __all__ = [
     "BENCHMARK_STRENGTHS",
     "DAMADICS_FAULTS",
     "DAMADICS_FAULT_KINDS",
+    "FAULT_KIND_EXPECTED",
     "NOISE_STD",
     "ActuatorFault",
     "ActuatorParams",

@@ -53,9 +53,9 @@ def lerp(a0: float, a1: float, w: float) -> float:
 @numba.njit(cache=True)
 def active_faults(fval: NDArray[np.float64]) -> tuple[NDArray[np.int64], int]:
     """Indices of the non-zero fault elements (first ``nact`` entries) and their number."""
-    active = np.empty(19, np.int64)
+    active = np.empty(fval.shape[0], np.int64)
     nact = 0
-    for j in range(19):
+    for j in range(fval.shape[0]):
         if fval[j] != 0.0:
             active[nact] = j
             nact += 1

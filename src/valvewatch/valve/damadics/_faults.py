@@ -1,4 +1,6 @@
-"""The 19 DAMADICS faults: their table (DABLib help, Tables 3-22 and 29) and fault specs.
+"""The DAMADICS faults f1..f19: their table (DABLib help, Tables 3-22 and 29) and fault
+specs. Everything that counts the faults (the simulator's fault vector, the Step I
+scenarios, the checks) takes the count from this table.
 
 Each fault ``fi`` enters the model as one element of the fault vector ``f = fd * fs(t)``:
 the fault strength ``fs`` (0..1) times the direction ``fd`` (+1, or -1 where the element's
@@ -22,6 +24,7 @@ __all__ = [
     "BENCHMARK_STRENGTHS",
     "DAMADICS_FAULTS",
     "DAMADICS_FAULT_KINDS",
+    "FAULT_KIND_EXPECTED",
     "ActuatorFault",
     "FaultDefinition",
     "fault_signal",
@@ -42,7 +45,7 @@ class FaultDefinition:
     kind : str
         ``'f1'`` .. ``'f19'``.
     index : int
-        1..19, the element of the fault vector.
+        The element of the fault vector, from 1 (the table's order).
     model : str
         The simulator the fault belongs to (``'damadics'``).
     group : str
@@ -193,6 +196,8 @@ DAMADICS_FAULTS: dict[str, FaultDefinition] = {
 
 #: ``('f1', ..., 'f19')``.
 DAMADICS_FAULT_KINDS: tuple[str, ...] = tuple(DAMADICS_FAULTS)
+#: What a fault kind must be, as the checks say it (``"one of 'f1'..'f19'"``).
+FAULT_KIND_EXPECTED = f"one of {DAMADICS_FAULT_KINDS[0]!r}..{DAMADICS_FAULT_KINDS[-1]!r}"
 
 
 def _num(x: object) -> bool:
@@ -236,7 +241,7 @@ class ActuatorFault:
 
     def __post_init__(self) -> None:
         o = "ActuatorFault"
-        check_param(o, "kind", self.kind in DAMADICS_FAULTS, "one of 'f1'..'f19'", self.kind)
+        check_param(o, "kind", self.kind in DAMADICS_FAULTS, FAULT_KIND_EXPECTED, self.kind)
         d = DAMADICS_FAULTS[self.kind]
         s = self.strength
         check_param(o, "strength", _num(s) and 0 <= s <= 1, "a fault strength in 0..1", s)
@@ -272,7 +277,7 @@ class ActuatorFault:
 
     @property
     def index(self) -> int:
-        """Element of the fault vector, 1..19."""
+        """Element of the fault vector, from 1 (see :attr:`FaultDefinition.index`)."""
         return DAMADICS_FAULTS[self.kind].index
 
     @property

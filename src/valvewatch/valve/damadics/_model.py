@@ -166,7 +166,7 @@ def _simulate_valve(
     xprev, psprev, cvi, phase = st[S_XPREV], st[S_PSPREV], st[S_CVI], int(st[S_PHASE])
     h1, d1, xi1, h2, d2, xi2 = st[S_H1], st[S_D1], st[S_XI1], st[S_H2], st[S_D2], st[S_XI2]
     reset_prev = st[S_RESET] > 0.5
-    f = np.zeros(19)
+    f = np.zeros(fval.shape[0])
     c_p1 = c_t1 = math.nan
     water = (0.0, 0.0, 0.0, 0.0)
     for k in range(out.shape[1]):
@@ -243,7 +243,7 @@ def run(
     ``prm``: (nv, N_PARAM) parameter vectors (:func:`pack_params`); ``cv``, ``p1``, ``p2``,
     ``t1``: (nv, n + 1) inputs at the output instants (the last column is only read for
     linear interpolation); ``cv_noise``: (nv, n * sub) noise added to CV at each internal
-    step (or shape (nv, 0) for none); ``fval``, ``fstart``, ``framp``, ``fstop``: (nv, 19)
+    step (or shape (nv, 0) for none); ``fval``, ``fstart``, ``framp``, ``fstop``: (nv, n_faults)
     fault element values and timing; ``t0``, ``dt``: time of the first output sample and the
     output sample time, s; ``state``: (nv, N_STATE), updated; ``out``: (nv, N_OUT, n), the
     outputs at the output instants ``t0 + k dt``.

@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..._errors import ParameterError
 from ..._rng import RngLike, as_generator
 from . import _model as mdl
-from ._faults import ActuatorFault, fault_signal
+from ._faults import DAMADICS_FAULTS, ActuatorFault, fault_signal
 from ._params import ActuatorParams, get_actuator
 
 __all__ = ["NOISE_STD", "ActuatorResponse", "simulate_actuator"]
@@ -170,16 +170,17 @@ _FaultArrays = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float6
 
 
 def _fault_arrays(groups: list[tuple[ActuatorFault, ...]]) -> _FaultArrays:
-    """Encode each row's faults for the kernel: (n_actuators, 19) arrays of the fault elements.
+    """Encode each row's faults for the kernel: (n_actuators, n_faults) arrays of the fault
+    elements, one column per row of the fault table.
 
     The signed strength ``fd * fs`` (0 where a fault is absent), the start time (s), the
     development time (s, 0 for an abrupt fault) and the stop time (s, ``inf`` for never).
     """
-    nv = len(groups)
-    val = np.zeros((nv, 19))
-    start = np.zeros((nv, 19))
-    ramp = np.zeros((nv, 19))
-    stop = np.full((nv, 19), np.inf)
+    nv, nf = len(groups), len(DAMADICS_FAULTS)
+    val = np.zeros((nv, nf))
+    start = np.zeros((nv, nf))
+    ramp = np.zeros((nv, nf))
+    stop = np.full((nv, nf), np.inf)
     for i, g in enumerate(groups):
         for fl in g:
             j = fl.index - 1

@@ -1,13 +1,14 @@
 "use strict";
 // Shared by the dashboard's pages: JSON requests, alarm actions, the header's
 // operator and token fields, and DOM building that puts text in with textContent only.
+// The constants shared with the server (status symbols and order, trend spans, the most
+// points a trend asks for, the alarm history's columns) come from the page's
+// data-constants, which the server writes from its own definitions.
 const VW = (() => {
   const body = document.body;
-  const SYMBOLS = {
-    failure: "\u2716", check_function: "\u25bc", off_spec: "?",
-    maintenance_required: "\u2692", normal: "\u2714", none: "\u2013",
-  };
-  const SEVERITY = { failure: 0, check_function: 1, off_spec: 2, maintenance_required: 3, normal: 4, none: 5 };
+  const C = JSON.parse(body.dataset.constants);
+  const { symbols: SYMBOLS, severity: SEVERITY, spans: SPANS, journal: JOURNAL } = C;
+  const MAX_POINTS = C.max_points;
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -132,5 +133,11 @@ const VW = (() => {
   }
 
   document.addEventListener("DOMContentLoaded", session);
-  return { el, badge, getJSON, action, ago, num, poll, live, message, SYMBOLS, SEVERITY, body };
+  // The points a trend asks for: one per pixel column of a chart, within 50..MAX_POINTS.
+  function points(chart) {
+    return Math.max(50, Math.min(MAX_POINTS, Math.round((chart.canvas.clientWidth || 1074) - 74)));
+  }
+
+  return { el, badge, getJSON, action, ago, num, poll, live, message, points,
+    SYMBOLS, SEVERITY, SPANS, JOURNAL, body };
 })();

@@ -5,7 +5,7 @@
 (() => {
   const valve = document.body.dataset.valve;
   const base = "/api/valves/" + encodeURIComponent(valve);
-  const SPANS = { "1h": 3600, "6h": 21600, "1d": 86400 };
+  const { points, SPANS } = VW;
   const view = { span: "all", since: null, until: null };
   let first = null;
   let last = null;
@@ -18,8 +18,7 @@
   const iso = (t) => new Date(t * 1000).toISOString();
 
   function query() {
-    const points = Math.max(50, Math.min(5000, Math.round((score.canvas.clientWidth || 1074) - 74)));
-    const q = new URLSearchParams({ points: String(points) });
+    const q = new URLSearchParams({ points: String(points(score)) });
     if (view.span === "all" && first !== null) q.set("since", iso(first - 1));
     else if (view.span && view.span !== "all" && last !== null) q.set("since", iso(last - SPANS[view.span]));
     else if (!view.span) { q.set("since", iso(view.since)); q.set("until", iso(view.until)); }

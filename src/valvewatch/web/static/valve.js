@@ -4,10 +4,9 @@
 // span (zoom synced), each decimated on the server to the chart's width; drag to zoom;
 // the alarm's state, priority, diagnosis, history and actions, refreshed every poll-ms.
 (() => {
-  const { el, getJSON, action, poll, SYMBOLS } = VW;
+  const { el, getJSON, action, poll, points, SYMBOLS, SPANS, JOURNAL } = VW;
   const valve = document.body.dataset.valve;
   const base = "/api/valves/" + encodeURIComponent(valve);
-  const SPANS = { "1h": 3600, "6h": 21600, "1d": 86400, "7d": 604800, "30d": 2592000, "1y": 31536000 };
   const view = { span: "auto", since: null, until: null };
   let last = null;
   let first = null;
@@ -20,13 +19,11 @@
   const position = new VWChart(document.getElementById("chart-position"), { onZoom: zoom, onReset: reset });
   const residual = new VWChart(document.getElementById("chart-residual"), { onZoom: zoom, onReset: reset });
   const traceNote = document.getElementById("trace-note");
-  const JOURNAL = ["time", "event", "from_state", "to_state", "cause", "by", "diagnosis"];
 
   const iso = (t) => new Date(t * 1000).toISOString();
 
   function query() {
-    const points = Math.max(50, Math.min(5000, Math.round((score.canvas.clientWidth || 1074) - 74)));
-    const q = new URLSearchParams({ points: String(points) });
+    const q = new URLSearchParams({ points: String(points(score)) });
     if (view.span === "auto") return q;  // the server's default: the last day, or all if less
     if (view.span === "all" && first !== null) q.set("since", iso(first - 1));
     else if (view.span && last !== null) q.set("since", iso(last - SPANS[view.span]));
@@ -64,8 +61,7 @@
 
   // The samples over the score chart's span (so a zoom shows both at once).
   async function loadTrace(since, until, mine) {
-    const points = Math.max(50, Math.min(5000, Math.round((position.canvas.clientWidth || 1074) - 74)));
-    const q = new URLSearchParams({ since: iso(since), until: iso(until), points: String(points) });
+    const q = new URLSearchParams({ since: iso(since), until: iso(until), points: String(points(position)) });
     const d = await getJSON(base + "/trace?" + q.toString());
     if (mine !== loads) return;
     const span = { x0: d.since_unix, x1: d.until_unix, t: d.t, message: d.note || "no samples in this span" };
