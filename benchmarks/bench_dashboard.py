@@ -3,7 +3,8 @@
 Usage: python benchmarks/bench_dashboard.py [--valves 1000] [--year-windows 197100]
        [--runs 5] [--store DIR] [--results DIR] [--screenshots DIR] [--no-browser]
 
-The store (written through the store's own API by ``build_sample_store``) has
+The store (written through the store's own API by ``build_sample_store`` of
+``tests/web/sample_store.py``) has
 ``--valves`` valves with 20 windows each, and V001 with a year of 160-sample windows
 at 1 s (197 100 windows, one Parquet part per day). A real ``valvewatch serve``
 (uvicorn) runs on 127.0.0.1. Reported, median of ``--runs``:
@@ -42,7 +43,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from valvewatch.web import build_sample_store
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "web"))
+from sample_store import build_sample_store
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking"]

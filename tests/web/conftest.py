@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from valvewatch.web import build_sample_store
+from .sample_store import build_sample_store
 
 #: End of the sample stores' last window: 2026-12-15T12:00:00Z.
 END = 1_797_336_000.0

@@ -18,7 +18,6 @@ decimation import without it.
 from ._data import MAX_POINTS, SERIES, StoreReader, status_info
 from ._decimate import Decimated, minmax_decimate
 from ._monitor_web import WebSettings, run_dashboard, web_settings
-from ._sample import SAMPLE_ROLES, build_sample_store
 from ._server import check_binding, is_loopback, models_from_config, serve
 
 _LAZY = {"create_app": "._app"}
@@ -34,12 +33,10 @@ def __getattr__(name: str) -> object:
 
 __all__ = [
     "MAX_POINTS",
-    "SAMPLE_ROLES",
     "SERIES",
     "Decimated",
     "StoreReader",
     "WebSettings",
-    "build_sample_store",
     "check_binding",
     "create_app",
     "is_loopback",

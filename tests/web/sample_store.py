@@ -1,4 +1,7 @@
-"""A sample store for the dashboard's tests, benchmark and screenshots.
+"""A sample store for the dashboard's tests, its benchmark and its screenshots.
+
+Test code, not part of the package: ``tests/web/conftest.py`` imports it for the web
+tests, ``benchmarks/bench_dashboard.py`` from this folder.
 
 Written through the store's own API (:meth:`Store.transaction`, the alarm state
 machine :func:`step`, :func:`device_status`), so its files are what a monitor writes.
@@ -16,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._errors import check_param
-from .._rng import RngLike, as_generator
-from ..live import (
+from valvewatch._errors import check_param
+from valvewatch._rng import RngLike, as_generator
+from valvewatch.live import (
     AlarmStatus,
     Shelve,
     Store,
