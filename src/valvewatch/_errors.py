@@ -8,6 +8,12 @@ code that already catches ``ValueError`` keeps working; :class:`OutputError`
 Messages name the Python parameter they are about (``input_range``, ``dt``);
 an error records those names in :attr:`ValvewatchError.params`, so that a
 front end such as the command line can say its own option names instead.
+
+A bad parameter value is said in one template, "The 'alpha' parameter of Ridge must be
+a number >= 0. Got -1 instead.": :class:`ParameterError` built from ``parameter``,
+``expected`` and ``given`` (and the ``owner`` whose parameter it is) writes it and keeps
+the three, so a front end can say the same with its own option name. The constraints
+that say what a parameter accepts are in :mod:`valvewatch._validation`.
 """
 
 from __future__ import annotations
@@ -23,6 +29,19 @@ __all__ = [
     "ParameterError",
     "ValvewatchError",
 ]
+
+
+_NOTHING = object()
+
+
+def _restore(
+    cls: type[ValvewatchError], args: tuple[object, ...], state: dict[str, object]
+) -> object:
+    """An error rebuilt from its arguments and attributes (see ``__reduce__``)."""
+    err = cls.__new__(cls, *args)
+    err.args = args
+    err.__dict__.update(state)
+    return err
 
 
 class ValvewatchError(Exception):
@@ -49,9 +68,70 @@ class ValvewatchError(Exception):
         super().__init__(*args)
         self.params = tuple(params)
 
+    def __reduce__(self) -> tuple[object, ...]:
+        # Keep the attributes (params, a ParameterError's parts) across processes: a fleet
+        # worker's error reaches the parent pickled.
+        return (_restore, (type(self), self.args, dict(self.__dict__)))
+
+
+def parameter_message(parameter: str, expected: str, shown: str, owner: str | None = None) -> str:
+    """The one sentence for a bad parameter value.
+
+    Examples
+    --------
+    >>> parameter_message("alpha", "a number >= 0", "-1", "Ridge")
+    "The 'alpha' parameter of Ridge must be a number >= 0. Got -1 instead."
+    """
+    of = f" of {owner}" if owner else ""
+    return f"The '{parameter}' parameter{of} must be {expected}. Got {shown} instead."
+
 
 class ParameterError(ValvewatchError, ValueError):
-    """A parameter or option has a value outside what it accepts."""
+    """A parameter or option has a value outside what it accepts.
+
+    Built from its parts (``ParameterError(parameter="alpha", expected="a number >= 0",
+    given=-1, owner="Ridge")``), it says them in :func:`parameter_message`'s template and
+    keeps them; a front end names its own option for ``parameter``. ``shown`` replaces
+    ``repr(given)`` in the sentence where the value is large (an array: its shape).
+    Built from a message alone (``ParameterError("...")``), ``parameter`` is None.
+
+    Attributes
+    ----------
+    parameter : str or None
+        The parameter whose value is refused.
+    expected : str or None
+        What it accepts, in words ("a positive integer").
+    given : object
+        The value refused (None when the error was built from a message).
+    shown : str or None
+        How the sentence shows ``given``.
+    owner : str or None
+        Whose parameter it is (a class or function), when the sentence names it.
+    """
+
+    def __init__(
+        self,
+        *args: object,
+        params: tuple[str, ...] = (),
+        parameter: str | None = None,
+        expected: str | None = None,
+        given: object = _NOTHING,
+        owner: str | None = None,
+        shown: str | None = None,
+    ) -> None:
+        if parameter is not None:
+            if expected is None or given is _NOTHING:
+                raise TypeError("ParameterError(parameter=...) needs 'expected' and 'given'")
+            shown = repr(given) if shown is None else shown
+            if not args:
+                args = (parameter_message(parameter, expected, shown, owner),)
+            params = params or (parameter,)
+        super().__init__(*args, params=params)
+        self.parameter = parameter
+        self.expected = expected
+        self.given = None if given is _NOTHING else given
+        self.shown = shown
+        self.owner = owner
 
 
 class DataError(ValvewatchError, ValueError):
@@ -101,14 +181,14 @@ def output_error(path: str | os.PathLike[str], exc: OSError) -> OutputError:
 
 
 def check_param(owner: str, name: str, ok: bool, expected: str, got: object) -> None:
-    """Raise :class:`ParameterError` in the one template used across the package.
+    """Raise :class:`ParameterError` for ``name`` of ``owner`` unless ``ok``.
+
+    The constraints of :mod:`valvewatch._validation` say ``expected`` for the common
+    cases; this is the one check for a test written in place.
 
     Examples
     --------
     >>> check_param("ValveParams", "stroke_time_s", True, "a positive number", 2.0)
     """
     if not ok:
-        raise ParameterError(
-            f"The '{name}' parameter of {owner} must be {expected}. Got {got!r} instead.",
-            params=(name,),
-        )
+        raise ParameterError(parameter=name, expected=expected, given=got, owner=owner)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._errors import ParameterError
 from ._rng import RngLike, as_generator
+from ._validation import FINITE, Interval, check, require
 
 __all__ = [
     "band_limited_uniform",
@@ -22,31 +22,24 @@ __all__ = [
 ]
 
 
+_POSITIVE_INT = Interval(int, 1, None)
+
+
 def _check_n(n: int) -> int:
-    if not (isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= 1):
-        raise ParameterError(f"The 'n' parameter must be a positive integer. Got {n!r}.")
+    check(None, "n", n, _POSITIVE_INT)
     return int(n)
 
 
 def _check_range(low: float, high: float) -> None:
-    if not (np.isfinite(low) and np.isfinite(high) and high > low):
-        raise ParameterError(
-            f"The 'low' and 'high' parameters must be finite with high > low. "
-            f"Got low={low!r}, high={high!r}."
-        )
+    check(None, "low", low, FINITE)
+    above = Interval(float, low, None, "neither").holds(high)
+    require(above, "high", f"a finite number above 'low' ({low!r})", high)
 
 
 def _check_holds(min_hold: int, max_hold: int) -> None:
-    ok = (
-        isinstance(min_hold, int | np.integer)
-        and isinstance(max_hold, int | np.integer)
-        and 1 <= min_hold <= max_hold
-    )
-    if not ok:
-        raise ParameterError(
-            "The 'min_hold' and 'max_hold' parameters must be integers with "
-            f"1 <= min_hold <= max_hold. Got min_hold={min_hold!r}, max_hold={max_hold!r}."
-        )
+    check(None, "min_hold", min_hold, _POSITIVE_INT)
+    ok = Interval(int, min_hold, None).holds(max_hold)
+    require(ok, "max_hold", f"an integer >= 'min_hold' ({min_hold!r})", max_hold)
 
 
 def _held(values: NDArray[np.float64], holds: NDArray[np.int64], n: int) -> NDArray[np.float64]:
@@ -112,12 +105,9 @@ def filtered_uniform(
     """
     n = _check_n(n)
     _check_range(low, high)
-    if not (0 < cutoff < 1):
-        raise ParameterError(
-            f"The 'cutoff' parameter must be a fraction of Nyquist in (0, 1). Got {cutoff!r}."
-        )
-    if not (isinstance(order, int) and 1 <= order <= 10):
-        raise ParameterError(f"The 'order' parameter must be an integer 1..10. Got {order!r}.")
+    cut = Interval(float, 0, 1, "neither")
+    require(cut.holds(cutoff), "cutoff", "a fraction of Nyquist in (0, 1)", cutoff)
+    check(None, "order", order, Interval(int, 1, 10))
     from scipy import signal as _signal
     from scipy import special as _special
 
@@ -146,12 +136,13 @@ def steps(
     """
     n = _check_n(n)
     lv = np.asarray(levels, dtype=np.float64).ravel()
-    if lv.size == 0 or not np.all(np.isfinite(lv)):
-        raise ParameterError("The 'levels' parameter must be a non-empty list of finite numbers.")
+    bad = int(np.count_nonzero(~np.isfinite(lv)))
+    shown = "no levels" if lv.size == 0 else f"{bad} NaN or infinite levels"
+    require(lv.size > 0 and bad == 0, "levels", "a non-empty list of finite numbers", levels,
+            shown=shown)  # fmt: skip
     if hold is None:
         hold = int(np.ceil(n / lv.size))
-    if not (isinstance(hold, int) and hold >= 1):
-        raise ParameterError(f"The 'hold' parameter must be a positive integer. Got {hold!r}.")
+    check(None, "hold", hold, _POSITIVE_INT)
     out = np.repeat(lv, hold)
     if out.size < n:
         out = np.r_[out, np.full(n - out.size, lv[-1])]
@@ -161,8 +152,8 @@ def steps(
 def ramp(n: int, start: float = 0.0, stop: float = 1.0) -> NDArray[np.float64]:
     """A straight line from ``start`` to ``stop`` over ``n`` samples (both ends included)."""
     n = _check_n(n)
-    if not (np.isfinite(start) and np.isfinite(stop)):
-        raise ParameterError("The 'start' and 'stop' parameters must be finite.")
+    check(None, "start", start, FINITE)
+    check(None, "stop", stop, FINITE)
     return np.linspace(float(start), float(stop), n)
 
 
@@ -183,10 +174,7 @@ def multilevel(
     n = _check_n(n)
     _check_range(low, high)
     _check_holds(min_hold, max_hold)
-    if not (isinstance(n_levels, int) and n_levels >= 2):
-        raise ParameterError(
-            f"The 'n_levels' parameter must be an integer of at least 2. Got {n_levels!r}."
-        )
+    check(None, "n_levels", n_levels, Interval(int, 2, None))
     g = as_generator(rng)
     holds = _hold_lengths(n, min_hold, max_hold, g)
     grid = np.linspace(low, high, n_levels)

@@ -121,3 +121,25 @@ def test_train_and_predict_accept_dt_for_a_file_without_time(tmp_path, capsys):
     # the time axis the --dt gives is the one of the file with time stamps
     with_time = read_dataset(sim)
     np.testing.assert_allclose(read_dataset(bare, dt=0.1).time_s, with_time.time_s)
+
+
+def test_a_parameter_error_is_said_with_the_option_its_parsers_give():
+    from valvewatch.cli._flags import command_flags
+
+    parser = build_parser(lazy=True)
+    args = parser.parse_args(["train", "x.csv", "--out", "m.json"])
+    flags = command_flags(parser, args)
+    assert flags["n_sigmoids"] == "--sigmoids" and flags["rng"] == "--seed"
+    assert flags["dt"] == "--dt" and flags["n_du"] == "--n-du"
+    e = ParameterError(parameter="n_sigmoids", expected="an integer 0..200", given=-1, owner="X")
+    assert flag_message(e, flags) == "--sigmoids must be an integer 0..200. Got -1 instead."
+    other = ParameterError(parameter="y_init", expected="a scalar", given=[1, 2])
+    assert flag_message(other, flags) == str(other)  # no option sets it: the library's words
+
+
+def test_a_bad_option_value_from_the_library_names_the_option(tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    assert main(["simulate", "--out", str(out), "--samples", "20", "--adc-bits", "40"]) == 2
+    err = capsys.readouterr().err
+    assert "error: --adc-bits must be an integer 1..32. Got 40 instead." in err
+    assert not out.exists()

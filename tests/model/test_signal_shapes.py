@@ -50,7 +50,7 @@ def test_several_input_columns_are_refused_by_name(
     record: tuple[np.ndarray, np.ndarray], k: int
 ) -> None:
     u, y = record
-    with pytest.raises(ParameterError, match=rf"'u' argument has shape \({u.size}, {k}\)"):
+    with pytest.raises(ParameterError, match=rf"'u' parameter .* Got shape \({u.size}, {k}\)"):
         _model().fit(np.tile(u[:, None], (1, k)), y)
-    with pytest.raises(ParameterError, match="'y_val' argument"):
+    with pytest.raises(ParameterError, match="'y_val' parameter"):
         _model().fit(u, y, u[:300], np.tile(y[:300, None], (1, k)))

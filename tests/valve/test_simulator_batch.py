@@ -171,7 +171,7 @@ def test_non_finite_inputs_are_found_by_the_kernel():
     for i, k, v in [(1, 199, np.nan), (2, 0, np.inf), (0, 57, -np.inf)]:
         bad = u.copy()
         bad[i, k] = v
-        with pytest.raises(ParameterError, match="'u' argument contains NaN"):
+        with pytest.raises(ParameterError, match=r"'u' parameter must be finite.*NaN"):
             simulate(bad)
 
 

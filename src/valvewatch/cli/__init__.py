@@ -228,9 +228,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return int(args.func(args))
         except (ValvewatchError, UsageError) as exc:
-            from ._flags import flag_message
+            from ._flags import command_flags, flag_message
 
-            print(f"valvewatch {args.command}: error: {flag_message(exc)}", file=sys.stderr)
+            text = flag_message(exc, command_flags(parser, args))
+            print(f"valvewatch {args.command}: error: {text}", file=sys.stderr)
             return 2
         except Terminated:
             print("valvewatch: terminated", file=sys.stderr)

@@ -1,10 +1,21 @@
-"""Library parameter names said as the command-line options that set them."""
+"""Library parameter names said as the command-line options that set them.
+
+A :class:`~valvewatch.ParameterError` built from its parts names its ``parameter``: the
+command line says it as the option that sets it, from a table of parameter name to
+option that the running command's argument parsers give (:func:`command_flags`: every
+option's destination, and :data:`FLAG_NAMES` for the library names that differ from
+it). An error built from a message alone (the sites not converted yet, in ``data``,
+``detection``, ``diagnosis``, ``evaluation``, ``live``, ``fleet`` and ``web``) still has
+its parameter names found in the text (:func:`flag_message`'s regular expressions).
+"""
 
 from __future__ import annotations
 
+import argparse
 import re
 from dataclasses import fields
 
+from .._errors import ParameterError
 from ..data import (
     ReadOptions,
 )
@@ -31,8 +42,33 @@ def flag_of(name: str) -> str:
     return FLAG_NAMES.get(name, "--" + name.replace("_", "-"))
 
 
-def flag_message(exc: BaseException) -> str:
+def command_flags(parser: argparse.ArgumentParser, args: argparse.Namespace) -> dict[str, str]:
+    """Parameter name -> option, for the command ``args`` ran (``fleet train``: the main
+    parser's, ``fleet``'s and ``train``'s options): each option's destination, and the
+    library names of :data:`FLAG_NAMES` whose option the command has."""
+    table: dict[str, str] = {}
+    current: argparse.ArgumentParser | None = parser
+    while current is not None:
+        child = None
+        for action in current._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                child = action.choices.get(getattr(args, action.dest, None) or "")
+            longs = [o for o in action.option_strings if o.startswith("--")]
+            if longs and action.dest != argparse.SUPPRESS:
+                table[action.dest] = longs[0]
+        current = child
+    flags = set(table.values())
+    table.update({name: flag for name, flag in FLAG_NAMES.items() if flag in flags})
+    return table
+
+
+def flag_message(exc: BaseException, flags: dict[str, str] | None = None) -> str:
     """The library's message with each Python parameter it names said as its option.
+
+    A :class:`~valvewatch.ParameterError` built from its parts whose ``parameter`` is in
+    ``flags`` (:func:`command_flags`) is said as ``--flag must be EXPECTED. Got GIVEN
+    instead.``; one whose parameter no option of the command sets keeps its sentence.
+    Other errors go through the regular expressions below.
 
     The parameters are those the error lists in ``params``, the data-layout names
     (``input_range``, ``time_col`` ...) wherever they stand unquoted, and any
@@ -45,6 +81,11 @@ def flag_message(exc: BaseException) -> str:
     text = str(exc)
     if not getattr(exc, "names_parameters", True):  # a configuration file's own keys
         return text
+    if isinstance(exc, ParameterError) and exc.parameter is not None:
+        flag = (flags or {}).get(exc.parameter)
+        if flag is None:
+            return text
+        return f"{flag} must be {exc.expected}. Got {exc.shown} instead."
     names = set(getattr(exc, "params", ())) | {n for n in _DISTINCT if n in text}
     names |= {n for n in _FIELDS if f"{n}=" in text}
     for name in sorted(names, key=len, reverse=True):

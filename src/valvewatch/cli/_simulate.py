@@ -189,8 +189,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def _fault_arg(text: str) -> FaultSpec:
     try:
         return parse_fault(text, model=PAPER_MODEL)
-    except ParameterError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    except ParameterError as exc:  # said for the option: "expected KIND:SIZE..., got ..."
+        text = str(exc) if exc.parameter != "text" else f"expected {exc.expected}, got {exc.shown}"
+        raise argparse.ArgumentTypeError(text) from None
 
 
 def _input_signal(args: argparse.Namespace, rng: np.random.Generator) -> np.ndarray:

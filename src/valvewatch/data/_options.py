@@ -8,12 +8,12 @@ A front end builds one from its own options and passes it on whole.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from .._errors import ParameterError
+from .._validation import is_finite_real as _number
 from ._mat import CHANNELS as MAT_CHANNELS
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
 
@@ -184,10 +184,6 @@ def _check(name: str, ok: bool, expected: str, got: object) -> None:
             f"The '{name}' parameter of ReadOptions must be {expected}. Got {got!r} instead.",
             params=(name,),
         )
-
-
-def _number(x: object) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def _positive(x: object) -> bool:

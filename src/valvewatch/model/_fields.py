@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import ModelFileError, ParameterError
+from .._validation import is_finite_real as _is_number
 from ._layout import _READS, FORMAT, LIMITS
 from ._network import MAX_EXTRA_INPUTS, Orders, Scaling, n_params
 
@@ -27,10 +28,6 @@ def _short(v: Any) -> str:
 
 def _is_int(v: Any) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 class _Reader:

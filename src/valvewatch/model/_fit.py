@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import ParameterError
+from .._validation import require
 from ..metrics import fit_percent, nrmse
 from ..training import CVPoint, LMResult, choose_n_sigmoids, levenberg_marquardt
 from ._analysis import AnalysisResult, analyse
@@ -211,13 +211,14 @@ def prepare(
     With ``max_fit_samples``, training records longer than that are fitted on
     :func:`bounded_pieces` of them (the validation records are used whole).
     """
-    if (u_val is None) != (y_val is None):
-        raise ParameterError("Give both 'u_val' and 'y_val', or neither.")
+    missing, other = ("y_val", "u_val") if y_val is None else ("u_val", "y_val")
+    require((u_val is None) == (y_val is None), missing, f"given with '{other}', or neither", None)
     n_offered: int | None = None
     if u_val is None or y_val is None:
         tu, ty, vu, vy = split_holdout(u, y, val_fraction)
-        if not vu or not tu:
-            raise ParameterError("The data are too short to hold out a validation part.")
+        n = sum(len(a) for a in (*tu, *vu))
+        ok, long_enough = bool(vu and tu), "records long enough to hold out a validation part"
+        require(ok, "u", long_enough, u, shown=f"{n} samples")
         if max_fit_samples is not None:
             n_offered = int(sum(len(a) for a in tu))
             tu, ty = bounded_pieces(tu, ty, max_fit_samples, orders.max_lag + 2)

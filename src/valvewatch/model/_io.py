@@ -210,8 +210,12 @@ def write_model_file(state: ModelState, path: str | os.PathLike[str]) -> Path:
         text = json.dumps(doc, indent=1, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise ParameterError(
-            f"The model cannot be saved: 'detector_' and 'fit_result_.notes' must be "
-            f"JSON-serialisable with finite numbers ({exc})."
+            parameter="model",
+            expected="a model whose 'detector_' and 'fit_result_.notes' are JSON-serialisable "
+            "with finite numbers",
+            given=state,
+            owner="save_model",
+            shown=f"one that cannot be saved ({exc})",
         ) from None
     p = Path(path)
     with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8") as fh:

@@ -16,12 +16,12 @@ for its type and range; a front end builds its ``ReadOptions`` from them.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from .._errors import ModelFileError, ParameterError
+from .._validation import is_finite_real as _number
 
 __all__ = ["MAPPED_OPTIONS", "DataMapping", "ExtraInput", "TrainingRecord"]
 
@@ -34,10 +34,6 @@ def _column(v: Any) -> bool:
 
 def _opt(check: Callable[[Any], bool]) -> Callable[[Any], bool]:
     return lambda v: v is None or check(v)
-
-
-def _number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _positive(v: Any) -> bool:

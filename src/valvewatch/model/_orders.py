@@ -108,7 +108,13 @@ def select_orders(
         if v == "auto":
             vals = tuple(int(c) for c in candidates[name])
             if not vals:
-                raise ParameterError(f"The order search has no candidates for {name!r}.")
+                raise ParameterError(
+                    parameter="candidates",
+                    expected=f"at least one candidate for {name!r}",
+                    given=candidates,
+                    owner="select_orders",
+                    shown="none",
+                )
             axes.append(vals)
         else:
             axes.append((int(v),))

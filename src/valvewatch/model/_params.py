@@ -3,20 +3,28 @@
 scikit-learn's idea: an estimator's parameters are its ``__init__`` keyword
 arguments (:func:`get_params` reads them from the signature, so no list of
 names is kept by hand), and each estimator declares its checks once, in a
-table of :class:`Constraint` objects that :func:`check_params` applies.
+table of constraints (:mod:`valvewatch._validation`) that ``check_params`` applies.
 """
 
 from __future__ import annotations
 
 import inspect
-import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from .._errors import ParameterError
+from .._validation import (
+    AnyOf,
+    Constraint,
+    Interval,
+    Options,
+    Predicate,
+    SequenceOf,
+    check_params,
+    is_int,
+)
 from ._selection import SELECTIONS
 
 __all__ = [
@@ -37,83 +45,36 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class Constraint:
-    """A test on one parameter value and the words that say what it accepts."""
-
-    test: Callable[[Any], bool]
-    expected: str
-
-    def holds(self, value: Any) -> bool:
-        try:
-            return bool(self.test(value))
-        except (TypeError, ValueError):
-            return False
-
-
-def is_int(v: object) -> bool:
-    """True for a Python or numpy integer (not a bool)."""
-    return isinstance(v, int | np.integer) and not isinstance(v, bool)
-
-
-def _is_number(v: object) -> bool:
-    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
-
-
 def integer(low: int, high: int | None = None, *, or_word: str | None = None) -> Constraint:
     """An integer ``low..high`` (``high`` None: no upper bound), or the string ``or_word``."""
-    if high is None:
-        words = "a positive integer" if low == 1 else f"an integer >= {low}"
-    else:
-        words = f"an integer {low}..{high}"
-
-    def ok(v: Any) -> bool:
-        if or_word is not None and isinstance(v, str):
-            return v == or_word
-        return is_int(v) and v >= low and (high is None or v <= high)
-
-    return Constraint(ok, words if or_word is None else f"{or_word!r} or {words}")
+    c: Constraint = Interval(int, low, high)
+    return c if or_word is None else AnyOf((Options((or_word,)), c))
 
 
 def integer_sequence(low: int, high: int) -> Constraint:
     """A non-empty sequence of integers ``low..high``."""
-
-    def ok(v: Any) -> bool:
-        items = list(v)
-        return bool(items) and all(is_int(x) and low <= x <= high for x in items)
-
-    return Constraint(ok, f"a non-empty sequence of integers {low}..{high}")
+    return SequenceOf(Interval(int, low, high))
 
 
 def boolean() -> Constraint:
     """True or False."""
-    return Constraint(lambda v: isinstance(v, bool | np.bool_), "True or False")
+    return Predicate(lambda v: isinstance(v, bool | np.bool_), "True or False")
 
 
 def anything(expected: str) -> Constraint:
     """No check here (the value is checked where it is used); ``expected`` documents it."""
-    return Constraint(lambda v: True, expected)
+    return Predicate(lambda v: True, expected)
 
 
 def number(low: float = 0.0) -> Constraint:
     """A finite number ``>= low``."""
-    return Constraint(
-        lambda v: _is_number(v) and math.isfinite(v) and v >= low, f"a number >= {low:g}"
-    )
+    return Interval(float, low, None)
 
 
 def fraction(*, open_low: bool = False, open_high: bool = False) -> Constraint:
     """A fraction in ``[0, 1]``, with either end open on request."""
-    lo, hi = ("(" if open_low else "["), (")" if open_high else "]")
-
-    def ok(v: Any) -> bool:
-        if not _is_number(v):
-            return False
-        above = v > 0 if open_low else v >= 0
-        below = v < 1 if open_high else v <= 1
-        return bool(above and below)
-
-    return Constraint(ok, f"a fraction in {lo}0, 1{hi}")
+    closed = {(False, False): "both", (True, False): "right", (False, True): "left"}
+    return Interval(float, 0, 1, closed.get((open_low, open_high), "neither"))  # type: ignore[arg-type]
 
 
 def param_names(cls: type) -> list[str]:
@@ -136,9 +97,13 @@ def set_params(est: object, params: Mapping[str, Any]) -> None:
     names = get_params(est)
     for k, v in params.items():
         if k not in names:
-            raise ParameterError(
+            raise ParameterError(  # the sentence says what is wrong: the name, not a value
                 f"{type(est).__name__} has no parameter {k!r}; its parameters are "
-                f"{', '.join(names)}."
+                f"{', '.join(names)}.",
+                parameter="params",
+                expected=f"names of its parameters ({', '.join(names)})",
+                given=k,
+                owner=type(est).__name__,
             )
         setattr(est, k, v)
 
@@ -157,25 +122,6 @@ class Parameters:
         return self
 
 
-def check_params(
-    owner: str, params: Mapping[str, Any], constraints: Mapping[str, Constraint]
-) -> None:
-    """Raise :class:`ParameterError` for the first parameter that breaks its constraint.
-
-    Every parameter in ``params`` must have an entry in ``constraints`` (so a
-    new parameter cannot go unchecked by accident).
-    """
-    for name, value in params.items():
-        if name not in constraints:
-            raise TypeError(f"{owner} declares no constraint for its parameter {name!r}")
-        c = constraints[name]
-        if not c.holds(value):
-            raise ParameterError(
-                f"The '{name}' parameter of {owner} must be {c.expected}. Got {value!r} instead.",
-                params=(name,),
-            )
-
-
 #: The check of every parameter of :class:`~valvewatch.model.NarxPredictor`, declared once.
 NARX_CONSTRAINTS: dict[str, Constraint] = {
     "na": integer(1, 50, or_word="auto"),
@@ -190,7 +136,7 @@ NARX_CONSTRAINTS: dict[str, Constraint] = {
     "max_iter": integer(1),
     "sweep_iter": integer(1),
     "prefit_iter": integer(0),
-    "selection": Constraint(lambda v: v in SELECTIONS, " or ".join(map(repr, SELECTIONS))),
+    "selection": Options(tuple(SELECTIONS)),
     "selection_starts": integer(0),
     "selection_window": integer(2),
     "selection_quantile": fraction(open_low=True),
@@ -203,5 +149,5 @@ NARX_CONSTRAINTS: dict[str, Constraint] = {
     "init_along": fraction(),
     "analysis": boolean(),
     "rng": anything("a numpy Generator, an integer or None"),  # checked by as_generator
-    "progress": Constraint(lambda v: v is None or callable(v), "None or a callable"),
+    "progress": Predicate(lambda v: v is None or callable(v), "None or a callable"),
 }

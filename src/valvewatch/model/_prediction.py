@@ -46,6 +46,18 @@ def _in_python(work: int) -> bool:
     return True
 
 
+def _require_finite(name: str, a: NDArray[np.float64]) -> None:
+    """The one check that an array argument holds no NaN or infinite value."""
+    bad = int(a.size - np.count_nonzero(np.isfinite(a)))
+    if bad:
+        raise ParameterError(
+            parameter=name,
+            expected="finite numbers",
+            given=a,
+            shown=f"{bad} NaN or infinite value{'s' if bad > 1 else ''}",
+        )
+
+
 def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bool]:
     """Check ``u`` (and ``y``) and give them as contiguous (batch, n) arrays.
 
@@ -54,20 +66,24 @@ def as_batch(u: ArrayLike, y: ArrayLike | None) -> tuple[Batch, Batch | None, bo
     ua = np.asarray(u, dtype=np.float64)
     if ua.ndim not in (1, 2) or ua.shape[-1] == 0:
         raise ParameterError(
-            f"The 'u' argument must have shape (n,) or (batch, n), n >= 1. Got {ua.shape}."
+            parameter="u",
+            expected="an array of shape (n,) or (batch, n), n >= 1",
+            given=u,
+            shown=f"shape {ua.shape}",
         )
-    if not np.all(np.isfinite(ua)):
-        raise ParameterError("The 'u' argument contains NaN or infinite values.")
+    _require_finite("u", ua)
     u2 = np.ascontiguousarray(np.atleast_2d(ua))
     if y is None:
         return u2, None, ua.ndim == 1
     ya = np.asarray(y, dtype=np.float64)
     if ya.shape != ua.shape:
         raise ParameterError(
-            f"The 'y' argument must have the shape of 'u' {ua.shape}. Got {ya.shape}."
+            parameter="y",
+            expected=f"an array of the shape of 'u' {ua.shape}",
+            given=y,
+            shown=f"shape {ya.shape}",
         )
-    if not np.all(np.isfinite(ya)):
-        raise ParameterError("The 'y' argument contains NaN or infinite values.")
+    _require_finite("y", ya)
     return u2, np.ascontiguousarray(np.atleast_2d(ya)), ua.ndim == 1
 
 
@@ -82,26 +98,33 @@ def extra_batch(extra: ArrayLike | None, u2: Batch, single: bool, n_extra: int) 
     if extra is None:
         if n_extra:
             raise ParameterError(
-                f"This model takes {n_extra} extra measured input(s): give them as "
-                f"'extra' of shape ({n}, {n_extra})."
+                parameter="extra",
+                expected=f"the {n_extra} extra measured input(s) this model takes, of shape "
+                f"({n}, {n_extra})",
+                given=None,
             )
         return no_extra(n, nb_)
     ea = np.asarray(extra, dtype=np.float64)
     if not n_extra:
         raise ParameterError(
-            "The 'extra' argument is for a model trained with extra measured inputs; "
-            "this model has none."
+            parameter="extra",
+            expected="None: it is for a model trained with extra measured inputs, and this "
+            "model has none",
+            given=extra,
+            shown=f"an array of shape {ea.shape}",
         )
     want = (n, n_extra) if single else (nb_, n, n_extra)
     if single and ea.shape == (n,) and n_extra == 1:
         ea = ea[:, None]
     if ea.shape != want:
         raise ParameterError(
-            f"The 'extra' argument must have shape {want} for this input and model "
-            f"({n_extra} extra input(s)). Got {ea.shape}."
+            parameter="extra",
+            expected=f"an array of shape {want} for this input and model ({n_extra} extra "
+            "input(s))",
+            given=extra,
+            shown=f"shape {ea.shape}",
         )
-    if not np.all(np.isfinite(ea)):
-        raise ParameterError("The 'extra' argument contains NaN or infinite values.")
+    _require_finite("extra", ea)
     return np.ascontiguousarray(ea.reshape(nb_, n, n_extra))
 
 
@@ -127,11 +150,13 @@ def initial_state(
             out = yi.reshape(nb_, 1).copy()
         else:
             raise ParameterError(
-                f"The 'y_init' argument must be a scalar, shape ({lag},) or "
-                f"({nb_}, {lag}) for this model (max lag {lag}). Got shape {yi.shape}."
+                parameter="y_init",
+                expected=f"a scalar, shape ({lag},) or ({nb_}, {lag}) for this model (max lag "
+                f"{lag})",
+                given=y_init,
+                shown=f"shape {yi.shape}",
             )
-        if not np.all(np.isfinite(out)):
-            raise ParameterError("The 'y_init' argument contains NaN or infinite values.")
+        _require_finite("y_init", out)
         return np.ascontiguousarray(out)
     m = min(lag, n)
     src = y2 if y2 is not None else u2

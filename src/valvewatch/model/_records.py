@@ -34,7 +34,11 @@ class Records:
             object.__setattr__(self, "v", np.empty((self.u.size, 0)))
         elif self.v.ndim != 2 or self.v.shape[0] != self.u.size:
             raise ParameterError(
-                f"Records: the extra inputs have shape {self.v.shape}, the input {self.u.shape}."
+                parameter="v",
+                expected=f"extra inputs of shape ({self.u.size}, n_extra), the input's samples",
+                given=self.v,
+                owner="Records",
+                shown=f"shape {self.v.shape}",
             )
 
     @property
@@ -67,16 +71,22 @@ def _pieces(
         arrs = [np.asarray(p, dtype=np.float64) for p in x]  # type: ignore[union-attr]
         if not arrs or any(a.ndim != 2 or a.shape[1] != columns for a in arrs):
             raise ParameterError(
-                f"The '{name}' argument must be a list of arrays of shape (n, {columns}) "
-                "(the input and its extra inputs, one array per segment)."
+                parameter=name,
+                expected=f"a list of arrays of shape (n, {columns}) (the input and its extra "
+                "inputs, one array per segment)",
+                given=x,
+                shown=f"shapes {[a.shape for a in arrs]}",
             )
         return arrs
     if isinstance(x, list | tuple):
         arrs = [np.asarray(p, dtype=np.float64) for p in x]
         if not arrs or any(a.ndim != 1 for a in arrs):
             raise ParameterError(
-                f"The '{name}' argument must be an array of shape (n,) or (batch, n), or a "
-                "non-empty list of 1-D arrays (one per segment)."
+                parameter=name,
+                expected="an array of shape (n,) or (batch, n), or a non-empty list of 1-D "
+                "arrays (one per segment)",
+                given=x,
+                shown=f"a list of shapes {[a.shape for a in arrs]}",
             )
         return arrs
     a = np.asarray(x, dtype=np.float64)
@@ -85,7 +95,10 @@ def _pieces(
     if a.ndim == 2:
         return list(a)
     raise ParameterError(
-        f"The '{name}' argument must have shape (n,) or (batch, n). Got shape {a.shape}."
+        parameter=name,
+        expected="an array of shape (n,) or (batch, n)",
+        given=x,
+        shown=f"shape {a.shape}",
     )
 
 
@@ -106,20 +119,28 @@ def as_records(
     yp = _pieces(y, names[1])
     if len(up) != len(yp) or any(a.shape[0] != b.size for a, b in zip(up, yp, strict=False)):
         raise ParameterError(
-            f"The '{names[0]}' and '{names[1]}' arguments must have the same shapes. "
-            f"Got {[a.shape for a in up]} and {[b.shape for b in yp]}."
+            parameter=names[1],
+            expected=f"records of the same shapes as '{names[0]}'",
+            given=y,
+            shown=f"{[b.shape for b in yp]} for {[a.shape for a in up]}",
         )
     lag = orders.max_lag
     for a, b in zip(up, yp, strict=True):
         if a.shape[0] <= lag + 1:
             raise ParameterError(
-                f"Every record must have more than {lag + 1} samples for orders {orders}. "
-                f"Got {a.shape[0]}."
+                parameter=names[0],
+                expected=f"records of more than {lag + 1} samples each for orders {orders}",
+                given=u,
+                shown=f"a record of {a.shape[0]}",
             )
-        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-            raise ParameterError(
-                f"The '{names[0]}' and '{names[1]}' arguments must not contain NaN or inf."
-            )
+        for name, r in ((names[0], a), (names[1], b)):
+            if not np.all(np.isfinite(r)):
+                raise ParameterError(
+                    parameter=name,
+                    expected="finite numbers",
+                    given=r,
+                    shown="a record with NaN or infinite values",
+                )
     sizes = np.array([a.shape[0] for a in up], dtype=np.int64)
     stops = np.cumsum(sizes)
     starts = stops - sizes

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
+from .._validation import Options, check
 from ..metrics import fit_percent, predicted
 from ._prediction import Network, as_batch, extra_batch, initial_state, record_runner
 
@@ -52,10 +53,12 @@ def _one_signal(a: Any, name: str, *, columns: bool) -> Any:
         return arr[:, 0]
     if columns and arr.shape[1] <= _MAX_COLUMNS and arr.shape[1] < arr.shape[0]:
         raise ParameterError(
-            f"The '{name}' argument has shape {arr.shape}: {arr.shape[1]} signal columns of "
-            "one record. NarxPredictor takes one input and one output signal: give each "
-            "as shape (n_samples,) or (n_samples, 1); several records as rows "
-            "(n_records, n_samples) or a list of 1-D arrays."
+            parameter=name,
+            expected="one signal (NarxPredictor takes one input and one output signal): "
+            "shape (n_samples,) or (n_samples, 1); several records as rows "
+            "(n_records, n_samples) or a list of 1-D arrays",
+            given=a,
+            shown=f"shape {arr.shape}, {arr.shape[1]} signal columns of one record",
         )
     return a
 
@@ -87,9 +90,11 @@ def join_extra(
     widths = {e.shape[1] if e.ndim == 2 else -1 for e in eps}
     if len(eps) != len(ups) or len(widths) != 1 or -1 in widths or 0 in widths:
         raise ParameterError(
-            f"The '{names[2]}' argument must hold, for each record of '{names[0]}', an array "
-            f"of shape (n_samples, n_extra), n_extra >= 1 the same for all. Got shapes "
-            f"{[e.shape for e in eps]} for records of {[a.shape for a in ups]}."
+            parameter=names[2],
+            expected=f"for each record of '{names[0]}' an array of shape (n_samples, n_extra), "
+            "n_extra >= 1 the same for all",
+            given=extra,
+            shown=f"shapes {[e.shape for e in eps]} for records of {[a.shape for a in ups]}",
         )
     bad = [
         i for i, (a, e) in enumerate(zip(ups, eps, strict=True)) if a.ndim != 1 or len(e) != a.size
@@ -97,8 +102,10 @@ def join_extra(
     if bad:
         i = bad[0]
         raise ParameterError(
-            f"The '{names[2]}' argument must have as many samples as '{names[0]}' in every "
-            f"record. Got {eps[i].shape} for an input of shape {ups[i].shape}."
+            parameter=names[2],
+            expected=f"arrays with as many samples as '{names[0]}' in every record",
+            given=extra,
+            shown=f"shape {eps[i].shape} for an input of shape {ups[i].shape}",
         )
     pieces = [np.ascontiguousarray(np.column_stack([a, e])) for a, e in zip(ups, eps, strict=True)]
     return pieces, yps
@@ -122,12 +129,20 @@ def fit_signals(
         if u_val is not None or extra_val is not None:
             if u_val is None or extra_val is None or y_val is None:
                 raise ParameterError(
-                    "Give 'u_val', 'y_val' and 'extra_val' together for a model with "
-                    "extra inputs, or none of them."
+                    parameter="extra_val",
+                    expected="given with 'u_val' and 'y_val' for a model with extra inputs, "
+                    "or none of the three",
+                    given=extra_val,
+                    shown="None" if extra_val is None else "an array without both of them",
                 )
             u_val, y_val = join_extra(u_val, y_val, extra_val, ("u_val", "y_val", "extra_val"))
     elif extra_val is not None:
-        raise ParameterError("The 'extra_val' argument is given without 'extra'.")
+        raise ParameterError(
+            parameter="extra_val",
+            expected="None for a model without extra inputs",
+            given=extra_val,
+            shown="an array given without 'extra'",
+        )
     return u, y, u_val, y_val
 
 
@@ -141,17 +156,19 @@ def predict_with(
     extra: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The output ``net`` predicts for input ``u`` (see :meth:`NarxPredictor.predict`)."""
-    if mode not in ("free-run", "one-step"):
-        raise ParameterError(
-            f"The 'mode' parameter of predict must be 'free-run' or 'one-step'. Got {mode!r}."
-        )
+    check("predict", "mode", mode, Options(("free-run", "one-step")))
     u = _one_signal(u, "u", columns=False)
     y = None if y is None else _one_signal(y, "y", columns=False)
     u2, y2, single = as_batch(u, y)
     v3 = extra_batch(extra, u2, single, net.orders.n_extra)
     if mode == "one-step":
         if y2 is None:
-            raise ParameterError("predict(mode='one-step') needs the measured output 'y'.")
+            raise ParameterError(
+                parameter="y",
+                expected="the measured output, which mode='one-step' needs",
+                given=None,
+                owner="predict",
+            )
         res = net.one_step(u2, y2, v3)
     else:
         y0 = initial_state(u2, y2, y_init, net.orders.max_lag, net.scaling)
@@ -165,7 +182,13 @@ def free_runner_with(net: Network) -> FreeRunner:
     ``(max_lag,)``, with the same numbers; the checks and set-up are done once, here, for
     callers that make many short runs (the streaming detector, a few samples at a time)."""
     if net.orders.n_extra:
-        raise ParameterError("free_runner is for single-input models; this one has extra inputs.")
+        raise ParameterError(
+            parameter="net",
+            expected="a single-input model",
+            given=net,
+            owner="free_runner",
+            shown="a model with extra inputs",
+        )
     lag = net.orders.max_lag
     record = record_runner(net)
 

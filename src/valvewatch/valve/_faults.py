@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .._errors import ParameterError, check_param
+from .._validation import Options, check, is_finite_real, require
 
 __all__ = [
     "FaultKind",
@@ -45,10 +46,6 @@ __all__ = [
     "register_actuator_model",
     "register_fault_kind",
 ]
-
-
-def _finite(x: object) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
 @dataclass(frozen=True)
@@ -109,35 +106,51 @@ def register_actuator_model(name: str, channels: tuple[str, ...]) -> None:
     channels : tuple of str
         The names of the model's fault inputs, in the order its simulator uses them.
     """
-    if not name or not isinstance(name, str):
-        raise ParameterError(f"An actuator model needs a non-empty name. Got {name!r}.")
-    if name in _MODELS:
-        raise ParameterError(f"The actuator model {name!r} is already registered.")
-    if not channels or len(set(channels)) != len(channels):
-        raise ParameterError(
-            f"The actuator model {name!r} needs distinct channel names. Got {channels!r}."
-        )
+    o = "register_actuator_model"
+    require(bool(name) and isinstance(name, str), "name", "a non-empty name", name, owner=o)
+    require(
+        name not in _MODELS,
+        "name",
+        "a model name not already registered",
+        name,
+        owner=o,
+    )
+    ok = bool(channels) and len(set(channels)) == len(channels)
+    require(ok, "channels", "distinct channel names", channels, owner=o)
     _MODELS[name] = tuple(channels)
 
 
 def register_fault_kind(kind: FaultKind) -> FaultKind:
     """Add a kind to the fault table (its name and aliases must be new); returns it."""
-    if kind.model not in _MODELS:
-        raise ParameterError(
-            f"Fault kind {kind.name!r} names the actuator model {kind.model!r}, which is not "
-            f"registered (known: {', '.join(_MODELS)})."
-        )
-    if kind.channel not in _MODELS[kind.model]:
-        raise ParameterError(
-            f"Fault kind {kind.name!r} drives the channel {kind.channel!r}, which the "
-            f"{kind.model!r} model does not have (its channels: {', '.join(_MODELS[kind.model])})."
-        )
+    o, name = "register_fault_kind", kind.name
+    require(
+        kind.model in _MODELS,
+        "kind",
+        f"a kind of a registered actuator model (known: {', '.join(_MODELS)})",
+        kind,
+        owner=o,
+        shown=f"{name!r} of the model {kind.model!r}, which is not registered",
+    )
+    channels = _MODELS[kind.model]
+    require(
+        kind.channel in channels,
+        "kind",
+        f"a kind on a channel of the {kind.model!r} model ({', '.join(channels)})",
+        kind,
+        owner=o,
+        shown=f"{name!r} on the channel {kind.channel!r}",
+    )
     for spelling in (kind.name, *kind.aliases):
-        if not spelling or ":" in spelling or spelling in _SPELLINGS:
-            raise ParameterError(
-                f"Fault kind {kind.name!r}: the spelling {spelling!r} is empty, contains ':' or "
-                "is already taken."
-            )
+        ok = bool(spelling) and ":" not in spelling and spelling not in _SPELLINGS
+        require(
+            ok,
+            "kind",
+            "a kind whose name and aliases are new, not empty and without ':'",
+            kind,
+            owner=o,
+            shown=f"{name!r}, whose spelling {spelling!r} is empty, contains "
+            "':' or is already taken",
+        )
     _KINDS[kind.name] = kind
     for spelling in (kind.name, *kind.aliases):
         _SPELLINGS[spelling] = kind.name
@@ -151,10 +164,8 @@ def actuator_models() -> dict[str, tuple[str, ...]]:
 
 def fault_kinds(model: str | None = None) -> tuple[FaultKind, ...]:
     """The kinds of the fault table, in registration order; only ``model``'s when given."""
-    if model is not None and model not in _MODELS:
-        raise ParameterError(
-            f"The 'model' parameter must be one of {', '.join(_MODELS)}. Got {model!r} instead."
-        )
+    if model is not None:
+        check(None, "model", model, Options(tuple(_MODELS)))
     return tuple(k for k in _KINDS.values() if model is None or k.model == model)
 
 
@@ -169,12 +180,22 @@ def fault_kind(name: str, model: str | None = None) -> FaultKind:
     key = _SPELLINGS.get(name) if isinstance(name, str) else None
     if key is None:
         known = ", ".join(k.name for k in fault_kinds(model))
-        raise ParameterError(f"unknown fault kind {name!r}; expected one of {known}")
+        raise ParameterError(  # the sentence the sim-plant and simulate options say
+            f"unknown fault kind {name!r}; expected one of {known}",
+            parameter="name",
+            expected=f"one of {known}",
+            given=name,
+            owner="fault_kind",
+        )
     kind = _KINDS[key]
     if model is not None and kind.model != model:
         raise ParameterError(
             f"fault kind {kind.name!r} belongs to the {kind.model!r} actuator model, not to "
-            f"the {model!r} model"
+            f"the {model!r} model",
+            parameter="name",
+            expected=f"a kind of the {model!r} model",
+            given=name,
+            owner="fault_kind",
         )
     return kind
 
@@ -211,7 +232,7 @@ class FaultSpec:
         entry = _KINDS.get(self.kind) if isinstance(self.kind, str) else None
         check_param(o, "kind", entry is not None, f"one of {tuple(_KINDS)}", self.kind)
         assert entry is not None
-        check_param(o, "value", _finite(self.value), "a finite number", self.value)
+        check_param(o, "value", is_finite_real(self.value), "a finite number", self.value)
         check_param(o, "value", entry.accepts(self.value), entry.expected, self.value)
         for name in ("start_sample", "ramp_samples"):
             v = getattr(self, name)
@@ -262,25 +283,39 @@ def parse_fault(text: str, *, model: str | None = None, dt: float | None = None)
     -------
     FaultSpec
     """
+    o, form = "parse_fault", "KIND:SIZE[:START[:RAMP]]"
     parts = text.split(":") if isinstance(text, str) else []
-    if not 2 <= len(parts) <= 4:
-        raise ParameterError(f"expected KIND:SIZE[:START[:RAMP]], got {text!r}")
+    require(2 <= len(parts) <= 4, "text", form, text, owner=o)
     kind = fault_kind(parts[0].strip(), model)
     try:
         size = float(parts[1])
         times = [float(p) for p in parts[2:]]
     except ValueError:
-        raise ParameterError(f"expected numbers after the kind in {text!r}") from None
-    if not _finite(size) or not kind.accepts(size):
         raise ParameterError(
-            f"the size of a {kind.name} fault must be {kind.expected}; got {text!r}"
-        )
+            parameter="text",
+            expected=f"{form} with numbers after the kind",
+            given=text,
+            owner=o,
+        ) from None
+    ok = is_finite_real(size) and kind.accepts(size)
+    require(
+        ok,
+        "text",
+        f"{form} whose SIZE, for a {kind.name} fault, is {kind.expected}",
+        text,
+        owner=o,
+    )
     samples = []
     for t in times:
         n = t / dt if dt is not None else t
         if not (math.isfinite(n) and n >= 0 and (dt is not None or n == int(n))):
             unit = "seconds >= 0" if dt is not None else "whole samples >= 0"
-            raise ParameterError(f"START and RAMP must be {unit}; got {text!r}")
+            raise ParameterError(
+                parameter="text",
+                expected=f"{form} with START and RAMP in {unit}",
+                given=text,
+                owner=o,
+            )
         samples.append(round(n))
     samples += [0] * (2 - len(samples))
     return FaultSpec(kind.name, size, samples[0], samples[1])

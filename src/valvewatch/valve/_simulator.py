@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from .._rng import RngLike, as_generator
+from .._validation import Interval, check, require
 from ._faults import FaultSpec, fault_kind
 from ._kernel import _DEMAND, _run_kernel, _step
 from ._paper_faults import PAPER_CHANNELS, PAPER_MODEL
@@ -64,22 +65,26 @@ def step(
     )
 
 
+_POSITIVE = Interval(float, 0, None, "neither")
+_NON_NEGATIVE = Interval(float, 0, None)
+
+
 def _check_dt(dt: float) -> None:
-    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
-        raise ParameterError(
-            f"The 'dt' parameter must be a positive number of seconds. Got {dt!r}."
-        )
+    require(_POSITIVE.holds(dt), "dt", "a positive number of seconds", dt)
 
 
 def _per_valve_params(params: ValveParams | Sequence[ValveParams], nv: int) -> list[ValveParams]:
     if isinstance(params, ValveParams):
         return [params] * nv
     plist = list(params)
-    if len(plist) != nv or not all(isinstance(p, ValveParams) for p in plist):
-        raise ParameterError(
-            f"The 'params' argument must be one ValveParams or one per valve ({nv}). "
-            f"Got {len(plist)} items."
-        )
+    ok = len(plist) == nv and all(isinstance(p, ValveParams) for p in plist)
+    require(
+        ok,
+        "params",
+        f"one ValveParams or one per valve ({nv})",
+        params,
+        shown=f"{len(plist)} items",
+    )
     return plist
 
 
@@ -89,16 +94,19 @@ def _per_valve_faults(
     flist = list(faults)
     if not flist or all(isinstance(f, FaultSpec) for f in flist):
         return [tuple(flist)] * nv  # type: ignore[arg-type]
-    if len(flist) != nv:
-        raise ParameterError(
-            "The 'faults' argument must be a list of FaultSpec for every valve, or one list "
-            f"per valve ({nv}). Got {len(flist)} lists."
-        )
+    expected = f"a list of FaultSpec for every valve, or one list per valve ({nv})"
+    require(len(flist) == nv, "faults", expected, faults, shown=f"{len(flist)} lists")
     out = []
     for item in flist:
         group: tuple[FaultSpec, ...] = tuple(item)  # type: ignore[arg-type]
-        if not all(isinstance(f, FaultSpec) for f in group):
-            raise ParameterError("Every fault must be a FaultSpec.")
+        bad = [type(f).__name__ for f in group if not isinstance(f, FaultSpec)]
+        require(
+            not bad,
+            "faults",
+            "FaultSpec values",
+            faults,
+            shown=f"a {bad[0] if bad else ''}",
+        )
         out.append(group)
     return out
 
@@ -111,18 +119,32 @@ def _encode_faults(
     amount, start, ramp = np.zeros(shape), np.zeros(shape, np.int64), np.zeros(shape, np.int64)
     for i, group in enumerate(faults):
         kinds = [f.kind for f in group]
-        if len(set(kinds)) != len(kinds):
-            raise ParameterError(f"Valve {i} has more than one fault of the same kind: {kinds}.")
+        require(
+            len(set(kinds)) == len(kinds),
+            "faults",
+            "no two faults of the same kind on one valve",
+            faults,
+            shown=f"valve {i} with the kinds {kinds}",
+        )
         used: dict[str, str] = {}
         for fault in group:
             try:
                 entry = fault_kind(fault.kind, PAPER_MODEL)
             except ParameterError as exc:
-                raise ParameterError(f"The 'faults' argument of simulate(): {exc}.") from None
-            if entry.channel in used:
                 raise ParameterError(
-                    f"Valve {i}: the faults {used[entry.channel]!r} and {fault.kind!r} both act "
-                    f"on the {entry.channel!r} channel; give at most one of them."
+                    parameter="faults",
+                    expected=f"faults of the paper's valve ({exc})",
+                    given=faults,
+                    owner="simulate",
+                    shown=repr(fault.kind),
+                ) from None
+            if entry.channel in used:
+                both = f"{used[entry.channel]!r} and {fault.kind!r}"
+                raise ParameterError(
+                    parameter="faults",
+                    expected="at most one fault on each channel of a valve",
+                    given=faults,
+                    shown=f"valve {i} with {both} on the {entry.channel!r} channel",
                 )
             used[entry.channel] = fault.kind
             c = PAPER_CHANNELS.index(entry.channel)
@@ -141,8 +163,7 @@ def _first_fraction(
 
 
 def _check_adc_bits(bits: int) -> int:
-    if not (isinstance(bits, int) and not isinstance(bits, bool) and 1 <= bits <= 32):
-        raise ParameterError(f"The 'adc_bits' parameter must be an integer 1..32. Got {bits!r}.")
+    check(None, "adc_bits", bits, Interval(int, 1, 32))
     return 2**bits - 1
 
 
@@ -162,11 +183,14 @@ def quantise(
     levels = _check_adc_bits(bits)
     if out is None:
         return np.round(np.clip(y, 0.0, 1.0) * levels) / levels
-    if out.shape != np.shape(y) or out.dtype != np.float64:
-        raise ParameterError(
-            f"The 'out' argument must be a float64 array of shape {np.shape(y)}. "
-            f"Got {out.dtype} of shape {out.shape}."
-        )
+    ok = out.shape == np.shape(y) and out.dtype == np.float64
+    require(
+        ok,
+        "out",
+        f"a float64 array of shape {np.shape(y)}",
+        out,
+        shown=f"{out.dtype} of shape {out.shape}",
+    )
     np.clip(y, 0.0, 1.0, out=out)
     out *= levels
     np.round(out, out=out)
@@ -193,21 +217,32 @@ def _add_noise(out: NDArray[np.float64], std: float, g: np.random.Generator) -> 
 
 
 def _check_out(out: object, shape: tuple[int, ...], u: NDArray[np.float64]) -> None:
-    if not isinstance(out, np.ndarray):
-        raise ParameterError(f"The 'out' argument must be a numpy array. Got {type(out).__name__}.")
-    problems = []
+    require(
+        isinstance(out, np.ndarray),
+        "out",
+        "a numpy array",
+        out,
+        shown=type(out).__name__,
+    )
+    assert isinstance(out, np.ndarray)
+    wrong = []
     if out.shape != shape:
-        problems.append(f"shape {shape} (the shape of 'u'), not {out.shape}")
+        wrong.append(f"shape {out.shape}")
     if out.dtype != np.float64:
-        problems.append(f"dtype float64, not {out.dtype}")
+        wrong.append(f"dtype {out.dtype}")
     if not out.flags.c_contiguous:
-        problems.append("C-contiguous")
+        wrong.append("not C-contiguous")
     if not out.flags.writeable:
-        problems.append("writeable")
-    if problems:
-        raise ParameterError(f"The 'out' argument must be {', '.join(problems)}.")
-    if np.may_share_memory(out, u):
-        raise ParameterError("The 'out' argument must not share memory with 'u'.")
+        wrong.append("not writeable")
+    expected = f"a C-contiguous, writeable float64 array of shape {shape} (the shape of 'u')"
+    require(not wrong, "out", expected, out, shown="an array of " + ", ".join(wrong))
+    require(
+        not np.may_share_memory(out, u),
+        "out",
+        "an array that does not share memory with 'u'",
+        out,
+        shown="one that does",
+    )
 
 
 def simulate(
@@ -282,24 +317,21 @@ def simulate(
     """
     _check_dt(dt)
     arr = np.asarray(u, dtype=np.float64)
-    if arr.ndim not in (1, 2) or arr.shape[-1] == 0:
-        raise ParameterError(
-            f"The 'u' argument must have shape (n_samples,) or (n_valves, n_samples) with at "
-            f"least one sample. Got shape {arr.shape}."
-        )
-    if not (isinstance(noise_std, int | float) and math.isfinite(noise_std) and noise_std >= 0):
-        raise ParameterError(
-            f"The 'noise_std' parameter must be a non-negative number. Got {noise_std!r}."
-        )
+    ok = arr.ndim in (1, 2) and arr.shape[-1] > 0
+    require(
+        ok,
+        "u",
+        "an array of shape (n_samples,) or (n_valves, n_samples) with at least one sample",
+        u,
+        shown=f"shape {arr.shape}",
+    )
+    require(_NON_NEGATIVE.holds(noise_std), "noise_std", "a non-negative number", noise_std)
     if adc_bits is not None:
         _check_adc_bits(adc_bits)
     if out is not None:
         _check_out(out, arr.shape, arr)
-    ok = isinstance(first_sample, int | np.integer) and not isinstance(first_sample, bool)
-    if not (ok and first_sample >= 0):
-        raise ParameterError(
-            f"The 'first_sample' parameter must be a non-negative integer. Got {first_sample!r}."
-        )
+    ok = Interval(int, 0, None).holds(first_sample)
+    require(ok, "first_sample", "a non-negative integer", first_sample)
     single = arr.ndim == 1
     u2 = np.ascontiguousarray(arr.reshape(1, -1) if single else arr)
     nv = u2.shape[0]
@@ -315,13 +347,18 @@ def simulate(
         y0a = np.clip(u2[:, 0] + amount[:, _DEMAND] * _first_fraction(start, ramp, _DEMAND), 0, 1)
     else:
         y0a = np.broadcast_to(np.asarray(y0, dtype=np.float64), (nv,)).copy()
-        if not np.all((y0a >= 0) & (y0a <= 1)):
-            raise ParameterError(f"The 'y0' parameter must lie in 0..1. Got {y0!r}.")
+        require(bool(np.all((y0a >= 0) & (y0a <= 1))), "y0", "a position in 0..1", y0)
 
     y = np.empty_like(u2) if out is None else out.reshape(u2.shape)
     finite = _run_kernel(u2, y0a, ts, tc, f0, (amount, start, ramp), float(dt), y)
-    if not finite.all():
-        raise ParameterError("The 'u' argument contains NaN or infinite values.")
+    n_bad = int(np.count_nonzero(~finite))
+    require(
+        n_bad == 0,
+        "u",
+        "finite numbers",
+        u,
+        shown=f"NaN or infinite values in {n_bad} valve{'s' if n_bad > 1 else ''}",
+    )
     if noise_std > 0:
         _add_noise(y, float(noise_std), as_generator(rng))
     if adc_bits is not None:

@@ -7,10 +7,10 @@ The values :func:`valvewatch.live.step` works on; the machine itself is in
 from __future__ import annotations
 
 import enum
-import math
 from dataclasses import dataclass, field
 
 from ..._errors import check_param
+from ..._validation import is_finite_real
 
 __all__ = [
     "HIDDEN",
@@ -111,7 +111,7 @@ def _posint(v: object) -> bool:
 
 def positive_number(v: object) -> bool:
     """Whether ``v`` is a finite positive int or float (not a bool)."""
-    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+    return is_finite_real(v) and v > 0  # type: ignore[operator]
 
 
 def check_time(owner: str, t: object) -> None:
@@ -119,7 +119,7 @@ def check_time(owner: str, t: object) -> None:
     check_param(
         owner,
         "time",
-        isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t),
+        is_finite_real(t),
         "a finite time in seconds",
         t,
     )

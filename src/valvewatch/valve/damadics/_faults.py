@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..._errors import ParameterError, check_param
+from ..._validation import is_real
 
 __all__ = [
     "BENCHMARK_STRENGTHS",
@@ -201,7 +202,8 @@ FAULT_KIND_EXPECTED = f"one of {DAMADICS_FAULT_KINDS[0]!r}..{DAMADICS_FAULT_KIND
 
 
 def _num(x: object) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and not math.isnan(x)
+    """A real number that is not NaN (infinite allowed: the checks bound it themselves)."""
+    return is_real(x) and not math.isnan(x)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -257,8 +259,11 @@ class ActuatorFault:
             r = self.effective_ramp_s
             if r is None:
                 raise ParameterError(
-                    f"The 'ramp_s' parameter of ActuatorFault must be given for an incipient "
-                    f"{self.kind}: the benchmark defines no incipient {self.kind}."
+                    parameter="ramp_s",
+                    expected=f"given for an incipient {self.kind}: the benchmark defines no "
+                    f"incipient {self.kind}",
+                    given=None,
+                    owner="ActuatorFault",
                 )
             check_param(o, "ramp_s", _num(r) and 0 < r < math.inf, "a positive time in s", r)
         if self.direction is not None:

@@ -9,10 +9,10 @@ Kv of A1); where neither document gives a value the rule used is stated on the f
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 from ..._errors import ParameterError, check_param
+from ..._validation import is_finite_real as _finite
 
 __all__ = ["A1", "A2", "A3", "ACTUATORS", "ActuatorParams", "get_actuator"]
 
@@ -20,10 +20,6 @@ __all__ = ["A1", "A2", "A3", "ACTUATORS", "ActuatorParams", "get_actuator"]
 GRAVITY = 9.81
 #: Gas constant of air, J/(kg K).
 R_AIR = 287.0
-
-
-def _finite(x: object) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
 @dataclass(frozen=True)
@@ -224,6 +220,7 @@ def get_actuator(actuator: str | ActuatorParams) -> ActuatorParams:
             if key.upper() in (p.name.upper(), p.tag.upper(), f"DAMADICS-{p.name}".upper()):
                 return p
     raise ParameterError(
-        "The 'actuator' parameter must be one of 'A1', 'A2', 'A3' (or LC51_03, FC57_03, "
-        f"LC74_20) or an ActuatorParams. Got {actuator!r} instead."
+        parameter="actuator",
+        expected="one of 'A1', 'A2', 'A3' (or LC51_03, FC57_03, LC74_20) or an ActuatorParams",
+        given=actuator,
     )

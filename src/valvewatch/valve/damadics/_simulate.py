@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..._errors import ParameterError
 from ..._rng import RngLike, as_generator
+from ..._validation import Interval, Options, check, require
 from . import _model as mdl
 from ._faults import DAMADICS_FAULTS, ActuatorFault, fault_signal
 from ._params import ActuatorParams, get_actuator
@@ -118,25 +119,34 @@ class ActuatorResponse:
         return arr[0] if self.x.ndim == 1 else arr
 
 
+_POSITIVE = Interval(float, 0, None, "neither")
+
+
 def _positive(name: str, v: object) -> float:
-    if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-        raise ParameterError(f"The '{name}' parameter must be a positive number of seconds. "
-                             f"Got {v!r} instead.")  # fmt: skip
-    return float(v)
+    require(_POSITIVE.holds(v), name, "a positive number of seconds", v)
+    return float(v)  # type: ignore[arg-type]
 
 
 def _signal(name: str, v: ArrayLike, unit: str) -> NDArray[np.float64]:
     try:
         a = np.asarray(v, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ParameterError(f"The '{name}' argument must be numbers in {unit}.") from None
-    if a.ndim > 2:
-        raise ParameterError(
-            f"The '{name}' argument must be a scalar, (n_samples,) or (n_actuators, n_samples). "
-            f"Got shape {a.shape}."
-        )
-    if not np.all(np.isfinite(a)):
-        raise ParameterError(f"The '{name}' argument contains NaN or infinite values.")
+        raise ParameterError(parameter=name, expected=f"numbers in {unit}", given=v) from None
+    require(
+        a.ndim <= 2,
+        name,
+        "a scalar, (n_samples,) or (n_actuators, n_samples)",
+        v,
+        shown=f"shape {a.shape}",
+    )
+    bad = int(a.size - np.count_nonzero(np.isfinite(a)))
+    require(
+        bad == 0,
+        name,
+        f"finite numbers in {unit}",
+        v,
+        shown=f"{bad} NaN or infinite value{'s' if bad > 1 else ''}",
+    )
     return a
 
 
@@ -147,20 +157,33 @@ def _per_row_faults(faults: _FaultsArg, nv: int) -> list[tuple[ActuatorFault, ..
     if not flist or all(isinstance(f, ActuatorFault) for f in flist):
         groups = [tuple(flist)] * nv
     else:
-        if len(flist) != nv:
-            raise ParameterError(
-                "The 'faults' argument must be a list of ActuatorFault for every actuator, or "
-                f"one list per actuator ({nv}). Got {len(flist)} lists."
-            )
+        require(
+            len(flist) == nv,
+            "faults",
+            f"a list of ActuatorFault for every actuator, or one list per actuator ({nv})",
+            faults,
+            shown=f"{len(flist)} lists",
+        )
         groups = [tuple(g) if isinstance(g, Sequence) else (g,) for g in flist]
     checked: list[tuple[ActuatorFault, ...]] = []
     for i, g in enumerate(groups):
         items = [f for f in g if isinstance(f, ActuatorFault)]
-        if len(items) != len(g):
-            raise ParameterError("Every fault must be an ActuatorFault.")
+        bad = [type(f).__name__ for f in g if not isinstance(f, ActuatorFault)]
+        require(
+            not bad,
+            "faults",
+            "ActuatorFault values",
+            faults,
+            shown=f"a {bad[0] if bad else ''}",
+        )
         kinds = [f.kind for f in items]
-        if len(set(kinds)) != len(kinds):
-            raise ParameterError(f"Actuator {i} has more than one fault of the same kind: {kinds}.")
+        require(
+            len(set(kinds)) == len(kinds),
+            "faults",
+            "no two faults of the same kind on one actuator",
+            faults,
+            shown=f"actuator {i} with the kinds {kinds}",
+        )
         checked.append(tuple(items))
     return checked
 
@@ -198,18 +221,11 @@ def _timing(
     dt = _positive("dt", dt)
     h = _positive("internal_dt", internal_dt)
     sub = round(dt / h)
-    if sub < 1 or abs(sub * h - dt) > 1e-9 * dt:
-        raise ParameterError(
-            f"The 'dt' parameter ({dt:g} s) must be an integer multiple of internal_dt ({h:g} s)."
-        )
-    if interpolation not in ("hold", "linear"):
-        raise ParameterError(
-            f"The 'interpolation' parameter must be 'hold' or 'linear'. Got {interpolation!r}."
-        )
-    if not (isinstance(settle_s, int | float) and math.isfinite(settle_s) and settle_s >= 0):
-        raise ParameterError(
-            f"The 'settle_s' parameter must be a non-negative number of seconds. Got {settle_s!r}."
-        )
+    ok = sub >= 1 and abs(sub * h - dt) <= 1e-9 * dt
+    require(ok, "dt", f"an integer multiple of internal_dt ({h:g} s)", dt)
+    check(None, "interpolation", interpolation, Options(("hold", "linear")))
+    ok = Interval(float, 0, None).holds(settle_s)
+    require(ok, "settle_s", "a non-negative number of seconds", settle_s)
     return dt, sub
 
 
@@ -221,11 +237,13 @@ def _inputs(
     Returns CV, the list ``[p1, p2, t1]`` (C-contiguous) and whether ``cv`` was one actuator.
     """
     cva = _signal("cv", cv, "fraction 0..1")
-    if cva.ndim == 0 or cva.shape[-1] == 0:
-        raise ParameterError(
-            "The 'cv' argument must have shape (n_samples,) or (n_actuators, n_samples) with at "
-            f"least one sample. Got shape {cva.shape}."
-        )
+    require(
+        cva.ndim > 0 and cva.shape[-1] > 0,
+        "cv",
+        "an array of shape (n_samples,) or (n_actuators, n_samples) with at least one sample",
+        cv,
+        shown=f"shape {cva.shape}",
+    )
     single = cva.ndim == 1
     cv2 = cva.reshape(1, -1) if single else cva
     nv, n = cv2.shape
@@ -236,8 +254,10 @@ def _inputs(
             ins.append(np.ascontiguousarray(np.broadcast_to(a, (nv, n)), dtype=np.float64))
         except ValueError:
             raise ParameterError(
-                f"The '{name}' argument has shape {a.shape}; it must be a scalar or match "
-                f"'cv' ({cva.shape})."
+                parameter=name,
+                expected=f"a scalar or an array of the shape of 'cv' {cva.shape}",
+                given=v,
+                shown=f"shape {a.shape}",
             ) from None
     return cv2, ins, single
 
@@ -247,10 +267,13 @@ def _actuators(actuator: _ActuatorArg | Sequence[_ActuatorArg], nv: int) -> list
     if isinstance(actuator, str | ActuatorParams):
         return [get_actuator(actuator)] * nv
     acts = [get_actuator(a) for a in actuator]
-    if len(acts) != nv:
-        raise ParameterError(
-            f"The 'actuator' argument must be one actuator or one per row ({nv}). Got {len(acts)}."
-        )
+    require(
+        len(acts) == nv,
+        "actuator",
+        f"one actuator or one per row ({nv})",
+        actuator,
+        shown=f"{len(acts)} actuators",
+    )
     return acts
 
 
