@@ -1,24 +1,45 @@
 """The architecture rules of docs/architecture.md, checked on the source tree.
 
-One-way imports between packages, no import circles between modules, the numerical core free
-of IO, plotting and the command line, and modules and functions short enough to read.
+The layer order of the packages (a table: a package imports only packages of lower
+layers), no module importing a private module of a package it is not in, no import
+circle between modules (counting imports inside functions and under ``TYPE_CHECKING``),
+the numerical core free of IO, plotting and the command line, training free of the
+model, functions short enough to read, and the package table of docs/architecture.md
+naming only modules that exist. The source is parsed once, by a session fixture.
 """
 
 from __future__ import annotations
 
 import ast
+import re
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "valvewatch"
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "valvewatch"
+DOC = ROOT / "docs" / "architecture.md"
 
+#: The layers, lowest first: a package imports only packages of lower layers. ``""`` is
+#: the top-level ``valvewatch/__init__.py`` (the version and the error family).
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("_errors",),
+    ("", "_rng", "_atomic", "_limits", "_validation", "ne107"),
+    ("excitation", "valve", "training", "metrics", "detection", "data"),
+    ("model", "diagnosis"),
+    ("evaluation",),
+    ("report", "live", "fleet"),
+    ("web",),
+    ("cli",),
+    ("__main__",),
+)
 # The numerical core never imports the IO, plotting, evaluation or command-line layers.
 CORE = {"excitation", "valve", "model", "training", "detection", "metrics"}
 OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web"}
 MAX_MODULE_LINES = 500
-# Modules that are one concept and longer than that: the cap cuts along concepts here.
+#: Modules that are one concept and longer than that: the cap would cut a concept in two.
 ONE_CONCEPT = {
     "valvewatch.model._estimator": "NarxPredictor: parameters, fit, prediction, its state",
 }
@@ -28,63 +49,74 @@ MAX_FUNCTION_LINES = 80
 PARSER_TABLES = {"add_parser", "add_data_options"}
 
 
-def _modules() -> dict[str, Path]:
-    out = {}
+@dataclass(frozen=True)
+class Source:
+    """The package's modules, parsed once: name -> path, tree and lines."""
+
+    paths: dict[str, Path]
+    trees: dict[str, ast.Module]
+    lines: dict[str, int]
+
+    def package_of(self, module: str) -> str:
+        """The (sub-)package ``module`` is in: itself for a package's ``__init__``."""
+        return module if self.paths[module].name == "__init__.py" else module.rsplit(".", 1)[0]
+
+    def target(self, module: str, node: ast.ImportFrom) -> str:
+        if node.level == 0:
+            return node.module or ""
+        base = self.package_of(module).split(".")
+        base = base[: len(base) - (node.level - 1)]
+        return ".".join([*base, *([node.module] if node.module else [])])
+
+    def imports(self) -> dict[str, set[str]]:
+        """Module -> the valvewatch modules it imports: at module level, inside functions
+        and under ``if TYPE_CHECKING:`` alike (each is an edge of the import graph)."""
+        edges: dict[str, set[str]] = defaultdict(set)
+        for name, tree in self.trees.items():
+            for node in ast.walk(tree):
+                if isinstance(node, ast.ImportFrom):
+                    target = self.target(name, node)
+                    if not target.startswith("valvewatch"):
+                        continue
+                    edges[name].add(target)
+                    for alias in node.names:
+                        if f"{target}.{alias.name}" in self.paths:
+                            edges[name].add(f"{target}.{alias.name}")
+                elif isinstance(node, ast.Import):
+                    edges[name].update(
+                        a.name for a in node.names if a.name.startswith("valvewatch")
+                    )
+        return edges
+
+
+@pytest.fixture(scope="session")
+def source() -> Source:
+    paths, trees, lines = {}, {}, {}
     for path in SRC.rglob("*.py"):
         parts = path.relative_to(SRC.parent).with_suffix("").parts
         if parts[-1] == "__init__":
             parts = parts[:-1]
-        out[".".join(parts)] = path
-    return out
+        name = ".".join(parts)
+        text = path.read_text(encoding="utf-8")
+        paths[name], trees[name], lines[name] = path, ast.parse(text), len(text.splitlines())
+    return Source(paths, trees, lines)
 
 
-MODULES = _modules()
-
-
-def _target(module: str, node: ast.ImportFrom) -> str:
-    if node.level == 0:
-        return node.module or ""
-    base = module.split(".")
-    if MODULES[module].name != "__init__.py":
-        base = base[:-1]
-    base = base[: len(base) - (node.level - 1)]
-    return ".".join([*base, *([node.module] if node.module else [])])
-
-
-def _type_checking_only(path: Path) -> set[int]:
-    """Line numbers of imports under ``if TYPE_CHECKING:`` (they do not run)."""
-    lines: set[int] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            for sub in node.body:
-                lines.update(range(sub.lineno, (sub.end_lineno or sub.lineno) + 1))
-    return lines
-
-
-def _imports() -> dict[str, set[str]]:
-    """Module -> the valvewatch modules it imports at module level or in functions."""
-    edges: dict[str, set[str]] = defaultdict(set)
-    for name, path in MODULES.items():
-        typing_only = _type_checking_only(path)
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if getattr(node, "lineno", 0) in typing_only:
-                continue
-            if isinstance(node, ast.ImportFrom):
-                target = _target(name, node)
-                if not target.startswith("valvewatch"):
-                    continue
-                edges[name].add(target)
-                for alias in node.names:
-                    if f"{target}.{alias.name}" in MODULES:
-                        edges[name].add(f"{target}.{alias.name}")
-            elif isinstance(node, ast.Import):
-                edges[name].update(a.name for a in node.names if a.name.startswith("valvewatch"))
-    return edges
+@pytest.fixture(scope="session")
+def edges(source: Source) -> dict[str, set[str]]:
+    return source.imports()
 
 
 def _package(module: str) -> str:
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else ""
+
+
+def _layer(package: str) -> int:
+    for i, layer in enumerate(LAYERS):
+        if package in layer:
+            return i
+    raise AssertionError(f"package {package!r} is in no layer of LAYERS")
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -115,58 +147,91 @@ def test_cycle_finder_finds_a_known_cycle() -> None:
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
 
 
-def test_no_import_circle_between_modules() -> None:
-    edges = _imports()
+def test_the_import_graph_counts_function_level_and_type_checking_imports() -> None:
+    code = (
+        "from typing import TYPE_CHECKING\n"
+        "if TYPE_CHECKING:\n    from .b import B\n"
+        "def f():\n    from .c import C\n"
+    )
+    tree = ast.parse(code)
+    fake = Source({"valvewatch.x.a": Path("a.py")}, {"valvewatch.x.a": tree}, {})
+    assert fake.imports()["valvewatch.x.a"] == {"valvewatch.x.b", "valvewatch.x.c"}
+
+
+def test_every_package_has_a_layer_and_imports_only_lower_layers(edges) -> None:
+    bad = sorted(
+        (a, b)
+        for a, bs in edges.items()
+        for b in bs
+        if _package(a) != _package(b) and _layer(_package(b)) >= _layer(_package(a))
+    )
+    assert bad == []
+
+
+def test_no_import_circle_between_modules(source, edges) -> None:
     # A package's __init__ importing its own submodules is not a circle.
     graph = {
-        a: {b for b in bs if b in MODULES and b != a and not b.startswith(a + ".")}
+        a: {b for b in bs if b in source.paths and b != a and not b.startswith(a + ".")}
         for a, bs in edges.items()
     }
     assert _cycle(graph) is None
 
 
-def test_no_import_circle_between_packages() -> None:
-    graph: dict[str, set[str]] = defaultdict(set)
-    for a, bs in _imports().items():
-        for b in bs:
-            if _package(a) != _package(b) and not _package(b).startswith("_"):
-                graph[_package(a)].add(_package(b))
-    assert _cycle(graph) is None
-
-
-def test_the_numerical_core_imports_no_outer_layer() -> None:
+def test_the_numerical_core_imports_no_outer_layer(edges) -> None:
     bad = [
-        (a, b)
-        for a, bs in _imports().items()
-        if _package(a) in CORE
-        for b in bs
-        if _package(b) in OUTER
+        (a, b) for a, bs in edges.items() if _package(a) in CORE for b in bs if _package(b) in OUTER
     ]
     assert bad == []
 
 
-@pytest.mark.parametrize("package", ["model", "detection", "training", "valve"])
-def test_no_package_imports_a_private_module_of_another(package: str) -> None:
+def test_training_imports_nothing_of_the_model(edges) -> None:
     bad = [
         (a, b)
-        for a, bs in _imports().items()
-        if _package(a) == package
+        for a, bs in edges.items()
+        if _package(a) == "training"
         for b in bs
-        if _package(b) not in (package, "")
-        and not _package(b).startswith("_")
-        and any(p.startswith("_") for p in b.split(".")[2:])
+        if _package(b) == "model"
     ]
+    assert bad == []
+    assert {_package(b) for b in edges["valvewatch.model._fit"]} >= {"training", "metrics"}
+
+
+def _private_owner(module: str) -> str | None:
+    """The package that holds ``module`` privately (``a.b._c`` -> ``a.b``), or None for
+    a public module and for the shared top-level modules (``valvewatch._errors``)."""
+    parts = module.split(".")
+    for i in range(2, len(parts)):
+        if parts[i].startswith("_") and not parts[i].startswith("__"):
+            return ".".join(parts[:i])
+    return None
+
+
+def test_no_module_imports_a_private_module_of_a_package_it_is_not_in(source, edges) -> None:
+    bad = sorted(
+        (a, b)
+        for a, bs in edges.items()
+        for b in bs
+        if (owner := _private_owner(b)) is not None
+        and not (source.package_of(a) + ".").startswith(owner + ".")
+    )
     assert bad == []
 
 
-def test_modules_are_short() -> None:
+def test_the_private_module_rule_sees_a_violation() -> None:
+    assert _private_owner("valvewatch.data._time") == "valvewatch.data"
+    assert _private_owner("valvewatch.live.store._windows") == "valvewatch.live.store"
+    assert _private_owner("valvewatch._errors") is None
+    assert _private_owner("valvewatch.live.store") is None
+
+
+def test_modules_are_short_unless_one_concept(source) -> None:
     long = {
         name: n
-        for name, path in MODULES.items()
-        if name not in ONE_CONCEPT
-        and (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+        for name, n in source.lines.items()
+        if n > MAX_MODULE_LINES and name not in ONE_CONCEPT
     }
     assert long == {}
+    assert set(ONE_CONCEPT) <= set(source.paths)
 
 
 def _code_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
@@ -185,12 +250,50 @@ def test_function_length_leaves_out_the_docstring() -> None:
     assert isinstance(func, ast.FunctionDef) and _code_lines(func) == 2
 
 
-def test_functions_are_short() -> None:
+def test_functions_are_short(source) -> None:
     long = []
-    for name, path in MODULES.items():
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+    for name, tree in source.trees.items():
+        for node in ast.walk(tree):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 n = _code_lines(node)
                 if n > MAX_FUNCTION_LINES and node.name not in PARSER_TABLES:
                     long.append(f"{name}.{node.name}: {n} lines")
     assert long == []
+
+
+def _doc_table() -> dict[str, str]:
+    """docs/architecture.md's package table: package -> what its row says it owns."""
+    rows = {}
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"\| `([a-z0-9_]+)` \| (.*) \|$", line)
+        if m:
+            rows[m.group(1)] = m.group(2)
+    return rows
+
+
+def test_the_documented_packages_are_the_packages(source) -> None:
+    public = {name.split(".")[1] for name in source.paths if "." in name}
+    assert set(_doc_table()) == {p for p in public if not p.startswith("_")}
+
+
+def test_every_module_the_package_table_names_exists(source) -> None:
+    """A backticked ``_name`` or ``name/`` in a package's row is one of its modules or
+    sub-packages (``live``'s ``store/``, ``valve``'s ``_kernel``)."""
+    missing = []
+    for package, owns in _doc_table().items():
+        for word in re.findall(r"`([A-Za-z0-9_./]+)`", owns):
+            name = word.rstrip("/").replace("/", ".")
+            if not (word.startswith("_") or word.endswith("/")):
+                continue
+            if f"valvewatch.{package}.{name}" not in source.paths:
+                missing.append(f"{package}: {word}")
+    assert missing == []
+
+
+def test_every_package_and_sub_package_says_what_it_is(source) -> None:
+    bare = [
+        name
+        for name, path in source.paths.items()
+        if path.name == "__init__.py" and not ast.get_docstring(source.trees[name])
+    ]
+    assert bare == []

@@ -22,7 +22,7 @@ from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
 from ._options import ReadOptions, read_options
 from ._report import ReadReport
-from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES
+from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES, resample_one
 
 __all__ = [
     "DEFAULT_INPUT",
@@ -49,6 +49,7 @@ __all__ = [
     "read_options",
     "read_raw_table",
     "read_table",
+    "resample_one",
     "write_dataset",
     "write_table",
 ]

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ._faults import FaultKind, FaultSpec, register_actuator_model, register_fault_kind
-from .damadics._faults import DAMADICS_FAULT_KINDS, DAMADICS_FAULTS, ActuatorFault
+from .damadics import DAMADICS_FAULT_KINDS, DAMADICS_FAULTS, ActuatorFault
 
 __all__ = ["DAMADICS_MODEL", "actuator_fault"]
 

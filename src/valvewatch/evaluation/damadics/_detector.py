@@ -13,8 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ...detection import OneClassThreshold, Predictor, detect
-from ...detection._flow_residual import FlowRegression, GivenPrediction
+from ...detection import FlowRegression, GivenPrediction, OneClassThreshold, Predictor, detect
 from ...model import NarxPredictor
 from ._record import DgenRecord
 

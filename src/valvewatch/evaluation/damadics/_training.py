@@ -18,8 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..._errors import ParameterError
-from ...detection import OneClassThreshold, calibrate_one_class_rule
-from ...detection._flow_residual import FlowRegression, GivenPrediction
+from ...detection import (
+    FlowRegression,
+    GivenPrediction,
+    OneClassThreshold,
+    calibrate_one_class_rule,
+)
 from ...model import NarxPredictor
 from ._checks import check_actuator, check_hold, check_rate, check_window
 from ._detector import (

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from ...data._time import resample_one
+from ...data import resample_one
 from ..store import to_datetime
 
 __all__ = ["SNAP_S", "SignalTrack"]
