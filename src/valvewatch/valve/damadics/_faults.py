@@ -1,4 +1,6 @@
-"""The 19 DAMADICS faults: their table (DABLib help, Tables 3-22 and 29) and fault specs.
+"""The DAMADICS faults f1..f19: their table (DABLib help, Tables 3-22 and 29) and fault
+specs. Everything that counts the faults (the simulator's fault vector, the Step I
+scenarios, the checks) takes the count from this table.
 
 Each fault ``fi`` enters the model as one element of the fault vector ``f = fd * fs(t)``:
 the fault strength ``fs`` (0..1) times the direction ``fd`` (+1, or -1 where the element's
@@ -17,11 +19,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..._errors import ParameterError, check_param
+from ..._validation import is_real
 
 __all__ = [
     "BENCHMARK_STRENGTHS",
     "DAMADICS_FAULTS",
     "DAMADICS_FAULT_KINDS",
+    "FAULT_KIND_EXPECTED",
     "ActuatorFault",
     "FaultDefinition",
     "fault_signal",
@@ -42,7 +46,7 @@ class FaultDefinition:
     kind : str
         ``'f1'`` .. ``'f19'``.
     index : int
-        1..19, the element of the fault vector.
+        The element of the fault vector, from 1 (the table's order).
     model : str
         The simulator the fault belongs to (``'damadics'``).
     group : str
@@ -193,10 +197,13 @@ DAMADICS_FAULTS: dict[str, FaultDefinition] = {
 
 #: ``('f1', ..., 'f19')``.
 DAMADICS_FAULT_KINDS: tuple[str, ...] = tuple(DAMADICS_FAULTS)
+#: What a fault kind must be, as the checks say it (``"one of 'f1'..'f19'"``).
+FAULT_KIND_EXPECTED = f"one of {DAMADICS_FAULT_KINDS[0]!r}..{DAMADICS_FAULT_KINDS[-1]!r}"
 
 
 def _num(x: object) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and not math.isnan(x)
+    """A real number that is not NaN (infinite allowed: the checks bound it themselves)."""
+    return is_real(x) and not math.isnan(x)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -236,7 +243,7 @@ class ActuatorFault:
 
     def __post_init__(self) -> None:
         o = "ActuatorFault"
-        check_param(o, "kind", self.kind in DAMADICS_FAULTS, "one of 'f1'..'f19'", self.kind)
+        check_param(o, "kind", self.kind in DAMADICS_FAULTS, FAULT_KIND_EXPECTED, self.kind)
         d = DAMADICS_FAULTS[self.kind]
         s = self.strength
         check_param(o, "strength", _num(s) and 0 <= s <= 1, "a fault strength in 0..1", s)
@@ -252,8 +259,11 @@ class ActuatorFault:
             r = self.effective_ramp_s
             if r is None:
                 raise ParameterError(
-                    f"The 'ramp_s' parameter of ActuatorFault must be given for an incipient "
-                    f"{self.kind}: the benchmark defines no incipient {self.kind}."
+                    parameter="ramp_s",
+                    expected=f"given for an incipient {self.kind}: the benchmark defines no "
+                    f"incipient {self.kind}",
+                    given=None,
+                    owner="ActuatorFault",
                 )
             check_param(o, "ramp_s", _num(r) and 0 < r < math.inf, "a positive time in s", r)
         if self.direction is not None:
@@ -272,7 +282,7 @@ class ActuatorFault:
 
     @property
     def index(self) -> int:
-        """Element of the fault vector, 1..19."""
+        """Element of the fault vector, from 1 (see :attr:`FaultDefinition.index`)."""
         return DAMADICS_FAULTS[self.kind].index
 
     @property
