@@ -21,7 +21,7 @@ def test_codes_and_labels_are_those_of_the_device_health_enumeration():
 
 def test_a_label_gives_its_status_back():
     assert all(NE107.from_label(s.label) is s for s in NE107)
-    with pytest.raises(ParameterError, match="'Fine' is not an NE 107 status"):
+    with pytest.raises(ParameterError, match=r"'label' parameter of NE107\.from_label .* 'Fine'"):
         NE107.from_label("Fine")
 
 

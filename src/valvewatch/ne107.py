@@ -52,9 +52,9 @@ class NE107(enum.IntEnum):
         for status, text in _LABELS.items():
             if text == label:
                 return status
+        labels = ", ".join(repr(t) for t in _LABELS.values())
         raise ParameterError(
-            f"{label!r} is not an NE 107 status; expected one of "
-            + ", ".join(repr(t) for t in _LABELS.values())
+            parameter="label", expected=f"one of {labels}", given=label, owner="NE107.from_label"
         )
 
 

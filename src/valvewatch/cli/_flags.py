@@ -5,8 +5,9 @@ command line says it as the option that sets it, from a table of parameter name 
 option that the running command's argument parsers give (:func:`command_flags`: every
 option's destination, and :data:`FLAG_NAMES` for the library names that differ from
 it). An error built from a message alone (the sites not converted yet, in ``data``,
-``detection``, ``diagnosis``, ``evaluation``, ``live``, ``fleet`` and ``web``) still has
-its parameter names found in the text (:func:`flag_message`'s regular expressions).
+``detection``, ``diagnosis``, ``evaluation``, ``live``, ``fleet``, ``web``, ``cli``,
+``_rng`` and ``_limits``) still has its parameter names found in the text
+(:func:`flag_message`'s regular expressions).
 """
 
 from __future__ import annotations
