@@ -5,19 +5,28 @@ from __future__ import annotations
 import pytest
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
-from starlette.testclient import TestClient
 
+from valvewatch._users import Role, User, Users, hash_secret
 from valvewatch.cli import main
 from valvewatch.live import Store, apply_action
 from valvewatch.web import check_binding, create_app, is_loopback
 
+from .servers import local_client
+
 TOKEN = "s3cret-token"
+#: A token a non-loopback bind accepts (16 varied characters and more).
+STRONG = "Zq7-xP2mR9vK4tLw8sYc"
 END = 1_797_336_000.0  # the sample stores' last window: 2026-12-15T12:00:00Z
+
+
+def _users(*rows: tuple[str, str, str]) -> Users:
+    """Users of (name, role, secret), hashed cheaply for the tests."""
+    return Users(User(n, Role(r), hash_secret(secret, log2_n=4)) for n, r, secret in rows)
 
 
 @pytest.fixture
 def client(store):
-    return TestClient(create_app(store), raise_server_exceptions=False)
+    return local_client(create_app(store))
 
 
 def test_fleet_json_has_every_valve_with_its_status_and_last_window(client):
@@ -83,7 +92,7 @@ def test_pages_escape_what_the_request_and_the_store_say(client, store):
     with Store(store) as s:
         apply_action(s, "V003", "ack", END + 60, by="<script>alert('by')</script>")
     page = client.get("/valves/V003").text
-    assert "<script>alert" not in page and "&lt;script&gt;alert(&#x27;by&#x27;)" in page
+    assert "<script>alert" not in page and "&lt;script&gt;alert(&#39;by&#39;)" in page
     assert "script-src 'self'" in client.get("/").headers["content-security-policy"]
 
 
@@ -103,7 +112,10 @@ def test_alarms_list_and_actions_go_to_the_store(client, store):
     assert a3["priority_rank"] == 3
     assert a5["valve"] == "V005" and a5["state"] == "shelved"
     assert len(client.get("/api/alarms?all=1").json()["alarms"]) == 12
+    # who acted is the signed-in user, never a text the body gives
     r = client.post("/api/alarms/V003/ack", json={"by": "op1"})
+    assert r.status_code == 400 and "unknown field 'by'" in r.json()["error"]
+    r = client.post("/api/alarms/V003/ack", json={})
     assert r.status_code == 200 and r.json()["state"] == "acknowledged" and r.json()["changed"]
     r = client.post("/api/alarms/V003/shelve", json={"for": "8h"})
     assert r.json()["transitions"] == [
@@ -111,7 +123,7 @@ def test_alarms_list_and_actions_go_to_the_store(client, store):
     ]
     with Store(store) as s:
         assert s.state("V003").alarm.state.value == "shelved"
-        assert [j.by for j in s.journal("V003")][-2:] == ["op1", "web"]
+        assert [j.by for j in s.journal("V003")][-2:] == ["web", "web"]
     # the same action from the command line agrees with the web's result
     assert main(["alarms", "unshelve", str(store), "V003"]) == 0
     with Store(store) as s:
@@ -144,14 +156,14 @@ def test_unknown_action_and_valve(client):
 
 
 def test_token_and_read_only(store):
-    c = TestClient(create_app(store, token=TOKEN), raise_server_exceptions=False)
+    c = local_client(create_app(store, token=TOKEN))
     assert c.post("/api/alarms/V003/ack", json={}).status_code == 401
     bad = {"authorization": "Bearer nope"}
     assert c.post("/api/alarms/V003/ack", json={}, headers=bad).status_code == 401
     good = {"authorization": f"Bearer {TOKEN}"}
     assert c.post("/api/alarms/V003/ack", json={}, headers=good).json()["state"] == "acknowledged"
     assert 'data-token-required="1"' in c.get("/").text
-    ro = TestClient(create_app(store, read_only=True), raise_server_exceptions=False)
+    ro = local_client(create_app(store, read_only=True))
     r = ro.post("/api/alarms/V003/shelve", json={"for": "1h"})
     assert r.status_code == 403 and "read-only" in r.json()["error"]
     assert ro.get("/api/valves").status_code == 200
@@ -161,12 +173,18 @@ def test_binding_rule():
     assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
     assert not is_loopback("0.0.0.0") and not is_loopback("192.0.2.7")
     check_binding("127.0.0.1", 8050, None, False)
-    check_binding("0.0.0.0", 8050, TOKEN, False)
+    check_binding("127.0.0.1", 8050, "short", False)  # loopback: this machine's users only
+    check_binding("0.0.0.0", 8050, STRONG, False)
     check_binding("0.0.0.0", 8050, None, True)
     with pytest.raises(Exception, match="--token"):
         check_binding("0.0.0.0", 8050, None, False)
-    with pytest.raises(Exception, match="at least 8"):
-        check_binding("127.0.0.1", 8050, "short", False)
+    # beyond loopback a token must be one a guess does not find
+    for weak, words in (("aaaaaaaa", "fewer than 16"), (" " * 20, "blank"), ("ab" * 10, "guess")):
+        with pytest.raises(Exception, match=words):
+            check_binding("0.0.0.0", 8050, weak, False)
+    with pytest.raises(Exception, match=r"user\[0\]\.password has 5"):
+        check_binding("0.0.0.0", 8050, None, False, _users(("u", "operator", "hello")),
+                      [("u.toml user[0].password", "hello")])  # fmt: skip
 
 
 def test_serve_cli_refuses_bad_setups(store, tmp_path, capsys):
@@ -187,7 +205,7 @@ def test_valve_page_shows_the_model_from_the_monitor_config(
     cfg.write_text(monitor_config(str(model_file), "opc.tcp://127.0.0.1:4840"))
     models = models_from_config(cfg)
     assert models["V003"]["network"]["na"] == 2
-    c = TestClient(create_app(store, models=models), raise_server_exceptions=False)
+    c = local_client(create_app(store, models=models))
     page = c.get("/valves/V003").text
     assert "<th>network.na</th><td>2</td>" in page and "<th>detector.threshold</th>" in page
     assert c.get("/api/valves/V003").json()["model"]["network"]["n_sigmoids"] == 2

@@ -9,13 +9,14 @@ import pandas as pd
 import pytest
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
-from starlette.testclient import TestClient
 
 from valvewatch._errors import DataError
 from valvewatch.cli import main
 from valvewatch.fleet import windows_path
 from valvewatch.web import create_app
 from valvewatch.web._fleet_source import FleetResultsReader
+
+from .servers import local_client
 
 
 @pytest.fixture
@@ -26,7 +27,7 @@ def results(fleet_results, tmp_path):
 
 @pytest.fixture
 def client(results):
-    return TestClient(create_app(results), raise_server_exceptions=False)
+    return local_client(create_app(results))
 
 
 def _windows(results, valve):
@@ -67,7 +68,10 @@ def test_a_valves_windows_are_its_scores_against_the_threshold(client, results):
     assert few["points"] <= 5 and sum(few["count"]) == len(w)
     assert max(few["score"]["max"]) == w["score"].max()
     page = client.get("/valves/V003")
-    assert page.status_code == 200 and "results.js" in page.text
+    # the store's trend script, told what the results can do: no trace, no alarms
+    assert page.status_code == 200 and "trend.js" in page.text
+    assert 'data-trace="0"' in page.text and 'data-alarms="0"' in page.text
+    assert 'id="chart-position"' not in page.text and "Alarm history" not in page.text
     assert "Diagnosis" in page.text and "no alarm history and no actions" in page.text
     one = client.get("/api/valves/V003").json()
     assert one["summary"]["windows"] == len(w) and one["diagnosis_note"]

@@ -5,17 +5,17 @@ from __future__ import annotations
 import pytest
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
-from starlette.testclient import TestClient
 
 from valvewatch.live import AlarmState, Store, Transition
 from valvewatch.web import create_app
 
 from .conftest import END
+from .servers import local_client
 
 
 @pytest.fixture(scope="module")
 def dclient(diagnosed_store):
-    return TestClient(create_app(diagnosed_store), raise_server_exceptions=False)
+    return local_client(create_app(diagnosed_store))
 
 
 def test_trace_gives_every_stored_sample_when_the_chart_is_wide_enough(dclient, diagnosed_store):
@@ -74,7 +74,7 @@ def test_a_long_span_asks_to_zoom_in(dclient):
 
 
 def test_a_store_without_traces_says_so(store):
-    c = TestClient(create_app(store), raise_server_exceptions=False)
+    c = local_client(create_app(store))
     d = c.get("/api/valves/V003/trace").json()
     assert d["stored"] is False and d["note"].startswith("no trace stored") and d["t"] == []
     html = c.get("/valves/V003").text
@@ -110,6 +110,6 @@ def test_a_stored_diagnosis_is_shown_as_text(tmp_path, store):
                 )
             ]
         )  # fmt: skip
-    c = TestClient(create_app(store), raise_server_exceptions=False)
+    c = local_client(create_app(store))
     html = c.get("/valves/V003").text
-    assert evil not in html and "&lt;img src=x onerror=&quot;alert(1)&quot;&gt;" in html
+    assert evil not in html and "&lt;img src=x onerror=&#34;alert(1)&#34;&gt;" in html

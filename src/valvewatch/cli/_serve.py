@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import textwrap
 
@@ -25,17 +26,23 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             STORE may also be a fleet results directory ('valvewatch fleet detect
             --out'): its valves, verdicts and diagnoses, read-only, without alarms.
 
-            Safe by default: it binds to 127.0.0.1; bound to any other address it
-            needs --token (asked for by every acknowledge and shelve) or
-            --read-only. The token can also come from VALVEWATCH_WEB_TOKEN.
-            Needs the valvewatch[web] extra (Starlette and uvicorn)."""
+            Safe by default: it binds to 127.0.0.1 and answers only requests for
+            its loopback names (and the address it is bound to): --allowed-host adds
+            the names it is reached by. Bound to any other address it needs
+            --users (viewers read, operators act) or --token (one operator), with
+            secrets of at least 16 varied characters, or --read-only. The token
+            can also come from VALVEWATCH_WEB_TOKEN. --tls-cert and --tls-key make
+            it speak HTTPS. Once it listens it says its address on stderr (the
+            port it chose for --port 0). Needs the valvewatch[web] extra
+            (Starlette, uvicorn and Jinja2)."""
         ),
         epilog=textwrap.dedent(
             """\
             examples:
               valvewatch serve plant-store
               valvewatch serve plant-store --port 8080 --read-only
-              valvewatch serve plant-store --host 0.0.0.0 --token "$(cat token.txt)"
+              valvewatch serve plant-store --host 0.0.0.0 --allowed-host hmi.plant.example \\
+                  --users users.toml --tls-cert hmi.pem --tls-key hmi.key
               valvewatch serve plant/results"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -47,8 +54,35 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="the monitor's configuration: each valve's page then shows its model",
     )
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8050, help="TCP port (default 8050)")
-    p.add_argument("--token", metavar="T", help="token that alarm actions must carry")
+    p.add_argument(
+        "--port", type=int, default=8050, help="TCP port (default 8050; 0: any free port)"
+    )
+    p.add_argument(
+        "--allowed-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name the dashboard is reached by, beside the loopback names (repeatable)",
+    )
+    p.add_argument(
+        "--users",
+        metavar="FILE.toml",
+        help="[[user]] tables (name, role operator|viewer, password_hash): every page then "
+        "needs a user",
+    )
+    p.add_argument(
+        "--token", metavar="T", help="one operator's token that alarm actions must carry"
+    )
+    p.add_argument("--tls-cert", metavar="PEM", help="serve HTTPS with this certificate chain")
+    p.add_argument("--tls-key", metavar="PEM", help="the private key of --tls-cert")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="the longest a client may take to send a request's head or an action's body,"
+        " s (default 10)",
+    )
     p.add_argument(
         "--read-only", action="store_true", help="show only: refuse acknowledge and shelve"
     )
@@ -65,6 +99,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def run(args: argparse.Namespace) -> int:
     try:
+        import jinja2  # noqa: F401
         import starlette  # noqa: F401
         import uvicorn  # noqa: F401
     except ImportError as exc:
@@ -72,19 +107,26 @@ def run(args: argparse.Namespace) -> int:
             f"serve needs the dashboard's packages ({exc}); install them with "
             "pip install 'valvewatch[web]'"
         ) from None
-    from ..web import check_binding, serve
+    from ..web import check_binding, read_users, serve
 
     token = args.token or os.environ.get("VALVEWATCH_WEB_TOKEN") or None
-    check_binding(args.host, args.port, token, args.read_only)
-    if not args.poll > 0:
-        raise ValvewatchError(f"--poll must be a positive number of seconds, got {args.poll}")
+    users, plain = read_users(args.users) if args.users else (None, [])
+    check_binding(args.host, args.port, token, args.read_only, users, plain)
+    for option, value in (("--poll", args.poll), ("--timeout", args.timeout)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValvewatchError(f"{option} must be a positive number of seconds, got {value}")
     serve(
         args.store,
         host=args.host,
         port=args.port,
         token=token,
+        users=users,
         read_only=args.read_only,
         poll_s=args.poll,
         config=args.config,
+        allowed_host=args.allowed_host,
+        tls_cert=args.tls_cert,
+        tls_key=args.tls_key,
+        timeout_s=args.timeout,
     )
     return 0

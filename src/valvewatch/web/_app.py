@@ -13,24 +13,25 @@ Routes::
     GET  /api/alarms                     ?all=1 also lists alarms in the normal state
     GET  /api/events                     server-sent events: "change" when the data change
     POST /api/alarms/{name}/{action}     ack, shelve ({"for": "8h"}), unshelve, suppress,
-                                         unsuppress; JSON body, optional "by"
+                                         unsuppress; a JSON object body
     GET  /static/...                     the pages' scripts, styles and chart code
 
-Every bad parameter is a 4xx with a one-line message (JSON under ``/api/``, a page
-elsewhere); nothing a request says reaches a page unescaped.
+Each request passes, in this order: the allowed hosts (:class:`~._guard.HostGuard`), the
+user (:class:`~._guard.AuthGate`), then the route. Every bad parameter is a 4xx with a
+one-line message (JSON under ``/api/``, a page elsewhere); nothing a request says reaches
+a page unescaped.
 
-The data come from a monitor's store (:class:`StoreReader`) or from a fleet results
-directory (:class:`FleetResultsReader`, read-only, no alarms): both answer the same
-calls, so the routes do not ask which.
+The data come from a monitor's store or from a fleet results directory; both answer
+:class:`~._source.DataSource` and say what they can do in their capabilities, so the
+routes do not ask which they have.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
-import hmac
-import json
 import logging
+import math
 import time
 from collections.abc import AsyncIterator, Callable, Mapping
 from pathlib import Path
@@ -47,16 +48,25 @@ from starlette.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .._errors import DataError, ParameterError, ValvewatchError
+from .._users import User, Users
 from ..live import ACTIONS, apply_action, check_valve_name, parse_duration, parse_time
 from ..report import dumps
-from ._data import MAX_POINTS
+from ._data import EARLIEST, LATEST, MAX_POINTS
 from ._events import events_endpoint
 from ._fleet_json import FleetJson
-from ._fleet_pages import results_alarms_page, results_valve_page
-from ._fleet_source import NO_ALARMS, READ_ONLY, DataSource, open_source
-from ._pages import alarms_page as store_alarms_page
-from ._pages import error_page, fleet_page
-from ._pages import valve_page as store_valve_page
+from ._fleet_source import open_source
+from ._guard import (
+    Access,
+    AuthGate,
+    HostGuard,
+    allowed_hosts,
+    json_object,
+    may_act,
+    read_body,
+    user_of,
+)
+from ._pages import PAGES, Page, error_page, render_page
+from ._source import DataSource, NotFound
 from ._watch import EventHub
 
 __all__ = ["create_app"]
@@ -75,14 +85,18 @@ _HEADERS = [
     (b"x-frame-options", b"DENY"),
 ]
 _REASONS = {400: "Bad request", 401: "Unauthorized", 403: "Forbidden", 404: "Not found"}
-_REASONS |= {405: "Method not allowed", 409: "Conflict", 413: "Request too large"}
-_REASONS |= {415: "Unsupported media type", 500: "Internal error", 503: "Store unavailable"}
+_REASONS |= {405: "Method not allowed", 408: "Request timeout", 409: "Conflict"}
+_REASONS |= {413: "Request too large", 415: "Unsupported media type", 500: "Internal error"}
+_REASONS |= {503: "Store unavailable"}
 #: The longest JSON body an action accepts, bytes.
 MAX_BODY = 4096
-
-
-class NotFound(ValvewatchError):
-    """A valve, page or file that does not exist (404)."""
+#: The longest an action's body may take to arrive, s (:func:`create_app`'s default).
+BODY_TIMEOUT_S = 10.0
+#: What a time parameter accepts, in words.
+_TIME_EXPECTED = (
+    "a date-time in the years 1..9999 (ISO 8601, UTC unless it has an offset) or a "
+    "duration ago such as 2h"
+)
 
 
 class _SecurityHeaders:
@@ -143,51 +157,51 @@ def _query(request: Request, allowed: tuple[str, ...]) -> dict[str, str]:
     return dict(q)
 
 
-Reader = DataSource  # a store or fleet results
-
-
-def _valve(reader: Reader, name: str) -> str:
+def _valve(source: DataSource, name: str) -> str:
     check_valve_name(name)
-    if not reader.has_valve(name):
-        raise NotFound(f"{_WHAT[reader.kind]} no valve {name!r}")
+    if not source.has_valve(name):
+        raise NotFound(f"{source.capabilities.has} no valve {name!r}")
     return name
 
 
-_WHAT = {"store": "the store has", "fleet": "the fleet results have"}
-_PAGES = {
-    "store": (store_valve_page, store_alarms_page),
-    "fleet": (results_valve_page, results_alarms_page),
-}
-
-
 def _int(text: str, name: str, lo: int, hi: int) -> int:
+    expected = f"an integer {lo}..{hi}"
     try:
-        v = int(text)
+        v = int(text) if len(text) <= 20 else None
     except ValueError:
-        raise ParameterError(f"{name} must be an integer {lo}..{hi}, got {text!r}") from None
-    if not lo <= v <= hi:
-        raise ParameterError(f"{name} must be an integer {lo}..{hi}, got {v}")
+        v = None
+    if v is None or not lo <= v <= hi:
+        raise ParameterError(f"{name} must be {expected}, got {text[:40]!r}")
     return v
 
 
-def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[Route | Mount]:
-    # the same routes over either source; fleet results have pages of their own
-    valve_page, alarms_page = _PAGES[reader.kind]
-    body = FleetJson(reader)  # /api/valves, serialized once per change
+def time_param(text: str, name: str, now: float) -> float:
+    """A query's point in time, Unix s, within the years 1..9999 UTC (else a 400 naming
+    ``name``)."""
+    try:
+        t = parse_time(text, now)
+    except ParameterError:
+        t = None
+    except (OverflowError, ValueError):  # a date the calendar cannot hold
+        t = None
+    if t is None or not (math.isfinite(t) and EARLIEST <= t <= LATEST):
+        shown = repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
+        raise ParameterError(parameter=name, expected=_TIME_EXPECTED, given=text, shown=shown)
+    return t
 
-    def fleet(request: Request) -> Response:
-        _query(request, ())
-        return HTMLResponse(fleet_page(settings))
 
-    def alarms(request: Request) -> Response:
+def _page_route(page: Page, source: DataSource, settings: Mapping[str, Any]) -> Route:
+    def endpoint(request: Request) -> Response:
         _query(request, ())
-        return HTMLResponse(alarms_page(settings))
+        user = user_of(request)
+        who = None if user is None else {"name": user.name, "role": user.role.value}
+        return HTMLResponse(render_page(page, source, request.path_params, settings, who))
 
-    def valve(request: Request) -> Response:
-        _query(request, ())
-        name = _valve(reader, request.path_params["name"])
-        with reader.open() as store:
-            return HTMLResponse(valve_page(settings, reader.valve(store, name)))
+    return Route(page.path, endpoint, name=page.key)
+
+
+def _api_routes(source: DataSource, hub: EventHub) -> list[Route]:
+    body = FleetJson(source)  # /api/valves, serialized once per change
 
     def api_valves(request: Request) -> Response:
         _query(request, ())
@@ -195,103 +209,99 @@ def _routes(reader: Reader, settings: Mapping[str, Any], hub: EventHub) -> list[
 
     def api_valve(request: Request) -> Response:
         _query(request, ())
-        name = _valve(reader, request.path_params["name"])
-        with reader.open() as store:
-            return _json(reader.valve(store, name))
+        name = _valve(source, request.path_params["name"])
+        with source.open() as store:
+            return _json(source.valve(store, name))
 
     def _span(request: Request) -> tuple[str, float | None, float | None, int]:
         """A valve span request's checked ``name, since, until, points``."""
         q = _query(request, ("since", "until", "points"))
-        name = _valve(reader, request.path_params["name"])
+        name = _valve(source, request.path_params["name"])
         now = time.time()
-        since = parse_time(q["since"], now) if "since" in q else None
-        until = parse_time(q["until"], now) if "until" in q else None
+        since = time_param(q["since"], "since", now) if "since" in q else None
+        until = time_param(q["until"], "until", now) if "until" in q else None
         return name, since, until, _int(q.get("points", "1000"), "points", 1, MAX_POINTS)
 
     def api_windows(request: Request) -> Response:
-        return _json(reader.windows(*_span(request)))
+        return _json(source.windows(*_span(request)))
 
     def api_trace(request: Request) -> Response:
-        return _json(reader.trace(*_span(request)))
+        return _json(source.trace(*_span(request)))
 
     def api_alarms(request: Request) -> Response:
         q = _query(request, ("all",))
         if q.get("all", "0") not in ("0", "1"):
-            raise ParameterError(f"all must be 0 or 1, got {q['all']!r}")
-        rows = reader.alarms(include_normal=q.get("all") == "1")
-        return _json({"alarms": rows, **({"note": NO_ALARMS} if reader.kind == "fleet" else {})})
+            raise ParameterError(f"all must be 0 or 1, got {q['all'][:40]!r}")
+        rows = source.alarms(include_normal=q.get("all") == "1")
+        caps = source.capabilities
+        return _json({"alarms": rows, **({} if caps.alarms else {"note": caps.no_alarms})})
 
     return [
-        Route("/", fleet),
-        Route("/alarms", alarms),
-        Route("/valves/{name}", valve),
         Route("/api/valves", api_valves),
         Route("/api/valves/{name}", api_valve),
         Route("/api/valves/{name}/windows", api_windows),
         Route("/api/valves/{name}/trace", api_trace),
         Route("/api/alarms", api_alarms),
         Route("/api/events", events_endpoint(hub, lambda r: _query(r, ()))),
-        Route("/api/alarms/{name}/{action}", _action_endpoint(reader, settings), methods=["POST"]),
-        Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
 
 
-def _check_request(request: Request, settings: Mapping[str, Any]) -> None:
-    """Refuse an action that is off (read-only), cross-site, not JSON, or lacks the token."""
-    if settings.get("source") == "fleet":
-        raise HTTPException(403, READ_ONLY)
+def _check_request(request: Request, source: DataSource, settings: Mapping[str, Any]) -> None:
+    """Refuse an action that is off (read-only), cross-site, not JSON, or not an operator's."""
+    if not source.capabilities.actions:
+        raise HTTPException(403, source.capabilities.no_actions)
     if settings["read_only"]:
         raise HTTPException(403, "the dashboard is read-only: alarm actions are off")
     origin = request.headers.get("origin")
     if origin is not None and origin != f"{request.url.scheme}://{request.headers.get('host')}":
-        raise HTTPException(403, f"a request from another site ({origin}) may not change alarms")
+        raise HTTPException(
+            403, f"a request from another site ({origin[:100]}) may not change alarms"
+        )
+    may_act(settings["access"], user_of(request))
     ctype = request.headers.get("content-type", "").split(";")[0].strip()
     if ctype != "application/json":
         raise HTTPException(415, f"an action's body must be application/json, got {ctype!r}")
-    token = settings["token"]
-    if token:
-        auth = request.headers.get("authorization", "")
-        given = auth[7:] if auth.startswith("Bearer ") else ""
-        if not hmac.compare_digest(given.encode(), token.encode()):
-            raise HTTPException(401, "a valid token is needed (Authorization: Bearer TOKEN)")
 
 
-def _parse_body(raw: bytes, action: str) -> tuple[float | None, str]:
-    if len(raw) > MAX_BODY:
-        raise HTTPException(413, f"an action's body may have at most {MAX_BODY} bytes")
-    try:
-        body = json.loads(raw or b"{}")
-    except (ValueError, UnicodeDecodeError):
-        raise ParameterError("the body is not valid JSON") from None
-    if not isinstance(body, dict):
-        raise ParameterError("the body must be a JSON object")
-    allowed = {"by", "for"} if action == "shelve" else {"by"}
+def _duration(body: Mapping[str, Any], action: str, longest_s: float) -> float | None:
+    """The shelve's duration, s, at most ``longest_s`` (the alarm's ``max_shelve_s``)."""
+    allowed = {"for"} if action == "shelve" else set()
     extra = sorted(set(body) - allowed)
     if extra:
-        raise ParameterError(f"unknown field {extra[0]!r}; expected: {', '.join(sorted(allowed))}")
-    by = body.get("by", "web")
-    if not isinstance(by, str) or len(by) > 64:
-        raise ParameterError("'by' must be a text of at most 64 characters")
-    duration = None
-    if action == "shelve":
-        if not isinstance(body.get("for"), str):
-            raise ParameterError("shelve needs 'for': a duration such as 1h or 8h")
-        duration = parse_duration(body["for"])
-    return duration, by
+        expected = ", ".join(sorted(allowed)) or "no field"
+        hint = "; the journal names the signed-in user" if extra[0] == "by" else ""
+        raise ParameterError(f"unknown field {extra[0]!r}; expected: {expected}{hint}")
+    if action != "shelve":
+        return None
+    given = body.get("for")
+    if not isinstance(given, str) or len(given) > 40:
+        raise ParameterError("shelve needs 'for': a duration such as 1h or 8h")
+    duration = parse_duration(given)
+    if duration > longest_s:
+        raise ParameterError(
+            parameter="for",
+            expected=f"a duration of at most {longest_s / 3600:g} h (the alarm's max_shelve_s)",
+            given=given,
+        )
+    return duration
 
 
-def _action_endpoint(reader: Reader, settings: Mapping[str, Any]) -> Callable[[Request], Any]:
+def _action_endpoint(source: DataSource, settings: Mapping[str, Any]) -> Callable[[Request], Any]:
     async def action(request: Request) -> Response:
         _query(request, ())
-        _check_request(request, settings)
+        _check_request(request, source, settings)
         act = request.path_params["action"]
         if act not in ACTIONS:
             raise NotFound(f"unknown alarm action {act!r}; expected one of {', '.join(ACTIONS)}")
-        duration, by = _parse_body(await request.body(), act)
-        name = await run_in_threadpool(_valve, reader, request.path_params["name"])
+        body = json_object(await read_body(request, MAX_BODY, settings["body_timeout_s"]))
+        name = await run_in_threadpool(_valve, source, request.path_params["name"])
+        longest = await run_in_threadpool(source.max_shelve_s, name)
+        duration = _duration(body, act, longest)
+        user: User | None = user_of(request)
+        by = "web" if user is None else user.name
 
         def run() -> dict[str, object]:
-            with reader.open() as store:
+            with source.open() as store:
                 return apply_action(
                     store, name, act, time.time(), duration_s=duration, by=by
                 ).to_dict()
@@ -301,13 +311,47 @@ def _action_endpoint(reader: Reader, settings: Mapping[str, Any]) -> Callable[[R
     return action
 
 
+def _lifespan(source: DataSource, hub: EventHub) -> Callable[[Starlette], Any]:
+    def warm() -> None:
+        try:
+            source.fleet(time.time())
+        except (ValvewatchError, OSError) as exc:
+            logger.warning("dashboard: could not read the store ahead: %s", exc)
+
+    @contextlib.asynccontextmanager
+    async def lifespan(app: Starlette) -> AsyncIterator[None]:
+        # read every valve's last window while the server starts, so the first fleet
+        # page after a restart does not wait for it
+        warming = asyncio.get_running_loop().run_in_executor(None, warm)
+        yield
+        await hub.aclose()
+        await warming
+        source.close()
+
+    return lifespan
+
+
+def _access(token: str | None, users: Users | None) -> Access:
+    """The dashboard's users: those of ``users`` (reading then needs one), and the single
+    ``token`` as one operator named ``operator`` (alone, it guards the actions only)."""
+    from .._users import Role, hash_secret
+
+    listed = list(users or ())
+    if token:
+        listed.append(User("operator", Role.OPERATOR, hash_secret(token, log2_n=12)))
+    return Access(Users(listed), read_needs_user=bool(users))
+
+
 def create_app(
     store: str | Path,
     *,
     token: str | None = None,
+    users: Users | None = None,
     read_only: bool = False,
     poll_s: float = 5.0,
     models: Mapping[str, Mapping[str, Any]] | None = None,
+    allowed: frozenset[str] | None = None,
+    body_timeout_s: float = BODY_TIMEOUT_S,
     watch_s: float = 0.5,
     heartbeat_s: float = 15.0,
     max_streams: int = 32,
@@ -321,55 +365,61 @@ def create_app(
         served read-only, without alarms). A :class:`DataError` if it is neither or
         cannot be read.
     token : str, optional
-        When set, alarm actions need ``Authorization: Bearer TOKEN``.
+        One operator's token (``Authorization: Bearer TOKEN``), named ``operator`` in the
+        journal. Alone, it guards the actions only; reading stays open.
+    users : Users, optional
+        Named viewers and operators (:func:`valvewatch._users.users_from_tables`); with
+        them every page and endpoint needs a user (``Authorization: Basic`` name and
+        password, or ``Bearer`` token), viewers read and operators act, and each action is
+        journaled with the operator's name. Without users or token anyone reaching the
+        dashboard may act, journaled as ``web``.
     read_only : bool
         Refuse every alarm action (403).
     poll_s : float
         How often the pages refresh their data, s.
     models : mapping of str to dict, optional
         Each valve's model facts, shown on its page (see :func:`models_from_config`).
+    allowed : frozenset of str, optional
+        The host names a request's ``Host`` may name (:func:`~._guard.allowed_hosts`;
+        default: the loopback names).
+    body_timeout_s : float
+        The longest an action's body may take to arrive, s.
     watch_s, heartbeat_s, max_streams
         Live updates (``/api/events``): how often the data's version is looked at (s),
         the heartbeat without changes (s), and the most streams open at once.
     """
-    if not poll_s > 0:
+    if not (isinstance(poll_s, int | float) and math.isfinite(poll_s) and poll_s > 0):
         raise ParameterError(f"poll_s must be positive, got {poll_s!r}")
-    reader = open_source(store, models)
-    fleet = reader.kind == "fleet"
+    source = open_source(store, models)
+    access = _access(token, users)
     settings = {
         "store": Path(store).name or str(store),
-        "token": token or None,
-        "read_only": bool(read_only) or fleet,
+        "token_required": bool(token) and not users,
+        "read_only": bool(read_only) or not source.capabilities.actions,
         "poll_s": float(poll_s),
-        "source": reader.kind,
+        "access": access,
+        "body_timeout_s": float(body_timeout_s),
     }
     hub = EventHub(
-        reader.version, watch_s=watch_s, heartbeat_s=heartbeat_s, max_clients=max_streams
+        source.version, watch_s=watch_s, heartbeat_s=heartbeat_s, max_clients=max_streams
     )
-
-    def warm() -> None:
-        try:
-            reader.fleet(time.time())
-        except (ValvewatchError, OSError) as exc:
-            logger.warning("dashboard: could not read the store ahead: %s", exc)
-
-    @contextlib.asynccontextmanager
-    async def lifespan(app: Starlette) -> AsyncIterator[None]:
-        # read every valve's last window while the server starts, so the first fleet
-        # page after a restart does not wait for it
-        warming = asyncio.get_running_loop().run_in_executor(None, warm)
-        yield
-        await hub.aclose()
-        await warming
-        reader.close()
-
     handlers: dict[Any, Any] = {Exception: _on_error, HTTPException: _on_error}
     handlers[ValvewatchError] = _on_error
+    routes: list[Route | Mount] = [_page_route(p, source, settings) for p in PAGES]
+    routes += _api_routes(source, hub)
+    routes += [
+        Route("/api/alarms/{name}/{action}", _action_endpoint(source, settings), methods=["POST"]),
+        Mount("/static", StaticFiles(directory=STATIC), name="static"),
+    ]
     app = Starlette(
-        routes=_routes(reader, settings, hub),
+        routes=routes,
         exception_handlers=handlers,
-        middleware=[Middleware(_SecurityHeaders)],
-        lifespan=lifespan,
+        middleware=[
+            Middleware(_SecurityHeaders),
+            Middleware(HostGuard, allowed=allowed or allowed_hosts("127.0.0.1")),
+            Middleware(AuthGate, access=access),
+        ],
+        lifespan=_lifespan(source, hub),
     )
     app.state.events = hub
     return app

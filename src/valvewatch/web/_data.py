@@ -34,9 +34,12 @@ from ..live import (
 )
 from ..ne107 import NE107
 from ._decimate import minmax_decimate
+from ._source import Capabilities
 from ._watch import StoreVersion
 
 __all__ = [
+    "EARLIEST",
+    "LATEST",
     "MAX_POINTS",
     "MAX_TRACE_SPAN_S",
     "NO_STATUS",
@@ -62,6 +65,14 @@ _DIAG_COLS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit", "diagnosis"
 _LAST_COLS = ["seq", "end_time", "score", "threshold", "residual_rms_pct", "faulty"]
 #: Valves whose whole history is kept in memory.
 _HISTORY_CACHE = 4
+#: The earliest and the latest time a span may name, Unix s: 0001-01-01T00:00:00Z and
+#: 9999-12-31T23:59:59Z, the years a date-time can be written in.
+EARLIEST = -62135596800.0
+LATEST = 253402300799.0
+#: What a monitor's store can do (see :class:`~._source.Capabilities`).
+STORE_CAPABILITIES = Capabilities(
+    live=True, alarms=True, actions=True, trace=True, what="store", has="the store has"
+)
 
 
 #: The status key of a valve without an NE 107 status (fleet results whose processing
@@ -156,7 +167,7 @@ class StoreReader:
         self.version = StoreVersion(self.path)
         self._fleet_rows: tuple[int, list[dict[str, Any]]] | None = None
 
-    kind = "store"
+    capabilities = STORE_CAPABILITIES
 
     def close(self) -> None:
         """Close the version probe's connection."""
@@ -335,6 +346,7 @@ class StoreReader:
             since = until - 86400.0
             if first is not None and first > since:
                 since = first - 0.02 * (until - first) - 1e-3
+            since = max(since, EARLIEST)
         check_param(
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
@@ -343,6 +355,14 @@ class StoreReader:
         return windows_body(name, t, series, faulty, since, until, points)
 
     # --- alarms ----------------------------------------------------------------------
+
+    def max_shelve_s(self, name: str) -> float:
+        """The longest a shelve of valve ``name``'s alarm may last, s (its configuration)."""
+        with self.open() as store:
+            st = store.state(check_valve_name(name))
+        if st is None:
+            raise DataError(f"the store has no valve {name!r}")
+        return float(st.alarm_config.max_shelve_s)
 
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """The ISA-18.2 alarm list (see :meth:`Store.alarms`), with NE 107 labels."""
@@ -378,7 +398,7 @@ class StoreReader:
             if until is None:
                 until = (st.last_sample_time or 0.0) + 1e-3
             if since is None:
-                since = until - TRACE_DEFAULT_S
+                since = max(until - TRACE_DEFAULT_S, EARLIEST)
             check_param(
                 "trace", "since", since < until, f"before until ({to_datetime(until)})", since
             )

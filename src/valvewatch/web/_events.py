@@ -39,16 +39,35 @@ def events_endpoint(hub: EventHub, check: Callable[[Request], object]) -> Callab
     return events
 
 
-def closing_server(config: Any, hub: EventHub, *, signals: bool = True) -> Any:
+def closing_server(
+    config: Any,
+    hub: EventHub,
+    *,
+    signals: bool = True,
+    on_start: Callable[[Any], object] | None = None,
+) -> Any:
     """A uvicorn server that ends the open event streams as soon as it is asked to stop.
 
     uvicorn waits for every response in progress before it stops; an open stream never
     ends by itself, so the signal handler (or :meth:`stop`) closes ``hub`` first. With
     ``signals`` false the server leaves SIGINT and SIGTERM to its caller (the monitor).
+    ``on_start(server)`` is called once it listens (its sockets are ``server.servers``);
+    :meth:`address` then gives the host and port it is bound to.
     """
     import uvicorn
 
     class Closing(uvicorn.Server):
+        async def startup(self, sockets: Any = None) -> None:
+            await super().startup(sockets=sockets)
+            if on_start is not None and not self.should_exit:
+                on_start(self)
+
+        def address(self) -> tuple[str, int]:
+            """The (host, port) of its first listening socket."""
+            sock = self.servers[0].sockets[0]
+            h, p = sock.getsockname()[:2]
+            return str(h), int(p)
+
         def handle_exit(self, sig: int, frame: FrameType | None) -> None:
             hub.close()
             super().handle_exit(sig, frame)

@@ -21,10 +21,9 @@ import json
 import math
 import os
 import threading
-from collections.abc import Hashable, Iterator, Mapping
-from contextlib import AbstractContextManager
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -35,11 +34,13 @@ from .._errors import DataError, check_param
 from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
 from ..live import check_valve_name, to_datetime
 from ..ne107 import NE107
-from ._data import NO_STATUS, SERIES, StoreReader, status_info, windows_body
+from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader, status_info, windows_body
+from ._source import Capabilities, DataSource
 
 __all__ = [
     "NO_ALARMS",
-    "DataSource",
+    "RESULTS_CAPABILITIES",
+    "SUMMARY_FACTS",
     "FleetResultsReader",
     "open_source",
 ]
@@ -59,27 +60,36 @@ _WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
 _OPTIONAL = ("residual_rms_pct",)
 #: Status shown for a valve whose processing failed (no NE 107 status).
 NOT_SCORED = {"status": NO_STATUS, "status_code": None, "status_label": "Not scored"}
-
-
-class DataSource(Protocol):
-    """What the application asks of its data: :class:`StoreReader` or fleet results."""
-
-    kind: str  # "store" or "fleet"
-
-    def open(self) -> AbstractContextManager[Any]: ...  # what valve() reads from
-    def close(self) -> None: ...
-    def version(self) -> Hashable: ...  # changes when the data change
-    def has_valve(self, name: str) -> bool: ...
-    def fleet(self, now: float) -> list[dict[str, Any]]: ...
-    def fleet_rows(self) -> list[dict[str, Any]]: ...  # without age_s; same list if unchanged
-    def valve(self, store: Any, name: str) -> dict[str, Any]: ...
-    def windows(
-        self, name: str, since: float | None, until: float | None, points: int
-    ) -> dict[str, Any]: ...
-    def trace(
-        self, name: str, since: float | None, until: float | None, points: int
-    ) -> dict[str, Any]: ...
-    def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
+#: What a results directory can do: a batch result, read-only, without alarms or
+#: samples; its valve pages offer spans of hours (a batch record is hours or days long).
+RESULTS_CAPABILITIES = Capabilities(
+    live=False,
+    alarms=False,
+    actions=False,
+    trace=False,
+    what="fleet results, read-only",
+    has="the fleet results have",
+    no_actions=READ_ONLY,
+    no_alarms=NO_ALARMS,
+    spans=("1h", "6h", "1d"),
+)
+#: Summary columns shown on a valve's page over fleet results, and their headings.
+SUMMARY_FACTS = (
+    ("state", "processing"),
+    ("reason", "why it failed"),
+    ("samples", "samples"),
+    ("windows", "windows"),
+    ("faulty", "faulty windows"),
+    ("faulty_fraction", "faulty fraction"),
+    ("first_fault_time", "first faulty window (UTC)"),
+    ("alarm_time", "alarm, onset the persistence rule sees (UTC)"),
+    ("max_ratio", "largest score / threshold"),
+    ("ratio_trend_per_day", "score trend, thresholds / day"),
+    ("threshold", "threshold"),
+    ("false_alarm_rate", "false-alarm rate calibrated to"),
+    ("alarm_count", "faulty windows in a block that flag the valve"),
+    ("block", "block, windows"),
+)
 
 
 def _stamp(p: Path) -> tuple[int, int, int] | None:
@@ -117,7 +127,7 @@ class FleetResultsReader:
         The results directory (a :class:`DataError` if it is not one or is damaged).
     """
 
-    kind = "fleet"
+    capabilities = RESULTS_CAPABILITIES
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -319,6 +329,7 @@ class FleetResultsReader:
             until = (last if last is not None else 0.0) + 1e-3
         if since is None:
             since = until - 86400.0 if first is None else first - 0.02 * (until - first) - 1e-3
+            since = max(since, EARLIEST)
         check_param(
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
@@ -338,6 +349,10 @@ class FleetResultsReader:
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
         return []
+
+    def max_shelve_s(self, name: str) -> float:
+        """Refused: a results directory has no alarm to shelve."""
+        raise DataError(READ_ONLY)
 
 
 def _read_windows(p: Path) -> pa.Table:

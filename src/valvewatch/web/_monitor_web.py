@@ -5,7 +5,8 @@
     [web]
     host = "127.0.0.1"        # default; any other address needs token (or read_only)
     port = 8050
-    token = "..."             # alarm actions must carry it (Authorization: Bearer ...)
+    token = "..."             # one operator's token (Authorization: Bearer ...); beyond
+                          # loopback at least 16 varied characters
     read_only = false
     poll_s = 5.0              # how often the pages refresh
 
@@ -20,14 +21,15 @@ import contextlib
 import logging
 import math
 import tomllib
-from collections.abc import Awaitable, Iterator
+from collections.abc import Awaitable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from .._errors import ParameterError
+from .._users import Users
 from ..live import ConfigError, Store
-from ._server import check_binding
+from ._server import DEFAULT_TIMEOUT_S, check_binding, check_tls
 
 __all__ = ["WebSettings", "run_dashboard", "web_settings"]
 
@@ -96,22 +98,50 @@ def web_settings(config: str | Path) -> WebSettings | None:
     return s
 
 
-async def run_dashboard(store: str | Path, settings: WebSettings, until: Awaitable[Any]) -> None:
+async def run_dashboard(
+    store: str | Path,
+    settings: WebSettings,
+    until: Awaitable[Any],
+    *,
+    users: Users | None = None,
+    allowed_host: Iterable[str] = (),
+    tls_cert: str | Path | None = None,
+    tls_key: str | Path | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+) -> None:
     """Serve the dashboard over ``store`` in this event loop until ``until`` is done.
 
-    A dashboard that cannot start (its port taken) is logged and the monitor goes on.
+    ``users``, ``allowed_host``, ``tls_cert``, ``tls_key`` and ``timeout_s`` are
+    :func:`~._server.serve`'s. A dashboard that cannot start (its port taken) is logged
+    and the monitor goes on.
     """
     import uvicorn
 
     from ._app import create_app
+    from ._guard import allowed_hosts
+    from ._http import timed_protocol
 
+    check_tls(tls_cert, tls_key)
     Store(store, create=True).close()  # the monitor creates it the same way
     app = create_app(
-        store, token=settings.token, read_only=settings.read_only, poll_s=settings.poll_s
+        store,
+        token=settings.token,
+        users=users,
+        read_only=settings.read_only,
+        poll_s=settings.poll_s,
+        allowed=allowed_hosts(settings.host, allowed_host),
+        body_timeout_s=timeout_s,
     )
-    server = _quiet_server(
-        uvicorn.Config(app, host=settings.host, port=settings.port, log_level="warning")
+    config = uvicorn.Config(
+        app,
+        host=settings.host,
+        port=settings.port,
+        http=timed_protocol(timeout_s),
+        log_level="warning",
+        ssl_certfile=None if tls_cert is None else str(tls_cert),
+        ssl_keyfile=None if tls_key is None else str(tls_key),
     )
+    server = _quiet_server(config)
     task = asyncio.ensure_future(_serve(server))
     watched = asyncio.ensure_future(until)
     await asyncio.wait([task, watched], return_when=asyncio.FIRST_COMPLETED)

@@ -1,33 +1,47 @@
-"""The dashboard's HTML pages: a shell per page, every stored or requested text escaped.
+"""The dashboard's HTML pages: Jinja2 templates with autoescaping, and the table of pages.
 
-The pages carry no inline script or style (the server's Content-Security-Policy forbids
-both): data reach the scripts in ``data-`` attributes and from the JSON endpoints, and
-the scripts put text into the page with ``textContent`` only. The constants the pages
-and their scripts share (status symbols and order, trend spans, the most points a trend
-asks for, the alarm history's columns) are defined here once and reach the scripts as
-the page's ``data-constants`` JSON (:func:`page_constants`).
+Every page is a template in the package's ``templates`` folder, rendered by one
+environment whose autoescaping is on for everything: a stored or requested text reaches
+the page escaped unless a template says otherwise, and none does. The pages carry no
+inline script or style (the server's Content-Security-Policy forbids both): data reach
+the scripts in ``data-`` attributes and from the JSON endpoints, and the scripts put text
+into the page with ``textContent`` only.
+
+:data:`PAGES` lists the pages: route, template, title, the header's navigation and the
+scripts. The application serves each row with one generic route, so a page is a template,
+a row here and (if it needs one) a script. What a page shows that depends on its data
+(alarms, actions, the position trace) comes from the data source's
+:class:`~._source.Capabilities`, handed to every template as ``caps``.
+
+The constants the pages and their scripts share (status symbols and order, trend spans,
+the most points a trend asks for, the alarm history's columns) are defined here once and
+reach the scripts as the page's ``data-constants`` JSON (:func:`page_constants`).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping
-from html import escape
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
+
+import jinja2
 
 from ..live import ACTIONS, PRECEDENCE
 from ..ne107 import NE107
 from ._data import MAX_POINTS, NO_STATUS
+from ._fleet_source import SUMMARY_FACTS
+from ._source import DataSource, NotFound
 
 __all__ = [
     "JOURNAL_COLUMNS",
+    "PAGES",
     "SPANS",
     "SYMBOLS",
-    "alarms_page",
+    "Page",
     "error_page",
-    "fleet_page",
     "page_constants",
-    "valve_page",
+    "render_page",
 ]
 
 #: NE 107 status key -> the symbol shown beside its colour and label.
@@ -68,122 +82,25 @@ def page_constants() -> dict[str, Any]:
 _CONSTANTS = json.dumps(page_constants(), separators=(",", ":"))
 
 
-def _attrs(data: Mapping[str, object]) -> str:
-    return "".join(f' data-{k}="{escape(str(v), quote=True)}"' for k, v in data.items())
+def _cell(x: object, key: str = "") -> str:
+    """A fleet summary's cell as a page shows it."""
+    if x is None:
+        return DASH
+    if key == "faulty_fraction" and isinstance(x, float):
+        return f"{100 * x:.1f} %"
+    if isinstance(x, float):
+        return f"{x:.4g}"
+    return str(x).replace("T", " ").removesuffix("+00:00")
 
 
-def _layout(
-    title: str, body: str, *, page: str, data: Mapping[str, object], scripts: Iterable[str] = ()
-) -> str:
-    here = ' class="here"'
-    nav = "".join(
-        f'<a href="{href}"{here if key == page else ""}>{label}</a>'
-        for key, href, label in (("fleet", "/", "Fleet"), ("alarms", "/alarms", "Alarms"))
-    )
-    tags = "".join(f'<script src="/static/{s}" defer></script>' for s in ("common.js", *scripts))
-    return (
-        "<!DOCTYPE html>\n"
-        '<html lang="en"><head><meta charset="utf-8">'
-        '<meta name="viewport" content="width=device-width, initial-scale=1">'
-        f"<title>{escape(title)} · valvewatch</title>"
-        '<link rel="stylesheet" href="/static/dashboard.css">'
-        f"{tags}</head>"
-        f'<body data-page="{page}"{_attrs({**data, "constants": _CONSTANTS})}>'
-        f'<header><span class="brand">valvewatch</span><nav>{nav}</nav>'
-        '<span id="session"></span></header>'
-        f"<main>{body}</main></body></html>\n"
-    )
-
-
-def _common(settings: Mapping[str, Any]) -> dict[str, object]:
-    return {
-        "store": settings["store"],
-        "read-only": "1" if settings["read_only"] else "0",
-        "token-required": "1" if settings["token"] else "0",
-        "poll-ms": int(settings["poll_s"] * 1000),
-        "source": settings.get("source", "store"),
-    }
-
-
-def _legend() -> str:
-    items = "".join(
-        f'<span class="badge st-{s.key}"><span class="sym">{SYMBOLS[s.key]}</span>'
-        f"{escape(s.label)}</span>"
-        for s in PRECEDENCE
-    )
-    return f'<div class="legend" aria-label="NE 107 status">{items}</div>'
-
-
-def fleet_page(settings: Mapping[str, Any]) -> str:
-    """The fleet: a tile per valve, sortable and filterable, refreshed by polling."""
-    options = "".join(f'<option value="{s.key}">{escape(s.label)}</option>' for s in PRECEDENCE)
-    what = "fleet results, read-only" if settings.get("source") == "fleet" else "store"
-    body = (
-        f'<h1>Fleet <small id="store-name">{escape(settings["store"])}</small>'
-        f'<small id="source">({what})</small></h1>'
-        '<div class="toolbar">'
-        '<label>Filter <input id="filter" type="search" placeholder="valve name"></label>'
-        f'<label>Status <select id="status-filter"><option value="">all</option>{options}'
-        "</select></label>"
-        '<label>Sort <select id="sort"><option value="status">status (worst first)</option>'
-        '<option value="name">name</option><option value="score">score / threshold</option>'
-        '<option value="age">time since last window</option></select></label>'
-        '<span id="counts"></span></div>'
-        f"{_legend()}"
-        '<p id="message" class="message" hidden></p>'
-        '<div id="tiles" class="tiles" aria-live="polite"></div>'
-    )
-    return _layout("Fleet", body, page="fleet", data=_common(settings), scripts=["fleet.js"])
-
-
-def _journal_rows(journal: list[dict[str, Any]]) -> str:
-    if not journal:
-        return f'<tr><td colspan="{len(JOURNAL_COLUMNS)}">no alarm history</td></tr>'
-    return "".join(
-        "<tr>"
-        + "".join(f"<td>{escape(str(j.get(k) or ''))}</td>" for k in JOURNAL_COLUMNS)
-        + "</tr>"
-        for j in journal
-    )
-
-
-def _actions(read_only: bool) -> str:
-    if read_only:
-        return '<p class="note">read-only dashboard: alarm actions are off</p>'
-    buttons = "".join(
-        f'<button type="button" data-action="{a}" title="{escape(ACTIONS[a])}">{label}</button>'
-        for a, label in (("ack", "Acknowledge"), ("unshelve", "Unshelve"))
-    )
-    shelve = (
-        '<label>for <select id="shelve-for"><option>1h</option><option>8h</option>'
-        "<option>1d</option></select></label>"
-        f'<button type="button" data-action="shelve" title="{escape(ACTIONS["shelve"])}">'
-        "Shelve</button>"
-    )
-    return f'<div class="actions">{buttons}{shelve}<span class="action-result"></span></div>'
-
-
-def _fact_rows(d: Mapping[str, Any], prefix: str = "") -> str:
-    out = []
-    for k, val in d.items():
-        if isinstance(val, Mapping):
-            out.append(_fact_rows(val, f"{prefix}{k}."))
-        elif isinstance(val, list) and val and all(isinstance(x, Mapping) for x in val):
-            for i, x in enumerate(val):
-                out.append(_fact_rows(x, f"{prefix}{k}[{i}]."))
-        else:
-            text = ", ".join(map(str, val)) if isinstance(val, list) else str(val)
-            out.append(f"<tr><th>{escape(prefix + k)}</th><td>{escape(text)}</td></tr>")
-    return "".join(out)
-
-
-def _model_section(model: Mapping[str, Any] | None) -> str:
-    if model is None:
-        return (
-            '<h2>Model</h2><p class="note">Serve with --config MONITOR.toml to show the'
-            " model of each valve (training records, orders, fit, detector).</p>"
-        )
-    return f'<h2>Model</h2><table class="facts model">{_fact_rows(model)}</table>'
+def _diagnosis(v: Mapping[str, Any]) -> str:
+    """A fleet result's diagnosis in words."""
+    d = v.get("diagnosis")
+    if d is None:
+        return "none: no faulty window" if not v.get("faulty") else "none"
+    size = "" if d["size"] is None else f" {d['size']:.3g} {d['unit'] or ''}".rstrip()
+    fault = str(d["fault"])
+    return "unknown fault" if fault == "unknown" else f"{fault.replace('_', ' ')}{size}"
 
 
 def last_fault_text(f: Mapping[str, Any] | None) -> str:
@@ -195,75 +112,157 @@ def last_fault_text(f: Mapping[str, Any] | None) -> str:
     return f"Latest faulty window (ending {end} UTC): {diag}"
 
 
-def valve_page(settings: Mapping[str, Any], v: Mapping[str, Any]) -> str:
-    """One valve: status, trends of score and residual (zoomable), alarm history."""
-    name = escape(v["valve"])
-    reasons = "; ".join(v["reasons"])
-    spans = "".join(f'<button type="button" data-span="{s}">{s}</button>' for s in (*SPANS, "all"))
-    cfg = v["alarm_config"]
-    facts = "".join(
-        f"<tr><th>{escape(k)}</th><td>{escape(str(cfg[k]))}</td></tr>" for k in sorted(cfg)
-    )
-    body = (
-        f'<h1>Valve <span id="valve-name">{name}</span> '
-        f'<span id="valve-status" class="badge st-{escape(v["status"])}">'
-        f'<span class="sym">{SYMBOLS[v["status"]]}</span>{escape(v["status_label"])}</span></h1>'
-        f'<p class="reasons">{escape(reasons)}</p>'
-        f'<p>Alarm: <strong id="alarm-state">{escape(v["alarm"]["state"])}</strong> · '
-        f'priority <strong id="alarm-priority">{escape(str(v.get("priority", "")))}</strong> · '
-        f"{int(v['windows'])} windows judged · last sample "
-        f"{escape(str(v['last_sample_time'] or 'none'))}</p>"
-        f'<p id="last-fault" class="diagnosis">{escape(last_fault_text(v.get("last_fault")))}</p>'
-        f"{_actions(settings['read_only'])}"
-        f'<div class="toolbar spans">Span {spans}<span id="span-label"></span></div>'
-        '<p class="note">Drag across a chart to zoom in; double-click to go back to the span.'
-        " Long spans are reduced on the server to the least and greatest value per pixel"
-        " column.</p>"
-        '<h2>Window score against its threshold</h2><div class="chart" id="chart-score">'
-        '<canvas></canvas><div class="readout"></div></div>'
-        '<h2>Residual rms, % of stroke</h2><div class="chart" id="chart-rms">'
-        '<canvas></canvas><div class="readout"></div></div>'
-        "<h2>Measured and predicted position (the position's units)</h2>"
-        '<div class="chart" id="chart-position">'
-        '<canvas></canvas><div class="readout"></div></div>'
-        "<h2>Residual: measured minus predicted position (the position's units)</h2>"
-        '<div class="chart"'
-        ' id="chart-residual"><canvas></canvas><div class="readout"></div></div>'
-        '<p class="note" id="trace-note"></p>'
-        '<h2>Alarm history</h2><table class="journal"><thead><tr><th>time (UTC)</th>'
-        "<th>event</th><th>from</th><th>to</th><th>cause</th><th>by</th><th>diagnosis</th>"
-        "</tr></thead>"
-        f"<tbody>{_journal_rows(v['journal'])}</tbody></table>"
-        f"{_model_section(v.get('model'))}"
-        f'<h2>Alarm configuration</h2><table class="facts">{facts}</table>'
-    )
-    data = {**_common(settings), "valve": v["valve"]}
-    return _layout(
-        f"Valve {v['valve']}", body, page="valve", data=data, scripts=["chart.js", "valve.js"]
+def _facts(d: Mapping[str, Any], prefix: str = "") -> list[tuple[str, str]]:
+    """A nested mapping (a model's facts) as (dotted key, text) rows."""
+    out: list[tuple[str, str]] = []
+    for k, val in d.items():
+        if isinstance(val, Mapping):
+            out += _facts(val, f"{prefix}{k}.")
+        elif isinstance(val, list) and val and all(isinstance(x, Mapping) for x in val):
+            for i, x in enumerate(val):
+                out += _facts(x, f"{prefix}{k}[{i}].")
+        else:
+            text = ", ".join(map(str, val)) if isinstance(val, list) else str(val)
+            out.append((prefix + k, text))
+    return out
+
+
+_ENV = jinja2.Environment(
+    loader=jinja2.PackageLoader("valvewatch.web", "templates"),
+    autoescape=True,  # every template, whatever its name
+    undefined=jinja2.StrictUndefined,  # a misspelt name fails the test, not the page
+    trim_blocks=True,
+    lstrip_blocks=True,
+)
+_ENV.globals |= {
+    "SYMBOLS": SYMBOLS,
+    "DASH": DASH,
+    "SPANS": SPANS,
+    "PRECEDENCE": PRECEDENCE,
+    "ACTIONS": ACTIONS,
+    "JOURNAL_COLUMNS": JOURNAL_COLUMNS,
+    "SUMMARY_FACTS": SUMMARY_FACTS,
+    "last_fault_text": last_fault_text,
+    "diagnosis_text": _diagnosis,
+}
+_ENV.filters |= {"cell": _cell, "facts": _facts}
+
+#: A page's own context: from the data source and the route's path parameters.
+Context = Callable[[DataSource, Mapping[str, str]], dict[str, Any]]
+
+
+def _no_context(source: DataSource, params: Mapping[str, str]) -> dict[str, Any]:
+    return {}
+
+
+def _valve_context(source: DataSource, params: Mapping[str, str]) -> dict[str, Any]:
+    from ..live import check_valve_name
+
+    name = check_valve_name(params["name"])
+    if not source.has_valve(name):
+        raise NotFound(f"{source.capabilities.has} no valve {name!r}")
+    with source.open() as store:
+        v = source.valve(store, name)
+    return {"v": v, "valve": name}
+
+
+@dataclass(frozen=True)
+class Page:
+    """One page of the dashboard.
+
+    Attributes
+    ----------
+    key : str
+        Its name: the template ``KEY.html`` and the body's ``data-page``.
+    path : str
+        Its route (Starlette's syntax: ``/valves/{name}``).
+    title : str
+        The window title; ``{valve}`` is replaced by the context's valve.
+    nav : str or None
+        Its label in the header's navigation (None: not listed there).
+    scripts : tuple of str
+        Scripts of ``static/`` it loads after ``common.js``, in order.
+    context : callable
+        ``(source, path parameters) -> dict`` of what its template needs beyond the
+        common context; raises a :class:`ParameterError` or :class:`NotFound`.
+    """
+
+    key: str
+    path: str
+    title: str
+    nav: str | None = None
+    scripts: tuple[str, ...] = ()
+    context: Context = field(default=_no_context, repr=False)
+
+
+#: The pages, in the order of the header's navigation.
+PAGES = (
+    Page("fleet", "/", "Fleet", nav="Fleet", scripts=("fleet.js",)),
+    Page("alarms", "/alarms", "Alarms", nav="Alarms", scripts=("alarms.js",)),
+    Page(
+        "valve",
+        "/valves/{name}",
+        "Valve {valve}",
+        scripts=("chart.js", "trend.js", "valve.js"),
+        context=_valve_context,
+    ),
+)
+_NAV = [(p.key, p.path, p.nav) for p in PAGES if p.nav is not None]
+
+
+def _render(
+    page: str, title: str, scripts: tuple[str, ...], data: Mapping[str, object], **ctx: Any
+) -> str:
+    return _ENV.get_template(f"{page}.html").render(
+        page=page,
+        title=title,
+        scripts=("common.js", *scripts),
+        data={**data, "constants": _CONSTANTS},
+        nav=_NAV,
+        **ctx,
     )
 
 
-def alarms_page(settings: Mapping[str, Any]) -> str:
-    """The ISA-18.2 alarm list with acknowledge and shelve buttons."""
-    body = (
-        "<h1>Alarms</h1>"
-        '<div class="toolbar"><label><input type="checkbox" id="show-normal"> show valves in'
-        " the normal state</label>"
-        '<label>shelve for <select id="shelve-for"><option>1h</option><option>8h</option>'
-        '<option>1d</option></select></label><span id="counts"></span></div>'
-        '<p id="message" class="message" hidden></p>'
-        '<table class="alarms"><thead><tr><th>state</th><th>since (UTC)</th><th>valve</th>'
-        "<th>priority</th><th>NE 107</th><th>cause</th><th>actions</th></tr></thead>"
-        '<tbody id="alarm-rows"></tbody></table>'
+def render_page(
+    page: Page,
+    source: DataSource,
+    params: Mapping[str, str],
+    settings: Mapping[str, Any],
+    user: Mapping[str, str] | None = None,
+) -> str:
+    """The HTML of ``page`` over ``source``.
+
+    ``settings`` are the application's (``store``, ``read_only``, ``token_required``,
+    ``poll_s``); ``user`` the signed-in user's ``name`` and ``role`` (None: nobody).
+    """
+    caps = source.capabilities
+    ctx = page.context(source, params)
+    may_act = caps.actions and not settings["read_only"]
+    if user is not None and user["role"] != "operator":
+        may_act = False
+    data: dict[str, object] = {
+        "store": settings["store"],
+        "read-only": "0" if may_act else "1",
+        "token-required": "1" if settings["token_required"] else "0",
+        "poll-ms": int(settings["poll_s"] * 1000),
+        **caps.page_data(),
+        **({"user": user["name"], "role": user["role"]} if user else {}),
+        **({"valve": ctx["valve"]} if "valve" in ctx else {}),
+    }
+    title = page.title.format(valve=ctx.get("valve", ""))
+    return _render(
+        page.key,
+        title,
+        page.scripts,
+        data,
+        caps=caps,
+        settings=settings,
+        may_act=may_act,
+        user=user,
+        **ctx,
     )
-    return _layout("Alarms", body, page="alarms", data=_common(settings), scripts=["alarms.js"])
 
 
 def error_page(status: int, title: str, message: str) -> str:
     """A plain page for a bad request or a missing page; ``message`` is escaped."""
-    body = (
-        f'<h1 class="error-title">{status} {escape(title)}</h1>'
-        f'<p class="error-message">{escape(message)}</p>'
-        '<p><a href="/">Back to the fleet</a></p>'
-    )
-    return _layout(title, body, page="error", data={})
+    return _render("error", title, (), {}, status=status, message=message)

@@ -1,17 +1,40 @@
-"""Running the dashboard under uvicorn, and the binding rule (safe by default)."""
+"""Running the dashboard under uvicorn, the binding rule (safe by default), the users file.
+
+A dashboard bound beyond loopback must protect its actions (users, a token) or have none
+(read-only), and every secret it is given in plain text must be one a guess does not
+find (:func:`~valvewatch._users.check_secret_strength`). Its connections must send a
+request's head within ``timeout_s`` (:func:`~._http.timed_protocol`), an action's body
+must arrive within the same time, and it can speak HTTPS (``tls_cert``, ``tls_key``).
+"""
 
 from __future__ import annotations
 
 import ipaddress
 import logging
+import sys
+import tomllib
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from .._errors import ParameterError
+from .._errors import ParameterError, ValvewatchError
+from .._users import Users, check_secret_strength, users_from_tables
 
-__all__ = ["check_binding", "is_loopback", "models_from_config", "serve"]
+__all__ = [
+    "MAX_USERS_BYTES",
+    "check_binding",
+    "is_loopback",
+    "models_from_config",
+    "read_users",
+    "serve",
+]
 
 logger = logging.getLogger(__name__)
+
+#: The largest users file read, bytes.
+MAX_USERS_BYTES = 1 << 20
+#: How long a connection may take to send a request's head, and an action its body, s.
+DEFAULT_TIMEOUT_S = 10.0
 
 
 def is_loopback(host: str) -> bool:
@@ -24,24 +47,93 @@ def is_loopback(host: str) -> bool:
         return False
 
 
-def check_binding(host: str, port: int, token: str | None, read_only: bool) -> None:
-    """Refuse to bind beyond loopback with alarm actions on and no token.
+def check_binding(
+    host: str,
+    port: int,
+    token: str | None,
+    read_only: bool,
+    users: Users | None = None,
+    plain_secrets: Iterable[tuple[str, str]] = (),
+) -> None:
+    """Refuse to bind beyond loopback with alarm actions unprotected or guessable secrets.
+
+    Parameters
+    ----------
+    host, port : the address to bind.
+    token : str or None
+        The single operator token (``--token``).
+    read_only : bool
+        Whether every action is refused.
+    users : Users, optional
+        The users of a users file.
+    plain_secrets : iterable of (name, secret)
+        Secrets given in plain text (a users file's ``password`` entries), by the name
+        an error should give them.
 
     Raises
     ------
     ParameterError
-        If ``port`` is not 0..65535, or ``host`` is not loopback while actions are
-        allowed (not ``read_only``) and no ``token`` is set.
+        If ``port`` is not 0..65535; if ``host`` is not loopback while actions are
+        allowed and neither users nor a token are given; or, beyond loopback, if the
+        token or a plain secret is shorter than 16 characters or easy to guess.
     """
     if not 0 <= port <= 65535:
-        raise ParameterError(f"--port must be 0..65535, got {port}")
-    if not is_loopback(host) and not token and not read_only:
+        raise ParameterError(parameter="--port", expected="an integer 0..65535", given=port)
+    if is_loopback(host):
+        return
+    if not token and not users and not read_only:
         raise ParameterError(
-            f"--host {host} is reachable from other machines: give --token TOKEN (needed "
-            "by acknowledge and shelve) or --read-only"
+            f"--host {host} is reachable from other machines: give --users FILE.toml or "
+            "--token TOKEN (needed by acknowledge and shelve), or --read-only"
         )
-    if token is not None and len(token) < 8:
-        raise ParameterError("--token must have at least 8 characters")
+    if token is not None:
+        check_secret_strength(token, "--token")
+    for name, secret in plain_secrets:
+        check_secret_strength(secret, name)
+
+
+def read_users(path: str | Path, *, option: str = "--users") -> tuple[Users, list[tuple[str, str]]]:
+    """The users of a users file, and its secrets given in plain text.
+
+    The file is TOML of ``[[user]]`` tables, each with ``name``, ``role`` (``operator``
+    or ``viewer``) and either ``password_hash`` (from ``valvewatch user hash`` or
+    ``valvewatch user token``) or ``password`` (the secret itself)::
+
+        [[user]]
+        name = "ana"
+        role = "operator"
+        password_hash = "scrypt$14$8$1$..."
+
+    Raises
+    ------
+    ParameterError
+        One line naming the file (and the table and key) of the first problem.
+    """
+    from ..model import read_file_text
+
+    name = str(path)
+    try:
+        text = read_file_text(path, f"{option} {name}", kind="users file", limit=MAX_USERS_BYTES)
+        doc = tomllib.loads(text)
+    except ValvewatchError as exc:
+        raise ParameterError(str(exc), params=(option,)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{option} {name}: not TOML ({exc})", params=(option,)) from None
+    except RecursionError:
+        raise ParameterError(f"{option} {name}: nested too deeply", params=(option,)) from None
+    unknown = sorted(set(doc) - {"user"})
+    if unknown:
+        raise ParameterError(f"{option} {name}: unknown key {unknown[0]!r} (expected [[user]])")
+    tables = doc.get("user")
+    if not isinstance(tables, list) or not tables:
+        raise ParameterError(f"{option} {name}: no [[user]] table (name, role, password_hash)")
+    users = users_from_tables(tables, source=f"{option} {name}")
+    plain = [
+        (f"{option} {name} user[{i}].password", t["password"])
+        for i, t in enumerate(tables)
+        if isinstance(t.get("password"), str)
+    ]
+    return users, plain
 
 
 def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
@@ -59,40 +151,104 @@ def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
     return {v.name: model_facts(v.predictor, v.model_path) for v in cfg.valves}
 
 
+def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
+    """Refuse half a TLS set-up, or files that are missing or do not make one."""
+    if (cert is None) != (key is None):
+        given, missing = ("--tls-cert", "--tls-key") if key is None else ("--tls-key", "--tls-cert")
+        raise ParameterError(f"{given} needs {missing} too", params=(missing,))
+    if cert is None or key is None:
+        return
+    import ssl
+
+    for option, p in (("--tls-cert", cert), ("--tls-key", key)):
+        if not Path(p).is_file():
+            raise ParameterError(f"{option} {p}: no such file", params=(option,))
+    try:
+        ssl.create_default_context(ssl.Purpose.CLIENT_AUTH).load_cert_chain(cert, key)
+    except (ssl.SSLError, OSError, ValueError) as exc:
+        raise ParameterError(
+            f"--tls-cert {cert} and --tls-key {key} do not make a certificate and its "
+            f"key (PEM): {exc}",
+            params=("--tls-cert",),
+        ) from None
+
+
 def serve(
     store: str | Path,
     *,
     host: str = "127.0.0.1",
     port: int = 8050,
     token: str | None = None,
+    users: Users | None = None,
     read_only: bool = False,
     poll_s: float = 5.0,
     config: str | Path | None = None,
+    allowed_host: Iterable[str] = (),
+    tls_cert: str | Path | None = None,
+    tls_key: str | Path | None = None,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    models: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> None:
     """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``).
 
     ``store`` is a monitor's store or a fleet results directory. SIGINT or SIGTERM
-    ends the open live-update streams and stops the server.
-
-    ``config``, a monitor configuration, gives each valve's model for its page.
+    ends the open live-update streams and stops the server. ``config``, a monitor
+    configuration, gives each valve's model for its page. ``allowed_host`` adds host
+    names to the loopback names and ``host``; ``tls_cert`` and ``tls_key`` (PEM) make it
+    speak HTTPS; ``timeout_s`` bounds a request's head and an action's body. Once it
+    listens, one line on stderr names its address (the port chosen for ``port`` 0).
     """
     import uvicorn
 
     from ._app import create_app
     from ._events import closing_server
+    from ._guard import allowed_hosts
+    from ._http import timed_protocol
 
-    check_binding(host, port, token, read_only)
-    models = None if config is None else models_from_config(config)
-    app = create_app(store, token=token, read_only=read_only, poll_s=poll_s, models=models)
-    logger.info(
-        "dashboard of %s on http://%s:%d/%s", store, host, port, " (read-only)" if read_only else ""
+    check_binding(host, port, token, read_only, users)
+    check_tls(tls_cert, tls_key)
+    if not timeout_s > 0:
+        raise ParameterError(parameter="--timeout", expected="a positive number", given=timeout_s)
+    allowed = allowed_hosts(host, allowed_host)
+    if models is None and config is not None:
+        models = models_from_config(config)
+    app = create_app(
+        store,
+        token=token,
+        users=users,
+        read_only=read_only,
+        poll_s=poll_s,
+        models=models,
+        allowed=allowed,
+        body_timeout_s=timeout_s,
     )
     server_config = uvicorn.Config(
         app,
         host=host,
         port=port,
+        http=timed_protocol(timeout_s),
         log_level="warning",
         server_header=False,
         timeout_graceful_shutdown=5,
+        timeout_keep_alive=5,
+        ssl_certfile=None if tls_cert is None else str(tls_cert),
+        ssl_keyfile=None if tls_key is None else str(tls_key),
     )
-    closing_server(server_config, app.state.events).run()
+    scheme = "https" if tls_cert else "http"
+    server = closing_server(server_config, app.state.events, on_start=_announce(scheme, store))
+    server.run()
+
+
+def _announce(scheme: str, store: str | Path) -> Any:
+    def said(server: Any) -> None:
+        for s in server.servers:
+            for sock in s.sockets:
+                h, p = sock.getsockname()[:2]
+                shown = f"[{h}]" if ":" in h else h
+                print(
+                    f"valvewatch serve: the dashboard of {store} on {scheme}://{shown}:{p}/",
+                    file=sys.stderr,
+                    flush=True,
+                )
+
+    return said

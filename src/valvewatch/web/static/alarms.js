@@ -2,6 +2,7 @@
 // The alarm list (ISA-18.2 states), worst first, with acknowledge / shelve / unshelve.
 (() => {
   const { el, badge, getJSON, action, live, message, SEVERITY } = VW;
+  if (document.body.dataset.alarms !== "1") return;  // data without alarms: a note only
   const rows = document.getElementById("alarm-rows");
   const showNormal = document.getElementById("show-normal");
   const counts = document.getElementById("counts");

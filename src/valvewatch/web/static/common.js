@@ -1,6 +1,7 @@
 "use strict";
-// Shared by the dashboard's pages: JSON requests, alarm actions, the header's
-// operator and token fields, and DOM building that puts text in with textContent only.
+// Shared by the dashboard's pages: JSON requests, alarm actions, the header's session
+// (the signed-in user, or the token field of a dashboard guarded by one token), and DOM
+// building that puts text in with textContent only.
 // The constants shared with the server (status symbols and order, trend spans, the most
 // points a trend asks for, the alarm history's columns) come from the page's
 // data-constants, which the server writes from its own definitions.
@@ -41,11 +42,12 @@ const VW = (() => {
 
   async function action(valve, act, extra) {
     const headers = { "Content-Type": "application/json", Accept: "application/json" };
-    const token = sessionStorage.getItem("vw-token");
+    // a signed-in user's credentials are the browser's (sent with every request); a
+    // dashboard guarded by one token has it typed into the header
+    const token = body.dataset.user ? null : sessionStorage.getItem("vw-token");
     if (token) headers.Authorization = "Bearer " + token;
-    const by = localStorage.getItem("vw-by") || "web";
     const url = "/api/alarms/" + encodeURIComponent(valve) + "/" + encodeURIComponent(act);
-    const r = await fetch(url, { method: "POST", headers, body: JSON.stringify({ by, ...extra }) });
+    const r = await fetch(url, { method: "POST", headers, body: JSON.stringify({ ...extra }) });
     const d = await r.json().catch(() => ({ error: "HTTP " + r.status }));
     if (!r.ok) throw new Error(d.error || "HTTP " + r.status);
     return d;
@@ -67,10 +69,11 @@ const VW = (() => {
   function session() {
     const box = document.getElementById("session");
     if (!box || body.dataset.page === "error") return;
+    if (body.dataset.user) {
+      box.append(el("span", { id: "user", text: body.dataset.user + " (" + body.dataset.role + ")" }));
+      return;
+    }
     if (body.dataset.readOnly === "1") { box.append(el("span", { text: "read-only" })); return; }
-    const by = el("input", { id: "operator", placeholder: "operator", value: localStorage.getItem("vw-by") || "" });
-    by.addEventListener("change", () => localStorage.setItem("vw-by", by.value.trim()));
-    box.append(el("label", {}, "by ", by));
     if (body.dataset.tokenRequired === "1") {
       const tok = el("input", { id: "token", type: "password", placeholder: "token",
         value: sessionStorage.getItem("vw-token") || "" });

@@ -3,7 +3,10 @@
 // and a refresh every poll-ms.
 (() => {
   const { el, getJSON, ago, num, live, message, SYMBOLS, SEVERITY } = VW;
-  const results = document.body.dataset.source === "fleet";  // fleet results, not a store
+  // a batch result (not live data): the last window's time, its faulty windows and
+  // diagnosis; live data with alarms: the time since the last window and the alarm
+  const results = document.body.dataset.live !== "1";
+  const alarms = document.body.dataset.alarms === "1";
   const tiles = document.getElementById("tiles");
   const filter = document.getElementById("filter");
   const statusFilter = document.getElementById("status-filter");
@@ -52,7 +55,7 @@
       results ? row("last window", w ? w.end_time.slice(0, 16).replace("T", " ") : "none")
         : row("last window", ago(v.age_s)),
       results ? row("faulty windows", v.faulty === null ? "\u2013" : v.faulty + " of " + v.windows) : null,
-      results ? row("diagnosis", diagnosis(v), v.diagnosis ? "over" : null) : row("alarm", alarm)));
+      alarms ? row("alarm", alarm) : row("diagnosis", diagnosis(v), v.diagnosis ? "over" : null)));
   }
 
   function render() {
