@@ -280,10 +280,18 @@ def _duration(body: Mapping[str, Any], action: str, longest_s: float) -> float |
     if duration > longest_s:
         raise ParameterError(
             parameter="for",
-            expected=f"a duration of at most {longest_s / 3600:g} h (the alarm's max_shelve_s)",
+            expected=f"a duration of at most {_span_text(longest_s)} (the alarm's max_shelve_s)",
             given=given,
         )
     return duration
+
+
+def _span_text(s: float) -> str:
+    """``s`` seconds in the largest unit that divides it: ``7 d``, ``36 h``, ``90 s``."""
+    for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
+        if s >= size and s % size == 0:
+            return f"{s / size:g} {unit}"
+    return f"{s:g} s"
 
 
 def _action_endpoint(source: DataSource, settings: Mapping[str, Any]) -> Callable[[Request], Any]:

@@ -55,7 +55,7 @@ _LABEL = re.compile(r"^(?!-)[a-z0-9-]{1,63}(?<!-)$")
 MAX_DEPTH = 2
 
 
-def check_host_name(name: str, option: str = "--allowed-host") -> str:
+def check_host_name(name: str, option: str = "allowed_host") -> str:
     """``name`` as a host the dashboard may be reached by: a DNS name or an IP address,
     lower case, without port or scheme; a :class:`ParameterError` naming ``option``."""
     text = name.strip().lower().rstrip(".") if isinstance(name, str) else ""
@@ -79,7 +79,7 @@ def allowed_hosts(bind: str, extra: Iterable[str] = ()) -> frozenset[str]:
     try:
         ip = ipaddress.ip_address(bind.strip("[]"))
     except ValueError:
-        names.add(check_host_name(bind, "--host"))
+        names.add(check_host_name(bind, "host"))
     else:
         if not ip.is_unspecified:
             names.add(str(ip))

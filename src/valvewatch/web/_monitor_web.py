@@ -92,7 +92,12 @@ def web_settings(config: str | Path) -> WebSettings | None:
         try:
             check_binding(s.host, s.port, s.token, s.read_only)
         except ParameterError as exc:
-            problems.append(str(exc).replace("--host", "'host'").replace("--token", "'token'"))
+            problems.append(
+                str(exc)
+                .replace("--host", "'host'")
+                .replace("--token", "'token'")
+                .replace("--users FILE.toml or ", "")
+            )
     if problems:
         raise ConfigError(f"{config}: [web]: " + "; ".join(problems))
     return s

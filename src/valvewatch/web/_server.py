@@ -78,7 +78,7 @@ def check_binding(
         token or a plain secret is shorter than 16 characters or easy to guess.
     """
     if not 0 <= port <= 65535:
-        raise ParameterError(parameter="--port", expected="an integer 0..65535", given=port)
+        raise ParameterError(parameter="port", expected="an integer 0..65535", given=port)
     if is_loopback(host):
         return
     if not token and not users and not read_only:
@@ -87,9 +87,12 @@ def check_binding(
             "--token TOKEN (needed by acknowledge and shelve), or --read-only"
         )
     if token is not None:
-        check_secret_strength(token, "--token")
+        check_secret_strength(token, "token")
     for name, secret in plain_secrets:
-        check_secret_strength(secret, name)
+        try:
+            check_secret_strength(secret, name)
+        except ParameterError as exc:  # a file's entry, not a parameter
+            raise ParameterError(str(exc)) from None
 
 
 def read_users(path: str | Path, *, option: str = "--users") -> tuple[Users, list[tuple[str, str]]]:
@@ -116,11 +119,11 @@ def read_users(path: str | Path, *, option: str = "--users") -> tuple[Users, lis
         text = read_file_text(path, f"{option} {name}", kind="users file", limit=MAX_USERS_BYTES)
         doc = tomllib.loads(text)
     except ValvewatchError as exc:
-        raise ParameterError(str(exc), params=(option,)) from None
+        raise ParameterError(str(exc)) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{option} {name}: not TOML ({exc})", params=(option,)) from None
+        raise ParameterError(f"{option} {name}: not TOML ({exc})") from None
     except RecursionError:
-        raise ParameterError(f"{option} {name}: nested too deeply", params=(option,)) from None
+        raise ParameterError(f"{option} {name}: nested too deeply") from None
     unknown = sorted(set(doc) - {"user"})
     if unknown:
         raise ParameterError(f"{option} {name}: unknown key {unknown[0]!r} (expected [[user]])")
@@ -153,23 +156,23 @@ def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
 
 def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
     """Refuse half a TLS set-up, or files that are missing or do not make one."""
+    names = ("tls_cert", "tls_key")
     if (cert is None) != (key is None):
-        given, missing = ("--tls-cert", "--tls-key") if key is None else ("--tls-key", "--tls-cert")
-        raise ParameterError(f"{given} needs {missing} too", params=(missing,))
+        given, missing = names if key is None else names[::-1]
+        raise ParameterError(f"{given} needs {missing} too", params=names)
     if cert is None or key is None:
         return
     import ssl
 
-    for option, p in (("--tls-cert", cert), ("--tls-key", key)):
+    for option, p in zip(names, (cert, key), strict=True):
         if not Path(p).is_file():
-            raise ParameterError(f"{option} {p}: no such file", params=(option,))
+            raise ParameterError(f"{option} {p}: no such file", params=names)
     try:
         ssl.create_default_context(ssl.Purpose.CLIENT_AUTH).load_cert_chain(cert, key)
     except (ssl.SSLError, OSError, ValueError) as exc:
         raise ParameterError(
-            f"--tls-cert {cert} and --tls-key {key} do not make a certificate and its "
-            f"key (PEM): {exc}",
-            params=("--tls-cert",),
+            f"tls_cert {cert} and tls_key {key} do not make a certificate and its key (PEM): {exc}",
+            params=names,
         ) from None
 
 
@@ -208,7 +211,7 @@ def serve(
     check_binding(host, port, token, read_only, users)
     check_tls(tls_cert, tls_key)
     if not timeout_s > 0:
-        raise ParameterError(parameter="--timeout", expected="a positive number", given=timeout_s)
+        raise ParameterError(parameter="timeout_s", expected="a positive number", given=timeout_s)
     allowed = allowed_hosts(host, allowed_host)
     if models is None and config is not None:
         models = models_from_config(config)
