@@ -9,16 +9,15 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
-import subprocess
-import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
 
+from valvewatch._users import hash_secret
 from valvewatch.live import Store, apply_action
+
+from .servers import ServeProcess
 
 CHROMIUM = "/usr/bin/chromium"
 ARGS = [
@@ -37,45 +36,9 @@ pytestmark = pytest.mark.skipif(
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-class Server:
-    """``valvewatch serve STORE`` in a child process on a free loopback port."""
-
-    def __init__(self, store: Path, *extra: str) -> None:
-        self.port = _free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        cmd = [sys.executable, "-m", "valvewatch", "serve", str(store), "--port", str(self.port)]
-        self.proc = subprocess.Popen(
-            [*cmd, "--poll", "1", *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT
-        )
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                urllib.request.urlopen(self.url + "/api/alarms", timeout=2).read()
-                return
-            except OSError:
-                if self.proc.poll() is not None or time.monotonic() > deadline:
-                    self.stop()
-                    raise RuntimeError(f"the server did not start: {self.output()}") from None
-                time.sleep(0.2)
-
-    def output(self) -> str:
-        out = self.proc.stdout.read().decode() if self.proc.stdout else ""
-        return out[-2000:]
-
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(10)
+def Server(store: Path, *extra: str) -> ServeProcess:
+    """``valvewatch serve STORE`` in a child process, at a port it chose, polling each 1 s."""
+    return ServeProcess(store, "--poll", "1", *extra)
 
 
 @pytest.fixture(scope="module")
@@ -93,9 +56,8 @@ def server(store):
     s.stop()
 
 
-@pytest.fixture
-def page(browser):
-    ctx = browser.new_context(viewport={"width": 1280, "height": 860})
+def _context(browser, **kw):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 860}, **kw)
     pg = ctx.new_page()
     pg.set_default_timeout(15000)
     dialogs: list[str] = []
@@ -104,9 +66,15 @@ def page(browser):
     pg.on("pageerror", lambda e: errors.append(str(e)))
     pg.dialogs = dialogs
     pg.errors = errors
+    return ctx, pg
+
+
+@pytest.fixture
+def page(browser):
+    ctx, pg = _context(browser)
     yield pg
     ctx.close()
-    assert errors == [], f"script errors on the page: {errors}"
+    assert pg.errors == [], f"script errors on the page: {pg.errors}"
 
 
 def shot(page, tmp_path: Path, name: str) -> Path:
@@ -194,24 +162,82 @@ def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
     assert int(page.get_attribute("#chart-score", "data-drawn")) < 60
 
 
-def test_acknowledging_in_the_page_changes_the_store(server, store, page, tmp_path):
-    page.goto(server.url + "/alarms")
-    page.wait_for_selector("tr[data-valve='V003']")
-    shot(page, tmp_path, "alarms")
-    page.fill("#operator", "op-7")
-    page.dispatch_event("#operator", "change")
-    page.click("tr[data-valve='V003'] button[data-action='ack']")
-    page.wait_for_selector("tr[data-valve='V003'][data-state='acknowledged']")
-    with Store(store) as s:
-        st = s.state("V003")
-        assert st is not None and st.alarm.state.value == "acknowledged"
-        last = s.journal("V003")[-1]
-    assert (last.event, last.to_state, last.by) == ("acknowledge", "acknowledged", "op-7")
-    page.select_option("#shelve-for", "8h")
-    page.click("tr[data-valve='V003'] button[data-action='shelve']")
-    page.wait_for_selector("tr[data-valve='V003'][data-state='shelved']")
-    with Store(store) as s:
-        assert s.state("V003").alarm.state.value == "shelved"
+OPERATOR = ("ana", "pw-Kd8Rq2Zx7Lm4Vt9B")
+VIEWER = ("vic", "pw-Hs3Wn6Yc1Pf8Jq5R")
+
+
+def _users_file(tmp_path: Path) -> Path:
+    f = tmp_path / "users.toml"
+    f.write_text(
+        "".join(
+            f'[[user]]\nname = "{n}"\nrole = "{role}"\n'
+            f'password_hash = "{hash_secret(pw, log2_n=10)}"\n'
+            for (n, pw), role in ((OPERATOR, "operator"), (VIEWER, "viewer"))
+        )
+    )
+    return f
+
+
+def test_acknowledging_in_the_page_is_journaled_with_the_operators_name(browser, store, tmp_path):
+    """A dashboard with users: the browser signs in (HTTP Basic), an operator's
+    acknowledge and shelve reach the store under the operator's name, a viewer gets no
+    buttons."""
+    srv = Server(store, "--users", str(_users_file(tmp_path)))
+    ctx, page = _context(
+        browser, http_credentials={"username": OPERATOR[0], "password": OPERATOR[1]}
+    )
+    try:
+        page.goto(srv.url + "/alarms")
+        page.wait_for_selector("tr[data-valve='V003']")
+        assert page.inner_text("#user") == "ana (operator)"
+        shot(page, tmp_path, "alarms")
+        page.click("tr[data-valve='V003'] button[data-action='ack']")
+        page.wait_for_selector("tr[data-valve='V003'][data-state='acknowledged']")
+        with Store(store) as s:
+            st = s.state("V003")
+            assert st is not None and st.alarm.state.value == "acknowledged"
+            last = s.journal("V003")[-1]
+        assert (last.event, last.to_state, last.by) == ("acknowledge", "acknowledged", "ana")
+        page.select_option("#shelve-for", "8h")
+        page.click("tr[data-valve='V003'] button[data-action='shelve']")
+        page.wait_for_selector("tr[data-valve='V003'][data-state='shelved']")
+        with Store(store) as s:
+            assert s.state("V003").alarm.state.value == "shelved"
+            assert s.journal("V003")[-1].by == "ana"
+        assert page.errors == []
+        ctx.close()
+        ctx, page = _context(
+            browser, http_credentials={"username": VIEWER[0], "password": VIEWER[1]}
+        )
+        page.goto(srv.url + "/alarms")
+        page.wait_for_selector("tr[data-valve='V003']")
+        assert page.inner_text("#user") == "vic (viewer)"
+        assert page.locator("button[data-action]").count() == 0
+        page.goto(srv.url + "/valves/V003")
+        page.wait_for_selector("body[data-ready='1']")
+        assert page.locator("button[data-action]").count() == 0
+        assert "vic may read only" in page.inner_text("main")
+        assert page.errors == []
+    finally:
+        ctx.close()
+        srv.stop()
+
+
+def test_without_credentials_a_dashboard_with_users_shows_nothing(browser, store, tmp_path):
+    srv = Server(store, "--users", str(_users_file(tmp_path)))
+    ctx, page = _context(browser)
+    try:
+        # the browser is asked to sign in (401, WWW-Authenticate: Basic); headless,
+        # with no one to ask, it gives up on the page
+        try:
+            r = page.goto(srv.url + "/")
+            assert r is not None and r.status == 401
+        except sync_api.Error as exc:
+            assert "ERR_INVALID_AUTH_CREDENTIALS" in str(exc)
+        assert page.locator(".tile").count() == 0 and "V003" not in page.content()
+    finally:
+        ctx.close()
+        srv.stop()
 
 
 def test_a_bad_url_gives_a_clean_error_page(server, page, tmp_path):
