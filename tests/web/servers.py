@@ -117,6 +117,15 @@ class ThreadedServer:
         return time.monotonic() - t
 
 
+def wait_for(condition, timeout_s: float, what: str, every_s: float = 0.05) -> None:
+    """Wait until ``condition()`` is true (AssertionError naming ``what`` after
+    ``timeout_s``)."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        assert time.monotonic() < deadline, f"{what} within {timeout_s:g} s"
+        time.sleep(every_s)
+
+
 def rss_peak_kib(pid: int) -> int:
     """The peak resident memory of process ``pid`` (VmHWM), KiB."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():

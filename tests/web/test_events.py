@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import os
 import signal
-import socket
-import subprocess
-import sys
 import threading
 import time
 
@@ -14,42 +10,17 @@ import httpx
 import pytest
 
 pytest.importorskip("uvicorn", reason="the web extra is not installed")
-import uvicorn
 
 from valvewatch.live import Store, apply_action
 from valvewatch.web import create_app
 from valvewatch.web._data import StoreReader
-from valvewatch.web._events import closing_server
+
+from .servers import ServeProcess, ThreadedServer, wait_for
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-class Threaded:
-    """The dashboard app under uvicorn in a thread (signals left alone)."""
-
-    def __init__(self, path, **kw) -> None:
-        self.app = create_app(path, **kw)
-        self.url = f"http://127.0.0.1:{_free_port()}"
-        cfg = uvicorn.Config(self.app, host="127.0.0.1", port=int(self.url.rsplit(":", 1)[1]))
-        cfg.log_level = "warning"
-        self.server = closing_server(cfg, self.app.state.events, signals=False)
-        self.thread = threading.Thread(target=self.server.run, daemon=True)
-        self.thread.start()
-        deadline = time.monotonic() + 20
-        while not self.server.started:
-            assert time.monotonic() < deadline, "uvicorn did not start"
-            time.sleep(0.05)
-
-    def stop(self) -> float:
-        t = time.monotonic()
-        self.server.stop()
-        self.thread.join(15)
-        assert not self.thread.is_alive(), "uvicorn did not stop"
-        return time.monotonic() - t
+def Threaded(path, **kw) -> ThreadedServer:
+    """The dashboard over ``path`` under uvicorn in a thread (signals left alone)."""
+    return ThreadedServer(create_app(path, **kw))
 
 
 def _events(lines, until: float):
@@ -101,9 +72,8 @@ def test_streams_are_bounded_and_a_closed_one_frees_its_place(threaded):
         r = httpx.get(url, timeout=10)
         assert r.status_code == 503 and "falls back to polling" in r.json()["error"]
         assert r.json()["status"] == 503
-    deadline = time.monotonic() + 5
-    while threaded.app.state.events.clients and time.monotonic() < deadline:
-        time.sleep(0.1)  # the server sees the disconnect at the next heartbeat
+    # the server sees the disconnect at the next heartbeat
+    wait_for(lambda: not threaded.app.state.events.clients, 5, "the closed streams freed")
     with httpx.stream("GET", url, timeout=10) as c:
         assert c.status_code == 200
     assert httpx.get(url + "?x=1", timeout=10).status_code == 400
@@ -119,9 +89,7 @@ def test_stopping_the_server_ends_open_streams(store):
 
     reader = threading.Thread(target=read)
     reader.start()
-    deadline = time.monotonic() + 10
-    while not got and time.monotonic() < deadline:
-        time.sleep(0.05)
+    wait_for(lambda: bool(got), 10, "the stream's hello")
     assert s.stop() < 5  # not the 30 s heartbeat, nor uvicorn's graceful timeout
     reader.join(10)
     assert [e[0] for e in got] == ["hello", "bye"]
@@ -129,20 +97,10 @@ def test_stopping_the_server_ends_open_streams(store):
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_serve_stops_at_a_signal_with_a_stream_open(store, sig):
-    port = _free_port()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    cmd = [sys.executable, "-m", "valvewatch", "serve", str(store), "--port", str(port)]
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    srv = ServeProcess(store)
+    proc = srv.proc
     try:
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                httpx.get(f"http://127.0.0.1:{port}/api/alarms", timeout=2)
-                break
-            except httpx.TransportError:
-                assert proc.poll() is None and time.monotonic() < deadline, "serve did not start"
-                time.sleep(0.2)
-        with httpx.stream("GET", f"http://127.0.0.1:{port}/api/events", timeout=20) as r:
+        with httpx.stream("GET", srv.url + "/api/events", timeout=20) as r:
             lines = r.iter_lines()
             assert next(lines).startswith("retry:")
             t = time.monotonic()
@@ -153,9 +111,7 @@ def test_serve_stops_at_a_signal_with_a_stream_open(store, sig):
         assert time.monotonic() - t < 5
         assert proc.returncode in (0, -sig, 128 + sig)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(10)
+        srv.stop()
 
 
 def test_an_unchanged_store_reads_no_state_again(store):
