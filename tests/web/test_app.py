@@ -100,6 +100,10 @@ def test_pages_render(client):
     for url in ("/", "/alarms", "/valves/V003"):
         r = client.get(url)
         assert r.status_code == 200 and 'src="/static/common.js"' in r.text
+        # the scripts learn what the store can do from the page, not which kind it is
+        for flag in ("grows", "alarms", "actions", "trace"):
+            assert f'data-{flag}="1"' in r.text
+        assert "data-source=" not in r.text
     assert "Maintenance required" in client.get("/valves/V003").text
     assert client.get("/static/chart.js").status_code == 200
     assert client.get("/static/../_app.py").status_code == 404

@@ -66,7 +66,7 @@ class Capabilities:
         """The ``data-`` attributes through which the page's scripts learn them."""
         flag = {True: "1", False: "0"}
         return {
-            "live": flag[self.live],
+            "grows": flag[self.live],  # (data-live is the event stream's state)
             "alarms": flag[self.alarms],
             "actions": flag[self.actions],
             "trace": flag[self.trace],

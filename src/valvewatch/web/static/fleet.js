@@ -5,7 +5,7 @@
   const { el, getJSON, ago, num, live, message, SYMBOLS, SEVERITY } = VW;
   // a batch result (not live data): the last window's time, its faulty windows and
   // diagnosis; live data with alarms: the time since the last window and the alarm
-  const results = document.body.dataset.live !== "1";
+  const results = document.body.dataset.grows !== "1";
   const alarms = document.body.dataset.alarms === "1";
   const tiles = document.getElementById("tiles");
   const filter = document.getElementById("filter");

@@ -3,14 +3,14 @@
 // threshold) and the residual rms over a chosen span, each decimated on the server to
 // the chart's width; drag to zoom, double-click to go back. Where the data keep samples
 // (data-trace="1"), the measured and predicted position and their residual follow the
-// same span. Live data (data-live="1") open on the last day and are fetched again every
+// same span. Live data (data-grows="1") open on the last day and are fetched again every
 // poll-ms while a span (not a zoom) is shown; a batch result opens on its whole record
 // and is fetched once.
 const VWTrend = (() => {
   const { getJSON, poll, points, SPANS, body } = VW;
   const valve = body.dataset.valve;
   const base = "/api/valves/" + encodeURIComponent(valve);
-  const live = body.dataset.live === "1";
+  const live = body.dataset.grows === "1";
   const view = { span: live ? "auto" : "all", since: null, until: null };
   let first = null;
   let last = null;
