@@ -42,6 +42,14 @@ def test_web_table_is_checked_with_its_keys(tmp_path, model_file, monitor_config
     cfg.write_text(monitor_config(str(model_file), ep, extra='[web]\nhost = "0.0.0.0"\n'))
     with pytest.raises(ConfigError, match="'token'"):
         web_settings(cfg)
+    # beyond loopback the token must be one a guess does not find
+    weak = '[web]\nhost = "0.0.0.0"\ntoken = "aaaaaaaa"\n'
+    cfg.write_text(monitor_config(str(model_file), ep, extra=weak))
+    with pytest.raises(ConfigError, match="\\[web\\]: 'token' has 8 characters, fewer than 16"):
+        web_settings(cfg)
+    strong = '[web]\nhost = "0.0.0.0"\ntoken = "Zq7-xP2mR9vK4tLw8sYc"\n'
+    cfg.write_text(monitor_config(str(model_file), ep, extra=strong))
+    assert web_settings(cfg).token == "Zq7-xP2mR9vK4tLw8sYc"
 
 
 def test_monitor_serves_the_dashboard_while_it_runs(tmp_path, model_file, monitor_config):

@@ -92,12 +92,9 @@ def web_settings(config: str | Path) -> WebSettings | None:
         try:
             check_binding(s.host, s.port, s.token, s.read_only)
         except ParameterError as exc:
-            problems.append(
-                str(exc)
-                .replace("--host", "'host'")
-                .replace("--token", "'token'")
-                .replace("--users FILE.toml or ", "")
-            )
+            text = str(exc).replace("--host", "'host'").replace("--token", "'token'")
+            text = text.replace("--users FILE.toml or ", "")
+            problems.append("'token'" + text[5:] if text.startswith("token ") else text)
     if problems:
         raise ConfigError(f"{config}: [web]: " + "; ".join(problems))
     return s
