@@ -72,7 +72,7 @@ def test_windows_are_decimated_to_the_asked_columns(client):
         ("/api/valves/V003/windows?points=5&points=6", 400, "more than once"),
         ("/api/valves/V999/windows", 404, "no valve 'V999'"),
         ("/api/valves/%3Cscript%3E/windows", 400, "valve name"),
-        ("/api/alarms?all=maybe", 400, "all must be 0 or 1"),
+        ("/api/alarms?all=maybe", 400, "The 'all' parameter must be 0 or 1. Got 'maybe'"),
         ("/api/nothing", 404, "no page"),
     ],
 )

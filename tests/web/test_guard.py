@@ -108,3 +108,17 @@ def test_credentials_name_a_user_or_are_refused():
         with pytest.raises(HTTPException) as e:
             access.identify(bad)
         assert e.value.status_code == 401
+
+
+def test_a_header_that_named_a_user_is_known_without_hashing_again(monkeypatch):
+    ana = User("ana", Role.OPERATOR, hash_secret("s3cret-Token-abcdefgh", log2_n=4))
+    access = Access(Users([ana]))
+    header = "Bearer s3cret-Token-abcdefgh"
+    assert access.known(header) is None and access.known(None) is None
+    assert access.identify(header) is ana
+    with pytest.raises(HTTPException):
+        access.identify("Bearer wrong")
+    assert access.known("Bearer wrong") is None  # a refused header is not remembered
+    monkeypatch.setattr(User, "verify", lambda self, secret: pytest.fail("hashed again"))
+    assert access.known(header) is ana
+    assert access.known("Bearer s3cret-Token-abcdefgX") is None  # another header

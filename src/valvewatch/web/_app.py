@@ -164,14 +164,19 @@ def _valve(source: DataSource, name: str) -> str:
     return name
 
 
+def _shown(text: str) -> str:
+    """A query value as an error shows it: at most 40 characters of it."""
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
+
+
 def _int(text: str, name: str, lo: int, hi: int) -> int:
-    expected = f"an integer {lo}..{hi}"
     try:
         v = int(text) if len(text) <= 20 else None
     except ValueError:
         v = None
     if v is None or not lo <= v <= hi:
-        raise ParameterError(f"{name} must be {expected}, got {text[:40]!r}")
+        expected = f"an integer {lo}..{hi}"
+        raise ParameterError(parameter=name, expected=expected, given=text, shown=_shown(text))
     return v
 
 
@@ -185,8 +190,9 @@ def time_param(text: str, name: str, now: float) -> float:
     except (OverflowError, ValueError):  # a date the calendar cannot hold
         t = None
     if t is None or not (math.isfinite(t) and EARLIEST <= t <= LATEST):
-        shown = repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
-        raise ParameterError(parameter=name, expected=_TIME_EXPECTED, given=text, shown=shown)
+        raise ParameterError(
+            parameter=name, expected=_TIME_EXPECTED, given=text, shown=_shown(text)
+        )
     return t
 
 
@@ -231,7 +237,10 @@ def _api_routes(source: DataSource, hub: EventHub) -> list[Route]:
     def api_alarms(request: Request) -> Response:
         q = _query(request, ("all",))
         if q.get("all", "0") not in ("0", "1"):
-            raise ParameterError(f"all must be 0 or 1, got {q['all'][:40]!r}")
+            given = q["all"]
+            raise ParameterError(
+                parameter="all", expected="0 or 1", given=given, shown=_shown(given)
+            )
         rows = source.alarms(include_normal=q.get("all") == "1")
         caps = source.capabilities
         return _json({"alarms": rows, **({} if caps.alarms else {"note": caps.no_alarms})})

@@ -9,7 +9,8 @@
 - :class:`Access` says who a request comes from (an ``Authorization`` header:
   ``Bearer TOKEN``, or ``Basic`` name and password or token, checked against
   :class:`~valvewatch._users.Users`) and whether reading needs a user; :class:`AuthGate`
-  applies it to every request but the static files.
+  applies it to every request but the static files, checking at most two credentials it
+  has not seen before at a time (a check costs a scrypt hash).
 - :func:`read_body` reads a body no longer than its limit while it arrives (a body over
   the limit is refused after at most the limit's bytes, whatever ``Content-Length``
   says) and within a time limit; :func:`json_object` parses it as a flat JSON object,
@@ -21,11 +22,13 @@ from __future__ import annotations
 import asyncio
 import base64
 import binascii
+import hmac
 import ipaddress
 import json
+import os
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from starlette.concurrency import run_in_threadpool
@@ -151,6 +154,18 @@ class Access:
 
     users: Users
     read_needs_user: bool = False
+    #: Headers that named a user, by a keyed digest (never the header itself).
+    _known: dict[bytes, User] = field(default_factory=dict, repr=False, compare=False)
+    _key: bytes = field(default_factory=lambda: os.urandom(32), repr=False, compare=False)
+
+    def known(self, authorization: str | None) -> User | None:
+        """The user of a header that named one before (no hash is computed)."""
+        if not authorization:
+            return None
+        return self._known.get(self._digest(authorization))
+
+    def _digest(self, authorization: str) -> bytes:
+        return hmac.new(self._key, authorization.encode("utf-8", "replace"), "sha256").digest()
 
     @property
     def anyone_may_act(self) -> bool:
@@ -179,6 +194,8 @@ class Access:
             user = self.users.authenticate(name, secret) if sep else None
         if user is None:
             raise HTTPException(401, "the credentials name no user of this dashboard")
+        if len(self._known) < 10_000:
+            self._known[self._digest(authorization)] = user
         return user
 
 
@@ -189,6 +206,17 @@ class AuthGate:
     def __init__(self, app: ASGIApp, access: Access) -> None:
         self.app = app
         self.access = access
+        # credentials not seen before cost a scrypt check each (tens of milliseconds):
+        # at most two at a time, so a flood of wrong ones waits here, on the event loop,
+        # and neither fills the thread pool nor holds up users already signed in
+        self._checking = asyncio.Semaphore(2)
+
+    async def _identify(self, authorization: str | None) -> User | None:
+        user = self.access.known(authorization)
+        if user is not None or not authorization:
+            return user
+        async with self._checking:
+            return await run_in_threadpool(self.access.identify, authorization)
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or str(scope["path"]).startswith("/static/"):
@@ -197,8 +225,7 @@ class AuthGate:
         challenge = [(b"www-authenticate", b'Basic realm="valvewatch", charset="UTF-8"')]
         ask = challenge if self.access.read_needs_user else []
         try:
-            # scrypt takes tens of milliseconds: not on the event loop
-            user = await run_in_threadpool(self.access.identify, _header(scope, b"authorization"))
+            user = await self._identify(_header(scope, b"authorization"))
         except HTTPException as exc:
             await _send_error(scope, send, 401, str(exc.detail), ask)
             return
