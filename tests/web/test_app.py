@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
 
@@ -222,3 +226,46 @@ def test_serve_without_the_web_extra_says_how_to_install_it(store, monkeypatch, 
     assert main(["serve", str(store)]) == 2
     err = capsys.readouterr().err
     assert "pip install 'valvewatch[web]'" in err and "Traceback" not in err
+
+
+_QUERY_VALUE = st.one_of(
+    st.text(max_size=30),
+    st.from_regex(r"[0-9]{1,25}(\.[0-9]*)?[smhdw]?", fullmatch=True),
+    st.from_regex(
+        r"[+-]?[0-9]{4,6}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}(:[0-9]{2})?([+-][0-9]{2}:[0-9]{2}|Z)?",
+        fullmatch=True,
+    ),
+)
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(key=st.sampled_from(["since", "until", "points"]), value=_QUERY_VALUE,
+       what=st.sampled_from(["windows", "trace"]))  # fmt: skip
+def test_no_query_value_makes_a_500(client, key, value, what):
+    r = client.get(f"/api/valves/V003/{what}", params={key: value})
+    assert r.status_code in (200, 400), (key, value, r.text)
+    assert "error" in r.json() if r.status_code == 400 else "valve" in r.json()
+
+
+_BODY = st.one_of(
+    st.binary(max_size=64),
+    st.text(max_size=64).map(str.encode),
+    st.dictionaries(
+        st.sampled_from(["for", "by", "x"]),
+        st.one_of(st.none(), st.integers(), st.floats(), st.text(max_size=12), _QUERY_VALUE),
+        max_size=3,
+    ).map(lambda d: json.dumps(d).encode()),
+)
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(body=_BODY, action=st.sampled_from(["shelve", "ack"]))
+def test_no_action_body_makes_a_500(client, body, action):
+    r = client.post(
+        f"/api/alarms/V001/{action}", content=body, headers={"content-type": "application/json"}
+    )
+    assert r.status_code in (200, 400), (body, r.text)
