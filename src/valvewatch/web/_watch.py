@@ -108,7 +108,11 @@ class EventHub:
         self.clients = 0
         self.count = 0  # changes seen since the server started
         self._closing = threading.Event()
-        self._changed: asyncio.Condition | None = None
+        # set (and replaced by a fresh one) at each change and at the stop: a stream waits
+        # on the event of its moment. An Event has no lock, so a stream cancelled while it
+        # waits (its client gone) leaves nothing half-acquired, as Condition.wait under
+        # wait_for could in Python 3.11 ("Lock is not acquired" on a loaded machine)
+        self._changed: asyncio.Event | None = None
         self._watcher: asyncio.Task[None] | None = None
         self._last: Hashable = None
 
@@ -134,10 +138,14 @@ class EventHub:
             if v != self._last:
                 self._last = v
                 self.count += 1
-                async with self._changed:
-                    self._changed.notify_all()
-        async with self._changed:
-            self._changed.notify_all()
+                self._notify()
+        self._notify()
+
+    def _notify(self) -> None:
+        """Wake every stream waiting now; later waits wait for the next change."""
+        woken, self._changed = self._changed, asyncio.Event()
+        if woken is not None:
+            woken.set()
 
     async def open(self) -> AsyncIterator[bytes]:
         """Admit one stream and return its event source (:class:`TooManyStreams` if full)."""
@@ -147,7 +155,7 @@ class EventHub:
                 " the page falls back to polling"
             )
         if self._changed is None:
-            self._changed = asyncio.Condition()
+            self._changed = asyncio.Event()
         if self.clients == 0:
             self._last = await asyncio.get_running_loop().run_in_executor(None, self.version)
         self.clients += 1
@@ -161,9 +169,10 @@ class EventHub:
         try:
             yield b"retry: 3000\n" + _event("hello", {"changes": seen})
             while not self._closing.is_set():
-                async with self._changed:
+                changed = self._changed
+                if self.count == seen:  # else a change came while the last event was sent
                     try:
-                        await asyncio.wait_for(self._changed.wait(), self.heartbeat_s)
+                        await asyncio.wait_for(changed.wait(), self.heartbeat_s)
                     except TimeoutError:
                         pass
                 if self._closing.is_set():
