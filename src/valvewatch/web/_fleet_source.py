@@ -1,10 +1,9 @@
 """What the dashboard shows of a fleet results directory (``valvewatch fleet detect --out``).
 
-The layout read here is the one docs/fleet.md gives::
-
-    RESULTS/summary.parquet                      one row per valve of the manifest
-    RESULTS/windows/valve=V/part-0.parquet       one row per window of the valve
-    RESULTS/receipts/V.json                      the run's receipt (diagnosis_note)
+The layout read here is the fleet's own (:func:`valvewatch.fleet.summary_path`,
+:func:`~valvewatch.fleet.windows_path`, :func:`~valvewatch.fleet.receipt_path`; see
+docs/fleet.md): the summary, one window table per valve, and each valve's receipt
+(for its ``diagnosis_note``).
 
 :class:`FleetResultsReader` answers the same questions as :class:`StoreReader` (the
 fleet, one valve, its windows, the alarms), so the application serves either without
@@ -22,10 +21,9 @@ import json
 import math
 import os
 import threading
-from collections.abc import Hashable, Iterator, Mapping
-from contextlib import AbstractContextManager
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -33,19 +31,20 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
-from ..live import NE107, check_valve_name, to_datetime
-from ._data import SERIES, StoreReader, status_info, windows_body
+from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
+from ..live import check_valve_name, to_datetime
+from ..ne107 import NE107
+from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader, status_info, windows_body
+from ._source import Capabilities, DataSource
 
 __all__ = [
     "NO_ALARMS",
-    "SUMMARY",
-    "DataSource",
+    "RESULTS_CAPABILITIES",
+    "SUMMARY_FACTS",
     "FleetResultsReader",
-    "is_fleet_results",
     "open_source",
 ]
 
-SUMMARY = "summary.parquet"
 #: What the alarm list says over a results directory.
 NO_ALARMS = (
     "A fleet results directory has no alarms: it is a batch result of 'valvewatch fleet "
@@ -60,38 +59,37 @@ _WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
 #: Window columns shown when present (older or other results may lack them).
 _OPTIONAL = ("residual_rms_pct",)
 #: Status shown for a valve whose processing failed (no NE 107 status).
-NOT_SCORED = {"status": "none", "status_code": None, "status_label": "Not scored"}
-
-
-class DataSource(Protocol):
-    """What the application asks of its data: :class:`StoreReader` or fleet results."""
-
-    kind: str  # "store" or "fleet"
-
-    def open(self) -> AbstractContextManager[Any]: ...  # what valve() reads from
-    def close(self) -> None: ...
-    def version(self) -> Hashable: ...  # changes when the data change
-    def has_valve(self, name: str) -> bool: ...
-    def fleet(self, now: float) -> list[dict[str, Any]]: ...
-    def fleet_rows(self) -> list[dict[str, Any]]: ...  # without age_s; same list if unchanged
-    def valve(self, store: Any, name: str) -> dict[str, Any]: ...
-    def windows(
-        self, name: str, since: float | None, until: float | None, points: int
-    ) -> dict[str, Any]: ...
-    def trace(
-        self, name: str, since: float | None, until: float | None, points: int
-    ) -> dict[str, Any]: ...
-    def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
-
-
-def window_file(results: str | Path, valve: str) -> Path:
-    """The window table of ``valve`` (as :func:`valvewatch.fleet.windows_path`)."""
-    return Path(results) / "windows" / f"valve={valve}" / "part-0.parquet"
-
-
-def is_fleet_results(path: str | Path) -> bool:
-    """Whether ``path`` is a folder with a fleet ``summary.parquet``."""
-    return (Path(path) / SUMMARY).is_file()
+NOT_SCORED = {"status": NO_STATUS, "status_code": None, "status_label": "Not scored"}
+#: What a results directory can do: a batch result, read-only, without alarms or
+#: samples; its valve pages offer spans of hours (a batch record is hours or days long).
+RESULTS_CAPABILITIES = Capabilities(
+    live=False,
+    alarms=False,
+    actions=False,
+    trace=False,
+    what="fleet results, read-only",
+    has="the fleet results have",
+    no_actions=READ_ONLY,
+    no_alarms=NO_ALARMS,
+    spans=("1h", "6h", "1d"),
+)
+#: Summary columns shown on a valve's page over fleet results, and their headings.
+SUMMARY_FACTS = (
+    ("state", "processing"),
+    ("reason", "why it failed"),
+    ("samples", "samples"),
+    ("windows", "windows"),
+    ("faulty", "faulty windows"),
+    ("faulty_fraction", "faulty fraction"),
+    ("first_fault_time", "first faulty window (UTC)"),
+    ("alarm_time", "alarm, onset the persistence rule sees (UTC)"),
+    ("max_ratio", "largest score / threshold"),
+    ("ratio_trend_per_day", "score trend, thresholds / day"),
+    ("threshold", "threshold"),
+    ("false_alarm_rate", "false-alarm rate calibrated to"),
+    ("alarm_count", "faulty windows in a block that flag the valve"),
+    ("block", "block, windows"),
+)
 
 
 def _stamp(p: Path) -> tuple[int, int, int] | None:
@@ -129,7 +127,7 @@ class FleetResultsReader:
         The results directory (a :class:`DataError` if it is not one or is damaged).
     """
 
-    kind = "fleet"
+    capabilities = RESULTS_CAPABILITIES
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -152,7 +150,7 @@ class FleetResultsReader:
 
     def version(self) -> object:
         """Changes whenever ``summary.parquet`` is replaced (a new ``fleet detect``)."""
-        return _stamp(self.path / SUMMARY)
+        return _stamp(summary_path(self.path))
 
     def has_valve(self, name: str) -> bool:
         """Whether the summary has a row for valve ``name`` (checked as a valve name)."""
@@ -163,7 +161,7 @@ class FleetResultsReader:
 
     def summary(self) -> pd.DataFrame:
         """The summary table, checked (a :class:`DataError` naming the file if damaged)."""
-        p = self.path / SUMMARY
+        p = summary_path(self.path)
         stamp = _stamp(p)
         with self._lock:
             if self._summary is not None and self._summary[0] == stamp:
@@ -187,7 +185,7 @@ class FleetResultsReader:
         return df
 
     def _window_table(self, valve: str) -> pd.DataFrame:
-        p = window_file(self.path, valve)
+        p = windows_path(self.path, valve)
         stamp = _stamp(p)
         with self._lock:
             hit = self._windows.get(valve)
@@ -219,7 +217,7 @@ class FleetResultsReader:
 
     def _last_window(self, valve: str) -> dict[str, Any] | None:
         """The valve's last window (``fleet detect`` writes them in order), read alone."""
-        p = window_file(self.path, valve)
+        p = windows_path(self.path, valve)
         stamp = _stamp(p)
         with self._lock:
             hit = self._last.get(valve)
@@ -305,7 +303,7 @@ class FleetResultsReader:
         }
 
     def _receipt_note(self, valve: str) -> str | None:
-        p = self.path / "receipts" / f"{valve}.json"
+        p = receipt_path(self.path, valve)
         try:
             result = json.loads(p.read_text()).get("result") or {}
         except (OSError, ValueError, AttributeError):
@@ -331,6 +329,7 @@ class FleetResultsReader:
             until = (last if last is not None else 0.0) + 1e-3
         if since is None:
             since = until - 86400.0 if first is None else first - 0.02 * (until - first) - 1e-3
+            since = max(since, EARLIEST)
         check_param(
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
@@ -350,6 +349,10 @@ class FleetResultsReader:
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
         return []
+
+    def max_shelve_s(self, name: str) -> float:
+        """Refused: a results directory has no alarm to shelve."""
+        raise DataError(READ_ONLY)
 
 
 def _read_windows(p: Path) -> pa.Table:
@@ -411,6 +414,6 @@ def _neither(path: str | Path, store_error: Exception) -> DataError:
     if os.access(p, os.R_OK) and not any(p.glob("journal.sqlite*")):
         return DataError(
             f"{path} is neither a valvewatch store (no journal.sqlite) nor a fleet results "
-            f"directory (no {SUMMARY}, written by 'valvewatch fleet detect')"
+            f"directory (no {SUMMARY_FILE}, written by 'valvewatch fleet detect')"
         )
     return DataError(str(store_error))

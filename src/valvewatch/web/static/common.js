@@ -1,13 +1,15 @@
 "use strict";
-// Shared by the dashboard's pages: JSON requests, alarm actions, the header's
-// operator and token fields, and DOM building that puts text in with textContent only.
+// Shared by the dashboard's pages: JSON requests, alarm actions, the header's session
+// (the signed-in user, or the token field of a dashboard guarded by one token), and DOM
+// building that puts text in with textContent only.
+// The constants shared with the server (status symbols and order, trend spans, the most
+// points a trend asks for, the alarm history's columns) come from the page's
+// data-constants, which the server writes from its own definitions.
 const VW = (() => {
   const body = document.body;
-  const SYMBOLS = {
-    failure: "\u2716", check_function: "\u25bc", off_spec: "?",
-    maintenance_required: "\u2692", normal: "\u2714", none: "\u2013",
-  };
-  const SEVERITY = { failure: 0, check_function: 1, off_spec: 2, maintenance_required: 3, normal: 4, none: 5 };
+  const C = JSON.parse(body.dataset.constants);
+  const { symbols: SYMBOLS, severity: SEVERITY, spans: SPANS, journal: JOURNAL } = C;
+  const MAX_POINTS = C.max_points;
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -40,11 +42,12 @@ const VW = (() => {
 
   async function action(valve, act, extra) {
     const headers = { "Content-Type": "application/json", Accept: "application/json" };
-    const token = sessionStorage.getItem("vw-token");
+    // a signed-in user's credentials are the browser's (sent with every request); a
+    // dashboard guarded by one token has it typed into the header
+    const token = body.dataset.user ? null : sessionStorage.getItem("vw-token");
     if (token) headers.Authorization = "Bearer " + token;
-    const by = localStorage.getItem("vw-by") || "web";
     const url = "/api/alarms/" + encodeURIComponent(valve) + "/" + encodeURIComponent(act);
-    const r = await fetch(url, { method: "POST", headers, body: JSON.stringify({ by, ...extra }) });
+    const r = await fetch(url, { method: "POST", headers, body: JSON.stringify({ ...extra }) });
     const d = await r.json().catch(() => ({ error: "HTTP " + r.status }));
     if (!r.ok) throw new Error(d.error || "HTTP " + r.status);
     return d;
@@ -66,10 +69,11 @@ const VW = (() => {
   function session() {
     const box = document.getElementById("session");
     if (!box || body.dataset.page === "error") return;
+    if (body.dataset.user) {
+      box.append(el("span", { id: "user", text: body.dataset.user + " (" + body.dataset.role + ")" }));
+      return;
+    }
     if (body.dataset.readOnly === "1") { box.append(el("span", { text: "read-only" })); return; }
-    const by = el("input", { id: "operator", placeholder: "operator", value: localStorage.getItem("vw-by") || "" });
-    by.addEventListener("change", () => localStorage.setItem("vw-by", by.value.trim()));
-    box.append(el("label", {}, "by ", by));
     if (body.dataset.tokenRequired === "1") {
       const tok = el("input", { id: "token", type: "password", placeholder: "token",
         value: sessionStorage.getItem("vw-token") || "" });
@@ -132,5 +136,11 @@ const VW = (() => {
   }
 
   document.addEventListener("DOMContentLoaded", session);
-  return { el, badge, getJSON, action, ago, num, poll, live, message, SYMBOLS, SEVERITY, body };
+  // The points a trend asks for: one per pixel column of a chart, within 50..MAX_POINTS.
+  function points(chart) {
+    return Math.max(50, Math.min(MAX_POINTS, Math.round((chart.canvas.clientWidth || 1074) - 74)));
+  }
+
+  return { el, badge, getJSON, action, ago, num, poll, live, message, points,
+    SYMBOLS, SEVERITY, SPANS, JOURNAL, body };
 })();
