@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("", "_rng", "_atomic", "_limits", "_validation", "_users", "ne107"),
     ("excitation", "valve", "training", "metrics", "detection", "data"),
     ("model", "diagnosis", "closedloop"),
-    ("evaluation",),
+    ("evaluation", "loops"),
     ("report", "live", "fleet"),
     ("web",),
     ("cli",),
