@@ -64,6 +64,8 @@ from ._energies import (
     window_bounds,
     window_energies,
 )
+from ._envelope import OperatingEnvelope
+from ._excitation import ExcitationReport, excitation_report
 from ._flow_residual import FLOW_FEATURES, FlowRegression, GivenPrediction
 from ._predictor import (
     Predictor,
@@ -76,6 +78,18 @@ from ._predictor import (
 )
 from ._references import fit_references, surrogate_input
 from ._residual_process import ResidualProcess, quadratic_form_quantile
+from ._routine import (
+    FAULTY,
+    NORMAL,
+    NOT_ENOUGH_EXCITATION,
+    OUTSIDE_ENVELOPE,
+    SIGNAL_PROBLEM,
+    VERDICTS,
+    RoutineWindows,
+    judge_windows,
+    segment_windows,
+)
+from ._signal_problems import SignalProblems, find_signal_problems
 from ._streaming import StreamingDetector, WindowVerdict
 from ._thresholds import (
     STATISTICS,
@@ -87,30 +101,42 @@ from ._thresholds import (
 )
 from ._time_axis import TimeAxis
 from ._tolerance import ToleranceThreshold, calibrate_tolerance_rule
+from ._window_noise import WindowNoise
 
 __all__ = [
     "DEFAULT_WINDOW",
+    "FAULTY",
     "FEATURES",
     "FLOW_FEATURES",
+    "NORMAL",
+    "NOT_ENOUGH_EXCITATION",
+    "OUTSIDE_ENVELOPE",
     "RESTARTS",
+    "SIGNAL_PROBLEM",
     "STATISTICS",
     "TRAINING_CALIBRATIONS",
+    "VERDICTS",
     "CommonThreshold",
     "ConformalThreshold",
     "DecisionRule",
     "DetectionResult",
+    "ExcitationReport",
     "FlowRegression",
     "GivenPrediction",
     "NonFiniteEnergyError",
     "OneClassThreshold",
+    "OperatingEnvelope",
     "Predictor",
     "ResidualProcess",
+    "RoutineWindows",
     "SigmoidClassifier",
+    "SignalProblems",
     "StreamingDetector",
     "TimeAxis",
     "ToleranceThreshold",
     "TrainingCalibration",
     "WindowEnergies",
+    "WindowNoise",
     "WindowVerdict",
     "as_features",
     "calibrate_for_training",
@@ -120,9 +146,12 @@ __all__ = [
     "conformal_threshold",
     "detect",
     "detector_config",
+    "excitation_report",
     "extra_inputs_of",
+    "find_signal_problems",
     "fit_references",
     "free_run",
+    "judge_windows",
     "min_calibration_windows",
     "predictor_signature",
     "quadratic_form_quantile",
@@ -134,6 +163,7 @@ __all__ = [
     "rule_kinds",
     "same_predictor",
     "sample_time_warning",
+    "segment_windows",
     "start_samples",
     "surrogate_input",
     "window_bounds",
