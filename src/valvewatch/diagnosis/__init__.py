@@ -22,6 +22,13 @@ from ._diagnose import (
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._physical_detector import (
+    DEFAULT_TARGETS,
+    FaultTarget,
+    HealthyTolerance,
+    PhysicalDetector,
+    PhysicalJudgement,
+)
 from ._signature import (
     SignatureClassifier,
     cross_validated_confusion,
@@ -29,6 +36,7 @@ from ._signature import (
     merge_groups,
     signature_features,
 )
+from ._stops import travel_stop_windows
 from ._trial_tables import kind_confusion, kind_table
 from ._trials import (
     DiagnosisTrials,
@@ -41,14 +49,19 @@ from ._trials import (
 )
 
 __all__ = [
+    "DEFAULT_TARGETS",
     "HYPOTHESES",
     "PHYSICAL_FIT_VERSION",
     "Candidate",
     "Diagnosis",
     "DiagnosisTrials",
+    "FaultTarget",
+    "HealthyTolerance",
     "Hypothesis",
     "HypothesisKind",
+    "PhysicalDetector",
     "PhysicalFit",
+    "PhysicalJudgement",
     "Segment",
     "SignatureClassifier",
     "TrialCase",
@@ -73,4 +86,5 @@ __all__ = [
     "predict_with_onset",
     "ramp_cases",
     "signature_features",
+    "travel_stop_windows",
 ]
