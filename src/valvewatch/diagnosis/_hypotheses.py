@@ -32,7 +32,14 @@ from .._errors import ParameterError
 from ._forward import Candidate
 from ._identify import PhysicalFit
 
-__all__ = ["HYPOTHESES", "HypothesisKind", "hypothesis_kind", "hypothesis_kinds"]
+__all__ = [
+    "HYPOTHESES",
+    "HypothesisKind",
+    "hypothesis_kind",
+    "hypothesis_kinds",
+    "hypothesis_unit",
+    "offset_words",
+]
 
 Array = NDArray[np.float64]
 
@@ -75,6 +82,20 @@ class HypothesisKind:
     size: Callable[[PhysicalFit, float], float]
     baseline: Callable[[PhysicalFit], float | None]
     sentence: Callable[[PhysicalFit, float], str]
+
+
+def offset_words(h: PhysicalFit) -> str:
+    """What an input offset is, in the healthy fit's input unit."""
+    if h.input_unit == "kPa":
+        return "input pressure offset"
+    return "input offset"
+
+
+def _offset_sentence(h: PhysicalFit, s: float) -> str:
+    return (
+        f"{offset_words(h)} of about {s:+.1f} {h.input_unit} (I/P converter calibration, "
+        "spring or air line)"
+    )
 
 
 def _rose(what: str, old: float, new: float, unit: str, fmt: str = ".1f") -> str:
@@ -125,10 +146,7 @@ HYPOTHESES: tuple[HypothesisKind, ...] = (
         candidate=lambda h, x: replace(h.candidate(), offset=h.offset + x),
         size=lambda h, x: x * h.input_span_kpa,
         baseline=lambda h: 0.0,
-        sentence=lambda h, s: (
-            f"input pressure offset of about {s:+.1f} kPa (I/P converter calibration, "
-            "spring or air line)"
-        ),
+        sentence=_offset_sentence,
     ),
     HypothesisKind(
         kind="stroke_time",
@@ -194,6 +212,11 @@ HYPOTHESES: tuple[HypothesisKind, ...] = (
 )
 
 _BY_KIND = {h.kind: h for h in HYPOTHESES}
+
+
+def hypothesis_unit(kind: HypothesisKind, healthy: PhysicalFit) -> str | None:
+    """The unit of a hypothesis's size for this healthy valve (an offset's: its input unit)."""
+    return healthy.input_unit if kind.unit == "kPa" else kind.unit
 
 
 def hypothesis_kinds() -> tuple[str, ...]:

@@ -132,7 +132,12 @@ class PhysicalFit:
     dt : float
         Sample time of the record, s.
     input_low_kpa, input_high_kpa : float
-        Input range that the normalised input spans, kPa.
+        Input range that the normalised input spans, in ``input_unit`` (kPa for a pressure).
+    input_unit : str
+        Unit of the input range and of the offsets reported: ``'kPa'`` (an actuator pressure,
+        the default) or another, for instance ``'%'`` for a controller output; the valve
+        model is the same, only the words change. Written by :meth:`to_dict` only when it is
+        not ``'kPa'``.
     """
 
     friction: float
@@ -153,10 +158,18 @@ class PhysicalFit:
     dt: float
     input_low_kpa: float = 20.0
     input_high_kpa: float = 100.0
+    input_unit: str = "kPa"
 
     def __post_init__(self) -> None:
         o = "PhysicalFit"
+        u = self.input_unit
+        if not (isinstance(u, str) and 0 < len(u) <= 20 and u.strip() == u):
+            raise ParameterError(
+                f"The 'input_unit' parameter of {o} must be a short unit name. Got {u!r} instead."
+            )
         for f in fields(self):
+            if f.name == "input_unit":
+                continue
             v = getattr(self, f.name)
             if f.name.endswith("interval") or f.name.endswith("interval_s"):
                 object.__setattr__(self, f.name, _interval(v, f.name))
@@ -258,7 +271,7 @@ class PhysicalFit:
                 else "(not determined: the stem never reached its velocity limit), "
             )
             + f"time constant {self.time_constant_s:.3g} s ({ci[0]:.3g}..{ci[1]:.3g}), "
-            f"input offset {self.offset_kpa:+.2f} kPa ({oi[0]:+.2f}..{oi[1]:+.2f}); "
+            f"input offset {self.offset_kpa:+.2f} {self.input_unit} ({oi[0]:+.2f}..{oi[1]:+.2f}); "
             f"residual rms {100 * self.residual_rms:.3f} % of stroke over "
             f"{self.n_samples} samples"
         )
@@ -269,6 +282,8 @@ class PhysicalFit:
         for f in fields(self):
             v = getattr(self, f.name)
             d[f.name] = list(v) if isinstance(v, tuple) else v
+        if self.input_unit == "kPa":
+            del d["input_unit"]  # the files of a pressure input stay as they were
         return d
 
     @classmethod
@@ -294,14 +309,14 @@ class PhysicalFit:
             )
         names = {f.name for f in fields(cls)}
         given = set(d) - {"kind", "version"}
-        missing = sorted(names - given)
+        missing = sorted(names - given - {"input_unit"})
         unknown = sorted(given - names)
         if missing:
             raise ModelFileError(f"The physical fit lacks the field(s) {missing}.")
         if unknown:
             raise ModelFileError(f"The physical fit has unknown field(s) {unknown}.")
         try:
-            return cls(**{k: d[k] for k in names})
+            return cls(**{k: d[k] for k in names if k in d})
         except ParameterError as exc:
             raise ModelFileError(f"The physical fit is invalid: {exc}") from None
 
@@ -399,6 +414,7 @@ def identify_valve(
     input_range_kpa: tuple[float, float] = (20.0, 100.0),
     segments: Sequence[tuple[int, int]] | None = None,
     rng: RngLike = None,
+    input_unit: str = "kPa",
 ) -> PhysicalFit:
     """Identify the healthy valve's friction, stroke time, time constant and input offset.
 
@@ -418,6 +434,9 @@ def identify_valve(
         sample, none across a gap; stretches shorter than 20 samples are left out.
     rng : numpy.random.Generator, int or None
         Source of the jitter of one extra start (see the module notes).
+    input_unit : str
+        Unit of ``input_range_kpa`` and of the reported offsets (``'%'`` for a controller
+        output read as 0..100 %).
 
     Returns
     -------
@@ -478,6 +497,6 @@ def identify_valve(
         if best is None or res.cost < best.cost:
             best = res
     assert best is not None
-    fit = _physical_fit(best, ya.size, dt, lo, hi)
+    fit = replace(_physical_fit(best, ya.size, dt, lo, hi), input_unit=input_unit)
     log.info("identified valve: %s", fit.describe())
     return fit

@@ -19,7 +19,7 @@ from scipy.stats import f as f_dist
 
 from ._fitting import HypothesisFit, candidate_onsets, fit_hypothesis
 from ._forward import Segment, predict_segments
-from ._hypotheses import HYPOTHESES, HypothesisKind
+from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_unit, offset_words
 from ._identify import Z95, PhysicalFit, effective_samples
 from ._ramp import RampFit, fit_ramp, ramp_kinds, ramp_rate, ramp_sentence, rate_unit
 from ._result import Diagnosis, Hypothesis
@@ -89,7 +89,7 @@ def _hypothesis(
     return Hypothesis(
         fault=kind.kind,
         size=size,
-        unit=kind.unit,
+        unit=hypothesis_unit(kind, healthy),
         interval=interval,
         baseline=kind.baseline(healthy),
         score=float(score),
@@ -116,13 +116,17 @@ def _ramp_hypothesis(
     h = _hypothesis(kind, ramp.as_fit(), score, probability, healthy, y_all, onset)
     rate, rate_interval = ramp_rate(kind, healthy, ramp, dt)
     assert h.size is not None
+    sentence = ramp_sentence(kind, h.size, rate)
+    if h.unit != kind.unit:  # an offset of an input in another unit than kPa
+        sentence = sentence.replace("input pressure offset", offset_words(healthy))
+        sentence = sentence.replace(" kPa", f" {h.unit}")
     return replace(
         h,
-        sentence=ramp_sentence(kind, h.size, rate),
+        sentence=sentence,
         mode="ramp",
         rate=rate,
         rate_interval=rate_interval,
-        rate_unit=rate_unit(kind),
+        rate_unit=rate_unit(kind) if h.unit == kind.unit else f"{h.unit}/h",
     )
 
 
