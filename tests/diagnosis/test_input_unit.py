@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from valvewatch import ParameterError
@@ -48,3 +49,18 @@ def test_a_bad_unit_is_refused(records):
     u, y, _, _ = records
     with pytest.raises(ParameterError, match="input_unit"):
         identify_valve(u, y, 0.1, rng=0, input_unit="")
+
+
+def test_records_identical_after_normalisation_get_identical_thresholds():
+    from valvewatch.closedloop import Historian, LoadDisturbance, simulate_loop
+    from valvewatch.diagnosis import PhysicalDetector
+
+    rec = simulate_loop(1200.0, load=LoadDisturbance(walk_std=0.1),
+                        historian=Historian(position_noise_std=0.002), rng=3)  # fmt: skip
+    kpa = PhysicalDetector.train(rec.u, rec.y, rec.dt)
+    pct = PhysicalDetector.train(rec.u, rec.y, rec.dt, input_range_kpa=(0.0, 100.0),
+                                 input_unit="%")  # fmt: skip
+    a = kpa.judge(rec.u, rec.y, rec.dt).windows
+    b = pct.judge(rec.u, rec.y, rec.dt).windows
+    assert np.array_equal(a.threshold, b.threshold) and a.verdict == b.verdict
+    assert pct.fit.input_unit == "%"

@@ -353,6 +353,7 @@ class PhysicalDetector:
         tolerance: HealthyTolerance = _TOLERANCE,
         envelope_margin: float = 0.15,
         rng: RngLike = 0,
+        input_unit: str = "kPa",
     ) -> PhysicalDetector:
         """Identify the healthy valve on a record and measure its residual's noise.
 
@@ -370,6 +371,7 @@ class PhysicalDetector:
         tried = []
         for advance in (0, 1):
             f = _identified(advance_input(ua, advance, segs), ya, dt, segs, input_range_kpa, rng)
+            f = replace(f, input_unit=input_unit)
             tried.append(cls._trained(ua, ya, dt, segs, f, advance, targets, tolerance, window,
                                       false_alarm_rate, envelope_margin))  # fmt: skip
         return min(tried, key=lambda d: d.threshold_scale * d.noise.variance)
