@@ -136,3 +136,25 @@ def test_no_stop_windows_where_the_stem_never_reaches_a_stop():
     u = band_limited_uniform(2000, low=0.1, high=0.9, rng=3)
     fit = identify_valve(u, simulate(u, noise_std=0.002, rng=4), 0.1, rng=0)
     assert travel_stop_windows(u, simulate(u, rng=5), 0.1, fit) == []
+
+
+@pytest.mark.parametrize(
+    ("valve", "fault"),
+    [
+        (paper_valve(faults=[FaultSpec("friction", 0.10)]), "friction"),
+        (paper_valve(ValveParams(time_constant_s=2.0)), "time_constant"),
+    ],
+)
+def test_the_detector_diagnoses_its_flagged_windows(detector, valve, fault):
+    rec = _loop(7, valve, minutes=20.0)
+    j = detector.judge(rec.u, rec.y, rec.dt)
+    d = detector.diagnose(rec.u, rec.y, rec.dt, j)
+    assert d is not None and d.best.fault == fault
+
+
+def test_no_diagnosis_without_a_faulty_window(detector):
+    still = np.full(2000, 0.5)
+    y = simulate(still, noise_std=0.002, rng=3)
+    j = detector.judge(still, y, 0.1)
+    assert not j.windows.faulty.any()
+    assert detector.diagnose(still, y, 0.1, j) is None

@@ -53,8 +53,11 @@ from ..detection import (
     find_signal_problems,
     judge_windows,
 )
+from ._diagnose import diagnose_record
 from ._forward import Candidate, Segment, predict_segments
 from ._identify import PhysicalFit, identify_valve
+from ._result import Diagnosis
+from ._stops import travel_stop_windows
 
 __all__ = [
     "DEFAULT_TARGETS",
@@ -463,6 +466,35 @@ class PhysicalDetector:
             threshold_scale=self.threshold_scale,
         )  # fmt: skip
         return PhysicalJudgement(w, r, yhat, problems)
+
+    def diagnose(
+        self,
+        u: ArrayLike,
+        y: ArrayLike,
+        dt: float,
+        judgement: PhysicalJudgement,
+        *,
+        segments: Sequence[tuple[int, int]] | None = None,
+        max_windows: int = 25,
+    ) -> Diagnosis | None:
+        """Which fault, from the windows ``judgement`` calls faulty (None: none is).
+
+        The first ``max_windows`` faulty windows and the windows where the healthy stem rests
+        at a travel stop (:func:`travel_stop_windows`) are diagnosed together as one fault
+        (:func:`diagnose_record`, its onset fitted in the first run), on the input as the
+        detector aligns it and with the signal problems replaced by the healthy prediction.
+        """
+        ua, ya = _check_signals(u, y)
+        segs = _segments(ua.size, segments)
+        w = judgement.windows
+        flagged = [(int(a), int(b)) for (a, b), f in zip(w.bounds, w.faulty, strict=True) if f]
+        if not flagged:
+            return None
+        ua = advance_input(ua, self.input_advance, segs)
+        yc = np.where(judgement.problems.mask, judgement.prediction, ya)
+        stops = travel_stop_windows(ua, yc, dt, self.fit, window=self.window, segments=segs)
+        return diagnose_record(ua, yc, dt, self.fit, flagged[:max_windows] + stops,
+                               context=self.window, segments=segs)  # fmt: skip
 
     def report(
         self, u: ArrayLike, y: ArrayLike, dt: float,
