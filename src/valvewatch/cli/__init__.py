@@ -82,6 +82,8 @@ COMMANDS: tuple[Command, ...] = (
             "watch valves over OPC UA: window verdicts, ISA-18.2 alarms, NE 107 status"),
     Command("serve", "_serve",
             "serve the web dashboard (fleet, valve trends, alarms) over a store"),
+    Command("user", "_user",
+            "hash a user's password for a configuration, or make a new access token"),
 )  # fmt: skip
 
 
@@ -228,9 +230,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             return int(args.func(args))
         except (ValvewatchError, UsageError) as exc:
-            from ._flags import flag_message
+            from ._flags import command_flags, flag_message
 
-            print(f"valvewatch {args.command}: error: {flag_message(exc)}", file=sys.stderr)
+            text = flag_message(exc, command_flags(parser, args))
+            print(f"valvewatch {args.command}: error: {text}", file=sys.stderr)
             return 2
         except Terminated:
             print("valvewatch: terminated", file=sys.stderr)

@@ -38,9 +38,9 @@ from ._signature import (
 )
 from ._stops import travel_stop_windows
 from ._trial_tables import kind_confusion, kind_table
+from ._trial_values import TrialCase
 from ._trials import (
     DiagnosisTrials,
-    TrialCase,
     TrialValve,
     default_valves,
     diagnosis_trials,
