@@ -22,13 +22,7 @@ from ._diagnose import (
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
-from ._physical_detector import (
-    DEFAULT_TARGETS,
-    FaultTarget,
-    HealthyTolerance,
-    PhysicalDetector,
-    PhysicalJudgement,
-)
+from ._physical_detector import PhysicalDetector, PhysicalJudgement
 from ._signature import (
     SignatureClassifier,
     cross_validated_confusion,
@@ -37,6 +31,7 @@ from ._signature import (
     signature_features,
 )
 from ._stops import travel_stop_windows
+from ._targets import DEFAULT_TARGETS, FaultTarget, HealthyTolerance
 from ._trial_tables import kind_confusion, kind_table
 from ._trial_values import TrialCase
 from ._trials import (

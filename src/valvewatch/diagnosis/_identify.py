@@ -164,9 +164,7 @@ class PhysicalFit:
         o = "PhysicalFit"
         u = self.input_unit
         if not (isinstance(u, str) and 0 < len(u) <= 20 and u.strip() == u):
-            raise ParameterError(
-                f"The 'input_unit' parameter of {o} must be a short unit name. Got {u!r} instead."
-            )
+            raise ParameterError(f"The 'input_unit' parameter of {o} must be a unit. Got {u!r}.")
         for f in fields(self):
             if f.name == "input_unit":
                 continue
