@@ -30,6 +30,7 @@ from ..closedloop import (
     paper_valve,
     process_preset,
     simulate_loop,
+    stiction_valve,
     tuned_pi,
 )
 from ..data import write_table
@@ -44,7 +45,7 @@ from ._common import (
     value_range,
 )
 
-VALVES = ("paper", "damadics")
+VALVES = ("paper", "damadics", "choudhury", "he")
 
 
 def _pair(text: str, what: str) -> tuple[float, float]:
@@ -105,7 +106,22 @@ def add_loop_options(p: argparse.ArgumentParser) -> None:
         choices=VALVES,
         default="paper",
         help="the valve: the paper's (default; --friction, --stroke-time, --time-constant "
-        "and --fault apply) or the DAMADICS actuator",
+        "and --fault apply), the DAMADICS actuator, or Choudhury's or He's data-driven "
+        "stiction model (--stiction-size, --slip-jump)",
+    )
+    add(
+        "--stiction-size",
+        type=nonneg_float,
+        default=4.0,
+        metavar="S",
+        help="stiction models: deadband plus stickband, %% of span (default: 4)",
+    )
+    add(
+        "--slip-jump",
+        type=nonneg_float,
+        default=2.0,
+        metavar="J",
+        help="stiction models: the jump when the valve breaks free, %% of span (default: 2)",
     )
     add(
         "--actuator",
@@ -320,13 +336,16 @@ def _controller(args: argparse.Namespace, proc: Process) -> PIDController:
 
 
 def _valve(args: argparse.Namespace, faults: Sequence[FaultSpec]) -> Actuator:
+    if args.valve != "paper" and faults:
+        raise ParameterError(
+            "--fault, --pressure-offset-kpa and --fault-friction are faults "
+            f"of the paper's valve; they do not apply with --valve {args.valve}"
+        )
     if args.valve == "damadics":
-        if faults:
-            raise ParameterError(
-                "--fault, --pressure-offset-kpa and --fault-friction are faults "
-                "of the paper's valve; they do not apply with --valve damadics"
-            )
         return damadics_valve(args.actuator)
+    if args.valve in ("choudhury", "he"):
+        return stiction_valve(args.valve, size_pct=args.stiction_size,
+                              slip_jump_pct=args.slip_jump)  # fmt: skip
     params = ValveParams(
         stroke_time_s=args.stroke_time, time_constant_s=args.time_constant, friction=args.friction
     )

@@ -1,8 +1,9 @@
 """A valve inside a feedback loop, and what a plant historian records of it.
 
 :func:`simulate_loop` puts an actuator model (the paper's valve, :func:`paper_valve`; the
-DAMADICS actuator, :func:`damadics_valve`; or any :class:`Actuator`: a compiled per-sample
-step function of the valve's state and input) inside a PI(D) loop
+DAMADICS actuator, :func:`damadics_valve`; Choudhury's or He's data-driven stiction model,
+:func:`stiction_valve`; or any :class:`Actuator`: a compiled per-sample step function of the
+valve's state and input) inside a PI(D) loop
 (:class:`PIDController`) with a process (:class:`Process`, or a loop type of
 :data:`LOOP_TYPES`), a setpoint schedule, load disturbances and manual stretches, runs the
 sequential loop (controller -> valve -> process -> sensor) in one compiled kernel, and
@@ -24,6 +25,7 @@ from ._kernel import run_loop
 from ._process import LOOP_TYPES, PROCESS_KINDS, Process, process_preset, tuned_pi
 from ._schedules import LoadDisturbance, ManualStretches, SetpointSchedule
 from ._simulate import LOOP_COLUMNS, LoopRecord, LoopTrace, simulate_loop
+from ._stiction_valves import stiction_valve
 
 __all__ = [
     "ACTIONS",
@@ -45,5 +47,6 @@ __all__ = [
     "process_preset",
     "run_loop",
     "simulate_loop",
+    "stiction_valve",
     "tuned_pi",
 ]

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from ._actuators import damadics_step, paper_step
 from ._controller import pid_output
 from ._process import PS_PV, process_step
+from ._stiction_valves import choudhury_loop_step, he_loop_step
 
 __all__ = ["CACHED_RUNNERS", "D_LOAD", "D_MANUAL", "D_OP", "D_PVN", "D_SP", "N_DRIVE",
            "N_TRACE", "TRACE_NAMES", "run", "run_loop"]  # fmt: skip
@@ -111,8 +112,37 @@ def _run_damadics(
         _after_valve(k, pos, meas, pos_end, drive, pprm, pstate, delay, dt, out)
 
 
+@numba.njit(cache=True)
+def _run_choudhury(
+    vstate: Array, vprm: Array, drive: Array, cprm: Array, cstate: Array, pprm: Array,
+    pstate: Array, delay: Array, dt: float, op0: float, out: Array,
+) -> None:  # fmt: skip
+    op = op0
+    for k in range(drive.shape[1]):
+        op = _before_valve(k, drive, cprm, cstate, pstate, dt, op, out)
+        pos, meas, pos_end = choudhury_loop_step(vstate, vprm, op / 100.0, k, dt)
+        _after_valve(k, pos, meas, pos_end, drive, pprm, pstate, delay, dt, out)
+
+
+@numba.njit(cache=True)
+def _run_he(
+    vstate: Array, vprm: Array, drive: Array, cprm: Array, cstate: Array, pprm: Array,
+    pstate: Array, delay: Array, dt: float, op0: float, out: Array,
+) -> None:  # fmt: skip
+    op = op0
+    for k in range(drive.shape[1]):
+        op = _before_valve(k, drive, cprm, cstate, pstate, dt, op, out)
+        pos, meas, pos_end = he_loop_step(vstate, vprm, op / 100.0, k, dt)
+        _after_valve(k, pos, meas, pos_end, drive, pprm, pstate, delay, dt, out)
+
+
 #: The cached kernel of each built-in step function.
-CACHED_RUNNERS: dict[Any, Any] = {paper_step: _run_paper, damadics_step: _run_damadics}
+CACHED_RUNNERS: dict[Any, Any] = {
+    paper_step: _run_paper,
+    damadics_step: _run_damadics,
+    choudhury_loop_step: _run_choudhury,
+    he_loop_step: _run_he,
+}
 
 
 def run(step: Any, *args: Any) -> None:
