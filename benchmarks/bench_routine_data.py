@@ -29,6 +29,7 @@ seeds, and a list of the issue's targets with pass or fail.
 
 Usage: python benchmarks/bench_routine_data.py [--seeds 0-2] [--conditions dt0.1,dt1,...]
        [--no-neural] [--out results.json]
+       python benchmarks/bench_routine_data.py --damadics OneHourTestData_ExampleII.csv
 """
 
 from __future__ import annotations
@@ -420,6 +421,21 @@ def _targets(summary: dict[str, Any]) -> list[str]:
     return out
 
 
+def _damadics(path: str) -> dict[str, Any]:
+    """The physical detector on the real DAMADICS hour: trained on the first half."""
+    import pandas as pd
+
+    df = pd.read_csv(path)
+    u = df["LC74_20CV_pct"].to_numpy() / 100.0
+    y = df["LC74_20X_pct"].to_numpy() / 100.0
+    det = PhysicalDetector.train(u[:1800], y[:1800], 1.0, input_range_kpa=(0.0, 100.0),
+                                 input_unit="%")  # fmt: skip
+    out: dict[str, Any] = {"fit": det.fit.describe(), "threshold_scale": det.threshold_scale}
+    for name, (a, b) in {"training half": (0, 1800), "fresh half": (1800, 3600)}.items():
+        out[name] = det.judge(u[a:b], y[a:b], 1.0).summary()
+    return out
+
+
 def _seeds(text: str) -> list[int]:
     if "-" in text:
         a, b = text.split("-")
@@ -433,7 +449,16 @@ def main() -> None:
     ap.add_argument("--conditions", default=",".join(CONDITIONS))
     ap.add_argument("--no-neural", action="store_true")
     ap.add_argument("--out", default=None, help="also write the JSON here")
+    ap.add_argument(
+        "--damadics",
+        default=None,
+        metavar="CSV",
+        help="only the real DAMADICS hour (OneHourTestData_ExampleII.csv)",
+    )
     a = ap.parse_args()
+    if a.damadics:
+        print(json.dumps(_damadics(a.damadics), indent=1, default=float))
+        return
     runs: dict[str, list[dict[str, Any]]] = {}
     t0 = time.time()
     for cname in a.conditions.split(","):
