@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("", "_rng", "_atomic", "_limits", "_validation", "_users", "ne107"),
     ("excitation", "valve", "training", "metrics", "detection", "data"),
     ("model", "diagnosis", "closedloop"),
-    ("evaluation",),
+    ("evaluation", "pipeline"),
     ("report", "live", "fleet"),
     ("web",),
     ("cli",),
@@ -37,7 +37,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 )
 # The numerical core never imports the IO, plotting, evaluation or command-line layers.
 CORE = {"excitation", "valve", "closedloop", "model", "training", "detection", "metrics"}
-OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web"}
+OUTER = {"data", "report", "evaluation", "pipeline", "cli", "live", "fleet", "web"}
 MAX_MODULE_LINES = 500
 #: Modules that are one concept and longer than that: the cap would cut a concept in two.
 ONE_CONCEPT = {

@@ -13,7 +13,7 @@ from valvewatch.cli import main
 from valvewatch.detection import SigmoidClassifier, calibrate_one_class_rule, detector_config
 from valvewatch.evaluation import simulate_trials, trial_energies
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import NarxPredictor, load_model
+from valvewatch.model import NarxPredictor, ValveModel, load_model
 from valvewatch.valve import FaultSpec, simulate
 
 NOISE = 0.002
@@ -37,9 +37,8 @@ def files(tmp_path_factory):
     bare = d / "bare.json"
     model.save(bare)
     rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01)
-    model.detector_ = detector_config(rule, window=160, dt=0.1)
     path = d / "model.json"
-    model.save(path)
+    ValveModel(model, detector=detector_config(rule, window=160, dt=0.1)).save(path)
     n, start = 1600, 800
     ur = band_limited_uniform(n, rng=g)
     healthy = _record(d / "healthy.csv", ur, simulate(ur, noise_std=NOISE, rng=g))
@@ -88,7 +87,7 @@ def test_detect_json_has_the_contract_keys(files, capsys):
     assert s["windows"] == 10 and s["faulty"] == 5
     assert s["rule"] == "one-class" and s["window"] == 160 and s["step"] == 160
     assert s["first_faulty_start"] == 800 and s["first_faulty_time_s"] == pytest.approx(80.0)
-    assert s["threshold"] == pytest.approx(load_model(files["model"]).detector_["threshold"])
+    assert s["threshold"] == pytest.approx(ValveModel.load(files["model"]).detector["threshold"])
 
 
 def test_fail_on_fault_sets_the_exit_status(files, capsys):
@@ -218,7 +217,7 @@ def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
     out = capsys.readouterr().out
     # 34000 held-out samples: 212 separate windows, enough for the order statistic
     assert "detector: tolerance rule" in out and "order statistic of 212 held-out" in out
-    det = load_model(str(model)).detector_
+    det = ValveModel.load(str(model)).detector
     assert det["rule"] == "tolerance" and det["false_alarm_rate"] == 0.02
     assert det["method"] == "empirical" and det["threshold"] == det["empirical_threshold"]
     assert det["window"] == 160 and det["calibration_samples"] == 34000
@@ -232,13 +231,13 @@ def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
     assert main([*short, "--out", str(tmp_path / "s.json")]) == 0
     out = capsys.readouterr().out
     assert "a model of the residual of 1000 held-out samples" in out and "4 reference fits" in out
-    det = load_model(str(tmp_path / "s.json")).detector_
+    det = ValveModel.load(str(tmp_path / "s.json")).detector
     assert det["method"] == "model" and det["references"] == 4
     assert det["threshold"] == pytest.approx(det["model_threshold"])
     # the order statistic of sliding windows, on request, warns about its reliability
     assert main([*short, "--calibration", "conformal", "--out", str(tmp_path / "c.json")]) == 0
     assert "note: the held-out data hold only 6 separate windows" in capsys.readouterr().out
-    assert load_model(str(tmp_path / "c.json")).detector_["rule"] == "one-class"
+    assert ValveModel.load(str(tmp_path / "c.json")).detector["rule"] == "one-class"
 
 
 def test_plot_writes_a_png_and_never_overwrites(files, capsys):
@@ -261,7 +260,7 @@ def test_plot_writes_a_png_and_never_overwrites(files, capsys):
 
 
 def test_a_rule_file_of_another_model_or_window_is_refused(files, capsys, tmp_path):
-    det = dict(load_model(files["model"]).detector_)
+    det = dict(ValveModel.load(files["model"]).detector)
     assert len(det["predictor_signature"]) == 16  # stored by detector_config
     same = tmp_path / "same.json"
     same.write_text(json.dumps(det))

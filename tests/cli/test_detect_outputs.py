@@ -12,7 +12,7 @@ import pytest
 from valvewatch.cli import main
 from valvewatch.detection import calibrate_one_class_rule, detector_config
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import NarxPredictor
+from valvewatch.model import NarxPredictor, ValveModel
 from valvewatch.valve import FaultSpec, simulate
 
 NOISE = 0.002
@@ -27,7 +27,9 @@ def model(tmp_path_factory):
     # the network of this test is fixed: its verdicts are the known answer
     m = NarxPredictor(n_sigmoids=4, n_starts=1, analysis=False, selection="nrmse", rng=0)
     m = m.fit(u, y, uv, yv)
-    m.detector_ = detector_config(calibrate_one_class_rule(m, uc, yc), window=160, dt=0.1)
+    m = ValveModel(
+        m, detector=detector_config(calibrate_one_class_rule(m, uc, yc), window=160, dt=0.1)
+    )
     path = d / "model.json"
     m.save(path)
     return str(path)

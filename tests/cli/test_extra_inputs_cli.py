@@ -12,7 +12,7 @@ import pytest
 
 from valvewatch.cli import main
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import load_model
+from valvewatch.model import ValveModel, load_model
 
 FLAGS = [
     "--input-col", "CV_pct", "--output-col", "X_pct", "--time-col", "t_s",
@@ -150,5 +150,6 @@ def test_train_refuses_bad_extra_columns(
 
 def test_model_file_of_the_cli_round_trips(plant: dict[str, Path]) -> None:
     m = load_model(plant["model"])
+    vm = ValveModel.load(plant["model"])
     assert m.n_extra_inputs_ == 1
-    assert m.data_mapping_ is not None and m.data_mapping_.extra_inputs[0].column == "Ps_kPa"
+    assert vm.data_mapping is not None and vm.data_mapping.extra_inputs[0].column == "Ps_kPa"

@@ -12,7 +12,7 @@ import pytest
 
 from valvewatch.cli import main
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import DataMapping, load_model
+from valvewatch.model import DataMapping, ValveModel, load_model
 from valvewatch.valve import simulate
 
 DATA = Path(__file__).parents[1] / "model" / "data"
@@ -62,9 +62,9 @@ def test_train_stores_the_mapping_as_a_section(plant: dict[str, Path]) -> None:
     assert ro["input_range"] == [0.0, 100.0] and ro["output_range"] == [0.0, 100.0]
     assert "start" not in ro and "end" not in ro
     assert doc["data"]["train"]["samples"] == 2250 and doc["data"]["validation"]["samples"] == 750
-    m = load_model(plant["model"])
-    assert isinstance(m.data_mapping_, DataMapping)
-    assert m.data_mapping_.input_unit == "%"
+    vm = ValveModel.load(plant["model"])
+    assert isinstance(vm.data_mapping, DataMapping)
+    assert vm.data_mapping.input_unit == "%"
 
 
 def test_detect_needs_no_flags_and_equals_the_repeated_flags(
@@ -132,9 +132,10 @@ def test_model_info_text_and_json(
     assert main(["model-info", str(plant["model"]), "--json"]) == 0
     facts = json.loads(capsys.readouterr().out)
     m = load_model(plant["model"])
+    vm = ValveModel.load(plant["model"])
     assert facts["data_mapping"]["read_options"]["input_range"] == [0.0, 100.0]
     assert facts["network"]["n_sigmoids"] == m.n_sigmoids_
-    assert facts["detector"]["threshold"] == m.detector_["threshold"]
+    assert facts["detector"]["threshold"] == vm.detector["threshold"]
     assert facts["detector"]["window"] == 160
     assert facts["fit"]["validation_nrmse"] == m.fit_result_.validation_nrmse
 
@@ -143,7 +144,7 @@ def test_an_old_file_without_a_mapping_behaves_as_before(
     plant: dict[str, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
     old = DATA / "model_v1_with_notes.json"
-    assert load_model(old).data_mapping_ is None
+    assert ValveModel.load(old).data_mapping is None
     assert main(["detect", str(old), str(plant["new"])]) == 2  # no default column there
     assert "pressure_kpa" in capsys.readouterr().err
     with_flags = _detect_json(capsys, str(old), str(plant["new"]), *FLAGS)
@@ -153,9 +154,9 @@ def test_an_old_file_without_a_mapping_behaves_as_before(
 
 
 def test_the_mapped_file_round_trips(plant: dict[str, Path], tmp_path: Path) -> None:
-    m = load_model(plant["model"])
-    again = load_model(m.save(tmp_path / "again.json"))
-    assert again.data_mapping_ == m.data_mapping_
+    vm = ValveModel.load(plant["model"])
+    vagain = ValveModel.load(vm.save(tmp_path / "again.json"))
+    assert vagain.data_mapping == vm.data_mapping
     a = json.loads(plant["model"].read_text())
     b = json.loads((tmp_path / "again.json").read_text())
     assert a["data"] == b["data"] and a["weights"] == b["weights"]
@@ -193,7 +194,7 @@ def test_date_times_of_the_training_record_are_stored(tmp_path: Path) -> None:
          "--starts", "1", "-q"]
     )  # fmt: skip
     assert rc == 0
-    m = load_model(model).data_mapping_
+    m = ValveModel.load(model).data_mapping
     assert m is not None and m.train is not None and m.validation is not None
     assert m.train.samples == 1200 and m.read_options["dt"] == 1.0
     assert m.train.start_time == "2024-03-01T05:00:00+00:00"  # 06:00 +01:00, in UTC

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from valvewatch.cli import main
-from valvewatch.evaluation import load_bank
 from valvewatch.evaluation.damadics._record import dgen_record
+from valvewatch.model import load_bank
 from valvewatch.valve.damadics import ActuatorFault
 
 FAST = ["--time-col", "t_s", "--na", "2", "--nb", "2", "--nk", "1", "--n-du", "0",

@@ -18,7 +18,7 @@ import pytest
 
 from valvewatch.detection import calibrate_one_class_rule, detector_config
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import NarxPredictor
+from valvewatch.model import NarxPredictor, ValveModel
 from valvewatch.valve import simulate
 
 SRC = Path(__file__).resolve().parents[2] / "src"
@@ -52,7 +52,9 @@ def model_and_record(tmp_path_factory):
     y, yv, yc, yr = (simulate(x, noise_std=0.002, rng=g) for x in (u, uv, uc, ur))
     m = NarxPredictor(n_sigmoids=4, n_starts=1, analysis=False, selection="nrmse", rng=0)
     m = m.fit(u, y, uv, yv)
-    m.detector_ = detector_config(calibrate_one_class_rule(m, uc, yc), window=160, dt=0.1)
+    m = ValveModel(
+        m, detector=detector_config(calibrate_one_class_rule(m, uc, yc), window=160, dt=0.1)
+    )
     m.save(d / "model.json")
     rows = "".join(
         f"{0.1 * k:.10g},{20 + 80 * a:.10g},{b:.10g}\n"

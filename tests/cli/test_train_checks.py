@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from valvewatch.cli import main
-from valvewatch.evaluation import training_minimum
 from valvewatch.excitation import band_limited_uniform
+from valvewatch.pipeline import training_minimum
 from valvewatch.valve import simulate
 
 QUICK = ["--sigmoids", "0", "--starts", "1"]

@@ -250,7 +250,8 @@ def test_report_draws_the_plant(plant: dict[str, Path], tmp_path: Path) -> None:
 def test_cli_simulate_writes_files_truth_and_a_ready_manifest(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from valvewatch.fleet import PARAMETER_RANGES, read_valve_record
+    from valvewatch.fleet import PARAMETER_RANGES
+    from valvewatch.pipeline import read_valve_record
 
     out = tmp_path / "plant"
     args = ["fleet", "simulate", "--valves", "5", "--days", "1.5", "--dt", "10"]
@@ -264,7 +265,7 @@ def test_cli_simulate_writes_files_truth_and_a_ready_manifest(
     m = read_manifest(out / "manifest.csv")
     row = m.valves[0]
     assert [Path(f).name for f in row.files] == ["day-000.parquet", "day-001.parquet"]
-    rec = read_valve_record(row)
+    rec = read_valve_record(row.files, row.read, valve=row.valve)
     assert rec.dated and rec.data.dt == 10.0 and rec.data.n_samples == 12960
     assert rec.time_s[0] == pd.Timestamp("2026-01-01T00:00:00Z").timestamp()
     assert len(rec.data.segments) == 2  # one per file
@@ -300,7 +301,7 @@ def test_dask_worker_processes_give_the_local_windows(
         pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
-def test_a_failing_training_is_reported_and_its_stale_model_removed(
+def test_a_failing_training_is_reported_and_a_foreign_model_kept(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     t = np.arange(40.0)
@@ -310,12 +311,14 @@ def test_a_failing_training_is_reported_and_its_stale_model_removed(
     (tmp_path / "m.csv").write_text("valve,path\nSHORT,short.csv\n")
     models = tmp_path / "models"
     models.mkdir()
-    (models / "SHORT.json").write_text("{}")  # a model of older data
+    (models / "SHORT.json").write_text("{}")  # a file fleet train did not write
     code = main(["fleet", "train", str(tmp_path / "m.csv"), "--out", str(models), "-q"])
     out, err = capsys.readouterr()
     assert code == 1
     assert "failed: SHORT:" in err and "0 of 1 valves ok" in out
-    assert not (models / "SHORT.json").exists()
+    assert "not written by fleet train" in err
+    assert (models / "SHORT.json").read_text() == "{}"  # kept: test_fleet_safety.py has
+    # the stale model that fleet train wrote itself, removed
     assert not (models / "receipts" / "SHORT.json").exists()
 
 

@@ -7,7 +7,7 @@ import pytest
 
 from valvewatch.detection import CommonThreshold, detector_config
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import NarxPredictor
+from valvewatch.model import NarxPredictor, ValveModel
 from valvewatch.valve import simulate
 
 
@@ -18,12 +18,12 @@ def small_model():
     y = simulate(u, noise_std=0.002, rng=g)
     m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
     rule = CommonThreshold(0.05)
-    m.detector_ = detector_config(rule, window=160, dt=0.1)
     return m, rule
 
 
 @pytest.fixture
 def model_file(tmp_path, small_model):
     path = tmp_path / "v.json"
-    small_model[0].save(path)
+    m, rule = small_model
+    ValveModel(m, detector=detector_config(rule, window=160, dt=0.1)).save(path)
     return path

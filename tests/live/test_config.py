@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from valvewatch.live.config import ConfigError, load_config
+from valvewatch.model import ValveModel
 
 GOOD = """
 [source]
@@ -109,12 +110,7 @@ def test_all_problems_reported_together(tmp_path, model_file):
 def test_missing_file_and_model_without_rule(tmp_path, small_model):
     with pytest.raises(ConfigError, match="no such configuration file"):
         load_config(tmp_path / "none.toml")
-    m = small_model[0]
-    saved, m.detector_ = m.detector_, None
-    try:
-        m.save(tmp_path / "v.json")
-    finally:
-        m.detector_ = saved
+    small_model[0].save(tmp_path / "v.json")  # the predictor alone: no rule
     with pytest.raises(ConfigError, match="has no calibrated rule"):
         load_config(_write(tmp_path, GOOD))
 
@@ -146,7 +142,7 @@ def test_frozen_limits_and_publishing_interval(tmp_path, model_file):
 
 def _with_mapping(model_path, input_range, output_range, output_unit="%"):
     """The model file at ``model_path`` with a data mapping recording these ranges."""
-    from valvewatch.model import DataMapping, load_model
+    from valvewatch.model import DataMapping
 
     opts = {
         "input_col": "p", "output_col": "x", "time_col": "t", "input_range": input_range,
@@ -156,8 +152,8 @@ def _with_mapping(model_path, input_range, output_range, output_unit="%"):
         "max_gap": None, "resample": "linear", "duplicates": "error", "missing_values": [],
         "time_format": None,
     }  # fmt: skip
-    model = load_model(model_path)
-    model.data_mapping_ = DataMapping(opts, "p", "x", "kPa", output_unit)
+    model = ValveModel.load(model_path)
+    model = model.replace(data_mapping=DataMapping(opts, "p", "x", "kPa", output_unit))
     model_path.unlink()
     model.save(model_path)
 

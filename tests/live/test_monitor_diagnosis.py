@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 
 from valvewatch.cli import main
+from valvewatch.detection import detector_config
 from valvewatch.diagnosis import identify_valve
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.live import ConfigError, Store, ValveMonitor
 from valvewatch.live._plant import PlantFault, PlantSimulator
 from valvewatch.live.config._config import load_config
+from valvewatch.model import ValveModel
 from valvewatch.valve import simulate
 
 CONFIG = """
@@ -55,9 +57,12 @@ def physical_model(small_model):
     g = np.random.default_rng(0)  # the record the small model was trained on
     u = band_limited_uniform(1500, rng=g)
     y = simulate(u, noise_std=0.002, rng=g)
-    m = copy.deepcopy(small_model[0])
-    m.physical_fit_ = identify_valve(u, y, 0.1, rng=0).to_dict()
-    return m
+    m, rule = small_model
+    return ValveModel(
+        copy.deepcopy(m),
+        detector=detector_config(rule, window=160, dt=0.1),
+        physical_fit=identify_valve(u, y, 0.1, rng=0).to_dict(),
+    )
 
 
 def _config(tmp_path, valves, server="", endpoint="opc.tcp://127.0.0.1:4840"):

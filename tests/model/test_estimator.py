@@ -10,7 +10,7 @@ import pytest
 from valvewatch import ModelFileError, NotFittedError, ParameterError
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.metrics import nrmse, predicted
-from valvewatch.model import NarxPredictor, load_model
+from valvewatch.model import NarxPredictor, ValveModel, load_model
 from valvewatch.valve import simulate
 
 
@@ -79,17 +79,16 @@ def test_one_step_uses_measured_output(valve_model: NarxPredictor) -> None:
 
 
 def test_save_load_gives_identical_predictions(valve_model: NarxPredictor, tmp_path) -> None:
-    valve_model.detector_ = {"threshold": 0.123, "window": 160}
     path = tmp_path / "m.json"
-    valve_model.save(path)
+    ValveModel(valve_model, detector={"threshold": 0.123, "window": 160}).save(path)
     m2 = load_model(path)
     ut, _ = _valve(6, n=500)
     np.testing.assert_array_equal(m2.predict(ut), valve_model.predict(ut))
-    assert m2.detector_ == {"threshold": 0.123, "window": 160}
+    assert ValveModel.load(path).detector == {"threshold": 0.123, "window": 160}
+    assert not hasattr(m2, "detector_")  # the predictor holds no rule: the ValveModel does
     assert m2.cv_curve_ == valve_model.cv_curve_
     assert m2.analysis_ == valve_model.analysis_
     assert m2.n_sigmoids_ == valve_model.n_sigmoids_
-    valve_model.detector_ = None
 
 
 def test_load_rejects_bad_files(valve_model: NarxPredictor, tmp_path) -> None:

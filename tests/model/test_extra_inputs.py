@@ -15,6 +15,7 @@ from valvewatch.model import (
     ExtraInput,
     NarxPredictor,
     Orders,
+    ValveModel,
     load_model,
     select_orders,
 )
@@ -175,15 +176,11 @@ def test_data_mapping_keeps_the_extra_inputs(multi: NarxPredictor, tmp_path: obj
     assert DataMapping.from_dict(m.to_dict()) == m
     old = DataMapping(opts, "cv", "x", "%", "%")
     assert "extra_inputs" not in old.to_dict()  # a single-input mapping: as in version 3
-    multi.data_mapping_ = m
     path = tmp_path / "m.json"  # type: ignore[operator]
-    try:
-        multi.save(path)
-    finally:
-        multi.data_mapping_ = None
-    back = load_model(path)
-    assert back.data_mapping_ is not None
-    assert back.data_mapping_.extra_inputs == extra
+    ValveModel(multi, data_mapping=m).save(path)
+    back = ValveModel.load(path)
+    assert back.data_mapping is not None
+    assert back.data_mapping.extra_inputs == extra
     doc = json.loads(path.read_text())
     doc["data"]["extra_inputs"][0]["range"] = [1.0, 1.0]
     path.write_text(json.dumps(doc))

@@ -24,7 +24,7 @@ from valvewatch._errors import ModelFileError, ParameterError
 from valvewatch.cli import main
 from valvewatch.cli._common import read_options
 from valvewatch.detection import rule_from_config
-from valvewatch.model import MAX_MODEL_BYTES, NarxPredictor, load_model, model_from_dict
+from valvewatch.model import MAX_MODEL_BYTES, NarxPredictor, ValveModel, load_model, model_from_dict
 
 DATA = Path(__file__).parent / "data"
 GOOD = DATA / "model_v1_with_notes.json"
@@ -125,8 +125,8 @@ def test_a_bad_mapping_field_is_refused_by_name(
 
 
 def test_the_good_file_loads(good_doc: dict[str, Any], tmp_path: Path) -> None:
-    m = load_model(_write(tmp_path, good_doc))
-    assert math.isfinite(m.detector_["threshold"]) and m.detector_["threshold"] > 0
+    vm = ValveModel.load(_write(tmp_path, good_doc))
+    assert math.isfinite(vm.detector["threshold"]) and vm.detector["threshold"] > 0
 
 
 def test_deeply_nested_json_is_refused(tmp_path: Path) -> None:
@@ -266,6 +266,7 @@ def test_one_damaged_field_is_refused_or_harmless(
     doc = _set(good, path, value)
     try:
         m = model_from_dict(json.loads(json.dumps(doc)), "m.json")
+        vm = ValveModel.from_dict(json.loads(json.dumps(doc)), "m.json")
     except ModelFileError as exc:
         assert str(exc).startswith("m.json: ") and "\n" not in str(exc)
         return
@@ -273,16 +274,16 @@ def test_one_damaged_field_is_refused_or_harmless(
     u = 0.5 + 0.5 * np.sin(u * 40)
     assert np.all(np.isfinite(m.predict(u))), (path, value)
     assert np.all(np.isfinite(m.predict(u, u, mode="one-step"))), (path, value)
-    if m.data_mapping_ is not None:  # the options a command reads records with
+    if vm.data_mapping is not None:  # the options a command reads records with
         try:
-            opts = read_options(argparse.Namespace(), dict(m.data_mapping_.read_options))
+            opts = read_options(argparse.Namespace(), dict(vm.data_mapping.read_options))
         except ModelFileError as exc:
             assert "data.read_options." in str(exc)
         else:
             assert opts.dt is not None and opts.dt > 0
-    if isinstance(m.detector_, dict) and m.detector_.get("rule") == "one-class":
+    if isinstance(vm.detector, dict) and vm.detector.get("rule") == "one-class":
         try:
-            rule, window, _ = rule_from_config(m.detector_)
+            rule, window, _ = rule_from_config(vm.detector)
         except (ModelFileError, ParameterError):
             return
         assert math.isfinite(rule.threshold_) and rule.threshold_ > 0 and window >= 2

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from valvewatch._errors import ModelFileError
 from valvewatch.diagnosis import PHYSICAL_FIT_VERSION, PhysicalFit, identify_valve
 from valvewatch.excitation import band_limited_uniform
-from valvewatch.model import load_model, model_from_dict, model_to_dict
+from valvewatch.model import ValveModel, load_model, model_from_dict, model_to_dict
 from valvewatch.model._sections import _PHYSICAL_FIELDS, _PHYSICAL_VERSIONS
 from valvewatch.valve import ValveParams, simulate
 
@@ -49,12 +49,12 @@ def test_the_section_declares_every_field_of_physical_fit(fit: PhysicalFit) -> N
 def test_round_trip_keeps_the_fit_and_the_format_version(
     doc: dict[str, Any], fit: PhysicalFit, tmp_path: Path
 ) -> None:
-    m = model_from_dict(json.loads(json.dumps(doc)))
-    assert PhysicalFit.from_dict(m.physical_fit_) == fit
+    vm = ValveModel.from_dict(json.loads(json.dumps(doc)))
+    assert PhysicalFit.from_dict(vm.physical_fit) == fit
     p = tmp_path / "m.json"
-    m.save(p)
-    again = load_model(p)
-    assert PhysicalFit.from_dict(again.physical_fit_) == fit
+    vm.save(p)
+    vagain = ValveModel.load(p)
+    assert PhysicalFit.from_dict(vagain.physical_fit) == fit
     written = json.loads(p.read_text(encoding="utf-8"))
     assert written["format_version"] == doc["format_version"] == 3
     assert written["physical"] == fit.to_dict()
@@ -63,7 +63,8 @@ def test_round_trip_keeps_the_fit_and_the_format_version(
 def test_old_files_load_without_it_and_are_written_without_it() -> None:
     for path in (OLD, MAPPED):
         m = load_model(path)
-        assert m.physical_fit_ is None
+        vm = ValveModel.load(path)
+        assert vm.physical_fit is None
         assert "physical" not in model_to_dict(m)
 
 
@@ -132,8 +133,8 @@ def test_what_the_reader_accepts_is_a_valid_physical_fit(
     doc: dict[str, Any], key: str, value: Any
 ) -> None:
     try:
-        m = model_from_dict(json.loads(json.dumps(_set(doc, key, value))), "m.json")
+        vm = ValveModel.from_dict(json.loads(json.dumps(_set(doc, key, value))), "m.json")
     except ModelFileError as exc:
         assert str(exc).startswith("m.json: ") and "\n" not in str(exc)
         return
-    PhysicalFit.from_dict(m.physical_fit_)  # never refuses what the file reader passed
+    PhysicalFit.from_dict(vm.physical_fit)  # never refuses what the file reader passed

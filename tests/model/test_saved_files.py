@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from valvewatch.model import NarxPredictor, load_model
+from valvewatch.model import NarxPredictor, ValveModel, load_model
 
 DATA = Path(__file__).parent / "data"
 FILES = {
@@ -72,13 +72,13 @@ def test_resaved_old_file_predicts_the_same(tmp_path: Path) -> None:
 
 
 def test_the_mapped_file_keeps_its_mapping() -> None:
-    m = load_model(DATA / FILES["mapped"])
-    assert m.data_mapping_ is not None
-    ro = m.data_mapping_.read_options
+    vm = ValveModel.load(DATA / FILES["mapped"])
+    assert vm.data_mapping is not None
+    ro = vm.data_mapping.read_options
     assert (ro["input_col"], ro["output_col"], ro["time_col"]) == (
         "LC74_20CV_pct",
         "LC74_20X_pct",
         "t_s",
     )
     assert ro["input_range"] == (0.0, 100.0) and ro["dt"] == 0.1
-    assert load_model(DATA / FILES["notes"]).data_mapping_ is None
+    assert ValveModel.load(DATA / FILES["notes"]).data_mapping is None

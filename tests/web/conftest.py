@@ -22,16 +22,15 @@ def model_file(tmp_path_factory):
     """A small trained model with a calibrated rule, as a model file."""
     from valvewatch.detection import CommonThreshold, detector_config
     from valvewatch.excitation import band_limited_uniform
-    from valvewatch.model import NarxPredictor
+    from valvewatch.model import NarxPredictor, ValveModel
     from valvewatch.valve import simulate
 
     g = np.random.default_rng(0)
     u = band_limited_uniform(1500, rng=g)
     m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
     m.fit(u, simulate(u, noise_std=0.002, rng=g))
-    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
     path = tmp_path_factory.mktemp("model") / "v.json"
-    m.save(path)
+    ValveModel(m, detector=detector_config(CommonThreshold(0.05), window=160, dt=0.1)).save(path)
     return path
 
 
@@ -92,7 +91,7 @@ def diagnosed_store(tmp_path_factory):
     from valvewatch.excitation import band_limited_uniform
     from valvewatch.live import Store, ValveMonitor, load_config
     from valvewatch.live._plant import PlantFault, PlantSimulator
-    from valvewatch.model import NarxPredictor
+    from valvewatch.model import NarxPredictor, ValveModel
     from valvewatch.valve import simulate
 
     root = tmp_path_factory.mktemp("diagnosed")
@@ -100,9 +99,11 @@ def diagnosed_store(tmp_path_factory):
     u = band_limited_uniform(1500, rng=g)
     y = simulate(u, noise_std=0.002, rng=g)
     m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
-    m.detector_ = detector_config(CommonThreshold(0.05), window=160, dt=0.1)
-    m.physical_fit_ = identify_valve(u, y, 0.1, rng=0).to_dict()
-    m.save(root / "v.json")
+    ValveModel(
+        m,
+        detector=detector_config(CommonThreshold(0.05), window=160, dt=0.1),
+        physical_fit=identify_valve(u, y, 0.1, rng=0).to_dict(),
+    ).save(root / "v.json")
     text = (
         '[source]\nendpoint = "opc.tcp://127.0.0.1:4840"\n'
         'namespace = "urn:valvewatch:sim-plant"\n[store]\npath = "store"\n'

@@ -311,7 +311,7 @@ def mapped_options(args: argparse.Namespace, model: Any, model_path: str) -> Rea
     model without a mapping (an older file, or one fitted from arrays) gives the
     command's options as they are.
     """
-    mapping = getattr(model, "data_mapping_", None)
+    mapping = model.data_mapping  # a ValveModel's
     if mapping is None:
         return read_options(args)
     stored = dict(mapping.read_options)

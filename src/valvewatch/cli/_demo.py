@@ -127,7 +127,7 @@ def _write_files(res: DemoResult, d: Path, t_start: float) -> dict[str, str]:
     for name, (u, y) in res.healthy.items():
         _write_record(d / f"healthy-{name}.csv", u, y, dt)
         files[f"healthy_{name}"] = f"healthy-{name}.csv"
-    res.model.save(d / "model.json")
+    res.valve.save(d / "model.json")
     files["model"] = "model.json"
     for det in res.detections:
         _write_record(d / f"record-{det.name}.csv", det.u, det.y, dt)

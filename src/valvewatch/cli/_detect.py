@@ -20,13 +20,11 @@ from ..detection import (
     DetectionResult,
     check_rule_fits,
     rule_class,
-    rule_from_config,
     rule_from_dict,
     rule_kinds,
-    sample_time_warning,
 )
-from ..evaluation import DetectionDiagnosis, diagnose_detected
-from ..model import load_model
+from ..model import ValveModel
+from ..pipeline import WINDOW_FIELDS, DetectionDiagnosis, RecordDetection, detect_record
 from ..report import dumps
 from ._common import (
     add_data_options,
@@ -36,7 +34,6 @@ from ._common import (
     positive_float,
     positive_int,
 )
-from ._detect_run import detect_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
 
 
@@ -189,19 +186,19 @@ def _read_rule_file(path: str) -> DecisionRule:
         raise ModelFileError(f"{path}: {exc}") from exc
 
 
-def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, int, str, str]:
+def _choose_rule(args: argparse.Namespace, valve: ValveModel) -> tuple[DecisionRule, int, str, str]:
     """The rule, window, restart mode, and a one-line description of where they came from."""
-    stored = getattr(model, "detector_", None)
+    stored = valve.detector
     window = args.window or DEFAULT_WINDOW
     restart = args.restart or "segment"
     if args.rule_file:
         rule = _read_rule_file(args.rule_file)
         try:
-            check_rule_fits(rule, model, window)
+            check_rule_fits(rule, valve.network, window)
         except ParameterError as exc:
             raise ParameterError(f"--rule-file {args.rule_file}: {exc}") from exc
         return rule, window, restart, f"{rule.kind} rule from {args.rule_file}"
-    stored_kind = stored.get("rule") if isinstance(stored, dict) else None
+    stored_kind = stored.get("rule") if stored is not None else None
     kind = args.rule or stored_kind or "one-class"  # default: the rule stored in the model
     cls = rule_class(kind) if kind in rule_kinds() else None
     if args.threshold is not None:
@@ -211,7 +208,7 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
         rule = cls.from_threshold(args.threshold)
         what = "residual energy" if kind == "threshold" else f"{kind} score"
         return rule, window, restart, f"{what} above {args.threshold:g}"
-    if not isinstance(stored, dict) or stored_kind != kind:
+    if stored is None or stored_kind != kind:
         if cls is not None and cls.from_threshold_alone:
             what = "a residual energy" if kind == "threshold" else "a threshold on its score"
             raise ParameterError(f"--rule {kind} needs --threshold E ({what})")
@@ -221,9 +218,7 @@ def _choose_rule(args: argparse.Namespace, model: Any) -> tuple[DecisionRule, in
             "use --rule threshold --threshold E"
         )
     try:
-        rule, cal_window, restart = rule_from_config(
-            stored, window=args.window, restart=args.restart
-        )
+        rule, cal_window, restart = valve.rule(window=args.window, restart=args.restart)
     except ModelFileError as exc:
         raise ModelFileError(f"{args.model}: {exc}") from exc
     except ParameterError as exc:  # another window than calibrated: say it with the options
@@ -342,22 +337,21 @@ def _report(
     return "\n".join(lines)
 
 
-def write_windows(res: DetectionResult, path: Path) -> None:
+def write_windows(found: RecordDetection, path: Path) -> None:
     """One row per window (the ``--json`` keys, plus its number) to CSV or Parquet."""
     import pandas as pd  # only when a table is written
 
-    rows = res.windows()
-    cols = ["window", "start", "end", "start_time", "end_time", "energy_input",
-            "energy_output", "energy_residual", "residual_rms_pct", "score", "faulty"]  # fmt: skip
+    rows = found.windows()
+    cols = ["window", *WINDOW_FIELDS]
     df = pd.DataFrame([{"window": i + 1, **w} for i, w in enumerate(rows)], columns=cols)
     write_table(df, path, overwrite=True)
 
 
-def _json_output(
-    args: argparse.Namespace, rec: Dataset, res: DetectionResult, diag: DetectionDiagnosis
-) -> dict[str, Any]:
+def _json_output(args: argparse.Namespace, rec: Dataset, found: RecordDetection) -> dict[str, Any]:
     """What ``--json`` prints: the windows and the summary, with the diagnosis."""
+    res, diag = found.result, found.diagnosis
     out = res.to_dict()
+    out["windows"] = found.windows()
     first = out["summary"]["first_faulty_start"]
     assert res.time is not None
     out["summary"].update(
@@ -380,12 +374,11 @@ def _json_output(
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..evaluation import is_bank_file
-
-    if is_bank_file(args.model):  # a residual bank (train --residual)
+    valve = ValveModel.load(args.model)
+    if valve.is_bank:  # a residual bank (train --residual)
         from ._detect_bank import run_bank
 
-        return run_bank(args)
+        return run_bank(args, valve)
     plot = table = None
     if args.plot is not None:
         if Path(args.plot).suffix.lower() != ".png":
@@ -399,23 +392,30 @@ def run(args: argparse.Namespace) -> int:
         table = check_output_path(args.csv, force=args.force, inputs=(args.model, args.data))
         if plot is not None and table == plot:
             raise DataError(f"{args.csv}: --csv and --plot name the same file")
-    model = load_model(args.model)
-    rule, window, restart, rule_text = _choose_rule(args, model)
-    rec = load_record(args, args.data, model=model, model_path=args.model)  # its data mapping
+    rule, window, restart, rule_text = _choose_rule(args, valve)
+    rec = load_record(args, args.data, model=valve, model_path=args.model)  # its data mapping
     y = rec.require_output()
-    ev = extra_for_model(args, model, rec, args.model)
+    ev = extra_for_model(args, valve, rec, args.model)
     check_windows_fit(args, rec, window)
     check_window_memory(args, rec, window, restart)
-    warning = sample_time_warning(getattr(model, "detector_", None) or {}, rec.dt)
-    if warning is not None:
-        info(args, f"warning: {warning}")
     info(args, f"detecting on {args.data} with {rule_text}")
-    res = detect_record(args, model, rec, y, rule, window, restart, ev)
-    diag = diagnose_detected(model, rec, res)
+    found = detect_record(
+        valve,
+        rec,
+        rule=rule,
+        window=window,
+        restart=restart,
+        step=args.step,
+        extra=ev,
+        names=(args.model, args.data),
+    )
+    if found.warning is not None:
+        info(args, f"warning: {found.warning}")
+    res, diag = found.result, found.diagnosis
     if table is not None:
-        write_windows(res, table)
+        write_windows(found, table)
     if args.json:
-        print(dumps(_json_output(args, rec, res, diag)))
+        print(dumps(_json_output(args, rec, found)))
     else:
         print(_report(args, rec, res, rule_text, diag))
     if table is not None:

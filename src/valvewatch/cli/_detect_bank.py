@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 
 from .._errors import DataError, ParameterError
-from ..detection import DetectionResult, rule_from_config
+from ..detection import DetectionResult
+from ..pipeline import detect_record, verdicts
 from ..report import dumps
 from ._common import load_record
-from ._detect_run import detect_record
 from ._extra_inputs import extra_for_model
 from ._output import info
 
@@ -47,16 +47,18 @@ def _check_options(args: argparse.Namespace, window: int) -> None:
 def _member_result(args: argparse.Namespace, member: Any) -> DetectionResult:
     where = f"{args.model} (residual {member.name})"
     rec = load_record(args, args.data, model=member.model, model_path=where)
-    y = rec.require_output()
     ev = extra_for_model(args, member.model, rec, where)
-    rule, window, restart = rule_from_config(member.model.detector_)
+    window = member.model.window
     longest = max(b - a for a, b in rec.segments)
     if longest < window:
         raise DataError(
             f"{args.data}: no window of {window} samples fits in the record for the "
             f"residual {member.name} (longest contiguous stretch {longest} samples)"
         )
-    return detect_record(args, member.model, rec, y, rule, window, restart, ev)
+    found = detect_record(
+        member.model, rec, step=args.step, extra=ev, names=(args.model, args.data)
+    )
+    return found.result
 
 
 def bank_results(args: argparse.Namespace, bank: Any) -> dict[str, DetectionResult]:
@@ -92,6 +94,7 @@ def _windows(results: dict[str, DetectionResult]) -> list[dict[str, Any]]:
                 "score": {k: per[k][i]["score"] for k in per},
                 "fired": fired,
                 "faulty": bool(fired),
+                "verdict": verdicts([bool(fired)])[0],
             }
         )
     return out
@@ -173,11 +176,9 @@ def _table(args: argparse.Namespace, bank: Any, rows: list[Any], s: dict[str, An
     return "\n".join(lines)
 
 
-def run_bank(args: argparse.Namespace) -> int:
-    """``detect`` with a bank file as MODEL."""
-    from ..evaluation import load_bank
-
-    bank = load_bank(args.model)
+def run_bank(args: argparse.Namespace, valve: Any) -> int:
+    """``detect`` with a bank file as MODEL (``valve``, the loaded bank's ValveModel)."""
+    bank = valve.bank
     _check_options(args, bank.window)
     info(args, f"detecting on {args.data} with the residuals {', '.join(bank.names)}")
     results = bank_results(args, bank)

@@ -123,10 +123,10 @@ def extra_for_model(
         The model takes extra inputs and neither its mapping nor the option names them,
         or the option names some for a model without, or another number of them.
     """
-    k = int(getattr(model, "n_extra_inputs_", 0))
+    k = int(model.network.n_extra_inputs_)  # a ValveModel's
     cols = getattr(args, OPTION, None)
     ranges = getattr(args, RANGE_OPTION, None)
-    mapping = getattr(model, "data_mapping_", None)
+    mapping = model.data_mapping
     stored = () if mapping is None else tuple(mapping.extra_inputs)
     if not k:
         if cols or ranges:

@@ -7,7 +7,7 @@ import json
 import textwrap
 from typing import Any
 
-from ..model import load_model, model_facts
+from ..model import ValveModel, model_facts
 
 __all__ = ["add_parser", "model_facts", "run"]
 
@@ -180,11 +180,10 @@ def _text(f: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _bank_facts(path: str) -> dict[str, Any]:
+def _bank_facts(valve: ValveModel, path: str) -> dict[str, Any]:
     """A residual bank's facts: the bank's rule and each member's model facts."""
-    from ..evaluation import load_bank
-
-    bank = load_bank(path)
+    bank = valve.bank
+    assert bank is not None
     return {
         "bank": {
             "file": path,
@@ -216,13 +215,11 @@ def _bank_text(f: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..evaluation import is_bank_file
-
-    if is_bank_file(args.model):
-        bank = _bank_facts(args.model)
+    valve = ValveModel.load(args.model)
+    if valve.is_bank:
+        bank = _bank_facts(valve, args.model)
         print(json.dumps(bank, indent=1) if args.json else _bank_text(bank))
         return 0
-    model = load_model(args.model)
-    facts = model_facts(model, args.model)
+    facts = model_facts(valve, args.model)
     print(json.dumps(facts, indent=1) if args.json else _text(facts))
     return 0

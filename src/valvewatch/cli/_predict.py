@@ -8,9 +8,9 @@ import textwrap
 import numpy as np
 import pandas as pd
 
-from .._errors import DataError
+from .._errors import DataError, ParameterError
 from ..metrics import fit_percent
-from ..model import load_model
+from ..model import ValveModel
 from ._common import add_data_options, check_output_path, info, load_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
 
@@ -58,9 +58,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.model, args.data))
-    model = load_model(args.model)
-    if getattr(model, "data_mapping_", None) is None:  # an older file: its ranges, if noted
-        tr = {} if model.fit_result_ is None else model.fit_result_.notes
+    valve = ValveModel.load(args.model)
+    if valve.is_bank:
+        raise ParameterError(
+            f"MODEL {args.model}: is a residual bank; predict takes one model file"
+        )
+    model = valve.network
+    if valve.data_mapping is None:  # an older file: its ranges, if noted
+        tr = valve.notes
         for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
             m = tr.get(key)
             if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
@@ -69,10 +74,10 @@ def run(args: argparse.Namespace) -> int:
         args,
         args.data,
         require_output=args.mode == "one-step",
-        model=model,
+        model=valve,
         model_path=args.model,
     )
-    ev = extra_for_model(args, model, ds, args.model)
+    ev = extra_for_model(args, valve, ds, args.model)
     lag = model.max_lag_
     pred = np.full(ds.n_samples, np.nan)
     skipped = 0

@@ -5,14 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from .._errors import DataError, ParameterError
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold
-from ..evaluation import TrainedValve, TrainingSettings, train_valve_model, training_minimum
 from ..model import ORDER_CANDIDATES, SELECTIONS
+from ..pipeline import TrainedValve, TrainingSettings, train_valve_model, training_minimum
 from ._common import (
     add_data_options,
     check_output_path,
@@ -37,7 +38,9 @@ from ._train_records import (
 
 __all__ = ["add_parser", "fit_from_args", "run", "settings_of", "split_record"]
 
-VAL_FRACTION = 0.25
+#: Every training flag's default is the setting's (the manifest's empty cells take the same).
+_DEFAULT = TrainingSettings()
+VAL_FRACTION = _DEFAULT.val_fraction
 
 
 def order_arg(low: int) -> Any:
@@ -150,42 +153,42 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     m.add_argument(
         "--sigmoids",
         type=sigmoids_arg,
-        default="auto",
+        default=_DEFAULT.sigmoids,
         metavar="N|auto",
         help="number of sigmoid units, or auto: chosen by cross-validation (default: auto)",
     )
     m.add_argument(
         "--sigmoid-grid",
         type=grid_arg,
-        default=(0, 2, 4, 6, 8, 10, 12),
+        default=_DEFAULT.sigmoid_grid,
         metavar="N,N,...",
         help="sizes tried by the cross-validation (default: 0,2,4,6,8,10,12)",
     )
     m.add_argument(
         "--na",
         type=order_arg(1),
-        default="auto",
+        default=_DEFAULT.na,
         metavar="N|auto",
         help="lagged outputs (default: auto, see below)",
     )
     m.add_argument(
         "--nb",
         type=order_arg(1),
-        default="auto",
+        default=_DEFAULT.nb,
         metavar="N|auto",
         help="lagged inputs (default: auto)",
     )
     m.add_argument(
         "--nk",
         type=order_arg(0),
-        default="auto",
+        default=_DEFAULT.nk,
         metavar="N|auto",
         help="input delay, samples (1: u[k-1] drives y[k]; default: auto)",
     )
     m.add_argument(
         "--n-du",
         type=order_arg(0),
-        default="auto",
+        default=_DEFAULT.n_du,
         metavar="N|auto",
         help="lagged input increments u[k-nk-j] - u[k-nk-j-1] among the regressors "
         "(default: auto). Every order left auto is chosen from "
@@ -196,7 +199,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     m.add_argument(
         "--selection",
         choices=SELECTIONS,
-        default="detection",
+        default=_DEFAULT.selection,
         help="how the final fits are ranked: detection: by the 99th percentile of the "
         "validation residual's window energies (what the one-class threshold is set from), "
         "with 8 more starts at the largest size; nrmse: by validation NRMSE "
@@ -205,27 +208,31 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     m.add_argument(
         "--starts",
         type=positive_int,
-        default=3,
+        default=_DEFAULT.starts,
         metavar="N",
         help="initialisations of the final fit; the best on validation is kept (default: 3)",
     )
     m.add_argument(
         "--average",
         type=positive_int,
-        default=8,
+        default=_DEFAULT.average,
         metavar="K",
         help="average the free-run predictions of up to K of the final fits of the chosen "
         "size; a fit joins only if the average then scores at least as well by --selection "
         "(default: 8; 1: the single best fit)",
     )
     m.add_argument(
-        "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
+        "--seed",
+        type=nonneg_int,
+        default=_DEFAULT.seed,
+        metavar="N",
+        help="random seed (default: 0)",
     )
     d = p.add_argument_group("detection")
     d.add_argument(
         "--false-alarm-rate",
         type=open_fraction,
-        default=0.01,
+        default=_DEFAULT.false_alarm_rate,
         metavar="A",
         help="false-alarm rate of the one-class detector, calibrated on the held-out "
         "validation windows and stored in the model for 'detect' (default: 0.01)",
@@ -233,7 +240,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     d.add_argument(
         "--calibration",
         choices=("tolerance", "conformal"),
-        default="tolerance",
+        default=_DEFAULT.calibration,
         help="tolerance: threshold from a model of the held-out residual and of the model's "
         "error on new inputs, whose rate holds from a short record; conformal: order "
         "statistic of sliding held-out windows, which needs hours of healthy data "
@@ -242,7 +249,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     d.add_argument(
         "--references",
         type=nonneg_int,
-        default=4,
+        default=_DEFAULT.references,
         metavar="N",
         help="with --calibration tolerance: N networks refitted from other random starts "
         "and, for N >= 2, N on the training data less one of N blocks; their disagreement with the "
@@ -260,7 +267,7 @@ def settings_of(args: argparse.Namespace) -> TrainingSettings:
     ranges = getattr(args, "extra_input_range", None)
     if ranges and not getattr(args, "extra_input_col", None):
         raise ParameterError("--extra-input-range is given without --extra-input-col")
-    return TrainingSettings.from_options(args)
+    return TrainingSettings.from_values(vars(args))
 
 
 def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
@@ -326,12 +333,12 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
     """Read the data, hold out validation, train the valve's model; the model is not saved.
 
     The training itself (fit, detector calibration, validation check, physical fit) is
-    :func:`valvewatch.evaluation.train_valve_model`, as for ``fleet train``.
+    :func:`valvewatch.pipeline.train_valve_model`, as for ``fleet train``.
 
     Returns
     -------
     (trained, train, validation)
-        The :class:`~valvewatch.evaluation.TrainedValve`, the training record and the
+        The :class:`~valvewatch.pipeline.TrainedValve`, the training record and the
         validation record (held out from DATA or read from --validation), both
         normalised datasets whose ``segments`` were used.
     """
@@ -353,7 +360,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
         source=names,
         progress=lambda line: info(args, line),
     )
-    trained.model.data_mapping_ = mapping_of(
+    mapping = mapping_of(
         train,
         read_options(args),
         names,
@@ -361,7 +368,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
         extra=() if trained.extra is None else extra_mapping(trained.extra[0]),
     )
-    return trained, train, val
+    return replace(trained, model=trained.model.replace(data_mapping=mapping)), train, val
 
 
 def _describe(args: argparse.Namespace, cal: Any) -> str:
@@ -413,9 +420,9 @@ def run(args: argparse.Namespace) -> int:
     if getattr(args, "column_range", None):
         raise ParameterError("--column-range is given without --residual")
     trained, _, _ = fit_from_args(args)
-    model, fit = trained.model, trained.fit_check
+    model, fit = trained.predictor, trained.fit_check
     detector_text = _describe(args, trained.calibration)
-    model.save(out)
+    trained.model.save(out)
     tr = model.fit_result_
     assert tr is not None  # set by fit
     if model.analysis_ is not None:

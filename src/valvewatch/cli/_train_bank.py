@@ -136,7 +136,8 @@ def _member_args(
 
 
 def _member_line(name: str, ins: tuple[str, ...], trained: Any) -> str:
-    model, tr = trained.model, trained.model.fit_result_
+    model = trained.predictor
+    tr = model.fit_result_
     o = model.orders_
     rule = trained.calibration.rule
     return (
@@ -150,7 +151,7 @@ def _member_line(name: str, ins: tuple[str, ...], trained: Any) -> str:
 def run_bank(args: argparse.Namespace, out: Path, fit_from_args: Callable[..., Any]) -> int:
     """Train every member with ``fit_from_args`` (``train``'s own), write the bank file
     ``out``, print what was learned."""
-    from ..evaluation import BankMember, ResidualBank
+    from ..model import BankMember, ResidualBank
 
     residuals, ranges = bank_spec(args)
     rate = float(args.false_alarm_rate)
@@ -168,7 +169,8 @@ def run_bank(args: argparse.Namespace, out: Path, fit_from_args: Callable[..., A
         lines.append(_member_line(name, ins, trained))
         if trained.fit_check.warning is not None:
             lines.append(f"  WARNING: {name}: {trained.fit_check.warning}")
-    window = int(members[0].model.detector_["window"])  # type: ignore[index]
+    window = members[0].model.window
+    assert window is not None  # every member is calibrated
     bank = ResidualBank(
         tuple(members),
         rate,

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._errors import DataError, ParameterError
 from ..data import Dataset
-from ..evaluation import check_training_data
+from ..pipeline import check_training_data
 
 __all__ = [
     "check_data",

@@ -54,6 +54,7 @@ from ._detector import (
     DetectionResult,
     NonFiniteEnergyError,
     detect,
+    residual_rms_pct,
     windowed_energies,
 )
 from ._energies import (
@@ -128,6 +129,7 @@ __all__ = [
     "quadratic_form_quantile",
     "record_energies",
     "residual",
+    "residual_rms_pct",
     "rule_class",
     "rule_from_config",
     "rule_from_dict",

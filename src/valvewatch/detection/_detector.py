@@ -39,6 +39,7 @@ __all__ = [
     "DetectionResult",
     "NonFiniteEnergyError",
     "detect",
+    "residual_rms_pct",
     "rule_from_dict",
     "windowed_energies",
 ]
@@ -61,6 +62,19 @@ class NonFiniteEnergyError(ParameterError):
         super().__init__(message)
         self.window = window
         self.count = count
+
+
+def residual_rms_pct(energy_residual: ArrayLike, samples: ArrayLike) -> NDArray[np.float64]:
+    """The rms residual of windows in % of stroke: ``100 * sqrt(E_r / n)``.
+
+    The one definition of a window's ``residual_rms_pct`` (``detect``, the fleet's window
+    tables and the monitor). ``energy_residual`` is each window's residual energy (sum of
+    squared residuals, fraction of stroke squared), ``samples`` its length.
+    """
+    e = np.asarray(energy_residual, dtype=np.float64)
+    n = np.maximum(np.asarray(samples), 1)
+    with np.errstate(invalid="ignore"):
+        return 100.0 * np.sqrt(e / n)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,7 +142,7 @@ class DetectionResult:
     @property
     def residual_rms(self) -> NDArray[np.float64]:
         """Rms residual of each window, in the unit of the normalised output (fraction of
-        stroke): ``sqrt(E_r / window length)``."""
+        stroke): ``sqrt(E_r / window length)``; :func:`residual_rms_pct` is 100 times it."""
         e = self.energies
         n = np.maximum(e.end - e.start, 1)
         with np.errstate(invalid="ignore"):

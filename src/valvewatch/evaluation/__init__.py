@@ -1,6 +1,9 @@
 """Evaluation: the paper's trial protocol, Table 1, small faults, rates with intervals,
 and the DAMADICS benchmark (Step I scenarios, Appendix II indices).
 
+Only experiments live here: the production path (reading a valve's records, training
+one valve, detecting one record) is :mod:`valvewatch.pipeline`.
+
 The prediction metrics (NRMSE, fit %) are defined once, in :mod:`valvewatch.metrics`,
 and re-exported here.
 """
@@ -10,7 +13,6 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ..metrics import fit_percent, nrmse, predicted
     from ._demo import DEMO_STEPS, DemoDetection, DemoResult, run_demo
-    from ._detection_diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected
     from ._experiments import (
         PAPER_FAULTS,
         PAPER_SUCCESS,
@@ -28,33 +30,8 @@ if TYPE_CHECKING:
         train_paper_predictor,
     )
     from ._metrics import Rate, RocCurve, rate, roc_curve, wilson_interval
-    from ._residual_bank import (
-        BANK_FORMAT,
-        BANK_FORMAT_VERSION,
-        BankMember,
-        ResidualBank,
-        is_bank_file,
-        load_bank,
-    )
     from ._small_faults import SmallFaultRow, SmallFaultsResult, small_faults
     from ._table1 import Table1Result, Table1Row, table1
-    from ._train_valve import (
-        MIN_PHYSICAL_FIT_PCT,
-        TrainedValve,
-        TrainingSettings,
-        physical_fit_of,
-        train_valve_model,
-    )
-    from ._training_data import (
-        CONSTANT_SPAN,
-        MIN_FIT_PCT,
-        SAMPLES_PER_PARAMETER,
-        FitCheck,
-        TrainingMinimum,
-        check_fit,
-        check_training_data,
-        training_minimum,
-    )
     from ._trials import (
         DEFAULT_NOISE_STD,
         PhysicalPredictor,
@@ -88,7 +65,7 @@ if TYPE_CHECKING:
     )
 
 #: Where each public name lives: a name's module is imported when the name is first
-#: used, so ``from valvewatch.evaluation import diagnose_detected`` does not import
+#: used, so ``from valvewatch.evaluation import table1`` does not import
 #: scipy or numba (the command line's start-up, see docs/architecture.md).
 _WHERE = {
     "fit_percent": "..metrics",
@@ -119,9 +96,6 @@ _WHERE = {
     "DemoDetection": "._demo",
     "DemoResult": "._demo",
     "run_demo": "._demo",
-    "MAX_WINDOWS": "._detection_diagnosis",
-    "DetectionDiagnosis": "._detection_diagnosis",
-    "diagnose_detected": "._detection_diagnosis",
     "PAPER_FAULTS": "._experiments",
     "PAPER_SUCCESS": "._experiments",
     "SMALL_FAULTS": "._experiments",
@@ -141,31 +115,12 @@ _WHERE = {
     "rate": "._metrics",
     "roc_curve": "._metrics",
     "wilson_interval": "._metrics",
-    "BANK_FORMAT": "._residual_bank",
-    "BANK_FORMAT_VERSION": "._residual_bank",
-    "BankMember": "._residual_bank",
-    "ResidualBank": "._residual_bank",
-    "is_bank_file": "._residual_bank",
-    "load_bank": "._residual_bank",
     "SmallFaultRow": "._small_faults",
     "SmallFaultsResult": "._small_faults",
     "small_faults": "._small_faults",
     "Table1Result": "._table1",
     "Table1Row": "._table1",
     "table1": "._table1",
-    "MIN_PHYSICAL_FIT_PCT": "._train_valve",
-    "TrainedValve": "._train_valve",
-    "TrainingSettings": "._train_valve",
-    "physical_fit_of": "._train_valve",
-    "train_valve_model": "._train_valve",
-    "CONSTANT_SPAN": "._training_data",
-    "MIN_FIT_PCT": "._training_data",
-    "SAMPLES_PER_PARAMETER": "._training_data",
-    "FitCheck": "._training_data",
-    "TrainingMinimum": "._training_data",
-    "check_fit": "._training_data",
-    "check_training_data": "._training_data",
-    "training_minimum": "._training_data",
     "DEFAULT_NOISE_STD": "._trials",
     "PhysicalPredictor": "._trials",
     "TrialSet": "._trials",
@@ -191,38 +146,27 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
-    "BANK_FORMAT",
-    "BANK_FORMAT_VERSION",
-    "CONSTANT_SPAN",
     "DEFAULT_NOISE_STD",
     "DEMO_STEPS",
-    "MAX_WINDOWS",
-    "MIN_FIT_PCT",
-    "MIN_PHYSICAL_FIT_PCT",
     "PAPER_FAULTS",
     "PAPER_SUCCESS",
-    "SAMPLES_PER_PARAMETER",
     "SMALL_FAULTS",
     "STEP1_SCENARIOS",
     "TAG_DEMO",
-    "BankMember",
     "DamadicsBenchmarkResult",
     "DamadicsDetector",
     "DamadicsIsolationResult",
     "DamadicsScenario",
     "DemoDetection",
     "DemoResult",
-    "DetectionDiagnosis",
     "DetectionIndices",
     "Fig3Data",
     "Fig5Data",
-    "FitCheck",
     "IsolationIndices",
     "IsolationRow",
     "PaperSetup",
     "PhysicalPredictor",
     "Rate",
-    "ResidualBank",
     "RocCurve",
     "ScenarioResult",
     "ScenarioTrace",
@@ -231,31 +175,22 @@ __all__ = [
     "Table1Result",
     "Table1Row",
     "TimeZones",
-    "TrainedValve",
-    "TrainingMinimum",
-    "TrainingSettings",
     "TrialSet",
     "benchmark_damadics",
     "calibrate_one_class",
-    "check_fit",
-    "check_training_data",
     "detection_indices",
     "dgen_inputs",
-    "diagnose_detected",
     "diagnosis_accuracy",
     "fault_label",
     "fig3_data",
     "fig5_data",
     "find_scenario",
     "fit_percent",
-    "is_bank_file",
     "isolate_damadics",
     "isolation_indices",
     "isolation_signals",
-    "load_bank",
     "nrmse",
     "paper_training_records",
-    "physical_fit_of",
     "predicted",
     "random_inputs",
     "rate",
@@ -268,8 +203,6 @@ __all__ = [
     "table1",
     "train_damadics_detector",
     "train_paper_predictor",
-    "train_valve_model",
-    "training_minimum",
     "trial_energies",
     "wilson_interval",
 ]

@@ -28,6 +28,7 @@ from ..detection import (
     detector_config,
 )
 from ..excitation import band_limited_uniform
+from ..model import ValveModel
 from ..valve import FaultSpec, simulate
 from ._experiments import (
     TAG_DEMO,
@@ -136,7 +137,9 @@ class DemoResult:
     healthy : dict of str to (u, y)
         The healthy ``train`` and ``validation`` records (normalised input, position).
     model : NarxPredictor
-        The trained predictor, with the one-class rule in ``model.detector_``.
+        The trained predictor.
+    valve : ValveModel
+        The predictor with its one-class rule: what the demo's model file holds.
     rule : OneClassThreshold
         The one-class rule, calibrated on a separate healthy record at 1 % false alarms.
     train_time_s : float
@@ -161,6 +164,7 @@ class DemoResult:
     small_faults: SmallFaultsResult
     fig3: Fig3Data
     fig5: Fig5Data
+    valve: Any = None
 
     @property
     def validation_nrmse(self) -> float:
@@ -189,7 +193,7 @@ class DemoResult:
             "seed": self.seed,
             "setup": self.setup.describe(),
             "predictor": {**self.predictor_info, "cv_curve": self.model.cv_curve_},
-            "detector": self.model.detector_,
+            "detector": None if self.valve is None else self.valve.detector,
             "detection": {d.name: d.to_dict() for d in self.detections},
             "table1": self.table1.to_dict(),
             "small_faults": self.small_faults.to_dict(),
@@ -230,7 +234,7 @@ def _train_and_calibrate(
     assert model.fit_result_ is not None  # set by fit
     uc, yc = recs["calibration"]
     rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01)
-    model.detector_ = detector_config(
+    detector = detector_config(
         rule,
         window=setup.window,
         calibration_step=rule.calibration_step_,
@@ -242,7 +246,7 @@ def _train_and_calibrate(
         f"      one-class rule: E_r > {rule.threshold_:.4g} over 160 samples, 1 % false alarms, "
         f"calibrated on {rule.calibration_.n} windows of a separate healthy record"
     )
-    return model, rule, train_s
+    return ValveModel(model, detector=detector), rule, train_s
 
 
 def _detections(
@@ -292,7 +296,8 @@ def run_demo(
     step(1, "simulating healthy training, validation and calibration records")
     recs = _healthy_records(setup, seed, g[2])
     step(2, "training the neural predictor (analysis, cross-validated synthesis, LM)")
-    model, rule, train_s = _train_and_calibrate(recs, setup, seed, say)
+    valve, rule, train_s = _train_and_calibrate(recs, setup, seed, say)
+    model = valve.network
     step(3, "detecting on a healthy record and two records that develop a fault at 160 s")
     detections = _detections(model, rule, setup, g[3])
     pinfo = _predictor_info(model, train_s, seed)
@@ -317,6 +322,7 @@ def run_demo(
         small_faults=sf,
         fig3=fig3_data(model, seed=seed),
         fig5=fig5_data(model, seed=seed),
+        valve=valve,
     )
 
 

@@ -48,7 +48,6 @@ if TYPE_CHECKING:
         ValveRow,
         read_manifest,
     )
-    from ._record import ValveRecord, read_valve_record
     from ._report import plant_order, plant_png, plot_plant, read_plant
     from ._simulate import FAULT_RANGES, PARAMETER_RANGES, PlantValve, simulate_fleet
     from ._status import alarm_count, valve_summary
@@ -75,7 +74,6 @@ _WHERE = {
     "PlantValve": "._simulate",
     "TrainOptions": "._manifest",
     "ValveDetection": "._work",
-    "ValveRecord": "._record",
     "ValveRow": "._manifest",
     "ValveTraining": "._work",
     "alarm_count": "._status",
@@ -91,7 +89,6 @@ _WHERE = {
     "plot_plant": "._report",
     "read_manifest": "._manifest",
     "read_plant": "._report",
-    "read_valve_record": "._record",
     "receipt_path": "._layout",
     "resolve_scheduler": "._executor",
     "run_jobs": "._executor",
@@ -140,7 +137,6 @@ __all__ = [
     "PlantValve",
     "TrainOptions",
     "ValveDetection",
-    "ValveRecord",
     "ValveRow",
     "ValveTraining",
     "alarm_count",
@@ -156,7 +152,6 @@ __all__ = [
     "plot_plant",
     "read_manifest",
     "read_plant",
-    "read_valve_record",
     "receipt_path",
     "resolve_scheduler",
     "run_jobs",

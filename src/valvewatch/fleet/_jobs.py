@@ -14,6 +14,7 @@ run that stops half-way never leaves a receipt for outputs it did not finish.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import os
@@ -28,8 +29,9 @@ import pandas as pd
 from .. import __version__
 from .._atomic import atomic_path
 from .._errors import DataError
+from .._validation import require
 from ._executor import FleetProgress, JobOutcome, run_jobs
-from ._layout import model_path, receipt_path, summary_path, windows_path
+from ._layout import model_path, receipt_path, summary_path, windows_path, written_path
 from ._manifest import Manifest, ValveRow
 
 __all__ = [
@@ -153,12 +155,49 @@ def _clean(value: Any) -> Any:
     return value
 
 
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _in_receipt(target: Path, job: _Job) -> bool:
+    """Whether the valve's receipt names ``target`` with its size (a receipt of a release
+    that wrote no ``.written`` record)."""
+    try:
+        doc = json.loads(receipt_path(job.out, job.row.valve).read_text(encoding="utf-8"))
+        rel = str(target.relative_to(job.out))
+        return any(
+            o.get("path") == rel and o.get("size") == target.stat().st_size
+            for o in doc.get("outputs", [])
+        )
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _check_ours(target: Path, job: _Job) -> None:
+    """A :class:`DataError` when ``target`` exists and is not the model file that
+    ``fleet train`` wrote there (no record of it, or the file changed since)."""
+    if not target.exists():
+        return
+    mark = written_path(job.out, job.row.valve)
+    try:
+        ours = target.is_file() and mark.read_text(encoding="ascii").strip() == _digest(target)
+    except (OSError, UnicodeDecodeError):
+        ours = target.is_file() and not mark.exists() and _in_receipt(target, job)
+    if not ours:
+        raise DataError(
+            f"{target}: exists and was not written by fleet train (or was changed since); "
+            "it is left as it is: move it away or give another --out"
+        )
+
+
 def run_job(job: _Job) -> dict[str, Any]:
     """One valve's job in a worker: outputs, then the receipt; returns the result."""
     from ._work import detect_valve, train_valve
 
-    receipt_path(job.out, job.row.valve).unlink(missing_ok=True)
     target = _outputs(job)[0]
+    if job.kind == "train":
+        _check_ours(target, job)  # never replace a model file another hand put there
+    receipt_path(job.out, job.row.valve).unlink(missing_ok=True)
     if job.kind == "detect":
         assert job.models is not None
         shutil.rmtree(target.parent, ignore_errors=True)  # no stale windows if it fails
@@ -173,12 +212,16 @@ def run_job(job: _Job) -> dict[str, Any]:
             target.unlink(missing_ok=True)  # a model of older data or options is not current
             raise
         target.parent.mkdir(parents=True, exist_ok=True)
+        mark = written_path(job.out, job.row.valve)
+        mark.parent.mkdir(parents=True, exist_ok=True)
         t.model.save(target)
+        with atomic_path(mark) as tmp:
+            Path(tmp).write_text(_digest(target) + "\n", encoding="ascii")
         result = t.summary()
     else:
-        from ..model import load_model
+        from ..model import ValveModel
 
-        model = load_model(model_path(job.models or "", job.row.valve))
+        model = ValveModel.load(model_path(job.models or "", job.row.valve))
         d = detect_valve(job.row, model)
         target.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(target) as tmp:
@@ -329,7 +372,18 @@ def fleet_detect(
     :data:`~valvewatch.fleet.WINDOW_COLUMNS`) and ``out/summary.parquet`` (one row per
     valve of the manifest, :data:`SUMMARY_COLUMNS`), both atomically. Arguments as
     :func:`fleet_train`; ``models`` is the folder ``fleet train`` wrote.
+
+    Raises
+    ------
+    ParameterError
+        ``out`` is the models folder (its window tables would be written among, and its
+        folders removed beside, the model files).
     """
+    same = os.path.abspath(out) == os.path.abspath(models) or (
+        os.path.exists(out) and os.path.exists(models) and os.path.samefile(out, models)
+    )
+    require(not same, "out", "a results folder other than the models folder", str(out),
+            owner="fleet_detect")  # fmt: skip
     run = _run(
         "detect",
         manifest,

@@ -7,6 +7,8 @@ models folder and a results directory, read by the fleet's report and the dashbo
     RESULTS/summary.parquet                      one row per valve of the manifest
     RESULTS/windows/valve=V/part-0.parquet       one row per window of valve V
     RESULTS/receipts/V.json                      the receipt of V's job (see _jobs)
+    MODELS/receipts/V.written                    the SHA-256 of the MODELS/V.json that
+                                                 fleet train wrote (never removed by a run)
 
 (``fleet train`` writes its receipts in ``MODELS/receipts/`` the same way.)
 """
@@ -25,6 +27,7 @@ __all__ = [
     "receipt_path",
     "summary_path",
     "windows_path",
+    "written_path",
 ]
 
 #: The summary table's file name in a results directory.
@@ -53,6 +56,12 @@ def windows_path(results: str | os.PathLike[str], valve: str) -> Path:
 def receipt_path(out: str | os.PathLike[str], valve: str) -> Path:
     """The receipt of ``valve``'s job in an output directory: ``OUT/receipts/VALVE.json``."""
     return Path(out) / RECEIPTS_DIR / f"{valve}.json"
+
+
+def written_path(out: str | os.PathLike[str], valve: str) -> Path:
+    """The record of the model file ``fleet train`` wrote for ``valve``:
+    ``OUT/receipts/VALVE.written`` (its SHA-256)."""
+    return Path(out) / RECEIPTS_DIR / f"{valve}.written"
 
 
 def is_fleet_results(path: str | os.PathLike[str]) -> bool:

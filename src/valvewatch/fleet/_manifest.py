@@ -7,7 +7,9 @@ without the dashes (``input-col``, ``input-range``, ``false-alarm-rate`` ...),
 plus ``train-start`` / ``train-end`` (seconds after the record's first sample:
 the span ``fleet train`` learns from; ``fleet detect`` scores the whole record).
 ``extra-input-col`` lists extra measured inputs (``"P1,P2"``, quoted in the CSV) and
-``extra-input-range`` their ranges, ``LO,HI;LO,HI``. An empty cell means the default.
+``extra-input-range`` their ranges, ``LO,HI;LO,HI``. An empty cell means the default: the training
+options are a :class:`~valvewatch.pipeline.TrainingSettings`, whose defaults are
+``valvewatch train``'s (orders, size and averaging chosen as by ``train``).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import json
 import math
 import os
 import re
+import stat
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +29,7 @@ from typing import Any
 
 from .._errors import DataError, ParameterError
 from ..data import LAYOUTS, UNIT_RANGES, ReadOptions
+from ..pipeline import TrainingSettings
 
 __all__ = [
     "MANIFEST_COLUMNS",
@@ -190,43 +194,26 @@ READ_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
 }
 
 
-@dataclass(frozen=True)
-class TrainOptions:
-    """The training options of one valve: those of ``valvewatch train``, same defaults.
+#: The training options of one valve: the one settings type of ``valvewatch train``, whose
+#: defaults an empty cell takes (the same as the command's flags).
+TrainOptions = TrainingSettings
 
-    ``train_start`` / ``train_end`` (s after the record's first sample) bound the span
-    that training uses (validation is its last ``val_fraction``); ``None`` leaves a side
-    open.
-    """
 
-    sigmoids: int | str = "auto"
-    sigmoid_grid: tuple[int, ...] = (0, 2, 4, 6, 8, 10, 12)
-    na: int = 1
-    nb: int = 1
-    nk: int = 1
-    n_du: int = 0
-    starts: int = 3
-    average: int = 1
-    seed: int = 0
-    val_fraction: float = 0.25
-    false_alarm_rate: float = 0.01
-    calibration: str = "tolerance"
-    references: int = 4
-    train_start: float | None = None
-    train_end: float | None = None
-    extra_input_col: tuple[str, ...] = ()
-    extra_input_range: tuple[tuple[float, float], ...] | None = None
-    extra_input_lags: int | str = 1
+def _order(low: int) -> Callable[[str], int | str]:
+    def conv(text: str) -> int | str:
+        return "auto" if text == "auto" else _int(text, low)
+
+    return conv
 
 
 #: Training columns: manifest column -> (TrainOptions field, converter).
 TRAIN_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
     "sigmoids": ("sigmoids", _sigmoids),
     "sigmoid-grid": ("sigmoid_grid", _grid),
-    "na": ("na", lambda t: _int(t, 1)),
-    "nb": ("nb", lambda t: _int(t, 1)),
-    "nk": ("nk", lambda t: _int(t, 0)),
-    "n-du": ("n_du", lambda t: _int(t, 0)),
+    "na": ("na", _order(1)),
+    "nb": ("nb", _order(1)),
+    "nk": ("nk", _order(0)),
+    "n-du": ("n_du", _order(0)),
     "starts": ("starts", lambda t: _int(t, 1)),
     "average": ("average", lambda t: _int(t, 1)),
     "seed": ("seed", lambda t: _int(t, 0)),
@@ -257,8 +244,8 @@ class ValveRow:
         Its data files, absolute, in time order (a glob's matches sorted by name).
     read : ReadOptions
         How to read them.
-    train : TrainOptions
-        How to train its model.
+    train : TrainingSettings
+        How to train its model (an empty cell: the setting's default, as for ``train``).
     line : int
         Its line in the manifest (1 = header).
     cells : dict of str to str
@@ -269,7 +256,7 @@ class ValveRow:
     valve: str
     files: tuple[str, ...]
     read: ReadOptions
-    train: TrainOptions
+    train: TrainingSettings
     line: int = 0
     cells: Mapping[str, str] = field(default_factory=dict)
 
@@ -297,6 +284,54 @@ def _files(base: Path, pattern: str) -> list[str]:
     return [full] if os.path.isfile(full) else []
 
 
+#: The largest manifest read, bytes (a row is a few hundred bytes: 100 000 valves fit).
+MAX_MANIFEST_BYTES = 64 * 2**20
+#: The longest cell, characters (a path or a glob, a list of columns).
+MAX_CELL_CHARS = 4096
+
+
+def _rows(p: Path, name: str) -> list[list[str]]:
+    """The manifest's rows; a :class:`DataError` naming the file (and line) for a file
+    that is not a regular UTF-8 CSV file of at most :data:`MAX_MANIFEST_BYTES` bytes, a
+    NUL, or a cell longer than :data:`MAX_CELL_CHARS`."""
+    try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise DataError(f"{name}: is not a regular file; give a CSV manifest")
+        if st.st_size > MAX_MANIFEST_BYTES:
+            raise DataError(
+                f"{name}: is larger than the {MAX_MANIFEST_BYTES // 2**20} MiB a manifest may "
+                "have; not a fleet manifest"
+            )
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_MANIFEST_BYTES + 1)
+        text = raw.decode("utf-8-sig")
+    except FileNotFoundError:
+        raise DataError(f"{name}: no such manifest file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{name}: cannot be read as a UTF-8 CSV manifest ({exc})") from None
+    if len(raw) > MAX_MANIFEST_BYTES:
+        raise DataError(f"{name}: grew beyond {MAX_MANIFEST_BYTES // 2**20} MiB while read")
+    lines = text.splitlines()
+    for i, line in enumerate(lines, start=1):
+        if "\0" in line:
+            raise DataError(f"{name}:{i}: the line holds a NUL character; not a CSV manifest")
+        if len(line) > MAX_CELL_CHARS * 8:
+            raise DataError(
+                f"{name}:{i}: the line has {len(line)} characters, more than a manifest "
+                f"row may have ({MAX_CELL_CHARS * 8}); not a CSV manifest"
+            )
+    rows = list(csv.reader(lines))
+    for i, row in enumerate(rows, start=1):
+        long = [c for c in row if len(c) > MAX_CELL_CHARS]
+        if long:
+            raise DataError(
+                f"{name}:{i}: a cell has {len(long[0])} characters, more than the "
+                f"{MAX_CELL_CHARS} a manifest cell may have"
+            )
+    return rows
+
+
 def read_manifest(path: str | os.PathLike[str]) -> Manifest:
     """Read and check a fleet manifest; every problem of every row is reported at once.
 
@@ -319,13 +354,7 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
         them all, each with its line, column and value.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such manifest file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: cannot be read as a UTF-8 CSV manifest ({exc})") from None
-    rows = list(csv.reader(text.splitlines()))
+    rows = _rows(p, str(path))
     if not rows or not any(c.strip() for c in rows[0]):
         raise DataError(f"{path}: the manifest is empty; it needs a header with valve,path")
     header = [c.strip() for c in rows[0]]
@@ -420,8 +449,6 @@ def _check_row(
     tr = TrainOptions(**train)
     if tr.train_start is not None and tr.train_end is not None and tr.train_end <= tr.train_start:
         bad("train-end", f"must be after train-start ({tr.train_start:g})")
-    if tr.average > tr.starts:
-        bad("average", f"must not exceed starts ({tr.starts})")
     n_extra = len(tr.extra_input_col)
     if tr.extra_input_range is not None and len(tr.extra_input_range) != n_extra:
         bad("extra-input-range", f"expected one LO,HI per extra-input-col ({n_extra}), ';' between")

@@ -104,7 +104,7 @@ def _train(seed: int) -> Any:
     """A small predictor of the paper's valve with a calibrated one-class rule, and the
     healthy valve's physical fit (as ``train`` stores it), so that alarms are diagnosed."""
     from ..diagnosis import identify_valve
-    from ..model import NarxPredictor
+    from ..model import NarxPredictor, ValveModel
 
     g = [np.random.default_rng([seed, i]) for i in range(2)]
     u = band_limited_uniform(3000, rng=g[0])
@@ -114,12 +114,12 @@ def _train(seed: int) -> Any:
     uc = band_limited_uniform(6000, rng=g[1])
     yc = simulate(uc, dt=DT, noise_std=NOISE_STD, rng=g[1])
     rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01, window=WINDOW)
-    model.detector_ = detector_config(
+    detector = detector_config(
         rule, window=WINDOW, calibration_step=rule.calibration_step_, dt=DT,
         calibration_samples=uc.size,
     )  # fmt: skip
-    model.physical_fit_ = identify_valve(u, y, DT, rng=seed).to_dict()
-    return model
+    fit = identify_valve(u, y, DT, rng=seed).to_dict()
+    return ValveModel(model, detector=detector, physical_fit=fit)
 
 
 async def _read_health(endpoint: str, valves: list[str]) -> dict[str, tuple[int, str]]:

@@ -8,7 +8,9 @@ compiled recurrence (``_network``), the records the recurrence runs over
 training minimises (``_output_error``), the basis families of the analysis
 step (``families``), the fit's steps (``_fit``) and its typed result
 (``_result``), the order search (``_orders``), the data mapping a model remembers
-(``_mapping``), and the model files (``_io``, ``_files``).
+(``_mapping``), the model files (``_io``, ``_files``), and the deployed valve model
+(``_valve_model``: :class:`ValveModel`, the predictor with its rule, data mapping and
+physical fit, or a residual bank of such models).
 """
 
 from ._analysis import AnalysisResult, FamilyShare, analyse
@@ -22,17 +24,32 @@ from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
 from ._output_error import OutputError
 from ._result import FitResult, FitTimes, OrderTrial
+from ._valve_model import (
+    BANK_FORMAT,
+    BANK_FORMAT_VERSION,
+    MAX_BANK_MEMBERS,
+    BankMember,
+    ResidualBank,
+    ValveModel,
+    bank_from_dict,
+    is_bank_file,
+    load_bank,
+)
 from .families import FAMILIES, BasisFamily
 
 __all__ = [
+    "BANK_FORMAT",
+    "BANK_FORMAT_VERSION",
     "FAMILIES",
     "FORMAT",
     "FORMAT_VERSION",
     "MAPPED_OPTIONS",
+    "MAX_BANK_MEMBERS",
     "MAX_MODEL_BYTES",
     "ORDER_CANDIDATES",
     "SELECTIONS",
     "AnalysisResult",
+    "BankMember",
     "BasisFamily",
     "DataMapping",
     "ExtraInput",
@@ -43,9 +60,14 @@ __all__ = [
     "OrderTrial",
     "Orders",
     "OutputError",
+    "ResidualBank",
     "Scaling",
     "TrainingRecord",
+    "ValveModel",
     "analyse",
+    "bank_from_dict",
+    "is_bank_file",
+    "load_bank",
     "load_model",
     "model_facts",
     "model_from_dict",

@@ -27,7 +27,6 @@ from ._fit import (
     summarise,
 )
 from ._io import ModelState, read_model_file, write_model_file
-from ._mapping import DataMapping
 from ._network import Orders, n_params
 from ._orders import choose_orders, with_extra
 from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
@@ -173,15 +172,6 @@ class NarxPredictor(Parameters):
     fit_result_ : FitResult or None
         What ``fit`` found and how (errors, sizes, times; see :class:`valvewatch.model.FitResult`);
         saved in the model file as its training summary. None for a loaded file without a full one.
-    detector_ : dict or None
-        Free slot for a detector calibrated on this model (JSON-serialisable), saved verbatim.
-    data_mapping_ : DataMapping or None
-        How the training record was read from its file (columns, units, ranges,
-        sample time, ...), set by a front end such as ``valvewatch train``; saved
-        in the model file's ``data`` section. None for a model fitted from arrays.
-    physical_fit_ : dict or None
-        The healthy valve's physical fit on the training record (the JSON object of
-        ``valvewatch.diagnosis.PhysicalFit``), in the file's ``physical`` section.
     file_info_ : dict
         For a loaded model, the file's ``format_version`` and the
         ``package_version`` that wrote it; empty otherwise.
@@ -259,9 +249,6 @@ class NarxPredictor(Parameters):
         self.analysis = analysis
         self.rng = rng
         self.progress = progress
-        self.detector_: dict[str, Any] | None = None
-        self.data_mapping_: DataMapping | None = None
-        self.physical_fit_: dict[str, Any] | None = None
         self.file_info_: dict[str, Any] = {}
 
     def _check_params(self) -> Orders | None:
@@ -476,12 +463,20 @@ class NarxPredictor(Parameters):
         return len(self._members()) * n_params(self.orders_.n_regressors, self.n_sigmoids_)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the model to a JSON file (see :func:`valvewatch.model.save_model`)."""
+        """Write the predictor alone to a model file (see :func:`valvewatch.model.save_model`).
+
+        The file has no rule, data mapping or physical fit: those belong to a
+        :class:`~valvewatch.model.ValveModel`, whose ``save`` writes them beside the
+        predictor.
+        """
         return write_model_file(self.to_state(), path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> NarxPredictor:
-        """Read a model file written by :meth:`save` (see :func:`valvewatch.model.load_model`).
+        """The predictor of a model file (see :func:`valvewatch.model.load_model`).
+
+        The file's rule, data mapping and physical fit are not kept: read a
+        :class:`~valvewatch.model.ValveModel` for them.
 
         Raises
         ------
@@ -506,10 +501,10 @@ class NarxPredictor(Parameters):
             analysis=self.analysis_,
             cv_curve=[(int(a), float(b), float(c)) for a, b, c in self.cv_curve_],
             training={} if fr is None else fr.to_dict(),
-            detector=self.detector_,
+            detector=None,
             estimator=self.get_params(),
-            data=getattr(self, "data_mapping_", None),
-            physical=getattr(self, "physical_fit_", None),
+            data=None,
+            physical=None,
         )
 
     @classmethod
@@ -538,9 +533,6 @@ class NarxPredictor(Parameters):
         m.cv_curve_ = list(state.cv_curve)
         curve = tuple(CVPoint(*p) for p in state.cv_curve)
         m.fit_result_ = FitResult.from_dict(state.training, curve)
-        m.detector_ = state.detector
-        m.data_mapping_ = state.data
-        m.physical_fit_ = state.physical
         m.file_info_ = {
             "format_version": state.format_version,
             "package_version": state.package_version,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .. import __version__
-from ._estimator import NarxPredictor
+from ._valve_model import ValveModel
 
 __all__ = ["model_facts"]
 
@@ -42,22 +42,23 @@ _DETECTOR_FIELDS = (
 )
 
 
-def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
+def model_facts(valve: ValveModel, path: str) -> dict[str, Any]:
     """The facts ``model-info`` prints, as one JSON-able object.
 
     Parameters
     ----------
-    model : NarxPredictor
-        A fitted model (as :func:`load_model` returns it).
+    valve : ValveModel
+        A valve model (as :meth:`ValveModel.load` returns it; not a bank).
     path : str
         Where it was read from (reported as ``model``).
     """
+    model = valve.network
     o = model.orders_
     fr = model.fit_result_
     summary = {} if fr is None else fr.to_dict()
-    det = model.detector_ if isinstance(model.detector_, dict) else None
-    mapping = getattr(model, "data_mapping_", None)
-    file_info = getattr(model, "file_info_", {})
+    det = valve.detector
+    mapping = valve.data_mapping
+    file_info = valve.file_info
     return {
         "model": path,
         "format_version": file_info.get("format_version"),
@@ -79,6 +80,6 @@ def model_facts(model: NarxPredictor, path: str) -> dict[str, Any]:
         "fit": None if fr is None else {k: summary[k] for k in _FIT_FIELDS if k in summary},
         "fit_seconds": None if fr is None else fr.seconds.total,
         "detector": None if det is None else {k: det.get(k) for k in _DETECTOR_FIELDS if k in det},
-        "physical": getattr(model, "physical_fit_", None),
+        "physical": None if valve.physical_fit is None else dict(valve.physical_fit),
         "physical_note": None if fr is None else fr.notes.get("physical_fit"),
     }

@@ -56,7 +56,7 @@ def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
     from ..model import model_facts
 
     cfg = load_config(config)
-    return {v.name: model_facts(v.predictor, v.model_path) for v in cfg.valves}
+    return {v.name: model_facts(v.model, v.model_path) for v in cfg.valves}
 
 
 def serve(

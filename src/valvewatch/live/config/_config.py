@@ -94,7 +94,7 @@ class ValveConfig:
     envelope : TrainingEnvelope
     alarm : AlarmConfig
     predictor, rule : object
-        The loaded model and its calibrated rule.
+        The loaded model's predictor and its calibrated rule.
     frozen_after_s, input_frozen_after_s : float
         Source time, s, after which a position (input) that repeats exactly the same
         value is frozen, hence stale; ``inf``: never (the defaults here; ``load_config``
@@ -118,6 +118,8 @@ class ValveConfig:
     rule: Any = field(repr=False, compare=False)
     frozen_after_s: float = math.inf
     input_frozen_after_s: float = math.inf
+    #: The loaded :class:`~valvewatch.model.ValveModel` (its physical fit, its facts).
+    model: Any = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -453,8 +455,9 @@ def _valve_table(
         stale_after_s=stale if stale is not None and stale > 0 else max(10.0, 20 * dt),
         envelope=env,
         alarm=al,
-        predictor=model,
+        predictor=model.network,
         rule=rule,
+        model=model,
         frozen_after_s=frozen if frozen > 0 else max(60.0, window * float(dt)),
         input_frozen_after_s=frozen_in or math.inf,
     )

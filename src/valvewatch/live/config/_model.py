@@ -14,31 +14,29 @@ __all__ = ["load_valve_model", "stored_range"]
 def load_valve_model(
     p: Problems, path: Path, where: str
 ) -> tuple[Any, Any, int, float | None] | None:
-    from ...detection import rule_from_config
-    from ...model import load_model
+    from ...model import ValveModel
 
     try:
-        model = load_model(path)
+        model = ValveModel.load(path)
     except ModelFileError as exc:
         p.add(where, f"'model': {exc}")
         return None
-    det = getattr(model, "detector_", None)
-    if not isinstance(det, dict):
+    if model.detector is None or model.is_bank:
         p.add(where, f"'model': {path} has no calibrated rule (train it with valvewatch train)")
         return None
     try:
-        rule, window, _restart = rule_from_config(det)
+        rule, window, _restart = model.rule()
     except ValvewatchError as exc:
         p.add(where, f"'model': {path}: {exc}")
         return None
-    dt = det.get("dt")
+    dt = model.detector.get("dt")
     return model, rule, window, None if dt is None else float(dt)
 
 
 def stored_range(model: Any, key: str) -> tuple[float, float] | None:
     """The ``input_range`` or ``output_range`` the model's training data were read with,
     from the data mapping in its file; None when the file records none."""
-    mapping = getattr(model, "data_mapping_", None)
+    mapping = model.data_mapping
     value = None if mapping is None else mapping.read_options.get(key)
     if value is None:
         return None

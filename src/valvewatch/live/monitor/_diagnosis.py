@@ -78,11 +78,10 @@ def not_diagnosed(reason: str) -> WindowDiagnosis:
 
 
 def healthy_fit(model: Any) -> tuple[Any, str]:
-    """The model's healthy :class:`~valvewatch.diagnosis.PhysicalFit`, or None and why."""
-    stored = getattr(model, "physical_fit_", None)
+    """The valve model's healthy :class:`~valvewatch.diagnosis.PhysicalFit`, or None and why."""
+    stored = None if model is None else model.physical_fit
     if stored is None:
-        fr = getattr(model, "fit_result_", None)
-        why = None if fr is None else fr.notes.get("physical_fit")
+        why = None if model is None else model.notes.get("physical_fit")
         return None, (
             "no diagnosis: the model stores no healthy physical fit ("
             + (why or "trained before diagnosis existed; train it again to add one")
@@ -91,7 +90,7 @@ def healthy_fit(model: Any) -> tuple[Any, str]:
     from ...diagnosis import PhysicalFit  # scipy: only once a window is faulty
 
     try:
-        return PhysicalFit.from_dict(stored), ""
+        return PhysicalFit.from_dict(dict(stored)), ""
     except ModelFileError as exc:
         return None, f"no diagnosis: {exc}"
 

@@ -318,7 +318,7 @@ class ValveMonitor:
     def diagnose(self, pw: PendingWindow) -> WindowDiagnosis:
         """Diagnose one pending window's job (thread-safe; never raises)."""
         assert pw.job is not None
-        return run_job(self.cfg.predictor, self._fit_cache, pw.job, self.cfg.input_range)
+        return run_job(self.cfg.model, self._fit_cache, pw.job, self.cfg.input_range)
 
     def set_diagnosis(self, pw: PendingWindow, d: WindowDiagnosis) -> None:
         """Attach ``d`` to the pending window ``pw`` (ignored if it was committed since)."""

@@ -1,13 +1,21 @@
-"""One valve's record from its files: read each, join them in time order."""
+"""One valve's record from its files: read each, join them in time order.
+
+:func:`read_valve_record` is how ``fleet train``, ``fleet detect`` and the Python API
+read a valve whose record spans several files (a historian's daily exports): each
+file is read with the same options, the files must agree on sample time, units and
+kind of time stamps and follow each other in time, and each is at least one segment
+of its own (a gap between files is never filled).
+"""
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
 
 from .._errors import DataError
-from ..data import Dataset, read_dataset
-from ._manifest import ValveRow
+from ..data import Dataset, ReadOptions, read_dataset
 
 __all__ = ["ValveRecord", "read_valve_record"]
 
@@ -39,8 +47,20 @@ def _epoch_s(stamp: str) -> float:
     return float(ts.value) / 1e9
 
 
-def read_valve_record(row: ValveRow) -> ValveRecord:
-    """Read every file of ``row`` with its options and join them (``start``/``end`` after).
+def read_valve_record(
+    files: Sequence[str], read: ReadOptions, *, valve: str = "valve"
+) -> ValveRecord:
+    """Read every file of a valve with ``read`` and join them (``start``/``end`` after).
+
+    Parameters
+    ----------
+    files : sequence of str
+        The valve's files, in time order.
+    read : ReadOptions
+        How to read each; its ``start`` / ``end`` (s after the joined record's first
+        sample) are applied to the joined record.
+    valve : str
+        The valve's name, for messages.
 
     Raises
     ------
@@ -48,11 +68,11 @@ def read_valve_record(row: ValveRow) -> ValveRecord:
         A file cannot be read, or the files disagree on the sample time, the units or
         the kind of time stamps, or are not in time order.
     """
-    opts = row.read.replace(start=None, end=None)
+    opts = read.replace(start=None, end=None)
     parts: list[Dataset] = []
     times: list[np.ndarray] = []
     dated: bool | None = None
-    for f in row.files:
+    for f in files:
         ds = read_dataset(f, opts)
         ds.require_output()
         rep = ds.report
@@ -63,16 +83,15 @@ def read_valve_record(row: ValveRow) -> ValveRecord:
             first = parts[0]
             if dated != is_dated:
                 raise DataError(
-                    f"{f}: has {'date-time' if is_dated else 'seconds'} stamps, "
-                    f"unlike {row.files[0]}"
+                    f"{f}: has {'date-time' if is_dated else 'seconds'} stamps, unlike {files[0]}"
                 )
             if not np.isclose(ds.dt, first.dt, rtol=1e-9, atol=0):
                 raise DataError(
                     f"{f}: sample time {ds.dt:g} s differs from {first.dt:g} s of "
-                    f"{row.files[0]}; give dt to resample them alike"
+                    f"{files[0]}; give dt to resample them alike"
                 )
             if ds.input_map != first.input_map or ds.output_map != first.output_map:
-                raise DataError(f"{f}: its units or ranges differ from those of {row.files[0]}")
+                raise DataError(f"{f}: its units or ranges differ from those of {files[0]}")
             if t[0] <= times[-1][-1]:
                 raise DataError(
                     f"{f}: starts before the end of the file before it; the files of a "
@@ -102,18 +121,18 @@ def read_valve_record(row: ValveRow) -> ValveRecord:
             output_map=first.output_map,
             time_s=t_all - t_all[0],
             segments=segs,
-            source=row.files[0],
+            source=files[0],
         )
-    if row.read.start is not None or row.read.end is not None:
+    if read.start is not None or read.end is not None:
         rel = t_all - t_all[0]
         keep = np.ones(rel.size, dtype=bool)
-        if row.read.start is not None:
-            keep &= rel >= row.read.start
-        if row.read.end is not None:
-            keep &= rel < row.read.end
+        if read.start is not None:
+            keep &= rel >= read.start
+        if read.end is not None:
+            keep &= rel < read.end
         idx = np.flatnonzero(keep)
         if idx.size == 0:
-            raise DataError(f"{row.files[0]}: no sample between start and end of valve {row.valve}")
+            raise DataError(f"{files[0]}: no sample between start and end of valve {valve}")
         a, b = int(idx[0]), int(idx[-1]) + 1
         segs = data.segments_in(a, b, 1)
         data = data.take(a, b, segs)

@@ -17,15 +17,15 @@ import pytest
 from valvewatch.cli import main
 from valvewatch.data import Dataset, Mapping, ReadOptions
 from valvewatch.diagnosis import PhysicalFit
-from valvewatch.evaluation import (
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.fleet import train_valve
+from valvewatch.fleet._manifest import ValveRow
+from valvewatch.pipeline import (
     MIN_PHYSICAL_FIT_PCT,
     TrainingSettings,
     physical_fit_of,
     train_valve_model,
 )
-from valvewatch.excitation import band_limited_uniform
-from valvewatch.fleet import train_valve
-from valvewatch.fleet._manifest import TrainOptions, ValveRow
 from valvewatch.valve import ValveParams, simulate
 
 FAST = TrainingSettings(
@@ -48,14 +48,14 @@ def test_stores_the_healthy_physical_fit() -> None:
     assert abs(t.physical.friction - TRUE.friction) < 0.005
     assert abs(t.physical.stroke_time_s / TRUE.stroke_time_s - 1) < 0.1
     assert abs(t.physical.offset_kpa) < 0.5
-    assert PhysicalFit.from_dict(t.model.physical_fit_) == t.physical
+    assert PhysicalFit.from_dict(t.model.physical_fit) == t.physical
     assert t.physical.n_samples == train.n_samples  # fitted on the training part only
     assert "friction 8.0" in t.physical_note and "free-run fit" in t.physical_note
-    notes = t.model.fit_result_.notes
+    notes = t.predictor.fit_result_.notes
     assert notes["valve"] == "V9" and notes["dt"] == 0.1
     assert notes["data_check"]["validation_free_run_fit_pct"] == t.fit_check.fit_pct
     assert "physical_fit" not in notes
-    assert t.calibration.rule is not None and t.model.detector_ == t.calibration.config
+    assert t.calibration.rule is not None and t.model.detector == t.calibration.config
 
 
 def test_no_fit_for_a_record_the_valve_model_does_not_describe() -> None:
@@ -76,8 +76,8 @@ def test_a_model_without_a_fit_says_why_in_its_notes() -> None:
     ds = replace(_record(), input_map=Mapping(0.0, 100.0, "%"))
     train, val = ds.hold_out(0.25, FAST.min_piece)
     t = train_valve_model(train, val, FAST)
-    assert t.physical is None and t.model.physical_fit_ is None
-    assert t.model.fit_result_.notes["physical_fit"].startswith("not stored: the input is")
+    assert t.physical is None and t.model.physical_fit is None
+    assert t.predictor.fit_result_.notes["physical_fit"].startswith("not stored: the input is")
     off = train_valve_model(train, val, replace(FAST, physical=False))
     assert off.physical is None and "switched off" in off.physical_note
 
@@ -136,7 +136,9 @@ def test_cli_and_fleet_train_the_same_model(tmp_path: Path, capsys: pytest.Captu
         valve="V1",
         files=(str(csv),),
         read=ReadOptions(),
-        train=TrainOptions(sigmoids=2, starts=1, average=1, references=2),
+        train=TrainingSettings(
+            na=1, nb=1, nk=1, n_du=0, sigmoids=2, starts=1, average=1, references=2
+        ),
     )
     fleet = train_valve(row)
     cli = json.loads(out.read_text())
@@ -173,22 +175,18 @@ def test_trains_a_multi_input_model_from_the_extra_columns() -> None:
     train, val = ds.hold_out(0.25, settings.min_piece)
     multi = train_valve_model(train, val, settings)
     single = train_valve_model(train, val, replace(settings, extra_input_col=()))
-    assert multi.model.orders_.extra == ((1, 1),) and single.model.orders_.extra == ()
+    assert multi.predictor.orders_.extra == ((1, 1),) and single.predictor.orders_.extra == ()
     assert multi.extra is not None and single.extra is None
     assert multi.extra[0].names == ("supply_kpa",) and multi.extra[0].ranges[0][0] >= 200
     assert multi.fit_check.fit_pct > 97.0 > 70.0 > single.fit_check.fit_pct
     assert multi.calibration.rule is not None  # calibrated with the validation's extra input
 
 
-def test_settings_from_options_take_names_and_keep_defaults_for_none():
-    from types import SimpleNamespace
-
-    from valvewatch.evaluation import TrainingSettings
-
-    ns = SimpleNamespace(
+def test_settings_from_values_take_names_and_keep_defaults_for_none():
+    ns = dict(
         na=2, nb=None, sigmoid_grid=[0, 4], references="3", extra_input_range=[[0, 1]], other=5
     )
-    s = TrainingSettings.from_options(ns)
+    s = TrainingSettings.from_values(ns)
     assert (s.na, s.nb, s.sigmoid_grid, s.references) == (2, "auto", (0, 4), 3)
     assert s.extra_input_range == ((0, 1),)
     assert s == TrainingSettings(

@@ -26,11 +26,12 @@ import numpy as np
 from .._errors import ModelFileError, ParameterError
 from ..data import Dataset
 from ..detection import DetectionResult
+from ..model import ValveModel
 
 if TYPE_CHECKING:
     from ..diagnosis import Diagnosis, PhysicalFit
 
-__all__ = ["MAX_WINDOWS", "DetectionDiagnosis", "diagnose_detected"]
+__all__ = ["MAX_WINDOWS", "DetectionDiagnosis", "diagnose_detected", "healthy_fit"]
 
 #: Flagged windows diagnosed at most (the first ones of the record).
 MAX_WINDOWS = 25
@@ -84,11 +85,11 @@ class DetectionDiagnosis:
         return {"diagnosis": d.to_dict(), "diagnosis_note": self.note, "diagnosis_detail": detail}
 
 
-def _healthy(model: Any) -> tuple[PhysicalFit | None, str]:
-    stored = getattr(model, "physical_fit_", None)
+def healthy_fit(valve: ValveModel) -> tuple[PhysicalFit | None, str]:
+    """The valve model's healthy physical fit, or None and why there is none."""
+    stored = valve.physical_fit
     if stored is None:
-        fr = getattr(model, "fit_result_", None)
-        why = None if fr is None else fr.notes.get("physical_fit")
+        why = valve.notes.get("physical_fit")
         return None, (
             "diagnosis unavailable: the model stores no healthy physical fit ("
             + (why or "trained before diagnosis existed; train it again to add one")
@@ -97,7 +98,7 @@ def _healthy(model: Any) -> tuple[PhysicalFit | None, str]:
     try:
         from ..diagnosis import PhysicalFit
 
-        return PhysicalFit.from_dict(stored), ""
+        return PhysicalFit.from_dict(dict(stored)), ""
     except ModelFileError as exc:
         return None, f"diagnosis unavailable: {exc}"
 
@@ -116,13 +117,15 @@ def _same_input(fit: PhysicalFit, rec: Dataset) -> str | None:
     return None
 
 
-def diagnose_detected(model: Any, rec: Dataset, result: DetectionResult) -> DetectionDiagnosis:
+def diagnose_detected(
+    valve: ValveModel, rec: Dataset, result: DetectionResult
+) -> DetectionDiagnosis:
     """Diagnose the flagged windows of ``result`` on the record ``rec`` (see the module notes).
 
     Parameters
     ----------
-    model : NarxPredictor
-        The model that detected (its ``physical_fit_`` is the healthy valve).
+    valve : ValveModel
+        The model that detected (its ``physical_fit`` is the healthy valve).
     rec : Dataset
         The record detected on (normalised, with its output and segments).
     result : DetectionResult
@@ -135,7 +138,7 @@ def diagnose_detected(model: Any, rec: Dataset, result: DetectionResult) -> Dete
     faulty = np.asarray(result.faulty, dtype=bool)
     if not faulty.any():
         return DetectionDiagnosis(None, "no diagnosis: no window is faulty")
-    fit, why = _healthy(model)
+    fit, why = healthy_fit(valve)
     if fit is None:
         return DetectionDiagnosis(None, why)
     other = _same_input(fit, rec)

@@ -1,6 +1,26 @@
-"""A bank of residuals: one predictor per measured output, one decision per window.
+"""The deployed valve model: what a model file or a bank file holds, as one frozen type.
 
-Each member is the project's own predictor (:class:`~valvewatch.model.NarxPredictor`, a
+A :class:`ValveModel` is the fitted predictor together with everything the
+production path needs beside it: the calibrated decision rule (its stored
+description, from which the rule, the window and the restart mode follow), the
+data mapping the training record was read with, the healthy valve's physical fit
+and the training notes. A residual bank (``train --residual``) is a
+:class:`ValveModel` too: it holds no predictor of its own but its members, each a
+:class:`ValveModel` of one measured output, under the bank's false-alarm rate and
+window.
+
+:meth:`ValveModel.load` reads either file format (a model file of any format
+version, or a bank file) and :meth:`ValveModel.save` writes the same document
+back: the formats are those of :mod:`._io` and the bank file below, unchanged, so a file
+written by an earlier release loads bit for bit. Nothing outside this package
+reads a model file's sections from the predictor: ``detect``, ``predict``,
+``fleet``, ``monitor``, ``serve`` and ``model-info`` take a :class:`ValveModel`.
+
+The residual bank
+-----------------
+A bank of residuals: one predictor per measured output, one decision per window.
+
+Each member is a :class:`ValveModel` of the project's own predictor (a
 model file of format 4 when it takes extra measured inputs) trained on healthy data to
 predict one measured output from the inputs that physically drive it: the stem position
 X from the controller output CV, the flow F from X and the pressures P1, P2 (and T1
@@ -27,28 +47,36 @@ lists), read with every check a model file gets (format version, shapes of the
 weights for its orders and extra inputs). The bank adds its own: the names are unique,
 every member has a data mapping whose output column is its name, a calibrated rule at
 ``false_alarm_rate / m`` on the bank's window.
+
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import stat
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._atomic import atomic_path
 from .._errors import ModelFileError, ParameterError
-from ..model import (
-    MAX_MODEL_BYTES,
-    NarxPredictor,
-    model_from_dict,
-    model_to_dict,
+from ._estimator import NarxPredictor
+from ._io import (
+    ModelState,
+    document_from_state,
     read_file_text,
+    read_model_file,
+    write_model_file,
 )
+from ._layout import MAX_MODEL_BYTES
+from ._mapping import DataMapping
+
+if TYPE_CHECKING:
+    from ..detection import DecisionRule
 
 __all__ = [
     "BANK_FORMAT",
@@ -56,9 +84,188 @@ __all__ = [
     "MAX_BANK_MEMBERS",
     "BankMember",
     "ResidualBank",
+    "ValveModel",
+    "bank_from_dict",
     "is_bank_file",
     "load_bank",
 ]
+
+
+@dataclass(frozen=True, eq=False)
+class ValveModel:
+    """A trained valve model: predictor, rule, data mapping, physical fit, notes.
+
+    Parameters
+    ----------
+    predictor : NarxPredictor or None
+        The fitted predictor; None for a residual bank (its members have theirs).
+    detector : mapping or None
+        The calibrated rule's description (:func:`valvewatch.detection.detector_config`:
+        the rule, its window, restart mode and calibration facts), as the model file
+        stores it; None for a model without a calibrated rule.
+    data_mapping : DataMapping or None
+        How the training record was read (columns, units, ranges, sample time).
+    physical_fit : mapping or None
+        The healthy valve's physical fit (the JSON object of
+        :class:`valvewatch.diagnosis.PhysicalFit`).
+    bank : ResidualBank or None
+        For a residual bank, the bank (its members, rate and window).
+    """
+
+    predictor: NarxPredictor | None
+    detector: Mapping[str, Any] | None = None
+    data_mapping: DataMapping | None = None
+    physical_fit: Mapping[str, Any] | None = None
+    bank: ResidualBank | None = None
+
+    def __post_init__(self) -> None:
+        if (self.predictor is None) == (self.bank is None):
+            raise TypeError("a ValveModel holds either a predictor or a residual bank")
+
+    # --- what it is --------------------------------------------------------------------
+
+    @property
+    def is_bank(self) -> bool:
+        """Whether this is a residual bank (members, no predictor of its own)."""
+        return self.bank is not None
+
+    @property
+    def members(self) -> tuple[BankMember, ...]:
+        """A bank's members (each a name and a :class:`ValveModel`); empty for one model."""
+        return () if self.bank is None else self.bank.members
+
+    @property
+    def network(self) -> NarxPredictor:
+        """The predictor; a :class:`ModelFileError` for a bank, which has none."""
+        if self.predictor is None:
+            raise ModelFileError("a residual bank has no single predictor; use its members")
+        return self.predictor
+
+    @property
+    def notes(self) -> Mapping[str, Any]:
+        """What training recorded (files, columns, maps, checks); JSON-able."""
+        if self.bank is not None:
+            return self.bank.notes
+        fr = self.network.fit_result_
+        return {} if fr is None else fr.notes
+
+    @property
+    def has_rule(self) -> bool:
+        """Whether a calibrated rule is stored."""
+        return isinstance(self.detector, Mapping)
+
+    def rule(
+        self, *, window: int | None = None, restart: str | None = None
+    ) -> tuple[DecisionRule, int, str]:
+        """The stored rule, its window and restart mode (as calibrated unless given).
+
+        Raises
+        ------
+        ModelFileError
+            No calibrated rule is stored, or its description is malformed.
+        ParameterError
+            ``window`` differs from the calibrated window.
+        """
+        from ..detection import rule_from_config
+
+        if not isinstance(self.detector, Mapping):
+            raise ModelFileError("the model has no calibrated rule")
+        return rule_from_config(dict(self.detector), window=window, restart=restart)
+
+    @property
+    def window(self) -> int | None:
+        """The calibrated window (samples); None without a rule."""
+        if self.bank is not None:
+            return int(self.bank.window)
+        if not isinstance(self.detector, Mapping):
+            return None
+        from ..detection import DEFAULT_WINDOW
+
+        return int(self.detector.get("window", DEFAULT_WINDOW))
+
+    @property
+    def false_alarm_rate(self) -> float | None:
+        """The false-alarm rate the rule was calibrated to, when stored."""
+        if self.bank is not None:
+            return float(self.bank.false_alarm_rate)
+        far = None if self.detector is None else self.detector.get("false_alarm_rate")
+        return None if far is None else float(far)
+
+    @property
+    def file_info(self) -> Mapping[str, Any]:
+        """For a loaded model file, its ``format_version`` and ``package_version``."""
+        return {} if self.predictor is None else self.predictor.file_info_
+
+    def replace(self, **changes: Any) -> ValveModel:
+        """A copy with ``changes`` (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    # --- files -------------------------------------------------------------------------
+
+    def to_state(self) -> ModelState:
+        """What a model file stores about this model (not for a bank)."""
+        state = self.network.to_state()
+        return dataclasses.replace(
+            state,
+            detector=None if self.detector is None else dict(self.detector),
+            data=self.data_mapping,
+            physical=None if self.physical_fit is None else dict(self.physical_fit),
+        )
+
+    @classmethod
+    def from_state(cls, state: ModelState, name: str = "model") -> ValveModel:
+        """The model a model file's state describes."""
+        return cls(
+            NarxPredictor.from_state(state, name),
+            detector=state.detector,
+            data_mapping=state.data,
+            physical_fit=state.physical,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The file's JSON document (a model file's, or a bank file's)."""
+        if self.bank is not None:
+            return self.bank.to_dict()
+        return document_from_state(self.to_state())
+
+    @classmethod
+    def from_dict(cls, doc: Any, name: str = "model") -> ValveModel:
+        """The model a model file's JSON document describes, every field checked."""
+        from ._io import state_from_document
+
+        return cls.from_state(state_from_document(doc, name), name)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the model file (or the bank file) to ``path``, atomically.
+
+        Raises
+        ------
+        ParameterError
+            If the rule's description or the notes hold something JSON cannot store.
+        """
+        if self.bank is not None:
+            return self.bank.save(path)
+        return write_model_file(self.to_state(), path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> ValveModel:
+        """Read a model file (any format version) or a bank file, every field checked.
+
+        Raises
+        ------
+        ModelFileError
+            One line naming the file (and the member and field) for a missing, damaged
+            or inconsistent file.
+        """
+        if is_bank_file(path):
+            return cls.of_bank(load_bank(path))
+        return cls.from_state(read_model_file(path), str(path))
+
+    @classmethod
+    def of_bank(cls, bank: ResidualBank) -> ValveModel:
+        """The valve model of a residual bank."""
+        return cls(None, bank=bank)
+
 
 BANK_FORMAT = "valvewatch-bank"
 BANK_FORMAT_VERSION = 1
@@ -70,26 +277,28 @@ _RATE_RTOL = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class BankMember:
-    """One residual of a bank: its name (the output column) and its trained predictor.
+    """One residual of a bank: its name (the output column) and its trained valve model.
 
     ``model`` has a data mapping (the columns and ranges it reads) and a calibrated
-    rule in ``detector_``.
+    rule.
     """
 
     name: str
-    model: NarxPredictor
+    model: ValveModel
 
     @property
     def inputs(self) -> tuple[str, ...]:
         """The columns the member reads: its input, then its extra inputs."""
-        m = self.model.data_mapping_
+        m = self.model.data_mapping
         assert m is not None  # checked when the bank is made
         return (str(m.read_options["input_col"]), *(str(e.column) for e in m.extra_inputs))
 
     @property
     def threshold(self) -> float:
         """The member's threshold on its residual energy."""
-        return float(self.model.detector_["threshold"])  # type: ignore[index]
+        d = self.model.detector
+        assert d is not None  # checked when the bank is made
+        return float(d["threshold"])
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,7 +348,7 @@ class ResidualBank:
             "combination": self.combination,
             "window": int(self.window),
             "notes": self.notes,
-            "members": [{"name": m.name, "model": model_to_dict(m.model)} for m in self.members],
+            "members": [{"name": m.name, "model": m.model.to_dict()} for m in self.members],
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -170,7 +379,9 @@ def _check_members(members: Sequence[BankMember], rate: float, window: int, name
         if m.name in seen:
             raise ModelFileError(f"{where}: the residual '{m.name}' appears twice")
         seen.add(m.name)
-        mapping = m.model.data_mapping_
+        if m.model.is_bank:
+            raise ModelFileError(f"{where}: a member is one model, not a bank")
+        mapping = m.model.data_mapping
         if mapping is None:
             raise ModelFileError(f"{where}: the member's model has no data mapping")
         if str(mapping.read_options.get("output_col")) != m.name:
@@ -178,8 +389,8 @@ def _check_members(members: Sequence[BankMember], rate: float, window: int, name
                 f"{where}: the member's model predicts column "
                 f"'{mapping.read_options.get('output_col')}', not '{m.name}'"
             )
-        d = m.model.detector_
-        if not isinstance(d, dict) or "threshold" not in d:
+        d = m.model.detector
+        if d is None or "threshold" not in d:
             raise ModelFileError(f"{where}: the member's model has no calibrated rule")
         far = d.get("false_alarm_rate")
         if not isinstance(far, float) or not math.isclose(far, each, rel_tol=_RATE_RTOL):
@@ -229,7 +440,7 @@ def bank_from_dict(doc: Any, name: str = "bank") -> ResidualBank:
         nm = m["name"]
         if not isinstance(nm, str) or not nm.strip():
             raise ModelFileError(f"{name}: field 'members[{i}].name' must be a column name")
-        model = model_from_dict(m["model"], f"{name}: members[{i}] ('{nm}')")
+        model = ValveModel.from_dict(m["model"], f"{name}: members[{i}] ('{nm}')")
         members.append(BankMember(nm, model))
     _check_members(members, rate, window, name)
     return ResidualBank(tuple(members), rate, window, comb, notes)

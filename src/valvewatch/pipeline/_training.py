@@ -19,8 +19,13 @@ normalised :class:`~valvewatch.data.Dataset`) and
 4. measures the free-run fit on the validation record (:func:`check_fit`) and notes it;
 5. identifies the healthy valve's physical parameters (friction, stroke time, time
    constant, input offset) on the training record with
-   :func:`~valvewatch.diagnosis.identify_valve` and stores them in the model
-   (``physical_fit_``) when the valve model fits (:func:`physical_fit_of`).
+   :func:`~valvewatch.diagnosis.identify_valve` and stores them in the
+   :class:`~valvewatch.model.ValveModel` (``physical_fit``) when the valve model fits
+   (:func:`physical_fit_of`).
+
+:class:`TrainingSettings` is the one typed object of a training's options: the
+defaults of ``valvewatch train``'s flags and of a fleet manifest's empty cells are its
+defaults (``tests/pipeline/test_settings.py`` holds both to it).
 
 What the caller decides stays with it: reading the files, holding out validation,
 saving, whether a model without a calibrated rule is kept.
@@ -41,7 +46,7 @@ from .._errors import DataError, ParameterError
 from ..data import Dataset, ExtraSignals, extra_input_signals
 from ..detection import DEFAULT_WINDOW, TrainingCalibration, calibrate_for_training
 from ..diagnosis import PhysicalFit, identify_valve
-from ..model import ORDER_CANDIDATES, NarxPredictor
+from ..model import ORDER_CANDIDATES, NarxPredictor, ValveModel
 from ._training_data import FitCheck, check_fit
 
 __all__ = [
@@ -70,7 +75,13 @@ _AT_BOUND = (
 
 @dataclass(frozen=True)
 class TrainingSettings:
-    """The options of one training: those of ``valvewatch train``, same defaults.
+    """The options of one training: ``valvewatch train``'s and a manifest row's.
+
+    The command's flags and the manifest's columns are these fields' names (with
+    ``-`` for ``_``); their defaults are these defaults. ``val_fraction`` is the share
+    of the record held out for validation and calibration; ``train_start`` /
+    ``train_end`` (s after the record's first sample, None: open) bound the span a fleet
+    valve trains on.
 
     ``na``, ``nb``, ``nk``, ``n_du`` and ``sigmoids`` are a number or ``'auto'`` (chosen
     by the fit, as in :class:`~valvewatch.model.NarxPredictor`); ``physical`` False
@@ -99,26 +110,31 @@ class TrainingSettings:
     extra_input_col: tuple[str | int, ...] = ()
     extra_input_range: tuple[tuple[float, float], ...] | None = None
     extra_input_lags: int | str = 1
+    val_fraction: float = 0.25
+    train_start: float | None = None
+    train_end: float | None = None
 
     @classmethod
-    def from_options(cls, options: Any) -> TrainingSettings:
-        """The settings named by the attributes of ``options``: the command line's
-        arguments or a fleet manifest row's training options, which use the same names.
-        An attribute that is absent or None keeps its default."""
-        values = {
-            f.name: v for f in fields(cls) if (v := getattr(options, f.name, None)) is not None
-        }
+    def names(cls) -> tuple[str, ...]:
+        """The settings' names, in order (the flags and manifest columns say them)."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> TrainingSettings:
+        """The settings of ``values`` (name -> value); a name absent or None keeps its
+        default, a name that is no setting is ignored. Sequences become tuples."""
+        kept = {k: v for k in cls.names() if (v := values.get(k)) is not None}
         for name in ("sigmoid_grid", "extra_input_col"):
-            if name in values:
-                values[name] = tuple(values[name])
-        if "extra_input_range" in values:
-            values["extra_input_range"] = tuple(tuple(r) for r in values["extra_input_range"])
-        if "false_alarm_rate" in values:
-            values["false_alarm_rate"] = float(values["false_alarm_rate"])
+            if name in kept:
+                kept[name] = tuple(kept[name])
+        if "extra_input_range" in kept:
+            kept["extra_input_range"] = tuple(tuple(r) for r in kept["extra_input_range"])
+        if "false_alarm_rate" in kept:
+            kept["false_alarm_rate"] = float(kept["false_alarm_rate"])
         for name in ("references", "window"):
-            if name in values:
-                values[name] = int(values[name])
-        return cls(**values)
+            if name in kept:
+                kept[name] = int(kept[name])
+        return cls(**kept)
 
     def largest_orders(self) -> tuple[int, int, int, int]:
         """``(na, nb, nk, n_du)``, each ``'auto'`` replaced by the largest searched."""
@@ -149,12 +165,13 @@ class TrainingSettings:
 
 @dataclass(frozen=True, eq=False)
 class TrainedValve:
-    """A trained valve: the model (rule in ``detector_`` when calibrated) and the checks.
+    """A trained valve: the valve model (with its rule when calibrated) and the checks.
 
     Attributes
     ----------
-    model : NarxPredictor
-        The fitted model, with its training notes, detector and physical fit set.
+    model : ValveModel
+        The fitted predictor (with its training notes), its calibrated rule and the
+        physical fit; no data mapping (the caller that read the files adds it).
     calibration : TrainingCalibration
         The detector's calibration (``rule`` None, with ``reason``, when the held-out
         record was too short for the asked rate).
@@ -169,12 +186,17 @@ class TrainedValve:
         a single-input model).
     """
 
-    model: NarxPredictor
+    model: ValveModel
     calibration: TrainingCalibration
     fit_check: FitCheck
     physical: PhysicalFit | None
     physical_note: str
     extra: tuple[ExtraSignals, ExtraSignals] | None = None
+
+    @property
+    def predictor(self) -> NarxPredictor:
+        """The fitted predictor."""
+        return self.model.network
 
 
 def _fit_pct(fit: PhysicalFit, ds: Dataset) -> float:
@@ -339,7 +361,6 @@ def _calibrate(
         )
     finally:
         model.set_params(**kept)
-    model.detector_ = cal.config
     return cal
 
 
@@ -402,7 +423,6 @@ def train_valve_model(
     physical, note = (None, "not identified (switched off)")
     if settings.physical:
         physical, note = physical_fit_of(train, rng=int(settings.seed))
-    model.physical_fit_ = None if physical is None else physical.to_dict()
     if physical is None:
         log.info("%s: no physical fit stored: %s", source, note)
     assert model.fit_result_ is not None
@@ -414,4 +434,9 @@ def train_valve_model(
         },
         **({} if physical is not None else {"physical_fit": f"not stored: {note}"}),
     )
-    return TrainedValve(model, cal, check, physical, note, extra)
+    valve = ValveModel(
+        model,
+        detector=cal.config,
+        physical_fit=None if physical is None else physical.to_dict(),
+    )
+    return TrainedValve(valve, cal, check, physical, note, extra)

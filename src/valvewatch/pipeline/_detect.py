@@ -1,0 +1,150 @@
+"""Detecting on one record with a valve model: what ``detect`` and ``fleet detect`` both do.
+
+:func:`detect_record` takes a :class:`~valvewatch.model.ValveModel` and a normalised
+record, takes the rule stored in the model (or the one given), runs the predictor
+beside the record (:func:`valvewatch.detection.detect`), refuses a verdict when any
+window's energy or score is not finite (the model is damaged or unfit for the
+record), and diagnoses the flagged windows from the model's healthy physical fit
+(:func:`diagnose_detected`). The result carries the detection, its windows in the one
+schema (:mod:`._windows`), the summary and the diagnosis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._errors import ModelFileError
+from ..data import Dataset
+from ..detection import (
+    DecisionRule,
+    DetectionResult,
+    NonFiniteEnergyError,
+    TimeAxis,
+    detect,
+    sample_time_warning,
+)
+from ..model import ValveModel
+from ._diagnosis import DetectionDiagnosis, diagnose_detected
+from ._windows import window_rows
+
+__all__ = ["RecordDetection", "detect_record", "time_axis"]
+
+
+def time_axis(rec: Dataset) -> TimeAxis:
+    """The record's time axis: date-times when the file had them, the whole record's start."""
+    assert rec.time_s is not None
+    r = rec.report
+    origin = r.time_start if r is not None and r.time_kind.startswith("datetime") else None
+    first = r.time_first_s if r is not None else None
+    return TimeAxis(rec.time_s, rec.dt, origin=origin, first_s=first)
+
+
+@dataclass(frozen=True, eq=False)
+class RecordDetection:
+    """One record judged by one valve model.
+
+    Attributes
+    ----------
+    result : DetectionResult
+        Residual, energies, scores and verdicts.
+    diagnosis : DetectionDiagnosis
+        The diagnosis of the flagged windows, or why there is none.
+    warning : str or None
+        The record's sample time differs from the one the rule was calibrated at.
+    """
+
+    result: DetectionResult
+    diagnosis: DetectionDiagnosis
+    warning: str | None = None
+
+    def windows(self) -> list[dict[str, Any]]:
+        """The windows in the one schema (``detect --json``'s keys, with ``verdict``)."""
+        return window_rows(self.result)
+
+    def summary(self) -> dict[str, Any]:
+        """The detection's summary (``detect --json``'s), with the diagnosis."""
+        return {**self.result.summary(), **self.diagnosis.summary()}
+
+
+def _non_finite(model: str, data: str, count: int, start: int, end: int) -> ModelFileError:
+    return ModelFileError(
+        f"{model}: gives non-finite residual energies or scores on {data} "
+        f"({count} windows, the first at samples {start}..{end}); the model file is damaged "
+        "(its scaling or weights) or unfit for this record, and no verdict is given"
+    )
+
+
+def detect_record(
+    valve: ValveModel,
+    rec: Dataset,
+    *,
+    rule: DecisionRule | None = None,
+    window: int | None = None,
+    restart: str | None = None,
+    step: int | None = None,
+    extra: NDArray[np.float64] | None = None,
+    on_time_axis: bool = True,
+    names: tuple[str, str] = ("model", "record"),
+) -> RecordDetection:
+    """Judge every window of ``rec`` with ``valve`` (see the module notes).
+
+    Parameters
+    ----------
+    valve : ValveModel
+        The model (not a bank); its stored rule unless ``rule`` is given.
+    rec : Dataset
+        The normalised record, with its output and segments.
+    rule : DecisionRule, optional
+        A rule to use instead of the stored one (then ``window`` and ``restart`` default
+        to 160 samples and ``'segment'``).
+    window, restart : optional
+        The window and restart mode (default: as calibrated).
+    step : int, optional
+        Samples between window starts (default: the window).
+    extra : ndarray of shape (n_samples, n_extra), optional
+        The extra measured inputs the model takes, mapped as in its training.
+    on_time_axis : bool
+        Count window indices in the whole record and give wall-clock times (``detect``);
+        False counts the record's samples only (the fleet's window tables).
+    names : (str, str)
+        How errors name the model and the record.
+
+    Raises
+    ------
+    ModelFileError
+        The model has no calibrated rule (and none is given), or gives non-finite
+        energies on the record.
+    """
+    if rule is None:
+        rule, window, restart = valve.rule(window=window, restart=restart)
+    window = int(window or 160)
+    restart = restart or "segment"
+    axis = time_axis(rec) if on_time_axis else None
+    try:
+        res = detect(
+            valve.network,
+            rec.u,
+            rec.require_output(),
+            rule,
+            window=window,
+            step=step,
+            segments=rec.segments,
+            restart=restart,
+            time=axis,
+            extra=extra,
+        )
+    except NonFiniteEnergyError as exc:
+        a, b = exc.window[0], exc.window[1] - 1
+        if axis is not None:
+            a, b = int(axis.index(a)), int(axis.index(b))
+        raise _non_finite(*names, exc.count, a, b + 1) from None
+    ok = np.isfinite(res.score)
+    if not ok.all():
+        w = res.windows()[int(np.flatnonzero(~ok)[0])]
+        raise _non_finite(*names, int((~ok).sum()), w["start"], w["end"])
+    warning = sample_time_warning(dict(valve.detector or {}), rec.dt)
+    return RecordDetection(res, diagnose_detected(valve, rec, res), warning)
