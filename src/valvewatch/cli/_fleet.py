@@ -7,7 +7,7 @@ import sys
 import textwrap
 from typing import Any
 
-from ._common import positive_float, positive_int
+from ._common import check_output_path, positive_float, positive_int
 
 __all__ = ["add_parser", "run"]
 
@@ -100,6 +100,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "--dt", type=positive_float, default=1.0, metavar="S", help="sample time, s (default: 1)"
     )
     s.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
+    s.add_argument(
+        "--force",
+        action="store_true",
+        help="write into DIR even when it already holds a manifest.csv (its files are replaced)",
+    )
     s.set_defaults(func=run)
     r = fs.add_parser(
         "report",
@@ -117,6 +122,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         metavar="FILE",
         help="file to write: an HTML report if it ends in .html or .htm, else a PNG",
     )
+    r.add_argument("--force", action="store_true", help="replace the --out file if it exists")
     r.set_defaults(func=run)
 
 
@@ -176,29 +182,40 @@ def _secs(x: Any) -> str:
     return "-" if _nat(x) else f"{float(x):.0f} s"
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from ..fleet import simulate_fleet
+
+    truth = simulate_fleet(
+        args.valves, args.out, days=args.days, dt=args.dt, rng=args.seed, force=args.force
+    )
+    k = sum(v.fault is not None for v in truth)
+    print(
+        f"wrote {args.out}: {len(truth)} valves x {args.days:g} days at {args.dt:g} s, "
+        f"{k} with a fault (truth.csv), manifest.csv"
+    )
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from ..fleet import plot_plant, write_plant_html
+
+    check_output_path(args.out, force=args.force)
+    html = args.out.lower().endswith((".html", ".htm"))
+    names = (write_plant_html if html else plot_plant)(args.results, args.out)
+    print(f"wrote {args.out}: {len(names)} valves; worst first: {', '.join(names[:5])}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     cmd = args.fleet_command
     if cmd == "simulate":
-        from ..fleet import simulate_fleet
-
-        truth = simulate_fleet(args.valves, args.out, days=args.days, dt=args.dt, rng=args.seed)
-        k = sum(v.fault is not None for v in truth)
-        print(
-            f"wrote {args.out}: {len(truth)} valves x {args.days:g} days at {args.dt:g} s, "
-            f"{k} with a fault (truth.csv), manifest.csv"
-        )
-        return 0
+        return _simulate(args)
     if cmd == "report":
-        from ..fleet import plot_plant, write_plant_html
-
-        html = args.out.lower().endswith((".html", ".htm"))
-        names = (write_plant_html if html else plot_plant)(args.results, args.out)
-        print(f"wrote {args.out}: {len(names)} valves; worst first: {', '.join(names[:5])}")
-        return 0
+        return _report(args)
     from ..fleet import fleet_detect, fleet_train, resolve_scheduler, summary_frame
 
+    scheduler = resolve_scheduler(args.scheduler)  # a bad address: at once, before reading
     manifest = _manifest(args.manifest)
-    scheduler = resolve_scheduler(args.scheduler)
     where = f"Dask scheduler {scheduler}" if scheduler else "local worker processes"
     _info(args, f"{len(manifest)} valves from {args.manifest} on {where}")
 

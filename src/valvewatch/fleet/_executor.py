@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import re
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -29,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .._errors import ParameterError, ValvewatchError
+from .._validation import require
 
 __all__ = [
     "INSTALL_HINT",
@@ -103,11 +105,41 @@ def default_workers() -> int:
         return max(os.cpu_count() or 1, 1)
 
 
+#: The address schemes of a Dask distributed scheduler.
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+_ADDRESS = re.compile(
+    r"^(?:(?P<scheme>[a-z]+)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(?P<port>\d{1,5}))?/?$"
+)
+
+
+def check_scheduler(address: str, name: str = "scheduler") -> str:
+    """``address`` when it is a scheduler address (``tcp://HOST:PORT``, or another of
+    :data:`SCHEDULER_SCHEMES`); a :class:`ParameterError` naming ``name`` otherwise, at
+    once (a client would wait out its connect timeout on a scheme it cannot dial)."""
+    m = _ADDRESS.match(address) if isinstance(address, str) else None
+    ok = (
+        m is not None
+        and (m["scheme"] or "tcp") in SCHEDULER_SCHEMES
+        and (m["port"] is None or 0 < int(m["port"]) < 65536)
+    )
+    require(ok, name, "a Dask scheduler address, " + "|".join(SCHEDULER_SCHEMES)
+            + "://HOST:PORT", address, owner=None)  # fmt: skip
+    return address
+
+
 def resolve_scheduler(scheduler: str | None) -> str | None:
-    """The scheduler address: ``scheduler``, else ``$DASK_SCHEDULER_ADDRESS``, else None."""
+    """The scheduler address: ``scheduler``, else ``$DASK_SCHEDULER_ADDRESS``, else None.
+
+    Raises
+    ------
+    ParameterError
+        The address is not one a Dask client can dial (``foo://bar``, a NUL, a port out
+        of range); the variable's value is named by the variable.
+    """
     if scheduler:
-        return scheduler
-    return os.environ.get(SCHEDULER_ENV) or None
+        return check_scheduler(scheduler)
+    env = os.environ.get(SCHEDULER_ENV) or None
+    return None if env is None else check_scheduler(env, SCHEDULER_ENV)
 
 
 def limit_threads() -> None:

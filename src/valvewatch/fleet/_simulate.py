@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from .._atomic import atomic_path
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from .._rng import RngLike, as_generator
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, ValveParams, simulate
@@ -72,6 +72,7 @@ def simulate_fleet(
     ramp_fraction: float = 0.1,
     manifest_options: Mapping[str, str] | None = None,
     rng: RngLike = None,
+    force: bool = False,
 ) -> list[PlantValve]:
     """Simulate a plant of ``n_valves`` valves into ``out``; return the truth.
 
@@ -96,11 +97,24 @@ def simulate_fleet(
         More manifest columns, the same for every valve (``{"sigmoids": "2"}``).
     rng : numpy.random.Generator, int or None
         Everything random: parameters, which valves fail, when, the inputs and noise.
+    force : bool
+        Write into ``out`` even when it holds a ``manifest.csv`` already (a plant simulated
+        before, or a user's manifest); without it that is refused before anything is
+        written.
+
+    Raises
+    ------
+    DataError
+        ``out/manifest.csv`` exists and ``force`` is not given.
     """
     if not (isinstance(n_valves, int) and n_valves >= 1):
         raise ParameterError(f"The 'n_valves' parameter must be >= 1. Got {n_valves!r} instead.")
     if not (days > 0 and dt > 0):
         raise ParameterError(f"The 'days' and 'dt' must be positive. Got {days!r}, {dt!r}.")
+    if (Path(out) / "manifest.csv").exists() and not force:
+        raise DataError(
+            f"{Path(out) / 'manifest.csv'}: already exists; choose another folder or pass --force"
+        )
     g = as_generator(rng)
     n = round(days * 86400 / dt)
     if n < 1000:

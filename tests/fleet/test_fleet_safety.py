@@ -1,0 +1,147 @@
+"""Nothing a user has is overwritten by the fleet, and hostile input ends in one line.
+
+``fleet report --out`` and ``fleet simulate`` refuse an existing file without
+``--force``; ``fleet train`` never replaces a model file it did not write (it records
+the SHA-256 of each it wrote); ``fleet detect --out`` may not be the models folder; a
+NUL, an overlong line and a scheduler address no client can dial are one line on
+stderr and exit 2, at once.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from valvewatch.cli import main
+from valvewatch.fleet import fleet_train, read_manifest, simulate_fleet
+
+FAST = {"sigmoids": "2", "starts": "1", "na": "1", "nb": "1", "nk": "1", "n-du": "0",
+        "average": "1", "references": "0"}  # fmt: skip
+
+
+def _run(capsys: pytest.CaptureFixture[str], argv: list[str]) -> tuple[int, list[str], str]:
+    capsys.readouterr()
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, err.strip().splitlines(), out
+
+
+@pytest.fixture(scope="module")
+def plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("safe")
+    simulate_fleet(2, root, days=0.1, dt=1.0, manifest_options=FAST, rng=3)
+    res = fleet_train(read_manifest(root / "manifest.csv"), root / "models", workers=1)
+    assert [o.state for o in res.outcomes] == ["done", "done"], res.outcomes
+    return root
+
+
+def test_simulate_refuses_an_existing_manifest(plant: Path, capsys) -> None:
+    before = (plant / "manifest.csv").read_bytes()
+    code, err, _ = _run(capsys, ["fleet", "simulate", "--valves", "2", "--out", str(plant)])
+    assert code == 2 and len(err) == 1 and "manifest.csv: already exists" in err[0]
+    assert "--force" in err[0] and (plant / "manifest.csv").read_bytes() == before
+
+
+def test_report_refuses_an_existing_file_without_force(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "plant.png"
+    out.write_bytes(b"a user's picture")
+    code, err, _ = _run(capsys, ["fleet", "report", str(tmp_path), "--out", str(out)])
+    assert code == 2 and len(err) == 1 and "already exists" in err[0] and "--force" in err[0]
+    assert out.read_bytes() == b"a user's picture"
+
+
+def test_train_never_replaces_a_model_file_it_did_not_write(plant: Path, tmp_path, capsys):
+    models = tmp_path / "models"
+    models.mkdir()
+    mine = b'{"a user\'s": "model"}'
+    (models / "V001.json").write_bytes(mine)
+    code, err, _ = _run(
+        capsys, ["fleet", "train", str(plant / "manifest.csv"), "--out", str(models), "-q"]
+    )
+    assert code == 1 and (models / "V001.json").read_bytes() == mine
+    assert any("V001.json: exists and was not written by fleet train" in e for e in err)
+    assert (models / "V002.json").is_file()  # the other valve trained
+    # --force re-runs every valve, and still leaves the foreign file alone
+    code, err, _ = _run(
+        capsys,
+        ["fleet", "train", str(plant / "manifest.csv"), "--out", str(models), "--force", "-q"],
+    )
+    assert code == 1 and (models / "V001.json").read_bytes() == mine
+
+
+def test_train_replaces_its_own_model_and_refuses_it_once_changed(plant: Path, tmp_path, capsys):
+    models = tmp_path / "models"
+    shutil.copytree(plant / "models", models)
+    argv = ["fleet", "train", str(plant / "manifest.csv"), "--out", str(models), "--force", "-q"]
+    assert _run(capsys, argv)[0] == 0  # its own files: replaced
+    doc = (models / "V002.json").read_text()
+    (models / "V002.json").write_text(doc.replace('"n_sigmoids"', '"n_sigmoids" ', 1))
+    code, err, _ = _run(capsys, argv)
+    assert code == 1 and any("V002.json: exists and was not written" in e for e in err)
+
+
+def test_a_failing_training_removes_its_own_stale_model(plant: Path, tmp_path, capsys) -> None:
+    models = tmp_path / "models"
+    shutil.copytree(plant / "models", models)
+    t = np.arange(40.0)
+    pd.DataFrame(
+        {"time_s": t, "pressure_kpa": 20 + 80 * (t % 7) / 7, "position": (t % 7) / 7}
+    ).to_csv(tmp_path / "short.csv", index=False)
+    (tmp_path / "m.csv").write_text("valve,path\nV001,short.csv\n")
+    code, err, _ = _run(capsys, ["fleet", "train", str(tmp_path / "m.csv"), "--out", str(models)])
+    assert code == 1 and any("failed: V001:" in e for e in err)
+    assert not (models / "V001.json").exists()  # a model of older data is not current
+
+
+def test_detect_refuses_the_models_folder_as_out(plant: Path, capsys) -> None:
+    models = plant / "models"
+    before = sorted(p.name for p in models.iterdir())
+    for out in (str(models), str(models) + "/", str(models / ".")):
+        code, err, _ = _run(
+            capsys,
+            ["fleet", "detect", str(plant / "manifest.csv"), "--models", str(models),
+             "--out", out, "-q"],
+        )  # fmt: skip
+        assert code == 2 and len(err) == 1 and "--out" in err[0], err
+    assert sorted(p.name for p in models.iterdir()) == before
+
+
+@pytest.mark.parametrize("address", ["foo://bar", "tcp://host:99999", "tcp://a b:1"])
+def test_a_scheduler_no_client_can_dial_is_one_line_at_once(
+    plant: Path, tmp_path: Path, capsys, address: str
+) -> None:
+    t0 = time.monotonic()
+    code, err, _ = _run(
+        capsys,
+        ["fleet", "train", str(plant / "manifest.csv"), "--out", str(tmp_path / "m"),
+         "--scheduler", address, "-q"],
+    )  # fmt: skip
+    assert code == 2 and len(err) == 1 and "--scheduler" in err[0] and address in err[0]
+    assert time.monotonic() - t0 < 10  # no connect timeout waited out
+    assert not (tmp_path / "m").exists()
+
+
+def test_a_nul_in_a_manifest_is_one_line(tmp_path: Path, capsys) -> None:
+    (tmp_path / "m.csv").write_bytes(b"valve,path\nV1,a\x00.csv\n")
+    code, err, _ = _run(capsys, ["fleet", "train", str(tmp_path / "m.csv"), "--out", "x"])
+    assert code == 2 and len(err) == 1 and "m.csv:2:" in err[0] and "NUL" in err[0]
+
+
+def test_a_100_mb_line_in_a_manifest_is_one_line(tmp_path: Path, capsys) -> None:
+    with open(tmp_path / "m.csv", "w") as fh:
+        fh.write("valve,path\nV1,")
+        fh.write("a" * (100 * 2**20))
+        fh.write("\n")
+    code, err, _ = _run(capsys, ["fleet", "train", str(tmp_path / "m.csv"), "--out", "x"])
+    assert code == 2 and len(err) == 1 and "m.csv" in err[0], err[:1]
+    assert len(err[0]) < 300
+
+
+def test_a_manifest_that_is_not_a_regular_file_is_one_line(tmp_path: Path, capsys) -> None:
+    code, err, _ = _run(capsys, ["fleet", "train", "/dev/zero", "--out", str(tmp_path / "x")])
+    assert code == 2 and len(err) == 1 and "/dev/zero" in err[0] and "regular file" in err[0]
