@@ -22,6 +22,7 @@ Policy (documented in docs/real-data.md):
 from __future__ import annotations
 
 import itertools
+import logging
 import re
 import warnings
 from dataclasses import dataclass
@@ -44,6 +45,12 @@ RESAMPLE_POLICIES = ("linear", "previous")
 _TZ = re.compile(r"(?:Z|[+-]\d{2}:?\d{2})$", re.IGNORECASE)
 _REGULAR_TOL = 1e-3
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+
+#: A step back of more than this (s) ends a leap of the clock: samples stamped ahead of
+#: the ones after them (see :func:`dedupe`); shorter steps back are errors.
+LEAP_S = 3600.0 + 1e-6
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -172,9 +179,26 @@ def dedupe(
 
     ``t`` holds no NaN; ``rows`` are the file rows of the samples (for messages).
     Returns the new time, values, rows and the number of rows merged away.
+
+    A clock that leaps (stamps jump ahead by more than :data:`LEAP_S`, then come back)
+    is not an error: the samples are taken in the order of their stamps, so the leaped
+    ones stand apart, a gap on each side splits the record there, and nothing is filled
+    (the record's memory is its samples, whatever the stamps). Any other step back (a
+    daylight-saving repeat, stamps out of order by less than an hour) is an error.
     """
     step = np.diff(t)
     back = np.flatnonzero(step < 0)
+    if back.size and bool(np.all(-step[back] > LEAP_S)):
+        order = np.argsort(t, kind="stable")
+        moved = int(np.count_nonzero(order != np.arange(t.size)))
+        logger.warning(
+            "%s: time column %s leaps %d time(s) by more than %g s and comes back; %d "
+            "samples are taken in the order of their stamps (the record is split there)",
+            table.source, time_label, back.size, LEAP_S, moved,
+        )  # fmt: skip
+        t, values, rows = t[order], [v[order] for v in values], rows[order]
+        step = np.diff(t)
+        back = np.flatnonzero(step < 0)
     if back.size:
         k = int(back[0]) + 1
         hint = ""
