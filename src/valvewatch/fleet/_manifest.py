@@ -15,6 +15,7 @@ options are a :class:`~valvewatch.pipeline.TrainingSettings`, whose defaults are
 from __future__ import annotations
 
 import csv
+import functools
 import glob
 import hashlib
 import json
@@ -25,7 +26,7 @@ import stat
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from .._errors import DataError, ParameterError
 from ..data import LAYOUTS, UNIT_RANGES, ReadOptions
@@ -230,6 +231,81 @@ TRAIN_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
 
 #: Every column a manifest may have.
 MANIFEST_COLUMNS: tuple[str, ...] = ("valve", "path", *READ_COLUMNS, *TRAIN_COLUMNS)
+_KNOWN = frozenset(MANIFEST_COLUMNS)
+
+
+def _valve_name(text: str) -> str:
+    if not text:
+        raise ValueError("empty valve name")
+    if not _NAME.match(text):
+        raise ValueError("a valve name has only letters, digits, '.', '_' and '-' (it names files)")
+    return text
+
+
+def _path(text: str) -> str:
+    if not text:
+        raise ValueError("empty path")
+    return text
+
+
+def _field(column: str) -> str:
+    """The row model's field of a manifest column (``false-alarm-rate``: ``false_alarm_rate``)."""
+    return column.replace("-", "_")
+
+
+def _end_after_start(cls: Any, end: Any, info: Any) -> Any:
+    """``train-end`` must be after ``train-start`` (when both are given and valid)."""
+    start = info.data.get("train_start")
+    if end is not None and start is not None and end <= start:
+        raise ValueError(f"must be after train-start ({start:g})")
+    return end
+
+
+def _one_range_per_column(cls: Any, ranges: Any, info: Any) -> Any:
+    """``extra-input-range`` has one ``LO,HI`` per ``extra-input-col``."""
+    cols = info.data.get("extra_input_col")
+    n_extra = 0 if cols is None else len(cols)
+    if ranges is not None and len(ranges) != n_extra:
+        raise ValueError(f"expected one LO,HI per extra-input-col ({n_extra}), ';' between")
+    return ranges
+
+
+@functools.cache
+def row_model() -> Any:
+    """The declarative model of one manifest row (pydantic): one field per column, each
+    cell's text checked and converted by the column's converter (an empty cell: the
+    field's default, None, which leaves the option's default), the checks across cells
+    on the later cell of each pair; a :class:`pydantic.ValidationError` locates each problem by its
+    field, which :func:`_problems_of` says as the column."""
+    from pydantic import BeforeValidator, ConfigDict, Field, create_model, field_validator
+
+    fields: dict[str, Any] = {
+        "valve": (Annotated[str, BeforeValidator(_valve_name)], Field(...)),
+        "path": (Annotated[str, BeforeValidator(_path)], Field(...)),
+    }
+    for col, (_, conv) in {**READ_COLUMNS, **TRAIN_COLUMNS}.items():
+        fields[_field(col)] = (Annotated[Any, BeforeValidator(conv)], Field(None, alias=col))
+    return create_model(
+        "ManifestRow",
+        __config__=ConfigDict(extra="forbid", frozen=True, populate_by_name=True),
+        __validators__={
+            "_end": field_validator("train_end")(_end_after_start),
+            "_ranges": field_validator("extra_input_range")(_one_range_per_column),
+        },
+        **fields,
+    )
+
+
+def _problems_of(exc: Any) -> list[tuple[str, str]]:
+    """(column, message) of each error of a row model's ValidationError."""
+    out = []
+    for e in exc.errors():
+        loc = e.get("loc") or ()
+        col = str(loc[0] if loc else "valve")
+        msg = str(e.get("msg", ""))
+        msg = msg.removeprefix("Value error, ")
+        out.append((col.replace("_", "-") if col not in _KNOWN else col, msg))
+    return out
 
 
 @dataclass(frozen=True)
@@ -409,50 +485,43 @@ def _check_row(
     def bad(col: str, msg: str) -> None:
         problems.append(ManifestProblem(line, col, cells.get(col, ""), msg))
 
+    from pydantic import ValidationError
+
+    given = {c: t for c, t in cells.items() if (t or c in ("valve", "path")) and c in _KNOWN}
+    try:
+        row = row_model().model_validate(given)
+    except ValidationError as exc:
+        found = _problems_of(exc)
+        for col, msg in found:
+            bad(col, msg)
+        row = None
     name = cells["valve"]
-    if not name:
-        bad("valve", "empty valve name")
-    elif not _NAME.match(name):
-        bad("valve", "a valve name has only letters, digits, '.', '_' and '-' (it names files)")
-    elif name in seen:
-        bad("valve", f"duplicate valve name (also on line {seen[name]})")
-    else:
-        seen[name] = line
+    if row is not None or not any(q.column == "valve" for q in problems[n_before:]):
+        if name in seen:
+            bad("valve", f"duplicate valve name (also on line {seen[name]})")
+        elif name:
+            seen[name] = line
     files: list[str] = []
-    if not cells["path"]:
-        bad("path", "empty path")
-    else:
+    if cells["path"]:
         files = _files(base, cells["path"])
         if not files:
             what = "no file matches the glob" if glob.has_magic(cells["path"]) else "no such file"
             bad("path", f"{what} (relative to the manifest's folder)")
-    read: dict[str, Any] = {}
-    train: dict[str, Any] = {}
-    for col, text in cells.items():
-        if not text or col in ("valve", "path"):
-            continue
-        table = READ_COLUMNS if col in READ_COLUMNS else TRAIN_COLUMNS
-        if col not in table:
-            continue  # an unknown column, reported with the header
-        dest, conv = table[col]
-        try:
-            (read if table is READ_COLUMNS else train)[dest] = conv(text)
-        except ValueError as exc:
-            bad(col, str(exc))
+    order = {c: i for i, c in enumerate(cells)}  # a row's problems in its cells' order
+    problems[n_before:] = sorted(problems[n_before:], key=lambda q: order.get(q.column, 0))
+    if row is None:
+        return None
+    read = {d: getattr(row, _field(c)) for c, (d, _) in READ_COLUMNS.items()}
+    train = {d: getattr(row, _field(c)) for c, (d, _) in TRAIN_COLUMNS.items()}
     opts: ReadOptions | None = None
     try:
-        opts = ReadOptions(**read)
+        opts = ReadOptions(**{k: v for k, v in read.items() if v is not None})
     except ParameterError as exc:
-        cols = [c for c, (d, _) in READ_COLUMNS.items() if d in exc.params] or ["start"]
-        for c in cols[:1]:
-            bad(c, str(exc))
-    tr = TrainOptions(**train)
-    if tr.train_start is not None and tr.train_end is not None and tr.train_end <= tr.train_start:
-        bad("train-end", f"must be after train-start ({tr.train_start:g})")
-    n_extra = len(tr.extra_input_col)
-    if tr.extra_input_range is not None and len(tr.extra_input_range) != n_extra:
-        bad("extra-input-range", f"expected one LO,HI per extra-input-col ({n_extra}), ';' between")
+        named = {exc.parameter, *exc.params} - {None}
+        cols = [c for c, (d, _) in READ_COLUMNS.items() if d in named] or ["start"]
+        bad(cols[0], str(exc))
     if len(problems) > n_before or opts is None:
         return None
+    tr = TrainingSettings.from_values(train)
     kept = {k: v for k, v in cells.items() if v and k != "valve"}
     return ValveRow(name, tuple(os.path.abspath(f) for f in files), opts, tr, line, kept)
