@@ -46,7 +46,7 @@ FEATURES: tuple[str, ...] = ("input", "output", "residual")
 
 def _check_int(name: str, v: object, low: int) -> int:
     if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= low):
-        raise ParameterError(f"The '{name}' parameter must be an integer >= {low}. Got {v!r}.")
+        raise ParameterError(parameter=name, expected=f"an integer >= {low}", given=v)
     return int(v)
 
 

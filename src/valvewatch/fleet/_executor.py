@@ -275,7 +275,10 @@ def run_jobs(
         cannot be reached.
     """
     if len(items) != len(names):
-        raise ParameterError("The 'names' must be as many as the 'items'.")
+        raise ParameterError(
+            parameter="names", expected=f"{len(items)} names, one per item", given=names,
+            owner="run_jobs", shown=f"{len(names)} names",
+        )  # fmt: skip
     tally = _Tally(len(items), progress)
     if not items:
         return []
@@ -283,8 +286,7 @@ def run_jobs(
         outs = _run_dask(fn, items, names, scheduler, tally, connect_timeout_s)
     else:
         n = default_workers() if workers is None else int(workers)
-        if n < 1:
-            raise ParameterError(f"The 'workers' parameter must be >= 1. Got {workers!r} instead.")
+        require(n >= 1, "workers", "an integer >= 1", workers, owner="run_jobs")
         outs = _run_local(fn, items, names, min(n, len(items)), tally)
     return [outs[i] for i in range(len(items))]
 

@@ -29,6 +29,7 @@ import pandas as pd
 from .._atomic import atomic_path
 from .._errors import DataError, ParameterError
 from .._rng import RngLike, as_generator
+from .._validation import Interval, check
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, ValveParams, simulate
 
@@ -107,10 +108,9 @@ def simulate_fleet(
     DataError
         ``out/manifest.csv`` exists and ``force`` is not given.
     """
-    if not (isinstance(n_valves, int) and n_valves >= 1):
-        raise ParameterError(f"The 'n_valves' parameter must be >= 1. Got {n_valves!r} instead.")
-    if not (days > 0 and dt > 0):
-        raise ParameterError(f"The 'days' and 'dt' must be positive. Got {days!r}, {dt!r}.")
+    check("simulate_fleet", "n_valves", n_valves, Interval(int, 1, None))
+    check("simulate_fleet", "days", days, Interval(float, 0, None, closed="neither"))
+    check("simulate_fleet", "dt", dt, Interval(float, 0, None, closed="neither"))
     if (Path(out) / "manifest.csv").exists() and not force:
         raise DataError(
             f"{Path(out) / 'manifest.csv'}: already exists; choose another folder or pass --force"
@@ -118,11 +118,17 @@ def simulate_fleet(
     g = as_generator(rng)
     n = round(days * 86400 / dt)
     if n < 1000:
-        raise ParameterError(f"days={days:g} at dt={dt:g} s gives {n} samples; at least 1000")
+        raise ParameterError(
+            parameter="days", expected=f"at least 1000 samples at dt {dt:g} s", given=days,
+            owner="simulate_fleet", shown=f"{days:g} ({n} samples)",
+        )  # fmt: skip
     total_s = n * dt
     healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
     if not 0 < healthy < total_s:
-        raise ParameterError(f"The 'healthy_s' must be inside the record. Got {healthy!r}.")
+        raise ParameterError(
+            parameter="healthy_s", expected=f"a span inside the record (0..{total_s:g} s)",
+            given=healthy, owner="simulate_fleet",
+        )  # fmt: skip
     n_faulty = round(fault_fraction * n_valves)
     if n_valves >= 2:
         n_faulty = min(max(n_faulty, 1), n_valves - 1)

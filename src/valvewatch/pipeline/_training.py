@@ -270,7 +270,10 @@ def _extra_signals(
     """The extra inputs of both records (None without); validation mapped as training."""
     if not s.extra_input_col:
         if s.extra_input_range:
-            raise ParameterError("extra_input_range is given without extra_input_col")
+            raise ParameterError(
+                parameter="extra_input_range", expected="None without extra_input_col",
+                given=s.extra_input_range, owner="TrainingSettings",
+            )  # fmt: skip
         return None
     tr = extra_input_signals(train, s.extra_input_col, s.extra_input_range)
     va = extra_input_signals(val, s.extra_input_col, tr.ranges, given=tr.given)

@@ -362,7 +362,10 @@ def check_fit(
         rs.append(r[n0:])
         ys.append(yv[a + n0 : b])
     if not rs:
-        raise ParameterError("check_fit: the validation segments are too short to run the model")
+        raise ParameterError(
+            parameter="segments_val", expected="a segment longer than the model's lags",
+            given=segments_val, owner="check_fit", shown="only shorter segments",
+        )  # fmt: skip
     r, y = np.concatenate(rs), np.concatenate(ys)
     spread = float(np.linalg.norm(y - y.mean()))
     ratio = float(np.linalg.norm(r)) / spread if spread > 0 else math.inf
