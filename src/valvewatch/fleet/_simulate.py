@@ -62,6 +62,38 @@ class PlantValve:
     ramp_s: float
 
 
+def _checked(
+    n_valves: int,
+    out: str | os.PathLike[str],
+    days: float,
+    dt: float,
+    healthy_s: float | None,
+    force: bool,
+) -> tuple[int, float, float]:
+    """The samples, the record's length and its healthy span (s), every argument checked."""
+    check("simulate_fleet", "n_valves", n_valves, Interval(int, 1, None))
+    check("simulate_fleet", "days", days, Interval(float, 0, None, closed="neither"))
+    check("simulate_fleet", "dt", dt, Interval(float, 0, None, closed="neither"))
+    if (Path(out) / "manifest.csv").exists() and not force:
+        raise DataError(
+            f"{Path(out) / 'manifest.csv'}: already exists; choose another folder or pass --force"
+        )
+    n = round(days * 86400 / dt)
+    if n < 1000:
+        raise ParameterError(
+            parameter="days", expected=f"at least 1000 samples at dt {dt:g} s", given=days,
+            owner="simulate_fleet", shown=f"{days:g} ({n} samples)",
+        )  # fmt: skip
+    total_s = n * dt
+    healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
+    if not 0 < healthy < total_s:
+        raise ParameterError(
+            parameter="healthy_s", expected=f"a span inside the record (0..{total_s:g} s)",
+            given=healthy, owner="simulate_fleet",
+        )  # fmt: skip
+    return n, total_s, healthy
+
+
 def simulate_fleet(
     n_valves: int,
     out: str | os.PathLike[str],
@@ -108,27 +140,8 @@ def simulate_fleet(
     DataError
         ``out/manifest.csv`` exists and ``force`` is not given.
     """
-    check("simulate_fleet", "n_valves", n_valves, Interval(int, 1, None))
-    check("simulate_fleet", "days", days, Interval(float, 0, None, closed="neither"))
-    check("simulate_fleet", "dt", dt, Interval(float, 0, None, closed="neither"))
-    if (Path(out) / "manifest.csv").exists() and not force:
-        raise DataError(
-            f"{Path(out) / 'manifest.csv'}: already exists; choose another folder or pass --force"
-        )
+    n, total_s, healthy = _checked(n_valves, out, days, dt, healthy_s, force)
     g = as_generator(rng)
-    n = round(days * 86400 / dt)
-    if n < 1000:
-        raise ParameterError(
-            parameter="days", expected=f"at least 1000 samples at dt {dt:g} s", given=days,
-            owner="simulate_fleet", shown=f"{days:g} ({n} samples)",
-        )  # fmt: skip
-    total_s = n * dt
-    healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
-    if not 0 < healthy < total_s:
-        raise ParameterError(
-            parameter="healthy_s", expected=f"a span inside the record (0..{total_s:g} s)",
-            given=healthy, owner="simulate_fleet",
-        )  # fmt: skip
     n_faulty = round(fault_fraction * n_valves)
     if n_valves >= 2:
         n_faulty = min(max(n_faulty, 1), n_valves - 1)

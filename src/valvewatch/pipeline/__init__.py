@@ -20,27 +20,87 @@ one way:
 ('auto', 8)
 """
 
-from ._detect import RecordDetection, detect_record, time_axis
-from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
-from ._records import ValveRecord, read_valve_record
-from ._training import (
-    MIN_PHYSICAL_FIT_PCT,
-    TrainedValve,
-    TrainingSettings,
-    physical_fit_of,
-    train_valve_model,
-)
-from ._training_data import (
-    CONSTANT_SPAN,
-    MIN_FIT_PCT,
-    SAMPLES_PER_PARAMETER,
-    FitCheck,
-    TrainingMinimum,
-    check_fit,
-    check_training_data,
-    training_minimum,
-)
-from ._windows import VERDICTS, WINDOW_COLUMNS, WINDOW_FIELDS, verdicts, window_frame, window_rows
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ._detect import RecordDetection, detect_record, time_axis
+    from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
+    from ._records import ValveRecord, read_valve_record
+    from ._training import (
+        MIN_PHYSICAL_FIT_PCT,
+        TrainedValve,
+        TrainingSettings,
+        physical_fit_of,
+        train_valve_model,
+    )
+    from ._training_data import (
+        CONSTANT_SPAN,
+        MIN_FIT_PCT,
+        SAMPLES_PER_PARAMETER,
+        FitCheck,
+        TrainingMinimum,
+        check_fit,
+        check_training_data,
+        training_minimum,
+    )
+    from ._windows import (
+        VERDICTS,
+        WINDOW_COLUMNS,
+        WINDOW_FIELDS,
+        verdicts,
+        window_frame,
+        window_rows,
+    )
+
+#: Where each public name lives: a name's module is imported when the name is first
+#: used, so ``detect`` on a plain record imports neither the training path (scipy,
+#: numba) nor the fleet's record reader (pandas).
+_WHERE = {
+    "RecordDetection": "._detect",
+    "detect_record": "._detect",
+    "time_axis": "._detect",
+    "MAX_WINDOWS": "._diagnosis",
+    "DetectionDiagnosis": "._diagnosis",
+    "diagnose_detected": "._diagnosis",
+    "healthy_fit": "._diagnosis",
+    "ValveRecord": "._records",
+    "read_valve_record": "._records",
+    "MIN_PHYSICAL_FIT_PCT": "._training",
+    "TrainedValve": "._training",
+    "TrainingSettings": "._training",
+    "physical_fit_of": "._training",
+    "train_valve_model": "._training",
+    "CONSTANT_SPAN": "._training_data",
+    "MIN_FIT_PCT": "._training_data",
+    "SAMPLES_PER_PARAMETER": "._training_data",
+    "FitCheck": "._training_data",
+    "TrainingMinimum": "._training_data",
+    "check_fit": "._training_data",
+    "check_training_data": "._training_data",
+    "training_minimum": "._training_data",
+    "VERDICTS": "._windows",
+    "WINDOW_COLUMNS": "._windows",
+    "WINDOW_FIELDS": "._windows",
+    "verdicts": "._windows",
+    "window_frame": "._windows",
+    "window_rows": "._windows",
+}
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(where, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "CONSTANT_SPAN",
