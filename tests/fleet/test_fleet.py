@@ -47,6 +47,8 @@ def plant(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def _weights(path: Path) -> dict:
     doc = json.loads(path.read_text())
     doc["training"].pop("seconds", None)  # wall-clock time of the fit, not a result
+    for trial in doc["training"].get("order_search") or []:  # and of each order tried
+        trial.pop("seconds", None)
     return doc
 
 

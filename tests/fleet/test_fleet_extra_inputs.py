@@ -42,7 +42,7 @@ def test_a_manifest_row_trains_and_scores_a_multi_input_valve(tmp_path: Path) ->
     rows = read_manifest(tmp_path / "m.csv").valves
     assert rows[0].train.extra_input_col == ("supply_kpa",)
     multi, single = train_valve(rows[0]), train_valve(rows[1])
-    assert multi.model.n_extra_inputs_ == 1 and single.model.n_extra_inputs_ == 0
+    assert multi.model.network.n_extra_inputs_ == 1 and single.model.network.n_extra_inputs_ == 0
     assert multi.validation_fit_pct > 97.0 > 70.0 > single.validation_fit_pct
     res = detect_valve(rows[0], multi.model)
     assert res.summary["samples"] == 4000

@@ -176,7 +176,8 @@ class TrainingCalibration:
     rule : ToleranceThreshold, OneClassThreshold or None
         The calibrated rule; None when the held-out record was too short.
     config : dict or None
-        Its :func:`detector_config` description, for the model's ``detector_`` field.
+        Its :func:`detector_config` description, for the ``detector`` of a
+        :class:`~valvewatch.model.ValveModel`.
     reason : str or None
         Why no rule was calibrated.
     false_alarm_rate : float
