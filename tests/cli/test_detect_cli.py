@@ -77,7 +77,9 @@ def test_detect_json_has_the_contract_keys(files, capsys):
             "start_time",
             "end_time",
             "residual_rms_pct",
+            "verdict",
         }
+        assert w["verdict"] == ("faulty" if w["faulty"] else "normal")
         assert w["end"] - w["start"] == 160
         assert w["start_time"] == pytest.approx(0.1 * w["start"])
         assert w["end_time"] == pytest.approx(0.1 * w["end"])

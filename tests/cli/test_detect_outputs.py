@@ -105,8 +105,9 @@ def test_window_table_file_atomic_and_never_overwritten_without_force(
     df = pd.read_csv(out) if suffix == ".csv" else pd.read_parquet(out)
     assert list(df.columns) == [
         "window", "start", "end", "start_time", "end_time", "energy_input", "energy_output",
-        "energy_residual", "residual_rms_pct", "score", "faulty",
+        "energy_residual", "residual_rms_pct", "score", "faulty", "verdict",
     ]  # fmt: skip
+    assert df["verdict"].tolist() == [x["verdict"] for x in js]
     assert df["window"].tolist() == list(range(1, 11))
     assert df["start"].tolist() == [x["start"] for x in js]
     assert df["start_time"].tolist() == [x["start_time"] for x in js]

@@ -64,7 +64,8 @@ def test_round_trip_keeps_every_member(bank: dict[str, Path]) -> None:
         extra = e if m.name == "F" else None
         y0 = np.full(2, 0.5)
         np.testing.assert_array_equal(
-            m.model.predict(u, y_init=y0, extra=extra), n.model.predict(u, y_init=y0, extra=extra)
+            m.model.network.predict(u, y_init=y0, extra=extra),
+            n.model.network.predict(u, y_init=y0, extra=extra),
         )
 
 
