@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from valvewatch.cli import main
-from valvewatch.evaluation import load_bank
 from valvewatch.evaluation.damadics._record import dgen_record
+from valvewatch.model import load_bank
 from valvewatch.valve.damadics import ActuatorFault
 
 FAST = ["--time-col", "t_s", "--na", "2", "--nb", "2", "--nk", "1", "--n-du", "0",
@@ -64,7 +64,8 @@ def test_round_trip_keeps_every_member(bank: dict[str, Path]) -> None:
         extra = e if m.name == "F" else None
         y0 = np.full(2, 0.5)
         np.testing.assert_array_equal(
-            m.model.predict(u, y_init=y0, extra=extra), n.model.predict(u, y_init=y0, extra=extra)
+            m.model.network.predict(u, y_init=y0, extra=extra),
+            n.model.network.predict(u, y_init=y0, extra=extra),
         )
 
 

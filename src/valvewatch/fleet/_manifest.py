@@ -7,7 +7,9 @@ without the dashes (``input-col``, ``input-range``, ``false-alarm-rate`` ...),
 plus ``train-start`` / ``train-end`` (seconds after the record's first sample:
 the span ``fleet train`` learns from; ``fleet detect`` scores the whole record).
 ``extra-input-col`` lists extra measured inputs (``"P1,P2"``, quoted in the CSV) and
-``extra-input-range`` their ranges, ``LO,HI;LO,HI``. An empty cell means the default.
+``extra-input-range`` their ranges, ``LO,HI;LO,HI``. An empty cell means the default: the training
+options are a :class:`~valvewatch.pipeline.TrainingSettings`, whose defaults are
+``valvewatch train``'s (orders, size and averaging chosen as by ``train``).
 """
 
 from __future__ import annotations
@@ -16,16 +18,25 @@ import csv
 import glob
 import hashlib
 import json
-import math
 import os
-import re
-from collections.abc import Callable, Mapping
+import stat
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from .._errors import DataError, ParameterError
-from ..data import LAYOUTS, UNIT_RANGES, ReadOptions
+from ..data import ReadOptions
+from ..pipeline import TrainingSettings
+from ._columns import (
+    KNOWN_COLUMNS,
+    MANIFEST_COLUMNS,
+    READ_COLUMNS,
+    TRAIN_COLUMNS,
+    TrainOptions,
+    field_of,
+    problems_of,
+    row_model,
+)
 
 __all__ = [
     "MANIFEST_COLUMNS",
@@ -38,8 +49,6 @@ __all__ = [
     "ValveRow",
     "read_manifest",
 ]
-
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
 
 class ManifestError(DataError):
@@ -66,185 +75,6 @@ class ManifestProblem:
         return f"{manifest}:{self.line}: column '{self.column}' = {self.value!r}: {self.message}"
 
 
-# --- cell converters: text -> value, ValueError with what was expected --------------------
-
-
-def _number(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ValueError("expected a number") from None
-    if not math.isfinite(v):
-        raise ValueError("expected a finite number")
-    return v
-
-
-def _positive(text: str) -> float:
-    v = _number(text)
-    if v <= 0:
-        raise ValueError("expected a positive number")
-    return v
-
-
-def _nonneg(text: str) -> float:
-    v = _number(text)
-    if v < 0:
-        raise ValueError("expected a number >= 0")
-    return v
-
-
-def _int(text: str, low: int) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise ValueError(f"expected a whole number >= {low}") from None
-    if v < low:
-        raise ValueError(f"expected a whole number >= {low}")
-    return v
-
-
-def _open_fraction(text: str) -> float:
-    v = _number(text)
-    if not 0 < v < 1:
-        raise ValueError("expected a fraction in (0, 1)")
-    return v
-
-
-def _range(text: str) -> tuple[float, float]:
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise ValueError("expected LO,HI (two numbers)")
-    lo, hi = (_number(p.strip()) for p in parts)
-    if lo == hi:
-        raise ValueError("LO and HI must differ")
-    return lo, hi
-
-
-def _choice(*allowed: str) -> Callable[[str], str]:
-    def conv(text: str) -> str:
-        if text not in allowed:
-            raise ValueError("expected one of " + ", ".join(allowed))
-        return text
-
-    return conv
-
-
-def _text(text: str) -> str:
-    return text
-
-
-def _texts(text: str) -> tuple[str, ...]:
-    return tuple(t.strip() for t in text.split(",") if t.strip())
-
-
-def _ranges(text: str) -> tuple[tuple[float, float], ...]:
-    """``LO,HI;LO,HI;...``: one range per extra input column."""
-    return tuple(_range(p.strip()) for p in text.split(";"))
-
-
-def _lags(text: str) -> int | str:
-    return "same" if text == "same" else _int(text, 1)
-
-
-def _sigmoids(text: str) -> int | str:
-    return "auto" if text == "auto" else _int(text, 0)
-
-
-def _grid(text: str) -> tuple[int, ...]:
-    try:
-        vals = tuple(int(p) for p in text.split(","))
-    except ValueError:
-        raise ValueError("expected N,N,... (whole numbers >= 0)") from None
-    if not vals or min(vals) < 0:
-        raise ValueError("expected N,N,... (whole numbers >= 0)")
-    return vals
-
-
-_UNITS = tuple(UNIT_RANGES)
-
-#: Data-layout columns: manifest column -> (ReadOptions field, converter).
-READ_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
-    "input-col": ("input_col", _text),
-    "output-col": ("output_col", _text),
-    "time-col": ("time_col", _text),
-    "dt": ("dt", _positive),
-    "input-range": ("input_range", _range),
-    "output-range": ("output_range", _range),
-    "input-unit": ("input_unit", _choice(*_UNITS)),
-    "output-unit": ("output_unit", _choice(*_UNITS)),
-    "layout": ("layout", _choice(*LAYOUTS)),
-    "tag-col": ("tag_col", _text),
-    "value-col": ("value_col", _text),
-    "quality-col": ("quality_col", _text),
-    "delimiter": ("delimiter", _text),
-    "decimal": ("decimal", _choice(".", ",")),
-    "mat-var": ("mat_var", _text),
-    "mat-channels": ("mat_channels", _text),
-    "max-gap": ("max_gap", _positive),
-    "resample": ("resample", _text),
-    "duplicates": ("duplicates", _text),
-    "missing-values": ("missing_values", _texts),
-    "time-format": ("time_format", _text),
-    "start": ("start", _nonneg),
-    "end": ("end", _positive),
-}
-
-
-@dataclass(frozen=True)
-class TrainOptions:
-    """The training options of one valve: those of ``valvewatch train``, same defaults.
-
-    ``train_start`` / ``train_end`` (s after the record's first sample) bound the span
-    that training uses (validation is its last ``val_fraction``); ``None`` leaves a side
-    open.
-    """
-
-    sigmoids: int | str = "auto"
-    sigmoid_grid: tuple[int, ...] = (0, 2, 4, 6, 8, 10, 12)
-    na: int = 1
-    nb: int = 1
-    nk: int = 1
-    n_du: int = 0
-    starts: int = 3
-    average: int = 1
-    seed: int = 0
-    val_fraction: float = 0.25
-    false_alarm_rate: float = 0.01
-    calibration: str = "tolerance"
-    references: int = 4
-    train_start: float | None = None
-    train_end: float | None = None
-    extra_input_col: tuple[str, ...] = ()
-    extra_input_range: tuple[tuple[float, float], ...] | None = None
-    extra_input_lags: int | str = 1
-
-
-#: Training columns: manifest column -> (TrainOptions field, converter).
-TRAIN_COLUMNS: dict[str, tuple[str, Callable[[str], Any]]] = {
-    "sigmoids": ("sigmoids", _sigmoids),
-    "sigmoid-grid": ("sigmoid_grid", _grid),
-    "na": ("na", lambda t: _int(t, 1)),
-    "nb": ("nb", lambda t: _int(t, 1)),
-    "nk": ("nk", lambda t: _int(t, 0)),
-    "n-du": ("n_du", lambda t: _int(t, 0)),
-    "starts": ("starts", lambda t: _int(t, 1)),
-    "average": ("average", lambda t: _int(t, 1)),
-    "seed": ("seed", lambda t: _int(t, 0)),
-    "val-fraction": ("val_fraction", _open_fraction),
-    "false-alarm-rate": ("false_alarm_rate", _open_fraction),
-    "calibration": ("calibration", _choice("tolerance", "conformal")),
-    "references": ("references", lambda t: _int(t, 0)),
-    "train-start": ("train_start", _nonneg),
-    "train-end": ("train_end", _positive),
-    "extra-input-col": ("extra_input_col", _texts),
-    "extra-input-range": ("extra_input_range", _ranges),
-    "extra-input-lags": ("extra_input_lags", _lags),
-}
-
-#: Every column a manifest may have.
-MANIFEST_COLUMNS: tuple[str, ...] = ("valve", "path", *READ_COLUMNS, *TRAIN_COLUMNS)
-
-
 @dataclass(frozen=True)
 class ValveRow:
     """One valve of a manifest, checked.
@@ -257,8 +87,8 @@ class ValveRow:
         Its data files, absolute, in time order (a glob's matches sorted by name).
     read : ReadOptions
         How to read them.
-    train : TrainOptions
-        How to train its model.
+    train : TrainingSettings
+        How to train its model (an empty cell: the setting's default, as for ``train``).
     line : int
         Its line in the manifest (1 = header).
     cells : dict of str to str
@@ -269,7 +99,7 @@ class ValveRow:
     valve: str
     files: tuple[str, ...]
     read: ReadOptions
-    train: TrainOptions
+    train: TrainingSettings
     line: int = 0
     cells: Mapping[str, str] = field(default_factory=dict)
 
@@ -297,6 +127,54 @@ def _files(base: Path, pattern: str) -> list[str]:
     return [full] if os.path.isfile(full) else []
 
 
+#: The largest manifest read, bytes (a row is a few hundred bytes: 100 000 valves fit).
+MAX_MANIFEST_BYTES = 64 * 2**20
+#: The longest cell, characters (a path or a glob, a list of columns).
+MAX_CELL_CHARS = 4096
+
+
+def _rows(p: Path, name: str) -> list[list[str]]:
+    """The manifest's rows; a :class:`DataError` naming the file (and line) for a file
+    that is not a regular UTF-8 CSV file of at most :data:`MAX_MANIFEST_BYTES` bytes, a
+    NUL, or a cell longer than :data:`MAX_CELL_CHARS`."""
+    try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise DataError(f"{name}: is not a regular file; give a CSV manifest")
+        if st.st_size > MAX_MANIFEST_BYTES:
+            raise DataError(
+                f"{name}: is larger than the {MAX_MANIFEST_BYTES // 2**20} MiB a manifest may "
+                "have; not a fleet manifest"
+            )
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_MANIFEST_BYTES + 1)
+        text = raw.decode("utf-8-sig")
+    except FileNotFoundError:
+        raise DataError(f"{name}: no such manifest file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{name}: cannot be read as a UTF-8 CSV manifest ({exc})") from None
+    if len(raw) > MAX_MANIFEST_BYTES:
+        raise DataError(f"{name}: grew beyond {MAX_MANIFEST_BYTES // 2**20} MiB while read")
+    lines = text.splitlines()
+    for i, line in enumerate(lines, start=1):
+        if "\0" in line:
+            raise DataError(f"{name}:{i}: the line holds a NUL character; not a CSV manifest")
+        if len(line) > MAX_CELL_CHARS * 8:
+            raise DataError(
+                f"{name}:{i}: the line has {len(line)} characters, more than a manifest "
+                f"row may have ({MAX_CELL_CHARS * 8}); not a CSV manifest"
+            )
+    rows = list(csv.reader(lines))
+    for i, row in enumerate(rows, start=1):
+        long = [c for c in row if len(c) > MAX_CELL_CHARS]
+        if long:
+            raise DataError(
+                f"{name}:{i}: a cell has {len(long[0])} characters, more than the "
+                f"{MAX_CELL_CHARS} a manifest cell may have"
+            )
+    return rows
+
+
 def read_manifest(path: str | os.PathLike[str]) -> Manifest:
     """Read and check a fleet manifest; every problem of every row is reported at once.
 
@@ -319,13 +197,7 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
         them all, each with its line, column and value.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such manifest file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: cannot be read as a UTF-8 CSV manifest ({exc})") from None
-    rows = list(csv.reader(text.splitlines()))
+    rows = _rows(p, str(path))
     if not rows or not any(c.strip() for c in rows[0]):
         raise DataError(f"{path}: the manifest is empty; it needs a header with valve,path")
     header = [c.strip() for c in rows[0]]
@@ -380,52 +252,43 @@ def _check_row(
     def bad(col: str, msg: str) -> None:
         problems.append(ManifestProblem(line, col, cells.get(col, ""), msg))
 
+    from pydantic import ValidationError
+
+    given = {c: t for c, t in cells.items() if (t or c in ("valve", "path")) and c in KNOWN_COLUMNS}
+    try:
+        row = row_model().model_validate(given)
+    except ValidationError as exc:
+        found = problems_of(exc)
+        for col, msg in found:
+            bad(col, msg)
+        row = None
     name = cells["valve"]
-    if not name:
-        bad("valve", "empty valve name")
-    elif not _NAME.match(name):
-        bad("valve", "a valve name has only letters, digits, '.', '_' and '-' (it names files)")
-    elif name in seen:
-        bad("valve", f"duplicate valve name (also on line {seen[name]})")
-    else:
-        seen[name] = line
+    if row is not None or not any(q.column == "valve" for q in problems[n_before:]):
+        if name in seen:
+            bad("valve", f"duplicate valve name (also on line {seen[name]})")
+        elif name:
+            seen[name] = line
     files: list[str] = []
-    if not cells["path"]:
-        bad("path", "empty path")
-    else:
+    if cells["path"]:
         files = _files(base, cells["path"])
         if not files:
             what = "no file matches the glob" if glob.has_magic(cells["path"]) else "no such file"
             bad("path", f"{what} (relative to the manifest's folder)")
-    read: dict[str, Any] = {}
-    train: dict[str, Any] = {}
-    for col, text in cells.items():
-        if not text or col in ("valve", "path"):
-            continue
-        table = READ_COLUMNS if col in READ_COLUMNS else TRAIN_COLUMNS
-        if col not in table:
-            continue  # an unknown column, reported with the header
-        dest, conv = table[col]
-        try:
-            (read if table is READ_COLUMNS else train)[dest] = conv(text)
-        except ValueError as exc:
-            bad(col, str(exc))
+    order = {c: i for i, c in enumerate(cells)}  # a row's problems in its cells' order
+    problems[n_before:] = sorted(problems[n_before:], key=lambda q: order.get(q.column, 0))
+    if row is None:
+        return None
+    read = {d: getattr(row, field_of(c)) for c, (d, _) in READ_COLUMNS.items()}
+    train = {d: getattr(row, field_of(c)) for c, (d, _) in TRAIN_COLUMNS.items()}
     opts: ReadOptions | None = None
     try:
-        opts = ReadOptions(**read)
+        opts = ReadOptions(**{k: v for k, v in read.items() if v is not None})
     except ParameterError as exc:
-        cols = [c for c, (d, _) in READ_COLUMNS.items() if d in exc.params] or ["start"]
-        for c in cols[:1]:
-            bad(c, str(exc))
-    tr = TrainOptions(**train)
-    if tr.train_start is not None and tr.train_end is not None and tr.train_end <= tr.train_start:
-        bad("train-end", f"must be after train-start ({tr.train_start:g})")
-    if tr.average > tr.starts:
-        bad("average", f"must not exceed starts ({tr.starts})")
-    n_extra = len(tr.extra_input_col)
-    if tr.extra_input_range is not None and len(tr.extra_input_range) != n_extra:
-        bad("extra-input-range", f"expected one LO,HI per extra-input-col ({n_extra}), ';' between")
+        named = {exc.parameter, *exc.params} - {None}
+        cols = [c for c, (d, _) in READ_COLUMNS.items() if d in named] or ["start"]
+        bad(cols[0], str(exc))
     if len(problems) > n_before or opts is None:
         return None
+    tr = TrainingSettings.from_values(train)
     kept = {k: v for k, v in cells.items() if v and k != "valve"}
     return ValveRow(name, tuple(os.path.abspath(f) for f in files), opts, tr, line, kept)
