@@ -299,7 +299,7 @@ def test_monitor_publishes_the_diagnosis_over_opc_ua(tmp_path, physical_model):
     async def scenario():
         faults = [PlantFault("V002", "friction", 0.10, 20.0)]
         sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=7)
-        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0)
+        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=200.0)
         await plant.start()
         cfg = _config(
             tmp_path,

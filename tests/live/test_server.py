@@ -51,7 +51,7 @@ async def _wait_for(predicate, what, timeout=60.0):
 async def _scenario(tmp_path):
     faults = [PlantFault("V002", "offset", -8.0, 20.0)]
     sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=7)
-    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0)
+    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=200.0)
     await plant.start()
     valves = "".join(VALVE.format(name=n) for n in sim.names)
     (tmp_path / "monitor.toml").write_text(CONFIG.format(endpoint=plant.endpoint, valves=valves))

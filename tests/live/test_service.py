@@ -50,7 +50,7 @@ def _faults():
 
 async def _run(tmp_path, sim_seconds, speed, restart_plant=False):
     sim = PlantSimulator(3, dt=0.1, noise_std=0.002, faults=_faults(), rng=11)
-    srv = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed)
+    srv = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed, duration_s=sim_seconds)
     await srv.start()
     valves = "".join(VALVE.format(name=n) for n in sim.names)
     (tmp_path / "monitor.toml").write_text(CONFIG.format(endpoint=srv.endpoint, valves=valves))
@@ -179,7 +179,7 @@ def test_monitor_killed_with_sigkill_resumes_from_the_store(tmp_path, model_file
     async def scenario():
         faults = [PlantFault("V002", "offset", -8.0, 10.0)]
         sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=5)
-        srv = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=10.0)
+        srv = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=10.0, duration_s=164.0)
         await srv.start()
         valves = "".join(VALVE.format(name=n) for n in sim.names)
         text = CONFIG.format(endpoint=srv.endpoint, valves=valves)

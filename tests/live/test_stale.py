@@ -123,7 +123,11 @@ def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file)
     async def scenario():
         sim = PlantSimulator(2, dt=DT, noise_std=0.002, rng=2)
         plant = SimPlantServer(
-            sim, "opc.tcp://127.0.0.1:0", speed=20.0, freeze=[("V001", "Position", 20.0, 40.0)]
+            sim,
+            "opc.tcp://127.0.0.1:0",
+            speed=20.0,
+            duration_s=100.0,
+            freeze=[("V001", "Position", 20.0, 40.0)],
         )
         await plant.start()
         valves = "".join(VALVE.format(name=n) + "frozen_after_s = 10.0\n" for n in sim.names)

@@ -91,7 +91,7 @@ def _scenario(tmp_path, sim_seconds, **service_kw):
 
     async def run():
         sim = PlantSimulator(3, dt=0.1, noise_std=0.002, rng=5)
-        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0)
+        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=sim_seconds)
         await plant.start()
         valves = "".join(VALVE.format(name=n) for n in sim.names)
         (tmp_path / "m.toml").write_text(CONFIG.format(endpoint=plant.endpoint, valves=valves))
@@ -164,11 +164,13 @@ def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
 
     real = _store.write_parts
     calls = [0]
+    written = []  # the windows of the commits that got through
 
     def fill_up(*a, **k):
         calls[0] += 1
         if calls[0] > 4:
             raise OSError(28, "No space left on device")
+        written.append(len(a[2]))
         return real(*a, **k)
 
     monkeypatch.setattr(_store, "write_parts", fill_up)
@@ -179,4 +181,4 @@ def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
     monkeypatch.setattr(_store, "write_parts", real)
     _check_store(service.cfg.store_path, service)
     with Store(service.cfg.store_path) as s:
-        assert sum(s.state(v).window_seq for v in s.valves()) == 4
+        assert sum(s.state(v).window_seq for v in s.valves()) == sum(written) >= 4

@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValvewatchError(
             f"sim-plant needs the asyncua package ({exc}); install valvewatch[live]"
         ) from None
-    server = SimPlantServer(sim, args.endpoint, speed=args.speed)
+    server = SimPlantServer(sim, args.endpoint, speed=args.speed, duration_s=args.duration)
     # asyncua reports every connection at INFO and the plain-text policy at WARNING
     logging.getLogger("asyncua").setLevel(logging.ERROR)
 

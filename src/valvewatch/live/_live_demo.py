@@ -204,7 +204,7 @@ async def _run(
     _train(seed).save(folder / "model.json")
     fault = PlantFault(FAULT_VALVE, "friction", 0.10, FAULT_START_S, FAULT_RAMP_S)
     sim = PlantSimulator(n, dt=DT, noise_std=NOISE_STD, faults=[fault], rng=seed)
-    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed)
+    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed, duration_s=simulated_s)
     await plant.start()
     try:
         text = _CONFIG.format(endpoint=plant.endpoint) + "".join(

@@ -6,11 +6,13 @@ detector's verdict can be trusted and what it says:
 =========================  ====  ==================================================
 NE 107                     code  when
 =========================  ====  ==================================================
-Failure                    1     the signals are bad, stale or missing: nothing can
-                                 be judged
+Failure                    1     the signals are bad, stale or missing, or every
+                                 sample is refused (stamped ahead of the monitor's
+                                 clock): nothing can be judged
 Function check             2     the alarm is shelved or out of service, or there is
                                  no movement to judge (the input changed by no more
-                                 than the friction band over the whole window)
+                                 than the friction band over the whole window), or
+                                 samples were refused while the window's came
 Out of specification       3     the input left the range the model was trained on,
                                  or the valve sat at a travel stop longer than in the
                                  training data: the model is extrapolating
@@ -51,8 +53,13 @@ __all__ = [
     "window_evidence",
 ]
 
-#: Kinds of signal problem that make the status Failure.
-SIGNAL_PROBLEMS: tuple[str, ...] = ("bad", "stale", "missing")
+#: Kinds of signal problem that make the status Failure: ``clock_ahead`` is a source
+#: whose every sample is refused, stamped too far ahead of the monitor's clock.
+SIGNAL_PROBLEMS: tuple[str, ...] = ("bad", "stale", "missing", "clock_ahead")
+
+_PROBLEM_REASONS = {
+    "clock_ahead": "signals refused: their source time is ahead of the monitor's clock",
+}
 
 
 #: Highest first: the order in which :func:`device_status` picks the status.
@@ -193,12 +200,16 @@ class WindowEvidence:
         Samples whose input is outside the trained range (with its tolerance).
     stop_s : float
         Longest stay at a travel stop within the window, s.
+    refused_ahead : int
+        Samples refused while the window's samples arrived, stamped too far ahead of
+        the monitor's clock (see :class:`~valvewatch.live.ValveMonitor`).
     """
 
     input_min: float
     input_max: float
     outside_range: int
     stop_s: float
+    refused_ahead: int = 0
 
     @property
     def input_change(self) -> float:
@@ -278,7 +289,7 @@ def device_status(
         The last window's evidence; None when no window has been judged yet.
     envelope : TrainingEnvelope
         What the model was trained on.
-    signal_problem : {'bad', 'stale', 'missing'} or None
+    signal_problem : {'bad', 'stale', 'missing', 'clock_ahead'} or None
         What is wrong with the signals, if anything.
 
     Returns
@@ -301,7 +312,9 @@ def device_status(
         )
     found: dict[NE107, list[str]] = {s: [] for s in PRECEDENCE}
     if signal_problem is not None:
-        found[NE107.FAILURE].append(f"signals {signal_problem}")
+        found[NE107.FAILURE].append(
+            _PROBLEM_REASONS.get(signal_problem, f"signals {signal_problem}")
+        )
     if alarm_state is AlarmState.SHELVED:
         found[NE107.CHECK_FUNCTION].append("alarm shelved")
     elif alarm_state is AlarmState.SUPPRESSED:
@@ -314,6 +327,11 @@ def device_status(
             found[NE107.CHECK_FUNCTION].append(
                 f"no movement to judge: input changed by {100 * evidence.input_change:.2g} % "
                 f"over the window, friction band {100 * envelope.friction:.2g} %"
+            )
+        if evidence.refused_ahead:
+            found[NE107.CHECK_FUNCTION].append(
+                f"{evidence.refused_ahead} samples refused: source time ahead of the "
+                "monitor's clock"
             )
         if evidence.outside_range:
             found[NE107.OFF_SPEC].append(

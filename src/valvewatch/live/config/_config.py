@@ -118,6 +118,7 @@ class ValveConfig:
     rule: Any = field(repr=False, compare=False)
     frozen_after_s: float = math.inf
     input_frozen_after_s: float = math.inf
+    max_ahead_s: float = 5.0
 
 
 @dataclass(frozen=True)

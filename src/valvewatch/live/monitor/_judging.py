@@ -119,7 +119,7 @@ def judge(
         The status before the verdicts (kept when nothing decides another one).
     evidence : WindowEvidence or None
         The last judged window's evidence before the verdicts.
-    signal_problem : {'bad', 'stale', 'missing'} or None
+    signal_problem : {'bad', 'stale', 'missing', 'clock_ahead'} or None
         What is wrong with the signals now.
     """
     records: list[WindowRecord] = []

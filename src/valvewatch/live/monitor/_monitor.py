@@ -17,6 +17,23 @@ clock step back, or a sample sent again after a reconnect) is dropped and counte
 Source time stamps within 2 µs of the grid count as on it (OPC UA time stamps reach
 Python as whole microseconds).
 
+**Time you can trust.** Given the monitor's own clock (``now``), a sample stamped more
+than ``max_ahead_s`` ahead of it is refused: it never moves the signal's track forward
+(so the samples after it are not taken for a clock step back), ``clock_ahead`` is
+journaled (at most once a minute per signal, with the count), and the next window
+judged carries the count in its evidence, which makes the status Function check
+("N samples refused: source time ahead of the monitor's clock"); a valve all of whose
+samples are refused is Failure (the service's ``clock_ahead`` signal problem). A stored
+last sample time beyond the same limit (a bad stamp kept by an older run) is not
+resumed from.
+
+**Memory bounded whatever the stamps.** :meth:`ValveMonitor.process` puts on its grid
+only the stretches both signals' samples cover (:meth:`SignalTrack.coverage`); a hole
+between them is a gap, passed over without a grid point made for it, so two samples a
+year apart cost two samples, not a year of grid. A signal that runs ahead of the other
+by more than a window (at least 60 s; the other one silent, or only Bad) is judged up
+to that lag with the other one missing, so neither keeps more than that waiting.
+
 A signal whose value repeats exactly, with advancing source time stamps, for longer than
 its limit (``frozen_after_s`` for the position, ``input_frozen_after_s`` for the input)
 is **frozen**: a transmitter or gateway that serves its last value. Its further
@@ -65,9 +82,14 @@ class ValveMonitor:
     state : ValveState, optional
         What the store kept from an earlier run; the window numbers, the alarm and
         (when the stream continues without a gap) the detector resume from it.
+    now : float, optional
+        The monitor's clock, Unix s: a stored last sample time more than
+        ``config.max_ahead_s`` ahead of it is not resumed from.
     """
 
-    def __init__(self, config: ValveConfig, state: ValveState | None = None) -> None:
+    def __init__(
+        self, config: ValveConfig, state: ValveState | None = None, *, now: float | None = None
+    ) -> None:
         self.cfg = config
         self.name = config.name
         self.dt = float(config.dt)
@@ -106,24 +128,58 @@ class ValveMonitor:
         self._judged: tuple[tuple[Any, ...], tuple[int, str | None], Judgement] | None = None
         if state is not None and state.detector and state.detector.get("v") == _STATE_VERSION:
             self._resume = state.detector
+        self.n_ahead = 0  # samples refused: stamped beyond max_ahead_s of the monitor's clock
+        self.last_ahead: float | None = None  # the monitor's clock at the last refusal
+        self._ahead_window = 0  # refused since the last window judged
+        self._ahead_noted: dict[str, tuple[float, int]] = {}  # signal -> (note time, count)
+        self._lag_s = max(60.0, config.window * self.dt)
+        if (
+            self.last_time is not None
+            and now is not None
+            and self.last_time - now > config.max_ahead_s
+        ):
+            self.note(
+                now,
+                "clock_ahead",
+                f"the stored last sample time {_when(self.last_time)} is "
+                f"{self.last_time - now:.4g} s ahead of the monitor's clock: not resumed from",
+            )
+            self.last_time = None
+            self._resume = None
         if self.last_time is not None:
             for s in self._signals.values():
                 s.last_t = self.last_time
 
     # --- samples in --------------------------------------------------------------------
 
-    def add(self, signal: str, t: float, value: float, good: bool = True) -> bool:
+    def add(
+        self,
+        signal: str,
+        t: float,
+        value: float,
+        good: bool = True,
+        *,
+        now: float | None = None,
+    ) -> bool:
         """Add one sample of ``signal`` (``'input'`` or ``'position'``) at source time ``t``.
+
+        ``now`` is the monitor's clock (Unix s): a sample stamped more than
+        ``max_ahead_s`` ahead of it is refused (see the module's description); without
+        it, stamps are taken as they are.
 
         Returns
         -------
         bool
             Whether the sample was new: good, with a source time after the signal's
-            last one (a frozen value's repeats are new, though dropped).
+            last one and not ahead of the clock (a frozen value's repeats are new,
+            though dropped).
         """
         s = self._signals[signal]
         if not good or not math.isfinite(value) or not math.isfinite(t):
             self.n_bad += 1
+            return False
+        if now is not None and t - now > self.cfg.max_ahead_s:
+            self._refuse_ahead(signal, t, now)
             return False
         if s.last_t is not None and t <= s.last_t:
             self.n_backwards += 1
@@ -143,6 +199,27 @@ class ValveMonitor:
         s.v.append(float(value))
         s.last_t = float(t)
         return True
+
+    def _refuse_ahead(self, signal: str, t: float, now: float) -> None:
+        """Count a sample stamped too far ahead of the clock; journal it (once a minute)."""
+        self.n_ahead += 1
+        self._ahead_window += 1
+        self.last_ahead = now
+        noted, count = self._ahead_noted.get(signal, (-math.inf, 0))
+        count += 1
+        if now - noted < 60.0:
+            self._ahead_noted[signal] = (noted, count)
+            return
+        self._ahead_noted[signal] = (now, 0)
+        self._notes.append(
+            (
+                now,
+                "clock_ahead",
+                f"{signal} sample stamped {_when(t)}, {t - now:.4g} s ahead of the monitor's "
+                f"clock (more than max_ahead_s = {self.cfg.max_ahead_s:g} s): refused"
+                + ("" if count == 1 else f" ({count} refused since the last note)"),
+            )
+        )
 
     @property
     def frozen(self) -> tuple[str, ...]:
@@ -169,33 +246,97 @@ class ValveMonitor:
         if not si.t or not sp.t:
             return False
         at = self._due_at
-        return at is None or min(si.t[-1], sp.t[-1]) >= at
+        return at is None or self._tmax() >= at
+
+    def _tmax(self) -> float:
+        """The source time up to which both signals are judged: the earlier one's last
+        sample, or the later one's less the lag a signal may have on the other."""
+        a, b = self._tracks[0].t[-1], self._tracks[1].t[-1]
+        lo, hi = (a, b) if a <= b else (b, a)
+        return lo if hi - lo <= self._lag_s else hi - self._lag_s
 
     def process(self) -> int:
-        """Resample what has arrived and run the detector; return the new windows."""
+        """Resample what has arrived and run the detector; return the new windows.
+
+        Only the stretches both signals cover are put on the grid; each hole between
+        them is a gap (journaled when it ends a segment), however long.
+        """
         si, sp = self._tracks
         if not si.t or not sp.t:
+            for s in (si, sp):  # one signal only: keep at most the lag's worth
+                if s.t and s.t[-1] - s.t[0] > self._lag_s:
+                    s.drop_before(s.t[-1] - self._lag_s)
             return 0
         if self._anchor is None:
             self._anchor = max(si.t[0], sp.t[0])
             self._k = 0
-        tmax = min(si.t[-1], sp.t[-1])
         # the last grid point at or before tmax (within the snapping tolerance)
-        k1 = math.floor((tmax - self._anchor + SNAP_S) / self.dt) + 1
-        if k1 <= self._k:
-            return 0
+        k1 = math.floor((self._tmax() - self._anchor + SNAP_S) / self.dt) + 1
+        n_new = 0
+        while self._k < k1:
+            ks, ke = self._next_stretch(k1)
+            if ks > self._k:
+                self._hole(ks)
+            if ke > ks:
+                n_new += self._judge_stretch(ks, ke)
+        # the source time by which both signals must have arrived for the next window
+        self._due_at = (
+            None
+            if self._seg_t0 is None
+            else self._seg_t0 + (self.det.next_window_end - 1) * self.dt - SNAP_S
+        )
+        return n_new
+
+    def _next_stretch(self, k1: int) -> tuple[int, int]:
+        """Grid points ``[ks, ke)``, from the next one to resolve and before ``k1``, that
+        both signals cover, with ``ks`` the first (the points before it have no value);
+        ``ke == ks`` when none up to ``ks`` does."""
+        assert self._anchor is not None
+        anchor, dt, k = self._anchor, self.dt, self._k
+        t_k = anchor + k * dt
+        ci, cp = (s.coverage(t_k, self.cfg.max_gap_s) for s in self._tracks)
+        if ci is None or cp is None:  # one signal has nothing after the lag: all missing
+            return k1, k1
+        start, end = max(ci[0], cp[0]), min(ci[1], cp[1])
+        k_end = min(k1, math.floor((end - anchor + SNAP_S) / dt) + 1)
+        if start > end:  # the stretches do not meet: no value up to the earlier end
+            k_end = min(k1, max(k + 1, k_end))
+            return k_end, k_end
+        ks = min(k1, max(k, math.ceil((start - anchor - SNAP_S) / dt)))
+        return ks, max(ks, k_end)
+
+    def _hole(self, k_to: int) -> None:
+        """Grid points from the next one to resolve up to ``k_to`` have no value: a gap."""
+        assert self._anchor is not None
+        at = lambda k: self._anchor + float(k) * self.dt  # noqa: E731
+        if self._seg_t0 is not None:
+            self._notes.append(
+                (
+                    at(self._k),
+                    "gap",
+                    f"no usable samples from {to_datetime(at(self._k))} "
+                    f"to {to_datetime(at(k_to - 1))}; detector restarted",
+                )
+            )
+        self._end_segment()
+        for s in self._tracks:
+            s.drop_before(at(k_to))
+        self._k = k_to
+
+    def _judge_stretch(self, k0: int, k1: int) -> int:
+        """Resample grid points ``[k0, k1)`` and feed them to the detector."""
+        assert self._anchor is not None
         vals = [
             s.take(
                 self._anchor,
                 self.dt,
-                self._k,
+                k0,
                 k1,
                 max_gap=self.cfg.max_gap_s,
                 policy=self.cfg.resample,
             )
-            for s in (si, sp)
+            for s in self._tracks
         ]
-        k0 = self._k
         self._k = k1
         ok = ~(np.isnan(vals[0]) | np.isnan(vals[1]))
         lo_u, hi_u = self.cfg.input_range
@@ -233,12 +374,6 @@ class ValveMonitor:
             n_new += self._feed(at(i), u[i:j], y[i:j])
             self.last_time = at(j - 1)
             i = j
-        # the source time by which both signals must have arrived for the next window
-        self._due_at = (
-            None
-            if self._seg_t0 is None
-            else self._seg_t0 + (self.det.next_window_end - 1) * self.dt - SNAP_S
-        )
         return n_new
 
     def _end_segment(self) -> None:
@@ -298,7 +433,11 @@ class ValveMonitor:
         bufs = (self._buf_u, self._buf_y, self._buf_p)
         for v in verdicts:
             a = v.start - self._buf_start
-            self._pending.append(pending_window(self.cfg, v, bufs, a, self._seg_t0))
+            pw = pending_window(self.cfg, v, bufs, a, self._seg_t0)
+            if self._ahead_window:  # samples refused while this window's samples came
+                ev = replace(pw.evidence, refused_ahead=self._ahead_window)
+                pw, self._ahead_window = replace(pw, evidence=ev), 0
+            self._pending.append(pw)
         # keep the last two windows' samples (the next window may start in them, and a
         # faulty one is diagnosed with the window before it)
         keep_from = max(0, before + u.size - 2 * w)
@@ -362,7 +501,7 @@ class ValveMonitor:
         Parameters
         ----------
         store : Store
-        signal_problem : {'bad', 'stale', 'missing'} or None
+        signal_problem : {'bad', 'stale', 'missing', 'clock_ahead'} or None
             What the service knows is wrong with the signals now.
         now : float, optional
             Wall-clock time of the commit, Unix s (for the row's ``updated_at``).
@@ -485,3 +624,11 @@ class ValveMonitor:
     def pending(self) -> list[PendingWindow]:
         """Verdicts not yet committed."""
         return list(self._pending)
+
+
+def _when(t: float) -> str:
+    """``t`` (Unix s) as ISO 8601, or as a number where no date-time can hold it."""
+    try:
+        return str(to_datetime(t))
+    except (OverflowError, ValueError, OSError):
+        return f"{t:.6g} (Unix s)"

@@ -8,10 +8,16 @@ they are, which gives the same values without the general resampling's cost.
 A signal whose value repeats exactly, with advancing source time stamps, for longer than
 its ``frozen_after_s`` is frozen (see :mod:`._monitor`); :meth:`SignalTrack.repeated`
 tracks that and journals ``stale`` and ``fresh`` through the monitor's notes.
+
+:meth:`SignalTrack.coverage` says over which source times the waiting samples can give
+the grid a value (no step longer than ``max_gap`` in between), so that the monitor puts
+on its grid only the stretches the samples cover: a stretch without samples, however
+long its stamps say it is, costs nothing (see :meth:`ValveMonitor.process`).
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -77,6 +83,33 @@ class SignalTrack:
             self.last_t = t
         return self.frozen
 
+    def coverage(self, t_from: float, max_gap: float) -> tuple[float, float] | None:
+        """The first stretch of source time at or after ``t_from`` over which the waiting
+        samples give a grid point a value: ``(start, end)``, or None when none does yet.
+
+        A grid point has a value where a sample is, or between two samples at most
+        ``max_gap`` apart (as :func:`~valvewatch.data.resample_one` bridges); the stretch
+        ends at the last sample before a longer step, or at the last sample waiting.
+        """
+        t = self.t
+        n = len(t)
+        if n == 0:
+            return None
+        eps = 1e-6 * max_gap
+        i = _first_at_or_after(t, t_from - SNAP_S)
+        if i == n:
+            return None
+        start = t[i] if i == 0 or t[i] - t[i - 1] > max_gap + eps else t_from
+        brk = np.flatnonzero(np.diff(np.asarray(t[i:])) > max_gap + eps)
+        return start, t[i + int(brk[0]) if brk.size else n - 1]
+
+    def drop_before(self, t_at: float) -> None:
+        """Forget the samples that no grid point at or after ``t_at`` can need: all before
+        the last one at or before it."""
+        k = _first_at_or_after(self.t, t_at + SNAP_S) - 1
+        if k > 0:
+            del self.t[:k], self.v[:k]
+
     def take(
         self, anchor: float, dt: float, k0: int, k1: int, *, max_gap: float, policy: str
     ) -> NDArray[np.float64]:
@@ -102,3 +135,8 @@ class SignalTrack:
             keep = max(0, int(np.searchsorted(t, nxt + 1e-6 * dt, side="right")) - 1)
         del self.t[:keep], self.v[:keep]
         return g
+
+
+def _first_at_or_after(t: list[float], x: float) -> int:
+    """The index of the first of the sorted ``t`` at or after ``x`` (``len(t)``: none)."""
+    return bisect.bisect_left(t, x)

@@ -15,7 +15,10 @@ One asyncio loop runs:
   interpreter); a valve is ``stale`` when no sample with a new source time stamp has
   arrived for ``stale_after_s`` (wall clock) or a signal's value is frozen (the same
   value for longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`),
-  and ``missing`` while the source is disconnected (NE 107 Failure either way);
+  and ``missing`` while the source is disconnected (NE 107 Failure either way); a
+  sample stamped more than ``max_ahead_s`` ahead of the monitor's clock is refused
+  (see :class:`ValveMonitor`), and a valve whose samples are all refused so is
+  ``clock_ahead`` instead of stale (Failure, with that reason);
 * the **diagnosis**: between processing and committing, each flush diagnoses the
   windows just judged faulty (:mod:`valvewatch.live.monitor._diagnosis`) in one worker thread,
   at most :data:`MAX_DIAGNOSES` per flush (valves whose alarm is not yet active first)
@@ -142,7 +145,7 @@ class MonitorService:
         except (TypeError, ValueError):
             value, good = math.nan, False
         m = self.monitors[valve]
-        if m.add(sig, ts.timestamp(), value, good):
+        if m.add(sig, ts.timestamp(), value, good, now=time.time()):
             # only a sample with a new source time stamp counts: a server that sends
             # the same time stamp again and again is stale
             self._last_arrival[valve] = time.monotonic()
@@ -240,7 +243,7 @@ class MonitorService:
 
         Returns the number of windows judged.
         """
-        now_m = time.monotonic()
+        now_m, now = time.monotonic(), time.time()
         judged = 0
         for v in self.cfg.valves:
             m = self.monitors[v.name]
@@ -259,7 +262,9 @@ class MonitorService:
             elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
                 v.stale_after_s
             ):
-                problem = "stale"
+                # no sample taken for a while: because every one is stamped ahead?
+                ahead = m.last_ahead is not None and now - m.last_ahead < v.stale_after_s
+                problem = "clock_ahead" if ahead and not m.frozen else "stale"
             if self._problem.get(v.name, "") != problem:
                 self._problem[v.name] = problem
                 self._dirty.add(v.name)
@@ -437,7 +442,7 @@ class MonitorService:
         installed = []
         try:
             for v in self.cfg.valves:
-                self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+                self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name), now=time.time())
             n = self.max_queued or max(256, 4 * len(self.cfg.valves))
             self.writer = StoreWriter(self.cfg.store_path, max_queued=n).start()
             self.compactor = DayCompactor(self.writer, [v.name for v in self.cfg.valves])

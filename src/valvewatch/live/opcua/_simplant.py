@@ -70,7 +70,14 @@ class SimPlantServer:
     speed : float
         Simulated seconds per wall-clock second (default 1: real time).
     start_time : float, optional
-        Source time of sample 0, Unix s (default: the time :meth:`start` is called).
+        Source time of sample 0, Unix s (default: the time :meth:`start` is called, less
+        what ``duration_s`` asks for).
+    duration_s : float, optional
+        The simulated time the plant will be run for. Faster than real time
+        (``speed > 1``) the plant's clock runs ahead of the wall clock; with this the
+        default ``start_time`` is that much in the past (``duration_s`` less its
+        wall-clock length), so that no sample is ever stamped ahead of the time it is
+        published at: a monitor refuses samples stamped beyond its ``max_ahead_s``.
     block : int
         Samples generated per call of the simulator.
     freeze : sequence of (valve, signal, start_s, duration_s), optional
@@ -78,6 +85,11 @@ class SimPlantServer:
         valve's ``signal`` (``'Input'`` or ``'Position'``) keeps publishing the value it
         had at ``start_s``, with advancing source time stamps (to test stale-value
         detection).
+    clock_steps : sequence of (valve, signal, at_s, offset_s), optional
+        Hostile clocks: the valve's ``signal`` sample at ``at_s`` (simulated s) is
+        stamped ``offset_s`` later than the plant's clock says (a year ahead:
+        ``365 * 86400``), the samples before and after it as usual (to test the
+        monitor's check of source times against its own clock).
 
     Examples
     --------
@@ -98,8 +110,10 @@ class SimPlantServer:
         *,
         speed: float = 1.0,
         start_time: float | None = None,
+        duration_s: float | None = None,
         block: int = 200,
         freeze: Sequence[tuple[str, str, float, float]] = (),
+        clock_steps: Sequence[tuple[str, str, float, float]] = (),
     ) -> None:
         self.host, self.port = parse_endpoint(endpoint)
         if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
@@ -107,12 +121,14 @@ class SimPlantServer:
         self.sim = simulator
         self.speed = float(speed)
         self.start_time = start_time
+        self.duration_s = duration_s
         self.block = int(block)
         self.samples_published = 0
         self.ns = -1
         self._server: Server | None = None
         self._nodes: list[tuple[ua.NodeId, ua.NodeId]] = []
         self._freeze = _freeze_table(simulator, freeze)
+        self._steps = _clock_step_table(simulator, clock_steps)
         self._held: dict[tuple[int, int], float] = {}
 
     @property
@@ -160,7 +176,7 @@ class SimPlantServer:
         self.port = int(srv.bserver.port)
         self._server = srv
         if self.start_time is None:
-            self.start_time = time.time()
+            self.start_time = time.time() - self.lead_s(self.duration_s)
         logger.debug(
             "sim-plant: %d valves at %s (namespace %s = ns %d), dt %g s, speed x%g",
             len(self.sim.names),
@@ -176,6 +192,13 @@ class SimPlantServer:
         if self._server is not None:
             srv, self._server = self._server, None
             await srv.stop()
+
+    def lead_s(self, duration_s: float | None) -> float:
+        """How far ahead of the wall clock a run of ``duration_s`` simulated seconds at
+        this speed takes the plant's clock (0 at real time or slower)."""
+        if duration_s is None or self.speed <= 1.0:
+            return 0.0
+        return float(duration_s) * (1.0 - 1.0 / self.speed)
 
     def source_time(self, k: int) -> float:
         """Source time stamp of sample ``k``, Unix s."""
@@ -232,11 +255,14 @@ class SimPlantServer:
                     ):
                         if self._freeze:
                             value = self._frozen_value(i, sig, k, float(value))
+                        stamp = src
+                        if self._steps and (i, sig, k) in self._steps:
+                            stamp = src + _dt.timedelta(seconds=self._steps[i, sig, k])
                         await srv.write_attribute_value(
                             node,
                             ua.DataValue(
                                 ua.Variant(float(value), ua.VariantType.Double),
-                                SourceTimestamp=src,
+                                SourceTimestamp=stamp,
                                 ServerTimestamp=now,
                             ),
                         )
@@ -272,6 +298,27 @@ def _freeze_table(
         k0 = round(start_s / sim.dt)
         key = (sim.names.index(valve), 0 if sig == "Input" else 1)
         out.setdefault(key, []).append((k0, k0 + round(duration_s / sim.dt)))
+    return out
+
+
+def _clock_step_table(
+    sim: PlantSimulator, steps: Sequence[tuple[str, str, float, float]]
+) -> dict[tuple[int, int, int], float]:
+    """(valve index, signal index, sample) -> seconds its stamp is moved by."""
+    out: dict[tuple[int, int, int], float] = {}
+    for valve, sig, at_s, offset_s in steps:
+        if valve not in sim.names or sig not in ("Input", "Position"):
+            raise ParameterError(
+                f"The 'clock_steps' parameter of SimPlantServer names valve {valve!r} and "
+                f"signal {sig!r}; expected one of {sim.names[:3]}... and 'Input' or 'Position'."
+            )
+        if not (math.isfinite(at_s) and at_s >= 0 and math.isfinite(offset_s)):
+            raise ParameterError(
+                "The 'clock_steps' parameter of SimPlantServer needs at_s >= 0 and a finite "
+                f"offset_s. Got {at_s!r} and {offset_s!r}."
+            )
+        key = (sim.names.index(valve), 0 if sig == "Input" else 1, round(at_s / sim.dt))
+        out[key] = float(offset_s)
     return out
 
 

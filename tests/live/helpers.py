@@ -1,0 +1,38 @@
+"""Helpers of the live tests: a free port on 127.0.0.1, and waiting on a condition.
+
+Servers under test bind port 0 where they can (asyncua's servers read the port back);
+:func:`free_port` is for a port that must be known before anything listens on it (a
+source that nothing serves). :func:`wait_until` polls a condition with a deadline,
+instead of sleeping for a time that a loaded machine may not keep.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import inspect
+import socket
+from collections.abc import Awaitable, Callable
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now (bound to port 0, read back)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+async def wait_until(
+    condition: Callable[[], bool | Awaitable[bool]], what: str, *, timeout: float = 60.0
+) -> None:
+    """Wait until ``condition()`` (a function or a coroutine function) is true; fail the
+    test naming ``what`` after ``timeout`` seconds."""
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout
+    while True:
+        ok = condition()
+        if inspect.isawaitable(ok):
+            ok = await ok
+        if ok:
+            return
+        assert loop.time() < end, f"timed out after {timeout:g} s waiting for {what}"
+        await asyncio.sleep(0.05)
