@@ -14,8 +14,7 @@ import pandas as pd
 import pytest
 
 from valvewatch.live import NE107, Store, WindowRecord
-from valvewatch.live.store._compact import compact_day
-from valvewatch.live.store._windows import WINDOWS, list_parts, raw_parts
+from valvewatch.live.store._windows import WINDOWS, raw_parts
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 DAY0 = dt.datetime(2026, 12, 14, 22, 0, tzinfo=dt.UTC).timestamp()  # 2 h before midnight
@@ -95,27 +94,34 @@ def test_compaction_leaves_one_file_per_finished_day_and_the_readers_unchanged(t
     _same(before, _reads(path))
 
 
-def test_only_committed_parts_are_merged(tmp_path):
+def test_only_recorded_parts_are_merged(tmp_path):
     path = tmp_path / "s"
     _build(path, valves=("V001",), n=30)
     root = path / WINDOWS
     with Store(path) as s:
         committed = s.state("V001").window_seq
-    # a part written but not committed (the monitor was killed before its commit)
+        sid = s._sid
+    # a part the store wrote but never committed (the monitor was killed before its
+    # commit), and a stray file named like a part, beside the recorded ones
     from valvewatch.live.store._windows import write_parts
 
     extra = write_parts(root, "V001", [
         WindowRecord(committed + 1, DAY0 + 1, DAY0 + 2, 1, 1, 1, 9.0, 0.05, 1, True, NE107.NORMAL)
-    ])  # fmt: skip
-    c = compact_day(root, "V001", "2026-12-14", committed)
-    assert c is not None and c.windows == 11
-    assert extra[0].exists()  # not the compaction's to touch
-    with Store(path, monitor=True) as s:  # the monitor's start removes it
+    ], sid)  # fmt: skip
+    folder = root / "valve=V001" / "date=2026-12-14"
+    stray = folder / "part-000000000001-000000000999.parquet"
+    stray.write_bytes(b"not a part")
+    with Store(path) as s:
+        c = s.compact(before="2026-12-15")
+    assert c is not None and [x.windows for x in c] == [11]
+    assert extra[0].exists() and stray.exists()  # not the compaction's to touch
+    with Store(path, monitor=True) as s:  # the monitor's start removes what it wrote only
         assert s.recover() == [] and not extra[0].exists()
+        assert stray.read_bytes() == b"not a part"
         assert s.history()["seq"].tolist() == list(range(1, 31))
 
 
-@pytest.mark.parametrize("step", ["written", "renamed"])
+@pytest.mark.parametrize("step", ["written", "renamed", "recorded"])
 def test_a_kill_during_compaction_loses_and_doubles_nothing(tmp_path, step):
     path = tmp_path / "s"
     _build(path, valves=("V001",), n=200)
@@ -139,11 +145,14 @@ Store(Path({str(path)!r})).compact(before={TODAY!r})
     assert r.returncode == -signal.SIGKILL, r.stderr.decode()
     folder = path / WINDOWS / "valve=V001" / "date=2026-12-14"
     left = list(folder.iterdir())
+    with Store(path) as s:
+        recorded = [p for p in s._parts(path / WINDOWS, "V001") if p.path.parent == folder]
     if step == "written":  # the merged file not yet in place: a temporary file is left
-        assert any(p.name.startswith(".part-") for p in left)
-    else:  # in place, the old parts not yet deleted: they are not listed
-        assert len(raw_parts(folder)) > 1
-        assert len([p for p in list_parts(path / WINDOWS, "V001") if p[0].parent == folder]) == 1
+        assert any(p.name.startswith(".part-") for p in left) and len(recorded) > 1
+    elif step == "renamed":  # in place but not recorded: the old parts are read
+        assert len(raw_parts(folder)) > len(recorded) > 1
+    else:  # recorded, the old parts not yet deleted: they are no longer read
+        assert len(raw_parts(folder)) > 1 and len(recorded) == 1
     _same(before, _reads(path))  # nothing lost or read twice meanwhile
     with Store(path) as s:
         s.compact(before=TODAY)

@@ -15,6 +15,7 @@ cannot write reads with them NULL. The schema version stays 1: the change only a
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 from collections.abc import Iterable
 from dataclasses import asdict
@@ -73,13 +74,17 @@ CREATE INDEX IF NOT EXISTS journal_valve_time ON journal (valve, time);
 """
 
 
-def open_database(path: Path, create: bool) -> sqlite3.Connection:
+def open_database(path: Path, create: bool, *, check: bool = False) -> sqlite3.Connection:
     """Connect to the database of the store directory ``path`` and check its version.
 
     With ``create``, a missing directory and its tables are created; otherwise a
-    missing or foreign directory is a :class:`DataError`.
+    missing or foreign directory is a :class:`DataError`. With ``check`` (the monitor,
+    before it writes), SQLite's ``quick_check`` must find the database whole: a
+    truncated or damaged file is a :class:`DataError` naming the store.
     """
     db = path / DB
+    if db.is_symlink() or (db.exists() and not db.is_file()):
+        raise DataError(f"{path} is not a valvewatch store ({DB} is not a regular file)")
     if not db.is_file():
         if not create:
             what = "does not exist" if not path.exists() else "has no " + DB
@@ -89,9 +94,17 @@ def open_database(path: Path, create: bool) -> sqlite3.Connection:
         except OSError as exc:
             raise DataError(f"cannot create store {path}: {exc.strerror}") from None
     try:
-        con = sqlite3.connect(db, timeout=10.0, isolation_level=None)
-        con.execute("PRAGMA journal_mode=WAL")
-        con.execute("PRAGMA synchronous=FULL")
+        try:
+            con = sqlite3.connect(db, timeout=10.0, isolation_level=None)
+            con.execute("PRAGMA journal_mode=WAL")
+            con.execute("PRAGMA synchronous=FULL")
+        except sqlite3.OperationalError:
+            if create or check or os.access(path, os.W_OK):
+                raise
+            # a store on a read-only medium (a copy, a read-only mount): nothing can
+            # write to it, so it is read as it is, without WAL's shared-memory file
+            con = sqlite3.connect(f"{db.resolve().as_uri()}?immutable=1", uri=True,
+                                  isolation_level=None)  # fmt: skip
         if create:
             con.executescript(_SCHEMA)
             con.execute(
@@ -101,6 +114,14 @@ def open_database(path: Path, create: bool) -> sqlite3.Connection:
         row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
         if row is not None and row[0] == str(SCHEMA_VERSION):
             _add_journal_columns(con)
+        if check:
+            found = con.execute("PRAGMA quick_check(1)").fetchone()[0]
+            if found != "ok":
+                con.close()
+                raise DataError(
+                    f"store {path}: its database {DB} is damaged ({found}); restore it from a "
+                    "backup, or move the store away and start a new one"
+                )
     except sqlite3.Error as exc:
         raise DataError(f"{path} is not a valvewatch store ({exc})") from None
     if row is None or row[0] != str(SCHEMA_VERSION):

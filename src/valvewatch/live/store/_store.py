@@ -23,19 +23,27 @@ rules; a store written before traces existed has none, and reads as having none.
 Crash safety. Everything about one valve changes in one :meth:`Store.transaction`:
 ``BEGIN IMMEDIATE``; the caller adds windows, journal rows and the new state; at the
 end the Parquet parts are written (to a temporary file, synced, renamed) and then the
-valve row (with the new last window number) and the journal rows are committed
-together. A kill at any point leaves either the old committed state or the new one:
-a part renamed but not committed has numbers above the committed one, so readers
-ignore it and :meth:`Store.recover` (run by the monitor when it starts) deletes it;
-the monitor then produces those windows again under the same numbers. Readers also
-drop repeated numbers, so no window is ever read twice, and every window whose
-transaction committed (the only ones acknowledged as written) is read.
+valve row (with the new last window number), the parts' rows in the catalogue
+(:mod:`._parts`) and the journal rows are committed together. A kill at any point
+leaves either the old committed state or the new one: a part renamed but not committed
+is not in the catalogue, so readers never read it, and :meth:`Store.recover` (run by
+the monitor when it starts) deletes it, knowing it by the store's identity in its
+metadata; the monitor then produces those windows again under the same numbers.
+Readers also drop repeated numbers, so no window is ever read twice, and every window
+whose transaction committed (the only ones acknowledged as written) is read.
+
+Files the store did not write. Only catalogued parts are read, and only files that
+carry the store's identity are ever deleted: a stray file named like a part, a foreign
+Parquet file, any other file in the store's folders is left as it is and named once in
+the log. A damaged database (a truncated file) is one :class:`DataError` line naming
+the store; one monitor writes to a store at a time (a second is refused).
 """
 
 from __future__ import annotations
 
 import contextlib
 import fcntl
+import functools
 import logging
 import os
 import sqlite3
@@ -49,7 +57,7 @@ import pandas as pd
 
 from ..._errors import DataError, ParameterError
 from ..alarms import AlarmEvent, Transition, step
-from ._compact import Compaction, compact_day, compaction_lock, finished_days, today_utc
+from ._compact import Compaction, compact_day, compaction_lock, today_utc
 from ._journal import (
     SCHEMA_VERSION,
     committed_seq,
@@ -60,6 +68,18 @@ from ._journal import (
     read_state,
     select_journal,
     write_state,
+)
+from ._parts import (
+    PART_TABLE,
+    Part,
+    adopt_parts,
+    check_sizes,
+    has_part_table,
+    leftovers,
+    record_parts,
+    select_parts,
+    store_id,
+    unrecord_parts,
 )
 from ._records import (
     JournalEntry,
@@ -75,10 +95,7 @@ from ._windows import (
     WINDOW_COLUMNS,
     WINDOW_SCHEMA,
     WINDOWS,
-    contained_parts,
-    list_parts,
     read_history,
-    valves_on_disk,
     write_parts,
 )
 
@@ -175,25 +192,82 @@ class Store:
     ) -> None:
         self.path = Path(path)
         self._lock_fd: int | None = None
-        self._con = open_database(self.path, create)
-        if monitor:
-            self._take_lock()
-            self.recover()
+        self._con = open_database(self.path, create, check=monitor)
+        self._warned: set[Path] = set()
+        try:
+            if monitor:
+                self._take_lock()
+            self._sid = self._catalogue(writable=create or monitor)
+            if monitor:
+                self.recover()
+        except BaseException:
+            self.close()
+            raise
+
+    def _catalogue(self, *, writable: bool) -> str | None:
+        """The store's identity, with the parts' catalogue made (and a store written
+        before it adopted) when it may be written; None for an old read-only store."""
+        con = self._con
+        try:
+            if has_part_table(con) and (sid := store_id(con, create=False)) is not None:
+                return sid
+            if not writable:
+                return None
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                new = not has_part_table(con)
+                if new:  # not executescript: it would commit the transaction begun
+                    for statement in PART_TABLE.split(";"):
+                        if statement.strip():
+                            con.execute(statement)
+                sid = store_id(con, create=True)
+                if new:
+                    committed = {v: committed_seq(con, v) for v in self.valves()}
+                    for root in (self.path / WINDOWS, self.path / TRACES):
+                        adopted = adopt_parts(con, root, committed)
+                        if adopted:
+                            logger.info(
+                                "store %s: %d %s parts catalogued", self.path, len(adopted),
+                                root.name,
+                            )  # fmt: skip
+                con.execute("COMMIT")
+            except BaseException:
+                with contextlib.suppress(sqlite3.Error):
+                    con.execute("ROLLBACK")
+                raise
+            return sid
+        except sqlite3.Error as exc:
+            raise DataError(f"store {self.path} cannot be used ({exc})") from None
 
     # --- life cycle ------------------------------------------------------------------
 
     def _take_lock(self) -> None:
-        fd = os.open(self.path / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.path / _LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise DataError(
+                f"store {self.path} cannot be written ({exc.strerror}); the monitor writes "
+                "its store"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
+            holder = os.read(fd, 32).decode("ascii", "replace").strip()
             os.close(fd)
-            raise DataError(f"store {self.path} is in use by another monitor") from None
+            who = f" (process {holder})" if holder.isdigit() else ""
+            raise DataError(
+                f"store {self.path} is in use by another monitor{who}; one monitor writes a "
+                "store: stop it, or give this one another [store] path"
+            ) from None
+        with contextlib.suppress(OSError):  # who holds it, for the next one's message
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         self._lock_fd = fd
 
     def close(self) -> None:
         """Close the database and release the monitor's lock."""
-        self._con.close()
+        with contextlib.suppress(sqlite3.Error):
+            self._con.close()
         if self._lock_fd is not None:
             os.close(self._lock_fd)
             self._lock_fd = None
@@ -205,30 +279,52 @@ class Store:
         self.close()
 
     def recover(self) -> list[Path]:
-        """Delete window parts that were never committed (after a crash); return them.
+        """Delete the files this store wrote and never recorded (after a crash: a part
+        whose transaction, or compaction, did not commit; a temporary file); return them.
 
-        Only the monitor (the one window writer) may call this: a part being written
-        by a running monitor would look uncommitted.
+        A file the store did not write is left as it is and named in the log, as is a
+        recorded part whose file is missing or changed size. Only the monitor (the one
+        window writer) may call this: a part being written by a running monitor would
+        look unrecorded. It waits for a compaction running on the store to end.
         """
-        removed = []
-        for root in (self.path / WINDOWS, self.path / TRACES):
-            committed = {v: committed_seq(self._con, v) for v in valves_on_disk(root)}
-            for valve, seq in committed.items():
-                for part, first, _last in list_parts(root, valve):
-                    if first > seq:
-                        part.unlink()
-                        removed.append(part)
-            if root.is_dir():
-                for tmp in root.rglob(".part-*"):
-                    tmp.unlink()
-                    removed.append(tmp)
-                for valve in committed:  # an interrupted compaction's leftovers
-                    for part in contained_parts(root, valve):
-                        part.unlink()
-                        removed.append(part)
-        for p in removed:
-            logger.warning("store %s: removed uncommitted %s", self.path, p.name)
+        removed: list[Path] = []
+        if self._sid is None:
+            return removed
+        with compaction_lock(self.path, wait=True):
+            for root in (self.path / WINDOWS, self.path / TRACES):
+                ours, foreign, damaged = leftovers(self._con, root, self._sid)
+                for p in ours:
+                    p.unlink(missing_ok=True)
+                    removed.append(p)
+                    logger.warning("store %s: removed uncommitted %s", self.path, p.name)
+                for p in foreign:
+                    logger.warning(
+                        "store %s: %s was not written by this store: left as it is, never read",
+                        self.path,
+                        p,
+                    )
+                for part in damaged:
+                    logger.warning(
+                        "store %s: %s is missing or not the size written: not read",
+                        self.path,
+                        part.path,
+                    )
         return removed
+
+    def _parts(self, root: Path, valve: str) -> list[Part]:
+        """The recorded parts of ``valve`` under ``root`` whose size is as written."""
+        parts = select_parts(self._con, root, valve)
+        good = check_sizes(parts, self.path)
+        for p in set(parts) - set(good):
+            self._warned.add(p.path)
+        return good
+
+    def _lister(self, root: Path) -> Any:
+        """``valve -> its readable parts`` for the readers (None: an old read-only store,
+        whose parts on disk are read by the old rules)."""
+        if self._sid is None:
+            return None
+        return lambda valve: self._parts(root, valve)
 
     def compact(
         self,
@@ -259,18 +355,42 @@ class Store:
         """
         day = before or today_utc(time.time() if now is None else now)
         names = None if valves is None else [check_valve_name(v) for v in valves]
+        if self._sid is None:
+            raise DataError(f"store {self.path} cannot be compacted: it cannot be written")
         with compaction_lock(self.path, wait=wait) as held:
             if not held:
                 return None
             done = []
             for folder, schema in ((WINDOWS, WINDOW_SCHEMA), (TRACES, TRACE_SCHEMA)):
                 root = self.path / folder
-                for valve, d in finished_days(root, names, day):
+                for valve in names if names is not None else self.valves():
                     seq = committed_seq(self._con, valve)
-                    c = compact_day(root, valve, d, seq, schema=schema)
-                    if c is not None:
-                        done.append(c)
+                    by_day: dict[str, list[Part]] = {}
+                    for part in self._parts(root, valve):
+                        by_day.setdefault(part.day, []).append(part)
+                    for d, parts in sorted(by_day.items()):
+                        if d >= day or len(parts) <= 1:
+                            continue
+                        record = functools.partial(self._merged, root, valve)
+                        c = compact_day(
+                            root, valve, d, seq, parts, schema=schema, sid=self._sid, record=record
+                        )
+                        if c is not None:
+                            done.append(c)
             return done
+
+    def _merged(self, root: Path, valve: str, new: Path, old: list[Path]) -> None:
+        """Record a compaction's merged part and forget the parts it holds, together."""
+        con = self._con
+        con.execute("BEGIN IMMEDIATE")
+        try:
+            unrecord_parts(con, root, old)
+            record_parts(con, root, valve, [new])
+            con.execute("COMMIT")
+        except BaseException:
+            with contextlib.suppress(sqlite3.Error):
+                con.execute("ROLLBACK")
+            raise
 
     # --- writing ---------------------------------------------------------------------
 
@@ -299,11 +419,18 @@ class Store:
                 raise DataError(f"store {self.path} has no valve {valve!r} (valves: {known})")
             tx = StoreTransaction(self, st or ValveState(valve), st is None)
             yield tx
-            written = self._write_parts(valve, tx)
-            new = replace(tx.state, window_seq=tx.next_seq - 1)
-            self._write_state(new)
-            insert_journal(con, valve, tx._journal)
-            con.execute("COMMIT")
+            try:
+                written = self._write_parts(valve, tx)
+                new = replace(tx.state, window_seq=tx.next_seq - 1)
+                self._write_state(new)
+                if self._sid is not None:
+                    for root in (self.path / WINDOWS, self.path / TRACES):
+                        record_parts(con, root, valve, [p for p in written if root in p.parents])
+                insert_journal(con, valve, tx._journal)
+                con.execute("COMMIT")
+            except (OSError, sqlite3.Error) as exc:  # a full disk, a read-only store, ...
+                reason = (exc.strerror if isinstance(exc, OSError) else None) or str(exc)
+                raise DataError(f"store {self.path} cannot be written: {reason}") from exc
         except BaseException:
             with contextlib.suppress(sqlite3.Error):
                 con.execute("ROLLBACK")
@@ -316,9 +443,9 @@ class Store:
         written: list[Path] = []
         try:
             if tx._windows:
-                written += write_parts(self.path / WINDOWS, valve, tx._windows)
+                written += write_parts(self.path / WINDOWS, valve, tx._windows, self._sid)
             if tx._traces:
-                written += write_trace_parts(self.path / TRACES, valve, tx._traces)
+                written += write_trace_parts(self.path / TRACES, valve, tx._traces, self._sid)
         except BaseException:
             for p in written:
                 p.unlink(missing_ok=True)
@@ -440,8 +567,9 @@ class Store:
             Columns ``valve`` then :data:`WINDOW_COLUMNS`; times are UTC date-times.
         """
         valves = [check_valve_name(valve)] if valve is not None else self.valves()
+        root = self.path / WINDOWS
         return read_history(
-            self.path / WINDOWS, valves, lambda v: committed_seq(self._con, v), since, until
+            root, valves, lambda v: committed_seq(self._con, v), since, until, self._lister(root)
         )
 
     def trace(self, valve: str, since: float | None = None, until: float | None = None) -> Trace:
@@ -451,4 +579,5 @@ class Store:
         :mod:`valvewatch.live.store._traces`); none for a store written before traces existed.
         """
         v = check_valve_name(valve)
-        return read_trace(self.path / TRACES, v, committed_seq(self._con, v), since, until)
+        root = self.path / TRACES
+        return read_trace(root, v, committed_seq(self._con, v), since, until, self._lister(root))

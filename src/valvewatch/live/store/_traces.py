@@ -22,7 +22,7 @@ no samples.
 from __future__ import annotations
 
 import datetime as _dt
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,7 +33,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
-from ._windows import _TS, _times_us, list_parts, write_day_parts
+from ._parts import Part
+from ._windows import _TS, _times_us, listed_parts, write_day_parts
 
 __all__ = ["TRACES", "TRACE_SCHEMA", "Trace", "TraceRecord", "read_trace", "write_trace_parts"]
 
@@ -112,9 +113,11 @@ def _table(recs: Sequence[Any]) -> pa.Table:
     )
 
 
-def write_trace_parts(root: Path, valve: str, traces: Sequence[TraceRecord]) -> list[Path]:
+def write_trace_parts(
+    root: Path, valve: str, traces: Sequence[TraceRecord], sid: str | None = None
+) -> list[Path]:
     """Write ``traces`` of ``valve`` under ``root`` (the traces folder), a part per day."""
-    return write_day_parts(root, valve, traces, _table)
+    return write_day_parts(root, valve, traces, _table, sid)
 
 
 def _empty() -> Trace:
@@ -128,17 +131,19 @@ def read_trace(
     committed_seq: int,
     since: float | None = None,
     until: float | None = None,
+    parts: Callable[[str], list[Part]] | None = None,
 ) -> Trace:
     """The committed samples of ``valve`` whose time is in ``[since, until)``, by time.
 
-    Parts whose first window number is above ``committed_seq`` are ignored, repeated
-    window numbers read once (as the windows' reader does).
+    Only the parts ``parts(valve)`` lists (those the store recorded; default: those on
+    disk); parts whose first window number is above ``committed_seq`` are ignored,
+    repeated window numbers read once (as the windows' reader does).
     """
     day = lambda t: _dt.datetime.fromtimestamp(t, tz=_dt.UTC).date().isoformat()  # noqa: E731
     lo_day = None if since is None else day(since)
     hi_day = None if until is None else day(until + 86400.0)  # a window may end the next day
     tables = []
-    for p, first, _last in list_parts(root, valve):
+    for p, first, _last in listed_parts(root, valve, parts, committed_seq):
         d = p.parent.name[5:]
         if first > committed_seq or (lo_day and d < lo_day) or (hi_day and d > hi_day):
             continue

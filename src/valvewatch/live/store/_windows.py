@@ -3,8 +3,9 @@
 ``STORE/windows/valve=V001/date=2026-12-15/part-000000000001-000000000040.parquet``
 holds consecutive windows of one valve, named after its first and last window number.
 A part is written to a temporary file, synced, renamed into place and its folder
-synced (:func:`write_parts`); readers take only the windows the SQLite state commits
-(:func:`read_history`).
+synced (:func:`write_parts`), tagged with the store's identity in its Parquet metadata;
+readers take only the parts the store's catalogue records and the windows the SQLite
+state commits (:func:`read_history`, :mod:`._parts`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ...ne107 import NE107
+from ._parts import PLACE_TAG, STORE_TAG, Part, temp_name
 from ._records import WindowRecord
 
 __all__ = [
@@ -30,8 +32,10 @@ __all__ = [
     "WINDOW_SCHEMA",
     "contained_parts",
     "list_parts",
+    "listed_parts",
     "raw_parts",
     "read_history",
+    "tag_table",
     "valves_on_disk",
     "write_day_parts",
     "write_parts",
@@ -85,12 +89,15 @@ WINDOW_SCHEMA = pa.schema(
 )
 
 
-def write_parts(root: Path, valve: str, records: list[WindowRecord]) -> list[Path]:
+def write_parts(
+    root: Path, valve: str, records: list[WindowRecord], sid: str | None = None
+) -> list[Path]:
     """Write ``records`` of ``valve`` under ``root`` (the windows folder), a part per day.
 
-    Returns the parts written, each synced and renamed into place.
+    Returns the parts written, each synced and renamed into place, tagged with the
+    store's identity ``sid``.
     """
-    return write_day_parts(root, valve, records, _records_table)
+    return write_day_parts(root, valve, records, _records_table, sid)
 
 
 def write_day_parts(
@@ -98,11 +105,13 @@ def write_day_parts(
     valve: str,
     rows: Sequence[Any],
     table: Callable[[Sequence[Any]], pa.Table],
+    sid: str | None = None,
 ) -> list[Path]:
     """Write ``rows`` (each with ``seq`` and ``end_time``) as day parts of ``valve``.
 
     The layout of the windows (and of the traces): ``root/valve=V/date=D/part-F-L.parquet``
-    named after the first and last window number, each synced and renamed into place.
+    named after the first and last window number, each synced and renamed into place,
+    its metadata (and its temporary file's name) carrying the store's identity ``sid``.
     """
     by_day: dict[str, list[Any]] = {}
     for r in rows:
@@ -113,11 +122,24 @@ def write_day_parts(
         folder = root / f"valve={valve}" / f"date={day}"
         folder.mkdir(parents=True, exist_ok=True)
         name = f"part-{recs[0].seq:012d}-{recs[-1].seq:012d}.parquet"
-        tmp = folder / f".{name}.tmp"
-        _write_table(table(recs), tmp)
-        _publish_part(tmp, folder / name)
+        tmp = folder / temp_name(name, sid)
+        try:
+            _write_table(tag_table(table(recs), sid, (folder / name).relative_to(root)), tmp)
+            _publish_part(tmp, folder / name)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
         out.append(folder / name)
     return out
+
+
+def tag_table(table: pa.Table, sid: str | None, place: Path) -> pa.Table:
+    """``table`` with the store's identity and the part's ``place`` (its path under the
+    windows or traces folder) in its schema's metadata (as it is without an identity)."""
+    if sid is None:
+        return table
+    tags = {STORE_TAG: sid.encode(), PLACE_TAG: place.as_posix().encode()}
+    return table.replace_schema_metadata({**(table.schema.metadata or {}), **tags})
 
 
 def valves_on_disk(root: Path) -> list[str]:
@@ -127,15 +149,18 @@ def valves_on_disk(root: Path) -> list[str]:
     return sorted(p.name[6:] for p in root.glob("valve=*") if p.is_dir())
 
 
-def list_parts(root: Path, valve: str) -> list[tuple[Path, int, int]]:
-    """The parts of ``valve``: (path, first window number, last), by first number.
+def list_parts(root: Path, valve: str, committed: int | None = None) -> list[tuple[Path, int, int]]:
+    """The part files of ``valve`` on disk: (path, first window number, last), by first
+    number (the rules of a store written before the catalogue, :mod:`._parts`).
 
-    A part whose numbers another part holds too (left by an interrupted compaction,
-    see :mod:`valvewatch.live.store._compact`) is not listed.
+    A part whose numbers another part holds too (left by an interrupted compaction) is
+    not listed; with ``committed``, neither is one that claims a number above it.
     """
     out = []
     for folder in (root / f"valve={valve}").glob("date=*"):
         out += raw_parts(folder)
+    if committed is not None:
+        out = [p for p in out if p[2] <= committed]
     return _uncontained(sorted(out, key=lambda x: (x[1], -x[2])))
 
 
@@ -172,11 +197,14 @@ def read_history(
     committed_seq: Callable[[str], int],
     since: float | None = None,
     until: float | None = None,
+    parts: Callable[[str], list[Part]] | None = None,
 ) -> pd.DataFrame:
     """The committed window verdicts of ``valves`` whose end time is in ``[since, until)``.
 
     ``committed_seq(valve)`` gives the number of the valve's last committed window;
-    windows above it, and repeated numbers, are dropped. See :meth:`Store.history`.
+    windows above it, and repeated numbers, are dropped. ``parts(valve)`` lists the
+    valve's parts the store recorded (default: those on disk, for a store written
+    before the catalogue). See :meth:`Store.history`.
     """
     since_day = (
         None if since is None else _dt.datetime.fromtimestamp(since, tz=_dt.UTC).date().isoformat()
@@ -184,7 +212,7 @@ def read_history(
     frames = []
     for v in valves:
         committed = committed_seq(v)  # read before listing: a part renamed later is newer
-        tables = _read_parts(root, v, committed, since_day)
+        tables = _read_parts(root, v, committed, since_day, parts)
         if not tables:
             continue
         df = pa.concat_tables(tables).to_pandas()
@@ -201,7 +229,22 @@ def read_history(
     return out.sort_values(["valve", "seq"]).reset_index(drop=True)
 
 
-def _read_parts(root: Path, valve: str, committed: int, since_day: str | None) -> list[pa.Table]:
+def listed_parts(
+    root: Path, valve: str, parts: Callable[[str], list[Part]] | None, committed: int
+) -> list[tuple[Path, int, int]]:
+    """``parts(valve)`` as (path, first, last); without it, :func:`list_parts`."""
+    if parts is None:
+        return list_parts(root, valve, committed)
+    return [(p.path, p.first, p.last) for p in parts(valve)]
+
+
+def _read_parts(
+    root: Path,
+    valve: str,
+    committed: int,
+    since_day: str | None,
+    parts: Callable[[str], list[Part]] | None = None,
+) -> list[pa.Table]:
     """The committed parts of ``valve`` (from ``since_day``), read.
 
     A part deleted between listing and reading was merged by a compaction, whose
@@ -211,7 +254,7 @@ def _read_parts(root: Path, valve: str, committed: int, since_day: str | None) -
         try:
             return [
                 pq.read_table(p, schema=WINDOW_SCHEMA)
-                for p, first, _last in list_parts(root, valve)
+                for p, first, _last in listed_parts(root, valve, parts, committed)
                 if first <= committed and (since_day is None or p.parent.name[5:] >= since_day)
             ]
         except FileNotFoundError:

@@ -163,10 +163,14 @@ class StoreWriter:
         try:
             result = fn(store)
         except Exception as exc:
-            msg = str(exc) if isinstance(exc, ValvewatchError) else f"{type(exc).__name__}: {exc}"
+            if isinstance(exc, ValvewatchError):  # it names the store already
+                head = f"{exc} ({what or 'commit'})"
+            else:
+                msg = f"{type(exc).__name__}: {exc}"
+                head = f"store {self.path} cannot be written ({what or 'commit'}: {msg})"
             self.error = StoreWriteError(
-                f"store {self.path} cannot be written ({what or 'commit'}: {msg}); nothing "
-                "after its last commit is recorded, and a restart resumes from there"
+                f"{head}; nothing after its last commit is recorded, and a restart resumes "
+                "from there"
             )
             logger.debug("%s", self.error)  # the service raises it: reported once
             fut.set_exception(self.error)
