@@ -42,6 +42,7 @@ MAX_MODULE_LINES = 500
 #: Modules that are one concept and longer than that: the cap would cut a concept in two.
 ONE_CONCEPT = {
     "valvewatch.model._estimator": "NarxPredictor: parameters, fit, prediction, its state",
+    "valvewatch.live.monitor._monitor": "ValveMonitor: samples in, its grid, detector, commit",
 }
 MAX_FUNCTION_LINES = 80
 # Argument-parser tables are long lists of options, not logic. A function's length is

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from valvewatch.live.config import ConfigError, load_config
@@ -140,7 +142,7 @@ def test_frozen_limits_and_publishing_interval(tmp_path, model_file):
         load_config(_write(tmp_path, bad))
     msg = str(e.value)
     assert "'frozen_after_s' must be positive" in msg
-    assert "'stale_after_s' must be a number" in msg  # inf only where it means "never"
+    assert "'stale_after_s' must be a finite number" in msg  # inf only where it means never
     assert "\n" not in msg
 
 
@@ -176,3 +178,185 @@ def test_a_left_out_range_the_model_does_not_record_is_named(tmp_path, model_fil
     text = GOOD.replace("position_range = [0.0, 100.0]\n", "")
     with pytest.raises(ConfigError, match="'position_range' is missing and the model records none"):
         load_config(_write(tmp_path, text))
+
+
+# --- a configuration that cannot lie: every finding of the issue, one line each ---------
+
+SERVER = '\n[server]\nendpoint = "opc.tcp://127.0.0.1:4841"\n'
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        # input and position on the same node
+        (
+            lambda s: s.replace(
+                'position = "ns=2;s=Plant/V001/Position"', 'position = "Plant/V001/Input"'
+            ),
+            "[[valve]] 1 (V001): 'input' and 'position' are the same node 'Plant/V001/Input'",
+        ),
+        # two valves on the same node
+        (
+            lambda s: s.replace(
+                'input = "Objects/2:Plant/2:V002/2:Input"', 'input = "Plant/V001/Input"'
+            ),
+            "[[valve]] 2 (FV-101): 'input' 'Plant/V001/Input' is [[valve]] 1 (V001)'s input too",
+        ),
+        # [server] endpoint equal to [source]
+        (
+            lambda s: s + SERVER.replace("4841", "4840"),
+            "[server]: 'endpoint' opc.tcp://127.0.0.1:4840 is [source]'s endpoint",
+        ),
+        (
+            lambda s: s + SERVER.replace("127.0.0.1:4841", "0.0.0.0:4840"),
+            "is [source]'s endpoint: the monitor would subscribe to itself",
+        ),
+        # dt different from the model's
+        (
+            lambda s: s.replace("max_gap_s = 0.5", "max_gap_s = 0.5\ndt = 0.2"),
+            "[[valve]] 2 (FV-101): 'dt' 0.2 s is not the model's sample time 0.1 s",
+        ),
+        # endpoints with a NUL or a blank host
+        (
+            lambda s: s.replace("opc.tcp://127.0.0.1:4840", "opc.tcp://127.0.0.1\\u0000:4840"),
+            "[source]: 'endpoint' must not hold control characters",
+        ),
+        (
+            lambda s: s.replace("opc.tcp://127.0.0.1:4840", "opc.tcp:// :4840"),
+            "'endpoint' must be opc.tcp://HOST:PORT",
+        ),
+        (
+            lambda s: s.replace("opc.tcp://127.0.0.1:4840", "opc.tcp://:4840"),
+            "'endpoint' must be opc.tcp://HOST:PORT",
+        ),
+        (
+            lambda s: s.replace("127.0.0.1:4840", "127.0.0.1:0"),
+            "'endpoint' needs a port 1..65535",
+        ),
+        # a node id ns=2;s=
+        (
+            lambda s: s.replace('"ns=2;s=Plant/V001/Position"', '"ns=2;s="'),
+            "[[valve]] 1 (V001): 'position' is not a node id",
+        ),
+        (
+            lambda s: s.replace('"ns=2;s=Plant/V001/Position"', '"ns=99999;i=5"'),
+            "namespace index above 65535",
+        ),
+        # ranges of +-1e308
+        (
+            lambda s: s.replace("input_range = [20.0, 100.0]", "input_range = [-1e308, 1e308]"),
+            "[[valve]] 1 (V001): 'input_range' must be engineering values within +-1e+09",
+        ),
+        # reconnect_min_s greater than reconnect_max_s
+        (
+            lambda s: s.replace("[store]", "reconnect_min_s = 40.0\n\n[store]"),
+            "[source]: 'reconnect_min_s' (40) is greater than 'reconnect_max_s' (30)",
+        ),
+        # a NUL in the store path
+        (
+            lambda s: s.replace('path = "store"', 'path = "st\\u0000ore"'),
+            "[store]: 'path' must not hold control",
+        ),
+        # numbers where they make no sense
+        (
+            lambda s: s.replace("[store]", "timeout_s = 1e300\n\n[store]"),
+            "'timeout_s' must be at most 3600",
+        ),
+        (
+            lambda s: s.replace("[store]", "max_ahead_s = nan\n\n[store]"),
+            "'max_ahead_s' must be positive, got nan",
+        ),
+        (
+            lambda s: s.replace("max_gap_s = 0.5", "max_gap_s = 0.05"),
+            "'max_gap_s' 0.05 s is shorter than dt",
+        ),
+        (
+            lambda s: s.replace("max_gap_s = 0.5", "max_gap_s = '0.5'"),
+            "'max_gap_s' must be a number, got '0.5'",
+        ),
+        (
+            lambda s: s.replace("max_gap_s = 0.5", "resample = 'cubic'"),
+            "'resample' must be 'linear' or 'previous'",
+        ),
+        # security asked without its files
+        (
+            lambda s: s.replace("[store]", 'security = "Basic256Sha256,SignAndEncrypt"\n\n[store]'),
+            "security 'Basic256Sha256,SignAndEncrypt' needs 'certificate', 'private_key', 'server_certificate'",
+        ),
+        (
+            lambda s: s.replace("[store]", 'security = "Basic128Rsa15,Sign"\n\n[store]'),
+            "'security' must be 'POLICY,MODE'",
+        ),
+        (
+            lambda s: s.replace("[store]", 'user = "ana"\n\n[store]'),
+            "'user' needs exactly one of 'password'",
+        ),
+        # a [server] others can reach, without security and users
+        (
+            lambda s: s + SERVER.replace("127.0.0.1", "0.0.0.0"),
+            "[server]: 'endpoint' opc.tcp://0.0.0.0:4841 is reachable from other machines: it needs 'security'",
+        ),
+        (
+            lambda s: (
+                s
+                + SERVER
+                + 'security = ["None", "Basic256Sha256,Sign"]\ncertificate = "c"\nprivate_key = "k"\n'
+            ),
+            "'security' offers 'None' beside secure policies",
+        ),
+        (
+            lambda s: s + SERVER + '[[server.user]]\nname = "ana"\nrole = "boss"\npassword = "x"\n',
+            "[server]: user[0].role: must be 'operator' or 'viewer'",
+        ),
+    ],
+)
+def test_every_finding_is_one_line_naming_the_table_and_key(tmp_path, model_file, edit, message):
+    with pytest.raises(ConfigError) as info:
+        load_config(_write(tmp_path, edit(GOOD)))
+    text = str(info.value)
+    assert message in text and "\n" not in text and text.startswith(str(tmp_path)), text
+
+
+def test_tilde_in_the_store_path_is_the_home_folder(tmp_path, model_file, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    cfg = load_config(_write(tmp_path, GOOD.replace('path = "store"', 'path = "~/plant-store"')))
+    assert cfg.store_path == tmp_path / "home" / "plant-store"
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda p: p.mkdir(), "is a folder, not a configuration file"),
+        (lambda p: os.mkfifo(p), "is not a regular file (a device, FIFO or socket)"),
+        (lambda p: _sparse(p, 3 * 2**30), "is larger than the 4 MiB a configuration file may have"),
+        (lambda p: p.write_bytes(b"\xff\xfe\x00garbage"), "not UTF-8 text"),
+        (lambda p: p.write_text("a = " + "[" * 100_000 + "]" * 100_000), "nested more than 8 deep"),
+        (lambda p: p.write_text("a = " + "[" * 20 + "]" * 20), "nested more than 8 deep"),
+        (lambda p: p.write_text("a = " + "{b = " * 50 + "1" + "}" * 50), "nested more than 8 deep"),
+    ],
+)
+def test_what_is_not_a_configuration_is_refused_before_it_is_read(tmp_path, make, message):
+    path = tmp_path / "monitor.toml"
+    make(path)
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert message in str(info.value) and "\n" not in str(info.value), str(info.value)
+
+
+def test_dev_zero_is_refused_without_reading_it():
+    with pytest.raises(ConfigError, match="is not a regular file"):
+        load_config("/dev/zero")
+
+
+def _sparse(path, size):
+    with open(path, "wb") as fh:
+        fh.truncate(size)
+
+
+def test_warnings_where_it_may_be_legitimate(tmp_path, model_file):
+    text = GOOD.replace("[store]", "max_ahead_s = inf\n\n[store]") + SERVER
+    cfg = load_config(_write(tmp_path, text))
+    assert any("'max_ahead_s' is inf" in w for w in cfg.warnings)
+    assert any("Acknowledge, Shelve and Unshelve are refused" in w for w in cfg.warnings)
+    assert all(w.startswith(str(tmp_path)) and "\n" not in w for w in cfg.warnings)
+    assert cfg.server is not None and cfg.server.endpoint == "opc.tcp://127.0.0.1:4841"

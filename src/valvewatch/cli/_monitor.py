@@ -6,6 +6,7 @@ import argparse
 import asyncio
 import importlib.util
 import logging
+import sys
 import textwrap
 from typing import Any
 
@@ -65,6 +66,8 @@ def _dashboard(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
+    for w in cfg.warnings:
+        print(f"valvewatch monitor: warning: {w}", file=sys.stderr)
     web = _dashboard(args)
     try:
         from ..live.opcua import MonitorService

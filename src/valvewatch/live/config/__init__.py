@@ -1,10 +1,32 @@
 """The monitor's configuration file (TOML), validated whole before anything starts.
 
-``_config`` reads and checks the file; ``_model`` loads the model a valve's table names;
-``_problems`` gathers every problem found and raises them as one :class:`ConfigError`.
+``_schema`` declares what each table accepts (pydantic models); ``_config`` reads the
+file with the bounded reader, validates it and checks it across tables and against the
+valves' models; ``_model`` loads the model a valve's table names; ``_problems`` gathers
+every problem found and raises them as one :class:`ConfigError`.
 """
 
-from ._config import MonitorConfig, SourceConfig, ValveConfig, load_config
+from ._config import (
+    MAX_CONFIG_BYTES,
+    MonitorConfig,
+    ServerConfig,
+    SourceConfig,
+    ValveConfig,
+    is_loopback,
+    load_config,
+)
 from ._problems import ConfigError
+from ._schema import MODES, POLICIES
 
-__all__ = ["ConfigError", "MonitorConfig", "SourceConfig", "ValveConfig", "load_config"]
+__all__ = [
+    "MAX_CONFIG_BYTES",
+    "MODES",
+    "POLICIES",
+    "ConfigError",
+    "MonitorConfig",
+    "ServerConfig",
+    "SourceConfig",
+    "ValveConfig",
+    "is_loopback",
+    "load_config",
+]

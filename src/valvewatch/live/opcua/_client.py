@@ -89,7 +89,14 @@ async def resolve_signals(
                 raise ValvewatchError(
                     f"valve {v.name}: cannot find its {sig} {text!r} on {source.endpoint} ({exc})"
                 ) from None
-            by_node[node.nodeid.to_string()] = (v.name, sig)
+            key = node.nodeid.to_string()
+            if key in by_node:  # two names for one node (a browse path and a node id)
+                other, osig = by_node[key]
+                raise ValvewatchError(
+                    f"valve {v.name}: its {sig} {text!r} is node {key} on {source.endpoint}, "
+                    f"which valve {other}'s {osig} is too: a node feeds one valve"
+                )
+            by_node[key] = (v.name, sig)
             nodes.append(node)
     return nodes
 

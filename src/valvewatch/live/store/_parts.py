@@ -22,6 +22,7 @@ named in the log.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import re
@@ -33,17 +34,23 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from ..._errors import DataError
+
 __all__ = [
     "PART_TABLE",
     "PLACE_TAG",
     "STORE_TAG",
     "Part",
     "adopt_parts",
+    "check_sizes",
     "has_part_table",
     "leftovers",
+    "open_catalogue",
     "record_parts",
+    "remove_leftovers",
     "select_parts",
     "store_id",
+    "temp_name",
     "unrecord_parts",
 ]
 
@@ -234,3 +241,61 @@ def check_sizes(parts: Sequence[Part], where: Path) -> list[Part]:
                 part.bytes,
             )
     return out
+
+
+def open_catalogue(con: sqlite3.Connection, path: Path, *, writable: bool) -> str | None:
+    """The identity of the store at ``path``, with its catalogue made (and the parts of a
+    store written before it adopted) when it may be written; None for an old store that
+    cannot be."""
+    try:
+        if has_part_table(con) and (sid := store_id(con, create=False)) is not None:
+            return sid
+        if not writable:
+            return None
+        con.execute("BEGIN IMMEDIATE")
+        try:
+            new = not has_part_table(con)
+            if new:  # not executescript: it would commit the transaction begun
+                for statement in PART_TABLE.split(";"):
+                    if statement.strip():
+                        con.execute(statement)
+            sid = store_id(con, create=True)
+            if new:
+                rows = con.execute("SELECT valve, window_seq FROM valve").fetchall()
+                committed = {str(v): int(n) for v, n in rows}
+                for root in (path / "windows", path / "traces"):
+                    adopted = adopt_parts(con, root, committed)
+                    if adopted:
+                        logger.info("store %s: %d %s parts catalogued", path, len(adopted),
+                                    root.name)  # fmt: skip
+            con.execute("COMMIT")
+        except BaseException:
+            with contextlib.suppress(sqlite3.Error):
+                con.execute("ROLLBACK")
+            raise
+        return sid
+    except sqlite3.Error as exc:
+        raise DataError(f"store {path} cannot be used ({exc})") from None
+
+
+def remove_leftovers(
+    con: sqlite3.Connection, path: Path, folders: Sequence[str], sid: str
+) -> list[Path]:
+    """Delete what :func:`leftovers` finds the store wrote and never recorded under each
+    of ``folders``; name in the log what it did not write, and damaged parts."""
+    removed: list[Path] = []
+    for folder in folders:
+        ours, foreign, damaged = leftovers(con, path / folder, sid)
+        for p in ours:
+            p.unlink(missing_ok=True)
+            removed.append(p)
+            logger.warning("store %s: removed uncommitted %s", path, p.name)
+        for p in foreign:
+            logger.warning(
+                "store %s: %s was not written by this store: left as it is, never read", path, p
+            )
+        for part in damaged:
+            logger.warning(
+                "store %s: %s is missing or not the size written: not read", path, part.path
+            )
+    return removed

@@ -22,6 +22,7 @@ __all__ = [
     "JournalEntry",
     "ValveState",
     "WindowRecord",
+    "alarm_dict",
     "check_valve_name",
     "status_from_inputs",
     "status_inputs_to_dict",
@@ -199,3 +200,31 @@ def status_from_inputs(st: ValveState, alarm: AlarmStatus) -> tuple[NE107, tuple
         signal_problem=problem,
     )
     return r.status, r.reasons
+
+
+def alarm_dict(
+    st: ValveState,
+    last: tuple[float, str] | None,
+    diag: tuple[float, str, str] | None,
+) -> dict[str, Any]:
+    """A valve's alarm as :meth:`Store.alarms` gives it, from its state, its last state
+    change (time, cause) and its last diagnosed raise (time, words, ranked JSON)."""
+    a = st.alarm
+    return {
+        "valve": st.valve,
+        "state": a.state.value,
+        "raised_at": to_datetime(a.raised_at),
+        "active": a.active,
+        "acknowledged": a.acknowledged,
+        "shelved_until": to_datetime(a.shelved_until),
+        "chattering": a.chattering(st.alarm_config),
+        "activations": len(a.activations),
+        "status": st.status.key,
+        "status_code": int(st.status),
+        "reasons": list(st.reasons),
+        "last_change": None if last is None else to_datetime(last[0]),
+        "cause": None if last is None else last[1],
+        "priority": st.alarm_config.priority,
+        "diagnosis": None if diag is None else diag[1],
+        "ranked": None if diag is None else JournalEntry.parse_ranked(diag[2]),
+    }

@@ -70,21 +70,19 @@ from ._journal import (
     write_state,
 )
 from ._parts import (
-    PART_TABLE,
     Part,
-    adopt_parts,
     check_sizes,
-    has_part_table,
-    leftovers,
+    open_catalogue,
     record_parts,
+    remove_leftovers,
     select_parts,
-    store_id,
     unrecord_parts,
 )
 from ._records import (
     JournalEntry,
     ValveState,
     WindowRecord,
+    alarm_dict,
     check_valve_name,
     status_from_inputs,
     status_inputs_to_dict,
@@ -193,51 +191,15 @@ class Store:
         self.path = Path(path)
         self._lock_fd: int | None = None
         self._con = open_database(self.path, create, check=monitor)
-        self._warned: set[Path] = set()
         try:
             if monitor:
                 self._take_lock()
-            self._sid = self._catalogue(writable=create or monitor)
+            self._sid = open_catalogue(self._con, self.path, writable=create or monitor)
             if monitor:
                 self.recover()
         except BaseException:
             self.close()
             raise
-
-    def _catalogue(self, *, writable: bool) -> str | None:
-        """The store's identity, with the parts' catalogue made (and a store written
-        before it adopted) when it may be written; None for an old read-only store."""
-        con = self._con
-        try:
-            if has_part_table(con) and (sid := store_id(con, create=False)) is not None:
-                return sid
-            if not writable:
-                return None
-            con.execute("BEGIN IMMEDIATE")
-            try:
-                new = not has_part_table(con)
-                if new:  # not executescript: it would commit the transaction begun
-                    for statement in PART_TABLE.split(";"):
-                        if statement.strip():
-                            con.execute(statement)
-                sid = store_id(con, create=True)
-                if new:
-                    committed = {v: committed_seq(con, v) for v in self.valves()}
-                    for root in (self.path / WINDOWS, self.path / TRACES):
-                        adopted = adopt_parts(con, root, committed)
-                        if adopted:
-                            logger.info(
-                                "store %s: %d %s parts catalogued", self.path, len(adopted),
-                                root.name,
-                            )  # fmt: skip
-                con.execute("COMMIT")
-            except BaseException:
-                with contextlib.suppress(sqlite3.Error):
-                    con.execute("ROLLBACK")
-                raise
-            return sid
-        except sqlite3.Error as exc:
-            raise DataError(f"store {self.path} cannot be used ({exc})") from None
 
     # --- life cycle ------------------------------------------------------------------
 
@@ -279,45 +241,18 @@ class Store:
         self.close()
 
     def recover(self) -> list[Path]:
-        """Delete the files this store wrote and never recorded (after a crash: a part
-        whose transaction, or compaction, did not commit; a temporary file); return them.
-
-        A file the store did not write is left as it is and named in the log, as is a
-        recorded part whose file is missing or changed size. Only the monitor (the one
-        window writer) may call this: a part being written by a running monitor would
-        look unrecorded. It waits for a compaction running on the store to end.
-        """
-        removed: list[Path] = []
+        """Delete the files this store wrote and never recorded (a part whose transaction
+        or compaction did not commit, a temporary file) and return them; name the others
+        in the log (:func:`~._parts.remove_leftovers`). For the monitor only (a part a
+        running monitor writes looks unrecorded); it waits for a running compaction."""
         if self._sid is None:
-            return removed
+            return []
         with compaction_lock(self.path, wait=True):
-            for root in (self.path / WINDOWS, self.path / TRACES):
-                ours, foreign, damaged = leftovers(self._con, root, self._sid)
-                for p in ours:
-                    p.unlink(missing_ok=True)
-                    removed.append(p)
-                    logger.warning("store %s: removed uncommitted %s", self.path, p.name)
-                for p in foreign:
-                    logger.warning(
-                        "store %s: %s was not written by this store: left as it is, never read",
-                        self.path,
-                        p,
-                    )
-                for part in damaged:
-                    logger.warning(
-                        "store %s: %s is missing or not the size written: not read",
-                        self.path,
-                        part.path,
-                    )
-        return removed
+            return remove_leftovers(self._con, self.path, (WINDOWS, TRACES), self._sid)
 
     def _parts(self, root: Path, valve: str) -> list[Part]:
         """The recorded parts of ``valve`` under ``root`` whose size is as written."""
-        parts = select_parts(self._con, root, valve)
-        good = check_sizes(parts, self.path)
-        for p in set(parts) - set(good):
-            self._warned.add(p.path)
-        return good
+        return check_sizes(select_parts(self._con, root, valve), self.path)
 
     def _lister(self, root: Path) -> Any:
         """``valve -> its readable parts`` for the readers (None: an old read-only store,
@@ -524,26 +459,7 @@ class Store:
                 continue
             last = last_change(self._con, valve)
             diag = last_raise(self._con, valve) if a.raised_at is not None else None
-            out.append(
-                {
-                    "valve": valve,
-                    "state": a.state.value,
-                    "raised_at": to_datetime(a.raised_at),
-                    "active": a.active,
-                    "acknowledged": a.acknowledged,
-                    "shelved_until": to_datetime(a.shelved_until),
-                    "chattering": a.chattering(st.alarm_config),
-                    "activations": len(a.activations),
-                    "status": st.status.key,
-                    "status_code": int(st.status),
-                    "reasons": list(st.reasons),
-                    "last_change": None if last is None else to_datetime(last[0]),
-                    "cause": None if last is None else last[1],
-                    "priority": st.alarm_config.priority,
-                    "diagnosis": None if diag is None else diag[1],
-                    "ranked": None if diag is None else JournalEntry.parse_ranked(diag[2]),
-                }
-            )
+            out.append(alarm_dict(st, last, diag))
         return out
 
     def history(
