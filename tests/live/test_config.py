@@ -281,7 +281,8 @@ SERVER = '\n[server]\nendpoint = "opc.tcp://127.0.0.1:4841"\n'
         # security asked without its files
         (
             lambda s: s.replace("[store]", 'security = "Basic256Sha256,SignAndEncrypt"\n\n[store]'),
-            "security 'Basic256Sha256,SignAndEncrypt' needs 'certificate', 'private_key', 'server_certificate'",
+            "security 'Basic256Sha256,SignAndEncrypt' needs 'certificate', 'private_key', "
+            "'server_certificate'",
         ),
         (
             lambda s: s.replace("[store]", 'security = "Basic128Rsa15,Sign"\n\n[store]'),
@@ -294,13 +295,15 @@ SERVER = '\n[server]\nendpoint = "opc.tcp://127.0.0.1:4841"\n'
         # a [server] others can reach, without security and users
         (
             lambda s: s + SERVER.replace("127.0.0.1", "0.0.0.0"),
-            "[server]: 'endpoint' opc.tcp://0.0.0.0:4841 is reachable from other machines: it needs 'security'",
+            "[server]: 'endpoint' opc.tcp://0.0.0.0:4841 is reachable from other machines: it "
+            "needs 'security'",
         ),
         (
             lambda s: (
                 s
                 + SERVER
-                + 'security = ["None", "Basic256Sha256,Sign"]\ncertificate = "c"\nprivate_key = "k"\n'
+                + 'security = ["None", "Basic256Sha256,Sign"]\n'
+                + 'certificate = "c"\nprivate_key = "k"\n'
             ),
             "'security' offers 'None' beside secure policies",
         ),

@@ -72,7 +72,8 @@ def test_bad_samples_a_clock_step_and_a_mismatched_model_are_reported_not_fatal(
                 await asyncio.sleep(0.05)
             assert service.connected
             assert plant.start_time is not None
-            await _publish(plant, sim, plant.start_time)
+            # 20 times faster than real time: stamped in the past, never ahead of the clock
+            await _publish(plant, sim, plant.start_time - N * DT)
             await asyncio.sleep(2.0)
             assert not task.done()  # nothing stopped the service
         finally:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+import datetime
 
 import pytest
 
@@ -19,6 +20,7 @@ from valvewatch.live.opcua._server import MONITOR_NAMESPACE, status_node_id
 from valvewatch.live.opcua._service import MonitorService
 from valvewatch.live.opcua._simplant import SimPlantServer
 
+from .helpers import wait_until
 from .test_service import VALVE
 
 CONFIG = """
@@ -33,6 +35,11 @@ flush_s = 0.2
 [server]
 endpoint = "opc.tcp://127.0.0.1:0"
 
+[[server.user]]
+name = "ana"
+role = "operator"
+password = "an operator's own passphrase"
+
 [alarm]
 on_count = 2
 on_window = 3
@@ -40,20 +47,13 @@ on_window = 3
 """
 
 
-async def _wait_for(predicate, what, timeout=60.0):
-    loop = asyncio.get_running_loop()
-    end = loop.time() + timeout
-    while not await predicate():
-        assert loop.time() < end, f"timed out waiting for {what}"
-        await asyncio.sleep(0.05)
-
-
 async def _scenario(tmp_path):
     faults = [PlantFault("V002", "offset", -8.0, 20.0)]
     sim = PlantSimulator(2, dt=0.1, noise_std=0.002, faults=faults, rng=7)
     plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=200.0)
     await plant.start()
-    valves = "".join(VALVE.format(name=n) for n in sim.names)
+    # no sample before the first read: not stale meanwhile, however long the start takes
+    valves = "".join(VALVE.format(name=n) + "stale_after_s = 600.0\n" for n in sim.names)
     (tmp_path / "monitor.toml").write_text(CONFIG.format(endpoint=plant.endpoint, valves=valves))
     published = []
     service = MonitorService(
@@ -65,12 +65,14 @@ async def _scenario(tmp_path):
     seen = {}
     try:
 
-        async def ready():
+        def ready():
             return service.connected and service.server is not None and service.server.port > 0
 
-        await _wait_for(ready, "the monitor to subscribe and serve")
-        feed = asyncio.ensure_future(plant.run(duration_s=200.0))
-        async with Client(service.server.endpoint, timeout=10) as client:
+        await wait_until(ready, "the monitor to subscribe and serve")
+        operator = Client(service.server.endpoint, timeout=10)
+        operator.set_user("ana")
+        operator.set_password("an operator's own passphrase")
+        async with operator as client:
             ns = await client.get_namespace_index(MONITOR_NAMESPACE)
             # browse path and node id name the same node
             health = await client.nodes.objects.get_child(
@@ -83,12 +85,20 @@ async def _scenario(tmp_path):
                 for v in ("V001", "V002")
                 for n in ("DeviceHealth", "AlarmState", "Score", "Threshold", "LastWindowEnd")
             }
+            # before the plant sends its first sample: connected, no window judged yet
+            reasons = client.get_node(status_node_id(ns, "V002", "StatusReasons"))
+
+            async def nothing_judged():
+                return await reasons.read_value() == "no window judged yet"
+
+            await wait_until(nothing_judged, "V002's status once connected")
             seen["before"] = await node["V002", "DeviceHealth"].read_value()
+            feed = asyncio.ensure_future(plant.run(duration_s=200.0))
 
             async def maintenance():
                 return await node["V002", "DeviceHealth"].read_value() == 4
 
-            await _wait_for(maintenance, "V002's DeviceHealth to become 4", timeout=90.0)
+            await wait_until(maintenance, "V002's DeviceHealth to become 4", timeout=90.0)
             seen["alarm"] = await node["V002", "AlarmState"].read_value()
             seen["score"] = await node["V002", "Score"].read_value()
             seen["threshold"] = await node["V002", "Threshold"].read_value()
@@ -131,7 +141,7 @@ def test_the_monitor_serves_device_health_and_takes_an_acknowledge(tmp_path, mod
     # Acknowledge went through the store's journal, as `valvewatch alarms ack` does
     assert seen["ack"] == "acknowledged"
     assert seen["stored"] is AlarmState.ACKNOWLEDGED
-    assert (AlarmState.ACKNOWLEDGED.value, "OPC UA") in seen["journal"]
+    assert (AlarmState.ACKNOWLEDGED.value, "ana (OPC UA)") in seen["journal"]
     assert seen["alarm_after"] == "acknowledged"
     assert seen["shelve"] == "shelved" and seen["health_shelved"] == 2
     # the published health went 2 (nothing judged) -> 0 ... -> 4 on V002
@@ -139,7 +149,7 @@ def test_the_monitor_serves_device_health_and_takes_an_acknowledge(tmp_path, mod
     assert v2[0] == 2 and 4 in v2
     with Store(service.cfg.store_path) as s:
         assert s.state("V002").alarm.state is AlarmState.SHELVED
-        causes = [e.cause for e in s.journal("V002") if e.by == "OPC UA"]
+        causes = [e.cause for e in s.journal("V002") if e.by == "ana (OPC UA)"]
         assert causes == ["acknowledged", "shelved for 10 min"]
 
 
@@ -156,7 +166,7 @@ def test_a_publish_writes_only_the_variables_that_changed():
     from valvewatch.live._status import NE107
     from valvewatch.live.opcua._server import MonitorServer, PublishedStatus
 
-    async def no_action(valve, action, duration):  # pragma: no cover - not called
+    async def no_action(valve, action, duration, by):  # pragma: no cover - not called
         raise AssertionError
 
     async def run():
@@ -186,7 +196,9 @@ def test_a_publish_writes_only_the_variables_that_changed():
                     return out
 
                 before = await read()
-                await asyncio.sleep(0.01)  # a later clock for what is written next
+                stamp = before["Score"][1]
+                # what is written next is stamped later: wait for the clock to pass it
+                await wait_until(lambda: ua.DateTime.now(datetime.UTC) > stamp, "the clock")
                 second = dataclasses.replace(first, score=0.7, last_window_end=1_797_292_832.0)
                 await server.publish("V001", second)
                 after = await read()

@@ -84,6 +84,8 @@ COMMANDS: tuple[Command, ...] = (
             "serve the web dashboard (fleet, valve trends, alarms) over a store"),
     Command("user", "_user",
             "hash a user's password for a configuration, or make a new access token"),
+    Command("certificate", "_certificate",
+            "make an OPC UA application instance certificate and key (for secure OPC UA)"),
 )  # fmt: skip
 
 

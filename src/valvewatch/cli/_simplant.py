@@ -10,6 +10,7 @@ import textwrap
 from .._errors import ValvewatchError
 from ..live import PlantFault, PlantSimulator
 from ..live.store import to_datetime
+from ._args import UsageError
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
 
 
@@ -82,9 +83,68 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         type=positive_float,
         default=None,
         metavar="S",
-        help="stop after this many simulated seconds (default: run until interrupted)",
+        help="stop after this many simulated seconds (default: run until interrupted); "
+        "faster than real time, the plant's clock then starts in the past so that no sample "
+        "is stamped ahead of the wall clock",
+    )
+    p.add_argument(
+        "--security",
+        default="None",
+        metavar="POLICY,MODE",
+        help="require OPC UA security: Basic256Sha256 or Aes128_Sha256_RsaOaep, Sign or "
+        "SignAndEncrypt (default: None); needs --certificate and --private-key",
+    )
+    p.add_argument("--certificate", metavar="FILE", help="the server's certificate (.der)")
+    p.add_argument("--private-key", metavar="FILE", help="the server's private key (.pem)")
+    p.add_argument(
+        "--user",
+        action="append",
+        default=[],
+        metavar="NAME:PASSWORD",
+        help="a user a session must be (repeatable; anonymous sessions are then refused)",
+    )
+    p.add_argument(
+        "--trust",
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="a client certificate to trust (repeatable; default: any client certificate)",
+    )
+    p.add_argument(
+        "--clock-step",
+        action="append",
+        default=[],
+        metavar="VALVE:SIGNAL:AT_S:OFFSET_S",
+        help="stamp VALVE's Input or Position sample at AT_S (simulated s) OFFSET_S later "
+        "(a hostile clock; repeatable)",
     )
     p.set_defaults(func=run)
+
+
+def _users(items: list[str]) -> list[tuple[str, str]]:
+    out = []
+    for item in items:
+        name, sep, password = item.partition(":")
+        if not sep or not name or not password:
+            raise UsageError(f"--user must be NAME:PASSWORD, got {item!r}")
+        out.append((name, password))
+    return out
+
+
+def _clock_steps(items: list[str]) -> list[tuple[str, str, float, float]]:
+    out = []
+    for item in items:
+        parts = item.split(":")
+        try:
+            valve, sig, at_s, offset_s = parts[0], parts[1], float(parts[2]), float(parts[3])
+        except (IndexError, ValueError):
+            raise UsageError(
+                f"--clock-step must be VALVE:SIGNAL:AT_S:OFFSET_S, got {item!r}"
+            ) from None
+        if len(parts) != 4:
+            raise UsageError(f"--clock-step must be VALVE:SIGNAL:AT_S:OFFSET_S, got {item!r}")
+        out.append((valve, sig, at_s, offset_s))
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,7 +158,25 @@ def run(args: argparse.Namespace) -> int:
         raise ValvewatchError(
             f"sim-plant needs the asyncua package ({exc}); install valvewatch[live]"
         ) from None
-    server = SimPlantServer(sim, args.endpoint, speed=args.speed, duration_s=args.duration)
+    server = SimPlantServer(
+        sim,
+        args.endpoint,
+        speed=args.speed,
+        duration_s=args.duration,
+        clock_steps=_clock_steps(args.clock_step),
+        security=args.security,
+        certificate=args.certificate,
+        private_key=args.private_key,
+        users=_users(args.user),
+        trusted_clients=args.trust,
+    )
+    if args.speed > 1 and args.duration is None:
+        info(
+            args,
+            f"sim-plant: at x{args.speed:g} its clock runs ahead of the wall clock by "
+            f"{args.speed - 1:g} s a second; a monitor refuses samples stamped beyond its "
+            "[source] max_ahead_s (give --duration to start the clock in the past)",
+        )
     # asyncua reports every connection at INFO and the plain-text policy at WARNING
     logging.getLogger("asyncua").setLevel(logging.ERROR)
 
@@ -107,7 +185,9 @@ def run(args: argparse.Namespace) -> int:
             args,
             f"sim-plant: {len(sim.names)} valves ({sim.names[0]}..{sim.names[-1]}) at "
             f"{s.endpoint}, namespace urn:valvewatch:sim-plant (ns={s.ns}), dt {sim.dt:g} s, "
-            f"speed x{s.speed:g}; nodes ns={s.ns};s=Plant/<valve>/Input (kPa) and "
+            f"speed x{s.speed:g}, security {s.security}"
+            + (f", users {', '.join(u.name for u in s.users)}" if len(s.users) else "")
+            + f"; nodes ns={s.ns};s=Plant/<valve>/Input (kPa) and "
             f".../Position (% of stroke); sample 0 at {to_datetime(s.source_time(0))}",
         )
         for f in faults:

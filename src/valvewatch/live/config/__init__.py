@@ -16,7 +16,7 @@ from ._config import (
     load_config,
 )
 from ._problems import ConfigError
-from ._schema import MODES, POLICIES
+from ._schema import MODES, POLICIES, security_text
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -29,4 +29,5 @@ __all__ = [
     "ValveConfig",
     "is_loopback",
     "load_config",
+    "security_text",
 ]

@@ -36,6 +36,7 @@ __all__ = [
     "ValveTable",
     "endpoint_parts",
     "problems_of",
+    "security_text",
 ]
 
 #: Security policies the monitor's client and server offer (asyncua's own security).
@@ -397,3 +398,19 @@ def problems_of(
         where, key = _where(loc, doc)
         out.append((where, _message(err, key, loc)))
     return out
+
+
+def security_text(value: str, parameter: str = "security") -> str:
+    """``value`` as a checked ``"POLICY,MODE"`` (or ``"None"``), else a
+    :class:`~valvewatch.ParameterError` naming ``parameter``."""
+    from ..._errors import ParameterError
+
+    try:
+        return _security(value)
+    except (ValueError, AttributeError):
+        raise ParameterError(
+            parameter=parameter,
+            expected=f"POLICY,MODE with POLICY one of {', '.join(POLICIES)} and MODE Sign or "
+            "SignAndEncrypt, or None",
+            given=value,
+        ) from None

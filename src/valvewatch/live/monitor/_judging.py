@@ -148,7 +148,8 @@ def judge(
         evidence = pw.evidence
     if signal_problem is not None or not pending:
         # the status now: the signals' problem and the last window's evidence; without
-        # either (no window judged yet, signals fine) the status is kept
+        # either (no window judged yet, signals fine) the status is kept, unless it was
+        # the Failure of a problem now gone
         r = device_status(
             alarm_state=alarm.state,
             alarm_active=alarm.active,
@@ -156,7 +157,8 @@ def judge(
             envelope=cfg.envelope,
             signal_problem=signal_problem,
         )
-        if evidence is not None or signal_problem is not None:
+        # a Failure comes of a signal problem: gone, it is not kept
+        if evidence is not None or signal_problem is not None or status is NE107.FAILURE:
             status, reasons = r.status, r.reasons
     return Judgement(alarm, records, trans, status, reasons, evidence)
 

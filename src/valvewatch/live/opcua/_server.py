@@ -24,9 +24,16 @@ Node ids are strings, ``ns=<idx>;s=valvewatch/V001/DeviceHealth`` (``idx`` is th
 index of ``urn:valvewatch:monitor``, 2 on a fresh server). The variables are read-only
 for clients; the methods call the same code as ``valvewatch alarms ack|shelve|unshelve``
 (:func:`valvewatch.live.apply_action` on the monitor's store), so an action given
-over OPC UA is journaled like one given on the command line. A method on a valve that
-the monitor has not judged yet (nothing in the store) fails with ``BadInvalidState``, a
-shelve whose duration is not a positive number of seconds with ``BadInvalidArgument``.
+over OPC UA is journaled like one given on the command line, by the operator's name. A
+method on a valve that the monitor has not judged yet (nothing in the store) fails with
+``BadInvalidState``, a shelve whose duration is not a positive number of seconds with
+``BadInvalidArgument``.
+
+Who may do what (:mod:`._security`): the server offers the ``[server]`` security
+policies with its certificate, trusts the client certificates given, and activates
+sessions of its ``[[server.user]]`` users (and anonymous ones, unless ``anonymous =
+false``); every session may browse, read and subscribe, and only an operator's may call
+the methods (``BadUserAccessDenied`` otherwise).
 """
 
 from __future__ import annotations
@@ -42,6 +49,8 @@ from asyncua import Server, ua
 
 from ..._errors import ValvewatchError
 from ...ne107 import NE107
+from ..config import ServerConfig
+from ._security import operator_calling, secure_server
 from ._simplant import parse_endpoint
 
 __all__ = ["MONITOR_NAMESPACE", "MonitorServer", "PublishedStatus", "status_node_id"]
@@ -51,8 +60,8 @@ logger = logging.getLogger(__name__)
 #: The namespace URI of the monitor's nodes.
 MONITOR_NAMESPACE = "urn:valvewatch:monitor"
 
-#: An operator action: ``(valve, action, duration_s) -> the alarm state after it``.
-ActionHandler = Callable[[str, str, "float | None"], Awaitable[str]]
+#: An operator action: ``(valve, action, duration_s, by) -> the alarm state after it``.
+ActionHandler = Callable[[str, str, "float | None", str], Awaitable[str]]
 
 _VARIABLES: tuple[tuple[str, ua.VariantType, str], ...] = (
     ("DeviceHealth", ua.VariantType.Int32, "NE 107 status as OPC UA DI DeviceHealthEnumeration"),
@@ -101,15 +110,27 @@ class MonitorServer:
     valves : sequence of str
         The valves, in the order they are shown.
     on_action : callable
-        ``await on_action(valve, action, duration_s)`` with ``action`` one of ``'ack'``,
-        ``'shelve'``, ``'unshelve'``; returns the alarm state after it. It may raise
-        :class:`ValvewatchError` (the call then fails with ``BadInvalidState``).
+        ``await on_action(valve, action, duration_s, by)`` with ``action`` one of
+        ``'ack'``, ``'shelve'``, ``'unshelve'`` and ``by`` who acts; returns the alarm
+        state after it. It may raise :class:`ValvewatchError` (the call then fails with
+        ``BadInvalidState``).
+    config : ServerConfig, optional
+        The ``[server]`` table's security, certificate, trusted clients and users
+        (default: no security, anonymous sessions that may only read).
     """
 
-    def __init__(self, endpoint: str, valves: Sequence[str], *, on_action: ActionHandler) -> None:
+    def __init__(
+        self,
+        endpoint: str,
+        valves: Sequence[str],
+        *,
+        on_action: ActionHandler,
+        config: ServerConfig | None = None,
+    ) -> None:
         self.host, self.port = parse_endpoint(endpoint)
         self.valves = list(valves)
         self.on_action = on_action
+        self.config = config or ServerConfig(endpoint)
         self.ns = -1
         self.updates = 0
         self._server: Server | None = None
@@ -127,7 +148,16 @@ class MonitorServer:
         await srv.init()
         srv.set_endpoint(self.endpoint)
         srv.set_server_name("valvewatch monitor")
-        srv.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        c = self.config
+        await secure_server(
+            srv,
+            security=c.security,
+            certificate=c.certificate,
+            private_key=c.private_key,
+            users=c.users,
+            anonymous=c.anonymous,
+            trusted_clients=c.trusted_clients,
+        )
         ns = self.ns = await srv.register_namespace(MONITOR_NAMESPACE)
         root = await srv.nodes.objects.add_object(
             ua.NodeId.from_string(f"ns={ns};s=valvewatch"), ua.QualifiedName("valvewatch", ns)
@@ -180,6 +210,9 @@ class MonitorServer:
 
     def _method(self, valve: str, action: str) -> Callable[..., Awaitable[Any]]:
         async def call(parent: ua.NodeId, *args: ua.Variant) -> Any:
+            by = operator_calling()
+            if by is None:  # the ruleset did not let an operator's session call
+                return _code(ua.StatusCodes.BadUserAccessDenied)
             duration = None
             if action == "shelve":
                 v = args[0].Value if len(args) == 1 else None
@@ -189,7 +222,7 @@ class MonitorServer:
             elif args:
                 return _code(ua.StatusCodes.BadTooManyArguments)
             try:
-                state = await self.on_action(valve, action, duration)
+                state = await self.on_action(valve, action, duration, f"{by} (OPC UA)")
             except ValvewatchError as exc:
                 logger.warning("monitor: OPC UA %s on %s refused: %s", action, valve, exc)
                 return _code(ua.StatusCodes.BadInvalidState)

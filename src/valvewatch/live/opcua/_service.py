@@ -60,6 +60,7 @@ from ..monitor import CommitResult, ValveMonitor, diagnose_pending
 from ..store import DayCompactor, Store, StoreWriter, WindowRecord, apply_and_read
 from . import _heap
 from ._client import SampleHandler, resolve_signals, subscribe_every_sample
+from ._security import secure_client
 from ._server import MonitorServer, PublishedStatus
 
 __all__ = ["MonitorService"]
@@ -165,6 +166,7 @@ class MonitorService:
                 src.endpoint, timeout=src.timeout_s, watchdog_intervall=max(5.0, src.timeout_s)
             )
             try:
+                await secure_client(client, src)  # an untrusted server: ValvewatchError
                 await client.connect()
                 try:
                     self._by_node.clear()
@@ -200,7 +202,7 @@ class MonitorService:
                 if self.connected:
                     self._journal_all("source_lost", f"lost {src.endpoint}: {exc!r}")
                 else:
-                    logger.warning("monitor: cannot reach %s (%r)", src.endpoint, exc)
+                    logger.warning("monitor: cannot reach %s (%s)", src.endpoint, _why(exc))
                 self.connected = False
                 with contextlib.suppress(asyncio.TimeoutError):
                     await asyncio.wait_for(self._stop.wait(), timeout=delay)
@@ -402,7 +404,9 @@ class MonitorService:
                 self.on_published(v.name, st, time.time())
         return n
 
-    async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
+    async def _operator_action(
+        self, valve: str, action: str, duration_s: float | None, by: str = "OPC UA"
+    ) -> str:
         """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
         assert self.store is not None
         # the windows shown but not yet committed first (diagnosed), so the action sees them
@@ -411,7 +415,12 @@ class MonitorService:
             await self.diagnose()
         self._hand_over(valve)
         act = functools.partial(
-            apply_and_read, valve=valve, action=action, now=time.time(), duration_s=duration_s
+            apply_and_read,
+            valve=valve,
+            action=action,
+            now=time.time(),
+            duration_s=duration_s,
+            by=by,
         )
         if self.writer is None:
             out = act(self.store)
@@ -451,6 +460,7 @@ class MonitorService:
                     self.cfg.server_endpoint,
                     [v.name for v in self.cfg.valves],
                     on_action=self._operator_action,
+                    config=self.cfg.server,
                 )
                 await self.server.start()
                 await self.publish(force=True)
@@ -493,3 +503,21 @@ class MonitorService:
         """Let the writer write what is queued, then stop it (off the loop)."""
         if self.writer is not None:
             await asyncio.to_thread(self.writer.close)
+
+
+_REFUSALS = {
+    "BadUserAccessDenied": "the server refuses the monitor's user ([source] user, password)",
+    "BadIdentityTokenRejected": "the server takes no session of the kind the monitor opens "
+    "(anonymous, or [source] user)",
+    "BadIdentityTokenInvalid": "the server refuses the monitor's user identity",
+    "BadCertificateUntrusted": "the server does not trust the monitor's certificate: its "
+    "administrator must trust [source] certificate",
+    "BadSecurityChecksFailed": "the server refuses the monitor's certificate or security",
+    "BadCertificateInvalid": "the server finds the monitor's certificate invalid",
+}
+
+
+def _why(exc: BaseException) -> str:
+    """Why a connection failed, in words where the server refused the monitor."""
+    name = type(exc).__name__
+    return f"{_REFUSALS[name]}: {name}" if name in _REFUSALS else repr(exc)

@@ -23,6 +23,7 @@ import contextlib
 import datetime as _dt
 import logging
 import math
+import os
 import signal
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +31,10 @@ from collections.abc import Callable, Sequence
 from asyncua import Server, ua
 
 from ..._errors import ParameterError, ValvewatchError
+from ..._users import users_from_tables
 from .._plant import PlantSimulator
+from ..config import security_text
+from ._security import secure_server
 
 __all__ = ["SIM_PLANT_NAMESPACE", "SimPlantServer", "node_id_text", "parse_endpoint", "serve"]
 
@@ -85,6 +89,15 @@ class SimPlantServer:
         valve's ``signal`` (``'Input'`` or ``'Position'``) keeps publishing the value it
         had at ``start_s``, with advancing source time stamps (to test stale-value
         detection).
+    security : str
+        ``"POLICY,MODE"`` (``"Basic256Sha256,SignAndEncrypt"``, see
+        :data:`valvewatch.live.config.POLICIES`), or ``"None"`` (default).
+    certificate, private_key : path-like, optional
+        The server's application instance certificate and key (with ``security``).
+    users : sequence of (name, password), optional
+        Users a session must be (anonymous sessions are then refused).
+    trusted_clients : sequence of path-like, optional
+        Client certificates trusted (default: any).
     clock_steps : sequence of (valve, signal, at_s, offset_s), optional
         Hostile clocks: the valve's ``signal`` sample at ``at_s`` (simulated s) is
         stamped ``offset_s`` later than the plant's clock says (a year ahead:
@@ -114,6 +127,11 @@ class SimPlantServer:
         block: int = 200,
         freeze: Sequence[tuple[str, str, float, float]] = (),
         clock_steps: Sequence[tuple[str, str, float, float]] = (),
+        security: str = "None",
+        certificate: str | os.PathLike[str] | None = None,
+        private_key: str | os.PathLike[str] | None = None,
+        users: Sequence[tuple[str, str]] = (),
+        trusted_clients: Sequence[str | os.PathLike[str]] = (),
     ) -> None:
         self.host, self.port = parse_endpoint(endpoint)
         if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
@@ -129,6 +147,20 @@ class SimPlantServer:
         self._nodes: list[tuple[ua.NodeId, ua.NodeId]] = []
         self._freeze = _freeze_table(simulator, freeze)
         self._steps = _clock_step_table(simulator, clock_steps)
+        self.security = security_text(security, "security")
+        if self.security != "None" and (certificate is None or private_key is None):
+            raise ParameterError(
+                parameter="certificate",
+                expected="a certificate and private key with security "
+                f"{self.security!r} (valvewatch certificate create makes them)",
+                given=certificate,
+            )
+        self.certificate, self.private_key = certificate, private_key
+        self.users = users_from_tables(
+            [{"name": n, "role": "viewer", "password": pw} for n, pw in users],
+            source="sim-plant --user",
+        )
+        self.trusted_clients = [os.fspath(f) for f in trusted_clients]
         self._held: dict[tuple[int, int], float] = {}
 
     @property
@@ -142,7 +174,15 @@ class SimPlantServer:
         await srv.init()
         srv.set_endpoint(f"opc.tcp://{self.host}:{self.port}")
         srv.set_server_name("valvewatch sim-plant")
-        srv.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        await secure_server(
+            srv,
+            security=(self.security,),
+            certificate=self.certificate,
+            private_key=self.private_key,
+            users=self.users,
+            anonymous=not len(self.users),
+            trusted_clients=self.trusted_clients,
+        )
         self.ns = await srv.register_namespace(SIM_PLANT_NAMESPACE)
         plant = await srv.nodes.objects.add_object(
             ua.NodeId.from_string(f"ns={self.ns};s=Plant"), ua.QualifiedName("Plant", self.ns)

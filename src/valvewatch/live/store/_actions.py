@@ -123,13 +123,20 @@ def apply_action(
 
 
 def apply_and_read(
-    store: Store, *, valve: str, action: str, now: float, duration_s: float | None
+    store: Store,
+    *,
+    valve: str,
+    action: str,
+    now: float,
+    duration_s: float | None,
+    by: str = "OPC UA",
 ) -> tuple[ActionResult, ValveState | None] | ValvewatchError:
-    """:func:`apply_action` over OPC UA, and the valve's state after it; the caller's
-    mistake (a :class:`ValvewatchError`) is returned, not raised, so that the store
-    writer's thread, which runs it, takes only the store's own failures as failures."""
+    """:func:`apply_action` over OPC UA (``by``: the operator), and the valve's state after
+    it; the caller's mistake (a :class:`ValvewatchError`) is returned, not raised, so that
+    the store writer's thread, which runs it, takes only the store's own failures as
+    failures."""
     try:
-        res = apply_action(store, valve, action, now, duration_s=duration_s, by="OPC UA")
+        res = apply_action(store, valve, action, now, duration_s=duration_s, by=by)
     except ValvewatchError as exc:
         return exc
     return res, store.state(valve)
