@@ -296,7 +296,7 @@ class ValveTable(_Table):
     max_stop_s: Annotated[float, Field(ge=0), AfterValidator(_not_nan)] = math.inf
     friction: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.05
     alarm: dict[str, Any] | None = None
-    priority: Text | None = None
+    priority: Any = None  # checked by AlarmConfig, whose words say what it accepts
 
 
 class MonitorFile(_Table):
