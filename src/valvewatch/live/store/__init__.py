@@ -3,7 +3,8 @@ and position traces in Parquet.
 
 ``_store`` is the :class:`Store` and its transactions; ``_records`` the values it keeps;
 ``_journal`` the SQLite schema and rows; ``_windows`` and ``_traces`` the Parquet parts,
-one valve and one UTC day each; ``_compact`` the compaction of a finished day's parts;
+one valve and one UTC day each; ``_parts`` the catalogue of the parts the store wrote
+(nothing else is read or deleted); ``_compact`` the compaction of a finished day's parts;
 ``_writer`` the commits on a thread of their own; ``_actions`` the operators' actions on
 a stored alarm (``alarms ack`` and the dashboard).
 """
