@@ -341,3 +341,27 @@ def test_a_server_reachable_from_other_machines_needs_security_and_users(tmp_pat
         load_config(tmp_path / "m.toml")
     assert main(["monitor", str(tmp_path / "m.toml")]) == 2
     assert not (tmp_path / "store").exists()  # refused before anything starts
+
+
+def test_password_guessing_is_throttled_per_user_name():
+    """A wrong password costs scrypt on the event loop: after 5 failures in 10 s a name is
+    refused unchecked, an unknown name costs nothing, a right password stays cached."""
+    import time
+
+    from valvewatch._users import users_from_tables
+    from valvewatch.live.opcua._security import UserManager
+
+    users = users_from_tables(
+        [{"name": "ana", "role": "operator", "password": OPERATOR_PASSWORD}], source="t"
+    )
+    um = UserManager(users, anonymous=False)
+    assert um.get_user(None, "ana", OPERATOR_PASSWORD).name == "ana"
+    assert um.get_user(None) is None  # anonymous refused here
+    t = time.process_time()
+    for _ in range(50):
+        assert um.get_user(None, "ana", "guess") is None
+        assert um.get_user(None, "mallory", "guess") is None
+    cpu = time.process_time() - t
+    assert len(um._checks["ana"]) == UserManager.CHECKS  # only 5 of the 50 were checked
+    assert cpu < 50 * 0.07  # far less than 50 checks' worth (each about 0.07 s)
+    assert um.get_user(None, "ana", OPERATOR_PASSWORD).name == "ana"  # cached: still in

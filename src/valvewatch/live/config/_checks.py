@@ -88,6 +88,11 @@ def source_files(p: Problems, src: SourceTable, base: Path) -> SourceTable:
 
 
 def source_warnings(src: SourceTable, cpath: Path, warnings: list[str]) -> None:
+    if not math.isinf(src.max_ahead_s) and src.max_ahead_s > 86400.0:
+        warnings.append(
+            f"[source]: 'max_ahead_s' is {src.max_ahead_s:g} s: a sample stamped up to that far "
+            "ahead of the monitor's clock is taken (fit for sim-plant faster than real time)"
+        )
     if math.isinf(src.max_ahead_s):
         warnings.append(
             "[source]: 'max_ahead_s' is inf: source times are not checked against the "

@@ -26,8 +26,10 @@ from __future__ import annotations
 
 import contextvars
 import hashlib
+import hmac
 import logging
 import os
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -216,9 +218,21 @@ class UserManager(_AsyncuaUserManager):
     X.509 user tokens are not offered (the server's identity tokens are anonymous and
     user name)."""
 
+    #: Failed password checks per user name within :attr:`WINDOW_S` at most, after which
+    #: the name is refused unchecked until they age: a check costs tens of milliseconds of
+    #: the event loop (scrypt), so guessing is throttled per name.
+    CHECKS = 5
+    WINDOW_S = 10.0
+
     def __init__(self, users: Users, *, anonymous: bool) -> None:
         self.users = users
         self.anonymous = anonymous
+        self._checks: dict[str, list[float]] = {}
+        self._key = os.urandom(32)
+        self._good: set[bytes] = set()  # keyed digests of logins that succeeded
+
+    def _digest(self, name: str, secret: str) -> bytes:
+        return hmac.new(self._key, f"{name}\0{secret}".encode(), hashlib.sha256).digest()
 
     def get_user(
         self,
@@ -232,12 +246,23 @@ class UserManager(_AsyncuaUserManager):
         # names a user
         if username is None:
             return User(role=UserRole.Anonymous) if self.anonymous else None
-        if not isinstance(password, str):
+        if not isinstance(password, str) or username not in self.users:
+            return None  # an unknown name costs no check
+        if self._digest(username, password) in self._good:  # a login that succeeded before
+            return User(role=UserRole.User, name=username)
+        now = time.monotonic()
+        recent = [t for t in self._checks.get(username, []) if now - t < self.WINDOW_S]
+        if len(recent) >= self.CHECKS:
+            self._checks[username] = recent
+            logger.warning("OPC UA: user %r refused unchecked (%d failed tries in %g s)",
+                           username, len(recent), self.WINDOW_S)  # fmt: skip
             return None
         user = self.users.authenticate(username, password)
         if user is None:
+            self._checks[username] = [*recent, now]  # failures only: a good one is cached
             logger.warning("OPC UA: user %r refused (unknown user or wrong password)", username)
             return None
+        self._good.add(self._digest(username, password))
         return User(role=UserRole.User, name=user.name)
 
 
