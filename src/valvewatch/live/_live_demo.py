@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ParameterError, ValvewatchError
+from .._errors import ValvewatchError
+from .._validation import Interval, check
 from ..detection import calibrate_one_class_rule, detector_config
 from ..excitation import band_limited_uniform
 from ..ne107 import NE107
@@ -176,11 +177,8 @@ def run_live_demo(
     -------
     LiveDemoResult
     """
-    ok = isinstance(valves, int) and 2 <= valves <= 50
-    if not ok:
-        raise ParameterError(f"The 'valves' parameter must be an integer in 2..50. Got {valves!r}.")
-    if not (isinstance(simulated_s, int | float) and simulated_s >= 120):
-        raise ParameterError(f"The 'simulated_s' parameter must be >= 120. Got {simulated_s!r}.")
+    check("run_live_demo", "valves", valves, Interval(int, 2, 50))
+    check("run_live_demo", "simulated_s", simulated_s, Interval(float, 120, None))
     return asyncio.run(_run(Path(folder), valves, float(speed), float(simulated_s), seed, say))
 
 

@@ -24,8 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import excitation
-from .._errors import ParameterError, check_param
+from .._errors import ParameterError
 from .._rng import RngLike, as_generator
+from .._validation import check_param
 from ..valve import FaultSpec, ValveParams, fault_kind, simulate
 from .store import check_valve_name
 
@@ -74,7 +75,10 @@ class PlantFault:
         try:
             entry = fault_kind(self.kind, PLANT_MODEL)
         except ParameterError as exc:
-            raise ParameterError(f"The 'kind' parameter of {o}: {exc}.") from None
+            raise ParameterError(
+                f"The 'kind' parameter of {o}: {exc}.", parameter="kind",
+                expected="a fault kind of the plant's valve", given=self.kind, owner=o,
+            ) from None  # fmt: skip
         for name in ("size", "start_s", "ramp_s"):
             v = getattr(self, name)
             check_param(o, name, isinstance(v, int | float) and math.isfinite(v), "a number", v)
@@ -95,15 +99,17 @@ class PlantFault:
         if len(parts) not in (4, 5):
             raise ParameterError(
                 f"expected VALVE:KIND:SIZE:START_S[:RAMP_S] (e.g. V002:friction:0.10:60), "
-                f"got {text!r}"
-            )
+                f"got {text!r}",
+                parameter="fault", expected="VALVE:KIND:SIZE:START_S[:RAMP_S]", given=text,
+            )  # fmt: skip
         valve, kind = parts[0], parts[1]
         try:
             nums = [float(p) for p in parts[2:]]
         except ValueError:
             raise ParameterError(
-                f"SIZE, START_S and RAMP_S must be numbers in the fault {text!r}"
-            ) from None
+                f"SIZE, START_S and RAMP_S must be numbers in the fault {text!r}",
+                parameter="fault", expected="VALVE:KIND:SIZE:START_S[:RAMP_S]", given=text,
+            ) from None  # fmt: skip
         return cls(valve, kind, *nums)
 
     def spec(self, dt: float) -> FaultSpec:
@@ -208,12 +214,18 @@ class PlantSimulator:
             if f.valve not in self.names:
                 raise ParameterError(
                     f"fault on valve {f.valve!r}, but the plant has {self.names[0]}.."
-                    f"{self.names[-1]}"
-                )
+                    f"{self.names[-1]}",
+                    parameter="faults", expected=f"faults of {self.names[0]}..{self.names[-1]}",
+                    given=f.valve, owner="PlantSimulator",
+                )  # fmt: skip
             i = self.names.index(f.valve)
             spec = f.spec(self.dt)
             if any(s.kind == spec.kind for s in self._specs[i]):
-                raise ParameterError(f"valve {f.valve} has more than one {f.kind} fault")
+                raise ParameterError(
+                    f"valve {f.valve} has more than one {f.kind} fault", parameter="faults",
+                    expected="one fault of each kind per valve", given=f.kind,
+                    owner="PlantSimulator",
+                )  # fmt: skip
             self._specs[i].append(spec)
         g = as_generator(rng)
         self._input_rngs = g.spawn(n_valves)

@@ -37,7 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._errors import ParameterError, check_param
+from .._errors import ParameterError
+from .._validation import Options, check, check_param
 from ..ne107 import NE107
 from .alarms import AlarmState
 
@@ -144,8 +145,9 @@ def _as_pair(u: ArrayLike, y: ArrayLike) -> tuple[NDArray[np.float64], NDArray[n
     if ua.ndim != 1 or ua.shape != ya.shape or ua.size == 0:
         raise ParameterError(
             f"The 'u' and 'y' arguments must be 1-D of one non-zero length. Got {ua.shape} and "
-            f"{ya.shape}."
-        )
+            f"{ya.shape}.",
+            parameter="u", expected="1-D of y's non-zero length", given=ua, shown=str(ua.shape),
+        )  # fmt: skip
     return ua, ya
 
 
@@ -305,11 +307,7 @@ def device_status(
     >>> r.status.label, int(r.status)
     ('Maintenance required', 4)
     """
-    if signal_problem is not None and signal_problem not in SIGNAL_PROBLEMS:
-        raise ParameterError(
-            f"The 'signal_problem' parameter of device_status must be one of {SIGNAL_PROBLEMS} "
-            f"or None. Got {signal_problem!r} instead."
-        )
+    check("device_status", "signal_problem", signal_problem, Options((*SIGNAL_PROBLEMS, None)))
     found: dict[NE107, list[str]] = {s: [] for s in PRECEDENCE}
     if signal_problem is not None:
         found[NE107.FAILURE].append(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..._errors import check_param
+from ..._validation import check_param
 from ._states import check_time, positive_number
 
 __all__ = [

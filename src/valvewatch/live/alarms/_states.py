@@ -9,8 +9,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
-from ..._errors import check_param
-from ..._validation import is_finite_real
+from ..._validation import check_param, is_finite_real
 
 __all__ = [
     "HIDDEN",

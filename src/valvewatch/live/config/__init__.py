@@ -16,7 +16,7 @@ from ._config import (
     load_config,
 )
 from ._problems import ConfigError
-from ._schema import MODES, POLICIES, security_text
+from ._schema import MODES, POLICIES, endpoint_parts, security_text
 
 __all__ = [
     "MAX_CONFIG_BYTES",
@@ -27,6 +27,7 @@ __all__ = [
     "ServerConfig",
     "SourceConfig",
     "ValveConfig",
+    "endpoint_parts",
     "is_loopback",
     "load_config",
     "security_text",

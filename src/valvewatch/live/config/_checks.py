@@ -227,7 +227,8 @@ def valve_configs(
         return []
     names: set[str] = set()
     nodes: dict[str, str] = {}  # node text -> the valve and signal that has it
-    has_ns = source is not None and source.namespace is not None
+    # without a valid [source], no browse path is said to need its namespace too
+    has_ns = source is None or source.namespace is not None
     valves = []
     for i, t in enumerate(vt):
         if not isinstance(t, dict):

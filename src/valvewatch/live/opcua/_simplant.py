@@ -32,8 +32,9 @@ from asyncua import Server, ua
 
 from ..._errors import ParameterError, ValvewatchError
 from ..._users import users_from_tables
+from ..._validation import Interval, check
 from .._plant import PlantSimulator
-from ..config import security_text
+from ..config import endpoint_parts, security_text
 from ._security import secure_server
 
 __all__ = ["SIM_PLANT_NAMESPACE", "SimPlantServer", "node_id_text", "parse_endpoint", "serve"]
@@ -53,13 +54,13 @@ def node_id_text(ns: int, valve: str, signal: str) -> str:
 
 
 def parse_endpoint(url: str) -> tuple[str, int]:
-    if not url.startswith("opc.tcp://"):
-        raise ParameterError(f"expected an endpoint opc.tcp://HOST:PORT, got {url!r}")
-    rest = url[len("opc.tcp://") :].split("/", 1)[0]
-    host, sep, port = rest.rpartition(":")
-    if not sep or not host or not port.isdigit() or int(port) > 65535:
-        raise ParameterError(f"expected an endpoint opc.tcp://HOST:PORT, got {url!r}")
-    return host, int(port)
+    """``(host, port)`` of ``opc.tcp://HOST:PORT`` (port 0: any free one)."""
+    try:
+        return endpoint_parts(url)
+    except (ValueError, AttributeError):
+        raise ParameterError(
+            parameter="endpoint", expected="opc.tcp://HOST:PORT", given=url
+        ) from None
 
 
 class SimPlantServer:
@@ -134,8 +135,7 @@ class SimPlantServer:
         trusted_clients: Sequence[str | os.PathLike[str]] = (),
     ) -> None:
         self.host, self.port = parse_endpoint(endpoint)
-        if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
-            raise ParameterError(f"The 'speed' parameter must be a positive number. Got {speed!r}.")
+        check("SimPlantServer", "speed", speed, Interval(float, 0, None, closed="neither"))
         self.sim = simulator
         self.speed = float(speed)
         self.start_time = start_time

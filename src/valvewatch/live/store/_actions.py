@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..._errors import ParameterError, ValvewatchError
+from ..._validation import Options, check
 from ..alarms import Acknowledge, RemoveFromService, ReturnToService, Shelve, Transition, Unshelve
 from ._records import check_valve_name
 from ._store import Store, ValveState
@@ -103,12 +104,13 @@ def apply_action(
     ActionResult
     """
     check_valve_name(valve)
-    if action not in ACTIONS:
-        known = ", ".join(ACTIONS)
-        raise ParameterError(f"unknown alarm action {action!r}; expected one of {known}")
+    check("apply_action", "action", action, Options(tuple(ACTIONS)))
     if (action == "shelve") != (duration_s is not None):
         raise ParameterError(
-            "a shelve needs a duration" if action == "shelve" else f"'{action}' takes no duration"
+            "a shelve needs a duration" if action == "shelve" else f"'{action}' takes no duration",
+            parameter="duration_s",
+            expected="a duration with 'shelve' only",
+            given=duration_s,
         )
     event: Acknowledge | Shelve | Unshelve | RemoveFromService | ReturnToService
     if action == "shelve":

@@ -95,7 +95,8 @@ def open_database(path: Path, create: bool, *, check: bool = False) -> sqlite3.C
             raise DataError(f"cannot create store {path}: {exc.strerror}") from None
     try:
         try:
-            con = sqlite3.connect(db, timeout=10.0, isolation_level=None)
+            # the real path: SQLite cannot open a database named through '..' after '~'
+            con = sqlite3.connect(os.path.realpath(db), timeout=10.0, isolation_level=None)
             con.execute("PRAGMA journal_mode=WAL")
             con.execute("PRAGMA synchronous=FULL")
         except sqlite3.OperationalError:
