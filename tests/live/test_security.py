@@ -365,3 +365,36 @@ def test_password_guessing_is_throttled_per_user_name():
     assert len(um._checks["ana"]) == UserManager.CHECKS  # only 5 of the 50 were checked
     assert cpu < 50 * 0.07  # far less than 50 checks' worth (each about 0.07 s)
     assert um.get_user(None, "ana", OPERATOR_PASSWORD).name == "ana"  # cached: still in
+
+
+@pytest.mark.parametrize("security", ["Aes128_Sha256_RsaOaep,Sign", "Basic256Sha256,Sign"])
+def test_the_monitor_s_client_meets_the_other_policies(tmp_path, pki, security):
+    """The client side of every policy and mode the configuration accepts (the secure
+    session test above runs Basic256Sha256 SignAndEncrypt)."""
+    from valvewatch.live.config import SourceConfig
+    from valvewatch.live.opcua._security import secure_client
+
+    async def scenario():
+        plant = _plant(pki)
+        plant.security = security
+        await plant.start()
+        try:
+            src = SourceConfig(
+                endpoint=plant.endpoint,
+                security=security,
+                certificate=str(pki["monitor"].certificate),
+                private_key=str(pki["monitor"].private_key),
+                server_certificate=(str(pki["plant"].certificate),),
+                user=PLANT_USER,
+                password=PLANT_PASSWORD,
+            )
+            c = Client(plant.endpoint, timeout=10)
+            await secure_client(c, src)
+            async with c:
+                node = c.get_node(f"ns={plant.ns};s=Plant/V001/Input")
+                return await node.read_browse_name(), c.security_policy.URI
+        finally:
+            await plant.stop()
+
+    name, uri = asyncio.run(asyncio.wait_for(scenario(), 60))
+    assert name.Name == "Input" and uri.endswith(security.split(",")[0])

@@ -151,14 +151,22 @@ def _not_nan(v: float) -> float:
 def _files(v: Any) -> tuple[str, ...]:
     """One file name or an array of them."""
     items = [v] if isinstance(v, str) else v
-    if not isinstance(items, list) or not items or not all(isinstance(x, str) for x in items):
+    if (
+        not isinstance(items, list | tuple)
+        or not items
+        or not all(isinstance(x, str) for x in items)
+    ):
         raise ValueError(f"must be a file name or an array of them, got {_show(v)}")
     return tuple(_text(x) for x in items)
 
 
 def _securities(v: Any) -> tuple[str, ...]:
     items = [v] if isinstance(v, str) else v
-    if not isinstance(items, list) or not items or not all(isinstance(x, str) for x in items):
+    if (
+        not isinstance(items, list | tuple)
+        or not items
+        or not all(isinstance(x, str) for x in items)
+    ):
         raise ValueError(f"must be 'POLICY,MODE' or an array of them, got {_show(v)}")
     return tuple(dict.fromkeys(_security(x) for x in items))
 
