@@ -36,3 +36,17 @@ async def wait_until(
             return
         assert loop.time() < end, f"timed out after {timeout:g} s waiting for {what}"
         await asyncio.sleep(0.05)
+
+
+def all_arrived(service, last_t: float, slack: float = 1e-3) -> Callable[[], bool]:
+    """A condition: every signal of every valve of ``service`` (a MonitorService) has
+    reached source time ``last_t`` (the plant's last sample), within ``slack``."""
+
+    def arrived() -> bool:
+        return all(
+            (x.last_t or 0.0) >= last_t - slack
+            for m in service.monitors.values()
+            for x in m._tracks
+        )
+
+    return arrived

@@ -17,6 +17,7 @@ from valvewatch.live.config._config import load_config
 from valvewatch.live.opcua._service import MonitorService
 from valvewatch.live.opcua._simplant import SimPlantServer
 
+from .helpers import all_arrived, wait_until
 from .test_service import CONFIG, VALVE
 
 DT = 0.1
@@ -73,8 +74,11 @@ def test_bad_samples_a_clock_step_and_a_mismatched_model_are_reported_not_fatal(
             assert service.connected
             assert plant.start_time is not None
             # 20 times faster than real time: stamped in the past, never ahead of the clock
-            await _publish(plant, sim, plant.start_time - N * DT)
-            await asyncio.sleep(2.0)
+            t0 = plant.start_time - N * DT
+            await _publish(plant, sim, t0)
+            # the last samples in (V001's clock stepped back: its input lags by STEP_S)
+            ok = all_arrived(service, t0 + (N - 1) * DT - STEP_S - DT)
+            await wait_until(lambda: task.done() or ok(), "the last samples")
             assert not task.done()  # nothing stopped the service
         finally:
             service.stop()

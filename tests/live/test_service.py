@@ -14,6 +14,8 @@ from valvewatch.live.config._config import load_config
 from valvewatch.live.opcua._service import MonitorService
 from valvewatch.live.opcua._simplant import SimPlantServer
 
+from .helpers import wait_until
+
 CONFIG = """
 [source]
 endpoint = "{endpoint}"
@@ -203,7 +205,21 @@ def test_monitor_killed_with_sigkill_resumes_from_the_store(tmp_path, model_file
         try:
             procs.append(await start_monitor())
             await srv.run(duration_s=80.0)  # 5 windows; the alarm raised on V002
-            await asyncio.sleep(2.0)  # a flush or two
+
+            def committed(n):  # the store has V002's alarm and n windows of V001
+                def ok():
+                    with Store(store) as s:
+                        a, b = s.state("V002"), s.state("V001")
+                    return (
+                        a is not None
+                        and a.alarm.state is AlarmState.UNACKNOWLEDGED
+                        and b is not None
+                        and b.window_seq >= n
+                    )
+
+                return ok
+
+            await wait_until(committed(3), "the first monitor's commits")
             procs[0].send_signal(signal.SIGKILL)
             await procs[0].wait()
             with Store(store) as s:
@@ -213,7 +229,7 @@ def test_monitor_killed_with_sigkill_resumes_from_the_store(tmp_path, model_file
             await srv.run(duration_s=20.0)  # samples while the monitor is down: a gap
             procs.append(await start_monitor())
             await srv.run(duration_s=64.0)
-            await asyncio.sleep(2.0)
+            await wait_until(committed(n_before + 1), "the second monitor's commits")
             procs[1].send_signal(signal.SIGTERM)
             assert await asyncio.wait_for(procs[1].wait(), 30) == 0
         finally:

@@ -118,6 +118,7 @@ def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file)
     from valvewatch.live.opcua._service import MonitorService
     from valvewatch.live.opcua._simplant import SimPlantServer
 
+    from .helpers import all_arrived, wait_until
     from .test_service import CONFIG, VALVE
 
     async def scenario():
@@ -146,7 +147,8 @@ def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file)
                     seen[v].add((service.monitors[v].status, service.monitors[v].reasons[:1]))
                 await asyncio.sleep(0.05)
             await feed
-            await asyncio.sleep(1.5)  # the last flush
+            last = plant.source_time(plant.samples_published - 1)
+            await wait_until(all_arrived(service, last), "the last samples")
         finally:
             service.stop()
             await asyncio.wait_for(task, 20)

@@ -87,6 +87,7 @@ def _scenario(tmp_path, sim_seconds, **service_kw):
     from valvewatch.live.opcua._service import MonitorService
     from valvewatch.live.opcua._simplant import SimPlantServer
 
+    from .helpers import all_arrived, wait_until
     from .test_service import CONFIG, VALVE
 
     async def run():
@@ -105,7 +106,10 @@ def _scenario(tmp_path, sim_seconds, **service_kw):
                 await asyncio.sleep(0.05)
             feed = asyncio.ensure_future(plant.run(duration_s=sim_seconds))
             await asyncio.wait([feed, task], return_when=asyncio.FIRST_COMPLETED)
-            await asyncio.sleep(1.0)
+            if not task.done():  # the last samples in, unless the service stopped
+                last = plant.source_time(plant.samples_published - 1)
+                arrived = all_arrived(service, last)
+                await wait_until(lambda: task.done() or arrived(), "the last samples")
         finally:
             service.stop()
             try:
