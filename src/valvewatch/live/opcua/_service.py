@@ -258,7 +258,8 @@ class MonitorService:
                 self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
-                pass  # stopping is not a signal failure: keep the last judged status
+                # stopping is not a signal failure, nor its end: keep the last status
+                problem = self._problem.get(v.name)
             elif not self.connected:
                 problem = "missing"
             elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
