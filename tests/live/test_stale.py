@@ -118,12 +118,17 @@ def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file)
     from valvewatch.live.opcua._service import MonitorService
     from valvewatch.live.opcua._simplant import SimPlantServer
 
+    from .helpers import all_arrived, wait_until
     from .test_service import CONFIG, VALVE
 
     async def scenario():
         sim = PlantSimulator(2, dt=DT, noise_std=0.002, rng=2)
         plant = SimPlantServer(
-            sim, "opc.tcp://127.0.0.1:0", speed=20.0, freeze=[("V001", "Position", 20.0, 40.0)]
+            sim,
+            "opc.tcp://127.0.0.1:0",
+            speed=20.0,
+            duration_s=100.0,
+            freeze=[("V001", "Position", 20.0, 40.0)],
         )
         await plant.start()
         valves = "".join(VALVE.format(name=n) + "frozen_after_s = 10.0\n" for n in sim.names)
@@ -142,7 +147,8 @@ def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file)
                     seen[v].add((service.monitors[v].status, service.monitors[v].reasons[:1]))
                 await asyncio.sleep(0.05)
             await feed
-            await asyncio.sleep(1.5)  # the last flush
+            last = plant.source_time(plant.samples_published - 1)
+            await wait_until(all_arrived(service, last), "the last samples")
         finally:
             service.stop()
             await asyncio.wait_for(task, 20)

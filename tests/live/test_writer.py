@@ -87,11 +87,12 @@ def _scenario(tmp_path, sim_seconds, **service_kw):
     from valvewatch.live.opcua._service import MonitorService
     from valvewatch.live.opcua._simplant import SimPlantServer
 
+    from .helpers import all_arrived, wait_until
     from .test_service import CONFIG, VALVE
 
     async def run():
         sim = PlantSimulator(3, dt=0.1, noise_std=0.002, rng=5)
-        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0)
+        plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=sim_seconds)
         await plant.start()
         valves = "".join(VALVE.format(name=n) for n in sim.names)
         (tmp_path / "m.toml").write_text(CONFIG.format(endpoint=plant.endpoint, valves=valves))
@@ -105,7 +106,10 @@ def _scenario(tmp_path, sim_seconds, **service_kw):
                 await asyncio.sleep(0.05)
             feed = asyncio.ensure_future(plant.run(duration_s=sim_seconds))
             await asyncio.wait([feed, task], return_when=asyncio.FIRST_COMPLETED)
-            await asyncio.sleep(1.0)
+            if not task.done():  # the last samples in, unless the service stopped
+                last = plant.source_time(plant.samples_published - 1)
+                arrived = all_arrived(service, last)
+                await wait_until(lambda: task.done() or arrived(), "the last samples")
         finally:
             service.stop()
             try:
@@ -164,11 +168,13 @@ def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
 
     real = _store.write_parts
     calls = [0]
+    written = []  # the windows of the commits that got through
 
     def fill_up(*a, **k):
         calls[0] += 1
         if calls[0] > 4:
             raise OSError(28, "No space left on device")
+        written.append(len(a[2]))
         return real(*a, **k)
 
     monkeypatch.setattr(_store, "write_parts", fill_up)
@@ -179,4 +185,4 @@ def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
     monkeypatch.setattr(_store, "write_parts", real)
     _check_store(service.cfg.store_path, service)
     with Store(service.cfg.store_path) as s:
-        assert sum(s.state(v).window_seq for v in s.valves()) == 4
+        assert sum(s.state(v).window_seq for v in s.valves()) == sum(written) >= 4

@@ -86,6 +86,8 @@ COMMANDS: tuple[Command, ...] = (
             "check control loops from OP and PV: oscillation, valve stiction and its size, travel"),
     Command("user", "_user",
             "hash a user's password for a configuration, or make a new access token"),
+    Command("certificate", "_certificate",
+            "make an OPC UA application instance certificate and key (for secure OPC UA)"),
 )  # fmt: skip
 
 

@@ -15,7 +15,10 @@ One asyncio loop runs:
   interpreter); a valve is ``stale`` when no sample with a new source time stamp has
   arrived for ``stale_after_s`` (wall clock) or a signal's value is frozen (the same
   value for longer than ``frozen_after_s`` of source time, see :class:`ValveMonitor`),
-  and ``missing`` while the source is disconnected (NE 107 Failure either way);
+  and ``missing`` while the source is disconnected (NE 107 Failure either way); a
+  sample stamped more than ``max_ahead_s`` ahead of the monitor's clock is refused
+  (see :class:`ValveMonitor`), and a valve whose samples are all refused so is
+  ``clock_ahead`` instead of stale (Failure, with that reason);
 * the **diagnosis**: between processing and committing, each flush diagnoses the
   windows just judged faulty (:mod:`valvewatch.live.monitor._diagnosis`) in one worker thread,
   at most :data:`MAX_DIAGNOSES` per flush (valves whose alarm is not yet active first)
@@ -57,6 +60,7 @@ from ..monitor import CommitResult, ValveMonitor, diagnose_pending
 from ..store import DayCompactor, Store, StoreWriter, WindowRecord, apply_and_read
 from . import _heap
 from ._client import SampleHandler, resolve_signals, subscribe_every_sample
+from ._security import secure_client
 from ._server import MonitorServer, PublishedStatus
 
 __all__ = ["MonitorService"]
@@ -142,7 +146,7 @@ class MonitorService:
         except (TypeError, ValueError):
             value, good = math.nan, False
         m = self.monitors[valve]
-        if m.add(sig, ts.timestamp(), value, good):
+        if m.add(sig, ts.timestamp(), value, good, now=time.time()):
             # only a sample with a new source time stamp counts: a server that sends
             # the same time stamp again and again is stale
             self._last_arrival[valve] = time.monotonic()
@@ -162,6 +166,7 @@ class MonitorService:
                 src.endpoint, timeout=src.timeout_s, watchdog_intervall=max(5.0, src.timeout_s)
             )
             try:
+                await secure_client(client, src)  # an untrusted server: ValvewatchError
                 await client.connect()
                 try:
                     self._by_node.clear()
@@ -197,7 +202,7 @@ class MonitorService:
                 if self.connected:
                     self._journal_all("source_lost", f"lost {src.endpoint}: {exc!r}")
                 else:
-                    logger.warning("monitor: cannot reach %s (%r)", src.endpoint, exc)
+                    logger.warning("monitor: cannot reach %s (%s)", src.endpoint, _why(exc))
                 self.connected = False
                 with contextlib.suppress(asyncio.TimeoutError):
                     await asyncio.wait_for(self._stop.wait(), timeout=delay)
@@ -240,7 +245,7 @@ class MonitorService:
 
         Returns the number of windows judged.
         """
-        now_m = time.monotonic()
+        now_m, now = time.monotonic(), time.time()
         judged = 0
         for v in self.cfg.valves:
             m = self.monitors[v.name]
@@ -253,13 +258,16 @@ class MonitorService:
                 self._processed[v.name] = now_m
             problem = None
             if self._stop.is_set():
-                pass  # stopping is not a signal failure: keep the last judged status
+                # stopping is not a signal failure, nor its end: keep the last status
+                problem = self._problem.get(v.name)
             elif not self.connected:
                 problem = "missing"
             elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
                 v.stale_after_s
             ):
-                problem = "stale"
+                # no sample taken for a while: because every one is stamped ahead?
+                ahead = m.last_ahead is not None and now - m.last_ahead < v.stale_after_s
+                problem = "clock_ahead" if ahead and not m.frozen else "stale"
             if self._problem.get(v.name, "") != problem:
                 self._problem[v.name] = problem
                 self._dirty.add(v.name)
@@ -397,7 +405,9 @@ class MonitorService:
                 self.on_published(v.name, st, time.time())
         return n
 
-    async def _operator_action(self, valve: str, action: str, duration_s: float | None) -> str:
+    async def _operator_action(
+        self, valve: str, action: str, duration_s: float | None, by: str = "OPC UA"
+    ) -> str:
         """An OPC UA method call: the same action as ``valvewatch alarms``, then shown."""
         assert self.store is not None
         # the windows shown but not yet committed first (diagnosed), so the action sees them
@@ -406,7 +416,12 @@ class MonitorService:
             await self.diagnose()
         self._hand_over(valve)
         act = functools.partial(
-            apply_and_read, valve=valve, action=action, now=time.time(), duration_s=duration_s
+            apply_and_read,
+            valve=valve,
+            action=action,
+            now=time.time(),
+            duration_s=duration_s,
+            by=by,
         )
         if self.writer is None:
             out = act(self.store)
@@ -437,7 +452,7 @@ class MonitorService:
         installed = []
         try:
             for v in self.cfg.valves:
-                self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name))
+                self.monitors[v.name] = ValveMonitor(v, self.store.state(v.name), now=time.time())
             n = self.max_queued or max(256, 4 * len(self.cfg.valves))
             self.writer = StoreWriter(self.cfg.store_path, max_queued=n).start()
             self.compactor = DayCompactor(self.writer, [v.name for v in self.cfg.valves])
@@ -446,6 +461,7 @@ class MonitorService:
                     self.cfg.server_endpoint,
                     [v.name for v in self.cfg.valves],
                     on_action=self._operator_action,
+                    config=self.cfg.server,
                 )
                 await self.server.start()
                 await self.publish(force=True)
@@ -488,3 +504,21 @@ class MonitorService:
         """Let the writer write what is queued, then stop it (off the loop)."""
         if self.writer is not None:
             await asyncio.to_thread(self.writer.close)
+
+
+_REFUSALS = {
+    "BadUserAccessDenied": "the server refuses the monitor's user ([source] user, password)",
+    "BadIdentityTokenRejected": "the server takes no session of the kind the monitor opens "
+    "(anonymous, or [source] user)",
+    "BadIdentityTokenInvalid": "the server refuses the monitor's user identity",
+    "BadCertificateUntrusted": "the server does not trust the monitor's certificate: its "
+    "administrator must trust [source] certificate",
+    "BadSecurityChecksFailed": "the server refuses the monitor's certificate or security",
+    "BadCertificateInvalid": "the server finds the monitor's certificate invalid",
+}
+
+
+def _why(exc: BaseException) -> str:
+    """Why a connection failed, in words where the server refused the monitor."""
+    name = type(exc).__name__
+    return f"{_REFUSALS[name]}: {name}" if name in _REFUSALS else repr(exc)
