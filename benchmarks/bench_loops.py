@@ -16,7 +16,8 @@ Usage: python benchmarks/bench_loops.py [--data DIR] [--per-case 10] [--seed 0] 
    tuning or an outside oscillation; flow, pressure, level and temperature loops), the
    issue's targets: stiction found in at least 95 % of loops with S >= 2 %, at most 5 % of
    the healthy oscillating loops called stiction, S within 1 % of span for S 2..10 %.
-3. Speed: CPU time of one check (read and judge) per record, and with ``--fleet N`` the
+3. Speed: CPU time of one check (read and judge) per record (after one warm-up check that
+   loads the compiled kernels), and with ``--fleet N`` the
    wall time of N real records checked by two worker processes.
 
 Prints one JSON object (the seed, the machine's load average, every figure); the table
@@ -79,6 +80,7 @@ def real_records(data: Path, lolo: bool) -> dict[str, object]:
 
     index = pd.read_csv(data / "index.csv")
     checks, cpu = [], []
+    check_loop(read_loop(data / index.file[0]))  # warm-up: load the compiled kernels
     for f in index.file:
         c0 = time.process_time()
         checks.append(check_loop(read_loop(data / f)))
@@ -155,6 +157,7 @@ def _share(rows: list[dict[str, object]], pred: object) -> dict[str, object]:
 
 
 def simulated(per_case: int, seed: int) -> dict[str, object]:
+    check_loop(simulated_case(simulated_cases(1, rng=seed)[0]))  # warm-up
     rows = [_sim_one(c) for c in simulated_cases(per_case, rng=seed)]
     by_type = {lt: _sim_rates([r for r in rows if r["loop_type"] == lt], None)
                for lt in dict.fromkeys(r["loop_type"] for r in rows)}  # fmt: skip

@@ -56,6 +56,107 @@ def _sse_static(
 
 
 @numba.njit(cache=True, nogil=True)
+def _lags(
+    x: NDArray[np.float64],
+    poles: NDArray[np.float64],
+    out: NDArray[np.float64],
+    sums: NDArray[np.float64],
+    squares: NDArray[np.float64],
+) -> None:
+    """``out[p]``: :func:`_lag` of ``x`` without dead time for each pole, in one pass (the
+    poles' recursions side by side), with the sum and sum of squares of each row."""
+    npoles = poles.size
+    s = np.full(npoles, x[0])
+    sums[:] = 0.0
+    squares[:] = 0.0
+    for k in range(x.size):
+        xk = x[k]
+        for p in range(npoles):
+            v = poles[p] * s[p] + (1.0 - poles[p]) * xk
+            s[p] = v
+            out[p, k] = v
+            sums[p] += v
+            squares[p] += v * v
+
+
+#: Dead times whose products with the PV :func:`_cross` sums in one pass (0 to this).
+CROSS_LAGS = 10
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"contract", "reassoc"})
+def _cross(y: NDArray[np.float64], pv: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """``out[d] = y[: n - d] @ pv[d:]`` for ``d = 0 .. CROSS_LAGS``, in one pass over ``y``
+    (eleven sums side by side, which the processor runs in parallel)."""
+    n = y.size
+    m = max(n - CROSS_LAGS, 0)
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = 0.0
+    for k in range(m):
+        v = y[k]
+        a0 += v * pv[k]
+        a1 += v * pv[k + 1]
+        a2 += v * pv[k + 2]
+        a3 += v * pv[k + 3]
+        a4 += v * pv[k + 4]
+        a5 += v * pv[k + 5]
+        a6 += v * pv[k + 6]
+        a7 += v * pv[k + 7]
+        a8 += v * pv[k + 8]
+        a9 += v * pv[k + 9]
+        a10 += v * pv[k + 10]
+    out[0], out[1], out[2], out[3], out[4], out[5] = a0, a1, a2, a3, a4, a5
+    out[6], out[7], out[8], out[9], out[10] = a6, a7, a8, a9, a10
+    for d in range(CROSS_LAGS + 1):
+        acc = out[d]
+        for k in range(m, n - d):
+            acc += y[k] * pv[k + d]
+        out[d] = acc
+
+
+@numba.njit(cache=True, nogil=True)
+def _sse_delays(
+    y: NDArray[np.float64],
+    sy: float,
+    syy: float,
+    delays: NDArray[np.int64],
+    pv: NDArray[np.float64],
+    head: NDArray[np.float64],
+    cross: NDArray[np.float64],
+    sp: float,
+    spp: float,
+    sse: NDArray[np.float64],
+    gain: NDArray[np.float64],
+) -> None:
+    """:func:`_sse_static` for every dead time at once: ``x[k] = y[k - d]`` (``y[0]``
+    before) has the sums of ``y`` without its last ``d`` samples plus ``d`` times ``y[0]``,
+    and its product with the PV is ``cross[d]`` (:func:`_cross`) plus ``y[0]`` times the
+    PV's first ``d`` samples summed (``head[d]``)."""
+    n = pv.size
+    y0 = y[0]
+    vpp = spp - sp * sp / n
+    for i in range(delays.size):
+        d = delays[i]
+        m = n - d
+        sx, sxx = sy, syy
+        for k in range(m, n):
+            sx -= y[k]
+            sxx -= y[k] * y[k]
+        sx += d * y0
+        sxx += d * y0 * y0
+        if d <= CROSS_LAGS:
+            sxp = y0 * head[d] + cross[d]
+        else:
+            sxp = y0 * head[d]
+            for k in range(m):
+                sxp += y[k] * pv[k + d]
+        vxx = sxx - sx * sx / n
+        if vxx <= 1e-12 * (sxx + 1e-300):
+            sse[i], gain[i] = max(vpp, 0.0), 0.0
+        else:
+            vxp = sxp - sx * sp / n
+            sse[i], gain[i] = max(vpp - vxp * vxp / vxx, 0.0), vxp / vxx
+
+
+@numba.njit(cache=True, nogil=True)
 def hammerstein_grid(
     op: NDArray[np.float64],
     pv: NDArray[np.float64],
@@ -69,7 +170,63 @@ def hammerstein_grid(
     """For every size: the least residual of ``pv ~ g x + c`` over the grid, and its
     (J, offset, pole, delay, gain); ``x`` is the valve's position through the lag and
     the dead time. A gain of the sign opposite to ``sign`` (when not 0) is not allowed:
-    the process's gain has the sign the controller's action says."""
+    the process's gain has the sign the controller's action says.
+
+    The same search as :func:`hammerstein_grid_reference`, with the dead times' sums
+    shared: one pass of the lags of every pole and one pass for the products of every dead
+    time with the PV."""
+    n = op.size
+    ns = sizes.size
+    best = np.full(ns, np.inf)
+    arg = np.zeros((ns, 5))
+    ys = np.empty((poles.size, n))
+    sy, syy = np.empty(poles.size), np.empty(poles.size)
+    sp = pv.sum()
+    spp = (pv * pv).sum()
+    head = np.zeros(delays.max() + 2)
+    for k in range(1, head.size):
+        head[k] = head[k - 1] + pv[k - 1]
+    cross = np.empty(CROSS_LAGS + 1)
+    sse = np.empty(delays.size)
+    gain = np.empty(delays.size)
+    flat = spp - sp * sp / n
+    for i in range(ns):
+        s = sizes[i]
+        for jf in jump_fractions:
+            j = jf * s
+            for off in offsets:
+                if s == 0.0 and (jf != jump_fractions[0] or off != offsets[0]):
+                    continue
+                mv = _position(op, s, j, op[0] + off * 0.5 * (s + j))
+                _lags(mv, poles, ys, sy, syy)
+                for p in range(poles.size):
+                    y = ys[p]
+                    _cross(y, pv, cross)
+                    _sse_delays(y, sy[p], syy[p], delays, pv, head, cross, sp, spp, sse, gain)
+                    for q in range(delays.size):
+                        e, g = sse[q], gain[q]
+                        if g * sign < 0.0:  # against the loop's action: no such process
+                            e, g = flat, 0.0
+                        if e < best[i]:
+                            best[i] = e
+                            arg[i, 0], arg[i, 1], arg[i, 2] = j, off, poles[p]
+                            arg[i, 3], arg[i, 4] = delays[q], g
+    return best, arg
+
+
+@numba.njit(cache=True, nogil=True)
+def hammerstein_grid_reference(
+    op: NDArray[np.float64],
+    pv: NDArray[np.float64],
+    sizes: NDArray[np.float64],
+    jump_fractions: NDArray[np.float64],
+    offsets: NDArray[np.float64],
+    poles: NDArray[np.float64],
+    delays: NDArray[np.int64],
+    sign: float = 0.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`hammerstein_grid` written out sample by sample for every dead time (the
+    slower form the tests hold the fast one to)."""
     n = op.size
     ns = sizes.size
     best = np.full(ns, np.inf)
