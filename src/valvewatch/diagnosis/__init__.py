@@ -32,6 +32,7 @@ from ._signature import (
 )
 from ._stops import travel_stop_windows
 from ._targets import DEFAULT_TARGETS, FaultTarget, HealthyTolerance
+from ._time_to_limit import TimeToLimit, time_to_limit
 from ._trial_tables import kind_confusion, kind_table
 from ._trial_values import TrialCase
 from ._trials import (
@@ -59,6 +60,7 @@ __all__ = [
     "PhysicalJudgement",
     "Segment",
     "SignatureClassifier",
+    "TimeToLimit",
     "TrialCase",
     "TrialValve",
     "cross_validated_confusion",
@@ -81,5 +83,6 @@ __all__ = [
     "predict_with_onset",
     "ramp_cases",
     "signature_features",
+    "time_to_limit",
     "travel_stop_windows",
 ]
