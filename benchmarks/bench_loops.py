@@ -17,8 +17,10 @@ Usage: python benchmarks/bench_loops.py [--data DIR] [--per-case 10] [--seed 0] 
    issue's targets: stiction found in at least 95 % of loops with S >= 2 %, at most 5 % of
    the healthy oscillating loops called stiction, S within 1 % of span for S 2..10 %.
 3. Speed: CPU time of one check (read and judge) per record (after one warm-up check that
-   loads the compiled kernels), and with ``--fleet N`` the
-   wall time of N real records checked by two worker processes.
+   loads the compiled kernels), and with ``--fleet N`` the wall time of N real records
+   checked by two worker processes, with the CPU time the checks took (on a machine
+   shared with other work the wall time is inflated; half the CPU time is what two free
+   cores would take).
 
 Prints one JSON object (the seed, the machine's load average, every figure); the table
 (markdown) goes to stderr, or to ``--table FILE``.
@@ -172,8 +174,10 @@ def simulated(per_case: int, seed: int) -> dict[str, object]:
     }  # fmt: skip
 
 
-def _fleet_one(path: str) -> str:
-    return check_loop(read_loop(path)).verdict.verdict
+def _fleet_one(path: str) -> tuple[str, float]:
+    c0 = time.process_time()
+    verdict = check_loop(read_loop(path)).verdict.verdict
+    return verdict, time.process_time() - c0
 
 
 def fleet(data: Path, n: int) -> dict[str, object]:
@@ -187,9 +191,13 @@ def fleet(data: Path, n: int) -> dict[str, object]:
     with ctx.Pool(2) as pool:
         pool.map(_fleet_one, files[:2])  # warm-up: import and load the compiled kernels
         w0 = time.perf_counter()
-        verdicts = pool.map(_fleet_one, work, chunksize=8)
+        done = pool.map(_fleet_one, work, chunksize=8)
         wall = time.perf_counter() - w0
-    return {"records": n, "workers": 2, "wall_s": wall, "verdicts": dict(Counter(verdicts))}
+    cpu = sum(c for _, c in done)
+    # on two free cores the wall time would be about half the CPU time the checks took
+    return {"records": n, "workers": 2, "wall_s": wall, "cpu_s": cpu,
+            "cpu_s_per_record": cpu / n, "wall_s_on_two_free_cores": cpu / 2,
+            "verdicts": dict(Counter(v for v, _ in done))}  # fmt: skip
 
 
 def _pct(x: object) -> str:
