@@ -8,7 +8,7 @@ valve's state and input) inside a PI(D) loop
 :data:`LOOP_TYPES`), a setpoint schedule, load disturbances and manual stretches, runs the
 sequential loop (controller -> valve -> process -> sensor) in one compiled kernel, and
 records it as a historian does (:class:`Historian`: sampling, quantisation, spikes, frozen
-stretches). The result, :class:`LoopRecord`, has the columns of ``valvewatch simulate
+stretches). The result, :class:`SimulatedLoop`, has the columns of ``valvewatch simulate
 --loop`` (``time_s, sp, pv, op, pressure_kpa, position``, and ``mode`` where the loop was in
 manual) and the loop's own traces at the simulation step (the known answers).
 
@@ -24,7 +24,7 @@ from ._historian import SAMPLING_MODES, Historian
 from ._kernel import run_loop
 from ._process import LOOP_TYPES, PROCESS_KINDS, Process, process_preset, tuned_pi
 from ._schedules import LoadDisturbance, ManualStretches, SetpointSchedule
-from ._simulate import LOOP_COLUMNS, LoopRecord, LoopTrace, simulate_loop
+from ._simulate import LOOP_COLUMNS, LoopTrace, SimulatedLoop, simulate_loop
 from ._stiction_valves import stiction_valve
 
 __all__ = [
@@ -36,12 +36,12 @@ __all__ = [
     "Actuator",
     "Historian",
     "LoadDisturbance",
-    "LoopRecord",
     "LoopTrace",
     "ManualStretches",
     "PIDController",
     "Process",
     "SetpointSchedule",
+    "SimulatedLoop",
     "damadics_valve",
     "paper_valve",
     "process_preset",

@@ -1,4 +1,4 @@
-"""The closed-loop simulation: :func:`simulate_loop` and its result :class:`LoopRecord`."""
+"""The closed-loop simulation: :func:`simulate_loop` and its result :class:`SimulatedLoop`."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from ._schedules import LoadDisturbance, ManualStretches, SetpointSchedule
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["LOOP_COLUMNS", "LoopRecord", "LoopTrace", "simulate_loop"]
+__all__ = ["LOOP_COLUMNS", "LoopTrace", "SimulatedLoop", "simulate_loop"]
 
 Array = NDArray[np.float64]
 
@@ -60,7 +60,7 @@ class LoopTrace:
 
 
 @dataclass(frozen=True)
-class LoopRecord:
+class SimulatedLoop:
     """What the historian recorded of a simulated loop, and how it was made.
 
     Attributes
@@ -204,7 +204,7 @@ def simulate_loop(
     pv_noise_std: float = 0.0,
     historian: Historian = _HISTORIAN,
     rng: RngLike = None,
-) -> LoopRecord:
+) -> SimulatedLoop:
     """Simulate a valve inside a feedback loop and what a historian records of it.
 
     Parameters
@@ -240,7 +240,7 @@ def simulate_loop(
 
     Returns
     -------
-    LoopRecord
+    SimulatedLoop
 
     Examples
     --------
@@ -300,7 +300,7 @@ def _run(
 def _record(
     trace: LoopTrace, valve: Actuator, historian: Historian, m: int,
     noise_rng: np.random.Generator, art_rng: np.random.Generator, settings: dict[str, Any],
-) -> LoopRecord:  # fmt: skip
+) -> SimulatedLoop:  # fmt: skip
     """Sample the trace as the historian does and apply its artefacts."""
     position = trace.measured
     if historian.position_noise_std > 0:
@@ -318,7 +318,7 @@ def _record(
     cols, spikes, frozen = historian.apply(cols, spans, dt_rec, art_rng)
     n = cols["sp"].size
     mode = np.where(trace.manual[: n * m : m], 0, 1).astype(np.int8)
-    return LoopRecord(
+    return SimulatedLoop(
         time_s=np.arange(n, dtype=np.float64) * dt_rec, sp=cols["sp"], pv=cols["pv"], op=cols["op"],
         pressure_kpa=cols["pressure_kpa"], position=cols["position"], mode=mode,
         spikes=spikes, frozen=frozen, dt=dt_rec, trace=trace, settings=settings,
