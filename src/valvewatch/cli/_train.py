@@ -461,6 +461,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"healthy valve (physical model): {trained.physical_note}")
     else:
         print(f"healthy valve (physical model): none stored: {trained.physical_note}")
+    if trained.routine_report is not None:
+        print("what the training record can show (routine-data verdicts stored):")
+        print(textwrap.indent(trained.routine_report.describe(), "  "))
     print(f"wrote {out}")
     if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
         print(f"WARNING: {', '.join(names_of(args.data))}: {fit.warning}", file=sys.stderr)

@@ -25,7 +25,8 @@ Layout (``format_version`` 4)::
                "extra_inputs": [{"column": ., "name": ., "unit": ., "range": [LO, HI],
                                  "range_given": .}, ...]   (version 4 only)}
                or null,
-      "physical": {"kind": "physical_fit", "version": 1, "friction": ., ...}
+      "physical": {"kind": "physical_fit", "version": 1, "friction": ., ...},
+      "routine": {"kind": "routine", "version": 1, "detector": {...}, "report": {...}}
     }
 
 ``members`` holds the ensemble members after the best one (``weights``); it is
@@ -46,6 +47,15 @@ intervals; the fields of ``PhysicalFit`` in :mod:`valvewatch.diagnosis`), writte
 only when the model has one. It needs no new version: a reader that does not know
 it ignores it, and it changes no prediction and no verdict (only the diagnosis
 uses it).
+
+``routine`` (optional, in any version) is what judging windows of routine operating
+data needs (``PhysicalDetector.to_dict`` of :mod:`valvewatch.diagnosis`: the healthy
+fit, the residual's noise model, the operating envelope, the fault targets) and the
+training record's excitation report; ``valvewatch train`` writes it beside
+``physical``. It needs no new version either: a reader that does not know it ignores
+it and gives today's two verdicts; one that knows it gives the five of DESIGN.md.
+Here only its kind and version are checked; the parts are checked where they are
+read (:mod:`valvewatch.pipeline`).
 
 ``training`` is the fit's summary (:meth:`FitResult.to_dict`); files written
 before :class:`FitResult` name three of its fields ``val_nrmse``,
@@ -95,6 +105,7 @@ from ._sections import (
     _read_detector,
     _read_estimator,
     _read_physical,
+    _read_routine,
     _read_training,
 )
 
@@ -194,6 +205,8 @@ def document_from_state(state: ModelState) -> dict[str, Any]:
         doc["data"] = None if state.data is None else state.data.to_dict()
     if state.physical is not None:
         doc["physical"] = state.physical
+    if state.routine is not None:
+        doc["routine"] = state.routine
     return doc
 
 
@@ -256,6 +269,7 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
             f"network takes {orders.n_extra}"
         )
     physical = _read_physical(r, doc.get("physical"))
+    routine = _read_routine(r, doc.get("routine"))
     return ModelState(
         orders=orders,
         scaling=scaling,
@@ -268,6 +282,7 @@ def state_from_document(doc: Any, name: str = "model") -> ModelState:
         estimator=est,
         data=data,
         physical=physical,
+        routine=routine,
         package_version=doc.get("package_version"),
         format_version=ver,
     )

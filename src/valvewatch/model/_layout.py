@@ -63,6 +63,10 @@ class ModelState:
         The healthy valve's physical parameters identified on the training record
         (``PhysicalFit.to_dict`` of :mod:`valvewatch.diagnosis`; None: not identified,
         or an older file).
+    routine : dict or None
+        What judging routine-data windows needs at detect time and what the training
+        record could show (the ``routine`` section; None: an older file, or no physical
+        fit).
     package_version, format_version : str or None, int
         The release that wrote the file and the file's format version (as read;
         writing always records the running release and the version the content needs).
@@ -79,5 +83,6 @@ class ModelState:
     estimator: Mapping[str, Any]
     data: DataMapping | None = None
     physical: dict[str, Any] | None = None
+    routine: dict[str, Any] | None = None
     package_version: str | None = None
     format_version: int = FORMAT_VERSION

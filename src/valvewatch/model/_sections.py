@@ -265,3 +265,27 @@ def _read_physical(r: _Reader, ph: Any) -> dict[str, Any] | None:
     if not ph["input_low_kpa"] < ph["input_high_kpa"]:
         raise r.fail("field 'physical.input_low_kpa' must be below 'physical.input_high_kpa'")
     return dict(ph)
+
+
+#: Versions of the ``routine`` section read.
+_ROUTINE_VERSIONS = (1,)
+
+
+def _read_routine(r: _Reader, ro: Any) -> dict[str, Any] | None:
+    """The routine-data section: an object of kind 'routine' in a known version with a
+    ``detector`` and a ``report`` object (their parts are checked where they are used)."""
+    if ro is None:
+        return None
+    r.obj(ro, "routine")
+    if ro.get("kind") != "routine":
+        raise r.bad("routine.kind", "'routine'", ro.get("kind"))
+    ver = ro.get("version")
+    if not (_is_int(ver) and ver in _ROUTINE_VERSIONS):
+        raise r.bad(
+            "routine.version",
+            f"a version this release reads ({', '.join(map(str, _ROUTINE_VERSIONS))})",
+            ver,
+        )
+    for key in ("detector", "report"):
+        r.obj(r.get(ro, key, "routine"), f"routine.{key}")
+    return dict(ro)

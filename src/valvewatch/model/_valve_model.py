@@ -108,6 +108,11 @@ class ValveModel:
     physical_fit : mapping or None
         The healthy valve's physical fit (the JSON object of
         :class:`valvewatch.diagnosis.PhysicalFit`).
+    routine : mapping or None
+        What judging routine-data windows needs and what the training record could
+        show (the model file's ``routine`` section: ``detector``, the JSON object of
+        :class:`valvewatch.diagnosis.PhysicalDetector`, and ``report``, the training
+        record's :class:`valvewatch.detection.ExcitationReport`); None: the two verdicts.
     bank : ResidualBank or None
         For a residual bank, the bank (its members, rate and window).
     """
@@ -117,6 +122,7 @@ class ValveModel:
     data_mapping: DataMapping | None = None
     physical_fit: Mapping[str, Any] | None = None
     bank: ResidualBank | None = None
+    routine: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if (self.predictor is None) == (self.bank is None):
@@ -210,6 +216,7 @@ class ValveModel:
             detector=None if self.detector is None else dict(self.detector),
             data=self.data_mapping,
             physical=None if self.physical_fit is None else dict(self.physical_fit),
+            routine=None if self.routine is None else dict(self.routine),
         )
 
     @classmethod
@@ -220,6 +227,7 @@ class ValveModel:
             detector=state.detector,
             data_mapping=state.data,
             physical_fit=state.physical,
+            routine=state.routine,
         )
 
     def to_dict(self) -> dict[str, Any]:

@@ -13,7 +13,10 @@ one way:
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
-  step (:func:`diagnose_detected`, :func:`healthy_fit`).
+  step (:func:`diagnose_detected`, :func:`healthy_fit`);
+- routine operating data: the model file's ``routine`` section made at training
+  (:func:`routine_section`) and the five verdicts it gives at detection
+  (:func:`routine_detector`, :func:`judge_record`).
 
 >>> from valvewatch.pipeline import TrainingSettings
 >>> TrainingSettings().na, TrainingSettings().average
@@ -26,6 +29,7 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._records import ValveRecord, read_valve_record
+    from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
     from ._training import (
         MIN_PHYSICAL_FIT_PCT,
         TrainedValve,
@@ -65,6 +69,10 @@ _WHERE = {
     "healthy_fit": "._diagnosis",
     "ValveRecord": "._records",
     "read_valve_record": "._records",
+    "ROUTINE_VERSION": "._routine",
+    "judge_record": "._routine",
+    "routine_detector": "._routine",
+    "routine_section": "._routine",
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
@@ -107,6 +115,7 @@ __all__ = [
     "MAX_WINDOWS",
     "MIN_FIT_PCT",
     "MIN_PHYSICAL_FIT_PCT",
+    "ROUTINE_VERSION",
     "SAMPLES_PER_PARAMETER",
     "VERDICTS",
     "WINDOW_COLUMNS",
@@ -123,8 +132,11 @@ __all__ = [
     "detect_record",
     "diagnose_detected",
     "healthy_fit",
+    "judge_record",
     "physical_fit_of",
     "read_valve_record",
+    "routine_detector",
+    "routine_section",
     "time_axis",
     "train_valve_model",
     "training_minimum",

@@ -21,7 +21,11 @@ normalised :class:`~valvewatch.data.Dataset`) and
    constant, input offset) on the training record with
    :func:`~valvewatch.diagnosis.identify_valve` and stores them in the
    :class:`~valvewatch.model.ValveModel` (``physical_fit``) when the valve model fits
-   (:func:`physical_fit_of`).
+   (:func:`physical_fit_of`);
+6. with that fit, makes the routine-data judgement of ``detect`` (the healthy
+   residual's noise model, the operating envelope, the fault targets) and the training
+   record's excitation report, stored as the model's ``routine`` section
+   (:func:`~valvewatch.pipeline._routine.routine_section`).
 
 :class:`TrainingSettings` is the one typed object of a training's options: the
 defaults of ``valvewatch train``'s flags and of a fleet manifest's empty cells are its
@@ -44,9 +48,15 @@ from numpy.typing import NDArray
 
 from .._errors import DataError, ParameterError
 from ..data import Dataset, ExtraSignals, extra_input_signals
-from ..detection import DEFAULT_WINDOW, TrainingCalibration, calibrate_for_training
+from ..detection import (
+    DEFAULT_WINDOW,
+    ExcitationReport,
+    TrainingCalibration,
+    calibrate_for_training,
+)
 from ..diagnosis import PhysicalFit, identify_valve
 from ..model import ORDER_CANDIDATES, NarxPredictor, ValveModel
+from ._routine import routine_section
 from ._training_data import FitCheck, check_fit
 
 __all__ = [
@@ -184,6 +194,11 @@ class TrainedValve:
     extra : (ExtraSignals, ExtraSignals) or None
         The extra measured inputs of the training and the validation record (None for
         a single-input model).
+    routine_report : ExcitationReport or None
+        What the training record can show (None: no routine section, see
+        ``routine_note``).
+    routine_note : str
+        One line: the routine section stored, or why none is.
     """
 
     model: ValveModel
@@ -192,6 +207,8 @@ class TrainedValve:
     physical: PhysicalFit | None
     physical_note: str
     extra: tuple[ExtraSignals, ExtraSignals] | None = None
+    routine_report: ExcitationReport | None = None
+    routine_note: str = ""
 
     @property
     def predictor(self) -> NarxPredictor:
@@ -428,6 +445,11 @@ def train_valve_model(
         physical, note = physical_fit_of(train, rng=int(settings.seed))
     if physical is None:
         log.info("%s: no physical fit stored: %s", source, note)
+    routine, report, routine_note = None, None, "no routine-data judgement: no physical fit"
+    if physical is not None:
+        routine, report, routine_note = routine_section(
+            train, physical, window=settings.window, false_alarm_rate=settings.false_alarm_rate
+        )
     assert model.fit_result_ is not None
     model.fit_result_ = model.fit_result_.with_notes(
         data_check={
@@ -441,5 +463,6 @@ def train_valve_model(
         model,
         detector=cal.config,
         physical_fit=None if physical is None else physical.to_dict(),
+        routine=routine,
     )
-    return TrainedValve(valve, cal, check, physical, note, extra)
+    return TrainedValve(valve, cal, check, physical, note, extra, report, routine_note)
