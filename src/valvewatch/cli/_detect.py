@@ -17,14 +17,13 @@ from ..detection import (
     DEFAULT_WINDOW,
     RESTARTS,
     DecisionRule,
-    DetectionResult,
     check_rule_fits,
     rule_class,
     rule_from_dict,
     rule_kinds,
 )
 from ..model import ValveModel
-from ..pipeline import WINDOW_FIELDS, DetectionDiagnosis, RecordDetection, detect_record
+from ..pipeline import NOT_JUDGED, WINDOW_FIELDS, RecordDetection, detect_record
 from ..report import dumps
 from ._common import (
     add_data_options,
@@ -293,13 +292,8 @@ def _when(v: str | float) -> str:
     return v if isinstance(v, str) else f"{v:.1f}"
 
 
-def _report(
-    args: argparse.Namespace,
-    rec: Dataset,
-    res: DetectionResult,
-    rule_text: str,
-    diag: DetectionDiagnosis,
-) -> str:
+def _report(args: argparse.Namespace, rec: Dataset, found: RecordDetection, rule_text: str) -> str:
+    res, diag = found.result, found.diagnosis
     clock = res.time is not None and res.time.has_clock
     wt = 25 if clock else 9
     unit = "" if clock else " s"
@@ -307,6 +301,15 @@ def _report(
         f"{args.data}: {rec.n_samples} samples at {rec.dt:g} s, {len(rec.segments)} segment"
         f"{'s' if len(rec.segments) != 1 else ''}; model {args.model}",
         f"rule: {rule_text}",
+        *(
+            []
+            if found.routine is None
+            else [
+                "verdicts: the healthy physical model's residual judged window by window "
+                "(routine data: windows that cannot show a fault are not judged); E_r and "
+                "score are the rule's"
+            ]
+        ),
         f"windows of {res.window} samples, step {res.step}, predictor started at every "
         f"{res.restart}; k: sample index in the whole record; rms r: residual in % of "
         f"{rms_basis(rec)}",
@@ -314,12 +317,12 @@ def _report(
         f"{'window':>6} {'start k':>8} {'end k':>8} {'start' + unit:>{wt}} {'end' + unit:>{wt}} "
         f"{'E_u':>9} {'E_y':>9} {'E_r':>10} {'rms r %':>8} {'score':>10}  verdict",
     ]
-    for i, w in enumerate(res.windows()):
+    for i, w in enumerate(found.windows()):
         lines.append(
             f"{i + 1:>6} {w['start']:>8} {w['end']:>8} {_when(w['start_time']):>{wt}} "
             f"{_when(w['end_time']):>{wt}} {w['energy_input']:>9.3f} {w['energy_output']:>9.3f} "
             f"{w['energy_residual']:>10.4g} {w['residual_rms_pct']:>8.3f} {w['score']:>10.4g}  "
-            f"{'FAULTY' if w['faulty'] else 'normal'}"
+            f"{'FAULTY' if w['faulty'] else w['verdict']}"
         )
     s = res.summary()
     n, k = s["windows"], s["faulty"]
@@ -329,12 +332,30 @@ def _report(
         first = f"; first faulty window starts at {_when(when)}{'' if clock else ' s'}"
     lines.append("")
     lines.append(f"summary: {k} of {n} windows faulty ({100 * k / n:.0f} %){first}")
+    if found.routine is not None:
+        lines.extend(routine_lines(found.summary()["routine"], n))
     if s["segments_too_short"]:
         lines.append(
             f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
         )
     lines.append(f"diagnosis: {diag.note}")
     return "\n".join(lines)
+
+
+def routine_lines(s: dict[str, Any], n: int) -> list[str]:
+    """The summary's lines on the windows not judged, and per fault kind the share of the
+    record's windows that were judged and could show it."""
+    why = [f"{s[key]} {word}" for word, key in NOT_JUDGED.items() if s[key]]
+    lines = [
+        f"not judged: {s['not_judged']} of {n} windows"
+        + (f" ({', '.join(why)}); only faulty windows raise an alarm" if why else "")
+    ]
+    if s["can_show_fraction"]:  # shares of all n windows, as the train report's
+        lines.append(
+            f"judged windows that could show, of all {n}: "
+            + ", ".join(f"{k} {100 * v:.0f} %" for k, v in s["can_show_fraction"].items())
+        )
+    return lines
 
 
 def write_windows(found: RecordDetection, path: Path) -> None:
@@ -370,6 +391,8 @@ def _json_output(args: argparse.Namespace, rec: Dataset, found: RecordDetection)
             **diag.summary(),
         }
     )
+    if found.routine is not None:
+        out["summary"]["routine"] = found.summary()["routine"]
     return out
 
 
@@ -408,6 +431,7 @@ def run(args: argparse.Namespace) -> int:
         step=args.step,
         extra=ev,
         names=(args.model, args.data),
+        routine=args.rule_file is None and args.threshold is None,
     )
     if found.warning is not None:
         info(args, f"warning: {found.warning}")
@@ -417,7 +441,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(dumps(_json_output(args, rec, found)))
     else:
-        print(_report(args, rec, res, rule_text, diag))
+        print(_report(args, rec, found, rule_text))
     if table is not None:
         info(args, f"wrote {table}")
     if plot is not None:

@@ -16,7 +16,7 @@ one way:
   step (:func:`diagnose_detected`, :func:`healthy_fit`);
 - routine operating data: the model file's ``routine`` section made at training
   (:func:`routine_section`) and the five verdicts it gives at detection
-  (:func:`routine_detector`, :func:`judge_record`).
+  (:func:`routine_detector`, :func:`judge_record`, :func:`routine_summary`).
 
 >>> from valvewatch.pipeline import TrainingSettings
 >>> TrainingSettings().na, TrainingSettings().average
@@ -48,9 +48,11 @@ if TYPE_CHECKING:
         training_minimum,
     )
     from ._windows import (
+        NOT_JUDGED,
         VERDICTS,
         WINDOW_COLUMNS,
         WINDOW_FIELDS,
+        routine_summary,
         verdicts,
         window_frame,
         window_rows,
@@ -86,9 +88,11 @@ _WHERE = {
     "check_fit": "._training_data",
     "check_training_data": "._training_data",
     "training_minimum": "._training_data",
+    "NOT_JUDGED": "._windows",
     "VERDICTS": "._windows",
     "WINDOW_COLUMNS": "._windows",
     "WINDOW_FIELDS": "._windows",
+    "routine_summary": "._windows",
     "verdicts": "._windows",
     "window_frame": "._windows",
     "window_rows": "._windows",
@@ -115,6 +119,7 @@ __all__ = [
     "MAX_WINDOWS",
     "MIN_FIT_PCT",
     "MIN_PHYSICAL_FIT_PCT",
+    "NOT_JUDGED",
     "ROUTINE_VERSION",
     "SAMPLES_PER_PARAMETER",
     "VERDICTS",
@@ -137,6 +142,7 @@ __all__ = [
     "read_valve_record",
     "routine_detector",
     "routine_section",
+    "routine_summary",
     "time_axis",
     "train_valve_model",
     "training_minimum",

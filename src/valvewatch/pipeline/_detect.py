@@ -7,17 +7,25 @@ window's energy or score is not finite (the model is damaged or unfit for the
 record), and diagnoses the flagged windows from the model's healthy physical fit
 (:func:`diagnose_detected`). The result carries the detection, its windows in the one
 schema (:mod:`._windows`), the summary and the diagnosis.
+
+When the model has a ``routine`` section (:mod:`._routine`) and its stored rule is used,
+every window's verdict is the routine-data judgement's, one of the five of DESIGN.md:
+``normal``, ``faulty``, ``not enough excitation``, ``outside the trained envelope``,
+``signal problem``. The result's ``faulty`` (and so the record's alarm, its NE 107 status
+and the diagnosis) is then the ``faulty`` verdict only, and the summary counts the
+windows that could not be judged, by reason. Without the section the verdicts are the
+rule's, ``normal`` or ``faulty``, exactly as before.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .._errors import ModelFileError
+from .._errors import ModelFileError, ParameterError
 from ..data import Dataset
 from ..detection import (
     DecisionRule,
@@ -27,9 +35,11 @@ from ..detection import (
     detect,
     sample_time_warning,
 )
+from ..diagnosis import PhysicalJudgement
 from ..model import ValveModel
 from ._diagnosis import DetectionDiagnosis, diagnose_detected
-from ._windows import window_rows
+from ._routine import judge_record, routine_detector
+from ._windows import routine_summary, window_rows
 
 __all__ = ["RecordDetection", "detect_record", "time_axis"]
 
@@ -55,19 +65,32 @@ class RecordDetection:
         The diagnosis of the flagged windows, or why there is none.
     warning : str or None
         The record's sample time differs from the one the rule was calibrated at.
+    routine : PhysicalJudgement or None
+        The routine-data judgement of the same windows (None: the rule's two verdicts);
+        with it ``result.faulty`` is its ``faulty`` verdict.
     """
 
     result: DetectionResult
     diagnosis: DetectionDiagnosis
     warning: str | None = None
+    routine: PhysicalJudgement | None = None
+
+    @property
+    def verdicts(self) -> tuple[str, ...] | None:
+        """The routine-data verdict of every window (None without the judgement)."""
+        return None if self.routine is None else self.routine.windows.verdict
 
     def windows(self) -> list[dict[str, Any]]:
         """The windows in the one schema (``detect --json``'s keys, with ``verdict``)."""
-        return window_rows(self.result)
+        return window_rows(self.result, self.verdicts)
 
     def summary(self) -> dict[str, Any]:
-        """The detection's summary (``detect --json``'s), with the diagnosis."""
-        return {**self.result.summary(), **self.diagnosis.summary()}
+        """The detection's summary (``detect --json``'s), with the diagnosis and, with the
+        routine-data judgement, its verdict counts (``routine``)."""
+        out = {**self.result.summary(), **self.diagnosis.summary()}
+        if self.routine is not None:
+            out["routine"] = routine_summary(self.routine.summary())
+        return out
 
 
 def _non_finite(model: str, data: str, count: int, start: int, end: int) -> ModelFileError:
@@ -89,6 +112,7 @@ def detect_record(
     extra: NDArray[np.float64] | None = None,
     on_time_axis: bool = True,
     names: tuple[str, str] = ("model", "record"),
+    routine: bool = False,
 ) -> RecordDetection:
     """Judge every window of ``rec`` with ``valve`` (see the module notes).
 
@@ -112,6 +136,10 @@ def detect_record(
         False counts the record's samples only (the fleet's window tables).
     names : (str, str)
         How errors name the model and the record.
+    routine : bool
+        Give the routine-data verdicts when the model has a ``routine`` section
+        (``detect`` with the stored rule); False: the rule's two verdicts. A record at
+        another sample time than the training's gets the rule's verdicts and a warning.
 
     Raises
     ------
@@ -147,4 +175,16 @@ def detect_record(
         w = res.windows()[int(np.flatnonzero(~ok)[0])]
         raise _non_finite(*names, int((~ok).sum()), w["start"], w["end"])
     warning = sample_time_warning(dict(valve.detector or {}), rec.dt)
-    return RecordDetection(res, diagnose_detected(valve, rec, res), warning)
+    judged = None
+    if routine and valve.routine is not None:
+        det = routine_detector(valve.routine, names[0])
+        e = res.energies
+        bounds = np.stack([e.start, e.end], axis=1).astype(np.int64).reshape(-1, 2)
+        try:
+            judged = judge_record(det, rec, bounds, window=window, step=step, name=names[0])
+        except ParameterError as exc:
+            note = f"no routine-data verdicts (the rule's two are given): {exc}"
+            warning = note if warning is None else f"{warning}; {note}"
+        else:
+            res = replace(res, faulty=judged.windows.faulty)
+    return RecordDetection(res, diagnose_detected(valve, rec, res), warning, judged)

@@ -3,10 +3,11 @@
 A window's fields are those of the ``detect --json`` contract (``start``, ``end``,
 their wall-clock ``start_time`` / ``end_time``, the three energies, ``residual_rms_pct``,
 ``score``, ``faulty``) and its ``verdict``, one of :data:`VERDICTS`. ``faulty`` keeps
-its boolean for old readers; only ``faulty`` windows count toward alarms. Every
-window is ``normal`` or ``faulty`` today; the other verdicts are the words a window
-gets when the detector declines to judge it (too little excitation, an input outside
-the trained envelope, a damaged signal), and the schema has their field already.
+its boolean for old readers; only ``faulty`` windows count toward alarms. With the
+rule alone every window is ``normal`` or ``faulty``; with a model's routine-data
+judgement (:mod:`._routine`) a window the detector declines to judge is ``not enough
+excitation`` (no fault kind could show in it), ``outside the trained envelope`` or
+``signal problem`` (spikes or a frozen reading), and is never ``faulty``.
 
 :data:`WINDOW_FIELDS` are the keys of a ``detect --json`` window (``detect --csv``
 writes them with the window's number first); :data:`WINDOW_COLUMNS` are the columns of
@@ -19,6 +20,7 @@ The residual's rms over a window is one definition,
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,9 +29,11 @@ from numpy.typing import ArrayLike
 from ..detection import DetectionResult, residual_rms_pct
 
 __all__ = [
+    "NOT_JUDGED",
     "VERDICTS",
     "WINDOW_COLUMNS",
     "WINDOW_FIELDS",
+    "routine_summary",
     "verdicts",
     "window_frame",
     "window_rows",
@@ -85,12 +89,44 @@ def verdicts(faulty: ArrayLike) -> list[str]:
     return [VERDICTS[1] if f else VERDICTS[0] for f in np.asarray(faulty, dtype=bool)]
 
 
-def window_rows(result: DetectionResult) -> list[dict[str, Any]]:
-    """One dict per window with the keys of :data:`WINDOW_FIELDS` (``detect --json``)."""
+def window_rows(
+    result: DetectionResult, judged: Sequence[str] | None = None
+) -> list[dict[str, Any]]:
+    """One dict per window with the keys of :data:`WINDOW_FIELDS` (``detect --json``).
+
+    ``judged``: the routine-data verdict of each window (default: from ``faulty``).
+    """
     rows = result.windows()
-    for row, verdict in zip(rows, verdicts(result.faulty), strict=True):
+    words = verdicts(result.faulty) if judged is None else list(judged)
+    for row, verdict in zip(rows, words, strict=True):
         row["verdict"] = verdict
     return rows
+
+
+#: The verdicts of windows that were not judged, and the summary's key for each.
+NOT_JUDGED = {
+    "not enough excitation": "not_enough_excitation",
+    "outside the trained envelope": "outside_envelope",
+    "signal problem": "signal_problem",
+}
+
+
+def routine_summary(s: Mapping[str, Any]) -> dict[str, Any]:
+    """The summary's ``routine`` entry from a routine judgement's summary: the count of
+    each verdict, the windows not judged (in all and by reason), the judged share, per
+    fault kind the share of the record's windows that were judged and could show it
+    (``can_show_fraction``), and the signal problems."""
+    counts = {str(k): int(v) for k, v in s["verdicts"].items()}
+    not_judged = {key: counts.get(word, 0) for word, key in NOT_JUDGED.items()}
+    return {
+        "verdicts": counts,
+        "not_judged": sum(not_judged.values()),
+        **not_judged,
+        "judged_fraction": float(s["judged_fraction"]),
+        "can_show_fraction": {str(k): float(v) for k, v in s["can_show_fraction"].items()},
+        "false_alarm_rate": float(s["false_alarm_rate"]),
+        "signal_problems": dict(s.get("signal_problems", {})),
+    }
 
 
 def _stamps(t: np.ndarray, dated: bool) -> Any:
