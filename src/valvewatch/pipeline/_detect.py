@@ -20,7 +20,7 @@ rule's, ``normal`` or ``faulty``, exactly as before.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,11 +35,12 @@ from ..detection import (
     detect,
     sample_time_warning,
 )
-from ..diagnosis import PhysicalJudgement
 from ..model import ValveModel
 from ._diagnosis import DetectionDiagnosis, diagnose_detected
-from ._routine import judge_record, routine_detector
 from ._windows import routine_summary, window_rows
+
+if TYPE_CHECKING:  # the physical model (scipy, numba) only for a model with the section
+    from ..diagnosis import PhysicalJudgement
 
 __all__ = ["RecordDetection", "detect_record", "time_axis"]
 
@@ -177,6 +178,8 @@ def detect_record(
     warning = sample_time_warning(dict(valve.detector or {}), rec.dt)
     judged = None
     if routine and valve.routine is not None:
+        from ._routine import judge_record, routine_detector
+
         det = routine_detector(valve.routine, names[0])
         e = res.energies
         bounds = np.stack([e.start, e.end], axis=1).astype(np.int64).reshape(-1, 2)
