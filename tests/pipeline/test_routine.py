@@ -133,3 +133,19 @@ def test_detect_prints_the_five_verdicts_in_table_json_and_csv(
     import pandas as pd
 
     assert pd.read_csv(table)["verdict"].tolist() == words
+
+
+def test_a_damaged_routine_section_is_one_line_naming_the_file_and_field(
+    trained, tmp_path: Path, capsys: pytest.CaptureFixture[str], loop
+) -> None:
+    model = tmp_path / "m.json"
+    trained.model.replace(data_mapping=None).save(model)
+    doc = json.loads(model.read_text(encoding="utf-8"))
+    del doc["routine"]["detector"]["fit"]
+    model.write_text(json.dumps(doc), encoding="utf-8")
+    data = tmp_path / "r.csv"
+    loop(1200.0, 7).to_frame().to_csv(data, index=False, float_format="%.10g")
+    assert main(["detect", str(model), str(data), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(model) in err[0] and "routine.detector" in err[0]
+    assert "Traceback" not in err[0]
