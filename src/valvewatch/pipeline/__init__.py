@@ -13,7 +13,10 @@ one way:
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
-  step (:func:`diagnose_detected`, :func:`healthy_fit`).
+  step (:func:`diagnose_detected`, :func:`healthy_fit`);
+- routine operating data: the model file's ``routine`` section made at training
+  (:func:`routine_section`) and the five verdicts it gives at detection
+  (:func:`routine_detector`, :func:`judge_record`, :func:`routine_summary`).
 
 >>> from valvewatch.pipeline import TrainingSettings
 >>> TrainingSettings().na, TrainingSettings().average
@@ -26,6 +29,7 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._records import ValveRecord, read_valve_record
+    from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
     from ._training import (
         MIN_PHYSICAL_FIT_PCT,
         TrainedValve,
@@ -44,9 +48,11 @@ if TYPE_CHECKING:
         training_minimum,
     )
     from ._windows import (
+        NOT_JUDGED,
         VERDICTS,
         WINDOW_COLUMNS,
         WINDOW_FIELDS,
+        routine_summary,
         verdicts,
         window_frame,
         window_rows,
@@ -65,6 +71,10 @@ _WHERE = {
     "healthy_fit": "._diagnosis",
     "ValveRecord": "._records",
     "read_valve_record": "._records",
+    "ROUTINE_VERSION": "._routine",
+    "judge_record": "._routine",
+    "routine_detector": "._routine",
+    "routine_section": "._routine",
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
@@ -78,9 +88,11 @@ _WHERE = {
     "check_fit": "._training_data",
     "check_training_data": "._training_data",
     "training_minimum": "._training_data",
+    "NOT_JUDGED": "._windows",
     "VERDICTS": "._windows",
     "WINDOW_COLUMNS": "._windows",
     "WINDOW_FIELDS": "._windows",
+    "routine_summary": "._windows",
     "verdicts": "._windows",
     "window_frame": "._windows",
     "window_rows": "._windows",
@@ -107,6 +119,8 @@ __all__ = [
     "MAX_WINDOWS",
     "MIN_FIT_PCT",
     "MIN_PHYSICAL_FIT_PCT",
+    "NOT_JUDGED",
+    "ROUTINE_VERSION",
     "SAMPLES_PER_PARAMETER",
     "VERDICTS",
     "WINDOW_COLUMNS",
@@ -123,8 +137,12 @@ __all__ = [
     "detect_record",
     "diagnose_detected",
     "healthy_fit",
+    "judge_record",
     "physical_fit_of",
     "read_valve_record",
+    "routine_detector",
+    "routine_section",
+    "routine_summary",
     "time_axis",
     "train_valve_model",
     "training_minimum",
