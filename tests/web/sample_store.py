@@ -40,7 +40,7 @@ __all__ = ["SAMPLE_ROLES", "build_sample_store"]
 #: The valves of a sample store with a status other than Good (when there are >= 5),
 #: and why: name -> role.
 SAMPLE_ROLES = {
-    "V002": "failure",  # the signals went stale
+    "V002": "failure",  # a fault alarm raised, then the signals went stale
     "V003": "alarm",  # a confirmed fault: unacknowledged alarm, maintenance required
     "V004": "off_spec",  # input outside the trained range
     "V005": "shelved",  # the alarm shelved: function check
@@ -68,11 +68,14 @@ def _write_valve(
     """Write the windows ending at ``times`` (one transaction per UTC day)."""
     n = times.size
     faulty = np.zeros(n, dtype=bool)
-    if role == "alarm":
+    if role in ("alarm", "failure"):
         faulty[-max(3, n // 10) :] = True
     score = _THRESHOLD * np.where(faulty, 2.5, 0.45) * np.exp(0.25 * g.standard_normal(n))
     faulty = score > _THRESHOLD
-    rms = 0.35 * np.sqrt(score / _THRESHOLD)
+    # the 'residual' statistic: the score is the residual energy of the window's samples
+    # (one a second), whose rms in % of stroke follows from it as the monitor computes it
+    samples = max(1, round(window_s))
+    rms = 100.0 * np.sqrt(score / samples)
     env = TrainingEnvelope(0.0, 1.0)
     ev = WindowEvidence(0.2, 0.8, 40 if role == "off_spec" else 0, 0.0)
     problem = "stale" if role == "failure" else None
@@ -98,7 +101,7 @@ def _write_valve(
                 )
                 recs.append(
                     WindowRecord(
-                        tx.next_seq + len(recs), t - window_s, t, 1.0, 1.0, float(score[k]) / 10,
+                        tx.next_seq + len(recs), t - window_s, t, 1.0, 1.0, float(score[k]),
                         float(score[k]), _THRESHOLD, float(rms[k]), bool(faulty[k]), res.status,
                     )
                 )  # fmt: skip
@@ -109,7 +112,8 @@ def _write_valve(
                 status=res.status,
                 reasons=res.reasons,
                 status_inputs=status_inputs_to_dict(env, ev, problem),
-                last_sample_time=float(times[b - 1]),
+                # the stale valve's last sample came a window before its last verdict
+                last_sample_time=float(times[b - 1] - (window_s if problem else 0.0)),
                 updated_at=float(times[b - 1]),
             )
 
@@ -143,8 +147,9 @@ def build_sample_store(
     alarm_valve : str
         The valve whose last windows are faulty: its alarm is raised and
         unacknowledged and its NE 107 status is Maintenance required. With at least
-        5 valves, :data:`SAMPLE_ROLES` also gives V002 Failure, V004 Out of
-        specification and V005 Function check (shelved alarm).
+        5 valves, :data:`SAMPLE_ROLES` also gives V002 Failure (its signals lost after
+        a fault alarm was raised), V004 Out of specification and V005 Function check
+        (shelved alarm).
     long_valve : str, optional
         One valve that has ``long_windows`` windows instead (a long history).
     long_windows : int

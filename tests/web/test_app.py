@@ -114,7 +114,9 @@ def test_pages_render(client):
 
 
 def test_alarms_list_and_actions_go_to_the_store(client, store):
-    (a3, a5) = client.get("/api/alarms").json()["alarms"]
+    (a2, a3, a5) = client.get("/api/alarms").json()["alarms"]
+    # V002's fault alarm stays in the list while its signals are lost
+    assert (a2["valve"], a2["state"], a2["status"]) == ("V002", "unacknowledged", "failure")
     # the priority is the alarm's own (the sample store's valves keep the default, low)
     assert (a3["valve"], a3["state"], a3["priority"]) == ("V003", "unacknowledged", "low")
     assert a3["priority_rank"] == 3

@@ -5,11 +5,15 @@ Routes::
     GET  /                               the fleet page
     GET  /valves/{name}                  one valve's page
     GET  /alarms                         the alarm list
+    GET  /report                         ?since=T&until=T: the shift report (printable)
     GET  /api/valves                     every valve: NE 107 status, alarm, last window
     GET  /api/valves/{name}              one valve: state and alarm history
     GET  /api/valves/{name}/windows      ?since=T&until=T&points=N: min/max-decimated trend
     GET  /api/valves/{name}/trace        ?since=T&until=T&points=N: measured and predicted
                                          position, input and residual, min/max-decimated
+    GET  /api/valves/{name}/health       ?since=T&until=T: travel, reversals, time at the
+                                         stops, position histogram, signature, and the
+                                         residual's trend projection
     GET  /api/alarms                     ?all=1 also lists alarms in the normal state
     GET  /api/events                     server-sent events: "change" when the data change
     POST /api/alarms/{name}/{action}     ack, shelve ({"for": "8h"}), unshelve, suppress,
@@ -67,6 +71,7 @@ from ._guard import (
 )
 from ._pages import PAGES, Page, error_page, render_page
 from ._source import DataSource, NotFound
+from ._tags import check_tags
 from ._watch import EventHub
 
 __all__ = ["create_app"]
@@ -198,16 +203,17 @@ def time_param(text: str, name: str, now: float) -> float:
 
 def _page_route(page: Page, source: DataSource, settings: Mapping[str, Any]) -> Route:
     def endpoint(request: Request) -> Response:
-        _query(request, ())
+        q = _query(request, page.query)
         user = user_of(request)
         who = None if user is None else {"name": user.name, "role": user.role.value}
-        return HTMLResponse(render_page(page, source, request.path_params, settings, who))
+        params = {**q, **request.path_params}
+        return HTMLResponse(render_page(page, source, params, settings, who))
 
     return Route(page.path, endpoint, name=page.key)
 
 
-def _api_routes(source: DataSource, hub: EventHub) -> list[Route]:
-    body = FleetJson(source)  # /api/valves, serialized once per change
+def _api_routes(source: DataSource, hub: EventHub, body: FleetJson) -> list[Route]:
+    """The JSON endpoints; ``body`` serializes ``/api/valves`` once per change."""
 
     def api_valves(request: Request) -> Response:
         _query(request, ())
@@ -234,6 +240,14 @@ def _api_routes(source: DataSource, hub: EventHub) -> list[Route]:
     def api_trace(request: Request) -> Response:
         return _json(source.trace(*_span(request)))
 
+    def api_health(request: Request) -> Response:
+        q = _query(request, ("since", "until"))
+        name = _valve(source, request.path_params["name"])
+        now = time.time()
+        since = time_param(q["since"], "since", now) if "since" in q else None
+        until = time_param(q["until"], "until", now) if "until" in q else None
+        return _json(source.health(name, since, until))
+
     def api_alarms(request: Request) -> Response:
         q = _query(request, ("all",))
         if q.get("all", "0") not in ("0", "1"):
@@ -250,6 +264,7 @@ def _api_routes(source: DataSource, hub: EventHub) -> list[Route]:
         Route("/api/valves/{name}", api_valve),
         Route("/api/valves/{name}/windows", api_windows),
         Route("/api/valves/{name}/trace", api_trace),
+        Route("/api/valves/{name}/health", api_health),
         Route("/api/alarms", api_alarms),
         Route("/api/events", events_endpoint(hub, lambda r: _query(r, ()))),
     ]
@@ -359,6 +374,20 @@ def _access(token: str | None, users: Users | None) -> Access:
     return Access(Users(listed), read_needs_user=bool(users))
 
 
+def time_zone(name: str | None) -> Any:
+    """The IANA time zone ``name`` (None: None), or a :class:`ParameterError` naming it."""
+    if name is None:
+        return None
+    import zoneinfo
+
+    try:
+        return zoneinfo.ZoneInfo(name)
+    except (zoneinfo.ZoneInfoNotFoundError, ValueError):
+        raise ParameterError(
+            parameter="timezone", expected="an IANA time zone such as Europe/Warsaw", given=name
+        ) from None
+
+
 def create_app(
     store: str | Path,
     *,
@@ -372,6 +401,9 @@ def create_app(
     watch_s: float = 0.5,
     heartbeat_s: float = 15.0,
     max_streams: int = 32,
+    tags: Mapping[str, Mapping[str, Any]] | None = None,
+    ranges: Mapping[str, tuple[float, float]] | None = None,
+    timezone: str | None = None,
 ) -> Starlette:
     """The dashboard over the store directory ``store``, or over fleet results.
 
@@ -404,11 +436,22 @@ def create_app(
     watch_s, heartbeat_s, max_streams
         Live updates (``/api/events``): how often the data's version is looked at (s),
         the heartbeat without changes (s), and the most streams open at once.
+    tags : mapping of str to dict, optional
+        Each valve's tag metadata ``{description, service, area, unit}``, shown on its
+        tile and page (:func:`~._tags.check_tags`; :func:`~._tags.read_tags` reads a
+        monitor configuration's or a fleet manifest's).
+    ranges : mapping of str to (float, float), optional
+        Each valve's position at 0 % and 100 % of stroke (for the health figures).
+    timezone : str, optional
+        An IANA time zone (``Europe/Warsaw``) in which the pages show times beside UTC;
+        without it, the browser's own zone.
     """
     if not (isinstance(poll_s, int | float) and math.isfinite(poll_s) and poll_s > 0):
         raise ParameterError(f"poll_s must be positive, got {poll_s!r}")
-    source = open_source(store, models)
+    tz = time_zone(timezone)
+    source = open_source(store, models, check_tags(tags), ranges)
     access = _access(token, users)
+    body = FleetJson(source)
     settings = {
         "store": Path(store).name or str(store),
         "token_required": bool(token) and not users,
@@ -416,6 +459,9 @@ def create_app(
         "poll_s": float(poll_s),
         "access": access,
         "body_timeout_s": float(body_timeout_s),
+        "tz": tz,
+        "tz_name": timezone,
+        "fleet_json": body,
     }
     hub = EventHub(
         source.version, watch_s=watch_s, heartbeat_s=heartbeat_s, max_clients=max_streams
@@ -423,7 +469,7 @@ def create_app(
     handlers: dict[Any, Any] = {Exception: _on_error, HTTPException: _on_error}
     handlers[ValvewatchError] = _on_error
     routes: list[Route | Mount] = [_page_route(p, source, settings) for p in PAGES]
-    routes += _api_routes(source, hub)
+    routes += _api_routes(source, hub, body)
     routes += [
         Route("/api/alarms/{name}/{action}", _action_endpoint(source, settings), methods=["POST"]),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),

@@ -36,6 +36,7 @@ from ..ne107 import NE107
 from ._decimate import minmax_decimate
 from ._source import Capabilities
 from ._watch import StoreVersion
+from ._words import residual_limit_pct, residual_limits_pct, signal_words, verdict_of
 
 __all__ = [
     "EARLIEST",
@@ -62,7 +63,17 @@ MAX_TRACE_SPAN_S = 2 * 86400.0
 #: The trace's span when a request names none, s (ending at the last committed sample).
 TRACE_DEFAULT_S = 3600.0
 _DIAG_COLS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit", "diagnosis")
-_LAST_COLS = ["seq", "end_time", "score", "threshold", "residual_rms_pct", "faulty"]
+_LAST_COLS = [
+    "seq",
+    "end_time",
+    "energy_residual",
+    "score",
+    "threshold",
+    "residual_rms_pct",
+    "faulty",
+]
+#: Window columns read when a part has them (the verdict words came later).
+_OPTIONAL_COLS = ("verdict",)
 #: Valves whose whole history is kept in memory.
 _HISTORY_CACHE = 4
 #: The earliest and the latest time a span may name, Unix s: 0001-01-01T00:00:00Z and
@@ -130,9 +141,85 @@ def windows_body(
         "count": d.count.tolist(),
         "faulty": d.hi["faulty"].astype(bool).tolist(),
     }
-    for k in SERIES:
+    for k in series:
         out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
     return out
+
+
+def signal_facts(st: Any) -> dict[str, Any]:
+    """A valve's signal problem in words, its last data time, and what lies beneath.
+
+    ``signal_problem`` is the monitor's (``stale``, ``missing``, ``bad`` or None) and
+    ``signal`` its words (``signals lost``); ``last_sample_time`` (and ``_unix``) is the
+    source time of the last sample judged. While the signals are lost the NE 107 status
+    is Failure whatever else holds, so ``beneath`` gives the status that the valve's own
+    condition gives (a confirmed fault alarm is Maintenance required), or None.
+    """
+    si = st.status_inputs or {}
+    problem = si.get("signal_problem")
+    beneath = None
+    if problem is not None:
+        from ..live import AlarmState
+
+        a = st.alarm
+        if a.active and a.state not in (AlarmState.SHELVED, AlarmState.SUPPRESSED):
+            beneath = {
+                **status_info(NE107.MAINTENANCE_REQUIRED),
+                "reasons": [f"fault alarm {a.state.value}"],
+            }
+    return {
+        "signal_problem": problem,
+        "signal": signal_words(problem),
+        "last_sample_time": to_datetime(st.last_sample_time),
+        "last_sample_unix": st.last_sample_time,
+        "beneath": beneath,
+    }
+
+
+def statistic_of(model: Mapping[str, Any] | None) -> str | None:
+    """The rule's statistic in a model's facts (``detector.statistic``), if it names one."""
+    det = None if model is None else model.get("detector")
+    stat = det.get("statistic") if isinstance(det, Mapping) else None
+    return stat if isinstance(stat, str) else None
+
+
+def window_facts(r: Mapping[str, Any], statistic: str | None) -> dict[str, Any]:
+    """A stored window as the pages show it: its numbers, the residual limit that its
+    threshold sets (:func:`~._words.residual_limit_pct`) and its verdict in words."""
+    end = float(r["end_unix"])
+    out = {
+        "seq": int(r["seq"]),
+        "end_time": to_datetime(end),
+        "end_unix": end,
+        "score": _num(float(r["score"])),
+        "threshold": _num(float(r["threshold"])),
+        "residual_rms_pct": _num(float(r["residual_rms_pct"])),
+        "faulty": bool(r["faulty"]),
+    }
+    er = r.get("energy_residual")
+    out["residual_limit_pct"] = residual_limit_pct(
+        None if er is None else float(er),
+        out["score"],
+        out["threshold"],
+        out["residual_rms_pct"],
+        statistic,
+    )
+    out["verdict"] = verdict_of(r)
+    return out
+
+
+def _trace_note(stored: bool, too_long: bool, tr: Any) -> str | None:
+    """Why a span has no samples to show (None: it has some)."""
+    if not stored:
+        return "no trace stored (windows judged before traces were kept)"
+    if too_long:
+        return (
+            f"the span is longer than {MAX_TRACE_SPAN_S / 86400:g} d: zoom in to see "
+            "the measured and predicted position"
+        )
+    if tr is None or tr.size == 0:
+        return "no samples stored in this span"
+    return None
 
 
 class StoreReader:
@@ -149,13 +236,25 @@ class StoreReader:
     models : mapping of str to dict, optional
         Each valve's model facts (:func:`valvewatch.model.model_facts`), shown on its
         page.
+    tags : mapping of str to dict, optional
+        Each valve's tag metadata (``description``, ``service``, ``area``, ``unit``),
+        shown on its tile and page.
+    ranges : mapping of str to (float, float), optional
+        Each valve's position at 0 % and 100 % of stroke, engineering units (the
+        monitor configuration's ``position_range``; default 0..100).
     """
 
     def __init__(
-        self, path: str | Path, models: Mapping[str, Mapping[str, Any]] | None = None
+        self,
+        path: str | Path,
+        models: Mapping[str, Mapping[str, Any]] | None = None,
+        tags: Mapping[str, Mapping[str, str]] | None = None,
+        ranges: Mapping[str, tuple[float, float]] | None = None,
     ) -> None:
         self.path = Path(path)
         self.models = dict(models or {})
+        self.tags = {k: dict(v) for k, v in (tags or {}).items()}
+        self.ranges = dict(ranges or {})
         with self.open():
             pass
         self._lock = threading.Lock()
@@ -195,17 +294,9 @@ class StoreReader:
         if df is not None:
             df = df[df["seq"] <= seq]
             if not df.empty:
-                r = df.loc[df["seq"].idxmax()]
-                end = float(r["end_time"].value) / 1e9
-                row = {
-                    "seq": int(r["seq"]),
-                    "end_time": to_datetime(end),
-                    "end_unix": end,
-                    "score": _num(float(r["score"])),
-                    "threshold": _num(float(r["threshold"])),
-                    "residual_rms_pct": _num(float(r["residual_rms_pct"])),
-                    "faulty": bool(r["faulty"]),
-                }
+                r = df.loc[df["seq"].idxmax()].to_dict()
+                r["end_unix"] = float(r["end_time"].value) / 1e9
+                row = window_facts(r, statistic_of(self.models.get(valve)))
         with self._lock:
             self._last[valve] = (seq, row)
         return row
@@ -217,7 +308,10 @@ class StoreReader:
             if not parts:
                 return None
             try:
-                return pq.read_table(parts[-1][0], columns=_LAST_COLS).to_pandas()
+                f = pq.ParquetFile(parts[-1][0])
+                names = set(f.schema_arrow.names)
+                cols = _LAST_COLS + [c for c in _OPTIONAL_COLS if c in names]
+                return f.read(columns=cols).to_pandas()
             except FileNotFoundError:
                 if attempt == 4:
                     raise
@@ -261,6 +355,8 @@ class StoreReader:
                     "windows": st.window_seq,
                     "last_window": last,
                     "updated_at": to_datetime(st.updated_at),
+                    **signal_facts(st),
+                    "tags": self.tags.get(st.valve),
                 }
             )
         return out
@@ -288,6 +384,9 @@ class StoreReader:
             "model": self.models.get(name),
             "priority": st.alarm_config.priority,
             "last_fault": self.last_fault(store, name, st.window_seq),
+            "last_window": self._last_window(name, st.window_seq),
+            **signal_facts(st),
+            "tags": self.tags.get(name),
         }
 
     def _history(self, store: Store, valve: str, seq: int) -> pd.DataFrame:
@@ -312,11 +411,13 @@ class StoreReader:
     @staticmethod
     def _frame(h: pd.DataFrame) -> pd.DataFrame:
         df = pd.DataFrame({"seq": h["seq"].to_numpy(), "t": _unix(h["end_time"])})
-        for k in SERIES:
+        for k in (*SERIES, "energy_residual"):
             df[k] = h[k].to_numpy(dtype=np.float64)
         df["faulty"] = h["faulty"].to_numpy(dtype=bool)
-        for k in _DIAG_COLS:  # None in the windows of a store written before diagnosis
-            df[k] = h[k].to_numpy(dtype=object)
+        # None in the windows of a store written before diagnosis (or verdict words)
+        for k in (*_DIAG_COLS, *_OPTIONAL_COLS):
+            col = h[k] if k in h.columns else pd.Series([None] * len(h), dtype=object)
+            df[k] = col.to_numpy(dtype=object)
         return df
 
     def windows(
@@ -351,6 +452,13 @@ class StoreReader:
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
         series = {k: df[k].to_numpy(dtype=np.float64) for k in SERIES}
+        series["residual_limit_pct"] = residual_limits_pct(
+            df["energy_residual"].to_numpy(dtype=np.float64),
+            series["score"],
+            series["threshold"],
+            series["residual_rms_pct"],
+            statistic_of(self.models.get(name)),
+        )
         faulty = df["faulty"].to_numpy(dtype=bool)
         return windows_body(name, t, series, faulty, since, until, points)
 
@@ -414,19 +522,11 @@ class StoreReader:
             "stored": stored,
             "note": None,
         }
-        if not stored:
-            out["note"] = "no trace stored (windows judged before traces were kept)"
-        elif too_long:
-            out["note"] = (
-                f"the span is longer than {MAX_TRACE_SPAN_S / 86400:g} d: zoom in to see "
-                "the measured and predicted position"
-            )
+        out["note"] = _trace_note(stored, too_long, tr)
         t = np.zeros(0) if tr is None else tr.t
         vals: dict[str, ArrayLike] = {k: np.zeros(0) for k in TRACE_SERIES}
         if tr is not None:
             vals = {k: getattr(tr, k).astype(np.float64) for k in TRACE_SERIES}
-            if tr.size == 0:
-                out["note"] = "no samples stored in this span"
         d = minmax_decimate(t, vals, since, until, points)
         out |= {
             "samples": int(d.count.sum()),
@@ -436,7 +536,66 @@ class StoreReader:
             "count": d.count.tolist(),
         }
         for k in TRACE_SERIES:
-            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
+            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k]), "mean": _list(d.mean[k])}
+        return out
+
+    def health(self, name: str, since: float | None, until: float | None) -> dict[str, Any]:
+        """The valve's health figures over ``[since, until)`` (defaults as :meth:`trace`).
+
+        From the stored samples (:func:`~._health.valve_health` and the signature,
+        :func:`~._health.signature_cells`; None without samples or over a span longer
+        than :data:`MAX_TRACE_SPAN_S`) and from the windows (the residual's trend,
+        :func:`~._health.residual_projection`).
+        """
+        from ._health import residual_projection, signature_cells, valve_health
+
+        with self.open() as store:
+            st = store.state(check_valve_name(name))
+            if st is None:
+                raise DataError(f"the store has no valve {name!r}")
+            df = self._history(store, name, st.window_seq)
+            if until is None:
+                until = max(st.last_sample_time or 0.0, float(df["t"].max()) if len(df) else 0.0)
+                until += 1e-3
+            if since is None:
+                since = max(until - 86400.0, EARLIEST)
+            check_param(
+                "health", "since", since < until, f"before until ({to_datetime(until)})", since
+            )
+            stored = bool(list_window_parts(self.path / TRACES_DIR, name))
+            too_long = until - since > MAX_TRACE_SPAN_S
+            tr = None if too_long or not stored else store.trace(name, since, until)
+        rng = self.ranges.get(name, (0.0, 100.0))
+        out: dict[str, Any] = {
+            "valve": name,
+            "since": to_datetime(since),
+            "until": to_datetime(until),
+            "since_unix": since,
+            "until_unix": until,
+            "position_range": list(rng),
+            "position_range_known": name in self.ranges,
+            "health": None,
+            "signature": None,
+            "note": _trace_note(stored, too_long, tr),
+        }
+        if tr is not None and tr.size:
+            t = tr.t.astype(np.float64)
+            out["health"] = valve_health(t, tr.position, position_range=rng).to_dict()
+            out["signature"] = signature_cells(tr.input, tr.position)
+        span = (df["t"] >= since) & (df["t"] < until)
+        w = df[span]
+        limits = residual_limits_pct(
+            w["energy_residual"].to_numpy(np.float64),
+            w["score"].to_numpy(np.float64),
+            w["threshold"].to_numpy(np.float64),
+            w["residual_rms_pct"].to_numpy(np.float64),
+            statistic_of(self.models.get(name)),
+        )
+        finite = limits[np.isfinite(limits)]
+        limit = float(np.median(finite)) if finite.size else None
+        out["projection"] = residual_projection(
+            w["t"].to_numpy(np.float64), w["residual_rms_pct"].to_numpy(np.float64), limit
+        )
         return out
 
     def last_fault(self, store: Store, name: str, seq: int) -> dict[str, Any] | None:

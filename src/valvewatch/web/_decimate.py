@@ -8,7 +8,7 @@ spike still shows at any zoom, and the chart draws what a full-resolution line w
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,12 +30,17 @@ class Decimated:
         How many points fell in each column.
     lo, hi : dict of str to ndarray
         Per series, the least and greatest value in each column (NaN-free series).
+    mean : dict of str to ndarray
+        Per series, the mean of each column's values: the line a chart draws inside the
+        envelope, so that a column of a fast-moving signal shows its level, not only its
+        band.
     """
 
     t: NDArray[np.float64]
     count: NDArray[np.int64]
     lo: dict[str, NDArray[np.float64]]
     hi: dict[str, NDArray[np.float64]]
+    mean: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
 
 def minmax_decimate(
@@ -78,7 +83,8 @@ def minmax_decimate(
     vals = {k: np.asarray(v, dtype=np.float64)[keep] for k, v in series.items()}
     if tt.size <= points:
         ones = np.ones(tt.size, dtype=np.int64)
-        return Decimated(tt, ones, vals, {k: v.copy() for k, v in vals.items()})
+        copy = {k: v.copy() for k, v in vals.items()}
+        return Decimated(tt, ones, vals, copy, {k: v.copy() for k, v in vals.items()})
     col = np.floor((tt - start) / (stop - start) * points).astype(np.int64)
     col = np.minimum(col, points - 1)
     starts = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
@@ -86,4 +92,5 @@ def minmax_decimate(
     t_mean = np.add.reduceat(tt, starts) / count
     lo = {k: np.minimum.reduceat(v, starts) for k, v in vals.items()}
     hi = {k: np.maximum.reduceat(v, starts) for k, v in vals.items()}
-    return Decimated(t_mean, count, lo, hi)
+    mean = {k: np.add.reduceat(v, starts) / count for k, v in vals.items()}
+    return Decimated(t_mean, count, lo, hi, mean)

@@ -34,8 +34,17 @@ from .._errors import DataError, check_param
 from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
 from ..live import check_valve_name, to_datetime
 from ..ne107 import NE107
-from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader, status_info, windows_body
+from ._data import (
+    EARLIEST,
+    NO_STATUS,
+    SERIES,
+    StoreReader,
+    status_info,
+    window_facts,
+    windows_body,
+)
 from ._source import Capabilities, DataSource
+from ._words import residual_limits_pct
 
 __all__ = [
     "NO_ALARMS",
@@ -55,9 +64,9 @@ NO_ALARMS = (
 READ_ONLY = "a fleet results directory is read-only (a batch result): it has no alarm to act on"
 _NEEDED = ("valve", "state", "windows", "status", "status_code", "threshold")
 _DIAGNOSIS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit")
-_WINDOW_COLS = ["end_time_s", *SERIES, "faulty"]
+_WINDOW_COLS = ["end_time_s", *SERIES, "energy_residual", "faulty"]
 #: Window columns shown when present (older or other results may lack them).
-_OPTIONAL = ("residual_rms_pct",)
+_OPTIONAL = ("residual_rms_pct", "energy_residual")
 #: Status shown for a valve whose processing failed (no NE 107 status).
 NOT_SCORED = {"status": NO_STATUS, "status_code": None, "status_label": "Not scored"}
 #: What a results directory can do: a batch result, read-only, without alarms or
@@ -125,12 +134,18 @@ class FleetResultsReader:
     ----------
     path : str or path-like
         The results directory (a :class:`DataError` if it is not one or is damaged).
+    tags : mapping of str to dict, optional
+        Each valve's tag metadata (``description``, ``service``, ``area``, ``unit``), as
+        :func:`~._tags.read_tags` reads a manifest's optional columns.
     """
 
     capabilities = RESULTS_CAPABILITIES
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(
+        self, path: str | Path, tags: Mapping[str, Mapping[str, str]] | None = None
+    ) -> None:
         self.path = Path(path)
+        self.tags = {k: dict(v) for k, v in (tags or {}).items()}
         self._lock = threading.Lock()
         self._summary: tuple[object, pd.DataFrame] | None = None
         self._windows: dict[str, tuple[object, pd.DataFrame]] = {}
@@ -231,14 +246,9 @@ class FleetResultsReader:
                 raise DataError(f"{p}: not a readable window table ({exc})") from None
             if t.num_rows:
                 x = t.slice(t.num_rows - 1).to_pylist()[0]
-                end = float(x["end_time_s"])
-                last = {
-                    "seq": t.num_rows,
-                    "end_time": to_datetime(end),
-                    "end_unix": end,
-                    **{k: _num(x[k]) for k in SERIES},
-                    "faulty": bool(x["faulty"]),
-                }
+                x = {**x, "seq": t.num_rows, "end_unix": float(x["end_time_s"])}
+                x |= {k: np.nan if x[k] is None else x[k] for k in (*SERIES, "energy_residual")}
+                last = window_facts(x, None)
         with self._lock:
             self._last[valve] = (stamp, last)
         return last
@@ -267,6 +277,10 @@ class FleetResultsReader:
             "max_ratio": _num(r.get("max_ratio")),
             "alarm_time": _value(r.get("alarm_time")),
             "diagnosis": self._diagnosis(r),
+            "signal_problem": None,
+            "signal": None,
+            "beneath": None,
+            "tags": self.tags.get(valve),
         }
 
     def fleet(self, now: float) -> list[dict[str, Any]]:
@@ -334,6 +348,12 @@ class FleetResultsReader:
             "windows", "since", since < until, f"before until ({to_datetime(until)})", since
         )
         cols = {k: df[k].to_numpy(dtype=np.float64) for k in SERIES}
+        cols["residual_limit_pct"] = residual_limits_pct(
+            df["energy_residual"].to_numpy(dtype=np.float64),
+            cols["score"],
+            cols["threshold"],
+            cols["residual_rms_pct"],
+        )
         faulty = df["faulty"].to_numpy(dtype=bool)
         return windows_body(name, t, cols, faulty, since, until, points)
 
@@ -345,6 +365,44 @@ class FleetResultsReader:
             f"fleet results keep no position trace of {name!r}: "
             "the trace is stored by a monitor (serve its store)"
         )
+
+    def health(self, name: str, since: float | None, until: float | None) -> dict[str, Any]:
+        """The residual's trend over the windows (results keep no samples for the rest)."""
+        from ._health import residual_projection
+
+        if not self.has_valve(name):
+            raise DataError(f"the results have no valve {name!r}")
+        df = self._window_table(name)
+        t = df["end_time_s"].to_numpy(dtype=np.float64)
+        until = (float(t[-1]) if t.size else 0.0) + 1e-3 if until is None else until
+        since = (
+            max(EARLIEST, float(t[0]) - 1e-3 if t.size else until - 86400.0)
+            if since is None
+            else since
+        )
+        check_param("health", "since", since < until, f"before until ({to_datetime(until)})", since)
+        span = (t >= since) & (t < until)
+        lim = residual_limits_pct(
+            *(df[k].to_numpy(dtype=np.float64)[span]
+              for k in ("energy_residual", "score", "threshold", "residual_rms_pct"))
+        )  # fmt: skip
+        finite = lim[np.isfinite(lim)]
+        rms = df["residual_rms_pct"].to_numpy(dtype=np.float64)[span]
+        return {
+            "valve": name,
+            "since": to_datetime(since),
+            "until": to_datetime(until),
+            "since_unix": since,
+            "until_unix": until,
+            "position_range": None,
+            "position_range_known": False,
+            "health": None,
+            "signature": None,
+            "note": "fleet results keep window verdicts, not the samples",
+            "projection": residual_projection(
+                t[span], rms, float(np.median(finite)) if finite.size else None
+            ),
+        }
 
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]:
         """None: a results directory has no alarms (see :data:`NO_ALARMS`)."""
@@ -387,7 +445,10 @@ def _aged(row: dict[str, Any], now: float) -> dict[str, Any]:
 
 
 def open_source(
-    path: str | Path, models: Mapping[str, Mapping[str, Any]] | None = None
+    path: str | Path,
+    models: Mapping[str, Mapping[str, Any]] | None = None,
+    tags: Mapping[str, Mapping[str, str]] | None = None,
+    ranges: Mapping[str, tuple[float, float]] | None = None,
 ) -> DataSource:
     """The reader of ``path``: fleet results if it has a summary, else a monitor's store.
 
@@ -397,9 +458,9 @@ def open_source(
         One line, if ``path`` is neither, or is one but cannot be read.
     """
     if is_fleet_results(path):
-        return FleetResultsReader(path)
+        return FleetResultsReader(path, tags)
     try:
-        return StoreReader(path, models)
+        return StoreReader(path, models, tags, ranges)
     except DataError as exc:
         raise _neither(path, exc) from None
 

@@ -20,18 +20,25 @@ reach the scripts as the page's ``data-constants`` JSON (:func:`page_constants`)
 
 from __future__ import annotations
 
+import datetime as _dt
 import json
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import jinja2
 
-from ..live import ACTIONS, PRECEDENCE
+from .._errors import ParameterError
+from ..live import ACTIONS, PRECEDENCE, parse_time
 from ..ne107 import NE107
-from ._data import MAX_POINTS, NO_STATUS
+from ..report import dumps
+from ._data import EARLIEST, LATEST, MAX_POINTS, NO_STATUS
 from ._fleet_source import SUMMARY_FACTS
+from ._model_view import healthy_facts
 from ._source import DataSource, NotFound
+from ._tags import TAG_KEYS
+from ._words import VERDICTS, plural, score_words, time_words
 
 __all__ = [
     "JOURNAL_COLUMNS",
@@ -42,6 +49,7 @@ __all__ = [
     "error_page",
     "page_constants",
     "render_page",
+    "render_report",
 ]
 
 #: NE 107 status key -> the symbol shown beside its colour and label.
@@ -58,6 +66,8 @@ DASH = "\u2013"
 SPANS = {"1h": 3600, "6h": 21600, "1d": 86400, "7d": 604800, "30d": 2592000, "1y": 31536000}
 #: Columns of the alarm history table (journal keys).
 JOURNAL_COLUMNS = ("time", "event", "from_state", "to_state", "cause", "by", "diagnosis")
+#: Alarm states an operator may acknowledge (ISA-18.2: an unacknowledged alarm).
+ACKABLE = ("unacknowledged", "rtn_unacknowledged", "latched")
 
 
 def page_constants() -> dict[str, Any]:
@@ -65,7 +75,9 @@ def page_constants() -> dict[str, Any]:
 
     ``symbols`` and ``severity`` (0: the worst, :data:`~valvewatch.live.PRECEDENCE`'s
     order) by status key, ``spans`` in s, ``max_points`` (the most a trend request may
-    ask for) and ``journal`` (the alarm history's columns).
+    ask for), ``journal`` (the alarm history's columns), ``ackable`` (the alarm states
+    that may be acknowledged), ``verdicts`` (the window verdicts' words) and
+    ``tag_keys`` (a valve's tag metadata, in order).
     """
     return {
         "symbols": {**SYMBOLS, NO_STATUS: DASH},
@@ -76,6 +88,9 @@ def page_constants() -> dict[str, Any]:
         "spans": SPANS,
         "max_points": MAX_POINTS,
         "journal": list(JOURNAL_COLUMNS),
+        "ackable": list(ACKABLE),
+        "verdicts": list(VERDICTS),
+        "tag_keys": list(TAG_KEYS),
     }
 
 
@@ -104,12 +119,17 @@ def _diagnosis(v: Mapping[str, Any]) -> str:
 
 
 def last_fault_text(f: Mapping[str, Any] | None) -> str:
-    """The newest faulty window and its diagnosis in words (plain text, to be escaped)."""
+    """The newest faulty window's diagnosis in words (plain text, to be escaped)."""
     if f is None:
         return "No faulty window in the store."
-    end = str(f["end_time"] or "")[:19].replace("T", " ")
-    diag = f["diagnosis"] or "not diagnosed (a window judged before diagnosis existed)"
-    return f"Latest faulty window (ending {end} UTC): {diag}"
+    return f["diagnosis"] or "not diagnosed (a window judged before diagnosis existed)"
+
+
+def _unix(iso: str | None) -> float | None:
+    """An ISO 8601 time of the store as Unix s (None stays None)."""
+    if not iso:
+        return None
+    return _dt.datetime.fromisoformat(iso).timestamp()
 
 
 def _facts(d: Mapping[str, Any], prefix: str = "") -> list[tuple[str, str]]:
@@ -144,18 +164,43 @@ _ENV.globals |= {
     "SUMMARY_FACTS": SUMMARY_FACTS,
     "last_fault_text": last_fault_text,
     "diagnosis_text": _diagnosis,
+    "ACKABLE": ACKABLE,
+    "TAG_KEYS": TAG_KEYS,
+    "plural": plural,
+    "score_words": score_words,
+    "healthy_facts": healthy_facts,
 }
-_ENV.filters |= {"cell": _cell, "facts": _facts}
+_ENV.filters |= {"cell": _cell, "facts": _facts, "unix": _unix}
 
-#: A page's own context: from the data source and the route's path parameters.
-Context = Callable[[DataSource, Mapping[str, str]], dict[str, Any]]
+#: A page's own context: from the data source, the route's path and query parameters
+#: and the application's settings.
+Context = Callable[[DataSource, Mapping[str, str], Mapping[str, Any]], dict[str, Any]]
 
 
-def _no_context(source: DataSource, params: Mapping[str, str]) -> dict[str, Any]:
+def _no_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
     return {}
 
 
-def _valve_context(source: DataSource, params: Mapping[str, str]) -> dict[str, Any]:
+def _fleet_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The fleet as ``/api/valves`` gives it, so the page draws before any request."""
+    return {"initial": settings["fleet_json"].body(time.time()).decode()}
+
+
+def _alarms_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The alarm list as ``/api/alarms`` gives it, so the page draws before any request."""
+    rows = source.alarms() if source.capabilities.alarms else []
+    return {"initial": dumps({"alarms": rows}, indent=None)}
+
+
+def _valve_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
     from ..live import check_valve_name
 
     name = check_valve_name(params["name"])
@@ -164,6 +209,45 @@ def _valve_context(source: DataSource, params: Mapping[str, str]) -> dict[str, A
     with source.open() as store:
         v = source.valve(store, name)
     return {"v": v, "valve": name}
+
+
+def _span(params: Mapping[str, str], now: float) -> tuple[float, float]:
+    """A report's ``since`` and ``until`` (default: the 8 hours up to now), Unix s."""
+    from ._shift import DEFAULT_SHIFT_S
+
+    def one(key: str, default: float) -> float:
+        if key not in params:
+            return default
+        try:
+            t = parse_time(params[key], now)
+        except (ParameterError, OverflowError, ValueError):
+            t = None
+        if t is None or not EARLIEST <= t <= LATEST:
+            raise ParameterError(
+                parameter=key,
+                expected="a date-time (ISO 8601, UTC unless it has an offset) or a duration "
+                "ago such as 8h",
+                given=params[key][:40],
+            )
+        return t
+
+    until = one("until", now)
+    since = one("since", until - DEFAULT_SHIFT_S)
+    if not since < until:
+        raise ParameterError(parameter="since", expected="before until", given=params.get("since"))
+    return since, until
+
+
+def _report_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
+    from ._shift import shift_report
+
+    if not source.capabilities.alarms:
+        return {"report": None}
+    since, until = _span(params, time.time())
+    report = shift_report(source, since, until, now=time.time())  # type: ignore[arg-type]
+    return {"report": report}
 
 
 @dataclass(frozen=True)
@@ -183,8 +267,11 @@ class Page:
     scripts : tuple of str
         Scripts of ``static/`` it loads after ``common.js``, in order.
     context : callable
-        ``(source, path parameters) -> dict`` of what its template needs beyond the
-        common context; raises a :class:`ParameterError` or :class:`NotFound`.
+        ``(source, path and query parameters, settings) -> dict`` of what its template
+        needs beyond the common context; raises a :class:`ParameterError` or
+        :class:`NotFound`.
+    query : tuple of str
+        The query parameters it takes (any other is a 400).
     """
 
     key: str
@@ -193,12 +280,23 @@ class Page:
     nav: str | None = None
     scripts: tuple[str, ...] = ()
     context: Context = field(default=_no_context, repr=False)
+    query: tuple[str, ...] = ()
 
 
 #: The pages, in the order of the header's navigation.
 PAGES = (
-    Page("fleet", "/", "Fleet", nav="Fleet", scripts=("fleet.js",)),
-    Page("alarms", "/alarms", "Alarms", nav="Alarms", scripts=("alarms.js",)),
+    Page("fleet", "/", "Fleet", nav="Fleet", scripts=("fleet.js",), context=_fleet_context),
+    Page(
+        "alarms", "/alarms", "Alarms", nav="Alarms", scripts=("alarms.js",), context=_alarms_context
+    ),
+    Page(
+        "report",
+        "/report",
+        "Shift report",
+        nav="Shift report",
+        context=_report_context,
+        query=("since", "until"),
+    ),
     Page(
         "valve",
         "/valves/{name}",
@@ -213,12 +311,16 @@ _NAV = [(p.key, p.path, p.nav) for p in PAGES if p.nav is not None]
 def _render(
     page: str, title: str, scripts: tuple[str, ...], data: Mapping[str, object], **ctx: Any
 ) -> str:
+    tz = ctx.pop("tz", None)
     return _ENV.get_template(f"{page}.html").render(
         page=page,
         title=title,
         scripts=("common.js", *scripts),
         data={**data, "constants": _CONSTANTS},
         nav=_NAV,
+        when=lambda t: time_words(t, tz),
+        standalone_css=ctx.pop("standalone_css", None),
+        standalone=ctx.pop("standalone", False),
         **ctx,
     )
 
@@ -233,10 +335,11 @@ def render_page(
     """The HTML of ``page`` over ``source``.
 
     ``settings`` are the application's (``store``, ``read_only``, ``token_required``,
-    ``poll_s``); ``user`` the signed-in user's ``name`` and ``role`` (None: nobody).
+    ``poll_s``, ``tz``, ``fleet_json``); ``params`` the route's path and query
+    parameters; ``user`` the signed-in user's ``name`` and ``role`` (None: nobody).
     """
     caps = source.capabilities
-    ctx = page.context(source, params)
+    ctx = page.context(source, params, settings)
     may_act = caps.actions and not settings["read_only"]
     if user is not None and user["role"] != "operator":
         may_act = False
@@ -245,6 +348,7 @@ def render_page(
         "read-only": "0" if may_act else "1",
         "token-required": "1" if settings["token_required"] else "0",
         "poll-ms": int(settings["poll_s"] * 1000),
+        "tz": settings.get("tz_name") or "",
         **caps.page_data(),
         **({"user": user["name"], "role": user["role"]} if user else {}),
         **({"valve": ctx["valve"]} if "valve" in ctx else {}),
@@ -259,7 +363,33 @@ def render_page(
         settings=settings,
         may_act=may_act,
         user=user,
+        tz=settings.get("tz"),
         **ctx,
+    )
+
+
+def render_report(report: Mapping[str, Any], store: str, tz: _dt.tzinfo | None, css: str) -> str:
+    """The shift report as one standalone HTML file: its styles inside it, no script.
+
+    ``report`` is :func:`~._shift.shift_report`'s; times are shown in ``tz`` beside UTC.
+    ``css`` is the package's own style sheet (``static/dashboard.css``), put in the
+    page's ``<style>`` as it is.
+    """
+    from markupsafe import Markup
+
+    return _render(
+        "report",
+        "Shift report",
+        (),
+        {},
+        report=report,
+        settings={"store": store},
+        caps=None,
+        may_act=False,
+        user=None,
+        tz=tz,
+        standalone_css=Markup(css),  # the package's own file, not data
+        standalone=True,
     )
 
 

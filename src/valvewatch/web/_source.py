@@ -91,5 +91,8 @@ class DataSource(Protocol):
     def trace(
         self, name: str, since: float | None, until: float | None, points: int
     ) -> dict[str, Any]: ...
+    def health(
+        self, name: str, since: float | None, until: float | None
+    ) -> dict[str, Any]: ...  # travel, reversals, stops, histogram, signature, projection
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
     def max_shelve_s(self, name: str) -> float: ...  # the longest shelve of a valve's alarm

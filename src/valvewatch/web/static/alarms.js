@@ -1,7 +1,7 @@
 "use strict";
 // The alarm list (ISA-18.2 states), worst first, with acknowledge / shelve / unshelve.
 (() => {
-  const { el, badge, getJSON, action, live, message, SEVERITY } = VW;
+  const { el, badge, getJSON, action, live, message, plural, when, initial, ACKABLE, SEVERITY } = VW;
   if (document.body.dataset.alarms !== "1") return;  // data without alarms: a note only
   const rows = document.getElementById("alarm-rows");
   const showNormal = document.getElementById("show-normal");
@@ -24,29 +24,35 @@
       onclick: () => act(a.valve, what) }, text);
     if (a.state === "shelved") return el("span", {}, b("unshelve", "Unshelve"));
     if (a.state === "suppressed") return el("span", {}, b("unsuppress", "Return to service"));
-    const ackable = ["unacknowledged", "rtn_unacknowledged", "latched"].includes(a.state);
-    return el("span", {}, ackable ? b("ack", "Acknowledge") : null, b("shelve", "Shelve"));
+    return el("span", {}, ACKABLE.includes(a.state) ? b("ack", "Acknowledge") : null, b("shelve", "Shelve"));
   }
 
+  const unix = (iso) => (iso ? Date.parse(iso) / 1000 : null);
+
   async function load() {
-    const d = await getJSON("/api/alarms" + (showNormal.checked ? "?all=1" : ""));
+    draw(await getJSON("/api/alarms" + (showNormal.checked ? "?all=1" : "")));
+  }
+
+  function draw(d) {
     // ISA-18.2: the highest priority first, then the worst NE 107 status, then the name
     d.alarms.sort((x, y) => x.priority_rank - y.priority_rank || SEVERITY[x.status] - SEVERITY[y.status] ||
       x.valve.localeCompare(y.valve));
     rows.replaceChildren(...d.alarms.map((a) => el("tr", { "data-valve": a.valve, "data-state": a.state },
-      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + a.shelved_until.slice(0, 16).replace("T", " ") : "") +
+      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + when(unix(a.shelved_until)) : "") +
         (a.chattering ? " (chattering)" : "") }),
-      el("td", { text: (a.raised_at || a.last_change || "").slice(0, 19).replace("T", " ") }),
+      el("td", { class: "time", text: when(unix(a.raised_at || a.last_change)) }),
       el("td", {}, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
       el("td", { class: "priority pr-" + a.priority, text: a.priority }),
       el("td", {}, badge(a.status, a.status_label)),
       el("td", {}, a.cause || "", a.diagnosis ? el("div", { class: "diagnosis", text: "diagnosis: " + a.diagnosis }) : null),
       el("td", {}, buttons(a)))));
     if (!d.alarms.length) rows.append(el("tr", {}, el("td", { colspan: 7, text: "no alarms" })));
-    counts.textContent = d.alarms.length + " alarms";
+    counts.textContent = plural(d.alarms.length, "alarm");
     document.body.dataset.ready = "1";
   }
 
   showNormal.addEventListener("change", () => load().catch((e) => message(e.message, true)));
+  const first = initial("alarm-rows");
+  if (first) draw(first);  // the list the page was rendered with, before any request
   live(load);  // redrawn when the store changes (server-sent events), else polled
 })();

@@ -1,8 +1,10 @@
 "use strict";
 // A small canvas chart for min/max-decimated time series (written for valvewatch, MIT).
 // Each series has, per pixel column, the least and the greatest value: where they differ
-// the envelope is filled, so a one-window spike shows at any zoom. Drag to select a time
-// span (onZoom(t0, t1) is called); double-click calls onReset(). Times are Unix s, UTC.
+// the envelope is shaded, so a one-window spike shows at any zoom, and a series that
+// also has each column's mean draws it as the line inside, so a fast-moving signal shows
+// its level and not a solid band. Drag to select a time span (onZoom(t0, t1) is called);
+// double-click calls onReset(). Times are Unix s, labelled in the page's zone (VW.when).
 class VWChart {
   constructor(box, opts) {
     this.box = box;
@@ -57,10 +59,27 @@ class VWChart {
   }
 
   static timeLabel(t, step) {
-    const iso = new Date(t * 1000).toISOString();
-    if (step >= 86400) return iso.slice(5, 10);
-    if (step >= 60) return iso.slice(11, 16);
-    return iso.slice(11, 19);
+    const tz = document.body.dataset.tz || undefined;
+    const opts = step >= 86400 ? { month: "2-digit", day: "2-digit" }
+      : { hour: "2-digit", minute: "2-digit", second: step >= 60 ? undefined : "2-digit" };
+    try {
+      const p = Object.fromEntries(new Intl.DateTimeFormat("en-GB", { timeZone: tz, hourCycle: "h23", ...opts })
+        .formatToParts(new Date(t * 1000)).map((x) => [x.type, x.value]));
+      if (step >= 86400) return p.month + "-" + p.day;
+      return p.hour + ":" + p.minute + (step >= 60 ? "" : ":" + p.second);
+    } catch (e) {
+      const iso = new Date(t * 1000).toISOString();
+      return step >= 86400 ? iso.slice(5, 10) : step >= 60 ? iso.slice(11, 16) : iso.slice(11, 19);
+    }
+  }
+
+  // The zone the time axis is labelled in ("CET"), written in the plot's corner.
+  static zoneName() {
+    try {
+      const p = new Intl.DateTimeFormat("en-GB", { timeZone: document.body.dataset.tz || undefined,
+        timeZoneName: "short" }).formatToParts(new Date());
+      return (p.find((x) => x.type === "timeZoneName") || {}).value || "";
+    } catch (e) { return "UTC"; }
   }
 
   axes(g) {
@@ -83,6 +102,8 @@ class VWChart {
       g.fillText(text, Math.min(Math.max(px, half + 2), W - half - 2), H - b + 5);
     }
     g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, W - l - r - 1, H - t - b - 1);
+    g.fillStyle = "#5b6470"; g.textAlign = "right"; g.textBaseline = "top";
+    g.fillText("time, " + VWChart.zoneName(), W - r - 4, t + 3);
     g.textAlign = "left"; g.textBaseline = "middle";
     let lx = l + 4;
     for (const s of d.series) {
@@ -120,6 +141,16 @@ class VWChart {
     for (const [i0, i1] of this.runs(s, gap)) {
       let band = false;
       for (let i = i0; i <= i1; i++) if (s.max[i] !== s.min[i]) { band = true; break; }
+      if (band && s.mean) {  // the envelope shaded, the columns' mean as the line
+        g.beginPath();
+        for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.max[i]));
+        for (let i = i1; i >= i0; i--) g.lineTo(this.xOf(t[i]), this.yOf(s.min[i]));
+        g.closePath(); g.globalAlpha = 0.18; g.fillStyle = s.color; g.fill(); g.globalAlpha = 1;
+        g.beginPath();
+        for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.mean[i]));
+        g.stroke();
+        continue;
+      }
       if (band) {
         g.beginPath();
         for (let i = i0; i <= i1; i++) g.lineTo(this.xOf(t[i]), this.yOf(s.max[i]));
@@ -183,7 +214,7 @@ class VWChart {
     const i = Math.abs(t[lo] - at) < Math.abs(t[hi] - at) ? lo : hi;
     const vals = this.data.series.map((s) => s.label + " " + (s.min[i] === s.max[i] ? VW.num(s.max[i], 4)
       : VW.num(s.min[i], 3) + "\u2026" + VW.num(s.max[i], 3)));
-    this.readout.textContent = new Date(t[i] * 1000).toISOString().slice(0, 19).replace("T", " ") + " \u00b7 " + vals.join(" \u00b7 ");
+    this.readout.textContent = VW.when(t[i]) + " \u00b7 " + vals.join(" \u00b7 ");
   }
 
   endDrag() {
@@ -195,5 +226,130 @@ class VWChart {
       const a = this.tOf(Math.min(d.x0, d.x1)), b = this.tOf(Math.max(d.x0, d.x1));
       this.opts.onZoom(Math.max(a, this.data.x0), Math.min(b, this.data.x1));
     }
+  }
+}
+
+// The signature: input (x) against position (y), drawn from the cells of a grid that the
+// samples visit (the server's signature_cells), darker where the valve spent longer.
+class VWScatter {
+  constructor(box) {
+    this.box = box;
+    this.canvas = box.querySelector("canvas");
+    this.readout = box.querySelector(".readout");
+    this.data = null;
+    this.m = { l: 56, r: 12, t: 22, b: 34 };
+    new ResizeObserver(() => this.draw()).observe(box);
+  }
+
+  // data: {x: [...], y: [...], n: [...], x_range, y_range, cells, xLabel, yLabel, message}
+  setData(data) { this.data = data; this.draw(); }
+
+  draw() {
+    const dpr = window.devicePixelRatio || 1, c = this.canvas;
+    const W = c.clientWidth, H = c.clientHeight;
+    if (!W || !H) return;
+    c.width = Math.round(W * dpr); c.height = Math.round(H * dpr);
+    const g = c.getContext("2d");
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, W, H);
+    const d = this.data;
+    if (!d) return;
+    const { l, r, t, b } = this.m, w = W - l - r, h = H - t - b;
+    g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470"; g.strokeStyle = "#e3e7ec";
+    if (!d.x.length || !d.x_range) {
+      g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
+      g.textAlign = "center"; g.textBaseline = "middle"; g.font = "13px 'DejaVu Sans', sans-serif";
+      g.fillText(d.message || "no samples in this span", l + w / 2, t + h / 2);
+      this.box.dataset.drawn = "0";
+      return;
+    }
+    const [x0, x1] = d.x_range, [y0, y1] = d.y_range;
+    const X = (v) => l + (v - x0) / (x1 - x0) * w, Y = (v) => t + (1 - (v - y0) / (y1 - y0)) * h;
+    for (const [lo, hi, horiz] of [[x0, x1, false], [y0, y1, true]]) {
+      const step = VWChart.niceStep(hi - lo, 5);
+      g.textAlign = horiz ? "right" : "center"; g.textBaseline = horiz ? "middle" : "top";
+      for (let v = Math.ceil(lo / step) * step; v <= hi; v += step) {
+        const p = Math.round(horiz ? Y(v) : X(v)) + 0.5;
+        g.beginPath();
+        if (horiz) { g.moveTo(l, p); g.lineTo(W - r, p); } else { g.moveTo(p, t); g.lineTo(p, H - b); }
+        g.stroke();
+        const text = Number(v.toPrecision(4)).toString();
+        if (horiz) g.fillText(text, l - 5, p); else g.fillText(text, p, H - b + 4);
+      }
+    }
+    g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
+    g.textAlign = "center"; g.textBaseline = "bottom"; g.fillStyle = "#1b1f24";
+    g.fillText(d.xLabel || "input", l + w / 2, H - 2);
+    g.textAlign = "left"; g.textBaseline = "middle";
+    g.fillText(d.yLabel || "position", l + 4, 10);
+    const cw = Math.max(2, w / d.cells + 0.5), ch = Math.max(2, h / d.cells + 0.5);
+    let top = 1;
+    for (const n of d.n) if (n > top) top = n;
+    const lt = Math.log(top + 1);
+    g.fillStyle = "#1f5fbf";
+    for (let i = 0; i < d.x.length; i++) {
+      g.globalAlpha = 0.25 + 0.75 * Math.log(d.n[i] + 1) / lt;
+      g.fillRect(X(d.x[i]) - cw / 2, Y(d.y[i]) - ch / 2, cw, ch);
+    }
+    g.globalAlpha = 1;
+    this.box.dataset.drawn = String(d.x.length);
+  }
+}
+
+// A bar chart of values over bands ({edges: [...], values: [...], xLabel, yLabel, unit}).
+class VWBars {
+  constructor(box) {
+    this.box = box;
+    this.canvas = box.querySelector("canvas");
+    this.data = null;
+    this.m = { l: 56, r: 12, t: 22, b: 34 };
+    new ResizeObserver(() => this.draw()).observe(box);
+  }
+
+  setData(data) { this.data = data; this.draw(); }
+
+  draw() {
+    const dpr = window.devicePixelRatio || 1, c = this.canvas;
+    const W = c.clientWidth, H = c.clientHeight;
+    if (!W || !H) return;
+    c.width = Math.round(W * dpr); c.height = Math.round(H * dpr);
+    const g = c.getContext("2d");
+    g.setTransform(dpr, 0, 0, dpr, 0, 0);
+    g.clearRect(0, 0, W, H);
+    const d = this.data;
+    if (!d) return;
+    const { l, r, t, b } = this.m, w = W - l - r, h = H - t - b;
+    g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470";
+    g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
+    if (!d.values.length) {
+      g.textAlign = "center"; g.textBaseline = "middle"; g.font = "13px 'DejaVu Sans', sans-serif";
+      g.fillText(d.message || "no samples in this span", l + w / 2, t + h / 2);
+      this.box.dataset.drawn = "0";
+      return;
+    }
+    const top = Math.max(...d.values, 1e-9) * 1.08;
+    const e0 = d.edges[0], e1 = d.edges[d.edges.length - 1];
+    const X = (v) => l + (v - e0) / (e1 - e0) * w, Y = (v) => t + (1 - v / top) * h;
+    const step = VWChart.niceStep(top, 4);
+    g.strokeStyle = "#e3e7ec"; g.textAlign = "right"; g.textBaseline = "middle";
+    for (let v = 0; v <= top; v += step) {
+      const y = Math.round(Y(v)) + 0.5;
+      g.beginPath(); g.moveTo(l, y); g.lineTo(W - r, y); g.stroke();
+      g.fillText(Number(v.toPrecision(3)).toString(), l - 5, y);
+    }
+    g.fillStyle = "#7b3fb5";
+    d.values.forEach((v, i) => {
+      const xa = X(d.edges[i]) + 1, xb = X(d.edges[i + 1]) - 1;
+      g.fillRect(xa, Y(v), Math.max(1, xb - xa), t + h - Y(v));
+    });
+    g.fillStyle = "#5b6470"; g.textAlign = "center"; g.textBaseline = "top";
+    for (let i = 0; i < d.edges.length; i += Math.max(1, Math.round(d.edges.length / 6))) {
+      g.fillText(Number(d.edges[i].toPrecision(3)).toString(), X(d.edges[i]), H - b + 4);
+    }
+    g.fillStyle = "#1b1f24"; g.textBaseline = "bottom";
+    g.fillText(d.xLabel || "", l + w / 2, H - 2);
+    g.textAlign = "left"; g.textBaseline = "middle";
+    g.fillText(d.yLabel || "", l + 4, 10);
+    this.box.dataset.drawn = String(d.values.length);
   }
 }

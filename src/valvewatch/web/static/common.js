@@ -10,6 +10,10 @@ const VW = (() => {
   const C = JSON.parse(body.dataset.constants);
   const { symbols: SYMBOLS, severity: SEVERITY, spans: SPANS, journal: JOURNAL } = C;
   const MAX_POINTS = C.max_points;
+  const ACKABLE = C.ackable;
+  const TAG_KEYS = C.tag_keys;
+  // the zone times are shown in beside UTC: the configured one, else the browser's
+  const TZ = body.dataset.tz || undefined;
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -61,6 +65,62 @@ const VW = (() => {
     return Math.round(s / 86400) + " d ago";
   }
 
+  // "1 alarm", "2 alarms"
+  function plural(n, one, many) { return n + " " + (n === 1 ? one : (many || one + "s")); }
+
+  const zoneFmt = (() => {
+    try {
+      return new Intl.DateTimeFormat("en-GB", { timeZone: TZ, year: "numeric", month: "2-digit",
+        day: "2-digit", hour: "2-digit", minute: "2-digit", hourCycle: "h23", timeZoneName: "short" });
+    } catch (e) { return null; }
+  })();
+  const isoMinute = (d) => d.toISOString().slice(0, 16).replace("T", " ");
+
+  // A time (Unix s) in the shown zone beside UTC: "2026-12-15 13:02 CET (12:02 UTC)", or
+  // "2026-12-15 12:02 UTC" where the zone is UTC; short: without the date when it is today.
+  function when(t, short) {
+    if (t === null || t === undefined || !isFinite(t)) return "\u2013";
+    const d = new Date(t * 1000);
+    const utc = isoMinute(d);
+    const today = isoMinute(new Date()).slice(0, 10) === utc.slice(0, 10);
+    if (!zoneFmt) return (short && today ? utc.slice(11) : utc) + " UTC";
+    const p = Object.fromEntries(zoneFmt.formatToParts(d).map((x) => [x.type, x.value]));
+    const local = p.year + "-" + p.month + "-" + p.day + " " + p.hour + ":" + p.minute;
+    const zone = p.timeZoneName || "";
+    if (local === utc && (zone === "UTC" || zone === "GMT")) return (short && today ? utc.slice(11) : utc) + " UTC";
+    return (short && today && local.slice(0, 10) === utc.slice(0, 10) ? local.slice(11) : local) +
+      " " + zone + " (" + utc.slice(11) + " UTC)";
+  }
+
+  // Rewrite every <time data-unix> under root in the shown zone (the server wrote UTC,
+  // or the configured zone).
+  function localTimes(root) {
+    for (const e of (root || document).querySelectorAll("time[data-unix]")) {
+      e.textContent = when(Number(e.dataset.unix));
+      e.setAttribute("datetime", new Date(Number(e.dataset.unix) * 1000).toISOString());
+    }
+  }
+
+  // A window's score in words: "residual 1.2 % of stroke against a limit of 2.0 %".
+  function pct(x) { const v = Number(x); return v > 0 && v < 0.1 ? v.toPrecision(2) : v.toFixed(1); }
+  function scoreWords(w) {
+    if (!w) return "no window judged yet";
+    const ok = (x) => x !== null && x !== undefined && isFinite(x);
+    if (ok(w.residual_rms_pct) && ok(w.residual_limit_pct)) {
+      return "residual " + pct(w.residual_rms_pct) + " % of stroke against a limit of " + pct(w.residual_limit_pct) + " %";
+    }
+    if (ok(w.residual_rms_pct)) return "residual " + pct(w.residual_rms_pct) + " % of stroke";
+    if (ok(w.score) && ok(w.threshold)) return "score " + num(w.score) + " against a threshold of " + num(w.threshold);
+    return "no score";
+  }
+
+  // The JSON a page was rendered with (data-initial of the element), or null.
+  function initial(id) {
+    const e = document.getElementById(id);
+    if (!e || !e.dataset.initial) return null;
+    try { return JSON.parse(e.dataset.initial); } catch (err) { return null; }
+  }
+
   function num(x, digits) {
     if (x === null || x === undefined) return "\u2013";
     return Number(x).toPrecision(digits || 3);
@@ -103,13 +163,19 @@ const VW = (() => {
     tick();
   }
 
-  // Run fn now and whenever the server says the data changed (server-sent events from
+  // Run fn whenever the server says the data changed (server-sent events from
   // /api/events; body.dataset.live says "sse" while the stream is open), but not more
   // often than every poll-ms: a lone change shows at once, a monitor committing all the
   // time costs no more than polling did. Without the stream (refused when too many are
   // open, or no EventSource) it polls every poll-ms. A slow refresh keeps the times
-  // since the last window current meanwhile.
+  // since the last window current meanwhile. The page has drawn its first state from
+  // what it was rendered with; the stream is opened only once the page has loaded, so
+  // that a print or a screenshot never waits for a stream that does not end.
   function live(fn) {
+    if (document.readyState !== "complete") {
+      window.addEventListener("load", () => setTimeout(() => live(fn), 0), { once: true });
+      return;
+    }
     if (!window.EventSource) { poll(fn); return; }
     const ms = Number(body.dataset.pollMs) || 5000;
     let busy = false, again = false, polling = false, lastRun = 0, timer = null;
@@ -135,12 +201,17 @@ const VW = (() => {
     setInterval(() => { if (body.dataset.live === "sse" && !document.hidden) kick(); }, 60000);
   }
 
-  document.addEventListener("DOMContentLoaded", session);
+  document.addEventListener("DOMContentLoaded", () => {
+    session();
+    localTimes();
+    const p = document.getElementById("print");
+    if (p) p.addEventListener("click", () => window.print());
+  });
   // The points a trend asks for: one per pixel column of a chart, within 50..MAX_POINTS.
   function points(chart) {
     return Math.max(50, Math.min(MAX_POINTS, Math.round((chart.canvas.clientWidth || 1074) - 74)));
   }
 
-  return { el, badge, getJSON, action, ago, num, poll, live, message, points,
-    SYMBOLS, SEVERITY, SPANS, JOURNAL, body };
+  return { el, badge, getJSON, action, ago, num, poll, live, message, points, plural, when,
+    localTimes, scoreWords, initial, SYMBOLS, SEVERITY, SPANS, JOURNAL, ACKABLE, TAG_KEYS, body };
 })();
