@@ -378,3 +378,56 @@ def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, 
         shot(page, tmp_path, "alarms-diagnosis")
     finally:
         srv.stop()
+
+
+#: Elements of the tiles that clip their text without an ellipsis and a tooltip.
+CUT_TEXT = """() => [...document.querySelectorAll('.tile *')].filter(e => {
+    const s = getComputedStyle(e);
+    return s.overflow === 'hidden' && s.whiteSpace === 'nowrap'
+        && !(s.textOverflow === 'ellipsis' && e.title);
+}).map(e => e.className)"""
+
+
+def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, tmp_path):
+    ctx, page = _context(browser)
+    try:
+        # at the load event, before any message of the event stream, the tiles are there
+        page.goto(server.url + "/", wait_until="load")
+        assert page.locator(".tile").count() == 12
+        assert page.evaluate(CUT_TEXT) == []
+        v2 = page.locator('.tile[data-valve="V002"]').inner_text()
+        assert "signals lost since" in v2 and "Maintenance required" in v2
+        page.goto(server.url + "/alarms", wait_until="load")
+        assert page.locator("#alarm-rows tr").count() >= 1
+    finally:
+        ctx.close()
+    assert page.errors == []
+    ctx = browser.new_context(viewport={"width": 390, "height": 844})
+    page = ctx.new_page()
+    page.set_default_timeout(15000)
+    try:
+        for path, name in (
+            ("/", "fleet-narrow"),
+            ("/valves/V002", "valve-narrow"),
+            ("/alarms", "alarms-narrow"),
+        ):
+            page.goto(server.url + path)
+            page.wait_for_selector("body[data-ready='1']")
+            wide = page.evaluate("() => document.documentElement.scrollWidth - innerWidth")
+            assert wide <= 1, f"{path} is {wide} px wider than a narrow window"
+            shot(page, tmp_path, name)
+    finally:
+        ctx.close()
+
+
+def test_the_shift_report_prints(server, page, tmp_path):
+    page.goto(server.url + "/report?since=2026-12-15T04:00&until=2026-12-15T12:00")
+    page.wait_for_selector("#report-status")
+    assert "12 valves" in page.inner_text("#report-span")
+    assert "signals lost" in page.inner_text("#report-signals")
+    shot(page, tmp_path, "report")
+    page.emulate_media(media="print")
+    assert not page.locator("form.toolbar").is_visible()  # the form is not printed
+    pdf = tmp_path / "report.pdf"
+    page.pdf(path=str(pdf))
+    assert pdf.read_bytes()[:4] == b"%PDF"

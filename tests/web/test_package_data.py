@@ -30,4 +30,5 @@ def test_static_files_are_package_data_and_referenced_files_exist():
     assert {f"templates/{p.key}.html" for p in PAGES} | {
         "templates/base.html",
         "templates/error.html",
+        "templates/macros.html",
     } == set(templates)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import datetime
 import math
 import os
+import sys
 import textwrap
 
 from .._errors import ValvewatchError
@@ -34,7 +36,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             can also come from VALVEWATCH_WEB_TOKEN. --tls-cert and --tls-key make
             it speak HTTPS. Once it listens it says its address on stderr (the
             port it chose for --port 0). Needs the valvewatch[web] extra
-            (Starlette, uvicorn and Jinja2)."""
+            (Starlette, uvicorn and Jinja2).
+
+            The pages show times in the browser's time zone beside UTC, or in
+            --timezone. Each valve's description, service, area and unit come from
+            the [[valve]] tables of --config, or from --tags (a monitor
+            configuration, or a fleet manifest with those columns).
+
+            --shift-report FILE.html writes the shift report of the store (its
+            alarms with their state changes and who acted, the valves by status,
+            the faults found with their diagnosis, the signal problems) as one
+            printable HTML file, and exits: the 8 hours up to now, or --since and
+            --until."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -43,7 +56,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch serve plant-store --port 8080 --read-only
               valvewatch serve plant-store --host 0.0.0.0 --allowed-host hmi.plant.example \\
                   --users users.toml --tls-cert hmi.pem --tls-key hmi.key
-              valvewatch serve plant/results"""
+              valvewatch serve plant/results
+              valvewatch serve plant-store --config plant.toml --timezone Europe/Warsaw
+              valvewatch serve plant-store --shift-report shift.html --since 8h"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -87,6 +102,32 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "--read-only", action="store_true", help="show only: refuse acknowledge and shelve"
     )
     p.add_argument(
+        "--tags",
+        metavar="FILE",
+        help="each valve's description, service, area and unit: a monitor configuration "
+        "(.toml, its [[valve]] tables) or a fleet manifest (.csv with those columns)",
+    )
+    p.add_argument(
+        "--timezone",
+        metavar="ZONE",
+        help="show times in this IANA time zone beside UTC (default: the browser's)",
+    )
+    p.add_argument(
+        "--shift-report",
+        metavar="FILE.html",
+        help="write the store's shift report as one printable HTML file, and exit",
+    )
+    p.add_argument(
+        "--since",
+        metavar="T",
+        help="the shift report's start: ISO 8601 (UTC unless it has an offset) or a time ago "
+        "such as 8h (default: 8 h before --until)",
+    )
+    p.add_argument("--until", metavar="T", help="the shift report's end, as --since (default: now)")
+    p.add_argument(
+        "--force", action="store_true", help="replace the --shift-report file if it exists"
+    )
+    p.add_argument(
         "--poll",
         type=float,
         default=5.0,
@@ -97,7 +138,49 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def _shift_report(args: argparse.Namespace) -> int:
+    """``--shift-report FILE``: write the report and say where."""
+    import time
+
+    from ..fleet import is_fleet_results
+    from ..live import parse_time
+    from ..web import time_zone, write_shift_report
+    from ._common import check_output_path
+
+    if is_fleet_results(args.store):
+        raise ValvewatchError(
+            f"--shift-report: {args.store} is a fleet results directory; a shift report is "
+            "made from a monitor's store (fleet results have 'valvewatch fleet report')"
+        )
+    now = time.time()
+    try:
+        until = None if args.until is None else parse_time(args.until, now)
+        since = None if args.since is None else parse_time(args.since, now)
+    except ValvewatchError as exc:
+        raise ValvewatchError(f"--since/--until: {exc}") from None
+    tz = time_zone(args.timezone) if args.timezone else _local_zone()
+    out = check_output_path(args.shift_report, force=args.force)
+    r = write_shift_report(args.store, out, since=since, until=until, tz=tz, now=now)
+    print(
+        f"valvewatch serve: the shift report of {args.store} from {r['since_time'][:16]} to "
+        f"{r['until_time'][:16]} UTC ({r['counts']['alarms']}) written to {out}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _local_zone() -> datetime.tzinfo | None:
+    """This machine's time zone (None where it is UTC: the report then says UTC only)."""
+    tz = datetime.datetime.now().astimezone().tzinfo
+    off = None if tz is None else tz.utcoffset(None)
+    return None if off == datetime.timedelta(0) else tz
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.shift_report is None and (args.since or args.until or args.force):
+        raise ValvewatchError("--since, --until and --force go with --shift-report FILE.html")
+    if args.shift_report is not None:
+        return _shift_report(args)
     try:
         import jinja2  # noqa: F401
         import starlette  # noqa: F401
@@ -107,8 +190,10 @@ def run(args: argparse.Namespace) -> int:
             f"serve needs the dashboard's packages ({exc}); install them with "
             "pip install 'valvewatch[web]'"
         ) from None
-    from ..web import check_binding, read_users, serve
+    from ..web import check_binding, read_tags, read_users, serve, time_zone
 
+    if args.timezone:
+        time_zone(args.timezone)  # checked before any port is opened
     token = args.token or os.environ.get("VALVEWATCH_WEB_TOKEN") or None
     users, plain = read_users(args.users) if args.users else (None, [])
     check_binding(args.host, args.port, token, args.read_only, users, plain)
@@ -128,5 +213,7 @@ def run(args: argparse.Namespace) -> int:
         tls_cert=args.tls_cert,
         tls_key=args.tls_key,
         timeout_s=args.timeout,
+        tags=read_tags(args.tags) if args.tags else None,
+        timezone=args.timezone,
     )
     return 0

@@ -73,6 +73,7 @@ from ._pages import PAGES, Page, error_page, render_page
 from ._source import DataSource, NotFound
 from ._tags import check_tags
 from ._watch import EventHub
+from ._words import time_zone
 
 __all__ = ["create_app"]
 
@@ -372,20 +373,6 @@ def _access(token: str | None, users: Users | None) -> Access:
     if token:
         listed.append(User("operator", Role.OPERATOR, hash_secret(token, log2_n=12)))
     return Access(Users(listed), read_needs_user=bool(users))
-
-
-def time_zone(name: str | None) -> Any:
-    """The IANA time zone ``name`` (None: None), or a :class:`ParameterError` naming it."""
-    if name is None:
-        return None
-    import zoneinfo
-
-    try:
-        return zoneinfo.ZoneInfo(name)
-    except (zoneinfo.ZoneInfoNotFoundError, ValueError):
-        raise ParameterError(
-            parameter="timezone", expected="an IANA time zone such as Europe/Warsaw", given=name
-        ) from None
 
 
 def create_app(

@@ -10,7 +10,6 @@ trends).
 
 from __future__ import annotations
 
-import math
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping
@@ -34,9 +33,19 @@ from ..live import (
 )
 from ..ne107 import NE107
 from ._decimate import minmax_decimate
+from ._facts import (
+    fault_facts,
+    finite_list,
+    signal_facts,
+    statistic_of,
+    status_info,
+    trace_note,
+    window_facts,
+    windows_body,
+)
 from ._source import Capabilities
 from ._watch import StoreVersion
-from ._words import residual_limit_pct, residual_limits_pct, signal_words, verdict_of
+from ._words import reason_words, residual_limits_pct
 
 __all__ = [
     "EARLIEST",
@@ -47,7 +56,11 @@ __all__ = [
     "SERIES",
     "TRACE_SERIES",
     "StoreReader",
+    "signal_facts",
+    "statistic_of",
     "status_info",
+    "window_facts",
+    "windows_body",
 ]
 
 #: Series of the trend endpoint: stored window column -> its name in the JSON.
@@ -91,135 +104,8 @@ STORE_CAPABILITIES = Capabilities(
 NO_STATUS = "none"
 
 
-def status_info(status: NE107) -> dict[str, Any]:
-    """The NE 107 status as the pages show it: key, code and label."""
-    return {"status": status.key, "status_code": int(status), "status_label": status.label}
-
-
 def _unix(ts: pd.Series) -> np.ndarray:
     return ts.astype("int64").to_numpy() / 1e6
-
-
-def _num(x: float) -> float | None:
-    return None if not math.isfinite(x) else float(x)
-
-
-def _text(x: object) -> str | None:
-    return x if isinstance(x, str) else None
-
-
-def _list(a: np.ndarray) -> list[float | None]:
-    return [None if not math.isfinite(v) else v for v in a.tolist()]
-
-
-def windows_body(
-    name: str,
-    t: np.ndarray,
-    series: dict[str, np.ndarray],
-    faulty: np.ndarray,
-    since: float,
-    until: float,
-    points: int,
-) -> dict[str, Any]:
-    """The ``/api/valves/{name}/windows`` answer: windows ending at ``t`` (sorted, s), their
-    :data:`SERIES` and verdicts in ``[since, until)``, min/max-decimated to ``points``."""
-    first = float(t[0]) if t.size else None
-    last = float(t[-1]) if t.size else None
-    d = minmax_decimate(t, {**series, "faulty": faulty}, since, until, points)
-    out: dict[str, Any] = {
-        "valve": name,
-        "since": to_datetime(since),
-        "until": to_datetime(until),
-        "since_unix": since,
-        "until_unix": until,
-        "first_unix": first,
-        "last_unix": last,
-        "windows": int(d.count.sum()),
-        "points": int(d.t.size),
-        "decimated": bool(d.t.size < d.count.sum()),
-        "t": d.t.tolist(),
-        "count": d.count.tolist(),
-        "faulty": d.hi["faulty"].astype(bool).tolist(),
-    }
-    for k in series:
-        out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k])}
-    return out
-
-
-def signal_facts(st: Any) -> dict[str, Any]:
-    """A valve's signal problem in words, its last data time, and what lies beneath.
-
-    ``signal_problem`` is the monitor's (``stale``, ``missing``, ``bad`` or None) and
-    ``signal`` its words (``signals lost``); ``last_sample_time`` (and ``_unix``) is the
-    source time of the last sample judged. While the signals are lost the NE 107 status
-    is Failure whatever else holds, so ``beneath`` gives the status that the valve's own
-    condition gives (a confirmed fault alarm is Maintenance required), or None.
-    """
-    si = st.status_inputs or {}
-    problem = si.get("signal_problem")
-    beneath = None
-    if problem is not None:
-        from ..live import AlarmState
-
-        a = st.alarm
-        if a.active and a.state not in (AlarmState.SHELVED, AlarmState.SUPPRESSED):
-            beneath = {
-                **status_info(NE107.MAINTENANCE_REQUIRED),
-                "reasons": [f"fault alarm {a.state.value}"],
-            }
-    return {
-        "signal_problem": problem,
-        "signal": signal_words(problem),
-        "last_sample_time": to_datetime(st.last_sample_time),
-        "last_sample_unix": st.last_sample_time,
-        "beneath": beneath,
-    }
-
-
-def statistic_of(model: Mapping[str, Any] | None) -> str | None:
-    """The rule's statistic in a model's facts (``detector.statistic``), if it names one."""
-    det = None if model is None else model.get("detector")
-    stat = det.get("statistic") if isinstance(det, Mapping) else None
-    return stat if isinstance(stat, str) else None
-
-
-def window_facts(r: Mapping[str, Any], statistic: str | None) -> dict[str, Any]:
-    """A stored window as the pages show it: its numbers, the residual limit that its
-    threshold sets (:func:`~._words.residual_limit_pct`) and its verdict in words."""
-    end = float(r["end_unix"])
-    out = {
-        "seq": int(r["seq"]),
-        "end_time": to_datetime(end),
-        "end_unix": end,
-        "score": _num(float(r["score"])),
-        "threshold": _num(float(r["threshold"])),
-        "residual_rms_pct": _num(float(r["residual_rms_pct"])),
-        "faulty": bool(r["faulty"]),
-    }
-    er = r.get("energy_residual")
-    out["residual_limit_pct"] = residual_limit_pct(
-        None if er is None else float(er),
-        out["score"],
-        out["threshold"],
-        out["residual_rms_pct"],
-        statistic,
-    )
-    out["verdict"] = verdict_of(r)
-    return out
-
-
-def _trace_note(stored: bool, too_long: bool, tr: Any) -> str | None:
-    """Why a span has no samples to show (None: it has some)."""
-    if not stored:
-        return "no trace stored (windows judged before traces were kept)"
-    if too_long:
-        return (
-            f"the span is longer than {MAX_TRACE_SPAN_S / 86400:g} d: zoom in to see "
-            "the measured and predicted position"
-        )
-    if tr is None or tr.size == 0:
-        return "no samples stored in this span"
-    return None
 
 
 class StoreReader:
@@ -347,7 +233,7 @@ class StoreReader:
                 {
                     "valve": st.valve,
                     **status_info(st.status),
-                    "reasons": list(st.reasons),
+                    "reasons": [reason_words(r) for r in st.reasons],
                     "alarm_state": a.state.value,
                     "alarm_active": a.active,
                     "shelved_until": to_datetime(a.shelved_until),
@@ -373,7 +259,7 @@ class StoreReader:
         return {
             "valve": name,
             **status_info(st.status),
-            "reasons": list(st.reasons),
+            "reasons": [reason_words(r) for r in st.reasons],
             "alarm": {**st.alarm.to_dict(), "state": st.alarm.state.value},
             "alarm_config": {
                 k: getattr(st.alarm_config, k) for k in st.alarm_config.__dataclass_fields__
@@ -477,6 +363,7 @@ class StoreReader:
         with self.open() as store:
             rows = store.alarms(include_normal=include_normal)
         for r in rows:
+            r["reasons"] = [reason_words(x) for x in r["reasons"]]
             r["status_label"] = NE107(r["status_code"]).label
             r["priority_rank"] = PRIORITIES.index(r["priority"]) + 1  # 1 is the highest
         return rows
@@ -522,7 +409,7 @@ class StoreReader:
             "stored": stored,
             "note": None,
         }
-        out["note"] = _trace_note(stored, too_long, tr)
+        out["note"] = trace_note(stored, too_long, tr, MAX_TRACE_SPAN_S)
         t = np.zeros(0) if tr is None else tr.t
         vals: dict[str, ArrayLike] = {k: np.zeros(0) for k in TRACE_SERIES}
         if tr is not None:
@@ -536,7 +423,11 @@ class StoreReader:
             "count": d.count.tolist(),
         }
         for k in TRACE_SERIES:
-            out[k] = {"min": _list(d.lo[k]), "max": _list(d.hi[k]), "mean": _list(d.mean[k])}
+            out[k] = {
+                "min": finite_list(d.lo[k]),
+                "max": finite_list(d.hi[k]),
+                "mean": finite_list(d.mean[k]),
+            }
         return out
 
     def health(self, name: str, since: float | None, until: float | None) -> dict[str, Any]:
@@ -576,12 +467,12 @@ class StoreReader:
             "position_range_known": name in self.ranges,
             "health": None,
             "signature": None,
-            "note": _trace_note(stored, too_long, tr),
+            "note": trace_note(stored, too_long, tr, MAX_TRACE_SPAN_S),
         }
         if tr is not None and tr.size:
             t = tr.t.astype(np.float64)
             out["health"] = valve_health(t, tr.position, position_range=rng).to_dict()
-            out["signature"] = signature_cells(tr.input, tr.position)
+            out["signature"] = signature_cells(tr.input, tr.position, t=t)
         span = (df["t"] >= since) & (df["t"] < until)
         w = df[span]
         limits = residual_limits_pct(
@@ -604,15 +495,4 @@ class StoreReader:
         bad = df[df["faulty"]]
         if bad.empty:
             return None
-        r = bad.iloc[-1]
-        size = r["diagnosis_size"]
-        return {
-            "seq": int(r["seq"]),
-            "end_time": to_datetime(float(r["t"])),
-            "score": _num(float(r["score"])),
-            "threshold": _num(float(r["threshold"])),
-            "fault": _text(r["diagnosis_fault"]),
-            "size": None if not isinstance(size, float) or not math.isfinite(size) else size,
-            "unit": _text(r["diagnosis_unit"]),
-            "diagnosis": _text(r["diagnosis"]),
-        }
+        return fault_facts(bad.iloc[-1])

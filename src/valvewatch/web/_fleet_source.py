@@ -34,15 +34,8 @@ from .._errors import DataError, check_param
 from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
 from ..live import check_valve_name, to_datetime
 from ..ne107 import NE107
-from ._data import (
-    EARLIEST,
-    NO_STATUS,
-    SERIES,
-    StoreReader,
-    status_info,
-    window_facts,
-    windows_body,
-)
+from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader
+from ._facts import status_info, window_facts, windows_body
 from ._source import Capabilities, DataSource
 from ._words import residual_limits_pct
 
@@ -65,6 +58,8 @@ READ_ONLY = "a fleet results directory is read-only (a batch result): it has no 
 _NEEDED = ("valve", "state", "windows", "status", "status_code", "threshold")
 _DIAGNOSIS = ("diagnosis_fault", "diagnosis_size", "diagnosis_unit")
 _WINDOW_COLS = ["end_time_s", *SERIES, "energy_residual", "faulty"]
+#: The window columns a residual limit is derived from, in residual_limits_pct's order.
+_LIMIT_COLS = ("energy_residual", "score", "threshold", "residual_rms_pct")
 #: Window columns shown when present (older or other results may lack them).
 _OPTIONAL = ("residual_rms_pct", "energy_residual")
 #: Status shown for a valve whose processing failed (no NE 107 status).
@@ -374,20 +369,17 @@ class FleetResultsReader:
             raise DataError(f"the results have no valve {name!r}")
         df = self._window_table(name)
         t = df["end_time_s"].to_numpy(dtype=np.float64)
-        until = (float(t[-1]) if t.size else 0.0) + 1e-3 if until is None else until
-        since = (
-            max(EARLIEST, float(t[0]) - 1e-3 if t.size else until - 86400.0)
-            if since is None
-            else since
-        )
+        if until is None:
+            until = (float(t[-1]) if t.size else 0.0) + 1e-3
+        if since is None:
+            since = max(EARLIEST, float(t[0]) - 1e-3 if t.size else until - 86400.0)
         check_param("health", "since", since < until, f"before until ({to_datetime(until)})", since)
         span = (t >= since) & (t < until)
+        cols = {k: df[k].to_numpy(dtype=np.float64)[span] for k in _LIMIT_COLS}
         lim = residual_limits_pct(
-            *(df[k].to_numpy(dtype=np.float64)[span]
-              for k in ("energy_residual", "score", "threshold", "residual_rms_pct"))
-        )  # fmt: skip
+            cols["energy_residual"], cols["score"], cols["threshold"], cols["residual_rms_pct"]
+        )
         finite = lim[np.isfinite(lim)]
-        rms = df["residual_rms_pct"].to_numpy(dtype=np.float64)[span]
         return {
             "valve": name,
             "since": to_datetime(since),
@@ -400,7 +392,9 @@ class FleetResultsReader:
             "signature": None,
             "note": "fleet results keep window verdicts, not the samples",
             "projection": residual_projection(
-                t[span], rms, float(np.median(finite)) if finite.size else None
+                t[span],
+                cols["residual_rms_pct"],
+                float(np.median(finite)) if finite.size else None,
             ),
         }
 

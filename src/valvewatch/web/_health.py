@@ -106,10 +106,10 @@ def backlash_travel(
     reversals : int
         Changes of the output's direction.
 
-    >>> t = np.arange(0, 1000, 0.1)
+    >>> t = np.arange(0, 1000, 0.1)  # 10 cycles of +-40 %: 39.5 + 19 * 79 + 38.75
     >>> travel, reversals = backlash_travel(50 + 40 * np.sin(2 * np.pi * t / 100), 1.0)
     >>> reversals, round(travel)
-    (20, 1571)
+    (20, 1579)
     """
     xa = np.ascontiguousarray(x, dtype=np.float64)
     check_param("backlash_travel", "deadband", math.isfinite(deadband) and deadband >= 0,
@@ -235,36 +235,49 @@ def valve_health(
     )
 
 
-def signature_cells(u: ArrayLike, y: ArrayLike, cells: int = 160) -> dict[str, Any]:
+def signature_cells(
+    u: ArrayLike, y: ArrayLike, cells: int = 160, t: ArrayLike | None = None
+) -> dict[str, Any]:
     """The input-versus-position signature as the cells of a ``cells`` x ``cells`` grid.
 
-    Every sample falls in one cell of the grid over the data's range; the answer lists
-    each visited cell's centre and how many samples it holds, so a day of samples draws
-    in a few thousand squares and a single excursion still shows.
+    The path from each sample to the next is drawn into the grid over the data's range
+    (a point in every cell it crosses), so a fast stroke is a line and not a few dots;
+    the answer lists each visited cell's centre and how often the path passed it, so a
+    day of samples draws in a few thousand squares and a single excursion still shows.
+    With ``t`` (the sample times), a gap of over 3 sample times breaks the path.
 
     Returns
     -------
     dict
-        ``x``, ``y`` (cell centres, the input's and the position's units), ``n`` (samples
-        per cell), ``cells``, ``samples``, and the grid's ``x_range`` and ``y_range``.
+        ``x``, ``y`` (cell centres, the input's and the position's units), ``n`` (points
+        of the path per cell), ``cells``, ``samples``, and the grid's ``x_range`` and
+        ``y_range``.
+
+    >>> d = signature_cells([0.0, 1.0], [0.0, 1.0], cells=4)
+    >>> d["samples"], len(d["x"])  # the diagonal crosses the four cells on it
+    (2, 4)
     """
     ua = np.asarray(u, dtype=np.float64)
     ya = np.asarray(y, dtype=np.float64)
     ok = np.isfinite(ua) & np.isfinite(ya)
+    starts = None
+    if t is not None:
+        starts, _ = _gaps(np.asarray(t, dtype=np.float64)[ok])
     ua, ya = ua[ok], ya[ok]
     out: dict[str, Any] = {"cells": cells, "samples": int(ua.size), "x": [], "y": [], "n": []}
     if ua.size == 0:
         out |= {"x_range": None, "y_range": None}
         return out
     ranges = []
-    idx = []
+    grid = []
     for a in (ua, ya):
         a0, a1 = float(a.min()), float(a.max())
         if a1 - a0 < 1e-12:
             a0, a1 = a0 - 0.5, a1 + 0.5
         ranges.append((a0, a1))
-        idx.append(np.minimum(((a - a0) / (a1 - a0) * cells).astype(np.int64), cells - 1))
-    key, n = np.unique(idx[0] * cells + idx[1], return_counts=True)
+        grid.append(np.clip((a - a0) / (a1 - a0) * cells, 0.0, cells - 1e-9))
+    gx, gy = _path(grid[0], grid[1], starts)
+    key, n = np.unique(gx.astype(np.int64) * cells + gy.astype(np.int64), return_counts=True)
     ix, iy = np.divmod(key, cells)
     (x0, x1), (y0, y1) = ranges
     out |= {
@@ -275,6 +288,28 @@ def signature_cells(u: ArrayLike, y: ArrayLike, cells: int = 160) -> dict[str, A
         "y_range": [y0, y1],
     }
     return out
+
+
+def _path(
+    gx: NDArray[np.float64], gy: NDArray[np.float64], starts: NDArray[np.bool_] | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Points along the path through grid coordinates, one at least in each cell crossed."""
+    if gx.size < 2:
+        return gx, gy
+    dx, dy = np.diff(gx), np.diff(gy)
+    steps = np.maximum(1, np.ceil(np.maximum(np.abs(dx), np.abs(dy)))).astype(np.int64)
+    if starts is not None:
+        steps[starts[1:]] = 1  # a gap: no line across it (its end point stays)
+    offset = np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps)
+    frac = offset / np.repeat(steps, steps)
+    seg = np.repeat(np.arange(steps.size), steps)
+    joined = np.ones(seg.size, dtype=bool)
+    if starts is not None:
+        joined = ~np.repeat(starts[1:], steps) | (frac == 0)
+        frac = np.where(joined, frac, 0.0)
+    px = np.r_[gx[seg] + frac * dx[seg], gx[-1]]
+    py = np.r_[gy[seg] + frac * dy[seg], gy[-1]]
+    return px, py
 
 
 def _blocks(t: NDArray[np.float64], v: NDArray[np.float64], k: int) -> tuple[Any, Any]:

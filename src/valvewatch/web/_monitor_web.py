@@ -21,7 +21,7 @@ import contextlib
 import logging
 import math
 import tomllib
-from collections.abc import Awaitable, Iterable, Iterator
+from collections.abc import Awaitable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -110,12 +110,17 @@ async def run_dashboard(
     tls_cert: str | Path | None = None,
     tls_key: str | Path | None = None,
     timeout_s: float = DEFAULT_TIMEOUT_S,
+    tags: Mapping[str, Mapping[str, Any]] | None = None,
+    ranges: Mapping[str, tuple[float, float]] | None = None,
+    timezone: str | None = None,
 ) -> None:
     """Serve the dashboard over ``store`` in this event loop until ``until`` is done.
 
     ``users``, ``allowed_host``, ``tls_cert``, ``tls_key`` and ``timeout_s`` are
-    :func:`~._server.serve`'s. A dashboard that cannot start (its port taken) is logged
-    and the monitor goes on.
+    :func:`~._server.serve`'s; ``tags`` (``valve -> {description, service, area,
+    unit}``, as the monitor configuration gives them), ``ranges`` (each valve's
+    ``position_range``) and ``timezone`` (IANA) are :func:`~._app.create_app`'s. A
+    dashboard that cannot start (its port taken) is logged and the monitor goes on.
     """
     import uvicorn
 
@@ -133,6 +138,9 @@ async def run_dashboard(
         poll_s=settings.poll_s,
         allowed=allowed_hosts(settings.host, allowed_host),
         body_timeout_s=timeout_s,
+        tags=tags,
+        ranges=ranges,
+        timezone=timezone,
     )
     config = uvicorn.Config(
         app,

@@ -23,6 +23,7 @@ from .._users import Users, check_secret_strength, users_from_tables
 __all__ = [
     "MAX_USERS_BYTES",
     "check_binding",
+    "config_tags",
     "is_loopback",
     "models_from_config",
     "read_users",
@@ -154,6 +155,22 @@ def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
     return {v.name: model_facts(v.predictor, v.model_path) for v in cfg.valves}
 
 
+def config_tags(
+    config: str | Path | None, tags: Mapping[str, Mapping[str, Any]] | None
+) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, float]]]:
+    """The tag metadata and position ranges of a monitor configuration, with ``tags``
+    over them (a valve's entry in ``tags`` replaces the configuration's)."""
+    from ._tags import check_tags, position_ranges, read_tags
+
+    merged: dict[str, dict[str, Any]] = {}
+    ranges: dict[str, tuple[float, float]] = {}
+    if config is not None:
+        merged = dict(read_tags(config))
+        ranges = position_ranges(config)
+    merged |= check_tags(tags)
+    return merged, ranges
+
+
 def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
     """Refuse half a TLS set-up, or files that are missing or do not make one."""
     names = ("tls_cert", "tls_key")
@@ -191,15 +208,20 @@ def serve(
     tls_key: str | Path | None = None,
     timeout_s: float = DEFAULT_TIMEOUT_S,
     models: Mapping[str, Mapping[str, Any]] | None = None,
+    tags: Mapping[str, Mapping[str, Any]] | None = None,
+    timezone: str | None = None,
 ) -> None:
     """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``).
 
     ``store`` is a monitor's store or a fleet results directory. SIGINT or SIGTERM
     ends the open live-update streams and stops the server. ``config``, a monitor
-    configuration, gives each valve's model for its page. ``allowed_host`` adds host
-    names to the loopback names and ``host``; ``tls_cert`` and ``tls_key`` (PEM) make it
-    speak HTTPS; ``timeout_s`` bounds a request's head and an action's body. Once it
-    listens, one line on stderr names its address (the port chosen for ``port`` 0).
+    configuration, gives each valve's model, tag metadata and position range for its
+    page; ``tags`` (``valve -> {description, service, area, unit}``) adds to or replaces
+    its tag metadata. ``timezone`` (IANA) is the zone the pages show beside UTC (default:
+    the browser's). ``allowed_host`` adds host names to the loopback names and
+    ``host``; ``tls_cert`` and ``tls_key`` (PEM) make it speak HTTPS; ``timeout_s``
+    bounds a request's head and an action's body. Once it listens, one line on stderr
+    names its address (the port chosen for ``port`` 0).
     """
     import uvicorn
 
@@ -215,6 +237,7 @@ def serve(
     allowed = allowed_hosts(host, allowed_host)
     if models is None and config is not None:
         models = models_from_config(config)
+    tags, ranges = config_tags(config, tags)
     app = create_app(
         store,
         token=token,
@@ -224,6 +247,9 @@ def serve(
         models=models,
         allowed=allowed,
         body_timeout_s=timeout_s,
+        tags=tags,
+        ranges=ranges,
+        timezone=timezone,
     )
     server_config = uvicorn.Config(
         app,

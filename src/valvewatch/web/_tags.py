@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -26,7 +27,7 @@ from typing import Any
 
 from .._errors import ParameterError
 
-__all__ = ["MAX_TAG_CHARS", "TAG_KEYS", "check_tags", "read_tags"]
+__all__ = ["MAX_TAG_CHARS", "TAG_KEYS", "check_tags", "position_ranges", "read_tags"]
 
 #: The keys of a valve's tag metadata, in the order the pages show them.
 TAG_KEYS = ("description", "service", "area", "unit")
@@ -108,7 +109,8 @@ def read_tags(path: str | Path) -> dict[str, dict[str, str]]:
     )
 
 
-def _from_config(name: str, text: str) -> dict[str, dict[str, str]]:
+def _valve_tables(name: str, text: str) -> dict[str, dict[str, Any]]:
+    """A monitor configuration's ``[[valve]]`` tables by valve name."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -116,12 +118,37 @@ def _from_config(name: str, text: str) -> dict[str, dict[str, str]]:
     tables = doc.get("valve", [])
     if not isinstance(tables, list):
         raise ParameterError(f"{name}: 'valve' must be [[valve]] tables")
-    tags: dict[str, dict[str, Any]] = {}
+    out: dict[str, dict[str, Any]] = {}
     for i, t in enumerate(tables):
         if not isinstance(t, dict) or not isinstance(t.get("name"), str):
             raise ParameterError(f"{name}: [[valve]] {i + 1}: no 'name'")
-        tags[t["name"]] = t
-    return check_tags(tags, name)
+        out[t["name"]] = t
+    return out
+
+
+def _from_config(name: str, text: str) -> dict[str, dict[str, str]]:
+    return check_tags(_valve_tables(name, text), name)
+
+
+def position_ranges(path: str | Path) -> dict[str, tuple[float, float]]:
+    """Each valve's ``position_range`` in a monitor configuration (those that give one).
+
+    The monitor's configuration is checked whole when the monitor starts; here a range
+    that is not two different finite numbers is left out (the page then says the stroke
+    is assumed to be 0..100).
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{path}: cannot read the configuration ({exc})") from None
+    out: dict[str, tuple[float, float]] = {}
+    for valve, t in _valve_tables(str(path), text).items():
+        r = t.get("position_range")
+        if isinstance(r, list) and len(r) == 2 and all(isinstance(v, int | float) for v in r):
+            lo, hi = float(r[0]), float(r[1])
+            if math.isfinite(lo) and math.isfinite(hi) and lo != hi:
+                out[valve] = (lo, hi)
+    return out
 
 
 def _from_manifest(name: str, text: str) -> dict[str, dict[str, str]]:

@@ -21,15 +21,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._errors import ParameterError
+
 __all__ = [
     "SIGNAL_WORDS",
     "VERDICTS",
     "plural",
+    "reason_words",
     "residual_limit_pct",
     "residual_limits_pct",
     "score_words",
     "signal_words",
     "time_words",
+    "time_zone",
     "verdict_of",
 ]
 
@@ -140,8 +144,11 @@ def score_words(window: Mapping[str, Any] | None) -> str:
     Uses ``residual_rms_pct`` and ``residual_limit_pct``; without a limit, the score
     against the threshold.
 
+    The number and its ``%`` are joined by a no-break space, so a line never breaks
+    between them.
+
     >>> score_words({"residual_rms_pct": 1.234, "residual_limit_pct": 2.0})
-    'residual 1.2 % of stroke against a limit of 2.0 %'
+    'residual 1.2\xa0% of stroke against a limit of 2.0\xa0%'
     >>> score_words({"residual_rms_pct": None, "score": 0.7, "threshold": 0.5})
     'score 0.7 against a threshold of 0.5'
     """
@@ -149,9 +156,9 @@ def score_words(window: Mapping[str, Any] | None) -> str:
         return "no window judged yet"
     rms, limit = window.get("residual_rms_pct"), window.get("residual_limit_pct")
     if _finite(rms) and _finite(limit):
-        return f"residual {_pct(rms)} % of stroke against a limit of {_pct(limit)} %"
+        return f"residual {_pct(rms)}\u00a0% of stroke against a limit of {_pct(limit)}\u00a0%"
     if _finite(rms):
-        return f"residual {_pct(rms)} % of stroke"
+        return f"residual {_pct(rms)}\u00a0% of stroke"
     score, thr = window.get("score"), window.get("threshold")
     if _finite(score, thr):
         return f"score {score:.3g} against a threshold of {thr:.3g}"
@@ -170,6 +177,18 @@ def verdict_of(window: Mapping[str, Any]) -> str:
     if isinstance(v, str) and v in VERDICTS:
         return v
     return "faulty" if window.get("faulty") else "normal"
+
+
+def reason_words(reason: str) -> str:
+    """A status reason of the monitor in the pages' words (``signals stale``: ``signals lost``).
+
+    >>> reason_words("signals stale"), reason_words("alarm shelved")
+    ('signals lost', 'alarm shelved')
+    """
+    for problem, words in SIGNAL_WORDS.items():
+        if reason == f"signals {problem}":
+            return words
+    return reason
 
 
 def signal_words(problem: str | None) -> str | None:
@@ -198,3 +217,21 @@ def time_words(t: float | None, tz: _dt.tzinfo | None = None) -> str:
     if local.utcoffset() == _dt.timedelta(0):
         return utc.strftime("%Y-%m-%d %H:%M UTC")
     return f"{local.strftime('%Y-%m-%d %H:%M %Z')} ({utc.strftime('%H:%M')} UTC)"
+
+
+def time_zone(name: str | None) -> _dt.tzinfo | None:
+    """The IANA time zone ``name`` (None: None), or a :class:`ParameterError` naming it.
+
+    >>> time_zone("Europe/Warsaw").key
+    'Europe/Warsaw'
+    """
+    if name is None:
+        return None
+    import zoneinfo
+
+    try:
+        return zoneinfo.ZoneInfo(name)
+    except (zoneinfo.ZoneInfoNotFoundError, ValueError):
+        raise ParameterError(
+            parameter="timezone", expected="an IANA time zone such as Europe/Warsaw", given=name
+        ) from None

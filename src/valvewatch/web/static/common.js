@@ -107,9 +107,9 @@ const VW = (() => {
     if (!w) return "no window judged yet";
     const ok = (x) => x !== null && x !== undefined && isFinite(x);
     if (ok(w.residual_rms_pct) && ok(w.residual_limit_pct)) {
-      return "residual " + pct(w.residual_rms_pct) + " % of stroke against a limit of " + pct(w.residual_limit_pct) + " %";
+      return "residual " + pct(w.residual_rms_pct) + "\u00a0% of stroke against a limit of " + pct(w.residual_limit_pct) + "\u00a0%";
     }
-    if (ok(w.residual_rms_pct)) return "residual " + pct(w.residual_rms_pct) + " % of stroke";
+    if (ok(w.residual_rms_pct)) return "residual " + pct(w.residual_rms_pct) + "\u00a0% of stroke";
     if (ok(w.score) && ok(w.threshold)) return "score " + num(w.score) + " against a threshold of " + num(w.threshold);
     return "no score";
   }

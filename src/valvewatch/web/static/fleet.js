@@ -62,13 +62,13 @@
     const head = el("div", { class: "head st-" + v.status },
       el("span", { class: "sym", text: SYMBOLS[v.status] }),
       el("span", { class: "name", text: v.valve }),
-      el("span", { class: "label", text: v.signal || v.status_label, title: v.status_label }));
+      el("span", { class: "label", text: v.status_label, title: v.status_label }));
     const lines = [tags(v)];
     if (v.signal) {  // the signals are lost: say since when, and what lay beneath
       lines.push(el("div", { class: "signal", text: v.signal + " since " + when(v.last_sample_unix, true) }));
       if (v.beneath) {
         lines.push(el("div", { class: "beneath st-" + v.beneath.status, title: v.beneath.reasons.join("; ") },
-          el("span", { class: "sym", text: SYMBOLS[v.beneath.status] }),
+          el("span", { class: "sym", text: SYMBOLS[v.beneath.status] }), " ",
           v.beneath.status_label + ": " + v.beneath.reasons.join("; ")));
       }
     }
