@@ -29,7 +29,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("", "_rng", "_atomic", "_limits", "_validation", "_users", "ne107"),
     ("excitation", "valve", "training", "metrics", "detection", "data"),
     ("model", "diagnosis", "closedloop"),
-    ("evaluation",),
+    ("evaluation", "pipeline", "loops"),
     ("report", "live", "fleet"),
     ("web",),
     ("cli",),
@@ -37,11 +37,13 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 )
 # The numerical core never imports the IO, plotting, evaluation or command-line layers.
 CORE = {"excitation", "valve", "closedloop", "model", "training", "detection", "metrics"}
-OUTER = {"data", "report", "evaluation", "cli", "live", "fleet", "web"}
+OUTER = {"data", "report", "evaluation", "pipeline", "cli", "live", "fleet", "web", "loops"}
 MAX_MODULE_LINES = 500
 #: Modules that are one concept and longer than that: the cap would cut a concept in two.
 ONE_CONCEPT = {
     "valvewatch.model._estimator": "NarxPredictor: parameters, fit, prediction, its state",
+    "valvewatch.live.monitor._monitor": "ValveMonitor: samples in, its grid, detector, commit",
+    "valvewatch.live.opcua._service": "MonitorService: subscription in, the valves' steps, status out",
 }
 MAX_FUNCTION_LINES = 80
 # Argument-parser tables are long lists of options, not logic. A function's length is

@@ -22,6 +22,7 @@ from ._diagnose import (
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
 from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._physical_detector import PhysicalDetector, PhysicalJudgement
 from ._signature import (
     SignatureClassifier,
     cross_validated_confusion,
@@ -29,6 +30,8 @@ from ._signature import (
     merge_groups,
     signature_features,
 )
+from ._stops import travel_stop_windows
+from ._targets import DEFAULT_TARGETS, FaultTarget, HealthyTolerance
 from ._trial_tables import kind_confusion, kind_table
 from ._trial_values import TrialCase
 from ._trials import (
@@ -41,14 +44,19 @@ from ._trials import (
 )
 
 __all__ = [
+    "DEFAULT_TARGETS",
     "HYPOTHESES",
     "PHYSICAL_FIT_VERSION",
     "Candidate",
     "Diagnosis",
     "DiagnosisTrials",
+    "FaultTarget",
+    "HealthyTolerance",
     "Hypothesis",
     "HypothesisKind",
+    "PhysicalDetector",
     "PhysicalFit",
+    "PhysicalJudgement",
     "Segment",
     "SignatureClassifier",
     "TrialCase",
@@ -73,4 +81,5 @@ __all__ = [
     "predict_with_onset",
     "ramp_cases",
     "signature_features",
+    "travel_stop_windows",
 ]

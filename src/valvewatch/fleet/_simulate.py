@@ -27,8 +27,9 @@ import numpy as np
 import pandas as pd
 
 from .._atomic import atomic_path
-from .._errors import ParameterError
+from .._errors import DataError, ParameterError
 from .._rng import RngLike, as_generator
+from .._validation import Interval, check
 from ..excitation import band_limited_uniform
 from ..valve import FaultSpec, ValveParams, simulate
 
@@ -61,6 +62,38 @@ class PlantValve:
     ramp_s: float
 
 
+def _checked(
+    n_valves: int,
+    out: str | os.PathLike[str],
+    days: float,
+    dt: float,
+    healthy_s: float | None,
+    force: bool,
+) -> tuple[int, float, float]:
+    """The samples, the record's length and its healthy span (s), every argument checked."""
+    check("simulate_fleet", "n_valves", n_valves, Interval(int, 1, None))
+    check("simulate_fleet", "days", days, Interval(float, 0, None, closed="neither"))
+    check("simulate_fleet", "dt", dt, Interval(float, 0, None, closed="neither"))
+    if (Path(out) / "manifest.csv").exists() and not force:
+        raise DataError(
+            f"{Path(out) / 'manifest.csv'}: already exists; choose another folder or pass --force"
+        )
+    n = round(days * 86400 / dt)
+    if n < 1000:
+        raise ParameterError(
+            parameter="days", expected=f"at least 1000 samples at dt {dt:g} s", given=days,
+            owner="simulate_fleet", shown=f"{days:g} ({n} samples)",
+        )  # fmt: skip
+    total_s = n * dt
+    healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
+    if not 0 < healthy < total_s:
+        raise ParameterError(
+            parameter="healthy_s", expected=f"a span inside the record (0..{total_s:g} s)",
+            given=healthy, owner="simulate_fleet",
+        )  # fmt: skip
+    return n, total_s, healthy
+
+
 def simulate_fleet(
     n_valves: int,
     out: str | os.PathLike[str],
@@ -72,6 +105,7 @@ def simulate_fleet(
     ramp_fraction: float = 0.1,
     manifest_options: Mapping[str, str] | None = None,
     rng: RngLike = None,
+    force: bool = False,
 ) -> list[PlantValve]:
     """Simulate a plant of ``n_valves`` valves into ``out``; return the truth.
 
@@ -96,19 +130,18 @@ def simulate_fleet(
         More manifest columns, the same for every valve (``{"sigmoids": "2"}``).
     rng : numpy.random.Generator, int or None
         Everything random: parameters, which valves fail, when, the inputs and noise.
+    force : bool
+        Write into ``out`` even when it holds a ``manifest.csv`` already (a plant simulated
+        before, or a user's manifest); without it that is refused before anything is
+        written.
+
+    Raises
+    ------
+    DataError
+        ``out/manifest.csv`` exists and ``force`` is not given.
     """
-    if not (isinstance(n_valves, int) and n_valves >= 1):
-        raise ParameterError(f"The 'n_valves' parameter must be >= 1. Got {n_valves!r} instead.")
-    if not (days > 0 and dt > 0):
-        raise ParameterError(f"The 'days' and 'dt' must be positive. Got {days!r}, {dt!r}.")
+    n, total_s, healthy = _checked(n_valves, out, days, dt, healthy_s, force)
     g = as_generator(rng)
-    n = round(days * 86400 / dt)
-    if n < 1000:
-        raise ParameterError(f"days={days:g} at dt={dt:g} s gives {n} samples; at least 1000")
-    total_s = n * dt
-    healthy = min(total_s / 4, 2 * 3600.0) if healthy_s is None else float(healthy_s)
-    if not 0 < healthy < total_s:
-        raise ParameterError(f"The 'healthy_s' must be inside the record. Got {healthy!r}.")
     n_faulty = round(fault_fraction * n_valves)
     if n_valves >= 2:
         n_faulty = min(max(n_faulty, 1), n_valves - 1)

@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ParameterError, ValvewatchError
+from .._errors import ValvewatchError
+from .._validation import Interval, check
 from ..detection import calibrate_one_class_rule, detector_config
 from ..excitation import band_limited_uniform
 from ..ne107 import NE107
@@ -104,7 +105,7 @@ def _train(seed: int) -> Any:
     """A small predictor of the paper's valve with a calibrated one-class rule, and the
     healthy valve's physical fit (as ``train`` stores it), so that alarms are diagnosed."""
     from ..diagnosis import identify_valve
-    from ..model import NarxPredictor
+    from ..model import NarxPredictor, ValveModel
 
     g = [np.random.default_rng([seed, i]) for i in range(2)]
     u = band_limited_uniform(3000, rng=g[0])
@@ -114,12 +115,12 @@ def _train(seed: int) -> Any:
     uc = band_limited_uniform(6000, rng=g[1])
     yc = simulate(uc, dt=DT, noise_std=NOISE_STD, rng=g[1])
     rule = calibrate_one_class_rule(model, uc, yc, false_alarm_rate=0.01, window=WINDOW)
-    model.detector_ = detector_config(
+    detector = detector_config(
         rule, window=WINDOW, calibration_step=rule.calibration_step_, dt=DT,
         calibration_samples=uc.size,
     )  # fmt: skip
-    model.physical_fit_ = identify_valve(u, y, DT, rng=seed).to_dict()
-    return model
+    fit = identify_valve(u, y, DT, rng=seed).to_dict()
+    return ValveModel(model, detector=detector, physical_fit=fit)
 
 
 async def _read_health(endpoint: str, valves: list[str]) -> dict[str, tuple[int, str]]:
@@ -176,11 +177,8 @@ def run_live_demo(
     -------
     LiveDemoResult
     """
-    ok = isinstance(valves, int) and 2 <= valves <= 50
-    if not ok:
-        raise ParameterError(f"The 'valves' parameter must be an integer in 2..50. Got {valves!r}.")
-    if not (isinstance(simulated_s, int | float) and simulated_s >= 120):
-        raise ParameterError(f"The 'simulated_s' parameter must be >= 120. Got {simulated_s!r}.")
+    check("run_live_demo", "valves", valves, Interval(int, 2, 50))
+    check("run_live_demo", "simulated_s", simulated_s, Interval(float, 120, None))
     return asyncio.run(_run(Path(folder), valves, float(speed), float(simulated_s), seed, say))
 
 
@@ -204,7 +202,7 @@ async def _run(
     _train(seed).save(folder / "model.json")
     fault = PlantFault(FAULT_VALVE, "friction", 0.10, FAULT_START_S, FAULT_RAMP_S)
     sim = PlantSimulator(n, dt=DT, noise_std=NOISE_STD, faults=[fault], rng=seed)
-    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed)
+    plant = SimPlantServer(sim, "opc.tcp://127.0.0.1:0", speed=speed, duration_s=simulated_s)
     await plant.start()
     try:
         text = _CONFIG.format(endpoint=plant.endpoint) + "".join(

@@ -23,6 +23,7 @@ import contextlib
 import datetime as _dt
 import logging
 import math
+import os
 import signal
 import time
 from collections.abc import Callable, Sequence
@@ -30,7 +31,11 @@ from collections.abc import Callable, Sequence
 from asyncua import Server, ua
 
 from ..._errors import ParameterError, ValvewatchError
+from ..._users import users_from_tables
+from ..._validation import Interval, check
 from .._plant import PlantSimulator
+from ..config import endpoint_parts, security_text
+from ._security import secure_server
 
 __all__ = ["SIM_PLANT_NAMESPACE", "SimPlantServer", "node_id_text", "parse_endpoint", "serve"]
 
@@ -49,13 +54,13 @@ def node_id_text(ns: int, valve: str, signal: str) -> str:
 
 
 def parse_endpoint(url: str) -> tuple[str, int]:
-    if not url.startswith("opc.tcp://"):
-        raise ParameterError(f"expected an endpoint opc.tcp://HOST:PORT, got {url!r}")
-    rest = url[len("opc.tcp://") :].split("/", 1)[0]
-    host, sep, port = rest.rpartition(":")
-    if not sep or not host or not port.isdigit() or int(port) > 65535:
-        raise ParameterError(f"expected an endpoint opc.tcp://HOST:PORT, got {url!r}")
-    return host, int(port)
+    """``(host, port)`` of ``opc.tcp://HOST:PORT`` (port 0: any free one)."""
+    try:
+        return endpoint_parts(url)
+    except (ValueError, AttributeError):
+        raise ParameterError(
+            parameter="endpoint", expected="opc.tcp://HOST:PORT", given=url
+        ) from None
 
 
 class SimPlantServer:
@@ -70,7 +75,14 @@ class SimPlantServer:
     speed : float
         Simulated seconds per wall-clock second (default 1: real time).
     start_time : float, optional
-        Source time of sample 0, Unix s (default: the time :meth:`start` is called).
+        Source time of sample 0, Unix s (default: the time :meth:`start` is called, less
+        what ``duration_s`` asks for).
+    duration_s : float, optional
+        The simulated time the plant will be run for. Faster than real time
+        (``speed > 1``) the plant's clock runs ahead of the wall clock; with this the
+        default ``start_time`` is that much in the past (``duration_s`` less its
+        wall-clock length), so that no sample is ever stamped ahead of the time it is
+        published at: a monitor refuses samples stamped beyond its ``max_ahead_s``.
     block : int
         Samples generated per call of the simulator.
     freeze : sequence of (valve, signal, start_s, duration_s), optional
@@ -78,6 +90,20 @@ class SimPlantServer:
         valve's ``signal`` (``'Input'`` or ``'Position'``) keeps publishing the value it
         had at ``start_s``, with advancing source time stamps (to test stale-value
         detection).
+    security : str
+        ``"POLICY,MODE"`` (``"Basic256Sha256,SignAndEncrypt"``, see
+        :data:`valvewatch.live.config.POLICIES`), or ``"None"`` (default).
+    certificate, private_key : path-like, optional
+        The server's application instance certificate and key (with ``security``).
+    users : sequence of (name, password), optional
+        Users a session must be (anonymous sessions are then refused).
+    trusted_clients : sequence of path-like, optional
+        Client certificates trusted (default: any).
+    clock_steps : sequence of (valve, signal, at_s, offset_s), optional
+        Hostile clocks: the valve's ``signal`` sample at ``at_s`` (simulated s) is
+        stamped ``offset_s`` later than the plant's clock says (a year ahead:
+        ``365 * 86400``), the samples before and after it as usual (to test the
+        monitor's check of source times against its own clock).
 
     Examples
     --------
@@ -98,21 +124,43 @@ class SimPlantServer:
         *,
         speed: float = 1.0,
         start_time: float | None = None,
+        duration_s: float | None = None,
         block: int = 200,
         freeze: Sequence[tuple[str, str, float, float]] = (),
+        clock_steps: Sequence[tuple[str, str, float, float]] = (),
+        security: str = "None",
+        certificate: str | os.PathLike[str] | None = None,
+        private_key: str | os.PathLike[str] | None = None,
+        users: Sequence[tuple[str, str]] = (),
+        trusted_clients: Sequence[str | os.PathLike[str]] = (),
     ) -> None:
         self.host, self.port = parse_endpoint(endpoint)
-        if not (isinstance(speed, int | float) and math.isfinite(speed) and speed > 0):
-            raise ParameterError(f"The 'speed' parameter must be a positive number. Got {speed!r}.")
+        check("SimPlantServer", "speed", speed, Interval(float, 0, None, closed="neither"))
         self.sim = simulator
         self.speed = float(speed)
         self.start_time = start_time
+        self.duration_s = duration_s
         self.block = int(block)
         self.samples_published = 0
         self.ns = -1
         self._server: Server | None = None
         self._nodes: list[tuple[ua.NodeId, ua.NodeId]] = []
         self._freeze = _freeze_table(simulator, freeze)
+        self._steps = _clock_step_table(simulator, clock_steps)
+        self.security = security_text(security, "security")
+        if self.security != "None" and (certificate is None or private_key is None):
+            raise ParameterError(
+                parameter="certificate",
+                expected="a certificate and private key with security "
+                f"{self.security!r} (valvewatch certificate create makes them)",
+                given=certificate,
+            )
+        self.certificate, self.private_key = certificate, private_key
+        self.users = users_from_tables(
+            [{"name": n, "role": "viewer", "password": pw} for n, pw in users],
+            source="sim-plant --user",
+        )
+        self.trusted_clients = [os.fspath(f) for f in trusted_clients]
         self._held: dict[tuple[int, int], float] = {}
 
     @property
@@ -126,7 +174,15 @@ class SimPlantServer:
         await srv.init()
         srv.set_endpoint(f"opc.tcp://{self.host}:{self.port}")
         srv.set_server_name("valvewatch sim-plant")
-        srv.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        await secure_server(
+            srv,
+            security=(self.security,),
+            certificate=self.certificate,
+            private_key=self.private_key,
+            users=self.users,
+            anonymous=not len(self.users),
+            trusted_clients=self.trusted_clients,
+        )
         self.ns = await srv.register_namespace(SIM_PLANT_NAMESPACE)
         plant = await srv.nodes.objects.add_object(
             ua.NodeId.from_string(f"ns={self.ns};s=Plant"), ua.QualifiedName("Plant", self.ns)
@@ -160,7 +216,7 @@ class SimPlantServer:
         self.port = int(srv.bserver.port)
         self._server = srv
         if self.start_time is None:
-            self.start_time = time.time()
+            self.start_time = time.time() - self.lead_s(self.duration_s)
         logger.debug(
             "sim-plant: %d valves at %s (namespace %s = ns %d), dt %g s, speed x%g",
             len(self.sim.names),
@@ -176,6 +232,13 @@ class SimPlantServer:
         if self._server is not None:
             srv, self._server = self._server, None
             await srv.stop()
+
+    def lead_s(self, duration_s: float | None) -> float:
+        """How far ahead of the wall clock a run of ``duration_s`` simulated seconds at
+        this speed takes the plant's clock (0 at real time or slower)."""
+        if duration_s is None or self.speed <= 1.0:
+            return 0.0
+        return float(duration_s) * (1.0 - 1.0 / self.speed)
 
     def source_time(self, k: int) -> float:
         """Source time stamp of sample ``k``, Unix s."""
@@ -232,11 +295,14 @@ class SimPlantServer:
                     ):
                         if self._freeze:
                             value = self._frozen_value(i, sig, k, float(value))
+                        stamp = src
+                        if self._steps and (i, sig, k) in self._steps:
+                            stamp = src + _dt.timedelta(seconds=self._steps[i, sig, k])
                         await srv.write_attribute_value(
                             node,
                             ua.DataValue(
                                 ua.Variant(float(value), ua.VariantType.Double),
-                                SourceTimestamp=src,
+                                SourceTimestamp=stamp,
                                 ServerTimestamp=now,
                             ),
                         )
@@ -272,6 +338,27 @@ def _freeze_table(
         k0 = round(start_s / sim.dt)
         key = (sim.names.index(valve), 0 if sig == "Input" else 1)
         out.setdefault(key, []).append((k0, k0 + round(duration_s / sim.dt)))
+    return out
+
+
+def _clock_step_table(
+    sim: PlantSimulator, steps: Sequence[tuple[str, str, float, float]]
+) -> dict[tuple[int, int, int], float]:
+    """(valve index, signal index, sample) -> seconds its stamp is moved by."""
+    out: dict[tuple[int, int, int], float] = {}
+    for valve, sig, at_s, offset_s in steps:
+        if valve not in sim.names or sig not in ("Input", "Position"):
+            raise ParameterError(
+                f"The 'clock_steps' parameter of SimPlantServer names valve {valve!r} and "
+                f"signal {sig!r}; expected one of {sim.names[:3]}... and 'Input' or 'Position'."
+            )
+        if not (math.isfinite(at_s) and at_s >= 0 and math.isfinite(offset_s)):
+            raise ParameterError(
+                "The 'clock_steps' parameter of SimPlantServer needs at_s >= 0 and a finite "
+                f"offset_s. Got {at_s!r} and {offset_s!r}."
+            )
+        key = (sim.names.index(valve), 0 if sig == "Input" else 1, round(at_s / sim.dt))
+        out[key] = float(offset_s)
     return out
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..._errors import ParameterError, ValvewatchError
+from ..._validation import Options, check
 from ..alarms import Acknowledge, RemoveFromService, ReturnToService, Shelve, Transition, Unshelve
 from ._records import check_valve_name
 from ._store import Store, ValveState
@@ -103,12 +104,13 @@ def apply_action(
     ActionResult
     """
     check_valve_name(valve)
-    if action not in ACTIONS:
-        known = ", ".join(ACTIONS)
-        raise ParameterError(f"unknown alarm action {action!r}; expected one of {known}")
+    check("apply_action", "action", action, Options(tuple(ACTIONS)))
     if (action == "shelve") != (duration_s is not None):
         raise ParameterError(
-            "a shelve needs a duration" if action == "shelve" else f"'{action}' takes no duration"
+            "a shelve needs a duration" if action == "shelve" else f"'{action}' takes no duration",
+            parameter="duration_s",
+            expected="a duration with 'shelve' only",
+            given=duration_s,
         )
     event: Acknowledge | Shelve | Unshelve | RemoveFromService | ReturnToService
     if action == "shelve":
@@ -123,13 +125,20 @@ def apply_action(
 
 
 def apply_and_read(
-    store: Store, *, valve: str, action: str, now: float, duration_s: float | None
+    store: Store,
+    *,
+    valve: str,
+    action: str,
+    now: float,
+    duration_s: float | None,
+    by: str = "OPC UA",
 ) -> tuple[ActionResult, ValveState | None] | ValvewatchError:
-    """:func:`apply_action` over OPC UA, and the valve's state after it; the caller's
-    mistake (a :class:`ValvewatchError`) is returned, not raised, so that the store
-    writer's thread, which runs it, takes only the store's own failures as failures."""
+    """:func:`apply_action` over OPC UA (``by``: the operator), and the valve's state after
+    it; the caller's mistake (a :class:`ValvewatchError`) is returned, not raised, so that
+    the store writer's thread, which runs it, takes only the store's own failures as
+    failures."""
     try:
-        res = apply_action(store, valve, action, now, duration_s=duration_s, by="OPC UA")
+        res = apply_action(store, valve, action, now, duration_s=duration_s, by=by)
     except ValvewatchError as exc:
         return exc
     return res, store.state(valve)
