@@ -387,6 +387,22 @@ CUT_TEXT = """() => [...document.querySelectorAll('.tile *')].filter(e => {
         && !(s.textOverflow === 'ellipsis' && e.title);
 }).map(e => e.className)"""
 
+# Records, per canvas, the text of its last drawing that runs past the canvas's edges
+# (canvas text is not in the page's layout, so scrollWidth does not see it cut).
+CANVAS_CUT_RECORDER = """(() => {
+  const C = CanvasRenderingContext2D.prototype, fill = C.fillText, clear = C.clearRect;
+  C.clearRect = function (...a) { this.canvas.cutText = []; return clear.apply(this, a); };
+  C.fillText = function (text, x, y, ...rest) {
+    const w = this.measureText(text).width, a = this.textAlign;
+    const x0 = a === "center" ? x - w / 2 : a === "right" || a === "end" ? x - w : x;
+    if (x0 < -0.5 || x0 + w > this.canvas.clientWidth + 0.5) {
+      (this.canvas.cutText = this.canvas.cutText || []).push(String(text));
+    }
+    return fill.call(this, text, x, y, ...rest);
+  };
+})()"""
+CANVAS_CUT = "() => [...document.querySelectorAll('canvas')].flatMap(c => c.cutText || [])"
+
 
 def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, tmp_path):
     ctx, page = _context(browser)
@@ -403,6 +419,7 @@ def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, t
         ctx.close()
     assert page.errors == []
     ctx = browser.new_context(viewport={"width": 390, "height": 844})
+    ctx.add_init_script(CANVAS_CUT_RECORDER)
     page = ctx.new_page()
     page.set_default_timeout(15000)
     try:
@@ -415,6 +432,11 @@ def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, t
             page.wait_for_selector("body[data-ready='1']")
             wide = page.evaluate("() => document.documentElement.scrollWidth - innerWidth")
             assert wide <= 1, f"{path} is {wide} px wider than a narrow window"
+            if path.startswith("/valves/"):  # its charts drawn, their text inside them
+                page.wait_for_function(
+                    "() => [...document.querySelectorAll('.chart')].every(c => c.dataset.drawn)"
+                )
+            assert page.evaluate(CANVAS_CUT) == [], f"{path}: text cut at a chart's edge"
             shot(page, tmp_path, name)
     finally:
         ctx.close()

@@ -105,12 +105,39 @@ class VWChart {
     g.fillStyle = "#5b6470"; g.textAlign = "right"; g.textBaseline = "top";
     g.fillText("time, " + VWChart.zoneName(), W - r - 4, t + 3);
     g.textAlign = "left"; g.textBaseline = "middle";
-    let lx = l + 4;
-    for (const s of d.series) {
-      g.fillStyle = s.color; g.fillRect(lx, 8, 14, 3);
-      g.fillStyle = "#1b1f24"; g.fillText(s.label, lx + 18, 10);
-      lx += 26 + g.measureText(s.label).width;
+    for (const [lx, y, s] of this.legend(g)) {
+      g.fillStyle = s.color; g.fillRect(lx, y - 2, 14, 3);
+      g.fillStyle = "#1b1f24"; g.fillText(s.label, lx + 18, y);
     }
+  }
+
+  // The legend's entries in rows that fit the chart's width, [[x, y, series], ...]; the
+  // plot's top margin makes room for the rows.
+  legend(g) {
+    g.font = "11px 'DejaVu Sans', sans-serif";
+    const out = [], x0 = this.m.l + 4, right = this.w - this.m.r;
+    let lx = x0, y = 10;
+    for (const s of this.data.series) {
+      const wd = 18 + g.measureText(s.label).width;
+      if (lx > x0 && lx + wd > right) { lx = x0; y += 14; }
+      out.push([lx, y, s]);
+      lx += wd + 8;
+    }
+    this.m.t = y + 12;
+    return out;
+  }
+
+  // ``text`` centred on (cx, cy) in lines of at most ``maxW`` pixels, broken between words.
+  static message(g, text, cx, cy, maxW) {
+    const lines = [];
+    let line = "";
+    for (const word of String(text).split(" ")) {
+      const next = line ? line + " " + word : word;
+      if (line && g.measureText(next).width > maxW) { lines.push(line); line = word; } else line = next;
+    }
+    if (line) lines.push(line);
+    g.textAlign = "center"; g.textBaseline = "middle";
+    lines.forEach((s, i) => g.fillText(s, cx, cy + (i - (lines.length - 1) / 2) * 17));
   }
 
   gapLimit() {
@@ -179,6 +206,7 @@ class VWChart {
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
     g.clearRect(0, 0, this.w, this.h);
     if (!this.data) return;
+    this.legend(g);  // the top margin first: the rows the legend takes
     this.yRange();
     this.axes(g);
     const { l, r, t, b } = this.m;
@@ -187,8 +215,7 @@ class VWChart {
     for (const s of this.data.series) this.series(g, s, gap);
     if (!this.data.t.length && this.data.message) {  // nothing to draw: say why, in the plot
       g.fillStyle = "#5b6470"; g.font = "13px 'DejaVu Sans', sans-serif";
-      g.textAlign = "center"; g.textBaseline = "middle";
-      g.fillText(this.data.message, (l + this.w - r) / 2, (t + this.h - b) / 2);
+      VWChart.message(g, this.data.message, (l + this.w - r) / 2, (t + this.h - b) / 2, this.w - l - r - 16);
     }
     if (this.data.marks) {
       g.fillStyle = "#d0021b";
@@ -258,8 +285,8 @@ class VWScatter {
     g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470"; g.strokeStyle = "#e3e7ec";
     if (!d.x.length || !d.x_range) {
       g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
-      g.textAlign = "center"; g.textBaseline = "middle"; g.font = "13px 'DejaVu Sans', sans-serif";
-      g.fillText(d.message || "no samples in this span", l + w / 2, t + h / 2);
+      g.font = "13px 'DejaVu Sans', sans-serif";
+      VWChart.message(g, d.message || "no samples in this span", l + w / 2, t + h / 2, w - 16);
       this.box.dataset.drawn = "0";
       return;
     }
@@ -322,8 +349,8 @@ class VWBars {
     g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470";
     g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
     if (!d.values.length) {
-      g.textAlign = "center"; g.textBaseline = "middle"; g.font = "13px 'DejaVu Sans', sans-serif";
-      g.fillText(d.message || "no samples in this span", l + w / 2, t + h / 2);
+      g.font = "13px 'DejaVu Sans', sans-serif";
+      VWChart.message(g, d.message || "no samples in this span", l + w / 2, t + h / 2, w - 16);
       this.box.dataset.drawn = "0";
       return;
     }
