@@ -359,3 +359,30 @@ def test_warnings_where_it_may_be_legitimate(tmp_path, model_file):
     assert any("Acknowledge, Shelve and Unshelve are refused" in w for w in cfg.warnings)
     assert all(w.startswith(str(tmp_path)) and "\n" not in w for w in cfg.warnings)
     assert cfg.server is not None and cfg.server.endpoint == "opc.tcp://127.0.0.1:4841"
+
+
+def test_tag_metadata_is_read_with_each_valve_and_checked(tmp_path, model_file):
+    tagged = GOOD.replace(
+        'name = "V001"\n',
+        'name = "V001"\ndescription = "Feed water control"\narea = "Boiler house"\nunit = "%"\n',
+    )
+    a, b = load_config(_write(tmp_path, tagged)).valves
+    assert a.tags == {"description": "Feed water control", "area": "Boiler house", "unit": "%"}
+    assert b.tags == {}
+    for value, words in (
+        (f'"{"x" * 201}"', "'description' must be at most 200 characters, got 201"),
+        ('"two\\nlines"', "'description' must not hold control characters"),
+        ("3", "'description' must be a string, got 3"),
+    ):
+        bad = GOOD.replace('name = "V001"\n', f'name = "V001"\ndescription = {value}\n')
+        with pytest.raises(ConfigError) as e:
+            load_config(_write(tmp_path, bad))
+        assert "[[valve]] 1 (V001): " + words in str(e.value) and "\n" not in str(e.value)
+
+
+def test_the_web_table_is_kept_for_the_dashboard(tmp_path, model_file):
+    cfg = load_config(_write(tmp_path, GOOD + '[web]\nport = 8123\nhost = "127.0.0.1"\n'))
+    assert cfg.web == {"port": 8123, "host": "127.0.0.1"}
+    assert load_config(_write(tmp_path, GOOD)).web is None
+    with pytest.raises(ConfigError, match=r"monitor\.toml: \[web\]: must be a table"):
+        load_config(_write(tmp_path, "web = 3\n" + GOOD))

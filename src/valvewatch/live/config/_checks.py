@@ -364,6 +364,7 @@ def _valve(
         frozen_after_s=t.frozen_after_s or max(60.0, window * float(dt)),
         input_frozen_after_s=t.input_frozen_after_s,
         max_ahead_s=max_ahead_s,
+        tags=t.tags(),
     )
 
 

@@ -38,7 +38,10 @@
     position_range = [0.0, 100.0]             # position units that map to 0 and 1 (%)
     # optional: dt, max_gap_s, resample, stale_after_s, frozen_after_s,
     # input_frozen_after_s, trained_input, max_stop_s, friction, priority
-    # (the valve's alarm priority), and an [valve.alarm] table overriding [alarm]
+    # (the valve's alarm priority), and an [valve.alarm] table overriding [alarm];
+    # description, service, area, unit: tag metadata the dashboard shows
+
+    [web]                                     # optional: the dashboard (valvewatch.web)
 
 ``input_range`` and ``position_range`` may be left out when the model file records the
 ranges its training data were read with (a model written by ``valvewatch train``); given,
@@ -119,6 +122,9 @@ def load_config(path: str | Path) -> MonitorConfig:
         source = source_files(p, source, base)
         source_warnings(source, cpath, warnings)
     store_path = None if store is None else resolve_file(p, store.path, base, "[store]", "path")
+    web = doc.get("web")
+    if web is not None and not isinstance(web, dict):
+        p.add("[web]", "must be a table")
     p.raise_if_any()
     assert source is not None and store is not None and store_path is not None
     return MonitorConfig(
@@ -129,6 +135,7 @@ def load_config(path: str | Path) -> MonitorConfig:
         server=server,
         valves=tuple(valves),
         warnings=tuple(f"{path}: {w}" for w in warnings),
+        web=web,
     )
 
 

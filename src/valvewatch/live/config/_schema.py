@@ -27,8 +27,10 @@ from pydantic import (
 )
 
 __all__ = [
+    "MAX_TAG_CHARS",
     "MODES",
     "POLICIES",
+    "TAG_KEYS",
     "MonitorFile",
     "ServerTable",
     "SourceTable",
@@ -47,6 +49,10 @@ MODES = ("Sign", "SignAndEncrypt")
 #: Largest magnitude of a range's ends: engineering values, not 1e308 (whose span
 #: overflows, so that every value maps to 0).
 MAX_RANGE = 1e9
+
+#: A valve's tag metadata keys (shown by the dashboard) and the longest text of one.
+TAG_KEYS = ("description", "service", "area", "unit")
+MAX_TAG_CHARS = 200
 
 _HOST = re.compile(r"^(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9]([A-Za-z0-9.\-]*[A-Za-z0-9])?)$")
 _NODE_ID = re.compile(
@@ -80,6 +86,14 @@ def endpoint_parts(url: str) -> tuple[str, int]:
     if not (sep and _HOST.match(host) and port.isdigit() and 0 <= int(port) <= 65535):
         raise ValueError(f"must be opc.tcp://HOST:PORT, got {_show(url)}")
     return host, int(port)
+
+
+def _tag(v: str) -> str:
+    """A line of text of at most :data:`MAX_TAG_CHARS` characters (a valve's description)."""
+    v = _text(v)
+    if len(v) > MAX_TAG_CHARS:
+        raise ValueError(f"must be at most {MAX_TAG_CHARS} characters, got {len(v)}")
+    return v
 
 
 def _endpoint(v: str) -> str:
@@ -172,6 +186,7 @@ def _securities(v: Any) -> tuple[str, ...]:
 
 
 Text = Annotated[str, AfterValidator(_text)]
+Tag = Annotated[str, AfterValidator(_tag)]
 Endpoint = Annotated[str, AfterValidator(_endpoint)]
 Signal = Annotated[str, AfterValidator(_signal)]
 Security = Annotated[str, AfterValidator(_security)]
@@ -305,6 +320,14 @@ class ValveTable(_Table):
     friction: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.05
     alarm: dict[str, Any] | None = None
     priority: Any = None  # checked by AlarmConfig, whose words say what it accepts
+    description: Tag | None = None
+    service: Tag | None = None
+    area: Tag | None = None
+    unit: Tag | None = None
+
+    def tags(self) -> dict[str, str]:
+        """The tag metadata given (:data:`TAG_KEYS`), by key."""
+        return {k: v for k in TAG_KEYS if (v := getattr(self, k)) is not None}
 
 
 class MonitorFile(_Table):

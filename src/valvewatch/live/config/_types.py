@@ -83,6 +83,9 @@ class ValveConfig:
     max_ahead_s : float
         A sample stamped more than this ahead of the monitor's clock is refused
         (``[source] max_ahead_s``).
+    tags : dict of str
+        The valve's tag metadata (``description``, ``service``, ``area``, ``unit``) as
+        far as the table gives it; the dashboard shows it.
     """
 
     name: str
@@ -105,11 +108,16 @@ class ValveConfig:
     max_ahead_s: float = 5.0
     #: The loaded :class:`~valvewatch.model.ValveModel` (its physical fit, its facts).
     model: Any = field(default=None, repr=False, compare=False)
+    tags: dict[str, str] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
 class MonitorConfig:
-    """The whole configuration; ``warnings`` are the findings that may be legitimate."""
+    """The whole configuration; ``warnings`` are the findings that may be legitimate.
+
+    ``web`` is the ``[web]`` table as written (None without one): the dashboard's, which
+    checks it (:func:`valvewatch.web.web_settings`).
+    """
 
     path: Path
     source: SourceConfig
@@ -118,6 +126,7 @@ class MonitorConfig:
     server: ServerConfig | None
     valves: tuple[ValveConfig, ...]
     warnings: tuple[str, ...] = ()
+    web: dict[str, Any] | None = field(default=None, compare=False)
 
     @property
     def server_endpoint(self) -> str | None:
