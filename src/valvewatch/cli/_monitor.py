@@ -50,11 +50,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
-def _dashboard(args: argparse.Namespace) -> Any:
+def _dashboard(cfg: Any) -> Any:
     """The ``[web]`` table's settings (checked now), or None; needs valvewatch[web]."""
     from ..web import web_settings
 
-    settings = web_settings(args.config)
+    settings = web_settings(cfg)
     missing = [m for m in ("starlette", "uvicorn") if importlib.util.find_spec(m) is None]
     if settings is not None and missing:
         raise ValvewatchError(
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     for w in cfg.warnings:
         print(f"valvewatch monitor: warning: {w}", file=sys.stderr)
-    web = _dashboard(args)
+    web = _dashboard(cfg)
     try:
         from ..live.opcua import MonitorService
     except ImportError as exc:
@@ -104,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
         if web is not None:
             from ..web import run_dashboard
 
-            info(args, f"monitor: dashboard on http://{web.host}:{web.port}/")
-            dashboard = asyncio.ensure_future(run_dashboard(cfg.store_path, web, task))
+            info(args, f"monitor: dashboard on {web.url}")
+            dashboard = asyncio.ensure_future(run_dashboard(cfg, web, task))
         if args.duration is not None:
             done, _ = await asyncio.wait([task], timeout=args.duration)
             if not done:

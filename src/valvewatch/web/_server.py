@@ -22,6 +22,8 @@ from .._users import Users, check_secret_strength, users_from_tables
 
 __all__ = [
     "MAX_USERS_BYTES",
+    "SERVE_WORDS",
+    "TABLE_WORDS",
     "check_binding",
     "config_tags",
     "is_loopback",
@@ -36,6 +38,23 @@ logger = logging.getLogger(__name__)
 MAX_USERS_BYTES = 1 << 20
 #: How long a connection may take to send a request's head, and an action its body, s.
 DEFAULT_TIMEOUT_S = 10.0
+
+#: How :func:`check_binding` names what it refuses, for ``valvewatch serve``'s options ...
+SERVE_WORDS = {
+    "host": "--host",
+    "users": "--users FILE.toml",
+    "token": "token",
+    "token_set": "--token TOKEN",
+    "read_only": "--read-only",
+}
+#: ... and for a monitor configuration's ``[web]`` table.
+TABLE_WORDS = {
+    "host": "'host'",
+    "users": "'users' (a users file)",
+    "token": "'token'",
+    "token_set": "'token'",
+    "read_only": "read_only = true",
+}
 
 
 def is_loopback(host: str) -> bool:
@@ -55,6 +74,7 @@ def check_binding(
     read_only: bool,
     users: Users | None = None,
     plain_secrets: Iterable[tuple[str, str]] = (),
+    words: Mapping[str, str] = SERVE_WORDS,
 ) -> None:
     """Refuse to bind beyond loopback with alarm actions unprotected or guessable secrets.
 
@@ -70,6 +90,10 @@ def check_binding(
     plain_secrets : iterable of (name, secret)
         Secrets given in plain text (a users file's ``password`` entries), by the name
         an error should give them.
+    words : mapping
+        How an error names ``host``, ``users``, ``token`` and ``read_only``:
+        :data:`SERVE_WORDS` (``serve``'s options) or :data:`TABLE_WORDS` (the keys of a
+        monitor configuration's ``[web]`` table).
 
     Raises
     ------
@@ -84,11 +108,11 @@ def check_binding(
         return
     if not token and not users and not read_only:
         raise ParameterError(
-            f"--host {host} is reachable from other machines: give --users FILE.toml or "
-            "--token TOKEN (needed by acknowledge and shelve), or --read-only"
+            f"{words['host']} {host} is reachable from other machines: give {words['users']} "
+            f"or {words['token_set']} (needed by acknowledge and shelve), or {words['read_only']}"
         )
     if token is not None:
-        check_secret_strength(token, "token")
+        check_secret_strength(token, words["token"])
     for name, secret in plain_secrets:
         try:
             check_secret_strength(secret, name)
@@ -171,9 +195,13 @@ def config_tags(
     return merged, ranges
 
 
-def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
-    """Refuse half a TLS set-up, or files that are missing or do not make one."""
-    names = ("tls_cert", "tls_key")
+def check_tls(
+    cert: str | Path | None,
+    key: str | Path | None,
+    names: tuple[str, str] = ("tls_cert", "tls_key"),
+) -> None:
+    """Refuse half a TLS set-up, or files that are missing or do not make one; ``names``
+    are what the errors call the two."""
     if (cert is None) != (key is None):
         given, missing = names if key is None else names[::-1]
         raise ParameterError(f"{given} needs {missing} too", params=names)
@@ -188,7 +216,8 @@ def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
         ssl.create_default_context(ssl.Purpose.CLIENT_AUTH).load_cert_chain(cert, key)
     except (ssl.SSLError, OSError, ValueError) as exc:
         raise ParameterError(
-            f"tls_cert {cert} and tls_key {key} do not make a certificate and its key (PEM): {exc}",
+            f"{names[0]} {cert} and {names[1]} {key} do not make a certificate and its key "
+            f"(PEM): {exc}",
             params=names,
         ) from None
 
@@ -223,12 +252,9 @@ def serve(
     bounds a request's head and an action's body. Once it listens, one line on stderr
     names its address (the port chosen for ``port`` 0).
     """
-    import uvicorn
-
     from ._app import create_app
     from ._events import closing_server
     from ._guard import allowed_hosts
-    from ._http import timed_protocol
 
     check_binding(host, port, token, read_only, users)
     check_tls(tls_cert, tls_key)
@@ -251,7 +277,26 @@ def serve(
         ranges=ranges,
         timezone=timezone,
     )
-    server_config = uvicorn.Config(
+    server_config = uvicorn_config(app, host, port, timeout_s, tls_cert, tls_key)
+    scheme = "https" if tls_cert else "http"
+    server = closing_server(server_config, app.state.events, on_start=_announce(scheme, store))
+    server.run()
+
+
+def uvicorn_config(
+    app: Any,
+    host: str,
+    port: int,
+    timeout_s: float,
+    tls_cert: str | Path | None,
+    tls_key: str | Path | None,
+) -> Any:
+    """The uvicorn configuration of a dashboard, the same for ``serve`` and the monitor's."""
+    import uvicorn
+
+    from ._http import timed_protocol
+
+    return uvicorn.Config(
         app,
         host=host,
         port=port,
@@ -263,9 +308,6 @@ def serve(
         ssl_certfile=None if tls_cert is None else str(tls_cert),
         ssl_keyfile=None if tls_key is None else str(tls_key),
     )
-    scheme = "https" if tls_cert else "http"
-    server = closing_server(server_config, app.state.events, on_start=_announce(scheme, store))
-    server.run()
 
 
 def _announce(scheme: str, store: str | Path) -> Any:
