@@ -43,7 +43,9 @@ MAX_MODULE_LINES = 500
 ONE_CONCEPT = {
     "valvewatch.model._estimator": "NarxPredictor: parameters, fit, prediction, its state",
     "valvewatch.live.monitor._monitor": "ValveMonitor: samples in, its grid, detector, commit",
-    "valvewatch.live.opcua._service": "MonitorService: subscription in, the valves' steps, status out",
+    "valvewatch.live.opcua._service": (
+        "MonitorService: subscription in, the valves' steps, status out"
+    ),
 }
 MAX_FUNCTION_LINES = 80
 # Argument-parser tables are long lists of options, not logic. A function's length is
