@@ -271,3 +271,33 @@ def test_the_monitors_dashboard_takes_users_tls_hosts_and_timeout(
     assert v3["tags"] == {"description": "Feed water control", "area": "Boiler house"}
     assert out["allowed"] == 200 and out["foreign"] == 400
     assert 1.0 < out["held_s"] < 5.0, f"held {out['held_s']:.1f} s with a 1.5 s timeout"
+
+
+def test_the_docs_web_table_loads_as_written(tmp_path, model_file, monitor_config):
+    """docs/monitoring.md's [web] example, with the files it names, is a valid table."""
+    import re
+    import shutil
+    import tomllib
+    from pathlib import Path
+
+    doc = (Path(__file__).parents[2] / "docs" / "monitoring.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"```toml\n(\[web\]\n.*?)```", doc, flags=re.S)
+    users, cert, key = _web_files(tmp_path / "web")
+    shutil.copy(users, tmp_path / "users.toml")
+    shutil.copy(cert, tmp_path / "hmi.pem")
+    shutil.copy(key, tmp_path / "hmi.key")
+    cfg = tmp_path / "plant.toml"
+    cfg.write_text(monitor_config(str(model_file), "opc.tcp://127.0.0.1:4840", extra=block))
+    s = web_settings(cfg)
+    table = tomllib.loads(block)["web"]
+    assert (s.host, s.port, s.read_only, s.poll_s) == (
+        table["host"],
+        table["port"],
+        table["read_only"],
+        table["poll_s"],
+    )
+    assert s.allowed_host == tuple(table["allowed_host"]) and s.timezone == table["timezone"]
+    assert (s.users_file, s.tls_cert, s.tls_key) == tuple(
+        tmp_path / table[k] for k in ("users", "tls_cert", "tls_key")
+    )
+    assert len(s.users) == 2 and s.timeout_s == table["timeout_s"] == WebSettings().timeout_s
