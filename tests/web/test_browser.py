@@ -437,6 +437,12 @@ def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, t
                     "() => [...document.querySelectorAll('.chart')].every(c => c.dataset.drawn)"
                 )
             assert page.evaluate(CANVAS_CUT) == [], f"{path}: text cut at a chart's edge"
+            # every alarm shows its valve in the window, not in a table scrolled beside it
+            hidden = page.evaluate(
+                "() => [...document.querySelectorAll('#alarm-rows a')]"
+                ".filter(a => a.getBoundingClientRect().right > innerWidth).map(a => a.textContent)"
+            )
+            assert hidden == [], f"{path}: valves outside the window: {hidden}"
             shot(page, tmp_path, name)
     finally:
         ctx.close()

@@ -38,13 +38,15 @@
     d.alarms.sort((x, y) => x.priority_rank - y.priority_rank || SEVERITY[x.status] - SEVERITY[y.status] ||
       x.valve.localeCompare(y.valve));
     rows.replaceChildren(...d.alarms.map((a) => el("tr", { "data-valve": a.valve, "data-state": a.state },
-      el("td", { class: "state", text: a.state + (a.shelved_until ? " until " + when(unix(a.shelved_until)) : "") +
-        (a.chattering ? " (chattering)" : "") }),
-      el("td", { class: "time", text: when(unix(a.raised_at || a.last_change)) }),
-      el("td", {}, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
-      el("td", { class: "priority pr-" + a.priority, text: a.priority }),
-      el("td", {}, badge(a.status, a.status_label)),
-      el("td", {}, a.cause || "", a.diagnosis ? el("div", { class: "diagnosis", text: "diagnosis: " + a.diagnosis }) : null),
+      // each cell says its column (data-label): a narrow window shows a row as a card
+      el("td", { class: "state", "data-label": "state", text: a.state +
+        (a.shelved_until ? " until " + when(unix(a.shelved_until)) : "") + (a.chattering ? " (chattering)" : "") }),
+      el("td", { class: "time", "data-label": "since", text: when(unix(a.raised_at || a.last_change)) }),
+      el("td", { "data-label": "valve" }, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
+      el("td", { class: "priority pr-" + a.priority, "data-label": "priority", text: a.priority }),
+      el("td", { "data-label": "NE 107" }, badge(a.status, a.status_label)),
+      el("td", { "data-label": "cause" }, a.cause || "",
+        a.diagnosis ? el("div", { class: "diagnosis", text: "diagnosis: " + a.diagnosis }) : null),
       el("td", {}, buttons(a)))));
     if (!d.alarms.length) rows.append(el("tr", {}, el("td", { colspan: 7, text: "no alarms" })));
     counts.textContent = plural(d.alarms.length, "alarm");
