@@ -3,9 +3,9 @@
 The dashboard shows a valve's ``description`` ("Feed pump recycle valve"), ``service``
 ("boiler feed water"), ``area`` ("Unit 2") and ``unit`` (the position's engineering unit,
 "%") on its tile and its page, when the data source has them. They come as a plain mapping
-``valve -> {key: text}`` (:func:`check_tags`), passed to :func:`~._app.create_app`,
-:func:`~._server.serve` or :func:`~._monitor_web.run_dashboard`, or read from a file by
-:func:`read_tags`:
+``valve -> {key: text}`` (:func:`check_tags`), passed to :func:`~._app.create_app` or
+:func:`~._server.serve` (:func:`~._monitor_web.run_dashboard` takes each valve's from its
+:class:`~valvewatch.live.ValveConfig`), or read from a file by :func:`read_tags`:
 
 - a monitor configuration (``.toml``): each ``[[valve]]`` table's ``name`` and its optional
   keys of :data:`TAG_KEYS`;
