@@ -378,3 +378,84 @@ def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, 
         shot(page, tmp_path, "alarms-diagnosis")
     finally:
         srv.stop()
+
+
+#: Elements of the tiles that clip their text without an ellipsis and a tooltip.
+CUT_TEXT = """() => [...document.querySelectorAll('.tile *')].filter(e => {
+    const s = getComputedStyle(e);
+    return s.overflow === 'hidden' && s.whiteSpace === 'nowrap'
+        && !(s.textOverflow === 'ellipsis' && e.title);
+}).map(e => e.className)"""
+
+# Records, per canvas, the text of its last drawing that runs past the canvas's edges
+# (canvas text is not in the page's layout, so scrollWidth does not see it cut).
+CANVAS_CUT_RECORDER = """(() => {
+  const C = CanvasRenderingContext2D.prototype, fill = C.fillText, clear = C.clearRect;
+  C.clearRect = function (...a) { this.canvas.cutText = []; return clear.apply(this, a); };
+  C.fillText = function (text, x, y, ...rest) {
+    const w = this.measureText(text).width, a = this.textAlign;
+    const x0 = a === "center" ? x - w / 2 : a === "right" || a === "end" ? x - w : x;
+    if (x0 < -0.5 || x0 + w > this.canvas.clientWidth + 0.5) {
+      (this.canvas.cutText = this.canvas.cutText || []).push(String(text));
+    }
+    return fill.call(this, text, x, y, ...rest);
+  };
+})()"""
+CANVAS_CUT = "() => [...document.querySelectorAll('canvas')].flatMap(c => c.cutText || [])"
+
+
+def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, tmp_path):
+    ctx, page = _context(browser)
+    try:
+        # at the load event, before any message of the event stream, the tiles are there
+        page.goto(server.url + "/", wait_until="load")
+        assert page.locator(".tile").count() == 12
+        assert page.evaluate(CUT_TEXT) == []
+        v2 = page.locator('.tile[data-valve="V002"]').inner_text()
+        assert "signals lost since" in v2 and "Maintenance required" in v2
+        page.goto(server.url + "/alarms", wait_until="load")
+        assert page.locator("#alarm-rows tr").count() >= 1
+    finally:
+        ctx.close()
+    assert page.errors == []
+    ctx = browser.new_context(viewport={"width": 390, "height": 844})
+    ctx.add_init_script(CANVAS_CUT_RECORDER)
+    page = ctx.new_page()
+    page.set_default_timeout(15000)
+    try:
+        for path, name in (
+            ("/", "fleet-narrow"),
+            ("/valves/V002", "valve-narrow"),
+            ("/alarms", "alarms-narrow"),
+        ):
+            page.goto(server.url + path)
+            page.wait_for_selector("body[data-ready='1']")
+            wide = page.evaluate("() => document.documentElement.scrollWidth - innerWidth")
+            assert wide <= 1, f"{path} is {wide} px wider than a narrow window"
+            if path.startswith("/valves/"):  # its charts drawn, their text inside them
+                page.wait_for_function(
+                    "() => [...document.querySelectorAll('.chart')].every(c => c.dataset.drawn)"
+                )
+            assert page.evaluate(CANVAS_CUT) == [], f"{path}: text cut at a chart's edge"
+            # every alarm shows its valve in the window, not in a table scrolled beside it
+            hidden = page.evaluate(
+                "() => [...document.querySelectorAll('#alarm-rows a')]"
+                ".filter(a => a.getBoundingClientRect().right > innerWidth).map(a => a.textContent)"
+            )
+            assert hidden == [], f"{path}: valves outside the window: {hidden}"
+            shot(page, tmp_path, name)
+    finally:
+        ctx.close()
+
+
+def test_the_shift_report_prints(server, page, tmp_path):
+    page.goto(server.url + "/report?since=2026-12-15T04:00&until=2026-12-15T12:00")
+    page.wait_for_selector("#report-status")
+    assert "12 valves" in page.inner_text("#report-span")
+    assert "signals lost" in page.inner_text("#report-signals")
+    shot(page, tmp_path, "report")
+    page.emulate_media(media="print")
+    assert not page.locator("form.toolbar").is_visible()  # the form is not printed
+    pdf = tmp_path / "report.pdf"
+    page.pdf(path=str(pdf))
+    assert pdf.read_bytes()[:4] == b"%PDF"

@@ -22,7 +22,10 @@ from .._users import Users, check_secret_strength, users_from_tables
 
 __all__ = [
     "MAX_USERS_BYTES",
+    "SERVE_WORDS",
+    "TABLE_WORDS",
     "check_binding",
+    "config_tags",
     "is_loopback",
     "models_from_config",
     "read_users",
@@ -35,6 +38,23 @@ logger = logging.getLogger(__name__)
 MAX_USERS_BYTES = 1 << 20
 #: How long a connection may take to send a request's head, and an action its body, s.
 DEFAULT_TIMEOUT_S = 10.0
+
+#: How :func:`check_binding` names what it refuses, for ``valvewatch serve``'s options ...
+SERVE_WORDS = {
+    "host": "--host",
+    "users": "--users FILE.toml",
+    "token": "token",
+    "token_set": "--token TOKEN",
+    "read_only": "--read-only",
+}
+#: ... and for a monitor configuration's ``[web]`` table.
+TABLE_WORDS = {
+    "host": "'host'",
+    "users": "'users' (a users file)",
+    "token": "'token'",
+    "token_set": "'token'",
+    "read_only": "read_only = true",
+}
 
 
 def is_loopback(host: str) -> bool:
@@ -54,6 +74,7 @@ def check_binding(
     read_only: bool,
     users: Users | None = None,
     plain_secrets: Iterable[tuple[str, str]] = (),
+    words: Mapping[str, str] = SERVE_WORDS,
 ) -> None:
     """Refuse to bind beyond loopback with alarm actions unprotected or guessable secrets.
 
@@ -69,6 +90,10 @@ def check_binding(
     plain_secrets : iterable of (name, secret)
         Secrets given in plain text (a users file's ``password`` entries), by the name
         an error should give them.
+    words : mapping
+        How an error names ``host``, ``users``, ``token`` and ``read_only``:
+        :data:`SERVE_WORDS` (``serve``'s options) or :data:`TABLE_WORDS` (the keys of a
+        monitor configuration's ``[web]`` table).
 
     Raises
     ------
@@ -83,11 +108,11 @@ def check_binding(
         return
     if not token and not users and not read_only:
         raise ParameterError(
-            f"--host {host} is reachable from other machines: give --users FILE.toml or "
-            "--token TOKEN (needed by acknowledge and shelve), or --read-only"
+            f"{words['host']} {host} is reachable from other machines: give {words['users']} "
+            f"or {words['token_set']} (needed by acknowledge and shelve), or {words['read_only']}"
         )
     if token is not None:
-        check_secret_strength(token, "token")
+        check_secret_strength(token, words["token"])
     for name, secret in plain_secrets:
         try:
             check_secret_strength(secret, name)
@@ -154,9 +179,29 @@ def models_from_config(config: str | Path) -> dict[str, dict[str, Any]]:
     return {v.name: model_facts(v.model, v.model_path) for v in cfg.valves}
 
 
-def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
-    """Refuse half a TLS set-up, or files that are missing or do not make one."""
-    names = ("tls_cert", "tls_key")
+def config_tags(
+    config: str | Path | None, tags: Mapping[str, Mapping[str, Any]] | None
+) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, float]]]:
+    """The tag metadata and position ranges of a monitor configuration, with ``tags``
+    over them (a valve's entry in ``tags`` replaces the configuration's)."""
+    from ._tags import check_tags, position_ranges, read_tags
+
+    merged: dict[str, dict[str, Any]] = {}
+    ranges: dict[str, tuple[float, float]] = {}
+    if config is not None:
+        merged = dict(read_tags(config))
+        ranges = position_ranges(config)
+    merged |= check_tags(tags)
+    return merged, ranges
+
+
+def check_tls(
+    cert: str | Path | None,
+    key: str | Path | None,
+    names: tuple[str, str] = ("tls_cert", "tls_key"),
+) -> None:
+    """Refuse half a TLS set-up, or files that are missing or do not make one; ``names``
+    are what the errors call the two."""
     if (cert is None) != (key is None):
         given, missing = names if key is None else names[::-1]
         raise ParameterError(f"{given} needs {missing} too", params=names)
@@ -171,7 +216,8 @@ def check_tls(cert: str | Path | None, key: str | Path | None) -> None:
         ssl.create_default_context(ssl.Purpose.CLIENT_AUTH).load_cert_chain(cert, key)
     except (ssl.SSLError, OSError, ValueError) as exc:
         raise ParameterError(
-            f"tls_cert {cert} and tls_key {key} do not make a certificate and its key (PEM): {exc}",
+            f"{names[0]} {cert} and {names[1]} {key} do not make a certificate and its key "
+            f"(PEM): {exc}",
             params=names,
         ) from None
 
@@ -191,22 +237,24 @@ def serve(
     tls_key: str | Path | None = None,
     timeout_s: float = DEFAULT_TIMEOUT_S,
     models: Mapping[str, Mapping[str, Any]] | None = None,
+    tags: Mapping[str, Mapping[str, Any]] | None = None,
+    timezone: str | None = None,
 ) -> None:
     """Serve the dashboard over ``store`` until interrupted (needs ``valvewatch[web]``).
 
     ``store`` is a monitor's store or a fleet results directory. SIGINT or SIGTERM
     ends the open live-update streams and stops the server. ``config``, a monitor
-    configuration, gives each valve's model for its page. ``allowed_host`` adds host
-    names to the loopback names and ``host``; ``tls_cert`` and ``tls_key`` (PEM) make it
-    speak HTTPS; ``timeout_s`` bounds a request's head and an action's body. Once it
-    listens, one line on stderr names its address (the port chosen for ``port`` 0).
+    configuration, gives each valve's model, tag metadata and position range for its
+    page; ``tags`` (``valve -> {description, service, area, unit}``) adds to or replaces
+    its tag metadata. ``timezone`` (IANA) is the zone the pages show beside UTC (default:
+    the browser's). ``allowed_host`` adds host names to the loopback names and
+    ``host``; ``tls_cert`` and ``tls_key`` (PEM) make it speak HTTPS; ``timeout_s``
+    bounds a request's head and an action's body. Once it listens, one line on stderr
+    names its address (the port chosen for ``port`` 0).
     """
-    import uvicorn
-
     from ._app import create_app
     from ._events import closing_server
     from ._guard import allowed_hosts
-    from ._http import timed_protocol
 
     check_binding(host, port, token, read_only, users)
     check_tls(tls_cert, tls_key)
@@ -215,6 +263,7 @@ def serve(
     allowed = allowed_hosts(host, allowed_host)
     if models is None and config is not None:
         models = models_from_config(config)
+    tags, ranges = config_tags(config, tags)
     app = create_app(
         store,
         token=token,
@@ -224,8 +273,30 @@ def serve(
         models=models,
         allowed=allowed,
         body_timeout_s=timeout_s,
+        tags=tags,
+        ranges=ranges,
+        timezone=timezone,
     )
-    server_config = uvicorn.Config(
+    server_config = uvicorn_config(app, host, port, timeout_s, tls_cert, tls_key)
+    scheme = "https" if tls_cert else "http"
+    server = closing_server(server_config, app.state.events, on_start=_announce(scheme, store))
+    server.run()
+
+
+def uvicorn_config(
+    app: Any,
+    host: str,
+    port: int,
+    timeout_s: float,
+    tls_cert: str | Path | None,
+    tls_key: str | Path | None,
+) -> Any:
+    """The uvicorn configuration of a dashboard, the same for ``serve`` and the monitor's."""
+    import uvicorn
+
+    from ._http import timed_protocol
+
+    return uvicorn.Config(
         app,
         host=host,
         port=port,
@@ -237,9 +308,6 @@ def serve(
         ssl_certfile=None if tls_cert is None else str(tls_cert),
         ssl_keyfile=None if tls_key is None else str(tls_key),
     )
-    scheme = "https" if tls_cert else "http"
-    server = closing_server(server_config, app.state.events, on_start=_announce(scheme, store))
-    server.run()
 
 
 def _announce(scheme: str, store: str | Path) -> Any:
