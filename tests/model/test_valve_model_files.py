@@ -94,7 +94,23 @@ def test_detect_gives_the_verdicts_of_the_release_that_wrote_the_file(
     for w in got["windows"]:  # the verdict word is new; everything else is as it was
         assert w.pop("verdict") == ("faulty" if w["faulty"] else "normal")
     assert got["windows"] == want["windows"]
+    # the diagnosis's ramp fits are least-squares solves whose last digits follow the
+    # machine's LAPACK kernels; everything else in the summary is exact
+    got_diagnosis = got["summary"].pop("diagnosis", None)
+    want_diagnosis = want["summary"].pop("diagnosis", None)
     assert got["summary"] == want["summary"]
+    assert _close(got_diagnosis, want_diagnosis)
+
+
+def _close(a: Any, b: Any) -> bool:
+    """Equal, floats to 1e-9 relative (lists and dicts item by item)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return a == pytest.approx(b, rel=1e-9, abs=1e-12)
+    return bool(a == b)
 
 
 def test_the_bank_file_keeps_its_members_as_valve_models(tmp_path) -> None:
