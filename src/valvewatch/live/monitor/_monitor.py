@@ -98,7 +98,10 @@ class ValveMonitor:
         self.seq = 0 if state is None else state.window_seq
         self.last_time: float | None = None if state is None else state.last_sample_time
         self.status = NE107.CHECK_FUNCTION if state is None else state.status
-        self.reasons: tuple[str, ...] = () if state is None else state.reasons
+        # a valve never judged says so, as a stored state and device_status() do
+        self.reasons: tuple[str, ...] = (
+            ("no window judged yet",) if state is None else state.reasons
+        )
         self._signals = {
             "input": SignalTrack(frozen_after_s=config.input_frozen_after_s),
             "position": SignalTrack(frozen_after_s=config.frozen_after_s),
