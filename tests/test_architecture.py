@@ -162,6 +162,7 @@ def test_the_import_graph_counts_function_level_and_type_checking_imports() -> N
     assert fake.imports()["valvewatch.x.a"] == {"valvewatch.x.b", "valvewatch.x.c"}
 
 
+@pytest.mark.slow
 def test_every_package_has_a_layer_and_imports_only_lower_layers(edges) -> None:
     bad = sorted(
         (a, b)
@@ -172,6 +173,7 @@ def test_every_package_has_a_layer_and_imports_only_lower_layers(edges) -> None:
     assert bad == []
 
 
+@pytest.mark.slow
 def test_no_import_circle_between_modules(source, edges) -> None:
     # A package's __init__ importing its own submodules is not a circle.
     graph = {

@@ -6,10 +6,12 @@ import os
 import stat
 
 import numpy as np
+import pytest
 
 from valvewatch.cli import main
 
 
+@pytest.mark.slow
 def test_outputs_get_default_permissions_and_no_temporary_files(tmp_path) -> None:
     old = os.umask(0o022)
     try:

@@ -18,6 +18,7 @@ def subset(monkeypatch):
     monkeypatch.setattr(_benchmark, "benchmark_damadics", run)
 
 
+@pytest.mark.slow
 def test_table_and_progress(subset, capsys):
     assert main(["benchmark", "damadics", "--seed", "1"]) == 0
     cap = capsys.readouterr()
@@ -29,6 +30,7 @@ def test_table_and_progress(subset, capsys):
     assert "[1/2] f18-abrupt-0.5" in cap.err and "[2/2] f16-abrupt-0.25" in cap.err
 
 
+@pytest.mark.slow
 def test_json(subset, capsys):
     assert main(["benchmark", "damadics", "--json", "--actuator", "a3", "-q"]) == 0
     cap = capsys.readouterr()
@@ -38,6 +40,7 @@ def test_json(subset, capsys):
     assert cap.err == ""
 
 
+@pytest.mark.slow
 def test_figure(tmp_path, capsys):
     out = tmp_path / "f18.png"
     argv = ["benchmark", "damadics", "--plot-scenario", "f18-abrupt-0.5", "--out", str(out)]

@@ -20,6 +20,7 @@ def subset(monkeypatch):
     monkeypatch.setattr(_damadics_isolation, "isolate_damadics", run)
 
 
+@pytest.mark.slow
 def test_table_json_and_progress(subset, capsys):
     assert main(["benchmark", "damadics", "--isolation", "--seed", "1"]) == 0
     cap = capsys.readouterr()

@@ -41,6 +41,7 @@ def _detect(capsys, *argv: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_second_half_is_predicted_far_better_than_arx(example, capsys) -> None:
     pred = example["dir"] / "pred.csv"
     capsys.readouterr()
@@ -53,6 +54,7 @@ def test_second_half_is_predicted_far_better_than_arx(example, capsys) -> None:
     assert fit > 70.0  # a linear ARX(1,1) run free reaches about 51 %
 
 
+@pytest.mark.slow
 def test_healthy_half_hour_is_normal_and_an_injected_bias_is_found(example, capsys) -> None:
     healthy = _detect(capsys, str(example["model"]), str(example["mat"]), *OPTS)
     assert healthy["summary"]["windows"] == 11

@@ -193,6 +193,7 @@ def test_detect_help_documents_the_exit_status(capsys):
     assert "--fail-on-fault" in out and "exit status" in out
 
 
+@pytest.mark.slow
 def test_train_calibrates_the_rule_that_detect_uses(files, tmp_path, capsys):
     g = np.random.default_rng(5)
     u = band_limited_uniform(4000, rng=g)

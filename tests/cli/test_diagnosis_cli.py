@@ -112,6 +112,7 @@ def test_plot_draws_the_fitted_faulty_model(valve: dict[str, Path]) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_reproduce_diagnosis_prints_the_tables_and_json(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -157,6 +158,7 @@ def test_detect_names_a_ramping_fault_with_its_rate(
     assert "diagnosis: friction rising, now about" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_reproduce_diagnosis_ramp_protocol(capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["reproduce", "diagnosis", "--protocol", "ramp", "--trials", "1", "--segment", "320"]
     assert main([*argv, "--seed", "3", "-q", "--json"]) == 0

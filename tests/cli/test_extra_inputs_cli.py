@@ -57,6 +57,7 @@ def _fit(capsys: pytest.CaptureFixture[str], argv: list[str]) -> float:
     return float(out.split("free-run fit ")[1].split(" %")[0])
 
 
+@pytest.mark.slow
 def test_model_file_stores_the_extra_input_and_model_info_reports_it(
     plant: dict[str, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -78,6 +79,7 @@ def test_model_file_stores_the_extra_input_and_model_info_reports_it(
     assert facts["data_mapping"]["extra_inputs"][0]["name"] == "Ps_kPa"
 
 
+@pytest.mark.slow
 def test_predict_uses_the_stored_extra_input_and_beats_the_single_input_model(
     plant: dict[str, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -25,6 +25,7 @@ def _json(capsys, argv):
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_the_json_object_of_the_contract(sticky_csv, capsys):
     d = _json(capsys, ["loop-check", str(sticky_csv), "--json"])
     assert d["stiction"]["verdict"] == "stiction"
@@ -47,6 +48,7 @@ def test_the_text_names_the_verdict_and_each_method(sticky_csv, capsys):
         assert name in out
 
 
+@pytest.mark.slow
 def test_a_simulator_file_is_read_without_options(tmp_path, capsys):
     f = tmp_path / "loop.csv"
     assert main(["-q", "simulate", "--loop", "--out", str(f), "--duration", "600",

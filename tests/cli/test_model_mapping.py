@@ -53,6 +53,7 @@ def _detect_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
     return out
 
 
+@pytest.mark.slow
 def test_train_stores_the_mapping_as_a_section(plant: dict[str, Path]) -> None:
     doc = json.loads(plant["model"].read_text())
     assert doc["format_version"] == 3
@@ -67,6 +68,7 @@ def test_train_stores_the_mapping_as_a_section(plant: dict[str, Path]) -> None:
     assert vm.data_mapping.input_unit == "%"
 
 
+@pytest.mark.slow
 def test_detect_needs_no_flags_and_equals_the_repeated_flags(
     plant: dict[str, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -178,6 +180,7 @@ def test_a_bad_stored_option_names_the_field(
     assert "data.read_options.dt" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_date_times_of_the_training_record_are_stored(tmp_path: Path) -> None:
     g = np.random.default_rng(4)
     n = 1600

@@ -103,6 +103,7 @@ def test_options_and_keywords_give_the_same_record(tmp_path):
     np.testing.assert_allclose(a.u, np.linspace(10, 90, 40)[10:30] / 100)
 
 
+@pytest.mark.slow
 def test_train_and_predict_accept_dt_for_a_file_without_time(tmp_path, capsys):
     sim = tmp_path / "sim.csv"
     assert main(["-q", "simulate", "--out", str(sim), "--samples", "1600", "--seed", "4"]) == 0

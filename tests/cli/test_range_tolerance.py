@@ -29,6 +29,7 @@ def _at_the_stops(n, seed, faults=()):
     return u, y
 
 
+@pytest.mark.slow
 def test_noisy_records_at_the_travel_stops_train_and_detect(tmp_path, capsys) -> None:
     u, y = _at_the_stops(2400, 1)
     uf, yf = _at_the_stops(1600, 2, faults=[FaultSpec("friction", 0.20, start_sample=800)])

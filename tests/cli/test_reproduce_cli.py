@@ -41,6 +41,7 @@ def test_table1_trains_the_predictor_and_prints_the_table(capsys):
     assert "training the predictor" in cap.err  # progress on stderr
 
 
+@pytest.mark.slow
 def test_table1_json_schema(model_file, capsys, tmp_path):
     out = tmp_path / "t1.json"
     args = [

@@ -44,6 +44,7 @@ def _detect_json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+@pytest.mark.slow
 def test_round_trip_keeps_every_member(bank: dict[str, Path]) -> None:
     b = load_bank(bank["bank"])
     assert b.names == ("X", "F")

@@ -42,6 +42,7 @@ def test_loop_with_manual_stretch_has_a_mode_column_and_historian_sampling(tmp_p
     assert (df["mode"][(df.time_s >= 100) & (df.time_s < 200)] == 0).all()
 
 
+@pytest.mark.slow
 def test_loop_drives_the_damadics_actuator(tmp_path):
     out = tmp_path / "d.csv"
     argv = ["simulate", "--loop", "--valve", "damadics", "--out", str(out), "--duration", "120",

@@ -65,6 +65,7 @@ def model_and_record(tmp_path_factory):
 
 
 @pytest.mark.parametrize("extra", [[], ["--json"]])
+@pytest.mark.slow
 def test_detect_on_a_plain_record_imports_no_heavy_library(model_and_record, extra):
     model, record = model_and_record
     code = (
@@ -76,6 +77,7 @@ def test_detect_on_a_plain_record_imports_no_heavy_library(model_and_record, ext
     assert _modules_after(code) & HEAVY == set()
 
 
+@pytest.mark.slow
 def test_the_check_sees_a_heavy_import(model_and_record):
     """The check can fail: a record that is not plain numbers goes through pandas."""
     model, record = model_and_record

@@ -63,6 +63,7 @@ def test_too_few_samples_is_exit_2_with_the_minimum(tmp_path, capsys):
     assert "a record of at least 1547 samples (9.7 windows)" in err
 
 
+@pytest.mark.slow
 def test_the_minimum_is_exact(tmp_path, capsys):
     """At a 5 % rate and no sigmoid units: 712 samples train, 711 do not."""
     u, y = _healthy(712, 2)
@@ -108,6 +109,7 @@ def test_a_constant_signal_is_refused(tmp_path, capsys, which):
 
 
 @pytest.mark.parametrize("kind", ["noise", "unrelated"])
+@pytest.mark.slow
 def test_an_output_unrelated_to_the_input_warns_loudly(tmp_path, capsys, kind):
     g = np.random.default_rng(6)
     u = band_limited_uniform(2000, rng=g)

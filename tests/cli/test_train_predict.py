@@ -40,6 +40,7 @@ def trained(records, tmp_path_factory) -> Path:
     return model
 
 
+@pytest.mark.slow
 def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
     model = tmp_path / "m.json"
     rc = main(
@@ -60,6 +61,7 @@ def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
     assert doc["training"]["n_train"] == 1200  # the last 25 % is held out
 
 
+@pytest.mark.slow
 def test_train_stores_options_and_model_predicts(trained, records, tmp_path, capsys) -> None:
     m = load_model(trained)
     assert m.fit_result_ is not None
@@ -78,6 +80,7 @@ def test_train_stores_options_and_model_predicts(trained, records, tmp_path, cap
     assert "free-run fit" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_predict_in_output_units(trained, records, tmp_path) -> None:
     src = pd.read_csv(records["test"])
     pct = src.assign(position=100 * src["position"])
@@ -94,6 +97,7 @@ def test_predict_in_output_units(trained, records, tmp_path) -> None:
     np.testing.assert_allclose(df["predicted"], want, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_validation_file_and_fixed_size(records, tmp_path) -> None:
     model = tmp_path / "m.json"
     rc = main(
@@ -129,6 +133,7 @@ def test_bad_inputs_give_one_line_and_exit_2(trained, records, tmp_path, capsys)
         assert "Traceback" not in err[0]
 
 
+@pytest.mark.slow
 def test_train_on_damadics_beats_linear(damadics, tmp_path) -> None:
     first = tmp_path / "first.csv"
     pd.read_csv(damadics / "OneHourTestData_ExampleII.csv").iloc[:1800].to_csv(first, index=False)
@@ -142,6 +147,7 @@ def test_train_on_damadics_beats_linear(damadics, tmp_path) -> None:
     assert m.fit_result_ is not None and m.fit_result_.stable
 
 
+@pytest.mark.slow
 def test_train_warns_when_no_start_is_stable(records, tmp_path, capsys, monkeypatch) -> None:
     monkeypatch.setattr("valvewatch.model._fit.probe_stable", lambda *a, **k: False)
     out = tmp_path / "m.json"
@@ -154,6 +160,7 @@ def test_train_warns_when_no_start_is_stable(records, tmp_path, capsys, monkeypa
     assert fr is not None and fr.stable is False
 
 
+@pytest.mark.slow
 def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None:
     out = tmp_path / "avg.json"
     argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "2",
@@ -168,6 +175,7 @@ def test_average_option_reaches_the_estimator(records, tmp_path, capsys) -> None
     assert "--average" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_train_warns_about_a_short_record(records, tmp_path, capsys) -> None:
     out = tmp_path / "short.json"
     argv = ["-q", "train", str(records["train"]), "--out", str(out), "--sigmoids", "0",

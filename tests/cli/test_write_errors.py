@@ -131,6 +131,7 @@ FAILURES = (
 
 @pytest.mark.parametrize("command", COMMANDS)
 @pytest.mark.parametrize(("where", "code", "reason"), FAILURES)
+@pytest.mark.slow
 def test_a_refused_write_is_one_line_and_keeps_the_old_file(
     files, tmp_path, monkeypatch, capsys, command, where, code, reason
 ):
@@ -263,6 +264,7 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+@pytest.mark.slow
 def test_sigterm_during_a_write_leaves_the_old_file_and_no_temporary(tmp_path):
     out = tmp_path / "sim.csv"
     out.write_text("old\n")
@@ -291,6 +293,7 @@ def test_sigterm_during_a_write_leaves_the_old_file_and_no_temporary(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["sim.csv"]
 
 
+@pytest.mark.slow
 def test_an_interrupted_demo_leaves_no_folder_and_a_rerun_completes(
     demo_result, tmp_path, monkeypatch, capsys
 ):
@@ -313,6 +316,7 @@ def test_an_interrupted_demo_leaves_no_folder_and_a_rerun_completes(
 
 
 @pytest.mark.parametrize(("where", "code", "reason"), FAILURES)
+@pytest.mark.slow
 def test_a_demo_that_cannot_write_keeps_the_old_folder(
     demo_result, tmp_path, monkeypatch, capsys, where, code, reason
 ):
@@ -330,6 +334,7 @@ def test_a_demo_that_cannot_write_keeps_the_old_folder(
     assert [p.name for p in tmp_path.iterdir()] == ["demo"]
 
 
+@pytest.mark.slow
 def test_demo_with_force_replaces_the_files_of_a_full_folder(
     demo_result, tmp_path, monkeypatch, capsys
 ):

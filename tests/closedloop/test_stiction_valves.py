@@ -23,6 +23,7 @@ OP = np.r_[np.linspace(50, 60, 200), np.linspace(60, 45, 300), np.full(100, 45.0
 
 @pytest.mark.parametrize("model", ["choudhury", "he"])
 @pytest.mark.parametrize(("s", "j"), [(4.0, 2.0), (3.0, 0.0), (2.0, 2.0)])
+@pytest.mark.slow
 def test_open_loop_equals_the_stiction_response(model, s, j):
     rec = simulate_loop(OP.size * 0.1, manual=ManualStretches(always=True), manual_op=OP,
                         valve=stiction_valve(model, size_pct=s, slip_jump_pct=j),

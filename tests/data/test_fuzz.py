@@ -99,6 +99,7 @@ def test_damaged_real_files(tmp_path, data, at):
     sep=st.sampled_from([",", ";", "\t", "|"]),
     eol=st.sampled_from(["\n", "\r\n"]),
 )
+@pytest.mark.slow
 def test_random_csv_like_text(tmp_path, header, rows, sep, eol):
     text = eol.join([sep.join(header)] + [sep.join(r) for r in rows]) + eol
     f = tmp_path / "f.csv"

@@ -95,6 +95,7 @@ def test_residual_process_refuses_too_short_records():
         ResidualProcess([np.zeros(100), np.zeros(100)], W)
 
 
+@pytest.mark.slow
 def test_bound_covers_the_true_quantile_at_the_stated_confidence():
     """Over many short AR(1) records the threshold is above the true 99 % quantile in
     about 95 % of them (the variance bound's confidence; the correlation is estimated)."""
@@ -218,6 +219,7 @@ def test_exact_predictor_threshold_is_the_noise_chi2_bound():
     assert rule.details_["references"] == 2
 
 
+@pytest.mark.slow
 def test_reference_fits_and_default_train_rule_on_the_paper_valve():
     """Calibrated on 1000 held-out samples of the paper's valve: fresh healthy windows are
     flagged at no more than about the stated rate, a -2 kPa offset always."""
@@ -268,6 +270,7 @@ def test_a_smaller_false_alarm_rate_gives_a_higher_threshold():
     assert t == sorted(t) and len(set(t)) == 4
 
 
+@pytest.mark.slow
 def test_reference_fits_keep_the_chosen_orders_and_do_not_search_them_again():
     g = np.random.default_rng(3)
     u = band_limited_uniform(2400, rng=g)

@@ -51,6 +51,7 @@ def test_a_bad_unit_is_refused(records):
         identify_valve(u, y, 0.1, rng=0, input_unit="")
 
 
+@pytest.mark.slow
 def test_records_identical_after_normalisation_get_identical_thresholds():
     from valvewatch.closedloop import Historian, LoadDisturbance, simulate_loop
     from valvewatch.diagnosis import PhysicalDetector

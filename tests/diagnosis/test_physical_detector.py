@@ -34,6 +34,7 @@ def detector():
     return PhysicalDetector.train(tr.u, tr.y, tr.dt)
 
 
+@pytest.mark.slow
 def test_training_identifies_the_valve_and_its_noise(detector):
     fit = detector.fit
     assert fit.friction == pytest.approx(0.05, abs=0.001)

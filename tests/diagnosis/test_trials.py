@@ -34,6 +34,7 @@ def trials():
     return diagnosis_trials(default_valves()[:1], trials=2, segment=400, train=2000, rng=3)
 
 
+@pytest.mark.slow
 def test_tables_add_up(trials):
     n_cases = len(issue_cases(ValveParams()))
     assert len(trials.rows) == 2 * n_cases
@@ -78,6 +79,7 @@ def test_bad_arguments():
         t.identification("paper")
 
 
+@pytest.mark.slow
 def test_trials_with_onsets_isolate_offset_and_bias_apart():
     t = diagnosis_trials(default_valves()[:1], trials=2, segment=600, train=2000, onset=True, rng=4)
     rows = {r["case"]: r for r in t.table("paper")}

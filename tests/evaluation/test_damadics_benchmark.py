@@ -41,6 +41,7 @@ def test_off_delay():
         np.testing.assert_array_equal(out, want)
 
 
+@pytest.mark.slow
 def test_json_shape_and_progress(result):
     res, calls = result
     d = res.to_dict()
@@ -54,6 +55,7 @@ def test_json_shape_and_progress(result):
     assert d["detector"]["false_alarm_rate_each"] == pytest.approx(d["false_alarm_rate"] / 2)
 
 
+@pytest.mark.slow
 def test_healthy_control(result):
     res, _ = result
     hc = res.to_dict()["healthy_control"]
@@ -68,6 +70,7 @@ def test_healthy_control(result):
     assert fewer.healthy_control is None and "healthy_control" not in fewer.to_dict()
 
 
+@pytest.mark.slow
 def test_what_the_physics_allows(result):
     res, _ = result
     rows = {r.scenario.label: r for r in res.rows}
@@ -85,6 +88,7 @@ def test_what_the_physics_allows(result):
     assert all(r.indices.r_fd == 0.0 for r in res.rows)
 
 
+@pytest.mark.slow
 def test_scenario_trace_repeats_the_benchmarks_row(result):
     res, _ = result
     tr = scenario_trace("f18-abrupt-0.75", seed=0)
@@ -94,6 +98,7 @@ def test_scenario_trace_repeats_the_benchmarks_row(result):
     assert np.all(tr.decision[tr.fired["flow"]])
 
 
+@pytest.mark.slow
 def test_false_alarms_on_fresh_healthy_data():
     det = train_damadics_detector("A3", rng=5, hold=0)
     rec = dgen_record(3600, rng=np.random.default_rng(77))
@@ -104,6 +109,7 @@ def test_false_alarms_on_fresh_healthy_data():
     assert set(fired) == {"x", "flow"}
 
 
+@pytest.mark.slow
 def test_healthy_residual_levels():
     det = train_damadics_detector("A3", rng=1)
     rms = det.summary["residual_rms"]
@@ -142,6 +148,7 @@ def a1_result():
     return benchmark_damadics("A1", seed=0, scenarios=[find_scenario(s) for s in labels])
 
 
+@pytest.mark.slow
 def test_a1_runs_on_its_own_test_signals(a1_result):
     # DGen's A3 pressures used to put A1's 1 MPa transducers at the top of their range, and
     # A1 was refused; with its own operating point it trains and runs
@@ -164,6 +171,7 @@ def test_a1_runs_on_its_own_test_signals(a1_result):
     assert f19.indices.detected and "flow" in f19.fired
 
 
+@pytest.mark.slow
 def test_a2_trains_on_its_own_test_signals():
     det = train_damadics_detector("A2", rng=3)
     assert det.actuator == "A2"

@@ -31,6 +31,7 @@ def result():
     return res, calls
 
 
+@pytest.mark.slow
 def test_clear_signatures_are_isolated(result):
     res, calls = result
     m = res.model
@@ -53,6 +54,7 @@ def test_clear_signatures_are_isolated(result):
     assert sum(c.startswith("training fault") for c in calls) == len(TRAINING)
 
 
+@pytest.mark.slow
 def test_counts_confusion_and_json(result):
     res, _ = result
     c = res.counts()
@@ -75,6 +77,7 @@ def trace():
     return scenario_trace("f18-abrupt-0.75", seed=0)
 
 
+@pytest.mark.slow
 def test_decision_is_dgn0_where_dd_is_low(result, trace):
     res, _ = result
     tr = trace
@@ -86,6 +89,7 @@ def test_decision_is_dgn0_where_dd_is_low(result, trace):
         isolation_decision(res.model, tr, memory=0)
 
 
+@pytest.mark.slow
 def test_physical_ranking_finds_the_fault_and_its_strength(trace):
     tr = trace
     t = tr.record.time_s

@@ -14,6 +14,7 @@ def result() -> tuple[DemoResult, list[str]]:
     return run_demo(seed=0, trials=2, progress=lines.append), lines
 
 
+@pytest.mark.slow
 def test_the_result_holds_the_three_records_and_their_verdicts(result):
     res, lines = result
     assert [d.name for d in res.detections] == ["healthy", "friction", "offset"]
@@ -28,6 +29,7 @@ def test_the_result_holds_the_three_records_and_their_verdicts(result):
     assert sum(line.startswith(f"[{i}/{DEMO_STEPS}]") for i in range(1, 7) for line in lines) == 6
 
 
+@pytest.mark.slow
 def test_the_summary_and_the_printed_table_agree(result):
     res, _ = result
     s = res.summary({"model": "model.json"}, 1.5)

@@ -51,6 +51,7 @@ def test_table1_protocol_and_json_shape():
     assert set(d["roc_auc_one_class"]) == {r["fault"] for r in d["rows"]}
 
 
+@pytest.mark.slow
 def test_table1_is_reproducible_from_its_seed():
     a = table1(MODEL, trials=20, train_trials=40, calibration_windows=1000, seed=7)
     b = table1(MODEL, trials=20, train_trials=40, calibration_windows=1000, seed=7)

@@ -57,6 +57,7 @@ def _windows(results: Path, valve: str) -> pd.DataFrame:
 
 
 @pytest.mark.parametrize("n_workers", [1, 2])
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_results_bit_for_bit(
     plant: dict[str, Path], tmp_path: Path, n_workers: int
 ) -> None:
@@ -86,6 +87,7 @@ def test_dask_cluster_gives_the_local_results_bit_for_bit(
     pd.testing.assert_frame_equal(sa, sb, check_exact=True)
 
 
+@pytest.mark.slow
 def test_degrading_valves_found_within_the_delay_and_healthy_ones_good(
     plant: dict[str, Path],
 ) -> None:
@@ -278,6 +280,7 @@ def test_cli_simulate_writes_files_truth_and_a_ready_manifest(
     pd.testing.assert_frame_equal(truth, pd.read_csv(again / "truth.csv"))
 
 
+@pytest.mark.slow
 def test_dask_worker_processes_give_the_local_windows(
     plant: dict[str, Path], tmp_path: Path
 ) -> None:

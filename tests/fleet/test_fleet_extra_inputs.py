@@ -34,6 +34,7 @@ def _record(path: Path, seed: int, n: int) -> None:
     frame.to_csv(path, index=False)
 
 
+@pytest.mark.slow
 def test_a_manifest_row_trains_and_scores_a_multi_input_valve(tmp_path: Path) -> None:
     _record(tmp_path / "a.csv", 1, 4000)
     (tmp_path / "m.csv").write_text(

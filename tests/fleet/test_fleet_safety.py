@@ -40,6 +40,7 @@ def plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_simulate_refuses_an_existing_manifest(plant: Path, capsys) -> None:
     before = (plant / "manifest.csv").read_bytes()
     code, err, _ = _run(capsys, ["fleet", "simulate", "--valves", "2", "--out", str(plant)])
@@ -55,6 +56,7 @@ def test_report_refuses_an_existing_file_without_force(tmp_path: Path, capsys) -
     assert out.read_bytes() == b"a user's picture"
 
 
+@pytest.mark.slow
 def test_train_never_replaces_a_model_file_it_did_not_write(plant: Path, tmp_path, capsys):
     models = tmp_path / "models"
     models.mkdir()
@@ -74,6 +76,7 @@ def test_train_never_replaces_a_model_file_it_did_not_write(plant: Path, tmp_pat
     assert code == 1 and (models / "V001.json").read_bytes() == mine
 
 
+@pytest.mark.slow
 def test_train_replaces_its_own_model_and_refuses_it_once_changed(plant: Path, tmp_path, capsys):
     models = tmp_path / "models"
     shutil.copytree(plant / "models", models)
@@ -85,6 +88,7 @@ def test_train_replaces_its_own_model_and_refuses_it_once_changed(plant: Path, t
     assert code == 1 and any("V002.json: exists and was not written" in e for e in err)
 
 
+@pytest.mark.slow
 def test_a_failing_training_removes_its_own_stale_model(plant: Path, tmp_path, capsys) -> None:
     models = tmp_path / "models"
     shutil.copytree(plant / "models", models)

@@ -137,6 +137,7 @@ def small_plant(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_cli_writes_html_or_png_by_the_suffix(small_plant: Path, tmp_path: Path, capsys):
     results = str(small_plant / "results")
     out = tmp_path / "plant.html"

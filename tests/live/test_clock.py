@@ -93,6 +93,7 @@ def test_without_the_clock_check_a_year_ahead_stamp_blinds_the_valve(tmp_path, s
 
 
 @pytest.mark.parametrize("clock", [False, True])
+@pytest.mark.slow
 def test_a_year_of_stamps_between_two_samples_costs_no_grid(tmp_path, small_model, clock):
     """Both signals jump a year ahead (taken as they are, or after the clock too has
     moved on): the year between is a gap, passed over, not a year of grid points."""
@@ -172,6 +173,7 @@ def _vm_hwm_mb(pid):
     raise AssertionError("no VmHWM")
 
 
+@pytest.mark.slow
 def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
     """What the issue asks to show: a plant whose V002 (a valve with a fault) sends one
     input sample a year ahead and whose V003 sends one sample of both signals a year

@@ -122,6 +122,7 @@ def test_only_recorded_parts_are_merged(tmp_path):
 
 
 @pytest.mark.parametrize("step", ["written", "renamed", "recorded"])
+@pytest.mark.slow
 def test_a_kill_during_compaction_loses_and_doubles_nothing(tmp_path, step):
     path = tmp_path / "s"
     _build(path, valves=("V001",), n=200)
@@ -196,6 +197,7 @@ def test_readers_during_compaction_read_every_window_once(tmp_path):
     pd.testing.assert_frame_equal(want, _reads(path)[0])
 
 
+@pytest.mark.slow
 def test_the_monitor_compacts_finished_days_on_its_writer_thread(tmp_path):
     import time
 

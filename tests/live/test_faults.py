@@ -53,6 +53,7 @@ async def _publish(plant: SimPlantServer, sim: PlantSimulator, t0: float) -> Non
             await asyncio.sleep(DT / 20)
 
 
+@pytest.mark.slow
 def test_bad_samples_a_clock_step_and_a_mismatched_model_are_reported_not_fatal(
     tmp_path, model_file
 ):

@@ -12,6 +12,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[2] / "src"
 
 
+@pytest.mark.slow
 def test_no_asyncua_at_import_time():
     code = (
         "import sys, valvewatch, valvewatch.live, valvewatch.cli\n"

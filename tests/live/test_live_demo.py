@@ -10,6 +10,7 @@ import pytest
 from valvewatch.cli import main
 
 
+@pytest.mark.slow
 def test_demo_live_prints_the_alarm_with_its_ne107_status(tmp_path, capsys):
     pytest.importorskip("asyncua")
     out = tmp_path / "live"

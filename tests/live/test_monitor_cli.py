@@ -60,6 +60,7 @@ def test_config_errors_keep_the_file_s_key_names(tmp_path, model_file, capsys):
     assert "--input-range" not in err
 
 
+@pytest.mark.slow
 def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_file, capsys):
     cfg = tmp_path / "m.toml"
     cfg.write_text(CONFIG.format(port=_free_port()))  # nothing listens there

@@ -291,6 +291,7 @@ def test_a_store_written_before_diagnosis_and_traces_reads(tmp_path, writable):
         store.chmod(0o755)
 
 
+@pytest.mark.slow
 def test_monitor_publishes_the_diagnosis_over_opc_ua(tmp_path, physical_model):
     pytest.importorskip("asyncua")
     from asyncua import Client

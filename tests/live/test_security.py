@@ -178,6 +178,7 @@ def test_certificate_create(tmp_path, capsys):
     assert key.read_bytes() != before
 
 
+@pytest.mark.slow
 def test_a_secure_session_end_to_end(tmp_path, pki, model_file):
     async def scenario():
         plant = _plant(pki)
@@ -249,6 +250,7 @@ def test_a_secure_session_end_to_end(tmp_path, pki, model_file):
         assert s.state("V001").window_seq >= 3  # the secure stream was judged
 
 
+@pytest.mark.slow
 def test_an_unknown_server_certificate_is_refused_in_one_line(tmp_path, pki, model_file, capsys):
     async def start():
         plant = _plant(pki)
@@ -274,6 +276,7 @@ def test_an_unknown_server_certificate_is_refused_in_one_line(tmp_path, pki, mod
     assert len(saved) == 1 and saved[0].read_bytes() == pki["plant"].certificate.read_bytes()
 
 
+@pytest.mark.slow
 def test_the_ruleset_not_a_client_check_refuses_a_hand_made_unsecured_session(tmp_path, pki):
     """asyncua accepts a session over an unsecured (discovery) channel even when it offers
     no such endpoint; a method called there must still be refused."""
@@ -368,6 +371,7 @@ def test_password_guessing_is_throttled_per_user_name():
 
 
 @pytest.mark.parametrize("security", ["Aes128_Sha256_RsaOaep,Sign", "Basic256Sha256,Sign"])
+@pytest.mark.slow
 def test_the_monitor_s_client_meets_the_other_policies(tmp_path, pki, security):
     """The client side of every policy and mode the configuration accepts (the secure
     session test above runs Basic256Sha256 SignAndEncrypt)."""

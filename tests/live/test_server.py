@@ -129,6 +129,7 @@ async def _scenario(tmp_path):
     return service, seen, published
 
 
+@pytest.mark.slow
 def test_the_monitor_serves_device_health_and_takes_an_acknowledge(tmp_path, model_file):
     service, seen, published = asyncio.run(asyncio.wait_for(_scenario(tmp_path), 150))
     # no window judged yet: function check; then the confirmed fault: maintenance required
@@ -162,6 +163,7 @@ def test_a_bad_server_endpoint_is_a_config_error(tmp_path, model_file):
         load_config(tmp_path / "m.toml")
 
 
+@pytest.mark.slow
 def test_a_publish_writes_only_the_variables_that_changed():
     from valvewatch.live._status import NE107
     from valvewatch.live.opcua._server import MonitorServer, PublishedStatus

@@ -110,6 +110,7 @@ async def _run(tmp_path, sim_seconds, speed, restart_plant=False):
     return cfg, service
 
 
+@pytest.mark.slow
 def test_monitor_raises_the_alarm_on_the_faulty_valve_only(tmp_path, model_file, small_model):
     import numpy as np
 
@@ -157,6 +158,7 @@ def test_monitor_raises_the_alarm_on_the_faulty_valve_only(tmp_path, model_file,
         assert s.state("V003").status.name == "NORMAL"
 
 
+@pytest.mark.slow
 def test_monitor_survives_a_plant_restart(tmp_path, model_file):
     cfg, _service = asyncio.run(
         asyncio.wait_for(_run(tmp_path, 100.0, speed=25.0, restart_plant=True), 150)
@@ -169,6 +171,7 @@ def test_monitor_survives_a_plant_restart(tmp_path, model_file):
         assert len(h) >= 3
 
 
+@pytest.mark.slow
 def test_monitor_killed_with_sigkill_resumes_from_the_store(tmp_path, model_file):
     import os
     import signal

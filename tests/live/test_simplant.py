@@ -74,6 +74,7 @@ async def _session(n_samples, speed):
         await srv.stop()
 
 
+@pytest.mark.slow
 def test_sim_plant_publishes_the_simulator_over_opc_ua():
     n = 150
     _, nodes, got, elapsed = asyncio.run(asyncio.wait_for(_session(n, speed=10.0), 60))
@@ -128,6 +129,7 @@ def test_cli_errors_are_one_line(capsys, extra, message):
     assert "\n" not in err and message in err
 
 
+@pytest.mark.slow
 def test_cli_runs_for_a_duration(capsys):
     from valvewatch.cli import main
 
@@ -138,6 +140,7 @@ def test_cli_runs_for_a_duration(capsys):
     assert "published 30 samples per valve" in err
 
 
+@pytest.mark.slow
 def test_cli_serves_until_sigterm(tmp_path):
     import os
     import re

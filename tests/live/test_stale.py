@@ -111,6 +111,7 @@ def test_a_repeated_source_time_stamp_is_not_a_new_sample(small_model):
     assert mon.add("position", T0 + DT, 0.6)
 
 
+@pytest.mark.slow
 def test_the_service_reports_a_frozen_position_over_opc_ua(tmp_path, model_file):
     pytest.importorskip("asyncua")
     from valvewatch.live._plant import PlantSimulator

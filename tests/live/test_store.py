@@ -259,6 +259,7 @@ def writer(tmp_path):
     ("point", "at"),
     [("write", 2), ("write", 3), ("publish", 2), ("publish", 3), ("state", 2), ("after", 1)],
 )
+@pytest.mark.slow
 def test_sigkill_at_any_step_loses_and_doubles_nothing(tmp_path, writer, point, at):
     store = tmp_path / "s"
     rc, acked = writer(store, 12, point, at)

@@ -137,6 +137,7 @@ def _check_store(path, service):
 pytest.importorskip("asyncua")
 
 
+@pytest.mark.slow
 def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
     tmp_path, model_file, monkeypatch, caplog
 ):
@@ -161,6 +162,7 @@ def test_a_slow_disk_holds_windows_back_visibly_and_the_stop_writes_them_all(
             assert s.state(v).window_seq == m.seq >= 5
 
 
+@pytest.mark.slow
 def test_a_full_disk_stops_the_service_with_one_line_and_leaves_the_store_whole(
     tmp_path, model_file, monkeypatch
 ):

@@ -257,6 +257,7 @@ def damaged(
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(data=st.data())
+@pytest.mark.slow
 def test_one_damaged_field_is_refused_or_harmless(
     damaged: tuple[dict[str, Any], list[tuple[Any, ...]]], data: st.DataObject
 ) -> None:

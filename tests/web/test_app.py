@@ -245,6 +245,7 @@ _QUERY_VALUE = st.one_of(
 )
 @given(key=st.sampled_from(["since", "until", "points"]), value=_QUERY_VALUE,
        what=st.sampled_from(["windows", "trace"]))  # fmt: skip
+@pytest.mark.slow
 def test_no_query_value_makes_a_500(client, key, value, what):
     r = client.get(f"/api/valves/V003/{what}", params={key: value})
     assert r.status_code in (200, 400), (key, value, r.text)

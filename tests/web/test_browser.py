@@ -95,6 +95,7 @@ def _head_colour(page, valve: str) -> str:
     )
 
 
+@pytest.mark.slow
 def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, store, page, tmp_path):
     page.goto(server.url + "/")
     page.wait_for_selector("body[data-ready='1']")
@@ -130,6 +131,7 @@ def test_fleet_page_shows_each_valve_in_its_ne107_colour(server, store, page, tm
     assert page.get_attribute("body", "data-live") == "sse"
 
 
+@pytest.mark.slow
 def test_valve_page_chart_has_data_and_zooms(server, page, tmp_path):
     page.goto(server.url + "/valves/V003")
     page.wait_for_selector("body[data-ready='1']")
@@ -178,6 +180,7 @@ def _users_file(tmp_path: Path) -> Path:
     return f
 
 
+@pytest.mark.slow
 def test_acknowledging_in_the_page_is_journaled_with_the_operators_name(browser, store, tmp_path):
     """A dashboard with users: the browser signs in (HTTP Basic), an operator's
     acknowledge and shelve reach the store under the operator's name, a viewer gets no
@@ -223,6 +226,7 @@ def test_acknowledging_in_the_page_is_journaled_with_the_operators_name(browser,
         srv.stop()
 
 
+@pytest.mark.slow
 def test_without_credentials_a_dashboard_with_users_shows_nothing(browser, store, tmp_path):
     srv = Server(store, "--users", str(_users_file(tmp_path)))
     ctx, page = _context(browser)
@@ -240,6 +244,7 @@ def test_without_credentials_a_dashboard_with_users_shows_nothing(browser, store
         srv.stop()
 
 
+@pytest.mark.slow
 def test_a_bad_url_gives_a_clean_error_page(server, page, tmp_path):
     r = page.goto(server.url + "/valves/%3Cscript%3Ealert(1)")
     assert r is not None and r.status == 400
@@ -258,6 +263,7 @@ def test_a_bad_url_gives_a_clean_error_page(server, page, tmp_path):
     assert page.dialogs == []
 
 
+@pytest.mark.slow
 def test_stored_text_is_shown_as_text(store, page, tmp_path):
     with Store(store) as s:
         apply_action(s, "V003", "ack", 1_797_336_100.0, by="<img src=x onerror=alert(1)>")
@@ -275,6 +281,7 @@ def test_stored_text_is_shown_as_text(store, page, tmp_path):
     assert page.dialogs == []
 
 
+@pytest.mark.slow
 def test_fleet_results_directory_in_the_browser(fleet_results, page, tmp_path):
     """``serve RESULTS`` of real ``fleet`` commands: tiles, a valve's chart, no alarms."""
     import pandas as pd
@@ -336,6 +343,7 @@ def _ink(page, selector: str, rgb: tuple[int, int, int]) -> int:
     )
 
 
+@pytest.mark.slow
 def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, page, tmp_path):
     srv = Server(diagnosed_store)
     try:
@@ -404,6 +412,7 @@ CANVAS_CUT_RECORDER = """(() => {
 CANVAS_CUT = "() => [...document.querySelectorAll('canvas')].flatMap(c => c.cutText || [])"
 
 
+@pytest.mark.slow
 def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, tmp_path):
     ctx, page = _context(browser)
     try:
@@ -448,6 +457,7 @@ def test_pages_draw_before_the_stream_and_fit_a_narrow_window(server, browser, t
         ctx.close()
 
 
+@pytest.mark.slow
 def test_the_shift_report_prints(server, page, tmp_path):
     page.goto(server.url + "/report?since=2026-12-15T04:00&until=2026-12-15T12:00")
     page.wait_for_selector("#report-status")

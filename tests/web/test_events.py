@@ -96,6 +96,7 @@ def test_stopping_the_server_ends_open_streams(store):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.slow
 def test_serve_stops_at_a_signal_with_a_stream_open(store, sig):
     srv = ServeProcess(store)
     proc = srv.proc
@@ -130,6 +131,7 @@ def test_an_unchanged_store_reads_no_state_again(store):
     reader.close()
 
 
+@pytest.mark.slow
 def test_the_fleet_body_is_the_fleet_as_json_with_fresh_ages(store, fleet_results):
     import json
 

@@ -52,6 +52,7 @@ def test_web_table_is_checked_with_its_keys(tmp_path, model_file, monitor_config
     assert web_settings(cfg).token == "Zq7-xP2mR9vK4tLw8sYc"
 
 
+@pytest.mark.slow
 def test_monitor_serves_the_dashboard_while_it_runs(tmp_path, model_file, monitor_config):
     port = _free_port()
     cfg = tmp_path / "m.toml"
@@ -82,6 +83,7 @@ def test_monitor_serves_the_dashboard_while_it_runs(tmp_path, model_file, monito
         urllib.request.urlopen(f"http://127.0.0.1:{port}/api/valves", timeout=1)
 
 
+@pytest.mark.slow
 def test_a_dashboard_that_cannot_bind_leaves_the_monitor_running(
     tmp_path, model_file, monitor_config, caplog
 ):
@@ -227,6 +229,7 @@ def _probe(url: str, cert, port: int, timeout_s: float) -> dict:
     return out
 
 
+@pytest.mark.slow
 def test_the_monitors_dashboard_takes_users_tls_hosts_and_timeout(
     tmp_path, model_file, monitor_config
 ):

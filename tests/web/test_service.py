@@ -91,6 +91,7 @@ def _gigabytes(n_mib: int):
 
 
 @pytest.mark.parametrize("declared", [False, True], ids=["chunked", "content-length"])
+@pytest.mark.slow
 def test_a_huge_body_is_refused_while_it_arrives(server, store, declared):
     before = rss_peak_kib(server.pid)
     headers = {"content-type": "application/json"}
@@ -171,6 +172,7 @@ def test_bad_shelve_bodies_are_400_and_change_nothing(server, store, body, words
     assert _state(store) == "unacknowledged"
 
 
+@pytest.mark.slow
 def test_a_shelve_of_exactly_the_longest_is_taken(tmp_path):
     store = build_sample_store(tmp_path / "store", valves=5, windows=10, end=END, rng=1)
     srv = ServeProcess(store)
@@ -187,6 +189,7 @@ def test_a_shelve_of_exactly_the_longest_is_taken(tmp_path):
 # --- slow and idle connections ----------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_connections_trickling_their_headers_are_closed(server):
     """200 connections that send a header byte every half second are closed after the
     2 s head limit, and the dashboard answers meanwhile."""
@@ -235,6 +238,7 @@ def test_connections_trickling_their_headers_are_closed(server):
     assert idle_closed
 
 
+@pytest.mark.slow
 def test_a_body_that_trickles_is_cut_off(server, store):
     with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
         s.sendall(
@@ -343,6 +347,7 @@ def _self_signed(tmp_path):
     return cert_pem, key_pem
 
 
+@pytest.mark.slow
 def test_viewers_read_operators_act_over_tls(tmp_path):
     """A users file and TLS: nobody reads without signing in, a viewer reads and may not
     act, an operator's action is journaled with the operator's name."""
@@ -391,6 +396,7 @@ def test_half_a_tls_setup_is_refused(store, tmp_path, capsys):
     assert "do not make a certificate" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_single_token_is_one_operator(tmp_path):
     store = build_sample_store(tmp_path / "store", valves=5, windows=10, end=END, rng=3)
     srv = ServeProcess(store, env={"VALVEWATCH_WEB_TOKEN": OPERATOR_TOKEN})

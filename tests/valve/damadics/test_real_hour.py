@@ -74,6 +74,7 @@ def test_the_record_answers_cv_one_sample_later(lublin_hour):
     assert abs(delay["linear"] - delay["real"]) < 0.3
 
 
+@pytest.mark.slow
 def test_what_each_cause_is_worth(lublin_hour):
     d = lublin_hour
     x = d["x"]
