@@ -20,7 +20,13 @@ from ._diagnose import (
     merge_windows,
 )
 from ._forward import Candidate, Segment, predict_segments, predict_with_onset
-from ._hypotheses import HYPOTHESES, HypothesisKind, hypothesis_kind, hypothesis_kinds
+from ._hypotheses import (
+    HYPOTHESES,
+    HypothesisKind,
+    hypothesis_kind,
+    hypothesis_kinds,
+    hypothesis_unit,
+)
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
 from ._physical_detector import PhysicalDetector, PhysicalJudgement
 from ._signature import (
@@ -73,6 +79,7 @@ __all__ = [
     "feature_names",
     "hypothesis_kind",
     "hypothesis_kinds",
+    "hypothesis_unit",
     "identify_valve",
     "issue_cases",
     "kind_confusion",

@@ -13,7 +13,8 @@ one way:
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
-  step (:func:`diagnose_detected`, :func:`healthy_fit`);
+  step (:func:`diagnose_detected`, :func:`healthy_fit`), with maintenance limits on
+  ramping faults (:class:`LimitForecast`, :func:`check_limits`, :func:`forecast_limits`);
 - routine operating data: the model file's ``routine`` section made at training
   (:func:`routine_section`) and the five verdicts it gives at detection
   (:func:`routine_detector`, :func:`judge_record`, :func:`routine_summary`).
@@ -28,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
+    from ._limits import LimitForecast, check_limits, forecast_limits
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
     from ._training import (
@@ -69,6 +71,9 @@ _WHERE = {
     "DetectionDiagnosis": "._diagnosis",
     "diagnose_detected": "._diagnosis",
     "healthy_fit": "._diagnosis",
+    "LimitForecast": "._limits",
+    "check_limits": "._limits",
+    "forecast_limits": "._limits",
     "ValveRecord": "._records",
     "read_valve_record": "._records",
     "ROUTINE_VERSION": "._routine",
@@ -127,15 +132,18 @@ __all__ = [
     "WINDOW_FIELDS",
     "DetectionDiagnosis",
     "FitCheck",
+    "LimitForecast",
     "RecordDetection",
     "TrainedValve",
     "TrainingMinimum",
     "TrainingSettings",
     "ValveRecord",
     "check_fit",
+    "check_limits",
     "check_training_data",
     "detect_record",
     "diagnose_detected",
+    "forecast_limits",
     "healthy_fit",
     "judge_record",
     "physical_fit_of",

@@ -5,7 +5,8 @@ record, takes the rule stored in the model (or the one given), runs the predicto
 beside the record (:func:`valvewatch.detection.detect`), refuses a verdict when any
 window's energy or score is not finite (the model is damaged or unfit for the
 record), and diagnoses the flagged windows from the model's healthy physical fit
-(:func:`diagnose_detected`). The result carries the detection, its windows in the one
+(:func:`diagnose_detected`), and, given maintenance limits, says when the ramping
+fault it reports reaches each. The result carries the detection, its windows in the one
 schema (:mod:`._windows`), the summary and the diagnosis.
 
 When the model has a ``routine`` section (:mod:`._routine`) and its stored rule is used,
@@ -36,7 +37,8 @@ from ..detection import (
     sample_time_warning,
 )
 from ..model import ValveModel
-from ._diagnosis import DetectionDiagnosis, diagnose_detected
+from ._diagnosis import DetectionDiagnosis, diagnose_detected, healthy_fit
+from ._limits import Limits, check_limits
 from ._windows import routine_summary, window_rows
 
 if TYPE_CHECKING:  # the physical model (scipy, numba) only for a model with the section
@@ -114,6 +116,7 @@ def detect_record(
     on_time_axis: bool = True,
     names: tuple[str, str] = ("model", "record"),
     routine: bool = False,
+    limits: Limits | None = None,
 ) -> RecordDetection:
     """Judge every window of ``rec`` with ``valve`` (see the module notes).
 
@@ -141,13 +144,21 @@ def detect_record(
         Give the routine-data verdicts when the model has a ``routine`` section
         (``detect`` with the stored rule); False: the rule's two verdicts. A record at
         another sample time than the training's gets the rule's verdicts and a warning.
+    limits : mapping of str to float, or iterable of (str, float), optional
+        Maintenance limits, fault kind to value in the kind's unit (``{"friction":
+        20.0}``: 20 % of stroke): the diagnosis says when the ramp it reports of each
+        kind reaches its limit (:mod:`valvewatch.pipeline._limits`).
 
     Raises
     ------
     ModelFileError
         The model has no calibrated rule (and none is given), or gives non-finite
         energies on the record.
+    ParameterError
+        A limit names no fault kind, is not a finite number or is the healthy value;
+        raised before any work.
     """
+    checked = check_limits(limits, healthy_fit(valve)[0]) if limits else ()
     if rule is None:
         rule, window, restart = valve.rule(window=window, restart=restart)
     window = int(window or 160)
@@ -190,4 +201,4 @@ def detect_record(
             warning = note if warning is None else f"{warning}; {note}"
         else:
             res = replace(res, faulty=judged.windows.faulty)
-    return RecordDetection(res, diagnose_detected(valve, rec, res), warning, judged)
+    return RecordDetection(res, diagnose_detected(valve, rec, res, checked), warning, judged)

@@ -14,11 +14,14 @@ When there is nothing to diagnose (no faulty window), or the model holds no heal
 physical fit (a model trained before diagnosis existed, or a valve the physical model
 does not describe), or the record's input range differs from the one the fit was made
 with, the result has no diagnosis and says why in one line.
+
+With maintenance limits (``limits``, :mod:`._limits`), the result also says for each when
+the ramping fault the diagnosis reports reaches it, or that it reports no such ramp.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -27,6 +30,7 @@ from .._errors import ModelFileError, ParameterError
 from ..data import Dataset
 from ..detection import DetectionResult
 from ..model import ValveModel
+from ._limits import LimitForecast, Limits, check_limits, forecast_limits
 
 if TYPE_CHECKING:
     from ..diagnosis import Diagnosis, PhysicalFit
@@ -50,11 +54,15 @@ class DetectionDiagnosis:
         none.
     windows : int
         Flagged windows diagnosed.
+    limits : tuple of LimitForecast
+        One per maintenance limit asked for: when the diagnosed ramp reaches it, or why
+        there is no such time (empty: no limits asked for).
     """
 
     diagnosis: Diagnosis | None
     note: str
     windows: int = 0
+    limits: tuple[LimitForecast, ...] = ()
 
     @property
     def top(self) -> dict[str, Any]:
@@ -75,14 +83,22 @@ class DetectionDiagnosis:
         best first; ``{"fault": "unknown", ...}`` first when no hypothesis explains the
         residual), or None; ``diagnosis_note``: the one line; ``diagnosis_detail``: the
         group of indistinguishable kinds, the test of "unknown", the samples diagnosed
-        and the healthy fit, or None.
+        and the healthy fit, or None. With limits, ``time_to_limit``: one
+        :meth:`LimitForecast.to_dict` per limit, in the order given.
         """
         d = self.diagnosis
+        out: dict[str, Any]
         if d is None:
-            return {"diagnosis": None, "diagnosis_note": self.note, "diagnosis_detail": None}
-        detail = {k: v for k, v in d.summary().items() if k not in ("diagnosis", "description")}
-        detail["windows"] = self.windows
-        return {"diagnosis": d.to_dict(), "diagnosis_note": self.note, "diagnosis_detail": detail}
+            out = {"diagnosis": None, "diagnosis_note": self.note, "diagnosis_detail": None}
+        else:
+            skip = ("diagnosis", "description")
+            detail = {k: v for k, v in d.summary().items() if k not in skip}
+            detail["windows"] = self.windows
+            out = {"diagnosis": d.to_dict(), "diagnosis_note": self.note,
+                   "diagnosis_detail": detail}  # fmt: skip
+        if self.limits:
+            out["time_to_limit"] = [f.to_dict() for f in self.limits]
+        return out
 
 
 def healthy_fit(valve: ValveModel) -> tuple[PhysicalFit | None, str]:
@@ -118,7 +134,7 @@ def _same_input(fit: PhysicalFit, rec: Dataset) -> str | None:
 
 
 def diagnose_detected(
-    valve: ValveModel, rec: Dataset, result: DetectionResult
+    valve: ValveModel, rec: Dataset, result: DetectionResult, limits: Limits | None = None
 ) -> DetectionDiagnosis:
     """Diagnose the flagged windows of ``result`` on the record ``rec`` (see the module notes).
 
@@ -130,11 +146,28 @@ def diagnose_detected(
         The record detected on (normalised, with its output and segments).
     result : DetectionResult
         The detection.
+    limits : mapping of str to float, or iterable of (str, float), optional
+        Maintenance limits, fault kind to value (:func:`check_limits`): the result says
+        when the diagnosed ramp of each kind reaches its limit.
 
     Returns
     -------
     DetectionDiagnosis
+
+    Raises
+    ------
+    ParameterError
+        A limit is refused by :func:`check_limits`.
     """
+    fit = healthy_fit(valve)[0] if limits else None
+    checked = check_limits(limits, fit)
+    found = _diagnose(valve, rec, result)
+    if not checked:
+        return found
+    return replace(found, limits=forecast_limits(checked, found.diagnosis, found.note, fit))
+
+
+def _diagnose(valve: ValveModel, rec: Dataset, result: DetectionResult) -> DetectionDiagnosis:
     faulty = np.asarray(result.faulty, dtype=bool)
     if not faulty.any():
         return DetectionDiagnosis(None, "no diagnosis: no window is faulty")
