@@ -23,7 +23,14 @@ from ..detection import (
     rule_kinds,
 )
 from ..model import ValveModel
-from ..pipeline import NOT_JUDGED, WINDOW_FIELDS, RecordDetection, detect_record
+from ..pipeline import (
+    NOT_JUDGED,
+    WINDOW_FIELDS,
+    RecordDetection,
+    check_limits,
+    detect_record,
+    healthy_fit,
+)
 from ..report import dumps
 from ._common import (
     add_data_options,
@@ -34,6 +41,7 @@ from ._common import (
     positive_int,
 )
 from ._extra_inputs import add_extra_input_options, extra_for_model
+from ._limit_option import add_limit_option
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -61,7 +69,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             the healthy parameters, and ranked by BIC; the table's last line says the
             top one in words (or "unknown fault", or the group the record cannot tell
             apart), --json adds the ranked list as summary.diagnosis, and --plot draws
-            the fitted faulty model beside the measurement."""
+            the fitted faulty model beside the measurement.
+
+            Maintenance limits: with --limit KIND=VALUE (repeatable), when the
+            diagnosis reports a fault of that kind growing linearly in time (a ramp),
+            the table says when it reaches VALUE at the fitted rate, with the range
+            from the rate's 95 %% interval, and --json adds summary.time_to_limit;
+            when it reports no such ramp it says so, with no time."""
         ),
         epilog=textwrap.dedent(
             """\
@@ -75,6 +89,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch detect model.json plant.csv --fail-on-fault -q
               valvewatch detect model.json plant.csv --plot plant-detect.png
               valvewatch detect model.json plant.csv --csv verdicts.parquet
+              valvewatch detect model.json plant.csv --limit friction=20 --limit pressure_offset=-10
               valvewatch detect bank.json plant.csv --json   (a bank: train --residual)
 
             every window has its start and end as sample indices counted in the
@@ -157,6 +172,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="also write one row per window (indices, wall-clock start and end, energies, "
         "rms residual %%, score, verdict) to FILE: CSV, or Parquet when FILE ends in .parquet",
     )
+    add_limit_option(p)
     p.add_argument(
         "--force", action="store_true", help="replace the --plot or --csv file if it exists"
     )
@@ -339,6 +355,7 @@ def _report(args: argparse.Namespace, rec: Dataset, found: RecordDetection, rule
             f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
         )
     lines.append(f"diagnosis: {diag.note}")
+    lines.extend(f"time to limit: {f.note}" for f in diag.limits)
     return "\n".join(lines)
 
 
@@ -401,6 +418,12 @@ def run(args: argparse.Namespace) -> int:
     if valve.is_bank:  # a residual bank (train --residual)
         from ._detect_bank import run_bank
 
+        if args.limits:
+            raise ParameterError(
+                f"--limit: {args.model} is a residual bank, which gives no diagnosis to "
+                "forecast from; use a model file from 'valvewatch train'"
+            )
+
         return run_bank(args, valve)
     plot = table = None
     if args.plot is not None:
@@ -416,6 +439,7 @@ def run(args: argparse.Namespace) -> int:
         if plot is not None and table == plot:
             raise DataError(f"{args.csv}: --csv and --plot name the same file")
     rule, window, restart, rule_text = _choose_rule(args, valve)
+    limits = check_limits(args.limits, healthy_fit(valve)[0]) if args.limits else ()
     rec = load_record(args, args.data, model=valve, model_path=args.model)  # its data mapping
     y = rec.require_output()
     ev = extra_for_model(args, valve, rec, args.model)
@@ -432,6 +456,7 @@ def run(args: argparse.Namespace) -> int:
         extra=ev,
         names=(args.model, args.data),
         routine=args.rule_file is None and args.threshold is None,
+        limits=limits,
     )
     if found.warning is not None:
         info(args, f"warning: {found.warning}")
