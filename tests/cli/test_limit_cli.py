@@ -119,9 +119,10 @@ def test_without_limits_the_summary_has_no_time_to_limit(
     ("limit", "words"),
     [
         ("frction=20", "--limit must be KIND=VALUE with KIND one of friction, pressure_offset"),
+        ("frction=20", "sensor_gain. Got frction=20 instead."),
         ("friction=nan", "--limit must be KIND=VALUE with a finite number as VALUE. Got fric"),
         ("friction=inf", "--limit must be KIND=VALUE with a finite number as VALUE"),
-        ("pressure_offset=0", "--limit must be a limit other than the healthy valve's pressure"),
+        ("pressure_offset=0", "healthy valve's pressure offset (0). Got pressure_offset=0 inst"),
         ("friction", "argument --limit: expected KIND=VALUE"),
         ("friction=", "argument --limit: expected KIND=VALUE"),
         ("=20", "argument --limit: expected KIND=VALUE"),

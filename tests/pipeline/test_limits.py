@@ -72,7 +72,7 @@ def test_a_bad_limit_is_refused_naming_it(
     ((kind, value),) = limits.items()
     with pytest.raises(ParameterError, match="limits") as info:
         check_limits(limits, healthy)
-    assert info.value.parameter == "limits" and info.value.shown == f"{kind}={value}"
+    assert info.value.parameter == "limits" and info.value.shown == f"{kind}={value:g}"
     assert words in str(info.value)
 
 

@@ -78,8 +78,9 @@ def _amount(value: float, unit: str | None, fmt: str = "g") -> str:
 
 
 def _refuse(expected: str, kind: str, value: object) -> ParameterError:
-    return ParameterError(parameter="limits", expected=expected, given=f"{kind}={value}",
-                          shown=f"{kind}={value}", owner="detect_record")  # fmt: skip
+    shown = f"{kind}={value:g}" if isinstance(value, int | float) else f"{kind}={value!r}"
+    return ParameterError(parameter="limits", expected=expected, given=(kind, value),
+                          shown=shown, owner="detect_record")  # fmt: skip
 
 
 def check_limits(
