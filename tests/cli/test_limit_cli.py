@@ -153,3 +153,14 @@ def test_a_limit_at_the_healthy_friction_is_refused(
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "--limit must be a limit other than the healthy valve's friction" in err
+
+
+def test_a_residual_bank_refuses_limits(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    bank = Path(__file__).parents[1] / "model" / "data" / "bank_v1.json"
+    capsys.readouterr()
+    assert main(["detect", str(bank), str(valve["ramp"]), "--limit", "friction=20"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("valvewatch detect: error: --limit: ")
+    assert "is a residual bank, which gives no diagnosis" in err
