@@ -62,6 +62,7 @@ def test_limits_are_kind_value_pairs_from_a_mapping_or_pairs(healthy: PhysicalFi
         ({"healthy": 1.0}, "KIND one of friction"),
         ({"friction": math.nan}, "a finite number"),
         ({"pressure_offset": -math.inf}, "a finite number"),
+        ({"friction": True}, "a finite number"),
         ({"pressure_offset": 0.0}, "other than the healthy valve's pressure offset (0)"),
         ({"sensor_gain": 1.0}, "other than the healthy valve's sensor gain (1)"),
     ],

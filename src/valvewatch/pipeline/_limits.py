@@ -111,7 +111,11 @@ def check_limits(
     for kind, value in pairs:
         if kind not in kinds:
             raise _refuse(f"KIND=VALUE with KIND one of {', '.join(kinds)}", kind, value)
-        if not isinstance(value, int | float) or not math.isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
             raise _refuse("KIND=VALUE with a finite number as VALUE", kind, value)
         base = None if healthy is None else hypothesis_kind(kind).baseline(healthy)
         if base is not None and float(value) == base:
