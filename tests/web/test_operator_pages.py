@@ -161,6 +161,8 @@ def test_the_shift_report_command(store, tmp_path, capsys):
     [
         (["--since", "8h"], "go with --shift-report"),
         (["--shift-report", "{out}", "--since", "soon"], "--since/--until"),
+        (["--shift-report", "{out}", "--since", "99999999999999"], "years 1..9999"),
+        (["--shift-report", "{out}", "--until", "0001-01-01T00:00:00+14:00"], "years 1..9999"),
         (["--shift-report", "{out}", "--timezone", "Mars/Olympus"], "--timezone"),
         (["--timezone", "Mars/Olympus"], "--timezone"),
         (["--tags", "{tags}"], "tags come from"),

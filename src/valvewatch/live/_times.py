@@ -11,6 +11,8 @@ from .._errors import ParameterError
 __all__ = ["parse_duration", "parse_time"]
 
 _UNITS = {"s": 1.0, "m": 60.0, "h": 3600.0, "d": 86400.0, "w": 604800.0}
+_EARLIEST = -62135596800.0  # 0001-01-01T00:00:00Z
+_LATEST = 253402300799.0  # 9999-12-31T23:59:59Z
 _PART = re.compile(r"(\d+(?:\.\d*)?|\.\d+)([smhdw])")
 
 
@@ -56,12 +58,17 @@ def parse_time(text: str, now: float) -> float:
         d = _dt.datetime.fromisoformat(t.replace("Z", "+00:00").replace("z", "+00:00"))
     except ValueError:
         try:
-            return now - parse_duration(t)
+            v = now - parse_duration(t)
         except ParameterError:
             raise ParameterError(
                 f"expected a date-time (ISO 8601, e.g. 2026-12-15T10:00) or a duration ago "
                 f"(e.g. 2h), got {text!r}"
             ) from None
-    if d.tzinfo is None:
-        d = d.replace(tzinfo=_dt.UTC)
-    return d.timestamp()
+    else:
+        if d.tzinfo is None:
+            d = d.replace(tzinfo=_dt.UTC)
+        v = d.timestamp()
+    # the stores and the reports turn times back into dates: the calendar's years only
+    if not (math.isfinite(v) and _EARLIEST <= v <= _LATEST):
+        raise ParameterError(f"expected a time in the years 1..9999 (UTC), got {text!r}")
+    return v
