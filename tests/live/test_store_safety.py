@@ -165,6 +165,26 @@ def test_a_truncated_database_is_one_line(tmp_path, capsys):
         assert rc == 2 and "\n" not in err and str(path) in err and "Traceback" not in err, err
 
 
+@pytest.mark.parametrize("damage", ["empty", "missing"])
+def test_parts_without_their_database_are_not_a_new_store(tmp_path, damage):
+    path = tmp_path / "s"
+    _build(path, n_commits=3)
+    parts = {p: p.read_bytes() for p in path.rglob("*.parquet")}
+    assert parts
+    for name in ("journal.sqlite-wal", "journal.sqlite-shm"):
+        with contextlib.suppress(FileNotFoundError):
+            (path / name).unlink()
+    db = path / "journal.sqlite"
+    if damage == "empty":
+        db.write_bytes(b"")
+    else:
+        db.unlink()
+    with pytest.raises(DataError, match=f"holds window or trace parts but .* is {damage}"):
+        Store(path, create=True, monitor=True)
+    assert {p: p.read_bytes() for p in path.rglob("*.parquet")} == parts
+    assert not db.exists() or db.stat().st_size == 0
+
+
 def test_a_file_that_is_not_a_database(tmp_path, capsys):
     path = tmp_path / "s"
     path.mkdir()

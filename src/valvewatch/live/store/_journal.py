@@ -85,6 +85,14 @@ def open_database(path: Path, create: bool, *, check: bool = False) -> sqlite3.C
     db = path / DB
     if db.is_symlink() or (db.exists() and not db.is_file()):
         raise DataError(f"{path} is not a valvewatch store ({DB} is not a regular file)")
+    if create and (not db.is_file() or db.stat().st_size == 0) and _holds_parts(path):
+        # a new database beside an earlier one's parts would write its own parts under
+        # their names: the history they hold would be replaced
+        what = "is empty" if db.is_file() else "is missing"
+        raise DataError(
+            f"store {path} holds window or trace parts but its database {DB} {what}; "
+            "restore it from a backup, or move the store away and start a new one"
+        )
     if not db.is_file():
         if not create:
             what = "does not exist" if not path.exists() else "has no " + DB
@@ -131,6 +139,12 @@ def open_database(path: Path, create: bool, *, check: bool = False) -> sqlite3.C
             f"store {path} has schema version {got}; this valvewatch reads version {SCHEMA_VERSION}"
         )
     return con
+
+
+def _holds_parts(path: Path) -> bool:
+    """Whether the store folder ``path`` holds any file under ``windows/`` or ``traces/``."""
+    roots = (path / "windows", path / "traces")  # _windows.WINDOWS, _traces.TRACES
+    return any(p.is_file() for root in roots if root.is_dir() for p in root.rglob("*"))
 
 
 #: Journal columns added after schema version 1 was first written (NULL in old rows).
