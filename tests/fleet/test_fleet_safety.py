@@ -2,7 +2,8 @@
 
 ``fleet report --out`` and ``fleet simulate`` refuse an existing file without
 ``--force``; ``fleet train`` never replaces a model file it did not write (it records
-the SHA-256 of each it wrote); ``fleet detect --out`` may not be the models folder; a
+the SHA-256 of each it wrote); ``fleet detect --out`` may not be the models folder, and
+a summary or window tables there that no fleet detect wrote are never replaced; a
 NUL, an overlong line and a scheduler address no client can dial are one line on
 stderr and exit 2, at once.
 """
@@ -113,6 +114,37 @@ def test_detect_refuses_the_models_folder_as_out(plant: Path, capsys) -> None:
         )  # fmt: skip
         assert code == 2 and len(err) == 1 and "--out" in err[0], err
     assert sorted(p.name for p in models.iterdir()) == before
+
+
+def test_detect_never_replaces_results_it_did_not_write(plant: Path, tmp_path, capsys) -> None:
+    out = tmp_path / "r"
+    (out / "windows" / "valve=V001").mkdir(parents=True)
+    (out / "windows" / "valve=V001" / "notes.txt").write_text("mine")
+    (out / "summary.parquet").write_text("mine too")
+    argv = ["fleet", "detect", str(plant / "manifest.csv"), "--models", str(plant / "models"),
+            "-q", "--out", str(out)]  # fmt: skip
+    for extra in ([], ["--force"]):
+        code, err, _ = _run(capsys, [*argv, *extra])
+        assert code == 2 and len(err) == 1, err
+        assert "summary.parquet: exists and was not written by fleet detect" in err[0]
+    assert (out / "summary.parquet").read_text() == "mine too"
+    assert (out / "windows" / "valve=V001" / "notes.txt").read_text() == "mine"
+
+
+def test_detect_again_keeps_what_else_is_in_its_results(plant: Path, tmp_path, capsys) -> None:
+    out = tmp_path / "r"
+    argv = ["fleet", "detect", str(plant / "manifest.csv"), "--models", str(plant / "models"),
+            "-q", "--out", str(out)]  # fmt: skip
+    assert _run(capsys, argv)[0] == 0
+    folder = out / "windows" / "valve=V001"
+    (folder / "notes.txt").write_text("mine")
+    (folder / ".part-0.parquet.abc123.tmp").write_text("left by an interrupted write")
+    before = pd.read_parquet(folder / "part-0.parquet")
+    code, err, _ = _run(capsys, [*argv, "--force"])  # every valve runs again
+    assert code == 0, err
+    assert (folder / "notes.txt").read_text() == "mine"
+    assert not (folder / ".part-0.parquet.abc123.tmp").exists()
+    pd.testing.assert_frame_equal(pd.read_parquet(folder / "part-0.parquet"), before)
 
 
 @pytest.mark.parametrize("address", ["foo://bar", "tcp://host:99999", "tcp://a b:1"])

@@ -18,7 +18,6 @@ import hashlib
 import json
 import logging
 import os
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,7 +30,15 @@ from .._atomic import atomic_path
 from .._errors import DataError
 from .._validation import require
 from ._executor import FleetProgress, JobOutcome, run_jobs
-from ._layout import model_path, receipt_path, summary_path, windows_path, written_path
+from ._layout import (
+    RECEIPTS_DIR,
+    WINDOWS_DIR,
+    model_path,
+    receipt_path,
+    summary_path,
+    windows_path,
+    written_path,
+)
 from ._manifest import Manifest, ValveRow
 
 __all__ = [
@@ -190,6 +197,33 @@ def _check_ours(target: Path, job: _Job) -> None:
         )
 
 
+def _clear_windows(target: Path) -> None:
+    """Remove the window table ``fleet detect`` writes at ``target`` and the temporary
+    files an interrupted write of it left; anything else in its folder stays."""
+    target.unlink(missing_ok=True)
+    if target.parent.is_dir():
+        for leftover in target.parent.glob(f".{target.name}.*.tmp"):
+            leftover.unlink(missing_ok=True)
+
+
+def check_results_folder(out: str | os.PathLike[str]) -> None:
+    """A :class:`DataError` when ``out`` holds a summary or window tables that ``fleet
+    detect`` did not write (no ``receipts`` folder beside them): they are never replaced."""
+    p = Path(out)
+    if not p.exists():
+        return
+    if not p.is_dir():
+        raise DataError(f"{p}: exists and is not a folder; give another --out")
+    if (p / RECEIPTS_DIR).is_dir():
+        return  # a results folder of an earlier fleet detect
+    for q in (summary_path(p), p / WINDOWS_DIR):
+        if q.exists():
+            raise DataError(
+                f"{q}: exists and was not written by fleet detect; it is left as it is: "
+                "move it away or give another --out"
+            )
+
+
 def run_job(job: _Job) -> dict[str, Any]:
     """One valve's job in a worker: outputs, then the receipt; returns the result."""
     from ._work import detect_valve, train_valve
@@ -200,7 +234,7 @@ def run_job(job: _Job) -> dict[str, Any]:
     receipt_path(job.out, job.row.valve).unlink(missing_ok=True)
     if job.kind == "detect":
         assert job.models is not None
-        shutil.rmtree(target.parent, ignore_errors=True)  # no stale windows if it fails
+        _clear_windows(target)  # no stale windows if it fails
         mp = model_path(job.models, job.row.valve)
         if not mp.is_file():
             raise DataError(f"{mp}: no model file for valve {job.row.valve} (train it first)")
@@ -376,14 +410,18 @@ def fleet_detect(
     Raises
     ------
     ParameterError
-        ``out`` is the models folder (its window tables would be written among, and its
-        folders removed beside, the model files).
+        ``out`` is the models folder (its window tables would be written among the model
+        files).
+    DataError
+        ``out`` holds a ``summary.parquet`` or a ``windows`` folder that no fleet detect
+        wrote (no ``receipts`` folder): nothing of it is replaced.
     """
     same = os.path.abspath(out) == os.path.abspath(models) or (
         os.path.exists(out) and os.path.exists(models) and os.path.samefile(out, models)
     )
     require(not same, "out", "a results folder other than the models folder", str(out),
             owner="fleet_detect")  # fmt: skip
+    check_results_folder(out)
     run = _run(
         "detect",
         manifest,
