@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import random
+import string
 import sys
 
 import pytest
@@ -11,6 +13,7 @@ from hypothesis import strategies as st
 
 from valvewatch._errors import ParameterError
 from valvewatch._users import (
+    MIN_SECRET_BITS,
     Role,
     User,
     Users,
@@ -62,11 +65,36 @@ def test_a_hash_keeps_its_cost_so_old_hashes_verify_after_the_default_changes() 
     assert h.split("$")[1] == "5" and verify_secret("pw", h)
 
 
-def test_secret_bits_is_length_times_shannon_entropy() -> None:
+def test_secret_bits_is_length_times_shannon_entropy_without_patterns() -> None:
     assert secret_bits("") == 0.0
     assert secret_bits("a" * 50) == 0.0
     assert secret_bits("ab" * 8) == pytest.approx(16.0)
-    assert secret_bits("abcdefghijklmnop") == pytest.approx(64.0)
+    assert secret_bits("qwhzkmpxbvtrnlgd") == pytest.approx(64.0)  # 16 letters, no pattern
+
+
+@pytest.mark.parametrize(
+    "weak",
+    ["abcdefghijklmnopqrstuvwxyz", "0123456789012345678901", "passwordpassword1234",
+     "zyxwvutsrqponmlkjihg", "Valvewatch2024Valvewatch2024", "qwerty123456qwerty123456"],
+)  # fmt: skip
+def test_runs_words_and_repeats_count_as_little(weak: str) -> None:
+    assert secret_bits(weak) < MIN_SECRET_BITS
+    with pytest.raises(ParameterError, match="too easy to guess"):
+        check_secret_strength(weak, "--token")
+
+
+def test_random_tokens_and_passphrases_pass() -> None:
+    rng = random.Random(0)
+    alphabet = string.ascii_letters + string.digits + "-_"
+    for _ in range(200):
+        token = "".join(rng.choice(alphabet) for _ in range(24))
+        check_secret_strength(token, "--token")
+    check_secret_strength("an operator's own passphrase", "password")
+    check_secret_strength("correct horse battery staple", "password")
+
+
+def test_a_long_secret_is_judged_quickly() -> None:
+    assert secret_bits("x" + "ab" * 50_000) < MIN_SECRET_BITS  # the prefix is read only
 
 
 @pytest.mark.parametrize(

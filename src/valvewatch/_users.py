@@ -60,8 +60,8 @@ __all__ = [
 
 #: Shortest secret accepted where it guards a service reachable from other machines.
 MIN_SECRET_LENGTH = 16
-#: Least estimated entropy of such a secret, bits (length times the Shannon entropy of
-#: its characters): a run of one character, or a short alphabet repeated, falls below.
+#: Least estimated entropy of such a secret, bits (:func:`secret_bits`): a run of one
+#: character, a short alphabet repeated, ``abcd...`` or ``password1234`` fall below.
 MIN_SECRET_BITS = 64.0
 #: scrypt's cost of :func:`hash_secret` (n = 2**14, r = 8, p = 1: about 16 MiB and
 #: some tens of milliseconds a check).
@@ -161,22 +161,86 @@ def verify_secret(secret: str, stored: str) -> bool:
     return hmac.compare_digest(_scrypt(secret, salt, log2_n, r, p), key)
 
 
+#: Words guessers try first; a secret that contains one pays for it as for one symbol.
+_COMMON_WORDS = (
+    "password", "passwort", "passphrase", "secret", "admin", "administrator", "operator",
+    "viewer", "valvewatch", "welcome", "letmein", "qwerty", "qwertz", "azerty", "changeme",
+    "default", "monkey", "dragon", "master", "login", "plant", "valve", "token",
+)  # fmt: skip
+_CLASSES = (
+    (str.islower, 26), (str.isupper, 26), (str.isdigit, 10), (lambda c: c.isascii(), 33),
+)  # fmt: skip
+
+
+def _alphabet(secret: str) -> int:
+    """Size of the alphabet a guesser would try for ``secret``: the classes it uses."""
+    size = 0
+    rest = set(secret)
+    for member, n in _CLASSES:
+        found = {c for c in rest if member(c)}
+        if found:
+            size += n
+            rest -= found
+    return size + 100 * bool(rest)  # any non-ASCII letter: a large alphabet
+
+
+def _pattern_bits(secret: str) -> float:
+    """Bits of ``secret`` read as a guesser does: left to right, a common word, a run of
+    consecutive characters (``abcd``, ``4321``) or a repeat of an earlier stretch (3 or
+    more characters each) cost about as much as one character; any other character
+    costs ``log2`` of the alphabet."""
+    per_char = math.log2(max(_alphabet(secret), 2))
+    low = secret.lower()
+    n, i, bits = len(secret), 0, 0.0
+    while i < n:
+        word = max((w for w in _COMMON_WORDS if low.startswith(w, i)), key=len, default="")
+        run = 1
+        while (
+            i + run < n
+            and abs(ord(secret[i + run]) - ord(secret[i + run - 1])) == 1
+            and (
+                run < 2
+                or ord(secret[i + run]) - ord(secret[i + run - 1])
+                == ord(secret[i + 1]) - ord(secret[i])
+            )
+        ):
+            run += 1
+        rep = 0  # the longest match starting earlier (it may run into this stretch)
+        for j in range(i):
+            k = 0
+            while i + k < n and secret[j + k] == secret[i + k]:
+                k += 1
+            rep = max(rep, k)
+        step = max(len(word), run if run >= 3 else 0, rep)
+        if step >= 3:
+            bits += per_char + math.log2(step)
+            i += step
+        else:
+            bits += per_char
+            i += 1
+    return bits
+
+
 def secret_bits(secret: str) -> float:
-    """Estimated entropy of ``secret``, bits: its length times the Shannon entropy of
-    its characters' frequencies (0 for a run of one character).
+    """Estimated entropy of ``secret``, bits: the least of its length times the Shannon
+    entropy of its characters' frequencies (0 for a run of one character) and of its bits
+    read as a guesser does (common words, runs such as ``abcd`` or ``1234``, and repeats
+    cost about one character each).
 
     Examples
     --------
     >>> secret_bits("aaaaaaaaaaaaaaaa")
     0.0
-    >>> round(secret_bits("abcdefghijklmnop"), 1)
-    64.0
+    >>> [round(secret_bits(s)) for s in ("abcdefghijklmnopqrstuvwxyz", "passwordpassword1234")]
+    [9, 24]
     """
     if not secret:
         return 0.0
     n = len(secret)
     h = -sum(c / n * math.log2(c / n) for c in Counter(secret).values())
-    return max(0.0, n * h)
+    # the pattern reading of the first 128 characters (its search of repeats is cubic in
+    # the length): a longer secret that has 64 bits there has them
+    return max(0.0, min(n * h, _pattern_bits(secret[:128])))
 
 
 def check_secret_strength(secret: str, name: str) -> None:
