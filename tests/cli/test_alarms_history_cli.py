@@ -75,6 +75,8 @@ def test_ack_then_shelve(store, capsys):
         (["alarms", "ack", "{store}", "V009"], "no valve 'V009'"),
         (["alarms", "shelve", "{store}", "V001", "--for", "8 parsecs"], "expected a duration"),
         (["alarms", "shelve", "{store}", "V001"], "needs --for"),
+        (["alarms", "shelve", "{store}", "V001", "--for", "8d"], "at most 604800 s"),
+        (["alarms", "shelve", "{store}", "V001", "--for", "1e308"], "at most 604800 s"),
         (["alarms", "ack", "{store}"], "needs STORE VALVE"),
         (["alarms", "ack", "{store}", "V001", "--for", "1h"], "--for goes only with"),
         (["alarms", "{store}", "extra"], "unknown action"),

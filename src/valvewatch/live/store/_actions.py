@@ -7,6 +7,7 @@ the same checks and the same journal rows, wherever it is given.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..._errors import ParameterError, ValvewatchError
@@ -115,6 +116,7 @@ def apply_action(
     event: Acknowledge | Shelve | Unshelve | RemoveFromService | ReturnToService
     if action == "shelve":
         assert duration_s is not None
+        _check_shelve(store, valve, duration_s)
         event = Shelve(now, duration_s, by=by)
     else:
         event = _EVENTS[action](now, by=by)
@@ -122,6 +124,23 @@ def apply_action(
     st = store.state(valve)
     assert st is not None
     return ActionResult(valve, action, st.alarm.state.value, tuple(trans))
+
+
+def _check_shelve(store: Store, valve: str, duration_s: float) -> None:
+    """Refuse a shelve that is not a positive duration within the alarm's ``max_shelve_s``
+    (the dashboard refuses the same; the alarm would cut it to the longest)."""
+    st = store.state(valve)
+    longest = None if st is None else float(st.alarm_config.max_shelve_s)
+    ok = isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0
+    if ok and (longest is None or duration_s <= longest):
+        return
+    limit = "" if longest is None else f" of at most {longest:g} s (the alarm's max_shelve_s)"
+    raise ParameterError(
+        f"a shelve needs a positive duration{limit}; got {duration_s!r}",
+        parameter="duration_s",
+        expected=f"a positive duration{limit}",
+        given=duration_s,
+    )
 
 
 def apply_and_read(
