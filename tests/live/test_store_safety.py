@@ -251,6 +251,7 @@ def test_a_read_only_store_is_read_and_refused_for_writing_in_one_line(small_fs,
         with pytest.raises(DataError) as e:
             Store(path, monitor=True)
         assert "\n" not in str(e.value) and str(path) in str(e.value)
+        assert "cannot be written" in str(e.value)  # the store is whole, only read-only
         assert main(["history", str(path), "--json"]) == 0  # reading still works
         assert f'"seq": {n}' in capsys.readouterr().out
         assert main(["alarms", "ack", str(path), "V001"]) == 2

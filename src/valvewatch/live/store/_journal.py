@@ -132,6 +132,15 @@ def open_database(path: Path, create: bool, *, check: bool = False) -> sqlite3.C
                     "backup, or move the store away and start a new one"
                 )
     except sqlite3.Error as exc:
+        if (
+            (create or check)
+            and db.is_file()
+            and not (os.access(path, os.W_OK) and os.access(db, os.W_OK))
+        ):
+            raise DataError(
+                f"store {path} cannot be written (it or its {DB} is read-only); the monitor "
+                "needs a store it can write: give it write access, or another [store] path"
+            ) from None
         raise DataError(f"{path} is not a valvewatch store ({exc})") from None
     if row is None or row[0] != str(SCHEMA_VERSION):
         got = None if row is None else row[0]
