@@ -71,3 +71,54 @@ def test_bad_order_word_is_refused() -> None:
     u, y = _system(300, 5)
     with pytest.raises(ValueError, match="'na' parameter"):
         NarxPredictor(na="best").fit(u, y)
+
+
+def _fitted_sizes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """The training samples of every Jacobian evaluation from now on (one per LM step)."""
+    from valvewatch.model._output_error import OutputError
+
+    seen: list[int] = []
+    real_call = OutputError.__call__
+
+    def spy(self, theta, jac):  # type: ignore[no-untyped-def]
+        if jac:
+            seen.append(self.records.n_samples)
+        return real_call(self, theta, jac)
+
+    monkeypatch.setattr(OutputError, "__call__", spy)
+    return seen
+
+
+def test_the_search_fits_on_at_most_max_fit_samples(monkeypatch: pytest.MonkeyPatch) -> None:
+    u, y = _system(2400, 2)
+    seen = _fitted_sizes(monkeypatch)
+    orders, trials = select_orders(
+        u, y, candidates=GRID, rng=np.random.default_rng(0), max_fit_samples=1000
+    )
+    assert len(trials) == 8 and orders.nk == 0  # u[k] drives y[k]
+    assert seen and max(seen) <= 1000  # 1800 training samples offered, 1000 fitted
+    seen.clear()
+    select_orders(u, y, candidates=GRID, rng=np.random.default_rng(0))
+    assert max(seen) > 1000  # without the bound every training sample is fitted
+
+
+def test_the_estimator_bounds_its_search_by_its_max_fit_samples(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    u, y = _system(2400, 4)
+    seen = _fitted_sizes(monkeypatch)
+    NarxPredictor(
+        na="auto", nb=1, nk="auto", n_du=0, n_sigmoids=2, n_starts=1, max_iter=5,
+        selection="nrmse", analysis=False, max_fit_samples=1000, rng=0,
+    ).fit(u, y)  # fmt: skip
+    assert seen and max(seen) <= 1000
+
+
+def test_a_record_within_the_bound_is_searched_exactly_as_without_it() -> None:
+    u, y = _system(1200, 1)  # 900 training samples
+    free = select_orders(u, y, candidates=GRID, rng=np.random.default_rng(0))
+    bounded = select_orders(
+        u, y, candidates=GRID, rng=np.random.default_rng(0), max_fit_samples=900
+    )
+    assert bounded[0] == free[0]
+    assert [t.validation_nrmse for t in bounded[1]] == [t.validation_nrmse for t in free[1]]

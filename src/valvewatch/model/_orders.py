@@ -68,6 +68,7 @@ def select_orders(
     rng: np.random.Generator | None = None,
     progress: Callable[[str], None] | None = None,
     extra_nb: int | str = 1,
+    max_fit_samples: int | None = None,
 ) -> OrderSearch:
     """Choose the orders by the free-run validation NRMSE of a cheap fit of each candidate.
 
@@ -95,6 +96,10 @@ def select_orders(
     extra_nb : int or "same"
         Lags of each extra input (see :func:`with_extra`), when ``u`` holds pieces
         (n, 1 + n_extra): the input and its extra inputs.
+    max_fit_samples : int or None
+        Most training samples each cheap fit takes, as the full fit does (longer
+        training records are fitted on the same evenly spaced blocks); None: all
+        of them.
 
     Returns
     -------
@@ -138,8 +143,9 @@ def select_orders(
         orders = with_extra(Orders(na=a, nb=b, nk=k, n_du=d), n_extra, extra_nb)
         t0 = time.perf_counter()
         p = prepare(
-            u, y, u_val, y_val, orders, val_fraction=val_fraction, clip_margin=0.1, alpha=0.0
-        )
+            u, y, u_val, y_val, orders, val_fraction=val_fraction, clip_margin=0.1, alpha=0.0,
+            max_fit_samples=max_fit_samples,
+        )  # fmt: skip
         ranked = final_fits(p, n_sigmoids, None, child, settings, lambda _line: None)
         err = ranked[0].val_error if np.isfinite(ranked[0].val_error) else float("inf")
         trials.append(OrderTrial(a, b, k, d, float(err), time.perf_counter() - t0))
@@ -184,6 +190,7 @@ def choose_orders(
         rng=rng,
         progress=report,
         extra_nb=est.extra_nb,
+        max_fit_samples=int(est.max_fit_samples),
     )  # fmt: skip
     report(
         f"orders chosen: na={orders.na} nb={orders.nb} nk={orders.nk} "
