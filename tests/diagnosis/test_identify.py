@@ -204,3 +204,24 @@ def test_a_stroke_time_the_record_cannot_show_gets_no_narrow_interval():
     assert fit.friction_interval[1] - fit.friction_interval[0] < 0.005
     PhysicalFit.from_dict(json.loads(json.dumps(fit.to_dict())))  # still a valid fit
     assert "not determined" not in identify_valve(*record(ValveParams(), 0.002, 3), DT).describe()
+
+
+def test_the_grid_simulated_in_chunks_gives_the_same_fit(monkeypatch: pytest.MonkeyPatch) -> None:
+    from valvewatch.diagnosis import _identify
+
+    u, y = record(ValveParams(), 0.002, 7, n=1500)
+    segments = [(0, 700), (700, 1500)]
+    sizes: list[int] = []
+    real = _identify.predict_segments
+
+    def spy(seg, cands, dt):  # type: ignore[no-untyped-def]
+        sizes.append(len(cands))
+        return real(seg, cands, dt)
+
+    monkeypatch.setattr(_identify, "predict_segments", spy)
+    chunked = identify_valve(u, y, DT, segments=segments, rng=0)
+    assert max(sizes) == _identify.GRID_CHUNK  # the 195 grid starts, 8 at a time
+    monkeypatch.setattr(_identify, "GRID_CHUNK", 1000)
+    whole = identify_valve(u, y, DT, segments=segments, rng=0)
+    assert max(sizes) == 195  # the whole grid in one call
+    assert whole == chunked  # every estimate and interval, bit for bit

@@ -2,8 +2,7 @@
 
 :func:`identify_valve` fits the paper's Appendix A valve (stroke time ``Ts``, time
 constant ``Tc``, Coulomb friction ``F``) and an input offset to a record of the healthy
-valve, by least squares of the exact simulator's free-run output against the measured
-position.
+valve, by least squares of the exact simulator's free-run output against the measured position.
 
 The fit
 -------
@@ -15,9 +14,9 @@ velocity limit), so:
 1. starts come from the data: ``F`` and the offset from the positions at which the
    stem settled at the end of each held input, approached from below (``u + o - F``)
    and from above (``u + o + F``); ``Ts`` from the largest speed of the stem; ``Tc``
-   from a coarse grid. The grid of 195 valves around these starts is simulated in one
-   batched call and its three best points, plus one jittered copy of the best (``rng``),
-   are refined;
+   from a coarse grid. The grid of 195 valves around these starts is simulated in batched
+   calls of ``GRID_CHUNK`` (so that memory stays a few records), and its three best points,
+   plus one jittered copy of the best (``rng``), are refined;
 2. each is refined by :func:`scipy.optimize.least_squares` (trust-region reflective,
    bounds) with a forward-difference Jacobian of absolute step 1e-3 in ``x``, wide
    enough to step over the kinks of the piecewise model and small against the
@@ -67,6 +66,7 @@ PHYSICAL_FIT_VERSION = 1
 Z95 = 1.959963984540054
 DIFF_STEP = 1e-3
 MIN_SAMPLES = 200
+GRID_CHUNK = 8
 LOWER = np.array([0.0, math.log(0.02), math.log(0.005), -0.5])
 UPPER = np.array([0.5, math.log(200.0), math.log(100.0), 0.5])
 
@@ -472,8 +472,8 @@ def identify_valve(
         return np.concatenate(parts, axis=1)
 
     grid = _starts(ua, ya, dt)
-    pred = predict(grid)
-    rss = np.sum((pred - ya) ** 2, axis=1)
+    chunks = (predict(grid[i : i + GRID_CHUNK]) for i in range(0, len(grid), GRID_CHUNK))
+    rss = np.concatenate([np.sum((pred - ya) ** 2, axis=1) for pred in chunks])
     order = np.argsort(rss)
     starts = [grid[i] for i in order[:3]]
     jitter = starts[0] * np.array([1.0, 1.0, 1.0, 1.0]) + g.normal(0, [0.01, 0.2, 0.3, 0.01])
