@@ -40,8 +40,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     what.required = True
     d = what.add_parser(
         "damadics",
-        help="the 44 DAMADICS Step I scenarios on the simulated actuator, with the "
-        "benchmark's indices",
+        help=f"the {len(STEP1_SCENARIOS)} DAMADICS Step I scenarios on the simulated actuator, "
+        "with the benchmark's indices",
         description=textwrap.dedent(
             f"""\
             The DAMADICS actuator benchmark, Step I: the detector (stem position predicted

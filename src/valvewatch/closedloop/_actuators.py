@@ -37,6 +37,7 @@ from ..valve import (
     step_compiled,
 )
 from ..valve.damadics import (
+    DAMADICS_FAULTS,
     N_OUT,
     O_X,
     O_XM,
@@ -178,7 +179,8 @@ def paper_valve(
 
 _NP = 21  # the DAMADICS parameter vector (pack_params)
 _P1, _P2, _T1, _SUB = _NP, _NP + 1, _NP + 2, _NP + 3
-_FV = _NP + 4  # then the fault values, starts, ramps and stops, 19 each
+_FV = _NP + 4  # then the fault values, starts, ramps and stops, _NF each
+_NF = len(DAMADICS_FAULTS)  # the fault vector's length: the fault table's rows
 
 
 @numba.njit(cache=True)
@@ -191,14 +193,15 @@ def damadics_step(
     p2 = np.full(2, prm[_P2])
     t1 = np.full(2, prm[_T1])
     out = np.empty((N_OUT, 1))
-    f = prm[_FV : _FV + 76]
-    advance_compiled(prm[:_NP], cv, p1, p2, t1, False, np.empty(0), f[:19], f[19:38],
-                     f[38:57], f[57:76], k * dt, dt, int(prm[_SUB]), state, out)  # fmt: skip
+    f = prm[_FV : _FV + 4 * _NF]
+    advance_compiled(prm[:_NP], cv, p1, p2, t1, False, np.empty(0), f[:_NF], f[_NF:2 * _NF],
+                     f[2 * _NF:3 * _NF], f[3 * _NF:], k * dt, dt, int(prm[_SUB]), state,
+                     out)  # fmt: skip
     return out[O_X, 0], out[O_XM, 0], state[S_XPREV] / prm[0]
 
 
 def _damadics_faults(faults: Sequence[ActuatorFault]) -> Array:
-    val, start, ramp, stop = np.zeros(19), np.zeros(19), np.zeros(19), np.full(19, np.inf)
+    val, start, ramp, stop = np.zeros(_NF), np.zeros(_NF), np.zeros(_NF), np.full(_NF, np.inf)
     kinds = []
     for fl in faults:
         if not isinstance(fl, ActuatorFault):
@@ -249,7 +252,7 @@ def damadics_valve(
         state = initial_state(act)
         n_settle = math.ceil(settle_s / dt)
         if n_settle:
-            zero, never = np.zeros(19), np.full(19, np.inf)  # no faults while it settles
+            zero, never = np.zeros(_NF), np.full(_NF, np.inf)  # no faults while it settles
             c, q1, q2, q3 = (np.full(n_settle + 1, v) for v in (u0, p1_pa, p2_pa, t1_degc))
             scratch = np.empty((N_OUT, n_settle))
             advance_compiled(pr, c, q1, q2, q3, False, np.empty(0), zero, zero, zero, never,
