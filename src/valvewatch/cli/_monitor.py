@@ -8,12 +8,15 @@ import importlib.util
 import logging
 import sys
 import textwrap
+from pathlib import Path
 from typing import Any
 
-from .._errors import ValvewatchError
+from .._atomic import atomic_path
+from .._errors import ParameterError, ValvewatchError
 from ..live.config import load_config
 from ..live.store import to_datetime
 from ._common import info, positive_float
+from ._output import check_output_path
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -34,12 +37,22 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         epilog=textwrap.dedent(
             """\
             examples:
+              valvewatch monitor --example-config plant.toml   # a commented one to edit
               valvewatch monitor plant.toml
               valvewatch alarms plant-store        # in another terminal"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("config", metavar="CONFIG.toml", help="the monitor's configuration")
+    p.add_argument("config", metavar="CONFIG.toml", nargs="?", help="the monitor's configuration")
+    p.add_argument(
+        "--example-config",
+        metavar="FILE",
+        default=None,
+        help="write a commented configuration for three valves of "
+        "'valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 3' to FILE "
+        "and stop (valid once the valve.json it names exists beside it)",
+    )
+    p.add_argument("--force", action="store_true", help="with --example-config: replace FILE")
     p.add_argument(
         "--duration",
         type=positive_float,
@@ -64,7 +77,32 @@ def _dashboard(cfg: Any) -> Any:
     return settings
 
 
+def _write_example(args: argparse.Namespace) -> int:
+    from ..live.config import EXAMPLE_CONFIG
+
+    out = check_output_path(args.example_config, force=args.force)
+    with atomic_path(out) as tmp:
+        Path(tmp).write_text(EXAMPLE_CONFIG, encoding="utf-8")
+    info(args, f"wrote {out}: three valves, model valve.json, store plant-store")
+    info(args, f"next: valvewatch train RECORD.csv --out {out.parent / 'valve.json'}")
+    info(args, "      valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 3")
+    info(args, f"      valvewatch monitor {out}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.example_config is not None:
+        if args.config is not None:
+            raise ParameterError(
+                "give either CONFIG.toml or --example-config FILE, not both",
+                params=("--example-config",),
+            )
+        return _write_example(args)
+    if args.config is None:
+        raise ParameterError(
+            "monitor needs CONFIG.toml (or --example-config FILE to write one)",
+            params=("config",),
+        )
     cfg = load_config(args.config)
     for w in cfg.warnings:
         print(f"valvewatch monitor: warning: {w}", file=sys.stderr)

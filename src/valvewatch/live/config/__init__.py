@@ -15,10 +15,12 @@ from ._config import (
     is_loopback,
     load_config,
 )
+from ._example import EXAMPLE_CONFIG
 from ._problems import ConfigError
 from ._schema import MODES, POLICIES, endpoint_parts, security_text
 
 __all__ = [
+    "EXAMPLE_CONFIG",
     "MAX_CONFIG_BYTES",
     "MODES",
     "POLICIES",
