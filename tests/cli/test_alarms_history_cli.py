@@ -113,6 +113,7 @@ def test_history_json_csv_and_since(store, capsys):
     assert df[["valve", "seq"]].values.tolist() == [["V001", 3], ["V002", 3]]
     assert main(["history", store]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 6 and "FAULTY" in lines[1]
+    assert len(lines) == 7 and "verdict" in lines[0] and "NE 107 status" in lines[0]
+    assert "FAULTY" in lines[2] and "Good" in lines[1]  # NE 107's words, not the keys
     assert main(["history", store, "--since", "1h"]) == 0  # relative to now: nothing
     assert capsys.readouterr().out.strip() == "no windows"

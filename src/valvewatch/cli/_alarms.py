@@ -9,7 +9,7 @@ import time
 
 from ..live import ACTIONS, Store, apply_action, check_valve_name, parse_duration
 from ..report import dumps
-from ._common import UsageError
+from ._common import UsageError, ne107_label
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
                     chat = " chattering" if r["chattering"] else ""
                     print(
                         f"{r['valve']:<12} {r['state']:<19}{extra} since {since}  "
-                        f"priority {r['priority']}  NE 107: {r['status']}{chat}  "
+                        f"priority {r['priority']}  NE 107: {ne107_label(r['status'])}{chat}  "
                         f"({r['cause'] or ''})"
                     )
                     if r["diagnosis"]:

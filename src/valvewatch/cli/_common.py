@@ -71,3 +71,14 @@ __all__ = [
     "text_list",
     "value_range",
 ]
+
+
+def ne107_label(key: object) -> str:
+    """NE 107's own name for a stored status key (``"maintenance_required"`` ->
+    ``"Maintenance required"``), as the monitor and the dashboard print it."""
+    from ..ne107 import NE107
+
+    try:
+        return NE107[str(key).upper()].label
+    except KeyError:
+        return str(key)

@@ -14,6 +14,7 @@ import pandas as pd
 from .._errors import DataError, ParameterError
 from ..live import WINDOW_COLUMNS, Store, check_valve_name, parse_time
 from ..report import dumps
+from ._common import ne107_label
 
 #: Fields of each window in ``--json`` and columns of ``--csv``, in order.
 FIELDS = ("valve", *WINDOW_COLUMNS)
@@ -130,12 +131,16 @@ def run(args: argparse.Namespace) -> int:
     elif df.empty:
         print("no windows")
     else:
+        print(
+            f"{'valve':<12} {'window end (UTC)':<19}  {'score':>15} / {'threshold':<9} "
+            f"{'rms, % stroke':<14}{'verdict':<6} NE 107 status then"
+        )
         for r in df.to_dict(orient="records"):
             flag = "FAULTY" if r["faulty"] else "ok"
             diag = _diagnosis(r) if r["faulty"] else ""
             print(
                 f"{r['valve']:<12} {str(r['end_time'])[:19]}  score {r['score']:9.4g} / "
                 f"{r['threshold']:<9.4g} rms {r['residual_rms_pct']:6.3f} %  {flag:<6} "
-                f"{r['status']}{diag}"
+                f"{ne107_label(r['status'])}{diag}"
             )
     return 0
