@@ -258,7 +258,14 @@ def run(args: argparse.Namespace) -> int:
     )
     write_table(frame, out)
     moving = np.abs(np.diff(y)) > max(1e-9, 3 * args.noise_std)
-    fault_text = ", ".join(f.describe(params) for f in faults) or "none"
+    fault_text = ", ".join(f.describe(params) for f in faults) or "none injected"
+    healthy = ValveParams()
+    if not faults and params.friction != healthy.friction:
+        # the README's sticky record: a valve built with more friction than the paper's
+        fault_text += (
+            f" (its friction {100 * params.friction:g} % is the valve's own, against "
+            f"{100 * healthy.friction:g} % of the paper's healthy valve)"
+        )
     info(
         args,
         f"valve: Ts {params.stroke_time_s:g} s, Tc {params.time_constant_s:g} s, "
