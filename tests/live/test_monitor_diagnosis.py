@@ -152,7 +152,7 @@ def test_a_model_without_a_physical_fit_gives_no_diagnosis_with_the_reason(tmp_p
     bad = h[h["faulty"]]
     assert len(bad) and bad["diagnosis_fault"].isna().all()
     assert all(
-        t.startswith("no diagnosis: the model stores no healthy physical fit")
+        t.startswith("diagnosis unavailable: the model stores no healthy physical fit")
         for t in bad["diagnosis"]
     )
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..._errors import ModelFileError, ParameterError
+from ..._errors import ParameterError
 
 __all__ = ["DiagnosisJob", "WindowDiagnosis", "diagnose_job", "healthy_fit", "not_diagnosed"]
 
@@ -78,21 +78,13 @@ def not_diagnosed(reason: str) -> WindowDiagnosis:
 
 
 def healthy_fit(model: Any) -> tuple[Any, str]:
-    """The valve model's healthy :class:`~valvewatch.diagnosis.PhysicalFit`, or None and why."""
-    stored = None if model is None else model.physical_fit
-    if stored is None:
-        why = None if model is None else model.notes.get("physical_fit")
-        return None, (
-            "no diagnosis: the model stores no healthy physical fit ("
-            + (why or "trained before diagnosis existed; train it again to add one")
-            + ")"
-        )
-    from ...diagnosis import PhysicalFit  # scipy: only once a window is faulty
+    """The valve model's healthy :class:`~valvewatch.diagnosis.PhysicalFit`, or None and why
+    (:func:`valvewatch.pipeline.healthy_fit`, as ``detect`` reads it)."""
+    if model is None:
+        return None, "diagnosis unavailable: the valve has no model"
+    from ...pipeline import healthy_fit as read_fit  # scipy: only once a window is faulty
 
-    try:
-        return PhysicalFit.from_dict(dict(stored)), ""
-    except ModelFileError as exc:
-        return None, f"no diagnosis: {exc}"
+    return read_fit(model)
 
 
 def _finite(x: Any) -> Any:
