@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         args.out, args.name, hosts=args.host, days=args.days, force=args.force
     )
     print(f"certificate {made.certificate} (application URI {made.application_uri}, valid "
-          f"{made.days} days)")  # fmt: skip
+          f"{made.days} day{'' if made.days == 1 else 's'})")  # fmt: skip
     print(f"private key {made.private_key} (mode 600)")
     print(f"SHA-256 thumbprint {made.thumbprint}")
     info(args, "give the certificate file to the other side to trust; keep the key here")

@@ -189,8 +189,9 @@ def _simulate(args: argparse.Namespace) -> int:
         args.valves, args.out, days=args.days, dt=args.dt, rng=args.seed, force=args.force
     )
     k = sum(v.fault is not None for v in truth)
+    days = f"{args.days:g} day" + ("" if args.days == 1 else "s")
     print(
-        f"wrote {args.out}: {len(truth)} valves x {args.days:g} days at {args.dt:g} s, "
+        f"wrote {args.out}: {len(truth)} valves x {days} at {args.dt:g} s, "
         f"{k} with a fault (truth.csv), manifest.csv"
     )
     return 0

@@ -256,7 +256,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             diagnosed: friction raised to twice and to 1.5 times the valve's own (the
             paper's 5 -> 10 %% and 5 -> 7.5 %%), input offsets of -8, -5, -2.5 and +5
             kPa, the stroke time raised by half (2 -> 3 s), a sensor bias of +2 %% of
-            stroke, and beyond the issue's list the time constant raised by half, a
+            stroke, and beyond the headline list the time constant raised by half, a
             sensor gain of 0.95 and no fault. Prints the rates per valve, the isolation
             rate and size error (median and 90th percentile, in the fault's unit) per
             fault kind, and the confusion matrix. See docs/diagnosis.md."""

@@ -245,7 +245,7 @@ def format_diagnosis_trials(res: DiagnosisTrials, protocol: str) -> str:
         f"{_PROTOCOLS[protocol]}; the healthy valve identified on a fresh "
         f"{st['train']}-sample record per trial",
         "",
-        "per valve (the issue's eight faulty cases: friction x2 and x1.5, offsets -8, -5, "
+        "per valve (the eight headline faulty cases: friction x2 and x1.5, offsets -8, -5, "
         "-2.5, +5 kPa, stroke time x1.5, sensor bias +2 %):",
         *_valve_lines(res),
         "",

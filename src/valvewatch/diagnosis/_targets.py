@@ -1,7 +1,7 @@
 """What the physical detector is asked to see, and what a healthy valve may differ by.
 
 :class:`FaultTarget` is the smallest fault of a kind that a window must be able to show
-(:data:`DEFAULT_TARGETS`: the issue's friction 5 -> 7 %, -3 kPa, stroke time 2 -> 3 s, time
+(:data:`DEFAULT_TARGETS`: friction 5 -> 7 %, -3 kPa, stroke time 2 -> 3 s, time
 constant 1 -> 2 s); :class:`HealthyTolerance` the drift of a healthy valve, plus the
 identification's uncertainty, that no window may call a fault. Both give the healthy valve's
 :class:`~valvewatch.diagnosis.Candidate` with the change, for the signatures of
@@ -96,7 +96,7 @@ class HealthyTolerance:
     Parameters
     ----------
     friction : float
-        Drift of the friction, fraction of stroke (+-; the issue's half percent a day).
+        Drift of the friction, fraction of stroke (+-; half a percent a day).
     offset : float
         Drift of the input offset, fraction of the input span.
     stroke_time, time_constant : float

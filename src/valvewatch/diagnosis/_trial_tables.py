@@ -29,7 +29,7 @@ def kind_confusion(trials: DiagnosisTrials, *, issue_only: bool = False) -> dict
     """Counts ``{"rows": true kinds, "columns": diagnosed kinds, "counts": [[n, ...], ...]}``.
 
     A trial is counted under the top-ranked kind, or under ``'unknown'`` when the
-    diagnosis was "unknown fault". ``issue_only`` keeps the cases of the issue's list.
+    diagnosis was "unknown fault". ``issue_only`` keeps the cases of the headline list.
     """
     rows = [r for r in trials.rows if r.issue or not issue_only]
     true = _kinds(trials, issue_only)

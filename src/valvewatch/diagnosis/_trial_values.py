@@ -32,7 +32,7 @@ class TrialCase:
     offset_kpa, bias, gain : float
         Input offset (kPa), position-sensor bias (fraction of stroke) and gain.
     issue : bool
-        True for the cases of the issue's list (the headline rates).
+        True for the cases of the headline list (the headline rates).
     ramp : bool
         True for a fault that ramps over the record from the healthy valve to full size
         (:func:`~valvewatch.diagnosis._ramp_trials.ramp_cases`).

@@ -1,4 +1,4 @@
-"""Isolation and size estimation measured on simulated faults (the issue's trial list).
+"""Isolation and size estimation measured on simulated faults (the headline trial list).
 
 :func:`diagnosis_trials` runs, for every valve and every trial, a fresh healthy record
 (identified with :func:`identify_valve`) and then one fresh faulty record per fault case,
@@ -64,7 +64,7 @@ def issue_cases(valve: ValveParams) -> tuple[TrialCase, ...]:
 
     Friction doubles and rises by half (the paper's 5 -> 10 % and 5 -> 7.5 %), input
     offsets of -8, -5, -2.5 and +5 kPa, the stroke time rises by half (2 -> 3 s), a
-    position-sensor bias of +2 % of stroke; beyond the issue's list (``issue=False``):
+    position-sensor bias of +2 % of stroke; beyond the headline list (``issue=False``):
     the time constant rises by half, a sensor gain of 0.95, and no fault.
     """
     f, ts, tc = valve.friction, valve.stroke_time_s, valve.time_constant_s
@@ -251,7 +251,7 @@ class DiagnosisTrials:
         return out
 
     def headline(self, valve: str | None = None) -> dict[str, Any]:
-        """Rates over the faulty trials of the issue's list."""
+        """Rates over the faulty trials of the headline list."""
         rs = [r for r in self._select(valve) if r.issue and r.kind != "healthy"]
         return {
             "faulty_trials": len(rs),

@@ -32,7 +32,7 @@ class ScenarioResult:
     seconds: float
 
     def to_dict(self) -> dict[str, Any]:
-        """One row of the issue's JSON table."""
+        """One row of the benchmark's JSON table."""
         s = self.scenario
         d: dict[str, Any] = {"fault": s.fault, "mode": s.mode, "strength": s.strength}
         d.update(self.indices.to_dict())
