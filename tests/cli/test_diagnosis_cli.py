@@ -4,12 +4,14 @@ model-info shows it; old models say that the diagnosis is unavailable."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from valvewatch.cli import main
 from valvewatch.diagnosis import PhysicalFit
+from valvewatch.pipeline import MAX_WINDOWS
 
 DATA = Path(__file__).parents[1] / "model" / "data"
 FAST = ["--sigmoid-grid", "0,2", "--starts", "1", "--na", "1", "--nb", "1", "--nk", "1",
@@ -156,6 +158,28 @@ def test_detect_names_a_ramping_fault_with_its_rate(
     assert s["diagnosis_note"].startswith("friction rising, now about ")
     assert main(["detect", str(valve["model"]), str(rec), "-q"]) == 0
     assert "diagnosis: friction rising, now about" in capsys.readouterr().out
+
+
+def test_a_fault_that_grew_and_stayed_is_sized_now_with_its_growth_and_onset(
+    valve: dict[str, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """An offset ramping 0 -> -6 kPa over samples 2000..8000 (36 kPa/h), then steady to
+    the end: more flagged windows than one diagnosis takes, so the first and the last are
+    diagnosed apart. The first ones alone said about half the size (the ramp's first part)."""
+    rec = _simulate(
+        valve["dir"] / "grew.csv", 5, "--friction", "0.04", "--fault",
+        "pressure_offset:-6:2000:6000", samples=16000,
+    )  # fmt: skip
+    capsys.readouterr()
+    s = _json(capsys, str(valve["model"]), str(rec))["summary"]
+    top = s["diagnosis"][0]
+    assert top["fault"] == "pressure_offset" and top["mode"] == "constant"
+    assert abs(top["size"] - (-6.0)) < 0.3  # the size now, not the ramp's early size
+    assert 2000 <= top["onset"] <= 3000  # fitted from the data, never before the fault
+    assert s["diagnosis_detail"]["windows"] == 2 * MAX_WINDOWS
+    m = re.search(r"it grew at about ([-+0-9.]+) kPa/h", s["diagnosis_note"])
+    assert m and abs(float(m.group(1)) - (-36.0)) < 5.0, s["diagnosis_note"]
+    assert "and the last 25 faulty windows" in s["diagnosis_note"]
 
 
 @pytest.mark.slow

@@ -359,6 +359,14 @@ def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
         else:
             assert s["diagnosis_fault"] in kinds, (valve, s["diagnosis_fault"])
     truth = pd.read_csv(plant["root"] / "truth.csv").set_index("valve")
+    t0 = pd.Timestamp("2026-01-01T00:00:00Z").timestamp()
+    for valve, t in truth.iterrows():
+        s = summ.loc[valve]
+        if t["fault"] != "none" and s["status"] != "Good":
+            # the fitted onset: from the data, never before the fault began
+            assert s["diagnosis_fault"] == t["fault"], (valve, s.to_dict())
+            assert t0 + t["onset_s"] <= s["diagnosis_onset_time_s"], (valve, s.to_dict())
+            assert s["diagnosis_onset_time"].timestamp() == s["diagnosis_onset_time_s"]
     for valve, t in truth.iterrows():
         receipt = json.loads((plant["root"] / "models" / "receipts" / f"{valve}.json").read_text())
         result = receipt["result"]

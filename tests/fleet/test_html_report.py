@@ -100,8 +100,34 @@ def test_every_text_is_escaped_and_the_page_is_self_contained():
     assert body[0][0] == "1" and body[0][-1] == "Maintenance required (4)"
     assert body[1][-1] == "Good (0)" and body[1][5] == "-"  # no alarm
     assert body[2][2] == "failed: <script>alert(1)</script> bad file"
-    assert body[0][3] == "8.0" and body[0][6] == "+0.25"
+    assert body[0][3] == "8.0" and body[0][8] == "+0.25"
     assert p.sort_keys[1][5] == "3600.0" and p.sort_keys[2][5] == ""
+
+
+def test_the_table_shows_each_valve_s_diagnosis_and_the_fault_s_fitted_onset():
+    v = _valve("V1", 3600.0, 9.0, "Maintenance required")
+    v.update(
+        diagnosis_fault="pressure_offset", diagnosis_size=-4.03, diagnosis_unit="kPa",
+        diagnosis_onset_time_s=3200.0, diagnosis_note="offset <b>low</b> (probability 0.90)",
+    )  # fmt: skip
+    w = _valve("V2", None, 0.5, "Good")
+    w.update(diagnosis_fault="unknown")
+    page = plant_html(_summary([v, w, _valve("V3", None, 0.4, "Good")]), PNG)
+    assert "<b>low</b>" not in page and "offset &lt;b&gt;low&lt;/b&gt;" in page  # the tooltip
+    p = _parse(page)
+    head, *body = p.rows
+    onset, diag = head.index("fault began (estimate)"), head.index("diagnosis")
+    assert [r[diag] for r in body] == ["input pressure offset -4.03 kPa", "unknown fault", "-"]
+    assert [r[onset] for r in body] == ["3200 s", "-", "-"]
+    assert p.sort_keys[1][onset] == "3200.0"
+
+
+def test_a_summary_written_before_the_diagnosis_columns_still_renders():
+    old = [c for c in SUMMARY_COLUMNS if c not in ("diagnosis_onset_time_s",
+           "diagnosis_onset_time", "diagnosis_note")]  # fmt: skip
+    summary = _summary([_valve("V1", 3600.0, 9.0, "Maintenance required")])[old]
+    head, *body = _parse(plant_html(summary, PNG)).rows
+    assert body[0][head.index("fault began (estimate)")] == "-"
 
 
 def test_each_ne107_status_has_its_colour_and_its_name():

@@ -28,6 +28,7 @@ from ._hypotheses import (
     hypothesis_unit,
 )
 from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
+from ._join import join_diagnoses
 from ._physical_detector import PhysicalDetector, PhysicalJudgement
 from ._signature import (
     SignatureClassifier,
@@ -82,6 +83,7 @@ __all__ = [
     "hypothesis_unit",
     "identify_valve",
     "issue_cases",
+    "join_diagnoses",
     "kind_confusion",
     "kind_table",
     "merge_groups",

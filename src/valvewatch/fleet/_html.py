@@ -19,7 +19,7 @@ import pandas as pd
 
 from .._atomic import atomic_path
 from ..ne107 import NE107
-from ._report import plant_order, plant_png, read_plant
+from ._report import diagnosis_label, plant_order, plant_png, read_plant
 
 __all__ = ["NE107_COLOURS", "plant_html", "write_plant_html"]
 
@@ -80,7 +80,9 @@ _COLUMNS = (
     ("windows", False),
     ("faulty %", False),
     ("first faulty window", True),
-    ("alarm (onset)", True),
+    ("alarm", True),
+    ("fault began (estimate)", True),
+    ("diagnosis", True),
     ("score trend, thresholds / day", False),
     ("largest score / threshold", False),
     ("NE 107 status", True),
@@ -115,6 +117,21 @@ def _status(name: Any, code: Any) -> str:
     return f'<span class="ne107" style="background:{back};color:{fore}">{shown}</span>'
 
 
+def _field(r: Any, key: str) -> Any:
+    """A summary field; None for results written before the field existed."""
+    return getattr(r, key, None)
+
+
+def _diagnosis_cell(r: Any) -> str:
+    """The diagnosis in a few words, the whole sentence as its tooltip."""
+    label = diagnosis_label(r)
+    if label is None:
+        return _cell("-", None, left=True)
+    note = _field(r, "diagnosis_note")
+    tip = "" if _missing(note) else f' title="{html.escape(str(note))}"'
+    return f'<td class="text"{tip} data-sort="{html.escape(label)}">{html.escape(label)}</td>'
+
+
 def _row(rank: int | None, r: Any) -> str:
     if r.state != "done":
         reason = html.escape(str(r.reason)) if not _missing(r.reason) else "unknown reason"
@@ -124,6 +141,7 @@ def _row(rank: int | None, r: Any) -> str:
             f'<td class="text" colspan="{len(_COLUMNS) - 2}" data-sort="">'
             f"failed: {reason}</td></tr>"
         )
+    onset = _field(r, "diagnosis_onset_time_s")
     cells = [
         _cell(str(rank), rank),
         _cell(html.escape(str(r.valve)), r.valve, left=True),
@@ -131,6 +149,8 @@ def _row(rank: int | None, r: Any) -> str:
         _cell(_number(r.faulty_fraction, ".1f", 100.0), r.faulty_fraction),
         _cell(_when(r.first_fault_time, r.first_fault_time_s), r.first_fault_time_s, left=True),
         _cell(_when(r.alarm_time, r.alarm_time_s), r.alarm_time_s, left=True),
+        _cell(_when(_field(r, "diagnosis_onset_time"), onset), onset, left=True),
+        _diagnosis_cell(r),
         _cell(_number(r.ratio_trend_per_day, "+.3g"), r.ratio_trend_per_day),
         _cell(_number(r.max_ratio, ".3g"), r.max_ratio),
         _cell(_status(r.status, r.status_code), r.status_code, left=True),
@@ -184,7 +204,9 @@ def plant_html(summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch pl
 <img alt="valves x time heat map of score / threshold" src="data:image/png;base64,{image}">
 <p class="note">Colour: the largest score / threshold of a valve's windows in each time bin
 (1 = the threshold; log scale); a black tick marks the alarm, the first block of windows
-that the NE 107 rule flags. Click a heading to sort the table by that column.</p>
+that the NE 107 rule flags. "Fault began" is the onset the diagnosis fits to the data of the
+first faulty windows; the diagnosis gives the fault's size at the last faulty windows (the
+whole sentence when the pointer rests on it). Click a heading to sort the table by that column.</p>
 <table class="valves">
 <thead><tr>{head}</tr></thead>
 <tbody>

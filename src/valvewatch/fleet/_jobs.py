@@ -78,6 +78,9 @@ SUMMARY_COLUMNS = (
     "diagnosis_fault",
     "diagnosis_size",
     "diagnosis_unit",
+    "diagnosis_onset_time_s",
+    "diagnosis_onset_time",
+    "diagnosis_note",
 )
 
 
@@ -457,10 +460,11 @@ def summary_frame(run: FleetRun) -> pd.DataFrame:
             reason=o.reason,
             first_fault_time=_stamp(r.get("first_fault_time_s"), dated),
             alarm_time=_stamp(r.get("alarm_time_s"), dated),
+            diagnosis_onset_time=_stamp(r.get("diagnosis_onset_time_s"), dated),
         )
         rows.append(row)
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    for c in ("first_fault_time", "alarm_time"):
+    for c in ("first_fault_time", "alarm_time", "diagnosis_onset_time"):
         frame[c] = pd.to_datetime(frame[c], utc=True).astype("datetime64[us, UTC]")
     for c in ("samples", "windows", "faulty", "alarm_count", "block", "status_code"):
         frame[c] = frame[c].astype("Int64")
@@ -468,6 +472,7 @@ def summary_frame(run: FleetRun) -> pd.DataFrame:
         "faulty_fraction",
         "first_fault_time_s",
         "alarm_time_s",
+        "diagnosis_onset_time_s",
         "score_trend_per_day",
         "ratio_trend_per_day",
         "max_ratio",
@@ -476,6 +481,6 @@ def summary_frame(run: FleetRun) -> pd.DataFrame:
     ):
         frame[c] = frame[c].astype("float64")
     frame["diagnosis_size"] = frame["diagnosis_size"].astype("float64")
-    for c in ("reason", "status", "diagnosis_fault", "diagnosis_unit"):
+    for c in ("reason", "status", "diagnosis_fault", "diagnosis_unit", "diagnosis_note"):
         frame[c] = frame[c].astype("string")
     return frame

@@ -5,15 +5,17 @@ from __future__ import annotations
 import io
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from .._atomic import atomic_path
-from .._errors import DataError
+from .._errors import DataError, ParameterError
+from ..ne107 import NE107
 from ._layout import SUMMARY_FILE, summary_path, windows_path
 
-__all__ = ["plant_order", "plant_png", "plot_plant", "read_plant"]
+__all__ = ["diagnosis_label", "plant_order", "plant_png", "plot_plant", "read_plant"]
 
 
 def plant_order(summary: pd.DataFrame) -> pd.DataFrame:
@@ -41,6 +43,32 @@ def read_plant(
         for v in order["valve"]
     }
     return summary, order, frames
+
+
+def diagnosis_label(r: Any) -> str | None:
+    """A valve's diagnosis in a few words (``'input pressure offset -4.03 kPa'``) from its
+    summary row (a mapping or a row tuple), or None when it has none."""
+    fault = _get(r, "diagnosis_fault")
+    if fault is None:
+        return None
+    if fault == "unknown":
+        return "unknown fault"
+    from ..diagnosis import hypothesis_kind
+
+    try:
+        label = hypothesis_kind(str(fault)).label
+    except ParameterError:
+        label = str(fault)
+    size, unit = _get(r, "diagnosis_size"), _get(r, "diagnosis_unit")
+    if size is None or not np.isfinite(float(size)):
+        return label
+    return f"{label} {float(size):+.3g} {unit or ''}".rstrip()
+
+
+def _get(r: Any, key: str) -> Any:
+    """A summary row's field, None when missing or NA (results written before it existed)."""
+    x = r.get(key) if isinstance(r, dict) else getattr(r, key, None)
+    return None if x is None or (not isinstance(x, str) and bool(pd.isna(x))) else x
 
 
 def plant_png(order: pd.DataFrame, frames: dict[str, pd.DataFrame], *, bins: int = 200) -> bytes:
@@ -77,7 +105,11 @@ def plant_png(order: pd.DataFrame, frames: dict[str, pd.DataFrame], *, bins: int
         norm=LogNorm(vmin=0.1, vmax=10.0),
         shading="flat",
     )
-    ax.set_yticks(np.arange(len(names)) + 0.5, names, fontsize=7)
+    labels = []
+    for v, r in zip(names, order.itertuples(index=False), strict=True):
+        d = diagnosis_label(r) if _get(r, "status") != NE107.NORMAL.label else None
+        labels.append(v if d is None else f"{v}: {d}")
+    ax.set_yticks(np.arange(len(names)) + 0.5, labels, fontsize=7)
     alarm = order["alarm_time_s"].to_numpy(dtype=float)
     hit = np.isfinite(alarm)
     if hit.any():

@@ -185,8 +185,10 @@ def detect_valve(row: ValveRow, valve: ValveModel) -> ValveDetection:
         the summary of :func:`valve_summary` plus ``samples`` and ``dt``, and the
         diagnosis of the faulty windows (:func:`valvewatch.pipeline.diagnose_detected`):
         ``diagnosis_fault``, ``diagnosis_size``, ``diagnosis_unit`` of the top hypothesis
-        (None without one) and ``diagnosis_note``, the diagnosis in words or why there is
-        none.
+        (None without one; the size is the fault's size at the last faulty windows),
+        ``diagnosis_note``, the diagnosis in words or why there is none, and
+        ``diagnosis_onset_time_s``, when the diagnosed fault began (fitted from the data
+        around the first faulty windows; None without a diagnosis or without an onset).
 
     Raises
     ------
@@ -220,4 +222,13 @@ def detect_valve(row: ValveRow, valve: ValveModel) -> ValveDetection:
     )
     summary.update({f"diagnosis_{k}": v for k, v in found.diagnosis.top.items()})
     summary["diagnosis_note"] = found.diagnosis.note
+    summary["diagnosis_onset_time_s"] = _onset_time(found.diagnosis.diagnosis, rec.time_s)
     return ValveDetection(frame, summary)
+
+
+def _onset_time(d: Any, time_s: np.ndarray) -> float | None:
+    """The record's time (s) at the top hypothesis's fitted onset, or None."""
+    if d is None or d.unknown or d.best.onset is None:
+        return None
+    k = int(d.best.onset)
+    return float(time_s[k]) if 0 <= k < time_s.size else None

@@ -7,8 +7,11 @@ their summaries. It diagnoses the *record*: all flagged windows together, as one
 valve, and pooling the runs gives the fit more samples than any one run. The first
 flagged run is extended back by one window and the fault's onset is fitted there
 (``context=window``), which tells an input offset from a sensor bias. At most
-:data:`MAX_WINDOWS` flagged windows (the first ones) are diagnosed, which bounds the
-time a long faulty record takes.
+:data:`MAX_WINDOWS` flagged windows at each end of the record are diagnosed, which bounds
+the time a long faulty record takes: the first ones (where the fault began: its onset and
+kind) and, when there are more, the latest ones (its size now), fitted apart and ranked
+together (:func:`~valvewatch.diagnosis.join_diagnoses`): a fault that grew for hours and
+then stayed is reported at the size it has reached, not at the size of its first hour.
 
 When there is nothing to diagnose (no faulty window), or the model holds no healthy
 physical fit (a model trained before diagnosis existed, or a valve the physical model
@@ -37,7 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = ["MAX_WINDOWS", "DetectionDiagnosis", "diagnose_detected", "healthy_fit"]
 
-#: Flagged windows diagnosed at most (the first ones of the record).
+#: Flagged windows diagnosed at most at each end of the record (the first and the last).
 MAX_WINDOWS = 25
 
 
@@ -177,27 +180,101 @@ def _diagnose(valve: ValveModel, rec: Dataset, result: DetectionResult) -> Detec
     other = _same_input(fit, rec)
     if other is not None:
         return DetectionDiagnosis(None, other)
-    from ..diagnosis import diagnose_record  # scipy and numba: only for a faulty record
+    from ..diagnosis import diagnose_record, join_diagnoses  # scipy and numba: when faulty
 
-    idx = np.flatnonzero(faulty)[:MAX_WINDOWS]
+    flagged = np.flatnonzero(faulty)
+    idx = flagged[:MAX_WINDOWS]
+    late = flagged[max(MAX_WINDOWS, flagged.size - MAX_WINDOWS) :]
     e = result.energies
-    windows = [(int(e.start[i]), int(e.end[i])) for i in idx]
-    try:
-        d = diagnose_record(
+
+    def diagnosed(which: np.ndarray, context: int) -> Diagnosis | None:
+        return diagnose_record(
             rec.u,
             rec.require_output(),
             float(rec.dt),
             fit,
-            windows,
-            context=int(result.window),
+            [(int(e.start[i]), int(e.end[i])) for i in which],
+            context=context,
             segments=rec.segments,
         )
+
+    joined, split = False, 0
+    try:
+        d = diagnosed(idx, int(result.window))
+        if d is not None and late.size and not _touching(e, idx[-1], late[0]):
+            d_late = diagnosed(late, 0)
+            if d_late is not None:
+                early, d, joined = d, join_diagnoses(d, d_late), True
+        elif d is not None and d.unknown:
+            pool = flagged[: idx.size + late.size]  # one run of flagged windows, or all
+            found = _split(pool, diagnosed, int(result.window))
+            if found is not None:
+                early, d, split = *found[1:], found[0]
+                idx = pool
     except ParameterError as exc:
         return DetectionDiagnosis(None, f"no diagnosis: {exc}")
     if d is None:  # pragma: no cover - there are flagged windows
         return DetectionDiagnosis(None, "no diagnosis: no window is faulty")
-    more = int(faulty.sum()) - idx.size
-    note = d.describe() + (
-        f" (from the first {idx.size} faulty windows; {more} more not diagnosed)" if more else ""
+    n = idx.size + (late.size if joined else 0)
+    more = int(faulty.sum()) - n
+    if joined:
+        between = f"; {more} between not diagnosed" if more else ""
+        note = _growth(early, d, rec) + (
+            f" (from the first {idx.size} and the last {late.size} faulty windows{between})"
+        )
+    elif split:
+        note = _growth(early, d, rec) + (
+            f" (the first {split} and the next {idx.size - split} faulty windows diagnosed "
+            "apart: no one fault of one size or one ramp explains them together"
+            + (f"; {more} more not diagnosed)" if more else ")")
+        )
+    elif more:
+        note = f" (from the first {idx.size} faulty windows; {more} more not diagnosed)"
+    else:
+        note = ""
+    return DetectionDiagnosis(d, d.describe() + note, int(n))
+
+
+def _split(
+    pool: np.ndarray, diagnosed: Any, context: int
+) -> tuple[int, Diagnosis, Diagnosis] | None:
+    """An "unknown fault" that may be one fault which changed on the way (grew, then
+    stayed): the flagged windows cut at a quarter, half and three quarters, each part
+    diagnosed apart and joined; the cut whose joined best hypothesis scores best and
+    is not "unknown", as (windows before the cut, early diagnosis, joined), or None."""
+    from ..diagnosis import join_diagnoses
+
+    best: tuple[int, Diagnosis, Diagnosis] | None = None
+    for m in sorted({round(f * pool.size) for f in (0.25, 0.5, 0.75)} - {0, pool.size}):
+        early, late = diagnosed(pool[:m], context), diagnosed(pool[m:], 0)
+        if early is None or late is None:
+            continue
+        j = join_diagnoses(early, late)
+        if not j.unknown and (best is None or j.best.score < best[2].best.score):
+            best = (m, early, j)
+    return best
+
+
+def _growth(early: Diagnosis, joined: Diagnosis, rec: Dataset) -> str:
+    """How a fault that is steady now grew at first, in words (empty when the first
+    faulty windows show no ramp of the diagnosed kind, or it still ramps now)."""
+    best = joined.best
+    if (
+        joined.unknown
+        or best.mode == "ramp"
+        or best.fault not in {h.fault for h in early.hypotheses}
+    ):
+        return ""
+    first = early.hypothesis(best.fault)
+    if first.mode != "ramp" or first.rate is None:
+        return ""
+    k = first.onset if first.onset is not None else early.segments[0][0]
+    return (
+        f"; it grew at about {first.rate:+.3g} {first.rate_unit} from {k * float(rec.dt):.0f} s "
+        "into the record (its first faulty windows) and is steady in the last ones"
     )
-    return DetectionDiagnosis(d, note, int(idx.size))
+
+
+def _touching(e: Any, a: int, b: int) -> bool:
+    """Whether window ``b`` starts where window ``a`` ends or before (one run)."""
+    return bool(e.start[b] <= e.end[a])
