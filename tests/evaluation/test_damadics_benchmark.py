@@ -12,6 +12,7 @@ from valvewatch.evaluation import (
     train_damadics_detector,
 )
 from valvewatch.evaluation.damadics._benchmark import dgen_record, off_delay
+from valvewatch.valve.damadics import DAMADICS_FAULTS
 
 LABELS = ("f1-abrupt-0.75", "f14-abrupt-0.75", "f18-abrupt-0.75")
 
@@ -131,7 +132,10 @@ def test_bad_arguments():
         benchmark_damadics("A3", seed=-1)
     with pytest.raises(ParameterError, match="scenarios"):
         benchmark_damadics("A3", scenarios=[])
-    assert len(STEP1_SCENARIOS) == 44
+    faults = DAMADICS_FAULTS.values()  # one scenario per abrupt size and per ramp
+    assert len(STEP1_SCENARIOS) == sum(
+        len(d.benchmark_abrupt) + (d.benchmark_ramp_s is not None) for d in faults
+    )
 
 
 def test_pressure_features_lag_by_one_sample():

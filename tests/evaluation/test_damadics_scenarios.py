@@ -32,18 +32,26 @@ def _doc(rel: str) -> Path:
     return p
 
 
+#: The scenarios of DABLib's own faults (Table 29 of its help); a fault the table adds
+#: beyond them (not one of DABLib's) brings scenarios of its own, after these.
+DABLIB = tuple(
+    s for s in STEP1_SCENARIOS if DAMADICS_FAULTS[s.fault].dablib_table.startswith("Table")
+)
+
+
 def test_there_are_44_scenarios_34_abrupt_10_incipient():
-    assert len(STEP1_SCENARIOS) == 44
-    assert sum(s.mode == "abrupt" for s in STEP1_SCENARIOS) == 34
-    inc = [s for s in STEP1_SCENARIOS if s.mode == "incipient"]
+    assert len(DABLIB) == 44
+    assert sum(s.mode == "abrupt" for s in DABLIB) == 34
+    inc = [s for s in DABLIB if s.mode == "incipient"]
     assert len(inc) == 10
     assert all(s.strength == 1.0 for s in inc)
-    assert len({s.label for s in STEP1_SCENARIOS}) == 44
+    assert len({s.label for s in STEP1_SCENARIOS}) == len(STEP1_SCENARIOS)
+    assert STEP1_SCENARIOS[: len(DABLIB)] == DABLIB  # DABLib's first, in its order
 
 
 def test_incipient_groups_by_development_time():
     by_fd: dict[float, set[str]] = {}
-    for s in STEP1_SCENARIOS:
+    for s in DABLIB:
         if s.mode == "incipient":
             by_fd.setdefault(s.t_fd, set()).add(s.fault)
     assert by_fd == {
@@ -55,11 +63,11 @@ def test_incipient_groups_by_development_time():
 
 def test_big_only_faults_and_no_abrupt_faults():
     abrupt: dict[str, list[float]] = {}
-    for s in STEP1_SCENARIOS:
+    for s in DABLIB:
         if s.mode == "abrupt":
             abrupt.setdefault(s.fault, []).append(s.strength)
     assert {k for k, v in abrupt.items() if v == [0.75]} == {"f2", "f11", "f15", "f17"}
-    assert set(DAMADICS_FAULTS) - set(abrupt) == {"f3", "f4", "f5", "f6", "f9"}
+    assert {f"f{i}" for i in range(1, 20)} - set(abrupt) == {"f3", "f4", "f5", "f6", "f9"}
     assert all(v in ([0.75], [0.25, 0.5, 0.75]) for v in abrupt.values())
 
 

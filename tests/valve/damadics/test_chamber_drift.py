@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from valvewatch.valve.damadics import A3, simulate_actuator
+from valvewatch.valve.damadics import A3, DAMADICS_FAULTS, simulate_actuator
 from valvewatch.valve.damadics import _model as mdl
 from valvewatch.valve.damadics._params import R_AIR
 
@@ -46,7 +46,8 @@ def test_air_mass_follows_the_isothermal_gas_law():
     cv, p1, p2 = dgen_sines(t)
     prm = mdl.pack_params(A3)[None, :]
     state = mdl.initial_state(A3)[None, :]
-    zeros, never = np.zeros((1, 19)), np.full((1, 19), np.inf)
+    nf = len(DAMADICS_FAULTS)  # the kernel's fault vector: one element per row of the table
+    zeros, never = np.zeros((1, nf)), np.full((1, nf), np.inf)
     out = np.empty((1, mdl.N_OUT, n))
     rows = [np.ascontiguousarray(a[None, :]) for a in (cv, p1, p2, np.full(n + 1, 43.0))]
     mdl.run(prm, *rows, True, np.zeros((1, 0)), zeros, zeros, zeros, never, 0.0, dt, sub,

@@ -14,12 +14,14 @@ from valvewatch import ParameterError
 from valvewatch.valve.damadics import (
     A1,
     A3,
+    DAMADICS_FAULTS,
     NOISE_STD,
     ActuatorFault,
     simulate_actuator,
 )
 from valvewatch.valve.damadics import _model as mdl
 
+NF = len(DAMADICS_FAULTS)  # the kernel's fault vector: one element per row of the table
 P1, P2, T1 = 3.5e6, 2.6e6, 43.0  # DGen's mean inlet/outlet pressures and water temperature
 
 
@@ -138,8 +140,8 @@ def kernel_state(cv_path, faults=(), act=A3):
     p1 = np.full((1, n + 1), P1)
     p2 = np.full((1, n + 1), P2)
     t1 = np.full((1, n + 1), T1)
-    val, start, ramp, stop = (np.zeros((1, 19)), np.zeros((1, 19)), np.zeros((1, 19)),
-                              np.full((1, 19), np.inf))  # fmt: skip
+    val, start, ramp, stop = (np.zeros((1, NF)), np.zeros((1, NF)), np.zeros((1, NF)),
+                              np.full((1, NF), np.inf))  # fmt: skip
     for kind, value in faults:
         val[0, int(kind[1:]) - 1] = value
     state = mdl.initial_state(act)[None, :].copy()

@@ -60,17 +60,19 @@ def test_bad_parameter_is_named():
         ActuatorParams(kv=-1.0)
 
 
-def test_fault_table_has_19_faults_and_44_step1_scenarios():
-    assert DAMADICS_FAULT_KINDS == tuple(f"f{i}" for i in range(1, 20))
+def test_fault_table_has_dablibs_19_faults_and_44_step1_scenarios():
+    assert DAMADICS_FAULT_KINDS == tuple(f"f{i}" for i in range(1, len(DAMADICS_FAULTS) + 1))
+    dablib = {k: d for k, d in DAMADICS_FAULTS.items() if d.dablib_table.startswith("Table")}
+    assert tuple(dablib) == tuple(f"f{i}" for i in range(1, 20))  # the table's first rows
     n = sum(len(d.benchmark_abrupt) + (d.benchmark_ramp_s is not None)
-            for d in DAMADICS_FAULTS.values())  # fmt: skip
+            for d in dablib.values())  # fmt: skip
     assert n == 44
-    assert {k for k, d in DAMADICS_FAULTS.items() if d.benchmark_direction < 0} == {
+    assert {k for k, d in dablib.items() if d.benchmark_direction < 0} == {
         "f12",
         "f14",
         "f19",
     }
-    ramps = {k: d.benchmark_ramp_s for k, d in DAMADICS_FAULTS.items() if d.benchmark_ramp_s}
+    ramps = {k: d.benchmark_ramp_s for k, d in dablib.items() if d.benchmark_ramp_s}
     assert ramps == {"f2": 86400, "f3": 86400, "f4": 3600, "f5": 86400, "f6": 86400,
                      "f9": 86400, "f11": 86400, "f13": 900, "f17": 3600, "f18": 86400}  # fmt: skip
     assert all(d.model == "damadics" for d in DAMADICS_FAULTS.values())
@@ -89,7 +91,7 @@ def test_fault_signal_abrupt_incipient_and_direction():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"kind": "f20", "strength": 0.5}, "'kind'"),
+        ({"kind": "f0", "strength": 0.5}, "'kind'"),
         ({"kind": "f1", "strength": 1.5}, "'strength'"),
         ({"kind": "f1", "strength": 0.5, "direction": -1}, "'direction'"),
         ({"kind": "f1", "strength": 0.5, "mode": "incipient"}, "'ramp_s'"),
