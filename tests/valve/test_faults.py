@@ -206,9 +206,10 @@ def test_sensor_bias_from_the_command_line(tmp_path):
 
 def test_the_damadics_faults_are_in_the_table_and_only_for_their_model():
     from valvewatch.valve import DAMADICS_MODEL, actuator_fault, parse_fault
+    from valvewatch.valve.damadics import DAMADICS_FAULT_KINDS
 
     kinds = [k.name for k in fault_kinds(DAMADICS_MODEL)]
-    assert kinds == [f"f{i}" for i in range(1, 20)]
+    assert kinds == list(DAMADICS_FAULT_KINDS) and kinds[:19] == [f"f{i}" for i in range(1, 20)]
     spec = parse_fault("f16:0.5:900:600", model=DAMADICS_MODEL)
     assert (spec.kind, spec.value, spec.start_sample, spec.ramp_samples) == ("f16", 0.5, 900, 600)
     assert "positioner supply pressure drop" in spec.describe()
