@@ -17,8 +17,8 @@ class ReadReport:
     source : str
         The file.
     file_format : str
-        ``"csv"``, ``"parquet"``, ``"mat"`` or ``"processdata"`` (the tab-separated
-        historian export with a ``PROCESSDATA`` preamble).
+        The name of the file's format, as the reader that read it gives it
+        (:attr:`RawTable.file_format`).
     layout : str
         ``"wide"`` (one column per signal) or ``"long"`` (tag, time, value rows).
     rows : int

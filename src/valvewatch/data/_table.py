@@ -28,7 +28,8 @@ class RawTable:
     source : str
         The file, for messages.
     file_format : str
-        ``"csv"``, ``"processdata"``, ``"parquet"`` or ``"mat"``.
+        The name of the file's format, set by the reader that made the table (each
+        format module of this package names its own, e.g. ``"csv"``, ``"parquet"``).
     first_line : int or None
         1-based line of the file that holds data row 0 (text files only).
     """
