@@ -6,12 +6,43 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import settings
 
 SHARED = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 DAMADICS = SHARED / "damadics-lublin-onehour"
 STICTION = SHARED / "stictiongpt-plant"
+
+
+@pytest.fixture(scope="session")
+def small_model():
+    """The suite's one small paper-valve predictor, trained once for every test folder that
+    needs a model and not a particular one: 1500 samples of the paper's valve (seed 0), a
+    two-sigmoid network, and a common threshold of 0.05 (a rule that needs no
+    calibration)."""
+    from valvewatch.detection import CommonThreshold
+    from valvewatch.excitation import band_limited_uniform
+    from valvewatch.model import NarxPredictor
+    from valvewatch.valve import simulate
+
+    g = np.random.default_rng(0)
+    u = band_limited_uniform(1500, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0).fit(u, y)
+    return m, CommonThreshold(0.05)
+
+
+@pytest.fixture(scope="session")
+def small_model_file(tmp_path_factory, small_model) -> Path:
+    """:func:`small_model` as a model file with its rule (160-sample windows at 0.1 s)."""
+    from valvewatch.detection import detector_config
+    from valvewatch.model import ValveModel
+
+    m, rule = small_model
+    path = tmp_path_factory.mktemp("small-model") / "v.json"
+    ValveModel(m, detector=detector_config(rule, window=160, dt=0.1)).save(path)
+    return path
 
 
 @pytest.fixture(scope="session")

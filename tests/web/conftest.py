@@ -18,20 +18,9 @@ def store(tmp_path):
 
 
 @pytest.fixture(scope="session")
-def model_file(tmp_path_factory):
-    """A small trained model with a calibrated rule, as a model file."""
-    from valvewatch.detection import CommonThreshold, detector_config
-    from valvewatch.excitation import band_limited_uniform
-    from valvewatch.model import NarxPredictor, ValveModel
-    from valvewatch.valve import simulate
-
-    g = np.random.default_rng(0)
-    u = band_limited_uniform(1500, rng=g)
-    m = NarxPredictor(na=2, nb=2, n_sigmoids=2, n_starts=1, analysis=False, rng=0)
-    m.fit(u, simulate(u, noise_std=0.002, rng=g))
-    path = tmp_path_factory.mktemp("model") / "v.json"
-    ValveModel(m, detector=detector_config(CommonThreshold(0.05), window=160, dt=0.1)).save(path)
-    return path
+def model_file(small_model_file):
+    """The suite's small trained model with its rule, as a model file (``tests/conftest.py``)."""
+    return small_model_file
 
 
 def _monitor_config(model: str, endpoint: str, valve: str = "V003", extra: str = "") -> str:
