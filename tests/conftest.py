@@ -45,6 +45,35 @@ def small_model_file(tmp_path_factory, small_model) -> Path:
     return path
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _one_damadics_detector_per_setting():
+    """The DAMADICS detector trained once per setting for the whole suite.
+
+    The benchmark, its traces, its isolation and the CLI each train the detector from
+    their arguments (``_benchmark._trained``); within one test run the same arguments give
+    the same detector, so the training is kept, keyed by everything it depends on (the
+    actuator, the false-alarm rate, window, hold and the seed sequence's entropy and
+    spawn key). Tests that train a detector themselves (``train_damadics_detector``
+    called directly) still train their own.
+    """
+    from valvewatch.evaluation.damadics import _benchmark
+
+    train = _benchmark.train_damadics_detector
+    kept: dict[tuple, object] = {}
+
+    def once(actuator, *, false_alarm_rate, window, hold, rng):
+        key = (actuator, false_alarm_rate, window, hold, rng.entropy, tuple(rng.spawn_key))
+        if key not in kept:
+            kept[key] = train(
+                actuator, false_alarm_rate=false_alarm_rate, window=window, hold=hold, rng=rng
+            )
+        return kept[key]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(_benchmark, "train_damadics_detector", once)
+        yield
+
+
 @pytest.fixture(scope="session")
 def damadics() -> Path:
     if not (DAMADICS / "OneHourTestData_ExampleII.mat").is_file():
