@@ -1,4 +1,5 @@
-"""Helpers of the live tests: a free port on 127.0.0.1, and waiting on a condition.
+"""Helpers of the live tests: a free port on 127.0.0.1 (``tests/helpers.py``), and waiting
+on a condition.
 
 Servers under test bind port 0 where they can (asyncua's servers read the port back);
 :func:`free_port` is for a port that must be known before anything listens on it (a
@@ -10,15 +11,11 @@ from __future__ import annotations
 
 import asyncio
 import inspect
-import socket
 from collections.abc import Awaitable, Callable
 
+from ..helpers import free_port
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on now (bound to port 0, read back)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+__all__ = ["all_arrived", "free_port", "wait_until"]
 
 
 async def wait_until(

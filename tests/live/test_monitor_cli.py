@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-import socket
 
 import pytest
 
 pytest.importorskip("asyncua")
 
 from valvewatch.cli import main
+
+from ..helpers import free_port
 
 CONFIG = """
 [source]
@@ -32,12 +33,6 @@ input_range = [20.0, 100.0]
 position_range = [0.0, 100.0]
 stale_after_s = 1.0
 """
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_config_error_is_one_line_and_nothing_starts(tmp_path, model_file, capsys):
@@ -63,7 +58,7 @@ def test_config_errors_keep_the_file_s_key_names(tmp_path, model_file, capsys):
 @pytest.mark.slow
 def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_file, capsys):
     cfg = tmp_path / "m.toml"
-    cfg.write_text(CONFIG.format(port=_free_port()))  # nothing listens there
+    cfg.write_text(CONFIG.format(port=free_port()))  # nothing listens there
     assert main(["monitor", str(cfg), "--duration", "2"]) == 0
     capsys.readouterr()
     assert main(["alarms", str(tmp_path / "store"), "--json"]) == 0

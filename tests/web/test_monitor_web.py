@@ -17,11 +17,7 @@ from valvewatch.cli import main
 from valvewatch.live import ConfigError, load_config
 from valvewatch.web import WebSettings, web_settings
 
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+from ..helpers import free_port
 
 
 def test_web_table_is_checked_with_its_keys(tmp_path, model_file, monitor_config):
@@ -54,9 +50,9 @@ def test_web_table_is_checked_with_its_keys(tmp_path, model_file, monitor_config
 
 @pytest.mark.slow
 def test_monitor_serves_the_dashboard_while_it_runs(tmp_path, model_file, monitor_config):
-    port = _free_port()
+    port = free_port()
     cfg = tmp_path / "m.toml"
-    source = f"opc.tcp://127.0.0.1:{_free_port()}"  # nothing listens: signals missing
+    source = f"opc.tcp://127.0.0.1:{free_port()}"  # nothing listens: signals missing
     cfg.write_text(monitor_config(str(model_file), source, extra=f"[web]\nport = {port}\n"))
     seen: list[dict] = []
 
@@ -92,7 +88,7 @@ def test_a_dashboard_that_cannot_bind_leaves_the_monitor_running(
         taken.listen()
         port = taken.getsockname()[1]
         cfg = tmp_path / "m.toml"
-        source = f"opc.tcp://127.0.0.1:{_free_port()}"
+        source = f"opc.tcp://127.0.0.1:{free_port()}"
         cfg.write_text(monitor_config(str(model_file), source, extra=f"[web]\nport = {port}\n"))
         assert main(["monitor", str(cfg), "--duration", "2"]) == 0
     assert "dashboard could not start" in caplog.text
@@ -234,14 +230,14 @@ def test_the_monitors_dashboard_takes_users_tls_hosts_and_timeout(
     tmp_path, model_file, monitor_config
 ):
     _, cert, _ = _web_files(tmp_path / "web")
-    port = _free_port()
+    port = free_port()
     web = (
         f'description = "Feed water control"\narea = "Boiler house"\n[web]\nport = {port}\n'
         'users = "web/users.toml"\nallowed_host = "hmi.plant.example"\n'
         'tls_cert = "web/cert.pem"\ntls_key = "web/key.pem"\ntimeout_s = 1.5\n'
     )
     cfg = tmp_path / "m.toml"
-    source = f"opc.tcp://127.0.0.1:{_free_port()}"  # nothing listens: signals missing
+    source = f"opc.tcp://127.0.0.1:{free_port()}"  # nothing listens: signals missing
     cfg.write_text(monitor_config(str(model_file), source, extra=web))
     url = f"https://127.0.0.1:{port}"
     seen: list[dict] = []
