@@ -256,9 +256,10 @@ class VWChart {
   }
 }
 
-// The signature: input (x) against position (y), drawn from the cells of a grid that the
-// samples visit (the server's signature_cells), darker where the valve spent longer.
-class VWScatter {
+// A small chart on the canvas of its box, redrawn when the box changes size: what the
+// signature and the bar chart share. begin() clears the canvas for the device's pixel
+// ratio and returns the context, its size and the plot area, or null (nothing to draw).
+class VWCanvasChart {
   constructor(box) {
     this.box = box;
     this.canvas = box.querySelector("canvas");
@@ -268,20 +269,30 @@ class VWScatter {
     new ResizeObserver(() => this.draw()).observe(box);
   }
 
-  // data: {x: [...], y: [...], n: [...], x_range, y_range, cells, xLabel, yLabel, message}
   setData(data) { this.data = data; this.draw(); }
 
-  draw() {
+  begin() {
     const dpr = window.devicePixelRatio || 1, c = this.canvas;
     const W = c.clientWidth, H = c.clientHeight;
-    if (!W || !H) return;
+    if (!W || !H) return null;
     c.width = Math.round(W * dpr); c.height = Math.round(H * dpr);
     const g = c.getContext("2d");
     g.setTransform(dpr, 0, 0, dpr, 0, 0);
     g.clearRect(0, 0, W, H);
-    const d = this.data;
-    if (!d) return;
-    const { l, r, t, b } = this.m, w = W - l - r, h = H - t - b;
+    if (!this.data) return null;
+    const { l, r, t, b } = this.m;
+    return { g, W, H, d: this.data, l, r, t, b, w: W - l - r, h: H - t - b };
+  }
+}
+
+// The signature: input (x) against position (y), drawn from the cells of a grid that the
+// samples visit (the server's signature_cells), darker where the valve spent longer.
+// data: {x: [...], y: [...], n: [...], x_range, y_range, cells, xLabel, yLabel, message}
+class VWScatter extends VWCanvasChart {
+  draw() {
+    const p = this.begin();
+    if (!p) return;
+    const { g, W, H, d, l, r, t, b, w, h } = p;
     g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470"; g.strokeStyle = "#e3e7ec";
     if (!d.x.length || !d.x_range) {
       g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
@@ -324,28 +335,11 @@ class VWScatter {
 }
 
 // A bar chart of values over bands ({edges: [...], values: [...], xLabel, yLabel, unit}).
-class VWBars {
-  constructor(box) {
-    this.box = box;
-    this.canvas = box.querySelector("canvas");
-    this.data = null;
-    this.m = { l: 56, r: 12, t: 22, b: 34 };
-    new ResizeObserver(() => this.draw()).observe(box);
-  }
-
-  setData(data) { this.data = data; this.draw(); }
-
+class VWBars extends VWCanvasChart {
   draw() {
-    const dpr = window.devicePixelRatio || 1, c = this.canvas;
-    const W = c.clientWidth, H = c.clientHeight;
-    if (!W || !H) return;
-    c.width = Math.round(W * dpr); c.height = Math.round(H * dpr);
-    const g = c.getContext("2d");
-    g.setTransform(dpr, 0, 0, dpr, 0, 0);
-    g.clearRect(0, 0, W, H);
-    const d = this.data;
-    if (!d) return;
-    const { l, r, t, b } = this.m, w = W - l - r, h = H - t - b;
+    const p = this.begin();
+    if (!p) return;
+    const { g, W, H, d, l, r, t, b, w, h } = p;
     g.font = "11px 'DejaVu Sans', sans-serif"; g.fillStyle = "#5b6470";
     g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, w - 1, h - 1);
     if (!d.values.length) {
