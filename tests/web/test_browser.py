@@ -361,6 +361,12 @@ def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, 
         assert _ink(page, "#chart-position", (0xE0, 0x7B, 0x00)) > 200  # predicted, orange
         assert _ink(page, "#chart-position", (0x1B, 0x1F, 0x24)) > 200  # measured
         assert _ink(page, "#chart-residual", (0x7B, 0x3F, 0xB5)) > 200  # residual, purple
+        # the signature (input against position) and the position histogram are drawn too
+        page.wait_for_function(
+            "() => Number(document.querySelector('#chart-signature').dataset.drawn) > 10"
+            " && Number(document.querySelector('#chart-histogram').dataset.drawn) > 3"
+        )
+        assert _ink(page, "#chart-signature", (0x1F, 0x5F, 0xBF)) > 100  # the cells, blue
         fault = page.inner_text("#last-fault")
         assert "friction rose from 5.0 % to about" in fault
         assert page.inner_text("#alarm-priority") == "high"
