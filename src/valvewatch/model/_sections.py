@@ -209,6 +209,21 @@ def _read_estimator(r: _Reader, est: Any) -> dict[str, Any]:
     return est
 
 
+def _section_header(r: _Reader, sec: Any, name: str, kind: str, versions: tuple[int, ...]) -> None:
+    """A section of its own format: an object whose ``kind`` is ``kind`` and whose
+    ``version`` is one this release reads."""
+    r.obj(sec, name)
+    if sec.get("kind") != kind:
+        raise r.bad(f"{name}.kind", f"'{kind}'", sec.get("kind"))
+    ver = sec.get("version")
+    if not (_is_int(ver) and ver in versions):
+        raise r.bad(
+            f"{name}.version",
+            f"a version this release reads ({', '.join(map(str, versions))})",
+            ver,
+        )
+
+
 def _positive(v: Any) -> bool:
     return _is_number(v) and 0 < v <= 1e9
 
@@ -246,16 +261,7 @@ def _read_physical(r: _Reader, ph: Any) -> dict[str, Any] | None:
     """The healthy valve's physical fit: every field present, known and in its range."""
     if ph is None:
         return None
-    r.obj(ph, "physical")
-    if ph.get("kind") != "physical_fit":
-        raise r.bad("physical.kind", "'physical_fit'", ph.get("kind"))
-    ver = ph.get("version")
-    if not (_is_int(ver) and ver in _PHYSICAL_VERSIONS):
-        raise r.bad(
-            "physical.version",
-            f"a version this release reads ({', '.join(map(str, _PHYSICAL_VERSIONS))})",
-            ver,
-        )
+    _section_header(r, ph, "physical", "physical_fit", _PHYSICAL_VERSIONS)
     unknown = sorted(set(ph) - set(_PHYSICAL_FIELDS) - {"kind", "version"})
     if unknown:
         raise r.fail(f"unknown field 'physical.{unknown[0]}'")
@@ -276,16 +282,7 @@ def _read_routine(r: _Reader, ro: Any) -> dict[str, Any] | None:
     ``detector`` and a ``report`` object (their parts are checked where they are used)."""
     if ro is None:
         return None
-    r.obj(ro, "routine")
-    if ro.get("kind") != "routine":
-        raise r.bad("routine.kind", "'routine'", ro.get("kind"))
-    ver = ro.get("version")
-    if not (_is_int(ver) and ver in _ROUTINE_VERSIONS):
-        raise r.bad(
-            "routine.version",
-            f"a version this release reads ({', '.join(map(str, _ROUTINE_VERSIONS))})",
-            ver,
-        )
+    _section_header(r, ro, "routine", "routine", _ROUTINE_VERSIONS)
     for key in ("detector", "report"):
         r.obj(r.get(ro, key, "routine"), f"routine.{key}")
     return dict(ro)
