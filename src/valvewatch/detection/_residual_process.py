@@ -67,9 +67,10 @@ class ResidualProcess:
         self.n = n
         self.n_eff = float(n / (1.0 + 2.0 * float(np.sum(acf[1:] ** 2))))
         self.confidence = float(confidence)
-        from scipy import stats
+        from scipy import special  # the chi-square quantile, as scipy.stats computes it
 
-        self.variance_ucb = float(var * self.n_eff / stats.chi2.ppf(1.0 - confidence, self.n_eff))
+        q = 2.0 * special.gammaincinv(self.n_eff / 2.0, 1.0 - confidence)
+        self.variance_ucb = float(var * self.n_eff / q)
 
 
 def quadratic_form_quantile(

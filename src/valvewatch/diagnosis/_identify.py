@@ -44,7 +44,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 from .._errors import ModelFileError, ParameterError
 from .._rng import RngLike, as_generator
@@ -481,6 +480,8 @@ def identify_valve(
 
     def fun(x: Array) -> Array:
         return predict([x])[0] - ya
+
+    from scipy.optimize import least_squares  # scipy.optimize: only when a fit is made
 
     best = None
     for x0 in starts:

@@ -53,7 +53,6 @@ from ..detection import (
     find_signal_problems,
     judge_windows,
 )
-from ._diagnose import diagnose_record
 from ._forward import Candidate, Segment, predict_segments
 from ._identify import PhysicalFit, identify_valve
 from ._result import Diagnosis
@@ -376,6 +375,8 @@ class PhysicalDetector:
         ua = advance_input(ua, self.input_advance, segs)
         yc = np.where(judgement.problems.mask, judgement.prediction, ya)
         stops = travel_stop_windows(ua, yc, dt, self.fit, window=self.window, segments=segs)
+        from ._diagnose import diagnose_record  # scipy.stats: only for flagged windows
+
         return diagnose_record(ua, yc, dt, self.fit, flagged[:max_windows] + stops,
                                context=self.window, segments=segs)  # fmt: skip
 
