@@ -24,6 +24,7 @@ from ._alarm import (
     initial_status,
     step,
 )
+from ._onset import ScoredWindow, estimate_onset
 from ._states import PRIORITIES
 
 __all__ = [
@@ -37,11 +38,13 @@ __all__ = [
     "AlarmStatus",
     "RemoveFromService",
     "ReturnToService",
+    "ScoredWindow",
     "Shelve",
     "Tick",
     "Transition",
     "Unshelve",
     "Window",
+    "estimate_onset",
     "flood_count",
     "initial_status",
     "step",

@@ -238,6 +238,16 @@ class Transition:
     ranked : str
         With ``diagnosis``, its ranked hypotheses as JSON text (a list of ``{"fault",
         "score", "probability", "size", "unit", "interval", ...}``); else empty.
+    condition, action : str
+        On a raise (and a late ``diagnosed`` row), the valve's condition in words
+        (``'friction rose from 5.0 % to about 10 % of stroke'``, ``'diagnosis coming'``)
+        and the recommended action; else empty. ``cause`` keeps the detector's sentence.
+    onset : float or None
+        On a raise, the estimated onset of the fault, s.
+    window_seq : int or None
+        On a late diagnosis, the number of the window diagnosed.
+    fault : str or None
+        The diagnosis's top fault kind (``'friction'``, ..., ``'unknown'``).
     """
 
     time: float
@@ -249,3 +259,8 @@ class Transition:
     priority: str = "low"
     diagnosis: str = ""
     ranked: str = ""
+    condition: str = ""
+    action: str = ""
+    onset: float | None = None
+    window_seq: int | None = None
+    fault: str | None = None

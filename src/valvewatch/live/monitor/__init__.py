@@ -7,15 +7,15 @@ frozen-value watch; ``_judging`` the alarm stepped and the status for pending ve
 """
 
 from ._commit import CommitJob, CommitResult
-from ._diagnose_step import diagnose_pending
+from ._diagnose_step import DiagnosisQueue
 from ._diagnosis import WindowDiagnosis
 from ._monitor import PendingWindow, ValveMonitor
 
 __all__ = [
     "CommitJob",
     "CommitResult",
+    "DiagnosisQueue",
     "PendingWindow",
     "ValveMonitor",
     "WindowDiagnosis",
-    "diagnose_pending",
 ]

@@ -12,18 +12,52 @@ windows, journal rows and the valve's state in one :meth:`Store.transaction`.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ...ne107 import NE107
 from .._status import WindowEvidence
-from ..alarms import AlarmStatus, Transition
+from ..alarms import AlarmState, AlarmStatus, ScoredWindow, Transition
 from ..config import ValveConfig
-from ..store import Store, WindowRecord, status_inputs_to_dict
+from ..store import DIAGNOSED, Store, WindowRecord, status_inputs_to_dict
+from ._diagnosis import WindowDiagnosis
 from ._judging import PendingWindow, judge
 
-__all__ = ["CommitJob", "CommitResult"]
+__all__ = ["CommitJob", "CommitResult", "LateDiagnosis"]
+
+
+class LateDiagnosis(NamedTuple):
+    """A faulty window diagnosed after it was stored (queued: see ``_diagnose_step``).
+
+    ``seq`` is its number, ``raised`` whether it raised the alarm, ``time`` the valve's
+    last sample time when the diagnosis was made (the journal row's time).
+    """
+
+    seq: int
+    raised: bool
+    diagnosis: WindowDiagnosis
+    time: float
+
+    def row(self, state: AlarmState, priority: str) -> Transition:
+        """The journal row: ``diagnosed`` for the raising window (the alarm takes its
+        diagnosis), ``window_diagnosed`` for another one."""
+        d = self.diagnosis
+        what = "the window that raised the alarm" if self.raised else "a faulty window"
+        return Transition(
+            self.time,
+            state,
+            state,
+            f"window {self.seq} ({what}) diagnosed: {d.condition or d.text}",
+            DIAGNOSED if self.raised else "window_diagnosed",
+            priority=priority,
+            diagnosis=d.text,
+            ranked=d.ranked,
+            condition=d.condition,
+            action=d.action,
+            window_seq=self.seq,
+            fault=d.fault,
+        )
 
 
 @dataclass(frozen=True)
@@ -58,6 +92,8 @@ class CommitJob:
     evidence: WindowEvidence | None
     signal_problem: str | None
     now: float
+    recent: tuple[ScoredWindow, ...] = ()
+    late: tuple[LateDiagnosis, ...] = ()
 
     @property
     def valve(self) -> str:
@@ -77,6 +113,7 @@ class CommitJob:
                 reasons=self.reasons,
                 evidence=self.evidence,
                 signal_problem=self.signal_problem,
+                recent=self.recent,
             )
             tx.add_windows(j.records)
             tx.add_traces(
@@ -87,6 +124,7 @@ class CommitJob:
                 ]
             )
             tx.add_transitions(j.transitions)
+            tx.add_transitions([x.row(j.alarm.state, self.cfg.alarm.priority) for x in self.late])
             for t, event, cause in self.notes:
                 tx.note(t, event, cause)
             tx.state = replace(

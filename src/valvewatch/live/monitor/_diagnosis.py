@@ -25,9 +25,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..._advice import advice, condition_words
 from ..._errors import ParameterError
 
-__all__ = ["DiagnosisJob", "WindowDiagnosis", "diagnose_job", "healthy_fit", "not_diagnosed"]
+__all__ = [
+    "COMING",
+    "DiagnosisJob",
+    "WindowDiagnosis",
+    "diagnose_job",
+    "healthy_fit",
+    "not_diagnosed",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -59,6 +67,9 @@ class WindowDiagnosis:
         The diagnosis in words (``Diagnosis.describe``), or why there is none.
     ranked : str
         The ranked hypotheses as JSON text (``Diagnosis.to_dict``); empty without one.
+    condition, action : str
+        The valve's condition in words and the recommended action
+        (:mod:`valvewatch._advice`); empty without a diagnosis.
     """
 
     fault: str | None
@@ -66,6 +77,8 @@ class WindowDiagnosis:
     unit: str | None
     text: str
     ranked: str = ""
+    condition: str = ""
+    action: str = ""
 
     @property
     def diagnosed(self) -> bool:
@@ -75,6 +88,10 @@ class WindowDiagnosis:
 def not_diagnosed(reason: str) -> WindowDiagnosis:
     """A :class:`WindowDiagnosis` that says why there is none."""
     return WindowDiagnosis(None, None, None, reason)
+
+
+#: What a faulty window queued for its diagnosis says until the diagnosis is made.
+COMING = WindowDiagnosis(None, None, None, "diagnosis coming", condition="diagnosis coming")
 
 
 def healthy_fit(model: Any) -> tuple[Any, str]:
@@ -119,10 +136,14 @@ def diagnose_job(fit: Any, job: DiagnosisJob, input_range: tuple[float, float]) 
         return not_diagnosed("no diagnosis: no window")
     ranked = json.dumps(_finite(d.to_dict()))
     if d.unknown:
-        return WindowDiagnosis("unknown", None, None, d.describe(), ranked)
+        words = condition_words("unknown", None, None)
+        return WindowDiagnosis(
+            "unknown", None, None, d.describe(), ranked, words, advice("unknown")
+        )
     b = d.best
     size = None if b.size is None or not math.isfinite(b.size) else float(b.size)
-    return WindowDiagnosis(b.fault, size, b.unit, d.describe(), ranked)
+    words = condition_words(b.fault, size, b.unit, b.baseline)
+    return WindowDiagnosis(b.fault, size, b.unit, d.describe(), ranked, words, advice(b.fault))
 
 
 def run_job(

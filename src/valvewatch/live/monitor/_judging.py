@@ -18,12 +18,20 @@ from numpy.typing import NDArray
 from ...detection import WindowVerdict
 from ...ne107 import NE107
 from .._status import WindowEvidence, device_status, evidence_of
-from ..alarms import AlarmState, AlarmStatus, Transition, Window, step
+from ..alarms import (
+    AlarmState,
+    AlarmStatus,
+    ScoredWindow,
+    Transition,
+    Window,
+    estimate_onset,
+    step,
+)
 from ..config import ValveConfig
 from ..store import TraceRecord, WindowRecord
-from ._diagnosis import DiagnosisJob, WindowDiagnosis
+from ._diagnosis import COMING, DiagnosisJob, WindowDiagnosis, not_diagnosed
 
-__all__ = ["Judgement", "PendingWindow", "judge", "pending_window"]
+__all__ = ["Judgement", "PendingWindow", "judge", "pending_window", "raises"]
 
 
 @dataclass(frozen=True)
@@ -104,8 +112,13 @@ def judge(
     reasons: tuple[str, ...],
     evidence: WindowEvidence | None,
     signal_problem: str | None,
+    recent: Sequence[ScoredWindow] = (),
 ) -> Judgement:
     """Step ``alarm`` with each pending verdict, numbering the windows after ``seq``.
+
+    A raise carries the raising window's diagnosis: its words, the valve's condition and
+    the recommended action (``'diagnosis coming'`` while it is queued), and the fault's
+    onset estimated from the windows' scores (:func:`estimate_onset`).
 
     Parameters
     ----------
@@ -121,19 +134,18 @@ def judge(
         The last judged window's evidence before the verdicts.
     signal_problem : {'bad', 'stale', 'missing', 'clock_ahead'} or None
         What is wrong with the signals now.
+    recent : sequence of ScoredWindow
+        The valve's windows before the pending ones, oldest first (for the onset).
     """
     records: list[WindowRecord] = []
     trans: list[Transition] = []
+    scored = list(recent)
     for pw in pending:
         alarm, tr = step(alarm, Window(pw.end_time, pw.verdict.faulty), cfg.alarm)
-        d = pw.diagnosis
-        if d is not None and d.diagnosed:  # the raise carries the window's diagnosis
-            tr = tuple(
-                replace(t, diagnosis=d.text, ranked=d.ranked)
-                if t.to_state is AlarmState.UNACKNOWLEDGED
-                else t
-                for t in tr
-            )
+        scored.append(ScoredWindow(pw.start_time, pw.end_time, pw.verdict.score, pw.verdict.faulty))
+        if any(raises(t) for t in tr):
+            onset = estimate_onset(scored, float(cfg.rule.threshold_))
+            tr = tuple(_raise(t, pw.diagnosis, onset) if raises(t) else t for t in tr)
         trans += tr
         r = device_status(
             alarm_state=alarm.state,
@@ -163,12 +175,31 @@ def judge(
     return Judgement(alarm, records, trans, status, reasons, evidence)
 
 
+def raises(t: Transition) -> bool:
+    """Whether ``t`` is a window's raise of the alarm."""
+    return t.event == "window" and t.to_state is AlarmState.UNACKNOWLEDGED
+
+
+def _raise(t: Transition, d: WindowDiagnosis | None, onset: float | None) -> Transition:
+    """The raise ``t`` with the raising window's diagnosis (or 'diagnosis coming')."""
+    d = COMING if d is None else d
+    return replace(
+        t,
+        diagnosis=d.text if d.diagnosed else "",
+        ranked=d.ranked,
+        condition=d.condition,
+        action=d.action,
+        onset=onset,
+        fault=d.fault,
+    )
+
+
 def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107) -> WindowRecord:
     """The stored form of a pending verdict, as window number ``seq``."""
     v = pw.verdict
     d = pw.diagnosis
     if d is None and v.faulty:
-        d = WindowDiagnosis(None, None, None, "not diagnosed (no samples, or no time left)")
+        d = COMING if pw.job is not None else not_diagnosed("not diagnosed (no samples)")
     return WindowRecord(
         seq=seq,
         start_time=pw.start_time,

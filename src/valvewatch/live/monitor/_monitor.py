@@ -46,6 +46,7 @@ stand.
 
 from __future__ import annotations
 
+import collections
 import logging
 import math
 from dataclasses import replace
@@ -57,12 +58,12 @@ from numpy.typing import NDArray
 from ...detection import StreamingDetector
 from ...ne107 import NE107
 from .._status import WindowEvidence
-from ..alarms import AlarmStatus, Transition, initial_status
+from ..alarms import AlarmStatus, ScoredWindow, Transition, initial_status
 from ..config import ValveConfig
 from ..store import Store, ValveState, WindowRecord, to_datetime
-from ._commit import CommitJob, CommitResult
-from ._diagnosis import WindowDiagnosis, run_job
-from ._judging import Judgement, PendingWindow, judge, pending_window
+from ._commit import CommitJob, CommitResult, LateDiagnosis
+from ._diagnosis import COMING, WindowDiagnosis, run_job
+from ._judging import Judgement, PendingWindow, judge, pending_window, raises
 from ._signal_track import SNAP_S, SignalTrack
 
 __all__ = ["PendingWindow", "ValveMonitor"]
@@ -70,6 +71,11 @@ __all__ = ["PendingWindow", "ValveMonitor"]
 logger = logging.getLogger(__name__)
 
 _STATE_VERSION = 1
+#: Committed faulty windows whose diagnosis may wait in the queue, per valve; beyond it
+#: the oldest that did not raise the alarm are given up (journaled).
+MAX_QUEUED = 32
+#: Judged windows kept for the onset estimate of a raise.
+RECENT = 64
 
 
 class ValveMonitor:
@@ -119,6 +125,10 @@ class ValveMonitor:
         #: The diagnosis of the last committed faulty window, in words ("" before one).
         self.diagnosis_text = ""
         self._pending: list[PendingWindow] = []
+        # committed faulty windows whose diagnosis is queued: (window, number, raised)
+        self._queued: list[tuple[PendingWindow, int, bool]] = []
+        self._late: list[LateDiagnosis] = []  # diagnoses of queued windows, to journal
+        self._recent: collections.deque[ScoredWindow] = collections.deque(maxlen=RECENT)
         self._notes: list[tuple[float, str, str]] = []
         self._resume: dict[str, Any] | None = None
         self._first_segment = True
@@ -454,8 +464,20 @@ class ValveMonitor:
     # --- diagnosis -----------------------------------------------------------------------
 
     def undiagnosed(self) -> list[PendingWindow]:
-        """Pending faulty windows not yet diagnosed (their :attr:`PendingWindow.job`)."""
-        return [pw for pw in self._pending if pw.job is not None and pw.diagnosis is None]
+        """Faulty windows not yet diagnosed (their :attr:`PendingWindow.job`): pending
+        ones, and committed ones whose diagnosis is queued, in the order they are to be
+        diagnosed (see :meth:`diagnosis_order`)."""
+        return [pw for _rank, pw in self.diagnosis_order()]
+
+    def diagnosis_order(self) -> list[tuple[int, PendingWindow]]:
+        """The undiagnosed windows with their rank, lowest first: 0 a queued window that
+        raised the alarm, 1 a pending one while the alarm is not active (it may raise
+        it), 2 the others; oldest first within a rank."""
+        pend = [pw for pw in self._pending if pw.job is not None and pw.diagnosis is None]
+        rank = 2 if self.alarm.active else 1
+        out = [(0 if raised else 2, pw) for pw, _seq, raised in self._queued]
+        out += [(rank, pw) for pw in pend]
+        return sorted(out, key=lambda x: x[0])
 
     def diagnose(self, pw: PendingWindow) -> WindowDiagnosis:
         """Diagnose one pending window's job (thread-safe; never raises)."""
@@ -463,17 +485,55 @@ class ValveMonitor:
         return run_job(self.cfg.model, self._fit_cache, pw.job, self.cfg.input_range)
 
     def set_diagnosis(self, pw: PendingWindow, d: WindowDiagnosis) -> None:
-        """Attach ``d`` to the pending window ``pw`` (ignored if it was committed since)."""
+        """Attach ``d`` to the pending window ``pw``; for a committed one whose diagnosis
+        was queued, journal it with the next commit (ignored if it was given up)."""
         for i, p in enumerate(self._pending):
             if p is pw:
                 self._pending[i] = replace(p, diagnosis=d)
+                return
+        for i, (p, seq, raised) in enumerate(self._queued):
+            if p is pw:
+                del self._queued[i]
+                t = self.last_time if self.last_time is not None else pw.end_time
+                self._late.append(LateDiagnosis(seq, raised, d, t))
+                if raised or self.diagnosis_text == COMING.text:
+                    self.diagnosis_text = d.text
+                return
 
     def diagnose_pending(self) -> int:
-        """Diagnose every undiagnosed pending window here and now; return how many."""
+        """Diagnose every undiagnosed window (pending and queued) here and now; return
+        how many."""
         todo = self.undiagnosed()
         for pw in todo:
             self.set_diagnosis(pw, self.diagnose(pw))
         return len(todo)
+
+    def _queue_diagnoses(self, pending: tuple[PendingWindow, ...], j: Judgement) -> None:
+        """Queue the committed faulty windows left undiagnosed; give up the oldest that
+        did not raise the alarm beyond :data:`MAX_QUEUED` (journaled)."""
+        raised_at = {t.time for t in j.transitions if raises(t)}
+        for pw, r in zip(pending, j.records, strict=True):
+            self._recent.append(ScoredWindow(r.start_time, r.end_time, r.score, r.faulty))
+            raised = pw.end_time in raised_at
+            if pw.job is not None and pw.diagnosis is None:
+                self._queued.append((pw, r.seq, raised))
+            d = pw.diagnosis
+            if raised:
+                self.diagnosis_text = COMING.text if d is None else d.text
+            elif r.faulty and d is not None and d.diagnosed:
+                if self.diagnosis_text != COMING.text:
+                    self.diagnosis_text = d.text
+        while len(self._queued) > MAX_QUEUED:
+            i = next((k for k, q in enumerate(self._queued) if not q[2]), None)
+            if i is None:
+                break  # a raise is never given up
+            pw, seq, _raised = self._queued.pop(i)
+            self.note(
+                pw.end_time,
+                "diagnosis_given_up",
+                f"window {seq} not diagnosed: more than {MAX_QUEUED} faulty windows waited "
+                "for a diagnosis (the oldest that did not raise the alarm is given up)",
+            )
 
     # --- commit --------------------------------------------------------------------------
 
@@ -551,19 +611,20 @@ class ValveMonitor:
             evidence=self.last_evidence,
             signal_problem=signal_problem,
             now=float(now if now is not None else 0.0),
+            recent=tuple(self._recent),
+            late=tuple(self._late),
         )
         j = self._judge(self.alarm, self.seq, signal_problem)
         self._pending.clear()
+        self._late.clear()
         self._notes.clear()
+        self._queue_diagnoses(job.pending, j)  # windows given up: noted for the next commit
         self._last_problem = signal_problem
         self._committed_once = True
         self.last_evidence = j.evidence
         self.alarm, self.status, self.reasons = j.alarm, j.status, j.reasons
         self.seq += len(job.pending)
         self.in_flight += 1
-        for r in j.records:
-            if r.faulty and r.diagnosis:
-                self.diagnosis_text = r.diagnosis
         return job, (j.records[-1] if j.records else None)
 
     def committed(self, result: CommitResult) -> None:
@@ -610,6 +671,7 @@ class ValveMonitor:
             reasons=self.reasons,
             evidence=self.last_evidence,
             signal_problem=signal_problem,
+            recent=tuple(self._recent),
         )
         self._judged = (key, (seq, signal_problem), j)
         return j
@@ -618,6 +680,7 @@ class ValveMonitor:
         """Whether :meth:`commit` would write: verdicts or notes wait, or the problem changed."""
         return bool(
             self._pending
+            or self._late
             or self._notes
             or signal_problem != self._last_problem
             or not self._committed_once

@@ -20,10 +20,12 @@ One asyncio loop runs:
   (see :class:`ValveMonitor`), and a valve whose samples are all refused so is
   ``clock_ahead`` instead of stale (Failure, with that reason);
 * the **diagnosis**: between processing and committing, each flush diagnoses the
-  windows just judged faulty (:mod:`valvewatch.live.monitor._diagnosis`) in one worker thread,
-  at most :data:`MAX_DIAGNOSES` per flush (valves whose alarm is not yet active first)
-  and for at most ``max(2, flush_s)`` s; a window left over, or whose diagnosis fails,
-  is committed with the reason instead, and monitoring goes on;
+  windows judged faulty (:mod:`valvewatch.live.monitor._diagnosis`) in one worker thread,
+  the windows that raised an alarm first, at most :data:`MAX_DIAGNOSES` in the worker at
+  a time, waiting for them at most ``max(2, flush_s)`` s; a window not diagnosed by then
+  is committed as "diagnosis coming" and diagnosed at a later flush, the alarm updated
+  when it is done (:mod:`valvewatch.live.monitor._diagnose_step`); a diagnosis that fails
+  is committed with the reason, and monitoring goes on;
 * the **server** (with ``[server] endpoint``): the monitor's own OPC UA server
   (:class:`MonitorServer`), whose variables change with a valve's window, alarm or
   status, and whose methods go through :func:`apply_and_read` as ``valvewatch alarms``;
@@ -56,7 +58,7 @@ from asyncua import Client, Node, ua
 
 from ..._errors import ValvewatchError
 from ..config import MonitorConfig
-from ..monitor import CommitResult, ValveMonitor, diagnose_pending
+from ..monitor import CommitResult, DiagnosisQueue, ValveMonitor
 from ..store import DayCompactor, Store, StoreWriter, WindowRecord, apply_and_read
 from . import _heap
 from ._client import SampleHandler, resolve_signals, subscribe_every_sample
@@ -69,7 +71,7 @@ logger = logging.getLogger(__name__)
 
 #: Longest wall-clock time between two runs of a valve's detector, s.
 _PROCESS_EVERY_S = 30.0
-#: Faulty windows diagnosed per flush at most (one takes ~0.05 s of the worker thread).
+#: Faulty windows in the diagnosis worker at a time, at most.
 MAX_DIAGNOSES = 20
 
 
@@ -124,6 +126,7 @@ class MonitorService:
         self._wake = asyncio.Event()  # set when a valve's window can complete
         self._started = time.monotonic()
         self._diag_pool: concurrent.futures.ThreadPoolExecutor | None = None
+        self._diag_queue: DiagnosisQueue | None = None
 
     def stop(self) -> None:
         """Ask the service to stop (safe from a signal handler)."""
@@ -228,16 +231,14 @@ class MonitorService:
     async def diagnose(self) -> int:
         """Diagnose the pending faulty windows in the worker thread (see the module notes).
 
-        Returns how many were diagnosed; those left over (beyond :data:`MAX_DIAGNOSES`,
-        or not done in time) are marked as not diagnosed, with the reason.
+        Returns how many diagnoses were taken; those not done in time stay in the
+        worker and are taken at a later flush (their windows queued meanwhile).
         """
-        if self._diag_pool is None:
+        if self._diag_queue is None:
             self._diag_pool = concurrent.futures.ThreadPoolExecutor(1, "valvewatch-diagnosis")
-        return await diagnose_pending(
-            list(self.monitors.values()),
-            self._diag_pool,
-            limit=MAX_DIAGNOSES,
-            timeout_s=max(2.0, self.cfg.flush_s),
+            self._diag_queue = DiagnosisQueue(self._diag_pool, limit=MAX_DIAGNOSES)
+        return await self._diag_queue.step(
+            list(self.monitors.values()), timeout_s=max(2.0, self.cfg.flush_s)
         )
 
     def process(self, *, force: bool = False) -> int:

@@ -10,6 +10,7 @@ a stored alarm (``alarms ack`` and the dashboard).
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action, apply_and_read
+from ._journal import DIAGNOSED
 from ._store import (
     SCHEMA_VERSION,
     WINDOW_COLUMNS,
@@ -30,6 +31,7 @@ from ._writer import DayCompactor, StoreWriteError, StoreWriter
 
 __all__ = [
     "ACTIONS",
+    "DIAGNOSED",
     "SCHEMA_VERSION",
     "TRACES",
     "WINDOWS",

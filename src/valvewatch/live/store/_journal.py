@@ -6,10 +6,13 @@ per alarm state change or noted event, :class:`JournalEntry`). The functions her
 an open connection; transactions are the caller's (:meth:`Store.transaction`).
 
 The journal's columns ``priority``, ``diagnosis`` and ``ranked`` (the alarm's ISA-18.2
-priority, and on a raise the diagnosis in words and its ranked hypotheses as JSON) came
-after the first stores were written: :func:`open_database` adds them to an older store
-it can write (``ALTER TABLE ... ADD COLUMN``, NULL in the old rows), and a store it
-cannot write reads with them NULL. The schema version stays 1: the change only adds.
+priority, and on a raise the diagnosis in words and its ranked hypotheses as JSON), and
+``condition``, ``action``, ``onset``, ``window_seq`` and ``fault`` (the valve's condition in
+words, the recommended action, the estimated onset, Unix s, the window diagnosed and its
+top fault kind) came after the first stores were written: :func:`open_database` adds
+them to an older store it can write (``ALTER TABLE ... ADD COLUMN``, NULL in the old
+rows), and a store it cannot write reads with them NULL. The schema version stays 1:
+the change only adds.
 """
 
 from __future__ import annotations
@@ -23,19 +26,22 @@ from pathlib import Path
 
 from ..._errors import DataError
 from ...ne107 import NE107
-from ..alarms import AlarmConfig, AlarmStatus
+from ..alarms import AlarmConfig, AlarmStatus, Transition
 from ._records import JournalEntry, ValveState
 
 __all__ = [
     "DB",
+    "DIAGNOSED",
     "SCHEMA_VERSION",
     "committed_seq",
     "insert_journal",
     "last_change",
     "last_raise",
+    "late_diagnoses",
     "open_database",
     "read_state",
     "select_journal",
+    "transition_row",
     "write_state",
 ]
 
@@ -68,7 +74,12 @@ CREATE TABLE IF NOT EXISTS journal (
     by TEXT NOT NULL,
     priority TEXT,
     diagnosis TEXT,
-    ranked TEXT
+    ranked TEXT,
+    condition TEXT,
+    action TEXT,
+    onset REAL,
+    window_seq INTEGER,
+    fault TEXT
 );
 CREATE INDEX IF NOT EXISTS journal_valve_time ON journal (valve, time);
 """
@@ -156,8 +167,19 @@ def _holds_parts(path: Path) -> bool:
     return any(p.is_file() for root in roots if root.is_dir() for p in root.rglob("*"))
 
 
-#: Journal columns added after schema version 1 was first written (NULL in old rows).
-JOURNAL_EXTRA = ("priority", "diagnosis", "ranked")
+#: Journal columns added after schema version 1 was first written (NULL in old rows),
+#: with their SQL types.
+JOURNAL_TYPES = {
+    "priority": "TEXT",
+    "diagnosis": "TEXT",
+    "ranked": "TEXT",
+    "condition": "TEXT",
+    "action": "TEXT",
+    "onset": "REAL",
+    "window_seq": "INTEGER",
+    "fault": "TEXT",
+}
+JOURNAL_EXTRA = tuple(JOURNAL_TYPES)
 
 
 def _journal_columns(con: sqlite3.Connection) -> set[str]:
@@ -170,7 +192,7 @@ def _add_journal_columns(con: sqlite3.Connection) -> None:
     for c in JOURNAL_EXTRA:
         if c not in have:
             try:
-                con.execute(f"ALTER TABLE journal ADD COLUMN {c} TEXT")
+                con.execute(f"ALTER TABLE journal ADD COLUMN {c} {JOURNAL_TYPES[c]}")
             except sqlite3.OperationalError:  # read-only: read them as NULL
                 return
 
@@ -230,12 +252,23 @@ def committed_seq(con: sqlite3.Connection, valve: str) -> int:
 
 def insert_journal(con: sqlite3.Connection, valve: str, rows: Iterable[tuple[object, ...]]) -> None:
     """Add journal rows of ``valve``: (time, event, from state, to state, cause, by), and
-    optionally (priority, diagnosis, ranked) after them (NULL when left out)."""
+    optionally the :data:`JOURNAL_EXTRA` columns after them (NULL when left out)."""
+    n = 6 + len(JOURNAL_EXTRA)
+    cols = ", ".join(JOURNAL_EXTRA)
     con.executemany(
-        "INSERT INTO journal (valve, time, event, from_state, to_state, cause, by, "
-        "priority, diagnosis, ranked) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-        [(valve, *row, *(None,) * (9 - len(row))) for row in rows],
+        f"INSERT INTO journal (valve, time, event, from_state, to_state, cause, by, {cols}) "
+        f"VALUES (?{', ?' * n})",
+        [(valve, *row, *(None,) * (n - len(row))) for row in rows],
     )
+
+
+def transition_row(t: Transition) -> tuple[object, ...]:
+    """The journal row of an alarm state change (or a late diagnosis), for
+    :func:`insert_journal`."""
+    f, to = t.from_state.value, t.to_state.value
+    extra = (t.priority, t.diagnosis or None, t.ranked or None, t.condition or None)
+    more = (t.action or None, t.onset, t.window_seq, t.fault)
+    return (t.time, t.event, f, to, t.cause, t.by, *extra, *more)
 
 
 def select_journal(
@@ -259,18 +292,48 @@ def select_journal(
     return [JournalEntry(*r) for r in con.execute(q, args)]
 
 
-def last_raise(con: sqlite3.Connection, valve: str) -> tuple[float, str, str] | None:
-    """Time, diagnosis (words) and ranked hypotheses (JSON) of the valve's last raise
-    that carries a diagnosis, or None (none, or an older store)."""
-    if "diagnosis" not in _journal_columns(con):
-        return None
+#: The journal's event for the late diagnosis of the window that raised the alarm.
+DIAGNOSED = "diagnosed"
+
+
+def last_raise(con: sqlite3.Connection, valve: str) -> dict[str, object] | None:
+    """What the journal says of the valve's last raise (by a window): its time and
+    cause, and its diagnosis (``diagnosis``, ``ranked``, ``condition``, ``action``,
+    ``onset``) as given on the raise or by a later ``diagnosed`` row; None if none."""
+    have = _journal_columns(con)
+    extra = ", ".join(c if c in have else "NULL" for c in JOURNAL_EXTRA)
     row = con.execute(
-        "SELECT time, diagnosis, ranked FROM journal WHERE valve = ? AND "
-        "to_state = 'unacknowledged' AND diagnosis IS NOT NULL AND diagnosis != '' "
+        f"SELECT id, time, cause, {extra} FROM journal WHERE valve = ? AND event = 'window' "
+        "AND to_state = 'unacknowledged' AND from_state != to_state "
         "ORDER BY time DESC, id DESC LIMIT 1",
         (valve,),
     ).fetchone()
-    return None if row is None else (row[0], row[1], row[2] or "")
+    if row is None:
+        return None
+    later = con.execute(
+        f"SELECT id, time, cause, {extra} FROM journal WHERE valve = ? AND event = ? "
+        "AND id > ? ORDER BY id DESC LIMIT 1",
+        (valve, DIAGNOSED, row[0]),
+    ).fetchone()
+    d = dict(zip(JOURNAL_EXTRA, (later or row)[3:], strict=True))
+    d["raised"], d["detail"] = row[1], row[2]
+    return d
+
+
+def late_diagnoses(con: sqlite3.Connection, valve: str | None) -> list[tuple[object, ...]]:
+    """Windows diagnosed after they were stored: (valve, window_seq, fault, diagnosis,
+    ranked), oldest first (none in an older store)."""
+    if "window_seq" not in _journal_columns(con):
+        return []
+    q = (
+        "SELECT valve, window_seq, fault, diagnosis, ranked FROM journal WHERE "
+        "window_seq IS NOT NULL AND event IN (?, ?)"
+    )
+    args: list[object] = [DIAGNOSED, "window_diagnosed"]
+    if valve is not None:
+        q += " AND valve = ?"
+        args.append(valve)
+    return list(con.execute(q + " ORDER BY id", args))
 
 
 def last_change(con: sqlite3.Connection, valve: str) -> tuple[float, str] | None:

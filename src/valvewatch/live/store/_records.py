@@ -13,6 +13,7 @@ import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from ..._advice import advice, signals_lost_words
 from ..._errors import ParameterError
 from ...ne107 import NE107
 from .._status import TrainingEnvelope, WindowEvidence, device_status
@@ -147,11 +148,17 @@ class JournalEntry:
     priority: str | None = None
     diagnosis: str | None = None
     ranked: str | None = None
+    condition: str | None = None
+    action: str | None = None
+    onset: float | None = None
+    window_seq: int | None = None
+    fault: str | None = None
 
     def to_dict(self) -> dict[str, object]:
         """The row as JSON: ``ranked`` parsed (the list of hypotheses, or None)."""
         d = asdict(self)
         d["time"] = to_datetime(self.time)
+        d["onset"] = to_datetime(self.onset)
         d["ranked"] = self.parse_ranked(self.ranked)
         return d
 
@@ -205,11 +212,26 @@ def status_from_inputs(st: ValveState, alarm: AlarmStatus) -> tuple[NE107, tuple
 def alarm_dict(
     st: ValveState,
     last: tuple[float, str] | None,
-    diag: tuple[float, str, str] | None,
+    diag: dict[str, Any] | None,
 ) -> dict[str, Any]:
     """A valve's alarm as :meth:`Store.alarms` gives it, from its state, its last state
-    change (time, cause) and its last diagnosed raise (time, words, ranked JSON)."""
+    change (time, cause) and its last raise with its diagnosis (``last_raise``).
+
+    ``cause`` is the valve's condition in words (``'friction rose from 5.0 % to about
+    10 % of stroke'``, ``'diagnosis coming'``, and ``'signals lost since 14:02 UTC'``
+    first while the signals are lost), falling back to the last state change's cause;
+    ``detail`` is the detector's sentence (the state change's cause).
+    """
     a = st.alarm
+    d = diag or {}
+    problem = None if st.status_inputs is None else st.status_inputs.get("signal_problem")
+    causes = [str(d["condition"])] if d.get("condition") else []
+    actions = [str(d["action"])] if d.get("action") else []
+    if problem in ("stale", "missing"):
+        since = to_datetime(st.last_sample_time)
+        causes.insert(0, signals_lost_words(None if since is None else since[11:16] + " UTC"))
+        actions.insert(0, advice("signals_lost"))
+    detail = None if last is None else last[1]
     return {
         "valve": st.valve,
         "state": a.state.value,
@@ -223,8 +245,11 @@ def alarm_dict(
         "status_code": int(st.status),
         "reasons": list(st.reasons),
         "last_change": None if last is None else to_datetime(last[0]),
-        "cause": None if last is None else last[1],
+        "cause": "; ".join(causes) if causes else detail,
+        "detail": detail,
+        "action": "; ".join(actions) or None,
+        "onset": to_datetime(d.get("onset")),
         "priority": st.alarm_config.priority,
-        "diagnosis": None if diag is None else diag[1],
-        "ranked": None if diag is None else JournalEntry.parse_ranked(diag[2]),
+        "diagnosis": d.get("diagnosis"),
+        "ranked": JournalEntry.parse_ranked(d.get("ranked")),
     }

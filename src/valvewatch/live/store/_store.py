@@ -64,9 +64,11 @@ from ._journal import (
     insert_journal,
     last_change,
     last_raise,
+    late_diagnoses,
     open_database,
     read_state,
     select_journal,
+    transition_row,
     write_state,
 )
 from ._parts import (
@@ -94,6 +96,7 @@ from ._windows import (
     WINDOW_SCHEMA,
     WINDOWS,
     read_history,
+    with_late_diagnoses,
     write_parts,
 )
 
@@ -154,10 +157,7 @@ class StoreTransaction:
 
     def add_transitions(self, transitions: Sequence[Transition]) -> None:
         """Journal alarm state changes (with their priority and any diagnosis)."""
-        for t in transitions:
-            f, to = t.from_state.value, t.to_state.value
-            extra = (t.priority, t.diagnosis or None, t.ranked or None)
-            self._journal.append((t.time, t.event, f, to, t.cause, t.by, *extra))
+        self._journal.extend(transition_row(t) for t in transitions)
 
     def note(self, time: float, event: str, cause: str, by: str = "") -> None:
         """Journal something that is not a state change (a gap, a restart)."""
@@ -484,9 +484,9 @@ class Store:
         """
         valves = [check_valve_name(valve)] if valve is not None else self.valves()
         root = self.path / WINDOWS
-        return read_history(
-            root, valves, lambda v: committed_seq(self._con, v), since, until, self._lister(root)
-        )
+        h = read_history(root, valves, functools.partial(committed_seq, self._con), since, until,
+                         self._lister(root))  # fmt: skip
+        return with_late_diagnoses(h, late_diagnoses(self._con, valve and valves[0]))
 
     def trace(self, valve: str, since: float | None = None, until: float | None = None) -> Trace:
         """The committed samples of one valve whose time is in ``[since, until)``, Unix s.

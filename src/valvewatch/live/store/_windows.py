@@ -24,7 +24,7 @@ import pyarrow.parquet as pq
 
 from ...ne107 import NE107
 from ._parts import PLACE_TAG, STORE_TAG, Part, temp_name
-from ._records import WindowRecord
+from ._records import JournalEntry, WindowRecord
 
 __all__ = [
     "WINDOWS",
@@ -37,6 +37,7 @@ __all__ = [
     "read_history",
     "tag_table",
     "valves_on_disk",
+    "with_late_diagnoses",
     "write_day_parts",
     "write_parts",
 ]
@@ -315,3 +316,22 @@ def _publish_part(tmp: Path, final: Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def with_late_diagnoses(h: pd.DataFrame, late: list[tuple[Any, ...]]) -> pd.DataFrame:
+    """The windows ``h`` with the diagnoses journaled after they were stored put in."""
+    if not late or h.empty:
+        return h
+    h = h.copy()
+    index = dict(zip(zip(h["valve"], h["seq"].astype(int), strict=True), h.index, strict=True))
+    for valve, seq, fault, words, ranked in late:
+        i = index.get((valve, int(seq)))
+        if i is None:
+            continue
+        top = (JournalEntry.parse_ranked(ranked) or [{}])[0]
+        same = top.get("fault") == fault and fault != "unknown"
+        h.at[i, "diagnosis_fault"] = fault
+        h.at[i, "diagnosis_size"] = top.get("size") if same else None
+        h.at[i, "diagnosis_unit"] = top.get("unit") if same else None
+        h.at[i, "diagnosis"] = words
+    return h
