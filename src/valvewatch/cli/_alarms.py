@@ -6,10 +6,22 @@ import argparse
 import sys
 import textwrap
 import time
+from pathlib import Path
+from typing import Any
 
-from ..live import ACTIONS, Store, apply_action, check_valve_name, parse_duration
+from .._atomic import atomic_path
+from ..live import (
+    ACTIONS,
+    EXPORT_FORMATS,
+    Store,
+    apply_action,
+    check_valve_name,
+    export_text,
+    parse_duration,
+)
 from ..report import dumps
 from ._common import UsageError, ne107_label
+from ._output import check_output_path
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -19,7 +31,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         usage=(
             "valvewatch alarms STORE [--json]\n"
             "       valvewatch alarms {ack,unshelve,suppress,unsuppress} STORE VALVE\n"
-            "       valvewatch alarms shelve STORE VALVE --for DURATION"
+            "       valvewatch alarms shelve STORE VALVE --for DURATION\n"
+            "       valvewatch alarms export STORE --format {json,csv} --out FILE [--force]"
         ),
         description=textwrap.dedent(
             """\
@@ -27,7 +40,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             in the normal state (ISA-18.2 states: unacknowledged, acknowledged,
             rtn_unacknowledged, latched, shelved, suppressed), with its ISA-18.2
             priority (high, medium, low: the monitor config's), its NE 107 status,
-            and the diagnosis journaled when it was raised. With an action: change
+            its cause in the valve's words (the diagnosis's condition, or "diagnosis
+            coming" while it is made), the recommended action, the estimated onset,
+            and the diagnosis. 'export' writes the alarms as notifications for a
+            maintenance system (JSON or CSV; fields in docs/monitoring.md). With an
+            action: change
             one valve's alarm; the change is journaled with its time and by whom
             (--by), and a running monitor picks it up with its next window.
 
@@ -41,7 +58,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
               valvewatch alarms plant-store
               valvewatch alarms plant-store --json
               valvewatch alarms ack plant-store FV-101
-              valvewatch alarms shelve plant-store FV-101 --for 8h"""
+              valvewatch alarms shelve plant-store FV-101 --for 8h
+              valvewatch alarms export plant-store --format csv --out alarms.csv"""
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -54,11 +72,22 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="how long to shelve: 90s, 30m, 8h, 1h30m, 2d (with 'shelve')",
     )
     p.add_argument("--by", default="", metavar="NAME", help="who acts (kept in the journal)")
+    p.add_argument(
+        "--format", choices=EXPORT_FORMATS, default="json", help="with 'export' (default json)"
+    )
+    p.add_argument("--out", metavar="FILE", help="with 'export': the file to write")
+    p.add_argument("--force", action="store_true", help="with 'export': overwrite FILE")
     p.set_defaults(func=run)
 
 
 def _parse(args: argparse.Namespace) -> tuple[str | None, str, str | None]:
     w = list(args.words)
+    if w[0] == "export":
+        if len(w) != 2 or args.out is None:
+            raise UsageError("'alarms export' needs STORE and --out FILE")
+        return "export", w[1], None
+    if args.out is not None or args.force:
+        raise UsageError("--out and --force go only with 'export'")
     if w[0] in ACTIONS:
         action = w.pop(0)
         if len(w) != 2:
@@ -82,6 +111,14 @@ def run(args: argparse.Namespace) -> int:
     duration = None
     if action == "shelve":
         duration = parse_duration(args.duration)
+    if action == "export":
+        out = check_output_path(args.out, force=args.force)
+        with Store(path) as store:
+            rows = store.alarms()
+        with atomic_path(out) as tmp:
+            Path(tmp).write_text(export_text(rows, args.format))
+        print(f"wrote {len(rows)} alarm{'' if len(rows) == 1 else 's'} to {out}", file=sys.stderr)
+        return 0
     with Store(path) as store:
         if action is None:
             rows = store.alarms()
@@ -97,10 +134,9 @@ def run(args: argparse.Namespace) -> int:
                     print(
                         f"{r['valve']:<12} {r['state']:<19}{extra} since {since}  "
                         f"priority {r['priority']}  NE 107: {ne107_label(r['status'])}{chat}  "
-                        f"({r['cause'] or ''})"
+                        f"({r['detail'] or ''})"
                     )
-                    if r["diagnosis"]:
-                        print(f"{'':<12} diagnosis: {r['diagnosis']}")
+                    _details(r)
             return 0
         assert valve is not None
         res = apply_action(store, valve, action, time.time(), duration_s=duration, by=args.by)
@@ -112,3 +148,15 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(f"{valve}: alarm is {res.state}; nothing to {action}", file=sys.stderr)
     return 0
+
+
+def _details(r: dict[str, Any]) -> None:
+    """An alarm's cause, action, onset and diagnosis, one indented line each."""
+    for key, label in (
+        ("cause", "cause"),
+        ("action", "action"),
+        ("onset", "onset"),
+        ("diagnosis", "diagnosis"),
+    ):
+        if r.get(key) and not (key == "cause" and r["cause"] == r["detail"]):
+            print(f"{'':<12} {label}: {r[key]}")

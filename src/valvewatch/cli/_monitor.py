@@ -14,7 +14,7 @@ from typing import Any
 from .._atomic import atomic_path
 from .._errors import ParameterError, ValvewatchError
 from ..live.config import load_config
-from ..live.store import to_datetime
+from ..live.store import DIAGNOSED, to_datetime
 from ._common import info, positive_float
 from ._output import check_output_path
 
@@ -123,11 +123,17 @@ def run(args: argparse.Namespace) -> int:
     def changed(valve: str, records: list[Any], transitions: list[Any]) -> None:
         for t in transitions:
             st = service.monitors[valve].status
+            moved = f"{t.from_state.value} -> {t.to_state.value}"
             print(
-                f"{to_datetime(t.time)}  {valve}  {t.from_state.value} -> {t.to_state.value}  "
+                f"{to_datetime(t.time)}  {valve}  {moved if t.event != DIAGNOSED else t.event}  "
                 f"({t.cause})  priority {t.priority}  NE 107: {st.label}",
                 flush=True,
             )
+            for label, text in (("cause", t.condition), ("action", t.action)):
+                if text:
+                    print(f"{'':<32}  {valve}  {label}: {text}", flush=True)
+            if t.onset is not None:
+                print(f"{'':<32}  {valve}  onset: {to_datetime(t.onset)}", flush=True)
             if t.diagnosis:
                 print(f"{'':<32}  {valve}  diagnosis: {t.diagnosis}", flush=True)
 

@@ -51,6 +51,7 @@ from .config import ConfigError, MonitorConfig, SourceConfig, ValveConfig, load_
 from .monitor import PendingWindow, ValveMonitor, WindowDiagnosis
 from .store import (
     ACTIONS,
+    EXPORT_FORMATS,
     SCHEMA_VERSION,
     WINDOW_COLUMNS,
     ActionResult,
@@ -63,6 +64,7 @@ from .store import (
     WindowRecord,
     apply_action,
     check_valve_name,
+    export_text,
     status_inputs_to_dict,
     to_datetime,
 )
@@ -101,6 +103,7 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "ACTIONS",
+    "EXPORT_FORMATS",
     "FLOOD_LIMIT",
     "FLOOD_SPAN_S",
     "MONITOR_NAMESPACE",
@@ -153,6 +156,7 @@ __all__ = [
     "apply_action",
     "check_valve_name",
     "device_status",
+    "export_text",
     "flood_count",
     "initial_status",
     "list_window_parts",

@@ -62,7 +62,8 @@ class LateDiagnosis(NamedTuple):
 
 @dataclass(frozen=True)
 class CommitResult:
-    """What a commit wrote, and the valve's alarm and status after it."""
+    """What a commit wrote, and the valve's alarm and status after it (``transitions``:
+    the state changes, and a late diagnosis of the raising window, event ``diagnosed``)."""
 
     valve: str
     records: list[WindowRecord]
@@ -124,7 +125,8 @@ class CommitJob:
                 ]
             )
             tx.add_transitions(j.transitions)
-            tx.add_transitions([x.row(j.alarm.state, self.cfg.alarm.priority) for x in self.late])
+            late = [x.row(j.alarm.state, self.cfg.alarm.priority) for x in self.late]
+            tx.add_transitions(late)
             for t, event, cause in self.notes:
                 tx.note(t, event, cause)
             tx.state = replace(
@@ -140,8 +142,10 @@ class CommitJob:
                 ),
                 updated_at=float(self.now),
             )
+        # the raise's late diagnosis is an update of the alarm: passed on with the changes
+        shown = j.transitions + [t for t in late if t.event == DIAGNOSED]
         return CommitResult(
-            self.valve, j.records, j.transitions, j.alarm, seq, j.status, j.reasons, j.evidence
+            self.valve, j.records, shown, j.alarm, seq, j.status, j.reasons, j.evidence
         )
 
 

@@ -10,6 +10,7 @@ a stored alarm (``alarms ack`` and the dashboard).
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action, apply_and_read
+from ._export import EXPORT_FORMATS, NOTIFICATION_FIELDS, export_text, notification
 from ._journal import DIAGNOSED
 from ._store import (
     SCHEMA_VERSION,
@@ -32,6 +33,8 @@ from ._writer import DayCompactor, StoreWriteError, StoreWriter
 __all__ = [
     "ACTIONS",
     "DIAGNOSED",
+    "EXPORT_FORMATS",
+    "NOTIFICATION_FIELDS",
     "SCHEMA_VERSION",
     "TRACES",
     "WINDOWS",
@@ -50,7 +53,9 @@ __all__ = [
     "apply_action",
     "apply_and_read",
     "check_valve_name",
+    "export_text",
     "list_parts",
+    "notification",
     "status_inputs_to_dict",
     "to_datetime",
 ]
