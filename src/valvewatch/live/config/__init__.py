@@ -18,6 +18,7 @@ from ._config import (
 from ._example import EXAMPLE_CONFIG
 from ._problems import ConfigError
 from ._schema import MODES, POLICIES, endpoint_parts, security_text
+from ._types import WebhookConfig
 
 __all__ = [
     "EXAMPLE_CONFIG",
@@ -29,6 +30,7 @@ __all__ = [
     "ServerConfig",
     "SourceConfig",
     "ValveConfig",
+    "WebhookConfig",
     "endpoint_parts",
     "is_loopback",
     "load_config",

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 from dataclasses import fields
 from pathlib import Path
@@ -21,13 +22,14 @@ from pydantic import ValidationError
 
 from ..._errors import ParameterError, ValvewatchError
 from ..._users import Users, check_secret_strength, users_from_tables
+from ..._validation import is_finite_real
 from .._status import TrainingEnvelope
 from ..alarms import AlarmConfig
 from ..store import check_valve_name
 from ._model import load_valve_model, stored_range
 from ._problems import Problems
 from ._schema import ServerTable, SourceTable, ValveTable, endpoint_parts, problems_of
-from ._types import ServerConfig, ValveConfig
+from ._types import ServerConfig, ValveConfig, WebhookConfig
 
 __all__ = [
     "alarm_config",
@@ -38,6 +40,7 @@ __all__ = [
     "source_files",
     "source_warnings",
     "valve_configs",
+    "webhook_config",
 ]
 
 
@@ -193,6 +196,37 @@ def server_config(
     )
 
 
+#: The ``[alarm]`` keys of the webhook (not of :class:`AlarmConfig`).
+WEBHOOK_KEYS = ("webhook", "webhook_timeout_s", "webhook_retries")
+
+
+def webhook_config(p: Problems, t: Any) -> WebhookConfig | None:
+    """``[alarm] webhook`` (with its timeout and retries), or None without one."""
+    if not isinstance(t, dict) or t.get("webhook") is None:
+        for k in WEBHOOK_KEYS[1:]:
+            if isinstance(t, dict) and k in t:
+                p.add("[alarm]", f"'{k}' needs 'webhook'")
+        return None
+    url, timeout, retries = (
+        t["webhook"],
+        t.get("webhook_timeout_s", 5.0),
+        t.get("webhook_retries", 2),
+    )
+    ok_url = isinstance(url, str) and bool(re.match(r"^https?://[^/\s:]+(:\d+)?(/\S*)?$", url))
+    if not ok_url:
+        p.add("[alarm]", f"'webhook' must be an http:// or https:// URL, got {url!r}")
+    if not (is_finite_real(timeout) and 0 < timeout <= 60):
+        p.add(
+            "[alarm]",
+            f"'webhook_timeout_s' must be a number of seconds in (0, 60], got {timeout!r}",
+        )
+    if not (isinstance(retries, int) and not isinstance(retries, bool) and 0 <= retries <= 10):
+        p.add("[alarm]", f"'webhook_retries' must be an integer 0..10, got {retries!r}")
+    if not ok_url:
+        return None
+    return WebhookConfig(str(url), float(timeout), int(retries))
+
+
 def alarm_config(p: Problems, t: Any, where: str, base: AlarmConfig | None = None) -> AlarmConfig:
     base = base or AlarmConfig()
     if t is None:
@@ -201,6 +235,8 @@ def alarm_config(p: Problems, t: Any, where: str, base: AlarmConfig | None = Non
         p.add(where, "must be a table")
         return base
     names = {f.name for f in fields(AlarmConfig)}
+    if where == "[alarm]":
+        t = {k: v for k, v in t.items() if k not in WEBHOOK_KEYS}
     for k in t:
         if k not in names:
             p.add(where, f"unknown key '{k}' (expected one of {', '.join(sorted(names))})")

@@ -28,6 +28,8 @@
     on_window = 3
     off_delay = 3
     priority = "low"                          # ISA-18.2 priority: high, medium or low
+    # webhook = "http://127.0.0.1:8000/alarms"  # optional: POST each raise and diagnosis
+    # webhook_timeout_s = 5, webhook_retries = 2 (JSON fields: docs/monitoring.md)
 
     [[valve]]
     name = "V001"
@@ -73,6 +75,7 @@ from ._checks import (
     source_files,
     source_warnings,
     valve_configs,
+    webhook_config,
 )
 from ._problems import ConfigError, Problems
 from ._schema import MonitorFile, ServerTable, SourceTable, StoreTable, problems_of
@@ -116,6 +119,7 @@ def load_config(path: str | Path) -> MonitorConfig:
     store = _table(p, StoreTable, doc, "store")
     server_t = _table(p, ServerTable, doc, "server", required=False)
     alarm = alarm_config(p, doc.get("alarm"), "[alarm]")
+    webhook = webhook_config(p, doc.get("alarm"))
     valves = valve_configs(p, doc, base, source, alarm, warnings)
     server = None if server_t is None else server_config(p, server_t, source, base, warnings)
     if source is not None:
@@ -136,6 +140,7 @@ def load_config(path: str | Path) -> MonitorConfig:
         valves=tuple(valves),
         warnings=tuple(f"{path}: {w}" for w in warnings),
         web=web,
+        webhook=webhook,
     )
 
 

@@ -12,10 +12,29 @@ from .._status import TrainingEnvelope
 from ..alarms import AlarmConfig
 from ._schema import SourceTable
 
-__all__ = ["MonitorConfig", "ServerConfig", "SourceConfig", "ValveConfig"]
+__all__ = ["MonitorConfig", "ServerConfig", "SourceConfig", "ValveConfig", "WebhookConfig"]
 
 #: ``[source]``, as validated (relative file names resolved against the file's folder).
 SourceConfig = SourceTable
+
+
+@dataclass(frozen=True)
+class WebhookConfig:
+    """``[alarm] webhook``: where alarm notifications are POSTed (JSON).
+
+    Attributes
+    ----------
+    url : str
+        An ``http://`` or ``https://`` URL.
+    timeout_s : float
+        Each attempt's timeout, s (``webhook_timeout_s``, default 5).
+    retries : int
+        Attempts after a failed one (``webhook_retries``, default 2), 1 s, 2 s, ... apart.
+    """
+
+    url: str
+    timeout_s: float = 5.0
+    retries: int = 2
 
 
 @dataclass(frozen=True)
@@ -127,6 +146,7 @@ class MonitorConfig:
     valves: tuple[ValveConfig, ...]
     warnings: tuple[str, ...] = ()
     web: dict[str, Any] | None = field(default=None, compare=False)
+    webhook: WebhookConfig | None = None
 
     @property
     def server_endpoint(self) -> str | None:

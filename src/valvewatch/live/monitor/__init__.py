@@ -9,6 +9,7 @@ frozen-value watch; ``_judging`` the alarm stepped and the status for pending ve
 from ._commit import CommitJob, CommitResult
 from ._diagnose_step import DiagnosisQueue
 from ._diagnosis import WindowDiagnosis
+from ._judging import raises
 from ._monitor import PendingWindow, ValveMonitor
 
 __all__ = [
@@ -18,4 +19,5 @@ __all__ = [
     "PendingWindow",
     "ValveMonitor",
     "WindowDiagnosis",
+    "raises",
 ]

@@ -58,12 +58,21 @@ from asyncua import Client, Node, ua
 
 from ..._errors import ValvewatchError
 from ..config import MonitorConfig
-from ..monitor import CommitResult, DiagnosisQueue, ValveMonitor
-from ..store import DayCompactor, Store, StoreWriter, WindowRecord, apply_and_read
+from ..monitor import CommitResult, DiagnosisQueue, ValveMonitor, raises
+from ..store import (
+    DIAGNOSED,
+    DayCompactor,
+    Store,
+    StoreWriter,
+    WindowRecord,
+    apply_and_read,
+    transition_notification,
+)
 from . import _heap
 from ._client import SampleHandler, resolve_signals, subscribe_every_sample
 from ._security import secure_client
 from ._server import MonitorServer, PublishedStatus
+from ._webhook import Webhook
 
 __all__ = ["MonitorService"]
 
@@ -127,6 +136,7 @@ class MonitorService:
         self._started = time.monotonic()
         self._diag_pool: concurrent.futures.ThreadPoolExecutor | None = None
         self._diag_queue: DiagnosisQueue | None = None
+        self.webhook: Webhook | None = None
 
     def stop(self) -> None:
         """Ask the service to stop (safe from a signal handler)."""
@@ -339,10 +349,16 @@ class MonitorService:
             raise self.writer.error
 
     def _committed(self, result: CommitResult) -> None:
-        self.monitors[result.valve].committed(result)
+        m = self.monitors[result.valve]
+        m.committed(result)
         self._dirty.add(result.valve)
         if self.on_windows is not None and (result.records or result.transitions):
             self.on_windows(result.valve, result.records, result.transitions)
+        if self.webhook is not None:
+            for t in result.transitions:
+                if raises(t) or t.event == DIAGNOSED:
+                    n = transition_notification(result.valve, t, result.alarm, m.status.key)
+                    self.webhook.send(n)
 
     async def _flusher(self) -> None:
         held: float | None = None  # since when commits wait for a burst of windows to end
@@ -475,6 +491,7 @@ class MonitorService:
                 asyncio.ensure_future(self._source()),
                 asyncio.ensure_future(self._flusher()),
             ]
+            hook = self._start_webhook()
             stopper: asyncio.Future[Any] = asyncio.ensure_future(self._stop.wait())
             done, _ = await asyncio.wait([*tasks, stopper], return_when=asyncio.FIRST_COMPLETED)
             self._stop.set()
@@ -489,6 +506,7 @@ class MonitorService:
             await self._close_writer()  # ... and written
             self._take_results()
             await self.publish()
+            await self._stop_webhook(hook)
         finally:
             for sig in installed:
                 loop.remove_signal_handler(sig)
@@ -500,6 +518,29 @@ class MonitorService:
             await self._close_writer()
             self.store.close()
             _heap.release()
+
+    def _start_webhook(self) -> asyncio.Task[None] | None:
+        """The webhook's sending task, when ``[alarm] webhook`` is configured."""
+        if self.cfg.webhook is None:
+            return None
+
+        def journal(valve: str, t: float, event: str, cause: str) -> None:
+            if valve in self.monitors:
+                self.monitors[valve].note(t, event, cause)
+                self._wake.set()
+
+        self.webhook = Webhook(self.cfg.webhook, journal)
+        return asyncio.ensure_future(self.webhook.run())
+
+    async def _stop_webhook(self, task: asyncio.Task[None] | None) -> None:
+        """Stop the webhook's task; send what is queued, for at most its timeout."""
+        if task is None or self.webhook is None:
+            return
+        task.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await task
+        # the store is closed by now: a failure here is only logged
+        await self.webhook.drain(self.cfg.webhook.timeout_s if self.cfg.webhook else 5.0)
 
     async def _close_writer(self) -> None:
         """Let the writer write what is queued, then stop it (off the loop)."""

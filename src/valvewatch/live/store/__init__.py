@@ -10,7 +10,13 @@ a stored alarm (``alarms ack`` and the dashboard).
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action, apply_and_read
-from ._export import EXPORT_FORMATS, NOTIFICATION_FIELDS, export_text, notification
+from ._export import (
+    EXPORT_FORMATS,
+    NOTIFICATION_FIELDS,
+    export_text,
+    notification,
+    transition_notification,
+)
 from ._journal import DIAGNOSED
 from ._store import (
     SCHEMA_VERSION,
@@ -58,4 +64,5 @@ __all__ = [
     "notification",
     "status_inputs_to_dict",
     "to_datetime",
+    "transition_notification",
 ]

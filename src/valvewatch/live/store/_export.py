@@ -14,7 +14,16 @@ import json
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-__all__ = ["EXPORT_FORMATS", "NOTIFICATION_FIELDS", "export_text", "notification"]
+from ..alarms import AlarmStatus, Transition
+from ._records import JournalEntry, to_datetime
+
+__all__ = [
+    "EXPORT_FORMATS",
+    "NOTIFICATION_FIELDS",
+    "export_text",
+    "notification",
+    "transition_notification",
+]
 
 #: The fields of a notification, in order (the CSV's columns).
 NOTIFICATION_FIELDS = (
@@ -50,6 +59,33 @@ def notification(alarm: Mapping[str, Any]) -> dict[str, Any]:
     out = {k: alarm.get(k) for k in NOTIFICATION_FIELDS}
     out["fault"], out["size"], out["unit"] = top.get("fault"), top.get("size"), top.get("unit")
     return out
+
+
+def transition_notification(
+    valve: str, t: Transition, alarm: AlarmStatus, status: str
+) -> dict[str, Any]:
+    """The webhook's notification of a raise or a late diagnosis ``t`` (a journal row)
+    of ``valve``, whose alarm is now ``alarm`` and NE 107 status ``status`` (its key):
+    ``event`` (``'raised'`` or ``'diagnosed'``) and ``time`` (of ``t``), then the fields
+    of :func:`notification`."""
+    a = {
+        "valve": valve,
+        "state": t.to_state.value,
+        "priority": t.priority,
+        "raised_at": to_datetime(alarm.raised_at),
+        "onset": to_datetime(t.onset),
+        "cause": t.condition or t.cause,
+        "action": t.action or None,
+        "detail": t.cause,
+        "diagnosis": t.diagnosis or None,
+        "ranked": JournalEntry.parse_ranked(t.ranked),
+        "status": status,
+        "acknowledged": alarm.acknowledged,
+        "shelved_until": to_datetime(alarm.shelved_until),
+        "last_change": to_datetime(t.time),
+    }
+    event = "raised" if t.from_state is not t.to_state else "diagnosed"
+    return {"event": event, "time": to_datetime(t.time), **notification(a)}
 
 
 def export_text(alarms: Iterable[Mapping[str, Any]], fmt: str) -> str:
