@@ -68,9 +68,12 @@ def test_detect_names_a_friction_rise_and_sizes_it(
         (h["probability"] for h in s["diagnosis"]), reverse=True
     )
     assert s["diagnosis_detail"]["unknown"] is False
+    assert s["diagnosis_condition"] == "friction rose from 4.0 % to about 8 % of stroke"
+    assert s["diagnosis_action"] == "check the packing, lubricate the stem"
     assert main(["detect", str(valve["model"]), str(valve["friction"]), "-q"]) == 0
-    last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert last.startswith("diagnosis: friction rose from 4.0 % to about 8.0 % of stroke")
+    diag, action = capsys.readouterr().out.strip().splitlines()[-2:]
+    assert diag.startswith("diagnosis: friction rose from 4.0 % to about 8.0 % of stroke")
+    assert action == "action: check the packing, lubricate the stem"
 
 
 def test_an_offset_present_throughout_is_named_with_its_twin(
@@ -90,6 +93,7 @@ def test_no_faulty_window_no_diagnosis(
     argv = [str(valve["model"]), str(valve["healthy"]), "--rule", "threshold", "--threshold", "1e9"]
     s = _json(capsys, *argv)["summary"]
     assert s["diagnosis"] is None and s["diagnosis_note"] == "no diagnosis: no window is faulty"
+    assert s["diagnosis_condition"] is None and s["diagnosis_action"] is None
 
 
 def test_an_old_model_says_diagnosis_unavailable(

@@ -73,7 +73,8 @@ def test_a_friction_ramp_reaches_the_limit_when_its_true_rate_says(
         "friction, not pressure_offset)"
     )
     lines = table.strip().splitlines()
-    assert lines[-3].startswith("diagnosis: friction rising, now about ")
+    assert lines[-4].startswith("diagnosis: friction rising, now about ")
+    assert lines[-3] == "action: check the packing, lubricate the stem"
     assert lines[-2:] == [f"time to limit: {friction['note']}", f"time to limit: {offset['note']}"]
 
 

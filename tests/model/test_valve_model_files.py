@@ -96,6 +96,10 @@ def test_detect_gives_the_verdicts_of_the_release_that_wrote_the_file(
     assert got["windows"] == want["windows"]
     # the diagnosis's ramp fits are least-squares solves whose last digits follow the
     # machine's LAPACK kernels; everything else in the summary is exact
+    # the condition and the recommended action are new keys; they follow the diagnosis
+    action = got["summary"].pop("diagnosis_action", None)
+    condition = got["summary"].pop("diagnosis_condition", None)
+    assert (action is None) == (condition is None) == (got["summary"].get("diagnosis") is None)
     got_diagnosis = got["summary"].pop("diagnosis", None)
     want_diagnosis = want["summary"].pop("diagnosis", None)
     assert got["summary"] == want["summary"]

@@ -8,6 +8,8 @@ the commit that added the section (the same network and rule, plus ``routine``).
 ``data/readme_detect.txt``, ``.json`` and ``.csv`` are what ``valvewatch detect valve.json
 sticky.csv`` printed (the table, ``--json``) and wrote (``--csv``) for the README's sticky
 record before ``detect`` read the section; it printed the same for both model files.
+(Since then ``detect`` adds the recommended action: a last ``action:`` line, and the
+summary's ``diagnosis_condition`` and ``diagnosis_action``; nothing else changed.)
 
 A file without the section must be detected to the byte as before. A file with it gets
 the routine-data verdicts: every key of the old ``--json`` keeps its value (the windows'

@@ -355,6 +355,8 @@ def _report(args: argparse.Namespace, rec: Dataset, found: RecordDetection, rule
             f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
         )
     lines.append(f"diagnosis: {diag.note}")
+    if diag.action:
+        lines.append(f"action: {diag.action}")
     lines.extend(f"time to limit: {f.note}" for f in diag.limits)
     return "\n".join(lines)
 

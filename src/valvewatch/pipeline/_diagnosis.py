@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._advice import advice, condition_words
 from .._errors import ModelFileError, ParameterError
 from ..data import Dataset
 from ..detection import DetectionResult
@@ -75,6 +76,20 @@ class DetectionDiagnosis:
             return {"fault": "unknown", "size": None, "unit": None}
         return {"fault": d.best.fault, "size": d.best.size, "unit": d.best.unit}
 
+    @property
+    def condition(self) -> str:
+        """The valve's condition in words (:func:`~valvewatch._advice.condition_words`:
+        ``'friction rose from 5.0 % to about 10 % of stroke'``); '' without a diagnosis."""
+        d, top = self.diagnosis, self.top
+        baseline = None if d is None or d.unknown else d.best.baseline
+        return condition_words(top["fault"], top["size"], top["unit"], baseline)
+
+    @property
+    def action(self) -> str:
+        """The recommended action for the top fault kind (:data:`valvewatch._advice.ADVICE`);
+        '' without a diagnosis."""
+        return advice(self.top["fault"])
+
     def summary(self) -> dict[str, Any]:
         """The keys ``detect --json`` adds to its summary.
 
@@ -83,7 +98,9 @@ class DetectionDiagnosis:
         best first; ``{"fault": "unknown", ...}`` first when no hypothesis explains the
         residual), or None; ``diagnosis_note``: the one line; ``diagnosis_detail``: the
         group of indistinguishable kinds, the test of "unknown", the samples diagnosed
-        and the healthy fit, or None. With limits, ``time_to_limit``: one
+        and the healthy fit, or None; ``diagnosis_condition`` and ``diagnosis_action``:
+        the valve's condition in words and the recommended action (None without a
+        diagnosis). With limits, ``time_to_limit``: one
         :meth:`LimitForecast.to_dict` per limit, in the order given.
         """
         d = self.diagnosis
@@ -96,6 +113,8 @@ class DetectionDiagnosis:
             detail["windows"] = self.windows
             out = {"diagnosis": d.to_dict(), "diagnosis_note": self.note,
                    "diagnosis_detail": detail}  # fmt: skip
+        out["diagnosis_condition"] = self.condition or None
+        out["diagnosis_action"] = self.action or None
         if self.limits:
             out["time_to_limit"] = [f.to_dict() for f in self.limits]
         return out
