@@ -383,7 +383,20 @@ def test_valve_page_shows_the_position_trace_and_the_diagnosis(diagnosed_store, 
         page.wait_for_selector("tr[data-valve='V002']")
         row = page.inner_text("tr[data-valve='V002']")
         assert "high" in row and "diagnosis: friction rose from 5.0 %" in row
+        # the cause in the valve's words, what to do and since when; the detector's words
+        cause = page.inner_text("tr[data-valve='V002'] .cause")
+        assert cause.startswith("friction rose from 5.0 % to about") and "probability" not in cause
+        assert "action: check the packing, lubricate the stem" in row
+        assert "onset: " in row and "(on-delay)" in page.inner_text("tr[data-valve='V002'] .detail")
         shot(page, tmp_path, "alarms-diagnosis")
+        page.goto(srv.url + "/")
+        page.wait_for_selector(".tile[data-valve='V002'] .cause")
+        tile = page.inner_text(".tile[data-valve='V002']")
+        assert "friction rose from 5.0 % to about" in tile
+        assert "check the packing, lubricate the stem" in tile and "onset" in tile
+        assert page.locator(".tile[data-valve='V001'] .cause").count() == 0  # healthy
+        assert page.evaluate(CUT_TEXT) == []  # the new lines are not cut either
+        shot(page, tmp_path, "fleet-cause")
     finally:
         srv.stop()
 

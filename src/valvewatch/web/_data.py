@@ -148,7 +148,7 @@ class StoreReader:
         # then finds the cache full, instead of reading every valve a second time
         self._fleet_lock = threading.Lock()
         self._last: dict[str, tuple[int, dict[str, Any] | None]] = {}
-        self._hist: OrderedDict[str, tuple[int, pd.DataFrame]] = OrderedDict()
+        self._hist: OrderedDict[str, tuple[tuple[int, int], pd.DataFrame]] = OrderedDict()
         self.version = StoreVersion(self.path)
         self._fleet_rows: tuple[int, list[dict[str, Any]]] | None = None
 
@@ -225,9 +225,11 @@ class StoreReader:
         out = []
         with self.open() as store:
             states = [store.state(v) for v in store.valves()]
+            raised = {r["valve"]: r for r in store.alarms()}  # cause, action, onset
         for st in states:
             assert st is not None
             a = st.alarm
+            r = raised.get(st.valve, {})
             last = self._last_window(st.valve, st.window_seq)
             out.append(
                 {
@@ -238,6 +240,9 @@ class StoreReader:
                     "alarm_active": a.active,
                     "shelved_until": to_datetime(a.shelved_until),
                     "chattering": a.chattering(st.alarm_config),
+                    "alarm_cause": r.get("cause"),
+                    "alarm_action": r.get("action"),
+                    "alarm_onset": r.get("onset"),
                     "windows": st.window_seq,
                     "last_window": last,
                     "updated_at": to_datetime(st.updated_at),
@@ -278,9 +283,10 @@ class StoreReader:
     def _history(self, store: Store, valve: str, seq: int) -> pd.DataFrame:
         with self._lock:
             hit = self._hist.get(valve)
-        if hit is not None and hit[0] == seq:
+        late = store.late_diagnoses(valve)  # a window diagnosed later: read it all again
+        if hit is not None and hit[0] == (seq, late):
             return hit[1]
-        if hit is not None and hit[0] < seq and not hit[1].empty:
+        if hit is not None and hit[0][1] == late and hit[0][0] < seq and not hit[1].empty:
             old = hit[1]
             new = store.history(valve, since=float(old["t"].iloc[-1]))
             new = self._frame(new[new["seq"] > int(old["seq"].iloc[-1])])
@@ -288,7 +294,7 @@ class StoreReader:
         else:
             df = self._frame(store.history(valve))
         with self._lock:
-            self._hist[valve] = (seq, df)
+            self._hist[valve] = ((seq, late), df)
             self._hist.move_to_end(valve)
             while len(self._hist) > _HISTORY_CACHE:
                 self._hist.popitem(last=False)

@@ -257,9 +257,7 @@ class Store:
     def _lister(self, root: Path) -> Any:
         """``valve -> its readable parts`` for the readers (None: an old read-only store,
         whose parts on disk are read by the old rules)."""
-        if self._sid is None:
-            return None
-        return lambda valve: self._parts(root, valve)
+        return None if self._sid is None else (lambda valve: self._parts(root, valve))
 
     def compact(
         self,
@@ -316,15 +314,14 @@ class Store:
 
     def _merged(self, root: Path, valve: str, new: Path, old: list[Path]) -> None:
         """Record a compaction's merged part and forget the parts it holds, together."""
-        con = self._con
-        con.execute("BEGIN IMMEDIATE")
+        self._con.execute("BEGIN IMMEDIATE")
         try:
-            unrecord_parts(con, root, old)
-            record_parts(con, root, valve, [new])
-            con.execute("COMMIT")
+            unrecord_parts(self._con, root, old)
+            record_parts(self._con, root, valve, [new])
+            self._con.execute("COMMIT")
         except BaseException:
             with contextlib.suppress(sqlite3.Error):
-                con.execute("ROLLBACK")
+                self._con.execute("ROLLBACK")
             raise
 
     # --- writing ---------------------------------------------------------------------
@@ -480,13 +477,17 @@ class Store:
         Returns
         -------
         pandas.DataFrame
-            Columns ``valve`` then :data:`WINDOW_COLUMNS`; times are UTC date-times.
+            Columns ``valve`` then :data:`WINDOW_COLUMNS` (with late diagnoses); UTC times.
         """
         valves = [check_valve_name(valve)] if valve is not None else self.valves()
         root = self.path / WINDOWS
         h = read_history(root, valves, functools.partial(committed_seq, self._con), since, until,
                          self._lister(root))  # fmt: skip
         return with_late_diagnoses(h, late_diagnoses(self._con, valve and valves[0]))
+
+    def late_diagnoses(self, valve: str) -> int:
+        """How many of the valve's windows were diagnosed after they were stored."""
+        return len(late_diagnoses(self._con, check_valve_name(valve)))
 
     def trace(self, valve: str, since: float | None = None, until: float | None = None) -> Trace:
         """The committed samples of one valve whose time is in ``[since, until)``, Unix s.

@@ -45,7 +45,10 @@
       el("td", { "data-label": "valve" }, el("a", { href: "/valves/" + encodeURIComponent(a.valve), text: a.valve })),
       el("td", { class: "priority pr-" + a.priority, "data-label": "priority", text: a.priority }),
       el("td", { "data-label": "NE 107" }, badge(a.status, a.status_label)),
-      el("td", { "data-label": "cause" }, a.cause || "",
+      el("td", { "data-label": "cause" }, el("div", { class: "cause", text: a.cause || "" }),
+        a.action ? el("div", { class: "action", text: "action: " + a.action }) : null,
+        a.onset ? el("div", { class: "onset", text: "onset: " + when(unix(a.onset)) }) : null,
+        a.detail && a.detail !== a.cause ? el("div", { class: "detail", text: a.detail }) : null,
         a.diagnosis ? el("div", { class: "diagnosis", text: "diagnosis: " + a.diagnosis }) : null),
       el("td", {}, buttons(a)))));
     if (!d.alarms.length) rows.append(el("tr", {}, el("td", { colspan: 7, text: "no alarms" })));

@@ -81,6 +81,11 @@
     if (results) lines.push(row("faulty windows", v.faulty === null ? "\u2013" : v.faulty + " of " + v.windows));
     lines.push(alarms ? row("alarm", alarmText(v), v.alarm_active ? "over" : null)
       : row("diagnosis", diagnosis(v), v.diagnosis ? "over" : null));
+    if (alarms && v.alarm_cause) {  // the alarm in the valve's words, and what to do
+      lines.push(el("div", { class: "cause", "data-field": "cause", text: v.alarm_cause, title: v.alarm_cause }));
+      if (v.alarm_action) lines.push(row("action", v.alarm_action));
+      if (v.alarm_onset) lines.push(row("onset", when(Date.parse(v.alarm_onset) / 1000)));
+    }
     return el("a", {
       class: "tile", href: "/valves/" + encodeURIComponent(v.valve), "data-valve": v.valve,
       "data-status": v.status, title: v.reasons.join("; "),
