@@ -228,9 +228,7 @@ class StoreReader:
             raised = {r["valve"]: r for r in store.alarms()}  # cause, action, onset
         for st in states:
             assert st is not None
-            a = st.alarm
-            r = raised.get(st.valve, {})
-            last = self._last_window(st.valve, st.window_seq)
+            a, r = st.alarm, raised.get(st.valve, {})
             out.append(
                 {
                     "valve": st.valve,
@@ -240,11 +238,9 @@ class StoreReader:
                     "alarm_active": a.active,
                     "shelved_until": to_datetime(a.shelved_until),
                     "chattering": a.chattering(st.alarm_config),
-                    "alarm_cause": r.get("cause"),
-                    "alarm_action": r.get("action"),
-                    "alarm_onset": r.get("onset"),
+                    **{f"alarm_{k}": r.get(k) for k in ("cause", "action", "onset")},
                     "windows": st.window_seq,
-                    "last_window": last,
+                    "last_window": self._last_window(st.valve, st.window_seq),
                     "updated_at": to_datetime(st.updated_at),
                     **signal_facts(st),
                     "tags": self.tags.get(st.valve),
