@@ -10,6 +10,14 @@ a stored alarm (``alarms ack`` and the dashboard).
 """
 
 from ._actions import ACTIONS, ActionResult, apply_action, apply_and_read
+from ._export import (
+    EXPORT_FORMATS,
+    NOTIFICATION_FIELDS,
+    export_text,
+    notification,
+    transition_notification,
+)
+from ._journal import DIAGNOSED
 from ._store import (
     SCHEMA_VERSION,
     WINDOW_COLUMNS,
@@ -30,6 +38,9 @@ from ._writer import DayCompactor, StoreWriteError, StoreWriter
 
 __all__ = [
     "ACTIONS",
+    "DIAGNOSED",
+    "EXPORT_FORMATS",
+    "NOTIFICATION_FIELDS",
     "SCHEMA_VERSION",
     "TRACES",
     "WINDOWS",
@@ -48,7 +59,10 @@ __all__ = [
     "apply_action",
     "apply_and_read",
     "check_valve_name",
+    "export_text",
     "list_parts",
+    "notification",
     "status_inputs_to_dict",
     "to_datetime",
+    "transition_notification",
 ]
