@@ -30,8 +30,7 @@ from the lag-1 autocorrelation ``rho`` of the residual (an AR(1) correction, ``r
 clipped to 0..0.99). Intervals are 95 % normal intervals: for ``F`` and the offset
 ``estimate +- 1.96 se``; for ``Ts`` and ``Tc`` the same in ``ln`` and exponentiated, so
 they are never negative. ``Ts`` is identifiable only if the stem reaches its velocity
-limit (``|d - y| - F > Tc / Ts``) somewhere in the record; otherwise its interval is
-wide.
+limit (``|d - y| - F > Tc / Ts``) somewhere in the record; otherwise its interval is wide.
 """
 
 from __future__ import annotations
