@@ -72,6 +72,34 @@ def test_healthy_control(result):
 
 
 @pytest.mark.slow
+def test_several_processes_give_the_same_rows_bit_for_bit(result):
+    res, _ = result
+    calls = []
+    two = benchmark_damadics(
+        "A3",
+        seed=0,
+        scenarios=[find_scenario(s) for s in LABELS],
+        workers=2,
+        progress=lambda i, n, label: calls.append((i, n, label)),
+    )
+
+    def table(r):
+        d = r.to_dict()
+        for row in d["scenarios"]:
+            row.pop("seconds", None)
+        d["detector"].pop("seconds", None)
+        return {k: v for k, v in d.items() if k != "seconds"}
+
+    assert table(two) == table(res)
+    assert two.healthy_control == res.healthy_control
+    # training, one call as each scenario ends (in the order they end), then the end
+    assert calls[0][2] == "training" and calls[-1][0] == 3
+    assert sorted(c[2] for c in calls[1:-1]) == sorted(LABELS)
+    with pytest.raises(ParameterError, match="'workers'"):
+        benchmark_damadics("A3", workers=0)
+
+
+@pytest.mark.slow
 def test_what_the_physics_allows(result):
     res, _ = result
     rows = {r.scenario.label: r for r in res.rows}

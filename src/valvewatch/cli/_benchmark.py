@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import textwrap
 from typing import Any
 
@@ -25,6 +26,7 @@ from ._common import (
     info,
     nonneg_int,
     open_fraction,
+    positive_int,
 )
 
 _ACTUATORS = ("A1", "A2", "A3")
@@ -106,6 +108,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         action="store_true",
         help="with --isolation: also fit each member of a fault group with the simulator "
         "and split the groups where that is measured to isolate (slower)",
+    )
+    d.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="processes that run the scenarios (default: the cores; the table is the same "
+        "for any number)",
     )
     d.add_argument("--out", default=None, metavar="FILE.png", help="the figure's file")
     d.add_argument("--force", action="store_true", help="replace FILE.png if it exists")
@@ -196,6 +206,7 @@ def run_damadics(args: argparse.Namespace) -> int:
         false_alarm_rate=args.false_alarm_rate,
         progress=progress,
         hold=args.hold,
+        workers=args.workers or os.cpu_count() or 1,
     )
     print(dumps(res.to_dict()) if args.json else format_damadics(res))
     return 0

@@ -52,10 +52,11 @@ pressures at the same instants and the flow force acts at once) with four sigmoi
 chosen by the healthy residual's rms on a fresh healthy hour (docs/damadics.md, "The
 detector").
 
-The code: DGen's records are simulated in :mod:`._damadics_record`, the detector (its two
-residuals, rules and decision) is in :mod:`._damadics_detector` and trained in
-:mod:`._damadics_training`, one scenario is run in :mod:`._damadics_run`, and the result
-types are in :mod:`._damadics_results`; this module runs the whole benchmark.
+The code: DGen's records are simulated in :mod:`._record`, the detector (its two
+residuals, rules and decision) is in :mod:`._detector` and trained in :mod:`._training`,
+one scenario is run in :mod:`._run`, the scenarios and the healthy control are run on one
+or several processes in :mod:`._parallel`, and the result types are in :mod:`._results`;
+this module runs the whole benchmark.
 """
 
 from __future__ import annotations
@@ -67,7 +68,14 @@ import numpy as np
 
 from ..._errors import ParameterError
 from ...valve.damadics import get_actuator
-from ._checks import check_actuator, check_hold, check_rate, check_seed, check_window
+from ._checks import (
+    check_actuator,
+    check_hold,
+    check_rate,
+    check_seed,
+    check_window,
+    check_workers,
+)
 from ._detector import (
     DEFAULT_FALSE_ALARM_RATE,
     DEFAULT_HOLD_S,
@@ -77,7 +85,7 @@ from ._detector import (
     off_delay,
     pressure_features,
 )
-from ._indices import TimeZones
+from ._parallel import run_rows
 from ._record import DgenRecord, FaultEffect, dgen_record, fault_effect
 from ._results import DamadicsBenchmarkResult, ScenarioResult
 from ._run import ScenarioTrace, run_scenario
@@ -124,34 +132,6 @@ def _trained(
     return det, s_scen.spawn(len(STEP1_SCENARIOS))
 
 
-def _fired_in_zone(trace: ScenarioTrace) -> tuple[str, ...]:
-    """The residuals whose rule was high at some sample in ``[t_from, t_hor]``."""
-    zones = trace.scenario.zones
-    t = trace.record.time_s
-    zone = (t >= zones.t_from) & (t <= zones.t_hor)
-    return tuple(name for name in RESIDUALS if bool(np.any(trace.fired[name][zone])))
-
-
-def _healthy_control(det: DamadicsDetector, seed: int, n_samples: int) -> dict[str, object]:
-    """The detector on a fault-free DGen record of ``n_samples`` (its own noise stream)."""
-    stream = np.random.SeedSequence(seed).spawn(3)[2]
-    rec = dgen_record(n_samples, actuator=det.actuator, rng=np.random.default_rng(stream))
-    _, _, fired, dd = det.decide(rec)
-    t = rec.time_s
-    zone = t >= TimeZones().t_on
-
-    def first(high: np.ndarray) -> float | None:
-        k = np.flatnonzero(high & zone)
-        return float(t[k[0]]) if k.size else None
-
-    return {
-        "samples": int(n_samples),
-        "first_alarm_s": first(dd),
-        "fraction_high": float(np.mean(dd[zone])),
-        "first_alarm_by_residual": {name: first(fired[name]) for name in RESIDUALS},
-    }
-
-
 def benchmark_damadics(
     actuator: str = "A3",
     seed: int = 0,
@@ -162,6 +142,7 @@ def benchmark_damadics(
     hold: int = DEFAULT_HOLD_S,
     scenarios: Sequence[DamadicsScenario] | None = None,
     healthy_control: bool = True,
+    workers: int = 1,
 ) -> DamadicsBenchmarkResult:
     """Run valvewatch's detector on the DAMADICS Step I scenarios of one actuator.
 
@@ -188,6 +169,10 @@ def benchmark_damadics(
         Also run the detector on a fault-free record as long as the longest scenario
         (its own noise stream) and report when it first fires there
         (:attr:`DamadicsBenchmarkResult.healthy_control`).
+    workers : int
+        Processes that run the scenarios and the control (the detector is trained once,
+        here); the result is the same bit for bit for any number (see
+        :mod:`._parallel`), only the times differ.
 
     Returns
     -------
@@ -210,17 +195,18 @@ def benchmark_damadics(
     if progress is not None:
         progress(0, len(todo), "training")
     det, streams = _trained(act, seed_, rate, w, h)
-    rows = []
-    for i, sc in enumerate(todo):
-        if progress is not None:
-            progress(i, len(todo), sc.label)
-        t1 = time.perf_counter()
-        k = STEP1_SCENARIOS.index(sc) if sc in STEP1_SCENARIOS else i % len(streams)
-        tr = run_scenario(det, sc, rng=np.random.default_rng(streams[k]))
-        rows.append(ScenarioResult(sc, tr.indices, _fired_in_zone(tr), time.perf_counter() - t1))
-    control = None
-    if healthy_control:
-        control = _healthy_control(det, seed_, max(sc.n_samples for sc in todo))
+    jobs = [
+        (sc, streams[STEP1_SCENARIOS.index(sc) if sc in STEP1_SCENARIOS else i % len(streams)])
+        for i, sc in enumerate(todo)
+    ]
+    n_control = max(sc.n_samples for sc in todo)
+    rows, control = run_rows(
+        det,
+        jobs,
+        (seed_, n_control) if healthy_control else None,
+        workers=check_workers(owner, workers),
+        progress=progress,
+    )
     if progress is not None:
         progress(len(todo), len(todo), "done")
     return DamadicsBenchmarkResult(

@@ -7,7 +7,15 @@ import numpy as np
 from ..._errors import check_param
 from ...valve.damadics import ACTUATORS
 
-__all__ = ["check_actuator", "check_hold", "check_rate", "check_seed", "check_window", "int_in"]
+__all__ = [
+    "check_actuator",
+    "check_hold",
+    "check_rate",
+    "check_seed",
+    "check_window",
+    "check_workers",
+    "int_in",
+]
 
 
 def check_rate(owner: str, rate: object) -> float:
@@ -34,6 +42,11 @@ def check_window(owner: str, window: object) -> int:
 def check_hold(owner: str, hold: object) -> int:
     """``hold``: samples of the decision's off-delay at 1 s, 0..3600."""
     return int_in(owner, "hold", hold, 0, 3600, "samples at 1 s")
+
+
+def check_workers(owner: str, workers: object) -> int:
+    """``workers``: processes, 1..256."""
+    return int_in(owner, "workers", workers, 1, 256, "processes")
 
 
 def check_seed(owner: str, seed: object) -> int:

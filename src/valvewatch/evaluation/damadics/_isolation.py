@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from ..._errors import ParameterError, check_param
 from ...diagnosis import signature_features
-from ._benchmark import _fired_in_zone, _trained
+from ._benchmark import _trained
 from ._checks import check_actuator, check_hold, check_rate, check_seed
 from ._detector import DEFAULT_FALSE_ALARM_RATE, DEFAULT_HOLD_S, DEFAULT_WINDOW_S
 from ._indices import (
@@ -41,6 +41,7 @@ from ._indices import (
     isolation_indices,
     isolation_signals,
 )
+from ._parallel import fired_in_zone
 from ._physical import (
     PhysicalRanking,
     PhysicalValidation,
@@ -212,7 +213,7 @@ def _row(
     zone = (t >= z.t_from) & (t <= z.t_hor)
     counts = np.bincount(ids[zone], minlength=len(diag)) / max(int(zone.sum()), 1)
     share = {model.name(diag[i]): float(counts[i]) for i in np.flatnonzero(counts)}
-    det = ScenarioResult(sc, tr.indices, _fired_in_zone(tr), secs)
+    det = ScenarioResult(sc, tr.indices, fired_in_zone(tr), secs)
     phys, final_as, final_verdict = _physical(model, tr, at_end, val)
     return IsolationRow(det, ix, isolated, model.name(diag[primary]),
                         model.name(diag[at_end]), verdict, dacc, share, phys,
