@@ -78,6 +78,52 @@ def test_one_input_sample_a_year_ahead_is_refused_and_the_valve_stays_judged(tmp
     assert alarm.raised_at - t[fault_k] <= 2 * 160 * DT + 1e-6
 
 
+def _scores(model, rule, t, p, y, *, replaced=None):
+    """The monitor's pending windows (score, faulty, evidence) for the record, with the
+    input sample ``replaced`` stamped a year ahead instead of its own time, as a plant
+    with a hostile clock sends it (no other sample for that tick)."""
+    mon = ValveMonitor(_cfg(model, rule))
+    for k in range(t.size):
+        mon.add("input", t[k] + (YEAR if k == replaced else 0.0), p[k], now=t[k] + 0.05)
+        mon.add("position", t[k], y[k], now=t[k] + 0.05)
+        if k % 40 == 39:
+            mon.process()
+    mon.process()
+    return [(pw.verdict.score, pw.verdict.faulty, pw.evidence) for pw in mon.pending]
+
+
+def test_the_hole_a_refused_sample_leaves_flags_no_window(tmp_path, small_model):
+    """A year-ahead stamp replaces the tick's real input sample; the tick is bridged, at a
+    step of the input, and the window holding it scores over the limit. The sample was
+    refused: the window is Function check, "cannot tell", and not faulty, whereas the
+    same samples with the real one flag none of its windows."""
+    from valvewatch.detection import CommonThreshold
+    from valvewatch.live._status import TrainingEnvelope, device_status
+    from valvewatch.live.alarms import AlarmState
+
+    model, _ = small_model
+    rule = CommonThreshold(0.008)
+    t, p, y = _record(1600, seed=1)
+    k_hole = 1057  # an input step of 64 kPa: bridged, it is far off
+    w = k_hole // 160
+    clean = _scores(model, rule, t, p, y)
+    hostile = _scores(model, rule, t, p, y, replaced=k_hole)
+    assert not clean[w][1] and clean[w][0] < rule.threshold_
+    assert hostile[w][0] > rule.threshold_  # the hole alone takes it over the limit
+    assert [f for _, f, _ in hostile] == [f for _, f, _ in clean]
+    ev = hostile[w][2]
+    assert ev.refused_ahead == 1 and ev.cannot_tell
+    assert sum(e.refused_ahead for _, _, e in hostile) == 1  # only the window with the hole
+    r = device_status(
+        alarm_state=AlarmState.NORMAL,
+        alarm_active=False,
+        evidence=ev,
+        envelope=TrainingEnvelope(),
+    )
+    assert r.status is NE107.CHECK_FUNCTION
+    assert any(x.startswith("cannot tell") for x in r.reasons)
+
+
 def test_without_the_clock_check_a_year_ahead_stamp_blinds_the_valve(tmp_path, small_model):
     """What the issue reported: stamps taken as they are (no clock given), the samples
     after a year-ahead one are dropped as a clock step back."""

@@ -205,6 +205,9 @@ class WindowEvidence:
     refused_ahead : int
         Samples refused while the window's samples arrived, stamped too far ahead of
         the monitor's clock (see :class:`~valvewatch.live.ValveMonitor`).
+    cannot_tell : bool
+        The window, with the hole a refused sample left in it, scored over the limit:
+        the verdict cannot tell a fault from the hole, so it is not counted as faulty.
     """
 
     input_min: float
@@ -212,6 +215,7 @@ class WindowEvidence:
     outside_range: int
     stop_s: float
     refused_ahead: int = 0
+    cannot_tell: bool = False
 
     @property
     def input_change(self) -> float:
@@ -330,6 +334,11 @@ def device_status(
             found[NE107.CHECK_FUNCTION].append(
                 f"{evidence.refused_ahead} samples refused: source time ahead of the "
                 "monitor's clock"
+            )
+        if evidence.cannot_tell:
+            found[NE107.CHECK_FUNCTION].append(
+                "cannot tell: the window scored over the limit with the hole of a refused "
+                "sample in it (not counted as faulty)"
             )
         if evidence.outside_range:
             found[NE107.OFF_SPEC].append(

@@ -20,12 +20,17 @@ Python as whole microseconds).
 **Time you can trust.** Given the monitor's own clock (``now``), a sample stamped more
 than ``max_ahead_s`` ahead of it is refused: it never moves the signal's track forward
 (so the samples after it are not taken for a clock step back), ``clock_ahead`` is
-journaled (at most once a minute per signal, with the count), and the next window
-judged carries the count in its evidence, which makes the status Function check
-("N samples refused: source time ahead of the monitor's clock"); a valve all of whose
-samples are refused is Failure (the service's ``clock_ahead`` signal problem). A stored
-last sample time beyond the same limit (a bad stamp kept by an older run) is not
-resumed from.
+journaled (at most once a minute per signal, with the count), and the window that holds
+its hole (the grid point after the signal's last accepted sample: a plant that stamps a
+sample wrongly sends no other for that tick, which is then bridged as a missing sample)
+carries the count in its evidence, which makes the status Function check ("N samples
+refused: source time ahead of the monitor's clock"). That window's verdict cannot tell a
+fault from the bridged hole: scored over the limit, it is kept with its score but not
+counted as faulty (the alarm steps as for a healthy window, nothing is diagnosed;
+"cannot tell" is among the reasons), so a refused sample never flags a healthy valve, and
+a faulty one is flagged from the next window on. A valve all of whose samples are refused
+is Failure (the service's ``clock_ahead`` signal problem). A stored last sample time
+beyond the same limit (a bad stamp kept by an older run) is not resumed from.
 
 **Memory bounded whatever the stamps.** :meth:`ValveMonitor.process` puts on its grid
 only the stretches both signals' samples cover (:meth:`SignalTrack.coverage`); a hole
@@ -70,6 +75,9 @@ __all__ = ["PendingWindow", "ValveMonitor"]
 logger = logging.getLogger(__name__)
 
 _STATE_VERSION = 1
+
+#: Refusals kept apart by the place of their hole; beyond, they count with the last one.
+_MAX_HOLES = 1024
 
 
 class ValveMonitor:
@@ -133,7 +141,9 @@ class ValveMonitor:
             self._resume = state.detector
         self.n_ahead = 0  # samples refused: stamped beyond max_ahead_s of the monitor's clock
         self.last_ahead: float | None = None  # the monitor's clock at the last refusal
-        self._ahead_window = 0  # refused since the last window judged
+        # refused samples not yet given to a window: [source time of the signal's last
+        # accepted sample when refused (the hole is right after it), count]
+        self._ahead_at: list[list[float]] = []
         self._ahead_noted: dict[str, tuple[float, int]] = {}  # signal -> (note time, count)
         self._lag_s = max(60.0, config.window * self.dt)
         if (
@@ -206,8 +216,13 @@ class ValveMonitor:
     def _refuse_ahead(self, signal: str, t: float, now: float) -> None:
         """Count a sample stamped too far ahead of the clock; journal it (once a minute)."""
         self.n_ahead += 1
-        self._ahead_window += 1
         self.last_ahead = now
+        last = self._signals[signal].last_t
+        at = -math.inf if last is None else last
+        if self._ahead_at and (self._ahead_at[-1][0] == at or len(self._ahead_at) >= _MAX_HOLES):
+            self._ahead_at[-1][1] += 1  # bounded whatever floods in
+        else:
+            self._ahead_at.append([at, 1])
         noted, count = self._ahead_noted.get(signal, (-math.inf, 0))
         count += 1
         if now - noted < 60.0:
@@ -436,10 +451,14 @@ class ValveMonitor:
         bufs = (self._buf_u, self._buf_y, self._buf_p)
         for v in verdicts:
             a = v.start - self._buf_start
+            refused = self._refused_in(self._seg_t0 + v.end * self.dt)
+            untold = refused > 0 and v.faulty
+            if untold:  # its hole may be all the fault there is: not counted, not diagnosed
+                v = replace(v, faulty=False)
             pw = pending_window(self.cfg, v, bufs, a, self._seg_t0)
-            if self._ahead_window:  # samples refused while this window's samples came
-                ev = replace(pw.evidence, refused_ahead=self._ahead_window)
-                pw, self._ahead_window = replace(pw, evidence=ev), 0
+            if refused:
+                ev = replace(pw.evidence, refused_ahead=refused, cannot_tell=untold)
+                pw = replace(pw, evidence=ev)
             self._pending.append(pw)
         # keep the last two windows' samples (the next window may start in them, and a
         # faulty one is diagnosed with the window before it)
@@ -450,6 +469,19 @@ class ValveMonitor:
             self._buf_p = self._buf_p[drop:]
             self._buf_start = keep_from
         return len(verdicts)
+
+    def _refused_in(self, end_time: float) -> int:
+        """Take the samples refused whose hole is in a window ending at ``end_time`` (or
+        before it): the next grid point after the signal's last accepted sample lies at
+        or before the window's last one."""
+        n, keep = 0, []
+        for at, count in self._ahead_at:
+            if at < end_time - 1.5 * self.dt:
+                n += int(count)
+            else:
+                keep.append([at, count])
+        self._ahead_at = keep
+        return n
 
     # --- diagnosis -----------------------------------------------------------------------
 
