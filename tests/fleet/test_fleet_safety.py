@@ -10,7 +10,11 @@ stderr and exit 2, at once.
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -20,6 +24,8 @@ import pytest
 
 from valvewatch.cli import main
 from valvewatch.fleet import fleet_train, read_manifest, simulate_fleet
+
+SRC = Path(__file__).resolve().parents[2] / "src"
 
 FAST = {"sigmoids": "2", "starts": "1", "na": "1", "nb": "1", "nk": "1", "n-du": "0",
         "average": "1", "references": "0"}  # fmt: skip
@@ -181,3 +187,75 @@ def test_a_100_mb_line_in_a_manifest_is_one_line(tmp_path: Path, capsys) -> None
 def test_a_manifest_that_is_not_a_regular_file_is_one_line(tmp_path: Path, capsys) -> None:
     code, err, _ = _run(capsys, ["fleet", "train", "/dev/zero", "--out", str(tmp_path / "x")])
     assert code == 2 and len(err) == 1 and "/dev/zero" in err[0] and "regular file" in err[0]
+
+
+# Every process of the command (its workers too) writes the window tables slowly: the
+# table is written, the path put in a file, then the write waits inside its temporary.
+_SLOW_PARTS = """
+import os, time
+if os.environ.get("SLOW_PARTS_MARK"):
+    import pandas as pd
+    real = pd.DataFrame.to_parquet
+    def slow(self, path, *a, **k):
+        out = real(self, path, *a, **k)
+        if ".part-0.parquet." in str(path):
+            with open(os.environ["SLOW_PARTS_MARK"], "a") as fh:
+                fh.write(str(path) + "\\n")
+            for _ in range(600):  # Python at work (a signal is handled between steps)
+                time.sleep(0.1)
+        return out
+    pd.DataFrame.to_parquet = slow
+"""
+
+
+@pytest.mark.parametrize(
+    ("whom", "sig"),
+    [("command", signal.SIGTERM), ("group", signal.SIGTERM), ("group", signal.SIGINT)],
+)
+@pytest.mark.slow
+def test_a_signal_during_fleet_detect_leaves_whole_files_and_no_temporary(
+    plant: Path, tmp_path: Path, whom: str, sig: int
+) -> None:
+    """SIGTERM to the command, or SIGTERM / SIGINT to its whole process group (a service
+    manager, Ctrl-C), while a worker is inside a window table's temporary: the command
+    ends at once with one line and a non-zero status, and leaves only whole files."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(_SLOW_PARTS)
+    mark, out = tmp_path / "writing", tmp_path / "res"
+    env = {**os.environ, "PYTHONPATH": f"{site}{os.pathsep}{SRC}", "SLOW_PARTS_MARK": str(mark)}
+    argv = ["fleet", "detect", str(plant / "manifest.csv"), "--models", str(plant / "models")]
+    code = (  # Ctrl-C raises KeyboardInterrupt, as in a terminal (even if ignored here)
+        "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        "from valvewatch.cli import main; sys.exit(main(sys.argv[1:]))"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "-q", *argv, "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        t_end = time.monotonic() + 120
+        while not (mark.exists() and mark.read_text().count("\n") >= 1):
+            assert proc.poll() is None and time.monotonic() < t_end, proc.stderr
+            time.sleep(0.1)
+        temp = Path(mark.read_text().splitlines()[0])
+        assert temp.exists()  # a worker is inside the write
+        t0 = time.monotonic()
+        if whom == "command":
+            proc.send_signal(sig)
+        else:
+            os.killpg(proc.pid, sig)
+        _, err = proc.communicate(timeout=40)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert time.monotonic() - t0 < 30  # not the 60 s the write would have taken
+    assert proc.returncode == (130 if sig == signal.SIGINT else 128 + signal.SIGTERM), err
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.strip() in ("valvewatch: terminated", "valvewatch: interrupted"), err
+    left = [p for p in out.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+    assert left == []
+    for part in out.rglob("part-0.parquet"):  # what is there is whole
+        assert len(pd.read_parquet(part)) > 0

@@ -11,7 +11,11 @@ Inside every worker the BLAS thread pools are limited to one thread
 is small, and parallel valves that each spread over every core slow each other down
 by orders of magnitude.
 
-A job that raises is reported with its reason; it never stops the others. Only
+A job that raises is reported with its reason; it never stops the others. SIGTERM or
+SIGINT stops a local run where it is (:func:`call_job`): the command passes its own on to
+the workers, and a signal to the whole process group reaches them directly; each running
+job is interrupted inside whatever it writes, so its temporary file is removed, and no
+further job starts. Only
 small results travel back; each worker holds one valve's data at a time, so memory
 is bounded by the largest valve, times the number of workers.
 """
@@ -22,6 +26,9 @@ import logging
 import multiprocessing
 import os
 import re
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -178,12 +185,80 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+class JobTerminated(KeyboardInterrupt):
+    """SIGTERM or SIGINT in a worker process while it runs a valve's job.
+
+    Raised where the job is, so that its atomic writers remove their temporaries, as
+    for Ctrl-C in the command itself; the worker then ends (see :func:`call_job`).
+    """
+
+
+#: In a worker: a stop signal came; a job is running.
+_STOP = {"asked": False, "in_job": False}
+
+
+def _on_stop_signal(signum: int, frame: object) -> None:
+    """A worker's SIGTERM / SIGINT: interrupt the running job once, or end when idle
+    (SystemExit ends a worker process as its own end does: its clean-up runs)."""
+    first = not _STOP["asked"]
+    _STOP["asked"] = True
+    # an object whose construction the exception cut short may complain when collected
+    # ("Exception ignored in ..."): the process is ending, so that is not printed
+    sys.unraisablehook = _ignore_unraisable
+    if not _STOP["in_job"]:
+        raise SystemExit(128 + signum)  # idle: nothing half-written; the process ends
+    if first:  # a second one while the job unwinds lets it finish removing its files
+        raise JobTerminated()
+
+
+def _ignore_unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook`` of a worker that is ending."""
+
+
+def _catch_stop_signals() -> bool:
+    """Install :func:`_on_stop_signal` in a worker process's main thread (True if so).
+
+    Not in the command's own process (it has its handlers), nor in a thread (Dask runs
+    jobs in threads, and only a main thread takes signals).
+    """
+    if multiprocessing.parent_process() is None:
+        return False
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        if signal.getsignal(sig) not in (_on_stop_signal, signal.SIG_IGN):  # ignored: kept
+            signal.signal(sig, _on_stop_signal)
+    return True
+
+
 def call_job(fn: Callable[[Any], dict[str, Any]], item: Any, valve: str) -> JobOutcome:
-    """Run ``fn(item)`` in a worker: one thread per pool, errors turned into a failed outcome."""
+    """Run ``fn(item)`` in a worker: one thread per pool, errors turned into a failed outcome.
+
+    In a worker process, SIGTERM or SIGINT (the command's, passed on by it, or one sent
+    to the whole process group) interrupts the running job where it is: its writers
+    remove their temporaries, so the valve's outputs are whole or absent; the job ends
+    as failed ("terminated"), and the worker process ends as soon as it is idle.
+    """
     limit_threads()
     t0, c0 = time.perf_counter(), time.process_time()
+    caught = _catch_stop_signals()
     try:
-        result = fn(item)
+        if _STOP["asked"]:
+            raise JobTerminated()
+        _STOP["in_job"] = caught
+        try:
+            result = fn(item)
+        finally:
+            _STOP["in_job"] = False
+    except JobTerminated:
+        if not caught:
+            raise
+        # the temporaries are gone; the process ends once idle, its own clean-up run
+        signal.signal(signal.SIGALRM, _on_stop_signal)
+        signal.setitimer(signal.ITIMER_REAL, 0.05)
+        return JobOutcome(
+            valve, "failed", "terminated", {}, time.perf_counter() - t0, time.process_time() - c0
+        )
     except Exception as exc:  # a failing valve never stops the others
         logger.debug("valve %s failed", valve, exc_info=True)
         return JobOutcome(
@@ -329,11 +404,23 @@ def _run_local(
                     outs[i] = out
                     tally.add(out)
                 feed()
-        except BaseException:
+        except BaseException as exc:
             for fut in pending:
                 fut.cancel()
+            if isinstance(exc, KeyboardInterrupt):
+                _stop_workers(pool)  # their jobs end now, their temporaries removed
             raise
     return outs
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Send SIGTERM to the pool's worker processes (see :func:`call_job`)."""
+    procs = getattr(pool, "_processes", None) or {}
+    for proc in list(procs.values()):
+        try:
+            proc.terminate()
+        except (OSError, ValueError):  # pragma: no cover - it ended meanwhile
+            pass
 
 
 def _run_dask(
