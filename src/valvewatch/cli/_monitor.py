@@ -65,6 +65,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def _dashboard(cfg: Any) -> Any:
     """The ``[web]`` table's settings (checked now), or None; needs valvewatch[web]."""
+    if cfg.web is None:  # without a dashboard, its package (and pandas) is never loaded
+        return None
     from ..web import web_settings
 
     settings = web_settings(cfg)

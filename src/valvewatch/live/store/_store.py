@@ -51,9 +51,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from ..._errors import DataError, ParameterError
 from ..alarms import AlarmEvent, Transition, step
@@ -96,6 +94,9 @@ from ._windows import (
     read_history,
     write_parts,
 )
+
+if TYPE_CHECKING:  # pandas only for reading the history: the monitor never loads it
+    import pandas as pd
 
 __all__ = [
     "SCHEMA_VERSION",

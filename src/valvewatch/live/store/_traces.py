@@ -33,6 +33,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
+from ._arrow import column, list_column
 from ._parts import Part
 from ._windows import _TS, _times_us, listed_parts, write_day_parts
 
@@ -92,22 +93,16 @@ class Trace:
         return int(self.t.size)
 
 
-def _list(arrays: Sequence[NDArray[np.float32]]) -> pa.Array:
-    flat = np.concatenate([np.asarray(a, dtype=np.float32) for a in arrays])
-    offsets = np.r_[0, np.cumsum([len(a) for a in arrays])].astype(np.int32)
-    return pa.ListArray.from_arrays(pa.array(offsets), pa.array(flat, pa.float32()))
-
-
 def _table(recs: Sequence[Any]) -> pa.Table:
     return pa.table(
         {
-            "seq": pa.array([r.seq for r in recs], pa.int64()),
+            "seq": column([r.seq for r in recs], pa.int64()),
             "start_time": _times_us([r.start_time for r in recs]),
             "end_time": _times_us([r.end_time for r in recs]),
-            "dt": pa.array([r.dt for r in recs], pa.float64()),
-            "input": _list([r.input for r in recs]),
-            "position": _list([r.position for r in recs]),
-            "predicted": _list([r.predicted for r in recs]),
+            "dt": column([r.dt for r in recs], pa.float64()),
+            "input": list_column([r.input for r in recs], pa.float32()),
+            "position": list_column([r.position for r in recs], pa.float32()),
+            "predicted": list_column([r.predicted for r in recs], pa.float32()),
         },
         schema=TRACE_SCHEMA,
     )

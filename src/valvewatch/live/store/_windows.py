@@ -15,16 +15,19 @@ import os
 import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ...ne107 import NE107
+from ._arrow import column
 from ._parts import PLACE_TAG, STORE_TAG, Part, temp_name
 from ._records import WindowRecord
+
+if TYPE_CHECKING:  # pandas only for reading the history: the monitor never loads it
+    import pandas as pd
 
 __all__ = [
     "WINDOWS",
@@ -206,6 +209,8 @@ def read_history(
     valve's parts the store recorded (default: those on disk, for a store written
     before the catalogue). See :meth:`Store.history`.
     """
+    import pandas as pd
+
     since_day = (
         None if since is None else _dt.datetime.fromtimestamp(since, tz=_dt.UTC).date().isoformat()
     )
@@ -264,34 +269,36 @@ def _read_parts(
 
 
 def _empty_history() -> pd.DataFrame:
+    import pandas as pd
+
     df = WINDOW_SCHEMA.empty_table().to_pandas()
     df.insert(0, "valve", pd.Series([], dtype=object))
     return df
 
 
 def _times_us(t: Sequence[float]) -> pa.Array:
-    return pa.array(np.round(np.asarray(t, dtype=np.float64) * 1e6).astype(np.int64), type=_TS)
+    return column(np.round(np.asarray(t, dtype=np.float64) * 1e6).astype(np.int64), _TS)
 
 
 def _records_table(recs: Sequence[WindowRecord]) -> pa.Table:
     return pa.table(
         {
-            "seq": pa.array([r.seq for r in recs], pa.int64()),
+            "seq": column([r.seq for r in recs], pa.int64()),
             "start_time": _times_us([r.start_time for r in recs]),
             "end_time": _times_us([r.end_time for r in recs]),
-            "energy_input": pa.array([r.energy_input for r in recs], pa.float64()),
-            "energy_output": pa.array([r.energy_output for r in recs], pa.float64()),
-            "energy_residual": pa.array([r.energy_residual for r in recs], pa.float64()),
-            "score": pa.array([r.score for r in recs], pa.float64()),
-            "threshold": pa.array([r.threshold for r in recs], pa.float64()),
-            "residual_rms_pct": pa.array([r.residual_rms_pct for r in recs], pa.float64()),
-            "faulty": pa.array([r.faulty for r in recs], pa.bool_()),
-            "status": pa.array([NE107(r.status).key for r in recs], pa.string()),
-            "status_code": pa.array([int(r.status) for r in recs], pa.int8()),
-            "diagnosis_fault": pa.array([r.diagnosis_fault for r in recs], pa.string()),
-            "diagnosis_size": pa.array([r.diagnosis_size for r in recs], pa.float64()),
-            "diagnosis_unit": pa.array([r.diagnosis_unit for r in recs], pa.string()),
-            "diagnosis": pa.array([r.diagnosis for r in recs], pa.string()),
+            "energy_input": column([r.energy_input for r in recs], pa.float64()),
+            "energy_output": column([r.energy_output for r in recs], pa.float64()),
+            "energy_residual": column([r.energy_residual for r in recs], pa.float64()),
+            "score": column([r.score for r in recs], pa.float64()),
+            "threshold": column([r.threshold for r in recs], pa.float64()),
+            "residual_rms_pct": column([r.residual_rms_pct for r in recs], pa.float64()),
+            "faulty": column([r.faulty for r in recs], pa.bool_()),
+            "status": column([NE107(r.status).key for r in recs], pa.string()),
+            "status_code": column([int(r.status) for r in recs], pa.int8()),
+            "diagnosis_fault": column([r.diagnosis_fault for r in recs], pa.string()),
+            "diagnosis_size": column([r.diagnosis_size for r in recs], pa.float64()),
+            "diagnosis_unit": column([r.diagnosis_unit for r in recs], pa.string()),
+            "diagnosis": column([r.diagnosis for r in recs], pa.string()),
         },
         schema=WINDOW_SCHEMA,
     )
