@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import f as f_dist
+from scipy.special import fdtri  # the F quantile (scipy.stats' f.ppf calls it) without scipy.stats
 
 from ._fitting import HypothesisFit, candidate_onsets, fit_hypothesis
 from ._forward import Segment, predict_segments
@@ -230,7 +230,7 @@ def diagnose_segments(
     ]
     hyps.sort(key=lambda h: h.score)
     ratio = (hyps[0].residual_rms / healthy.residual_rms) ** 2
-    bound = max(float(f_dist.ppf(1 - alpha, n_eff, healthy.n_effective)), min_ratio)
+    bound = max(float(fdtri(n_eff, healthy.n_effective, 1 - alpha)), min_ratio)
     diag = Diagnosis(
         hypotheses=tuple(hyps),
         healthy=healthy,
