@@ -219,12 +219,36 @@ def _vm_hwm_mb(pid):
     raise AssertionError("no VmHWM")
 
 
+@pytest.fixture
+def physical_model_file(tmp_path, small_model):
+    """The small model with the healthy valve's physical fit, as ``train`` stores it (so
+    the monitor diagnoses the faulty windows)."""
+    import copy
+
+    from valvewatch.detection import detector_config
+    from valvewatch.diagnosis import identify_valve
+    from valvewatch.model import ValveModel
+
+    g = np.random.default_rng(0)  # the record the small model was trained on
+    u = band_limited_uniform(1500, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m, rule = small_model
+    path = tmp_path / "v.json"
+    ValveModel(
+        copy.deepcopy(m),
+        detector=detector_config(rule, window=160, dt=0.1),
+        physical_fit=identify_valve(u, y, 0.1, rng=0).to_dict(),
+    ).save(path)
+    return path
+
+
 @pytest.mark.slow
-def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
+def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, physical_model_file):
     """What the issue asks to show: a plant whose V002 (a valve with a fault) sends one
     input sample a year ahead and whose V003 sends one sample of both signals a year
-    ahead; the monitor (the command, in its own process) raises V002's alarm within two
-    windows of its fault, keeps judging every valve, and stays under 300 MB."""
+    ahead; the monitor (the command, in its own process, diagnosing V002's faulty
+    windows) raises V002's alarm within two windows of its fault, keeps judging every
+    valve, and stays under 300 MB over 400 simulated seconds."""
     pytest.importorskip("asyncua")
     import os
     import signal
@@ -237,7 +261,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
     from .helpers import wait_until
     from .test_service import VALVE
 
-    fault_s, hostile_s, run_s = 80.0, 40.0, 240.0
+    fault_s, hostile_s, run_s = 80.0, 40.0, 400.0
     src = Path(__file__).resolve().parents[2] / "src"
     code = "import sys; from valvewatch.cli import main; sys.exit(main(sys.argv[1:]))"
 
@@ -251,7 +275,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             ("V003", "Position", hostile_s, YEAR),
         ]
         plant = SimPlantServer(
-            sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=run_s, clock_steps=steps
+            sim, "opc.tcp://127.0.0.1:0", speed=10.0, duration_s=run_s, clock_steps=steps
         )
         await plant.start()
         valves = "".join(VALVE.format(name=n) for n in sim.names)
@@ -292,7 +316,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             await plant.stop()
         return plant.start_time, peak_mb
 
-    start, peak_mb = asyncio.run(asyncio.wait_for(scenario(), 200))
+    start, peak_mb = asyncio.run(asyncio.wait_for(scenario(), 240))
     print(f"the monitor's peak resident memory: {peak_mb:.0f} MB")
     assert peak_mb < 300, peak_mb
     with Store(tmp_path / "store") as s:
@@ -310,6 +334,10 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             # the window during which the sample was refused is Function check
             k = int(np.searchsorted(ends, hostile_s, side="right"))
             assert hv["status"].iloc[k] == "check_function", hv[["end_time", "status"]]
+            # the window with the refused sample's hole is not faulty (both are healthy then)
+            assert not hv["faulty"].iloc[k], hv[["end_time", "score", "faulty"]]
+        v2 = h[h["valve"] == "V002"]
+        assert v2["faulty"].any() and v2.loc[v2["faulty"], "diagnosis_fault"].notna().all()
         raised = s.state("V002").alarm.raised_at
         assert raised is not None and 0 < raised - (start + fault_s) <= 2 * 16.0 + 1e-6
         assert s.state("V001").alarm.raised_at is None
