@@ -78,6 +78,52 @@ def test_one_input_sample_a_year_ahead_is_refused_and_the_valve_stays_judged(tmp
     assert alarm.raised_at - t[fault_k] <= 2 * 160 * DT + 1e-6
 
 
+def _scores(model, rule, t, p, y, *, replaced=None):
+    """The monitor's pending windows (score, faulty, evidence) for the record, with the
+    input sample ``replaced`` stamped a year ahead instead of its own time, as a plant
+    with a hostile clock sends it (no other sample for that tick)."""
+    mon = ValveMonitor(_cfg(model, rule))
+    for k in range(t.size):
+        mon.add("input", t[k] + (YEAR if k == replaced else 0.0), p[k], now=t[k] + 0.05)
+        mon.add("position", t[k], y[k], now=t[k] + 0.05)
+        if k % 40 == 39:
+            mon.process()
+    mon.process()
+    return [(pw.verdict.score, pw.verdict.faulty, pw.evidence) for pw in mon.pending]
+
+
+def test_the_hole_a_refused_sample_leaves_flags_no_window(tmp_path, small_model):
+    """A year-ahead stamp replaces the tick's real input sample; the tick is bridged, at a
+    step of the input, and the window holding it scores over the limit. The sample was
+    refused: the window is Function check, "cannot tell", and not faulty, whereas the
+    same samples with the real one flag none of its windows."""
+    from valvewatch.detection import CommonThreshold
+    from valvewatch.live._status import TrainingEnvelope, device_status
+    from valvewatch.live.alarms import AlarmState
+
+    model, _ = small_model
+    rule = CommonThreshold(0.008)
+    t, p, y = _record(1600, seed=1)
+    k_hole = 1057  # an input step of 64 kPa: bridged, it is far off
+    w = k_hole // 160
+    clean = _scores(model, rule, t, p, y)
+    hostile = _scores(model, rule, t, p, y, replaced=k_hole)
+    assert not clean[w][1] and clean[w][0] < rule.threshold_
+    assert hostile[w][0] > rule.threshold_  # the hole alone takes it over the limit
+    assert [f for _, f, _ in hostile] == [f for _, f, _ in clean]
+    ev = hostile[w][2]
+    assert ev.refused_ahead == 1 and ev.cannot_tell
+    assert sum(e.refused_ahead for _, _, e in hostile) == 1  # only the window with the hole
+    r = device_status(
+        alarm_state=AlarmState.NORMAL,
+        alarm_active=False,
+        evidence=ev,
+        envelope=TrainingEnvelope(),
+    )
+    assert r.status is NE107.CHECK_FUNCTION
+    assert any(x.startswith("cannot tell") for x in r.reasons)
+
+
 def test_without_the_clock_check_a_year_ahead_stamp_blinds_the_valve(tmp_path, small_model):
     """What the issue reported: stamps taken as they are (no clock given), the samples
     after a year-ahead one are dropped as a clock step back."""
@@ -173,12 +219,36 @@ def _vm_hwm_mb(pid):
     raise AssertionError("no VmHWM")
 
 
+@pytest.fixture
+def physical_model_file(tmp_path, small_model):
+    """The small model with the healthy valve's physical fit, as ``train`` stores it (so
+    the monitor diagnoses the faulty windows)."""
+    import copy
+
+    from valvewatch.detection import detector_config
+    from valvewatch.diagnosis import identify_valve
+    from valvewatch.model import ValveModel
+
+    g = np.random.default_rng(0)  # the record the small model was trained on
+    u = band_limited_uniform(1500, rng=g)
+    y = simulate(u, noise_std=0.002, rng=g)
+    m, rule = small_model
+    path = tmp_path / "v.json"
+    ValveModel(
+        copy.deepcopy(m),
+        detector=detector_config(rule, window=160, dt=0.1),
+        physical_fit=identify_valve(u, y, 0.1, rng=0).to_dict(),
+    ).save(path)
+    return path
+
+
 @pytest.mark.slow
-def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
+def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, physical_model_file):
     """What the issue asks to show: a plant whose V002 (a valve with a fault) sends one
     input sample a year ahead and whose V003 sends one sample of both signals a year
-    ahead; the monitor (the command, in its own process) raises V002's alarm within two
-    windows of its fault, keeps judging every valve, and stays under 300 MB."""
+    ahead; the monitor (the command, in its own process, diagnosing V002's faulty
+    windows) raises V002's alarm within two windows of its fault, keeps judging every
+    valve, and stays under 300 MB over 400 simulated seconds."""
     pytest.importorskip("asyncua")
     import os
     import signal
@@ -191,7 +261,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
     from .helpers import wait_until
     from .test_service import VALVE
 
-    fault_s, hostile_s, run_s = 80.0, 40.0, 240.0
+    fault_s, hostile_s, run_s = 80.0, 40.0, 400.0
     src = Path(__file__).resolve().parents[2] / "src"
     code = "import sys; from valvewatch.cli import main; sys.exit(main(sys.argv[1:]))"
 
@@ -205,7 +275,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             ("V003", "Position", hostile_s, YEAR),
         ]
         plant = SimPlantServer(
-            sim, "opc.tcp://127.0.0.1:0", speed=20.0, duration_s=run_s, clock_steps=steps
+            sim, "opc.tcp://127.0.0.1:0", speed=10.0, duration_s=run_s, clock_steps=steps
         )
         await plant.start()
         valves = "".join(VALVE.format(name=n) for n in sim.names)
@@ -246,7 +316,7 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             await plant.stop()
         return plant.start_time, peak_mb
 
-    start, peak_mb = asyncio.run(asyncio.wait_for(scenario(), 200))
+    start, peak_mb = asyncio.run(asyncio.wait_for(scenario(), 240))
     print(f"the monitor's peak resident memory: {peak_mb:.0f} MB")
     assert peak_mb < 300, peak_mb
     with Store(tmp_path / "store") as s:
@@ -264,6 +334,10 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, model_file):
             # the window during which the sample was refused is Function check
             k = int(np.searchsorted(ends, hostile_s, side="right"))
             assert hv["status"].iloc[k] == "check_function", hv[["end_time", "status"]]
+            # the window with the refused sample's hole is not faulty (both are healthy then)
+            assert not hv["faulty"].iloc[k], hv[["end_time", "score", "faulty"]]
+        v2 = h[h["valve"] == "V002"]
+        assert v2["faulty"].any() and v2.loc[v2["faulty"], "diagnosis_fault"].notna().all()
         raised = s.state("V002").alarm.raised_at
         assert raised is not None and 0 < raised - (start + fault_s) <= 2 * 16.0 + 1e-6
         assert s.state("V001").alarm.raised_at is None
