@@ -46,6 +46,7 @@ ONE_CONCEPT = {
     "valvewatch.live.opcua._service": (
         "MonitorService: subscription in, the valves' steps, status out"
     ),
+    "valvewatch.live.store._store": "Store: one transaction of windows, journal and state",
 }
 MAX_FUNCTION_LINES = 80
 # Argument-parser tables are long lists of options, not logic. A function's length is
