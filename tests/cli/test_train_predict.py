@@ -44,7 +44,7 @@ def trained(records, tmp_path_factory) -> Path:
 def test_train_prints_table_curve_and_fit(records, tmp_path, capsys) -> None:
     model = tmp_path / "m.json"
     rc = main(
-        ["train", str(records["train"]), "--out", str(model), "--sigmoid-grid", "0,3",
+        ["-v", "train", str(records["train"]), "--out", str(model), "--sigmoid-grid", "0,3",
          "--starts", "1", "--average", "1"]
     )  # fmt: skip
     assert rc == 0

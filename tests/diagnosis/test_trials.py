@@ -93,3 +93,17 @@ def test_trials_with_onsets_isolate_offset_and_bias_apart():
 
 def test_trials_without_onsets_report_no_onset(trials):
     assert all(r.onset_estimate is None and r.onset_true is None for r in trials.rows)
+
+
+def test_trials_report_a_line_per_valve_and_an_indented_line_per_trial() -> None:
+    from valvewatch.diagnosis._trials import default_valves, diagnosis_trials
+
+    lines: list[str] = []
+    valves = default_valves()[:2]
+    diagnosis_trials(valves, trials=2, segment=160, train=600, rng=0, progress=lines.append)
+    steps = [ln for ln in lines if not ln.startswith(" ")]
+    assert steps == [
+        f"valve {j} of 2 ({v.name}): 2 x 11 faulty records" for j, v in enumerate(valves, 1)
+    ]
+    trials = [ln.split(" done")[0] for ln in lines if ln.startswith("  ")]
+    assert trials == ["  trial 1 of 2", "  trial 2 of 2"] * 2

@@ -24,9 +24,9 @@ def test_demo_live_prints_the_alarm_with_its_ne107_status(tmp_path, capsys):
     assert "normal -> unacknowledged" in alarm_lines[0]
     assert "NE 107: Maintenance required (4)" in alarm_lines[0]
     # read back over the monitor's OPC UA server
-    assert "V002  DeviceHealth 4 (MAINTENANCE_REQUIRED)  AlarmState unacknowledged" in text
+    assert "V002  DeviceHealth 4 (Maintenance required)  AlarmState unacknowledged" in text
     for v in ("V001", "V003"):
-        assert f"{v}  DeviceHealth 0 (NORMAL)  AlarmState normal" in text
+        assert f"{v}  DeviceHealth 0 (Good)  AlarmState normal" in text
     assert "2 of 2 healthy valves raised none" in text
     raised = float(text.split("V002 raised its alarm ")[1].split(" s")[0])
     assert 0 < raised <= 3 * 16.0 + 30.0  # within 3 windows of the friction's full size

@@ -172,6 +172,9 @@ def build_parser(*, lazy: bool = False) -> argparse.ArgumentParser:
     parser.add_argument(
         "-q", "--quiet", action="store_true", help="print only results and errors, no progress"
     )
+    parser.add_argument(
+        "-v", "--verbose", action="store_true", help="print the details of every step's progress"
+    )
     parser.register("action", "commands", _Commands)
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", parser_class=VWArgumentParser, action="commands"
@@ -200,7 +203,8 @@ class _Version(argparse.Action):
 
 
 def _accept_quiet(parser: argparse.ArgumentParser) -> None:
-    """Let ``-q`` also follow the command name (``valvewatch demo -q``), at every level."""
+    """Let ``-q`` and ``-v`` also follow the command name (``valvewatch demo -q``), at
+    every level."""
     if not any("--quiet" in a.option_strings for a in parser._actions):
         parser.add_argument(
             "-q",
@@ -208,6 +212,14 @@ def _accept_quiet(parser: argparse.ArgumentParser) -> None:
             action="store_true",
             default=argparse.SUPPRESS,
             help="print only results and errors, no progress",
+        )
+    if not any("--verbose" in a.option_strings for a in parser._actions):
+        parser.add_argument(
+            "-v",
+            "--verbose",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="print the details of every step's progress",
         )
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):

@@ -10,6 +10,7 @@ import time
 from ..live import ACTIONS, Store, apply_action, check_valve_name, parse_duration
 from ..report import dumps
 from ._common import UsageError, ne107_label
+from ._output import plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -88,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
             if args.json:
                 print(dumps({"alarms": rows}))
             elif not rows:
-                print(f"no alarms: all {len(store.valves())} valves normal")
+                print(f"no alarms: {_all(len(store.valves()))} normal")
             else:
                 for r in rows:
                     since = r["raised_at"] or r["last_change"] or ""
@@ -112,3 +113,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(f"{valve}: alarm is {res.state}; nothing to {action}", file=sys.stderr)
     return 0
+
+
+def _all(n: int) -> str:
+    """``'all 3 valves'``, ``'1 valve'``: the valves of an alarm-free store."""
+    return plural(n, "valve") if n == 1 else f"all {plural(n, 'valve')}"

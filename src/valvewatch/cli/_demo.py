@@ -20,7 +20,8 @@ from .._limits import check_trials
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..evaluation import DemoResult, run_demo
 from ..report import write_json
-from ._common import UsageError, even_int, info, nonneg_int, positive_float, positive_int
+from ._common import UsageError, even_int, nonneg_int, positive_float, positive_int
+from ._output import plural, progress
 from ._tables import format_small_faults, format_table1
 
 
@@ -200,14 +201,14 @@ def run(args: argparse.Namespace) -> int:
     t_start = time.perf_counter()
     check_trials(args.trials, 210, "--trials")  # 160-sample trials after 50 warm-up samples
     out = _check_out_dir(args)
-    res = run_demo(seed=args.seed, trials=args.trials, progress=lambda text: info(args, text))
+    res = run_demo(seed=args.seed, trials=args.trials, progress=lambda text: progress(args, text))
     print(res.detection_text() + "\n")
     print(format_table1(res.table1) + "\n")
     print(format_small_faults(res.small_faults) + "\n")
     with atomic_dir(out) as tmp:  # an interrupted run leaves no half-written folder
         files = _write_files(res, tmp, t_start)
     print(
-        f"wrote {len(files)} files to {out}/ in {time.perf_counter() - t_start:.1f} s: "
+        f"wrote {plural(len(files), 'file')} to {out}/ in {time.perf_counter() - t_start:.1f} s: "
         + ", ".join(sorted(files.values()))
     )
     print(f"next: valvewatch detect {out / 'model.json'} {out / 'record-friction.csv'}")

@@ -42,6 +42,7 @@ from ._common import (
 )
 from ._extra_inputs import add_extra_input_options, extra_for_model
 from ._limit_option import add_limit_option
+from ._output import plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -285,7 +286,7 @@ def check_windows_fit(args: argparse.Namespace, rec: Dataset, window: int) -> No
     where = (
         f"{rec.n_samples} samples"
         if segs == 1
-        else f"{rec.n_samples} samples in {segs} segments split by gaps, the longest "
+        else f"{rec.n_samples} samples in {plural(segs, 'segment')} split by gaps, the longest "
         f"{longest} samples"
     )
     raise DataError(
@@ -314,8 +315,8 @@ def _report(args: argparse.Namespace, rec: Dataset, found: RecordDetection, rule
     wt = 25 if clock else 9
     unit = "" if clock else " s"
     lines = [
-        f"{args.data}: {rec.n_samples} samples at {rec.dt:g} s, {len(rec.segments)} segment"
-        f"{'s' if len(rec.segments) != 1 else ''}; model {args.model}",
+        f"{args.data}: {rec.n_samples} samples at {rec.dt:g} s, "
+        f"{plural(len(rec.segments), 'segment')}; model {args.model}",
         f"rule: {rule_text}",
         *(
             []
@@ -352,7 +353,8 @@ def _report(args: argparse.Namespace, rec: Dataset, found: RecordDetection, rule
         lines.extend(routine_lines(found.summary()["routine"], n))
     if s["segments_too_short"]:
         lines.append(
-            f"note: {len(s['segments_too_short'])} segment(s) shorter than a window were not scored"
+            f"note: {plural(len(s['segments_too_short']), 'segment')} shorter than a window not "
+            "scored"
         )
     lines.append(f"diagnosis: {diag.note}")
     lines.extend(f"time to limit: {f.note}" for f in diag.limits)

@@ -17,7 +17,7 @@ from .._errors import DataError, ParameterError
 from ..data import Dataset, ExtraSignals, extra_input_signals
 from ..model import ExtraInput
 from ._args import value_range
-from ._output import info
+from ._output import info, plural
 
 __all__ = [
     "add_extra_input_options",
@@ -136,12 +136,13 @@ def extra_for_model(
         return None
     if cols is None and not stored:
         raise ParameterError(
-            f"--extra-input-col: {model_path} takes {k} extra measured input(s) and does not "
-            "name their columns; give --extra-input-col and --extra-input-range"
+            f"--extra-input-col: {model_path} takes {plural(k, 'extra measured input')} and "
+            "does not name their columns; give --extra-input-col and --extra-input-range"
         )
     if cols is not None and len(cols) != k:
         raise ParameterError(
-            f"--extra-input-col names {len(cols)} column(s); {model_path} takes {k} extra input(s)"
+            f"--extra-input-col names {plural(len(cols), 'column')}; {model_path} takes "
+            f"{plural(k, 'extra input')}"
         )
     use_cols = cols if cols is not None else [e.column for e in stored]
     if ranges is None and not stored:

@@ -8,6 +8,7 @@ import textwrap
 from typing import Any
 
 from ._common import check_output_path, positive_float, positive_int
+from ._output import plural
 
 __all__ = ["add_parser", "run"]
 
@@ -154,7 +155,7 @@ def format_summary(frame: Any) -> str:
     """The printed summary table of ``fleet detect``."""
     lines = [
         f"{'valve':<12} {'windows':>8} {'faulty %':>9} {'first fault':>20} {'alarm':>20} "
-        f"{'ratio/day':>10}  status"
+        f"{'ratio/day':>10}  NE 107 status"
     ]
     for row in frame.itertuples(index=False):
         if row.state != "done":
@@ -191,7 +192,7 @@ def _simulate(args: argparse.Namespace) -> int:
     k = sum(v.fault is not None for v in truth)
     days = f"{args.days:g} day" + ("" if args.days == 1 else "s")
     print(
-        f"wrote {args.out}: {len(truth)} valves x {days} at {args.dt:g} s, "
+        f"wrote {args.out}: {plural(len(truth), 'valve')} x {days} at {args.dt:g} s, "
         f"{k} with a fault (truth.csv), manifest.csv"
     )
     return 0
@@ -203,7 +204,7 @@ def _report(args: argparse.Namespace) -> int:
     check_output_path(args.out, force=args.force)
     html = args.out.lower().endswith((".html", ".htm"))
     names = (write_plant_html if html else plot_plant)(args.results, args.out)
-    print(f"wrote {args.out}: {len(names)} valves; worst first: {', '.join(names[:5])}")
+    print(f"wrote {args.out}: {plural(len(names), 'valve')}; worst first: {', '.join(names[:5])}")
     return 0
 
 
@@ -218,7 +219,7 @@ def run(args: argparse.Namespace) -> int:
     scheduler = resolve_scheduler(args.scheduler)  # a bad address: at once, before reading
     manifest = _manifest(args.manifest)
     where = f"Dask scheduler {scheduler}" if scheduler else "local worker processes"
-    _info(args, f"{len(manifest)} valves from {args.manifest} on {where}")
+    _info(args, f"{plural(len(manifest), 'valve')} from {args.manifest} on {where}")
 
     def progress(p: Any) -> None:
         _info(args, p.format())
@@ -249,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
     done = len(res.outcomes) - n_fail
     skipped = sum(o.state == "skipped" for o in res.outcomes)
     print(
-        f"{cmd}: {done} of {len(res.outcomes)} valves ok ({skipped} "
+        f"{cmd}: {done} of {plural(len(res.outcomes), 'valve')} ok ({skipped} "
         f"current, skipped), {n_fail} failed, {res.samples} samples in {res.seconds:.1f} s; "
         f"wrote {args.out}"
     )

@@ -15,6 +15,7 @@ from .._errors import DataError, ParameterError
 from ..live import WINDOW_COLUMNS, Store, check_valve_name, parse_time
 from ..report import dumps
 from ._common import ne107_label
+from ._output import plural
 
 #: Fields of each window in ``--json`` and columns of ``--csv``, in order.
 FIELDS = ("valve", *WINDOW_COLUMNS)
@@ -90,7 +91,9 @@ def _compact(args: argparse.Namespace) -> int:
     if not done:
         print("nothing to compact")
     for c in done:
-        print(f"{c.valve} {c.day}: {c.parts} files into one ({c.windows} windows)")
+        print(
+            f"{c.valve} {c.day}: {plural(c.parts, 'file')} into one ({plural(c.windows, 'window')})"
+        )
     return 0
 
 

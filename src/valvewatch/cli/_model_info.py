@@ -8,6 +8,7 @@ import textwrap
 from typing import Any
 
 from ..model import ValveModel, model_facts
+from ._output import plural
 
 __all__ = ["add_parser", "model_facts", "run"]
 
@@ -107,7 +108,7 @@ def _network_lines(n: dict[str, Any]) -> list[str]:
     return [
         f"network: na={n['na']} nb={n['nb']} nk={n['nk']} n_du={n['n_du']}{extra} (max lag "
         f"{n['max_lag']}; regressors {', '.join(n['regressors'])}), N = {n['n_sigmoids']} "
-        f"sigmoid units, {n['members']} member(s), {n['parameters']} parameters"
+        f"sigmoid units, {plural(n['members'], 'member')}, {n['parameters']} parameters"
     ]
 
 

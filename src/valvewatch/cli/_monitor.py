@@ -16,7 +16,7 @@ from .._errors import ParameterError, ValvewatchError
 from ..live.config import load_config
 from ..live.store import to_datetime
 from ._common import info, positive_float
-from ._output import check_output_path
+from ._output import check_output_path, plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -134,7 +134,8 @@ def run(args: argparse.Namespace) -> int:
     service = MonitorService(cfg, on_windows=changed)
     info(
         args,
-        f"monitor: {len(cfg.valves)} valves from {cfg.source.endpoint}, store {cfg.store_path}",
+        f"monitor: {plural(len(cfg.valves), 'valve')} from {cfg.source.endpoint}, "
+        f"store {cfg.store_path}",
     )
 
     async def main() -> None:

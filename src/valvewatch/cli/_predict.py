@@ -13,6 +13,7 @@ from ..metrics import fit_percent
 from ..model import ValveModel
 from ._common import add_data_options, check_output_path, info, load_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
+from ._output import plural
 
 __all__ = ["add_parser", "run"]
 
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     info(
         args,
         f"model {args.model}: N = {model.n_sigmoids_} sigmoids, max lag {lag}; "
-        f"{len(ds.segments) - skipped} segment(s) predicted ({args.mode})",
+        f"{plural(len(ds.segments) - skipped, 'segment')} predicted ({args.mode})",
     )
     msg = f"wrote {out}: {ds.n_samples} samples, column 'predicted' ({ds.output_map.describe()})"
     if ds.y is not None:

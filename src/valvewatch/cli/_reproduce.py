@@ -31,6 +31,7 @@ from ._common import (
     open_fraction,
     positive_int,
 )
+from ._output import plural, progress
 from ._tables import SETUP_TEXT, format_diagnosis_trials, format_small_faults, format_table1
 
 
@@ -319,7 +320,7 @@ def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
             raise ParameterError(f"--save-model {args.save_model}: is also --out; give two names")
         target = check_output_path(args.save_model, force=args.force, inputs=(args.out or "",))
     model, pinfo = train_paper_predictor(
-        PaperSetup(), seed=args.seed, progress=lambda t: info(args, t)
+        PaperSetup(), seed=args.seed, progress=lambda t: progress(args, t)
     )
     if target is not None:
         model.save(target)  # type: ignore[attr-defined]
@@ -361,7 +362,7 @@ def run_table1(args: argparse.Namespace) -> int:
         statistic=args.statistic,
         seed=args.seed,
         predictor_info=pinfo,
-        progress=lambda t: info(args, t),
+        progress=lambda t: progress(args, t),
     )
     d = res.to_dict()
     _write_json(args, out, d)
@@ -384,7 +385,7 @@ def run_small_faults(args: argparse.Namespace) -> int:
         confidence=None if args.marginal else args.confidence,
         seed=args.seed,
         predictor_info=pinfo,
-        progress=lambda t: info(args, t),
+        progress=lambda t: progress(args, t),
     )
     d = res.to_dict()
     _write_json(args, out, d)
@@ -435,13 +436,17 @@ def run_diagnosis(args: argparse.Namespace) -> int:
     out = None if not args.out else check_output_path(args.out, force=args.force, inputs=())
     if args.segment < 20:
         raise ParameterError(f"--segment {args.segment}: at least 20 samples are diagnosed")
-    info(args, f"diagnosing {args.trials} trial(s) of {n_cases} cases on each of 5 valves ...")
+    info(
+        args,
+        f"diagnosing {plural(args.trials, 'trial')} of {n_cases} cases on each of 5 valves ...",
+    )
     res = diagnosis_trials(
         trials=args.trials,
         segment=args.segment,
         onset=args.protocol in ("onset", "ramp"),
         ramp=args.protocol == "ramp",
         rng=args.seed,
+        progress=lambda t: progress(args, t),
     )
     d = {
         **res.to_dict(),

@@ -12,6 +12,7 @@ from ..live import PlantFault, PlantSimulator
 from ..live.store import to_datetime
 from ._args import UsageError
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
+from ._output import plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -183,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
     def ready(s: SimPlantServer) -> None:
         info(
             args,
-            f"sim-plant: {len(sim.names)} valves ({sim.names[0]}..{sim.names[-1]}) at "
+            f"sim-plant: {plural(len(sim.names), 'valve')} ({sim.names[0]}..{sim.names[-1]}) at "
             f"{s.endpoint}, namespace urn:valvewatch:sim-plant (ns={s.ns}), dt {sim.dt:g} s, "
             f"speed x{s.speed:g}, security {s.security}"
             + (f", users {', '.join(u.name for u in s.users)}" if len(s.users) else "")

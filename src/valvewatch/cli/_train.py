@@ -26,6 +26,7 @@ from ._common import (
     read_options,
 )
 from ._extra_inputs import add_extra_input_options, extra_mapping
+from ._output import plural, progress
 from ._tables import format_curve, format_orders
 from ._train_bank import add_bank_options, run_bank
 from ._train_records import (
@@ -317,7 +318,7 @@ def _records(
     info(
         args,
         f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
-        f"{len(train.segments)} segment(s)), {how} ({val.n_samples} samples)",
+        f"{plural(len(train.segments), 'segment')}), {how} ({val.n_samples} samples)",
     )
     if train.n_samples < MIN_TRAIN_SAMPLES:
         print(
@@ -358,7 +359,7 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
             else vfiles,
         },
         source=names,
-        progress=lambda line: info(args, line),
+        progress=lambda line: progress(args, line),
     )
     mapping = mapping_of(
         train,

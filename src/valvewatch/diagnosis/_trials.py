@@ -13,7 +13,7 @@ the onset).
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -345,6 +345,7 @@ def diagnosis_trials(
     onset: bool = False,
     ramp: bool = False,
     rng: RngLike = 0,
+    progress: Callable[[str], None] | None = None,
 ) -> DiagnosisTrials:
     """Diagnose fresh simulated records of every fault case of every valve.
 
@@ -375,6 +376,8 @@ def diagnosis_trials(
         size is scored at the last sample, the rate per hour too.
     rng : numpy.random.Generator, int or None
         Source of every input, noise sequence and onset (an integer seed is recorded).
+    progress : callable (str) -> None, optional
+        Receives a line as each valve starts and an indented line per finished trial.
 
     Returns
     -------
@@ -396,9 +399,12 @@ def diagnosis_trials(
     rows = []
     fits = []
     id_seconds: dict[str, float] = {}
-    for v in vs:
+    say = progress or (lambda _text: None)
+    t_start = time.perf_counter()
+    for j, v in enumerate(vs, start=1):
         secs = []
         cases = ramp_cases(v.params, segment + warmup, dt) if ramp else issue_cases(v.params)
+        say(f"valve {j} of {len(vs)} ({v.name}): {trials} x {len(cases)} faulty records")
         for i in range(trials):
             u = band_limited_uniform(train, rng=g)
             y = simulate(u, v.params, dt=dt, noise_std=v.noise_std, rng=g)
@@ -418,6 +424,7 @@ def diagnosis_trials(
                 d = diagnose(us, ys, dt, healthy, onset=onset)
                 sec = time.perf_counter() - t0
                 rows.append(_row(v.name, c, i, d, sec, k0 if onset and not ramp else None))
+            say(f"  trial {i + 1} of {trials} done ({time.perf_counter() - t_start:.0f} s)")
         id_seconds[v.name] = float(np.median(secs))
     settings = {
         "trials": trials,

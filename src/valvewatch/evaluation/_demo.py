@@ -229,7 +229,7 @@ def _train_and_calibrate(
 ) -> tuple[Any, OneClassThreshold, float]:
     # the network of ``reproduce --seed``: one seed, one network
     model: Any
-    model, info = train_paper_predictor(setup, seed=seed, progress=say)
+    model, info = train_paper_predictor(setup, seed=seed, progress=lambda t: say("      " + t))
     train_s = float(info["train_time_s"])
     assert model.fit_result_ is not None  # set by fit
     uc, yc = recs["calibration"]

@@ -192,7 +192,7 @@ def train_paper_predictor(
     )
     t0 = time.perf_counter()
     model = NarxPredictor(
-        na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit, progress=progress
+        na=1, nb=1, n_sigmoids=setup.n_sigmoids, rng=g_fit, progress=lambda t: progress("  " + t)
     ).fit(u, y, u_val=uv, y_val=yv)
     elapsed = time.perf_counter() - t0
     yhat = free_run(model, uv, yv)

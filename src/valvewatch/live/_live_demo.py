@@ -252,7 +252,7 @@ async def _run(
         windows = {v: store.state(v).window_seq for v in sim.names}  # type: ignore[union-attr]
     out(f"read over OPC UA from {endpoint}:")
     for v, (h, a) in health.items():
-        out(f"  {v}  DeviceHealth {h} ({NE107(h).name})  AlarmState {a}  {windows[v]} windows")
+        out(f"  {v}  DeviceHealth {h} ({NE107(h).label})  AlarmState {a}  {windows[v]} windows")
     return LiveDemoResult(
         raised=raised,
         health=health,

@@ -332,6 +332,11 @@ def _fit(
     m = s.min_piece
     us, ys = train.pieces(m)
     uv, yv = val.pieces(m)
+    if progress is not None:
+        progress(
+            "fitting the predictor: orders, analysis of the basis families, sigmoid units "
+            "by cross-validation, final fits"
+        )
     if extra is None:
         model.fit(us, ys, uv, yv)
     else:
