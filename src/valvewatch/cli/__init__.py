@@ -88,6 +88,8 @@ COMMANDS: tuple[Command, ...] = (
             "hash a user's password for a configuration, or make a new access token"),
     Command("certificate", "_certificate",
             "make an OPC UA application instance certificate and key (for secure OPC UA)"),
+    Command("docs", "_docs",
+            "list the documentation installed with valvewatch, or print one page"),
 )  # fmt: skip
 
 

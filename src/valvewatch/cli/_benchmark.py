@@ -99,7 +99,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         action="store_true",
         help="also isolate the faults: a signature classifier trained on simulated faults "
         "of the actuator, the isolation indices t_it, r_fi, r_ti, r_mi, f_si per scenario "
-        "and the groups of faults the signals cannot tell apart (see docs/diagnosis.md)",
+        "and the groups of faults the signals cannot tell apart (see 'valvewatch docs diagnosis')",
     )
     d.add_argument(
         "--physical",

@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             other side to trust) and DIR/NAME.pem (the key, mode 600: keep it there).
             Name them in the monitor's [source] certificate / private_key, its
             [server] certificate / private_key, or sim-plant's --certificate /
-            --private-key; see docs/monitoring.md, "Security"."""
+            --private-key; see 'valvewatch docs monitoring', "Security"."""
         ),
         epilog=textwrap.dedent(
             """\

@@ -39,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "fleet",
         help="train and check many valves at once from a manifest (local cores or Dask)",
         description="Train a model per valve, backfill detection over every valve's records, "
-        "and see which valves degrade. See docs/fleet.md.",
+        "and see which valves degrade. See 'valvewatch docs fleet'.",
     )
     fs = p.add_subparsers(dest="fleet_command", metavar="COMMAND", parser_class=type(p))
     fs.required = True

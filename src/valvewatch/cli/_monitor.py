@@ -31,8 +31,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             window verdict and alarm change in the store ([store] path). Reconnects
             with backoff when the server goes away; resumes from the store after a
             restart. Prints each alarm change. Stops cleanly on Ctrl-C or SIGTERM.
-            The configuration is checked whole before anything starts; see
-            docs/monitoring.md for its keys."""
+            The configuration is checked whole before anything starts; its keys
+            are in 'valvewatch docs monitoring'."""
         ),
         epilog=textwrap.dedent(
             """\

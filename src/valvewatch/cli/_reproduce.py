@@ -260,7 +260,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             stroke, and beyond the headline list the time constant raised by half, a
             sensor gain of 0.95 and no fault. Prints the rates per valve, the isolation
             rate and size error (median and 90th percentile, in the fault's unit) per
-            fault kind, and the confusion matrix. See docs/diagnosis.md."""
+            fault kind, and the confusion matrix. See 'valvewatch docs diagnosis'."""
         ),
         epilog="example:\n  valvewatch reproduce diagnosis --trials 10 --seed 0 --json",
         formatter_class=argparse.RawDescriptionHelpFormatter,
