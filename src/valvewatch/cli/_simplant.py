@@ -6,13 +6,15 @@ import argparse
 import asyncio
 import logging
 import textwrap
+from pathlib import Path
 
+from .._atomic import atomic_path
 from .._errors import ValvewatchError
 from ..live import PlantFault, PlantSimulator
 from ..live.store import to_datetime
 from ._args import UsageError
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
-from ._output import plural
+from ._output import check_output_path, plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -23,7 +25,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             """\
             Run an OPC UA server publishing N simulated valves (the paper's valve,
             simulate's defaults) driven by band-limited uniform input, with faults
-            scheduled from the command line. Namespace urn:valvewatch:sim-plant;
+            scheduled from the command line or a configuration file (--config; write
+            a commented one with --example-config FILE). Namespace urn:valvewatch:sim-plant;
             per valve the variables Objects/Plant/<valve>/Input (actuator pressure,
             kPa) and Objects/Plant/<valve>/Position (stem position, %% of stroke),
             node ids ns=<idx>;s=Plant/<valve>/Input and .../Position. Sample k
@@ -39,6 +42,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             """\
             examples:
               valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 3
+              valvewatch sim-plant --example-config plant-sim.toml   # a commented one
+              valvewatch sim-plant --config plant-sim.toml --speed 5 --duration 900
               valvewatch sim-plant --endpoint opc.tcp://127.0.0.1:4840 --valves 20 \\
                   --speed 10 --noise-std 0.002 --fault V002:friction:0.10:60:600 \\
                   --fault V003:offset:-5:60"""
@@ -46,32 +51,46 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
-        "--endpoint",
-        required=True,
-        metavar="URL",
-        help="where to listen: opc.tcp://HOST:PORT (port 0: any free port)",
+        "--config",
+        metavar="FILE",
+        default=None,
+        help="read the plant ([plant] keys as these options, [[fault]] tables) from a TOML "
+        "file; options given here win",
     )
-    p.add_argument("--valves", required=True, type=positive_int, metavar="N", help="valves V001..")
     p.add_argument(
-        "--dt", type=positive_float, default=0.1, metavar="S", help="sample time (default: 0.1 s)"
+        "--example-config",
+        metavar="FILE",
+        default=None,
+        help="write a commented configuration (three valves, two faults, the plant of "
+        "'valvewatch monitor --example-config') to FILE and stop",
     )
+    p.add_argument("--force", action="store_true", help="with --example-config: replace FILE")
+    p.add_argument(
+        "--endpoint",
+        metavar="URL",
+        help="where to listen: opc.tcp://HOST:PORT (port 0: any free port); required "
+        "unless the configuration gives it",
+    )
+    p.add_argument(
+        "--valves",
+        type=positive_int,
+        metavar="N",
+        help="valves V001..; required unless the configuration gives it",
+    )
+    p.add_argument("--dt", type=positive_float, metavar="S", help="sample time (default: 0.1 s)")
     p.add_argument(
         "--speed",
         type=positive_float,
-        default=1.0,
         metavar="X",
         help="simulated seconds per wall-clock second (default: 1)",
     )
     p.add_argument(
         "--noise-std",
         type=nonneg_float,
-        default=0.0,
         metavar="SIGMA",
         help="Gaussian noise on the measured position, fraction of stroke (default: 0)",
     )
-    p.add_argument(
-        "--seed", type=nonneg_int, default=0, metavar="N", help="random seed (default: 0)"
-    )
+    p.add_argument("--seed", type=nonneg_int, metavar="N", help="random seed (default: 0)")
     p.add_argument(
         "--fault",
         action="append",
@@ -148,8 +167,43 @@ def _clock_steps(items: list[str]) -> list[tuple[str, str, float, float]]:
     return out
 
 
+#: The plant's settings when neither the command line nor the configuration gives them.
+_DEFAULTS = {"dt": 0.1, "speed": 1.0, "noise_std": 0.0, "seed": 0, "duration": None}
+
+
+def _write_example(args: argparse.Namespace) -> int:
+    from ..live.config import PLANT_EXAMPLE_CONFIG
+
+    out = check_output_path(args.example_config, force=args.force)
+    with atomic_path(out) as tmp:
+        Path(tmp).write_text(PLANT_EXAMPLE_CONFIG, encoding="utf-8")
+    info(args, f"wrote {out}: three valves at opc.tcp://127.0.0.1:4840, faults on V002, V003")
+    info(args, f"next: valvewatch sim-plant --config {out}")
+    return 0
+
+
+def settings_of(args: argparse.Namespace) -> list[PlantFault]:
+    """Fill ``args``' plant options from --config where the command line left them out
+    (then from the defaults); the faults of both, the configuration's first."""
+    from ..live.config import load_plant_config
+
+    cfg = None if args.config is None else load_plant_config(args.config)
+    given = {} if cfg is None else cfg.plant
+    for key in ("endpoint", "valves", *_DEFAULTS):
+        if getattr(args, key) is None:
+            setattr(args, key, given.get(key, _DEFAULTS.get(key)))
+    for key in ("endpoint", "valves"):
+        if getattr(args, key) is None:
+            raise UsageError(
+                f"--{key} is required (or a --config FILE whose [plant] table gives {key})"
+            )
+    return [*(() if cfg is None else cfg.faults), *(PlantFault.parse(f) for f in args.fault)]
+
+
 def run(args: argparse.Namespace) -> int:
-    faults = [PlantFault.parse(f) for f in args.fault]
+    if args.example_config is not None:
+        return _write_example(args)
+    faults = settings_of(args)
     sim = PlantSimulator(
         args.valves, dt=args.dt, noise_std=args.noise_std, faults=faults, rng=args.seed
     )

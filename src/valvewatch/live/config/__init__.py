@@ -16,6 +16,7 @@ from ._config import (
     load_config,
 )
 from ._example import EXAMPLE_CONFIG
+from ._plant import PLANT_EXAMPLE_CONFIG, PlantConfig, load_plant_config
 from ._problems import ConfigError
 from ._schema import MODES, POLICIES, endpoint_parts, security_text
 
@@ -23,14 +24,17 @@ __all__ = [
     "EXAMPLE_CONFIG",
     "MAX_CONFIG_BYTES",
     "MODES",
+    "PLANT_EXAMPLE_CONFIG",
     "POLICIES",
     "ConfigError",
     "MonitorConfig",
+    "PlantConfig",
     "ServerConfig",
     "SourceConfig",
     "ValveConfig",
     "endpoint_parts",
     "is_loopback",
     "load_config",
+    "load_plant_config",
     "security_text",
 ]

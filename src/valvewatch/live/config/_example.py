@@ -24,7 +24,8 @@ description = "feed valve {name}"         # optional tag metadata the dashboard 
 EXAMPLE_CONFIG = """\
 # A valvewatch monitor configuration (TOML). Check it and run it with
 #   valvewatch monitor THIS_FILE
-# Every key and its default: docs/monitoring.md ("The monitor: valvewatch monitor CONFIG.toml").
+# Every key and its default: 'valvewatch docs monitoring' ("The monitor: valvewatch monitor
+# CONFIG.toml"). The plant it watches: valvewatch sim-plant --example-config plant-sim.toml
 
 [source]
 endpoint = "opc.tcp://127.0.0.1:4840"   # the plant's OPC UA server
@@ -35,7 +36,8 @@ timeout_s = 10.0                        # per request
 max_ahead_s = 5.0                       # a sample stamped further ahead of this machine's
                                         # clock is refused (keep the clocks on NTP)
 # security = "Basic256Sha256,SignAndEncrypt"   # with certificate, private_key,
-# server_certificate, and user + password: docs/monitoring.md, "Security, step by step"
+# server_certificate, and user + password: 'valvewatch docs monitoring', "Security, step by
+# step"
 
 [store]
 path = "plant-store"                    # relative to this file's folder
