@@ -68,3 +68,19 @@ def test_refusals_are_one_line(argv, word, capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and word in err
     assert not list(tmp_path.iterdir())
+
+
+def test_record_writes_a_healthy_dgen_record_once(tmp_path, capsys) -> None:
+    out = tmp_path / "dam.csv"
+    argv = ["benchmark", "damadics", "--record", str(out), "--samples", "400", "--seed", "1"]
+    assert main(argv) == 0
+    lines = out.read_text("utf-8").splitlines()
+    assert lines[0] == "t_s,CV,X,F,P1,P2" and len(lines) == 401
+    rows = [[float(v) for v in ln.split(",")] for ln in lines[1:]]
+    assert [r[0] for r in rows] == list(range(400))  # 1 s
+    assert all(0.0 <= v <= 1.0 for r in rows for v in r[1:])  # normalised
+    capsys.readouterr()
+    assert main(argv) == 2  # never overwritten unasked
+    assert "already exists" in capsys.readouterr().err
+    assert main([*argv, "--force", "--seed", "2"]) == 0
+    assert out.read_text("utf-8").splitlines()[1:] != lines[1:]  # another noise seed

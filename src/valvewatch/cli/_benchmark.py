@@ -25,6 +25,7 @@ from ._common import (
     info,
     nonneg_int,
     open_fraction,
+    positive_int,
 )
 
 _ACTUATORS = ("A1", "A2", "A3")
@@ -108,7 +109,24 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "and split the groups where that is measured to isolate (slower)",
     )
     d.add_argument("--out", default=None, metavar="FILE.png", help="the figure's file")
-    d.add_argument("--force", action="store_true", help="replace FILE.png if it exists")
+    d.add_argument(
+        "--record",
+        default=None,
+        metavar="FILE.csv",
+        help="instead of the benchmark, write a healthy simulated record of the actuator "
+        "(DGen's signals at 1 s, noise of --seed; columns t_s, CV, X, F, P1, P2, normalised "
+        "0..1) to FILE.csv and stop",
+    )
+    d.add_argument(
+        "--samples",
+        type=positive_int,
+        default=3000,
+        metavar="N",
+        help="with --record: samples of the record (default: 3000, 50 min)",
+    )
+    d.add_argument(
+        "--force", action="store_true", help="replace FILE.png (or --record) if it exists"
+    )
     d.set_defaults(func=run_damadics)
 
 
@@ -153,7 +171,34 @@ def format_damadics(res: DamadicsBenchmarkResult) -> str:
     return "\n".join(lines)
 
 
+def _write_record(args: argparse.Namespace) -> int:
+    """--record FILE: a healthy simulated record of the actuator, DGen's signals at 1 s."""
+    import numpy as np
+
+    from .._atomic import atomic_path
+    from .._limits import check_sample_count
+    from ..evaluation.damadics import dgen_record
+
+    check_sample_count(args.samples, "--samples")
+    out = check_output_path(args.record, force=args.force)
+    if out.suffix.lower() != ".csv":
+        raise UsageError(f"--record {args.record}: the record file must end in .csv")
+    r = dgen_record(args.samples, actuator=args.actuator, rng=args.seed)
+    cols = np.column_stack([r.time_s, r.cv, r.x, r.flow, r.p1, r.p2])
+    with atomic_path(out) as tmp:
+        np.savetxt(tmp, cols, delimiter=",", header="t_s,CV,X,F,P1,P2", comments="", fmt="%.7g")
+    info(
+        args,
+        f"wrote {out}: {args.samples} samples at 1 s of the healthy simulated {args.actuator} "
+        f"(DGen's signals, noise seed {args.seed}); columns t_s, CV, X, F, P1, P2, normalised "
+        "0..1",
+    )
+    return 0
+
+
 def run_damadics(args: argparse.Namespace) -> int:
+    if args.record is not None:
+        return _write_record(args)
     if args.physical and not args.isolation:
         raise UsageError("--physical is for --isolation")
     if args.isolation:

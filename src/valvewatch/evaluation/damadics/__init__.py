@@ -65,6 +65,8 @@ _WHERE = {
     "STEP1_SCENARIOS": "._scenarios",
     "DamadicsScenario": "._scenarios",
     "dgen_inputs": "._scenarios",
+    "DgenRecord": "._record",
+    "dgen_record": "._record",
     "find_scenario": "._scenarios",
 }
 
@@ -83,6 +85,7 @@ __all__ = [
     "DamadicsIsolationResult",
     "DamadicsScenario",
     "DetectionIndices",
+    "DgenRecord",
     "IsolationIndices",
     "IsolationRow",
     "ScenarioResult",
@@ -91,6 +94,7 @@ __all__ = [
     "benchmark_damadics",
     "detection_indices",
     "dgen_inputs",
+    "dgen_record",
     "diagnosis_accuracy",
     "find_scenario",
     "isolate_damadics",
