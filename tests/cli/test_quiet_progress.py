@@ -4,6 +4,7 @@ counts in the singular when there is one, NE 107's own names."""
 from __future__ import annotations
 
 import argparse
+import logging
 import re
 from pathlib import Path
 
@@ -106,3 +107,18 @@ def test_alarms_of_a_store_without_alarms_counts_its_valves(tmp_path, capsys, va
                 pass
     assert main(["alarms", str(store)]) == 0
     assert capsys.readouterr().out.strip() == want
+
+
+@pytest.mark.slow
+def test_reproduce_diagnosis_reports_each_valve_and_with_v_each_trial(capsys, caplog) -> None:
+    caplog.set_level(logging.INFO)  # as the command line sets it
+    assert main(["reproduce", "diagnosis", "--trials", "1", "--segment", "160"]) == 0
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "diagnosing 1 trial of 11 cases on each of 5 valves ..."
+    assert [ln.split(" (")[0] for ln in lines[1:]] == [f"valve {j} of 5" for j in range(1, 6)]
+    assert not [r for r in caplog.records if r.name.startswith("valvewatch.diagnosis")]
+    assert main(["-v", "reproduce", "diagnosis", "--trials", "1", "--segment", "160"]) == 0
+    loud = capsys.readouterr().err.splitlines()
+    assert sum(ln.startswith("  trial 1 of 1 done") for ln in loud) == 5
+    said = [r.getMessage() for r in caplog.records if r.name.startswith("valvewatch.diagnosis")]
+    assert sum(m.startswith("diagnosis over 160 samples") for m in said) == 55

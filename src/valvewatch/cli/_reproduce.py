@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -440,14 +441,22 @@ def run_diagnosis(args: argparse.Namespace) -> int:
         args,
         f"diagnosing {plural(args.trials, 'trial')} of {n_cases} cases on each of 5 valves ...",
     )
-    res = diagnosis_trials(
-        trials=args.trials,
-        segment=args.segment,
-        onset=args.protocol in ("onset", "ramp"),
-        ramp=args.protocol == "ramp",
-        rng=args.seed,
-        progress=lambda t: progress(args, t),
-    )
+    # each identification's and diagnosis's own log line is a detail (shown with -v)
+    log = logging.getLogger("valvewatch.diagnosis")
+    level = log.level
+    if not getattr(args, "verbose", False):
+        log.setLevel(logging.WARNING)
+    try:
+        res = diagnosis_trials(
+            trials=args.trials,
+            segment=args.segment,
+            onset=args.protocol in ("onset", "ramp"),
+            ramp=args.protocol == "ramp",
+            rng=args.seed,
+            progress=lambda t: progress(args, t),
+        )
+    finally:
+        log.setLevel(level)
     d = {
         **res.to_dict(),
         "protocol": args.protocol,
