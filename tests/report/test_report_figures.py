@@ -75,3 +75,54 @@ def test_figure_functions_are_loaded_lazily():
 
     with pytest.raises(AttributeError):
         _ = report.no_such_plot
+
+
+def _dated(res, origin="2026-12-20T08:00:00+00:00"):
+    from dataclasses import replace
+
+    from valvewatch.detection import TimeAxis
+
+    return replace(res, time=TimeAxis(np.arange(res.prediction.size) * 0.1, 0.1, origin=origin))
+
+
+@pytest.fixture(scope="module")
+def faulty_result():
+    u = band_limited_uniform(960, rng=2)
+    y = simulate(u, faults=[FaultSpec("friction", 0.1, start_sample=480)], noise_std=0.002, rng=3)
+    rule = OneClassThreshold().fit(trial_energies(MODEL, simulate_trials(500, 0, None, rng=4)))
+    return detect(MODEL, u, y, rule), y
+
+
+def test_a_dated_record_is_drawn_against_dates_and_times(faulty_result):
+    from valvewatch.report import residual_trace_figure
+
+    res, y = faulty_result
+    fig = residual_trace_figure(_dated(res), y, fault_start_s=48.0)
+    fig.canvas.draw()
+    axe = fig.axes[2]
+    assert axe.get_xlabel() == "date and time (UTC)"
+    labels = [t.get_text() for t in axe.get_xticklabels() if t.get_text()]
+    assert labels[0] == "08:00" and "08:01" in labels, labels  # times of day, not seconds
+    assert "2026-Dec-20" in axe.xaxis.get_major_formatter().get_offset()
+    from matplotlib.dates import num2date
+
+    x = fig.axes[0].lines[0].get_xdata()  # the measured position, 96 s from 08:00 UTC
+    assert num2date(x[0]).isoformat() == "2026-12-20T08:00:00+00:00"
+    assert (x[-1] - x[0]) * 86400 == pytest.approx(95.9)
+    plain = residual_trace_figure(res, y, fault_start_s=48.0)
+    assert plain.axes[2].get_xlabel() == "time (s)"
+
+
+def test_no_legend_covers_a_panel_of_data(faulty_result):
+    from valvewatch.report import residual_trace_figure
+
+    res, y = faulty_result
+    for r in (res, _dated(res)):
+        fig = residual_trace_figure(r, y, fault_start_s=48.0)
+        fig.canvas.draw()
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            if legend is None:
+                continue
+            box, panel = legend.get_window_extent(), ax.get_window_extent()
+            assert box.y0 >= panel.y1 - 1, ax.get_ylabel()  # above the panel

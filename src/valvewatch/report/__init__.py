@@ -12,7 +12,13 @@ from ._json import dumps, to_jsonable, write_json
 
 if TYPE_CHECKING:
     from ._damadics_figure import plot_damadics_scenario
-    from ._figures import plot_fig3, plot_fig5, plot_residual_trace, plot_roc
+    from ._figures import (
+        plot_fig3,
+        plot_fig5,
+        plot_residual_trace,
+        plot_roc,
+        residual_trace_figure,
+    )
 
 __all__ = [
     "dumps",
@@ -21,11 +27,12 @@ __all__ = [
     "plot_fig5",
     "plot_residual_trace",
     "plot_roc",
+    "residual_trace_figure",
     "to_jsonable",
     "write_json",
 ]
 
-_FIGURES = ("plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc")
+_FIGURES = ("plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc", "residual_trace_figure")
 
 
 def __getattr__(name: str) -> Any:

@@ -2,7 +2,8 @@
 
 Every function takes a result object (computing is kept apart from plotting), draws on a
 :class:`matplotlib.figure.Figure` (no pyplot, no display: the Agg renderer) and writes a
-PNG. Positions are shown in % of stroke, pressures in kPa, time in s.
+PNG. Positions are shown in % of stroke, pressures in kPa, time in s (a dated record's
+trace: dates and times, UTC).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from ..detection import DetectionResult
 from ..diagnosis import Diagnosis
 from ..evaluation import Fig3Data, Fig5Data, RocCurve
 
-__all__ = ["plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc"]
+__all__ = ["plot_fig3", "plot_fig5", "plot_residual_trace", "plot_roc", "residual_trace_figure"]
 
 NORMAL = "#1f77b4"
 FAULTY = "#d62728"
@@ -168,6 +169,32 @@ def plot_residual_trace(
 
     The time axis (s) is the result's :class:`~valvewatch.detection.TimeAxis` when it has
     one (``detect`` gives it; the time then jumps over gaps), else ``t0 + k dt``;
+    ``fault_start_s`` is on the same axis. A record with date-time stamps is drawn
+    against dates and times (UTC). The legends stand above their panels, never over
+    the data. With a ``diagnosis`` of the same record, the
+    top hypothesis's fitted model (:attr:`Hypothesis.prediction`) is drawn beside the
+    measurement over the samples it was fitted to.
+    """
+    fig = residual_trace_figure(
+        result, y, dt=dt, t0=t0, title=title, fault_start_s=fault_start_s, diagnosis=diagnosis
+    )
+    return _save(fig, path)
+
+
+def residual_trace_figure(
+    result: DetectionResult,
+    y: NDArray[np.float64],
+    *,
+    dt: float = 0.1,
+    t0: float = 0.0,
+    title: str = "",
+    fault_start_s: float | None = None,
+    diagnosis: Diagnosis | None = None,
+) -> Figure:
+    """The figure of :func:`plot_residual_trace`, not yet written.
+
+    The time axis (s) is the result's :class:`~valvewatch.detection.TimeAxis` when it has
+    one (``detect`` gives it; the time then jumps over gaps), else ``t0 + k dt``;
     ``fault_start_s`` is on the same axis. With a ``diagnosis`` of the same record, the
     top hypothesis's fitted model (:attr:`Hypothesis.prediction`) is drawn beside the
     measurement over the samples it was fitted to.
@@ -177,6 +204,7 @@ def plot_residual_trace(
     # the result's own time axis when it has one (it jumps over gaps), else t0 + k dt
     t = result.time.time_s if result.time is not None else t0 + np.arange(y.size) * dt
     dt = result.time.dt if result.time is not None else dt
+    t, dt, fault_start_s, xlabel = _x_axis(result, t, dt, fault_start_s)
     # a NaN after the last sample before each gap, so that no line is drawn across it
     cut = np.flatnonzero(np.diff(t) > 1.5 * dt) + 1
     tp, yp, pp, rp = (np.insert(np.asarray(a, dtype=float), cut, np.nan)
@@ -211,12 +239,15 @@ def plot_residual_trace(
         axe.set_yscale("log")
         lo = min(float(score.min()), result.threshold)
         hi = max(float(score.max()), result.threshold)
-        axe.set_ylim(lo / 2, hi * 6)  # room for the legend above the data
+        axe.set_ylim(lo / 2, hi * 2)
     axe.set_ylabel(f"{what}\nper window")
-    axe.set_xlabel("time (s)")
+    axe.set_xlabel(xlabel)
+    if xlabel != "time (s)":
+        _date_ticks(axe)
     axe.plot([], [], color=NORMAL, lw=2.5, label="normal window")
     axe.plot([], [], color=FAULTY, lw=2.5, label="faulty window")
-    axe.legend(loc="upper left", fontsize=9, ncols=3)
+    # above the panel, as the top panel's: a legend inside would hide the highest windows
+    axe.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), fontsize=9, ncols=3, frameon=False)
     for axis in (ax, axr, axe):
         axis.grid(True, alpha=0.3)
         if fault_start_s is not None:
@@ -237,7 +268,34 @@ def plot_residual_trace(
         f"({rule} rule)",
         fontsize=11,
     )
-    return _save(fig, path)
+    return fig
+
+
+def _x_axis(
+    result: DetectionResult, t: NDArray[np.float64], dt: float, fault_start_s: float | None
+) -> tuple[NDArray[np.float64], float, float | None, str]:
+    """The trace's x values, sample time, fault start and axis label: seconds, or for a
+    record with date-time stamps matplotlib's date numbers (days), in UTC."""
+    if result.time is None or not result.time.has_clock:
+        return t, dt, fault_start_s, "time (s)"
+    from datetime import datetime
+
+    from matplotlib.dates import date2num
+
+    t0 = float(t[0])
+    base = float(date2num(datetime.fromisoformat(str(result.time.stamp(t0)))))
+    day = 86400.0
+    x = base + (np.asarray(t, dtype=np.float64) - t0) / day
+    fault = None if fault_start_s is None else base + (fault_start_s - t0) / day
+    return x, dt / day, fault, "date and time (UTC)"
+
+
+def _date_ticks(ax: Axes) -> None:
+    from matplotlib.dates import AutoDateLocator, ConciseDateFormatter
+
+    locator = AutoDateLocator()
+    ax.xaxis.set_major_locator(locator)
+    ax.xaxis.set_major_formatter(ConciseDateFormatter(locator))
 
 
 def _fitted(ax: Axes, diagnosis: Diagnosis, t: NDArray[np.float64]) -> None:
