@@ -65,7 +65,11 @@ def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_f
     cfg = tmp_path / "m.toml"
     cfg.write_text(CONFIG.format(port=_free_port()))  # nothing listens there
     assert main(["monitor", str(cfg), "--duration", "2"]) == 0
-    capsys.readouterr()
+    out = capsys.readouterr().out.splitlines()
+    # the change to Failure is printed once, at the default verbosity
+    changes = [ln for ln in out if "NE 107: " in ln]
+    assert len(changes) == 1 and changes[0].endswith("  V001  NE 107: Function check -> Failure "
+                                                    "(signals missing)"), out  # fmt: skip
     assert main(["alarms", str(tmp_path / "store"), "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == {"alarms": []}
     from valvewatch.live import NE107, Store
@@ -74,3 +78,30 @@ def test_unreachable_source_keeps_retrying_and_reports_failure(tmp_path, model_f
         st = s.state("V001")
         assert st.status is NE107.FAILURE and st.reasons == ("signals missing",)
         assert st.window_seq == 0 and s.history().empty
+
+
+def test_status_lines_print_each_change_once_with_its_reasons():
+    from types import SimpleNamespace
+
+    from valvewatch.cli._monitor import status_lines
+    from valvewatch.live import NE107
+
+    now = {"V001": (NE107.CHECK_FUNCTION, ()), "V002": (NE107.CHECK_FUNCTION, ())}
+    service = SimpleNamespace(
+        monitors=now,
+        published_status=lambda v: SimpleNamespace(status=now[v][0], reasons=now[v][1]),
+    )
+    shown: dict = {}
+    assert status_lines(service, shown, 0.0) == []  # the first status: no line
+    now["V001"] = (NE107.NORMAL, ())
+    now["V002"] = (NE107.FAILURE, ("signals lost",))
+    assert status_lines(service, shown, 0.0) == [
+        "1970-01-01T00:00:00.000000+00:00  V001  NE 107: Function check -> Good",
+        "1970-01-01T00:00:00.000000+00:00  V002  NE 107: Function check -> Failure (signals lost)",
+    ]
+    assert status_lines(service, shown, 1.0) == []  # unchanged: nothing more
+    now["V001"] = (NE107.MAINTENANCE_REQUIRED, ("2 of the last 3 windows faulty",))
+    (line,) = status_lines(service, shown, 2.0)
+    assert line.endswith(
+        "V001  NE 107: Good -> Maintenance required (2 of the last 3 windows faulty)"
+    )

@@ -90,6 +90,44 @@ def _write_example(args: argparse.Namespace) -> int:
     return 0
 
 
+#: How often the printed NE 107 status of every valve is compared with the served one, s.
+STATUS_POLL_S = 0.5
+
+
+def status_lines(service: Any, shown: dict[str, Any], now: float) -> list[str]:
+    """A line per valve whose NE 107 status differs from ``shown`` (which is updated):
+    ``2026-12-25T07:02:11.000000+00:00  V002  NE 107: Good -> Failure (signals lost)``.
+
+    A valve's first status (Function check until a window is judged) is recorded
+    without a line.
+    """
+    lines = []
+    for name in service.monitors:
+        st = service.published_status(name)
+        before = shown.get(name)
+        shown[name] = st.status
+        if before is None or before is st.status:
+            continue
+        why = f" ({'; '.join(st.reasons)})" if st.reasons else ""
+        lines.append(
+            f"{to_datetime(now)}  {name}  NE 107: {before.label} -> {st.status.label}{why}"
+        )
+    return lines
+
+
+async def _watch_status(service: Any, task: asyncio.Future[Any]) -> None:
+    """Print a line whenever a valve's NE 107 status changes, until ``task`` ends."""
+    import time
+
+    shown: dict[str, Any] = {}
+    while True:
+        for line in status_lines(service, shown, time.time()):
+            print(line, flush=True)
+        if task.done():
+            return
+        await asyncio.wait([task], timeout=STATUS_POLL_S)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.example_config is not None:
         if args.config is not None:
@@ -140,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
 
     async def main() -> None:
         task = asyncio.ensure_future(service.run())
+        watch = asyncio.ensure_future(_watch_status(service, task))
         if web is not None:
             from ..web import run_dashboard
 
@@ -150,6 +189,7 @@ def run(args: argparse.Namespace) -> int:
             if not done:
                 service.stop()
         await task
+        await watch
         if web is not None:
             await dashboard
 
