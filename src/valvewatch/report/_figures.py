@@ -204,7 +204,7 @@ def residual_trace_figure(
     # the result's own time axis when it has one (it jumps over gaps), else t0 + k dt
     t = result.time.time_s if result.time is not None else t0 + np.arange(y.size) * dt
     dt = result.time.dt if result.time is not None else dt
-    t, dt, fault_start_s, xlabel = _x_axis(result, t, dt, fault_start_s)
+    t, dt, fault_start_s, xlabel = _x_axis(result, np.asarray(t, np.float64), dt, fault_start_s)
     # a NaN after the last sample before each gap, so that no line is drawn across it
     cut = np.flatnonzero(np.diff(t) > 1.5 * dt) + 1
     tp, yp, pp, rp = (np.insert(np.asarray(a, dtype=float), cut, np.nan)
