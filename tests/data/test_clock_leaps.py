@@ -52,3 +52,20 @@ def test_a_smaller_step_back_is_still_an_error(tmp_path: Path, back_s: float) ->
     t = np.r_[np.arange(5000.0), 5000 - back_s + np.arange(100.0)]
     with pytest.raises(DataError, match="goes backwards"):
         read_dataset(_write(tmp_path / "r.csv", t), ReadOptions())
+
+
+@pytest.mark.parametrize("far", [1e19, 1e300])
+def test_a_stamp_too_far_to_count_in_steps_is_refused_without_a_cast_warning(
+    tmp_path: Path, far: float
+) -> None:
+    import warnings
+
+    t = np.r_[np.arange(300.0), far]
+    path = _write(tmp_path / "far.csv", t)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "invalid value encountered in cast" was one
+        with pytest.raises(DataError) as exc:
+            read_dataset(path, ReadOptions(dt=1.0))
+    text = str(exc.value)
+    assert text.startswith(f"{path}: a time stamp lies {far:.3g} s after the first")
+    assert "2**53" in text and "\n" not in text

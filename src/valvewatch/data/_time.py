@@ -296,6 +296,11 @@ def resample_one(
     return out, exact
 
 
+#: Grid steps from the first sample beyond which a time stamp is refused (2**53: the
+#: largest count a float holds exactly).
+_MAX_STEP = float(2**53)
+
+
 def _grid_steps(
     t: NDArray[np.float64], t0: float, t1: float, *, dt: float, max_gap: float, source: str
 ) -> NDArray[np.int64]:
@@ -315,6 +320,14 @@ def _grid_steps(
     hi = np.floor((b - t0) / dt + 1e-6)
     use = hi >= lo
     lo, hi = lo[use], hi[use]
+    if hi.size and not float(hi[-1]) < _MAX_STEP:
+        # beyond 2**53 steps a step count is no longer exact, nor castable to int64
+        raise DataError(
+            f"{source}: a time stamp lies {float(b[-1] - t0):.3g} s after the first, more "
+            f"steps of dt {dt:g} s than a record can count (2**53); check the time column "
+            "and its unit, or read a part with start/end",
+            params=("dt",),
+        )
     total = float(np.sum(hi - lo + 1))
     limit = _limits.MAX_SAMPLES
     if not total <= limit:
