@@ -3,11 +3,12 @@
 The commands of the section's first code block run in order in a fresh folder, each in
 ``bash`` with this environment's ``bin`` folder first on ``PATH`` (the set-up's activated
 virtual environment). Each must exit 0 and make the files it names with ``--out``,
-``--record`` or ``--example-config``. A dashboard (``valvewatch serve``) runs until it
-answers on 127.0.0.1 and is then stopped; its ``--port 8050`` is swapped for a free port
-so that the test does not collide with another dashboard on this machine. The ``pip
-install`` line of the extras runs as written: the extras are in the test extra, so pip
-finds them installed and downloads nothing.
+``--record`` or ``--example-config``, without a traceback or a RuntimeWarning. A
+dashboard (``valvewatch serve``) runs until it answers on 127.0.0.1 and is then stopped;
+its ``--port 8050`` is swapped for a free port so that the test does not collide with
+another dashboard on this machine. The ``pip install`` line of the extras runs as
+written: the extras are in the test extra, so pip finds them installed and downloads
+nothing.
 
 The block's shape is pinned: :data:`SHAPE` lists each command's first words, so that a
 command added, removed or moved in the README without this test seeing it fails here.
@@ -174,6 +175,7 @@ def test_the_use_section_runs_as_written_in_an_empty_folder(tmp_path) -> None:
         )  # fmt: skip
         assert run.returncode == 0, f"{command}: exit {run.returncode}\n{run.stderr[-3000:]}"
         assert "Traceback" not in run.stderr, run.stderr
+        assert "RuntimeWarning" not in run.stderr, run.stderr  # numpy's, as from a bad cast
         for out in _outputs(command):
             assert (folder / out).exists(), f"{command}: made no {out}"
         print(f"{time.monotonic() - t0:7.1f} s  {command}")
