@@ -21,7 +21,7 @@ from ..live import (
 )
 from ..report import dumps
 from ._common import UsageError, ne107_label
-from ._output import check_output_path
+from ._output import check_output_path, plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
             if args.json:
                 print(dumps({"alarms": rows}))
             elif not rows:
-                print(f"no alarms: all {len(store.valves())} valves normal")
+                print(f"no alarms: {_all(len(store.valves()))} normal")
             else:
                 for r in rows:
                     since = r["raised_at"] or r["last_change"] or ""
@@ -160,3 +160,8 @@ def _details(r: dict[str, Any]) -> None:
     ):
         if r.get(key) and not (key == "cause" and r["cause"] == r["detail"]):
             print(f"{'':<12} {label}: {r[key]}")
+
+
+def _all(n: int) -> str:
+    """``'all 3 valves'``, ``'1 valve'``: the valves of an alarm-free store."""
+    return plural(n, "valve") if n == 1 else f"all {plural(n, 'valve')}"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,7 @@ from ._common import (
     open_fraction,
     positive_int,
 )
+from ._output import plural, progress
 from ._tables import SETUP_TEXT, format_diagnosis_trials, format_small_faults, format_table1
 
 
@@ -259,7 +261,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             stroke, and beyond the headline list the time constant raised by half, a
             sensor gain of 0.95 and no fault. Prints the rates per valve, the isolation
             rate and size error (median and 90th percentile, in the fault's unit) per
-            fault kind, and the confusion matrix. See docs/diagnosis.md."""
+            fault kind, and the confusion matrix. See 'valvewatch docs diagnosis'."""
         ),
         epilog="example:\n  valvewatch reproduce diagnosis --trials 10 --seed 0 --json",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -319,7 +321,7 @@ def get_predictor(args: argparse.Namespace) -> tuple[Predictor, dict[str, Any]]:
             raise ParameterError(f"--save-model {args.save_model}: is also --out; give two names")
         target = check_output_path(args.save_model, force=args.force, inputs=(args.out or "",))
     model, pinfo = train_paper_predictor(
-        PaperSetup(), seed=args.seed, progress=lambda t: info(args, t)
+        PaperSetup(), seed=args.seed, progress=lambda t: progress(args, t)
     )
     if target is not None:
         model.save(target)  # type: ignore[attr-defined]
@@ -361,7 +363,7 @@ def run_table1(args: argparse.Namespace) -> int:
         statistic=args.statistic,
         seed=args.seed,
         predictor_info=pinfo,
-        progress=lambda t: info(args, t),
+        progress=lambda t: progress(args, t),
     )
     d = res.to_dict()
     _write_json(args, out, d)
@@ -384,7 +386,7 @@ def run_small_faults(args: argparse.Namespace) -> int:
         confidence=None if args.marginal else args.confidence,
         seed=args.seed,
         predictor_info=pinfo,
-        progress=lambda t: info(args, t),
+        progress=lambda t: progress(args, t),
     )
     d = res.to_dict()
     _write_json(args, out, d)
@@ -435,14 +437,26 @@ def run_diagnosis(args: argparse.Namespace) -> int:
     out = None if not args.out else check_output_path(args.out, force=args.force, inputs=())
     if args.segment < 20:
         raise ParameterError(f"--segment {args.segment}: at least 20 samples are diagnosed")
-    info(args, f"diagnosing {args.trials} trial(s) of {n_cases} cases on each of 5 valves ...")
-    res = diagnosis_trials(
-        trials=args.trials,
-        segment=args.segment,
-        onset=args.protocol in ("onset", "ramp"),
-        ramp=args.protocol == "ramp",
-        rng=args.seed,
+    info(
+        args,
+        f"diagnosing {plural(args.trials, 'trial')} of {n_cases} cases on each of 5 valves ...",
     )
+    # each identification's and diagnosis's own log line is a detail (shown with -v)
+    log = logging.getLogger("valvewatch.diagnosis")
+    level = log.level
+    if not getattr(args, "verbose", False):
+        log.setLevel(logging.WARNING)
+    try:
+        res = diagnosis_trials(
+            trials=args.trials,
+            segment=args.segment,
+            onset=args.protocol in ("onset", "ramp"),
+            ramp=args.protocol == "ramp",
+            rng=args.seed,
+            progress=lambda t: progress(args, t),
+        )
+    finally:
+        log.setLevel(level)
     d = {
         **res.to_dict(),
         "protocol": args.protocol,

@@ -16,6 +16,7 @@ from ._config import (
     load_config,
 )
 from ._example import EXAMPLE_CONFIG
+from ._plant import PLANT_EXAMPLE_CONFIG, PlantConfig, load_plant_config
 from ._problems import ConfigError
 from ._schema import MODES, POLICIES, endpoint_parts, security_text
 from ._types import WebhookConfig
@@ -24,9 +25,11 @@ __all__ = [
     "EXAMPLE_CONFIG",
     "MAX_CONFIG_BYTES",
     "MODES",
+    "PLANT_EXAMPLE_CONFIG",
     "POLICIES",
     "ConfigError",
     "MonitorConfig",
+    "PlantConfig",
     "ServerConfig",
     "SourceConfig",
     "ValveConfig",
@@ -34,5 +37,6 @@ __all__ = [
     "endpoint_parts",
     "is_loopback",
     "load_config",
+    "load_plant_config",
     "security_text",
 ]
