@@ -320,7 +320,7 @@ def test_a_failing_training_is_reported_and_a_foreign_model_kept(
     code = main(["fleet", "train", str(tmp_path / "m.csv"), "--out", str(models), "-q"])
     out, err = capsys.readouterr()
     assert code == 1
-    assert "failed: SHORT:" in err and "0 of 1 valves ok" in out
+    assert "failed: SHORT:" in err and "0 of 1 valve ok" in out
     assert "not written by fleet train" in err
     assert (models / "SHORT.json").read_text() == "{}"  # kept: test_fleet_safety.py has
     # the stale model that fleet train wrote itself, removed

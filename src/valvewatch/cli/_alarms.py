@@ -43,7 +43,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
             its cause in the valve's words (the diagnosis's condition, or "diagnosis
             coming" while it is made), the recommended action, the estimated onset,
             and the diagnosis. 'export' writes the alarms as notifications for a
-            maintenance system (JSON or CSV; fields in docs/monitoring.md). With an
+            maintenance system (JSON or CSV; fields in: valvewatch docs monitoring). With an
             action: change
             one valve's alarm; the change is journaled with its time and by whom
             (--by), and a running monitor picks it up with its next window.
