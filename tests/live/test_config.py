@@ -246,7 +246,7 @@ SERVER = '\n[server]\nendpoint = "opc.tcp://127.0.0.1:4841"\n'
         # reconnect_min_s greater than reconnect_max_s
         (
             lambda s: s.replace("[store]", "reconnect_min_s = 40.0\n\n[store]"),
-            "[source]: 'reconnect_min_s' (40) is greater than 'reconnect_max_s' (30)",
+            "[source]: 'reconnect_min_s' (40) is greater than 'reconnect_max_s' (5)",
         ),
         # a NUL in the store path
         (

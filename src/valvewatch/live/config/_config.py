@@ -6,7 +6,7 @@
     endpoint = "opc.tcp://127.0.0.1:4840"     # the plant's OPC UA server
     namespace = "urn:valvewatch:sim-plant"    # namespace URI of browse-path names
     reconnect_min_s = 1.0                     # backoff after a lost connection ...
-    reconnect_max_s = 30.0                    # ... doubling up to this
+    reconnect_max_s = 5.0                     # ... doubling up to this
     timeout_s = 10.0
     publishing_interval_s = 0.1               # default: the smallest dt, at most 0.1 s
     max_ahead_s = 5.0                         # a sample stamped further ahead is refused

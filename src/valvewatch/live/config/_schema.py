@@ -215,7 +215,7 @@ class SourceTable(_Table):
     endpoint: Endpoint
     namespace: Text | None = None
     reconnect_min_s: Hour = 1.0
-    reconnect_max_s: Day = 30.0
+    reconnect_max_s: Day = 5.0
     timeout_s: Hour = 10.0
     publishing_interval_s: Minute | None = None
     max_ahead_s: Never = 5.0
