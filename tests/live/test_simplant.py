@@ -16,6 +16,8 @@ from valvewatch.live._plant import PlantFault, PlantSimulator
 from valvewatch.live.opcua._client import subscribe_every_sample
 from valvewatch.live.opcua._simplant import SIM_PLANT_NAMESPACE, SimPlantServer
 
+from .helpers import wait_until
+
 T0 = 1_797_292_800.0
 
 
@@ -56,7 +58,11 @@ async def _session(n_samples, speed):
                 sub, list(nodes.values()), sampling_interval_ms=0, queue_size=2000
             )
             assert all(isinstance(i, int) for i in ids)
-            await asyncio.sleep(0.3)  # the initial (NaN) values arrive
+            await wait_until(  # the initial (NaN) value of every node has arrived
+                lambda: all(handler.samples.get(n.nodeid.to_string()) for n in nodes.values()),
+                "the initial value of every node",
+                timeout=30,
+            )
             handler.samples.clear()
             t = time.monotonic()
             await srv.run(samples=n_samples)
