@@ -26,7 +26,18 @@ DOC = ROOT / "docs" / "architecture.md"
 #: the top-level ``valvewatch/__init__.py`` (the version and the error family).
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("_errors",),
-    ("", "_rng", "_atomic", "_limits", "_lazy", "_validation", "_users", "_advice", "ne107"),
+    (
+        "",
+        "_rng",
+        "_atomic",
+        "_limits",
+        "_lazy",
+        "_validation",
+        "_users",
+        "_advice",
+        "_words",
+        "ne107",
+    ),
     ("excitation", "valve", "training", "metrics", "detection", "data"),
     ("model", "diagnosis", "closedloop"),
     ("evaluation", "pipeline", "loops"),

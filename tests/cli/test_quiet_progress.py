@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from valvewatch._words import plural
 from valvewatch.cli import main
-from valvewatch.cli._output import plural, progress
+from valvewatch.cli._output import progress
 
 CLI = Path(__file__).resolve().parents[2] / "src" / "valvewatch" / "cli"
 LIVE_DEMO = CLI.parent / "live" / "_live_demo.py"

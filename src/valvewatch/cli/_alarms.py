@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from .._atomic import atomic_path
+from .._words import plural
 from ..live import (
     ACTIONS,
     EXPORT_FORMATS,
@@ -21,7 +22,7 @@ from ..live import (
 )
 from ..report import dumps
 from ._common import UsageError, ne107_label
-from ._output import check_output_path, plural
+from ._output import check_output_path
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -17,11 +17,12 @@ from .. import report
 from .._atomic import atomic_dir, check_writable_target
 from .._errors import DataError, ValvewatchError
 from .._limits import check_trials
+from .._words import plural
 from ..data import DEFAULT_INPUT, DEFAULT_OUTPUT, DEFAULT_TIME, write_table
 from ..evaluation import DemoResult, run_demo
 from ..report import write_json
 from ._common import UsageError, even_int, nonneg_int, positive_float, positive_int
-from ._output import plural, progress
+from ._output import progress
 from ._tables import format_small_faults, format_table1
 
 

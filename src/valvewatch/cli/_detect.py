@@ -12,6 +12,7 @@ import numpy as np
 
 from .._errors import DataError, ModelFileError, ParameterError
 from .._limits import check_sample_count
+from .._words import plural
 from ..data import Dataset, write_table
 from ..detection import (
     DEFAULT_WINDOW,
@@ -42,7 +43,6 @@ from ._common import (
 )
 from ._extra_inputs import add_extra_input_options, extra_for_model
 from ._limit_option import add_limit_option
-from ._output import plural
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -14,10 +14,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import DataError, ParameterError
+from .._words import plural
 from ..data import Dataset, ExtraSignals, extra_input_signals
 from ..model import ExtraInput
 from ._args import value_range
-from ._output import info, plural
+from ._output import info
 
 __all__ = [
     "add_extra_input_options",

@@ -7,8 +7,8 @@ import sys
 import textwrap
 from typing import Any
 
+from .._words import plural
 from ._common import check_output_path, positive_float, positive_int
-from ._output import plural
 
 __all__ = ["add_parser", "run"]
 

@@ -12,10 +12,10 @@ from typing import Any
 import pandas as pd
 
 from .._errors import DataError, ParameterError
+from .._words import plural
 from ..live import WINDOW_COLUMNS, Store, check_valve_name, parse_time
 from ..report import dumps
 from ._common import ne107_label
-from ._output import plural
 
 #: Fields of each window in ``--json`` and columns of ``--csv``, in order.
 FIELDS = ("valve", *WINDOW_COLUMNS)

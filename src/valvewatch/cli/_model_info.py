@@ -7,8 +7,8 @@ import json
 import textwrap
 from typing import Any
 
+from .._words import plural
 from ..model import ValveModel, model_facts
-from ._output import plural
 
 __all__ = ["add_parser", "model_facts", "run"]
 

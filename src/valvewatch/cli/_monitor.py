@@ -13,10 +13,11 @@ from typing import Any
 
 from .._atomic import atomic_path
 from .._errors import ParameterError, ValvewatchError
+from .._words import plural
 from ..live.config import load_config
 from ..live.store import DIAGNOSED, to_datetime
 from ._common import info, positive_float
-from ._output import check_output_path, plural
+from ._output import check_output_path
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

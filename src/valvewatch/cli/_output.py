@@ -66,18 +66,3 @@ def progress(args: argparse.Namespace, text: str) -> None:
     if text[:1].isspace() and not getattr(args, "verbose", False):
         return
     info(args, text)
-
-
-_PLURALS = {"analysis": "analyses"}
-
-
-def plural(n: int, noun: str, many: str | None = None) -> str:
-    """``n`` and ``noun``, in the plural unless ``n`` is 1: the one way the commands
-    print a count.
-
-    >>> plural(1, "alarm"), plural(2, "valve"), plural(0, "segment"), plural(3, "analysis")
-    ('1 alarm', '2 valves', '0 segments', '3 analyses')
-    """
-    if n == 1:
-        return f"1 {noun}"
-    return f"{n} {many or _PLURALS.get(noun, noun + 's')}"

@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 
 from .._errors import DataError, ParameterError
+from .._words import plural
 from ..metrics import fit_percent
 from ..model import ValveModel
 from ._common import add_data_options, check_output_path, info, load_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
-from ._output import plural
 
 __all__ = ["add_parser", "run"]
 

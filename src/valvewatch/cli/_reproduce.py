@@ -11,6 +11,7 @@ from typing import Any
 from .. import report
 from .._errors import ParameterError
 from .._limits import check_sample_count, check_trials
+from .._words import plural
 from ..detection import STATISTICS, Predictor
 from ..diagnosis import diagnosis_trials, kind_confusion, kind_table
 from ..evaluation import (
@@ -32,7 +33,7 @@ from ._common import (
     open_fraction,
     positive_int,
 )
-from ._output import plural, progress
+from ._output import progress
 from ._tables import SETUP_TEXT, format_diagnosis_trials, format_small_faults, format_table1
 
 

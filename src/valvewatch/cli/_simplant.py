@@ -10,11 +10,12 @@ from pathlib import Path
 
 from .._atomic import atomic_path
 from .._errors import ValvewatchError
+from .._words import plural
 from ..live import PlantFault, PlantSimulator
 from ..live.store import to_datetime
 from ._args import UsageError
 from ._common import info, nonneg_float, nonneg_int, positive_float, positive_int
-from ._output import check_output_path, plural
+from ._output import check_output_path
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from .._errors import DataError, ParameterError
+from .._words import plural
 from ..data import Dataset
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold
 from ..model import ORDER_CANDIDATES, SELECTIONS
@@ -26,7 +27,7 @@ from ._common import (
     read_options,
 )
 from ._extra_inputs import add_extra_input_options, extra_mapping
-from ._output import plural, progress
+from ._output import progress
 from ._tables import format_curve, format_orders
 from ._train_bank import add_bank_options, run_bank
 from ._train_records import (

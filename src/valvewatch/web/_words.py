@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import ParameterError
+from .._words import plural
 
 __all__ = [
     "SIGNAL_WORDS",
@@ -51,18 +52,6 @@ SIGNAL_WORDS = {"stale": "signals lost", "missing": "signals missing", "bad": "s
 #: The rules' statistics whose score is the residual energy over a factor that the window
 #: fixes (``residual``: ``E_r``; ``normalised``: ``E_r / (a + b E_uc)``).
 _RESIDUAL_STATISTICS = ("residual", "normalised")
-_IRREGULAR = {"valve": "valves", "window": "windows", "day": "days", "alarm": "alarms"}
-
-
-def plural(n: int, noun: str, many: str | None = None) -> str:
-    """``n`` and ``noun``, plural unless ``n`` is 1: ``1 alarm``, ``2 alarms``, ``0 valves``.
-
-    >>> plural(1, "alarm"), plural(2, "alarm"), plural(0, "fault", "faults")
-    ('1 alarm', '2 alarms', '0 faults')
-    """
-    if n == 1:
-        return f"1 {noun}"
-    return f"{n} {many or _IRREGULAR.get(noun, noun + 's')}"
 
 
 def _finite(*xs: object) -> bool:
