@@ -119,7 +119,7 @@ def plant_png(order: pd.DataFrame, frames: dict[str, pd.DataFrame], *, bins: int
             "k|",
             markersize=9,
             markeredgewidth=2,
-            label="alarm (NE 107: maintenance required)",
+            label=f"alarm (NE 107: {NE107.MAINTENANCE_REQUIRED.label})",
         )
         ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
     ax.invert_yaxis()
