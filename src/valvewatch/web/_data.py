@@ -34,6 +34,7 @@ from ..live import (
 from ..ne107 import NE107
 from ._decimate import minmax_decimate
 from ._facts import (
+    alarm_rules,
     fault_facts,
     finite_list,
     signal_facts,
@@ -262,9 +263,7 @@ class StoreReader:
             **status_info(st.status),
             "reasons": [reason_words(r) for r in st.reasons],
             "alarm": {**st.alarm.to_dict(), "state": st.alarm.state.value},
-            "alarm_config": {
-                k: getattr(st.alarm_config, k) for k in st.alarm_config.__dataclass_fields__
-            },
+            "alarm_config": alarm_rules(st.alarm_config),
             "windows": st.window_seq,
             "last_sample_time": to_datetime(st.last_sample_time),
             "journal": [j.to_dict() for j in reversed(journal)],
