@@ -71,7 +71,7 @@ def test_one_input_sample_a_year_ahead_is_refused_and_the_valve_stays_judged(tmp
     # the window during which it was refused (samples 800..959) says so, the next does not
     w = {k: (s, r) for k, s, r in seen}
     assert w[960][0] is NE107.CHECK_FUNCTION
-    assert w[960][1][0] == "1 samples refused: source time ahead of the monitor's clock"
+    assert w[960][1][0] == "1 sample refused: source time ahead of the monitor's clock"
     assert not any("refused" in r for r in w[1120][1])
     # the fault at sample 1600 still raises the alarm, within two windows of it
     assert alarm.raised_at is not None

@@ -105,7 +105,11 @@ def _note_outside(args: argparse.Namespace, sig: ExtraSignals, source: str) -> N
         info(
             args,
             f"note: {source}: "
-            + "; ".join(f"{k} samples of '{n}' lie beyond its training range" for n, k in far)
+            + "; ".join(
+                f"{plural(k, 'sample')} of '{n}' {'lies' if k == 1 else 'lie'} beyond its "
+                "training range"
+                for n, k in far
+            )
             + " (the model extrapolates there)",
         )
 

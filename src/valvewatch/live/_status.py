@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
 from .._validation import Options, check, check_param
+from .._words import plural
 from ..ne107 import NE107
 from .alarms import AlarmState
 
@@ -332,7 +333,7 @@ def device_status(
             )
         if evidence.refused_ahead:
             found[NE107.CHECK_FUNCTION].append(
-                f"{evidence.refused_ahead} samples refused: source time ahead of the "
+                f"{plural(evidence.refused_ahead, 'sample')} refused: source time ahead of the "
                 "monitor's clock"
             )
         if evidence.cannot_tell:

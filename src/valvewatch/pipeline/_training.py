@@ -47,6 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._errors import DataError, ParameterError
+from .._words import plural
 from ..data import Dataset, ExtraSignals, extra_input_signals
 from ..detection import (
     DEFAULT_WINDOW,
@@ -298,7 +299,11 @@ def _extra_signals(
     if far:
         note = (
             f"note: {val.source}: "
-            + "; ".join(f"{k} samples of '{n}' lie beyond its training range" for n, k in far)
+            + "; ".join(
+                f"{plural(k, 'sample')} of '{n}' {'lies' if k == 1 else 'lie'} beyond its "
+                "training range"
+                for n, k in far
+            )
             + " (the model extrapolates there)"
         )
         log.info("%s", note)
