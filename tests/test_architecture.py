@@ -35,6 +35,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "_validation",
         "_users",
         "_advice",
+        "_workers",
         "_words",
         "ne107",
     ),

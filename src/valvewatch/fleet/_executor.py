@@ -38,6 +38,7 @@ from typing import Any
 
 from .._errors import ParameterError, ValvewatchError
 from .._validation import require
+from .._workers import limit_threads, pool_context
 
 __all__ = [
     "INSTALL_HINT",
@@ -53,7 +54,6 @@ logger = logging.getLogger(__name__)
 INSTALL_HINT = "pip install 'valvewatch[fleet]'"
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 
-_BLAS_LIMITED = False
 _DIED = "its worker process died (out of memory, killed, or it could not start)"
 
 
@@ -150,34 +150,6 @@ def resolve_scheduler(scheduler: str | None) -> str | None:
     return None if env is None else check_scheduler(env, SCHEDULER_ENV)
 
 
-def limit_threads() -> None:
-    """One thread for this process's BLAS/OpenMP pools, numba's and Arrow's (once).
-
-    Called in every worker before its first valve. A valve's work is one sequential
-    recurrence plus small linear algebra; thread pools that each span every core
-    make parallel valves fight over the cores, and the results do not depend on it.
-    """
-    global _BLAS_LIMITED
-    if _BLAS_LIMITED:
-        return
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(limits=1)
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):  # pragma: no cover - numba is a dependency
-        pass
-    try:
-        import pyarrow
-
-        pyarrow.set_cpu_count(1)
-    except ImportError:  # pragma: no cover - pyarrow is a dependency
-        pass
-    _BLAS_LIMITED = True
-
-
 def _reason(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
     if isinstance(exc, ValvewatchError):
@@ -268,15 +240,6 @@ def call_job(fn: Callable[[Any], dict[str, Any]], item: Any, valve: str) -> JobO
     return JobOutcome(
         valve, state, None, result, time.perf_counter() - t0, time.process_time() - c0
     )
-
-
-def _pool_context() -> Any:
-    methods = multiprocessing.get_all_start_methods()
-    if "forkserver" in methods:
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["valvewatch.fleet._jobs"])
-        return ctx
-    return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 
 
 class _Tally:
@@ -375,7 +338,8 @@ def _run_local(
     tally: _Tally,
 ) -> dict[int, JobOutcome]:
     outs: dict[int, JobOutcome] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context()) as pool:
+    ctx = pool_context("valvewatch.fleet._jobs")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         # at most two jobs per worker in flight: the queue never holds the whole fleet
         pending: dict[Future[JobOutcome], int] = {}
         it = iter(range(len(items)))

@@ -7,13 +7,12 @@ process or many. With ``workers > 1`` the trained detector is sent once to each 
 process (forked from a clean server process, ``forkserver``, where the platform has it),
 the jobs go out longest first (the day-long scenarios and the control before the short
 ones, so that no worker is left with a long one at the end), and every worker keeps its
-BLAS to one thread: the simulation is sequential and two processes that each spread over
-both cores slow each other down.
+thread pools to one thread (:mod:`valvewatch._workers`): the simulation is sequential,
+and two processes that each spread over both cores slow each other down.
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -21,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._workers import limit_threads, pool_context
 from ._detector import RESIDUALS, DamadicsDetector
 from ._indices import TimeZones
 from ._record import dgen_record
@@ -74,12 +74,7 @@ def _scenario(
 def _init(det: DamadicsDetector) -> None:
     global _DETECTOR
     _DETECTOR = det
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover - a dependency of the package
-        pass
+    limit_threads()
 
 
 def _job(kind: str, args: tuple[Any, ...]) -> Any:
@@ -87,14 +82,6 @@ def _job(kind: str, args: tuple[Any, ...]) -> Any:
     if kind == "scenario":
         return _scenario(_DETECTOR, *args)
     return healthy_control(_DETECTOR, *args)
-
-
-def _context() -> Any:
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["valvewatch.evaluation.damadics._parallel"])
-        return ctx
-    return multiprocessing.get_context("spawn")  # pragma: no cover - Windows
 
 
 def run_rows(
@@ -124,8 +111,8 @@ def run_rows(
         jobs.append((n, "control", control, control[1]))
     jobs.sort(key=lambda j: -j[3])  # the longest first
     out: dict[int, Any] = {}
-    with ProcessPoolExecutor(workers, mp_context=_context(), initializer=_init,
-                             initargs=(det,)) as pool:  # fmt: skip
+    ctx = pool_context(__name__)
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init, initargs=(det,)) as pool:
         futures: dict[Future[Any], int] = {
             pool.submit(_job, kind, args): i for i, kind, args, _ in jobs
         }
