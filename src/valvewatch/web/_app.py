@@ -73,7 +73,7 @@ from ._pages import PAGES, Page, error_page, render_page
 from ._source import DataSource, NotFound
 from ._tags import check_tags
 from ._watch import EventHub
-from ._words import time_zone
+from ._words import span_text, time_zone
 
 __all__ = ["create_app"]
 
@@ -305,18 +305,10 @@ def _duration(body: Mapping[str, Any], action: str, longest_s: float) -> float |
     if duration > longest_s:
         raise ParameterError(
             parameter="for",
-            expected=f"a duration of at most {_span_text(longest_s)} (the alarm's max_shelve_s)",
+            expected=f"a duration of at most {span_text(longest_s)} (the alarm's max_shelve_s)",
             given=given,
         )
     return duration
-
-
-def _span_text(s: float) -> str:
-    """``s`` seconds in the largest unit that divides it: ``7 d``, ``36 h``, ``90 s``."""
-    for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
-        if s >= size and s % size == 0:
-            return f"{s / size:g} {unit}"
-    return f"{s:g} s"
 
 
 def _action_endpoint(source: DataSource, settings: Mapping[str, Any]) -> Callable[[Request], Any]:

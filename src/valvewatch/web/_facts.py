@@ -15,7 +15,7 @@ import numpy as np
 from ..live import to_datetime
 from ..ne107 import NE107
 from ._decimate import minmax_decimate
-from ._words import plural, residual_limit_pct, signal_words, verdict_of
+from ._words import plural, residual_limit_pct, signal_words, span_text, verdict_of
 
 __all__ = [
     "fault_facts",
@@ -169,25 +169,18 @@ def trace_note(stored: bool, too_long: bool, tr: Any, max_span_s: float) -> str 
     return None
 
 
-def _span(seconds: float) -> str:
-    seconds = float(seconds)
-    for unit, size in (("d", 86400.0), ("h", 3600.0), ("min", 60.0)):
-        if seconds >= size and seconds % size == 0:
-            return f"{seconds / size:g} {unit}"
-    return f"{seconds:g} s"
-
-
 def alarm_rules(cfg: Any) -> list[tuple[str, str]]:
     """A valve's alarm configuration (:class:`~valvewatch.live.AlarmConfig`) in words, as
     the valve page shows it: what raises, clears, latches, counts as chatter and may be
     shelved."""
     latching = "yes: held after its condition clears, until acknowledged"
-    chatter = f"{plural(cfg.chatter_count, 'activation')} within {_span(cfg.chatter_span_s)}"
+    span = span_text(float(cfg.chatter_span_s))
+    chatter = f"{plural(cfg.chatter_count, 'activation')} within {span}"
     return [
         ("priority", str(cfg.priority)),
         ("raised", f"when {cfg.on_count} of the last {cfg.on_window} windows are faulty"),
         ("cleared", f"after {plural(cfg.off_delay, 'normal window')} in a row"),
         ("latching", latching if cfg.latching else "no"),
         ("chattering", f"at {chatter}"),
-        ("longest shelve", _span(cfg.max_shelve_s)),
+        ("longest shelve", span_text(float(cfg.max_shelve_s))),
     ]

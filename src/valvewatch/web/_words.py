@@ -33,6 +33,7 @@ __all__ = [
     "residual_limits_pct",
     "score_words",
     "signal_words",
+    "span_text",
     "time_words",
     "time_zone",
     "verdict_of",
@@ -52,6 +53,14 @@ SIGNAL_WORDS = {"stale": "signals lost", "missing": "signals missing", "bad": "s
 #: The rules' statistics whose score is the residual energy over a factor that the window
 #: fixes (``residual``: ``E_r``; ``normalised``: ``E_r / (a + b E_uc)``).
 _RESIDUAL_STATISTICS = ("residual", "normalised")
+
+
+def span_text(s: float) -> str:
+    """``s`` seconds in the largest unit that divides it: ``7 d``, ``36 h``, ``90 s``."""
+    for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
+        if s >= size and s % size == 0:
+            return f"{s / size:g} {unit}"
+    return f"{s:g} s"
 
 
 def _finite(*xs: object) -> bool:
