@@ -217,16 +217,27 @@ def _diagnose(valve: ValveModel, rec: Dataset, result: DetectionResult) -> Detec
             segments=rec.segments,
         )
 
+    def apart(
+        first: np.ndarray, then: np.ndarray, d_first: Diagnosis | None = None
+    ) -> tuple[Diagnosis, Diagnosis] | None:
+        """Two stretches diagnosed apart (the onset fitted in the first) and joined, as
+        (the first's diagnosis, the joined one); None if either has none."""
+        d_first = diagnosed(first, int(result.window)) if d_first is None else d_first
+        d_then = diagnosed(then, 0)
+        if d_first is None or d_then is None:
+            return None
+        return d_first, join_diagnoses(d_first, d_then)
+
     joined, split = False, 0
     try:
         d = diagnosed(idx, int(result.window))
         if d is not None and late.size and not _touching(e, idx[-1], late[0]):
-            d_late = diagnosed(late, 0)
-            if d_late is not None:
-                early, d, joined = d, join_diagnoses(d, d_late), True
+            both = apart(idx, late, d)
+            if both is not None:
+                (early, d), joined = both, True
         elif d is not None and d.unknown:
             pool = flagged[: idx.size + late.size]  # one run of flagged windows, or all
-            found = _split(pool, diagnosed, int(result.window))
+            found = _split(pool, apart)
             if found is not None:
                 early, d, split = *found[1:], found[0]
                 idx = pool
@@ -254,21 +265,18 @@ def _diagnose(valve: ValveModel, rec: Dataset, result: DetectionResult) -> Detec
     return DetectionDiagnosis(d, d.describe() + note, int(n))
 
 
-def _split(
-    pool: np.ndarray, diagnosed: Any, context: int
-) -> tuple[int, Diagnosis, Diagnosis] | None:
+def _split(pool: np.ndarray, apart: Any) -> tuple[int, Diagnosis, Diagnosis] | None:
     """An "unknown fault" that may be one fault which changed on the way (grew, then
-    stayed): the flagged windows cut at a quarter, half and three quarters, each part
-    diagnosed apart and joined; the cut whose joined best hypothesis scores best and
-    is not "unknown", as (windows before the cut, early diagnosis, joined), or None."""
-    from ..diagnosis import join_diagnoses
-
+    stayed): the flagged windows cut at a quarter, half and three quarters, the two
+    parts diagnosed apart and joined (``apart``); the cut whose joined best hypothesis
+    scores best and is not "unknown", as (windows before the cut, early diagnosis,
+    joined), or None."""
     best: tuple[int, Diagnosis, Diagnosis] | None = None
     for m in sorted({round(f * pool.size) for f in (0.25, 0.5, 0.75)} - {0, pool.size}):
-        early, late = diagnosed(pool[:m], context), diagnosed(pool[m:], 0)
-        if early is None or late is None:
+        both = apart(pool[:m], pool[m:])
+        if both is None:
             continue
-        j = join_diagnoses(early, late)
+        early, j = both
         if not j.unknown and (best is None or j.best.score < best[2].best.score):
             best = (m, early, j)
     return best
