@@ -94,8 +94,9 @@ def run_rows(
 ) -> tuple[list[ScenarioResult], dict[str, object] | None]:
     """Run the scenarios ``todo`` (each with its noise stream) and, with ``control`` =
     ``(seed, n_samples)``, the healthy control; return the rows in ``todo``'s order and
-    the control's result. ``progress(i, n, label)`` is called as each scenario starts
-    (one process) or ends (several)."""
+    the control's result. ``progress(i, n, label)`` is called for each scenario in
+    ``todo``'s order: as it starts (one process), or once it and every one before it have
+    ended (several), so the lines read the same however the processes finish."""
     n = len(todo)
     if workers <= 1 or n + (control is not None) <= 1:
         rows = []
@@ -116,11 +117,10 @@ def run_rows(
         futures: dict[Future[Any], int] = {
             pool.submit(_job, kind, args): i for i, kind, args, _ in jobs
         }
-        done = 0
+        told = 0  # scenarios reported, in todo's order, each once it and all before it ended
         for f in as_completed(futures):
-            i = futures[f]
-            out[i] = f.result()
-            if progress is not None and i < n:
-                progress(done, n, todo[i][0].label)
-                done += 1
+            out[futures[f]] = f.result()
+            while progress is not None and told < n and told in out:
+                progress(told, n, todo[told][0].label)
+                told += 1
     return [out[i] for i in range(n)], out.get(n)
