@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
 
 from valvewatch._errors import ParameterError
@@ -117,6 +118,14 @@ def test_windows_layout_and_residual_rms(plant: dict[str, Path]) -> None:
     assert np.allclose(w["residual_rms_pct"], 100 * np.sqrt(w["energy_residual"] / 160))
     assert (w["faulty"] == (w["score"] > w["threshold"])).all()
     assert str(w["start_time"].dtype) == "datetime64[us, UTC]"
+    # the one window schema: the columns, in order, and each field's type
+    from valvewatch.pipeline import WINDOW_COLUMNS, window_schema
+
+    schema = pq.read_schema(windows_path(plant["root"] / "results", "V001"))
+    assert schema.names == list(WINDOW_COLUMNS)
+    assert schema.remove_metadata() == window_schema(WINDOW_COLUMNS)
+    assert str(schema.field("verdict").type) == "string"
+    assert str(schema.field("start_time").type) == "timestamp[us, tz=UTC]"
 
 
 def test_rerun_skips_current_valves_and_reruns_a_changed_one(

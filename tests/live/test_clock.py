@@ -342,3 +342,29 @@ def test_the_monitor_with_year_ahead_samples_over_opc_ua(tmp_path, physical_mode
         assert raised is not None and 0 < raised - (start + fault_s) <= 2 * 16.0 + 1e-6
         assert s.state("V001").alarm.raised_at is None
         assert s.state("V003").alarm.raised_at is None
+
+
+def test_the_window_of_a_refused_sample_is_stored_as_a_signal_problem(tmp_path, small_model):
+    """The window the hole of a refused sample took over its limit is neither faulty nor
+    normal in the store: its verdict is ``signal problem``; the others keep theirs."""
+    from valvewatch.detection import CommonThreshold
+
+    model, _ = small_model
+    t, p, y = _record(1600, seed=1)
+    k_hole = 1057  # as above: the hole alone takes its window over the limit
+    mon = ValveMonitor(_cfg(model, CommonThreshold(0.008)))
+    with Store(tmp_path / "s", create=True, monitor=True) as store:
+        for k in range(t.size):
+            mon.add("input", t[k] + (YEAR if k == k_hole else 0.0), p[k], now=t[k] + 0.05)
+            mon.add("position", t[k], y[k], now=t[k] + 0.05)
+            if k % 40 == 39:
+                mon.process()
+                mon.commit(store, force=True)
+        h = store.history("V001")
+    words = h["verdict"].tolist()
+    clean = [
+        "faulty" if f else "normal" for _, f, _ in _scores(model, CommonThreshold(0.008), t, p, y)
+    ]
+    w = k_hole // 160
+    assert clean[w] == "normal" and words[w] == "signal problem" and not h["faulty"].iloc[w]
+    assert words[:w] + words[w + 1 :] == clean[:w] + clean[w + 1 :]

@@ -300,3 +300,28 @@ def test_store_json_is_plain(tmp_path):
     row = con.execute("SELECT detector_state, alarm_status FROM valve").fetchone()
     assert json.loads(row[0]) == {"u": [0.5, 0.25]}
     assert json.loads(row[1])["state"] == "normal"
+
+
+def test_verdicts_are_stored_and_read_from_faulty_in_older_parts(tmp_path, monkeypatch):
+    """The store keeps each window's verdict word; parts written before it had the
+    column (here: written without it) read their verdicts from ``faulty``."""
+    import pyarrow.parquet as pq
+
+    from valvewatch.live.store import _windows
+    from valvewatch.pipeline import STORE_COLUMNS, VERDICTS
+
+    with Store(tmp_path / "s", create=True) as s:
+        with s.transaction("V001") as tx:
+            tx.add_windows([rec(1), replace(rec(2), verdict="signal problem")])
+        new = _windows._records_table
+        monkeypatch.setattr(_windows, "_records_table", lambda r: new(r).drop_columns("verdict"))
+        with s.transaction("V001") as tx:
+            tx.add_windows([rec(3, faulty=True), rec(4)])
+        day = tmp_path / "s" / "windows" / "valve=V001" / "date=2026-12-15"
+        assert "verdict" in pq.read_schema(day / "part-000000000001-000000000002.parquet").names
+        old = day / "part-000000000003-000000000004.parquet"
+        assert "verdict" not in pq.read_schema(old).names
+        h = s.history("V001")
+        assert list(h.columns) == ["valve", *STORE_COLUMNS]
+        assert h["verdict"].tolist() == ["normal", "signal problem", "faulty", "normal"]
+        assert set(h["verdict"]) <= set(VERDICTS)

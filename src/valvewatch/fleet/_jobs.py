@@ -29,6 +29,7 @@ from .. import __version__
 from .._atomic import atomic_path
 from .._errors import DataError
 from .._validation import require
+from ..pipeline import WINDOW_COLUMNS, window_schema
 from ._executor import FleetProgress, JobOutcome, run_jobs
 from ._layout import (
     RECEIPTS_DIR,
@@ -262,7 +263,7 @@ def run_job(job: _Job) -> dict[str, Any]:
         d = detect_valve(job.row, model)
         target.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(target) as tmp:
-            d.windows.to_parquet(tmp, index=False)
+            d.windows.to_parquet(tmp, index=False, schema=window_schema(WINDOW_COLUMNS))
         result = d.summary
     result = {k: _clean(v) for k, v in result.items()}
     _write_receipt(job, inputs, result)

@@ -12,7 +12,8 @@ one way:
   :func:`check_training_data` and :func:`check_fit`);
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
-  (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
+  (:data:`WINDOW_TYPES`; :data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS` and the store's
+  :data:`STORE_COLUMNS` are its views; :data:`VERDICTS`) and one diagnosis
   step (:func:`diagnose_detected`, :func:`healthy_fit`), with maintenance limits on
   ramping faults (:class:`LimitForecast`, :func:`check_limits`, :func:`forecast_limits`);
 - routine operating data: the model file's ``routine`` section made at training
@@ -53,13 +54,16 @@ if TYPE_CHECKING:
     )
     from ._windows import (
         NOT_JUDGED,
+        STORE_COLUMNS,
         VERDICTS,
         WINDOW_COLUMNS,
         WINDOW_FIELDS,
+        WINDOW_TYPES,
         routine_summary,
         verdicts,
         window_frame,
         window_rows,
+        window_schema,
     )
 
 #: Where each public name lives: a name's module is imported when the name is first
@@ -98,11 +102,14 @@ _WHERE = {
     "NOT_JUDGED": "._windows",
     "VERDICTS": "._windows",
     "WINDOW_COLUMNS": "._windows",
+    "WINDOW_TYPES": "._windows",
+    "STORE_COLUMNS": "._windows",
     "WINDOW_FIELDS": "._windows",
     "routine_summary": "._windows",
     "verdicts": "._windows",
     "window_frame": "._windows",
     "window_rows": "._windows",
+    "window_schema": "._windows",
 }
 
 
@@ -117,9 +124,11 @@ __all__ = [
     "NOT_JUDGED",
     "ROUTINE_VERSION",
     "SAMPLES_PER_PARAMETER",
+    "STORE_COLUMNS",
     "VERDICTS",
     "WINDOW_COLUMNS",
     "WINDOW_FIELDS",
+    "WINDOW_TYPES",
     "DetectionDiagnosis",
     "FitCheck",
     "LimitForecast",
@@ -147,4 +156,5 @@ __all__ = [
     "verdicts",
     "window_frame",
     "window_rows",
+    "window_schema",
 ]

@@ -14,6 +14,12 @@ writes them with the window's number first); :data:`WINDOW_COLUMNS` are the colu
 a fleet valve's window table (its Parquet schema), which adds the time in seconds
 beside the stamps, the rule's threshold and the score's ratio to it.
 
+The monitor's store keeps the same windows as :data:`STORE_COLUMNS`: the valve's window
+number ``seq`` instead of the sample range, and after the verdict the valve's NE 107
+status and the top hypothesis of its diagnosis. Every column of the three tables is
+one field of :data:`WINDOW_TYPES` (its name and its Arrow type), so a field means the
+same and has the same type wherever a window is written.
+
 The residual's rms over a window is one definition,
 :func:`valvewatch.detection.residual_rms_pct`: ``100 * sqrt(E_r / n)``, % of stroke.
 """
@@ -30,13 +36,16 @@ from ..detection import DetectionResult, residual_rms_pct
 
 __all__ = [
     "NOT_JUDGED",
+    "STORE_COLUMNS",
     "VERDICTS",
     "WINDOW_COLUMNS",
     "WINDOW_FIELDS",
+    "WINDOW_TYPES",
     "routine_summary",
     "verdicts",
     "window_frame",
     "window_rows",
+    "window_schema",
 ]
 
 #: What a window may be called (DESIGN.md): only ``faulty`` counts toward alarms.
@@ -47,6 +56,34 @@ VERDICTS = (
     "outside the trained envelope",
     "signal problem",
 )
+
+#: Every field a window may carry, in the order the tables write them, and its Arrow
+#: type (``timestamp[us, UTC]`` for the wall-clock stamps): the one window schema.
+WINDOW_TYPES: dict[str, str] = {
+    "window": "int64",
+    "seq": "int64",
+    "start": "int64",
+    "end": "int64",
+    "start_time_s": "float64",
+    "end_time_s": "float64",
+    "start_time": "timestamp[us, UTC]",
+    "end_time": "timestamp[us, UTC]",
+    "energy_input": "float64",
+    "energy_output": "float64",
+    "energy_residual": "float64",
+    "score": "float64",
+    "threshold": "float64",
+    "ratio": "float64",
+    "residual_rms_pct": "float64",
+    "faulty": "bool",
+    "verdict": "string",
+    "status": "string",
+    "status_code": "int8",
+    "diagnosis_fault": "string",
+    "diagnosis_size": "float64",
+    "diagnosis_unit": "string",
+    "diagnosis": "string",
+}
 
 #: Keys of one ``detect --json`` window, in order.
 WINDOW_FIELDS = (
@@ -82,6 +119,45 @@ WINDOW_COLUMNS = (
     "faulty",
     "verdict",
 )
+
+#: Columns of the monitor's store's window parts, in order (``valve`` comes from the
+#: partition path): the window's number, its times, its judgement, the valve's NE 107
+#: status after it and its diagnosis. ``verdict`` and the diagnosis came later: null
+#: in the parts of older stores, whose ``verdict`` is read from ``faulty``.
+STORE_COLUMNS = (
+    "seq",
+    "start_time",
+    "end_time",
+    "energy_input",
+    "energy_output",
+    "energy_residual",
+    "score",
+    "threshold",
+    "residual_rms_pct",
+    "faulty",
+    "verdict",
+    "status",
+    "status_code",
+    "diagnosis_fault",
+    "diagnosis_size",
+    "diagnosis_unit",
+    "diagnosis",
+)
+
+
+def window_schema(columns: Sequence[str]) -> Any:
+    """The Arrow schema (a ``pyarrow.Schema``) of a table of ``columns`` of the window
+    schema, with each field's type from :data:`WINDOW_TYPES`."""
+    import pyarrow as pa  # only when a table is written
+
+    def arrow(name: str) -> Any:
+        return (
+            pa.timestamp("us", tz="UTC")
+            if name.startswith("timestamp")
+            else pa.type_for_alias(name)
+        )
+
+    return pa.schema([(c, arrow(WINDOW_TYPES[c])) for c in columns])
 
 
 def verdicts(faulty: ArrayLike) -> list[str]:

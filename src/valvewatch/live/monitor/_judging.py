@@ -8,14 +8,13 @@ operator may have changed) and when it shows them before the commit
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ...detection import WindowVerdict
+from ...detection import WindowVerdict, residual_rms_pct
 from ...ne107 import NE107
 from .._status import WindowEvidence, device_status, evidence_of
 from ..alarms import (
@@ -209,11 +208,13 @@ def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107)
         energy_residual=v.energy_residual,
         score=v.score,
         threshold=float(cfg.rule.threshold_),
-        residual_rms_pct=100.0 * math.sqrt(v.energy_residual / cfg.window),
+        residual_rms_pct=float(residual_rms_pct(v.energy_residual, cfg.window)),
         faulty=v.faulty,
         status=status,
         diagnosis_fault=None if d is None else d.fault,
         diagnosis_size=None if d is None else d.size,
         diagnosis_unit=None if d is None else d.unit,
         diagnosis=None if d is None else d.text,
+        # a refused sample's window that scored over its limit was not judged
+        verdict="signal problem" if pw.evidence.cannot_tell else None,
     )

@@ -16,6 +16,7 @@ from typing import Any
 from ..._advice import advice, signals_lost_words
 from ..._errors import ParameterError
 from ...ne107 import NE107
+from ...pipeline import verdicts
 from .._status import TrainingEnvelope, WindowEvidence, device_status
 from ..alarms import AlarmConfig, AlarmStatus, initial_status
 
@@ -76,6 +77,9 @@ class WindowRecord:
         explains it; None: no diagnosis).
     diagnosis : str or None
         A faulty window's diagnosis in words, or why it has none.
+    verdict : str or None
+        The window's verdict word (one of :data:`valvewatch.pipeline.VERDICTS`); None:
+        ``faulty`` or ``normal`` from :attr:`faulty` (:attr:`verdict_word`).
     """
 
     seq: int
@@ -93,6 +97,14 @@ class WindowRecord:
     diagnosis_size: float | None = None
     diagnosis_unit: str | None = None
     diagnosis: str | None = None
+    verdict: str | None = None
+
+    @property
+    def verdict_word(self) -> str:
+        """:attr:`verdict`, or ``faulty`` / ``normal`` from :attr:`faulty` without one."""
+        if self.verdict is not None:
+            return self.verdict
+        return verdicts([self.faulty])[0]
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ...ne107 import NE107
+from ...pipeline import STORE_COLUMNS, verdicts, window_schema
 from ._arrow import column
 from ._parts import PLACE_TAG, STORE_TAG, Part, temp_name
 from ._records import JournalEntry, WindowRecord
@@ -49,48 +50,15 @@ __all__ = [
 WINDOWS = "windows"
 _PART_RE = re.compile(r"^part-(\d{12})-(\d{12})\.parquet$")
 
-#: Columns of the window tables, in order (``valve`` comes from the partition path).
-WINDOW_COLUMNS: tuple[str, ...] = (
-    "seq",
-    "start_time",
-    "end_time",
-    "energy_input",
-    "energy_output",
-    "energy_residual",
-    "score",
-    "threshold",
-    "residual_rms_pct",
-    "faulty",
-    "status",
-    "status_code",
-    "diagnosis_fault",
-    "diagnosis_size",
-    "diagnosis_unit",
-    "diagnosis",
-)
+#: Columns of the window tables, in order (``valve`` comes from the partition path):
+#: :data:`valvewatch.pipeline.STORE_COLUMNS`, a view of the one window schema.
+WINDOW_COLUMNS: tuple[str, ...] = STORE_COLUMNS
 
 _TS = pa.timestamp("us", tz="UTC")
-WINDOW_SCHEMA = pa.schema(
-    [
-        ("seq", pa.int64()),
-        ("start_time", _TS),
-        ("end_time", _TS),
-        ("energy_input", pa.float64()),
-        ("energy_output", pa.float64()),
-        ("energy_residual", pa.float64()),
-        ("score", pa.float64()),
-        ("threshold", pa.float64()),
-        ("residual_rms_pct", pa.float64()),
-        ("faulty", pa.bool_()),
-        ("status", pa.string()),
-        ("status_code", pa.int8()),
-        # added later: null in the parts of older stores (read with this schema)
-        ("diagnosis_fault", pa.string()),
-        ("diagnosis_size", pa.float64()),
-        ("diagnosis_unit", pa.string()),
-        ("diagnosis", pa.string()),
-    ]
-)
+
+#: The parts' Arrow schema. Columns added later (``verdict``, the diagnosis) are null
+#: in the parts of older stores, which are read with this schema.
+WINDOW_SCHEMA = window_schema(WINDOW_COLUMNS)
 
 
 def write_parts(
@@ -223,6 +191,7 @@ def read_history(
             continue
         df = pa.concat_tables(tables).to_pandas()
         df = df[df["seq"] <= committed].drop_duplicates("seq").sort_values("seq")
+        _fill_verdicts(df)
         df.insert(0, "valve", v)
         frames.append(df)
     if not frames:
@@ -269,6 +238,13 @@ def _read_parts(
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def _fill_verdicts(df: pd.DataFrame) -> None:
+    """The verdicts of windows stored before the store kept them, from ``faulty``."""
+    old = df["verdict"].isna().to_numpy()
+    if old.any():
+        df.loc[old, "verdict"] = verdicts(df["faulty"].to_numpy()[old])
+
+
 def _empty_history() -> pd.DataFrame:
     import pandas as pd
 
@@ -294,6 +270,7 @@ def _records_table(recs: Sequence[WindowRecord]) -> pa.Table:
             "threshold": column([r.threshold for r in recs], pa.float64()),
             "residual_rms_pct": column([r.residual_rms_pct for r in recs], pa.float64()),
             "faulty": column([r.faulty for r in recs], pa.bool_()),
+            "verdict": column([r.verdict_word for r in recs], pa.string()),
             "status": column([NE107(r.status).key for r in recs], pa.string()),
             "status_code": column([int(r.status) for r in recs], pa.int8()),
             "diagnosis_fault": column([r.diagnosis_fault for r in recs], pa.string()),
