@@ -117,3 +117,16 @@ def test_history_json_csv_and_since(store, capsys):
     assert "FAULTY" in lines[2] and "Good" in lines[1]  # NE 107's words, not the keys
     assert main(["history", store, "--since", "1h"]) == 0  # relative to now: nothing
     assert capsys.readouterr().out.strip() == "no windows"
+
+
+def test_history_shows_a_window_not_judged_by_its_verdict(tmp_path, capsys):
+    path = tmp_path / "store"
+    with Store(path, create=True) as s, s.transaction("V001") as tx:
+        hole = replace(_rec(2, False, NE107.CHECK_FUNCTION), verdict="signal problem")
+        tx.add_windows([_rec(1, False, NE107.NORMAL), hole, _rec(3, True, NE107.NORMAL)])
+    assert main(["history", str(path), "--json"]) == 0
+    w = json.loads(capsys.readouterr().out)["windows"]
+    assert [x["verdict"] for x in w] == ["normal", "signal problem", "faulty"]
+    assert main(["history", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert " ok " in lines[1] and "signal problem" in lines[2] and "FAULTY" in lines[3]

@@ -139,7 +139,8 @@ def run(args: argparse.Namespace) -> int:
             f"{'rms, % stroke':<14}{'verdict':<6} NE 107 status then"
         )
         for r in df.to_dict(orient="records"):
-            flag = "FAULTY" if r["faulty"] else "ok"
+            # a window not judged (its verdict a reason) says so, not "ok"
+            flag = "FAULTY" if r["faulty"] else "ok" if r["verdict"] == "normal" else r["verdict"]
             diag = _diagnosis(r) if r["faulty"] else ""
             print(
                 f"{r['valve']:<12} {str(r['end_time'])[:19]}  score {r['score']:9.4g} / "
