@@ -139,6 +139,19 @@ def test_frozen_stretch_is_found_and_a_stuck_noisy_valve_is_not_frozen():
     assert not clean.frozen.any() and not clean.spikes.any()
 
 
+def test_a_run_where_the_record_never_repeats_at_rest_is_frozen():
+    """At rest (the prediction still) the noisy readings never repeat, so the repeat
+    rate is 0: a run of 20 equal readings while the valve moves is frozen (it raised
+    'math domain error' from log(0) before)."""
+    rng = np.random.default_rng(5)
+    pred = np.concatenate([np.full(2000, 0.5), np.linspace(0.5, 0.9, 2000)])
+    y = pred + rng.normal(0, SIGMA, 4000)
+    y[3000:3020] = y[3000]
+    p = find_signal_problems(y, pred)
+    assert p.repeat_probability == 0.0 and p.frozen_min_samples == 5
+    assert np.flatnonzero(p.frozen).tolist() == list(range(3000, 3020))
+
+
 @settings(max_examples=15, deadline=None)
 @given(level=st.floats(0.2, 0.8), seed=st.integers(0, 2**16))
 def test_quantised_noise_at_rest_is_never_frozen(level, seed):

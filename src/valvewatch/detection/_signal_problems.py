@@ -204,7 +204,10 @@ def _frozen(
         n_other = pairs[lev] - own
         pv = (repeats[lev] - own) / n_other if n_other > 0 else p
         pv = min(max(pv, p), max_repeat)
-        length = max(min_frozen, 1 + math.ceil(math.log(false_rate / y.size) / math.log(pv)))
+        if pv > 0:
+            length = max(min_frozen, 1 + math.ceil(math.log(false_rate / y.size) / math.log(pv)))
+        else:  # the record never repeats a reading at rest: any run is too long
+            length = min_frozen
         shortest = length if shortest is None else min(shortest, length)
         if b - a >= length:
             frozen[a:b] = True
