@@ -372,9 +372,11 @@ def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
     for valve, t in truth.iterrows():
         s = summ.loc[valve]
         if t["fault"] != "none" and s["status"] != "Good":
-            # the fitted onset: from the data, never before the fault began
+            # the fitted onset, from the data that begin one window before the first
+            # faulty one: at most that window early, and before the fault's ramp ended
             assert s["diagnosis_fault"] == t["fault"], (valve, s.to_dict())
-            assert t0 + t["onset_s"] <= s["diagnosis_onset_time_s"], (valve, s.to_dict())
+            early = t0 + t["onset_s"] - s["diagnosis_onset_time_s"]
+            assert -t["ramp_s"] <= early <= 160 * 1.0, (valve, s.to_dict())  # dt 1 s
             assert s["diagnosis_onset_time"].timestamp() == s["diagnosis_onset_time_s"]
     for valve, t in truth.iterrows():
         receipt = json.loads((plant["root"] / "models" / "receipts" / f"{valve}.json").read_text())
@@ -385,3 +387,26 @@ def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
         lo, hi = fit["stroke_time_interval_s"]  # wide where the stem never reaches its limit
         close = abs(result["stroke_time_s"] / t["stroke_time_s"] - 1) < 0.1
         assert close or lo <= t["stroke_time_s"] <= hi, valve
+
+
+def test_windows_carry_the_verdicts_detect_gives(plant: dict[str, Path]) -> None:
+    """The fleet judges a valve's record as ``detect`` does: with the model's routine
+    section its verdicts, counted in the summary's not_judged and judged_fraction."""
+    from valvewatch.model import ValveModel
+    from valvewatch.pipeline import VERDICTS, detect_record, read_valve_record
+
+    m = read_manifest(plant["manifest"])
+    summ = pd.read_parquet(plant["root"] / "results" / "summary.parquet").set_index("valve")
+    for row in m.valves:
+        valve = ValveModel.load(plant["root"] / "models" / f"{row.valve}.json")
+        assert valve.routine is not None  # fleet train writes the routine section
+        rec = read_valve_record(row.files, row.read)
+        found = detect_record(valve, rec.data, on_time_axis=False, routine=True)
+        w = _windows(plant["root"] / "results", row.valve)
+        assert w["verdict"].tolist() == list(found.verdicts)
+        assert set(w["verdict"]) <= set(VERDICTS)
+        assert (w["faulty"] == (w["verdict"] == "faulty")).all()
+        judged = w["verdict"].isin(["normal", "faulty"])
+        s = summ.loc[row.valve]
+        assert s["not_judged"] == int((~judged).sum())
+        assert s["judged_fraction"] == pytest.approx(judged.mean())

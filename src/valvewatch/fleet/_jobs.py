@@ -63,6 +63,8 @@ SUMMARY_COLUMNS = (
     "windows",
     "faulty",
     "faulty_fraction",
+    "not_judged",
+    "judged_fraction",
     "first_fault_time_s",
     "first_fault_time",
     "alarm_time_s",
@@ -467,10 +469,11 @@ def summary_frame(run: FleetRun) -> pd.DataFrame:
     frame = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
     for c in ("first_fault_time", "alarm_time", "diagnosis_onset_time"):
         frame[c] = pd.to_datetime(frame[c], utc=True).astype("datetime64[us, UTC]")
-    for c in ("samples", "windows", "faulty", "alarm_count", "block", "status_code"):
+    for c in ("samples", "windows", "faulty", "not_judged", "alarm_count", "block", "status_code"):
         frame[c] = frame[c].astype("Int64")
     for c in (
         "faulty_fraction",
+        "judged_fraction",
         "first_fault_time_s",
         "alarm_time_s",
         "diagnosis_onset_time_s",

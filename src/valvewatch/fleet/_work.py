@@ -26,9 +26,11 @@ from ..diagnosis import PhysicalFit
 from ..model import ExtraInput, ValveModel
 from ..pipeline import (
     WINDOW_COLUMNS,
+    RecordDetection,
     ValveRecord,
     detect_record,
     read_valve_record,
+    routine_summary,
     train_valve_model,
     window_frame,
 )
@@ -181,8 +183,11 @@ def detect_valve(row: ValveRow, valve: ValveModel) -> ValveDetection:
     ValveDetection
         Windows in the one schema (:data:`WINDOW_COLUMNS`: sample range, time (s, and
         UTC date-time when the files have date-times), energies, score, threshold,
-        ``ratio`` = score / threshold, ``residual_rms_pct``, ``faulty`` and ``verdict``);
-        the summary of :func:`valve_summary` plus ``samples`` and ``dt``, and the
+        ``ratio`` = score / threshold, ``residual_rms_pct``, ``faulty`` and ``verdict``:
+        with the model's routine section the routine-data verdicts, as ``detect`` gives
+        them); the summary of :func:`valve_summary` plus ``samples`` and ``dt``,
+        ``not_judged`` and ``judged_fraction`` (the windows not judged, and the share
+        judged), and the
         diagnosis of the faulty windows (:func:`valvewatch.pipeline.diagnose_detected`):
         ``diagnosis_fault``, ``diagnosis_size``, ``diagnosis_unit`` of the top hypothesis
         (None without one; the size is the fault's size at the last faulty windows),
@@ -205,9 +210,10 @@ def detect_valve(row: ValveRow, valve: ValveModel) -> ValveDetection:
         extra=_extra_of(row, valve, ds),
         on_time_axis=False,
         names=(f"valve {row.valve}: the model", row.files[0]),
+        routine=True,
     )
     res = found.result
-    frame = window_frame(res, rec.time_s, rec.dated, float(ds.dt))
+    frame = window_frame(res, rec.time_s, rec.dated, float(ds.dt), found.verdicts)
     thr = float(res.threshold)
     t0 = frame["start_time_s"].to_numpy()
     far = float(valve.false_alarm_rate or row.train.false_alarm_rate)
@@ -221,9 +227,19 @@ def detect_valve(row: ValveRow, valve: ValveModel) -> ValveDetection:
         warning=found.warning,
     )
     summary.update({f"diagnosis_{k}": v for k, v in found.diagnosis.top.items()})
+    summary.update(_judged(found))
     summary["diagnosis_note"] = found.diagnosis.note
     summary["diagnosis_onset_time_s"] = _onset_time(found.diagnosis.diagnosis, rec.time_s)
     return ValveDetection(frame, summary)
+
+
+def _judged(found: RecordDetection) -> dict[str, Any]:
+    """``not_judged`` (windows whose verdict says why they were not judged) and
+    ``judged_fraction``: all windows judged without the model's routine section."""
+    if found.routine is None:
+        return {"not_judged": 0, "judged_fraction": 1.0}
+    s = routine_summary(found.routine.summary())
+    return {"not_judged": int(s["not_judged"]), "judged_fraction": float(s["judged_fraction"])}
 
 
 def _onset_time(d: Any, time_s: np.ndarray) -> float | None:

@@ -213,7 +213,13 @@ def _stamps(t: np.ndarray, dated: bool) -> Any:
     return pd.Series(pd.to_datetime(np.round(t * 1e6).astype(np.int64), unit="us", utc=True))
 
 
-def window_frame(result: DetectionResult, time_s: np.ndarray, dated: bool, dt: float) -> Any:
+def window_frame(
+    result: DetectionResult,
+    time_s: np.ndarray,
+    dated: bool,
+    dt: float,
+    judged: Sequence[str] | None = None,
+) -> Any:
     """The windows as a table of :data:`WINDOW_COLUMNS` (a pandas DataFrame).
 
     Parameters
@@ -227,6 +233,8 @@ def window_frame(result: DetectionResult, time_s: np.ndarray, dated: bool, dt: f
         stamps, else missing.
     dt : float
         Sample time, s (a window ends one sample after its last sample's time).
+    judged : sequence of str, optional
+        The routine-data verdict of each window (default: from ``result.faulty``).
     """
     import pandas as pd  # only when a table is made
 
@@ -252,7 +260,9 @@ def window_frame(result: DetectionResult, time_s: np.ndarray, dated: bool, dt: f
             "ratio": result.score / thr if thr > 0 else np.full(start.size, np.nan),
             "residual_rms_pct": residual_rms_pct(e.residual, end - start),
             "faulty": result.faulty.astype(bool),
-            "verdict": pd.Series(verdicts(result.faulty), dtype="string"),
+            "verdict": pd.Series(
+                verdicts(result.faulty) if judged is None else list(judged), dtype="string"
+            ),
         },
         columns=list(WINDOW_COLUMNS),
     )
