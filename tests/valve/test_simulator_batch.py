@@ -1,4 +1,5 @@
-"""The batch path: parallel equals serial bit for bit, out= buffers, chunked noise, fork."""
+"""The compiled batch path: parallel equals serial bit for bit, out= buffers, chunked noise,
+fork."""
 
 from __future__ import annotations
 
@@ -14,6 +15,12 @@ from valvewatch.excitation import band_limited_uniform
 from valvewatch.valve import FaultSpec, ValveParams, quantise, simulate
 from valvewatch.valve import _kernel as kern
 from valvewatch.valve import _simulator as sim
+
+
+@pytest.fixture(autouse=True)
+def compiled(monkeypatch):
+    """These tests are about numba's kernels: no simulation runs in Python here."""
+    monkeypatch.setattr(sim, "PYTHON_RUN_LIMIT", 0)
 
 
 def _batch(nv=16, n=3000, seed=0):

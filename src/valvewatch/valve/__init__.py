@@ -10,6 +10,9 @@ fraction at a sample), for compiled code that puts the valve inside a loop
 (``valvewatch.closedloop``) and must give :func:`simulate`'s numbers to the bit.
 """
 
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_attributes
 from ._damadics_faults import DAMADICS_MODEL, actuator_fault
 from ._faults import (
     FaultKind,
@@ -21,21 +24,36 @@ from ._faults import (
     register_actuator_model,
     register_fault_kind,
 )
-from ._kernel import _fraction as fault_fraction_compiled
-from ._kernel import _step as step_compiled
 from ._paper_faults import PAPER_MODEL
 from ._params import ValveParams
 from ._simulator import quantise, simulate, step
-from ._stiction import (
-    STICTION_MODELS,
-    ChoudhuryState,
-    HeState,
-    choudhury_state,
-    choudhury_step,
-    he_state,
-    he_step,
-    stiction_response,
-)
+
+if TYPE_CHECKING:
+    from ._kernel import fault_fraction_compiled, step_compiled
+    from ._stiction import (
+        STICTION_MODELS,
+        ChoudhuryState,
+        HeState,
+        choudhury_state,
+        choudhury_step,
+        he_state,
+        he_step,
+        stiction_response,
+    )
+
+# The numba-compiled names are imported on first use: simulating the paper's valve, which
+# runs in Python until a process has simulated much (``_simulator.PYTHON_RUN_LIMIT``), and
+# the DAMADICS fault table need no numba.
+_WHERE = {
+    "fault_fraction_compiled": "._kernel",
+    "step_compiled": "._kernel",
+    **dict.fromkeys(
+        "STICTION_MODELS ChoudhuryState HeState choudhury_state choudhury_step he_state he_step"
+        " stiction_response".split(),
+        "._stiction",
+    ),
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE)
 
 #: Names of the paper's valve's fault kinds (all models: :func:`fault_kinds`).
 FAULT_KINDS: tuple[str, ...] = tuple(k.name for k in fault_kinds(PAPER_MODEL))

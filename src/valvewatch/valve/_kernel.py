@@ -28,13 +28,11 @@ import numpy as np
 from numba.np.ufunc import parallel as _numba_parallel
 from numpy.typing import NDArray
 
-from ._paper_faults import PAPER_CHANNELS
+from ._kernel_python import DEMAND as _DEMAND
+from ._kernel_python import FRICTION as _FRICTION
+from ._kernel_python import POSITION as _POSITION
 
-__all__: list[str] = []
-
-_FRICTION = PAPER_CHANNELS.index("friction")
-_DEMAND = PAPER_CHANNELS.index("demand")
-_POSITION = PAPER_CHANNELS.index("position")
+__all__ = ["fault_fraction_compiled", "step_compiled"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -68,6 +66,11 @@ def _fraction(k: int, start: int, ramp: int) -> float:
         return 1.0
     fr = (k - start + 1) / ramp
     return 1.0 if fr > 1.0 else fr
+
+
+#: The per-sample pieces, for compiled code that puts the valve inside a loop.
+step_compiled = _step
+fault_fraction_compiled = _fraction
 
 
 @numba.njit(cache=True, nogil=True)

@@ -1,13 +1,15 @@
 """The paper's valve simulator: :func:`simulate` (one valve or a batch) and :func:`step`.
 
-The per-sample closed-form solution and its numba kernels are in ``_kernel.py``; this
-module checks the arguments, encodes the faults from the fault table, and adds the
-measurement (noise, ADC).
+The per-sample closed-form solution and its numba kernels are in ``_kernel.py``, the same
+kernel in plain Python for a process's first short simulations in ``_kernel_python.py``;
+this module checks the arguments, encodes the faults from the fault table, chooses the
+kernel (:func:`_run`) and adds the measurement (noise, ADC).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,11 +19,51 @@ from .._errors import ParameterError
 from .._rng import RngLike, as_generator
 from .._validation import Interval, check, require
 from ._faults import FaultSpec, fault_kind
-from ._kernel import _DEMAND, _run_kernel, _step
+from ._kernel_python import DEMAND as _DEMAND
+from ._kernel_python import run_python
+from ._kernel_python import step as _step
 from ._paper_faults import PAPER_CHANNELS, PAPER_MODEL
 from ._params import ValveParams
 
 __all__ = ["quantise", "simulate", "step"]
+
+#: Valve-samples that a process simulates in Python (``_kernel_python.py``) while numba's
+#: compiled kernel is not loaded: importing numba and loading the kernel costs about 1 CPU-s
+#: in a fresh process, the Python loop about 0.2 us a sample. A process that simulates more
+#: loads the kernel, once; the numbers are the same either way.
+PYTHON_RUN_LIMIT = 2_000_000
+_python_samples = 0  # valve-samples simulated in Python so far in this process
+_loaded = False
+
+
+def _kernel_loaded() -> bool:
+    """Whether this process has loaded the compiled kernel already."""
+    global _loaded
+    if not _loaded:
+        kernel = sys.modules.get(f"{__package__}._kernel")
+        _loaded = kernel is not None and bool(kernel._simulate_kernel.signatures)
+    return _loaded
+
+
+def _run(
+    u: NDArray[np.float64],
+    y0: NDArray[np.float64],
+    ts: NDArray[np.float64],
+    tc: NDArray[np.float64],
+    f0: NDArray[np.float64],
+    channels: tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]],
+    dt: float,
+    out: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Every valve of the batch into ``out``, in Python or compiled (see
+    ``PYTHON_RUN_LIMIT``); returns which valves had a finite input."""
+    global _python_samples
+    if _python_samples + u.size <= PYTHON_RUN_LIMIT and not _kernel_loaded():
+        _python_samples += u.size
+        return run_python(u, y0, ts, tc, f0, channels, dt, out)
+    from ._kernel import _run_kernel
+
+    return _run_kernel(u, y0, ts, tc, f0, channels, dt, out)
 
 
 def step(
@@ -262,7 +304,8 @@ def simulate(
 
     A batch is shared among numba's threads (``numba.set_num_threads``, or the
     ``NUMBA_NUM_THREADS`` environment variable) when it is large enough; the result is the
-    same, bit for bit, on any number of threads.
+    same, bit for bit, on any number of threads. A process's first short simulations run in
+    Python instead of loading numba (``PYTHON_RUN_LIMIT``), with the same numbers.
 
     Parameters
     ----------
@@ -350,7 +393,7 @@ def simulate(
         require(bool(np.all((y0a >= 0) & (y0a <= 1))), "y0", "a position in 0..1", y0)
 
     y = np.empty_like(u2) if out is None else out.reshape(u2.shape)
-    finite = _run_kernel(u2, y0a, ts, tc, f0, (amount, start, ramp), float(dt), y)
+    finite = _run(u2, y0a, ts, tc, f0, (amount, start, ramp), float(dt), y)
     n_bad = int(np.count_nonzero(~finite))
     require(
         n_bad == 0,

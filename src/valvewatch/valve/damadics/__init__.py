@@ -19,19 +19,40 @@ advances one actuator over output samples, for compiled code that puts the actua
 loop (``valvewatch.closedloop``).
 """
 
-from ._faults import (
-    BENCHMARK_STRENGTHS,
-    DAMADICS_FAULT_KINDS,
-    DAMADICS_FAULTS,
-    FAULT_KIND_EXPECTED,
-    ActuatorFault,
-    FaultDefinition,
-    fault_signal,
-)
-from ._model import N_OUT, O_X, O_XM, S_XPREV, initial_state, pack_params
-from ._model import _simulate_valve as advance_compiled
-from ._params import A1, A2, A3, ACTUATORS, ActuatorParams, get_actuator
-from ._simulate import NOISE_STD, ActuatorResponse, simulate_actuator
+from typing import TYPE_CHECKING
+
+from ..._lazy import lazy_attributes
+
+if TYPE_CHECKING:
+    from ._faults import (
+        BENCHMARK_STRENGTHS,
+        DAMADICS_FAULT_KINDS,
+        DAMADICS_FAULTS,
+        FAULT_KIND_EXPECTED,
+        ActuatorFault,
+        FaultDefinition,
+        fault_signal,
+    )
+    from ._model import N_OUT, O_X, O_XM, S_XPREV, advance_compiled, initial_state, pack_params
+    from ._params import A1, A2, A3, ACTUATORS, ActuatorParams, get_actuator
+    from ._simulate import NOISE_STD, ActuatorResponse, simulate_actuator
+
+# Each name is imported from its module on first use: the fault table
+# (``valvewatch.valve`` registers the kinds f1..f19 at import) needs ``_faults`` only, not
+# the numba-compiled model.
+_WHERE = {
+    **dict.fromkeys(
+        "BENCHMARK_STRENGTHS DAMADICS_FAULT_KINDS DAMADICS_FAULTS FAULT_KIND_EXPECTED ActuatorFault"
+        " FaultDefinition fault_signal".split(),
+        "._faults",
+    ),
+    **dict.fromkeys(
+        "N_OUT O_X O_XM S_XPREV advance_compiled initial_state pack_params".split(), "._model"
+    ),
+    **dict.fromkeys("A1 A2 A3 ACTUATORS ActuatorParams get_actuator".split(), "._params"),
+    **dict.fromkeys("NOISE_STD ActuatorResponse simulate_actuator".split(), "._simulate"),
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE)
 
 __all__ = [
     "A1",

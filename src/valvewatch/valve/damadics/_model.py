@@ -71,7 +71,7 @@ from ._actuator import (
 from ._params import ActuatorParams
 from ._valve_flow import medium, valve_and_bypass
 
-__all__ = ["N_OUT", "N_STATE", "initial_state", "pack_params", "run"]
+__all__ = ["N_OUT", "N_STATE", "advance_compiled", "initial_state", "pack_params", "run"]
 
 # Parameter vector layout.
 (P_STROKE, P_AREA, P_K, P_X0, P_MASS, P_VISC, P_HYST, P_V0, P_T0, P_NPOLY, P_CAIR, P_PZ,
@@ -217,6 +217,10 @@ def _simulate_valve(
     st[S_XPREV], st[S_PSPREV], st[S_CVI], st[S_PHASE] = xprev, psprev, cvi, phase
     st[S_H1], st[S_D1], st[S_XI1], st[S_H2], st[S_D2], st[S_XI2] = h1, d1, xi1, h2, d2, xi2
     st[S_RESET] = 1.0 if reset_prev else 0.0
+
+
+#: The kernel that advances one actuator, for compiled code (``valvewatch.closedloop``).
+advance_compiled = _simulate_valve
 
 
 @numba.njit(cache=True)
