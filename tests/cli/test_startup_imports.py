@@ -91,3 +91,61 @@ def test_the_check_sees_a_heavy_import(model_and_record):
         f"    main(['-q', 'detect', {str(model)!r}, {str(record.parent / 'gappy.csv')!r}])"
     )
     assert "pandas" in _modules_after(code)
+
+
+#: What a detect with the routine-data section runs without: its physical model is simulated in
+#: Python and its thresholds need no scipy.linalg; the DAMADICS model is never loaded.
+ROUTINE_FREE = {"numba", "llvmlite", "pandas", "scipy.linalg", "valvewatch.valve.damadics._model"}
+
+
+@pytest.fixture(scope="module")
+def routine_model_and_record(tmp_path_factory):
+    from valvewatch.data import Dataset
+    from valvewatch.pipeline import TrainingSettings, train_valve_model
+
+    d = tmp_path_factory.mktemp("routine")
+    g = np.random.default_rng(1)
+    u, ur = band_limited_uniform(3000, rng=g), band_limited_uniform(2000, rng=g)
+    y, yr = simulate(u, noise_std=0.002, rng=g), simulate(ur, noise_std=0.002, rng=g)
+    fast = TrainingSettings(na=1, nb=2, nk=0, n_du=0, sigmoids=2, starts=1, average=1,
+                            references=2, seed=0)  # fmt: skip
+    train, val = Dataset(u=u, y=y, dt=0.1).hold_out(0.25, fast.min_piece)
+    model = train_valve_model(train, val, fast).model
+    assert model.routine is not None  # the physical fit holds: the section is stored
+    model.save(d / "model.json")
+    rows = "".join(
+        f"{0.1 * k:.10g},{20 + 80 * a:.10g},{b:.10g}\n"
+        for k, (a, b) in enumerate(zip(ur, yr, strict=True))
+    )
+    (d / "record.csv").write_text("time_s,pressure_kpa,position\n" + rows)
+    return d / "model.json", d / "record.csv"
+
+
+def _all_modules_after(code: str) -> set[str]:
+    out = subprocess.run(
+        [sys.executable, "-c", code + "\nimport sys, json; print(json.dumps(sorted(sys.modules)))"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(SRC)},
+    )
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.strip().splitlines()[-1]))
+
+
+@pytest.mark.parametrize("extra", [[], ["--json"]])
+@pytest.mark.slow
+def test_detect_with_the_routine_section_loads_no_numba_nor_damadics(
+    routine_model_and_record, extra
+):
+    model, record = routine_model_and_record
+    code = (
+        "import contextlib, io\nfrom valvewatch.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()) as f:\n"
+        f"    code = main(['-q', 'detect', {str(model)!r}, {str(record)!r}, *{extra!r}])\n"
+        "assert code in (0, 1), code\nout = f.getvalue()\n"
+        "assert 'windows' in out and 'routine' in out, out[:500]"
+    )
+    modules = _all_modules_after(code)
+    assert "valvewatch.pipeline._routine" in modules  # the routine judgement ran
+    assert modules & ROUTINE_FREE == set()

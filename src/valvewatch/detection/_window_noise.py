@@ -91,12 +91,11 @@ class WindowNoise:
     def _moments(self, m: int) -> _Moments:
         got = self._cache.get(m)
         if got is None:
-            from scipy.linalg import toeplitz
-
             rho = np.zeros(m)
             k = min(m, len(self.acf))
             rho[:k] = self.acf[:k]
-            cov = self.variance * toeplitz(rho)
+            lag = np.arange(m)
+            cov = self.variance * rho[np.abs(lag[:, None] - lag)]  # scipy.linalg.toeplitz(rho)
             s2 = cov @ cov
             lam = float(np.linalg.eigvalsh(cov)[-1]) if k > 1 else self.variance
             got = _Moments(float(np.trace(cov)), float(np.trace(s2)), float(np.sum(s2 * cov)),
