@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import ParameterError
+from ._gamma import gamma_isf, gamma_sf
 from ._residual_process import ResidualProcess
 
 __all__ = ["WindowNoise"]
@@ -120,8 +121,6 @@ class WindowNoise:
         false_alarm_rate : float
             In (0, 1).
         """
-        from scipy import special  # the gamma quantile: scipy.stats's own, without its import
-
         ms = np.asarray(m, dtype=np.int64)
         b2 = np.asarray(bias_norm, dtype=np.float64) ** 2 * np.ones(ms.shape)
         out = np.full(ms.shape, np.nan)
@@ -132,13 +131,11 @@ class WindowNoise:
             k2 = 2 * mo.tr2 + 4 * mo.lam_max * b2[sel]
             k3 = 8 * mo.tr3 + 24 * mo.lam_max**2 * b2[sel]
             shape, scale, shift = self._gamma(k1, k2, k3)
-            out[sel] = shift + special.gammaincinv(shape, 1.0 - false_alarm_rate) * scale
+            out[sel] = shift + gamma_isf(shape, false_alarm_rate) * scale
         return out
 
     def power(self, threshold: float, signal: Array, bias_norm: float) -> float:
         """Lower bound on ``P(|e + d + s|^2 > threshold)`` for the signature ``s``, ``|d| <= b``."""
-        from scipy import special
-
         s = np.asarray(signal, dtype=np.float64)
         norm = float(np.sqrt(s @ s))
         if s.size == 0 or not math.isfinite(threshold):
@@ -151,7 +148,7 @@ class WindowNoise:
         k3 = 8 * mo.tr3 + 24 * float(sc @ sc)
         shape, scale, shift = self._gamma(np.array(k1), np.array(k2), np.array(k3))
         x = (threshold - shift) / scale
-        return float(special.gammaincc(shape, x)) if x > 0 else 1.0  # the gamma law's sf
+        return float(gamma_sf(shape, x)[()]) if x > 0 else 1.0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able dict (the variance bound and the autocorrelation)."""
