@@ -3,16 +3,19 @@
 Each command runs ``--repeats`` times as its own process (``python -m valvewatch ...``,
 what the installed ``valvewatch`` script runs), after one untimed run that warms the
 file cache and numba's cache; prints one JSON object with every run, the median wall
-time and the median CPU time (user + system of the child) per command. Targets on a
-2-core machine: ``detect`` on a 10 000-sample record <= 0.5 s, ``--help`` <= 0.3 s.
-The CPU time is what the wall time would be on an idle machine; on a busy one the wall
-time also holds the waits for a core.
+time and the median CPU time (user + system of the child) per command, the load average
+before and after, whether the model has a routine-data section (``detect`` then also
+judges every window with the physical model) and the targets: ``detect`` on a 10 000-sample
+record <= 0.4 CPU-s (issue 26), ``--help`` <= 0.3 s. The CPU time is what the wall time
+would be on an idle machine; on a busy one the wall time also holds the waits for a core.
+``--commands detect,"detect --json"`` times only those.
 
 Without ``--model`` and ``--record`` it simulates a 20 000-sample training record and a
 10 000-sample record and trains a model with 12 sigmoid units (orders 1, 2, 1), the
 size ``train`` picks for the simulated valve, which takes a minute or more.
 
 Usage: python benchmarks/bench_startup.py [--repeats 11] [--model M --record R] [--keep DIR]
+       [--commands NAME,NAME]
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ import time
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
+#: Median CPU seconds (user + system) a command is to stay within.
+TARGETS_CPU_S = {"detect": 0.4, "detect --json": 0.4, "--help": 0.3}
 
 
 def _run(argv: list[str], env: dict[str, str]) -> tuple[float, float]:
@@ -65,6 +70,7 @@ def main() -> None:
     ap.add_argument("--model", type=Path, help="model file for detect (default: train one)")
     ap.add_argument("--record", type=Path, help="10 000-sample record for detect")
     ap.add_argument("--keep", type=Path, help="folder for the simulated records and model")
+    ap.add_argument("--commands", help="comma-separated names of the commands to time")
     a = ap.parse_args()
     env = {
         **os.environ,
@@ -89,12 +95,20 @@ def main() -> None:
             "fleet --help": ["fleet", "--help"],
             "monitor --help": ["monitor", "--help"],
         }
+        if a.commands:
+            wanted = [c.strip() for c in a.commands.split(",")]
+            unknown = [c for c in wanted if c not in commands]
+            if unknown:
+                ap.error(f"--commands: unknown {unknown}; known: {list(commands)}")
+            commands = {c: commands[c] for c in wanted}
         out: dict[str, object] = {
             "python": platform.python_version(),
             "cpus": os.cpu_count(),
             "load_average_before": [round(x, 2) for x in os.getloadavg()],
             "repeats": a.repeats,
             "samples": sum(1 for _ in record.open()) - 1,
+            "routine_section": "routine" in json.loads(model.read_text()),
+            "targets_cpu_s": {k: v for k, v in TARGETS_CPU_S.items() if k in commands},
         }
         results = {}
         for name, argv in commands.items():

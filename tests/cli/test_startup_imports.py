@@ -93,9 +93,10 @@ def test_the_check_sees_a_heavy_import(model_and_record):
     assert "pandas" in _modules_after(code)
 
 
-#: What a detect with the routine-data section runs without: its physical model is simulated in
-#: Python and its thresholds need no scipy.linalg; the DAMADICS model is never loaded.
-ROUTINE_FREE = {"numba", "llvmlite", "pandas", "scipy.linalg", "valvewatch.valve.damadics._model"}
+#: What a detect with the routine-data section runs without, beside HEAVY: its physical model
+#: is simulated in Python, its thresholds' gamma quantiles are numpy's; the DAMADICS model is
+#: never loaded.
+ROUTINE_FREE = {"llvmlite", "valvewatch.valve.damadics._model"}
 
 
 @pytest.fixture(scope="module")
@@ -148,4 +149,5 @@ def test_detect_with_the_routine_section_loads_no_numba_nor_damadics(
     )
     modules = _all_modules_after(code)
     assert "valvewatch.pipeline._routine" in modules  # the routine judgement ran
+    assert {m.split(".")[0] for m in modules} & HEAVY == set()
     assert modules & ROUTINE_FREE == set()
