@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .. import __version__
+import valvewatch
+
 from ._valve_model import ValveModel
 
 __all__ = ["model_facts"]
@@ -63,7 +64,7 @@ def model_facts(valve: ValveModel, path: str) -> dict[str, Any]:
         "model": path,
         "format_version": file_info.get("format_version"),
         "package_version": file_info.get("package_version"),
-        "read_by": __version__,
+        "read_by": valvewatch.__version__,  # importlib.metadata: only when asked
         "data_mapping": None if mapping is None else mapping.to_dict(),
         "network": {
             "na": o.na,
