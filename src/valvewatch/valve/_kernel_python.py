@@ -63,30 +63,40 @@ def fraction(k: int, start: int, ramp: int) -> float:
 
 def _plain(u: list[float], y: float, ts: float, tc: float, f: float, dt: float) -> list[float]:
     """A valve without faults: ``step`` written out in the loop (a call per sample would
-    double the time)."""
+    double the time), one branch per direction of motion. The sign ``s`` multiplies
+    exactly, so ``y + s * w`` is ``y + w`` or ``y - w`` and ``s * dt / ts`` is ``+-(dt / ts)``;
+    ``abs(e)`` is ``e`` or ``-e`` (at ``e = 0`` the stem stays either way)."""
     decay = math.exp(-dt / tc)
     thr = tc / ts
+    v = dt / ts
+    one_m = 1.0 - decay
     exp = math.exp
     out = [0.0] * len(u)
     for k in range(len(u) - 1):
         out[k] = y
         e = u[k] - y
-        s = 1.0 if e > 0.0 else -1.0
-        a = abs(e) - f
-        if a <= 0.0:
-            continue
-        if a > thr:
-            t1 = (a - thr) * ts
-            if t1 >= dt:
-                y = y + s * dt / ts
+        if e > 0.0:
+            a = e - f
+            if a <= 0.0:
+                continue
+            if a > thr:
+                t1 = (a - thr) * ts
+                y = y + v if t1 >= dt else y + (a - thr * exp(-(dt - t1) / tc))
             else:
-                y = y + s * (a - thr * exp(-(dt - t1) / tc))
+                y = y + a * one_m
+            if y > 1.0:
+                y = 1.0
         else:
-            y = y + s * a * (1.0 - decay)
-        if y < 0.0:
-            y = 0.0
-        elif y > 1.0:
-            y = 1.0
+            a = -e - f
+            if a <= 0.0:
+                continue
+            if a > thr:
+                t1 = (a - thr) * ts
+                y = y - v if t1 >= dt else y - (a - thr * exp(-(dt - t1) / tc))
+            else:
+                y = y - a * one_m
+            if y < 0.0:
+                y = 0.0
     out[-1] = y
     return out
 
