@@ -35,11 +35,18 @@ of wall clock and one JSON object is printed:
   service starts (models loaded) to the end, per valve (it includes one-time costs:
   compare two valve counts for the cost of one more valve).
 
+* ``load_average_1min``: the machine's load average at the end, and
+  ``load_average_start`` before the plant starts; ``busy_jobs``: the busy loops
+  (``--busy``) that ran beside the monitor, one core each.
+
 Every valve's windows start together (one subscription, one start), so each window
 end is a burst of ``valves`` windows at once: the latency reported is that burst's.
+The defaults (1000 valves at 1 Hz for 400 s) see two such bursts: a window is 160
+samples, 160 s at 1 Hz, so a run shorter than that measures no latency at all.
 
+    nice python benchmarks/bench_live.py
+    nice python benchmarks/bench_live.py --busy 1
     nice python benchmarks/bench_live.py --valves 100 --rate 10 --seconds 120
-    nice python benchmarks/bench_live.py --valves 1000 --rate 1 --seconds 200
 """
 
 from __future__ import annotations
@@ -66,7 +73,7 @@ from valvewatch.live.monitor._commit import CommitJob
 from valvewatch.live.monitor._monitor import ValveMonitor
 from valvewatch.live.opcua._server import MonitorServer
 from valvewatch.live.opcua._service import MonitorService
-from valvewatch.model import NarxPredictor
+from valvewatch.model import NarxPredictor, ValveModel
 from valvewatch.valve import simulate
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -102,8 +109,8 @@ def _model(folder: Path, dt: float, seed: int) -> None:
     m = NarxPredictor(na=1, nb=1, n_sigmoids=4, n_starts=1, analysis=False, rng=seed).fit(u, y)
     uc = band_limited_uniform(6000, rng=g)
     rule = calibrate_one_class_rule(m, uc, simulate(uc, dt=dt, noise_std=0.002, rng=g))
-    m.detector_ = detector_config(rule, window=160, dt=dt, calibration_step=rule.calibration_step_)
-    m.save(folder / "model.json")
+    det = detector_config(rule, window=160, dt=dt, calibration_step=rule.calibration_step_)
+    ValveModel(m, detector=det).save(folder / "model.json")
 
 
 def _rss_kib() -> float:
@@ -327,9 +334,14 @@ async def _measure(cfg, seconds: float, dt: float, acc, lags, arrivals) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--valves", type=int, default=100)
-    p.add_argument("--rate", type=float, default=10.0, help="samples per second per valve")
-    p.add_argument("--seconds", type=float, default=120.0, help="measured wall-clock time")
+    p.add_argument("--valves", type=int, default=1000)
+    p.add_argument("--rate", type=float, default=1.0, help="samples per second per valve")
+    p.add_argument(
+        "--seconds", type=float, default=400.0, help="measured wall-clock time (>= 2 windows)"
+    )
+    p.add_argument(
+        "--busy", type=int, default=0, help="busy loops (one core each) beside the monitor"
+    )
     p.add_argument("--flush", type=float, default=0.25, help="the monitor's flush_s")
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
@@ -339,6 +351,25 @@ def main() -> None:
     arrivals: dict[str, dict[float, float]] = {}
     _instrument(acc, lags, arrivals)
     _watch_gc(acc)
+    if a.seconds < 2 * 160 / a.rate:
+        print(
+            f"bench_live: --seconds {a.seconds:g} sees fewer than two windows of 160 samples "
+            f"at {a.rate:g} Hz: no latency to measure beyond the first",
+            file=sys.stderr,
+        )
+    load0 = os.getloadavg()[0]
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(a.busy)]
+    try:
+        r, plant_cpu = _run(a, dt, acc, lags, arrivals)
+    finally:
+        for b in busy:
+            b.kill()
+            b.wait(30)
+    _report(a, r, plant_cpu, load0, lags)
+
+
+def _run(a, dt, acc, lags, arrivals):
+    """The plant in its own process, the monitor here, measured."""
     with tempfile.TemporaryDirectory(prefix="bench-live-") as tmp:
         folder = Path(tmp)
         _model(folder, dt, a.seed)
@@ -370,6 +401,10 @@ def main() -> None:
             except subprocess.TimeoutExpired:
                 plant.kill()
                 plant.wait(30)
+    return r, plant_cpu
+
+
+def _report(a, r, plant_cpu: float, load0: float, lags: list[float]) -> None:
     wall, cpu = r["wall_s"], r["cpu_s"]
     parts = r["parts_cpu_s"]
     ingest = max(0.0, cpu - sum(parts.values()))
@@ -396,7 +431,9 @@ def main() -> None:
         "rss_growth_kib": round(r["rss_growth_kib"]),
         "rss_per_valve_kib": round(r["rss_growth_kib"] / a.valves, 1),
         "plant_cpu_share": round(plant_cpu / wall, 3),
+        "load_average_start": round(load0, 1),
         "load_average_1min": round(os.getloadavg()[0], 1),
+        "busy_jobs": a.busy,
         "cpus": os.cpu_count(),
     }
     print(json.dumps(out, indent=2))
