@@ -19,6 +19,7 @@ from ._facts import model_facts
 from ._files import load_model, model_from_dict, model_to_dict, save_model
 from ._fit import SELECTIONS
 from ._io import FORMAT, FORMAT_VERSION, MAX_MODEL_BYTES, read_file_text
+from ._many import FreeRun, free_run_many
 from ._mapping import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 from ._network import Orders, Scaling
 from ._orders import ORDER_CANDIDATES, select_orders
@@ -56,6 +57,7 @@ __all__ = [
     "FamilyShare",
     "FitResult",
     "FitTimes",
+    "FreeRun",
     "NarxPredictor",
     "OrderTrial",
     "Orders",
@@ -66,6 +68,7 @@ __all__ = [
     "ValveModel",
     "analyse",
     "bank_from_dict",
+    "free_run_many",
     "is_bank_file",
     "load_bank",
     "load_model",

@@ -27,13 +27,14 @@ from ._fit import (
     summarise,
 )
 from ._io import ModelState, read_model_file, write_model_file
+from ._many import FreeRun
 from ._network import Orders, n_params
 from ._orders import choose_orders, with_extra
 from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
 from ._prediction import Network
 from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
-from ._signals import FreeRunner, Mode, fit_signals, free_runner_with, predict_with, score_with
+from ._signals import Mode, fit_signals, free_runner_with, predict_with, score_with
 
 __all__ = ["NarxPredictor"]
 
@@ -432,7 +433,7 @@ class NarxPredictor(Parameters):
         """
         return predict_with(self.network_, u, y, y_init=y_init, mode=mode, extra=extra)
 
-    def free_runner(self) -> FreeRunner:
+    def free_runner(self) -> FreeRun:
         """A fast ``run(u, y_init)`` for many short free runs of checked 1-D inputs."""
         return free_runner_with(self.network_)
 

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["forward", "free_run_batch", "free_run_serial", "output_slopes"]
+__all__ = ["forward", "free_run_batch", "free_run_rows", "free_run_serial", "output_slopes"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -278,6 +278,40 @@ def free_run_serial(
         _free_run_row(
             theta, u[r], v[r], y_init[r], na, nb, nk, n_du, e_nb, e_nk,
             x_off, x_scale, y_low, y_high, n_sig, out[r],
+        )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def free_run_rows(
+    theta: NDArray[np.float64],
+    u: NDArray[np.float64],
+    n: NDArray[np.int64],
+    y_init: NDArray[np.float64],
+    na: int,
+    nb: int,
+    nk: int,
+    n_du: int,
+    x_off: NDArray[np.float64],
+    x_scale: NDArray[np.float64],
+    y_low: NDArray[np.float64],
+    y_high: NDArray[np.float64],
+    n_sig: int,
+    out: NDArray[np.float64],
+) -> None:
+    """Free runs of many networks of one shape (orders and sigmoids), in this thread.
+
+    Row ``r`` runs the parameters ``theta[r]`` with the scaling ``x_off[r]``,
+    ``x_scale[r]``, ``y_low[r]``, ``y_high[r]`` over its first ``n[r]`` inputs ``u[r]``
+    from ``y_init[r]`` (lag,) into ``out[r, :n[r]]``: per row the numbers of
+    :func:`free_run_serial` (single-input networks; the rest of a row is not touched).
+    """
+    no_lags = np.zeros(0, dtype=np.int64)
+    v = np.empty((u.shape[1], 0))
+    for r in range(u.shape[0]):
+        k = n[r]
+        _free_run_row(
+            theta[r], u[r, :k], v[:k], y_init[r], na, nb, nk, n_du, no_lags, no_lags,
+            x_off[r], x_scale[r], y_low[r], y_high[r], n_sig, out[r, :k],
         )  # fmt: skip
 
 

@@ -6,7 +6,6 @@ estimator."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, Literal
 
 import numpy as np
@@ -15,10 +14,10 @@ from numpy.typing import ArrayLike, NDArray
 from .._errors import ParameterError
 from .._validation import Options, check
 from ..metrics import fit_percent, predicted
-from ._prediction import Network, as_batch, extra_batch, initial_state, record_runner
+from ._many import FreeRun
+from ._prediction import Network, as_batch, extra_batch, initial_state
 
 __all__ = [
-    "FreeRunner",
     "Mode",
     "fit_signals",
     "free_runner_with",
@@ -28,8 +27,6 @@ __all__ = [
 ]
 
 Mode = Literal["free-run", "one-step"]
-#: ``run(u, y_init) -> yhat``, what :func:`free_runner_with` gives.
-FreeRunner = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
 #: In ``fit``, a 2-D array of shape (n, k) with k at most this and below n is read as k
 #: signal columns of one record (k = 1: the signal itself), not as n records of k samples.
@@ -176,11 +173,10 @@ def predict_with(
     return res[0] if single else res
 
 
-def free_runner_with(net: Network) -> FreeRunner:
-    """``run(u, y_init)``: the free run ``model.predict(u, y_init=y_init)`` of a 1-D float64
-    ``u`` that the caller has checked (finite, not empty), from ``y_init`` of shape
-    ``(max_lag,)``, with the same numbers; the checks and set-up are done once, here, for
-    callers that make many short runs (the streaming detector, a few samples at a time)."""
+def free_runner_with(net: Network) -> FreeRun:
+    """The :class:`FreeRun` of a single-input network: ``run(u, y_init)`` for callers that
+    make many short runs (the streaming detector, a few samples at a time), and, with
+    :func:`free_run_many`, many valves' runs in one call."""
     if net.orders.n_extra:
         raise ParameterError(
             parameter="net",
@@ -189,16 +185,7 @@ def free_runner_with(net: Network) -> FreeRunner:
             owner="free_runner",
             shown="a model with extra inputs",
         )
-    lag = net.orders.max_lag
-    record = record_runner(net)
-
-    def run(u: NDArray[np.float64], y_init: NDArray[np.float64]) -> NDArray[np.float64]:
-        u2 = np.ascontiguousarray(u, dtype=np.float64).reshape(1, -1)
-        y0 = np.array(y_init, dtype=np.float64).reshape(1, lag)
-        out: NDArray[np.float64] = record(u2, y0)[0]
-        return out
-
-    return run
+    return FreeRun(net)
 
 
 def score_with(
