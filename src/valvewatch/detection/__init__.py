@@ -91,7 +91,7 @@ from ._routine import (
     segment_windows,
 )
 from ._signal_problems import SignalProblems, find_signal_problems
-from ._streaming import StreamingDetector, WindowVerdict
+from ._streaming import FreeRunRequest, StreamingDetector, WindowVerdict, run_steps
 from ._thresholds import (
     STATISTICS,
     CommonThreshold,
@@ -123,6 +123,7 @@ __all__ = [
     "DetectionResult",
     "ExcitationReport",
     "FlowRegression",
+    "FreeRunRequest",
     "GivenPrediction",
     "NonFiniteEnergyError",
     "OneClassThreshold",
@@ -163,6 +164,7 @@ __all__ = [
     "rule_from_config",
     "rule_from_dict",
     "rule_kinds",
+    "run_steps",
     "same_predictor",
     "sample_time_warning",
     "segment_windows",

@@ -12,7 +12,9 @@ and no window spans the gap).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,7 +24,35 @@ from ._base import DecisionRule, check_rule_fits
 from ._energies import DEFAULT_WINDOW, one_window_energies, window_bounds
 from ._predictor import Predictor, extra_inputs_of, start_samples
 
-__all__ = ["StreamingDetector", "WindowVerdict"]
+__all__ = ["FreeRunRequest", "StreamingDetector", "WindowVerdict", "run_steps"]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True, eq=False)
+class FreeRunRequest:
+    """A free run a detector step waits for: ``run(u, y_init)``, the predictor's runner.
+
+    :meth:`StreamingDetector.update_steps` yields one and takes the prediction back, so
+    that a caller with many detectors can run all their requests at once (the live
+    monitor, with :func:`valvewatch.model.free_run_many`); :func:`run_steps` runs them
+    one by one.
+    """
+
+    run: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
+    u: NDArray[np.float64]
+    y_init: NDArray[np.float64]
+
+
+def run_steps(steps: Generator[FreeRunRequest, NDArray[np.float64], T]) -> T:
+    """Drive ``steps`` to its end, each request run by its own runner; return its value."""
+    try:
+        req = next(steps)
+        while True:
+            req = steps.send(req.run(req.u, req.y_init))
+    except StopIteration as stop:
+        out: T = stop.value
+        return out
 
 
 @dataclass(frozen=True)
@@ -114,7 +144,9 @@ class StreamingDetector:
         #: first samples of a segment, which start the recurrence, are the measured ones).
         self.last_prediction: NDArray[np.float64] = np.zeros(0)
 
-    def _predict(self, u: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _predict(
+        self, u: NDArray[np.float64], y: NDArray[np.float64]
+    ) -> Generator[FreeRunRequest, NDArray[np.float64], NDArray[np.float64]]:
         lag = self._lag
         out = np.empty(u.size)
         i = 0
@@ -127,7 +159,7 @@ class StreamingDetector:
         if i < u.size:
             uu = np.concatenate((self._u_tail, u[i:]))
             if self._run is not None:
-                yhat = self._run(uu, self._yhat_tail)
+                yhat = yield FreeRunRequest(self._run, uu, self._yhat_tail)
             else:
                 yhat = np.asarray(
                     self.predictor.predict(uu, y_init=self._yhat_tail.copy(), mode="free-run"),
@@ -146,6 +178,15 @@ class StreamingDetector:
         u, y : array_like of shape (n,) (or scalars)
             New samples of the normalised input and the measured position.
         """
+        return run_steps(self.update_steps(u, y))
+
+    def update_steps(
+        self, u: ArrayLike, y: ArrayLike
+    ) -> Generator[FreeRunRequest, NDArray[np.float64], list[WindowVerdict]]:
+        """:meth:`update` as a generator: it yields the free run it needs (at most one,
+        a :class:`FreeRunRequest`), takes the prediction sent back, and returns the
+        verdicts; the same numbers as :meth:`update` when the prediction is the request's
+        own ``run(u, y_init)``."""
         ua = np.atleast_1d(np.asarray(u, dtype=np.float64))
         ya = np.atleast_1d(np.asarray(y, dtype=np.float64))
         if ua.ndim != 1 or ua.shape != ya.shape:
@@ -159,7 +200,7 @@ class StreamingDetector:
             )
         if ua.size == 0:
             return []
-        yhat = self._predict(ua, ya)
+        yhat = yield from self._predict(ua, ya)
         self.last_prediction = yhat
         r = ya - yhat
         r[: max(0, self._lag - self.n_seen)] = 0.0  # the starting samples, as in residual()

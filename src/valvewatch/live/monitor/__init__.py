@@ -3,9 +3,11 @@
 ``_monitor`` is the :class:`ValveMonitor`; ``_signal_track`` one signal's samples and its
 frozen-value watch; ``_judging`` the alarm stepped and the status for pending verdicts;
 ``_commit`` one valve's commit, run in a store transaction; ``_diagnosis`` and
-``_diagnose_step`` the diagnosis of a faulty window, off the event loop.
+``_diagnose_step`` the diagnosis of a faulty window, off the event loop; ``_batch``
+many valves' detector steps with their predictors' free runs made in one call.
 """
 
+from ._batch import process_many
 from ._commit import CommitJob, CommitResult
 from ._diagnose_step import DiagnosisQueue
 from ._diagnosis import WindowDiagnosis
@@ -19,5 +21,6 @@ __all__ = [
     "PendingWindow",
     "ValveMonitor",
     "WindowDiagnosis",
+    "process_many",
     "raises",
 ]

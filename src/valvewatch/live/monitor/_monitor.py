@@ -54,13 +54,14 @@ from __future__ import annotations
 import collections
 import logging
 import math
+from collections.abc import Generator
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ...detection import StreamingDetector
+from ...detection import FreeRunRequest, StreamingDetector, run_steps
 from ...ne107 import NE107
 from .._status import WindowEvidence
 from ..alarms import AlarmStatus, ScoredWindow, Transition, initial_status
@@ -84,6 +85,10 @@ RECENT = 64
 
 #: Refusals kept apart by the place of their hole; beyond, they count with the last one.
 _MAX_HOLES = 1024
+
+#: A detector step as a generator: the free runs it needs out, their predictions in,
+#: the new windows at the end.
+Steps = Generator[FreeRunRequest, NDArray[np.float64], int]
 
 
 class ValveMonitor:
@@ -289,6 +294,12 @@ class ValveMonitor:
         Only the stretches both signals cover are put on the grid; each hole between
         them is a gap (journaled when it ends a segment), however long.
         """
+        return run_steps(self.process_steps())
+
+    def process_steps(self) -> Steps:
+        """:meth:`process` as a generator: it yields each free run of the predictor it
+        needs (:class:`~valvewatch.detection.FreeRunRequest`), takes the prediction sent
+        back, and returns the new windows (see :func:`process_many`)."""
         si, sp = self._tracks
         if not si.t or not sp.t:
             for s in (si, sp):  # one signal only: keep at most the lag's worth
@@ -306,7 +317,7 @@ class ValveMonitor:
             if ks > self._k:
                 self._hole(ks)
             if ke > ks:
-                n_new += self._judge_stretch(ks, ke)
+                n_new += yield from self._judge_stretch(ks, ke)
         # the source time by which both signals must have arrived for the next window
         self._due_at = (
             None
@@ -351,7 +362,7 @@ class ValveMonitor:
             s.drop_before(at(k_to))
         self._k = k_to
 
-    def _judge_stretch(self, k0: int, k1: int) -> int:
+    def _judge_stretch(self, k0: int, k1: int) -> Steps:
         """Resample grid points ``[k0, k1)`` and feed them to the detector."""
         assert self._anchor is not None
         vals = [
@@ -399,7 +410,7 @@ class ValveMonitor:
             j = i
             while j < n and ok[j]:
                 j += 1
-            n_new += self._feed(at(i), u[i:j], y[i:j])
+            n_new += yield from self._feed(at(i), u[i:j], y[i:j])
             self.last_time = at(j - 1)
             i = j
         return n_new
@@ -448,14 +459,14 @@ class ValveMonitor:
         self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
         self._buf_p = np.zeros(0)
 
-    def _feed(self, t0: float, u: NDArray[np.float64], y: NDArray[np.float64]) -> int:
+    def _feed(self, t0: float, u: NDArray[np.float64], y: NDArray[np.float64]) -> Steps:
         if self._seg_t0 is None:
             self._start_segment(t0)
         assert self._seg_t0 is not None
         before = self.det.n_seen
         self._buf_u = np.concatenate((self._buf_u, u))
         self._buf_y = np.concatenate((self._buf_y, y))
-        verdicts = self.det.update(u, y)
+        verdicts = yield from self.det.update_steps(u, y)
         self._buf_p = np.concatenate((self._buf_p, self.det.last_prediction))
         w = self.cfg.window
         bufs = (self._buf_u, self._buf_y, self._buf_p)

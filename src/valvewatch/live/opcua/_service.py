@@ -8,9 +8,11 @@ One asyncio loop runs:
   (a failed health read, any client error) it reconnects with exponential backoff
   (``reconnect_min_s`` doubling up to ``reconnect_max_s``) and journals it for every valve;
 * the **flush**: as soon as a valve's window can complete (else every ``flush_s``) the
-  valves due resample what arrived and run their detectors, and the new windows' status
-  is shown; verdicts, alarm, NE 107 status and state are committed, a transaction per
-  valve, once a flush judges no more windows (at most ``flush_s`` later: a burst of
+  valves due resample what arrived and run their detectors together (their predictors'
+  free runs in one call, :func:`process_many`), and the new windows' status is shown,
+  in the order the windows ended; verdicts, alarm, NE 107 status and state are
+  committed, a transaction per valve, once a flush judges no more windows (at most
+  ``flush_s`` later: a burst of
   windows ending together is judged before the writer competes with it for the
   interpreter); a valve is ``stale`` when no sample with a new source time stamp has
   arrived for ``stale_after_s`` (wall clock) or a signal's value is frozen (the same
@@ -58,7 +60,7 @@ from asyncua import Client, Node, ua
 
 from ..._errors import ValvewatchError
 from ..config import MonitorConfig
-from ..monitor import CommitResult, DiagnosisQueue, ValveMonitor, raises
+from ..monitor import CommitResult, DiagnosisQueue, ValveMonitor, process_many, raises
 from ..store import (
     DIAGNOSED,
     DayCompactor,
@@ -254,35 +256,48 @@ class MonitorService:
     def process(self, *, force: bool = False) -> int:
         """Run the detectors that have a window to judge; note each valve's signal problem.
 
-        Returns the number of windows judged.
+        The valves due are judged together (:func:`process_many`: their predictors'
+        free runs in one call, the same verdicts as one by one). Returns the number of
+        windows judged.
         """
         now_m, now = time.monotonic(), time.time()
+        # the detector costs time per call, not per sample: run it when a window can
+        # complete, and every 30 s to trim the samples kept and note gaps
+        due = [
+            v.name
+            for v in self.cfg.valves
+            if force
+            or self.monitors[v.name].due()
+            or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S
+        ]
         judged = 0
+        for name, n in zip(due, process_many([self.monitors[d] for d in due]), strict=True):
+            if n:
+                judged += n
+                self._dirty.add(name)
+            self._processed[name] = now_m
         for v in self.cfg.valves:
-            m = self.monitors[v.name]
-            # the detector costs time per call, not per sample: run it when a window
-            # can complete, and every 30 s to trim the samples kept and note gaps
-            if force or m.due() or now_m - self._processed.get(v.name, 0.0) > _PROCESS_EVERY_S:
-                if n := m.process():
-                    judged += n
-                    self._dirty.add(v.name)
-                self._processed[v.name] = now_m
-            problem = None
-            if self._stop.is_set():
-                # stopping is not a signal failure, nor its end: keep the last status
-                problem = self._problem.get(v.name)
-            elif not self.connected:
-                problem = "missing"
-            elif m.frozen or now_m - self._last_arrival.get(v.name, self._started) > (
-                v.stale_after_s
-            ):
-                # no sample taken for a while: because every one is stamped ahead?
-                ahead = m.last_ahead is not None and now - m.last_ahead < v.stale_after_s
-                problem = "clock_ahead" if ahead and not m.frozen else "stale"
+            problem = self._signal_problem(v.name, v.stale_after_s, now_m, now)
             if self._problem.get(v.name, "") != problem:
                 self._problem[v.name] = problem
                 self._dirty.add(v.name)
         return judged
+
+    def _signal_problem(
+        self, name: str, stale_after_s: float, now_m: float, now: float
+    ) -> str | None:
+        """What is wrong with ``name``'s signals now (None: nothing)."""
+        m = self.monitors[name]
+        if self._stop.is_set():
+            # stopping is not a signal failure, nor its end: keep the last status
+            return self._problem.get(name)
+        if not self.connected:
+            return "missing"
+        if m.frozen or now_m - self._last_arrival.get(name, self._started) > stale_after_s:
+            # no sample taken for a while: because every one is stamped ahead?
+            ahead = m.last_ahead is not None and now - m.last_ahead < stale_after_s
+            return "clock_ahead" if ahead and not m.frozen else "stale"
+        return None
 
     def commit(self, *, force: bool = False) -> int:
         """Hand valves' commits to the store writer, in turn; return how many were handed.
@@ -407,20 +422,23 @@ class MonitorService:
         """Write every valve whose shown status changed to the server; return how many."""
         if self.server is None:
             return 0
-        n = 0
+        shown: list[tuple[str, PublishedStatus]] = []
         for v in self.cfg.valves:
             if not force and v.name not in self._dirty:
                 continue  # nothing it is shown from has changed
             self._dirty.discard(v.name)
             st = self.published_status(v.name)
-            if not force and self._published.get(v.name) == st:
-                continue
-            await self.server.publish(v.name, st, force=force)
-            self._published[v.name] = st
-            n += 1
+            if force or self._published.get(v.name) != st:
+                shown.append((v.name, st))
+        # in the order the windows ended (a status with no window first; a stable sort:
+        # valves whose windows ended together in the configuration's order)
+        shown.sort(key=_window_end)
+        for name, st in shown:
+            await self.server.publish(name, st, force=force)
+            self._published[name] = st
             if self.on_published is not None:
-                self.on_published(v.name, st, time.time())
-        return n
+                self.on_published(name, st, time.time())
+        return len(shown)
 
     async def _operator_action(
         self, valve: str, action: str, duration_s: float | None, by: str = "OPC UA"
@@ -558,6 +576,12 @@ _REFUSALS = {
     "BadSecurityChecksFailed": "the server refuses the monitor's certificate or security",
     "BadCertificateInvalid": "the server finds the monitor's certificate invalid",
 }
+
+
+def _window_end(shown: tuple[str, PublishedStatus]) -> float:
+    """The end of the window a status shows (-inf: none), to show them in that order."""
+    end = shown[1].last_window_end
+    return -math.inf if end is None else end
 
 
 def _why(exc: BaseException) -> str:
