@@ -9,12 +9,13 @@ of wall clock and one JSON object is printed:
   detector per wall-clock second, against the plant's ``target_samples_per_s``;
 * ``monitor_cpu_share``: the monitor process's CPU time / wall time (1.0 = one core),
   split into ``detection`` (resampling, the streaming detector, the window evidence:
-  ``ValveMonitor.process``), ``alarm_store`` (handing verdicts over to the store
-  writer, with the alarm and status judged for display: ``ValveMonitor.prepare_commit``),
-  ``store_writer`` (the writer thread's transactions, SQLite and Parquet:
-  ``CommitJob.run``), ``publish`` (writing the monitor's OPC UA variables) and
-  ``ingestion`` (the rest: asyncua's client receiving and decoding notifications, the
-  sample callback, the event loop); each part is the CPU time of the thread it runs on;
+  ``process_many``, the valves due judged together), ``alarm_store`` (handing verdicts
+  over to the store writer, with the alarm and status judged for display:
+  ``ValveMonitor.prepare_commit``), ``store_writer`` (the writer thread's
+  transactions, SQLite and Parquet: ``CommitJob.run``), ``publish`` (writing the
+  monitor's OPC UA variables) and ``ingestion`` (the rest: asyncua's client receiving
+  and decoding notifications, the sample callback, the event loop); each part is the
+  CPU time of the thread it runs on;
 * ``latency_s``: from the source time stamp of a window's last sample to the moment
   the monitor's server shows that window's status (median, p99, max), and, to tell
   transport from processing, ``arrival_to_published_s`` (from the arrival of that
@@ -71,6 +72,7 @@ from valvewatch.excitation import band_limited_uniform
 from valvewatch.live.config._config import load_config
 from valvewatch.live.monitor._commit import CommitJob
 from valvewatch.live.monitor._monitor import ValveMonitor
+from valvewatch.live.opcua import _service
 from valvewatch.live.opcua._server import MonitorServer
 from valvewatch.live.opcua._service import MonitorService
 from valvewatch.model import NarxPredictor, ValveModel
@@ -139,7 +141,8 @@ def _instrument(
 
         return wrapper
 
-    ValveMonitor.process = timed("detection", ValveMonitor.process)
+    # the service judges the valves due together (process_many, not ValveMonitor.process)
+    _service.process_many = timed("detection", _service.process_many)
     ValveMonitor.prepare_commit = timed("alarm_store", ValveMonitor.prepare_commit)
     one_commit = timed("store_writer", CommitJob.run)
 
