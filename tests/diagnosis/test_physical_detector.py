@@ -87,6 +87,30 @@ def test_spikes_and_freezes_are_signal_problems_not_faults(detector):
     assert SIGNAL_PROBLEM in verdicts and verdicts.count(FAULTY) <= 2
 
 
+def test_judge_simulates_one_signature_at_a_time_with_the_same_numbers(detector):
+    """judge() simulates each candidate when judge_windows reads its signature; the windows
+    are those of all candidates simulated in one batch (predictions()), bit for bit."""
+    from valvewatch.detection import judge_windows
+
+    h = Historian(position_noise_std=0.002, spike_fraction=0.01, frozen_per_hour=4, frozen_s=30.0)
+    rec = _loop(7, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0, historian=h)
+    got = detector.judge(rec.u, rec.y, rec.dt, step=40).windows
+    yhat, sigs, tsig, problems = detector.predictions(rec.u, rec.y, rec.dt)
+    ua = np.asarray(rec.u, dtype=np.float64)
+    want = judge_windows(
+        np.where(problems.mask, 0.0, rec.y - yhat), sigs, detector.noise, tolerance=tsig,
+        mask=problems.mask, envelope=detector.envelope, u=ua, y=rec.y,
+        window=detector.window, step=40, false_alarm_rate=detector.false_alarm_rate,
+        min_power=detector.min_power, max_masked=detector.max_masked,
+        threshold_scale=detector.threshold_scale,
+    )  # fmt: skip
+    assert got.verdict == want.verdict and len(set(got.verdict)) >= 2
+    for a, b in ((got.energy, want.energy), (got.threshold, want.threshold)):
+        assert np.array_equal(a, b, equal_nan=True)  # NaN: a window without usable samples
+    for k in want.power:
+        assert np.array_equal(got.power[k], want.power[k])
+
+
 def test_round_trip_gives_the_same_verdicts(detector):
     again = PhysicalDetector.from_dict(json.loads(json.dumps(detector.to_dict())))
     rec = _loop(5, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0)

@@ -158,6 +158,18 @@ def _norms(sig: Array, keep: NDArray[np.bool_], bounds: NDArray[np.int64]) -> Ar
     return np.sqrt(np.maximum(c[bounds[:, 1]] - c[bounds[:, 0]], 0.0))
 
 
+def _powers(
+    sig: Array, keep: NDArray[np.bool_], bounds: NDArray[np.int64], usable: NDArray[np.int64],
+    tau: Array, bound: Array, noise: WindowNoise,
+) -> Array:  # fmt: skip
+    """The power of one signature in every window (0 where no sample is usable)."""
+    out = np.zeros(len(bounds))
+    for i, (s, e) in enumerate(bounds):
+        if usable[i]:
+            out[i] = noise.power(float(tau[i]), sig[s:e][keep[s:e]], float(bound[i]))
+    return out
+
+
 def _check(r: ArrayLike, name: str, n: int) -> Array:
     a = np.asarray(r, dtype=np.float64)
     if a.shape != (n,) or not np.all(np.isfinite(a)):
@@ -190,11 +202,14 @@ def judge_windows(
     residual : array_like of shape (n,)
         Measured minus predicted healthy position, fraction of stroke.
     signatures : mapping of str to array_like of shape (n,)
-        Per fault kind, the signature of a fault of the target size.
+        Per fault kind, the signature of a fault of the target size. Each is read once
+        and reduced to its windows' powers before the next is read, so a mapping that
+        computes a signature when it is looked up holds one at a time (a long record's).
     noise : WindowNoise
         The healthy residual's noise model.
     tolerance : mapping of str to sequence of array_like, optional
-        Per tolerated parameter, its tolerance signatures (one per side).
+        Per tolerated parameter, its tolerance signatures (one per side), each likewise
+        read once and reduced to its windows' norms.
     mask : array_like of bool, optional
         Samples to leave out (spikes, frozen stretches).
     envelope : OperatingEnvelope, optional
@@ -226,14 +241,8 @@ def judge_windows(
     if not (threshold_scale >= 1.0 and np.isfinite(threshold_scale)):
         raise ParameterError(f"The 'threshold_scale' must be >= 1. Got {threshold_scale!r}.")
     tau = threshold_scale * noise.thresholds(usable, bound, false_alarm_rate)
-    sigs = {k: _check(s, f"signatures[{k!r}]", n) for k, s in signatures.items()}
-    power = {k: np.zeros(len(b)) for k in sigs}
-    for i, (s, e) in enumerate(b):
-        if usable[i] == 0:
-            continue
-        kw = keep[s:e]
-        for k, sg in sigs.items():
-            power[k][i] = noise.power(float(tau[i]), sg[s:e][kw], float(bound[i]))
+    power = {k: _powers(_check(signatures[k], f"signatures[{k!r}]", n), keep, b, usable, tau,
+                        bound, noise) for k in signatures}  # fmt: skip
     can = {k: p >= min_power for k, p in power.items()}
     outside = np.zeros(len(b), bool)
     if envelope is not None and u is not None and y is not None:

@@ -34,7 +34,7 @@ over the interval (a historian's mean) belongs to the first.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -171,6 +171,19 @@ def _check_signals(u: ArrayLike, y: ArrayLike) -> tuple[Array, Array]:
 
 
 _TOLERANCE = HealthyTolerance()
+
+
+class _Signature:
+    """A signature simulated when it is read (``numpy.asarray``): a candidate's prediction
+    minus the healthy one. Nothing is kept, so :func:`judge_windows`, which reads each
+    signature once, holds one at a time."""
+
+    def __init__(self, run: Callable[[Candidate], Array], healthy: Array, candidate: Candidate,
+                 ) -> None:  # fmt: skip
+        self._run, self._healthy, self._candidate = run, healthy, candidate
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> Array:
+        return self._run(self._candidate) - self._healthy
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,6 +344,26 @@ class PhysicalDetector:
                 for j, k in enumerate(tol)}  # fmt: skip
         return pred[0], sigs, tsig, problems
 
+    def _signatures(
+        self, u: Array, y: Array, dt: float, segments: Sequence[tuple[int, int]] | None
+    ) -> tuple[Array, dict[str, _Signature], dict[str, tuple[_Signature, ...]], SignalProblems]:
+        """:meth:`predictions` with the signatures simulated when they are read, one
+        candidate at a time (the same numbers: each candidate is simulated on its own
+        in the batch), so that a long record holds one signature, not all of them."""
+        self._check_dt(dt)
+        segs = _segments(u.size, segments)
+        ua = advance_input(u, self.input_advance, segs)
+        _, problems, y_clean = _clean(ua, y, dt, self.fit, segs)
+        yhat = _predict(ua, y_clean, dt, [self.fit.candidate()], segs)[0]
+
+        def run(c: Candidate) -> Array:
+            return _predict(ua, y_clean, dt, [c], segs)[0]
+
+        sigs = {t.name: _Signature(run, yhat, t.candidate(self.fit)) for t in self.targets}
+        tol = self.tolerance.candidates(self.fit)
+        tsig = {k: tuple(_Signature(run, yhat, c) for c in pair) for k, pair in tol.items()}
+        return yhat, sigs, tsig, problems
+
     def judge(
         self, u: ArrayLike, y: ArrayLike, dt: float, *,
         segments: Sequence[tuple[int, int]] | None = None, step: int | None = None,
@@ -338,7 +371,7 @@ class PhysicalDetector:
         """Every window's verdict: normal, faulty, not enough excitation, outside the trained
         envelope or signal problem."""
         ua, ya = _check_signals(u, y)
-        yhat, sigs, tsig, problems = self.predictions(ua, ya, dt, segments)
+        yhat, sigs, tsig, problems = self._signatures(ua, ya, dt, segments)
         r = ya - yhat
         w = judge_windows(
             np.where(problems.mask, 0.0, r), sigs, self.noise, tolerance=tsig,
