@@ -37,3 +37,25 @@ def test_pieces_drop_short_segments_and_refuse_when_none_is_left() -> None:
     np.testing.assert_array_equal(ys[0], ds.y[5:20])
     with pytest.raises(DataError, match="no contiguous segment has the 16 samples"):
         ds.pieces(16)
+
+
+def test_signals_only_drops_the_file_columns_and_owns_its_time_axis(tmp_path) -> None:
+    """A Parquet record's time axis and other columns are views into the file's table;
+    without them (signals_only) nothing of the record keeps that table alive."""
+    import pandas as pd
+
+    from valvewatch.data import read_dataset, release_reader_memory
+
+    n = 500
+    t = np.arange(n) * 0.1
+    frame = pd.DataFrame({"time_s": t, "pressure_kpa": 60.0 + 30.0 * np.sin(t),
+                          "position": 0.5 + 0.3 * np.sin(t - 0.2)})  # fmt: skip
+    frame.to_parquet(tmp_path / "r.parquet")
+    ds = read_dataset(tmp_path / "r.parquet")
+    assert ds.extra and ds.time_s is not None and ds.time_s.base is not None
+    lean = ds.signals_only()
+    release_reader_memory()
+    assert lean.extra == {} and lean.time_s is not None and lean.time_s.base is None
+    np.testing.assert_array_equal(lean.time_s, ds.time_s)
+    assert lean.u is ds.u and lean.y is ds.y and lean.segments == ds.segments
+    assert lean.report is ds.report

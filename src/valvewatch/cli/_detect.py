@@ -13,7 +13,7 @@ import numpy as np
 from .._errors import DataError, ModelFileError, ParameterError
 from .._limits import check_sample_count
 from .._words import plural
-from ..data import Dataset, write_table
+from ..data import Dataset, release_reader_memory, write_table
 from ..detection import (
     DEFAULT_WINDOW,
     RESTARTS,
@@ -447,6 +447,8 @@ def run(args: argparse.Namespace) -> int:
     rec = load_record(args, args.data, model=valve, model_path=args.model)  # its data mapping
     y = rec.require_output()
     ev = extra_for_model(args, valve, rec, args.model)
+    rec = rec.signals_only()  # the file's table can go: a long record's other copy
+    release_reader_memory()
     check_windows_fit(args, rec, window)
     check_window_memory(args, rec, window, restart)
     info(args, f"detecting on {args.data} with {rule_text}")

@@ -3,7 +3,7 @@ records (:class:`LoopRecord`, :func:`read_loop`)."""
 
 from ._build import RANGE_TOLERANCE
 from ._columns import UNIT_RANGES
-from ._dataset import Dataset, Mapping
+from ._dataset import Dataset, Mapping, release_reader_memory
 from ._extra import ExtraSignals, extra_input_signals
 from ._io import (
     DEFAULT_INPUT,
@@ -58,6 +58,7 @@ __all__ = [
     "read_options",
     "read_raw_table",
     "read_table",
+    "release_reader_memory",
     "resample_one",
     "write_dataset",
     "write_table",

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import sys
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -10,7 +11,7 @@ from numpy.typing import NDArray
 from .._errors import DataError
 from ._report import ReadReport
 
-__all__ = ["Dataset", "Mapping"]
+__all__ = ["Dataset", "Mapping", "release_reader_memory"]
 
 
 @dataclass(frozen=True)
@@ -183,6 +184,16 @@ class Dataset:
             report=self.report,
         )
 
+    def signals_only(self) -> Dataset:
+        """The record without the file's other columns (``extra``), with a time axis of
+        its own: once a long record's signals exist, this is all that detection needs,
+        and the file's table (which those columns, and a time axis read from it, are
+        views into) can be freed (then :func:`release_reader_memory`)."""
+        t = self.time_s
+        if t is not None and t.base is not None:
+            t = t.copy()
+        return replace(self, extra={}, time_s=t)
+
     def hold_out(self, fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
         """The training part and the held-out last ``fraction`` of the samples, each with
         its segments (pieces under ``min_len`` samples dropped).
@@ -250,3 +261,12 @@ class Dataset:
         if not segs:
             raise DataError(f"{self._where()}the selection holds no valid samples")
         return self.take(lo, hi, segs)
+
+
+def release_reader_memory() -> None:
+    """Give back to the system the memory the Parquet reader (pyarrow) freed but keeps
+    for reuse, when it has been used: after a long record's table is gone, that is as
+    much as the table itself, and nothing else in the process would reuse it."""
+    pa = sys.modules.get("pyarrow")
+    if pa is not None:
+        pa.default_memory_pool().release_unused()
