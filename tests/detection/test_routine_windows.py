@@ -176,3 +176,16 @@ def test_excitation_report_counts_reversals_and_refuses_a_still_record():
     assert rep.travel_strokes == pytest.approx(19 * 0.3)
     still = excitation_report(np.full(1000, 0.5), np.full(1000, 0.5), 0.1)
     assert not still.sufficient and "bump test" in still.messages[0]
+
+
+def test_the_local_medians_taken_in_chunks_equal_those_taken_at_once(monkeypatch):
+    """_median7 takes the 7-sample medians of a long record in chunks (np.median copies
+    its windows); each is one of its row's values, so chunks change none."""
+    from valvewatch.detection import _signal_problems as sp
+
+    r = np.random.default_rng(5).normal(0.5, 0.01, 1001)
+    r[::97] += 0.2
+    pad = np.pad(r, 3, mode="edge")
+    whole = np.median(np.lib.stride_tricks.sliding_window_view(pad, 7), axis=1)
+    monkeypatch.setattr(sp, "_MEDIAN_CHUNK", 64)  # 16 chunks, the last one short
+    assert np.array_equal(sp._median7(r), whole)

@@ -84,10 +84,18 @@ class SignalProblems:
         }
 
 
+#: Samples whose 7-sample medians are taken at once: ``np.median`` copies the windows
+#: (7 values a sample), which for a long record would be 56 bytes a sample.
+_MEDIAN_CHUNK = 1 << 16
+
+
 def _median7(r: Array) -> Array:
     pad = np.pad(r, 3, mode="edge")
     view = np.lib.stride_tricks.sliding_window_view(pad, 7)
-    return np.median(view, axis=1)
+    out = np.empty(r.size)
+    for a in range(0, r.size, _MEDIAN_CHUNK):  # each median is one of its row's values
+        out[a : a + _MEDIAN_CHUNK] = np.median(view[a : a + _MEDIAN_CHUNK], axis=1)
+    return out
 
 
 def _quantum(y: Array) -> float:
