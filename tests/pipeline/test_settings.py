@@ -90,7 +90,8 @@ def test_detect_flags_are_the_library_names() -> None:
     """What ``detect`` sets from the command line, ``detect_record`` takes by name."""
     flags = set(_dests(_subparser("detect")))
     params = set(inspect.signature(detect_record).parameters) - {"valve", "rec", "names"}
-    library_only = {"rule", "extra", "on_time_axis", "routine"}  # set by --rule/--threshold/
-    # --rule-file, --extra-input-col, the fleet's tables, and the stored rule's being used
+    library_only = {"rule", "extra", "on_time_axis", "routine", "signals"}  # set by --rule/
+    # --threshold/--rule-file, --extra-input-col, the fleet's tables, the stored rule's
+    # being used, and --plot (the per-sample traces are kept for the figure only)
     assert params - library_only <= flags
     assert {"rule", "threshold", "rule_file", "extra_input_col"} <= flags

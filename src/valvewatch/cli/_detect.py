@@ -463,6 +463,7 @@ def run(args: argparse.Namespace) -> int:
         names=(args.model, args.data),
         routine=args.rule_file is None and args.threshold is None,
         limits=limits,
+        signals=plot is not None,  # the per-sample traces only for the figure
     )
     if found.warning is not None:
         info(args, f"warning: {found.warning}")

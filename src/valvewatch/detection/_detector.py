@@ -31,7 +31,7 @@ from ._energies import (
     window_bounds,
     window_energies,
 )
-from ._predictor import Predictor, residual
+from ._predictor import Predictor, residual, residual_blocks
 from ._time_axis import TimeAxis
 
 __all__ = [
@@ -97,8 +97,9 @@ class DetectionResult:
     prediction : ndarray of shape (n_samples,)
         Free-run prediction (NaN in samples outside every scored segment); with
         ``restart="window"`` and overlapping windows, the prediction of the latest window.
+        Empty when the detection kept per-window results only (``keep_signals=False``).
     residual : ndarray of shape (n_samples,)
-        ``y - prediction`` (NaN where there is no prediction).
+        ``y - prediction`` (NaN where there is no prediction); empty with ``prediction``.
     window, step : int
         Window length and step, samples.
     restart : str
@@ -110,6 +111,8 @@ class DetectionResult:
         :meth:`summary` count sample indices in the whole record (the samples a gap left
         out included) and give each window its wall-clock ``start_time`` and
         ``end_time``; ``energies.start``/``end`` stay indices into the arrays above.
+    record_samples : int, optional
+        The record's length when ``prediction`` is not kept (see :attr:`n_samples`).
     """
 
     energies: WindowEnergies
@@ -124,17 +127,23 @@ class DetectionResult:
     restart: str
     segments: tuple[tuple[int, int], ...]
     time: TimeAxis | None = None
+    record_samples: int | None = None
 
     @property
     def n_windows(self) -> int:
         return len(self.energies)
 
+    @property
+    def n_samples(self) -> int:
+        """Samples of the record (``prediction``'s length when it is kept)."""
+        return self.prediction.size if self.record_samples is None else self.record_samples
+
     def with_time(self, time: TimeAxis) -> DetectionResult:
         """The same result carrying the record's time axis (one time per sample)."""
-        if not isinstance(time, TimeAxis) or time.n_samples != self.prediction.size:
+        if not isinstance(time, TimeAxis) or time.n_samples != self.n_samples:
             got = time.n_samples if isinstance(time, TimeAxis) else type(time).__name__
             raise ParameterError(
-                f"The 'time' parameter must be a TimeAxis of {self.prediction.size} samples "
+                f"The 'time' parameter must be a TimeAxis of {self.n_samples} samples "
                 f"(one per sample of the record). Got {got}."
             )
         return replace(self, time=time)
@@ -157,7 +166,7 @@ class DetectionResult:
         k = int(self.faulty.sum())
         first_k = int(self.energies.start[np.argmax(self.faulty)]) if k else None
         first = None if first_k is None else self._index(first_k)
-        n_samples = int(self.prediction.size)
+        n_samples = self.n_samples
         scored = np.zeros(n_samples, dtype=bool)
         for a, b in zip(self.energies.start, self.energies.end, strict=True):
             scored[a:b] = True
@@ -235,6 +244,50 @@ def _check_segments(
     return segs
 
 
+#: Samples of a segment predicted at a time (rounded down to whole window steps): the
+#: free run carries its state from one block to the next, and only a block's residual
+#: (and the windows that reach into the next block) is held.
+DEFAULT_BLOCK = 1 << 18
+
+
+def _block_stops(n: int, window: int, step: int, block: int) -> list[int]:
+    """Where the blocks of an ``n``-sample segment end: every whole number of steps of
+    about ``block`` samples (at least a window), the last at ``n``."""
+    size = max(window, (int(block) // step) * step)
+    return [*range(size, n, size), n]
+
+
+def _segment_energies(
+    predictor: Predictor,
+    u: NDArray[np.float64],
+    y: NDArray[np.float64],
+    extra: NDArray[np.float64] | None,
+    window: int,
+    step: int,
+    block: int,
+    keep: NDArray[np.float64] | None,
+) -> WindowEnergies:
+    """The windows of one segment, the free run block by block (its prediction into
+    ``keep`` when given): each window's energies from the same samples as one run's."""
+    bounds = window_bounds(u.size, window, step)
+    parts: list[WindowEnergies] = []
+    r_held, held_from, j, a = np.zeros(0), 0, 0, 0  # residual of samples held_from:a
+    stops = _block_stops(u.size, window, step, block)
+    for b, (r, yh) in zip(stops, residual_blocks(predictor, u, y, extra, stops), strict=True):
+        if keep is not None:
+            keep[a:b] = yh
+        r_held = r if r_held.size == 0 else np.concatenate([r_held, r])
+        k = j + int(np.searchsorted(bounds[j:, 1], b, side="right"))
+        if k > j:
+            lo = int(bounds[j, 0])
+            got = window_energies(u[lo:b], y[lo:b], r_held[lo - held_from :], window, step)
+            parts.append(got.shifted(lo))
+            j = k
+        nxt = int(bounds[j, 0]) if j < len(bounds) else b
+        r_held, held_from, a = r_held[nxt - held_from :], nxt, b
+    return WindowEnergies.concatenate(parts)
+
+
 def windowed_energies(
     predictor: Predictor,
     u: ArrayLike,
@@ -245,11 +298,14 @@ def windowed_energies(
     segments: Sequence[tuple[int, int]] | None = None,
     restart: str = "segment",
     extra: ArrayLike | None = None,
+    block: int = DEFAULT_BLOCK,
+    keep_prediction: bool = True,
 ) -> tuple[WindowEnergies, NDArray[np.float64]]:
     """Energies of every window of a record and the free-run prediction.
 
     See :func:`detect` for the arguments. Returns ``(energies, prediction)``; the
-    prediction is NaN outside the processed segments.
+    prediction is NaN outside the processed segments, and empty without
+    ``keep_prediction``.
     """
     ua = np.asarray(u, dtype=np.float64)
     ya = np.asarray(y, dtype=np.float64)
@@ -269,7 +325,7 @@ def windowed_energies(
     window_bounds(0, window, step)  # validates window and step
     step_ = int(window) if step is None else int(step)
     segs = _check_segments(segments, ua.size)
-    yhat = np.full(ua.size, np.nan)
+    yhat = np.full(ua.size if keep_prediction else 0, np.nan)
     parts: list[WindowEnergies] = []
     for a, b in segs:
         if b - a < window:
@@ -277,9 +333,9 @@ def windowed_energies(
         us, ys = ua[a:b], ya[a:b]
         es = None if ea is None else ea[a:b]
         if restart == "segment":
-            r, yh = residual(predictor, us, ys, es)
-            yhat[a:b] = yh
-            parts.append(window_energies(us, ys, r, window, step_).shifted(a))
+            keep = yhat[a:b] if keep_prediction else None
+            e = _segment_energies(predictor, us, ys, es, int(window), step_, block, keep)
+            parts.append(e.shifted(a))
         else:
             bounds = window_bounds(b - a, window, step_)
             starts = bounds[:, 0]
@@ -287,7 +343,7 @@ def windowed_energies(
             yw = sliding_window_view(ys, window)[starts]
             ew = None if es is None else sliding_window_view(es, window, axis=0)[starts]
             r, yh = residual(predictor, uw, yw, None if ew is None else ew.transpose(0, 2, 1))
-            for j, s in enumerate(starts):
+            for j, s in enumerate(starts if keep_prediction else ()):
                 yhat[a + s : a + s + window] = yh[j]
             e = record_energies(uw, yw, r)
             parts.append(
@@ -316,6 +372,8 @@ def detect(
     restart: str = "segment",
     time: TimeAxis | None = None,
     extra: ArrayLike | None = None,
+    keep_signals: bool = True,
+    block: int = DEFAULT_BLOCK,
 ) -> DetectionResult:
     """Run the fault detector of the paper's Fig. 2 on one record.
 
@@ -348,6 +406,13 @@ def detect(
     extra : array_like of shape (n_samples, n_extra), optional
         The extra measured inputs of a multi-input predictor (normalised as it was
         trained), aligned with ``u``; required for such a predictor.
+    keep_signals : bool
+        Keep the prediction and the residual of every sample in the result (default);
+        False keeps the per-window results only (a long record's, when nothing is drawn).
+    block : int
+        Samples of a segment predicted at a time (rounded down to whole steps, at least a
+        window; with ``restart="segment"``): the free run carries its state from block to
+        block, so the windows are those of one run, bit for bit.
 
     Returns
     -------
@@ -365,8 +430,9 @@ def detect(
     window_bounds(0, window, step)  # validates window and step
     check_rule_fits(rule, predictor, window)
     energies, yhat = windowed_energies(
-        predictor, u, y, window=window, step=step, segments=segments, restart=restart, extra=extra
-    )
+        predictor, u, y, window=window, step=step, segments=segments, restart=restart,
+        extra=extra, block=block, keep_prediction=keep_signals,
+    )  # fmt: skip
     finite = np.isfinite(energies.input) & np.isfinite(energies.output)
     finite &= np.isfinite(energies.residual)
     if not finite.all():
@@ -392,10 +458,11 @@ def detect(
         threshold=thr,
         rule=rule.to_dict(),
         prediction=yhat,
-        residual=ya - yhat,
+        residual=ya - yhat if keep_signals else np.zeros(0),
         window=int(window),
         step=int(window) if step is None else int(step),
         restart=restart,
         segments=_check_segments(segments, ya.size),
+        record_samples=None if keep_signals else int(ya.size),
     )
     return result if time is None else result.with_time(time)

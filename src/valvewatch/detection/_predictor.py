@@ -22,6 +22,7 @@ of their window.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
@@ -35,6 +36,7 @@ __all__ = [
     "free_run",
     "predictor_signature",
     "residual",
+    "residual_blocks",
     "same_predictor",
     "start_samples",
 ]
@@ -171,6 +173,52 @@ def residual(
     n0 = start_samples(predictor)
     r[..., :n0] = 0.0
     return r, yhat
+
+
+def residual_blocks(
+    predictor: Predictor,
+    u: ArrayLike,
+    y: ArrayLike,
+    extra: ArrayLike | None,
+    stops: Sequence[int],
+) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """:func:`residual` of one record piece by piece, ``(r, yhat)`` of each piece that ends
+    at ``stops`` (increasing, the last the record's length), with the whole run's numbers.
+
+    A predictor with ``free_run_blocks(u, y_init=..., stops=..., extra=...)`` (the
+    recurrence carried from one piece to the next, :meth:`NarxPredictor.free_run_blocks`)
+    is run that way, so a long record's prediction is never held at once; any other is run
+    whole and its residual cut into the pieces.
+    """
+    ua, ya = _check_pair(u, y)
+    blocks = getattr(predictor, "free_run_blocks", None)
+    ends = [int(b) for b in stops]
+    if blocks is None or len(ends) <= 1 or ua.ndim != 1:
+        r, yhat = residual(predictor, ua, ya, extra)
+        for a, b in zip([0, *ends[:-1]], ends, strict=True):
+            yield r[a:b], yhat[a:b]
+        return
+    ea = _check_extra(predictor, ua, extra)
+    n0 = start_samples(predictor)
+    if ua.size <= n0:
+        raise DataError(
+            f"a record of {ua.size} samples is too short for a predictor that starts "
+            f"from {n0} measured outputs"
+        )
+    y_init = np.ascontiguousarray(ya[:n0])
+    kw = {} if ea is None else {"extra": ea}
+    a = 0
+    for b, piece in zip(ends, blocks(ua, y_init=y_init, stops=ends, **kw), strict=True):
+        yhat = np.asarray(piece, dtype=np.float64)
+        if yhat.shape != (b - a,):
+            raise ParameterError(
+                f"The predictor returned shape {yhat.shape} for the samples {a}..{b}."
+            )
+        r = ya[a:b] - yhat
+        if a == 0:
+            r[:n0] = 0.0
+        yield r, yhat
+        a = b
 
 
 #: The probe input of :func:`predictor_signature`: eight levels held 8 samples each.

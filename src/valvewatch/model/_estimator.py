@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
@@ -33,7 +33,15 @@ from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_
 from ._prediction import Network
 from ._records import n_extra_of
 from ._result import FitResult, OrderTrial
-from ._signals import FreeRunner, Mode, fit_signals, free_runner_with, predict_with, score_with
+from ._signals import (
+    FreeRunner,
+    Mode,
+    fit_signals,
+    free_run_blocks_with,
+    free_runner_with,
+    predict_with,
+    score_with,
+)
 
 __all__ = ["NarxPredictor"]
 
@@ -431,6 +439,36 @@ class NarxPredictor(Parameters):
             the initial state.
         """
         return predict_with(self.network_, u, y, y_init=y_init, mode=mode, extra=extra)
+
+    def free_run_blocks(
+        self,
+        u: ArrayLike,
+        *,
+        y_init: ArrayLike,
+        stops: Sequence[int],
+        extra: ArrayLike | None = None,
+    ) -> Iterator[NDArray[np.float64]]:
+        """The free run ``predict(u, y_init=y_init, extra=extra)`` of one record, piece by
+        piece: the same numbers, without holding a long record's prediction at once.
+
+        Parameters
+        ----------
+        u : array_like of shape (n,)
+            Input, normalised.
+        y_init : array_like
+            The outputs that start the recurrence, as for :meth:`predict`.
+        stops : sequence of int
+            Where the pieces end: increasing, the last ``n``; the first beyond ``max_lag``.
+        extra : array_like of shape (n, n_extra), optional
+            The extra measured inputs, for a model fitted with them.
+
+        Yields
+        ------
+        ndarray of shape (piece,)
+            The prediction of each piece in turn. Each member of the ensemble carries its
+            own last ``max_lag`` outputs from one piece to the next.
+        """
+        return free_run_blocks_with(self.network_, u, y_init=y_init, stops=stops, extra=extra)
 
     def free_runner(self) -> FreeRunner:
         """A fast ``run(u, y_init)`` for many short free runs of checked 1-D inputs."""

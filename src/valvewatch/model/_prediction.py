@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -214,6 +214,57 @@ class Network:
         res: Batch = (acc / len(self.members)).reshape(u2.shape)
         return res
 
+    def _runner(self, u2: Batch) -> Callable[..., None]:
+        """The free-run kernel for the batch ``u2``: Python for a little work before the
+        compiled one is loaded, the serial kernel for a few samples, else the parallel one."""
+        work = u2.size * len(self.members) * n_params(self.orders.n_regressors, self.n_sigmoids)
+        if _in_python(work):
+            return free_run_python
+        if u2.size <= _SERIAL_SAMPLES:
+            # a few short records (the streaming detector's): no thread start for each call
+            from ._kernels import free_run_serial
+
+            return free_run_serial
+        from ._kernels import free_run_batch
+
+        return free_run_batch
+
+    def free_run_blocks(
+        self, u2: Batch, y0: Batch, v3: Batch | None, stops: Sequence[int]
+    ) -> Iterator[Batch]:
+        """:meth:`free_run` of a batch of one record in pieces that end at ``stops``
+        (increasing, the last the record's length): yields each piece's mean prediction,
+        shape (1, piece), with the numbers of the whole run. Each member's recurrence
+        carries its own last ``lag`` outputs to the next piece, which is run with the
+        ``lag`` inputs before it (its first regressors read them) on the kernel the whole
+        record would have used; a piece's members are summed in the whole run's order."""
+        o, s = self.orders, self.scaling
+        n, lag = u2.shape[1], y0.shape[1]
+        if u2.shape[0] != 1 or n <= lag or len(stops) <= 1:
+            yield self.free_run(u2, y0, v3)
+            return
+        v = no_extra(n, 1) if v3 is None else v3
+        e_nb, e_nk = self._extra_lags
+        run = self._runner(u2)
+        states = [y0] * len(self.members)
+        a = 0
+        for b in stops:
+            lo = 0 if a == 0 else a - lag
+            if not (max(a, lag) < b <= n):
+                raise ValueError(f"no piece {a}:{b} of a {n}-sample record (lag {lag})")
+            ub, vb = np.ascontiguousarray(u2[:, lo:b]), np.ascontiguousarray(v[:, lo:b])
+            out2, res = np.empty_like(ub), np.zeros_like(ub)
+            for m, th in enumerate(self.members):
+                run(
+                    th, ub, vb, states[m], o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,
+                    s.x_offset, s.x_scale, s.y_low, s.y_high, self.n_sigmoids, out2,
+                )  # fmt: skip
+                res += out2
+                states[m] = out2[:, -lag:].copy()
+            res /= len(self.members)
+            yield res[:, a - lo :]
+            a = b
+
     def free_run(self, u2: Batch, y0: Batch, v3: Batch | None = None) -> Batch:
         """Mean free-run prediction of the members from the initial state ``y0`` (batch, lag);
         ``v3`` (batch, n, n_extra) holds the extra inputs."""
@@ -222,14 +273,7 @@ class Network:
         res = np.zeros_like(u2)
         v = no_extra(u2.shape[1], u2.shape[0]) if v3 is None else v3
         e_nb, e_nk = self._extra_lags
-        work = u2.size * len(self.members) * n_params(o.n_regressors, self.n_sigmoids)
-        if _in_python(work):
-            run = free_run_python
-        elif u2.size <= _SERIAL_SAMPLES:
-            # a few short records (the streaming detector's): no thread start for each call
-            from ._kernels import free_run_serial as run
-        else:
-            from ._kernels import free_run_batch as run
+        run = self._runner(u2)
         for th in self.members:
             run(
                 th, u2, v, y0, o.na, o.nb, o.nk, o.n_du, e_nb, e_nk,

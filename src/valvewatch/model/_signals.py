@@ -6,7 +6,7 @@ estimator."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -21,6 +21,7 @@ __all__ = [
     "FreeRunner",
     "Mode",
     "fit_signals",
+    "free_run_blocks_with",
     "free_runner_with",
     "join_extra",
     "predict_with",
@@ -174,6 +175,36 @@ def predict_with(
         y0 = initial_state(u2, y2, y_init, net.orders.max_lag, net.scaling)
         res = net.free_run(u2, y0, v3)
     return res[0] if single else res
+
+
+def free_run_blocks_with(
+    net: Network,
+    u: ArrayLike,
+    *,
+    y_init: ArrayLike,
+    stops: Sequence[int],
+    extra: ArrayLike | None = None,
+) -> Iterator[NDArray[np.float64]]:
+    """The free run ``predict_with(net, u, y_init=y_init, extra=extra)`` of one 1-D record
+    in pieces ending at ``stops`` (see :meth:`NarxPredictor.free_run_blocks`)."""
+    u = _one_signal(u, "u", columns=False)
+    u2, _, single = as_batch(u, None)
+    if not single:
+        raise ParameterError(
+            parameter="u", expected="one record, of shape (n,)", given=u,
+            owner="free_run_blocks", shown=f"shape {np.shape(u)}",
+        )  # fmt: skip
+    n = u2.shape[1]
+    ends = [int(b) for b in stops]
+    if not ends or ends[-1] != n or any(b <= a for a, b in zip([0, *ends], ends, strict=False)):
+        raise ParameterError(
+            parameter="stops", expected=f"increasing sample indices ending at {n}",
+            given=stops, owner="free_run_blocks",
+        )  # fmt: skip
+    v3 = extra_batch(extra, u2, single, net.orders.n_extra)
+    y0 = initial_state(u2, None, y_init, net.orders.max_lag, net.scaling)
+    for piece in net.free_run_blocks(u2, y0, v3, ends):
+        yield piece[0]
 
 
 def free_runner_with(net: Network) -> FreeRunner:

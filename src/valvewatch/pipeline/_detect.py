@@ -117,6 +117,7 @@ def detect_record(
     names: tuple[str, str] = ("model", "record"),
     routine: bool = False,
     limits: Limits | None = None,
+    signals: bool = True,
 ) -> RecordDetection:
     """Judge every window of ``rec`` with ``valve`` (see the module notes).
 
@@ -148,6 +149,11 @@ def detect_record(
         Maintenance limits, fault kind to value in the kind's unit (``{"friction":
         20.0}``: 20 % of stroke): the diagnosis says when the ramp it reports of each
         kind reaches its limit (:mod:`valvewatch.pipeline._limits`).
+    signals : bool
+        Keep the prediction and residual of every sample (the neural predictor's and the
+        routine judgement's), as a plot needs; False keeps per-window results only, which
+        for a long record is most of the memory (the free run goes block by block either
+        way, with the same numbers).
 
     Raises
     ------
@@ -176,6 +182,7 @@ def detect_record(
             restart=restart,
             time=axis,
             extra=extra,
+            keep_signals=signals,
         )
     except NonFiniteEnergyError as exc:
         a, b = exc.window[0], exc.window[1] - 1
@@ -201,4 +208,6 @@ def detect_record(
             warning = note if warning is None else f"{warning}; {note}"
         else:
             res = replace(res, faulty=judged.windows.faulty)
+            if not signals:
+                judged = replace(judged, residual=np.zeros(0), prediction=np.zeros(0))
     return RecordDetection(res, diagnose_detected(valve, rec, res, checked), warning, judged)
