@@ -189,3 +189,17 @@ def test_the_local_medians_taken_in_chunks_equal_those_taken_at_once(monkeypatch
     whole = np.median(np.lib.stride_tricks.sliding_window_view(pad, 7), axis=1)
     monkeypatch.setattr(sp, "_MEDIAN_CHUNK", 64)  # 16 chunks, the last one short
     assert np.array_equal(sp._median7(r), whole)
+
+
+def test_window_norms_are_those_of_the_masked_squares_running_sum():
+    """_norms fills one buffer in place (squares, mask, running sum): the numbers of
+    np.where and np.cumsum on copies, bit for bit."""
+    from valvewatch.detection._routine import _norms, segment_windows
+
+    g = np.random.default_rng(8)
+    sig = g.normal(0.0, 0.01, 5000)
+    keep = g.random(5000) > 0.1
+    b = segment_windows(5000, 160, 40)
+    c = np.r_[0.0, np.cumsum(np.where(keep, sig * sig, 0.0))]
+    want = np.sqrt(np.maximum(c[b[:, 1]] - c[b[:, 0]], 0.0))
+    assert np.array_equal(_norms(sig, keep, b), want)

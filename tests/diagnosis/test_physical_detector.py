@@ -183,3 +183,32 @@ def test_no_diagnosis_without_a_faulty_window(detector):
     j = detector.judge(still, y, 0.1)
     assert not j.windows.faulty.any()
     assert detector.diagnose(still, y, 0.1, j) is None
+
+
+def test_predict_segments_equals_the_batch_simulated_and_mapped_on_copies(monkeypatch):
+    """predict_segments finds each row's first move in chunks and maps the stem through
+    gain and bias in place: the numbers of the mask and the copies it replaced."""
+    from valvewatch.diagnosis import _forward as fw
+
+    u = band_limited_uniform(3000, rng=9)
+    u[:400] = 0.5  # a start at rest: the start position is re-estimated
+    y = simulate(u, noise_std=0.002, rng=10, y0=0.5)
+    p = ValveParams()
+    cands = [fw.Candidate(p), fw.Candidate(ValveParams(friction=0.2), 0.01, 0.002, 1.01),
+             fw.Candidate(p, -0.02, -0.001, 0.99)]  # fmt: skip
+    monkeypatch.setattr(fw, "_MOVE_CHUNK", 64)
+    got = fw.predict_segments([fw.Segment(u, y)], cands, 0.1)[0]
+    params = [c.params for c in cands]
+    off = np.array([c.offset for c in cands])[:, None]
+    bias = np.array([c.bias for c in cands])
+    gain = np.array([c.gain for c in cands])
+    y0 = np.clip((y[0] - bias) / gain, 0.0, 1.0)
+    ub = np.broadcast_to(u, (3, u.size)) + off
+    yt = simulate(ub, params, dt=0.1, y0=y0)
+    moved = yt != yt[:, :1]
+    k = np.where(moved.any(axis=1), np.argmax(moved, axis=1), u.size)
+    assert (k > 64).any()  # the chunks matter
+    rest = k > 1
+    y0 = np.where(rest, np.clip((np.cumsum(y)[k - 1] / k - bias) / gain, 0.0, 1.0), y0)
+    want = gain[:, None] * simulate(ub, params, dt=0.1, y0=y0) + bias[:, None]
+    assert np.array_equal(got, want)

@@ -153,8 +153,11 @@ class RoutineWindows:
 
 
 def _norms(sig: Array, keep: NDArray[np.bool_], bounds: NDArray[np.int64]) -> Array:
-    sq = np.where(keep, sig * sig, 0.0)
-    c = np.r_[0.0, np.cumsum(sq)]
+    c = np.empty(sig.size + 1)  # 0, then the running sum of the kept squares
+    c[0] = 0.0
+    sq = np.multiply(sig, sig, out=c[1:])
+    sq[~keep] = 0.0
+    np.cumsum(sq, out=sq)
     return np.sqrt(np.maximum(c[bounds[:, 1]] - c[bounds[:, 0]], 0.0))
 
 

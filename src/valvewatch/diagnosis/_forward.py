@@ -171,15 +171,36 @@ def predict_segments(
         y0 = np.clip((seg.y[0] - bias) / gain, 0.0, 1.0)
         ub = np.broadcast_to(seg.u, (nc, seg.n)) + off
         yt = simulate(ub, params, dt=dt, y0=y0)
-        moved = yt != yt[:, :1]
-        k = np.where(moved.any(axis=1), np.argmax(moved, axis=1), seg.n)
+        k = _first_move(yt)
         rest = k > 1
         if np.any(rest):
             mean = np.cumsum(seg.y)[k - 1] / k
             y0 = np.where(rest, np.clip((mean - bias) / gain, 0.0, 1.0), y0)
-            yt = simulate(ub, params, dt=dt, y0=y0)
-        out.append(gain[:, None] * yt + bias[:, None])
+            yt = simulate(ub, params, dt=dt, y0=y0, out=yt)  # the first run is done with
+        del ub
+        yt *= gain[:, None]  # in place: a long record's prediction is not copied twice
+        yt += bias[:, None]
+        out.append(yt)
     return out
+
+
+def _first_move(yt: Array) -> NDArray[np.int64]:
+    """Per row, the first sample that differs from the row's first (the row's length
+    when none does), looked for in chunks of a long row rather than with a mask of it."""
+    nc, n = yt.shape
+    k = np.full(nc, n, dtype=np.int64)
+    for a in range(0, n, _MOVE_CHUNK):
+        todo = k == n
+        if not todo.any():
+            break
+        moved = yt[todo, a : a + _MOVE_CHUNK] != yt[todo, :1]
+        hit = moved.any(axis=1)
+        k[np.flatnonzero(todo)[hit]] = a + np.argmax(moved[hit], axis=1)
+    return k
+
+
+#: Samples of a row looked at a time by :func:`_first_move`.
+_MOVE_CHUNK = 1 << 16
 
 
 def predict_with_onset(
