@@ -108,8 +108,10 @@ def _predict(
     u: Array, y: Array, dt: float, candidates: list[Candidate], segs: list[tuple[int, int]]
 ) -> Array:
     """(n_candidates, n) predictions, each segment started from its measured position."""
-    out = np.tile(y, (len(candidates), 1))
     pieces = predict_segments([Segment(u[a:b], y[a:b]) for a, b in segs], candidates, dt)
+    if segs == [(0, y.size)]:  # one segment, the whole record: no copy of it
+        return pieces[0]
+    out = np.tile(y, (len(candidates), 1))
     for (a, b), piece in zip(segs, pieces, strict=True):
         out[:, a:b] = piece
     return out
