@@ -183,3 +183,22 @@ def test_a_grid_beyond_the_sample_limit_is_refused_before_it_is_made(tmp_path, m
     message = r"dense.csv: the time stamps span 4 s, which at dt 0.001 s would be 4e\+03 samples"
     with pytest.raises(DataError, match=message + r" \(the limit is 1,000 samples"):
         read_dataset(f, dt=0.001, max_gap=2.0)
+
+
+@pytest.mark.parametrize("where", [None, 1, 63, 64, 65, 199])
+def test_is_regular_in_chunks_agrees_with_all_steps_at_once(monkeypatch, where) -> None:
+    """is_regular looks at the steps a chunk at a time; a bad step anywhere (at a chunk's
+    edge too) or a NaN time makes the record irregular, as with all the steps at once."""
+    from valvewatch.data import _time
+
+    monkeypatch.setattr(_time, "_REGULAR_CHUNK", 64)
+    t = np.arange(200) * 0.1
+    for bad in (0.05, np.nan):
+        tt = t.copy()
+        if where is not None:
+            tt[where] += bad
+        step = np.diff(tt)
+        want = bool(np.max(np.abs(step - 0.1)) <= 1e-3 * 0.1)
+        assert _time.is_regular(tt, 0.1) is want
+        assert want is (where is None)
+    assert _time.is_regular(t[:1], 0.1) and _time.is_regular(t[:0], 0.1)

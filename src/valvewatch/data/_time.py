@@ -258,8 +258,17 @@ class Grid:
 
 
 def is_regular(t: NDArray[np.float64], dt: float) -> bool:
-    step = np.diff(t)
-    return bool(step.size == 0 or np.max(np.abs(step - dt)) <= _REGULAR_TOL * dt)
+    """Whether every step of ``t`` is ``dt`` to ``_REGULAR_TOL``; looked at a chunk at a
+    time (the steps of a long record would be three copies of it)."""
+    for a in range(0, max(t.size - 1, 0), _REGULAR_CHUNK):
+        step = np.diff(t[a : a + _REGULAR_CHUNK + 1])
+        if not np.max(np.abs(step - dt)) <= _REGULAR_TOL * dt:  # NaN: not regular
+            return False
+    return True
+
+
+#: Samples whose steps :func:`is_regular` looks at at once.
+_REGULAR_CHUNK = 1 << 16
 
 
 def resample_one(

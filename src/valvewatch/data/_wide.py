@@ -104,7 +104,8 @@ def read_wide(
         range_check(v, m, table, c, row_ids, opt)
     t, vals, row_ids = _time_axis(table, time_pos, vals, row_ids, opts, found)
     complete = all(not np.isnan(v).any() for v in vals)
-    series = [(t[~np.isnan(v)], v[~np.isnan(v)]) for v in vals]
+    # a complete record's series are its arrays (masking copies a long one's twice)
+    series = [(t, v) if complete else (t[~np.isnan(v)], v[~np.isnan(v)]) for v in vals]
     grid = on_grid(t, series, complete, found.dt, opts, table.source)
     done = {c: v for c, v in zip(cols, grid.values, strict=True)}
     if time_pos is not None:
