@@ -87,6 +87,30 @@ def test_spikes_and_freezes_are_signal_problems_not_faults(detector):
     assert SIGNAL_PROBLEM in verdicts and verdicts.count(FAULTY) <= 2
 
 
+def test_judge_simulates_one_signature_at_a_time_with_the_same_numbers(detector):
+    """judge() simulates each candidate when judge_windows reads its signature; the windows
+    are those of all candidates simulated in one batch (predictions()), bit for bit."""
+    from valvewatch.detection import judge_windows
+
+    h = Historian(position_noise_std=0.002, spike_fraction=0.01, frozen_per_hour=4, frozen_s=30.0)
+    rec = _loop(7, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0, historian=h)
+    got = detector.judge(rec.u, rec.y, rec.dt, step=40).windows
+    yhat, sigs, tsig, problems = detector.predictions(rec.u, rec.y, rec.dt)
+    ua = np.asarray(rec.u, dtype=np.float64)
+    want = judge_windows(
+        np.where(problems.mask, 0.0, rec.y - yhat), sigs, detector.noise, tolerance=tsig,
+        mask=problems.mask, envelope=detector.envelope, u=ua, y=rec.y,
+        window=detector.window, step=40, false_alarm_rate=detector.false_alarm_rate,
+        min_power=detector.min_power, max_masked=detector.max_masked,
+        threshold_scale=detector.threshold_scale,
+    )  # fmt: skip
+    assert got.verdict == want.verdict and len(set(got.verdict)) >= 2
+    for a, b in ((got.energy, want.energy), (got.threshold, want.threshold)):
+        assert np.array_equal(a, b, equal_nan=True)  # NaN: a window without usable samples
+    for k in want.power:
+        assert np.array_equal(got.power[k], want.power[k])
+
+
 def test_round_trip_gives_the_same_verdicts(detector):
     again = PhysicalDetector.from_dict(json.loads(json.dumps(detector.to_dict())))
     rec = _loop(5, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0)
@@ -159,3 +183,32 @@ def test_no_diagnosis_without_a_faulty_window(detector):
     j = detector.judge(still, y, 0.1)
     assert not j.windows.faulty.any()
     assert detector.diagnose(still, y, 0.1, j) is None
+
+
+def test_predict_segments_equals_the_batch_simulated_and_mapped_on_copies(monkeypatch):
+    """predict_segments finds each row's first move in chunks and maps the stem through
+    gain and bias in place: the numbers of the mask and the copies it replaced."""
+    from valvewatch.diagnosis import _forward as fw
+
+    u = band_limited_uniform(3000, rng=9)
+    u[:400] = 0.5  # a start at rest: the start position is re-estimated
+    y = simulate(u, noise_std=0.002, rng=10, y0=0.5)
+    p = ValveParams()
+    cands = [fw.Candidate(p), fw.Candidate(ValveParams(friction=0.2), 0.01, 0.002, 1.01),
+             fw.Candidate(p, -0.02, -0.001, 0.99)]  # fmt: skip
+    monkeypatch.setattr(fw, "_MOVE_CHUNK", 64)
+    got = fw.predict_segments([fw.Segment(u, y)], cands, 0.1)[0]
+    params = [c.params for c in cands]
+    off = np.array([c.offset for c in cands])[:, None]
+    bias = np.array([c.bias for c in cands])
+    gain = np.array([c.gain for c in cands])
+    y0 = np.clip((y[0] - bias) / gain, 0.0, 1.0)
+    ub = np.broadcast_to(u, (3, u.size)) + off
+    yt = simulate(ub, params, dt=0.1, y0=y0)
+    moved = yt != yt[:, :1]
+    k = np.where(moved.any(axis=1), np.argmax(moved, axis=1), u.size)
+    assert (k > 64).any()  # the chunks matter
+    rest = k > 1
+    y0 = np.where(rest, np.clip((np.cumsum(y)[k - 1] / k - bias) / gain, 0.0, 1.0), y0)
+    want = gain[:, None] * simulate(ub, params, dt=0.1, y0=y0) + bias[:, None]
+    assert np.array_equal(got, want)
