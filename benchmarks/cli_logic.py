@@ -109,11 +109,8 @@ CATEGORIES: dict[str, str] = {
     "_demo.run": G,
     # detect
     "_detect.add_parser": P,
-    "_detect._read_rule_file": L,  # a rule file, or a model file's detector section
-    "_detect._choose_rule": L,  # which rule, window and restart: options against the model
+    "_detect._choose_rule": G,
     "_detect.rms_basis": F,
-    "_detect.check_windows_fit": L,  # refuse a record no window fits in
-    "_detect.check_window_memory": L,  # sizing: window copies of --restart window
     "_detect._when": F,
     "_detect._report": F,
     "_detect.routine_lines": F,

@@ -3,32 +3,25 @@
 from __future__ import annotations
 
 import argparse
-import json
 import textwrap
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .._errors import DataError, ModelFileError, ParameterError
-from .._limits import check_sample_count
+from .._errors import DataError, ParameterError
 from .._words import plural
 from ..data import Dataset, write_table
-from ..detection import (
-    DEFAULT_WINDOW,
-    RESTARTS,
-    DecisionRule,
-    check_rule_fits,
-    rule_class,
-    rule_from_dict,
-    rule_kinds,
-)
+from ..detection import DEFAULT_WINDOW, RESTARTS, rule_kinds
 from ..model import ValveModel
 from ..pipeline import (
     NOT_JUDGED,
     WINDOW_FIELDS,
     RecordDetection,
+    RuleChoice,
     check_limits,
+    check_record_windows,
+    choose_rule,
     detect_record,
     healthy_fit,
 )
@@ -186,87 +179,17 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
-def _read_rule_file(path: str) -> DecisionRule:
-    p = Path(path)
-    if not p.is_file():
-        raise DataError(f"{path}: no such rule file")
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelFileError(f"{path}: not a JSON rule description ({exc})") from exc
-    if isinstance(d, dict) and "rule" not in d and isinstance(d.get("detector"), dict):
-        d = d["detector"]
-    try:
-        return rule_from_dict(d)
-    except ModelFileError as exc:
-        raise ModelFileError(f"{path}: {exc}") from exc
-
-
-def _choose_rule(args: argparse.Namespace, valve: ValveModel) -> tuple[DecisionRule, int, str, str]:
-    """The rule, window, restart mode, and a one-line description of where they came from."""
-    stored = valve.detector
-    window = args.window or DEFAULT_WINDOW
-    restart = args.restart or "segment"
-    if args.rule_file:
-        rule = _read_rule_file(args.rule_file)
-        try:
-            check_rule_fits(rule, valve.network, window)
-        except ParameterError as exc:
-            raise ParameterError(f"--rule-file {args.rule_file}: {exc}") from exc
-        return rule, window, restart, f"{rule.kind} rule from {args.rule_file}"
-    stored_kind = stored.get("rule") if stored is not None else None
-    kind = args.rule or stored_kind or "one-class"  # default: the rule stored in the model
-    cls = rule_class(kind) if kind in rule_kinds() else None
-    if args.threshold is not None:
-        if args.rule is None or cls is None or not cls.from_threshold_alone:
-            takes = [k for k in rule_kinds() if rule_class(k).from_threshold_alone]
-            raise ParameterError(f"--threshold applies to --rule {' or '.join(takes)} only")
-        rule = cls.from_threshold(args.threshold)
-        what = "residual energy" if kind == "threshold" else f"{kind} score"
-        return rule, window, restart, f"{what} above {args.threshold:g}"
-    if stored is None or stored_kind != kind:
-        if cls is not None and cls.from_threshold_alone:
-            what = "a residual energy" if kind == "threshold" else "a threshold on its score"
-            raise ParameterError(f"--rule {kind} needs --threshold E ({what})")
-        raise ModelFileError(
-            f"{args.model}: the model has no calibrated {kind} rule; re-run "
-            "'valvewatch train' (it calibrates a rule on held-out healthy data) or "
-            "use --rule threshold --threshold E"
-        )
-    try:
-        rule, cal_window, restart = valve.rule(window=args.window, restart=args.restart)
-    except ModelFileError as exc:
-        raise ModelFileError(f"{args.model}: {exc}") from exc
-    except ParameterError as exc:  # another window than calibrated: say it with the options
-        cal = int(stored.get("window", DEFAULT_WINDOW))
-        raise ParameterError(
-            f"--window {args.window}: the model's {kind} threshold was calibrated on "
-            f"{cal}-sample windows and holds only for them; use --window {cal}, or --rule "
-            "threshold --threshold E for another window"
-        ) from exc
-    far = stored.get("false_alarm_rate")
-    n = stored.get("calibration_windows")
-    if stored.get("rule") == "tolerance" and far is not None:
-        how = (
-            f"the order statistic of {n} held-out windows"
-            if stored.get("method") == "empirical"
-            else f"a model of {stored.get('held_out_samples')} held-out samples and "
-            f"{stored.get('references')} reference fits"
-        )
-        return (
-            rule,
-            cal_window,
-            restart,
-            f"tolerance: residual energy above {rule.threshold_:.4g}, for "
-            f"{100 * float(far):g} % false alarms on fresh healthy data, from {how}",
-        )
-    text = (
-        f"one-class: residual energy above {rule.threshold_:.4g}, calibrated to "
-        f"{100 * float(far):g} % false alarms on {n} healthy windows"
-        if far is not None
-        else f"{rule.kind} rule stored in the model"
+def _choose_rule(args: argparse.Namespace, valve: ValveModel) -> RuleChoice:
+    """The rule the options choose (:func:`valvewatch.pipeline.choose_rule`)."""
+    return choose_rule(
+        valve,
+        rule=args.rule,
+        threshold=args.threshold,
+        rule_file=args.rule_file or None,
+        window=args.window,
+        restart=args.restart,
+        model_name=args.model,
     )
-    return rule, cal_window, restart, text
 
 
 def rms_basis(rec: Dataset) -> str:
@@ -275,34 +198,6 @@ def rms_basis(rec: Dataset) -> str:
     if m.unit in ("fraction", "%"):
         return "stroke"
     return f"stroke, read as the output span {m.describe()}"
-
-
-def check_windows_fit(args: argparse.Namespace, rec: Dataset, window: int) -> None:
-    """A :class:`DataError` when no window fits in any segment of the record."""
-    longest = max(b - a for a, b in rec.segments)
-    if longest >= window:
-        return
-    segs = len(rec.segments)
-    where = (
-        f"{rec.n_samples} samples"
-        if segs == 1
-        else f"{rec.n_samples} samples in {plural(segs, 'segment')} split by gaps, the longest "
-        f"{longest} samples"
-    )
-    raise DataError(
-        f"{args.data}: no window of {window} samples fits in the record ({where}); give a "
-        f"record with at least {window} contiguous samples"
-    )
-
-
-def check_window_memory(args: argparse.Namespace, rec: Dataset, window: int, restart: str) -> None:
-    """Refuse, before any work, sliding windows restarted one by one whose copies of the
-    record would exceed :data:`valvewatch._limits.MAX_SAMPLES` samples."""
-    step = args.step or window
-    if restart != "window" or step >= window:
-        return
-    n = sum((b - a - window) // step + 1 for a, b in rec.segments if b - a >= window)
-    check_sample_count(n * window, "--restart window with --step", "samples of window copies")
 
 
 def _when(v: str | float) -> str:
@@ -442,20 +337,19 @@ def run(args: argparse.Namespace) -> int:
         table = check_output_path(args.csv, force=args.force, inputs=(args.model, args.data))
         if plot is not None and table == plot:
             raise DataError(f"{args.csv}: --csv and --plot name the same file")
-    rule, window, restart, rule_text = _choose_rule(args, valve)
+    chosen = _choose_rule(args, valve)
     limits = check_limits(args.limits, healthy_fit(valve)[0]) if args.limits else ()
     rec = load_record(args, args.data, model=valve, model_path=args.model)  # its data mapping
     y = rec.require_output()
     ev = extra_for_model(args, valve, rec, args.model)
-    check_windows_fit(args, rec, window)
-    check_window_memory(args, rec, window, restart)
-    info(args, f"detecting on {args.data} with {rule_text}")
+    check_record_windows(rec, chosen.window, step=args.step, restart=chosen.restart, name=args.data)
+    info(args, f"detecting on {args.data} with {chosen.description}")
     found = detect_record(
         valve,
         rec,
-        rule=rule,
-        window=window,
-        restart=restart,
+        rule=chosen.rule,
+        window=chosen.window,
+        restart=chosen.restart,
         step=args.step,
         extra=ev,
         names=(args.model, args.data),
@@ -470,7 +364,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(dumps(_json_output(args, rec, found)))
     else:
-        print(_report(args, rec, found, rule_text))
+        print(_report(args, rec, found, chosen.description))
     if table is not None:
         info(args, f"wrote {table}")
     if plot is not None:

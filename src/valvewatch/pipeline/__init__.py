@@ -10,6 +10,8 @@ one way:
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
   :func:`check_training_data` and :func:`check_fit`);
+- choosing what a record is scored with (:func:`choose_rule`, :class:`RuleChoice`,
+  :func:`read_rule_file`) and checking that its windows fit (:func:`check_record_windows`);
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
@@ -34,6 +36,7 @@ if TYPE_CHECKING:
     from ._limits import LimitForecast, check_limits, forecast_limits
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
+    from ._rules import RuleChoice, check_record_windows, choose_rule, read_rule_file
     from ._training import (
         MIN_PHYSICAL_FIT_PCT,
         TrainedValve,
@@ -82,6 +85,10 @@ _WHERE = {
     "judge_record": "._routine",
     "routine_detector": "._routine",
     "routine_section": "._routine",
+    "RuleChoice": "._rules",
+    "check_record_windows": "._rules",
+    "choose_rule": "._rules",
+    "read_rule_file": "._rules",
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
@@ -124,19 +131,23 @@ __all__ = [
     "FitCheck",
     "LimitForecast",
     "RecordDetection",
+    "RuleChoice",
     "TrainedValve",
     "TrainingMinimum",
     "TrainingSettings",
     "ValveRecord",
     "check_fit",
     "check_limits",
+    "check_record_windows",
     "check_training_data",
+    "choose_rule",
     "detect_record",
     "diagnose_detected",
     "forecast_limits",
     "healthy_fit",
     "judge_record",
     "physical_fit_of",
+    "read_rule_file",
     "read_valve_record",
     "routine_detector",
     "routine_section",
