@@ -216,7 +216,8 @@ CATEGORIES: dict[str, str] = {
     "_output.progress": F,
     # predict
     "_predict.add_parser": P,
-    "_predict.run": L,  # segment by segment prediction, an old file's ranges, the fit
+    "_predict._old_file_ranges": G,
+    "_predict.run": G,
     # reproduce
     "_reproduce._warmup": P,
     "_reproduce._common": P,

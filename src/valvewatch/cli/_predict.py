@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 import textwrap
 
-import numpy as np
 import pandas as pd
 
-from .._errors import DataError, ParameterError
+from .._errors import ParameterError
 from .._words import plural
-from ..metrics import fit_percent
 from ..model import ValveModel
+from ..pipeline import predict_record
 from ._common import add_data_options, check_output_path, info, load_record
 from ._extra_inputs import add_extra_input_options, extra_for_model
 
@@ -57,6 +56,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def _old_file_ranges(args: argparse.Namespace, valve: ValveModel) -> None:
+    """A model file without a data mapping (an older one): the ranges its notes hold are
+    the defaults of --input-range and --output-range."""
+    if valve.data_mapping is not None:
+        return
+    tr = valve.notes
+    for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
+        m = tr.get(key)
+        if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
+            setattr(args, opt, (float(m["low"]), float(m["high"])))
+
+
 def run(args: argparse.Namespace) -> int:
     out = check_output_path(args.out, force=args.force, inputs=(args.model, args.data))
     valve = ValveModel.load(args.model)
@@ -64,13 +75,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(
             f"MODEL {args.model}: is a residual bank; predict takes one model file"
         )
-    model = valve.network
-    if valve.data_mapping is None:  # an older file: its ranges, if noted
-        tr = valve.notes
-        for opt, key in (("input_range", "input_map"), ("output_range", "output_map")):
-            m = tr.get(key)
-            if getattr(args, opt, None) is None and isinstance(m, dict) and "low" in m:
-                setattr(args, opt, (float(m["low"]), float(m["high"])))
+    _old_file_ranges(args, valve)
     ds = load_record(
         args,
         args.data,
@@ -79,39 +84,21 @@ def run(args: argparse.Namespace) -> int:
         model_path=args.model,
     )
     ev = extra_for_model(args, valve, ds, args.model)
-    lag = model.max_lag_
-    pred = np.full(ds.n_samples, np.nan)
-    skipped = 0
-    for a, b in ds.segments:
-        if b - a <= lag:
-            skipped += 1
-            continue
-        u = ds.u[a:b]
-        y = None if ds.y is None else ds.y[a:b]
-        pred[a:b] = model.predict(u, y, mode=args.mode, extra=None if ev is None else ev[a:b])
-    if skipped == len(ds.segments):
-        raise DataError(
-            f"{args.data}: no segment is longer than the {lag} samples that start the model"
-        )
+    res = predict_record(valve, ds, mode=args.mode, extra=ev, name=args.data)
     frame = pd.DataFrame(dict(ds.extra)) if ds.extra else pd.DataFrame({"time_s": ds.time_s})
     if len(frame) != ds.n_samples:  # pragma: no cover - the reader aligns extra with samples
         frame = pd.DataFrame({"time_s": ds.time_s, ds.input_name: ds.input_eng})
-    frame["predicted"] = ds.output_map.denormalise(pred)
+    frame["predicted"] = ds.output_map.denormalise(res.predicted)
     from ..data import write_table
 
     write_table(frame, out)
     info(
         args,
-        f"model {args.model}: N = {model.n_sigmoids_} sigmoids, max lag {lag}; "
-        f"{plural(len(ds.segments) - skipped, 'segment')} predicted ({args.mode})",
+        f"model {args.model}: N = {valve.network.n_sigmoids_} sigmoids, max lag {res.lag}; "
+        f"{plural(res.predicted_segments, 'segment')} predicted ({args.mode})",
     )
     msg = f"wrote {out}: {ds.n_samples} samples, column 'predicted' ({ds.output_map.describe()})"
-    if ds.y is not None:
-        # over the predicted samples: not the initial state of each segment
-        ok = np.zeros(ds.n_samples, dtype=bool)
-        for a, b in ds.segments:
-            ok[a + lag : b] = b - a > lag
-        fit = fit_percent(ds.y[ok], pred[ok])
-        msg += f"; {args.mode} fit {fit:.2f} % against '{ds.output_name}'"
+    if res.fit_pct is not None:  # over the predicted samples: not each segment's start
+        msg += f"; {args.mode} fit {res.fit_pct:.2f} % against '{ds.output_name}'"
     print(msg)
     return 0

@@ -12,6 +12,8 @@ one way:
   :func:`check_training_data` and :func:`check_fit`);
 - choosing what a record is scored with (:func:`choose_rule`, :class:`RuleChoice`,
   :func:`read_rule_file`) and checking that its windows fit (:func:`check_record_windows`);
+- predicting one record, segment by segment (:func:`predict_record`,
+  :class:`RecordPrediction`);
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS`, :data:`VERDICTS`) and one diagnosis
@@ -34,6 +36,7 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
+    from ._predict import RecordPrediction, predict_record
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
     from ._rules import RuleChoice, check_record_windows, choose_rule, read_rule_file
@@ -79,6 +82,8 @@ _WHERE = {
     "LimitForecast": "._limits",
     "check_limits": "._limits",
     "forecast_limits": "._limits",
+    "RecordPrediction": "._predict",
+    "predict_record": "._predict",
     "ValveRecord": "._records",
     "read_valve_record": "._records",
     "ROUTINE_VERSION": "._routine",
@@ -131,6 +136,7 @@ __all__ = [
     "FitCheck",
     "LimitForecast",
     "RecordDetection",
+    "RecordPrediction",
     "RuleChoice",
     "TrainedValve",
     "TrainingMinimum",
@@ -147,6 +153,7 @@ __all__ = [
     "healthy_fit",
     "judge_record",
     "physical_fit_of",
+    "predict_record",
     "read_rule_file",
     "read_valve_record",
     "routine_detector",
