@@ -90,9 +90,6 @@ CATEGORIES: dict[str, str] = {
     "_damadics_isolation._summary": F,
     "_damadics_isolation.format_isolation": F,
     "_damadics_isolation.run_isolation": G,
-    # the data mapping a trained model stores
-    "_data_mapping.mapping_of": L,  # the mapping train stores: ranges and dt in effect
-    "_data_mapping._record": L,  # a training record's span: seconds and date-times
     # data options
     "_data_options.GivenStore.__call__": P,
     "_data_options.add_data_options": P,
@@ -136,7 +133,6 @@ CATEGORIES: dict[str, str] = {
     "_extra_inputs._columns": P,
     "_extra_inputs._lags": P,
     "_extra_inputs.add_extra_input_options": P,
-    "_extra_inputs.extra_mapping": L,  # ExtraSignals -> the ExtraInput a mapping stores
     "_extra_inputs._note_outside": F,
     "_extra_inputs.extra_for_model": L,  # a model's extra inputs: mapping or options
     # error messages said as options
@@ -285,7 +281,6 @@ CATEGORIES: dict[str, str] = {
     "_train_bank.run_bank": L,  # every member trained, the bank's rule at rate / members
     # training records
     "_train_records.split_record": G,
-    "_train_records.join_records": L,  # several files end to end, a segment bound each
     "_train_records.pieces_of": G,
     "_train_records._eng": F,
     "_train_records.names_of": G,

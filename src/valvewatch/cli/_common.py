@@ -1,8 +1,7 @@
 """Pieces shared by the commands: one-line usage errors, data-file options, output files.
 
 The helpers live in :mod:`._args` (usage errors, option value types),
-:mod:`._data_options` (reading a record), :mod:`._data_mapping` (the mapping a
-trained model stores), :mod:`._flags` (parameter names as options) and
+:mod:`._data_options` (reading a record), :mod:`._flags` (parameter names as options) and
 :mod:`._output` (output files, progress); this module re-exports them for the
 commands.
 """
@@ -24,7 +23,6 @@ from ._args import (
     text_list,
     value_range,
 )
-from ._data_mapping import mapping_of
 from ._data_options import (
     DT_HELP,
     GIVEN,
@@ -61,7 +59,6 @@ __all__ = [
     "info",
     "load_record",
     "mapped_options",
-    "mapping_of",
     "nonneg_float",
     "nonneg_int",
     "open_fraction",

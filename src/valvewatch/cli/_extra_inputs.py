@@ -16,14 +16,12 @@ from numpy.typing import NDArray
 from .._errors import DataError, ParameterError
 from .._words import plural
 from ..data import Dataset, ExtraSignals, extra_input_signals
-from ..model import ExtraInput
 from ._args import value_range
 from ._output import info
 
 __all__ = [
     "add_extra_input_options",
     "extra_for_model",
-    "extra_mapping",
 ]
 
 OPTION = "extra_input_col"
@@ -87,16 +85,6 @@ def add_extra_input_options(p: argparse.ArgumentParser, *, train: bool = False) 
                 "input's nb, searched with it)"
             ),
         )
-
-
-def extra_mapping(sig: ExtraSignals) -> tuple[ExtraInput, ...]:
-    """The extra inputs as a model's data mapping stores them."""
-    return tuple(
-        ExtraInput(column=c, name=n, unit=u, range=r, range_given=g)
-        for c, n, u, r, g in zip(
-            sig.columns, sig.names, sig.units, sig.ranges, sig.given, strict=True
-        )
-    )
 
 
 def _note_outside(args: argparse.Namespace, sig: ExtraSignals, source: str) -> None:

@@ -11,28 +11,33 @@ from typing import Any
 
 from .._errors import DataError, ParameterError
 from .._words import plural
-from ..data import Dataset
+from ..data import Dataset, join_records
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold
 from ..model import ORDER_CANDIDATES, SELECTIONS
-from ..pipeline import TrainedValve, TrainingSettings, train_valve_model, training_minimum
+from ..pipeline import (
+    TrainedValve,
+    TrainingSettings,
+    data_mapping,
+    extra_input_mapping,
+    train_valve_model,
+    training_minimum,
+)
 from ._common import (
     add_data_options,
     check_output_path,
     info,
     load_record,
-    mapping_of,
     nonneg_int,
     open_fraction,
     positive_int,
     read_options,
 )
-from ._extra_inputs import add_extra_input_options, extra_mapping
+from ._extra_inputs import add_extra_input_options
 from ._output import progress
 from ._tables import format_curve, format_orders
 from ._train_bank import add_bank_options, run_bank
 from ._train_records import (
     check_data,
-    join_records,
     names_of,
     split_record,
     with_output,
@@ -362,13 +367,13 @@ def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Data
         source=names,
         progress=lambda line: progress(args, line),
     )
-    mapping = mapping_of(
+    mapping = data_mapping(
         train,
         read_options(args),
         names,
         val,
         ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
-        extra=() if trained.extra is None else extra_mapping(trained.extra[0]),
+        extra=() if trained.extra is None else extra_input_mapping(trained.extra[0]),
     )
     return replace(trained, model=trained.model.replace(data_mapping=mapping)), train, val
 

@@ -16,7 +16,6 @@ from ..pipeline import check_training_data
 
 __all__ = [
     "check_data",
-    "join_records",
     "names_of",
     "pieces_of",
     "split_record",
@@ -30,47 +29,6 @@ def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Datase
         return ds.hold_out(val_fraction, min_len)
     except DataError as exc:
         raise ParameterError(f"{exc}; give --validation FILE") from None
-
-
-def join_records(records: list[Dataset]) -> Dataset:
-    """One dataset of several recordings of a valve: each file's segments, end to end.
-
-    Every segment of every file stays a segment of its own (the joined record
-    has a segment bound at each file boundary), so nothing is fitted across
-    files. All records must share the sample time.
-    """
-    if len(records) == 1:
-        return records[0]
-    first = records[0]
-    for r in records[1:]:
-        if not np.isclose(r.dt, first.dt, rtol=1e-9):
-            raise ParameterError(
-                f"{r.source}: sample time {r.dt:g} s differs from {first.dt:g} s of "
-                f"{first.source}; resample the records to one --dt"
-            )
-    segs: list[tuple[int, int]] = []
-    offset = 0
-    for r in records:
-        segs += [(a + offset, b + offset) for a, b in r.segments]
-        offset += r.n_samples
-    ys = [r.require_output() for r in records]
-    return Dataset(
-        u=np.concatenate([r.u for r in records]),
-        y=np.concatenate(ys),
-        dt=first.dt,
-        input_name=first.input_name,
-        output_name=first.output_name,
-        input_map=first.input_map,
-        output_map=first.output_map,
-        time_s=np.concatenate([np.asarray(r.time_s) for r in records]),
-        segments=tuple(segs),
-        source=", ".join(str(r.source) for r in records),
-        extra={
-            k: np.concatenate([np.asarray(r.extra[k]) for r in records])
-            for k in first.extra
-            if all(k in r.extra for r in records)
-        },
-    )
 
 
 def pieces_of(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:

@@ -19,6 +19,7 @@ from ._io import (
     write_dataset,
     write_table,
 )
+from ._join import join_records
 from ._loop import AUTO_MODES, INTEGRATING_LOOP_TYPES, LOOP_TYPES, LoopRecord, loop_type_of_tag
 from ._loop_read import read_loop
 from ._mat import CHANNELS as MAT_CHANNELS
@@ -52,6 +53,7 @@ __all__ = [
     "ReadOptions",
     "ReadReport",
     "extra_input_signals",
+    "join_records",
     "loop_type_of_tag",
     "read_dataset",
     "read_loop",

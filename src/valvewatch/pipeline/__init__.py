@@ -6,6 +6,8 @@ one way:
 
 - reading a valve's records (:func:`read_valve_record`: several files joined in time
   order, each at least one segment);
+- the data mapping a model stores, so that a new record is read as its training
+  record was (:func:`data_mapping`, :func:`extra_input_mapping`);
 - training one valve (:class:`TrainingSettings`, the one typed object of a training's
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
@@ -36,6 +38,7 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
+    from ._mapping import data_mapping, extra_input_mapping
     from ._predict import RecordPrediction, predict_record
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
@@ -82,6 +85,8 @@ _WHERE = {
     "LimitForecast": "._limits",
     "check_limits": "._limits",
     "forecast_limits": "._limits",
+    "data_mapping": "._mapping",
+    "extra_input_mapping": "._mapping",
     "RecordPrediction": "._predict",
     "predict_record": "._predict",
     "ValveRecord": "._records",
@@ -147,8 +152,10 @@ __all__ = [
     "check_record_windows",
     "check_training_data",
     "choose_rule",
+    "data_mapping",
     "detect_record",
     "diagnose_detected",
+    "extra_input_mapping",
     "forecast_limits",
     "healthy_fit",
     "judge_record",

@@ -1,18 +1,33 @@
-"""The data mapping stored in a trained model: how its record was read, and its span."""
+"""The data mapping a trained model stores: how its record was read, and its span.
+
+:func:`data_mapping` is what ``valvewatch train`` stores in the model file, so that
+``detect`` and ``predict`` read a new record as the training record was read (its
+columns, ranges in effect, sample time, extra inputs); a model trained from Python
+stores the same with ``valve.replace(data_mapping=data_mapping(...))``.
+"""
 
 from __future__ import annotations
 
 from datetime import datetime, timedelta
 from typing import Any
 
-from ..data import (
-    Dataset,
-    ReadOptions,
-)
+from ..data import Dataset, ExtraSignals, ReadOptions
 from ..model import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 
+__all__ = ["data_mapping", "extra_input_mapping"]
 
-def mapping_of(
+
+def extra_input_mapping(sig: ExtraSignals) -> tuple[ExtraInput, ...]:
+    """The extra measured inputs ``sig`` (a training's) as a data mapping stores them."""
+    return tuple(
+        ExtraInput(column=c, name=n, unit=u, range=r, range_given=g)
+        for c, n, u, r, g in zip(
+            sig.columns, sig.names, sig.units, sig.ranges, sig.given, strict=True
+        )
+    )
+
+
+def data_mapping(
     ds: Dataset,
     opts: ReadOptions,
     file: str,
@@ -24,8 +39,20 @@ def mapping_of(
 
     The ranges and the sample time are those in effect for ``ds`` (given, or found
     from the units and the time stamps), so that a record read with the mapping is
-    normalised and sampled as the training record was. ``extra`` holds the extra
-    measured inputs of a multi-input model.
+    normalised and sampled as the training record was.
+
+    Parameters
+    ----------
+    ds : Dataset
+        The training record, as read with ``opts``.
+    opts : ReadOptions
+        How it was read.
+    file : str
+        Its file(s), as the model file names them.
+    validation, validation_file : Dataset, str or None
+        The validation record and its file(s), when there is one.
+    extra : tuple of ExtraInput
+        The extra measured inputs of a multi-input model (:func:`extra_input_mapping`).
     """
     stored: dict[str, Any] = {k: getattr(opts, k) for k in MAPPED_OPTIONS}
     stored["input_range"] = (float(ds.input_map.low), float(ds.input_map.high))
