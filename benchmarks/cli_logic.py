@@ -134,7 +134,7 @@ CATEGORIES: dict[str, str] = {
     "_extra_inputs._lags": P,
     "_extra_inputs.add_extra_input_options": P,
     "_extra_inputs._note_outside": F,
-    "_extra_inputs.extra_for_model": L,  # a model's extra inputs: mapping or options
+    "_extra_inputs.extra_for_model": G,
     # error messages said as options
     "_flags.flag_of": G,
     "_flags.command_flags": G,

@@ -1,12 +1,15 @@
-"""The data mapping a trained model stores (:func:`valvewatch.pipeline.data_mapping`)."""
+"""The data mapping a trained model stores, and a new record's extra inputs read with it."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from valvewatch.data import ExtraSignals, ReadOptions, read_dataset
-from valvewatch.model import ExtraInput
-from valvewatch.pipeline import data_mapping, extra_input_mapping
+from valvewatch import DataError, ParameterError
+from valvewatch.data import Dataset, ExtraSignals, ReadOptions, read_dataset
+from valvewatch.excitation import band_limited_uniform
+from valvewatch.model import ExtraInput, NarxPredictor, ValveModel
+from valvewatch.pipeline import data_mapping, extra_input_mapping, extra_inputs_for
 
 
 def test_the_mapping_holds_the_ranges_and_dt_in_effect_and_the_records_span(tmp_path):
@@ -44,3 +47,46 @@ def test_extra_inputs_are_stored_column_by_column() -> None:
         ExtraInput(column="P1", name="P1", unit="bar", range=(0.0, 10.0), range_given=True),
         ExtraInput(column=4, name="p2", unit="", range=(1.0, 2.0), range_given=False),
     )
+
+
+@pytest.fixture(scope="module")
+def two_input() -> tuple[ValveModel, Dataset]:
+    """A small two-input predictor, its data mapping naming the extra input P1_kPa
+    (0..10 kPa), and a record that has the column."""
+    g = np.random.default_rng(5)
+    u, v = band_limited_uniform(400, rng=g), band_limited_uniform(400, rng=g)
+    y = 0.7 * u + 0.3 * v
+    net = NarxPredictor(na=1, nb=1, n_sigmoids=0, n_starts=1, analysis=False, rng=0)
+    net.fit(u, y, extra=v[:, None])
+    ds = Dataset(u=u, y=y, dt=0.1, extra={"P1_kPa": 10.0 * v}, source="r.csv")
+    extra = (ExtraInput("P1_kPa", "P1_kPa", "kPa", (0.0, 10.0), True),)
+    mapping = data_mapping(ds, ReadOptions(), "r.csv", extra=extra)
+    return ValveModel(net, data_mapping=mapping), ds
+
+
+def test_a_records_extra_inputs_are_read_as_the_mapping_says(two_input) -> None:
+    valve, ds = two_input
+    sig = extra_inputs_for(valve, ds)
+    assert sig is not None and sig.names == ("P1_kPa",) and sig.ranges == ((0.0, 10.0),)
+    np.testing.assert_allclose(sig.values[:, 0], ds.extra["P1_kPa"] / 10.0)
+    notes: list[str] = []
+    wide = extra_inputs_for(valve, ds, columns=["P1_kPa"], ranges=[(0.0, 20.0)], say=notes.append)
+    assert wide is not None
+    np.testing.assert_allclose(wide.values[:, 0], ds.extra["P1_kPa"] / 20.0)
+    assert notes == [
+        "note: overriding the extra inputs of MODEL: --extra-input-col P1_kPa (model: P1_kPa)"
+    ]
+
+
+def test_extra_inputs_that_do_not_fit_the_model_are_refused(two_input, small_model) -> None:
+    valve, ds = two_input
+    assert extra_inputs_for(ValveModel(small_model[0]), ds) is None
+    with pytest.raises(ParameterError, match=r"v\.json is a single-input model"):
+        extra_inputs_for(ValveModel(small_model[0]), ds, columns=["P1_kPa"], model_name="v.json")
+    with pytest.raises(ParameterError, match="names 2 columns; MODEL takes 1 extra input"):
+        extra_inputs_for(valve, ds, columns=["P1_kPa", "P2"])
+    with pytest.raises(ParameterError, match="does not name their columns"):
+        extra_inputs_for(valve.replace(data_mapping=None), ds)
+    bare = Dataset(u=ds.u, y=ds.y, dt=0.1, source="r.csv")
+    with pytest.raises(DataError, match=r"\(the extra input of MODEL\)"):
+        extra_inputs_for(valve, bare)

@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._errors import DataError, ParameterError
 from .._words import plural
-from ..data import Dataset, ExtraSignals, extra_input_signals
+from ..data import Dataset, ExtraSignals
+from ..pipeline import extra_inputs_for
 from ._args import value_range
 from ._output import info
 
@@ -105,59 +105,18 @@ def _note_outside(args: argparse.Namespace, sig: ExtraSignals, source: str) -> N
 def extra_for_model(
     args: argparse.Namespace, model: Any, ds: Dataset, model_path: str
 ) -> NDArray[np.float64] | None:
-    """The extra inputs of ``ds`` that ``model`` takes, normalised as in training.
-
-    The columns and ranges are the model's data mapping's unless ``--extra-input-col`` /
-    ``--extra-input-range`` give them. None for a single-input model.
-
-    Raises
-    ------
-    ParameterError
-        The model takes extra inputs and neither its mapping nor the option names them,
-        or the option names some for a model without, or another number of them.
-    """
-    k = int(model.network.n_extra_inputs_)  # a ValveModel's
-    cols = getattr(args, OPTION, None)
-    ranges = getattr(args, RANGE_OPTION, None)
-    mapping = model.data_mapping
-    stored = () if mapping is None else tuple(mapping.extra_inputs)
-    if not k:
-        if cols or ranges:
-            raise ParameterError(
-                f"--extra-input-col: {model_path} is a single-input model; it takes no extra inputs"
-            )
+    """The extra inputs of ``ds`` that ``model`` takes, normalised as in training
+    (:func:`valvewatch.pipeline.extra_inputs_for`, with ``--extra-input-col`` and
+    ``--extra-input-range``); None for a single-input model."""
+    sig = extra_inputs_for(
+        model,
+        ds,
+        columns=getattr(args, OPTION, None),
+        ranges=getattr(args, RANGE_OPTION, None),
+        model_name=model_path,
+        say=lambda text: info(args, text),
+    )
+    if sig is None:
         return None
-    if cols is None and not stored:
-        raise ParameterError(
-            f"--extra-input-col: {model_path} takes {plural(k, 'extra measured input')} and "
-            "does not name their columns; give --extra-input-col and --extra-input-range"
-        )
-    if cols is not None and len(cols) != k:
-        raise ParameterError(
-            f"--extra-input-col names {plural(len(cols), 'column')}; {model_path} takes "
-            f"{plural(k, 'extra input')}"
-        )
-    use_cols = cols if cols is not None else [e.column for e in stored]
-    if ranges is None and not stored:
-        raise ParameterError(
-            f"--extra-input-range: {model_path} stores no ranges for its extra inputs; give "
-            "one per column"
-        )
-    use_ranges = ranges if ranges is not None else [e.range for e in stored]
-    given = [True] * k if ranges is not None else [e.range_given for e in stored]
-    if cols is not None and stored:
-        info(
-            args,
-            f"note: overriding the extra inputs of {model_path}: --extra-input-col "
-            f"{','.join(map(str, cols))} (model: {','.join(str(e.column) for e in stored)})",
-        )
-    try:
-        sig = extra_input_signals(
-            ds, use_cols, use_ranges, given=given, option=OPTION, range_option=RANGE_OPTION
-        )
-    except DataError as exc:
-        if cols is None:  # the stored column is missing: say the model asked for it
-            raise DataError(f"{exc} (the extra input of {model_path})", params=exc.params) from None
-        raise
     _note_outside(args, sig, str(ds.source))
     return sig.values

@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
-    from ._mapping import data_mapping, extra_input_mapping
+    from ._mapping import data_mapping, extra_input_mapping, extra_inputs_for
     from ._predict import RecordPrediction, predict_record
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
@@ -87,6 +87,7 @@ _WHERE = {
     "forecast_limits": "._limits",
     "data_mapping": "._mapping",
     "extra_input_mapping": "._mapping",
+    "extra_inputs_for": "._mapping",
     "RecordPrediction": "._predict",
     "predict_record": "._predict",
     "ValveRecord": "._records",
@@ -156,6 +157,7 @@ __all__ = [
     "detect_record",
     "diagnose_detected",
     "extra_input_mapping",
+    "extra_inputs_for",
     "forecast_limits",
     "healthy_fit",
     "judge_record",

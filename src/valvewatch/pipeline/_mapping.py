@@ -4,17 +4,28 @@
 ``detect`` and ``predict`` read a new record as the training record was read (its
 columns, ranges in effect, sample time, extra inputs); a model trained from Python
 stores the same with ``valve.replace(data_mapping=data_mapping(...))``.
+:func:`extra_inputs_for` reads a new record's extra measured inputs as the mapping
+says (or as given).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from datetime import datetime, timedelta
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..data import Dataset, ExtraSignals, ReadOptions
+from .._errors import DataError, ParameterError
+from .._words import plural
+from ..data import Dataset, ExtraSignals, ReadOptions, extra_input_signals
 from ..model import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 
-__all__ = ["data_mapping", "extra_input_mapping"]
+if TYPE_CHECKING:
+    from ..model import ValveModel
+
+__all__ = ["data_mapping", "extra_input_mapping", "extra_inputs_for"]
+
+#: The command-line options of :func:`extra_inputs_for`'s columns and ranges.
+OPTION, RANGE_OPTION = "extra_input_col", "extra_input_range"
 
 
 def extra_input_mapping(sig: ExtraSignals) -> tuple[ExtraInput, ...]:
@@ -91,3 +102,83 @@ def _record(ds: Dataset, file: str | None) -> TrainingRecord:
         start_time=start_time,
         end_time=end_time,
     )
+
+
+def extra_inputs_for(
+    valve: ValveModel,
+    ds: Dataset,
+    *,
+    columns: Sequence[str | int] | None = None,
+    ranges: Sequence[tuple[float, float]] | None = None,
+    model_name: str = "MODEL",
+    say: Callable[[str], None] | None = None,
+) -> ExtraSignals | None:
+    """The extra measured inputs of ``ds`` that ``valve`` takes, normalised as in training.
+
+    Parameters
+    ----------
+    valve : ValveModel
+        The trained model; its data mapping names the columns and ranges.
+    ds : Dataset
+        The record, read with its extra columns (``ds.extra``).
+    columns, ranges : sequence or None
+        Columns (name or 0-based position) and engineering ranges that override the
+        mapping's (``--extra-input-col``, ``--extra-input-range``), one per extra input.
+    model_name : str
+        The model's file, for messages.
+    say : callable or None
+        Called with a note when ``columns`` override the mapping's.
+
+    Returns
+    -------
+    ExtraSignals or None
+        None for a single-input model.
+
+    Raises
+    ------
+    ParameterError
+        The model takes extra inputs and neither its mapping nor ``columns`` name them,
+        or ``columns`` name some for a model without, or another number of them.
+    DataError
+        A column is not in the record (said as the model's when the mapping named it).
+    """
+    k = int(valve.network.n_extra_inputs_)
+    mapping = valve.data_mapping
+    stored = () if mapping is None else tuple(mapping.extra_inputs)
+    if not k:
+        if columns or ranges:
+            raise ParameterError(
+                f"--extra-input-col: {model_name} is a single-input model; it takes no extra inputs"
+            )
+        return None
+    if columns is None and not stored:
+        raise ParameterError(
+            f"--extra-input-col: {model_name} takes {plural(k, 'extra measured input')} and "
+            "does not name their columns; give --extra-input-col and --extra-input-range"
+        )
+    if columns is not None and len(columns) != k:
+        raise ParameterError(
+            f"--extra-input-col names {plural(len(columns), 'column')}; {model_name} takes "
+            f"{plural(k, 'extra input')}"
+        )
+    if ranges is None and not stored:
+        raise ParameterError(
+            f"--extra-input-range: {model_name} stores no ranges for its extra inputs; give "
+            "one per column"
+        )
+    if columns is not None and stored and say is not None:
+        say(
+            f"note: overriding the extra inputs of {model_name}: --extra-input-col "
+            f"{','.join(map(str, columns))} (model: {','.join(str(e.column) for e in stored)})"
+        )
+    use_cols = list(columns) if columns is not None else [e.column for e in stored]
+    use_ranges = list(ranges) if ranges is not None else [e.range for e in stored]
+    given = [True] * k if ranges is not None else [e.range_given for e in stored]
+    try:
+        return extra_input_signals(
+            ds, use_cols, use_ranges, given=given, option=OPTION, range_option=RANGE_OPTION
+        )
+    except DataError as exc:
+        if columns is None:  # the stored column is missing: say the model asked for it
+            raise DataError(f"{exc} (the extra input of {model_name})", params=exc.params) from None
+        raise
