@@ -243,9 +243,13 @@ CATEGORIES: dict[str, str] = {
     # simulate
     "_simulate.add_parser": P,
     "_simulate._fault_arg": P,
-    "_simulate._input_signal": L,  # which excitation, the filtered one's cutoff
-    "_simulate._faults": L,  # the fault list of three options, each kind once
-    "_simulate.run": L,  # the record: input as pressure, time axis, the written columns
+    "_simulate._input_signal": G,
+    # the three fault options in one list; valve.simulate refuses a kind twice itself,
+    # this says it in the options' words
+    "_simulate._faults": G,
+    # ValveParams from the options, simulate, the file (the input as pressure: one line
+    # of the valve's own input_low_kpa and input_span_kpa), what it wrote
+    "_simulate.run": G,
     # tables of reproduce and demo
     "_tables._pct": F,
     "_tables.format_table1": F,

@@ -74,3 +74,23 @@ def test_steps_and_ramp():
 def test_bad_parameters_are_named(call, name):
     with pytest.raises(ParameterError, match=name):
         call()
+
+
+def test_excitation_signal_is_the_named_generator_with_its_holds() -> None:
+    from valvewatch.excitation import EXCITATIONS, excitation_signal
+
+    assert EXCITATIONS == ("band-limited", "filtered", "multilevel")
+    np.testing.assert_array_equal(
+        excitation_signal("band-limited", 500, min_hold=3, max_hold=9, rng=4),
+        band_limited_uniform(500, min_hold=3, max_hold=9, rng=4),
+    )
+    np.testing.assert_array_equal(
+        excitation_signal("filtered", 500, min_hold=5, max_hold=35, rng=4),
+        filtered_uniform(500, cutoff=0.05, rng=4),
+    )
+    np.testing.assert_array_equal(
+        excitation_signal("multilevel", 500, rng=4),
+        multilevel(500, min_hold=5, max_hold=30, rng=4),
+    )
+    with pytest.raises(ParameterError, match="'kind' parameter"):
+        excitation_signal("white", 10)

@@ -14,7 +14,9 @@ from ._rng import RngLike, as_generator
 from ._validation import FINITE, Interval, check, require
 
 __all__ = [
+    "EXCITATIONS",
     "band_limited_uniform",
+    "excitation_signal",
     "filtered_uniform",
     "multilevel",
     "ramp",
@@ -184,3 +186,36 @@ def multilevel(
     shifts = g.integers(1, n_levels, size=holds.size - 1)
     idx[1:] = (idx[0] + np.cumsum(shifts)) % n_levels
     return _held(grid[idx], holds, n)
+
+
+#: The random signals :func:`excitation_signal` makes by name (``simulate --excitation``).
+EXCITATIONS = ("band-limited", "filtered", "multilevel")
+
+
+def excitation_signal(
+    kind: str, n: int, *, min_hold: int = 5, max_hold: int = 30, rng: RngLike = None
+) -> NDArray[np.float64]:
+    """A random input signal of ``n`` samples named by ``kind``, over 0..1.
+
+    Parameters
+    ----------
+    kind : {"band-limited", "filtered", "multilevel"}
+        :func:`band_limited_uniform` (the paper's), :func:`filtered_uniform` with its
+        cutoff at ``2 / (min_hold + max_hold)`` of Nyquist (the band the holds give),
+        or :func:`multilevel`.
+    n : int
+        Samples.
+    min_hold, max_hold : int
+        Shortest and longest hold of a level, samples.
+    rng : int, Generator or None
+        The random numbers.
+
+    >>> excitation_signal("band-limited", 4, rng=0).shape
+    (4,)
+    """
+    require(kind in EXCITATIONS, "kind", f"one of {', '.join(EXCITATIONS)}", kind)
+    if kind == "band-limited":
+        return band_limited_uniform(n, min_hold=min_hold, max_hold=max_hold, rng=rng)
+    if kind == "filtered":
+        return filtered_uniform(n, cutoff=2.0 / (min_hold + max_hold), rng=rng)
+    return multilevel(n, min_hold=min_hold, max_hold=max_hold, rng=rng)

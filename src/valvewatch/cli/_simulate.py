@@ -27,7 +27,7 @@ from ._common import (
 )
 from ._loop_simulate import add_loop_options, run_loop
 
-EXCITATIONS = ("band-limited", "filtered", "multilevel")
+EXCITATIONS = excitation.EXCITATIONS
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -201,14 +201,9 @@ def _input_signal(args: argparse.Namespace, rng: np.random.Generator) -> np.ndar
         raise ParameterError(
             f"--min-hold ({args.min_hold}) must not exceed --max-hold ({args.max_hold})"
         )
-    n = args.samples
-    if args.excitation == "band-limited":
-        return excitation.band_limited_uniform(
-            n, min_hold=args.min_hold, max_hold=args.max_hold, rng=rng
-        )
-    if args.excitation == "filtered":
-        return excitation.filtered_uniform(n, cutoff=2.0 / (args.min_hold + args.max_hold), rng=rng)
-    return excitation.multilevel(n, min_hold=args.min_hold, max_hold=args.max_hold, rng=rng)
+    return excitation.excitation_signal(
+        args.excitation, args.samples, min_hold=args.min_hold, max_hold=args.max_hold, rng=rng
+    )
 
 
 def _faults(args: argparse.Namespace) -> list[FaultSpec]:
