@@ -116,9 +116,7 @@ CATEGORIES: dict[str, str] = {
     "_detect.run": G,
     # detect with a residual bank
     "_detect_bank._check_options": G,
-    "_detect_bank._member_result": L,  # one member's detection, its window checked
-    "_detect_bank.bank_results": L,  # every member on the record, windows must agree
-    "_detect_bank._windows": L,  # the bank's verdict: a window is faulty when any fires
+    "_detect_bank.bank_results": G,
     "_detect_bank._summary": F,
     "_detect_bank._when": F,
     "_detect_bank._table": F,

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import DataError, ParameterError
+from .._errors import ParameterError
 from ..detection import DetectionResult
-from ..pipeline import detect_record, verdicts
+from ..pipeline import bank_windows, detect_bank
 from ..report import dumps
 from ._common import load_record
 from ._extra_inputs import extra_for_model
@@ -44,60 +44,16 @@ def _check_options(args: argparse.Namespace, window: int) -> None:
         )
 
 
-def _member_result(args: argparse.Namespace, member: Any) -> DetectionResult:
-    where = f"{args.model} (residual {member.name})"
-    rec = load_record(args, args.data, model=member.model, model_path=where)
-    ev = extra_for_model(args, member.model, rec, where)
-    window = member.model.window
-    longest = max(b - a for a, b in rec.segments)
-    if longest < window:
-        raise DataError(
-            f"{args.data}: no window of {window} samples fits in the record for the "
-            f"residual {member.name} (longest contiguous stretch {longest} samples)"
-        )
-    found = detect_record(
-        member.model, rec, step=args.step, extra=ev, names=(args.model, args.data)
-    )
-    return found.result
-
-
 def bank_results(args: argparse.Namespace, bank: Any) -> dict[str, DetectionResult]:
-    """Each member's detection on DATA; their windows must be the same."""
-    results = {m.name: _member_result(args, m) for m in bank.members}
-    first = next(iter(results.values()))
-    for name, res in results.items():
-        if not (
-            np.array_equal(res.energies.start, first.energies.start)
-            and np.array_equal(res.energies.end, first.energies.end)
-        ):
-            raise DataError(
-                f"{args.data}: the residual {name} is scored on other windows than "
-                f"{bank.names[0]} (its columns have other gaps or segments); every residual "
-                "of a bank must see the same samples"
-            )
-    return results
+    """Each member's detection on DATA (:func:`valvewatch.pipeline.detect_bank`), its
+    record read with its data mapping and the data options."""
 
+    def read(member: Any) -> tuple[Any, Any]:
+        where = f"{args.model} (residual {member.name})"
+        rec = load_record(args, args.data, model=member.model, model_path=where)
+        return rec, extra_for_model(args, member.model, rec, where)
 
-def _windows(results: dict[str, DetectionResult]) -> list[dict[str, Any]]:
-    per = {k: r.windows() for k, r in results.items()}
-    first = next(iter(per.values()))
-    out = []
-    for i, w in enumerate(first):
-        fired = [k for k in per if per[k][i]["faulty"]]
-        out.append(
-            {
-                "start": w["start"],
-                "end": w["end"],
-                "start_time": w["start_time"],
-                "end_time": w["end_time"],
-                "energy_residual": {k: per[k][i]["energy_residual"] for k in per},
-                "score": {k: per[k][i]["score"] for k in per},
-                "fired": fired,
-                "faulty": bool(fired),
-                "verdict": verdicts([bool(fired)])[0],
-            }
-        )
-    return out
+    return detect_bank(bank, read, step=args.step, names=(args.model, args.data))
 
 
 def _summary(
@@ -182,7 +138,7 @@ def run_bank(args: argparse.Namespace, valve: Any) -> int:
     _check_options(args, bank.window)
     info(args, f"detecting on {args.data} with the residuals {', '.join(bank.names)}")
     results = bank_results(args, bank)
-    rows = _windows(results)
+    rows = bank_windows(results)
     s = _summary(args, bank, results, rows)
     if args.json:
         print(dumps({"windows": rows, "summary": s}))

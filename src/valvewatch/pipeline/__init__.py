@@ -14,6 +14,8 @@ one way:
   :func:`check_training_data` and :func:`check_fit`);
 - choosing what a record is scored with (:func:`choose_rule`, :class:`RuleChoice`,
   :func:`read_rule_file`) and checking that its windows fit (:func:`check_record_windows`);
+- a residual bank beside one record (:func:`detect_bank`, its verdicts combined by
+  :func:`bank_windows`);
 - predicting one record, segment by segment (:func:`predict_record`,
   :class:`RecordPrediction`);
 - detecting on one record (:func:`detect_record` with a
@@ -35,6 +37,7 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_attributes
 
 if TYPE_CHECKING:
+    from ._bank import bank_windows, detect_bank
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
@@ -75,6 +78,8 @@ if TYPE_CHECKING:
 #: used, so ``detect`` on a plain record imports neither the training path (scipy,
 #: numba) nor the fleet's record reader (pandas).
 _WHERE = {
+    "bank_windows": "._bank",
+    "detect_bank": "._bank",
     "RecordDetection": "._detect",
     "detect_record": "._detect",
     "time_axis": "._detect",
@@ -148,12 +153,14 @@ __all__ = [
     "TrainingMinimum",
     "TrainingSettings",
     "ValveRecord",
+    "bank_windows",
     "check_fit",
     "check_limits",
     "check_record_windows",
     "check_training_data",
     "choose_rule",
     "data_mapping",
+    "detect_bank",
     "detect_record",
     "diagnose_detected",
     "extra_input_mapping",
