@@ -23,11 +23,12 @@ import pandas as pd
 from .._errors import DataError
 from ..data import Dataset, extra_input_signals
 from ..diagnosis import PhysicalFit
-from ..model import ExtraInput, ValveModel
+from ..model import ValveModel
 from ..pipeline import (
     WINDOW_COLUMNS,
     ValveRecord,
     detect_record,
+    extra_input_mapping,
     read_valve_record,
     train_valve_model,
     window_frame,
@@ -119,12 +120,7 @@ def train_valve(row: ValveRow) -> ValveTraining:
     if trained.extra is not None:  # the columns and ranges that detect_valve reads with
         st = trained.extra[0]
         fr = model.fit_result_ = fr.with_notes(
-            extra_inputs=[
-                ExtraInput(c, n, u, r, g).to_dict()
-                for c, n, u, r, g in zip(
-                    st.columns, st.names, st.units, st.ranges, st.given, strict=True
-                )
-            ]
+            extra_inputs=[e.to_dict() for e in extra_input_mapping(st)]
         )
     if cal.rule is None:
         raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
