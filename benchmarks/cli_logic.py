@@ -157,8 +157,6 @@ CATEGORIES: dict[str, str] = {
     "_history.run": F,
     # inspect
     "_inspect.add_parser": P,
-    "_inspect._stats": L,  # min, max, mean, std of a signal
-    "_inspect.summary": L,  # a record's statistics and segment lengths (inspect --json)
     "_inspect._signal_line": F,
     "_inspect.run": F,
     "_limit_option.limit_arg": P,

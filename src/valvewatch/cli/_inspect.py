@@ -7,9 +7,7 @@ import json
 import textwrap
 from typing import Any
 
-import numpy as np
-
-from ..data import Dataset
+from ..data import record_summary
 from ._common import add_data_options, load_record
 
 
@@ -53,43 +51,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
-def _stats(x: np.ndarray) -> dict[str, float]:
-    return {
-        "min": float(np.min(x)),
-        "max": float(np.max(x)),
-        "mean": float(np.mean(x)),
-        "std": float(np.std(x)),
-    }
-
-
-def summary(ds: Dataset) -> dict[str, Any]:
-    """What ``inspect --json`` prints: the read report plus signal statistics."""
-    assert ds.report is not None and ds.time_s is not None
-    out = ds.report.to_dict()
-    lengths = [b - a for a, b in ds.segments]
-    out["duration_s"] = float(ds.time_s[-1] - ds.time_s[0]) if ds.n_samples > 1 else 0.0
-    # what the command uses (after --start/--end); "samples"/"segments" describe the file
-    out["selected_samples"] = ds.n_samples
-    out["selected_segments"] = [list(seg) for seg in ds.segments]
-    out["segment_lengths"] = {"count": len(lengths), "min": min(lengths), "max": max(lengths)}
-    out["input"] = {
-        "column": ds.input_name,
-        "range": [ds.input_map.low, ds.input_map.high],
-        "unit": ds.input_map.unit,
-        "engineering": _stats(ds.input_eng),
-        "normalised": _stats(ds.u),
-    }
-    if ds.y is not None:
-        out["output"] = {
-            "column": ds.output_name,
-            "range": [ds.output_map.low, ds.output_map.high],
-            "unit": ds.output_map.unit,
-            "engineering": _stats(ds.output_eng),
-            "normalised": _stats(ds.y),
-        }
-    return out
-
-
 def _signal_line(role: str, s: dict[str, Any]) -> str:
     unit = f" {s['unit']}" if s["unit"] and s["unit"] != "fraction" else ""
     e, n = s["engineering"], s["normalised"]
@@ -103,7 +64,7 @@ def _signal_line(role: str, s: dict[str, Any]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     ds = load_record(args, args.data, require_output=not args.no_output)
-    s = summary(ds)
+    s = record_summary(ds)
     if args.json:
         print(json.dumps(s, indent=None, sort_keys=False))
         return 0

@@ -26,6 +26,7 @@ from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
 from ._options import ReadOptions, read_options
 from ._report import ReadReport
+from ._summary import record_summary
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES, resample_one
 
 __all__ = [
@@ -60,6 +61,7 @@ __all__ = [
     "read_options",
     "read_raw_table",
     "read_table",
+    "record_summary",
     "resample_one",
     "write_dataset",
     "write_table",
