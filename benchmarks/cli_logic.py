@@ -93,7 +93,7 @@ CATEGORIES: dict[str, str] = {
     # data options
     "_data_options.GivenStore.__call__": P,
     "_data_options.add_data_options": P,
-    "_data_options.read_options": L,  # a model's stored read options merged with given ones
+    "_data_options.read_options": G,
     "_data_options._shown": F,
     "_data_options.mapped_options": G,
     "_data_options.load_record": G,

@@ -5,11 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from valvewatch import DataError, ParameterError
+from valvewatch import DataError, ModelFileError, ParameterError
 from valvewatch.data import Dataset, ExtraSignals, ReadOptions, read_dataset
 from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import ExtraInput, NarxPredictor, ValveModel
-from valvewatch.pipeline import data_mapping, extra_input_mapping, extra_inputs_for
+from valvewatch.pipeline import (
+    data_mapping,
+    extra_input_mapping,
+    extra_inputs_for,
+    mapped_read_options,
+)
 
 
 def test_the_mapping_holds_the_ranges_and_dt_in_effect_and_the_records_span(tmp_path):
@@ -90,3 +95,28 @@ def test_extra_inputs_that_do_not_fit_the_model_are_refused(two_input, small_mod
     bare = Dataset(u=ds.u, y=ds.y, dt=0.1, source="r.csv")
     with pytest.raises(DataError, match=r"\(the extra input of MODEL\)"):
         extra_inputs_for(valve, bare)
+
+
+def test_a_mapping_read_options_are_the_defaults_and_changes_override_them() -> None:
+    stored = {"input_col": "CV", "input_range": (0.0, 100.0), "input_unit": "%", "dt": 1.0}
+    opts = mapped_read_options(stored)
+    assert (opts.input_col, opts.input_range, opts.input_unit, opts.dt) == ("CV", (0, 100), "%", 1)
+    assert opts.start is None and opts.end is None
+    moved = mapped_read_options(stored, {"input_col": "OP", "start": 60.0})
+    assert (moved.input_col, moved.input_range, moved.start) == ("OP", (0.0, 100.0), 60.0)
+    # a unit without its range: the unit's own range applies, not the stored one
+    assert mapped_read_options(stored, {"input_unit": "mA"}).input_range is None
+    both = mapped_read_options(stored, {"input_unit": "mA", "input_range": (4.0, 20.0)})
+    assert both.input_range == (4.0, 20.0)
+    assert mapped_read_options(stored, base={"time_col": "t"}).time_col == "t"
+    assert (
+        mapped_read_options({**stored, "time_col": "ts"}, base={"time_col": "t"}).time_col == "ts"
+    )
+
+
+def test_a_bad_stored_field_is_the_model_files_and_a_bad_change_the_callers() -> None:
+    with pytest.raises(ModelFileError, match=r"^v\.json: field 'data\.read_options\.dt'"):
+        mapped_read_options({"dt": -1.0}, model_name="v.json")
+    with pytest.raises(ParameterError) as info:
+        mapped_read_options({"dt": 1.0}, {"dt": -1.0})
+    assert not isinstance(info.value, ModelFileError) and "dt" in info.value.params

@@ -8,7 +8,6 @@ from collections.abc import Mapping
 from dataclasses import fields
 from typing import Any
 
-from .._errors import ModelFileError, ParameterError
 from ..data import (
     DEFAULT_INPUT,
     DEFAULT_MAX_GAP_SAMPLES,
@@ -23,6 +22,7 @@ from ..data import (
     ReadOptions,
     read_dataset,
 )
+from ..pipeline import mapped_read_options
 from ._args import delimiter_text, nonneg_float, positive_float, text_list, value_range
 from ._flags import flag_of
 from ._output import info
@@ -283,19 +283,9 @@ def read_options(
     if stored is None:
         return ReadOptions(**given)
     explicit = set(getattr(args, GIVEN, ())) & set(given)
-    # a field the mapping does not hold (one it never stored) keeps the command's value
-    merged = {**given, **stored, **{k: given[k] for k in explicit}}
-    for sig in ("input", "output"):
-        if f"{sig}_unit" in explicit and f"{sig}_range" not in explicit:
-            merged[f"{sig}_range"] = None
-    merged["start"], merged["end"] = given.get("start"), given.get("end")
-    try:
-        return ReadOptions(**merged)
-    except ParameterError as exc:
-        if set(exc.params) & explicit:
-            raise
-        name = exc.params[0] if exc.params else "?"
-        raise ModelFileError(f"{model}: field 'data.read_options.{name}': {exc}") from None
+    changes = {k: given[k] for k in explicit}
+    changes["start"], changes["end"] = given.get("start"), given.get("end")
+    return mapped_read_options(stored, changes, base=given, model_name=model)
 
 
 def _shown(v: Any) -> str:

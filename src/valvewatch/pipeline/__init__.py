@@ -41,7 +41,12 @@ if TYPE_CHECKING:
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
-    from ._mapping import data_mapping, extra_input_mapping, extra_inputs_for
+    from ._mapping import (
+        data_mapping,
+        extra_input_mapping,
+        extra_inputs_for,
+        mapped_read_options,
+    )
     from ._predict import RecordPrediction, predict_record
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
@@ -93,6 +98,7 @@ _WHERE = {
     "data_mapping": "._mapping",
     "extra_input_mapping": "._mapping",
     "extra_inputs_for": "._mapping",
+    "mapped_read_options": "._mapping",
     "RecordPrediction": "._predict",
     "predict_record": "._predict",
     "ValveRecord": "._records",
@@ -168,6 +174,7 @@ __all__ = [
     "forecast_limits",
     "healthy_fit",
     "judge_record",
+    "mapped_read_options",
     "physical_fit_of",
     "predict_record",
     "read_rule_file",

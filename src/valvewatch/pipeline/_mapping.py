@@ -5,16 +5,16 @@
 columns, ranges in effect, sample time, extra inputs); a model trained from Python
 stores the same with ``valve.replace(data_mapping=data_mapping(...))``.
 :func:`extra_inputs_for` reads a new record's extra measured inputs as the mapping
-says (or as given).
+says (or as given), and :func:`mapped_read_options` the record itself.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from datetime import datetime, timedelta
 from typing import TYPE_CHECKING, Any
 
-from .._errors import DataError, ParameterError
+from .._errors import DataError, ModelFileError, ParameterError
 from .._words import plural
 from ..data import Dataset, ExtraSignals, ReadOptions, extra_input_signals
 from ..model import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
@@ -22,7 +22,7 @@ from ..model import MAPPED_OPTIONS, DataMapping, ExtraInput, TrainingRecord
 if TYPE_CHECKING:
     from ..model import ValveModel
 
-__all__ = ["data_mapping", "extra_input_mapping", "extra_inputs_for"]
+__all__ = ["data_mapping", "extra_input_mapping", "extra_inputs_for", "mapped_read_options"]
 
 #: The command-line options of :func:`extra_inputs_for`'s columns and ranges.
 OPTION, RANGE_OPTION = "extra_input_col", "extra_input_range"
@@ -182,3 +182,50 @@ def extra_inputs_for(
         if columns is None:  # the stored column is missing: say the model asked for it
             raise DataError(f"{exc} (the extra input of {model_name})", params=exc.params) from None
         raise
+
+
+def mapped_read_options(
+    stored: Mapping[str, Any],
+    changes: Mapping[str, Any] | None = None,
+    *,
+    base: Mapping[str, Any] | None = None,
+    model_name: str = "MODEL",
+) -> ReadOptions:
+    """The :class:`~valvewatch.data.ReadOptions` of a model's data mapping, with changes.
+
+    Parameters
+    ----------
+    stored : mapping
+        The read options the mapping stores (``DataMapping.read_options``).
+    changes : mapping or None
+        Fields that override the stored ones. A unit changed without its range drops
+        the stored range of that signal (the unit's range applies). ``start`` and
+        ``end`` are never the mapping's: they are taken from here (default: the whole
+        record).
+    base : mapping or None
+        Values of the fields the mapping does not hold (one it never stored); default:
+        :class:`ReadOptions`' defaults.
+    model_name : str
+        The model's file, for messages.
+
+    Raises
+    ------
+    ParameterError
+        A field of ``changes`` is not accepted.
+    ModelFileError
+        The stored options, with the changes, do not make a ReadOptions (naming the
+        model file and the field).
+    """
+    changes = dict(changes or {})
+    merged = {**dict(base or {}), **stored, **changes}
+    for sig in ("input", "output"):
+        if f"{sig}_unit" in changes and f"{sig}_range" not in changes:
+            merged[f"{sig}_range"] = None
+    merged["start"], merged["end"] = changes.get("start"), changes.get("end")
+    try:
+        return ReadOptions(**merged)
+    except ParameterError as exc:
+        if set(exc.params) & set(changes):
+            raise
+        name = exc.params[0] if exc.params else "?"
+        raise ModelFileError(f"{model_name}: field 'data.read_options.{name}': {exc}") from None
