@@ -267,7 +267,7 @@ CATEGORIES: dict[str, str] = {
     "_train.add_parser": P,
     "_train.settings_of": G,
     "_train._minimum": G,
-    "_train._records": L,  # files read, joined, validation held out, too-short refused
+    "_train._records": G,
     "_train.fit_from_args": G,
     "_train._describe": F,
     "_train.run": F,
@@ -280,7 +280,6 @@ CATEGORIES: dict[str, str] = {
     "_train_bank._member_line": F,
     "_train_bank.run_bank": L,  # every member trained, the bank's rule at rate / members
     # training records
-    "_train_records.split_record": G,
     "_train_records.pieces_of": G,
     "_train_records._eng": F,
     "_train_records.names_of": G,

@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from .._errors import DataError, ParameterError
+from .._errors import ParameterError
 from .._words import plural
 from ..data import Dataset, join_records
 from ..detection import DEFAULT_WINDOW, ToleranceThreshold
@@ -19,6 +19,7 @@ from ..pipeline import (
     TrainingSettings,
     data_mapping,
     extra_input_mapping,
+    split_training_record,
     train_valve_model,
     training_minimum,
 )
@@ -39,11 +40,10 @@ from ._train_bank import add_bank_options, run_bank
 from ._train_records import (
     check_data,
     names_of,
-    split_record,
     with_output,
 )
 
-__all__ = ["add_parser", "fit_from_args", "run", "settings_of", "split_record"]
+__all__ = ["add_parser", "fit_from_args", "run", "settings_of"]
 
 #: Every training flag's default is the setting's (the manifest's empty cells take the same).
 _DEFAULT = TrainingSettings()
@@ -307,19 +307,20 @@ def _records(
     vfiles = None if args.validation is None else names_of(args.validation)
     names = ", ".join(files)
     ds = join_records([with_output(load_record(args, f)) for f in files])
+    val = None
     if vfiles is not None:
-        train = ds
         val = join_records([with_output(load_record(args, f)) for f in vfiles])
         how = f"validation record {', '.join(vfiles)}"
     else:
-        if ds.n_samples < minimum.total(args.val_fraction):
-            raise DataError(
-                f"{names}: too few samples to train on: {ds.n_samples} samples; "
-                f"{minimum.describe(args.val_fraction)}; give a longer record or a separate "
-                "--validation FILE"
-            )
-        train, val = split_record(ds, args.val_fraction, min_len)
         how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
+    train, val = split_training_record(
+        ds,
+        val,
+        val_fraction=args.val_fraction,
+        minimum=minimum,
+        min_len=min_len,
+        source=names,
+    )
     check_data(args, train, val, minimum, min_len)
     info(
         args,

@@ -18,17 +18,8 @@ __all__ = [
     "check_data",
     "names_of",
     "pieces_of",
-    "split_record",
     "with_output",
 ]
-
-
-def split_record(ds: Dataset, val_fraction: float, min_len: int) -> tuple[Dataset, Dataset]:
-    """Training part and held-out validation part (the last ``val_fraction`` of the samples)."""
-    try:
-        return ds.hold_out(val_fraction, min_len)
-    except DataError as exc:
-        raise ParameterError(f"{exc}; give --validation FILE") from None
 
 
 def pieces_of(ds: Dataset, min_len: int) -> tuple[list[np.ndarray], list[np.ndarray]]:

@@ -11,7 +11,8 @@ one way:
 - training one valve (:class:`TrainingSettings`, the one typed object of a training's
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
-  :func:`check_training_data` and :func:`check_fit`);
+  :func:`check_training_data` and :func:`check_fit`, its validation part held out by
+  :func:`split_training_record`);
 - choosing what a record is scored with (:func:`choose_rule`, :class:`RuleChoice`,
   :func:`read_rule_file`) and checking that its windows fit (:func:`check_record_windows`);
 - a residual bank beside one record (:func:`detect_bank`, its verdicts combined by
@@ -66,6 +67,7 @@ if TYPE_CHECKING:
         TrainingMinimum,
         check_fit,
         check_training_data,
+        split_training_record,
         training_minimum,
     )
     from ._windows import (
@@ -123,6 +125,7 @@ _WHERE = {
     "TrainingMinimum": "._training_data",
     "check_fit": "._training_data",
     "check_training_data": "._training_data",
+    "split_training_record": "._training_data",
     "training_minimum": "._training_data",
     "NOT_JUDGED": "._windows",
     "VERDICTS": "._windows",
@@ -182,6 +185,7 @@ __all__ = [
     "routine_detector",
     "routine_section",
     "routine_summary",
+    "split_training_record",
     "time_axis",
     "train_valve_model",
     "training_minimum",

@@ -29,13 +29,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._errors import DataError, ParameterError
 from ..detection import DEFAULT_WINDOW, min_calibration_windows, residual, start_samples
+
+if TYPE_CHECKING:
+    from ..data import Dataset
 
 __all__ = [
     "CONSTANT_SPAN",
@@ -45,6 +48,7 @@ __all__ = [
     "TrainingMinimum",
     "check_fit",
     "check_training_data",
+    "split_training_record",
     "training_minimum",
 ]
 
@@ -380,3 +384,52 @@ def check_fit(
             "trust detections made with this model"
         )
     return FitCheck(fit, ratio, warning)
+
+
+def split_training_record(
+    ds: Dataset,
+    validation: Dataset | None = None,
+    *,
+    val_fraction: float,
+    minimum: TrainingMinimum,
+    min_len: int,
+    source: str | None = None,
+) -> tuple[Dataset, Dataset]:
+    """The training and validation records: ``validation`` when given, else the last
+    ``val_fraction`` of ``ds`` held out (:meth:`~valvewatch.data.Dataset.hold_out`).
+
+    Parameters
+    ----------
+    ds : Dataset
+        The training record (all of it trained on when ``validation`` is given).
+    validation : Dataset or None
+        A separate validation record.
+    val_fraction : float
+        Without ``validation``: the fraction at the end of ``ds`` held out.
+    minimum : TrainingMinimum
+        What training needs (:func:`training_minimum`); ``ds`` must hold its
+        ``total(val_fraction)`` samples.
+    min_len : int
+        The shortest usable piece of a segment (``TrainingSettings.min_piece``).
+    source : str or None
+        The record's file(s), for messages (default: its source).
+
+    Raises
+    ------
+    DataError
+        ``ds`` is too short to hold out ``val_fraction`` of it.
+    ParameterError
+        The held-out part leaves no usable piece on either side.
+    """
+    if validation is not None:
+        return ds, validation
+    if ds.n_samples < minimum.total(val_fraction):
+        raise DataError(
+            f"{ds.source if source is None else source}: too few samples to train on: "
+            f"{ds.n_samples} samples; {minimum.describe(val_fraction)}; give a longer record "
+            "or a separate --validation FILE"
+        )
+    try:
+        return ds.hold_out(val_fraction, min_len)
+    except DataError as exc:
+        raise ParameterError(f"{exc}; give --validation FILE") from None
