@@ -217,7 +217,7 @@ CATEGORIES: dict[str, str] = {
     "_reproduce.get_predictor": G,
     "_reproduce._json_out": G,
     "_reproduce._write_json": F,
-    "_reproduce._check_counts": L,  # sizing: samples per trial for the memory cap
+    "_reproduce._check_counts": G,
     "_reproduce.run_table1": G,
     "_reproduce.run_small_faults": G,
     "_reproduce._png": G,

@@ -15,6 +15,7 @@ import pytest
 from valvewatch import ParameterError
 from valvewatch.evaluation import (
     PAPER_FAULTS,
+    PaperSetup,
     PhysicalPredictor,
     fault_label,
     fig3_data,
@@ -98,3 +99,8 @@ def test_figure_data():
 def test_fault_labels():
     assert fault_label(FaultSpec("friction", 0.06)) == "friction 5 % -> 6 %"
     assert fault_label(FaultSpec("pressure_offset", -2.0)) == "-2 kPa input offset"
+
+
+def test_a_trial_simulates_its_warmup_and_its_window() -> None:
+    assert PaperSetup().trial_samples == 210
+    assert PaperSetup(warmup=0, window=100).trial_samples == 100

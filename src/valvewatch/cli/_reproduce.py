@@ -345,7 +345,7 @@ def _write_json(args: argparse.Namespace, out: Path | None, obj: dict[str, Any])
 
 def _check_counts(args: argparse.Namespace, *options: str) -> None:
     """Refuse, before any work, trial counts whose trials would not fit in memory."""
-    per_trial = PaperSetup(warmup=getattr(args, "warmup", 50)).window + getattr(args, "warmup", 50)
+    per_trial = PaperSetup(warmup=getattr(args, "warmup", 50)).trial_samples
     for opt in options:
         check_trials(getattr(args, opt), per_trial, "--" + opt.replace("_", "-"))
 

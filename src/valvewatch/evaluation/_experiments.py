@@ -111,6 +111,11 @@ class PaperSetup:
         d["params"] = asdict(self.params)
         return d
 
+    @property
+    def trial_samples(self) -> int:
+        """Samples simulated per trial: its warm-up and its window."""
+        return self.warmup + self.window
+
     def trial_options(self) -> dict[str, Any]:
         """The keyword arguments of :func:`simulate_trials` for trials of this plant."""
         return {
