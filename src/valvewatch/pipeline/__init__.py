@@ -7,7 +7,8 @@ one way:
 - reading a valve's records (:func:`read_valve_record`: several files joined in time
   order, each at least one segment);
 - the data mapping a model stores, so that a new record is read as its training
-  record was (:func:`data_mapping`, :func:`extra_input_mapping`);
+  record was (:func:`data_mapping`, :func:`extra_input_mapping`), its read options
+  (:func:`mapped_read_options`) and extra measured inputs (:func:`extra_inputs_for`);
 - training one valve (:class:`TrainingSettings`, the one typed object of a training's
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
