@@ -19,12 +19,14 @@ from ._io import (
     write_dataset,
     write_table,
 )
+from ._join import join_records
 from ._loop import AUTO_MODES, INTEGRATING_LOOP_TYPES, LOOP_TYPES, LoopRecord, loop_type_of_tag
 from ._loop_read import read_loop
 from ._mat import CHANNELS as MAT_CHANNELS
 from ._missing import MISSING_TOKENS, STATUS_TEXTS
 from ._options import ReadOptions, read_options
 from ._report import ReadReport
+from ._summary import record_summary
 from ._time import DUPLICATE_POLICIES, RESAMPLE_POLICIES, resample_one
 
 __all__ = [
@@ -52,12 +54,14 @@ __all__ = [
     "ReadOptions",
     "ReadReport",
     "extra_input_signals",
+    "join_records",
     "loop_type_of_tag",
     "read_dataset",
     "read_loop",
     "read_options",
     "read_raw_table",
     "read_table",
+    "record_summary",
     "release_reader_memory",
     "resample_one",
     "write_dataset",

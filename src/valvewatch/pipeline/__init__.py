@@ -6,10 +6,20 @@ one way:
 
 - reading a valve's records (:func:`read_valve_record`: several files joined in time
   order, each at least one segment);
+- the data mapping a model stores, so that a new record is read as its training
+  record was (:func:`data_mapping`, :func:`extra_input_mapping`), its read options
+  (:func:`mapped_read_options`) and extra measured inputs (:func:`extra_inputs_for`);
 - training one valve (:class:`TrainingSettings`, the one typed object of a training's
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
-  :func:`check_training_data` and :func:`check_fit`);
+  :func:`check_training_data` and :func:`check_fit`, its validation part held out by
+  :func:`split_training_record`);
+- choosing what a record is scored with (:func:`choose_rule`, :class:`RuleChoice`,
+  :func:`read_rule_file`) and checking that its windows fit (:func:`check_record_windows`);
+- a residual bank beside one record (:func:`detect_bank`, its verdicts combined by
+  :func:`bank_windows`);
+- predicting one record, segment by segment (:func:`predict_record`,
+  :class:`RecordPrediction`);
 - detecting on one record (:func:`detect_record` with a
   :class:`~valvewatch.model.ValveModel`), its windows in one schema
   (:data:`WINDOW_TYPES`; :data:`WINDOW_FIELDS`, :data:`WINDOW_COLUMNS` and the store's
@@ -30,11 +40,20 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_attributes
 
 if TYPE_CHECKING:
+    from ._bank import bank_windows, detect_bank
     from ._detect import RecordDetection, detect_record, time_axis
     from ._diagnosis import MAX_WINDOWS, DetectionDiagnosis, diagnose_detected, healthy_fit
     from ._limits import LimitForecast, check_limits, forecast_limits
+    from ._mapping import (
+        data_mapping,
+        extra_input_mapping,
+        extra_inputs_for,
+        mapped_read_options,
+    )
+    from ._predict import RecordPrediction, predict_record
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
+    from ._rules import RuleChoice, check_record_windows, choose_rule, read_rule_file
     from ._training import (
         MIN_PHYSICAL_FIT_PCT,
         TrainedValve,
@@ -50,6 +69,7 @@ if TYPE_CHECKING:
         TrainingMinimum,
         check_fit,
         check_training_data,
+        split_training_record,
         training_minimum,
     )
     from ._windows import (
@@ -70,6 +90,8 @@ if TYPE_CHECKING:
 #: used, so ``detect`` on a plain record imports neither the training path (scipy,
 #: numba) nor the fleet's record reader (pandas).
 _WHERE = {
+    "bank_windows": "._bank",
+    "detect_bank": "._bank",
     "RecordDetection": "._detect",
     "detect_record": "._detect",
     "time_axis": "._detect",
@@ -80,12 +102,22 @@ _WHERE = {
     "LimitForecast": "._limits",
     "check_limits": "._limits",
     "forecast_limits": "._limits",
+    "data_mapping": "._mapping",
+    "extra_input_mapping": "._mapping",
+    "extra_inputs_for": "._mapping",
+    "mapped_read_options": "._mapping",
+    "RecordPrediction": "._predict",
+    "predict_record": "._predict",
     "ValveRecord": "._records",
     "read_valve_record": "._records",
     "ROUTINE_VERSION": "._routine",
     "judge_record": "._routine",
     "routine_detector": "._routine",
     "routine_section": "._routine",
+    "RuleChoice": "._rules",
+    "check_record_windows": "._rules",
+    "choose_rule": "._rules",
+    "read_rule_file": "._rules",
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
@@ -98,6 +130,7 @@ _WHERE = {
     "TrainingMinimum": "._training_data",
     "check_fit": "._training_data",
     "check_training_data": "._training_data",
+    "split_training_record": "._training_data",
     "training_minimum": "._training_data",
     "NOT_JUDGED": "._windows",
     "VERDICTS": "._windows",
@@ -133,23 +166,36 @@ __all__ = [
     "FitCheck",
     "LimitForecast",
     "RecordDetection",
+    "RecordPrediction",
+    "RuleChoice",
     "TrainedValve",
     "TrainingMinimum",
     "TrainingSettings",
     "ValveRecord",
+    "bank_windows",
     "check_fit",
     "check_limits",
+    "check_record_windows",
     "check_training_data",
+    "choose_rule",
+    "data_mapping",
+    "detect_bank",
     "detect_record",
     "diagnose_detected",
+    "extra_input_mapping",
+    "extra_inputs_for",
     "forecast_limits",
     "healthy_fit",
     "judge_record",
+    "mapped_read_options",
     "physical_fit_of",
+    "predict_record",
+    "read_rule_file",
     "read_valve_record",
     "routine_detector",
     "routine_section",
     "routine_summary",
+    "split_training_record",
     "time_axis",
     "train_valve_model",
     "training_minimum",
