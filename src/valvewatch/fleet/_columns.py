@@ -26,6 +26,8 @@ __all__ = [
     "TRAIN_COLUMNS",
     "TrainOptions",
     "field_of",
+    "manifest_row_model",
+    "name_checker",
     "problems_of",
     "row_model",
 ]
@@ -196,12 +198,20 @@ MANIFEST_COLUMNS: tuple[str, ...] = ("valve", "path", *READ_COLUMNS, *TRAIN_COLU
 KNOWN_COLUMNS = frozenset(MANIFEST_COLUMNS)
 
 
-def _valve_name(text: str) -> str:
-    if not text:
-        raise ValueError("empty valve name")
-    if not _NAME.match(text):
-        raise ValueError("a valve name has only letters, digits, '.', '_' and '-' (it names files)")
-    return text
+def name_checker(noun: str) -> Callable[[str], str]:
+    """The converter of a manifest's name column (``valve``, ``loop``): a name that can
+    name files."""
+
+    def conv(text: str) -> str:
+        if not text:
+            raise ValueError(f"empty {noun} name")
+        if not _NAME.match(text):
+            raise ValueError(
+                f"a {noun} name has only letters, digits, '.', '_' and '-' (it names files)"
+            )
+        return text
+
+    return conv
 
 
 def _path(text: str) -> str:
@@ -239,31 +249,50 @@ def row_model() -> Any:
     field's default, None, which leaves the option's default), the checks across cells
     on the later cell of each pair; a :class:`pydantic.ValidationError` locates each problem by its
     field, which :func:`problems_of` says as the column."""
-    from pydantic import BeforeValidator, ConfigDict, Field, create_model, field_validator
+    from pydantic import field_validator
 
-    fields: dict[str, Any] = {
-        "valve": (Annotated[str, BeforeValidator(_valve_name)], Field(...)),
-        "path": (Annotated[str, BeforeValidator(_path)], Field(...)),
-    }
-    for col, (_, conv) in {**READ_COLUMNS, **TRAIN_COLUMNS}.items():
-        fields[field_of(col)] = (Annotated[Any, BeforeValidator(conv)], Field(None, alias=col))
-    return create_model(
+    return manifest_row_model(
         "ManifestRow",
-        __config__=ConfigDict(extra="forbid", frozen=True, populate_by_name=True),
-        __validators__={
+        "valve",
+        {**READ_COLUMNS, **TRAIN_COLUMNS},
+        {
             "_end": field_validator("train_end")(_end_after_start),
             "_ranges": field_validator("extra_input_range")(_one_range_per_column),
         },
+    )
+
+
+def manifest_row_model(
+    title: str,
+    name_col: str,
+    columns: dict[str, tuple[str, Callable[[str], Any]]],
+    validators: dict[str, Any] | None = None,
+) -> Any:
+    """A pydantic model of one row of a manifest whose rows are named by ``name_col``
+    and have a ``path`` and the option ``columns`` (column -> (option, converter))."""
+    from pydantic import BeforeValidator, ConfigDict, Field, create_model
+
+    fields: dict[str, Any] = {
+        name_col: (Annotated[str, BeforeValidator(name_checker(name_col))], Field(...)),
+        "path": (Annotated[str, BeforeValidator(_path)], Field(...)),
+    }
+    for col, (_, conv) in columns.items():
+        fields[field_of(col)] = (Annotated[Any, BeforeValidator(conv)], Field(None, alias=col))
+    return create_model(
+        title,
+        __config__=ConfigDict(extra="forbid", frozen=True, populate_by_name=True),
+        __validators__=validators or {},
         **fields,
     )
 
 
-def problems_of(exc: Any) -> list[tuple[str, str]]:
-    """(column, message) of each error of a row model's ValidationError."""
+def problems_of(exc: Any, name_col: str = "valve") -> list[tuple[str, str]]:
+    """(column, message) of each error of a row model's ValidationError (a field's
+    name said as its column: ``op_col`` is ``op-col``)."""
     out = []
     for e in exc.errors():
         loc = e.get("loc") or ()
-        col = str(loc[0] if loc else "valve")
+        col = str(loc[0] if loc else name_col)
         msg = str(e.get("msg", ""))
         msg = msg.removeprefix("Value error, ")
         out.append((col.replace("_", "-") if col not in KNOWN_COLUMNS else col, msg))

@@ -20,9 +20,10 @@ import hashlib
 import json
 import os
 import stat
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, TypeVar
 
 from .._errors import DataError, ParameterError
 from ..data import ReadOptions
@@ -47,6 +48,8 @@ __all__ = [
     "ManifestProblem",
     "TrainOptions",
     "ValveRow",
+    "check_cells",
+    "check_manifest",
     "read_manifest",
 ]
 
@@ -196,27 +199,47 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
         path that matches no file, a value an option does not accept. ``problems`` has
         them all, each with its line, column and value.
     """
+    p, valves = check_manifest(path, "valve", MANIFEST_COLUMNS, _check_row)
+    return Manifest(str(p), tuple(valves))
+
+
+R = TypeVar("R")
+#: Checks one row: (line, cells, the manifest's folder, names seen, problems) -> row or None.
+RowChecker = Callable[[int, dict[str, str], Path, dict[str, int], list[ManifestProblem]], R | None]
+
+
+def check_manifest(
+    path: str | os.PathLike[str],
+    name_col: str,
+    columns: Sequence[str],
+    check_row: RowChecker[R],
+) -> tuple[Path, list[R]]:
+    """Read a manifest CSV whose rows are named by ``name_col`` and check it whole.
+
+    The header must have ``name_col`` and ``path`` and only ``columns``; each row is
+    given to ``check_row``, which appends its problems. Returns the manifest's path and
+    the rows ``check_row`` accepted; a :class:`ManifestError` with every problem of every
+    row when there is any (a :class:`DataError` for a file that is no manifest at all).
+    """
     p = Path(path)
     rows = _rows(p, str(path))
     if not rows or not any(c.strip() for c in rows[0]):
-        raise DataError(f"{path}: the manifest is empty; it needs a header with valve,path")
+        raise DataError(f"{path}: the manifest is empty; it needs a header with {name_col},path")
     header = [c.strip() for c in rows[0]]
     problems: list[ManifestProblem] = []
-    for col in ("valve", "path"):
+    for col in (name_col, "path"):
         if col not in header:
             raise DataError(f"{path}: the manifest has no '{col}' column (header: {header})")
     for i, col in enumerate(header):
-        if col not in MANIFEST_COLUMNS:
+        if col not in columns:
             problems.append(
-                ManifestProblem(
-                    1, col, col, "unknown column; known: " + ", ".join(MANIFEST_COLUMNS)
-                )
+                ManifestProblem(1, col, col, "unknown column; known: " + ", ".join(columns))
             )
         elif header.index(col) != i:
             problems.append(ManifestProblem(1, col, col, "column given twice"))
     base = p.parent
     seen: dict[str, int] = {}
-    valves: list[ValveRow] = []
+    found: list[R] = []
     for line, raw in enumerate(rows[1:], start=2):
         if not any(c.strip() for c in raw):
             continue  # blank line
@@ -225,11 +248,11 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
                 ManifestProblem(line, "", ",".join(raw[len(header) :]), "more cells than columns")
             )
         cells = {h: (raw[i].strip() if i < len(raw) else "") for i, h in enumerate(header)}
-        row = _check_row(line, cells, base, seen, problems)
+        row = check_row(line, cells, base, seen, problems)
         if row is not None:
-            valves.append(row)
-    if not valves and not problems:
-        raise DataError(f"{path}: the manifest has no valve rows")
+            found.append(row)
+    if not found and not problems:
+        raise DataError(f"{path}: the manifest has no {name_col} rows")
     if problems:
         lines = {q.line for q in problems}
         raise ManifestError(
@@ -237,7 +260,52 @@ def read_manifest(path: str | os.PathLike[str]) -> Manifest:
             f"{len(lines)} line{'s' if len(lines) != 1 else ''} of the manifest; nothing was run",
             problems,
         )
-    return Manifest(str(p), tuple(valves))
+    return p, found
+
+
+def check_cells(
+    line: int,
+    cells: dict[str, str],
+    base: Path,
+    seen: dict[str, int],
+    problems: list[ManifestProblem],
+    *,
+    name_col: str,
+    model: Any,
+    known: frozenset[str],
+) -> tuple[Any, list[str]]:
+    """The checks every manifest row has: its cells through the row ``model`` (pydantic;
+    None when a cell is wrong), its name not seen before, and its ``path``'s files
+    (absolute, sorted); each problem appended to ``problems``, a row's in its cells' order."""
+    from pydantic import ValidationError
+
+    n_before = len(problems)
+
+    def bad(col: str, msg: str) -> None:
+        problems.append(ManifestProblem(line, col, cells.get(col, ""), msg))
+
+    given = {c: t for c, t in cells.items() if (t or c in (name_col, "path")) and c in known}
+    try:
+        row = model.model_validate(given)
+    except ValidationError as exc:
+        for col, msg in problems_of(exc, name_col):
+            bad(col, msg)
+        row = None
+    name = cells[name_col]
+    if row is not None or not any(q.column == name_col for q in problems[n_before:]):
+        if name in seen:
+            bad(name_col, f"duplicate {name_col} name (also on line {seen[name]})")
+        elif name:
+            seen[name] = line
+    files: list[str] = []
+    if cells["path"]:
+        files = _files(base, cells["path"])
+        if not files:
+            what = "no file matches the glob" if glob.has_magic(cells["path"]) else "no such file"
+            bad("path", f"{what} (relative to the manifest's folder)")
+    order = {c: i for i, c in enumerate(cells)}  # a row's problems in its cells' order
+    problems[n_before:] = sorted(problems[n_before:], key=lambda q: order.get(q.column, 0))
+    return row, [os.path.abspath(f) for f in files]
 
 
 def _check_row(
@@ -252,30 +320,10 @@ def _check_row(
     def bad(col: str, msg: str) -> None:
         problems.append(ManifestProblem(line, col, cells.get(col, ""), msg))
 
-    from pydantic import ValidationError
-
-    given = {c: t for c, t in cells.items() if (t or c in ("valve", "path")) and c in KNOWN_COLUMNS}
-    try:
-        row = row_model().model_validate(given)
-    except ValidationError as exc:
-        found = problems_of(exc)
-        for col, msg in found:
-            bad(col, msg)
-        row = None
-    name = cells["valve"]
-    if row is not None or not any(q.column == "valve" for q in problems[n_before:]):
-        if name in seen:
-            bad("valve", f"duplicate valve name (also on line {seen[name]})")
-        elif name:
-            seen[name] = line
-    files: list[str] = []
-    if cells["path"]:
-        files = _files(base, cells["path"])
-        if not files:
-            what = "no file matches the glob" if glob.has_magic(cells["path"]) else "no such file"
-            bad("path", f"{what} (relative to the manifest's folder)")
-    order = {c: i for i, c in enumerate(cells)}  # a row's problems in its cells' order
-    problems[n_before:] = sorted(problems[n_before:], key=lambda q: order.get(q.column, 0))
+    row, files = check_cells(
+        line, cells, base, seen, problems, name_col="valve", model=row_model(),
+        known=KNOWN_COLUMNS,
+    )  # fmt: skip
     if row is None:
         return None
     read = {d: getattr(row, field_of(c)) for c, (d, _) in READ_COLUMNS.items()}
@@ -291,4 +339,4 @@ def _check_row(
         return None
     tr = TrainingSettings.from_values(train)
     kept = {k: v for k, v in cells.items() if v and k != "valve"}
-    return ValveRow(name, tuple(os.path.abspath(f) for f in files), opts, tr, line, kept)
+    return ValveRow(cells["valve"], tuple(files), opts, tr, line, kept)
