@@ -77,6 +77,25 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     d.add_argument("--out", required=True, metavar="RESULTS", help="results folder")
     _run_options(d)
     d.set_defaults(func=run)
+    lc = fs.add_parser(
+        "loop-check",
+        help="check every control loop of a loop MANIFEST (oscillation, stiction, travel)",
+        description=textwrap.dedent(
+            """\
+            Check every loop of a loop manifest (loop,path and the read options of
+            'valvewatch loop-check' without their dashes: op-col, pv-col, loop-type ...)
+            as 'valvewatch loop-check' would, in parallel; say which loops share an
+            oscillation; write RESULTS/loops.parquet, one row per loop, and print a
+            table. A loop whose file cannot be read fails alone; a re-run skips loops
+            whose file and options did not change. Exit 0 when every loop was checked,
+            1 when some failed, 2 for a bad manifest. See 'valvewatch docs loops'."""
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    lc.add_argument("manifest", metavar="MANIFEST", help="loop manifest CSV (loop,path,...)")
+    lc.add_argument("--out", required=True, metavar="RESULTS", help="results folder")
+    _run_options(lc)
+    lc.set_defaults(func=run)
     s = fs.add_parser(
         "simulate",
         help="make a test plant: N simulated valves, some with incipient faults",
@@ -109,14 +128,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     s.set_defaults(func=run)
     r = fs.add_parser(
         "report",
-        help="draw the plant heat map from fleet detect results",
+        help="draw the plant heat map from fleet detect (and fleet loop-check) results",
         description="Valves x time heat map of score / threshold, valves sorted by how "
         "early and how much they degrade, the worst named. With --out FILE.html, one "
         "self-contained HTML page: the heat map and a table of the valves (windows, "
         "faulty %%, first faulty window, alarm, score trend, NE 107 status), sortable by "
-        "any column.",
+        "any column. Loops checked by 'fleet loop-check' into the same folder are ranked "
+        "by stiction probability, coloured by verdict, with their own table on the page; "
+        "the PNG shows them when the folder holds loops only.",
     )
-    r.add_argument("results", metavar="RESULTS", help="folder written by 'fleet detect'")
+    r.add_argument(
+        "results", metavar="RESULTS", help="folder written by 'fleet detect' or 'fleet loop-check'"
+    )
     r.add_argument(
         "--out",
         required=True,
@@ -132,11 +155,11 @@ def _info(args: argparse.Namespace, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
-def _manifest(path: str) -> Any:
+def _manifest(path: str, read: Any = None) -> Any:
     from ..fleet import ManifestError, read_manifest
 
     try:
-        return read_manifest(path)
+        return (read or read_manifest)(path)
     except ManifestError as exc:
         for q in exc.problems:
             print(q.format(path), file=sys.stderr)
@@ -199,13 +222,56 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from ..fleet import plot_plant, write_plant_html
+    from ..fleet import write_report
 
     check_output_path(args.out, force=args.force)
-    html = args.out.lower().endswith((".html", ".htm"))
-    names = (write_plant_html if html else plot_plant)(args.results, args.out)
-    print(f"wrote {args.out}: {plural(len(names), 'valve')}; worst first: {', '.join(names[:5])}")
+    valves, loops = write_report(args.results, args.out)
+    parts = []
+    if valves:
+        parts.append(f"{plural(len(valves), 'valve')}; worst first: {', '.join(valves[:5])}")
+    if loops:
+        parts.append(
+            f"{plural(len(loops), 'loop')}; most probably sticking first: {', '.join(loops[:5])}"
+        )
+    print(f"wrote {args.out}: {'; '.join(parts) or 'nothing checked'}")
     return 0
+
+
+def format_loops(frame: Any) -> str:
+    """The printed table of ``fleet loop-check``."""
+    lines = [f"{'loop':<16} {'type':<12} {'stiction':<12} {'p':>5} {'S %':>6} {'J %':>6} "
+             f"{'period s':>9} {'travel %':>9}  shared with"]  # fmt: skip
+    for r in frame.itertuples(index=False):
+        if r.state != "done":
+            lines.append(f"{r.loop:<16} failed: {r.reason}")
+            continue
+        size = "-" if _nat(r.size_pct) else f"{r.size_pct:.2f}"
+        jump = "-" if _nat(r.slip_jump_pct) else f"{r.slip_jump_pct:.2f}"
+        period = f"{r.period_s:.0f}" if bool(r.oscillation) else "-"
+        kind = "-" if _nat(r.loop_type) else str(r.loop_type)
+        lines.append(
+            f"{r.loop:<16} {kind:<12} {r.stiction:<12} {r.probability:>5.2f} {size:>6} "
+            f"{jump:>6} {period:>9} {r.travel_pct:>9.1f}  {r.shared_with or '-'}"
+        )
+    return "\n".join(lines)
+
+
+def _loop_check(args: argparse.Namespace, scheduler: str | None, progress: Any) -> Any:
+    from ..fleet import LoopManifest, fleet_loop_check, loop_frame, read_loop_manifest
+
+    manifest: LoopManifest = _manifest(args.manifest, read_loop_manifest)
+    where = f"Dask scheduler {scheduler}" if scheduler else "local worker processes"
+    _info(args, f"{plural(len(manifest), 'loop')} from {args.manifest} on {where}")
+    res = fleet_loop_check(
+        manifest,
+        args.out,
+        workers=args.workers,
+        scheduler=scheduler,
+        progress=progress,
+        force=args.force,
+    )
+    print(format_loops(loop_frame(res)))
+    return res
 
 
 def run(args: argparse.Namespace) -> int:
@@ -217,13 +283,15 @@ def run(args: argparse.Namespace) -> int:
     from ..fleet import fleet_detect, fleet_train, resolve_scheduler, summary_frame
 
     scheduler = resolve_scheduler(args.scheduler)  # a bad address: at once, before reading
-    manifest = _manifest(args.manifest)
-    where = f"Dask scheduler {scheduler}" if scheduler else "local worker processes"
-    _info(args, f"{plural(len(manifest), 'valve')} from {args.manifest} on {where}")
 
     def progress(p: Any) -> None:
         _info(args, p.format())
 
+    if cmd == "loop-check":
+        return _summary(args, _loop_check(args, scheduler, progress), "loop")
+    manifest = _manifest(args.manifest)
+    where = f"Dask scheduler {scheduler}" if scheduler else "local worker processes"
+    _info(args, f"{plural(len(manifest), 'valve')} from {args.manifest} on {where}")
     if cmd == "train":
         res = fleet_train(
             manifest,
@@ -244,13 +312,18 @@ def run(args: argparse.Namespace) -> int:
             force=args.force,
         )
         print(format_summary(summary_frame(res)))
+    return _summary(args, res, "valve")
+
+
+def _summary(args: argparse.Namespace, res: Any, noun: str) -> int:
+    """Print the failures and the closing line of a fleet run; its exit status."""
     n_fail = len(res.failed)
     for o in res.failed:
         print(f"failed: {o.valve}: {o.reason}", file=sys.stderr)
     done = len(res.outcomes) - n_fail
     skipped = sum(o.state == "skipped" for o in res.outcomes)
     print(
-        f"{cmd}: {done} of {plural(len(res.outcomes), 'valve')} ok ({skipped} "
+        f"{args.fleet_command}: {done} of {plural(len(res.outcomes), noun)} ok ({skipped} "
         f"current, skipped), {n_fail} failed, {res.samples} samples in {res.seconds:.1f} s; "
         f"wrote {args.out}"
     )

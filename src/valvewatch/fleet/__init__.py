@@ -13,6 +13,11 @@ work on one valve; :func:`simulate_fleet` makes a test plant with known faults;
 A name's module is imported when the name is first used, so ``from valvewatch.fleet
 import windows_path`` (the dashboard reading a results directory) imports neither
 the training nor the detection path.
+
+Loops without a valve position have their own manifest (:func:`read_loop_manifest`):
+:func:`fleet_loop_check` checks every loop on the same executor and writes
+``loops.parquet``; :func:`plot_loops` ranks them by stiction probability, and
+:func:`write_report` writes the plant report of whatever a results folder holds.
 """
 
 from typing import TYPE_CHECKING
@@ -32,15 +37,33 @@ if TYPE_CHECKING:
     from ._html import plant_html, write_plant_html
     from ._jobs import SUMMARY_COLUMNS, FleetRun, fleet_detect, fleet_train, summary_frame
     from ._layout import (
+        LOOPS_FILE,
         RECEIPTS_DIR,
         SUMMARY_FILE,
         WINDOWS_DIR,
         is_fleet_results,
+        is_loop_results,
+        loops_path,
         model_path,
         receipt_path,
         summary_path,
         windows_path,
     )
+    from ._loop_manifest import (
+        LOOP_MANIFEST_COLUMNS,
+        LoopManifest,
+        LoopRow,
+        read_loop_manifest,
+    )
+    from ._loop_report import (
+        loop_order,
+        loop_png,
+        loop_section,
+        plot_loops,
+        read_loops,
+        write_report,
+    )
+    from ._loops import LOOP_RESULT_COLUMNS, fleet_loop_check, loop_frame, loop_result
     from ._manifest import (
         MANIFEST_COLUMNS,
         Manifest,
@@ -59,6 +82,9 @@ if TYPE_CHECKING:
 _WHERE = {
     "FAULT_RANGES": "._simulate",
     "INSTALL_HINT": "._executor",
+    "LOOPS_FILE": "._layout",
+    "LOOP_MANIFEST_COLUMNS": "._loop_manifest",
+    "LOOP_RESULT_COLUMNS": "._loops",
     "MANIFEST_COLUMNS": "._manifest",
     "NE107": "..ne107",
     "PARAMETER_RANGES": "._simulate",
@@ -70,6 +96,8 @@ _WHERE = {
     "FleetProgress": "._executor",
     "FleetRun": "._jobs",
     "JobOutcome": "._executor",
+    "LoopManifest": "._loop_manifest",
+    "LoopRow": "._loop_manifest",
     "Manifest": "._manifest",
     "ManifestError": "._manifest",
     "ManifestProblem": "._manifest",
@@ -82,13 +110,24 @@ _WHERE = {
     "default_workers": "._executor",
     "detect_valve": "._work",
     "fleet_detect": "._jobs",
+    "fleet_loop_check": "._loops",
     "fleet_train": "._jobs",
     "is_fleet_results": "._layout",
+    "is_loop_results": "._layout",
+    "loop_frame": "._loops",
+    "loop_order": "._loop_report",
+    "loop_png": "._loop_report",
+    "loop_result": "._loops",
+    "loop_section": "._loop_report",
+    "loops_path": "._layout",
     "model_path": "._layout",
     "plant_html": "._html",
     "plant_order": "._report",
     "plant_png": "._report",
+    "plot_loops": "._loop_report",
     "plot_plant": "._report",
+    "read_loop_manifest": "._loop_manifest",
+    "read_loops": "._loop_report",
     "read_manifest": "._manifest",
     "read_plant": "._report",
     "receipt_path": "._layout",
@@ -101,6 +140,7 @@ _WHERE = {
     "valve_summary": "._status",
     "windows_path": "._layout",
     "write_plant_html": "._html",
+    "write_report": "._loop_report",
 }
 
 
@@ -110,6 +150,9 @@ __getattr__, __dir__ = lazy_attributes(__name__, _WHERE)
 __all__ = [
     "FAULT_RANGES",
     "INSTALL_HINT",
+    "LOOPS_FILE",
+    "LOOP_MANIFEST_COLUMNS",
+    "LOOP_RESULT_COLUMNS",
     "MANIFEST_COLUMNS",
     "NE107",
     "PARAMETER_RANGES",
@@ -121,6 +164,8 @@ __all__ = [
     "FleetProgress",
     "FleetRun",
     "JobOutcome",
+    "LoopManifest",
+    "LoopRow",
     "Manifest",
     "ManifestError",
     "ManifestProblem",
@@ -133,13 +178,24 @@ __all__ = [
     "default_workers",
     "detect_valve",
     "fleet_detect",
+    "fleet_loop_check",
     "fleet_train",
     "is_fleet_results",
+    "is_loop_results",
+    "loop_frame",
+    "loop_order",
+    "loop_png",
+    "loop_result",
+    "loop_section",
+    "loops_path",
     "model_path",
     "plant_html",
     "plant_order",
     "plant_png",
+    "plot_loops",
     "plot_plant",
+    "read_loop_manifest",
+    "read_loops",
     "read_manifest",
     "read_plant",
     "receipt_path",
@@ -152,4 +208,5 @@ __all__ = [
     "valve_summary",
     "windows_path",
     "write_plant_html",
+    "write_report",
 ]

@@ -158,7 +158,9 @@ def _row(rank: int | None, r: Any) -> str:
     return "<tr>" + "".join(cells) + "</tr>"
 
 
-def plant_html(summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch plant report") -> str:
+def plant_html(
+    summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch plant report", extra: str = ""
+) -> str:
     """The report page for a ``fleet detect`` summary and its heat map.
 
     Parameters
@@ -169,6 +171,9 @@ def plant_html(summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch pl
         The heat map (:func:`plant_png`), embedded as a ``data:`` URI.
     title : str
         The page's title and heading.
+    extra : str
+        HTML placed after the valves' table (the loops' section of
+        :func:`valvewatch.fleet.loop_section`).
 
     Returns
     -------
@@ -214,21 +219,26 @@ whole sentence when the pointer rests on it). Click a heading to sort the table 
 </tbody>
 </table>
 <script>{_SCRIPT}</script>
-</body>
+{extra}</body>
 </html>
 """
 
 
 def write_plant_html(
-    results: str | os.PathLike[str], out: str | os.PathLike[str], *, bins: int = 200
+    results: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    bins: int = 200,
+    extra: str = "",
 ) -> list[str]:
     """Write the report of ``fleet detect`` results as one HTML file, atomically.
 
     Returns the scored valves in the heat map's order (worst first). See
-    :func:`plant_html` and :func:`valvewatch.fleet.plot_plant`.
+    :func:`plant_html` (``extra``: HTML after the valves' table) and
+    :func:`valvewatch.fleet.plot_plant`.
     """
     summary, order, frames = read_plant(results)
-    page = plant_html(summary, plant_png(order, frames, bins=bins))
+    page = plant_html(summary, plant_png(order, frames, bins=bins), extra=extra)
     with atomic_path(out) as tmp:
         Path(tmp).write_text(page, encoding="utf-8")
     return order["valve"].tolist()

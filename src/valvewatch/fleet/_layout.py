@@ -9,6 +9,10 @@ models folder and a results directory, read by the fleet's report and the dashbo
     RESULTS/receipts/V.json                      the receipt of V's job (see _jobs)
     MODELS/receipts/V.written                    the SHA-256 of the MODELS/V.json that
                                                  fleet train wrote (never removed by a run)
+    RESULTS/loops.parquet                        one row per loop (fleet loop-check)
+    RESULTS/loop-signals/L.npy                   the signal loop L's oscillation was judged
+                                                 on (for the oscillations loops share)
+    RESULTS/receipts/loops/L.json                the receipt of loop L's job
 
 (``fleet train`` writes its receipts in ``MODELS/receipts/`` the same way.)
 """
@@ -19,10 +23,16 @@ import os
 from pathlib import Path
 
 __all__ = [
+    "LOOPS_FILE",
+    "LOOP_SIGNALS_DIR",
     "RECEIPTS_DIR",
     "SUMMARY_FILE",
     "WINDOWS_DIR",
     "is_fleet_results",
+    "is_loop_results",
+    "loop_receipt_path",
+    "loop_signal_path",
+    "loops_path",
     "model_path",
     "receipt_path",
     "summary_path",
@@ -36,6 +46,10 @@ SUMMARY_FILE = "summary.parquet"
 WINDOWS_DIR = "windows"
 #: The folder of the per-valve receipts in an output directory.
 RECEIPTS_DIR = "receipts"
+#: The loop table's file name in a results directory (fleet loop-check).
+LOOPS_FILE = "loops.parquet"
+#: The folder of the loops' judged signals in a results directory.
+LOOP_SIGNALS_DIR = "loop-signals"
 
 
 def model_path(models: str | os.PathLike[str], valve: str) -> Path:
@@ -67,3 +81,23 @@ def written_path(out: str | os.PathLike[str], valve: str) -> Path:
 def is_fleet_results(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` is a folder with a fleet ``summary.parquet``."""
     return summary_path(path).is_file()
+
+
+def loops_path(results: str | os.PathLike[str]) -> Path:
+    """The loop table of a results directory: ``RESULTS/loops.parquet``."""
+    return Path(results) / LOOPS_FILE
+
+
+def loop_signal_path(results: str | os.PathLike[str], loop: str) -> Path:
+    """The judged signal of ``loop``: ``RESULTS/loop-signals/LOOP.npy``."""
+    return Path(results) / LOOP_SIGNALS_DIR / f"{loop}.npy"
+
+
+def loop_receipt_path(results: str | os.PathLike[str], loop: str) -> Path:
+    """The receipt of ``loop``'s job: ``RESULTS/receipts/loops/LOOP.json``."""
+    return Path(results) / RECEIPTS_DIR / "loops" / f"{loop}.json"
+
+
+def is_loop_results(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a folder with a ``loops.parquet`` of fleet loop-check."""
+    return loops_path(path).is_file()

@@ -5,6 +5,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ..data import LoopRecord
 from ._bicoherence import bicoherence_test
 from ._curve_fit import he_curve_fit
@@ -67,6 +70,14 @@ class LoopCheck:
     @property
     def name(self) -> str:
         return self.record.tag or self.record.source or "loop"
+
+    @property
+    def judged_signal(self) -> NDArray[np.float64]:
+        """The signal the oscillation was judged on (the error of the judged stretch, or
+        of the whole record when none was judged): what shared oscillations compare."""
+        if self.signals is not None:
+            return self.signals.error
+        return loop_error(self.record.pv, self.record.sp)[0]
 
     def to_dict(self) -> dict[str, object]:
         """The object ``loop-check --json`` prints (see DESIGN.md)."""
@@ -154,11 +165,7 @@ def check_loops(
     checks = [check_loop(r, integrating=integrating, thresholds=thresholds) for r in records]
     if len(checks) < 2:
         return checks
-    sigs = []
-    for c in checks:
-        x = c.signals.error if c.signals is not None else loop_error(c.record.pv, c.record.sp)[0]
-        sigs.append((x, c.record.dt, c.oscillation))
-    shared = shared_oscillations(sigs)
+    shared = shared_oscillations([(c.judged_signal, c.record.dt, c.oscillation) for c in checks])
     out = []
     for c, others in zip(checks, shared, strict=True):
         if not c.oscillation.present:
