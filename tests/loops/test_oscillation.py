@@ -73,3 +73,15 @@ def test_loops_that_share_an_oscillation_are_found():
     assert [j for j, _ in shared[0]] == [1]
     assert [j for j, _ in shared[1]] == [0]
     assert shared[2] == [] and shared[3] == []
+
+
+def test_shared_oscillations_index_is_psci_of_each_pair():
+    # each loop's spectrum is computed once for all its pairs: the same index as psci's
+    g = np.random.default_rng(3)
+    xs = [np.sin(2 * np.pi * K / 80 + p) + 0.3 * g.normal(size=K.size) for p in (0, 1, 2)]
+    sigs = [(x, 1.0, oscillation(x, 1.0)) for x in xs]
+    shared = shared_oscillations(sigs)
+    assert all(len(s) == 2 for s in shared)
+    for i, pairs in enumerate(shared):
+        for j, index in pairs:
+            assert index == psci(xs[i], 1.0, xs[j], 1.0)

@@ -136,15 +136,23 @@ def psci(x: NDArray[np.float64], dt_x: float, y: NDArray[np.float64], dt_y: floa
     Welch spectra on one frequency axis (the common band, in Hz), each normalised to unit
     total power; the index is their inner product over the product of their norms.
     """
+    return _spectral_index(_spectrum(x, dt_x), _spectrum(y, dt_y))
+
+
+def _spectrum(v: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
+    """The Welch spectrum of ``v`` (frequencies in Hz, power normalised to sum 1)."""
     from scipy.signal import welch
 
-    def spectrum(v: NDArray[np.float64], dt: float) -> tuple[NDArray[np.float64], ...]:
-        v = detrend(v)
-        f, p = welch(v, fs=1.0 / dt, nperseg=min(256, v.size), detrend=False)
-        return f, p / max(float(p.sum()), 1e-300)
+    v = detrend(v)
+    f, p = welch(v, fs=1.0 / dt, nperseg=min(256, v.size), detrend=False)
+    return f, p / max(float(p.sum()), 1e-300)
 
-    fx, px = spectrum(x, dt_x)
-    fy, py = spectrum(y, dt_y)
+
+def _spectral_index(
+    sx: tuple[NDArray[np.float64], ...], sy: tuple[NDArray[np.float64], ...]
+) -> float:
+    """:func:`psci` of two spectra of :func:`_spectrum`."""
+    (fx, px), (fy, py) = sx, sy
     top = min(fx[-1], fy[-1])
     grid = fx[fx <= top] if fx.size >= fy.size else fy[fy <= top]
     a, b = np.interp(grid, fx, px), np.interp(grid, fy, py)
@@ -168,14 +176,21 @@ def shared_oscillations(
         Per loop, the indices of the loops sharing its oscillation and their index.
     """
     out: list[list[tuple[int, float]]] = [[] for _ in signals]
-    for i, (xi, dti, oi) in enumerate(signals):
+    spectra: dict[int, tuple[NDArray[np.float64], ...]] = {}  # each loop's once, when needed
+
+    def spectrum(k: int) -> tuple[NDArray[np.float64], ...]:
+        if k not in spectra:
+            spectra[k] = _spectrum(signals[k][0], signals[k][1])
+        return spectra[k]
+
+    for i, (_, _, oi) in enumerate(signals):
         for j in range(i + 1, len(signals)):
-            xj, dtj, oj = signals[j]
+            oj = signals[j][2]
             if not (oi.present and oj.present and oi.period_s and oj.period_s):
                 continue
             if abs(oi.period_s - oj.period_s) > SHARED_PERIOD * max(oi.period_s, oj.period_s):
                 continue
-            index = psci(xi, dti, xj, dtj)
+            index = _spectral_index(spectrum(i), spectrum(j))
             if index >= SHARED_PSCI:
                 out[i].append((j, index))
                 out[j].append((i, index))
