@@ -208,3 +208,17 @@ def test_report_without_results_names_both_commands(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="fleet detect' or 'valvewatch fleet loop-check"):
         write_report(tmp_path, tmp_path / "p.html")
     assert not (tmp_path / "p.html").exists()
+
+
+def test_the_loops_follow_the_valves_on_one_page(plant: dict[str, Path]) -> None:
+    from valvewatch.fleet import SUMMARY_COLUMNS, loop_order, loop_png, loop_section, plant_html
+
+    loops = pd.read_parquet(loops_path(plant["res"]))
+    section = loop_section(loops, loop_png(loop_order(loops)))
+    valves = pd.DataFrame({c: pd.Series(dtype="object") for c in SUMMARY_COLUMNS})
+    page = plant_html(valves, b"", extra=section)
+    assert page.index('<table class="valves">') < page.index('<table class="loops">')
+    # each table sorts by its own columns: one script per table
+    assert page.count('querySelectorAll("table.valves th")') == 1
+    assert page.count('querySelectorAll("table.loops th")') == 1
+    assert page.rstrip().endswith("</html>")
