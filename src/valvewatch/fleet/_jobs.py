@@ -25,7 +25,6 @@ from typing import Any
 
 import pandas as pd
 
-from .. import __version__
 from .._atomic import atomic_path
 from .._errors import DataError
 from .._validation import require
@@ -41,6 +40,7 @@ from ._layout import (
     written_path,
 )
 from ._manifest import Manifest, ValveRow
+from ._receipts import file_stat, kept_result, write_receipt
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -51,8 +51,6 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-RECEIPT_FORMAT = "valvewatch-fleet-receipt"
-RECEIPT_VERSION = 1
 
 #: Columns of ``summary.parquet``, in order.
 SUMMARY_COLUMNS = (
@@ -97,22 +95,12 @@ class _Job:
     manifest: str
 
 
-def _stat(path: str, base: str) -> dict[str, Any]:
-    """Size and modification time of an input, named relative to ``base``.
-
-    Relative names keep a receipt valid when the whole tree (manifest, data, outputs)
-    is moved or copied with its times.
-    """
-    st = os.stat(path)
-    return {"path": os.path.relpath(path, base), "size": st.st_size, "mtime_ns": st.st_mtime_ns}
-
-
 def _inputs(job: _Job) -> list[dict[str, Any]]:
     base = os.path.dirname(job.manifest)
-    out = [_stat(f, base) for f in job.row.files]
+    out = [file_stat(f, base) for f in job.row.files]
     if job.kind == "detect":
         assert job.models is not None
-        out.append(_stat(str(model_path(job.models, job.row.valve)), job.models))
+        out.append(file_stat(model_path(job.models, job.row.valve), job.models))
         out[-1]["path"] = "model:" + out[-1]["path"]
     return out
 
@@ -126,40 +114,24 @@ def _outputs(job: _Job) -> list[Path]:
 def current_result(job: _Job) -> dict[str, Any] | None:
     """The result kept by the valve's receipt when its outputs are complete and current."""
     try:
-        doc = json.loads(receipt_path(job.out, job.row.valve).read_text(encoding="utf-8"))
-        if doc.get("format") != RECEIPT_FORMAT or doc.get("version") != RECEIPT_VERSION:
-            return None
-        if doc.get("kind") != job.kind or doc.get("options") != job.options:
-            return None
-        if doc.get("inputs") != _inputs(job):
-            return None
-        for o in doc.get("outputs", []):
-            if os.stat(Path(job.out) / o["path"]).st_size != o["size"]:
-                return None
-        result = doc.get("result")
-        return result if isinstance(result, dict) else None
-    except (OSError, ValueError, KeyError, TypeError):
+        inputs = _inputs(job)
+    except OSError:  # an input gone (a valve's model never trained): not current
         return None
+    path = receipt_path(job.out, job.row.valve)
+    return kept_result(path, kind=job.kind, options=job.options, inputs=inputs, out=job.out)
 
 
 def _write_receipt(job: _Job, inputs: list[dict[str, Any]], result: dict[str, Any]) -> None:
-    doc = {
-        "format": RECEIPT_FORMAT,
-        "version": RECEIPT_VERSION,
-        "package_version": __version__,
-        "kind": job.kind,
-        "valve": job.row.valve,
-        "options": job.options,
-        "inputs": inputs,
-        "outputs": [
-            {"path": str(p.relative_to(job.out)), "size": os.stat(p).st_size} for p in _outputs(job)
-        ],
-        "result": result,
-    }
-    path = receipt_path(job.out, job.row.valve)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
+    write_receipt(
+        receipt_path(job.out, job.row.valve),
+        kind=job.kind,
+        name=("valve", job.row.valve),
+        options=job.options,
+        inputs=inputs,
+        outputs=_outputs(job),
+        out=job.out,
+        result=result,
+    )
 
 
 def _clean(value: Any) -> Any:

@@ -26,11 +26,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import __version__
 from .._atomic import atomic_path
 from .._errors import DataError
 from ._executor import FleetProgress, JobOutcome, run_jobs
-from ._jobs import RECEIPT_FORMAT, RECEIPT_VERSION, FleetRun
+from ._jobs import FleetRun
 from ._layout import (
     LOOP_SIGNALS_DIR,
     loop_receipt_path,
@@ -38,6 +37,7 @@ from ._layout import (
     loops_path,
 )
 from ._loop_manifest import LoopManifest, LoopRow
+from ._receipts import file_stat, kept_result, write_receipt
 
 __all__ = ["LOOP_RESULT_COLUMNS", "fleet_loop_check", "loop_frame", "loop_result"]
 
@@ -124,45 +124,31 @@ class _LoopJob:
 
 
 def _inputs(job: _LoopJob) -> list[dict[str, Any]]:
-    st = os.stat(job.row.file)
-    rel = os.path.relpath(job.row.file, os.path.dirname(job.manifest))
-    return [{"path": rel, "size": st.st_size, "mtime_ns": st.st_mtime_ns}]
+    return [file_stat(job.row.file, os.path.dirname(job.manifest))]
 
 
 def _current(job: _LoopJob) -> dict[str, Any] | None:
     """The result kept by the loop's receipt when its outputs are complete and current."""
     try:
-        doc = json.loads(loop_receipt_path(job.out, job.row.loop).read_text(encoding="utf-8"))
-        if doc.get("format") != RECEIPT_FORMAT or doc.get("version") != RECEIPT_VERSION:
-            return None
-        if doc.get("kind") != KIND or doc.get("options") != job.options:
-            return None
-        if doc.get("inputs") != _inputs(job):
-            return None
-        for o in doc.get("outputs", []):
-            if os.stat(Path(job.out) / o["path"]).st_size != o["size"]:
-                return None
-        result = doc.get("result")
-        return result if isinstance(result, dict) else None
-    except (OSError, ValueError, KeyError, TypeError):
+        inputs = _inputs(job)
+    except OSError:  # the loop's file gone: not current (its job says why)
         return None
+    path = loop_receipt_path(job.out, job.row.loop)
+    return kept_result(path, kind=KIND, options=job.options, inputs=inputs, out=job.out)
 
 
 def _write_receipt(job: _LoopJob, inputs: list[dict[str, Any]], result: dict[str, Any]) -> None:
     sig = loop_signal_path(job.out, job.row.loop)
-    outputs = [sig] if sig.is_file() else []
-    doc = {
-        "format": RECEIPT_FORMAT, "version": RECEIPT_VERSION, "package_version": __version__,
-        "kind": KIND, "loop": job.row.loop, "options": job.options, "inputs": inputs,
-        "outputs": [
-            {"path": str(p.relative_to(job.out)), "size": os.stat(p).st_size} for p in outputs
-        ],
-        "result": result,
-    }  # fmt: skip
-    path = loop_receipt_path(job.out, job.row.loop)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
+    write_receipt(
+        loop_receipt_path(job.out, job.row.loop),
+        kind=KIND,
+        name=("loop", job.row.loop),
+        options=job.options,
+        inputs=inputs,
+        outputs=[sig] if sig.is_file() else [],
+        out=job.out,
+        result=result,
+    )
 
 
 def _finite(value: Any) -> Any:
