@@ -149,6 +149,9 @@ CATEGORIES: dict[str, str] = {
     "_fleet._simulate": G,
     "_fleet._report": G,
     "_fleet.run": G,
+    "_fleet._loop_check": G,
+    "_fleet._summary": F,
+    "_fleet.format_loops": F,
     # history
     "_history.add_parser": P,
     "_history._compact": G,
