@@ -33,6 +33,7 @@ def _train(record: Path, out: Path, *flags: str) -> None:
     assert main(argv) == 0
 
 
+@pytest.mark.slow
 def test_train_prints_a_few_step_lines_by_default_and_details_with_v(
     record, tmp_path, capsys
 ) -> None:
@@ -50,6 +51,7 @@ def test_train_prints_a_few_step_lines_by_default_and_details_with_v(
     assert any(ln.startswith("  final fit ") for ln in loud)
 
 
+@pytest.mark.slow
 def test_train_after_the_command_name_takes_v_too(record, tmp_path, capsys) -> None:
     argv = ["train", str(record), "--out", str(tmp_path / "c.json"), "--sigmoid-grid", "0,4",
             "--starts", "1", "-v"]  # fmt: skip

@@ -1,5 +1,8 @@
 """The fleet path: manifest checks, local and Dask runs (identical), failures, resuming,
-and the simulated plant's faults found within the documented delay."""
+and the simulated plant's faults found within the documented delay.
+
+The tests on the trained 4-valve plant are in the slow tier: its training is most of this
+file's time, and the fast tier covers the fleet with the other fleet tests."""
 
 from __future__ import annotations
 
@@ -108,6 +111,7 @@ def test_degrading_valves_found_within_the_delay_and_healthy_ones_good(
             assert 0 <= delay <= t["ramp_s"], (valve, delay)
 
 
+@pytest.mark.slow
 def test_windows_layout_and_residual_rms(plant: dict[str, Path]) -> None:
     ds = pd.read_parquet(plant["root"] / "results" / "windows")  # the partitioned dataset
     assert set(ds["valve"].astype(str)) == {f"V{i:03d}" for i in range(1, N_VALVES + 1)}
@@ -128,6 +132,7 @@ def test_windows_layout_and_residual_rms(plant: dict[str, Path]) -> None:
     assert str(schema.field("start_time").type) == "timestamp[us, tz=UTC]"
 
 
+@pytest.mark.slow
 def test_rerun_skips_current_valves_and_reruns_a_changed_one(
     plant: dict[str, Path], tmp_path: Path
 ) -> None:
@@ -150,6 +155,7 @@ def test_rerun_skips_current_valves_and_reruns_a_changed_one(
     assert {o.valve: o.state for o in fourth.outcomes}["V003"] == "done"
 
 
+@pytest.mark.slow
 def test_a_failing_valve_is_reported_and_the_others_run(
     plant: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -248,6 +254,7 @@ def test_persistence_rule_known_answers() -> None:
     assert s["score_trend_per_day"] is not None
 
 
+@pytest.mark.slow
 def test_report_draws_the_plant(plant: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "plant.png"
     assert main(["fleet", "report", str(plant["root"] / "results"), "--out", str(out)]) == 0
@@ -355,6 +362,7 @@ def test_scheduler_from_the_environment_and_the_install_hint_on_the_cli(
     assert "pip install 'valvewatch[fleet]'" in err[0] and "127.0.0.1:8786" in err[0]
 
 
+@pytest.mark.slow
 def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
     plant: dict[str, Path],
 ) -> None:
@@ -389,6 +397,7 @@ def test_summary_carries_the_diagnosis_and_receipts_the_physical_fit(
         assert close or lo <= t["stroke_time_s"] <= hi, valve
 
 
+@pytest.mark.slow
 def test_windows_carry_the_verdicts_detect_gives(plant: dict[str, Path]) -> None:
     """The fleet judges a valve's record as ``detect`` does: with the model's routine
     section its verdicts, counted in the summary's not_judged and judged_fraction."""

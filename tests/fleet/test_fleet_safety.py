@@ -137,6 +137,7 @@ def test_detect_never_replaces_results_it_did_not_write(plant: Path, tmp_path, c
     assert (out / "windows" / "valve=V001" / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_detect_again_keeps_what_else_is_in_its_results(plant: Path, tmp_path, capsys) -> None:
     out = tmp_path / "r"
     argv = ["fleet", "detect", str(plant / "manifest.csv"), "--models", str(plant / "models"),
