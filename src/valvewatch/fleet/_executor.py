@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .._errors import ParameterError, ValvewatchError
@@ -47,6 +47,7 @@ __all__ = [
     "default_workers",
     "resolve_scheduler",
     "run_jobs",
+    "run_pending",
 ]
 
 logger = logging.getLogger(__name__)
@@ -432,3 +433,48 @@ def _run_dask(
     finally:
         client.close()
     return outs
+
+
+def run_pending(
+    fn: Callable[[Any], dict[str, Any]],
+    items: Sequence[Any],
+    names: Sequence[str],
+    kept: Callable[[Any], dict[str, Any] | None],
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: Callable[[FleetProgress], None] | None = None,
+    noun: str | None = None,
+) -> list[JobOutcome]:
+    """:func:`run_jobs` on the items whose result is not kept already: one outcome per
+    item, in order, ``skipped`` (with the kept result) where ``kept(item)`` gives one.
+
+    The progress counts the skipped items as done and skipped from the start; with
+    ``noun`` (``"valves"``) and a progress callback, how many are skipped is logged.
+    """
+    outcomes: dict[int, JobOutcome] = {}
+    todo: list[int] = []
+    for i, item in enumerate(items):
+        result = kept(item)
+        if result is not None:
+            outcomes[i] = JobOutcome(names[i], "skipped", None, result)
+        else:
+            todo.append(i)
+    total, before = len(items), len(outcomes)
+    if progress is not None and noun is not None and before:
+        logger.info("%d of %d %s are current and skipped", before, total, noun)
+
+    def relay(p: FleetProgress) -> None:
+        if progress is not None:
+            progress(replace(p, done=p.done + before, total=total, skipped=p.skipped + before))
+
+    ran = run_jobs(
+        fn,
+        [items[i] for i in todo],
+        [names[i] for i in todo],
+        workers=workers,
+        scheduler=scheduler,
+        progress=relay,
+    )
+    outcomes.update(zip(todo, ran, strict=True))
+    return [outcomes[i] for i in range(total)]

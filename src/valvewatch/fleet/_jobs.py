@@ -29,7 +29,7 @@ from .._atomic import atomic_path
 from .._errors import DataError
 from .._validation import require
 from ..pipeline import WINDOW_COLUMNS, window_schema
-from ._executor import FleetProgress, JobOutcome, run_jobs
+from ._executor import FleetProgress, JobOutcome, run_pending
 from ._layout import (
     RECEIPTS_DIR,
     WINDOWS_DIR,
@@ -288,46 +288,17 @@ def _run(
         )
         for row in manifest.valves
     ]
-    outcomes: dict[int, JobOutcome] = {}
-    todo: list[int] = []
-    for i, job in enumerate(jobs):
-        kept = None if force else current_result(job)
-        if kept is not None:
-            outcomes[i] = JobOutcome(job.row.valve, "skipped", None, kept)
-        else:
-            todo.append(i)
-    total = len(jobs)
-    done_before = len(outcomes)
-    if progress is not None and done_before:
-        logger.info("%d of %d valves are current and skipped", done_before, total)
-
-    def relay(p: FleetProgress) -> None:
-        if progress is not None:
-            progress(
-                FleetProgress(
-                    p.done + done_before,
-                    total,
-                    p.failed,
-                    p.skipped + done_before,
-                    p.samples,
-                    p.elapsed_s,
-                    p.samples_per_s,
-                    p.eta_s,
-                    p.last,
-                )
-            )
-
-    ran = run_jobs(
+    outcomes = run_pending(
         run_job,
-        [jobs[i] for i in todo],
-        [jobs[i].row.valve for i in todo],
+        jobs,
+        [job.row.valve for job in jobs],
+        (lambda job: None) if force else current_result,
         workers=workers,
         scheduler=scheduler,
-        progress=relay,
+        progress=progress,
+        noun="valves",
     )
-    for i, o in zip(todo, ran, strict=True):
-        outcomes[i] = o
-    return FleetRun(kind, [outcomes[i] for i in range(total)], time.perf_counter() - t0)
+    return FleetRun(kind, outcomes, time.perf_counter() - t0)
 
 
 def fleet_train(

@@ -28,7 +28,7 @@ import pandas as pd
 
 from .._atomic import atomic_path
 from .._errors import DataError
-from ._executor import FleetProgress, JobOutcome, run_jobs
+from ._executor import FleetProgress, JobOutcome, run_pending
 from ._jobs import FleetRun
 from ._layout import (
     LOOP_SIGNALS_DIR,
@@ -223,18 +223,6 @@ def _shared(out: str, outcomes: list[JobOutcome]) -> list[JobOutcome]:
     return new
 
 
-def _relay(
-    progress: Callable[[FleetProgress], None] | None, before: int, total: int
-) -> Callable[[FleetProgress], None]:
-    """The progress of the jobs run, counted with the ``before`` loops skipped as current."""
-
-    def relay(p: FleetProgress) -> None:
-        if progress is not None:
-            progress(replace(p, done=p.done + before, total=total, skipped=p.skipped + before))
-
-    return relay
-
-
 def fleet_loop_check(
     manifest: LoopManifest,
     out: str | os.PathLike[str],
@@ -280,24 +268,16 @@ def fleet_loop_check(
     Path(out_s).mkdir(parents=True, exist_ok=True)
     mpath = os.path.abspath(manifest.path)
     jobs = [_LoopJob(r, out_s, r.options_hash(KIND), mpath) for r in manifest.loops]
-    outcomes: dict[int, JobOutcome] = {}
-    todo: list[int] = []
-    for i, job in enumerate(jobs):
-        kept = None if force else _current(job)
-        if kept is not None:
-            outcomes[i] = JobOutcome(job.row.loop, "skipped", None, kept)
-        else:
-            todo.append(i)
-    ran = run_jobs(
+    outcomes = run_pending(
         run_loop_job,
-        [jobs[i] for i in todo],
-        [jobs[i].row.loop for i in todo],
+        jobs,
+        [job.row.loop for job in jobs],
+        (lambda job: None) if force else _current,
         workers=workers,
         scheduler=scheduler,
-        progress=_relay(progress, len(outcomes), len(jobs)),
+        progress=progress,
     )
-    outcomes.update(zip(todo, ran, strict=True))
-    final = _shared(out_s, [outcomes[i] for i in range(len(jobs))])
+    final = _shared(out_s, outcomes)
     run = FleetRun(KIND, final, time.perf_counter() - t0)
     with atomic_path(loops_path(out_s)) as tmp:
         loop_frame(run).to_parquet(tmp, index=False)
