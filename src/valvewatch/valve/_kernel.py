@@ -31,42 +31,15 @@ from numpy.typing import NDArray
 from ._kernel_python import DEMAND as _DEMAND
 from ._kernel_python import FRICTION as _FRICTION
 from ._kernel_python import POSITION as _POSITION
+from ._kernel_python import fraction as _python_fraction
+from ._kernel_python import step as _python_step
 
 __all__ = ["fault_fraction_compiled", "step_compiled"]
 
 
-@numba.njit(cache=True, inline="always")
-def _step(y: float, d: float, ts: float, tc: float, f: float, dt: float, decay: float) -> float:
-    e = d - y
-    s = 1.0 if e > 0.0 else -1.0
-    a = abs(e) - f
-    if a <= 0.0:
-        return y
-    thr = tc / ts
-    if a > thr:
-        t1 = (a - thr) * ts  # time to slow down to the first-order region
-        if t1 >= dt:
-            yn = y + s * dt / ts
-        else:
-            yn = y + s * (a - thr * math.exp(-(dt - t1) / tc))
-    else:
-        yn = y + s * a * (1.0 - decay)
-    if yn < 0.0:
-        return 0.0
-    if yn > 1.0:
-        return 1.0
-    return yn
-
-
-@numba.njit(cache=True, inline="always")
-def _fraction(k: int, start: int, ramp: int) -> float:
-    if k < start:
-        return 0.0
-    if ramp <= 0:
-        return 1.0
-    fr = (k - start + 1) / ramp
-    return 1.0 if fr > 1.0 else fr
-
+# the per-sample pieces are the plain-Python kernel's own functions, compiled: one source
+_step = numba.njit(cache=True, inline="always")(_python_step)
+_fraction = numba.njit(cache=True, inline="always")(_python_fraction)
 
 #: The per-sample pieces, for compiled code that puts the valve inside a loop.
 step_compiled = _step

@@ -29,7 +29,7 @@ POSITION = PAPER_CHANNELS.index("position")
 
 
 def step(y: float, d: float, ts: float, tc: float, f: float, dt: float, decay: float) -> float:
-    """One sample of the valve (``_kernel._step``)."""
+    """One sample of the valve (compiled, ``_kernel._step``)."""
     e = d - y
     s = 1.0 if e > 0.0 else -1.0
     a = abs(e) - f
@@ -52,7 +52,7 @@ def step(y: float, d: float, ts: float, tc: float, f: float, dt: float, decay: f
 
 
 def fraction(k: int, start: int, ramp: int) -> float:
-    """A fault's ramp fraction at sample ``k`` (``_kernel._fraction``)."""
+    """A fault's ramp fraction at sample ``k`` (compiled, ``_kernel._fraction``)."""
     if k < start:
         return 0.0
     if ramp <= 0:
