@@ -158,6 +158,15 @@ def _row(rank: int | None, r: Any) -> str:
     return "<tr>" + "".join(cells) + "</tr>"
 
 
+def _head(columns: tuple[tuple[str, bool], ...]) -> str:
+    """A table's heading cells: ``(name, left-aligned)`` each, sorted by ``rank`` first."""
+    return "".join(
+        f"<th{' class=text' if left else ''}{' aria-sort=ascending' if name == 'rank' else ''}>"
+        f"{html.escape(name)}</th>"
+        for name, left in columns
+    )
+
+
 def plant_html(
     summary: pd.DataFrame, png: bytes, *, title: str = "valvewatch plant report", extra: str = ""
 ) -> str:
@@ -186,11 +195,7 @@ def plant_html(
     failed = summary[summary["state"] != "done"].sort_values("valve")
     rows = [_row(i + 1, r) for i, r in enumerate(order.itertuples(index=False))]
     rows += [_row(None, r) for r in failed.itertuples(index=False)]
-    head = "".join(
-        f"<th{' class=text' if left else ''}{' aria-sort=ascending' if name == 'rank' else ''}>"
-        f"{html.escape(name)}</th>"
-        for name, left in _COLUMNS
-    )
+    head = _head(_COLUMNS)
     n_alarm = int((order["status"] != NE107.NORMAL.label).sum())
     worst = html.escape(str(order["valve"].iloc[0])) if len(order) else "-"
     image = base64.b64encode(png).decode("ascii")

@@ -21,7 +21,7 @@ import pandas as pd
 
 from .._atomic import atomic_path
 from .._errors import DataError
-from ._html import _SCRIPT, _STYLE, _cell, _missing, _number
+from ._html import _SCRIPT, _STYLE, _cell, _head, _missing, _number
 from ._layout import LOOPS_FILE, SUMMARY_FILE, is_fleet_results, is_loop_results, loops_path
 
 __all__ = ["VERDICT_COLOURS", "loop_order", "loop_png", "loop_section", "plot_loops",
@@ -156,11 +156,7 @@ def loop_section(loops: pd.DataFrame, png: bytes) -> str:
     failed = loops[loops["state"] != "done"].sort_values("loop")
     rows = [_loop_row(i + 1, r) for i, r in enumerate(order.itertuples(index=False))]
     rows += [_loop_row(None, r) for r in failed.itertuples(index=False)]
-    head = "".join(
-        f"<th{' class=text' if left else ''}{' aria-sort=ascending' if name == 'rank' else ''}>"
-        f"{html.escape(name)}</th>"
-        for name, left in _COLUMNS
-    )
+    head = _head(_COLUMNS)
     n_st = int((order["stiction"] == "stiction").sum())
     n_osc = int(order["oscillation"].fillna(False).sum())
     image = base64.b64encode(png).decode("ascii")
