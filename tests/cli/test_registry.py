@@ -4,17 +4,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from valvewatch.cli import COMMANDS, build_parser, main
 
-SRC = Path(__file__).resolve().parents[2] / "src"
+from ..helpers import modules_after
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: c.name)
@@ -45,20 +40,8 @@ def test_the_lazy_parser_parses_as_the_full_one():
     assert lazy.window == 100 and lazy.quiet is True
 
 
-def _modules_after(code: str) -> set[str]:
-    out = subprocess.run(
-        [sys.executable, "-c", code + "\nimport sys, json; print(json.dumps(sorted(sys.modules)))"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(SRC)},
-    )
-    assert out.returncode == 0, out.stderr
-    return set(json.loads(out.stdout.strip().splitlines()[-1]))
-
-
 def test_top_level_help_imports_no_command_module():
-    mods = _modules_after(
+    mods = modules_after(
         "import contextlib, io\nfrom valvewatch.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n    main(['--help'])"
     )
@@ -71,7 +54,7 @@ def test_top_level_help_imports_no_command_module():
 def test_running_a_command_imports_its_module_only(capsys):
     assert main(["model-info", "--help"]) == 0
     assert capsys.readouterr().out.startswith("usage: valvewatch model-info")
-    mods = _modules_after(
+    mods = modules_after(
         "import contextlib, io\nfrom valvewatch.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n    main(['inspect', '--help'])"
     )

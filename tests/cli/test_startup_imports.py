@@ -7,12 +7,6 @@ lists the modules it ended with.
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -21,27 +15,20 @@ from valvewatch.excitation import band_limited_uniform
 from valvewatch.model import NarxPredictor, ValveModel
 from valvewatch.valve import simulate
 
-SRC = Path(__file__).resolve().parents[2] / "src"
+from ..helpers import modules_after
 
 #: Never imported by the command line itself, nor by a detect run on a plain CSV record.
 HEAVY = {"asyncua", "dask", "distributed", "matplotlib", "pandas", "pyarrow", "scipy", "numba"}
 HEAVY |= {"starlette", "uvicorn", "httpx"}
 
 
-def _modules_after(code: str) -> set[str]:
-    out = subprocess.run(
-        [sys.executable, "-c", code + "\nimport sys, json; print(json.dumps(sorted(sys.modules)))"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(SRC)},
-    )
-    assert out.returncode == 0, out.stderr
-    return {m.split(".")[0] for m in json.loads(out.stdout.strip().splitlines()[-1])}
+def _top_level_after(code: str) -> set[str]:
+    """The top-level packages a fresh process has imported after ``code``."""
+    return {m.split(".")[0] for m in modules_after(code)}
 
 
 def test_importing_the_cli_imports_no_heavy_library():
-    assert _modules_after("import valvewatch.cli") & (HEAVY | {"numpy"}) == set()
+    assert _top_level_after("import valvewatch.cli") & (HEAVY | {"numpy"}) == set()
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +61,7 @@ def test_detect_on_a_plain_record_imports_no_heavy_library(model_and_record, ext
         f"    code = main(['-q', 'detect', {str(model)!r}, {str(record)!r}, *{extra!r}])\n"
         "assert code in (0, 1), code\nassert 'windows' in f.getvalue()"
     )
-    assert _modules_after(code) & HEAVY == set()
+    assert _top_level_after(code) & HEAVY == set()
 
 
 @pytest.mark.slow
@@ -90,7 +77,7 @@ def test_the_check_sees_a_heavy_import(model_and_record):
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         f"    main(['-q', 'detect', {str(model)!r}, {str(record.parent / 'gappy.csv')!r}])"
     )
-    assert "pandas" in _modules_after(code)
+    assert "pandas" in _top_level_after(code)
 
 
 #: What a detect with the routine-data section runs without, beside HEAVY: its physical model
@@ -122,18 +109,6 @@ def routine_model_and_record(tmp_path_factory):
     return d / "model.json", d / "record.csv"
 
 
-def _all_modules_after(code: str) -> set[str]:
-    out = subprocess.run(
-        [sys.executable, "-c", code + "\nimport sys, json; print(json.dumps(sorted(sys.modules)))"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(SRC)},
-    )
-    assert out.returncode == 0, out.stderr
-    return set(json.loads(out.stdout.strip().splitlines()[-1]))
-
-
 @pytest.mark.parametrize("extra", [[], ["--json"]])
 @pytest.mark.slow
 def test_detect_with_the_routine_section_loads_no_numba_nor_damadics(
@@ -147,7 +122,7 @@ def test_detect_with_the_routine_section_loads_no_numba_nor_damadics(
         "assert code in (0, 1), code\nout = f.getvalue()\n"
         "assert 'windows' in out and 'routine' in out, out[:500]"
     )
-    modules = _all_modules_after(code)
+    modules = modules_after(code)
     assert "valvewatch.pipeline._routine" in modules  # the routine judgement ran
     assert {m.split(".")[0] for m in modules} & HEAVY == set()
     assert modules & ROUTINE_FREE == set()
