@@ -140,9 +140,15 @@ def _weights(th: np.ndarray, d: int, n: int) -> dict[str, Any]:
 
 
 def _storable(params: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters JSON can store: numbers, strings, booleans, None, sequences of integers."""
+    """The parameters JSON can store: numbers, strings, booleans, None, sequences of integers.
+
+    ``progress`` is where the fit's lines went, not part of the model: it is never stored,
+    so a model trained with or without a progress callable writes the same file.
+    """
     out: dict[str, Any] = {}
     for k, v in params.items():
+        if k == "progress":
+            continue
         if v is None or isinstance(v, bool | str | float):
             out[k] = v
         elif isinstance(v, int | np.integer):
