@@ -269,8 +269,8 @@ CATEGORIES: dict[str, str] = {
     "_train.grid_arg": P,
     "_train.add_parser": P,
     "_train.settings_of": G,
-    "_train._minimum": G,
-    "_train._records": G,
+    "_train._progress": G,
+    "_train._validation": G,
     "_train.fit_from_args": G,
     "_train._describe": F,
     "_train.run": F,
@@ -279,15 +279,9 @@ CATEGORIES: dict[str, str] = {
     "_train_bank.column_range_arg": P,
     "_train_bank.add_bank_options": P,
     "_train_bank.bank_spec": G,
-    "_train_bank._member_args": L,  # a member's columns, ranges and Bonferroni rate
     "_train_bank._member_line": F,
-    "_train_bank.run_bank": L,  # every member trained, the bank's rule at rate / members
+    "_train_bank.run_bank": G,
     # training records
-    "_train_records.pieces_of": G,
-    "_train_records._eng": F,
-    "_train_records.names_of": G,
-    "_train_records.check_data": G,
-    "_train_records.with_output": G,
     # user
     "_user.add_parser": P,
     "_user._read_secret": G,

@@ -5,29 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from .._errors import ParameterError
-from .._words import plural
-from ..data import Dataset, join_records
-from ..detection import DEFAULT_WINDOW, ToleranceThreshold
+from ..detection import ToleranceThreshold
 from ..model import ORDER_CANDIDATES, SELECTIONS
-from ..pipeline import (
-    TrainedValve,
-    TrainingSettings,
-    data_mapping,
-    extra_input_mapping,
-    split_training_record,
-    train_valve_model,
-    training_minimum,
-)
+from ..pipeline import TrainedFiles, TrainingSettings, train_valve_files
 from ._common import (
     add_data_options,
     check_output_path,
-    info,
-    load_record,
     nonneg_int,
     open_fraction,
     positive_int,
@@ -37,11 +24,6 @@ from ._extra_inputs import add_extra_input_options
 from ._output import progress
 from ._tables import format_curve, format_orders
 from ._train_bank import add_bank_options, run_bank
-from ._train_records import (
-    check_data,
-    names_of,
-    with_output,
-)
 
 __all__ = ["add_parser", "fit_from_args", "run", "settings_of"]
 
@@ -81,10 +63,6 @@ def sigmoids_arg(text: str) -> int | str:
     if v < 0:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 0 or 'auto', got {text!r}")
     return v
-
-
-#: Fewer training samples than this get a warning (the paper trains on 3000).
-MIN_TRAIN_SAMPLES = 1000
 
 
 def grid_arg(text: str) -> tuple[int, ...]:
@@ -277,106 +255,35 @@ def settings_of(args: argparse.Namespace) -> TrainingSettings:
     return TrainingSettings.from_values(vars(args))
 
 
-def _minimum(args: argparse.Namespace) -> tuple[Any, int]:
-    """What training needs (for the largest orders searched) and the shortest usable piece.
+def _progress(args: argparse.Namespace) -> Any:
+    """The library's progress lines on stderr; a warning is printed even with --quiet."""
 
-    Extra inputs (``--extra-input-col``) add their lags to the regressors.
-    """
-    settings = settings_of(args)
-    na, nb, _, n_du = settings.largest_orders()
-    min_len = settings.min_piece
-    minimum = training_minimum(
-        na=na,
-        nb=nb,
-        n_du=n_du,
-        n_sigmoids=args.sigmoids,
-        sigmoid_grid=args.sigmoid_grid,
-        window=int(getattr(args, "window", None) or DEFAULT_WINDOW),
-        false_alarm_rate=float(args.false_alarm_rate),
-        calibration=args.calibration,
-        extra_lags=settings.extra_regressors,
-    )
-    return minimum, min_len
+    def say(line: str) -> None:
+        if line.startswith("warning: "):
+            print(line, file=sys.stderr, flush=True)
+        else:
+            progress(args, line)
+
+    return say
 
 
-def _records(
-    args: argparse.Namespace, minimum: Any, min_len: int
-) -> tuple[Dataset, Dataset, list[str], list[str] | None]:
-    """The training and validation records (validation held out unless given)."""
-    files = names_of(args.data)
-    vfiles = None if args.validation is None else names_of(args.validation)
-    names = ", ".join(files)
-    ds = join_records([with_output(load_record(args, f)) for f in files])
-    val = None
-    if vfiles is not None:
-        val = join_records([with_output(load_record(args, f)) for f in vfiles])
-        how = f"validation record {', '.join(vfiles)}"
-    else:
-        how = f"last {100 * args.val_fraction:g} % of {names} held out for validation"
-    train, val = split_training_record(
-        ds,
-        val,
-        val_fraction=args.val_fraction,
-        minimum=minimum,
-        min_len=min_len,
-        source=names,
-    )
-    check_data(args, train, val, minimum, min_len)
-    info(
-        args,
-        f"training on {train.n_samples} samples of {names} ({train.dt:g} s, "
-        f"{plural(len(train.segments), 'segment')}), {how} ({val.n_samples} samples)",
-    )
-    if train.n_samples < MIN_TRAIN_SAMPLES:
-        print(
-            f"warning: only {train.n_samples} training samples; a record that moves the valve "
-            f"across its range many times (at least {MIN_TRAIN_SAMPLES} samples) gives a "
-            "predictor worth trusting",
-            file=sys.stderr,
-        )
-    return train, val, files, vfiles
+def _validation(args: argparse.Namespace) -> list[str] | None:
+    return None if args.validation is None else list(args.validation)
 
 
-def fit_from_args(args: argparse.Namespace) -> tuple[TrainedValve, Dataset, Dataset]:
+def fit_from_args(args: argparse.Namespace) -> TrainedFiles:
     """Read the data, hold out validation, train the valve's model; the model is not saved.
 
-    The training itself (fit, detector calibration, validation check, physical fit) is
-    :func:`valvewatch.pipeline.train_valve_model`, as for ``fleet train``.
-
-    Returns
-    -------
-    (trained, train, validation)
-        The :class:`~valvewatch.pipeline.TrainedValve`, the training record and the
-        validation record (held out from DATA or read from --validation), both
-        normalised datasets whose ``segments`` were used.
+    The whole of it is :func:`valvewatch.pipeline.train_valve_files`, as for
+    ``fleet train``.
     """
-    minimum, min_len = _minimum(args)
-    train, val, files, vfiles = _records(args, minimum, min_len)
-    names = ", ".join(files)
-    trained = train_valve_model(
-        train,
-        val,
-        settings_of(args),
-        notes={
-            "data": files[0] if len(files) == 1 else files,
-            "validation_data": None
-            if vfiles is None
-            else vfiles[0]
-            if len(vfiles) == 1
-            else vfiles,
-        },
-        source=names,
-        progress=lambda line: progress(args, line),
-    )
-    mapping = data_mapping(
-        train,
+    return train_valve_files(
+        list(args.data),
         read_options(args),
-        names,
-        val,
-        ", ".join(vfiles) if vfiles is not None else f"{names} (held out)",
-        extra=() if trained.extra is None else extra_input_mapping(trained.extra[0]),
+        settings_of(args),
+        validation=_validation(args),
+        progress=_progress(args),
     )
-    return replace(trained, model=trained.model.replace(data_mapping=mapping)), train, val
 
 
 def _describe(args: argparse.Namespace, cal: Any) -> str:
@@ -424,10 +331,10 @@ def run(args: argparse.Namespace) -> int:
     if Path(args.out).suffix.lower() != ".json":
         raise ParameterError(f"--out {args.out}: the model file must end in .json")
     if getattr(args, "residual", None):
-        return run_bank(args, out, fit_from_args)
+        return run_bank(args, out, settings_of(args), _validation(args), _progress(args))
     if getattr(args, "column_range", None):
         raise ParameterError("--column-range is given without --residual")
-    trained, _, _ = fit_from_args(args)
+    trained = fit_from_args(args).trained
     model, fit = trained.predictor, trained.fit_check
     detector_text = _describe(args, trained.calibration)
     trained.model.save(out)
@@ -474,5 +381,5 @@ def run(args: argparse.Namespace) -> int:
         print(textwrap.indent(trained.routine_report.describe(), "  "))
     print(f"wrote {out}")
     if fit.warning is not None:  # loud: on stderr even with --quiet, after everything else
-        print(f"WARNING: {', '.join(names_of(args.data))}: {fit.warning}", file=sys.stderr)
+        print(f"WARNING: {', '.join(args.data)}: {fit.warning}", file=sys.stderr)
     return 0

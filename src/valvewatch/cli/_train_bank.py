@@ -13,11 +13,10 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
-from .._errors import DataError, ParameterError
-from ._data_options import GIVEN
-from ._output import info
+from .._errors import ParameterError
+from ..pipeline import Residual, TrainedFiles, TrainingSettings, train_residual_bank
+from ._data_options import GIVEN, read_options
 
 __all__ = ["add_bank_options", "bank_spec", "run_bank"]
 
@@ -115,74 +114,51 @@ def bank_spec(
     return residuals, ranges
 
 
-def _member_args(
-    args: argparse.Namespace,
-    out: str,
-    ins: tuple[str, ...],
-    ranges: dict[str, tuple[float, float]],
-    rate: float,
-) -> argparse.Namespace:
-    """The one-output command line of one member."""
-    ns = argparse.Namespace(**vars(args))
-    ns.output_col, ns.input_col = out, ins[0]
-    ns.output_range = ranges.get(out, (0.0, 1.0))
-    ns.input_range = ranges.get(ins[0], (0.0, 1.0))
-    ns.input_unit = ns.output_unit = None
-    ns.extra_input_col = list(ins[1:]) or None
-    ns.extra_input_range = [ranges.get(c, (0.0, 1.0)) for c in ins[1:]] or None
-    ns.false_alarm_rate = rate
-    setattr(ns, GIVEN, set(getattr(args, GIVEN, ())) | {"input_range", "output_range"})
-    return ns
-
-
-def _member_line(name: str, ins: tuple[str, ...], trained: Any) -> str:
-    model = trained.predictor
+def _member_line(r: Residual, t: TrainedFiles) -> str:
+    model = t.trained.predictor
     tr = model.fit_result_
     o = model.orders_
-    rule = trained.calibration.rule
+    cal = t.trained.calibration
+    assert tr is not None and cal.rule is not None  # fitted and calibrated
     return (
-        f"  {name} from {', '.join(ins)}: orders na={o.na} nb={o.nb} nk={o.nk}, "
+        f"  {r.output} from {', '.join(r.inputs)}: orders na={o.na} nb={o.nb} nk={o.nk}, "
         f"{model.n_sigmoids_} sigmoid units; validation free-run fit "
-        f"{tr.validation_fit_pct:.2f} %; residual energy over {trained.calibration.window}-"
-        f"sample windows above {rule.threshold_:.4g}"
+        f"{tr.validation_fit_pct:.2f} %; residual energy over {cal.window}-"
+        f"sample windows above {cal.rule.threshold_:.4g}"
     )
 
 
-def run_bank(args: argparse.Namespace, out: Path, fit_from_args: Callable[..., Any]) -> int:
-    """Train every member with ``fit_from_args`` (``train``'s own), write the bank file
-    ``out``, print what was learned."""
-    from ..model import BankMember, ResidualBank
-
+def run_bank(
+    args: argparse.Namespace,
+    out: Path,
+    settings: TrainingSettings,
+    validation: list[str] | None,
+    progress: Callable[[str], None],
+) -> int:
+    """Train the bank of the command line (:func:`valvewatch.pipeline.train_residual_bank`),
+    write the bank file ``out``, print what was learned."""
     residuals, ranges = bank_spec(args)
-    rate = float(args.false_alarm_rate)
-    each = rate / len(residuals)
-    members, lines = [], []
-    for name, ins in residuals:
-        info(args, f"residual {name} from {', '.join(ins)}:")
-        trained, _, _ = fit_from_args(_member_args(args, name, ins, ranges, each))
-        if trained.calibration.rule is None:
-            raise DataError(
-                f"{', '.join(map(str, args.data))}: the residual {name} could not be "
-                f"calibrated: {trained.calibration.reason}"
-            )
-        members.append(BankMember(name, trained.model))
-        lines.append(_member_line(name, ins, trained))
-        if trained.fit_check.warning is not None:
-            lines.append(f"  WARNING: {name}: {trained.fit_check.warning}")
-    window = members[0].model.window
-    assert window is not None  # every member is calibrated
-    bank = ResidualBank(
-        tuple(members),
-        rate,
-        window,
-        notes={"data": [str(d) for d in args.data], "seed": int(args.seed)},
+    done = train_residual_bank(
+        list(args.data),
+        read_options(args),
+        settings,
+        [Residual(o, ins) for o, ins in residuals],
+        column_ranges=ranges,
+        validation=validation,
+        progress=progress,
     )
+    lines = []
+    for r, t in zip(done.residuals, done.members, strict=True):
+        lines.append(_member_line(r, t))
+        if t.trained.fit_check.warning is not None:
+            lines.append(f"  WARNING: {r.output}: {t.trained.fit_check.warning}")
+    bank, rate, each = done.bank, done.bank.false_alarm_rate, done.rate_each
     bank.save(out)
-    print(f"residual bank of {len(members)} predictors:")
+    print(f"residual bank of {len(bank.members)} predictors:")
     print("\n".join(lines))
     print(
         f"detector: a window is faulty when any residual fires; each rule is calibrated to "
-        f"{100 * each:g} % false alarms ({100 * rate:g} % / {len(members)}), so the bank "
+        f"{100 * each:g} % false alarms ({100 * rate:g} % / {len(bank.members)}), so the bank "
         f"fires on at most {100 * rate:g} % of healthy windows (Bonferroni)"
     )
     print(f"wrote {out}")

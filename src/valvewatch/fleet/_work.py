@@ -1,11 +1,11 @@
 """The work on one valve: train its model, or score its record with it.
 
-:func:`train_valve` does, for one manifest row, what ``valvewatch train`` does:
-read (:func:`valvewatch.pipeline.read_valve_record`), hold out the last
-``val_fraction`` for validation, and train with
-:func:`valvewatch.pipeline.train_valve_model` (fit the predictor, calibrate the
-detector on the held-out part, check the fit, identify the physical valve), with the
-row's :class:`~valvewatch.pipeline.TrainingSettings`. :func:`detect_valve` is
+:func:`train_valve` does, for one manifest row, what ``valvewatch train`` does, with
+the same function (:func:`valvewatch.pipeline.train_valve_files`): read the files in
+time order, hold out the last ``val_fraction`` for validation, check the records, fit
+the predictor, calibrate the detector on the held-out part, check the fit, identify
+the physical valve and store the data mapping, with the row's
+:class:`~valvewatch.pipeline.TrainingSettings`. :func:`detect_valve` is
 ``valvewatch detect`` with the rule stored in the model
 (:func:`valvewatch.pipeline.detect_record`), giving a table of windows in the one
 window schema (:data:`valvewatch.pipeline.WINDOW_COLUMNS`).
@@ -32,7 +32,7 @@ from ..pipeline import (
     extra_input_mapping,
     read_valve_record,
     routine_summary,
-    train_valve_model,
+    train_valve_files,
     window_frame,
 )
 from ._manifest import ValveRow
@@ -99,23 +99,19 @@ def train_valve(row: ValveRow) -> ValveTraining:
         The files cannot be read, hold too few samples, or the held-out part is too
         short to calibrate the detector at the asked false-alarm rate.
     """
-    t = row.train
-    rec = _record_of(row)
-    ds = rec.data
-    if t.train_start is not None or t.train_end is not None:
-        ds = ds.between(t.train_start, t.train_end)
-    train, val = ds.hold_out(t.val_fraction, t.min_piece)
-    trained = train_valve_model(
-        train,
-        val,
-        t,
+    done = train_valve_files(
+        row.files,
+        row.read,
+        row.train,
+        in_time_order=True,
+        name=row.valve,
         notes={
             "data": row.files[0] if len(row.files) == 1 else f"{len(row.files)} files",
             "validation_data": None,
             "valve": row.valve,
         },
-        source=f"valve {row.valve}",
     )
+    trained, recs = done.trained, done.records
     model, cal = trained.predictor, trained.calibration
     fr = model.fit_result_
     assert fr is not None
@@ -128,9 +124,9 @@ def train_valve(row: ValveRow) -> ValveTraining:
         raise DataError(f"valve {row.valve}: detector not calibrated: {cal.reason}")
     return ValveTraining(
         model=trained.model,
-        samples=ds.n_samples,
-        train_samples=train.n_samples,
-        validation_samples=val.n_samples,
+        samples=recs.samples,
+        train_samples=recs.train.n_samples,
+        validation_samples=recs.validation.n_samples,
         validation_fit_pct=float(fr.validation_fit_pct),
         threshold=float(cal.rule.threshold_),
         stable=bool(fr.stable),

@@ -9,6 +9,10 @@ one way:
 - the data mapping a model stores, so that a new record is read as its training
   record was (:func:`data_mapping`, :func:`extra_input_mapping`), its read options
   (:func:`mapped_read_options`) and extra measured inputs (:func:`extra_inputs_for`);
+- training one valve from its files (:func:`train_valve_files`: ``train``'s and
+  ``fleet train``'s one path, its records read, split and checked by
+  :func:`training_records`) or a residual bank (:func:`train_residual_bank`, one
+  :class:`Residual` per member: ``train --residual``);
 - training one valve (:class:`TrainingSettings`, the one typed object of a training's
   options whose defaults the command's flags and a manifest's empty cells take;
   :func:`train_valve_model`, the checks of a training record in
@@ -54,6 +58,17 @@ if TYPE_CHECKING:
     from ._records import ValveRecord, read_valve_record
     from ._routine import ROUTINE_VERSION, judge_record, routine_detector, routine_section
     from ._rules import RuleChoice, check_record_windows, choose_rule, read_rule_file
+    from ._train_files import (
+        MIN_TRAIN_SAMPLES,
+        Residual,
+        TrainedBank,
+        TrainedFiles,
+        TrainingRecords,
+        train_residual_bank,
+        train_valve_files,
+        training_minimum_of,
+        training_records,
+    )
     from ._training import (
         MIN_PHYSICAL_FIT_PCT,
         TrainedValve,
@@ -118,6 +133,15 @@ _WHERE = {
     "check_record_windows": "._rules",
     "choose_rule": "._rules",
     "read_rule_file": "._rules",
+    "MIN_TRAIN_SAMPLES": "._train_files",
+    "Residual": "._train_files",
+    "TrainedBank": "._train_files",
+    "TrainedFiles": "._train_files",
+    "TrainingRecords": "._train_files",
+    "train_residual_bank": "._train_files",
+    "train_valve_files": "._train_files",
+    "training_records": "._train_files",
+    "training_minimum_of": "._train_files",
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
@@ -154,6 +178,7 @@ __all__ = [
     "MAX_WINDOWS",
     "MIN_FIT_PCT",
     "MIN_PHYSICAL_FIT_PCT",
+    "MIN_TRAIN_SAMPLES",
     "NOT_JUDGED",
     "ROUTINE_VERSION",
     "SAMPLES_PER_PARAMETER",
@@ -167,9 +192,13 @@ __all__ = [
     "LimitForecast",
     "RecordDetection",
     "RecordPrediction",
+    "Residual",
     "RuleChoice",
+    "TrainedBank",
+    "TrainedFiles",
     "TrainedValve",
     "TrainingMinimum",
+    "TrainingRecords",
     "TrainingSettings",
     "ValveRecord",
     "bank_windows",
@@ -197,8 +226,12 @@ __all__ = [
     "routine_summary",
     "split_training_record",
     "time_axis",
+    "train_residual_bank",
+    "train_valve_files",
     "train_valve_model",
     "training_minimum",
+    "training_minimum_of",
+    "training_records",
     "verdicts",
     "window_frame",
     "window_rows",
