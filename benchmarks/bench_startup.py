@@ -10,6 +10,11 @@ record <= 0.4 CPU-s (issue 26), ``--help`` <= 0.3 s. The CPU time is what the wa
 would be on an idle machine; on a busy one the wall time also holds the waits for a core.
 ``--commands detect,"detect --json"`` times only those.
 
+The commands run with Python's bytecode cache on (``PYTHONDONTWRITEBYTECODE`` is
+removed from their environment), as an installed package has it: the untimed run
+writes the cache, so the timed runs measure the start-up a user sees, not the
+compilation of every module (about 0.2-0.3 CPU-s of a ``detect`` without the cache).
+
 Without ``--model`` and ``--record`` it simulates a 20 000-sample training record and a
 10 000-sample record and trains a model with 12 sigmoid units (orders 1, 2, 1), the
 size ``train`` picks for the simulated valve, which takes a minute or more.
@@ -73,7 +78,7 @@ def main() -> None:
     ap.add_argument("--commands", help="comma-separated names of the commands to time")
     a = ap.parse_args()
     env = {
-        **os.environ,
+        **{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"},
         "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")]),
     }
     with tempfile.TemporaryDirectory() as tmp:
@@ -108,6 +113,7 @@ def main() -> None:
             "repeats": a.repeats,
             "samples": sum(1 for _ in record.open()) - 1,
             "routine_section": "routine" in json.loads(model.read_text()),
+            "bytecode_cache": True,
             "targets_cpu_s": {k: v for k, v in TARGETS_CPU_S.items() if k in commands},
         }
         results = {}
