@@ -40,8 +40,8 @@ def test_pieces_drop_short_segments_and_refuse_when_none_is_left() -> None:
 
 
 def test_signals_only_drops_the_file_columns_and_owns_its_time_axis(tmp_path) -> None:
-    """A Parquet record's time axis and other columns are views into the file's table;
-    without them (signals_only) nothing of the record keeps that table alive."""
+    """A Parquet record's time axis and other columns are the file's columns (or views
+    into its table); without them (signals_only) nothing of the record keeps them alive."""
     import pandas as pd
 
     from valvewatch.data import read_dataset, release_reader_memory
@@ -52,7 +52,8 @@ def test_signals_only_drops_the_file_columns_and_owns_its_time_axis(tmp_path) ->
                           "position": 0.5 + 0.3 * np.sin(t - 0.2)})  # fmt: skip
     frame.to_parquet(tmp_path / "r.parquet")
     ds = read_dataset(tmp_path / "r.parquet")
-    assert ds.extra and ds.time_s is not None and ds.time_s.base is not None
+    assert ds.extra and ds.time_s is not None
+    assert any(np.shares_memory(ds.time_s, v) for v in ds.extra.values())
     lean = ds.signals_only()
     release_reader_memory()
     assert lean.extra == {} and lean.time_s is not None and lean.time_s.base is None

@@ -33,7 +33,9 @@ class Mapping:
             )
 
     def normalise(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return (np.asarray(x, dtype=np.float64) - self.low) / (self.high - self.low)
+        out = np.subtract(np.asarray(x, dtype=np.float64), self.low)
+        out /= self.high - self.low  # in place: one new array for a long record, not two
+        return out
 
     def denormalise(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.low + np.asarray(z, dtype=np.float64) * (self.high - self.low)

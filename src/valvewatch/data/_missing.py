@@ -120,7 +120,8 @@ def numeric_column(
     """
     numeric = table.numeric_columns()
     if numeric is not None:  # plain numbers: finite, none missing
-        return (numeric[col] if rows is None else numeric[col][rows]).astype(np.float64)
+        # float64 columns as they are (a copy would double a long record's signals)
+        return (numeric[col] if rows is None else numeric[col][rows]).astype(np.float64, copy=False)
     import pandas as pd
 
     s = table.frame[col]

@@ -100,7 +100,7 @@ def parse_time(
     numeric = table.numeric_columns()
     if numeric is not None:  # plain numbers (finite): seconds
         v = numeric[col] if rows is None else numeric[col][rows]
-        return ParsedTime(v.astype(np.float64), "seconds", None)
+        return ParsedTime(v.astype(np.float64, copy=False), "seconds", None)
     import pandas as pd
 
     s = table.frame[col]
