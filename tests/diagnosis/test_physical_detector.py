@@ -87,28 +87,63 @@ def test_spikes_and_freezes_are_signal_problems_not_faults(detector):
     assert SIGNAL_PROBLEM in verdicts and verdicts.count(FAULTY) <= 2
 
 
-def test_judge_simulates_one_signature_at_a_time_with_the_same_numbers(detector):
-    """judge() simulates each candidate when judge_windows reads its signature; the windows
-    are those of all candidates simulated in one batch (predictions()), bit for bit."""
-    from valvewatch.detection import judge_windows
-
-    h = Historian(position_noise_std=0.002, spike_fraction=0.01, frozen_per_hour=4, frozen_s=30.0)
-    rec = _loop(7, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0, historian=h)
-    got = detector.judge(rec.u, rec.y, rec.dt, step=40).windows
-    yhat, sigs, tsig, problems = detector.predictions(rec.u, rec.y, rec.dt)
-    ua = np.asarray(rec.u, dtype=np.float64)
-    want = judge_windows(
-        np.where(problems.mask, 0.0, rec.y - yhat), sigs, detector.noise, tolerance=tsig,
-        mask=problems.mask, envelope=detector.envelope, u=ua, y=rec.y,
-        window=detector.window, step=40, false_alarm_rate=detector.false_alarm_rate,
-        min_power=detector.min_power, max_masked=detector.max_masked,
-        threshold_scale=detector.threshold_scale,
-    )  # fmt: skip
-    assert got.verdict == want.verdict and len(set(got.verdict)) >= 2
+def _same_windows(got, want):
+    assert got.verdict == want.verdict
+    assert np.array_equal(got.bounds, want.bounds)
     for a, b in ((got.energy, want.energy), (got.threshold, want.threshold)):
         assert np.array_equal(a, b, equal_nan=True)  # NaN: a window without usable samples
     for k in want.power:
         assert np.array_equal(got.power[k], want.power[k])
+
+
+@pytest.fixture(scope="module")
+def troubled():
+    """A friction fault with spikes and frozen stretches, 10 minutes."""
+    h = Historian(position_noise_std=0.002, spike_fraction=0.01, frozen_per_hour=4, frozen_s=30.0)
+    return _loop(7, paper_valve(faults=[FaultSpec("friction", 0.07)]), minutes=10.0, historian=h)
+
+
+def test_a_window_is_judged_from_the_samples_up_to_its_end_only(detector, troubled):
+    """Causal: the record cut after a window gives that window and those before it the
+    same verdicts and numbers, to the bit, as the whole record (the live monitor sees
+    only the samples up to a window's end when it judges it)."""
+    rec = troubled
+    whole = detector.judge(rec.u, rec.y, rec.dt, step=40).windows
+    assert len(set(whole.verdict)) >= 2
+    for cut in (160, 1000, 2999, 4000):
+        part = detector.judge(rec.u[:cut], rec.y[:cut], rec.dt, step=40).windows
+        n = len(part.verdict)
+        assert n == int(np.sum(whole.bounds[:, 1] <= cut)) and n >= 1
+        keep = slice(0, n)
+        _same_windows(part, whole.__class__(
+            whole.bounds[keep], whole.energy[keep], whole.threshold[keep], whole.usable[keep],
+            whole.verdict[:n], {k: v[keep] for k, v in whole.power.items()},
+            {k: v[keep] for k, v in whole.can_show.items()}, whole.false_alarm_rate,
+            whole.min_power,
+        ))  # fmt: skip
+
+
+def test_a_segment_fed_in_chunks_is_judged_as_the_whole_record(detector, troubled):
+    """The SegmentJudge, fed the samples in irregular chunks and asked for each window as
+    soon as it is complete (the monitor's way), gives the record's judgement."""
+    from valvewatch.diagnosis import SegmentJudge
+    from valvewatch.diagnosis._segment_judge import join_windows
+
+    rec = troubled
+    u, y = np.asarray(rec.u, dtype=np.float64), np.asarray(rec.y, dtype=np.float64)
+    whole = detector.judge(u, y, rec.dt)
+    sj = SegmentJudge(detector)
+    rng = np.random.default_rng(0)
+    parts, k, w = [], 0, detector.window
+    while k < u.size:
+        m = int(rng.integers(1, 400))
+        sj.add(u[k : k + m], y[k : k + m])
+        k = min(k + m, u.size)
+        while (len(parts) + 1) * w <= k:
+            s = len(parts) * w
+            parts.append((0, sj.judge(s, s + w)))
+    _same_windows(join_windows(parts), whole.windows)
+    assert sj._u.size <= 4 * w + 400  # the context, not the record, is kept
 
 
 def test_round_trip_gives_the_same_verdicts(detector):

@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from ._identify import PHYSICAL_FIT_VERSION, PhysicalFit, effective_samples, identify_valve
     from ._join import join_diagnoses
     from ._physical_detector import PhysicalDetector, PhysicalJudgement
+    from ._segment_judge import SegmentJudge, WindowJudgement
     from ._signature import (
         SignatureClassifier,
         cross_validated_confusion,
@@ -74,10 +75,12 @@ _WHERE = {
     "PhysicalFit": "._identify",
     "PhysicalJudgement": "._physical_detector",
     "Segment": "._forward",
+    "SegmentJudge": "._segment_judge",
     "SignatureClassifier": "._signature",
     "TimeToLimit": "._time_to_limit",
     "TrialCase": "._trial_values",
     "TrialValve": "._trials",
+    "WindowJudgement": "._segment_judge",
     "cross_validated_confusion": "._signature",
     "default_valves": "._trials",
     "diagnose": "._diagnose",
@@ -120,10 +123,12 @@ __all__ = [
     "PhysicalFit",
     "PhysicalJudgement",
     "Segment",
+    "SegmentJudge",
     "SignatureClassifier",
     "TimeToLimit",
     "TrialCase",
     "TrialValve",
+    "WindowJudgement",
     "cross_validated_confusion",
     "default_valves",
     "diagnose",

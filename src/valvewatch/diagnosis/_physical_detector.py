@@ -2,11 +2,15 @@
 
 :class:`PhysicalDetector` runs the paper's valve with the parameters identified from a
 healthy record (:func:`identify_valve`) beside the valve, free from the start of each
-segment, and judges every window with :func:`valvewatch.detection.judge_windows`:
+segment, and judges every window with :func:`valvewatch.detection.judge_windows`, causally,
+window by window (:class:`~valvewatch.diagnosis.SegmentJudge`: nothing in a window's verdict
+depends on a sample after it, so the live monitor gives the verdicts ``detect`` gives):
 
 * the **residual** is the measured position minus the healthy model's, over the samples
   that are not signal problems (:func:`valvewatch.detection.find_signal_problems`, spikes and
-  frozen stretches found with the healthy prediction beside the record);
+  frozen stretches found with the healthy prediction beside the window and the samples
+  before it, up to four windows in all, with a spike at least six standard deviations of
+  the training residual's noise);
 * the **signatures** that tell whether a window can show a fault are the model's prediction
   with a fault of the target size (:data:`DEFAULT_TARGETS`: friction +2 % of stroke, an input
   offset of -3.75 % of the input span, -3 kPa on 20..100 kPa, stroke time x 1.5, time
@@ -19,8 +23,9 @@ segment, and judges every window with :func:`valvewatch.detection.judge_windows`
   (:class:`HealthyTolerance`: friction +-0.5 % of stroke of slow drift, plus two standard
   errors of each identified parameter).
 
-Spikes and frozen stretches in the training record are found the same way and left out of
-the identification (replaced by the first fit's prediction) and of the noise model.
+Spikes and frozen stretches in the training record are found over the whole record and left
+out of the identification (replaced by the first fit's prediction), of the noise model and
+of the threshold scale's calibration; that is training's, unchanged.
 
 **Input alignment.** The simulator's convention is that ``u[k]``, held over
 ``[t_k, t_k+1)``, moves the stem to ``y[k+1]``. A historian that keeps the value at each
@@ -34,7 +39,7 @@ over the interval (a historian's mean) belongs to the first.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -52,6 +57,7 @@ from ..detection import (
     excitation_report,
     find_signal_problems,
     judge_windows,
+    segment_windows,
 )
 from ._forward import Candidate, Segment, predict_segments
 from ._identify import PhysicalFit, identify_valve
@@ -173,19 +179,6 @@ def _check_signals(u: ArrayLike, y: ArrayLike) -> tuple[Array, Array]:
 
 
 _TOLERANCE = HealthyTolerance()
-
-
-class _Signature:
-    """A signature simulated when it is read (``numpy.asarray``): a candidate's prediction
-    minus the healthy one. Nothing is kept, so :func:`judge_windows`, which reads each
-    signature once, holds one at a time."""
-
-    def __init__(self, run: Callable[[Candidate], Array], healthy: Array, candidate: Candidate,
-                 ) -> None:  # fmt: skip
-        self._run, self._healthy, self._candidate = run, healthy, candidate
-
-    def __array__(self, dtype: Any = None, copy: Any = None) -> Array:
-        return self._run(self._candidate) - self._healthy
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,43 +339,44 @@ class PhysicalDetector:
                 for j, k in enumerate(tol)}  # fmt: skip
         return pred[0], sigs, tsig, problems
 
-    def _signatures(
-        self, u: Array, y: Array, dt: float, segments: Sequence[tuple[int, int]] | None
-    ) -> tuple[Array, dict[str, _Signature], dict[str, tuple[_Signature, ...]], SignalProblems]:
-        """:meth:`predictions` with the signatures simulated when they are read, one
-        candidate at a time (the same numbers: each candidate is simulated on its own
-        in the batch), so that a long record holds one signature, not all of them."""
-        self._check_dt(dt)
-        segs = _segments(u.size, segments)
-        ua = advance_input(u, self.input_advance, segs)
-        _, problems, y_clean = _clean(ua, y, dt, self.fit, segs)
-        yhat = _predict(ua, y_clean, dt, [self.fit.candidate()], segs)[0]
-
-        def run(c: Candidate) -> Array:
-            return _predict(ua, y_clean, dt, [c], segs)[0]
-
-        sigs = {t.name: _Signature(run, yhat, t.candidate(self.fit)) for t in self.targets}
-        tol = self.tolerance.candidates(self.fit)
-        tsig = {k: tuple(_Signature(run, yhat, c) for c in pair) for k, pair in tol.items()}
-        return yhat, sigs, tsig, problems
-
     def judge(
         self, u: ArrayLike, y: ArrayLike, dt: float, *,
         segments: Sequence[tuple[int, int]] | None = None, step: int | None = None,
     ) -> PhysicalJudgement:  # fmt: skip
         """Every window's verdict: normal, faulty, not enough excitation, outside the trained
-        envelope or signal problem."""
+        envelope or signal problem.
+
+        Each segment is judged window by window by a :class:`SegmentJudge`, causally (its
+        module notes): a window's verdict depends on no sample after it, so the live
+        monitor, fed the same samples, gives it the same one.
+        """
+        from ._segment_judge import SegmentJudge, join_windows
+
         ua, ya = _check_signals(u, y)
-        yhat, sigs, tsig, problems = self._signatures(ua, ya, dt, segments)
-        r = ya - yhat
-        w = judge_windows(
-            np.where(problems.mask, 0.0, r), sigs, self.noise, tolerance=tsig,
-            mask=problems.mask, envelope=self.envelope, u=ua, y=ya, window=self.window,
-            step=step, segments=segments, false_alarm_rate=self.false_alarm_rate,
-            min_power=self.min_power, max_masked=self.max_masked,
-            threshold_scale=self.threshold_scale,
+        self._check_dt(dt)
+        segs = _segments(ua.size, segments)
+        yhat = ya.copy()
+        spikes, frozen = np.zeros(ua.size, bool), np.zeros(ua.size, bool)
+        parts = []
+        for a, b in segs:
+            sj = SegmentJudge(self, keep_prediction=True)
+            sj.add(ua[a:b], ya[a:b])
+            for s, e in segment_windows(b - a, self.window, step):
+                j = sj.judge(int(s), int(e))
+                spikes[a + s : a + e] |= j.problems.spikes
+                frozen[a + s : a + e] |= j.problems.frozen
+                parts.append((a, j))
+            yhat[a:b] = sj.prediction(b - a)
+        w = join_windows(parts) if parts else _no_windows(self)
+        found = [j.problems for _, j in parts]
+        lengths = [p.frozen_min_samples for p in found if p.frozen_min_samples is not None]
+        problems = SignalProblems(
+            spikes, frozen,
+            float(np.median([p.repeat_probability for p in found])) if found else 1.0,
+            min(lengths) if lengths else None,
+            float(np.median([p.spike_threshold for p in found])) if found else 0.0,
         )  # fmt: skip
-        return PhysicalJudgement(w, r, yhat, problems)
+        return PhysicalJudgement(w, ya - yhat, yhat, problems)
 
     def diagnose(
         self,
@@ -464,3 +458,12 @@ class PhysicalDetector:
             )  # fmt: skip
         except (KeyError, TypeError, ValueError) as exc:
             raise ModelFileError(f"The physical detector is invalid: {exc}") from None
+
+
+def _no_windows(det: PhysicalDetector) -> RoutineWindows:
+    """The judgement of a record with no whole window."""
+    z = np.zeros(0)
+    never = {t.name: np.zeros(0, bool) for t in det.targets}
+    return RoutineWindows(np.zeros((0, 2), np.int64), z, z, np.zeros(0, np.int64), (),
+                          {t.name: z for t in det.targets}, never, det.false_alarm_rate,
+                          det.min_power)  # fmt: skip
