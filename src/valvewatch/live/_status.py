@@ -12,10 +12,15 @@ Failure                    1     the signals are bad, stale or missing, or every
 Function check             2     the alarm is shelved or out of service, or there is
                                  no movement to judge (the input changed by no more
                                  than the friction band over the whole window), or
-                                 samples were refused while the window's came
+                                 samples were refused while the window's came, or
+                                 the routine-data verdict of the last window is "not
+                                 enough excitation" or "signal problem" (it could
+                                 not be judged, which is not a failure)
 Out of specification       3     the input left the range the model was trained on,
                                  or the valve sat at a travel stop longer than in the
-                                 training data: the model is extrapolating
+                                 training data, or the last window's routine-data
+                                 verdict is "outside the trained envelope": the model
+                                 is extrapolating
 Maintenance required       4     a confirmed fault alarm (the alarm condition is
                                  active after the on-delay)
 Good ("OK")                0     none of the above
@@ -62,6 +67,10 @@ SIGNAL_PROBLEMS: tuple[str, ...] = ("bad", "stale", "missing", "clock_ahead")
 _PROBLEM_REASONS = {
     "clock_ahead": "signals refused: their source time is ahead of the monitor's clock",
 }
+
+
+#: The NE 107 status a routine-data verdict that could not judge its window gives.
+_NOT_JUDGED = {"outside the trained envelope": NE107.OFF_SPEC}
 
 
 #: Highest first: the order in which :func:`device_status` picks the status.
@@ -209,6 +218,10 @@ class WindowEvidence:
     cannot_tell : bool
         The window, with the hole a refused sample left in it, scored over the limit:
         the verdict cannot tell a fault from the hole, so it is not counted as faulty.
+    not_judged : str or None
+        The routine-data verdict of a window that could not be judged (``not enough
+        excitation``, ``outside the trained envelope``, ``signal problem``); None: judged,
+        or no routine-data judgement.
     """
 
     input_min: float
@@ -217,6 +230,7 @@ class WindowEvidence:
     stop_s: float
     refused_ahead: int = 0
     cannot_tell: bool = False
+    not_judged: str | None = None
 
     @property
     def input_change(self) -> float:
@@ -340,6 +354,10 @@ def device_status(
             found[NE107.CHECK_FUNCTION].append(
                 "cannot tell: the window scored over the limit with the hole of a refused "
                 "sample in it (not counted as faulty)"
+            )
+        if evidence.not_judged is not None:
+            found[_NOT_JUDGED.get(evidence.not_judged, NE107.CHECK_FUNCTION)].append(
+                f"cannot tell: {evidence.not_judged} in the last window (not judged)"
             )
         if evidence.outside_range:
             found[NE107.OFF_SPEC].append(

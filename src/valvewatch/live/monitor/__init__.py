@@ -4,7 +4,8 @@
 frozen-value watch; ``_judging`` the alarm stepped and the status for pending verdicts;
 ``_commit`` one valve's commit, run in a store transaction; ``_diagnosis`` and
 ``_diagnose_step`` the diagnosis of a faulty window, off the event loop; ``_batch``
-many valves' detector steps with their predictors' free runs made in one call.
+many valves' detector steps with their predictors' free runs made in one call;
+``_routine`` the model's routine-data judgement of each window (``detect``'s verdicts).
 """
 
 from ._batch import process_many

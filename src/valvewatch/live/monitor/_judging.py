@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from ...detection import WindowVerdict, residual_rms_pct
+from ...detection import FAULTY, NORMAL, WindowVerdict, residual_rms_pct
 from ...ne107 import NE107
 from .._status import WindowEvidence, device_status, evidence_of
 from ..alarms import (
@@ -32,6 +32,9 @@ from ._diagnosis import COMING, DiagnosisJob, WindowDiagnosis, not_diagnosed
 
 __all__ = ["Judgement", "PendingWindow", "judge", "pending_window", "raises"]
 
+#: The verdicts of a window that was judged (the others cannot tell).
+JUDGED = (NORMAL, FAULTY)
+
 
 @dataclass(frozen=True)
 class PendingWindow:
@@ -39,6 +42,7 @@ class PendingWindow:
 
     ``trace`` holds its samples (stored beside the verdict), ``job`` a faulty window's
     samples to diagnose, and ``diagnosis`` the result once made (None: not yet).
+    ``verdict_word`` is the routine-data verdict (None: the rule's, from ``faulty``).
     """
 
     verdict: WindowVerdict
@@ -48,6 +52,7 @@ class PendingWindow:
     trace: TraceRecord | None = None
     job: DiagnosisJob | None = None
     diagnosis: WindowDiagnosis | None = None
+    verdict_word: str | None = None
 
 
 def pending_window(
@@ -56,15 +61,21 @@ def pending_window(
     bufs: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
     a: int,
     seg_t0: float,
+    *,
+    verdict: str | None = None,
 ) -> PendingWindow:
     """The verdict ``v`` whose samples start at index ``a`` of the buffers (normalised
     input, measured and predicted position of the segment that starts at ``seg_t0``),
     with its evidence, its trace in engineering units, and, when faulty, its samples and
-    the window before them (as far as the buffers reach) to diagnose."""
+    the window before them (as far as the buffers reach) to diagnose. ``verdict`` is the
+    routine-data verdict (None: the rule's); one that is neither normal nor faulty goes
+    into the evidence (the NE 107 status's reason)."""
     bu, by, bp = bufs
     w, dt = cfg.window, cfg.dt
     start, end = seg_t0 + v.start * dt, seg_t0 + v.end * dt
     ev = evidence_of(bu[a : a + w], by[a : a + w], float(dt), cfg.envelope)
+    if verdict is not None and verdict not in JUDGED:
+        ev = replace(ev, not_judged=verdict)
     (lo_u, hi_u), (lo_y, hi_y) = cfg.input_range, cfg.position_range
 
     def eng(x: NDArray[np.float64], lo: float, hi: float) -> NDArray[np.float32]:
@@ -83,7 +94,7 @@ def pending_window(
     if v.faulty:
         c = min(a, w)
         job = DiagnosisJob(bu[a - c : a + w].copy(), by[a - c : a + w].copy(), c, w, float(dt))
-    return PendingWindow(v, start, end, ev, trace=trace, job=job)
+    return PendingWindow(v, start, end, ev, trace=trace, job=job, verdict_word=verdict)
 
 
 @dataclass(frozen=True)
@@ -216,5 +227,5 @@ def _window_record(cfg: ValveConfig, seq: int, pw: PendingWindow, status: NE107)
         diagnosis_unit=None if d is None else d.unit,
         diagnosis=None if d is None else d.text,
         # a refused sample's window that scored over its limit was not judged
-        verdict="signal problem" if pw.evidence.cannot_tell else None,
+        verdict="signal problem" if pw.evidence.cannot_tell else pw.verdict_word,
     )

@@ -5,7 +5,10 @@ value, good or not), resamples them to the model's ``dt`` on one grid exactly as
 file path does (:func:`valvewatch.data._time.resample_one`: an exact sample, else
 linear (or previous-value) bridging across steps of at most ``max_gap_s``, else a gap),
 splits the stream at gaps into segments (the detector restarts at each, as ``detect``
-with ``restart="segment"``), and runs the :class:`StreamingDetector`. Verdicts wait in
+with ``restart="segment"``), and runs the :class:`StreamingDetector`; with a model that
+has a ``routine`` section, each window's verdict is the routine-data judgement's, the one
+``detect`` gives that window (:mod:`._routine`: only ``faulty`` counts toward the alarm,
+the verdicts that cannot tell go to the stored window and the NE 107 status). Verdicts wait in
 the monitor until :meth:`ValveMonitor.commit` steps the valve's alarm (read from the
 store, so that an operator's acknowledgement or shelving is never overwritten),
 computes the NE 107 status, and writes windows, journal and resumable state in one
@@ -70,6 +73,7 @@ from ..store import Store, ValveState, WindowRecord, to_datetime
 from ._commit import CommitJob, CommitResult, LateDiagnosis
 from ._diagnosis import COMING, WindowDiagnosis, run_job
 from ._judging import Judgement, PendingWindow, judge, pending_window, raises
+from ._routine import FAULTY, routine_judge
 from ._signal_track import SNAP_S, SignalTrack
 
 __all__ = ["PendingWindow", "ValveMonitor"]
@@ -113,6 +117,9 @@ class ValveMonitor:
         self.name = config.name
         self.dt = float(config.dt)
         self.det = StreamingDetector(config.predictor, config.rule, window=config.window)
+        #: The model's routine-data judgement (None: the rule's two verdicts), restarted
+        #: with the detector at every segment (see :mod:`._routine`).
+        self.routine = routine_judge(config)
         self.alarm: AlarmStatus = initial_status() if state is None else state.alarm
         self.seq = 0 if state is None else state.window_seq
         self.last_time: float | None = None if state is None else state.last_sample_time
@@ -417,6 +424,7 @@ class ValveMonitor:
 
     def _end_segment(self) -> None:
         self.det.reset()
+        self.routine = self.routine and self.routine.restarted()
         self._seg_t0 = None
         self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
         self._buf_p = np.zeros(0)
@@ -442,6 +450,9 @@ class ValveMonitor:
                 # a state written before traces were kept has no predictions
                 self._buf_p = np.asarray(r.get("buf_p", [math.nan] * self._buf_y.size), float)
                 self._buf_start = int(r["buf_start"])
+                if self.routine is not None:  # the physical model starts again here
+                    self.routine = self.routine.restarted(self._buf_start)
+                    self.routine.add(self._buf_u, self._buf_y)
                 return
             except (KeyError, TypeError, ValueError) as exc:
                 logger.warning("%s: cannot resume the detector (%s); restarting", self.name, exc)
@@ -455,6 +466,7 @@ class ValveMonitor:
                 )
             )
         self.det.reset()
+        self.routine = self.routine and self.routine.restarted()
         self._seg_t0 = t0
         self._buf_u, self._buf_y, self._buf_start = np.zeros(0), np.zeros(0), 0
         self._buf_p = np.zeros(0)
@@ -467,16 +479,22 @@ class ValveMonitor:
         self._buf_u = np.concatenate((self._buf_u, u))
         self._buf_y = np.concatenate((self._buf_y, y))
         verdicts = yield from self.det.update_steps(u, y)
+        if self.routine is not None:
+            self.routine.add(u, y)
         self._buf_p = np.concatenate((self._buf_p, self.det.last_prediction))
         w = self.cfg.window
         bufs = (self._buf_u, self._buf_y, self._buf_p)
         for v in verdicts:
             a = v.start - self._buf_start
+            word = None
+            if self.routine is not None:  # only a faulty verdict counts
+                word = self.routine.judge(v.start, v.end).verdict
+                v = replace(v, faulty=word == FAULTY)
             refused = self._refused_in(self._seg_t0 + v.end * self.dt)
             untold = refused > 0 and v.faulty
             if untold:  # its hole may be all the fault there is: not counted, not diagnosed
                 v = replace(v, faulty=False)
-            pw = pending_window(self.cfg, v, bufs, a, self._seg_t0)
+            pw = pending_window(self.cfg, v, bufs, a, self._seg_t0, verdict=word)
             if refused:
                 ev = replace(pw.evidence, refused_ahead=refused, cannot_tell=untold)
                 pw = replace(pw, evidence=ev)
