@@ -112,3 +112,25 @@ def test_window_evidence_and_training_envelope():
         TrainingEnvelope(input_low=0.5, input_high=0.5)
     with pytest.raises(ParameterError, match="'signal_problem'"):
         status(problem="late")
+
+
+@pytest.mark.parametrize(
+    ("verdict", "status"),
+    [
+        ("not enough excitation", NE107.CHECK_FUNCTION),
+        ("signal problem", NE107.CHECK_FUNCTION),
+        ("outside the trained envelope", NE107.OFF_SPEC),
+    ],
+)
+def test_a_window_that_cannot_tell_is_never_failure(verdict, status):
+    """A routine-data verdict that could not judge its window says so in the status
+    (never Failure: the device has not failed), and outranks a confirmed alarm."""
+    ev = WindowEvidence(0.2, 0.8, 0, 0.0, not_judged=verdict)
+    r = device_status(alarm_state=AlarmState.UNACKNOWLEDGED, alarm_active=True, evidence=ev,
+                      envelope=TrainingEnvelope())  # fmt: skip
+    assert r.status is status
+    assert r.reasons[0] == f"cannot tell: {verdict} in the last window (not judged)"
+    judged = device_status(alarm_state=AlarmState.NORMAL, alarm_active=False,
+                           evidence=WindowEvidence(0.2, 0.8, 0, 0.0),
+                           envelope=TrainingEnvelope())  # fmt: skip
+    assert judged.status is NE107.NORMAL
