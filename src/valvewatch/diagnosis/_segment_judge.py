@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -91,6 +91,7 @@ class PhysicalDetector(Protocol):
     def threshold_scale(self) -> float: ...
 
 
+@dataclass(frozen=True, eq=False)
 class WindowJudgement:
     """One window's judgement: its verdict and numbers, its signal problems, its prediction.
 
@@ -105,10 +106,9 @@ class WindowJudgement:
         The healthy prediction over the window.
     """
 
-    __slots__ = ("prediction", "problems", "windows")
-
-    def __init__(self, windows: RoutineWindows, problems: SignalProblems, prediction: Array):
-        self.windows, self.problems, self.prediction = windows, problems, prediction
+    windows: RoutineWindows
+    problems: SignalProblems
+    prediction: Array
 
     @property
     def verdict(self) -> str:
@@ -150,13 +150,11 @@ class SegmentJudge:
         self._state: Array | None = None  # true stem positions at sample _n_pred - 1
         self._n_pred = 0  # samples predicted
         self._healthy: list[Array] = []  # with keep_prediction: the healthy prediction
-        self.n_seen = 0
 
     def add(self, u: Array, y: Array) -> None:
         """Append the segment's next samples (normalised input and measured position)."""
         self._u = np.concatenate((self._u, np.asarray(u, dtype=np.float64)))
         self._y = np.concatenate((self._y, np.asarray(y, dtype=np.float64)))
-        self.n_seen += int(np.size(u))
 
     def _inputs(self, a: int, b: int) -> Array:
         """Each step's input from sample ``a`` to ``b`` (as the detector aligns it), the
