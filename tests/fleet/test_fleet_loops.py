@@ -8,6 +8,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -16,12 +17,16 @@ from valvewatch.cli import main
 from valvewatch.data import LoopRecord, read_loop
 from valvewatch.fleet import (
     LOOP_RESULT_COLUMNS,
+    TRACE_COLUMNS,
     ManifestError,
     fleet_loop_check,
+    loop_trace_path,
     loops_path,
     read_loop_manifest,
+    read_loop_trace,
     write_report,
 )
+from valvewatch.fleet._loop_trace import kept_samples, trace_table
 from valvewatch.loops import SimulatedCase, check_loop, check_loops, simulated_case
 
 #: Two flow loops with a sticking valve (Choudhury's model, S and J in % of span), one
@@ -119,6 +124,51 @@ def test_rerun_skips_current_loops_and_reruns_a_changed_file(
     assert set(states.values()) == {"skipped"}
 
 
+def test_each_loops_trace_is_its_record(plant: dict[str, Path]) -> None:
+    """A record shorter than the trace's bound is kept whole: time, OP, PV, SP as read,
+    and the PV's rate of change per s."""
+    for name, path in _files(plant).items():
+        rec = read_loop(path)
+        tr = read_loop_trace(plant["res"], name)
+        assert tr is not None and tuple(tr.frame.columns) == TRACE_COLUMNS
+        f = tr.frame
+        assert tr.unix is False  # the simulated records have no date-times
+        assert f["sample"].tolist() == list(range(rec.op.size))
+        assert f["time_s"].tolist() == pytest.approx(rec.time_s.tolist())
+        assert f["op"].tolist() == rec.op.tolist() and f["pv"].tolist() == rec.pv.tolist()
+        assert f["sp"].tolist() == rec.sp.tolist() and f["auto"].all()
+        rate = np.diff(rec.pv) / np.diff(rec.time_s)
+        assert np.isnan(f["pv_rate"].iloc[0])
+        assert f["pv_rate"].iloc[1:].tolist() == pytest.approx(rate.tolist())
+
+
+def test_a_long_records_trace_keeps_each_stretchs_extremes() -> None:
+    rng = np.random.default_rng(0)
+    n, limit = 50_000, 4000
+    op, pv = rng.normal(size=n).cumsum(), rng.normal(size=n)
+    pv[12_345] = 99.0  # a single spike survives
+    k = kept_samples(op, pv, limit)
+    assert k.size <= limit and np.all(np.diff(k) > 0) and 12_345 in k
+    assert op.argmax() in k and op.argmin() in k and pv.argmin() in k
+    rec = LoopRecord(op=op, pv=pv, dt=1.0, time_start="2026-12-15T10:00:00")
+    t = trace_table(rec, limit).to_pandas()
+    assert t["sample"].tolist() == k.tolist() and t["pv"].tolist() == pv[k].tolist()
+    assert t["time_s"].iloc[0] == pd.Timestamp("2026-12-15T10:00:00Z").timestamp()
+    assert t["time_s"].tolist() == pytest.approx((t["time_s"].iloc[0] + k).tolist())
+
+
+def test_results_without_traces_are_checked_again_for_them(
+    plant: dict[str, Path], tmp_path: Path
+) -> None:
+    root = tmp_path / "copy"
+    shutil.copytree(plant["root"], root)
+    loop_trace_path(root / "res", "FIC-ST2").unlink()  # as results of an older version
+    again = fleet_loop_check(read_loop_manifest(root / "manifest.csv"), root / "res", workers=1)
+    states = {o.valve: o.state for o in again.outcomes}
+    assert states.pop("FIC-ST2") == "done" and set(states.values()) == {"skipped"}
+    assert loop_trace_path(root / "res", "FIC-ST2").is_file()
+
+
 def test_bad_manifest_one_line_per_problem_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -186,6 +236,10 @@ def test_a_users_loops_table_is_never_replaced(tmp_path: Path) -> None:
     with pytest.raises(DataError, match="not written by fleet loop-check"):
         fleet_loop_check(read_loop_manifest(tmp_path / "m.csv"), res, workers=1)
     assert loops_path(res).read_bytes() == b"mine"
+    loops_path(res).unlink()
+    (res / "loop-traces").mkdir()  # nor a folder of traces
+    with pytest.raises(DataError, match="loop-traces: exists and was not written"):
+        fleet_loop_check(read_loop_manifest(tmp_path / "m.csv"), res, workers=1)
 
 
 def test_report_renders_the_loops(plant: dict[str, Path], tmp_path: Path) -> None:

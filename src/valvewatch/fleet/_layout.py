@@ -12,6 +12,8 @@ models folder and a results directory, read by the fleet's report and the dashbo
     RESULTS/loops.parquet                        one row per loop (fleet loop-check)
     RESULTS/loop-signals/L.npy                   the signal loop L's oscillation was judged
                                                  on (for the oscillations loops share)
+    RESULTS/loop-traces/L.parquet                loop L's OP, PV and SP over time (at most
+                                                 a bounded number of samples; see _loop_trace)
     RESULTS/receipts/loops/L.json                the receipt of loop L's job
 
 (``fleet train`` writes its receipts in ``MODELS/receipts/`` the same way.)
@@ -25,6 +27,7 @@ from pathlib import Path
 __all__ = [
     "LOOPS_FILE",
     "LOOP_SIGNALS_DIR",
+    "LOOP_TRACES_DIR",
     "RECEIPTS_DIR",
     "SUMMARY_FILE",
     "WINDOWS_DIR",
@@ -32,6 +35,7 @@ __all__ = [
     "is_loop_results",
     "loop_receipt_path",
     "loop_signal_path",
+    "loop_trace_path",
     "loops_path",
     "model_path",
     "receipt_path",
@@ -50,6 +54,8 @@ RECEIPTS_DIR = "receipts"
 LOOPS_FILE = "loops.parquet"
 #: The folder of the loops' judged signals in a results directory.
 LOOP_SIGNALS_DIR = "loop-signals"
+#: The folder of the loops' traces (OP, PV, SP over time) in a results directory.
+LOOP_TRACES_DIR = "loop-traces"
 
 
 def model_path(models: str | os.PathLike[str], valve: str) -> Path:
@@ -91,6 +97,11 @@ def loops_path(results: str | os.PathLike[str]) -> Path:
 def loop_signal_path(results: str | os.PathLike[str], loop: str) -> Path:
     """The judged signal of ``loop``: ``RESULTS/loop-signals/LOOP.npy``."""
     return Path(results) / LOOP_SIGNALS_DIR / f"{loop}.npy"
+
+
+def loop_trace_path(results: str | os.PathLike[str], loop: str) -> Path:
+    """The trace of ``loop``: ``RESULTS/loop-traces/LOOP.parquet``."""
+    return Path(results) / LOOP_TRACES_DIR / f"{loop}.parquet"
 
 
 def loop_receipt_path(results: str | os.PathLike[str], loop: str) -> Path:

@@ -3,7 +3,9 @@
 Each loop's job reads its record as ``valvewatch loop-check`` does
 (:meth:`LoopRow.record`), judges it with :func:`valvewatch.loops.check_loop`, writes
 the signal its oscillation was judged on (``RESULTS/loop-signals/LOOP.npy``, only for
-a loop that oscillates) and then, last, its receipt (``RESULTS/receipts/loops/LOOP.json``:
+a loop that oscillates), its trace for the dashboard
+(``RESULTS/loop-traces/LOOP.parquet``, :mod:`valvewatch.fleet._loop_trace`) and then,
+last, its receipt (``RESULTS/receipts/loops/LOOP.json``:
 the size and modification time of its file, a hash of its manifest cells, the size of
 its outputs and its result). A re-run skips a loop whose receipt matches as the valve
 jobs do (:mod:`valvewatch.fleet._jobs`). When every job has ended, the oscillating
@@ -32,11 +34,14 @@ from ._executor import FleetProgress, JobOutcome, run_pending
 from ._jobs import FleetRun
 from ._layout import (
     LOOP_SIGNALS_DIR,
+    LOOP_TRACES_DIR,
     loop_receipt_path,
     loop_signal_path,
+    loop_trace_path,
     loops_path,
 )
 from ._loop_manifest import LoopManifest, LoopRow
+from ._loop_trace import write_loop_trace
 from ._receipts import file_stat, kept_result, write_receipt
 
 __all__ = ["LOOP_RESULT_COLUMNS", "fleet_loop_check", "loop_frame", "loop_result"]
@@ -133,19 +138,22 @@ def _current(job: _LoopJob) -> dict[str, Any] | None:
         inputs = _inputs(job)
     except OSError:  # the loop's file gone: not current (its job says why)
         return None
+    if not loop_trace_path(job.out, job.row.loop).is_file():
+        return None  # results written before traces were kept: run it again for its trace
     path = loop_receipt_path(job.out, job.row.loop)
     return kept_result(path, kind=KIND, options=job.options, inputs=inputs, out=job.out)
 
 
 def _write_receipt(job: _LoopJob, inputs: list[dict[str, Any]], result: dict[str, Any]) -> None:
     sig = loop_signal_path(job.out, job.row.loop)
+    trace = loop_trace_path(job.out, job.row.loop)
     write_receipt(
         loop_receipt_path(job.out, job.row.loop),
         kind=KIND,
         name=("loop", job.row.loop),
         options=job.options,
         inputs=inputs,
-        outputs=[sig] if sig.is_file() else [],
+        outputs=[p for p in (sig, trace) if p.is_file()],
         out=job.out,
         result=result,
     )
@@ -158,12 +166,14 @@ def _finite(value: Any) -> Any:
 
 
 def run_loop_job(job: _LoopJob) -> dict[str, Any]:
-    """One loop's job in a worker: its signal (when it oscillates), then its receipt."""
+    """One loop's job in a worker: its signal (when it oscillates) and its trace, then
+    its receipt."""
     from ..loops import check_loop
 
     loop_receipt_path(job.out, job.row.loop).unlink(missing_ok=True)
     sig = loop_signal_path(job.out, job.row.loop)
-    sig.unlink(missing_ok=True)  # no stale signal if it fails
+    sig.unlink(missing_ok=True)  # no stale signal or trace if it fails
+    loop_trace_path(job.out, job.row.loop).unlink(missing_ok=True)
     inputs = _inputs(job)  # before reading: a file changed meanwhile runs again next time
     check = check_loop(job.row.record())
     result = {k: _finite(v) for k, v in loop_result(check).items()}
@@ -171,14 +181,15 @@ def run_loop_job(job: _LoopJob) -> dict[str, Any]:
         sig.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(sig) as tmp, open(tmp, "wb") as fh:
             np.save(fh, np.asarray(check.judged_signal, dtype=np.float64), allow_pickle=False)
+    write_loop_trace(job.out, job.row.loop, check.record)
     _write_receipt(job, inputs, result)
     return result
 
 
 def check_loop_results_folder(out: str | os.PathLike[str]) -> None:
     """A :class:`DataError` when ``out`` is a file, or holds a ``loops.parquet`` or a
-    ``loop-signals`` folder that ``fleet loop-check`` did not write (no loop receipts
-    beside them): they are never replaced."""
+    ``loop-signals`` or ``loop-traces`` folder that ``fleet loop-check`` did not write
+    (no loop receipts beside them): they are never replaced."""
     p = Path(out)
     if not p.exists():
         return
@@ -186,7 +197,7 @@ def check_loop_results_folder(out: str | os.PathLike[str]) -> None:
         raise DataError(f"{p}: exists and is not a folder; give another --out")
     if loop_receipt_path(p, "x").parent.is_dir():
         return  # a results folder of an earlier fleet loop-check
-    for q in (loops_path(p), p / LOOP_SIGNALS_DIR):
+    for q in (loops_path(p), p / LOOP_SIGNALS_DIR, p / LOOP_TRACES_DIR):
         if q.exists():
             raise DataError(
                 f"{q}: exists and was not written by fleet loop-check; it is left as it is: "
