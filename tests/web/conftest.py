@@ -122,3 +122,33 @@ def diagnosed_store(tmp_path_factory):
                 mon.diagnose_pending()
                 mon.commit(store, now=t)
     return cfg.store_path
+
+
+@pytest.fixture(scope="session")
+def loop_results(tmp_path_factory):
+    """Fleet results of loops only, made by ``fleet_loop_check`` on simulated records: a
+    sticking flow valve, a sticking level valve, a healthy flow loop under aggressive
+    tuning, and a file that cannot be read (that loop fails); returns the results."""
+    import pandas as pd
+
+    from valvewatch.fleet import fleet_loop_check, read_loop_manifest
+    from valvewatch.loops import SimulatedCase, simulated_case
+
+    root = tmp_path_factory.mktemp("loops")
+    cases = {
+        "FIC-ST1": SimulatedCase("flow", "stiction", 5.0, 2.0, "choudhury", 11),
+        "LIC-ST1": SimulatedCase("level", "stiction", 6.0, 2.0, "choudhury", 21),
+        "FIC-OK1": SimulatedCase("flow", "aggressive", 0.0, 0.0, "choudhury", 13),
+    }
+    rows = []
+    for name, case in cases.items():
+        rec = simulated_case(case)
+        frame = pd.DataFrame({"time_s": rec.time_s, "OP": rec.op, "PV": rec.pv, "SP": rec.sp})
+        frame.to_csv(root / f"{name}.csv", index=False)
+        rows.append(f"{name},{name}.csv,{case.loop_type}")
+    (root / "broken.csv").write_text("time_s,OP,PV\n0,50,1\n1,abc,2\n")
+    rows.append("BROKEN,broken.csv,flow")
+    (root / "manifest.csv").write_text("loop,path,loop-type\n" + "\n".join(rows) + "\n")
+    run = fleet_loop_check(read_loop_manifest(root / "manifest.csv"), root / "results", workers=1)
+    assert [o.state for o in run.outcomes] == ["done"] * 3 + ["failed"]
+    return root / "results"

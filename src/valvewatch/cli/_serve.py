@@ -142,12 +142,12 @@ def _shift_report(args: argparse.Namespace) -> int:
     """``--shift-report FILE``: write the report and say where."""
     import time
 
-    from ..fleet import is_fleet_results
+    from ..fleet import is_fleet_results, is_loop_results
     from ..live import parse_time
     from ..web import time_zone, write_shift_report
     from ._common import check_output_path
 
-    if is_fleet_results(args.store):
+    if is_fleet_results(args.store) or is_loop_results(args.store):
         raise ValvewatchError(
             f"--shift-report: {args.store} is a fleet results directory; a shift report is "
             "made from a monitor's store (fleet results have 'valvewatch fleet report')"

@@ -4,6 +4,7 @@ Routes::
 
     GET  /                               the fleet page
     GET  /valves/{name}                  one valve's page
+    GET  /loops/{name}                   one loop's page (fleet results of fleet loop-check)
     GET  /alarms                         the alarm list
     GET  /report                         ?since=T&until=T: the shift report (printable)
     GET  /api/valves                     every valve: NE 107 status, alarm, last window
@@ -14,6 +15,10 @@ Routes::
     GET  /api/valves/{name}/health       ?since=T&until=T: travel, reversals, time at the
                                          stops, position histogram, signature, and the
                                          residual's trend projection
+    GET  /api/loops                      every loop, the most probably sticking first
+    GET  /api/loops/{name}               one loop: verdict, each method's evidence, health
+    GET  /api/loops/{name}/trace         ?points=N: its OP, PV and SP over the record,
+                                         min/max-decimated, and its OP-PV plot's cells
     GET  /api/alarms                     ?all=1 also lists alarms in the normal state
     GET  /api/events                     server-sent events: "change" when the data change
     POST /api/alarms/{name}/{action}     ack, shelve ({"for": "8h"}), unshelve, suppress,
@@ -260,7 +265,25 @@ def _api_routes(source: DataSource, hub: EventHub, body: FleetJson) -> list[Rout
         caps = source.capabilities
         return _json({"alarms": rows, **({} if caps.alarms else {"note": caps.no_alarms})})
 
+    def api_loops(request: Request) -> Response:
+        _query(request, ())
+        return _json({"loops": source.loops()})
+
+    def api_loop(request: Request) -> Response:
+        _query(request, ())
+        return _json(source.loop(check_valve_name(request.path_params["name"])))
+
+    def api_loop_trace(request: Request) -> Response:
+        q = _query(request, ("points",))
+        name = check_valve_name(request.path_params["name"])
+        return _json(
+            source.loop_trace(name, _int(q.get("points", "1000"), "points", 1, MAX_POINTS))
+        )
+
     return [
+        Route("/api/loops", api_loops),
+        Route("/api/loops/{name}", api_loop),
+        Route("/api/loops/{name}/trace", api_loop_trace),
         Route("/api/valves", api_valves),
         Route("/api/valves/{name}", api_valve),
         Route("/api/valves/{name}/windows", api_windows),

@@ -44,7 +44,7 @@ from ._facts import (
     window_facts,
     windows_body,
 )
-from ._source import Capabilities
+from ._source import Capabilities, NoLoops
 from ._watch import StoreVersion
 from ._words import reason_words, residual_limits_pct
 
@@ -109,7 +109,7 @@ def _unix(ts: pd.Series) -> np.ndarray:
     return ts.astype("int64").to_numpy() / 1e6
 
 
-class StoreReader:
+class StoreReader(NoLoops):
     """Reads a store for the dashboard; safe to share between threads.
 
     The fleet view is kept as long as the store's data version

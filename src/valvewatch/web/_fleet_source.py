@@ -31,11 +31,20 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._errors import DataError, check_param
-from ..fleet import SUMMARY_FILE, is_fleet_results, receipt_path, summary_path, windows_path
+from ..fleet import (
+    LOOPS_FILE,
+    SUMMARY_FILE,
+    is_fleet_results,
+    is_loop_results,
+    receipt_path,
+    summary_path,
+    windows_path,
+)
 from ..live import check_valve_name, to_datetime
 from ..ne107 import NE107
 from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader
 from ._facts import status_info, window_facts, windows_body
+from ._loops import LoopResults, ResultsLoops
 from ._source import Capabilities, DataSource
 from ._words import residual_limits_pct
 
@@ -76,6 +85,7 @@ RESULTS_CAPABILITIES = Capabilities(
     no_actions=READ_ONLY,
     no_alarms=NO_ALARMS,
     spans=("1h", "6h", "1d"),
+    loops=True,
 )
 #: Summary columns shown on a valve's page over fleet results, and their headings.
 SUMMARY_FACTS = (
@@ -122,7 +132,7 @@ def _num(x: Any) -> float | None:
     return None if v is None else float(v)
 
 
-class FleetResultsReader:
+class FleetResultsReader(ResultsLoops):
     """Reads ``fleet detect`` results for the dashboard; safe to share between threads.
 
     Parameters
@@ -146,7 +156,9 @@ class FleetResultsReader:
         self._windows: dict[str, tuple[object, pd.DataFrame]] = {}
         self._last: dict[str, tuple[object, dict[str, Any] | None]] = {}
         self._rows: tuple[object, list[dict[str, Any]]] | None = None
+        self.loop_results = LoopResults(self.path)
         self.summary()
+        self.loops()
 
     # --- the data source interface -----------------------------------------------------
 
@@ -159,8 +171,9 @@ class FleetResultsReader:
         """Nothing to close (files are read whole and closed)."""
 
     def version(self) -> object:
-        """Changes whenever ``summary.parquet`` is replaced (a new ``fleet detect``)."""
-        return _stamp(summary_path(self.path))
+        """Changes whenever ``summary.parquet`` or ``loops.parquet`` is replaced (a new
+        ``fleet detect`` or ``fleet loop-check``)."""
+        return (_stamp(summary_path(self.path)), self.loop_results.version())
 
     def has_valve(self, name: str) -> bool:
         """Whether the summary has a row for valve ``name`` (checked as a valve name)."""
@@ -176,6 +189,8 @@ class FleetResultsReader:
         with self._lock:
             if self._summary is not None and self._summary[0] == stamp:
                 return self._summary[1]
+        if stamp is None and is_loop_results(self.path):  # loops only: no valves
+            return pd.DataFrame({c: pd.Series(dtype=object) for c in _NEEDED})
         try:
             df = pq.read_table(p).to_pandas()
         except (OSError, ValueError) as exc:
@@ -444,14 +459,15 @@ def open_source(
     tags: Mapping[str, Mapping[str, str]] | None = None,
     ranges: Mapping[str, tuple[float, float]] | None = None,
 ) -> DataSource:
-    """The reader of ``path``: fleet results if it has a summary, else a monitor's store.
+    """The reader of ``path``: fleet results if it has a summary or a loop table, else a
+    monitor's store.
 
     Raises
     ------
     DataError
         One line, if ``path`` is neither, or is one but cannot be read.
     """
-    if is_fleet_results(path):
+    if is_fleet_results(path) or is_loop_results(path):
         return FleetResultsReader(path, tags)
     try:
         return StoreReader(path, models, tags, ranges)
@@ -469,6 +485,7 @@ def _neither(path: str | Path, store_error: Exception) -> DataError:
     if os.access(p, os.R_OK) and not any(p.glob("journal.sqlite*")):
         return DataError(
             f"{path} is neither a valvewatch store (no journal.sqlite) nor a fleet results "
-            f"directory (no {SUMMARY_FILE}, written by 'valvewatch fleet detect')"
+            f"directory (no {SUMMARY_FILE} or {LOOPS_FILE}, written by 'valvewatch fleet detect' "
+            "or 'fleet loop-check')"
         )
     return DataError(str(store_error))

@@ -186,8 +186,10 @@ def _no_context(
 def _fleet_context(
     source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
 ) -> dict[str, Any]:
-    """The fleet as ``/api/valves`` gives it, so the page draws before any request."""
-    return {"initial": settings["fleet_json"].body(time.time()).decode()}
+    """The fleet as ``/api/valves`` gives it, so the page draws before any request, and
+    the loops (none unless the source may hold them)."""
+    loops = source.loops() if source.capabilities.loops else []
+    return {"initial": settings["fleet_json"].body(time.time()).decode(), "loops": loops}
 
 
 def _alarms_context(
@@ -209,6 +211,17 @@ def _valve_context(
     with source.open() as store:
         v = source.valve(store, name)
     return {"v": v, "valve": name}
+
+
+def _loop_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
+    from ..live import check_valve_name
+
+    name = check_valve_name(params["name"])
+    if not source.capabilities.loops:
+        raise NotFound(f"there is no loop {name!r}: loops are kept in fleet results")
+    return {"r": source.loop(name), "loop": name}
 
 
 def _span(params: Mapping[str, str], now: float) -> tuple[float, float]:
@@ -261,7 +274,7 @@ class Page:
     path : str
         Its route (Starlette's syntax: ``/valves/{name}``).
     title : str
-        The window title; ``{valve}`` is replaced by the context's valve.
+        The window title; ``{valve}`` and ``{loop}`` are replaced by the context's.
     nav : str or None
         Its label in the header's navigation (None: not listed there).
     scripts : tuple of str
@@ -303,6 +316,13 @@ PAGES = (
         "Valve {valve}",
         scripts=("chart.js", "trend.js", "valve.js"),
         context=_valve_context,
+    ),
+    Page(
+        "loop",
+        "/loops/{name}",
+        "Loop {loop}",
+        scripts=("chart.js", "loop.js"),
+        context=_loop_context,
     ),
 )
 _NAV = [(p.key, p.path, p.nav) for p in PAGES if p.nav is not None]
@@ -351,9 +371,9 @@ def render_page(
         "tz": settings.get("tz_name") or "",
         **caps.page_data(),
         **({"user": user["name"], "role": user["role"]} if user else {}),
-        **({"valve": ctx["valve"]} if "valve" in ctx else {}),
+        **{k: ctx[k] for k in ("valve", "loop") if k in ctx},
     }
-    title = page.title.format(valve=ctx.get("valve", ""))
+    title = page.title.format(valve=ctx.get("valve", ""), loop=ctx.get("loop", ""))
     return _render(
         page.key,
         title,

@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 from .._errors import ValvewatchError
 
-__all__ = ["Capabilities", "DataSource", "NotFound"]
+__all__ = ["Capabilities", "DataSource", "NoLoops", "NotFound"]
 
 
 class NotFound(ValvewatchError):
@@ -39,6 +39,9 @@ class Capabilities:
         Operators may act on its alarms (acknowledge, shelve, ...).
     trace : bool
         It may keep each window's samples (the position trace).
+    loops : bool
+        It may hold control loops judged from OP and PV (``fleet loop-check``): the
+        fleet page lists them, each with its page (verdict, evidence, trend, OP-PV plot).
     what : str
         How the fleet page names it (``"store"``).
     has : str
@@ -61,6 +64,7 @@ class Capabilities:
     no_actions: str = ""
     no_alarms: str = ""
     spans: tuple[str, ...] = ("1h", "6h", "1d", "7d", "30d", "1y")
+    loops: bool = False
 
     def page_data(self) -> dict[str, str]:
         """The ``data-`` attributes through which the page's scripts learn them."""
@@ -70,6 +74,7 @@ class Capabilities:
             "alarms": flag[self.alarms],
             "actions": flag[self.actions],
             "trace": flag[self.trace],
+            "loops": flag[self.loops],
         }
 
 
@@ -96,3 +101,22 @@ class DataSource(Protocol):
     ) -> dict[str, Any]: ...  # travel, reversals, stops, histogram, signature, projection
     def alarms(self, include_normal: bool = False) -> list[dict[str, Any]]: ...
     def max_shelve_s(self, name: str) -> float: ...  # the longest shelve of a valve's alarm
+    def loops(self) -> list[dict[str, Any]]: ...  # the most probably sticking first
+    def loop(self, name: str) -> dict[str, Any]: ...  # NotFound if it has no such loop
+    def loop_trace(self, name: str, points: int) -> dict[str, Any]: ...  # trend, OP-PV plot
+
+
+class NoLoops:
+    """What a data source without loops answers (a monitor's store)."""
+
+    def loops(self) -> list[dict[str, Any]]:
+        """None."""
+        return []
+
+    def loop(self, name: str) -> dict[str, Any]:
+        """Refused: there are no loops (404)."""
+        raise NotFound(f"there is no loop {name!r}: loops are kept in fleet results")
+
+    def loop_trace(self, name: str, points: int) -> dict[str, Any]:
+        """Refused, as :meth:`loop`."""
+        return self.loop(name)

@@ -26,7 +26,8 @@ class VWChart {
   px(e) { const r = this.canvas.getBoundingClientRect(); return e.clientX - r.left; }
 
   // data: {x0, x1, t: [...], series: [{label, color, dash, min: [...], max: [...]}], marks: [bool],
-  //        message: text shown in the plot when t is empty}
+  //        message: text shown in the plot when t is empty, band: [t0, t1] shaded behind}
+  // opts.timeTitle names the time axis (default: "time, " and the zone).
   setData(data) { this.data = data; this.draw(); }
 
   xOf(t) { const d = this.data, w = this.w - this.m.l - this.m.r; return this.m.l + (t - d.x0) / (d.x1 - d.x0) * w; }
@@ -103,7 +104,7 @@ class VWChart {
     }
     g.strokeStyle = "#9aa4af"; g.strokeRect(l + 0.5, t + 0.5, W - l - r - 1, H - t - b - 1);
     g.fillStyle = "#5b6470"; g.textAlign = "right"; g.textBaseline = "top";
-    g.fillText("time, " + VWChart.zoneName(), W - r - 4, t + 3);
+    g.fillText(this.opts.timeTitle || "time, " + VWChart.zoneName(), W - r - 4, t + 3);
     g.textAlign = "left"; g.textBaseline = "middle";
     for (const [lx, y, s] of this.legend(g)) {
       g.fillStyle = s.color; g.fillRect(lx, y - 2, 14, 3);
@@ -211,6 +212,11 @@ class VWChart {
     this.axes(g);
     const { l, r, t, b } = this.m;
     g.save(); g.beginPath(); g.rect(l, t, this.w - l - r, this.h - t - b); g.clip();
+    const band = this.data.band;
+    if (band) {
+      g.fillStyle = "rgba(245, 190, 40, 0.16)";
+      g.fillRect(this.xOf(band[0]), t, this.xOf(band[1]) - this.xOf(band[0]), this.h - t - b);
+    }
     const gap = this.gapLimit();
     for (const s of this.data.series) this.series(g, s, gap);
     if (!this.data.t.length && this.data.message) {  // nothing to draw: say why, in the plot
