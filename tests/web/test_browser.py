@@ -488,3 +488,70 @@ def test_the_shift_report_prints(server, page, tmp_path):
     pdf = tmp_path / "report.pdf"
     page.pdf(path=str(pdf))
     assert pdf.read_bytes()[:4] == b"%PDF"
+
+
+def _bluish(page, selector: str) -> int:
+    """Pixels of the canvas under ``selector`` drawn in a blue (the OP-PV plot's cells)."""
+    return page.eval_on_selector(
+        selector + " canvas",
+        """c => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+                  let n = 0; for (let i = 0; i < d.length; i += 4)
+                    if (d[i+2] - d[i] > 60 && d[i+3] > 200) n++;
+                  return n; }""",
+    )
+
+
+@pytest.mark.slow
+def test_a_loop_page_draws_its_op_pv_plot_and_trend(loop_results, page, tmp_path):
+    """``serve RESULTS`` of ``fleet loop-check``: the fleet page's loops in the order of
+    the results, and the first loop's page with its trend and OP-PV plot drawn."""
+    import pandas as pd
+
+    from valvewatch.fleet import loop_order, loops_path, read_loop_trace
+
+    order = loop_order(pd.read_parquet(loops_path(loop_results)))["loop"].tolist()
+    srv = Server(loop_results)
+    try:
+        page.goto(srv.url + "/")
+        page.wait_for_selector("#loops")
+        rows = page.eval_on_selector_all("#loops tbody tr", "rs => rs.map(r => r.dataset.loop)")
+        assert rows[: len(order)] == order and rows[-1] == "BROKEN"
+        assert (
+            page.eval_on_selector(
+                f'tr[data-loop="{order[0]}"] .verdict', "e => getComputedStyle(e).backgroundColor"
+            )
+            == "rgb(208, 2, 27)"
+        )  # stiction red
+        shot(page, tmp_path, "results-loops")
+        page.click(f'a[href="/loops/{order[0]}"]')
+        page.wait_for_selector("body[data-ready='1']")
+        stored = len(read_loop_trace(loop_results, order[0]).frame)
+        for chart in ("#chart-op", "#chart-pv"):
+            assert 0 < int(page.get_attribute(chart, "data-drawn")) <= stored
+        assert _ink(page, "#chart-op", (0x1F, 0x77, 0xB4)) > 500  # the OP's line
+        assert _ink(page, "#chart-pv", (0xD6, 0x27, 0x28)) > 500  # the PV's line
+        assert _ink(page, "#chart-pv", (0x2C, 0xA0, 0x2C)) > 100  # the SP's dashes
+        assert int(page.get_attribute("#chart-op-pv", "data-drawn")) > 50  # cells of its path
+        assert _bluish(page, "#chart-op-pv") > 2000
+        assert "stiction" in page.inner_text("#loop-verdict")
+        assert page.locator("#methods tbody tr").count() == 4
+        shot(page, tmp_path, "results-loop")
+        # a drag across the OP's trend zooms both trends
+        span = {c: float(page.get_attribute(c, "data-span")) for c in ("#chart-op", "#chart-pv")}
+        box = page.locator("#chart-op canvas").bounding_box()
+        y = box["y"] + box["height"] / 2
+        page.mouse.move(box["x"] + 100, y)
+        page.mouse.down()
+        page.mouse.move(box["x"] + 300, y, steps=5)
+        page.mouse.up()
+        page.wait_for_function(
+            "s => Number(document.querySelector('#chart-pv').dataset.span) < s",
+            arg=span["#chart-pv"],
+        )
+        for chart, before in span.items():
+            assert float(page.get_attribute(chart, "data-span")) < 0.4 * before, chart
+        assert _ink(page, "#chart-op", (0x1F, 0x77, 0xB4)) > 500
+        page.dblclick("#chart-op canvas")
+        assert float(page.get_attribute("#chart-op", "data-span")) == span["#chart-op"]
+    finally:
+        srv.stop()

@@ -67,7 +67,7 @@ def test_the_fleet_page_lists_the_loops_in_the_order_and_with_the_values_of_loop
         cells = page.text.split(f'<tr data-loop="{r["loop"]}">')[1].split("</tr>")[0]
         assert f'<a href="/loops/{r["loop"]}">' in cells
         if r["state"] != "done":
-            assert "failed" in cells and _esc(r["reason"]) in cells
+            assert "failed" in cells and f'title="{_esc(r["reason"])}"' in cells
             continue
         assert f"verdict-{r['stiction'].replace(' ', '-')}" in cells
         assert f"{r['probability']:.2f}" in cells
@@ -78,7 +78,7 @@ def test_the_fleet_page_lists_the_loops_in_the_order_and_with_the_values_of_loop
             assert f"<td>{r['period_s']:.0f} s</td>" in cells
         else:  # a period read from an irregular oscillation is not shown as one
             assert "<td>none regular</td>" in cells
-    assert "The results have no valves" not in page.text  # said by the script, not here
+    assert '<div id="valves" hidden>' in page.text  # loops only: no valve tiles shown
 
 
 def test_a_loop_page_shows_the_rows_verdict_evidence_and_health(client, results):
@@ -105,6 +105,8 @@ def test_a_loop_page_shows_the_rows_verdict_evidence_and_health(client, results)
         assert f"{row['travel_pct']:.1f} % of span" in text
         assert f"<td>{row['reversals']}</td>" in text
         assert f"{row['samples']} samples at {row['dt_s']:g} s" in text
+        name_shown = f'title="{_esc(row["file"])}"><span class="key">record</span> {name}.csv<'
+        assert name_shown in text
         for chart in ("chart-op", "chart-pv", "chart-op-pv"):
             assert f'id="{chart}"' in text
     assert "level&#39;s rate of change against OP" in client.get("/loops/LIC-ST1").text
@@ -187,6 +189,7 @@ def test_a_source_without_loops_shows_no_loop_section(fleet_results, store):
         page = client.get("/")
         assert page.status_code == 200 and caps in page.text
         assert 'id="loops"' not in page.text and "Loops:" not in page.text
+        assert '<div id="valves">' in page.text
         assert client.get("/api/loops").json() == {"loops": []}
         r = client.get("/loops/V001")
         assert r.status_code == 404 and _esc("no loop 'V001'") in r.text

@@ -25,6 +25,7 @@ import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import PurePath
 from typing import Any
 
 import jinja2
@@ -108,6 +109,11 @@ def _cell(x: object, key: str = "") -> str:
     return str(x).replace("T", " ").removesuffix("+00:00")
 
 
+def _file_name(path: str | None) -> str:
+    """A file's name without its folders (a page shows the path in full on hover)."""
+    return DASH if not path else PurePath(path).name
+
+
 def _diagnosis(v: Mapping[str, Any]) -> str:
     """A fleet result's diagnosis in words."""
     d = v.get("diagnosis")
@@ -170,7 +176,7 @@ _ENV.globals |= {
     "score_words": score_words,
     "healthy_facts": healthy_facts,
 }
-_ENV.filters |= {"cell": _cell, "facts": _facts, "unix": _unix}
+_ENV.filters |= {"cell": _cell, "facts": _facts, "unix": _unix, "file_name": _file_name}
 
 #: A page's own context: from the data source, the route's path and query parameters
 #: and the application's settings.
@@ -189,7 +195,8 @@ def _fleet_context(
     """The fleet as ``/api/valves`` gives it, so the page draws before any request, and
     the loops (none unless the source may hold them)."""
     loops = source.loops() if source.capabilities.loops else []
-    return {"initial": settings["fleet_json"].body(time.time()).decode(), "loops": loops}
+    body = settings["fleet_json"].body(time.time()).decode()
+    return {"initial": body, "loops": loops, "loops_only": bool(loops) and not source.fleet_rows()}
 
 
 def _alarms_context(

@@ -233,6 +233,7 @@ class VWChart {
     }
     g.restore();
     this.box.dataset.drawn = String(this.data.t.length);
+    this.box.dataset.span = String(this.data.x1 - this.data.x0);  // s shown (a zoom's test)
   }
 
   hover(e) {
