@@ -107,6 +107,13 @@ def test_a_loop_page_shows_the_rows_verdict_evidence_and_health(client, results)
         assert f"{row['samples']} samples at {row['dt_s']:g} s" in text
         name_shown = f'title="{_esc(row["file"])}"><span class="key">record</span> {name}.csv<'
         assert name_shown in text
+        osc = text.split('<tr data-fact="oscillation">')[1].split("</tr>")[0]
+        if row["oscillation"]:
+            n = row["oscillation_periods"]
+            said = f"{row['period_s']:.0f} s, regularity {row['regularity']:.2f}, {n} periods read"
+            assert said in osc
+        else:
+            assert "none regular" in osc and "period" not in osc
         for chart in ("chart-op", "chart-pv", "chart-op-pv"):
             assert f'id="{chart}"' in text
     assert "level&#39;s rate of change against OP" in client.get("/loops/LIC-ST1").text
