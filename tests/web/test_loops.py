@@ -14,6 +14,7 @@ from markupsafe import escape
 
 pytest.importorskip("starlette", reason="the web extra is not installed")
 
+from valvewatch.cli import main
 from valvewatch.fleet import loop_order, loop_trace_path, loops_path, read_loop_trace
 from valvewatch.web import create_app
 
@@ -200,3 +201,26 @@ def test_a_source_without_loops_shows_no_loop_section(fleet_results, store):
         assert client.get("/api/loops").json() == {"loops": []}
         r = client.get("/loops/V001")
         assert r.status_code == 404 and _esc("no loop 'V001'") in r.text
+
+
+def _serve_error(path, capsys):
+    assert main(["serve", str(path), "--port", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    return err
+
+
+def test_a_damaged_loop_table_is_one_line_exit_2(results, capsys):
+    table = loops_path(results)
+    good = table.read_bytes()
+    table.write_bytes(good[: len(good) // 2])
+    assert f"{table}: not a readable loop table" in _serve_error(results, capsys)
+    frame = pd.read_parquet(pd.io.common.BytesIO(good))
+    frame.drop(columns=["probability"]).to_parquet(table)
+    assert "no column 'probability'" in _serve_error(results, capsys)
+    bad = frame.copy()
+    bad.loc[0, "loop"] = "../x"
+    bad.to_parquet(table)
+    assert "column 'loop' has a bad loop name '../x'" in _serve_error(results, capsys)
+    pd.concat([frame, frame.iloc[:1]]).to_parquet(table)
+    assert "lists 'FIC-ST1' twice" in _serve_error(results, capsys)

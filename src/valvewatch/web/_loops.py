@@ -26,8 +26,8 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
-from .._errors import DataError, check_param
-from ..fleet import loop_order, loops_path, read_loop_trace
+from .._errors import DataError, ParameterError, check_param
+from ..fleet import LOOP_RESULT_COLUMNS, loop_order, loops_path, read_loop_trace
 from ..live import check_valve_name
 from ._data import MAX_POINTS
 from ._decimate import minmax_decimate
@@ -73,6 +73,28 @@ def _row(r: Mapping[Any, Any]) -> dict[str, Any]:
     return out
 
 
+def _read_loops(p: Path) -> pd.DataFrame:
+    """``loops.parquet``, checked: a :class:`DataError` naming the file if it cannot be
+    read, lacks a column of :data:`~valvewatch.fleet.LOOP_RESULT_COLUMNS`, or names a
+    loop badly or twice."""
+    try:
+        frame = pd.read_parquet(p)
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{p}: not a readable loop table ({' '.join(str(exc).split())})") from None
+    missing = [c for c in LOOP_RESULT_COLUMNS if c not in frame.columns]
+    if missing:
+        raise DataError(f"{p}: not a loop table of fleet loop-check: no column {missing[0]!r}")
+    for name in frame["loop"]:
+        try:
+            check_valve_name(name)
+        except ParameterError:
+            raise DataError(f"{p}: column 'loop' has a bad loop name {str(name)[:40]!r}") from None
+    if frame["loop"].duplicated().any():
+        dup = frame.loc[frame["loop"].duplicated(), "loop"].iloc[0]
+        raise DataError(f"{p}: column 'loop' lists {dup!r} twice")
+    return frame
+
+
 class LoopResults:
     """Reads a results directory's loops; safe to share between threads.
 
@@ -100,12 +122,9 @@ class LoopResults:
                 return self._rows[1]
         rows: list[dict[str, Any]] = []
         if stamp is not None:
-            try:
-                frame = pd.read_parquet(p)
-                done = loop_order(frame)
-                failed = frame[frame["state"] != "done"].sort_values("loop")
-            except (OSError, ValueError, KeyError) as exc:
-                raise DataError(f"{p}: not a readable loop table ({exc})") from None
+            frame = _read_loops(p)
+            done = loop_order(frame)
+            failed = frame[frame["state"] != "done"].sort_values("loop")
             rows = [_row(r) for r in pd.concat([done, failed]).to_dict("records")]
         with self._lock:
             self._rows = (stamp, rows)
