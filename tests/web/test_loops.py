@@ -224,3 +224,21 @@ def test_a_damaged_loop_table_is_one_line_exit_2(results, capsys):
     assert "column 'loop' has a bad loop name '../x'" in _serve_error(results, capsys)
     pd.concat([frame, frame.iloc[:1]]).to_parquet(table)
     assert "lists 'FIC-ST1' twice" in _serve_error(results, capsys)
+
+
+def test_valves_and_loops_in_one_folder_share_the_fleet_page(fleet_results, loop_results, tmp_path):
+    both = shutil.copytree(fleet_results, tmp_path / "both")
+    for part in ("loops.parquet", "loop-traces", "loop-signals", "receipts/loops"):
+        src = loop_results / part
+        copy = shutil.copytree if src.is_dir() else shutil.copy
+        copy(src, both / part)
+    client = local_client(create_app(both))
+    page = client.get("/").text
+    assert '<div id="valves">' in page and 'id="loops"' in page  # the tiles, then the loops
+    assert [v["valve"] for v in client.get("/api/valves").json()["valves"]] == [
+        "V001",
+        "V002",
+        "V003",
+    ]
+    assert len(client.get("/api/loops").json()["loops"]) == 4
+    assert client.get("/valves/V003").status_code == client.get("/loops/FIC-ST1").status_code == 200
