@@ -25,6 +25,7 @@ import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import PurePath
 from typing import Any
 
 import jinja2
@@ -108,6 +109,11 @@ def _cell(x: object, key: str = "") -> str:
     return str(x).replace("T", " ").removesuffix("+00:00")
 
 
+def _file_name(path: str | None) -> str:
+    """A file's name without its folders (a page shows the path in full on hover)."""
+    return DASH if not path else PurePath(path).name
+
+
 def _diagnosis(v: Mapping[str, Any]) -> str:
     """A fleet result's diagnosis in words."""
     d = v.get("diagnosis")
@@ -170,7 +176,7 @@ _ENV.globals |= {
     "score_words": score_words,
     "healthy_facts": healthy_facts,
 }
-_ENV.filters |= {"cell": _cell, "facts": _facts, "unix": _unix}
+_ENV.filters |= {"cell": _cell, "facts": _facts, "unix": _unix, "file_name": _file_name}
 
 #: A page's own context: from the data source, the route's path and query parameters
 #: and the application's settings.
@@ -186,8 +192,11 @@ def _no_context(
 def _fleet_context(
     source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
 ) -> dict[str, Any]:
-    """The fleet as ``/api/valves`` gives it, so the page draws before any request."""
-    return {"initial": settings["fleet_json"].body(time.time()).decode()}
+    """The fleet as ``/api/valves`` gives it, so the page draws before any request, and
+    the loops (none unless the source may hold them)."""
+    loops = source.loops() if source.capabilities.loops else []
+    body = settings["fleet_json"].body(time.time()).decode()
+    return {"initial": body, "loops": loops, "loops_only": bool(loops) and not source.fleet_rows()}
 
 
 def _alarms_context(
@@ -209,6 +218,17 @@ def _valve_context(
     with source.open() as store:
         v = source.valve(store, name)
     return {"v": v, "valve": name}
+
+
+def _loop_context(
+    source: DataSource, params: Mapping[str, str], settings: Mapping[str, Any]
+) -> dict[str, Any]:
+    from ..live import check_valve_name
+
+    name = check_valve_name(params["name"])
+    if not source.capabilities.loops:
+        raise NotFound(f"there is no loop {name!r}: loops are kept in fleet results")
+    return {"r": source.loop(name), "loop": name}
 
 
 def _span(params: Mapping[str, str], now: float) -> tuple[float, float]:
@@ -261,7 +281,7 @@ class Page:
     path : str
         Its route (Starlette's syntax: ``/valves/{name}``).
     title : str
-        The window title; ``{valve}`` is replaced by the context's valve.
+        The window title; ``{valve}`` and ``{loop}`` are replaced by the context's.
     nav : str or None
         Its label in the header's navigation (None: not listed there).
     scripts : tuple of str
@@ -303,6 +323,13 @@ PAGES = (
         "Valve {valve}",
         scripts=("chart.js", "trend.js", "valve.js"),
         context=_valve_context,
+    ),
+    Page(
+        "loop",
+        "/loops/{name}",
+        "Loop {loop}",
+        scripts=("chart.js", "loop.js"),
+        context=_loop_context,
     ),
 )
 _NAV = [(p.key, p.path, p.nav) for p in PAGES if p.nav is not None]
@@ -351,9 +378,9 @@ def render_page(
         "tz": settings.get("tz_name") or "",
         **caps.page_data(),
         **({"user": user["name"], "role": user["role"]} if user else {}),
-        **({"valve": ctx["valve"]} if "valve" in ctx else {}),
+        **{k: ctx[k] for k in ("valve", "loop") if k in ctx},
     }
-    title = page.title.format(valve=ctx.get("valve", ""))
+    title = page.title.format(valve=ctx.get("valve", ""), loop=ctx.get("loop", ""))
     return _render(
         page.key,
         title,
