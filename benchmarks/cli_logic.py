@@ -53,6 +53,7 @@ CATEGORIES: dict[str, str] = {
     "__init__._accept_quiet": P,
     "__init__.main": G,
     "__init__._sigterm_as_interrupt": G,
+    "__init__.one_blas_thread": G,
     "__init__.run": G,
     # alarms
     "_alarms.add_parser": P,
