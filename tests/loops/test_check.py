@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -131,3 +132,22 @@ def test_the_simulated_cases_are_reproducible_and_cover_the_issue():
     np.testing.assert_array_equal(r1.op, r2.op)
     with pytest.raises(ParameterError, match="'model'"):
         stiction_actuator(1.0, 0.5, model="karnopp")
+
+
+def test_the_share_of_a_stick_slip_cycle_a_record_keeps():
+    from valvewatch.loops._verdict import harmonic_share
+
+    # a self-regulating loop's PV keeps its harmonics; a level's rate of change, the mean
+    # over a sample interval, keeps less of them the fewer samples a period has
+    assert harmonic_share(8.0, False) == 1.0 and harmonic_share(None, True) == 1.0
+    shares = [harmonic_share(p, True) for p in (4.0, 8.0, 15.0, 50.0, 1e6)]
+    assert all(a < b for a, b in itertools.pairwise(shares))
+    assert shares[0] < 0.1 and 0.3 < shares[1] < 0.5 and shares[-1] == pytest.approx(1.0, abs=1e-3)
+
+
+@pytest.mark.parametrize(("s", "j", "seed"), [(4.8, 3.0, 7), (7.6, 5.4, 8)])
+def test_a_level_whose_valve_cycles_in_a_few_samples_is_found(s, j, seed):
+    check = check_loop(simulated_case(SimulatedCase("level", "stiction", s, j, "choudhury", seed)))
+    period = check.oscillation.period_s / check.record.dt
+    assert check.oscillation.present and period < 12
+    assert check.verdict.verdict == STICTION

@@ -160,3 +160,16 @@ def test_no_movement_gives_no_fit():
     assert hammerstein_test(_signals(np.full(300, 40.0), np.sin(np.arange(300.0)))).verdict == (
         CANNOT_TELL
     )
+
+
+def test_the_shape_tests_cannot_tell_when_a_period_has_too_few_samples_for_its_harmonics():
+    k = np.arange(1200)
+    for period, he_can, horch_can in ((8.0, False, False), (13.0, False, True), (60.0, True, True)):
+        tri = 2.0 * np.abs(((k / period) % 1.0) - 0.5) * 2.0 - 1.0
+        square = 100 + np.sign(np.sin(2 * np.pi * k / period + 0.1))
+        he = he_curve_fit(_signals(50 + tri, square))
+        assert (he.verdict != CANNOT_TELL) == he_can, period
+        level = horch_test(_signals(50 + np.sin(2 * np.pi * k / period), 50 + tri, "level"))
+        assert (level.verdict != CANNOT_TELL) == horch_can, period
+        if not horch_can:
+            assert "samples a period" in level.reason

@@ -9,7 +9,8 @@ two zero crossings of the signal (OP, or PV for a level loop; less its straight 
 low-pass filtered well above the oscillation) is fitted with a half sine and with a
 triangle (its apex anywhere); the stiction index is ``SI = MSE_sine / (MSE_sine +
 MSE_triangle)``: ``SI >= 0.6`` stiction, ``SI <= 0.4`` no stiction, between the two it
-cannot tell.
+cannot tell. A triangle differs from a sine first in its third harmonic: when that lies
+above the filter's highest cutoff (fewer than 15 samples a period) it cannot tell.
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ __all__ = ["HE_REFERENCE", "he_curve_fit", "sine_triangle_errors"]
 HE_REFERENCE = "He, Wang, Pottmann, Qin, Ind. Eng. Chem. Res. 46 (2007) 4549-4560"
 STICTION_SI, NO_STICTION_SI = 0.6, 0.4
 MIN_HALF_CYCLE = 4  # samples
+#: The low-pass filter's highest cutoff, cycles a sample; and the harmonic of the
+#: oscillation that must lie below it (a triangle's first beyond the fundamental).
+_MAX_CUTOFF, THIRD_HARMONIC = 0.2, 3.0
 _APEXES = np.linspace(0.05, 0.95, 19)
 
 
@@ -63,8 +67,14 @@ def he_curve_fit(s: LoopSignals) -> MethodResult:
     which = "PV" if s.integrating else "OP"
     x = s.pv if s.integrating else s.op
     period = s.oscillation.period_s
+    if period and THIRD_HARMONIC * s.dt / period > _MAX_CUTOFF:
+        return MethodResult(
+            "he_curve_fit", CANNOT_TELL, None, HE_REFERENCE,
+            f"the oscillation has {period / s.dt:.1f} samples a period: its third harmonic, "
+            "which tells a triangle from a sine, is above the filter's band",
+        )  # fmt: skip
     cutoff = 4.0 * s.dt / period if period else 0.1
-    y = lowpass(detrend(x), min(cutoff, 0.2))
+    y = lowpass(detrend(x), min(cutoff, _MAX_CUTOFF))
     e_sin, e_tri, used = sine_triangle_errors(y)
     if used < 2 or e_sin + e_tri <= 0:
         return MethodResult("he_curve_fit", CANNOT_TELL, None, HE_REFERENCE,

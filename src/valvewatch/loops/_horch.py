@@ -20,7 +20,9 @@ difference is zero but at its corners (a peaked, Gaussian-like distribution), a 
 is a sine (two humps, a "camel"). The statistic is the separation ``a / sigma`` of the
 best fitting symmetric pair of Gaussians ``N(+-a, s)`` (with ``a^2 + s^2 = sigma^2``; 0
 unless the pair fits significantly better than one Gaussian): below 0.5 is one hump
-(stiction), above 0.8 a camel (no stiction).
+(stiction), above 0.8 a camel (no stiction). With fewer than 12 samples a period the
+oscillation's third harmonic lies above the filter's highest cutoff and the test cannot
+tell.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ HORCH_REFERENCE = "Horch, Control Engineering Practice 7 (1999) 1221-1231"
 _THESIS = "Horch, PhD thesis, KTH Stockholm (2000)"
 ODD, EVEN = 2.0 / 3.0, 1.0 / 3.0
 ONE_HUMP, CAMEL = 0.5, 0.8
+#: The level test's low-pass filter's highest cutoff, cycles a sample.
+_MAX_CUTOFF = 0.25
 _CHI2_95_1 = 3.841458820694124
 
 
@@ -98,8 +102,12 @@ def _self_regulating(s: LoopSignals) -> MethodResult:
 
 def _integrating(s: LoopSignals) -> MethodResult:
     period = s.oscillation.period_s
+    if period and 3.0 * s.dt / period > _MAX_CUTOFF:
+        why = (f"level loop: the oscillation has {period / s.dt:.1f} samples a period, too few "
+               "for its third harmonic (a triangle's corners) to pass the filter")  # fmt: skip
+        return MethodResult("horch", CANNOT_TELL, None, _THESIS, why)
     cutoff = 10.0 * s.dt / period if period else 0.1
-    d2 = np.diff(lowpass(detrend(s.pv), min(cutoff, 0.25)), 2)
+    d2 = np.diff(lowpass(detrend(s.pv), min(cutoff, _MAX_CUTOFF)), 2)
     sep = camel_separation(d2)
     if not np.isfinite(sep):
         return MethodResult("horch", CANNOT_TELL, None, _THESIS, "the PV does not move")

@@ -35,7 +35,7 @@ from ._hammerstein import HammersteinFit
 from ._prepare import MIN_SAMPLES, LoopSignals
 from ._result import CANNOT_TELL, NO_STICTION, STICTION, MethodResult
 
-__all__ = ["METHOD_WEIGHTS", "Thresholds", "Verdict", "combine", "gate"]
+__all__ = ["METHOD_WEIGHTS", "Thresholds", "Verdict", "combine", "gate", "harmonic_share"]
 
 #: Log-odds weight of each published test's verdict, for a regularly oscillating loop.
 METHOD_WEIGHTS: dict[str, float] = {"horch": 1.5, "he_curve_fit": 1.0, "bicoherence": 0.25}
@@ -61,7 +61,7 @@ class Thresholds:
     each loop out of its own tuning).
     """
 
-    explained: float = 0.085
+    explained: float = 0.09
     stiction_r2: float = 0.3625
 
     def __post_init__(self) -> None:
@@ -100,10 +100,41 @@ def gate(s: LoopSignals | None, n_auto: int) -> str | None:
     return None
 
 
-def _hammerstein_log_odds(fit: HammersteinFit | None, t: Thresholds, oscillating: bool) -> float:
+#: Odd harmonics of a square wave summed for :func:`harmonic_share`.
+_HARMONICS = np.arange(1.0, 400.0, 2.0)
+
+
+def harmonic_share(period_samples: float | None, integrating: bool) -> float:
+    """The share of a stick-slip cycle's variance beyond its fundamental that a record
+    keeps, relative to a finely sampled one (1: all of it).
+
+    A sticking valve's position in a limit cycle is a square wave, whose fundamental a
+    linear valve explains as well (the OP oscillates at the same period): what only the
+    sticking valve explains is the odd harmonics, ``1 - 8 / pi^2`` of the variance. A
+    self-regulating loop's PV is sampled as it is, and its harmonics stay in the samples
+    (aliased or not); a level's rate of change is the first difference of the sampled
+    level, the valve's mean over a sample interval, which damps harmonic ``k`` of a
+    period of ``P`` samples by ``sinc^2(k / P)``: a level that cycles in a few samples
+    keeps little of them.
+    """
+    if not integrating or period_samples is None or not period_samples > 0:
+        return 1.0
+    k = _HARMONICS
+    fine = 1.0 / k**2
+    kept = np.sinc(k / period_samples) ** 2 * fine
+    return float((kept[1:].sum() / kept.sum()) / (fine[1:].sum() / fine.sum()))
+
+
+def _hammerstein_log_odds(fit: HammersteinFit | None, t: Thresholds, s: LoopSignals) -> float:
+    """``2 m`` (see the module's notes); in a regularly oscillating loop ``T_E`` is scaled by
+    :func:`harmonic_share`, the part of the stick-slip the record can show."""
     if fit is None or fit.size_pct <= 0.0 or fit.explained <= 0.0:
         return -_CAP
-    m = min(math.log2(fit.explained / t.explained), (fit.stiction_r2 - t.stiction_r2) / 0.1)
+    oscillating = s.oscillation.present
+    te = t.explained
+    if oscillating and s.oscillation.period_s:
+        te *= harmonic_share(s.oscillation.period_s / s.dt, s.integrating)
+    m = min(math.log2(fit.explained / te), (fit.stiction_r2 - t.stiction_r2) / 0.1)
     return float(np.clip(2.0 * m, -_CAP, _CAP_OSCILLATING if oscillating else _CAP))
 
 
@@ -116,7 +147,7 @@ def combine(
     """The combined verdict of a record that passed :func:`gate`."""
     parts = []
     total = 0.0
-    h = _hammerstein_log_odds(fit, thresholds, s.oscillation.present)
+    h = _hammerstein_log_odds(fit, thresholds, s)
     total += h
     parts.append(f"sticking-valve fit {h:+.1f}")
     if s.oscillation.present:
