@@ -15,6 +15,7 @@ from valvewatch.loops._hammerstein_kernel import (
     _sse_static,
     hammerstein_grid,
     hammerstein_grid_reference,
+    op_corners,
 )
 
 _JUMPS = np.array([0.0, 0.5, 1.0])
@@ -26,7 +27,7 @@ def _loop(seed: int, n: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     op = 50.0 + 5.0 * np.sin(2 * np.pi * np.arange(n) / rng.uniform(20, 80))
     op += np.cumsum(rng.normal(0.0, 0.2, n))
-    mv = _position(op, 2.0, 1.0, op[0])
+    mv = _position(*op_corners(op), 2.0, 1.0, op[0])
     y = np.empty(n)
     _lag(mv, 0.8, 3, y)
     return op, 1.5 * y + rng.normal(0.0, 0.3, n)
@@ -76,7 +77,7 @@ def test_the_fast_grid_finds_the_reference_grids_least_residuals(
     sp, spp = float(pv.sum()), float(pv @ pv)
     for i, s in enumerate(sizes):
         j, off, a, d, _ = arg[i]
-        mv = _position(op, float(s), float(j), op[0] + off * 0.5 * (s + j))
+        mv = _position(*op_corners(op), float(s), float(j), op[0] + off * 0.5 * (s + j))
         y = np.empty(n)
         _lag(mv, float(a), 0, y)
         e, g = _sse_static(y, int(d), pv, sp, spp)
@@ -84,3 +85,31 @@ def test_the_fast_grid_finds_the_reference_grids_least_residuals(
             e = spp - sp * sp / n
         assert abs(e - ref[i]) <= 1e-9 * sst + 1e-9
         assert ref_arg[i, 3] <= max_delay and d <= max_delay
+
+
+def test_the_corners_of_a_sampled_triangle_are_put_back_between_its_samples() -> None:
+    # a triangle of period 10.5 samples, sampled off its corners: each corner lies
+    # between two samples, beyond both, and is found where its two sides meet
+    period, n = 10.5, 200
+    k = np.arange(n, dtype=np.float64)
+    tri = lambda x: 4.0 * np.abs(((x / period + 0.13) % 1.0) - 0.5) - 1.0  # noqa: E731
+    op = 50.0 + 5.0 * tri(k)
+    fine, at = op_corners(op)
+    np.testing.assert_array_equal(fine[at], op)  # the samples, in order
+    extra = np.setdiff1d(np.arange(fine.size), at)
+    assert extra.size >= 2 * (n // period) - 2
+    # the corners put back are the triangle's extremes, 45 and 55
+    np.testing.assert_allclose(np.sort(np.abs(fine[extra] - 50.0)), 5.0, atol=1e-9)
+    # a valve with a band wider than the sampled swing but narrower than the true one
+    # slips only when the corners are there
+    swing = float(np.ptp(op))
+    assert swing < 10.0
+    s = 0.5 * (swing + 10.0)
+    moved = _position(fine, at, s, 0.0, op[0])
+    assert np.ptp(moved[20:]) > 0.1
+    plain = _position(op, np.arange(n, dtype=np.int64), s, 0.0, op[0])
+    assert np.ptp(plain[20:]) < 1e-9
+    # a straight ramp has no corner
+    ramp = np.linspace(0.0, 10.0, 50)
+    fine, at = op_corners(ramp)
+    np.testing.assert_array_equal(fine, ramp)

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._hammerstein_kernel import _lag, _position, hammerstein_grid
+from ._hammerstein_kernel import _lag, _position, hammerstein_grid, op_corners
 from ._prepare import LoopSignals
 from ._result import CANNOT_TELL, NO_STICTION, STICTION, MethodResult
 
@@ -229,7 +229,8 @@ def _result(
     _lag(op, arg[0, 2], int(arg[0, 3]), x_lin)
     n_eff = _effective_samples(target, _line(target, x_lin))
     size = float(sizes[k])
-    position = _position(op, size, float(j), float(op[0] + off * 0.5 * (size + j)))
+    fine, at = op_corners(op)
+    position = _position(fine, at, size, float(j), float(op[0] + off * 0.5 * (size + j)))
     x = np.empty(op.size)
     _lag(position, float(pole), int(d), x)
     fitted = _line(target, x)

@@ -12,13 +12,64 @@ __all__: list[str] = []
 
 
 @numba.njit(cache=True, nogil=True)
-def _position(op: NDArray[np.float64], s: float, j: float, y0: float) -> NDArray[np.float64]:
-    """Choudhury's valve at rest at ``y0`` (inside its band) before the first sample."""
+def op_corners(op: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The OP with the corner of each reversal put back between its samples, and where
+    each sample of ``op`` is in it.
+
+    A sampled OP misses its true extreme at a reversal (where a sticking valve sticks,
+    and in a limit cycle where it slipped): the corner lies between two samples, beyond
+    both. Where the OP turns at sample ``k``, the straight lines through the two samples
+    on either side meet beyond ``op[k]`` within a sample of it (the line through ``k - 1``
+    and ``k`` with the one through ``k + 1`` and ``k + 2``, or the one through ``k - 2``
+    and ``k - 1`` with the one through ``k`` and ``k + 1``; the farther of the two when
+    both meet there); that corner is put in the sequence on its side of ``k``. Everywhere
+    else the OP is as sampled."""
+    n = op.size
+    fine = np.empty(2 * n)
+    at = np.empty(n, np.int64)
+    m = 0
+    for k in range(n):
+        h, side = op[k], 0
+        if 2 <= k < n - 2:
+            d0, d1 = op[k - 1] - op[k - 2], op[k] - op[k - 1]
+            d2, d3 = op[k + 1] - op[k], op[k + 2] - op[k + 1]
+            if d1 * d2 < 0.0:
+                if d1 * d3 < 0.0:
+                    u = (d2 - d3) / (d1 - d3)
+                    if 0.0 < u < 1.0:
+                        h, side = op[k] + d1 * u, 1
+                if d0 * d1 > 0.0:
+                    u = (d1 - d0) / (d0 - d2)
+                    # of two corners, the farther: the other's lines are the one side
+                    if -1.0 < u < 0.0 and abs(d2 * u) > abs(h - op[k]):
+                        h, side = op[k] + d2 * u, -1
+        if side < 0:
+            fine[m] = h
+            m += 1
+        at[k] = m
+        fine[m] = op[k]
+        m += 1
+        if side > 0:
+            fine[m] = h
+            m += 1
+    return fine[:m], at
+
+
+@numba.njit(cache=True, nogil=True)
+def _position(
+    fine: NDArray[np.float64], at: NDArray[np.int64], s: float, j: float, y0: float
+) -> NDArray[np.float64]:
+    """Choudhury's valve at rest at ``y0`` (inside its band) before the first sample,
+    driven by the OP with its corners (:func:`op_corners`), at the OP's samples ``at``."""
     h = 0.5 * (s + j)
-    st = ChoudhuryState(op[0], y0, 0.0, 1.0, y0 - h, y0 + h)
-    out = np.empty(op.size)
-    for k in range(op.size):
-        st, out[k] = choudhury_step(st, op[k], s, j)
+    st = ChoudhuryState(fine[0], y0, 0.0, 1.0, y0 - h, y0 + h)
+    out = np.empty(at.size)
+    q = 0
+    for k in range(fine.size):
+        st, y = choudhury_step(st, fine[k], s, j)
+        if q < at.size and at[q] == k:
+            out[q] = y
+            q += 1
     return out
 
 
@@ -190,6 +241,7 @@ def hammerstein_grid(
     sse = np.empty(delays.size)
     gain = np.empty(delays.size)
     flat = spp - sp * sp / n
+    fine, at = op_corners(op)
     for i in range(ns):
         s = sizes[i]
         for jf in jump_fractions:
@@ -197,7 +249,7 @@ def hammerstein_grid(
             for off in offsets:
                 if s == 0.0 and (jf != jump_fractions[0] or off != offsets[0]):
                     continue
-                mv = _position(op, s, j, op[0] + off * 0.5 * (s + j))
+                mv = _position(fine, at, s, j, op[0] + off * 0.5 * (s + j))
                 _lags(mv, poles, ys, sy, syy)
                 for p in range(poles.size):
                     y = ys[p]
@@ -234,6 +286,7 @@ def hammerstein_grid_reference(
     y = np.empty(n)
     sp = pv.sum()
     spp = (pv * pv).sum()
+    fine, at = op_corners(op)
     for i in range(ns):
         s = sizes[i]
         for jf in jump_fractions:
@@ -241,7 +294,7 @@ def hammerstein_grid_reference(
             for off in offsets:
                 if s == 0.0 and (jf != jump_fractions[0] or off != offsets[0]):
                     continue
-                mv = _position(op, s, j, op[0] + off * 0.5 * (s + j))
+                mv = _position(fine, at, s, j, op[0] + off * 0.5 * (s + j))
                 for a in poles:
                     _lag(mv, a, 0, y)
                     for d in delays:

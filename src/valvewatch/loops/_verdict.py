@@ -61,7 +61,7 @@ class Thresholds:
     each loop out of its own tuning).
     """
 
-    explained: float = 0.09
+    explained: float = 0.095
     stiction_r2: float = 0.3625
 
     def __post_init__(self) -> None:
