@@ -7,7 +7,9 @@ least-squares and global search algorithms", Journal of Process Control 18 (2008
 632-642: the OP drives Choudhury's two-parameter valve (size ``S``, slip jump ``J``), whose
 position drives a linear process: a gain with a first-order lag and a dead time for a
 self-regulating loop; for a level, the same from the valve to the level's rate of change
-(the PV's first difference), since the level integrates the flow. For each ``(S, J)``, the
+(the PV's first difference), since the level integrates the flow. The valve is driven by
+the OP with its reversals' corners put back between samples (``op_corners``: a sampled OP
+misses the extreme where the valve stuck or slipped). For each ``(S, J)``, the
 valve's starting point inside its band, the lag and the dead time on a grid, the gain and
 offset are the least-squares fit (separable least squares), so the search is global over
 the grid; around the two best sizes (local minima of the profile) the sizes between their

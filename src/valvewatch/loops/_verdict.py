@@ -9,9 +9,10 @@ The evidence is summed as log-odds:
   most 4 either way, and at most 2 for stiction in a loop that oscillates regularly). A
   valve whose stiction shows in the record explains the PV's slips and flat stretches
   that no linear valve can; ``T_R2`` keeps out records where the OP hardly drives the PV
-  at all (a PV that wanders of its own). In an oscillating loop a deadband also delays
-  the oscillation as a lag would, so there the fit's vote is capped and the shape tests
-  made for oscillating loops weigh more;
+  at all (a PV that wanders of its own). In a regularly oscillating level loop ``T_E`` is
+  scaled by :func:`harmonic_share`, the part of a stick-slip cycle its samples keep. In
+  an oscillating loop a deadband also delays the oscillation as a lag would, so there the
+  fit's vote is capped and the shape tests made for oscillating loops weigh more;
 * the published tests for oscillating loops (Horch's, He's curve fit, Choudhury's
   bicoherence), each ``+w`` for stiction, ``-w`` for none, 0 when it cannot tell, with
   ``w`` 1.5, 1 and 0.25, and only when the loop oscillates regularly, as they assume.
