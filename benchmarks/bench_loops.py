@@ -15,7 +15,8 @@ Usage: python benchmarks/bench_loops.py [--data DIR] [--per-case 10] [--seed 0] 
    Choudhury's or He's sticking valve, S 1..10 %, J 0..S; healthy valves under aggressive
    tuning or an outside oscillation; flow, pressure, level and temperature loops), the
    issue's targets: stiction found in at least 95 % of loops with S >= 2 %, at most 5 % of
-   the healthy oscillating loops called stiction, S within 1 % of span for S 2..10 %.
+   the healthy oscillating loops called stiction, S within 1 % of span for S 2..10 % (and,
+   in the JSON, how often the interval of S holds the true S).
 3. Speed: CPU time of one check (read and judge) per record (after one warm-up check that
    loads the compiled kernels), and with ``--fleet N`` the wall time of N real records
    checked by two worker processes, with the CPU time the checks took (on a machine
@@ -122,6 +123,7 @@ def _sim_one(case: object) -> dict[str, object]:
         "size_pct": case.size_pct, "slip_jump_pct": case.slip_jump_pct,  # type: ignore[attr-defined]
         "seed": case.seed, "oscillating": check.oscillation.present,  # type: ignore[attr-defined]
         "verdict": check.verdict.verdict, "fitted_size_pct": check.size_pct,
+        "interval_pct": check.interval_pct,
         "methods": {m.name: m.verdict for m in check.methods},
         "cpu_s": time.process_time() - c0,
     }  # fmt: skip
@@ -150,6 +152,11 @@ def _sim_rates(rows: list[dict[str, object]], name: str | None) -> dict[str, obj
             "share": float(np.mean(np.asarray(err) <= 1.0)) if err else None,
             "median_abs_error_pct": float(np.median(err)) if err else None,
         }
+        held = [r["interval_pct"][0] <= r["size_pct"] <= r["interval_pct"][1]  # type: ignore[index,operator]
+                for r in big if r["interval_pct"] is not None]  # fmt: skip
+        out["interval_holds_size"] = {
+            "n": len(held), "share": float(np.mean(held)) if held else None,
+        }  # fmt: skip
     return out
 
 

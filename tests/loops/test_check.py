@@ -151,3 +151,8 @@ def test_a_level_whose_valve_cycles_in_a_few_samples_is_found(s, j, seed):
     period = check.oscillation.period_s / check.record.dt
     assert check.oscillation.present and period < 12
     assert check.verdict.verdict == STICTION
+    # the OP moves over 1 % of span a sample there: the band is not known finer than
+    # that, and the interval, widened by the OP's step at the slips, holds the true S
+    lo, hi = check.interval_pct
+    assert check.fit.slip_step_pct > 1.0
+    assert lo <= s <= hi and lo <= check.size_pct <= hi

@@ -22,7 +22,9 @@ The fit quantifies the stiction: ``S`` and ``J`` in % of the valve's span, with 
 interval of ``S`` whose best fit is not worse than the best by more than a likelihood
 ratio of ``chi2_0.95(1)`` (with the stiction model's residuals' effective number of
 samples), widened to the next size of the coarse grid on either side (the search's
-resolution between its local refinements). Alone, it
+resolution between its local refinements) and then by the OP's median step at the
+fitted valve's slips (the valve slipped somewhere within that sample: its band is not
+known finer than what the OP moved in it). Alone, it
 detects stiction by the likelihood ratio of the stiction model against the linear one:
 above ``chi2_0.99(3)`` (``S``, ``J`` and the starting point more), the sticking valve
 explains the PV better than any linear valve. The combined verdict reads its effect size
@@ -78,7 +80,7 @@ class HammersteinFit:
         S and J, % of the valve's span (the OP's units when it is not in %).
     interval_pct : (float, float)
         The sizes S whose fit is within the likelihood-ratio bound of the best, widened to
-        the next size of the coarse grid on either side.
+        the next size of the coarse grid on either side and by ``slip_step_pct``.
     likelihood_ratio : float
         ``n_eff ln(SSE_linear / SSE_stiction)``.
     explained : float
@@ -95,6 +97,9 @@ class HammersteinFit:
     position_pct, target, target_fit : ndarray
         The stiction model's valve position, the signal fitted (PV, or its first
         difference) and the model's fit of it.
+    slip_step_pct : float
+        The OP's median step (absolute, % of span) over the samples at which the fitted
+        valve slipped: how finely the record shows where the valve broke free.
     """
 
     size_pct: float
@@ -113,6 +118,7 @@ class HammersteinFit:
     position_pct: NDArray[np.float64]
     target: NDArray[np.float64]
     target_fit: NDArray[np.float64]
+    slip_step_pct: float = 0.0
 
 
 def _size_grid(op: NDArray[np.float64], noise: float) -> NDArray[np.float64]:
@@ -244,8 +250,9 @@ def _result(
     # widened to the coarse grid's next sizes either side: the resolution the search has
     # between local refinements (the profile is jagged at a finer scale)
     below, above = coarse[coarse < ok.min()], coarse[coarse > ok.max()]
-    interval = (float(below.max()) if below.size else float(ok.min()),
-                float(above.min()) if above.size else float(ok.max()))  # fmt: skip
+    step = _slip_step(op, position)
+    interval = (max(float(below.max()) if below.size else float(ok.min()), step) - step,
+                (float(above.min()) if above.size else float(ok.max())) + step)  # fmt: skip
     return HammersteinFit(
         size_pct=size, slip_jump_pct=float(j),
         interval_pct=interval,
@@ -254,8 +261,15 @@ def _result(
         effective_samples=n_eff,
         time_constant_s=float(-s.dt / np.log(pole)) if 0 < pole < 1 else 0.0,
         delay_s=float(d) * s.dt, gain=float(g), sizes_pct=sizes, profile=best,
-        position_pct=position, target=target, target_fit=fitted,
+        position_pct=position, target=target, target_fit=fitted, slip_step_pct=step,
     )  # fmt: skip
+
+
+def _slip_step(op: NDArray[np.float64], position: NDArray[np.float64]) -> float:
+    """The OP's median absolute step into the samples at which ``position`` moved (0 when
+    it never did)."""
+    moved = np.flatnonzero(np.abs(np.diff(position)) > 1e-9) + 1
+    return float(np.median(np.abs(op[moved] - op[moved - 1]))) if moved.size else 0.0
 
 
 def hammerstein_test(s: LoopSignals, fit: HammersteinFit | None = None) -> MethodResult:
