@@ -92,8 +92,10 @@ def _same_windows(got, want):
     assert np.array_equal(got.bounds, want.bounds)
     for a, b in ((got.energy, want.energy), (got.threshold, want.threshold)):
         assert np.array_equal(a, b, equal_nan=True)  # NaN: a window without usable samples
+    assert np.array_equal(got.usable, want.usable)
     for k in want.power:
         assert np.array_equal(got.power[k], want.power[k])
+        assert np.array_equal(got.can_show[k], want.can_show[k])
 
 
 @pytest.fixture(scope="module")
@@ -127,7 +129,7 @@ def test_a_segment_fed_in_chunks_is_judged_as_the_whole_record(detector, trouble
     """The SegmentJudge, fed the samples in irregular chunks and asked for each window as
     soon as it is complete (the monitor's way), gives the record's judgement."""
     from valvewatch.diagnosis import SegmentJudge
-    from valvewatch.diagnosis._segment_judge import join_windows
+    from valvewatch.diagnosis._segment_judge import WindowTable
 
     rec = troubled
     u, y = np.asarray(rec.u, dtype=np.float64), np.asarray(rec.y, dtype=np.float64)
@@ -142,8 +144,32 @@ def test_a_segment_fed_in_chunks_is_judged_as_the_whole_record(detector, trouble
         while (len(parts) + 1) * w <= k:
             s = len(parts) * w
             parts.append((0, sj.judge(s, s + w)))
-    _same_windows(join_windows(parts), whole.windows)
+    table = WindowTable(len(parts))
+    for a, j in parts:
+        table.put(a, j)
+    _same_windows(table.windows(), whole.windows)
     assert sj._u.size <= 4 * w + 400  # the context, not the record, is kept
+
+
+@pytest.mark.parametrize("block", [161, 1000])
+def test_the_record_s_block_and_lookahead_change_no_number(detector, troubled, monkeypatch,
+                                                           block):  # fmt: skip
+    """A record is given to its judge, and simulated, a block at a time; any block gives
+    the windows, the prediction and the signal problems of one window at a time."""
+    from valvewatch.diagnosis import _physical_detector
+
+    rec = troubled
+    u, y = np.asarray(rec.u, dtype=np.float64), np.asarray(rec.y, dtype=np.float64)
+    whole = detector.judge(u, y, rec.dt)
+    monkeypatch.setattr(_physical_detector, "_BLOCK", block)
+    again = detector.judge(u, y, rec.dt)
+    _same_windows(again.windows, whole.windows)
+    np.testing.assert_array_equal(again.prediction, whole.prediction)
+    np.testing.assert_array_equal(again.problems.mask, whole.problems.mask)
+    monkeypatch.setattr(_physical_detector, "_BLOCK", 0)
+    one = detector.judge(u, y, rec.dt)
+    _same_windows(one.windows, whole.windows)
+    np.testing.assert_array_equal(one.prediction, whole.prediction)
 
 
 def test_round_trip_gives_the_same_verdicts(detector):

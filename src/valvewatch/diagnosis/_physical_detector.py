@@ -180,6 +180,10 @@ def _check_signals(u: ArrayLike, y: ArrayLike) -> tuple[Array, Array]:
 
 _TOLERANCE = HealthyTolerance()
 
+#: Samples a record's judge is given, and simulates, at a time (the numbers do not depend
+#: on it; a long record's memory and its number of simulations do).
+_BLOCK = 2**14
+
 
 @dataclass(frozen=True, eq=False)
 class PhysicalDetector:
@@ -350,31 +354,42 @@ class PhysicalDetector:
         module notes): a window's verdict depends on no sample after it, so the live
         monitor, fed the same samples, gives it the same one.
         """
-        from ._segment_judge import SegmentJudge, join_windows
+        from ._segment_judge import SegmentJudge, WindowTable
 
         ua, ya = _check_signals(u, y)
         self._check_dt(dt)
         segs = _segments(ua.size, segments)
         yhat = ya.copy()
         spikes, frozen = np.zeros(ua.size, bool), np.zeros(ua.size, bool)
-        parts = []
-        for a, b in segs:
-            sj = SegmentJudge(self, keep_prediction=True)
-            sj.add(ua[a:b], ya[a:b])
-            for s, e in segment_windows(b - a, self.window, step):
+        bounds = [segment_windows(b - a, self.window, step) for a, b in segs]
+        table = WindowTable(sum(len(w) for w in bounds))
+        repeat, threshold, lengths = [], [], []
+        for (a, b), wins in zip(segs, bounds, strict=True):
+            sj = SegmentJudge(self, lookahead=_BLOCK, out=yhat[a:b])
+            fed = 0
+            for s, e in wins:
+                if fed < e:  # the next block of samples (the judge keeps only a context)
+                    nxt = min(b - a, int(e) + _BLOCK)
+                    sj.add(ua[a + fed : a + nxt], ya[a + fed : a + nxt])
+                    fed = nxt
                 j = sj.judge(int(s), int(e))
                 spikes[a + s : a + e] |= j.problems.spikes
                 frozen[a + s : a + e] |= j.problems.frozen
-                parts.append((a, j))
-            yhat[a:b] = sj.prediction(b - a)
-        w = join_windows(parts) if parts else _no_windows(self)
-        found = [j.problems for _, j in parts]
-        lengths = [p.frozen_min_samples for p in found if p.frozen_min_samples is not None]
+                p = j.problems
+                repeat.append(p.repeat_probability)
+                threshold.append(p.spike_threshold)
+                if p.frozen_min_samples is not None:
+                    lengths.append(p.frozen_min_samples)
+                table.put(a, j)
+            if fed < b - a:  # samples after the last whole window: predicted as before
+                sj.add(ua[a + fed : b], ya[a + fed : b])
+            sj.predict(b - a)
+        w = table.windows() if table.n else _no_windows(self)
         problems = SignalProblems(
             spikes, frozen,
-            float(np.median([p.repeat_probability for p in found])) if found else 1.0,
+            float(np.median(repeat)) if repeat else 1.0,
             min(lengths) if lengths else None,
-            float(np.median([p.spike_threshold for p in found])) if found else 0.0,
+            float(np.median(threshold)) if threshold else 0.0,
         )  # fmt: skip
         return PhysicalJudgement(w, ya - yhat, yhat, problems)
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -49,7 +49,7 @@ from ._forward import _first_move
 from ._identify import PhysicalFit
 from ._targets import FaultTarget, HealthyTolerance
 
-__all__ = ["CONTEXT_WINDOWS", "SegmentJudge", "WindowJudgement", "join_windows"]
+__all__ = ["CONTEXT_WINDOWS", "SegmentJudge", "WindowJudgement", "WindowTable"]
 
 Array = NDArray[np.float64]
 
@@ -126,9 +126,24 @@ class SegmentJudge:
     keep_prediction : bool
         Keep the healthy prediction of every sample (a record's plot and diagnosis need
         it); False keeps only the context the next windows need (a live stream).
+    lookahead : int
+        Simulate up to this many samples beyond a window's end when they are in (a
+        record's later windows: one simulation for many windows, not one each). The
+        numbers are the same for any ``lookahead``: the simulation carries its state, and
+        the input held after the last sample added moves nothing that is kept.
+    out : ndarray of shape (segment samples,), optional
+        Write the healthy prediction of every sample here as it is simulated (a record's
+        prediction, without a list of pieces to join).
     """
 
-    def __init__(self, detector: PhysicalDetector, *, keep_prediction: bool = False) -> None:
+    def __init__(
+        self,
+        detector: PhysicalDetector,
+        *,
+        keep_prediction: bool = False,
+        lookahead: int = 0,
+        out: Array | None = None,
+    ) -> None:
         det = self.det = detector
         fit = det.fit
         tol = det.tolerance.candidates(fit)
@@ -143,6 +158,8 @@ class SegmentJudge:
         self._context = CONTEXT_WINDOWS * det.window
         self._min_spike = max(MIN_SPIKE, SPIKE_NOISE_SIGMAS * math.sqrt(det.noise.variance))
         self._keep_all = keep_prediction
+        self._lookahead = max(0, int(lookahead))
+        self._out = out
         self._u = np.zeros(0)
         self._y = np.zeros(0)
         self._pred = np.zeros((len(cands), 0))  # measured predictions from _base on
@@ -196,9 +213,15 @@ class SegmentJudge:
         yt *= self._gain[:, None]
         yt += self._bias[:, None]
         self._pred = np.concatenate((self._pred, yt), axis=1)
+        if self._out is not None:
+            self._out[self._n_pred : e] = yt[0]
         if self._keep_all:
             self._healthy.append(yt[0].copy())
         self._n_pred = e
+
+    def predict(self, n: int) -> None:
+        """Simulate the segment's first ``n`` samples (all added), into ``out`` when given."""
+        self._predict_to(n)
 
     def prediction(self, n: int) -> Array:
         """The healthy prediction of the segment's first ``n`` samples (needs
@@ -210,7 +233,7 @@ class SegmentJudge:
         """The verdict of the window ``[s, e)`` (segment samples; all added, ``e`` not
         before the last window's)."""
         det = self.det
-        self._predict_to(e)
+        self._predict_to(max(e, min(e + self._lookahead, self._base + self._u.size)))
         c = max(0, e - self._context, self._base)
         o = self._base
         y_c, p_c = self._y[c - o : e - o], self._pred[0, c - o : e - o]
@@ -250,18 +273,53 @@ def _shifted(rw: RoutineWindows, s: int) -> RoutineWindows:
     return replace(rw, bounds=rw.bounds + s)
 
 
-def join_windows(parts: list[tuple[int, WindowJudgement]]) -> RoutineWindows:
-    """The windows of ``parts`` (each with its segment's first sample) as one record's."""
-    first = parts[0][1].windows
-    kinds = list(first.power)
-    return RoutineWindows(
-        np.concatenate([j.windows.bounds + a for a, j in parts]).reshape(-1, 2),
-        np.concatenate([j.windows.energy for _, j in parts]),
-        np.concatenate([j.windows.threshold for _, j in parts]),
-        np.concatenate([j.windows.usable for _, j in parts]),
-        tuple(j.verdict for _, j in parts),
-        {k: np.concatenate([j.windows.power[k] for _, j in parts]) for k in kinds},
-        {k: np.concatenate([j.windows.can_show[k] for _, j in parts]) for k in kinds},
-        first.false_alarm_rate,
-        first.min_power,
-    )
+class WindowTable:
+    """One record's windows gathered into one :class:`RoutineWindows` as they are judged,
+    in arrays of the record's number of windows (no object per window is kept).
+
+    Parameters
+    ----------
+    n : int
+        The record's number of windows.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = int(n)
+        self._i = 0
+        self._cols: dict[str, Any] = {}
+        self._verdict: list[str] = []
+        self._first: RoutineWindows | None = None
+
+    def put(self, offset: int, j: WindowJudgement) -> None:
+        """Window ``j`` of the segment that starts at record sample ``offset``."""
+        rw = j.windows
+        if self._first is None:
+            self._first = rw
+            n = self.n
+            self._cols = {
+                "bounds": np.empty((n, 2), rw.bounds.dtype),
+                "energy": np.empty(n, rw.energy.dtype),
+                "threshold": np.empty(n, rw.threshold.dtype),
+                "usable": np.empty(n, rw.usable.dtype),
+                "power": {k: np.empty(n, v.dtype) for k, v in rw.power.items()},
+                "can_show": {k: np.empty(n, v.dtype) for k, v in rw.can_show.items()},
+            }
+        i, c = self._i, self._cols
+        c["bounds"][i] = rw.bounds[0] + offset
+        for k in ("energy", "threshold", "usable"):
+            c[k][i] = getattr(rw, k)[0]
+        for k in ("power", "can_show"):
+            for name, v in getattr(rw, k).items():
+                c[k][name][i] = v[0]
+        self._verdict.append(j.verdict)
+        self._i += 1
+
+    def windows(self) -> RoutineWindows:
+        """The windows put, in the order put (all ``n`` of them)."""
+        first, c = self._first, self._cols
+        if first is None or self._i != self.n:
+            raise ValueError(f"{self._i} windows put of {self.n}")
+        return RoutineWindows(
+            c["bounds"], c["energy"], c["threshold"], c["usable"], tuple(self._verdict),
+            c["power"], c["can_show"], first.false_alarm_rate, first.min_power,
+        )  # fmt: skip
