@@ -23,6 +23,7 @@ from valvewatch.fleet._manifest import ValveRow
 from valvewatch.pipeline import (
     MIN_PHYSICAL_FIT_PCT,
     TrainingSettings,
+    fit_blocks,
     physical_fit_of,
     train_valve_model,
 )
@@ -192,3 +193,35 @@ def test_settings_from_values_take_names_and_keep_defaults_for_none():
     assert s == TrainingSettings(
         na=2, sigmoid_grid=(0, 4), references=3, extra_input_range=((0, 1),)
     )
+
+
+def test_fit_blocks_keep_a_short_record_and_bound_a_long_one() -> None:
+    ds = _record(n=5000)
+    assert fit_blocks(ds, 5000) is ds
+    b = fit_blocks(ds, 2000)
+    assert b.n_samples == 2000 and len(b.segments) == 10
+    assert b.segments[0] == (0, 200) and b.segments[-1] == (1800, 2000)
+    # evenly spread from the first sample to the last, each block the record's samples
+    assert np.array_equal(b.u[:200], ds.u[:200]) and np.array_equal(b.u[-200:], ds.u[-200:])
+    assert np.array_equal(b.time_s[-200:], ds.time_s[-200:])
+    assert np.array_equal(b.require_output()[200:400], ds.require_output()[533:733])
+
+
+def test_fit_blocks_cut_at_gaps_and_count_only_segment_samples() -> None:
+    ds = replace(_record(n=3000), segments=((0, 1000), (1500, 3000)))
+    # 2500 segment samples: blocks of 300 at 0, 733, 1467 and 2200 of them
+    b = fit_blocks(ds, 1200, n_blocks=4)
+    assert b.n_samples == 1200
+    assert b.segments == ((0, 300), (300, 567), (567, 600), (600, 900), (900, 1200))
+    assert np.array_equal(b.u[300:567], ds.u[733:1000])  # the second block, cut at the gap
+    assert np.array_equal(b.u[567:600], ds.u[1500:1533])
+    assert np.array_equal(b.u[-300:], ds.u[-300:])
+
+
+def test_a_physical_fit_on_the_blocks_of_a_long_record_finds_the_valve() -> None:
+    ds = _record(n=6000)
+    fit, note = physical_fit_of(fit_blocks(ds, 3000))
+    assert fit is not None, note
+    assert fit.n_samples == 3000
+    assert abs(fit.friction - TRUE.friction) < 0.005
+    assert abs(fit.stroke_time_s / TRUE.stroke_time_s - 1) < 0.1

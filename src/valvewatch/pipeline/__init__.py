@@ -69,6 +69,7 @@ if TYPE_CHECKING:
         TrainingMinimum,
         check_fit,
         check_training_data,
+        fit_blocks,
         split_training_record,
         training_minimum,
     )
@@ -121,6 +122,7 @@ _WHERE = {
     "MIN_PHYSICAL_FIT_PCT": "._training",
     "TrainedValve": "._training",
     "TrainingSettings": "._training",
+    "fit_blocks": "._training_data",
     "physical_fit_of": "._training",
     "train_valve_model": "._training",
     "CONSTANT_SPAN": "._training_data",
@@ -184,6 +186,7 @@ __all__ = [
     "diagnose_detected",
     "extra_input_mapping",
     "extra_inputs_for",
+    "fit_blocks",
     "forecast_limits",
     "healthy_fit",
     "judge_record",

@@ -18,8 +18,9 @@ normalised :class:`~valvewatch.data.Dataset`) and
    cost by about four); a multi-input model gets no reference fits;
 4. measures the free-run fit on the validation record (:func:`check_fit`) and notes it;
 5. identifies the healthy valve's physical parameters (friction, stroke time, time
-   constant, input offset) on the training record with
-   :func:`~valvewatch.diagnosis.identify_valve` and stores them in the
+   constant, input offset) on the training record (on the blocks of it that the
+   network was fitted on, :func:`~._training_data.fit_blocks`, when it is longer than
+   ``max_fit_samples``) with :func:`~valvewatch.diagnosis.identify_valve` and stores them in the
    :class:`~valvewatch.model.ValveModel` (``physical_fit``) when the valve model fits
    (:func:`physical_fit_of`);
 6. with that fit, makes the routine-data judgement of ``detect`` (the healthy
@@ -58,7 +59,7 @@ from ..detection import (
 from ..diagnosis import PhysicalFit, identify_valve
 from ..model import ORDER_CANDIDATES, NarxPredictor, ValveModel
 from ._routine import routine_section
-from ._training_data import FitCheck, check_fit
+from ._training_data import FitCheck, check_fit, fit_blocks
 
 __all__ = [
     "MIN_PHYSICAL_FIT_PCT",
@@ -452,7 +453,10 @@ def train_valve_model(
     )
     physical, note = (None, "not identified (switched off)")
     if settings.physical:
-        physical, note = physical_fit_of(train, rng=int(settings.seed))
+        # Identified on the blocks the network was fitted on, for a record longer than
+        # the fit takes (the whole record otherwise): its cost stays bounded.
+        blocks = fit_blocks(train, int(model.max_fit_samples))
+        physical, note = physical_fit_of(blocks, rng=int(settings.seed))
     if physical is None:
         log.info("%s: no physical fit stored: %s", source, note)
     routine, report, routine_note = None, None, "no routine-data judgement: no physical fit"

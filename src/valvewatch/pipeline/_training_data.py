@@ -6,6 +6,7 @@ does not move (no excitation: nothing to learn, and a residual of zero that cali
 threshold of zero). After fitting, :func:`check_fit` measures the free-run fit of the
 model on the validation data and says, loudly, when the output seems unrelated to the
 input (pure noise, the wrong column, a valve that does not follow its input).
+:func:`fit_blocks` takes the blocks of a long record that a bounded fit learns from.
 
 How the minimum is counted
 --------------------------
@@ -28,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -48,6 +49,7 @@ __all__ = [
     "TrainingMinimum",
     "check_fit",
     "check_training_data",
+    "fit_blocks",
     "split_training_record",
     "training_minimum",
 ]
@@ -433,3 +435,39 @@ def split_training_record(
         return ds.hold_out(val_fraction, min_len)
     except DataError as exc:
         raise ParameterError(f"{exc}; give --validation FILE") from None
+
+
+def fit_blocks(ds: Dataset, max_samples: int, n_blocks: int = 10) -> Dataset:
+    """At most ``max_samples`` samples of ``ds``'s segments, as the network's fit takes them.
+
+    A record whose segments hold at most ``max_samples`` samples is returned as it is (the
+    same object). A longer one gives ``n_blocks`` blocks of ``max_samples // n_blocks``
+    consecutive samples spread evenly over its segments' samples (a block that spans two
+    segments is cut at the boundary), joined into one record of their own whose segments
+    are the blocks: what the physical identification fits when the record is long, so
+    that its cost does not grow with the record (``max_fit_samples``).
+    """
+    segs = [(int(a), int(b)) for a, b in ds.segments]
+    sizes = np.array([b - a for a, b in segs], dtype=np.int64)
+    total = int(sizes.sum())
+    if total <= max_samples:
+        return ds
+    block = max_samples // n_blocks
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    ranges: list[tuple[int, int]] = []
+    for s in np.round(np.linspace(0, total - block, n_blocks)).astype(np.int64):
+        for (a0, _), lo, hi in zip(segs, offsets[:-1], offsets[1:], strict=True):
+            a, b = max(int(s), int(lo)), min(int(s) + block, int(hi))
+            if b > a:
+                ranges.append((a0 + a - int(lo), a0 + b - int(lo)))
+    y = ds.require_output()
+    ends = np.cumsum([b - a for a, b in ranges])
+    assert ds.time_s is not None
+    return replace(
+        ds,
+        u=np.concatenate([ds.u[a:b] for a, b in ranges]),
+        y=np.concatenate([y[a:b] for a, b in ranges]),
+        time_s=np.concatenate([ds.time_s[a:b] for a, b in ranges]),
+        segments=tuple((int(e - (b - a)), int(e)) for e, (a, b) in zip(ends, ranges, strict=True)),
+        extra={},
+    )
