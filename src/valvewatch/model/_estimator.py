@@ -17,7 +17,6 @@ from .._rng import RngLike, as_generator
 from ..training import CVPoint
 from ._analysis import AnalysisResult
 from ._fit import (
-    Clock,
     FitSettings,
     candidate_pool,
     choose_size,
@@ -33,7 +32,7 @@ from ._orders import choose_orders, with_extra
 from ._params import NARX_CONSTRAINTS, Constraint, Parameters, check_params, is_int
 from ._prediction import Network
 from ._records import n_extra_of
-from ._result import FitResult, OrderTrial
+from ._result import Clock, FitResult, OrderTrial
 from ._signals import (
     Mode,
     fit_signals,

@@ -1,17 +1,17 @@
 """The steps of :meth:`NarxPredictor.fit`, each a function of its own.
 
-1. :func:`prepare`: hold out validation data (or take the given records),
-   standardise the regressors and fix the output clip range;
+1. :func:`prepare`: hold out validation data (or take the given records), standardise the
+   regressors and fix the output clip range;
 2. :func:`run_analysis`: rank the basis families (the analysis step);
-3. :func:`sweep`: grow the network through the sizes of the grid, warm
-   started, and record the cross-validation curve;
-4. :func:`final_fits`: fit the chosen size from several initialisations and
-   rank the fits, stable ones first, by the selection criterion (validation
-   NRMSE, or with ``selection="detection"`` the high quantile of the
-   validation residual's window energies, see :func:`window_energy_quantile`;
-   then :func:`candidate_pool` adds fresh starts at the largest size);
-5. :func:`ensemble`: average the best fits while the average scores at
-   least as well by the same criterion;
+3. :func:`sweep`: grow the network through the sizes of the grid, warm started, and record
+   the cross-validation curve;
+4. :func:`final_fits`: fit the chosen size from several initialisations and rank the fits,
+   stable ones first, by the selection criterion (validation NRMSE, or with
+   ``selection="detection"`` the high quantile of the validation residual's window
+   energies, see :func:`window_energy_quantile`; then :func:`candidate_pool` adds fresh
+   starts at the largest size);
+5. :func:`ensemble`: average the best fits while the average scores at least as well by
+   the same criterion;
 6. :func:`summarise`: the :class:`FitResult`.
 
 Every error here is the free-run NRMSE of :func:`valvewatch.metrics.nrmse`
@@ -21,8 +21,7 @@ over the predicted samples (each segment without its first ``max_lag``).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -44,7 +43,6 @@ from ._synthesis import arx_init, grow, increment_direction, random_units
 __all__ = [
     "SELECTIONS",
     "Candidate",
-    "Clock",
     "FitSettings",
     "Problem",
     "candidate_pool",
@@ -136,7 +134,12 @@ class Problem:
         window energies of the mean prediction of ``thetas`` on ``rec``."""
         obj = self.objective(rec, n_sig)
         yh = np.mean([obj.predict(np.ascontiguousarray(th)).copy() for th in thetas], axis=0)
-        r = np.where(obj.mask, rec.y - yh, 0.0)
+        return self._quantile(rec, obj.mask, yh, s)
+
+    @staticmethod
+    def _quantile(rec: Records, mask: NDArray[np.bool_], yh: NDArray[np.float64], s: FitSettings,
+                  ) -> float:  # fmt: skip
+        r = np.where(mask, rec.y - yh, 0.0)
         return window_energy_quantile(
             r, rec.starts, rec.stops, s.selection_window, s.selection_quantile
         )
@@ -149,9 +152,16 @@ class Problem:
                 return q
         return self.error(self.val, thetas, n_sig)
 
-    def errors(self, theta: NDArray[np.float64], n_sig: int) -> tuple[float, float]:
-        """Training and validation NRMSE of one network."""
-        return self.error(self.train, [theta], n_sig), self.error(self.val, [theta], n_sig)
+    def checks(self, theta: NDArray[np.float64], n_sig: int, s: FitSettings | None = None,
+               ) -> tuple[float, float, float]:  # fmt: skip
+        """Training and validation NRMSE of one network and (with ``s``) its :meth:`score`,
+        from one free run over each record."""
+        v, obj = self.val, self.objective(self.val, n_sig)
+        yh = obj.predict(np.ascontiguousarray(theta))
+        e_va, q = nrmse(v.y[obj.mask], yh[obj.mask]), np.nan
+        if s is not None and s.selection == "detection":
+            q = self._quantile(v, obj.mask, yh, s)
+        return self.error(self.train, [theta], n_sig), e_va, q if np.isfinite(q) else e_va
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,27 +181,6 @@ class Candidate:
     seconds: float
     score: float = float("nan")
     n_sigmoids: int = 0
-
-
-class Clock:
-    """Wall-clock time of named steps: ``with clock("sweep"): ...``."""
-
-    def __init__(self) -> None:
-        self.start = time.perf_counter()
-        self.seconds: dict[str, float] = {}
-
-    @contextmanager
-    def __call__(self, name: str) -> Iterator[None]:
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[name] = time.perf_counter() - t0
-
-    def times(self, lm_fits: tuple[float, ...]) -> FitTimes:
-        s = self.seconds
-        total = time.perf_counter() - self.start
-        return FitTimes(s["analysis"], s["sweep"], s["final"], lm_fits, total)
 
 
 def prepare(
@@ -295,7 +284,7 @@ def sweep(
             p.objective(p.train, n_sig), theta, max_iter=s.sweep_iter, stall_tol=s.stall_tol
         )
         theta = res.x
-        e_tr, e_va = p.errors(theta, n_sig)
+        e_tr, e_va, _ = p.checks(theta, n_sig)
         curve.append(CVPoint(n_sig, e_tr, e_va))
         swept[n_sig] = theta
         report(f"N = {n_sig:2d}: train NRMSE {e_tr:.4f}, validation NRMSE {e_va:.4f}")
@@ -354,9 +343,8 @@ def final_fits(
             p.objective(p.train, n_sig), th, max_iter=s.max_iter, stall_tol=s.stall_tol
         )
         seconds = time.perf_counter() - t0
-        e_tr, e_va = p.errors(res.x, n_sig)
+        e_tr, e_va, score = p.checks(res.x, n_sig, s)
         stable = probe_stable(res.x, p.orders, p.scaling, p.train, n_sig)
-        score = p.score([res.x], n_sig, s)
         out.append(Candidate(first + i, res, e_tr, e_va, stable, seconds, score, n_sig))
         extra = f", validation q{100 * s.selection_quantile:g} energy {score:.3g}"
         report(

@@ -63,7 +63,9 @@ class OutputError:
         self.mask = records.scored(orders.max_lag)
         self.m = int(self.mask.sum())
         self._yhat = np.empty(records.n_samples)
-        self._sens = np.empty((records.n_samples, self.n_params))
+        # the sensitivities (n_samples x n_params) only once a Jacobian is asked for: a
+        # callback that only predicts (validation errors, scores) never holds them
+        self._sens = np.empty((0, self.n_params))
         self._first_sig = 1 + d
         self._extra = extra_lags(orders)
         lag = orders.max_lag
@@ -76,6 +78,8 @@ class OutputError:
 
         o, s, rec = self.orders, self.scaling, self.records
         e_nb, e_nk = self._extra
+        if with_jac and self._sens.shape[0] != rec.n_samples:
+            self._sens = np.empty((rec.n_samples, self.n_params))
         forward(
             theta,
             rec.u,

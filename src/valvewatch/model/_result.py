@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..training import CVPoint
 
-__all__ = ["FitResult", "FitTimes", "OrderTrial"]
+__all__ = ["Clock", "FitResult", "FitTimes", "OrderTrial"]
 
 
 @dataclass(frozen=True)
@@ -204,3 +206,24 @@ class FitResult:
         kwargs["order_search"] = search
         notes = {k: v for k, v in d.items() if k not in names}
         return cls(**kwargs, seconds=times, cv_curve=tuple(cv_curve), notes=notes)
+
+
+class Clock:
+    """Wall-clock time of named steps: ``with clock("sweep"): ...``."""
+
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+        self.seconds: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] = time.perf_counter() - t0
+
+    def times(self, lm_fits: tuple[float, ...]) -> FitTimes:
+        s = self.seconds
+        total = time.perf_counter() - self.start
+        return FitTimes(s["analysis"], s["sweep"], s["final"], lm_fits, total)
