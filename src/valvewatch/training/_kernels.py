@@ -12,6 +12,9 @@ from numpy.typing import NDArray
 
 __all__ = ["normal_equations"]
 
+_Vec = NDArray[np.float64]
+_Mat = NDArray[np.float64]
+
 
 @numba.njit(cache=True, inline="always")
 def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
@@ -42,6 +45,96 @@ def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
     return (((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))) + tail
 
 
+@numba.njit(cache=True, inline="always")
+def _lanes4(a: _Vec, b0: _Vec, b1: _Vec, b2: _Vec, b3: _Vec, k0: int, k1: int, acc: _Mat) -> None:
+    """Samples ``k0:k1`` (multiples of 8) of ``a . b0`` .. ``a . b3`` added to their
+    eight lanes ``acc[0..3]``, each lane summed in :func:`_dot`'s order: ``a`` is read
+    once for four products."""
+    s00, s01, s02, s03 = acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3]
+    s04, s05, s06, s07 = acc[0, 4], acc[0, 5], acc[0, 6], acc[0, 7]
+    s10, s11, s12, s13 = acc[1, 0], acc[1, 1], acc[1, 2], acc[1, 3]
+    s14, s15, s16, s17 = acc[1, 4], acc[1, 5], acc[1, 6], acc[1, 7]
+    s20, s21, s22, s23 = acc[2, 0], acc[2, 1], acc[2, 2], acc[2, 3]
+    s24, s25, s26, s27 = acc[2, 4], acc[2, 5], acc[2, 6], acc[2, 7]
+    s30, s31, s32, s33 = acc[3, 0], acc[3, 1], acc[3, 2], acc[3, 3]
+    s34, s35, s36, s37 = acc[3, 4], acc[3, 5], acc[3, 6], acc[3, 7]
+    k = k0
+    while k < k1:
+        x = a[k + 0]
+        s00 += x * b0[k + 0]
+        s10 += x * b1[k + 0]
+        s20 += x * b2[k + 0]
+        s30 += x * b3[k + 0]
+        x = a[k + 1]
+        s01 += x * b0[k + 1]
+        s11 += x * b1[k + 1]
+        s21 += x * b2[k + 1]
+        s31 += x * b3[k + 1]
+        x = a[k + 2]
+        s02 += x * b0[k + 2]
+        s12 += x * b1[k + 2]
+        s22 += x * b2[k + 2]
+        s32 += x * b3[k + 2]
+        x = a[k + 3]
+        s03 += x * b0[k + 3]
+        s13 += x * b1[k + 3]
+        s23 += x * b2[k + 3]
+        s33 += x * b3[k + 3]
+        x = a[k + 4]
+        s04 += x * b0[k + 4]
+        s14 += x * b1[k + 4]
+        s24 += x * b2[k + 4]
+        s34 += x * b3[k + 4]
+        x = a[k + 5]
+        s05 += x * b0[k + 5]
+        s15 += x * b1[k + 5]
+        s25 += x * b2[k + 5]
+        s35 += x * b3[k + 5]
+        x = a[k + 6]
+        s06 += x * b0[k + 6]
+        s16 += x * b1[k + 6]
+        s26 += x * b2[k + 6]
+        s36 += x * b3[k + 6]
+        x = a[k + 7]
+        s07 += x * b0[k + 7]
+        s17 += x * b1[k + 7]
+        s27 += x * b2[k + 7]
+        s37 += x * b3[k + 7]
+        k += 8
+    acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3] = s00, s01, s02, s03
+    acc[0, 4], acc[0, 5], acc[0, 6], acc[0, 7] = s04, s05, s06, s07
+    acc[1, 0], acc[1, 1], acc[1, 2], acc[1, 3] = s10, s11, s12, s13
+    acc[1, 4], acc[1, 5], acc[1, 6], acc[1, 7] = s14, s15, s16, s17
+    acc[2, 0], acc[2, 1], acc[2, 2], acc[2, 3] = s20, s21, s22, s23
+    acc[2, 4], acc[2, 5], acc[2, 6], acc[2, 7] = s24, s25, s26, s27
+    acc[3, 0], acc[3, 1], acc[3, 2], acc[3, 3] = s30, s31, s32, s33
+    acc[3, 4], acc[3, 5], acc[3, 6], acc[3, 7] = s34, s35, s36, s37
+
+
+@numba.njit(cache=True, inline="always")
+def _lanes1(a: _Vec, b: _Vec, k0: int, k1: int, acc: _Vec) -> None:
+    """Samples ``k0:k1`` (multiples of 8) of ``a . b`` added to its eight lanes ``acc``."""
+    s0, s1, s2, s3, s4, s5, s6, s7 = acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7]
+    k = k0
+    while k < k1:
+        s0 += a[k] * b[k]
+        s1 += a[k + 1] * b[k + 1]
+        s2 += a[k + 2] * b[k + 2]
+        s3 += a[k + 3] * b[k + 3]
+        s4 += a[k + 4] * b[k + 4]
+        s5 += a[k + 5] * b[k + 5]
+        s6 += a[k + 6] * b[k + 6]
+        s7 += a[k + 7] * b[k + 7]
+        k += 8
+    acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7] = s0, s1, s2, s3, s4, s5, s6, s7
+
+
+#: Samples of the Jacobian taken at a time (a multiple of 8): ``n`` rows of this many stay
+#: in the cache while every product adds them, instead of each product reading its two
+#: rows from memory (a 30 000 x 309 Jacobian is 74 MB).
+_CHUNK = 256
+
+
 @numba.njit(cache=True)
 def normal_equations(
     jac_t: NDArray[np.float64],
@@ -51,15 +144,44 @@ def normal_equations(
 ) -> None:
     """``h = J'J`` and ``g = J'r`` from ``jac_t = J'`` (n, m), single-threaded.
 
-    Written as contiguous dot products in a fixed order of summation (``_dot``), so that
-    they vectorise and give the same sums on every machine; single-threaded so that BLAS
-    threads do not fight over the cores of a busy machine.
+    Every product is summed in a fixed order (``_dot``'s: eight lanes, then pairwise, then
+    the tail), so that it vectorises and gives the same sums on every machine; single-
+    threaded so that BLAS threads do not fight over the cores of a busy machine. The lanes
+    are carried from one chunk of ``_CHUNK`` samples to the next, and ``_lanes4`` adds four
+    products a row read: the same sums, bit for bit, as ``_dot`` one product at a time,
+    for less memory traffic.
     """
-    n = jac_t.shape[0]
+    n, m = jac_t.shape
+    m8 = m - m % 8
+    lanes = np.zeros((n, n, 8))
+    for k0 in range(0, m8, _CHUNK):
+        k1 = min(k0 + _CHUNK, m8)
+        for i in range(n):
+            a = jac_t[i]
+            j = i
+            while j + 4 <= n:
+                _lanes4(
+                    a,
+                    jac_t[j],
+                    jac_t[j + 1],
+                    jac_t[j + 2],
+                    jac_t[j + 3],
+                    k0,
+                    k1,
+                    lanes[i, j : j + 4],
+                )
+                j += 4
+            while j < n:
+                _lanes1(a, jac_t[j], k0, k1, lanes[i, j])
+                j += 1
     for i in range(n):
         a = jac_t[i]
         g[i] = _dot(a, r)
         for j in range(i, n):
-            s = _dot(a, jac_t[j])
-            h[i, j] = s
-            h[j, i] = s
+            b, s = jac_t[j], lanes[i, j]
+            tail = 0.0
+            for k in range(m8, m):
+                tail += a[k] * b[k]
+            v = (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))) + tail
+            h[i, j] = v
+            h[j, i] = v
