@@ -129,59 +129,71 @@ def _lanes1(a: _Vec, b: _Vec, k0: int, k1: int, acc: _Vec) -> None:
     acc[0], acc[1], acc[2], acc[3], acc[4], acc[5], acc[6], acc[7] = s0, s1, s2, s3, s4, s5, s6, s7
 
 
-#: Samples of the Jacobian taken at a time (a multiple of 8): ``n`` rows of this many stay
-#: in the cache while every product adds them, instead of each product reading its two
-#: rows from memory (a 30 000 x 309 Jacobian is 74 MB).
+#: Samples of the Jacobian taken at a time (a multiple of 8): their ``n`` columns, copied
+#: into rows, stay in the cache while every product adds them, instead of each product
+#: reading its two rows from memory (a 30 000 x 309 Jacobian is 74 MB).
 _CHUNK = 256
 
 
 @numba.njit(cache=True)
+def _add_chunk(buf: _Mat, rb: _Vec, k1: int, lanes: NDArray[np.float64], glanes: _Mat) -> None:
+    """The chunk's samples ``0:k1`` of every product added to its lanes."""
+    n = buf.shape[0]
+    for i in range(n):
+        a = buf[i]
+        _lanes1(a, rb, 0, k1, glanes[i])
+        j = i
+        while j + 4 <= n:
+            _lanes4(a, buf[j], buf[j + 1], buf[j + 2], buf[j + 3], 0, k1, lanes[i, j : j + 4])
+            j += 4
+        while j < n:
+            _lanes1(a, buf[j], 0, k1, lanes[i, j])
+            j += 1
+
+
+@numba.njit(cache=True, inline="always")
+def _sum(s: _Vec, tail: float) -> float:
+    """:func:`_dot`'s total of eight lanes and the tail."""
+    return (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))) + tail
+
+
+@numba.njit(cache=True)
 def normal_equations(
-    jac_t: NDArray[np.float64],
+    jac: NDArray[np.float64],
     r: NDArray[np.float64],
     h: NDArray[np.float64],
     g: NDArray[np.float64],
 ) -> None:
-    """``h = J'J`` and ``g = J'r`` from ``jac_t = J'`` (n, m), single-threaded.
+    """``h = J'J`` and ``g = J'r`` from the Jacobian ``jac = J`` (m, n), single-threaded.
 
-    Every product is summed in a fixed order (``_dot``'s: eight lanes, then pairwise, then
-    the tail), so that it vectorises and gives the same sums on every machine; single-
-    threaded so that BLAS threads do not fight over the cores of a busy machine. The lanes
-    are carried from one chunk of ``_CHUNK`` samples to the next, and ``_lanes4`` adds four
-    products a row read: the same sums, bit for bit, as ``_dot`` one product at a time,
-    for less memory traffic.
+    Every product is summed in a fixed order (``_dot``'s on the columns: eight lanes, then
+    pairwise, then the tail), so that it vectorises and gives the same sums on every
+    machine; single-threaded so that BLAS threads do not fight over the cores of a busy
+    machine. The Jacobian is taken ``_CHUNK`` samples at a time, its columns copied into
+    rows, the lanes carried from one chunk to the next, and ``_lanes4`` adds four products
+    a row read: the same sums, bit for bit, as ``_dot`` of whole columns one product at a
+    time, without a transposed copy of the Jacobian and with less memory traffic.
     """
-    n, m = jac_t.shape
+    m, n = jac.shape
     m8 = m - m % 8
     lanes = np.zeros((n, n, 8))
+    glanes = np.zeros((n, 8))
+    buf = np.empty((n, _CHUNK + 8))  # rows not 2 KiB apart: no cache-set conflicts
+    rb = np.empty(_CHUNK)
     for k0 in range(0, m8, _CHUNK):
         k1 = min(k0 + _CHUNK, m8)
-        for i in range(n):
-            a = jac_t[i]
-            j = i
-            while j + 4 <= n:
-                _lanes4(
-                    a,
-                    jac_t[j],
-                    jac_t[j + 1],
-                    jac_t[j + 2],
-                    jac_t[j + 3],
-                    k0,
-                    k1,
-                    lanes[i, j : j + 4],
-                )
-                j += 4
-            while j < n:
-                _lanes1(a, jac_t[j], k0, k1, lanes[i, j])
-                j += 1
+        for k in range(k0, k1):
+            rb[k - k0] = r[k]
+            for p in range(n):
+                buf[p, k - k0] = jac[k, p]
+        _add_chunk(buf, rb, k1 - k0, lanes, glanes)
     for i in range(n):
-        a = jac_t[i]
-        g[i] = _dot(a, r)
+        tail = 0.0
+        for k in range(m8, m):
+            tail += jac[k, i] * r[k]
+        g[i] = _sum(glanes[i], tail)
         for j in range(i, n):
-            b, s = jac_t[j], lanes[i, j]
             tail = 0.0
             for k in range(m8, m):
-                tail += a[k] * b[k]
-            v = (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))) + tail
-            h[i, j] = v
-            h[j, i] = v
+                tail += jac[k, i] * jac[k, j]
+            h[i, j] = h[j, i] = _sum(lanes[i, j], tail)

@@ -39,10 +39,7 @@ def _normal_system(
     h = np.empty((n, n))
     g = np.empty(n)
     normal_equations(
-        np.ascontiguousarray(np.asarray(jac, dtype=np.float64).T),
-        np.ascontiguousarray(r, dtype=np.float64),
-        h,
-        g,
+        np.asarray(jac, dtype=np.float64), np.ascontiguousarray(r, dtype=np.float64), h, g
     )
     return h, g
 
