@@ -44,7 +44,7 @@ from ..live import check_valve_name, to_datetime
 from ..ne107 import NE107
 from ._data import EARLIEST, NO_STATUS, SERIES, StoreReader
 from ._facts import status_info, window_facts, windows_body
-from ._loops import LoopResults, ResultsLoops
+from ._loops import LoopResults, ResultsLoops, file_stamp
 from ._source import Capabilities, DataSource
 from ._words import residual_limits_pct
 
@@ -106,14 +106,6 @@ SUMMARY_FACTS = (
 )
 
 
-def _stamp(p: Path) -> tuple[int, int, int] | None:
-    try:
-        s = p.stat()
-    except OSError:
-        return None
-    return (s.st_mtime_ns, s.st_size, s.st_ino)
-
-
 def _value(x: Any) -> Any:
     """A summary cell as JSON: None for a missing value, plain Python numbers."""
     if x is None or x is pd.NA or x is pd.NaT:
@@ -173,7 +165,7 @@ class FleetResultsReader(ResultsLoops):
     def version(self) -> object:
         """Changes whenever ``summary.parquet`` or ``loops.parquet`` is replaced (a new
         ``fleet detect`` or ``fleet loop-check``)."""
-        return (_stamp(summary_path(self.path)), self.loop_results.version())
+        return (file_stamp(summary_path(self.path)), self.loop_results.version())
 
     def has_valve(self, name: str) -> bool:
         """Whether the summary has a row for valve ``name`` (checked as a valve name)."""
@@ -185,7 +177,7 @@ class FleetResultsReader(ResultsLoops):
     def summary(self) -> pd.DataFrame:
         """The summary table, checked (a :class:`DataError` naming the file if damaged)."""
         p = summary_path(self.path)
-        stamp = _stamp(p)
+        stamp = file_stamp(p)
         with self._lock:
             if self._summary is not None and self._summary[0] == stamp:
                 return self._summary[1]
@@ -211,7 +203,7 @@ class FleetResultsReader(ResultsLoops):
 
     def _window_table(self, valve: str) -> pd.DataFrame:
         p = windows_path(self.path, valve)
-        stamp = _stamp(p)
+        stamp = file_stamp(p)
         with self._lock:
             hit = self._windows.get(valve)
         if hit is not None and hit[0] == stamp:
@@ -243,7 +235,7 @@ class FleetResultsReader(ResultsLoops):
     def _last_window(self, valve: str) -> dict[str, Any] | None:
         """The valve's last window (``fleet detect`` writes them in order), read alone."""
         p = windows_path(self.path, valve)
-        stamp = _stamp(p)
+        stamp = file_stamp(p)
         with self._lock:
             hit = self._last.get(valve)
         if hit is not None and hit[0] == stamp:

@@ -53,7 +53,9 @@ def _value(x: Any) -> Any:
     return x
 
 
-def _stamp(p: Path) -> tuple[int, int, int] | None:
+def file_stamp(p: Path) -> tuple[int, int, int] | None:
+    """A file's modification time, size and inode (None: it is not there): when it
+    changes, the file was replaced, and what was read from it is read again."""
     try:
         s = p.stat()
     except OSError:
@@ -111,12 +113,12 @@ class LoopResults:
 
     def version(self) -> object:
         """Changes whenever ``loops.parquet`` is replaced (a new ``fleet loop-check``)."""
-        return _stamp(loops_path(self.path))
+        return file_stamp(loops_path(self.path))
 
     def rows(self) -> list[dict[str, Any]]:
         """Every loop, the most probably sticking first; the failed ones last."""
         p = loops_path(self.path)
-        stamp = _stamp(p)
+        stamp = file_stamp(p)
         with self._lock:
             if self._rows is not None and self._rows[0] == stamp:
                 return self._rows[1]
