@@ -123,9 +123,6 @@ class SegmentJudge:
     ----------
     detector : PhysicalDetector
         The healthy valve, its noise model, envelope, targets and tolerance.
-    keep_prediction : bool
-        Keep the healthy prediction of every sample (a record's plot and diagnosis need
-        it); False keeps only the context the next windows need (a live stream).
     lookahead : int
         Simulate up to this many samples beyond a window's end when they are in (a
         record's later windows: one simulation for many windows, not one each). The
@@ -140,7 +137,6 @@ class SegmentJudge:
         self,
         detector: PhysicalDetector,
         *,
-        keep_prediction: bool = False,
         lookahead: int = 0,
         out: Array | None = None,
     ) -> None:
@@ -157,7 +153,6 @@ class SegmentJudge:
         self._gain = np.array([c.gain for c in cands])
         self._context = CONTEXT_WINDOWS * det.window
         self._min_spike = max(MIN_SPIKE, SPIKE_NOISE_SIGMAS * math.sqrt(det.noise.variance))
-        self._keep_all = keep_prediction
         self._lookahead = max(0, int(lookahead))
         self._out = out
         self._u = np.zeros(0)
@@ -166,7 +161,6 @@ class SegmentJudge:
         self._base = 0  # segment index of _u[0] and _pred[:, 0]
         self._state: Array | None = None  # true stem positions at sample _n_pred - 1
         self._n_pred = 0  # samples predicted
-        self._healthy: list[Array] = []  # with keep_prediction: the healthy prediction
 
     def add(self, u: Array, y: Array) -> None:
         """Append the segment's next samples (normalised input and measured position)."""
@@ -215,19 +209,11 @@ class SegmentJudge:
         self._pred = np.concatenate((self._pred, yt), axis=1)
         if self._out is not None:
             self._out[self._n_pred : e] = yt[0]
-        if self._keep_all:
-            self._healthy.append(yt[0].copy())
         self._n_pred = e
 
     def predict(self, n: int) -> None:
         """Simulate the segment's first ``n`` samples (all added), into ``out`` when given."""
         self._predict_to(n)
-
-    def prediction(self, n: int) -> Array:
-        """The healthy prediction of the segment's first ``n`` samples (needs
-        ``keep_prediction``)."""
-        self._predict_to(n)
-        return np.concatenate(self._healthy)[:n] if self._healthy else np.zeros(0)
 
     def judge(self, s: int, e: int) -> WindowJudgement:
         """The verdict of the window ``[s, e)`` (segment samples; all added, ``e`` not
