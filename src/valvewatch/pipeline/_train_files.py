@@ -128,12 +128,7 @@ def _read(files: Sequence[str], read: ReadOptions, in_time_order: bool, name: st
         from ._records import read_valve_record  # pandas: only for a fleet's dated files
 
         return read_valve_record(files, read, valve=name).data
-    records = []
-    for f in files:
-        ds = read_dataset(f, read, require_output=True)
-        ds.require_output()
-        records.append(ds)
-    return join_records(records)
+    return join_records([read_dataset(f, read, require_output=True) for f in files])
 
 
 def _eng(m: Any) -> Callable[[Any], str]:
