@@ -35,8 +35,8 @@ from ..ne107 import NE107
 from ._decimate import minmax_decimate
 from ._facts import (
     alarm_rules,
+    decimated_series,
     fault_facts,
-    finite_list,
     signal_facts,
     statistic_of,
     status_info,
@@ -423,12 +423,7 @@ class StoreReader(NoLoops):
             "t": d.t.tolist(),
             "count": d.count.tolist(),
         }
-        for k in TRACE_SERIES:
-            out[k] = {
-                "min": finite_list(d.lo[k]),
-                "max": finite_list(d.hi[k]),
-                "mean": finite_list(d.mean[k]),
-            }
+        out |= decimated_series(d, TRACE_SERIES)
         return out
 
     def health(self, name: str, since: float | None, until: float | None) -> dict[str, Any]:

@@ -18,6 +18,7 @@ from ._decimate import minmax_decimate
 from ._words import plural, residual_limit_pct, signal_words, span_text, verdict_of
 
 __all__ = [
+    "decimated_series",
     "fault_facts",
     "finite_list",
     "signal_facts",
@@ -44,6 +45,19 @@ def _text(x: object) -> str | None:
 
 def finite_list(a: np.ndarray) -> list[float | None]:
     return [None if not math.isfinite(v) else v for v in a.tolist()]
+
+
+def decimated_series(d: Any, keys: Any) -> dict[str, dict[str, list[float | None]]]:
+    """Each series ``keys`` of the decimation ``d`` as its ``min``, ``max`` and ``mean``
+    per point, a value that is not finite as None (JSON has no NaN)."""
+    return {
+        k: {
+            "min": finite_list(d.lo[k]),
+            "max": finite_list(d.hi[k]),
+            "mean": finite_list(d.mean[k]),
+        }
+        for k in keys
+    }
 
 
 def windows_body(

@@ -31,7 +31,7 @@ from ..fleet import LOOP_RESULT_COLUMNS, loop_order, loops_path, read_loop_trace
 from ..live import check_valve_name
 from ._data import MAX_POINTS
 from ._decimate import minmax_decimate
-from ._facts import finite_list
+from ._facts import decimated_series
 from ._source import NotFound
 
 __all__ = ["OP_PV_CELLS", "TREND_SERIES", "LoopResults", "ResultsLoops", "loop_trace_body"]
@@ -189,12 +189,7 @@ def loop_trace_body(row: dict[str, Any], trace: Any, points: int) -> dict[str, A
         "t": d.t.tolist(),
         "count": d.count.tolist(),
     }
-    for k in TREND_SERIES:
-        out[k] = {
-            "min": finite_list(d.lo[k]),
-            "max": finite_list(d.hi[k]),
-            "mean": finite_list(d.mean[k]),
-        }
+    out |= decimated_series(d, TREND_SERIES)
     out["judged"] = None
     if trace is not None:
         f = trace.frame
